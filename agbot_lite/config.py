@@ -1,0 +1,138 @@
+"""Notebook conventions shared by every chapter: seeding, fast mode and paths.
+
+Environment variables (all optional):
+
+``AGBOT_FAST``
+    ``1`` switches on the fast mode used by CI and the test suite: fewer epochs,
+    fewer frames, smaller sweeps.  ``0`` (or unset) runs the full lessons.
+``AGBOT_STATIC_WIDGETS``
+    ``1`` makes :mod:`agbot_lite.widgets` draw one static figure with the default
+    values instead of live controls (for headless execution, e.g. nbval).
+    Fast mode implies it unless it is set to ``0`` explicitly.
+``AGBOT_SHARED``
+    Folder holding the optional reference data (``data/crbd-dev``, ``data/two-camera``,
+    ``reference/``).  Default: a ``shared`` folder beside the repository.
+``AGBOT_CRBD``
+    A Crop Row Benchmark Dataset folder with ``images/`` and ``gt/``.  Default:
+    ``<shared>/data/crbd-dev`` when present.
+``AGBOT_SAMPLES``
+    Where the embedded samples live.  Default: ``data/samples`` in the repository.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import sys
+from pathlib import Path
+
+import numpy as np
+
+#: The seed every notebook starts from unless it asks for another.
+DEFAULT_SEED = 0
+
+_TRUE = {"1", "true", "yes", "on"}
+_FALSE = {"0", "false", "no", "off", ""}
+
+
+def _env_flag(name: str) -> bool | None:
+    """Read a boolean environment variable; None when unset, error when unreadable."""
+    value = os.environ.get(name)
+    if value is None:
+        return None
+    lowered = value.strip().lower()
+    if lowered in _TRUE:
+        return True
+    if lowered in _FALSE:
+        return False
+    raise ValueError(f"environment variable {name}={value!r} is not a boolean (use 1 or 0)")
+
+
+def fast_mode() -> bool:
+    """True when ``AGBOT_FAST`` asks for the quick CI-sized version of every lesson."""
+    return bool(_env_flag("AGBOT_FAST"))
+
+
+def static_widgets() -> bool:
+    """True when widgets should render a static figure instead of live controls."""
+    flag = _env_flag("AGBOT_STATIC_WIDGETS")
+    if flag is not None:
+        return flag
+    return fast_mode()
+
+
+def pick(full, fast):
+    """Return ``fast`` in fast mode and ``full`` otherwise (epochs, frames, sweep sizes)."""
+    return fast if fast_mode() else full
+
+
+def seed_everything(seed: int = DEFAULT_SEED, *, torch: bool | None = None) -> np.random.Generator:
+    """Seed Python's ``random``, NumPy's global state and (optionally) torch.
+
+    Parameters
+    ----------
+    seed:
+        Any non-negative integer.
+    torch:
+        ``True`` seeds torch (importing it), ``False`` never touches it, ``None`` (default)
+        seeds torch only when it has already been imported, so light notebooks stay light.
+
+    Returns
+    -------
+    numpy.random.Generator
+        A fresh generator seeded with ``seed``; pass it to functions that take ``rng``.
+    """
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = int(seed)
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    if torch or (torch is None and "torch" in sys.modules):
+        import torch as _torch
+
+        _torch.manual_seed(seed)
+        _torch.use_deterministic_algorithms(False)
+    return np.random.default_rng(seed)
+
+
+def package_dir() -> Path:
+    """Folder of the installed ``agbot_lite`` package."""
+    return Path(__file__).resolve().parent
+
+
+def repo_root() -> Path:
+    """The repository root (the folder holding ``agbot_lite/``, ``data/``, ``notebooks/``)."""
+    return package_dir().parent
+
+
+def samples_dir() -> Path:
+    """Folder of the embedded samples (``data/samples``), or ``AGBOT_SAMPLES``."""
+    override = os.environ.get("AGBOT_SAMPLES")
+    return Path(override).expanduser().resolve() if override else repo_root() / "data" / "samples"
+
+
+def shared_dir() -> Path | None:
+    """The optional reference-data folder, or None when it is not on this machine.
+
+    Looks at ``AGBOT_SHARED`` first, then a ``shared`` folder beside the repository,
+    then ``../shared`` from the working directory.
+    """
+    override = os.environ.get("AGBOT_SHARED")
+    candidates = [Path(override).expanduser()] if override else []
+    candidates += [repo_root().parent / "shared", Path.cwd().parent / "shared"]
+    for candidate in candidates:
+        if candidate.is_dir():
+            return candidate.resolve()
+    return None
+
+
+def crbd_dir() -> Path | None:
+    """A CRBD-format folder (``images/`` + ``gt/``): ``AGBOT_CRBD`` or the shared dev split."""
+    override = os.environ.get("AGBOT_CRBD")
+    if override:
+        path = Path(override).expanduser()
+        return path.resolve() if path.is_dir() else None
+    shared = shared_dir()
+    if shared is not None and (shared / "data" / "crbd-dev").is_dir():
+        return shared / "data" / "crbd-dev"
+    return None

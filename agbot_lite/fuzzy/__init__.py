@@ -1,0 +1,1 @@
+"""Mamdani fuzzy confidence for bounding boxes, MATLAB .fis import/export (ch. 7)."""

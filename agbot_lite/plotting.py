@@ -1,0 +1,70 @@
+"""Figure style and small plotting helpers shared by the notebooks.
+
+Chapter-specific drawing lives next to each chapter's widgets; this module only holds
+what every chapter uses: one consistent, modest figure style and an image grid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import matplotlib as mpl
+import numpy as np
+
+#: Default figure size in inches: small enough that a committed notebook stays readable.
+FIGSIZE = (7.0, 3.2)
+
+
+def set_style(dpi: int = 80) -> None:
+    """Apply the toolkit's figure style (modest size, readable fonts, no top/right spines)."""
+    mpl.rcParams.update(
+        {
+            "figure.figsize": FIGSIZE,
+            "figure.dpi": dpi,
+            "savefig.dpi": dpi,
+            "font.size": 9,
+            "axes.titlesize": 10,
+            "axes.spines.top": False,
+            "axes.spines.right": False,
+            "axes.grid": False,
+            "image.interpolation": "nearest",
+            "legend.fontsize": 8,
+            "legend.frameon": False,
+        }
+    )
+
+
+def show_images(
+    images: Sequence[np.ndarray],
+    titles: Sequence[str] | None = None,
+    *,
+    cmap: str = "gray",
+    ncols: int | None = None,
+    size: float = 2.4,
+):
+    """Draw images side by side; return the matplotlib figure.
+
+    ``images`` are HxW (drawn with ``cmap``) or HxWx3 RGB arrays; ``size`` is the height
+    of one panel in inches.
+    """
+    import matplotlib.pyplot as plt
+
+    if len(images) == 0:
+        raise ValueError("show_images needs at least one image")
+    if titles is not None and len(titles) != len(images):
+        raise ValueError(f"got {len(images)} images but {len(titles)} titles")
+    ncols = ncols or len(images)
+    nrows = int(np.ceil(len(images) / ncols))
+    aspect = images[0].shape[1] / images[0].shape[0]
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(size * aspect * ncols, size * nrows), squeeze=False
+    )
+    for ax in axes.flat:
+        ax.axis("off")
+    for k, image in enumerate(images):
+        ax = axes.flat[k]
+        ax.imshow(image, cmap=None if image.ndim == 3 else cmap)
+        if titles is not None:
+            ax.set_title(titles[k])
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,1 @@
+"""Crop-row detection (CAROLIF and baselines), evaluation (CRDA, IoU) and tracking (ch. 3)."""
