@@ -1,0 +1,60 @@
+"""``python -m agbot_lite execute-notebooks``: run notebooks in place for committing.
+
+Notebooks are committed executed so they read well without running.  This runs each one
+top to bottom in the current environment with static widgets (so the stored copy shows a
+figure where a live widget would be), and drops volatile metadata (execution timestamps).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+
+def execute_notebook(path: Path, timeout: int = 1800) -> float:
+    """Execute ``path`` in place with static widgets; return the wall time in seconds."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    os.environ["AGBOT_STATIC_WIDGETS"] = "1"
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    notebook = nbformat.read(path, as_version=4)
+    start = time.perf_counter()
+    client = NotebookClient(
+        notebook, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    )
+    client.execute()
+    for cell in notebook.cells:
+        cell.metadata.pop("execution", None)
+    nbformat.write(notebook, path)
+    return time.perf_counter() - start
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.fast is not None:
+        os.environ["AGBOT_FAST"] = "1" if args.fast else "0"
+    paths = args.notebooks or sorted(Path("notebooks").glob("*.ipynb"))
+    if not paths:
+        raise FileNotFoundError("no notebooks given and none found in ./notebooks")
+    for path in paths:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"notebook {path} does not exist")
+        seconds = execute_notebook(path, args.timeout)
+        print(f"{path}: executed in {seconds:.1f} s")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "execute-notebooks", help="execute notebooks in place (static widgets) for committing"
+    )
+    parser.add_argument("notebooks", nargs="*", type=Path, help="default: notebooks/*.ipynb")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--fast", dest="fast", action="store_true", default=None,
+                      help="run the CI-sized lessons (AGBOT_FAST=1)")
+    mode.add_argument("--full", dest="fast", action="store_false", help="run the full lessons")
+    parser.add_argument("--timeout", type=int, default=1800, help="seconds per cell")
+    parser.set_defaults(func=run)

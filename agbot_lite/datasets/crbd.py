@@ -1,0 +1,182 @@
+"""Crop Row Benchmark Dataset (CRBD) formats: ``.crp`` ground truth and ``.tmg`` results.
+
+``.crp``: one line per image row, from the first row with visible crops down to the bottom
+of the image, two numbers per line: ``c``, the horizontal offset (pixels) of the central crop
+row from the image centre column, and ``d``, the distance (pixels) between adjacent crop rows
+in that image row.  Crop row ``k`` (k = ..., -1, 0, 1, ...) lies at column
+``width / 2 + c + k * d``.
+
+``.tmg``: one line per image row (all of them), three absolute columns of three adjacent
+detected crop rows.
+
+Any folder laid out like CRBD (``images/``, ``gt/``, optionally ``tmgem/``) loads the same
+way, including the synthetic samples.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
+
+
+@dataclass(frozen=True)
+class CropRowTruth:
+    """Ground truth of one image in CRBD's ``.crp`` form.
+
+    Attributes
+    ----------
+    offset:
+        ``c`` per image row, shape (n,), pixels from the image centre column.
+    spacing:
+        ``d`` per image row, shape (n,), pixels between adjacent rows.
+    first_row:
+        Image row (0 = top) of the first line; the last line is image row ``height - 1``.
+    height, width:
+        Image size in pixels.
+    """
+
+    offset: np.ndarray
+    spacing: np.ndarray
+    first_row: int
+    height: int = 240
+    width: int = 320
+
+    def __post_init__(self):
+        if self.offset.shape != self.spacing.shape or self.offset.ndim != 1:
+            raise ValueError("offset and spacing must be 1-D arrays of the same length")
+        if self.first_row + len(self.offset) != self.height:
+            raise ValueError(
+                f"{len(self.offset)} ground-truth lines starting at row {self.first_row} "
+                f"do not end at the bottom of a {self.height}-row image"
+            )
+
+    @property
+    def rows(self) -> np.ndarray:
+        """Image row index of each line, shape (n,)."""
+        return np.arange(self.first_row, self.height)
+
+    def columns(self, k: int | np.ndarray) -> np.ndarray:
+        """Column of crop row(s) ``k`` in every ground-truth image row.
+
+        ``k`` an int gives shape (n,); an array of m ints gives shape (n, m).
+        """
+        k = np.asarray(k, dtype=float)
+        centre = self.width / 2 + self.offset
+        if k.ndim == 0:
+            return centre + k * self.spacing
+        return centre[:, None] + k[None, :] * self.spacing[:, None]
+
+
+def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTruth:
+    """Read a ``.crp`` file (LF or CRLF, tabs or spaces); errors name the file and line."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"ground-truth file {path} does not exist")
+    values = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        parts = line.split()
+        if len(parts) != 2:
+            raise ValueError(f"{path}:{number}: expected 2 numbers (c d), got {line!r}")
+        try:
+            values.append((float(parts[0]), float(parts[1])))
+        except ValueError:
+            raise ValueError(f"{path}:{number}: not numbers: {line!r}") from None
+    if not values:
+        raise ValueError(f"{path} holds no ground-truth lines")
+    if len(values) > height:
+        raise ValueError(f"{path} has {len(values)} lines, more than the image's {height} rows")
+    array = np.array(values)
+    return CropRowTruth(array[:, 0], array[:, 1], height - len(values), height, width)
+
+
+def write_crp(truth: CropRowTruth, path: str | Path) -> None:
+    """Write ``truth`` in ``.crp`` form (tab-separated, 6 decimals, LF)."""
+    lines = [f"{c:.6f}\t{d:.6f}" for c, d in zip(truth.offset, truth.spacing, strict=True)]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
+    """Read a ``.tmg`` file: array (height, 3) of absolute columns of three adjacent rows."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"result file {path} does not exist")
+    try:
+        array = np.loadtxt(path, ndmin=2)
+    except ValueError as error:
+        raise ValueError(f"{path}: not a table of numbers ({error})") from None
+    if array.shape != (height, 3):
+        raise ValueError(f"{path}: expected {height} lines x 3 columns, got {array.shape}")
+    return array
+
+
+def write_tmg(columns: np.ndarray, path: str | Path) -> None:
+    """Write a (height, 3) array of absolute columns in ``.tmg`` form."""
+    columns = np.asarray(columns, dtype=float)
+    if columns.ndim != 2 or columns.shape[1] != 3:
+        raise ValueError(f"expected an array of shape (height, 3), got {columns.shape}")
+    lines = ["".join(f"{v:.6f}\t" for v in row) for row in columns]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+@dataclass(frozen=True)
+class CRBDItem:
+    """One image of a CRBD-format folder and the paths of its companions."""
+
+    name: str
+    image_path: Path
+    gt_path: Path | None
+    tmg_path: Path | None = None
+
+    def load_image(self) -> np.ndarray:
+        """The image as uint8 RGB, shape (H, W, 3)."""
+        bgr = cv2.imread(str(self.image_path), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise ValueError(f"cannot decode image {self.image_path}")
+        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+    def load_truth(self) -> CropRowTruth:
+        """The ``.crp`` ground truth; FileNotFoundError naming the file when absent."""
+        if self.gt_path is None:
+            raise FileNotFoundError(f"no ground truth .crp for image {self.image_path.name}")
+        height, width = self.load_image().shape[:2]
+        return read_crp(self.gt_path, height=height, width=width)
+
+
+def iter_crbd(
+    images: str | Path, gt: str | Path | None = None, tmgem: str | Path | None = None
+) -> Iterator[CRBDItem]:
+    """Items of a CRBD-format dataset, sorted by name.
+
+    ``images`` is either the dataset folder (holding ``images/``, ``gt/``, ``tmgem/``) or the
+    images folder itself, with ``gt``/``tmgem`` given separately.  An image without a ``.crp``
+    is still yielded, with ``gt_path=None``, so callers can report it and go on.
+    """
+    images = Path(images)
+    if (images / "images").is_dir():
+        root = images
+        images = root / "images"
+        gt = gt if gt is not None else root / "gt"
+        if tmgem is None and (root / "tmgem").is_dir():
+            tmgem = root / "tmgem"
+    if not images.is_dir():
+        raise FileNotFoundError(f"image folder {images} does not exist")
+    paths = sorted(p for p in images.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    if not paths:
+        raise FileNotFoundError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in {images}")
+    for path in paths:
+        crp = Path(gt) / f"{path.stem}.crp" if gt is not None else None
+        tmg = Path(tmgem) / f"{path.stem}.tmg" if tmgem is not None else None
+        yield CRBDItem(
+            path.stem,
+            path,
+            crp if crp is not None and crp.is_file() else None,
+            tmg if tmg is not None and tmg.is_file() else None,
+        )
