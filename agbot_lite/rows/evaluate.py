@@ -1,0 +1,355 @@
+"""Scoring crop-row detections: CRDA, a documented IoU, and row detection counts (ch. 3).
+
+Three ways to score, each answering a different question:
+
+**CRDA** (crop row detection accuracy) is the score published with the Crop Row Benchmark
+Dataset (Vidović, Cupec & Hocenski 2016).  A detector hands in three adjacent rows as one
+column per image row, ``u[v, i]`` with ``i`` in {-1, 0, 1} (the ``.tmg`` form).  The ground
+truth of image row ``v`` is ``u*[v, k] = W/2 + c_v + k d_v`` (``.crp`` file).  Each image row
+and crop row scores
+
+    s(v, i) = max(0, 1 - ((u*[v, s + i] - u[v, i]) / (sigma d_v))^2),   sigma = 0.1,
+
+the scores are averaged over the three rows and all ground-truth image rows, and the
+three-row window is slid over 9 adjacent ground-truth rows (``s = -3 .. 3``) keeping the best.
+A detection off by a tenth of the row spacing or more scores 0 in that image row; one off
+by 3 % of the spacing still scores 0.91.  :func:`crda` reproduces the per-image TMGEM scores
+listed with crbd-dev to 1e-4.
+
+**IoU** (thesis §3.5.2, fig. 3.6-3.7).  The thesis compares axis-aligned bounding boxes of
+ground-truth and detected line segments for three rows, but leaves the details open.  Our
+definition (:func:`row_iou`), chosen so that it is well defined for every line:
+
+1. *Which rows*: the three detected rows of the ``.tmg`` form, matched to three adjacent
+   ground-truth rows ``s-1, s, s+1``; the shift ``s`` in -3..3 with the best mean IoU wins,
+   exactly as CRDA slides its window.
+2. *Vertical extent*: the ground-truth image rows (first row with visible crops to the
+   bottom), for the detected line as well; a detection is judged where there is truth.
+3. *Box of a line*: the column range the line covers over those image rows, widened by
+   ``pad = pad_fraction * mean(d)`` on each side and clipped to the image.  The padding makes
+   a perfectly vertical line a box rather than a zero-width sliver; with the default
+   ``pad_fraction = 0.25`` the boxes of two adjacent true rows just touch, so each row owns
+   the band half-way to its neighbours.
+4. A missing detected row scores IoU 0; the image's IoU is the mean over the three rows.
+
+Since both boxes of a pair span the same image rows, their IoU is the ratio of the
+overlap to the union of their column intervals.  For two vertical lines ``delta`` pixels
+apart it is ``(2 pad - delta) / (2 pad + delta)``.
+
+**Detection counts** (table 3.4): on video with known ground truth, each detected row is a
+true positive if it lies within a tolerance of a true row (one-to-one matching by the
+Hungarian algorithm), otherwise a false positive; unmatched true rows are false negatives.
+The thesis's accuracy is ``TP / (TP + FP + FN)`` (there are no true negatives in row
+detection): its printed precision and recall give back its printed accuracy this way
+(0.966 and 0.933 -> 0.903; 0.845 and 0.898 -> 0.771).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.rows.base import RowCurve
+
+#: CRDA's tolerance as a fraction of the row spacing (the benchmark's sigma).
+CRDA_SIGMA = 0.1
+#: Shifts of the three-row window over the ground truth (9 adjacent rows).
+CRDA_SHIFTS = tuple(range(-3, 4))
+
+
+# --------------------------------------------------------------------------- conversion
+def rows_to_columns(
+    rows: Sequence[RowCurve],
+    height: int,
+    width: int,
+    *,
+    y_ref: float | None = None,
+    extrapolate: bool = True,
+) -> np.ndarray:
+    """Three adjacent detected rows nearest the image centre, one column per image row.
+
+    Parameters
+    ----------
+    rows:
+        Detected rows in image coordinates (any order).
+    height, width:
+        Image size, pixels.
+    y_ref:
+        Image row at which rows are ordered and "nearest the centre" is judged; default the
+        bottom row ``height - 1`` (every ``.crp`` ground truth reaches the bottom).
+    extrapolate:
+        With exactly two detected rows, add the third one spacing further out on the side
+        that keeps the middle row nearest the centre (``2 x_L - x_R`` or ``2 x_R - x_L`` per
+        image row).  With False, or with a single row, missing rows are NaN.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (height, 3), absolute columns (pixels) of rows -1, 0, +1 in every image row:
+        the ``.tmg`` form.  NaN where a row is missing (scores 0 in :func:`crda`).
+    """
+    if height < 1 or width < 1:
+        raise ValueError(f"image size must be positive, got {height}x{width}")
+    y_ref = float(height - 1) if y_ref is None else float(y_ref)
+    y = np.arange(height, dtype=float)
+    out = np.full((height, 3), np.nan)
+    if len(rows) == 0:
+        return out
+    order = sorted(rows, key=lambda r: float(r.x_at(y_ref)))
+    x_ref = np.array([float(r.x_at(y_ref)) for r in order])
+    centre = width / 2.0
+    curves = [r.x_at(y) for r in order]
+    if len(order) >= 3:
+        middles = np.arange(1, len(order) - 1)
+        m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
+        return np.column_stack(curves[m - 1 : m + 2])
+    if len(order) == 1:
+        out[:, 1] = curves[0]
+        return out
+    left, right = curves
+    if not extrapolate:
+        side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
+        out[:, side] = left
+        out[:, side + 1] = right
+        return out
+    if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre):  # left one is the middle row
+        return np.column_stack([2 * left - right, left, right])
+    return np.column_stack([left, right, 2 * right - left])
+
+
+# --------------------------------------------------------------------------- CRDA
+@dataclass(frozen=True)
+class CRDAResult:
+    """CRDA of one image with its intermediates.
+
+    Attributes
+    ----------
+    score:
+        The image's CRDA in [0, 1].
+    shift:
+        Best window shift ``s``: detected rows -1, 0, 1 matched to true rows s-1, s, s+1.
+    per_row:
+        Scores (n_gt_rows, 3) at the best shift, per ground-truth image row and crop row.
+    by_shift:
+        Mean score for every shift, shape (len(shifts),).
+    """
+
+    score: float
+    shift: int
+    per_row: np.ndarray
+    by_shift: np.ndarray
+
+
+def _check_columns(columns: np.ndarray, truth: CropRowTruth) -> np.ndarray:
+    columns = np.asarray(columns, dtype=float)
+    if columns.ndim != 2 or columns.shape[1] != 3:
+        raise ValueError(
+            f"columns must have shape (height, 3) (the .tmg form), got {columns.shape}"
+        )
+    if columns.shape[0] != truth.height:
+        raise ValueError(
+            f"columns have {columns.shape[0]} image rows but the ground truth's image has "
+            f"{truth.height}"
+        )
+    return columns
+
+
+def crda_details(
+    columns: np.ndarray,
+    truth: CropRowTruth,
+    *,
+    sigma: float = CRDA_SIGMA,
+    shifts: Sequence[int] = CRDA_SHIFTS,
+) -> CRDAResult:
+    """CRDA of a (height, 3) ``.tmg``-form detection against ``.crp`` ground truth.
+
+    Only the ground-truth image rows (``truth.rows``) are scored; NaN columns score 0.
+    """
+    columns = _check_columns(columns, truth)
+    if sigma <= 0:
+        raise ValueError(f"sigma must be positive, got {sigma}")
+    u = columns[truth.rows]  # (n, 3)
+    tol = sigma * truth.spacing[:, None]
+    scores = []
+    per_rows = []
+    for s in shifts:
+        truth_u = truth.columns(np.array([s - 1, s, s + 1]))
+        with np.errstate(invalid="ignore"):
+            per_row = np.maximum(0.0, 1.0 - ((truth_u - u) / tol) ** 2)
+        per_row = np.nan_to_num(per_row, nan=0.0)
+        per_rows.append(per_row)
+        scores.append(per_row.mean())
+    by_shift = np.array(scores)
+    best = int(np.argmax(by_shift))
+    return CRDAResult(float(by_shift[best]), int(shifts[best]), per_rows[best], by_shift)
+
+
+def crda(columns: np.ndarray, truth: CropRowTruth, *, sigma: float = CRDA_SIGMA) -> float:
+    """The benchmark's CRDA score of one image, in [0, 1] (see the module docstring)."""
+    return crda_details(columns, truth, sigma=sigma).score
+
+
+# --------------------------------------------------------------------------- IoU
+@dataclass(frozen=True)
+class IoUResult:
+    """Bounding-box IoU of one image (our definition of thesis §3.5.2, module docstring).
+
+    Attributes
+    ----------
+    score:
+        Mean IoU over the three rows, in [0, 1].
+    shift:
+        Best window shift, as in :class:`CRDAResult`.
+    per_row:
+        IoU of each of the three rows, shape (3,).
+    truth_boxes, detected_boxes:
+        Boxes (x0, y0, x1, y1) in pixels, shape (3, 4); NaN rows for missing detections.
+    """
+
+    score: float
+    shift: int
+    per_row: np.ndarray
+    truth_boxes: np.ndarray
+    detected_boxes: np.ndarray
+
+
+def _boxes(columns: np.ndarray, y0: float, y1: float, pad: float, width: int) -> np.ndarray:
+    """Column interval of each of the 3 columns (n, 3), padded and clipped -> (3, 4) boxes."""
+    with np.errstate(invalid="ignore"):
+        lo = np.clip(np.min(columns, axis=0) - pad, 0, width)
+        hi = np.clip(np.max(columns, axis=0) + pad, 0, width)
+    boxes = np.column_stack([lo, np.full(3, y0), hi, np.full(3, y1)])
+    boxes[~np.all(np.isfinite(columns), axis=0)] = np.nan
+    return boxes
+
+
+def row_iou(
+    columns: np.ndarray,
+    truth: CropRowTruth,
+    *,
+    pad_fraction: float = 0.25,
+    shifts: Sequence[int] = CRDA_SHIFTS,
+) -> IoUResult:
+    """IoU of the bounding boxes of three detected and three true rows (our protocol).
+
+    ``columns`` is the (height, 3) ``.tmg`` form; see the module docstring for the
+    definition (ground-truth vertical extent, boxes padded by ``pad_fraction`` times the
+    mean row spacing, best of the shifts, missing rows score 0).
+    """
+    columns = _check_columns(columns, truth)
+    if pad_fraction <= 0:
+        raise ValueError(f"pad_fraction must be positive, got {pad_fraction}")
+    u = columns[truth.rows]
+    pad = pad_fraction * float(np.mean(truth.spacing))
+    y0, y1 = float(truth.first_row), float(truth.height)
+    det = _boxes(u, y0, y1, pad, truth.width)
+    best = None
+    for s in shifts:
+        gt = _boxes(truth.columns(np.array([s - 1, s, s + 1])), y0, y1, pad, truth.width)
+        inter = np.clip(np.minimum(det[:, 2], gt[:, 2]) - np.maximum(det[:, 0], gt[:, 0]), 0, None)
+        union = (det[:, 2] - det[:, 0]) + (gt[:, 2] - gt[:, 0]) - inter
+        with np.errstate(invalid="ignore", divide="ignore"):
+            iou = np.where(union > 0, inter / union, 0.0)
+        iou = np.nan_to_num(iou, nan=0.0)
+        if best is None or iou.mean() > best[0].mean():
+            best = (iou, s, gt)
+    iou, s, gt = best
+    return IoUResult(float(iou.mean()), int(s), iou, gt, det)
+
+
+# --------------------------------------------------------------------------- counts
+@dataclass(frozen=True)
+class DetectionCounts:
+    """True/false positive and false negative rows, summed over frames (table 3.4)."""
+
+    tp: int = 0
+    fp: int = 0
+    fn: int = 0
+
+    def __add__(self, other: DetectionCounts) -> DetectionCounts:
+        return DetectionCounts(self.tp + other.tp, self.fp + other.fp, self.fn + other.fn)
+
+    @property
+    def precision(self) -> float:
+        """TP / (TP + FP); NaN with no detections."""
+        n = self.tp + self.fp
+        return self.tp / n if n else float("nan")
+
+    @property
+    def recall(self) -> float:
+        """TP / (TP + FN); NaN with no true rows."""
+        n = self.tp + self.fn
+        return self.tp / n if n else float("nan")
+
+    @property
+    def accuracy(self) -> float:
+        """TP / (TP + FP + FN), the thesis's accuracy (no true negatives exist for rows)."""
+        n = self.tp + self.fp + self.fn
+        return self.tp / n if n else float("nan")
+
+
+def count_detections(
+    rows: Sequence[RowCurve],
+    truth: CropRowTruth,
+    *,
+    x_range: tuple[float, float] | None = None,
+    y_range: tuple[float, float] | None = None,
+    tol_fraction: float = 0.25,
+) -> DetectionCounts:
+    """Count true/false positive and missed rows of one frame.
+
+    A detected row and a true row match when their mean horizontal distance over the image
+    rows ``y_range`` (default: the ground-truth rows) is below ``tol_fraction`` times the
+    mean row spacing there; matching is one-to-one (Hungarian algorithm,
+    ``scipy.optimize.linear_sum_assignment``).  The true rows that count are those whose
+    column at the middle of ``y_range`` lies in ``x_range`` (default the image width):
+    pass the ROI's columns for a detector that only looks at an ROI.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    if tol_fraction <= 0:
+        raise ValueError(f"tol_fraction must be positive, got {tol_fraction}")
+    lo, hi = (0.0, float(truth.width)) if x_range is None else map(float, x_range)
+    ys = truth.rows.astype(float)
+    if y_range is not None:
+        ys = ys[(ys >= y_range[0]) & (ys <= y_range[1])]
+        if ys.size == 0:
+            raise ValueError(f"y_range {y_range} holds no ground-truth image rows")
+    sel = np.isin(truth.rows, ys.astype(int))
+    spacing = truth.spacing[sel]
+    centre_mid = truth.width / 2 + truth.offset[sel][ys.size // 2]
+    d_mid = spacing[ys.size // 2]
+    k_lo = int(np.floor((lo - centre_mid) / d_mid)) - 1
+    k_hi = int(np.ceil((hi - centre_mid) / d_mid)) + 1
+    ks = np.array([k for k in range(k_lo, k_hi + 1) if lo <= centre_mid + k * d_mid < hi])
+    true_x = truth.columns(ks)[sel] if ks.size else np.zeros((ys.size, 0))  # (n_y, n_true)
+    det_x = (
+        np.column_stack([r.x_at(ys) for r in rows]) if len(rows) else np.zeros((ys.size, 0))
+    )
+    if ks.size == 0 or det_x.shape[1] == 0:
+        return DetectionCounts(0, det_x.shape[1], int(ks.size))
+    cost = np.abs(det_x[:, :, None] - true_x[:, None, :]).mean(axis=0)  # (n_det, n_true)
+    tol = tol_fraction * float(spacing.mean())
+    big = 1e9
+    r, c = linear_sum_assignment(np.where(cost < tol, cost, big))
+    tp = int(np.sum(cost[r, c] < tol))
+    return DetectionCounts(tp, det_x.shape[1] - tp, int(ks.size) - tp)
+
+
+def truth_rows(truth: CropRowTruth, ks: Sequence[int]) -> list[RowCurve]:
+    """Ground-truth rows ``ks`` as straight-line :class:`RowCurve` fits (for drawing, tests).
+
+    Exact when the ``.crp`` offsets and spacings change linearly with the image row (every
+    straight-row image); a least-squares line otherwise.
+    """
+    ys = truth.rows.astype(float)
+    return [RowCurve.from_points(truth.columns(int(k)), ys, degree=1) for k in ks]
+
+
+def truth_curves(truth: CropRowTruth, ks: Sequence[int], degree: int = 3) -> list[RowCurve]:
+    """Ground-truth rows ``ks`` as least-squares polynomials ``x(y)`` of ``degree``."""
+    ys = truth.rows.astype(float)
+    return [RowCurve.from_points(truth.columns(int(k)), ys, degree=degree) for k in ks]

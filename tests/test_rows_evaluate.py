@@ -1,0 +1,186 @@
+"""CRDA, IoU and detection counts (agbot_lite.rows.evaluate)."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.crbd import CropRowTruth, iter_crbd, read_tmg
+from agbot_lite.rows.base import RowCurve
+from agbot_lite.rows.evaluate import (
+    DetectionCounts,
+    count_detections,
+    crda,
+    crda_details,
+    row_iou,
+    rows_to_columns,
+    truth_curves,
+)
+
+H, W = 240, 320
+
+
+def make_truth(first_row=40, c0=5.0, c_slope=0.02, d_top=30.0, d_bottom=60.0, curve=0.0):
+    """A ground truth in .crp form: offset and spacing varying along the image rows."""
+    n = H - first_row
+    t = np.linspace(0.0, 1.0, n)
+    offset = c0 + c_slope * np.arange(n) + curve * (1 - t) ** 2
+    spacing = d_top + (d_bottom - d_top) * t
+    return CropRowTruth(offset, spacing, first_row, H, W)
+
+
+def perfect_columns(truth, ks=(-1, 0, 1)):
+    """The (H, 3) .tmg form of a perfect detection (truth rows; above the truth: anything)."""
+    cols = np.zeros((H, 3))
+    cols[truth.rows] = truth.columns(np.array(ks))
+    return cols
+
+
+# ------------------------------------------------------------------ CRDA
+def test_crda_reproduces_tmgem_scores_of_crbd_dev(crbd):
+    index = crbd / "index.csv"
+    if not index.is_file():
+        pytest.skip(f"{index} not present (it lists the published TMGEM scores)")
+    expected = {r["image"]: float(r["tmgem_crda"]) for r in csv.DictReader(index.open())}
+    ours = {}
+    for item in iter_crbd(crbd):
+        if item.tmg_path is None or item.gt_path is None:
+            continue
+        truth = item.load_truth()
+        ours[item.name] = crda(read_tmg(item.tmg_path, truth.height), truth)
+    assert set(ours) == set(expected)
+    diffs = np.array([ours[k] - expected[k] for k in expected])
+    assert np.max(np.abs(diffs)) < 1e-3
+    assert abs(np.mean(list(ours.values())) - 0.7298) < 1e-3
+
+
+@pytest.mark.parametrize("curve", [0.0, 25.0])
+def test_perfect_detection_scores_one(curve):
+    truth = make_truth(curve=curve)
+    assert crda(perfect_columns(truth), truth) == pytest.approx(1.0)
+
+
+def test_crda_window_slides_over_nine_rows():
+    truth = make_truth()
+    # detected rows 2, 3, 4 are still a perfect set of three adjacent rows (shift 3) ...
+    result = crda_details(perfect_columns(truth, (2, 3, 4)), truth)
+    assert result.score == pytest.approx(1.0) and result.shift == 3
+    # ... but rows 4, 5, 6 lie outside the 9 rows the benchmark searches
+    assert crda(perfect_columns(truth, (4, 5, 6)), truth) < 0.5
+
+
+def test_shifted_detection_scores_lower_and_by_the_formula():
+    truth = make_truth()
+    perfect = perfect_columns(truth)
+    scores = []
+    for frac in (0.0, 0.02, 0.05, 0.08, 0.12):
+        shifted = perfect + frac * np.broadcast_to(truth_spacing_full(truth), (3, H)).T
+        scores.append(crda(shifted, truth))
+    assert np.all(np.diff(scores) < 0)
+    # a shift of a fraction f of the spacing scores 1 - (f / 0.1)^2 in every image row
+    assert scores[2] == pytest.approx(1 - 0.5**2)
+    assert scores[4] == pytest.approx(0.0)
+
+
+def truth_spacing_full(truth):
+    full = np.zeros(H)
+    full[truth.rows] = truth.spacing
+    return full
+
+
+def test_missing_rows_score_zero_and_bad_shapes_raise():
+    truth = make_truth()
+    cols = perfect_columns(truth)
+    cols[:, 2] = np.nan
+    assert crda(cols, truth) == pytest.approx(2 / 3)
+    with pytest.raises(ValueError, match=r"shape \(height, 3\)"):
+        crda(np.zeros((H, 2)), truth)
+    with pytest.raises(ValueError, match="image rows"):
+        crda(np.zeros((100, 3)), truth)
+
+
+# ------------------------------------------------------------------ conversion
+def vertical(x):
+    return RowCurve(np.array([0.0, x]), 0.0, H - 1.0)
+
+
+def test_rows_to_columns_picks_the_triple_nearest_the_centre():
+    rows = [vertical(x) for x in (10, 90, 170, 250, 330)]  # 170 is nearest 160
+    cols = rows_to_columns(rows[::-1], H, W)
+    assert np.allclose(cols[0], [90, 170, 250]) and np.allclose(cols[-1], [90, 170, 250])
+
+
+def test_rows_to_columns_extrapolates_a_missing_third_row():
+    cols = rows_to_columns([vertical(150), vertical(210)], H, W)
+    assert np.allclose(cols[5], [90, 150, 210])
+    cols = rows_to_columns([vertical(100), vertical(170)], H, W)
+    assert np.allclose(cols[5], [100, 170, 240])
+    cols = rows_to_columns([vertical(150), vertical(210)], H, W, extrapolate=False)
+    assert np.isnan(cols[:, 0]).all() and np.allclose(cols[5, 1:], [150, 210])
+    assert np.isnan(rows_to_columns([], H, W)).all()
+
+
+def test_detected_truth_curves_convert_back_to_a_perfect_score():
+    truth = make_truth(curve=20.0)
+    rows = truth_curves(truth, [-2, -1, 0, 1, 2], degree=3)
+    cols = rows_to_columns(rows, H, W)
+    assert crda(cols, truth) > 0.99
+
+
+def test_curve_continues_along_its_tangent_outside_its_support():
+    row = RowCurve(np.array([0.01, 0.0, 100.0]), 100.0, 200.0)
+    assert row.x_at(100.0) == pytest.approx(200.0)
+    assert row.x_at(50.0) == pytest.approx(200.0 - 2.0 * 50.0)  # slope 2 at y = 100
+    assert row.angle_deg() > 90  # x grows downwards: the row leans to the left at the top
+    assert vertical(5).angle_deg() == pytest.approx(90.0)
+
+
+# ------------------------------------------------------------------ IoU
+def test_iou_perfect_offset_and_missing():
+    truth = CropRowTruth(np.zeros(200), np.full(200, 60.0), 40, H, W)  # vertical rows
+    assert row_iou(perfect_columns(truth), truth).score == pytest.approx(1.0)
+    pad = 0.25 * 60.0
+    for delta in (3.0, 10.0):
+        result = row_iou(perfect_columns(truth) + delta, truth)
+        assert result.score == pytest.approx((2 * pad - delta) / (2 * pad + delta))
+    cols = perfect_columns(truth)
+    cols[:, 0] = np.nan
+    result = row_iou(cols, truth)
+    assert result.per_row[0] == 0 and result.score == pytest.approx(2 / 3)
+    assert row_iou(perfect_columns(truth) + 2 * pad, truth).score == pytest.approx(0.0)
+
+
+def test_iou_of_a_tilted_line_uses_its_column_range():
+    truth = make_truth()
+    tilted = perfect_columns(truth)
+    tilted[truth.rows, 1] += np.linspace(-10, 10, len(truth.rows))
+    result = row_iou(tilted, truth)
+    assert result.per_row[0] == pytest.approx(1.0) and result.per_row[1] < 1.0
+
+
+# ------------------------------------------------------------------ counts
+def test_thesis_table_3_4_accuracy_is_tp_over_tp_fp_fn():
+    for precision, recall, accuracy in ((0.966, 0.933, 0.905), (0.845, 0.898, 0.771)):
+        # choose counts with the printed precision and recall
+        tp = 1000
+        fp = tp / precision - tp
+        fn = tp / recall - tp
+        counts = DetectionCounts(tp, round(fp), round(fn))
+        assert counts.accuracy == pytest.approx(accuracy, abs=0.003)
+
+
+def test_count_detections():
+    truth = CropRowTruth(np.zeros(200), np.full(200, 60.0), 40, H, W)  # rows at 40..280
+    true_x = [40, 100, 160, 220, 280]
+    perfect = [vertical(x) for x in true_x]
+    assert count_detections(perfect, truth) == DetectionCounts(5, 0, 0)
+    noisy = [vertical(x + 4) for x in true_x[1:]] + [vertical(130)]
+    counts = count_detections(noisy, truth)
+    assert counts == DetectionCounts(4, 1, 1)
+    assert counts.precision == pytest.approx(0.8) and counts.recall == pytest.approx(0.8)
+    assert count_detections(perfect, truth, x_range=(70, 250)) == DetectionCounts(3, 2, 0)
+    assert count_detections([], truth) == DetectionCounts(0, 0, 5)
+    total = DetectionCounts(1, 2, 3) + DetectionCounts(1, 1, 1)
+    assert total == DetectionCounts(2, 3, 4) and total.accuracy == pytest.approx(2 / 9)
