@@ -1,0 +1,87 @@
+"""``python -m agbot_lite crbd-eval``: score crop-row detectors on a CRBD-format folder.
+
+Prints, per method, mean and median CRDA, mean IoU (our bounding-box protocol, see
+:mod:`agbot_lite.rows.evaluate`) and median milliseconds per frame, and the settings used
+(the same for every image).  ``--json`` writes per-image results; ``--save-tmg DIR``
+writes each image's three rows in the benchmark's ``.tmg`` form to ``DIR/<method>/``
+(a missing row is written as column -1, which any CRDA implementation scores 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from agbot_lite.rows.benchmark import (
+        CRBD_SETTINGS,
+        METHOD_SETTINGS,
+        evaluate_folder,
+        scores_to_json,
+        summarize,
+    )
+
+    methods = args.method or ["carolif"]
+    missing = []
+
+    def report_missing(item):
+        what = "ground truth .crp" if item.gt_path is None else "TMGEM .tmg"
+        missing.append(item.name)
+        tqdm.write(f"warning: {item.image_path.name}: no {what}; skipped", file=sys.stderr)
+
+    settings = {"shared": CRBD_SETTINGS, **{m: METHOD_SETTINGS[m] for m in methods}}
+    print("settings (same for every image):")
+    for key, value in settings.items():
+        print(f"  {key}: {value}")
+    scores = evaluate_folder(
+        args.images,
+        args.gt,
+        methods,
+        tmgem=args.tmgem,
+        save_tmg=args.save_tmg,
+        progress=lambda items: tqdm(items, desc="crbd-eval", unit="img", file=sys.stderr),
+        on_missing=report_missing,
+    )
+    if not scores:
+        raise FileNotFoundError(f"no image in {args.images} has ground truth; nothing scored")
+    print(f"{'method':<16}{'images':>7}{'mean CRDA':>11}{'median CRDA':>13}{'mean IoU':>10}"
+          f"{'median ms':>11}")
+    for s in summarize(scores):
+        print(f"{s.method:<16}{s.n_images:>7}{s.mean_crda:>11.4f}{s.median_crda:>13.4f}"
+              f"{s.mean_iou:>10.4f}{s.median_ms:>11.1f}")
+    if missing:
+        print(f"skipped {len(missing)} image(s) without ground truth/results: "
+              f"{', '.join(sorted(set(missing)))}")
+    if args.json is not None:
+        payload = scores_to_json(scores, {k: str(v) for k, v in settings.items()})
+        payload["skipped"] = sorted(set(missing))
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(payload, indent=1))
+        print(f"per-image results written to {args.json}")
+    if args.save_tmg is not None:
+        print(f".tmg files written to {args.save_tmg}/<method>/")
+    return 0
+
+
+def register(subparsers) -> None:
+    from agbot_lite.rows.benchmark import METHODS
+
+    parser = subparsers.add_parser(
+        "crbd-eval", help="score crop-row detectors (CRDA, IoU, ms/frame) on a CRBD folder"
+    )
+    parser.add_argument("--images", type=Path, required=True,
+                        help="image folder, or a CRBD folder holding images/ gt/ [tmgem/]")
+    parser.add_argument("--gt", type=Path, default=None,
+                        help="folder of .crp ground truth (default: <images>/gt for a CRBD folder)")
+    parser.add_argument("--method", action="append", choices=METHODS,
+                        help="method to score (repeatable; default carolif)")
+    parser.add_argument("--tmgem", type=Path, default=None, help="folder of TMGEM .tmg results")
+    parser.add_argument("--json", type=Path, default=None, help="write per-image results here")
+    parser.add_argument("--save-tmg", type=Path, default=None,
+                        help="write each method's three rows per image as .tmg files here")
+    parser.set_defaults(func=run)

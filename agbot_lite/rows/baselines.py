@@ -1,0 +1,288 @@
+"""The comparison methods of thesis §3.4, with CAROLIF's interface (``detect(image)``).
+
+All three share CAROLIF's step 1 (ROI or top view, ExG + Otsu + morphology) so that only
+the row-finding idea differs:
+
+:class:`HoughRows`
+    Canny edges of the mask, ``cv2.HoughLines`` voting, then the two filters the thesis
+    adds: lines outside the slope window are dropped, and lines closer than the row distance
+    to a stronger one are near-duplicates (OpenCV returns lines by decreasing votes); the
+    strongest line and its duplicates within a third of the row distance are averaged, so
+    the two edges of one plant row give its centre line.
+:class:`SlidingWindowRows`
+    Start positions from peaks of the mask's column histogram in the bottom band, then a
+    ``window`` x ``window`` box slides upwards re-centring on the plant pixels it contains;
+    a least-squares line through each row's window centres.
+:class:`ClusterLSQRows`
+    CAROLIF's clustering and row-distance check, then an ordinary least-squares line per
+    cluster instead of RANSAC (so weed pixels stuck to a cluster pull the line).
+
+TMGEM (Vidović et al. 2016) is not reimplemented; :class:`TmgemResults` reads its published
+per-image results (``.tmg`` files) so it can sit in the same tables.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from agbot_lite.datasets.crbd import read_tmg
+from agbot_lite.rows.base import Detection, RowCurve, sort_rows
+from agbot_lite.rows.carolif import (
+    Carolif,
+    ransac_row,
+    rows_to_image,
+    segment_mask,
+    working_view,
+)
+from agbot_lite.vision._checks import to_rgb
+
+
+@dataclass(frozen=True)
+class BaselineResult(Detection):
+    """A baseline's output: rows in image coordinates plus its working-view intermediates.
+
+    ``work_rows`` are in working (ROI / top-view) pixels; ``points`` are the (x, y) working
+    pixels the method fitted to (window centres, edge pixels, ...), one array per row.
+    """
+
+    work_image: np.ndarray | None = None
+    homography: np.ndarray | None = None
+    work_rows: tuple[RowCurve, ...] = ()
+    points: tuple[np.ndarray, ...] = ()
+
+
+class _Front:
+    """Shared step 1 and parameter handling of the baselines."""
+
+    def __init__(
+        self,
+        roi=None,
+        boundary_points=None,
+        top_view_size=(160, 120),
+        *,
+        row_distance: float = 25.0,
+        slope_window: tuple[float, float] = (70.0, 110.0),
+        min_exg: float = 0.05,
+    ):
+        if row_distance <= 0:
+            raise ValueError(f"row_distance must be positive pixels, got {row_distance}")
+        lo, hi = slope_window
+        if not 0 <= lo < hi <= 180:
+            raise ValueError(
+                f"slope_window must be (lo, hi) degrees in [0, 180], got {slope_window}"
+            )
+        self.roi = roi
+        self.boundary_points = boundary_points
+        self.top_view_size = top_view_size
+        self.row_distance = row_distance
+        self.slope_window = slope_window
+        self.min_exg = min_exg
+
+    def get_params(self) -> dict:
+        return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
+                for k, v in vars(self).items() if not k.startswith("_")}
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({params})"
+
+    def _front(self, image, order):
+        t0 = time.perf_counter()
+        rgb = to_rgb(image, order)
+        work, homography = working_view(rgb, self.roi, self.boundary_points, self.top_view_size)
+        mask = segment_mask(work, self.min_exg)
+        return rgb, work, homography, mask, {"segment": (time.perf_counter() - t0) * 1e3}
+
+    def _slope_ok(self, row: RowCurve) -> bool:
+        return self.slope_window[0] <= row.angle_deg() <= self.slope_window[1]
+
+    def _result(self, rgb, work, homography, mask, rows, points, timings, t_start):
+        t = time.perf_counter()
+        image_rows = rows_to_image(list(rows), homography)
+        timings["map"] = (time.perf_counter() - t) * 1e3
+        del t_start
+        return BaselineResult(
+            rows=sort_rows(image_rows, float(rgb.shape[0] - 1)),
+            image_shape=rgb.shape[:2],
+            timings=timings,
+            mask=mask,
+            work_image=work,
+            homography=homography,
+            work_rows=sort_rows(list(rows), float(work.shape[0] - 1)),
+            points=tuple(points),
+        )
+
+
+class HoughRows(_Front):
+    """Hough-transform rows (thesis §3.4, first method).
+
+    Parameters (besides the shared ``roi``, ``boundary_points``, ``top_view_size``,
+    ``row_distance``, ``slope_window``, ``min_exg``):
+
+    threshold:
+        Minimum accumulator votes for ``cv2.HoughLines`` (the thesis's unintuitive knob).
+    max_rows:
+        Keep at most this many lines after filtering.
+    canny:
+        (low, high) thresholds of ``cv2.Canny`` on the binary mask.
+    """
+
+    def __init__(self, roi=None, boundary_points=None, top_view_size=(160, 120), *,
+                 row_distance: float = 25.0, slope_window=(70.0, 110.0), min_exg: float = 0.05,
+                 threshold: int = 40, max_rows: int = 6, canny: tuple[int, int] = (50, 150)):
+        super().__init__(roi, boundary_points, top_view_size, row_distance=row_distance,
+                         slope_window=slope_window, min_exg=min_exg)
+        if threshold < 1:
+            raise ValueError(f"threshold must be >= 1 vote, got {threshold}")
+        self.threshold = threshold
+        self.max_rows = max_rows
+        self.canny = canny
+
+    def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
+        """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
+        start = time.perf_counter()
+        rgb, work, homography, mask, timings = self._front(image, order)
+        t = time.perf_counter()
+        edges = cv2.Canny(mask, *self.canny)
+        lines = cv2.HoughLines(edges, 1, np.pi / 180, self.threshold)
+        h = work.shape[0]
+        groups: list[list[RowCurve]] = []
+        mid = (h - 1) / 2.0
+        if lines is not None:
+            for rho, theta in lines[:, 0, :]:
+                c, s = np.cos(theta), np.sin(theta)
+                if abs(c) < 1e-6:  # horizontal line: x undefined
+                    continue
+                # x cos(theta) + y sin(theta) = rho  ->  x = rho / c - (s / c) y
+                row = RowCurve(np.array([-s / c, rho / c]), 0.0, float(h - 1))
+                if not self._slope_ok(row):
+                    continue
+                x_mid = float(row.x_at(mid))
+                near = [g for g in groups if abs(x_mid - float(g[0].x_at(mid))) < self.row_distance]
+                if near:  # a near-duplicate (often the other edge of the same row)
+                    near[0].append(row)
+                elif len(groups) < self.max_rows:
+                    groups.append([row])
+        # each row: the mean of its strongest line and the near-duplicates within a third of
+        # the row distance of it (the two edges of one plant row average to its centre)
+        kept = []
+        for g in groups:
+            close = [r for r in g if abs(float(r.x_at(mid)) - float(g[0].x_at(mid)))
+                     < self.row_distance / 3]
+            kept.append(RowCurve(np.mean([r.coef for r in close], axis=0), 0.0, float(h - 1)))
+        timings["hough"] = (time.perf_counter() - t) * 1e3
+        ys, xs = np.nonzero(edges)
+        return self._result(rgb, work, homography, mask, kept,
+                            [np.column_stack([xs, ys])], timings, start)
+
+
+class SlidingWindowRows(_Front):
+    """Sliding-window centres + least squares (thesis §3.4, second method).
+
+    window:
+        Side of the square window, working pixels (thesis: 20).
+    min_pixels:
+        A window re-centres (and contributes a centre) only with this many plant pixels.
+    start_band:
+        Fraction of the working image height, at the bottom, whose column histogram gives
+        the start positions (peaks at least ``row_distance`` apart).
+    max_rows:
+        At most this many starting peaks (the tallest).
+    """
+
+    def __init__(self, roi=None, boundary_points=None, top_view_size=(160, 120), *,
+                 row_distance: float = 25.0, slope_window=(70.0, 110.0), min_exg: float = 0.05,
+                 window: int = 20, min_pixels: int = 10, start_band: float = 0.3,
+                 max_rows: int = 6):
+        super().__init__(roi, boundary_points, top_view_size, row_distance=row_distance,
+                         slope_window=slope_window, min_exg=min_exg)
+        if window < 3:
+            raise ValueError(f"window must be >= 3 pixels, got {window}")
+        if not 0 < start_band <= 1:
+            raise ValueError(f"start_band must be in (0, 1], got {start_band}")
+        self.window = window
+        self.min_pixels = min_pixels
+        self.start_band = start_band
+        self.max_rows = max_rows
+
+    def start_columns(self, mask: np.ndarray) -> np.ndarray:
+        """Start columns: peaks of the bottom band's column histogram, >= row_distance apart."""
+        from scipy.signal import find_peaks
+
+        h = mask.shape[0]
+        band = mask[int(h * (1 - self.start_band)) :] > 0
+        hist = band.sum(axis=0).astype(float)
+        smooth = np.convolve(hist, np.ones(self.window) / self.window, mode="same")
+        peaks, props = find_peaks(smooth, distance=max(1, int(self.row_distance)),
+                                  height=self.min_pixels / self.window)
+        order = np.argsort(props["peak_heights"])[::-1][: self.max_rows]
+        return np.sort(peaks[order])
+
+    def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
+        """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
+        start = time.perf_counter()
+        rgb, work, homography, mask, timings = self._front(image, order)
+        t = time.perf_counter()
+        h, w = mask.shape
+        fg = mask > 0
+        half = self.window // 2
+        rows, centres_all = [], []
+        for x_start in self.start_columns(mask):
+            x = float(x_start)
+            centres = []
+            for y_hi in range(h, 0, -self.window):
+                y_lo = max(0, y_hi - self.window)
+                x0, x1 = int(max(0, round(x) - half)), int(min(w, round(x) + half))
+                if x1 <= x0:
+                    break
+                ys, xs = np.nonzero(fg[y_lo:y_hi, x0:x1])
+                if len(xs) >= self.min_pixels:
+                    x = float(xs.mean() + x0)
+                    centres.append((x, float(ys.mean() + y_lo)))
+            if len(centres) < 2:
+                continue
+            pts = np.array(centres)
+            row = ransac_row(pts, 1, robust=False)
+            if row is not None and self._slope_ok(row):
+                rows.append(row)
+                centres_all.append(pts)
+        timings["windows"] = (time.perf_counter() - t) * 1e3
+        return self._result(rgb, work, homography, mask, rows, centres_all, timings, start)
+
+
+class ClusterLSQRows(Carolif):
+    """CAROLIF's clusters with ordinary least squares instead of RANSAC (thesis §3.4, fourth).
+
+    Same parameters as :class:`~agbot_lite.rows.carolif.Carolif`; only the line fit differs.
+    """
+
+    def _fit(self, cluster: np.ndarray) -> RowCurve | None:
+        return ransac_row(cluster, 2 if self.curved else 1, robust=False)
+
+
+class TmgemResults:
+    """TMGEM's published per-image results (``.tmg`` files), usable as a fifth "method".
+
+    ``columns(name)`` returns the (240, 3) array of ``<folder>/<name>.tmg``; there is no
+    ``detect`` because TMGEM is not reimplemented here.
+    """
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+        if not self.folder.is_dir():
+            raise FileNotFoundError(f"TMGEM result folder {self.folder} does not exist")
+
+    def path(self, name: str) -> Path:
+        return self.folder / f"{name}.tmg"
+
+    def columns(self, name: str, height: int = 240) -> np.ndarray:
+        """The (height, 3) columns TMGEM published for image ``name`` (file stem)."""
+        return read_tmg(self.path(name), height)
+
+    def __repr__(self) -> str:
+        return f"TmgemResults({str(self.folder)!r})"

@@ -1,0 +1,164 @@
+"""Run crop-row detectors over a CRBD-format folder and score them (used by ``crbd-eval``).
+
+:data:`CRBD_SETTINGS` are the one set of parameters every method uses on every image of a
+320x240 CRBD-style folder (no per-image tuning): a fixed top-view warp of the lower image
+(a trapezoid whose sides follow the typical convergence of CRBD's rows), a row distance
+and cluster size for that 160x120 top view.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agbot_lite.datasets.crbd import CRBDItem, iter_crbd, write_tmg
+from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
+
+METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
+
+#: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
+CRBD_BOUNDARY = [[120, 40], [200, 40], [400, 239], [-80, 239]]
+
+#: Shared settings of every method on 320x240 CRBD-format images.
+CRBD_SETTINGS: dict = {
+    "boundary_points": CRBD_BOUNDARY,
+    "top_view_size": (160, 120),
+    "row_distance": 40.0,
+}
+#: Extra settings per method (on top of CRBD_SETTINGS).
+METHOD_SETTINGS: dict[str, dict] = {
+    "carolif": {"min_cluster_size": 100},
+    "carolif-curved": {"min_cluster_size": 100, "curved": True},
+    "cluster-lsq": {"min_cluster_size": 100},
+    "hough": {"threshold": 40},
+    "sliding": {"window": 20},
+    "tmgem": {},
+}
+
+
+def make_detector(method: str, **overrides):
+    """The detector of ``method`` (one of :data:`METHODS` except 'tmgem') with CRBD settings."""
+    from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
+    from agbot_lite.rows.carolif import Carolif
+
+    classes = {
+        "carolif": Carolif,
+        "carolif-curved": Carolif,
+        "hough": HoughRows,
+        "sliding": SlidingWindowRows,
+        "cluster-lsq": ClusterLSQRows,
+    }
+    if method not in classes:
+        raise ValueError(f"unknown method {method!r}; choose from {', '.join(classes)}")
+    settings = {**CRBD_SETTINGS, **METHOD_SETTINGS[method], **overrides}
+    return classes[method](**settings)
+
+
+@dataclass(frozen=True)
+class ImageScore:
+    """Scores of one method on one image."""
+
+    name: str
+    method: str
+    crda: float
+    iou: float
+    ms: float
+    n_rows: int
+
+
+@dataclass(frozen=True)
+class MethodSummary:
+    """Mean/median over the images a method was scored on."""
+
+    method: str
+    n_images: int
+    mean_crda: float
+    median_crda: float
+    mean_iou: float
+    median_ms: float
+
+
+def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
+    """One :class:`MethodSummary` per method, in order of first appearance."""
+    by_method: dict[str, list[ImageScore]] = {}
+    for s in scores:
+        by_method.setdefault(s.method, []).append(s)
+    out = []
+    for method, items in by_method.items():
+        c = np.array([s.crda for s in items])
+        ms = np.array([s.ms for s in items])
+        out.append(MethodSummary(
+            method, len(items), float(c.mean()), float(np.median(c)),
+            float(np.mean([s.iou for s in items])),
+            float(np.median(ms)) if np.isfinite(ms).any() else float("nan"),
+        ))
+    return out
+
+
+def evaluate_folder(
+    images: str | Path,
+    gt: str | Path | None = None,
+    methods: Iterable[str] = ("carolif",),
+    *,
+    tmgem: str | Path | None = None,
+    save_tmg: str | Path | None = None,
+    progress: Callable | None = None,
+    on_missing: Callable[[CRBDItem], None] | None = None,
+) -> list[ImageScore]:
+    """Score ``methods`` on every image of a CRBD-format folder.
+
+    Images without a ``.crp`` are passed to ``on_missing`` and skipped.  ``save_tmg``
+    writes every image's three rows per method to ``<save_tmg>/<method>/<name>.tmg``.
+    ``progress`` wraps the item list (e.g. ``tqdm``).
+    """
+    methods = list(methods)
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    items = list(iter_crbd(images, gt, tmgem))
+    detectors = {m: make_detector(m) for m in methods if m != "tmgem"}
+    if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
+        raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
+    scores: list[ImageScore] = []
+    for item in progress(items) if progress else items:
+        if item.gt_path is None:
+            if on_missing is not None:
+                on_missing(item)
+            continue
+        image = item.load_image()
+        truth = item.load_truth()
+        for m in methods:
+            if m == "tmgem":
+                if item.tmg_path is None:
+                    if on_missing is not None:
+                        on_missing(item)
+                    continue
+                from agbot_lite.datasets.crbd import read_tmg
+
+                cols, ms, n = read_tmg(item.tmg_path, truth.height), float("nan"), 3
+            else:
+                t0 = time.perf_counter()
+                result = detectors[m].detect(image)
+                ms = (time.perf_counter() - t0) * 1e3
+                cols = rows_to_columns(result.rows, *result.image_shape)
+                n = len(result.rows)
+            if save_tmg is not None:
+                folder = Path(save_tmg) / m
+                folder.mkdir(parents=True, exist_ok=True)
+                write_tmg(np.nan_to_num(cols, nan=-1.0), folder / f"{item.name}.tmg")
+            scores.append(ImageScore(item.name, m, crda(cols, truth), row_iou(cols, truth).score,
+                                     ms, n))
+    return scores
+
+
+def scores_to_json(scores: list[ImageScore], settings: dict) -> dict:
+    """JSON-ready dict: settings, per-method summary and per-image scores."""
+    return {
+        "settings": settings,
+        "summary": [asdict(s) for s in summarize(scores)],
+        "images": [asdict(s) for s in scores],
+    }

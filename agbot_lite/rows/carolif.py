@@ -1,0 +1,588 @@
+"""CAROLIF: clustering-based robust line fitting for crop rows (thesis §3.2-3.3, Algorithm 1).
+
+The idea in one paragraph: after segmentation, crop rows are long dense streaks of plant
+pixels and weeds are scattered blobs between them.  A density-based clusterer (HDBSCAN)
+turns each streak into one cluster and leaves most weed pixels unclustered ("noise").  Two
+checks that use what we know about fields clean up the rest: rows are a known distance
+apart, so of two clusters closer than that the smaller, shorter one is a weed patch; and a
+row seen through the (top-view) camera runs roughly vertically, so a fitted line tilted
+outside a slope window [70°, 110°] is rejected.  Each surviving cluster gets a robust line
+(RANSAC) ``x = a y + b``, which ignores weed pixels that still stuck to the cluster.
+
+Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
+
+``warp``
+    crop the region of interest (ROI) or, given four boundary points, warp that quadrilateral
+    to a top view (eq. 3.1-3.6, ``cv2.getPerspectiveTransform`` / ``cv2.warpPerspective``).
+``segment``
+    ExG (eq. 3.7-3.9) scaled to 0-255, Otsu's threshold, a 3x3 opening and closing.  A floor
+    on ExG (``min_exg``) keeps a plant-free image from being split in two by Otsu.
+``cluster``
+    HDBSCAN on the foreground pixel coordinates; while fewer clusters than ``min_rows`` are
+    found, drop the points with the highest GLOSH outlier scores (``outlier_scores_``) and
+    cluster again, at most ``max_iterations`` times.
+``filter``
+    of two clusters whose mean columns are closer than ``(1 - row_distance_tolerance) *
+    row_distance``, delete the one that is both smaller and shorter (else the other).
+``fit``
+    RANSAC (``sklearn.linear_model.RANSACRegressor``) of x on y per cluster, or of x on
+    (y, y^2) with ``curved=True``; then the slope window.
+``map``
+    map the rows back into the input image's coordinates (inverse homography).
+
+Speed.  The thesis spends over 90 % of its 108 ms in HDBSCAN on every foreground pixel.
+Here the mask is first reduced by ``downscale`` (``cv2.resize`` with area averaging, a cell
+is foreground when at least half of it is), so HDBSCAN sees ``downscale**2`` times fewer
+points; ``min_cluster_size`` is given in full-resolution pixels (the thesis's unit) and
+divided by the same factor, so the clusters mean the same thing.  HDBSCAN runs with a
+KD-tree Prim's algorithm on one core (no worker pool start-up per frame), and RANSAC gets a
+pixel residual threshold instead of sklearn's median-absolute-deviation default.
+:meth:`Carolif.reference` builds the plain appendix-style configuration (every pixel,
+default HDBSCAN and RANSAC) that the benchmark compares against.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+
+from agbot_lite.rows.base import Detection, RowCurve, sort_rows
+from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.vegetation import excess_green, to_uint8
+
+_KERNEL = np.ones((3, 3), np.uint8)
+
+
+@dataclass(frozen=True)
+class CarolifResult(Detection):
+    """Output of :meth:`Carolif.detect`; all intermediates of Algorithm 1.
+
+    Coordinates in ``clusters``, ``noise``, ``deleted`` and ``work_rows`` are (x, y) pixels
+    of the *working* image (the cropped ROI or the top view, ``work_image``); ``rows`` are in
+    the input image's coordinates.  ``homography`` maps input-image pixels to working pixels.
+
+    Attributes
+    ----------
+    work_image:
+        The cropped / warped colour image, (h, w, 3) uint8 RGB.
+    clusters:
+        Points (n_i, 2) of every cluster that survived the row-distance check.
+    deleted:
+        Points of the clusters the row-distance check removed.
+    noise:
+        Points HDBSCAN labelled as noise or the outlier iteration dropped, (n, 2).
+    work_rows:
+        Fitted rows in working coordinates, after the slope window.
+    rejected_rows:
+        Fitted rows the slope window removed (working coordinates).
+    iterations:
+        Outlier-removal re-clusterings that were needed (0 in the easy case).
+    n_points:
+        Points handed to HDBSCAN the first time.
+    """
+
+    work_image: np.ndarray | None = None
+    homography: np.ndarray = field(default_factory=lambda: np.eye(3))
+    clusters: tuple[np.ndarray, ...] = ()
+    deleted: tuple[np.ndarray, ...] = ()
+    noise: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    work_rows: tuple[RowCurve, ...] = ()
+    rejected_rows: tuple[RowCurve, ...] = ()
+    iterations: int = 0
+    n_points: int = 0
+
+
+def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
+    """Binary vegetation mask of step 1.2-1.3: ExG, Otsu, 3x3 open + close; uint8 0/255.
+
+    ``min_exg`` is a floor on the threshold in ExG units (ExG of bare soil is about 0,
+    of green leaves 0.1-0.7): Otsu always splits an image in two, even one with no plants.
+    """
+    exg = excess_green(image_rgb)
+    gray = to_uint8(exg)
+    lo, hi = float(exg.min()), float(exg.max())
+    if hi - lo < 1e-9 or hi <= min_exg:
+        return np.zeros(exg.shape, np.uint8)
+    otsu, _ = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    threshold = max(lo + otsu / 255.0 * (hi - lo), min_exg)
+    mask = np.where(exg > threshold, 255, 0).astype(np.uint8)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _KERNEL)
+    return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _KERNEL)
+
+
+def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
+    """Foreground points (x, y) of a 0/255 mask, float (n, 2), in the mask's pixels.
+
+    With ``downscale`` f > 1 the mask is area-averaged to cells of f x f pixels and a cell
+    counts when at least half of it is foreground; its point is the cell centre, in
+    full-resolution pixels.
+    """
+    if downscale < 1:
+        raise ValueError(f"downscale must be >= 1, got {downscale}")
+    if downscale == 1:
+        ys, xs = np.nonzero(mask)
+        return np.column_stack([xs, ys]).astype(float)
+    h, w = mask.shape
+    small = cv2.resize(
+        mask, (max(1, w // downscale), max(1, h // downscale)), interpolation=cv2.INTER_AREA
+    )
+    ys, xs = np.nonzero(small >= 128)
+    centre = (downscale - 1) / 2.0
+    return np.column_stack([xs * downscale + centre, ys * downscale + centre]).astype(float)
+
+
+def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``."""
+    coef = np.asarray(coef, dtype=float)
+    out = np.poly1d(coef)(np.poly1d([a, b])).coeffs
+    return np.concatenate([np.zeros(coef.size - out.size), out])
+
+
+def working_view(
+    rgb: np.ndarray,
+    roi: tuple[int, int, int, int] | None = None,
+    boundary_points: np.ndarray | None = None,
+    top_view_size: tuple[int, int] = (160, 120),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step 1.1: the working image (ROI crop or top view) and the 3x3 homography to it.
+
+    With ``boundary_points`` (top-left, top-right, bottom-right, bottom-left, input pixels)
+    the quadrilateral is warped onto a ``top_view_size`` (width, height) rectangle
+    (``cv2.getPerspectiveTransform``, ``cv2.warpPerspective``); otherwise the ``roi``
+    (x0, y0, x1, y1) is cropped and the homography is a pure translation.
+    """
+    h, w = rgb.shape[:2]
+    if boundary_points is not None:
+        tw, th = top_view_size
+        src = np.asarray(boundary_points, dtype=np.float32)
+        dst = np.array([[0, 0], [tw - 1, 0], [tw - 1, th - 1], [0, th - 1]], np.float32)
+        homography = cv2.getPerspectiveTransform(src, dst)
+        work = cv2.warpPerspective(rgb, homography, (tw, th), flags=cv2.INTER_LINEAR)
+        return work, homography
+    x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
+    x1, y1 = min(x1, w), min(y1, h)
+    if x1 - x0 < 4 or y1 - y0 < 4:
+        raise ValueError(f"roi {roi} leaves less than 4x4 pixels of a {w}x{h} image")
+    homography = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
+    return np.ascontiguousarray(rgb[y0:y1, x0:x1]), homography
+
+
+def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve]:
+    """Map rows from working coordinates back into the input image (inverse of ``homography``).
+
+    A translation keeps every polynomial exact.  A projective map keeps straight lines
+    straight (mapped through two points); a curve is sampled at 16 points, mapped and refitted
+    as a cubic ``x(y)``.
+    """
+    homography = np.asarray(homography, dtype=float)
+    inverse = np.linalg.inv(homography)
+    out = []
+    projective = not np.allclose(homography[2], [0, 0, 1]) or not np.allclose(
+        homography[:2, :2], np.eye(2)
+    )
+    for row in rows:
+        if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
+            x0, y0 = inverse[0, 2], inverse[1, 2]
+            coef = compose(row.coef, 1.0, -y0)
+            coef[-1] += x0
+            out.append(RowCurve(coef, row.y_min + y0, row.y_max + y0, row.support))
+            continue
+        n = 2 if row.degree <= 1 else 16
+        pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
+        mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+        fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
+        out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
+    return out
+
+
+class PolyFit(RegressorMixin, BaseEstimator):
+    """Least-squares polynomial ``y = polyval(coef_, X[:, 0])``, a light sklearn estimator.
+
+    sklearn's RANSAC refits its estimator on every random minimal sample; with
+    ``LinearRegression`` the per-call input checking costs ~1 ms, ten times the arithmetic.
+    This estimator does the same least squares (``numpy.linalg.lstsq`` on a Vandermonde
+    matrix) without the checks; ``RANSACRegressor`` still does all the consensus work.
+    """
+
+    def __init__(self, degree: int = 1):
+        self.degree = degree
+
+    def fit(self, X, y):
+        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
+        return self
+
+    def predict(self, X):
+        return np.polyval(self.coef_, X[:, 0])
+
+    def score(self, X, y):
+        residual = y - self.predict(X)
+        total = float(((y - y.mean()) ** 2).sum())
+        return 1.0 - float(residual @ residual) / max(total, 1e-12)
+
+
+def ransac_row(
+    points: np.ndarray,
+    degree: int = 1,
+    residual_threshold: float | None = 3.0,
+    *,
+    max_trials: int = 50,
+    random_state: int = 0,
+    robust: bool = True,
+    plain: bool = False,
+) -> RowCurve | None:
+    """Fit x as a polynomial of y through points (n, 2) = (x, y); RANSAC unless not ``robust``.
+
+    ``residual_threshold`` is in pixels (None: sklearn's default, the median absolute
+    deviation of x).  The fit is done in a centred, scaled variable for conditioning and
+    converted back.  Returns None when there are too few points or no consensus.
+    ``plain=True`` uses sklearn's defaults throughout (``LinearRegression`` on the features
+    t, t^2, ..., full input validation), as the thesis appendix does.
+    """
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    x, y = points[:, 0].astype(float), points[:, 1].astype(float)
+    if len(points) < degree + 3 or np.ptp(y) < 2:
+        return None
+    y0 = float(y.mean())
+    scale = max(float(np.ptp(y)), 1.0)
+    t = ((y - y0) / scale)[:, None]
+    if robust and plain:
+        from sklearn.linear_model import LinearRegression
+
+        features = np.hstack([t**p for p in range(1, degree + 1)])
+        ransac = RANSACRegressor(
+            LinearRegression(), residual_threshold=residual_threshold, random_state=random_state
+        )
+        try:
+            ransac.fit(features, x)
+        except ValueError:
+            return None
+        coef_t = np.concatenate([ransac.estimator_.coef_[::-1], [ransac.estimator_.intercept_]])
+        inliers = ransac.inlier_mask_
+    elif robust:
+        ransac = RANSACRegressor(
+            PolyFit(degree),
+            min_samples=degree + 1,
+            residual_threshold=residual_threshold,
+            max_trials=max_trials,
+            random_state=random_state,
+        )
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            try:
+                ransac.fit(t, x)
+            except ValueError:  # RANSAC found no valid consensus set
+                return None
+        coef_t, inliers = ransac.estimator_.coef_, ransac.inlier_mask_
+    else:
+        coef_t, inliers = PolyFit(degree).fit(t, x).coef_, np.ones(len(x), bool)
+    coef = compose(coef_t, 1.0 / scale, -y0 / scale)
+    yi = y[inliers]
+    return RowCurve(coef, float(yi.min()), float(yi.max()), int(inliers.sum()))
+
+
+class Carolif:
+    """CAROLIF crop-row detector (thesis Algorithm 1), scikit-learn style.
+
+    Parameters
+    ----------
+    roi:
+        (x0, y0, x1, y1) pixels of the input image to work in; None = the whole image.
+        Ignored when ``boundary_points`` are given.
+    boundary_points:
+        Four (x, y) input-image points, top-left, top-right, bottom-right, bottom-left, of a
+        ground quadrilateral whose sides follow the crop rows; it is warped to a
+        ``top_view_size`` rectangle so the rows become parallel (fig. 3.2).
+    top_view_size:
+        (width, height) of the top view, pixels.
+    min_cluster_size:
+        HDBSCAN's smallest cluster, in full-resolution working pixels (table 3.1: 50-200).
+    min_samples:
+        HDBSCAN's density smoothing (full-resolution pixels); None = ``min_cluster_size``
+        as in HDBSCAN's own default.
+    min_rows:
+        Fewest clusters expected in the ROI; fewer triggers the outlier iteration.
+    row_distance:
+        Expected distance between adjacent rows in working pixels (table 3.1: 15-30 for
+        the 120x80 ROI).
+    row_distance_tolerance:
+        Clusters closer than ``(1 - tolerance) * row_distance`` are duplicates (thesis: 0.3).
+    slope_window:
+        Allowed row angle to the horizontal, degrees, in working coordinates.
+    ransac_threshold:
+        RANSAC's inlier residual, working pixels; ``"auto"`` = a quarter of the row
+        distance (about a row's half-width); None = sklearn's default (MAD of x).
+    curved:
+        Fit x = a y^2 + b y + c (robustly) instead of a straight line.
+    downscale:
+        Cluster on a mask reduced by this factor per side (1 = every pixel).
+    max_iterations, keep_quantile:
+        Outlier iteration: at most this many re-clusterings, each keeping the points whose
+        outlier score is at most the ``keep_quantile`` quantile (thesis: 3 and 0.85).
+    min_exg:
+        Floor on the segmentation threshold in ExG units (see :func:`segment_mask`).
+    max_points:
+        Cluster at most this many points: a seeded random subsample of the (downscaled)
+        foreground, with ``min_cluster_size`` scaled by the sampling ratio; None = all.
+    hdbscan_algorithm, leaf_size, ransac_max_trials:
+        Solver settings (speed only).
+    plain_ransac:
+        Use sklearn's default RANSAC (``LinearRegression``, full validation, 100 trials).
+    random_state:
+        Seed of RANSAC's sampling, for repeatable results.
+    """
+
+    def __init__(
+        self,
+        roi: tuple[int, int, int, int] | None = None,
+        boundary_points: np.ndarray | None = None,
+        top_view_size: tuple[int, int] = (160, 120),
+        *,
+        min_cluster_size: int = 50,
+        min_samples: int | None = None,
+        min_rows: int = 3,
+        row_distance: float = 25.0,
+        row_distance_tolerance: float = 0.3,
+        slope_window: tuple[float, float] = (70.0, 110.0),
+        ransac_threshold: float | str | None = "auto",
+        curved: bool = False,
+        downscale: int = 2,
+        max_iterations: int = 3,
+        keep_quantile: float = 0.85,
+        min_exg: float = 0.05,
+        hdbscan_algorithm: str = "prims_kdtree",
+        leaf_size: int = 40,
+        ransac_max_trials: int = 50,
+        max_points: int | None = 800,
+        plain_ransac: bool = False,
+        random_state: int = 0,
+    ):
+        self.roi = roi
+        self.boundary_points = boundary_points
+        self.top_view_size = top_view_size
+        self.min_cluster_size = min_cluster_size
+        self.min_samples = min_samples
+        self.min_rows = min_rows
+        self.row_distance = row_distance
+        self.row_distance_tolerance = row_distance_tolerance
+        self.slope_window = slope_window
+        self.ransac_threshold = ransac_threshold
+        self.curved = curved
+        self.downscale = downscale
+        self.max_iterations = max_iterations
+        self.keep_quantile = keep_quantile
+        self.min_exg = min_exg
+        self.hdbscan_algorithm = hdbscan_algorithm
+        self.leaf_size = leaf_size
+        self.ransac_max_trials = ransac_max_trials
+        self.max_points = max_points
+        self.plain_ransac = plain_ransac
+        self.random_state = random_state
+        self._check_params()
+
+    # ------------------------------------------------------------------ parameters
+    def _check_params(self) -> None:
+        if self.min_cluster_size < 2:
+            raise ValueError(f"min_cluster_size must be >= 2, got {self.min_cluster_size}")
+        if self.min_rows < 1:
+            raise ValueError(f"min_rows must be >= 1, got {self.min_rows}")
+        if self.row_distance <= 0:
+            raise ValueError(f"row_distance must be positive pixels, got {self.row_distance}")
+        if not 0 <= self.row_distance_tolerance < 1:
+            raise ValueError("row_distance_tolerance must be in [0, 1)")
+        lo, hi = self.slope_window
+        if not 0 <= lo < hi <= 180:
+            raise ValueError(f"slope_window must be (lo, hi) degrees with 0 <= lo < hi <= 180, "
+                             f"got {self.slope_window}")
+        if self.ransac_threshold == "auto":
+            pass
+        elif self.ransac_threshold is not None and self.ransac_threshold <= 0:
+            raise ValueError(f"ransac_threshold must be positive, got {self.ransac_threshold}")
+        if int(self.downscale) != self.downscale or self.downscale < 1:
+            raise ValueError(f"downscale must be an integer >= 1, got {self.downscale}")
+        if not 0 < self.keep_quantile < 1:
+            raise ValueError(f"keep_quantile must be in (0, 1), got {self.keep_quantile}")
+        if self.roi is not None:
+            x0, y0, x1, y1 = self.roi
+            if not (x1 > x0 >= 0 and y1 > y0 >= 0):
+                raise ValueError(f"roi must be (x0, y0, x1, y1) with x1 > x0 >= 0, y1 > y0 >= 0,"
+                                 f" got {self.roi}")
+        if self.boundary_points is not None:
+            pts = np.asarray(self.boundary_points, dtype=float)
+            if pts.shape != (4, 2):
+                raise ValueError(f"boundary_points must be 4 (x, y) points, got shape {pts.shape}")
+
+    def get_params(self) -> dict:
+        """Constructor parameters (for printing the settings used)."""
+        names = self.__init__.__code__.co_varnames[1 : self.__init__.__code__.co_argcount
+                                                    + self.__init__.__code__.co_kwonlyargcount]
+        params = {n: getattr(self, n) for n in names}
+        if params.get("boundary_points") is not None:
+            params["boundary_points"] = np.asarray(params["boundary_points"]).tolist()
+        return params
+
+    def __repr__(self) -> str:
+        return f"Carolif({', '.join(f'{k}={v!r}' for k, v in self.get_params().items())})"
+
+    @classmethod
+    def reference(cls, **kwargs) -> Carolif:
+        """The plain appendix-style configuration: HDBSCAN on every foreground pixel with
+        its default algorithm, sklearn's default RANSAC threshold.  Same steps otherwise."""
+        settings = dict(
+            downscale=1,
+            max_points=None,
+            hdbscan_algorithm="best",
+            ransac_threshold=None,
+            plain_ransac=True,
+        )
+        settings.update(kwargs)
+        return cls(**settings)
+
+    # ------------------------------------------------------------------ steps
+    def _warp(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return working_view(rgb, self.roi, self.boundary_points, self.top_view_size)
+
+    def _hdbscan(self, points: np.ndarray, factor: float):
+        import hdbscan
+
+        if self.hdbscan_algorithm == "best" and factor == 1.0 and self.min_samples is None:
+            # the appendix call: HDBSCAN's defaults apart from min_cluster_size
+            return hdbscan.HDBSCAN(min_cluster_size=self.min_cluster_size).fit(points)
+
+        mcs = max(2, int(round(self.min_cluster_size / factor)))
+        ms = self.min_samples if self.min_samples is not None else self.min_cluster_size
+        ms = max(1, int(round(ms / factor)))
+        clusterer = hdbscan.HDBSCAN(
+            min_cluster_size=mcs,
+            min_samples=min(ms, max(1, len(points) - 1)),
+            algorithm=self.hdbscan_algorithm,
+            leaf_size=self.leaf_size,
+            core_dist_n_jobs=1,
+        )
+        clusterer.fit(points)
+        return clusterer
+
+    def _cluster(
+        self, points: np.ndarray, factor: float
+    ) -> tuple[list[np.ndarray], np.ndarray, int]:
+        """Clusters (list of (n_i, 2)), noise points (n, 2) and iterations used.
+
+        ``factor`` is how many full-resolution pixels one point stands for.
+        """
+        mcs = max(2, int(round(self.min_cluster_size / factor)))
+        if len(points) < mcs:
+            return [], points, 0
+        dropped = []
+        current = points
+        clusterer = self._hdbscan(current, factor)
+        iterations = 0
+        while clusterer.labels_.max() + 1 < self.min_rows and iterations < self.max_iterations:
+            scores = np.nan_to_num(clusterer.outlier_scores_, nan=1.0)
+            keep = scores <= np.quantile(scores, self.keep_quantile)
+            if keep.all() or keep.sum() < mcs:
+                break
+            dropped.append(current[~keep])
+            current = current[keep]
+            clusterer = self._hdbscan(current, factor)
+            iterations += 1
+        labels = clusterer.labels_
+        clusters = [current[labels == k] for k in range(labels.max() + 1)]
+        noise = np.concatenate([current[labels < 0], *dropped]) if dropped else current[labels < 0]
+        return clusters, noise, iterations
+
+    def _distance_check(
+        self, clusters: list[np.ndarray]
+    ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Delete the smaller/shorter of every pair of clusters closer than the row distance."""
+        limit = (1.0 - self.row_distance_tolerance) * self.row_distance
+        centres = [float(c[:, 0].mean()) for c in clusters]
+        sizes = [len(c) for c in clusters]
+        heights = [float(np.ptp(c[:, 1])) for c in clusters]
+        deleted: set[int] = set()
+        for i in range(len(clusters)):
+            for j in range(i + 1, len(clusters)):
+                if i in deleted or j in deleted or abs(centres[i] - centres[j]) >= limit:
+                    continue
+                if heights[i] >= heights[j] and sizes[i] >= sizes[j]:
+                    deleted.add(j)
+                else:
+                    deleted.add(i)
+        keep = [c for k, c in enumerate(clusters) if k not in deleted]
+        gone = [c for k, c in enumerate(clusters) if k in deleted]
+        return keep, gone
+
+    def _fit(self, cluster: np.ndarray) -> RowCurve | None:
+        """Robust x(y) fit of one cluster's points, or None when it cannot be fitted."""
+        degree = 2 if self.curved else 1
+        threshold = self.ransac_threshold
+        if threshold == "auto":
+            threshold = 0.25 * self.row_distance
+        return ransac_row(
+            cluster,
+            degree,
+            threshold,
+            max_trials=self.ransac_max_trials,
+            random_state=self.random_state,
+            plain=self.plain_ransac,
+        )
+
+    # ------------------------------------------------------------------ public
+    def detect(self, image: np.ndarray, order: str = "rgb") -> CarolifResult:
+        """Detect crop rows in one uint8 colour image (H, W, 3); ``order`` 'rgb' or 'bgr'.
+
+        Returns a :class:`CarolifResult`; an image without plants gives no rows.
+        """
+        timings: dict[str, float] = {}
+        t0 = time.perf_counter()
+        rgb = to_rgb(image, order)
+        work, homography = self._warp(rgb)
+        t1 = time.perf_counter()
+        timings["warp"] = (t1 - t0) * 1e3
+        mask = segment_mask(work, self.min_exg)
+        t2 = time.perf_counter()
+        timings["segment"] = (t2 - t1) * 1e3
+        points = mask_points(mask, int(self.downscale))
+        n_points = len(points)
+        factor = float(self.downscale) ** 2
+        if self.max_points is not None and n_points > self.max_points:
+            rng = np.random.default_rng(self.random_state)
+            points = points[np.sort(rng.choice(n_points, self.max_points, replace=False))]
+            factor *= n_points / self.max_points
+        clusters, noise, iterations = self._cluster(points, factor)
+        t3 = time.perf_counter()
+        timings["cluster"] = (t3 - t2) * 1e3
+        clusters, deleted = self._distance_check(clusters)
+        t4 = time.perf_counter()
+        timings["filter"] = (t4 - t3) * 1e3
+        lo, hi = self.slope_window
+        kept, rejected = [], []
+        for cluster in clusters:
+            row = self._fit(cluster)
+            if row is None:
+                continue
+            (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
+        t5 = time.perf_counter()
+        timings["fit"] = (t5 - t4) * 1e3
+        image_rows = rows_to_image(kept, homography)
+        bottom = float(rgb.shape[0] - 1)
+        t6 = time.perf_counter()
+        timings["map"] = (t6 - t5) * 1e3
+        return CarolifResult(
+            rows=sort_rows(image_rows, bottom),
+            image_shape=rgb.shape[:2],
+            timings=timings,
+            mask=mask,
+            work_image=work,
+            homography=homography,
+            clusters=tuple(clusters),
+            deleted=tuple(deleted),
+            noise=noise,
+            work_rows=sort_rows(kept, float(work.shape[0] - 1)),
+            rejected_rows=tuple(rejected),
+            iterations=iterations,
+            n_points=n_points,
+        )

@@ -1,0 +1,167 @@
+"""CAROLIF and the baselines on simple synthetic fields with exact ground truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.rows.base import RowCurve
+from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
+from agbot_lite.rows.carolif import Carolif, compose, ransac_row
+from agbot_lite.rows.evaluate import crda, rows_to_columns
+
+H, W = 240, 320
+SOIL = np.array([125, 95, 70], np.float32)
+LEAF = np.array([60, 135, 45], np.float32)
+
+
+def field(spacing=60.0, offset=7.0, tilt=0.0, width=10, weeds=0, seed=0, gaps=False):
+    """Green rows on soil: (image, truth), rows at 160 + offset + tilt (y - 239) + k d."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:H, 0:W]
+    image = SOIL + rng.normal(0, 8, (H, W, 1)).astype(np.float32)
+    plant = np.zeros((H, W), bool)
+    centre = 160 + offset + tilt * (yy - (H - 1))
+    for k in range(-4, 5):
+        plant |= np.abs(xx - (centre + k * spacing)) < width / 2
+    if gaps:
+        plant &= (yy // 15) % 4 != 0
+    for _ in range(weeds):
+        cx, cy, r = rng.integers(0, W), rng.integers(0, H), rng.integers(3, 7)
+        plant |= (xx - cx) ** 2 + (yy - cy) ** 2 < r**2
+    image = np.where(plant[..., None], LEAF, image)
+    image = np.clip(image, 0, 255).astype(np.uint8)
+    rows = np.arange(H)
+    truth = CropRowTruth(offset + tilt * (rows - (H - 1.0)), np.full(H, spacing), 0, H, W)
+    return image, truth
+
+
+def score(detector, image, truth):
+    result = detector.detect(image)
+    return crda(rows_to_columns(result.rows, H, W), truth), result
+
+
+ROI_SETTINGS = dict(roi=(0, 60, 320, 240), row_distance=60.0, min_cluster_size=100)
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.1])
+def test_carolif_finds_easy_rows(tilt):
+    image, truth = field(tilt=tilt, weeds=15)
+    value, result = score(Carolif(**ROI_SETTINGS), image, truth)
+    assert value >= 0.9
+    assert 4 <= len(result.rows) <= 6
+    assert set(result.timings) == {"warp", "segment", "cluster", "filter", "fit", "map"}
+    assert len(result.noise) > 0  # weeds fall out as noise
+
+
+def test_carolif_with_top_view_warp_maps_rows_back():
+    image, truth = field(spacing=50.0)
+    # a rectangle as 'boundary points': the top view is a scaled copy of the lower image
+    pts = [[0, 60], [319, 60], [319, 239], [0, 239]]
+    det = Carolif(boundary_points=pts, top_view_size=(160, 90), row_distance=25.0,
+                  min_cluster_size=100)
+    value, result = score(det, image, truth)
+    assert value >= 0.9
+    assert not np.allclose(result.homography, np.eye(3))
+
+
+def test_curved_option_fits_curved_rows_better():
+    rng = np.random.default_rng(1)
+    yy, xx = np.mgrid[0:H, 0:W]
+    bend = 60 * ((H - 1 - yy) / (H - 1.0)) ** 2
+    image = SOIL + rng.normal(0, 8, (H, W, 1)).astype(np.float32)
+    plant = np.zeros((H, W), bool)
+    for k in range(-3, 4):
+        plant |= np.abs(xx - (160 + bend + 70 * k)) < 5
+    image = np.clip(np.where(plant[..., None], LEAF, image), 0, 255).astype(np.uint8)
+    rows = np.arange(H)
+    truth = CropRowTruth(60 * ((H - 1 - rows) / (H - 1.0)) ** 2, np.full(H, 70.0), 0, H, W)
+    settings = dict(row_distance=70.0, min_cluster_size=100, slope_window=(45, 135))
+    straight, _ = score(Carolif(**settings), image, truth)
+    curved, result = score(Carolif(curved=True, **settings), image, truth)
+    assert curved > straight + 0.1 and curved > 0.8
+    assert all(r.degree == 2 for r in result.rows)
+
+
+def test_all_soil_gives_no_rows_and_bad_input_raises():
+    image = np.clip(SOIL + np.random.default_rng(0).normal(0, 10, (H, W, 3)), 0, 255)
+    image = image.astype(np.uint8)
+    for det in (Carolif(), HoughRows(), SlidingWindowRows(), ClusterLSQRows()):
+        result = det.detect(image)
+        assert result.rows == ()
+        assert np.isnan(rows_to_columns(result.rows, H, W)).all()
+        with pytest.raises(ValueError, match="3-channel"):
+            det.detect(image[..., 0])
+        with pytest.raises(TypeError, match="uint8"):
+            det.detect(image.astype(np.float32))
+    with pytest.raises(ValueError, match="channel order"):
+        Carolif().detect(image, order="hsv")
+
+
+def test_parameter_errors_are_clear():
+    with pytest.raises(ValueError, match="min_cluster_size"):
+        Carolif(min_cluster_size=1)
+    with pytest.raises(ValueError, match="slope_window"):
+        Carolif(slope_window=(110, 70))
+    with pytest.raises(ValueError, match="boundary_points"):
+        Carolif(boundary_points=[[0, 0], [1, 1]])
+    with pytest.raises(ValueError, match="row_distance"):
+        HoughRows(row_distance=0)
+
+
+def test_row_distance_check_deletes_the_smaller_neighbour():
+    det = Carolif(row_distance=40.0)
+    rng = np.random.default_rng(0)
+    big = np.column_stack([rng.normal(50, 2, 300), rng.uniform(0, 200, 300)])
+    small = np.column_stack([rng.normal(65, 2, 40), rng.uniform(50, 90, 40)])
+    far = np.column_stack([rng.normal(110, 2, 300), rng.uniform(0, 200, 300)])
+    keep, gone = det._distance_check([small, big, far])
+    assert len(keep) == 2 and len(gone) == 1 and gone[0] is small
+
+
+def test_ransac_ignores_weeds_that_least_squares_follows():
+    rng = np.random.default_rng(0)
+    y = rng.uniform(0, 100, 300)
+    row = np.column_stack([50 + 0.1 * y + rng.normal(0, 1, 300), y])
+    weed = np.column_stack([rng.normal(80, 3, 120), rng.uniform(0, 30, 120)])
+    pts = np.vstack([row, weed])
+    robust = ransac_row(pts, 1, 3.0)
+    plain = ransac_row(pts, 1, robust=False)
+    assert abs(robust.coef[0] - 0.1) < 0.02 and abs(robust.x_at(50.0) - 55) < 1
+    assert abs(plain.coef[0] - 0.1) > 0.1
+
+
+def test_compose_and_cluster_lsq_is_worse_with_weeds_stuck_to_rows():
+    coef = np.array([2.0, -1.0, 3.0])
+    y = np.linspace(-3, 3, 7)
+    assert np.allclose(np.polyval(compose(coef, 0.5, 1.0), y), np.polyval(coef, 0.5 * y + 1.0))
+    image, truth = field(weeds=0)
+    # weed blobs glued to the right side of every row at the top of the image
+    yy, xx = np.mgrid[0:H, 0:W]
+    for k in range(-3, 4):
+        blob = ((xx - (167 + 60 * k + 14)) ** 2 / 100 + (yy - 90) ** 2 / 900) < 1
+        image[blob] = LEAF.astype(np.uint8)
+    lsq, _ = score(ClusterLSQRows(**ROI_SETTINGS), image, truth)
+    rob, _ = score(Carolif(**ROI_SETTINGS), image, truth)
+    assert rob > lsq
+
+
+@pytest.mark.parametrize("cls", [HoughRows, SlidingWindowRows, ClusterLSQRows])
+def test_baselines_find_easy_rows(cls):
+    image, truth = field()
+    kwargs = dict(roi=(0, 60, 320, 240), row_distance=40.0)
+    if cls is ClusterLSQRows:
+        kwargs["min_cluster_size"] = 100
+    value, result = score(cls(**kwargs), image, truth)
+    assert value >= 0.8, value
+    assert all(isinstance(r, RowCurve) for r in result.rows)
+
+
+def test_reference_configuration_is_the_appendix_one():
+    ref = Carolif.reference(min_cluster_size=80)
+    assert ref.downscale == 1 and ref.max_points is None and ref.ransac_threshold is None
+    image, truth = field()
+    value, _ = score(Carolif.reference(roi=(0, 120, 320, 240), row_distance=60.0,
+                                       min_cluster_size=100), image, truth)
+    assert value >= 0.9
