@@ -1,0 +1,323 @@
+"""Kalman tracking of crop-row centres across video frames (thesis §3.6, eq. 3.10-3.21).
+
+Each crop row seen in a frame gives one point, its centre (x, y) in pixels.  Between frames
+the points move because the vehicle moves and the camera shakes; some frames lose a row
+(shadow, occlusion, a detector miss).  A constant-velocity Kalman filter per row smooths the
+jitter and bridges the gaps; the Hungarian algorithm decides which new point belongs to
+which track; tracks are born from unmatched points and die after too many misses.
+
+The model, with the state ``s = (x, y, v_x, v_y)`` and one frame as the time step
+(``dt = 1``, eq. 3.12-3.16)::
+
+    s_t = A s_{t-1} + w,   A = [[1,0,1,0],[0,1,0,1],[0,0,1,0],[0,0,0,1]],  w ~ N(0, Q)
+    z_t = H s_t + v,       H = [[1,0,0,0],[0,1,0,0]],                      v ~ N(0, R)
+
+Predict (eq. 3.17-3.18) and correct (eq. 3.19-3.21)::
+
+    s^- = A s                      P^- = A P A^T + Q
+    K = P^- H^T (H P^- H^T + R)^-1
+    s = s^- + K (z - H s^-)         P = (I - K H) P^-
+
+(Eq. 3.17 as printed adds the noise ``w_t`` to the prediction; the noise has zero mean, so
+the predicted estimate is just ``A s``; its effect is the ``+ Q`` of eq. 3.18.)
+
+``Q`` comes from a white-noise acceleration of standard deviation ``q`` pixels/frame^2
+(per axis ``q^2 [[1/4, 1/2], [1/2, 1]]``, the discrete model of Bar-Shalom), ``R`` from a
+measurement noise of ``r`` pixels.  Large ``q`` trusts the measurements (follows every
+jitter); large ``r`` trusts the model (smooth, but lags a real turn).
+
+:func:`cv_axis_step` writes the same two steps out by hand for one axis, scalar by scalar,
+as a teaching re-derivation; a test checks it against :class:`KalmanCV`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: State transition of the constant-velocity model, dt = 1 frame (eq. 3.14).
+A = np.array([[1.0, 0, 1, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]])
+#: Measurement matrix: only the position is measured (eq. 3.16).
+H = np.array([[1.0, 0, 0, 0], [0, 1, 0, 0]])
+
+
+def process_noise(q: float) -> np.ndarray:
+    """Q (4x4) for a white-noise acceleration of std ``q`` px/frame^2 on each axis."""
+    if q < 0:
+        raise ValueError(f"process noise q must be >= 0 px/frame^2, got {q}")
+    block = q**2 * np.array([[0.25, 0.5], [0.5, 1.0]])
+    Q = np.zeros((4, 4))
+    Q[np.ix_([0, 2], [0, 2])] = block
+    Q[np.ix_([1, 3], [1, 3])] = block
+    return Q
+
+
+def measurement_noise(r: float) -> np.ndarray:
+    """R (2x2) for a measurement noise of std ``r`` px on each axis."""
+    if r <= 0:
+        raise ValueError(f"measurement noise r must be > 0 px, got {r}")
+    return r**2 * np.eye(2)
+
+
+class KalmanCV:
+    """Constant-velocity Kalman filter on one row centre, in matrix form (eq. 3.13-3.21).
+
+    Parameters
+    ----------
+    z0:
+        First measured centre (x, y), pixels; the velocity starts at 0.
+    q, r:
+        Process (px/frame^2) and measurement (px) noise standard deviations.
+    p0_velocity:
+        Initial velocity standard deviation, px/frame (how unsure the first frame is).
+    """
+
+    def __init__(self, z0, q: float = 1.0, r: float = 3.0, p0_velocity: float = 10.0):
+        z0 = np.asarray(z0, dtype=float)
+        if z0.shape != (2,):
+            raise ValueError(f"a row centre is (x, y), got shape {z0.shape}")
+        self.x = np.array([z0[0], z0[1], 0.0, 0.0])
+        self.P = np.diag([r**2, r**2, p0_velocity**2, p0_velocity**2])
+        self.Q = process_noise(q)
+        self.R = measurement_noise(r)
+
+    def predict(self) -> np.ndarray:
+        """Eq. 3.17-3.18: a-priori state and covariance; returns the predicted (x, y)."""
+        self.x = A @ self.x
+        self.P = A @ self.P @ A.T + self.Q
+        return self.x[:2].copy()
+
+    def update(self, z) -> np.ndarray:
+        """Eq. 3.19-3.21 with measurement ``z`` = (x, y); returns the corrected (x, y)."""
+        z = np.asarray(z, dtype=float)
+        S = H @ self.P @ H.T + self.R
+        K = self.P @ H.T @ np.linalg.inv(S)  # eq. 3.19
+        self.x = self.x + K @ (z - H @ self.x)  # eq. 3.20
+        self.P = (np.eye(4) - K @ H) @ self.P  # eq. 3.21
+        return self.x[:2].copy()
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.x[:2].copy()
+
+
+def cv_axis_step(pos, vel, p11, p12, p22, z, q, r):
+    """One predict + correct of the constant-velocity filter on one axis, written out.
+
+    Teaching re-derivation of eq. 3.17-3.21 for the 2-state block (position, velocity) of
+    one axis (x and y do not mix: A, H, Q and R are block diagonal).  The covariance is
+    ``[[p11, p12], [p12, p22]]``.  ``z=None`` skips the correction (a missed detection).
+    Returns the new ``(pos, vel, p11, p12, p22)``.
+    """
+    # predict: pos += vel; P = A P A^T + Q with A = [[1, 1], [0, 1]]
+    pos, vel = pos + vel, vel
+    p11, p12, p22 = (
+        p11 + 2 * p12 + p22 + 0.25 * q**2,
+        p12 + p22 + 0.5 * q**2,
+        p22 + q**2,
+    )
+    if z is None:
+        return pos, vel, p11, p12, p22
+    # gain: K = P H^T / (H P H^T + r^2) with H = [1, 0]
+    s = p11 + r**2
+    k1, k2 = p11 / s, p12 / s
+    innovation = z - pos
+    pos, vel = pos + k1 * innovation, vel + k2 * innovation
+    # P = (I - K H) P
+    p11, p12, p22 = (1 - k1) * p11, (1 - k1) * p12, p22 - k2 * p12
+    return pos, vel, p11, p12, p22
+
+
+@dataclass
+class Track:
+    """One tracked row centre."""
+
+    id: int
+    kf: KalmanCV
+    hits: int = 1
+    misses: int = 0
+    history: list = field(default_factory=list)
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.kf.position
+
+
+@dataclass(frozen=True)
+class TrackEstimate:
+    """A track's state after one frame: id, (x, y) px, (vx, vy) px/frame, confirmed flag."""
+
+    id: int
+    position: np.ndarray
+    velocity: np.ndarray
+    confirmed: bool
+    measured: bool
+
+
+class RowCenterTracker:
+    """Multi-row tracker: one :class:`KalmanCV` per row, Hungarian data association.
+
+    Parameters
+    ----------
+    q, r:
+        Noise standard deviations of every track's filter (see :class:`KalmanCV`).
+    gate:
+        Largest distance (px) between a predicted track and a detection that may be paired.
+    max_misses:
+        A track dies after this many consecutive frames without a detection.
+    min_hits:
+        A track is *confirmed* (reported as a row) after this many detections.
+    """
+
+    def __init__(self, q: float = 1.0, r: float = 3.0, gate: float = 20.0,
+                 max_misses: int = 5, min_hits: int = 2):
+        if gate <= 0:
+            raise ValueError(f"gate must be a positive distance in pixels, got {gate}")
+        if max_misses < 0 or min_hits < 1:
+            raise ValueError("max_misses must be >= 0 and min_hits >= 1")
+        self.q, self.r, self.gate = q, r, gate
+        self.max_misses, self.min_hits = max_misses, min_hits
+        self.tracks: list[Track] = []
+        self._next_id = 0
+
+    def step(self, detections) -> list[TrackEstimate]:
+        """Advance one frame with detected centres (n, 2) px (n may be 0); return estimates."""
+        from scipy.optimize import linear_sum_assignment
+
+        z = np.asarray(detections, dtype=float).reshape(-1, 2)
+        predicted = np.array([t.kf.predict() for t in self.tracks]).reshape(-1, 2)
+        matched_tracks, matched_dets = set(), set()
+        if len(self.tracks) and len(z):
+            cost = np.linalg.norm(predicted[:, None, :] - z[None, :, :], axis=2)
+            rows, cols = linear_sum_assignment(cost)
+            for i, j in zip(rows, cols, strict=True):
+                if cost[i, j] <= self.gate:
+                    self.tracks[i].kf.update(z[j])
+                    self.tracks[i].hits += 1
+                    self.tracks[i].misses = 0
+                    matched_tracks.add(i)
+                    matched_dets.add(j)
+        for i, track in enumerate(self.tracks):
+            if i not in matched_tracks:
+                track.misses += 1
+        self.tracks = [t for t in self.tracks if t.misses <= self.max_misses]
+        for j in range(len(z)):
+            if j not in matched_dets:  # birth
+                self.tracks.append(Track(self._next_id, KalmanCV(z[j], self.q, self.r)))
+                self._next_id += 1
+        return [
+            TrackEstimate(t.id, t.kf.position, t.kf.x[2:].copy(), t.hits >= self.min_hits,
+                          t.misses == 0)
+            for t in self.tracks
+        ]
+
+
+# --------------------------------------------------------------------------- synthetic
+@dataclass(frozen=True)
+class CentreSequence:
+    """A synthetic video of row centres with exact truth.
+
+    ``truth`` (n_frames, n_rows, 2) px; ``detections`` a list of (n_t, 2) arrays (jittered,
+    some rows dropped, occasional false detections).
+    """
+
+    truth: np.ndarray
+    detections: list
+
+
+def synthetic_centres(
+    n_frames: int = 120,
+    n_rows: int = 3,
+    spacing: float = 60.0,
+    *,
+    vibration: float = 4.0,
+    dropout: float = 0.2,
+    false_rate: float = 0.05,
+    turn: float = 40.0,
+    width: int = 320,
+    y: float = 160.0,
+    seed: int = 0,
+) -> CentreSequence:
+    """Row centres drifting smoothly sideways (a gentle turn of ``turn`` px over the drive),
+    measured with camera vibration of std ``vibration`` px (shared by all rows of a frame,
+    plus a third of it per row), each row missed with probability ``dropout`` and a false
+    detection with probability ``false_rate`` per frame."""
+    if n_frames < 2 or n_rows < 1:
+        raise ValueError("need at least 2 frames and 1 row")
+    rng = np.random.default_rng(seed)
+    t = np.arange(n_frames)
+    drift = turn * 0.5 * (1 - np.cos(np.pi * t / (n_frames - 1)))
+    base = width / 2 + (np.arange(n_rows) - (n_rows - 1) / 2) * spacing
+    truth = np.zeros((n_frames, n_rows, 2))
+    truth[..., 0] = base[None, :] + drift[:, None]
+    truth[..., 1] = y
+    detections = []
+    for k in range(n_frames):
+        shake = rng.normal(0, vibration, 2)
+        pts = truth[k] + shake + rng.normal(0, vibration / 3, (n_rows, 2))
+        keep = rng.random(n_rows) >= dropout
+        pts = pts[keep]
+        if rng.random() < false_rate:
+            pts = np.vstack([pts, [rng.uniform(0, width), y + rng.normal(0, 20)]])
+        detections.append(pts)
+    return CentreSequence(truth, detections)
+
+
+@dataclass(frozen=True)
+class TrackingErrors:
+    """Per-frame error (px) of raw detections and of tracked centres against the truth.
+
+    ``raw`` holds the last detection of a row when the current frame misses it (what a
+    controller without a tracker would have to use); NaN before the first detection.
+    """
+
+    raw: np.ndarray
+    tracked: np.ndarray
+
+    @property
+    def raw_rmse(self) -> float:
+        return float(np.sqrt(np.nanmean(self.raw**2)))
+
+    @property
+    def tracked_rmse(self) -> float:
+        return float(np.sqrt(np.nanmean(self.tracked**2)))
+
+    @property
+    def coverage(self) -> tuple[float, float]:
+        """Fraction of (frame, row) pairs with a raw / a tracked value."""
+        return float(np.isfinite(self.raw).mean()), float(np.isfinite(self.tracked).mean())
+
+
+def tracking_errors(seq: CentreSequence, tracker: RowCenterTracker,
+                    match_radius: float | None = None) -> TrackingErrors:
+    """Run ``tracker`` over ``seq``; per frame and row, error of raw and tracked centres.
+
+    A true row takes the nearest detection (raw) or confirmed track (tracked) within
+    ``match_radius`` (default half the smallest distance between true rows); a row with
+    nothing within the radius is NaN that frame (see :attr:`TrackingErrors.coverage`).
+    """
+    n_frames, n_rows, _ = seq.truth.shape
+    if match_radius is None:
+        gaps = np.diff(np.sort(seq.truth[0, :, 0]))
+        match_radius = 0.5 * float(gaps.min()) if gaps.size else 50.0
+    raw = np.full((n_frames, n_rows), np.nan)
+    tracked = np.full((n_frames, n_rows), np.nan)
+    last = np.full((n_rows, 2), np.nan)
+    for k in range(n_frames):
+        truth = seq.truth[k]
+        det = seq.detections[k]
+        if len(det):
+            d = np.linalg.norm(truth[:, None, :] - det[None, :, :], axis=2)
+            for i in range(n_rows):
+                j = int(np.argmin(d[i]))
+                if d[i, j] <= match_radius:
+                    last[i] = det[j]
+        raw[k] = np.linalg.norm(last - truth, axis=1)
+        estimates = [e for e in tracker.step(det) if e.confirmed]
+        if estimates:
+            pos = np.array([e.position for e in estimates])
+            d = np.linalg.norm(truth[:, None, :] - pos[None, :, :], axis=2)
+            best = d.min(axis=1)
+            tracked[k] = np.where(best <= match_radius, best, np.nan)
+    return TrackingErrors(raw, tracked)

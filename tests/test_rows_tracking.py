@@ -1,0 +1,84 @@
+"""Kalman tracking of row centres (agbot_lite.rows.tracking)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.tracking import (
+    A,
+    H,
+    KalmanCV,
+    RowCenterTracker,
+    cv_axis_step,
+    measurement_noise,
+    process_noise,
+    synthetic_centres,
+    tracking_errors,
+)
+
+
+def test_model_matrices_are_the_thesis_ones():
+    assert np.array_equal(A, [[1, 0, 1, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]])
+    assert np.array_equal(H, [[1, 0, 0, 0], [0, 1, 0, 0]])
+    Q = process_noise(2.0)
+    assert np.allclose(Q, Q.T) and np.all(np.linalg.eigvalsh(Q) >= -1e-12)
+    assert Q[0, 2] == pytest.approx(2.0) and Q[0, 1] == 0  # x and y do not mix
+    assert np.allclose(measurement_noise(3.0), 9 * np.eye(2))
+    with pytest.raises(ValueError, match="measurement noise"):
+        measurement_noise(0)
+
+
+def test_written_out_axis_step_matches_the_matrix_filter():
+    rng = np.random.default_rng(0)
+    q, r = 0.7, 2.5
+    kf = KalmanCV([100.0, 50.0], q=q, r=r, p0_velocity=10.0)
+    state = [100.0, 0.0, r**2, 0.0, 100.0]  # x axis: pos, vel, p11, p12, p22
+    for k in range(30):
+        z = np.array([100 + 2 * k, 50]) + rng.normal(0, r, 2)
+        skip = k % 7 == 3
+        kf.predict()
+        if not skip:
+            kf.update(z)
+        state = cv_axis_step(*state, None if skip else z[0], q, r)
+        assert kf.x[0] == pytest.approx(state[0]) and kf.x[2] == pytest.approx(state[1])
+        assert kf.P[0, 0] == pytest.approx(state[2]) and kf.P[0, 2] == pytest.approx(state[3])
+        assert kf.P[2, 2] == pytest.approx(state[4])
+
+
+def test_filter_learns_a_constant_velocity():
+    kf = KalmanCV([0.0, 0.0], q=0.01, r=1.0)
+    for k in range(1, 60):
+        kf.predict()
+        kf.update([3.0 * k, -1.0 * k])
+    assert np.allclose(kf.x[2:], [3.0, -1.0], atol=0.05)
+    assert np.allclose(kf.predict(), [180.0, -60.0], atol=0.5)
+
+
+def test_tracker_births_associates_and_kills_tracks():
+    tracker = RowCenterTracker(q=0.5, r=2.0, gate=15, max_misses=2, min_hits=2)
+    first = tracker.step([[100, 50], [160, 50]])
+    assert len(first) == 2 and not any(e.confirmed for e in first)
+    ids = {e.id for e in first}
+    second = tracker.step([[161, 50], [101, 50]])  # order swapped: association by distance
+    assert {e.id for e in second} == ids and all(e.confirmed for e in second)
+    by_id = {e.id: e.position[0] for e in second}
+    assert sorted(by_id.values())[0] == pytest.approx(100.5, abs=1.0)
+    tracker.step([[101, 50]])  # the right row is missed ...
+    tracker.step([[101, 50]])
+    assert len(tracker.tracks) == 2
+    tracker.step([[101, 50]])  # ... three times: its track dies
+    assert len(tracker.tracks) == 1
+    tracker.step([[101, 50], [250, 50]])  # a new row far away is born
+    assert len(tracker.tracks) == 2
+
+
+def test_tracked_centres_beat_raw_detections_on_a_shaky_drive():
+    seq = synthetic_centres(n_frames=120, vibration=4.0, dropout=0.2, seed=3)
+    errors = tracking_errors(seq, RowCenterTracker(q=0.2, r=4.0))
+    assert errors.tracked_rmse < 0.8 * errors.raw_rmse
+    assert errors.coverage[1] > 0.95
+    # with almost no vibration the filter has nothing to gain
+    calm = synthetic_centres(n_frames=60, vibration=0.01, dropout=0.0, false_rate=0.0)
+    e = tracking_errors(calm, RowCenterTracker(q=0.2, r=4.0))
+    assert e.raw_rmse < 0.05
