@@ -9,4 +9,3 @@ import os
 
 os.environ.setdefault("AGBOT_FAST", "1")
 os.environ.setdefault("AGBOT_STATIC_WIDGETS", "1")
-os.environ.setdefault("MPLBACKEND", "Agg")

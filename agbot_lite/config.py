@@ -86,7 +86,8 @@ def seed_everything(seed: int = DEFAULT_SEED, *, torch: bool | None = None) -> n
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     seed = int(seed)
     random.seed(seed)
-    np.random.seed(seed % 2**32)
+    # legacy global state too: older code and some libraries still draw from it
+    np.random.seed(seed % 2**32)  # noqa: NPY002
     if torch or (torch is None and "torch" in sys.modules):
         import torch as _torch
 

@@ -23,7 +23,9 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "make-samples", help="regenerate the embedded samples deterministically"
     )
-    parser.add_argument("--out", type=Path, default=None, help="target folder (default data/samples)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="target folder (default data/samples)"
+    )
     parser.add_argument("--group", action="append", help="only this sample group (repeatable)")
     parser.add_argument("--list", action="store_true", help="list the sample groups and exit")
     parser.set_defaults(func=run)

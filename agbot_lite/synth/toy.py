@@ -35,14 +35,25 @@ def render_toy_plants(
     if n_plants < 0:
         raise ValueError(f"n_plants must be >= 0, got {n_plants}")
     rng = np.random.default_rng(seed)
-    image = SOIL_RGB + rng.normal(0.0, soil_noise, (height, width, 1)).astype(np.float32)
-    mask = np.zeros((height, width), np.uint8)
+    # Soil: brown with independent per-channel grain and a slow brightness change (shade).
+    grain = rng.normal(0.0, soil_noise, (height, width, 3)).astype(np.float32)
+    shade = np.linspace(0.8, 1.15, width, dtype=np.float32)[None, :, None]
+    soil = (SOIL_RGB + grain) * shade
+    # Plants: filled discs, each with its own tint (some pale, some dark), soft edges.
+    coverage = np.zeros((height, width), np.float32)
+    tint = np.zeros((height, width, 3), np.float32)
     for _ in range(n_plants):
         centre = (int(rng.integers(0, width)), int(rng.integers(0, height)))
-        cv2.circle(mask, centre, int(rng.integers(radius[0], radius[1] + 1)), 1, thickness=-1)
-    leaf = LEAF_RGB * rng.uniform(0.85, 1.15, (height, width, 1)).astype(np.float32)
-    image = np.where(mask[..., None] > 0, leaf, image)
-    return np.clip(np.round(image), 0, 255).astype(np.uint8), mask.astype(bool)
+        disc = np.zeros((height, width), np.uint8)
+        cv2.circle(disc, centre, int(rng.integers(radius[0], radius[1] + 1)), 1, thickness=-1)
+        colour = LEAF_RGB * rng.uniform(0.7, 1.2) + rng.uniform(0, 40) * np.array([1, 0.6, 0])
+        tint[disc > 0] = colour
+        coverage = np.maximum(coverage, disc.astype(np.float32))
+    alpha = cv2.GaussianBlur(coverage, (5, 5), 1.0)[..., None]
+    leaf = tint * shade * rng.uniform(0.85, 1.15, (height, width, 1)).astype(np.float32)
+    image = alpha * leaf + (1.0 - alpha) * soil
+    mask = alpha[..., 0] > 0.5
+    return np.clip(np.round(image), 0, 255).astype(np.uint8), mask
 
 
 def make_samples(folder: Path) -> list[Path]:

@@ -35,7 +35,9 @@ def check_gray_image(image: np.ndarray, *, name: str = "image") -> np.ndarray:
     if image.size == 0:
         raise ValueError(f"{name} is empty (shape {image.shape})")
     if image.ndim != 2:
-        raise ValueError(f"{name} must be a single-channel image of shape (H, W), got {image.shape}")
+        raise ValueError(
+            f"{name} must be a single-channel image of shape (H, W), got {image.shape}"
+        )
     if image.dtype != np.uint8:
         raise TypeError(f"{name} must have dtype uint8 (0-255), got {image.dtype}")
     return image

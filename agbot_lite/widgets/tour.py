@@ -1,0 +1,40 @@
+"""The start-here notebook's one live example: threshold the excess-green index."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.metrics import jaccard_score
+
+from agbot_lite.vision.vegetation import excess_green
+
+
+def exg_mask(image: np.ndarray, threshold: float) -> np.ndarray:
+    """Plant mask (H, W) bool: pixels whose ExG (eq. 3.7-3.8 based) exceeds ``threshold``."""
+    return excess_green(image, order="rgb") > threshold
+
+
+def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
+    """Intersection over union of two boolean masks (scikit-learn's Jaccard score)."""
+    if predicted.shape != truth.shape:
+        raise ValueError(f"mask shapes differ: {predicted.shape} vs {truth.shape}")
+    return float(jaccard_score(truth.ravel(), predicted.ravel(), zero_division=1.0))
+
+
+def draw_exg_threshold(image: np.ndarray, truth: np.ndarray, threshold: float = 0.1):
+    """Image, ExG index, and the thresholded mask with its IoU against ``truth``."""
+    import matplotlib.pyplot as plt
+
+    index = excess_green(image, order="rgb")
+    mask = index > threshold
+    fig, axes = plt.subplots(1, 3, figsize=(7.5, 2.2))
+    axes[0].imshow(image)
+    axes[0].set_title("synthetic plants (RGB)")
+    shown = axes[1].imshow(index, cmap="RdYlGn", vmin=-0.3, vmax=0.5)
+    axes[1].set_title("ExG = 2g - r - b")
+    fig.colorbar(shown, ax=axes[1], fraction=0.046)
+    axes[2].imshow(mask, cmap="gray")
+    axes[2].set_title(f"ExG > {threshold:.2f}: IoU {mask_iou(mask, truth):.2f}")
+    for ax in axes:
+        ax.axis("off")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,81 @@
+"""Notebook conventions: seeding, fast mode, static widgets, paths."""
+
+import random
+
+import numpy as np
+import pytest
+
+from agbot_lite import config
+
+
+def test_seed_everything_makes_runs_repeatable():
+    rng_a = config.seed_everything(7)
+    draws_a = (
+        random.random(),
+        np.random.rand(),  # noqa: NPY002
+        rng_a.normal(),
+    )
+    rng_b = config.seed_everything(7)
+    draws_b = (
+        random.random(),
+        np.random.rand(),  # noqa: NPY002
+        rng_b.normal(),
+    )
+    assert draws_a == draws_b
+    config.seed_everything(8)
+    assert random.random() != draws_a[0]
+
+
+def test_seed_everything_seeds_torch_when_asked():
+    torch = pytest.importorskip("torch")
+    config.seed_everything(3, torch=True)
+    a = torch.rand(3)
+    config.seed_everything(3, torch=True)
+    assert torch.equal(a, torch.rand(3))
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, "0"])
+def test_seed_everything_rejects_bad_seeds(bad):
+    with pytest.raises(ValueError, match="seed"):
+        config.seed_everything(bad)
+
+
+def test_fast_mode_and_pick(monkeypatch):
+    monkeypatch.setenv("AGBOT_FAST", "1")
+    assert config.fast_mode() and config.pick(full=100, fast=5) == 5
+    monkeypatch.setenv("AGBOT_FAST", "0")
+    assert not config.fast_mode() and config.pick(full=100, fast=5) == 100
+    monkeypatch.setenv("AGBOT_FAST", "maybe")
+    with pytest.raises(ValueError, match="AGBOT_FAST"):
+        config.fast_mode()
+
+
+def test_static_widgets_follow_fast_mode_unless_set(monkeypatch):
+    monkeypatch.delenv("AGBOT_STATIC_WIDGETS", raising=False)
+    monkeypatch.setenv("AGBOT_FAST", "1")
+    assert config.static_widgets()
+    monkeypatch.setenv("AGBOT_STATIC_WIDGETS", "0")
+    assert not config.static_widgets()
+
+
+def test_paths_point_into_the_repository(monkeypatch, tmp_path):
+    assert (config.repo_root() / "agbot_lite" / "config.py").is_file()
+    assert config.samples_dir() == config.repo_root() / "data" / "samples"
+    monkeypatch.setenv("AGBOT_SAMPLES", str(tmp_path))
+    assert config.samples_dir() == tmp_path.resolve()
+
+
+def test_shared_dir_honours_override(monkeypatch, tmp_path):
+    monkeypatch.setenv("AGBOT_SHARED", str(tmp_path))
+    assert config.shared_dir() == tmp_path.resolve()
+    (tmp_path / "data" / "crbd-dev").mkdir(parents=True)
+    monkeypatch.delenv("AGBOT_CRBD", raising=False)
+    assert config.crbd_dir() == tmp_path.resolve() / "data" / "crbd-dev"
+
+
+def test_require_shared_names_what_is_missing(monkeypatch, tmp_path):
+    from agbot_lite.datasets.shared import SharedDataMissing, require_shared
+
+    monkeypatch.setenv("AGBOT_SHARED", str(tmp_path))
+    with pytest.raises(SharedDataMissing, match="nothing.txt"):
+        require_shared("nothing.txt")

@@ -1,0 +1,90 @@
+"""The test harness itself: a broken notebook cell, or a changed checked output, fails."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _notebook(path, cells):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    nb.cells = cells
+    nbformat.write(nb, path)
+
+
+def _checked_cell(source, stored_text):
+    cell = nbformat.v4.new_code_cell(source, execution_count=1)
+    cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text=stored_text)]
+    return cell
+
+
+def _pytest(path):
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-c",
+            str(REPO / "pyproject.toml"),
+            "--rootdir",
+            str(REPO),
+            "-p",
+            "no:randomly",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=REPO,
+    )
+
+
+@pytest.mark.parametrize(
+    "cells, should_pass",
+    [
+        ([nbformat.v4.new_code_cell("x = 1 + 1\nassert x == 2")], True),
+        ([nbformat.v4.new_code_cell("raise RuntimeError('broken cell')")], False),
+        ([_checked_cell("# NBVAL_CHECK_OUTPUT\nprint(round(2 / 3, 3))", "0.667\n")], True),
+        ([_checked_cell("# NBVAL_CHECK_OUTPUT\nprint(round(2 / 3, 3))", "0.7\n")], False),
+        ([_checked_cell("# NBVAL_CHECK_OUTPUT\nprint('took 12.5 ms')", "took 3.1 ms\n")], True),
+    ],
+    ids=["ok", "broken-cell", "checked-output-same", "checked-output-changed", "timing-sanitised"],
+)
+def test_nbval_harness(tmp_path, cells, should_pass):
+    path = tmp_path / "probe.ipynb"
+    _notebook(path, cells)
+    result = _pytest(path)
+    assert (result.returncode == 0) == should_pass, result.stdout[-2000:]
+
+
+def test_every_notebook_is_collected():
+    notebooks = sorted((REPO / "notebooks").glob("*.ipynb"))
+    assert notebooks, "no notebooks found"
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "notebooks"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=REPO,
+    )
+    for nb in notebooks:
+        assert f"notebooks/{nb.name}::" in result.stdout, f"{nb.name} not collected by nbval"
+
+
+def test_committed_notebooks_are_executed():
+    for path in sorted((REPO / "notebooks").glob("*.ipynb")):
+        nb = nbformat.read(path, as_version=4)
+        code = [c for c in nb.cells if c.cell_type == "code" and c.source.strip()]
+        assert code, f"{path.name} has no code"
+        unexecuted = [i for i, c in enumerate(code) if c.execution_count is None]
+        assert not unexecuted, f"{path.name}: code cells {unexecuted} are not executed"

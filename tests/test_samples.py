@@ -1,0 +1,57 @@
+"""The committed samples are exactly what the package's generators make."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from agbot_lite.config import samples_dir
+from agbot_lite.datasets.samples import (
+    MANIFEST_NAME,
+    make_samples,
+    read_manifest,
+    sample_groups,
+    sha256,
+)
+
+
+def test_committed_files_match_the_manifest():
+    manifest = read_manifest()
+    assert manifest, "the manifest lists no files"
+    on_disk = {
+        p.relative_to(samples_dir()).as_posix()
+        for p in samples_dir().rglob("*")
+        if p.is_file() and p.name != MANIFEST_NAME and not p.name.startswith(".")
+    }
+    assert on_disk == set(manifest), "files on disk and in MANIFEST.json differ"
+    for name, digest in manifest.items():
+        assert sha256(samples_dir() / name) == digest, f"{name} changed since make-samples"
+
+
+def _same_content(a, b):
+    """PNG bytes may differ between zlib builds; compare decoded pixels for images."""
+    if a.suffix.lower() == ".png":
+        return np.array_equal(
+            cv2.imread(str(a), cv2.IMREAD_UNCHANGED), cv2.imread(str(b), cv2.IMREAD_UNCHANGED)
+        )
+    return a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.parametrize("group", [g.name for g in sample_groups()])
+def test_generator_reproduces_committed_samples(group, tmp_path):
+    manifest = make_samples(tmp_path, [group])
+    committed = {k: v for k, v in read_manifest().items() if k.split("/")[0] == group}
+    assert set(manifest) == set(committed), f"group {group}: regenerated file list differs"
+    for name in manifest:
+        assert _same_content(tmp_path / name, samples_dir() / name), f"{name} differs"
+
+
+def test_make_samples_rejects_unknown_groups(tmp_path):
+    with pytest.raises(ValueError, match="unknown sample group"):
+        make_samples(tmp_path, ["no-such-group"])
+
+
+def test_manifest_is_valid_json_sorted():
+    text = (samples_dir() / MANIFEST_NAME).read_text()
+    assert list(json.loads(text)) == sorted(json.loads(text))
