@@ -15,7 +15,7 @@ def test_ruff_clean():
     if not Path(ruff).exists():
         pytest.skip("ruff is not installed (pip install -r environment.txt)")
     result = subprocess.run(
-        [ruff, "check", "agbot_lite", "tests", "benchmarks", "conftest.py"],
+        [ruff, "check", "."],
         capture_output=True,
         text=True,
         cwd=REPO,
