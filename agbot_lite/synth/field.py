@@ -1,0 +1,660 @@
+"""Synthetic crop field seen by a pinhole camera, with exact labels and crop-row truth.
+
+The renderer works per pixel on the ground plane: every pixel's viewing ray is intersected
+with the flat ground ``Z = 0`` (one vectorised NumPy expression for the whole image), and the
+ground point ``(X, Y)`` (metres; ``X`` across the rows, ``Y`` along them) decides what the
+pixel sees: a crop plant, a weed or soil.  The scene itself is defined by hashing integer
+coordinates (row index, plant index, weed cell) with the seed, so it is infinite, the same
+for every camera pose, and a forward drive (:func:`render_drive`) sees the same plants move
+through the image.
+
+Camera model (thesis fig. 3.2(a): a camera on the front of the vehicle, tilted down)
+-----------------------------------------------------------------------------------------
+The camera sits at ``(x0, y0, h)`` (``h`` = ``cam_height`` in metres, ``(x0, y0)`` = the
+vehicle's position on the ground).  Camera axes: ``x`` right, ``y`` down, ``z`` forward
+(OpenCV).  With pitch ``theta`` (down from horizontal), the optical axis is
+``(0, cos theta, -sin theta)`` in the world; roll turns the camera about its optical axis,
+then yaw turns it about the world's vertical axis.  A pixel ``(u, v)`` (integer
+coordinates at pixel centres, principal point ``(cx, cy) = (width / 2, height / 2)``, the
+convention of CRBD's ``column = width / 2 + c``) looks along ``d = R (u - cx, v - cy, f)``
+and meets the ground at ``t = h / (-d_Z)`` (only when ``d_Z < 0``; rays above the horizon,
+or ground farther than :data:`MAX_RANGE`, see the sky).
+
+Crop rows
+---------
+Row ``k`` (``k = 0 .. n_rows - 1``) runs along ``X_k(Y) = lateral_offset +
+(k - (n_rows - 1) / 2) * row_spacing + curvature * Y**2 / 2`` (a gentle parabola when
+``curvature != 0``).  Plants sit every ``plant_spacing`` metres along it, with jitter,
+random size (growth stage) and a chance ``gap_prob`` of being missing.
+
+Ground truth in CRBD ``.crp`` form
+----------------------------------
+For each image row ``v`` the truth gives ``c`` (column of the central crop row minus
+``width / 2``) and ``d`` (inter-row distance in pixels), see
+:class:`agbot_lite.datasets.crbd.CropRowTruth`.  Here both come from the exact projection
+of the row centre lines: ``u_k(v)`` is found where the ray of image row ``v`` crosses row
+``k``, then ``c = u_0(v) - width / 2`` and ``d = (u_{+1}(v) - u_{-1}(v)) / 2`` for the
+central row ``0`` and its two neighbours.  For straight rows and zero roll this is exact
+(an image row then sees the ground at one depth, so the three crossings are equally
+spaced); with roll or curvature the two spacings differ slightly and ``d`` is their mean,
+the best the ``.crp`` form can say.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from agbot_lite.datasets.crbd import CropRowTruth
+
+#: Label values of :attr:`FieldFrame.labels`.
+SOIL, CROP, WEED = 0, 1, 2
+LABEL_NAMES = {SOIL: "soil", CROP: "crop", WEED: "weed"}
+
+SKY_RGB = (186, 196, 210)
+
+
+@dataclass(frozen=True)
+class FieldParams:
+    """Every knob of the synthetic field.  Lengths in metres, angles in degrees.
+
+    Camera: ``width``, ``height`` (pixels), ``focal_px`` (focal length in pixels),
+    ``cam_height`` (m above the ground), ``pitch_deg`` (down from horizontal, 0 < pitch < 90),
+    ``yaw_deg`` (heading relative to the rows, + turns right), ``roll_deg``.
+
+    Rows: ``n_rows``, ``row_spacing``, ``lateral_offset`` (of the row pattern, + right),
+    ``curvature`` (1/m; rows bend by ``curvature * Y**2 / 2``), ``plant_spacing`` along a
+    row, ``plant_size`` (mean plant radius, the growth stage), ``plant_size_jitter``
+    (relative), ``plant_jitter`` (m, plant position scatter), ``gap_prob`` (missing plants).
+
+    Weeds: ``weed_pressure`` (chance in [0, 1] that a weed cell holds a weed),
+    ``weed_cell`` (m, cell size: one weed per cell at most), ``weed_size`` (maximum weed
+    radius, up to the crop size), ``weed_patchiness`` (0 uniform, 1 weeds only in patches).
+
+    Scene: ``soil_rgb``, ``soil_texture`` (relative amplitude), ``shadow_strength`` (0 none,
+    1 black), ``shadow_cover`` (fraction of the ground in shadow), ``glare`` (0-1, strength of
+    a sun flare), ``glare_pos`` (x, y as fractions of the image), ``glare_radius``
+    (fraction of the image diagonal), ``exposure`` (gain), ``contrast`` (about mid-grey),
+    ``gamma``, ``noise_sigma`` (sensor noise, grey levels).
+
+    Vehicle: ``x0``, ``y0`` (m), the camera's position on the ground (across and along the
+    rows); :func:`render_drive` moves it.
+    """
+
+    width: int = 320
+    height: int = 240
+    focal_px: float = 290.0
+    cam_height: float = 1.2
+    pitch_deg: float = 40.0
+    yaw_deg: float = 0.0
+    roll_deg: float = 0.0
+    n_rows: int = 7
+    row_spacing: float = 0.75
+    lateral_offset: float = 0.0
+    curvature: float = 0.0
+    plant_spacing: float = 0.16
+    plant_size: float = 0.10
+    plant_size_jitter: float = 0.25
+    plant_jitter: float = 0.02
+    gap_prob: float = 0.03
+    weed_pressure: float = 0.05
+    weed_cell: float = 0.3
+    weed_size: float = 0.05
+    weed_patchiness: float = 0.5
+    soil_rgb: tuple[int, int, int] = (128, 100, 76)
+    soil_texture: float = 0.18
+    shadow_strength: float = 0.0
+    shadow_cover: float = 0.3
+    glare: float = 0.0
+    glare_pos: tuple[float, float] = (0.7, 0.05)
+    glare_radius: float = 0.45
+    exposure: float = 1.0
+    contrast: float = 1.0
+    gamma: float = 1.0
+    noise_sigma: float = 3.0
+    y0: float = 0.0
+    x0: float = 0.0
+
+    def __post_init__(self):
+        def need(ok: bool, message: str) -> None:
+            if not ok:
+                raise ValueError(f"FieldParams: {message}")
+
+        need(self.width >= 16 and self.height >= 16, f"image must be >= 16x16, got "
+             f"{self.width}x{self.height}")
+        need(self.focal_px > 0, f"focal_px must be > 0, got {self.focal_px}")
+        need(self.cam_height > 0, f"cam_height must be > 0 m, got {self.cam_height}")
+        need(0 < self.pitch_deg < 90, f"pitch_deg must be in (0, 90), got {self.pitch_deg}")
+        need(abs(self.yaw_deg) < 60, f"yaw_deg must be in (-60, 60), got {self.yaw_deg}")
+        need(abs(self.roll_deg) < 45, f"roll_deg must be in (-45, 45), got {self.roll_deg}")
+        need(self.n_rows >= 1, f"n_rows must be >= 1, got {self.n_rows}")
+        need(self.row_spacing > 0, f"row_spacing must be > 0 m, got {self.row_spacing}")
+        need(self.plant_spacing > 0, f"plant_spacing must be > 0 m, got {self.plant_spacing}")
+        need(0 <= self.plant_size < self.row_spacing / 2,
+             f"plant_size must be in [0, row_spacing/2), got {self.plant_size}")
+        need(0 <= self.plant_size_jitter < 1, "plant_size_jitter must be in [0, 1)")
+        need(self.plant_jitter >= 0, "plant_jitter must be >= 0")
+        for name in ("gap_prob", "weed_pressure", "weed_patchiness", "shadow_strength",
+                     "shadow_cover", "glare"):
+            value = getattr(self, name)
+            need(0 <= value <= 1, f"{name} must be in [0, 1], got {value}")
+        need(self.weed_cell > 0, f"weed_cell must be > 0 m, got {self.weed_cell}")
+        need(0 <= self.weed_size <= self.weed_cell,
+             f"weed_size must be in [0, weed_cell], got {self.weed_size}")
+        need(len(self.soil_rgb) == 3 and all(0 <= c <= 255 for c in self.soil_rgb),
+             f"soil_rgb must be three values in 0-255, got {self.soil_rgb}")
+        need(self.exposure > 0 and self.contrast > 0 and self.gamma > 0,
+             "exposure, contrast and gamma must be > 0")
+        need(self.noise_sigma >= 0, "noise_sigma must be >= 0")
+        need(self.glare_radius > 0, "glare_radius must be > 0")
+
+    def replace(self, **changes: Any) -> FieldParams:
+        """A copy with some fields changed; unknown names raise ``TypeError`` naming them."""
+        unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})
+        if unknown:
+            raise TypeError(f"unknown FieldParams field(s) {unknown}")
+        return dataclasses.replace(self, **changes)
+
+
+#: Named scenes.  ``easy`` and ``challenging`` follow the thesis's two scenarios (§3.5):
+#: easy = separate, straight or gently curved rows, little weed; challenging = early and
+#: intermittent crop, missing plants, high patchy weed pressure with weeds as big as the
+#: crop, curved rows and shadows.  ``dark`` and ``glare`` are the lighting extremes of
+#: ch. 5 (fig. 5.3).
+PRESETS: dict[str, FieldParams] = {
+    "easy": FieldParams(),
+    "challenging": FieldParams(
+        plant_size=0.07, plant_size_jitter=0.45, gap_prob=0.25, weed_pressure=0.8,
+        weed_cell=0.25, weed_size=0.08, weed_patchiness=0.7, curvature=0.04, yaw_deg=3.0,
+        shadow_strength=0.45, shadow_cover=0.35, soil_texture=0.25,
+    ),
+    "dark": FieldParams(exposure=0.28, contrast=0.8, noise_sigma=2.0, shadow_strength=0.4,
+                        weed_pressure=0.08),
+    "glare": FieldParams(glare=0.9, exposure=1.45, contrast=0.75, glare_radius=0.6,
+                         weed_pressure=0.08),
+}
+
+
+@dataclass(frozen=True)
+class FieldFrame:
+    """One rendered frame.
+
+    ``image`` (H, W, 3) uint8 RGB; ``labels`` (H, W) uint8 (:data:`SOIL`, :data:`CROP`,
+    :data:`WEED`); ``truth`` the crop-row ground truth in ``.crp`` form; ``params`` the
+    :class:`FieldParams` used; ``seed``; ``lost`` True for a dropped video frame (then
+    ``image`` is all black and ``labels`` all :data:`SOIL`, while ``truth`` still says where
+    the rows really were); ``ground`` (H, W, 2) float32 ground coordinates X, Y of each
+    pixel in metres (NaN above the horizon); ``time`` in seconds for drive frames.
+    """
+
+    image: np.ndarray
+    labels: np.ndarray
+    truth: CropRowTruth
+    params: FieldParams
+    seed: int = 0
+    lost: bool = False
+    ground: np.ndarray | None = field(default=None, repr=False)
+    time: float = 0.0
+
+    @property
+    def crop_mask(self) -> np.ndarray:
+        """Boolean (H, W) mask of crop pixels."""
+        return self.labels == CROP
+
+    @property
+    def plant_mask(self) -> np.ndarray:
+        """Boolean (H, W) mask of all vegetation (crop or weed)."""
+        return self.labels != SOIL
+
+
+@dataclass(frozen=True)
+class DriveSequence:
+    """A forward drive: ``frames`` (list of :class:`FieldFrame`), ``fps``, ``speed`` (m/s),
+    ``params`` (the base parameters) and ``lost`` (indices of dropped frames)."""
+
+    frames: list[FieldFrame]
+    params: FieldParams
+    fps: float
+    speed: float
+    seed: int
+
+    @property
+    def lost(self) -> list[int]:
+        return [i for i, f in enumerate(self.frames) if f.lost]
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+
+# ----------------------------------------------------------------------------- hashing
+_M1 = np.uint64(0x9E3779B97F4A7C15)
+_M2 = np.uint64(0xBF58476D1CE4E5B9)
+_M3 = np.uint64(0x94D049BB133111EB)
+
+
+def _hash_uniform(seed: int, channel: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Deterministic uniform [0, 1) numbers from integer lattice coordinates (splitmix64)."""
+    a = np.asarray(a, np.int64).astype(np.uint64)
+    b = np.asarray(b, np.int64).astype(np.uint64)
+    with np.errstate(over="ignore"):
+        x = a * np.uint64(0x8DA6B343) + b * np.uint64(0xD8163841)
+        x = x + np.uint64((seed * 1_000_003 + channel * 7919) & 0xFFFFFFFFFFFFFFFF) * _M1
+        x = x ^ (x >> np.uint64(30))
+        x = x * _M2
+        x = x ^ (x >> np.uint64(27))
+        x = x * _M3
+        x = x ^ (x >> np.uint64(31))
+    return (x >> np.uint64(11)).astype(np.float64) * (1.0 / 2**53)
+
+
+def _value_noise(seed: int, channel: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Smooth lattice noise in [0, 1] at real coordinates (x, y) (lattice step 1)."""
+    xf, yf = np.floor(x), np.floor(y)
+    tx, ty = x - xf, y - yf
+    tx = tx * tx * (3 - 2 * tx)
+    ty = ty * ty * (3 - 2 * ty)
+    xi, yi = xf.astype(np.int64), yf.astype(np.int64)
+    v00 = _hash_uniform(seed, channel, xi, yi)
+    v10 = _hash_uniform(seed, channel, xi + 1, yi)
+    v01 = _hash_uniform(seed, channel, xi, yi + 1)
+    v11 = _hash_uniform(seed, channel, xi + 1, yi + 1)
+    return (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty
+
+
+# ----------------------------------------------------------------------------- camera
+def camera_rotation(pitch_deg: float, yaw_deg: float = 0.0, roll_deg: float = 0.0) -> np.ndarray:
+    """3x3 rotation taking camera-frame directions (x right, y down, z forward) to the world
+    (X right, Y forward, Z up)."""
+    p, y, r = np.radians([pitch_deg, yaw_deg, roll_deg])
+    base = np.array(
+        [[1.0, 0.0, 0.0], [0.0, -np.sin(p), np.cos(p)], [0.0, -np.cos(p), -np.sin(p)]]
+    )
+    roll = np.array([[np.cos(r), -np.sin(r), 0.0], [np.sin(r), np.cos(r), 0.0], [0, 0, 1.0]])
+    yaw = np.array([[np.cos(y), np.sin(y), 0.0], [-np.sin(y), np.cos(y), 0.0], [0, 0, 1.0]])
+    return yaw @ base @ roll
+
+
+def ground_coordinates(params: FieldParams, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Ground point (X, Y) hit by the ray through pixel (u, v); NaN above the horizon.
+
+    ``u``, ``v`` broadcastable arrays of pixel coordinates (pixel centres are integers);
+    returns shape ``broadcast(u, v).shape + (2,)``, metres.
+    """
+    rot = camera_rotation(params.pitch_deg, params.yaw_deg, params.roll_deg)
+    u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+    dx = (u - params.width / 2) / params.focal_px
+    dy = (v - params.height / 2) / params.focal_px
+    dw = rot[:, 0, None] * dx.ravel() + rot[:, 1, None] * dy.ravel() + rot[:, 2, None]
+    dz = dw[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(dz < -1e-9, params.cam_height / -dz, np.nan)
+    out = np.stack([params.x0 + t * dw[0], params.y0 + t * dw[1]], axis=-1)
+    return out.reshape(u.shape + (2,))
+
+
+def project_ground(params: FieldParams, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """Pixel (u, v) of ground points (X, Y) (metres); NaN for points behind the camera."""
+    rot = camera_rotation(params.pitch_deg, params.yaw_deg, params.roll_deg)
+    X, Y = np.broadcast_arrays(np.asarray(X, float), np.asarray(Y, float))
+    rel = np.stack(
+        [X.ravel() - params.x0, Y.ravel() - params.y0, np.full(X.size, -params.cam_height)]
+    )
+    cam = rot.T @ rel
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(cam[2] > 1e-9, cam[2], np.nan)
+        u = params.focal_px * cam[0] / z + params.width / 2
+        v = params.focal_px * cam[1] / z + params.height / 2
+    return np.stack([u, v], axis=-1).reshape(X.shape + (2,))
+
+
+# ----------------------------------------------------------------------------- scene
+def row_centre(params: FieldParams, k: np.ndarray | float, Y: np.ndarray | float) -> np.ndarray:
+    """Lateral position X (m) of crop row ``k`` at forward distance ``Y`` (m)."""
+    k = np.asarray(k, float)
+    Y = np.asarray(Y, float)
+    return (
+        params.lateral_offset
+        + (k - (params.n_rows - 1) / 2) * params.row_spacing
+        + 0.5 * params.curvature * Y**2
+    )
+
+
+def _stamp(dx, dy, radius, leaves, phase, present, shade, owner, ident):
+    """Draw star-shaped plants into ``shade``/``owner`` (flat arrays, updated in place).
+
+    A pixel is inside a plant when its distance to the centre is below the outline
+    ``radius * (0.55 + 0.45 |cos(leaves * theta / 2 + phase)|)``; ``shade`` (1 at the centre,
+    0 at the outline) decides which of several overlapping plants a pixel shows.  Only pixels
+    inside the bounding circle are examined, so the trigonometry runs on few pixels.
+    """
+    near = present & (dx * dx + dy * dy < radius * radius)
+    idx = np.flatnonzero(near)
+    if idx.size == 0:
+        return
+    ddx, ddy, rad = dx[idx], dy[idx], radius[idx]
+    r = np.hypot(ddx, ddy)
+    theta = np.arctan2(ddy, ddx)
+    outline = rad * (0.55 + 0.45 * np.abs(np.cos(0.5 * leaves[idx] * theta + phase[idx])))
+    sh = 1.0 - r / np.maximum(outline, 1e-9)
+    better = sh > shade[idx]
+    shade[idx[better]] = sh[better]
+    owner[idx[better]] = ident[idx[better]]
+
+
+def _table(seed: int, channel: int, a0: int, na: int, b0: int, nb: int) -> np.ndarray:
+    """Hash values for the integer lattice [a0, a0 + na) x [b0, b0 + nb), shape (na, nb)."""
+    a = np.arange(a0, a0 + na)[:, None]
+    b = np.arange(b0, b0 + nb)[None, :]
+    return _hash_uniform(seed, channel, a, b)
+
+
+def _crops(params: FieldParams, seed: int, X: np.ndarray, Y: np.ndarray):
+    """Crop plants at ground points (flat arrays): (shade, plant id or -1, brightness, hue)."""
+    p = params
+    n = X.size
+    shade = np.full(n, -1.0)
+    owner = np.full(n, -1, np.int64)
+    k = np.rint((X - row_centre(p, 0, Y)) / p.row_spacing).astype(np.int64)
+    valid = (k >= 0) & (k < p.n_rows)
+    kc = np.clip(k, 0, p.n_rows - 1)
+    row_x = row_centre(p, kc, Y)
+    phase_k = _hash_uniform(seed, 1, np.arange(p.n_rows), 0) * p.plant_spacing
+    j0 = np.rint((Y - phase_k[kc]) / p.plant_spacing).astype(np.int64)
+    jmin = int(j0.min()) - 1
+    nj = int(j0.max()) - jmin + 2
+    tabs = {c: _table(seed, c, 0, p.n_rows, jmin, nj) for c in range(2, 10)}
+    for dj in (-1, 0, 1):
+        j = j0 + dj - jmin
+        py = phase_k[kc] + (j + jmin) * p.plant_spacing
+        py = py + (tabs[2][kc, j] - 0.5) * 2 * p.plant_jitter
+        px = row_x + (tabs[3][kc, j] - 0.5) * 2 * p.plant_jitter
+        size = p.plant_size * (1 + p.plant_size_jitter * (2 * tabs[4][kc, j] - 1))
+        present = valid & (tabs[5][kc, j] >= p.gap_prob)
+        leaves = 4 + np.floor(tabs[6][kc, j] * 4)
+        _stamp(X - px, Y - py, size, leaves, tabs[7][kc, j] * np.pi, present, shade, owner,
+               kc * nj + j)
+    inside = owner >= 0
+    ko, jo = np.divmod(np.where(inside, owner, 0), nj)
+    bright = np.where(inside, 0.8 + 0.4 * tabs[8][ko, jo], 1.0)
+    hue = np.where(inside, tabs[9][ko, jo], 0.0)
+    return inside, np.clip(shade, 0, 1), bright, hue
+
+
+def _weeds(params: FieldParams, seed: int, X: np.ndarray, Y: np.ndarray):
+    """Weeds at ground points (flat arrays): (inside mask, shade, per-weed hue)."""
+    p = params
+    n = X.size
+    shade = np.full(n, -1.0)
+    owner = np.full(n, -1, np.int64)
+    if p.weed_pressure <= 0 or p.weed_size <= 0:
+        return np.zeros(n, bool), np.zeros(n), np.zeros(n)
+    ci = np.floor(X / p.weed_cell).astype(np.int64)
+    cj = np.floor(Y / p.weed_cell).astype(np.int64)
+    a0, b0 = int(ci.min()) - 1, int(cj.min()) - 1
+    na, nb = int(ci.max()) - a0 + 2, int(cj.max()) - b0 + 2
+    t = {c: _table(seed, c, a0, na, b0, nb) for c in range(20, 28) if c != 22}
+    aa = np.arange(a0, a0 + na)[:, None]
+    bb = np.arange(b0, b0 + nb)[None, :]
+    cx = (aa + t[20]) * p.weed_cell
+    cy = (bb + t[21]) * p.weed_cell
+    # patchiness: the chance of a weed follows smooth noise on a ~2 m scale
+    patch = _value_noise(seed, 22, cx / 2.0, cy / 2.0)
+    local = np.clip((1 - p.weed_patchiness) + p.weed_patchiness * 2.2 * (patch - 0.3), 0, 1)
+    present_t = t[23] < p.weed_pressure * local
+    size_t = p.weed_size * (0.35 + 0.65 * t[24])
+    leaves_t = 3 + np.floor(t[25] * 5)
+    phase_t = t[26] * 3.0
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            a, b = ci + di - a0, cj + dj - b0
+            _stamp(X - cx[a, b], Y - cy[a, b], size_t[a, b], leaves_t[a, b], phase_t[a, b],
+                   present_t[a, b], shade, owner, a * nb + b)
+    inside = owner >= 0
+    ao, bo = np.divmod(np.where(inside, owner, 0), nb)
+    hue = np.where(inside, t[27][ao, bo], 0.0)
+    return inside, np.clip(shade, 0, 1), hue
+
+
+_CROP_DARK = np.array([34, 82, 28], np.float64)
+_CROP_LIGHT = np.array([92, 160, 58], np.float64)
+_WEED_DARK = np.array([60, 92, 30], np.float64)
+_WEED_LIGHT = np.array([128, 170, 60], np.float64)
+
+
+#: Ground farther than this (m) from the camera is drawn as hazy sky (keeps tables small).
+MAX_RANGE = 40.0
+
+
+def _render(params: FieldParams, seed: int, rng: np.random.Generator):
+    """Image, labels and ground coordinates for one pose."""
+    p = params
+    H, W = p.height, p.width
+    v, u = np.mgrid[0:H, 0:W]
+    ground = ground_coordinates(p, u, v)
+    far = np.hypot(ground[..., 0] - p.x0, ground[..., 1] - p.y0) > MAX_RANGE
+    ground[far] = np.nan
+    X, Y = ground[..., 0].ravel(), ground[..., 1].ravel()
+    sky = np.isnan(X)
+    Xs = np.where(sky, p.x0, X)
+    Ys = np.where(sky, p.y0, Y)
+
+    # soil: colour times two octaves of ground-fixed texture
+    tex = (
+        0.6 * _value_noise(seed, 30, Xs / 0.35, Ys / 0.35)
+        + 0.4 * _value_noise(seed, 31, Xs / 0.07, Ys / 0.07)
+    )
+    soil_gain = 1 + p.soil_texture * 2 * (tex - 0.5)
+    image = np.asarray(p.soil_rgb, np.float64) * soil_gain[:, None]
+
+    crop_in, crop_shade, crop_bright, crop_hue = _crops(p, seed, Xs, Ys)
+    weed_in, weed_shade, weed_hue = _weeds(p, seed, Xs, Ys)
+    crop_in &= ~sky
+    weed_only = weed_in & ~crop_in & ~sky
+    labels = np.zeros(H * W, np.uint8)
+    labels[weed_only] = WEED
+    labels[crop_in] = CROP
+
+    t = (0.35 + 0.65 * crop_shade * crop_bright / 1.2)[:, None]
+    crop_rgb = (_CROP_DARK + (_CROP_LIGHT - _CROP_DARK) * t) * (0.9 + 0.2 * crop_hue)[:, None]
+    tw = (0.3 + 0.7 * weed_shade)[:, None]
+    weed_rgb = (_WEED_DARK + (_WEED_LIGHT - _WEED_DARK) * tw) * (0.85 + 0.3 * weed_hue)[:, None]
+    image[crop_in] = crop_rgb[crop_in]
+    image[weed_only] = weed_rgb[weed_only]
+
+    # cast shadows: ground-fixed soft blobs (clouds, the vehicle, tall plants)
+    if p.shadow_strength > 0 and p.shadow_cover > 0:
+        s = _value_noise(seed, 40, Xs / 0.9, Ys / 1.4)
+        level = np.quantile(s[~sky], 1 - p.shadow_cover) if (~sky).any() else 1.0
+        edge = np.clip((s - level) * 12 + 0.5, 0, 1)
+        image *= (1 - p.shadow_strength * edge)[:, None]
+
+    image[sky] = SKY_RGB
+    image = image.reshape(H, W, 3)
+
+    # photometry: exposure, contrast about mid-grey, sun glare, gamma, sensor noise
+    image = (image * p.exposure - 128.0) * p.contrast + 128.0
+    if p.glare > 0:
+        gx, gy = p.glare_pos[0] * W, p.glare_pos[1] * H
+        dist = np.hypot(u - gx, v - gy) / np.hypot(W, H)
+        bloom = p.glare * np.exp(-((dist / p.glare_radius) ** 2))
+        image += (300.0 - image) * bloom[..., None]
+    np.clip(image, 0, 255, out=image)
+    if p.gamma != 1.0:
+        image = 255.0 * (image / 255.0) ** (1.0 / p.gamma)
+    if p.noise_sigma > 0:
+        image += rng.normal(0.0, p.noise_sigma, image.shape)
+    image = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    return image, labels.reshape(H, W), ground.astype(np.float32)
+
+
+def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
+    """The exact crop-row ground truth of a pose in ``.crp`` form (see the module docstring).
+
+    Each image row is a straight line on the ground.  Its ground points are sampled every
+    ``step`` pixels (over three image widths, rows may cross outside the image); between the
+    two samples that bracket crop row ``k`` the crossing is solved on the ground (exact for
+    straight rows, where the row coordinate is linear along the line) and projected back to
+    the image.
+    """
+    p = params
+    H, W = p.height, p.width
+    us = np.arange(-W, 2.0 * W + step, step)
+    vs = np.arange(H, dtype=float)
+    ground = ground_coordinates(p, us[None, :], vs[:, None])
+    X, Y = ground[..., 0], ground[..., 1]
+    q = (X - row_centre(p, 0, Y)) / p.row_spacing  # crop row k lies where q == k
+
+    # the central row: the one crossing the bottom image row nearest the image centre
+    bottom = q[-1]
+    ok = ~np.isnan(bottom)
+    if ok.sum() < 2:
+        raise ValueError("the bottom image row does not see the ground; check the camera pose")
+    k0 = int(np.rint(np.interp(W / 2, us[ok], bottom[ok])))
+
+    cols = np.full((H, 3), np.nan)
+    qn = np.where(np.isnan(q), np.inf, q)
+    for i, k in enumerate((k0 - 1, k0, k0 + 1)):
+        above = qn > k  # q grows with u along an image row
+        idx = np.argmax(above, axis=1)  # first sample past row k
+        found = above.any(axis=1) & (idx > 0)
+        idx = np.clip(idx, 1, len(us) - 1)
+        rows = np.arange(H)
+        qa, qb = q[rows, idx - 1], q[rows, idx]
+        found &= np.isfinite(qa) & np.isfinite(qb) & (qa <= k)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = (k - qa) / (qb - qa)
+        Pa, Pb = ground[rows, idx - 1], ground[rows, idx]
+        P = Pa + s[:, None] * (Pb - Pa)
+        uv = project_ground(p, P[:, 0], P[:, 1])
+        cols[:, i] = np.where(found, uv[:, 0], np.nan)
+    complete = ~np.isnan(cols).any(axis=1)
+    if not complete.any():
+        raise ValueError("no image row sees three crop rows; the camera looks past the field")
+    first = int(np.argmax(complete))
+    if not complete[first:].all():
+        raise ValueError("crop rows leave the image bottom; check the camera pose")
+    cols = cols[first:]
+    offset = cols[:, 1] - W / 2
+    spacing = (cols[:, 2] - cols[:, 0]) / 2
+    return CropRowTruth(offset, spacing, first, H, W)
+
+
+def _resolve(preset: str | None, params: FieldParams | None, overrides: dict) -> FieldParams:
+    if params is not None and preset is not None:
+        raise ValueError("give either preset= or params=, not both")
+    if params is None:
+        name = "easy" if preset is None else preset
+        if name not in PRESETS:
+            raise ValueError(f"unknown preset {name!r}; available: {sorted(PRESETS)}")
+        params = PRESETS[name]
+    elif not isinstance(params, FieldParams):
+        raise TypeError(f"params must be a FieldParams, got {type(params).__name__}")
+    return params.replace(**overrides) if overrides else params
+
+
+def render_field(
+    preset: str | None = None,
+    seed: int = 0,
+    *,
+    params: FieldParams | None = None,
+    **overrides: Any,
+) -> FieldFrame:
+    """Render one frame of a synthetic field.
+
+    Parameters
+    ----------
+    preset:
+        A name in :data:`PRESETS` (default ``"easy"`` when ``params`` is not given).
+    seed:
+        Scene seed: same seed and parameters, same pixels.
+    params:
+        A full :class:`FieldParams` instead of a preset.
+    **overrides:
+        Any :class:`FieldParams` field, replacing the preset's value.
+
+    Returns
+    -------
+    FieldFrame
+        ``image`` (H, W, 3) uint8 RGB, ``labels`` (H, W) uint8, ``truth`` (``.crp`` form).
+    """
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    p = _resolve(preset, params, overrides)
+    rng = np.random.default_rng([int(seed), 1])
+    image, labels, ground = _render(p, int(seed), rng)
+    return FieldFrame(image, labels, row_truth(p), p, int(seed), False, ground)
+
+
+def render_drive(
+    preset: str | None = None,
+    n_frames: int = 40,
+    seed: int = 0,
+    *,
+    params: FieldParams | None = None,
+    fps: float = 10.0,
+    speed: float = 1.5,
+    vibration_deg: float = 0.6,
+    bounce_m: float = 0.01,
+    wander_deg: float = 1.5,
+    drift_m: float = 0.05,
+    lost_prob: float = 0.05,
+    **overrides: Any,
+) -> DriveSequence:
+    """Render a forward drive along the rows (a video for tracking).
+
+    The vehicle advances ``speed / fps`` metres per frame through the same (seeded) field.
+    The vehicle follows the rows (on curved rows it steers along the curve); on top of that
+    the camera shakes: pitch and roll jitter with standard deviation ``vibration_deg``, the
+    height bounces by ``bounce_m``; the heading wanders slowly (a random walk bounded by
+    ``wander_deg``) and the vehicle drifts sideways (bounded by ``drift_m``), so the rows
+    move in the image as they do when a driver steers.  Each frame is lost with
+    probability ``lost_prob`` (never the first): a lost frame has ``lost=True``, an all-black
+    image and all-soil labels, but its ``truth`` still holds where the rows really were.
+
+    Returns a :class:`DriveSequence`; frame ``i`` has ``time = i / fps``.
+    """
+    if n_frames < 1:
+        raise ValueError(f"n_frames must be >= 1, got {n_frames}")
+    if fps <= 0 or speed < 0:
+        raise ValueError(f"fps must be > 0 and speed >= 0, got fps={fps}, speed={speed}")
+    if not 0 <= lost_prob < 1:
+        raise ValueError(f"lost_prob must be in [0, 1), got {lost_prob}")
+    if min(vibration_deg, bounce_m, wander_deg, drift_m) < 0:
+        raise ValueError("vibration_deg, bounce_m, wander_deg and drift_m must be >= 0")
+    base = _resolve(preset, params, overrides)
+    rng = np.random.default_rng([int(seed), 2])
+    frames = []
+    yaw, drift = 0.0, 0.0
+    for i in range(n_frames):
+        if i > 0:
+            yaw = float(np.clip(0.9 * yaw + rng.normal(0, wander_deg * 0.3), -wander_deg,
+                                wander_deg))
+            drift = float(np.clip(drift + rng.normal(0, drift_m * 0.3), -drift_m, drift_m))
+        y0 = base.y0 + i * speed / fps
+        # follow the rows' curve: lateral position and heading of the row pattern at y0
+        follow_x = 0.5 * base.curvature * (y0**2 - base.y0**2)
+        follow_yaw = np.degrees(
+            np.arctan(base.curvature * y0) - np.arctan(base.curvature * base.y0)
+        )
+        pose = base.replace(
+            y0=y0,
+            x0=base.x0 + follow_x + drift,
+            pitch_deg=float(np.clip(base.pitch_deg + rng.normal(0, vibration_deg), 1, 89)),
+            roll_deg=float(np.clip(base.roll_deg + rng.normal(0, vibration_deg), -44, 44)),
+            yaw_deg=float(np.clip(base.yaw_deg + follow_yaw + yaw, -59, 59)),
+            cam_height=max(0.05, base.cam_height + rng.normal(0, bounce_m)),
+        )
+        lost = i > 0 and rng.uniform() < lost_prob
+        frame_rng = np.random.default_rng([int(seed), 3, i])
+        truth = row_truth(pose)
+        if lost:
+            image = np.zeros((pose.height, pose.width, 3), np.uint8)
+            labels = np.zeros((pose.height, pose.width), np.uint8)
+            ground = None
+        else:
+            image, labels, ground = _render(pose, int(seed), frame_rng)
+        frames.append(FieldFrame(image, labels, truth, pose, int(seed), lost, ground, i / fps))
+    return DriveSequence(frames, base, float(fps), float(speed), int(seed))

@@ -1,0 +1,183 @@
+"""The synthetic field renderer: labels, exact crop-row truth, presets, drives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.crbd import read_crp, write_crp
+from agbot_lite.synth.field import (
+    CROP,
+    PRESETS,
+    SOIL,
+    WEED,
+    FieldParams,
+    ground_coordinates,
+    project_ground,
+    render_drive,
+    render_field,
+    row_centre,
+)
+
+
+def crop_row_fraction(frame) -> np.ndarray:
+    """For each crop pixel below the truth's first row: distance to the nearest truth line,
+    as a fraction of the local row spacing d (0 on a line, 0.5 halfway between lines)."""
+    truth = frame.truth
+    v, u = np.nonzero(frame.labels == CROP)
+    keep = v >= truth.first_row
+    v, u = v[keep], u[keep]
+    c = truth.offset[v - truth.first_row]
+    d = truth.spacing[v - truth.first_row]
+    q = (u - truth.width / 2 - c) / d
+    return np.abs(q - np.rint(q))
+
+
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_frame_shapes_and_labels(preset):
+    frame = render_field(preset, seed=3)
+    assert frame.image.shape == (240, 320, 3) and frame.image.dtype == np.uint8
+    assert frame.labels.shape == (240, 320) and frame.labels.dtype == np.uint8
+    assert set(np.unique(frame.labels)) <= {SOIL, CROP, WEED}
+    assert (frame.labels == CROP).mean() > 0.03
+    assert frame.truth.height == 240 and frame.truth.width == 320
+    assert frame.params == PRESETS[preset]
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {},
+        {"yaw_deg": 6.0, "lateral_offset": 0.2},
+        {"roll_deg": 3.0, "pitch_deg": 50.0},
+        {"curvature": 0.05},
+    ],
+)
+def test_crp_truth_lines_pass_through_crop_pixels(overrides):
+    frame = render_field("easy", seed=1, **overrides)
+    frac = crop_row_fraction(frame)
+    # plants have radius 0.10 m (+25 %) plus 0.02 m jitter on a 0.75 m row spacing: ~0.2 d
+    assert np.mean(frac < 0.22) > 0.95
+    # and the truth's central line runs over crop pixels much more often than chance
+    truth = frame.truth
+    cols = np.rint(truth.columns(0)).astype(int)
+    inside = (cols >= 0) & (cols < truth.width)
+    on_line = frame.labels[truth.rows[inside], cols[inside]] == CROP
+    assert on_line.mean() > 2 * (frame.labels == CROP).mean()
+
+
+def test_challenging_truth_holds_despite_weeds():
+    frame = render_field("challenging", seed=2)
+    assert (frame.labels == WEED).mean() > 0.02
+    assert np.mean(crop_row_fraction(frame) < 0.2) > 0.95
+
+
+def test_truth_equals_projection_of_row_centre_lines():
+    params = PRESETS["easy"].replace(yaw_deg=5.0, lateral_offset=0.1)
+    frame = render_field(params=params, seed=0)
+    truth = frame.truth
+    k0_x = row_centre(params, np.arange(params.n_rows), 2.0)
+    # which row is central: the one whose truth column at the bottom matches its projection
+    Y = np.linspace(0.8, 3.0, 30)
+    best = None
+    for k in range(params.n_rows):
+        uv = project_ground(params, row_centre(params, k, Y), Y)
+        v = uv[:, 1]
+        ok = (v >= truth.first_row) & (v <= truth.height - 1)
+        expected = np.interp(v[ok], truth.rows, truth.columns(0))
+        err = np.max(np.abs(expected - uv[ok, 0]))
+        best = err if best is None else min(best, err)
+    assert k0_x.shape == (params.n_rows,)
+    assert best < 0.05  # pixels: the truth is the exact projection, not an estimate
+
+
+def test_ground_projection_round_trip():
+    params = FieldParams(yaw_deg=4.0, roll_deg=-2.0, pitch_deg=35.0, x0=0.3, y0=5.0)
+    v, u = np.mgrid[0:240:17, 0:320:23]
+    g = ground_coordinates(params, u, v)
+    back = project_ground(params, g[..., 0], g[..., 1])
+    np.testing.assert_allclose(back[..., 0], u, atol=1e-6)
+    np.testing.assert_allclose(back[..., 1], v, atol=1e-6)
+
+
+def test_horizon_shows_sky_and_no_plants():
+    frame = render_field("easy", pitch_deg=12.0)
+    sky = np.isnan(frame.ground[..., 0])
+    assert sky[0].all() and not sky[-1].any()
+    assert (frame.labels[sky] == SOIL).all()
+
+
+def test_seeded_and_overridable():
+    a = render_field("easy", seed=5)
+    b = render_field("easy", seed=5)
+    c = render_field("easy", seed=6)
+    np.testing.assert_array_equal(a.image, b.image)
+    assert not np.array_equal(a.labels, c.labels)
+    same = render_field(params=PRESETS["challenging"], seed=5)
+    np.testing.assert_array_equal(same.image, render_field("challenging", seed=5).image)
+    none = render_field("easy", seed=5, weed_pressure=0.0)
+    lots = render_field("easy", seed=5, weed_pressure=1.0, weed_patchiness=0.0)
+    assert (none.labels == WEED).sum() == 0
+    assert (lots.labels == WEED).mean() > 0.03
+
+
+def test_lighting_presets_change_brightness():
+    easy = render_field("easy").image.mean()
+    assert render_field("dark").image.mean() < 0.6 * easy
+    assert render_field("glare").image.mean() > 1.5 * easy
+
+
+def test_truth_writes_as_crp(tmp_path):
+    frame = render_field("challenging", seed=4)
+    write_crp(frame.truth, tmp_path / "x.crp")
+    back = read_crp(tmp_path / "x.crp")
+    np.testing.assert_allclose(back.offset, frame.truth.offset, atol=1e-5)
+    np.testing.assert_allclose(back.spacing, frame.truth.spacing, atol=1e-5)
+    assert back.first_row == frame.truth.first_row
+
+
+def test_bad_parameters_raise():
+    with pytest.raises(ValueError, match="unknown preset"):
+        render_field("muddy")
+    with pytest.raises(TypeError, match="colour"):
+        render_field("easy", colour=3)
+    with pytest.raises(ValueError, match="pitch_deg"):
+        render_field("easy", pitch_deg=95)
+    with pytest.raises(ValueError, match="weed_pressure"):
+        FieldParams(weed_pressure=1.5)
+    with pytest.raises(ValueError, match="either preset"):
+        render_field("easy", params=FieldParams())
+    with pytest.raises(ValueError, match="seed"):
+        render_field("easy", seed=-1)
+
+
+def test_drive_moves_forward_and_loses_frames():
+    drive = render_drive("easy", n_frames=12, seed=0, lost_prob=0.3, speed=2.0, fps=10)
+    assert len(drive.frames) == 12
+    ys = [f.params.y0 for f in drive.frames]
+    np.testing.assert_allclose(np.diff(ys), 0.2)
+    assert drive.lost, "with lost_prob=0.3 some of 11 frames must be lost"
+    for i in drive.lost:
+        frame = drive.frames[i]
+        assert frame.lost and frame.image.max() == 0 and (frame.labels == SOIL).all()
+        assert len(frame.truth.offset) > 0
+    kept = [f for f in drive.frames if not f.lost]
+    # the scene is fixed on the ground: consecutive frames differ, but only by motion
+    assert not np.array_equal(kept[0].labels, kept[1].labels)
+    assert all(np.mean(crop_row_fraction(f) < 0.25) > 0.9 for f in kept)
+    assert render_drive("easy", n_frames=6, lost_prob=0.0).lost == []
+
+
+def test_drive_follows_curved_rows():
+    drive = render_drive("easy", n_frames=8, seed=1, curvature=0.05, speed=3.0, fps=2,
+                         vibration_deg=0.0, wander_deg=0.0, drift_m=0.0, lost_prob=0.0)
+    centres = [f.truth.offset[-1] for f in drive.frames]
+    # the vehicle steers along the curve: the central row stays near the image centre
+    assert np.max(np.abs(centres)) < 20
+
+
+def test_drive_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="n_frames"):
+        render_drive("easy", n_frames=0)
+    with pytest.raises(ValueError, match="lost_prob"):
+        render_drive("easy", n_frames=3, lost_prob=1.0)
