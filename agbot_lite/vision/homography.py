@@ -1,0 +1,339 @@
+"""Projective transform (planar homography) for the top-view warp (thesis §3.2, eq. 3.1-3.6).
+
+A homography ``H`` (3x3, defined up to scale, eight degrees of freedom) maps a point of one
+image plane to another in homogeneous coordinates, ``x' = H x`` (eq. 3.1).  In pixels:
+
+    x' = (h11 x + h12 y + h13) / (h31 x + h32 y + h33)      (eq. 3.2)
+    y' = (h21 x + h22 y + h23) / (h31 x + h32 y + h33)      (eq. 3.3)
+
+Multiplying out (eq. 3.4-3.5) and fixing ``h33 = 1`` gives two linear equations per point
+pair; four pairs give the 8x8 system of eq. 3.6, solvable when no three of the four points
+are collinear.  :func:`homography_from_4_points` solves that system directly (a teaching
+re-derivation, tested equal to ``cv2.getPerspectiveTransform``); with more points,
+:func:`estimate_homography` calls ``cv2.findHomography`` (least squares or a robust method).
+
+The crop-row use (fig. 3.2): pick four *boundary points*, two on a left crop row and two on
+a right one; map them to a rectangle.  The rows, which converge towards the horizon in the
+camera image, become parallel vertical lines in the warped "top view".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import cv2
+import numpy as np
+
+#: Methods of :func:`estimate_homography` and their OpenCV flags.
+METHODS = {"lstsq": 0, "ransac": cv2.RANSAC, "lmeds": cv2.LMEDS, "prosac": cv2.RHO}
+
+
+class DegeneratePointsError(ValueError):
+    """The points cannot define a homography (repeated, collinear or outside the image)."""
+
+
+def _as_points(points, name: str, n: int | None = None) -> np.ndarray:
+    """Validate an (N, 2) array of finite pixel coordinates; return it as float64."""
+    array = np.asarray(points, dtype=float)
+    if array.ndim == 3 and array.shape[1] == 1:  # OpenCV's (N, 1, 2) layout
+        array = array[:, 0, :]
+    if array.ndim != 2 or array.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (N, 2) (x, y pixel pairs), got {array.shape}")
+    if n is not None and len(array) != n:
+        raise ValueError(f"{name} must hold exactly {n} points, got {len(array)}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} contains NaN or infinite coordinates")
+    return array
+
+
+def check_points(
+    points,
+    name: str = "points",
+    *,
+    image_size: tuple[int, int] | None = None,
+    tol: float = 1e-6,
+) -> np.ndarray:
+    """Raise :class:`DegeneratePointsError` unless ``points`` can anchor a homography.
+
+    Checks: at least four points; no two equal (closer than ``tol`` times the points'
+    extent); no three collinear when exactly four are given (with more, at least one
+    non-collinear quadruple is needed, checked as "not all on one line"); and, when
+    ``image_size = (width, height)`` is given, every point inside ``[0, width] x [0, height]``.
+    Returns the points as an (N, 2) float64 array.
+    """
+    pts = _as_points(points, name)
+    if len(pts) < 4:
+        raise DegeneratePointsError(f"{name}: a homography needs at least 4 points, got {len(pts)}")
+    if image_size is not None:
+        width, height = image_size
+        outside = (pts[:, 0] < 0) | (pts[:, 0] > width) | (pts[:, 1] < 0) | (pts[:, 1] > height)
+        if outside.any():
+            raise DegeneratePointsError(
+                f"{name}: point(s) {pts[outside].tolist()} lie outside the "
+                f"{width}x{height} image"
+            )
+    scale = max(float(np.ptp(pts, axis=0).max()), 1e-12)
+    dist = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+    i, j = np.nonzero(np.triu(dist < tol * scale, k=1))
+    if len(i):
+        raise DegeneratePointsError(
+            f"{name}: points {int(i[0])} and {int(j[0])} are the same point {pts[i[0]].tolist()}"
+        )
+
+    def area2(a, b, c):  # twice the signed triangle area
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    if len(pts) == 4:
+        for a, b, c in combinations(range(4), 3):
+            if abs(area2(pts[a], pts[b], pts[c])) < 1e-6 * scale**2:
+                raise DegeneratePointsError(
+                    f"{name}: points {a}, {b} and {c} are collinear; no three of the four "
+                    "boundary points may lie on one line (eq. 3.6 becomes singular)"
+                )
+    else:
+        centred = pts - pts.mean(axis=0)
+        if np.linalg.svd(centred, compute_uv=False)[-1] < 1e-6 * scale:
+            raise DegeneratePointsError(f"{name}: all {len(pts)} points lie on one line")
+    return pts
+
+
+def homography_from_4_points(src, dst) -> np.ndarray:
+    """Homography mapping four ``src`` points onto four ``dst`` points (eq. 3.6).
+
+    Teaching re-derivation of ``cv2.getPerspectiveTransform``: each pair gives the rows
+    ``[x, y, 1, 0, 0, 0, -x'x, -x'y] h = x'`` and ``[0, 0, 0, x, y, 1, -y'x, -y'y] h = y'``
+    for ``h = (h11, h12, h13, h21, h22, h23, h31, h32)``, with ``h33 = 1``; the 8x8 system
+    is solved with ``numpy.linalg.solve``.
+
+    ``src``, ``dst``: (4, 2) pixel coordinates.  Returns H, (3, 3) float64, ``H[2, 2] = 1``.
+    Raises :class:`DegeneratePointsError` for repeated or collinear points.
+    """
+    src = check_points(_as_points(src, "src", 4), "src")
+    dst = check_points(_as_points(dst, "dst", 4), "dst")
+    A = np.zeros((8, 8))
+    b = np.zeros(8)
+    for i, ((x, y), (xp, yp)) in enumerate(zip(src, dst, strict=True)):
+        A[2 * i] = [x, y, 1, 0, 0, 0, -xp * x, -xp * y]
+        A[2 * i + 1] = [0, 0, 0, x, y, 1, -yp * x, -yp * y]
+        b[2 * i], b[2 * i + 1] = xp, yp
+    try:
+        h = np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        raise DegeneratePointsError("the 8x8 system of eq. 3.6 is singular for these points") \
+            from None
+    return np.append(h, 1.0).reshape(3, 3)
+
+
+@dataclass(frozen=True)
+class HomographyFit:
+    """Result of :func:`estimate_homography`.
+
+    ``H`` (3, 3) with ``H[2, 2] = 1``; ``inliers`` (N,) bool (all True for least squares);
+    ``errors`` (N,) reprojection error of each pair in pixels, ``|H src - dst|``;
+    ``method`` the name used.
+    """
+
+    H: np.ndarray
+    inliers: np.ndarray
+    errors: np.ndarray
+    method: str
+
+    @property
+    def mean_error(self) -> float:
+        """Mean reprojection error over the inliers, pixels per point (as table 7.1)."""
+        return float(self.errors[self.inliers].mean())
+
+
+def estimate_homography(
+    src, dst, method: str = "lstsq", ransac_threshold: float = 3.0
+) -> HomographyFit:
+    """Homography from N >= 4 point pairs with ``cv2.findHomography``.
+
+    ``method``: ``"lstsq"`` (all points, least squares), ``"ransac"``, ``"lmeds"`` or
+    ``"prosac"`` (OpenCV's RHO, a PROSAC-based estimator).  ``ransac_threshold`` is the
+    inlier distance in pixels for RANSAC/PROSAC.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
+    src = check_points(src, "src")
+    dst = check_points(dst, "dst")
+    if len(src) != len(dst):
+        raise ValueError(f"src has {len(src)} points but dst has {len(dst)}")
+    H, mask = cv2.findHomography(src, dst, METHODS[method], ransac_threshold)
+    if H is None:
+        raise DegeneratePointsError(f"cv2.findHomography ({method}) found no homography")
+    H = H / H[2, 2]
+    errors = np.linalg.norm(apply_homography(H, src) - dst, axis=1)
+    inliers = np.ones(len(src), bool) if mask is None else mask.ravel().astype(bool)
+    return HomographyFit(H, inliers, errors, method)
+
+
+def _check_h(H) -> np.ndarray:
+    H = np.asarray(H, dtype=float)
+    if H.shape != (3, 3) or not np.isfinite(H).all():
+        raise ValueError(f"H must be a finite 3x3 matrix, got shape {H.shape}")
+    if abs(np.linalg.det(H)) < 1e-12 * max(np.abs(H).max(), 1.0) ** 3:
+        raise ValueError("H is singular: it is not a projective transformation")
+    return H
+
+
+def apply_homography(H, points) -> np.ndarray:
+    """Map (N, 2) pixel points through H (``cv2.perspectiveTransform``); returns (N, 2).
+
+    Points that map to infinity (on the line sent to the horizon) come back as inf/NaN.
+    """
+    H = _check_h(H)
+    pts = _as_points(points, "points")
+    if len(pts) == 0:
+        return pts.copy()
+    return cv2.perspectiveTransform(pts[:, None, :], H)[:, 0, :]
+
+
+def transform_lines(H, lines) -> np.ndarray:
+    """Map image lines ``a x + b y + c = 0`` (rows of an (N, 3) array) through H.
+
+    Points map by ``x' = H x``, so lines map by ``l' = H^-T l`` (a line is the set of
+    points with ``l . x = 0``).  Returned lines are scaled so ``a**2 + b**2 = 1``.
+    """
+    H = _check_h(H)
+    lines = np.asarray(lines, dtype=float)
+    if lines.ndim != 2 or lines.shape[1] != 3:
+        raise ValueError(f"lines must have shape (N, 3) (a, b, c), got {lines.shape}")
+    out = lines @ np.linalg.inv(H)
+    norm = np.hypot(out[:, 0], out[:, 1])
+    if np.any(norm < 1e-15):
+        raise ValueError("a line maps to the line at infinity")
+    return out / norm[:, None]
+
+
+def line_through(p, q) -> np.ndarray:
+    """The line ``(a, b, c)`` through two points, normalised so ``a**2 + b**2 = 1``."""
+    l = np.cross([p[0], p[1], 1.0], [q[0], q[1], 1.0])
+    n = np.hypot(l[0], l[1])
+    if n < 1e-12:
+        raise ValueError(f"points {p} and {q} coincide: no unique line")
+    return l / n
+
+
+def crop_roi(image: np.ndarray, roi: tuple[int, int, int, int]) -> np.ndarray:
+    """Cut the region of interest ``roi = (x, y, width, height)`` (pixels) out of ``image``.
+
+    Works for grey and colour images; returns a copy.  The ROI must lie inside the image.
+    """
+    if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
+        raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
+    x, y, w, h = (int(v) for v in roi)
+    H, W = image.shape[:2]
+    if w <= 0 or h <= 0:
+        raise ValueError(f"ROI width and height must be positive, got {w}x{h}")
+    if x < 0 or y < 0 or x + w > W or y + h > H:
+        raise ValueError(f"ROI {(x, y, w, h)} does not fit in the {W}x{H} image")
+    return image[y : y + h, x : x + w].copy()
+
+
+def _check_convex_order(pts: np.ndarray) -> None:
+    """The four boundary points must go round a convex quadrilateral (TL, TR, BR, BL)."""
+    cross = []
+    for i in range(4):
+        a, b, c = pts[i], pts[(i + 1) % 4], pts[(i + 2) % 4]
+        cross.append((b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]))
+    if not (all(c > 0 for c in cross) or all(c < 0 for c in cross)):
+        raise DegeneratePointsError(
+            "the four boundary points must form a convex quadrilateral, in the order "
+            "top-left, top-right, bottom-right, bottom-left"
+        )
+
+
+class TopViewWarp:
+    """Warp a camera image to a top view where the chosen crop rows are parallel.
+
+    Parameters
+    ----------
+    src_points:
+        (4, 2) boundary points in the camera image, in the order top-left, top-right,
+        bottom-right, bottom-left (e.g. two points on a left crop row and two on a right one).
+    out_size:
+        ``(width, height)`` of the top view in pixels; the points map to its corners.
+    image_size:
+        ``(width, height)`` of the camera image; when given, points outside it raise.
+
+    Attributes ``H`` (camera -> top view) and ``H_inv`` (top view -> camera), (3, 3).
+    """
+
+    def __init__(self, src_points, out_size: tuple[int, int] = (120, 80),
+                 image_size: tuple[int, int] | None = None):
+        w, h = (int(v) for v in out_size)
+        if w < 2 or h < 2:
+            raise ValueError(f"out_size must be at least 2x2 pixels, got {out_size}")
+        src = check_points(_as_points(src_points, "src_points", 4), "src_points",
+                           image_size=image_size)
+        _check_convex_order(src)
+        self.src_points = src
+        self.out_size = (w, h)
+        self.image_size = image_size
+        self.dst_points = np.array([[0, 0], [w - 1, 0], [w - 1, h - 1], [0, h - 1]], float)
+        self.H = homography_from_4_points(src, self.dst_points)
+        self.H_inv = np.linalg.inv(self.H)
+        self.H_inv /= self.H_inv[2, 2]
+
+    def warp(self, image: np.ndarray, interpolation: int = cv2.INTER_LINEAR) -> np.ndarray:
+        """The top view of ``image`` (grey or colour), shape ``(out_h, out_w[, C])``.
+
+        Use ``interpolation=cv2.INTER_NEAREST`` for label masks.
+        """
+        if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
+            raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
+        if self.image_size is not None and image.shape[1::-1] != tuple(self.image_size):
+            raise ValueError(
+                f"image is {image.shape[1]}x{image.shape[0]} but the warp was built for "
+                f"{self.image_size[0]}x{self.image_size[1]}"
+            )
+        return cv2.warpPerspective(image, self.H, self.out_size, flags=interpolation)
+
+    def to_top(self, points) -> np.ndarray:
+        """Map (N, 2) camera-image points into the top view."""
+        return apply_homography(self.H, points)
+
+    def to_image(self, points) -> np.ndarray:
+        """Map (N, 2) top-view points back into the camera image."""
+        return apply_homography(self.H_inv, points)
+
+    def lines_to_image(self, lines) -> np.ndarray:
+        """Map top-view lines ``(a, b, c)`` (N, 3) back into the camera image."""
+        return transform_lines(self.H_inv, lines)
+
+    def lines_to_top(self, lines) -> np.ndarray:
+        """Map camera-image lines ``(a, b, c)`` (N, 3) into the top view."""
+        return transform_lines(self.H, lines)
+
+
+def boundary_points_from_truth(truth, top_row: int | None = None, bottom_row: int | None = None,
+                               k_left: int = -1, k_right: int = 1) -> np.ndarray:
+    """Four boundary points on two crop rows of a ``.crp`` ground truth (TL, TR, BR, BL).
+
+    ``truth`` is a :class:`agbot_lite.datasets.crbd.CropRowTruth`; rows ``k_left`` and
+    ``k_right`` (relative to the central row) are sampled at image rows ``top_row`` (default:
+    half-way down the ground-truth rows) and ``bottom_row`` (default: the last image row).
+    A point that falls outside the image raises ``ValueError`` (choose a higher
+    ``bottom_row`` or rows nearer the centre).
+    """
+    rows = truth.rows
+    top = rows[len(rows) // 2] if top_row is None else int(top_row)
+    bottom = truth.height - 1 if bottom_row is None else int(bottom_row)
+    if not (truth.first_row <= top < bottom <= truth.height - 1):
+        raise ValueError(
+            f"need first_row ({truth.first_row}) <= top_row ({top}) < bottom_row ({bottom}) "
+            f"<= {truth.height - 1}"
+        )
+    cols = truth.columns(np.array([k_left, k_right]))
+    t, b = top - truth.first_row, bottom - truth.first_row
+    pts = np.array([[cols[t, 0], top], [cols[t, 1], top], [cols[b, 1], bottom],
+                    [cols[b, 0], bottom]], float)
+    outside = (pts[:, 0] < 0) | (pts[:, 0] > truth.width)
+    if outside.any():
+        raise ValueError(
+            f"boundary point(s) {np.round(pts[outside], 1).tolist()} fall outside the "
+            f"{truth.width}-pixel-wide image: raise bottom_row or use rows nearer the centre"
+        )
+    return pts

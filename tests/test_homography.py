@@ -1,0 +1,132 @@
+"""Projective transform: eq. 3.6 equals OpenCV, degenerate input raises, top-view warp."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from agbot_lite.synth.field import CROP, render_field
+from agbot_lite.vision.homography import (
+    DegeneratePointsError,
+    TopViewWarp,
+    apply_homography,
+    boundary_points_from_truth,
+    crop_roi,
+    estimate_homography,
+    homography_from_4_points,
+    line_through,
+    transform_lines,
+)
+
+QUAD = np.array([[120.0, 60.0], [205.0, 62.0], [300.0, 235.0], [15.0, 230.0]])
+RECT = np.array([[0.0, 0.0], [119.0, 0.0], [119.0, 79.0], [0.0, 79.0]])
+
+
+def random_quads(n, seed=0):
+    """Boundary-point-like quadrilaterals: corners of a box moved by up to 60 px."""
+    rng = np.random.default_rng(seed)
+    box = np.array([[60, 60], [260, 60], [260, 200], [60, 200]], float)
+    return [
+        (
+            (box + rng.uniform(-60, 60, (4, 2))).astype(np.float32),
+            (box * rng.uniform(0.3, 1.5) + rng.uniform(-40, 40, (4, 2))).astype(np.float32),
+        )
+        for _ in range(n)
+    ]
+
+
+@pytest.mark.parametrize("pair", random_quads(20) + [(QUAD.astype(np.float32),
+                                                        RECT.astype(np.float32))])
+def test_eq_3_6_equals_opencv(pair):
+    src, dst = pair
+    ours = homography_from_4_points(src.astype(float), dst.astype(float))
+    theirs = cv2.getPerspectiveTransform(src, dst)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-6, atol=1e-6)
+    # and it maps the four points exactly
+    np.testing.assert_allclose(apply_homography(ours, src), dst, atol=1e-6)
+
+
+def test_degenerate_points_raise():
+    with pytest.raises(DegeneratePointsError, match="collinear"):
+        homography_from_4_points([[0, 0], [1, 1], [2, 2], [0, 5]], RECT)
+    with pytest.raises(DegeneratePointsError, match="same point"):
+        homography_from_4_points([[0, 0], [0, 0], [2, 7], [9, 5]], RECT)
+    with pytest.raises(ValueError, match="exactly 4"):
+        homography_from_4_points(QUAD[:3], RECT[:3])
+    with pytest.raises(ValueError, match="NaN"):
+        homography_from_4_points([[0, 0], [np.nan, 1], [2, 7], [9, 5]], RECT)
+    with pytest.raises(DegeneratePointsError, match="outside"):
+        TopViewWarp([[-5, 60], [205, 62], [300, 235], [15, 230]], image_size=(320, 240))
+    with pytest.raises(DegeneratePointsError, match="convex"):
+        TopViewWarp(QUAD[[0, 2, 1, 3]])
+    with pytest.raises(DegeneratePointsError, match="one line"):
+        estimate_homography([[0, 0], [1, 1], [2, 2], [3, 3], [4, 4]], RECT.tolist() + [[5, 5]])
+
+
+def test_many_points_recover_a_known_homography():
+    H_true = homography_from_4_points(QUAD, RECT)
+    rng = np.random.default_rng(1)
+    src = rng.uniform([20, 70], [300, 230], (60, 2))
+    dst = apply_homography(H_true, src)
+    fit = estimate_homography(src, dst, "lstsq")
+    np.testing.assert_allclose(fit.H, H_true, rtol=1e-6, atol=1e-8)
+    assert fit.mean_error < 1e-6
+    # RANSAC ignores gross outliers that spoil plain least squares
+    bad = dst.copy()
+    bad[:8] += rng.uniform(30, 60, (8, 2))
+    lsq = estimate_homography(src, bad, "lstsq")
+    ransac = estimate_homography(src, bad, "ransac", ransac_threshold=1.0)
+    assert not ransac.inliers[:8].any() and ransac.inliers[8:].all()
+    assert np.abs(ransac.H - H_true).max() < 1e-3 * np.abs(H_true).max()
+    assert np.abs(lsq.H - H_true).max() > np.abs(ransac.H - H_true).max()
+    with pytest.raises(ValueError, match="unknown method"):
+        estimate_homography(src, dst, "magic")
+
+
+def test_lines_map_like_their_points():
+    H = homography_from_4_points(QUAD, RECT)
+    p, q = np.array([130.0, 100.0]), np.array([260.0, 200.0])
+    line = line_through(p, q)
+    mapped = transform_lines(H, line[None, :])[0]
+    for point in apply_homography(H, np.array([p, q, 0.3 * p + 0.7 * q])):
+        assert abs(mapped @ [point[0], point[1], 1.0]) < 1e-9
+
+
+def test_top_view_makes_converging_rows_parallel():
+    frame = render_field("easy", seed=0, weed_pressure=0.0)
+    with pytest.raises(ValueError, match="outside"):
+        boundary_points_from_truth(frame.truth, top_row=120)  # rows +-1 leave the bottom
+    src = boundary_points_from_truth(frame.truth, top_row=100, bottom_row=200)
+    warp = TopViewWarp(src, out_size=(120, 80), image_size=(320, 240))
+    np.testing.assert_allclose(warp.to_top(src), warp.dst_points, atol=1e-6)
+    np.testing.assert_allclose(warp.to_image(warp.dst_points), src, atol=1e-6)
+    # in the camera image the neighbour rows converge; in the top view they are vertical
+    rows = np.arange(100, 201)
+    t = rows - frame.truth.first_row
+    left = np.c_[frame.truth.columns(-1)[t], rows]
+    right = np.c_[frame.truth.columns(1)[t], rows]
+    gap_image = right[:, 0] - left[:, 0]
+    assert gap_image[-1] > 1.3 * gap_image[0]
+    lt, rt = warp.to_top(left), warp.to_top(right)
+    np.testing.assert_allclose(lt[:, 0], 0.0, atol=1e-6)
+    np.testing.assert_allclose(rt[:, 0], 119.0, atol=1e-6)
+    # the warped crop mask has its crop pixels near the two edge rows and the middle one
+    top = warp.warp((frame.labels == CROP).astype(np.uint8), interpolation=cv2.INTER_NEAREST)
+    cols = np.nonzero(top)[1]
+    near = np.minimum.reduce([np.abs(cols - 0), np.abs(cols - 59.5), np.abs(cols - 119)])
+    assert np.mean(near < 15) > 0.9
+    assert warp.warp(frame.image).shape == (80, 120, 3)
+    with pytest.raises(ValueError, match="built for"):
+        warp.warp(frame.image[:100])
+
+
+def test_crop_roi():
+    image = np.arange(240 * 320 * 3, dtype=np.uint32).reshape(240, 320, 3)
+    roi = crop_roi(image, (100, 120, 120, 80))
+    assert roi.shape == (80, 120, 3)
+    assert roi[0, 0, 0] == image[120, 100, 0]
+    with pytest.raises(ValueError, match="does not fit"):
+        crop_roi(image, (250, 120, 120, 80))
+    with pytest.raises(ValueError, match="positive"):
+        crop_roi(image, (0, 0, 0, 10))
