@@ -46,6 +46,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+import cv2
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
@@ -74,11 +75,15 @@ class FieldParams:
     ``weed_cell`` (m, cell size: one weed per cell at most), ``weed_size`` (maximum weed
     radius, up to the crop size), ``weed_patchiness`` (0 uniform, 1 weeds only in patches).
 
-    Scene: ``soil_rgb``, ``soil_texture`` (relative amplitude), ``shadow_strength`` (0 none,
+    Scene: ``soil_rgb``, ``soil_texture`` (relative amplitude), ``soil_moisture`` (0-1, how
+    much of the soil is darker wet patches), ``residue`` (0-1, cover of straw fragments,
+    yellowish, counted as soil), ``shadow_strength`` (0 none,
     1 black), ``shadow_cover`` (fraction of the ground in shadow), ``glare`` (0-1, strength of
     a sun flare), ``glare_pos`` (x, y as fractions of the image), ``glare_radius``
     (fraction of the image diagonal), ``exposure`` (gain), ``contrast`` (about mid-grey),
-    ``gamma``, ``noise_sigma`` (sensor noise, grey levels).
+    ``gamma``, ``noise_sigma`` (sensor noise, grey levels, independent per channel),
+    ``jpeg_quality`` (0 = no compression; otherwise the image goes through a JPEG round trip
+    with 4:2:0 chroma subsampling, like CRBD's JPEG files).
 
     Vehicle: ``x0``, ``y0`` (m), the camera's position on the ground (across and along the
     rows); :func:`render_drive` moves it.
@@ -106,6 +111,8 @@ class FieldParams:
     weed_patchiness: float = 0.5
     soil_rgb: tuple[int, int, int] = (128, 100, 76)
     soil_texture: float = 0.18
+    soil_moisture: float = 0.3
+    residue: float = 0.05
     shadow_strength: float = 0.0
     shadow_cover: float = 0.3
     glare: float = 0.0
@@ -115,6 +122,7 @@ class FieldParams:
     contrast: float = 1.0
     gamma: float = 1.0
     noise_sigma: float = 3.0
+    jpeg_quality: int = 90
     y0: float = 0.0
     x0: float = 0.0
 
@@ -149,6 +157,10 @@ class FieldParams:
         need(self.exposure > 0 and self.contrast > 0 and self.gamma > 0,
              "exposure, contrast and gamma must be > 0")
         need(self.noise_sigma >= 0, "noise_sigma must be >= 0")
+        need(self.jpeg_quality == 0 or 10 <= self.jpeg_quality <= 100,
+             f"jpeg_quality must be 0 (off) or in [10, 100], got {self.jpeg_quality}")
+        need(0 <= self.soil_moisture <= 1 and 0 <= self.residue <= 1,
+             "soil_moisture and residue must be in [0, 1]")
         need(self.glare_radius > 0, "glare_radius must be > 0")
 
     def replace(self, **changes: Any) -> FieldParams:
@@ -171,7 +183,7 @@ PRESETS: dict[str, FieldParams] = {
         weed_cell=0.25, weed_size=0.08, weed_patchiness=0.7, curvature=0.04, yaw_deg=3.0,
         shadow_strength=0.45, shadow_cover=0.35, soil_texture=0.25,
     ),
-    "dark": FieldParams(exposure=0.28, contrast=0.8, noise_sigma=2.0, shadow_strength=0.4,
+    "dark": FieldParams(exposure=0.16, contrast=0.9, noise_sigma=2.5, shadow_strength=0.4,
                         weed_pressure=0.08),
     "glare": FieldParams(glare=0.9, exposure=1.45, contrast=0.75, glare_radius=0.6,
                          weed_pressure=0.08),
@@ -251,16 +263,27 @@ def _hash_uniform(seed: int, channel: int, a: np.ndarray, b: np.ndarray) -> np.n
 
 
 def _value_noise(seed: int, channel: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Smooth lattice noise in [0, 1] at real coordinates (x, y) (lattice step 1)."""
+    """Smooth lattice noise in [0, 1] at real coordinates (x, y) (lattice step 1).
+
+    The lattice values are hashed once per lattice point of the covered range (a small
+    table) and gathered, unless the range is much larger than the number of points.
+    """
     xf, yf = np.floor(x), np.floor(y)
     tx, ty = x - xf, y - yf
     tx = tx * tx * (3 - 2 * tx)
     ty = ty * ty * (3 - 2 * ty)
     xi, yi = xf.astype(np.int64), yf.astype(np.int64)
-    v00 = _hash_uniform(seed, channel, xi, yi)
-    v10 = _hash_uniform(seed, channel, xi + 1, yi)
-    v01 = _hash_uniform(seed, channel, xi, yi + 1)
-    v11 = _hash_uniform(seed, channel, xi + 1, yi + 1)
+    x0, y0 = int(xi.min()), int(yi.min())
+    nx, ny = int(xi.max()) - x0 + 2, int(yi.max()) - y0 + 2
+    if nx * ny <= 2 * xi.size:
+        table = _table(seed, channel, x0, nx, y0, ny).ravel()
+        i = (xi - x0) * ny + (yi - y0)
+        v00, v10, v01, v11 = table[i], table[i + ny], table[i + 1], table[i + ny + 1]
+    else:
+        v00 = _hash_uniform(seed, channel, xi, yi)
+        v10 = _hash_uniform(seed, channel, xi + 1, yi)
+        v01 = _hash_uniform(seed, channel, xi, yi + 1)
+        v11 = _hash_uniform(seed, channel, xi + 1, yi + 1)
     return (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty
 
 
@@ -322,26 +345,29 @@ def row_centre(params: FieldParams, k: np.ndarray | float, Y: np.ndarray | float
     )
 
 
-def _stamp(dx, dy, radius, leaves, phase, present, shade, owner, ident):
+def _stamp(X, Y, pix, cx, cy, radius, leaves, phase, ident, shade, owner):
     """Draw star-shaped plants into ``shade``/``owner`` (flat arrays, updated in place).
 
-    A pixel is inside a plant when its distance to the centre is below the outline
+    ``pix`` are candidate pixel indices; ``cx`` .. ``ident`` give, for each candidate, the
+    centre, radius, leaf count, phase and id of the plant it might belong to.  A pixel is
+    inside when its distance to the centre is below the outline
     ``radius * (0.55 + 0.45 |cos(leaves * theta / 2 + phase)|)``; ``shade`` (1 at the centre,
-    0 at the outline) decides which of several overlapping plants a pixel shows.  Only pixels
-    inside the bounding circle are examined, so the trigonometry runs on few pixels.
+    0 at the outline) decides which of several overlapping plants a pixel shows.  Only
+    candidates inside the bounding circle reach the trigonometry.
     """
-    near = present & (dx * dx + dy * dy < radius * radius)
-    idx = np.flatnonzero(near)
-    if idx.size == 0:
+    dx, dy = X[pix] - cx, Y[pix] - cy
+    near = np.flatnonzero(dx * dx + dy * dy < radius * radius)
+    if near.size == 0:
         return
-    ddx, ddy, rad = dx[idx], dy[idx], radius[idx]
-    r = np.hypot(ddx, ddy)
-    theta = np.arctan2(ddy, ddx)
-    outline = rad * (0.55 + 0.45 * np.abs(np.cos(0.5 * leaves[idx] * theta + phase[idx])))
+    pix, dx, dy = pix[near], dx[near], dy[near]
+    r = np.hypot(dx, dy)
+    theta = np.arctan2(dy, dx)
+    outline = radius[near] * (0.55 + 0.45 * np.abs(np.cos(0.5 * leaves[near] * theta
+                                                           + phase[near])))
     sh = 1.0 - r / np.maximum(outline, 1e-9)
-    better = sh > shade[idx]
-    shade[idx[better]] = sh[better]
-    owner[idx[better]] = ident[idx[better]]
+    better = sh > shade[pix]
+    shade[pix[better]] = sh[better]
+    owner[pix[better]] = ident[near][better]
 
 
 def _table(seed: int, channel: int, a0: int, na: int, b0: int, nb: int) -> np.ndarray:
@@ -352,7 +378,7 @@ def _table(seed: int, channel: int, a0: int, na: int, b0: int, nb: int) -> np.nd
 
 
 def _crops(params: FieldParams, seed: int, X: np.ndarray, Y: np.ndarray):
-    """Crop plants at ground points (flat arrays): (shade, plant id or -1, brightness, hue)."""
+    """Crop plants at ground points (flat arrays): (inside, shade, brightness, hue)."""
     p = params
     n = X.size
     shade = np.full(n, -1.0)
@@ -360,26 +386,30 @@ def _crops(params: FieldParams, seed: int, X: np.ndarray, Y: np.ndarray):
     k = np.rint((X - row_centre(p, 0, Y)) / p.row_spacing).astype(np.int64)
     valid = (k >= 0) & (k < p.n_rows)
     kc = np.clip(k, 0, p.n_rows - 1)
-    row_x = row_centre(p, kc, Y)
     phase_k = _hash_uniform(seed, 1, np.arange(p.n_rows), 0) * p.plant_spacing
     j0 = np.rint((Y - phase_k[kc]) / p.plant_spacing).astype(np.int64)
-    jmin = int(j0.min()) - 1
-    nj = int(j0.max()) - jmin + 2
-    tabs = {c: _table(seed, c, 0, p.n_rows, jmin, nj) for c in range(2, 10)}
+    jmin = int(j0[valid].min()) - 1 if valid.any() else 0
+    nj = (int(j0[valid].max()) - jmin + 2) if valid.any() else 1
+    t = {c: _table(seed, c, 0, p.n_rows, jmin, nj).ravel() for c in range(2, 10)}
+    kk = np.repeat(np.arange(p.n_rows), nj)
+    jj = np.tile(np.arange(jmin, jmin + nj), p.n_rows)
+    py_t = phase_k[kk] + jj * p.plant_spacing + (t[2] - 0.5) * 2 * p.plant_jitter
+    px_t = row_centre(p, kk, py_t) + (t[3] - 0.5) * 2 * p.plant_jitter
+    size_t = p.plant_size * (1 + p.plant_size_jitter * (2 * t[4] - 1))
+    present_t = t[5] >= p.gap_prob
+    leaves_t = 4 + np.floor(t[6] * 4)
+    phase_t = t[7] * np.pi
+    base = kc * nj + (j0 - jmin)
     for dj in (-1, 0, 1):
-        j = j0 + dj - jmin
-        py = phase_k[kc] + (j + jmin) * p.plant_spacing
-        py = py + (tabs[2][kc, j] - 0.5) * 2 * p.plant_jitter
-        px = row_x + (tabs[3][kc, j] - 0.5) * 2 * p.plant_jitter
-        size = p.plant_size * (1 + p.plant_size_jitter * (2 * tabs[4][kc, j] - 1))
-        present = valid & (tabs[5][kc, j] >= p.gap_prob)
-        leaves = 4 + np.floor(tabs[6][kc, j] * 4)
-        _stamp(X - px, Y - py, size, leaves, tabs[7][kc, j] * np.pi, present, shade, owner,
-               kc * nj + j)
+        plant = np.clip(base + dj, 0, p.n_rows * nj - 1)
+        pix = np.flatnonzero(valid & present_t[plant])
+        q = plant[pix]
+        _stamp(X, Y, pix, px_t[q], py_t[q], size_t[q], leaves_t[q], phase_t[q], q, shade,
+               owner)
     inside = owner >= 0
-    ko, jo = np.divmod(np.where(inside, owner, 0), nj)
-    bright = np.where(inside, 0.8 + 0.4 * tabs[8][ko, jo], 1.0)
-    hue = np.where(inside, tabs[9][ko, jo], 0.0)
+    o = np.where(inside, owner, 0)
+    bright = np.where(inside, 0.8 + 0.4 * t[8][o], 1.0)
+    hue = np.where(inside, t[9][o], 0.0)
     return inside, np.clip(shade, 0, 1), bright, hue
 
 
@@ -395,9 +425,9 @@ def _weeds(params: FieldParams, seed: int, X: np.ndarray, Y: np.ndarray):
     cj = np.floor(Y / p.weed_cell).astype(np.int64)
     a0, b0 = int(ci.min()) - 1, int(cj.min()) - 1
     na, nb = int(ci.max()) - a0 + 2, int(cj.max()) - b0 + 2
-    t = {c: _table(seed, c, a0, na, b0, nb) for c in range(20, 28) if c != 22}
-    aa = np.arange(a0, a0 + na)[:, None]
-    bb = np.arange(b0, b0 + nb)[None, :]
+    t = {c: _table(seed, c, a0, na, b0, nb).ravel() for c in range(20, 28) if c != 22}
+    aa = np.repeat(np.arange(a0, a0 + na), nb)
+    bb = np.tile(np.arange(b0, b0 + nb), na)
     cx = (aa + t[20]) * p.weed_cell
     cy = (bb + t[21]) * p.weed_cell
     # patchiness: the chance of a weed follows smooth noise on a ~2 m scale
@@ -407,14 +437,16 @@ def _weeds(params: FieldParams, seed: int, X: np.ndarray, Y: np.ndarray):
     size_t = p.weed_size * (0.35 + 0.65 * t[24])
     leaves_t = 3 + np.floor(t[25] * 5)
     phase_t = t[26] * 3.0
+    base = (ci - a0) * nb + (cj - b0)
     for di in (-1, 0, 1):
         for dj in (-1, 0, 1):
-            a, b = ci + di - a0, cj + dj - b0
-            _stamp(X - cx[a, b], Y - cy[a, b], size_t[a, b], leaves_t[a, b], phase_t[a, b],
-                   present_t[a, b], shade, owner, a * nb + b)
+            cell = base + di * nb + dj
+            pix = np.flatnonzero(present_t[cell])
+            q = cell[pix]
+            _stamp(X, Y, pix, cx[q], cy[q], size_t[q], leaves_t[q], phase_t[q], q, shade,
+                   owner)
     inside = owner >= 0
-    ao, bo = np.divmod(np.where(inside, owner, 0), nb)
-    hue = np.where(inside, t[27][ao, bo], 0.0)
+    hue = np.where(inside, t[27][np.where(inside, owner, 0)], 0.0)
     return inside, np.clip(shade, 0, 1), hue
 
 
@@ -448,6 +480,13 @@ def _render(params: FieldParams, seed: int, rng: np.random.Generator):
     )
     soil_gain = 1 + p.soil_texture * 2 * (tex - 0.5)
     image = np.asarray(p.soil_rgb, np.float64) * soil_gain[:, None]
+    if p.soil_moisture > 0:  # wet soil: darker and a little redder, in smooth patches
+        wet = np.clip((_value_noise(seed, 32, Xs / 1.3, Ys / 1.3) - 1 + p.soil_moisture) * 4, 0, 1)
+        image *= (1 - 0.35 * wet[:, None] * np.array([0.9, 1.0, 1.1]))
+    if p.residue > 0:  # straw fragments: thin streaks along the rows
+        streak = _value_noise(seed, 33, Xs / 0.025, Ys / 0.12)
+        straw = streak > 1 - 0.5 * p.residue
+        image[straw] = np.array([168.0, 150.0, 98.0]) * (0.8 + 0.4 * tex[straw, None])
 
     crop_in, crop_shade, crop_bright, crop_hue = _crops(p, seed, Xs, Ys)
     weed_in, weed_shade, weed_hue = _weeds(p, seed, Xs, Ys)
@@ -487,6 +526,10 @@ def _render(params: FieldParams, seed: int, rng: np.random.Generator):
     if p.noise_sigma > 0:
         image += rng.normal(0.0, p.noise_sigma, image.shape)
     image = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    if p.jpeg_quality:
+        ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY,
+                                                         int(p.jpeg_quality)])
+        image = cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1].copy()
     return image, labels.reshape(H, W), ground.astype(np.float32)
 
 
