@@ -77,11 +77,12 @@ class FieldParams:
 
     Scene: ``soil_rgb``, ``soil_texture`` (relative amplitude), ``soil_moisture`` (0-1, how
     much of the soil is darker wet patches), ``residue`` (0-1, cover of straw fragments,
-    yellowish, counted as soil), ``shadow_strength`` (0 none,
-    1 black), ``shadow_cover`` (fraction of the ground in shadow), ``glare`` (0-1, strength of
-    a sun flare), ``glare_pos`` (x, y as fractions of the image), ``glare_radius``
-    (fraction of the image diagonal), ``exposure`` (gain), ``contrast`` (about mid-grey),
-    ``gamma``, ``noise_sigma`` (sensor noise, grey levels, independent per channel),
+    yellowish, counted as soil), ``shadow_strength`` (0 none, 1 black), ``shadow_cover``
+    (fraction of the ground in shadow), ``glare`` (0-1, strength of a sun flare),
+    ``glare_pos`` (x, y as fractions of the image), ``glare_radius`` (fraction of the image
+    diagonal), ``exposure`` (gain), ``white_balance`` (per-channel R, G, B gains: the colour
+    of the light, e.g. bluish skylight in shade), ``contrast`` (about mid-grey), ``gamma``,
+    ``noise_sigma`` (sensor noise, grey levels, independent per channel),
     ``jpeg_quality`` (0 = no compression; otherwise the image goes through a JPEG round trip
     with 4:2:0 chroma subsampling, like CRBD's JPEG files).
 
@@ -119,6 +120,7 @@ class FieldParams:
     glare_pos: tuple[float, float] = (0.7, 0.05)
     glare_radius: float = 0.45
     exposure: float = 1.0
+    white_balance: tuple[float, float, float] = (1.0, 1.0, 1.0)
     contrast: float = 1.0
     gamma: float = 1.0
     noise_sigma: float = 3.0
@@ -154,6 +156,8 @@ class FieldParams:
              f"weed_size must be in [0, weed_cell], got {self.weed_size}")
         need(len(self.soil_rgb) == 3 and all(0 <= c <= 255 for c in self.soil_rgb),
              f"soil_rgb must be three values in 0-255, got {self.soil_rgb}")
+        need(len(self.white_balance) == 3 and all(g > 0 for g in self.white_balance),
+             f"white_balance must be three gains > 0, got {self.white_balance}")
         need(self.exposure > 0 and self.contrast > 0 and self.gamma > 0,
              "exposure, contrast and gamma must be > 0")
         need(self.noise_sigma >= 0, "noise_sigma must be >= 0")
@@ -183,7 +187,8 @@ PRESETS: dict[str, FieldParams] = {
         weed_cell=0.25, weed_size=0.08, weed_patchiness=0.7, curvature=0.04, yaw_deg=3.0,
         shadow_strength=0.45, shadow_cover=0.35, soil_texture=0.25,
     ),
-    "dark": FieldParams(exposure=0.16, contrast=0.9, noise_sigma=2.5, shadow_strength=0.4,
+    "dark": FieldParams(exposure=0.14, white_balance=(0.8, 0.9, 1.25), contrast=0.9,
+                        noise_sigma=2.5, shadow_strength=0.4,
                         weed_pressure=0.08),
     "glare": FieldParams(glare=0.9, exposure=1.45, contrast=0.75, glare_radius=0.6,
                          weed_pressure=0.08),
@@ -514,7 +519,7 @@ def _render(params: FieldParams, seed: int, rng: np.random.Generator):
     image = image.reshape(H, W, 3)
 
     # photometry: exposure, contrast about mid-grey, sun glare, gamma, sensor noise
-    image = (image * p.exposure - 128.0) * p.contrast + 128.0
+    image = (image * (p.exposure * np.asarray(p.white_balance)) - 128.0) * p.contrast + 128.0
     if p.glare > 0:
         gx, gy = p.glare_pos[0] * W, p.glare_pos[1] * H
         dist = np.hypot(u - gx, v - gy) / np.hypot(W, H)

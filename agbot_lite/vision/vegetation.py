@@ -2,9 +2,15 @@
 
 Every function takes a uint8 colour image and says its channel order explicitly
 (``order="rgb"`` or ``"bgr"``); nothing guesses.
+
+Pipeline (eq. 3.7-3.9 and 5.1-5.6): chromatic coordinates r, g, b -> an index (ExG, ExGR,
+CIVE or their weighted sum GREEN) -> linear mapping to 0-255 -> Otsu's threshold ->
+morphological opening and closing.  :func:`segment_vegetation` runs all of it.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -48,3 +54,168 @@ def otsu_threshold(gray: np.ndarray) -> tuple[float, np.ndarray]:
     check_gray_image(gray, name="index image")
     threshold, mask = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     return float(threshold), mask
+
+
+# --------------------------------------------------------------------------- ch. 5 indices
+
+#: Weights of the combined GREEN index, eq. 5.6 (thesis_values.json: green_index_eq_5_6_weights).
+GREEN_WEIGHTS = {"ExG": 0.28, "ExGR": 0.34, "CIVE": 0.38}
+
+#: Index names accepted by :func:`vegetation_index` and :func:`segment_vegetation`.
+INDEX_NAMES = ("exg", "exgr", "cive", "green")
+
+#: Morphology recipes of :func:`clean_mask`: sequences of cv2.morphologyEx operations.
+MORPHOLOGY = {
+    None: (),
+    "none": (),
+    "open": (cv2.MORPH_OPEN,),
+    "close": (cv2.MORPH_CLOSE,),
+    "open-close": (cv2.MORPH_OPEN, cv2.MORPH_CLOSE),
+    "close-open": (cv2.MORPH_CLOSE, cv2.MORPH_OPEN),
+}
+
+
+def excess_green_minus_red(image: np.ndarray, order: str = "rgb") -> np.ndarray:
+    """ExGR = ExG - ExR with ExR = 1.4 r - g (eq. 5.4), float32 (H, W).
+
+    The thesis prints ``ExGR = ExG - 1.4r - g``; its source (Meyer & Neto, ref. [110])
+    subtracts the excess red ``ExR = 1.4r - g`` as a whole, i.e. ``ExG - 1.4r + g``, which
+    is what this function computes (the literal reading would subtract green twice over).
+    """
+    n = normalized_rgb(image, order)
+    r, g, b = n[..., 0], n[..., 1], n[..., 2]
+    exg = 2.0 * g - r - b
+    return exg - (1.4 * r - g)
+
+
+def cive(image: np.ndarray, order: str = "rgb") -> np.ndarray:
+    """CIVE = 0.441 r - 0.811 g + 0.385 b + 18.78745 (eq. 5.5), float32 (H, W).
+
+    Note the sign: CIVE is *low* on vegetation (green has the negative weight), so
+    segmentation keeps the pixels below the threshold (see :func:`vegetation_index`).
+    """
+    n = normalized_rgb(image, order)
+    return 0.441 * n[..., 0] - 0.811 * n[..., 1] + 0.385 * n[..., 2] + 18.78745
+
+
+def green_index(image: np.ndarray, order: str = "rgb", weights: dict | None = None) -> np.ndarray:
+    """GREEN = w_ExG ExG + w_ExGR ExGR + w_CIVE CIVE (eq. 5.6), float32 (H, W).
+
+    ``weights`` default to :data:`GREEN_WEIGHTS` (0.28, 0.34, 0.38).  The sum is taken as
+    printed, CIVE with a positive weight; since CIVE falls on vegetation it partly cancels
+    the other two, but the net green coefficient stays positive (r: -0.93, g: +1.27,
+    b: -0.47 per unit of chromatic coordinate), so GREEN is high on plants.
+    """
+    w = dict(GREEN_WEIGHTS if weights is None else weights)
+    if set(w) != set(GREEN_WEIGHTS):
+        raise ValueError(f"weights must have the keys {sorted(GREEN_WEIGHTS)}, got {sorted(w)}")
+    n = normalized_rgb(image, order)
+    r, g, b = n[..., 0], n[..., 1], n[..., 2]
+    exg = 2.0 * g - r - b
+    exgr = exg - (1.4 * r - g)
+    civ = 0.441 * r - 0.811 * g + 0.385 * b + 18.78745
+    return (w["ExG"] * exg + w["ExGR"] * exgr + w["CIVE"] * civ).astype(np.float32)
+
+
+def vegetation_index(image: np.ndarray, index: str = "green", order: str = "rgb") -> np.ndarray:
+    """One of :data:`INDEX_NAMES` as a float32 (H, W) image, oriented so plants are HIGH.
+
+    ``"exg"``, ``"exgr"``, ``"green"`` are returned as defined; ``"cive"`` is returned
+    negated (``-CIVE``) so every index can be mapped to 0-255 and thresholded the same way.
+    """
+    key = str(index).lower()
+    if key == "exg":
+        return excess_green(image, order)
+    if key == "exgr":
+        return excess_green_minus_red(image, order)
+    if key == "cive":
+        return -cive(image, order)
+    if key == "green":
+        return green_index(image, order)
+    raise ValueError(f"unknown vegetation index {index!r}; choose one of {INDEX_NAMES}")
+
+
+def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
+               kernel_size: int = 3) -> np.ndarray:
+    """Morphological clean-up of a binary mask with ``cv2.morphologyEx`` (thesis step 1.3).
+
+    ``morphology``: a key of :data:`MORPHOLOGY` (opening removes specks smaller than the
+    kernel, closing fills holes and gaps smaller than it); ``kernel_size``: odd size in
+    pixels of the elliptical structuring element.  Returns a bool (H, W) mask.
+    """
+    if morphology not in MORPHOLOGY:
+        raise ValueError(f"unknown morphology {morphology!r}; choose one of "
+                         f"{[k for k in MORPHOLOGY if k is not None]} or None")
+    mask = np.asarray(mask)
+    if mask.ndim != 2 or mask.size == 0:
+        raise ValueError(f"mask must be a non-empty (H, W) array, got shape {mask.shape}")
+    if kernel_size < 1 or kernel_size % 2 == 0:
+        raise ValueError(f"kernel_size must be a positive odd integer, got {kernel_size}")
+    out = (mask > 0).astype(np.uint8)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (kernel_size, kernel_size))
+    for op in MORPHOLOGY[morphology]:
+        out = cv2.morphologyEx(out, op, kernel)
+    return out.astype(bool)
+
+
+@dataclass(frozen=True)
+class VegetationSegmentation:
+    """Result of :func:`segment_vegetation`.
+
+    ``mask`` bool (H, W), True on vegetation (after morphology); ``raw_mask`` before
+    morphology; ``index`` float32 (H, W) the index, plants high; ``index_u8`` uint8 its
+    linear 0-255 mapping; ``threshold`` on the 0-255 scale (Otsu's or the one given);
+    ``index_name``; ``morphology``.
+    """
+
+    mask: np.ndarray
+    raw_mask: np.ndarray
+    index: np.ndarray
+    index_u8: np.ndarray
+    threshold: float
+    index_name: str
+    morphology: str | None
+
+    @property
+    def fraction(self) -> float:
+        """Fraction of pixels segmented as vegetation."""
+        return float(self.mask.mean())
+
+
+def segment_vegetation(
+    image: np.ndarray,
+    order: str = "rgb",
+    index: str = "green",
+    morphology: str | None = "open-close",
+    kernel_size: int = 3,
+    threshold: float | None = None,
+) -> VegetationSegmentation:
+    """Segment plants from soil: index -> linear 0-255 -> Otsu (or fixed) -> morphology.
+
+    ``image``: uint8 (H, W, 3) in channel ``order`` ("rgb" or "bgr", say which).
+    ``index``: one of :data:`INDEX_NAMES`.  ``threshold``: None for Otsu's threshold
+    (``cv2.threshold``) or a number in [0, 255] on the mapped index.  Pixels strictly above
+    the threshold are vegetation.
+    """
+    values = vegetation_index(image, index, order)
+    u8 = to_uint8(values)
+    if threshold is None:
+        t, binary = otsu_threshold(u8)
+        raw = binary > 0
+    else:
+        if not 0 <= float(threshold) <= 255:
+            raise ValueError(f"threshold must be in [0, 255], got {threshold}")
+        t = float(threshold)
+        raw = u8 > t
+    mask = clean_mask(raw, morphology, kernel_size)
+    return VegetationSegmentation(mask, raw, values, u8, float(t), str(index).lower(),
+                                  morphology)
+
+
+def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
+    """Intersection over union of two boolean (H, W) masks; 1.0 when both are empty."""
+    a, b = np.asarray(predicted, bool), np.asarray(truth, bool)
+    if a.shape != b.shape:
+        raise ValueError(f"mask shapes differ: {a.shape} vs {b.shape}")
+    union = np.logical_or(a, b).sum()
+    return 1.0 if union == 0 else float(np.logical_and(a, b).sum() / union)

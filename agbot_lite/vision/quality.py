@@ -1,0 +1,212 @@
+"""Image quality from histogram statistics, and CLAHE for the bad images (thesis ch. 5).
+
+Colour indices fail when the light is extreme (fig. 5.3).  Chapter 5 therefore looks at the
+histogram of each colour channel first.  With ``h(a)`` the number of pixels of grey level
+``a`` and ``p(a) = h(a) / (M N)``:
+
+    m    = sum_a a p(a)                      (eq. 5.8, the mean)
+    mu_n = sum_a (a - m)^n p(a)              (eq. 5.7, the n-th central moment)
+    variance = mu_2,  skewness = mu_3 / mu_2^1.5,  kurtosis = mu_4 / mu_2^2     (eq. 5.9)
+
+(the thesis writes ``n(a)`` for the grey level in eq. 5.7-5.8).  Kurtosis here is the plain
+moment ratio, 3 for a Gaussian and 1.8 for a flat histogram (not the "excess" kurtosis).
+
+An image is *good* (eq. 5.10) when in every channel kurtosis and skewness stay at or below
+the thresholds (R, G, B): kurtosis 1.73, 2.07, 1.98 and skewness 0.37, 0.62, 0.34.  The
+comparison is inclusive (``<=``): the thesis's own good example (fig. 5.4) sits exactly on
+the G and B thresholds.  A bad image goes through CLAHE (clip limit 3.0, 8x8 tiles,
+``cv2.createCLAHE``) before segmentation; a good one is left alone (§5.3, steps 1-5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from agbot_lite.vision._checks import check_color_image, to_rgb
+from agbot_lite.vision.vegetation import VegetationSegmentation, segment_vegetation
+
+CHANNELS = ("R", "G", "B")
+
+
+@dataclass(frozen=True)
+class ChannelStats:
+    """Histogram statistics of the R, G, B channels (each an array of shape (3,)).
+
+    ``mean`` and ``variance`` in grey levels and grey levels squared; ``skewness`` and
+    ``kurtosis`` dimensionless (kurtosis not in excess: 3 for a Gaussian).
+    """
+
+    mean: np.ndarray
+    variance: np.ndarray
+    skewness: np.ndarray
+    kurtosis: np.ndarray
+
+    def table(self, decimals: int = 3) -> dict[str, dict[str, float]]:
+        """``{statistic: {channel: value}}``, rounded, like the table of fig. 5.4."""
+        return {
+            name: {c: round(float(v), decimals) for c, v in zip(CHANNELS, values, strict=True)}
+            for name, values in (("mean", self.mean), ("variance", self.variance),
+                                 ("skewness", self.skewness), ("kurtosis", self.kurtosis))
+        }
+
+
+def channel_histograms(image: np.ndarray, order: str = "rgb") -> np.ndarray:
+    """Histograms of R, G, B: int64 array (3, 256) of pixel counts per grey level."""
+    rgb = to_rgb(image, order)
+    return np.stack([np.bincount(rgb[..., c].ravel(), minlength=256) for c in range(3)])
+
+
+def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Mean, variance, skewness, kurtosis from histograms (eq. 5.7-5.9), each shape (C,).
+
+    Teaching re-derivation written straight from the equations; the tests check it equals
+    ``scipy.stats.skew`` / ``scipy.stats.kurtosis(fisher=False)`` on the raw pixels.
+    ``hist``: (256,) or (C, 256) counts.  A channel with zero variance (a flat colour) has
+    undefined skewness and kurtosis and raises ``ValueError``.
+    """
+    hist = np.atleast_2d(np.asarray(hist, dtype=float))
+    if hist.ndim != 2 or np.any(hist < 0) or np.any(hist.sum(axis=1) <= 0):
+        raise ValueError("histograms must be non-negative counts with at least one pixel")
+    a = np.arange(hist.shape[1], dtype=float)
+    p = hist / hist.sum(axis=1, keepdims=True)           # p(a) = h(a) / (M N)
+    m = (a * p).sum(axis=1)                                # eq. 5.8
+    centred = a[None, :] - m[:, None]
+    mu2, mu3, mu4 = ((centred**n * p).sum(axis=1) for n in (2, 3, 4))  # eq. 5.7
+    if np.any(mu2 <= 1e-12):
+        flat = [CHANNELS[i] if hist.shape[0] == 3 else str(i) for i in np.flatnonzero(mu2 <= 1e-12)]
+        raise ValueError(f"channel(s) {flat} have a single grey level: skewness and kurtosis "
+                         "are undefined")
+    return m, mu2, mu3 / mu2**1.5, mu4 / mu2**2           # eq. 5.9
+
+
+def image_statistics(image: np.ndarray, order: str = "rgb") -> ChannelStats:
+    """Per-channel mean, variance, skewness and kurtosis of a uint8 colour image."""
+    return ChannelStats(*histogram_moments(channel_histograms(image, order)))
+
+
+@dataclass(frozen=True)
+class QualityThresholds:
+    """Upper limits of a good image, per channel (R, G, B), from eq. 5.10."""
+
+    kurtosis: tuple[float, float, float] = (1.73, 2.07, 1.98)
+    skewness: tuple[float, float, float] = (0.37, 0.62, 0.34)
+
+
+@dataclass(frozen=True)
+class QualityDecision:
+    """Result of :func:`assess_quality`: ``good`` and which checks passed.
+
+    ``checks`` maps e.g. ``"G kurtosis"`` to ``(value, threshold, passed)``.
+    """
+
+    good: bool
+    stats: ChannelStats
+    checks: dict[str, tuple[float, float, bool]] = field(default_factory=dict)
+
+    @property
+    def failed(self) -> list[str]:
+        """Names of the checks that failed."""
+        return [name for name, (_, _, ok) in self.checks.items() if not ok]
+
+
+def assess_quality(
+    stats: ChannelStats | np.ndarray, thresholds: QualityThresholds | None = None,
+    order: str = "rgb",
+) -> QualityDecision:
+    """Eq. 5.10: good when every channel's kurtosis and skewness are <= the thresholds.
+
+    ``stats`` is a :class:`ChannelStats` or a uint8 colour image (then ``order`` applies).
+    Skewness is compared with its sign, as printed: a left-leaning histogram (negative
+    skew, e.g. a bright image) passes the skewness test and is caught, if at all, by the
+    kurtosis test.
+    """
+    if isinstance(stats, np.ndarray):
+        stats = image_statistics(stats, order)
+    if not isinstance(stats, ChannelStats):
+        raise TypeError(f"stats must be ChannelStats or an image, got {type(stats).__name__}")
+    th = thresholds or QualityThresholds()
+    checks = {}
+    for i, c in enumerate(CHANNELS):
+        for name, values, limits in (("kurtosis", stats.kurtosis, th.kurtosis),
+                                     ("skewness", stats.skewness, th.skewness)):
+            value, limit = float(values[i]), float(limits[i])
+            checks[f"{c} {name}"] = (value, limit, value <= limit)
+    return QualityDecision(all(ok for _, _, ok in checks.values()), stats, checks)
+
+
+def apply_clahe(
+    image: np.ndarray,
+    order: str = "rgb",
+    clip_limit: float = 3.0,
+    grid: tuple[int, int] = (8, 8),
+    mode: str = "channels",
+) -> np.ndarray:
+    """Contrast-limited adaptive histogram equalisation (``cv2.createCLAHE``).
+
+    ``mode="channels"`` equalises R, G and B separately, as the thesis's per-channel
+    histograms show (fig. 5.6); ``mode="lab"`` equalises only the lightness L of CIELAB,
+    which keeps the hue.  Returns a uint8 image in the same channel order.
+    """
+    check_color_image(image, order)
+    if clip_limit <= 0:
+        raise ValueError(f"clip_limit must be > 0, got {clip_limit}")
+    if len(grid) != 2 or min(grid) < 1:
+        raise ValueError(f"grid must be two positive tile counts, got {grid}")
+    clahe = cv2.createCLAHE(clipLimit=float(clip_limit), tileGridSize=tuple(int(g) for g in grid))
+    if mode == "channels":
+        return np.dstack([clahe.apply(np.ascontiguousarray(image[..., c])) for c in range(3)])
+    if mode == "lab":
+        code, back = ((cv2.COLOR_RGB2LAB, cv2.COLOR_LAB2RGB) if order == "rgb"
+                      else (cv2.COLOR_BGR2LAB, cv2.COLOR_LAB2BGR))
+        lab = cv2.cvtColor(image, code)
+        lab[..., 0] = clahe.apply(np.ascontiguousarray(lab[..., 0]))
+        return cv2.cvtColor(lab, back)
+    raise ValueError(f"mode must be 'channels' or 'lab', got {mode!r}")
+
+
+@dataclass(frozen=True)
+class QualityPolicyResult:
+    """Result of :func:`quality_policy`.
+
+    ``decision`` the eq. 5.10 verdict on the input; ``clahe_applied``; ``image`` the image
+    that was segmented (the input, or its CLAHE version); ``segmentation``.
+    """
+
+    decision: QualityDecision
+    clahe_applied: bool
+    image: np.ndarray
+    segmentation: VegetationSegmentation
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.segmentation.mask
+
+
+def quality_policy(
+    image: np.ndarray,
+    order: str = "rgb",
+    *,
+    index: str = "green",
+    morphology: str | None = "open-close",
+    kernel_size: int = 3,
+    thresholds: QualityThresholds | None = None,
+    clip_limit: float = 3.0,
+    grid: tuple[int, int] = (8, 8),
+    clahe_mode: str = "channels",
+    force: bool | None = None,
+) -> QualityPolicyResult:
+    """The chapter-5 policy in one call (§5.3 steps 1-5).
+
+    Statistics -> eq. 5.10 -> CLAHE only if the image is bad -> vegetation index (GREEN by
+    default) with Otsu -> opening and closing.  ``force=True``/``False`` overrides the
+    decision (always / never CLAHE), for comparisons.
+    """
+    decision = assess_quality(image_statistics(image, order), thresholds)
+    use_clahe = (not decision.good) if force is None else bool(force)
+    work = apply_clahe(image, order, clip_limit, grid, clahe_mode) if use_clahe else image
+    seg = segment_vegetation(work, order, index=index, morphology=morphology,
+                             kernel_size=kernel_size)
+    return QualityPolicyResult(decision, use_clahe, work, seg)

@@ -1,0 +1,127 @@
+"""Histogram statistics (eq. 5.7-5.9), the good/bad rule (eq. 5.10), CLAHE and the policy."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from agbot_lite.synth.field import render_field
+from agbot_lite.vision.quality import (
+    ChannelStats,
+    QualityThresholds,
+    apply_clahe,
+    assess_quality,
+    channel_histograms,
+    histogram_moments,
+    image_statistics,
+    quality_policy,
+)
+from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
+
+# fig. 5.4, the thesis's good-quality example (R, G, B)
+FIG_5_4 = ChannelStats(
+    mean=np.array([157.5, 200.63, 183.5]),
+    variance=np.array([7472.2, 9181.6, 7581.7]),
+    skewness=np.array([0.124, 0.62, 0.34]),
+    kurtosis=np.array([1.59, 2.07, 1.98]),
+)
+
+
+def test_moments_equal_scipy():
+    rng = np.random.default_rng(0)
+    image = np.clip(rng.gamma(2.0, 30.0, (50, 70, 3)), 0, 255).astype(np.uint8)
+    s = image_statistics(image, "rgb")
+    pixels = image.reshape(-1, 3).astype(float)
+    np.testing.assert_allclose(s.mean, pixels.mean(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(s.variance, pixels.var(axis=0), rtol=1e-10)
+    np.testing.assert_allclose(s.skewness, sps.skew(pixels, axis=0), rtol=1e-9)
+    np.testing.assert_allclose(s.kurtosis, sps.kurtosis(pixels, axis=0, fisher=False),
+                               rtol=1e-9)
+    # bgr input gives the same statistics in R, G, B order
+    s2 = image_statistics(np.ascontiguousarray(image[..., ::-1]), "bgr")
+    np.testing.assert_allclose(s2.kurtosis, s.kurtosis)
+    hist = channel_histograms(image)
+    assert hist.shape == (3, 256) and (hist.sum(axis=1) == 50 * 70).all()
+
+
+def test_kurtosis_of_known_distributions():
+    # a flat histogram has kurtosis 1.8 (-1.2 in excess), skewness 0
+    m, var, skew, kurt = histogram_moments(np.ones(256))
+    assert kurt[0] == pytest.approx(1.8, abs=1e-3) and skew[0] == pytest.approx(0, abs=1e-12)
+    with pytest.raises(ValueError, match="single grey level"):
+        histogram_moments(np.eye(256)[[10]])
+
+
+def test_fig_5_4_is_good_only_with_inclusive_thresholds():
+    decision = assess_quality(FIG_5_4)
+    assert decision.good and decision.failed == []
+    # G and B sit exactly on the thresholds: a strict "<" would call the example bad
+    strict = [v < t for v, t, _ in decision.checks.values()]
+    assert not all(strict)
+
+
+def test_high_blue_kurtosis_is_bad():
+    # the fig. 5.5 kind of image: blue histogram squeezed into a peak
+    bad = ChannelStats(FIG_5_4.mean, FIG_5_4.variance, FIG_5_4.skewness,
+                       np.array([1.6, 2.0, 3.72]))
+    decision = assess_quality(bad)
+    assert not decision.good and decision.failed == ["B kurtosis"]
+
+
+def test_thresholds_match_the_thesis(thesis_values):
+    t = thesis_values["image_quality_eq_5_10_good_if_below"]
+    defaults = QualityThresholds()
+    assert defaults.kurtosis == tuple(t["kurtosis"][c] for c in "RGB")
+    assert defaults.skewness == tuple(t["skew"][c] for c in "RGB")
+    assert t["clahe"] == {"clip_limit": 3.0, "grid": [8, 8]}
+
+
+def test_clahe_is_opencv_per_channel():
+    frame = render_field("dark", seed=0)
+    out = apply_clahe(frame.image, "rgb")
+    clahe = cv2.createCLAHE(clipLimit=3.0, tileGridSize=(8, 8))
+    for c in range(3):
+        np.testing.assert_array_equal(out[..., c], clahe.apply(frame.image[..., c].copy()))
+    assert out.std() > 2 * frame.image.std()  # a dark, flat image gains contrast
+    lab = apply_clahe(frame.image, "rgb", mode="lab")
+    assert lab.shape == frame.image.shape and lab.dtype == np.uint8
+    with pytest.raises(ValueError, match="mode"):
+        apply_clahe(frame.image, "rgb", mode="hsv")
+    with pytest.raises(ValueError, match="clip_limit"):
+        apply_clahe(frame.image, "rgb", clip_limit=0)
+    with pytest.raises(ValueError, match="3-channel"):
+        apply_clahe(frame.image[..., 0], "rgb")
+
+
+def test_policy_leaves_good_images_alone():
+    # two equal clusters of grey levels: kurtosis about 1.1, skewness about 0 -> good
+    # (a flat histogram, kurtosis 1.8, would already fail R's 1.73: eq. 5.10 wants bimodal)
+    rng = np.random.default_rng(1)
+    levels = np.where(rng.uniform(size=(64, 64, 3)) < 0.5, 60, 190)
+    image = np.clip(levels + rng.normal(0, 10, levels.shape), 0, 255).astype(np.uint8)
+    result = quality_policy(image, "rgb")
+    assert result.decision.good and not result.clahe_applied
+    assert result.image is image
+    np.testing.assert_array_equal(result.mask, segment_vegetation(image, "rgb").mask)
+
+
+def test_policy_equalises_bad_images():
+    frame = render_field("dark", seed=0)
+    result = quality_policy(frame.image, "rgb")
+    assert not result.decision.good and result.clahe_applied
+    np.testing.assert_array_equal(result.image, apply_clahe(frame.image, "rgb"))
+    never = quality_policy(frame.image, "rgb", force=False)
+    assert not never.clahe_applied and never.image is frame.image
+
+
+def test_policy_helps_segmentation_under_glare():
+    gains = []
+    for seed in (0, 1):
+        frame = render_field("glare", seed=seed)
+        with_policy = quality_policy(frame.image, "rgb").mask
+        without = segment_vegetation(frame.image, "rgb").mask
+        gains.append(mask_iou(with_policy, frame.plant_mask)
+                     - mask_iou(without, frame.plant_mask))
+    assert np.mean(gains) > 0.03

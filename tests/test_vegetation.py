@@ -1,0 +1,160 @@
+"""Vegetation indices (eq. 3.7-3.9, 5.3-5.6), Otsu, morphology and the segmentation API."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.synth.field import render_field
+from agbot_lite.synth.toy import LEAF_RGB, SOIL_RGB
+from agbot_lite.vision.vegetation import (
+    GREEN_WEIGHTS,
+    INDEX_NAMES,
+    cive,
+    clean_mask,
+    excess_green,
+    excess_green_minus_red,
+    green_index,
+    mask_iou,
+    normalized_rgb,
+    segment_vegetation,
+    to_uint8,
+    vegetation_index,
+)
+
+
+def soil_and_leaf(seed=0):
+    """Soil-coloured image (with sensor noise) holding a leaf-green square; and its mask."""
+    rng = np.random.default_rng(seed)
+    image = SOIL_RGB + rng.normal(0, 6, (60, 80, 3))
+    mask = np.zeros((60, 80), bool)
+    mask[20:40, 30:55] = True
+    image[mask] = LEAF_RGB + rng.normal(0, 6, (mask.sum(), 3))
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8), mask
+
+
+def test_green_puts_soil_below_otsu_and_leaf_above():
+    image, mask = soil_and_leaf()
+    seg = segment_vegetation(image, "rgb", index="green", morphology=None)
+    assert np.all(seg.index_u8[~mask] <= seg.threshold)
+    assert np.all(seg.index_u8[mask] > seg.threshold)
+    # the raw index: any soil pixel is below any leaf pixel
+    assert seg.index[~mask].max() < seg.index[mask].min()
+    # pure colours, no mapping involved
+    soil = np.full((4, 4, 3), SOIL_RGB, np.uint8)
+    leaf = np.full((4, 4, 3), LEAF_RGB, np.uint8)
+    assert green_index(soil).max() < green_index(leaf).min()
+
+
+def test_index_formulas_on_one_pixel():
+    pixel = np.array([[[60, 120, 30]]], np.uint8)
+    s = 60 + 120 + 30
+    r, g, b = 60 / s, 120 / s, 30 / s
+    np.testing.assert_allclose(normalized_rgb(pixel)[0, 0], [r, g, b], rtol=1e-6)
+    exg = 2 * g - r - b
+    np.testing.assert_allclose(excess_green(pixel)[0, 0], exg, rtol=1e-6)
+    np.testing.assert_allclose(excess_green_minus_red(pixel)[0, 0], exg - (1.4 * r - g),
+                               rtol=1e-6)
+    civ = 0.441 * r - 0.811 * g + 0.385 * b + 18.78745
+    np.testing.assert_allclose(cive(pixel)[0, 0], civ, rtol=1e-7)
+    green = 0.28 * exg + 0.34 * (exg - 1.4 * r + g) + 0.38 * civ
+    np.testing.assert_allclose(green_index(pixel)[0, 0], green, rtol=1e-6)
+    # CIVE is low on plants, so the oriented index negates it
+    np.testing.assert_allclose(vegetation_index(pixel, "cive")[0, 0], -civ, rtol=1e-7)
+
+
+def test_black_pixels_do_not_divide_by_zero():
+    image = np.zeros((3, 3, 3), np.uint8)
+    for name in INDEX_NAMES:
+        assert np.isfinite(vegetation_index(image, name)).all()
+
+
+def test_green_weights_match_the_thesis(thesis_values):
+    assert thesis_values["green_index_eq_5_6_weights"] == GREEN_WEIGHTS
+
+
+def test_channel_order_is_explicit():
+    frame = render_field("easy", seed=0)
+    rgb = segment_vegetation(frame.image, "rgb")
+    bgr = segment_vegetation(np.ascontiguousarray(frame.image[..., ::-1]), "bgr")
+    np.testing.assert_array_equal(rgb.mask, bgr.mask)
+    # reading RGB as BGR swaps red and blue: a different (wrong) answer, so order matters
+    wrong = segment_vegetation(frame.image, "bgr", index="exgr")
+    assert not np.array_equal(wrong.mask, segment_vegetation(frame.image, "rgb",
+                                                             index="exgr").mask)
+
+
+@pytest.mark.parametrize(
+    "bad, error, match",
+    [
+        (np.zeros((0, 5, 3), np.uint8), ValueError, "empty"),
+        (np.zeros((5, 5), np.uint8), ValueError, "3-channel"),
+        (np.zeros((5, 5, 4), np.uint8), ValueError, "3-channel"),
+        (np.zeros((5, 5, 3), np.float32), TypeError, "uint8"),
+        ([[1, 2, 3]], TypeError, "numpy array"),
+    ],
+)
+def test_bad_images_raise(bad, error, match):
+    with pytest.raises(error, match=match):
+        segment_vegetation(bad, "rgb")
+
+
+def test_bad_arguments_raise():
+    image, _ = soil_and_leaf()
+    with pytest.raises(ValueError, match="channel order"):
+        segment_vegetation(image, "RGBA")
+    with pytest.raises(ValueError, match="unknown vegetation index"):
+        segment_vegetation(image, "rgb", index="ndvi")
+    with pytest.raises(ValueError, match="unknown morphology"):
+        segment_vegetation(image, "rgb", morphology="erode")
+    with pytest.raises(ValueError, match="odd"):
+        segment_vegetation(image, "rgb", kernel_size=4)
+    with pytest.raises(ValueError, match="threshold"):
+        segment_vegetation(image, "rgb", threshold=300)
+    with pytest.raises(ValueError, match="keys"):
+        green_index(image, weights={"ExG": 1.0})
+
+
+def test_morphology_removes_specks_and_fills_holes():
+    mask = np.zeros((30, 30), bool)
+    mask[5, 5] = True                      # a speck
+    mask[10:25, 10:25] = True
+    mask[17, 17] = False                   # a hole
+    opened = clean_mask(mask, "open", 3)
+    assert not opened[5, 5] and opened[12, 12]
+    closed = clean_mask(mask, "close", 3)
+    assert closed[17, 17] and closed[5, 5]
+    both = clean_mask(mask, "open-close", 3)
+    assert not both[5, 5] and both[17, 17]
+    np.testing.assert_array_equal(clean_mask(mask, None), mask)
+
+
+def test_fixed_threshold_and_linear_mapping():
+    image, mask = soil_and_leaf()
+    seg = segment_vegetation(image, "rgb", index="exg", morphology=None, threshold=128)
+    assert seg.threshold == 128
+    np.testing.assert_array_equal(seg.raw_mask, seg.index_u8 > 128)
+    u8 = to_uint8(seg.index)
+    assert u8.min() == 0 and u8.max() == 255
+    np.testing.assert_array_equal(u8, seg.index_u8)
+
+
+@pytest.mark.parametrize("index", INDEX_NAMES)
+def test_segmentation_matches_synthetic_ground_truth(index):
+    frame = render_field("easy", seed=2)
+    seg = segment_vegetation(frame.image, "rgb", index=index)
+    assert mask_iou(seg.mask, frame.plant_mask) > 0.9
+    # the unsegmented guesses are far worse: nothing, or everything
+    assert mask_iou(np.zeros_like(seg.mask), frame.plant_mask) == 0
+    assert mask_iou(np.ones_like(seg.mask), frame.plant_mask) < 0.4
+
+
+def test_mask_iou():
+    a = np.zeros((4, 4), bool)
+    b = np.zeros((4, 4), bool)
+    assert mask_iou(a, b) == 1.0
+    a[0, :2] = True
+    b[0, 1:3] = True
+    assert mask_iou(a, b) == pytest.approx(1 / 3)
+    with pytest.raises(ValueError, match="shapes"):
+        mask_iou(a, b[:2])
