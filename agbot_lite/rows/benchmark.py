@@ -21,19 +21,19 @@ from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
 METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
 
 #: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
-CRBD_BOUNDARY = [[120, 40], [200, 40], [400, 239], [-80, 239]]
+CRBD_BOUNDARY = [[80, 80], [240, 80], [320, 239], [0, 239]]
 
 #: Shared settings of every method on 320x240 CRBD-format images.
 CRBD_SETTINGS: dict = {
     "boundary_points": CRBD_BOUNDARY,
     "top_view_size": (160, 120),
-    "row_distance": 40.0,
+    "row_distance": 30.0,
 }
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
-    "carolif": {"min_cluster_size": 100},
-    "carolif-curved": {"min_cluster_size": 100, "curved": True},
-    "cluster-lsq": {"min_cluster_size": 100},
+    "carolif": {"min_cluster_size": 50, "slope_window": (55.0, 125.0)},
+    "carolif-curved": {"min_cluster_size": 50, "slope_window": (55.0, 125.0), "curved": True},
+    "cluster-lsq": {"min_cluster_size": 50, "slope_window": (55.0, 125.0)},
     "hough": {"threshold": 40},
     "sliding": {"window": 20},
     "tmgem": {},

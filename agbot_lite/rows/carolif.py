@@ -136,10 +136,16 @@ def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
 
 
 def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``."""
+    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``.
+
+    Horner's scheme on coefficient arrays: ``r <- r * (a y + b) + c`` for each coefficient.
+    """
     coef = np.asarray(coef, dtype=float)
-    out = np.poly1d(coef)(np.poly1d([a, b])).coeffs
-    return np.concatenate([np.zeros(coef.size - out.size), out])
+    out = np.zeros(1)
+    for c in coef:
+        out = np.convolve(out, [a, b])
+        out[-1] += c
+    return out[-coef.size :]
 
 
 def working_view(
@@ -196,6 +202,67 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
         mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
         fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
         out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
+    return out
+
+
+def extend_rows(
+    rows: list[RowCurve],
+    mask: np.ndarray,
+    *,
+    degree: int = 2,
+    band: int = 8,
+    window_fraction: float = 0.3,
+    min_pixels: int = 3,
+    residual_threshold: float = 3.0,
+    random_state: int = 0,
+) -> list[RowCurve]:
+    """Follow each row through the whole image and refit it there (our curved-row extension).
+
+    CAROLIF fits rows inside its ROI only; curved rows leave that fit above the ROI.  Here
+    each row (image coordinates, sorted left to right) is followed band by band (``band``
+    image rows at a time) from the bottom to the top of the full-image vegetation ``mask``:
+    the plant pixels within ``window_fraction`` of the local distance to the neighbouring
+    row around the current prediction give one centre point per band, and the prediction is
+    refitted (least squares, up to ``degree``) as points accumulate.  The final row is a
+    RANSAC polynomial of ``degree`` through all band centres.  With fewer than two rows the
+    spacing is unknown and the rows are returned unchanged.
+    """
+    if len(rows) < 2:
+        return list(rows)
+    h, w = mask.shape
+    fg = mask > 0
+    tops = np.arange(h, 0, -band)
+    centres_y = tops - band / 2.0
+    xs_all = np.array([r.x_at(centres_y) for r in rows])  # (n_rows, n_bands) initial guess
+    order = np.argsort(xs_all[:, 0])
+    xs_all = xs_all[order]
+    rows = [rows[i] for i in order]
+    gaps = np.abs(np.diff(xs_all, axis=0))
+    spacing = np.vstack([gaps[:1], np.minimum(gaps[:-1], gaps[1:]), gaps[-1:]]) \
+        if len(rows) > 2 else np.vstack([gaps, gaps])
+    out = []
+    for i, row in enumerate(rows):
+        px: list[float] = []
+        py: list[float] = []
+        coef = row.coef  # current prediction x = polyval(coef, y), refitted as points arrive
+        for b, y_hi in enumerate(tops):
+            y_lo = max(0, y_hi - band)
+            x_pred = float(np.polyval(coef, 0.5 * (y_lo + y_hi)))
+            half = max(2.0, window_fraction * float(spacing[i, b]))
+            x0, x1 = int(max(0, np.floor(x_pred - half))), int(min(w, np.ceil(x_pred + half)))
+            if x1 <= x0:
+                continue
+            ys, xs = np.nonzero(fg[y_lo:y_hi, x0:x1])
+            if len(xs) >= min_pixels:
+                px.append(float(xs.mean() + x0))
+                py.append(float(ys.mean() + y_lo))
+                if len(px) >= 4 and np.ptp(py) > 0:
+                    coef = np.polyfit(py, px, 1 if len(px) < 8 else degree)
+        fitted = None
+        if len(px) >= degree + 3:
+            fitted = ransac_row(np.column_stack([px, py]), degree, residual_threshold,
+                                random_state=random_state)
+        out.append(fitted if fitted is not None else row)
     return out
 
 
@@ -317,7 +384,16 @@ class Carolif:
         RANSAC's inlier residual, working pixels; ``"auto"`` = a quarter of the row
         distance (about a row's half-width); None = sklearn's default (MAD of x).
     curved:
-        Fit x = a y^2 + b y + c (robustly) instead of a straight line.
+        Curved rows (our option, not in the thesis): each cluster's straight RANSAC line is
+        only the seed; the row is followed through the whole image and refitted as a
+        robust (RANSAC) quadratic ``x = a y^2 + b y + c`` (:func:`extend_rows`).  Fitting
+        the quadratic to the ROI cluster alone was tried and is worse: a short cluster pins
+        down the curvature poorly, and the curvature matters most above the ROI.
+    extend:
+        Follow and refit rows through the whole image; None (default) = same as ``curved``.
+        ``extend=True`` with ``curved=False`` refits straight lines on the followed rows.
+    extend_window:
+        Search half-width of the row following, as a fraction of the local row spacing.
     downscale:
         Cluster on a mask reduced by this factor per side (1 = every pixel).
     max_iterations, keep_quantile:
@@ -350,6 +426,8 @@ class Carolif:
         slope_window: tuple[float, float] = (70.0, 110.0),
         ransac_threshold: float | str | None = "auto",
         curved: bool = False,
+        extend: bool | None = None,
+        extend_window: float = 0.3,
         downscale: int = 2,
         max_iterations: int = 3,
         keep_quantile: float = 0.85,
@@ -372,6 +450,8 @@ class Carolif:
         self.slope_window = slope_window
         self.ransac_threshold = ransac_threshold
         self.curved = curved
+        self.extend = extend
+        self.extend_window = extend_window
         self.downscale = downscale
         self.max_iterations = max_iterations
         self.keep_quantile = keep_quantile
@@ -517,7 +597,7 @@ class Carolif:
 
     def _fit(self, cluster: np.ndarray) -> RowCurve | None:
         """Robust x(y) fit of one cluster's points, or None when it cannot be fitted."""
-        degree = 2 if self.curved else 1
+        degree = 1
         threshold = self.ransac_threshold
         if threshold == "auto":
             threshold = 0.25 * self.row_distance
@@ -571,6 +651,13 @@ class Carolif:
         bottom = float(rgb.shape[0] - 1)
         t6 = time.perf_counter()
         timings["map"] = (t6 - t5) * 1e3
+        if self.curved if self.extend is None else self.extend:
+            full_mask = segment_mask(rgb, self.min_exg)
+            degree = 2 if self.curved else 1
+            image_rows = extend_rows(image_rows, full_mask, degree=degree,
+                                     window_fraction=self.extend_window,
+                                     random_state=self.random_state)
+            timings["extend"] = (time.perf_counter() - t6) * 1e3
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],

@@ -1,0 +1,141 @@
+"""Four clusterers on the same plant pixels (thesis fig. 3.3): why CAROLIF uses HDBSCAN.
+
+Crop rows in a segmented ROI are long, thin, roughly parallel streaks plus scattered weed
+blobs.  What each algorithm assumes decides how it does on that:
+
+* **KMeans** (``sklearn.cluster.KMeans``) wants compact round blobs of similar size and the
+  number of clusters in advance; it cuts long streaks across into horizontal bands and
+  gives every weed pixel to some row.
+* **MeanShift** (``sklearn.cluster.MeanShift``) finds density peaks without a cluster count,
+  but its ``bandwidth`` (estimated from the data by default) is one scale for the whole
+  image, and it is slow (each point climbs the density surface).
+* **Agglomerative** (``sklearn.cluster.AgglomerativeClustering``) merges neighbours bottom
+  up; with single linkage it follows streaks but needs the number of clusters and chains
+  rows together through weeds; with Ward linkage it behaves like KMeans.
+* **HDBSCAN** (``hdbscan.HDBSCAN``) keeps the groups that stay dense over a range of
+  density levels; it needs no cluster count, follows any shape, and labels sparse points
+  as noise (-1), which is exactly what weeds between rows should be.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+CLUSTERERS = ("kmeans", "meanshift", "agglomerative", "hdbscan")
+
+
+@dataclass(frozen=True)
+class ClusteringRun:
+    """One clusterer's result on a point set.
+
+    ``labels`` (n,) with -1 for noise; ``ms`` wall time in milliseconds; ``ari`` the
+    adjusted Rand index against the true row labels when they were given (noise points of
+    the truth excluded), else NaN.
+    """
+
+    name: str
+    labels: np.ndarray
+    ms: float
+    n_clusters: int
+    ari: float
+
+
+def run_clusterer(
+    name: str,
+    points: np.ndarray,
+    *,
+    n_clusters: int = 4,
+    min_cluster_size: int = 25,
+    min_samples: int | None = None,
+    linkage: str = "ward",
+    truth: np.ndarray | None = None,
+    random_state: int = 0,
+) -> ClusteringRun:
+    """Cluster points (n, 2) with one of :data:`CLUSTERERS`; time it; score it if ``truth``.
+
+    ``n_clusters`` is given to KMeans and Agglomerative (``linkage``, sklearn's default
+    "ward"; try "single"), which need it;
+    ``min_cluster_size`` and ``min_samples`` to HDBSCAN (in points); MeanShift uses sklearn's
+    estimated bandwidth.  Everything runs on one thread, so the times compare algorithms.
+    ``truth`` (n,) are true row labels (-1 = weed/noise) for the adjusted Rand index.
+    """
+    from sklearn.metrics import adjusted_rand_score
+
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
+        raise ValueError(f"points must be an (n >= 2, 2) array, got shape {points.shape}")
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        start = time.perf_counter()
+        labels = _fit(name, points, n_clusters, min_cluster_size, min_samples, linkage,
+                      random_state)
+        ms = (time.perf_counter() - start) * 1e3
+    ari = float("nan")
+    if truth is not None:
+        truth = np.asarray(truth)
+        if truth.shape != labels.shape:
+            raise ValueError(f"truth has shape {truth.shape}, points give {labels.shape}")
+        rows = truth >= 0
+        ari = float(adjusted_rand_score(truth[rows], labels[rows]))
+    return ClusteringRun(name, np.asarray(labels), ms, int(labels.max() + 1), ari)
+
+
+def _fit(name, points, n_clusters, min_cluster_size, min_samples, linkage, random_state):
+    if name == "kmeans":
+        from sklearn.cluster import KMeans
+
+        labels = KMeans(n_clusters, n_init=4, random_state=random_state).fit_predict(points)
+    elif name == "meanshift":
+        from sklearn.cluster import MeanShift
+
+        labels = MeanShift(bin_seeding=True).fit_predict(points)
+    elif name == "agglomerative":
+        from sklearn.cluster import AgglomerativeClustering
+
+        labels = AgglomerativeClustering(n_clusters, linkage=linkage).fit_predict(points)
+    elif name == "hdbscan":
+        import hdbscan
+
+        labels = hdbscan.HDBSCAN(min_cluster_size=min_cluster_size, min_samples=min_samples,
+                                 core_dist_n_jobs=1).fit_predict(points)
+    else:
+        raise ValueError(f"unknown clusterer {name!r}; choose from {', '.join(CLUSTERERS)}")
+    return labels
+
+
+def compare_clusterers(points: np.ndarray, names=CLUSTERERS, **kwargs) -> list[ClusteringRun]:
+    """:func:`run_clusterer` for each name on the same points (same keyword arguments)."""
+    return [run_clusterer(n, points, **kwargs) for n in names]
+
+
+def synthetic_row_points(
+    n_rows: int = 4,
+    spacing: float = 30.0,
+    height: float = 80.0,
+    points_per_row: int = 250,
+    row_width: float = 3.0,
+    n_weeds: int = 6,
+    weed_points: int = 25,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Plant pixels of a small top-view ROI: vertical rows plus round weed patches.
+
+    Returns ``(points, labels)``: points (n, 2) as (x, y) pixels, labels the row index or
+    -1 for weed pixels.  The default is about the thesis's 120x80 ROI with four rows.
+    """
+    rng = np.random.default_rng(seed)
+    pts, labels = [], []
+    for k in range(n_rows):
+        x = spacing * (k + 0.5) + rng.normal(0, row_width, points_per_row)
+        y = rng.uniform(0, height, points_per_row)
+        pts.append(np.column_stack([x, y]))
+        labels.append(np.full(points_per_row, k))
+    for _ in range(n_weeds):
+        centre = rng.uniform([0, 0], [spacing * n_rows, height])
+        pts.append(centre + rng.normal(0, 2.5, (weed_points, 2)))
+        labels.append(np.full(weed_points, -1))
+    return np.vstack(pts), np.concatenate(labels)
