@@ -1,0 +1,63 @@
+"""A minimal crop-row field with exact CRBD-style ground truth, for tests and fallbacks.
+
+The full perspective field renderer lives in :mod:`agbot_lite.synth.field`; this is a flat,
+fast stand-in (green stripes on textured soil, optional weeds, gaps and curvature) whose
+truth is a :class:`~agbot_lite.datasets.crbd.CropRowTruth`, so detectors and the CRDA
+evaluator can be exercised without any data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.datasets.crbd import CropRowTruth
+
+SOIL_RGB = np.array([125, 95, 70], np.float32)
+LEAF_RGB = np.array([60, 135, 45], np.float32)
+
+
+def row_field(
+    height: int = 240,
+    width: int = 320,
+    *,
+    spacing: float = 60.0,
+    offset: float = 7.0,
+    tilt: float = 0.0,
+    bend: float = 0.0,
+    row_width: float = 10.0,
+    weeds: int = 0,
+    gaps: bool = False,
+    seed: int = 0,
+) -> tuple[np.ndarray, CropRowTruth]:
+    """Render rows at ``width/2 + offset + tilt (y - bottom) + bend t^2 + k spacing``.
+
+    ``t = (bottom - y) / bottom`` runs from 0 at the bottom image row to 1 at the top, so
+    ``bend`` pixels is how far the rows curve sideways at the top.  ``weeds`` round weed
+    patches are scattered at random; ``gaps`` removes every fourth 15-pixel stretch of
+    every row (intermittent growth).  Returns ``(image, truth)``: image (height, width, 3)
+    uint8 RGB, truth over every image row.
+    """
+    if height < 16 or width < 16:
+        raise ValueError(f"field must be at least 16x16 pixels, got {height}x{width}")
+    if spacing <= row_width:
+        raise ValueError(f"spacing {spacing} must exceed the row width {row_width}")
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:height, 0:width]
+    bottom = height - 1.0
+    shift = offset + tilt * (yy - bottom) + bend * ((bottom - yy) / bottom) ** 2
+    image = SOIL_RGB + rng.normal(0, 8, (height, width, 1)).astype(np.float32)
+    plant = np.zeros((height, width), bool)
+    n = int(width / spacing) + 3
+    for k in range(-n, n + 1):
+        plant |= np.abs(xx - (width / 2 + shift + k * spacing)) < row_width / 2
+    if gaps:
+        plant &= (yy // 15) % 4 != 0
+    for _ in range(weeds):
+        cx, cy, r = rng.integers(0, width), rng.integers(0, height), rng.integers(3, 7)
+        plant |= (xx - cx) ** 2 + (yy - cy) ** 2 < r**2
+    leaf = LEAF_RGB * rng.uniform(0.85, 1.15, (height, width, 1)).astype(np.float32)
+    image = np.clip(np.where(plant[..., None], leaf, image), 0, 255).astype(np.uint8)
+    rows = np.arange(height, dtype=float)
+    truth_offset = offset + tilt * (rows - bottom) + bend * ((bottom - rows) / bottom) ** 2
+    truth = CropRowTruth(truth_offset, np.full(height, float(spacing)), 0, height, width)
+    return image, truth

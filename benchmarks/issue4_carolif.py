@@ -1,0 +1,112 @@
+"""CAROLIF speed (thesis table 3.3, fig. 3.10) against the plain appendix-style reference.
+
+Both run in the same process on the same frames, so a busy machine slows both alike; the
+ratio is what to read.  Times are CPU time of this process (``time.process_time``) with
+every thread pool limited to one thread, i.e. milliseconds of one core, which waiting for
+a shared CPU does not inflate; the fast detector takes the best of 3 runs per frame.
+
+The reference follows the thesis appendix: HDBSCAN with its default settings on every
+foreground pixel, sklearn's default RANSAC (``LinearRegression``, MAD threshold);
+everything else (warp, segmentation, checks) is shared code.
+
+Three working-image sizes:
+
+* ``crbd``: the crbd-eval settings on 320x240 CRBD frames (160x120 top view of the lower
+  image), also scored with CRDA so speed is not bought with accuracy;
+* ``320x240``: the whole 320x240 frame as the working image (no ROI, no warp);
+* ``120x80``: the thesis's 120x80 ROI (table 3.1, fig. 3.10).
+
+Frames: the CRBD images when ``crbd_dir()`` is available, else synthetic fields.
+
+    PYTHONPATH=. python benchmarks/issue4_carolif.py [--frames N] [--ref-frames M]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from agbot_lite.config import crbd_dir
+from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.evaluate import crda
+
+
+def load_frames(n: int):
+    folder = crbd_dir()
+    if folder is not None:
+        from agbot_lite.datasets.crbd import iter_crbd
+
+        items = [i for i in iter_crbd(folder) if i.gt_path is not None][:n]
+        return "CRBD " + str(folder.name), [(i.load_image(), i.load_truth()) for i in items]
+    from agbot_lite.rows.synthetic import row_field
+
+    frames = [row_field(spacing=70, tilt=0.05 * (k % 5 - 2), weeds=20, gaps=k % 2 == 1, seed=k)
+              for k in range(n)]
+    return "synthetic row_field", frames
+
+
+def time_detector(detector, frames, repeat: int = 1):
+    """Per-frame CPU milliseconds (best of ``repeat``, one thread) and CRDA."""
+    detector.detect(frames[0][0])  # warm-up (imports, caches)
+    times, scores = [], []
+    for image, truth in frames:
+        best = np.inf
+        for _ in range(repeat):
+            t0 = time.process_time()
+            result = detector.detect(image)
+            best = min(best, time.process_time() - t0)
+        times.append(best * 1e3)
+        scores.append(crda(result.columns(), truth))
+    return np.array(times), np.array(scores)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=57, help="frames for the fast detector")
+    parser.add_argument("--ref-frames", type=int, default=57, help="frames for the reference")
+    args = parser.parse_args()
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        run(args)
+
+
+def run(args) -> None:
+    source, frames = load_frames(args.frames)
+    ref_frames = frames[: args.ref_frames]
+    print(f"frames: {source}, {len(frames)} (reference: {len(ref_frames)}); one process, "
+          f"shared machine: read the ratios")
+    crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif"]}
+    configs = {
+        "crbd (160x120 top view)": crbd,
+        "320x240 whole frame": {"row_distance": 60.0, "min_cluster_size": 200,
+                                "slope_window": (55.0, 125.0)},
+        "120x80 ROI (thesis)": {"roi": (100, 140, 220, 220), "row_distance": 30.0,
+                                "min_cluster_size": 50, "slope_window": (55.0, 125.0)},
+    }
+    print(f"{'working image':<26}{'fast ms':>9}{'ref ms':>9}{'ratio':>8}"
+          f"{'fast CRDA*':>12}{'ref CRDA*':>11}")
+    for name, settings in configs.items():
+        fast = Carolif(**settings)
+        ref = Carolif.reference(**settings)
+        fast_t, fast_s = time_detector(fast, frames, repeat=3)
+        fast_sub = fast_s[: len(ref_frames)]
+        ref_t, ref_s = time_detector(ref, ref_frames)
+        ratio = np.median(ref_t) / np.median(fast_t[: len(ref_frames)])
+        print(f"{name:<26}{np.median(fast_t):>9.1f}{np.median(ref_t):>9.1f}{ratio:>7.1f}x"
+              f"{fast_sub.mean():>12.3f}{ref_s.mean():>11.3f}")
+    print("* CRDA on the reference's frames (the first --ref-frames); only the crbd settings "
+          "are meant for CRBD, the others show speed.")
+    curved = Carolif(**{**crbd, **METHOD_SETTINGS["carolif-curved"]})
+    t, s = time_detector(curved, frames, repeat=3)
+    print(f"curved option (crbd settings): {np.median(t):.1f} ms/frame median, "
+          f"mean CRDA {s.mean():.3f} on {len(frames)} frames")
+    print("thesis table 3.3: CAROLIF 108.52 ms (120x80 ROI, dual-core 1.4 GHz i5); "
+          "TMGEM 1750 ms (320x240)")
+
+
+if __name__ == "__main__":
+    main()
