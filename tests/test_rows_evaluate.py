@@ -180,7 +180,7 @@ def test_count_detections():
     counts = count_detections(noisy, truth)
     assert counts == DetectionCounts(4, 1, 1)
     assert counts.precision == pytest.approx(0.8) and counts.recall == pytest.approx(0.8)
-    assert count_detections(perfect, truth, x_range=(70, 250)) == DetectionCounts(3, 2, 0)
+    assert count_detections(perfect, truth, x_range=(70, 250)) == DetectionCounts(3, 0, 0)
     assert count_detections([], truth) == DetectionCounts(0, 0, 5)
     total = DetectionCounts(1, 2, 3) + DetectionCounts(1, 1, 1)
     assert total == DetectionCounts(2, 3, 4) and total.accuracy == pytest.approx(2 / 9)

@@ -125,7 +125,8 @@ class HoughRows(_Front):
     ``row_distance``, ``slope_window``, ``min_exg``):
 
     threshold:
-        Minimum accumulator votes for ``cv2.HoughLines`` (the thesis's unintuitive knob).
+        Minimum accumulator votes for ``cv2.HoughLines`` (the thesis's unintuitive knob);
+        None = a fifth of the working image's height.
     max_rows:
         Keep at most this many lines after filtering.
     canny:
@@ -134,10 +135,11 @@ class HoughRows(_Front):
 
     def __init__(self, roi=None, boundary_points=None, top_view_size=(160, 120), *,
                  row_distance: float = 25.0, slope_window=(70.0, 110.0), min_exg: float = 0.05,
-                 threshold: int = 40, max_rows: int = 6, canny: tuple[int, int] = (50, 150)):
+                 threshold: int | None = None, max_rows: int = 6,
+                 canny: tuple[int, int] = (50, 150)):
         super().__init__(roi, boundary_points, top_view_size, row_distance=row_distance,
                          slope_window=slope_window, min_exg=min_exg)
-        if threshold < 1:
+        if threshold is not None and threshold < 1:
             raise ValueError(f"threshold must be >= 1 vote, got {threshold}")
         self.threshold = threshold
         self.max_rows = max_rows
@@ -149,8 +151,9 @@ class HoughRows(_Front):
         rgb, work, homography, mask, timings = self._front(image, order)
         t = time.perf_counter()
         edges = cv2.Canny(mask, *self.canny)
-        lines = cv2.HoughLines(edges, 1, np.pi / 180, self.threshold)
         h = work.shape[0]
+        votes = self.threshold if self.threshold is not None else max(10, round(0.2 * h))
+        lines = cv2.HoughLines(edges, 1, np.pi / 180, int(votes))
         groups: list[list[RowCurve]] = []
         mid = (h - 1) / 2.0
         if lines is not None:

@@ -34,7 +34,7 @@ METHOD_SETTINGS: dict[str, dict] = {
     "carolif": {"min_cluster_size": 50, "slope_window": (55.0, 125.0)},
     "carolif-curved": {"min_cluster_size": 50, "slope_window": (55.0, 125.0), "curved": True},
     "cluster-lsq": {"min_cluster_size": 50, "slope_window": (55.0, 125.0)},
-    "hough": {"threshold": 40},
+    "hough": {},
     "sliding": {"window": 20},
     "tmgem": {},
 }
@@ -161,4 +161,36 @@ def scores_to_json(scores: list[ImageScore], settings: dict) -> dict:
         "settings": settings,
         "summary": [asdict(s) for s in summarize(scores)],
         "images": [asdict(s) for s in scores],
+    }
+
+
+def settings_for_camera(
+    truth,
+    *,
+    top_view_size: tuple[int, int] = (160, 120),
+    rows_each_side: float = 1.6,
+    top_fraction: float = 0.0,
+) -> dict:
+    """CAROLIF settings for a fixed, known camera pose: boundary points and row distance.
+
+    The thesis picks its four boundary points by hand for its camera (fig. 3.2(c)); with a
+    ground truth of one frame (``CropRowTruth``, e.g. a synthetic frame's or a calibration
+    image's) we place them on the lines ``rows_each_side`` row spacings left and right of
+    the central row, at the image row ``top_fraction`` of the way down the ground-truth rows
+    and at the bottom row.  In the top view the rows are then parallel, vertical and
+    ``(width - 1) / (2 rows_each_side)`` pixels apart.  Points may fall outside the image
+    (the warp fills those parts with black, which segments as soil).
+    """
+    rows = truth.rows
+    top = int(rows[int(top_fraction * (len(rows) - 1))])
+    bottom = truth.height - 1
+    k = np.array([-rows_each_side, rows_each_side])
+    cols = truth.columns(k)
+    t, b = top - truth.first_row, bottom - truth.first_row
+    points = [[cols[t, 0], top], [cols[t, 1], top], [cols[b, 1], bottom], [cols[b, 0], bottom]]
+    width = top_view_size[0]
+    return {
+        "boundary_points": np.round(np.array(points), 2).tolist(),
+        "top_view_size": tuple(top_view_size),
+        "row_distance": float((width - 1) / (2 * rows_each_side)),
     }

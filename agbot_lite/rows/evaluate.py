@@ -306,7 +306,8 @@ def count_detections(
     mean row spacing there; matching is one-to-one (Hungarian algorithm,
     ``scipy.optimize.linear_sum_assignment``).  The true rows that count are those whose
     column at the middle of ``y_range`` lies in ``x_range`` (default the image width):
-    pass the ROI's columns for a detector that only looks at an ROI.
+    pass the ROI's columns for a detector that only looks at an ROI.  Detected rows whose
+    column there lies outside ``x_range`` are ignored (neither true nor false positives).
     """
     from scipy.optimize import linear_sum_assignment
 
@@ -326,6 +327,8 @@ def count_detections(
     k_hi = int(np.ceil((hi - centre_mid) / d_mid)) + 1
     ks = np.array([k for k in range(k_lo, k_hi + 1) if lo <= centre_mid + k * d_mid < hi])
     true_x = truth.columns(ks)[sel] if ks.size else np.zeros((ys.size, 0))  # (n_y, n_true)
+    y_mid = ys[ys.size // 2]
+    rows = [r for r in rows if lo <= float(r.x_at(y_mid)) < hi]
     det_x = (
         np.column_stack([r.x_at(ys) for r in rows]) if len(rows) else np.zeros((ys.size, 0))
     )

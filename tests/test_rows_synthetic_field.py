@@ -1,0 +1,48 @@
+"""Detectors, table 3.4 counts and tracking on the synthetic field renderer (issue 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.benchmark import settings_for_camera
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.evaluate import crda
+from agbot_lite.rows.tracking import RowCenterTracker, tracking_errors
+from agbot_lite.rows.video import centres_from_drive, drive_counts, roi_without_warp
+
+field = pytest.importorskip("agbot_lite.synth.field")
+
+
+@pytest.fixture(scope="module")
+def easy_frames():
+    return [field.render_field("easy", seed=s) for s in range(4)]
+
+
+@pytest.mark.parametrize("curved", [False, True])
+def test_carolif_on_easy_synthetic_frames(easy_frames, curved):
+    settings = settings_for_camera(easy_frames[0].truth)
+    detector = Carolif(**settings, min_cluster_size=150, curved=curved)
+    scores = [crda(detector.detect(f.image).columns(), f.truth) for f in easy_frames]
+    assert np.mean(scores) >= 0.9 and min(scores) >= 0.8
+
+
+def test_top_view_warp_finds_more_rows_on_video():
+    drive = field.render_drive("easy", n_frames=8, seed=1, lost_prob=0.2)
+    settings = settings_for_camera(drive.frames[0].truth)
+    settings["min_cluster_size"] = 150
+    warped = drive_counts(drive.frames, Carolif(**settings))
+    plain = drive_counts(drive.frames, Carolif(**roi_without_warp(settings, drive.frames[0].truth)))
+    assert warped.used + warped.lost == 8 and warped.used == plain.used
+    assert warped.counts.recall > plain.counts.recall
+    assert warped.counts.accuracy >= 0.9
+
+
+def test_tracking_beats_raw_detections_on_a_challenging_drive():
+    drive = field.render_drive("challenging", n_frames=30, seed=0, vibration_deg=1.0,
+                               lost_prob=0.1)
+    settings = settings_for_camera(drive.frames[0].truth)
+    seq = centres_from_drive(drive, Carolif(**settings, min_cluster_size=150))
+    errors = tracking_errors(seq, RowCenterTracker(q=0.3, r=5.0, gate=30))
+    assert errors.tracked_rmse < errors.raw_rmse
+    assert errors.coverage[1] > 0.9
