@@ -1,0 +1,38 @@
+"""The fig. 3.3 clustering comparison (agbot_lite.rows.clustering)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.clustering import (
+    CLUSTERERS,
+    compare_clusterers,
+    run_clusterer,
+    synthetic_row_points,
+)
+
+
+def test_hdbscan_separates_rows_that_kmeans_cuts_across():
+    points, truth = synthetic_row_points(n_weeds=12, weed_points=40, row_width=2.5, seed=0)
+    runs = {r.name: r for r in compare_clusterers(points, names=("kmeans", "hdbscan"),
+                                                  truth=truth, n_clusters=4)}
+    assert runs["hdbscan"].ari > 0.9
+    assert runs["kmeans"].ari < 0.5
+    # KMeans' clusters are horizontal bands: each spans several true rows
+    labels = runs["kmeans"].labels[truth >= 0]
+    rows_per_cluster = [len(set(truth[truth >= 0][labels == k])) for k in range(4)]
+    assert max(rows_per_cluster) >= 2
+    # HDBSCAN leaves points as noise (-1); KMeans cannot
+    assert (runs["hdbscan"].labels == -1).any() and (runs["kmeans"].labels >= 0).all()
+
+
+def test_every_clusterer_runs_and_bad_input_raises():
+    points, truth = synthetic_row_points(points_per_row=60, n_weeds=2, seed=1)
+    runs = compare_clusterers(points, truth=truth)
+    assert [r.name for r in runs] == list(CLUSTERERS)
+    assert all(r.labels.shape == (len(points),) and r.ms >= 0 for r in runs)
+    with pytest.raises(ValueError, match="unknown clusterer"):
+        run_clusterer("dbscan", points)
+    with pytest.raises(ValueError, match=r"\(n >= 2, 2\)"):
+        run_clusterer("kmeans", np.zeros((5, 3)))
