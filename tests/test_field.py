@@ -181,3 +181,35 @@ def test_drive_rejects_bad_arguments():
         render_drive("easy", n_frames=0)
     with pytest.raises(ValueError, match="lost_prob"):
         render_drive("easy", n_frames=3, lost_prob=1.0)
+
+
+def test_samples_are_a_crbd_like_folder(tmp_path, monkeypatch):
+    import json
+
+    import cv2
+
+    from agbot_lite.datasets.crbd import iter_crbd
+    from agbot_lite.synth import field_samples
+
+    monkeypatch.setattr(field_samples, "FRAMES_PER_PRESET", 2)  # CI-sized
+    monkeypatch.setattr(field_samples, "DRIVE_FRAMES", 12)
+    files = field_samples.make_samples(tmp_path / "field")
+    assert all(p.is_file() for p in files)
+    items = list(iter_crbd(tmp_path / "field"))
+    assert len(items) == len(PRESETS) * field_samples.FRAMES_PER_PRESET
+    item = next(i for i in items if i.name == "challenging_1")
+    frame = render_field("challenging", seed=1)
+    np.testing.assert_array_equal(item.load_image(), frame.image)  # PNG is lossless
+    np.testing.assert_allclose(item.load_truth().offset, frame.truth.offset, atol=1e-5)
+    labels = cv2.imread(str(tmp_path / "field" / "labels" / "challenging_1.png"),
+                        cv2.IMREAD_UNCHANGED)
+    np.testing.assert_array_equal(labels, frame.labels)
+    meta = json.loads((tmp_path / "field" / "drive" / "drive.json").read_text())
+    drive = list(iter_crbd(tmp_path / "field" / "drive"))
+    assert len(drive) == field_samples.DRIVE_FRAMES == len(meta["frames"])
+    for i in meta["lost"]:
+        assert drive[i].load_image().max() == 0
+    kept = [d for k, d in enumerate(drive) if k not in meta["lost"]]
+    assert all(d.load_image().max() > 0 for d in kept)
+    total = sum(p.stat().st_size for p in files)
+    assert total < 3_000_000 * 12 / 30  # the full group (30 drive frames) stays under ~3 MB
