@@ -125,3 +125,16 @@ def test_policy_helps_segmentation_under_glare():
         gains.append(mask_iou(with_policy, frame.plant_mask)
                      - mask_iou(without, frame.plant_mask))
     assert np.mean(gains) > 0.03
+
+
+def test_skew_and_kurtosis_ignore_exposure_but_the_mean_range_does_not():
+    frame = render_field("easy", seed=0, noise_sigma=0.0, jpeg_quality=0)
+    darker = (frame.image // 4).astype(np.uint8)
+    a, b = image_statistics(frame.image), image_statistics(darker)
+    np.testing.assert_allclose(a.kurtosis, b.kurtosis, rtol=0.05)  # same shape ...
+    assert np.all(b.mean < a.mean / 3)                              # ... lower mean
+    with_mean = QualityThresholds(kurtosis=(99, 99, 99), skewness=(99, 99, 99),
+                                  mean_range=(50, 200))
+    assert assess_quality(frame.image, with_mean).good
+    decision = assess_quality(darker, with_mean)
+    assert not decision.good and set(decision.failed) == {"R mean", "G mean", "B mean"}

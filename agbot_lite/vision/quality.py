@@ -89,22 +89,30 @@ def image_statistics(image: np.ndarray, order: str = "rgb") -> ChannelStats:
 
 @dataclass(frozen=True)
 class QualityThresholds:
-    """Upper limits of a good image, per channel (R, G, B), from eq. 5.10."""
+    """Upper limits of a good image, per channel (R, G, B), from eq. 5.10.
+
+    ``mean_range`` (optional, not part of eq. 5.10): ``(low, high)`` grey levels the mean of
+    every channel must lie in.  Skewness and kurtosis do not change when the exposure
+    scales all grey levels, so eq. 5.10 alone cannot see an evenly under-exposed image;
+    the mean can (§5.2 names "mean values either low or high" as a sign of a bad image).
+    """
 
     kurtosis: tuple[float, float, float] = (1.73, 2.07, 1.98)
     skewness: tuple[float, float, float] = (0.37, 0.62, 0.34)
+    mean_range: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
 class QualityDecision:
     """Result of :func:`assess_quality`: ``good`` and which checks passed.
 
-    ``checks`` maps e.g. ``"G kurtosis"`` to ``(value, threshold, passed)``.
+    ``checks`` maps e.g. ``"G kurtosis"`` to ``(value, threshold, passed)`` (for the
+    optional mean check the threshold is the ``(low, high)`` range).
     """
 
     good: bool
     stats: ChannelStats
-    checks: dict[str, tuple[float, float, bool]] = field(default_factory=dict)
+    checks: dict[str, tuple] = field(default_factory=dict)
 
     @property
     def failed(self) -> list[str]:
@@ -134,6 +142,10 @@ def assess_quality(
                                      ("skewness", stats.skewness, th.skewness)):
             value, limit = float(values[i]), float(limits[i])
             checks[f"{c} {name}"] = (value, limit, value <= limit)
+        if th.mean_range is not None:
+            lo, hi = th.mean_range
+            value = float(stats.mean[i])
+            checks[f"{c} mean"] = (value, (lo, hi), lo <= value <= hi)
     return QualityDecision(all(ok for _, _, ok in checks.values()), stats, checks)
 
 

@@ -1,0 +1,200 @@
+"""Widgets and figures for the vision lessons (thesis §3.2 and ch. 5).
+
+Every ``draw_*`` function is a pure drawing function: it takes an image (and ground truth
+where there is one), calls the package, and returns a matplotlib figure.  Every
+``*_widget`` wraps one of them in :func:`agbot_lite.widgets.interact` with sliders.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.widgets import interact, slider
+
+LABEL_COLOURS = np.array([[200, 180, 150], [40, 160, 40], [230, 60, 40]], np.uint8)
+
+
+def label_image(labels: np.ndarray) -> np.ndarray:
+    """RGB picture of a label mask: soil beige, crop green, weed red."""
+    return LABEL_COLOURS[np.asarray(labels, np.intp)]
+
+
+def _truth_lines(ax, truth, ks=(-1, 0, 1), **style):
+    if truth is None:
+        return
+    style = {"color": "r", "lw": 1.0, **style}
+    cols = truth.columns(np.asarray(ks))
+    for i in range(cols.shape[1]):
+        ax.plot(cols[:, i], truth.rows, **style)
+
+
+def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None):
+    """Camera image with the four boundary points, and its top view (fig. 3.2(c)-(e)).
+
+    ``truth`` (optional ``CropRowTruth``) draws the ground-truth rows in both views, mapped
+    into the top view with the homography, so you can see whether they became parallel.
+    """
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.vision.homography import DegeneratePointsError, TopViewWarp
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(7.5, 2.8), gridspec_kw={"width_ratios": [4, 3]})
+    a.imshow(image)
+    pts = np.asarray(src_points, float)
+    a.plot(*np.vstack([pts, pts[:1]]).T, "-", color="yellow", lw=1)
+    a.plot(pts[:, 0], pts[:, 1], "o", color="red", ms=4)
+    _truth_lines(a, truth, lw=0.6, alpha=0.7)
+    a.set_xlim(0, image.shape[1])
+    a.set_ylim(image.shape[0], 0)
+    a.set_title("camera image and boundary points")
+    a.axis("off")
+    try:
+        warp = TopViewWarp(pts, out_size)
+    except DegeneratePointsError as error:
+        b.text(0.5, 0.5, f"no homography:\n{error}", ha="center", va="center", wrap=True,
+               fontsize=7, transform=b.transAxes)
+        b.axis("off")
+        return fig
+    b.imshow(warp.warp(image))
+    if truth is not None:
+        for k in (-1, 0, 1):
+            p = warp.to_top(np.c_[truth.columns(k), truth.rows])
+            b.plot(p[:, 0], p[:, 1], "r-", lw=0.8)
+    b.set_xlim(0, out_size[0])
+    b.set_ylim(out_size[1], 0)
+    b.set_title("top view (rows should be parallel)")
+    b.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=None):
+    """Move the four boundary points with sliders and watch the top view."""
+    pts = np.rint(np.asarray(src_points, float)).astype(int)
+    w, h = image.shape[1], image.shape[0]
+
+    def draw(top_y, bottom_y, top_left, top_right, bottom_left, bottom_right):
+        src = [[top_left, top_y], [top_right, top_y], [bottom_right, bottom_y],
+               [bottom_left, bottom_y]]
+        return draw_top_view(image, src, out_size, truth)
+
+    return interact(
+        draw,
+        top_y=slider(int(pts[0, 1]), 0, h - 2, 1, "top row"),
+        bottom_y=slider(int(pts[2, 1]), 1, h - 1, 1, "bottom row"),
+        top_left=slider(int(pts[0, 0]), 0, w, 1, "top-left x"),
+        top_right=slider(int(pts[1, 0]), 0, w, 1, "top-right x"),
+        bottom_left=slider(int(pts[3, 0]), 0, w, 1, "bottom-left x"),
+        bottom_right=slider(int(pts[2, 0]), 0, w, 1, "bottom-right x"),
+    )
+
+
+def draw_segmentation(image: np.ndarray, plant_mask: np.ndarray | None = None,
+                      index: str = "green", threshold: float | None = None,
+                      morphology: str | None = "open-close", kernel_size: int = 3):
+    """Image, mapped index with its threshold, and the mask (IoU in the title when the
+    true plant mask is given)."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
+
+    seg = segment_vegetation(image, "rgb", index=index, morphology=morphology,
+                             kernel_size=kernel_size, threshold=threshold)
+    fig, axes = plt.subplots(1, 4, figsize=(9.5, 2.2),
+                             gridspec_kw={"width_ratios": [1, 1, 1, 0.9]})
+    axes[0].imshow(image)
+    axes[0].set_title("image")
+    axes[1].imshow(seg.index_u8, cmap="gray")
+    axes[1].set_title(f"{index.upper()} mapped to 0-255")
+    axes[2].imshow(seg.mask, cmap="gray")
+    title = f"mask (t = {seg.threshold:.0f})"
+    if plant_mask is not None:
+        title += f", IoU {mask_iou(seg.mask, plant_mask):.3f}"
+    axes[2].set_title(title)
+    for ax in axes[:3]:
+        ax.axis("off")
+    axes[3].hist(seg.index_u8.ravel(), 64, range=(0, 256), color="0.5")
+    axes[3].axvline(seg.threshold, color="r")
+    axes[3].set_yticks([])
+    axes[3].set_title("histogram and threshold")
+    fig.tight_layout()
+    return fig
+
+
+def segmentation_widget(image: np.ndarray, plant_mask: np.ndarray | None = None):
+    """Index, threshold (0 = Otsu), morphology and kernel size as controls."""
+    import ipywidgets as w
+
+    def draw(index, threshold, morphology, kernel_size):
+        return draw_segmentation(image, plant_mask, index,
+                                 None if threshold == 0 else float(threshold),
+                                 None if morphology == "none" else morphology, kernel_size)
+
+    return interact(
+        draw,
+        index=w.Dropdown(options=["exg", "exgr", "cive", "green"], value="green",
+                         description="index"),
+        threshold=slider(0, 0, 254, 1, "threshold (0 = Otsu)"),
+        morphology=w.Dropdown(options=["none", "open", "close", "open-close"],
+                              value="open-close", description="morphology"),
+        kernel_size=slider(3, 1, 11, 2, "kernel"),
+    )
+
+
+def draw_histograms(images, titles):
+    """R, G, B histograms of some images side by side, with mean/skew/kurtosis in legends."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.vision.quality import channel_histograms, image_statistics
+
+    fig, axes = plt.subplots(1, len(images), figsize=(3.0 * len(images), 2.3), squeeze=False)
+    for ax, image, title in zip(axes[0], images, titles, strict=True):
+        hist = channel_histograms(image)
+        s = image_statistics(image)
+        for c, colour in enumerate(("r", "g", "b")):
+            ax.plot(hist[c], color=colour, lw=0.9,
+                    label=f"{colour.upper()}: skew {s.skewness[c]:.2f}, kurt {s.kurtosis[c]:.2f}")
+        ax.set_xlim(0, 255)
+        ax.set_yticks([])
+        ax.set_title(title)
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    return fig
+
+
+def draw_clahe(image: np.ndarray, plant_mask: np.ndarray | None = None,
+               clip_limit: float = 3.0, grid: int = 8, mode: str = "channels"):
+    """Before/after CLAHE: images and GREEN masks (IoU when the plant mask is given)."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.vision.quality import apply_clahe
+    from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
+
+    after = apply_clahe(image, "rgb", clip_limit, (grid, grid), mode)
+    fig, axes = plt.subplots(1, 4, figsize=(9.5, 2.1))
+    panels = [(image, "original"), (after, f"CLAHE clip {clip_limit:g}, {grid}x{grid}")]
+    for k, (img, name) in enumerate(panels):
+        seg = segment_vegetation(img, "rgb", index="green")
+        axes[2 * k].imshow(img)
+        axes[2 * k].set_title(name)
+        axes[2 * k + 1].imshow(seg.mask, cmap="gray")
+        t = "GREEN mask"
+        if plant_mask is not None:
+            t += f", IoU {mask_iou(seg.mask, plant_mask):.3f}"
+        axes[2 * k + 1].set_title(t)
+    for ax in axes:
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def clahe_widget(image: np.ndarray, plant_mask: np.ndarray | None = None):
+    """CLAHE clip limit, tile grid and mode as controls."""
+    import ipywidgets as w
+
+    return interact(
+        lambda clip_limit, grid, mode: draw_clahe(image, plant_mask, clip_limit, grid, mode),
+        clip_limit=slider(3.0, 0.5, 10.0, 0.5, "clip limit"),
+        grid=slider(8, 1, 16, 1, "tiles per side"),
+        mode=w.Dropdown(options=["channels", "lab"], value="channels", description="mode"),
+    )
