@@ -76,6 +76,7 @@ def test_many_points_recover_a_known_homography():
     bad = dst.copy()
     bad[:8] += rng.uniform(30, 60, (8, 2))
     lsq = estimate_homography(src, bad, "lstsq")
+    assert lsq.inliers.all()
     ransac = estimate_homography(src, bad, "ransac", ransac_threshold=1.0)
     assert not ransac.inliers[:8].any() and ransac.inliers[8:].all()
     assert np.abs(ransac.H - H_true).max() < 1e-3 * np.abs(H_true).max()
@@ -117,6 +118,11 @@ def test_top_view_makes_converging_rows_parallel():
     near = np.minimum.reduce([np.abs(cols - 0), np.abs(cols - 59.5), np.abs(cols - 119)])
     assert np.mean(near < 15) > 0.9
     assert warp.warp(frame.image).shape == (80, 120, 3)
+    inset = TopViewWarp(src, out_size=(120, 80), margin=20)
+    np.testing.assert_allclose(inset.to_top(left)[:, 0], 20.0, atol=1e-6)
+    np.testing.assert_allclose(inset.to_top(right)[:, 0], 99.0, atol=1e-6)
+    with pytest.raises(ValueError, match="margin"):
+        TopViewWarp(src, out_size=(120, 80), margin=60)
     with pytest.raises(ValueError, match="built for"):
         warp.warp(frame.image[:100])
 

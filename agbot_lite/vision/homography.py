@@ -165,7 +165,10 @@ def estimate_homography(
         raise DegeneratePointsError(f"cv2.findHomography ({method}) found no homography")
     H = H / H[2, 2]
     errors = np.linalg.norm(apply_homography(H, src) - dst, axis=1)
-    inliers = np.ones(len(src), bool) if mask is None else mask.ravel().astype(bool)
+    if method == "lstsq" or mask is None:  # least squares uses every pair
+        inliers = np.ones(len(src), bool)
+    else:
+        inliers = mask.ravel().astype(bool)
     return HomographyFit(H, inliers, errors, method)
 
 
@@ -255,6 +258,10 @@ class TopViewWarp:
         bottom-right, bottom-left (e.g. two points on a left crop row and two on a right one).
     out_size:
         ``(width, height)`` of the top view in pixels; the points map to its corners.
+    margin:
+        Pixels between the top view's left/right edges and the mapped points, so plants on
+        the boundary rows stay whole: the points go to columns ``margin`` and
+        ``width - 1 - margin`` (top and bottom stay at the edges).
     image_size:
         ``(width, height)`` of the camera image; when given, points outside it raise.
 
@@ -262,17 +269,21 @@ class TopViewWarp:
     """
 
     def __init__(self, src_points, out_size: tuple[int, int] = (120, 80),
-                 image_size: tuple[int, int] | None = None):
+                 image_size: tuple[int, int] | None = None, margin: float = 0.0):
         w, h = (int(v) for v in out_size)
         if w < 2 or h < 2:
             raise ValueError(f"out_size must be at least 2x2 pixels, got {out_size}")
+        if not 0 <= margin < (w - 1) / 2:
+            raise ValueError(f"margin must be in [0, {(w - 1) / 2}), got {margin}")
         src = check_points(_as_points(src_points, "src_points", 4), "src_points",
                            image_size=image_size)
         _check_convex_order(src)
         self.src_points = src
         self.out_size = (w, h)
         self.image_size = image_size
-        self.dst_points = np.array([[0, 0], [w - 1, 0], [w - 1, h - 1], [0, h - 1]], float)
+        self.margin = float(margin)
+        lo, hi = self.margin, w - 1 - self.margin
+        self.dst_points = np.array([[lo, 0], [hi, 0], [hi, h - 1], [lo, h - 1]], float)
         self.H = homography_from_4_points(src, self.dst_points)
         self.H_inv = np.linalg.inv(self.H)
         self.H_inv /= self.H_inv[2, 2]

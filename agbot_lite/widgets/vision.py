@@ -28,7 +28,8 @@ def _truth_lines(ax, truth, ks=(-1, 0, 1), **style):
         ax.plot(cols[:, i], truth.rows, **style)
 
 
-def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None):
+def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
+                  margin: float = 0.0):
     """Camera image with the four boundary points, and its top view (fig. 3.2(c)-(e)).
 
     ``truth`` (optional ``CropRowTruth``) draws the ground-truth rows in both views, mapped
@@ -49,7 +50,7 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None)
     a.set_title("camera image and boundary points")
     a.axis("off")
     try:
-        warp = TopViewWarp(pts, out_size)
+        warp = TopViewWarp(pts, out_size, margin=margin)
     except DegeneratePointsError as error:
         b.text(0.5, 0.5, f"no homography:\n{error}", ha="center", va="center", wrap=True,
                fontsize=7, transform=b.transAxes)
@@ -68,7 +69,8 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None)
     return fig
 
 
-def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=None):
+def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
+                    margin: float = 0.0):
     """Move the four boundary points with sliders and watch the top view."""
     pts = np.rint(np.asarray(src_points, float)).astype(int)
     w, h = image.shape[1], image.shape[0]
@@ -76,7 +78,7 @@ def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=Non
     def draw(top_y, bottom_y, top_left, top_right, bottom_left, bottom_right):
         src = [[top_left, top_y], [top_right, top_y], [bottom_right, bottom_y],
                [bottom_left, bottom_y]]
-        return draw_top_view(image, src, out_size, truth)
+        return draw_top_view(image, src, out_size, truth, margin)
 
     return interact(
         draw,
