@@ -542,14 +542,14 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
     """The exact crop-row ground truth of a pose in ``.crp`` form (see the module docstring).
 
     Each image row is a straight line on the ground.  Its ground points are sampled every
-    ``step`` pixels (over three image widths, rows may cross outside the image); between the
+    ``step`` pixels (over nine image widths, rows may cross outside the image); between the
     two samples that bracket crop row ``k`` the crossing is solved on the ground (exact for
     straight rows, where the row coordinate is linear along the line) and projected back to
     the image.
     """
     p = params
     H, W = p.height, p.width
-    us = np.arange(-W, 2.0 * W + step, step)
+    us = np.arange(-4.0 * W, 5.0 * W + step, step)
     vs = np.arange(H, dtype=float)
     ground = ground_coordinates(p, us[None, :], vs[:, None])
     X, Y = ground[..., 0], ground[..., 1]
@@ -563,21 +563,19 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
     k0 = int(np.rint(np.interp(W / 2, us[ok], bottom[ok])))
 
     cols = np.full((H, 3), np.nan)
-    qn = np.where(np.isnan(q), np.inf, q)
-    for i, k in enumerate((k0 - 1, k0, k0 + 1)):
-        above = qn > k  # q grows with u along an image row
-        idx = np.argmax(above, axis=1)  # first sample past row k
-        found = above.any(axis=1) & (idx > 0)
-        idx = np.clip(idx, 1, len(us) - 1)
-        rows = np.arange(H)
-        qa, qb = q[rows, idx - 1], q[rows, idx]
-        found &= np.isfinite(qa) & np.isfinite(qb) & (qa <= k)
-        with np.errstate(divide="ignore", invalid="ignore"):
+    rows = np.arange(H)
+    with np.errstate(invalid="ignore"):
+        for i, k in enumerate((k0 - 1, k0, k0 + 1)):
+            # a crossing: consecutive finite samples with q <= k < q_next (NaN compares False)
+            cross = (q[:, :-1] <= k) & (q[:, 1:] > k)
+            found = cross.any(axis=1)
+            idx = np.argmax(cross, axis=1)
+            qa, qb = q[rows, idx], q[rows, idx + 1]
             s = (k - qa) / (qb - qa)
-        Pa, Pb = ground[rows, idx - 1], ground[rows, idx]
-        P = Pa + s[:, None] * (Pb - Pa)
-        uv = project_ground(p, P[:, 0], P[:, 1])
-        cols[:, i] = np.where(found, uv[:, 0], np.nan)
+            Pa, Pb = ground[rows, idx], ground[rows, idx + 1]
+            P = Pa + s[:, None] * (Pb - Pa)
+            uv = project_ground(p, P[:, 0], P[:, 1])
+            cols[:, i] = np.where(found, uv[:, 0], np.nan)
     complete = ~np.isnan(cols).any(axis=1)
     if not complete.any():
         raise ValueError("no image row sees three crop rows; the camera looks past the field")
