@@ -213,3 +213,13 @@ def test_samples_are_a_crbd_like_folder(tmp_path, monkeypatch):
     assert all(d.load_image().max() > 0 for d in kept)
     total = sum(p.stat().st_size for p in files)
     assert total < 3_000_000 * 12 / 30  # the full group (30 drive frames) stays under ~3 MB
+
+
+@pytest.mark.parametrize("pose_seed", range(6))
+def test_truth_holds_for_random_moderate_poses(pose_seed):
+    rng = np.random.default_rng(pose_seed)
+    pose = dict(pitch_deg=float(rng.uniform(28, 60)), yaw_deg=float(rng.uniform(-15, 15)),
+                roll_deg=float(rng.uniform(-4, 4)), lateral_offset=float(rng.uniform(-0.3, 0.3)),
+                curvature=float(rng.uniform(-0.04, 0.04)))
+    frame = render_field("easy", seed=pose_seed, weed_pressure=0.0, **pose)
+    assert np.mean(crop_row_fraction(frame) < 0.25) > 0.93, pose
