@@ -136,3 +136,20 @@ def test_crop_roi():
         crop_roi(image, (250, 120, 120, 80))
     with pytest.raises(ValueError, match="positive"):
         crop_roi(image, (0, 0, 0, 10))
+
+
+def test_top_view_figure_reports_degenerate_points_instead_of_crashing():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from agbot_lite.widgets.vision import draw_top_view, label_image
+
+    frame = render_field("easy", seed=0)
+    fig = draw_top_view(frame.image, [[10, 10], [20, 20], [30, 30], [5, 200]])
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert any("collinear" in t for t in texts)
+    good = draw_top_view(frame.image, boundary_points_from_truth(frame.truth, 100, 200),
+                         truth=frame.truth)
+    assert len(good.axes[1].images) == 1 and len(good.axes[1].lines) == 3
+    colours = label_image(np.array([[0, 1, 2]]))
+    assert colours.shape == (1, 3, 3) and colours[0, 1, 1] > colours[0, 1, 0]  # crop is green
