@@ -1,0 +1,102 @@
+"""Basic probability assignment from a classifier's output (thesis §6.6.2, eq. 6.29-6.30).
+
+A classifier's softmax is never the whole truth: a class with precision ``P_i`` and recall
+``R_i`` deserves only part of the score it receives.  The thesis discounts each class score
+by both and leaves the remainder as ignorance on the whole frame Θ::
+
+    m({H_i}) = P_i · R_i · p_i                 (eq. 6.29)
+    m(Θ)     = 1 - Σ_i m({H_i})                (eq. 6.30)
+
+The result is a mass function with singletons plus Θ, so Dempster's rule never meets total
+conflict between two such outputs (both always keep some mass on Θ unless ``P·R = 1``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from agbot_lite.evidence.frame import EvidenceError, Frame, as_frame
+from agbot_lite.evidence.mass import MassBatch, MassFunction
+
+
+def _per_class(values, frame: Frame, what: str) -> np.ndarray:
+    if isinstance(values, Mapping):
+        missing = [n for n in frame.names if n not in values]
+        extra = [k for k in values if k not in frame.names]
+        if missing or extra:
+            raise EvidenceError(
+                f"{what} must name every class of {list(frame.names)}; "
+                f"missing {missing}, unknown {extra}"
+            )
+        arr = np.array([float(values[n]) for n in frame.names])
+    else:
+        arr = np.asarray(values, dtype=np.float64)
+        if arr.shape != (frame.size,):
+            raise EvidenceError(
+                f"{what} needs {frame.size} values (one per class), got {arr.shape}"
+            )
+    if np.any(arr < 0) or np.any(arr > 1) or not np.all(np.isfinite(arr)):
+        raise EvidenceError(f"{what} must lie in [0, 1], got {arr}")
+    return arr
+
+
+def bpa_arrays(
+    probabilities: np.ndarray, frame: Frame, precision, recall, *, tol: float = 1e-6
+) -> np.ndarray:
+    """Vectorised eq. 6.29-6.30: probabilities ``(..., M)`` → mass vectors ``(..., 2**M)``."""
+    p = np.asarray(probabilities, dtype=np.float64)
+    if p.shape[-1:] != (frame.size,):
+        raise EvidenceError(
+            f"class probabilities must have last axis {frame.size} (classes {list(frame.names)}), "
+            f"got shape {p.shape}"
+        )
+    if np.any(p < -1e-12) or not np.all(np.isfinite(p)):
+        raise EvidenceError("class probabilities must be finite and non-negative")
+    totals = p.sum(axis=-1)
+    if np.any(totals > 1 + tol):
+        raise EvidenceError(
+            f"class probabilities sum to more than 1 (max {totals.max():.6g}); pass a softmax"
+        )
+    factor = _per_class(precision, frame, "precision") * _per_class(recall, frame, "recall")
+    out = np.zeros(p.shape[:-1] + (frame.n_subsets,))
+    single = p * factor
+    out[..., [1 << i for i in range(frame.size)]] = single
+    out[..., frame.theta] += 1.0 - single.sum(axis=-1)
+    return out
+
+
+def bpa_from_classifier(
+    probabilities: Mapping[str, float] | Sequence[float] | np.ndarray,
+    frame: Frame | Sequence[str] | str,
+    precision: Mapping[str, float] | Sequence[float],
+    recall: Mapping[str, float] | Sequence[float],
+) -> MassFunction | MassBatch:
+    """Mass function(s) from classifier scores, precision and recall (eq. 6.29-6.30).
+
+    Parameters
+    ----------
+    probabilities:
+        One output (``{class: p}``, or ``M`` numbers in frame order; classes left out of a
+        dict score 0) or a batch ``(n, M)``; each row sums to at most 1.
+    frame:
+        The classes (e.g. ``("cocklebur", "pigweed", "ragweed")``).
+    precision, recall:
+        Per class, in [0, 1], as dicts or in frame order.
+
+    Returns a :class:`MassFunction` for one output, a :class:`MassBatch` for a batch.
+    """
+    f = as_frame(frame)
+    if isinstance(probabilities, Mapping):
+        extra = [k for k in probabilities if k not in f.names]
+        if extra:
+            raise EvidenceError(f"unknown classes {extra}; frame is {list(f.names)}")
+        probabilities = [float(probabilities.get(n, 0.0)) for n in f.names]
+    p = np.asarray(probabilities, dtype=np.float64)
+    out = bpa_arrays(p, f, precision, recall)
+    if out.ndim == 1:
+        return MassFunction(f, out)
+    if out.ndim == 2:
+        return MassBatch(f, out)
+    raise EvidenceError(f"probabilities must be (M,) or (n, M), got shape {p.shape}")

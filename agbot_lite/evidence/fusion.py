@@ -1,0 +1,529 @@
+"""The thesis's eight-step fusion in space (§6.5) and time (§6.6), batched and streaming.
+
+The eight steps, for ``n`` bodies of evidence ``m_1..m_n`` (sensors, or time steps):
+
+1. stack them into an information matrix (eq. 6.12 / 6.20);
+2. Jousselme distance between every pair, ``DM(m_i, m_j)`` (eq. 6.13);
+3. each body's total distance to the others, ``d_i = Σ_{j≠i} DM(m_i, m_j)`` (eq. 6.14);
+4. the global mean ``d̄ = Σ d_i / n`` (eq. 6.15);
+5. each body's belief entropy (eq. 6.11), normalised to sum to 1 (eq. 6.16);
+6. split: ``d_i ≤ d̄`` is *credible*, ``d_i > d̄`` *incredible* (eq. 6.17); a credible body
+   gets the reward ``-ln(Ē_i)``, an incredible one the penalty ``-ln(1 - Ē_i)`` (eq. 6.18);
+   normalising these gives the weights ``w_i`` (eq. 6.27);
+7. the modified evidence is the weighted average ``m = Σ w_i m_i`` (eq. 6.19);
+8. Dempster's rule combines the modified evidence ``n - 1`` times: ``r_1 = m ⊕ m``,
+   ``r_k = r_{k-1} ⊕ m`` — always the running result with the modified evidence, never the
+   running result with itself.
+
+A low entropy makes ``-ln(Ē)`` large (a confident, agreeing sensor is trusted most) and
+``-ln(1 - Ē)`` small (a confident, disagreeing sensor is silenced most).
+
+Entropies are floored at ``eps`` (default ``1e-4``, the offset the thesis's own time-domain
+code adds) so that a certain mass function (entropy 0) never makes a weight infinite.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agbot_lite.evidence import _kernels as Kn
+from agbot_lite.evidence.frame import EvidenceError, Frame
+from agbot_lite.evidence.mass import MassBatch, MassFunction, check_same_frame
+from agbot_lite.evidence.rules import METHODS, fuse_arrays
+
+#: Default floor on the belief entropies of step 5.
+ENTROPY_FLOOR = 1e-4
+
+
+def eight_step_arrays(
+    x: np.ndarray,
+    frame: Frame,
+    *,
+    entropies: np.ndarray | None = None,
+    entropy_kind: str = "proposed",
+    eps: float = ENTROPY_FLOOR,
+    history: bool = False,
+) -> dict[str, np.ndarray]:
+    """The eight-step algorithm on a batch: ``x`` of shape ``(..., n, 2**M)``.
+
+    Returns a dict of arrays: ``distances`` ``(..., n, n)``, ``d`` ``(..., n)``, ``d_mean``
+    ``(...)``, ``entropies`` / ``entropies_normalized`` ``(..., n)``, ``credible`` bool
+    ``(..., n)``, ``scores`` (reward or penalty) and ``weights`` ``(..., n)``, ``modified``
+    ``(..., 2**M)``, ``conflicts`` ``(..., n-1)`` (``K`` of each step-8 combination),
+    ``fused`` ``(..., 2**M)`` and, with ``history=True``, ``history`` ``(..., n-1, 2**M)``.
+    ``entropies`` overrides step 5's computed entropies (e.g. with printed values).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim < 2 or x.shape[-1] != frame.n_subsets:
+        raise EvidenceError(
+            f"evidence array must have shape (..., n, {frame.n_subsets}), got {x.shape}"
+        )
+    n = x.shape[-2]
+    if n == 0:
+        raise EvidenceError("the eight-step algorithm needs at least one body of evidence")
+    dist = Kn.jousselme_pairwise(x, frame)
+    d = dist.sum(axis=-1)
+    d_mean = d.mean(axis=-1)
+    if entropies is None:
+        ent = Kn.entropy(x, frame, entropy_kind)
+    else:
+        ent = np.broadcast_to(np.asarray(entropies, dtype=np.float64), x.shape[:-1]).copy()
+        if np.any(ent < 0) or not np.all(np.isfinite(ent)):
+            raise EvidenceError("given entropies must be finite and non-negative")
+    ent = np.maximum(ent, eps)
+    ent_norm = ent / ent.sum(axis=-1, keepdims=True)
+    tol = 1e-12 * (1.0 + np.abs(d_mean))[..., None]
+    credible = d <= d_mean[..., None] + tol
+    if n == 1:
+        scores = np.ones_like(ent)
+    else:
+        with np.errstate(divide="ignore"):
+            scores = np.where(credible, -np.log(ent_norm), -np.log1p(-ent_norm))
+    weights = scores / scores.sum(axis=-1, keepdims=True)
+    modified = np.einsum("...n,...nk->...k", weights, x)
+    run = modified
+    steps, conflicts = [], []
+    for _ in range(n - 1):
+        run, k = Kn.dempster(run, modified, frame)
+        conflicts.append(k)
+        if history:
+            steps.append(run)
+    out = dict(
+        distances=dist,
+        d=d,
+        d_mean=d_mean,
+        entropies=ent,
+        entropies_normalized=ent_norm,
+        credible=credible,
+        scores=scores,
+        weights=weights,
+        modified=modified,
+        conflicts=np.stack(conflicts, axis=-1) if conflicts else np.zeros(x.shape[:-2] + (0,)),
+        fused=run,
+    )
+    if history:
+        out["history"] = (
+            np.stack(steps, axis=-2) if steps else np.zeros(x.shape[:-2] + (0, frame.n_subsets))
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class SpaceFusionResult:
+    """Every intermediate of the eight-step algorithm (§6.5) for ``n`` bodies of evidence.
+
+    Attributes
+    ----------
+    inputs: the ``n`` original mass functions (step 1).
+    distances: ``(n, n)`` Jousselme distances (step 2, eq. 6.13).
+    d: ``(n,)`` distance sums (step 3, eq. 6.14); ``d_mean`` their mean (step 4, eq. 6.15).
+    entropies, entropies_normalized: ``(n,)`` belief entropies and their shares (step 5).
+    credible: ``(n,)`` bool, ``d_i ≤ d̄`` (step 6, eq. 6.17).
+    scores: ``(n,)`` reward (credible) or penalty (incredible) values (eq. 6.18).
+    weights: ``(n,)`` normalised scores.
+    modified: the weighted-average evidence (step 7, eq. 6.19).
+    history: the running result after each of the ``n - 1`` Dempster combinations (step 8).
+    conflicts: ``K`` of each of those combinations.
+    fused: the final fused mass function (``history[-1]``, or the input when ``n = 1``).
+    """
+
+    frame: Frame
+    inputs: MassBatch
+    distances: np.ndarray
+    d: np.ndarray
+    d_mean: float
+    entropies: np.ndarray
+    entropies_normalized: np.ndarray
+    credible: np.ndarray
+    scores: np.ndarray
+    weights: np.ndarray
+    modified: MassFunction
+    history: tuple[MassFunction, ...]
+    conflicts: np.ndarray
+    fused: MassFunction
+
+    @property
+    def rewards(self) -> dict[int, float]:
+        """``{sensor index: reward}`` of the credible bodies of evidence."""
+        return {int(i): float(self.scores[i]) for i in np.flatnonzero(self.credible)}
+
+    @property
+    def penalties(self) -> dict[int, float]:
+        """``{sensor index: penalty}`` of the incredible bodies of evidence."""
+        return {int(i): float(self.scores[i]) for i in np.flatnonzero(~self.credible)}
+
+    @property
+    def incredible(self) -> np.ndarray:
+        """Indices of the incredible bodies of evidence."""
+        return np.flatnonzero(~self.credible)
+
+    def summary(self) -> list[dict[str, object]]:
+        """One row per body of evidence: d_i, entropy, credibility, score, weight."""
+        return [
+            dict(
+                sensor=i + 1,
+                d=float(self.d[i]),
+                entropy=float(self.entropies[i]),
+                entropy_norm=float(self.entropies_normalized[i]),
+                credible=bool(self.credible[i]),
+                score=float(self.scores[i]),
+                weight=float(self.weights[i]),
+            )
+            for i in range(len(self.d))
+        ]
+
+
+def _as_batch(masses) -> MassBatch:
+    if isinstance(masses, MassBatch):
+        return masses
+    masses = list(masses)
+    if not masses:
+        raise EvidenceError("need at least one mass function")
+    check_same_frame(*masses)
+    return MassBatch.stack(masses)
+
+
+def space_fusion(
+    masses: Sequence[MassFunction] | MassBatch,
+    *,
+    entropies: Sequence[float] | None = None,
+    entropy_kind: str = "proposed",
+    eps: float = ENTROPY_FLOOR,
+) -> SpaceFusionResult:
+    """The eight-step space-domain algorithm (§6.5) on ``n`` bodies of evidence.
+
+    Parameters
+    ----------
+    masses:
+        The sensors' mass functions (same frame, closed world).
+    entropies:
+        Optional entropies to use in step 5 instead of computing them, e.g. the values the
+        thesis prints for example 6.7 (which differ from eq. 6.11 for sensors 3-5).
+    entropy_kind:
+        Entropy of step 5: ``"proposed"`` (eq. 6.11, default), ``"deng"`` or ``"shannon"``.
+    eps:
+        Floor on the entropies (keeps a certain sensor's weight finite).
+    """
+    batch = _as_batch(masses)
+    if batch.values[:, 0].any():
+        raise EvidenceError("space_fusion needs closed-world mass functions (m(∅) = 0)")
+    n = len(batch)
+    if entropies is not None:
+        entropies = np.asarray(entropies, dtype=np.float64)
+        if entropies.shape != (n,):
+            raise EvidenceError(f"need {n} entropies (one per sensor), got shape {entropies.shape}")
+    r = eight_step_arrays(
+        batch.values, batch.frame, entropies=entropies, entropy_kind=entropy_kind, eps=eps,
+        history=True,
+    )
+    f = batch.frame
+    history = tuple(MassFunction(f, h) for h in r["history"])
+    return SpaceFusionResult(
+        frame=f,
+        inputs=batch,
+        distances=r["distances"],
+        d=r["d"],
+        d_mean=float(r["d_mean"]),
+        entropies=r["entropies"],
+        entropies_normalized=r["entropies_normalized"],
+        credible=r["credible"],
+        scores=r["scores"],
+        weights=r["weights"],
+        modified=MassFunction(f, r["modified"]),
+        history=history,
+        conflicts=r["conflicts"],
+        fused=MassFunction(f, r["fused"]),
+    )
+
+
+# -- time domain ------------------------------------------------------------------------
+def _check_ts(ts: int) -> int:
+    if isinstance(ts, bool) or not isinstance(ts, (int, np.integer)) or ts < 1:
+        raise EvidenceError(
+            f"ts (number of time steps in the window) must be an integer >= 1, got {ts!r}"
+        )
+    return int(ts)
+
+
+def _check_method(method: str) -> str:
+    if method not in METHODS:
+        raise EvidenceError(f"unknown fusion method {method!r}; choose one of {list(METHODS)}")
+    return method
+
+
+def sliding_fusion_arrays(
+    x: np.ndarray, frame: Frame, ts: int, method: str = "proposed", **kw
+) -> np.ndarray:
+    """Fuse a sliding window along axis ``-2`` of ``x`` ``(..., T, 2**M)`` → ``(..., T, 2**M)``.
+
+    Output ``t`` fuses frames ``max(0, t - ts + 1) .. t`` (a growing window at the start,
+    so output 0 is frame 0 itself).  ``method`` as :func:`~agbot_lite.evidence.fuse`.
+    """
+    ts = _check_ts(ts)
+    _check_method(method)
+    x = np.asarray(x, dtype=np.float64)
+    t_len = x.shape[-2]
+    out = np.empty_like(x)
+
+    def run(win: np.ndarray) -> np.ndarray:
+        if method == "proposed":
+            return eight_step_arrays(win, frame, **kw)["fused"]
+        return fuse_arrays(win, frame, method)
+
+    for t in range(min(ts - 1, t_len)):
+        out[..., t, :] = run(x[..., : t + 1, :])
+    if t_len >= ts:
+        win = np.lib.stride_tricks.sliding_window_view(x, ts, axis=-2)  # (..., T-ts+1, K, ts)
+        win = np.swapaxes(win, -1, -2)
+        out[..., ts - 1 :, :] = run(win)
+    return out
+
+
+@dataclass(frozen=True)
+class TimeFusionResult:
+    """Sliding-window time fusion (§6.6) of one sensor's sequence.
+
+    ``per_frame[t]`` fuses the frames ``max(0, t - ts + 1) .. t``; ``fused`` is the window
+    ending at the last frame (``per_frame[-1]``) and ``last_window`` its eight-step details.
+    """
+
+    frame: Frame
+    ts: int
+    method: str
+    inputs: MassBatch
+    per_frame: MassBatch
+    fused: MassFunction
+    last_window: SpaceFusionResult | None = field(default=None)
+
+
+def time_fusion(
+    sequence: Sequence[MassFunction] | MassBatch,
+    ts: int,
+    *,
+    method: str = "proposed",
+    **kw,
+) -> TimeFusionResult:
+    """Time-domain fusion (§6.6) over a sliding window of ``ts`` frames.
+
+    Parameters
+    ----------
+    sequence:
+        One sensor's mass functions in time order.
+    ts:
+        Window length in frames (the thesis's fusion time ``t_s``).
+    method:
+        ``"proposed"`` (the eight steps on each window, default), ``"dempster"``,
+        ``"murphy"`` or ``"deng"``.
+    **kw:
+        ``entropy_kind``/``eps`` for the proposed method.
+    """
+    batch = _as_batch(sequence)
+    ts = _check_ts(ts)
+    _check_method(method)
+    if batch.values[:, 0].any():
+        raise EvidenceError("time_fusion needs closed-world mass functions (m(∅) = 0)")
+    per = sliding_fusion_arrays(batch.values, batch.frame, ts, method, **kw)
+    per_frame = MassBatch(batch.frame, per)
+    last = None
+    if method == "proposed":
+        last = space_fusion(MassBatch(batch.frame, batch.values[max(0, len(batch) - ts) :]), **kw)
+    return TimeFusionResult(
+        frame=batch.frame, ts=ts, method=method, inputs=batch, per_frame=per_frame,
+        fused=per_frame[len(per_frame) - 1], last_window=last,
+    )
+
+
+class TimeFusion:
+    """Streaming time fusion: feed one mass function per frame with :meth:`update`.
+
+    >>> tf = TimeFusion(ts=3)          # doctest: +SKIP
+    >>> fused = tf.update(m_t)         # fused window ending at this frame
+    """
+
+    def __init__(self, ts: int, *, method: str = "proposed", **kw):
+        self.ts = _check_ts(ts)
+        self.method = _check_method(method)
+        self.kw = kw
+        self._window: deque[MassFunction] = deque(maxlen=self.ts)
+
+    def reset(self) -> None:
+        """Forget the window."""
+        self._window.clear()
+
+    @property
+    def window(self) -> tuple[MassFunction, ...]:
+        """The frames currently in the window, oldest first."""
+        return tuple(self._window)
+
+    def update(self, m: MassFunction) -> MassFunction:
+        """Add one frame's evidence; return the fused evidence of the current window."""
+        if self._window:
+            check_same_frame(self._window[0], m)
+        if m.conflict:
+            raise EvidenceError("TimeFusion needs closed-world mass functions (m(∅) = 0)")
+        self._window.append(m)
+        x = np.stack([w.values for w in self._window])
+        if self.method == "proposed":
+            fused = eight_step_arrays(x, m.frame, **self.kw)["fused"]
+        else:
+            fused = fuse_arrays(x, m.frame, self.method)
+        return MassFunction(m.frame, fused)
+
+
+# -- space-time -------------------------------------------------------------------------
+def _streams_array(streams) -> tuple[np.ndarray, Frame]:
+    if isinstance(streams, tuple) and len(streams) == 2 and isinstance(streams[1], Frame):
+        arr, frame = streams
+        return np.asarray(arr, dtype=np.float64), frame
+    streams = list(streams)
+    if not streams:
+        raise EvidenceError("need at least one sensor stream")
+    batches = [_as_batch(s) for s in streams]
+    frame = batches[0].frame
+    for i, b in enumerate(batches[1:], start=1):
+        if b.frame != frame:
+            raise EvidenceError(f"sensor #{i} is over {b.frame!r}, sensor #0 over {frame!r}")
+    lengths = {len(b) for b in batches}
+    if len(lengths) != 1:
+        raise EvidenceError(f"sensor streams must have equal lengths, got {sorted(lengths)}")
+    return np.stack([b.values for b in batches]), frame
+
+
+@dataclass(frozen=True)
+class SpaceTimeResult:
+    """Space-time fusion (fig. 6.9): time fusion per sensor, then space fusion per frame.
+
+    ``time_fused`` ``(S, T, 2**M)``, ``per_frame`` ``(T, 2**M)`` as a :class:`MassBatch`,
+    ``fused`` the last frame's result.
+    """
+
+    frame: Frame
+    ts: int
+    method: str
+    time_fused: np.ndarray
+    per_frame: MassBatch
+    fused: MassFunction
+
+    def decisions(self) -> np.ndarray:
+        """Most probable hypothesis (frame index) of every frame, shape ``(T,)``."""
+        return self.per_frame.decisions()
+
+
+def space_time_arrays(
+    x: np.ndarray, frame: Frame, ts: int, method: str = "proposed", space_method: str | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Batched space-time fusion: ``x`` ``(S, T, 2**M)`` → ``(time_fused (S,T,K), fused (T,K))``.
+
+    Time first (per sensor, window ``ts``), then space (the ``S`` time-fused sensors of each
+    frame).  ``space_method`` defaults to ``method``.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim != 3 or x.shape[-1] != frame.n_subsets:
+        raise EvidenceError(
+            f"streams must have shape (sensors, frames, {frame.n_subsets}), got {x.shape}"
+        )
+    timed = sliding_fusion_arrays(x, frame, ts, method)
+    per_frame = np.swapaxes(timed, 0, 1)  # (T, S, K)
+    space_method = space_method or method
+    if space_method == "proposed":
+        fused = eight_step_arrays(per_frame, frame)["fused"]
+    else:
+        fused = fuse_arrays(per_frame, frame, space_method)
+    return timed, fused
+
+
+def space_time_fusion(
+    streams: Sequence[Sequence[MassFunction] | MassBatch],
+    ts: int,
+    *,
+    method: str = "proposed",
+    space_method: str | None = None,
+) -> SpaceTimeResult:
+    """Fuse several sensors' sequences: time first per sensor, then space (fig. 6.9).
+
+    ``streams[s]`` is sensor ``s``'s sequence (all the same length and frame).
+    """
+    ts = _check_ts(ts)
+    _check_method(method)
+    x, frame = _streams_array(streams)
+    if x[..., 0].any():
+        raise EvidenceError("space_time_fusion needs closed-world mass functions (m(∅) = 0)")
+    timed, fused = space_time_arrays(x, frame, ts, method, space_method)
+    per_frame = MassBatch(frame, fused)
+    return SpaceTimeResult(
+        frame=frame, ts=ts, method=method, time_fused=timed, per_frame=per_frame,
+        fused=per_frame[len(per_frame) - 1],
+    )
+
+
+@dataclass(frozen=True)
+class SpaceTimeStep:
+    """One frame of :class:`SpaceTimeFusion`: each sensor's time-fused evidence, then space."""
+
+    time_fused: tuple[MassFunction, ...]
+    space: SpaceFusionResult | None
+    fused: MassFunction
+
+
+class SpaceTimeFusion:
+    """Streaming space-time fusion: one :class:`TimeFusion` per sensor, then space fusion.
+
+    ``update([m_sensor0, m_sensor1, ...])`` takes the current frame of every sensor and
+    returns a :class:`SpaceTimeStep`.
+    """
+
+    def __init__(self, ts: int, *, method: str = "proposed"):
+        self.ts = _check_ts(ts)
+        self.method = _check_method(method)
+        self._sensors: list[TimeFusion] | None = None
+
+    def reset(self) -> None:
+        """Forget every sensor's window."""
+        self._sensors = None
+
+    def update(self, masses: Sequence[MassFunction]) -> SpaceTimeStep:
+        """Add one frame from every sensor; return the fused result for this frame."""
+        masses = list(masses)
+        check_same_frame(*masses)
+        if self._sensors is None:
+            self._sensors = [TimeFusion(self.ts, method=self.method) for _ in masses]
+        if len(masses) != len(self._sensors):
+            raise EvidenceError(
+                f"expected {len(self._sensors)} sensors (as in the first frame), got {len(masses)}"
+            )
+        timed = tuple(tf.update(m) for tf, m in zip(self._sensors, masses, strict=True))
+        if self.method == "proposed":
+            space = space_fusion(timed)
+            return SpaceTimeStep(timed, space, space.fused)
+        from agbot_lite.evidence.rules import fuse
+
+        return SpaceTimeStep(timed, None, fuse(timed, self.method))
+
+
+def decisions_of(values: np.ndarray, frame: Frame) -> np.ndarray:
+    """Decision (argmax of the pignistic probability) of mass vectors ``(..., 2**M)``."""
+    from agbot_lite.evidence.mass import pignistic_array
+
+    return np.argmax(pignistic_array(values, frame), axis=-1)
+
+
+__all__ = [
+    "SpaceFusionResult",
+    "SpaceTimeFusion",
+    "SpaceTimeResult",
+    "SpaceTimeStep",
+    "TimeFusion",
+    "TimeFusionResult",
+    "decisions_of",
+    "eight_step_arrays",
+    "sliding_fusion_arrays",
+    "space_fusion",
+    "space_time_arrays",
+    "space_time_fusion",
+    "time_fusion",
+]
+

@@ -1,0 +1,377 @@
+"""Mass functions (basic probability assignments, thesis §6.1.2) over a named frame.
+
+>>> from agbot_lite.evidence import MassFunction
+>>> m = MassFunction("ABC", {"A": .58, "B": .07, "AC": .35})
+>>> round(m.bel("AC"), 2), round(m.pl("A"), 2), m["AC"]
+(0.93, 0.93, 0.35)
+
+A :class:`MassFunction` is one body of evidence; a :class:`MassBatch` is a stack of them
+over the same frame (one row per camera, per time step or per video frame), stored as one
+``(n, 2**M)`` float array so the rules and the fusion algorithm run vectorised.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from agbot_lite.evidence import _kernels as K
+from agbot_lite.evidence.frame import EvidenceError, Frame, FrameMismatchError, as_frame
+
+#: Default tolerance on ``Σ m = 1``.
+SUM_TOL = 1e-6
+
+
+def _vector_from_masses(frame: Frame, masses) -> np.ndarray:
+    if isinstance(masses, MassFunction):
+        if masses.frame != frame:
+            raise FrameMismatchError(f"mass function is over {masses.frame!r}, not {frame!r}")
+        return masses.values
+    if isinstance(masses, Mapping):
+        vec = np.zeros(frame.n_subsets)
+        seen: dict[int, object] = {}
+        for focal, value in masses.items():
+            mask = frame.mask(focal)
+            if mask in seen:
+                raise EvidenceError(
+                    f"focal set {focal!r} is given twice (also as {seen[mask]!r})"
+                )
+            seen[mask] = focal
+            try:
+                vec[mask] = float(value)
+            except (TypeError, ValueError):
+                raise EvidenceError(f"mass of {focal!r} is not a number: {value!r}") from None
+        return vec
+    arr = np.asarray(masses, dtype=np.float64)
+    if arr.shape != (frame.n_subsets,):
+        raise EvidenceError(
+            f"a mass vector over {frame!r} must have shape ({frame.n_subsets},) indexed by "
+            f"bitmask, got shape {arr.shape}; or pass a dict like {{'A': 0.6, 'AB': 0.4}}"
+        )
+    return arr.copy()
+
+
+def _validate(vec: np.ndarray, frame: Frame, allow_empty: bool, tol: float, what: str) -> None:
+    if not np.all(np.isfinite(vec)):
+        raise EvidenceError(f"{what}: masses must be finite numbers, got {vec}")
+    if np.any(vec < -1e-12):
+        bad = [frame.label(int(i)) for i in np.flatnonzero(vec < -1e-12)]
+        raise EvidenceError(f"{what}: masses must be non-negative; negative on {bad}")
+    total = float(vec.sum())
+    if abs(total - 1.0) > tol:
+        raise EvidenceError(
+            f"{what}: masses must sum to 1 (within {tol:g}), they sum to {total:.6g}; "
+            "use MassFunction(..., normalize=True) to rescale"
+        )
+    if vec[0] > 0 and not allow_empty:
+        raise EvidenceError(
+            f"{what}: mass {vec[0]:.6g} on the empty set; a closed-world mass function needs "
+            "m(∅) = 0 (eq. 6.3). Pass allow_empty=True for an open-world mass function "
+            "(as produced by the unnormalised conjunctive rule)"
+        )
+
+
+class MassFunction:
+    """A basic probability assignment ``m : 2^Θ → [0, 1]`` (eq. 6.3-6.4).
+
+    Parameters
+    ----------
+    frame:
+        The frame of discernment: a :class:`Frame`, a sequence of names, or a string of
+        single-letter names (``"ABC"``).
+    masses:
+        ``{focal set: mass}`` with focal sets written as names, concatenated letters
+        (``"AC"``), tuples (``("A", "C")``), ``"Θ"``, or bitmasks; or a dense vector of
+        length ``2**M`` indexed by bitmask.
+    allow_empty:
+        Accept mass on the empty set (open world, Smets).  Default False.
+    normalize:
+        Rescale non-negative masses to sum to 1 instead of rejecting them.
+    tol:
+        Tolerance on ``Σ m = 1``.
+
+    Raises
+    ------
+    EvidenceError
+        Unknown hypotheses, negative masses, masses not summing to 1, mass on ∅.
+    """
+
+    __slots__ = ("frame", "_m")
+
+    def __init__(
+        self,
+        frame: Frame | Sequence[str] | str,
+        masses,
+        *,
+        allow_empty: bool = False,
+        normalize: bool = False,
+        tol: float = SUM_TOL,
+    ):
+        self.frame = as_frame(frame)
+        vec = _vector_from_masses(self.frame, masses)
+        if normalize:
+            if np.any(vec < 0) or not np.all(np.isfinite(vec)):
+                raise EvidenceError("normalize=True needs finite non-negative masses")
+            total = vec.sum() if allow_empty else vec[1:].sum()
+            if total <= 0:
+                raise EvidenceError("cannot normalise: all masses are zero")
+            if not allow_empty:
+                vec[0] = 0.0
+            vec = vec / total
+        _validate(vec, self.frame, allow_empty, tol, "MassFunction")
+        vec = np.maximum(vec, 0.0)
+        vec.setflags(write=False)
+        self._m = vec
+
+    # -- constructors ------------------------------------------------------------------
+    @classmethod
+    def from_vector(cls, frame: Frame | Sequence[str] | str, vector, **kw) -> MassFunction:
+        """From a dense bitmask-indexed vector of length ``2**M``."""
+        return cls(frame, np.asarray(vector, dtype=np.float64), **kw)
+
+    @classmethod
+    def vacuous(cls, frame: Frame | Sequence[str] | str) -> MassFunction:
+        """Total ignorance: ``m(Θ) = 1``."""
+        f = as_frame(frame)
+        return cls(f, {f.theta: 1.0})
+
+    @classmethod
+    def bayesian(cls, frame: Frame | Sequence[str] | str, probabilities) -> MassFunction:
+        """Masses on singletons only, from a sequence in frame order or a ``{name: p}`` dict."""
+        f = as_frame(frame)
+        if isinstance(probabilities, Mapping):
+            return cls(f, dict(probabilities))
+        p = np.asarray(probabilities, dtype=np.float64)
+        if p.shape != (f.size,):
+            raise EvidenceError(f"need {f.size} probabilities (one per hypothesis), got {p.shape}")
+        return cls(f, {1 << i: float(v) for i, v in enumerate(p)})
+
+    # -- data --------------------------------------------------------------------------
+    @property
+    def values(self) -> np.ndarray:
+        """Dense read-only mass vector, shape ``(2**M,)``, indexed by bitmask."""
+        return self._m
+
+    def __getitem__(self, focal) -> float:
+        """``m(A)`` for a focal set written in any accepted form."""
+        return float(self._m[self.frame.mask(focal)])
+
+    def focal_elements(self) -> list[tuple[frozenset[str], float]]:
+        """``[(set of names, mass), ...]`` for every ``A`` with ``m(A) > 0``, by bitmask."""
+        return [(self.frame.subset(int(a)), float(self._m[a])) for a in np.flatnonzero(self._m)]
+
+    def to_dict(self) -> dict[str, float]:
+        """``{label: mass}`` of the focal elements (labels as :meth:`Frame.label`)."""
+        return {self.frame.label(int(a)): float(self._m[a]) for a in np.flatnonzero(self._m)}
+
+    @property
+    def conflict(self) -> float:
+        """``m(∅)``: the conflict kept by the unnormalised conjunctive rule (0 if closed)."""
+        return float(self._m[0])
+
+    @property
+    def is_bayesian(self) -> bool:
+        """True when every focal element is a singleton."""
+        card = self.frame.cardinality
+        return bool(np.all(self._m[card != 1] == 0))
+
+    # -- belief functions --------------------------------------------------------------
+    def bel(self, focal) -> float:
+        """Belief ``Bel(A) = Σ_{∅≠B⊆A} m(B)`` (eq. 6.7)."""
+        a = self.frame.mask(focal)
+        sub = (np.arange(self.frame.n_subsets) & a) == np.arange(self.frame.n_subsets)
+        sub[0] = False
+        return float(self._m[sub].sum())
+
+    def pl(self, focal) -> float:
+        """Plausibility ``Pl(A) = Σ_{B∩A≠∅} m(B)`` (= ``1 - Bel(Ā)``, eq. 6.8)."""
+        a = self.frame.mask(focal)
+        return float(self._m[(np.arange(self.frame.n_subsets) & a) != 0].sum())
+
+    def commonality(self, focal) -> float:
+        """Commonality ``q(A) = Σ_{B⊇A} m(B)``."""
+        a = self.frame.mask(focal)
+        return float(self._m[(np.arange(self.frame.n_subsets) & a) == a].sum())
+
+    def bel_all(self) -> np.ndarray:
+        """``Bel`` of every subset, shape ``(2**M,)`` by bitmask."""
+        return K.bel(self._m, self.frame.size)
+
+    def pl_all(self) -> np.ndarray:
+        """``Pl`` of every subset, shape ``(2**M,)`` by bitmask."""
+        return K.pl(self._m, self.frame.size)
+
+    def commonality_all(self) -> np.ndarray:
+        """``q`` of every subset, shape ``(2**M,)`` by bitmask."""
+        return K.superset_sum(self._m, self.frame.size)
+
+    def pignistic(self) -> dict[str, float]:
+        """Smets' pignistic probability ``BetP(θ) = Σ_{A∋θ} m(A) / (|A| (1 - m(∅)))``."""
+        probs = pignistic_array(self._m[None, :], self.frame)[0]
+        return {name: float(p) for name, p in zip(self.frame.names, probs, strict=True)}
+
+    def decision(self) -> str:
+        """The hypothesis with the largest pignistic probability (first one on ties)."""
+        probs = pignistic_array(self._m[None, :], self.frame)[0]
+        return self.frame.names[int(np.argmax(probs))]
+
+    # -- comparison and display --------------------------------------------------------
+    def allclose(self, other: MassFunction | Mapping, atol: float = 1e-9) -> bool:
+        """True when both assign the same masses within ``atol``."""
+        if not isinstance(other, MassFunction):
+            other = MassFunction(self.frame, other, allow_empty=True, tol=1.0)
+        check_same_frame(self, other)
+        return bool(np.allclose(self._m, other._m, atol=atol, rtol=0))
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, MassFunction)
+            and other.frame == self.frame
+            and np.array_equal(other._m, self._m)
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.frame, self._m.tobytes()))
+
+    def __repr__(self) -> str:
+        items = ", ".join(f"{k!r}: {v:.4g}" for k, v in self.to_dict().items())
+        return f"MassFunction({list(self.frame.names)!r}, {{{items}}})"
+
+    def table(self) -> list[tuple[str, float, float, float]]:
+        """Rows ``(label, m, Bel, Pl)`` for every non-empty subset, by bitmask."""
+        b, p = self.bel_all(), self.pl_all()
+        return [
+            (self.frame.label(a), float(self._m[a]), float(b[a]), float(p[a]))
+            for a in range(1, self.frame.n_subsets)
+        ]
+
+    def _repr_html_(self) -> str:
+        rows = [r for r in self.table() if r[1] > 0 or self.frame.size <= 3]
+        head = "<tr><th>A</th><th>m(A)</th><th>Bel(A)</th><th>Pl(A)</th></tr>"
+        body = "".join(
+            f"<tr><td>{label}</td><td>{m:.4f}</td><td>{b:.4f}</td><td>{p:.4f}</td></tr>"
+            for label, m, b, p in rows
+        )
+        extra = f"<caption>m(∅) = {self.conflict:.4f}</caption>" if self.conflict else ""
+        return f"<table>{extra}{head}{body}</table>"
+
+
+def check_same_frame(*masses: MassFunction) -> Frame:
+    """The common frame of ``masses``; :class:`FrameMismatchError` if they differ."""
+    if not masses:
+        raise EvidenceError("need at least one mass function")
+    for m in masses:
+        if not isinstance(m, MassFunction):
+            raise EvidenceError(f"expected a MassFunction, got {type(m).__name__}")
+    frame = masses[0].frame
+    for i, m in enumerate(masses[1:], start=1):
+        if m.frame != frame:
+            raise FrameMismatchError(
+                f"mass functions are over different frames: #0 over {list(frame.names)}, "
+                f"#{i} over {list(m.frame.names)}"
+            )
+    return frame
+
+
+def pignistic_array(m: np.ndarray, frame: Frame) -> np.ndarray:
+    """Pignistic probabilities of a batch ``(..., 2**M)`` → ``(..., M)``."""
+    card = frame.cardinality.astype(np.float64)
+    card[0] = 1.0
+    share = m / card
+    share[..., 0] = 0.0
+    members = (np.arange(frame.n_subsets)[:, None] >> np.arange(frame.size)[None, :]) & 1
+    out = share @ members.astype(np.float64)
+    closed = 1.0 - m[..., :1]
+    return out / np.where(closed > 0, closed, 1.0)
+
+
+class MassBatch:
+    """A stack of mass functions over one frame: ``values`` of shape ``(n, 2**M)``.
+
+    Rows are validated like :class:`MassFunction` (non-negative, sum to 1, closed world
+    unless ``allow_empty``).  Index it to get a row as a :class:`MassFunction`.
+    """
+
+    __slots__ = ("frame", "values")
+
+    def __init__(
+        self,
+        frame: Frame | Sequence[str] | str,
+        values,
+        *,
+        allow_empty: bool = False,
+        tol: float = SUM_TOL,
+    ):
+        self.frame = as_frame(frame)
+        arr = np.array(values, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] != self.frame.n_subsets:
+            raise EvidenceError(
+                f"MassBatch values must have shape (n, {self.frame.n_subsets}), got {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise EvidenceError("MassBatch: masses must be finite")
+        if np.any(arr < -1e-12):
+            rows = np.unique(np.argwhere(arr < -1e-12)[:, 0])[:5].tolist()
+            raise EvidenceError(f"MassBatch: negative masses in rows {rows}")
+        bad = np.flatnonzero(np.abs(arr.sum(axis=1) - 1.0) > tol)
+        if bad.size:
+            raise EvidenceError(
+                f"MassBatch: rows {bad[:5].tolist()} do not sum to 1 (within {tol:g}); "
+                f"e.g. row {bad[0]} sums to {arr[bad[0]].sum():.6g}"
+            )
+        if not allow_empty and np.any(arr[:, 0] > 0):
+            rows = np.flatnonzero(arr[:, 0] > 0)[:5].tolist()
+            raise EvidenceError(
+                f"MassBatch: mass on the empty set in rows {rows} (closed world needs m(∅) = 0)"
+            )
+        arr = np.maximum(arr, 0.0)
+        arr.setflags(write=False)
+        self.values = arr
+
+    @classmethod
+    def stack(cls, masses: Iterable[MassFunction]) -> MassBatch:
+        """Stack mass functions (same frame) into a batch."""
+        masses = list(masses)
+        frame = check_same_frame(*masses)
+        return cls(frame, np.stack([m.values for m in masses]), allow_empty=True)
+
+    @classmethod
+    def from_columns(
+        cls, frame: Frame | Sequence[str] | str, columns: Mapping[object, Sequence[float]]
+    ) -> MassBatch:
+        """From ``{focal set: sequence of masses}`` (one entry per row)."""
+        f = as_frame(frame)
+        lengths = {len(v) for v in columns.values()}
+        if len(lengths) != 1:
+            raise EvidenceError(f"columns must have equal lengths, got {sorted(lengths)}")
+        n = lengths.pop()
+        arr = np.zeros((n, f.n_subsets))
+        for focal, col in columns.items():
+            arr[:, f.mask(focal)] += np.asarray(col, dtype=np.float64)
+        return cls(f, arr)
+
+    def __len__(self) -> int:
+        return self.values.shape[0]
+
+    def __getitem__(self, i: int) -> MassFunction:
+        return MassFunction(self.frame, self.values[i], allow_empty=True)
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def column(self, focal) -> np.ndarray:
+        """``m(A)`` of every row, shape ``(n,)``."""
+        return self.values[:, self.frame.mask(focal)].copy()
+
+    def pignistic(self) -> np.ndarray:
+        """Pignistic probabilities of every row, shape ``(n, M)`` in frame order."""
+        return pignistic_array(self.values, self.frame)
+
+    def decisions(self) -> np.ndarray:
+        """Index (in frame order) of the most probable hypothesis of every row, ``(n,)``."""
+        return np.argmax(self.pignistic(), axis=1)
+
+    def __repr__(self) -> str:
+        return f"MassBatch({list(self.frame.names)!r}, n={len(self)})"
