@@ -1,0 +1,180 @@
+"""The eight-step space fusion (§6.5), time fusion (§6.6) and space-time fusion (fig. 6.9)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agbot_lite.evidence import (
+    EvidenceError,
+    Frame,
+    MassBatch,
+    MassFunction,
+    SpaceTimeFusion,
+    TimeFusion,
+    combine,
+    fuse,
+    space_fusion,
+    space_time_fusion,
+    time_fusion,
+)
+from agbot_lite.evidence import reference as ref
+from agbot_lite.evidence.fusion import eight_step_arrays, sliding_fusion_arrays
+
+ABC = Frame("ABC")
+
+
+def to_ref(v):
+    return {ABC.subset(int(a)): float(v[a]) for a in np.flatnonzero(v)}
+
+
+def ref_vec(d):
+    v = np.zeros(8)
+    for k, x in d.items():
+        v[ABC.mask(tuple(k))] = x
+    return v
+
+
+def rand_masses(rng, n, shape=()):
+    x = rng.dirichlet(np.full(7, 0.6), size=shape + (n,))
+    return np.concatenate([np.zeros(shape + (n, 1)), x], axis=-1)
+
+
+def test_steps_are_consistent_on_a_faulty_sensor():
+    good = [
+        MassFunction(ABC, {"A": 0.7, "B": 0.2, "C": 0.1}),
+        MassFunction(ABC, {"A": 0.6, "B": 0.3, "AC": 0.1}),
+        MassFunction(ABC, {"A": 0.8, "B": 0.1, "C": 0.1}),
+    ]
+    bad = MassFunction(ABC, {"B": 0.9, "C": 0.1})
+    r = space_fusion([*good, bad])
+    # step 2-4
+    np.testing.assert_allclose(r.distances, r.distances.T)
+    np.testing.assert_allclose(r.d, r.distances.sum(axis=1))
+    assert r.d_mean == pytest.approx(r.d.mean())
+    # step 5-6: the faulty sensor is the only incredible one and gets the smallest weight
+    assert r.incredible.tolist() == [3]
+    assert list(r.penalties) == [3] and sorted(r.rewards) == [0, 1, 2]
+    np.testing.assert_allclose(r.entropies_normalized.sum(), 1.0)
+    assert r.weights.sum() == pytest.approx(1.0)
+    assert int(np.argmin(r.weights)) == 3
+    expected_scores = np.where(
+        r.credible, -np.log(r.entropies_normalized), -np.log(1 - r.entropies_normalized)
+    )
+    np.testing.assert_allclose(r.scores, expected_scores)
+    # step 7: weighted average
+    np.testing.assert_allclose(r.modified.values, r.weights @ r.inputs.values)
+    # step 8: n-1 combinations, each of the running result with the modified evidence
+    assert len(r.history) == 3
+    run = combine(r.modified, r.modified)
+    assert r.history[0].allclose(run)
+    for k in (1, 2):
+        run = combine(run, r.modified)
+        assert r.history[k].allclose(run)
+    assert r.fused.allclose(r.history[-1])
+    # and not with itself: (m⊕m)⊕(m⊕m) differs from m⊕m⊕m
+    wrong = combine(r.history[0], r.history[0])
+    assert not wrong.allclose(r.history[1], atol=1e-4)
+    assert r.fused.decision() == "A"
+    assert fuse([*good, bad], "dempster")["A"] == 0.0  # Dempster's one ballot veto
+    rows = r.summary()
+    assert rows[3]["credible"] is False and rows[0]["sensor"] == 1
+
+
+def test_single_sensor_and_identical_sensors():
+    m = MassFunction(ABC, {"A": 0.5, "B": 0.3, "Θ": 0.2})
+    r = space_fusion([m])
+    assert r.fused == m and r.history == () and r.weights.tolist() == [1.0]
+    r2 = space_fusion([m, m, m])
+    np.testing.assert_allclose(r2.weights, 1 / 3)
+    assert r2.fused.allclose(combine(combine(m, m), m))
+
+
+def test_certain_sensors_keep_finite_weights():
+    a = MassFunction(ABC, {"A": 1.0})
+    r = space_fusion([a, a, MassFunction(ABC, {"B": 1.0})])
+    assert np.all(np.isfinite(r.weights)) and r.fused.decision() == "A"
+
+
+def test_bad_inputs():
+    with pytest.raises(EvidenceError, match="at least one"):
+        space_fusion([])
+    with pytest.raises(EvidenceError, match="different frames"):
+        space_fusion([MassFunction("AB", {"A": 1}), MassFunction("AC", {"A": 1})])
+    m = MassFunction(ABC, {"A": 1})
+    with pytest.raises(EvidenceError, match="entropies"):
+        space_fusion([m, m], entropies=[1.0])
+    with pytest.raises(EvidenceError, match="closed-world"):
+        space_fusion([MassFunction(ABC, {"∅": 0.5, "A": 0.5}, allow_empty=True)])
+    with pytest.raises(EvidenceError, match="ts"):
+        time_fusion([m, m], 0)
+    with pytest.raises(EvidenceError, match="unknown fusion method"):
+        time_fusion([m, m], 2, method="bayes")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 10_000))
+def test_batched_eight_steps_match_reference(n, seed):
+    x = rand_masses(np.random.default_rng(seed), n)
+    ours = eight_step_arrays(x, ABC)["fused"]
+    theirs = ref_vec(ref.eight_step([to_ref(v) for v in x], frozenset("ABC")))
+    np.testing.assert_allclose(ours, theirs, atol=1e-10)
+    assert ours.sum() == pytest.approx(1.0)
+
+
+def test_batch_axis_equals_one_at_a_time():
+    x = rand_masses(np.random.default_rng(3), 4, (20,))
+    batch = eight_step_arrays(x, ABC)["fused"]
+    for i in range(20):
+        np.testing.assert_allclose(batch[i], space_fusion(MassBatch(ABC, x[i])).fused.values)
+
+
+def test_time_fusion_windows_and_streaming():
+    rng = np.random.default_rng(5)
+    seq = MassBatch(ABC, rand_masses(rng, 12))
+    ts = 4
+    res = time_fusion(seq, ts)
+    assert len(res.per_frame) == 12 and res.ts == ts
+    for t in range(12):
+        window = MassBatch(ABC, seq.values[max(0, t - ts + 1) : t + 1])
+        assert res.per_frame[t].allclose(space_fusion(window).fused, atol=1e-12)
+    assert res.per_frame[0].allclose(seq[0])
+    assert res.fused.allclose(res.per_frame[11])
+    assert res.last_window is not None and len(res.last_window.inputs) == ts
+    stream = TimeFusion(ts)
+    for t in range(12):
+        out = stream.update(seq[t])
+        assert out.allclose(res.per_frame[t], atol=1e-12)
+    assert len(stream.window) == ts
+    # other methods through the same sliding window
+    murphy = time_fusion(seq, 3, method="murphy")
+    assert murphy.per_frame[5].allclose(fuse(list(seq)[3:6], "murphy"), atol=1e-12)
+
+
+def test_space_time_equals_reference_and_streaming():
+    rng = np.random.default_rng(7)
+    streams = [MassBatch(ABC, rand_masses(rng, 9)) for _ in range(3)]
+    res = space_time_fusion(streams, ts=3)
+    theirs = ref.space_time([[to_ref(v) for v in s.values] for s in streams], frozenset("ABC"), 3)
+    for t in range(9):
+        np.testing.assert_allclose(res.per_frame.values[t], ref_vec(theirs[t]), atol=1e-10)
+    # time first: each sensor's column equals its own time fusion
+    for s, stream in enumerate(streams):
+        np.testing.assert_allclose(res.time_fused[s], time_fusion(stream, 3).per_frame.values)
+    live = SpaceTimeFusion(ts=3)
+    for t in range(9):
+        step = live.update([s[t] for s in streams])
+        assert step.fused.allclose(res.per_frame[t], atol=1e-12)
+        assert len(step.time_fused) == 3
+    with pytest.raises(EvidenceError, match="expected 3 sensors"):
+        live.update([streams[0][0]])
+    assert res.decisions().shape == (9,)
+
+
+def test_sliding_fusion_arrays_short_sequence():
+    x = rand_masses(np.random.default_rng(0), 2)
+    out = sliding_fusion_arrays(x, ABC, ts=5)
+    np.testing.assert_allclose(out[0], x[0])
+    np.testing.assert_allclose(out[1], eight_step_arrays(x, ABC)["fused"])

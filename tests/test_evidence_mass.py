@@ -1,0 +1,129 @@
+"""Mass functions: construction, validation, Bel/Pl/commonality, pignistic (thesis §6.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.evidence import (
+    EvidenceError,
+    Frame,
+    FrameMismatchError,
+    MassBatch,
+    MassFunction,
+    combine,
+)
+
+
+def test_frame_parses_every_focal_set_form():
+    f = Frame("ABC")
+    assert f.mask("A") == 1 and f.mask("C") == 4
+    assert f.mask("AC") == f.mask(("A", "C")) == f.mask(frozenset({"C", "A"})) == 5
+    assert f.mask("Θ") == f.mask("theta") == 7
+    assert f.label(5) == "AC" and f.label(7) == "Θ" and f.label(0) == "∅"
+    g = Frame(["ragweed", "pigweed"])
+    assert g.mask("pigweed") == 2 and g.mask(("ragweed", "pigweed")) == 3
+    assert g.label(3) == "Θ" and g.label(1) == "ragweed"
+
+
+def test_frame_rejects_bad_names():
+    with pytest.raises(EvidenceError, match="distinct"):
+        Frame(["A", "A"])
+    with pytest.raises(EvidenceError, match="at least one"):
+        Frame([])
+    with pytest.raises(EvidenceError, match="unknown hypothesis"):
+        Frame("ABC").mask("AD")
+    with pytest.raises(EvidenceError, match="unknown hypothesis"):
+        Frame(["ragweed", "pigweed"]).mask(("ragweed", "foxtail"))
+
+
+def test_construction_forms_agree():
+    a = MassFunction("ABC", {"A": 0.58, "B": 0.07, "AC": 0.35})
+    b = MassFunction(["A", "B", "C"], {"A": 0.58, "B": 0.07, ("A", "C"): 0.35})
+    vec = np.zeros(8)
+    vec[[1, 2, 5]] = [0.58, 0.07, 0.35]
+    c = MassFunction.from_vector("ABC", vec)
+    assert a == b == c
+    assert a["AC"] == pytest.approx(0.35) and a[("A", "C")] == pytest.approx(0.35)
+    assert a["C"] == 0.0
+    assert a.to_dict() == pytest.approx({"A": 0.58, "B": 0.07, "AC": 0.35})
+
+
+@pytest.mark.parametrize(
+    "masses, match",
+    [
+        ({"A": 0.5, "B": 0.3}, "sum to 1"),
+        ({"A": 1.2, "B": -0.2}, "non-negative"),
+        ({"A": 0.5, "D": 0.5}, "unknown hypothesis"),
+        ({"∅": 0.1, "A": 0.9}, "empty set"),
+        ({"A": float("nan"), "B": 1.0}, "finite"),
+        ({"A": 0.5, "Z": 0.5}, "unknown"),
+    ],
+)
+def test_bad_masses_raise_clear_errors(masses, match):
+    with pytest.raises(EvidenceError, match=match):
+        MassFunction("ABC", masses)
+
+
+def test_open_world_and_normalize_options():
+    m = MassFunction("AB", {"∅": 0.2, "A": 0.8}, allow_empty=True)
+    assert m.conflict == pytest.approx(0.2)
+    n = MassFunction("AB", {"A": 2.0, "B": 6.0}, normalize=True)
+    assert n["B"] == pytest.approx(0.75)
+    with pytest.raises(EvidenceError, match="shape"):
+        MassFunction("AB", [0.0, 1.0])
+    with pytest.raises(EvidenceError, match="twice"):
+        MassFunction("ABC", {"AC": 0.5, ("C", "A"): 0.5})
+
+
+def test_bel_pl_example_6_1_by_hand():
+    # Example 6.1: m(A)=.48, m(B)=.24, m(C)=.08, m(Θ)=.2.  Bel of a set sums the masses of
+    # its subsets; Pl sums the masses of every set that meets it.
+    m = MassFunction("ABC", {"A": 0.48, "B": 0.24, "C": 0.08, "ABC": 0.2})
+    expected_bel = {"A": 0.48, "B": 0.24, "C": 0.08, "AB": 0.72, "AC": 0.56, "BC": 0.32, "ABC": 1}
+    expected_pl = {"A": 0.68, "B": 0.44, "C": 0.28, "AB": 0.92, "AC": 0.76, "BC": 0.52, "ABC": 1}
+    for a in expected_bel:
+        assert m.bel(a) == pytest.approx(expected_bel[a])
+        assert m.pl(a) == pytest.approx(expected_pl[a])
+    # vectorised versions agree with the scalar ones, and Pl(A) = 1 - Bel(not A)
+    bel, pl = m.bel_all(), m.pl_all()
+    for mask in range(1, 8):
+        assert bel[mask] == pytest.approx(m.bel(mask))
+        assert pl[mask] == pytest.approx(1 - m.bel(7 - mask) if mask != 7 else 1.0)
+
+
+def test_commonality_and_pignistic():
+    m = MassFunction("ABC", {"A": 0.58, "B": 0.07, "AC": 0.35})
+    assert m.commonality("A") == pytest.approx(0.93)
+    assert m.commonality("C") == pytest.approx(0.35)
+    assert m.commonality("AC") == pytest.approx(0.35)
+    q = m.commonality_all()
+    assert q[0] == pytest.approx(1.0)
+    betp = m.pignistic()
+    assert betp == pytest.approx({"A": 0.58 + 0.175, "B": 0.07, "C": 0.175})
+    assert sum(betp.values()) == pytest.approx(1.0)
+    assert m.decision() == "A"
+
+
+def test_display_and_focal_elements():
+    m = MassFunction("ABC", {"A": 0.6, "ABC": 0.4})
+    html = m._repr_html_()
+    assert "<table>" in html and "Bel(A)" in html and "0.6000" in html
+    assert m.focal_elements() == [(frozenset({"A"}), 0.6), (frozenset({"A", "B", "C"}), 0.4)]
+    assert not m.is_bayesian and MassFunction.bayesian("ABC", [0.2, 0.3, 0.5]).is_bayesian
+    assert "MassFunction" in repr(m)
+
+
+def test_mismatched_frames_raise():
+    with pytest.raises(FrameMismatchError, match="different frames"):
+        combine(MassFunction("AB", {"A": 1}), MassFunction("AC", {"A": 1}))
+
+
+def test_mass_batch_validation_and_access():
+    b = MassBatch.from_columns("ABC", {"A": [0.6, 0.1], "B": [0.4, 0.2], "Θ": [0.0, 0.7]})
+    assert len(b) == 2 and b[1]["Θ"] == pytest.approx(0.7)
+    assert b.decisions().tolist() == [0, 1]  # row 1: BetP = (0.33, 0.43, 0.23)
+    with pytest.raises(EvidenceError, match="do not sum to 1"):
+        MassBatch.from_columns("AB", {"A": [0.5], "B": [0.2]})
+    with pytest.raises(EvidenceError, match="shape"):
+        MassBatch("AB", np.ones((2, 3)))
