@@ -1,0 +1,233 @@
+"""Synthetic three-camera classifier-output streams with exact ground truth (thesis §6.7).
+
+The thesis feeds real CNN outputs from three cameras (left, centre, right) looking at a
+ragweed and then a pigweed; we cannot ship those videos, so this module generates
+streams with the same structure and *known* truth, one scenario per figure:
+
+``"clean"``      every camera sees the weed well; only frame-to-frame noise;
+``"faulty"``     the right camera is faulty and reports the *other* weed for most of the
+                 stream (fig. 6.10), while the other two flicker now and then;
+``"occlusion"``  the weed is partly hidden from the left camera for a stretch and from the
+                 centre and right cameras for another stretch (fig. 6.12): a hidden
+                 camera's output is weak, with the look-alike weed slightly ahead;
+``"noise"``      short bursts in which random cameras output a random class.
+
+In every scenario the weed changes from ragweed to pigweed part-way through
+(``change_at``), so a fusion method must be both steady and responsive.
+
+Each camera's output is a softmax over the classes: a logit ``confidence`` for the class
+the camera believes it sees, Gaussian logit noise ``noise``, and a *confusion* (a wrong
+class winning) during the scenario's disturbed frames.  :func:`to_masses` turns the
+probabilities into mass functions with eq. 6.29-6.30; :func:`evaluate` measures how often
+each fusion method's decision is correct.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from agbot_lite.evidence.bpa import bpa_arrays
+from agbot_lite.evidence.frame import Frame
+from agbot_lite.evidence.fusion import decisions_of, space_time_arrays
+
+#: The classes of the thesis's weed classifier (Θ of eq. 6.30).
+CLASSES = ("cocklebur", "pigweed", "ragweed")
+CAMERAS = ("left", "centre", "right")
+SCENARIOS = ("clean", "faulty", "occlusion", "noise")
+
+#: Precision and recall per class of the thesis's CNN (table 6.8, model 2).
+THESIS_PRECISION = {"cocklebur": 0.94, "pigweed": 0.94, "ragweed": 0.96}
+THESIS_RECALL = {"cocklebur": 1.0, "pigweed": 0.89, "ragweed": 0.94}
+
+
+@dataclass(frozen=True)
+class ClassifierStreams:
+    """Per-camera class probabilities and the truth.
+
+    Attributes
+    ----------
+    probabilities: ``(cameras, frames, classes)`` softmax outputs, rows sum to 1.
+    truth: ``(frames,)`` index of the true class in ``classes``.
+    disturbed: ``(cameras, frames)`` bool, True where the scenario corrupted that camera.
+    """
+
+    scenario: str
+    classes: tuple[str, ...]
+    cameras: tuple[str, ...]
+    probabilities: np.ndarray
+    truth: np.ndarray
+    disturbed: np.ndarray
+    change_frame: int
+
+    @property
+    def frame(self) -> Frame:
+        """The frame of discernment over the classes."""
+        return Frame(self.classes)
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.truth.shape[0])
+
+
+def _span(n: int, a: float, b: float) -> slice:
+    return slice(int(round(a * n)), int(round(b * n)))
+
+
+def three_camera_stream(
+    scenario: str = "faulty",
+    n_frames: int = 150,
+    *,
+    seed: int = 0,
+    change_at: float = 0.6,
+    confidence: float = 3.0,
+    noise: float = 0.7,
+    flicker: float = 0.04,
+) -> ClassifierStreams:
+    """Generate one scenario's three-camera stream (see the module docstring).
+
+    Parameters
+    ----------
+    scenario: ``"clean"``, ``"faulty"``, ``"occlusion"`` or ``"noise"``.
+    n_frames: number of video frames (>= 10).
+    seed: the random seed (same seed, same stream).
+    change_at: fraction of the stream after which the weed is a pigweed, not a ragweed.
+    confidence: logit margin of the class a camera believes in.
+    noise: standard deviation of the per-frame logit noise.
+    flicker: per-frame probability that a camera briefly outputs a random wrong class.
+    """
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; choose one of {list(SCENARIOS)}")
+    if n_frames < 10:
+        raise ValueError(f"n_frames must be at least 10, got {n_frames}")
+    if not 0.0 < change_at < 1.0:
+        raise ValueError(f"change_at must lie in (0, 1), got {change_at}")
+    rng = np.random.default_rng(seed)
+    n_cam, n_cls = len(CAMERAS), len(CLASSES)
+    rag, pig = CLASSES.index("ragweed"), CLASSES.index("pigweed")
+    change = int(round(change_at * n_frames))
+    truth = np.full(n_frames, rag)
+    truth[change:] = pig
+    seen = np.tile(truth, (n_cam, 1))  # the class each camera believes it sees
+    disturbed = np.zeros((n_cam, n_frames), bool)
+    other = {rag: pig, pig: rag}
+
+    occluded = np.zeros((n_cam, n_frames), bool)
+
+    def confuse(cam: int, span: slice) -> None:
+        seen[cam, span] = [other.get(c, c) for c in truth[span]]
+        disturbed[cam, span] = True
+
+    def occlude(cam: int, span: slice) -> None:
+        occluded[cam, span] = True
+        disturbed[cam, span] = True
+
+    if scenario == "faulty":
+        # the right camera swaps the two weeds over most of the stream (fig. 6.10)
+        confuse(2, _span(n_frames, 0.13, 0.53))
+        confuse(2, _span(n_frames, 0.67, 1.0))
+        # the other two flicker more during two noisy stretches
+        for cam in (0, 1):
+            for a, b in ((0.13, 0.27), (0.4, 0.67)):
+                sl = _span(n_frames, a, b)
+                hits = np.flatnonzero(rng.random(sl.stop - sl.start) < 0.25) + sl.start
+                seen[cam, hits] = [other.get(c, c) for c in truth[hits]]
+                disturbed[cam, hits] = True
+    elif scenario == "occlusion":
+        # pigweed partly hidden from the left camera, later from centre and right (fig. 6.12)
+        occlude(0, _span(n_frames, 0.13, 0.2))
+        occlude(1, _span(n_frames, 0.47, 0.53))
+        occlude(2, _span(n_frames, 0.47, 0.53))
+        occlude(0, _span(n_frames, 0.75, 0.8))
+    elif scenario == "noise":
+        n_bursts = max(1, n_frames // 25)
+        for _ in range(n_bursts):
+            start = int(rng.integers(0, n_frames - 4))
+            length = int(rng.integers(2, 6))
+            cams = rng.choice(n_cam, size=int(rng.integers(1, 3)), replace=False)
+            sl = slice(start, min(n_frames, start + length))
+            for cam in cams:
+                seen[cam, sl] = rng.integers(0, n_cls, size=sl.stop - sl.start)
+                disturbed[cam, sl] = seen[cam, sl] != truth[sl]
+    # brief random flicker everywhere
+    flick = rng.random((n_cam, n_frames)) < flicker
+    seen[flick] = (seen[flick] + rng.integers(1, n_cls, size=int(flick.sum()))) % n_cls
+    disturbed |= flick
+    logits = rng.normal(0.0, noise, (n_cam, n_frames, n_cls))
+    logits += confidence * np.eye(n_cls)[seen]
+    # a partly hidden weed: weak evidence, the look-alike weed slightly ahead of the truth
+    hidden = occluded & ~flick
+    look_alike = np.vectorize(lambda c: other.get(c, c))(np.tile(truth, (n_cam, 1)))
+    weak = 0.3 * np.eye(n_cls)[np.tile(truth, (n_cam, 1))] + 0.5 * np.eye(n_cls)[look_alike]
+    logits[hidden] = rng.normal(0.0, noise, (int(hidden.sum()), n_cls)) + confidence * weak[hidden]
+    logits -= logits.max(axis=-1, keepdims=True)
+    probs = np.exp(logits)
+    probs /= probs.sum(axis=-1, keepdims=True)
+    return ClassifierStreams(
+        scenario=scenario,
+        classes=CLASSES,
+        cameras=CAMERAS,
+        probabilities=probs,
+        truth=truth,
+        disturbed=disturbed,
+        change_frame=change,
+    )
+
+
+def to_masses(
+    streams: ClassifierStreams,
+    precision: dict[str, float] | Sequence[float] | None = None,
+    recall: dict[str, float] | Sequence[float] | None = None,
+) -> np.ndarray:
+    """Mass vectors ``(cameras, frames, 2**M)`` by eq. 6.29-6.30 (default: table 6.8)."""
+    precision = THESIS_PRECISION if precision is None else precision
+    recall = THESIS_RECALL if recall is None else recall
+    return bpa_arrays(streams.probabilities, streams.frame, precision, recall)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Fraction of frames whose decision is correct, per method and window length."""
+
+    scenario: str
+    raw: dict[str, float]
+    fused: dict[tuple[str, int], float]
+    decisions: dict[tuple[str, int], np.ndarray]
+
+    def table(self) -> list[dict[str, object]]:
+        """Rows ``{method, ts, accuracy}`` (raw cameras first)."""
+        rows: list[dict[str, object]] = [
+            dict(method=f"raw {cam}", ts=1, accuracy=acc) for cam, acc in self.raw.items()
+        ]
+        rows += [dict(method=m, ts=ts, accuracy=a) for (m, ts), a in self.fused.items()]
+        return rows
+
+
+def evaluate(
+    streams: ClassifierStreams,
+    ts_values: Sequence[int] = (1, 3, 5, 10),
+    methods: Sequence[str] = ("dempster", "murphy", "proposed"),
+    masses: np.ndarray | None = None,
+) -> Evaluation:
+    """Accuracy of each camera alone and of each fusion method at each ``ts``.
+
+    Fusion is space-time (fig. 6.9): time fusion per camera over ``ts`` frames with the
+    method, then space fusion of the three cameras with the same method.  The decision is
+    the class of largest pignistic probability.
+    """
+    frame = streams.frame
+    x = to_masses(streams) if masses is None else masses
+    raw = {
+        cam: float(np.mean(np.argmax(streams.probabilities[i], axis=-1) == streams.truth))
+        for i, cam in enumerate(streams.cameras)
+    }
+    fused, decisions = {}, {}
+    for method in methods:
+        for ts in ts_values:
+            _, out = space_time_arrays(x, frame, ts, method)
+            dec = decisions_of(out, frame)
+            decisions[(method, ts)] = dec
+            fused[(method, ts)] = float(np.mean(dec == streams.truth))
+    return Evaluation(streams.scenario, raw, fused, decisions)

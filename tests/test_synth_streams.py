@@ -1,0 +1,52 @@
+"""Three-camera classifier streams: structure, determinism, and fusion beating a faulty camera."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.synth.streams import (
+    CLASSES,
+    SCENARIOS,
+    evaluate,
+    three_camera_stream,
+    to_masses,
+)
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_streams_are_valid_and_deterministic(scenario):
+    s = three_camera_stream(scenario, 60, seed=3)
+    assert s.probabilities.shape == (3, 60, 3)
+    np.testing.assert_allclose(s.probabilities.sum(axis=-1), 1.0)
+    assert s.truth[0] == CLASSES.index("ragweed") and s.truth[-1] == CLASSES.index("pigweed")
+    assert s.truth[s.change_frame] == CLASSES.index("pigweed")
+    again = three_camera_stream(scenario, 60, seed=3)
+    np.testing.assert_array_equal(s.probabilities, again.probabilities)
+    x = to_masses(s)
+    assert x.shape == (3, 60, 8)
+    np.testing.assert_allclose(x.sum(axis=-1), 1.0)
+    assert np.all(x[..., 7] > 0)  # eq. 6.30 always leaves some ignorance on Θ
+
+
+def test_faulty_camera_is_mostly_wrong_and_fusion_recovers():
+    s = three_camera_stream("faulty", 150, seed=0)
+    e = evaluate(s, ts_values=(5,), methods=("dempster", "proposed"))
+    assert e.raw["right"] < 0.5  # the faulty camera
+    assert e.fused[("proposed", 5)] > max(e.raw.values())
+    assert len(e.table()) == 3 + 2
+
+
+def test_occlusion_weakens_but_does_not_flip_all_cameras():
+    s = three_camera_stream("occlusion", 150, seed=0)
+    hidden = s.disturbed[1] & s.disturbed[2]
+    assert hidden.sum() >= 5
+    # while centre and right are hidden, their top probability is low (weak evidence)
+    assert s.probabilities[1][hidden].max(axis=-1).mean() < 0.7
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="unknown scenario"):
+        three_camera_stream("fog")
+    with pytest.raises(ValueError, match="n_frames"):
+        three_camera_stream("clean", 5)
