@@ -170,12 +170,15 @@ def test_dempster_matches_plain_reference(a, b):
 
 @settings(max_examples=30, deadline=None)
 @given(mass_vectors(4, closed=False), mass_vectors(4, closed=False))
-def test_table_and_mobius_kernels_agree(a, b):
+def test_table_pairs_and_mobius_kernels_agree(a, b):
     f = Frame("ABCD")
+    batch_a = np.stack([a, b, a])
+    batch_b = np.stack([b, b, a])
     for op in (Kn.conjunctive, Kn.disjunctive):
-        t = op(a, b, f, method="table")
-        m = op(a, b, f, method="mobius")
-        np.testing.assert_allclose(t, m, atol=1e-12)
+        t = op(batch_a, batch_b, f, method="table")
+        np.testing.assert_allclose(op(batch_a, batch_b, f, method="pairs"), t, atol=1e-12)
+        np.testing.assert_allclose(op(batch_a, batch_b, f, method="mobius"), t, atol=1e-12)
+        np.testing.assert_allclose(op(a, b, f, method="pairs"), t[0], atol=1e-12)
 
 
 def test_large_frame_uses_mobius_and_dubois_prade_loop():

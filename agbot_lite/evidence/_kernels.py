@@ -5,9 +5,14 @@ single mass function and a batch of ten thousand frames go through the same code
 
 Two ways to combine are provided and checked against each other in the tests:
 
-* **tables** (frames with at most :data:`TABLE_MAX_HYPOTHESES` hypotheses): the outer
-  product ``m1[a] * m2[b]`` is mapped to ``a & b`` (or ``a | b``) with one matrix product
-  against a 0/1 table of shape ``(4**M, 2**M)``;
+* **tables** (a few vectors on frames of at most :data:`TABLE_MAX_HYPOTHESES`
+  hypotheses): the outer product ``m1[a] * m2[b]`` is mapped to ``a & b`` (or ``a | b``)
+  with one matrix product against a 0/1 table of shape ``(4**M, 2**M)``;
+* **pairs** (batches on small frames): the batch is laid out subset-major, one contiguous
+  row of ``n`` values per subset, and the kernel loops over the pairs of focal sets that
+  occur anywhere in the batch, adding ``m1[a] * m2[b]`` (a whole row at once) to row
+  ``a & b``.  A BPA from a classifier (singletons + Θ) has 4 focal sets out of 8, so a
+  combination is 16 vectorised row products whatever the batch size;
 * **Möbius transforms** (any size): the conjunctive rule multiplies commonalities,
   ``q12 = q1 * q2``, and the disjunctive rule multiplies implicabilities, ``b12 = b1 * b2``;
   the fast zeta/Möbius transforms cost ``O(M 2**M)`` per vector.
@@ -19,8 +24,10 @@ import numpy as np
 
 from agbot_lite.evidence.frame import EvidenceError, Frame
 
-#: Frames up to this many hypotheses combine through precomputed tables.
+#: Frames up to this many hypotheses may combine through precomputed tables.
 TABLE_MAX_HYPOTHESES = 6
+#: Frames up to this many hypotheses combine batches by looping over pairs of focal sets.
+PAIRS_MAX_HYPOTHESES = 5
 
 #: Conflicts at least this close to 1 count as total conflict (eq. 6.6, K = 1).
 TOTAL_CONFLICT_TOL = 1e-12
@@ -30,89 +37,128 @@ class TotalConflictError(EvidenceError):
     """Dempster's rule met K = 1: the *completely conflicting paradox* (thesis §6.2.1)."""
 
 
-def _as_bits(x: np.ndarray, size: int) -> np.ndarray:
-    return x.reshape(x.shape[:-1] + (2,) * size)
+def _to_soa(m: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
+    """``(..., K)`` → a contiguous float ``(K, n)`` copy (one row per subset) and the lead shape."""
+    m = np.asarray(m, dtype=np.float64)
+    lead = m.shape[:-1]
+    return np.array(m.reshape(-1, m.shape[-1]).T, order="C", copy=True), lead
+
+
+def _from_soa(x: np.ndarray, lead: tuple[int, ...]) -> np.ndarray:
+    return np.ascontiguousarray(x.T).reshape(lead + (x.shape[0],))
+
+
+def _zeta(m: np.ndarray, size: int, *, superset: bool, inverse: bool) -> np.ndarray:
+    """Fast zeta/Möbius transforms over the subset lattice, ``O(M 2**M)`` row operations."""
+    x, lead = _to_soa(m)
+    n_sub = 1 << size
+    for i in range(size):
+        bit = 1 << i
+        for a in range(n_sub):
+            if a & bit:
+                continue
+            lo, hi = (a, a | bit) if superset else (a | bit, a)
+            if inverse:
+                x[lo] -= x[hi]
+            else:
+                x[lo] += x[hi]
+    return _from_soa(x, lead)
 
 
 def superset_sum(m: np.ndarray, size: int) -> np.ndarray:
     """Commonality transform ``q(A) = Σ_{B ⊇ A} m(B)`` along the last axis."""
-    x = _as_bits(np.array(m, dtype=np.float64, copy=True), size)
-    for axis in range(x.ndim - size, x.ndim):
-        lo = [slice(None)] * x.ndim
-        hi = [slice(None)] * x.ndim
-        lo[axis], hi[axis] = 0, 1
-        x[tuple(lo)] += x[tuple(hi)]
-    return x.reshape(m.shape)
+    return _zeta(m, size, superset=True, inverse=False)
 
 
 def superset_diff(q: np.ndarray, size: int) -> np.ndarray:
     """Inverse of :func:`superset_sum` (Möbius transform from commonalities to masses)."""
-    x = _as_bits(np.array(q, dtype=np.float64, copy=True), size)
-    for axis in range(x.ndim - size, x.ndim):
-        lo = [slice(None)] * x.ndim
-        hi = [slice(None)] * x.ndim
-        lo[axis], hi[axis] = 0, 1
-        x[tuple(lo)] -= x[tuple(hi)]
-    return x.reshape(q.shape)
+    return _zeta(q, size, superset=True, inverse=True)
 
 
 def subset_sum(m: np.ndarray, size: int) -> np.ndarray:
     """Implicability transform ``b(A) = Σ_{B ⊆ A} m(B)`` (includes ``m(∅)``)."""
-    x = _as_bits(np.array(m, dtype=np.float64, copy=True), size)
-    for axis in range(x.ndim - size, x.ndim):
-        lo = [slice(None)] * x.ndim
-        hi = [slice(None)] * x.ndim
-        lo[axis], hi[axis] = 0, 1
-        x[tuple(hi)] += x[tuple(lo)]
-    return x.reshape(m.shape)
+    return _zeta(m, size, superset=False, inverse=False)
 
 
 def subset_diff(b: np.ndarray, size: int) -> np.ndarray:
     """Inverse of :func:`subset_sum`."""
-    x = _as_bits(np.array(b, dtype=np.float64, copy=True), size)
-    for axis in range(x.ndim - size, x.ndim):
-        lo = [slice(None)] * x.ndim
-        hi = [slice(None)] * x.ndim
-        lo[axis], hi[axis] = 0, 1
-        x[tuple(hi)] -= x[tuple(lo)]
-    return x.reshape(b.shape)
+    return _zeta(b, size, superset=False, inverse=True)
 
 
 def _clean(m: np.ndarray) -> np.ndarray:
-    """Remove round-off negatives of the Möbius path (exact zeros stay zeros)."""
+    """Remove round-off residue of the Möbius path (exact zeros stay zeros)."""
     m[np.abs(m) < 1e-15] = 0.0
     return m
 
 
 def _pairwise(m1: np.ndarray, m2: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """Table path: outer product of the two masses times a 0/1 ``(4**M, 2**M)`` table."""
     m1, m2 = np.broadcast_arrays(m1, m2)
     k = m1.shape[-1]
     outer = (m1[..., :, None] * m2[..., None, :]).reshape(m1.shape[:-1] + (k * k,))
     return outer @ table
 
 
+def _pairs_soa(m1: np.ndarray, m2: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Pair path: loop over the focal sets present anywhere in the batch (rows of SoA arrays).
+
+    ``target[a, b]`` is the subset that receives ``m1(a) m2(b)``.  Only non-negative products
+    are added, so exact zeros stay exact.
+    """
+    m1, m2 = np.broadcast_arrays(m1, m2)
+    a1, lead = _to_soa(m1)
+    a2, _ = _to_soa(m2)
+    out = np.zeros_like(a1)
+    rows1 = np.flatnonzero(a1.any(axis=1))
+    rows2 = np.flatnonzero(a2.any(axis=1))
+    for a in rows1:
+        x = a1[a]
+        for b in rows2:
+            out[target[a, b]] += x * a2[b]
+    return _from_soa(out, lead)
+
+
+def _choose(method: str, frame: Frame, m1: np.ndarray, m2: np.ndarray) -> str:
+    if method != "auto":
+        return method
+    n = max(int(np.prod(np.shape(m1)[:-1])), int(np.prod(np.shape(m2)[:-1])))
+    if frame.size <= TABLE_MAX_HYPOTHESES and n < 64:
+        return "table"
+    return "pairs" if frame.size <= PAIRS_MAX_HYPOTHESES else "mobius"
+
+
 def conjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "auto") -> np.ndarray:
-    """Unnormalised conjunctive rule: ``m(C) = Σ_{A ∩ B = C} m1(A) m2(B)``, mass on ∅ kept."""
-    if method == "auto":
-        method = "table" if frame.size <= TABLE_MAX_HYPOTHESES else "mobius"
+    """Unnormalised conjunctive rule: ``m(C) = Σ_{A ∩ B = C} m1(A) m2(B)``, mass on ∅ kept.
+
+    ``method``: ``"table"``, ``"pairs"``, ``"mobius"`` or ``"auto"`` (table for a few
+    vectors, pairs for batches on small frames, Möbius for large frames).
+    """
+    method = _choose(method, frame, m1, m2)
     if method == "table":
         return _pairwise(m1, m2, frame.and_table)
+    if method == "pairs":
+        idx = np.arange(frame.n_subsets)
+        return _pairs_soa(m1, m2, idx[:, None] & idx[None, :])
     if method == "mobius":
+        m1, m2 = np.broadcast_arrays(m1, m2)
         q = superset_sum(m1, frame.size) * superset_sum(m2, frame.size)
         return _clean(superset_diff(q, frame.size))
-    raise ValueError(f"unknown method {method!r}; use 'auto', 'table' or 'mobius'")
+    raise ValueError(f"unknown method {method!r}; use 'auto', 'table', 'pairs' or 'mobius'")
 
 
 def disjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "auto") -> np.ndarray:
     """Disjunctive rule: ``m(C) = Σ_{A ∪ B = C} m1(A) m2(B)``."""
-    if method == "auto":
-        method = "table" if frame.size <= TABLE_MAX_HYPOTHESES else "mobius"
+    method = _choose(method, frame, m1, m2)
     if method == "table":
         return _pairwise(m1, m2, frame.or_table)
+    if method == "pairs":
+        idx = np.arange(frame.n_subsets)
+        return _pairs_soa(m1, m2, idx[:, None] | idx[None, :])
     if method == "mobius":
+        m1, m2 = np.broadcast_arrays(m1, m2)
         b = subset_sum(m1, frame.size) * subset_sum(m2, frame.size)
         return _clean(subset_diff(b, frame.size))
-    raise ValueError(f"unknown method {method!r}; use 'auto', 'table' or 'mobius'")
+    raise ValueError(f"unknown method {method!r}; use 'auto', 'table', 'pairs' or 'mobius'")
 
 
 def dempster(m1: np.ndarray, m2: np.ndarray, frame: Frame) -> tuple[np.ndarray, np.ndarray]:
@@ -187,6 +233,9 @@ def jousselme_pairwise(x: np.ndarray, frame: Frame) -> np.ndarray:
     ``x`` has shape ``(..., n, 2**M)``; returns ``(..., n, n)`` with
     ``DM[i, j] = sqrt(0.5 (m_i - m_j) D (m_i - m_j)^T)`` (eq. 6.13).
     """
-    diff = x[..., :, None, :] - x[..., None, :, :]
-    quad = 0.5 * np.einsum("...k,kl,...l->...", diff, frame.jaccard, diff, optimize=True)
+    # D is positive definite, D = L L^T, so (m_i - m_j) D (m_i - m_j)^T = |(m_i - m_j) L|^2:
+    # one small matmul per mass, then plain squared differences (exactly 0 for equal rows).
+    y = np.asarray(x, dtype=np.float64) @ frame.jaccard_factor
+    diff = y[..., :, None, :] - y[..., None, :, :]
+    quad = 0.5 * np.einsum("...k,...k->...", diff, diff)
     return np.sqrt(np.maximum(quad, 0.0))

@@ -193,6 +193,11 @@ class Frame:
         return out.astype(np.float64)
 
     @cached_property
+    def jaccard_factor(self) -> np.ndarray:
+        """Lower-triangular ``L`` with ``L @ L.T == jaccard`` (Cholesky; ``D`` is pos. definite)."""
+        return np.linalg.cholesky(self.jaccard)
+
+    @cached_property
     def subset_matrix(self) -> np.ndarray:
         """``S[B, A] = 1`` when ``B ⊆ A`` (so ``m @ S`` sums over subsets), float."""
         m = np.arange(self.n_subsets)

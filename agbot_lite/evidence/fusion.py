@@ -57,7 +57,7 @@ def eight_step_arrays(
     ``fused`` ``(..., 2**M)`` and, with ``history=True``, ``history`` ``(..., n-1, 2**M)``.
     ``entropies`` overrides step 5's computed entropies (e.g. with printed values).
     """
-    x = np.asarray(x, dtype=np.float64)
+    x = np.ascontiguousarray(x, dtype=np.float64)
     if x.ndim < 2 or x.shape[-1] != frame.n_subsets:
         raise EvidenceError(
             f"evidence array must have shape (..., n, {frame.n_subsets}), got {x.shape}"
