@@ -239,12 +239,11 @@ class MassFunction:
         return f"MassFunction({list(self.frame.names)!r}, {{{items}}})"
 
     def table(self) -> list[tuple[str, float, float, float]]:
-        """Rows ``(label, m, Bel, Pl)`` for every non-empty subset, by bitmask."""
+        """Rows ``(label, m, Bel, Pl)`` for every non-empty subset, by size then bitmask."""
         b, p = self.bel_all(), self.pl_all()
-        return [
-            (self.frame.label(a), float(self._m[a]), float(b[a]), float(p[a]))
-            for a in range(1, self.frame.n_subsets)
-        ]
+        card = self.frame.cardinality
+        order = sorted(range(1, self.frame.n_subsets), key=lambda a: (card[a], a))
+        return [(self.frame.label(a), float(self._m[a]), float(b[a]), float(p[a])) for a in order]
 
     def _repr_html_(self) -> str:
         rows = [r for r in self.table() if r[1] > 0 or self.frame.size <= 3]
