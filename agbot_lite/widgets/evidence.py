@@ -183,7 +183,7 @@ def draw_time_window(probabilities: np.ndarray, classes: Sequence[str], ts: int 
     f = Frame(classes)
     seq = [MassFunction.bayesian(f, p) for p in probabilities]
     res = time_fusion(seq, ts)
-    fig, axes = plt.subplots(2, 1, figsize=(7, 3.8), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 3.8), sharex=True)
     t = np.arange(len(seq))
     for i, name in enumerate(classes):
         axes[0].plot(t, probabilities[:, i], lw=1, label=name)
@@ -194,7 +194,7 @@ def draw_time_window(probabilities: np.ndarray, classes: Sequence[str], ts: int 
         ax.set_ylim(-0.02, 1.05)
         ax.set_ylabel("mass")
     axes[1].set_xlabel("frame")
-    axes[0].legend(ncol=3, loc="center right")
+    axes[0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
     return fig
 
@@ -213,7 +213,7 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
     col = frame.mask(weed)
     k = frame.names.index(weed)
     t = np.arange(streams.n_frames)
-    fig, axes = plt.subplots(4, 1, figsize=(7, 6.2), sharex=True)
+    fig, axes = plt.subplots(4, 1, figsize=(7.5, 6.2), sharex=True)
     axes[0].step(t, (streams.truth == k).astype(float), where="mid", color="k")
     axes[0].set_title(f"ground truth: is it a {weed}?")
     for i, cam in enumerate(streams.cameras):
@@ -223,7 +223,7 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
     axes[1].set_title(f"(a) BPA of each camera, m({weed}) (eq. 6.29)")
     axes[2].set_title(f"(b) after time fusion, ts = {ts}")
     axes[3].set_title(f"(c) after space fusion ({method})")
-    axes[1].legend(ncol=3, loc="center right")
+    axes[1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     for ax in axes:
         ax.set_ylim(-0.05, 1.05)
     axes[3].set_xlabel("frame")
