@@ -203,3 +203,15 @@ def test_batched_combination_equals_one_at_a_time():
         np.testing.assert_allclose(out[i], one.values, atol=1e-14)
         pair = MassFunction(ABC, x[i, 0]), MassFunction(ABC, x[i, 1])
         assert k[i] == pytest.approx(conflict(*pair))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(mass_vectors(), min_size=1, max_size=5),
+    st.sampled_from(["murphy", "deng", "proposed"]),
+)
+def test_multi_source_methods_stay_normalised(vectors, method):
+    masses = [MassFunction(ABC, v) for v in vectors]
+    out = fuse(masses, method)
+    assert out.values.sum() == pytest.approx(1.0, abs=1e-9)
+    assert np.all(out.values >= 0) and out.conflict == 0.0

@@ -143,11 +143,18 @@ def convergence_curves(
                                                                "proposed"),
     focal: str = "A",
 ) -> dict[str, list[float]]:
-    """``m(focal)`` after fusing the first k sensors, k = 2..n, per method (fig. 6.1)."""
-    return {
-        method: [fuse(list(sensors[:k]), method)[focal] for k in range(2, len(sensors) + 1)]
-        for method in methods
-    }
+    """``m(focal)`` after fusing the first k sensors, k = 2..n, per method (fig. 6.1).
+
+    A total conflict (Dempster, K = 1) gives NaN for that point.
+    """
+
+    def one(method: str, k: int) -> float:
+        try:
+            return fuse(list(sensors[:k]), method)[focal]
+        except TotalConflictError:
+            return float("nan")
+
+    return {method: [one(method, k) for k in range(2, len(sensors) + 1)] for method in methods}
 
 
 def draw_convergence(sensors: Sequence[MassFunction], focal: str = "A", extra=None):

@@ -1,0 +1,50 @@
+"""Widget helpers of chapter 6: the tables and curves they show are the package's numbers."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from agbot_lite.evidence import MassFunction, fuse  # noqa: E402
+from agbot_lite.widgets import evidence as wev  # noqa: E402
+
+
+def test_rules_rows_show_veto_and_total_conflict():
+    s = [wev.masses_from_sliders(0.7, 0.2, 0.1), wev.masses_from_sliders(0.0, 0.9, 0.1)]
+    rows = {r[0]: r for r in wev.rules_rows(s)}
+    assert rows["Dempster"][1] == 0.0  # one ballot veto
+    assert rows["Yager"][4] == pytest.approx(1 - 0.2 * 0.9 - 0.1 * 0.1 - 0.7 * 0.0)
+    assert rows["proposed (fuse)"][1] == pytest.approx(fuse(s, "proposed")["A"])
+    clash = [wev.masses_from_sliders(1, 0, 0), wev.masses_from_sliders(0, 1, 0)]
+    assert {r[0]: r for r in wev.rules_rows(clash)}["Dempster"][1] == "K = 1"
+
+
+def test_sliders_are_rescaled_and_zero_is_refused():
+    m = wev.masses_from_sliders(2, 1, 1)
+    assert m["A"] == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="above zero"):
+        wev.masses_from_sliders(0, 0, 0)
+
+
+def test_convergence_curves_match_fuse():
+    s = [MassFunction("ABC", d) for d in ({"A": 0.6, "B": 0.4}, {"B": 1.0}, {"A": 0.8, "C": 0.2})]
+    curves = wev.convergence_curves(s)
+    # Dempster: m1 ⊕ m2 is certain of B, which then totally conflicts with sensor 3
+    assert curves["dempster"][0] == 0.0 and np.isnan(curves["dempster"][1])
+    assert curves["murphy"][1] == pytest.approx(fuse(s, "murphy")["A"])
+
+
+def test_draw_functions_return_figures():
+    import matplotlib.pyplot as plt
+
+    fig = wev.draw_entropies()
+    assert len(fig.axes) == 1 and len(fig.axes[0].patches) == 3
+    plt.close("all")
+    probs = np.array([[0.8, 0.1, 0.1], [0.7, 0.2, 0.1], [0.1, 0.8, 0.1]])
+    fig = wev.draw_time_window(probs, ["a", "b", "c"], ts=2)
+    assert len(fig.axes) == 2
+    plt.close("all")
