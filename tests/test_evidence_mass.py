@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from agbot_lite.evidence import (
     EvidenceError,
@@ -127,3 +129,22 @@ def test_mass_batch_validation_and_access():
         MassBatch.from_columns("AB", {"A": [0.5], "B": [0.2]})
     with pytest.raises(EvidenceError, match="shape"):
         MassBatch("AB", np.ones((2, 3)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.just(0.0), st.floats(0.01, 1.0)), min_size=8, max_size=8))
+def test_belief_function_properties(raw):
+    v = np.array(raw)
+    v[0] = 0.0
+    if v.sum() < 1e-6:
+        v[7] = 1.0
+    m = MassFunction("ABC", v / v.sum())
+    bel, pl, q = m.bel_all(), m.pl_all(), m.commonality_all()
+    assert np.all(bel <= pl + 1e-12)
+    for a in range(1, 8):
+        assert pl[a] == pytest.approx(1 - bel[7 - a], abs=1e-12)
+        assert bel[a] == pytest.approx(m.bel(a)) and q[a] == pytest.approx(m.commonality(a))
+    betp = m.pignistic()
+    assert sum(betp.values()) == pytest.approx(1.0)
+    for name in "ABC":  # BetP of a singleton lies in its [Bel, Pl] interval
+        assert m.bel(name) - 1e-12 <= betp[name] <= m.pl(name) + 1e-12
