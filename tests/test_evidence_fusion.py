@@ -170,6 +170,11 @@ def test_space_time_equals_reference_and_streaming():
         assert len(step.time_fused) == 3
     with pytest.raises(EvidenceError, match="expected 3 sensors"):
         live.update([streams[0][0]])
+    fast = SpaceTimeFusion(ts=3, method="murphy")
+    murphy = space_time_fusion(streams, ts=3, method="murphy")
+    for t in range(9):
+        out = fast.update_array(np.stack([s.values[t] for s in streams]), ABC)
+        np.testing.assert_allclose(out, murphy.per_frame.values[t], atol=1e-12)
     assert res.decisions().shape == (9,)
 
 

@@ -270,9 +270,7 @@ def sliding_fusion_arrays(
     out = np.empty_like(x)
 
     def run(win: np.ndarray) -> np.ndarray:
-        if method == "proposed":
-            return eight_step_arrays(win, frame, **kw)["fused"]
-        return fuse_arrays(win, frame, method)
+        return _fuse_window(win, frame, method, kw)
 
     for t in range(min(ts - 1, t_len)):
         out[..., t, :] = run(x[..., : t + 1, :])
@@ -337,18 +335,28 @@ def time_fusion(
     )
 
 
+def _fuse_window(x: np.ndarray, frame: Frame, method: str, kw: dict) -> np.ndarray:
+    if method == "proposed":
+        return eight_step_arrays(x, frame, **kw)["fused"]
+    return fuse_arrays(x, frame, method)
+
+
 class TimeFusion:
     """Streaming time fusion: feed one mass function per frame with :meth:`update`.
 
     >>> tf = TimeFusion(ts=3)          # doctest: +SKIP
     >>> fused = tf.update(m_t)         # fused window ending at this frame
+
+    :meth:`update_array` is the same on a bare mass vector ``(2**M,)`` (no validation),
+    for pipelines that already hold arrays.
     """
 
     def __init__(self, ts: int, *, method: str = "proposed", **kw):
         self.ts = _check_ts(ts)
         self.method = _check_method(method)
         self.kw = kw
-        self._window: deque[MassFunction] = deque(maxlen=self.ts)
+        self.frame: Frame | None = None
+        self._window: deque[np.ndarray] = deque(maxlen=self.ts)
 
     def reset(self) -> None:
         """Forget the window."""
@@ -357,21 +365,28 @@ class TimeFusion:
     @property
     def window(self) -> tuple[MassFunction, ...]:
         """The frames currently in the window, oldest first."""
-        return tuple(self._window)
+        if self.frame is None:
+            return ()
+        return tuple(MassFunction(self.frame, v) for v in self._window)
 
     def update(self, m: MassFunction) -> MassFunction:
         """Add one frame's evidence; return the fused evidence of the current window."""
-        if self._window:
-            check_same_frame(self._window[0], m)
+        if not isinstance(m, MassFunction):
+            raise EvidenceError(f"TimeFusion.update needs a MassFunction, got {type(m).__name__}")
+        if self.frame is not None and m.frame != self.frame:
+            raise EvidenceError(
+                f"frame changed: the window is over {self.frame!r}, this mass is over {m.frame!r}"
+            )
         if m.conflict:
             raise EvidenceError("TimeFusion needs closed-world mass functions (m(∅) = 0)")
-        self._window.append(m)
-        x = np.stack([w.values for w in self._window])
-        if self.method == "proposed":
-            fused = eight_step_arrays(x, m.frame, **self.kw)["fused"]
-        else:
-            fused = fuse_arrays(x, m.frame, self.method)
-        return MassFunction(m.frame, fused)
+        self.frame = m.frame
+        return MassFunction(m.frame, self.update_array(m.values, m.frame))
+
+    def update_array(self, values: np.ndarray, frame: Frame) -> np.ndarray:
+        """Array version of :meth:`update`: a mass vector in, the fused vector out."""
+        self.frame = frame
+        self._window.append(np.asarray(values, dtype=np.float64))
+        return _fuse_window(np.stack(self._window), frame, self.method, self.kw)
 
 
 # -- space-time -------------------------------------------------------------------------
@@ -470,38 +485,60 @@ class SpaceTimeStep:
 
 
 class SpaceTimeFusion:
-    """Streaming space-time fusion: one :class:`TimeFusion` per sensor, then space fusion.
+    """Streaming space-time fusion: time fusion per sensor, then space fusion (fig. 6.9).
 
     ``update([m_sensor0, m_sensor1, ...])`` takes the current frame of every sensor and
-    returns a :class:`SpaceTimeStep`.
+    returns a :class:`SpaceTimeStep` with each sensor's time-fused evidence, the space
+    fusion's intermediates (for the proposed method) and the fused result.
+    :meth:`update_array` does the same on a ``(sensors, 2**M)`` array and returns the fused
+    vector only (all sensors' windows are fused in one batched call).
     """
 
     def __init__(self, ts: int, *, method: str = "proposed"):
         self.ts = _check_ts(ts)
         self.method = _check_method(method)
-        self._sensors: list[TimeFusion] | None = None
+        self._buffer: deque[np.ndarray] = deque(maxlen=self.ts)
+        self.frame: Frame | None = None
+        self.n_sensors: int | None = None
 
     def reset(self) -> None:
         """Forget every sensor's window."""
-        self._sensors = None
+        self._buffer.clear()
+        self.n_sensors = None
+
+    def _time_step(self, x: np.ndarray, frame: Frame) -> np.ndarray:
+        if self.n_sensors is None:
+            self.n_sensors = x.shape[0]
+        if x.shape[0] != self.n_sensors:
+            raise EvidenceError(
+                f"expected {self.n_sensors} sensors (as in the first frame), got {x.shape[0]}"
+            )
+        self.frame = frame
+        self._buffer.append(x)
+        window = np.stack(self._buffer, axis=1)  # (sensors, w, K)
+        return _fuse_window(window, frame, self.method, {})
 
     def update(self, masses: Sequence[MassFunction]) -> SpaceTimeStep:
         """Add one frame from every sensor; return the fused result for this frame."""
         masses = list(masses)
-        check_same_frame(*masses)
-        if self._sensors is None:
-            self._sensors = [TimeFusion(self.ts, method=self.method) for _ in masses]
-        if len(masses) != len(self._sensors):
-            raise EvidenceError(
-                f"expected {len(self._sensors)} sensors (as in the first frame), got {len(masses)}"
-            )
-        timed = tuple(tf.update(m) for tf, m in zip(self._sensors, masses, strict=True))
+        frame = check_same_frame(*masses)
+        if self.frame is not None and frame != self.frame:
+            raise EvidenceError(f"frame changed from {self.frame!r} to {frame!r}")
+        x = np.stack([m.values for m in masses])
+        if x[:, 0].any():
+            raise EvidenceError("SpaceTimeFusion needs closed-world mass functions (m(∅) = 0)")
+        timed_arr = self._time_step(x, frame)
+        timed = tuple(MassFunction(frame, v) for v in timed_arr)
         if self.method == "proposed":
-            space = space_fusion(timed)
+            space = space_fusion(MassBatch(frame, timed_arr))
             return SpaceTimeStep(timed, space, space.fused)
-        from agbot_lite.evidence.rules import fuse
+        return SpaceTimeStep(timed, None, MassFunction(frame, fuse_arrays(timed_arr, frame,
+                                                                          self.method)))
 
-        return SpaceTimeStep(timed, None, fuse(timed, self.method))
+    def update_array(self, x: np.ndarray, frame: Frame) -> np.ndarray:
+        """Array version of :meth:`update`: ``(sensors, 2**M)`` in, fused ``(2**M,)`` out."""
+        timed = self._time_step(np.asarray(x, dtype=np.float64), frame)
+        return _fuse_window(timed, frame, self.method, {})
 
 
 def decisions_of(values: np.ndarray, frame: Frame) -> np.ndarray:
