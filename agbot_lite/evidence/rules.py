@@ -42,7 +42,9 @@ def conflict(m1: MassFunction, m2: MassFunction) -> float:
     return float(Kn.conjunctive(m1.values, m2.values, frame)[0])
 
 
-def combine_arrays(m1: np.ndarray, m2: np.ndarray, frame: Frame, rule: str = "dempster"):
+def combine_arrays(
+    m1: np.ndarray, m2: np.ndarray, frame: Frame, rule: str = "dempster"
+) -> np.ndarray:
     """Combine batches of mass vectors ``(..., 2**M)`` by ``rule``; returns the same shape."""
     if rule == "dempster":
         return Kn.dempster(m1, m2, frame)[0]

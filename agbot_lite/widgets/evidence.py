@@ -157,7 +157,9 @@ def convergence_curves(
     return {method: [one(method, k) for k in range(2, len(sensors) + 1)] for method in methods}
 
 
-def draw_convergence(sensors: Sequence[MassFunction], focal: str = "A", extra=None):
+def draw_convergence(
+    sensors: Sequence[MassFunction], focal: str = "A", extra: dict[str, list[float]] | None = None
+):
     """Fig. 6.1 re-drawn: fused m(A) against the number of sensors, one line per method.
 
     ``extra`` adds ``{label: list of values}`` lines (e.g. the thesis's printed row).
