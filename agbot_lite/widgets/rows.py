@@ -1,0 +1,250 @@
+"""Figures and widget draw functions for chapter 3 (crop rows); no detection logic here.
+
+Every function draws with matplotlib from results the package computed
+(:mod:`agbot_lite.rows`); the ``draw_*`` functions are pure and take plain values, so the
+notebooks hand them to :func:`agbot_lite.widgets.interact`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.rows.base import RowCurve
+
+METHOD_COLORS = {
+    "carolif": "tab:red",
+    "carolif-curved": "tab:orange",
+    "hough": "tab:blue",
+    "sliding": "tab:purple",
+    "cluster-lsq": "tab:green",
+    "tmgem": "tab:brown",
+}
+
+
+def _plt():
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def draw_truth(ax, truth: CropRowTruth, ks: Sequence[int] = (-1, 0, 1), **kw) -> None:
+    """Ground-truth rows ``ks`` as dashed lines over their image rows."""
+    style = dict(color="white", ls="--", lw=1.0)
+    style.update(kw)
+    for k in ks:
+        ax.plot(truth.columns(int(k)), truth.rows, **style)
+
+
+def draw_rows(ax, rows: Sequence[RowCurve], height: int, *, full: bool = True, **kw) -> None:
+    """Detected rows: over the whole image height (``full``) or their support only."""
+    style = dict(color="tab:red", lw=1.5)
+    style.update(kw)
+    for row in rows:
+        y = np.arange(height, dtype=float) if full else np.linspace(row.y_min, row.y_max, 50)
+        ax.plot(row.x_at(y), y, **style)
+
+
+def draw_columns(ax, columns: np.ndarray, **kw) -> None:
+    """The (H, 3) ``.tmg`` form: three adjacent rows, one column per image row."""
+    style = dict(color="yellow", lw=1.2)
+    style.update(kw)
+    y = np.arange(columns.shape[0])
+    for j in range(3):
+        ax.plot(columns[:, j], y, **style)
+
+
+def show_detection(ax, image, result, truth: CropRowTruth | None = None, title: str = "",
+                   color: str = "tab:red") -> None:
+    """An image with a detector's rows (full height) and, optionally, the truth."""
+    ax.imshow(image, cmap="gray" if image.ndim == 2 else None)
+    if truth is not None:
+        draw_truth(ax, truth)
+    draw_rows(ax, result.rows, image.shape[0], color=color)
+    ax.set_xlim(0, image.shape[1])
+    ax.set_ylim(image.shape[0], 0)
+    ax.set_title(title)
+    ax.axis("off")
+
+
+def draw_clusters(ax, result, *, background: str = "image") -> None:
+    """CAROLIF's working view: clusters in colour, noise black, deleted white, lines."""
+    plt = _plt()
+    base = result.work_image if background == "image" else result.mask
+    ax.imshow(base, cmap="gray" if base.ndim == 2 else None, alpha=0.5)
+    cmap = plt.get_cmap("tab10")
+    if len(result.noise):
+        ax.scatter(*result.noise.T, s=2, c="k", label="noise")
+    for k, c in enumerate(result.clusters):
+        ax.scatter(*c.T, s=2, color=cmap(k % 10))
+    for c in result.deleted:
+        ax.scatter(*c.T, s=2, c="white", edgecolors="none")
+    h = result.work_image.shape[0]
+    for row in result.work_rows:
+        y = np.array([0, h - 1.0])
+        ax.plot(row.x_at(y), y, color="magenta", lw=1.5)
+    for row in result.rejected_rows:
+        y = np.array([0, h - 1.0])
+        ax.plot(row.x_at(y), y, color="magenta", lw=1, ls=":")
+    ax.set_xlim(0, result.work_image.shape[1])
+    ax.set_ylim(h, 0)
+    ax.axis("off")
+
+
+def carolif_steps_figure(image, result, truth: CropRowTruth | None = None, boundary=None):
+    """Algorithm 1 step by step: input, working view, mask, clusters, fits, output."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 5, figsize=(12, 2.6))
+    axes[0].imshow(image)
+    if boundary is not None:
+        b = np.vstack([boundary, boundary[:1]])
+        axes[0].plot(b[:, 0], b[:, 1], "y-o", ms=3, lw=1)
+    axes[0].set_xlim(0, image.shape[1])
+    axes[0].set_ylim(image.shape[0], 0)
+    axes[0].set_title("1.1 input + boundary")
+    axes[1].imshow(result.work_image)
+    axes[1].set_title("1.1 working view")
+    axes[2].imshow(result.mask, cmap="gray")
+    axes[2].set_title("1.2-1.3 ExG, Otsu, morph.")
+    draw_clusters(axes[3], result, background="mask")
+    axes[3].set_title(f"2 HDBSCAN: {len(result.clusters)} kept, {len(result.deleted)} deleted")
+    show_detection(axes[4], image, result, truth, "3 RANSAC rows (image)")
+    for ax in axes:
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | None = None,
+                  scores: Mapping[str, float] | None = None, size: float = 2.2):
+    """One image, every method side by side (title: method and its CRDA when given)."""
+    plt = _plt()
+    n = len(results)
+    fig, axes = plt.subplots(1, n, figsize=(size * 1.33 * n, size), squeeze=False)
+    for ax, (name, result) in zip(axes[0], results.items(), strict=True):
+        title = name if scores is None else f"{name} {scores[name]:.2f}"
+        color = METHOD_COLORS.get(name, "tab:red")
+        if isinstance(result, np.ndarray):  # .tmg columns (TMGEM)
+            ax.imshow(image)
+            if truth is not None:
+                draw_truth(ax, truth)
+            draw_columns(ax, result, color=color)
+            ax.set_xlim(0, image.shape[1])
+            ax.set_ylim(image.shape[0], 0)
+            ax.set_title(title)
+            ax.axis("off")
+        else:
+            show_detection(ax, image, result, truth, title, color)
+    fig.tight_layout()
+    return fig
+
+
+def clustering_figure(points: np.ndarray, runs, size: float = 2.4):
+    """Fig. 3.3: the same points coloured by each clusterer; run time in each title."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(runs), figsize=(size * len(runs), size * 0.9),
+                             squeeze=False)
+    for ax, run in zip(axes[0], runs, strict=True):
+        noise = run.labels < 0
+        ax.scatter(*points[noise].T, s=2, c="k")
+        ax.scatter(*points[~noise].T, s=2, c=run.labels[~noise] % 10, cmap="tab10",
+                   vmin=0, vmax=9)
+        ari = "" if np.isnan(run.ari) else f", ARI {run.ari:.2f}"
+        ax.set_title(f"{run.name}\n{run.ms:.0f} ms, {run.n_clusters} clusters{ari}")
+        ax.invert_yaxis()
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.tight_layout()
+    return fig
+
+
+def cumulative_crda_figure(scores: Mapping[str, Sequence[float]]):
+    """Fraction of images with CRDA at least s, against s (the benchmark's curve)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    s = np.linspace(0, 1, 101)
+    for name, values in scores.items():
+        v = np.asarray(values)
+        ax.plot(s, [(v >= t).mean() for t in s], label=f"{name} (mean {v.mean():.3f})",
+                color=METHOD_COLORS.get(name))
+    ax.set_xlabel("CRDA threshold s")
+    ax.set_ylabel("fraction of images with CRDA >= s")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def tracking_figure(seq, errors, title: str = ""):
+    """Per-frame error of raw detections and tracked centres (mean over rows)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 2.8))
+    t = np.arange(len(errors.raw))
+    ax.plot(t, np.nanmean(errors.raw, axis=1), label=f"raw (RMSE {errors.raw_rmse:.2f} px)",
+            color="tab:gray")
+    ax.plot(t, np.nanmean(errors.tracked, axis=1),
+            label=f"tracked (RMSE {errors.tracked_rmse:.2f} px)", color="tab:red")
+    missed = [k for k, d in enumerate(seq.detections) if len(d) < seq.truth.shape[1]]
+    ax.plot(missed, np.zeros(len(missed)), "kx", ms=4, label="frame with a missed row")
+    ax.set_xlabel("frame")
+    ax.set_ylabel("error (px)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+# ----------------------------------------------------------------- widget draw functions
+def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
+                        row_distance_scale: float = 1.0, truth=None):
+    """Widget: CAROLIF's clusters and rows for one ``min_cluster_size`` and row distance."""
+    from agbot_lite.rows.carolif import Carolif
+    from agbot_lite.rows.evaluate import crda
+
+    params = dict(settings)
+    params["row_distance"] = settings["row_distance"] * row_distance_scale
+    result = Carolif(**params, min_cluster_size=int(min_cluster_size)).detect(image)
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(7, 2.6))
+    draw_clusters(axes[0], result, background="mask")
+    axes[0].set_title(f"{len(result.clusters)} clusters, {len(result.deleted)} deleted, "
+                      f"{len(result.noise)} noise pts")
+    score = "" if truth is None else f", CRDA {crda(result.columns(), truth):.2f}"
+    show_detection(axes[1], image, result, truth, f"{len(result.rows)} rows{score}")
+    fig.tight_layout()
+    return fig
+
+
+def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: int = 0):
+    """Widget: one row cluster with a weed patch; RANSAC versus least squares."""
+    from agbot_lite.rows.carolif import ransac_row
+
+    rng = np.random.default_rng(seed)
+    y = rng.uniform(0, 100, 300)
+    row = np.column_stack([50 + 0.1 * y + rng.normal(0, 1.5, 300), y])
+    weed = np.column_stack([rng.normal(75, 4, n_weed_points), rng.normal(15, 8, n_weed_points)])
+    pts = np.vstack([row, weed]) if n_weed_points else row
+    robust = ransac_row(pts, 1, threshold)
+    plain = ransac_row(pts, 1, robust=False)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(4, 3.2))
+    ax.scatter(*pts.T, s=3, c="tab:green")
+    yy = np.array([0.0, 100.0])
+    ax.plot(50 + 0.1 * yy, yy, "k--", lw=1, label="true row")
+    ax.plot(plain.x_at(yy), yy, color="tab:blue", label="least squares")
+    ax.plot(robust.x_at(yy), yy, color="tab:red", label=f"RANSAC ({robust.support} inliers)")
+    ax.invert_yaxis()
+    ax.legend(fontsize=7)
+    ax.set_title(f"{n_weed_points} weed pixels")
+    fig.tight_layout()
+    return fig
+
+
+def draw_tracking(seq, q: float = 0.3, r: float = 5.0, gate: float = 30.0):
+    """Widget: run the tracker with process noise ``q`` and measurement noise ``r``."""
+    from agbot_lite.rows.tracking import RowCenterTracker, tracking_errors
+
+    errors = tracking_errors(seq, RowCenterTracker(q=q, r=r, gate=gate))
+    return tracking_figure(seq, errors, f"q = {q:g} px/frame², r = {r:g} px")
