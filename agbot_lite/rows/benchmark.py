@@ -31,9 +31,9 @@ CRBD_SETTINGS: dict = {
 }
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
-    "carolif": {"min_cluster_size": 50, "slope_window": (55.0, 125.0)},
-    "carolif-curved": {"min_cluster_size": 50, "slope_window": (55.0, 125.0), "curved": True},
-    "cluster-lsq": {"min_cluster_size": 50, "slope_window": (55.0, 125.0)},
+    "carolif": {"min_cluster_size": 50},
+    "carolif-curved": {"min_cluster_size": 50, "curved": True},
+    "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},
     "tmgem": {},

@@ -205,6 +205,29 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
     return out
 
 
+def full_resolution_clusters(
+    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Spread cluster labels from reduced points to every foreground pixel of ``mask``.
+
+    Each pixel takes the label of its nearest reduced point (``scipy.spatial.cKDTree``) if
+    that point lies within ``1.5 * spacing + 1`` pixels (``spacing``: mean distance between
+    the reduced points), else it is noise; a pixel nearest to a noise point is noise.
+    """
+    from scipy.spatial import cKDTree
+
+    pixels = mask_points(mask, 1)
+    sample = np.vstack([*clusters, noise]) if len(noise) else np.vstack(clusters)
+    labels = np.concatenate(
+        [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)]
+    )
+    dist, idx = cKDTree(sample).query(pixels, distance_upper_bound=1.5 * spacing + 1.0)
+    found = np.isfinite(dist)
+    pixel_labels = np.full(len(pixels), -1)
+    pixel_labels[found] = labels[idx[found]]
+    return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
+
+
 def extend_rows(
     rows: list[RowCurve],
     mask: np.ndarray,
@@ -213,6 +236,7 @@ def extend_rows(
     band: int = 8,
     window_fraction: float = 0.3,
     min_pixels: int = 3,
+    recent: int = 6,
     residual_threshold: float = 3.0,
     random_state: int = 0,
 ) -> list[RowCurve]:
@@ -223,8 +247,10 @@ def extend_rows(
     image rows at a time) from the bottom to the top of the full-image vegetation ``mask``:
     the plant pixels within ``window_fraction`` of the local distance to the neighbouring
     row around the current prediction give one centre point per band, and the prediction is
-    refitted (least squares, up to ``degree``) as points accumulate.  The final row is a
-    RANSAC polynomial of ``degree`` through all band centres.  With fewer than two rows the
+    the local tangent (a line through the last ``recent`` centres).  The final row is a
+    RANSAC polynomial of ``degree`` through all band centres; if it strays from the seed
+    row over the seed's own support (mean gap above the search half-width), the seed is
+    kept.  With fewer than two rows the
     spacing is unknown and the rows are returned unchanged.
     """
     if len(rows) < 2:
@@ -256,12 +282,20 @@ def extend_rows(
             if len(xs) >= min_pixels:
                 px.append(float(xs.mean() + x0))
                 py.append(float(ys.mean() + y_lo))
-                if len(px) >= 4 and np.ptp(py) > 0:
-                    coef = np.polyfit(py, px, 1 if len(px) < 8 else degree)
+                if len(px) >= 4 and np.ptp(py[-recent:]) > 0:
+                    # predict from the local tangent of the last few centres
+                    coef = np.polyfit(py[-recent:], px[-recent:], 1)
         fitted = None
         if len(px) >= degree + 3:
             fitted = ransac_row(np.column_stack([px, py]), degree, residual_threshold,
                                 random_state=random_state)
+        if fitted is not None:
+            # guard: over the seed's own support the refit must stay on the seed row
+            ys_seed = np.linspace(row.y_min, row.y_max, 20)
+            gap = np.abs(fitted.x_at(ys_seed) - row.x_at(ys_seed)).mean()
+            i_mid = int(np.clip(np.searchsorted(-tops, -row.y_max), 0, len(tops) - 1))
+            if gap > window_fraction * float(spacing[i, i_mid]):
+                fitted = None
         out.append(fitted if fitted is not None else row)
     return out
 
@@ -404,6 +438,10 @@ class Carolif:
     max_points:
         Cluster at most this many points: a seeded random subsample of the (downscaled)
         foreground, with ``min_cluster_size`` scaled by the sampling ratio; None = all.
+    fit_full_resolution:
+        After clustering the reduced points, give every full-resolution plant pixel the
+        label of its nearest clustered point (within about two point spacings; others are
+        noise), so the checks and RANSAC see every pixel, as in the thesis.
     hdbscan_algorithm, leaf_size, ransac_max_trials:
         Solver settings (speed only).
     plain_ransac:
@@ -436,6 +474,7 @@ class Carolif:
         leaf_size: int = 40,
         ransac_max_trials: int = 50,
         max_points: int | None = 800,
+        fit_full_resolution: bool = True,
         plain_ransac: bool = False,
         random_state: int = 0,
     ):
@@ -460,6 +499,7 @@ class Carolif:
         self.leaf_size = leaf_size
         self.ransac_max_trials = ransac_max_trials
         self.max_points = max_points
+        self.fit_full_resolution = fit_full_resolution
         self.plain_ransac = plain_ransac
         self.random_state = random_state
         self._check_params()
@@ -633,6 +673,9 @@ class Carolif:
             points = points[np.sort(rng.choice(n_points, self.max_points, replace=False))]
             factor *= n_points / self.max_points
         clusters, noise, iterations = self._cluster(points, factor)
+        if self.fit_full_resolution and factor > 1 and clusters:
+            spacing = float(self.downscale) * np.sqrt(factor) / float(self.downscale)
+            clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing)
         t3 = time.perf_counter()
         timings["cluster"] = (t3 - t2) * 1e3
         clusters, deleted = self._distance_check(clusters)

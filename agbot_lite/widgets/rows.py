@@ -118,7 +118,8 @@ def carolif_steps_figure(image, result, truth: CropRowTruth | None = None, bound
 
 
 def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | None = None,
-                  scores: Mapping[str, float] | None = None, size: float = 2.2):
+                  scores: Mapping[str, float] | None = None, size: float = 2.2,
+                  title: str = ""):
     """One image, every method side by side (title: method and its CRDA when given)."""
     plt = _plt()
     n = len(results)
@@ -137,6 +138,9 @@ def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | No
             ax.axis("off")
         else:
             show_detection(ax, image, result, truth, title, color)
+    if title:
+        axes[0, 0].text(-0.08, 0.5, title, transform=axes[0, 0].transAxes, rotation=90,
+                        ha="right", va="center", fontsize=9)
     fig.tight_layout()
     return fig
 
