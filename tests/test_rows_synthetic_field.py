@@ -43,6 +43,6 @@ def test_tracking_beats_raw_detections_on_a_challenging_drive():
                                lost_prob=0.1)
     settings = settings_for_camera(drive.frames[0].truth)
     seq = centres_from_drive(drive, Carolif(**settings, min_cluster_size=150))
-    errors = tracking_errors(seq, RowCenterTracker(q=0.3, r=5.0, gate=30))
+    errors = tracking_errors(seq, RowCenterTracker(q=0.3, r=5.0, gate=10))
     assert errors.tracked_rmse < errors.raw_rmse
     assert errors.coverage[1] > 0.9
