@@ -183,12 +183,17 @@ def cumulative_crda_figure(scores: Mapping[str, Sequence[float]]):
 
 def tracking_figure(seq, errors, title: str = ""):
     """Per-frame error of raw detections and tracked centres (mean over rows)."""
+    import warnings
+
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 2.8))
     t = np.arange(len(errors.raw))
-    ax.plot(t, np.nanmean(errors.raw, axis=1), label=f"raw (RMSE {errors.raw_rmse:.2f} px)",
-            color="tab:gray")
-    ax.plot(t, np.nanmean(errors.tracked, axis=1),
+    with warnings.catch_warnings():  # frames before the first track: all NaN, drawn as gaps
+        warnings.simplefilter("ignore", RuntimeWarning)
+        raw = np.nanmean(errors.raw, axis=1)
+        tracked = np.nanmean(errors.tracked, axis=1)
+    ax.plot(t, raw, label=f"raw (RMSE {errors.raw_rmse:.2f} px)", color="tab:gray")
+    ax.plot(t, tracked,
             label=f"tracked (RMSE {errors.tracked_rmse:.2f} px)", color="tab:red")
     missed = [k for k, d in enumerate(seq.detections) if len(d) < seq.truth.shape[1]]
     ax.plot(missed, np.zeros(len(missed)), "kx", ms=4, label="frame with a missed row")
