@@ -473,7 +473,7 @@ class Carolif:
         hdbscan_algorithm: str = "prims_kdtree",
         leaf_size: int = 40,
         ransac_max_trials: int = 50,
-        max_points: int | None = 800,
+        max_points: int | None = 600,
         fit_full_resolution: bool = True,
         plain_ransac: bool = False,
         random_state: int = 0,
