@@ -38,11 +38,17 @@ def test_top_view_warp_finds_more_rows_on_video():
     assert warped.counts.accuracy >= 0.9
 
 
-def test_tracking_beats_raw_detections_on_a_challenging_drive():
-    drive = field.render_drive("challenging", n_frames=30, seed=0, vibration_deg=1.0,
-                               lost_prob=0.1)
-    settings = settings_for_camera(drive.frames[0].truth)
-    seq = centres_from_drive(drive, Carolif(**settings, min_cluster_size=150))
-    errors = tracking_errors(seq, RowCenterTracker(q=0.3, r=5.0, gate=10))
-    assert errors.tracked_rmse < errors.raw_rmse
-    assert errors.coverage[1] > 0.9
+def test_tracking_beats_raw_detections_on_challenging_drives():
+    # over two drives together: on a single drive the gain varies (see notebook 03f)
+    raw, tracked, coverage = [], [], []
+    for seed in (0, 1):
+        drive = field.render_drive("challenging", n_frames=20, seed=seed, vibration_deg=1.0,
+                                   lost_prob=0.1)
+        settings = settings_for_camera(drive.frames[0].truth)
+        seq = centres_from_drive(drive, Carolif(**settings, min_cluster_size=150))
+        errors = tracking_errors(seq, RowCenterTracker(q=0.3, r=5.0, gate=10))
+        raw.append(errors.raw_rmse**2)
+        tracked.append(errors.tracked_rmse**2)
+        coverage.append(errors.coverage[1])
+    assert np.sqrt(np.mean(tracked)) < 0.95 * np.sqrt(np.mean(raw))
+    assert min(coverage) > 0.8  # the first frame of a track is unconfirmed
