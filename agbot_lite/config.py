@@ -115,12 +115,14 @@ def samples_dir() -> Path:
 def shared_dir() -> Path | None:
     """The optional reference-data folder, or None when it is not on this machine.
 
-    Looks at ``AGBOT_SHARED`` first, then a ``shared`` folder beside the repository,
-    then ``../shared`` from the working directory.
+    ``AGBOT_SHARED`` decides when set (None if it names no folder); otherwise a ``shared``
+    folder beside the repository, then ``../shared`` from the working directory.
     """
     override = os.environ.get("AGBOT_SHARED")
-    candidates = [Path(override).expanduser()] if override else []
-    candidates += [repo_root().parent / "shared", Path.cwd().parent / "shared"]
+    if override:  # an explicit choice wins, even when it does not exist (then: no data)
+        path = Path(override).expanduser()
+        return path.resolve() if path.is_dir() else None
+    candidates = [repo_root().parent / "shared", Path.cwd().parent / "shared"]
     for candidate in candidates:
         if candidate.is_dir():
             return candidate.resolve()

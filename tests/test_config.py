@@ -71,6 +71,8 @@ def test_shared_dir_honours_override(monkeypatch, tmp_path):
     (tmp_path / "data" / "crbd-dev").mkdir(parents=True)
     monkeypatch.delenv("AGBOT_CRBD", raising=False)
     assert config.crbd_dir() == tmp_path.resolve() / "data" / "crbd-dev"
+    monkeypatch.setenv("AGBOT_SHARED", str(tmp_path / "absent"))
+    assert config.shared_dir() is None and config.crbd_dir() is None
 
 
 def test_require_shared_names_what_is_missing(monkeypatch, tmp_path):
