@@ -1,1 +1,40 @@
-"""Mamdani fuzzy confidence for bounding boxes, MATLAB .fis import/export (ch. 7)."""
+"""Mamdani fuzzy confidence for bounding boxes, MATLAB .fis import/export (ch. 7).
+
+Public API (stable)::
+
+    from agbot_lite.fuzzy import read_fis, write_fis, bb_fusion_system
+    system = read_fis("fuzzy_bb_fusion.fis")          # or bb_fusion_system()
+    system.compute({"RightCam_y": 545, "IoU_overlap": 2.0, "LeftCam_y": 545})  # -> float
+    system.explain(inputs)        # fired rules, strengths, aggregated output set
+    system.compute_many(arrays)   # vectorised NumPy evaluation
+    write_fis(system, "copy.fis")
+
+Names are loaded lazily so ``import agbot_lite.fuzzy`` stays light; scikit-fuzzy is only
+imported when a system is simulated.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "read_fis": "agbot_lite.fuzzy.fis",
+    "write_fis": "agbot_lite.fuzzy.fis",
+    "fis_text": "agbot_lite.fuzzy.fis",
+    "FisFormatError": "agbot_lite.fuzzy.fis",
+    "FuzzySystem": "agbot_lite.fuzzy.system",
+    "FuzzyExplanation": "agbot_lite.fuzzy.system",
+    "RuleFiring": "agbot_lite.fuzzy.system",
+    "Rule": "agbot_lite.fuzzy.system",
+    "Variable": "agbot_lite.fuzzy.system",
+    "MembershipFunction": "agbot_lite.fuzzy.membership",
+    "bb_fusion_system": "agbot_lite.fuzzy.bb_fusion",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'agbot_lite.fuzzy' has no attribute {name!r}")

@@ -1,0 +1,107 @@
+"""The thesis's bounding-box confidence system (§7.4, figs. 7.8-7.11, table 7.2), built in code.
+
+Three inputs and one output:
+
+* ``RightCam_y`` (0-720 px): vertical centre of the right camera's box, measured from the
+  top of the image; four triangles ``too_far`` ... ``too_close`` (fig. 7.8).  A weed far
+  from the cameras sits high in the image (small y), a close one low (large y).
+* ``IoU_overlap`` (0-50 %): IoU of the right box and the left box mapped into the right
+  image by the two-camera homography, in percent; four Gaussians centred on the IoU a
+  correct detection gives at each distance (fig. 7.10, from fig. 7.7a).
+* ``LeftCam_y`` (0-720 px): the same for the left camera (fig. 7.9).
+* ``Confidence`` (0-100): ``Low`` (trapezoid), ``OK`` (pi-shaped), ``High`` (trapezoid)
+  (fig. 7.11).
+
+Rules (table 7.2): R1-R4 all three agree on one distance -> High; R5-R16 the two cameras
+put the weed at different distances -> Low (IoU not used); R17-R20 both cameras agree but
+the IoU does not match that distance -> OK.  Min/max Mamdani, centroid (eq. 7.10).
+
+The numbers are those of the author's MATLAB file ``fuzzy_bb_fusion.fis``; a test checks
+that reading that file gives exactly this system.
+"""
+
+from __future__ import annotations
+
+from agbot_lite.fuzzy.membership import MembershipFunction as MF
+from agbot_lite.fuzzy.system import FuzzySystem, Rule, Variable
+
+#: The distance terms in the order of the .fis file (index 1..4).
+DISTANCES = ("too_far", "far", "close", "too_close")
+
+#: Table 7.2 in the .fis numeric form: (RightCam_y, IoU_overlap, LeftCam_y) -> Confidence
+#: (1 Low, 2 OK, 3 High); 0 = any, negative = NOT.
+TABLE_7_2: tuple[tuple[tuple[int, int, int], int], ...] = (
+    ((1, 4, 1), 3),
+    ((2, 3, 2), 3),
+    ((3, 2, 3), 3),
+    ((4, 1, 4), 3),
+    ((1, 0, 4), 1),
+    ((1, 0, 3), 1),
+    ((1, 0, 2), 1),
+    ((2, 0, 1), 1),
+    ((2, 0, 3), 1),
+    ((2, 0, 4), 1),
+    ((3, 0, 1), 1),
+    ((3, 0, 2), 1),
+    ((3, 0, 4), 1),
+    ((4, 0, 3), 1),
+    ((4, 0, 2), 1),
+    ((4, 0, 1), 1),
+    ((1, -4, 1), 2),
+    ((2, -3, 2), 2),
+    ((3, -2, 3), 2),
+    ((4, -1, 4), 2),
+)
+
+
+def bb_fusion_system(points: int | None = None, out_of_range: str = "error") -> FuzzySystem:
+    """The chapter-7 confidence system, identical to the author's ``fuzzy_bb_fusion.fis``."""
+    right = Variable(
+        "RightCam_y",
+        (0, 720),
+        (
+            MF("too_far", "trimf", (75, 150, 225)),
+            MF("far", "trimf", (150, 250, 350)),
+            MF("close", "trimf", (300, 400, 500)),
+            MF("too_close", "trimf", (450, 550, 650)),
+        ),
+    )
+    # gaussmf parameters in MATLAB order: [sigma centre]
+    iou = Variable(
+        "IoU_overlap",
+        (0, 50),
+        (
+            MF("too_close", "gaussmf", (1.5, 2)),
+            MF("close", "gaussmf", (3, 15)),
+            MF("far", "gaussmf", (3, 25)),
+            MF("too_far", "gaussmf", (4, 40)),
+        ),
+    )
+    left = Variable(
+        "LeftCam_y",
+        (0, 720),
+        (
+            MF("too_far", "trimf", (150, 250, 350)),
+            MF("far", "trimf", (250, 350, 450)),
+            MF("close", "trimf", (400, 450, 500)),
+            MF("too_close", "trimf", (500, 550, 600)),
+        ),
+    )
+    confidence = Variable(
+        "Confidence",
+        (0, 100),
+        (
+            MF("Low", "trapmf", (-10, 0, 10, 34)),
+            MF("OK", "pimf", (29.1, 45.8, 52.5369978858351, 68)),
+            MF("High", "trapmf", (64.42, 85, 101, 110)),
+        ),
+    )
+    rules = [Rule(ants, (out,), 1.0, "and") for ants, out in TABLE_7_2]
+    return FuzzySystem(
+        "fuzzy_bb_fusion",
+        [right, iou, left],
+        [confidence],
+        rules,
+        points=points,
+        out_of_range=out_of_range,
+    )

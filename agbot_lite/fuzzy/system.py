@@ -1,0 +1,645 @@
+"""A Mamdani fuzzy inference system: scikit-fuzzy underneath, explainable and vectorised.
+
+The system is described by plain data (variables with membership functions, rules in the
+MATLAB numeric form) so that it can be read from and written to a MATLAB ``.fis`` file
+(:mod:`agbot_lite.fuzzy.fis`), turned into a ``skfuzzy.control.ControlSystem``, and
+evaluated three ways:
+
+``compute(inputs)``
+    one crisp output, computed by scikit-fuzzy's ``ControlSystemSimulation`` (the
+    reference);
+``explain(inputs)``
+    the same inference written out in NumPy, returning every intermediate: each term's
+    degree of membership, each rule's firing strength, each output term's clipped set and
+    the aggregated output set (scikit-fuzzy keeps these inside its simulation state);
+``compute_many(arrays)``
+    the NumPy inference on arrays of inputs at once (the fast path).
+
+Mamdani inference with the thesis's choices (§7.4, eq. 7.10): a rule's firing strength is
+the AND (min) or OR (max) of its antecedent degrees, NOT is ``1 - mu``, times the rule
+weight; implication clips the consequent's set at that strength (min); the rules'
+clipped sets are aggregated with max; the crisp output is the centroid of the aggregated
+set, ``y* = integral(y mu(y) dy) / integral(mu(y) dy)``, over the output universe.
+
+**No rule fired.**  When every rule has strength 0 the aggregated set is empty and the
+centroid is undefined.  ``compute`` and ``compute_many`` then return ``NaN`` and
+``explain`` sets ``no_rule_fired=True``; nothing raises.  (scikit-fuzzy alone would
+leave the output out of its result dict, so reading it raises a ``KeyError``.)
+
+**Inputs outside a variable's range** raise ``ValueError`` naming the variable, unless
+the system was built with ``out_of_range="clip"``, which clips to the range on purpose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import reduce
+
+import numpy as np
+
+from agbot_lite.fuzzy.membership import MembershipFunction
+
+AND_METHODS = ("min", "prod")
+OR_METHODS = ("max", "probor")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """An input or output variable: name, range ``(lo, hi)`` and its terms."""
+
+    name: str
+    range: tuple[float, float]
+    mfs: tuple[MembershipFunction, ...]
+
+    def __post_init__(self) -> None:
+        if not self.name or not isinstance(self.name, str):
+            raise ValueError(f"variable needs a non-empty name, got {self.name!r}")
+        lo, hi = (float(v) for v in self.range)
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"variable {self.name!r}: range must be finite with lo < hi, got {self.range}"
+            )
+        object.__setattr__(self, "range", (lo, hi))
+        object.__setattr__(self, "mfs", tuple(self.mfs))
+        if not self.mfs:
+            raise ValueError(f"variable {self.name!r} has no membership functions")
+        names = [mf.name for mf in self.mfs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"variable {self.name!r}: term names repeat: {names}")
+
+    @property
+    def term_names(self) -> list[str]:
+        return [mf.name for mf in self.mfs]
+
+    def term(self, name: str) -> MembershipFunction:
+        """The membership function called ``name``."""
+        for mf in self.mfs:
+            if mf.name == name:
+                return mf
+        raise KeyError(f"variable {self.name!r} has no term {name!r}; terms: {self.term_names}")
+
+    def term_index(self, name: str) -> int:
+        """1-based index of term ``name`` (the numbering a ``.fis`` rule line uses)."""
+        return self.term_names.index(self.term(name).name) + 1
+
+    def universe(self, points: int | None = None) -> np.ndarray:
+        """Evenly spaced values covering the range, shape (points,).
+
+        ``points=None`` picks the sample count automatically: for a range of integer
+        width W, ``k W + 1`` samples with the smallest k giving at least 1001, so integer
+        (and half-integer) breakpoints such as a triangle's peak fall exactly on a sample;
+        otherwise 1001.
+        """
+        lo, hi = self.range
+        if points is None:
+            width = hi - lo
+            if float(width).is_integer() and float(lo).is_integer():
+                points = int(width) * int(np.ceil(1000 / width)) + 1
+            else:
+                points = 1001
+        return np.linspace(lo, hi, int(points))
+
+    def replace_term(self, name: str, *params: float) -> Variable:
+        """A copy with term ``name`` given new parameters (same type)."""
+        self.term(name)
+        mfs = tuple(mf.with_params(*params) if mf.name == name else mf for mf in self.mfs)
+        return Variable(self.name, self.range, mfs)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One rule in MATLAB's numeric form.
+
+    ``antecedents``: one entry per input, the 1-based term index, 0 = "any" (the input
+    does not take part), negative = NOT that term.  ``consequents``: one entry per output,
+    1-based term index or 0 (the rule does not touch that output).  ``weight`` in [0, 1]
+    scales the firing strength; ``connective`` joins the antecedents: "and" or "or".
+    """
+
+    antecedents: tuple[int, ...]
+    consequents: tuple[int, ...]
+    weight: float = 1.0
+    connective: str = "and"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "antecedents", tuple(int(a) for a in self.antecedents))
+        object.__setattr__(self, "consequents", tuple(int(c) for c in self.consequents))
+        object.__setattr__(self, "weight", float(self.weight))
+        if self.connective not in ("and", "or"):
+            raise ValueError(f"rule connective must be 'and' or 'or', got {self.connective!r}")
+        if not 0.0 <= self.weight <= 1.0:
+            raise ValueError(f"rule weight must be in [0, 1], got {self.weight}")
+        if all(a == 0 for a in self.antecedents):
+            raise ValueError("a rule needs at least one antecedent (all entries are 0 = any)")
+        if all(c == 0 for c in self.consequents):
+            raise ValueError("a rule needs at least one consequent (all entries are 0)")
+        if any(c < 0 for c in self.consequents):
+            raise ValueError(
+                "negated consequents are not supported (scikit-fuzzy has no NOT on outputs), "
+                f"got {self.consequents}"
+            )
+
+
+@dataclass(frozen=True)
+class RuleFiring:
+    """How strongly one rule fired: 1-based ``index``, readable ``text``, ``strength``."""
+
+    index: int
+    text: str
+    strength: float
+    consequent: str
+
+
+@dataclass(frozen=True)
+class FuzzyExplanation:
+    """Every intermediate of one Mamdani inference (see :meth:`FuzzySystem.explain`).
+
+    ``memberships[input][term]`` degree in [0, 1]; ``rule_strengths`` (R,) firing strength
+    of each rule after its weight; ``term_activation[term]`` the clip height of each output
+    term (max over its rules); ``universe`` (U,) output values; ``term_sets[term]`` (U,) the
+    clipped output sets; ``aggregated`` (U,) their max; ``output`` the centroid (NaN when
+    no rule fired).
+    """
+
+    inputs: dict[str, float]
+    output_name: str
+    memberships: dict[str, dict[str, float]]
+    rule_strengths: np.ndarray
+    rule_texts: tuple[str, ...]
+    rule_consequents: tuple[str, ...]
+    term_activation: dict[str, float]
+    universe: np.ndarray
+    term_sets: dict[str, np.ndarray]
+    aggregated: np.ndarray
+    output: float
+    clipped: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def no_rule_fired(self) -> bool:
+        """True when every rule had strength 0, so the output is NaN."""
+        return not bool(np.any(self.rule_strengths > 0))
+
+    @property
+    def fired(self) -> list[RuleFiring]:
+        """Rules with non-zero strength, strongest first."""
+        order = np.argsort(-self.rule_strengths, kind="stable")
+        return [
+            RuleFiring(
+                int(k) + 1,
+                self.rule_texts[k],
+                float(self.rule_strengths[k]),
+                self.rule_consequents[k],
+            )
+            for k in order
+            if self.rule_strengths[k] > 0
+        ]
+
+    def table(self, all_rules: bool = False, digits: int = 3) -> str:
+        """The rule table with strengths, as text (only fired rules unless ``all_rules``)."""
+        lines = [f"{'rule':>4}  {'strength':>8}  description"]
+        for k, text in enumerate(self.rule_texts):
+            s = float(self.rule_strengths[k])
+            if all_rules or s > 0:
+                lines.append(f"R{k + 1:<3d}  {s:8.{digits}f}  {text}")
+        if self.no_rule_fired:
+            lines.append(f"no rule fired: {self.output_name} is undefined (NaN)")
+        else:
+            lines.append(f"{self.output_name} = {self.output:.{max(digits - 2, 1)}f}")
+        return "\n".join(lines)
+
+
+def _centroid_rows(universe: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Exact centroid of the piecewise-linear sets ``y`` (N, U) on ``universe`` (U,).
+
+    Each segment between two samples is a trapezoid: area ``dx (y1 + y2) / 2`` and first
+    moment ``dx (x1 (2 y1 + y2) + x2 (y1 + 2 y2)) / 6``.  Rows with zero area give NaN.
+    """
+    x1, x2 = universe[:-1], universe[1:]
+    dx = x2 - x1
+    area = y[:, :-1] @ (dx / 2) + y[:, 1:] @ (dx / 2)
+    moment = y[:, :-1] @ (dx * (2 * x1 + x2) / 6) + y[:, 1:] @ (dx * (x1 + 2 * x2) / 6)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = moment / area
+    out[area <= 0] = np.nan
+    return out
+
+
+class FuzzySystem:
+    """A Mamdani fuzzy inference system.
+
+    Parameters
+    ----------
+    name:
+        Name of the system (the ``.fis`` ``Name``).
+    inputs, outputs:
+        The variables, in ``.fis`` order.
+    rules:
+        :class:`Rule` objects; each has one antecedent entry per input and one consequent
+        entry per output.
+    and_method, or_method:
+        ``"min"`` or ``"prod"``; ``"max"`` or ``"probor"``.  Implication is min,
+        aggregation max, defuzzification centroid (what scikit-fuzzy's control module does).
+    points:
+        Samples of every variable's universe (the output set is integrated on it; input
+        terms are sampled on it, as scikit-fuzzy does).  ``None`` (default) chooses at
+        least 1001 per variable so that integer breakpoints fall on samples (see
+        :meth:`Variable.universe`).
+    out_of_range:
+        ``"error"`` (default): an input outside its variable's range raises ``ValueError``;
+        ``"clip"``: such inputs are clipped to the range (recorded in ``explain``'s result).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        inputs: Sequence[Variable],
+        outputs: Sequence[Variable],
+        rules: Sequence[Rule],
+        *,
+        and_method: str = "min",
+        or_method: str = "max",
+        points: int | None = None,
+        out_of_range: str = "error",
+    ) -> None:
+        self.name = str(name)
+        self.inputs = tuple(inputs)
+        self.outputs = tuple(outputs)
+        self.rules = tuple(rules)
+        self.and_method = and_method
+        self.or_method = or_method
+        self.points = None if points is None else int(points)
+        self.out_of_range = out_of_range
+        self._ctrl = None
+        self._validate()
+
+    # ------------------------------------------------------------------ structure
+    def _validate(self) -> None:
+        if not self.inputs or not self.outputs:
+            raise ValueError("a fuzzy system needs at least one input and one output")
+        names = [v.name for v in self.inputs + self.outputs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"variable names repeat: {names}")
+        if self.and_method not in AND_METHODS:
+            raise ValueError(f"and_method must be one of {AND_METHODS}, got {self.and_method!r}")
+        if self.or_method not in OR_METHODS:
+            raise ValueError(f"or_method must be one of {OR_METHODS}, got {self.or_method!r}")
+        if self.out_of_range not in ("error", "clip"):
+            raise ValueError(f"out_of_range must be 'error' or 'clip', got {self.out_of_range!r}")
+        if self.points is not None and self.points < 11:
+            raise ValueError(f"points must be >= 11, got {self.points}")
+        for k, rule in enumerate(self.rules, start=1):
+            if len(rule.antecedents) != len(self.inputs):
+                raise ValueError(
+                    f"rule {k}: {len(rule.antecedents)} antecedent entries for "
+                    f"{len(self.inputs)} inputs"
+                )
+            if len(rule.consequents) != len(self.outputs):
+                raise ValueError(
+                    f"rule {k}: {len(rule.consequents)} consequent entries for "
+                    f"{len(self.outputs)} outputs"
+                )
+            for var, a in zip(self.inputs, rule.antecedents, strict=False):
+                if abs(a) > len(var.mfs):
+                    raise ValueError(
+                        f"rule {k}: input {var.name!r} has {len(var.mfs)} terms, rule uses {a}"
+                    )
+            for var, c in zip(self.outputs, rule.consequents, strict=False):
+                if c > len(var.mfs):
+                    raise ValueError(
+                        f"rule {k}: output {var.name!r} has {len(var.mfs)} terms, rule uses {c}"
+                    )
+
+    @property
+    def input_names(self) -> list[str]:
+        return [v.name for v in self.inputs]
+
+    @property
+    def output_names(self) -> list[str]:
+        return [v.name for v in self.outputs]
+
+    def variable(self, name: str) -> Variable:
+        """The input or output variable called ``name``."""
+        for var in self.inputs + self.outputs:
+            if var.name == name:
+                return var
+        raise KeyError(
+            f"no variable {name!r}; inputs {self.input_names}, outputs {self.output_names}"
+        )
+
+    def spec(self) -> tuple:
+        """Everything that defines the system, as a hashable tuple (used for ``==``)."""
+        return (
+            self.name,
+            self.inputs,
+            self.outputs,
+            self.rules,
+            self.and_method,
+            self.or_method,
+            self.points,
+            self.out_of_range,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, FuzzySystem) and self.spec() == other.spec()
+
+    def __hash__(self) -> int:
+        return hash(self.spec())
+
+    def __repr__(self) -> str:
+        return (
+            f"FuzzySystem({self.name!r}, inputs={self.input_names}, "
+            f"outputs={self.output_names}, rules={len(self.rules)})"
+        )
+
+    def replace(self, **changes) -> FuzzySystem:
+        """A copy with some constructor arguments changed."""
+        args = dict(
+            name=self.name,
+            inputs=self.inputs,
+            outputs=self.outputs,
+            rules=self.rules,
+            and_method=self.and_method,
+            or_method=self.or_method,
+            points=self.points,
+            out_of_range=self.out_of_range,
+        )
+        args.update(changes)
+        return FuzzySystem(**args)
+
+    def with_term(self, variable: str, term: str, *params: float) -> FuzzySystem:
+        """A copy in which ``variable``'s term ``term`` has new parameters (MATLAB order)."""
+        self.variable(variable)
+        inputs = tuple(
+            v.replace_term(term, *params) if v.name == variable else v for v in self.inputs
+        )
+        outputs = tuple(
+            v.replace_term(term, *params) if v.name == variable else v for v in self.outputs
+        )
+        return self.replace(inputs=inputs, outputs=outputs)
+
+    def rule_text(self, index: int) -> str:
+        """Rule ``index`` (1-based) in words: ``IF (A is x) and (B is not y) THEN (C is z)``."""
+        rule = self.rules[index - 1]
+        parts = []
+        for var, a in zip(self.inputs, rule.antecedents, strict=False):
+            if a != 0:
+                term = var.mfs[abs(a) - 1].name
+                parts.append(f"({var.name} is {'not ' if a < 0 else ''}{term})")
+        then = [
+            f"({var.name} is {var.mfs[c - 1].name})"
+            for var, c in zip(self.outputs, rule.consequents, strict=False)
+            if c > 0
+        ]
+        text = f"IF {f' {rule.connective} '.join(parts)} THEN {' and '.join(then)}"
+        return text + (f" (weight {rule.weight:g})" if rule.weight != 1.0 else "")
+
+    # ------------------------------------------------------------------ inputs
+    def check_inputs(
+        self, inputs: Mapping[str, object]
+    ) -> tuple[dict[str, np.ndarray], dict[str, int]]:
+        """Validate input values by name; return ``(arrays, n_clipped)``.
+
+        Raises ``KeyError`` for missing or unknown names, ``ValueError`` for non-finite
+        values or values outside a variable's range (unless ``out_of_range="clip"``).
+        """
+        if not isinstance(inputs, Mapping):
+            raise TypeError(
+                f"inputs must be a dict keyed by input name, got {type(inputs).__name__}"
+            )
+        missing = [n for n in self.input_names if n not in inputs]
+        unknown = [n for n in inputs if n not in self.input_names]
+        if missing or unknown:
+            raise KeyError(
+                f"inputs must be exactly {self.input_names}; missing {missing}, unknown {unknown}"
+            )
+        arrays = {}
+        clipped = {}
+        shapes = []
+        for var in self.inputs:
+            value = np.asarray(inputs[var.name], dtype=np.float64)
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"input {var.name!r} has non-finite values")
+            lo, hi = var.range
+            outside = (value < lo) | (value > hi)
+            if np.any(outside):
+                if self.out_of_range == "error":
+                    bad = value[outside].ravel()[0]
+                    raise ValueError(
+                        f"input {var.name!r} = {bad:g} is outside its range [{lo:g}, {hi:g}] "
+                        f"({int(outside.sum())} value(s)); build the system with "
+                        "out_of_range='clip' to clip instead"
+                    )
+                value = np.clip(value, lo, hi)
+            clipped[var.name] = int(outside.sum())
+            arrays[var.name] = value
+            shapes.append(value.shape)
+        try:
+            shape = np.broadcast_shapes(*shapes)
+        except ValueError as error:
+            raise ValueError(f"input arrays do not broadcast together: shapes {shapes}") from error
+        arrays = {k: np.broadcast_to(v, shape) for k, v in arrays.items()}
+        return arrays, clipped
+
+    # ------------------------------------------------------------------ numpy inference
+    def _output_index(self, output: str | None) -> int:
+        if output is None:
+            if len(self.outputs) != 1:
+                raise ValueError(f"system has outputs {self.output_names}; say which one")
+            return 0
+        return self.output_names.index(self.variable(output).name)
+
+    def _strengths(self, arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, dict]:
+        """Rule strengths (R, N) and input memberships {input: (K, N)} for flat arrays."""
+        # Like scikit-fuzzy, a term's degree is read off the term sampled on the universe
+        # (linear interpolation), so both paths see exactly the same input degrees.
+        mu = {}
+        for var in self.inputs:
+            universe = var.universe(self.points)
+            mu[var.name] = np.stack(
+                [np.interp(arrays[var.name], universe, mf(universe)) for mf in var.mfs]
+            )
+        n = next(iter(arrays.values())).shape[0]
+        strengths = np.empty((len(self.rules), n))
+        for r, rule in enumerate(self.rules):
+            degrees = []
+            for var, a in zip(self.inputs, rule.antecedents, strict=False):
+                if a == 0:
+                    continue
+                m = mu[var.name][abs(a) - 1]
+                degrees.append(1.0 - m if a < 0 else m)
+            if rule.connective == "and":
+                combine = np.minimum if self.and_method == "min" else np.multiply
+            else:
+                combine = np.maximum if self.or_method == "max" else (lambda p, q: p + q - p * q)
+            strengths[r] = reduce(combine, degrees) * rule.weight
+        return strengths, mu
+
+    def _activations(self, strengths: np.ndarray, o: int) -> np.ndarray:
+        """Clip height of each term of output ``o``: (K, N), max over the term's rules."""
+        var = self.outputs[o]
+        act = np.zeros((len(var.mfs), strengths.shape[1]))
+        for r, rule in enumerate(self.rules):
+            c = rule.consequents[o]
+            if c > 0:
+                np.maximum(act[c - 1], strengths[r], out=act[c - 1])
+        return act
+
+    def compute_many(
+        self, arrays: Mapping[str, object], output: str | None = None, *, chunk: int = 4096
+    ) -> np.ndarray:
+        """Vectorised Mamdani inference for arrays of inputs (NumPy; same maths as skfuzzy).
+
+        ``arrays`` maps every input name to an array (all broadcastable to one shape S).
+        Returns the crisp ``output`` (default: the only output) with shape S; NaN where no
+        rule fired.  Membership functions are those of :mod:`agbot_lite.fuzzy.membership`
+        (scikit-fuzzy's), sampled on the same ``points``-sample universes scikit-fuzzy uses;
+        input degrees are interpolated on them as scikit-fuzzy does; the centroid is the
+        exact centroid of the piecewise-linear aggregated set on the output universe
+        (scikit-fuzzy adds the points where the clip lines cross the sets; the difference
+        is a few hundredths of a point with 1001 samples).
+        """
+        checked, _ = self.check_inputs(arrays)
+        shape = next(iter(checked.values())).shape
+        flat = {k: np.ascontiguousarray(v).ravel() for k, v in checked.items()}
+        o = self._output_index(output)
+        var = self.outputs[o]
+        universe = var.universe(self.points)
+        sets = np.stack([mf(universe) for mf in var.mfs])  # (K, U)
+        strengths, _ = self._strengths(flat)
+        act = self._activations(strengths, o)  # (K, N)
+        n = act.shape[1]
+        out = np.empty(n)
+        for start in range(0, n, chunk):
+            stop = min(start + chunk, n)
+            agg = np.minimum(act[0, start:stop, None], sets[0][None, :])
+            for k in range(1, len(sets)):
+                np.maximum(agg, np.minimum(act[k, start:stop, None], sets[k][None, :]), out=agg)
+            out[start:stop] = _centroid_rows(universe, agg)
+        return out.reshape(shape)
+
+    def explain(self, inputs: Mapping[str, float], output: str | None = None) -> FuzzyExplanation:
+        """One inference with every intermediate (memberships, rule strengths, output sets)."""
+        checked, clipped = self.check_inputs(inputs)
+        if any(v.ndim != 0 for v in checked.values()):
+            raise ValueError("explain takes one value per input; use compute_many for arrays")
+        flat = {k: v.reshape(1) for k, v in checked.items()}
+        o = self._output_index(output)
+        var = self.outputs[o]
+        strengths, mu = self._strengths(flat)
+        act = self._activations(strengths, o)[:, 0]
+        universe = var.universe(self.points)
+        term_sets = {mf.name: np.minimum(act[k], mf(universe)) for k, mf in enumerate(var.mfs)}
+        aggregated = np.max(np.stack(list(term_sets.values())), axis=0)
+        value = float(_centroid_rows(universe, aggregated[None, :])[0])
+        consequent_names = tuple(
+            var.mfs[rule.consequents[o] - 1].name if rule.consequents[o] > 0 else "-"
+            for rule in self.rules
+        )
+        return FuzzyExplanation(
+            inputs={k: float(v[0]) for k, v in flat.items()},
+            output_name=var.name,
+            memberships={
+                v.name: {mf.name: float(mu[v.name][k, 0]) for k, mf in enumerate(v.mfs)}
+                for v in self.inputs
+            },
+            rule_strengths=strengths[:, 0].copy(),
+            rule_texts=tuple(self.rule_text(k) for k in range(1, len(self.rules) + 1)),
+            rule_consequents=consequent_names,
+            term_activation={mf.name: float(act[k]) for k, mf in enumerate(var.mfs)},
+            universe=universe,
+            term_sets=term_sets,
+            aggregated=aggregated,
+            output=value,
+            clipped={k: n for k, n in clipped.items() if n},
+        )
+
+    # ------------------------------------------------------------------ scikit-fuzzy
+    def to_skfuzzy(self):
+        """The equivalent ``skfuzzy.control.ControlSystem`` (built once, then cached).
+
+        Antecedents and consequents are sampled on ``points`` values of their ranges; rule
+        weights become weighted consequents (``term % weight``), NOT becomes ``~term``.
+        """
+        if self._ctrl is not None:
+            return self._ctrl
+        import skfuzzy.control as ctrl
+
+        antecedents = {}
+        for var in self.inputs:
+            ant = ctrl.Antecedent(var.universe(self.points), var.name)
+            for mf in var.mfs:
+                ant[mf.name] = mf(ant.universe)
+            antecedents[var.name] = ant
+        consequents = {}
+        for var in self.outputs:
+            con = ctrl.Consequent(var.universe(self.points), var.name, defuzzify_method="centroid")
+            for mf in var.mfs:
+                con[mf.name] = mf(con.universe)
+            consequents[var.name] = con
+        and_func = np.fmin if self.and_method == "min" else np.multiply
+        or_func = np.fmax if self.or_method == "max" else (lambda p, q: p + q - p * q)
+        rules = []
+        for k, rule in enumerate(self.rules, start=1):
+            terms = []
+            for var, a in zip(self.inputs, rule.antecedents, strict=False):
+                if a != 0:
+                    term = antecedents[var.name][var.mfs[abs(a) - 1].name]
+                    terms.append(~term if a < 0 else term)
+            joined = reduce(
+                (lambda p, q: p & q) if rule.connective == "and" else (lambda p, q: p | q), terms
+            )
+            outs = [
+                consequents[var.name][var.mfs[c - 1].name] % float(rule.weight)
+                for var, c in zip(self.outputs, rule.consequents, strict=False)
+                if c > 0
+            ]
+            rules.append(
+                ctrl.Rule(
+                    joined,
+                    outs if len(outs) > 1 else outs[0],
+                    label=f"R{k}",
+                    and_func=and_func,
+                    or_func=or_func,
+                )
+            )
+        self._ctrl = ctrl.ControlSystem(rules)
+        return self._ctrl
+
+    def simulation(self):
+        """A fresh ``skfuzzy.control.ControlSystemSimulation`` of this system."""
+        import skfuzzy.control as ctrl
+
+        return ctrl.ControlSystemSimulation(self.to_skfuzzy(), clip_to_bounds=False, cache=False)
+
+    def compute(
+        self, inputs: Mapping[str, float], output: str | None = None, *, simulation=None
+    ) -> float:
+        """Crisp output for one set of inputs, by scikit-fuzzy's ``ControlSystemSimulation``.
+
+        ``inputs`` is keyed by input name.  Returns NaN when no rule fired (see the module
+        docstring).  Pass a ``simulation`` from :meth:`simulation` to reuse it in a loop.
+        """
+        checked, _ = self.check_inputs(inputs)
+        if any(v.ndim != 0 for v in checked.values()):
+            raise ValueError("compute takes one value per input; use compute_many for arrays")
+        name = self.outputs[self._output_index(output)].name
+        sim = simulation if simulation is not None else self.simulation()
+        sim.inputs({k: float(v) for k, v in checked.items()})
+        sim.compute()
+        # scikit-fuzzy (lenient mode) leaves an output out when no rule gave it any mass.
+        return float(sim.output[name]) if name in sim.output else float("nan")
+
+    def skfuzzy_rule_strengths(self, inputs: Mapping[str, float]) -> np.ndarray:
+        """Each rule's firing strength as scikit-fuzzy computed it (R,), for cross-checks."""
+        import skfuzzy.control as ctrl
+
+        checked, _ = self.check_inputs(inputs)
+        sim = ctrl.ControlSystemSimulation(self.to_skfuzzy(), clip_to_bounds=False, cache=True)
+        sim.inputs({k: float(v) for k, v in checked.items()})
+        sim.compute()
+        by_label = {
+            rule.label: float(rule.aggregate_firing[sim]) * float(rule.consequent[0].weight)
+            for rule in self.to_skfuzzy().rules
+        }
+        return np.array([by_label[f"R{k}"] for k in range(1, len(self.rules) + 1)])

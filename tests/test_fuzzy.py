@@ -1,0 +1,332 @@
+"""Fuzzy confidence system (ch. 7): membership functions, inference, .fis import/export."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agbot_lite.fuzzy import (
+    FisFormatError,
+    FuzzySystem,
+    MembershipFunction,
+    Rule,
+    Variable,
+    bb_fusion_system,
+    read_fis,
+    write_fis,
+)
+from agbot_lite.fuzzy.fis import fis_text
+
+# scikit-fuzzy 0.5 calls np.maximum with three positional arguments (its own deprecation).
+pytestmark = pytest.mark.filterwarnings("ignore:Passing more than 2 positional:DeprecationWarning")
+
+
+@pytest.fixture(scope="module")
+def system():
+    return bb_fusion_system()
+
+
+def _grid(system, n=7):
+    """A grid of inputs over every variable's range, flattened."""
+    axes = [np.linspace(v.range[0], v.range[1], n) for v in system.inputs]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return {v.name: m.ravel() for v, m in zip(system.inputs, mesh, strict=False)}
+
+
+def _thesis_grid():
+    """Inputs around the terms' peaks, where rules fire (plus some where none fires)."""
+    ys = np.array([120.0, 200, 250, 330, 400, 450, 520, 545, 600])
+    ious = np.array([0.0, 2, 5, 15, 20, 25, 40])
+    r, i, l_ = np.meshgrid(ys, ious, ys, indexing="ij")
+    return {"RightCam_y": r.ravel(), "IoU_overlap": i.ravel(), "LeftCam_y": l_.ravel()}
+
+
+# ---------------------------------------------------------------- membership functions
+MATLAB_FORMULAS = {
+    "trimf": (
+        (2.0, 5.0, 9.0),
+        lambda x, a, b, c: np.maximum(np.minimum((x - a) / (b - a), (c - x) / (c - b)), 0),
+    ),
+    "trapmf": (
+        (1.0, 3.0, 6.0, 9.0),
+        lambda x, a, b, c, d: np.clip(np.minimum((x - a) / (b - a), (d - x) / (d - c)), 0, 1),
+    ),
+    "gaussmf": ((1.5, 4.0), lambda x, s, c: np.exp(-((x - c) ** 2) / (2 * s**2))),
+    "gbellmf": ((2.0, 3.0, 5.0), lambda x, a, b, c: 1 / (1 + np.abs((x - c) / a) ** (2 * b))),
+    "sigmf": ((2.0, 5.0), lambda x, a, c: 1 / (1 + np.exp(-a * (x - c)))),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(MATLAB_FORMULAS))
+def test_membership_matches_matlab_definition(kind):
+    params, formula = MATLAB_FORMULAS[kind]
+    x = np.linspace(0, 10, 101)
+    got = MembershipFunction("t", kind, params)(x)
+    np.testing.assert_allclose(got, formula(x, *params), atol=1e-12)
+
+
+def test_pimf_is_one_on_its_shoulders_and_zero_at_feet():
+    mf = MembershipFunction("OK", "pimf", (29.1, 45.8, 52.5, 68))
+    np.testing.assert_allclose(mf([29.1, 45.8, 50.0, 52.5, 68.0]), [0, 1, 1, 1, 0], atol=1e-12)
+    assert 0.45 < float(mf((29.1 + 45.8) / 2)) < 0.55
+
+
+@pytest.mark.parametrize(
+    "kind,params,match",
+    [
+        ("trimf", (3, 2, 1), "a <= b"),
+        ("gaussmf", (0, 1), "sigma"),
+        ("trimf", (1, 2), "3 parameters"),
+        ("blobmf", (1, 2), "unknown type"),
+    ],
+)
+def test_membership_bad_parameters_are_named(kind, params, match):
+    with pytest.raises(ValueError, match=match):
+        MembershipFunction("t", kind, params)
+
+
+# ---------------------------------------------------------------- inference
+def test_compute_many_equals_skfuzzy_on_a_grid(system):
+    grid = _thesis_grid()
+    fast = system.compute_many(grid)
+    sim = system.simulation()
+    slow = np.array(
+        [
+            system.compute({k: v[i] for k, v in grid.items()}, simulation=sim)
+            for i in range(fast.size)
+        ]
+    )
+    assert np.array_equal(np.isnan(fast), np.isnan(slow))
+    ok = ~np.isnan(slow)
+    assert ok.sum() > 0.5 * ok.size  # the grid is mostly where rules fire
+    assert np.max(np.abs(fast[ok] - slow[ok])) < 0.5
+
+
+def test_compute_many_equals_skfuzzy_on_random_inputs(system):
+    rng = np.random.default_rng(1)
+    inputs = {v.name: rng.uniform(*v.range, 200) for v in system.inputs}
+    fast = system.compute_many(inputs)
+    sim = system.simulation()
+    for i in range(200):
+        slow = system.compute({k: v[i] for k, v in inputs.items()}, simulation=sim)
+        if math.isnan(slow):
+            assert math.isnan(fast[i])
+        else:
+            assert abs(fast[i] - slow) < 0.5
+
+
+def test_compute_many_keeps_shape_and_broadcasts(system):
+    out = system.compute_many(
+        {"RightCam_y": np.full((2, 3), 550.0), "IoU_overlap": 2.0, "LeftCam_y": 550.0}
+    )
+    assert out.shape == (2, 3)
+    assert np.allclose(out, out[0, 0])
+
+
+def test_explain_strengths_equal_skfuzzys(system):
+    for inputs in (
+        {"RightCam_y": 545, "IoU_overlap": 2.5, "LeftCam_y": 540},
+        {"RightCam_y": 520, "IoU_overlap": 9.0, "LeftCam_y": 560},
+        {"RightCam_y": 240, "IoU_overlap": 24.0, "LeftCam_y": 330},
+    ):
+        explanation = system.explain(inputs)
+        np.testing.assert_allclose(
+            explanation.rule_strengths, system.skfuzzy_rule_strengths(inputs), atol=1e-9
+        )
+        assert abs(explanation.output - system.compute(inputs)) < 0.05
+
+
+def test_full_high_rule_gives_the_high_centroid(system):
+    # R4 fully fired (all three at their peaks) and nothing else: the High set's centroid.
+    e = system.explain({"RightCam_y": 550, "IoU_overlap": 2, "LeftCam_y": 550})
+    assert [f.index for f in e.fired] == [4]
+    assert e.fired[0].strength == pytest.approx(1.0)
+    high = system.variable("Confidence").term("High")
+    u = np.linspace(0, 100, 20001)
+    expected = float(np.sum(u * high(u)) / np.sum(high(u)))
+    assert e.output == pytest.approx(expected, abs=0.05)
+    assert 70 <= e.output <= 100
+
+
+def test_explain_reports_the_aggregated_set(system):
+    e = system.explain({"RightCam_y": 545, "IoU_overlap": 6.0, "LeftCam_y": 545})
+    fired = {f.index for f in e.fired}
+    assert {4, 20} <= fired  # High rule and the OK (IoU is not too_close) rule
+    assert e.aggregated.shape == e.universe.shape
+    np.testing.assert_allclose(e.aggregated, np.maximum(e.term_sets["High"], e.term_sets["OK"]))
+    assert e.aggregated.max() == pytest.approx(max(e.term_activation.values()))
+    assert "R20" in e.table()
+
+
+def test_no_rule_fired_gives_nan_and_a_flag_not_a_keyerror(system):
+    inputs = {"RightCam_y": 20.0, "IoU_overlap": 10.0, "LeftCam_y": 20.0}
+    assert math.isnan(system.compute(inputs))
+    e = system.explain(inputs)
+    assert e.no_rule_fired and math.isnan(e.output) and e.fired == []
+    assert "no rule fired" in e.table()
+    assert math.isnan(system.compute_many({k: [v] for k, v in inputs.items()})[0])
+
+
+def test_out_of_range_inputs_raise_or_clip_when_asked(system):
+    bad = {"RightCam_y": 800.0, "IoU_overlap": 2.0, "LeftCam_y": 550.0}
+    with pytest.raises(ValueError, match="RightCam_y.*outside its range"):
+        system.compute(bad)
+    with pytest.raises(ValueError, match="outside"):
+        system.compute_many({k: [v] for k, v in bad.items()})
+    clipping = bb_fusion_system(out_of_range="clip")
+    far_off = {"RightCam_y": 545.0, "IoU_overlap": 65.0, "LeftCam_y": 545.0}
+    e = clipping.explain(far_off)
+    assert e.clipped == {"IoU_overlap": 1}
+    assert e.inputs["IoU_overlap"] == 50.0
+    edge = clipping.compute({"RightCam_y": 545.0, "IoU_overlap": 50.0, "LeftCam_y": 545.0})
+    assert not math.isnan(edge)
+    assert clipping.compute(far_off) == pytest.approx(edge)
+
+
+def test_missing_or_unknown_inputs_are_named(system):
+    with pytest.raises(KeyError, match="missing \\['LeftCam_y'\\]"):
+        system.compute({"RightCam_y": 500, "IoU_overlap": 2})
+    with pytest.raises(ValueError, match="non-finite"):
+        system.compute({"RightCam_y": np.nan, "IoU_overlap": 2, "LeftCam_y": 500})
+
+
+def test_negation_weights_and_or_connective_agree_with_skfuzzy():
+    x = Variable(
+        "x",
+        (0, 10),
+        (
+            MembershipFunction("low", "trimf", (0, 0, 6)),
+            MembershipFunction("high", "gbellmf", (3, 2, 10)),
+        ),
+    )
+    y = Variable(
+        "y",
+        (0, 1),
+        (
+            MembershipFunction("small", "smf", (0.2, 0.8)),
+            MembershipFunction("big", "sigmf", (12, 0.6)),
+        ),
+    )
+    z = Variable(
+        "z",
+        (0, 5),
+        (
+            MembershipFunction("a", "trimf", (0, 1, 2)),
+            MembershipFunction("b", "trapmf", (1.5, 2.5, 3.5, 4.5)),
+            MembershipFunction("c", "gaussmf", (0.6, 4.2)),
+        ),
+    )
+    rules = [
+        Rule((1, -2), (1,), 0.7, "and"),
+        Rule((2, 1), (3,), 1.0, "or"),
+        Rule((-1, 0), (2,), 0.5, "and"),
+    ]
+    system = FuzzySystem("toy", [x, y], [z], rules)
+    rng = np.random.default_rng(3)
+    grid = {"x": rng.uniform(0, 10, 60), "y": rng.uniform(0, 1, 60)}
+    fast = system.compute_many(grid)
+    for i in range(60):
+        inputs = {"x": grid["x"][i], "y": grid["y"][i]}
+        assert abs(fast[i] - system.compute(inputs)) < 0.05
+        np.testing.assert_allclose(
+            system.explain(inputs).rule_strengths, system.skfuzzy_rule_strengths(inputs), atol=1e-9
+        )
+
+
+def test_with_term_moves_a_membership_function(system):
+    moved = system.with_term("IoU_overlap", "too_close", 1.5, 6.0)
+    inputs = {"RightCam_y": 545, "IoU_overlap": 6.0, "LeftCam_y": 545}
+    assert moved.explain(inputs).rule_strengths[3] > system.explain(inputs).rule_strengths[3]
+    assert moved.compute(inputs) > system.compute(inputs)
+    assert system.variable("IoU_overlap").term("too_close").params == (1.5, 2.0)
+
+
+# ---------------------------------------------------------------- .fis files
+def test_fis_round_trip_is_equal(system, tmp_path):
+    path = write_fis(system, tmp_path / "bb.fis")
+    again = read_fis(path)
+    assert again == system
+    write_fis(again, tmp_path / "bb2.fis")
+    assert (tmp_path / "bb2.fis").read_text() == path.read_text()
+    assert read_fis(tmp_path / "bb2.fis") == system
+
+
+def test_fis_written_from_code_computes_the_same(system, tmp_path):
+    loaded = read_fis(write_fis(system, tmp_path / "bb.fis"))
+    grid = _grid(system)
+    np.testing.assert_array_equal(loaded.compute_many(grid), system.compute_many(grid))
+
+
+def test_shared_fis_equals_the_hand_built_system(shared, system):
+    path = shared / "reference" / "fuzzy_bb_fusion.fis"
+    if not path.exists():
+        pytest.skip(f"{path} is not here")
+    loaded = read_fis(path)
+    assert loaded == system
+    grid = _thesis_grid()
+    a, b = loaded.compute_many(grid), system.compute_many(grid)
+    np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+    ok = ~np.isnan(a)
+    assert np.max(np.abs(a[ok] - b[ok])) < 1e-9
+    sim = loaded.simulation()
+    for i in range(0, a.size, 97):
+        inputs = {k: v[i] for k, v in grid.items()}
+        slow = loaded.compute(inputs, simulation=sim)
+        assert (math.isnan(slow) and math.isnan(b[i])) or abs(slow - b[i]) < 0.5
+
+
+def test_fis_reads_old_rule_format_weights_or_and_negation(tmp_path):
+    text = fis_text(bb_fusion_system()).replace("1 4 1, 3 (1) : 1", "1 4 1 3 (0.5) : 2")
+    path = tmp_path / "old.fis"
+    path.write_text(text)
+    system = read_fis(path)
+    assert system.rules[0] == Rule((1, 4, 1), (3,), 0.5, "or")
+    assert system.rules[16].antecedents == (1, -4, 1)
+
+
+def _broken(tmp_path, old, new):
+    text = fis_text(bb_fusion_system())
+    assert old in text
+    path = tmp_path / "broken.fis"
+    path.write_text(text.replace(old, new, 1))
+    return path, text.replace(old, new, 1).splitlines()
+
+
+@pytest.mark.parametrize(
+    "old,new,match",
+    [
+        ("MF2='far':'trimf',[150 250 350]", "MF2='far':'trimf',[150 250]", "3 parameters"),
+        (
+            "MF2='far':'trimf',[150 250 350]",
+            "MF2='far':'wobblemf',[150 250 350]",
+            "unsupported membership",
+        ),
+        ("MF2='far':'trimf',[150 250 350]", "MF2 'far' trimf", "malformed membership"),
+        ("2 3 2, 3 (1) : 1", "2 3 2, 3 (1) : 7", "connective"),
+        ("2 3 2, 3 (1) : 1", "2 9 2, 3 (1) : 1", "has 4 terms, rule uses 9"),
+        ("2 3 2, 3 (1) : 1", "2 3, 3 (1) : 1", "2 input"),
+        ("2 3 2, 3 (1) : 1", "two three two", "malformed rule"),
+        ("Range=[0 720]", "Range=[720 0]", "lo < hi"),
+        ("Type='mamdani'", "Type='sugeno'", "only Mamdani"),
+        ("DefuzzMethod='centroid'", "DefuzzMethod='bisector'", "not supported"),
+    ],
+)
+def test_malformed_fis_names_the_line(tmp_path, old, new, match):
+    path, lines = _broken(tmp_path, old, new)
+    lineno = next(k for k, line in enumerate(lines, start=1) if line == new)
+    with pytest.raises(FisFormatError, match=match) as info:
+        read_fis(path)
+    assert f"{path}:{lineno}:" in str(info.value)
+
+
+def test_fis_count_mismatches_are_errors(tmp_path):
+    path, _ = _broken(tmp_path, "NumRules=20", "NumRules=21")
+    with pytest.raises(FisFormatError, match="NumRules=21 but"):
+        read_fis(path)
+    path, _ = _broken(tmp_path, "NumMFs=3", "NumMFs=4")
+    with pytest.raises(FisFormatError, match="NumMFs=4"):
+        read_fis(path)
+    with pytest.raises(FileNotFoundError):
+        read_fis(tmp_path / "absent.fis")
