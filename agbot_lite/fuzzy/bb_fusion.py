@@ -26,7 +26,7 @@ from agbot_lite.fuzzy.membership import MembershipFunction as MF
 from agbot_lite.fuzzy.system import FuzzySystem, Rule, Variable
 
 #: The distance terms in the order of the .fis file (index 1..4).
-DISTANCES = ("too_far", "far", "close", "too_close")
+DISTANCE_TERMS = ("too_far", "far", "close", "too_close")
 
 #: Table 7.2 in the .fis numeric form: (RightCam_y, IoU_overlap, LeftCam_y) -> Confidence
 #: (1 Low, 2 OK, 3 High); 0 = any, negative = NOT.
@@ -105,3 +105,39 @@ def bb_fusion_system(points: int | None = None, out_of_range: str = "error") -> 
         points=points,
         out_of_range=out_of_range,
     )
+
+
+# ---------------------------------------------------------------------------- from boxes
+def confidence_inputs(left_box, right_box, H) -> dict[str, float]:
+    """The system's three inputs from the two cameras' boxes and the rig homography.
+
+    ``RightCam_y`` / ``LeftCam_y``: vertical centres of the boxes (px from the top);
+    ``IoU_overlap``: IoU, in percent, of the right box and the left box mapped into the
+    right image through ``H`` (left -> right, see :func:`agbot_lite.vision.boxes.warp_box`).
+    """
+    from agbot_lite.vision.boxes import box_center, iou, warp_box
+
+    return {
+        "RightCam_y": box_center(right_box)[1],
+        "IoU_overlap": 100.0 * iou(warp_box(left_box, H), right_box),
+        "LeftCam_y": box_center(left_box)[1],
+    }
+
+
+def calibrate_iou_terms(system: FuzzySystem, measured: dict[str, float]) -> FuzzySystem:
+    """Move the IoU Gaussians' centres to IoUs measured on a rig (sigmas unchanged).
+
+    This is how the thesis designed fig. 7.10: each term is centred on the IoU that a
+    correct detection gives at that distance on *its* rig with *its* detector (fig. 7.7a).
+    ``measured`` maps IoU term names (``too_close`` ...) to IoU in percent.
+    """
+    var = system.variable("IoU_overlap")
+    for term, value in measured.items():
+        mf = var.term(term)
+        if mf.kind != "gaussmf":
+            raise ValueError(f"IoU term {term!r} is a {mf.kind}, not a gaussmf")
+        lo, hi = var.range
+        if not lo <= value <= hi:
+            raise ValueError(f"measured IoU {value} for {term!r} is outside [{lo}, {hi}]")
+        system = system.with_term("IoU_overlap", term, mf.params[0], float(value))
+    return system

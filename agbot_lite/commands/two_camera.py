@@ -1,0 +1,91 @@
+"""``python -m agbot_lite two-camera-homography LEFT RIGHT``: table 7.1 for a checkerboard pair.
+
+Finds the checkerboard's inner corners in both images, fits the left-to-right homography
+with each estimator of table 7.1 (least squares, RANSAC, LMedS, PROSAC) and prints, per
+estimator, the matrix and the mean reprojection error in px/point (left corners mapped
+onto the right image).  ``--json OUT`` writes the same as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: float = 3.0) -> dict:
+    """Everything the command reports, as a JSON-ready dict."""
+    import cv2
+
+    from agbot_lite.vision.two_camera import ESTIMATOR_LABELS, TwoCameraHomography
+
+    images = []
+    for label, path in (("left", left), ("right", right)):
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"{label} image {path} does not exist")
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError(f"{label} image {path} could not be read as an image")
+        images.append(image)
+    calibration = TwoCameraHomography(pattern, ransac_threshold=ransac_threshold).fit(
+        images[0], images[1], order="bgr"
+    )
+    return {
+        "left": str(left),
+        "right": str(right),
+        "pattern": list(calibration.pattern),
+        "corners": len(calibration.left_corners),
+        "direction": "left image -> right image",
+        "estimators": {
+            name: {
+                "label": ESTIMATOR_LABELS[name],
+                "H": fit.H.tolist(),
+                "mean_error_px_per_point": fit.mean_error,
+                "rms_error_px": fit.rms_error,
+                "inliers": fit.n_inliers,
+            }
+            for name, fit in calibration.fits.items()
+        },
+    }
+
+
+def format_report(report: dict) -> str:
+    """Human-readable version of :func:`calibrate`'s dict."""
+    cols, rows = report["pattern"]
+    lines = [f"{report['corners']} corners ({cols}x{rows}), homography {report['direction']}", ""]
+    for name, fit in report["estimators"].items():
+        lines.append(
+            f"{fit['label']} ({name}): {fit['mean_error_px_per_point']:.3f} px/point, "
+            f"{fit['inliers']}/{report['corners']} inliers"
+        )
+        for row in fit["H"]:
+            lines.append("    [" + " ".join(f"{v: .9e}" for v in row) + "]")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    report = calibrate(args.left, args.right, args.pattern, args.ransac_threshold)
+    print(format_report(report))
+    if args.json is not None:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        print(f"\nwrote {args.json}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "two-camera-homography",
+        help="checkerboard homography between two cameras, per estimator (table 7.1)",
+    )
+    parser.add_argument("left", type=Path, help="left camera image of the checkerboard")
+    parser.add_argument("right", type=Path, help="right camera image of the checkerboard")
+    parser.add_argument("--pattern", default="7x7", help="inner corners, e.g. 7x7 (default)")
+    parser.add_argument(
+        "--ransac-threshold",
+        type=float,
+        default=3.0,
+        help="inlier distance in px for RANSAC/PROSAC (default 3)",
+    )
+    parser.add_argument("--json", type=Path, default=None, help="also write the report as JSON")
+    parser.set_defaults(func=run)

@@ -1,0 +1,239 @@
+"""Bounding boxes: IoU, boxes through a homography, and a simple honest plant detector (§7.3).
+
+A box is ``(x0, y0, x1, y1)`` in pixels (x right, y down), ``x1 > x0`` and ``y1 > y0``,
+the format the thesis uses (``[startX, startY, endX, endY]``).
+
+IoU (intersection over union) of boxes A and B (§7.3.1)::
+
+    IoU = area(A ∩ B) / area(A ∪ B) = I / (area A + area B - I)
+
+A box mapped through a homography is no longer a rectangle; :func:`warp_box` returns the
+axis-aligned bounding box of its four mapped corners, which is what the IoU then uses.
+
+:class:`PlantBoxDetector` stands in for the thesis's CNN sliding-window detector: it
+segments vegetation with the Excess Green index and Otsu's threshold (the vision module's
+``excess_green`` / ``otsu_threshold``), keeps pixels that are green rather than red on
+CIELAB's a* axis (this removes the sunlit tan floor next to the mat, which ExG also
+passes), joins leaves that belong to one plant, and boxes the plant with the most
+vegetation pixels.  It is a detector for green plants in front of a non-green background,
+nothing more; a CNN detector can replace it wherever a box is needed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
+
+
+class NoPlantFound(ValueError):
+    """The detector found no vegetation blob in the image (or inside its region)."""
+
+
+def as_box(box, *, name: str = "box") -> np.ndarray:
+    """Validate a box ``(x0, y0, x1, y1)``; return it as a float array of shape (4,).
+
+    Raises ``ValueError`` for a wrong shape, non-finite values or zero/negative area.
+    """
+    b = np.asarray(box, dtype=np.float64)
+    if b.shape != (4,):
+        raise ValueError(f"{name} must be (x0, y0, x1, y1), got shape {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise ValueError(f"{name} has non-finite coordinates: {b.tolist()}")
+    if b[2] <= b[0] or b[3] <= b[1]:
+        raise ValueError(
+            f"{name} {b.tolist()} has zero or negative area (need x1 > x0 and y1 > y0)"
+        )
+    return b
+
+
+def box_area(box) -> float:
+    """Area of a box in px^2."""
+    b = as_box(box)
+    return float((b[2] - b[0]) * (b[3] - b[1]))
+
+
+def box_center(box) -> tuple[float, float]:
+    """Centre ``(x, y)`` of a box, px.  ``y`` is the fuzzy system's ``*Cam_y`` input."""
+    b = as_box(box)
+    return float((b[0] + b[2]) / 2), float((b[1] + b[3]) / 2)
+
+
+def iou(a, b) -> float:
+    """Intersection over union of two boxes, in [0, 1] (0 for disjoint, 1 for identical)."""
+    a = as_box(a, name="first box")
+    b = as_box(b, name="second box")
+    w = min(a[2], b[2]) - max(a[0], b[0])
+    h = min(a[3], b[3]) - max(a[1], b[1])
+    inter = max(w, 0.0) * max(h, 0.0)
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return float(inter / union)
+
+
+def warp_box(box, H: np.ndarray) -> np.ndarray:
+    """The axis-aligned bounding box of ``box``'s four corners mapped through ``H`` (3x3).
+
+    Raises ``ValueError`` when a corner maps to infinity (the box crosses the homography's
+    horizon line, where the mapping is undefined).
+    """
+    b = as_box(box)
+    H = np.asarray(H, dtype=np.float64)
+    if H.shape != (3, 3):
+        raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
+    corners = np.array([[b[0], b[1], 1], [b[2], b[1], 1], [b[2], b[3], 1], [b[0], b[3], 1]])
+    mapped = corners @ H.T
+    w = mapped[:, 2]
+    if np.any(np.abs(w) < 1e-12) or not (np.all(w > 0) or np.all(w < 0)):
+        raise ValueError("the box crosses the homography's horizon line; its image is unbounded")
+    xy = mapped[:, :2] / w[:, None]
+    return np.array([xy[:, 0].min(), xy[:, 1].min(), xy[:, 0].max(), xy[:, 1].max()])
+
+
+def clip_box(box, width: int, height: int) -> np.ndarray:
+    """The part of ``box`` inside a ``width`` x ``height`` image (error if nothing is)."""
+    b = as_box(box)
+    clipped = np.array([max(b[0], 0), max(b[1], 0), min(b[2], width), min(b[3], height)], float)
+    return as_box(clipped, name=f"box {b.tolist()} clipped to the {width}x{height} image")
+
+
+def fixed_size_box(center, size: tuple[float, float], image_size: tuple[int, int]) -> np.ndarray:
+    """A ``size = (width, height)`` box centred on ``center``, shifted to lie inside the image.
+
+    The thesis keeps the box size constant for both cameras (§7.3.1, 500 x 350 px) and
+    places it on the detected weed; near an image border the box slides inwards rather
+    than being cut, so its centre can differ from ``center``.  ``image_size`` is
+    ``(width, height)``.
+    """
+    bw, bh = (float(v) for v in size)
+    iw, ih = (float(v) for v in image_size)
+    if bw <= 0 or bh <= 0:
+        raise ValueError(f"box size must be positive, got {size}")
+    if bw > iw or bh > ih:
+        raise ValueError(f"a {bw:g}x{bh:g} box does not fit in a {iw:g}x{ih:g} image")
+    cx, cy = (float(v) for v in center)
+    x0 = min(max(cx - bw / 2, 0.0), iw - bw)
+    y0 = min(max(cy - bh / 2, 0.0), ih - bh)
+    return np.array([x0, y0, x0 + bw, y0 + bh])
+
+
+def shift_box(box, dx: float = 0.0, dy: float = 0.0) -> np.ndarray:
+    """The box moved by ``(dx, dy)`` px (to simulate a detector that is partly off)."""
+    b = as_box(box)
+    return b + np.array([dx, dy, dx, dy], float)
+
+
+@dataclass(frozen=True)
+class PlantDetection:
+    """A detected plant: ``box`` (4,) px in the full image, the vegetation ``mask`` (H, W)
+    bool at full size, the ExG Otsu ``threshold`` (on the 0-255 scaled index) and the
+    number of vegetation pixels in the chosen plant (at the working resolution)."""
+
+    box: np.ndarray
+    mask: np.ndarray
+    plant_mask: np.ndarray
+    threshold: float
+    pixels: int
+
+
+class PlantBoxDetector:
+    """Box the largest green plant: ExG + Otsu, a* < ``max_a``, leaves grouped into plants.
+
+    Parameters
+    ----------
+    work_width:
+        The image is shrunk to this width (px) for segmentation (speed; boxes are scaled
+        back to full size).
+    max_a:
+        Keep only pixels whose CIELAB a* (OpenCV's 0-255 scale minus 128) is below this:
+        0 is neutral, negative green, positive red.  Leaves under the rig's warm light sit
+        near a* = -2, the tan floor near +7; the default 4 separates them.
+    group_px:
+        Leaves closer than this (px, at the working resolution) count as one plant.
+    min_pixels:
+        Plants with fewer vegetation pixels (at the working resolution) are ignored.
+    roi:
+        Optional polygon ((x, y), ...) in full-image pixels; only vegetation inside it is
+        considered (e.g. the mat region of a fixed camera).
+    """
+
+    def __init__(
+        self,
+        work_width: int = 320,
+        max_a: float = 4.0,
+        group_px: int = 21,
+        min_pixels: int = 20,
+        roi=None,
+    ) -> None:
+        if work_width < 32:
+            raise ValueError(f"work_width must be >= 32 px, got {work_width}")
+        if group_px < 1 or min_pixels < 1:
+            raise ValueError("group_px and min_pixels must be >= 1")
+        self.work_width = int(work_width)
+        self.max_a = float(max_a)
+        self.group_px = int(group_px)
+        self.min_pixels = int(min_pixels)
+        self.roi = None if roi is None else np.asarray(roi, dtype=np.float64)
+        if self.roi is not None and (
+            self.roi.ndim != 2 or self.roi.shape[1] != 2 or len(self.roi) < 3
+        ):
+            raise ValueError(f"roi must be a polygon of shape (K >= 3, 2), got {self.roi.shape}")
+
+    def vegetation_mask(
+        self, image: np.ndarray, order: str = "bgr"
+    ) -> tuple[np.ndarray, float, float]:
+        """Vegetation mask at the working size (h, w) uint8 0/255, Otsu threshold, scale."""
+        rgb = to_rgb(image, order)
+        height, width = rgb.shape[:2]
+        scale = self.work_width / width
+        small = cv2.resize(
+            np.ascontiguousarray(rgb),
+            (self.work_width, max(1, round(height * scale))),
+            interpolation=cv2.INTER_AREA,
+        )
+        index = np.clip(excess_green(small, "rgb"), 0.0, None)
+        threshold, mask = otsu_threshold(to_uint8(index))
+        a_star = cv2.cvtColor(small, cv2.COLOR_RGB2LAB)[..., 1].astype(np.float32) - 128.0
+        mask[a_star >= self.max_a] = 0
+        if self.roi is not None:
+            region = np.zeros(mask.shape, np.uint8)
+            cv2.fillPoly(region, [np.round(self.roi * scale).astype(np.int32)], 1)
+            mask[region == 0] = 0
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+        return mask, threshold, scale
+
+    def detect(self, image: np.ndarray, order: str = "bgr") -> PlantDetection:
+        """Box the plant with the most vegetation pixels; :class:`NoPlantFound` if none."""
+        mask, threshold, scale = self.vegetation_mask(image, order)
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.group_px, self.group_px))
+        groups = cv2.dilate(mask, kernel)
+        n, labels = cv2.connectedComponents(groups)
+        veg = mask > 0
+        counts = np.bincount(labels[veg].ravel(), minlength=n)
+        counts[0] = 0
+        if n <= 1 or counts.max() < self.min_pixels:
+            largest = int(counts.max()) if n > 1 else 0
+            raise NoPlantFound(
+                f"no plant found: the largest vegetation group has {largest} "
+                f"pixels (< min_pixels={self.min_pixels}) at width {self.work_width}"
+            )
+        best = int(np.argmax(counts))
+        plant = veg & (labels == best)
+        ys, xs = np.nonzero(plant)
+        height, width = image.shape[:2]
+        box = np.array([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1], float) / scale
+        box = np.minimum(box, [width, height, width, height])
+        full = cv2.resize(mask, (width, height), interpolation=cv2.INTER_NEAREST) > 0
+        full_plant = (
+            cv2.resize(plant.astype(np.uint8), (width, height), interpolation=cv2.INTER_NEAREST) > 0
+        )
+        return PlantDetection(box, full, full_plant, threshold, int(counts[best]))
+
+
+def overlap_before_after(left_box, right_box, H: np.ndarray) -> tuple[float, float]:
+    """IoU of the two cameras' boxes as drawn, and after mapping the left box through
+    ``H`` (left -> right) into the right image (figs. 7.6-7.7)."""
+    return iou(left_box, right_box), iou(warp_box(left_box, H), right_box)

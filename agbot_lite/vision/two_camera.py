@@ -1,0 +1,341 @@
+"""Two cameras, one plane: the checkerboard homography between two image planes (§7.2).
+
+When every world point lies on one plane, a point seen at ``x = (x, y, 1)`` in the left
+image and at ``x'`` in the right image are related by a 3x3 homography, ``x' ~ H x``
+(eq. 7.3); in pixels (eq. 7.4-7.5)::
+
+    x' = (h11 x + h12 y + h13) / (h31 x + h32 y + h33)
+    y' = (h21 x + h22 y + h23) / (h31 x + h32 y + h33)
+
+Cross-multiplying gives two equations linear in the h's per point (eq. 7.6-7.7); four
+points in general position fix the eight ratios, more points are solved in the least
+squares sense, and robust estimators (RANSAC, LMedS, PROSAC) guard against bad points.
+The checkerboard's inner corners give 49 exact correspondences (7x7 pattern).
+
+The reprojection error of table 7.1 is the mean Euclidean distance, in pixels per point,
+between the right-image corners and the left-image corners mapped through ``H``.
+
+Everything here is OpenCV: ``cv2.findChessboardCorners`` + ``cv2.cornerSubPix`` for the
+corners, ``cv2.findHomography`` for the estimators, ``cv2.perspectiveTransform`` and
+``cv2.warpPerspective`` to apply the result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from agbot_lite.vision._checks import check_gray_image, to_rgb
+
+#: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
+ESTIMATORS: dict[str, int] = {
+    "least_squares": 0,
+    "ransac": cv2.RANSAC,
+    "lmeds": cv2.LMEDS,
+    "prosac": cv2.USAC_PROSAC,
+}
+
+#: Names the thesis prints in table 7.1.
+ESTIMATOR_LABELS = {
+    "least_squares": "Least squares",
+    "ransac": "RANSAC",
+    "lmeds": "Least median of squares",
+    "prosac": "PROSAC",
+}
+
+
+class CheckerboardNotFound(ValueError):
+    """``cv2.findChessboardCorners`` did not find the whole pattern in an image."""
+
+
+def parse_pattern(pattern: str | tuple[int, int]) -> tuple[int, int]:
+    """``"7x7"`` or ``(7, 7)`` -> ``(columns, rows)`` of inner corners (each >= 2)."""
+    if isinstance(pattern, str):
+        parts = pattern.lower().replace("×", "x").split("x")
+        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+            raise ValueError(f"pattern must look like '7x7' (inner corners), got {pattern!r}")
+        pattern = (int(parts[0]), int(parts[1]))
+    cols, rows = (int(v) for v in pattern)
+    if cols < 2 or rows < 2:
+        raise ValueError(f"a checkerboard pattern needs at least 2x2 inner corners, got {pattern}")
+    return cols, rows
+
+
+def _gray(image: np.ndarray, order: str) -> np.ndarray:
+    if isinstance(image, np.ndarray) and image.ndim == 2:
+        return check_gray_image(image)
+    return cv2.cvtColor(np.ascontiguousarray(to_rgb(image, order)), cv2.COLOR_RGB2GRAY)
+
+
+def find_checkerboard_corners(
+    image: np.ndarray,
+    pattern: str | tuple[int, int] = (7, 7),
+    *,
+    order: str = "bgr",
+    subpix_window: int = 5,
+    name: str = "image",
+) -> np.ndarray:
+    """Inner corners of a checkerboard, refined to sub-pixel accuracy; shape (N, 2), px.
+
+    ``image`` is a uint8 colour image in channel ``order`` or a uint8 grey image.  Corners
+    come row by row in OpenCV's order.  Raises :class:`CheckerboardNotFound` naming the
+    image and pattern when the full pattern is not found.
+    """
+    cols, rows = parse_pattern(pattern)
+    gray = _gray(image, order)
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH + cv2.CALIB_CB_NORMALIZE_IMAGE
+    found, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=flags)
+    if not found or corners is None or len(corners) != cols * rows:
+        raise CheckerboardNotFound(
+            f"no {cols}x{rows} checkerboard (inner corners) found in {name} of shape "
+            f"{gray.shape}; check the pattern size and that the whole board is visible"
+        )
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3)
+    win = (int(subpix_window), int(subpix_window))
+    corners = cv2.cornerSubPix(gray, corners.astype(np.float32), win, (-1, -1), criteria)
+    return corners.reshape(-1, 2).astype(np.float64)
+
+
+def _check_points(points: np.ndarray, name: str) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (N, 2), got {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise ValueError(f"{name} has non-finite coordinates")
+    return points
+
+
+def apply_homography(H: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Map (N, 2) pixel points through a 3x3 homography (eq. 7.4-7.5); returns (N, 2)."""
+    H = np.asarray(H, dtype=np.float64)
+    if H.shape != (3, 3):
+        raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
+    points = _check_points(points, "points")
+    return cv2.perspectiveTransform(points[None], H)[0]
+
+
+def reprojection_errors(H: np.ndarray, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Distance in px between ``dst`` and ``src`` mapped through ``H``, per point (N,)."""
+    src = _check_points(src, "src")
+    dst = _check_points(dst, "dst")
+    if src.shape != dst.shape:
+        raise ValueError(f"src and dst must match, got {src.shape} and {dst.shape}")
+    return np.linalg.norm(apply_homography(H, src) - dst, axis=1)
+
+
+@dataclass(frozen=True)
+class HomographyFit:
+    """One estimator's result: ``H`` (3x3, h33 = 1) maps left pixels to right pixels.
+
+    ``inliers`` (N,) bool as reported by OpenCV, ``errors`` (N,) reprojection error of
+    every point in px, ``mean_error`` their mean (table 7.1's px/point), ``rms_error``.
+    """
+
+    method: str
+    H: np.ndarray
+    inliers: np.ndarray
+    errors: np.ndarray
+
+    @property
+    def mean_error(self) -> float:
+        return float(self.errors.mean())
+
+    @property
+    def rms_error(self) -> float:
+        return float(np.sqrt(np.mean(self.errors**2)))
+
+    @property
+    def n_inliers(self) -> int:
+        return int(self.inliers.sum())
+
+
+def fit_homography(
+    src: np.ndarray,
+    dst: np.ndarray,
+    method: str = "least_squares",
+    *,
+    ransac_threshold: float = 3.0,
+) -> HomographyFit:
+    """Estimate the homography ``dst ~ H src`` with one of :data:`ESTIMATORS`.
+
+    ``src``/``dst`` are (N, 2) matching pixel points, N >= 4.  ``ransac_threshold`` (px)
+    is the inlier distance of RANSAC and PROSAC.  Raises ``ValueError`` for fewer than 4
+    points, an unknown method, or when OpenCV finds no homography (e.g. collinear points).
+    """
+    src = _check_points(src, "src")
+    dst = _check_points(dst, "dst")
+    if src.shape != dst.shape:
+        raise ValueError(f"src and dst must match, got {src.shape} and {dst.shape}")
+    if len(src) < 4:
+        raise ValueError(
+            f"a homography needs at least 4 point correspondences (8 unknowns), got {len(src)}"
+        )
+    if method not in ESTIMATORS:
+        raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
+    H, mask = cv2.findHomography(src, dst, ESTIMATORS[method], float(ransac_threshold))
+    if H is None:
+        raise ValueError(
+            f"{method}: OpenCV found no homography (are the points degenerate, e.g. collinear?)"
+        )
+    H = H / H[2, 2]
+    inliers = np.ones(len(src), bool) if mask is None else mask.ravel().astype(bool)
+    return HomographyFit(method, H, inliers, reprojection_errors(H, src, dst))
+
+
+def _grid_rotations(cols: int, rows: int) -> list[np.ndarray]:
+    """Index permutations that renumber a cols x rows corner grid from another start corner.
+
+    Only rotations (no mirror images: a camera cannot see the board mirrored): the
+    identity and the half turn, plus the quarter turns when the grid is square.
+    """
+    grid = np.arange(cols * rows).reshape(rows, cols)
+    candidates = [grid, grid[::-1, ::-1]]
+    if cols == rows:
+        candidates += [np.rot90(grid, 1), np.rot90(grid, 3)]
+    return [c.ravel() for c in candidates]
+
+
+def _direction_angles(points: np.ndarray, cols: int, rows: int) -> np.ndarray:
+    """Angles (rad) of the grid's row direction and column direction, shape (2,)."""
+    grid = points.reshape(rows, cols, 2)
+    along_row = (grid[:, -1] - grid[:, 0]).mean(axis=0)
+    along_col = (grid[-1, :] - grid[0, :]).mean(axis=0)
+    return np.arctan2([along_row[1], along_col[1]], [along_row[0], along_col[0]])
+
+
+def match_corner_order(
+    src: np.ndarray, dst: np.ndarray, pattern: str | tuple[int, int]
+) -> np.ndarray:
+    """Renumber ``dst`` corners so that ``dst[i]`` is the same board corner as ``src[i]``.
+
+    A checkerboard with an odd number of inner corners each way looks the same turned by
+    half a turn (a square one also by quarter turns), so OpenCV may count from a different
+    start corner in each image, and every such renumbering fits a homography *equally
+    well*: the fit cannot tell them apart.  Two cameras of a rig see the board turned by
+    much less than 45 degrees relative to each other, so the renumbering whose grid rows
+    and columns point the most nearly the same way in both images is the physical one.
+    """
+    cols, rows = parse_pattern(pattern)
+    src = _check_points(src, "src")
+    dst = _check_points(dst, "dst")
+    if len(src) != cols * rows or len(dst) != cols * rows:
+        raise ValueError(f"expected {cols * rows} corners each, got {len(src)} and {len(dst)}")
+    reference = _direction_angles(src, cols, rows)
+    best, best_turn = dst, np.inf
+    for perm in _grid_rotations(cols, rows):
+        candidate = dst[perm]
+        diff = np.angle(np.exp(1j * (_direction_angles(candidate, cols, rows) - reference)))
+        turn = float(np.abs(diff).sum())
+        if turn < best_turn:
+            best, best_turn = candidate, turn
+    return best
+
+
+@dataclass(frozen=True)
+class TwoCameraCalibration:
+    """The checkerboard pair's corners and every estimator's fit (left -> right)."""
+
+    pattern: tuple[int, int]
+    left_corners: np.ndarray
+    right_corners: np.ndarray
+    fits: dict[str, HomographyFit]
+
+    @property
+    def H(self) -> np.ndarray:
+        """The least-squares homography (the thesis's choice with LMedS, eq. 7.8)."""
+        return (
+            self.fits["least_squares"].H
+            if "least_squares" in self.fits
+            else next(iter(self.fits.values())).H
+        )
+
+    def table(self) -> str:
+        """Table 7.1 for this pair: estimator and mean reprojection error in px/point."""
+        lines = [f"{'estimator':26s} {'px/point':>9s} {'rms px':>8s} {'inliers':>8s}"]
+        for name, fit in self.fits.items():
+            lines.append(
+                f"{ESTIMATOR_LABELS.get(name, name):26s} {fit.mean_error:9.3f} "
+                f"{fit.rms_error:8.3f} {fit.n_inliers:5d}/{len(fit.errors)}"
+            )
+        return "\n".join(lines)
+
+
+class TwoCameraHomography:
+    """Estimate the left-to-right homography from a checkerboard seen by both cameras.
+
+    Parameters
+    ----------
+    pattern:
+        Inner corners, ``"7x7"`` or ``(cols, rows)``.
+    estimators:
+        Names from :data:`ESTIMATORS` (default: all four of table 7.1).
+    ransac_threshold:
+        Inlier distance in px for RANSAC and PROSAC.
+    subpix_window:
+        Half-size of ``cv2.cornerSubPix``'s search window, px.
+    """
+
+    def __init__(
+        self,
+        pattern: str | tuple[int, int] = (7, 7),
+        estimators: tuple[str, ...] = tuple(ESTIMATORS),
+        ransac_threshold: float = 3.0,
+        subpix_window: int = 5,
+    ) -> None:
+        self.pattern = parse_pattern(pattern)
+        unknown = [e for e in estimators if e not in ESTIMATORS]
+        if unknown:
+            raise ValueError(f"unknown estimator(s) {unknown}; choose from {list(ESTIMATORS)}")
+        self.estimators = tuple(estimators)
+        self.ransac_threshold = float(ransac_threshold)
+        self.subpix_window = int(subpix_window)
+
+    def fit(self, left: np.ndarray, right: np.ndarray, order: str = "bgr") -> TwoCameraCalibration:
+        """Find the corners in both images and fit every estimator (left -> right)."""
+        kw = dict(order=order, subpix_window=self.subpix_window)
+        left_corners = find_checkerboard_corners(left, self.pattern, name="left image", **kw)
+        right_corners = find_checkerboard_corners(right, self.pattern, name="right image", **kw)
+        return self.fit_corners(left_corners, right_corners)
+
+    def fit_corners(
+        self, left_corners: np.ndarray, right_corners: np.ndarray
+    ) -> TwoCameraCalibration:
+        """Fit every estimator to already detected corners (reordered to match)."""
+        right_corners = match_corner_order(left_corners, right_corners, self.pattern)
+        fits = {
+            name: fit_homography(
+                left_corners, right_corners, name, ransac_threshold=self.ransac_threshold
+            )
+            for name in self.estimators
+        }
+        return TwoCameraCalibration(self.pattern, left_corners, right_corners, fits)
+
+
+def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """The left image seen in the right camera's plane: ``cv2.warpPerspective``.
+
+    ``size`` is the right image's ``(height, width)``.
+    """
+    H = np.asarray(H, dtype=np.float64)
+    if H.shape != (3, 3):
+        raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
+    height, width = size
+    return cv2.warpPerspective(left, H, (int(width), int(height)))
+
+
+def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0.5) -> np.ndarray:
+    """Fig. 7.4: the warped left image blended over the right image (same channel order).
+
+    Where the warped left image has no pixels the right image shows alone.
+    """
+    if left.shape[2:] != right.shape[2:] or left.dtype != right.dtype:
+        raise ValueError("left and right images must have the same channels and dtype")
+    if not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+    warped = warp_to_right(left, H, right.shape[:2])
+    covered = warp_to_right(np.full(left.shape[:2], 255, np.uint8), H, right.shape[:2]) > 0
+    out = right.astype(np.float32).copy()
+    out[covered] = (1 - alpha) * out[covered] + alpha * warped[covered].astype(np.float32)
+    return np.clip(np.round(out), 0, 255).astype(right.dtype)

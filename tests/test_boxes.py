@@ -1,0 +1,119 @@
+"""Bounding boxes, IoU, boxes through a homography, the plant detector (§7.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.synth.toy import render_toy_plants
+from agbot_lite.vision.boxes import (
+    NoPlantFound,
+    PlantBoxDetector,
+    box_center,
+    clip_box,
+    fixed_size_box,
+    iou,
+    overlap_before_after,
+    warp_box,
+)
+
+
+def test_iou_edge_cases():
+    a = (0, 0, 10, 10)
+    assert iou(a, a) == 1.0
+    assert iou(a, (20, 20, 30, 30)) == 0.0
+    assert iou(a, (10, 0, 20, 10)) == 0.0  # touching edges
+    assert iou(a, (2, 2, 7, 7)) == pytest.approx(25 / 100)  # contained
+    assert iou(a, (5, 0, 15, 10)) == pytest.approx(50 / 150)  # half overlap
+    assert iou((5, 0, 15, 10), a) == iou(a, (5, 0, 15, 10))
+
+
+@pytest.mark.parametrize("bad", [(0, 0, 0, 10), (0, 5, 10, 5), (3, 0, 1, 4)])
+def test_zero_area_box_is_an_error(bad):
+    with pytest.raises(ValueError, match="zero or negative area"):
+        iou((0, 0, 10, 10), bad)
+
+
+def test_bad_box_shapes_and_values():
+    with pytest.raises(ValueError, match="x0, y0, x1, y1"):
+        iou((0, 0, 10), (0, 0, 1, 1))
+    with pytest.raises(ValueError, match="non-finite"):
+        iou((0, 0, np.nan, 1), (0, 0, 1, 1))
+
+
+def test_warp_box_is_the_bounding_box_of_the_warped_corners():
+    shift = np.array([[1, 0, 5], [0, 1, -3], [0, 0, 1.0]])
+    np.testing.assert_allclose(warp_box((0, 0, 10, 20), shift), (5, -3, 15, 17))
+    rot = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]])  # 90 degrees
+    np.testing.assert_allclose(warp_box((1, 2, 3, 6), rot), (-6, 1, -2, 3))
+    persp = np.array([[1, 0, 0], [0, 1, 0], [0.001, 0, 1.0]])
+    b = warp_box((100, 100, 200, 200), persp)
+    assert b[0] == pytest.approx(100 / 1.1) and b[3] == pytest.approx(200 / 1.1)
+    horizon = np.array([[1, 0, 0], [0, 1, 0], [-0.01, 0, 1.0]])  # w = 0 at x = 100
+    with pytest.raises(ValueError, match="horizon"):
+        warp_box((50, 0, 150, 10), horizon)
+
+
+def test_overlap_after_mapping_undoes_a_shift():
+    shift = np.array([[1, 0, -300], [0, 1, 0], [0, 0, 1.0]])
+    left, right = (400, 100, 600, 300), (100, 100, 300, 300)
+    before, after = overlap_before_after(left, right, shift)
+    assert before == 0.0 and after == pytest.approx(1.0)
+
+
+def test_fixed_size_box_slides_inside_the_image():
+    b = fixed_size_box((640, 700), (500, 350), (1280, 720))
+    np.testing.assert_allclose(b, (390, 370, 890, 720))
+    assert box_center(b) == (640, 545)
+    with pytest.raises(ValueError, match="does not fit"):
+        fixed_size_box((10, 10), (2000, 10), (1280, 720))
+    np.testing.assert_allclose(clip_box((-5, 10, 50, 900), 100, 720), (0, 10, 50, 720))
+
+
+def test_detector_finds_the_largest_plant():
+    image, mask = render_toy_plants(height=240, width=320, n_plants=0, seed=0)
+    image = image.copy()
+    image[60:120, 40:90] = (60, 140, 50)  # a big plant
+    image[180:190, 250:262] = (60, 140, 50)  # a small one
+    found = PlantBoxDetector(work_width=320).detect(image, order="rgb")
+    np.testing.assert_allclose(found.box, (40, 60, 90, 120), atol=1.5)
+    assert found.mask[65, 45] and found.plant_mask[65, 45] and not found.plant_mask[185, 255]
+
+
+def test_detector_respects_its_roi_and_says_when_nothing_is_there():
+    image, _ = render_toy_plants(height=240, width=320, n_plants=0, seed=0)
+    image = image.copy()
+    image[60:120, 40:90] = (60, 140, 50)
+    image[150:200, 200:260] = (60, 140, 50)
+    roi = [(150, 100), (320, 100), (320, 240), (150, 240)]
+    found = PlantBoxDetector(roi=roi).detect(image, order="rgb")
+    np.testing.assert_allclose(found.box, (200, 150, 260, 200), atol=1.5)
+    with pytest.raises(NoPlantFound, match="no plant"):
+        PlantBoxDetector().detect(np.full((240, 320, 3), (120, 92, 66), np.uint8), order="rgb")
+    with pytest.raises(ValueError, match="channel order"):
+        PlantBoxDetector().detect(image, order="hsv")
+
+
+def test_shared_rig_iou_grows_with_distance(shared):
+    """Fig. 7.7a on the rig's images: after mapping, nearer weeds overlap less."""
+    from agbot_lite.datasets.two_camera import (
+        DISTANCES,
+        IMAGE_SIZE,
+        LEFT_MAT_ROI,
+        checkerboard_pair,
+        weed_pair,
+    )
+    from agbot_lite.vision.two_camera import TwoCameraHomography
+
+    H = TwoCameraHomography().fit(*checkerboard_pair()).H
+    left_det, right_det = PlantBoxDetector(roi=LEFT_MAT_ROI), PlantBoxDetector()
+    after = []
+    for distance in DISTANCES:
+        left, right = weed_pair("center", distance)
+        boxes = [
+            fixed_size_box(box_center(d.detect(im).box), (500, 350), IMAGE_SIZE)
+            for d, im in ((left_det, left), (right_det, right))
+        ]
+        after.append(overlap_before_after(boxes[0], boxes[1], H)[1])
+    assert after == sorted(after)  # tooclose < close < med < far
+    assert after[0] < 0.15 and after[-1] > 0.2

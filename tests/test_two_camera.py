@@ -1,0 +1,153 @@
+"""Two-camera checkerboard homography (§7.2, table 7.1) and the command."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from agbot_lite.cli import main
+from agbot_lite.synth.checkerboard import synthetic_two_camera_pair
+from agbot_lite.vision.two_camera import (
+    ESTIMATORS,
+    CheckerboardNotFound,
+    TwoCameraHomography,
+    apply_homography,
+    find_checkerboard_corners,
+    fit_homography,
+    match_corner_order,
+    overlay,
+    parse_pattern,
+    reprojection_errors,
+)
+
+
+@pytest.fixture(scope="module")
+def pair():
+    return synthetic_two_camera_pair(seed=1)
+
+
+def _nearest(points, reference):
+    d = np.linalg.norm(points[:, None] - reference[None], axis=2)
+    return d.min(axis=1)
+
+
+def test_corners_found_at_their_true_positions(pair):
+    corners = find_checkerboard_corners(pair.left)
+    assert corners.shape == (49, 2)
+    # every detected corner lies within 0.15 px of a true one (order may differ)
+    assert _nearest(corners, pair.left_corners).max() < 0.15
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_every_estimator_recovers_the_known_homography(seed):
+    pair = synthetic_two_camera_pair(seed=seed)
+    calibration = TwoCameraHomography().fit(pair.left, pair.right)
+    assert set(calibration.fits) == set(ESTIMATORS)
+    for name, fit in calibration.fits.items():
+        # the estimate maps the TRUE left corners onto the TRUE right corners
+        mapped = apply_homography(fit.H, pair.left_corners)
+        assert np.abs(mapped - pair.right_corners).max() < 0.15, name
+        np.testing.assert_allclose(fit.H, pair.H, rtol=0, atol=0.02 * np.abs(pair.H).max())
+        assert fit.mean_error < 0.15
+        assert fit.n_inliers == 49
+
+
+def test_exact_points_give_the_exact_matrix(pair):
+    fit = fit_homography(pair.left_corners, pair.right_corners, "least_squares")
+    np.testing.assert_allclose(fit.H, pair.H, rtol=1e-5, atol=1e-7)  # OpenCV solves in float32
+    assert fit.mean_error < 1e-3
+
+
+def test_corner_order_is_matched_across_a_half_turn(pair):
+    right = pair.right_corners
+    renumbered = right[::-1]  # the same board counted from the opposite corner
+    np.testing.assert_allclose(match_corner_order(pair.left_corners, renumbered, (7, 7)), right)
+
+
+def test_robust_estimators_reject_an_outlier(pair):
+    src, dst = pair.left_corners.copy(), pair.right_corners.copy()
+    dst[5] += (40.0, -25.0)
+    ls = fit_homography(src, dst, "least_squares")
+    ransac = fit_homography(src, dst, "ransac")
+    assert not ransac.inliers[5] and ransac.n_inliers == 48
+    assert np.median(ransac.errors) < 1e-3 < np.median(ls.errors)
+
+
+def test_reprojection_error_is_distance_per_point():
+    H = np.eye(3)
+    src = np.array([[0.0, 0], [10, 0], [0, 10], [10, 10]])
+    errors = reprojection_errors(H, src, src + [3.0, 4.0])
+    np.testing.assert_allclose(errors, 5.0)
+
+
+def test_too_few_points_and_bad_inputs_are_errors(pair):
+    with pytest.raises(ValueError, match="at least 4"):
+        fit_homography(pair.left_corners[:3], pair.right_corners[:3])
+    with pytest.raises(ValueError, match="unknown estimator"):
+        fit_homography(pair.left_corners, pair.right_corners, "magic")
+    with pytest.raises(ValueError, match=r"\(N, 2\)"):
+        fit_homography(np.zeros((5, 3)), np.zeros((5, 3)))
+    with pytest.raises(ValueError, match="7x7"):
+        parse_pattern("seven")
+
+
+def test_missing_checkerboard_is_a_clear_error(pair):
+    blank = np.full((240, 320, 3), 128, np.uint8)
+    with pytest.raises(CheckerboardNotFound, match="no 7x7 checkerboard"):
+        find_checkerboard_corners(blank)
+    with pytest.raises(CheckerboardNotFound, match="9x6"):
+        TwoCameraHomography("9x6").fit(pair.left, pair.right)
+
+
+def test_overlay_aligns_the_board(pair):
+    out = overlay(pair.left, pair.right, pair.H, alpha=1.0)
+    gray_warped = cv2.cvtColor(out, cv2.COLOR_BGR2GRAY)
+    gray_right = cv2.cvtColor(pair.right, cv2.COLOR_BGR2GRAY)
+    # inside the board the fully warped left image looks like the right image
+    x0, y0 = pair.right_corners.min(axis=0).astype(int)
+    x1, y1 = pair.right_corners.max(axis=0).astype(int)
+    diff = np.abs(gray_warped[y0:y1, x0:x1].astype(int) - gray_right[y0:y1, x0:x1])
+    assert np.median(diff) < 10
+    with pytest.raises(ValueError, match="alpha"):
+        overlay(pair.left, pair.right, pair.H, alpha=2)
+
+
+def test_command_on_the_synthetic_pair(pair, tmp_path, capsys):
+    left, right = tmp_path / "l.png", tmp_path / "r.png"
+    cv2.imwrite(str(left), pair.left)
+    cv2.imwrite(str(right), pair.right)
+    out = tmp_path / "h.json"
+    assert main(["two-camera-homography", str(left), str(right), "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "Least squares" in printed and "px/point" in printed
+    report = json.loads(out.read_text())
+    assert set(report["estimators"]) == set(ESTIMATORS)
+    for fit in report["estimators"].values():
+        assert fit["mean_error_px_per_point"] < 0.15
+        np.testing.assert_allclose(np.array(fit["H"]), pair.H, atol=0.02 * np.abs(pair.H).max())
+
+
+def test_command_errors_are_one_line(tmp_path, capsys):
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.full((240, 320, 3), 128, np.uint8))
+    assert main(["two-camera-homography", str(blank), str(blank)]) == 2
+    assert "no 7x7 checkerboard" in capsys.readouterr().err
+    assert main(["two-camera-homography", str(tmp_path / "x.png"), str(blank)]) == 2
+
+
+def test_shared_pair_beats_the_thesis(shared, thesis_values):
+    from agbot_lite.datasets.two_camera import checkerboard_pair
+
+    calibration = TwoCameraHomography("7x7").fit(*checkerboard_pair())
+    printed = thesis_values["homography_table_7_1_reprojection_px_per_point"]
+    assert calibration.fits["least_squares"].mean_error < 1.0
+    for name in ESTIMATORS:
+        assert calibration.fits[name].mean_error < printed[name]
+    # the same rig as eq. 7.8: corners mapped by our H and by the thesis's H agree to a few px
+    thesis_H = np.array(thesis_values["homography_eq_7_8"])
+    ours = apply_homography(calibration.H, calibration.left_corners)
+    theirs = apply_homography(thesis_H, calibration.left_corners)
+    assert np.abs(ours - theirs).max() < 6.0
