@@ -237,3 +237,8 @@ def overlap_before_after(left_box, right_box, H: np.ndarray) -> tuple[float, flo
     """IoU of the two cameras' boxes as drawn, and after mapping the left box through
     ``H`` (left -> right) into the right image (figs. 7.6-7.7)."""
     return iou(left_box, right_box), iou(warp_box(left_box, H), right_box)
+
+
+def overlap_table(boxes: dict, H: np.ndarray) -> dict[str, tuple[float, float]]:
+    """``{name: (IoU before, IoU after mapping)}`` for ``{name: (left_box, right_box)}``."""
+    return {name: overlap_before_after(left, right, H) for name, (left, right) in boxes.items()}

@@ -1,0 +1,276 @@
+"""Chapter 7 figures and widgets: two-camera homography, box overlap, fuzzy confidence.
+
+Pure drawing functions (each returns a matplotlib figure) that the notebooks call
+directly or through :func:`agbot_lite.widgets.interact`; all the computing is done by
+:mod:`agbot_lite.vision.two_camera`, :mod:`agbot_lite.vision.boxes` and
+:mod:`agbot_lite.fuzzy`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+BOX_COLORS = {"left": "tab:orange", "right": "tab:cyan", "mapped": "tab:red"}
+
+
+def _plt():
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _rgb(image: np.ndarray, order: str) -> np.ndarray:
+    return image[..., ::-1] if order == "bgr" else image
+
+
+def draw_box(ax, box, color: str, label: str | None = None, lw: float = 2.0, ls: str = "-"):
+    """Draw an ``(x0, y0, x1, y1)`` box on an image axis."""
+    from matplotlib.patches import Rectangle
+
+    x0, y0, x1, y1 = (float(v) for v in box)
+    ax.add_patch(
+        Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, color=color, lw=lw, ls=ls, label=label)
+    )
+
+
+def plot_corners(left, right, left_corners, right_corners, order: str = "bgr"):
+    """Figs. 7.2-7.3: the detected corners on both images, numbered from corner 0."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(8, 2.6))
+    for ax, image, corners, title in (
+        (axes[0], left, left_corners, "left camera"),
+        (axes[1], right, right_corners, "right camera"),
+    ):
+        ax.imshow(_rgb(image, order))
+        ax.plot(corners[:, 0], corners[:, 1], "-", color="yellow", lw=0.6)
+        ax.scatter(corners[:, 0], corners[:, 1], s=6, c=np.arange(len(corners)), cmap="plasma")
+        ax.annotate(
+            "0", corners[0], color="white", fontsize=8, xytext=(4, -4), textcoords="offset points"
+        )
+        ax.set_title(f"{title}: {len(corners)} corners")
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def plot_overlay(
+    overlay_image,
+    right_corners=None,
+    mapped_corners=None,
+    order: str = "bgr",
+    title: str = "left image warped onto the right image",
+):
+    """Fig. 7.4: the warped-left / right blend, optionally with true and mapped corners."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3))
+    ax.imshow(_rgb(overlay_image, order))
+    if right_corners is not None:
+        ax.scatter(
+            right_corners[:, 0],
+            right_corners[:, 1],
+            s=12,
+            facecolors="none",
+            edgecolors="cyan",
+            label="right corners",
+        )
+    if mapped_corners is not None:
+        ax.scatter(
+            mapped_corners[:, 0],
+            mapped_corners[:, 1],
+            s=4,
+            c="red",
+            label="left corners mapped by H",
+        )
+    if right_corners is not None or mapped_corners is not None:
+        ax.legend(loc="lower right")
+    ax.set_title(title)
+    ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def plot_error_bars(errors: Mapping[str, float], thesis: Mapping[str, float] | None = None):
+    """Table 7.1 as bars: mean reprojection error per estimator, ours vs the thesis."""
+    plt = _plt()
+    names = list(errors)
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(5, 2.6))
+    width = 0.38 if thesis else 0.6
+    ax.bar(x - (width / 2 if thesis else 0), [errors[n] for n in names], width, label="this run")
+    if thesis:
+        ax.bar(
+            x + width / 2, [thesis.get(n, np.nan) for n in names], width, label="thesis (table 7.1)"
+        )
+    ax.set_xticks(x, names)
+    ax.set_ylabel("px / point")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "bgr", title: str = ""):
+    """Both images with their boxes; with ``H`` the right image also shows the mapped left box."""
+    from agbot_lite.vision.boxes import warp_box
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(7, 2.2))
+    axes[0].imshow(_rgb(left, order))
+    draw_box(axes[0], left_box, BOX_COLORS["left"])
+    axes[0].set_title("left camera")
+    axes[1].imshow(_rgb(right, order))
+    draw_box(axes[1], right_box, BOX_COLORS["right"], "right box")
+    if H is not None:
+        draw_box(
+            axes[1], warp_box(left_box, H), BOX_COLORS["mapped"], "left box mapped by H", ls="--"
+        )
+        axes[1].legend(loc="lower right", fontsize=6)
+    axes[1].set_title("right camera")
+    for ax in axes:
+        ax.set_xlim(0, right.shape[1])
+        ax.set_ylim(right.shape[0], 0)
+        ax.axis("off")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_iou_vs_distance(tables: Mapping[str, Mapping[str, tuple[float, float]]]):
+    """Fig. 7.7: IoU (%) before and after mapping vs distance, one line pair per table."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 2.8))
+    for k, (label, table) in enumerate(tables.items()):
+        names = list(table)
+        before = [100 * table[n][0] for n in names]
+        after = [100 * table[n][1] for n in names]
+        color = f"C{k}"
+        ax.plot(names, before, "o--", color=color, label=f"{label}: before")
+        ax.plot(names, after, "s-", color=color, label=f"{label}: after mapping")
+    ax.set_xlabel("weed distance (nearest first)")
+    ax.set_ylabel("IoU (%)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_variable(system, name: str, ax=None, value: float | None = None, highlight=None):
+    """The terms of one variable; with ``value`` a line and each term's degree there."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(4, 2))
+    var = system.variable(name)
+    u = var.universe(system.points)
+    for k, mf in enumerate(var.mfs):
+        y = mf(u)
+        label = mf.name
+        if value is not None:
+            label += f" ({float(np.interp(value, u, y)):.2f})"
+        ax.plot(u, y, color=f"C{k}", label=label, lw=2.2 if highlight == mf.name else 1.2)
+    if value is not None:
+        ax.axvline(value, color="k", lw=1, ls=":")
+    ax.set_title(name)
+    ax.set_ylim(-0.02, 1.05)
+    ax.legend(fontsize=6, loc="upper right")
+    return ax
+
+
+def plot_explanation(system, explanation, title: str | None = None):
+    """Fig. 7.13-style: the inputs on their terms, and the aggregated output with centroid."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(system.inputs) + 1, figsize=(10, 2.3))
+    for ax, var in zip(axes, system.inputs, strict=False):
+        plot_variable(system, var.name, ax, explanation.inputs[var.name])
+    ax = axes[-1]
+    out = system.variable(explanation.output_name)
+    u = explanation.universe
+    for k, mf in enumerate(out.mfs):
+        ax.plot(u, mf(u), color=f"C{k}", lw=0.8, ls="--")
+        ax.fill_between(
+            u,
+            explanation.term_sets[mf.name],
+            color=f"C{k}",
+            alpha=0.35,
+            label=f"{mf.name} (clip {explanation.term_activation[mf.name]:.2f})",
+        )
+    ax.plot(u, explanation.aggregated, color="k", lw=1.2)
+    if explanation.no_rule_fired:
+        ax.set_title(f"{out.name}: no rule fired (NaN)")
+    else:
+        ax.axvline(explanation.output, color="k", lw=1.5)
+        ax.set_title(f"{out.name} = {explanation.output:.1f}")
+    ax.set_ylim(-0.02, 1.05)
+    ax.legend(fontsize=6, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_surface(
+    system,
+    x: str,
+    y: str,
+    fixed: Mapping[str, float],
+    n: int = 60,
+    ax=None,
+    point: Mapping[str, float] | None = None,
+):
+    """Control surface: the output over two inputs (others fixed), by ``compute_many``."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(4, 3))
+    vx, vy = system.variable(x), system.variable(y)
+    gx, gy = np.meshgrid(np.linspace(*vx.range, n), np.linspace(*vy.range, n))
+    arrays = {x: gx, y: gy, **{k: np.full(gx.shape, float(v)) for k, v in fixed.items()}}
+    z = system.compute_many(arrays)
+    mesh = ax.pcolormesh(
+        gx, gy, np.ma.masked_invalid(z), vmin=0, vmax=100, cmap="viridis", shading="auto"
+    )
+    ax.figure.colorbar(mesh, ax=ax, label="confidence (grey: no rule)")
+    ax.set_facecolor("0.85")
+    if point is not None:
+        ax.plot(point[x], point[y], "r*", ms=10)
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    fixed_text = ", ".join(f"{k}={v:g}" for k, v in fixed.items())
+    ax.set_title(f"surface at {fixed_text}", fontsize=8)
+    return ax
+
+
+def membership_design(
+    system,
+    scenario_inputs: Mapping[str, float],
+    *,
+    iou_too_close_centre: float = 2.0,
+    iou_too_close_sigma: float = 1.5,
+    right_too_close_peak: float = 550.0,
+    right_too_close_half_width: float = 100.0,
+):
+    """Design widget body: move the IoU 'too_close' Gaussian and the right camera's
+    'too_close' triangle, see the terms, the control surface and the scenario's confidence.
+    Returns the figure."""
+    plt = _plt()
+    s = system.with_term("IoU_overlap", "too_close", iou_too_close_sigma, iou_too_close_centre)
+    lo = right_too_close_peak - right_too_close_half_width
+    hi = right_too_close_peak + right_too_close_half_width
+    s = s.with_term("RightCam_y", "too_close", lo, right_too_close_peak, hi)
+    explanation = s.explain(dict(scenario_inputs))
+    fig, axes = plt.subplots(1, 3, figsize=(11, 2.8))
+    plot_variable(s, "IoU_overlap", axes[0], scenario_inputs["IoU_overlap"], highlight="too_close")
+    plot_variable(s, "RightCam_y", axes[1], scenario_inputs["RightCam_y"], highlight="too_close")
+    plot_surface(
+        s,
+        "RightCam_y",
+        "IoU_overlap",
+        {"LeftCam_y": scenario_inputs["LeftCam_y"]},
+        n=45,
+        ax=axes[2],
+        point=scenario_inputs,
+    )
+    conf = "NaN (no rule fired)" if explanation.no_rule_fired else f"{explanation.output:.1f}"
+    fired = ", ".join(f"R{f.index}:{f.strength:.2f}" for f in explanation.fired[:3])
+    fig.suptitle(f"scenario confidence = {conf}   (rules {fired or '-'})", fontsize=9)
+    fig.tight_layout()
+    return fig
