@@ -330,3 +330,35 @@ def test_fis_count_mismatches_are_errors(tmp_path):
         read_fis(path)
     with pytest.raises(FileNotFoundError):
         read_fis(tmp_path / "absent.fis")
+
+
+def test_two_outputs_need_a_name_and_round_trip(tmp_path):
+    x = Variable(
+        "x",
+        (0, 10),
+        (
+            MembershipFunction("a", "trimf", (0, 0, 5)),
+            MembershipFunction("b", "trimf", (5, 10, 10)),
+        ),
+    )
+    y = Variable("y", (0, 1), (MembershipFunction("lo", "trimf", (0, 0, 1)),))
+    z = Variable("z", (0, 1), (MembershipFunction("hi", "trimf", (0, 1, 1)),))
+    system = FuzzySystem("two", [x], [y, z], [Rule((1,), (1, 1)), Rule((2,), (0, 1))])
+    with pytest.raises(ValueError, match="say which"):
+        system.compute({"x": 2.0})
+    # only rule 1 touches y: its centroid is that of 'lo' clipped at 0.6
+    u = np.linspace(0, 1, 100001)
+    clipped = np.minimum(0.6, 1 - u)
+    assert system.compute({"x": 2.0}, output="y") == pytest.approx(
+        np.sum(u * clipped) / np.sum(clipped), abs=1e-3
+    )
+    assert system.compute_many({"x": [2.0]}, output="z")[0] == pytest.approx(
+        system.compute({"x": 2.0}, output="z"), abs=0.01
+    )
+    assert read_fis(write_fis(system, tmp_path / "two.fis")) == system
+
+
+def test_a_system_without_rules_is_an_error(tmp_path):
+    x = Variable("x", (0, 1), (MembershipFunction("a", "trimf", (0, 0, 1)),))
+    with pytest.raises(ValueError, match="at least one rule"):
+        FuzzySystem("none", [x], [x.replace_term("a", 0, 1, 1)], [])

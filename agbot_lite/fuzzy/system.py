@@ -277,6 +277,10 @@ class FuzzySystem:
     def _validate(self) -> None:
         if not self.inputs or not self.outputs:
             raise ValueError("a fuzzy system needs at least one input and one output")
+        if not self.rules:
+            raise ValueError(
+                "a fuzzy system needs at least one rule (its output would be undefined)"
+            )
         names = [v.name for v in self.inputs + self.outputs]
         if len(set(names)) != len(names):
             raise ValueError(f"variable names repeat: {names}")
