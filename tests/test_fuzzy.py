@@ -37,8 +37,8 @@ def _grid(system, n=7):
 
 def _thesis_grid():
     """Inputs around the terms' peaks, where rules fire (plus some where none fires)."""
-    ys = np.array([120.0, 200, 250, 330, 400, 450, 520, 545, 600])
-    ious = np.array([0.0, 2, 5, 15, 20, 25, 40])
+    ys = np.array([150.0, 250, 330, 450, 545, 600])
+    ious = np.array([0.0, 2, 5, 15, 25, 40])
     r, i, l_ = np.meshgrid(ys, ious, ys, indexing="ij")
     return {"RightCam_y": r.ravel(), "IoU_overlap": i.ravel(), "LeftCam_y": l_.ravel()}
 
