@@ -8,6 +8,7 @@ Public API (stable)::
     system.explain(inputs)        # fired rules, strengths, aggregated output set
     system.compute_many(arrays)   # vectorised NumPy evaluation
     write_fis(system, "copy.fis")
+    confidence_inputs(left_box, right_box, H)   # the three inputs from two cameras' boxes
 
 Names are loaded lazily so ``import agbot_lite.fuzzy`` stays light; scikit-fuzzy is only
 imported when a system is simulated.
@@ -29,6 +30,8 @@ _EXPORTS = {
     "Variable": "agbot_lite.fuzzy.system",
     "MembershipFunction": "agbot_lite.fuzzy.membership",
     "bb_fusion_system": "agbot_lite.fuzzy.bb_fusion",
+    "confidence_inputs": "agbot_lite.fuzzy.bb_fusion",
+    "calibrate_iou_terms": "agbot_lite.fuzzy.bb_fusion",
 }
 
 __all__ = sorted(_EXPORTS)
