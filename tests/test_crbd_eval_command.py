@@ -56,6 +56,24 @@ def test_crbd_eval_reports_missing_gt_and_writes_json_and_tmg(tmp_path, capsys):
     assert 0 <= summary["carolif"]["mean_crda"] <= 1
 
 
+def test_calibrate_uses_the_first_ground_truth_for_a_synthetic_camera(tmp_path, capsys):
+    field = pytest.importorskip("agbot_lite.synth.field")
+    (tmp_path / "images").mkdir()
+    (tmp_path / "gt").mkdir()
+    for k in range(3):
+        frame = field.render_field("easy", seed=k)
+        cv2.imwrite(str(tmp_path / "images" / f"easy_{k}.png"),
+                    cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR))
+        write_crp(frame.truth, tmp_path / "gt" / f"easy_{k}.crp")
+    means = {}
+    for flag in ([], ["--calibrate"]):
+        out = tmp_path / f"r{len(flag)}.json"
+        assert main(["crbd-eval", "--images", str(tmp_path), "--json", str(out), *flag]) == 0
+        means[bool(flag)] = json.loads(out.read_text())["summary"][0]["mean_crda"]
+    assert means[True] > 0.9 and means[True] > means[False]
+    assert "boundary_points" in capsys.readouterr().out
+
+
 def test_crbd_eval_without_any_ground_truth_is_an_error(tmp_path, capsys):
     make_folder(tmp_path / "data", n=1)  # its only image lacks a .crp
     code = main(["crbd-eval", "--images", str(tmp_path / "data")])

@@ -2,9 +2,10 @@
 
 Prints, per method, mean and median CRDA, mean IoU (our bounding-box protocol, see
 :mod:`agbot_lite.rows.evaluate`) and median milliseconds per frame, and the settings used
-(the same for every image).  ``--json`` writes per-image results; ``--save-tmg DIR``
-writes each image's three rows in the benchmark's ``.tmg`` form to ``DIR/<method>/``
-(a missing row is written as column -1, which any CRDA implementation scores 0).
+(the same for every image; ``--calibrate`` derives the top view from the first image's
+ground truth, for a folder from one known camera).  ``--json`` writes per-image results;
+``--save-tmg DIR`` writes each image's three rows in the benchmark's ``.tmg`` form to
+``DIR/<method>/`` (a missing row is written as column -1, which any CRDA implementation scores 0).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ def run(args: argparse.Namespace) -> int:
     from agbot_lite.rows.benchmark import (
         CRBD_SETTINGS,
         METHOD_SETTINGS,
+        calibrate_folder,
         evaluate_folder,
         scores_to_json,
         summarize,
@@ -34,7 +36,11 @@ def run(args: argparse.Namespace) -> int:
         missing.append(item.name)
         tqdm.write(f"warning: {item.image_path.name}: no {what}; skipped", file=sys.stderr)
 
-    settings = {"shared": CRBD_SETTINGS, **{m: METHOD_SETTINGS[m] for m in methods}}
+    overrides = calibrate_folder(args.images, args.gt) if args.calibrate else None
+    shared = {**CRBD_SETTINGS, **(overrides or {})}
+    own = {m: {k: v for k, v in METHOD_SETTINGS[m].items() if k not in (overrides or {})}
+           for m in methods}
+    settings = {"shared": shared, **own}
     print("settings (same for every image):")
     for key, value in settings.items():
         print(f"  {key}: {value}")
@@ -46,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
         save_tmg=args.save_tmg,
         progress=lambda items: tqdm(items, desc="crbd-eval", unit="img", file=sys.stderr),
         on_missing=report_missing,
+        settings=overrides,
     )
     if not scores:
         raise FileNotFoundError(f"no image in {args.images} has ground truth; nothing scored")
@@ -84,4 +91,8 @@ def register(subparsers) -> None:
     parser.add_argument("--json", type=Path, default=None, help="write per-image results here")
     parser.add_argument("--save-tmg", type=Path, default=None,
                         help="write each method's three rows per image as .tmg files here")
+    parser.add_argument("--calibrate", action="store_true",
+                        help="one fixed camera: boundary points and row distance from the first "
+                             "image's ground truth (e.g. the synthetic samples); default: the "
+                             "CRBD settings")
     parser.set_defaults(func=run)

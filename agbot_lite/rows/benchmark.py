@@ -41,7 +41,11 @@ METHOD_SETTINGS: dict[str, dict] = {
 
 
 def make_detector(method: str, **overrides):
-    """The detector of ``method`` (one of :data:`METHODS` except 'tmgem') with CRBD settings."""
+    """The detector of ``method`` (one of :data:`METHODS` except 'tmgem') with CRBD settings.
+
+    ``overrides`` replace entries of :data:`CRBD_SETTINGS` / :data:`METHOD_SETTINGS` (e.g. the
+    output of :func:`settings_for_camera`); keys a detector does not take are dropped.
+    """
     from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
     from agbot_lite.rows.carolif import Carolif
 
@@ -55,6 +59,8 @@ def make_detector(method: str, **overrides):
     if method not in classes:
         raise ValueError(f"unknown method {method!r}; choose from {', '.join(classes)}")
     settings = {**CRBD_SETTINGS, **METHOD_SETTINGS[method], **overrides}
+    if classes[method] in (HoughRows, SlidingWindowRows):
+        settings.pop("min_cluster_size", None)
     return classes[method](**settings)
 
 
@@ -108,19 +114,21 @@ def evaluate_folder(
     save_tmg: str | Path | None = None,
     progress: Callable | None = None,
     on_missing: Callable[[CRBDItem], None] | None = None,
+    settings: dict | None = None,
 ) -> list[ImageScore]:
     """Score ``methods`` on every image of a CRBD-format folder.
 
     Images without a ``.crp`` are passed to ``on_missing`` and skipped.  ``save_tmg``
     writes every image's three rows per method to ``<save_tmg>/<method>/<name>.tmg``.
-    ``progress`` wraps the item list (e.g. ``tqdm``).
+    ``progress`` wraps the item list (e.g. ``tqdm``).  ``settings`` override the CRBD
+    settings of every detector (the same for every image), e.g. :func:`calibrate_folder`.
     """
     methods = list(methods)
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
     items = list(iter_crbd(images, gt, tmgem))
-    detectors = {m: make_detector(m) for m in methods if m != "tmgem"}
+    detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
     if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
         raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
     scores: list[ImageScore] = []
@@ -194,3 +202,16 @@ def settings_for_camera(
         "top_view_size": tuple(top_view_size),
         "row_distance": float((width - 1) / (2 * rows_each_side)),
     }
+
+
+def calibrate_folder(images: str | Path, gt: str | Path | None = None,
+                     min_cluster_size: int = 150) -> dict:
+    """Settings for a folder from one fixed camera: :func:`settings_for_camera` of the first
+    image that has ground truth (like choosing boundary points once for a robot's camera),
+    plus ``min_cluster_size``.  Used by ``crbd-eval --calibrate`` for synthetic folders."""
+    for item in iter_crbd(images, gt):
+        if item.gt_path is not None:
+            out = settings_for_camera(item.load_truth())
+            out["min_cluster_size"] = min_cluster_size
+            return out
+    raise FileNotFoundError(f"no image in {images} has ground truth to calibrate from")
