@@ -442,6 +442,8 @@ class Carolif:
         After clustering the reduced points, give every full-resolution plant pixel the
         label of its nearest clustered point (within about two point spacings; others are
         noise), so the checks and RANSAC see every pixel, as in the thesis.
+    max_fit_points:
+        RANSAC sees at most this many (seeded random) pixels of a cluster; None = all.
     hdbscan_algorithm, leaf_size, ransac_max_trials:
         Solver settings (speed only).
     plain_ransac:
@@ -475,6 +477,7 @@ class Carolif:
         ransac_max_trials: int = 50,
         max_points: int | None = 600,
         fit_full_resolution: bool = True,
+        max_fit_points: int | None = None,
         plain_ransac: bool = False,
         random_state: int = 0,
     ):
@@ -500,6 +503,7 @@ class Carolif:
         self.ransac_max_trials = ransac_max_trials
         self.max_points = max_points
         self.fit_full_resolution = fit_full_resolution
+        self.max_fit_points = max_fit_points
         self.plain_ransac = plain_ransac
         self.random_state = random_state
         self._check_params()
@@ -558,6 +562,7 @@ class Carolif:
             hdbscan_algorithm="best",
             ransac_threshold=None,
             plain_ransac=True,
+            max_fit_points=None,
         )
         settings.update(kwargs)
         return cls(**settings)
@@ -641,6 +646,9 @@ class Carolif:
         threshold = self.ransac_threshold
         if threshold == "auto":
             threshold = 0.25 * self.row_distance
+        if self.max_fit_points is not None and len(cluster) > self.max_fit_points:
+            rng = np.random.default_rng(self.random_state)
+            cluster = cluster[rng.choice(len(cluster), self.max_fit_points, replace=False)]
         return ransac_row(
             cluster,
             degree,
