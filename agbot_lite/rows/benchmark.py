@@ -1,0 +1,217 @@
+"""Run crop-row detectors over a CRBD-format folder and score them (used by ``crbd-eval``).
+
+:data:`CRBD_SETTINGS` are the one set of parameters every method uses on every image of a
+320x240 CRBD-style folder (no per-image tuning): a fixed top-view warp of the lower image
+(a trapezoid whose sides follow the typical convergence of CRBD's rows), a row distance
+and cluster size for that 160x120 top view.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agbot_lite.datasets.crbd import CRBDItem, iter_crbd, write_tmg
+from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
+
+METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
+
+#: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
+CRBD_BOUNDARY = [[80, 80], [240, 80], [320, 239], [0, 239]]
+
+#: Shared settings of every method on 320x240 CRBD-format images.
+CRBD_SETTINGS: dict = {
+    "boundary_points": CRBD_BOUNDARY,
+    "top_view_size": (160, 120),
+    "row_distance": 30.0,
+}
+#: Extra settings per method (on top of CRBD_SETTINGS).
+METHOD_SETTINGS: dict[str, dict] = {
+    "carolif": {"min_cluster_size": 50},
+    "carolif-curved": {"min_cluster_size": 50, "curved": True},
+    "cluster-lsq": {"min_cluster_size": 50},
+    "hough": {},
+    "sliding": {"window": 20},
+    "tmgem": {},
+}
+
+
+def make_detector(method: str, **overrides):
+    """The detector of ``method`` (one of :data:`METHODS` except 'tmgem') with CRBD settings.
+
+    ``overrides`` replace entries of :data:`CRBD_SETTINGS` / :data:`METHOD_SETTINGS` (e.g. the
+    output of :func:`settings_for_camera`); keys a detector does not take are dropped.
+    """
+    from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
+    from agbot_lite.rows.carolif import Carolif
+
+    classes = {
+        "carolif": Carolif,
+        "carolif-curved": Carolif,
+        "hough": HoughRows,
+        "sliding": SlidingWindowRows,
+        "cluster-lsq": ClusterLSQRows,
+    }
+    if method not in classes:
+        raise ValueError(f"unknown method {method!r}; choose from {', '.join(classes)}")
+    settings = {**CRBD_SETTINGS, **METHOD_SETTINGS[method], **overrides}
+    if classes[method] in (HoughRows, SlidingWindowRows):
+        settings.pop("min_cluster_size", None)
+    return classes[method](**settings)
+
+
+@dataclass(frozen=True)
+class ImageScore:
+    """Scores of one method on one image."""
+
+    name: str
+    method: str
+    crda: float
+    iou: float
+    ms: float
+    n_rows: int
+
+
+@dataclass(frozen=True)
+class MethodSummary:
+    """Mean/median over the images a method was scored on."""
+
+    method: str
+    n_images: int
+    mean_crda: float
+    median_crda: float
+    mean_iou: float
+    median_ms: float
+
+
+def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
+    """One :class:`MethodSummary` per method, in order of first appearance."""
+    by_method: dict[str, list[ImageScore]] = {}
+    for s in scores:
+        by_method.setdefault(s.method, []).append(s)
+    out = []
+    for method, items in by_method.items():
+        c = np.array([s.crda for s in items])
+        ms = np.array([s.ms for s in items])
+        out.append(MethodSummary(
+            method, len(items), float(c.mean()), float(np.median(c)),
+            float(np.mean([s.iou for s in items])),
+            float(np.median(ms)) if np.isfinite(ms).any() else float("nan"),
+        ))
+    return out
+
+
+def evaluate_folder(
+    images: str | Path,
+    gt: str | Path | None = None,
+    methods: Iterable[str] = ("carolif",),
+    *,
+    tmgem: str | Path | None = None,
+    save_tmg: str | Path | None = None,
+    progress: Callable | None = None,
+    on_missing: Callable[[CRBDItem], None] | None = None,
+    settings: dict | None = None,
+) -> list[ImageScore]:
+    """Score ``methods`` on every image of a CRBD-format folder.
+
+    Images without a ``.crp`` are passed to ``on_missing`` and skipped.  ``save_tmg``
+    writes every image's three rows per method to ``<save_tmg>/<method>/<name>.tmg``.
+    ``progress`` wraps the item list (e.g. ``tqdm``).  ``settings`` override the CRBD
+    settings of every detector (the same for every image), e.g. :func:`calibrate_folder`.
+    """
+    methods = list(methods)
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    items = list(iter_crbd(images, gt, tmgem))
+    detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
+    if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
+        raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
+    scores: list[ImageScore] = []
+    for item in progress(items) if progress else items:
+        if item.gt_path is None:
+            if on_missing is not None:
+                on_missing(item)
+            continue
+        image = item.load_image()
+        truth = item.load_truth()
+        for m in methods:
+            if m == "tmgem":
+                if item.tmg_path is None:
+                    if on_missing is not None:
+                        on_missing(item)
+                    continue
+                from agbot_lite.datasets.crbd import read_tmg
+
+                cols, ms, n = read_tmg(item.tmg_path, truth.height), float("nan"), 3
+            else:
+                t0 = time.perf_counter()
+                result = detectors[m].detect(image)
+                ms = (time.perf_counter() - t0) * 1e3
+                cols = rows_to_columns(result.rows, *result.image_shape)
+                n = len(result.rows)
+            if save_tmg is not None:
+                folder = Path(save_tmg) / m
+                folder.mkdir(parents=True, exist_ok=True)
+                write_tmg(np.nan_to_num(cols, nan=-1.0), folder / f"{item.name}.tmg")
+            scores.append(ImageScore(item.name, m, crda(cols, truth), row_iou(cols, truth).score,
+                                     ms, n))
+    return scores
+
+
+def scores_to_json(scores: list[ImageScore], settings: dict) -> dict:
+    """JSON-ready dict: settings, per-method summary and per-image scores."""
+    return {
+        "settings": settings,
+        "summary": [asdict(s) for s in summarize(scores)],
+        "images": [asdict(s) for s in scores],
+    }
+
+
+def settings_for_camera(
+    truth,
+    *,
+    top_view_size: tuple[int, int] = (160, 120),
+    rows_each_side: float = 1.6,
+    top_fraction: float = 0.0,
+) -> dict:
+    """CAROLIF settings for a fixed, known camera pose: boundary points and row distance.
+
+    The thesis picks its four boundary points by hand for its camera (fig. 3.2(c)); with a
+    ground truth of one frame (``CropRowTruth``, e.g. a synthetic frame's or a calibration
+    image's) we place them on the lines ``rows_each_side`` row spacings left and right of
+    the central row, at the image row ``top_fraction`` of the way down the ground-truth rows
+    and at the bottom row.  In the top view the rows are then parallel, vertical and
+    ``(width - 1) / (2 rows_each_side)`` pixels apart.  Points may fall outside the image
+    (the warp fills those parts with black, which segments as soil).
+    """
+    rows = truth.rows
+    top = int(rows[int(top_fraction * (len(rows) - 1))])
+    bottom = truth.height - 1
+    k = np.array([-rows_each_side, rows_each_side])
+    cols = truth.columns(k)
+    t, b = top - truth.first_row, bottom - truth.first_row
+    points = [[cols[t, 0], top], [cols[t, 1], top], [cols[b, 1], bottom], [cols[b, 0], bottom]]
+    width = top_view_size[0]
+    return {
+        "boundary_points": np.round(np.array(points), 2).tolist(),
+        "top_view_size": tuple(top_view_size),
+        "row_distance": float((width - 1) / (2 * rows_each_side)),
+    }
+
+
+def calibrate_folder(images: str | Path, gt: str | Path | None = None,
+                     min_cluster_size: int = 150) -> dict:
+    """Settings for a folder from one fixed camera: :func:`settings_for_camera` of the first
+    image that has ground truth (like choosing boundary points once for a robot's camera),
+    plus ``min_cluster_size``.  Used by ``crbd-eval --calibrate`` for synthetic folders."""
+    for item in iter_crbd(images, gt):
+        if item.gt_path is not None:
+            out = settings_for_camera(item.load_truth())
+            out["min_cluster_size"] = min_cluster_size
+            return out
+    raise FileNotFoundError(f"no image in {images} has ground truth to calibrate from")
