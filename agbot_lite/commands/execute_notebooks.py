@@ -19,11 +19,13 @@ def execute_notebook(path: Path, timeout: int = 1800) -> float:
     from nbclient import NotebookClient
 
     os.environ["AGBOT_STATIC_WIDGETS"] = "1"
-    os.environ.setdefault("MPLBACKEND", "Agg")
     notebook = nbformat.read(path, as_version=4)
     start = time.perf_counter()
     client = NotebookClient(
-        notebook, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+        notebook,
+        timeout=timeout,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(path.parent)}},
     )
     client.execute()
     for cell in notebook.cells:
@@ -53,8 +55,13 @@ def register(subparsers) -> None:
     )
     parser.add_argument("notebooks", nargs="*", type=Path, help="default: notebooks/*.ipynb")
     mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--fast", dest="fast", action="store_true", default=None,
-                      help="run the CI-sized lessons (AGBOT_FAST=1)")
+    mode.add_argument(
+        "--fast",
+        dest="fast",
+        action="store_true",
+        default=None,
+        help="run the CI-sized lessons (AGBOT_FAST=1)",
+    )
     mode.add_argument("--full", dest="fast", action="store_false", help="run the full lessons")
     parser.add_argument("--timeout", type=int, default=1800, help="seconds per cell")
     parser.set_defaults(func=run)

@@ -1,0 +1,60 @@
+"""``python -m agbot_lite classify IMAGE [--model PATH]``: top-5 classes of one image.
+
+Without ``--model`` the ImageNet EfficientNet-Lite0 answers with ImageNet class *indices*
+(the class names are not shipped offline); with a model saved by
+:meth:`agbot_lite.weeds.train.WeedClassifier.save` it answers with that model's classes.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def classify(
+    image_path: Path, model_path: Path | None = None, top: int = 5
+) -> list[tuple[str, float]]:
+    """``[(class, probability), ...]`` best first, at most ``top`` entries."""
+    from agbot_lite.datasets.image_folder import read_rgb
+
+    image_path = Path(image_path)
+    if not image_path.is_file():
+        raise FileNotFoundError(f"image {image_path} does not exist")
+    image = read_rgb(image_path)
+    if image is None:
+        raise ValueError(f"{image_path} is not an image OpenCV can read")
+    import torch
+
+    if model_path is None:
+        from agbot_lite.weeds.models import efficientnet_lite0, imagenet_preprocess
+
+        model = efficientnet_lite0(pretrained=True)
+        with torch.inference_mode():
+            probs = torch.softmax(model(imagenet_preprocess(image)[None]), 1)[0].numpy()
+        names = [f"imagenet class {i}" for i in range(len(probs))]
+    else:
+        from agbot_lite.weeds.train import WeedClassifier
+
+        clf = WeedClassifier.load(model_path)
+        probs = clf.predict_proba(image[None])[0]
+        names = list(clf.class_names)
+    order = probs.argsort()[::-1][:top]
+    return [(names[i], float(probs[i])) for i in order]
+
+
+def run(args: argparse.Namespace) -> int:
+    for name, p in classify(args.image, args.model, args.top):
+        print(f"{p:7.2%}  {name}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "classify", help="top-5 classes of an image (ImageNet or a trained weed model)"
+    )
+    parser.add_argument("image", type=Path, help="an image file (jpg, png, ...)")
+    parser.add_argument(
+        "--model", type=Path, default=None, help="a model saved by WeedClassifier.save"
+    )
+    parser.add_argument("--top", type=int, default=5, help="how many classes to print (default 5)")
+    parser.set_defaults(func=run)

@@ -1,0 +1,101 @@
+"""Image-folder datasets: ``root/<class>/*.png|jpg`` (optionally under ``train/val/test``).
+
+The synthetic weeds are written in this layout (:func:`agbot_lite.synth.weeds.write_weed_dataset`)
+and a folder of real photos with the same layout loads the same way.  A file OpenCV cannot
+read is skipped with a warning naming it; a class folder with no readable image is an error.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+SPLITS = ("train", "val", "test")
+
+
+@dataclass(frozen=True)
+class ImageFolder:
+    """Loaded images: ``images`` (N, S, S, 3) uint8 RGB when resized, else a list."""
+
+    images: np.ndarray | list
+    labels: np.ndarray  #: (N,) int64 index into ``class_names``
+    class_names: tuple[str, ...]
+    paths: tuple[Path, ...]
+    skipped: tuple[Path, ...]  #: unreadable files
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+
+def read_rgb(path: Path | str) -> np.ndarray | None:
+    """An image file as (H, W, 3) uint8 RGB, or None when OpenCV cannot decode it."""
+    data = np.fromfile(str(path), np.uint8)
+    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    return None if image is None else cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
+
+def load_image_folder(
+    root: Path | str, size: int | None = 160, class_names: tuple[str, ...] | None = None
+) -> ImageFolder:
+    """Load ``root/<class>/<image>``; classes sorted by name unless ``class_names`` is given.
+
+    ``size`` resizes every image to ``size`` x ``size`` (area interpolation when shrinking)
+    so they stack into one array; ``None`` keeps them as a list at their own sizes.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise FileNotFoundError(f"image folder {root} does not exist")
+    found = sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
+    names = tuple(class_names) if class_names is not None else tuple(found)
+    if not names:
+        raise ValueError(f"{root} has no class sub-folders (expected {root}/<class>/<image>)")
+    missing = [n for n in names if n not in found]
+    if missing:
+        raise ValueError(f"{root} lacks the class folder(s) {missing}; found {found}")
+    images, labels, paths, skipped = [], [], [], []
+    for k, name in enumerate(names):
+        files = sorted(p for p in (root / name).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        n_ok = 0
+        for path in files:
+            image = read_rgb(path)
+            if image is None:
+                warnings.warn(f"skipping unreadable image {path}", stacklevel=2)
+                skipped.append(path)
+                continue
+            if size is not None:
+                interp = cv2.INTER_AREA if min(image.shape[:2]) > size else cv2.INTER_LINEAR
+                image = cv2.resize(image, (size, size), interpolation=interp)
+            images.append(image)
+            labels.append(k)
+            paths.append(path)
+            n_ok += 1
+        if n_ok == 0:
+            raise ValueError(
+                f"class folder {root / name} holds no readable image "
+                f"(suffixes {', '.join(IMAGE_SUFFIXES)})"
+            )
+    stacked = np.stack(images) if size is not None else images
+    return ImageFolder(stacked, np.asarray(labels, np.int64), names, tuple(paths), tuple(skipped))
+
+
+def load_splits(
+    root: Path | str, size: int | None = 160, splits: tuple[str, ...] = SPLITS
+) -> dict[str, ImageFolder]:
+    """Load ``root/<split>/<class>/...`` for each split; every split must have the same classes."""
+    root = Path(root)
+    out = {}
+    for split in splits:
+        if not (root / split).is_dir():
+            raise FileNotFoundError(
+                f"{root} has no '{split}' folder (expected {root}/{split}/<class>/)"
+            )
+        first = next(iter(out.values())).class_names if out else None
+        out[split] = load_image_folder(root / split, size, first)
+        if first is not None and out[split].class_names != first:
+            raise ValueError(f"split {split} has classes {out[split].class_names}, not {first}")
+    return out

@@ -1,0 +1,662 @@
+"""Synthetic young weeds of three species on soil, seen from above (thesis ch. 4 dataset).
+
+No real weed dataset can ship with the toolkit, so this module draws one.  Each species
+follows its real leaf morphology, because that is what a classifier must learn:
+
+* **giant ragweed** (*Ambrosia trifida*): large leaves in *opposite* pairs (successive
+  pairs turned by 90 degrees), deeply three-lobed (older leaves sometimes five-lobed),
+  palmate, with one vein running into each lobe;
+* **redroot pigweed** (*Amaranthus retroflexus*): *alternate* leaves on a spiral, ovate to
+  rhombic, entire but slightly wavy margins, a pale midrib with prominent lateral veins;
+* **common cocklebur** (*Xanthium strumarium*): *alternate* leaves, broadly triangular to
+  heart-shaped with a notched base, coarsely and irregularly toothed, often shallowly
+  three-lobed, three main veins from the base.
+
+Every image varies growth stage (leaf count and size), pose (rotation, position),
+scale, leaf colour, lighting (gain and a gradient), soil colour and texture, a cast
+shadow, partial occlusion by debris and, optionally, a corn plant as a distractor.
+Colours of the three species overlap on purpose: shape, not colour, must decide.
+
+Drawing is polygon filling with OpenCV, about a millisecond per 160x160 image, so a
+thousand-image dataset renders in a second or two.  :func:`write_weed_dataset` writes an
+image-folder dataset (``split/class/NNNN.png``, the layout of table 4.1) into a cache
+folder; :mod:`agbot_lite.datasets.image_folder` loads it, or any real dataset with the
+same layout.  ``make_samples`` writes the small committed sample group ``weeds``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from agbot_lite.config import repo_root
+
+SAMPLE_GROUP = "weeds"
+
+#: Class names in the order used everywhere (alphabetical, as table 4.6 lists C, P, R).
+SPECIES = ("cocklebur", "pigweed", "ragweed")
+#: Extra class for the detector: bare soil, corn or debris without a weed.
+BACKGROUND = "background"
+
+#: Table 4.1 of the thesis: images per class in each split (cocklebur, pigweed, ragweed).
+THESIS_SPLIT = {"train": (544, 505, 552), "val": (65, 62, 69), "test": (65, 62, 69)}
+
+
+# ----------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class RenderParams:
+    """Ranges the renderer samples from (all uniform); defaults give a varied dataset.
+
+    Sizes are fractions of the image side; colours are RGB 0-255.
+    """
+
+    stage: tuple[float, float] = (0.0, 1.0)  #: growth stage 0 (two leaves) .. 1 (older)
+    scale: tuple[float, float] = (0.75, 1.15)  #: plant size multiplier
+    offset: float = 0.12  #: max centre offset (fraction of side)
+    leaf_green: tuple[float, float] = (0.0, 1.0)  #: 0 yellowish-light .. 1 dark green
+    gain: tuple[float, float] = (0.7, 1.3)  #: global illumination gain
+    gradient: float = 0.25  #: max illumination gradient across image
+    shadow: float = 0.5  #: probability of a cast shadow
+    occlusion: float = 0.3  #: probability of a debris occluder
+    corn: float = 0.0  #: probability of a corn plant distractor
+    noise: float = 4.0  #: sensor noise sigma (grey levels)
+
+
+DEFAULT_PARAMS = RenderParams()
+
+
+# ----------------------------------------------------------------------------- leaf outlines
+def _lanceolate(n: int, width: float) -> np.ndarray:
+    """Outline of a lanceolate lobe from (0, 0) to (1, 0): shape (2n, 2) in leaf units."""
+    t = np.linspace(0.0, 1.0, n)
+    w = width * np.sin(np.pi * t**0.75) ** 0.9
+    return np.concatenate([np.stack([t, w], 1), np.stack([t[::-1], -w[::-1]], 1)])
+
+
+def ragweed_leaf(rng: np.random.Generator, n_lobes: int = 3) -> tuple[list[np.ndarray], list]:
+    """Deeply palmately lobed leaf: a union of ``n_lobes`` lanceolate lobes (polygons).
+
+    Returns ``(polygons, veins)`` in leaf units: the petiole sits at (0, 0), the leaf
+    points along +x with length about 1; veins are (2, 2) segments, one per lobe.
+    """
+    spread = np.deg2rad(rng.uniform(38, 55))
+    angles = (np.arange(n_lobes) - (n_lobes - 1) / 2) * spread
+    polys, veins = [], []
+    for k, a in enumerate(angles):
+        side = abs(k - (n_lobes - 1) / 2)
+        length = 1.0 if side == 0 else rng.uniform(0.72, 0.88) / (1 + 0.25 * (side - 1))
+        lobe = _lanceolate(14, rng.uniform(0.16, 0.22)) * length
+        lobe[:, 0] += 0.12  # lobes join at a palm above the petiole
+        c, s = np.cos(a), np.sin(a)
+        polys.append(lobe @ np.array([[c, s], [-s, c]]))
+        veins.append(np.array([[0.0, 0.0], [0.12 + 0.85 * length * c, 0.85 * length * s]]))
+    palm = np.array([[0.0, 0.0], [0.2, -0.12], [0.3, 0.0], [0.2, 0.12]])
+    polys.append(palm)
+    return polys, veins
+
+
+def pigweed_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
+    """Ovate-rhombic leaf with an entire, slightly wavy margin and a pinnate vein set."""
+    n = 40
+    t = np.linspace(0.0, 1.0, n)
+    widest = rng.uniform(0.35, 0.5)
+    # rhombic-ovate width profile: rises to the widest point, falls to a blunt tip
+    w = np.where(t < widest, (t / widest) ** 0.8, ((1 - t) / (1 - widest)) ** 1.1)
+    w = 0.36 * rng.uniform(0.85, 1.1) * w
+    w *= 1 + 0.05 * np.sin(2 * np.pi * rng.uniform(4, 6) * t + rng.uniform(0, 6.3))  # wavy
+    outline = np.concatenate([np.stack([t, w], 1), np.stack([t[::-1], -w[::-1]], 1)])
+    veins = [np.array([[0.0, 0.0], [0.95, 0.0]])]
+    for x0 in np.linspace(0.18, 0.75, 5):
+        reach = 0.8 * np.interp(x0 + 0.12, t, w)
+        for sign in (1, -1):
+            veins.append(np.array([[x0, 0.0], [x0 + 0.14, sign * reach]]))
+    return [outline], veins
+
+
+def cocklebur_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
+    """Broadly triangular / heart-shaped leaf, coarsely toothed, often shallowly 3-lobed."""
+    n = 90
+    theta = np.linspace(-np.pi, np.pi, n, endpoint=False)
+    # polar outline around a centre at x = 0.45: triangle-ish (3-fold) with a cordate notch
+    lobed = rng.uniform(0.0, 0.22)
+    r = 0.5 * (1 + 0.2 * np.cos(3 * theta) + lobed * np.cos(3 * theta) ** 3)
+    r *= 1 + 0.32 * np.cos(theta)  # pointed apex on +x, broad base
+    notch = np.exp(-((np.abs(theta) - np.pi) ** 2) / 0.05)
+    r *= 1 - 0.35 * notch  # heart-shaped base around the petiole
+    teeth = rng.uniform(10, 14)
+    phase = (teeth * theta / (2 * np.pi) + rng.uniform(0, 1)) % 1.0
+    r *= 1 + 0.13 * phase * rng.uniform(0.7, 1.3, n)  # coarse, irregular saw teeth
+    x = 0.42 + 0.62 * r * np.cos(theta)
+    y = 0.62 * r * np.sin(theta)
+    outline = np.stack([x, y], 1)
+    veins = [np.array([[0.1, 0.0], [0.95, 0.0]])]
+    for a in (0.9, -0.9):
+        veins.append(np.array([[0.1, 0.0], [0.1 + 0.42 * np.cos(a), 0.42 * np.sin(a)]]))
+    return [outline], veins
+
+
+def corn_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
+    """Long strap-shaped grass leaf with a pale midrib (the crop, a distractor)."""
+    t = np.linspace(0.0, 1.0, 24)
+    w = 0.05 * np.minimum(1.0, 4 * (1 - t)) * rng.uniform(0.8, 1.2)
+    bend = rng.uniform(-0.15, 0.15) * t**2
+    outline = np.concatenate(
+        [np.stack([t, bend + w], 1), np.stack([t[::-1], bend[::-1] - w[::-1]], 1)]
+    )
+    return [outline], [np.stack([t[:-4], bend[:-4]], 1)]
+
+
+# ----------------------------------------------------------------------------- plants
+@dataclass(frozen=True)
+class Leaf:
+    """One leaf placed in the image: polygons and veins already in pixel coordinates."""
+
+    polygons: list
+    veins: list
+    rgb: np.ndarray
+
+
+def _place(points: np.ndarray, origin, angle: float, length: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return (points * length) @ np.array([[c, s], [-s, c]]) + np.asarray(origin, float)
+
+
+def _leaf_colour(rng: np.random.Generator, greenness: float) -> np.ndarray:
+    """Leaf RGB from a shared species-independent range (so colour cannot decide)."""
+    light = np.array([110, 160, 60], float)
+    dark = np.array([40, 95, 35], float)
+    base = light + (dark - light) * greenness
+    return base * rng.uniform(0.92, 1.08, 3)
+
+
+def plant_leaves(
+    species: str, centre, size: float, stage: float, rng: np.random.Generator, greenness: float
+) -> list[Leaf]:
+    """Leaves of one young plant in pixel units (``size``: leaf length of a mature leaf, px).
+
+    ``stage`` 0..1 sets the number of leaves (2 cotyledon-like leaves up to about 8) and
+    their sizes; newer (inner) leaves are smaller.  Leaves are returned oldest first, so
+    drawing them in order puts young leaves on top, as seen from above.
+    """
+    if species not in SPECIES and species != "corn":
+        raise ValueError(f"unknown species {species!r}; expected one of {SPECIES + ('corn',)}")
+    rot = rng.uniform(0, 2 * np.pi)
+    leaves: list[Leaf] = []
+    base_rgb = _leaf_colour(rng, greenness)
+    if species == "ragweed":
+        n_pairs = 1 + int(round(stage * 2.4 + rng.uniform(-0.3, 0.3)))
+        for p in range(n_pairs):
+            length = size * (1.0 - 0.22 * p) * rng.uniform(0.9, 1.05)
+            n_lobes = 5 if (p == 0 and stage > 0.7 and rng.random() < 0.4) else 3
+            if p == n_pairs - 1 and n_pairs > 1 and rng.random() < 0.5:
+                n_lobes = 1 if rng.random() < 0.3 else 3  # the newest pair may be unlobed
+            for side in (0.0, np.pi):  # opposite pair
+                angle = rot + side + p * np.pi / 2 + rng.normal(0, 0.08)
+                if n_lobes == 1:
+                    polys, veins = [_lanceolate(14, 0.22)], [np.array([[0, 0], [0.9, 0]])]
+                else:
+                    polys, veins = ragweed_leaf(rng, n_lobes)
+                leaves.append(_make_leaf(polys, veins, centre, angle, length, base_rgb, rng))
+    else:
+        if species == "corn":
+            count = rng.integers(3, 6)
+            maker = corn_leaf
+            golden = np.pi  # two-ranked (distichous) leaves
+        else:
+            count = 2 + int(round(stage * 5.5 + rng.uniform(-0.5, 0.5)))
+            maker = pigweed_leaf if species == "pigweed" else cocklebur_leaf
+            golden = np.deg2rad(137.5)  # alternate, spiral phyllotaxis
+        for k in range(count):
+            age = (count - k) / count
+            length = size * (0.45 + 0.55 * age) * rng.uniform(0.9, 1.1)
+            if species == "corn":
+                length = size * rng.uniform(1.6, 2.2)
+            angle = rot + k * golden + rng.normal(0, 0.12)
+            polys, veins = maker(rng)
+            leaves.append(_make_leaf(polys, veins, centre, angle, length, base_rgb, rng))
+    return leaves
+
+
+def _make_leaf(polys, veins, centre, angle, length, base_rgb, rng) -> Leaf:
+    petiole = 0.08 * length
+    origin = np.asarray(centre, float) + petiole * np.array([np.cos(angle), np.sin(angle)])
+    return Leaf(
+        polygons=[_place(p, origin, angle, length) for p in polys],
+        veins=[_place(v, origin, angle, length) for v in veins],
+        rgb=base_rgb * rng.uniform(0.9, 1.1),
+    )
+
+
+# ----------------------------------------------------------------------------- soil & scene
+def render_soil(height: int, width: int, rng: np.random.Generator) -> np.ndarray:
+    """Textured soil, float32 RGB (height, width, 3): clods, pebbles and fine grain."""
+    base = np.array([120, 92, 66], float) * rng.uniform(0.7, 1.2) * rng.uniform(0.94, 1.06, 3)
+    coarse = cv2.resize(
+        rng.normal(0, 1, (max(2, height // 16), max(2, width // 16))).astype(np.float32),
+        (width, height),
+        interpolation=cv2.INTER_CUBIC,
+    )
+    fine = rng.normal(0, 1, (height, width)).astype(np.float32)
+    soil = base[None, None, :] * (1 + 0.12 * coarse[..., None] + 0.06 * fine[..., None])
+    n_pebbles = int(rng.integers(0, 1 + height * width // 900))
+    for _ in range(n_pebbles):
+        c = (int(rng.integers(0, width)), int(rng.integers(0, height)))
+        tone = tuple(float(v) for v in base * rng.uniform(0.75, 1.35))
+        cv2.circle(soil, c, int(rng.integers(1, 4)), tone, -1)
+    return soil.astype(np.float32)
+
+
+def _fill(canvas: np.ndarray, polygons, rgb, mask: np.ndarray | None = None) -> None:
+    pts = [np.round(p * 16).astype(np.int32) for p in polygons]  # 4 fractional bits
+    cv2.fillPoly(canvas, pts, tuple(float(v) for v in rgb), lineType=cv2.LINE_AA, shift=4)
+    if mask is not None:
+        cv2.fillPoly(mask, pts, 1, shift=4)
+
+
+def draw_leaves(
+    canvas: np.ndarray,
+    leaves: list[Leaf],
+    mask: np.ndarray | None = None,
+    vein_strength: float = 1.0,
+) -> None:
+    """Draw leaves (in order) onto a float32 RGB canvas; also fill ``mask`` with 1."""
+    width = canvas.shape[1]
+    for leaf in leaves:
+        _fill(canvas, leaf.polygons, leaf.rgb, mask)
+        vein_rgb = np.minimum(leaf.rgb * (1 + 0.35 * vein_strength) + 12 * vein_strength, 255)
+        thick = max(1, int(round(width / 160)))
+        for v in leaf.veins:
+            pts = np.round(v * 16).astype(np.int32).reshape(-1, 1, 2)
+            cv2.polylines(
+                canvas, [pts], False, tuple(float(c) for c in vein_rgb), thick, cv2.LINE_AA, shift=4
+            )
+
+
+@dataclass(frozen=True)
+class WeedImage:
+    """A rendered image with its ground truth."""
+
+    image: np.ndarray  #: (H, W, 3) uint8 RGB
+    mask: np.ndarray  #: (H, W) bool, True on the labelled plant's leaves
+    label: str  #: species (or ``"background"``)
+    box: tuple[int, int, int, int] | None  #: (x0, y0, x1, y1) of the plant, None for background
+    meta: dict = field(default_factory=dict)
+
+
+def _finish(canvas: np.ndarray, rng: np.random.Generator, params: RenderParams) -> np.ndarray:
+    h, w = canvas.shape[:2]
+    gain = rng.uniform(*params.gain)
+    gy, gx = np.mgrid[0:h, 0:w].astype(np.float32)
+    direction = rng.uniform(0, 2 * np.pi)
+    ramp = np.cos(direction) * (gx / w - 0.5) + np.sin(direction) * (gy / h - 0.5)
+    light = gain * (1 + params.gradient * rng.uniform(-1, 1) * ramp)
+    out = canvas * light[..., None] + rng.normal(0, params.noise, canvas.shape).astype(np.float32)
+    return np.clip(np.round(out), 0, 255).astype(np.uint8)
+
+
+def _occluder(canvas: np.ndarray, rng: np.random.Generator) -> None:
+    """Straw or a dry leaf fragment crossing part of the image."""
+    h, w = canvas.shape[:2]
+    tone = np.array([170, 150, 100]) * rng.uniform(0.7, 1.15)
+    if rng.random() < 0.5:  # straw: a thick line from an edge
+        p0 = np.array([rng.uniform(0, w), 0 if rng.random() < 0.5 else h])
+        p1 = np.array([rng.uniform(0, w), rng.uniform(0.3 * h, 0.7 * h)])
+        cv2.line(
+            canvas,
+            tuple(int(v) for v in p0),
+            tuple(int(v) for v in p1),
+            tuple(float(v) for v in tone),
+            int(rng.integers(2, max(3, w // 25))),
+            cv2.LINE_AA,
+        )
+    else:  # a blob at the border
+        c = np.array([rng.choice([0, w]), rng.uniform(0, h)])
+        n = 9
+        ang = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        r = rng.uniform(0.12, 0.25) * w * rng.uniform(0.7, 1.3, n)
+        pts = c + np.stack([r * np.cos(ang), r * np.sin(ang)], 1)
+        _fill(canvas, [pts], tone * 0.8)
+
+
+def render_weed(
+    species: str,
+    size: int = 160,
+    seed: int | np.random.Generator = 0,
+    params: RenderParams = DEFAULT_PARAMS,
+    *,
+    stage: float | None = None,
+    corn: bool | None = None,
+) -> WeedImage:
+    """Render one young plant of ``species`` (or ``"background"``) in a square image.
+
+    Parameters
+    ----------
+    species:
+        One of :data:`SPECIES`, or ``"background"`` for soil (possibly with corn) only.
+    size:
+        Image side in pixels (at least 32).
+    seed:
+        An integer seed or a NumPy Generator; the same seed gives the same pixels.
+    params:
+        Sampling ranges, see :class:`RenderParams`.
+    stage, corn:
+        Override the growth stage (0..1) or force the corn distractor on/off.
+    """
+    if species not in SPECIES and species != BACKGROUND:
+        raise ValueError(f"unknown species {species!r}; expected one of {SPECIES} or 'background'")
+    if size < 32:
+        raise ValueError(f"size must be at least 32 pixels, got {size}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    stage = float(rng.uniform(*params.stage)) if stage is None else float(stage)
+    canvas = render_soil(size, size, rng)
+    mask = np.zeros((size, size), np.uint8)
+    with_corn = (rng.random() < params.corn) if corn is None else corn
+    if species == BACKGROUND:
+        with_corn = with_corn or rng.random() < 0.4
+    leaves: list[Leaf] = []
+    centre = size * (0.5 + rng.uniform(-params.offset, params.offset, 2))
+    leaf_len = size * 0.36 * rng.uniform(*params.scale) * (0.75 + 0.35 * stage)
+    greenness = rng.uniform(*params.leaf_green)
+    if species != BACKGROUND:
+        leaves = plant_leaves(species, centre, leaf_len, stage, rng, greenness)
+    corn_leaves: list[Leaf] = []
+    if with_corn:
+        cc = np.array([rng.choice([0.1, 0.9]) * size, rng.uniform(0, size)])
+        corn_leaves = plant_leaves("corn", cc, size * 0.3, 0.5, rng, rng.uniform(0.2, 0.8))
+    # cast shadow: the plant silhouette shifted and blurred darkens the soil
+    if rng.random() < params.shadow and (leaves or corn_leaves):
+        shade = np.zeros((size, size), np.float32)
+        shift = (
+            rng.uniform(0.03, 0.08) * size * np.array([np.cos(a := rng.uniform(0, 6.3)), np.sin(a)])
+        )
+        for leaf in leaves + corn_leaves:
+            _fill(shade, [p + shift for p in leaf.polygons], (1.0,))
+        shade = cv2.GaussianBlur(shade, (0, 0), size / 60)
+        canvas *= (1 - rng.uniform(0.25, 0.5) * shade)[..., None]
+    draw_leaves(canvas, corn_leaves)
+    draw_leaves(canvas, leaves, mask, vein_strength=1.0 if species == "pigweed" else 0.5)
+    if rng.random() < params.occlusion:
+        _occluder(canvas, rng)
+    image = _finish(canvas, rng, params)
+    ys, xs = np.nonzero(mask)
+    box = (
+        None
+        if len(xs) == 0
+        else (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
+    )
+    meta = {"stage": stage, "corn": bool(with_corn), "n_leaves": len(leaves)}
+    return WeedImage(image, mask.astype(bool), species, box, meta)
+
+
+def render_batch(
+    labels: list[str] | tuple[str, ...],
+    size: int = 160,
+    seed: int = 0,
+    params: RenderParams = DEFAULT_PARAMS,
+) -> np.ndarray:
+    """Render one image per label: (N, size, size, 3) uint8.  Deterministic in ``seed``."""
+    seeds = np.random.SeedSequence(seed).spawn(len(labels))
+    out = np.empty((len(labels), size, size, 3), np.uint8)
+    for k, (label, s) in enumerate(zip(labels, seeds, strict=True)):
+        out[k] = render_weed(label, size, np.random.default_rng(s), params).image
+    return out
+
+
+# ----------------------------------------------------------------------------- datasets
+@dataclass(frozen=True)
+class WeedDataset:
+    """Images in memory: ``images`` (N, H, W, 3) uint8 RGB, ``labels`` (N,) int."""
+
+    images: np.ndarray
+    labels: np.ndarray
+    class_names: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+
+def make_weed_dataset(
+    n_per_class: int | tuple[int, ...],
+    size: int = 160,
+    seed: int = 0,
+    classes: tuple[str, ...] = SPECIES,
+    params: RenderParams = DEFAULT_PARAMS,
+) -> WeedDataset:
+    """Render a balanced (or per-class sized) dataset in memory, classes interleaved."""
+    counts = (n_per_class,) * len(classes) if isinstance(n_per_class, int) else tuple(n_per_class)
+    if len(counts) != len(classes) or min(counts) < 0:
+        raise ValueError(f"need one non-negative count per class {classes}, got {counts}")
+    labels = np.concatenate([np.full(c, k) for k, c in enumerate(counts)]).astype(np.int64)
+    order = np.random.default_rng(seed).permutation(len(labels))
+    labels = labels[order]
+    images = render_batch([classes[k] for k in labels], size, seed, params)
+    return WeedDataset(images, labels, tuple(classes))
+
+
+def split_sizes(n_train_per_class: int) -> dict[str, int]:
+    """Per-class split sizes in the ~80/10/10 proportions of table 4.1."""
+    if n_train_per_class < 1:
+        raise ValueError(f"need at least one training image per class, got {n_train_per_class}")
+    other = max(1, int(round(n_train_per_class / 8)))
+    return {"train": n_train_per_class, "val": other, "test": other}
+
+
+def cache_dir() -> Path:
+    """Where generated datasets go: ``AGBOT_CACHE`` or ``out/cache`` (gitignored)."""
+    override = os.environ.get("AGBOT_CACHE")
+    return Path(override).expanduser() if override else repo_root() / "out" / "cache"
+
+
+def write_weed_dataset(
+    root: Path | str | None = None,
+    n_train_per_class: int = 200,
+    size: int = 160,
+    seed: int = 0,
+    classes: tuple[str, ...] = SPECIES,
+    params: RenderParams = DEFAULT_PARAMS,
+    sizes: dict[str, int] | None = None,
+) -> Path:
+    """Write ``root/{train,val,test}/<class>/NNNN.png``; reuse it when already complete.
+
+    ``root`` defaults to a folder in :func:`cache_dir` named after the arguments' hash, so
+    repeated calls with the same arguments render only once.  Splits use different seeds
+    (disjoint images).  Returns ``root``.
+    """
+    sizes = sizes or split_sizes(n_train_per_class)
+    key = json.dumps(
+        [sizes, size, seed, list(classes), params.__dict__], sort_keys=True, default=str
+    )
+    digest = hashlib.sha1(key.encode()).hexdigest()[:10]
+    root = Path(root) if root is not None else cache_dir() / f"weeds-{digest}"
+    done = root / ".complete"
+    if done.exists() and done.read_text() == key:
+        return root
+    for k, (split, n) in enumerate(sizes.items()):
+        data = make_weed_dataset(n, size, seed * 1000 + 17 * k + 1, classes, params)
+        for c in classes:
+            (root / split / c).mkdir(parents=True, exist_ok=True)
+        counters = dict.fromkeys(classes, 0)
+        for image, label in zip(data.images, data.labels, strict=True):
+            name = classes[label]
+            path = root / split / name / f"{counters[name]:04d}.png"
+            counters[name] += 1
+            cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    done.write_text(key)
+    return root
+
+
+# ----------------------------------------------------------------------------- scenes
+@dataclass(frozen=True)
+class Scene:
+    """A field image with several plants and their boxes (for the detector)."""
+
+    image: np.ndarray  #: (H, W, 3) uint8 RGB
+    boxes: np.ndarray  #: (K, 4) x0, y0, x1, y1 pixels
+    labels: tuple[str, ...]  #: species of each box
+
+
+def render_scene(
+    species: tuple[str, ...] | list[str] = ("ragweed", "pigweed", "cocklebur"),
+    height: int = 240,
+    width: int = 400,
+    plant_size: float = 60.0,
+    seed: int = 0,
+    corn: bool = True,
+    positions: np.ndarray | None = None,
+    occluders: int = 0,
+) -> Scene:
+    """Several plants on one soil patch (plus a corn row), with their bounding boxes.
+
+    ``plant_size`` is the leaf length of a mature leaf in pixels; ``positions`` (K, 2)
+    optionally fixes the plant centres (x, y), otherwise they are spread without overlap.
+    """
+    rng = np.random.default_rng(seed)
+    canvas = render_soil(height, width, rng)
+    if positions is None:
+        xs = (np.arange(len(species)) + 0.5) / max(1, len(species)) * width
+        positions = np.stack(
+            [
+                xs + rng.uniform(-0.05, 0.05, len(species)) * width,
+                rng.uniform(0.35, 0.65, len(species)) * height,
+            ],
+            1,
+        )
+    positions = np.asarray(positions, float)
+    if corn:
+        for x in np.arange(0.15, 1.0, 0.35) * width:
+            leaves = plant_leaves("corn", (x, 0.08 * height), plant_size * 0.9, 0.5, rng, 0.5)
+            draw_leaves(canvas, leaves)
+    boxes, labels = [], []
+    for name, centre in zip(species, positions, strict=True):
+        mask = np.zeros((height, width), np.uint8)
+        leaves = plant_leaves(
+            name,
+            centre,
+            plant_size * rng.uniform(0.85, 1.1),
+            rng.uniform(0.4, 1.0),
+            rng,
+            rng.uniform(0, 1),
+        )
+        draw_leaves(canvas, leaves, mask, 1.0 if name == "pigweed" else 0.5)
+        ys, xs = np.nonzero(mask)
+        if len(xs):
+            boxes.append((xs.min(), ys.min(), xs.max() + 1, ys.max() + 1))
+            labels.append(name)
+    for _ in range(occluders):
+        _occluder(canvas, rng)
+    image = _finish(canvas, rng, RenderParams(gain=(0.95, 1.05), gradient=0.1))
+    return Scene(image, np.asarray(boxes, float).reshape(-1, 4), tuple(labels))
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """A video-like sequence: frames, which plants are in view and the scenario of each frame."""
+
+    frames: np.ndarray  #: (T, S, S, 3) uint8 RGB
+    visible: np.ndarray  #: (T, n_species) float, visible leaf-area fraction per species
+    scenario: np.ndarray  #: (T,) str, the scenario label of each frame
+    class_names: tuple[str, ...]
+
+
+#: The four scenarios of the synthetic sequence (cf. the video tests of §4.4).
+SCENARIOS = ("one weed", "two weeds", "weed leaving view", "partial occlusion")
+
+
+def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 0) -> Sequence:
+    """A camera sliding over a strip of field, in four scenarios (:data:`SCENARIOS`).
+
+    1. one pigweed in view all the time; 2. a ragweed and a pigweed side by side;
+    3. a cocklebur that drifts out of the view; 4. a ragweed progressively hidden by a
+    straw-coloured occluder.  ``visible[t, k]`` is the fraction of frame ``t`` covered by
+    species ``k`` (ground truth for the evidence chapter).
+    """
+    rng = np.random.default_rng(seed)
+    T = frames_per_scenario
+    frames, visible, scen = [], [], []
+    plans = [
+        [("pigweed", (0.5, 0.5))],
+        [("ragweed", (0.3, 0.5)), ("pigweed", (0.75, 0.5))],
+        [("cocklebur", (0.5, 0.5))],
+        [("ragweed", (0.5, 0.5))],
+    ]
+    for s, plan in enumerate(plans):
+        strip_w = 3 * size
+        strip = render_soil(size, strip_w, rng)
+        masks = []
+        for name, (fx, fy) in plan:
+            m = np.zeros((size, strip_w), np.uint8)
+            cx = (fx * size + size) if s != 2 else size  # scenario 3: centred in the first frame
+            leaves = plant_leaves(
+                name, (cx, fy * size), size * 0.3, 0.7, rng, rng.uniform(0.3, 0.7)
+            )
+            draw_leaves(strip, leaves, m, 1.0 if name == "pigweed" else 0.5)
+            masks.append((name, m))
+        for t in range(T):
+            if s == 2:  # the camera moves on and the plant leaves the view
+                x0 = int(round(size / 2 + t / max(1, T - 1) * size * 1.5))
+            else:  # the camera sways around the plants
+                x0 = int(round(size + 0.15 * size * np.sin(2 * np.pi * t / T)))
+            frame = strip[:, x0 : x0 + size].copy()
+            vis = np.zeros(len(SPECIES))
+            occ = np.zeros((size, size), np.uint8)
+            if s == 3:  # an occluder slides over the plant
+                reach = int(round((t + 1) / T * 0.8 * size))
+                cv2.rectangle(occ, (0, 0), (reach, size), 1, -1)
+                tone = np.array([165, 145, 100], np.float32)
+                frame = np.where(occ[..., None] > 0, tone, frame)
+            for name, m in masks:
+                area = (m[:, x0 : x0 + size] > 0) & (occ == 0)
+                vis[SPECIES.index(name)] += area.mean()
+            fr = _finish(
+                frame,
+                np.random.default_rng(seed * 7919 + s * 100 + t),
+                RenderParams(gain=(0.95, 1.05), gradient=0.05),
+            )
+            frames.append(fr)
+            visible.append(vis)
+            scen.append(SCENARIOS[s])
+    return Sequence(np.stack(frames), np.stack(visible), np.array(scen), SPECIES)
+
+
+# ----------------------------------------------------------------------------- samples
+def make_samples(folder: Path) -> list[Path]:
+    """The committed sample group ``weeds``.
+
+    * ``<species>_<k>.png`` (3 per species) and ``background_0.png``: 160x160 examples;
+    * ``sequence.npz``: the video-like sequence (frames, visible fractions, scenarios);
+    * ``sequence_probs.csv``: per-frame class probabilities of a small transfer-learning
+      classifier trained by :func:`agbot_lite.weeds.video.sequence_probabilities` (needs
+      torch and the EfficientNet-Lite0 weights; skipped, with a printed note, without them).
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for k, name in enumerate(SPECIES + (BACKGROUND,)):
+        for j in range(3 if name != BACKGROUND else 1):
+            weed = render_weed(name, 160, seed=1000 * k + j)
+            path = folder / f"{name}_{j}.png"
+            cv2.imwrite(str(path), cv2.cvtColor(weed.image, cv2.COLOR_RGB2BGR))
+            paths.append(path)
+    seq = render_sequence(frames_per_scenario=12, size=128, seed=0)
+    path = folder / "sequence.npz"
+    np.savez_compressed(
+        path,
+        frames=seq.frames,
+        visible=np.round(seq.visible, 4),
+        scenario=seq.scenario,
+        class_names=np.array(seq.class_names),
+    )
+    paths.append(path)
+    try:
+        from agbot_lite.weeds.video import write_sequence_probabilities
+    except ImportError as error:  # torch missing
+        print(f"weeds samples: sequence_probs.csv skipped ({error})")
+        return paths
+    paths.append(write_sequence_probabilities(seq, folder / "sequence_probs.csv"))
+    return paths

@@ -1,0 +1,251 @@
+"""A detector fitted on top of a classifier (§7.3, fig. 7.5): pyramid, sliding window, NMS.
+
+The thesis does not train a detector; it reuses the weed classifier:
+
+1. build an **image pyramid** (the image at several scales) so a fixed window meets
+   plants of different sizes;
+2. slide a **window** over every level with a fixed step and classify each window
+   (here all windows of a level go through the network as one batch);
+3. keep windows whose best class is a weed with a score above ``min_score`` (a
+   ``"background"`` class, when the classifier has one, rejects soil and corn);
+4. **non-maximum suppression** (NMS): take the highest-scoring box, drop every other box
+   of the same class whose intersection over union (IoU) with it exceeds a threshold,
+   repeat with the next surviving box.
+
+:func:`nms` is the vectorised version used by the detector; :func:`nms_bruteforce` is the
+plain double loop it is tested against (and ``cv2.dnn.NMSBoxes`` agrees with both).
+Windows with almost no green pixels (excess green, eq. 3.9) are skipped before the
+network, a cheap gate that saves most of the work on bare soil.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from agbot_lite.vision._checks import check_color_image
+from agbot_lite.vision.vegetation import excess_green
+
+
+# ----------------------------------------------------------------------------- IoU and NMS
+def _check_boxes(boxes: np.ndarray, scores: np.ndarray | None = None) -> np.ndarray:
+    boxes = np.asarray(boxes, float)
+    if boxes.ndim != 2 or boxes.shape[1] != 4:
+        raise ValueError(f"boxes must have shape (K, 4) as x0, y0, x1, y1, got {boxes.shape}")
+    if (boxes[:, 2] < boxes[:, 0]).any() or (boxes[:, 3] < boxes[:, 1]).any():
+        raise ValueError("every box needs x1 >= x0 and y1 >= y0")
+    if scores is not None and np.shape(scores) != (len(boxes),):
+        raise ValueError(
+            f"need one score per box: {len(boxes)} boxes, scores shape {np.shape(scores)}"
+        )
+    return boxes
+
+
+def iou(box: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """IoU of one box (4,) with many (K, 4), boxes as x0, y0, x1, y1 (continuous pixels)."""
+    boxes = _check_boxes(np.atleast_2d(boxes))
+    box = np.asarray(box, float)
+    w = np.clip(np.minimum(box[2], boxes[:, 2]) - np.maximum(box[0], boxes[:, 0]), 0, None)
+    h = np.clip(np.minimum(box[3], boxes[:, 3]) - np.maximum(box[1], boxes[:, 1]), 0, None)
+    inter = w * h
+    area = (box[2] - box[0]) * (box[3] - box[1])
+    areas = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+    union = area + areas - inter
+    return np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
+
+
+def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float = 0.3) -> np.ndarray:
+    """Greedy NMS; indices of the kept boxes, highest score first (ties: lower index first)."""
+    boxes = _check_boxes(boxes, scores)
+    if not 0 <= iou_threshold <= 1:
+        raise ValueError(f"iou_threshold must be in [0, 1], got {iou_threshold}")
+    order = np.argsort(-np.asarray(scores, float), kind="stable")
+    keep = []
+    while order.size:
+        i = order[0]
+        keep.append(i)
+        if order.size == 1:
+            break
+        overlap = iou(boxes[i], boxes[order[1:]])
+        order = order[1:][overlap <= iou_threshold]
+    return np.asarray(keep, np.int64)
+
+
+def nms_bruteforce(boxes, scores, iou_threshold: float = 0.3) -> list[int]:
+    """Reference NMS in plain Python loops (teaching re-derivation; slow, obviously right)."""
+    items = sorted(range(len(scores)), key=lambda k: (-float(scores[k]), k))
+    suppressed = [False] * len(items)
+    keep = []
+    for a_pos, a in enumerate(items):
+        if suppressed[a_pos]:
+            continue
+        keep.append(a)
+        for b_pos in range(a_pos + 1, len(items)):
+            if suppressed[b_pos]:
+                continue
+            b = items[b_pos]
+            ax0, ay0, ax1, ay1 = (float(v) for v in boxes[a])
+            bx0, by0, bx1, by1 = (float(v) for v in boxes[b])
+            iw = max(0.0, min(ax1, bx1) - max(ax0, bx0))
+            ih = max(0.0, min(ay1, by1) - max(ay0, by0))
+            inter = iw * ih
+            union = (ax1 - ax0) * (ay1 - ay0) + (bx1 - bx0) * (by1 - by0) - inter
+            if union > 0 and inter / union > iou_threshold:
+                suppressed[b_pos] = True
+    return keep
+
+
+def nms_per_class(boxes, scores, labels, iou_threshold: float = 0.3) -> np.ndarray:
+    """NMS run separately inside each class; kept indices sorted by score."""
+    labels = np.asarray(labels)
+    keep = []
+    for c in np.unique(labels):
+        idx = np.nonzero(labels == c)[0]
+        keep.extend(idx[nms(boxes[idx], scores[idx], iou_threshold)])
+    keep = np.asarray(keep, np.int64)
+    return keep[np.argsort(-np.asarray(scores)[keep], kind="stable")] if len(keep) else keep
+
+
+# ----------------------------------------------------------------------------- detector
+@dataclass(frozen=True)
+class Detections:
+    """Detector output: boxes in the input image's pixels, their class and score."""
+
+    boxes: np.ndarray  #: (K, 4) x0, y0, x1, y1
+    scores: np.ndarray  #: (K,) class probability of the window
+    labels: tuple[str, ...]  #: class name per box
+    candidates: np.ndarray  #: (M, 4) all weed windows before NMS
+    candidate_scores: np.ndarray
+    candidate_labels: tuple[str, ...]
+    n_windows: int  #: windows looked at (all levels)
+    n_classified: int  #: windows that passed the green gate and went to the network
+
+    def __len__(self) -> int:
+        return len(self.scores)
+
+
+def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_levels: int = 8):
+    """Image pyramid: list of ``(factor, image)`` from full size down by ``scale`` each level."""
+    if scale <= 1:
+        raise ValueError(f"pyramid scale must be > 1, got {scale}")
+    levels, factor = [], 1.0
+    current = image
+    while min(current.shape[:2]) >= min_size and len(levels) < max_levels:
+        levels.append((factor, current))
+        factor /= scale
+        h, w = image.shape[:2]
+        current = cv2.resize(
+            image,
+            (max(1, round(w * factor)), max(1, round(h * factor))),
+            interpolation=cv2.INTER_AREA,
+        )
+    return levels
+
+
+def window_grid(height: int, width: int, window: int, step: int) -> np.ndarray:
+    """Top-left corners (K, 2) as (x, y) of all windows of side ``window`` with ``step``."""
+    if window > min(height, width):
+        return np.zeros((0, 2), int)
+    ys = np.arange(0, height - window + 1, step)
+    xs = np.arange(0, width - window + 1, step)
+    gx, gy = np.meshgrid(xs, ys)
+    return np.stack([gx.ravel(), gy.ravel()], 1)
+
+
+class SlidingWindowDetector:
+    """Fit a detector on a classifier with ``predict_proba`` and ``class_names``.
+
+    Parameters
+    ----------
+    classifier:
+        e.g. a :class:`agbot_lite.weeds.train.WeedClassifier`; its classes named
+        ``background_class`` are never reported.
+    window, step:
+        Window side and stride in pixels at each pyramid level.
+    scale, min_size:
+        Pyramid factor between levels and the smallest level side.
+    min_score:
+        Keep windows whose weed probability is at least this.
+    iou_threshold:
+        NMS overlap above which the weaker box of the same class is dropped.
+    min_green:
+        Skip windows whose fraction of green pixels (ExG > 0.1) is below this.
+    """
+
+    def __init__(
+        self,
+        classifier,
+        window: int = 96,
+        step: int = 24,
+        scale: float = 1.5,
+        min_size: int | None = None,
+        min_score: float = 0.8,
+        iou_threshold: float = 0.3,
+        min_green: float = 0.05,
+        background_class: str = "background",
+        batch: int = 64,
+    ):
+        if window < 8 or step < 1:
+            raise ValueError(f"need window >= 8 and step >= 1, got {window}, {step}")
+        self.classifier = classifier
+        self.window, self.step, self.scale = int(window), int(step), float(scale)
+        self.min_size = int(min_size) if min_size is not None else int(window)
+        self.min_score, self.iou_threshold = float(min_score), float(iou_threshold)
+        self.min_green, self.background_class, self.batch = (
+            float(min_green),
+            background_class,
+            batch,
+        )
+
+    def detect(self, image: np.ndarray, order: str = "rgb") -> Detections:
+        """Boxes with class and score for one (H, W, 3) uint8 image."""
+        check_color_image(image, order)
+        rgb = image if order == "rgb" else image[..., ::-1]
+        names = tuple(self.classifier.class_names)
+        weed = np.array([n != self.background_class for n in names])
+        boxes, scores, labels = [], [], []
+        n_windows = n_classified = 0
+        for factor, level in pyramid(rgb, self.scale, self.min_size):
+            corners = window_grid(*level.shape[:2], self.window, self.step)
+            n_windows += len(corners)
+            if not len(corners):
+                continue
+            green = (excess_green(level) > 0.1).astype(np.float32)
+            integral = cv2.integral(green)
+            x, y, s = corners[:, 0], corners[:, 1], self.window
+            frac = (
+                integral[y + s, x + s] - integral[y, x + s] - integral[y + s, x] + integral[y, x]
+            ) / s**2
+            corners = corners[frac >= self.min_green]
+            n_classified += len(corners)
+            for i in range(0, len(corners), self.batch):
+                chunk = corners[i : i + self.batch]
+                crops = np.stack([level[cy : cy + s, cx : cx + s] for cx, cy in chunk])
+                proba = self.classifier.predict_proba(crops)
+                proba = np.where(weed[None, :], proba, -1.0)
+                best = proba.argmax(1)
+                score = proba[np.arange(len(best)), best]
+                ok = score >= self.min_score
+                for (cx, cy), b, sc in zip(chunk[ok], best[ok], score[ok], strict=True):
+                    boxes.append(np.array([cx, cy, cx + s, cy + s], float) / factor)
+                    scores.append(float(sc))
+                    labels.append(names[b])
+        boxes_a = np.asarray(boxes, float).reshape(-1, 4)
+        scores_a = np.asarray(scores, float)
+        keep = (
+            nms_per_class(boxes_a, scores_a, np.asarray(labels), self.iou_threshold)
+            if len(scores)
+            else np.zeros(0, int)
+        )
+        return Detections(
+            boxes_a[keep],
+            scores_a[keep],
+            tuple(labels[k] for k in keep),
+            boxes_a,
+            scores_a,
+            tuple(labels),
+            n_windows,
+            n_classified,
+        )

@@ -1,0 +1,152 @@
+"""Classification report (eq. 4.1-4.4, table 4.5-4.6) and inference timing.
+
+The confusion matrix ``X`` has true classes in rows and predicted classes in columns
+(table 4.5).  From it:
+
+* accuracy (eq. 4.1): ``sum_i X_ii / sum_ij X_ij``;
+* precision of class i (eq. 4.2): ``X_ii / sum_k X_ki`` (column sum: everything predicted i);
+* recall of class i (eq. 4.3): ``X_ii / sum_k X_ik`` (row sum: everything truly i);
+* F1 of class i (eq. 4.4): ``2 P_i R_i / (P_i + R_i)``.
+
+These are written out here because they are the lesson; the tests check them against
+``sklearn.metrics``.  A class never predicted has precision 0 (sklearn's
+``zero_division=0``), and the same for recall and F1.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def confusion_matrix(y_true, y_pred, n_classes: int | None = None) -> np.ndarray:
+    """(n, n) int64 counts: row = true class, column = predicted class (table 4.5)."""
+    y_true = np.asarray(y_true)
+    y_pred = np.asarray(y_pred)
+    if y_true.shape != y_pred.shape or y_true.ndim != 1:
+        raise ValueError(
+            f"y_true and y_pred must be 1-D of equal length, got {y_true.shape}, {y_pred.shape}"
+        )
+    if len(y_true) == 0:
+        raise ValueError("cannot build a confusion matrix from zero samples")
+    for name, y in (("y_true", y_true), ("y_pred", y_pred)):
+        if not np.issubdtype(y.dtype, np.integer) or y.min() < 0:
+            raise ValueError(f"{name} must hold non-negative integer class indices")
+    n = int(max(y_true.max(), y_pred.max()) + 1) if n_classes is None else int(n_classes)
+    if max(y_true.max(), y_pred.max()) >= n:
+        raise ValueError(f"labels go up to {max(y_true.max(), y_pred.max())} but n_classes={n}")
+    cm = np.zeros((n, n), np.int64)
+    np.add.at(cm, (y_true, y_pred), 1)
+    return cm
+
+
+def _safe_div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    return np.divide(a, b, out=np.zeros_like(a), where=b > 0)
+
+
+@dataclass(frozen=True)
+class ClassificationReport:
+    """Per-class precision, recall, F1 and support, overall accuracy; the matrix it came from."""
+
+    confusion: np.ndarray
+    class_names: tuple[str, ...]
+    precision: np.ndarray
+    recall: np.ndarray
+    f1: np.ndarray
+    support: np.ndarray
+    accuracy: float
+
+    def as_table(self, digits: int = 2) -> str:
+        """A text table in the layout of table 4.6 (classes as columns)."""
+        w = max(9, max(len(c) for c in self.class_names) + 1)
+        lines = ["".ljust(10) + "".join(c.rjust(w) for c in self.class_names)]
+        for label, values in (
+            ("precision", self.precision),
+            ("recall", self.recall),
+            ("F1 score", self.f1),
+        ):
+            lines.append(label.ljust(10) + "".join(f"{v:.{digits}f}".rjust(w) for v in values))
+        lines.append("support".ljust(10) + "".join(str(int(v)).rjust(w) for v in self.support))
+        lines.append(f"accuracy  {self.accuracy:.{digits + 1}f}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.as_table()
+
+
+def classification_report(confusion: np.ndarray, class_names=None) -> ClassificationReport:
+    """Eq. 4.1-4.4 from a confusion matrix (rows true, columns predicted)."""
+    cm = np.asarray(confusion)
+    if cm.ndim != 2 or cm.shape[0] != cm.shape[1] or cm.shape[0] == 0:
+        raise ValueError(f"confusion matrix must be square (n, n), got shape {cm.shape}")
+    if (cm < 0).any() or cm.sum() == 0:
+        raise ValueError("confusion matrix must hold non-negative counts, not all zero")
+    n = cm.shape[0]
+    names = tuple(class_names) if class_names is not None else tuple(str(i) for i in range(n))
+    if len(names) != n:
+        raise ValueError(f"{len(names)} class names for a {n}x{n} confusion matrix")
+    diag = np.diag(cm).astype(float)
+    precision = _safe_div(diag, cm.sum(axis=0))  # eq. 4.2, column sums
+    recall = _safe_div(diag, cm.sum(axis=1))  # eq. 4.3, row sums
+    f1 = _safe_div(2 * precision * recall, precision + recall)  # eq. 4.4
+    accuracy = float(diag.sum() / cm.sum())  # eq. 4.1
+    return ClassificationReport(cm, names, precision, recall, f1, cm.sum(axis=1), accuracy)
+
+
+def report_from_predictions(y_true, y_pred, class_names) -> ClassificationReport:
+    """Shortcut: confusion matrix then :func:`classification_report`."""
+    return classification_report(confusion_matrix(y_true, y_pred, len(class_names)), class_names)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Inference time at batch 1: median and spread over repeats (seconds per image)."""
+
+    median_s: float
+    p10_s: float
+    p90_s: float
+    repeats: int
+    threads: int
+
+    @property
+    def ms(self) -> float:
+        return 1000 * self.median_s
+
+
+def inference_time(
+    model, input_size: int, repeats: int = 20, warmup: int = 3, threads: int | None = 2
+) -> Timing:
+    """Seconds per (1, 3, input_size, input_size) forward pass of a torch ``model`` (eval mode).
+
+    ``threads`` sets ``torch.set_num_threads`` for the measurement (restored after);
+    the median is robust to the odd slow run on a shared machine.
+    """
+    import torch
+
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    old = torch.get_num_threads()
+    if threads is not None:
+        torch.set_num_threads(threads)
+    try:
+        model.eval()
+        x = torch.rand(1, 3, input_size, input_size)
+        times = []
+        with torch.inference_mode():
+            for _ in range(warmup):
+                model(x)
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                model(x)
+                times.append(time.perf_counter() - t0)
+        used = torch.get_num_threads()
+    finally:
+        torch.set_num_threads(old)
+    t = np.asarray(times)
+    return Timing(
+        float(np.median(t)), float(np.percentile(t, 10)), float(np.percentile(t, 90)), repeats, used
+    )

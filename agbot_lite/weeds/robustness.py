@@ -1,0 +1,114 @@
+"""Image degradations of §4.5: Gaussian and salt-and-pepper noise, linear motion blur.
+
+All functions take and return (H, W, 3) uint8 RGB images (or (N, H, W, 3) batches for
+the ``*_batch`` helpers) and never change the input.
+
+Motion blur is a convolution with a line kernel of length ``L = fraction * width``
+pixels (the thesis's "10 %, 25 %, 40 %" levels read as blur length relative to the image
+width).  A line kernel's frequency response is a sinc with *zeros*: those spatial
+frequencies are multiplied by 0 and are gone.  An unsharp mask, ``(1 + a) I - a G*I``,
+only multiplies every frequency by a finite gain; it cannot bring back what was zeroed,
+and as ``L`` grows more and lower frequencies fall in the nulls (the first is at
+``1/L`` cycles per pixel), which is why sharpening fails for strong blur.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from agbot_lite.vision._checks import check_color_image
+
+
+def gaussian_noise(
+    image: np.ndarray, sigma: float, rng: np.random.Generator | int = 0
+) -> np.ndarray:
+    """Add zero-mean Gaussian noise of standard deviation ``sigma`` grey levels, clip to 0-255."""
+    check_color_image(image, "rgb")
+    if sigma < 0:
+        raise ValueError(f"sigma must be >= 0, got {sigma}")
+    rng = np.random.default_rng(rng)
+    noisy = image.astype(np.float32) + rng.normal(0, sigma, image.shape).astype(np.float32)
+    return np.clip(np.round(noisy), 0, 255).astype(np.uint8)
+
+
+def salt_and_pepper(
+    image: np.ndarray, amount: float, rng: np.random.Generator | int = 0
+) -> np.ndarray:
+    """Set a fraction ``amount`` (0-1) of pixels to black or white (half each), all channels."""
+    check_color_image(image, "rgb")
+    if not 0 <= amount <= 1:
+        raise ValueError(f"amount must be in [0, 1], got {amount}")
+    rng = np.random.default_rng(rng)
+    out = image.copy()
+    u = rng.random(image.shape[:2])
+    out[u < amount / 2] = 0
+    out[(u >= amount / 2) & (u < amount)] = 255
+    return out
+
+
+def motion_kernel(length: int, angle_deg: float = 0.0) -> np.ndarray:
+    """Normalised line kernel (length x length) float32 at ``angle_deg`` (0 = horizontal)."""
+    length = int(length)
+    if length < 1:
+        raise ValueError(f"blur length must be >= 1 pixel, got {length}")
+    k = np.zeros((length, length), np.float32)
+    k[length // 2, :] = 1.0
+    if angle_deg:
+        m = cv2.getRotationMatrix2D(((length - 1) / 2, (length - 1) / 2), angle_deg, 1.0)
+        k = cv2.warpAffine(k, m, (length, length), flags=cv2.INTER_LINEAR)
+    return k / k.sum()
+
+
+def motion_blur(image: np.ndarray, fraction: float, angle_deg: float = 0.0) -> np.ndarray:
+    """Linear motion blur of length ``fraction * width`` pixels (e.g. 0.10, 0.25, 0.40)."""
+    check_color_image(image, "rgb")
+    if not 0 <= fraction <= 1:
+        raise ValueError(f"blur fraction must be in [0, 1], got {fraction}")
+    length = int(round(fraction * image.shape[1]))
+    if length <= 1:
+        return image.copy()
+    return cv2.filter2D(
+        image, -1, motion_kernel(length, angle_deg), borderType=cv2.BORDER_REFLECT_101
+    )
+
+
+def unsharp_mask(image: np.ndarray, sigma: float = 2.0, amount: float = 1.5) -> np.ndarray:
+    """Sharpen: ``(1 + amount) * I - amount * GaussianBlur(I, sigma)``, clipped to 0-255."""
+    check_color_image(image, "rgb")
+    if sigma <= 0 or amount < 0:
+        raise ValueError(f"need sigma > 0 and amount >= 0, got sigma={sigma}, amount={amount}")
+    blurred = cv2.GaussianBlur(image, (0, 0), sigma)
+    return cv2.addWeighted(image, 1 + amount, blurred, -amount, 0)
+
+
+def kernel_response(length: int, n: int = 257) -> tuple[np.ndarray, np.ndarray]:
+    """|frequency response| of a horizontal line kernel: (frequencies in cycles/px, gain).
+
+    Equal to ``|sin(pi f L) / (L sin(pi f))|``; zero at ``f = k / L``.
+    """
+    f = np.linspace(0, 0.5, n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.abs(np.sin(np.pi * f * length) / (length * np.sin(np.pi * f)))
+    g[0] = 1.0
+    return f, g
+
+
+def apply_batch(fn, images: np.ndarray, *args, seed: int = 0, **kwargs) -> np.ndarray:
+    """Apply a degradation to every image of an (N, H, W, 3) batch (noise seeded per image)."""
+    if images.ndim != 4:
+        raise ValueError(f"expected an (N, H, W, 3) batch, got shape {images.shape}")
+    noisy = fn in (gaussian_noise, salt_and_pepper)
+    out = []
+    for k, im in enumerate(images):
+        out.append(fn(im, *args, rng=seed + k, **kwargs) if noisy else fn(im, *args, **kwargs))
+    return np.stack(out)
+
+
+def accuracy_curve(
+    classifier, images: np.ndarray, labels: np.ndarray, fn, levels, **kwargs
+) -> np.ndarray:
+    """Test accuracy of ``classifier`` (with ``score``) for each degradation level."""
+    return np.array(
+        [classifier.score(apply_batch(fn, images, level, **kwargs), labels) for level in levels]
+    )

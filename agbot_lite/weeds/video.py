@@ -1,0 +1,79 @@
+"""Video-like classification (§4.4): per-frame class probabilities of a synthetic sequence.
+
+The thesis ran its classifier on videos and found the output stable when one species
+fills the frame and unstable when two share it, when a plant leaves the view or when
+leaves are hidden; chapter 6 fuses those unstable outputs over time.  Here the same
+situations come from :func:`agbot_lite.synth.weeds.render_sequence`, and
+:func:`sequence_probabilities` classifies every frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from agbot_lite.synth.weeds import SPECIES, Sequence, make_weed_dataset
+
+
+def train_small_transfer(n_per_class: int = 20, seed: int = 0, size: int = 160):
+    """A small deterministic transfer-learning classifier on synthetic weeds (seconds on CPU)."""
+    import torch
+
+    from agbot_lite.weeds.train import WeedClassifier
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # single-threaded: bitwise reproducible features
+    try:
+        train = make_weed_dataset(n_per_class, size, seed=seed + 11)
+        val = make_weed_dataset(max(4, n_per_class // 4), size, seed=seed + 12)
+        clf = WeedClassifier("transfer", SPECIES, n_augment=1, seed=seed, progress=False)
+        clf.fit(train.images, train.labels, val.images, val.labels)
+    finally:
+        torch.set_num_threads(threads)
+    return clf
+
+
+def sequence_probabilities(sequence: Sequence, classifier) -> np.ndarray:
+    """(T, n_classes) class probabilities of every frame."""
+    if tuple(classifier.class_names) != tuple(sequence.class_names):
+        raise ValueError(
+            f"classifier classes {classifier.class_names} differ from the sequence's "
+            f"{sequence.class_names}"
+        )
+    return classifier.predict_proba(sequence.frames)
+
+
+def write_sequence_probabilities(sequence: Sequence, path: Path, classifier=None) -> Path:
+    """Write ``frame,scenario,p_<class>...,visible_<class>...`` rows (3 decimals) to ``path``."""
+    classifier = classifier or train_small_transfer()
+    probs = sequence_probabilities(sequence, classifier)
+    names = sequence.class_names
+    header = ["frame", "scenario"] + [f"p_{n}" for n in names] + [f"visible_{n}" for n in names]
+    lines = [",".join(header)]
+    for t in range(len(probs)):
+        row = (
+            [str(t), sequence.scenario[t]]
+            + [f"{p:.3f}" for p in probs[t]]
+            + [f"{v:.3f}" for v in sequence.visible[t]]
+        )
+        lines.append(",".join(row))
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def read_sequence_probabilities(path: Path) -> dict:
+    """Read the CSV of :func:`write_sequence_probabilities`: dict of arrays."""
+    lines = Path(path).read_text().strip().splitlines()
+    header = lines[0].split(",")
+    rows = [line.split(",") for line in lines[1:]]
+    names = [h[2:] for h in header if h.startswith("p_")]
+    n = len(names)
+    return {
+        "frame": np.array([int(r[0]) for r in rows]),
+        "scenario": np.array([r[1] for r in rows]),
+        "probs": np.array([[float(v) for v in r[2 : 2 + n]] for r in rows]),
+        "visible": np.array([[float(v) for v in r[2 + n : 2 + 2 * n]] for r in rows]),
+        "class_names": tuple(names),
+    }

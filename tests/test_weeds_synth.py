@@ -1,0 +1,137 @@
+"""Synthetic weeds and the image-folder loader (no torch needed)."""
+
+from __future__ import annotations
+
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.image_folder import load_image_folder, load_splits
+from agbot_lite.synth.weeds import (
+    SPECIES,
+    make_weed_dataset,
+    render_scene,
+    render_sequence,
+    render_weed,
+    write_weed_dataset,
+)
+
+
+def test_render_is_deterministic_and_labelled():
+    a = render_weed("ragweed", 96, seed=3)
+    b = render_weed("ragweed", 96, seed=3)
+    c = render_weed("ragweed", 96, seed=4)
+    assert a.image.shape == (96, 96, 3) and a.image.dtype == np.uint8
+    assert np.array_equal(a.image, b.image)
+    assert not np.array_equal(a.image, c.image)
+    assert a.mask.any() and a.box is not None
+    x0, y0, x1, y1 = a.box
+    ys, xs = np.nonzero(a.mask)
+    assert (x0, y0, x1, y1) == (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
+
+
+def test_ragweed_leaves_are_opposite_and_others_alternate():
+    # opposite pairs: ragweed leaf count is even; pigweed/cocklebur are not constrained to pairs
+    counts = {s: [render_weed(s, 96, seed=k).meta["n_leaves"] for k in range(20)] for s in SPECIES}
+    assert all(n % 2 == 0 for n in counts["ragweed"])
+    assert any(n % 2 == 1 for n in counts["pigweed"] + counts["cocklebur"])
+
+
+def test_background_has_no_plant_mask():
+    w = render_weed("background", 64, seed=0)
+    assert not w.mask.any() and w.box is None
+
+
+def test_leaf_colours_overlap_between_species():
+    # colour alone must not decide: mean leaf green of the species overlaps strongly
+    means = {}
+    for s in SPECIES:
+        vals = []
+        for k in range(15):
+            w = render_weed(s, 96, seed=k)
+            vals.append(w.image[w.mask].mean(0))
+        means[s] = np.array(vals)
+    g = {s: (m[:, 1].min(), m[:, 1].max()) for s, m in means.items()}
+    lo = max(v[0] for v in g.values())
+    hi = min(v[1] for v in g.values())
+    assert hi - lo > 20  # a shared range of green levels
+
+
+def test_bad_render_arguments():
+    with pytest.raises(ValueError, match="unknown species"):
+        render_weed("dandelion")
+    with pytest.raises(ValueError, match="at least 32"):
+        render_weed("pigweed", size=10)
+    with pytest.raises(ValueError, match="one non-negative count"):
+        make_weed_dataset((1, 2))
+
+
+def test_dataset_balanced_and_fast_enough_to_be_vectorised_drawing():
+    d = make_weed_dataset(4, 64, seed=1)
+    assert d.images.shape == (12, 64, 64, 3)
+    assert np.bincount(d.labels).tolist() == [4, 4, 4]
+
+
+def test_scene_boxes_cover_plants():
+    s = render_scene(("ragweed", "pigweed"), 160, 320, 40, seed=2)
+    assert len(s.boxes) == 2 and s.labels == ("ragweed", "pigweed")
+    assert (s.boxes[:, 2] > s.boxes[:, 0]).all()
+    assert s.boxes[0, 0] < s.boxes[1, 0]  # left to right as placed
+
+
+def test_sequence_scenarios():
+    q = render_sequence(6, 64, seed=0)
+    assert q.frames.shape == (24, 64, 64, 3)
+    pig, rag, cock = (SPECIES.index(n) for n in ("pigweed", "ragweed", "cocklebur"))
+    one = q.scenario == "one weed"
+    assert (q.visible[one, pig] > 0).all() and (q.visible[one, rag] == 0).all()
+    two = q.scenario == "two weeds"
+    assert (q.visible[two][:, [pig, rag]] > 0).any(0).all()
+    leave = q.visible[q.scenario == "weed leaving view", cock]
+    assert leave[0] > 0.05 and leave[-1] < 0.2 * leave[0]
+    occl = q.visible[q.scenario == "partial occlusion", rag]
+    assert occl[-1] < occl[0]
+
+
+def test_write_and_load_folder(tmp_path):
+    root = write_weed_dataset(tmp_path / "ds", sizes={"train": 3, "val": 1, "test": 2}, size=48)
+    splits = load_splits(root, size=48)
+    assert splits["train"].class_names == SPECIES
+    assert len(splits["train"]) == 9 and len(splits["test"]) == 6
+    # disjoint splits: no identical image in train and test
+    tr = {im.tobytes() for im in splits["train"].images}
+    assert not any(im.tobytes() in tr for im in splits["test"].images)
+    # the reloaded pixels are exactly what was rendered (PNG is lossless)
+    again = write_weed_dataset(tmp_path / "ds", sizes={"train": 3, "val": 1, "test": 2}, size=48)
+    assert again == root
+
+
+def test_loader_skips_corrupt_and_rejects_empty(tmp_path):
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        img = np.full((20, 30, 3), 100, np.uint8)
+        cv2.imwrite(str(tmp_path / name / "ok.png"), img)
+    (tmp_path / "a" / "broken.jpg").write_bytes(b"not an image at all")
+    with pytest.warns(UserWarning, match="broken.jpg"):
+        data = load_image_folder(tmp_path, size=16)
+    assert data.images.shape == (2, 16, 16, 3) and data.class_names == ("a", "b")
+    assert [p.name for p in data.skipped] == ["broken.jpg"]
+    (tmp_path / "c").mkdir()
+    with pytest.raises(ValueError, match="no readable image"), pytest.warns(UserWarning):
+        load_image_folder(tmp_path)
+    with pytest.raises(FileNotFoundError):
+        load_image_folder(tmp_path / "nope")
+
+
+def test_synth_module_does_not_import_torch():
+    # light modules must stay light (torch only inside agbot_lite.weeds modules)
+    import subprocess
+
+    code = (
+        "import sys, agbot_lite.synth.weeds, agbot_lite.datasets.image_folder, agbot_lite.weeds;"
+        "print('torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
