@@ -27,6 +27,9 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n-train", type=int, default=200)
     parser.add_argument("--cnn-epochs", type=int, default=15)
+    parser.add_argument("--cnn-lr", type=float, default=None, help="default: 1e-4 (thesis)")
+    parser.add_argument("--cnn-patience", type=int, default=5)
+    parser.add_argument("--only", choices=("transfer", "cnn"), default=None)
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -35,7 +38,13 @@ def main() -> None:
     data = load_splits(root)
     names = data["train"].class_names
     results = {"n_train_per_class": args.n_train, "test_images": len(data["test"])}
-    for kind, kw in (("transfer", {}), ("cnn", {"epochs": args.cnn_epochs, "patience": 5})):
+    runs = (
+        ("transfer", {}),
+        ("cnn", {"epochs": args.cnn_epochs, "patience": args.cnn_patience, "lr": args.cnn_lr}),
+    )
+    for kind, kw in runs:
+        if args.only and kind != args.only:
+            continue
         t0 = time.perf_counter()
         clf = WeedClassifier(kind, names, progress=False, **kw)
         clf.fit(data["train"].images, data["train"].labels, data["val"].images, data["val"].labels)
@@ -62,7 +71,7 @@ def main() -> None:
             flush=True,
         )
         clf.save(repo_root() / "out" / f"issue7_{kind}.pt")
-    out = repo_root() / "out" / "issue7_acceptance.json"
+    out = repo_root() / "out" / f"issue7_acceptance{'_' + args.only if args.only else ''}.json"
     out.write_text(json.dumps(results, indent=1))
     print(f"wrote {out}")
 

@@ -135,3 +135,15 @@ def test_synth_module_does_not_import_torch():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_scene_windows_balanced_and_background_avoids_plants():
+    from agbot_lite.synth.weeds import BACKGROUND, scene_windows
+
+    d = scene_windows(3, window=48, seed=0, negatives_per_scene=2)
+    assert d.class_names == SPECIES + (BACKGROUND,)
+    assert np.bincount(d.labels).tolist() == [3, 3, 3, 6]
+    assert d.images.shape[1:] == (48, 48, 3)
+    green = (d.images[..., 1].astype(int) - d.images[..., 0] > 30).mean((1, 2))
+    bg = d.labels == 3
+    assert green[~bg].mean() > 3 * green[bg].mean()  # species windows are centred on leaves

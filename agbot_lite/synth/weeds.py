@@ -65,6 +65,7 @@ class RenderParams:
     shadow: float = 0.5  #: probability of a cast shadow
     occlusion: float = 0.3  #: probability of a debris occluder
     corn: float = 0.0  #: probability of a corn plant distractor
+    partial: float = 0.5  #: background only: P(a plant mostly off-view)
     noise: float = 4.0  #: sensor noise sigma (grey levels)
 
 
@@ -365,6 +366,12 @@ def render_weed(
     greenness = rng.uniform(*params.leaf_green)
     if species != BACKGROUND:
         leaves = plant_leaves(species, centre, leaf_len, stage, rng, greenness)
+    elif rng.random() < params.partial:
+        # a plant mostly outside the view: what a detector's off-centre window sees
+        name = SPECIES[int(rng.integers(len(SPECIES)))]
+        a = rng.uniform(0, 2 * np.pi)
+        edge = size * (0.5 + rng.uniform(0.55, 0.8) * np.array([np.cos(a), np.sin(a)]))
+        draw_leaves(canvas, plant_leaves(name, edge, leaf_len, stage, rng, greenness))
     corn_leaves: list[Leaf] = []
     if with_corn:
         cc = np.array([rng.choice([0.1, 0.9]) * size, rng.uniform(0, size)])
@@ -643,7 +650,7 @@ def make_samples(folder: Path) -> list[Path]:
             path = folder / f"{name}_{j}.png"
             cv2.imwrite(str(path), cv2.cvtColor(weed.image, cv2.COLOR_RGB2BGR))
             paths.append(path)
-    seq = render_sequence(frames_per_scenario=12, size=128, seed=0)
+    seq = render_sequence(frames_per_scenario=10, size=112, seed=0)
     path = folder / "sequence.npz"
     np.savez_compressed(
         path,
@@ -660,3 +667,73 @@ def make_samples(folder: Path) -> list[Path]:
         return paths
     paths.append(write_sequence_probabilities(seq, folder / "sequence_probs.csv"))
     return paths
+
+
+def scene_windows(
+    n_scenes: int,
+    window: int = 96,
+    seed: int = 0,
+    plant_size: float = 36.0,
+    negatives_per_scene: int = 1,
+    height: int = 240,
+    width: int = 400,
+) -> WeedDataset:
+    """Training windows for a sliding-window detector, cut from :func:`render_scene` fields.
+
+    Each scene holds the three species once (random order).  Every plant gives one
+    window centred on it (jittered, side 1.0-1.3 x its box) labelled with its species;
+    ``negatives_per_scene`` random windows overlapping no plant by more than 0.15 IoU
+    are labelled ``"background"``.  All windows are resized to ``window`` pixels.
+    Classes: :data:`SPECIES` + ``("background",)``.
+    """
+    rng = np.random.default_rng(seed)
+    classes = SPECIES + (BACKGROUND,)
+    images, labels = [], []
+    for s in range(n_scenes):
+        order = tuple(SPECIES[k] for k in rng.permutation(len(SPECIES)))
+        scene = render_scene(order, height, width, plant_size, seed=seed * 100_003 + s)
+        pad = width
+        big = cv2.copyMakeBorder(scene.image, pad, pad, pad, pad, cv2.BORDER_REFLECT_101)
+
+        def cut(cx, cy, side, big=big, pad=pad):
+            x0, y0 = int(round(cx - side / 2)) + pad, int(round(cy - side / 2)) + pad
+            crop = big[y0 : y0 + int(side), x0 : x0 + int(side)]
+            return cv2.resize(crop, (window, window), interpolation=cv2.INTER_AREA)
+
+        for box, label in zip(scene.boxes, scene.labels, strict=True):
+            side = max(box[2] - box[0], box[3] - box[1]) * rng.uniform(1.0, 1.3)
+            jitter = rng.uniform(-0.08, 0.08, 2) * side
+            images.append(
+                cut((box[0] + box[2]) / 2 + jitter[0], (box[1] + box[3]) / 2 + jitter[1], side)
+            )
+            labels.append(classes.index(label))
+        made = 0
+        for _ in range(50 * negatives_per_scene):
+            if made >= negatives_per_scene:
+                break
+            side = window * rng.uniform(0.7, 1.6)
+            cx, cy = (
+                rng.uniform(side / 2, width - side / 2),
+                rng.uniform(side / 2, height - side / 2),
+            )
+            cand = np.array([cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2])
+            inter_w = np.clip(
+                np.minimum(cand[2], scene.boxes[:, 2]) - np.maximum(cand[0], scene.boxes[:, 0]),
+                0,
+                None,
+            )
+            inter_h = np.clip(
+                np.minimum(cand[3], scene.boxes[:, 3]) - np.maximum(cand[1], scene.boxes[:, 1]),
+                0,
+                None,
+            )
+            inter = inter_w * inter_h
+            areas = (scene.boxes[:, 2] - scene.boxes[:, 0]) * (
+                scene.boxes[:, 3] - scene.boxes[:, 1]
+            )
+            overlap = inter / (side**2 + areas - inter)
+            if overlap.max(initial=0) < 0.15:
+                images.append(cut(cx, cy, side))
+                labels.append(classes.index(BACKGROUND))
+                made += 1
+    return WeedDataset(np.stack(images), np.asarray(labels, np.int64), classes)

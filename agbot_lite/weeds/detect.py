@@ -169,7 +169,10 @@ class SlidingWindowDetector:
     min_score:
         Keep windows whose weed probability is at least this.
     iou_threshold:
-        NMS overlap above which the weaker box of the same class is dropped.
+        NMS overlap above which the weaker box is dropped.
+    class_agnostic:
+        True: one NMS over all classes (one box per plant, whatever its class);
+        False: NMS inside each class.
     min_green:
         Skip windows whose fraction of green pixels (ExG > 0.1) is below this.
     """
@@ -186,6 +189,7 @@ class SlidingWindowDetector:
         min_green: float = 0.05,
         background_class: str = "background",
         batch: int = 64,
+        class_agnostic: bool = True,
     ):
         if window < 8 or step < 1:
             raise ValueError(f"need window >= 8 and step >= 1, got {window}, {step}")
@@ -198,6 +202,7 @@ class SlidingWindowDetector:
             background_class,
             batch,
         )
+        self.class_agnostic = bool(class_agnostic)
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> Detections:
         """Boxes with class and score for one (H, W, 3) uint8 image."""
@@ -234,11 +239,12 @@ class SlidingWindowDetector:
                     labels.append(names[b])
         boxes_a = np.asarray(boxes, float).reshape(-1, 4)
         scores_a = np.asarray(scores, float)
-        keep = (
-            nms_per_class(boxes_a, scores_a, np.asarray(labels), self.iou_threshold)
-            if len(scores)
-            else np.zeros(0, int)
-        )
+        if not len(scores):
+            keep = np.zeros(0, int)
+        elif self.class_agnostic:
+            keep = nms(boxes_a, scores_a, self.iou_threshold)
+        else:
+            keep = nms_per_class(boxes_a, scores_a, np.asarray(labels), self.iou_threshold)
         return Detections(
             boxes_a[keep],
             scores_a[keep],

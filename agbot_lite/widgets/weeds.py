@@ -1,0 +1,222 @@
+"""Figures and widgets for chapter 4 (weed classification) and §7.3 (detector).
+
+Pure drawing functions: each takes data or parameters and returns a matplotlib figure.
+The notebooks pass them to :func:`agbot_lite.widgets.interact`.  No torch import here;
+functions that need a classifier receive one.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from agbot_lite.synth.weeds import SPECIES, render_weed
+
+SPECIES_COLOURS = {
+    "cocklebur": "tab:orange",
+    "pigweed": "tab:purple",
+    "ragweed": "tab:blue",
+    "background": "tab:gray",
+}
+
+
+def draw_species(stage: float = 0.6, seed: int = 0, size: int = 160, corn: bool = False):
+    """One plant of each species at the same growth stage, with its leaf mask outline."""
+    fig, axes = plt.subplots(1, len(SPECIES), figsize=(2.6 * len(SPECIES), 2.8))
+    for ax, name in zip(axes, SPECIES, strict=True):
+        w = render_weed(name, size, seed=seed, stage=stage, corn=corn)
+        ax.imshow(w.image)
+        ax.contour(w.mask, levels=[0.5], colors="w", linewidths=0.6)
+        ax.set_title(f"{name} ({w.meta['n_leaves']} leaves)")
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: float = 1.2):
+    """A grid of images titled by class name."""
+    n = len(images)
+    nrows = int(np.ceil(n / ncols))
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(size * ncols, size * nrows + 0.3), squeeze=False
+    )
+    for ax in axes.flat:
+        ax.axis("off")
+    for k in range(n):
+        axes.flat[k].imshow(images[k])
+        axes.flat[k].set_title(class_names[labels[k]], fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def draw_curves(histories: dict, title: str = "learning curves"):
+    """Training/validation accuracy and loss per epoch (fig. 4.5-4.7 style) for several runs."""
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 2.8))
+    for name, h in histories.items():
+        ep = np.arange(1, h.epochs + 1)
+        (line,) = a1.plot(ep, h.train_acc, label=f"{name} train")
+        if h.val_acc:
+            a1.plot(ep, h.val_acc, "--", color=line.get_color(), label=f"{name} validation")
+        a2.plot(ep, h.train_loss, color=line.get_color())
+        if h.val_loss:
+            a2.plot(ep, h.val_loss, "--", color=line.get_color())
+        a1.axvline(h.best_epoch + 1, color=line.get_color(), lw=0.5, alpha=0.5)
+    a1.set(xlabel="epoch", ylabel="accuracy", ylim=(0, 1.02), title=title)
+    a2.set(
+        xlabel="epoch", ylabel="cross-entropy loss", title="loss (solid train, dashed validation)"
+    )
+    a1.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def draw_confusion(cm: np.ndarray, class_names, title: str = "", ax=None):
+    """A confusion matrix (rows true, columns predicted) with counts in the cells."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(3.0, 2.8))
+    else:
+        fig = ax.figure
+    ax.imshow(cm, cmap="Greens")
+    for i in range(cm.shape[0]):
+        for j in range(cm.shape[1]):
+            ax.text(
+                j,
+                i,
+                str(cm[i, j]),
+                ha="center",
+                va="center",
+                color="w" if cm[i, j] > cm.max() / 2 else "k",
+                fontsize=8,
+            )
+    ax.set_xticks(range(len(class_names)), class_names, rotation=30, fontsize=7)
+    ax.set_yticks(range(len(class_names)), class_names, fontsize=7)
+    ax.set(xlabel="predicted", ylabel="true", title=title)
+    return fig
+
+
+def draw_degradation(
+    image: np.ndarray,
+    sigma: float = 20.0,
+    amount: float = 0.05,
+    blur: float = 0.25,
+    sharpen: float = 1.5,
+):
+    """The image with Gaussian noise, salt-and-pepper, motion blur, and blur + unsharp mask."""
+    from agbot_lite.weeds.robustness import (  # no torch: robustness is numpy/OpenCV
+        gaussian_noise,
+        motion_blur,
+        salt_and_pepper,
+        unsharp_mask,
+    )
+
+    blurred = motion_blur(image, blur)
+    panels = [
+        image,
+        gaussian_noise(image, sigma, 0),
+        salt_and_pepper(image, amount, 0),
+        blurred,
+        unsharp_mask(blurred, 2.0, sharpen),
+    ]
+    titles = [
+        "original",
+        f"Gaussian sigma={sigma:g}",
+        f"salt & pepper {amount:.0%}",
+        f"motion blur {blur:.0%}",
+        f"blur + unsharp x{sharpen:g}",
+    ]
+    fig, axes = plt.subplots(1, 5, figsize=(10, 2.3))
+    for ax, im, t in zip(axes, panels, titles, strict=True):
+        ax.imshow(im)
+        ax.set_title(t, fontsize=8)
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def draw_accuracy_curves(curves: dict, xlabel: str, title: str, thesis: float | None = None):
+    """Accuracy against degradation level; ``curves`` maps a name to (levels, accuracies)."""
+    fig, ax = plt.subplots(figsize=(4.2, 2.8))
+    for name, (levels, acc) in curves.items():
+        ax.plot(levels, acc, "o-", label=name)
+    if thesis is not None:
+        ax.axhline(thesis, color="k", lw=0.6, ls=":", label="thesis clean test accuracy")
+    ax.set(xlabel=xlabel, ylabel="test accuracy", ylim=(0, 1.02), title=title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def draw_detections(
+    image: np.ndarray,
+    detections,
+    truth_boxes=None,
+    truth_labels=None,
+    title: str = "",
+    show_candidates: bool = False,
+    ax=None,
+):
+    """Boxes (class and score) over the image; ground-truth boxes dashed white."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 6 * image.shape[0] / image.shape[1] + 0.4))
+    else:
+        fig = ax.figure
+    ax.imshow(image)
+    if show_candidates:
+        for b in detections.candidates:
+            ax.add_patch(
+                plt.Rectangle(
+                    b[:2], b[2] - b[0], b[3] - b[1], fill=False, lw=0.3, ec="yellow", alpha=0.5
+                )
+            )
+    if truth_boxes is not None:
+        for k, b in enumerate(truth_boxes):
+            ax.add_patch(
+                plt.Rectangle(b[:2], b[2] - b[0], b[3] - b[1], fill=False, ls="--", ec="w")
+            )
+            if truth_labels is not None:
+                ax.text(b[0], b[3], truth_labels[k], color="w", fontsize=7, va="top")
+    for b, s, name in zip(detections.boxes, detections.scores, detections.labels, strict=True):
+        c = SPECIES_COLOURS.get(name, "red")
+        ax.add_patch(plt.Rectangle(b[:2], b[2] - b[0], b[3] - b[1], fill=False, lw=1.6, ec=c))
+        ax.text(
+            b[0], b[1], f"{name} {s:.2f}", color="w", fontsize=7, bbox=dict(fc=c, ec="none", pad=1)
+        )
+    ax.set_title(title)
+    ax.axis("off")
+    return fig
+
+
+def draw_sequence(probs: np.ndarray, visible: np.ndarray, scenario, class_names):
+    """Per-frame class probabilities (solid) and visible leaf area (shaded), by scenario."""
+    scenario = np.asarray(scenario)
+    fig, ax = plt.subplots(figsize=(8, 2.8))
+    t = np.arange(len(probs))
+    vis = visible / max(visible.max(), 1e-9)
+    for k, name in enumerate(class_names):
+        c = SPECIES_COLOURS.get(name)
+        ax.plot(t, probs[:, k], color=c, label=f"P({name})")
+        ax.fill_between(t, 0, vis[:, k], color=c, alpha=0.15, step="mid")
+    starts = [0] + [i for i in range(1, len(t)) if scenario[i] != scenario[i - 1]]
+    for s in starts:
+        ax.axvline(s - 0.5, color="k", lw=0.5)
+        ax.text(s, 1.04, scenario[s], fontsize=7)
+    ax.set(xlabel="frame", ylabel="probability", ylim=(0, 1.12))
+    ax.legend(fontsize=7, loc="center right", bbox_to_anchor=(1.22, 0.5))
+    fig.tight_layout()
+    return fig
+
+
+def draw_prediction(image: np.ndarray, classifiers: dict, title: str = ""):
+    """An image and each classifier's class probabilities as horizontal bars."""
+    fig, axes = plt.subplots(1, 1 + len(classifiers), figsize=(2.6 * (1 + len(classifiers)), 2.4))
+    axes[0].imshow(image)
+    axes[0].set_title(title)
+    axes[0].axis("off")
+    for ax, (name, clf) in zip(axes[1:], classifiers.items(), strict=True):
+        p = clf.predict_proba(image[None])[0]
+        colours = [SPECIES_COLOURS.get(c, "gray") for c in clf.class_names]
+        ax.barh(range(len(p)), p, color=colours)
+        ax.set_yticks(range(len(p)), clf.class_names, fontsize=7)
+        ax.set(xlim=(0, 1), title=name, xlabel="probability")
+    fig.tight_layout()
+    return fig
