@@ -360,3 +360,32 @@ def test_unsharp_mask_cannot_undo_strong_blur():
 def test_inference_time_reports_positive_median():
     t = metrics.inference_time(models.EndToEndCNN(3), 150, repeats=2, warmup=1, threads=1)
     assert t.median_s > 0 and t.threads == 1 and t.p10_s <= t.p90_s
+
+
+def test_detector_per_class_nms_keeps_overlapping_boxes_of_different_classes():
+    class Two:
+        class_names = ("ragweed", "pigweed", "background")
+
+        def predict_proba(self, crops):
+            left = crops[..., 0].mean((1, 2)) > 100  # red-ish windows say ragweed
+            p = np.where(left[:, None], [0.9, 0.05, 0.05], [0.05, 0.9, 0.05])
+            return p
+
+    image = np.full((96, 160, 3), (60, 160, 40), np.uint8)
+    image[:, :80, 0] = 200
+    agnostic = detect.SlidingWindowDetector(Two(), 64, 16, min_score=0.5, iou_threshold=0.1).detect(
+        image
+    )
+    per_class = detect.SlidingWindowDetector(
+        Two(), 64, 16, min_score=0.5, iou_threshold=0.1, class_agnostic=False
+    ).detect(image)
+    assert set(per_class.labels) == {"ragweed", "pigweed"}
+    assert len(per_class) >= len(agnostic)
+
+
+def test_fold_batchnorm_gives_the_same_outputs(lite0):
+    folded = models.fold_batchnorm(lite0)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in folded.modules())
+    x = torch.randn(2, 3, 96, 96)
+    with torch.inference_mode():
+        np.testing.assert_allclose(folded(x).numpy(), lite0(x).numpy(), atol=1e-3, rtol=1e-4)

@@ -81,20 +81,52 @@ def _check_batch(x: torch.Tensor, size: int | None = None) -> None:
 
 # ----------------------------------------------------------------------------- EfficientNet
 class SameConv2d(nn.Conv2d):
-    """Conv2d with TensorFlow 'SAME' padding (extra pixel bottom/right when needed)."""
+    """Conv2d with TensorFlow 'SAME' padding (extra pixel bottom/right when needed).
+
+    With stride 1 and an odd kernel 'SAME' is symmetric, so the convolution pads itself;
+    only strided convolutions need an explicit (asymmetric) ``F.pad``.
+    """
 
     def __init__(self, cin: int, cout: int, k: int, stride: int = 1, groups: int = 1):
         super().__init__(cin, cout, k, stride=stride, padding=0, groups=groups, bias=False)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         k, s = self.kernel_size[0], self.stride[0]
-        if k > 1 or s > 1:
-            h, w = x.shape[-2:]
-            ph = max((math.ceil(h / s) - 1) * s + k - h, 0)
-            pw = max((math.ceil(w / s) - 1) * s + k - w, 0)
-            if ph or pw:
-                x = F.pad(x, [pw // 2, pw - pw // 2, ph // 2, ph - ph // 2])
-        return F.conv2d(x, self.weight, None, self.stride, 0, 1, self.groups)
+        if s == 1 and k % 2 == 1:
+            return F.conv2d(x, self.weight, self.bias, 1, k // 2, 1, self.groups)
+        h, w = x.shape[-2:]
+        ph = max((math.ceil(h / s) - 1) * s + k - h, 0)
+        pw = max((math.ceil(w / s) - 1) * s + k - w, 0)
+        if ph or pw:
+            x = F.pad(x, [pw // 2, pw - pw // 2, ph // 2, ph - ph // 2])
+        return F.conv2d(x, self.weight, self.bias, self.stride, 0, 1, self.groups)
+
+
+def fold_batchnorm(model: nn.Module) -> nn.Module:
+    """A copy of an EfficientNet-Lite0 (eval mode) with every batch norm folded into its conv.
+
+    ``BN(conv(x)) = gamma (W x - mu) / sqrt(var + eps) + beta`` is one convolution with
+    weights ``W * gamma / sqrt(var + eps)`` and bias ``beta - mu * gamma / sqrt(var + eps)``:
+    the same outputs (to float rounding) with half the operations, for faster inference.
+    The copy cannot be trained further (the statistics are baked in).
+    """
+    import copy
+
+    model = copy.deepcopy(model).eval()
+    pairs = [(model, "_conv_stem", "_bn0"), (model, "_conv_head", "_bn1")]
+    for block in model.modules():
+        if isinstance(block, MBConv):
+            if block.expand:
+                pairs.append((block, "_expand_conv", "_bn0"))
+            pairs += [(block, "_depthwise_conv", "_bn1"), (block, "_project_conv", "_bn2")]
+    with torch.no_grad():
+        for owner, conv_name, bn_name in pairs:
+            conv, bn = getattr(owner, conv_name), getattr(owner, bn_name)
+            scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+            conv.weight.mul_(scale.view(-1, 1, 1, 1))
+            conv.bias = nn.Parameter(bn.bias - bn.running_mean * scale)
+            setattr(owner, bn_name, nn.Identity())
+    return model
 
 
 def _bn(c: int) -> nn.BatchNorm2d:
