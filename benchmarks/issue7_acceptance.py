@@ -5,7 +5,7 @@ test images per class, the ~80/10/10 split of table 4.1) into the cache, loads i
 with the generic loader, trains both models and prints test accuracy, classification
 reports and training time; the results also go to ``out/issue7_acceptance.json``.
 
-    PYTHONPATH=$PWD python benchmarks/issue7_acceptance.py [--cnn-epochs 15]
+    PYTHONPATH=$PWD python benchmarks/issue7_acceptance.py [--only transfer|cnn]
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from agbot_lite.weeds.train import WeedClassifier
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n-train", type=int, default=200)
-    parser.add_argument("--cnn-epochs", type=int, default=15)
-    parser.add_argument("--cnn-lr", type=float, default=None, help="default: 1e-4 (thesis)")
-    parser.add_argument("--cnn-patience", type=int, default=5)
+    parser.add_argument("--cnn-epochs", type=int, default=25)
+    parser.add_argument("--cnn-lr", type=float, default=5e-4, help="thesis: 1e-4 (too slow here)")
+    parser.add_argument("--cnn-patience", type=int, default=8)
     parser.add_argument("--only", choices=("transfer", "cnn"), default=None)
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
