@@ -389,3 +389,24 @@ def test_fold_batchnorm_gives_the_same_outputs(lite0):
     x = torch.randn(2, 3, 96, 96)
     with torch.inference_mode():
         np.testing.assert_allclose(folded(x).numpy(), lite0(x).numpy(), atol=1e-3, rtol=1e-4)
+
+
+def test_classify_command(tmp_path, trained_transfer, capsys):
+    import cv2
+
+    from agbot_lite.cli import main
+
+    image = make_weed_dataset(1, 96, seed=9).images[0]
+    path = tmp_path / "w.png"
+    cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    model = trained_transfer.save(tmp_path / "m.pt")
+    assert main(["classify", str(path), "--model", str(model)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 3 and {ln.split()[-1] for ln in lines} == set(SPECIES)
+    assert main(["classify", str(path)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 5 and all("imagenet class" in ln for ln in lines)
+    probs = [float(ln.split("%")[0]) for ln in lines]
+    assert probs == sorted(probs, reverse=True)
+    (tmp_path / "bad.png").write_bytes(b"nope")
+    assert main(["classify", str(tmp_path / "bad.png")]) == 2
