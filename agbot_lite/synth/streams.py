@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import softmax
 
 from agbot_lite.evidence.bpa import bpa_arrays
 from agbot_lite.evidence.frame import Frame
@@ -162,9 +163,7 @@ def three_camera_stream(
     look_alike = np.vectorize(lambda c: other.get(c, c))(np.tile(truth, (n_cam, 1)))
     weak = 0.3 * np.eye(n_cls)[np.tile(truth, (n_cam, 1))] + 0.5 * np.eye(n_cls)[look_alike]
     logits[hidden] = rng.normal(0.0, noise, (int(hidden.sum()), n_cls)) + confidence * weak[hidden]
-    logits -= logits.max(axis=-1, keepdims=True)
-    probs = np.exp(logits)
-    probs /= probs.sum(axis=-1, keepdims=True)
+    probs = softmax(logits, axis=-1)
     return ClassifierStreams(
         scenario=scenario,
         classes=CLASSES,
