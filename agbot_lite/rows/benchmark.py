@@ -31,8 +31,8 @@ CRBD_SETTINGS: dict = {
 }
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
-    "carolif": {"min_cluster_size": 50},
-    "carolif-curved": {"min_cluster_size": 50, "curved": True},
+    "carolif": {"min_cluster_size": 50, "refine": True},
+    "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

@@ -83,6 +83,9 @@ class CarolifResult(Detection):
         Outlier-removal re-clusterings that were needed (0 in the easy case).
     n_points:
         Points handed to HDBSCAN the first time.
+    seed_rows:
+        With ``refine=True``: the rows (image coordinates) before the joint refinement,
+        i.e. what the thesis's steps (and the curved extension) found; else ().
     """
 
     work_image: np.ndarray | None = None
@@ -94,6 +97,7 @@ class CarolifResult(Detection):
     rejected_rows: tuple[RowCurve, ...] = ()
     iterations: int = 0
     n_points: int = 0
+    seed_rows: tuple[RowCurve, ...] = ()
 
 
 def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
@@ -325,6 +329,142 @@ class PolyFit(RegressorMixin, BaseEstimator):
         return 1.0 - float(residual @ residual) / max(total, 1e-12)
 
 
+class _LinearFit(PolyFit):
+    """Least squares ``y = X @ coef_`` (no intercept) for RANSAC on a given design matrix."""
+
+    def fit(self, X, y):
+        self.coef_ = np.linalg.lstsq(X, y, rcond=None)[0]
+        return self
+
+    def predict(self, X):
+        return X @ self.coef_
+
+
+def _window_centroids(
+    s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int
+) -> np.ndarray:
+    """ExG-weighted mean column inside ``x +- half`` for every image row and row; NaN if empty.
+
+    ``s0``, ``s1``: (H, W + 1) running sums of the weights and of weight * column along each
+    image row, so each window sum is a difference of two entries (all windows at once).
+    """
+    lo = np.clip(np.floor(x - half), 0, width).astype(int)
+    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(weight > 1e-6, moment / weight, np.nan)
+
+
+def _row_design(y: np.ndarray, k: np.ndarray, degree: int) -> np.ndarray:
+    """Design matrix of ``x = c(y) + k d(y)`` with polynomials c, d of ``degree``: [V, k V]."""
+    v = np.vander(y, degree + 1)
+    return np.hstack([v, v * k[:, None]])
+
+
+def refine_rows(
+    rgb: np.ndarray,
+    rows: list[RowCurve],
+    *,
+    degree: int = 1,
+    offset: float = 0.02,
+    fractions: tuple[float, ...] = (0.4, 0.3, 0.2, 0.2),
+    final_iterations: int = 2,
+    threshold: float = 0.1,
+    robust_iterations: int = 1,
+    max_trials: int = 50,
+    random_state: int = 0,
+) -> list[RowCurve] | None:
+    """Three adjacent rows fitted jointly over the whole image (our refinement step).
+
+    The model is the one the CRBD ground truth is written in: row ``k`` in {-1, 0, 1}
+    (the three rows nearest the image centre) lies at ``x = c(y) + k d(y)``, with the centre
+    row ``c`` and the local spacing ``d`` polynomials of ``degree`` in the image row ``y``.
+    Straight, parallel, equally spaced rows on flat ground are straight image lines through
+    one vanishing point, which is exactly ``degree=1``; ``degree=2`` lets the rows bend.
+    One model for three rows shares their evidence: a row with few plants is held in place
+    by its neighbours, and a missing neighbour is filled in from the spacing.
+
+    Start: ``c`` and ``d`` fitted to the three rows of :func:`rows_to_columns` (the CAROLIF
+    rows) over their support.  Then, in ``len(fractions)`` stages that reach from the
+    support's top to the image top, and ``final_iterations`` more over the whole image:
+    in every image row the ExG-weighted mean column (weights ``max(0, ExG - offset)``, a
+    soft mask, more precise than the binary one) inside ``+- fraction * d`` of each
+    predicted row is one observation, and ``c``, ``d`` are refitted by RANSAC
+    (sklearn's ``RANSACRegressor``) on the observations divided by the predicted spacing,
+    so that residuals are in row spacings, the unit of CRDA (inlier ``threshold`` 0.1 =
+    CRDA's tolerance).  Each pass is a least-squares fit; the last ``robust_iterations``
+    passes are RANSAC fits (each costs ~2 ms of sklearn overhead).  The curvature
+    (``degree=2``) is only fitted once the observations reach 60 % of the image height.
+
+    Parameters
+    ----------
+    rgb: the input image, uint8 (H, W, 3) RGB.
+    rows: detected rows in image coordinates (at least two).
+
+    Returns
+    -------
+    list of RowCurve or None
+        Rows -1, 0, 1 over the whole image (``y_min = 0``, ``y_max = H - 1``); None with
+        fewer than two input rows or too few observations.
+    """
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows.evaluate import rows_to_columns
+
+    if len(rows) < 2:
+        return None
+    h, w = rgb.shape[:2]
+    columns = rows_to_columns(rows, h, w)
+    y_lo = int(np.clip(min(r.y_min for r in rows), 0, h - 1))
+    y_hi = int(np.clip(max(r.y_max for r in rows), 0, h - 1))
+    ys = np.arange(y_lo, y_hi + 1)
+    ys = ys[np.isfinite(columns[ys]).all(axis=1)]
+    if len(ys) < 3:
+        return None
+    ks = np.array([-1.0, 0.0, 1.0])
+    coef = np.linalg.lstsq(
+        _row_design(np.repeat(ys.astype(float), 3), np.tile(ks, len(ys)), 1),
+        columns[ys].ravel(), rcond=None,
+    )[0]
+    weights = np.clip(excess_green(rgb) - offset, 0.0, None)
+    s0 = np.zeros((h, w + 1))
+    s1 = np.zeros((h, w + 1))
+    np.cumsum(weights, axis=1, out=s0[:, 1:])
+    np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
+    y = np.arange(h, dtype=float)
+    tops = np.linspace(y_lo, 0, len(fractions) + 1)[1:]
+    schedule = list(zip(tops, fractions, strict=True)) + [(0.0, fractions[-1])] * final_iterations
+    current = 1
+    for step, (top, fraction) in enumerate(schedule):
+        v = np.vander(y, current + 1)
+        c, d = v @ coef[: current + 1], v @ coef[current + 1 :]
+        x = c[:, None] + ks[None, :] * d[:, None]
+        found = _window_centroids(s0, s1, x, fraction * np.abs(d)[:, None] * np.ones((1, 3)), w)
+        iy, ik = np.nonzero((y >= top)[:, None] & np.isfinite(found))
+        if len(iy) < 10:
+            break
+        new = degree if (h - top) > 0.6 * h else 1
+        scale = 1.0 / np.maximum(np.abs(d[iy]), 2.0)
+        a = _row_design(y[iy], ks[ik], new) * scale[:, None]
+        b = found[iy, ik] * scale
+        coef = np.linalg.lstsq(a, b, rcond=None)[0]
+        if step >= len(schedule) - robust_iterations:
+            ransac = RANSACRegressor(_LinearFit(), min_samples=a.shape[1] + 2,
+                                     residual_threshold=threshold, max_trials=max_trials,
+                                     random_state=random_state)
+            try:
+                ransac.fit(a, b)
+                inliers = ransac.inlier_mask_
+                coef = np.linalg.lstsq(a[inliers], b[inliers], rcond=None)[0]
+            except ValueError:  # no consensus: keep the least-squares fit
+                pass
+        current = new
+    n = current + 1
+    support = int(np.isfinite(columns).sum())
+    return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]
+
+
 def ransac_row(
     points: np.ndarray,
     degree: int = 1,
@@ -426,6 +566,13 @@ class Carolif:
     extend:
         Follow and refit rows through the whole image; None (default) = same as ``curved``.
         ``extend=True`` with ``curved=False`` refits straight lines on the followed rows.
+    refine:
+        Our last step (not in the thesis), :func:`refine_rows`: replace the rows by the three
+        rows nearest the image centre fitted jointly over the whole image as
+        ``x = c(y) + k d(y)`` (straight lines through one vanishing point; quadratics with
+        ``curved=True``), on the soft ExG weights.  ``result.rows`` are then those three
+        rows and ``result.seed_rows`` the rows before.  Off by default; the CRBD settings
+        (:data:`agbot_lite.rows.benchmark.METHOD_SETTINGS`) turn it on.
     extend_window:
         Search half-width of the row following, as a fraction of the local row spacing.
     downscale:
@@ -467,6 +614,7 @@ class Carolif:
         ransac_threshold: float | str | None = "auto",
         curved: bool = False,
         extend: bool | None = None,
+        refine: bool = False,
         extend_window: float = 0.3,
         downscale: int = 2,
         max_iterations: int = 3,
@@ -493,6 +641,7 @@ class Carolif:
         self.ransac_threshold = ransac_threshold
         self.curved = curved
         self.extend = extend
+        self.refine = refine
         self.extend_window = extend_window
         self.downscale = downscale
         self.max_iterations = max_iterations
@@ -709,6 +858,17 @@ class Carolif:
                                      window_fraction=self.extend_window,
                                      random_state=self.random_state)
             timings["extend"] = (time.perf_counter() - t6) * 1e3
+        seed_rows: tuple[RowCurve, ...] = ()
+        if self.refine:
+            t7 = time.perf_counter()
+            # straight: one RANSAC pass at the end (speed); curved: RANSAC in every pass
+            refined = refine_rows(rgb, image_rows, degree=2 if self.curved else 1,
+                                  robust_iterations=6 if self.curved else 1,
+                                  random_state=self.random_state)
+            if refined is not None:
+                seed_rows = sort_rows(image_rows, bottom)
+                image_rows = refined
+            timings["refine"] = (time.perf_counter() - t7) * 1e3
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
@@ -723,4 +883,5 @@ class Carolif:
             rejected_rows=tuple(rejected),
             iterations=iterations,
             n_points=n_points,
+            seed_rows=seed_rows,
         )
