@@ -362,6 +362,51 @@ def _row_design(y: np.ndarray, k: np.ndarray, degree: int) -> np.ndarray:
     return np.hstack([v, v * k[:, None]])
 
 
+def periodic_rows(
+    weights: np.ndarray, coef: np.ndarray, y0: int, *,
+    lags: tuple[float, float] = (0.4, 2.5), peak: float = 0.8, bins_per_row: int = 10,
+) -> np.ndarray | None:
+    """Spacing and offset of straight rows from the periodicity of the plants (our step).
+
+    ``coef`` = (c1, c0, d1, d0) of the straight model ``x = c1 y + c0 + k (d1 y + d0)``.
+    Its rows meet at the vanishing point ``y_v = -d0 / d1``, ``x_v = c(y_v)``; every row
+    through that point has a constant ``t = (x - x_v) / (y - y_v)``, and equally spaced
+    rows are equally spaced in ``t``, one ``d1`` apart.  The weighted histogram of ``t`` over
+    image rows ``y0`` and below is therefore periodic; its autocorrelation's first peak
+    between ``lags`` (in units of ``d1``) that reaches ``peak`` times the highest gives the
+    period, and the phase of the histogram at that period the rows' positions.  This fills
+    rows the clusters missed and corrects a spacing taken from two seeds that were not
+    neighbours.  Returns the new ``coef`` with the centre row nearest the image centre at
+    the bottom, or None when the model has no vanishing point above ``y0``.
+    """
+    h, w = weights.shape
+    c1, c0, d1, d0 = (float(v) for v in coef)
+    if d1 <= 1e-3:
+        return None
+    yv = -d0 / d1
+    if yv > y0 - 5:
+        return None
+    xv = c1 * yv + c0
+    yy, xx = np.mgrid[y0:h, 0:w]
+    t = (xx - xv) / (yy - yv)
+    width = d1 / bins_per_row
+    index = ((t - t.min()) / width).astype(int).ravel()
+    hist = np.bincount(index, weights[y0:].ravel())
+    hist -= hist.mean()
+    ac = np.correlate(hist, hist, "full")[len(hist) - 1:]
+    lag = np.arange(len(ac))
+    local = np.zeros(len(ac), bool)
+    local[1:-1] = (ac[1:-1] > ac[:-2]) & (ac[1:-1] >= ac[2:])
+    local &= (lag >= lags[0] * bins_per_row) & (lag <= lags[1] * bins_per_row)
+    if not local.any() or ac[local].max() <= 0:
+        return None
+    period = float(lag[local][ac[local] >= peak * ac[local].max()].min()) * width
+    phase = np.angle((weights[y0:] * np.exp(2j * np.pi * t / period)).sum()) / (2 * np.pi)
+    t_bottom = (w / 2.0 - xv) / (h - 1 - yv)
+    tc = (phase + np.round(t_bottom / period - phase)) * period
+    return np.array([tc, xv - yv * tc, period, -yv * period])
+
+
 def refine_rows(
     rgb: np.ndarray,
     rows: list[RowCurve],
@@ -372,6 +417,7 @@ def refine_rows(
     final_iterations: int = 2,
     threshold: float = 0.1,
     robust_iterations: int = 1,
+    periodic: bool = True,
     max_trials: int = 50,
     random_state: int = 0,
 ) -> list[RowCurve] | None:
@@ -386,16 +432,20 @@ def refine_rows(
     by its neighbours, and a missing neighbour is filled in from the spacing.
 
     Start: ``c`` and ``d`` fitted to the three rows of :func:`rows_to_columns` (the CAROLIF
-    rows) over their support.  Then, in ``len(fractions)`` stages that reach from the
-    support's top to the image top, and ``final_iterations`` more over the whole image:
-    in every image row the ExG-weighted mean column (weights ``max(0, ExG - offset)``, a
-    soft mask, more precise than the binary one) inside ``+- fraction * d`` of each
-    predicted row is one observation, and ``c``, ``d`` are refitted by RANSAC
-    (sklearn's ``RANSACRegressor``) on the observations divided by the predicted spacing,
-    so that residuals are in row spacings, the unit of CRDA (inlier ``threshold`` 0.1 =
-    CRDA's tolerance).  Each pass is a least-squares fit; the last ``robust_iterations``
-    passes are RANSAC fits (each costs ~2 ms of sklearn overhead).  The curvature
-    (``degree=2``) is only fitted once the observations reach 60 % of the image height.
+    rows) over their support; with ``periodic``, the spacing and position of the rows are
+    then re-estimated from the plants' periodicity about the rows' vanishing point
+    (:func:`periodic_rows`), which fills rows the clusters missed.
+
+    Then ``len(fractions)`` passes whose image rows reach from the support's top up to the
+    image top, and ``final_iterations`` passes over the whole image.  In each pass, the
+    ExG-weighted mean column (weights ``max(0, ExG - offset)``, a soft mask that locates a
+    row more precisely than the binary one) inside ``+- fraction * d`` of each predicted row
+    is one observation per image row and row, and ``c``, ``d`` are refitted by least squares
+    on the observations divided by the predicted spacing, so that residuals are in row
+    spacings, the unit of CRDA.  The last ``robust_iterations`` passes fit by RANSAC
+    (sklearn's ``RANSACRegressor``, inlier ``threshold`` 0.1 spacing = CRDA's tolerance;
+    each costs ~2 ms of sklearn overhead).  The curvature (``degree=2``) is only fitted once
+    the observations reach 60 % of the image height.
 
     Parameters
     ----------
@@ -432,6 +482,10 @@ def refine_rows(
     s1 = np.zeros((h, w + 1))
     np.cumsum(weights, axis=1, out=s0[:, 1:])
     np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
+    if periodic:
+        found = periodic_rows(weights, coef, y_lo)
+        if found is not None:
+            coef = found
     y = np.arange(h, dtype=float)
     tops = np.linspace(y_lo, 0, len(fractions) + 1)[1:]
     schedule = list(zip(tops, fractions, strict=True)) + [(0.0, fractions[-1])] * final_iterations
