@@ -60,14 +60,15 @@ def test_periodic_spacing_fills_the_rows_between_seeds():
     assert crda(rows_to_columns(without, H, W), truth) < 0.5
     # the periodic step alone: period P in t = (x - x_v) / (y - y_v)
     coef = np.array([T0, XV - YV * T0, 2 * P, -YV * 2 * P])
-    found = periodic_rows(np.clip(excess_green(image), 0, None), coef, 100)
+    found = periodic_rows(np.clip(excess_green(image), 0, None), np.arange(H), coef, 100)
     assert abs(found[2] - P) < 0.05 * P
 
 
 def test_periodic_rows_needs_a_vanishing_point():
     image, _ = perspective_field()
     parallel = np.array([0.0, 160.0, 0.0, 60.0])  # d1 = 0: parallel image rows
-    assert periodic_rows(np.clip(excess_green(image), 0, None), parallel, 100) is None
+    weights = np.clip(excess_green(image), 0, None)
+    assert periodic_rows(weights, np.arange(H), parallel, 100) is None
 
 
 def test_refine_needs_two_rows():

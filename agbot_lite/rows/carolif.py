@@ -363,8 +363,9 @@ def _row_design(y: np.ndarray, k: np.ndarray, degree: int) -> np.ndarray:
 
 
 def periodic_rows(
-    weights: np.ndarray, coef: np.ndarray, y0: int, *,
+    weights: np.ndarray, y_rows: np.ndarray, coef: np.ndarray, y0: float, *,
     lags: tuple[float, float] = (0.4, 2.5), peak: float = 0.8, bins_per_row: int = 10,
+    column_step: int = 2,
 ) -> np.ndarray | None:
     """Spacing and offset of straight rows from the periodicity of the plants (our step).
 
@@ -378,8 +379,13 @@ def periodic_rows(
     rows the clusters missed and corrects a spacing taken from two seeds that were not
     neighbours.  Returns the new ``coef`` with the centre row nearest the image centre at
     the bottom, or None when the model has no vanishing point above ``y0``.
+
+    ``weights``: (n, W) plant weights of the image rows ``y_rows`` (pixels, increasing, the
+    last one the bottom row); every ``column_step``-th column is used (speed).
     """
-    h, w = weights.shape
+    w = weights.shape[1]
+    y_rows = np.asarray(y_rows, dtype=float)
+    bottom = float(y_rows[-1])
     c1, c0, d1, d0 = (float(v) for v in coef)
     if d1 <= 1e-3:
         return None
@@ -387,11 +393,13 @@ def periodic_rows(
     if yv > y0 - 5:
         return None
     xv = c1 * yv + c0
-    yy, xx = np.mgrid[y0:h, 0:w]
-    t = (xx - xv) / (yy - yv)
+    below = y_rows >= y0
+    cols = np.arange(0, w, column_step, dtype=float)
+    weights = weights[below][:, ::column_step]
+    t = (cols[None, :] - xv) / (y_rows[below][:, None] - yv)
     width = d1 / bins_per_row
     index = ((t - t.min()) / width).astype(int).ravel()
-    hist = np.bincount(index, weights[y0:].ravel())
+    hist = np.bincount(index, weights.ravel())
     hist -= hist.mean()
     ac = np.correlate(hist, hist, "full")[len(hist) - 1:]
     lag = np.arange(len(ac))
@@ -401,8 +409,10 @@ def periodic_rows(
     if not local.any() or ac[local].max() <= 0:
         return None
     period = float(lag[local][ac[local] >= peak * ac[local].max()].min()) * width
-    phase = np.angle((weights[y0:] * np.exp(2j * np.pi * t / period)).sum()) / (2 * np.pi)
-    t_bottom = (w / 2.0 - xv) / (h - 1 - yv)
+    angle = 2 * np.pi * t / period
+    phase = np.arctan2((weights * np.sin(angle)).sum(), (weights * np.cos(angle)).sum())
+    phase /= 2 * np.pi
+    t_bottom = (w / 2.0 - xv) / (bottom - yv)
     tc = (phase + np.round(t_bottom / period - phase)) * period
     return np.array([tc, xv - yv * tc, period, -yv * period])
 
@@ -416,8 +426,9 @@ def refine_rows(
     fractions: tuple[float, ...] = (0.4, 0.3, 0.2, 0.2),
     final_iterations: int = 2,
     threshold: float = 0.1,
-    robust_iterations: int = 1,
+    robust_iterations: int = 0,
     periodic: bool = True,
+    row_step: int = 2,
     max_trials: int = 50,
     random_state: int = 0,
 ) -> list[RowCurve] | None:
@@ -440,12 +451,13 @@ def refine_rows(
     image top, and ``final_iterations`` passes over the whole image.  In each pass, the
     ExG-weighted mean column (weights ``max(0, ExG - offset)``, a soft mask that locates a
     row more precisely than the binary one) inside ``+- fraction * d`` of each predicted row
-    is one observation per image row and row, and ``c``, ``d`` are refitted by least squares
-    on the observations divided by the predicted spacing, so that residuals are in row
-    spacings, the unit of CRDA.  The last ``robust_iterations`` passes fit by RANSAC
-    (sklearn's ``RANSACRegressor``, inlier ``threshold`` 0.1 spacing = CRDA's tolerance;
-    each costs ~2 ms of sklearn overhead).  The curvature (``degree=2``) is only fitted once
-    the observations reach 60 % of the image height.
+    is one observation per ``row_step``-th image row and row; the window is the outlier
+    gate.  ``c`` and ``d`` are refitted by least squares on the observations divided by the
+    predicted spacing, so that residuals are in row spacings, the unit of CRDA.  The last
+    ``robust_iterations`` passes fit by RANSAC instead (sklearn's ``RANSACRegressor``,
+    inlier ``threshold`` 0.1 spacing = CRDA's tolerance; ~2 ms of sklearn overhead each).
+    The curvature (``degree=2``) is only fitted once the observations reach 60 % of the
+    image height.
 
     Parameters
     ----------
@@ -477,16 +489,16 @@ def refine_rows(
         _row_design(np.repeat(ys.astype(float), 3), np.tile(ks, len(ys)), 1),
         columns[ys].ravel(), rcond=None,
     )[0]
-    weights = np.clip(excess_green(rgb) - offset, 0.0, None)
-    s0 = np.zeros((h, w + 1))
-    s1 = np.zeros((h, w + 1))
+    y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
+    weights = np.clip(excess_green(rgb[y.astype(int)]) - offset, 0.0, None)
+    s0 = np.zeros((len(y), w + 1))
+    s1 = np.zeros((len(y), w + 1))
     np.cumsum(weights, axis=1, out=s0[:, 1:])
     np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
     if periodic:
-        found = periodic_rows(weights, coef, y_lo)
+        found = periodic_rows(weights, y, coef, y_lo)
         if found is not None:
             coef = found
-    y = np.arange(h, dtype=float)
     tops = np.linspace(y_lo, 0, len(fractions) + 1)[1:]
     schedule = list(zip(tops, fractions, strict=True)) + [(0.0, fractions[-1])] * final_iterations
     current = 1
@@ -915,10 +927,10 @@ class Carolif:
         seed_rows: tuple[RowCurve, ...] = ()
         if self.refine:
             t7 = time.perf_counter()
-            # straight: one RANSAC pass at the end (speed); curved: RANSAC in every pass
-            refined = refine_rows(rgb, image_rows, degree=2 if self.curved else 1,
-                                  robust_iterations=6 if self.curved else 1,
-                                  random_state=self.random_state)
+            # straight: least squares on every second image row (~2 ms); curved: every
+            # image row and RANSAC in every pass (a quadratic needs the outlier guard)
+            extra = dict(degree=2, robust_iterations=6, row_step=1) if self.curved else {}
+            refined = refine_rows(rgb, image_rows, random_state=self.random_state, **extra)
             if refined is not None:
                 seed_rows = sort_rows(image_rows, bottom)
                 image_rows = refined
