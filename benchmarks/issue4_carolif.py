@@ -12,7 +12,9 @@ everything else (warp, segmentation, checks) is shared code.
 Three working-image sizes:
 
 * ``crbd``: the crbd-eval settings on 320x240 CRBD frames (160x120 top view of the lower
-  image), also scored with CRDA so speed is not bought with accuracy;
+  image), also scored with CRDA so speed is not bought with accuracy; once as crbd-eval
+  runs it (with our joint refinement ``refine=True``, the same ~2 ms on both sides) and
+  once with the thesis's steps only (``refine=False``);
 * ``320x240``: the whole 320x240 frame as the working image (no ROI, no warp);
 * ``120x80``: the thesis's 120x80 ROI (table 3.1, fig. 3.10).
 
@@ -80,8 +82,10 @@ def run(args) -> None:
     print(f"frames: {source}, {len(frames)} (reference: {len(ref_frames)}); one process, "
           f"shared machine: read the ratios")
     crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif"]}
+    thesis_steps = {**crbd, "refine": False}
     configs = {
         "crbd (160x120 top view)": crbd,
+        "crbd, thesis steps only": thesis_steps,
         "320x240 whole frame": {"row_distance": 60.0, "min_cluster_size": 200,
                                 "slope_window": (55.0, 125.0)},
         "120x80 ROI (thesis)": {"roi": (100, 140, 220, 220), "row_distance": 30.0,

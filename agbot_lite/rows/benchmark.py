@@ -31,7 +31,7 @@ CRBD_SETTINGS: dict = {
 }
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
-    "carolif": {"min_cluster_size": 50, "refine": True},
+    "carolif": {"min_cluster_size": 50, "refine": True, "max_fit_points": 200},
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
