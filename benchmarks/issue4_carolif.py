@@ -104,7 +104,7 @@ def run(args) -> None:
               f"{fast_sub.mean():>12.3f}{ref_s.mean():>11.3f}")
     print("* CRDA on the reference's frames (the first --ref-frames); only the crbd settings "
           "are meant for CRBD, the others show speed.")
-    curved = Carolif(**{**crbd, **METHOD_SETTINGS["carolif-curved"]})
+    curved = Carolif(**{**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved"]})
     t, s = time_detector(curved, frames, repeat=3)
     print(f"curved option (crbd settings): {np.median(t):.1f} ms/frame median, "
           f"mean CRDA {s.mean():.3f} on {len(frames)} frames")
