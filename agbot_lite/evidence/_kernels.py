@@ -1,0 +1,241 @@
+"""Vectorised kernels on mass vectors: arrays of shape ``(..., 2**M)`` indexed by bitmask.
+
+Every public function of :mod:`agbot_lite.evidence` is a thin wrapper around these, so a
+single mass function and a batch of ten thousand frames go through the same code.
+
+Two ways to combine are provided and checked against each other in the tests:
+
+* **tables** (a few vectors on frames of at most :data:`TABLE_MAX_HYPOTHESES`
+  hypotheses): the outer product ``m1[a] * m2[b]`` is mapped to ``a & b`` (or ``a | b``)
+  with one matrix product against a 0/1 table of shape ``(4**M, 2**M)``;
+* **pairs** (batches on small frames): the batch is laid out subset-major, one contiguous
+  row of ``n`` values per subset, and the kernel loops over the pairs of focal sets that
+  occur anywhere in the batch, adding ``m1[a] * m2[b]`` (a whole row at once) to row
+  ``a & b``.  A BPA from a classifier (singletons + Θ) has 4 focal sets out of 8, so a
+  combination is 16 vectorised row products whatever the batch size;
+* **Möbius transforms** (any size): the conjunctive rule multiplies commonalities,
+  ``q12 = q1 * q2``, and the disjunctive rule multiplies implicabilities, ``b12 = b1 * b2``;
+  the fast zeta/Möbius transforms cost ``O(M 2**M)`` per vector.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.evidence.frame import EvidenceError, Frame
+
+#: Frames up to this many hypotheses may combine through precomputed tables.
+TABLE_MAX_HYPOTHESES = 6
+#: Frames up to this many hypotheses combine batches by looping over pairs of focal sets.
+PAIRS_MAX_HYPOTHESES = 5
+
+#: Conflicts at least this close to 1 count as total conflict (eq. 6.6, K = 1).
+TOTAL_CONFLICT_TOL = 1e-12
+
+
+class TotalConflictError(EvidenceError):
+    """Dempster's rule met K = 1: the *completely conflicting paradox* (thesis §6.2.1)."""
+
+
+def _to_soa(m: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
+    """``(..., K)`` → a contiguous float ``(K, n)`` copy (one row per subset) and the lead shape."""
+    m = np.asarray(m, dtype=np.float64)
+    lead = m.shape[:-1]
+    return np.array(m.reshape(-1, m.shape[-1]).T, order="C", copy=True), lead
+
+
+def _from_soa(x: np.ndarray, lead: tuple[int, ...]) -> np.ndarray:
+    return np.ascontiguousarray(x.T).reshape(lead + (x.shape[0],))
+
+
+def _zeta(m: np.ndarray, size: int, *, superset: bool, inverse: bool) -> np.ndarray:
+    """Fast zeta/Möbius transforms over the subset lattice, ``O(M 2**M)`` row operations."""
+    x, lead = _to_soa(m)
+    n_sub = 1 << size
+    for i in range(size):
+        bit = 1 << i
+        for a in range(n_sub):
+            if a & bit:
+                continue
+            lo, hi = (a, a | bit) if superset else (a | bit, a)
+            if inverse:
+                x[lo] -= x[hi]
+            else:
+                x[lo] += x[hi]
+    return _from_soa(x, lead)
+
+
+def superset_sum(m: np.ndarray, size: int) -> np.ndarray:
+    """Commonality transform ``q(A) = Σ_{B ⊇ A} m(B)`` along the last axis."""
+    return _zeta(m, size, superset=True, inverse=False)
+
+
+def superset_diff(q: np.ndarray, size: int) -> np.ndarray:
+    """Inverse of :func:`superset_sum` (Möbius transform from commonalities to masses)."""
+    return _zeta(q, size, superset=True, inverse=True)
+
+
+def subset_sum(m: np.ndarray, size: int) -> np.ndarray:
+    """Implicability transform ``b(A) = Σ_{B ⊆ A} m(B)`` (includes ``m(∅)``)."""
+    return _zeta(m, size, superset=False, inverse=False)
+
+
+def subset_diff(b: np.ndarray, size: int) -> np.ndarray:
+    """Inverse of :func:`subset_sum`."""
+    return _zeta(b, size, superset=False, inverse=True)
+
+
+def _clean(m: np.ndarray) -> np.ndarray:
+    """Remove round-off residue of the Möbius path (exact zeros stay zeros)."""
+    m[np.abs(m) < 1e-15] = 0.0
+    return m
+
+
+def _pairwise(m1: np.ndarray, m2: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """Table path: outer product of the two masses times a 0/1 ``(4**M, 2**M)`` table."""
+    m1, m2 = np.broadcast_arrays(m1, m2)
+    k = m1.shape[-1]
+    outer = (m1[..., :, None] * m2[..., None, :]).reshape(m1.shape[:-1] + (k * k,))
+    return outer @ table
+
+
+def _pairs_soa(m1: np.ndarray, m2: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Pair path: loop over the focal sets present anywhere in the batch (rows of SoA arrays).
+
+    ``target[a, b]`` is the subset that receives ``m1(a) m2(b)``.  Only non-negative products
+    are added, so exact zeros stay exact.
+    """
+    m1, m2 = np.broadcast_arrays(m1, m2)
+    a1, lead = _to_soa(m1)
+    a2, _ = _to_soa(m2)
+    out = np.zeros_like(a1)
+    rows1 = np.flatnonzero(a1.any(axis=1))
+    rows2 = np.flatnonzero(a2.any(axis=1))
+    for a in rows1:
+        x = a1[a]
+        for b in rows2:
+            out[target[a, b]] += x * a2[b]
+    return _from_soa(out, lead)
+
+
+def _choose(method: str, frame: Frame, m1: np.ndarray, m2: np.ndarray) -> str:
+    if method != "auto":
+        return method
+    n = max(int(np.prod(np.shape(m1)[:-1])), int(np.prod(np.shape(m2)[:-1])))
+    if frame.size <= TABLE_MAX_HYPOTHESES and n < 64:
+        return "table"
+    return "pairs" if frame.size <= PAIRS_MAX_HYPOTHESES else "mobius"
+
+
+def conjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "auto") -> np.ndarray:
+    """Unnormalised conjunctive rule: ``m(C) = Σ_{A ∩ B = C} m1(A) m2(B)``, mass on ∅ kept.
+
+    ``method``: ``"table"``, ``"pairs"``, ``"mobius"`` or ``"auto"`` (table for a few
+    vectors, pairs for batches on small frames, Möbius for large frames).
+    """
+    method = _choose(method, frame, m1, m2)
+    if method == "table":
+        return _pairwise(m1, m2, frame.and_table)
+    if method == "pairs":
+        idx = np.arange(frame.n_subsets)
+        return _pairs_soa(m1, m2, idx[:, None] & idx[None, :])
+    if method == "mobius":
+        m1, m2 = np.broadcast_arrays(m1, m2)
+        q = superset_sum(m1, frame.size) * superset_sum(m2, frame.size)
+        return _clean(superset_diff(q, frame.size))
+    raise ValueError(f"unknown method {method!r}; use 'auto', 'table', 'pairs' or 'mobius'")
+
+
+def disjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "auto") -> np.ndarray:
+    """Disjunctive rule: ``m(C) = Σ_{A ∪ B = C} m1(A) m2(B)``."""
+    method = _choose(method, frame, m1, m2)
+    if method == "table":
+        return _pairwise(m1, m2, frame.or_table)
+    if method == "pairs":
+        idx = np.arange(frame.n_subsets)
+        return _pairs_soa(m1, m2, idx[:, None] | idx[None, :])
+    if method == "mobius":
+        m1, m2 = np.broadcast_arrays(m1, m2)
+        b = subset_sum(m1, frame.size) * subset_sum(m2, frame.size)
+        return _clean(subset_diff(b, frame.size))
+    raise ValueError(f"unknown method {method!r}; use 'auto', 'table', 'pairs' or 'mobius'")
+
+
+def dempster(m1: np.ndarray, m2: np.ndarray, frame: Frame) -> tuple[np.ndarray, np.ndarray]:
+    """Dempster's rule (eq. 6.5-6.6) on batches: returns ``(m12, K)``.
+
+    Raises :class:`TotalConflictError` if any pair in the batch has ``K = 1``.
+    """
+    c = conjunctive(m1, m2, frame)
+    k = c[..., 0].copy()
+    if np.any(k >= 1.0 - TOTAL_CONFLICT_TOL):
+        where = np.argwhere(np.atleast_1d(k >= 1.0 - TOTAL_CONFLICT_TOL))
+        at = "" if c.ndim == 1 else f" (batch index {tuple(where[0])})"
+        raise TotalConflictError(
+            "Dempster's rule is undefined: the two bodies of evidence are completely "
+            f"conflicting, K = 1{at} (the 'completely conflicting paradox', thesis §6.2.1); "
+            "no focal element of one intersects a focal element of the other. Use the "
+            "'yager', 'dubois_prade' or 'conjunctive' rule, or fuse(..., method='proposed')"
+        )
+    c[..., 0] = 0.0
+    return c / (1.0 - k)[..., None], k
+
+
+def bel(m: np.ndarray, size: int) -> np.ndarray:
+    """``Bel(A) = Σ_{∅ ≠ B ⊆ A} m(B)`` (eq. 6.7) for every ``A``; ``Bel(∅) = 0``."""
+    b = subset_sum(m, size)
+    return b - m[..., :1]
+
+
+def pl(m: np.ndarray, size: int) -> np.ndarray:
+    """``Pl(A) = Σ_{B ∩ A ≠ ∅} m(B)`` for every ``A`` (eq. 6.8 for closed-world masses)."""
+    b = subset_sum(m, size)
+    total = m.sum(axis=-1, keepdims=True)
+    theta = (1 << size) - 1
+    complement = theta - np.arange(1 << size)
+    return total - b[..., complement]
+
+
+def entropy(m: np.ndarray, frame: Frame, kind: str) -> np.ndarray:
+    """Shannon (eq. 6.9 over focal elements), Deng (eq. 6.10) or proposed (eq. 6.11), bits.
+
+    Sums run over the focal elements (``m(A) > 0``) only; shape ``(...,)``.
+    """
+    card = frame.cardinality
+    focal = m > 0
+    focal[..., 0] = False
+    if kind == "shannon":
+        x = m
+        denom = np.ones_like(card, dtype=np.float64)
+        factor = np.ones_like(denom)
+    elif kind == "deng":
+        x = m
+        denom = (2.0**card - 1.0)
+        factor = np.ones_like(denom)
+    elif kind == "proposed":
+        x = 0.5 * (bel(m, frame.size) + pl(m, frame.size))
+        denom = 2.0**card - 1.0
+        factor = np.exp((card - 1.0) / frame.size)
+    else:
+        raise ValueError(
+            f"unknown entropy kind {kind!r}; use 'shannon', 'deng' or 'proposed'"
+        )
+    denom = denom.astype(np.float64).copy()
+    denom[0] = 1.0
+    safe = np.where(focal, x, 1.0)
+    terms = np.where(focal, -safe * np.log2(safe / denom * factor), 0.0)
+    return terms.sum(axis=-1)
+
+
+def jousselme_pairwise(x: np.ndarray, frame: Frame) -> np.ndarray:
+    """Jousselme distances between all pairs of the ``n`` masses of each batch item.
+
+    ``x`` has shape ``(..., n, 2**M)``; returns ``(..., n, n)`` with
+    ``DM[i, j] = sqrt(0.5 (m_i - m_j) D (m_i - m_j)^T)`` (eq. 6.13).
+    """
+    # D is positive definite, D = L L^T, so (m_i - m_j) D (m_i - m_j)^T = |(m_i - m_j) L|^2:
+    # one small matmul per mass, then plain squared differences (exactly 0 for equal rows).
+    y = np.asarray(x, dtype=np.float64) @ frame.jaccard_factor
+    diff = y[..., :, None, :] - y[..., None, :, :]
+    quad = 0.5 * np.einsum("...k,...k->...", diff, diff)
+    return np.sqrt(np.maximum(quad, 0.0))
