@@ -1,0 +1,470 @@
+"""A seeded three-camera pass over a weedy field, with exact ground truth (issue 8).
+
+The thesis draws the whole robot in fig. 1.3 but never runs it end to end; this module
+simulates the input such a run needs.  A vehicle drives forward along the crop rows of a
+synthetic field (:mod:`agbot_lite.synth.field`).  Weeds of the three species of the
+thesis (giant ragweed, redroot pigweed, common cocklebur) sit at known ground positions
+between the rows.  Three cameras on the front boom (left, centre, right, as in fig. 6.8)
+look at the same strip of ground ahead of the sprayer, each from its own pose, with its
+own exposure, white balance and sensor noise.
+
+Disturbances (``fault``):
+
+``"none"``      all three cameras healthy;
+``"faulty"``    the right camera is faulty for most of the drive (the stretches of
+                fig. 6.10): its classifier reports the look-alike species; its images have
+                a colour cast; vibration stretches blur the other cameras' frames now and then;
+``"occluded"``  a clod of mud covers part of the left camera's view for a stretch
+                (fig. 6.12), so weeds there are hidden or cut; blur bursts as above;
+``"blur"``      motion-blur bursts only.
+
+In every scenario a camera drops a frame now and then (``lost_prob``): a black image.
+
+Weed sprites: each weed is painted from a top-view image of its species.  When the weeds
+chapter's renderer (:func:`agbot_lite.synth.weeds.render_weed`) is importable it draws the
+plant; otherwise a simpler stand-in sprite (star-shaped leaves whose count and shape
+differ by species) is used, and :attr:`Scenario.sprite_source` says which.  The sprite
+lies flat on the ground: its four corners are projected into each camera
+(:func:`~agbot_lite.synth.field.project_ground`) and the sprite is warped with the
+resulting homography (``cv2.warpPerspective``), so all cameras see one consistent weed.
+
+Ground-truth conventions: field coordinates ``X`` (m, across the rows, 0 = the centre
+row) and ``Y`` (m, along the rows); the vehicle is at ``(x0, y0)``.  Vehicle coordinates
+are field coordinates minus ``(x0, y0)``.  Nozzle sections are lateral bands in vehicle
+coordinates; the *decision zone* is the band ``zone`` (m ahead of the vehicle) that all
+three cameras see, where the spray decision is made.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.synth.field import FieldParams, _render, project_ground, row_truth
+
+SPECIES = ("cocklebur", "pigweed", "ragweed")
+CAMERAS = ("left", "centre", "right")
+FAULTS = ("none", "faulty", "occluded", "blur")
+#: Camera states recorded per frame.
+STATES = ("ok", "blur", "occluded", "faulty", "lost")
+#: The species a confused classifier reports instead (look-alikes; rag/pig as fig. 6.10).
+LOOK_ALIKE = {"ragweed": "pigweed", "pigweed": "ragweed", "cocklebur": "ragweed"}
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """One boom camera: lateral mount position (m, + right), heading and photometry."""
+
+    name: str
+    lateral: float
+    yaw_deg: float
+    pitch_deg: float = 40.0
+    height: float = 1.2
+    exposure: float = 1.0
+    white_balance: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    noise_sigma: float = 3.0
+
+
+#: The default rig: left and right cameras 0.5 m off-centre, turned in to see the centre.
+DEFAULT_RIG = (
+    CameraSpec("left", -0.5, 14.0, 50.0, 1.25, 1.05, (1.02, 1.0, 0.97), 3.0),
+    CameraSpec("centre", 0.0, 0.0, 48.0, 1.2, 1.0, (1.0, 1.0, 1.0), 2.5),
+    CameraSpec("right", 0.5, -14.0, 50.0, 1.25, 0.95, (0.98, 1.0, 1.03), 3.5),
+)
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """Every knob of the simulated pass.
+
+    ``n_frames`` at ``fps`` and ``speed`` (m/s); ``fault`` one of :data:`FAULTS`;
+    ``weed_gap`` (m, along a section between consecutive weeds, plus jitter);
+    ``weed_radius`` (m, range); ``sections`` lateral bands (m, vehicle coordinates);
+    ``zone`` (near, far) metres ahead of the vehicle where decisions are made;
+    ``blur_bursts`` vibration stretches per 60 frames, ``blur_share`` the chance that a
+    camera's frame in a stretch is blurred, ``blur_length`` the blur in px;
+    ``vibration_deg`` per-frame pitch/roll jitter; ``drift_m`` bounded lateral wander
+    of the vehicle off the row centre (what steering must correct); ``lost_prob`` the
+    chance that a camera drops a frame (black image, state ``lost``); ``image_size``.
+    """
+
+    n_frames: int = 60
+    fault: str = "faulty"
+    seed: int = 0
+    fps: float = 10.0
+    speed: float = 0.8
+    weed_gap: tuple[float, float] = (1.1, 2.4)
+    weed_radius: tuple[float, float] = (0.08, 0.12)
+    sections: tuple[tuple[float, float], ...] = ((-0.75, 0.0), (0.0, 0.75))
+    zone: tuple[float, float] = (0.9, 1.7)
+    blur_bursts: int = 3
+    blur_share: float = 0.5
+    blur_length: int = 11
+    vibration_deg: float = 0.6
+    drift_m: float = 0.08
+    lost_prob: float = 0.05
+    image_size: tuple[int, int] = (320, 240)
+    rig: tuple[CameraSpec, ...] = DEFAULT_RIG
+
+    def __post_init__(self):
+        if isinstance(self.n_frames, bool) or not isinstance(self.n_frames, (int, np.integer)) \
+                or self.n_frames < 1:
+            raise ValueError(f"n_frames must be an integer >= 1, got {self.n_frames!r}")
+        if self.fault not in FAULTS:
+            raise ValueError(f"unknown fault {self.fault!r}; choose one of {list(FAULTS)}")
+        if self.fps <= 0 or self.speed <= 0:
+            raise ValueError(f"fps and speed must be > 0, got {self.fps}, {self.speed}")
+        near, far = self.zone
+        if not 0 < near < far:
+            raise ValueError(
+                f"zone must be (near, far) metres with 0 < near < far, got {self.zone}")
+        if not self.sections or any(lo >= hi for lo, hi in self.sections):
+            raise ValueError(f"sections must be non-empty (lo, hi) bands, got {self.sections}")
+        if len(self.rig) != 3:
+            raise ValueError("the rig needs exactly three cameras (left, centre, right)")
+
+    def replace(self, **changes) -> ScenarioConfig:
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Weed:
+    """A weed at field position (x, y) metres, radius metres, species name."""
+
+    id: int
+    species: str
+    x: float
+    y: float
+    radius: float
+    section: int
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """What one camera saw in one frame.
+
+    ``image`` (H, W, 3) uint8 RGB; ``weed_ids`` (H, W) int16, the id of the weed a pixel
+    shows (-1 elsewhere); ``labels`` soil/crop/weed as :mod:`agbot_lite.synth.field`;
+    ``pose`` the camera's :class:`FieldParams` this frame (jittered); ``nominal`` its
+    calibrated pose (what the robot believes); ``state`` one of :data:`STATES`;
+    ``occluder`` (H, W) bool, pixels hidden by mud (all False when not occluded);
+    ``truth_boxes`` weed id -> visible box (x0, y0, x1, y1) px; ``truth_species`` weed
+    id -> species of the weeds in view (what a stand-in classifier may consult).
+    """
+
+    name: str
+    image: np.ndarray
+    weed_ids: np.ndarray
+    labels: np.ndarray
+    pose: FieldParams
+    nominal: FieldParams
+    state: str
+    occluder: np.ndarray
+    truth_boxes: dict[int, tuple[int, int, int, int]] = field(default_factory=dict)
+    truth_species: dict[int, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ScenarioFrame:
+    """One time step: the three views, the vehicle pose and the truth in the zone.
+
+    ``in_zone[s]`` the weed id in the decision zone of section ``s`` (-1 = none);
+    ``row_truth`` the centre camera's crop-row truth (``.crp`` form); ``drift`` the vehicle's
+    true lateral offset from the row pattern (m, + right).
+    """
+
+    index: int
+    time: float
+    x0: float
+    y0: float
+    views: tuple[CameraView, ...]
+    in_zone: tuple[int, ...]
+    row_truth: CropRowTruth
+    drift: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A simulated pass: config, weeds, frames and per-camera states ``(3, n_frames)``."""
+
+    config: ScenarioConfig
+    weeds: tuple[Weed, ...]
+    frames: tuple[ScenarioFrame, ...]
+    states: np.ndarray
+    sprite_source: str
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def weed(self, weed_id: int) -> Weed:
+        return self.weeds[weed_id]
+
+    def zone_truth(self) -> np.ndarray:
+        """(n_frames, n_sections) species index in the zone, -1 = no weed."""
+        out = np.full((len(self.frames), len(self.config.sections)), -1)
+        for t, fr in enumerate(self.frames):
+            for s, wid in enumerate(fr.in_zone):
+                if wid >= 0:
+                    out[t, s] = SPECIES.index(self.weeds[wid].species)
+        return out
+
+
+# ----------------------------------------------------------------------------- sprites
+def _standin_sprite(species: str, size: int, rng: np.random.Generator):
+    """Simple top-view plant (stand-in when synth.weeds is unavailable): RGB, mask."""
+    img = np.zeros((size, size, 3), np.uint8)
+    mask = np.zeros((size, size), np.uint8)
+    c = size / 2
+    n_leaves = {"ragweed": 4, "pigweed": 6, "cocklebur": 5}[species]
+    colour = {"ragweed": (70, 140, 45), "pigweed": (95, 150, 60), "cocklebur": (60, 120, 50)}
+    phase = rng.uniform(0, 2 * np.pi)
+    for k in range(n_leaves):
+        a = phase + 2 * np.pi * k / n_leaves
+        length = size * rng.uniform(0.36, 0.47)
+        t = np.linspace(0, 1, 24)
+        if species == "ragweed":  # three-lobed: widths with two notches
+            w = 0.28 * np.sin(np.pi * t) * (0.6 + 0.4 * np.abs(np.cos(3 * np.pi * t)))
+        elif species == "pigweed":  # ovate, entire margin
+            w = 0.22 * np.sin(np.pi * t) ** 0.8
+        else:  # triangular, toothed
+            w = 0.3 * (1 - t) * np.minimum(1, 4 * t) * (1 + 0.15 * np.sign(np.sin(20 * t)))
+        xs = np.concatenate([t, t[::-1]]) * length
+        ys = np.concatenate([w, -w[::-1]]) * length
+        pts = np.stack([c + xs * np.cos(a) - ys * np.sin(a),
+                        c + xs * np.sin(a) + ys * np.cos(a)], 1)
+        shade = rng.uniform(0.85, 1.15)
+        rgb = tuple(int(min(255, v * shade)) for v in colour[species])
+        cv2.fillPoly(img, [pts.astype(np.int32)], rgb)
+        cv2.fillPoly(mask, [pts.astype(np.int32)], 255)
+    return img, mask > 0
+
+
+def _sprite(species: str, size: int, seed: int):
+    """(rgb, mask, source) for one weed; prefers the weeds chapter's renderer."""
+    try:
+        from agbot_lite.synth.weeds import render_weed
+    except ImportError:
+        rng = np.random.default_rng(seed)
+        img, mask = _standin_sprite(species, size, rng)
+        return img, mask, "stand-in"
+    w = render_weed(species, size=size, seed=seed)
+    return w.image, w.mask, "synth.weeds"
+
+
+# ----------------------------------------------------------------------------- building
+def _place_weeds(cfg: ScenarioConfig, rng: np.random.Generator, y_end: float) -> list[Weed]:
+    weeds: list[Weed] = []
+    for s, (lo, hi) in enumerate(cfg.sections):
+        y = cfg.zone[0] + rng.uniform(0.1, 0.9)  # the first weed reaches the zone early
+        while y < y_end:
+            margin = min(0.27, 0.4 * (hi - lo))  # weeds in the middle of the gap
+            x = rng.uniform(lo + margin, hi - margin)
+            species = SPECIES[int(rng.integers(len(SPECIES)))]
+            r = rng.uniform(*cfg.weed_radius)
+            weeds.append(Weed(len(weeds), species, float(x), float(y), float(r), s))
+            y += rng.uniform(*cfg.weed_gap)
+    return weeds
+
+
+def _spans(n: int, parts: tuple[tuple[float, float], ...]) -> np.ndarray:
+    out = np.zeros(n, bool)
+    for a, b in parts:
+        out[int(round(a * n)):int(round(b * n))] = True
+    return out
+
+
+def camera_states(cfg: ScenarioConfig, rng: np.random.Generator) -> np.ndarray:
+    """(3, n_frames) array of :data:`STATES` names for the scenario's disturbances.
+
+    Vibration stretches (``blur_bursts`` per 60 frames, 6-12 frames each) shake the whole
+    boom; within a stretch each camera's frame is motion-blurred with probability
+    ``blur_share``, independently (the blur changes from frame to frame).  The faulty
+    camera stays faulty and the occluded one occluded during a stretch.
+    """
+    n = cfg.n_frames
+    states = np.full((3, n), "ok", dtype=object)
+    bursts = 0 if cfg.fault == "none" else max(1, int(round(cfg.blur_bursts * n / 60)))
+    for _ in range(bursts):
+        length = int(rng.integers(6, 13))
+        start = int(rng.integers(0, max(1, n - length)))
+        hit = rng.random((3, min(length, n - start))) < cfg.blur_share
+        states[:, start:start + hit.shape[1]][hit] = "blur"
+    if cfg.fault == "faulty":
+        states[2, _spans(n, ((0.13, 0.53), (0.67, 1.0)))] = "faulty"
+    elif cfg.fault == "occluded":
+        states[0, _spans(n, ((0.2, 0.5),))] = "occluded"
+    lost = np.random.default_rng([cfg.seed, 8, 3]).random((3, n)) < cfg.lost_prob
+    lost[:, 0] = False
+    states[lost] = "lost"
+    return states
+
+
+def _camera_pose(base: FieldParams, spec: CameraSpec, x0: float, y0: float,
+                 rng: np.random.Generator | None, vibration: float) -> FieldParams:
+    jp = jr = 0.0
+    if rng is not None and vibration > 0:
+        jp, jr = rng.normal(0, vibration, 2)
+    return base.replace(
+        x0=x0 + spec.lateral, y0=y0, yaw_deg=spec.yaw_deg, pitch_deg=spec.pitch_deg + jp,
+        roll_deg=jr, cam_height=spec.height, exposure=spec.exposure,
+        white_balance=spec.white_balance, noise_sigma=spec.noise_sigma,
+    )
+
+
+def _occluder_mask(w: int, h: int) -> np.ndarray:
+    """A clod of mud on the lens: a blob over the lower middle of the view."""
+    mask = np.zeros((h, w), np.uint8)
+    cv2.ellipse(mask, (int(0.55 * w), int(0.62 * h)), (int(0.3 * w), int(0.22 * h)), 15, 0, 360,
+                255, -1)
+    return mask > 0
+
+
+def _paint(image: np.ndarray, weed_ids: np.ndarray, labels: np.ndarray, pose: FieldParams,
+           weeds: list[Weed], sprites: dict, rng: np.random.Generator, spec: CameraSpec) -> None:
+    """Warp each visible weed's sprite onto the ground in ``image`` (in place)."""
+    H, W = image.shape[:2]
+    gain = spec.exposure * np.asarray(spec.white_balance)
+    for w in weeds:
+        dy = w.y - pose.y0
+        if not 0.3 < dy < 6.0:
+            continue
+        rgb, mask = sprites[w.id]
+        size = rgb.shape[0]
+        half = w.radius * 1.25  # the sprite's plant fills ~80 % of its square
+        # sprite corners (TL, TR, BR, BL in sprite pixels) lie at these ground points;
+        # sprite "up" points forward (+Y)
+        X = np.array([w.x - half, w.x + half, w.x + half, w.x - half])
+        Y = np.array([w.y + half, w.y + half, w.y - half, w.y - half])
+        uv = project_ground(pose, X, Y)
+        if not np.all(np.isfinite(uv)):
+            continue
+        if uv[:, 0].max() < 0 or uv[:, 0].min() >= W or uv[:, 1].max() < 0 or uv[:, 1].min() >= H:
+            continue
+        src = np.array([[0, 0], [size - 1, 0], [size - 1, size - 1], [0, size - 1]], np.float32)
+        M = cv2.getPerspectiveTransform(src, uv.astype(np.float32))
+        warped = cv2.warpPerspective(rgb, M, (W, H), flags=cv2.INTER_LINEAR)
+        m = cv2.warpPerspective(mask.astype(np.uint8) * 255, M, (W, H),
+                                flags=cv2.INTER_LINEAR) > 127
+        if not m.any():
+            continue
+        pix = warped[m].astype(np.float64) * gain
+        pix += rng.normal(0, spec.noise_sigma, pix.shape)
+        image[m] = np.clip(pix, 0, 255).astype(np.uint8)
+        weed_ids[m] = w.id
+        labels[m] = 2
+
+
+def _blur(image: np.ndarray, length: int) -> np.ndarray:
+    """Vertical motion blur (the vehicle pitching/bouncing), ``cv2.filter2D``."""
+    k = np.zeros((length, length), np.float32)
+    k[:, length // 2] = 1.0 / length
+    return cv2.filter2D(image, -1, k, borderType=cv2.BORDER_REFLECT)
+
+
+def _boxes(weed_ids: np.ndarray) -> dict[int, tuple[int, int, int, int]]:
+    out = {}
+    for wid in np.unique(weed_ids):
+        if wid < 0:
+            continue
+        ys, xs = np.nonzero(weed_ids == wid)
+        out[int(wid)] = (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
+    return out
+
+
+def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -> Scenario:
+    """Simulate one pass (see the module docstring); seeded, same config same pixels.
+
+    ``progress`` an optional callable ``progress(i, n)`` called after each frame (e.g. a
+    tqdm update).  Keyword overrides replace :class:`ScenarioConfig` fields.
+    Cost: three field renders per frame, about 0.15-0.3 s per frame on one core.
+    """
+    cfg = (config or ScenarioConfig())
+    if overrides:
+        cfg = cfg.replace(**overrides)
+    rng = np.random.default_rng([cfg.seed, 8])
+    W, H = cfg.image_size
+    base = FieldParams(width=W, height=H, focal_px=290.0 * W / 320, weed_pressure=0.01,
+                       weed_size=0.03, gap_prob=0.05, jpeg_quality=0)
+    step = cfg.speed / cfg.fps
+    y_end = cfg.n_frames * step + cfg.zone[1] + 4.0
+    weeds = _place_weeds(cfg, np.random.default_rng([cfg.seed, 8, 1]), y_end)
+    sprites, source = {}, "stand-in"
+    for w in weeds:
+        img, mask, source = _sprite(w.species, 96, cfg.seed * 1000 + w.id)
+        sprites[w.id] = (img, mask)
+    states = camera_states(cfg, np.random.default_rng([cfg.seed, 8, 2]))
+    occ = _occluder_mask(W, H)
+    frames = []
+    drift, drift_v = 0.0, 0.0
+    for i in range(cfg.n_frames):
+        if i:  # a smooth lateral wander: the lateral speed is a slowly varying random walk
+            drift_v = 0.9 * drift_v + rng.normal(0, 0.1 * cfg.drift_m)
+            drift = float(np.clip(drift + drift_v / cfg.fps * 2, -cfg.drift_m, cfg.drift_m))
+            if abs(drift) >= cfg.drift_m:
+                drift_v = 0.0
+        y0 = i * step
+        x0 = drift
+        views = []
+        for c, spec in enumerate(cfg.rig):
+            state = str(states[c, i])
+            pose = _camera_pose(base, spec, x0, y0, rng, cfg.vibration_deg)
+            nominal = _camera_pose(base, spec, 0.0, y0, None, 0.0)
+            if state == "faulty":  # a failing sensor: colour cast and more noise
+                pose = pose.replace(white_balance=(1.25, 0.92, 0.8), noise_sigma=7.0)
+            frame_rng = np.random.default_rng([cfg.seed, 9, i, c])
+            image, labels, _ = _render(pose, cfg.seed, frame_rng)
+            image = image.copy()
+            weed_ids = np.full((H, W), -1, np.int16)
+            _paint(image, weed_ids, labels, pose, weeds, sprites, frame_rng, spec)
+            occluder = np.zeros((H, W), bool)
+            if state == "occluded":
+                occluder = occ
+                mud = np.array([92, 70, 50]) * (0.85 + 0.3 * frame_rng.random((int(occ.sum()), 1)))
+                image[occ] = mud.astype(np.uint8)
+                weed_ids[occ] = -1
+                labels[occ] = 0
+            if state == "blur":
+                image = _blur(image, cfg.blur_length)
+            if state == "lost":  # a dropped frame: black, nothing visible
+                image[:] = 0
+                weed_ids[:] = -1
+                labels[:] = 0
+            boxes = _boxes(weed_ids)
+            views.append(CameraView(spec.name, image, weed_ids, labels, pose, nominal, state,
+                                    occluder, boxes, {k: weeds[k].species for k in boxes}))
+        in_zone = []
+        for s in range(len(cfg.sections)):
+            wid = -1
+            for w in weeds:
+                if w.section == s and cfg.zone[0] <= w.y - y0 < cfg.zone[1]:
+                    wid = w.id
+                    break
+            in_zone.append(wid)
+        centre_pose = views[1].pose
+        frames.append(ScenarioFrame(i, i / cfg.fps, x0, y0, tuple(views), tuple(in_zone),
+                                    row_truth(centre_pose), drift))
+        if progress is not None:
+            progress(i + 1, cfg.n_frames)
+    return Scenario(cfg, tuple(weeds), tuple(frames), states, source)
+
+
+__all__ = [
+    "CAMERAS",
+    "DEFAULT_RIG",
+    "FAULTS",
+    "LOOK_ALIKE",
+    "SPECIES",
+    "STATES",
+    "CameraSpec",
+    "CameraView",
+    "Scenario",
+    "ScenarioConfig",
+    "ScenarioFrame",
+    "Weed",
+    "camera_states",
+    "simulate",
+]
