@@ -1,0 +1,214 @@
+"""Measures of a pipeline run against the simulator's ground truth, and the ablation table.
+
+Units of comparison are *(frame, nozzle section)* pairs: in each frame every section
+either has a weed in the decision zone (its species is the truth) or not.
+
+* **rows**: mean absolute error (px) of the centre-row column at the reference image row,
+  raw CAROLIF and Kalman-tracked, against the ``.crp`` truth of the (vibrating) camera;
+  steering offset error (m) of the raw and the tracked estimate against the vehicle's true
+  lateral drift;
+* **detection**: per camera, precision and recall of "a weed box in this section's zone";
+* per fusion configuration: **species accuracy** (share of weed pairs whose decided
+  species is right; no decision counts as wrong), the same among decided pairs, **spray
+  accuracy** (all pairs: closed over bare soil, open with the right herbicide over a
+  weed), and **herbicide use** (share of pairs sprayed; blanket spraying = 1, §1.1).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agbot_lite.pipeline import CONFIGS, Pipeline, PipelineRun
+from agbot_lite.synth.scenario import ScenarioConfig, simulate
+
+
+@dataclass(frozen=True)
+class RowMeasures:
+    """Row-stage errors: px at the reference row, steering offset in metres."""
+
+    raw_px: float
+    tracked_px: float
+    steering_raw_m: float
+    steering_m: float
+    drift_std_m: float
+    detected_share: float
+
+
+@dataclass(frozen=True)
+class ConfigMeasures:
+    """One fusion configuration's scores (fractions in [0, 1])."""
+
+    config: str
+    species_accuracy: float
+    decided_accuracy: float
+    spray_accuracy: float
+    herbicide_use: float
+
+
+@dataclass(frozen=True)
+class Measures:
+    """All measures of one run."""
+
+    fault: str
+    n_frames: int
+    weed_pairs: int
+    pairs: int
+    rows: RowMeasures
+    detection: dict[str, dict[str, float]]
+    configs: dict[str, ConfigMeasures]
+    ideal_herbicide_use: float
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["configs"] = {k: asdict(v) for k, v in self.configs.items()}
+        return d
+
+
+def _nanmean_abs(x) -> float:
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.mean(np.abs(x))) if x.size else float("nan")
+
+
+def measure(run: PipelineRun) -> Measures:
+    """Score ``run`` against its scenario's truth (see the module docstring)."""
+    truth = run.truth()
+    has = truth >= 0
+    rows = [f.rows for f in run.frames]
+    row_m = RowMeasures(
+        raw_px=_nanmean_abs([r.measured_px - r.truth_px for r in rows]),
+        tracked_px=_nanmean_abs([r.tracked_px - r.truth_px for r in rows]),
+        steering_raw_m=_nanmean_abs([r.raw_offset_m - r.truth_m for r in rows]),
+        steering_m=_nanmean_abs([r.offset_m - r.truth_m for r in rows]),
+        drift_std_m=float(np.std([r.truth_m for r in rows])),
+        detected_share=float(np.mean([np.isfinite(r.measured_px) for r in rows])),
+    )
+    detection = {}
+    n_sec = truth.shape[1]
+    for c, cam in enumerate(("left", "centre", "right")):
+        det = np.array([[any(d.section == s for d in f.detections[c]) for s in range(n_sec)]
+                        for f in run.frames])
+        tp = int((det & has).sum())
+        detection[cam] = dict(
+            precision=float(tp / det.sum()) if det.sum() else float("nan"),
+            recall=float(tp / has.sum()) if has.sum() else float("nan"),
+        )
+    configs = {}
+    for k in CONFIGS:
+        d = run.decisions(k)
+        decided = has & (d >= 0)
+        correct_spray = np.where(has, d == truth, d < 0)
+        configs[k] = ConfigMeasures(
+            k,
+            species_accuracy=float(np.mean(d[has] == truth[has])) if has.any() else float("nan"),
+            decided_accuracy=(float(np.mean(d[decided] == truth[decided])) if decided.any()
+                              else float("nan")),
+            spray_accuracy=float(np.mean(correct_spray)),
+            herbicide_use=float(np.mean(d >= 0)),
+        )
+    return Measures(run.scenario.config.fault, len(run.frames), int(has.sum()), int(truth.size),
+                    row_m, detection, configs, float(np.mean(has)))
+
+
+#: Rows of the ablation table (the issue's ladder plus the baselines).
+ABLATION_ROWS = (
+    ("single camera raw (centre)", "raw centre"),
+    ("single camera raw (faulty/right)", "raw right"),
+    ("+ time fusion (centre)", "time centre"),
+    ("plain Dempster (space)", "dempster"),
+    ("Murphy (space)", "murphy"),
+    ("+ space fusion (proposed, no time)", "space"),
+    ("Dempster space + time", "space+time dempster"),
+    ("+ space + time fusion (proposed)", "space+time"),
+    ("+ fuzzy weighting", "space+time+fuzzy"),
+)
+
+
+@dataclass(frozen=True)
+class Ablation:
+    """Measures for each scenario (fault) and the table built from them."""
+
+    measures: dict[str, Measures]
+    ts: int
+    classifier: str
+    sprite_source: str
+
+    def rows(self) -> list[dict]:
+        out = []
+        for label, key in ABLATION_ROWS:
+            row = {"stage": label, "config": key}
+            for fault, m in self.measures.items():
+                c = m.configs[key]
+                row[f"{fault}: species"] = c.species_accuracy
+                row[f"{fault}: decided"] = c.decided_accuracy
+                row[f"{fault}: spray"] = c.spray_accuracy
+                row[f"{fault}: herbicide"] = c.herbicide_use
+            out.append(row)
+        return out
+
+    def markdown(self) -> str:
+        faults = list(self.measures)
+        head = ["stage"] + [f"{f}: {k}" for f in faults
+                            for k in ("species", "decided", "spray", "herbicide")]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in self.rows():
+            cells = [r["stage"]] + [f"{r[h]:.3f}" for h in head[1:]]
+            lines.append("| " + " | ".join(cells) + " |")
+        notes = [
+            "",
+            f"species = share of (frame, section) pairs with a weed whose species is decided "
+            f"correctly (no decision = wrong); decided = the same among pairs where the "
+            f"configuration decided; spray = share of all pairs with the right action; "
+            f"herbicide = share "
+            f"of pairs sprayed (blanket spraying = 1.000). Time window ts = {self.ts}. "
+            f"Classifier: {self.classifier}. Weed sprites: {self.sprite_source}.",
+        ]
+        for f, m in self.measures.items():
+            notes.append(
+                f"- {f}: {m.n_frames} frames, {m.weed_pairs}/{m.pairs} weed pairs (ideal herbicide "
+                f"use {m.ideal_herbicide_use:.3f}); rows: raw {m.rows.raw_px:.2f} px, tracked "
+                f"{m.rows.tracked_px:.2f} px from the image truth; steering error raw "
+                f"{100 * m.rows.steering_raw_m:.1f} cm, tracked {100 * m.rows.steering_m:.1f} cm; "
+                "detection P/R " + ", ".join(
+                    f"{cam} {v['precision']:.2f}/{v['recall']:.2f}"
+                    for cam, v in m.detection.items()))
+        return "\n".join(lines + notes) + "\n"
+
+    def to_json(self) -> dict:
+        return dict(ts=self.ts, classifier=self.classifier, sprite_source=self.sprite_source,
+                    table=self.rows(), measures={k: v.to_dict() for k, v in self.measures.items()})
+
+    def write(self, folder: str | Path) -> list[Path]:
+        folder = Path(folder)
+        md, js = folder / "ablation.md", folder / "ablation.json"
+        md.write_text(self.markdown())
+        js.write_text(json.dumps(self.to_json(), indent=2, default=float))
+        return [md, js]
+
+
+def run_scenario(fault: str, n_frames: int, seed: int = 0, ts: int = 4, progress=None,
+                 **config) -> tuple[PipelineRun, Measures]:
+    """Simulate one pass and run the pipeline on it; returns (run, measures)."""
+    scenario = simulate(ScenarioConfig(n_frames=n_frames, fault=fault, seed=seed, **config),
+                        progress=progress)
+    run = Pipeline(ts=ts, seed=seed).run(scenario)
+    return run, measure(run)
+
+
+def ablation(faults=("faulty", "none"), n_frames: int = 60, seed: int = 0, ts: int = 4,
+             progress=None) -> tuple[Ablation, dict[str, PipelineRun]]:
+    """Run the scenario for each fault and tabulate every configuration."""
+    measures, runs = {}, {}
+    for fault in faults:
+        run, m = run_scenario(fault, n_frames, seed, ts, progress=progress)
+        measures[fault], runs[fault] = m, run
+    any_run = next(iter(runs.values()))
+    return Ablation(measures, ts, any_run.classifier, any_run.scenario.sprite_source), runs
+
+
+__all__ = ["ABLATION_ROWS", "Ablation", "ConfigMeasures", "Measures", "RowMeasures", "ablation",
+           "measure", "run_scenario"]

@@ -1,0 +1,592 @@
+"""The whole robot, one frame at a time: rows -> steering, weeds -> evidence -> fusion -> spray.
+
+:class:`Pipeline` joins the chapters' modules the way fig. 1.3 of the thesis draws the
+robot.  For every frame of a :class:`~agbot_lite.synth.scenario.Scenario` it runs
+
+1. **rows** (ch. 3): :class:`~agbot_lite.rows.carolif.Carolif` on the centre camera (top
+   view from four boundary points, eq. 3.6), the centre row's column at a reference image
+   row, smoothed by :class:`~agbot_lite.rows.tracking.RowCenterTracker` (Kalman, eq.
+   3.12-3.21) -> the vehicle's lateral offset from the row, i.e. the steering error;
+2. **weed boxes** per camera: vegetation segmentation (GREEN index + Otsu,
+   :func:`~agbot_lite.vision.vegetation.segment_vegetation`), connected components
+   (``cv2.connectedComponentsWithStats``), each blob placed on the ground with the camera's
+   calibrated pose; blobs on a crop row (by the row estimate of step 1) are crop, the rest
+   weed candidates; candidates in the decision zone are assigned to nozzle sections;
+3. **class probabilities** per box, from a classifier (see below);
+4. **evidence**: BPA of eq. 6.29-6.30 (:func:`~agbot_lite.evidence.bpa_from_classifier`,
+   precision/recall of table 6.8), optionally discounted by the fuzzy box confidence;
+5. **fusion**: time fusion per camera and section (:class:`~agbot_lite.evidence.TimeFusion`,
+   §6.6), then space fusion across cameras (:func:`~agbot_lite.evidence.space_fusion`,
+   the eight steps of §6.5); the same evidence also goes through the baselines of the
+   ablation (raw camera, Dempster, time only, space only, fuzzy-weighted);
+6. **spray**: per nozzle section, spray when a weed is seen in the zone, with the
+   herbicide of the fused species.
+
+The classifier.  The weeds chapter's CNN is not yet wired in by default: the default
+:class:`ThesisConfusionClassifier` is a clearly labelled **stand-in** that looks up the
+true species of the weed under a box (the simulator knows it) and produces a softmax whose
+confusion follows the thesis: a correct-class logit margin, Gaussian logit noise, a
+misclassification rate of ``1 - recall`` (table 6.8) in good conditions, much more during
+motion blur, the look-alike species for a faulty camera (fig. 6.10) and weak, look-alike
+biased output for a box cut by an occluder (fig. 6.12).  Any object with the same
+``predict_proba(view, boxes, rng)`` method can replace it (e.g. a CNN on image crops).
+
+The fuzzy box confidence.  The thesis's system (``fuzzy_bb_fusion.fis``, §7.4) is tuned
+to its two-webcam rig (720-pixel images, IoU values per weed distance before
+reprojection).  Here every camera's box is mapped into the centre camera through the
+ground-plane homography of the calibrated poses, where a correct box overlaps the other
+cameras' boxes well at any distance, so :func:`box_confidence_system` builds a small
+Mamdani system with the fuzzy module's classes (two inputs: IoU with the other cameras'
+mapped boxes and the box's relative size; the thesis's Low/OK/High output terms).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from agbot_lite.evidence import (
+    MassFunction,
+    TimeFusion,
+    bpa_from_classifier,
+    fuse,
+    space_fusion,
+)
+from agbot_lite.evidence.frame import Frame
+from agbot_lite.synth.field import ground_coordinates, row_truth
+from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
+from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
+from agbot_lite.vision.homography import apply_homography, homography_from_4_points
+from agbot_lite.vision.vegetation import segment_vegetation
+
+#: Placeholder herbicide tank per species (configurable; not agronomic advice).
+HERBICIDES = {"cocklebur": "tank A", "pigweed": "tank B", "ragweed": "tank C"}
+
+#: Fusion configurations of the ablation, in table order.
+CONFIGS = (
+    "raw left", "raw centre", "raw right",
+    "time centre",
+    "dempster", "murphy", "space",
+    "space+time", "space+time dempster", "space+time+fuzzy",
+)
+
+
+# ----------------------------------------------------------------------------- boxes
+def box_iou(a, b) -> float:
+    """IoU of two (x0, y0, x1, y1) boxes (small adapter; see :mod:`agbot_lite.vision`)."""
+    try:
+        from agbot_lite.vision.boxes import iou
+    except ImportError:
+        iou = None
+    if iou is not None:
+        return float(iou(a, b))
+    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = ix * iy
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return float(inter / union) if union > 0 else 0.0
+
+
+def map_box(box, H: np.ndarray) -> tuple[float, float, float, float]:
+    """Bounding box of a box's four corners mapped by homography ``H`` (3x3)."""
+    x0, y0, x1, y1 = box
+    pts = apply_homography(H, np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float))
+    return (float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()),
+            float(pts[:, 1].max()))
+
+
+def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarray:
+    """Image-to-image homography of the ground plane between two calibrated camera poses.
+
+    Four ground points spanning the decision zone are projected into both cameras and the
+    four-point homography of eq. 3.6 is solved (:func:`homography_from_4_points`).
+    """
+    from agbot_lite.synth.field import project_ground
+
+    X = np.array([-0.6, 0.6, 0.6, -0.6])
+    Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
+    return homography_from_4_points(project_ground(src_pose, X, Y),
+                                    project_ground(dst_pose, X, Y))
+
+
+# ----------------------------------------------------------------------------- fuzzy
+def box_confidence_system():
+    """Mamdani system: (IoU with other cameras' mapped boxes %, relative size %) -> 0-100.
+
+    Built with :mod:`agbot_lite.fuzzy` (Variable, Rule, FuzzySystem; min/max, centroid);
+    the output variable is the thesis's ``Confidence`` (Low trapezoid, OK pi, High
+    trapezoid, fig. 7.11) taken from :func:`agbot_lite.fuzzy.bb_fusion_system`.
+    """
+    from agbot_lite.fuzzy import bb_fusion_system
+    from agbot_lite.fuzzy.membership import MembershipFunction as MF
+    from agbot_lite.fuzzy.system import FuzzySystem, Rule, Variable
+
+    iou = Variable("IoU_overlap", (0, 100), (
+        MF("low", "trapmf", (-1, 0, 15, 35)),
+        MF("medium", "trimf", (20, 42, 65)),
+        MF("high", "trapmf", (50, 70, 100, 101)),
+    ))
+    size = Variable("Size_ratio", (0, 200), (
+        MF("small", "trapmf", (-1, 0, 40, 70)),
+        MF("normal", "trapmf", (50, 80, 125, 150)),
+        MF("large", "trapmf", (130, 160, 200, 201)),
+    ))
+    confidence = bb_fusion_system().outputs[0]
+    low, ok, high = 1, 2, 3
+    rules = [
+        Rule((3, 2), (high,)), Rule((2, 2), (ok,)), Rule((1, 0), (low,)),
+        Rule((3, 1), (ok,)), Rule((3, 3), (ok,)), Rule((2, 1), (low,)), Rule((2, 3), (low,)),
+    ]
+    return FuzzySystem("box_confidence", [iou, size], [confidence], rules,
+                       out_of_range="clip")
+
+
+def discount(m: MassFunction, alpha: float) -> MassFunction:
+    """Shafer's discounting: keep a share ``alpha`` in [0, 1] of every mass, move the rest
+    to Θ (a source trusted with reliability ``alpha``).  Adapter: not in the evidence module."""
+    if not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"discount factor must be in [0, 1], got {alpha}")
+    v = m.values * alpha
+    v[m.frame.theta] += 1.0 - alpha
+    return MassFunction(m.frame, v)
+
+
+# ----------------------------------------------------------------------------- classifier
+class ThesisConfusionClassifier:
+    """**Stand-in** classifier: softmax with the thesis's confusion (see module docstring).
+
+    Parameters
+    ----------
+    confidence, noise:
+        Logit margin of the class the camera "sees" and the logit noise std.
+    blur_error:
+        Misclassification probability during motion blur.
+    fault_rate:
+        Probability that a faulty camera reports the look-alike species.
+    recall:
+        Per-class recall; in good conditions a box is misclassified with ``1 - recall``.
+    """
+
+    name = "stand-in (thesis confusion)"
+
+    def __init__(self, confidence: float = 3.0, noise: float = 0.7, blur_error: float = 0.5,
+                 fault_rate: float = 0.9, recall: dict | None = None):
+        self.confidence, self.noise = confidence, noise
+        self.blur_error, self.fault_rate = blur_error, fault_rate
+        self.recall = dict(THESIS_RECALL if recall is None else recall)
+
+    def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
+        """(n_boxes, 3) class probabilities for boxes (x0, y0, x1, y1) in ``view``."""
+        out = np.zeros((len(boxes), len(SPECIES)))
+        for i, (x0, y0, x1, y1) in enumerate(boxes):
+            ids = view.weed_ids[int(y0):int(y1), int(x0):int(x1)]
+            ids = ids[ids >= 0]
+            logits = rng.normal(0.0, self.noise, len(SPECIES))
+            if ids.size == 0:  # not a weed of the scenario (crop leaf, stray plant)
+                out[i] = _softmax(logits)
+                continue
+            true = view.truth_species[int(np.bincount(ids).argmax())]
+            seen = true
+            weak = False
+            if view.state == "faulty" and rng.random() < self.fault_rate:
+                seen = LOOK_ALIKE[true]
+            elif view.state == "blur" and rng.random() < self.blur_error:
+                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
+            elif view.occluder.any():
+                cut = view.occluder[max(0, int(y0) - 4):int(y1) + 4,
+                                    max(0, int(x0) - 4):int(x1) + 4].mean()
+                weak = cut > 0.1
+            elif rng.random() > self.recall[true]:
+                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
+            if weak:
+                logits[SPECIES.index(true)] += 0.3 * self.confidence
+                logits[SPECIES.index(LOOK_ALIKE[true])] += 0.5 * self.confidence
+            else:
+                logits[SPECIES.index(seen)] += self.confidence
+            out[i] = _softmax(logits)
+        return out
+
+
+def _softmax(z: np.ndarray) -> np.ndarray:
+    e = np.exp(z - z.max())
+    return e / e.sum()
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class RowEstimate:
+    """Row stage of one frame: detected rows (centre camera), centre column and offsets.
+
+    ``measured_px``/``tracked_px``: centre row column minus image centre at ``y_ref`` (NaN
+    when none); ``truth_px`` the same from the ``.crp`` truth (which moves with the camera's
+    vibration too); ``offset_m`` the tracked vehicle offset from the row (m, + right; the
+    steering error), ``raw_offset_m`` the same from the raw detection (the last one held
+    when a frame has none), ``truth_m`` the
+    vehicle's true offset.
+    """
+
+    rows: tuple
+    y_ref: int
+    measured_px: float
+    tracked_px: float
+    truth_px: float
+    offset_m: float
+    truth_m: float
+    ms: float
+    raw_offset_m: float = float("nan")
+
+
+@dataclass(frozen=True)
+class WeedDetection:
+    """One weed box in one camera: box px, ground position (m, vehicle frame), section
+    (-1 = outside every section or the zone), class probabilities, fuzzy confidence 0-100."""
+
+    camera: str
+    box: tuple[float, float, float, float]
+    ground: tuple[float, float]
+    section: int
+    probabilities: np.ndarray
+    confidence: float = float("nan")
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """Every stage's output for one frame.
+
+    ``detections[c]`` camera ``c``'s weed boxes; ``evidence[c][s]`` its BPA for section
+    ``s`` (None when it saw nothing there); ``timed[c][s]`` its time-fused evidence (§6.6)
+    this frame (None when it saw nothing); ``decisions[config][s]`` species index or -1
+    (no weed seen); ``fused[config][s]`` the fused mass function (or None);
+    ``spray[s]`` the herbicide (None = closed) of the main configuration.
+    """
+
+    index: int
+    rows: RowEstimate
+    detections: tuple[tuple[WeedDetection, ...], ...]
+    evidence: tuple[tuple[MassFunction | None, ...], ...]
+    timed: tuple[tuple[MassFunction | None, ...], ...]
+    fused: dict[str, tuple[MassFunction | None, ...]]
+    decisions: dict[str, tuple[int, ...]]
+    spray: tuple[str | None, ...]
+    truth: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class PipelineRun:
+    """A scenario run: per-frame results plus the settings used."""
+
+    scenario: Scenario
+    frames: tuple[FrameResult, ...]
+    ts: int
+    classifier: str
+    main: str
+    settings: dict = field(default_factory=dict)
+
+    def decisions(self, config: str) -> np.ndarray:
+        """(n_frames, n_sections) species index decided by ``config`` (-1 = none)."""
+        return np.array([f.decisions[config] for f in self.frames])
+
+    def truth(self) -> np.ndarray:
+        return np.array([f.truth for f in self.frames])
+
+
+# ----------------------------------------------------------------------------- pipeline
+class Pipeline:
+    """Rows, weeds, evidence, fusion and spray decisions for a simulated pass.
+
+    Parameters
+    ----------
+    ts:
+        Time-fusion window (frames), the thesis's ``t_s``.
+    classifier:
+        Object with ``predict_proba(view, boxes, rng)``; default the labelled stand-in.
+    precision, recall:
+        Per class, for eq. 6.29 (default table 6.8).
+    main:
+        The configuration that drives the sprayer (default ``"space+time"``).
+    crop_band:
+        Blobs whose ground position is within this distance (m) of a crop row are crop.
+    min_area, max_area:
+        Blob size range (px) of weed candidates.
+    reset_after:
+        Forget a section's time windows after this many frames with no detection there.
+    herbicides:
+        Species -> herbicide (default :data:`HERBICIDES`).
+    seed:
+        Seed of the classifier's randomness.
+    """
+
+    def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,
+                 main: str = "space+time", crop_band: float = 0.17, min_area: int = 25,
+                 max_area: int = 4000, reset_after: int = 2, herbicides: dict | None = None,
+                 seed: int = 0):
+        if isinstance(ts, bool) or not isinstance(ts, (int, np.integer)) or ts < 1:
+            raise ValueError(f"ts must be an integer >= 1, got {ts!r}")
+        if main not in CONFIGS:
+            raise ValueError(f"unknown main configuration {main!r}; choose one of {CONFIGS}")
+        self.ts = int(ts)
+        self.classifier = classifier or ThesisConfusionClassifier()
+        self.precision = dict(THESIS_PRECISION if precision is None else precision)
+        self.recall = dict(THESIS_RECALL if recall is None else recall)
+        self.main = main
+        self.crop_band, self.min_area, self.max_area = crop_band, min_area, max_area
+        self.reset_after = reset_after
+        self.herbicides = dict(HERBICIDES if herbicides is None else herbicides)
+        self.seed = seed
+        self.frame = Frame(SPECIES)
+        self._fuzzy = None
+
+    # -- setup -----------------------------------------------------------------------
+    def _setup(self, scenario: Scenario) -> None:
+        from agbot_lite.rows.carolif import Carolif
+        from agbot_lite.rows.tracking import RowCenterTracker
+        from agbot_lite.vision.homography import boundary_points_from_truth
+
+        cfg = scenario.config
+        first = scenario.frames[0]
+        nominal = [v.nominal for v in first.views]
+        truth = row_truth(nominal[1])
+        W = truth.width
+        ok = np.flatnonzero(truth.spacing < 0.44 * W)
+        bottom = int(truth.first_row + ok[-1])
+        top = int(truth.first_row + max(10, (bottom - truth.first_row) // 6))
+        pts = boundary_points_from_truth(truth, top_row=top, bottom_row=bottom)
+        self.y_ref = bottom
+        self.carolif = Carolif(boundary_points=pts, top_view_size=(160, 120), row_distance=80.0,
+                               min_cluster_size=100)
+        self.tracker = RowCenterTracker(q=1.0, r=4.0, gate=40.0, max_misses=8, min_hits=2)
+        self.row_spacing = nominal[1].row_spacing
+        # ground homographies from each camera into the centre camera (calibration)
+        self.to_centre = [ground_homography(p, nominal[1], cfg.zone) for p in nominal]
+        self.nominal0 = nominal
+        self._rng = np.random.default_rng([self.seed, 88])
+        self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in range(3)]
+                         for name in ("time", "fuzzy")}
+        self._dempster = [[deque(maxlen=self.ts) for _ in cfg.sections] for _ in range(3)]
+        self._idle = [0] * len(cfg.sections)
+        self._last_raw = float("nan")
+        if self._fuzzy is None:
+            self._fuzzy = box_confidence_system()
+
+    # -- stages ----------------------------------------------------------------------
+    def rows_stage(self, fr) -> RowEstimate:
+        """CAROLIF on the centre image, Kalman-tracked centre row -> steering offset."""
+        view = fr.views[1]
+        det = self.carolif.detect(view.image)
+        W = view.image.shape[1]
+        y = self.y_ref
+        xs = np.array([float(r.x_at(y)) for r in det.rows])
+        pts = np.column_stack([xs, np.full(xs.size, float(y))]) if xs.size else np.zeros((0, 2))
+        measured = float(xs[np.argmin(np.abs(xs - W / 2))] - W / 2) if xs.size else np.nan
+        if np.isfinite(measured):
+            self._last_raw = measured
+        held = self._last_raw  # without a tracker, a controller holds the last detection
+        est = [e for e in self.tracker.step(pts) if e.confirmed]
+        if est:
+            cols = np.array([e.position[0] for e in est])
+            tracked = float(cols[np.argmin(np.abs(cols - W / 2))] - W / 2)
+        else:
+            tracked = measured
+        truth_px = float(fr.row_truth.offset[y - fr.row_truth.first_row])
+
+        def metres(px: float) -> float:
+            # the row's lateral position relative to the camera, on the calibrated ground
+            # plane; the vehicle is offset by minus that (row seen left = vehicle right)
+            if not np.isfinite(px):
+                return float("nan")
+            g = ground_coordinates(view.nominal, np.array([W / 2 + px, W / 2]),
+                                   np.array([y, y]))
+            return -float(g[0, 0] - g[1, 0])
+
+        offset = metres(tracked)
+        return RowEstimate(det.rows, y, measured, tracked, truth_px,
+                           offset if np.isfinite(offset) else 0.0, fr.drift, det.total_ms,
+                           metres(held))
+
+    def detect_weeds(self, view: CameraView, cam: int, offset_m: float, zone, sections,
+                     frame_index: int) -> list[WeedDetection]:
+        """Vegetation blobs off the crop rows, placed on the ground, with probabilities."""
+        seg = segment_vegetation(view.image, "rgb", "green")
+        n, _, stats, cents = cv2.connectedComponentsWithStats(seg.mask.astype(np.uint8), 8)
+        boxes, grounds, secs = [], [], []
+        nominal = view.nominal
+        for j in range(1, n):
+            x, y, w, h, area = stats[j]
+            if not self.min_area <= area <= self.max_area:
+                continue
+            gx, gy = ground_coordinates(nominal, cents[j, 0], cents[j, 1])
+            if not np.isfinite(gx):
+                continue
+            X = float(gx) - 0.0  # nominal pose: x0 = camera mount, so X is vehicle-frame
+            Yv = float(gy) - nominal.y0
+            # crop rows lie at k * spacing - vehicle offset (vehicle frame)
+            k = np.rint((X + offset_m) / self.row_spacing)
+            if abs(X + offset_m - k * self.row_spacing) < self.crop_band:
+                continue
+            sec = -1
+            if zone[0] <= Yv < zone[1]:
+                for s, (lo, hi) in enumerate(sections):
+                    if lo <= X < hi:
+                        sec = s
+            boxes.append((float(x), float(y), float(x + w), float(y + h)))
+            grounds.append((X, Yv))
+            secs.append(sec)
+        probs = (self.classifier.predict_proba(view, boxes, self._rng) if boxes
+                 else np.zeros((0, 3)))
+        return [WeedDetection(view.name, b, g, s, p)
+                for b, g, s, p in zip(boxes, grounds, secs, probs, strict=True)]
+
+    def _confidences(self, dets: list[list[WeedDetection]]) -> list[list[WeedDetection]]:
+        """Fuzzy confidence of every in-zone box against the other cameras' boxes."""
+        mapped = [[map_box(d.box, self.to_centre[c]) for d in cam] for c, cam in enumerate(dets)]
+        ious, ratios, where = [], [], []
+        for c, cam in enumerate(dets):
+            for i, d in enumerate(cam):
+                if d.section < 0:
+                    continue
+                best, ratio = 0.0, 100.0
+                for c2, cam2 in enumerate(dets):
+                    if c2 == c:
+                        continue
+                    for i2, d2 in enumerate(cam2):
+                        if d2.section != d.section:
+                            continue
+                        v = box_iou(mapped[c][i], mapped[c2][i2])
+                        if v > best:
+                            a1 = _area(mapped[c][i])
+                            a2 = _area(mapped[c2][i2])
+                            best, ratio = v, 100.0 * a1 / max(a2, 1e-9)
+                ious.append(100 * best)
+                ratios.append(ratio)
+                where.append((c, i))
+        out = [list(cam) for cam in dets]
+        if where:
+            conf = self._fuzzy.compute_many({"IoU_overlap": np.array(ious),
+                                             "Size_ratio": np.array(ratios)})
+            for (c, i), v in zip(where, conf, strict=True):
+                d = out[c][i]
+                out[c][i] = WeedDetection(d.camera, d.box, d.ground, d.section, d.probabilities,
+                                          float(np.nan_to_num(v, nan=0.0)))
+        return out
+
+    def step(self, scenario: Scenario, fr) -> FrameResult:
+        """Run every stage on one frame."""
+        cfg = scenario.config
+        rows = self.rows_stage(fr)
+        dets = [self.detect_weeds(v, c, rows.offset_m, cfg.zone, cfg.sections, fr.index)
+                for c, v in enumerate(fr.views)]
+        dets = self._confidences(dets)
+        n_sec = len(cfg.sections)
+        evidence, probs, confs = [], [], []
+        for cam in dets:
+            ev, pr, cf = [], [], []
+            for s in range(n_sec):
+                inside = [d for d in cam if d.section == s]
+                if not inside:
+                    ev.append(None)
+                    pr.append(None)
+                    cf.append(None)
+                    continue
+                d = max(inside, key=lambda d: _area(d.box))
+                ev.append(bpa_from_classifier(d.probabilities, self.frame, self.precision,
+                                              self.recall))
+                pr.append(d.probabilities)
+                cf.append(d.confidence)
+            evidence.append(tuple(ev))
+            probs.append(pr)
+            confs.append(cf)
+        fused: dict[str, list] = {k: [None] * n_sec for k in CONFIGS}
+        decisions: dict[str, list] = {k: [-1] * n_sec for k in CONFIGS}
+        timed_all = [[None] * n_sec for _ in range(3)]
+        for s in range(n_sec):
+            seen = [c for c in range(3) if evidence[c][s] is not None]
+            if not seen:
+                self._idle[s] += 1
+                if self._idle[s] >= self.reset_after:
+                    for c in range(3):
+                        for name in self._windows:
+                            self._windows[name][c][s].reset()
+                        self._dempster[c][s].clear()
+                continue
+            self._idle[s] = 0
+            for c, cam in enumerate(("left", "centre", "right")):
+                if probs[c][s] is not None:
+                    decisions[f"raw {cam}"][s] = int(np.argmax(probs[c][s]))
+            ms = [evidence[c][s] for c in seen]
+            timed, timed_f = [], []
+            for c in seen:
+                timed.append(self._windows["time"][c][s].update(evidence[c][s]))
+                timed_all[c][s] = timed[-1]
+                alpha = confs[c][s] / 100.0 if np.isfinite(confs[c][s]) else 0.0
+                timed_f.append(self._windows["fuzzy"][c][s].update(
+                    discount(evidence[c][s], min(1.0, max(0.05, alpha)))))
+            if 1 in seen:
+                fused["time centre"][s] = timed[seen.index(1)]
+            fused["dempster"][s] = fuse(ms, "dempster")
+            fused["murphy"][s] = fuse(ms, "murphy")
+            fused["space"][s] = space_fusion(ms).fused if len(ms) > 1 else ms[0]
+            fused["space+time"][s] = space_fusion(timed).fused if len(timed) > 1 else timed[0]
+            fused["space+time+fuzzy"][s] = (space_fusion(timed_f).fused if len(timed_f) > 1
+                                            else timed_f[0])
+            # Dempster in time and space: window of raw evidence combined by Dempster's rule
+            dwin = [self._dempster_window(c, s, evidence[c][s]) for c in seen]
+            fused["space+time dempster"][s] = fuse(dwin, "dempster")
+            for k, m in fused.items():
+                if m[s] is not None and not k.startswith("raw"):
+                    decisions[k][s] = SPECIES.index(m[s].decision())
+        spray = tuple(self.herbicides[SPECIES[d]] if d >= 0 else None
+                      for d in decisions[self.main])
+        return FrameResult(
+            fr.index, rows, tuple(tuple(c) for c in dets), tuple(evidence),
+            tuple(tuple(c) for c in timed_all),
+            {k: tuple(v) for k, v in fused.items()}, {k: tuple(v) for k, v in decisions.items()},
+            spray, tuple(_truth(scenario, fr)),
+        )
+
+    def _dempster_window(self, c: int, s: int, m: MassFunction) -> MassFunction:
+        """Dempster's rule over camera ``c``'s last ``ts`` frames in section ``s``."""
+        win = self._dempster[c][s]
+        win.append(m)
+        return fuse(list(win), "dempster")
+
+    def run(self, scenario: Scenario, progress=None) -> PipelineRun:
+        """Run the whole scenario; ``progress(i, n)`` is called after each frame."""
+        if len(scenario) == 0:
+            raise ValueError("the scenario has no frames")
+        self._setup(scenario)
+        out = []
+        for i, fr in enumerate(scenario.frames):
+            out.append(self.step(scenario, fr))
+            if progress is not None:
+                progress(i + 1, len(scenario))
+        return PipelineRun(scenario, tuple(out), self.ts, self.classifier.name, self.main,
+                           dict(ts=self.ts, crop_band=self.crop_band, y_ref=self.y_ref,
+                                classifier=self.classifier.name))
+
+
+def _area(b) -> float:
+    return max(0.0, b[2] - b[0]) * max(0.0, b[3] - b[1])
+
+
+def _truth(scenario: Scenario, fr) -> list[int]:
+    return [SPECIES.index(scenario.weeds[w].species) if w >= 0 else -1 for w in fr.in_zone]
+
+
+__all__ = [
+    "CONFIGS",
+    "HERBICIDES",
+    "FrameResult",
+    "Pipeline",
+    "PipelineRun",
+    "RowEstimate",
+    "ThesisConfusionClassifier",
+    "WeedDetection",
+    "box_confidence_system",
+    "box_iou",
+    "discount",
+    "ground_homography",
+    "map_box",
+]

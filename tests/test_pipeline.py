@@ -1,0 +1,107 @@
+"""The whole-robot pipeline: helpers, stages on a clean pass, and the faulty-camera ablation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.ablation import measure
+from agbot_lite.evidence import MassFunction
+from agbot_lite.pipeline import (
+    Pipeline,
+    box_confidence_system,
+    box_iou,
+    discount,
+    ground_homography,
+    map_box,
+)
+from agbot_lite.synth.field import project_ground
+from agbot_lite.synth.scenario import ScenarioConfig, simulate
+from agbot_lite.vision.homography import apply_homography
+
+
+def test_discount_moves_mass_to_theta():
+    m = MassFunction("ABC", {"A": 0.7, "B": 0.2, "C": 0.1})
+    d = discount(m, 0.6)
+    assert d["A"] == pytest.approx(0.42) and d["ABC"] == pytest.approx(0.4)
+    assert discount(m, 1.0).allclose(m)
+    assert discount(m, 0.0)["ABC"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="discount"):
+        discount(m, 1.5)
+
+
+def test_box_helpers():
+    assert box_iou((0, 0, 10, 10), (0, 0, 10, 10)) == pytest.approx(1.0)
+    assert box_iou((0, 0, 10, 10), (20, 20, 30, 30)) == 0.0
+    assert box_iou((0, 0, 10, 10), (5, 0, 15, 10)) == pytest.approx(1 / 3)
+    assert map_box((1, 2, 3, 4), np.eye(3)) == pytest.approx((1, 2, 3, 4))
+
+
+def test_ground_homography_maps_ground_points_between_cameras():
+    sc = ScenarioConfig()
+    from agbot_lite.synth.field import FieldParams
+    from agbot_lite.synth.scenario import _camera_pose
+
+    base = FieldParams()
+    left, centre = (_camera_pose(base, spec, 0.0, 3.0, None, 0.0) for spec in sc.rig[:2])
+    H = ground_homography(left, centre, sc.zone)
+    X, Y = np.array([0.3, -0.2, 0.1]), 3.0 + np.array([1.0, 1.3, 1.6])
+    mapped = apply_homography(H, project_ground(left, X, Y))
+    assert np.abs(mapped - project_ground(centre, X, Y)).max() < 0.5
+
+
+def test_fuzzy_confidence_orders_agreement():
+    system = box_confidence_system()
+    c = system.compute_many({"IoU_overlap": np.array([80.0, 40.0, 5.0]),
+                             "Size_ratio": np.array([100.0, 100.0, 100.0])})
+    assert c[0] > 70 and c[0] > c[1] > c[2] and c[2] < 30
+
+
+@pytest.fixture(scope="module")
+def clean_run():
+    sc = simulate(n_frames=16, fault="none", seed=2)
+    return Pipeline(ts=4).run(sc)
+
+
+def test_clean_pass_rows_detection_and_spray(clean_run):
+    m = measure(clean_run)
+    assert m.weed_pairs > 5
+    assert m.rows.detected_share > 0.9
+    assert m.rows.steering_m < 0.05  # lateral offset within 5 cm
+    for cam in ("left", "centre", "right"):
+        assert m.detection[cam]["recall"] > 0.8 and m.detection[cam]["precision"] > 0.8
+    best = m.configs["space+time"]
+    assert best.species_accuracy > 0.85
+    assert best.herbicide_use < 1.0  # far less than blanket spraying
+    # every stage's output is kept
+    fr = clean_run.frames[-1]
+    assert len(fr.detections) == 3 and len(fr.evidence) == 3 and len(fr.timed) == 3
+    assert set(fr.spray) <= {None, "tank A", "tank B", "tank C"}
+
+
+def test_bad_pipeline_arguments():
+    with pytest.raises(ValueError, match="ts"):
+        Pipeline(ts=0)
+    with pytest.raises(ValueError, match="main configuration"):
+        Pipeline(main="magic")
+
+
+def test_space_time_fusion_beats_raw_camera_and_dempster_with_a_faulty_camera():
+    """Acceptance of issue 8: on the faulty-camera scenario (fixed seeds 0 and 1, pooled so
+    that about 100 weed frames decide), time + space fusion is right on a clearly larger
+    share of frames than the raw single camera and than plain Dempster."""
+    decided, truth = {}, []
+    for seed in (0, 1):
+        run = Pipeline(ts=4, seed=seed).run(simulate(n_frames=60, fault="faulty", seed=seed))
+        truth.append(run.truth())
+        for k in ("raw left", "raw centre", "raw right", "dempster", "space+time"):
+            decided.setdefault(k, []).append(run.decisions(k))
+    truth = np.concatenate(truth)
+    has = truth >= 0
+    assert has.sum() > 80
+    acc = {k: float(np.mean(np.concatenate(v)[has] == truth[has])) for k, v in decided.items()}
+    assert acc["raw right"] < 0.5  # the faulty camera alone is mostly wrong
+    single = np.mean([acc["raw left"], acc["raw centre"], acc["raw right"]])
+    assert acc["space+time"] >= single + 0.15
+    assert acc["space+time"] >= acc["raw centre"] + 0.08  # the best single camera
+    assert acc["space+time"] >= acc["dempster"] + 0.04
