@@ -1,0 +1,64 @@
+"""``python -m agbot_lite reproduce``: every thesis number the toolkit covers, printed vs computed.
+
+See :mod:`agbot_lite.reproduce` for the rows and their statuses.  Uses ``--shared PATH``,
+else the reference data found by :func:`agbot_lite.config.shared_dir` (``../shared`` or
+``AGBOT_SHARED``), else the package's own data only (and says what it skipped).  Writes
+``reproduce.json`` (every row) to ``--out`` when given.  Exit code 1 when any row is a
+``MISMATCH``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+CHAPTERS = ("ch3", "ch4", "ch5", "ch6", "ch7")
+
+
+def run(args: argparse.Namespace) -> int:
+    from agbot_lite.commands.demo import check_out_dir
+    from agbot_lite.config import shared_dir
+    from agbot_lite.reproduce import format_rows, reproduce, rows_to_json, status_counts
+
+    if args.shared is not None:
+        shared = Path(args.shared).expanduser()
+        if not shared.is_dir():
+            raise FileNotFoundError(f"--shared {shared} is not a folder")
+        if not (shared / "reference").is_dir() and not (shared / "data").is_dir():
+            raise FileNotFoundError(f"--shared {shared} has neither reference/ nor data/: "
+                                    "is it the shared reference folder?")
+    else:
+        shared = shared_dir()
+    out = check_out_dir(args.out) if args.out else None
+    only = tuple(args.only) if args.only else None
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(only or CHAPTERS), desc="reproducing", unit="chapter",
+               disable=args.quiet)
+    rows, info = reproduce(shared, work=out, only=only, progress=lambda key: bar.update(1))
+    bar.close()
+    print(f"values: {info['values']}; shared data: {info['shared'] or 'none (samples only)'}")
+    print(format_rows(rows))
+    counts = status_counts(rows)
+    print("\n" + ", ".join(f"{k}: {v}" for k, v in counts.items()))
+    if shared is None:
+        print("without ../shared: CRBD tables ran on synthetic frames; the two-camera rows and "
+              "the verified values of thesis_values.json were skipped")
+    if out is not None:
+        path = out / "reproduce.json"
+        path.write_text(json.dumps(rows_to_json(rows, info), indent=2))
+        print(f"wrote {path}")
+    return 1 if counts.get("MISMATCH") else 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "reproduce", help="recompute the thesis's numbers: printed vs computed, with a status")
+    parser.add_argument("--out", default=None, help="folder for reproduce.json (optional)")
+    parser.add_argument("--shared", default=None,
+                        help="the shared reference folder (default: ../shared or AGBOT_SHARED)")
+    parser.add_argument("--only", nargs="+", choices=CHAPTERS, default=None,
+                        help="restrict to some chapters")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(func=run)

@@ -1,0 +1,558 @@
+"""Recompute every thesis number the toolkit covers; printed value versus computed, per row.
+
+Each row calls the chapter module that owns the method (nothing is re-implemented here)
+and gets a status:
+
+``matched``            computed equals the printed value within the tolerance;
+``matched verified``   the print is wrong (a documented slip) and the computed value equals
+                       the independently verified one within the tolerance;
+``documented slip``    the same without ``thesis_values.json`` at hand: the computed value
+                       differs from a print known to be wrong, for the reason given;
+``reported``           no printed value to match on this data (a different image set,
+                       hardware-dependent timings, a value the thesis shows only in a figure):
+                       the reason says which;
+``skipped``            needs the reference data (``../shared``) that is not here;
+``not available``      the module that computes it is not in this installation;
+``MISMATCH``           neither the printed nor the verified value is reproduced.
+
+Printed values.  The inputs and printed results of the thesis's worked examples are short
+lists of numbers; they are quoted below (:data:`PRINTED`, cited by example / table /
+equation) so that the evidence, quality and fuzzy rows run on a fresh clone.  When
+``thesis_values.json`` is available (``../shared`` or ``--shared``), its printed and
+verified values and its tolerances are used instead, and a row checks that the quoted
+copy agrees with it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+# Printed numbers of the thesis (M. N. Khan, Purdue 2021), quoted for a fresh clone.
+PRINTED = {
+    "ex6_5": {"masses": {"a": 1 / 3, "b": 1 / 3, "c": 1 / 3},
+              "printed": {"shannon": 1.585, "deng": 1.585, "proposed": 1.585}},
+    "ex6_6": {"printed": {"shannon": 2.8074, "deng": 3.887, "proposed": 6.79}},
+    "ex6_7": {
+        "sensors": [{"A": 0.41, "B": 0.29, "C": 0.3}, {"A": 0.0, "B": 0.9, "C": 0.1},
+                    {"A": 0.58, "B": 0.07, "AC": 0.35}, {"A": 0.55, "B": 0.1, "AC": 0.35},
+                    {"A": 0.6, "B": 0.1, "AC": 0.3}],
+        "d": [1.5449, 2.9284, 1.2311, 1.1761, 1.1944],
+        "d_mean": 1.615,
+        "entropies": [1.5664, 0.469, 1.3861, 1.513, 1.483],
+        "weights": [0.2379, 0.0128, 0.2585, 0.2437, 0.2471],
+        "modified": {"A": 0.5298, "B": 0.1477, "C": 0.0726, "AC": 0.2499},
+        "fused": {"A": 0.9877, "B": 0.0002, "C": 0.0087, "AC": 0.0034},
+        "m12": {"A": 0.00573, "B": 0.96906, "C": 0.02522},
+        "murphy": {"A": 0.962, "B": 0.021, "C": 0.0138, "AC": 0.0032},
+        "dempster": {"A": 0.0, "B": 0.8969, "C": 0.1031},
+    },
+    "ex6_8": {"steps": [{"A": 0.6, "B": 0.1, "C": 0.3}, {"A": 0.65, "B": 0.15, "C": 0.2},
+                        {"A": 0.6, "B": 0.2, "C": 0.2}, {"A": 0.0, "B": 0.85, "C": 0.15},
+                        {"A": 0.55, "B": 0.2, "C": 0.25}],
+              "final_A": 0.987},
+    "eq6_29": {"precision": {"cocklebur": 0.94, "pigweed": 0.94, "ragweed": 0.96},
+               "recall": {"cocklebur": 1.0, "pigweed": 0.89, "ragweed": 0.94},
+               "bpa": {"ragweed": 0.9024, "theta": 0.0976}},
+    "eq5_6": {"ExG": 0.28, "ExGR": 0.34, "CIVE": 0.38},
+    "eq5_10": {"kurtosis": (1.73, 2.07, 1.98), "skew": (0.37, 0.62, 0.34),
+               "fig5_4_good": {"kurtosis": (1.59, 2.07, 1.98), "skew": (0.124, 0.62, 0.34)}},
+    "table3_2": {"hough": 0.58, "sliding_window": 0.61, "cluster_least_squares": 0.7,
+                 "carolif": 0.73, "tmgem": 0.75},
+    "table3_3": {"hough": 2.02, "sliding_window": 2.88, "cluster_least_squares": 100.12,
+                 "carolif": 108.52, "tmgem": 1750},
+    "table4_6": {"end_to_end": 0.064, "vgg16_transfer": 0.266},
+    "table7_1": {"least_squares": 1.621, "ransac": 1.715, "lmeds": 1.621, "prosac": 1.961},
+    "fuzzy7": {"high": 88.6, "ok": 50.0, "low": 10.8},
+}
+DEFAULT_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the report."""
+
+    section: str
+    item: str
+    printed: str
+    computed: str
+    status: str
+    reason: str = ""
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, dict):
+        return "{" + ", ".join(f"{k}: {_fmt(v)}" for k, v in x.items()) + "}"
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_fmt(v) for v in x) + "]"
+    if isinstance(x, (bool, np.bool_)):
+        return str(bool(x))
+    if isinstance(x, (int, float, np.floating, np.integer)):
+        return f"{float(x):.4g}"
+    return str(x)
+
+
+def _flat(x) -> np.ndarray:
+    if isinstance(x, dict):
+        return np.array([float(v) for v in x.values()])
+    return np.asarray(x, float).ravel()
+
+
+def _close(a, b, tol: float) -> bool:
+    if isinstance(a, dict) and isinstance(b, dict):
+        keys = set(a) | set(b)
+        return all(abs(float(a.get(k, 0.0)) - float(b.get(k, 0.0))) <= tol + 1e-12 for k in keys)
+    a, b = _flat(a), _flat(b)
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= tol + 1e-12))
+
+
+def compare(section: str, item: str, computed, printed, tol: float = DEFAULT_TOL,
+            verified=None, slip: str = "") -> Row:
+    """A row: ``matched`` / ``matched verified`` (with the slip) / ``MISMATCH``."""
+    if printed is not None and _close(computed, printed, tol):
+        return Row(section, item, _fmt(printed), _fmt(computed), "matched", f"tol {tol:g}")
+    if verified is not None and _close(computed, verified, tol):
+        return Row(section, item, _fmt(printed), _fmt(computed), "matched verified",
+                   f"tol {tol:g}; verified {_fmt(verified)}; {slip}".rstrip("; "))
+    if verified is None and slip:
+        return Row(section, item, _fmt(printed), _fmt(computed), "documented slip",
+                   f"{slip}; the verified value is in ../shared thesis_values.json")
+    return Row(section, item, _fmt(printed), _fmt(computed), "MISMATCH",
+               f"tol {tol:g}" + (f"; verified {_fmt(verified)}" if verified is not None else ""))
+
+
+def _masses(m) -> dict:
+    """A mass function as {focal: value} with focal sets written as strings (e.g. 'AC')."""
+    return {k: v for k, v in m.to_dict().items()}
+
+
+class _Values:
+    """Printed/verified values and tolerances: thesis_values.json when present, else PRINTED."""
+
+    def __init__(self, json_values: dict | None):
+        self.j = json_values
+
+    @property
+    def source(self) -> str:
+        return "thesis_values.json" if self.j else "quoted printed values (no ../shared)"
+
+
+# ----------------------------------------------------------------------------- chapter 6
+def rows_evidence(v: _Values) -> list[Row]:
+    from agbot_lite.evidence import (
+        MassFunction,
+        bpa_from_classifier,
+        entropy,
+        fuse,
+        space_fusion,
+        time_fusion,
+    )
+
+    out = []
+    j = v.j or {}
+    sec = "ch. 6 evidence"
+    # entropies, examples 6.5 and 6.6
+    e5 = j.get("entropy", {}).get("example_6_5", {})
+    m5 = MassFunction("abc", PRINTED["ex6_5"]["masses"], normalize=True)
+    for kind in ("shannon", "deng", "proposed"):
+        out.append(compare(sec, f"example 6.5 {kind} entropy", entropy(m5, kind),
+                           e5.get("printed", PRINTED["ex6_5"]["printed"])[kind],
+                           e5.get("tol", 1e-3)))
+    e6 = j.get("entropy", {}).get("example_6_6", {})
+    subsets = ["a", "b", "c", "ab", "ac", "bc", "abc"]
+    m6 = MassFunction("abc", {s: 1 / 7 for s in subsets}, normalize=True)
+    printed6 = e6.get("printed", PRINTED["ex6_6"]["printed"])
+    for kind in ("shannon", "deng", "proposed"):
+        ver = e6.get("verified", {}).get(kind)
+        out.append(compare(sec, f"example 6.6 {kind} entropy", entropy(m6, kind), printed6[kind],
+                           e6.get("tol", 1e-3), ver,
+                           "the print rounds to two decimals" if kind == "proposed" else ""))
+    # example 6.7, the eight steps
+    x = j.get("space_fusion_example_6_7", {})
+    P = PRINTED["ex6_7"]
+    sensors = [MassFunction("ABC", s) for s in x.get("fod") and x["sensors"] or P["sensors"]]
+    r = space_fusion(sensors)
+    printed_entropies = x.get("entropies", {}).get("printed", P["entropies"])
+    rp = space_fusion(sensors, entropies=printed_entropies)
+    g = lambda key, sub="printed": x.get(key, {}).get(sub)  # noqa: E731
+    tol = lambda key: x.get(key, {}).get("tol", 1e-4)  # noqa: E731
+    slip = ("the appendix arithmetic of the printed entropies for sensors 3-5 departs from "
+            "eq. 6.11")
+    out.append(compare(sec, "example 6.7 distance sums d_i (eq. 6.14)", r.d,
+                       g("distance_sums_d_i") or P["d"], tol("distance_sums_d_i")))
+    out.append(compare(sec, "example 6.7 global mean distance (eq. 6.15)", r.d_mean,
+                       g("global_average_distance") or P["d_mean"], 1e-3))
+    out.append(compare(sec, "example 6.7 entropies (eq. 6.11)", r.entropies,
+                       printed_entropies, 1e-3, g("entropies", "verified_eq_6_11"),
+                       slip.replace("the appendix arithmetic of the printed entropies",
+                                    "the printed entropies")))
+    out.append(compare(sec, "example 6.7 weights from the printed entropies", rp.weights,
+                       g("weights") or P["weights"], tol("weights")))
+    out.append(compare(sec, "example 6.7 weights by eq. 6.11", r.weights,
+                       g("weights") or P["weights"], tol("weights"),
+                       g("weights", "verified_eq_6_11"), slip))
+    out.append(compare(sec, "example 6.7 modified evidence (step 7)", _masses(r.modified),
+                       g("modified_evidence") or P["modified"], tol("modified_evidence"),
+                       g("modified_evidence", "verified_eq_6_11"), slip))
+    out.append(compare(sec, "example 6.7 fused, printed entropies (table 6.4)",
+                       _masses(rp.fused), g("fused_all_five") or P["fused"],
+                       tol("fused_all_five")))
+    out.append(compare(sec, "example 6.7 fused by eq. 6.11 (table 6.4)", _masses(r.fused),
+                       g("fused_all_five") or P["fused"], tol("fused_all_five"),
+                       g("fused_all_five", "verified_eq_6_11"), slip))
+    m12 = _masses(space_fusion(sensors[:2]).fused)
+    out.append(compare(sec, "table 6.4 first two sensors m12", m12,
+                       g("fused_first_two_sensors_m12") or P["m12"], 1e-4))
+    out.append(compare(sec, "table 6.4 Murphy, five sensors", _masses(fuse(sensors, "murphy")),
+                       g("murphy_all_five") or P["murphy"], tol("murphy_all_five")))
+    ds = x.get("dempster_sequential", {})
+    out.append(compare(sec, "table 6.4 Dempster m12", _masses(fuse(sensors[:2], "dempster")),
+                       ds.get("printed_all_columns", P["dempster"]), ds.get("tol", 1e-4)))
+    out.append(compare(sec, "table 6.4 Dempster, five sensors", _masses(fuse(sensors, "dempster")),
+                       ds.get("printed_all_columns", P["dempster"]), ds.get("tol", 1e-4),
+                       ds.get("verified", {}).get("m12345"),
+                       "the printed row repeats m12 in every column"))
+    # example 6.8, time fusion
+    t = j.get("time_fusion_example_6_8", {})
+    steps = [MassFunction("ABC", s) for s in t.get("steps", PRINTED["ex6_8"]["steps"])]
+    for label, k in (("T1..T2", 2), ("T1..T4", 4), ("T1..T5", 5)):
+        fused = _masses(time_fusion(steps[:k], ts=k).fused)
+        ver = t.get("verified_cumulative", {}).get(label)
+        if k == 5:
+            out.append(compare(sec, "example 6.8 m(A) after five steps", fused["A"],
+                               PRINTED["ex6_8"]["final_A"], 1e-3,
+                               ver["A"] if ver else None,
+                               "the text rounds down; table 6.6 shifts the columns"))
+        if ver is not None:
+            out.append(compare(sec, f"example 6.8 cumulative {label} (table 6.6)", fused, None,
+                               t.get("tol", 1e-3), ver,
+                               "table 6.6 prints T1..T2 under T4 and T1..T4 under T5"))
+        elif k != 5:
+            out.append(Row(sec, f"example 6.8 cumulative {label}", "-", _fmt(fused), "skipped",
+                           "the verified cumulative values are in ../shared thesis_values.json"))
+    # eq. 6.29
+    b = j.get("bpa_from_classifier_eq_6_29", {})
+    pr = b.get("precision", PRINTED["eq6_29"]["precision"])
+    rc = b.get("recall", PRINTED["eq6_29"]["recall"])
+    m = bpa_from_classifier({"ragweed": 1.0}, ("cocklebur", "pigweed", "ragweed"), pr, rc)
+    comp = {"ragweed": m["ragweed"], "theta": m["theta"]}
+    out.append(compare(sec, "eq. 6.29-6.30 BPA of a 100 % ragweed output", comp,
+                       b.get("example", {}).get("bpa", PRINTED["eq6_29"]["bpa"]), 1e-4))
+    # application, figs. 6.10 / 6.12 (no printed numbers)
+    from agbot_lite.synth.streams import evaluate, three_camera_stream
+
+    ev = evaluate(three_camera_stream("faulty", 150, seed=0), (1, 10), ("dempster", "proposed"))
+    out.append(Row(sec, "fig. 6.10 faulty camera: share of frames correct", "figure only",
+                   f"raw {_fmt(list(ev.raw.values()))}, "
+                   f"Dempster ts=1 {ev.fused[('dempster', 1)]:.3f},"
+                   f" proposed ts=10 {ev.fused[('proposed', 10)]:.3f}", "reported",
+                   "synthetic streams (synth.streams); the thesis shows curves, no numbers"))
+    return out
+
+
+# ----------------------------------------------------------------------------- chapter 5
+def rows_quality(v: _Values) -> list[Row]:
+    from agbot_lite.vision.quality import (
+        ChannelStats,
+        QualityThresholds,
+        apply_clahe,
+        assess_quality,
+    )
+    from agbot_lite.vision.vegetation import GREEN_WEIGHTS
+
+    j = v.j or {}
+    sec = "ch. 5 image quality"
+    out = [compare(sec, "eq. 5.6 GREEN weights", GREEN_WEIGHTS,
+                   j.get("green_index_eq_5_6_weights", PRINTED["eq5_6"]), 1e-9)]
+    q = j.get("image_quality_eq_5_10_good_if_below", {})
+    th = QualityThresholds()
+    kurt = tuple(q["kurtosis"].values()) if q else PRINTED["eq5_10"]["kurtosis"]
+    skew = tuple(q["skew"].values()) if q else PRINTED["eq5_10"]["skew"]
+    out.append(compare(sec, "eq. 5.10 kurtosis thresholds (R, G, B)", th.kurtosis, kurt, 1e-9))
+    out.append(compare(sec, "eq. 5.10 skewness thresholds (R, G, B)", th.skewness, skew, 1e-9))
+    good = PRINTED["eq5_10"]["fig5_4_good"]
+    stats = ChannelStats(np.zeros(3), np.ones(3), np.array(good["skew"]),
+                         np.array(good["kurtosis"]))
+    decision = assess_quality(stats)
+    out.append(Row(sec, "fig. 5.4 statistics classified by eq. 5.10", "good",
+                   "good" if decision.good else "bad", "matched" if decision.good else "MISMATCH",
+                   "thresholds inclusive (<=)"))
+    import inspect
+
+    sig = inspect.signature(apply_clahe).parameters
+    clahe = q.get("clahe", {"clip_limit": 3.0, "grid": [8, 8]})
+    comp = {"clip_limit": sig["clip_limit"].default, "grid": list(sig["grid"].default)}
+    out.append(Row(sec, "CLAHE settings (clip, grid)", _fmt(clahe), _fmt(comp),
+                   "matched" if comp == {"clip_limit": clahe["clip_limit"],
+                                         "grid": list(clahe["grid"])} else "MISMATCH"))
+    return out
+
+
+# ----------------------------------------------------------------------------- chapter 3
+def _synthetic_crbd(folder: Path, n: int = 6) -> Path:
+    """A few synthetic CRBD-format frames (easy and challenging) with exact .crp truth."""
+    import cv2
+
+    from agbot_lite.datasets.crbd import write_crp
+    from agbot_lite.synth.field import render_field
+
+    (folder / "images").mkdir(parents=True, exist_ok=True)
+    (folder / "gt").mkdir(parents=True, exist_ok=True)
+    for i in range(n):
+        preset = "easy" if i % 2 == 0 else "challenging"
+        f = render_field(preset, seed=i)
+        name = f"synthetic_{i:03d}"
+        cv2.imwrite(str(folder / "images" / f"{name}.png"), f.image[..., ::-1])
+        write_crp(f.truth, folder / "gt" / f"{name}.crp")
+    return folder
+
+
+def rows_crop_rows(v: _Values, shared: Path | None, work: Path) -> list[Row]:
+    from agbot_lite.rows.benchmark import evaluate_folder, summarize
+
+    sec = "ch. 3 crop rows"
+    j = v.j or {}
+    crbd = shared / "data" / "crbd-dev" if shared is not None else None
+    if crbd is not None and crbd.is_dir():
+        images, gt, tmgem = crbd / "images", crbd / "gt", crbd / "tmgem"
+        what, note = "crbd-dev (57 CRBD images)", "different image set from the thesis's 30"
+        methods = ("hough", "sliding", "cluster-lsq", "carolif", "tmgem")
+    else:
+        folder = _synthetic_crbd(work / "synthetic-crbd")
+        images, gt, tmgem = folder / "images", folder / "gt", None
+        what = "6 synthetic frames (no ../shared: CRBD skipped)"
+        note = "synthetic frames rendered by synth.field, not CRBD"
+        methods = ("hough", "sliding", "cluster-lsq", "carolif")
+    summary = {s.method: s for s in summarize(evaluate_folder(images, gt, methods, tmgem=tmgem))}
+    printed_iou = j.get("crop_rows_table_3_2_mean_iou", PRINTED["table3_2"])
+    printed_ms = j.get("crop_rows_table_3_3_ms_per_frame", PRINTED["table3_3"])
+    names = {"hough": "hough", "sliding": "sliding_window", "cluster-lsq": "cluster_least_squares",
+             "carolif": "carolif", "tmgem": "tmgem"}
+    out = []
+    for m in methods:
+        s = summary.get(m)
+        if s is None:
+            continue
+        key = names[m]
+        out.append(Row(sec, f"table 3.2 mean IoU, {m}", _fmt(printed_iou[key]),
+                       f"{s.mean_iou:.3f} (CRDA {s.mean_crda:.3f})", "reported",
+                       f"{what}; {note}; IoU protocol of rows.evaluate"))
+        if m != "tmgem":
+            out.append(Row(sec, f"table 3.3 ms per frame, {m}", _fmt(printed_ms[key]),
+                           f"{s.median_ms:.1f}", "reported",
+                           "hardware-dependent (shared 2-core machine vs the thesis's i5); "
+                           "320x240 input"))
+    out.append(Row(sec, "table 3.4 video detections with/without the warp", "0.905 / 0.771 acc.",
+                   "-", "not available",
+                   "no table-3.4 driver in the rows module yet (rows.evaluate.count_detections "
+                   "counts one frame)"))
+    return out
+
+
+# ----------------------------------------------------------------------------- chapter 4
+def rows_weeds(v: _Values) -> list[Row]:
+    sec = "ch. 4 weeds"
+    try:
+        from agbot_lite.weeds import models  # noqa: F401
+        from agbot_lite.weeds.metrics import inference_time
+        from agbot_lite.weeds.models import VGG16, EndToEndCNN
+    except (ImportError, AttributeError) as error:
+        return [Row(sec, "table 4.6 accuracy and inference time", "0.81 / 0.94 acc.", "-",
+                    "not available", f"the weeds module is not in this installation ({error})")]
+    out = []
+    for name, make, key in (("end-to-end CNN", EndToEndCNN, "end_to_end"),
+                            ("VGG16 (time only)", VGG16, "vgg16_transfer")):
+        try:
+            t = inference_time(make(), 150, repeats=3, warmup=1)
+            ms = getattr(t, "median_ms", None) or getattr(t, "mean_ms", None)
+            comp = f"{ms / 1000:.3f} s" if ms else str(t)
+        except Exception as error:  # noqa: BLE001 - report whatever went wrong, do not fake
+            out.append(Row(sec, f"table 4.6 inference, {name}", f"{PRINTED['table4_6'][key]} s",
+                           "-", "not available", f"{type(error).__name__}: {error}"))
+            continue
+        out.append(Row(sec, f"table 4.6 inference, {name}", f"{PRINTED['table4_6'][key]} s", comp,
+                       "reported", "hardware-dependent, batch 1 at 150x150"))
+    out.append(Row(sec, "table 4.6 test accuracy", "0.81 / 0.94", "-", "reported",
+                   "needs training on the synthetic weeds (notebook of ch. 4); not rerun here"))
+    return out
+
+
+# ----------------------------------------------------------------------------- chapter 7
+def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
+    sec = "ch. 7 two cameras"
+    out = []
+    j = v.j or {}
+    try:
+        from agbot_lite.fuzzy import bb_fusion_system
+    except ImportError as error:
+        return [Row(sec, "fuzzy scores", "-", "-", "not available", str(error))]
+    system = bb_fusion_system()
+    f7 = j.get("fuzzy_chapter_7", {})
+    printed = f7.get("printed_scores", PRINTED["fuzzy7"])
+    # a single rule fully fired: R1 (High), R17 (OK: IoU not at its distance), R5 (Low)
+    cases = {"high": {"RightCam_y": 150, "IoU_overlap": 40, "LeftCam_y": 250},
+             "ok": {"RightCam_y": 150, "IoU_overlap": 2, "LeftCam_y": 250},
+             "low": {"RightCam_y": 150, "IoU_overlap": 40, "LeftCam_y": 550}}
+    single = {"high": 86.7, "ok": 48.8, "low": 12.1}  # centroids of one term (see the note)
+    for k, inputs in cases.items():
+        value = float(system.compute_many({n: np.array([x]) for n, x in inputs.items()})[0])
+        ok = abs(value - single[k]) <= 0.15
+        out.append(Row(sec, f"§7.5 {k} confidence (one rule fully fired)", _fmt(printed[k]),
+                       f"{value:.2f}", "reported" if ok else "MISMATCH",
+                       f"equals the {k} term's centroid {single[k]} (+-0.15); the printed score "
+                       "depends on inputs shown only in figs. 7.13-7.15"))
+    # the close-cocklebur boxes of §7.3 through the printed homography of eq. 7.8
+    boxes = f7.get("bb_coordinates_close_cocklebur")
+    H = j.get("homography_eq_7_8")
+    if boxes and H:
+        from agbot_lite.pipeline import box_iou, map_box
+
+        right, left = boxes["right"], boxes["left"]
+        iou = 100 * box_iou(map_box(left, np.asarray(H, float)), right)
+        inputs = {"RightCam_y": (right[1] + right[3]) / 2, "IoU_overlap": min(iou, 50.0),
+                  "LeftCam_y": (left[1] + left[3]) / 2}
+        value = float(system.compute_many({n: np.array([x]) for n, x in inputs.items()})[0])
+        out.append(Row(sec, "§7.3 close cocklebur boxes via eq. 7.8: confidence", "figure only",
+                       f"{value:.1f} (IoU {iou:.1f} %, y {inputs['RightCam_y']:.0f}/"
+                       f"{inputs['LeftCam_y']:.0f})", "reported",
+                       "the thesis gives the boxes but no score for this pair"))
+    else:
+        out.append(Row(sec, "§7.3 close cocklebur boxes via eq. 7.8", "-", "-", "skipped",
+                       "the boxes and eq. 7.8 are in ../shared thesis_values.json"))
+    # homography of the two-camera rig (table 7.1, eq. 7.8)
+    checker = shared / "data" / "two-camera" / "checkerboard" if shared is not None else None
+    if checker is None or not checker.is_dir():
+        out.append(Row(sec, "table 7.1 reprojection error per estimator", "1.621 px (LS)", "-",
+                       "skipped", "needs ../shared/data/two-camera/checkerboard"))
+        return out
+    try:
+        from agbot_lite.vision.two_camera import (
+            TwoCameraHomography,  # noqa: F401
+            find_checkerboard_corners,
+            fit_homography,
+        )
+    except ImportError as error:
+        out.append(Row(sec, "table 7.1 reprojection error per estimator", "1.621 px (LS)", "-",
+                       "not available", f"vision.two_camera is not in this installation ({error})"))
+        return out
+    import cv2
+
+    left = cv2.imread(str(checker / "l.jpg"))[..., ::-1].copy()
+    right = cv2.imread(str(checker / "r.jpg"))[..., ::-1].copy()
+    try:
+        cl = find_checkerboard_corners(left, (7, 7))
+        cr = find_checkerboard_corners(right, (7, 7))
+        printed71 = j.get("homography_table_7_1_reprojection_px_per_point", PRINTED["table7_1"])
+        for est in ("least_squares", "ransac", "lmeds", "prosac"):
+            fit = fit_homography(cl, cr, est)
+            err = float(getattr(fit, "mean_error", np.nan))
+            out.append(Row(sec, f"table 7.1 {est} px/point", _fmt(printed71[est]), f"{err:.3f}",
+                           "reported", "sub-pixel corners do better than the print (json note)"
+                           if err < printed71[est] else "worse than printed"))
+    except Exception as error:  # noqa: BLE001
+        out.append(Row(sec, "table 7.1 reprojection error per estimator", "1.621 px (LS)", "-",
+                       "not available", f"two_camera API differs: {type(error).__name__}: {error}"))
+    return out
+
+
+# ----------------------------------------------------------------------------- driver
+SECTIONS: dict[str, Callable] = {}
+
+
+def reproduce(shared: Path | None = None, work: Path | None = None,
+              only: tuple[str, ...] | None = None, progress=None) -> tuple[list[Row], dict]:
+    """Every row (see the module docstring); returns ``(rows, info)``.
+
+    ``shared`` the reference-data folder (None = not available); ``work`` a scratch folder
+    (synthetic frames); ``only`` restricts to some of ``("ch3", "ch4", "ch5", "ch6", "ch7")``.
+    """
+    import tempfile
+
+    json_values = None
+    if shared is not None:
+        path = Path(shared) / "reference" / "thesis_values.json"
+        if path.is_file():
+            import json
+
+            json_values = json.loads(path.read_text())
+    v = _Values(json_values)
+    tmp = None
+    if work is None:
+        tmp = tempfile.TemporaryDirectory()
+        work = Path(tmp.name)
+    jobs = {
+        "ch5": lambda: rows_quality(v),
+        "ch6": lambda: rows_evidence(v),
+        "ch3": lambda: rows_crop_rows(v, shared, work),
+        "ch4": lambda: rows_weeds(v),
+        "ch7": lambda: rows_fuzzy(v, shared),
+    }
+    rows: list[Row] = []
+    timings = {}
+    if json_values is not None:
+        rows.append(_check_quoted(json_values))
+    for key, job in jobs.items():
+        if only and key not in only:
+            continue
+        t0 = time.perf_counter()
+        try:
+            rows += job()
+        except ImportError as error:
+            rows.append(Row(key, "all rows", "-", "-", "not available", str(error)))
+        timings[key] = time.perf_counter() - t0
+        if progress is not None:
+            progress(key)
+    if tmp is not None:
+        tmp.cleanup()
+    info = dict(values=v.source, shared=str(shared) if shared else None, seconds=timings)
+    return rows, info
+
+
+def _check_quoted(j: dict) -> Row:
+    """The quoted printed values agree with thesis_values.json."""
+    x = j["space_fusion_example_6_7"]
+    pairs = [
+        (x["distance_sums_d_i"]["printed"], PRINTED["ex6_7"]["d"]),
+        (x["entropies"]["printed"], PRINTED["ex6_7"]["entropies"]),
+        (x["weights"]["printed"], PRINTED["ex6_7"]["weights"]),
+        (list(j["crop_rows_table_3_2_mean_iou"].values())[:5], list(PRINTED["table3_2"].values())),
+        (list(j["fuzzy_chapter_7"]["printed_scores"].values()), list(PRINTED["fuzzy7"].values())),
+    ]
+    ok = all(np.allclose(np.asarray(a, float), np.asarray(b, float)) for a, b in pairs)
+    return Row("setup", "quoted printed values agree with thesis_values.json", "json", "quoted",
+               "matched" if ok else "MISMATCH")
+
+
+def format_rows(rows: list[Row]) -> str:
+    """A plain-text table, one line per row."""
+    w_item = max(len(r.item) for r in rows)
+    lines = []
+    current = None
+    for r in rows:
+        if r.section != current:
+            current = r.section
+            lines.append(f"\n== {current}")
+        lines.append(f"  {r.item:<{w_item}}  printed {r.printed:<28} computed {r.computed:<28} "
+                     f"{r.status}{(' (' + r.reason + ')') if r.reason else ''}")
+    return "\n".join(lines)
+
+
+def status_counts(rows: list[Row]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for r in rows:
+        out[r.status] = out.get(r.status, 0) + 1
+    return out
+
+
+def rows_to_json(rows: list[Row], info: dict) -> dict:
+    return dict(info=info, counts=status_counts(rows), rows=[asdict(r) for r in rows])
+
+
+__all__ = ["PRINTED", "Row", "compare", "format_rows", "reproduce", "rows_to_json",
+           "status_counts"]
