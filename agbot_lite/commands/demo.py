@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     if args.frames is not None and args.frames < 1:
         raise ValueError(f"--frames must be at least 1, got {args.frames}")
     out = check_out_dir(args.out)
-    n_frames = args.frames or (40 if fast_mode() else 120)
+    n_frames = args.frames or (60 if fast_mode() else 120)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     from agbot_lite.ablation import ablation
     from agbot_lite.plotting import set_style
-    from agbot_lite.widgets.robot import draw_frame, plot_ablation, plot_timeline
+    from agbot_lite.widgets.robot import draw_frame, pick_frame, plot_ablation, plot_timeline
 
     faults = (args.fault,) if args.fault == "none" else (args.fault, "none")
     start = time.perf_counter()
@@ -74,8 +74,7 @@ def run(args: argparse.Namespace) -> int:
     written = result.write(out)
     set_style()
     main_run = runs[faults[0]]
-    busy = max(range(len(main_run.frames)),
-               key=lambda i: sum(t >= 0 for t in main_run.frames[i].truth))
+    busy = pick_frame(main_run)
     figures = {
         "frame.png": draw_frame(main_run, busy),
         "timeline.png": plot_timeline(main_run, 0),
@@ -100,7 +99,7 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "demo", help="simulate the three-camera robot and write the ablation table and figures")
     parser.add_argument("--frames", type=positive_frames, default=None,
-                        help="frames per scenario (default 120, 40 in fast mode)")
+                        help="frames per scenario (default 120, 60 in fast mode)")
     parser.add_argument("--fault", choices=FAULT_CHOICES, default="faulty",
                         help="disturbance of the main scenario (default faulty)")
     parser.add_argument("--out", default=os.path.join("out", "demo"),

@@ -387,7 +387,7 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
         cfg = cfg.replace(**overrides)
     rng = np.random.default_rng([cfg.seed, 8])
     W, H = cfg.image_size
-    base = FieldParams(width=W, height=H, focal_px=290.0 * W / 320, weed_pressure=0.01,
+    base = FieldParams(width=W, height=H, focal_px=290.0 * W / 320, weed_pressure=0.0,
                        weed_size=0.03, gap_prob=0.05, jpeg_quality=0)
     step = cfg.speed / cfg.fps
     y_end = cfg.n_frames * step + cfg.zone[1] + 4.0

@@ -17,6 +17,16 @@ def _species_colour(idx: int) -> str:
     return COLOURS[SPECIES[idx]] if idx >= 0 else "0.6"
 
 
+def pick_frame(run) -> int:
+    """A frame worth showing: weeds in most sections, some camera disturbed, past frame 4."""
+    def score(i: int) -> float:
+        fr = run.frames[i]
+        states = run.scenario.states[:, i]
+        return (10 * sum(t >= 0 for t in fr.truth) + sum(s not in ("ok", "lost") for s in states)
+                - 5 * sum(s == "lost" for s in states) + (i >= 4))
+    return max(range(len(run.frames)), key=score)
+
+
 def draw_frame(run, index: int = 0, config: str = "space+time"):
     """Per-stage panels of one frame: the three views with boxes and rows, each camera's
     pignistic probabilities per section, the fused result of ``config`` and the spray."""
@@ -124,4 +134,4 @@ def plot_ablation(ablation, metric: str = "species"):
     return fig
 
 
-__all__ = ["draw_frame", "plot_ablation", "plot_timeline"]
+__all__ = ["draw_frame", "pick_frame", "plot_ablation", "plot_timeline"]
