@@ -136,10 +136,16 @@ def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
 
 
 def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``."""
+    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``.
+
+    Horner's scheme on coefficient arrays: ``r <- r * (a y + b) + c`` for each coefficient.
+    """
     coef = np.asarray(coef, dtype=float)
-    out = np.poly1d(coef)(np.poly1d([a, b])).coeffs
-    return np.concatenate([np.zeros(coef.size - out.size), out])
+    out = np.zeros(1)
+    for c in coef:
+        out = np.convolve(out, [a, b])
+        out[-1] += c
+    return out[-coef.size :]
 
 
 def working_view(
@@ -196,6 +202,101 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
         mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
         fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
         out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
+    return out
+
+
+def full_resolution_clusters(
+    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Spread cluster labels from reduced points to every foreground pixel of ``mask``.
+
+    Each pixel takes the label of its nearest reduced point (``scipy.spatial.cKDTree``) if
+    that point lies within ``1.5 * spacing + 1`` pixels (``spacing``: mean distance between
+    the reduced points), else it is noise; a pixel nearest to a noise point is noise.
+    """
+    from scipy.spatial import cKDTree
+
+    pixels = mask_points(mask, 1)
+    sample = np.vstack([*clusters, noise]) if len(noise) else np.vstack(clusters)
+    labels = np.concatenate(
+        [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)]
+    )
+    dist, idx = cKDTree(sample).query(pixels, distance_upper_bound=1.5 * spacing + 1.0)
+    found = np.isfinite(dist)
+    pixel_labels = np.full(len(pixels), -1)
+    pixel_labels[found] = labels[idx[found]]
+    return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
+
+
+def extend_rows(
+    rows: list[RowCurve],
+    mask: np.ndarray,
+    *,
+    degree: int = 2,
+    band: int = 8,
+    window_fraction: float = 0.3,
+    min_pixels: int = 3,
+    recent: int = 6,
+    residual_threshold: float = 3.0,
+    random_state: int = 0,
+) -> list[RowCurve]:
+    """Follow each row through the whole image and refit it there (our curved-row extension).
+
+    CAROLIF fits rows inside its ROI only; curved rows leave that fit above the ROI.  Here
+    each row (image coordinates, sorted left to right) is followed band by band (``band``
+    image rows at a time) from the bottom to the top of the full-image vegetation ``mask``:
+    the plant pixels within ``window_fraction`` of the local distance to the neighbouring
+    row around the current prediction give one centre point per band, and the prediction is
+    the local tangent (a line through the last ``recent`` centres).  The final row is a
+    RANSAC polynomial of ``degree`` through all band centres; if it strays from the seed
+    row over the seed's own support (mean gap above the search half-width), the seed is
+    kept.  With fewer than two rows the
+    spacing is unknown and the rows are returned unchanged.
+    """
+    if len(rows) < 2:
+        return list(rows)
+    h, w = mask.shape
+    fg = mask > 0
+    tops = np.arange(h, 0, -band)
+    centres_y = tops - band / 2.0
+    xs_all = np.array([r.x_at(centres_y) for r in rows])  # (n_rows, n_bands) initial guess
+    order = np.argsort(xs_all[:, 0])
+    xs_all = xs_all[order]
+    rows = [rows[i] for i in order]
+    gaps = np.abs(np.diff(xs_all, axis=0))
+    spacing = np.vstack([gaps[:1], np.minimum(gaps[:-1], gaps[1:]), gaps[-1:]]) \
+        if len(rows) > 2 else np.vstack([gaps, gaps])
+    out = []
+    for i, row in enumerate(rows):
+        px: list[float] = []
+        py: list[float] = []
+        coef = row.coef  # current prediction x = polyval(coef, y), refitted as points arrive
+        for b, y_hi in enumerate(tops):
+            y_lo = max(0, y_hi - band)
+            x_pred = float(np.polyval(coef, 0.5 * (y_lo + y_hi)))
+            half = max(2.0, window_fraction * float(spacing[i, b]))
+            x0, x1 = int(max(0, np.floor(x_pred - half))), int(min(w, np.ceil(x_pred + half)))
+            if x1 <= x0:
+                continue
+            ys, xs = np.nonzero(fg[y_lo:y_hi, x0:x1])
+            if len(xs) >= min_pixels:
+                px.append(float(xs.mean() + x0))
+                py.append(float(ys.mean() + y_lo))
+                if len(px) >= 4 and np.ptp(py[-recent:]) > 0:
+                    # predict from the local tangent of the last few centres
+                    coef = np.polyfit(py[-recent:], px[-recent:], 1)
+        fitted = None
+        if len(px) >= degree + 3:
+            fitted = ransac_row(np.column_stack([px, py]), degree, residual_threshold,
+                                random_state=random_state)
+        if fitted is not None:
+            # guard: over the seed's own support the refit must stay on the seed row
+            ys_seed = np.linspace(row.y_min, row.y_max, 20)
+            gap = np.abs(fitted.x_at(ys_seed) - row.x_at(ys_seed)).mean()
+            i_mid = int(np.clip(np.searchsorted(-tops, -row.y_max), 0, len(tops) - 1))
+            if gap > window_fraction * float(spacing[i, i_mid]):
+                fitted = None
+        out.append(fitted if fitted is not None else row)
     return out
 
 
@@ -317,7 +418,16 @@ class Carolif:
         RANSAC's inlier residual, working pixels; ``"auto"`` = a quarter of the row
         distance (about a row's half-width); None = sklearn's default (MAD of x).
     curved:
-        Fit x = a y^2 + b y + c (robustly) instead of a straight line.
+        Curved rows (our option, not in the thesis): each cluster's straight RANSAC line is
+        only the seed; the row is followed through the whole image and refitted as a
+        robust (RANSAC) quadratic ``x = a y^2 + b y + c`` (:func:`extend_rows`).  Fitting
+        the quadratic to the ROI cluster alone was tried and is worse: a short cluster pins
+        down the curvature poorly, and the curvature matters most above the ROI.
+    extend:
+        Follow and refit rows through the whole image; None (default) = same as ``curved``.
+        ``extend=True`` with ``curved=False`` refits straight lines on the followed rows.
+    extend_window:
+        Search half-width of the row following, as a fraction of the local row spacing.
     downscale:
         Cluster on a mask reduced by this factor per side (1 = every pixel).
     max_iterations, keep_quantile:
@@ -328,6 +438,10 @@ class Carolif:
     max_points:
         Cluster at most this many points: a seeded random subsample of the (downscaled)
         foreground, with ``min_cluster_size`` scaled by the sampling ratio; None = all.
+    fit_full_resolution:
+        After clustering the reduced points, give every full-resolution plant pixel the
+        label of its nearest clustered point (within about two point spacings; others are
+        noise), so the checks and RANSAC see every pixel, as in the thesis.
     hdbscan_algorithm, leaf_size, ransac_max_trials:
         Solver settings (speed only).
     plain_ransac:
@@ -350,6 +464,8 @@ class Carolif:
         slope_window: tuple[float, float] = (70.0, 110.0),
         ransac_threshold: float | str | None = "auto",
         curved: bool = False,
+        extend: bool | None = None,
+        extend_window: float = 0.3,
         downscale: int = 2,
         max_iterations: int = 3,
         keep_quantile: float = 0.85,
@@ -357,7 +473,8 @@ class Carolif:
         hdbscan_algorithm: str = "prims_kdtree",
         leaf_size: int = 40,
         ransac_max_trials: int = 50,
-        max_points: int | None = 800,
+        max_points: int | None = 600,
+        fit_full_resolution: bool = True,
         plain_ransac: bool = False,
         random_state: int = 0,
     ):
@@ -372,6 +489,8 @@ class Carolif:
         self.slope_window = slope_window
         self.ransac_threshold = ransac_threshold
         self.curved = curved
+        self.extend = extend
+        self.extend_window = extend_window
         self.downscale = downscale
         self.max_iterations = max_iterations
         self.keep_quantile = keep_quantile
@@ -380,6 +499,7 @@ class Carolif:
         self.leaf_size = leaf_size
         self.ransac_max_trials = ransac_max_trials
         self.max_points = max_points
+        self.fit_full_resolution = fit_full_resolution
         self.plain_ransac = plain_ransac
         self.random_state = random_state
         self._check_params()
@@ -517,7 +637,7 @@ class Carolif:
 
     def _fit(self, cluster: np.ndarray) -> RowCurve | None:
         """Robust x(y) fit of one cluster's points, or None when it cannot be fitted."""
-        degree = 2 if self.curved else 1
+        degree = 1
         threshold = self.ransac_threshold
         if threshold == "auto":
             threshold = 0.25 * self.row_distance
@@ -553,6 +673,9 @@ class Carolif:
             points = points[np.sort(rng.choice(n_points, self.max_points, replace=False))]
             factor *= n_points / self.max_points
         clusters, noise, iterations = self._cluster(points, factor)
+        if self.fit_full_resolution and factor > 1 and clusters:
+            spacing = float(self.downscale) * np.sqrt(factor) / float(self.downscale)
+            clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing)
         t3 = time.perf_counter()
         timings["cluster"] = (t3 - t2) * 1e3
         clusters, deleted = self._distance_check(clusters)
@@ -571,6 +694,13 @@ class Carolif:
         bottom = float(rgb.shape[0] - 1)
         t6 = time.perf_counter()
         timings["map"] = (t6 - t5) * 1e3
+        if self.curved if self.extend is None else self.extend:
+            full_mask = segment_mask(rgb, self.min_exg)
+            degree = 2 if self.curved else 1
+            image_rows = extend_rows(image_rows, full_mask, degree=degree,
+                                     window_fraction=self.extend_window,
+                                     random_state=self.random_state)
+            timings["extend"] = (time.perf_counter() - t6) * 1e3
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
