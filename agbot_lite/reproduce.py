@@ -370,8 +370,7 @@ def rows_weeds(v: _Values) -> list[Row]:
                             ("VGG16 (time only)", VGG16, "vgg16_transfer")):
         try:
             t = inference_time(make(), 150, repeats=3, warmup=1)
-            ms = getattr(t, "median_ms", None) or getattr(t, "mean_ms", None)
-            comp = f"{ms / 1000:.3f} s" if ms else str(t)
+            comp = f"{t.median_s:.3f} s (median of 3, {t.threads} threads)"
         except Exception as error:  # noqa: BLE001 - report whatever went wrong, do not fake
             out.append(Row(sec, f"table 4.6 inference, {name}", f"{PRINTED['table4_6'][key]} s",
                            "-", "not available", f"{type(error).__name__}: {error}"))
@@ -411,17 +410,21 @@ def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
     boxes = f7.get("bb_coordinates_close_cocklebur")
     H = j.get("homography_eq_7_8")
     if boxes and H:
-        from agbot_lite.pipeline import box_iou, map_box
+        from agbot_lite.fuzzy.scenarios import evaluate_scenarios, scenario_boxes
 
-        right, left = boxes["right"], boxes["left"]
-        iou = 100 * box_iou(map_box(left, np.asarray(H, float)), right)
-        inputs = {"RightCam_y": (right[1] + right[3]) / 2, "IoU_overlap": min(iou, 50.0),
-                  "LeftCam_y": (left[1] + left[3]) / 2}
-        value = float(system.compute_many({n: np.array([x]) for n, x in inputs.items()})[0])
-        out.append(Row(sec, "§7.3 close cocklebur boxes via eq. 7.8: confidence", "figure only",
-                       f"{value:.1f} (IoU {iou:.1f} %, y {inputs['RightCam_y']:.0f}/"
-                       f"{inputs['LeftCam_y']:.0f})", "reported",
-                       "the thesis gives the boxes but no score for this pair"))
+        results = evaluate_scenarios(scenario_boxes(boxes["left"], boxes["right"]),
+                                     np.asarray(H, float), system)
+        for name, res in results.items():
+            key = name.lower()
+            inp = res.inputs
+            out.append(Row(sec, f"§7.5 {name} scenario from the close-cocklebur boxes (eq. 7.8)",
+                           _fmt(printed.get(key)), f"{res.confidence:.1f} (IoU "
+                           f"{inp['IoU_overlap']:.1f} %, y {inp['RightCam_y']:.0f}/"
+                           f"{inp['LeftCam_y']:.0f})", "reported",
+                           "fuzzy.scenarios on the json's boxes: through eq. 7.8 the correct "
+                           "pair overlaps only a few %, which the IoU terms tuned to the "
+                           "thesis's captures do not read as a match; the printed inputs are "
+                           "shown only in figs. 7.13-7.15"))
     else:
         out.append(Row(sec, "§7.3 close cocklebur boxes via eq. 7.8", "-", "-", "skipped",
                        "the boxes and eq. 7.8 are in ../shared thesis_values.json"))
