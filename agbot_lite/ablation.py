@@ -191,20 +191,23 @@ class Ablation:
 
 
 def run_scenario(fault: str, n_frames: int, seed: int = 0, ts: int = 4, progress=None,
-                 **config) -> tuple[PipelineRun, Measures]:
-    """Simulate one pass and run the pipeline on it; returns (run, measures)."""
+                 classifier=None, **config) -> tuple[PipelineRun, Measures]:
+    """Simulate one pass and run the pipeline on it; returns (run, measures).
+
+    ``classifier`` as :class:`~agbot_lite.pipeline.Pipeline` (default the stand-in)."""
     scenario = simulate(ScenarioConfig(n_frames=n_frames, fault=fault, seed=seed, **config),
                         progress=progress)
-    run = Pipeline(ts=ts, seed=seed).run(scenario)
+    run = Pipeline(ts=ts, seed=seed, classifier=classifier).run(scenario)
     return run, measure(run)
 
 
 def ablation(faults=("faulty", "none"), n_frames: int = 60, seed: int = 0, ts: int = 4,
-             progress=None) -> tuple[Ablation, dict[str, PipelineRun]]:
+             progress=None, classifier=None) -> tuple[Ablation, dict[str, PipelineRun]]:
     """Run the scenario for each fault and tabulate every configuration."""
     measures, runs = {}, {}
     for fault in faults:
-        run, m = run_scenario(fault, n_frames, seed, ts, progress=progress)
+        run, m = run_scenario(fault, n_frames, seed, ts, progress=progress,
+                              classifier=classifier)
         measures[fault], runs[fault] = m, run
     any_run = next(iter(runs.values()))
     return Ablation(measures, ts, any_run.classifier, any_run.scenario.sprite_source), runs

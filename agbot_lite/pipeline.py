@@ -42,6 +42,7 @@ mapped boxes and the box's relative size; the thesis's Low/OK/High output terms)
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -260,7 +261,8 @@ class FrameResult:
     ``s`` (None when it saw nothing there); ``timed[c][s]`` its time-fused evidence (§6.6)
     this frame (None when it saw nothing); ``decisions[config][s]`` species index or -1
     (no weed seen); ``fused[config][s]`` the fused mass function (or None);
-    ``spray[s]`` the herbicide (None = closed) of the main configuration.
+    ``spray[s]`` the herbicide (None = closed) of the main configuration; ``truth[s]`` the
+    species index in the zone (-1 none); ``timings`` milliseconds per stage.
     """
 
     index: int
@@ -272,6 +274,7 @@ class FrameResult:
     decisions: dict[str, tuple[int, ...]]
     spray: tuple[str | None, ...]
     truth: tuple[int, ...]
+    timings: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -434,8 +437,12 @@ class Pipeline:
             boxes.append((float(x), float(y), float(x + w), float(y + h)))
             grounds.append((X, Yv))
             secs.append(sec)
-        probs = (self.classifier.predict_proba(view, boxes, self._rng) if boxes
-                 else np.zeros((0, 3)))
+        probs = np.full((len(boxes), 3), 1.0 / 3)
+        # an expensive classifier (a CNN) may ask to see only the boxes that matter
+        ask = ([i for i, s in enumerate(secs) if s >= 0]
+               if getattr(self.classifier, "zone_only", False) else list(range(len(boxes))))
+        if ask:
+            probs[ask] = self.classifier.predict_proba(view, [boxes[i] for i in ask], self._rng)
         return [WeedDetection(view.name, b, g, s, p)
                 for b, g, s, p in zip(boxes, grounds, secs, probs, strict=True)]
 
@@ -475,10 +482,20 @@ class Pipeline:
     def step(self, scenario: Scenario, fr) -> FrameResult:
         """Run every stage on one frame."""
         cfg = scenario.config
+        clock = [time.perf_counter()]
+        timings: dict[str, float] = {}
+
+        def lap(name: str) -> None:
+            clock.append(time.perf_counter())
+            timings[name] = 1e3 * (clock[-1] - clock[-2])
+
         rows = self.rows_stage(fr)
+        lap("rows")
         dets = [self.detect_weeds(v, c, rows.offset_m, cfg.zone, cfg.sections, fr.index)
                 for c, v in enumerate(fr.views)]
+        lap("weeds")
         dets = self._confidences(dets)
+        lap("fuzzy")
         n_sec = len(cfg.sections)
         evidence, probs, confs = [], [], []
         for cam in dets:
@@ -539,11 +556,12 @@ class Pipeline:
                     decisions[k][s] = SPECIES.index(m[s].decision())
         spray = tuple(self.herbicides[SPECIES[d]] if d >= 0 else None
                       for d in decisions[self.main])
+        lap("evidence+fusion")
         return FrameResult(
             fr.index, rows, tuple(tuple(c) for c in dets), tuple(evidence),
             tuple(tuple(c) for c in timed_all),
             {k: tuple(v) for k, v in fused.items()}, {k: tuple(v) for k, v in decisions.items()},
-            spray, tuple(_truth(scenario, fr)),
+            spray, tuple(_truth(scenario, fr)), timings,
         )
 
     def _dempster_window(self, c: int, s: int, m: MassFunction) -> MassFunction:

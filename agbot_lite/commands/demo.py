@@ -62,6 +62,13 @@ def run(args: argparse.Namespace) -> int:
 
     faults = (args.fault,) if args.fault == "none" else (args.fault, "none")
     start = time.perf_counter()
+    classifier = None
+    if args.classifier == "cnn":
+        from agbot_lite.pipeline_cnn import SceneCNNClassifier
+
+        print("training (or loading from the cache) the EfficientNet-Lite0 head on scenario "
+              "crops ...")
+        classifier = SceneCNNClassifier(progress=not args.quiet).fit()
     bar = tqdm(total=n_frames * len(faults), desc="simulating", unit="frame",
                disable=args.quiet)
 
@@ -69,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         bar.update(1)
 
     result, runs = ablation(faults, n_frames=n_frames, seed=args.seed, ts=args.ts,
-                            progress=progress)
+                            progress=progress, classifier=classifier)
     bar.close()
     written = result.write(out)
     set_style()
@@ -107,5 +114,9 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=int, default=0, help="scenario seed (default 0)")
     parser.add_argument("--ts", type=positive_frames, default=4,
                         help="time-fusion window in frames (default 4)")
+    parser.add_argument("--classifier", choices=("standin", "cnn"), default="standin",
+                        help="per-box classifier: the thesis-confusion stand-in (default) or "
+                             "an EfficientNet-Lite0 head trained on scenario crops (slow: "
+                             "minutes on a CPU; cached in out/cache)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)

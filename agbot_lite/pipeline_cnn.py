@@ -1,0 +1,158 @@
+"""A real classifier for the pipeline: EfficientNet-Lite0 transfer head on scenario crops.
+
+The weeds chapter (:class:`agbot_lite.weeds.train.WeedClassifier`, kind ``"transfer"``:
+frozen ImageNet EfficientNet-Lite0 + a new linear head) is trained here on *crops of the
+scenario itself*: a separate, fault-free drive with another seed is simulated, every
+weed's visible box is cut out of every camera (with a margin) and labelled with its
+species.  This closes the domain gap between the weeds chapter's close-up images and the
+small, perspective-warped plants a boom camera sees.  The trained head is cached under
+:func:`agbot_lite.synth.weeds.cache_dir` (``out/cache``, gitignored).
+
+A faulty camera cannot be produced by a healthy network, so, as the thesis did
+("synthetically introduced data", §6.7.1), the faulty camera's output is swapped to the
+look-alike species (its probability columns permuted) with probability ``fault_rate``.
+Everything else (blur, occlusion, dropped frames, small and partial boxes) reaches the
+network as pixels.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario, simulate
+
+
+def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.ndarray:
+    """The box (x0, y0, x1, y1) grown by ``margin`` of its size, clipped to the image."""
+    H, W = image.shape[:2]
+    x0, y0, x1, y1 = (float(v) for v in box)
+    mx = max(2.0, margin * (x1 - x0))
+    my = max(2.0, margin * (y1 - y0))
+    a, b = int(max(0, x0 - mx)), int(max(0, y0 - my))
+    c, d = int(min(W, x1 + mx)), int(min(H, y1 + my))
+    if c - a < min_side or d - b < min_side:
+        cx, cy = (a + c) / 2, (b + d) / 2
+        a, c = int(max(0, cx - min_side)), int(min(W, cx + min_side))
+        b, d = int(max(0, cy - min_side)), int(min(H, cy + min_side))
+    return np.ascontiguousarray(image[b:d, a:c])
+
+
+def training_crops(scenario: Scenario, min_area: int = 60,
+                   stride: int = 1) -> tuple[list[np.ndarray], np.ndarray]:
+    """Crops of every visible weed in every healthy view (every ``stride``-th frame), and
+    their species indices."""
+    crops, labels = [], []
+    for fr in scenario.frames[::stride]:
+        for view in fr.views:
+            if view.state != "ok":
+                continue
+            for wid, box in view.truth_boxes.items():
+                x0, y0, x1, y1 = box
+                if (x1 - x0) * (y1 - y0) < min_area:
+                    continue
+                crops.append(crop(view.image, box))
+                labels.append(SPECIES.index(scenario.weeds[wid].species))
+    return crops, np.array(labels)
+
+
+class SceneCNNClassifier:
+    """EfficientNet-Lite0 transfer classifier on scenario crops (see the module docstring).
+
+    Parameters
+    ----------
+    train_frames, train_seed, n_drives:
+        The training drives (fault-free, seeds ``train_seed ..``, weeds twice as dense as
+        the default scenario) to cut crops from, every second frame.
+    epochs:
+        Head training epochs (early stopping on a validation split).
+    fault_rate:
+        Probability that a faulty camera's output is swapped to the look-alike species.
+    cache:
+        Folder for the trained head (default ``synth.weeds.cache_dir()``); None = no cache.
+    """
+
+    name = "EfficientNet-Lite0 transfer head on scenario crops"
+    zone_only = True  # the pipeline asks only about boxes in a nozzle section's zone
+
+    def __init__(self, train_frames: int = 40, train_seed: int = 101, n_drives: int = 4,
+                 epochs: int = 40,
+                 fault_rate: float = 0.9, cache: str | Path | None = "default",
+                 progress: bool = False):
+        self.train_frames, self.train_seed, self.epochs = train_frames, train_seed, epochs
+        self.n_drives = n_drives
+        self.fault_rate = fault_rate
+        self.progress = progress
+        if cache == "default":
+            from agbot_lite.synth.weeds import cache_dir
+
+            cache = cache_dir() / "pipeline"
+        self.cache = None if cache is None else Path(cache)
+        self.model_ = None
+        self.validation_accuracy_: float | None = None
+
+    def _key(self) -> str:
+        text = f"v2-{self.train_frames}-{self.train_seed}-{self.n_drives}-{self.epochs}"
+        return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+    def fit(self) -> SceneCNNClassifier:
+        """Train (or load from the cache) the transfer head."""
+        from agbot_lite.weeds.train import WeedClassifier
+
+        path = None if self.cache is None else self.cache / f"scene_cnn_{self._key()}.pt"
+        if path is not None and path.is_file():
+            self.model_ = WeedClassifier.load(path, SPECIES)
+            return self
+        crops, labels = [], []
+        for k in range(self.n_drives):
+            scenario = simulate(n_frames=self.train_frames, fault="none",
+                                seed=self.train_seed + k, lost_prob=0.0, weed_gap=(0.5, 0.9))
+            c, y = training_crops(scenario, stride=2)
+            crops += c
+            labels.append(y)
+        labels = np.concatenate(labels)
+        if len(crops) < 30 or len(set(labels.tolist())) < len(SPECIES):
+            raise ValueError(f"the training drive gave only {len(crops)} crops; use more frames")
+        rng = np.random.default_rng(self.train_seed)
+        order = rng.permutation(len(crops))
+        n_val = max(len(crops) // 6, 6)
+        val, train = order[:n_val], order[n_val:]
+        import cv2
+
+        def batch(idx):  # WeedClassifier takes one (N, H, W, 3) batch: resize crops to 96
+            return np.stack([cv2.resize(crops[i], (96, 96), interpolation=cv2.INTER_AREA)
+                             for i in idx])
+
+        clf = WeedClassifier("transfer", SPECIES, epochs=self.epochs, n_augment=1,
+                             progress=self.progress, seed=self.train_seed)
+        clf.fit(batch(train), labels[train], batch(val), labels[val])
+        self.validation_accuracy_ = float(clf.score(batch(val), labels[val]))
+        self.model_ = clf
+        if path is not None:
+            clf.save(path)
+        return self
+
+    def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
+        """(n_boxes, 3) class probabilities of the network for the boxes in ``view``."""
+        import cv2
+
+        if self.model_ is None:
+            self.fit()
+        if not boxes:
+            return np.zeros((0, len(SPECIES)))
+        images = np.stack([cv2.resize(crop(view.image, b), (96, 96), interpolation=cv2.INTER_AREA)
+                           for b in boxes])
+        p = np.asarray(self.model_.predict_proba(images), float)
+        if view.state == "faulty":
+            target = [SPECIES.index(LOOK_ALIKE[s]) for s in SPECIES]
+            swap = rng.random(len(boxes)) < self.fault_rate
+            swapped = np.zeros_like(p)
+            for i, j in enumerate(target):  # the look-alike of class i receives i's score
+                swapped[:, j] += p[:, i]
+            p = np.where(swap[:, None], swapped, p)
+        return p
+
+
+__all__ = ["SceneCNNClassifier", "crop", "training_crops"]

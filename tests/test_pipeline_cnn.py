@@ -1,0 +1,55 @@
+"""The CNN adapter of the pipeline: crops, training crops, the faulty-camera swap.
+
+Training the EfficientNet-Lite0 head takes minutes on a CPU, so it is exercised by
+``demo --classifier cnn`` and the issue note, not here; these tests check the adapter's
+own logic with a stand-in model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.pipeline_cnn import SceneCNNClassifier, crop, training_crops
+from agbot_lite.synth.scenario import SPECIES, simulate
+
+
+def test_crop_grows_and_clips():
+    image = np.arange(100 * 120 * 3, dtype=np.uint8).reshape(100, 120, 3)
+    c = crop(image, (10, 20, 30, 40), margin=0.5)
+    assert c.shape == (40, 40, 3)
+    assert np.array_equal(c, image[10:50, 0:40])
+    edge = crop(image, (110, 90, 120, 100), margin=0.3)
+    assert edge.shape[0] <= 100 and edge.shape[1] <= 120 and min(edge.shape[:2]) >= 8
+
+
+def test_training_crops_are_labelled_by_species():
+    sc = simulate(n_frames=6, fault="none", seed=4, lost_prob=0.0)
+    crops, labels = training_crops(sc)
+    assert len(crops) == len(labels) > 5
+    assert set(labels.tolist()) <= set(range(len(SPECIES)))
+    assert all(c.ndim == 3 and c.shape[2] == 3 for c in crops)
+
+
+class _Fixed:
+    """A 'network' that always answers the same probabilities."""
+
+    def __init__(self, p):
+        self.p = np.asarray(p, float)
+
+    def predict_proba(self, images):
+        return np.tile(self.p, (len(images), 1))
+
+
+def test_faulty_camera_output_is_swapped_to_the_look_alike():
+    sc = simulate(n_frames=8, fault="faulty", seed=0, lost_prob=0.0)
+    views = [fr.views[2] for fr in sc.frames]
+    faulty = next(v for v in views if v.state == "faulty")
+    healthy = sc.frames[0].views[1]
+    clf = SceneCNNClassifier(cache=None, fault_rate=1.0)
+    clf.model_ = _Fixed([0.0, 0.9, 0.1])  # "pigweed"
+    rng = np.random.default_rng(0)
+    box = [(10, 10, 40, 40)]
+    assert np.allclose(clf.predict_proba(healthy, box, rng), [[0.0, 0.9, 0.1]])
+    swapped = clf.predict_proba(faulty, box, rng)[0]
+    assert SPECIES[int(np.argmax(swapped))] == "ragweed"  # pigweed's look-alike
+    assert swapped.sum() == np.float64(1.0)
