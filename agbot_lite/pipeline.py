@@ -316,6 +316,8 @@ class Pipeline:
         Blob size range (px) of weed candidates.
     reset_after:
         Forget a section's time windows after this many frames with no detection there.
+    box_margin:
+        Boxes are grown by this fraction of their size per side before the fuzzy IoU.
     herbicides:
         Species -> herbicide (default :data:`HERBICIDES`).
     seed:
@@ -325,7 +327,7 @@ class Pipeline:
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,
                  main: str = "space+time", crop_band: float = 0.17, min_area: int = 25,
                  max_area: int = 4000, reset_after: int = 2, herbicides: dict | None = None,
-                 seed: int = 0):
+                 box_margin: float = 0.5, seed: int = 0):
         if isinstance(ts, bool) or not isinstance(ts, (int, np.integer)) or ts < 1:
             raise ValueError(f"ts must be an integer >= 1, got {ts!r}")
         if main not in CONFIGS:
@@ -337,6 +339,7 @@ class Pipeline:
         self.main = main
         self.crop_band, self.min_area, self.max_area = crop_band, min_area, max_area
         self.reset_after = reset_after
+        self.box_margin = box_margin
         self.herbicides = dict(HERBICIDES if herbicides is None else herbicides)
         self.seed = seed
         self.frame = Frame(SPECIES)
@@ -447,8 +450,15 @@ class Pipeline:
                 for b, g, s, p in zip(boxes, grounds, secs, probs, strict=True)]
 
     def _confidences(self, dets: list[list[WeedDetection]]) -> list[list[WeedDetection]]:
-        """Fuzzy confidence of every in-zone box against the other cameras' boxes."""
-        mapped = [[map_box(d.box, self.to_centre[c]) for d in cam] for c, cam in enumerate(dets)]
+        """Fuzzy confidence of every in-zone box against the other cameras' boxes.
+
+        Boxes are grown by ``box_margin`` of their size before the IoU: a weed box is only
+        10-30 px wide, and the vibrating boom moves the true homography by a few pixels
+        from the calibrated one, which should not read as disagreement.
+        """
+        g = self.box_margin
+        mapped = [[_grow(map_box(d.box, self.to_centre[c]), g) for d in cam]
+                  for c, cam in enumerate(dets)]
         ious, ratios, where = [], [], []
         for c, cam in enumerate(dets):
             for i, d in enumerate(cam):
@@ -583,6 +593,11 @@ class Pipeline:
         return PipelineRun(scenario, tuple(out), self.ts, self.classifier.name, self.main,
                            dict(ts=self.ts, crop_band=self.crop_band, y_ref=self.y_ref,
                                 classifier=self.classifier.name))
+
+
+def _grow(b, margin: float) -> tuple[float, float, float, float]:
+    w, h = b[2] - b[0], b[3] - b[1]
+    return (b[0] - margin * w, b[1] - margin * h, b[2] + margin * w, b[3] + margin * h)
 
 
 def _area(b) -> float:

@@ -348,10 +348,38 @@ def rows_crop_rows(v: _Values, shared: Path | None, work: Path) -> list[Row]:
                            f"{s.median_ms:.1f}", "reported",
                            "hardware-dependent (shared 2-core machine vs the thesis's i5); "
                            "320x240 input"))
-    out.append(Row(sec, "table 3.4 video detections with/without the warp", "0.905 / 0.771 acc.",
-                   "-", "not available",
-                   "no table-3.4 driver in the rows module yet (rows.evaluate.count_detections "
-                   "counts one frame)"))
+    out += _table_3_4(sec, j)
+    return out
+
+
+def _table_3_4(sec: str, j: dict, n_frames: int = 12) -> list[Row]:
+    """Table 3.4 on a synthetic challenging drive, CAROLIF with and without the top view."""
+    try:
+        from agbot_lite.rows.benchmark import settings_for_camera
+        from agbot_lite.rows.carolif import Carolif
+        from agbot_lite.rows.video import drive_counts, roi_without_warp
+    except ImportError as error:
+        return [Row(sec, "table 3.4 video detections", "-", "-", "not available", str(error))]
+    from agbot_lite.synth.field import render_drive
+
+    printed = j.get("crop_rows_video_table_3_4",
+                    {"with_projective_transform": {"accuracy": 0.905, "precision": 0.966,
+                                                   "recall": 0.933},
+                     "without": {"accuracy": 0.771, "precision": 0.845, "recall": 0.898}})
+    drive = render_drive("challenging", n_frames=n_frames, seed=7)
+    with_warp = settings_for_camera(drive.frames[0].truth)
+    with_warp["min_cluster_size"] = 150
+    without = roi_without_warp(with_warp, drive.frames[0].truth)
+    out = []
+    for label, key, s in (("with the top view", "with_projective_transform", with_warp),
+                          ("without", "without", without)):
+        c = drive_counts(drive.frames, Carolif(**s)).counts
+        p = printed[key]
+        out.append(Row(sec, f"table 3.4 video, {label} (acc/prec/rec)",
+                       f"{p['accuracy']:.3f}/{p['precision']:.3f}/{p['recall']:.3f}",
+                       f"{c.accuracy:.3f}/{c.precision:.3f}/{c.recall:.3f}", "reported",
+                       f"synthetic 'challenging' drive, {n_frames} frames (rows.video, as "
+                       "notebook 03d), not the thesis's tractor video"))
     return out
 
 
