@@ -324,10 +324,18 @@ def rows_crop_rows(v: _Values, shared: Path | None, work: Path) -> list[Row]:
         what, note = "crbd-dev (57 CRBD images)", "different image set from the thesis's 30"
         methods = ("hough", "sliding", "cluster-lsq", "carolif", "tmgem")
     else:
-        folder = _synthetic_crbd(work / "synthetic-crbd")
-        images, gt, tmgem = folder / "images", folder / "gt", None
-        what = "6 synthetic frames (no ../shared: CRBD skipped)"
-        note = "synthetic frames rendered by synth.field, not CRBD"
+        try:  # the embedded samples (synthetic CRBD-format frames of synth.field)
+            from agbot_lite.datasets.samples import sample_path
+
+            images, gt = sample_path("field", "images"), sample_path("field", "gt")
+            what = (f"{len(list(images.iterdir()))} embedded sample frames "
+                    "(no ../shared: CRBD skipped)")
+        except FileNotFoundError:
+            folder = _synthetic_crbd(work / "synthetic-crbd")
+            images, gt = folder / "images", folder / "gt"
+            what = "6 synthetic frames rendered now (no ../shared, no samples: CRBD skipped)"
+        tmgem = None
+        note = "synthetic frames of synth.field, not CRBD"
         methods = ("hough", "sliding", "cluster-lsq", "carolif")
     summary = {s.method: s for s in summarize(evaluate_folder(images, gt, methods, tmgem=tmgem))}
     printed_iou = j.get("crop_rows_table_3_2_mean_iou", PRINTED["table3_2"])

@@ -93,3 +93,14 @@ def test_reproduce_command_writes_json(tmp_path, capsys):
     data = json.loads((tmp_path / "reproduce.json").read_text())
     assert data["counts"].get("MISMATCH", 0) == 0 and len(data["rows"]) > 20
     assert "printed" in capsys.readouterr().out
+
+
+def test_reproduce_crop_rows_without_shared_data():
+    rows, _ = reproduce(None, only=("ch3",))
+    assert {r.status for r in rows} <= ALLOWED
+    items = [r.item for r in rows]
+    assert any(i.startswith("table 3.2 mean IoU, carolif") for i in items)
+    table34 = [r for r in rows if r.item.startswith("table 3.4")]
+    assert len(table34) == 2
+    warp, plain = (float(r.computed.split("/")[0]) for r in table34)
+    assert warp > plain  # the top view's value, measured (table 3.4)
