@@ -412,9 +412,13 @@ class Pipeline:
                            offset if np.isfinite(offset) else 0.0, fr.drift, det.total_ms,
                            metres(held))
 
-    def detect_weeds(self, view: CameraView, cam: int, offset_m: float, zone, sections,
-                     frame_index: int) -> list[WeedDetection]:
-        """Vegetation blobs off the crop rows, placed on the ground, with probabilities."""
+    def detect_weeds(self, view: CameraView, offset_m: float, zone, sections
+                     ) -> list[WeedDetection]:
+        """Vegetation blobs off the crop rows, placed on the ground, with probabilities.
+
+        ``offset_m`` the vehicle's lateral offset from the rows (the row stage's estimate);
+        ``zone`` (near, far) m ahead and ``sections`` lateral bands (m, vehicle frame).
+        """
         seg = segment_vegetation(view.image, "rgb", "green")
         n, _, stats, cents = cv2.connectedComponentsWithStats(seg.mask.astype(np.uint8), 8)
         boxes, grounds, secs = [], [], []
@@ -426,7 +430,7 @@ class Pipeline:
             gx, gy = ground_coordinates(nominal, cents[j, 0], cents[j, 1])
             if not np.isfinite(gx):
                 continue
-            X = float(gx) - 0.0  # nominal pose: x0 = camera mount, so X is vehicle-frame
+            X = float(gx)  # the nominal pose sits at the camera's mount: X is vehicle-frame
             Yv = float(gy) - nominal.y0
             # crop rows lie at k * spacing - vehicle offset (vehicle frame)
             k = np.rint((X + offset_m) / self.row_spacing)
@@ -501,8 +505,7 @@ class Pipeline:
 
         rows = self.rows_stage(fr)
         lap("rows")
-        dets = [self.detect_weeds(v, c, rows.offset_m, cfg.zone, cfg.sections, fr.index)
-                for c, v in enumerate(fr.views)]
+        dets = [self.detect_weeds(v, rows.offset_m, cfg.zone, cfg.sections) for v in fr.views]
         lap("weeds")
         dets = self._confidences(dets)
         lap("fuzzy")
