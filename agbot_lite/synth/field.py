@@ -601,6 +601,22 @@ def _resolve(preset: str | None, params: FieldParams | None, overrides: dict) ->
     return params.replace(**overrides) if overrides else params
 
 
+def render_image(
+    params: FieldParams, seed: int = 0, rng: np.random.Generator | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Render pixels only, without the ``.crp`` row ground truth.
+
+    For camera poses where the crop rows need not cross the bottom of the image (a side
+    camera turned inwards, say), so the CRBD-form truth is undefined. Returns ``(image,
+    labels, ground)``: (H, W, 3) uint8 RGB, (H, W) uint8 labels and the ground-plane
+    coordinates of every pixel, exactly as :func:`render_field` computes them.
+    """
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    rng = rng if rng is not None else np.random.default_rng([int(seed), 1])
+    return _render(params, int(seed), rng)
+
+
 def render_field(
     preset: str | None = None,
     seed: int = 0,

@@ -44,7 +44,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
-from agbot_lite.synth.field import FieldParams, _render, project_ground, row_truth
+from agbot_lite.synth.field import FieldParams, project_ground, render_image, row_truth
 
 SPECIES = ("cocklebur", "pigweed", "ragweed")
 CAMERAS = ("left", "centre", "right")
@@ -416,7 +416,7 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
             if state == "faulty":  # a failing sensor: colour cast and more noise
                 pose = pose.replace(white_balance=(1.25, 0.92, 0.8), noise_sigma=7.0)
             frame_rng = np.random.default_rng([cfg.seed, 9, i, c])
-            image, labels, _ = _render(pose, cfg.seed, frame_rng)
+            image, labels, _ = render_image(pose, cfg.seed, frame_rng)
             image = image.copy()
             weed_ids = np.full((H, W), -1, np.int16)
             _paint(image, weed_ids, labels, pose, weeds, sprites, frame_rng, spec)
