@@ -471,26 +471,21 @@ def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
                        "skipped", "needs ../shared/data/two-camera/checkerboard"))
         return out
     try:
-        from agbot_lite.vision.two_camera import (
-            TwoCameraHomography,  # noqa: F401
-            find_checkerboard_corners,
-            fit_homography,
-        )
+        from agbot_lite.vision.two_camera import TwoCameraHomography
     except ImportError as error:
         out.append(Row(sec, "table 7.1 reprojection error per estimator", "1.621 px (LS)", "-",
                        "not available", f"vision.two_camera is not in this installation ({error})"))
         return out
     import cv2
 
-    left = cv2.imread(str(checker / "l.jpg"))[..., ::-1].copy()
-    right = cv2.imread(str(checker / "r.jpg"))[..., ::-1].copy()
+    left = cv2.imread(str(checker / "l.jpg"), cv2.IMREAD_COLOR)
+    right = cv2.imread(str(checker / "r.jpg"), cv2.IMREAD_COLOR)
     try:
-        cl = find_checkerboard_corners(left, (7, 7))
-        cr = find_checkerboard_corners(right, (7, 7))
+        # the same calibration as notebook 07a and the two-camera-homography command
+        calibration = TwoCameraHomography((7, 7)).fit(left, right, order="bgr")
         printed71 = j.get("homography_table_7_1_reprojection_px_per_point", PRINTED["table7_1"])
         for est in ("least_squares", "ransac", "lmeds", "prosac"):
-            fit = fit_homography(cl, cr, est)
-            err = float(getattr(fit, "mean_error", np.nan))
+            err = float(calibration.fits[est].mean_error)
             out.append(Row(sec, f"table 7.1 {est} px/point", _fmt(printed71[est]), f"{err:.3f}",
                            "reported", "sub-pixel corners do better than the print (json note)"
                            if err < printed71[est] else "worse than printed"))
