@@ -88,3 +88,43 @@ def test_carolif_refine_keeps_seeds_and_empty_field_gives_nothing():
     soil = np.full((H, W, 3), SOIL.astype(np.uint8))
     empty = Carolif(**settings, refine=True).detect(soil)
     assert empty.rows == () and empty.seed_rows == ()
+
+
+def striped_field(weak: float, seed: int = 0) -> tuple[np.ndarray, CropRowTruth]:
+    """The perspective field plus weed strips half-way between the rows.
+
+    A strip has a fraction ``weak`` of a row's plants (random pixels), so the plants' period
+    is still P, but the autocorrelation peak at P / 2 is almost as high as the one at P.
+    """
+    image, truth = perspective_field(seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    yy, xx = np.mgrid[0:H, 0:W].astype(float)
+    phase = ((xx - XV) / (yy - YV) - T0) / P + 0.5
+    strip = (np.abs(phase - np.round(phase)) < 0.08) & (rng.random((H, W)) < weak)
+    image[strip] = LEAF.astype(np.uint8)
+    return image, truth
+
+
+def test_periodic_estimate_is_checked_against_the_seeds():
+    image, truth = striped_field(weak=0.6)
+    seeds = seed_rows([-1, 0, 1])
+    # unchecked, the periodic step takes the half period (rows on the weed strips)
+    unchecked = refine_rows(image, seeds, check_periodic=0.0)
+    assert crda(rows_to_columns(unchecked, H, W), truth) < 0.5
+    # checked: the half-period rows carry less plant weight per pixel, the seeds are kept
+    checked = refine_rows(image, seeds)
+    assert crda(rows_to_columns(checked, H, W), truth) > 0.9
+
+
+def test_merge_duplicate_rows_drops_the_weaker_twin():
+    from agbot_lite.rows.carolif import merge_duplicate_rows
+
+    rows = seed_rows([-1, 0, 1], y_min=100.0)
+    twin = RowCurve(rows[1].coef + np.array([0.0, 3.0]), 100.0, H - 1.0, support=5)
+    strong = [RowCurve(r.coef, r.y_min, r.y_max, support=50) for r in rows]
+    merged = merge_duplicate_rows([strong[2], twin, strong[0], strong[1]])
+    assert len(merged) == 3 and all(r.support == 50 for r in merged)
+    assert [float(r.x_at(239.0)) for r in merged] == sorted(float(r.x_at(239.0)) for r in strong)
+    # evenly spaced rows, or only two rows (no spacing to compare with): nothing dropped
+    assert len(merge_duplicate_rows(strong)) == 3
+    assert len(merge_duplicate_rows([strong[1], twin])) == 2

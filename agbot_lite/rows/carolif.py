@@ -304,6 +304,35 @@ def extend_rows(
     return out
 
 
+def merge_duplicate_rows(rows: list[RowCurve], fraction: float = 0.3) -> list[RowCurve]:
+    """Drop rows that run along a neighbour (two seeds followed onto the same crop row).
+
+    Following (:func:`extend_rows`) can pull two CAROLIF rows, e.g. two clusters of one
+    row, onto the same plants.  With the rows sorted left to right, the distance of a pair of
+    neighbours is their mean horizontal gap over the image rows both cover (their whole
+    span if they do not overlap).  A pair closer than ``fraction`` of the median neighbour
+    distance is one row: the one with the smaller support is dropped, and the test repeats.
+    With fewer than three rows there is no spacing to compare with and nothing is dropped.
+    Returns the kept rows sorted left to right.
+    """
+    rows = sorted(rows, key=lambda r: float(r.x_at(max(r.y_max, 0.0))))
+    while len(rows) >= 3:
+        gaps = []
+        for a, b in zip(rows[:-1], rows[1:], strict=True):
+            lo, hi = max(a.y_min, b.y_min), min(a.y_max, b.y_max)
+            if hi - lo < 2:
+                lo, hi = min(a.y_min, b.y_min), max(a.y_max, b.y_max)
+            ys = np.linspace(lo, hi, 16)
+            gaps.append(float(np.abs(b.x_at(ys) - a.x_at(ys)).mean()))
+        gaps_arr = np.array(gaps)
+        i = int(np.argmin(gaps_arr))
+        if gaps_arr[i] >= fraction * float(np.median(gaps_arr)):
+            break
+        drop = i if rows[i].support < rows[i + 1].support else i + 1
+        rows = rows[:drop] + rows[drop + 1 :]
+    return rows
+
+
 class PolyFit(RegressorMixin, BaseEstimator):
     """Least-squares polynomial ``y = polyval(coef_, X[:, 0])``, a light sklearn estimator.
 
@@ -360,6 +389,23 @@ def _row_design(y: np.ndarray, k: np.ndarray, degree: int) -> np.ndarray:
     """Design matrix of ``x = c(y) + k d(y)`` with polynomials c, d of ``degree``: [V, k V]."""
     v = np.vander(y, degree + 1)
     return np.hstack([v, v * k[:, None]])
+
+
+def _row_density(s0: np.ndarray, y: np.ndarray, coef: np.ndarray, half: np.ndarray) -> float:
+    """Mean plant weight per pixel inside ``+- half`` of the straight rows -1, 0, 1.
+
+    ``s0``: (n, W + 1) running sums of the weights of image rows ``y``; ``coef`` = (c1, c0,
+    d1, d0) as in :func:`periodic_rows`; ``half``: (n,) window half-widths in pixels.
+    Windows outside the image count as empty.
+    """
+    width = s0.shape[1] - 1
+    c = coef[0] * y + coef[1]
+    d = np.abs(coef[2] * y + coef[3])
+    x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
+    lo = np.clip(np.round(x - half[:, None]), 0, width).astype(int)
+    hi = np.clip(np.round(x + half[:, None]) + 1, 0, width).astype(int)
+    mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    return float(mass.sum() / max(3.0 * float((2 * np.round(half) + 1).sum()), 1.0))
 
 
 def periodic_rows(
@@ -431,6 +477,7 @@ def refine_rows(
     row_step: int = 2,
     max_trials: int = 50,
     random_state: int = 0,
+    check_periodic: float = 1.0,
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -497,6 +544,15 @@ def refine_rows(
     np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
     if periodic:
         found = periodic_rows(weights, y, coef, y_lo)
+        if found is not None and check_periodic:
+            # same windows for both: a fraction of the smaller of the two spacings
+            yb, sb = y[y >= y_lo], s0[y >= y_lo]
+            half = np.maximum(0.2 * np.minimum(np.abs(coef[2] * yb + coef[3]),
+                                                np.abs(found[2] * yb + found[3])), 1.0)
+            if _row_density(sb, yb, found, half) < check_periodic * _row_density(
+                sb, yb, coef, half
+            ):
+                found = None
         if found is not None:
             coef = found
     tops = np.linspace(y_lo, 0, len(fractions) + 1)[1:]
@@ -923,6 +979,8 @@ class Carolif:
             image_rows = extend_rows(image_rows, full_mask, degree=degree,
                                      window_fraction=self.extend_window,
                                      random_state=self.random_state)
+            if self.curved:
+                image_rows = merge_duplicate_rows(image_rows)
             timings["extend"] = (time.perf_counter() - t6) * 1e3
         seed_rows: tuple[RowCurve, ...] = ()
         if self.refine:
