@@ -128,3 +128,16 @@ def test_merge_duplicate_rows_drops_the_weaker_twin():
     # evenly spaced rows, or only two rows (no spacing to compare with): nothing dropped
     assert len(merge_duplicate_rows(strong)) == 3
     assert len(merge_duplicate_rows([strong[1], twin])) == 2
+
+
+def test_crbd_settings_keep_faint_plants():
+    """CRBD's ExG floor (0.03) keeps young, pale plants that the default floor (0.05) drops."""
+    from agbot_lite.rows.benchmark import make_detector
+
+    image, truth = perspective_field(weeds=10)
+    plant = (image == LEAF.astype(np.uint8)).all(axis=2)
+    image[plant] = (100, 106, 100)  # ExG = 12 / 306 = 0.039
+    crbd = make_detector("carolif-curved")
+    assert crbd.min_exg < 0.039
+    assert Carolif(**{**crbd.get_params(), "min_exg": 0.05}).detect(image).rows == ()
+    assert crda(crbd.detect(image).columns(), truth) > 0.9
