@@ -492,7 +492,11 @@ def refine_rows(
     Start: ``c`` and ``d`` fitted to the three rows of :func:`rows_to_columns` (the CAROLIF
     rows) over their support; with ``periodic``, the spacing and position of the rows are
     then re-estimated from the plants' periodicity about the rows' vanishing point
-    (:func:`periodic_rows`), which fills rows the clusters missed.
+    (:func:`periodic_rows`), which fills rows the clusters missed.  With ``check_periodic``
+    > 0 that estimate is kept only if its three rows hold at least ``check_periodic`` times
+    the plant weight per pixel of the start rows, in windows of the same width for both
+    (0.2 of the smaller of the two spacings): green between the rows (weeds, grass) can make
+    the half period look periodic too, and the rows on it are emptier.
 
     Then ``len(fractions)`` passes whose image rows reach from the support's top up to the
     image top, and ``final_iterations`` passes over the whole image.  In each pass, the
@@ -682,7 +686,8 @@ class Carolif:
     curved:
         Curved rows (our option, not in the thesis): each cluster's straight RANSAC line is
         only the seed; the row is followed through the whole image and refitted as a
-        robust (RANSAC) quadratic ``x = a y^2 + b y + c`` (:func:`extend_rows`).  Fitting
+        robust (RANSAC) quadratic ``x = a y^2 + b y + c`` (:func:`extend_rows`); followed
+        rows that land on one crop row are merged (:func:`merge_duplicate_rows`).  Fitting
         the quadratic to the ROI cluster alone was tried and is worse: a short cluster pins
         down the curvature poorly, and the curvature matters most above the ROI.
     extend:
