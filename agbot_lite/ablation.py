@@ -4,7 +4,8 @@ Units of comparison are *(frame, nozzle section)* pairs: in each frame every sec
 either has a weed in the decision zone (its species is the truth) or not.
 
 * **rows**: mean absolute error (px) of the centre-row column at the reference image row,
-  raw CAROLIF and Kalman-tracked, against the ``.crp`` truth of the (vibrating) camera;
+  raw CAROLIF and Kalman-tracked, against the ``.crp`` truth of the un-shaken camera at
+  the vehicle's true offset (:attr:`~agbot_lite.synth.scenario.ScenarioFrame.steer_truth`);
   steering offset error (m) of the raw and the tracked estimate against the vehicle's true
   lateral drift;
 * **detection**: per camera, precision and recall of "a weed box in this section's zone";

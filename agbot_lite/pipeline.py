@@ -222,8 +222,9 @@ class RowEstimate:
     """Row stage of one frame: detected rows (centre camera), centre column and offsets.
 
     ``measured_px``/``tracked_px``: centre row column minus image centre at ``y_ref`` (NaN
-    when none); ``truth_px`` the same from the ``.crp`` truth (which moves with the camera's
-    vibration too); ``offset_m`` the tracked vehicle offset from the row (m, + right; the
+    when none); ``truth_px`` the same from the ``.crp`` truth of the un-shaken camera at
+    the vehicle's true offset (:attr:`ScenarioFrame.steer_truth`: the jitter is noise to
+    remove, not signal); ``offset_m`` the tracked vehicle offset from the row (m, + right; the
     steering error), ``raw_offset_m`` the same from the raw detection (the last one held
     when a frame has none), ``truth_m`` the
     vehicle's true offset.
@@ -396,7 +397,11 @@ class Pipeline:
             tracked = float(cols[np.argmin(np.abs(cols - W / 2))] - W / 2)
         else:
             tracked = measured
-        truth_px = float(fr.row_truth.offset[y - fr.row_truth.first_row])
+        # the truth is where the row would be without the shake: the camera at its
+        # calibrated pose moved by the vehicle's true offset (a tracker should smooth the
+        # jitter away, not follow it)
+        steady = fr.row_truth if fr.steer_truth is None else fr.steer_truth
+        truth_px = float(steady.offset[y - steady.first_row])
 
         def metres(px: float) -> float:
             # the row's lateral position relative to the camera, on the calibrated ground

@@ -86,13 +86,38 @@ def test_bad_pipeline_arguments():
         Pipeline(main="magic")
 
 
-def test_space_time_fusion_beats_raw_camera_and_dempster_with_a_faulty_camera():
+@pytest.fixture(scope="module")
+def faulty_runs():
+    """The faulty-camera pass on seeds 0 and 1 (60 frames each), with the default shake."""
+    return [Pipeline(ts=4, seed=seed).run(simulate(n_frames=60, fault="faulty", seed=seed))
+            for seed in (0, 1)]
+
+
+def test_row_tracker_smooths_the_shake(faulty_runs):
+    """The boom shakes (pitch/roll/yaw jitter, sway, bumps) and frames drop: the raw
+    CAROLIF row column jumps with every shake, the Kalman-tracked one stays closer to the
+    steady truth, in pixels and as a steering offset (pooled over seeds 0 and 1)."""
+    rows = [f.rows for run in faulty_runs for f in run.frames]
+    raw_px = np.nanmean(np.abs([r.measured_px - r.truth_px for r in rows]))
+    trk_px = np.nanmean(np.abs([r.tracked_px - r.truth_px for r in rows]))
+    raw_m = np.nanmean(np.abs([r.raw_offset_m - r.truth_m for r in rows]))
+    trk_m = np.nanmean(np.abs([r.offset_m - r.truth_m for r in rows]))
+    assert trk_px < 0.85 * raw_px
+    assert trk_m < 0.85 * raw_m
+    assert trk_m < 0.03  # and still within 3 cm of the vehicle's true offset
+    # without the shake, the tracker has nothing to remove: the two are close
+    calm = Pipeline(ts=4).run(simulate(n_frames=30, fault="none", seed=0, shake_deg=(0, 0, 0),
+                                       sway_m=0.0, bump_prob=0.0))
+    m = measure(calm).rows
+    assert abs(m.steering_m - m.steering_raw_m) < 0.3 * (raw_m - trk_m)
+
+
+def test_space_time_fusion_beats_raw_camera_and_dempster_with_a_faulty_camera(faulty_runs):
     """Acceptance of issue 8: on the faulty-camera scenario (fixed seeds 0 and 1, pooled so
     that about 100 weed frames decide), time + space fusion is right on a clearly larger
     share of frames than the raw single camera and than plain Dempster."""
     decided, truth = {}, []
-    for seed in (0, 1):
-        run = Pipeline(ts=4, seed=seed).run(simulate(n_frames=60, fault="faulty", seed=seed))
+    for run in faulty_runs:
         truth.append(run.truth())
         for k in ("raw left", "raw centre", "raw right", "dempster", "space+time"):
             decided.setdefault(k, []).append(run.decisions(k))

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from agbot_lite.synth.field import project_ground
-from agbot_lite.synth.scenario import SPECIES, ScenarioConfig, camera_states, simulate
+from agbot_lite.synth.scenario import (
+    SPECIES,
+    ScenarioConfig,
+    boom_shake,
+    camera_states,
+    simulate,
+)
 
 
 @pytest.fixture(scope="module")
@@ -82,3 +88,48 @@ def test_occluder_hides_weeds(occluded):
         assert (view.weed_ids[view.occluder] == -1).all()
         mud = view.image[view.occluder].astype(float)
         assert mud[:, 1].mean() < mud[:, 0].mean()  # brown, not green
+
+
+def test_boom_shake_is_seeded_bounded_and_switchable():
+    cfg = ScenarioConfig(n_frames=400, seed=3)
+    shake = boom_shake(cfg)
+    assert shake.shape == (400, 4)
+    assert np.array_equal(shake, boom_shake(cfg))
+    assert not np.array_equal(shake, boom_shake(cfg.replace(seed=4)))
+    assert np.all(shake[0] == 0)
+    # the jitter has roughly the configured spread; bumps add rare larger jolts in roll/yaw
+    assert 0.6 * cfg.sway_m < shake[1:, 3].std() < 1.4 * cfg.sway_m
+    robust_std = np.median(np.abs(shake[1:, 2])) / 0.6745  # bumps barely move the median
+    assert 0.6 * cfg.shake_deg[2] < robust_std < 1.6 * cfg.shake_deg[2]
+    bumpy = boom_shake(cfg.replace(bump_prob=0.2, bump_deg=5.0))
+    assert np.abs(bumpy[:, 1]).max() > np.abs(shake[:, 1]).max() + 1.0
+    still = boom_shake(cfg.replace(shake_deg=(0, 0, 0), sway_m=0.0, bump_prob=0.0))
+    assert not still.any()
+    with pytest.raises(ValueError, match="shake_deg"):
+        ScenarioConfig(shake_deg=(0.1, -1.0, 0.0))
+    with pytest.raises(ValueError, match="bump_prob"):
+        ScenarioConfig(bump_prob=1.5)
+
+
+def test_steer_truth_ignores_the_shake_but_follows_the_drift():
+    shaken = simulate(n_frames=6, fault="none", seed=1, lost_prob=0.0)
+    calm = simulate(n_frames=6, fault="none", seed=1, lost_prob=0.0, shake_deg=(0, 0, 0),
+                    sway_m=0.0, bump_prob=0.0)
+    moved = 0
+    for a, b in zip(shaken.frames, calm.frames, strict=True):
+        assert a.drift == b.drift  # the shake does not steer the vehicle
+        assert np.allclose(a.steer_truth.offset, b.steer_truth.offset, equal_nan=True)
+        ok = np.isfinite(a.row_truth.offset) & np.isfinite(b.row_truth.offset)
+        moved += int(np.abs(a.row_truth.offset[ok] - b.row_truth.offset[ok]).max() > 0.5)
+    assert moved >= 3  # ...but it moves the rows in the images
+    # without any vibration the image truth is the steady truth
+    still = simulate(n_frames=3, fault="none", seed=1, lost_prob=0.0, vibration_deg=0.0,
+                     shake_deg=(0, 0, 0), sway_m=0.0, bump_prob=0.0)
+    for fr in still.frames:
+        assert np.allclose(fr.steer_truth.offset, fr.row_truth.offset, equal_nan=True)
+    # the steady truth follows the vehicle: drifted right, the row is seen further left
+    far = max(shaken.frames, key=lambda fr: abs(fr.drift))
+    d0, d1 = shaken.frames[0].steer_truth.offset, far.steer_truth.offset
+    ok = np.isfinite(d0) & np.isfinite(d1)
+    assert abs(far.drift) > 1e-3
+    assert np.all(np.sign(d1[ok] - d0[ok]) == -np.sign(far.drift))

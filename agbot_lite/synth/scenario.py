@@ -87,9 +87,19 @@ class ScenarioConfig:
     ``zone`` (near, far) metres ahead of the vehicle where decisions are made;
     ``blur_bursts`` vibration stretches per 60 frames, ``blur_share`` the chance that a
     camera's frame in a stretch is blurred, ``blur_length`` the blur in px;
-    ``vibration_deg`` per-frame pitch/roll jitter; ``drift_m`` bounded lateral wander
-    of the vehicle off the row centre (what steering must correct); ``lost_prob`` the
-    chance that a camera drops a frame (black image, state ``lost``); ``image_size``.
+    ``vibration_deg`` per-frame pitch/roll jitter of each camera on its own mount;
+    ``drift_m`` bounded lateral wander of the vehicle off the row centre (what steering
+    must correct); ``lost_prob`` the chance that a camera drops a frame (black image,
+    state ``lost``); ``image_size``.
+
+    Shake of the whole boom (thesis §3.5.4/§3.6: an engine and uneven ground make the
+    vehicle vibrate, so the rows jump in the image from frame to frame; see
+    :func:`boom_shake`): ``shake_deg`` (pitch, roll, yaw) standard deviations in degrees
+    of the per-frame jitter shared by all three cameras, ``sway_m`` the lateral sway of
+    the boom (m, std per frame; the cameras swing, the vehicle does not), ``bump_prob``
+    the chance per frame that a wheel hits a clod or rut: a jolt of up to ``bump_deg``
+    degrees (mostly roll and yaw, random signs) that dies out by half each frame.  All zero gives
+    the smooth drive of the first version.
     """
 
     n_frames: int = 60
@@ -107,6 +117,10 @@ class ScenarioConfig:
     vibration_deg: float = 0.6
     drift_m: float = 0.08
     lost_prob: float = 0.05
+    shake_deg: tuple[float, float, float] = (0.2, 0.6, 0.8)
+    sway_m: float = 0.015
+    bump_prob: float = 0.05
+    bump_deg: float = 1.5
     image_size: tuple[int, int] = (320, 240)
     rig: tuple[CameraSpec, ...] = DEFAULT_RIG
 
@@ -124,6 +138,13 @@ class ScenarioConfig:
                 f"zone must be (near, far) metres with 0 < near < far, got {self.zone}")
         if not self.sections or any(lo >= hi for lo, hi in self.sections):
             raise ValueError(f"sections must be non-empty (lo, hi) bands, got {self.sections}")
+        if len(self.shake_deg) != 3 or min(self.shake_deg) < 0:
+            raise ValueError(
+                f"shake_deg must be three (pitch, roll, yaw) degrees >= 0, got {self.shake_deg}")
+        if self.sway_m < 0 or self.bump_deg < 0 or not 0 <= self.bump_prob <= 1:
+            raise ValueError(
+                f"sway_m and bump_deg must be >= 0 and bump_prob in [0, 1], got {self.sway_m}, "
+                f"{self.bump_deg}, {self.bump_prob}")
         if len(self.rig) != 3:
             raise ValueError("the rig needs exactly three cameras (left, centre, right)")
 
@@ -173,8 +194,12 @@ class ScenarioFrame:
     """One time step: the three views, the vehicle pose and the truth in the zone.
 
     ``in_zone[s]`` the weed id in the decision zone of section ``s`` (-1 = none);
-    ``row_truth`` the centre camera's crop-row truth (``.crp`` form); ``drift`` the vehicle's
-    true lateral offset from the row pattern (m, + right).
+    ``row_truth`` the centre camera's crop-row truth (``.crp`` form) in the image it took
+    (moves with every shake); ``drift`` the vehicle's true lateral offset from the row
+    pattern (m, + right); ``steer_truth`` the centre camera's row truth at the vehicle's
+    true offset without any shake (the calibrated pose moved by ``drift``): where the rows
+    would be if the camera did not vibrate, which is what steering must follow;
+    ``shake`` this frame's boom shake (pitch, roll, yaw deg, sway m), see :func:`boom_shake`.
     """
 
     index: int
@@ -185,6 +210,8 @@ class ScenarioFrame:
     in_zone: tuple[int, ...]
     row_truth: CropRowTruth
     drift: float
+    steer_truth: CropRowTruth | None = None
+    shake: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -303,14 +330,47 @@ def camera_states(cfg: ScenarioConfig, rng: np.random.Generator) -> np.ndarray:
     return states
 
 
+#: Share of a bump's jolt on (pitch, roll, yaw): a wheel on a clod rolls and turns the vehicle.
+BUMP_AXES = np.array([0.2, 1.0, 1.0])
+
+
+def boom_shake(cfg: ScenarioConfig) -> np.ndarray:
+    """(n_frames, 4) boom shake per frame: pitch, roll, yaw (deg) and lateral sway (m).
+
+    Each frame draws fresh jitter (std ``cfg.shake_deg`` and ``cfg.sway_m``; at 10 frames
+    a second the vibration of an engine and of the ground is uncorrelated from one frame
+    to the next).  With probability ``cfg.bump_prob`` a frame starts a bump: one wheel
+    hits a clod or a rut, so the vehicle mostly rolls and turns: a jolt of ``cfg.bump_deg``
+    times :data:`BUMP_AXES` on (pitch, roll, yaw) with random signs, halving every frame
+    after (a damped suspension).  Seeded by ``cfg.seed`` alone, from its own generator, so the
+    other random streams of the scenario do not depend on it.  Frame 0 is still.
+    """
+    n = cfg.n_frames
+    rng = np.random.default_rng([cfg.seed, 8, 4])
+    out = np.zeros((n, 4))
+    out[:, :3] = rng.normal(0.0, 1.0, (n, 3)) * np.asarray(cfg.shake_deg, float)
+    out[:, 3] = rng.normal(0.0, cfg.sway_m, n) if cfg.sway_m > 0 else 0.0
+    starts = rng.random(n) < cfg.bump_prob
+    signs = rng.choice([-1.0, 1.0], (n, 3))
+    jolt = np.zeros(3)
+    for i in range(n):
+        jolt = 0.5 * jolt + (cfg.bump_deg * BUMP_AXES * signs[i] if starts[i] else 0.0)
+        out[i, :3] += jolt
+    out[0] = 0.0
+    return out
+
+
 def _camera_pose(base: FieldParams, spec: CameraSpec, x0: float, y0: float,
-                 rng: np.random.Generator | None, vibration: float) -> FieldParams:
+                 rng: np.random.Generator | None, vibration: float,
+                 shake=(0.0, 0.0, 0.0, 0.0)) -> FieldParams:
     jp = jr = 0.0
     if rng is not None and vibration > 0:
         jp, jr = rng.normal(0, vibration, 2)
+    sp, sr, sy, sx = (float(v) for v in shake)
     return base.replace(
-        x0=x0 + spec.lateral, y0=y0, yaw_deg=spec.yaw_deg, pitch_deg=spec.pitch_deg + jp,
-        roll_deg=jr, cam_height=spec.height, exposure=spec.exposure,
+        x0=x0 + spec.lateral + sx, y0=y0, yaw_deg=spec.yaw_deg + sy,
+        pitch_deg=spec.pitch_deg + jp + sp,
+        roll_deg=jr + sr, cam_height=spec.height, exposure=spec.exposure,
         white_balance=spec.white_balance, noise_sigma=spec.noise_sigma,
     )
 
@@ -398,6 +458,7 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
         sprites[w.id] = (img, mask)
     states = camera_states(cfg, np.random.default_rng([cfg.seed, 8, 2]))
     occ = _occluder_mask(W, H)
+    shake = boom_shake(cfg)
     frames = []
     drift, drift_v = 0.0, 0.0
     for i in range(cfg.n_frames):
@@ -411,7 +472,7 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
         views = []
         for c, spec in enumerate(cfg.rig):
             state = str(states[c, i])
-            pose = _camera_pose(base, spec, x0, y0, rng, cfg.vibration_deg)
+            pose = _camera_pose(base, spec, x0, y0, rng, cfg.vibration_deg, shake[i])
             nominal = _camera_pose(base, spec, 0.0, y0, None, 0.0)
             if state == "faulty":  # a failing sensor: colour cast and more noise
                 pose = pose.replace(white_balance=(1.25, 0.92, 0.8), noise_sigma=7.0)
@@ -445,8 +506,10 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
                     break
             in_zone.append(wid)
         centre_pose = views[1].pose
+        steady = views[1].nominal.replace(x0=x0 + cfg.rig[1].lateral)
         frames.append(ScenarioFrame(i, i / cfg.fps, x0, y0, tuple(views), tuple(in_zone),
-                                    row_truth(centre_pose), drift))
+                                    row_truth(centre_pose), drift, row_truth(steady),
+                                    tuple(float(v) for v in shake[i])))
         if progress is not None:
             progress(i + 1, cfg.n_frames)
     return Scenario(cfg, tuple(weeds), tuple(frames), states, source)
@@ -465,6 +528,7 @@ __all__ = [
     "ScenarioConfig",
     "ScenarioFrame",
     "Weed",
+    "boom_shake",
     "camera_states",
     "simulate",
 ]
