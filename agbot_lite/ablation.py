@@ -172,7 +172,7 @@ class Ablation:
             notes.append(
                 f"- {f}: {m.n_frames} frames, {m.weed_pairs}/{m.pairs} weed pairs (ideal herbicide "
                 f"use {m.ideal_herbicide_use:.3f}); rows: raw {m.rows.raw_px:.2f} px, tracked "
-                f"{m.rows.tracked_px:.2f} px from the image truth; steering error raw "
+                f"{m.rows.tracked_px:.2f} px from the steady truth; steering error raw "
                 f"{100 * m.rows.steering_raw_m:.1f} cm, tracked {100 * m.rows.steering_m:.1f} cm; "
                 "detection P/R " + ", ".join(
                     f"{cam} {v['precision']:.2f}/{v['recall']:.2f}"

@@ -19,6 +19,12 @@ Disturbances (``fault``):
 ``"blur"``      motion-blur bursts only.
 
 In every scenario a camera drops a frame now and then (``lost_prob``): a black image.
+And in every scenario the boom shakes (:func:`boom_shake`; thesis §3.5.4 and §3.6 name
+camera vibration and dropped detections as what row tracking must survive): per-frame
+pitch/roll/yaw jitter and lateral sway shared by the three cameras, plus occasional bumps.
+The shake moves the rows in the images but not the vehicle, so
+:attr:`ScenarioFrame.steer_truth` (the un-shaken camera at the true offset) is the truth
+a row tracker is scored against.
 
 Weed sprites: each weed is painted from a top-view image of its species.  When the weeds
 chapter's renderer (:func:`agbot_lite.synth.weeds.render_weed`) is importable it draws the
