@@ -82,6 +82,8 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
     rows = [f.rows for f in run.frames[: index + 1]]
     t = np.arange(len(rows))
     ax.plot(t, [100 * r.truth_m for r in rows], "k-", label="true drift")
+    ax.plot(t, [100 * r.raw_offset_m for r in rows], ".", color="0.6", ms=3,
+            label="raw CAROLIF (shaken)")
     ax.plot(t, [100 * r.offset_m for r in rows], "c.-", label="estimated (tracked)")
     ax.set_xlim(0, len(run.frames))
     ax.set_xlabel("frame")
