@@ -16,7 +16,7 @@ imported when a system is simulated.
 
 from __future__ import annotations
 
-import importlib
+from agbot_lite._lazy import lazy_exports
 
 _EXPORTS = {
     "read_fis": "agbot_lite.fuzzy.fis",
@@ -37,7 +37,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'agbot_lite.fuzzy' has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

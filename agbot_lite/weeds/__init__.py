@@ -19,7 +19,7 @@ Public API
 
 from __future__ import annotations
 
-import importlib
+from agbot_lite._lazy import lazy_exports
 
 _EXPORTS = {
     "efficientnet_lite0": "models",
@@ -42,12 +42,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        module = importlib.import_module(f"agbot_lite.weeds.{_EXPORTS[name]}")
-        return getattr(module, name)
-    raise AttributeError(f"module 'agbot_lite.weeds' has no attribute {name!r}")
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
