@@ -3,21 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
-from sklearn.metrics import jaccard_score
 
-from agbot_lite.vision.vegetation import excess_green
+from agbot_lite.vision.vegetation import excess_green, mask_iou
+
+__all__ = ["draw_exg_threshold", "exg_mask", "mask_iou"]
 
 
 def exg_mask(image: np.ndarray, threshold: float) -> np.ndarray:
     """Plant mask (H, W) bool: pixels whose ExG (eq. 3.7-3.8 based) exceeds ``threshold``."""
     return excess_green(image, order="rgb") > threshold
-
-
-def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
-    """Intersection over union of two boolean masks (scikit-learn's Jaccard score)."""
-    if predicted.shape != truth.shape:
-        raise ValueError(f"mask shapes differ: {predicted.shape} vs {truth.shape}")
-    return float(jaccard_score(truth.ravel(), predicted.ravel(), zero_division=1.0))
 
 
 def draw_exg_threshold(image: np.ndarray, truth: np.ndarray, threshold: float = 0.1):
