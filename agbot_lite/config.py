@@ -92,7 +92,6 @@ def seed_everything(seed: int = DEFAULT_SEED, *, torch: bool | None = None) -> n
         import torch as _torch
 
         _torch.manual_seed(seed)
-        _torch.use_deterministic_algorithms(False)
     return np.random.default_rng(seed)
 
 

@@ -142,12 +142,16 @@ class CRBDItem:
             raise ValueError(f"cannot decode image {self.image_path}")
         return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
-    def load_truth(self) -> CropRowTruth:
-        """The ``.crp`` ground truth; FileNotFoundError naming the file when absent."""
+    def load_truth(self, image_shape: tuple[int, ...] | None = None) -> CropRowTruth:
+        """The ``.crp`` ground truth; FileNotFoundError naming the file when absent.
+
+        ``image_shape`` (H, W[, 3]) of the already loaded image saves decoding it again.
+        """
         if self.gt_path is None:
             raise FileNotFoundError(f"no ground truth .crp for image {self.image_path.name}")
-        height, width = self.load_image().shape[:2]
-        return read_crp(self.gt_path, height=height, width=width)
+        if image_shape is None:
+            image_shape = self.load_image().shape
+        return read_crp(self.gt_path, height=image_shape[0], width=image_shape[1])
 
 
 def iter_crbd(
