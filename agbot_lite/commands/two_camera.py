@@ -15,19 +15,10 @@ from pathlib import Path
 
 def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: float = 3.0) -> dict:
     """Everything the command reports, as a JSON-ready dict."""
-    import cv2
-
+    from agbot_lite.datasets.two_camera import read_image
     from agbot_lite.vision.two_camera import ESTIMATOR_LABELS, TwoCameraHomography
 
-    images = []
-    for label, path in (("left", left), ("right", right)):
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"{label} image {path} does not exist")
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise ValueError(f"{label} image {path} could not be read as an image")
-        images.append(image)
+    images = [read_image(left), read_image(right)]
     calibration = TwoCameraHomography(pattern, ransac_threshold=ransac_threshold).fit(
         images[0], images[1], order="bgr"
     )
