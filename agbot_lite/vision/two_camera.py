@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.vision._checks import check_gray_image, to_rgb
+from agbot_lite.vision.homography import apply_homography  # re-exported: eq. 7.4-7.5
 
 #: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
 ESTIMATORS: dict[str, int] = {
@@ -105,15 +106,6 @@ def _check_points(points: np.ndarray, name: str) -> np.ndarray:
     if not np.all(np.isfinite(points)):
         raise ValueError(f"{name} has non-finite coordinates")
     return points
-
-
-def apply_homography(H: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Map (N, 2) pixel points through a 3x3 homography (eq. 7.4-7.5); returns (N, 2)."""
-    H = np.asarray(H, dtype=np.float64)
-    if H.shape != (3, 3):
-        raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
-    points = _check_points(points, "points")
-    return cv2.perspectiveTransform(points[None], H)[0]
 
 
 def reprojection_errors(H: np.ndarray, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
