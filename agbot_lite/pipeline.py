@@ -60,6 +60,7 @@ from agbot_lite.evidence.frame import Frame
 from agbot_lite.synth.field import ground_coordinates, row_truth
 from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
 from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
+from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
 from agbot_lite.vision.homography import apply_homography, homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
@@ -76,21 +77,6 @@ CONFIGS = (
 
 
 # ----------------------------------------------------------------------------- boxes
-def box_iou(a, b) -> float:
-    """IoU of two (x0, y0, x1, y1) boxes (small adapter; see :mod:`agbot_lite.vision`)."""
-    try:
-        from agbot_lite.vision.boxes import iou
-    except ImportError:
-        iou = None
-    if iou is not None:
-        return float(iou(a, b))
-    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    inter = ix * iy
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return float(inter / union) if union > 0 else 0.0
-
-
 def map_box(box, H: np.ndarray) -> tuple[float, float, float, float]:
     """Bounding box of a box's four corners mapped by homography ``H`` (3x3)."""
     x0, y0, x1, y1 = box
