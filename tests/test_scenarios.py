@@ -58,26 +58,11 @@ def test_calibrating_iou_terms_moves_only_the_centres():
 
 def test_scenarios_on_the_rig_images(shared):
     """§7.5 on the thesis rig: boxes from the plant detector, H from the checkerboard."""
-    from agbot_lite.datasets.two_camera import (
-        DISTANCES,
-        IMAGE_SIZE,
-        LEFT_MAT_ROI,
-        THESIS_NAMES,
-        checkerboard_pair,
-        weed_pair,
-    )
-    from agbot_lite.vision.boxes import PlantBoxDetector, box_center, fixed_size_box
-    from agbot_lite.vision.two_camera import TwoCameraHomography
+    from agbot_lite.datasets.two_camera import DISTANCES, THESIS_NAMES, rig_boxes, rig_homography
 
-    H = TwoCameraHomography().fit(*checkerboard_pair()).H
-    detectors = (PlantBoxDetector(roi=LEFT_MAT_ROI), PlantBoxDetector())
-    boxes = {}
-    for distance in DISTANCES:
-        images = weed_pair("center", distance)
-        boxes[distance] = tuple(
-            fixed_size_box(box_center(d.detect(im).box), (500, 350), IMAGE_SIZE)
-            for d, im in zip(detectors, images, strict=True)
-        )
+    H = rig_homography()
+    boxes = rig_boxes("center")
+    assert list(boxes) == list(DISTANCES)
     measured = {THESIS_NAMES[d]: confidence_inputs(*boxes[d], H)["IoU_overlap"] for d in DISTANCES}
     system = calibrate_iou_terms(bb_fusion_system(), measured)
     results = evaluate_scenarios(scenario_boxes(*boxes["tooclose"], wrong=boxes["med"]), H, system)
