@@ -113,12 +113,13 @@ def three_camera_stream(
     truth[change:] = pig
     seen = np.tile(truth, (n_cam, 1))  # the class each camera believes it sees
     disturbed = np.zeros((n_cam, n_frames), bool)
-    other = {rag: pig, pig: rag}
+    look_alike = np.arange(n_cls)  # class -> the weed it is mistaken for (itself if none)
+    look_alike[[rag, pig]] = pig, rag
 
     occluded = np.zeros((n_cam, n_frames), bool)
 
     def confuse(cam: int, span: slice) -> None:
-        seen[cam, span] = [other.get(c, c) for c in truth[span]]
+        seen[cam, span] = look_alike[truth[span]]
         disturbed[cam, span] = True
 
     def occlude(cam: int, span: slice) -> None:
@@ -134,7 +135,7 @@ def three_camera_stream(
             for a, b in ((0.13, 0.27), (0.4, 0.67)):
                 sl = _span(n_frames, a, b)
                 hits = np.flatnonzero(rng.random(sl.stop - sl.start) < 0.25) + sl.start
-                seen[cam, hits] = [other.get(c, c) for c in truth[hits]]
+                seen[cam, hits] = look_alike[truth[hits]]
                 disturbed[cam, hits] = True
     elif scenario == "occlusion":
         # pigweed partly hidden from the left camera, later from centre and right (fig. 6.12)
@@ -160,8 +161,8 @@ def three_camera_stream(
     logits += confidence * np.eye(n_cls)[seen]
     # a partly hidden weed: weak evidence, the look-alike weed slightly ahead of the truth
     hidden = occluded & ~flick
-    look_alike = np.vectorize(lambda c: other.get(c, c))(np.tile(truth, (n_cam, 1)))
-    weak = 0.3 * np.eye(n_cls)[np.tile(truth, (n_cam, 1))] + 0.5 * np.eye(n_cls)[look_alike]
+    weak = 0.3 * np.eye(n_cls)[truth] + 0.5 * np.eye(n_cls)[look_alike[truth]]  # (T, K)
+    weak = np.broadcast_to(weak, (n_cam, n_frames, n_cls))
     logits[hidden] = rng.normal(0.0, noise, (int(hidden.sum()), n_cls)) + confidence * weak[hidden]
     probs = softmax(logits, axis=-1)
     return ClassifierStreams(
