@@ -12,6 +12,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from agbot_lite.vision._checks import to_rgb
+
 BOX_COLORS = {"left": "tab:orange", "right": "tab:cyan", "mapped": "tab:red"}
 
 
@@ -19,10 +21,6 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _rgb(image: np.ndarray, order: str) -> np.ndarray:
-    return image[..., ::-1] if order == "bgr" else image
 
 
 def draw_box(ax, box, color: str, label: str | None = None, lw: float = 2.0, ls: str = "-"):
@@ -43,7 +41,7 @@ def plot_corners(left, right, left_corners, right_corners, order: str = "bgr"):
         (axes[0], left, left_corners, "left camera"),
         (axes[1], right, right_corners, "right camera"),
     ):
-        ax.imshow(_rgb(image, order))
+        ax.imshow(to_rgb(image, order))
         ax.plot(corners[:, 0], corners[:, 1], "-", color="yellow", lw=0.6)
         ax.scatter(corners[:, 0], corners[:, 1], s=6, c=np.arange(len(corners)), cmap="plasma")
         ax.annotate(
@@ -65,7 +63,7 @@ def plot_overlay(
     """Fig. 7.4: the warped-left / right blend, optionally with true and mapped corners."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3))
-    ax.imshow(_rgb(overlay_image, order))
+    ax.imshow(to_rgb(overlay_image, order))
     if right_corners is not None:
         ax.scatter(
             right_corners[:, 0],
@@ -116,10 +114,10 @@ def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "bgr"
 
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(7, 2.2))
-    axes[0].imshow(_rgb(left, order))
+    axes[0].imshow(to_rgb(left, order))
     draw_box(axes[0], left_box, BOX_COLORS["left"])
     axes[0].set_title("left camera")
-    axes[1].imshow(_rgb(right, order))
+    axes[1].imshow(to_rgb(right, order))
     draw_box(axes[1], right_box, BOX_COLORS["right"], "right box")
     if H is not None:
         draw_box(
