@@ -197,18 +197,6 @@ class Frame:
         """Lower-triangular ``L`` with ``L @ L.T == jaccard`` (Cholesky; ``D`` is pos. definite)."""
         return np.linalg.cholesky(self.jaccard)
 
-    @cached_property
-    def subset_matrix(self) -> np.ndarray:
-        """``S[B, A] = 1`` when ``B ⊆ A`` (so ``m @ S`` sums over subsets), float."""
-        m = np.arange(self.n_subsets)
-        return ((m[:, None] & m[None, :]) == m[:, None]).astype(np.float64)
-
-    @cached_property
-    def intersect_matrix(self) -> np.ndarray:
-        """``I[B, A] = 1`` when ``B ∩ A ≠ ∅``, float."""
-        m = np.arange(self.n_subsets)
-        return ((m[:, None] & m[None, :]) != 0).astype(np.float64)
-
     def _pair_table(self, op: str) -> np.ndarray:
         m = np.arange(self.n_subsets)
         pair = (m[:, None] & m[None, :]) if op == "and" else (m[:, None] | m[None, :])
