@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 #: Methods of :func:`estimate_homography` and their OpenCV flags.
-METHODS = {"lstsq": 0, "ransac": cv2.RANSAC, "lmeds": cv2.LMEDS, "prosac": cv2.RHO}
+METHODS = {"lstsq": 0, "ransac": cv2.RANSAC, "lmeds": cv2.LMEDS, "prosac": cv2.USAC_PROSAC}
 
 
 class DegeneratePointsError(ValueError):
@@ -151,8 +151,8 @@ def estimate_homography(
     """Homography from N >= 4 point pairs with ``cv2.findHomography``.
 
     ``method``: ``"lstsq"`` (all points, least squares), ``"ransac"``, ``"lmeds"`` or
-    ``"prosac"`` (OpenCV's RHO, a PROSAC-based estimator).  ``ransac_threshold`` is the
-    inlier distance in pixels for RANSAC/PROSAC.
+    ``"prosac"`` (``cv2.USAC_PROSAC``, as in table 7.1 and vision.two_camera).
+    ``ransac_threshold`` is the inlier distance in pixels for RANSAC/PROSAC.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
