@@ -29,10 +29,24 @@ def normalized_rgb(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     return np.divide(rgb, total, out=np.zeros_like(rgb), where=total > 0)
 
 
+def _exg(n: np.ndarray) -> np.ndarray:
+    """ExG from chromatic coordinates ``n`` (H, W, 3)."""
+    return 2.0 * n[..., 1] - n[..., 0] - n[..., 2]
+
+
+def _exgr(n: np.ndarray) -> np.ndarray:
+    """ExGR = ExG - ExR from chromatic coordinates ``n`` (H, W, 3)."""
+    return _exg(n) - (1.4 * n[..., 0] - n[..., 1])
+
+
+def _cive(n: np.ndarray) -> np.ndarray:
+    """CIVE from chromatic coordinates ``n`` (H, W, 3)."""
+    return 0.441 * n[..., 0] - 0.811 * n[..., 1] + 0.385 * n[..., 2] + 18.78745
+
+
 def excess_green(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     """ExG = 2g - r - b on normalised rgb, float32 (H, W), in [-1, 2]."""
-    n = normalized_rgb(image, order)
-    return 2.0 * n[..., 1] - n[..., 0] - n[..., 2]
+    return _exg(normalized_rgb(image, order))
 
 
 def to_uint8(index: np.ndarray) -> np.ndarray:
@@ -82,10 +96,7 @@ def excess_green_minus_red(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     subtracts the excess red ``ExR = 1.4r - g`` as a whole, i.e. ``ExG - 1.4r + g``, which
     is what this function computes (the literal reading would subtract green twice over).
     """
-    n = normalized_rgb(image, order)
-    r, g, b = n[..., 0], n[..., 1], n[..., 2]
-    exg = 2.0 * g - r - b
-    return exg - (1.4 * r - g)
+    return _exgr(normalized_rgb(image, order))
 
 
 def cive(image: np.ndarray, order: str = "rgb") -> np.ndarray:
@@ -94,8 +105,7 @@ def cive(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     Note the sign: CIVE is *low* on vegetation (green has the negative weight), so
     segmentation keeps the pixels below the threshold (see :func:`vegetation_index`).
     """
-    n = normalized_rgb(image, order)
-    return 0.441 * n[..., 0] - 0.811 * n[..., 1] + 0.385 * n[..., 2] + 18.78745
+    return _cive(normalized_rgb(image, order))
 
 
 def green_index(image: np.ndarray, order: str = "rgb", weights: dict | None = None) -> np.ndarray:
@@ -110,11 +120,7 @@ def green_index(image: np.ndarray, order: str = "rgb", weights: dict | None = No
     if set(w) != set(GREEN_WEIGHTS):
         raise ValueError(f"weights must have the keys {sorted(GREEN_WEIGHTS)}, got {sorted(w)}")
     n = normalized_rgb(image, order)
-    r, g, b = n[..., 0], n[..., 1], n[..., 2]
-    exg = 2.0 * g - r - b
-    exgr = exg - (1.4 * r - g)
-    civ = 0.441 * r - 0.811 * g + 0.385 * b + 18.78745
-    return (w["ExG"] * exg + w["ExGR"] * exgr + w["CIVE"] * civ).astype(np.float32)
+    return (w["ExG"] * _exg(n) + w["ExGR"] * _exgr(n) + w["CIVE"] * _cive(n)).astype(np.float32)
 
 
 def vegetation_index(image: np.ndarray, index: str = "green", order: str = "rgb") -> np.ndarray:
