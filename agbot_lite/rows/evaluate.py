@@ -346,10 +346,10 @@ def truth_rows(truth: CropRowTruth, ks: Sequence[int]) -> list[RowCurve]:
     """Ground-truth rows ``ks`` as straight-line :class:`RowCurve` fits (for drawing, tests).
 
     Exact when the ``.crp`` offsets and spacings change linearly with the image row (every
-    straight-row image); a least-squares line otherwise.
+    straight-row image); a least-squares line otherwise.  Same as
+    ``truth_curves(truth, ks, degree=1)``.
     """
-    ys = truth.rows.astype(float)
-    return [RowCurve.from_points(truth.columns(int(k)), ys, degree=1) for k in ks]
+    return truth_curves(truth, ks, degree=1)
 
 
 def truth_curves(truth: CropRowTruth, ks: Sequence[int], degree: int = 3) -> list[RowCurve]:
