@@ -147,12 +147,12 @@ def draw_histograms(images, titles):
     """R, G, B histograms of some images side by side, with mean/skew/kurtosis in legends."""
     import matplotlib.pyplot as plt
 
-    from agbot_lite.vision.quality import channel_histograms, image_statistics
+    from agbot_lite.vision.quality import ChannelStats, channel_histograms, histogram_moments
 
     fig, axes = plt.subplots(1, len(images), figsize=(3.0 * len(images), 2.3), squeeze=False)
     for ax, image, title in zip(axes[0], images, titles, strict=True):
         hist = channel_histograms(image)
-        s = image_statistics(image)
+        s = ChannelStats(*histogram_moments(hist))  # = image_statistics, histograms once
         for c, colour in enumerate(("r", "g", "b")):
             ax.plot(hist[c], color=colour, lw=0.9,
                     label=f"{colour.upper()}: skew {s.skewness[c]:.2f}, kurt {s.kurtosis[c]:.2f}")
