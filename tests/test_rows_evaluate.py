@@ -184,3 +184,22 @@ def test_count_detections():
     assert count_detections([], truth) == DetectionCounts(0, 0, 5)
     total = DetectionCounts(1, 2, 3) + DetectionCounts(1, 1, 1)
     assert total == DetectionCounts(2, 3, 4) and total.accuracy == pytest.approx(2 / 9)
+
+
+def test_methods_panel_labels_the_row_with_its_title_not_the_last_method():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from types import SimpleNamespace
+
+    from agbot_lite.widgets.rows import methods_panel
+
+    image = np.zeros((40, 60, 3), np.uint8)
+    results = {"hough": SimpleNamespace(rows=(vertical(20),)),
+               "tmgem": np.full((40, 3), 30.0)}
+    fig = methods_panel(image, results, scores={"hough": 0.5, "tmgem": 0.25}, title="case A")
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == ["hough 0.50", "tmgem 0.25"]
+    assert [t.get_text() for t in axes[0].texts] == ["case A"]
+    untitled = methods_panel(image, results)
+    assert list(untitled.axes[0].texts) == []

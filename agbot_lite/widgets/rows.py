@@ -125,7 +125,7 @@ def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | No
     n = len(results)
     fig, axes = plt.subplots(1, n, figsize=(size * 1.33 * n, size), squeeze=False)
     for ax, (name, result) in zip(axes[0], results.items(), strict=True):
-        title = name if scores is None else f"{name} {scores[name]:.2f}"
+        label = name if scores is None else f"{name} {scores[name]:.2f}"
         color = METHOD_COLORS.get(name, "tab:red")
         if isinstance(result, np.ndarray):  # .tmg columns (TMGEM)
             ax.imshow(image)
@@ -134,10 +134,10 @@ def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | No
             draw_columns(ax, result, color=color)
             ax.set_xlim(0, image.shape[1])
             ax.set_ylim(image.shape[0], 0)
-            ax.set_title(title)
+            ax.set_title(label)
             ax.axis("off")
         else:
-            show_detection(ax, image, result, truth, title, color)
+            show_detection(ax, image, result, truth, label, color)
     if title:
         axes[0, 0].text(-0.08, 0.5, title, transform=axes[0, 0].transAxes, rotation=90,
                         ha="right", va="center", fontsize=9)
