@@ -134,9 +134,12 @@ def test_fixed_threshold_and_linear_mapping():
     seg = segment_vegetation(image, "rgb", index="exg", morphology=None, threshold=128)
     assert seg.threshold == 128
     np.testing.assert_array_equal(seg.raw_mask, seg.index_u8 > 128)
-    u8 = to_uint8(seg.index)
+    u8 = seg.index_u8
     assert u8.min() == 0 and u8.max() == 255
-    np.testing.assert_array_equal(u8, seg.index_u8)
+    # linear: the index's min goes to 0, its max to 255, and the rest in proportion
+    lo, hi = seg.index.min(), seg.index.max()
+    np.testing.assert_allclose(u8, (seg.index - lo) / (hi - lo) * 255, atol=0.5 + 1e-3)
+    assert (to_uint8(np.full((3, 3), 0.7)) == 0).all()  # a constant index maps to zeros
 
 
 @pytest.mark.parametrize("index", INDEX_NAMES)
