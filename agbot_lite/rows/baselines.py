@@ -101,11 +101,10 @@ class _Front:
     def _slope_ok(self, row: RowCurve) -> bool:
         return self.slope_window[0] <= row.angle_deg() <= self.slope_window[1]
 
-    def _result(self, rgb, work, homography, mask, rows, points, timings, t_start):
+    def _result(self, rgb, work, homography, mask, rows, points, timings):
         t = time.perf_counter()
         image_rows = rows_to_image(list(rows), homography)
         timings["map"] = (time.perf_counter() - t) * 1e3
-        del t_start
         return BaselineResult(
             rows=sort_rows(image_rows, float(rgb.shape[0] - 1)),
             image_shape=rgb.shape[:2],
@@ -147,7 +146,6 @@ class HoughRows(_Front):
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
         """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
-        start = time.perf_counter()
         rgb, work, homography, mask, timings = self._front(image, order)
         t = time.perf_counter()
         edges = cv2.Canny(mask, *self.canny)
@@ -181,7 +179,7 @@ class HoughRows(_Front):
         timings["hough"] = (time.perf_counter() - t) * 1e3
         ys, xs = np.nonzero(edges)
         return self._result(rgb, work, homography, mask, kept,
-                            [np.column_stack([xs, ys])], timings, start)
+                            [np.column_stack([xs, ys])], timings)
 
 
 class SlidingWindowRows(_Front):
@@ -228,7 +226,6 @@ class SlidingWindowRows(_Front):
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
         """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
-        start = time.perf_counter()
         rgb, work, homography, mask, timings = self._front(image, order)
         t = time.perf_counter()
         h, w = mask.shape
@@ -255,7 +252,7 @@ class SlidingWindowRows(_Front):
                 rows.append(row)
                 centres_all.append(pts)
         timings["windows"] = (time.perf_counter() - t) * 1e3
-        return self._result(rgb, work, homography, mask, rows, centres_all, timings, start)
+        return self._result(rgb, work, homography, mask, rows, centres_all, timings)
 
 
 class ClusterLSQRows(Carolif):
