@@ -958,7 +958,7 @@ class Carolif:
             factor *= n_points / self.max_points
         clusters, noise, iterations = self._cluster(points, factor)
         if self.fit_full_resolution and factor > 1 and clusters:
-            spacing = float(self.downscale) * np.sqrt(factor) / float(self.downscale)
+            spacing = float(np.sqrt(factor))  # pixels between the reduced points
             clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing)
         t3 = time.perf_counter()
         timings["cluster"] = (t3 - t2) * 1e3
