@@ -588,6 +588,13 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
     return CropRowTruth(offset, spacing, first, H, W)
 
 
+def _check_seed(seed) -> int:
+    """A scene seed as a plain int; raise for anything but a non-negative integer."""
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
 def _resolve(preset: str | None, params: FieldParams | None, overrides: dict) -> FieldParams:
     if params is not None and preset is not None:
         raise ValueError("give either preset= or params=, not both")
@@ -611,10 +618,9 @@ def render_image(
     labels, ground)``: (H, W, 3) uint8 RGB, (H, W) uint8 labels and the ground-plane
     coordinates of every pixel, exactly as :func:`render_field` computes them.
     """
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    rng = rng if rng is not None else np.random.default_rng([int(seed), 1])
-    return _render(params, int(seed), rng)
+    seed = _check_seed(seed)
+    rng = rng if rng is not None else np.random.default_rng([seed, 1])
+    return _render(params, seed, rng)
 
 
 def render_field(
@@ -642,12 +648,11 @@ def render_field(
     FieldFrame
         ``image`` (H, W, 3) uint8 RGB, ``labels`` (H, W) uint8, ``truth`` (``.crp`` form).
     """
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = _check_seed(seed)
     p = _resolve(preset, params, overrides)
-    rng = np.random.default_rng([int(seed), 1])
-    image, labels, ground = _render(p, int(seed), rng)
-    return FieldFrame(image, labels, row_truth(p), p, int(seed), False, ground)
+    rng = np.random.default_rng([seed, 1])
+    image, labels, ground = _render(p, seed, rng)
+    return FieldFrame(image, labels, row_truth(p), p, seed, False, ground)
 
 
 def render_drive(
