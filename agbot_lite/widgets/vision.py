@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from agbot_lite.widgets import interact, slider
+from agbot_lite.widgets.rows import draw_truth
 
 LABEL_COLOURS = np.array([[200, 180, 150], [40, 160, 40], [230, 60, 40]], np.uint8)
 
@@ -17,15 +18,6 @@ LABEL_COLOURS = np.array([[200, 180, 150], [40, 160, 40], [230, 60, 40]], np.uin
 def label_image(labels: np.ndarray) -> np.ndarray:
     """RGB picture of a label mask: soil beige, crop green, weed red."""
     return LABEL_COLOURS[np.asarray(labels, np.intp)]
-
-
-def _truth_lines(ax, truth, ks=(-1, 0, 1), **style):
-    if truth is None:
-        return
-    style = {"color": "r", "lw": 1.0, **style}
-    cols = truth.columns(np.asarray(ks))
-    for i in range(cols.shape[1]):
-        ax.plot(cols[:, i], truth.rows, **style)
 
 
 def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
@@ -44,7 +36,8 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
     pts = np.asarray(src_points, float)
     a.plot(*np.vstack([pts, pts[:1]]).T, "-", color="yellow", lw=1)
     a.plot(pts[:, 0], pts[:, 1], "o", color="red", ms=4)
-    _truth_lines(a, truth, lw=0.6, alpha=0.7)
+    if truth is not None:
+        draw_truth(a, truth, color="r", ls="-", lw=0.6, alpha=0.7)
     a.set_xlim(0, image.shape[1])
     a.set_ylim(image.shape[0], 0)
     a.set_title("camera image and boundary points")
