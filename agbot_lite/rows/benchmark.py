@@ -138,7 +138,7 @@ def evaluate_folder(
                 on_missing(item)
             continue
         image = item.load_image()
-        truth = item.load_truth()
+        truth = item.load_truth(image.shape)
         for m in methods:
             if m == "tmgem":
                 if item.tmg_path is None:
