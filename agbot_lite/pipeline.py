@@ -60,7 +60,8 @@ from agbot_lite.evidence.frame import Frame
 from agbot_lite.synth.field import ground_coordinates, row_truth
 from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
 from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
-from agbot_lite.vision.homography import apply_homography, homography_from_4_points
+from agbot_lite.vision.boxes import iou, warp_box
+from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
 #: Placeholder herbicide tank per species (configurable; not agronomic advice).
@@ -77,26 +78,14 @@ CONFIGS = (
 
 # ----------------------------------------------------------------------------- boxes
 def box_iou(a, b) -> float:
-    """IoU of two (x0, y0, x1, y1) boxes (small adapter; see :mod:`agbot_lite.vision`)."""
-    try:
-        from agbot_lite.vision.boxes import iou
-    except ImportError:
-        iou = None
-    if iou is not None:
-        return float(iou(a, b))
-    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    inter = ix * iy
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return float(inter / union) if union > 0 else 0.0
+    """IoU of two (x0, y0, x1, y1) boxes: :func:`agbot_lite.vision.boxes.iou`."""
+    return iou(a, b)
 
 
 def map_box(box, H: np.ndarray) -> tuple[float, float, float, float]:
-    """Bounding box of a box's four corners mapped by homography ``H`` (3x3)."""
-    x0, y0, x1, y1 = box
-    pts = apply_homography(H, np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float))
-    return (float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()),
-            float(pts[:, 1].max()))
+    """Bounding box of a box's four corners mapped by homography ``H`` (3x3):
+    :func:`agbot_lite.vision.boxes.warp_box` as a tuple."""
+    return tuple(float(v) for v in warp_box(box, H))
 
 
 def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarray:
