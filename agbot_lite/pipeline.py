@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.special import softmax
 
 from agbot_lite.evidence import (
     MassFunction,
@@ -176,7 +177,7 @@ class ThesisConfusionClassifier:
             ids = ids[ids >= 0]
             logits = rng.normal(0.0, self.noise, len(SPECIES))
             if ids.size == 0:  # not a weed of the scenario (crop leaf, stray plant)
-                out[i] = _softmax(logits)
+                out[i] = softmax(logits)
                 continue
             true = view.truth_species[int(np.bincount(ids).argmax())]
             seen = true
@@ -196,13 +197,8 @@ class ThesisConfusionClassifier:
                 logits[SPECIES.index(LOOK_ALIKE[true])] += 0.5 * self.confidence
             else:
                 logits[SPECIES.index(seen)] += self.confidence
-            out[i] = _softmax(logits)
+            out[i] = softmax(logits)
         return out
-
-
-def _softmax(z: np.ndarray) -> np.ndarray:
-    e = np.exp(z - z.max())
-    return e / e.sum()
 
 
 # ----------------------------------------------------------------------------- results
