@@ -32,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
+from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
+
 # Printed numbers of the thesis (M. N. Khan, Purdue 2021), quoted for a fresh clone.
 PRINTED = {
     "ex6_5": {"masses": {"a": 1 / 3, "b": 1 / 3, "c": 1 / 3},
@@ -55,9 +57,7 @@ PRINTED = {
                         {"A": 0.6, "B": 0.2, "C": 0.2}, {"A": 0.0, "B": 0.85, "C": 0.15},
                         {"A": 0.55, "B": 0.2, "C": 0.25}],
               "final_A": 0.987},
-    "eq6_29": {"precision": {"cocklebur": 0.94, "pigweed": 0.94, "ragweed": 0.96},
-               "recall": {"cocklebur": 1.0, "pigweed": 0.89, "ragweed": 0.94},
-               "bpa": {"ragweed": 0.9024, "theta": 0.0976}},
+    "eq6_29": {"bpa": {"ragweed": 0.9024, "theta": 0.0976}},
     "eq5_6": {"ExG": 0.28, "ExGR": 0.34, "CIVE": 0.38},
     "eq5_10": {"kurtosis": (1.73, 2.07, 1.98), "skew": (0.37, 0.62, 0.34),
                "fig5_4_good": {"kurtosis": (1.59, 2.07, 1.98), "skew": (0.124, 0.62, 0.34)}},
@@ -238,8 +238,8 @@ def rows_evidence(v: _Values) -> list[Row]:
                            "the verified cumulative values are in ../shared thesis_values.json"))
     # eq. 6.29
     b = j.get("bpa_from_classifier_eq_6_29", {})
-    pr = b.get("precision", PRINTED["eq6_29"]["precision"])
-    rc = b.get("recall", PRINTED["eq6_29"]["recall"])
+    pr = b.get("precision", THESIS_PRECISION)  # table 6.8, shared with the streams
+    rc = b.get("recall", THESIS_RECALL)
     m = bpa_from_classifier({"ragweed": 1.0}, ("cocklebur", "pigweed", "ragweed"), pr, rc)
     comp = {"ragweed": m["ragweed"], "theta": m["theta"]}
     out.append(compare(sec, "eq. 6.29-6.30 BPA of a 100 % ragweed output", comp,
