@@ -353,7 +353,6 @@ class Pipeline:
         self.row_spacing = nominal[1].row_spacing
         # ground homographies from each camera into the centre camera (calibration)
         self.to_centre = [ground_homography(p, nominal[1], cfg.zone) for p in nominal]
-        self.nominal0 = nominal
         self._rng = np.random.default_rng([self.seed, 88])
         self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in range(3)]
                          for name in ("time", "fuzzy")}
