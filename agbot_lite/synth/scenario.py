@@ -26,10 +26,9 @@ The shake moves the rows in the images but not the vehicle, so
 :attr:`ScenarioFrame.steer_truth` (the un-shaken camera at the true offset) is the truth
 a row tracker is scored against.
 
-Weed sprites: each weed is painted from a top-view image of its species.  When the weeds
-chapter's renderer (:func:`agbot_lite.synth.weeds.render_weed`) is importable it draws the
-plant; otherwise a simpler stand-in sprite (star-shaped leaves whose count and shape
-differ by species) is used, and :attr:`Scenario.sprite_source` says which.  The sprite
+Weed sprites: each weed is painted from a top-view image of its species drawn by the weeds
+chapter's renderer (:func:`agbot_lite.synth.weeds.render_weed`); :attr:`Scenario.sprite_source`
+records it (``"synth.weeds"``).  The sprite
 lies flat on the ground: its four corners are projected into each camera
 (:func:`~agbot_lite.synth.field.project_ground`) and the sprite is warped with the
 resulting homography (``cv2.warpPerspective``), so all cameras see one consistent weed.
@@ -247,43 +246,10 @@ class Scenario:
 
 
 # ----------------------------------------------------------------------------- sprites
-def _standin_sprite(species: str, size: int, rng: np.random.Generator):
-    """Simple top-view plant (stand-in when synth.weeds is unavailable): RGB, mask."""
-    img = np.zeros((size, size, 3), np.uint8)
-    mask = np.zeros((size, size), np.uint8)
-    c = size / 2
-    n_leaves = {"ragweed": 4, "pigweed": 6, "cocklebur": 5}[species]
-    colour = {"ragweed": (70, 140, 45), "pigweed": (95, 150, 60), "cocklebur": (60, 120, 50)}
-    phase = rng.uniform(0, 2 * np.pi)
-    for k in range(n_leaves):
-        a = phase + 2 * np.pi * k / n_leaves
-        length = size * rng.uniform(0.36, 0.47)
-        t = np.linspace(0, 1, 24)
-        if species == "ragweed":  # three-lobed: widths with two notches
-            w = 0.28 * np.sin(np.pi * t) * (0.6 + 0.4 * np.abs(np.cos(3 * np.pi * t)))
-        elif species == "pigweed":  # ovate, entire margin
-            w = 0.22 * np.sin(np.pi * t) ** 0.8
-        else:  # triangular, toothed
-            w = 0.3 * (1 - t) * np.minimum(1, 4 * t) * (1 + 0.15 * np.sign(np.sin(20 * t)))
-        xs = np.concatenate([t, t[::-1]]) * length
-        ys = np.concatenate([w, -w[::-1]]) * length
-        pts = np.stack([c + xs * np.cos(a) - ys * np.sin(a),
-                        c + xs * np.sin(a) + ys * np.cos(a)], 1)
-        shade = rng.uniform(0.85, 1.15)
-        rgb = tuple(int(min(255, v * shade)) for v in colour[species])
-        cv2.fillPoly(img, [pts.astype(np.int32)], rgb)
-        cv2.fillPoly(mask, [pts.astype(np.int32)], 255)
-    return img, mask > 0
-
-
 def _sprite(species: str, size: int, seed: int):
-    """(rgb, mask, source) for one weed; prefers the weeds chapter's renderer."""
-    try:
-        from agbot_lite.synth.weeds import render_weed
-    except ImportError:
-        rng = np.random.default_rng(seed)
-        img, mask = _standin_sprite(species, size, rng)
-        return img, mask, "stand-in"
+    """(rgb, mask, source) for one weed, drawn by the weeds chapter's renderer."""
+    from agbot_lite.synth.weeds import render_weed
+
     w = render_weed(species, size=size, seed=seed)
     return w.image, w.mask, "synth.weeds"
 
@@ -458,7 +424,7 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
     step = cfg.speed / cfg.fps
     y_end = cfg.n_frames * step + cfg.zone[1] + 4.0
     weeds = _place_weeds(cfg, np.random.default_rng([cfg.seed, 8, 1]), y_end)
-    sprites, source = {}, "stand-in"
+    sprites, source = {}, "synth.weeds"
     for w in weeds:
         img, mask, source = _sprite(w.species, 96, cfg.seed * 1000 + w.id)
         sprites[w.id] = (img, mask)
