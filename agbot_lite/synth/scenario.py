@@ -50,8 +50,8 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.synth.field import FieldParams, project_ground, render_image, row_truth
+from agbot_lite.synth.weeds import SPECIES, render_weed
 
-SPECIES = ("cocklebur", "pigweed", "ragweed")
 CAMERAS = ("left", "centre", "right")
 FAULTS = ("none", "faulty", "occluded", "blur")
 #: Camera states recorded per frame.
@@ -248,8 +248,6 @@ class Scenario:
 # ----------------------------------------------------------------------------- sprites
 def _sprite(species: str, size: int, seed: int):
     """(rgb, mask, source) for one weed, drawn by the weeds chapter's renderer."""
-    from agbot_lite.synth.weeds import render_weed
-
     w = render_weed(species, size=size, seed=seed)
     return w.image, w.mask, "synth.weeds"
 
