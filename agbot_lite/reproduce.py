@@ -558,6 +558,10 @@ def _check_quoted(j: dict) -> Row:
         (list(j["crop_rows_table_3_2_mean_iou"].values())[:5], list(PRINTED["table3_2"].values())),
         (list(j["fuzzy_chapter_7"]["printed_scores"].values()), list(PRINTED["fuzzy7"].values())),
     ]
+    b = j.get("bpa_from_classifier_eq_6_29", {})
+    for key, ours in (("precision", THESIS_PRECISION), ("recall", THESIS_RECALL)):
+        if key in b:  # table 6.8 as synth.streams quotes it
+            pairs.append(([b[key][c] for c in ours], list(ours.values())))
     ok = all(np.allclose(np.asarray(a, float), np.asarray(b, float)) for a, b in pairs)
     return Row("setup", "quoted printed values agree with thesis_values.json", "json", "quoted",
                "matched" if ok else "MISMATCH")
