@@ -58,6 +58,15 @@ def training_crops(scenario: Scenario, min_area: int = 60,
     return crops, np.array(labels)
 
 
+def _net_input(crops: list[np.ndarray]) -> np.ndarray:
+    """Crops resized to 96 x 96 (area interpolation) and stacked: one (N, 96, 96, 3) batch,
+    the form :class:`~agbot_lite.weeds.train.WeedClassifier` takes for training and
+    prediction alike."""
+    import cv2
+
+    return np.stack([cv2.resize(c, (96, 96), interpolation=cv2.INTER_AREA) for c in crops])
+
+
 class SceneCNNClassifier:
     """EfficientNet-Lite0 transfer classifier on scenario crops (see the module docstring).
 
@@ -119,11 +128,9 @@ class SceneCNNClassifier:
         order = rng.permutation(len(crops))
         n_val = max(len(crops) // 6, 6)
         val, train = order[:n_val], order[n_val:]
-        import cv2
 
-        def batch(idx):  # WeedClassifier takes one (N, H, W, 3) batch: resize crops to 96
-            return np.stack([cv2.resize(crops[i], (96, 96), interpolation=cv2.INTER_AREA)
-                             for i in idx])
+        def batch(idx):
+            return _net_input([crops[i] for i in idx])
 
         clf = WeedClassifier("transfer", SPECIES, epochs=self.epochs, n_augment=1,
                              progress=self.progress, seed=self.train_seed)
@@ -136,15 +143,12 @@ class SceneCNNClassifier:
 
     def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
         """(n_boxes, 3) class probabilities of the network for the boxes in ``view``."""
-        import cv2
-
         if self.model_ is None:
             self.fit()
         if not boxes:
             return np.zeros((0, len(SPECIES)))
-        images = np.stack([cv2.resize(crop(view.image, b), (96, 96), interpolation=cv2.INTER_AREA)
-                           for b in boxes])
-        p = np.asarray(self.model_.predict_proba(images), float)
+        p = np.asarray(self.model_.predict_proba(_net_input([crop(view.image, b) for b in boxes])),
+                       float)
         if view.state == "faulty":
             target = [SPECIES.index(LOOK_ALIKE[s]) for s in SPECIES]
             swap = rng.random(len(boxes)) < self.fault_rate
