@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.special import softmax
 
 from agbot_lite.evidence import (
     MassFunction,
@@ -61,7 +62,8 @@ from agbot_lite.synth.field import ground_coordinates, row_truth
 from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
 from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
-from agbot_lite.vision.homography import apply_homography, homography_from_4_points
+from agbot_lite.vision.boxes import warp_box
+from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
 #: Placeholder herbicide tank per species (configurable; not agronomic advice).
@@ -78,11 +80,9 @@ CONFIGS = (
 
 # ----------------------------------------------------------------------------- boxes
 def map_box(box, H: np.ndarray) -> tuple[float, float, float, float]:
-    """Bounding box of a box's four corners mapped by homography ``H`` (3x3)."""
-    x0, y0, x1, y1 = box
-    pts = apply_homography(H, np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float))
-    return (float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()),
-            float(pts[:, 1].max()))
+    """Bounding box of a box's four corners mapped by homography ``H`` (3x3):
+    :func:`agbot_lite.vision.boxes.warp_box` as a tuple."""
+    return tuple(float(v) for v in warp_box(box, H))
 
 
 def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarray:
@@ -173,7 +173,7 @@ class ThesisConfusionClassifier:
             ids = ids[ids >= 0]
             logits = rng.normal(0.0, self.noise, len(SPECIES))
             if ids.size == 0:  # not a weed of the scenario (crop leaf, stray plant)
-                out[i] = _softmax(logits)
+                out[i] = softmax(logits)
                 continue
             true = view.truth_species[int(np.bincount(ids).argmax())]
             seen = true
@@ -193,13 +193,8 @@ class ThesisConfusionClassifier:
                 logits[SPECIES.index(LOOK_ALIKE[true])] += 0.5 * self.confidence
             else:
                 logits[SPECIES.index(seen)] += self.confidence
-            out[i] = _softmax(logits)
+            out[i] = softmax(logits)
         return out
-
-
-def _softmax(z: np.ndarray) -> np.ndarray:
-    e = np.exp(z - z.max())
-    return e / e.sum()
 
 
 # ----------------------------------------------------------------------------- results
@@ -354,7 +349,6 @@ class Pipeline:
         self.row_spacing = nominal[1].row_spacing
         # ground homographies from each camera into the centre camera (calibration)
         self.to_centre = [ground_homography(p, nominal[1], cfg.zone) for p in nominal]
-        self.nominal0 = nominal
         self._rng = np.random.default_rng([self.seed, 88])
         self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in range(3)]
                          for name in ("time", "fuzzy")}
