@@ -46,6 +46,23 @@ def test_green_puts_soil_below_otsu_and_leaf_above():
     assert green_index(soil).max() < green_index(leaf).min()
 
 
+def test_fast_excess_green_equals_chromatic_formula():
+    """The OpenCV fast path (raw channels) equals 2g - r - b on chromatic coordinates (eq. 3.9),
+    black pixels included (0, not NaN), for both channel orders."""
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 256, (37, 53, 3), dtype=np.uint8)
+    image[:3, :3] = 0
+    n = normalized_rgb(image)
+    expected = 2 * n[..., 1] - n[..., 0] - n[..., 2]
+    got = excess_green(image)
+    assert got.dtype == np.float32 and got.shape == (37, 53)
+    np.testing.assert_allclose(got, expected, atol=1e-6)
+    assert np.all(got[:3, :3] == 0)
+    np.testing.assert_allclose(excess_green(image[..., ::-1].copy(), order="bgr"), got, atol=1e-6)
+    with pytest.raises(ValueError):
+        excess_green(image[..., 0])
+
+
 def test_index_formulas_on_one_pixel():
     pixel = np.array([[[60, 120, 30]]], np.uint8)
     s = 60 + 120 + 30
