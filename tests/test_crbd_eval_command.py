@@ -96,3 +96,25 @@ def test_crbd_eval_tmgem_on_shared_images(crbd, tmp_path, capsys):
                  "--json", str(out)]) == 0
     got = {i["name"]: i["crda"] for i in json.loads(out.read_text())["images"]}
     assert np.allclose([got[n] for n in names], [index[n] for n in names], atol=1e-3)
+
+
+def test_seeds_prints_the_spread_of_the_mean_crda_over_ransac_seeds(tmp_path, capsys):
+    from agbot_lite.rows.benchmark import evaluate_folder, summarize
+
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    images, gt = str(tmp_path / "data" / "images"), str(tmp_path / "data" / "gt")
+    code = main(["crbd-eval", "--images", images, "--gt", gt, "--method", "carolif",
+                 "--method", "hough", "--seeds", "3"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "mean CRDA over 3 RANSAC seeds" in out
+    line = next(ln for ln in out.splitlines() if ln.strip().startswith("carolif ")
+                and "+-" in ln)
+    assert not any("hough" in ln and "+-" in ln for ln in out.splitlines())  # deterministic
+    # the printed mean is the mean of the three seeds' mean CRDA (random_state 0, 10, 20)
+    means = [summarize(evaluate_folder(images, gt, ["carolif"],
+                                       settings={"random_state": 10 * s}))[0].mean_crda
+             for s in range(3)]
+    assert float(line.split()[1]) == pytest.approx(np.mean(means), abs=1e-4)
+    assert main(["crbd-eval", "--images", images, "--gt", gt, "--seeds", "0"]) != 0
+    assert "--seeds must be at least 1" in capsys.readouterr().err

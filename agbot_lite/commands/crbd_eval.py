@@ -15,6 +15,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
@@ -29,6 +31,8 @@ def run(args: argparse.Namespace) -> int:
     )
 
     methods = args.method or ["carolif"]
+    if args.seeds < 1:
+        raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
     missing = []
 
     def report_missing(item):
@@ -61,6 +65,13 @@ def run(args: argparse.Namespace) -> int:
     for s in summarize(scores):
         print(f"{s.method:<16}{s.n_images:>7}{s.mean_crda:>11.4f}{s.median_crda:>13.4f}"
               f"{s.mean_iou:>10.4f}{s.median_ms:>11.1f}")
+    seeded = [m for m in methods if m in SEEDED_METHODS]
+    if args.seeds > 1 and seeded:
+        spread = seed_spread(args, seeded, overrides)
+        print(f"mean CRDA over {args.seeds} RANSAC seeds (random_state 0, 10, 20, ...):")
+        for method, values in spread.items():
+            print(f"  {method:<16} {np.mean(values):.4f} +- {np.std(values):.4f} "
+                  f"(min {np.min(values):.4f}, max {np.max(values):.4f})")
     if missing:
         print(f"skipped {len(missing)} image(s) without ground truth/results: "
               f"{', '.join(sorted(set(missing)))}")
@@ -73,6 +84,25 @@ def run(args: argparse.Namespace) -> int:
     if args.save_tmg is not None:
         print(f".tmg files written to {args.save_tmg}/<method>/")
     return 0
+
+
+#: Methods whose result depends on ``random_state`` (RANSAC's samples).
+SEEDED_METHODS = ("carolif", "carolif-curved")
+
+
+def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | None
+                ) -> dict[str, list[float]]:
+    """Mean CRDA of each method for ``args.seeds`` seeds, 0, 10, 20, ... (10 apart, so the
+    seeds of ``hypotheses`` > 1, ``random_state + k``, never overlap between runs)."""
+    from agbot_lite.rows.benchmark import evaluate_folder, summarize
+
+    spread: dict[str, list[float]] = {m: [] for m in methods}
+    for seed in range(args.seeds):
+        settings = {**(overrides or {}), "random_state": 10 * seed}
+        scores = evaluate_folder(args.images, args.gt, methods, settings=settings)
+        for summary in summarize(scores):
+            spread[summary.method].append(summary.mean_crda)
+    return spread
 
 
 def register(subparsers) -> None:
@@ -95,4 +125,7 @@ def register(subparsers) -> None:
                         help="one fixed camera: boundary points and row distance from the first "
                              "image's ground truth (e.g. the synthetic samples); default: the "
                              "CRBD settings")
+    parser.add_argument("--seeds", type=int, default=1,
+                        help="also score carolif/carolif-curved with this many RANSAC seeds and "
+                             "print the mean CRDA's spread (default 1: seed 0 only)")
     parser.set_defaults(func=run)

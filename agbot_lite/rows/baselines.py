@@ -261,7 +261,7 @@ class ClusterLSQRows(Carolif):
     Same parameters as :class:`~agbot_lite.rows.carolif.Carolif`; only the line fit differs.
     """
 
-    def _fit(self, cluster: np.ndarray) -> RowCurve | None:
+    def _fit(self, cluster: np.ndarray, seed: int | None = None) -> RowCurve | None:
         return ransac_row(cluster, 2 if self.curved else 1, robust=False)
 
 

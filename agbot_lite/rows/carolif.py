@@ -30,11 +30,17 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 ``map``
     map the rows back into the input image's coordinates (inverse homography).
 
+Our additions (off in the thesis's configuration): ``extend`` follows each row through the
+whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
+repeats the random steps with several RANSAC seeds and keeps the rows with the best
+:func:`row_contrast` (``select``).
+
 Speed.  The thesis spends over 90 % of its 108 ms in HDBSCAN on every foreground pixel.
 Here the mask is first reduced by ``downscale`` (``cv2.resize`` with area averaging, a cell
 is foreground when at least half of it is), so HDBSCAN sees ``downscale**2`` times fewer
-points; ``min_cluster_size`` is given in full-resolution pixels (the thesis's unit) and
-divided by the same factor, so the clusters mean the same thing.  HDBSCAN runs with a
+points, and coarser cells are taken until at most ``max_points`` remain;
+``min_cluster_size`` is given in full-resolution pixels (the thesis's unit) and divided by
+the pixels per point, so the clusters mean the same thing.  HDBSCAN runs with a
 KD-tree Prim's algorithm on one core (no worker pool start-up per frame), and RANSAC gets a
 pixel residual threshold instead of sklearn's median-absolute-deviation default.
 :meth:`Carolif.reference` builds the plain appendix-style configuration (every pixel,
@@ -82,10 +88,13 @@ class CarolifResult(Detection):
     iterations:
         Outlier-removal re-clusterings that were needed (0 in the easy case).
     n_points:
-        Points handed to HDBSCAN the first time.
+        Foreground points of the mask at ``downscale`` (before ``max_points``).
     seed_rows:
         With ``refine=True``: the rows (image coordinates) before the joint refinement,
         i.e. what the thesis's steps (and the curved extension) found; else ().
+    hypothesis_scores:
+        With ``hypotheses > 1``: :func:`row_contrast` of each seed's rows (the highest
+        won); else ().
     """
 
     work_image: np.ndarray | None = None
@@ -98,6 +107,38 @@ class CarolifResult(Detection):
     iterations: int = 0
     n_points: int = 0
     seed_rows: tuple[RowCurve, ...] = ()
+    hypothesis_scores: tuple[float, ...] = ()
+
+
+def row_contrast(weight_sums: np.ndarray, rows: list[RowCurve]) -> float:
+    """How much more plant there is on three adjacent rows than half-way between them.
+
+    ``weight_sums``: (H, W + 1) running sums along each image row of the plant weights
+    (``max(0, ExG - 0.02)``).  The three rows nearest the image centre
+    (:func:`agbot_lite.rows.evaluate.rows_to_columns`) and the four lines half a spacing
+    beside them get windows of +- 0.1 spacing (CRDA's tolerance) in every image row; the
+    score is the mean weight per pixel on the rows minus that on the half-way lines.  Rows
+    on the plants and spaced like them score high; rows between the plants, or spaced at
+    half or twice the true spacing, low.  Fewer than two rows score -inf.
+    """
+    from agbot_lite.rows.evaluate import rows_to_columns
+
+    if len(rows) < 2:
+        return float("-inf")
+    h, w = weight_sums.shape[0], weight_sums.shape[1] - 1
+    x = rows_to_columns(rows, h, w)
+    d = np.maximum(np.abs(x[:, 2] - x[:, 0]) / 2.0, 2.0)
+    half = np.maximum(0.1 * d, 1.0)[:, None]
+
+    def density(columns: np.ndarray) -> float:
+        lo = np.clip(np.floor(columns - half), 0, w).astype(int)
+        hi = np.clip(np.ceil(columns + half) + 1, 0, w).astype(int)
+        mass = np.take_along_axis(weight_sums, hi, 1) - np.take_along_axis(weight_sums, lo, 1)
+        return float(mass.sum() / max(float((hi - lo).sum()), 1.0))
+
+    between = np.column_stack([x[:, 0] - 0.5 * d, x[:, 0] + 0.5 * d, x[:, 2] - 0.5 * d,
+                               x[:, 2] + 0.5 * d])
+    return density(x) - density(between)
 
 
 def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
@@ -541,7 +582,7 @@ def refine_rows(
         columns[ys].ravel(), rcond=None,
     )[0]
     y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
-    weights = np.clip(excess_green(rgb[y.astype(int)]) - offset, 0.0, None)
+    weights = np.clip(excess_green(rgb[int(y[0])::row_step]) - offset, 0.0, None)
     s0 = np.zeros((len(y), w + 1))
     s1 = np.zeros((len(y), w + 1))
     np.cumsum(weights, axis=1, out=s0[:, 1:])
@@ -600,6 +641,7 @@ def ransac_row(
     random_state: int = 0,
     robust: bool = True,
     plain: bool = False,
+    stop_probability: float = 0.99,
 ) -> RowCurve | None:
     """Fit x as a polynomial of y through points (n, 2) = (x, y); RANSAC unless not ``robust``.
 
@@ -637,6 +679,7 @@ def ransac_row(
             min_samples=degree + 1,
             residual_threshold=residual_threshold,
             max_trials=max_trials,
+            stop_probability=stop_probability,
             random_state=random_state,
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
@@ -710,8 +753,14 @@ class Carolif:
     min_exg:
         Floor on the segmentation threshold in ExG units (see :func:`segment_mask`).
     max_points:
-        Cluster at most this many points: a seeded random subsample of the (downscaled)
-        foreground, with ``min_cluster_size`` scaled by the sampling ratio; None = all.
+        Cluster at most this many points (None = all); how they are chosen is ``subsample``.
+    subsample:
+        ``"grid"`` (default): coarser and coarser cells (``downscale + 1``, ``+ 2``, ...
+        pixels per side, a cell counts when half of it is plant) until at most
+        ``max_points`` remain; deterministic and spatially even.  ``"random"``: a seeded
+        random subsample of the ``downscale`` cells.  ``min_cluster_size`` is scaled by the
+        pixels each point stands for either way.  On crbd-dev the grid gave the same CRDA
+        as random with 600 points (over 4 seeds: 0.669 vs 0.659 straight), 4 ms faster.
     fit_full_resolution:
         After clustering the reduced points, give every full-resolution plant pixel the
         label of its nearest clustered point (within about two point spacings; others are
@@ -724,6 +773,17 @@ class Carolif:
         Use sklearn's default RANSAC (``LinearRegression``, full validation, 100 trials).
     random_state:
         Seed of RANSAC's sampling, for repeatable results.
+    ransac_stop_probability:
+        sklearn's ``stop_probability``: RANSAC stops once a sample free of outliers has
+        been drawn with this probability (0.99: a handful of trials for a clean cluster).
+    hypotheses:
+        Our addition against RANSAC's luck: the random steps (fit, follow, refine) run with
+        ``hypotheses`` seeds (``random_state``, ``+ 1``, ...) on the same clusters, and the
+        result whose three rows have the highest :func:`row_contrast` (plant on the rows
+        minus plant half-way between them) is kept.  On hard CRBD images one seed's rows
+        land on the plants and another's between them; the score tells them apart without
+        ground truth.  Costs ``hypotheses`` times those steps; scores in
+        ``result.hypothesis_scores``.
     """
 
     def __init__(
@@ -750,11 +810,14 @@ class Carolif:
         hdbscan_algorithm: str = "prims_kdtree",
         leaf_size: int = 40,
         ransac_max_trials: int = 50,
-        max_points: int | None = 600,
+        max_points: int | None = 400,
         fit_full_resolution: bool = True,
         max_fit_points: int | None = None,
         plain_ransac: bool = False,
         random_state: int = 0,
+        subsample: str = "grid",
+        ransac_stop_probability: float = 0.99,
+        hypotheses: int = 1,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -782,6 +845,9 @@ class Carolif:
         self.max_fit_points = max_fit_points
         self.plain_ransac = plain_ransac
         self.random_state = random_state
+        self.subsample = subsample
+        self.ransac_stop_probability = ransac_stop_probability
+        self.hypotheses = hypotheses
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -811,6 +877,13 @@ class Carolif:
             if not (x1 > x0 >= 0 and y1 > y0 >= 0):
                 raise ValueError(f"roi must be (x0, y0, x1, y1) with x1 > x0 >= 0, y1 > y0 >= 0,"
                                  f" got {self.roi}")
+        if self.subsample not in ("grid", "random"):
+            raise ValueError(f"subsample must be 'grid' or 'random', got {self.subsample!r}")
+        if int(self.hypotheses) != self.hypotheses or self.hypotheses < 1:
+            raise ValueError(f"hypotheses must be an integer >= 1, got {self.hypotheses}")
+        if not 0 < self.ransac_stop_probability <= 1:
+            raise ValueError("ransac_stop_probability must be in (0, 1], got "
+                             f"{self.ransac_stop_probability}")
         if self.boundary_points is not None:
             pts = np.asarray(self.boundary_points, dtype=float)
             if pts.shape != (4, 2):
@@ -916,22 +989,24 @@ class Carolif:
         gone = [c for k, c in enumerate(clusters) if k in deleted]
         return keep, gone
 
-    def _fit(self, cluster: np.ndarray) -> RowCurve | None:
+    def _fit(self, cluster: np.ndarray, seed: int | None = None) -> RowCurve | None:
         """Robust x(y) fit of one cluster's points, or None when it cannot be fitted."""
         degree = 1
         threshold = self.ransac_threshold
         if threshold == "auto":
             threshold = 0.25 * self.row_distance
+        seed = self.random_state if seed is None else seed
         if self.max_fit_points is not None and len(cluster) > self.max_fit_points:
-            rng = np.random.default_rng(self.random_state)
+            rng = np.random.default_rng(seed)
             cluster = cluster[rng.choice(len(cluster), self.max_fit_points, replace=False)]
         return ransac_row(
             cluster,
             degree,
             threshold,
             max_trials=self.ransac_max_trials,
-            random_state=self.random_state,
+            random_state=seed,
             plain=self.plain_ransac,
+            stop_probability=self.ransac_stop_probability,
         )
 
     # ------------------------------------------------------------------ public
@@ -952,7 +1027,13 @@ class Carolif:
         points = mask_points(mask, int(self.downscale))
         n_points = len(points)
         factor = float(self.downscale) ** 2
-        if self.max_points is not None and n_points > self.max_points:
+        if self.max_points is not None and n_points > self.max_points and self.subsample == "grid":
+            cell = int(self.downscale)
+            while len(points) > self.max_points:  # coarser cells until few enough points
+                cell += 1
+                points = mask_points(mask, cell)
+            factor = float(cell) ** 2
+        elif self.max_points is not None and n_points > self.max_points:
             rng = np.random.default_rng(self.random_state)
             points = points[np.sort(rng.choice(n_points, self.max_points, replace=False))]
             factor *= n_points / self.max_points
@@ -965,39 +1046,29 @@ class Carolif:
         clusters, deleted = self._distance_check(clusters)
         t4 = time.perf_counter()
         timings["filter"] = (t4 - t3) * 1e3
-        lo, hi = self.slope_window
-        kept, rejected = [], []
-        for cluster in clusters:
-            row = self._fit(cluster)
-            if row is None:
-                continue
-            (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
-        t5 = time.perf_counter()
-        timings["fit"] = (t5 - t4) * 1e3
-        image_rows = rows_to_image(kept, homography)
-        bottom = float(rgb.shape[0] - 1)
-        t6 = time.perf_counter()
-        timings["map"] = (t6 - t5) * 1e3
-        if self.curved if self.extend is None else self.extend:
+        full_mask = None
+        if self._extends():  # the whole image's mask, for following the rows (shared)
+            t_mask = time.perf_counter()
             full_mask = segment_mask(rgb, self.min_exg)
-            degree = 2 if self.curved else 1
-            image_rows = extend_rows(image_rows, full_mask, degree=degree,
-                                     window_fraction=self.extend_window,
-                                     random_state=self.random_state)
-            if self.curved:
-                image_rows = merge_duplicate_rows(image_rows)
-            timings["extend"] = (time.perf_counter() - t6) * 1e3
-        seed_rows: tuple[RowCurve, ...] = ()
-        if self.refine:
-            t7 = time.perf_counter()
-            # straight: least squares on every second image row (~2 ms); curved: every
-            # image row and RANSAC in every pass (a quadratic needs the outlier guard)
-            extra = dict(degree=2, robust_iterations=6, row_step=1) if self.curved else {}
-            refined = refine_rows(rgb, image_rows, random_state=self.random_state, **extra)
-            if refined is not None:
-                seed_rows = sort_rows(image_rows, bottom)
-                image_rows = refined
-            timings["refine"] = (time.perf_counter() - t7) * 1e3
+            timings["extend"] = (time.perf_counter() - t_mask) * 1e3
+        weights = None
+        if self.hypotheses > 1:
+            weights = np.zeros((rgb.shape[0], rgb.shape[1] + 1))
+            np.cumsum(np.clip(excess_green(rgb) - 0.02, 0.0, None), axis=1, out=weights[:, 1:])
+        best, scores = None, []
+        for k in range(self.hypotheses):
+            candidate = self._rows_from_clusters(clusters, rgb, homography, full_mask,
+                                                 self.random_state + k, timings)
+            if self.hypotheses == 1:
+                best = candidate
+                break
+            t_select = time.perf_counter()
+            scores.append(row_contrast(weights, candidate[2]))
+            if best is None or scores[-1] > max(scores[:-1]):
+                best = candidate
+            timings["select"] = timings.get("select", 0.0) + (time.perf_counter() - t_select) * 1e3
+        kept, rejected, image_rows, seed_rows = best
+        bottom = float(rgb.shape[0] - 1)
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
@@ -1013,4 +1084,58 @@ class Carolif:
             iterations=iterations,
             n_points=n_points,
             seed_rows=seed_rows,
+            hypothesis_scores=tuple(scores),
         )
+
+    def _extends(self) -> bool:
+        return bool(self.curved if self.extend is None else self.extend)
+
+    def _rows_from_clusters(
+        self,
+        clusters: list[np.ndarray],
+        rgb: np.ndarray,
+        homography: np.ndarray,
+        full_mask: np.ndarray | None,
+        seed: int,
+        timings: dict[str, float],
+    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...]]:
+        """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
+
+        Returns the kept and rejected working-image lines, the final image rows and the
+        seed rows (before the refinement); adds each step's milliseconds to ``timings``.
+        """
+        t4 = time.perf_counter()
+        lo, hi = self.slope_window
+        kept, rejected = [], []
+        for cluster in clusters:
+            row = self._fit(cluster, seed)
+            if row is None:
+                continue
+            (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
+        t5 = time.perf_counter()
+        image_rows = rows_to_image(kept, homography)
+        bottom = float(rgb.shape[0] - 1)
+        t6 = time.perf_counter()
+        stages = {"fit": t5 - t4, "map": t6 - t5}
+        if full_mask is not None:
+            degree = 2 if self.curved else 1
+            image_rows = extend_rows(image_rows, full_mask, degree=degree,
+                                     window_fraction=self.extend_window, random_state=seed)
+            if self.curved:
+                image_rows = merge_duplicate_rows(image_rows)
+            stages["extend"] = time.perf_counter() - t6
+        seed_rows: tuple[RowCurve, ...] = ()
+        if self.refine:
+            t7 = time.perf_counter()
+            # straight: least squares in every pass (~2 ms); curved: RANSAC in the last
+            # three passes (a quadratic needs the outlier guard; six passes or every image
+            # row instead of every second gave the same CRDA on crbd-dev, slower)
+            extra = dict(degree=2, robust_iterations=3) if self.curved else {}
+            refined = refine_rows(rgb, image_rows, random_state=seed, **extra)
+            if refined is not None:
+                seed_rows = sort_rows(image_rows, bottom)
+                image_rows = refined
+            stages["refine"] = time.perf_counter() - t7
+        for name, seconds in stages.items():
+            timings[name] = timings.get(name, 0.0) + seconds * 1e3
+        return kept, rejected, image_rows, seed_rows
