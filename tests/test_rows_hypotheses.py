@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agbot_lite.rows.carolif import Carolif, mask_points, row_contrast, segment_mask
+from agbot_lite.rows.carolif import Carolif, mask_points, plant_crda, plant_sums, segment_mask
 from agbot_lite.vision.vegetation import excess_green
 from tests.test_rows_refine import H, W, perspective_field, seed_rows
 
@@ -13,23 +13,29 @@ CRBD_LIKE = dict(boundary_points=[[80, 80], [240, 80], [320, 239], [0, 239]],
                  top_view_size=(160, 120), row_distance=30.0, min_cluster_size=50)
 
 
-def weight_sums(image: np.ndarray) -> np.ndarray:
-    sums = np.zeros((image.shape[0], image.shape[1] + 1))
-    np.cumsum(np.clip(excess_green(image) - 0.02, 0, None), axis=1, out=sums[:, 1:])
-    return sums
+def test_plant_crda_scores_rows_against_the_plants_own_centres():
+    image, truth = perspective_field(weeds=10)
+    sums = plant_sums(image)
+    on_rows = plant_crda(*sums, seed_rows([-1, 0, 1], y_min=0.0))
+    # shifted sideways by 4 px: well inside the plant band's window, but off its centre
+    beside = plant_crda(*sums, seed_rows([-1, 0, 1], error=4.0, y_min=0.0))
+    # a P/2 shift of the slope puts the rows half-way between the crop rows: empty windows
+    between = plant_crda(*sums, seed_rows([-0.5, 0.5, 1.5], y_min=0.0))
+    assert on_rows > 0.8
+    assert between < 0.1 < beside < on_rows - 0.2
+    assert plant_crda(*sums, seed_rows([0])) == float("-inf")
+    # it is CRDA: the truth's own columns, scored against the plant centres, score the same
+    from agbot_lite.rows.evaluate import truth_rows
+    assert plant_crda(*sums, truth_rows(truth, [-1, 0, 1])) == pytest.approx(on_rows, abs=0.02)
 
 
-def test_row_contrast_prefers_rows_on_the_plants():
-    image, _ = perspective_field(weeds=10)
-    sums = weight_sums(image)
-    on_rows = row_contrast(sums, seed_rows([-1, 0, 1], y_min=0.0))
-    # a P/2 shift of the slope puts the rows half-way between the crop rows
-    between = row_contrast(sums, seed_rows([-0.5, 0.5, 1.5], y_min=0.0))
-    double = row_contrast(sums, seed_rows([-2, 0, 2], y_min=0.0))
-    assert on_rows > 0.1
-    assert between < 0 < on_rows
-    assert double < on_rows  # half-way lines of a doubled spacing fall on plants
-    assert row_contrast(sums, seed_rows([0])) == float("-inf")
+def test_plant_sums_are_running_sums_of_the_soft_weights():
+    image, _ = perspective_field()
+    s0, s1 = plant_sums(image)
+    weights = np.clip(excess_green(image) - 0.02, 0, None)
+    assert s0.shape == (H, W + 1) and np.all(s0[:, 0] == 0)
+    np.testing.assert_allclose(s0[:, -1], weights.sum(axis=1), rtol=1e-5)
+    np.testing.assert_allclose(s1[:, -1], (weights * np.arange(W)).sum(axis=1), rtol=1e-5)
 
 
 def test_grid_subsample_is_deterministic_and_bounded():
@@ -60,8 +66,8 @@ def test_hypotheses_keep_the_single_seed_result_with_the_best_contrast():
     params = dict(CRBD_LIKE, refine=True, curved=True)
     several = Carolif(**params, hypotheses=3, random_state=0).detect(image)
     singles = [Carolif(**params, random_state=k).detect(image) for k in range(3)]
-    sums = weight_sums(image)
-    scores = [row_contrast(sums, list(r.rows)) for r in singles]
+    sums = plant_sums(image)
+    scores = [plant_crda(*sums, list(r.rows)) for r in singles]
     assert len(set(np.round(scores, 6))) > 1, "the seeds should give different rows here"
     np.testing.assert_allclose(several.hypothesis_scores, scores)
     best = singles[int(np.argmax(scores))]

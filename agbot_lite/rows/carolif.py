@@ -33,7 +33,7 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 Our additions (off in the thesis's configuration): ``extend`` follows each row through the
 whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
 repeats the random steps with several RANSAC seeds and keeps the rows with the best
-:func:`row_contrast` (``select``).
+:func:`plant_crda` (``select``).
 
 Speed.  The thesis spends over 90 % of its 108 ms in HDBSCAN on every foreground pixel.
 Here the mask is first reduced by ``downscale`` (``cv2.resize`` with area averaging, a cell
@@ -93,7 +93,7 @@ class CarolifResult(Detection):
         With ``refine=True``: the rows (image coordinates) before the joint refinement,
         i.e. what the thesis's steps (and the curved extension) found; else ().
     hypothesis_scores:
-        With ``hypotheses > 1``: :func:`row_contrast` of each seed's rows (the highest
+        With ``hypotheses > 1``: :func:`plant_crda` of each seed's rows (the highest
         won); else ().
     """
 
@@ -110,35 +110,41 @@ class CarolifResult(Detection):
     hypothesis_scores: tuple[float, ...] = ()
 
 
-def row_contrast(weight_sums: np.ndarray, rows: list[RowCurve]) -> float:
-    """How much more plant there is on three adjacent rows than half-way between them.
+def plant_sums(rgb: np.ndarray, offset: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    """Running sums along each image row of the plant weights ``max(0, ExG - offset)`` and
+    of weight * column: two (H, W + 1) float arrays for :func:`plant_crda`."""
+    weights = np.clip(excess_green(rgb) - offset, 0.0, None)
+    h, w = weights.shape
+    s0, s1 = np.zeros((h, w + 1)), np.zeros((h, w + 1))
+    np.cumsum(weights, axis=1, out=s0[:, 1:])
+    np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
+    return s0, s1
 
-    ``weight_sums``: (H, W + 1) running sums along each image row of the plant weights
-    (``max(0, ExG - 0.02)``).  The three rows nearest the image centre
-    (:func:`agbot_lite.rows.evaluate.rows_to_columns`) and the four lines half a spacing
-    beside them get windows of +- 0.1 spacing (CRDA's tolerance) in every image row; the
-    score is the mean weight per pixel on the rows minus that on the half-way lines.  Rows
-    on the plants and spaced like them score high; rows between the plants, or spaced at
-    half or twice the true spacing, low.  Fewer than two rows score -inf.
+
+def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowCurve],
+               window: float = 0.2) -> float:
+    """CRDA of three adjacent rows against the plants' own centres: a score without truth.
+
+    ``weight_sums``, ``moment_sums``: (H, W + 1) running sums along each image row of the
+    plant weights ``max(0, ExG - 0.02)`` and of weight * column.  For the three rows nearest
+    the image centre (:func:`agbot_lite.rows.evaluate.rows_to_columns`), in every image row,
+    the weighted mean column of the plants within ``+- window`` spacings of each row stands
+    in for the ground truth, and the row scores CRDA's ``max(0, 1 - (e / (0.1 d))^2)``; a
+    window without plants scores 0.  The mean over image rows and rows is in [0, 1]: rows
+    centred on the plants score high, rows beside them or between them low.  Fewer than two
+    rows score -inf.
     """
-    from agbot_lite.rows.evaluate import rows_to_columns
+    from agbot_lite.rows.evaluate import CRDA_SIGMA, rows_to_columns
 
     if len(rows) < 2:
         return float("-inf")
     h, w = weight_sums.shape[0], weight_sums.shape[1] - 1
     x = rows_to_columns(rows, h, w)
     d = np.maximum(np.abs(x[:, 2] - x[:, 0]) / 2.0, 2.0)
-    half = np.maximum(0.1 * d, 1.0)[:, None]
-
-    def density(columns: np.ndarray) -> float:
-        lo = np.clip(np.floor(columns - half), 0, w).astype(int)
-        hi = np.clip(np.ceil(columns + half) + 1, 0, w).astype(int)
-        mass = np.take_along_axis(weight_sums, hi, 1) - np.take_along_axis(weight_sums, lo, 1)
-        return float(mass.sum() / max(float((hi - lo).sum()), 1.0))
-
-    between = np.column_stack([x[:, 0] - 0.5 * d, x[:, 0] + 0.5 * d, x[:, 2] - 0.5 * d,
-                               x[:, 2] + 0.5 * d])
-    return density(x) - density(between)
+    half = np.maximum(window * d, 1.0)[:, None] * np.ones((1, 3))
+    centres = _window_centroids(weight_sums, moment_sums, x, half, w)
+    error = (centres - x) / (CRDA_SIGMA * d[:, None])
+    return float(np.where(np.isfinite(error), np.clip(1.0 - error**2, 0.0, None), 0.0).mean())
 
 
 def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
@@ -779,8 +785,8 @@ class Carolif:
     hypotheses:
         Our addition against RANSAC's luck: the random steps (fit, follow, refine) run with
         ``hypotheses`` seeds (``random_state``, ``+ 1``, ...) on the same clusters, and the
-        result whose three rows have the highest :func:`row_contrast` (plant on the rows
-        minus plant half-way between them) is kept.  On hard CRBD images one seed's rows
+        result whose three rows have the highest :func:`plant_crda` (CRDA against the
+        plants' own centres) is kept.  On hard CRBD images one seed's rows
         land on the plants and another's between them; the score tells them apart without
         ground truth.  Costs ``hypotheses`` times those steps; scores in
         ``result.hypothesis_scores``.
@@ -1051,10 +1057,9 @@ class Carolif:
             t_mask = time.perf_counter()
             full_mask = segment_mask(rgb, self.min_exg)
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
-        weights = None
+        sums = None
         if self.hypotheses > 1:
-            weights = np.zeros((rgb.shape[0], rgb.shape[1] + 1))
-            np.cumsum(np.clip(excess_green(rgb) - 0.02, 0.0, None), axis=1, out=weights[:, 1:])
+            sums = plant_sums(rgb)
         best, scores = None, []
         for k in range(self.hypotheses):
             candidate = self._rows_from_clusters(clusters, rgb, homography, full_mask,
@@ -1063,7 +1068,7 @@ class Carolif:
                 best = candidate
                 break
             t_select = time.perf_counter()
-            scores.append(row_contrast(weights, candidate[2]))
+            scores.append(plant_crda(*sums, candidate[2]))
             if best is None or scores[-1] > max(scores[:-1]):
                 best = candidate
             timings["select"] = timings.get("select", 0.0) + (time.perf_counter() - t_select) * 1e3
