@@ -21,6 +21,7 @@ Three working-image sizes:
 Frames: the CRBD images when ``crbd_dir()`` is available, else synthetic fields.
 
     PYTHONPATH=. python benchmarks/issue4_carolif.py [--frames N] [--ref-frames M]
+    PYTHONPATH=. python benchmarks/issue4_carolif.py --callgrind 10 30   # instructions, no clock
 """
 
 from __future__ import annotations
@@ -65,15 +66,73 @@ def time_detector(detector, frames, repeat: int = 1):
     return np.array(times), np.array(scores)
 
 
+def detect_only(mode: str, n: int) -> None:
+    """Run one detector (crbd settings) over the first ``n`` frames; for ``--callgrind``."""
+    crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif"]}
+    detector = Carolif(**crbd) if mode == "fast" else Carolif.reference(**crbd)
+    _, frames = load_frames(n)
+    detector.detect(frames[0][0])
+    for image, _ in frames:
+        detector.detect(image)
+
+
+def callgrind(first: int, last: int) -> None:
+    """Instructions per frame, counted by valgrind's callgrind (repeatable whatever the load).
+
+    Each detector runs over the first ``first`` and the first ``last`` frames in two
+    processes; the difference divided by ``last - first`` is its count per frame on frames
+    ``first + 1 .. last``, with start-up, imports and warm-up cancelled out.  Slow: valgrind
+    runs Python about 50 times slower (about 5 minutes on two cores).
+    """
+    import re
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+    from concurrent.futures import ThreadPoolExecutor
+
+    if shutil.which("valgrind") is None:
+        raise SystemExit("--callgrind needs valgrind on the PATH")
+
+    def count(mode: str, n: int) -> int:
+        with tempfile.TemporaryDirectory() as tmp:
+            out = subprocess.run(
+                ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out",
+                 sys.executable, __file__, "--detect-only", mode, str(n)],
+                capture_output=True, text=True, check=True)
+        return int(re.search(r"Collected : (\d+)", out.stderr).group(1))
+
+    runs = [(m, n) for m in ("fast", "reference") for n in (first, last)]
+    with ThreadPoolExecutor(2) as pool:
+        counts = dict(zip(runs, pool.map(lambda r: count(*r), runs), strict=True))
+    per_frame = {m: (counts[m, last] - counts[m, first]) / (last - first)
+                 for m in ("fast", "reference")}
+    print(f"instructions per frame, crbd settings, frames {first + 1}-{last} (callgrind):")
+    for m, v in per_frame.items():
+        print(f"  {m:<10} {v / 1e6:8.1f} M")
+    print(f"  ratio      {per_frame['reference'] / per_frame['fast']:8.2f}x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=57, help="frames for the fast detector")
     parser.add_argument("--ref-frames", type=int, default=57, help="frames for the reference")
+    parser.add_argument("--callgrind", nargs=2, type=int, metavar=("FIRST", "LAST"),
+                        help="instead of timing, count instructions per frame with valgrind "
+                             "over frames FIRST+1..LAST (e.g. 10 30)")
+    parser.add_argument("--detect-only", nargs=2, metavar=("MODE", "N"), help=argparse.SUPPRESS)
     args = parser.parse_args()
+    import cv2
     from threadpoolctl import threadpool_limits
 
+    cv2.setNumThreads(1)  # OpenCV's own pool is not one threadpoolctl knows
     with threadpool_limits(1):
-        run(args)
+        if args.detect_only:
+            detect_only(args.detect_only[0], int(args.detect_only[1]))
+        elif args.callgrind:
+            callgrind(*args.callgrind)
+        else:
+            run(args)
 
 
 def run(args) -> None:

@@ -63,7 +63,8 @@ def test_grid_subsample_is_deterministic_and_bounded():
 
 def test_hypotheses_keep_the_single_seed_result_with_the_best_contrast():
     image, _ = perspective_field(weeds=600, seed=1)  # weedy enough for seeds to differ
-    params = dict(CRBD_LIKE, refine=True, curved=True)
+    # grid: the clusters do not depend on the seed, so hypothesis k is the run with seed k
+    params = dict(CRBD_LIKE, refine=True, curved=True, subsample="grid")
     several = Carolif(**params, hypotheses=3, random_state=0).detect(image)
     singles = [Carolif(**params, random_state=k).detect(image) for k in range(3)]
     sums = plant_sums(image)
@@ -90,3 +91,14 @@ def test_all_soil_image_still_gives_no_rows_with_hypotheses():
     soil = np.full((H, W, 3), (125, 95, 70), np.uint8)
     result = Carolif(**CRBD_LIKE, hypotheses=3, curved=True, refine=True).detect(soil)
     assert result.rows == ()
+
+
+def test_stride_subsample_is_deterministic():
+    image, _ = perspective_field(weeds=30)
+    params = dict(CRBD_LIKE, max_points=150, subsample="stride")
+    a = Carolif(**params, random_state=0).detect(image)
+    b = Carolif(**params, random_state=9).detect(image)
+    assert len(a.clusters) == len(b.clusters) > 0
+    for ca, cb in zip(a.clusters, b.clusters, strict=True):
+        np.testing.assert_array_equal(ca, cb)
+    assert len(a.work_rows) >= 3  # still finds the rows of the top view

@@ -31,9 +31,10 @@ CRBD_SETTINGS: dict = {
 }
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
-    "carolif": {"min_cluster_size": 50, "refine": True, "max_fit_points": 200, "min_exg": 0.03},
+    "carolif": {"min_cluster_size": 50, "refine": True, "max_fit_points": 200, "min_exg": 0.03,
+                "subsample": "grid"},
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
-                       "hypotheses": 3},
+                       "subsample": "grid", "hypotheses": 3},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

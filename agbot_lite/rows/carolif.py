@@ -761,12 +761,16 @@ class Carolif:
     max_points:
         Cluster at most this many points (None = all); how they are chosen is ``subsample``.
     subsample:
-        ``"grid"`` (default): coarser and coarser cells (``downscale + 1``, ``+ 2``, ...
-        pixels per side, a cell counts when half of it is plant) until at most
-        ``max_points`` remain; deterministic and spatially even.  ``"random"``: a seeded
-        random subsample of the ``downscale`` cells.  ``min_cluster_size`` is scaled by the
-        pixels each point stands for either way.  On crbd-dev the grid gave the same CRDA
-        as random with 600 points (over 4 seeds: 0.669 vs 0.659 straight), 4 ms faster.
+        How ``max_points`` are chosen.  ``"random"`` (default): a seeded random subsample of
+        the ``downscale`` cells.  ``"grid"``: coarser and coarser cells (``downscale + 1``,
+        ``+ 2``, ... pixels per side, a cell counts when half of it is plant) until at most
+        ``max_points`` remain; deterministic, and 2-3 ms faster per CRBD frame.
+        ``"stride"``: every n-th cell in raster order (deterministic).  ``min_cluster_size``
+        is scaled by the pixels each point stands for in every case.  Measured: on crbd-dev
+        grid and random score the same (straight, mean over 4 seeds: 0.661 vs 0.659; stride
+        0.665 over 5) and crbd-eval uses the grid; on the synthetic challenging drive of
+        lesson 3f the coarse cells drop thin rows (row-centre error 9.3 px vs 7.7 px), so the
+        default stays random.
     fit_full_resolution:
         After clustering the reduced points, give every full-resolution plant pixel the
         label of its nearest clustered point (within about two point spacings; others are
@@ -816,12 +820,12 @@ class Carolif:
         hdbscan_algorithm: str = "prims_kdtree",
         leaf_size: int = 40,
         ransac_max_trials: int = 50,
-        max_points: int | None = 400,
+        max_points: int | None = 600,
         fit_full_resolution: bool = True,
         max_fit_points: int | None = None,
         plain_ransac: bool = False,
         random_state: int = 0,
-        subsample: str = "grid",
+        subsample: str = "random",
         ransac_stop_probability: float = 0.99,
         hypotheses: int = 1,
     ):
@@ -883,8 +887,9 @@ class Carolif:
             if not (x1 > x0 >= 0 and y1 > y0 >= 0):
                 raise ValueError(f"roi must be (x0, y0, x1, y1) with x1 > x0 >= 0, y1 > y0 >= 0,"
                                  f" got {self.roi}")
-        if self.subsample not in ("grid", "random"):
-            raise ValueError(f"subsample must be 'grid' or 'random', got {self.subsample!r}")
+        if self.subsample not in ("grid", "random", "stride"):
+            raise ValueError(f"subsample must be 'grid', 'stride' or 'random', got "
+                             f"{self.subsample!r}")
         if int(self.hypotheses) != self.hypotheses or self.hypotheses < 1:
             raise ValueError(f"hypotheses must be an integer >= 1, got {self.hypotheses}")
         if not 0 < self.ransac_stop_probability <= 1:
@@ -1040,8 +1045,12 @@ class Carolif:
                 points = mask_points(mask, cell)
             factor = float(cell) ** 2
         elif self.max_points is not None and n_points > self.max_points:
-            rng = np.random.default_rng(self.random_state)
-            points = points[np.sort(rng.choice(n_points, self.max_points, replace=False))]
+            if self.subsample == "stride":  # systematic: evenly spaced in raster order
+                keep = np.round(np.linspace(0, n_points - 1, self.max_points)).astype(int)
+            else:
+                rng = np.random.default_rng(self.random_state)
+                keep = np.sort(rng.choice(n_points, self.max_points, replace=False))
+            points = points[keep]
             factor *= n_points / self.max_points
         clusters, noise, iterations = self._cluster(points, factor)
         if self.fit_full_resolution and factor > 1 and clusters:
