@@ -80,7 +80,7 @@ def test_hypotheses_keep_the_single_seed_result_with_the_best_contrast():
 
 
 @pytest.mark.parametrize("bad", [dict(hypotheses=0), dict(hypotheses=1.5),
-                                 dict(subsample="poisson"), dict(ransac_stop_probability=0)])
+                                 dict(subsample="stride"), dict(ransac_stop_probability=0)])
 def test_bad_parameters_are_named(bad):
     name = next(iter(bad))
     with pytest.raises(ValueError, match=name):
@@ -91,14 +91,3 @@ def test_all_soil_image_still_gives_no_rows_with_hypotheses():
     soil = np.full((H, W, 3), (125, 95, 70), np.uint8)
     result = Carolif(**CRBD_LIKE, hypotheses=3, curved=True, refine=True).detect(soil)
     assert result.rows == ()
-
-
-def test_stride_subsample_is_deterministic():
-    image, _ = perspective_field(weeds=30)
-    params = dict(CRBD_LIKE, max_points=150, subsample="stride")
-    a = Carolif(**params, random_state=0).detect(image)
-    b = Carolif(**params, random_state=9).detect(image)
-    assert len(a.clusters) == len(b.clusters) > 0
-    for ca, cb in zip(a.clusters, b.clusters, strict=True):
-        np.testing.assert_array_equal(ca, cb)
-    assert len(a.work_rows) >= 3  # still finds the rows of the top view

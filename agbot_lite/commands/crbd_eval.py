@@ -15,8 +15,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
@@ -67,7 +65,10 @@ def run(args: argparse.Namespace) -> int:
               f"{s.mean_iou:>10.4f}{s.median_ms:>11.1f}")
     seeded = [m for m in methods if m in SEEDED_METHODS]
     if args.seeds > 1 and seeded:
-        spread = seed_spread(args, seeded, overrides)
+        import numpy as np
+
+        first = {s.method: s.mean_crda for s in summarize(scores) if s.method in seeded}
+        spread = seed_spread(args, seeded, overrides, first)
         print(f"mean CRDA over {args.seeds} RANSAC seeds (random_state 0, 10, 20, ...):")
         for method, values in spread.items():
             print(f"  {method:<16} {np.mean(values):.4f} +- {np.std(values):.4f} "
@@ -90,14 +91,16 @@ def run(args: argparse.Namespace) -> int:
 SEEDED_METHODS = ("carolif", "carolif-curved")
 
 
-def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | None
-                ) -> dict[str, list[float]]:
+def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | None,
+                first: dict[str, float]) -> dict[str, list[float]]:
     """Mean CRDA of each method for ``args.seeds`` seeds, 0, 10, 20, ... (10 apart, so the
-    seeds of ``hypotheses`` > 1, ``random_state + k``, never overlap between runs)."""
+    seeds of ``hypotheses`` > 1, ``random_state + k``, never overlap between runs).
+
+    ``first``: each method's mean CRDA with seed 0, already scored by the main run."""
     from agbot_lite.rows.benchmark import evaluate_folder, summarize
 
-    spread: dict[str, list[float]] = {m: [] for m in methods}
-    for seed in range(args.seeds):
+    spread: dict[str, list[float]] = {m: [first[m]] for m in methods}
+    for seed in range(1, args.seeds):
         settings = {**(overrides or {}), "random_state": 10 * seed}
         scores = evaluate_folder(args.images, args.gt, methods, settings=settings)
         for summary in summarize(scores):

@@ -110,15 +110,24 @@ class CarolifResult(Detection):
     hypothesis_scores: tuple[float, ...] = ()
 
 
-def plant_sums(rgb: np.ndarray, offset: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
-    """Running sums along each image row of the plant weights ``max(0, ExG - offset)`` and
-    of weight * column: two (H, W + 1) float arrays for :func:`plant_crda`."""
-    weights = np.clip(excess_green(rgb) - offset, 0.0, None)
+def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
+    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W)."""
+    return np.clip(excess_green(rgb) - offset, 0.0, None)
+
+
+def running_sums(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Running sums along each image row of ``weights`` (H, W) and of weight * column: two
+    (H, W + 1) float arrays starting with 0, so any window's sum is a difference of two."""
     h, w = weights.shape
     s0, s1 = np.zeros((h, w + 1)), np.zeros((h, w + 1))
     np.cumsum(weights, axis=1, out=s0[:, 1:])
     np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
     return s0, s1
+
+
+def plant_sums(rgb: np.ndarray, offset: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`running_sums` of :func:`plant_weights`, the input of :func:`plant_crda`."""
+    return running_sums(plant_weights(rgb, offset))
 
 
 def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowCurve],
@@ -134,7 +143,7 @@ def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowC
     centred on the plants score high, rows beside them or between them low.  Fewer than two
     rows score -inf.
     """
-    from agbot_lite.rows.evaluate import CRDA_SIGMA, rows_to_columns
+    from agbot_lite.rows.evaluate import crda_scores, rows_to_columns
 
     if len(rows) < 2:
         return float("-inf")
@@ -143,8 +152,7 @@ def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowC
     d = np.maximum(np.abs(x[:, 2] - x[:, 0]) / 2.0, 2.0)
     half = np.maximum(window * d, 1.0)[:, None] * np.ones((1, 3))
     centres = _window_centroids(weight_sums, moment_sums, x, half, w)
-    error = (centres - x) / (CRDA_SIGMA * d[:, None])
-    return float(np.where(np.isfinite(error), np.clip(1.0 - error**2, 0.0, None), 0.0).mean())
+    return float(crda_scores(x, centres, d).mean())
 
 
 def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
@@ -588,11 +596,8 @@ def refine_rows(
         columns[ys].ravel(), rcond=None,
     )[0]
     y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
-    weights = np.clip(excess_green(rgb[int(y[0])::row_step]) - offset, 0.0, None)
-    s0 = np.zeros((len(y), w + 1))
-    s1 = np.zeros((len(y), w + 1))
-    np.cumsum(weights, axis=1, out=s0[:, 1:])
-    np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
+    weights = plant_weights(rgb[int(y[0])::row_step], offset)
+    s0, s1 = running_sums(weights)
     if periodic:
         found = periodic_rows(weights, y, coef, y_lo)
         if found is not None and check_periodic:
@@ -765,10 +770,9 @@ class Carolif:
         the ``downscale`` cells.  ``"grid"``: coarser and coarser cells (``downscale + 1``,
         ``+ 2``, ... pixels per side, a cell counts when half of it is plant) until at most
         ``max_points`` remain; deterministic, and 2-3 ms faster per CRBD frame.
-        ``"stride"``: every n-th cell in raster order (deterministic).  ``min_cluster_size``
-        is scaled by the pixels each point stands for in every case.  Measured: on crbd-dev
-        grid and random score the same (straight, mean over 4 seeds: 0.661 vs 0.659; stride
-        0.665 over 5) and crbd-eval uses the grid; on the synthetic challenging drive of
+        ``min_cluster_size`` is scaled by the pixels each point stands for either way.
+        Measured: on crbd-dev grid and random score the same (straight, mean over 4 seeds:
+        0.661 vs 0.659) and crbd-eval uses the grid; on the synthetic challenging drive of
         lesson 3f the coarse cells drop thin rows (row-centre error 9.3 px vs 7.7 px), so the
         default stays random.
     fit_full_resolution:
@@ -887,9 +891,8 @@ class Carolif:
             if not (x1 > x0 >= 0 and y1 > y0 >= 0):
                 raise ValueError(f"roi must be (x0, y0, x1, y1) with x1 > x0 >= 0, y1 > y0 >= 0,"
                                  f" got {self.roi}")
-        if self.subsample not in ("grid", "random", "stride"):
-            raise ValueError(f"subsample must be 'grid', 'stride' or 'random', got "
-                             f"{self.subsample!r}")
+        if self.subsample not in ("grid", "random"):
+            raise ValueError(f"subsample must be 'grid' or 'random', got {self.subsample!r}")
         if int(self.hypotheses) != self.hypotheses or self.hypotheses < 1:
             raise ValueError(f"hypotheses must be an integer >= 1, got {self.hypotheses}")
         if not 0 < self.ransac_stop_probability <= 1:
@@ -1045,12 +1048,8 @@ class Carolif:
                 points = mask_points(mask, cell)
             factor = float(cell) ** 2
         elif self.max_points is not None and n_points > self.max_points:
-            if self.subsample == "stride":  # systematic: evenly spaced in raster order
-                keep = np.round(np.linspace(0, n_points - 1, self.max_points)).astype(int)
-            else:
-                rng = np.random.default_rng(self.random_state)
-                keep = np.sort(rng.choice(n_points, self.max_points, replace=False))
-            points = points[keep]
+            rng = np.random.default_rng(self.random_state)
+            points = points[np.sort(rng.choice(n_points, self.max_points, replace=False))]
             factor *= n_points / self.max_points
         clusters, noise, iterations = self._cluster(points, factor)
         if self.fit_full_resolution and factor > 1 and clusters:
@@ -1066,22 +1065,16 @@ class Carolif:
             t_mask = time.perf_counter()
             full_mask = segment_mask(rgb, self.min_exg)
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
-        sums = None
+        candidates = [self._rows_from_clusters(clusters, rgb, homography, full_mask,
+                                               self.random_state + k, timings)
+                      for k in range(self.hypotheses)]
+        scores: list[float] = []
         if self.hypotheses > 1:
-            sums = plant_sums(rgb)
-        best, scores = None, []
-        for k in range(self.hypotheses):
-            candidate = self._rows_from_clusters(clusters, rgb, homography, full_mask,
-                                                 self.random_state + k, timings)
-            if self.hypotheses == 1:
-                best = candidate
-                break
             t_select = time.perf_counter()
-            scores.append(plant_crda(*sums, candidate[2]))
-            if best is None or scores[-1] > max(scores[:-1]):
-                best = candidate
-            timings["select"] = timings.get("select", 0.0) + (time.perf_counter() - t_select) * 1e3
-        kept, rejected, image_rows, seed_rows = best
+            sums = plant_sums(rgb)
+            scores = [plant_crda(*sums, candidate[2]) for candidate in candidates]
+            timings["select"] = (time.perf_counter() - t_select) * 1e3
+        kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
         bottom = float(rgb.shape[0] - 1)
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),

@@ -157,6 +157,20 @@ def _check_columns(columns: np.ndarray, truth: CropRowTruth) -> np.ndarray:
     return columns
 
 
+def crda_scores(
+    detected: np.ndarray, reference: np.ndarray, spacing: np.ndarray, sigma: float = CRDA_SIGMA
+) -> np.ndarray:
+    """CRDA's per-row score ``max(0, 1 - ((reference - detected) / (sigma d))^2)``.
+
+    ``detected``, ``reference``: (n, 3) columns; ``spacing``: (n,) row spacing ``d`` in
+    pixels.  NaN on either side scores 0.  Used by :func:`crda_details` against the ground
+    truth and by :func:`agbot_lite.rows.carolif.plant_crda` against the plants' centres.
+    """
+    with np.errstate(invalid="ignore"):
+        per_row = np.maximum(0.0, 1.0 - ((reference - detected) / (sigma * spacing[:, None])) ** 2)
+    return np.nan_to_num(per_row, nan=0.0)
+
+
 def crda_details(
     columns: np.ndarray,
     truth: CropRowTruth,
@@ -172,14 +186,10 @@ def crda_details(
     if sigma <= 0:
         raise ValueError(f"sigma must be positive, got {sigma}")
     u = columns[truth.rows]  # (n, 3)
-    tol = sigma * truth.spacing[:, None]
     scores = []
     per_rows = []
     for s in shifts:
-        truth_u = truth.columns(np.array([s - 1, s, s + 1]))
-        with np.errstate(invalid="ignore"):
-            per_row = np.maximum(0.0, 1.0 - ((truth_u - u) / tol) ** 2)
-        per_row = np.nan_to_num(per_row, nan=0.0)
+        per_row = crda_scores(u, truth.columns(np.array([s - 1, s, s + 1])), truth.spacing, sigma)
         per_rows.append(per_row)
         scores.append(per_row.mean())
     by_shift = np.array(scores)
