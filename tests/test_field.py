@@ -76,19 +76,21 @@ def test_truth_equals_projection_of_row_centre_lines():
     params = PRESETS["easy"].replace(yaw_deg=5.0, lateral_offset=0.1)
     frame = render_field(params=params, seed=0)
     truth = frame.truth
-    k0_x = row_centre(params, np.arange(params.n_rows), 2.0)
-    # which row is central: the one whose truth column at the bottom matches its projection
     Y = np.linspace(0.8, 3.0, 30)
-    best = None
-    for k in range(params.n_rows):
+
+    def error(k: int, j: int) -> float:
+        """Largest pixel gap between ground row k's projection and the truth's row j."""
         uv = project_ground(params, row_centre(params, k, Y), Y)
         v = uv[:, 1]
         ok = (v >= truth.first_row) & (v <= truth.height - 1)
-        expected = np.interp(v[ok], truth.rows, truth.columns(0))
-        err = np.max(np.abs(expected - uv[ok, 0]))
-        best = err if best is None else min(best, err)
-    assert k0_x.shape == (params.n_rows,)
-    assert best < 0.05  # pixels: the truth is the exact projection, not an estimate
+        return float(np.max(np.abs(np.interp(v[ok], truth.rows, truth.columns(j)) - uv[ok, 0])))
+
+    # the central ground row is the one the truth's row 0 follows; its neighbours must then
+    # be the truth's rows -1 and +1, exactly (the truth is the projection, not an estimate)
+    central = int(np.argmin([error(k, 0) for k in range(params.n_rows)]))
+    assert 0 < central < params.n_rows - 1
+    for j in (-1, 0, 1):
+        assert error(central + j, j) < 0.05, j
 
 
 def test_ground_projection_round_trip():

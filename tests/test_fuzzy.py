@@ -122,7 +122,16 @@ def test_compute_many_keeps_shape_and_broadcasts(system):
         {"RightCam_y": np.full((2, 3), 550.0), "IoU_overlap": 2.0, "LeftCam_y": 550.0}
     )
     assert out.shape == (2, 3)
-    assert np.allclose(out, out[0, 0])
+    scalar = system.compute({"RightCam_y": 550.0, "IoU_overlap": 2.0, "LeftCam_y": 550.0})
+    np.testing.assert_allclose(out, scalar, atol=0.5)
+    # different values along the broadcast axes give different outputs, in the right places
+    mixed = system.compute_many({"RightCam_y": np.array([[550.0], [240.0]]),
+                                 "IoU_overlap": np.array([2.0, 24.0, 2.0]), "LeftCam_y": 550.0})
+    assert mixed.shape == (2, 3)
+    for i, right in enumerate((550.0, 240.0)):
+        for j, iou in enumerate((2.0, 24.0, 2.0)):
+            one = system.compute({"RightCam_y": right, "IoU_overlap": iou, "LeftCam_y": 550.0})
+            assert abs(mixed[i, j] - one) < 0.5 or (np.isnan(one) and np.isnan(mixed[i, j]))
 
 
 def test_explain_strengths_equal_skfuzzys(system):

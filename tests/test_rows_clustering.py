@@ -31,7 +31,12 @@ def test_every_clusterer_runs_and_bad_input_raises():
     points, truth = synthetic_row_points(points_per_row=60, n_weeds=2, seed=1)
     runs = compare_clusterers(points, truth=truth)
     assert [r.name for r in runs] == list(CLUSTERERS)
-    assert all(r.labels.shape == (len(points),) and r.ms >= 0 for r in runs)
+    assert all(r.labels.shape == (len(points),) for r in runs)
+    # every clusterer finds some of the row structure (ARI 0 = chance); KMeans and
+    # agglomerative make exactly the number of clusters they are asked for
+    assert all(r.ari > 0.2 for r in runs), {r.name: r.ari for r in runs}
+    n_rows = len(set(truth[truth >= 0]))
+    assert {r.name: r.n_clusters for r in runs}["kmeans"] == n_rows
     with pytest.raises(ValueError, match="unknown clusterer"):
         run_clusterer("dbscan", points)
     with pytest.raises(ValueError, match=r"\(n >= 2, 2\)"):

@@ -358,8 +358,12 @@ def test_unsharp_mask_cannot_undo_strong_blur():
 
 
 def test_inference_time_reports_positive_median():
-    t = metrics.inference_time(models.EndToEndCNN(3), 150, repeats=2, warmup=1, threads=1)
-    assert t.median_s > 0 and t.threads == 1 and t.p10_s <= t.p90_s
+    import torch
+
+    before = torch.get_num_threads()
+    t = metrics.inference_time(models.EndToEndCNN(3), 150, repeats=3, warmup=1, threads=1)
+    assert t.median_s > 0 and t.threads == 1 and t.p10_s <= t.median_s <= t.p90_s
+    assert torch.get_num_threads() == before  # the thread setting is restored
 
 
 def test_detector_per_class_nms_keeps_overlapping_boxes_of_different_classes():
@@ -380,7 +384,18 @@ def test_detector_per_class_nms_keeps_overlapping_boxes_of_different_classes():
         Two(), 64, 16, min_score=0.5, iou_threshold=0.1, class_agnostic=False
     ).detect(image)
     assert set(per_class.labels) == {"ragweed", "pigweed"}
-    assert len(per_class) >= len(agnostic)
+    assert len(per_class) > len(agnostic)
+    # class-agnostic NMS keeps no two boxes overlapping more than its threshold; per class,
+    # a ragweed and a pigweed box may overlap (here across the colour edge)
+    from agbot_lite.vision.boxes import iou
+
+    def worst_overlap(result, same_class_ok):
+        pairs = [(i, j) for i in range(len(result)) for j in range(i + 1, len(result))
+                 if not same_class_ok or result.labels[i] != result.labels[j]]
+        return max((iou(result.boxes[i], result.boxes[j]) for i, j in pairs), default=0.0)
+
+    assert worst_overlap(agnostic, False) <= 0.1
+    assert worst_overlap(per_class, True) > 0.1
 
 
 def test_fold_batchnorm_gives_the_same_outputs(lite0):

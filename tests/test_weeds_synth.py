@@ -103,9 +103,19 @@ def test_write_and_load_folder(tmp_path):
     # disjoint splits: no identical image in train and test
     tr = {im.tobytes() for im in splits["train"].images}
     assert not any(im.tobytes() in tr for im in splits["test"].images)
-    # the reloaded pixels are exactly what was rendered (PNG is lossless)
+    # the reloaded pixels are exactly what was rendered (PNG is lossless); the train split is
+    # rendered with seed 0 * 1000 + 1
+    rendered = make_weed_dataset(3, 48, 1)
+    for c in range(len(SPECIES)):
+        np.testing.assert_array_equal(splits["train"].images[splits["train"].labels == c],
+                                      rendered.images[rendered.labels == c])
+    # a second call with the same arguments reuses the folder instead of rendering again
+    stamp = (root / ".complete").stat().st_mtime_ns
+    first_png = next((root / "train").rglob("*.png"))
+    first_png.write_bytes(b"sentinel")
     again = write_weed_dataset(tmp_path / "ds", sizes={"train": 3, "val": 1, "test": 2}, size=48)
-    assert again == root
+    assert again == root and (root / ".complete").stat().st_mtime_ns == stamp
+    assert first_png.read_bytes() == b"sentinel"
 
 
 def test_loader_skips_corrupt_and_rejects_empty(tmp_path):
