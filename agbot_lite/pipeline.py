@@ -408,11 +408,13 @@ class Pipeline:
         n, _, stats, cents = cv2.connectedComponentsWithStats(seg.mask.astype(np.uint8), 8)
         boxes, grounds, secs = [], [], []
         nominal = view.nominal
+        # every blob centre on the ground at once (one camera model, arrays in, arrays out)
+        ground = ground_coordinates(nominal, cents[:, 0], cents[:, 1])  # (n, 2) metres
         for j in range(1, n):
             x, y, w, h, area = stats[j]
             if not self.min_area <= area <= self.max_area:
                 continue
-            gx, gy = ground_coordinates(nominal, cents[j, 0], cents[j, 1])
+            gx, gy = ground[j]
             if not np.isfinite(gx):
                 continue
             X = float(gx)  # the nominal pose sits at the camera's mount: X is vehicle-frame

@@ -225,3 +225,11 @@ def test_truth_holds_for_random_moderate_poses(pose_seed):
                 curvature=float(rng.uniform(-0.04, 0.04)))
     frame = render_field("easy", seed=pose_seed, weed_pressure=0.0, **pose)
     assert np.mean(crop_row_fraction(frame) < 0.25) > 0.93, pose
+
+
+def test_crop_mask_is_the_crop_part_of_the_plant_mask():
+    frame = render_field("challenging", seed=3)
+    crop, plants = frame.crop_mask, frame.plant_mask
+    assert crop.shape == plants.shape == frame.image.shape[:2] and crop.dtype == bool
+    assert crop.any() and (plants & ~crop).any()  # crop and weeds both present
+    assert not (crop & ~plants).any()              # every crop pixel is a plant pixel

@@ -153,3 +153,17 @@ def test_top_view_figure_reports_degenerate_points_instead_of_crashing():
     assert len(good.axes[1].images) == 1 and len(good.axes[1].lines) == 3
     colours = label_image(np.array([[0, 1, 2]]))
     assert colours.shape == (1, 3, 3) and colours[0, 1, 1] > colours[0, 1, 0]  # crop is green
+
+
+def test_lines_to_top_and_back_agree_with_mapped_points():
+    """A camera-image line through two points maps into the top view onto the line through
+    the two mapped points, and lines_to_image takes it back."""
+    warp = TopViewWarp(QUAD)
+    p, q = np.array([120.0, 150.0]), np.array([170.0, 220.0])
+    line = np.cross([*p, 1.0], [*q, 1.0])[None, :]  # (a, b, c) with a x + b y + c = 0
+    top = warp.lines_to_top(line)[0]
+    for point in apply_homography(warp.H, np.array([p, q])):
+        assert abs(top @ [*point, 1.0]) / np.hypot(*top[:2]) < 1e-6
+    back = warp.lines_to_image(warp.lines_to_top(line))[0]
+    np.testing.assert_allclose(back / np.linalg.norm(back), line[0] / np.linalg.norm(line[0]),
+                               atol=1e-9)

@@ -79,10 +79,6 @@ class Variable:
                 return mf
         raise KeyError(f"variable {self.name!r} has no term {name!r}; terms: {self.term_names}")
 
-    def term_index(self, name: str) -> int:
-        """1-based index of term ``name`` (the numbering a ``.fis`` rule line uses)."""
-        return self.term_names.index(self.term(name).name) + 1
-
     def universe(self, points: int | None = None) -> np.ndarray:
         """Evenly spaced values covering the range, shape (points,).
 

@@ -54,7 +54,6 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-from sklearn.base import BaseEstimator, RegressorMixin
 
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
 from agbot_lite.vision._checks import to_rgb
@@ -388,42 +387,6 @@ def merge_duplicate_rows(rows: list[RowCurve], fraction: float = 0.3) -> list[Ro
     return rows
 
 
-class PolyFit(RegressorMixin, BaseEstimator):
-    """Least-squares polynomial ``y = polyval(coef_, X[:, 0])``, a light sklearn estimator.
-
-    sklearn's RANSAC refits its estimator on every random minimal sample; with
-    ``LinearRegression`` the per-call input checking costs ~1 ms, ten times the arithmetic.
-    This estimator does the same least squares (``numpy.linalg.lstsq`` on a Vandermonde
-    matrix) without the checks; ``RANSACRegressor`` still does all the consensus work.
-    """
-
-    def __init__(self, degree: int = 1):
-        self.degree = degree
-
-    def fit(self, X, y):
-        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
-        return self
-
-    def predict(self, X):
-        return np.polyval(self.coef_, X[:, 0])
-
-    def score(self, X, y):
-        residual = y - self.predict(X)
-        total = float(((y - y.mean()) ** 2).sum())
-        return 1.0 - float(residual @ residual) / max(total, 1e-12)
-
-
-class _LinearFit(PolyFit):
-    """Least squares ``y = X @ coef_`` (no intercept) for RANSAC on a given design matrix."""
-
-    def fit(self, X, y):
-        self.coef_ = np.linalg.lstsq(X, y, rcond=None)[0]
-        return self
-
-    def predict(self, X):
-        return X @ self.coef_
-
-
 def _window_centroids(
     s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int
 ) -> np.ndarray:
@@ -533,6 +496,7 @@ def refine_rows(
     max_trials: int = 50,
     random_state: int = 0,
     check_periodic: float = 1.0,
+    weights: np.ndarray | None = None,
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -569,6 +533,8 @@ def refine_rows(
     ----------
     rgb: the input image, uint8 (H, W, 3) RGB.
     rows: detected rows in image coordinates (at least two).
+    weights: :func:`plant_weights` of the whole image (H, W), if already computed (the
+        detector shares them between its seeds); None = computed here.
 
     Returns
     -------
@@ -578,6 +544,7 @@ def refine_rows(
     """
     from sklearn.linear_model import RANSACRegressor
 
+    from agbot_lite.rows._estimators import LinearFit
     from agbot_lite.rows.evaluate import rows_to_columns
 
     if len(rows) < 2:
@@ -596,7 +563,9 @@ def refine_rows(
         columns[ys].ravel(), rcond=None,
     )[0]
     y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
-    weights = plant_weights(rgb[int(y[0])::row_step], offset)
+    start = int(y[0])
+    weights = (plant_weights(rgb[start::row_step], offset) if weights is None
+               else weights[start::row_step])
     s0, s1 = running_sums(weights)
     if periodic:
         found = periodic_rows(weights, y, coef, y_lo)
@@ -628,7 +597,7 @@ def refine_rows(
         b = found[iy, ik] * scale
         coef = np.linalg.lstsq(a, b, rcond=None)[0]
         if step >= len(schedule) - robust_iterations:
-            ransac = RANSACRegressor(_LinearFit(), min_samples=a.shape[1] + 2,
+            ransac = RANSACRegressor(LinearFit(), min_samples=a.shape[1] + 2,
                                      residual_threshold=threshold, max_trials=max_trials,
                                      random_state=random_state)
             try:
@@ -664,6 +633,8 @@ def ransac_row(
     """
     import sklearn
     from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit
 
     x, y = points[:, 0].astype(float), points[:, 1].astype(float)
     if len(points) < degree + 3 or np.ptp(y) < 2:
@@ -1065,13 +1036,18 @@ class Carolif:
             t_mask = time.perf_counter()
             full_mask = segment_mask(rgb, self.min_exg)
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
-        candidates = [self._rows_from_clusters(clusters, rgb, homography, full_mask,
+        weights = None
+        if self.refine or self.hypotheses > 1:  # soft plant weights, shared by all seeds
+            t_weights = time.perf_counter()
+            weights = plant_weights(rgb)
+            timings["weights"] = (time.perf_counter() - t_weights) * 1e3
+        candidates = [self._rows_from_clusters(clusters, rgb, homography, full_mask, weights,
                                                self.random_state + k, timings)
                       for k in range(self.hypotheses)]
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
-            sums = plant_sums(rgb)
+            sums = running_sums(weights)
             scores = [plant_crda(*sums, candidate[2]) for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
@@ -1103,6 +1079,7 @@ class Carolif:
         rgb: np.ndarray,
         homography: np.ndarray,
         full_mask: np.ndarray | None,
+        weights: np.ndarray | None,
         seed: int,
         timings: dict[str, float],
     ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...]]:
@@ -1138,7 +1115,7 @@ class Carolif:
             # three passes (a quadratic needs the outlier guard; six passes or every image
             # row instead of every second gave the same CRDA on crbd-dev, slower)
             extra = dict(degree=2, robust_iterations=3) if self.curved else {}
-            refined = refine_rows(rgb, image_rows, random_state=seed, **extra)
+            refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights, **extra)
             if refined is not None:
                 seed_rows = sort_rows(image_rows, bottom)
                 image_rows = refined

@@ -235,15 +235,6 @@ class Scenario:
     def weed(self, weed_id: int) -> Weed:
         return self.weeds[weed_id]
 
-    def zone_truth(self) -> np.ndarray:
-        """(n_frames, n_sections) species index in the zone, -1 = no weed."""
-        out = np.full((len(self.frames), len(self.config.sections)), -1)
-        for t, fr in enumerate(self.frames):
-            for s, wid in enumerate(fr.in_zone):
-                if wid >= 0:
-                    out[t, s] = SPECIES.index(self.weeds[wid].species)
-        return out
-
 
 # ----------------------------------------------------------------------------- sprites
 def _sprite(species: str, size: int, seed: int):

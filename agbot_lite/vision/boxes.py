@@ -51,12 +51,6 @@ def as_box(box, *, name: str = "box") -> np.ndarray:
     return b
 
 
-def box_area(box) -> float:
-    """Area of a box in px^2."""
-    b = as_box(box)
-    return float((b[2] - b[0]) * (b[3] - b[1]))
-
-
 def box_center(box) -> tuple[float, float]:
     """Centre ``(x, y)`` of a box, px.  ``y`` is the fuzzy system's ``*Cam_y`` input."""
     b = as_box(box)

@@ -370,13 +370,6 @@ class WeedClassifier:
         labels = self._check_labels(labels, len(check_images(images)))
         return float((self.predict(images) == labels).mean())
 
-    def inference_model(self) -> nn.Module:
-        """One torch module from (N, 3, size, size) preprocessed tensors to logits."""
-        model = self._require_fitted()
-        if self.kind == "cnn":
-            return model
-        return _FullTransfer(self._backbone_net(), model, self.fine_tune_blocks)
-
     # -- persistence ----------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Save the trained weights with class names and preprocessing (a small .pt file).
@@ -471,14 +464,3 @@ class _Tail(nn.Module):
             x = b(x)
         x = F.relu6(self.net._bn1(self.net._conv_head(x)))
         return self.head(x.mean(dim=(2, 3)))
-
-
-class _FullTransfer(nn.Module):
-    def __init__(self, backbone: EfficientNetLite0, trained: nn.Module, fine_tune_blocks: int):
-        super().__init__()
-        self.backbone, self.trained, self.k = backbone, trained, fine_tune_blocks
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if self.k == 0:
-            return self.trained(self.backbone.features(x))
-        return self.trained(self.backbone.feature_map(x, upto=16 - self.k))
