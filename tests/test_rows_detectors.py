@@ -8,8 +8,9 @@ import pytest
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
-from agbot_lite.rows.carolif import Carolif, compose, ransac_row
+from agbot_lite.rows.carolif import Carolif, ransac_row
 from agbot_lite.rows.evaluate import crda, rows_to_columns
+from agbot_lite.rows.frontend import compose
 
 H, W = 240, 320
 SOIL = np.array([125, 95, 70], np.float32)

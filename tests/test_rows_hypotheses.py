@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agbot_lite.rows.carolif import Carolif, mask_points, plant_crda, plant_sums, segment_mask
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.frontend import mask_points, segment_mask
+from agbot_lite.rows.plant_score import plant_crda, plant_sums
 from agbot_lite.vision.vegetation import excess_green
 from tests.test_rows_refine import H, W, perspective_field, seed_rows
 

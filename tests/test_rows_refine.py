@@ -6,8 +6,9 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
-from agbot_lite.rows.carolif import Carolif, periodic_rows, refine_rows
+from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.evaluate import crda, rows_to_columns
+from agbot_lite.rows.refine import periodic_rows, refine_rows
 from agbot_lite.vision.vegetation import excess_green
 
 H, W = 240, 320

@@ -1,5 +1,6 @@
 """Light scikit-learn estimators for RANSAC (kept apart so importing the row detectors does
-not import scikit-learn; :mod:`agbot_lite.rows.carolif` loads this module when it fits)."""
+not import scikit-learn; :mod:`agbot_lite.rows.carolif` and :mod:`agbot_lite.rows.refine`
+load this module when they fit)."""
 
 from __future__ import annotations
 

@@ -15,6 +15,7 @@ run away when a row is extended to the full image height.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -121,13 +122,70 @@ class Detection:
     def columns(self, **kwargs) -> np.ndarray:
         """The three rows nearest the image centre as a (height, 3) ``.tmg`` array.
 
-        See :func:`agbot_lite.rows.evaluate.rows_to_columns` for the keyword arguments.
+        See :func:`rows_to_columns` for the keyword arguments.
         """
-        from agbot_lite.rows.evaluate import rows_to_columns
-
         return rows_to_columns(self.rows, *self.image_shape, **kwargs)
 
 
 def sort_rows(rows: list[RowCurve], y: float) -> tuple[RowCurve, ...]:
     """Rows sorted by their column at image row ``y`` (left to right)."""
     return tuple(sorted(rows, key=lambda r: float(r.x_at(y))))
+
+
+def rows_to_columns(
+    rows: Sequence[RowCurve],
+    height: int,
+    width: int,
+    *,
+    y_ref: float | None = None,
+    extrapolate: bool = True,
+) -> np.ndarray:
+    """Three adjacent detected rows nearest the image centre, one column per image row.
+
+    Parameters
+    ----------
+    rows:
+        Detected rows in image coordinates (any order).
+    height, width:
+        Image size, pixels.
+    y_ref:
+        Image row at which rows are ordered and "nearest the centre" is judged; default the
+        bottom row ``height - 1`` (every ``.crp`` ground truth reaches the bottom).
+    extrapolate:
+        With exactly two detected rows, add the third one spacing further out on the side
+        that keeps the middle row nearest the centre (``2 x_L - x_R`` or ``2 x_R - x_L`` per
+        image row).  With False, or with a single row, missing rows are NaN.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (height, 3), absolute columns (pixels) of rows -1, 0, +1 in every image row:
+        the ``.tmg`` form.  NaN where a row is missing (scores 0 in :func:`crda`).
+    """
+    if height < 1 or width < 1:
+        raise ValueError(f"image size must be positive, got {height}x{width}")
+    y_ref = float(height - 1) if y_ref is None else float(y_ref)
+    y = np.arange(height, dtype=float)
+    out = np.full((height, 3), np.nan)
+    if len(rows) == 0:
+        return out
+    order = sorted(rows, key=lambda r: float(r.x_at(y_ref)))
+    x_ref = np.array([float(r.x_at(y_ref)) for r in order])
+    centre = width / 2.0
+    curves = [r.x_at(y) for r in order]
+    if len(order) >= 3:
+        middles = np.arange(1, len(order) - 1)
+        m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
+        return np.column_stack(curves[m - 1 : m + 2])
+    if len(order) == 1:
+        out[:, 1] = curves[0]
+        return out
+    left, right = curves
+    if not extrapolate:
+        side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
+        out[:, side] = left
+        out[:, side + 1] = right
+        return out
+    if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre):  # left one is the middle row
+        return np.column_stack([2 * left - right, left, right])
+    return np.column_stack([left, right, 2 * right - left])

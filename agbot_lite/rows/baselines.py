@@ -32,13 +32,8 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import read_tmg
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
-from agbot_lite.rows.carolif import (
-    Carolif,
-    ransac_row,
-    rows_to_image,
-    segment_mask,
-    working_view,
-)
+from agbot_lite.rows.carolif import Carolif, ransac_row
+from agbot_lite.rows.frontend import rows_to_image, segment_mask, working_view
 from agbot_lite.vision._checks import to_rgb
 
 

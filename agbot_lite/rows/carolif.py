@@ -33,7 +33,9 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 Our additions (off in the thesis's configuration): ``extend`` follows each row through the
 whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
 repeats the random steps with several RANSAC seeds and keeps the rows with the best
-:func:`plant_crda` (``select``).
+:func:`agbot_lite.rows.plant_score.plant_crda` (``select``).  The front end these steps
+share with the baselines is :mod:`agbot_lite.rows.frontend`; the joint model is
+:mod:`agbot_lite.rows.refine`.
 
 Speed.  The thesis spends over 90 % of its 108 ms in HDBSCAN on every foreground pixel.
 Here the mask is first reduced by ``downscale`` (``cv2.resize`` with area averaging, a cell
@@ -52,14 +54,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
+from agbot_lite.rows.frontend import compose, mask_points, rows_to_image, segment_mask, working_view
+from agbot_lite.rows.plant_score import plant_crda, plant_weights, running_sums
+from agbot_lite.rows.refine import refine_rows
 from agbot_lite.vision._checks import to_rgb
-from agbot_lite.vision.vegetation import excess_green, to_uint8
-
-_KERNEL = np.ones((3, 3), np.uint8)
 
 
 @dataclass(frozen=True)
@@ -107,160 +108,6 @@ class CarolifResult(Detection):
     n_points: int = 0
     seed_rows: tuple[RowCurve, ...] = ()
     hypothesis_scores: tuple[float, ...] = ()
-
-
-def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
-    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W)."""
-    return np.clip(excess_green(rgb) - offset, 0.0, None)
-
-
-def running_sums(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Running sums along each image row of ``weights`` (H, W) and of weight * column: two
-    (H, W + 1) float arrays starting with 0, so any window's sum is a difference of two."""
-    h, w = weights.shape
-    s0, s1 = np.zeros((h, w + 1)), np.zeros((h, w + 1))
-    np.cumsum(weights, axis=1, out=s0[:, 1:])
-    np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
-    return s0, s1
-
-
-def plant_sums(rgb: np.ndarray, offset: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`running_sums` of :func:`plant_weights`, the input of :func:`plant_crda`."""
-    return running_sums(plant_weights(rgb, offset))
-
-
-def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowCurve],
-               window: float = 0.2) -> float:
-    """CRDA of three adjacent rows against the plants' own centres: a score without truth.
-
-    ``weight_sums``, ``moment_sums``: (H, W + 1) running sums along each image row of the
-    plant weights ``max(0, ExG - 0.02)`` and of weight * column.  For the three rows nearest
-    the image centre (:func:`agbot_lite.rows.evaluate.rows_to_columns`), in every image row,
-    the weighted mean column of the plants within ``+- window`` spacings of each row stands
-    in for the ground truth, and the row scores CRDA's ``max(0, 1 - (e / (0.1 d))^2)``; a
-    window without plants scores 0.  The mean over image rows and rows is in [0, 1]: rows
-    centred on the plants score high, rows beside them or between them low.  Fewer than two
-    rows score -inf.
-    """
-    from agbot_lite.rows.evaluate import crda_scores, rows_to_columns
-
-    if len(rows) < 2:
-        return float("-inf")
-    h, w = weight_sums.shape[0], weight_sums.shape[1] - 1
-    x = rows_to_columns(rows, h, w)
-    d = np.maximum(np.abs(x[:, 2] - x[:, 0]) / 2.0, 2.0)
-    half = np.maximum(window * d, 1.0)[:, None] * np.ones((1, 3))
-    centres = _window_centroids(weight_sums, moment_sums, x, half, w)
-    return float(crda_scores(x, centres, d).mean())
-
-
-def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
-    """Binary vegetation mask of step 1.2-1.3: ExG, Otsu, 3x3 open + close; uint8 0/255.
-
-    ``min_exg`` is a floor on the threshold in ExG units (ExG of bare soil is about 0,
-    of green leaves 0.1-0.7): Otsu always splits an image in two, even one with no plants.
-    """
-    exg = excess_green(image_rgb)
-    gray = to_uint8(exg)
-    lo, hi = float(exg.min()), float(exg.max())
-    if hi - lo < 1e-9 or hi <= min_exg:
-        return np.zeros(exg.shape, np.uint8)
-    otsu, _ = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    threshold = max(lo + otsu / 255.0 * (hi - lo), min_exg)
-    mask = np.where(exg > threshold, 255, 0).astype(np.uint8)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _KERNEL)
-    return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _KERNEL)
-
-
-def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
-    """Foreground points (x, y) of a 0/255 mask, float (n, 2), in the mask's pixels.
-
-    With ``downscale`` f > 1 the mask is area-averaged to cells of f x f pixels and a cell
-    counts when at least half of it is foreground; its point is the cell centre, in
-    full-resolution pixels.
-    """
-    if downscale < 1:
-        raise ValueError(f"downscale must be >= 1, got {downscale}")
-    if downscale == 1:
-        ys, xs = np.nonzero(mask)
-        return np.column_stack([xs, ys]).astype(float)
-    h, w = mask.shape
-    small = cv2.resize(
-        mask, (max(1, w // downscale), max(1, h // downscale)), interpolation=cv2.INTER_AREA
-    )
-    ys, xs = np.nonzero(small >= 128)
-    centre = (downscale - 1) / 2.0
-    return np.column_stack([xs * downscale + centre, ys * downscale + centre]).astype(float)
-
-
-def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``.
-
-    Horner's scheme on coefficient arrays: ``r <- r * (a y + b) + c`` for each coefficient.
-    """
-    coef = np.asarray(coef, dtype=float)
-    out = np.zeros(1)
-    for c in coef:
-        out = np.convolve(out, [a, b])
-        out[-1] += c
-    return out[-coef.size :]
-
-
-def working_view(
-    rgb: np.ndarray,
-    roi: tuple[int, int, int, int] | None = None,
-    boundary_points: np.ndarray | None = None,
-    top_view_size: tuple[int, int] = (160, 120),
-) -> tuple[np.ndarray, np.ndarray]:
-    """Step 1.1: the working image (ROI crop or top view) and the 3x3 homography to it.
-
-    With ``boundary_points`` (top-left, top-right, bottom-right, bottom-left, input pixels)
-    the quadrilateral is warped onto a ``top_view_size`` (width, height) rectangle
-    (``cv2.getPerspectiveTransform``, ``cv2.warpPerspective``); otherwise the ``roi``
-    (x0, y0, x1, y1) is cropped and the homography is a pure translation.
-    """
-    h, w = rgb.shape[:2]
-    if boundary_points is not None:
-        tw, th = top_view_size
-        src = np.asarray(boundary_points, dtype=np.float32)
-        dst = np.array([[0, 0], [tw - 1, 0], [tw - 1, th - 1], [0, th - 1]], np.float32)
-        homography = cv2.getPerspectiveTransform(src, dst)
-        work = cv2.warpPerspective(rgb, homography, (tw, th), flags=cv2.INTER_LINEAR)
-        return work, homography
-    x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
-    x1, y1 = min(x1, w), min(y1, h)
-    if x1 - x0 < 4 or y1 - y0 < 4:
-        raise ValueError(f"roi {roi} leaves less than 4x4 pixels of a {w}x{h} image")
-    homography = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
-    return np.ascontiguousarray(rgb[y0:y1, x0:x1]), homography
-
-
-def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve]:
-    """Map rows from working coordinates back into the input image (inverse of ``homography``).
-
-    A translation keeps every polynomial exact.  A projective map keeps straight lines
-    straight (mapped through two points); a curve is sampled at 16 points, mapped and refitted
-    as a cubic ``x(y)``.
-    """
-    homography = np.asarray(homography, dtype=float)
-    inverse = np.linalg.inv(homography)
-    out = []
-    projective = not np.allclose(homography[2], [0, 0, 1]) or not np.allclose(
-        homography[:2, :2], np.eye(2)
-    )
-    for row in rows:
-        if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
-            x0, y0 = inverse[0, 2], inverse[1, 2]
-            coef = compose(row.coef, 1.0, -y0)
-            coef[-1] += x0
-            out.append(RowCurve(coef, row.y_min + y0, row.y_max + y0, row.support))
-            continue
-        n = 2 if row.degree <= 1 else 16
-        pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
-        mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
-        fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
-        out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
-    return out
 
 
 def full_resolution_clusters(
@@ -387,231 +234,6 @@ def merge_duplicate_rows(rows: list[RowCurve], fraction: float = 0.3) -> list[Ro
     return rows
 
 
-def _window_centroids(
-    s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int
-) -> np.ndarray:
-    """ExG-weighted mean column inside ``x +- half`` for every image row and row; NaN if empty.
-
-    ``s0``, ``s1``: (H, W + 1) running sums of the weights and of weight * column along each
-    image row, so each window sum is a difference of two entries (all windows at once).
-    """
-    lo = np.clip(np.floor(x - half), 0, width).astype(int)
-    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
-    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(weight > 1e-6, moment / weight, np.nan)
-
-
-def _row_design(y: np.ndarray, k: np.ndarray, degree: int) -> np.ndarray:
-    """Design matrix of ``x = c(y) + k d(y)`` with polynomials c, d of ``degree``: [V, k V]."""
-    v = np.vander(y, degree + 1)
-    return np.hstack([v, v * k[:, None]])
-
-
-def _row_density(s0: np.ndarray, y: np.ndarray, coef: np.ndarray, half: np.ndarray) -> float:
-    """Mean plant weight per pixel inside ``+- half`` of the straight rows -1, 0, 1.
-
-    ``s0``: (n, W + 1) running sums of the weights of image rows ``y``; ``coef`` = (c1, c0,
-    d1, d0) as in :func:`periodic_rows`; ``half``: (n,) window half-widths in pixels.
-    Windows outside the image count as empty.
-    """
-    width = s0.shape[1] - 1
-    c = coef[0] * y + coef[1]
-    d = np.abs(coef[2] * y + coef[3])
-    x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
-    lo = np.clip(np.round(x - half[:, None]), 0, width).astype(int)
-    hi = np.clip(np.round(x + half[:, None]) + 1, 0, width).astype(int)
-    mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    return float(mass.sum() / max(3.0 * float((2 * np.round(half) + 1).sum()), 1.0))
-
-
-def periodic_rows(
-    weights: np.ndarray, y_rows: np.ndarray, coef: np.ndarray, y0: float, *,
-    lags: tuple[float, float] = (0.4, 2.5), peak: float = 0.8, bins_per_row: int = 10,
-    column_step: int = 2,
-) -> np.ndarray | None:
-    """Spacing and offset of straight rows from the periodicity of the plants (our step).
-
-    ``coef`` = (c1, c0, d1, d0) of the straight model ``x = c1 y + c0 + k (d1 y + d0)``.
-    Its rows meet at the vanishing point ``y_v = -d0 / d1``, ``x_v = c(y_v)``; every row
-    through that point has a constant ``t = (x - x_v) / (y - y_v)``, and equally spaced
-    rows are equally spaced in ``t``, one ``d1`` apart.  The weighted histogram of ``t`` over
-    image rows ``y0`` and below is therefore periodic; its autocorrelation's first peak
-    between ``lags`` (in units of ``d1``) that reaches ``peak`` times the highest gives the
-    period, and the phase of the histogram at that period the rows' positions.  This fills
-    rows the clusters missed and corrects a spacing taken from two seeds that were not
-    neighbours.  Returns the new ``coef`` with the centre row nearest the image centre at
-    the bottom, or None when the model has no vanishing point above ``y0``.
-
-    ``weights``: (n, W) plant weights of the image rows ``y_rows`` (pixels, increasing, the
-    last one the bottom row); every ``column_step``-th column is used (speed).
-    """
-    w = weights.shape[1]
-    y_rows = np.asarray(y_rows, dtype=float)
-    bottom = float(y_rows[-1])
-    c1, c0, d1, d0 = (float(v) for v in coef)
-    if d1 <= 1e-3:
-        return None
-    yv = -d0 / d1
-    if yv > y0 - 5:
-        return None
-    xv = c1 * yv + c0
-    below = y_rows >= y0
-    cols = np.arange(0, w, column_step, dtype=float)
-    weights = weights[below][:, ::column_step]
-    t = (cols[None, :] - xv) / (y_rows[below][:, None] - yv)
-    width = d1 / bins_per_row
-    index = ((t - t.min()) / width).astype(int).ravel()
-    hist = np.bincount(index, weights.ravel())
-    hist -= hist.mean()
-    ac = np.correlate(hist, hist, "full")[len(hist) - 1:]
-    lag = np.arange(len(ac))
-    local = np.zeros(len(ac), bool)
-    local[1:-1] = (ac[1:-1] > ac[:-2]) & (ac[1:-1] >= ac[2:])
-    local &= (lag >= lags[0] * bins_per_row) & (lag <= lags[1] * bins_per_row)
-    if not local.any() or ac[local].max() <= 0:
-        return None
-    period = float(lag[local][ac[local] >= peak * ac[local].max()].min()) * width
-    angle = 2 * np.pi * t / period
-    phase = np.arctan2((weights * np.sin(angle)).sum(), (weights * np.cos(angle)).sum())
-    phase /= 2 * np.pi
-    t_bottom = (w / 2.0 - xv) / (bottom - yv)
-    tc = (phase + np.round(t_bottom / period - phase)) * period
-    return np.array([tc, xv - yv * tc, period, -yv * period])
-
-
-def refine_rows(
-    rgb: np.ndarray,
-    rows: list[RowCurve],
-    *,
-    degree: int = 1,
-    offset: float = 0.02,
-    fractions: tuple[float, ...] = (0.4, 0.3, 0.2, 0.2),
-    final_iterations: int = 2,
-    threshold: float = 0.1,
-    robust_iterations: int = 0,
-    periodic: bool = True,
-    row_step: int = 2,
-    max_trials: int = 50,
-    random_state: int = 0,
-    check_periodic: float = 1.0,
-    weights: np.ndarray | None = None,
-) -> list[RowCurve] | None:
-    """Three adjacent rows fitted jointly over the whole image (our refinement step).
-
-    The model is the one the CRBD ground truth is written in: row ``k`` in {-1, 0, 1}
-    (the three rows nearest the image centre) lies at ``x = c(y) + k d(y)``, with the centre
-    row ``c`` and the local spacing ``d`` polynomials of ``degree`` in the image row ``y``.
-    Straight, parallel, equally spaced rows on flat ground are straight image lines through
-    one vanishing point, which is exactly ``degree=1``; ``degree=2`` lets the rows bend.
-    One model for three rows shares their evidence: a row with few plants is held in place
-    by its neighbours, and a missing neighbour is filled in from the spacing.
-
-    Start: ``c`` and ``d`` fitted to the three rows of :func:`rows_to_columns` (the CAROLIF
-    rows) over their support; with ``periodic``, the spacing and position of the rows are
-    then re-estimated from the plants' periodicity about the rows' vanishing point
-    (:func:`periodic_rows`), which fills rows the clusters missed.  With ``check_periodic``
-    > 0 that estimate is kept only if its three rows hold at least ``check_periodic`` times
-    the plant weight per pixel of the start rows, in windows of the same width for both
-    (0.2 of the smaller of the two spacings): green between the rows (weeds, grass) can make
-    the half period look periodic too, and the rows on it are emptier.
-
-    Then ``len(fractions)`` passes whose image rows reach from the support's top up to the
-    image top, and ``final_iterations`` passes over the whole image.  In each pass, the
-    ExG-weighted mean column (weights ``max(0, ExG - offset)``, a soft mask that locates a
-    row more precisely than the binary one) inside ``+- fraction * d`` of each predicted row
-    is one observation per ``row_step``-th image row and row; the window is the outlier
-    gate.  ``c`` and ``d`` are refitted by least squares on the observations divided by the
-    predicted spacing, so that residuals are in row spacings, the unit of CRDA.  The last
-    ``robust_iterations`` passes fit by RANSAC instead (sklearn's ``RANSACRegressor``,
-    inlier ``threshold`` 0.1 spacing = CRDA's tolerance; ~2 ms of sklearn overhead each).
-    The curvature (``degree=2``) is only fitted once the observations reach 60 % of the
-    image height.
-
-    Parameters
-    ----------
-    rgb: the input image, uint8 (H, W, 3) RGB.
-    rows: detected rows in image coordinates (at least two).
-    weights: :func:`plant_weights` of the whole image (H, W), if already computed (the
-        detector shares them between its seeds); None = computed here.
-
-    Returns
-    -------
-    list of RowCurve or None
-        Rows -1, 0, 1 over the whole image (``y_min = 0``, ``y_max = H - 1``); None with
-        fewer than two input rows or too few observations.
-    """
-    from sklearn.linear_model import RANSACRegressor
-
-    from agbot_lite.rows._estimators import LinearFit
-    from agbot_lite.rows.evaluate import rows_to_columns
-
-    if len(rows) < 2:
-        return None
-    h, w = rgb.shape[:2]
-    columns = rows_to_columns(rows, h, w)
-    y_lo = int(np.clip(min(r.y_min for r in rows), 0, h - 1))
-    y_hi = int(np.clip(max(r.y_max for r in rows), 0, h - 1))
-    ys = np.arange(y_lo, y_hi + 1)
-    ys = ys[np.isfinite(columns[ys]).all(axis=1)]
-    if len(ys) < 3:
-        return None
-    ks = np.array([-1.0, 0.0, 1.0])
-    coef = np.linalg.lstsq(
-        _row_design(np.repeat(ys.astype(float), 3), np.tile(ks, len(ys)), 1),
-        columns[ys].ravel(), rcond=None,
-    )[0]
-    y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
-    start = int(y[0])
-    weights = (plant_weights(rgb[start::row_step], offset) if weights is None
-               else weights[start::row_step])
-    s0, s1 = running_sums(weights)
-    if periodic:
-        found = periodic_rows(weights, y, coef, y_lo)
-        if found is not None and check_periodic:
-            # same windows for both: a fraction of the smaller of the two spacings
-            yb, sb = y[y >= y_lo], s0[y >= y_lo]
-            half = np.maximum(0.2 * np.minimum(np.abs(coef[2] * yb + coef[3]),
-                                                np.abs(found[2] * yb + found[3])), 1.0)
-            if _row_density(sb, yb, found, half) < check_periodic * _row_density(
-                sb, yb, coef, half
-            ):
-                found = None
-        if found is not None:
-            coef = found
-    tops = np.linspace(y_lo, 0, len(fractions) + 1)[1:]
-    schedule = list(zip(tops, fractions, strict=True)) + [(0.0, fractions[-1])] * final_iterations
-    current = 1
-    for step, (top, fraction) in enumerate(schedule):
-        v = np.vander(y, current + 1)
-        c, d = v @ coef[: current + 1], v @ coef[current + 1 :]
-        x = c[:, None] + ks[None, :] * d[:, None]
-        found = _window_centroids(s0, s1, x, fraction * np.abs(d)[:, None] * np.ones((1, 3)), w)
-        iy, ik = np.nonzero((y >= top)[:, None] & np.isfinite(found))
-        if len(iy) < 10:
-            break
-        new = degree if (h - top) > 0.6 * h else 1
-        scale = 1.0 / np.maximum(np.abs(d[iy]), 2.0)
-        a = _row_design(y[iy], ks[ik], new) * scale[:, None]
-        b = found[iy, ik] * scale
-        coef = np.linalg.lstsq(a, b, rcond=None)[0]
-        if step >= len(schedule) - robust_iterations:
-            ransac = RANSACRegressor(LinearFit(), min_samples=a.shape[1] + 2,
-                                     residual_threshold=threshold, max_trials=max_trials,
-                                     random_state=random_state)
-            try:
-                ransac.fit(a, b)
-                inliers = ransac.inlier_mask_
-                coef = np.linalg.lstsq(a[inliers], b[inliers], rcond=None)[0]
-            except ValueError:  # no consensus: keep the least-squares fit
-                pass
-        current = new
-    n = current + 1
-    support = int(np.isfinite(columns).sum())
-    return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]
-
-
 def ransac_row(
     points: np.ndarray,
     degree: int = 1,
@@ -712,19 +334,19 @@ class Carolif:
         Curved rows (our option, not in the thesis): each cluster's straight RANSAC line is
         only the seed; the row is followed through the whole image and refitted as a
         robust (RANSAC) quadratic ``x = a y^2 + b y + c`` (:func:`extend_rows`); followed
-        rows that land on one crop row are merged (:func:`merge_duplicate_rows`).  Fitting
-        the quadratic to the ROI cluster alone was tried and is worse: a short cluster pins
-        down the curvature poorly, and the curvature matters most above the ROI.
+        rows that land on one crop row are merged (:func:`merge_duplicate_rows`).  The
+        curvature is fitted on the followed rows, not on the ROI cluster: a short cluster
+        pins it down poorly, and it matters most above the ROI (measurements: ``docs/rows.md``).
     extend:
         Follow and refit rows through the whole image; None (default) = same as ``curved``.
         ``extend=True`` with ``curved=False`` refits straight lines on the followed rows.
     refine:
-        Our last step (not in the thesis), :func:`refine_rows`: replace the rows by the three
-        rows nearest the image centre fitted jointly over the whole image as
-        ``x = c(y) + k d(y)`` (straight lines through one vanishing point; quadratics with
-        ``curved=True``), on the soft ExG weights.  ``result.rows`` are then those three
-        rows and ``result.seed_rows`` the rows before.  Off by default; the CRBD settings
-        (:data:`agbot_lite.rows.benchmark.METHOD_SETTINGS`) turn it on.
+        Our last step (not in the thesis), :func:`agbot_lite.rows.refine.refine_rows`:
+        replace the rows by the three rows nearest the image centre fitted jointly over the
+        whole image as ``x = c(y) + k d(y)`` (straight lines through one vanishing point;
+        quadratics with ``curved=True``), on the soft ExG weights.  ``result.rows`` are then
+        those three rows and ``result.seed_rows`` the rows before.  Off by default; the CRBD
+        settings (:data:`agbot_lite.rows.benchmark.METHOD_SETTINGS`) turn it on.
     extend_window:
         Search half-width of the row following, as a fraction of the local row spacing.
     downscale:
@@ -733,7 +355,8 @@ class Carolif:
         Outlier iteration: at most this many re-clusterings, each keeping the points whose
         outlier score is at most the ``keep_quantile`` quantile (thesis: 3 and 0.85).
     min_exg:
-        Floor on the segmentation threshold in ExG units (see :func:`segment_mask`).
+        Floor on the segmentation threshold in ExG units
+        (:func:`agbot_lite.rows.frontend.segment_mask`).
     max_points:
         Cluster at most this many points (None = all); how they are chosen is ``subsample``.
     subsample:
@@ -742,10 +365,8 @@ class Carolif:
         ``+ 2``, ... pixels per side, a cell counts when half of it is plant) until at most
         ``max_points`` remain; deterministic, and 2-3 ms faster per CRBD frame.
         ``min_cluster_size`` is scaled by the pixels each point stands for either way.
-        Measured: on crbd-dev grid and random score the same (straight, mean over 4 seeds:
-        0.661 vs 0.659) and crbd-eval uses the grid; on the synthetic challenging drive of
-        lesson 3f the coarse cells drop thin rows (row-centre error 9.3 px vs 7.7 px), so the
-        default stays random.
+        crbd-eval uses the grid; the default stays random because coarse cells drop thin
+        rows (why, measured: ``docs/rows.md``, "Speed").
     fit_full_resolution:
         After clustering the reduced points, give every full-resolution plant pixel the
         label of its nearest clustered point (within about two point spacings; others are
@@ -764,7 +385,8 @@ class Carolif:
     hypotheses:
         Our addition against RANSAC's luck: the random steps (fit, follow, refine) run with
         ``hypotheses`` seeds (``random_state``, ``+ 1``, ...) on the same clusters, and the
-        result whose three rows have the highest :func:`plant_crda` (CRDA against the
+        result whose three rows have the highest
+        :func:`agbot_lite.rows.plant_score.plant_crda` (CRDA against the
         plants' own centres) is kept.  On hard CRBD images one seed's rows
         land on the plants and another's between them; the score tells them apart without
         ground truth.  Costs ``hypotheses`` times those steps; scores in
@@ -1111,9 +733,8 @@ class Carolif:
         seed_rows: tuple[RowCurve, ...] = ()
         if self.refine:
             t7 = time.perf_counter()
-            # straight: least squares in every pass (~2 ms); curved: RANSAC in the last
-            # three passes (a quadratic needs the outlier guard; six passes or every image
-            # row instead of every second gave the same CRDA on crbd-dev, slower)
+            # straight: least squares in every pass; curved: RANSAC in the last three
+            # passes (a quadratic needs the outlier guard; alternatives: docs/rows.md)
             extra = dict(degree=2, robust_iterations=3) if self.curved else {}
             refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights, **extra)
             if refined is not None:

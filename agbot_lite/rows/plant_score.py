@@ -1,0 +1,76 @@
+"""A score for crop rows without ground truth: CRDA against the plants' own centres.
+
+:func:`plant_crda` judges three adjacent rows by how well they sit on the plants: in every
+image row, the ExG-weighted mean column of the plants near each row stands in for the
+ground truth of CRDA (:func:`agbot_lite.rows.evaluate.crda_scores`).  CAROLIF uses it to
+choose between RANSAC seeds (``hypotheses``); the joint refinement
+(:mod:`agbot_lite.rows.refine`) shares the soft weights (:func:`plant_weights`) and the
+running sums (:func:`running_sums`) that make every window's sum two look-ups.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.rows.base import RowCurve, rows_to_columns
+from agbot_lite.rows.evaluate import crda_scores
+from agbot_lite.vision.vegetation import excess_green
+
+
+def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
+    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W)."""
+    return np.clip(excess_green(rgb) - offset, 0.0, None)
+
+
+def running_sums(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Running sums along each image row of ``weights`` (H, W) and of weight * column: two
+    (H, W + 1) float arrays starting with 0, so any window's sum is a difference of two."""
+    h, w = weights.shape
+    s0, s1 = np.zeros((h, w + 1)), np.zeros((h, w + 1))
+    np.cumsum(weights, axis=1, out=s0[:, 1:])
+    np.cumsum(weights * np.arange(w, dtype=np.float32), axis=1, out=s1[:, 1:])
+    return s0, s1
+
+
+def plant_sums(rgb: np.ndarray, offset: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`running_sums` of :func:`plant_weights`, the input of :func:`plant_crda`."""
+    return running_sums(plant_weights(rgb, offset))
+
+
+def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowCurve],
+               window: float = 0.2) -> float:
+    """CRDA of three adjacent rows against the plants' own centres: a score without truth.
+
+    ``weight_sums``, ``moment_sums``: (H, W + 1) running sums along each image row of the
+    plant weights ``max(0, ExG - 0.02)`` and of weight * column.  For the three rows nearest
+    the image centre (:func:`agbot_lite.rows.base.rows_to_columns`), in every image row,
+    the weighted mean column of the plants within ``+- window`` spacings of each row stands
+    in for the ground truth, and the row scores CRDA's ``max(0, 1 - (e / (0.1 d))^2)``; a
+    window without plants scores 0.  The mean over image rows and rows is in [0, 1]: rows
+    centred on the plants score high, rows beside them or between them low.  Fewer than two
+    rows score -inf.
+    """
+    if len(rows) < 2:
+        return float("-inf")
+    h, w = weight_sums.shape[0], weight_sums.shape[1] - 1
+    x = rows_to_columns(rows, h, w)
+    d = np.maximum(np.abs(x[:, 2] - x[:, 0]) / 2.0, 2.0)
+    half = np.maximum(window * d, 1.0)[:, None] * np.ones((1, 3))
+    centres = window_centroids(weight_sums, moment_sums, x, half, w)
+    return float(crda_scores(x, centres, d).mean())
+
+
+def window_centroids(
+    s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int
+) -> np.ndarray:
+    """ExG-weighted mean column inside ``x +- half`` for every image row and row; NaN if empty.
+
+    ``s0``, ``s1``: (H, W + 1) running sums of the weights and of weight * column along each
+    image row, so each window sum is a difference of two entries (all windows at once).
+    """
+    lo = np.clip(np.floor(x - half), 0, width).astype(int)
+    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(weight > 1e-6, moment / weight, np.nan)
