@@ -150,8 +150,10 @@ def test_fixed_threshold_and_linear_mapping():
     image, mask = soil_and_leaf()
     seg = segment_vegetation(image, "rgb", index="exg", morphology=None, threshold=128)
     assert seg.threshold == 128
-    np.testing.assert_array_equal(seg.raw_mask, seg.index_u8 > 128)
     u8 = seg.index_u8
+    lo, hi = seg.index.min(), seg.index.max()
+    # the threshold applies to the unrounded mapping: rounding does not move the boundary
+    np.testing.assert_array_equal(seg.raw_mask, (seg.index - lo) / (hi - lo) * 255 > 128)
     assert u8.min() == 0 and u8.max() == 255
     # linear: the index's min goes to 0, its max to 255, and the rest in proportion
     lo, hi = seg.index.min(), seg.index.max()

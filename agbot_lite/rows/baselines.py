@@ -33,8 +33,16 @@ import numpy as np
 from agbot_lite.datasets.crbd import read_tmg
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
 from agbot_lite.rows.carolif import Carolif, ransac_row
-from agbot_lite.rows.frontend import rows_to_image, segment_mask, working_view
+from agbot_lite.rows.frontend import (
+    FRONT_END_RULES,
+    check_params,
+    number,
+    rows_to_image,
+    segment_mask,
+    working_view,
+)
 from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.vegetation import MIN_EXG
 
 
 @dataclass(frozen=True)
@@ -52,7 +60,13 @@ class BaselineResult(Detection):
 
 
 class _Front:
-    """Shared step 1 and parameter handling of the baselines."""
+    """Shared step 1 and parameter handling of the baselines.
+
+    Subclasses store their own parameters after calling ``__init__`` and then validate all of
+    them at once with :func:`~agbot_lite.rows.frontend.check_params` and their ``RULES``.
+    """
+
+    RULES = FRONT_END_RULES
 
     def __init__(
         self,
@@ -62,15 +76,8 @@ class _Front:
         *,
         row_distance: float = 25.0,
         slope_window: tuple[float, float] = (70.0, 110.0),
-        min_exg: float = 0.05,
+        min_exg: float = MIN_EXG,
     ):
-        if row_distance <= 0:
-            raise ValueError(f"row_distance must be positive pixels, got {row_distance}")
-        lo, hi = slope_window
-        if not 0 <= lo < hi <= 180:
-            raise ValueError(
-                f"slope_window must be (lo, hi) degrees in [0, 180], got {slope_window}"
-            )
         self.roi = roi
         self.boundary_points = boundary_points
         self.top_view_size = top_view_size
@@ -127,17 +134,24 @@ class HoughRows(_Front):
         (low, high) thresholds of ``cv2.Canny`` on the binary mask.
     """
 
+    RULES = {
+        **FRONT_END_RULES,
+        "threshold": number(1, integer=True, optional=True, unit="votes"),
+        "max_rows": number(1, integer=True),
+        "canny": lambda v: None if isinstance(v, tuple | list) and len(v) == 2 and all(
+            number(0, 255)(t) is None for t in v) else "two thresholds (low, high) in [0, 255]",
+    }
+
     def __init__(self, roi=None, boundary_points=None, top_view_size=(160, 120), *,
-                 row_distance: float = 25.0, slope_window=(70.0, 110.0), min_exg: float = 0.05,
-                 threshold: int | None = None, max_rows: int = 6,
+                 row_distance: float = 25.0, slope_window=(70.0, 110.0),
+                 min_exg: float = MIN_EXG, threshold: int | None = None, max_rows: int = 6,
                  canny: tuple[int, int] = (50, 150)):
         super().__init__(roi, boundary_points, top_view_size, row_distance=row_distance,
                          slope_window=slope_window, min_exg=min_exg)
-        if threshold is not None and threshold < 1:
-            raise ValueError(f"threshold must be >= 1 vote, got {threshold}")
         self.threshold = threshold
         self.max_rows = max_rows
         self.canny = canny
+        check_params(self, self.RULES)
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
         """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
@@ -191,20 +205,25 @@ class SlidingWindowRows(_Front):
         At most this many starting peaks (the tallest).
     """
 
+    RULES = {
+        **FRONT_END_RULES,
+        "window": number(3, integer=True, unit="working pixels"),
+        "min_pixels": number(1, integer=True),
+        "start_band": number(0, 1, lo_open=True),
+        "max_rows": number(1, integer=True),
+    }
+
     def __init__(self, roi=None, boundary_points=None, top_view_size=(160, 120), *,
-                 row_distance: float = 25.0, slope_window=(70.0, 110.0), min_exg: float = 0.05,
-                 window: int = 20, min_pixels: int = 10, start_band: float = 0.3,
-                 max_rows: int = 6):
+                 row_distance: float = 25.0, slope_window=(70.0, 110.0),
+                 min_exg: float = MIN_EXG, window: int = 20, min_pixels: int = 10,
+                 start_band: float = 0.3, max_rows: int = 6):
         super().__init__(roi, boundary_points, top_view_size, row_distance=row_distance,
                          slope_window=slope_window, min_exg=min_exg)
-        if window < 3:
-            raise ValueError(f"window must be >= 3 pixels, got {window}")
-        if not 0 < start_band <= 1:
-            raise ValueError(f"start_band must be in (0, 1], got {start_band}")
         self.window = window
         self.min_pixels = min_pixels
         self.start_band = start_band
         self.max_rows = max_rows
+        check_params(self, self.RULES)
 
     def start_columns(self, mask: np.ndarray) -> np.ndarray:
         """Start columns: peaks of the bottom band's column histogram, >= row_distance apart."""

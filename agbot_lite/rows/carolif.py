@@ -57,10 +57,22 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
-from agbot_lite.rows.frontend import compose, mask_points, rows_to_image, segment_mask, working_view
+from agbot_lite.rows.frontend import (
+    FRONT_END_RULES,
+    check_params,
+    choice,
+    compose,
+    flag,
+    mask_points,
+    number,
+    rows_to_image,
+    segment_mask,
+    working_view,
+)
 from agbot_lite.rows.plant_score import plant_crda, plant_weights, running_sums
 from agbot_lite.rows.refine import refine_rows
 from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.vegetation import MIN_EXG
 
 
 @dataclass(frozen=True)
@@ -413,7 +425,7 @@ class Carolif:
         downscale: int = 2,
         max_iterations: int = 3,
         keep_quantile: float = 0.85,
-        min_exg: float = 0.05,
+        min_exg: float = MIN_EXG,
         hdbscan_algorithm: str = "prims_kdtree",
         leaf_size: int = 40,
         ransac_max_trials: int = 50,
@@ -458,43 +470,38 @@ class Carolif:
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
+    #: One rule per constructor parameter (:func:`agbot_lite.rows.frontend.check_params`).
+    RULES = {
+        **FRONT_END_RULES,
+        "min_cluster_size": number(2, integer=True, unit="working pixels"),
+        "min_samples": number(1, integer=True, optional=True),
+        "min_rows": number(1, integer=True),
+        "row_distance_tolerance": number(0, 1, hi_open=True),
+        "ransac_threshold": lambda v: None if v in ("auto", None) or (
+            number(0, lo_open=True)(v) is None) else "'auto', None or a finite number > 0",
+        "curved": flag(),
+        "extend": flag(optional=True),
+        "refine": flag(),
+        "extend_window": number(0, lo_open=True),
+        "downscale": number(1, integer=True),
+        "max_iterations": number(0, integer=True),
+        "keep_quantile": number(0, 1, lo_open=True, hi_open=True),
+        "hdbscan_algorithm": choice("best", "generic", "prims_kdtree", "prims_balltree",
+                                    "boruvka_kdtree", "boruvka_balltree"),
+        "leaf_size": number(1, integer=True),
+        "ransac_max_trials": number(1, integer=True),
+        "max_points": number(1, integer=True, optional=True),
+        "fit_full_resolution": flag(),
+        "max_fit_points": number(1, integer=True, optional=True),
+        "plain_ransac": flag(),
+        "random_state": number(0, integer=True),
+        "subsample": choice("grid", "random"),
+        "ransac_stop_probability": number(0, 1, lo_open=True),
+        "hypotheses": number(1, integer=True),
+    }
+
     def _check_params(self) -> None:
-        if self.min_cluster_size < 2:
-            raise ValueError(f"min_cluster_size must be >= 2, got {self.min_cluster_size}")
-        if self.min_rows < 1:
-            raise ValueError(f"min_rows must be >= 1, got {self.min_rows}")
-        if self.row_distance <= 0:
-            raise ValueError(f"row_distance must be positive pixels, got {self.row_distance}")
-        if not 0 <= self.row_distance_tolerance < 1:
-            raise ValueError("row_distance_tolerance must be in [0, 1)")
-        lo, hi = self.slope_window
-        if not 0 <= lo < hi <= 180:
-            raise ValueError(f"slope_window must be (lo, hi) degrees with 0 <= lo < hi <= 180, "
-                             f"got {self.slope_window}")
-        if self.ransac_threshold == "auto":
-            pass
-        elif self.ransac_threshold is not None and self.ransac_threshold <= 0:
-            raise ValueError(f"ransac_threshold must be positive, got {self.ransac_threshold}")
-        if int(self.downscale) != self.downscale or self.downscale < 1:
-            raise ValueError(f"downscale must be an integer >= 1, got {self.downscale}")
-        if not 0 < self.keep_quantile < 1:
-            raise ValueError(f"keep_quantile must be in (0, 1), got {self.keep_quantile}")
-        if self.roi is not None:
-            x0, y0, x1, y1 = self.roi
-            if not (x1 > x0 >= 0 and y1 > y0 >= 0):
-                raise ValueError(f"roi must be (x0, y0, x1, y1) with x1 > x0 >= 0, y1 > y0 >= 0,"
-                                 f" got {self.roi}")
-        if self.subsample not in ("grid", "random"):
-            raise ValueError(f"subsample must be 'grid' or 'random', got {self.subsample!r}")
-        if int(self.hypotheses) != self.hypotheses or self.hypotheses < 1:
-            raise ValueError(f"hypotheses must be an integer >= 1, got {self.hypotheses}")
-        if not 0 < self.ransac_stop_probability <= 1:
-            raise ValueError("ransac_stop_probability must be in (0, 1], got "
-                             f"{self.ransac_stop_probability}")
-        if self.boundary_points is not None:
-            pts = np.asarray(self.boundary_points, dtype=float)
-            if pts.shape != (4, 2):
-                raise ValueError(f"boundary_points must be 4 (x, y) points, got shape {pts.shape}")
+        check_params(self, self.RULES)
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""

@@ -12,36 +12,168 @@ input image, is this module:
 :func:`mask_points`
     the mask's foreground pixels as (x, y) points, optionally on coarser cells (speed);
 :func:`rows_to_image`
-    rows from working coordinates back into the input image (inverse homography).
+    rows from working coordinates back into the input image (inverse homography);
+:func:`check_params`
+    the one declarative constructor validation of every detector: a table of rules
+    (:data:`FRONT_END_RULES` for the parameters they all share), one ``ValueError`` naming
+    the parameter.
 """
 
 from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable
 
 import cv2
 import numpy as np
 
 from agbot_lite.rows.base import RowCurve
-from agbot_lite.vision.vegetation import excess_green, to_uint8
+from agbot_lite.vision.homography import TopViewWarp, check_points
+from agbot_lite.vision.vegetation import MIN_EXG, segment_vegetation
 
-_KERNEL = np.ones((3, 3), np.uint8)
+#: A parameter rule: returns None when the value is acceptable, else what it must be.
+Rule = Callable[[object], "str | None"]
 
 
-def segment_mask(image_rgb: np.ndarray, min_exg: float = 0.05) -> np.ndarray:
+def _is_real(value) -> bool:
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+            and math.isfinite(float(value)))
+
+
+def _is_int(value) -> bool:
+    return _is_real(value) and float(value).is_integer()
+
+
+def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+           hi_open: bool = False, integer: bool = False, optional: bool = False,
+           unit: str = "") -> Rule:
+    """Rule for a finite (integer) number in a range; ``optional`` also accepts None."""
+    kind = "an integer" if integer else "a finite number"
+    bounds = []
+    if lo is not None:
+        bounds.append(f"{'>' if lo_open else '>='} {lo:g}")
+    if hi is not None:
+        bounds.append(f"{'<' if hi_open else '<='} {hi:g}")
+    need = " ".join([kind, " and ".join(bounds), f"({unit})" if unit else ""]).strip()
+    need = need.replace("  ", " ") + (" or None" if optional else "")
+
+    def rule(value):
+        if value is None and optional:
+            return None
+        ok = _is_int(value) if integer else _is_real(value)
+        if ok and lo is not None:
+            ok = value > lo if lo_open else value >= lo
+        if ok and hi is not None:
+            ok = value < hi if hi_open else value <= hi
+        return None if ok else need
+
+    return rule
+
+
+def choice(*options: str) -> Rule:
+    """Rule for one of the strings ``options``."""
+    need = "one of " + ", ".join(repr(o) for o in options)
+    return lambda value: None if isinstance(value, str) and value in options else need
+
+
+def flag(optional: bool = False) -> Rule:
+    """Rule for True/False (``optional``: or None)."""
+    need = "True or False" + (" or None" if optional else "")
+    return lambda value: None if isinstance(value, bool | np.bool_) or (
+        optional and value is None) else need
+
+
+def _roi(value) -> str | None:
+    need = "None or four integers (x0, y0, x1, y1) with x1 > x0 >= 0 and y1 > y0 >= 0 (pixels)"
+    if value is None:
+        return None
+    try:
+        x0, y0, x1, y1 = value
+    except (TypeError, ValueError):
+        return need
+    if not all(_is_int(v) for v in (x0, y0, x1, y1)):
+        return need
+    return None if x1 > x0 >= 0 and y1 > y0 >= 0 else need
+
+
+def _top_view_size(value) -> str | None:
+    need = "two integers (width, height) >= 4 (pixels)"
+    try:
+        w, h = value
+    except (TypeError, ValueError):
+        return need
+    return None if _is_int(w) and _is_int(h) and w >= 4 and h >= 4 else need
+
+
+def _boundary_points(value) -> str | None:
+    if value is None:
+        return None
+    try:
+        pts = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        pts = np.zeros(0)
+    if pts.shape != (4, 2):
+        return "must be None or four (x, y) points: top-left, top-right, bottom-right, bottom-left"
+    if not np.isfinite(pts).all():
+        return "must be finite pixels (NaN or infinite coordinates found)"
+    try:
+        check_points(pts, "boundary_points")  # repeated or collinear points
+        TopViewWarp(pts, (4, 4))  # its order/convexity check (the size plays no part in it)
+    except ValueError as err:
+        return f"are degenerate ({str(err).removeprefix('boundary_points: ')})"
+    return None
+
+
+def _slope_window(value) -> str | None:
+    need = "(lo, hi) degrees with 0 <= lo < hi <= 180"
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        return need
+    return None if _is_real(lo) and _is_real(hi) and 0 <= lo < hi <= 180 else need
+
+
+#: Rules of the parameters every detector shares (:func:`check_params`).
+FRONT_END_RULES: dict[str, Rule] = {
+    "roi": _roi,
+    "boundary_points": _boundary_points,
+    "top_view_size": _top_view_size,
+    "row_distance": number(0, lo_open=True, unit="working pixels"),
+    "slope_window": _slope_window,
+    "min_exg": number(-1, 2, unit="ExG units"),
+}
+
+
+def check_params(owner: object, rules: dict[str, Rule]) -> None:
+    """Check ``owner``'s attributes against ``rules``; one ``ValueError`` naming the first bad one.
+
+    The message reads ``"<Class>: <parameter> must be <requirement>, got <value>"``
+    (boundary points also say which points are repeated or collinear).
+    """
+    for name, rule in rules.items():
+        value = getattr(owner, name)
+        problem = rule(value)
+        if problem is None:
+            continue
+        if not problem.startswith(("must", "are")):
+            problem = f"must be {problem}"
+        shown = np.asarray(value).tolist() if isinstance(value, np.ndarray) else value
+        raise ValueError(f"{type(owner).__name__}: {name} {problem}, got {shown!r}")
+
+
+def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG) -> np.ndarray:
     """Binary vegetation mask of step 1.2-1.3: ExG, Otsu, 3x3 open + close; uint8 0/255.
 
-    ``min_exg`` is a floor on the threshold in ExG units (ExG of bare soil is about 0,
-    of green leaves 0.1-0.7): Otsu always splits an image in two, even one with no plants.
+    The one segmentation of every row detector:
+    :func:`agbot_lite.vision.vegetation.segment_vegetation` with the ExG index (eq. 3.9),
+    Otsu's threshold floored at ``min_exg`` (ExG units; bare soil has ExG about 0, green
+    leaves 0.1-0.7, and Otsu always splits an image in two, even one without plants) and a
+    full 3x3 square for the opening and closing.
     """
-    exg = excess_green(image_rgb)
-    gray = to_uint8(exg)
-    lo, hi = float(exg.min()), float(exg.max())
-    if hi - lo < 1e-9 or hi <= min_exg:
-        return np.zeros(exg.shape, np.uint8)
-    otsu, _ = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    threshold = max(lo + otsu / 255.0 * (hi - lo), min_exg)
-    mask = np.where(exg > threshold, 255, 0).astype(np.uint8)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _KERNEL)
-    return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _KERNEL)
+    seg = segment_vegetation(image_rgb, "rgb", index="exg", morphology="open-close",
+                             kernel_size=3, min_exg=min_exg, kernel_shape="rect")
+    return seg.mask.view(np.uint8) * np.uint8(255)
 
 
 def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
@@ -87,18 +219,16 @@ def working_view(
     """Step 1.1: the working image (ROI crop or top view) and the 3x3 homography to it.
 
     With ``boundary_points`` (top-left, top-right, bottom-right, bottom-left, input pixels)
-    the quadrilateral is warped onto a ``top_view_size`` (width, height) rectangle
-    (``cv2.getPerspectiveTransform``, ``cv2.warpPerspective``); otherwise the ``roi``
-    (x0, y0, x1, y1) is cropped and the homography is a pure translation.
+    the quadrilateral is warped onto a ``top_view_size`` (width, height) rectangle by
+    :class:`agbot_lite.vision.homography.TopViewWarp` (which rejects repeated, collinear or
+    misordered points); otherwise the ``roi`` (x0, y0, x1, y1) is cropped and the homography
+    is a pure translation.  The quadrilateral may reach outside the image (the warp fills
+    black there), so the points are not checked against the image size.
     """
     h, w = rgb.shape[:2]
     if boundary_points is not None:
-        tw, th = top_view_size
-        src = np.asarray(boundary_points, dtype=np.float32)
-        dst = np.array([[0, 0], [tw - 1, 0], [tw - 1, th - 1], [0, th - 1]], np.float32)
-        homography = cv2.getPerspectiveTransform(src, dst)
-        work = cv2.warpPerspective(rgb, homography, (tw, th), flags=cv2.INTER_LINEAR)
-        return work, homography
+        warp = TopViewWarp(boundary_points, top_view_size)
+        return warp.warp(rgb), warp.H
     x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
     x1, y1 = min(x1, w), min(y1, h)
     if x1 - x0 < 4 or y1 - y0 < 4:

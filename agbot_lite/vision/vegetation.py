@@ -89,6 +89,14 @@ GREEN_WEIGHTS = {"ExG": 0.28, "ExGR": 0.34, "CIVE": 0.38}
 #: Index names accepted by :func:`vegetation_index` and :func:`segment_vegetation`.
 INDEX_NAMES = ("exg", "exgr", "cive", "green")
 
+#: Structuring-element shapes of :func:`clean_mask` (``cv2.getStructuringElement``).
+KERNEL_SHAPES = {"ellipse": cv2.MORPH_ELLIPSE, "rect": cv2.MORPH_RECT, "cross": cv2.MORPH_CROSS}
+
+#: Default ExG floor of :func:`segment_vegetation`: ExG of bare soil is about 0, of green
+#: leaves 0.1-0.7, so a pixel at or below 0.05 is never a plant, whatever Otsu says (the
+#: row detectors' default too; crbd-eval lowers it to 0.03 for pale seedlings).
+MIN_EXG = 0.05
+
 #: Morphology recipes of :func:`clean_mask`: sequences of cv2.morphologyEx operations.
 MORPHOLOGY = {
     None: (),
@@ -153,12 +161,14 @@ def vegetation_index(image: np.ndarray, index: str = "green", order: str = "rgb"
 
 
 def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
-               kernel_size: int = 3) -> np.ndarray:
+               kernel_size: int = 3, kernel_shape: str = "ellipse") -> np.ndarray:
     """Morphological clean-up of a binary mask with ``cv2.morphologyEx`` (thesis step 1.3).
 
     ``morphology``: a key of :data:`MORPHOLOGY` (opening removes specks smaller than the
     kernel, closing fills holes and gaps smaller than it); ``kernel_size``: odd size in
-    pixels of the elliptical structuring element.  Returns a bool (H, W) mask.
+    pixels of the structuring element; ``kernel_shape``: a key of :data:`KERNEL_SHAPES`
+    ("ellipse", a 3x3 ellipse is a cross; "rect", the full square the row detectors use).
+    Returns a bool (H, W) mask.
     """
     if morphology not in MORPHOLOGY:
         raise ValueError(f"unknown morphology {morphology!r}; choose one of "
@@ -168,8 +178,11 @@ def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
         raise ValueError(f"mask must be a non-empty (H, W) array, got shape {mask.shape}")
     if kernel_size < 1 or kernel_size % 2 == 0:
         raise ValueError(f"kernel_size must be a positive odd integer, got {kernel_size}")
+    if kernel_shape not in KERNEL_SHAPES:
+        raise ValueError(f"unknown kernel_shape {kernel_shape!r}; choose one of "
+                         f"{sorted(KERNEL_SHAPES)}")
     out = (mask > 0).astype(np.uint8)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (kernel_size, kernel_size))
+    kernel = cv2.getStructuringElement(KERNEL_SHAPES[kernel_shape], (kernel_size, kernel_size))
     for op in MORPHOLOGY[morphology]:
         out = cv2.morphologyEx(out, op, kernel)
     return out.astype(bool)
@@ -182,7 +195,7 @@ class VegetationSegmentation:
     ``mask`` bool (H, W), True on vegetation (after morphology); ``raw_mask`` before
     morphology; ``index`` float32 (H, W) the index, plants high; ``index_u8`` uint8 its
     linear 0-255 mapping; ``threshold`` on the 0-255 scale (Otsu's or the one given);
-    ``index_name``; ``morphology``.
+    ``index_name``; ``morphology``; ``min_exg`` the ExG floor used (None: none).
     """
 
     mask: np.ndarray
@@ -192,6 +205,7 @@ class VegetationSegmentation:
     threshold: float
     index_name: str
     morphology: str | None
+    min_exg: float | None = None
 
     @property
     def fraction(self) -> float:
@@ -206,27 +220,55 @@ def segment_vegetation(
     morphology: str | None = "open-close",
     kernel_size: int = 3,
     threshold: float | None = None,
+    min_exg: float | None = MIN_EXG,
+    kernel_shape: str = "ellipse",
 ) -> VegetationSegmentation:
-    """Segment plants from soil: index -> linear 0-255 -> Otsu (or fixed) -> morphology.
+    """Segment plants from soil: index, linear 0-255, Otsu (or fixed), ExG floor, morphology.
 
-    ``image``: uint8 (H, W, 3) in channel ``order`` ("rgb" or "bgr", say which).
-    ``index``: one of :data:`INDEX_NAMES`.  ``threshold``: None for Otsu's threshold
-    (``cv2.threshold``) or a number in [0, 255] on the mapped index.  Pixels strictly above
-    the threshold are vegetation.
+    Parameters
+    ----------
+    image : numpy.ndarray
+        uint8 (H, W, 3) in channel ``order``.
+    order : str, default="rgb"
+        "rgb" or "bgr" (say which).
+    index : str, default="green"
+        One of :data:`INDEX_NAMES`.
+    morphology : str or None, default="open-close"
+        A key of :data:`MORPHOLOGY`, see :func:`clean_mask`.
+    kernel_size : int, default=3
+        Odd side of the structuring element, pixels.
+    threshold : float or None, default=None
+        None for Otsu's threshold (``cv2.threshold`` on ``index_u8``) or a number in
+        [0, 255] on the linearly mapped index.  Pixels whose mapped index, before rounding
+        to ``index_u8``, is strictly above the threshold are vegetation.
+    min_exg : float or None, default=MIN_EXG (0.05)
+        Floor in ExG units (eq. 3.9): a pixel whose ExG is not above it is never vegetation.
+        Otsu always splits an image in two, also one without any plant, and then calls the
+        greener half of bare soil "vegetation"; the floor keeps such an image (nearly)
+        empty.  With ``index="exg"`` it is a floor on the threshold itself.  None: no floor.
+    kernel_shape : str, default="ellipse"
+        A key of :data:`KERNEL_SHAPES`, see :func:`clean_mask`.
     """
     values = vegetation_index(image, index, order)
     u8 = to_uint8(values)
     if threshold is None:
-        t, binary = otsu_threshold(u8)
-        raw = binary > 0
+        t, _ = otsu_threshold(u8)
     else:
         if not 0 <= float(threshold) <= 255:
             raise ValueError(f"threshold must be in [0, 255], got {threshold}")
         t = float(threshold)
-        raw = u8 > t
-    mask = clean_mask(raw, morphology, kernel_size)
+    # compare the unrounded index with the threshold mapped back to index units, so the
+    # rounding of index_u8 does not move the boundary (a constant index has no plant)
+    lo, hi = float(values.min()), float(values.max())
+    raw = values > lo + t / 255.0 * (hi - lo) if hi - lo >= 1e-12 else np.zeros(u8.shape, bool)
+    if min_exg is not None:
+        if not np.isfinite(min_exg):
+            raise ValueError(f"min_exg must be a finite ExG value or None, got {min_exg}")
+        exg = values if str(index).lower() == "exg" else excess_green(image, order)
+        raw &= exg > min_exg
+    mask = clean_mask(raw, morphology, kernel_size, kernel_shape)
     return VegetationSegmentation(mask, raw, values, u8, float(t), str(index).lower(),
-                                  morphology)
+                                  morphology, None if min_exg is None else float(min_exg))
 
 
 def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
