@@ -6,9 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
+from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
 from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS
-from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.carolif import Carolif, band_sums, extend_rows
 from agbot_lite.rows.frontend import segment_mask, working_view
 from agbot_lite.vision.vegetation import excess_green, segment_vegetation
 
@@ -148,3 +149,42 @@ def test_good_settings_pass(detector):
     if detector is Carolif:
         for method in ("carolif", "carolif-curved"):
             Carolif(**CRBD_SETTINGS, **METHOD_SETTINGS[method])
+
+
+# --------------------------------------------------------------------------- row following
+@pytest.mark.parametrize("height", [240, 100])
+def test_band_sums_give_the_window_pixels_exactly(height):
+    """extend_rows reads each window's plant count and centre from running sums; they equal
+    what a search of the window's pixels gives, bands that do not divide the height included."""
+    rng = np.random.default_rng(4)
+    mask = np.where(rng.random((height, 90)) < 0.3, 255, 0).astype(np.uint8)
+    counts, x_sums, y_sums = band_sums(mask, 8)
+    tops = np.arange(height, 0, -8)
+    for b, y_hi in enumerate(tops):
+        y_lo = max(0, y_hi - 8)
+        x0, x1 = sorted(rng.integers(0, 91, 2))
+        ys, xs = np.nonzero(mask[y_lo:y_hi, x0:x1])
+        n = counts[b, x1] - counts[b, x0]
+        assert n == len(xs)
+        if n:
+            assert (x_sums[b, x1] - x_sums[b, x0] - x0 * n) / n == xs.mean()
+            assert (y_sums[b, x1] - y_sums[b, x0]) / n == ys.mean()
+
+
+def test_following_a_curved_row_reaches_the_top():
+    """Two straight seeds in the lower image; the rows curve above: extend_rows follows both."""
+    h, w = 240, 320
+    mask = np.zeros((h, w), np.uint8)
+    y = np.arange(h)
+    def curve(y, x0):
+        return x0 + 2e-3 * (h - 1 - y) ** 2 / 2
+    for x0 in (100, 220):
+        for yy in y:
+            c = int(round(curve(yy, x0)))
+            mask[yy, max(0, c - 3) : c + 4] = 255
+    seeds = [RowCurve.from_points(curve(y[180:], x0), y[180:].astype(float)) for x0 in (100, 220)]
+    rows = extend_rows(seeds, mask, degree=2)
+    assert len(rows) == 2
+    for row, x0 in zip(rows, (100, 220), strict=True):
+        assert row.degree == 2 and row.y_min < 8
+        np.testing.assert_allclose(row.x_at(y[10:]), curve(y[10:], x0), atol=1.5)

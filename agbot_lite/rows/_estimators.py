@@ -20,6 +20,20 @@ class PolyFit(RegressorMixin, BaseEstimator):
     def __init__(self, degree: int = 1):
         self.degree = degree
 
+    # RANSACRegressor clones its estimator and tries ``set_params(random_state=...)`` on
+    # every fit; sklearn's generic versions read the constructor signature with ``inspect``
+    # and, for the missing random_state, format the estimator's repr into an error:
+    # together more than half of a small RANSAC fit.  Same contract, without that.
+    def get_params(self, deep: bool = True) -> dict:
+        return {"degree": self.degree}
+
+    def set_params(self, **params):
+        if set(params) - {"degree"}:
+            raise ValueError(f"invalid parameter(s) {sorted(set(params) - {'degree'})} for "
+                             f"{type(self).__name__}")
+        self.__dict__.update(params)
+        return self
+
     def fit(self, X, y):
         self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
         return self

@@ -51,6 +51,7 @@ default HDBSCAN and RANSAC) that the benchmark compares against.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -145,6 +146,50 @@ def full_resolution_clusters(
     return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
 
 
+def _band_sums(fg: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Running sums along x of the plant pixels of each band of image rows.
+
+    ``fg``: bool (H, W) mask; band ``b`` holds rows ``starts[b]`` up to the next start (the
+    bands are given top-down or bottom-up, each ``starts[b]`` its first row).  Returns three
+    int64 (n_bands, W + 1) arrays starting with 0: pixel counts, sums of the column and sums
+    of the row within the band, so a window's count and centre are two look-ups each (and
+    the same integers ``np.nonzero`` on the window would sum).
+    """
+    h, w = fg.shape
+    order = np.argsort(starts)
+    first = starts[order]
+    band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
+    rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
+    pixels = fg.view(np.uint8) if fg.dtype == bool else (fg > 0).view(np.uint8)
+    counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
+    y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
+                             dtype=np.int64)
+    back = np.empty_like(order)
+    back[order] = np.arange(len(order))
+    out = []
+    for per_column in (counts, counts * np.arange(w), y_sums):
+        total = np.zeros((len(first), w + 1), np.int64)
+        np.cumsum(per_column[back], axis=1, out=total[:, 1:])
+        out.append(total)
+    return tuple(out)
+
+
+def band_sums(mask: np.ndarray, band: int = 8) -> tuple[np.ndarray, ...]:
+    """The running sums :func:`extend_rows` follows rows on: bands of ``band`` image rows
+    from the bottom of the (H, W) 0/255 ``mask`` up (see :func:`_band_sums`)."""
+    h = mask.shape[0]
+    return _band_sums(mask > 0, np.maximum(np.arange(h, 0, -band) - band, 0))
+
+
+def _tangent(y: list[float], x: list[float]) -> tuple[float, float]:
+    """Least-squares line ``x = slope y + intercept`` through a few points (y not constant)."""
+    n = len(y)
+    ym, xm = sum(y) / n, sum(x) / n
+    syy = sum((v - ym) ** 2 for v in y)
+    slope = sum((v - ym) * (u - xm) for v, u in zip(y, x, strict=True)) / syy
+    return slope, xm - slope * ym
+
+
 def extend_rows(
     rows: list[RowCurve],
     mask: np.ndarray,
@@ -156,6 +201,7 @@ def extend_rows(
     recent: int = 6,
     residual_threshold: float = 3.0,
     random_state: int = 0,
+    sums: tuple[np.ndarray, ...] | None = None,
 ) -> list[RowCurve]:
     """Follow each row through the whole image and refit it there (our curved-row extension).
 
@@ -167,13 +213,18 @@ def extend_rows(
     the local tangent (a line through the last ``recent`` centres).  The final row is a
     RANSAC polynomial of ``degree`` through all band centres; if it strays from the seed
     row over the seed's own support (mean gap above the search half-width), the seed is
-    kept.  With fewer than two rows the
-    spacing is unknown and the rows are returned unchanged.
+    kept.  With fewer than two rows the spacing is unknown and the rows are returned
+    unchanged.  ``sums``: :func:`band_sums` of ``mask`` for this ``band``, if already
+    computed (the detector shares them between its seeds); None = computed here.
+
+    The band centres come from running sums of the plant pixels along each band
+    (:func:`band_sums`, two look-ups per window instead of a search of the window's pixels),
+    and the local tangent is a closed-form least-squares line: the same centres, at a
+    fraction of the cost.
     """
     if len(rows) < 2:
         return list(rows)
     h, w = mask.shape
-    fg = mask > 0
     tops = np.arange(h, 0, -band)
     centres_y = tops - band / 2.0
     xs_all = np.array([r.x_at(centres_y) for r in rows])  # (n_rows, n_bands) initial guess
@@ -183,25 +234,30 @@ def extend_rows(
     gaps = np.abs(np.diff(xs_all, axis=0))
     spacing = np.vstack([gaps[:1], np.minimum(gaps[:-1], gaps[1:]), gaps[-1:]]) \
         if len(rows) > 2 else np.vstack([gaps, gaps])
+    starts = np.maximum(tops - band, 0)
+    counts, x_sums, y_sums = band_sums(mask, band) if sums is None else sums
     out = []
     for i, row in enumerate(rows):
         px: list[float] = []
         py: list[float] = []
-        coef = row.coef  # current prediction x = polyval(coef, y), refitted as points arrive
+        line = None  # (slope, intercept) of the local tangent once there are enough centres
         for b, y_hi in enumerate(tops):
-            y_lo = max(0, y_hi - band)
-            x_pred = float(np.polyval(coef, 0.5 * (y_lo + y_hi)))
+            y_lo = int(starts[b])
+            y_mid = 0.5 * (y_lo + y_hi)
+            x_pred = (line[0] * y_mid + line[1] if line is not None
+                      else float(np.polyval(row.coef, y_mid)))
             half = max(2.0, window_fraction * float(spacing[i, b]))
-            x0, x1 = int(max(0, np.floor(x_pred - half))), int(min(w, np.ceil(x_pred + half)))
+            x0 = int(max(0, math.floor(x_pred - half)))
+            x1 = int(min(w, math.ceil(x_pred + half)))
             if x1 <= x0:
                 continue
-            ys, xs = np.nonzero(fg[y_lo:y_hi, x0:x1])
-            if len(xs) >= min_pixels:
-                px.append(float(xs.mean() + x0))
-                py.append(float(ys.mean() + y_lo))
-                if len(px) >= 4 and np.ptp(py[-recent:]) > 0:
+            n = int(counts[b, x1] - counts[b, x0])  # plant pixels in the window (running sums)
+            if n >= min_pixels:
+                px.append(float(int(x_sums[b, x1] - x_sums[b, x0]) - x0 * n) / n + x0)
+                py.append(float(int(y_sums[b, x1] - y_sums[b, x0])) / n + y_lo)
+                if len(px) >= 4 and max(py[-recent:]) > min(py[-recent:]):
                     # predict from the local tangent of the last few centres
-                    coef = np.polyfit(py[-recent:], px[-recent:], 1)
+                    line = _tangent(py[-recent:], px[-recent:])
         fitted = None
         if len(px) >= degree + 3:
             fitted = ransac_row(np.column_stack([px, py]), degree, residual_threshold,
@@ -660,17 +716,18 @@ class Carolif:
         clusters, deleted = self._distance_check(clusters)
         t4 = time.perf_counter()
         timings["filter"] = (t4 - t3) * 1e3
-        full_mask = None
-        if self._extends():  # the whole image's mask, for following the rows (shared)
+        follow = None
+        if self._extends():  # the whole image's mask and band sums for following (shared)
             t_mask = time.perf_counter()
             full_mask = segment_mask(rgb, self.min_exg)
+            follow = (full_mask, band_sums(full_mask))
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
         weights = None
         if self.refine or self.hypotheses > 1:  # soft plant weights, shared by all seeds
             t_weights = time.perf_counter()
             weights = plant_weights(rgb)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates = [self._rows_from_clusters(clusters, rgb, homography, full_mask, weights,
+        candidates = [self._rows_from_clusters(clusters, rgb, homography, follow, weights,
                                                self.random_state + k, timings)
                       for k in range(self.hypotheses)]
         scores: list[float] = []
@@ -707,7 +764,7 @@ class Carolif:
         clusters: list[np.ndarray],
         rgb: np.ndarray,
         homography: np.ndarray,
-        full_mask: np.ndarray | None,
+        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
         weights: np.ndarray | None,
         seed: int,
         timings: dict[str, float],
@@ -730,9 +787,9 @@ class Carolif:
         bottom = float(rgb.shape[0] - 1)
         t6 = time.perf_counter()
         stages = {"fit": t5 - t4, "map": t6 - t5}
-        if full_mask is not None:
+        if follow is not None:
             degree = 2 if self.curved else 1
-            image_rows = extend_rows(image_rows, full_mask, degree=degree,
+            image_rows = extend_rows(image_rows, follow[0], degree=degree, sums=follow[1],
                                      window_fraction=self.extend_window, random_state=seed)
             if self.curved:
                 image_rows = merge_duplicate_rows(image_rows)

@@ -20,8 +20,8 @@ Three working-image sizes:
 
 Frames: the CRBD images when ``crbd_dir()`` is available, else synthetic fields.
 
-    PYTHONPATH=. python benchmarks/issue4_carolif.py [--frames N] [--ref-frames M]
-    PYTHONPATH=. python benchmarks/issue4_carolif.py --callgrind 10 30   # instructions, no clock
+    PYTHONPATH=. python benchmarks/ch3_rows.py [--frames N] [--ref-frames M]
+    PYTHONPATH=. python benchmarks/ch3_rows.py --callgrind 10 30   # instructions, no clock
 """
 
 from __future__ import annotations
