@@ -84,26 +84,28 @@ def flag(optional: bool = False) -> Rule:
         optional and value is None) else need
 
 
+def _numbers(value, n: int, integer: bool) -> tuple | None:
+    """``value`` as a tuple of ``n`` finite (integer) numbers, or None if it is not one."""
+    try:
+        items = tuple(value)
+    except TypeError:
+        return None
+    ok = len(items) == n and all((_is_int if integer else _is_real)(v) for v in items)
+    return items if ok else None
+
+
 def _roi(value) -> str | None:
     need = "None or four integers (x0, y0, x1, y1) with x1 > x0 >= 0 and y1 > y0 >= 0 (pixels)"
     if value is None:
         return None
-    try:
-        x0, y0, x1, y1 = value
-    except (TypeError, ValueError):
-        return need
-    if not all(_is_int(v) for v in (x0, y0, x1, y1)):
-        return need
-    return None if x1 > x0 >= 0 and y1 > y0 >= 0 else need
+    box = _numbers(value, 4, integer=True)
+    return None if box is not None and box[2] > box[0] >= 0 and box[3] > box[1] >= 0 else need
 
 
 def _top_view_size(value) -> str | None:
-    need = "two integers (width, height) >= 4 (pixels)"
-    try:
-        w, h = value
-    except (TypeError, ValueError):
-        return need
-    return None if _is_int(w) and _is_int(h) and w >= 4 and h >= 4 else need
+    size = _numbers(value, 2, integer=True)
+    return None if size is not None and min(size) >= 4 else \
+        "two integers (width, height) >= 4 (pixels)"
 
 
 def _boundary_points(value) -> str | None:
@@ -126,12 +128,9 @@ def _boundary_points(value) -> str | None:
 
 
 def _slope_window(value) -> str | None:
-    need = "(lo, hi) degrees with 0 <= lo < hi <= 180"
-    try:
-        lo, hi = value
-    except (TypeError, ValueError):
-        return need
-    return None if _is_real(lo) and _is_real(hi) and 0 <= lo < hi <= 180 else need
+    window = _numbers(value, 2, integer=False)
+    return None if window is not None and 0 <= window[0] < window[1] <= 180 else \
+        "(lo, hi) degrees with 0 <= lo < hi <= 180"
 
 
 #: Rules of the parameters every detector shares (:func:`check_params`).
