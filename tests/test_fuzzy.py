@@ -371,3 +371,53 @@ def test_a_system_without_rules_is_an_error(tmp_path):
     x = Variable("x", (0, 1), (MembershipFunction("a", "trimf", (0, 0, 1)),))
     with pytest.raises(ValueError, match="at least one rule"):
         FuzzySystem("none", [x], [x.replace_term("a", 0, 1, 1)], [])
+
+
+# ---------------------------------------------------------------- .fis: bounded, strict reading
+FIS_BAD = [
+    # (old line, replacement lines, offending line, expected message fragment)
+    ("NumInputs=3", "NumInputs=100000000", "NumInputs=100000000", "NumInputs must be from 1 to 64"),
+    ("NumInputs=3", "NumInputs=1e9", "NumInputs=1e9", "NumInputs must be from 1 to 64"),
+    ("NumInputs=3", "NumInputs=inf", "NumInputs=inf", "NumInputs must be an integer"),
+    ("NumRules=20", "NumRules=1e400", "NumRules=1e400", "NumRules must be an integer"),
+    ("NumRules=20", "NumRules=2.5", "NumRules=2.5", "NumRules must be an integer"),
+    ("NumMFs=4", "NumMFs=1e9", "NumMFs=1e9", "NumMFs must be from 1 to 256"),
+    ("2 3 2, 3 (1) : 1", "2 1.7 2, 3 (1) : 1", "2 1.7 2, 3 (1) : 1", "term index must be an int"),
+    ("2 3 2, 3 (1) : 1", "2 inf 2, 3 (1) : 1", "2 inf 2, 3 (1) : 1", "term index must be an int"),
+    ("2 3 2, 3 (1) : 1", "1e400 3 2, 3 (1) : 1", "1e400 3 2, 3 (1) : 1", "must be an integer"),
+    ("[Input2]", "[Input02]", "[Input02]", "unknown section [Input02]"),
+    ("[Input2]", "[Input100000000]", "[Input100000000]", "at most 64 inputs"),
+    ("[Input2]", "[Bogus]", "[Bogus]", "unknown section [Bogus]"),
+    ("[Rules]", "[Rules]\n[Bogus]", "[Bogus]", "unknown section [Bogus]"),
+    ("Range=[0 720]", "Range=[0 720]\nRange=[0 500]", "Range=[0 500]", "given twice"),
+    ("NumRules=20", "NumRules=20\nNumRules=21", "NumRules=21", "given twice"),
+    ("Range=[0 720]", "Range=[0 720]\nFoo=1", "Foo=1", "unknown key 'Foo' in [Input1]"),
+    ("NumRules=20", "NumRules=20\nFoo=1", "Foo=1", "unknown key 'Foo' in [System]"),
+    ("Range=[0 720]", "Range=[0 inf]", "Range=[0 inf]", "Range must be finite"),
+    ("MF1='too_far'", "MF999999999999='too_far'", "MF999999999999", "MF number must be from 1"),
+]
+
+
+@pytest.mark.parametrize("old,new,bad,message", FIS_BAD, ids=[c[1] for c in FIS_BAD])
+def test_bad_fis_is_one_clear_error_with_file_and_line(tmp_path, old, new, bad, message):
+    text = fis_text(bb_fusion_system())
+    assert old in text
+    text = text.replace(old, new, 1)
+    lineno = next(k for k, line in enumerate(text.splitlines(), start=1) if line.startswith(bad))
+    path = tmp_path / "bad.fis"
+    path.write_text(text)
+    with pytest.raises(FisFormatError) as info:
+        read_fis(path)
+    assert message in str(info.value)
+    assert str(info.value).startswith(f"{path}:{lineno}:")
+
+
+def test_latin1_fis_is_refused_with_its_line(tmp_path):
+    text = fis_text(bb_fusion_system()).replace("Name='IoU_overlap'", "Name='maïs'")
+    path = tmp_path / "latin1.fis"
+    path.write_bytes(text.encode("latin-1"))
+    lineno = next(k for k, line in enumerate(text.splitlines(), start=1) if "maïs" in line)
+    with pytest.raises(FisFormatError, match=f"{lineno}: not UTF-8 text .byte 0xef"):
+        read_fis(path)
+    path.write_bytes(text.encode("utf-8"))  # the same name in UTF-8 reads fine
+    assert read_fis(path).inputs[1].name == "maïs"

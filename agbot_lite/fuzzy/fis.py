@@ -31,12 +31,16 @@ parentheses and the connective after the colon (1 = AND, 2 = OR).  Input index 0
 
 Supported: Mamdani; AND min/prod, OR max/probor, implication min, aggregation max,
 centroid; the membership types of :mod:`agbot_lite.fuzzy.membership`.  Anything else
-(Sugeno systems, other defuzzifiers, unknown keys with unknown meaning) raises
-:class:`FisFormatError` naming the file and line.
+raises :class:`FisFormatError` naming the file and line: Sugeno systems, other
+defuzzifiers, a section other than ``[System]``, ``[InputN]``, ``[OutputN]``, ``[Rules]``
+(numbers written without leading zeros), a key a section does not have (see
+:data:`KEYS`), a key given twice, a count or index that is not an integer or exceeds
+:data:`LIMITS` (checked before anything is allocated), and text that is not UTF-8.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -48,7 +52,20 @@ class FisFormatError(ValueError):
     """A ``.fis`` file that cannot be read; the message names the file and the line."""
 
 
-_SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]$")
+_SECTION = re.compile(r"^\[(System|Input([1-9]\d*)|Output([1-9]\d*)|Rules)\]$")
+_ANY_SECTION = re.compile(r"^\[(.*)\]$")
+
+#: The keys each kind of section may hold (``MFk=`` lines aside).
+KEYS = {
+    "System": ("Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules", "AndMethod",
+               "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod"),
+    "Input": ("Name", "Range", "NumMFs"),
+    "Output": ("Name", "Range", "NumMFs"),
+}
+
+#: Largest counts and indices accepted (far above any hand-written system; a file beyond
+#: them is a corrupt one, and refusing it before allocating keeps memory bounded).
+LIMITS = {"variables": 64, "terms": 256, "rules": 100_000}
 _KEYVAL = re.compile(r"^(\w+)\s*=\s*(.*)$")
 _MF = re.compile(r"^MF(\d+)\s*=\s*'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]$")
 _RULE = re.compile(r"^([^(]*)\(\s*([^)]*)\)\s*:\s*(\S+)$")
@@ -79,11 +96,32 @@ def read_fis(
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no .fis file at {path}")
-    text = path.read_text(encoding="utf-8", errors="replace")
     where = str(path)
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        lineno = data.count(b"\n", 0, error.start) + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        raise FisFormatError(
+            f"{where}:{lineno}: not UTF-8 text (byte 0x{data[error.start]:02x} at column "
+            f"{column}; Latin-1 or Windows text?): save the file as UTF-8"
+        ) from None
 
     def fail(lineno: int, message: str):
         raise FisFormatError(f"{where}:{lineno}: {message}")
+
+    def integral(lineno: int, what: str, value: str, lo: int, hi: int) -> int:
+        """``value`` as an int in [lo, hi]; checked before anything uses it."""
+        try:
+            number = float(value)
+        except ValueError:
+            fail(lineno, f"{what} must be an integer, got {value!r}")
+        if not math.isfinite(number) or number != int(number):
+            fail(lineno, f"{what} must be an integer, got {value!r}")
+        if not lo <= number <= hi:
+            fail(lineno, f"{what} must be from {lo} to {hi}, got {value!r}")
+        return int(number)
 
     sections: dict[str, dict] = {}
     order: list[str] = []
@@ -94,8 +132,15 @@ def read_fis(
         if not line or line.startswith("%") or line.startswith("#"):
             continue
         match = _SECTION.match(line)
+        if match is None and _ANY_SECTION.match(line):
+            fail(lineno, f"unknown section {line}; expected [System], [Input1], [Input2], ..., "
+                         "[Output1], ..., [Rules] (numbers without leading zeros)")
         if match:
             current = match.group(1)
+            number = match.group(2) or match.group(3)
+            if number is not None and int(number) > LIMITS["variables"]:
+                fail(lineno, f"section {line}: at most {LIMITS['variables']} inputs/outputs "
+                             "are supported")
             if current in sections:
                 fail(lineno, f"section [{current}] appears twice")
             sections[current] = {"_line": lineno, "_mfs": {}}
@@ -108,7 +153,7 @@ def read_fis(
             continue
         mf = _MF.match(line)
         if mf and current != "System":
-            k = int(mf.group(1))
+            k = integral(lineno, "the MF number", mf.group(1), 1, LIMITS["terms"])
             if k in sections[current]["_mfs"]:
                 fail(lineno, f"MF{k} defined twice in [{current}]")
             try:
@@ -133,7 +178,14 @@ def read_fis(
         kv = _KEYVAL.match(line)
         if not kv:
             fail(lineno, f"expected Key=value, got {line!r}")
-        sections[current][kv.group(1)] = (lineno, kv.group(2).strip())
+        key = kv.group(1)
+        known = KEYS[current.rstrip("0123456789")]
+        if key not in known:
+            fail(lineno, f"unknown key {key!r} in [{current}]; allowed: {', '.join(known)}")
+        if key in sections[current]:
+            fail(lineno, f"{key}= given twice in [{current}] (first on line "
+                         f"{sections[current][key][0]})")
+        sections[current][key] = (lineno, kv.group(2).strip())
 
     if "System" not in sections:
         raise FisFormatError(f"{where}: no [System] section")
@@ -146,12 +198,9 @@ def read_fis(
             fail(section["_line"], f"missing {key}= in this section")
         return (section["_line"], default)
 
-    def get_int(section: dict, key: str) -> int:
+    def get_int(section: dict, key: str, lo: int, hi: int) -> int:
         lineno, value = get(section, key)
-        try:
-            return int(float(value))
-        except ValueError:
-            fail(lineno, f"{key} must be an integer, got {value!r}")
+        return integral(lineno, key, value, lo, hi)
 
     lineno, kind = get(system, "Type", "'mamdani'")
     if _unquote(kind).lower() != "mamdani":
@@ -171,9 +220,12 @@ def read_fis(
             fail(lineno, f"{key}={value!r} is not supported (supported: {list(options)})")
         methods[key] = value
     name = _unquote(get(system, "Name", "'fis'")[1])
-    n_in = get_int(system, "NumInputs")
-    n_out = get_int(system, "NumOutputs")
-    declared_rules = get_int(system, "NumRules") if "NumRules" in system else None
+    n_in = get_int(system, "NumInputs", 1, LIMITS["variables"])
+    n_out = get_int(system, "NumOutputs", 1, LIMITS["variables"])
+    declared_rules = (get_int(system, "NumRules", 0, LIMITS["rules"])
+                      if "NumRules" in system else None)
+    if len(rule_lines) > LIMITS["rules"]:
+        fail(rule_lines[LIMITS["rules"]][0], f"more than {LIMITS['rules']} rules")
 
     def variables(prefix: str, count: int) -> list[Variable]:
         found = sorted(int(s[len(prefix) :]) for s in sections if s.startswith(prefix))
@@ -193,7 +245,9 @@ def read_fis(
                 fail(lineno, f"Range is not two numbers: {rng!r}")
             if len(bounds) != 2 or not bounds[0] < bounds[1]:
                 fail(lineno, f"Range must be [lo hi] with lo < hi, got {rng!r}")
-            n_mfs = get_int(section, "NumMFs")
+            if not all(math.isfinite(b) for b in bounds):
+                fail(lineno, f"Range must be finite, got {rng!r}")
+            n_mfs = get_int(section, "NumMFs", 1, LIMITS["terms"])
             mfs = section["_mfs"]
             if sorted(mfs) != list(range(1, n_mfs + 1)):
                 fail(
@@ -222,17 +276,22 @@ def read_fis(
         comma = lhs.count(",")
         if comma > 1:
             fail(lineno, f"rule has more than one comma: {line!r}")
+        def indices(part: str, lineno: int = lineno) -> list[int]:
+            return [integral(lineno, "a rule's term index", v, -LIMITS["terms"], LIMITS["terms"])
+                    for v in _NUMBER_SPLIT.split(part.strip()) if v]
+
+        if comma:
+            left_text, right_text = lhs.split(",")
+            left, right = indices(left_text), indices(right_text)
+        else:  # old format without the comma: split by counts
+            values = indices(lhs)
+            left, right = values[:n_in], values[n_in:]
         try:
-            if comma:
-                left_text, right_text = lhs.split(",")
-                left = [int(float(v)) for v in _numbers(left_text)]
-                right = [int(float(v)) for v in _numbers(right_text)]
-            else:  # old format without the comma: split by counts
-                values = [int(float(v)) for v in _numbers(lhs)]
-                left, right = values[:n_in], values[n_in:]
             weight = float(weight_text)
         except ValueError:
-            fail(lineno, f"rule entries must be numbers: {line!r}")
+            fail(lineno, f"rule weight must be a number: {line!r}")
+        if not 0 <= weight <= 1:  # also refuses nan
+            fail(lineno, f"rule weight must be in [0, 1], got {weight_text.strip()!r}")
         if len(left) != n_in or len(right) != n_out:
             fail(
                 lineno,
