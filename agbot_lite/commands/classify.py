@@ -10,19 +10,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from agbot_lite.commands._common import integer
+
 
 def classify(
     image_path: Path, model_path: Path | None = None, top: int = 5
 ) -> list[tuple[str, float]]:
-    """``[(class, probability), ...]`` best first, at most ``top`` entries."""
-    from agbot_lite.datasets.image_folder import read_rgb
+    """``[(class, probability), ...]`` best first, at most ``top`` entries (``top >= 1``)."""
+    from agbot_lite.datasets.crbd import read_image_file
 
-    image_path = Path(image_path)
-    if not image_path.is_file():
-        raise FileNotFoundError(f"image {image_path} does not exist")
-    image = read_rgb(image_path)
-    if image is None:
-        raise ValueError(f"{image_path} is not an image OpenCV can read")
+    if isinstance(top, bool) or not isinstance(top, int) or top < 1:
+        raise ValueError(f"top must be an integer >= 1, got {top!r}")
+    image = read_image_file(image_path)
     import torch
 
     if model_path is None:
@@ -56,5 +55,6 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--model", type=Path, default=None, help="a model saved by WeedClassifier.save"
     )
-    parser.add_argument("--top", type=int, default=5, help="how many classes to print (default 5)")
+    parser.add_argument("--top", type=integer(minimum=1), default=5,
+                        help="how many classes to print, at least 1 (default 5)")
     parser.set_defaults(func=run)

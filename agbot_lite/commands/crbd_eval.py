@@ -6,6 +6,11 @@ Prints, per method, mean and median CRDA, mean IoU (our bounding-box protocol, s
 ground truth, for a folder from one known camera).  ``--json`` writes per-image results;
 ``--save-tmg DIR`` writes each image's three rows in the benchmark's ``.tmg`` form to
 ``DIR/<method>/`` (a missing row is written as column -1, which any CRDA implementation scores 0).
+
+Every input folder and output path is checked before the first image is scored; an existing
+``--json`` file or a ``--save-tmg`` folder that already holds ``.tmg`` files is refused unless
+``--overwrite`` is given.  ``--jobs N`` scores the images in N processes (joblib); the scores
+are identical to ``--jobs 1``, only the milliseconds change (the processes share the cores).
 """
 
 from __future__ import annotations
@@ -14,6 +19,43 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+from agbot_lite.commands._common import (
+    add_overwrite,
+    check_in_dir,
+    check_out_dir,
+    check_out_file,
+    integer,
+)
+
+
+def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
+    """Every input folder exists and every output can be written, before any scoring."""
+    check_in_dir(args.images, "--images")
+    check_in_dir(args.gt, "--gt")
+    check_in_dir(args.tmgem, "--tmgem")
+    if args.json is not None:
+        check_out_file(args.json, "--json", overwrite=args.overwrite)
+    if args.save_tmg is not None:
+        out = Path(args.save_tmg)
+        if out.is_dir() and not args.overwrite:
+            held = sorted(p.relative_to(out).as_posix()
+                          for p in [*out.glob("*.tmg"), *out.glob("*/*.tmg")])
+            if held:
+                more = f" and {len(held) - 3} more" if len(held) > 3 else ""
+                raise FileExistsError(
+                    f"--save-tmg {out} already holds .tmg files ({', '.join(held[:3])}{more}); "
+                    "pass --overwrite to replace them, or choose another folder")
+        for m in methods:
+            check_out_dir(out / m, "--save-tmg")
+
+
+def jobs(text: str) -> int:
+    """``--jobs``: -1 (every core) or a number of processes >= 1."""
+    n = integer(minimum=-1)(text)
+    if n == 0:
+        raise argparse.ArgumentTypeError("must be -1 (every core) or at least 1, got 0")
+    return n
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     methods = args.method or ["carolif"]
     if args.seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    check_paths(args, methods)
     missing = []
 
     def report_missing(item):
@@ -55,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
         progress=lambda items: tqdm(items, desc="crbd-eval", unit="img", file=sys.stderr),
         on_missing=report_missing,
         settings=overrides,
+        n_jobs=args.jobs,
     )
     if not scores:
         raise FileNotFoundError(f"no image in {args.images} has ground truth; nothing scored")
@@ -79,7 +123,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None:
         payload = scores_to_json(scores, {k: str(v) for k, v in settings.items()})
         payload["skipped"] = sorted(set(missing))
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"per-image results written to {args.json}")
     if args.save_tmg is not None:
@@ -102,7 +145,8 @@ def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | 
     spread: dict[str, list[float]] = {m: [first[m]] for m in methods}
     for seed in range(1, args.seeds):
         settings = {**(overrides or {}), "random_state": 10 * seed}
-        scores = evaluate_folder(args.images, args.gt, methods, settings=settings)
+        scores = evaluate_folder(args.images, args.gt, methods, settings=settings,
+                                 n_jobs=args.jobs)
         for summary in summarize(scores):
             spread[summary.method].append(summary.mean_crda)
     return spread
@@ -128,7 +172,11 @@ def register(subparsers) -> None:
                         help="one fixed camera: boundary points and row distance from the first "
                              "image's ground truth (e.g. the synthetic samples); default: the "
                              "CRBD settings")
-    parser.add_argument("--seeds", type=int, default=1,
+    add_overwrite(parser, "the --json file and the .tmg files in --save-tmg")
+    parser.add_argument("--jobs", type=jobs, default=1,
+                        help="score the images in this many processes (joblib's n_jobs: -1 = "
+                             "every core; default 1); scores are identical to --jobs 1")
+    parser.add_argument("--seeds", type=integer(minimum=1), default=1,
                         help="also score carolif/carolif-curved with this many RANSAC seeds and "
                              "print the mean CRDA's spread (default 1: seed 0 only)")
     parser.set_defaults(func=run)

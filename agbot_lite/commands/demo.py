@@ -10,47 +10,32 @@ from __future__ import annotations
 
 import argparse
 import os
-import tempfile
 import time
-from pathlib import Path
 
+from agbot_lite.commands._common import add_overwrite, check_out_dir, integer
 from agbot_lite.config import fast_mode
 
 FAULT_CHOICES = ("faulty", "occluded", "none")
 
 
-def check_out_dir(path: str | Path) -> Path:
-    """Create ``path`` if needed and check it can be written; clear error otherwise."""
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
-            pass
-    except OSError as error:
-        raise PermissionError(f"cannot write to the output folder {out}: {error.strerror or error}"
-                              ) from None
-    return out
+#: Upper limit of ``--frames``.  The simulated drive is held in memory (about 1.6 MB per
+#: frame and scenario: three 320x240 views with their label images), and two scenarios are
+#: run, so 600 frames (one minute at 10 fps) take about 2 GB and 5-10 minutes on one core.
+MAX_FRAMES = 600
 
-
-def positive_frames(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--frames must be an integer, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"--frames must be at least 1, got {n}")
-    return n
+#: The files ``demo`` writes into ``--out`` (refused without ``--overwrite`` if present).
+RESULT_FILES = ("ablation.md", "ablation.json", "frame.png", "timeline.png", "ablation.png")
 
 
 def run(args: argparse.Namespace) -> int:
     if args.fault not in FAULT_CHOICES:  # argparse checks too; keep the message if called directly
         raise ValueError(f"unknown --fault {args.fault!r}; choose one of {list(FAULT_CHOICES)}")
-    if args.frames is not None and args.frames < 1:
-        raise ValueError(f"--frames must be at least 1, got {args.frames}")
-    out = check_out_dir(args.out)
     n_frames = args.frames or (60 if fast_mode() else 120)
+    if not 1 <= n_frames <= MAX_FRAMES:
+        raise ValueError(f"--frames must be from 1 to {MAX_FRAMES}, got {n_frames}")
+    if args.ts > n_frames:
+        raise ValueError(f"--ts {args.ts} is longer than the drive (--frames {n_frames})")
+    out = check_out_dir(args.out, "--out", results=RESULT_FILES, overwrite=args.overwrite)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -105,18 +90,21 @@ def run(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "demo", help="simulate the three-camera robot and write the ablation table and figures")
-    parser.add_argument("--frames", type=positive_frames, default=None,
-                        help="frames per scenario (default 120, 60 in fast mode)")
+    parser.add_argument("--frames", type=integer(1, MAX_FRAMES), default=None,
+                        help=f"frames per scenario, 1 to {MAX_FRAMES} (default 120, 60 in fast "
+                             "mode)")
     parser.add_argument("--fault", choices=FAULT_CHOICES, default="faulty",
                         help="disturbance of the main scenario (default faulty)")
     parser.add_argument("--out", default=os.path.join("out", "demo"),
                         help="output folder (default out/demo)")
-    parser.add_argument("--seed", type=int, default=0, help="scenario seed (default 0)")
-    parser.add_argument("--ts", type=positive_frames, default=4,
-                        help="time-fusion window in frames (default 4)")
+    parser.add_argument("--seed", type=integer(minimum=0), default=0,
+                        help="scenario seed, an integer >= 0 (default 0)")
+    parser.add_argument("--ts", type=integer(minimum=1), default=4,
+                        help="time-fusion window in frames, 1 to --frames (default 4)")
     parser.add_argument("--classifier", choices=("standin", "cnn"), default="standin",
                         help="per-box classifier: the thesis-confusion stand-in (default) or "
                              "an EfficientNet-Lite0 head trained on scenario crops (slow: "
                              "minutes on a CPU; cached in out/cache)")
+    add_overwrite(parser, f"the result files in --out ({', '.join(RESULT_FILES)})")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)

@@ -12,11 +12,18 @@ import os
 import time
 from pathlib import Path
 
+from agbot_lite.commands._common import CommandError, integer
+
 
 def execute_notebook(path: Path, timeout: int = 1800) -> float:
-    """Execute ``path`` in place with static widgets; return the wall time in seconds."""
+    """Execute ``path`` in place with static widgets; return the wall time in seconds.
+
+    A cell that fails (or times out) raises ``RuntimeError`` naming the notebook, the cell
+    and the error, and the file on disk is left exactly as it was.
+    """
     import nbformat
     from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
     os.environ["AGBOT_STATIC_WIDGETS"] = "1"
     notebook = nbformat.read(path, as_version=4)
@@ -27,7 +34,17 @@ def execute_notebook(path: Path, timeout: int = 1800) -> float:
         kernel_name="python3",
         resources={"metadata": {"path": str(path.parent)}},
     )
-    client.execute()
+    try:
+        client.execute()
+    except CellExecutionError as error:
+        cell = next((k for k, c in enumerate(notebook.cells) if any(
+            o.get("output_type") == "error" for o in c.get("outputs", []))), None)
+        where = f"cell {cell}" if cell is not None else "a cell"
+        raise CommandError(f"{path}: {where} failed with {error.ename}: {error.evalue} "
+                           "(notebook left unchanged)") from error
+    except (CellTimeoutError, DeadKernelError) as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise CommandError(f"{path}: {first} (notebook left unchanged)") from error
     for cell in notebook.cells:
         cell.metadata.pop("execution", None)
     nbformat.write(notebook, path)
@@ -63,5 +80,6 @@ def register(subparsers) -> None:
         help="run the CI-sized lessons (AGBOT_FAST=1)",
     )
     mode.add_argument("--full", dest="fast", action="store_false", help="run the full lessons")
-    parser.add_argument("--timeout", type=int, default=1800, help="seconds per cell")
+    parser.add_argument("--timeout", type=integer(minimum=1), default=1800,
+                        help="seconds per cell, at least 1 (default 1800)")
     parser.set_defaults(func=run)

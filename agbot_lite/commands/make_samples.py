@@ -1,4 +1,8 @@
-"""``python -m agbot_lite make-samples``: regenerate ``data/samples`` and its manifest."""
+"""``python -m agbot_lite make-samples``: regenerate ``data/samples`` and its manifest.
+
+``--out`` must be a new or empty folder or one written by make-samples before (it holds the
+marker file ``.agbot-samples``); only files listed in its manifest are replaced or removed.
+"""
 
 from __future__ import annotations
 
@@ -13,9 +17,11 @@ def run(args: argparse.Namespace) -> int:
         for group in sample_groups():
             print(f"{group.name:16s} {group.module.__name__}")
         return 0
-    manifest = make_samples(args.out, args.group or None)
-    root = args.out or "data/samples"
-    print(f"wrote {len(manifest)} files under {root} (manifest: MANIFEST.json)")
+    from agbot_lite.config import samples_dir
+
+    root = args.out if args.out is not None else samples_dir()
+    manifest = make_samples(root, args.group or None)
+    print(f"wrote {len(manifest)} files under {root} (manifest: {root / 'MANIFEST.json'})")
     return 0
 
 

@@ -13,11 +13,44 @@ import argparse
 import json
 from pathlib import Path
 
+from agbot_lite.commands._common import add_overwrite, check_out_dir
+
 CHAPTERS = ("ch3", "ch4", "ch5", "ch6", "ch7")
+
+#: Entries of ``thesis_values.json`` that ``reproduce`` reads unconditionally (key paths).
+REQUIRED_VALUES = (
+    ("space_fusion_example_6_7", "distance_sums_d_i", "printed"),
+    ("space_fusion_example_6_7", "entropies", "printed"),
+    ("space_fusion_example_6_7", "weights", "printed"),
+    ("crop_rows_table_3_2_mean_iou",),
+    ("fuzzy_chapter_7", "printed_scores"),
+)
+
+
+def check_thesis_values(shared: Path) -> None:
+    """Refuse a malformed ``reference/thesis_values.json`` with its path (and line)."""
+    path = shared / "reference" / "thesis_values.json"
+    if not path.is_file():
+        return  # optional: reproduce then uses the quoted printed values
+    try:
+        values = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not UTF-8 text ({error.reason} at byte {error.start})"
+                         ) from None
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}:{error.lineno}:{error.colno}: not valid JSON ({error.msg})"
+                         ) from None
+    if not isinstance(values, dict):
+        raise ValueError(f"{path}: expected a JSON object, got {type(values).__name__}")
+    for keys in REQUIRED_VALUES:
+        node = values
+        for depth, key in enumerate(keys):
+            if not isinstance(node, dict) or key not in node:
+                raise ValueError(f"{path}: missing entry {'.'.join(keys[: depth + 1])!r}")
+            node = node[key]
 
 
 def run(args: argparse.Namespace) -> int:
-    from agbot_lite.commands.demo import check_out_dir
     from agbot_lite.config import shared_dir
     from agbot_lite.reproduce import format_rows, reproduce, rows_to_json, status_counts
 
@@ -30,13 +63,24 @@ def run(args: argparse.Namespace) -> int:
                                     "is it the shared reference folder?")
     else:
         shared = shared_dir()
-    out = check_out_dir(args.out) if args.out else None
+    if shared is not None:
+        check_thesis_values(Path(shared))
+    out = (check_out_dir(args.out, "--out", results=("reproduce.json", "synthetic-crbd"),
+                         overwrite=args.overwrite)
+           if args.out else None)
     only = tuple(args.only) if args.only else None
     from tqdm import tqdm
 
     bar = tqdm(total=len(only or CHAPTERS), desc="reproducing", unit="chapter",
                disable=args.quiet)
-    rows, info = reproduce(shared, work=out, only=only, progress=lambda key: bar.update(1))
+    try:
+        rows, info = reproduce(shared, work=out, only=only, progress=lambda key: bar.update(1))
+    except (KeyError, TypeError) as error:  # a thesis_values.json entry of the wrong shape
+        if shared is None:
+            raise
+        raise ValueError(f"{Path(shared) / 'reference' / 'thesis_values.json'}: an entry has "
+                         f"the wrong shape or is missing ({type(error).__name__}: {error})"
+                         ) from error
     bar.close()
     print(f"values: {info['values']}; shared data: {info['shared'] or 'none (samples only)'}")
     print(format_rows(rows))
@@ -60,5 +104,6 @@ def register(subparsers) -> None:
                         help="the shared reference folder (default: ../shared or AGBOT_SHARED)")
     parser.add_argument("--only", nargs="+", choices=CHAPTERS, default=None,
                         help="restrict to some chapters")
+    add_overwrite(parser, "reproduce.json and synthetic-crbd/ in --out")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)

@@ -12,6 +12,8 @@ import argparse
 import json
 from pathlib import Path
 
+from agbot_lite.commands._common import add_overwrite, check_out_file, real
+
 
 def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: float = 3.0) -> dict:
     """Everything the command reports, as a JSON-ready dict."""
@@ -56,6 +58,8 @@ def format_report(report: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.json is not None:
+        check_out_file(args.json, "--json", overwrite=args.overwrite)
     report = calibrate(args.left, args.right, args.pattern, args.ransac_threshold)
     print(format_report(report))
     if args.json is not None:
@@ -74,9 +78,10 @@ def register(subparsers) -> None:
     parser.add_argument("--pattern", default="7x7", help="inner corners, e.g. 7x7 (default)")
     parser.add_argument(
         "--ransac-threshold",
-        type=float,
+        type=real(0.0, exclusive_minimum=True),
         default=3.0,
-        help="inlier distance in px for RANSAC/PROSAC (default 3)",
+        help="inlier distance in px for RANSAC/PROSAC, > 0 (default 3)",
     )
     parser.add_argument("--json", type=Path, default=None, help="also write the report as JSON")
+    add_overwrite(parser, "the --json file")
     parser.set_defaults(func=run)

@@ -24,6 +24,34 @@ import numpy as np
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
+#: Bytes that end a complete file of each format (JPEG's EOI marker, PNG's IEND chunk).
+_END_MARKERS = {b"\xff\xd8": b"\xff\xd9", b"\x89PNG": b"IEND\xaeB`\x82"}
+
+
+def read_image_file(path: str | Path) -> np.ndarray:
+    """An image file as (H, W, 3) uint8 RGB; a clear error naming the file otherwise.
+
+    OpenCV decodes a JPEG cut in half without an error (the missing part comes out grey,
+    with only a warning on stderr), which would be scored as if it were the picture; a JPEG
+    or PNG whose end marker is missing is therefore refused as truncated.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"image {path} does not exist")
+    data = np.fromfile(str(path), np.uint8)
+    if not data.size:
+        raise ValueError(f"image {path} is an empty file")
+    raw = data.tobytes()
+    for start, end in _END_MARKERS.items():
+        # trailing zero padding after the end marker is common and harmless
+        if raw.startswith(start) and end not in raw.rstrip(b"\x00")[-len(end) - 16 :]:
+            raise ValueError(f"image {path} is truncated (no end-of-image marker); "
+                             "re-copy or re-export it")
+    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ValueError(f"{path} is not an image OpenCV can decode")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
 
 @dataclass(frozen=True)
 class CropRowTruth:
@@ -74,7 +102,11 @@ class CropRowTruth:
 
 
 def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTruth:
-    """Read a ``.crp`` file (LF or CRLF, tabs or spaces); errors name the file and line."""
+    """Read a ``.crp`` file (LF or CRLF, tabs or spaces); errors name the file and line.
+
+    Every value must be finite and every spacing ``d`` positive (a NaN line would otherwise
+    be scored as if it were a row, and a zero spacing puts every row on the central one).
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"ground-truth file {path} does not exist")
@@ -86,9 +118,14 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
         if len(parts) != 2:
             raise ValueError(f"{path}:{number}: expected 2 numbers (c d), got {line!r}")
         try:
-            values.append((float(parts[0]), float(parts[1])))
+            c, d = float(parts[0]), float(parts[1])
         except ValueError:
             raise ValueError(f"{path}:{number}: not numbers: {line!r}") from None
+        if not (np.isfinite(c) and np.isfinite(d)):
+            raise ValueError(f"{path}:{number}: values must be finite numbers, got {line!r}")
+        if d <= 0:
+            raise ValueError(f"{path}:{number}: the row spacing d must be > 0 pixels, got {d:g}")
+        values.append((c, d))
     if not values:
         raise ValueError(f"{path} holds no ground-truth lines")
     if len(values) > height:
@@ -136,11 +173,8 @@ class CRBDItem:
     tmg_path: Path | None = None
 
     def load_image(self) -> np.ndarray:
-        """The image as uint8 RGB, shape (H, W, 3)."""
-        bgr = cv2.imread(str(self.image_path), cv2.IMREAD_COLOR)
-        if bgr is None:
-            raise ValueError(f"cannot decode image {self.image_path}")
-        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        """The image as uint8 RGB, shape (H, W, 3) (:func:`read_image_file`'s checks)."""
+        return read_image_file(self.image_path)
 
     def load_truth(self, image_shape: tuple[int, ...] | None = None) -> CropRowTruth:
         """The ``.crp`` ground truth; FileNotFoundError naming the file when absent.

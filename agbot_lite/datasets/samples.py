@@ -11,8 +11,9 @@ from __future__ import annotations
 import hashlib
 import importlib
 import json
+import os
 import pkgutil
-import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -20,6 +21,9 @@ from types import ModuleType
 from agbot_lite.config import samples_dir
 
 MANIFEST_NAME = "MANIFEST.json"
+
+#: Marker file of a folder written by :func:`make_samples` (the only kind it writes into).
+MARKER_NAME = ".agbot-samples"
 
 
 @dataclass(frozen=True)
@@ -59,14 +63,63 @@ def sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
+def _listed_files(root: Path) -> set[str]:
+    """Relative paths of the visible files under ``root`` (dot files and the manifest aside)."""
+    return {
+        p.relative_to(root).as_posix()
+        for p in root.rglob("*")
+        if p.is_file() and p.name != MANIFEST_NAME
+        and not any(part.startswith(".") for part in p.relative_to(root).parts)
+    }
+
+
+def _own_manifest(root: Path) -> dict[str, str]:
+    """The manifest of a samples folder ``make_samples`` may write into (``{}`` for a new or
+    empty folder); ``FileExistsError`` for any other non-empty folder.
+
+    A folder is ours when it holds the marker file :data:`MARKER_NAME`, or (a folder from
+    before the marker) when it holds exactly the files its ``MANIFEST.json`` lists.
+    """
+    if root.exists() and not root.is_dir():
+        raise NotADirectoryError(f"samples target {root} exists and is not a folder")
+    if not root.exists() or not any(root.iterdir()):
+        return {}
+    path = root / MANIFEST_NAME
+    manifest = None
+    if path.is_file():
+        try:
+            manifest = json.loads(path.read_text())
+        except (ValueError, UnicodeDecodeError):
+            manifest = None
+        if not isinstance(manifest, dict):
+            manifest = None
+    if (root / MARKER_NAME).is_file():
+        if manifest is None:
+            raise ValueError(f"{path} is missing or not a valid manifest; cannot tell which "
+                             f"files of {root} make-samples wrote")
+        return manifest
+    if manifest is not None and _listed_files(root) == set(manifest):
+        return manifest
+    raise FileExistsError(
+        f"{root} is not empty and is not a samples folder written by make-samples (no "
+        f"{MARKER_NAME} marker); nothing was changed: choose a new or empty folder"
+    )
+
+
 def make_samples(
     root: Path | None = None, groups: list[str] | None = None, *, clean: bool = True
 ) -> dict[str, str]:
     """Regenerate sample groups under ``root`` (default ``data/samples``) and the manifest.
 
-    ``groups`` limits the run to some group names (default: all).  ``clean`` removes each
-    group's folder first so stale files cannot survive.  Returns ``{relative path: sha256}``
-    for all files now under ``root`` (the manifest's content).
+    ``groups`` limits the run to some group names (default: all).  ``clean`` removes the
+    files a previous run generated for those groups (as its manifest lists them) so stale
+    files cannot survive.  Returns ``{relative path: sha256}`` of the generated files now
+    under ``root`` (the manifest's content).
+
+    Never deletes or overwrites a file it did not write: ``root`` must be new, empty or a
+    samples folder written before (marker file :data:`MARKER_NAME`), otherwise
+    ``FileExistsError``; other files in it are left alone and kept out of the manifest, and
+    a generated file whose name is taken by such a file is refused before anything changes.
     """
     root = Path(root) if root is not None else samples_dir()
     available = {g.name: g for g in sample_groups()}
@@ -74,18 +127,46 @@ def make_samples(
     unknown = sorted(set(chosen) - set(available))
     if unknown:
         raise ValueError(f"unknown sample group(s) {unknown}; available: {sorted(available)}")
+    old = _own_manifest(root)
     root.mkdir(parents=True, exist_ok=True)
-    for name in chosen:
-        if clean and (root / name).exists():
-            shutil.rmtree(root / name)
-        available[name].make(root)
-    manifest = {
-        path.relative_to(root).as_posix(): sha256(path)
-        for path in sorted(root.rglob("*"))
-        if path.is_file() and path.name != MANIFEST_NAME and not path.name.startswith(".")
-    }
+    with tempfile.TemporaryDirectory(dir=root, prefix=".make-samples-") as tmp:
+        staging = Path(tmp)
+        for name in chosen:
+            available[name].make(staging)
+        new = sorted(_listed_files(staging))
+        taken = [rel for rel in new if (root / rel).exists() and rel not in old]
+        if taken:
+            raise FileExistsError(
+                f"make-samples would overwrite {root / taken[0]}"
+                f"{f' and {len(taken) - 1} more' if len(taken) > 1 else ''}, which it did not "
+                "write; nothing was changed: move those files away or choose another folder")
+        if clean:
+            for rel in old:
+                if rel.split("/")[0] in chosen and rel not in new and (root / rel).is_file():
+                    (root / rel).unlink()
+                    _remove_empty_parents(root / rel, root)
+        for rel in new:
+            target = root / rel
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(staging / rel, target)
+    kept = {rel: digest for rel, digest in old.items()
+            if rel.split("/")[0] not in chosen and (root / rel).is_file()}
+    manifest = dict(sorted({**kept, **{rel: sha256(root / rel) for rel in new}}.items()))
+    (root / MARKER_NAME).write_text(
+        "This folder was written by 'python -m agbot_lite make-samples', which may replace the "
+        "files listed in MANIFEST.json (and only those).\n")
     (root / MANIFEST_NAME).write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
     return manifest
+
+
+def _remove_empty_parents(path: Path, root: Path) -> None:
+    """Remove the now empty folders between ``path`` and ``root`` (never ``root``)."""
+    for parent in path.parents:
+        if parent == root or root not in parent.parents:
+            return
+        if any(parent.iterdir()):
+            return
+        parent.rmdir()
 
 
 def read_manifest(root: Path | None = None) -> dict[str, str]:

@@ -107,6 +107,32 @@ def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
     return out
 
 
+def _score_item(item: CRBDItem, methods: list[str], detectors: dict):
+    """Scores of every method on one image, its columns per method, and whether a .tmg
+    result was missing (one unit of work for joblib: no shared state, no file written)."""
+    from agbot_lite.datasets.crbd import read_tmg
+
+    image = item.load_image()
+    truth = item.load_truth(image.shape)
+    scores, columns, missing = [], {}, False
+    for m in methods:
+        if m == "tmgem":
+            if item.tmg_path is None:
+                missing = True
+                continue
+            cols, ms, n = read_tmg(item.tmg_path, truth.height), float("nan"), 3
+        else:
+            t0 = time.perf_counter()
+            result = detectors[m].detect(image)
+            ms = (time.perf_counter() - t0) * 1e3
+            cols = rows_to_columns(result.rows, *result.image_shape)
+            n = len(result.rows)
+        columns[m] = cols
+        scores.append(ImageScore(item.name, m, crda(cols, truth), row_iou(cols, truth).score,
+                                 ms, n))
+    return scores, columns, missing
+
+
 def evaluate_folder(
     images: str | Path,
     gt: str | Path | None = None,
@@ -117,6 +143,7 @@ def evaluate_folder(
     progress: Callable | None = None,
     on_missing: Callable[[CRBDItem], None] | None = None,
     settings: dict | None = None,
+    n_jobs: int = 1,
 ) -> list[ImageScore]:
     """Score ``methods`` on every image of a CRBD-format folder.
 
@@ -124,7 +151,12 @@ def evaluate_folder(
     writes every image's three rows per method to ``<save_tmg>/<method>/<name>.tmg``.
     ``progress`` wraps the item list (e.g. ``tqdm``).  ``settings`` override the CRBD
     settings of every detector (the same for every image), e.g. :func:`calibrate_folder`.
+    ``n_jobs`` images are scored at once by :class:`joblib.Parallel` (1: in this process;
+    -1: every core; the active ``joblib.parallel_config`` backend, e.g. dask or ray, is
+    used); the scores do not depend on it, only ``ms`` does (processes share the cores).
     """
+    from joblib import Parallel, delayed
+
     methods = list(methods)
     for m in methods:
         if m not in METHODS:
@@ -133,35 +165,26 @@ def evaluate_folder(
     detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
     if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
         raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
-    scores: list[ImageScore] = []
-    for item in progress(items) if progress else items:
+    scored = []
+    for item in items:
         if item.gt_path is None:
             if on_missing is not None:
                 on_missing(item)
-            continue
-        image = item.load_image()
-        truth = item.load_truth(image.shape)
-        for m in methods:
-            if m == "tmgem":
-                if item.tmg_path is None:
-                    if on_missing is not None:
-                        on_missing(item)
-                    continue
-                from agbot_lite.datasets.crbd import read_tmg
-
-                cols, ms, n = read_tmg(item.tmg_path, truth.height), float("nan"), 3
-            else:
-                t0 = time.perf_counter()
-                result = detectors[m].detect(image)
-                ms = (time.perf_counter() - t0) * 1e3
-                cols = rows_to_columns(result.rows, *result.image_shape)
-                n = len(result.rows)
-            if save_tmg is not None:
+        else:
+            scored.append(item)
+    tasks = (delayed(_score_item)(item, methods, detectors)
+             for item in (progress(scored) if progress else scored))
+    scores: list[ImageScore] = []
+    results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
+    for item, (item_scores, columns, missing) in zip(scored, results, strict=True):
+        if missing and on_missing is not None:
+            on_missing(item)
+        if save_tmg is not None:
+            for m, cols in columns.items():
                 folder = Path(save_tmg) / m
                 folder.mkdir(parents=True, exist_ok=True)
                 write_tmg(np.nan_to_num(cols, nan=-1.0), folder / f"{item.name}.tmg")
-            scores.append(ImageScore(item.name, m, crda(cols, truth), row_iou(cols, truth).score,
-                                     ms, n))
+        scores += item_scores
     return scores
 
 

@@ -154,6 +154,39 @@ def window_grid(height: int, width: int, window: int, step: int) -> np.ndarray:
     return np.stack([gx.ravel(), gy.ravel()], 1)
 
 
+#: Constraints of :class:`SlidingWindowDetector`'s numeric parameters, checked in the
+#: constructor: (type, lower bound, lower bound inclusive, upper bound or None).
+PARAMETER_CONSTRAINTS = {
+    "window": (int, 8, True, None),
+    "step": (int, 1, True, None),
+    "scale": (float, 1.0, False, None),
+    "min_size": (int, 1, True, None),
+    "min_score": (float, 0.0, True, 1.0),
+    "iou_threshold": (float, 0.0, True, 1.0),
+    "min_green": (float, 0.0, True, 1.0),
+    "batch": (int, 1, True, None),
+}
+
+
+def _check_parameters(**values) -> None:
+    """Raise one clear ``ValueError`` for the first value breaking its constraint."""
+    for name, value in values.items():
+        if value is None and name == "min_size":
+            continue
+        kind, lower, inclusive, upper = PARAMETER_CONSTRAINTS[name]
+        number_types = (int, np.integer) if kind is int else (int, float, np.integer, np.floating)
+        if isinstance(value, bool) or not isinstance(value, number_types):
+            raise ValueError(f"{name} must be {'an integer' if kind is int else 'a number'}, "
+                             f"got {value!r}")
+        if not np.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+        low_ok = value >= lower if inclusive else value > lower
+        if not low_ok or (upper is not None and value > upper):
+            bound = (f"in [{lower:g}, {upper:g}]" if upper is not None
+                     else f"{'>=' if inclusive else '>'} {lower:g}")
+            raise ValueError(f"{name} must be {bound}, got {value!r}")
+
+
 class SlidingWindowDetector:
     """Fit a detector on a classifier with ``predict_proba`` and ``class_names``.
 
@@ -175,6 +208,11 @@ class SlidingWindowDetector:
         False: NMS inside each class.
     min_green:
         Skip windows whose fraction of green pixels (ExG > 0.1) is below this.
+    batch:
+        Windows classified per call of the classifier.
+
+    Every numeric parameter is checked here against :data:`PARAMETER_CONSTRAINTS`
+    (``min_score``, ``iou_threshold`` and ``min_green`` are fractions in [0, 1]).
     """
 
     def __init__(
@@ -191,8 +229,9 @@ class SlidingWindowDetector:
         batch: int = 64,
         class_agnostic: bool = True,
     ):
-        if window < 8 or step < 1:
-            raise ValueError(f"need window >= 8 and step >= 1, got {window}, {step}")
+        _check_parameters(window=window, step=step, scale=scale, min_size=min_size,
+                          min_score=min_score, iou_threshold=iou_threshold, min_green=min_green,
+                          batch=batch)
         self.classifier = classifier
         self.window, self.step, self.scale = int(window), int(step), float(scale)
         self.min_size = int(min_size) if min_size is not None else int(window)
@@ -200,7 +239,7 @@ class SlidingWindowDetector:
         self.min_green, self.background_class, self.batch = (
             float(min_green),
             background_class,
-            batch,
+            int(batch),
         )
         self.class_agnostic = bool(class_agnostic)
 

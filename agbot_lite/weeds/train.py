@@ -409,21 +409,20 @@ class WeedClassifier:
         otherwise a ``ValueError`` says how they differ.
         """
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"no saved model at {path}")
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-        if not isinstance(payload, dict) or payload.get("format_version") != FORMAT_VERSION:
-            raise ValueError(f"{path} is not a WeedClassifier file (format {FORMAT_VERSION})")
+        payload = _read_payload(path)
         saved = tuple(payload["class_names"])
         if class_names is not None and tuple(class_names) != saved:
             raise ValueError(
                 f"class names do not match the saved model {path.name}: saved {list(saved)}, "
                 f"asked for {list(class_names)}"
             )
-        clf = cls(
-            payload["kind"], saved, fine_tune_blocks=payload["fine_tune_blocks"], progress=False
-        )
+        try:
+            clf = cls(payload["kind"], saved, fine_tune_blocks=payload["fine_tune_blocks"],
+                      progress=False)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"model file {path}: {error}") from None
         model = clf._build_trainable()
+        _check_weights(path, payload["state_dict"], model.state_dict(), len(saved))
         missing, unexpected = model.load_state_dict(payload["state_dict"], strict=False)
         if unexpected or (missing and not all(k.startswith("net.") for k in missing)):
             raise ValueError(
@@ -431,6 +430,56 @@ class WeedClassifier:
             )
         clf.model_ = model.eval()
         return clf
+
+
+#: What a file written by :meth:`WeedClassifier.save` holds, and the type of each entry.
+_PAYLOAD_KEYS = {"format_version": int, "kind": str, "class_names": list,
+                 "preprocessing": (str, dict, type(None)), "fine_tune_blocks": int,
+                 "state_dict": dict}
+
+
+def _read_payload(path: Path) -> dict:
+    """The dict saved by :meth:`WeedClassifier.save`; ``ValueError`` naming the file and
+    what is wrong (empty, truncated or not a torch file, wrong format, missing entries)."""
+    if not path.is_file():
+        raise FileNotFoundError(f"no saved model at {path}")
+    if path.stat().st_size == 0:
+        raise ValueError(f"model file {path} is empty")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # noqa: BLE001 - torch raises several types for a bad file
+        first = " ".join(str(error).split())[:160]
+        raise ValueError(f"model file {path} cannot be read (truncated or not a file saved by "
+                         f"WeedClassifier.save?): {type(error).__name__}: {first}") from None
+    if not isinstance(payload, dict) or payload.get("format_version") != FORMAT_VERSION:
+        raise ValueError(f"{path} is not a WeedClassifier file (format {FORMAT_VERSION})")
+    for key, kind in _PAYLOAD_KEYS.items():
+        if key not in payload:
+            raise ValueError(f"model file {path} has no {key!r} entry")
+        if not isinstance(payload[key], kind):
+            raise ValueError(f"model file {path}: {key!r} has the wrong type "
+                             f"({type(payload[key]).__name__})")
+    names = payload["class_names"]
+    if not all(isinstance(n, str) for n in names):
+        raise ValueError(f"model file {path}: class_names must be strings, got {names}")
+    return payload
+
+
+def _check_weights(path: Path, saved: dict, expected: dict, n_classes: int) -> None:
+    """Every saved tensor has the model's shape and only finite values."""
+    for key, tensor in saved.items():
+        if not isinstance(tensor, torch.Tensor):
+            raise ValueError(f"model file {path}: weight {key!r} is not a tensor")
+        if key in expected and tensor.shape != expected[key].shape:
+            wrong_count = (tuple(expected[key].shape[:1]) == (n_classes,)
+                           and tuple(tensor.shape[:1]) != (n_classes,))
+            hint = (f" (the file lists {n_classes} class names but these weights have "
+                    f"{tensor.shape[0]} outputs)") if wrong_count else ""
+            raise ValueError(f"model file {path}: weight {key!r} has shape "
+                             f"{tuple(tensor.shape)}, the model needs "
+                             f"{tuple(expected[key].shape)}{hint}")
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise ValueError(f"model file {path}: weight {key!r} holds NaN or infinite values")
 
 
 def _batched(model: nn.Module, x: torch.Tensor, batch: int) -> torch.Tensor:

@@ -1,0 +1,154 @@
+"""Helpers shared by the command modules: argument validators and output-path checks.
+
+Every option gets its own validator, built by :func:`integer` or :func:`real` and passed as
+argparse's ``type=``; argparse then prefixes the message with the option's name
+(``argument --top: must be at least 1, got 0``).  Output paths are checked *before* any work
+(a long run must not be lost to an unwritable ``--json`` at the end), and an existing result
+file is only replaced when the user passed ``--overwrite``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+
+class CommandError(RuntimeError):
+    """A failure whose message is written for the user (printed as one ``error:`` line)."""
+
+
+def integer(minimum: int | None = None, maximum: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type`` accepting integers in ``[minimum, maximum]`` (None: unbounded)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if minimum is not None and value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {value}")
+        return value
+
+    return parse
+
+
+def real(
+    minimum: float | None = None, maximum: float | None = None, *, exclusive_minimum: bool = False
+) -> Callable[[str], float]:
+    """An argparse ``type`` accepting finite floats in ``[minimum, maximum]``.
+
+    ``exclusive_minimum`` makes the lower bound strict (``> minimum``).  ``nan`` and ``inf``
+    are always refused: no option of the toolkit means anything with them.
+    """
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        if minimum is not None and (value <= minimum if exclusive_minimum else value < minimum):
+            relation = "greater than" if exclusive_minimum else "at least"
+            raise argparse.ArgumentTypeError(f"must be {relation} {minimum:g}, got {value:g}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum:g}, got {value:g}")
+        return value
+
+    return parse
+
+
+def _probe_write(folder: Path, option: str) -> None:
+    """Create ``folder`` (and parents) and write/remove a temporary file in it."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
+            pass
+    except OSError as error:
+        raise PermissionError(
+            f"{option}: cannot write to the folder {folder}: {error.strerror or error}"
+        ) from None
+
+
+def _first_blocking_file(path: Path) -> Path | None:
+    """The first ancestor of ``path`` (or ``path``'s parent chain) that is a file, if any."""
+    for parent in reversed(path.parents):
+        if parent.exists() and not parent.is_dir():
+            return parent
+    return None
+
+
+def check_out_dir(
+    path: str | Path,
+    option: str = "--out",
+    *,
+    results: Iterable[str] = (),
+    overwrite: bool = False,
+) -> Path:
+    """Create the output folder ``path`` if needed and check it can be written.
+
+    ``results`` are the file names the command will write there: when one already exists
+    and ``overwrite`` is False, a ``FileExistsError`` names it (nothing is replaced without
+    ``--overwrite``).  Errors name ``option``.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"{option} {out} exists and is not a folder")
+    blocker = _first_blocking_file(out)
+    if blocker is not None:
+        raise NotADirectoryError(f"{option} {out}: {blocker} is a file, not a folder")
+    if not overwrite:
+        existing = sorted(name for name in results if (out / name).exists())
+        if existing:
+            raise FileExistsError(
+                f"{option} {out} already holds {', '.join(existing)}; pass --overwrite to "
+                "replace them, or choose another folder"
+            )
+    _probe_write(out, f"{option} {out}")
+    return out
+
+
+def check_out_file(path: str | Path, option: str = "--json", *, overwrite: bool = False) -> Path:
+    """Check that the result file ``path`` can be written, before any work.
+
+    Creates the missing parent folders; refuses a path that is a folder, a parent that is a
+    file, and an existing file unless ``overwrite``.
+    """
+    out = Path(path)
+    if out.is_dir():
+        raise IsADirectoryError(f"{option} {out} is a folder; give a file name")
+    blocker = _first_blocking_file(out)
+    if blocker is not None:
+        raise NotADirectoryError(
+            f"{option} {out}: cannot create it, {blocker} is a file, not a folder"
+        )
+    if out.exists() and not overwrite:
+        raise FileExistsError(
+            f"{option} {out} already exists; pass --overwrite to replace it, or choose another name"
+        )
+    _probe_write(out.parent, f"{option} {out}")
+    return out
+
+
+def check_in_dir(path: str | Path | None, option: str) -> Path | None:
+    """``path`` as a Path when it is an existing folder (None passes); errors name ``option``."""
+    if path is None:
+        return None
+    folder = Path(path)
+    if not folder.exists():
+        raise FileNotFoundError(f"{option} {folder} does not exist")
+    if not folder.is_dir():
+        raise NotADirectoryError(f"{option} {folder} is not a folder")
+    return folder
+
+
+def add_overwrite(parser: argparse.ArgumentParser, what: str) -> None:
+    """The ``--overwrite`` flag, with the same wording in every command."""
+    parser.add_argument(
+        "--overwrite", action="store_true", help=f"replace {what} if they already exist"
+    )

@@ -1,0 +1,117 @@
+"""Bad weed-model files and detector parameters: one clear error each (issue 15)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from agbot_lite.cli import main  # noqa: E402
+from agbot_lite.synth.weeds import SPECIES, make_weed_dataset  # noqa: E402
+from agbot_lite.weeds.detect import SlidingWindowDetector  # noqa: E402
+from agbot_lite.weeds.train import WeedClassifier  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def saved_model(tmp_path_factory):
+    """A small end-to-end CNN trained one epoch and saved: (path, its payload)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        data = make_weed_dataset(2, 64, seed=3)
+        clf = WeedClassifier("cnn", SPECIES, epochs=1, progress=False)
+        clf.fit(data.images, data.labels)
+        path = clf.save(tmp_path_factory.mktemp("model") / "good.pt")
+    finally:
+        torch.set_num_threads(old)
+    return path, torch.load(path, weights_only=True)
+
+
+def _empty(path, payload):
+    path.write_bytes(b"")
+
+
+def _truncated(path, payload):
+    torch.save(payload, path)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+
+
+def _no_class_names(path, payload):
+    torch.save({k: v for k, v in payload.items() if k != "class_names"}, path)
+
+
+def _four_class_names(path, payload):
+    torch.save({**payload, "class_names": [*SPECIES, "thistle"]}, path)
+
+
+def _nan_weights(path, payload):
+    state = {k: v.clone() for k, v in payload["state_dict"].items()}
+    key = next(k for k, v in state.items() if v.is_floating_point())
+    state[key].view(-1)[0] = float("nan")
+    torch.save({**payload, "state_dict": state}, path)
+
+
+MODEL_FILES = [
+    (_empty, "is empty"),
+    (_truncated, "cannot be read (truncated"),
+    (_no_class_names, "has no 'class_names' entry"),
+    (_four_class_names, "the file lists 4 class names but these weights have 3 outputs"),
+    (_nan_weights, "holds NaN or infinite values"),
+]
+
+
+@pytest.mark.parametrize("write, message", MODEL_FILES, ids=[w.__name__ for w, _ in MODEL_FILES])
+def test_bad_model_file_names_the_file_and_the_problem(saved_model, tmp_path, capsys, write,
+                                                       message):
+    good, payload = saved_model
+    bad = tmp_path / "bad.pt"
+    write(bad, payload)
+    with pytest.raises(ValueError, match="model file") as info:
+        WeedClassifier.load(bad)
+    assert message in str(info.value) and str(bad) in str(info.value)
+    image = tmp_path / "leaf.png"
+    import cv2
+
+    cv2.imwrite(str(image), make_weed_dataset(1, 64, seed=4).images[0][..., ::-1])
+    assert main(["classify", str(image), "--model", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ") and message in err
+    assert main(["classify", str(image), "--model", str(good)]) == 0  # the good file works
+
+
+class _Fake:
+    class_names = ("background", "ragweed")
+
+    def predict_proba(self, crops):
+        return np.tile([0.5, 0.5], (len(crops), 1))
+
+
+DETECTOR_BAD = [
+    ({"batch": 0}, "batch must be >= 1, got 0"),
+    ({"batch": 2.5}, "batch must be an integer"),
+    ({"scale": float("nan")}, "scale must be finite"),
+    ({"scale": 1.0}, "scale must be > 1"),
+    ({"iou_threshold": 2.0}, "iou_threshold must be in [0, 1], got 2.0"),
+    ({"min_score": float("nan")}, "min_score must be finite"),
+    ({"min_score": 5}, "min_score must be in [0, 1], got 5"),
+    ({"min_green": -0.1}, "min_green must be in [0, 1]"),
+    ({"window": 4}, "window must be >= 8"),
+    ({"step": 0}, "step must be >= 1"),
+    ({"min_size": 0}, "min_size must be >= 1"),
+]
+
+
+@pytest.mark.parametrize("params, message", DETECTOR_BAD, ids=[str(p) for p, _ in DETECTOR_BAD])
+def test_detector_parameters_are_checked_in_the_constructor(params, message):
+    with pytest.raises(ValueError) as info:
+        SlidingWindowDetector(_Fake(), **params)
+    assert message in str(info.value)
+
+
+def test_valid_detector_parameters_are_kept():
+    det = SlidingWindowDetector(_Fake(), window=32, step=4, scale=1.25, min_score=0.0,
+                                iou_threshold=1.0, batch=np.int64(3))
+    assert (det.window, det.step, det.scale, det.batch) == (32, 4, 1.25, 3)
+    assert det.min_size == 32 and det.iou_threshold == 1.0
