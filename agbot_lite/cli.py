@@ -29,7 +29,7 @@ class _OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one ``error:`` line (no usage block)."""
 
     def error(self, message: str):
-        self.exit(ERROR_EXIT, f"error: argument error: {message} (see '{self.prog} --help')\n")
+        self.exit(ERROR_EXIT, f"error: {message} (see '{self.prog} --help')\n")
 
 
 def _one_line(error: BaseException) -> str:

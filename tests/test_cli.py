@@ -105,3 +105,137 @@ def test_make_samples_never_overwrites_a_file_at_a_generated_name(tmp_path, caps
     err = capsys.readouterr().err
     assert "would overwrite" in err and name in err
     assert (target / name).read_bytes() == b"user image"
+
+
+# ---------------------------------------------------------------- one error line per bad input
+SAMPLE = "data/samples/weeds/ragweed_0.png"
+
+
+def run_main(argv):
+    """(exit code, stderr) of ``main(argv)``, argparse's own exits included."""
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exit_:
+            code = exit_.code
+    return code, err.getvalue()
+
+
+def _thesis_values(tmp_path, text):
+    (tmp_path / "shared" / "reference").mkdir(parents=True)
+    (tmp_path / "shared" / "reference" / "thesis_values.json").write_text(text)
+    return str(tmp_path / "shared")
+
+
+BAD_ARGUMENTS = [
+    (["classify", SAMPLE, "--top", "0"], "argument --top: must be at least 1, got 0"),
+    (["classify", SAMPLE, "--top", "-1"], "argument --top: must be at least 1, got -1"),
+    (["demo", "--ts", "0"], "argument --ts: must be at least 1, got 0"),
+    (["demo", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
+    (["demo", "--frames", "1000000000"], "argument --frames: must be at most 600"),
+    (["demo", "--ts", "100000"], "argument --ts: must be at most 600, got 100000"),
+    (["two-camera-homography", SAMPLE, SAMPLE, "--ransac-threshold", "-1"],
+     "argument --ransac-threshold: must be greater than 0, got -1"),
+    (["two-camera-homography", SAMPLE, SAMPLE, "--ransac-threshold", "nan"],
+     "argument --ransac-threshold: must be a finite number, got 'nan'"),
+    (["crbd-eval", "--images", "data/samples/field", "--tmgem", "/nonexistent"],
+     "--tmgem /nonexistent does not exist"),
+    (["crbd-eval", "--images", "data/samples/field", "--gt", "/nonexistent"],
+     "--gt /nonexistent does not exist"),
+    (["crbd-eval", "--images", "data/samples/field", "--jobs", "0"],
+     "argument --jobs: must be -1 (every core) or at least 1, got 0"),
+    (["crbd-eval", "--images", "data/samples/field", "--seeds", "0"],
+     "argument --seeds: must be at least 1, got 0"),
+    (["execute-notebooks", "--timeout", "0"], "argument --timeout: must be at least 1"),
+]
+
+
+@pytest.mark.parametrize("argv, message", BAD_ARGUMENTS,
+                         ids=[" ".join(a) for a, _ in BAD_ARGUMENTS])
+def test_bad_argument_is_one_error_line(argv, message):
+    code, err = run_main(argv)
+    assert code == 2
+    assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert message in err
+
+
+def test_reproduce_names_a_malformed_thesis_values_file(tmp_path):
+    shared = _thesis_values(tmp_path, '{"entropy": {\n  "example_6_5": [1, 2,\n}')
+    code, err = run_main(["reproduce", "--shared", shared, "--quiet"])
+    path = f"{shared}/reference/thesis_values.json"
+    assert code == 2 and err.count("\n") == 1
+    assert f"{path}:3:1: not valid JSON" in err
+
+
+@pytest.mark.parametrize("text, entry", [
+    ("{}", "'space_fusion_example_6_7'"),
+    ("[1, 2]", "expected a JSON object"),
+    ('{"space_fusion_example_6_7": {"distance_sums_d_i": 3}}',
+     "'space_fusion_example_6_7.distance_sums_d_i.printed'"),
+])
+def test_reproduce_names_missing_thesis_values(tmp_path, text, entry):
+    shared = _thesis_values(tmp_path, text)
+    code, err = run_main(["reproduce", "--shared", shared, "--quiet"])
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert f"{shared}/reference/thesis_values.json" in err and entry in err
+
+
+def test_execute_notebooks_failure_is_one_line_and_keeps_the_notebook(tmp_path):
+    nbformat = pytest.importorskip("nbformat")
+    notebook = nbformat.v4.new_notebook()
+    notebook.cells = [nbformat.v4.new_code_cell("x = 1"),
+                      nbformat.v4.new_code_cell("raise ValueError('broken lesson')")]
+    path = tmp_path / "broken.ipynb"
+    nbformat.write(notebook, path)
+    before = path.read_bytes()
+    code, err = run_main(["execute-notebooks", str(path)])
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"error: {path}: cell 1 failed with ValueError: broken lesson")
+    assert path.read_bytes() == before
+
+
+def test_unexpected_errors_print_one_line_and_debug_shows_the_traceback(monkeypatch):
+    import agbot_lite.commands.info as info
+
+    def broken():
+        raise KeyError("boom")
+
+    monkeypatch.setattr(info, "collect_info", broken)
+    code, err = run_main(["info"])
+    assert code == 2 and err == "error: KeyError: 'boom' (run with --debug for the traceback)\n"
+    for argv in (["--debug", "info"], ["info", "--debug"]):
+        with pytest.raises(KeyError):
+            main(argv)
+
+
+# ---------------------------------------------------------------- outputs never overwritten
+def test_demo_refuses_to_overwrite_results_and_checks_before_work(tmp_path):
+    (tmp_path / "ablation.md").write_text("my own table")
+    code, err = run_main(["demo", "--frames", "2", "--out", str(tmp_path), "--quiet"])
+    assert code == 2 and "already holds ablation.md" in err and "--overwrite" in err
+    assert (tmp_path / "ablation.md").read_text() == "my own table"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ablation.md"]
+
+
+def test_reproduce_refuses_to_overwrite_its_json(tmp_path):
+    (tmp_path / "reproduce.json").write_text("mine")
+    code, err = run_main(["reproduce", "--only", "ch5", "--out", str(tmp_path), "--quiet"])
+    assert code == 2 and "reproduce.json" in err and "--overwrite" in err
+    assert (tmp_path / "reproduce.json").read_text() == "mine"
+
+
+def test_two_camera_json_is_checked_before_work(tmp_path):
+    mine = tmp_path / "h.json"
+    mine.write_text("mine")
+    code, err = run_main(["two-camera-homography", SAMPLE, SAMPLE, "--json", str(mine)])
+    assert code == 2 and f"--json {mine} already exists" in err
+    assert mine.read_text() == "mine"
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    code, err = run_main(["two-camera-homography", SAMPLE, SAMPLE, "--json",
+                          str(blocker / "sub" / "h.json")])
+    assert code == 2 and f"{blocker} is a file, not a folder" in err

@@ -116,5 +116,101 @@ def test_seeds_prints_the_spread_of_the_mean_crda_over_ransac_seeds(tmp_path, ca
                                        settings={"random_state": 10 * s}))[0].mean_crda
              for s in range(3)]
     assert float(line.split()[1]) == pytest.approx(np.mean(means), abs=1e-4)
-    assert main(["crbd-eval", "--images", images, "--gt", gt, "--seeds", "0"]) != 0
-    assert "--seeds must be at least 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["crbd-eval", "--images", images, "--gt", gt, "--seeds", "0"])
+    assert exit_.value.code == 2
+    assert "argument --seeds: must be at least 1" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- inputs and outputs checked first
+def test_json_path_under_a_file_fails_before_any_scoring(tmp_path, capsys):
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    (tmp_path / "afile").write_text("x")
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"),
+                 "--json", str(tmp_path / "afile" / "sub" / "r.json")])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.err.count("\n") == 1
+    assert f"{tmp_path / 'afile'} is a file, not a folder" in captured.err
+    assert "settings" not in captured.out and "crbd-eval" not in captured.err  # nothing scored
+
+
+def test_existing_results_are_kept_without_overwrite(tmp_path, capsys):
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    images = str(tmp_path / "data")
+    out = tmp_path / "r.json"
+    out.write_text("my results")
+    assert main(["crbd-eval", "--images", images, "--json", str(out)]) == 2
+    assert "already exists" in capsys.readouterr().err and out.read_text() == "my results"
+    tmg = tmp_path / "tmg"
+    (tmg / "carolif").mkdir(parents=True)
+    (tmg / "carolif" / "crop_row_000.tmg").write_text("my rows")
+    assert main(["crbd-eval", "--images", images, "--save-tmg", str(tmg)]) == 2
+    err = capsys.readouterr().err
+    assert f"--save-tmg {tmg} already holds .tmg files (carolif/crop_row_000.tmg)" in err
+    assert (tmg / "carolif" / "crop_row_000.tmg").read_text() == "my rows"
+    assert main(["crbd-eval", "--images", images, "--json", str(out), "--save-tmg", str(tmg),
+                 "--overwrite"]) == 0
+    assert json.loads(out.read_text())["summary"][0]["n_images"] == 2
+    assert read_tmg(tmg / "carolif" / "crop_row_000.tmg").shape == (240, 3)
+
+
+def test_save_tmg_into_an_empty_folder_keeps_the_interface(tmp_path):
+    make_folder(tmp_path / "DIR", n=2, missing_gt=False)
+    out = tmp_path / "OUT"
+    out.mkdir()
+    (out / "README.txt").write_text("not a .tmg: allowed")
+    assert main(["crbd-eval", "--images", str(tmp_path / "DIR" / "images"),
+                 "--gt", str(tmp_path / "DIR" / "gt"), "--method", "carolif",
+                 "--method", "carolif-curved", "--save-tmg", str(out)]) == 0
+    assert {p.relative_to(out).as_posix() for p in out.rglob("*.tmg")} == {
+        f"{m}/crop_row_{k:03d}.tmg" for m in ("carolif", "carolif-curved") for k in range(2)}
+    assert (out / "README.txt").read_text() == "not a .tmg: allowed"
+
+
+def test_truncated_jpeg_is_an_error_naming_the_file(tmp_path, capsys):
+    make_folder(tmp_path / "data", n=1, missing_gt=False)
+    png = tmp_path / "data" / "images" / "crop_row_000.png"
+    jpg = png.with_suffix(".jpg")
+    cv2.imwrite(str(jpg), cv2.imread(str(png)))
+    png.unlink()
+    jpg.write_bytes(jpg.read_bytes()[: jpg.stat().st_size // 2])
+    assert main(["crbd-eval", "--images", str(tmp_path / "data")]) == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert err == (f"error: image {jpg} is truncated (no end-of-image marker); "
+                   "re-copy or re-export it")
+
+
+@pytest.mark.parametrize("line, message", [
+    ("nan\t70.0", "values must be finite"),
+    ("5.0\tinf", "values must be finite"),
+    ("5.0\t0", "row spacing d must be > 0 pixels, got 0"),
+    ("5.0\t-70", "row spacing d must be > 0 pixels, got -70"),
+])
+def test_crp_rejects_non_finite_values_and_non_positive_spacing(tmp_path, line, message):
+    from agbot_lite.datasets.crbd import read_crp
+
+    lines = ["5.0\t70.0"] * 100
+    lines[41] = line
+    path = tmp_path / "x.crp"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=message) as info:
+        read_crp(path)
+    assert str(info.value).startswith(f"{path}:42: ")
+
+
+def test_jobs_gives_the_same_scores_as_one_process(tmp_path):
+    make_folder(tmp_path / "data", n=4, missing_gt=False)
+    results = {}
+    for jobs in ("1", "2"):
+        out = tmp_path / f"r{jobs}.json"
+        tmg = tmp_path / f"tmg{jobs}"
+        assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "carolif",
+                     "--method", "hough", "--jobs", jobs, "--json", str(out),
+                     "--save-tmg", str(tmg)]) == 0
+        images = json.loads(out.read_text())["images"]
+        results[jobs] = [(i["name"], i["method"], i["crda"], i["iou"], i["n_rows"])
+                         for i in images]
+        results[jobs + "tmg"] = {p.relative_to(tmg): p.read_bytes() for p in tmg.rglob("*.tmg")}
+    assert len(results["1"]) == 8
+    assert results["1"] == results["2"]
+    assert results["1tmg"] == results["2tmg"]

@@ -89,17 +89,27 @@ def run(args: argparse.Namespace) -> int:
     print("settings (same for every image):")
     for key, value in settings.items():
         print(f"  {key}: {value}")
-    scores = evaluate_folder(
-        args.images,
-        args.gt,
-        methods,
-        tmgem=args.tmgem,
-        save_tmg=args.save_tmg,
-        progress=lambda items: tqdm(items, desc="crbd-eval", unit="img", file=sys.stderr),
-        on_missing=report_missing,
-        settings=overrides,
-        n_jobs=args.jobs,
-    )
+    bars = []
+
+    def progress(items):
+        bars.append(tqdm(items, desc="crbd-eval", unit="img", file=sys.stderr))
+        return bars[-1]
+
+    try:
+        scores = evaluate_folder(
+            args.images,
+            args.gt,
+            methods,
+            tmgem=args.tmgem,
+            save_tmg=args.save_tmg,
+            progress=progress,
+            on_missing=report_missing,
+            settings=overrides,
+            n_jobs=args.jobs,
+        )
+    finally:  # an error then prints after a finished bar line, not inside it
+        for bar in bars:
+            bar.close()
     if not scores:
         raise FileNotFoundError(f"no image in {args.images} has ground truth; nothing scored")
     print(f"{'method':<16}{'images':>7}{'mean CRDA':>11}{'median CRDA':>13}{'mean IoU':>10}"

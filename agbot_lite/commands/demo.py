@@ -33,8 +33,6 @@ def run(args: argparse.Namespace) -> int:
     n_frames = args.frames or (60 if fast_mode() else 120)
     if not 1 <= n_frames <= MAX_FRAMES:
         raise ValueError(f"--frames must be from 1 to {MAX_FRAMES}, got {n_frames}")
-    if args.ts > n_frames:
-        raise ValueError(f"--ts {args.ts} is longer than the drive (--frames {n_frames})")
     out = check_out_dir(args.out, "--out", results=RESULT_FILES, overwrite=args.overwrite)
     import matplotlib
 
@@ -99,8 +97,8 @@ def register(subparsers) -> None:
                         help="output folder (default out/demo)")
     parser.add_argument("--seed", type=integer(minimum=0), default=0,
                         help="scenario seed, an integer >= 0 (default 0)")
-    parser.add_argument("--ts", type=integer(minimum=1), default=4,
-                        help="time-fusion window in frames, 1 to --frames (default 4)")
+    parser.add_argument("--ts", type=integer(1, MAX_FRAMES), default=4,
+                        help=f"time-fusion window in frames, 1 to {MAX_FRAMES} (default 4)")
     parser.add_argument("--classifier", choices=("standin", "cnn"), default="standin",
                         help="per-box classifier: the thesis-confusion stand-in (default) or "
                              "an EfficientNet-Lite0 head trained on scenario crops (slow: "
