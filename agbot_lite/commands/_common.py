@@ -71,7 +71,7 @@ def _probe_write(folder: Path, option: str) -> None:
             pass
     except OSError as error:
         raise PermissionError(
-            f"{option}: cannot write to the folder {folder}: {error.strerror or error}"
+            f"{option}: cannot write to the output folder {folder}: {error.strerror or error}"
         ) from None
 
 
@@ -101,7 +101,8 @@ def check_out_dir(
         raise NotADirectoryError(f"{option} {out} exists and is not a folder")
     blocker = _first_blocking_file(out)
     if blocker is not None:
-        raise NotADirectoryError(f"{option} {out}: {blocker} is a file, not a folder")
+        raise NotADirectoryError(
+            f"{option} {out}: cannot create the output folder, {blocker} is a file, not a folder")
     if not overwrite:
         existing = sorted(name for name in results if (out / name).exists())
         if existing:
