@@ -15,6 +15,16 @@ from pathlib import Path
 from agbot_lite.commands._common import add_overwrite, check_out_file, real
 
 
+def pattern(text: str) -> str:
+    """``--pattern``: inner corners as COLSxROWS, each from 2 to 100 (the text is passed on)."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"must be inner corners like 7x7, got {text!r}")
+    if not all(2 <= int(p) <= 100 for p in parts):
+        raise argparse.ArgumentTypeError(f"needs 2 to 100 inner corners each way, got {text!r}")
+    return text
+
+
 def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: float = 3.0) -> dict:
     """Everything the command reports, as a JSON-ready dict."""
     from agbot_lite.datasets.two_camera import read_image
@@ -75,7 +85,8 @@ def register(subparsers) -> None:
     )
     parser.add_argument("left", type=Path, help="left camera image of the checkerboard")
     parser.add_argument("right", type=Path, help="right camera image of the checkerboard")
-    parser.add_argument("--pattern", default="7x7", help="inner corners, e.g. 7x7 (default)")
+    parser.add_argument("--pattern", type=pattern, default="7x7",
+                        help="inner corners, e.g. 7x7 (default)")
     parser.add_argument(
         "--ransac-threshold",
         type=real(0.0, exclusive_minimum=True),
