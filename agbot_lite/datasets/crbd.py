@@ -24,8 +24,16 @@ import numpy as np
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
-#: Bytes that end a complete file of each format (JPEG's EOI marker, PNG's IEND chunk).
-_END_MARKERS = {b"\xff\xd8": b"\xff\xd9", b"\x89PNG": b"IEND\xaeB`\x82"}
+def _is_truncated(raw: bytes) -> bool:
+    """True when a JPEG's last scan has no end-of-image marker after it, or a PNG has no
+    IEND chunk (other formats: False; OpenCV's own decoding decides)."""
+    if raw.startswith(b"\xff\xd8"):
+        # inside entropy-coded data 0xFF is always stuffed, so FFD9 after the last
+        # start-of-scan (FFDA) is the real end; an EXIF thumbnail's pair comes before it
+        return raw.rfind(b"\xff\xd9") < raw.rfind(b"\xff\xda")
+    if raw.startswith(b"\x89PNG"):
+        return b"IEND\xaeB`\x82" not in raw
+    return False
 
 
 def read_image_file(path: str | Path) -> np.ndarray:
@@ -41,12 +49,9 @@ def read_image_file(path: str | Path) -> np.ndarray:
     data = np.fromfile(str(path), np.uint8)
     if not data.size:
         raise ValueError(f"image {path} is an empty file")
-    raw = data.tobytes()
-    for start, end in _END_MARKERS.items():
-        # trailing zero padding after the end marker is common and harmless
-        if raw.startswith(start) and end not in raw.rstrip(b"\x00")[-len(end) - 16 :]:
-            raise ValueError(f"image {path} is truncated (no end-of-image marker); "
-                             "re-copy or re-export it")
+    if _is_truncated(data.tobytes()):
+        raise ValueError(f"image {path} is truncated (no end-of-image marker); "
+                         "re-copy or re-export it")
     bgr = cv2.imdecode(data, cv2.IMREAD_COLOR)
     if bgr is None:
         raise ValueError(f"{path} is not an image OpenCV can decode")
