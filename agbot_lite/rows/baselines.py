@@ -39,7 +39,7 @@ from agbot_lite.rows.carolif import (
     segment_mask,
     working_view,
 )
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 
 
 @dataclass(frozen=True)

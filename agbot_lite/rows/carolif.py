@@ -56,7 +56,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import excess_green, to_uint8
 
 _KERNEL = np.ones((3, 3), np.uint8)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
 
 

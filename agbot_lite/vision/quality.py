@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import check_color_image, to_rgb
+from agbot_lite.vision.checks import check_color_image, to_rgb
 from agbot_lite.vision.vegetation import VegetationSegmentation, segment_vegetation
 
 CHANNELS = ("R", "G", "B")

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import check_gray_image, to_rgb
+from agbot_lite.vision.checks import check_gray_image, to_rgb
 from agbot_lite.vision.homography import apply_homography  # re-exported: eq. 7.4-7.5
 
 #: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.

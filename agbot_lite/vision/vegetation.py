@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import check_gray_image, to_rgb
+from agbot_lite.vision.checks import check_gray_image, to_rgb
 
 
 def normalized_rgb(image: np.ndarray, order: str = "rgb") -> np.ndarray:

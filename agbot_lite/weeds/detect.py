@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import check_color_image
+from agbot_lite.vision.checks import check_color_image
 from agbot_lite.vision.vegetation import excess_green
 
 

@@ -26,7 +26,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from agbot_lite.vision._checks import check_color_image
+from agbot_lite.vision.checks import check_color_image
 
 #: Normalisation the EfficientNet-Lite checkpoints were trained with on ImageNet:
 #: ``(pixel - 127) / 128`` per channel, i.e. mean 127/255 and std 128/255 on [0, 1] inputs.

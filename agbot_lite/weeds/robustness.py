@@ -17,7 +17,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import check_color_image
+from agbot_lite.vision.checks import check_color_image
 
 
 def gaussian_noise(

@@ -35,7 +35,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from agbot_lite.vision._checks import check_color_image
+from agbot_lite.vision.checks import check_color_image
 from agbot_lite.weeds.models import (
     EfficientNetLite0,
     EndToEndCNN,

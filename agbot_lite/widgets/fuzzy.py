@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 
 BOX_COLORS = {"left": "tab:orange", "right": "tab:cyan", "mapped": "tab:red"}
 

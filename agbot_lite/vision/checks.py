@@ -1,4 +1,4 @@
-"""Input validation shared by the vision functions: clear errors instead of garbage."""
+"""Input validation shared by the package: clear errors instead of garbage (public API)."""
 
 from __future__ import annotations
 
