@@ -58,11 +58,12 @@ from agbot_lite.evidence import (
     space_fusion,
 )
 from agbot_lite.evidence.frame import Frame
-from agbot_lite.synth.field import ground_coordinates, row_truth
+from agbot_lite.synth.field import row_truth
 from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
 from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
 from agbot_lite.vision.boxes import warp_box
+from agbot_lite.vision.camera import ground_coordinates, project_ground
 from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
@@ -91,7 +92,6 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     Four ground points spanning the decision zone are projected into both cameras and the
     four-point homography of eq. 3.6 is solved (:func:`homography_from_4_points`).
     """
-    from agbot_lite.synth.field import project_ground
 
     X = np.array([-0.6, 0.6, 0.6, -0.6])
     Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])

@@ -50,6 +50,11 @@ import cv2
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.vision.camera import (  # noqa: F401  (camera_rotation: re-exported)
+    camera_rotation,
+    ground_coordinates,
+    project_ground,
+)
 
 #: Label values of :attr:`FieldFrame.labels`.
 SOIL, CROP, WEED = 0, 1, 2
@@ -293,49 +298,8 @@ def _value_noise(seed: int, channel: int, x: np.ndarray, y: np.ndarray) -> np.nd
 
 
 # ----------------------------------------------------------------------------- camera
-def camera_rotation(pitch_deg: float, yaw_deg: float = 0.0, roll_deg: float = 0.0) -> np.ndarray:
-    """3x3 rotation taking camera-frame directions (x right, y down, z forward) to the world
-    (X right, Y forward, Z up)."""
-    p, y, r = np.radians([pitch_deg, yaw_deg, roll_deg])
-    base = np.array(
-        [[1.0, 0.0, 0.0], [0.0, -np.sin(p), np.cos(p)], [0.0, -np.cos(p), -np.sin(p)]]
-    )
-    roll = np.array([[np.cos(r), -np.sin(r), 0.0], [np.sin(r), np.cos(r), 0.0], [0, 0, 1.0]])
-    yaw = np.array([[np.cos(y), np.sin(y), 0.0], [-np.sin(y), np.cos(y), 0.0], [0, 0, 1.0]])
-    return yaw @ base @ roll
-
-
-def ground_coordinates(params: FieldParams, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Ground point (X, Y) hit by the ray through pixel (u, v); NaN above the horizon.
-
-    ``u``, ``v`` broadcastable arrays of pixel coordinates (pixel centres are integers);
-    returns shape ``broadcast(u, v).shape + (2,)``, metres.
-    """
-    rot = camera_rotation(params.pitch_deg, params.yaw_deg, params.roll_deg)
-    u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
-    dx = (u - params.width / 2) / params.focal_px
-    dy = (v - params.height / 2) / params.focal_px
-    dw = rot[:, 0, None] * dx.ravel() + rot[:, 1, None] * dy.ravel() + rot[:, 2, None]
-    dz = dw[2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(dz < -1e-9, params.cam_height / -dz, np.nan)
-    out = np.stack([params.x0 + t * dw[0], params.y0 + t * dw[1]], axis=-1)
-    return out.reshape(u.shape + (2,))
-
-
-def project_ground(params: FieldParams, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """Pixel (u, v) of ground points (X, Y) (metres); NaN for points behind the camera."""
-    rot = camera_rotation(params.pitch_deg, params.yaw_deg, params.roll_deg)
-    X, Y = np.broadcast_arrays(np.asarray(X, float), np.asarray(Y, float))
-    rel = np.stack(
-        [X.ravel() - params.x0, Y.ravel() - params.y0, np.full(X.size, -params.cam_height)]
-    )
-    cam = rot.T @ rel
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(cam[2] > 1e-9, cam[2], np.nan)
-        u = params.focal_px * cam[0] / z + params.width / 2
-        v = params.focal_px * cam[1] / z + params.height / 2
-    return np.stack([u, v], axis=-1).reshape(X.shape + (2,))
+# The pinhole model lives in vision.camera (the robot uses the same one); a FieldParams is a
+# pose for it, and the names stay importable from here for the lessons that render a field.
 
 
 # ----------------------------------------------------------------------------- scene

@@ -1,0 +1,25 @@
+"""The shared pinhole camera (vision.camera): the simulator's pose and the robot's agree."""
+
+import numpy as np
+
+from agbot_lite.synth.field import FieldParams
+from agbot_lite.vision.camera import CameraPose, ground_coordinates, project_ground
+
+
+def test_round_trip_and_pose_of_field_params():
+    params = FieldParams(pitch_deg=35.0, yaw_deg=4.0, roll_deg=-2.0, x0=0.3, y0=1.5)
+    pose = CameraPose.of(params)
+    u, v = np.meshgrid(np.linspace(0, 319, 9), np.linspace(120, 239, 7))
+    g = ground_coordinates(pose, u, v)
+    assert np.allclose(g, ground_coordinates(params, u, v))  # only the camera fields matter
+    back = project_ground(pose, g[..., 0], g[..., 1])
+    assert np.abs(back - np.stack([u, v], -1)).max() < 1e-9
+    # the principal ray of a camera pitched at p meets the ground h / tan(p) ahead
+    centre = ground_coordinates(CameraPose(pitch_deg=45.0, cam_height=1.0), 160, 120)
+    assert np.allclose(centre, [0.0, 1.0])
+
+
+def test_above_the_horizon_is_nan():
+    pose = CameraPose(pitch_deg=10.0)
+    assert np.isnan(ground_coordinates(pose, 160, 0)).all()
+    assert np.isnan(project_ground(pose, 0.0, -5.0)).all()  # behind the camera
