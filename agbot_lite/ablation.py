@@ -13,18 +13,28 @@ either has a weed in the decision zone (its species is the truth) or not.
   species is right; no decision counts as wrong), the same among decided pairs, **spray
   accuracy** (all pairs: closed over bare soil, open with the right herbicide over a
   weed), and **herbicide use** (share of pairs sprayed; blanket spraying = 1, §1.1).
+
+The synthetic classifier streams of :mod:`agbot_lite.synth.streams` (§6.7) are scored here
+too: :func:`stream_masses` (eq. 6.29-6.30 with table 6.8) and :func:`evaluate_streams`
+(accuracy of each camera and of each space-time fusion method against the truth).
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from agbot_lite.evidence.bpa import bpa_arrays
+from agbot_lite.evidence.frame import Frame
+from agbot_lite.evidence.fusion import decisions_of, space_time_arrays
 from agbot_lite.pipeline import CONFIGS, Pipeline, PipelineRun
 from agbot_lite.synth.scenario import ScenarioConfig, simulate
+from agbot_lite.synth.streams import ClassifierStreams
+from agbot_lite.thesis import TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 
 
 @dataclass(frozen=True)
@@ -214,5 +224,64 @@ def ablation(faults=("faulty", "none"), n_frames: int = 60, seed: int = 0, ts: i
     return Ablation(measures, ts, any_run.classifier, any_run.scenario.sprite_source), runs
 
 
-__all__ = ["ABLATION_ROWS", "Ablation", "ConfigMeasures", "Measures", "RowMeasures", "ablation",
-           "measure", "run_scenario"]
+__all__ = ["ABLATION_ROWS", "Ablation", "ConfigMeasures", "Measures", "RowMeasures",
+           "StreamEvaluation", "ablation", "evaluate_streams", "measure", "run_scenario",
+           "stream_masses"]
+
+
+# ------------------------------------------------- classifier streams (§6.7), scored
+def stream_masses(
+    streams: ClassifierStreams,
+    precision: dict[str, float] | Sequence[float] | None = None,
+    recall: dict[str, float] | Sequence[float] | None = None,
+) -> np.ndarray:
+    """Mass vectors ``(cameras, frames, 2**M)`` by eq. 6.29-6.30 (default: table 6.8)."""
+    precision = TABLE_6_8_PRECISION if precision is None else precision
+    recall = TABLE_6_8_RECALL if recall is None else recall
+    return bpa_arrays(streams.probabilities, Frame(streams.classes), precision, recall)
+
+
+@dataclass(frozen=True)
+class StreamEvaluation:
+    """Fraction of frames whose decision is correct, per method and window length."""
+
+    scenario: str
+    raw: dict[str, float]
+    fused: dict[tuple[str, int], float]
+    decisions: dict[tuple[str, int], np.ndarray]
+
+    def table(self) -> list[dict[str, object]]:
+        """Rows ``{method, ts, accuracy}`` (raw cameras first)."""
+        rows: list[dict[str, object]] = [
+            dict(method=f"raw {cam}", ts=1, accuracy=acc) for cam, acc in self.raw.items()
+        ]
+        rows += [dict(method=m, ts=ts, accuracy=a) for (m, ts), a in self.fused.items()]
+        return rows
+
+
+def evaluate_streams(
+    streams: ClassifierStreams,
+    ts_values: Sequence[int] = (1, 3, 5, 10),
+    methods: Sequence[str] = ("dempster", "murphy", "proposed"),
+    masses: np.ndarray | None = None,
+) -> StreamEvaluation:
+    """Accuracy of each camera alone and of each fusion method at each ``ts``.
+
+    Fusion is space-time (fig. 6.9): time fusion per camera over ``ts`` frames with the
+    method, then space fusion of the three cameras with the same method.  The decision is
+    the class of largest pignistic probability.
+    """
+    frame = Frame(streams.classes)
+    x = stream_masses(streams) if masses is None else masses
+    raw = {
+        cam: float(np.mean(np.argmax(streams.probabilities[i], axis=-1) == streams.truth))
+        for i, cam in enumerate(streams.cameras)
+    }
+    fused, decisions = {}, {}
+    for method in methods:
+        for ts in ts_values:
+            _, out = space_time_arrays(x, frame, ts, method)
+            dec = decisions_of(out, frame)
+            decisions[(method, ts)] = dec
+            fused[(method, ts)] = float(np.mean(dec == streams.truth))
+    return StreamEvaluation(streams.scenario, raw, fused, decisions)

@@ -60,7 +60,7 @@ from agbot_lite.evidence import (
 from agbot_lite.evidence.frame import Frame
 from agbot_lite.synth.field import row_truth
 from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
-from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
+from agbot_lite.thesis import TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
 from agbot_lite.vision.boxes import warp_box
 from agbot_lite.vision.camera import ground_coordinates, project_ground
@@ -163,7 +163,7 @@ class ThesisConfusionClassifier:
                  fault_rate: float = 0.9, recall: dict | None = None):
         self.confidence, self.noise = confidence, noise
         self.blur_error, self.fault_rate = blur_error, fault_rate
-        self.recall = dict(THESIS_RECALL if recall is None else recall)
+        self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)
 
     def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
         """(n_boxes, 3) class probabilities for boxes (x0, y0, x1, y1) in ``view``."""
@@ -316,8 +316,8 @@ class Pipeline:
             raise ValueError(f"unknown main configuration {main!r}; choose one of {CONFIGS}")
         self.ts = int(ts)
         self.classifier = classifier or ThesisConfusionClassifier()
-        self.precision = dict(THESIS_PRECISION if precision is None else precision)
-        self.recall = dict(THESIS_RECALL if recall is None else recall)
+        self.precision = dict(TABLE_6_8_PRECISION if precision is None else precision)
+        self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)
         self.main = main
         self.crop_band, self.min_area, self.max_area = crop_band, min_area, max_area
         self.reset_after = reset_after

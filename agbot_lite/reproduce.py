@@ -16,8 +16,8 @@ and gets a status:
 ``MISMATCH``           neither the printed nor the verified value is reproduced.
 
 Printed values.  The inputs and printed results of the thesis's worked examples are short
-lists of numbers; they are quoted below (:data:`PRINTED`, cited by example / table /
-equation) so that the evidence, quality and fuzzy rows run on a fresh clone.  When
+lists of numbers; they are quoted in :mod:`agbot_lite.thesis` (``PRINTED``, cited by
+example / table / equation) so that the evidence, quality and fuzzy rows run on a fresh clone.  When
 ``thesis_values.json`` is available (``../shared`` or ``--shared``), its printed and
 verified values and its tolerances are used instead, and a row checks that the quoted
 copy agrees with it.
@@ -26,49 +26,13 @@ copy agrees with it.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
+from agbot_lite.thesis import PRINTED, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 
-# Printed numbers of the thesis (M. N. Khan, Purdue 2021), quoted for a fresh clone.
-PRINTED = {
-    "ex6_5": {"masses": {"a": 1 / 3, "b": 1 / 3, "c": 1 / 3},
-              "printed": {"shannon": 1.585, "deng": 1.585, "proposed": 1.585}},
-    "ex6_6": {"printed": {"shannon": 2.8074, "deng": 3.887, "proposed": 6.79}},
-    "ex6_7": {
-        "sensors": [{"A": 0.41, "B": 0.29, "C": 0.3}, {"A": 0.0, "B": 0.9, "C": 0.1},
-                    {"A": 0.58, "B": 0.07, "AC": 0.35}, {"A": 0.55, "B": 0.1, "AC": 0.35},
-                    {"A": 0.6, "B": 0.1, "AC": 0.3}],
-        "d": [1.5449, 2.9284, 1.2311, 1.1761, 1.1944],
-        "d_mean": 1.615,
-        "entropies": [1.5664, 0.469, 1.3861, 1.513, 1.483],
-        "weights": [0.2379, 0.0128, 0.2585, 0.2437, 0.2471],
-        "modified": {"A": 0.5298, "B": 0.1477, "C": 0.0726, "AC": 0.2499},
-        "fused": {"A": 0.9877, "B": 0.0002, "C": 0.0087, "AC": 0.0034},
-        "m12": {"A": 0.00573, "B": 0.96906, "C": 0.02522},
-        "murphy": {"A": 0.962, "B": 0.021, "C": 0.0138, "AC": 0.0032},
-        "dempster": {"A": 0.0, "B": 0.8969, "C": 0.1031},
-    },
-    "ex6_8": {"steps": [{"A": 0.6, "B": 0.1, "C": 0.3}, {"A": 0.65, "B": 0.15, "C": 0.2},
-                        {"A": 0.6, "B": 0.2, "C": 0.2}, {"A": 0.0, "B": 0.85, "C": 0.15},
-                        {"A": 0.55, "B": 0.2, "C": 0.25}],
-              "final_A": 0.987},
-    "eq6_29": {"bpa": {"ragweed": 0.9024, "theta": 0.0976}},
-    "eq5_6": {"ExG": 0.28, "ExGR": 0.34, "CIVE": 0.38},
-    "eq5_10": {"kurtosis": (1.73, 2.07, 1.98), "skew": (0.37, 0.62, 0.34),
-               "fig5_4_good": {"kurtosis": (1.59, 2.07, 1.98), "skew": (0.124, 0.62, 0.34)}},
-    "table3_2": {"hough": 0.58, "sliding_window": 0.61, "cluster_least_squares": 0.7,
-                 "carolif": 0.73, "tmgem": 0.75},
-    "table3_3": {"hough": 2.02, "sliding_window": 2.88, "cluster_least_squares": 100.12,
-                 "carolif": 108.52, "tmgem": 1750},
-    "table4_6": {"end_to_end": 0.064, "vgg16_transfer": 0.266},
-    "table7_1": {"least_squares": 1.621, "ransac": 1.715, "lmeds": 1.621, "prosac": 1.961},
-    "fuzzy7": {"high": 88.6, "ok": 50.0, "low": 10.8},
-}
 DEFAULT_TOL = 1e-3
 
 
@@ -238,16 +202,18 @@ def rows_evidence(v: _Values) -> list[Row]:
                            "the verified cumulative values are in ../shared thesis_values.json"))
     # eq. 6.29
     b = j.get("bpa_from_classifier_eq_6_29", {})
-    pr = b.get("precision", THESIS_PRECISION)  # table 6.8, shared with the streams
-    rc = b.get("recall", THESIS_RECALL)
+    pr = b.get("precision", TABLE_6_8_PRECISION)  # table 6.8, shared with the streams
+    rc = b.get("recall", TABLE_6_8_RECALL)
     m = bpa_from_classifier({"ragweed": 1.0}, ("cocklebur", "pigweed", "ragweed"), pr, rc)
     comp = {"ragweed": m["ragweed"], "theta": m["theta"]}
     out.append(compare(sec, "eq. 6.29-6.30 BPA of a 100 % ragweed output", comp,
                        b.get("example", {}).get("bpa", PRINTED["eq6_29"]["bpa"]), 1e-4))
     # application, figs. 6.10 / 6.12 (no printed numbers)
-    from agbot_lite.synth.streams import evaluate, three_camera_stream
+    from agbot_lite.ablation import evaluate_streams
+    from agbot_lite.synth.streams import three_camera_stream
 
-    ev = evaluate(three_camera_stream("faulty", 150, seed=0), (1, 10), ("dempster", "proposed"))
+    streams = three_camera_stream("faulty", 150, seed=0)
+    ev = evaluate_streams(streams, (1, 10), ("dempster", "proposed"))
     out.append(Row(sec, "fig. 6.10 faulty camera: share of frames correct", "figure only",
                    f"raw {_fmt(list(ev.raw.values()))}, "
                    f"Dempster ts=1 {ev.fused[('dempster', 1)]:.3f},"
@@ -295,24 +261,6 @@ def rows_quality(v: _Values) -> list[Row]:
 
 
 # ----------------------------------------------------------------------------- chapter 3
-def _synthetic_crbd(folder: Path, n: int = 6) -> Path:
-    """A few synthetic CRBD-format frames (easy and challenging) with exact .crp truth."""
-    import cv2
-
-    from agbot_lite.datasets.crbd import write_crp
-    from agbot_lite.synth.field import render_field
-
-    (folder / "images").mkdir(parents=True, exist_ok=True)
-    (folder / "gt").mkdir(parents=True, exist_ok=True)
-    for i in range(n):
-        preset = "easy" if i % 2 == 0 else "challenging"
-        f = render_field(preset, seed=i)
-        name = f"synthetic_{i:03d}"
-        cv2.imwrite(str(folder / "images" / f"{name}.png"), f.image[..., ::-1])
-        write_crp(f.truth, folder / "gt" / f"{name}.crp")
-    return folder
-
-
 def rows_crop_rows(v: _Values, shared: Path | None, work: Path) -> list[Row]:
     from agbot_lite.rows.benchmark import evaluate_folder, summarize
 
@@ -331,7 +279,13 @@ def rows_crop_rows(v: _Values, shared: Path | None, work: Path) -> list[Row]:
             what = (f"{len(list(images.iterdir()))} embedded sample frames "
                     "(no ../shared: CRBD skipped)")
         except FileNotFoundError:
-            folder = _synthetic_crbd(work / "synthetic-crbd")
+            from agbot_lite.synth.field_samples import write_field_frames
+
+            folder = work / "synthetic-crbd"
+            presets = [("easy", "challenging")[i % 2] for i in range(6)]
+            write_field_frames(
+                folder, [(f"synthetic_{i:03d}", p, i) for i, p in enumerate(presets)]
+            )
             images, gt = folder / "images", folder / "gt"
             what = "6 synthetic frames rendered now (no ../shared, no samples: CRBD skipped)"
         tmgem = None
@@ -496,9 +450,6 @@ def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
 
 
 # ----------------------------------------------------------------------------- driver
-SECTIONS: dict[str, Callable] = {}
-
-
 def reproduce(shared: Path | None = None, work: Path | None = None,
               only: tuple[str, ...] | None = None, progress=None) -> tuple[list[Row], dict]:
     """Every row (see the module docstring); returns ``(rows, info)``.
@@ -559,7 +510,7 @@ def _check_quoted(j: dict) -> Row:
         (list(j["fuzzy_chapter_7"]["printed_scores"].values()), list(PRINTED["fuzzy7"].values())),
     ]
     b = j.get("bpa_from_classifier_eq_6_29", {})
-    for key, ours in (("precision", THESIS_PRECISION), ("recall", THESIS_RECALL)):
+    for key, ours in (("precision", TABLE_6_8_PRECISION), ("recall", TABLE_6_8_RECALL)):
         if key in b:  # table 6.8 as synth.streams quotes it
             pairs.append(([b[key][c] for c in ours], list(ours.values())))
     ok = all(np.allclose(np.asarray(a, float), np.asarray(b, float)) for a, b in pairs)

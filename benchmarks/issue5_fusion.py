@@ -24,10 +24,11 @@ import time
 
 import numpy as np
 
+from agbot_lite.ablation import stream_masses as to_masses
 from agbot_lite.evidence import reference as ref
 from agbot_lite.evidence.frame import Frame
 from agbot_lite.evidence.fusion import space_time_arrays
-from agbot_lite.synth.streams import three_camera_stream, to_masses
+from agbot_lite.synth.streams import three_camera_stream
 
 
 def main() -> None:
@@ -39,7 +40,7 @@ def main() -> None:
     args = parser.parse_args()
 
     streams = three_camera_stream("faulty", args.frames, seed=0)
-    frame: Frame = streams.frame
+    frame = Frame(streams.classes)
     x = to_masses(streams)  # (3, frames, 8)
     assert x.shape == (3, args.frames, 8)
 

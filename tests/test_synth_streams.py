@@ -5,13 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agbot_lite.synth.streams import (
-    CLASSES,
-    SCENARIOS,
-    evaluate,
-    three_camera_stream,
-    to_masses,
-)
+from agbot_lite.ablation import evaluate_streams as evaluate
+from agbot_lite.ablation import stream_masses as to_masses
+from agbot_lite.synth.streams import CLASSES, SCENARIOS, three_camera_stream
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)

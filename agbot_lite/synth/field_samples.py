@@ -17,6 +17,7 @@ Layout (like CRBD, so :func:`agbot_lite.datasets.crbd.iter_crbd` reads it unchan
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
 
 import cv2
@@ -46,14 +47,26 @@ def _write_frame(frame: FieldFrame, folder: Path, name: str, ext: str = ".png") 
     return paths
 
 
+def write_field_frames(folder: Path, frames: Iterable[tuple[str, str, int]]) -> list[Path]:
+    """Render ``(name, preset, seed)`` frames into a CRBD-format ``folder``.
+
+    Each frame gives ``images/<name>.png``, ``gt/<name>.crp`` (exact truth) and
+    ``labels/<name>.png``; returns the files written.
+    """
+    folder = Path(folder)
+    written: list[Path] = []
+    for name, preset, seed in frames:
+        written += _write_frame(render_field(preset, seed=seed), folder, name)
+    return written
+
+
 def make_samples(folder: Path) -> list[Path]:
     """Write the field sample group into ``folder``; return the files written."""
     folder = Path(folder)
-    written: list[Path] = []
-    for preset in PRESETS:
-        for n in range(FRAMES_PER_PRESET):
-            frame = render_field(preset, seed=n)
-            written += _write_frame(frame, folder, f"{preset}_{n}")
+    written = write_field_frames(
+        folder,
+        [(f"{preset}_{n}", preset, n) for preset in PRESETS for n in range(FRAMES_PER_PRESET)],
+    )
     drive = render_drive(DRIVE_PRESET, n_frames=DRIVE_FRAMES, seed=0, lost_prob=0.07)
     poses = []
     for i, frame in enumerate(drive.frames):

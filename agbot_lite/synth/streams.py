@@ -17,31 +17,23 @@ In every scenario the weed changes from ragweed to pigweed part-way through
 
 Each camera's output is a softmax over the classes: a logit ``confidence`` for the class
 the camera believes it sees, Gaussian logit noise ``noise``, and a *confusion* (a wrong
-class winning) during the scenario's disturbed frames.  :func:`to_masses` turns the
-probabilities into mass functions with eq. 6.29-6.30; :func:`evaluate` measures how often
-each fusion method's decision is correct.
+class winning) during the scenario's disturbed frames.  The generator knows nothing about
+evidence: :func:`agbot_lite.ablation.stream_masses` turns the probabilities into mass
+functions with eq. 6.29-6.30 and :func:`agbot_lite.ablation.evaluate_streams` measures how
+often each fusion method's decision is correct.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import softmax
 
-from agbot_lite.evidence.bpa import bpa_arrays
-from agbot_lite.evidence.frame import Frame
-from agbot_lite.evidence.fusion import decisions_of, space_time_arrays
+from agbot_lite.thesis import CAMERAS
+from agbot_lite.thesis import SPECIES as CLASSES  # the classifier's classes (Θ of eq. 6.30)
 
-#: The classes of the thesis's weed classifier (Θ of eq. 6.30).
-CLASSES = ("cocklebur", "pigweed", "ragweed")
-CAMERAS = ("left", "centre", "right")
 SCENARIOS = ("clean", "faulty", "occlusion", "noise")
-
-#: Precision and recall per class of the thesis's CNN (table 6.8, model 2).
-THESIS_PRECISION = {"cocklebur": 0.94, "pigweed": 0.94, "ragweed": 0.96}
-THESIS_RECALL = {"cocklebur": 1.0, "pigweed": 0.89, "ragweed": 0.94}
 
 
 @dataclass(frozen=True)
@@ -62,11 +54,6 @@ class ClassifierStreams:
     truth: np.ndarray
     disturbed: np.ndarray
     change_frame: int
-
-    @property
-    def frame(self) -> Frame:
-        """The frame of discernment over the classes."""
-        return Frame(self.classes)
 
     @property
     def n_frames(self) -> int:
@@ -174,60 +161,3 @@ def three_camera_stream(
         disturbed=disturbed,
         change_frame=change,
     )
-
-
-def to_masses(
-    streams: ClassifierStreams,
-    precision: dict[str, float] | Sequence[float] | None = None,
-    recall: dict[str, float] | Sequence[float] | None = None,
-) -> np.ndarray:
-    """Mass vectors ``(cameras, frames, 2**M)`` by eq. 6.29-6.30 (default: table 6.8)."""
-    precision = THESIS_PRECISION if precision is None else precision
-    recall = THESIS_RECALL if recall is None else recall
-    return bpa_arrays(streams.probabilities, streams.frame, precision, recall)
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """Fraction of frames whose decision is correct, per method and window length."""
-
-    scenario: str
-    raw: dict[str, float]
-    fused: dict[tuple[str, int], float]
-    decisions: dict[tuple[str, int], np.ndarray]
-
-    def table(self) -> list[dict[str, object]]:
-        """Rows ``{method, ts, accuracy}`` (raw cameras first)."""
-        rows: list[dict[str, object]] = [
-            dict(method=f"raw {cam}", ts=1, accuracy=acc) for cam, acc in self.raw.items()
-        ]
-        rows += [dict(method=m, ts=ts, accuracy=a) for (m, ts), a in self.fused.items()]
-        return rows
-
-
-def evaluate(
-    streams: ClassifierStreams,
-    ts_values: Sequence[int] = (1, 3, 5, 10),
-    methods: Sequence[str] = ("dempster", "murphy", "proposed"),
-    masses: np.ndarray | None = None,
-) -> Evaluation:
-    """Accuracy of each camera alone and of each fusion method at each ``ts``.
-
-    Fusion is space-time (fig. 6.9): time fusion per camera over ``ts`` frames with the
-    method, then space fusion of the three cameras with the same method.  The decision is
-    the class of largest pignistic probability.
-    """
-    frame = streams.frame
-    x = to_masses(streams) if masses is None else masses
-    raw = {
-        cam: float(np.mean(np.argmax(streams.probabilities[i], axis=-1) == streams.truth))
-        for i, cam in enumerate(streams.cameras)
-    }
-    fused, decisions = {}, {}
-    for method in methods:
-        for ts in ts_values:
-            _, out = space_time_arrays(x, frame, ts, method)
-            dec = decisions_of(out, frame)
-            decisions[(method, ts)] = dec
-            fused[(method, ts)] = float(np.mean(dec == streams.truth))
-    return Evaluation(streams.scenario, raw, fused, decisions)

@@ -217,7 +217,7 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
     """
     import matplotlib.pyplot as plt
 
-    frame = streams.frame
+    frame = Frame(streams.classes)
     timed, fused = space_time_arrays(masses, frame, ts, method)
     col = frame.mask(weed)
     k = frame.names.index(weed)
