@@ -27,6 +27,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 #: Known violations, ``rule: importer -> imported``, to remove once the owners' work lands.
 ALLOWED: dict[str, str] = {
+    # rows/video.py (rows-acc) scores a synthetic drive against synth.field.row_truth of the
+    # un-shaken pose; the fix is that the drive carries that truth (FieldFrame) or that the
+    # scoring moves above the detectors, e.g. into ablation.
+    "robot reads simulator: rows.video -> synth.field": "rows-acc owns rows/video.py",
     # rows-struct fixes the rows/base <-> rows/evaluate cycle while splitting rows/carolif.
     "cycle: rows.base -> rows.evaluate -> rows.base": "rows-struct (issue 12) owns rows/",
     # evidence/rules <-> evidence/fusion: evidence owns the package; the change is to move

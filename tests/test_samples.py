@@ -7,13 +7,8 @@ import numpy as np
 import pytest
 
 from agbot_lite.config import samples_dir
-from agbot_lite.datasets.samples import (
-    MANIFEST_NAME,
-    make_samples,
-    read_manifest,
-    sample_groups,
-    sha256,
-)
+from agbot_lite.datasets.samples import MANIFEST_NAME, read_manifest, sha256
+from agbot_lite.samples import make_samples, sample_groups
 
 
 def test_committed_files_match_the_manifest():

@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def run(args: argparse.Namespace) -> int:
-    from agbot_lite.datasets.samples import make_samples, sample_groups
+    from agbot_lite.samples import make_samples, sample_groups
 
     if args.list:
         for group in sample_groups():

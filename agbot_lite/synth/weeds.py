@@ -36,11 +36,10 @@ import cv2
 import numpy as np
 
 from agbot_lite.config import repo_root
+from agbot_lite.thesis import SPECIES  # the class names, alphabetical (table 4.6: C, P, R)
 
 SAMPLE_GROUP = "weeds"
 
-#: Class names in the order used everywhere (alphabetical, as table 4.6 lists C, P, R).
-SPECIES = ("cocklebur", "pigweed", "ragweed")
 #: Extra class for the detector: bare soil, corn or debris without a weed.
 BACKGROUND = "background"
 
@@ -636,10 +635,11 @@ def make_samples(folder: Path) -> list[Path]:
     """The committed sample group ``weeds``.
 
     * ``<species>_<k>.png`` (3 per species) and ``background_0.png``: 160x160 examples;
-    * ``sequence.npz``: the video-like sequence (frames, visible fractions, scenarios);
-    * ``sequence_probs.csv``: per-frame class probabilities of a small transfer-learning
-      classifier trained by :func:`agbot_lite.weeds.video.sequence_probabilities` (needs
-      torch and the EfficientNet-Lite0 weights; skipped, with a printed note, without them).
+    * ``sequence.npz``: the video-like sequence (frames, visible fractions, scenarios).
+
+    ``python -m agbot_lite make-samples`` adds ``sequence_probs.csv``, the per-frame class
+    probabilities of a small trained classifier (:mod:`agbot_lite.samples`; a generator
+    runs no classifier).
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -660,12 +660,6 @@ def make_samples(folder: Path) -> list[Path]:
         class_names=np.array(seq.class_names),
     )
     paths.append(path)
-    try:
-        from agbot_lite.weeds.video import write_sequence_probabilities
-    except ImportError as error:  # torch missing
-        print(f"weeds samples: sequence_probs.csv skipped ({error})")
-        return paths
-    paths.append(write_sequence_probabilities(seq, folder / "sequence_probs.csv"))
     return paths
 
 

@@ -3,21 +3,30 @@
 The thesis ran its classifier on videos and found the output stable when one species
 fills the frame and unstable when two share it, when a plant leaves the view or when
 leaves are hidden; chapter 6 fuses those unstable outputs over time.  Here the same
-situations come from :func:`agbot_lite.synth.weeds.render_sequence`, and
-:func:`sequence_probabilities` classifies every frame.
+situations come from :func:`agbot_lite.synth.weeds.render_sequence` (the caller passes the
+sequence and the training data in: the robot's side imports nothing from the simulator),
+and :func:`sequence_probabilities` classifies every frame.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence as Classes
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from agbot_lite.synth.weeds import SPECIES, Sequence, make_weed_dataset
+#: A video-like sequence: ``frames`` (T, S, S, 3) uint8 RGB, ``visible`` (T, n_classes),
+#: ``scenario`` (T,) str and ``class_names`` (e.g. a ``synth.weeds.Sequence``).
+Sequence = Any
 
 
-def train_small_transfer(n_per_class: int = 20, seed: int = 0, size: int = 160):
-    """A small deterministic transfer-learning classifier on synthetic weeds (seconds on CPU)."""
+def train_small_transfer(train, val, class_names: Classes[str], seed: int = 0):
+    """A small deterministic transfer-learning classifier (seconds on CPU).
+
+    ``train``, ``val`` : objects with ``images`` (N, H, W, 3) uint8 RGB and ``labels`` (N,)
+    int (e.g. ``synth.weeds.make_weed_dataset``); ``class_names`` the labels' names.
+    """
     import torch
 
     from agbot_lite.weeds.train import WeedClassifier
@@ -25,9 +34,9 @@ def train_small_transfer(n_per_class: int = 20, seed: int = 0, size: int = 160):
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # single-threaded: bitwise reproducible features
     try:
-        train = make_weed_dataset(n_per_class, size, seed=seed + 11)
-        val = make_weed_dataset(max(4, n_per_class // 4), size, seed=seed + 12)
-        clf = WeedClassifier("transfer", SPECIES, n_augment=1, seed=seed, progress=False)
+        clf = WeedClassifier(
+            "transfer", tuple(class_names), n_augment=1, seed=seed, progress=False
+        )
         clf.fit(train.images, train.labels, val.images, val.labels)
     finally:
         torch.set_num_threads(threads)
@@ -44,9 +53,8 @@ def sequence_probabilities(sequence: Sequence, classifier) -> np.ndarray:
     return classifier.predict_proba(sequence.frames)
 
 
-def write_sequence_probabilities(sequence: Sequence, path: Path, classifier=None) -> Path:
+def write_sequence_probabilities(sequence: Sequence, path: Path, classifier) -> Path:
     """Write ``frame,scenario,p_<class>...,visible_<class>...`` rows (3 decimals) to ``path``."""
-    classifier = classifier or train_small_transfer()
     probs = sequence_probabilities(sequence, classifier)
     names = sequence.class_names
     header = ["frame", "scenario"] + [f"p_{n}" for n in names] + [f"visible_{n}" for n in names]
