@@ -69,19 +69,19 @@ def test_many_points_recover_a_known_homography():
     rng = np.random.default_rng(1)
     src = rng.uniform([20, 70], [300, 230], (60, 2))
     dst = apply_homography(H_true, src)
-    fit = estimate_homography(src, dst, "lstsq")
+    fit = estimate_homography(src, dst, "least_squares")
     np.testing.assert_allclose(fit.H, H_true, rtol=1e-6, atol=1e-8)
     assert fit.mean_error < 1e-6
     # RANSAC ignores gross outliers that spoil plain least squares
     bad = dst.copy()
     bad[:8] += rng.uniform(30, 60, (8, 2))
-    lsq = estimate_homography(src, bad, "lstsq")
+    lsq = estimate_homography(src, bad, "least_squares")
     assert lsq.inliers.all()
     ransac = estimate_homography(src, bad, "ransac", ransac_threshold=1.0)
     assert not ransac.inliers[:8].any() and ransac.inliers[8:].all()
     assert np.abs(ransac.H - H_true).max() < 1e-3 * np.abs(H_true).max()
     assert np.abs(lsq.H - H_true).max() > np.abs(ransac.H - H_true).max()
-    with pytest.raises(ValueError, match="unknown method"):
+    with pytest.raises(ValueError, match="unknown estimator"):
         estimate_homography(src, dst, "magic")
 
 

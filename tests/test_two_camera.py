@@ -15,8 +15,8 @@ from agbot_lite.vision.two_camera import (
     CheckerboardNotFound,
     TwoCameraHomography,
     apply_homography,
+    estimate_homography,
     find_checkerboard_corners,
-    fit_homography,
     match_corner_order,
     overlay,
     parse_pattern,
@@ -56,7 +56,7 @@ def test_every_estimator_recovers_the_known_homography(seed):
 
 
 def test_exact_points_give_the_exact_matrix(pair):
-    fit = fit_homography(pair.left_corners, pair.right_corners, "least_squares")
+    fit = estimate_homography(pair.left_corners, pair.right_corners, "least_squares")
     np.testing.assert_allclose(fit.H, pair.H, rtol=1e-5, atol=1e-7)  # OpenCV solves in float32
     assert fit.mean_error < 1e-3
 
@@ -70,8 +70,8 @@ def test_corner_order_is_matched_across_a_half_turn(pair):
 def test_robust_estimators_reject_an_outlier(pair):
     src, dst = pair.left_corners.copy(), pair.right_corners.copy()
     dst[5] += (40.0, -25.0)
-    ls = fit_homography(src, dst, "least_squares")
-    ransac = fit_homography(src, dst, "ransac")
+    ls = estimate_homography(src, dst, "least_squares")
+    ransac = estimate_homography(src, dst, "ransac")
     assert not ransac.inliers[5] and ransac.n_inliers == 48
     assert np.median(ransac.errors) < 1e-3 < np.median(ls.errors)
 
@@ -85,11 +85,11 @@ def test_reprojection_error_is_distance_per_point():
 
 def test_too_few_points_and_bad_inputs_are_errors(pair):
     with pytest.raises(ValueError, match="at least 4"):
-        fit_homography(pair.left_corners[:3], pair.right_corners[:3])
+        estimate_homography(pair.left_corners[:3], pair.right_corners[:3])
     with pytest.raises(ValueError, match="unknown estimator"):
-        fit_homography(pair.left_corners, pair.right_corners, "magic")
+        estimate_homography(pair.left_corners, pair.right_corners, "magic")
     with pytest.raises(ValueError, match=r"\(N, 2\)"):
-        fit_homography(np.zeros((5, 3)), np.zeros((5, 3)))
+        estimate_homography(np.zeros((5, 3)), np.zeros((5, 3)))
     with pytest.raises(ValueError, match="7x7"):
         parse_pattern("seven")
 

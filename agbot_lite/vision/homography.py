@@ -25,8 +25,21 @@ from itertools import combinations
 import cv2
 import numpy as np
 
-#: Methods of :func:`estimate_homography` and their OpenCV flags.
-METHODS = {"lstsq": 0, "ransac": cv2.RANSAC, "lmeds": cv2.LMEDS, "prosac": cv2.USAC_PROSAC}
+#: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
+ESTIMATORS: dict[str, int] = {
+    "least_squares": 0,
+    "ransac": cv2.RANSAC,
+    "lmeds": cv2.LMEDS,
+    "prosac": cv2.USAC_PROSAC,
+}
+
+#: Names the thesis prints in table 7.1.
+ESTIMATOR_LABELS: dict[str, str] = {
+    "least_squares": "Least squares",
+    "ransac": "RANSAC",
+    "lmeds": "Least median of squares",
+    "prosac": "PROSAC",
+}
 
 
 class DegeneratePointsError(ValueError):
@@ -125,51 +138,102 @@ def homography_from_4_points(src, dst) -> np.ndarray:
     return np.append(h, 1.0).reshape(3, 3)
 
 
+def reprojection_errors(H, src, dst) -> np.ndarray:
+    """Distance in px between ``dst`` and ``src`` mapped through ``H``, per point, shape (N,)."""
+    src = _as_points(src, "src")
+    dst = _as_points(dst, "dst")
+    if src.shape != dst.shape:
+        raise ValueError(f"src and dst must match, got {src.shape} and {dst.shape}")
+    return np.linalg.norm(apply_homography(H, src) - dst, axis=1)
+
+
 @dataclass(frozen=True)
 class HomographyFit:
-    """Result of :func:`estimate_homography`.
+    """One estimator's result: ``H`` (3, 3), ``H[2, 2] = 1``, maps ``src`` pixels to ``dst``.
 
-    ``H`` (3, 3) with ``H[2, 2] = 1``; ``inliers`` (N,) bool (all True for least squares);
-    ``errors`` (N,) reprojection error of each pair in pixels, ``|H src - dst|``;
-    ``method`` the name used.
+    Attributes
+    ----------
+    method : str
+        The estimator, a key of :data:`ESTIMATORS`.
+    H : ndarray of shape (3, 3)
+        The homography.
+    inliers : ndarray of shape (N,), bool
+        The pairs the estimator kept (all True for least squares).
+    errors : ndarray of shape (N,)
+        Reprojection error ``|H src - dst|`` of every pair, px.
+
+    Three summaries of ``errors``: :attr:`mean_error` (all points, px/point: how table 7.1
+    reports it, "how much each corner deviates"), :attr:`inlier_mean_error` (the robust
+    estimators' own view, outliers left out) and :attr:`sum_squared_error` (px², the
+    quantity §7.2.1 step 3 says is minimised).
     """
 
+    method: str
     H: np.ndarray
     inliers: np.ndarray
     errors: np.ndarray
-    method: str
 
     @property
     def mean_error(self) -> float:
-        """Mean reprojection error over the inliers, pixels per point (as table 7.1)."""
+        """Mean reprojection error over all points, px/point (table 7.1)."""
+        return float(self.errors.mean())
+
+    @property
+    def inlier_mean_error(self) -> float:
+        """Mean reprojection error over the inliers only, px/point."""
         return float(self.errors[self.inliers].mean())
+
+    @property
+    def sum_squared_error(self) -> float:
+        """Sum of squared reprojection distances over all points, px² (§7.2.1)."""
+        return float(np.sum(self.errors**2))
+
+    @property
+    def rms_error(self) -> float:
+        """Root mean square reprojection error over all points, px."""
+        return float(np.sqrt(np.mean(self.errors**2)))
+
+    @property
+    def n_inliers(self) -> int:
+        return int(self.inliers.sum())
 
 
 def estimate_homography(
-    src, dst, method: str = "lstsq", ransac_threshold: float = 3.0
+    src, dst, method: str = "least_squares", *, ransac_threshold: float = 3.0
 ) -> HomographyFit:
-    """Homography from N >= 4 point pairs with ``cv2.findHomography``.
+    """Homography ``dst ~ H src`` from N >= 4 point pairs with ``cv2.findHomography``.
 
-    ``method``: ``"lstsq"`` (all points, least squares), ``"ransac"``, ``"lmeds"`` or
-    ``"prosac"`` (``cv2.USAC_PROSAC``, as in table 7.1 and vision.two_camera).
-    ``ransac_threshold`` is the inlier distance in pixels for RANSAC/PROSAC.
+    Parameters
+    ----------
+    src, dst : array_like of shape (N, 2)
+        Matching pixel points, N >= 4, not all on one line.
+    method : str, default="least_squares"
+        One of :data:`ESTIMATORS`: ``"least_squares"`` (all points), ``"ransac"``,
+        ``"lmeds"`` or ``"prosac"`` (``cv2.USAC_PROSAC``), as in table 7.1.
+    ransac_threshold : float, default=3.0
+        Inlier distance in px for RANSAC and PROSAC.
+
+    Raises ``ValueError`` for an unknown method or mismatched shapes and
+    :class:`DegeneratePointsError` (a ``ValueError``) for fewer than 4 points, degenerate
+    points, or when OpenCV finds no homography.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
+    if method not in ESTIMATORS:
+        raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
     src = check_points(src, "src")
     dst = check_points(dst, "dst")
-    if len(src) != len(dst):
-        raise ValueError(f"src has {len(src)} points but dst has {len(dst)}")
-    H, mask = cv2.findHomography(src, dst, METHODS[method], ransac_threshold)
+    if src.shape != dst.shape:
+        raise ValueError(f"src and dst must match, got {src.shape} and {dst.shape}")
+    H, mask = cv2.findHomography(src, dst, ESTIMATORS[method], float(ransac_threshold))
     if H is None:
-        raise DegeneratePointsError(f"cv2.findHomography ({method}) found no homography")
+        raise DegeneratePointsError(
+            f"{method}: cv2.findHomography found no homography (degenerate points?)"
+        )
     H = H / H[2, 2]
-    errors = np.linalg.norm(apply_homography(H, src) - dst, axis=1)
-    if method == "lstsq" or mask is None:  # least squares uses every pair
+    if method == "least_squares" or mask is None:  # least squares uses every pair
         inliers = np.ones(len(src), bool)
     else:
         inliers = mask.ravel().astype(bool)
-    return HomographyFit(H, inliers, errors, method)
+    return HomographyFit(method, H, inliers, reprojection_errors(H, src, dst))
 
 
 def _check_h(H) -> np.ndarray:

@@ -13,7 +13,9 @@ squares sense, and robust estimators (RANSAC, LMedS, PROSAC) guard against bad p
 The checkerboard's inner corners give 49 exact correspondences (7x7 pattern).
 
 The reprojection error of table 7.1 is the mean Euclidean distance, in pixels per point,
-between the right-image corners and the left-image corners mapped through ``H``.
+between the right-image corners and the left-image corners mapped through ``H``; the one
+estimator (:func:`agbot_lite.vision.homography.estimate_homography`) also reports the mean
+over the inliers and §7.2.1's sum of squared distances (:class:`HomographyFit`).
 
 Everything here is OpenCV: ``cv2.findChessboardCorners`` + ``cv2.cornerSubPix`` for the
 corners, ``cv2.findHomography`` for the estimators, ``cv2.perspectiveTransform`` and
@@ -28,23 +30,14 @@ import cv2
 import numpy as np
 
 from agbot_lite.vision.checks import check_gray_image, to_rgb
-from agbot_lite.vision.homography import apply_homography  # re-exported: eq. 7.4-7.5
-
-#: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
-ESTIMATORS: dict[str, int] = {
-    "least_squares": 0,
-    "ransac": cv2.RANSAC,
-    "lmeds": cv2.LMEDS,
-    "prosac": cv2.USAC_PROSAC,
-}
-
-#: Names the thesis prints in table 7.1.
-ESTIMATOR_LABELS = {
-    "least_squares": "Least squares",
-    "ransac": "RANSAC",
-    "lmeds": "Least median of squares",
-    "prosac": "PROSAC",
-}
+from agbot_lite.vision.homography import (  # noqa: F401  (re-exported for lesson 7)
+    ESTIMATOR_LABELS,
+    ESTIMATORS,
+    HomographyFit,
+    apply_homography,
+    estimate_homography,
+    reprojection_errors,
+)
 
 
 class CheckerboardNotFound(ValueError):
@@ -75,7 +68,7 @@ def find_checkerboard_corners(
     pattern: str | tuple[int, int] = (7, 7),
     *,
     order: str = "bgr",
-    subpix_window: int = 5,
+    subpix_window: int = 11,
     name: str = "image",
 ) -> np.ndarray:
     """Inner corners of a checkerboard, refined to sub-pixel accuracy; shape (N, 2), px.
@@ -106,74 +99,6 @@ def _check_points(points: np.ndarray, name: str) -> np.ndarray:
     if not np.all(np.isfinite(points)):
         raise ValueError(f"{name} has non-finite coordinates")
     return points
-
-
-def reprojection_errors(H: np.ndarray, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """Distance in px between ``dst`` and ``src`` mapped through ``H``, per point (N,)."""
-    src = _check_points(src, "src")
-    dst = _check_points(dst, "dst")
-    if src.shape != dst.shape:
-        raise ValueError(f"src and dst must match, got {src.shape} and {dst.shape}")
-    return np.linalg.norm(apply_homography(H, src) - dst, axis=1)
-
-
-@dataclass(frozen=True)
-class HomographyFit:
-    """One estimator's result: ``H`` (3x3, h33 = 1) maps left pixels to right pixels.
-
-    ``inliers`` (N,) bool as reported by OpenCV, ``errors`` (N,) reprojection error of
-    every point in px, ``mean_error`` their mean (table 7.1's px/point), ``rms_error``.
-    """
-
-    method: str
-    H: np.ndarray
-    inliers: np.ndarray
-    errors: np.ndarray
-
-    @property
-    def mean_error(self) -> float:
-        return float(self.errors.mean())
-
-    @property
-    def rms_error(self) -> float:
-        return float(np.sqrt(np.mean(self.errors**2)))
-
-    @property
-    def n_inliers(self) -> int:
-        return int(self.inliers.sum())
-
-
-def fit_homography(
-    src: np.ndarray,
-    dst: np.ndarray,
-    method: str = "least_squares",
-    *,
-    ransac_threshold: float = 3.0,
-) -> HomographyFit:
-    """Estimate the homography ``dst ~ H src`` with one of :data:`ESTIMATORS`.
-
-    ``src``/``dst`` are (N, 2) matching pixel points, N >= 4.  ``ransac_threshold`` (px)
-    is the inlier distance of RANSAC and PROSAC.  Raises ``ValueError`` for fewer than 4
-    points, an unknown method, or when OpenCV finds no homography (e.g. collinear points).
-    """
-    src = _check_points(src, "src")
-    dst = _check_points(dst, "dst")
-    if src.shape != dst.shape:
-        raise ValueError(f"src and dst must match, got {src.shape} and {dst.shape}")
-    if len(src) < 4:
-        raise ValueError(
-            f"a homography needs at least 4 point correspondences (8 unknowns), got {len(src)}"
-        )
-    if method not in ESTIMATORS:
-        raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
-    H, mask = cv2.findHomography(src, dst, ESTIMATORS[method], float(ransac_threshold))
-    if H is None:
-        raise ValueError(
-            f"{method}: OpenCV found no homography (are the points degenerate, e.g. collinear?)"
-        )
-    H = H / H[2, 2]
-    inliers = np.ones(len(src), bool) if mask is None else mask.ravel().astype(bool)
-    return HomographyFit(method, H, inliers, reprojection_errors(H, src, dst))
 
 
 def _grid_rotations(cols: int, rows: int) -> list[np.ndarray]:
@@ -244,12 +169,17 @@ class TwoCameraCalibration:
         )
 
     def table(self) -> str:
-        """Table 7.1 for this pair: estimator and mean reprojection error in px/point."""
-        lines = [f"{'estimator':26s} {'px/point':>9s} {'rms px':>8s} {'inliers':>8s}"]
+        """Table 7.1 for this pair: mean error over all points (the thesis's px/point), over
+        the inliers, §7.2.1's sum of squared distances, and the inlier count."""
+        lines = [
+            f"{'estimator':26s} {'px/point':>9s} {'inliers px':>10s} {'SSE px²':>9s} "
+            f"{'inliers':>8s}"
+        ]
         for name, fit in self.fits.items():
             lines.append(
                 f"{ESTIMATOR_LABELS.get(name, name):26s} {fit.mean_error:9.3f} "
-                f"{fit.rms_error:8.3f} {fit.n_inliers:5d}/{len(fit.errors)}"
+                f"{fit.inlier_mean_error:10.3f} {fit.sum_squared_error:9.2f} "
+                f"{fit.n_inliers:5d}/{len(fit.errors)}"
             )
         return "\n".join(lines)
 
@@ -266,7 +196,12 @@ class TwoCameraHomography:
     ransac_threshold:
         Inlier distance in px for RANSAC and PROSAC.
     subpix_window:
-        Half-size of ``cv2.cornerSubPix``'s search window, px.
+        Half-size ``w`` of ``cv2.cornerSubPix``'s search window (``winSize=(w, w)``, a
+        ``2w+1`` px square), px.  The default 11 was chosen by measurement on the rig's
+        checkerboard pair (``../shared/data/two-camera/checkerboard``, least squares, mean
+        px/point): w = 3: 1.43, 5: 0.65, 7: 0.55, 9: 0.48, 11: 0.47, 13: 0.45, 15: 0.47; the
+        board's inner corners are at least 19 px apart there, so w = 11 stays clear of the
+        neighbouring corners.
     """
 
     def __init__(
@@ -274,7 +209,7 @@ class TwoCameraHomography:
         pattern: str | tuple[int, int] = (7, 7),
         estimators: tuple[str, ...] = tuple(ESTIMATORS),
         ransac_threshold: float = 3.0,
-        subpix_window: int = 5,
+        subpix_window: int = 11,
     ) -> None:
         self.pattern = parse_pattern(pattern)
         unknown = [e for e in estimators if e not in ESTIMATORS]
@@ -297,7 +232,7 @@ class TwoCameraHomography:
         """Fit every estimator to already detected corners (reordered to match)."""
         right_corners = match_corner_order(left_corners, right_corners, self.pattern)
         fits = {
-            name: fit_homography(
+            name: estimate_homography(
                 left_corners, right_corners, name, ransac_threshold=self.ransac_threshold
             )
             for name in self.estimators
