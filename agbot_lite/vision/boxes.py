@@ -57,15 +57,62 @@ def box_center(box) -> tuple[float, float]:
     return float((b[0] + b[2]) / 2), float((b[1] + b[3]) / 2)
 
 
-def iou(a, b) -> float:
-    """Intersection over union of two boxes, in [0, 1] (0 for disjoint, 1 for identical)."""
+def as_boxes(boxes, *, name: str = "boxes") -> np.ndarray:
+    """Validate K boxes ``(x0, y0, x1, y1)``; return them as a float array of shape (K, 4).
+
+    Raises ``ValueError`` for a wrong shape, non-finite values or zero/negative area.
+    """
+    b = np.asarray(boxes, dtype=np.float64)
+    if b.ndim != 2 or b.shape[1] != 4:
+        raise ValueError(f"{name} must have shape (K, 4) as x0, y0, x1, y1, got {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise ValueError(f"{name} has non-finite coordinates")
+    bad = (b[:, 2] <= b[:, 0]) | (b[:, 3] <= b[:, 1])
+    if bad.any():
+        raise ValueError(
+            f"{name}: box {int(np.argmax(bad))} {b[bad][0].tolist()} has zero or negative "
+            "area (need x1 > x0 and y1 > y0)"
+        )
+    return b
+
+
+def box_area(boxes) -> float | np.ndarray:
+    """Area in px² of one box (4,) -> float, or of K boxes (K, 4) -> (K,)."""
+    if np.ndim(boxes) == 1:
+        b = as_box(boxes)
+        return float((b[2] - b[0]) * (b[3] - b[1]))
+    b = as_boxes(boxes)
+    return (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+
+
+def iou(a, b) -> float | np.ndarray:
+    """Intersection over union, in [0, 1] (0 for disjoint, 1 for identical).
+
+    Parameters
+    ----------
+    a : array_like of shape (4,)
+        One box ``(x0, y0, x1, y1)``, px.
+    b : array_like of shape (4,) or (K, 4)
+        One box (returns a float) or K boxes (one-to-many: returns shape (K,)).
+    """
     a = as_box(a, name="first box")
-    b = as_box(b, name="second box")
-    w = min(a[2], b[2]) - max(a[0], b[0])
-    h = min(a[3], b[3]) - max(a[1], b[1])
-    inter = max(w, 0.0) * max(h, 0.0)
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return float(inter / union)
+    many = np.ndim(b) == 2
+    bs = as_boxes(b, name="second boxes") if many else as_box(b, name="second box")[None]
+    w = np.clip(np.minimum(a[2], bs[:, 2]) - np.maximum(a[0], bs[:, 0]), 0.0, None)
+    h = np.clip(np.minimum(a[3], bs[:, 3]) - np.maximum(a[1], bs[:, 1]), 0.0, None)
+    inter = w * h
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (bs[:, 2] - bs[:, 0]) * (bs[:, 3] - bs[:, 1]) - inter
+    out = inter / union
+    return out if many else float(out[0])
+
+
+def grow_box(box, margin: float) -> np.ndarray:
+    """``box`` widened by ``margin`` times its width and height on every side; shape (4,)."""
+    b = as_box(box)
+    if margin < 0:
+        raise ValueError(f"margin must be >= 0, got {margin}")
+    w, h = b[2] - b[0], b[3] - b[1]
+    return b + margin * np.array([-w, -h, w, h])
 
 
 def warp_box(box, H: np.ndarray) -> np.ndarray:

@@ -25,35 +25,17 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from agbot_lite.vision.boxes import as_boxes, iou  # iou: one box against many (K, 4)
 from agbot_lite.vision.checks import check_color_image
 from agbot_lite.vision.vegetation import excess_green
 
 
 # ----------------------------------------------------------------------------- IoU and NMS
 def _check_boxes(boxes: np.ndarray, scores: np.ndarray | None = None) -> np.ndarray:
-    boxes = np.asarray(boxes, float)
-    if boxes.ndim != 2 or boxes.shape[1] != 4:
-        raise ValueError(f"boxes must have shape (K, 4) as x0, y0, x1, y1, got {boxes.shape}")
-    if (boxes[:, 2] < boxes[:, 0]).any() or (boxes[:, 3] < boxes[:, 1]).any():
-        raise ValueError("every box needs x1 >= x0 and y1 >= y0")
-    if scores is not None and np.shape(scores) != (len(boxes),):
-        raise ValueError(
-            f"need one score per box: {len(boxes)} boxes, scores shape {np.shape(scores)}"
-        )
-    return boxes
-
-
-def iou(box: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """IoU of one box (4,) with many (K, 4), boxes as x0, y0, x1, y1 (continuous pixels)."""
-    boxes = _check_boxes(np.atleast_2d(boxes))
-    box = np.asarray(box, float)
-    w = np.clip(np.minimum(box[2], boxes[:, 2]) - np.maximum(box[0], boxes[:, 0]), 0, None)
-    h = np.clip(np.minimum(box[3], boxes[:, 3]) - np.maximum(box[1], boxes[:, 1]), 0, None)
-    inter = w * h
-    area = (box[2] - box[0]) * (box[3] - box[1])
-    areas = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
-    union = area + areas - inter
-    return np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
+    n = len(np.atleast_2d(boxes))
+    if scores is not None and np.ndim(boxes) == 2 and np.shape(scores) != (n,):
+        raise ValueError(f"need one score per box: {n} boxes, scores shape {np.shape(scores)}")
+    return as_boxes(boxes) if n else np.zeros((0, 4))
 
 
 def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float = 0.3) -> np.ndarray:
