@@ -28,7 +28,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("detectors", ("rows", "weeds")),  # ch. 3 crop rows | ch. 4 weed classification
     ("evidence", ("evidence",)),  # ch. 6 Dempster-Shafer fusion (never sees an image)
     ("fuzzy", ("fuzzy",)),  # ch. 7 fuzzy box confidence
-    ("pipeline", ("pipeline", "pipeline_cnn", "ablation", "reproduce", "samples")),
+    ("pipeline", ("pipeline", "classifiers", "ablation", "reproduce", "samples")),
     ("widgets", ("widgets",)),
     ("commands", ("commands", "cli", "__main__", "")),
 )

@@ -1,11 +1,20 @@
-"""A real classifier for the pipeline: EfficientNet-Lite0 transfer head on scenario crops.
+"""The pipeline's weed classifiers: the labelled stand-in and the real network.
 
-The weeds chapter (:class:`agbot_lite.weeds.train.WeedClassifier`, kind ``"transfer"``:
-frozen ImageNet EfficientNet-Lite0 + a new linear head) is trained here on *crops of the
-scenario itself*: a separate, fault-free drive with another seed is simulated, every
-weed's visible box is cut out of every camera (with a margin) and labelled with its
-species.  This closes the domain gap between the weeds chapter's close-up images and the
-small, perspective-warped plants a boom camera sees.  The trained head is cached under
+Both answer ``predict_proba(view, boxes, rng) -> (n_boxes, 3)`` for boxes of a camera view.
+
+:class:`ThesisConfusionClassifier` is a **stand-in**, a simulated sensor: it reads the
+species under each box from the simulator and draws a softmax from the thesis-like
+:class:`~agbot_lite.synth.confusion.ConfusionModel` (the same model as the chapter 6
+streams).  It stays on the simulator's side of the interface: the pipeline never reads the
+truth itself.
+
+:class:`SceneCNNClassifier` is the real one.  The weeds chapter
+(:class:`agbot_lite.weeds.train.WeedClassifier`, kind ``"transfer"``: frozen ImageNet
+EfficientNet-Lite0 + a new linear head) is trained here on *crops of the scenario itself*:
+a separate, fault-free drive with another seed is simulated, every weed's visible box is
+cut out of every camera (with a margin) and labelled with its species.  This closes the
+domain gap between the weeds chapter's close-up images and the small, perspective-warped
+plants a boom camera sees.  The trained head is cached under
 :func:`agbot_lite.synth.weeds.cache_dir` (``out/cache``, gitignored).
 
 A faulty camera cannot be produced by a healthy network, so, as the thesis did
@@ -21,8 +30,75 @@ import hashlib
 from pathlib import Path
 
 import numpy as np
+from scipy.special import softmax
 
-from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario, simulate
+from agbot_lite.synth.confusion import LOOK_ALIKE, ConfusionModel
+from agbot_lite.synth.scenario import SPECIES, CameraView, Scenario, simulate
+from agbot_lite.thesis import TABLE_6_8_RECALL
+
+
+class ThesisConfusionClassifier:
+    """**Stand-in** classifier: a simulated sensor with the thesis's confusion.
+
+    It looks up the true species of the weed under a box (``view.weed_ids``, the
+    simulator's truth) and draws a softmax from :class:`ConfusionModel`: the class it
+    "sees" is the true one, except ``1 - recall`` of the time in good conditions (table
+    6.8), ``blur_error`` during motion blur, the look-alike species for a faulty camera
+    (fig. 6.10); a box cut by an occluder gives weak, look-alike biased output (fig. 6.12).
+
+    Parameters
+    ----------
+    confidence : float, default=3.0
+        Logit margin of the class the camera "sees".
+    noise : float, default=0.7
+        Logit noise standard deviation.
+    blur_error : float, default=0.5
+        Misclassification probability during motion blur.
+    fault_rate : float, default=0.9
+        Probability that a faulty camera reports the look-alike species.
+    recall : dict of str to float, default=None
+        Per-class recall (default table 6.8).
+    """
+
+    name = "stand-in (thesis confusion)"
+
+    def __init__(self, confidence: float = 3.0, noise: float = 0.7, blur_error: float = 0.5,
+                 fault_rate: float = 0.9, recall: dict | None = None):
+        self.confidence, self.noise = confidence, noise
+        self.blur_error, self.fault_rate = blur_error, fault_rate
+        self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)
+        self.model = ConfusionModel(confidence, noise)
+
+    def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
+        """(n_boxes, 3) class probabilities for boxes (x0, y0, x1, y1) in ``view``."""
+        out = np.zeros((len(boxes), len(SPECIES)))
+        for i, (x0, y0, x1, y1) in enumerate(boxes):
+            ids = view.weed_ids[int(y0):int(y1), int(x0):int(x1)]
+            ids = ids[ids >= 0]
+            logits = rng.normal(0.0, self.noise, len(SPECIES))
+            if ids.size == 0:  # not a weed of the scenario (crop leaf, stray plant)
+                out[i] = softmax(logits)
+                continue
+            true = view.truth_species[int(np.bincount(ids).argmax())]
+            seen = true
+            weak = False
+            if view.state == "faulty" and rng.random() < self.fault_rate:
+                seen = LOOK_ALIKE[true]
+            elif view.state == "blur" and rng.random() < self.blur_error:
+                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
+            elif view.occluder.any():
+                cut = view.occluder[max(0, int(y0) - 4):int(y1) + 4,
+                                    max(0, int(x0) - 4):int(x1) + 4].mean()
+                weak = cut > 0.1
+            elif rng.random() > self.recall[true]:
+                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
+            k = len(SPECIES)
+            if weak:
+                t, look = SPECIES.index(true), SPECIES.index(LOOK_ALIKE[true])
+                out[i] = softmax(self.model.weak_logits(logits, t, look, k))
+            else:
+                out[i] = softmax(self.model.logits(logits, SPECIES.index(seen), k))
+        return out
 
 
 def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.ndarray:
@@ -159,4 +235,4 @@ class SceneCNNClassifier:
         return p
 
 
-__all__ = ["SceneCNNClassifier", "crop", "training_crops"]
+__all__ = ["SceneCNNClassifier", "ThesisConfusionClassifier", "crop", "training_crops"]

@@ -22,34 +22,30 @@ robot.  For every frame of a :class:`~agbot_lite.synth.scenario.Scenario` it run
 6. **spray**: per nozzle section, spray when a weed is seen in the zone, with the
    herbicide of the fused species.
 
-The classifier.  The weeds chapter's CNN is not yet wired in by default: the default
-:class:`ThesisConfusionClassifier` is a clearly labelled **stand-in** that looks up the
-true species of the weed under a box (the simulator knows it) and produces a softmax whose
-confusion follows the thesis: a correct-class logit margin, Gaussian logit noise, a
-misclassification rate of ``1 - recall`` (table 6.8) in good conditions, much more during
-motion blur, the look-alike species for a faulty camera (fig. 6.10) and weak, look-alike
-biased output for a box cut by an occluder (fig. 6.12).  Any object with the same
-``predict_proba(view, boxes, rng)`` method can replace it (e.g. a CNN on image crops).
+The classifier is passed in (any object with ``predict_proba(view, boxes, rng)``); both
+implementations live in :mod:`agbot_lite.classifiers`: the default
+:class:`~agbot_lite.classifiers.ThesisConfusionClassifier`, a clearly labelled
+**stand-in** (a simulated sensor: it reads the species under a box from the simulator and
+draws a softmax from the shared :class:`~agbot_lite.synth.confusion.ConfusionModel`), and
+:class:`~agbot_lite.classifiers.SceneCNNClassifier`, the weeds chapter's network.
 
-The fuzzy box confidence.  The thesis's system (``fuzzy_bb_fusion.fis``, §7.4) is tuned
-to its two-webcam rig (720-pixel images, IoU values per weed distance before
-reprojection).  Here every camera's box is mapped into the centre camera through the
-ground-plane homography of the calibrated poses, where a correct box overlaps the other
-cameras' boxes well at any distance, so :func:`box_confidence_system` builds a small
-Mamdani system with the fuzzy module's classes (two inputs: IoU with the other cameras'
-mapped boxes and the box's relative size; the thesis's Low/OK/High output terms).
+The fuzzy box confidence is :func:`agbot_lite.fuzzy.box_confidence.box_confidence_system`
+(the thesis's §7.4 system adapted to boxes mapped into the centre camera); it weights the
+evidence by Shafer's discounting (:func:`agbot_lite.evidence.discount.discount`).  This
+module only orchestrates: every computation is one of the chapters' functions.
 """
 
 from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-from scipy.special import softmax
 
+from agbot_lite.classifiers import ThesisConfusionClassifier
 from agbot_lite.evidence import (
     MassFunction,
     TimeFusion,
@@ -57,12 +53,14 @@ from agbot_lite.evidence import (
     fuse,
     space_fusion,
 )
+from agbot_lite.evidence.discount import discount
 from agbot_lite.evidence.frame import Frame
+from agbot_lite.fuzzy.box_confidence import box_confidence_system
 from agbot_lite.synth.field import row_truth
-from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
-from agbot_lite.thesis import TABLE_6_8_PRECISION, TABLE_6_8_RECALL
+from agbot_lite.synth.scenario import SPECIES, CameraView, Scenario
+from agbot_lite.thesis import CAMERAS, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
+from agbot_lite.vision.boxes import box_area, grow_box, warp_box
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
-from agbot_lite.vision.boxes import warp_box
 from agbot_lite.vision.camera import ground_coordinates, project_ground
 from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
@@ -97,104 +95,6 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
     return homography_from_4_points(project_ground(src_pose, X, Y),
                                     project_ground(dst_pose, X, Y))
-
-
-# ----------------------------------------------------------------------------- fuzzy
-def box_confidence_system():
-    """Mamdani system: (IoU with other cameras' mapped boxes %, relative size %) -> 0-100.
-
-    Built with :mod:`agbot_lite.fuzzy` (Variable, Rule, FuzzySystem; min/max, centroid);
-    the output variable is the thesis's ``Confidence`` (Low trapezoid, OK pi, High
-    trapezoid, fig. 7.11) taken from :func:`agbot_lite.fuzzy.bb_fusion_system`.
-    """
-    from agbot_lite.fuzzy import bb_fusion_system
-    from agbot_lite.fuzzy.membership import MembershipFunction as MF
-    from agbot_lite.fuzzy.system import FuzzySystem, Rule, Variable
-
-    iou = Variable("IoU_overlap", (0, 100), (
-        MF("low", "trapmf", (-1, 0, 15, 35)),
-        MF("medium", "trimf", (20, 42, 65)),
-        MF("high", "trapmf", (50, 70, 100, 101)),
-    ))
-    size = Variable("Size_ratio", (0, 200), (
-        MF("small", "trapmf", (-1, 0, 40, 70)),
-        MF("normal", "trapmf", (50, 80, 125, 150)),
-        MF("large", "trapmf", (130, 160, 200, 201)),
-    ))
-    confidence = bb_fusion_system().outputs[0]
-    low, ok, high = 1, 2, 3
-    rules = [
-        Rule((3, 2), (high,)), Rule((2, 2), (ok,)), Rule((1, 0), (low,)),
-        Rule((3, 1), (ok,)), Rule((3, 3), (ok,)), Rule((2, 1), (low,)), Rule((2, 3), (low,)),
-    ]
-    return FuzzySystem("box_confidence", [iou, size], [confidence], rules,
-                       out_of_range="clip")
-
-
-def discount(m: MassFunction, alpha: float) -> MassFunction:
-    """Shafer's discounting: keep a share ``alpha`` in [0, 1] of every mass, move the rest
-    to Θ (a source trusted with reliability ``alpha``).  Adapter: not in the evidence module."""
-    if not 0.0 <= alpha <= 1.0:
-        raise ValueError(f"discount factor must be in [0, 1], got {alpha}")
-    v = m.values * alpha
-    v[m.frame.theta] += 1.0 - alpha
-    return MassFunction(m.frame, v)
-
-
-# ----------------------------------------------------------------------------- classifier
-class ThesisConfusionClassifier:
-    """**Stand-in** classifier: softmax with the thesis's confusion (see module docstring).
-
-    Parameters
-    ----------
-    confidence, noise:
-        Logit margin of the class the camera "sees" and the logit noise std.
-    blur_error:
-        Misclassification probability during motion blur.
-    fault_rate:
-        Probability that a faulty camera reports the look-alike species.
-    recall:
-        Per-class recall; in good conditions a box is misclassified with ``1 - recall``.
-    """
-
-    name = "stand-in (thesis confusion)"
-
-    def __init__(self, confidence: float = 3.0, noise: float = 0.7, blur_error: float = 0.5,
-                 fault_rate: float = 0.9, recall: dict | None = None):
-        self.confidence, self.noise = confidence, noise
-        self.blur_error, self.fault_rate = blur_error, fault_rate
-        self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)
-
-    def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
-        """(n_boxes, 3) class probabilities for boxes (x0, y0, x1, y1) in ``view``."""
-        out = np.zeros((len(boxes), len(SPECIES)))
-        for i, (x0, y0, x1, y1) in enumerate(boxes):
-            ids = view.weed_ids[int(y0):int(y1), int(x0):int(x1)]
-            ids = ids[ids >= 0]
-            logits = rng.normal(0.0, self.noise, len(SPECIES))
-            if ids.size == 0:  # not a weed of the scenario (crop leaf, stray plant)
-                out[i] = softmax(logits)
-                continue
-            true = view.truth_species[int(np.bincount(ids).argmax())]
-            seen = true
-            weak = False
-            if view.state == "faulty" and rng.random() < self.fault_rate:
-                seen = LOOK_ALIKE[true]
-            elif view.state == "blur" and rng.random() < self.blur_error:
-                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
-            elif view.occluder.any():
-                cut = view.occluder[max(0, int(y0) - 4):int(y1) + 4,
-                                    max(0, int(x0) - 4):int(x1) + 4].mean()
-                weak = cut > 0.1
-            elif rng.random() > self.recall[true]:
-                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
-            if weak:
-                logits[SPECIES.index(true)] += 0.3 * self.confidence
-                logits[SPECIES.index(LOOK_ALIKE[true])] += 0.5 * self.confidence
-            else:
-                logits[SPECIES.index(seen)] += self.confidence
-            out[i] = softmax(logits)
-        return out
 
 
 # ----------------------------------------------------------------------------- results
@@ -279,6 +179,38 @@ class PipelineRun:
 
 
 # ----------------------------------------------------------------------------- pipeline
+def default_row_detector(boundary_points: np.ndarray):
+    """CAROLIF with the simulated boom's settings, on the calibrated boundary points."""
+    from agbot_lite.rows.carolif import Carolif
+
+    return Carolif(boundary_points=boundary_points, top_view_size=(160, 120),
+                   row_distance=80.0, min_cluster_size=100)
+
+
+def default_row_tracker():
+    """The Kalman row-centre tracker with the simulated boom's settings."""
+    from agbot_lite.rows.tracking import RowCenterTracker
+
+    return RowCenterTracker(q=1.0, r=4.0, gate=40.0, max_misses=8, min_hits=2)
+
+
+@dataclass(frozen=True)
+class RowStageConfig:
+    """The row stage's detector and tracker, built per scenario.
+
+    Parameters
+    ----------
+    make_detector : callable, default=default_row_detector
+        ``boundary_points (4, 2) -> detector`` with ``detect(image) -> result`` whose
+        ``rows`` have ``x_at(y)`` and which has ``total_ms`` (e.g. ``rows.Carolif``).
+    make_tracker : callable, default=default_row_tracker
+        ``() -> tracker`` with ``step(points (n, 2)) -> estimates`` (``rows.RowCenterTracker``).
+    """
+
+    make_detector: Callable = default_row_detector
+    make_tracker: Callable = default_row_tracker
+
+
 class Pipeline:
     """Rows, weeds, evidence, fusion and spray decisions for a simulated pass.
 
@@ -302,6 +234,8 @@ class Pipeline:
         Boxes are grown by this fraction of their size per side before the fuzzy IoU.
     herbicides:
         Species -> herbicide (default :data:`HERBICIDES`).
+    row_stage:
+        :class:`RowStageConfig`, the row detector and tracker (default CAROLIF + Kalman).
     seed:
         Seed of the classifier's randomness.
     """
@@ -309,7 +243,8 @@ class Pipeline:
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,
                  main: str = "space+time", crop_band: float = 0.17, min_area: int = 25,
                  max_area: int = 4000, reset_after: int = 2, herbicides: dict | None = None,
-                 box_margin: float = 0.5, seed: int = 0):
+                 box_margin: float = 0.5, seed: int = 0,
+                 row_stage: RowStageConfig | None = None):
         if isinstance(ts, bool) or not isinstance(ts, (int, np.integer)) or ts < 1:
             raise ValueError(f"ts must be an integer >= 1, got {ts!r}")
         if main not in CONFIGS:
@@ -324,44 +259,43 @@ class Pipeline:
         self.box_margin = box_margin
         self.herbicides = dict(HERBICIDES if herbicides is None else herbicides)
         self.seed = seed
+        self.row_stage = RowStageConfig() if row_stage is None else row_stage
         self.frame = Frame(SPECIES)
-        self._fuzzy = None
+        self.confidence_system = None
 
     # -- setup -----------------------------------------------------------------------
     def _setup(self, scenario: Scenario) -> None:
-        from agbot_lite.rows.carolif import Carolif
-        from agbot_lite.rows.tracking import RowCenterTracker
         from agbot_lite.vision.homography import boundary_points_from_truth
 
         cfg = scenario.config
         first = scenario.frames[0]
         nominal = [v.nominal for v in first.views]
-        truth = row_truth(nominal[1])
+        centre = CAMERAS.index("centre")
+        truth = row_truth(nominal[centre])
         W = truth.width
         ok = np.flatnonzero(truth.spacing < 0.44 * W)
         bottom = int(truth.first_row + ok[-1])
         top = int(truth.first_row + max(10, (bottom - truth.first_row) // 6))
         pts = boundary_points_from_truth(truth, top_row=top, bottom_row=bottom)
         self.y_ref = bottom
-        self.carolif = Carolif(boundary_points=pts, top_view_size=(160, 120), row_distance=80.0,
-                               min_cluster_size=100)
-        self.tracker = RowCenterTracker(q=1.0, r=4.0, gate=40.0, max_misses=8, min_hits=2)
-        self.row_spacing = nominal[1].row_spacing
+        self.carolif = self.row_stage.make_detector(pts)
+        self.tracker = self.row_stage.make_tracker()
+        self.row_spacing = nominal[centre].row_spacing
         # ground homographies from each camera into the centre camera (calibration)
-        self.to_centre = [ground_homography(p, nominal[1], cfg.zone) for p in nominal]
+        self.to_centre = [ground_homography(p, nominal[centre], cfg.zone) for p in nominal]
         self._rng = np.random.default_rng([self.seed, 88])
-        self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in range(3)]
+        self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in CAMERAS]
                          for name in ("time", "fuzzy")}
-        self._dempster = [[deque(maxlen=self.ts) for _ in cfg.sections] for _ in range(3)]
+        self._dempster = [[deque(maxlen=self.ts) for _ in cfg.sections] for _ in CAMERAS]
         self._idle = [0] * len(cfg.sections)
         self._last_raw = float("nan")
-        if self._fuzzy is None:
-            self._fuzzy = box_confidence_system()
+        if self.confidence_system is None:
+            self.confidence_system = box_confidence_system()
 
     # -- stages ----------------------------------------------------------------------
     def rows_stage(self, fr) -> RowEstimate:
         """CAROLIF on the centre image, Kalman-tracked centre row -> steering offset."""
-        view = fr.views[1]
+        view = fr.views[CAMERAS.index("centre")]
         det = self.carolif.detect(view.image)
         W = view.image.shape[1]
         y = self.y_ref
@@ -448,7 +382,7 @@ class Pipeline:
         from the calibrated one, which should not read as disagreement.
         """
         g = self.box_margin
-        mapped = [[_grow(map_box(d.box, self.to_centre[c]), g) for d in cam]
+        mapped = [[grow_box(map_box(d.box, self.to_centre[c]), g) for d in cam]
                   for c, cam in enumerate(dets)]
         ious, ratios, where = [], [], []
         for c, cam in enumerate(dets):
@@ -464,15 +398,15 @@ class Pipeline:
                             continue
                         v = box_iou(mapped[c][i], mapped[c2][i2])
                         if v > best:
-                            a1 = _area(mapped[c][i])
-                            a2 = _area(mapped[c2][i2])
+                            a1 = box_area(mapped[c][i])
+                            a2 = box_area(mapped[c2][i2])
                             best, ratio = v, 100.0 * a1 / max(a2, 1e-9)
                 ious.append(100 * best)
                 ratios.append(ratio)
                 where.append((c, i))
         out = [list(cam) for cam in dets]
         if where:
-            conf = self._fuzzy.compute_many({"IoU_overlap": np.array(ious),
+            conf = self.confidence_system.compute_many({"IoU_overlap": np.array(ious),
                                              "Size_ratio": np.array(ratios)})
             for (c, i), v in zip(where, conf, strict=True):
                 d = out[c][i]
@@ -480,8 +414,82 @@ class Pipeline:
                                           float(np.nan_to_num(v, nan=0.0)))
         return out
 
+    def evidence_stage(self, dets, n_sec: int):
+        """Per camera and section, the largest in-section box's BPA (eq. 6.29-6.30), its
+        probabilities and its fuzzy confidence (None where the camera saw nothing)."""
+        evidence, probs, confs = [], [], []
+        for cam in dets:
+            ev, pr, cf = [], [], []
+            for s in range(n_sec):
+                inside = [d for d in cam if d.section == s]
+                if not inside:
+                    ev.append(None)
+                    pr.append(None)
+                    cf.append(None)
+                    continue
+                d = max(inside, key=lambda d: box_area(d.box))
+                ev.append(bpa_from_classifier(d.probabilities, self.frame, self.precision,
+                                              self.recall))
+                pr.append(d.probabilities)
+                cf.append(d.confidence)
+            evidence.append(tuple(ev))
+            probs.append(pr)
+            confs.append(cf)
+        return evidence, probs, confs
+
+    def fusion_stage(self, evidence, probs, confs, n_sec: int):
+        """Per section: time fusion per camera (§6.6), space fusion across cameras (§6.5)
+        and the ablation's baselines; returns ``(fused, decisions, timed)``."""
+        n_cam = len(CAMERAS)
+        centre = CAMERAS.index("centre")
+        fused: dict[str, list] = {k: [None] * n_sec for k in CONFIGS}
+        decisions: dict[str, list] = {k: [-1] * n_sec for k in CONFIGS}
+        timed_all = [[None] * n_sec for _ in range(n_cam)]
+        for s in range(n_sec):
+            seen = [c for c in range(n_cam) if evidence[c][s] is not None]
+            if not seen:
+                self._idle[s] += 1
+                if self._idle[s] >= self.reset_after:
+                    for c in range(n_cam):
+                        for name in self._windows:
+                            self._windows[name][c][s].reset()
+                        self._dempster[c][s].clear()
+                continue
+            self._idle[s] = 0
+            for c, cam in enumerate(CAMERAS):
+                if probs[c][s] is not None:
+                    decisions[f"raw {cam}"][s] = int(np.argmax(probs[c][s]))
+            ms = [evidence[c][s] for c in seen]
+            timed, timed_f = [], []
+            for c in seen:
+                timed.append(self._windows["time"][c][s].update(evidence[c][s]))
+                timed_all[c][s] = timed[-1]
+                alpha = confs[c][s] / 100.0 if np.isfinite(confs[c][s]) else 0.0
+                timed_f.append(self._windows["fuzzy"][c][s].update(
+                    discount(evidence[c][s], min(1.0, max(0.05, alpha)))))
+            if centre in seen:
+                fused["time centre"][s] = timed[seen.index(centre)]
+            fused["dempster"][s] = fuse(ms, "dempster")
+            fused["murphy"][s] = fuse(ms, "murphy")
+            fused["space"][s] = space_fusion(ms).fused if len(ms) > 1 else ms[0]
+            fused["space+time"][s] = space_fusion(timed).fused if len(timed) > 1 else timed[0]
+            fused["space+time+fuzzy"][s] = (space_fusion(timed_f).fused if len(timed_f) > 1
+                                            else timed_f[0])
+            # Dempster in time and space: window of raw evidence combined by Dempster's rule
+            dwin = [self._dempster_window(c, s, evidence[c][s]) for c in seen]
+            fused["space+time dempster"][s] = fuse(dwin, "dempster")
+            for k, m in fused.items():
+                if m[s] is not None and not k.startswith("raw"):
+                    decisions[k][s] = SPECIES.index(m[s].decision())
+        return fused, decisions, timed_all
+
+    def spray_stage(self, decisions) -> tuple[str | None, ...]:
+        """The herbicide per nozzle section (None = closed) of the main configuration."""
+        return tuple(self.herbicides[SPECIES[d]] if d >= 0 else None
+                     for d in decisions[self.main])
+
     def step(self, scenario: Scenario, fr) -> FrameResult:
-        """Run every stage on one frame."""
+        """Run the named stages on one frame: rows, weeds, fuzzy, evidence, fusion, spray."""
         cfg = scenario.config
         clock = [time.perf_counter()]
         timings: dict[str, float] = {}
@@ -497,65 +505,9 @@ class Pipeline:
         dets = self._confidences(dets)
         lap("fuzzy")
         n_sec = len(cfg.sections)
-        evidence, probs, confs = [], [], []
-        for cam in dets:
-            ev, pr, cf = [], [], []
-            for s in range(n_sec):
-                inside = [d for d in cam if d.section == s]
-                if not inside:
-                    ev.append(None)
-                    pr.append(None)
-                    cf.append(None)
-                    continue
-                d = max(inside, key=lambda d: _area(d.box))
-                ev.append(bpa_from_classifier(d.probabilities, self.frame, self.precision,
-                                              self.recall))
-                pr.append(d.probabilities)
-                cf.append(d.confidence)
-            evidence.append(tuple(ev))
-            probs.append(pr)
-            confs.append(cf)
-        fused: dict[str, list] = {k: [None] * n_sec for k in CONFIGS}
-        decisions: dict[str, list] = {k: [-1] * n_sec for k in CONFIGS}
-        timed_all = [[None] * n_sec for _ in range(3)]
-        for s in range(n_sec):
-            seen = [c for c in range(3) if evidence[c][s] is not None]
-            if not seen:
-                self._idle[s] += 1
-                if self._idle[s] >= self.reset_after:
-                    for c in range(3):
-                        for name in self._windows:
-                            self._windows[name][c][s].reset()
-                        self._dempster[c][s].clear()
-                continue
-            self._idle[s] = 0
-            for c, cam in enumerate(("left", "centre", "right")):
-                if probs[c][s] is not None:
-                    decisions[f"raw {cam}"][s] = int(np.argmax(probs[c][s]))
-            ms = [evidence[c][s] for c in seen]
-            timed, timed_f = [], []
-            for c in seen:
-                timed.append(self._windows["time"][c][s].update(evidence[c][s]))
-                timed_all[c][s] = timed[-1]
-                alpha = confs[c][s] / 100.0 if np.isfinite(confs[c][s]) else 0.0
-                timed_f.append(self._windows["fuzzy"][c][s].update(
-                    discount(evidence[c][s], min(1.0, max(0.05, alpha)))))
-            if 1 in seen:
-                fused["time centre"][s] = timed[seen.index(1)]
-            fused["dempster"][s] = fuse(ms, "dempster")
-            fused["murphy"][s] = fuse(ms, "murphy")
-            fused["space"][s] = space_fusion(ms).fused if len(ms) > 1 else ms[0]
-            fused["space+time"][s] = space_fusion(timed).fused if len(timed) > 1 else timed[0]
-            fused["space+time+fuzzy"][s] = (space_fusion(timed_f).fused if len(timed_f) > 1
-                                            else timed_f[0])
-            # Dempster in time and space: window of raw evidence combined by Dempster's rule
-            dwin = [self._dempster_window(c, s, evidence[c][s]) for c in seen]
-            fused["space+time dempster"][s] = fuse(dwin, "dempster")
-            for k, m in fused.items():
-                if m[s] is not None and not k.startswith("raw"):
-                    decisions[k][s] = SPECIES.index(m[s].decision())
-        spray = tuple(self.herbicides[SPECIES[d]] if d >= 0 else None
-                      for d in decisions[self.main])
+        evidence, probs, confs = self.evidence_stage(dets, n_sec)
+        fused, decisions, timed_all = self.fusion_stage(evidence, probs, confs, n_sec)
+        spray = self.spray_stage(decisions)
         lap("evidence+fusion")
         return FrameResult(
             fr.index, rows, tuple(tuple(c) for c in dets), tuple(evidence),
@@ -585,31 +537,22 @@ class Pipeline:
                                 classifier=self.classifier.name))
 
 
-def _grow(b, margin: float) -> tuple[float, float, float, float]:
-    w, h = b[2] - b[0], b[3] - b[1]
-    return (b[0] - margin * w, b[1] - margin * h, b[2] + margin * w, b[3] + margin * h)
-
-
-def _area(b) -> float:
-    return max(0.0, b[2] - b[0]) * max(0.0, b[3] - b[1])
-
-
 def _truth(scenario: Scenario, fr) -> list[int]:
     return [SPECIES.index(scenario.weeds[w].species) if w >= 0 else -1 for w in fr.in_zone]
 
 
 __all__ = [
     "CONFIGS",
+    "RowStageConfig",
+    "default_row_detector",
+    "default_row_tracker",
     "HERBICIDES",
     "FrameResult",
     "Pipeline",
     "PipelineRun",
     "RowEstimate",
-    "ThesisConfusionClassifier",
     "WeedDetection",
-    "box_confidence_system",
     "box_iou",
-    "discount",
     "ground_homography",
     "map_box",
 ]

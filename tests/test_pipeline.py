@@ -7,14 +7,9 @@ import pytest
 
 from agbot_lite.ablation import measure
 from agbot_lite.evidence import MassFunction
-from agbot_lite.pipeline import (
-    Pipeline,
-    box_confidence_system,
-    box_iou,
-    discount,
-    ground_homography,
-    map_box,
-)
+from agbot_lite.evidence.discount import discount
+from agbot_lite.fuzzy.box_confidence import box_confidence_system
+from agbot_lite.pipeline import Pipeline, box_iou, ground_homography, map_box
 from agbot_lite.synth.field import project_ground
 from agbot_lite.synth.scenario import ScenarioConfig, simulate
 from agbot_lite.vision.homography import apply_homography

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agbot_lite.pipeline_cnn import SceneCNNClassifier, crop, training_crops
+from agbot_lite.classifiers import SceneCNNClassifier, crop, training_crops
 from agbot_lite.synth.scenario import SPECIES, simulate
 
 

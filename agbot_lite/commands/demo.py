@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     classifier = None
     if args.classifier == "cnn":
-        from agbot_lite.pipeline_cnn import SceneCNNClassifier
+        from agbot_lite.classifiers import SceneCNNClassifier
 
         print("training (or loading from the cache) the EfficientNet-Lite0 head on scenario "
               "crops ...")

@@ -14,6 +14,7 @@ Evidence code knows nothing about images.  The public API:
 
 from agbot_lite.evidence._kernels import TotalConflictError
 from agbot_lite.evidence.bpa import bpa_from_classifier
+from agbot_lite.evidence.discount import discount  # noqa: F401  (Shafer discounting)
 from agbot_lite.evidence.frame import EvidenceError, Frame, FrameMismatchError
 from agbot_lite.evidence.fusion import (
     SpaceFusionResult,

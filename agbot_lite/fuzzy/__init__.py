@@ -32,6 +32,7 @@ _EXPORTS = {
     "bb_fusion_system": "agbot_lite.fuzzy.bb_fusion",
     "confidence_inputs": "agbot_lite.fuzzy.bb_fusion",
     "calibrate_iou_terms": "agbot_lite.fuzzy.bb_fusion",
+    "box_confidence_system": "agbot_lite.fuzzy.box_confidence",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -49,15 +49,14 @@ import cv2
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.synth.confusion import LOOK_ALIKE  # noqa: F401  (re-exported)
 from agbot_lite.synth.field import FieldParams, project_ground, render_image, row_truth
-from agbot_lite.synth.weeds import SPECIES, render_weed
+from agbot_lite.synth.weeds import render_weed
+from agbot_lite.thesis import CAMERAS, SPECIES
 
-CAMERAS = ("left", "centre", "right")
 FAULTS = ("none", "faulty", "occluded", "blur")
 #: Camera states recorded per frame.
 STATES = ("ok", "blur", "occluded", "faulty", "lost")
-#: The species a confused classifier reports instead (look-alikes; rag/pig as fig. 6.10).
-LOOK_ALIKE = {"ragweed": "pigweed", "pigweed": "ragweed", "cocklebur": "ragweed"}
 
 
 @dataclass(frozen=True)

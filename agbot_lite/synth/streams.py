@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import softmax
 
+from agbot_lite.synth.confusion import LOOK_ALIKE, ConfusionModel
 from agbot_lite.thesis import CAMERAS
 from agbot_lite.thesis import SPECIES as CLASSES  # the classifier's classes (Θ of eq. 6.30)
 
@@ -100,8 +101,9 @@ def three_camera_stream(
     truth[change:] = pig
     seen = np.tile(truth, (n_cam, 1))  # the class each camera believes it sees
     disturbed = np.zeros((n_cam, n_frames), bool)
-    look_alike = np.arange(n_cls)  # class -> the weed it is mistaken for (itself if none)
-    look_alike[[rag, pig]] = pig, rag
+    model = ConfusionModel(confidence, noise)
+    # class -> the weed it is mistaken for (only ragweed and pigweed are ever the truth here)
+    look_alike = np.array([CLASSES.index(LOOK_ALIKE[c]) for c in CLASSES])
 
     occluded = np.zeros((n_cam, n_frames), bool)
 
@@ -144,13 +146,13 @@ def three_camera_stream(
     flick = rng.random((n_cam, n_frames)) < flicker
     seen[flick] = (seen[flick] + rng.integers(1, n_cls, size=int(flick.sum()))) % n_cls
     disturbed |= flick
-    logits = rng.normal(0.0, noise, (n_cam, n_frames, n_cls))
-    logits += confidence * np.eye(n_cls)[seen]
+    logits = model.logits(rng.normal(0.0, noise, (n_cam, n_frames, n_cls)), seen, n_cls)
     # a partly hidden weed: weak evidence, the look-alike weed slightly ahead of the truth
     hidden = occluded & ~flick
-    weak = 0.3 * np.eye(n_cls)[truth] + 0.5 * np.eye(n_cls)[look_alike[truth]]  # (T, K)
-    weak = np.broadcast_to(weak, (n_cam, n_frames, n_cls))
-    logits[hidden] = rng.normal(0.0, noise, (int(hidden.sum()), n_cls)) + confidence * weak[hidden]
+    true_h = np.broadcast_to(truth, (n_cam, n_frames))[hidden]
+    logits[hidden] = model.weak_logits(
+        rng.normal(0.0, noise, (int(hidden.sum()), n_cls)), true_h, look_alike[true_h], n_cls
+    )
     probs = softmax(logits, axis=-1)
     return ClassifierStreams(
         scenario=scenario,
