@@ -1,4 +1,4 @@
-"""Issue 7 benchmark: inference time at batch 1 and NMS speed, measured in the same run.
+"""Chapter 4 benchmark: inference time at batch 1 and NMS speed, measured in the same run.
 
 * ms per image at batch 1 for the end-to-end CNN (150x150), EfficientNet-Lite0 (224x224)
   and the VGG16 architecture (150x150, random weights: time does not depend on them),
@@ -11,7 +11,7 @@
 
 The machine may be shared: medians over repeats, ratios from the same run.
 
-    PYTHONPATH=$PWD python benchmarks/issue7_weeds.py
+    PYTHONPATH=$PWD python benchmarks/ch4_weeds.py
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
-"""Benchmark for issue 3: rendering, segmentation and the quality policy at 320x240.
+"""Chapters 3 and 5 benchmark: rendering, segmentation and the quality policy at 320x240.
 
 Prints milliseconds per frame (median of repeats, wall clock) and, for the GREEN index,
 the speed ratio of the vectorised NumPy version against a plain per-pixel Python loop
 measured in the same run (so machine load affects both sides alike).  Also prints the
 segmentation IoU of every index on every preset and the IoU change of the CLAHE policy.
 
-    PYTHONPATH=. python benchmarks/issue3_vision.py [--frames N]
+    PYTHONPATH=. python benchmarks/ch5_vision.py [--frames N]
 """
 
 from __future__ import annotations

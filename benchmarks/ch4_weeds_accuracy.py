@@ -1,11 +1,11 @@
-"""Issue 7 acceptance run (full mode): transfer learning vs the end-to-end CNN on synthetic weeds.
+"""Chapter 4 accuracy run (full mode): transfer learning vs the end-to-end CNN, synthetic weeds.
 
 Writes the image-folder dataset (200 training images per class, 25 validation and 25
 test images per class, the ~80/10/10 split of table 4.1) into the cache, loads it back
 with the generic loader, trains both models and prints test accuracy, classification
-reports and training time; the results also go to ``out/issue7_acceptance.json``.
+reports and training time; the results also go to ``out/ch4_weeds_accuracy.json``.
 
-    PYTHONPATH=$PWD python benchmarks/issue7_acceptance.py [--only transfer|cnn]
+    PYTHONPATH=$PWD python benchmarks/ch4_weeds_accuracy.py [--only transfer|cnn]
 """
 
 from __future__ import annotations
@@ -70,8 +70,8 @@ def main() -> None:
             f"{h.epochs} epochs (best {h.best_epoch})\n{report}\n{report.confusion}",
             flush=True,
         )
-        clf.save(repo_root() / "out" / f"issue7_{kind}.pt")
-    out = repo_root() / "out" / f"issue7_acceptance{'_' + args.only if args.only else ''}.json"
+        clf.save(repo_root() / "out" / f"ch4_{kind}.pt")
+    out = repo_root() / "out" / f"ch4_weeds_accuracy{'_' + args.only if args.only else ''}.json"
     out.write_text(json.dumps(results, indent=1))
     print(f"wrote {out}")
 

@@ -1,4 +1,4 @@
-"""Issue 8: where the whole-robot pipeline spends its time, and two ratios.
+"""The whole robot (fig. 1.3, lesson 08): where the pipeline spends its time, and two ratios.
 
 Prints milliseconds per frame for simulation and for every pipeline stage on a faulty-camera
 pass, then two speed ratios measured in the same run:
@@ -9,7 +9,7 @@ pass, then two speed ratios measured in the same run:
   ``time_fusion`` over the whole history every frame (the naive way to get the same last
   window), identical results checked.
 
-Usage: ``python benchmarks/issue8_pipeline.py [frames]`` (default 40).
+Usage: ``python benchmarks/ch1_pipeline.py [frames]`` (default 40).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def main(n_frames: int = 40) -> None:
     print(f"  pipeline total                     {sum(stages.values()):7.1f} ms/frame")
 
     # fuzzy: vectorised vs scikit-fuzzy one by one, on the run's real inputs
-    system = pipe._fuzzy
+    system = pipe.confidence_system
     rng = np.random.default_rng(0)
     iou = rng.uniform(0, 100, 300)
     size = rng.uniform(20, 180, 300)

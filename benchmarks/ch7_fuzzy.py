@@ -1,11 +1,11 @@
-"""Issue 6 benchmark: vectorised Mamdani evaluation vs scikit-fuzzy's ControlSystemSimulation.
+"""Chapter 7 benchmark: vectorised Mamdani evaluation vs scikit-fuzzy's ControlSystemSimulation.
 
 Evaluates the chapter-7 confidence system (``bb_fusion_system``) on N random inputs with
 ``FuzzySystem.compute_many`` (NumPy, all inputs at once) and with scikit-fuzzy's
 ``ControlSystemSimulation`` called once per input (the plain reference), checks that the
 two agree within 0.5 confidence points, and prints the speed ratio measured in this run.
 
-    PYTHONPATH=. python benchmarks/issue6_fuzzy.py [--n 10000]
+    PYTHONPATH=. python benchmarks/ch7_fuzzy.py [--n 10000]
 """
 
 from __future__ import annotations
