@@ -1,13 +1,8 @@
 """agbot_lite: a Jupyter-first teaching toolkit for precision-agriculture robotics.
 
-The package follows the robot's data flow, each layer using only the layers below it::
-
-    cli                      python -m agbot_lite ...
-    widgets/                 ipywidgets front ends (no logic, call pure functions)
-    rows/  weeds/            detectors and models
-    synth/ fuzzy/ datasets/  generators with ground truth | fuzzy confidence | loaders
-    vision/ evidence/        image geometry and segmentation | Dempster-Shafer fusion
-    config, plotting         seeding, fast mode, paths, figure style
+The package follows the robot's data flow, each layer using only the layers below it; the
+layers are listed once, in :data:`agbot_lite._layers.LAYERS` (enforced by
+``tests/test_layers.py``, drawn in ``docs/architecture.md``).
 
 Nothing heavy is imported here: torch, hdbscan and scikit-fuzzy load only when the
 module that needs them is imported.

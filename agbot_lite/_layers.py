@@ -71,3 +71,12 @@ def package_of(module: str) -> str:
     ``"rows.carolif"`` -> ``"rows"``; a top-level module is its own unit (``"pipeline"``).
     """
     return module.split(".", 1)[0]
+
+
+def layer_table() -> str:
+    """The contract as text, top layer first (``docs/architecture.md`` quotes it verbatim)."""
+    lines = []
+    for name, prefixes in reversed(LAYERS):
+        mods = ", ".join("agbot_lite/__init__" if p == "" else p for p in prefixes)
+        lines.append(f"{name:10s} {mods}")
+    return "\n".join(lines)

@@ -21,7 +21,15 @@ from pathlib import Path
 
 import pytest
 
-from agbot_lite._layers import INDEPENDENT, LAYERS, ROBOT_SIDE, SIMULATOR, layer_of, package_of
+from agbot_lite._layers import (
+    INDEPENDENT,
+    LAYERS,
+    ROBOT_SIDE,
+    SIMULATOR,
+    layer_of,
+    layer_table,
+    package_of,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -281,3 +289,9 @@ def test_the_test_catches_a_cycle_and_lazy_targets(tmp_path):
 def test_cycle_finder_on_a_synthetic_graph():
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a", "d"}, "d": set(), "e": {"e"}}
     assert _cycles(graph) == [["a", "b", "c", "a"]]
+
+
+def test_the_docs_quote_the_contract():
+    text = (REPO / "docs" / "architecture.md").read_text()
+    block = text.split("<!-- layers:begin -->", 1)[1].split("<!-- layers:end -->", 1)[0]
+    assert block.strip().strip("`").strip() == layer_table()
