@@ -400,9 +400,9 @@ def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
     boxes = f7.get("bb_coordinates_close_cocklebur")
     H = j.get("homography_eq_7_8")
     if boxes and H:
-        from agbot_lite.fuzzy.scenarios import evaluate_scenarios, scenario_boxes
+        from agbot_lite.fuzzy.detection_cases import case_boxes, evaluate_cases
 
-        results = evaluate_scenarios(scenario_boxes(boxes["left"], boxes["right"]),
+        results = evaluate_cases(case_boxes(boxes["left"], boxes["right"]),
                                      np.asarray(H, float), system)
         for name, res in results.items():
             key = name.lower()
@@ -411,7 +411,7 @@ def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
                            _fmt(printed.get(key)), f"{res.confidence:.1f} (IoU "
                            f"{inp['IoU_overlap']:.1f} %, y {inp['RightCam_y']:.0f}/"
                            f"{inp['LeftCam_y']:.0f})", "reported",
-                           "fuzzy.scenarios on the json's boxes: through eq. 7.8 the correct "
+                           "fuzzy.detection_cases on the json's boxes: through eq. 7.8 the correct "
                            "pair overlaps only a few %, which the IoU terms tuned to the "
                            "thesis's captures do not read as a match; the printed inputs are "
                            "shown only in figs. 7.13-7.15"))

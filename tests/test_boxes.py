@@ -105,13 +105,13 @@ def test_shared_rig_iou_grows_with_distance(shared):
     )
     from agbot_lite.vision.two_camera import TwoCameraHomography
 
-    H = TwoCameraHomography().fit(*checkerboard_pair()).H
+    H = TwoCameraHomography().fit(*checkerboard_pair(), order="bgr").H
     left_det, right_det = PlantBoxDetector(roi=LEFT_MAT_ROI), PlantBoxDetector()
     after = []
     for distance in DISTANCES:
         left, right = weed_pair("center", distance)
         boxes = [
-            fixed_size_box(box_center(d.detect(im).box), (500, 350), IMAGE_SIZE)
+            fixed_size_box(box_center(d.detect(im, order="bgr").box), (500, 350), IMAGE_SIZE)
             for d, im in ((left_det, left), (right_det, right))
         ]
         after.append(overlap_before_after(boxes[0], boxes[1], H)[1])

@@ -35,7 +35,7 @@ def _nearest(points, reference):
 
 
 def test_corners_found_at_their_true_positions(pair):
-    corners = find_checkerboard_corners(pair.left)
+    corners = find_checkerboard_corners(pair.left, order="bgr")
     assert corners.shape == (49, 2)
     # every detected corner lies within 0.15 px of a true one (order may differ)
     assert _nearest(corners, pair.left_corners).max() < 0.15
@@ -44,7 +44,7 @@ def test_corners_found_at_their_true_positions(pair):
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_every_estimator_recovers_the_known_homography(seed):
     pair = synthetic_two_camera_pair(seed=seed)
-    calibration = TwoCameraHomography().fit(pair.left, pair.right)
+    calibration = TwoCameraHomography().fit(pair.left, pair.right, order="bgr")
     assert set(calibration.fits) == set(ESTIMATORS)
     for name, fit in calibration.fits.items():
         # the estimate maps the TRUE left corners onto the TRUE right corners
@@ -99,7 +99,7 @@ def test_missing_checkerboard_is_a_clear_error(pair):
     with pytest.raises(CheckerboardNotFound, match="no 7x7 checkerboard"):
         find_checkerboard_corners(blank)
     with pytest.raises(CheckerboardNotFound, match="9x6"):
-        TwoCameraHomography("9x6").fit(pair.left, pair.right)
+        TwoCameraHomography("9x6").fit(pair.left, pair.right, order="bgr")
 
 
 def test_overlay_aligns_the_board(pair):
@@ -141,9 +141,12 @@ def test_command_errors_are_one_line(tmp_path, capsys):
 def test_shared_pair_beats_the_thesis(shared, thesis_values):
     from agbot_lite.datasets.two_camera import checkerboard_pair
 
-    calibration = TwoCameraHomography("7x7").fit(*checkerboard_pair())
+    calibration = TwoCameraHomography("7x7").fit(*checkerboard_pair(), order="bgr")
     printed = thesis_values["homography_table_7_1_reprojection_px_per_point"]
-    assert calibration.fits["least_squares"].mean_error < 1.0
+    # issue 16's acceptance: below 0.5 px/point with the default settings (0.467 measured)
+    for fit in calibration.fits.values():
+        assert fit.mean_error < 0.5, fit.method
+        assert fit.sum_squared_error == pytest.approx(np.sum(fit.errors**2))
     for name in ESTIMATORS:
         assert calibration.fits[name].mean_error < printed[name]
     # the same rig as eq. 7.8: corners mapped by our H and by the thesis's H agree to a few px

@@ -79,7 +79,10 @@ def rig_homography(method: str = "least_squares", pattern: str = "7x7") -> np.nd
     from agbot_lite.vision.two_camera import TwoCameraHomography
 
     return (
-        TwoCameraHomography(pattern, estimators=(method,)).fit(*checkerboard_pair()).fits[method].H
+        TwoCameraHomography(pattern, estimators=(method,))
+        .fit(*checkerboard_pair(), order="bgr")
+        .fits[method]
+        .H
     )
 
 

@@ -570,12 +570,13 @@ class Sequence:
     class_names: tuple[str, ...]
 
 
-#: The four scenarios of the synthetic sequence (cf. the video tests of §4.4).
-SCENARIOS = ("one weed", "two weeds", "weed leaving view", "partial occlusion")
+#: The four situations of the synthetic sequence (cf. the video tests of §4.4); the
+#: ``scenario`` field of :class:`Sequence` (and of the committed sample files) holds them.
+SITUATIONS = ("one weed", "two weeds", "weed leaving view", "partial occlusion")
 
 
 def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 0) -> Sequence:
-    """A camera sliding over a strip of field, in four scenarios (:data:`SCENARIOS`).
+    """A camera sliding over a strip of field, in four situations (:data:`SITUATIONS`).
 
     1. one pigweed in view all the time; 2. a ragweed and a pigweed side by side;
     3. a cocklebur that drifts out of the view; 4. a ragweed progressively hidden by a
@@ -626,7 +627,7 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
             )
             frames.append(fr)
             visible.append(vis)
-            scen.append(SCENARIOS[s])
+            scen.append(SITUATIONS[s])
     return Sequence(np.stack(frames), np.stack(visible), np.array(scen), SPECIES)
 
 

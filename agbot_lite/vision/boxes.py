@@ -224,7 +224,7 @@ class PlantBoxDetector:
             raise ValueError(f"roi must be a polygon of shape (K >= 3, 2), got {self.roi.shape}")
 
     def vegetation_mask(
-        self, image: np.ndarray, order: str = "bgr"
+        self, image: np.ndarray, order: str = "rgb"
     ) -> tuple[np.ndarray, float, float]:
         """Vegetation mask at the working size (h, w) uint8 0/255, Otsu threshold, scale."""
         rgb = to_rgb(image, order)
@@ -246,7 +246,7 @@ class PlantBoxDetector:
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
         return mask, threshold, scale
 
-    def detect(self, image: np.ndarray, order: str = "bgr") -> PlantDetection:
+    def detect(self, image: np.ndarray, order: str = "rgb") -> PlantDetection:
         """Box the plant with the most vegetation pixels; :class:`NoPlantFound` if none."""
         mask, threshold, scale = self.vegetation_mask(image, order)
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.group_px, self.group_px))

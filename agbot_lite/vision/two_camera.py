@@ -67,7 +67,7 @@ def find_checkerboard_corners(
     image: np.ndarray,
     pattern: str | tuple[int, int] = (7, 7),
     *,
-    order: str = "bgr",
+    order: str = "rgb",
     subpix_window: int = 11,
     name: str = "image",
 ) -> np.ndarray:
@@ -219,7 +219,9 @@ class TwoCameraHomography:
         self.ransac_threshold = float(ransac_threshold)
         self.subpix_window = int(subpix_window)
 
-    def fit(self, left: np.ndarray, right: np.ndarray, order: str = "bgr") -> TwoCameraCalibration:
+    def fit(
+        self, left: np.ndarray, right: np.ndarray, order: str = "rgb"
+    ) -> TwoCameraCalibration:
         """Find the corners in both images and fit every estimator (left -> right)."""
         kw = dict(order=order, subpix_window=self.subpix_window)
         left_corners = find_checkerboard_corners(left, self.pattern, name="left image", **kw)
@@ -243,13 +245,16 @@ class TwoCameraHomography:
 def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """The left image seen in the right camera's plane: ``cv2.warpPerspective``.
 
-    ``size`` is the right image's ``(height, width)``.
+    ``size`` is the right image's ``(width, height)`` in pixels (width first, as everywhere
+    in the package and in OpenCV's ``dsize``).
     """
     H = np.asarray(H, dtype=np.float64)
     if H.shape != (3, 3):
         raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
-    height, width = size
-    return cv2.warpPerspective(left, H, (int(width), int(height)))
+    if len(size) != 2 or min(int(v) for v in size) < 1:
+        raise ValueError(f"size must be (width, height) in pixels, got {size}")
+    width, height = (int(v) for v in size)
+    return cv2.warpPerspective(left, H, (width, height))
 
 
 def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0.5) -> np.ndarray:
@@ -261,8 +266,9 @@ def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0
         raise ValueError("left and right images must have the same channels and dtype")
     if not 0.0 <= alpha <= 1.0:
         raise ValueError(f"alpha must be in [0, 1], got {alpha}")
-    warped = warp_to_right(left, H, right.shape[:2])
-    covered = warp_to_right(np.full(left.shape[:2], 255, np.uint8), H, right.shape[:2]) > 0
+    size = (right.shape[1], right.shape[0])  # (width, height)
+    warped = warp_to_right(left, H, size)
+    covered = warp_to_right(np.full(left.shape[:2], 255, np.uint8), H, size) > 0
     out = right.astype(np.float32).copy()
     out[covered] = (1 - alpha) * out[covered] + alpha * warped[covered].astype(np.float32)
     return np.clip(np.round(out), 0, 255).astype(right.dtype)

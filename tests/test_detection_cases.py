@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agbot_lite.fuzzy.bb_fusion import bb_fusion_system, calibrate_iou_terms, confidence_inputs
-from agbot_lite.fuzzy.scenarios import evaluate_scenarios, scenario_boxes, scenario_table
+from agbot_lite.fuzzy.detection_cases import case_boxes, case_table, evaluate_cases
 from agbot_lite.synth.two_camera_boxes import synthetic_rig
 
 pytestmark = pytest.mark.filterwarnings("ignore:Passing more than 2 positional:DeprecationWarning")
@@ -37,12 +37,12 @@ def _check_order(results):
 
 def test_scenarios_on_the_synthetic_rig():
     rig = synthetic_rig()
-    boxes = scenario_boxes(*rig.boxes["tooclose"], wrong=rig.boxes["med"])
-    results = evaluate_scenarios(boxes, rig.H, bb_fusion_system())
+    boxes = case_boxes(*rig.boxes["tooclose"], wrong=rig.boxes["med"])
+    results = evaluate_cases(boxes, rig.H, bb_fusion_system())
     _check_order(results)
     # the limitation: both boxes wrong but consistent -> still confident
     assert results["Both wrong"].confidence > 70
-    assert "Both wrong" in scenario_table(results)
+    assert "Both wrong" in case_table(results)
 
 
 def test_calibrating_iou_terms_moves_only_the_centres():
@@ -65,5 +65,5 @@ def test_scenarios_on_the_rig_images(shared):
     assert list(boxes) == list(DISTANCES)
     measured = {THESIS_NAMES[d]: confidence_inputs(*boxes[d], H)["IoU_overlap"] for d in DISTANCES}
     system = calibrate_iou_terms(bb_fusion_system(), measured)
-    results = evaluate_scenarios(scenario_boxes(*boxes["tooclose"], wrong=boxes["med"]), H, system)
+    results = evaluate_cases(case_boxes(*boxes["tooclose"], wrong=boxes["med"]), H, system)
     _check_order(results)

@@ -1,4 +1,7 @@
-"""The three confidence scenarios of §7.5 and the limitation the thesis names.
+"""The detection cases of §7.5 (correct, partial, wrong boxes) and the limitation the thesis names.
+
+(The thesis calls them confidence scenarios; in this package a *scenario* is a simulated
+pass of :mod:`agbot_lite.synth.scenario`, so these are *cases*.)
 
 All four start from a correct pair of boxes of a weed at one distance (the thesis uses
 "too close") and change what a faulty detector would change:
@@ -23,12 +26,12 @@ from agbot_lite.fuzzy.bb_fusion import confidence_inputs
 from agbot_lite.fuzzy.system import FuzzyExplanation, FuzzySystem
 from agbot_lite.vision.boxes import as_box, shift_box
 
-SCENARIOS = ("High", "OK", "Low", "Both wrong")
+CASES = ("High", "OK", "Low", "Both wrong")
 
 
 @dataclass(frozen=True)
-class ScenarioResult:
-    """One scenario: its boxes (4,) px, the fuzzy inputs and the full explanation."""
+class CaseResult:
+    """One case: its boxes (4,) px, the fuzzy inputs and the full explanation."""
 
     name: str
     left_box: np.ndarray
@@ -41,7 +44,7 @@ class ScenarioResult:
         return self.explanation.output
 
 
-def scenario_boxes(
+def case_boxes(
     left_box,
     right_box,
     *,
@@ -49,11 +52,11 @@ def scenario_boxes(
     low_dy: float = -250.0,
     wrong: tuple | None = None,
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """(left, right) boxes of each scenario from one correct pair.
+    """(left, right) boxes of each case from one correct pair.
 
     ``ok_dx``: sideways shift of the left box as a fraction of its width (OK);
     ``low_dy``: vertical shift of the left box in px (Low; negative = up);
-    ``wrong``: the (left, right) boxes both cameras report in the limitation scenario,
+    ``wrong``: the (left, right) boxes both cameras report in the limitation case,
     e.g. the correct boxes of a weed at another distance; omitted, it is left out.
     """
     left = as_box(left_box, name="left box")
@@ -71,21 +74,21 @@ def scenario_boxes(
     return out
 
 
-def evaluate_scenarios(
+def evaluate_cases(
     boxes: dict[str, tuple[np.ndarray, np.ndarray]], H: np.ndarray, system: FuzzySystem
-) -> dict[str, ScenarioResult]:
-    """Confidence (with every intermediate) for each scenario's boxes."""
+) -> dict[str, CaseResult]:
+    """Confidence (with every intermediate) for each case's boxes."""
     results = {}
     for name, (left, right) in boxes.items():
         inputs = confidence_inputs(left, right, H)
-        results[name] = ScenarioResult(name, left, right, inputs, system.explain(inputs))
+        results[name] = CaseResult(name, left, right, inputs, system.explain(inputs))
     return results
 
 
-def scenario_table(results: dict[str, ScenarioResult], digits: int = 1) -> str:
-    """Scenario, inputs, strongest rules and confidence, one line each."""
+def case_table(results: dict[str, CaseResult], digits: int = 1) -> str:
+    """Case, inputs, strongest rules and confidence, one line each."""
     lines = [
-        f"{'scenario':11s} {'RightCam_y':>10s} {'IoU %':>6s} {'LeftCam_y':>9s}  "
+        f"{'case':11s} {'RightCam_y':>10s} {'IoU %':>6s} {'LeftCam_y':>9s}  "
         f"{'rules fired (strength)':34s} {'confidence':>10s}"
     ]
     for name, r in results.items():
