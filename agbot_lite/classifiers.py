@@ -35,6 +35,7 @@ from scipy.special import softmax
 from agbot_lite.synth.confusion import LOOK_ALIKE, ConfusionModel
 from agbot_lite.synth.scenario import SPECIES, CameraView, Scenario, simulate
 from agbot_lite.thesis import TABLE_6_8_RECALL
+from agbot_lite.vision.checks import Interval, validate_params
 
 
 class ThesisConfusionClassifier:
@@ -61,9 +62,16 @@ class ThesisConfusionClassifier:
     """
 
     name = "stand-in (thesis confusion)"
+    _parameter_constraints = {
+        "confidence": Interval(float, 0),
+        "noise": Interval(float, 0),
+        "blur_error": Interval(float, 0, 1),
+        "fault_rate": Interval(float, 0, 1),
+    }
 
     def __init__(self, confidence: float = 3.0, noise: float = 0.7, blur_error: float = 0.5,
                  fault_rate: float = 0.9, recall: dict | None = None):
+        validate_params("ThesisConfusionClassifier", locals(), self._parameter_constraints)
         self.confidence, self.noise = confidence, noise
         self.blur_error, self.fault_rate = blur_error, fault_rate
         self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)

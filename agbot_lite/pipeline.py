@@ -62,6 +62,7 @@ from agbot_lite.thesis import CAMERAS, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 from agbot_lite.vision.boxes import box_area, grow_box, warp_box
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
 from agbot_lite.vision.camera import ground_coordinates, project_ground
+from agbot_lite.vision.checks import Check, Interval, validate_params
 from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
@@ -216,39 +217,47 @@ class Pipeline:
 
     Parameters
     ----------
-    ts:
+    ts : int, default=4
         Time-fusion window (frames), the thesis's ``t_s``.
-    classifier:
-        Object with ``predict_proba(view, boxes, rng)``; default the labelled stand-in.
-    precision, recall:
-        Per class, for eq. 6.29 (default table 6.8).
-    main:
-        The configuration that drives the sprayer (default ``"space+time"``).
-    crop_band:
+    classifier : object, default=None
+        Object with ``predict_proba(view, boxes, rng) -> (n, 3)``; None = the labelled
+        stand-in :class:`~agbot_lite.classifiers.ThesisConfusionClassifier`.
+    precision, recall : dict of str to float, default=None
+        Per class, for eq. 6.29 (None = table 6.8).
+    main : str, default="space+time"
+        The configuration of :data:`CONFIGS` that drives the sprayer.
+    crop_band : float, default=0.17
         Blobs whose ground position is within this distance (m) of a crop row are crop.
-    min_area, max_area:
+    min_area, max_area : int, default=25, 4000
         Blob size range (px) of weed candidates.
-    reset_after:
+    reset_after : int, default=2
         Forget a section's time windows after this many frames with no detection there.
-    box_margin:
+    herbicides : dict of str to str, default=None
+        Species -> herbicide (None = :data:`HERBICIDES`).
+    box_margin : float, default=0.5
         Boxes are grown by this fraction of their size per side before the fuzzy IoU.
-    herbicides:
-        Species -> herbicide (default :data:`HERBICIDES`).
-    row_stage:
-        :class:`RowStageConfig`, the row detector and tracker (default CAROLIF + Kalman).
-    seed:
+    seed : int, default=0
         Seed of the classifier's randomness.
+    row_stage : RowStageConfig, default=None
+        The row detector and tracker (None = CAROLIF + Kalman with the boom's settings).
     """
+
+    _parameter_constraints = {
+        "ts": Interval(int, 1),
+        "main": Check(lambda v: v in CONFIGS, f"a main configuration, one of {list(CONFIGS)}"),
+        "crop_band": Interval(float, 0),
+        "min_area": Interval(int, 1),
+        "max_area": Interval(int, 1),
+        "reset_after": Interval(int, 1),
+        "box_margin": Interval(float, 0),
+    }
 
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,
                  main: str = "space+time", crop_band: float = 0.17, min_area: int = 25,
                  max_area: int = 4000, reset_after: int = 2, herbicides: dict | None = None,
                  box_margin: float = 0.5, seed: int = 0,
                  row_stage: RowStageConfig | None = None):
-        if isinstance(ts, bool) or not isinstance(ts, (int, np.integer)) or ts < 1:
-            raise ValueError(f"ts must be an integer >= 1, got {ts!r}")
-        if main not in CONFIGS:
-            raise ValueError(f"unknown main configuration {main!r}; choose one of {CONFIGS}")
+        validate_params("Pipeline", locals(), self._parameter_constraints)
         self.ts = int(ts)
         self.classifier = classifier or ThesisConfusionClassifier()
         self.precision = dict(TABLE_6_8_PRECISION if precision is None else precision)

@@ -86,7 +86,7 @@ def test_detector_respects_its_roi_and_says_when_nothing_is_there():
     image[60:120, 40:90] = (60, 140, 50)
     image[150:200, 200:260] = (60, 140, 50)
     roi = [(150, 100), (320, 100), (320, 240), (150, 240)]
-    found = PlantBoxDetector(roi=roi).detect(image, order="rgb")
+    found = PlantBoxDetector(region=roi).detect(image, order="rgb")
     np.testing.assert_allclose(found.box, (200, 150, 260, 200), atol=1.5)
     with pytest.raises(NoPlantFound, match="no plant"):
         PlantBoxDetector().detect(np.full((240, 320, 3), (120, 92, 66), np.uint8), order="rgb")
@@ -99,14 +99,14 @@ def test_shared_rig_iou_grows_with_distance(shared):
     from agbot_lite.datasets.two_camera import (
         DISTANCES,
         IMAGE_SIZE,
-        LEFT_MAT_ROI,
+        LEFT_MAT_REGION,
         checkerboard_pair,
         weed_pair,
     )
     from agbot_lite.vision.two_camera import TwoCameraHomography
 
     H = TwoCameraHomography().fit(*checkerboard_pair(), order="bgr").H
-    left_det, right_det = PlantBoxDetector(roi=LEFT_MAT_ROI), PlantBoxDetector()
+    left_det, right_det = PlantBoxDetector(region=LEFT_MAT_REGION), PlantBoxDetector()
     after = []
     for distance in DISTANCES:
         left, right = weed_pair("center", distance)

@@ -26,7 +26,7 @@ THESIS_NAMES = {"tooclose": "too_close", "close": "close", "med": "far", "far": 
 
 #: The mat seen by the left camera, as a polygon in its 1280x720 image: it excludes the
 #: tan floor along the left edge and in the top-right corner (fixed rig, fixed polygon).
-LEFT_MAT_ROI = ((180, 0), (820, 0), (1280, 280), (1280, 720), (20, 720))
+LEFT_MAT_REGION = ((180, 0), (820, 0), (1280, 280), (1280, 720), (20, 720))
 
 #: Image size of the rig's cameras, (width, height).
 IMAGE_SIZE = (1280, 720)
@@ -92,13 +92,13 @@ def rig_boxes(
     """(left, right) plant boxes for every distance of ``placement``, nearest first.
 
     Boxes come from :class:`~agbot_lite.vision.boxes.PlantBoxDetector` (the left camera
-    restricted to :data:`LEFT_MAT_ROI`).  With ``box_size=(w, h)`` each box is replaced by
+    restricted to :data:`LEFT_MAT_REGION`).  With ``box_size=(w, h)`` each box is replaced by
     a fixed-size box on the detection's centre, as the thesis does (§7.3.1); ``None``
     keeps the tight detector boxes.
     """
     from agbot_lite.vision.boxes import PlantBoxDetector, box_center, fixed_size_box
 
-    detectors = (PlantBoxDetector(roi=LEFT_MAT_ROI), PlantBoxDetector())
+    detectors = (PlantBoxDetector(region=LEFT_MAT_REGION), PlantBoxDetector())
     out = {}
     for distance in available_distances(placement):
         images = weed_pair(placement, distance)

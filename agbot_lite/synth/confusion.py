@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agbot_lite.vision.checks import Interval, validate_params
+
 #: The species each weed is mistaken for by a faulty camera (fig. 6.10: ragweed and pigweed
 #: look alike; cocklebur is taken for ragweed).
 LOOK_ALIKE: dict[str, str] = {"ragweed": "pigweed", "pigweed": "ragweed", "cocklebur": "ragweed"}
@@ -41,9 +43,9 @@ class ConfusionModel:
     weak_look_alike: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("confidence", "noise", "weak_true", "weak_look_alike"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"ConfusionModel: {name} must be >= 0, got {getattr(self, name)}")
+        validate_params(
+            "ConfusionModel", self.__dict__, {name: Interval(float, 0) for name in self.__dict__}
+        )
 
     def logits(self, noise: np.ndarray, seen: np.ndarray | int, n_classes: int) -> np.ndarray:
         """``noise + confidence * onehot(seen)``; ``noise`` (..., n_classes) drawn by the

@@ -26,8 +26,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import to_rgb
+from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
 from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
+
+
+def _is_polygon(value) -> bool:
+    a = np.asarray(value, dtype=np.float64) if value is not None else np.zeros(0)
+    return a.ndim == 2 and a.shape[1] == 2 and len(a) >= 3 and bool(np.isfinite(a).all())
 
 
 class NoPlantFound(ValueError):
@@ -196,10 +201,19 @@ class PlantBoxDetector:
         Leaves closer than this (px, at the working resolution) count as one plant.
     min_pixels:
         Plants with fewer vegetation pixels (at the working resolution) are ignored.
-    roi:
+    region:
         Optional polygon ((x, y), ...) in full-image pixels; only vegetation inside it is
-        considered (e.g. the mat region of a fixed camera).
+        considered (e.g. the mat region of a fixed camera).  A polygon, not a rectangle:
+        in this package an ``roi`` is always a rectangle ``(x0, y0, x1, y1)``.
     """
+
+    _parameter_constraints = {
+        "work_width": Interval(int, 32),
+        "max_a": Interval(float),
+        "group_px": Interval(int, 1),
+        "min_pixels": Interval(int, 1),
+        "region": Check(_is_polygon, "a polygon of shape (K >= 3, 2)", allow_none=True),
+    }
 
     def __init__(
         self,
@@ -207,21 +221,14 @@ class PlantBoxDetector:
         max_a: float = 4.0,
         group_px: int = 21,
         min_pixels: int = 20,
-        roi=None,
+        region=None,
     ) -> None:
-        if work_width < 32:
-            raise ValueError(f"work_width must be >= 32 px, got {work_width}")
-        if group_px < 1 or min_pixels < 1:
-            raise ValueError("group_px and min_pixels must be >= 1")
+        validate_params("PlantBoxDetector", locals(), self._parameter_constraints)
         self.work_width = int(work_width)
         self.max_a = float(max_a)
         self.group_px = int(group_px)
         self.min_pixels = int(min_pixels)
-        self.roi = None if roi is None else np.asarray(roi, dtype=np.float64)
-        if self.roi is not None and (
-            self.roi.ndim != 2 or self.roi.shape[1] != 2 or len(self.roi) < 3
-        ):
-            raise ValueError(f"roi must be a polygon of shape (K >= 3, 2), got {self.roi.shape}")
+        self.region = None if region is None else np.asarray(region, dtype=np.float64)
 
     def vegetation_mask(
         self, image: np.ndarray, order: str = "rgb"
@@ -239,10 +246,10 @@ class PlantBoxDetector:
         threshold, mask = otsu_threshold(to_uint8(index))
         a_star = cv2.cvtColor(small, cv2.COLOR_RGB2LAB)[..., 1].astype(np.float32) - 128.0
         mask[a_star >= self.max_a] = 0
-        if self.roi is not None:
-            region = np.zeros(mask.shape, np.uint8)
-            cv2.fillPoly(region, [np.round(self.roi * scale).astype(np.int32)], 1)
-            mask[region == 0] = 0
+        if self.region is not None:
+            inside = np.zeros(mask.shape, np.uint8)
+            cv2.fillPoly(inside, [np.round(self.region * scale).astype(np.int32)], 1)
+            mask[inside == 0] = 0
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
         return mask, threshold, scale
 

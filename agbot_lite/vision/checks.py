@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import numbers
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
 CHANNEL_ORDERS = ("rgb", "bgr")
@@ -47,3 +51,84 @@ def to_rgb(image: np.ndarray, order: str) -> np.ndarray:
     """Validate and return an RGB view of ``image`` given its channel ``order``."""
     check_color_image(image, order)
     return image if order == "rgb" else image[..., ::-1]
+
+
+# ----------------------------------------------------------------------------- parameters
+# One declarative pattern for constructor parameters (after scikit-learn's
+# ``_parameter_constraints``): a class lists ``{name: constraint}`` once, and
+# :func:`validate_params` checks them all with one error format naming the class, the
+# parameter, what was expected and what was given.
+@dataclass(frozen=True)
+class Interval:
+    """A real (or integer) number in an interval; ``None`` leaves a side open-ended.
+
+    ``closed`` is ``"both"``, ``"left"``, ``"right"`` or ``"neither"``.
+    """
+
+    kind: type
+    low: float | None = None
+    high: float | None = None
+    closed: str = "both"
+
+    def __call__(self, value: object) -> bool:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            return False
+        if self.kind is int and not isinstance(value, numbers.Integral):
+            return False
+        if not np.isfinite(float(value)):
+            return False
+        lo_ok = self.low is None or (
+            value >= self.low if self.closed in ("both", "left") else value > self.low
+        )
+        hi_ok = self.high is None or (
+            value <= self.high if self.closed in ("both", "right") else value < self.high
+        )
+        return bool(lo_ok and hi_ok)
+
+    def __str__(self) -> str:
+        what = "an integer" if self.kind is int else "a number"
+        left = "[" if self.closed in ("both", "left") and self.low is not None else "("
+        right = "]" if self.closed in ("both", "right") and self.high is not None else ")"
+        low = "-inf" if self.low is None else f"{self.low:g}"
+        high = "inf" if self.high is None else f"{self.high:g}"
+        return f"{what} in {left}{low}, {high}{right}"
+
+
+@dataclass(frozen=True)
+class Options:
+    """One of a fixed set of values."""
+
+    values: tuple
+
+    def __call__(self, value: object) -> bool:
+        return value in self.values
+
+    def __str__(self) -> str:
+        return f"one of {list(self.values)}"
+
+
+@dataclass(frozen=True)
+class Check:
+    """Any predicate, with the phrase the error message uses (``"a (K >= 3, 2) polygon"``)."""
+
+    predicate: Callable[[object], bool]
+    description: str
+    allow_none: bool = False
+
+    def __call__(self, value: object) -> bool:
+        return (self.allow_none and value is None) or bool(self.predicate(value))
+
+    def __str__(self) -> str:
+        return self.description + (" or None" if self.allow_none else "")
+
+
+def validate_params(owner: str, params: dict[str, object], constraints: dict) -> None:
+    """Raise ``ValueError`` naming ``owner`` and the first parameter breaking its constraint.
+
+    ``constraints`` maps a parameter name to an :class:`Interval`, :class:`Options` or
+    :class:`Check`; the message reads ``"Owner: name must be <constraint>, got <value>"``.
+    """
+    for name, constraint in constraints.items():
+        value = params[name]
+        if not constraint(value):
+            raise ValueError(f"{owner}: {name} must be {constraint}, got {value!r}")

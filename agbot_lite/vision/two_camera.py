@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import check_gray_image, to_rgb
+from agbot_lite.vision.checks import Interval, check_gray_image, to_rgb, validate_params
 from agbot_lite.vision.homography import (  # noqa: F401  (re-exported for lesson 7)
     ESTIMATOR_LABELS,
     ESTIMATORS,
@@ -189,13 +189,13 @@ class TwoCameraHomography:
 
     Parameters
     ----------
-    pattern:
+    pattern : str or tuple of 2 ints, default=(7, 7)
         Inner corners, ``"7x7"`` or ``(cols, rows)``.
-    estimators:
-        Names from :data:`ESTIMATORS` (default: all four of table 7.1).
-    ransac_threshold:
+    estimators : tuple of str, default=all four of table 7.1
+        Names from :data:`ESTIMATORS`.
+    ransac_threshold : float, default=3.0
         Inlier distance in px for RANSAC and PROSAC.
-    subpix_window:
+    subpix_window : int, default=11
         Half-size ``w`` of ``cv2.cornerSubPix``'s search window (``winSize=(w, w)``, a
         ``2w+1`` px square), px.  The default 11 was chosen by measurement on the rig's
         checkerboard pair (``../shared/data/two-camera/checkerboard``, least squares, mean
@@ -203,6 +203,11 @@ class TwoCameraHomography:
         board's inner corners are at least 19 px apart there, so w = 11 stays clear of the
         neighbouring corners.
     """
+
+    _parameter_constraints = {
+        "ransac_threshold": Interval(float, 0, None, closed="neither"),
+        "subpix_window": Interval(int, 1),
+    }
 
     def __init__(
         self,
@@ -215,6 +220,7 @@ class TwoCameraHomography:
         unknown = [e for e in estimators if e not in ESTIMATORS]
         if unknown:
             raise ValueError(f"unknown estimator(s) {unknown}; choose from {list(ESTIMATORS)}")
+        validate_params("TwoCameraHomography", locals(), self._parameter_constraints)
         self.estimators = tuple(estimators)
         self.ransac_threshold = float(ransac_threshold)
         self.subpix_window = int(subpix_window)
