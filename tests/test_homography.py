@@ -129,13 +129,13 @@ def test_top_view_makes_converging_rows_parallel():
 
 def test_crop_roi():
     image = np.arange(240 * 320 * 3, dtype=np.uint32).reshape(240, 320, 3)
-    roi = crop_roi(image, (100, 120, 120, 80))
+    roi = crop_roi(image, (100, 120, 220, 200))  # (x0, y0, x1, y1)
     assert roi.shape == (80, 120, 3)
     assert roi[0, 0, 0] == image[120, 100, 0]
     with pytest.raises(ValueError, match="does not fit"):
-        crop_roi(image, (250, 120, 120, 80))
-    with pytest.raises(ValueError, match="positive"):
-        crop_roi(image, (0, 0, 0, 10))
+        crop_roi(image, (250, 120, 370, 200))
+    with pytest.raises(ValueError, match=r"not \(x, y, width, height\)"):
+        crop_roi(image, (100, 120, 60, 80))  # width/height passed as corners
 
 
 def test_top_view_figure_reports_degenerate_points_instead_of_crashing():

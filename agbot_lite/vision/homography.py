@@ -284,19 +284,23 @@ def line_through(p, q) -> np.ndarray:
 
 
 def crop_roi(image: np.ndarray, roi: tuple[int, int, int, int]) -> np.ndarray:
-    """Cut the region of interest ``roi = (x, y, width, height)`` (pixels) out of ``image``.
+    """Cut the region of interest ``roi = (x0, y0, x1, y1)`` (pixels, corners like a box and
+    like ``Carolif(roi=...)``) out of ``image``.
 
     Works for grey and colour images; returns a copy.  The ROI must lie inside the image.
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
         raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
-    x, y, w, h = (int(v) for v in roi)
+    x0, y0, x1, y1 = (int(v) for v in roi)
     H, W = image.shape[:2]
-    if w <= 0 or h <= 0:
-        raise ValueError(f"ROI width and height must be positive, got {w}x{h}")
-    if x < 0 or y < 0 or x + w > W or y + h > H:
-        raise ValueError(f"ROI {(x, y, w, h)} does not fit in the {W}x{H} image")
-    return image[y : y + h, x : x + w].copy()
+    if x1 <= x0 or y1 <= y0:
+        raise ValueError(
+            f"roi must be (x0, y0, x1, y1) with x1 > x0 and y1 > y0 (corners, not "
+            f"(x, y, width, height)), got {tuple(roi)}"
+        )
+    if x0 < 0 or y0 < 0 or x1 > W or y1 > H:
+        raise ValueError(f"roi {(x0, y0, x1, y1)} does not fit in the {W}x{H} image")
+    return image[y0:y1, x0:x1].copy()
 
 
 def _check_convex_order(pts: np.ndarray) -> None:
