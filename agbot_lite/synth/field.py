@@ -51,6 +51,7 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.vision.camera import (  # noqa: F401  (camera_rotation: re-exported)
+    CameraPose,
     camera_rotation,
     ground_coordinates,
     project_ground,
@@ -64,7 +65,7 @@ SKY_RGB = (186, 196, 210)
 
 
 @dataclass(frozen=True)
-class FieldParams:
+class FieldParams(CameraPose):
     """Every knob of the synthetic field.  Lengths in metres, angles in degrees.
 
     Camera: ``width``, ``height`` (pixels), ``focal_px`` (focal length in pixels),
@@ -92,16 +93,11 @@ class FieldParams:
     with 4:2:0 chroma subsampling, like CRBD's JPEG files).
 
     Vehicle: ``x0``, ``y0`` (m), the camera's position on the ground (across and along the
-    rows); :func:`render_drive` moves it.
+    rows); :func:`render_drive` moves it.  The camera and vehicle fields are those of
+    :class:`agbot_lite.vision.camera.CameraPose` (a ``FieldParams`` is a camera pose).
     """
 
-    width: int = 320
-    height: int = 240
-    focal_px: float = 290.0
-    cam_height: float = 1.2
-    pitch_deg: float = 40.0
-    yaw_deg: float = 0.0
-    roll_deg: float = 0.0
+    # the camera fields (width ... roll_deg, x0, y0) come from vision.camera.CameraPose
     n_rows: int = 7
     row_spacing: float = 0.75
     lateral_offset: float = 0.0
@@ -130,8 +126,6 @@ class FieldParams:
     gamma: float = 1.0
     noise_sigma: float = 3.0
     jpeg_quality: int = 90
-    y0: float = 0.0
-    x0: float = 0.0
 
     def __post_init__(self):
         def need(ok: bool, message: str) -> None:
