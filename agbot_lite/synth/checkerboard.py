@@ -113,7 +113,7 @@ def _render(
 
 def synthetic_two_camera_pair(
     seed: int = 0,
-    size: tuple[int, int] = (360, 640),
+    size: tuple[int, int] = (640, 360),
     pattern: tuple[int, int] = (7, 7),
     *,
     supersample: int = 4,
@@ -121,13 +121,15 @@ def synthetic_two_camera_pair(
 ) -> SyntheticPair:
     """Render the board from two viewpoints that differ like the thesis rig's cameras.
 
-    ``size`` is (height, width) of each image; same seed, same pixels and matrices.
+    ``size`` is (width, height) of each image, pixels (width first, as everywhere in the
+    package); same seed, same pixels and matrices.
     """
-    if size[0] < 120 or size[1] < 160:
-        raise ValueError(f"images must be at least 120x160 pixels, got {size}")
+    if len(size) != 2 or size[0] < 160 or size[1] < 120:
+        raise ValueError(f"size must be (width, height) of at least 160x120 pixels, got {size}")
     rng = np.random.default_rng(seed)
     board = board_image(pattern)
-    height, width = size
+    width, height = size
+    size = (height, width)  # the private helpers below work in array order
     fit = 0.55 * min(height / board.shape[0], width / board.shape[1])
     H_left = _camera(
         board.shape,
