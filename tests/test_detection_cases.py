@@ -58,7 +58,8 @@ def test_calibrating_iou_terms_moves_only_the_centres():
 
 def test_scenarios_on_the_rig_images(shared):
     """§7.5 on the thesis rig: boxes from the plant detector, H from the checkerboard."""
-    from agbot_lite.datasets.two_camera import DISTANCES, THESIS_NAMES, rig_boxes, rig_homography
+    from agbot_lite.datasets.two_camera import DISTANCES, THESIS_NAMES
+    from agbot_lite.fuzzy.rig import rig_boxes, rig_homography
 
     H = rig_homography()
     boxes = rig_boxes("center")

@@ -6,7 +6,8 @@ with ``{distance}_{left|right}.jpg`` for a weed at ``tooclose``, ``close``, ``me
 
 The thesis names the four distances "too close", "close", "far" and "too far"
 (§7.3.1, about 8 to 36 inches from the cameras); :data:`THESIS_NAMES` maps the file names
-to the fuzzy system's term names.
+to the fuzzy system's term names.  This module only reads the images; the rig's
+homography and plant boxes are computed in :mod:`agbot_lite.fuzzy.rig`.
 """
 
 from __future__ import annotations
@@ -72,38 +73,3 @@ def available_distances(placement: str) -> list[str]:
         for d in DISTANCES
         if (root / f"{d}_left.jpg").is_file() and (root / f"{d}_right.jpg").is_file()
     ]
-
-
-def rig_homography(method: str = "least_squares", pattern: str = "7x7") -> np.ndarray:
-    """The rig's left -> right homography fitted on its checkerboard pair (eq. 7.8's role)."""
-    from agbot_lite.vision.two_camera import TwoCameraHomography
-
-    return (
-        TwoCameraHomography(pattern, estimators=(method,))
-        .fit(*checkerboard_pair(), order="bgr")
-        .fits[method]
-        .H
-    )
-
-
-def rig_boxes(
-    placement: str = "center", box_size: tuple[float, float] | None = (500.0, 350.0)
-) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """(left, right) plant boxes for every distance of ``placement``, nearest first.
-
-    Boxes come from :class:`~agbot_lite.vision.boxes.PlantBoxDetector` (the left camera
-    restricted to :data:`LEFT_MAT_REGION`).  With ``box_size=(w, h)`` each box is replaced by
-    a fixed-size box on the detection's centre, as the thesis does (§7.3.1); ``None``
-    keeps the tight detector boxes.
-    """
-    from agbot_lite.vision.boxes import PlantBoxDetector, box_center, fixed_size_box
-
-    detectors = (PlantBoxDetector(region=LEFT_MAT_REGION), PlantBoxDetector())
-    out = {}
-    for distance in available_distances(placement):
-        images = weed_pair(placement, distance)
-        boxes = [d.detect(im, order="bgr").box for d, im in zip(detectors, images, strict=True)]
-        if box_size is not None:
-            boxes = [fixed_size_box(box_center(b), box_size, IMAGE_SIZE) for b in boxes]
-        out[distance] = (boxes[0], boxes[1])
-    return out
