@@ -37,6 +37,7 @@ module only orchestrates: every computation is one of the chapters' functions.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import deque
 from collections.abc import Callable
@@ -320,11 +321,6 @@ class Pipeline:
             tracked = float(cols[np.argmin(np.abs(cols - W / 2))] - W / 2)
         else:
             tracked = measured
-        # the truth is where the row would be without the shake: the camera at its
-        # calibrated pose moved by the vehicle's true offset (a tracker should smooth the
-        # jitter away, not follow it)
-        steady = fr.row_truth if fr.steer_truth is None else fr.steer_truth
-        truth_px = float(steady.offset[y - steady.first_row])
 
         def metres(px: float) -> float:
             # the row's lateral position relative to the camera, on the calibrated ground
@@ -336,8 +332,9 @@ class Pipeline:
             return -float(g[0, 0] - g[1, 0])
 
         offset = metres(tracked)
-        return RowEstimate(det.rows, y, measured, tracked, truth_px,
-                           offset if np.isfinite(offset) else 0.0, fr.drift, det.total_ms,
+        # the truth fields are filled by reference_truth, outside the robot's stages
+        return RowEstimate(det.rows, y, measured, tracked, float("nan"),
+                           offset if np.isfinite(offset) else 0.0, float("nan"), det.total_ms,
                            metres(held))
 
     def detect_weeds(self, view: CameraView, offset_m: float, zone, sections
@@ -507,7 +504,7 @@ class Pipeline:
             clock.append(time.perf_counter())
             timings[name] = 1e3 * (clock[-1] - clock[-2])
 
-        rows = self.rows_stage(fr)
+        rows = self.rows_stage(fr)  # the robot's stages see images and poses only
         lap("rows")
         dets = [self.detect_weeds(v, rows.offset_m, cfg.zone, cfg.sections) for v in fr.views]
         lap("weeds")
@@ -518,11 +515,12 @@ class Pipeline:
         fused, decisions, timed_all = self.fusion_stage(evidence, probs, confs, n_sec)
         spray = self.spray_stage(decisions)
         lap("evidence+fusion")
+        rows, truth = reference_truth(scenario, fr, rows)
         return FrameResult(
             fr.index, rows, tuple(tuple(c) for c in dets), tuple(evidence),
             tuple(tuple(c) for c in timed_all),
             {k: tuple(v) for k, v in fused.items()}, {k: tuple(v) for k, v in decisions.items()},
-            spray, tuple(_truth(scenario, fr)), timings,
+            spray, truth, timings,
         )
 
     def _dempster_window(self, c: int, s: int, m: MassFunction) -> MassFunction:
@@ -546,12 +544,26 @@ class Pipeline:
                                 classifier=self.classifier.name))
 
 
-def _truth(scenario: Scenario, fr) -> list[int]:
-    return [SPECIES.index(scenario.weeds[w].species) if w >= 0 else -1 for w in fr.in_zone]
+def reference_truth(scenario: Scenario, fr, rows: RowEstimate
+                    ) -> tuple[RowEstimate, tuple[int, ...]]:
+    """The simulator's truth recorded next to a frame's results, for scoring only.
+
+    No stage reads it (they see images and calibrated poses); :mod:`agbot_lite.ablation`
+    and the figures compare against it.  The row truth is where the row would be without
+    the shake: the camera at its calibrated pose moved by the vehicle's true offset
+    (:attr:`ScenarioFrame.steer_truth`; a tracker should smooth the jitter away, not follow
+    it); the species truth is the weed species in each section's zone (-1 none).
+    """
+    steady = fr.row_truth if fr.steer_truth is None else fr.steer_truth
+    truth_px = float(steady.offset[rows.y_ref - steady.first_row])
+    species = tuple(SPECIES.index(scenario.weeds[w].species) if w >= 0 else -1
+                    for w in fr.in_zone)
+    return dataclasses.replace(rows, truth_px=truth_px, truth_m=fr.drift), species
 
 
 __all__ = [
     "CONFIGS",
+    "reference_truth",
     "RowStageConfig",
     "default_row_detector",
     "default_row_tracker",
