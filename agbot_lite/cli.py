@@ -33,7 +33,7 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def _one_line(error: BaseException) -> str:
-    from agbot_lite.commands._common import CommandError
+    from agbot_lite.commands.common import CommandError
 
     text = " ".join(str(error).split())
     if not isinstance(error, (*_EXPECTED, CommandError)) or not text:

@@ -15,8 +15,8 @@ from agbot_lite.vision.two_camera import (
     CheckerboardNotFound,
     TwoCameraHomography,
     apply_homography,
+    estimate_homography,
     find_checkerboard_corners,
-    fit_homography,
     match_corner_order,
     overlay,
     parse_pattern,
@@ -35,7 +35,7 @@ def _nearest(points, reference):
 
 
 def test_corners_found_at_their_true_positions(pair):
-    corners = find_checkerboard_corners(pair.left)
+    corners = find_checkerboard_corners(pair.left, order="bgr")
     assert corners.shape == (49, 2)
     # every detected corner lies within 0.15 px of a true one (order may differ)
     assert _nearest(corners, pair.left_corners).max() < 0.15
@@ -44,7 +44,7 @@ def test_corners_found_at_their_true_positions(pair):
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_every_estimator_recovers_the_known_homography(seed):
     pair = synthetic_two_camera_pair(seed=seed)
-    calibration = TwoCameraHomography().fit(pair.left, pair.right)
+    calibration = TwoCameraHomography().fit(pair.left, pair.right, order="bgr")
     assert set(calibration.fits) == set(ESTIMATORS)
     for name, fit in calibration.fits.items():
         # the estimate maps the TRUE left corners onto the TRUE right corners
@@ -56,7 +56,7 @@ def test_every_estimator_recovers_the_known_homography(seed):
 
 
 def test_exact_points_give_the_exact_matrix(pair):
-    fit = fit_homography(pair.left_corners, pair.right_corners, "least_squares")
+    fit = estimate_homography(pair.left_corners, pair.right_corners, "least_squares")
     np.testing.assert_allclose(fit.H, pair.H, rtol=1e-5, atol=1e-7)  # OpenCV solves in float32
     assert fit.mean_error < 1e-3
 
@@ -70,8 +70,8 @@ def test_corner_order_is_matched_across_a_half_turn(pair):
 def test_robust_estimators_reject_an_outlier(pair):
     src, dst = pair.left_corners.copy(), pair.right_corners.copy()
     dst[5] += (40.0, -25.0)
-    ls = fit_homography(src, dst, "least_squares")
-    ransac = fit_homography(src, dst, "ransac")
+    ls = estimate_homography(src, dst, "least_squares")
+    ransac = estimate_homography(src, dst, "ransac")
     assert not ransac.inliers[5] and ransac.n_inliers == 48
     assert np.median(ransac.errors) < 1e-3 < np.median(ls.errors)
 
@@ -85,11 +85,11 @@ def test_reprojection_error_is_distance_per_point():
 
 def test_too_few_points_and_bad_inputs_are_errors(pair):
     with pytest.raises(ValueError, match="at least 4"):
-        fit_homography(pair.left_corners[:3], pair.right_corners[:3])
+        estimate_homography(pair.left_corners[:3], pair.right_corners[:3])
     with pytest.raises(ValueError, match="unknown estimator"):
-        fit_homography(pair.left_corners, pair.right_corners, "magic")
+        estimate_homography(pair.left_corners, pair.right_corners, "magic")
     with pytest.raises(ValueError, match=r"\(N, 2\)"):
-        fit_homography(np.zeros((5, 3)), np.zeros((5, 3)))
+        estimate_homography(np.zeros((5, 3)), np.zeros((5, 3)))
     with pytest.raises(ValueError, match="7x7"):
         parse_pattern("seven")
 
@@ -99,7 +99,7 @@ def test_missing_checkerboard_is_a_clear_error(pair):
     with pytest.raises(CheckerboardNotFound, match="no 7x7 checkerboard"):
         find_checkerboard_corners(blank)
     with pytest.raises(CheckerboardNotFound, match="9x6"):
-        TwoCameraHomography("9x6").fit(pair.left, pair.right)
+        TwoCameraHomography("9x6").fit(pair.left, pair.right, order="bgr")
 
 
 def test_overlay_aligns_the_board(pair):
@@ -141,9 +141,12 @@ def test_command_errors_are_one_line(tmp_path, capsys):
 def test_shared_pair_beats_the_thesis(shared, thesis_values):
     from agbot_lite.datasets.two_camera import checkerboard_pair
 
-    calibration = TwoCameraHomography("7x7").fit(*checkerboard_pair())
+    calibration = TwoCameraHomography("7x7").fit(*checkerboard_pair(), order="bgr")
     printed = thesis_values["homography_table_7_1_reprojection_px_per_point"]
-    assert calibration.fits["least_squares"].mean_error < 1.0
+    # issue 16's acceptance: below 0.5 px/point with the default settings (0.467 measured)
+    for fit in calibration.fits.values():
+        assert fit.mean_error < 0.5, fit.method
+        assert fit.sum_squared_error == pytest.approx(np.sum(fit.errors**2))
     for name in ESTIMATORS:
         assert calibration.fits[name].mean_error < printed[name]
     # the same rig as eq. 7.8: corners mapped by our H and by the thesis's H agree to a few px

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agbot_lite.commands._common import integer
+from agbot_lite.commands.common import integer
 
 
 def classify(

@@ -12,7 +12,7 @@ import os
 import time
 from pathlib import Path
 
-from agbot_lite.commands._common import CommandError, integer
+from agbot_lite.commands.common import CommandError, integer
 
 
 def execute_notebook(path: Path, timeout: int = 1800) -> float:

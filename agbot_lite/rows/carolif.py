@@ -72,7 +72,7 @@ from agbot_lite.rows.frontend import (
 )
 from agbot_lite.rows.plant_score import plant_crda, plant_weights, running_sums
 from agbot_lite.rows.refine import refine_rows
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
 
