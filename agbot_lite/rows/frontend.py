@@ -21,6 +21,7 @@ input image, is this module:
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Callable
@@ -226,14 +227,22 @@ def working_view(
     """
     h, w = rgb.shape[:2]
     if boundary_points is not None:
-        warp = TopViewWarp(boundary_points, top_view_size)
-        return warp.warp(rgb), warp.H
+        points = tuple(map(tuple, np.asarray(boundary_points, dtype=float).tolist()))
+        warp = _top_view(points, tuple(int(v) for v in top_view_size))
+        return warp.warp(rgb), warp.H.copy()
     x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
     x1, y1 = min(x1, w), min(y1, h)
     if x1 - x0 < 4 or y1 - y0 < 4:
         raise ValueError(f"roi {roi} leaves less than 4x4 pixels of a {w}x{h} image")
     homography = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
     return np.ascontiguousarray(rgb[y0:y1, x0:x1]), homography
+
+
+@functools.lru_cache(maxsize=32)
+def _top_view(points: tuple, size: tuple[int, int]) -> TopViewWarp:
+    """One :class:`TopViewWarp` per quadrilateral and size: a detector sees the same ones on
+    every frame, and building one (checks, eq. 3.6 solve) costs more than the warp itself."""
+    return TopViewWarp(points, size)
 
 
 def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve]:
