@@ -33,6 +33,21 @@ PAIRS_MAX_HYPOTHESES = 5
 TOTAL_CONFLICT_TOL = 1e-12
 
 
+#: Largest frame for the Jousselme distance: its Jaccard matrix ``D`` has ``4**M`` entries
+#: (128 MiB at 12 hypotheses; 16 hypotheses would need 32 GiB).
+MAX_DISTANCE_HYPOTHESES = 12
+
+
+def check_distance_frame(frame: Frame, what: str = "the Jousselme distance (eq. 6.13)") -> None:
+    """Raise :class:`EvidenceError` before ``D`` is built when the frame is too large for it."""
+    if frame.size > MAX_DISTANCE_HYPOTHESES:
+        raise EvidenceError(
+            f"{what} needs the {frame.n_subsets} x {frame.n_subsets} Jaccard matrix of the "
+            f"power set ({8 * 4 ** frame.size / 2**30:.3g} GiB for {frame.size} hypotheses); "
+            f"frames of at most {MAX_DISTANCE_HYPOTHESES} hypotheses are supported"
+        )
+
+
 class TotalConflictError(EvidenceError):
     """Dempster's rule met K = 1: the *completely conflicting paradox* (thesis §6.2.1)."""
 
@@ -161,24 +176,48 @@ def disjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "aut
     raise ValueError(f"unknown method {method!r}; use 'auto', 'table', 'pairs' or 'mobius'")
 
 
+def normalise_conjunctive(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Dempster's normalisation of conjunctive sums ``c`` ``(..., 2**M)`` in place → ``(m12, K)``.
+
+    The non-empty part is divided by its own sum, not by ``1 - K``: on exact inputs the two
+    are equal (eq. 6.6), but dividing by ``1 - K`` multiplies every earlier rounding error by
+    ``1 / (1 - K)``, so a long chain of combinations drifts away from ``Σ m = 1`` and can
+    end up reporting agreeing sources as totally conflicting.  Renormalising by the actual
+    sum keeps every step normalised to rounding.  ``K`` is returned as the conflicting share
+    of the product mass, ``c(∅) / Σ c`` (equal to eq. 6.6 for normalised inputs).
+
+    Raises :class:`TotalConflictError` if any item has ``K = 1`` (within
+    :data:`TOTAL_CONFLICT_TOL`).
+    """
+    empty = c[..., 0].copy()
+    c[..., 0] = 0.0
+    kept = c.sum(axis=-1)
+    total = kept + empty
+    total_conflict = kept <= TOTAL_CONFLICT_TOL * total
+    if np.any(total_conflict):
+        raise TotalConflictError(total_conflict_message(np.argwhere(np.atleast_1d(
+            total_conflict))[0] if c.ndim > 1 else None))
+    c /= kept[..., None]
+    return c, empty / total
+
+
+def total_conflict_message(where=None) -> str:
+    """The :class:`TotalConflictError` text; ``where`` is the batch index (or None)."""
+    at = "" if where is None else " (batch index " + ", ".join(str(int(i)) for i in where) + ")"
+    return (
+        "Dempster's rule is undefined: the two bodies of evidence are completely "
+        f"conflicting, K = 1{at} (the 'completely conflicting paradox', thesis §6.2.1); "
+        "no focal element of one intersects a focal element of the other. Use the "
+        "'yager', 'dubois_prade' or 'conjunctive' rule, or fuse(..., method='proposed')"
+    )
+
+
 def dempster(m1: np.ndarray, m2: np.ndarray, frame: Frame) -> tuple[np.ndarray, np.ndarray]:
     """Dempster's rule (eq. 6.5-6.6) on batches: returns ``(m12, K)``.
 
     Raises :class:`TotalConflictError` if any pair in the batch has ``K = 1``.
     """
-    c = conjunctive(m1, m2, frame)
-    k = c[..., 0].copy()
-    if np.any(k >= 1.0 - TOTAL_CONFLICT_TOL):
-        where = np.argwhere(np.atleast_1d(k >= 1.0 - TOTAL_CONFLICT_TOL))
-        at = "" if c.ndim == 1 else f" (batch index {tuple(where[0])})"
-        raise TotalConflictError(
-            "Dempster's rule is undefined: the two bodies of evidence are completely "
-            f"conflicting, K = 1{at} (the 'completely conflicting paradox', thesis §6.2.1); "
-            "no focal element of one intersects a focal element of the other. Use the "
-            "'yager', 'dubois_prade' or 'conjunctive' rule, or fuse(..., method='proposed')"
-        )
-    c[..., 0] = 0.0
-    return c / (1.0 - k)[..., None], k
+    return normalise_conjunctive(conjunctive(m1, m2, frame))
 
 
 def bel(m: np.ndarray, size: int) -> np.ndarray:
@@ -233,6 +272,7 @@ def jousselme_pairwise(x: np.ndarray, frame: Frame) -> np.ndarray:
     ``x`` has shape ``(..., n, 2**M)``; returns ``(..., n, n)`` with
     ``DM[i, j] = sqrt(0.5 (m_i - m_j) D (m_i - m_j)^T)`` (eq. 6.13).
     """
+    check_distance_frame(frame)
     # D is positive definite, D = L L^T, so (m_i - m_j) D (m_i - m_j)^T = |(m_i - m_j) L|^2:
     # one small matmul per mass, then plain squared differences (exactly 0 for equal rows).
     y = np.asarray(x, dtype=np.float64) @ frame.jaccard_factor

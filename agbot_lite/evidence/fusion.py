@@ -47,17 +47,23 @@ def eight_step_arrays(
     entropy_kind: str = "proposed",
     eps: float = ENTROPY_FLOOR,
     history: bool = False,
+    valid: np.ndarray | None = None,
+    distance_sums: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The eight-step algorithm on a batch: ``x`` of shape ``(..., n, 2**M)``.
 
-    Returns a dict of arrays: ``distances`` ``(..., n, n)``, ``d`` ``(..., n)``, ``d_mean``
-    ``(...)``, ``entropies`` / ``entropies_normalized`` ``(..., n)``, ``credible`` bool
-    ``(..., n)``, ``scores`` (reward or penalty) and ``weights`` ``(..., n)``, ``modified``
-    ``(..., 2**M)``, ``conflicts`` ``(..., n-1)`` (``K`` of each step-8 combination),
-    ``fused`` ``(..., 2**M)`` and, with ``history=True``, ``history`` ``(..., n-1, 2**M)``.
-    ``entropies`` overrides step 5's computed entropies (e.g. with printed values).
+    Returns a dict of arrays: ``distances`` ``(..., n, n)`` (None when ``distance_sums`` is
+    given), ``d`` ``(..., n)``, ``d_mean`` ``(...)``, ``entropies`` /
+    ``entropies_normalized`` ``(..., n)``, ``credible`` bool ``(..., n)``, ``scores``
+    (reward or penalty) and ``weights`` ``(..., n)``, ``modified`` ``(..., 2**M)``,
+    ``conflicts`` ``(..., n-1)`` (``K`` of each step-8 combination, 0 once an item has no
+    more steps), ``fused`` ``(..., 2**M)`` and, with ``history=True``, ``history``
+    ``(..., n-1, 2**M)``.  ``entropies`` overrides step 5's computed entropies (e.g. with
+    printed values).  ``valid`` ``(..., n)`` marks the members of windows padded to a common
+    length (the last ones of each item; padding gets weight 0 and the item ``count - 1``
+    combinations), and ``distance_sums`` gives step 3's ``d`` if already known.
     """
-    x = np.ascontiguousarray(x, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
     if x.ndim < 2 or x.shape[-1] != frame.n_subsets:
         raise EvidenceError(
             f"evidence array must have shape (..., n, {frame.n_subsets}), got {x.shape}"
@@ -65,9 +71,12 @@ def eight_step_arrays(
     n = x.shape[-2]
     if n == 0:
         raise EvidenceError("the eight-step algorithm needs at least one body of evidence")
-    dist = Kn.jousselme_pairwise(x, frame)
-    d = dist.sum(axis=-1)
-    d_mean = d.mean(axis=-1)
+    Kn.check_distance_frame(frame, "the eight-step fusion (its Jousselme distance, eq. 6.13)")
+    if distance_sums is None:
+        dist = Kn.jousselme_pairwise(x, frame)
+        d = dist.sum(axis=-1)
+    else:
+        dist, d = None, np.asarray(distance_sums, dtype=np.float64)
     if entropies is None:
         ent = Kn.entropy(x, frame, entropy_kind)
     else:
@@ -75,20 +84,37 @@ def eight_step_arrays(
         if np.any(ent < 0) or not np.all(np.isfinite(ent)):
             raise EvidenceError("given entropies must be finite and non-negative")
     ent = np.maximum(ent, eps)
+    if valid is None:
+        count = None
+        d_mean = d.mean(axis=-1)
+        members = True
+    else:
+        count = valid.sum(axis=-1)
+        d = np.where(valid, d, 0.0)
+        d_mean = d.sum(axis=-1) / count
+        ent = np.where(valid, ent, 0.0)
+        members = valid
     ent_norm = ent / ent.sum(axis=-1, keepdims=True)
     tol = 1e-12 * (1.0 + np.abs(d_mean))[..., None]
-    credible = d <= d_mean[..., None] + tol
-    if n == 1:
-        scores = np.ones_like(ent)
+    credible = (d <= d_mean[..., None] + tol) & members
+    with np.errstate(divide="ignore"):
+        scores = np.where(credible, -np.log(ent_norm), -np.log1p(-ent_norm))
+    if count is None:
+        if n == 1:
+            scores = np.ones_like(ent)
     else:
-        with np.errstate(divide="ignore"):
-            scores = np.where(credible, -np.log(ent_norm), -np.log1p(-ent_norm))
+        scores = np.where(valid, np.where((count == 1)[..., None], 1.0, scores), 0.0)
     weights = scores / scores.sum(axis=-1, keepdims=True)
     modified = np.einsum("...n,...nk->...k", weights, x)
     run = modified
     steps, conflicts = [], []
-    for _ in range(n - 1):
-        run, k = Kn.dempster(run, modified, frame)
+    for i in range(n - 1):
+        if count is None:
+            run, k = Kn.dempster(run, modified, frame)
+        else:
+            active = count - 1 > i
+            run, k = run.copy(), np.zeros(run.shape[:-1])
+            run[active], k[active] = Kn.dempster(run[active], modified[active], frame)
         conflicts.append(k)
         if history:
             steps.append(run)
@@ -209,6 +235,7 @@ def space_fusion(
         Floor on the entropies (keeps a certain sensor's weight finite).
     """
     batch = _as_batch(masses)
+    Kn.check_distance_frame(batch.frame, "space_fusion (its Jousselme distance, eq. 6.13)")
     if batch.values[:, 0].any():
         raise EvidenceError("space_fusion needs closed-world mass functions (m(∅) = 0)")
     n = len(batch)
@@ -221,7 +248,7 @@ def space_fusion(
         history=True,
     )
     f = batch.frame
-    history = tuple(MassFunction(f, h) for h in r["history"])
+    history = tuple(MassFunction._trusted(f, values=h) for h in r["history"])
     return SpaceFusionResult(
         frame=f,
         inputs=batch,
@@ -233,10 +260,10 @@ def space_fusion(
         credible=r["credible"],
         scores=r["scores"],
         weights=r["weights"],
-        modified=MassFunction(f, r["modified"]),
+        modified=MassFunction._trusted(f, values=r["modified"]),
         history=history,
         conflicts=r["conflicts"],
-        fused=MassFunction(f, r["fused"]),
+        fused=batch[0] if n == 1 else MassFunction._trusted(f, values=r["fused"]),
     )
 
 
@@ -262,23 +289,79 @@ def sliding_fusion_arrays(
 
     Output ``t`` fuses frames ``max(0, t - ts + 1) .. t`` (a growing window at the start,
     so output 0 is frame 0 itself).  ``method`` as :func:`~agbot_lite.evidence.fuse`.
+
+    All ``T`` windows go through one batched call: the sequence is padded in front with
+    ``ts - 1`` empty rows and every window is a view of length ``ts`` whose first
+    ``ts - count`` rows are masked out.  The Jousselme distance between two frames does not
+    depend on the window, so it is computed once per pair of frames less than ``ts`` apart
+    and each window's distance sums are read from running sums (``O(T ts)``, not
+    ``O(T ts²)``), which keeps ``ts`` up to the sequence length cheap.
     """
     ts = _check_ts(ts)
     _check_method(method)
     x = np.asarray(x, dtype=np.float64)
+    if x.ndim < 2 or x.shape[-1] != frame.n_subsets:
+        raise EvidenceError(
+            f"evidence array must have shape (..., T, {frame.n_subsets}), got {x.shape}"
+        )
     t_len = x.shape[-2]
-    out = np.empty_like(x)
+    if t_len == 0:
+        return x.copy()
+    ts = min(ts, t_len)  # a window longer than the sequence is the whole sequence so far
+    lead = x.shape[:-2]
+    pad = np.zeros(lead + (ts - 1, frame.n_subsets))
+    windows = np.swapaxes(
+        np.lib.stride_tricks.sliding_window_view(np.concatenate([pad, x], axis=-2), ts, axis=-2),
+        -1, -2,
+    )  # (..., T, ts, K): window t holds frames t - ts + 1 .. t (negative ones are padding)
+    t_idx = np.arange(t_len)[:, None]
+    k_idx = np.arange(ts)[None, :]
+    valid = np.broadcast_to(k_idx >= ts - 1 - t_idx, lead + (t_len, ts))
+    d = None
+    if method in ("proposed", "deng"):
+        Kn.check_distance_frame(frame, f"time fusion by {method!r} (the Jousselme distance)")
+        d = _window_distance_sums(x, frame, ts)
+    if method == "proposed":
+        ent = kw.pop("entropies", None)
+        if ent is None:
+            ent = Kn.entropy(x, frame, kw.pop("entropy_kind", "proposed"))
+        ent = np.concatenate([np.ones(lead + (ts - 1,)), np.broadcast_to(ent, x.shape[:-1])],
+                             axis=-1)
+        ent = np.lib.stride_tricks.sliding_window_view(ent, ts, axis=-1)
+        return eight_step_arrays(
+            windows, frame, entropies=ent, valid=valid, distance_sums=d, **kw
+        )["fused"]
+    return fuse_arrays(windows, frame, method, valid=valid, distance_sums=d)
 
-    def run(win: np.ndarray) -> np.ndarray:
-        return _fuse_window(win, frame, method, kw)
 
-    for t in range(min(ts - 1, t_len)):
-        out[..., t, :] = run(x[..., : t + 1, :])
-    if t_len >= ts:
-        win = np.lib.stride_tricks.sliding_window_view(x, ts, axis=-2)  # (..., T-ts+1, K, ts)
-        win = np.swapaxes(win, -1, -2)
-        out[..., ts - 1 :, :] = run(win)
-    return out
+def _window_distance_sums(x: np.ndarray, frame: Frame, ts: int) -> np.ndarray:
+    """``d[..., t, k]``: distance sum of member ``k`` of window ``t`` to the window's members.
+
+    Member ``k`` of window ``t`` is frame ``i = t - ts + 1 + k``; its sum is the distances to
+    the later members ``i+1 .. t`` plus those to the earlier ones ``max(0, t-ts+1) .. i-1``,
+    both read from running sums that start next to ``i`` (no subtraction, so no cancellation).
+    """
+    t_len = x.shape[-2]
+    y = x @ frame.jaccard_factor
+    lead = x.shape[:-2]
+    right = np.zeros(lead + (t_len, ts))  # right[i, o] = Σ_{1..o} DM(i, i + o')
+    left = np.zeros(lead + (t_len, ts))  # left[i, o] = Σ_{1..o} DM(i, i - o')
+    for o in range(1, ts):
+        diff = y[..., o:, :] - y[..., :-o, :]
+        dm = np.sqrt(np.maximum(0.5 * np.einsum("...k,...k->...", diff, diff), 0.0))
+        right[..., :-o, o] = dm
+        left[..., o:, o] = dm
+    right = np.cumsum(right, axis=-1)
+    left = np.cumsum(left, axis=-1)
+    t_idx = np.arange(t_len)[:, None]
+    k_idx = np.arange(ts)[None, :]
+    i = t_idx - ts + 1 + k_idx  # frame index of each member
+    ok = i >= 0
+    i_safe = np.where(ok, i, 0)
+    n_right = ts - 1 - k_idx + 0 * t_idx
+    n_left = np.where(ok, i - np.maximum(0, t_idx - ts + 1), 0)
+    d = right[..., i_safe, n_right] + left[..., i_safe, n_left]
+    return np.where(ok, d, 0.0)
 
 
 @dataclass(frozen=True)
@@ -325,10 +408,11 @@ def time_fusion(
     if batch.values[:, 0].any():
         raise EvidenceError("time_fusion needs closed-world mass functions (m(∅) = 0)")
     per = sliding_fusion_arrays(batch.values, batch.frame, ts, method, **kw)
-    per_frame = MassBatch(batch.frame, per)
+    per_frame = MassBatch._trusted(batch.frame, per)
     last = None
     if method == "proposed":
-        last = space_fusion(MassBatch(batch.frame, batch.values[max(0, len(batch) - ts) :]), **kw)
+        window = batch.values[max(0, len(batch) - ts) :]
+        last = space_fusion(MassBatch._trusted(batch.frame, window), **kw)
     return TimeFusionResult(
         frame=batch.frame, ts=ts, method=method, inputs=batch, per_frame=per_frame,
         fused=per_frame[len(per_frame) - 1], last_window=last,
@@ -367,7 +451,7 @@ class TimeFusion:
         """The frames currently in the window, oldest first."""
         if self.frame is None:
             return ()
-        return tuple(MassFunction(self.frame, v) for v in self._window)
+        return tuple(MassFunction._trusted(self.frame, values=v.copy()) for v in self._window)
 
     def update(self, m: MassFunction) -> MassFunction:
         """Add one frame's evidence; return the fused evidence of the current window."""
@@ -380,7 +464,7 @@ class TimeFusion:
         if m.conflict:
             raise EvidenceError("TimeFusion needs closed-world mass functions (m(∅) = 0)")
         self.frame = m.frame
-        return MassFunction(m.frame, self.update_array(m.values, m.frame))
+        return MassFunction._trusted(m.frame, values=self.update_array(m.values, m.frame))
 
     def update_array(self, values: np.ndarray, frame: Frame) -> np.ndarray:
         """Array version of :meth:`update`: a mass vector in, the fused vector out."""
@@ -468,7 +552,7 @@ def space_time_fusion(
     if x[..., 0].any():
         raise EvidenceError("space_time_fusion needs closed-world mass functions (m(∅) = 0)")
     timed, fused = space_time_arrays(x, frame, ts, method, space_method)
-    per_frame = MassBatch(frame, fused)
+    per_frame = MassBatch._trusted(frame, fused)
     return SpaceTimeResult(
         frame=frame, ts=ts, method=method, time_fused=timed, per_frame=per_frame,
         fused=per_frame[len(per_frame) - 1],
@@ -528,12 +612,12 @@ class SpaceTimeFusion:
         if x[:, 0].any():
             raise EvidenceError("SpaceTimeFusion needs closed-world mass functions (m(∅) = 0)")
         timed_arr = self._time_step(x, frame)
-        timed = tuple(MassFunction(frame, v) for v in timed_arr)
+        timed = tuple(MassFunction._trusted(frame, values=v.copy()) for v in timed_arr)
         if self.method == "proposed":
-            space = space_fusion(MassBatch(frame, timed_arr))
+            space = space_fusion(MassBatch._trusted(frame, timed_arr))
             return SpaceTimeStep(timed, space, space.fused)
-        return SpaceTimeStep(timed, None, MassFunction(frame, fuse_arrays(timed_arr, frame,
-                                                                          self.method)))
+        fused = fuse_arrays(timed_arr, frame, self.method)
+        return SpaceTimeStep(timed, None, MassFunction._trusted(frame, values=fused))
 
     def update_array(self, x: np.ndarray, frame: Frame) -> np.ndarray:
         """Array version of :meth:`update`: ``(sensors, 2**M)`` in, fused ``(2**M,)`` out."""

@@ -17,6 +17,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 
 from agbot_lite.evidence import _kernels as K
+from agbot_lite.evidence import _sparse as S
 from agbot_lite.evidence.frame import EvidenceError, Frame, FrameMismatchError, as_frame
 
 #: Default tolerance on ``Σ m = 1``.
@@ -97,7 +98,10 @@ class MassFunction:
         Unknown hypotheses, negative masses, masses not summing to 1, mass on ∅.
     """
 
-    __slots__ = ("frame", "_m")
+    # One of the two storages may be None until asked for: ``_f`` is the sparse
+    # ``{bitmask: mass}`` of the focal sets (the single-mass fast path), ``_m`` the dense
+    # read-only vector (the batch kernels).
+    __slots__ = ("frame", "_m", "_f")
 
     def __init__(
         self,
@@ -123,6 +127,28 @@ class MassFunction:
         vec = np.maximum(vec, 0.0)
         vec.setflags(write=False)
         self._m = vec
+        self._f = None
+
+    @classmethod
+    def _trusted(
+        cls, frame: Frame, focal: dict[int, float] | None = None, values: np.ndarray | None = None
+    ) -> MassFunction:
+        """A mass function the toolkit itself computed: no parsing, no re-validation."""
+        obj = object.__new__(cls)
+        obj.frame = frame
+        obj._f = focal
+        if values is not None:
+            values = np.maximum(values, 0.0)
+            values.setflags(write=False)
+        obj._m = values
+        return obj
+
+    def _focal(self) -> dict[int, float]:
+        """The sparse ``{bitmask: mass}`` of the focal sets (built once)."""
+        if self._f is None:
+            m = self._m
+            self._f = {int(a): float(m[a]) for a in np.flatnonzero(m)}
+        return self._f
 
     # -- constructors ------------------------------------------------------------------
     @classmethod
@@ -151,70 +177,70 @@ class MassFunction:
     @property
     def values(self) -> np.ndarray:
         """Dense read-only mass vector, shape ``(2**M,)``, indexed by bitmask."""
+        if self._m is None:
+            vec = np.zeros(self.frame.n_subsets)
+            for a, x in self._f.items():
+                vec[a] = x
+            vec.setflags(write=False)
+            self._m = vec
         return self._m
 
     def __getitem__(self, focal) -> float:
         """``m(A)`` for a focal set written in any accepted form."""
-        return float(self._m[self.frame.mask(focal)])
+        return float(self._focal().get(self.frame.mask(focal), 0.0))
 
     def focal_elements(self) -> list[tuple[frozenset[str], float]]:
         """``[(set of names, mass), ...]`` for every ``A`` with ``m(A) > 0``, by bitmask."""
-        return [(self.frame.subset(int(a)), float(self._m[a])) for a in np.flatnonzero(self._m)]
+        return [(self.frame.subset(a), x) for a, x in sorted(self._focal().items())]
 
     def to_dict(self) -> dict[str, float]:
         """``{label: mass}`` of the focal elements (labels as :meth:`Frame.label`)."""
-        return {self.frame.label(int(a)): float(self._m[a]) for a in np.flatnonzero(self._m)}
+        return {self.frame.label(a): x for a, x in sorted(self._focal().items())}
 
     @property
     def conflict(self) -> float:
         """``m(∅)``: the conflict kept by the unnormalised conjunctive rule (0 if closed)."""
-        return float(self._m[0])
+        return float(self._focal().get(0, 0.0))
 
     @property
     def is_bayesian(self) -> bool:
         """True when every focal element is a singleton."""
-        card = self.frame.cardinality
-        return bool(np.all(self._m[card != 1] == 0))
+        return all(a.bit_count() == 1 for a in self._focal())
 
     # -- belief functions --------------------------------------------------------------
     def bel(self, focal) -> float:
         """Belief ``Bel(A) = Σ_{∅≠B⊆A} m(B)`` (eq. 6.7)."""
-        a = self.frame.mask(focal)
-        sub = (np.arange(self.frame.n_subsets) & a) == np.arange(self.frame.n_subsets)
-        sub[0] = False
-        return float(self._m[sub].sum())
+        return S.bel(self._focal(), self.frame.mask(focal))
 
     def pl(self, focal) -> float:
         """Plausibility ``Pl(A) = Σ_{B∩A≠∅} m(B)`` (= ``1 - Bel(Ā)``, eq. 6.8)."""
-        a = self.frame.mask(focal)
-        return float(self._m[(np.arange(self.frame.n_subsets) & a) != 0].sum())
+        return S.pl(self._focal(), self.frame.mask(focal))
 
     def commonality(self, focal) -> float:
         """Commonality ``q(A) = Σ_{B⊇A} m(B)``."""
-        a = self.frame.mask(focal)
-        return float(self._m[(np.arange(self.frame.n_subsets) & a) == a].sum())
+        return S.commonality(self._focal(), self.frame.mask(focal))
 
     def bel_all(self) -> np.ndarray:
         """``Bel`` of every subset, shape ``(2**M,)`` by bitmask."""
-        return K.bel(self._m, self.frame.size)
+        return K.bel(self.values, self.frame.size)
 
     def pl_all(self) -> np.ndarray:
         """``Pl`` of every subset, shape ``(2**M,)`` by bitmask."""
-        return K.pl(self._m, self.frame.size)
+        return K.pl(self.values, self.frame.size)
 
     def commonality_all(self) -> np.ndarray:
         """``q`` of every subset, shape ``(2**M,)`` by bitmask."""
-        return K.superset_sum(self._m, self.frame.size)
+        return K.superset_sum(self.values, self.frame.size)
 
     def pignistic(self) -> dict[str, float]:
         """Smets' pignistic probability ``BetP(θ) = Σ_{A∋θ} m(A) / (|A| (1 - m(∅)))``."""
-        probs = pignistic_array(self._m[None, :], self.frame)[0]
-        return {name: float(p) for name, p in zip(self.frame.names, probs, strict=True)}
+        probs = S.pignistic(self._focal(), self.frame.size)
+        return dict(zip(self.frame.names, probs, strict=True))
 
     def decision(self) -> str:
         """The hypothesis with the largest pignistic probability (first one on ties)."""
-        probs = pignistic_array(self._m[None, :], self.frame)[0]
-        return self.frame.names[int(np.argmax(probs))]
+        probs = S.pignistic(self._focal(), self.frame.size)
+        return self.frame.names[probs.index(max(probs))]
 
     # -- comparison and display --------------------------------------------------------
     def allclose(self, other: MassFunction | Mapping, atol: float = 1e-9) -> bool:
@@ -222,17 +248,17 @@ class MassFunction:
         if not isinstance(other, MassFunction):
             other = MassFunction(self.frame, other, allow_empty=True, tol=1.0)
         check_same_frame(self, other)
-        return bool(np.allclose(self._m, other._m, atol=atol, rtol=0))
+        return bool(np.allclose(self.values, other.values, atol=atol, rtol=0))
 
     def __eq__(self, other: object) -> bool:
         return (
             isinstance(other, MassFunction)
             and other.frame == self.frame
-            and np.array_equal(other._m, self._m)
+            and np.array_equal(other.values, self.values)
         )
 
     def __hash__(self) -> int:
-        return hash((self.frame, self._m.tobytes()))
+        return hash((self.frame, self.values.tobytes()))
 
     def __repr__(self) -> str:
         items = ", ".join(f"{k!r}: {v:.4g}" for k, v in self.to_dict().items())
@@ -243,7 +269,8 @@ class MassFunction:
         b, p = self.bel_all(), self.pl_all()
         card = self.frame.cardinality
         order = sorted(range(1, self.frame.n_subsets), key=lambda a: (card[a], a))
-        return [(self.frame.label(a), float(self._m[a]), float(b[a]), float(p[a])) for a in order]
+        m = self.values
+        return [(self.frame.label(a), float(m[a]), float(b[a]), float(p[a])) for a in order]
 
     def _repr_html_(self) -> str:
         rows = [r for r in self.table() if r[1] > 0 or self.frame.size <= 3]
@@ -265,7 +292,7 @@ def check_same_frame(*masses: MassFunction) -> Frame:
             raise EvidenceError(f"expected a MassFunction, got {type(m).__name__}")
     frame = masses[0].frame
     for i, m in enumerate(masses[1:], start=1):
-        if m.frame != frame:
+        if m.frame is not frame and m.frame != frame:
             raise FrameMismatchError(
                 f"mass functions are over different frames: #0 over {list(frame.names)}, "
                 f"#{i} over {list(m.frame.names)}"
@@ -329,11 +356,21 @@ class MassBatch:
         self.values = arr
 
     @classmethod
+    def _trusted(cls, frame: Frame, values: np.ndarray) -> MassBatch:
+        """A batch of mass vectors the toolkit itself computed (no re-validation)."""
+        obj = object.__new__(cls)
+        obj.frame = frame
+        values = np.maximum(values, 0.0)
+        values.setflags(write=False)
+        obj.values = values
+        return obj
+
+    @classmethod
     def stack(cls, masses: Iterable[MassFunction]) -> MassBatch:
         """Stack mass functions (same frame) into a batch."""
         masses = list(masses)
         frame = check_same_frame(*masses)
-        return cls(frame, np.stack([m.values for m in masses]), allow_empty=True)
+        return cls._trusted(frame, np.stack([m.values for m in masses]))
 
     @classmethod
     def from_columns(
@@ -354,7 +391,10 @@ class MassBatch:
         return self.values.shape[0]
 
     def __getitem__(self, i: int) -> MassFunction:
-        return MassFunction(self.frame, self.values[i], allow_empty=True)
+        row = self.values[i]
+        if row.ndim != 1:
+            raise EvidenceError(f"index a MassBatch with one integer, got {i!r}")
+        return MassFunction._trusted(self.frame, values=row.copy())
 
     def __iter__(self):
         for i in range(len(self)):

@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from agbot_lite.evidence import _kernels as Kn
+from agbot_lite.evidence import _sparse as Sp
 from agbot_lite.evidence.frame import Frame, as_frame
 from agbot_lite.evidence.mass import MassFunction, check_same_frame
 
@@ -35,13 +36,19 @@ def jaccard_matrix(frame: Frame | Sequence[str] | str) -> np.ndarray:
 def jousselme(m1: MassFunction, m2: MassFunction) -> float:
     """Jousselme distance between two mass functions over the same frame (eq. 6.13)."""
     frame = check_same_frame(m1, m2)
+    Kn.check_distance_frame(frame)
+    f1, f2 = m1._focal(), m2._focal()
+    if Sp.use_sparse(f1, f2):
+        return Sp.jousselme(f1, f2)
     d = m1.values - m2.values
     return float(np.sqrt(max(0.5 * d @ frame.jaccard @ d, 0.0)))
 
 
 def distance_matrix(masses: Sequence[MassFunction]) -> np.ndarray:
     """All pairwise Jousselme distances, shape ``(n, n)``, zero diagonal."""
+    masses = list(masses)
     frame = check_same_frame(*masses)
+    Kn.check_distance_frame(frame)
     x = np.stack([m.values for m in masses])
     return Kn.jousselme_pairwise(x, frame)
 
@@ -55,6 +62,9 @@ def entropy(m: MassFunction, kind: str = "proposed") -> float:
         raise TypeError(f"entropy needs a MassFunction, got {type(m).__name__}")
     if kind not in ENTROPY_KINDS:
         raise ValueError(f"unknown entropy kind {kind!r}; use one of {list(ENTROPY_KINDS)}")
+    focal = m._focal()
+    if len(focal) ** 2 <= Sp.SPARSE_MAX_PAIRS:
+        return Sp.entropy(focal, m.frame.size, kind)
     return float(Kn.entropy(m.values, m.frame, kind))
 
 
