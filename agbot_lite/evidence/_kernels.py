@@ -29,6 +29,9 @@ TABLE_MAX_HYPOTHESES = 6
 #: Frames up to this many hypotheses combine batches by looping over pairs of focal sets.
 PAIRS_MAX_HYPOTHESES = 5
 
+#: Numbers per chunk of the pairwise-difference array of :func:`jousselme_pairwise`.
+PAIRWISE_CHUNK = 1 << 22
+
 #: Conflicts at least this close to 1 count as total conflict (eq. 6.6, K = 1).
 TOTAL_CONFLICT_TOL = 1e-12
 
@@ -276,6 +279,13 @@ def jousselme_pairwise(x: np.ndarray, frame: Frame) -> np.ndarray:
     # D is positive definite, D = L L^T, so (m_i - m_j) D (m_i - m_j)^T = |(m_i - m_j) L|^2:
     # one small matmul per mass, then plain squared differences (exactly 0 for equal rows).
     y = np.asarray(x, dtype=np.float64) @ frame.jaccard_factor
-    diff = y[..., :, None, :] - y[..., None, :, :]
-    quad = 0.5 * np.einsum("...k,...k->...", diff, diff)
-    return np.sqrt(np.maximum(quad, 0.0))
+    n = y.shape[-2]
+    out = np.empty(y.shape[:-1] + (n,))
+    # rows of the (n, n, K) difference array in chunks of about 2**22 numbers, so hundreds
+    # of sources do not allocate gigabytes
+    step = max(1, PAIRWISE_CHUNK // max(1, y.size))
+    for s in range(0, n, step):
+        diff = y[..., s : s + step, None, :] - y[..., None, :, :]
+        quad = 0.5 * np.einsum("...k,...k->...", diff, diff)
+        out[..., s : s + step, :] = np.sqrt(np.maximum(quad, 0.0))
+    return out

@@ -2,7 +2,7 @@
 
 Every formula written the way a textbook states it, one mass function at a time, with no
 bitmasks and no NumPy.  The tests check the vectorised toolkit against it on random
-inputs, and ``benchmarks/issue5_fusion.py`` measures the speed-up over it.
+inputs, and ``benchmarks/ch6_evidence.py`` measures the speed-up over it.
 
 A mass function here is a ``dict`` mapping ``frozenset`` focal sets to floats.
 """
@@ -35,6 +35,42 @@ def dempster(m1: Mass, m2: Mass) -> Mass:
     if k >= 1.0 - 1e-12:
         raise ZeroDivisionError("total conflict (K = 1)")
     return {a: v / (1.0 - k) for a, v in out.items()}
+
+
+def average(masses: list[Mass], weights: list[float] | None = None) -> Mass:
+    """``Σ_i w_i m_i`` (the plain mean when ``weights`` is None)."""
+    n = len(masses)
+    out: Mass = {}
+    for i, m in enumerate(masses):
+        w = 1.0 / n if weights is None else weights[i]
+        for a, v in m.items():
+            out[a] = out.get(a, 0.0) + w * v
+    return out
+
+
+def murphy(masses: list[Mass]) -> Mass:
+    """Murphy (2000): the mean combined with itself ``n - 1`` times by Dempster's rule."""
+    avg = average(masses)
+    run = avg
+    for _ in range(len(masses) - 1):
+        run = dempster(run, avg)
+    return run
+
+
+def deng(masses: list[Mass], theta: frozenset) -> Mass:
+    """Deng et al. (2004): weights from the support ``Σ_{j≠i} (1 - d_J)``, then as Murphy."""
+    n = len(masses)
+    support = [
+        sum(1.0 - jousselme(a, b, theta) for j, b in enumerate(masses) if j != i)
+        for i, a in enumerate(masses)
+    ]
+    total = sum(support)
+    w = [s / total for s in support] if total > 0 else [1.0 / n] * n
+    avg = average(masses, w)
+    run = avg
+    for _ in range(n - 1):
+        run = dempster(run, avg)
+    return run
 
 
 def bel(m: Mass, a: frozenset) -> float:
@@ -86,10 +122,7 @@ def eight_step(masses: list[Mass], theta: frozenset, eps: float = 1e-4) -> Mass:
     ]
     total = sum(scores)
     w = [s / total for s in scores]
-    modified: Mass = {}
-    for wi, m in zip(w, masses, strict=True):
-        for a, v in m.items():
-            modified[a] = modified.get(a, 0.0) + wi * v
+    modified = average(masses, w)
     run = modified
     for _ in range(n - 1):
         run = dempster(run, modified)
