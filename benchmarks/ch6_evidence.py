@@ -1,20 +1,28 @@
-"""Benchmark (issue 5): space-time fusion of 10,000 frames from 3 cameras, 3 classes + Θ.
+"""Benchmark (chapter 6, issues 5 and 18): evidence one call at a time and in batches.
 
-Each camera's classifier output becomes a BPA (eq. 6.29-6.30: mass on the three weeds and
-on Θ), is fused in time over a sliding window of ``ts = 5`` frames with the eight-step
-algorithm, and the three time-fused cameras are then fused in space (fig. 6.9).
+Part 1, single mass functions (the way notebooks and most users call the API): random
+cases of 2-5 sources with 1-5 focal sets each, on frames of 3, 4, 6 and 10 hypotheses.
+For every case, in the same run:
 
-Compared, in the same run:
+* ``combine(m1, m2, "dempster")`` (a pair), ``fuse(sources, "dempster")`` (2-5 sources) and
+  ``space_fusion(sources)`` (the eight steps of §6.5) from the public API;
+* the plain frozenset/dict reference (:mod:`agbot_lite.evidence.reference`): ``dempster``,
+  the same sequential loop, ``eight_step``;
+* the peer library py_dempster_shafer (``pyds``) for the pair and the sequential fusion,
+  only when it is importable (``pip install py_dempster_shafer``; not a requirement of
+  this project, the column is skipped otherwise).
 
-* the vectorised toolkit (:func:`agbot_lite.evidence.fusion.space_time_arrays`: bitmask
-  arrays, one einsum for all Jousselme distances, table-driven Dempster on whole batches);
-* the plain frozenset/dict reference (:mod:`agbot_lite.evidence.reference`), on a subset
-  of frames (it is slow) — the rate is per frame, so the ratio is fair.
+Every result is checked against the reference (max |difference| printed, total conflicts
+counted by both sides).  Times are the best of ``--repeat`` passes over all cases, per case.
 
-Both results are asserted identical (to 1e-9) on the frames the reference computes.
+Part 2, batches: space-time fusion of ``--frames`` frames from 3 cameras, 3 classes + Θ,
+``ts = 5`` (BPAs of eq. 6.29-6.30, time fusion per camera then space fusion, fig. 6.9),
+vectorised (:func:`agbot_lite.evidence.fusion.space_time_arrays`) against the reference on
+the first ``--ref-frames`` frames (rate per frame, results asserted equal to 1e-9).
+
 The machine may be shared: ratios are measured in the same run, so contention hits both.
 
-Run:  PYTHONPATH=$PWD python benchmarks/issue5_fusion.py [--frames 10000] [--ref-frames 300]
+Run:  PYTHONPATH=$PWD python benchmarks/ch6_evidence.py [--cases 300] [--frames 10000]
 """
 
 from __future__ import annotations
@@ -24,58 +32,235 @@ import time
 
 import numpy as np
 
+from agbot_lite.evidence import Frame, MassFunction, TotalConflictError, combine, fuse
 from agbot_lite.evidence import reference as ref
-from agbot_lite.evidence.frame import Frame
-from agbot_lite.evidence.fusion import space_time_arrays
+from agbot_lite.evidence.fusion import space_fusion, space_time_arrays
 from agbot_lite.synth.streams import three_camera_stream, to_masses
 
+try:  # optional peer library, measured only when installed
+    import pyds
+except ImportError:  # pragma: no cover - depends on the environment
+    pyds = None
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=10_000)
-    parser.add_argument("--ref-frames", type=int, default=300)
-    parser.add_argument("--ts", type=int, default=5)
-    parser.add_argument("--repeat", type=int, default=3)
-    args = parser.parse_args()
+#: Cases the (slow) reference eight steps run per frame size; the rate is per case.
+REF_EIGHT_STEP_CASES = {3: 300, 4: 300, 6: 20, 10: 1}
 
-    streams = three_camera_stream("faulty", args.frames, seed=0)
+
+def random_cases(frame: Frame, n_cases: int, rng: np.random.Generator) -> list[list[dict]]:
+    """``n_cases`` lists of 2-5 sources, each ``{bitmask: mass}`` with 1-5 focal sets."""
+    cases = []
+    for _ in range(n_cases):
+        sources = []
+        for _ in range(rng.integers(2, 6)):
+            k = int(rng.integers(1, 6))
+            sets = rng.choice(np.arange(1, frame.n_subsets), size=min(k, frame.theta),
+                              replace=False)
+            w = rng.dirichlet(np.ones(len(sets)))
+            sources.append({int(a): float(x) for a, x in zip(sets, w, strict=True)})
+        cases.append(sources)
+    return cases
+
+
+def best_of(fn, repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _ref_fuse(sources: list[dict]) -> dict:
+    run = sources[0]
+    for m in sources[1:]:
+        run = ref.dempster(run, m)
+    return run
+
+
+def single_mass_rows(size: int, n_cases: int, repeat: int, seed: int) -> list[dict]:
+    frame = Frame([f"h{i}" for i in range(size)])
+    cases = random_cases(frame, n_cases, np.random.default_rng(seed))
+    ours = [[MassFunction(frame, s) for s in case] for case in cases]
+    plain = [[{frame.subset(a): x for a, x in s.items()} for s in case] for case in cases]
+    peer = [[pyds.MassFunction(s) for s in case] for case in plain] if pyds else None
+
+    def vec(d: dict) -> np.ndarray:
+        v = np.zeros(frame.n_subsets)
+        for k, x in d.items():
+            v[frame.mask(tuple(k))] = x
+        return v
+
+    rows = []
+
+    # -- a pair --------------------------------------------------------------------------
+    def api_pair():
+        out = []
+        for s in ours:
+            try:
+                out.append(combine(s[0], s[1], "dempster"))
+            except TotalConflictError:
+                out.append(None)
+        return out
+
+    def ref_pair():
+        out = []
+        for s in plain:
+            try:
+                out.append(ref.dempster(s[0], s[1]))
+            except ZeroDivisionError:
+                out.append(None)
+        return out
+
+    def peer_pair():
+        return [s[0] & s[1] for s in peer]
+
+    a, r = api_pair(), ref_pair()
+    err = max((np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=True) if x), default=0)
+    conflicts = (sum(x is None for x in a), sum(y is None for y in r))
+    if peer:
+        for x, p in zip(a, peer_pair(), strict=True):
+            if x is not None:
+                err = max(err, np.abs(x.values - vec(dict(p))).max())
+    rows.append(dict(op="combine(m1, m2) pair", api=best_of(api_pair, repeat),
+                     ref=best_of(ref_pair, repeat),
+                     peer=best_of(peer_pair, repeat) if peer else None,
+                     n=n_cases, err=err, conflicts=conflicts))
+
+    # -- 2-5 sources, sequential Dempster --------------------------------------------------
+    def api_fuse():
+        out = []
+        for s in ours:
+            try:
+                out.append(fuse(s, "dempster"))
+            except TotalConflictError:
+                out.append(None)
+        return out
+
+    def ref_fuse():
+        out = []
+        for s in plain:
+            try:
+                out.append(_ref_fuse(s))
+            except ZeroDivisionError:
+                out.append(None)
+        return out
+
+    def peer_fuse():
+        return [s[0].combine_conjunctive(s[1:]) for s in peer]
+
+    a, r = api_fuse(), ref_fuse()
+    err = max((np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=True) if x), default=0)
+    conflicts = (sum(x is None for x in a), sum(y is None for y in r))
+    rows.append(dict(op="fuse(2-5 sources)", api=best_of(api_fuse, repeat),
+                     ref=best_of(ref_fuse, repeat),
+                     peer=best_of(peer_fuse, repeat) if peer else None,
+                     n=n_cases, err=err, conflicts=conflicts))
+
+    # -- eight steps ---------------------------------------------------------------------
+    theta = frozenset(frame.names)
+    n_ref = min(n_cases, REF_EIGHT_STEP_CASES.get(size, 1))
+
+    def api_space():
+        return [space_fusion(s).fused for s in ours]
+
+    def ref_space():
+        return [ref.eight_step(s, theta) for s in plain[:n_ref]]
+
+    a, r = api_space(), ref_space()
+    err = max(np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=False))
+    rows.append(dict(op="space_fusion (eight steps)", api=best_of(api_space, repeat),
+                     ref=best_of(ref_space, 1 if n_ref < n_cases else repeat) * n_cases / n_ref,
+                     peer=None, n=n_cases, err=err, conflicts=None))
+    return rows
+
+
+def batched(frames: int, ref_frames: int, ts: int, repeat: int) -> dict:
+    streams = three_camera_stream("faulty", frames, seed=0)
     frame: Frame = streams.frame
     x = to_masses(streams)  # (3, frames, 8)
-    assert x.shape == (3, args.frames, 8)
+    fused = None
 
-    # vectorised toolkit: best of a few runs
-    best = np.inf
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        _, fused = space_time_arrays(x, frame, args.ts, "proposed")
-        best = min(best, time.perf_counter() - t0)
-    fast_rate = args.frames / best
+    def api():
+        nonlocal fused
+        fused = space_time_arrays(x, frame, ts, "proposed")[1]
 
-    # plain reference on the first ref_frames frames
-    n_ref = min(args.ref_frames, args.frames)
+    best = best_of(api, repeat)
+    n_ref = min(ref_frames, frames)
     theta = frozenset(frame.names)
     ref_streams = [
         [{frame.subset(int(a)): float(v[a]) for a in np.flatnonzero(v)} for v in cam[:n_ref]]
         for cam in x
     ]
     t0 = time.perf_counter()
-    ref_out = ref.space_time(ref_streams, theta, args.ts)
+    ref_out = ref.space_time(ref_streams, theta, ts)
     ref_time = time.perf_counter() - t0
-    ref_rate = n_ref / ref_time
-
     ref_arr = np.zeros((n_ref, frame.n_subsets))
     for t, m in enumerate(ref_out):
         for s, v in m.items():
             ref_arr[t, frame.mask(tuple(s))] = v
     err = np.abs(ref_arr - fused[:n_ref]).max()
     assert err < 1e-9, f"vectorised and reference results differ by {err:.3g}"
+    return dict(api_rate=frames / best, ref_rate=n_ref / ref_time, err=err, frames=frames,
+                n_ref=n_ref, ts=ts)
 
-    print(f"space-time fusion, 3 cameras x {args.frames} frames, 3 classes + Θ, ts = {args.ts}")
-    print(f"vectorised : {best * 1e3:.1f} ms total, {fast_rate:,.0f} frames/s")
-    print(f"reference  : {ref_time * 1e3:.1f} ms for {n_ref} frames, {ref_rate:,.0f} frames/s")
-    print(f"speed-up   : {fast_rate / ref_rate:.0f}x   (max |difference| {err:.1e})")
-    print("goal       : >= 10,000 frames/s and >= 20x the reference "
-          f"-> {'met' if fast_rate >= 1e4 and fast_rate / ref_rate >= 20 else 'NOT met'}")
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cases", type=int, default=300)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 4, 6, 10])
+    parser.add_argument("--frames", type=int, default=10_000)
+    parser.add_argument("--ref-frames", type=int, default=300)
+    parser.add_argument("--ts", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    print(f"single mass functions: {args.cases} random cases per frame, 2-5 sources, "
+          "1-5 focal sets each; µs per case, best of "
+          f"{args.repeat}; pyds {'0.7 present' if pyds else 'not installed (column skipped)'}")
+    head = "| M | operation | public API | reference | API / reference |"
+    head += " pyds | API / pyds |" if pyds else ""
+    print(head)
+    print("|---" * (head.count("|") - 1) + "|")
+    goals = {}
+    for size in args.sizes:
+        for row in single_mass_rows(size, args.cases, args.repeat, args.seed + size):
+            api, rf = 1e6 * row["api"] / row["n"], 1e6 * row["ref"] / row["n"]
+            line = f"| {size} | {row['op']} | {api:,.1f} | {rf:,.1f} | {api / rf:.2f}x |"
+            if pyds:
+                if row["peer"] is None:
+                    line += " – | – |"
+                else:
+                    pe = 1e6 * row["peer"] / row["n"]
+                    line += f" {pe:,.1f} | {api / pe:.2f}x |"
+            print(line)
+            note = f"max |diff| {row['err']:.1e}"
+            if row["conflicts"]:
+                note += f", total conflicts API/reference {row['conflicts'][0]}/" \
+                        f"{row['conflicts'][1]}"
+                assert row["conflicts"][0] == row["conflicts"][1], "total conflicts differ"
+            assert row["err"] < 1e-12, f"results differ from the reference by {row['err']:.3g}"
+            print(f"|   | ({note}) | | | |" + (" | |" if pyds else ""))
+            if size == 4:
+                goals[row["op"]] = api / rf
+
+    b = batched(args.frames, args.ref_frames, args.ts, max(1, args.repeat // 2))
+    speed = b["api_rate"] / b["ref_rate"]
+    print(f"\nbatched space-time fusion, 3 cameras x {b['frames']} frames, 3 classes + Θ, "
+          f"ts = {b['ts']}: {b['api_rate']:,.0f} frames/s vectorised, {b['ref_rate']:,.0f} "
+          f"frames/s reference ({b['n_ref']} frames) -> {speed:.0f}x (max |diff| {b['err']:.1e})")
+
+    print("\ngoals (frame of 4):")
+    checks = [
+        ("combine pair <= 1.5x reference", goals.get("combine(m1, m2) pair"), 1.5),
+        ("fuse 2-5 sources <= 1x reference", goals.get("fuse(2-5 sources)"), 1.0),
+        ("space_fusion <= 0.5x reference", goals.get("space_fusion (eight steps)"), 0.5),
+    ]
+    for text, ratio, limit in checks:
+        if ratio is not None:
+            print(f"  {text}: {ratio:.2f}x -> {'met' if ratio <= limit else 'NOT met'}")
+    print(f"  batched space + time >= 20x reference: {speed:.0f}x -> "
+          f"{'met' if speed >= 20 else 'NOT met'}")
 
 
 if __name__ == "__main__":

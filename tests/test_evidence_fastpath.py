@@ -192,3 +192,19 @@ def test_results_are_light_objects_that_still_behave_as_mass_functions():
     assert hash(out) == hash(MassFunction(m1.frame, out.values))
     assert list(out.to_dict()) == ["A", "B", "C"]  # bitmask order, as the dense storage
     assert out.decision() == "A" and out.is_bayesian
+
+
+@settings(max_examples=50, deadline=None)
+@given(sparse_masses(max_focal=4), st.sampled_from(["proposed", "deng", "shannon"]))
+def test_eight_steps_single_item_equal_the_batch_path(data, kind):
+    from agbot_lite.evidence.fusion import eight_step_arrays
+
+    frame, masses = data
+    x = np.stack([m.values for m in masses])
+    one = eight_step_arrays(x, frame, entropy_kind=kind, history=True)  # sparse entropies, step 8
+    batch = eight_step_arrays(np.stack([x, x]), frame, entropy_kind=kind, history=True)
+    for key in ("entropies", "weights", "modified", "conflicts", "history", "fused"):
+        np.testing.assert_allclose(one[key], batch[key][1], rtol=0, atol=1e-12, err_msg=key)
+    theirs = ref.eight_step([as_ref(m) for m in masses], frozenset(frame.names))
+    if kind == "proposed":
+        np.testing.assert_allclose(one["fused"], ref_vec(frame, theirs), rtol=0, atol=1e-12)

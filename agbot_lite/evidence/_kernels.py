@@ -67,20 +67,21 @@ def _from_soa(x: np.ndarray, lead: tuple[int, ...]) -> np.ndarray:
 
 
 def _zeta(m: np.ndarray, size: int, *, superset: bool, inverse: bool) -> np.ndarray:
-    """Fast zeta/Möbius transforms over the subset lattice, ``O(M 2**M)`` row operations."""
-    x, lead = _to_soa(m)
-    n_sub = 1 << size
+    """Fast zeta/Möbius transforms over the subset lattice, ``O(M 2**M)`` operations.
+
+    For bit ``i`` the last axis is viewed as ``(2**(M-1-i), 2, 2**i)``: the middle index is
+    that bit, so one slice operation pairs every ``A`` without the bit with ``A ∪ {θ_i}``.
+    """
+    x = np.array(m, dtype=np.float64, copy=True)
+    lead = x.shape[:-1]
     for i in range(size):
-        bit = 1 << i
-        for a in range(n_sub):
-            if a & bit:
-                continue
-            lo, hi = (a, a | bit) if superset else (a | bit, a)
-            if inverse:
-                x[lo] -= x[hi]
-            else:
-                x[lo] += x[hi]
-    return _from_soa(x, lead)
+        v = x.reshape(lead + (1 << (size - 1 - i), 2, 1 << i))
+        lo, hi = (v[..., 0, :], v[..., 1, :]) if superset else (v[..., 1, :], v[..., 0, :])
+        if inverse:
+            lo -= hi
+        else:
+            lo += hi
+    return x
 
 
 def superset_sum(m: np.ndarray, size: int) -> np.ndarray:

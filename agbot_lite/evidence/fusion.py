@@ -31,8 +31,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agbot_lite.evidence import _kernels as Kn
+from agbot_lite.evidence import _sparse as Sp
 from agbot_lite.evidence.frame import EvidenceError, Frame
 from agbot_lite.evidence.mass import MassBatch, MassFunction, check_same_frame
+from agbot_lite.evidence.measures import ENTROPY_KINDS
 from agbot_lite.evidence.rules import METHODS, fuse_arrays
 
 #: Default floor on the belief entropies of step 5.
@@ -77,8 +79,18 @@ def eight_step_arrays(
         d = dist.sum(axis=-1)
     else:
         dist, d = None, np.asarray(distance_sums, dtype=np.float64)
+    # one item with a few focal sets per body (a notebook's or a pipeline's call): entropies
+    # and step 8 on the sparse path; batches stay on the dense kernels
+    focal = None
+    if x.ndim == 2 and valid is None:
+        focal = [{int(a): float(v[a]) for a in np.flatnonzero(v)} for v in x]
+        if max(len(f) for f in focal) ** 2 > Sp.SPARSE_MAX_PAIRS:
+            focal = None
     if entropies is None:
-        ent = Kn.entropy(x, frame, entropy_kind)
+        if focal is not None and entropy_kind in ENTROPY_KINDS:
+            ent = np.array([Sp.entropy(f, frame.size, entropy_kind) for f in focal])
+        else:
+            ent = Kn.entropy(x, frame, entropy_kind)
     else:
         ent = np.broadcast_to(np.asarray(entropies, dtype=np.float64), x.shape[:-1]).copy()
         if np.any(ent < 0) or not np.all(np.isfinite(ent)):
@@ -108,8 +120,18 @@ def eight_step_arrays(
     modified = np.einsum("...n,...nk->...k", weights, x)
     run = modified
     steps, conflicts = [], []
+    mod_f = None
+    if focal is not None:
+        mod_f = {int(a): float(modified[a]) for a in np.flatnonzero(modified)}
+        if len(mod_f) ** 2 > Sp.SPARSE_MAX_PAIRS:
+            mod_f = None
+    run_f = mod_f
     for i in range(n - 1):
-        if count is None:
+        if mod_f is not None:
+            run_f, k = Sp.dempster(run_f, mod_f)
+            run = np.zeros(frame.n_subsets)
+            run[list(run_f)] = list(run_f.values())
+        elif count is None:
             run, k = Kn.dempster(run, modified, frame)
         else:
             active = count - 1 > i

@@ -127,7 +127,7 @@ class MassFunction:
         vec = np.maximum(vec, 0.0)
         vec.setflags(write=False)
         self._m = vec
-        self._f = None
+        self._f = {int(a): float(vec[a]) for a in np.flatnonzero(vec)}
 
     @classmethod
     def _trusted(

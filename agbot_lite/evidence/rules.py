@@ -98,11 +98,15 @@ def combine(m1: MassFunction, m2: MassFunction, rule: str = "dempster") -> MassF
     TotalConflictError
         Dempster's rule with ``K = 1`` (the completely conflicting paradox, §6.2.1).
     """
-    frame = check_same_frame(m1, m2)
+    if type(m1) is MassFunction and type(m2) is MassFunction and m1.frame is m2.frame:
+        frame = m1.frame  # the common case, checked without a call
+    else:
+        frame = check_same_frame(m1, m2)
     if rule not in RULES:
         raise EvidenceError(f"unknown combination rule {rule!r}; choose one of {list(RULES)}")
-    f1, f2 = m1._focal(), m2._focal()
-    if Sp.use_sparse(f1, f2):
+    f1 = m1._f if m1._f is not None else m1._focal()
+    f2 = m2._f if m2._f is not None else m2._focal()
+    if len(f1) * len(f2) <= Sp.SPARSE_MAX_PAIRS:
         if rule == "dempster":
             return MassFunction._trusted(frame, Sp.dempster(f1, f2)[0])
         return MassFunction._trusted(frame, Sp.conjunctive(f1, f2, frame.theta, rule))
@@ -189,18 +193,32 @@ def fuse(masses: Iterable[MassFunction], method: str = "dempster") -> MassFuncti
     MassFunction
         The fused evidence, normalised to rounding however many sources are fused.
     """
-    masses, frame = _check_masses(masses)
+    masses = list(masses)
+    if not masses:
+        raise EvidenceError("fuse needs at least one mass function")
     if method not in METHODS:
         raise EvidenceError(f"unknown fusion method {method!r}; choose one of {list(METHODS)}")
+    # one pass: frame, closed world and size of every source (the checks of _check_masses,
+    # whose messages are used when something is wrong)
+    first = masses[0]
+    frame = first.frame if isinstance(first, MassFunction) else None
+    focals, sparse = [], True
+    for m in masses:
+        if not isinstance(m, MassFunction) or (m.frame is not frame and m.frame != frame):
+            masses, frame = _check_masses(masses)
+        f = m._f if m._f is not None else m._focal()
+        if 0 in f:
+            raise EvidenceError("fuse needs closed-world mass functions (m(∅) = 0)")
+        sparse = sparse and len(f) <= 16
+        focals.append(f)
     n = len(masses)
     if n == 1:
-        return masses[0]
+        return first
     if method == "proposed":
         from agbot_lite.evidence.fusion import space_fusion
 
         return space_fusion(masses).fused
-    focals = [m._focal() for m in masses]
-    if not all(Sp.use_sparse(f, f) for f in focals):
+    if not sparse:
         return MassFunction._trusted(
             frame, values=fuse_arrays(np.stack([m.values for m in masses]), frame, method)
         )
