@@ -92,69 +92,45 @@ def single_mass_rows(size: int, n_cases: int, repeat: int, seed: int) -> list[di
 
     rows = []
 
-    # -- a pair --------------------------------------------------------------------------
-    def api_pair():
-        out = []
-        for s in ours:
-            try:
-                out.append(combine(s[0], s[1], "dempster"))
-            except TotalConflictError:
-                out.append(None)
-        return out
+    def each(fn, items, error):
+        """A pass over all cases; ``None`` where the call raises ``error`` (total conflict)."""
 
-    def ref_pair():
-        out = []
-        for s in plain:
-            try:
-                out.append(ref.dempster(s[0], s[1]))
-            except ZeroDivisionError:
-                out.append(None)
-        return out
+        def run():
+            out = []
+            for s in items:
+                try:
+                    out.append(fn(s))
+                except error:
+                    out.append(None)
+            return out
 
-    def peer_pair():
-        return [s[0] & s[1] for s in peer]
+        return run
 
-    a, r = api_pair(), ref_pair()
-    err = max((np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=True) if x), default=0)
-    conflicts = (sum(x is None for x in a), sum(y is None for y in r))
-    if peer:
-        for x, p in zip(a, peer_pair(), strict=True):
-            if x is not None:
-                err = max(err, np.abs(x.values - vec(dict(p))).max())
-    rows.append(dict(op="combine(m1, m2) pair", api=best_of(api_pair, repeat),
-                     ref=best_of(ref_pair, repeat),
-                     peer=best_of(peer_pair, repeat) if peer else None,
-                     n=n_cases, err=err, conflicts=conflicts))
-
-    # -- 2-5 sources, sequential Dempster --------------------------------------------------
-    def api_fuse():
-        out = []
-        for s in ours:
-            try:
-                out.append(fuse(s, "dempster"))
-            except TotalConflictError:
-                out.append(None)
-        return out
-
-    def ref_fuse():
-        out = []
-        for s in plain:
-            try:
-                out.append(_ref_fuse(s))
-            except ZeroDivisionError:
-                out.append(None)
-        return out
-
-    def peer_fuse():
-        return [s[0].combine_conjunctive(s[1:]) for s in peer]
-
-    a, r = api_fuse(), ref_fuse()
-    err = max((np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=True) if x), default=0)
-    conflicts = (sum(x is None for x in a), sum(y is None for y in r))
-    rows.append(dict(op="fuse(2-5 sources)", api=best_of(api_fuse, repeat),
-                     ref=best_of(ref_fuse, repeat),
-                     peer=best_of(peer_fuse, repeat) if peer else None,
-                     n=n_cases, err=err, conflicts=conflicts))
+    ops = [
+        (
+            "combine(m1, m2) pair",
+            each(lambda s: combine(s[0], s[1], "dempster"), ours, TotalConflictError),
+            each(lambda s: ref.dempster(s[0], s[1]), plain, ZeroDivisionError),
+            each(lambda s: s[0] & s[1], peer, ()) if peer else None,
+        ),
+        (
+            "fuse(2-5 sources)",
+            each(lambda s: fuse(s, "dempster"), ours, TotalConflictError),
+            each(_ref_fuse, plain, ZeroDivisionError),
+            each(lambda s: s[0].combine_conjunctive(s[1:]), peer, ()) if peer else None,
+        ),
+    ]
+    for op, api, plain_ref, peer_fn in ops:
+        a, r = api(), plain_ref()
+        pairs = [(x, y) for x, y in zip(a, r, strict=True) if x is not None and y is not None]
+        err = max((np.abs(x.values - vec(y)).max() for x, y in pairs), default=0.0)
+        if peer_fn:  # pyds returns an empty mass function on total conflict
+            for x, p in zip(a, peer_fn(), strict=True):
+                if x is not None:
+                    err = max(err, np.abs(x.values - vec(dict(p))).max())
+        rows.append(dict(op=op, api=best_of(api, repeat), ref=best_of(plain_ref, repeat),
+                         peer=best_of(peer_fn, repeat) if peer_fn else None, n=n_cases,
+                         err=err, conflicts=(a.count(None), r.count(None))))
 
     # -- eight steps ---------------------------------------------------------------------
     theta = frozenset(frame.names)

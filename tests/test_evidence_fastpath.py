@@ -208,3 +208,18 @@ def test_eight_steps_single_item_equal_the_batch_path(data, kind):
     theirs = ref.eight_step([as_ref(m) for m in masses], frozenset(frame.names))
     if kind == "proposed":
         np.testing.assert_allclose(one["fused"], ref_vec(frame, theirs), rtol=0, atol=1e-12)
+
+
+def test_eight_steps_on_a_large_frame_single_item_equal_the_batch_path():
+    from agbot_lite.evidence.fusion import eight_step_arrays
+
+    rng = np.random.default_rng(2)
+    frame = Frame("ABCDEFGH")  # beyond the table size: sparse distances for one item
+    x = np.zeros((4, frame.n_subsets))
+    for row in x:
+        sets = rng.choice(np.arange(1, frame.n_subsets), size=4, replace=False)
+        row[sets] = rng.dirichlet(np.ones(4))
+    one = eight_step_arrays(x, frame, history=True)
+    batch = eight_step_arrays(np.stack([x, x]), frame, history=True)
+    for key in ("distances", "d", "weights", "modified", "conflicts", "history", "fused"):
+        np.testing.assert_allclose(one[key], batch[key][0], rtol=0, atol=1e-12, err_msg=key)

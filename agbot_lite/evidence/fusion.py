@@ -74,18 +74,25 @@ def eight_step_arrays(
     if n == 0:
         raise EvidenceError("the eight-step algorithm needs at least one body of evidence")
     Kn.check_distance_frame(frame, "the eight-step fusion (its Jousselme distance, eq. 6.13)")
-    if distance_sums is None:
-        dist = Kn.jousselme_pairwise(x, frame)
-        d = dist.sum(axis=-1)
-    else:
-        dist, d = None, np.asarray(distance_sums, dtype=np.float64)
     # one item with a few focal sets per body (a notebook's or a pipeline's call): entropies
-    # and step 8 on the sparse path; batches stay on the dense kernels
+    # and step 8 on the sparse path, and the distances too on large frames (where the
+    # dense ones cost n 4**M); batches stay on the dense kernels
     focal = None
     if x.ndim == 2 and valid is None:
         focal = [{int(a): float(v[a]) for a in np.flatnonzero(v)} for v in x]
         if max(len(f) for f in focal) ** 2 > Sp.SPARSE_MAX_PAIRS:
             focal = None
+    if distance_sums is not None:
+        dist, d = None, np.asarray(distance_sums, dtype=np.float64)
+    else:
+        if focal is not None and frame.size > Kn.TABLE_MAX_HYPOTHESES:
+            dist = np.zeros((n, n))
+            for i in range(n):
+                for j in range(i + 1, n):
+                    dist[i, j] = dist[j, i] = Sp.jousselme(focal[i], focal[j])
+        else:
+            dist = Kn.jousselme_pairwise(x, frame)
+        d = dist.sum(axis=-1)
     if entropies is None:
         if focal is not None and entropy_kind in ENTROPY_KINDS:
             ent = np.array([Sp.entropy(f, frame.size, entropy_kind) for f in focal])
