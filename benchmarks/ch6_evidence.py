@@ -61,12 +61,15 @@ def random_cases(frame: Frame, n_cases: int, rng: np.random.Generator) -> list[l
     return cases
 
 
-def best_of(fn, repeat: int) -> float:
-    best = np.inf
+def best_of(fns: list, repeat: int) -> list[float]:
+    """Best time of each function over ``repeat`` rounds; the functions alternate within a
+    round, so a burst of load on a shared machine hits all of them alike."""
+    best = [np.inf] * len(fns)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
     return best
 
 
@@ -128,8 +131,9 @@ def single_mass_rows(size: int, n_cases: int, repeat: int, seed: int) -> list[di
             for x, p in zip(a, peer_fn(), strict=True):
                 if x is not None:
                     err = max(err, np.abs(x.values - vec(dict(p))).max())
-        rows.append(dict(op=op, api=best_of(api, repeat), ref=best_of(plain_ref, repeat),
-                         peer=best_of(peer_fn, repeat) if peer_fn else None, n=n_cases,
+        times = best_of([api, plain_ref] + ([peer_fn] if peer_fn else []), repeat)
+        rows.append(dict(op=op, api=times[0], ref=times[1],
+                         peer=times[2] if peer_fn else None, n=n_cases,
                          err=err, conflicts=(a.count(None), r.count(None))))
 
     # -- eight steps ---------------------------------------------------------------------
@@ -144,8 +148,11 @@ def single_mass_rows(size: int, n_cases: int, repeat: int, seed: int) -> list[di
 
     a, r = api_space(), ref_space()
     err = max(np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=False))
-    rows.append(dict(op="space_fusion (eight steps)", api=best_of(api_space, repeat),
-                     ref=best_of(ref_space, 1 if n_ref < n_cases else repeat) * n_cases / n_ref,
+    if n_ref < n_cases:  # the reference is too slow to repeat: its cases once, scaled
+        t_api, t_ref = best_of([api_space], repeat)[0], best_of([ref_space], 1)[0]
+    else:
+        t_api, t_ref = best_of([api_space, ref_space], repeat)
+    rows.append(dict(op="space_fusion (eight steps)", api=t_api, ref=t_ref * n_cases / n_ref,
                      peer=None, n=n_cases, err=err, conflicts=None))
     return rows
 
@@ -160,7 +167,7 @@ def batched(frames: int, ref_frames: int, ts: int, repeat: int) -> dict:
         nonlocal fused
         fused = space_time_arrays(x, frame, ts, "proposed")[1]
 
-    best = best_of(api, repeat)
+    best = best_of([api], repeat)[0]
     n_ref = min(ref_frames, frames)
     theta = frozenset(frame.names)
     ref_streams = [

@@ -1,7 +1,8 @@
 """Vectorised kernels on mass vectors: arrays of shape ``(..., 2**M)`` indexed by bitmask.
 
-Every public function of :mod:`agbot_lite.evidence` is a thin wrapper around these, so a
-single mass function and a batch of ten thousand frames go through the same code.
+Batches (a ``MassBatch``, the ``*_arrays`` functions, time and space-time fusion) go
+through these; single mass functions with a few focal sets take the sparse path of
+:mod:`~agbot_lite.evidence._sparse`, and the tests check the two against each other.
 
 Two ways to combine are provided and checked against each other in the tests:
 
