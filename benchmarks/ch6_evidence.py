@@ -13,7 +13,9 @@ For every case, in the same run:
   this project, the column is skipped otherwise).
 
 Every result is checked against the reference (max |difference| printed, total conflicts
-counted by both sides).  Times are the best of ``--repeat`` passes over all cases, per case.
+counted by both sides).  Each case is timed on its own, the three implementations in turn,
+``--repeat`` times; the table gives the sum over cases of each case's best time divided by
+the number of cases (on a shared machine whole passes are preempted too often to compare).
 
 Part 2, batches: space-time fusion of ``--frames`` frames from 3 cameras, 3 classes + Θ,
 ``ts = 5`` (BPAs of eq. 6.29-6.30, time fusion per camera then space fusion, fig. 6.9),
@@ -28,6 +30,7 @@ Run:  PYTHONPATH=$PWD python benchmarks/ch6_evidence.py [--cases 300] [--frames 
 from __future__ import annotations
 
 import argparse
+import gc
 import time
 
 import numpy as np
@@ -73,6 +76,33 @@ def best_of(fns: list, repeat: int) -> list[float]:
     return best
 
 
+def per_case_best(fns: list, items: list[list], repeat: int) -> list[float]:
+    """``Σ_cases min_rounds t(fn, case)`` for each function ``fns[i]`` on ``items[i]``.
+
+    Each case is timed on its own, all functions one after the other, ``repeat`` times, and
+    the best of each case is kept: a pass of a few µs is rarely preempted, so on a shared
+    machine this filters the load out far better than the best of whole passes.  As timeit
+    does, the cyclic garbage collector is off while timing.
+    """
+    best = [[np.inf] * len(items[0]) for _ in fns]
+    clock = time.perf_counter
+    gc.collect()
+    gc.disable()
+    try:
+        for _ in range(repeat):
+            for c in range(len(items[0])):
+                for i, fn in enumerate(fns):
+                    case = items[i][c]
+                    t0 = clock()
+                    fn(case)
+                    t = clock() - t0
+                    if t < best[i][c]:
+                        best[i][c] = t
+    finally:
+        gc.enable()
+    return [sum(b) for b in best]
+
+
 def _ref_fuse(sources: list[dict]) -> dict:
     run = sources[0]
     for m in sources[1:]:
@@ -95,43 +125,43 @@ def single_mass_rows(size: int, n_cases: int, repeat: int, seed: int) -> list[di
 
     rows = []
 
-    def each(fn, items, error):
-        """A pass over all cases; ``None`` where the call raises ``error`` (total conflict)."""
+    def guard(fn, error):
+        """``fn`` with ``None`` where it raises ``error`` (total conflict)."""
 
-        def run():
-            out = []
-            for s in items:
-                try:
-                    out.append(fn(s))
-                except error:
-                    out.append(None)
-            return out
+        def call(case):
+            try:
+                return fn(case)
+            except error:
+                return None
 
-        return run
+        return call
 
     ops = [
         (
             "combine(m1, m2) pair",
-            each(lambda s: combine(s[0], s[1], "dempster"), ours, TotalConflictError),
-            each(lambda s: ref.dempster(s[0], s[1]), plain, ZeroDivisionError),
-            each(lambda s: s[0] & s[1], peer, ()) if peer else None,
+            guard(lambda s: combine(s[0], s[1], "dempster"), TotalConflictError),
+            guard(lambda s: ref.dempster(s[0], s[1]), ZeroDivisionError),
+            (lambda s: s[0] & s[1]) if peer else None,
         ),
         (
             "fuse(2-5 sources)",
-            each(lambda s: fuse(s, "dempster"), ours, TotalConflictError),
-            each(_ref_fuse, plain, ZeroDivisionError),
-            each(lambda s: s[0].combine_conjunctive(s[1:]), peer, ()) if peer else None,
+            guard(lambda s: fuse(s, "dempster"), TotalConflictError),
+            guard(_ref_fuse, ZeroDivisionError),
+            (lambda s: s[0].combine_conjunctive(s[1:])) if peer else None,
         ),
     ]
     for op, api, plain_ref, peer_fn in ops:
-        a, r = api(), plain_ref()
+        a, r = [api(s) for s in ours], [plain_ref(s) for s in plain]
         pairs = [(x, y) for x, y in zip(a, r, strict=True) if x is not None and y is not None]
         err = max((np.abs(x.values - vec(y)).max() for x, y in pairs), default=0.0)
         if peer_fn:  # pyds returns an empty mass function on total conflict
-            for x, p in zip(a, peer_fn(), strict=True):
+            for x, p in zip(a, map(peer_fn, peer), strict=True):
                 if x is not None:
                     err = max(err, np.abs(x.values - vec(dict(p))).max())
-        times = best_of([api, plain_ref] + ([peer_fn] if peer_fn else []), repeat)
+        fns, items = [api, plain_ref], [ours, plain]
+        if peer_fn:
+            fns, items = fns + [peer_fn], items + [peer]
+        times = per_case_best(fns, items, repeat)
         rows.append(dict(op=op, api=times[0], ref=times[1],
                          peer=times[2] if peer_fn else None, n=n_cases,
                          err=err, conflicts=(a.count(None), r.count(None))))
@@ -140,19 +170,20 @@ def single_mass_rows(size: int, n_cases: int, repeat: int, seed: int) -> list[di
     theta = frozenset(frame.names)
     n_ref = min(n_cases, REF_EIGHT_STEP_CASES.get(size, 1))
 
-    def api_space():
-        return [space_fusion(s).fused for s in ours]
+    def api_space(s):
+        return space_fusion(s).fused
 
-    def ref_space():
-        return [ref.eight_step(s, theta) for s in plain[:n_ref]]
+    def ref_space(s):
+        return ref.eight_step(s, theta)
 
-    a, r = api_space(), ref_space()
+    a, r = [api_space(s) for s in ours], [ref_space(s) for s in plain[:n_ref]]
     err = max(np.abs(x.values - vec(y)).max() for x, y in zip(a, r, strict=False))
-    if n_ref < n_cases:  # the reference is too slow to repeat: its cases once, scaled
-        t_api, t_ref = best_of([api_space], repeat)[0], best_of([ref_space], 1)[0]
+    if n_ref < n_cases:  # the reference is too slow to repeat: its first cases once, scaled
+        t_api = per_case_best([api_space], [ours], repeat)[0]
+        t_ref = per_case_best([ref_space], [plain[:n_ref]], 1)[0] * n_cases / n_ref
     else:
-        t_api, t_ref = best_of([api_space, ref_space], repeat)
-    rows.append(dict(op="space_fusion (eight steps)", api=t_api, ref=t_ref * n_cases / n_ref,
+        t_api, t_ref = per_case_best([api_space, ref_space], [ours, plain], repeat)
+    rows.append(dict(op="space_fusion (eight steps)", api=t_api, ref=t_ref,
                      peer=None, n=n_cases, err=err, conflicts=None))
     return rows
 

@@ -38,8 +38,9 @@ def dempster(f1: Focal, f2: Focal) -> tuple[Focal, float]:
     out: Focal = {}
     get = out.get
     empty = 0.0
+    items2 = tuple(f2.items())
     for a, x in f1.items():
-        for b, y in f2.items():
+        for b, y in items2:
             c = a & b
             if c:
                 out[c] = get(c, 0.0) + x * y

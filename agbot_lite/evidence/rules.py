@@ -224,13 +224,15 @@ def fuse(masses: Iterable[MassFunction], method: str = "dempster") -> MassFuncti
         )
     if method == "dempster":
         run = focals[0]
-        for i in range(1, n):
-            try:
-                run = Sp.dempster(run, focals[i])[0]
-            except Kn.TotalConflictError as err:
-                raise Kn.TotalConflictError(
-                    f"while combining source #{i} with sources 0..{i - 1}: {err}"
-                ) from None
+        dempster = Sp.dempster
+        i = 1
+        try:
+            for i in range(1, n):
+                run = dempster(run, focals[i])[0]
+        except Kn.TotalConflictError as err:
+            raise Kn.TotalConflictError(
+                f"while combining source #{i} with sources 0..{i - 1}: {err}"
+            ) from None
         return MassFunction._trusted(frame, run)
     if method == "murphy":
         return MassFunction._trusted(frame, _self_combine_sparse(Sp.average(focals), n))
