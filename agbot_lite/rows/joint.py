@@ -1,0 +1,224 @@
+"""A joint model of the central crop rows, its constraints, and a confidence (our step).
+
+Model.  Rows ``k = -K .. K`` around the central row lie at ``x = c(y) + k d(y)``: one
+shape ``c`` (the central row) shifted by the local spacing ``d``, both polynomials in the
+image row ``y`` (the form CRBD's ground truth is written in).  Straight rows on flat ground
+are ``deg c = deg d = 1``: lines through one vanishing point (:mod:`agbot_lite.rows.geometry`).
+Curved rows need more: a least-squares fit of this model to CRBD's ground truth itself
+scores a mean CRDA of 0.77 with degrees (1, 1), 0.86 with (2, 1), 0.88 with (2, 2) and 0.92
+with (3, 2) (crbd-dev, measured in this repository), so the curved option fits ``c`` as a
+cubic and ``d`` as a quadratic, and raises the degrees pass by pass (1, then 2, then the
+final degrees) so that the first passes only place the rows.
+
+Fit.  :func:`fit_rows` starts from a model (e.g. :func:`~agbot_lite.rows.geometry.estimate_geometry`
+or CAROLIF's rows) and alternates: the ExG-weighted mean column inside ``+- fraction d``
+of each predicted row in every ``row_step``-th image row is one observation (the window is
+the outlier gate), and ``c`` and ``d`` are refitted to all observations at once by weighted
+least squares in units of the row spacing (CRDA's unit), with Tukey biweights of the
+residuals (iteratively reweighted least squares: the robust fit RANSAC gave the
+refinement before, without its random samples and its per-call overhead).
+
+Constraints (:func:`check_rows`).  Inside the image the rows must keep their order and not
+cross: ``d(y) > 0`` on every image row from the top of the plants' support to the bottom,
+and the spacing must change smoothly (no sign change of ``d'`` there: ground rows seen in
+perspective shrink monotonically towards the horizon).  A fit that breaks them is
+repaired by refitting with the previous (lower) degrees; if that breaks them too, it is
+rejected.
+
+Confidence (:func:`row_support`).  The mean, over the three central rows and the image
+rows, of the fraction of plant weight in the window around a row relative to the whole
+spacing: about ``row width / (2 fraction d)``-ish for real rows, the window's share of the
+spacing (``2 fraction``) for plants spread evenly (uniform green, noise).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from agbot_lite.rows.base import RowCurve
+
+
+@dataclass(frozen=True)
+class JointRows:
+    """Result of :func:`fit_rows`.
+
+    Attributes
+    ----------
+    centre : numpy.ndarray
+        Coefficients of ``c(y)`` (highest first), image pixels.
+    spacing : numpy.ndarray
+        Coefficients of ``d(y)`` (highest first), pixels.
+    image_shape : tuple of int
+        (height, width), pixels.
+    n_observations : int
+        Window centroids used in the last pass.
+    """
+
+    centre: np.ndarray
+    spacing: np.ndarray
+    image_shape: tuple[int, int]
+    n_observations: int = 0
+
+    def rows(self, ks: tuple[int, ...] = (-1, 0, 1)) -> list[RowCurve]:
+        """Rows ``k`` as curves over the whole image height."""
+        h = self.image_shape[0]
+        n = max(self.centre.size, self.spacing.size)
+        c = np.concatenate([np.zeros(n - self.centre.size), self.centre])
+        d = np.concatenate([np.zeros(n - self.spacing.size), self.spacing])
+        return [RowCurve(c + k * d, 0.0, float(h - 1), self.n_observations) for k in ks]
+
+
+def _pad(coef: np.ndarray, n: int) -> np.ndarray:
+    coef = np.asarray(coef, dtype=float)
+    if coef.size >= n:
+        return coef[coef.size - n :]
+    return np.concatenate([np.zeros(n - coef.size), coef])
+
+
+def window_centroids(s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted mean column and weight inside ``x +- half`` per image row and row.
+
+    ``s0``, ``s1``: (n, W + 1) running sums along the image rows of the weights and of
+    weight * column; ``x``, ``half``: (n, m) window centres and half-widths, pixels.
+    Returns (centroids, masses), both (n, m); NaN centroid where a window is empty.
+    """
+    width = s0.shape[1] - 1
+    lo = np.clip(np.floor(x - half), 0, width).astype(int)
+    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+    mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(mass > 1e-6, moment / mass, np.nan), mass
+
+
+def fit_rows(
+    s0: np.ndarray,
+    s1: np.ndarray,
+    centre: np.ndarray,
+    spacing: np.ndarray,
+    *,
+    degrees: tuple[int, int] = (1, 1),
+    ks: tuple[int, ...] = (-2, -1, 0, 1, 2),
+    fractions: tuple[float, ...] = (0.35, 0.3, 0.25, 0.2, 0.2, 0.2),
+    row_step: int = 2,
+    tukey: float = 0.15,
+    image_shape: tuple[int, int] | None = None,
+) -> JointRows | None:
+    """Fit the joint model ``x = c(y) + k d(y)`` to the plants (see module docstring).
+
+    Parameters
+    ----------
+    s0, s1 : numpy.ndarray
+        (H, W + 1) running sums of the plant weights and of weight * column along each
+        image row (:func:`agbot_lite.rows.carolif.running_sums`).
+    centre, spacing : numpy.ndarray
+        Start model: coefficients of ``c(y)`` and ``d(y)`` (highest first, pixels).
+    degrees : tuple of int, default=(1, 1)
+        Final degrees of ``c`` and ``d``; passes before the last two use at most
+        degree 1 (then 2), so the first passes only place the rows.
+    ks : tuple of int, default=(-2, -1, 0, 1, 2)
+        Rows fitted together (0 = the central row).
+    fractions : tuple of float, default=(0.35, 0.3, 0.25, 0.2, 0.2, 0.2)
+        Window half-width per pass, in row spacings.
+    row_step : int, default=2
+        Every ``row_step``-th image row is observed (the bottom one always).
+    tukey : float, default=0.15
+        Tukey biweight cut-off in row spacings: observations farther from the model than
+        this get weight 0 in the next reweighting.
+
+    Returns
+    -------
+    JointRows or None
+        None when fewer than 10 windows hold plants or the spacing collapses.
+    """
+    h = s0.shape[0]
+    w = s0.shape[1] - 1
+    y_all = np.arange(h - 1, -1, -row_step)[::-1]
+    y = y_all.astype(float)
+    a0, a1 = s0[y_all], s1[y_all]
+    k = np.asarray(ks, dtype=float)
+    dc, dd = degrees
+    n_pass = len(fractions)
+    c_coef, d_coef = np.asarray(centre, float), np.asarray(spacing, float)
+    n_obs = 0
+    for step, fraction in enumerate(fractions):
+        left = n_pass - 1 - step  # passes still to come
+        pc = min(dc, 1 if left >= 3 else 2 if left >= 1 and dc > 2 else dc)
+        pd = min(dd, 1 if left >= 3 else dd)
+        c = np.polyval(c_coef, y)
+        d = np.polyval(d_coef, y)
+        if not np.all(np.isfinite(d)) or np.median(d) <= 1.0:
+            return None
+        dpos = np.maximum(np.abs(d), 2.0)
+        x = c[:, None] + k[None, :] * d[:, None]
+        found, mass = window_centroids(a0, a1, x, fraction * dpos[:, None] * np.ones_like(x))
+        inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
+        ok = np.isfinite(found) & inside
+        iy, ik = np.nonzero(ok)
+        if len(iy) < 10:
+            return None
+        yo, ko = y[iy], k[ik]
+        scale = 1.0 / dpos[iy]
+        b = found[iy, ik] * scale
+        vc = np.vander(yo / h, pc + 1)
+        vd = np.vander(yo / h, pd + 1)
+        a = np.hstack([vc, vd * ko[:, None]]) * scale[:, None]
+        wt = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12))
+        coef = None
+        for _ in range(3):  # IRLS with Tukey biweights
+            coef = np.linalg.lstsq(a * wt[:, None], b * wt, rcond=None)[0]
+            r = (b - a @ coef) / tukey
+            wt = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12)) * np.where(
+                np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
+            if (wt > 0).sum() < a.shape[1] + 2:
+                break
+        # back from y / h to y
+        c_coef = coef[: pc + 1] / h ** np.arange(pc, -1, -1)
+        d_coef = coef[pc + 1 :] / h ** np.arange(pd, -1, -1)
+        n_obs = int((wt > 0).sum())
+    return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
+
+
+def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
+    """Why the model breaks the field's constraints between ``y_top`` and the bottom, or None.
+
+    The rows must not cross or swap order (``d(y) > 1`` pixel everywhere there), and the
+    spacing must shrink monotonically towards the top (``d'`` of one sign).
+    """
+    h = rows.image_shape[0]
+    y = np.linspace(max(0.0, y_top), h - 1.0, 64)
+    d = np.polyval(rows.spacing, y)
+    if not np.all(d > 1.0):
+        return "rows cross inside the image (spacing <= 1 px)"
+    slope = np.diff(d)
+    if (slope > 1e-6).any() and (slope < -1e-6).any():
+        return "row spacing does not change monotonically along the image"
+    return None
+
+
+def row_support(s0: np.ndarray, rows: JointRows, fraction: float = 0.2) -> float:
+    """Share of the plant weight near the three central rows (a confidence in [0, 1]).
+
+    For every image row, the plant weight inside ``+- fraction d`` of rows -1, 0, 1 over
+    the weight between the outer rows' midpoints to their neighbours (the three rows'
+    whole spacing band); averaged with the band's weight over image rows.  Plants spread
+    evenly give about ``2 fraction`` (0.4), rows on their plants up to 1.
+    """
+    h = s0.shape[0]
+    w = s0.shape[1] - 1
+    y = np.arange(h, dtype=float)
+    c = np.polyval(rows.centre, y)
+    d = np.maximum(np.abs(np.polyval(rows.spacing, y)), 2.0)
+    x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
+    _, near = window_centroids(s0, s0, x, fraction * d[:, None] * np.ones_like(x))
+    lo = np.clip(np.floor(c - 1.5 * d), 0, w).astype(int)
+    hi = np.clip(np.ceil(c + 1.5 * d) + 1, 0, w).astype(int)
+    rows_idx = np.arange(h)
+    band = s0[rows_idx, hi] - s0[rows_idx, lo]
+    total = float(band.sum())
+    if total <= 1e-9:
+        return 0.0
+    return float(near.sum() / total)
