@@ -217,3 +217,85 @@ def calibrate_folder(images: str | Path, gt: str | Path | None = None,
             out["min_cluster_size"] = min_cluster_size
             return out
     raise FileNotFoundError(f"no image in {images} has ground truth to calibrate from")
+
+
+@dataclass(frozen=True)
+class CrossValidation:
+    """Result of :func:`cross_validate`.
+
+    Attributes
+    ----------
+    cv_mean : float
+        Mean over all images of the held-out scores: each image scored with the setting
+        chosen on the other folds (seed-averaged scores).
+    in_sample_mean : float
+        Mean of the setting that is best on all images (the optimistic, tuned-on-test number).
+    in_sample_setting : str
+        That setting.
+    chosen : tuple of str
+        The setting chosen in each fold.
+    per_image : numpy.ndarray
+        (n_images,) held-out seed-averaged score of every image.
+    below : int
+        Images whose held-out score is below ``threshold``.
+    """
+
+    cv_mean: float
+    in_sample_mean: float
+    in_sample_setting: str
+    chosen: tuple[str, ...]
+    per_image: np.ndarray
+    below: int
+
+
+def cross_validate(
+    scores: dict[str, np.ndarray],
+    n_folds: int = 5,
+    *,
+    random_state: int = 0,
+    threshold: float = 0.5,
+) -> CrossValidation:
+    """Honest tuning: choose a setting on ``n_folds - 1`` folds, score it on the last one.
+
+    Parameters
+    ----------
+    scores : dict of str to numpy.ndarray
+        Per-image scores of every candidate setting, each (n_images,) or (n_seeds,
+        n_images) (e.g. CRDA of several RANSAC seeds); seeds are averaged per image first.
+        The same images in the same order for every setting.
+    n_folds : int, default=5
+        Folds of the images (``sklearn.model_selection.KFold``, shuffled).
+    random_state : int, default=0
+        Seed of the fold assignment.
+    threshold : float, default=0.5
+        Score below which an image counts in :attr:`CrossValidation.below`.
+
+    Returns
+    -------
+    CrossValidation
+        Held-out and in-sample means; the gap between them is the optimism of tuning on
+        the images one reports on.
+    """
+    from sklearn.model_selection import KFold
+
+    if not scores:
+        raise ValueError("cross_validate needs at least one setting's scores")
+    names = list(scores)
+    table = np.array([np.atleast_2d(np.asarray(scores[n], dtype=float)).mean(axis=0)
+                      for n in names])  # (n_settings, n_images)
+    if table.ndim != 2 or not np.all(np.isfinite(table)):
+        raise ValueError("scores must be finite arrays of the same number of images")
+    n_images = table.shape[1]
+    if not 2 <= n_folds <= n_images:
+        raise ValueError(f"n_folds must be in [2, {n_images}], got {n_folds}")
+    held_out = np.zeros(n_images)
+    chosen = []
+    folds = KFold(n_folds, shuffle=True, random_state=random_state).split(np.arange(n_images))
+    for train, test in folds:
+        best = int(np.argmax(table[:, train].mean(axis=1)))  # first best on ties
+        chosen.append(names[best])
+        held_out[test] = table[best, test]
+    best_all = int(np.argmax(table.mean(axis=1)))
+    return CrossValidation(float(held_out.mean()), float(table[best_all].mean()),
+                           names[best_all], tuple(chosen), held_out,
+                           int((held_out < threshold).sum()))

@@ -58,7 +58,13 @@ import numpy as np
 
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
 from agbot_lite.rows.frontend import compose, mask_points, rows_to_image, segment_mask, working_view
-from agbot_lite.rows.plant_score import plant_crda, plant_weights, running_sums
+from agbot_lite.rows.plant_score import (
+    MIN_CONFIDENCE,
+    plant_crda,
+    plant_weights,
+    row_confidence,
+    running_sums,
+)
 from agbot_lite.rows.refine import refine_rows
 from agbot_lite.vision._checks import to_rgb
 
@@ -95,6 +101,11 @@ class CarolifResult(Detection):
     hypothesis_scores:
         With ``hypotheses > 1``: :func:`plant_crda` of each seed's rows (the highest
         won); else ().
+    confidence:
+        :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found (before the
+        ``min_confidence`` gate), in [0, 1]; 0 with fewer than two rows.
+    reason:
+        Why ``rows`` is empty ('' when rows were found).
     """
 
     work_image: np.ndarray | None = None
@@ -108,6 +119,8 @@ class CarolifResult(Detection):
     n_points: int = 0
     seed_rows: tuple[RowCurve, ...] = ()
     hypothesis_scores: tuple[float, ...] = ()
+    confidence: float = 0.0
+    reason: str = ""
 
 
 def full_resolution_clusters(
@@ -391,6 +404,11 @@ class Carolif:
         land on the plants and another's between them; the score tells them apart without
         ground truth.  Costs ``hypotheses`` times those steps; scores in
         ``result.hypothesis_scores``.
+    min_confidence:
+        Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
+        (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
+        with ``result.reason`` saying why (default
+        :data:`agbot_lite.rows.plant_score.MIN_CONFIDENCE`); 0 turns the gate off.
     """
 
     def __init__(
@@ -425,6 +443,7 @@ class Carolif:
         subsample: str = "random",
         ransac_stop_probability: float = 0.99,
         hypotheses: int = 1,
+        min_confidence: float = MIN_CONFIDENCE,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -455,6 +474,7 @@ class Carolif:
         self.subsample = subsample
         self.ransac_stop_probability = ransac_stop_probability
         self.hypotheses = hypotheses
+        self.min_confidence = min_confidence
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -491,6 +511,8 @@ class Carolif:
         if not 0 < self.ransac_stop_probability <= 1:
             raise ValueError("ransac_stop_probability must be in (0, 1], got "
                              f"{self.ransac_stop_probability}")
+        if not 0 <= self.min_confidence <= 1:
+            raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
         if self.boundary_points is not None:
             pts = np.asarray(self.boundary_points, dtype=float)
             if pts.shape != (4, 2):
@@ -674,6 +696,16 @@ class Carolif:
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
         bottom = float(rgb.shape[0] - 1)
+        confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
+                                    image_rows)
+        reason = ""
+        if len(image_rows) < 2:
+            reason = "fewer than two rows found" if image_rows else "no rows found"
+        elif confidence < self.min_confidence:
+            reason = (f"confidence {confidence:.3f} below min_confidence "
+                      f"{self.min_confidence}: the plants show no row pattern")
+        if reason:
+            image_rows = []
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
@@ -690,6 +722,8 @@ class Carolif:
             n_points=n_points,
             seed_rows=seed_rows,
             hypothesis_scores=tuple(scores),
+            confidence=confidence,
+            reason=reason,
         )
 
     def _extends(self) -> bool:
@@ -733,9 +767,10 @@ class Carolif:
         seed_rows: tuple[RowCurve, ...] = ()
         if self.refine:
             t7 = time.perf_counter()
-            # straight: least squares in every pass; curved: RANSAC in the last three
-            # passes (a quadratic needs the outlier guard; alternatives: docs/rows.md)
-            extra = dict(degree=2, robust_iterations=3) if self.curved else {}
+            # then the joint model (rows.joint): straight lines through one vanishing point,
+            # or a cubic shape with a quadratic spacing for curved rows (docs/rows.md)
+            extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
+                     else dict(joint_degrees=(1, 1)))
             refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights, **extra)
             if refined is not None:
                 seed_rows = sort_rows(image_rows, bottom)

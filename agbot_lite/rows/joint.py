@@ -105,6 +105,7 @@ def fit_rows(
     fractions: tuple[float, ...] = (0.35, 0.3, 0.25, 0.2, 0.2, 0.2),
     row_step: int = 2,
     tukey: float = 0.15,
+    rows_y: np.ndarray | None = None,
     image_shape: tuple[int, int] | None = None,
 ) -> JointRows | None:
     """Fit the joint model ``x = c(y) + k d(y)`` to the plants (see module docstring).
@@ -128,17 +129,27 @@ def fit_rows(
     tukey : float, default=0.15
         Tukey biweight cut-off in row spacings: observations farther from the model than
         this get weight 0 in the next reweighting.
+    rows_y : numpy.ndarray, optional
+        Image rows (pixels) that the rows of ``s0``, ``s1`` belong to, when those hold only
+        some image rows; then ``row_step`` is not used and ``image_shape`` is required.
+    image_shape : tuple of int, optional
+        (height, width) of the image; default ``s0``'s.
 
     Returns
     -------
     JointRows or None
         None when fewer than 10 windows hold plants or the spacing collapses.
     """
-    h = s0.shape[0]
-    w = s0.shape[1] - 1
-    y_all = np.arange(h - 1, -1, -row_step)[::-1]
+    if rows_y is None:
+        h, w = s0.shape[0], s0.shape[1] - 1
+        y_all = np.arange(h - 1, -1, -row_step)[::-1]
+        a0, a1 = s0[y_all], s1[y_all]
+    else:
+        if image_shape is None:
+            raise ValueError("fit_rows: rows_y needs image_shape")
+        h, w = image_shape
+        y_all, a0, a1 = np.asarray(rows_y), s0, s1
     y = y_all.astype(float)
-    a0, a1 = s0[y_all], s1[y_all]
     k = np.asarray(ks, dtype=float)
     dc, dd = degrees
     n_pass = len(fractions)
@@ -186,15 +197,17 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
     """Why the model breaks the field's constraints between ``y_top`` and the bottom, or None.
 
     The rows must not cross or swap order (``d(y) > 1`` pixel everywhere there), and the
-    spacing must shrink monotonically towards the top (``d'`` of one sign).
+    spacing must change monotonically along the image (its total variation may exceed
+    its net change by at most 5 % of the mean spacing).
     """
     h = rows.image_shape[0]
     y = np.linspace(max(0.0, y_top), h - 1.0, 64)
     d = np.polyval(rows.spacing, y)
     if not np.all(d > 1.0):
         return "rows cross inside the image (spacing <= 1 px)"
-    slope = np.diff(d)
-    if (slope > 1e-6).any() and (slope < -1e-6).any():
+    # monotone up to 5 % of the mean spacing: the total variation may exceed the net
+    # change only by that much (parallel rows wobble by a fraction of a pixel)
+    if np.abs(np.diff(d)).sum() - abs(d[-1] - d[0]) > 0.05 * float(d.mean()):
         return "row spacing does not change monotonically along the image"
     return None
 

@@ -74,3 +74,49 @@ def window_centroids(
     moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(weight > 1e-6, moment / weight, np.nan)
+
+
+#: Default threshold on :func:`row_confidence`: below it CAROLIF reports no rows.
+#: Measured (docs/rows.md): uniform green, noise and plant-free frames give 0, synthetic
+#: easy frames about 0.9, crbd-dev images a median of 0.26; the three crbd-dev images
+#: below 0.05 are ones whose rows were wrong anyway (CRDA under 0.2).
+MIN_CONFIDENCE = 0.05
+
+
+def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5,
+                   row_step: int = 2) -> float:
+    """How strongly the plants follow the detected row pattern: a confidence in [0, 1].
+
+    The three rows nearest the image centre (:func:`rows_to_columns`) give, in every image
+    row, the central row ``c`` and the spacing ``d`` (half the distance of the outer two).
+    Each plant pixel within ``reach`` spacings of ``c`` gets the row phase
+    ``theta = 2 pi (x - c) / d`` (0 on a detected row); the confidence is the mean
+    resultant of those phases along the detected rows' own phase,
+    ``max(0, Re sum w exp(i theta)) / sum w`` with the plant weights ``w``: the
+    periodicity strength of :mod:`agbot_lite.rows.geometry`, counted only in so far as
+    the plants sit *on* the rows.  Rows on their plants give up to about
+    ``sinc(row width / d)`` (0.9 for thin synthetic rows), plants without a row pattern
+    (uniform green, noise) about 0, rows half a spacing off (between the plants) 0.
+    Fewer than two rows, or no plant weight near them, give 0.
+
+    ``weights``: (H, W) plant weights (:func:`plant_weights`); every ``row_step``-th image
+    row is used.
+    """
+    if len(rows) < 2:
+        return 0.0
+    h, w = weights.shape
+    cols = rows_to_columns(rows, h, w)[::row_step]
+    wts = weights[::row_step]
+    ok = np.isfinite(cols).all(axis=1)
+    if not ok.any():
+        return 0.0
+    c = cols[ok, 1]
+    d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
+    x = np.arange(w, dtype=float)[None, :]
+    near = np.abs(x - c[:, None]) <= reach * d[:, None]
+    wn = np.where(near, wts[ok], 0.0)
+    total = float(wn.sum())
+    if total <= 1e-9:
+        return 0.0
+    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
+    return float(max(0.0, float((wn * np.cos(theta)).sum())) / total)

@@ -108,6 +108,7 @@ def refine_rows(
     random_state: int = 0,
     check_periodic: float = 1.0,
     weights: np.ndarray | None = None,
+    joint_degrees: tuple[int, int] | None = None,
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -219,4 +220,11 @@ def refine_rows(
         current = new
     n = current + 1
     support = int(np.isfinite(columns).sum())
+    if joint_degrees is not None:
+        from agbot_lite.rows.joint import check_rows, fit_rows
+
+        joint = fit_rows(s0, s1, coef[:n], coef[n:], degrees=joint_degrees, rows_y=y,
+                         image_shape=(h, w))
+        if joint is not None and check_rows(joint, y_lo) is None:
+            return [RowCurve(r.coef, r.y_min, r.y_max, support) for r in joint.rows()]
     return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]
