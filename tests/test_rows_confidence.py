@@ -38,8 +38,10 @@ def test_patternless_images_give_no_rows_with_a_reason(method):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_every_synthetic_easy_frame_gives_rows(method):
+    # the CRBD settings of crbd-eval, not a calibrated camera: where the clusters miss the
+    # rows (seed 5), the joint model starts from the image's own geometry
     detector = make_detector(method)
-    for seed in range(6):
+    for seed in range(8):
         frame = render_field("easy", seed=seed, curvature=0.03 * (seed % 2))
         result = detector.detect(frame.image)
         assert len(result.rows) == 3 and result.reason == "", seed
@@ -47,10 +49,25 @@ def test_every_synthetic_easy_frame_gives_rows(method):
         assert crda(result.columns(), frame.truth) > 0.8, seed
 
 
-def test_the_gate_can_be_turned_off_and_is_validated():
-    image = _patternless()["green noise"]
-    gated = Carolif(min_cluster_size=50).detect(image)
-    assert gated.rows == ()
+def test_geometry_fallback_finds_rows_the_clusters_missed():
+    from agbot_lite.rows.joint import rows_from_geometry
+    from agbot_lite.rows.plant_score import plant_weights
+
+    frame = render_field("easy", seed=5)
+    without = make_detector("carolif", geometry_fallback=False).detect(frame.image)
+    assert without.rows == () and without.reason == "no rows found"
+    with_fallback = make_detector("carolif", geometry_fallback=True).detect(frame.image)
+    assert crda(with_fallback.columns(), frame.truth) > 0.9
+    assert rows_from_geometry(plant_weights(_patternless()["uniform green"])) == []
+
+
+def test_the_gate_is_a_threshold_on_the_confidence_and_is_validated():
+    frame = render_field("easy", seed=0)
+    strict = make_detector("carolif", min_confidence=0.99).detect(frame.image)
+    assert strict.rows == () and "below min_confidence" in strict.reason
+    assert 0.5 < strict.confidence < 0.99
+    off = make_detector("carolif", min_confidence=0.0).detect(frame.image)
+    assert len(off.rows) == 3 and off.confidence == pytest.approx(strict.confidence)
     with pytest.raises(ValueError, match="min_confidence"):
         Carolif(min_confidence=1.5)
 

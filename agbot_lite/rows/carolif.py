@@ -409,6 +409,11 @@ class Carolif:
         (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
         with ``result.reason`` saying why (default
         :data:`agbot_lite.rows.plant_score.MIN_CONFIDENCE`); 0 turns the gate off.
+    geometry_fallback:
+        When the clusters give fewer than two rows, start the joint model from the image's
+        own geometry instead (:func:`agbot_lite.rows.joint.rows_from_geometry`; the rows
+        then pass the same ``min_confidence`` gate).  Off by default; the CRBD settings
+        turn it on.
     """
 
     def __init__(
@@ -444,6 +449,7 @@ class Carolif:
         ransac_stop_probability: float = 0.99,
         hypotheses: int = 1,
         min_confidence: float = MIN_CONFIDENCE,
+        geometry_fallback: bool = False,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -475,6 +481,7 @@ class Carolif:
         self.ransac_stop_probability = ransac_stop_probability
         self.hypotheses = hypotheses
         self.min_confidence = min_confidence
+        self.geometry_fallback = geometry_fallback
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -696,6 +703,13 @@ class Carolif:
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
         bottom = float(rgb.shape[0] - 1)
+        if self.geometry_fallback and len(image_rows) < 2:
+            # the clusters missed the rows: start the joint model from the image's own
+            # geometry (vanishing point and spacing from the plants' periodicity)
+            from agbot_lite.rows.joint import rows_from_geometry
+
+            weights = plant_weights(rgb) if weights is None else weights
+            image_rows = rows_from_geometry(weights, curved=self.curved)
         confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
                                     image_rows)
         reason = ""

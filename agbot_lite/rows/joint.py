@@ -235,3 +235,26 @@ def row_support(s0: np.ndarray, rows: JointRows, fraction: float = 0.2) -> float
     if total <= 1e-9:
         return 0.0
     return float(near.sum() / total)
+
+
+def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
+                       min_strength: float = 0.2) -> list[RowCurve]:
+    """Rows -1, 0, 1 from the image alone: :func:`~agbot_lite.rows.geometry.estimate_geometry`
+    as the start of :func:`fit_rows` (straight lines, or degrees (3, 2) with ``curved``).
+
+    For when the clusters found fewer than two rows.  Returns [] when the plants show no
+    row pattern (periodicity strength below ``min_strength``) or the fit breaks the
+    constraints of :func:`check_rows`.
+    """
+    from agbot_lite.rows.geometry import estimate_geometry
+    from agbot_lite.rows.plant_score import running_sums
+
+    geometry = estimate_geometry(weights, curved=curved)
+    if geometry is None or geometry.strength < min_strength:
+        return []
+    s0, s1 = running_sums(weights)
+    joint = fit_rows(s0, s1, geometry.centre, geometry.spacing,
+                     degrees=(3, 2) if curved else (1, 1))
+    if joint is None or check_rows(joint) is not None:
+        return []
+    return joint.rows()
