@@ -32,9 +32,9 @@ CRBD_SETTINGS: dict = {
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
     "carolif": {"min_cluster_size": 50, "refine": True, "max_fit_points": 200, "min_exg": 0.03,
-                "subsample": "grid"},
+                "subsample": "grid", "geometry_fallback": True},
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
-                       "subsample": "grid", "hypotheses": 3},
+                       "subsample": "grid", "hypotheses": 3, "geometry_fallback": True},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

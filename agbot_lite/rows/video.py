@@ -110,3 +110,90 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
         xs = xs[(xs >= 0) & (xs < t.width)]
         detections.append(np.column_stack([xs, np.full(len(xs), y_ref)]))
     return CentreSequence(truth, detections)
+
+
+class WarmStartRows:
+    """Video detector: each frame starts from the previous frame's rows (our addition).
+
+    Between two frames of a drive the rows move by a fraction of their spacing, so the
+    previous frame's joint model ``x = c(y) + k d(y)`` (:mod:`agbot_lite.rows.joint`) is
+    already close: the new frame only needs the model's window passes
+    (:func:`~agbot_lite.rows.joint.fit_rows`, about a millisecond) instead of clustering,
+    RANSAC and following.  The full ``detector`` runs on the first frame, after a frame
+    without rows, and whenever the warm fit breaks the constraints
+    (:func:`~agbot_lite.rows.joint.check_rows`) or its
+    :func:`~agbot_lite.rows.plant_score.row_confidence` falls below ``min_confidence``
+    (the rows were lost).
+
+    Parameters
+    ----------
+    detector : object
+        A row detector with ``detect(image)`` (e.g. ``make_detector("carolif-curved")``).
+    curved : bool, default=False
+        Warm fits with a cubic shape and quadratic spacing (as the curved refinement);
+        otherwise straight lines through one vanishing point.
+    min_confidence : float, default=0.3
+        Confidence below which a warm fit is not trusted and the full detector runs; above
+        the detector's own "no rows" gate, since a warm fit can only drift, not search.
+    """
+
+    def __init__(self, detector, *, curved: bool = False, min_confidence: float = 0.3):
+        if not 0 <= min_confidence <= 1:
+            raise ValueError(f"min_confidence must be in [0, 1], got {min_confidence}")
+        self.detector = detector
+        self.curved = curved
+        self.min_confidence = min_confidence
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous frame (the next frame runs the full detector)."""
+        self._model = None
+        self.warm_frames = 0
+        self.full_frames = 0
+
+    def detect(self, image: np.ndarray):
+        """Rows of one frame; ``result.timings`` has ``"warm"`` for a warm-started frame."""
+        import time
+
+        from agbot_lite.rows.base import Detection, sort_rows
+        from agbot_lite.rows.joint import check_rows, fit_rows
+        from agbot_lite.rows.plant_score import plant_weights, row_confidence, running_sums
+
+        if self._model is not None:
+            t0 = time.perf_counter()
+            weights = plant_weights(image)
+            s0, s1 = running_sums(weights)
+            centre, spacing = self._model
+            degrees = (3, 2) if self.curved else (1, 1)
+            joint = fit_rows(s0, s1, centre, spacing, degrees=degrees,
+                             fractions=(0.3, 0.25, 0.2), image_shape=image.shape[:2])
+            if joint is not None and check_rows(joint) is None:
+                rows = joint.rows()
+                if row_confidence(weights, rows) >= self.min_confidence:
+                    self._model = (joint.centre, joint.spacing)
+                    self.warm_frames += 1
+                    ms = (time.perf_counter() - t0) * 1e3
+                    return Detection(sort_rows(rows, image.shape[0] - 1.0), image.shape[:2],
+                                     {"warm": ms})
+        result = self.detector.detect(image)
+        self.full_frames += 1
+        self._model = self._model_of(result.rows, image.shape[:2])
+        return result
+
+    @staticmethod
+    def _model_of(rows, shape: tuple[int, int]):
+        """(c, d) coefficients of three rows -1, 0, 1 (least squares over the image), or None."""
+        from agbot_lite.rows.base import rows_to_columns
+
+        if len(rows) < 2:
+            return None
+        h, w = shape
+        cols = rows_to_columns(list(rows), h, w)
+        y = np.arange(h, dtype=float)
+        ok = np.isfinite(cols).all(axis=1)
+        if ok.sum() < 4:
+            return None
+        degree = 3 if max(r.degree for r in rows) > 1 else 1
+        centre = np.polyfit(y[ok], cols[ok, 1], degree)
+        spacing = np.polyfit(y[ok], (cols[ok, 2] - cols[ok, 0]) / 2.0, min(degree, 2))
+        return centre, spacing
