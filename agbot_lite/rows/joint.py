@@ -1,4 +1,4 @@
-"""A joint model of the central crop rows, its constraints, and a confidence (our step).
+"""A joint model of the central crop rows and its constraints (our step).
 
 Model.  Rows ``k = -K .. K`` around the central row lie at ``x = c(y) + k d(y)``: one
 shape ``c`` (the central row) shifted by the local spacing ``d``, both polynomials in the
@@ -19,16 +19,14 @@ residuals (iteratively reweighted least squares: the robust fit RANSAC gave the
 refinement before, without its random samples and its per-call overhead).
 
 Constraints (:func:`check_rows`).  Inside the image the rows must keep their order and not
-cross: ``d(y) > 0`` on every image row from the top of the plants' support to the bottom,
-and the spacing must change smoothly (no sign change of ``d'`` there: ground rows seen in
-perspective shrink monotonically towards the horizon).  A fit that breaks them is
-repaired by refitting with the previous (lower) degrees; if that breaks them too, it is
-rejected.
+cross (``d(y) > 1`` pixel on every image row from the top of the plants' support to the
+bottom), and the spacing must change monotonically along the image (ground rows seen in
+perspective shrink towards the horizon; up to 5 % of the mean spacing of wobble).  A joint
+fit that breaks them is not returned: the refinement keeps its simpler model instead
+(:func:`agbot_lite.rows.refine.refine_rows` with ``joint_degrees``), and
+:func:`rows_from_geometry` returns no rows.
 
-Confidence (:func:`row_support`).  The mean, over the three central rows and the image
-rows, of the fraction of plant weight in the window around a row relative to the whole
-spacing: about ``row width / (2 fraction d)``-ish for real rows, the window's share of the
-spacing (``2 fraction``) for plants spread evenly (uniform green, noise).
+The confidence of the rows is :func:`agbot_lite.rows.plant_score.row_confidence`.
 """
 
 from __future__ import annotations
@@ -38,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agbot_lite.rows.base import RowCurve
+from agbot_lite.rows.plant_score import window_centroids
 
 
 @dataclass(frozen=True)
@@ -75,23 +74,6 @@ def _pad(coef: np.ndarray, n: int) -> np.ndarray:
     if coef.size >= n:
         return coef[coef.size - n :]
     return np.concatenate([np.zeros(n - coef.size), coef])
-
-
-def window_centroids(s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted mean column and weight inside ``x +- half`` per image row and row.
-
-    ``s0``, ``s1``: (n, W + 1) running sums along the image rows of the weights and of
-    weight * column; ``x``, ``half``: (n, m) window centres and half-widths, pixels.
-    Returns (centroids, masses), both (n, m); NaN centroid where a window is empty.
-    """
-    width = s0.shape[1] - 1
-    lo = np.clip(np.floor(x - half), 0, width).astype(int)
-    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
-    mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(mass > 1e-6, moment / mass, np.nan), mass
 
 
 def fit_rows(
@@ -165,7 +147,8 @@ def fit_rows(
             return None
         dpos = np.maximum(np.abs(d), 2.0)
         x = c[:, None] + k[None, :] * d[:, None]
-        found, mass = window_centroids(a0, a1, x, fraction * dpos[:, None] * np.ones_like(x))
+        found, mass = window_centroids(a0, a1, x, fraction * dpos[:, None] * np.ones_like(x), w,
+                                       return_mass=True)
         inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
         ok = np.isfinite(found) & inside
         iy, ik = np.nonzero(ok)
@@ -210,31 +193,6 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
     if np.abs(np.diff(d)).sum() - abs(d[-1] - d[0]) > 0.05 * float(d.mean()):
         return "row spacing does not change monotonically along the image"
     return None
-
-
-def row_support(s0: np.ndarray, rows: JointRows, fraction: float = 0.2) -> float:
-    """Share of the plant weight near the three central rows (a confidence in [0, 1]).
-
-    For every image row, the plant weight inside ``+- fraction d`` of rows -1, 0, 1 over
-    the weight between the outer rows' midpoints to their neighbours (the three rows'
-    whole spacing band); averaged with the band's weight over image rows.  Plants spread
-    evenly give about ``2 fraction`` (0.4), rows on their plants up to 1.
-    """
-    h = s0.shape[0]
-    w = s0.shape[1] - 1
-    y = np.arange(h, dtype=float)
-    c = np.polyval(rows.centre, y)
-    d = np.maximum(np.abs(np.polyval(rows.spacing, y)), 2.0)
-    x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
-    _, near = window_centroids(s0, s0, x, fraction * d[:, None] * np.ones_like(x))
-    lo = np.clip(np.floor(c - 1.5 * d), 0, w).astype(int)
-    hi = np.clip(np.ceil(c + 1.5 * d) + 1, 0, w).astype(int)
-    rows_idx = np.arange(h)
-    band = s0[rows_idx, hi] - s0[rows_idx, lo]
-    total = float(band.sum())
-    if total <= 1e-9:
-        return 0.0
-    return float(near.sum() / total)
 
 
 def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,

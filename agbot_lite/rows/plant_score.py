@@ -61,19 +61,22 @@ def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowC
 
 
 def window_centroids(
-    s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int
-) -> np.ndarray:
+    s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int,
+    return_mass: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """ExG-weighted mean column inside ``x +- half`` for every image row and row; NaN if empty.
 
     ``s0``, ``s1``: (H, W + 1) running sums of the weights and of weight * column along each
     image row, so each window sum is a difference of two entries (all windows at once).
+    With ``return_mass`` also the windows' plant weight (same shape).
     """
     lo = np.clip(np.floor(x - half), 0, width).astype(int)
     hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
     weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
     moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(weight > 1e-6, moment / weight, np.nan)
+        centroids = np.where(weight > 1e-6, moment / weight, np.nan)
+    return (centroids, weight) if return_mass else centroids
 
 
 #: Default threshold on :func:`row_confidence`: below it CAROLIF reports no rows.

@@ -147,6 +147,10 @@ def refine_rows(
     rows: detected rows in image coordinates (at least two).
     weights: :func:`plant_weights` of the whole image (H, W), if already computed (the
         detector shares them between its seeds); None = computed here.
+    joint_degrees: (degree of c, degree of d) of a last joint fit of rows -2..2
+        (:func:`agbot_lite.rows.joint.fit_rows`, IRLS) started from the passes' result;
+        kept only if it passes :func:`agbot_lite.rows.joint.check_rows`.  CAROLIF uses
+        (1, 1) for straight rows and (3, 2) with ``curved=True``; None = no joint fit.
 
     Returns
     -------
