@@ -140,5 +140,7 @@ def test_crbd_settings_keep_faint_plants():
     image[plant] = (100, 106, 100)  # ExG = 12 / 306 = 0.039
     crbd = make_detector("carolif-curved")
     assert crbd.min_exg < 0.039
-    assert Carolif(**{**crbd.get_params(), "min_exg": 0.05}).detect(image).rows == ()
+    # (the clusters see nothing; the geometry fallback works on the soft weights instead)
+    strict = {**crbd.get_params(), "min_exg": 0.05, "geometry_fallback": False}
+    assert Carolif(**strict).detect(image).rows == ()
     assert crda(crbd.detect(image).columns(), truth) > 0.9
