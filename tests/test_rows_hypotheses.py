@@ -7,7 +7,7 @@ import pytest
 
 from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.frontend import mask_points, segment_mask
-from agbot_lite.rows.plant_score import plant_crda, plant_sums
+from agbot_lite.rows.plant_score import plant_crda, plant_sums, plant_weights, row_confidence
 from agbot_lite.vision.vegetation import excess_green
 from tests.test_rows_refine import H, W, perspective_field, seed_rows
 
@@ -69,8 +69,8 @@ def test_hypotheses_keep_the_single_seed_result_with_the_best_contrast():
     params = dict(CRBD_LIKE, refine=True, curved=True, subsample="grid")
     several = Carolif(**params, hypotheses=3, random_state=0).detect(image)
     singles = [Carolif(**params, random_state=k).detect(image) for k in range(3)]
-    sums = plant_sums(image)
-    scores = [plant_crda(*sums, list(r.rows)) for r in singles]
+    weights = plant_weights(image)
+    scores = [row_confidence(weights, list(r.rows)) for r in singles]  # the selection score
     assert len(set(np.round(scores, 6))) > 1, "the seeds should give different rows here"
     np.testing.assert_allclose(several.hypothesis_scores, scores)
     best = singles[int(np.argmax(scores))]

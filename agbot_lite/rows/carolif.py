@@ -32,8 +32,8 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 
 Our additions (off in the thesis's configuration): ``extend`` follows each row through the
 whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
-repeats the random steps with several RANSAC seeds and keeps the rows with the best
-:func:`agbot_lite.rows.plant_score.plant_crda` (``select``).  The front end these steps
+repeats the random steps with several RANSAC seeds and keeps the rows with the highest
+:func:`agbot_lite.rows.plant_score.row_confidence` (``select``).  The front end these steps
 share with the baselines is :mod:`agbot_lite.rows.frontend`; the joint model is
 :mod:`agbot_lite.rows.refine`.
 
@@ -70,13 +70,7 @@ from agbot_lite.rows.frontend import (
     segment_mask,
     working_view,
 )
-from agbot_lite.rows.plant_score import (
-    MIN_CONFIDENCE,
-    plant_crda,
-    plant_weights,
-    row_confidence,
-    running_sums,
-)
+from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
 from agbot_lite.rows.refine import refine_rows
 from agbot_lite.vision._checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
@@ -112,8 +106,8 @@ class CarolifResult(Detection):
         With ``refine=True``: the rows (image coordinates) before the joint refinement,
         i.e. what the thesis's steps (and the curved extension) found; else ().
     hypothesis_scores:
-        With ``hypotheses > 1``: :func:`plant_crda` of each seed's rows (the highest
-        won); else ().
+        With ``hypotheses > 1``: :func:`agbot_lite.rows.plant_score.row_confidence` of each
+        seed's rows (the highest won); else ().
     confidence:
         :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found (before the
         ``min_confidence`` gate), in [0, 1]; 0 with fewer than two rows.
@@ -466,11 +460,13 @@ class Carolif:
     hypotheses:
         Our addition against RANSAC's luck: the random steps (fit, follow, refine) run with
         ``hypotheses`` seeds (``random_state``, ``+ 1``, ...) on the same clusters, and the
-        result whose three rows have the highest
-        :func:`agbot_lite.rows.plant_score.plant_crda` (CRDA against the
-        plants' own centres) is kept.  On hard CRBD images one seed's rows
-        land on the plants and another's between them; the score tells them apart without
-        ground truth.  Costs ``hypotheses`` times those steps; scores in
+        result whose rows have the highest
+        :func:`agbot_lite.rows.plant_score.row_confidence` (how strongly the plants follow
+        the rows' pattern) is kept.  On hard CRBD images one seed's rows land on the plants
+        and another's between them; the score tells them apart without ground truth (it
+        replaced :func:`~agbot_lite.rows.plant_score.plant_crda`: curved option on
+        crbd-dev, seeds 0, 10, 20, 0.740 against 0.738, chosen by cross-validation; see
+        docs/rows.md).  Costs ``hypotheses`` times those steps; scores in
         ``result.hypothesis_scores``.
     min_confidence:
         Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
@@ -762,8 +758,7 @@ class Carolif:
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
-            sums = running_sums(weights)
-            scores = [plant_crda(*sums, candidate[2]) for candidate in candidates]
+            scores = [row_confidence(weights, candidate[2]) for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
         bottom = float(rgb.shape[0] - 1)
