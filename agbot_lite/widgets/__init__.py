@@ -14,6 +14,7 @@ point every chapter uses, so all of them behave the same way:
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from agbot_lite.config import static_widgets
@@ -54,14 +55,77 @@ def control_value(control: Any) -> Any:
     return getattr(control, "value", control)
 
 
-def interact(draw: Callable[..., Any], **controls: Any):
+def gray_limits(image) -> tuple[float | None, float | None]:
+    """``(vmin, vmax)`` that draw a one-channel image on its dtype's full range.
+
+    Without them ``imshow`` stretches the colour map to the data, so an all-plant (all
+    True) mask is drawn black like an empty one.  bool -> (0, 1), integers -> the dtype's
+    range (uint8: 0-255); floats keep matplotlib's autoscaling (None, None).
+    """
+    import numpy as np
+
+    dtype = np.asarray(image).dtype
+    if np.issubdtype(dtype, np.bool_):
+        return 0, 1
+    if np.issubdtype(dtype, np.integer):
+        info = np.iinfo(dtype)
+        return info.min, info.max
+    return None, None
+
+
+def show_gray(ax, image, **kwargs):
+    """``ax.imshow`` of a one-channel image (mask, index) on fixed grey limits.
+
+    ``image`` : (H, W) bool, integer or float array; see :func:`gray_limits`.  Colour
+    (H, W, 3) images are drawn as they are.  Extra keyword arguments go to ``imshow``.
+    """
+    import numpy as np
+
+    image = np.asarray(image)
+    if image.ndim == 2:
+        vmin, vmax = gray_limits(image)
+        kwargs = {"cmap": "gray", "vmin": vmin, "vmax": vmax, **kwargs}
+    return ax.imshow(image, **kwargs)
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """What :func:`interact` returns: the pieces of one interactive figure.
+
+    It displays nothing itself (``_ipython_display_`` is a no-op), so a cell that ends in
+    ``interact(...)`` shows the controls and the figure exactly once, with or without a
+    trailing ``;``.
+
+    Attributes
+    ----------
+    controls : dict
+        The ipywidgets controls by name (live mode) or their values (static mode).
+    box : ipywidgets.VBox or None
+        The displayed container (controls, then the output), None in static mode.
+    output : ipywidgets.Output or None
+        Where ``draw`` redraws, None in static mode.
+    result : object
+        ``draw``'s return value in static mode (the figure), None in live mode.
+    """
+
+    controls: dict
+    box: Any = None
+    output: Any = None
+    result: Any = None
+
+    def _ipython_display_(self) -> None:
+        """Already displayed by :func:`interact`: showing it again would duplicate it."""
+
+
+def interact(draw: Callable[..., Any], **controls: Any) -> Interaction:
     """Show ``draw(**values)`` with live controls, or once statically when headless.
 
     ``draw`` must be a pure drawing function: it receives the controls' values as keyword
     arguments and draws (and may return) a matplotlib figure.  ``controls`` are ipywidgets
     controls (see :func:`slider`) or plain values that stay fixed.
 
-    Returns the ipywidgets container in live mode and ``draw``'s return value in static mode.
+    Returns an :class:`Interaction` that is not displayable itself: ``interact`` has
+    already displayed the controls and the figure, once.
     """
     import matplotlib.pyplot as plt
 
@@ -69,7 +133,7 @@ def interact(draw: Callable[..., Any], **controls: Any):
     if static_widgets():
         result = draw(**values)
         plt.show()
-        return result
+        return Interaction(controls=values, result=result)
 
     import ipywidgets as w
     from IPython.display import display
@@ -84,4 +148,4 @@ def interact(draw: Callable[..., Any], **controls: Any):
     out = w.interactive_output(_redraw, live)
     box = w.VBox([w.HBox(list(live.values()), layout=w.Layout(flex_flow="row wrap")), out])
     display(box)
-    return box
+    return Interaction(controls=dict(live), box=box, output=out)

@@ -24,6 +24,7 @@ from agbot_lite.evidence import (
     fuse,
 )
 from agbot_lite.evidence.fusion import space_time_arrays, time_fusion
+from agbot_lite.widgets import interact, slider
 
 ABC = Frame("ABC")
 RULE_LABELS = {
@@ -180,6 +181,62 @@ def draw_convergence(
     ax.legend(loc="center right")
     fig.tight_layout()
     return fig
+
+
+def replace_sensor(sensors: Sequence, frame: Frame, index: int, m_a: float,
+                   m_b: float) -> list[MassFunction]:
+    """``sensors`` as mass functions, sensor ``index`` replaced by m(A), m(B), m(C) = rest.
+
+    Parameters
+    ----------
+    sensors : sequence of dict or MassFunction
+        The sensors' BPAs on ``frame``.
+    frame : Frame
+        The frame of discernment {A, B, C}.
+    index : int
+        Which sensor (0-based) the sliders set.
+    m_a, m_b : float
+        Its masses on {A} and {B}; m(C) gets ``1 - m_a - m_b``, so ``m_a + m_b <= 1``.
+
+    Raises
+    ------
+    ValueError
+        When ``m_a + m_b > 1`` (m(C) would be negative) or a mass is negative.
+    """
+    if m_a < 0 or m_b < 0 or m_a + m_b > 1 + 1e-9:
+        raise ValueError(f"sensor {index + 1}: need m(A), m(B) >= 0 and m(A) + m(B) <= 1, "
+                         f"got m(A) = {m_a:g}, m(B) = {m_b:g}")
+    out = [s if isinstance(s, MassFunction) else MassFunction(frame, s) for s in sensors]
+    out[index] = MassFunction(frame, {"A": m_a, "B": m_b, "C": max(0.0, 1.0 - m_a - m_b)})
+    return out
+
+
+def draw_faulty_sensor(sensors: Sequence, frame: Frame, index: int = 1, m_a: float = 0.0,
+                       m_b: float = 0.9):
+    """Fig. 6.1 with sensor ``index`` set by hand; the title gives its three masses."""
+    fig = draw_convergence(replace_sensor(sensors, frame, index, m_a, m_b))
+    fig.axes[0].set_title(f"sensor {index + 1}: m(A) = {m_a:.2f}, m(B) = {m_b:.2f}, "
+                          f"m(C) = 1 - m(A) - m(B) = {max(0.0, 1 - m_a - m_b):.2f}", fontsize=9)
+    return fig
+
+
+def faulty_sensor_widget(sensors: Sequence, frame: Frame, index: int = 1, m_a: float = 0.0,
+                         m_b: float = 0.9, a_max: float = 0.5, step: float = 0.05):
+    """Sliders for one sensor's m(A) and m(B) over :func:`draw_faulty_sensor`.
+
+    A mass function sums to one, so m(B) can be at most 1 - m(A): the m(B) slider's
+    maximum follows m(A) (and m(B) comes down with it), instead of a silent cap.
+    Returns the :class:`~agbot_lite.widgets.Interaction`.
+    """
+    a = slider(m_a, 0.0, a_max, step, f"sensor {index + 1}: m(A)")
+    b = slider(m_b, 0.0, round(1.0 - m_a, 10), step, f"sensor {index + 1}: m(B) (<= 1 - m(A))")
+
+    def cap(change):  # observed before interact's redraw, so it redraws valid masses
+        b.max = round(1.0 - change["new"], 10)
+
+    a.observe(cap, names="value")
+    return interact(draw_faulty_sensor, sensors=list(sensors), frame=frame, index=index,
+                    m_a=a, m_b=b)
 
 
 def draw_time_window(probabilities: np.ndarray, classes: Sequence[str], ts: int = 5):

@@ -13,6 +13,7 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
+from agbot_lite.widgets import show_gray
 
 METHOD_COLORS = {
     "carolif": "tab:red",
@@ -59,7 +60,7 @@ def draw_columns(ax, columns: np.ndarray, **kw) -> None:
 def show_detection(ax, image, result, truth: CropRowTruth | None = None, title: str = "",
                    color: str = "tab:red") -> None:
     """An image with a detector's rows (full height) and, optionally, the truth."""
-    ax.imshow(image, cmap="gray" if image.ndim == 2 else None)
+    show_gray(ax, image)
     if truth is not None:
         draw_truth(ax, truth)
     draw_rows(ax, result.rows, image.shape[0], color=color)
@@ -73,7 +74,7 @@ def draw_clusters(ax, result, *, background: str = "image") -> None:
     """CAROLIF's working view: clusters in colour, noise black, deleted white, lines."""
     plt = _plt()
     base = result.work_image if background == "image" else result.mask
-    ax.imshow(base, cmap="gray" if base.ndim == 2 else None, alpha=0.5)
+    show_gray(ax, base, alpha=0.5)
     cmap = plt.get_cmap("tab10")
     if len(result.noise):
         ax.scatter(*result.noise.T, s=2, c="k", label="noise")
@@ -106,7 +107,7 @@ def carolif_steps_figure(image, result, truth: CropRowTruth | None = None, bound
     axes[0].set_title("1.1 input + boundary")
     axes[1].imshow(result.work_image)
     axes[1].set_title("1.1 working view")
-    axes[2].imshow(result.mask, cmap="gray")
+    show_gray(axes[2], result.mask)
     axes[2].set_title("1.2-1.3 ExG, Otsu, morph.")
     draw_clusters(axes[3], result, background="mask")
     axes[3].set_title(f"2 HDBSCAN: {len(result.clusters)} kept, {len(result.deleted)} deleted")

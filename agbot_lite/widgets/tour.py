@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from agbot_lite.vision.vegetation import excess_green, mask_iou
+from agbot_lite.widgets import show_gray
 
 __all__ = ["draw_exg_threshold", "exg_mask", "mask_iou"]
 
@@ -26,7 +27,7 @@ def draw_exg_threshold(image: np.ndarray, truth: np.ndarray, threshold: float = 
     shown = axes[1].imshow(index, cmap="RdYlGn", vmin=-0.3, vmax=0.5)
     axes[1].set_title("ExG = 2g - r - b")
     fig.colorbar(shown, ax=axes[1], fraction=0.046)
-    axes[2].imshow(mask, cmap="gray")
+    show_gray(axes[2], mask)
     axes[2].set_title(f"ExG > {threshold:.2f}: IoU {mask_iou(mask, truth):.2f}")
     for ax in axes:
         ax.axis("off")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agbot_lite.widgets import interact, slider
+from agbot_lite.widgets import interact, show_gray, slider
 from agbot_lite.widgets.rows import draw_truth
 
 LABEL_COLOURS = np.array([[200, 180, 150], [40, 160, 40], [230, 60, 40]], np.uint8)
@@ -99,9 +99,9 @@ def draw_segmentation(image: np.ndarray, plant_mask: np.ndarray | None = None,
                              gridspec_kw={"width_ratios": [1, 1, 1, 0.9]})
     axes[0].imshow(image)
     axes[0].set_title("image")
-    axes[1].imshow(seg.index_u8, cmap="gray")
+    show_gray(axes[1], seg.index_u8)
     axes[1].set_title(f"{index.upper()} mapped to 0-255")
-    axes[2].imshow(seg.mask, cmap="gray")
+    show_gray(axes[2], seg.mask)
     title = f"mask (t = {seg.threshold:.0f})"
     if plant_mask is not None:
         title += f", IoU {mask_iou(seg.mask, plant_mask):.3f}"
@@ -172,7 +172,7 @@ def draw_clahe(image: np.ndarray, plant_mask: np.ndarray | None = None,
         seg = segment_vegetation(img, "rgb", index="green")
         axes[2 * k].imshow(img)
         axes[2 * k].set_title(name)
-        axes[2 * k + 1].imshow(seg.mask, cmap="gray")
+        show_gray(axes[2 * k + 1], seg.mask)
         t = "GREEN mask"
         if plant_mask is not None:
             t += f", IoU {mask_iou(seg.mask, plant_mask):.3f}"

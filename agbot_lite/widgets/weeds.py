@@ -220,3 +220,46 @@ def draw_prediction(image: np.ndarray, classifiers: dict, title: str = ""):
         ax.set(xlim=(0, 1), title=name, xlabel="probability")
     fig.tight_layout()
     return fig
+
+
+def threshold_view(detections, min_score: float, iou_threshold: float):
+    """``detections`` re-thresholded: candidates scoring ``>= min_score``, then NMS.
+
+    Parameters
+    ----------
+    detections : weeds.detect.Detections
+        A detector's output; its stored candidates are all the view can show, so run the
+        detector with a ``min_score`` no higher than the lowest threshold a slider offers.
+    min_score : float
+        Class probability a candidate window needs (0-1).
+    iou_threshold : float
+        NMS overlap above which the lower-scoring box is dropped (0-1).
+
+    Returns
+    -------
+    Detections
+        Kept boxes, and as candidates only those above ``min_score``.
+    """
+    from agbot_lite.weeds import detect
+
+    keep = np.asarray(detections.candidate_scores) >= min_score
+    boxes, scores = detections.candidates[keep], detections.candidate_scores[keep]
+    labels = tuple(np.array(detections.candidate_labels, dtype=object)[keep])
+    k = detect.nms(boxes, scores, iou_threshold) if len(scores) else np.zeros(0, int)
+    return detect.Detections(boxes[k], scores[k], tuple(labels[i] for i in k), boxes, scores,
+                             labels, detections.n_windows, detections.n_classified)
+
+
+def draw_thresholds(image: np.ndarray, detections, min_score: float = 0.7,
+                    iou_threshold: float = 0.2, truth_boxes=None, truth_labels=None):
+    """The detector's two thresholds on stored candidates (no re-classification).
+
+    Thin yellow: candidates with a score ``>= min_score``; boxes: what NMS keeps of them.
+    The title counts both, so every candidate crossing the threshold shows.
+    """
+    view = threshold_view(detections, min_score, iou_threshold)
+    return draw_detections(
+        image, view, truth_boxes, truth_labels, show_candidates=True,
+        title=f"{len(view.candidates)} candidates with score >= {min_score:.2f}, "
+              f"{len(view)} boxes after NMS (IoU {iou_threshold:.2f})",
+    )  # fmt: skip

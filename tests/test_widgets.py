@@ -1,0 +1,167 @@
+"""The widget layer: interact shows things once, masks keep their colours, 04d's and 06c's
+controls do what their labels say."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from IPython.core.formatters import DisplayFormatter  # noqa: E402
+
+from agbot_lite import widgets  # noqa: E402
+from agbot_lite.evidence import Frame  # noqa: E402
+from agbot_lite.weeds import detect  # noqa: E402
+from agbot_lite.widgets import evidence as wev  # noqa: E402
+from agbot_lite.widgets import weeds as ww  # noqa: E402
+
+pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture
+def live(monkeypatch):
+    monkeypatch.setenv("AGBOT_STATIC_WIDGETS", "0")
+
+
+def _line(level=1):
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, level])
+    return fig
+
+
+def _shown(obj) -> dict:
+    """What IPython would display for a cell ending in ``obj`` (empty: nothing)."""
+    data, _ = DisplayFormatter().format(obj)
+    return data
+
+
+def test_interact_static_draws_once_and_returns_nothing_displayable(monkeypatch):
+    monkeypatch.setenv("AGBOT_STATIC_WIDGETS", "1")
+    calls = []
+    handle = widgets.interact(
+        lambda level: calls.append(level) or _line(level),
+        level=widgets.slider(3, 0, 10, 1, "level"),
+    )
+    assert calls == [3]
+    assert isinstance(handle.result, plt.Figure)
+    assert _shown(handle) == {}  # a cell ending in interact(...) without ';' shows it once
+
+
+def test_interact_live_box_is_displayed_by_interact_only(live):
+    calls = []
+    level = widgets.slider(3, 0, 10, 1, "level")
+    handle = widgets.interact(
+        lambda level, colour: calls.append((level, colour)), level=level, colour="red"
+    )
+    assert _shown(handle) == {}
+    assert handle.box.children[0].children == (level,) and handle.box.children[1] is handle.output
+    level.value = 7
+    assert calls == [(3, "red"), (7, "red")]
+
+
+def _white_fraction(fig, ax) -> float:
+    """Share of white pixels inside ``ax`` once the figure is rendered."""
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    x0, y0, x1, y1 = ax.get_window_extent().extents.astype(int)
+    h = rgba.shape[0]
+    patch = rgba[h - y1 + 2 : h - y0 - 2, x0 + 2 : x1 - 2, :3]
+    return float(np.mean(np.all(patch == 255, axis=-1)))
+
+
+@pytest.mark.parametrize(("image", "white"), [
+    (np.ones((20, 30), bool), 1.0),
+    (np.zeros((20, 30), bool), 0.0),
+    (np.full((20, 30), 255, np.uint8), 1.0),
+])  # fmt: skip
+def test_show_gray_keeps_an_all_true_mask_white(image, white):
+    fig, ax = plt.subplots()
+    widgets.show_gray(ax, image)
+    ax.axis("off")
+    assert _white_fraction(fig, ax) == pytest.approx(white, abs=0.02)
+
+
+def test_exg_threshold_figure_draws_an_all_plant_mask_white():
+    from agbot_lite.widgets.tour import draw_exg_threshold
+
+    image = np.zeros((24, 32, 3), np.uint8)
+    image[..., 1] = 200  # all green: ExG > -0.2 everywhere
+    fig = draw_exg_threshold(image, np.ones((24, 32), bool), threshold=-0.2)
+    assert _white_fraction(fig, fig.axes[2]) > 0.98
+
+
+def test_segmentation_figure_draws_an_all_plant_mask_white():
+    from agbot_lite.widgets.vision import draw_segmentation
+
+    image = np.full((24, 32, 3), 40, np.uint8)
+    image[..., 1] = 250
+    image[:, 16, 1] = 120  # one dull column, closed by the morphology: an all-plant mask
+    fig = draw_segmentation(image, threshold=0.5, morphology="open-close", kernel_size=3)
+    mask = fig.axes[2].images[0].get_array()
+    assert np.asarray(mask).all(), "test image should give an all-plant mask"
+    assert _white_fraction(fig, fig.axes[2]) > 0.98
+
+
+def _detections(scores, boxes):
+    boxes = np.asarray(boxes, float)
+    scores = np.asarray(scores, float)
+    labels = tuple("ragweed" for _ in scores)
+    return detect.Detections(boxes[:0], scores[:0], (), boxes, scores, labels, 10, 8)
+
+
+def test_threshold_view_filters_candidates_then_runs_nms():
+    det = _detections(
+        [0.95, 0.9, 0.5, 0.35],
+        [[0, 0, 10, 10], [1, 1, 11, 11], [50, 50, 60, 60], [100, 0, 110, 10]],
+    )
+    high = ww.threshold_view(det, 0.7, 0.2)
+    assert len(high.candidates) == 2 and high.scores.tolist() == [0.95]  # overlap suppressed
+    low = ww.threshold_view(det, 0.3, 0.2)
+    assert sorted(low.scores.tolist()) == [0.35, 0.5, 0.95]
+    assert ww.threshold_view(det, 0.3, 1.0).scores.tolist() == [0.95, 0.9, 0.5, 0.35]
+    image = np.zeros((120, 120, 3), np.uint8)
+    titles = {ww.draw_thresholds(image, det, s, 0.2).axes[0].get_title() for s in (0.3, 0.6, 0.9)}
+    assert len(titles) == 3  # the min-score slider changes the figure over its range
+
+
+SENSORS = [
+    {"A": 0.41, "B": 0.29, "C": 0.30},
+    {"A": 0.0, "B": 0.9, "C": 0.1},
+    {"A": 0.58, "B": 0.07, "AC": 0.35},
+]
+
+
+def test_replace_sensor_refuses_masses_above_one():
+    frame = Frame("ABC")
+    m = wev.replace_sensor(SENSORS, frame, 1, 0.3, 0.7)
+    assert m[1]["B"] == pytest.approx(0.7) and m[1]["C"] == pytest.approx(0.0)
+    with pytest.raises(ValueError, match=r"m\(A\) \+ m\(B\) <= 1"):
+        wev.replace_sensor(SENSORS, frame, 1, 0.3, 0.9)
+
+
+def test_faulty_sensor_widget_caps_m_b_visibly(live, monkeypatch):
+    drawn = []
+    real = wev.draw_faulty_sensor
+    monkeypatch.setattr(
+        wev, "draw_faulty_sensor", lambda **kw: drawn.append((kw["m_a"], kw["m_b"])) or real(**kw)
+    )
+    handle = wev.faulty_sensor_widget(SENSORS, Frame("ABC"), index=1, m_a=0.0, m_b=0.9)
+    m_a, m_b = handle.controls["m_a"], handle.controls["m_b"]
+    assert m_b.max == pytest.approx(1.0)
+    m_a.value = 0.3
+    assert m_b.max == pytest.approx(0.7) and m_b.value == pytest.approx(0.7)  # the cap shows
+    m_a.value = 0.0
+    assert m_b.max == pytest.approx(1.0) and m_b.value == pytest.approx(0.7)
+    assert drawn[0] == (0.0, 0.9) and all(a + b <= 1 + 1e-9 for a, b in drawn)
+    assert (0.3, pytest.approx(0.7)) in drawn
+    title = real(SENSORS, Frame("ABC"), 1, 0.3, 0.7).axes[0].get_title()
+    assert "m(C) = 1 - m(A) - m(B) = 0.00" in title
