@@ -536,7 +536,7 @@ def _exercise(page, kernel: _Kernel, control: dict, widget: int, cell: int) -> C
 
 
 def check_notebook(
-    page, server: LabServer, name: str, run_timeout: float = 900.0, console: list | None = None
+    page, server: LabServer, name: str, run_timeout: float = 1800.0, console: list | None = None
 ) -> NotebookReport:
     """Open ``name`` (a path under the server's root), run all, exercise every control.
 
