@@ -23,7 +23,7 @@ sys.path.insert(0, str(HERE))  # labdriver lives beside this file
 # faults.ipynb is the self-test's planted-fault notebook, not a lesson: nbval must not run it
 collect_ignore_glob = ["*.ipynb"]
 
-from labdriver import REPORTS, chosen_notebooks  # noqa: E402
+from labdriver import REPORTS, chosen_notebooks, save_reports  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -87,21 +87,4 @@ def pytest_terminal_summary(terminalreporter):
     tr.write_line(" | ".join(k.ljust(width[k]) for k in keys))
     for r in rows:
         tr.write_line(" | ".join(str(r[k]).ljust(width[k]) for k in keys))
-    out = os.environ.get("AGBOT_BROWSER_REPORT")
-    if out:
-        import json
-
-        Path(out).write_text(
-            json.dumps(
-                [
-                    {
-                        **r.row(),
-                        "failures": r.failures,
-                        "controls_detail": [vars(c) for c in r.controls],
-                    }
-                    for r in REPORTS
-                ],
-                indent=1,
-                default=str,
-            )
-        )
+    save_reports()

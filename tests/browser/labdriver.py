@@ -38,6 +38,19 @@ REPO = Path(__file__).resolve().parents[2]
 REPORTS: list = []  # NotebookReports, printed as a table at the end of the run
 
 
+def save_reports() -> None:
+    """Write :data:`REPORTS` (rows, failures, every control's moves) to the JSON file named
+    by ``AGBOT_BROWSER_REPORT``, if set; called after each notebook and at the end."""
+    out = os.environ.get("AGBOT_BROWSER_REPORT")
+    if not out:
+        return
+    rows = [
+        {**r.row(), "failures": r.failures, "controls_detail": [vars(c) for c in r.controls]}
+        for r in REPORTS
+    ]
+    Path(out).write_text(json.dumps(rows, indent=1, default=str))
+
+
 def chosen_notebooks() -> list[Path]:
     """The lesson notebooks to test: all, or those whose names start with one of the
     comma-separated prefixes in ``AGBOT_BROWSER_NOTEBOOKS``."""

@@ -8,7 +8,7 @@ slider and dropdown changes its figure or table when moved (and is put back).
 from __future__ import annotations
 
 import pytest
-from labdriver import REPORTS, check_notebook, chosen_notebooks
+from labdriver import REPORTS, check_notebook, chosen_notebooks, save_reports
 
 pytestmark = pytest.mark.browser
 
@@ -18,4 +18,5 @@ def test_notebook_in_browser(notebook, lab, browser_page):
     page, console = browser_page
     report = check_notebook(page, lab, notebook, console=console)
     REPORTS.append(report)
+    save_reports()
     assert not report.failures, f"{notebook}:\n  " + "\n  ".join(report.failures)
