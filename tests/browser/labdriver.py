@@ -461,10 +461,14 @@ def _settle_snapshot(page, widget: int, quiet: float = 0.4, timeout: float = 30.
 
 
 def _control_value(page, cid: str, kind: str) -> str:
+    """The control's value as the student reads it: a slider's readout (its
+    ``aria-valuenow`` is rounded to one decimal, so 0.10 and 0.15 look alike there),
+    a dropdown's selected option."""
     if kind == "slider":
-        return page.locator(f'[data-agbot-control="{cid}"] .noUi-handle').first.get_attribute(
-            "aria-valuenow"
-        )
+        slider = page.locator(f'[data-agbot-control="{cid}"]').first
+        readout = slider.locator(".widget-readout").first
+        text = readout.inner_text().strip() if readout.count() else ""
+        return text or slider.locator(".noUi-handle").first.get_attribute("aria-valuenow")
     return page.locator(f'[data-agbot-control="{cid}"] select').first.input_value()
 
 
