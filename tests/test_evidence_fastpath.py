@@ -27,8 +27,9 @@ from agbot_lite.evidence import (
 from agbot_lite.evidence import _kernels as Kn
 from agbot_lite.evidence import _sparse as Sp
 from agbot_lite.evidence import reference as ref
+from agbot_lite.evidence.fusion import fuse_arrays
 from agbot_lite.evidence.mass import pignistic_array
-from agbot_lite.evidence.rules import combine_arrays, fuse_arrays
+from agbot_lite.evidence.rules import combine_arrays
 
 FRAMES = {n: Frame("ABCDEF"[:n]) for n in range(1, 7)}
 

@@ -28,8 +28,7 @@ from agbot_lite.evidence import (
     time_fusion,
 )
 from agbot_lite.evidence import _kernels as Kn
-from agbot_lite.evidence.fusion import sliding_fusion_arrays
-from agbot_lite.evidence.rules import fuse_arrays
+from agbot_lite.evidence.fusion import fuse_arrays, sliding_fusion_arrays
 
 ABC = Frame("ABC")
 

@@ -39,9 +39,6 @@ ALLOWED: dict[str, str] = {
     # un-shaken pose; the fix is that the drive carries that truth (FieldFrame) or that the
     # scoring moves above the detectors, e.g. into ablation.
     "robot reads simulator: rows.video -> synth.field": "rows-acc owns rows/video.py",
-    # evidence/rules <-> evidence/fusion: evidence owns the package; the change is to move
-    # the shared helper out of fusion (see the report of helper arch).
-    "cycle: evidence.fusion -> evidence.rules -> evidence.fusion": "evidence owns evidence/",
 }
 
 

@@ -17,18 +17,20 @@ from agbot_lite.evidence.bpa import bpa_from_classifier
 from agbot_lite.evidence.discount import discount  # noqa: F401  (Shafer discounting)
 from agbot_lite.evidence.frame import EvidenceError, Frame, FrameMismatchError
 from agbot_lite.evidence.fusion import (
+    METHODS,
     SpaceFusionResult,
     SpaceTimeFusion,
     SpaceTimeResult,
     TimeFusion,
     TimeFusionResult,
+    fuse,
     space_fusion,
     space_time_fusion,
     time_fusion,
 )
 from agbot_lite.evidence.mass import MassBatch, MassFunction
 from agbot_lite.evidence.measures import distance_matrix, entropy, jaccard_matrix, jousselme
-from agbot_lite.evidence.rules import METHODS, RULES, combine, conflict, fuse
+from agbot_lite.evidence.rules import RULES, combine, conflict
 
 __all__ = [
     "METHODS",

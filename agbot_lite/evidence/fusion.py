@@ -1,4 +1,15 @@
-"""The thesis's eight-step fusion in space (§6.5) and time (§6.6), batched and streaming.
+"""Multi-source fusion: the thesis's eight-step fusion in space (§6.5) and time (§6.6), batched
+and streaming, and the methods it is compared with.
+
+Multi-source methods, :func:`fuse` (``n`` bodies of evidence):
+
+``"dempster"``  sequential Dempster's rule ``((m1 ⊕ m2) ⊕ m3) ⊕ ...``;
+``"murphy"``    Murphy (2000): average the ``n`` masses, then combine the average with
+                itself ``n - 1`` times by Dempster's rule;
+``"deng"``      Deng et al. (2004): like Murphy, but a weighted average whose weights are
+                each source's support ``Σ_j (1 - d_J(m_i, m_j))`` from the Jousselme
+                distance, normalised (credibility);
+``"proposed"``  the thesis's eight-step algorithm (§6.5), :func:`space_fusion`.
 
 The eight steps, for ``n`` bodies of evidence ``m_1..m_n`` (sensors, or time steps):
 
@@ -25,7 +36,7 @@ code adds) so that a certain mass function (entropy 0) never makes a weight infi
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,10 +46,12 @@ from agbot_lite.evidence import _sparse as Sp
 from agbot_lite.evidence.frame import EvidenceError, Frame
 from agbot_lite.evidence.mass import MassBatch, MassFunction, check_same_frame
 from agbot_lite.evidence.measures import ENTROPY_KINDS
-from agbot_lite.evidence.rules import METHODS, fuse_arrays
+from agbot_lite.evidence.rules import deng_weights, deng_weights_from_distances
 
 #: Default floor on the belief entropies of step 5.
 ENTROPY_FLOOR = 1e-4
+
+METHODS = ("dempster", "murphy", "deng", "proposed")
 
 
 def eight_step_arrays(
@@ -677,3 +690,166 @@ __all__ = [
     "time_fusion",
 ]
 
+
+def _check_masses(masses: Iterable[MassFunction], what: str = "fuse") -> tuple[list, Frame]:
+    """``masses`` as a list (an iterator is read once) and their common closed-world frame."""
+    masses = list(masses)
+    if len(masses) == 0:
+        raise EvidenceError(f"{what} needs at least one mass function")
+    frame = check_same_frame(*masses)
+    if any(0 in m._focal() for m in masses):
+        raise EvidenceError(f"{what} needs closed-world mass functions (m(∅) = 0)")
+    return masses, frame
+
+
+def self_combine(
+    avg: np.ndarray, frame: Frame, n: int, count: np.ndarray | None = None
+) -> np.ndarray:
+    """``avg ⊕ avg ⊕ ... ⊕ avg`` (``n`` copies) by Dempster's rule, batched ``(..., 2**M)``.
+
+    Always the running result with ``avg``: ``r_1 = avg ⊕ avg``, ``r_k = r_{k-1} ⊕ avg``.
+    ``count`` ``(...)`` gives each batch item its own number of copies (at most ``n``; sliding
+    windows still filling up).  Self-combination never meets total conflict.
+    """
+    run = avg
+    for i in range(n - 1):
+        if count is None:
+            run = Kn.dempster(run, avg, frame)[0]
+        else:
+            active = count - 1 > i
+            run = run.copy()
+            run[active] = Kn.dempster(run[active], avg[active], frame)[0]
+    return run
+
+
+def _self_combine_sparse(avg: dict, n: int) -> dict:
+    """Sparse twin of :func:`self_combine` (self-combination never meets total conflict)."""
+    run = avg
+    for _ in range(n - 1):
+        run = Sp.dempster(run, avg)[0]
+    return run
+
+
+def fuse(masses: Iterable[MassFunction], method: str = "dempster") -> MassFunction:
+    """Fuse ``n`` bodies of evidence by a multi-source method (see the module docstring).
+
+    Parameters
+    ----------
+    masses : iterable of MassFunction
+        Closed-world mass functions over one frame (a list, tuple or iterator; read once).
+    method : str, default="dempster"
+        ``"dempster"``, ``"murphy"``, ``"deng"`` or ``"proposed"``.  One mass function is
+        returned unchanged by every method.
+
+    Returns
+    -------
+    MassFunction
+        The fused evidence, normalised to rounding however many sources are fused.
+    """
+    masses = list(masses)
+    if not masses:
+        raise EvidenceError("fuse needs at least one mass function")
+    if method not in METHODS:
+        raise EvidenceError(f"unknown fusion method {method!r}; choose one of {list(METHODS)}")
+    # one pass: frame, closed world and size of every source (the checks of _check_masses,
+    # whose messages are used when something is wrong)
+    first = masses[0]
+    frame = first.frame if isinstance(first, MassFunction) else None
+    focals, sparse = [], True
+    for m in masses:
+        if not isinstance(m, MassFunction) or (m.frame is not frame and m.frame != frame):
+            masses, frame = _check_masses(masses)
+        f = m._f if m._f is not None else m._focal()
+        if 0 in f:
+            raise EvidenceError("fuse needs closed-world mass functions (m(∅) = 0)")
+        sparse = sparse and len(f) <= 16
+        focals.append(f)
+    n = len(masses)
+    if n == 1:
+        return first
+    if method == "proposed":
+        return space_fusion(masses).fused
+    if not sparse:
+        return MassFunction._trusted(
+            frame, values=fuse_arrays(np.stack([m.values for m in masses]), frame, method)
+        )
+    if method == "dempster":
+        run = focals[0]
+        dempster = Sp.dempster
+        i = 1
+        try:
+            for i in range(1, n):
+                run = dempster(run, focals[i])[0]
+        except Kn.TotalConflictError as err:
+            raise Kn.TotalConflictError(
+                f"while combining source #{i} with sources 0..{i - 1}: {err}"
+            ) from None
+        return MassFunction._trusted(frame, run)
+    if method == "murphy":
+        return MassFunction._trusted(frame, _self_combine_sparse(Sp.average(focals), n))
+    w = deng_weights(np.stack([m.values for m in masses]), frame)
+    return MassFunction._trusted(
+        frame, _self_combine_sparse(Sp.average(focals, w.tolist()), n)
+    )
+
+
+def fuse_arrays(
+    x: np.ndarray,
+    frame: Frame,
+    method: str = "dempster",
+    *,
+    valid: np.ndarray | None = None,
+    distance_sums: np.ndarray | None = None,
+) -> np.ndarray:
+    """Vectorised :func:`fuse` over a batch: ``x`` ``(..., n, 2**M)`` → ``(..., 2**M)``.
+
+    Parameters
+    ----------
+    x : ndarray of shape (..., n, 2**M)
+        Closed-world mass vectors; the ``n`` sources of each batch item are fused.
+    frame : Frame
+        Their frame.
+    method : str, default="dempster"
+        As :func:`fuse`.
+    valid : ndarray of bool, shape (..., n), optional
+        Windows of different lengths padded to ``n``: ``valid`` is True on the members, which
+        must be the last ones of each item (sliding windows still filling up).
+    distance_sums : ndarray of shape (..., n), optional
+        ``Σ_j d_J(m_i, m_j)`` over each item's members, if already known (``"deng"`` and
+        ``"proposed"``).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim < 2 or x.shape[-1] != frame.n_subsets or x.shape[-2] == 0:
+        raise EvidenceError(
+            f"evidence array must have shape (..., n >= 1, {frame.n_subsets}), got {x.shape}"
+        )
+    if method not in METHODS:
+        raise EvidenceError(f"unknown fusion method {method!r}; choose one of {list(METHODS)}")
+    n = x.shape[-2]
+    count = None if valid is None else valid.sum(axis=-1)
+    if method == "dempster":
+        run = x[..., 0, :]
+        for i in range(1, n):
+            try:
+                if count is None:
+                    run = Kn.dempster(run, x[..., i, :], frame)[0]
+                else:
+                    # members are the last `count`: start at the first, combine the rest
+                    run = np.where((n - count == i)[..., None], x[..., i, :], run)
+                    later = n - count < i
+                    run[later] = Kn.dempster(run[later], x[..., i, :][later], frame)[0]
+            except Kn.TotalConflictError as err:
+                raise Kn.TotalConflictError(
+                    f"while combining source #{i} with the sources before it: {err}"
+                ) from None
+        return run
+    if method == "proposed":
+        return eight_step_arrays(x, frame, valid=valid, distance_sums=distance_sums)["fused"]
+    if method == "murphy":
+        avg = x.mean(axis=-2) if count is None else x.sum(axis=-2) / count[..., None]
+    else:
+        if distance_sums is None:
+            distance_sums = Kn.jousselme_pairwise(x, frame).sum(axis=-1)
+        w = deng_weights_from_distances(distance_sums, valid)
+        avg = np.einsum("...n,...nk->...k", w, x)
+    return self_combine(avg, frame, n, count)
