@@ -37,15 +37,10 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
     if args.json is not None:
         check_out_file(args.json, "--json", overwrite=args.overwrite)
     if args.save_tmg is not None:
+        from agbot_lite.rows.benchmark import check_tmg_folder
+
         out = Path(args.save_tmg)
-        if out.is_dir() and not args.overwrite:
-            held = sorted(p.relative_to(out).as_posix()
-                          for p in [*out.glob("*.tmg"), *out.glob("*/*.tmg")])
-            if held:
-                more = f" and {len(held) - 3} more" if len(held) > 3 else ""
-                raise FileExistsError(
-                    f"--save-tmg {out} already holds .tmg files ({', '.join(held[:3])}{more}); "
-                    "pass --overwrite to replace them, or choose another folder")
+        check_tmg_folder(out, overwrite=args.overwrite, option="--save-tmg")
         for m in methods:
             check_out_dir(out / m, "--save-tmg")
 
@@ -102,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
             methods,
             tmgem=args.tmgem,
             save_tmg=args.save_tmg,
+            overwrite=args.overwrite,
             progress=progress,
             on_missing=report_missing,
             settings=overrides,

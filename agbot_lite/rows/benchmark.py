@@ -140,6 +140,7 @@ def evaluate_folder(
     *,
     tmgem: str | Path | None = None,
     save_tmg: str | Path | None = None,
+    overwrite: bool = False,
     progress: Callable | None = None,
     on_missing: Callable[[CRBDItem], None] | None = None,
     settings: dict | None = None,
@@ -148,7 +149,8 @@ def evaluate_folder(
     """Score ``methods`` on every image of a CRBD-format folder.
 
     Images without a ``.crp`` are passed to ``on_missing`` and skipped.  ``save_tmg``
-    writes every image's three rows per method to ``<save_tmg>/<method>/<name>.tmg``.
+    writes every image's three rows per method to ``<save_tmg>/<method>/<name>.tmg``; a
+    folder already holding ``.tmg`` files raises FileExistsError unless ``overwrite``.
     ``progress`` wraps the item list (e.g. ``tqdm``).  ``settings`` override the CRBD
     settings of every detector (the same for every image), e.g. :func:`calibrate_folder`.
     ``n_jobs`` images are scored at once by :class:`joblib.Parallel` (1: in this process;
@@ -161,6 +163,8 @@ def evaluate_folder(
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    if save_tmg is not None:  # before any scoring: nothing is replaced unasked
+        check_tmg_folder(save_tmg, overwrite=overwrite)
     items = list(iter_crbd(images, gt, tmgem))
     detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
     if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
@@ -195,6 +199,26 @@ def scores_to_json(scores: list[ImageScore], settings: dict) -> dict:
         "summary": [asdict(s) for s in summarize(scores)],
         "images": [asdict(s) for s in scores],
     }
+
+
+def check_tmg_folder(folder: str | Path, *, overwrite: bool = False,
+                     option: str = "save_tmg") -> None:
+    """Refuse a ``save_tmg`` folder that already holds ``.tmg`` files, unless ``overwrite``.
+
+    Looks in ``folder`` and its method folders (``<folder>/<method>/*.tmg``): results of an
+    earlier run are never replaced silently.  The FileExistsError names ``option`` and the
+    first files found.
+    """
+    out = Path(folder)
+    if overwrite or not out.is_dir():
+        return
+    held = sorted(p.relative_to(out).as_posix() for p in [*out.glob("*.tmg"), *out.glob("*/*.tmg")])
+    if held:
+        more = f" and {len(held) - 3} more" if len(held) > 3 else ""
+        flag = "--overwrite" if option.startswith("--") else "overwrite=True"  # command or API
+        raise FileExistsError(
+            f"{option} {out} already holds .tmg files ({', '.join(held[:3])}{more}); "
+            f"pass {flag} to replace them, or choose another folder")
 
 
 def settings_for_camera(
