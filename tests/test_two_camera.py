@@ -130,6 +130,37 @@ def test_command_on_the_synthetic_pair(pair, tmp_path, capsys):
         np.testing.assert_allclose(np.array(fit["H"]), pair.H, atol=0.02 * np.abs(pair.H).max())
 
 
+def test_command_reports_the_three_error_figures(pair, tmp_path, capsys):
+    left, right = tmp_path / "l.png", tmp_path / "r.png"
+    cv2.imwrite(str(left), pair.left)
+    cv2.imwrite(str(right), pair.right)
+    # an outlier-free pair makes every estimator keep every corner: give RANSAC a threshold
+    # below the corner noise so that the inlier mean and the all-point mean differ
+    out = tmp_path / "h.json"
+    assert main(["two-camera-homography", str(left), str(right), "--ransac-threshold", "0.05",
+                 "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    report = json.loads(out.read_text())
+    # recomputed from the reported matrices and the corners found in the same files
+    calibration = TwoCameraHomography(ransac_threshold=0.05).fit(
+        cv2.imread(str(left)), cv2.imread(str(right)), order="bgr")
+    src, dst = calibration.left_corners, calibration.right_corners
+    differ = 0
+    for name, fit in report["estimators"].items():
+        errors = reprojection_errors(np.array(fit["H"]), src, dst)
+        kept = calibration.fits[name].inliers
+        assert fit["inliers"] == int(kept.sum()) > 0
+        assert fit["mean_error_px_per_point"] == pytest.approx(errors.mean(), rel=1e-9)
+        assert fit["inlier_mean_error_px_per_point"] == pytest.approx(errors[kept].mean(),
+                                                                      rel=1e-9)
+        assert fit["sum_squared_error_px2"] == pytest.approx(np.sum(errors**2), rel=1e-9)
+        assert fit["rms_error_px"] == pytest.approx(np.sqrt(np.mean(errors**2)), rel=1e-9)
+        differ += not kept.all() and fit["inlier_mean_error_px_per_point"] < fit[
+            "mean_error_px_per_point"]
+        assert f"sum of squares {fit['sum_squared_error_px2']:.3g} px²" in printed
+    assert differ >= 1  # at least one robust estimator dropped corners, and its view improves
+
+
 def test_command_errors_are_one_line(tmp_path, capsys):
     blank = tmp_path / "blank.png"
     cv2.imwrite(str(blank), np.full((240, 320, 3), 128, np.uint8))

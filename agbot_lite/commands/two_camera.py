@@ -2,8 +2,11 @@
 
 Finds the checkerboard's inner corners in both images, fits the left-to-right homography
 with each estimator of table 7.1 (least squares, RANSAC, LMedS, PROSAC) and prints, per
-estimator, the matrix and the mean reprojection error in px/point (left corners mapped
-onto the right image).  ``--json OUT`` writes the same as JSON.
+estimator, the matrix and the reprojection error (left corners mapped onto the right image)
+three ways, as :class:`~agbot_lite.vision.homography.HomographyFit` reports it: the mean over
+all corners in px/point (how table 7.1 is printed), the mean over the estimator's inliers, and
+the sum of squared distances in px² that §7.2.1 says is minimised.  ``--json OUT`` writes the
+same as JSON (``inlier_mean_error_px_per_point`` is null when an estimator kept no corner).
 """
 
 from __future__ import annotations
@@ -45,6 +48,10 @@ def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: f
                 "label": ESTIMATOR_LABELS[name],
                 "H": fit.H.tolist(),
                 "mean_error_px_per_point": fit.mean_error,
+                "inlier_mean_error_px_per_point": (
+                    fit.inlier_mean_error if fit.n_inliers else None  # JSON has no NaN
+                ),
+                "sum_squared_error_px2": fit.sum_squared_error,
                 "rms_error_px": fit.rms_error,
                 "inliers": fit.n_inliers,
             }
@@ -58,8 +65,11 @@ def format_report(report: dict) -> str:
     cols, rows = report["pattern"]
     lines = [f"{report['corners']} corners ({cols}x{rows}), homography {report['direction']}", ""]
     for name, fit in report["estimators"].items():
+        inlier = fit["inlier_mean_error_px_per_point"]
         lines.append(
-            f"{fit['label']} ({name}): {fit['mean_error_px_per_point']:.3f} px/point, "
+            f"{fit['label']} ({name}): {fit['mean_error_px_per_point']:.3f} px/point "
+            f"(inliers {'-' if inlier is None else f'{inlier:.3f}'} px/point, "
+            f"sum of squares {fit['sum_squared_error_px2']:.3g} px²), "
             f"{fit['inliers']}/{report['corners']} inliers"
         )
         for row in fit["H"]:
