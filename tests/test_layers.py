@@ -34,12 +34,7 @@ from agbot_lite._layers import (
 REPO = Path(__file__).resolve().parents[1]
 
 #: Known violations, ``rule: importer -> imported``, to remove once the owners' work lands.
-ALLOWED: dict[str, str] = {
-    # rows/video.py (rows-acc) scores a synthetic drive against synth.field.row_truth of the
-    # un-shaken pose; the fix is that the drive carries that truth (FieldFrame) or that the
-    # scoring moves above the detectors, e.g. into ablation.
-    "robot reads simulator: rows.video -> synth.field": "rows-acc owns rows/video.py",
-}
+ALLOWED: dict[str, str] = {}
 
 
 def _module_name(path: Path, root: Path) -> str:

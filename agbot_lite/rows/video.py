@@ -84,23 +84,20 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
     ``steady=True`` takes the truth from the camera *without* its vibration (the pose's
     pitch, roll and height reset to the drive's base values, heading and sideways drift
     kept): where the rows are relative to the vehicle, which is what steering needs and
-    what vibration hides.  ``steady=False`` uses each shaken frame's own truth.
+    what vibration hides (the drive's frames carry it as ``steady_truth``).
+    ``steady=False`` uses each shaken frame's own truth.
     """
-    from agbot_lite.synth.field import row_truth
-
     frames = drive.frames
-    base = drive.params
     truth0 = frames[0].truth
     y_ref = 0.75 * (truth0.height - 1) if y_ref is None else float(y_ref)
     row = int(round(y_ref))
     truth = np.zeros((len(frames), len(ks), 2))
     detections = []
     for i, frame in enumerate(frames):
-        t = frame.truth
-        if steady:
-            t = row_truth(frame.params.replace(pitch_deg=base.pitch_deg,
-                                               roll_deg=base.roll_deg,
-                                               cam_height=base.cam_height))
+        t = frame.steady_truth if steady else frame.truth
+        if t is None:
+            raise ValueError(f"frame {i} has no steady_truth (not a drive frame); "
+                             "pass steady=False")
         truth[i, :, 0] = t.columns(np.asarray(ks))[row - t.first_row]
         truth[i, :, 1] = y_ref
         if frame.lost:

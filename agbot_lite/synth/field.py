@@ -203,7 +203,10 @@ class FieldFrame:
     :class:`FieldParams` used; ``seed``; ``lost`` True for a dropped video frame (then
     ``image`` is all black and ``labels`` all :data:`SOIL`, while ``truth`` still says where
     the rows really were); ``ground`` (H, W, 2) float32 ground coordinates X, Y of each
-    pixel in metres (NaN above the horizon); ``time`` in seconds for drive frames.
+    pixel in metres (NaN above the horizon); ``time`` in seconds for drive frames;
+    ``steady_truth`` (drive frames only) the truth of the same pose without the camera's
+    vibration (pitch, roll and height reset to the drive's base values, heading and drift
+    kept): where the rows are relative to the vehicle, which a tracker should follow.
     """
 
     image: np.ndarray
@@ -214,6 +217,7 @@ class FieldFrame:
     lost: bool = False
     ground: np.ndarray | None = field(default=None, repr=False)
     time: float = 0.0
+    steady_truth: CropRowTruth | None = field(default=None, repr=False)
 
     @property
     def crop_mask(self) -> np.ndarray:
@@ -675,11 +679,14 @@ def render_drive(
         lost = i > 0 and rng.uniform() < lost_prob
         frame_rng = np.random.default_rng([int(seed), 3, i])
         truth = row_truth(pose)
+        steady = row_truth(pose.replace(pitch_deg=base.pitch_deg, roll_deg=base.roll_deg,
+                                        cam_height=base.cam_height))
         if lost:
             image = np.zeros((pose.height, pose.width, 3), np.uint8)
             labels = np.zeros((pose.height, pose.width), np.uint8)
             ground = None
         else:
             image, labels, ground = _render(pose, int(seed), frame_rng)
-        frames.append(FieldFrame(image, labels, truth, pose, int(seed), lost, ground, i / fps))
+        frames.append(FieldFrame(image, labels, truth, pose, int(seed), lost, ground, i / fps,
+                                 steady))
     return DriveSequence(frames, base, float(fps), float(speed), int(seed))
