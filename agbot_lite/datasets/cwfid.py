@@ -1,0 +1,342 @@
+"""The Crop/Weed Field Image Dataset (CWFID) format: images, vegetation masks, plant annotations.
+
+A CWFID-format folder holds, for each image number ``NNN``::
+
+    images/NNN_image.png            colour image (CWFID: false colour, see below)
+    masks/NNN_mask.png              vegetation truth, single channel: 0 = plant, 255 = soil
+    annotations/NNN_annotation.png  plant type per pixel (BGR): green = crop, red = weed
+    annotations/NNN_annotation.yaml the same as polygons (only read when the PNG is absent)
+
+(S. Haug, J. Ostermann, CVPPP workshop, ECCV 2014.)  The real images are false colour:
+the green channel holds near-infrared and red and blue both hold the red band, so the
+image's "RGB" is (R, NIR, R).  Nothing here depends on that; it only explains why green
+vegetation indices work on it at all (plants are bright in NIR).
+
+:func:`load_cwfid` reads a folder into :class:`CwfidImage` records (image, vegetation
+mask with plant = True, plants); :func:`plant_patches` cuts one square patch per plant.
+A folder without ``annotations/`` still loads (images and masks, no plants).  A missing or
+unreadable file is an error naming it; nothing is guessed.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+#: Plant types, index order of the labels that :func:`plant_patches` returns.
+PLANT_TYPES = ("crop", "weed")
+#: Annotation PNG colours (BGR, as OpenCV reads them) of each plant type.
+ANNOTATION_BGR = {"crop": (0, 255, 0), "weed": (0, 0, 255)}
+#: Default smallest plant (pixels): smaller annotation components are specks (a few
+#: pixels of a neighbour's outline), not plants; 400 px is a 20 x 20 square at 1296 x 966.
+MIN_PLANT_AREA = 400
+_IMAGE_NAME = re.compile(r"^(\d+)_image\.png$")
+
+
+@dataclass(frozen=True)
+class Plant:
+    """One annotated plant.
+
+    ``polygon`` (K, 2) int32 outline (x, y) in pixels; ``type`` 'crop' or 'weed';
+    ``box`` (x, y, w, h) in pixels, the axis-aligned bounding box; ``area`` in pixels.
+    """
+
+    polygon: np.ndarray
+    type: str
+    box: tuple[int, int, int, int]
+    area: int
+
+    @property
+    def label(self) -> int:
+        """Index of :attr:`type` in :data:`PLANT_TYPES`."""
+        return PLANT_TYPES.index(self.type)
+
+
+@dataclass(frozen=True)
+class CwfidImage:
+    """One CWFID image: ``image`` (H, W, 3) uint8 RGB, ``mask`` (H, W) bool (plant = True),
+    ``plants`` (empty when the folder has no annotations), ``number`` (the NNN), ``path``."""
+
+    number: str
+    image: np.ndarray
+    mask: np.ndarray
+    plants: tuple[Plant, ...]
+    path: Path
+    annotated: bool
+
+
+def is_cwfid_folder(root: Path | str) -> bool:
+    """True when ``root`` has ``images/`` with at least one ``NNN_image.png`` and ``masks/``."""
+    root = Path(root)
+    images = root / "images"
+    return (
+        images.is_dir()
+        and (root / "masks").is_dir()
+        and any(_IMAGE_NAME.match(p.name) for p in images.iterdir())
+    )
+
+
+def image_numbers(root: Path | str) -> list[str]:
+    """The image numbers ``NNN`` of a CWFID folder, sorted; an error when there are none."""
+    root = Path(root)
+    if not (root / "images").is_dir():
+        raise FileNotFoundError(f"{root} is not a CWFID folder: {root / 'images'} does not exist")
+    numbers = sorted(
+        m.group(1) for p in (root / "images").iterdir() if (m := _IMAGE_NAME.match(p.name))
+    )
+    if not numbers:
+        raise ValueError(f"{root / 'images'} holds no NNN_image.png file")
+    return numbers
+
+
+def _read(path: Path, flags: int) -> np.ndarray:
+    if not path.is_file():
+        raise FileNotFoundError(f"missing CWFID file {path}")
+    data = np.fromfile(str(path), np.uint8)
+    image = cv2.imdecode(data, flags) if data.size else None
+    if image is None:
+        raise ValueError(f"{path} is not an image OpenCV can read")
+    return image
+
+
+def read_mask(path: Path | str) -> np.ndarray:
+    """A CWFID vegetation mask file as bool (H, W), plant = True (the file stores plant as 0)."""
+    path = Path(path)
+    mask = _read(path, cv2.IMREAD_GRAYSCALE)
+    values = np.unique(mask)
+    if not np.isin(values, (0, 255)).all():
+        # CWFID masks are strictly binary; anything else is not a CWFID mask
+        raise ValueError(f"{path} is not a CWFID mask: values {values[:6]} (expected 0 and 255)")
+    return mask == 0
+
+
+def plants_from_annotation(annotation_bgr: np.ndarray, min_area: int = 0) -> tuple[Plant, ...]:
+    """Plants of an annotation image (BGR): one per connected component of each colour.
+
+    ``min_area``: components smaller than this (pixels) are dropped (annotation specks).
+    Components are 8-connected; the polygon is the outer contour of the component.
+    """
+    plants = []
+    for kind in PLANT_TYPES:
+        layer = np.all(annotation_bgr == ANNOTATION_BGR[kind], axis=2).astype(np.uint8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(layer, connectivity=8)
+        for k in range(1, n):
+            x, y, w, h, area = (int(v) for v in stats[k])
+            if area < min_area:
+                continue
+            component = (labels[y : y + h, x : x + w] == k).astype(np.uint8)
+            contours, _ = cv2.findContours(component, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+            outline = max(contours, key=cv2.contourArea).reshape(-1, 2) + (x, y)
+            plants.append(Plant(outline.astype(np.int32), kind, (x, y, w, h), area))
+    return tuple(sorted(plants, key=lambda p: (p.box[1], p.box[0])))
+
+
+def plants_from_yaml(
+    path: Path | str, shape: tuple[int, int], min_area: int = 0
+) -> tuple[Plant, ...]:
+    """Plants of a CWFID ``NNN_annotation.yaml`` (polygons with ``type: crop|weed``).
+
+    ``shape`` (H, W) of the image, to clip the polygons and measure their area.
+    Needs PyYAML (``pip install pyyaml``); only used when the annotation PNG is absent.
+    """
+    path = Path(path)
+    try:
+        import yaml
+    except ImportError as error:
+        raise ImportError(f"reading {path} needs PyYAML: pip install 'pyyaml>=6,<7'") from error
+    try:
+        doc = yaml.safe_load(path.read_text())
+        entries = doc["annotation"] or []
+        polys = [
+            (
+                e["type"],
+                np.stack(  # a one-point "polygon" is stored as scalars
+                    [np.atleast_1d(e["points"]["x"]), np.atleast_1d(e["points"]["y"])], 1
+                ).astype(np.float64),
+            )
+            for e in entries
+        ]
+    except (yaml.YAMLError, KeyError, TypeError, ValueError) as error:
+        raise ValueError(f"{path} is not a CWFID annotation file: {error}") from error
+    plants = []
+    for kind, points in polys:
+        if kind not in PLANT_TYPES:
+            raise ValueError(f"{path}: unknown plant type {kind!r} (expected crop or weed)")
+        outline = np.round(points).astype(np.int32)
+        layer = np.zeros(shape, np.uint8)
+        cv2.fillPoly(layer, [outline], 1)
+        area = int(layer.sum())
+        if area < max(min_area, 1):
+            continue
+        x, y, w, h = cv2.boundingRect(layer)
+        plants.append(Plant(outline, kind, (x, y, w, h), area))
+    return tuple(sorted(plants, key=lambda p: (p.box[1], p.box[0])))
+
+
+def read_cwfid_image(root: Path | str, number: str, min_area: int = MIN_PLANT_AREA) -> CwfidImage:
+    """Image ``number`` (e.g. ``"002"``) of the CWFID folder ``root``.
+
+    ``min_area``: plants smaller than this (pixels) are dropped.
+    The mask must exist and match the image size; annotations are optional (no
+    ``annotations/`` folder: no plants, ``annotated=False``), but when the folder exists
+    the image's PNG or YAML must be in it.
+    """
+    root = Path(root)
+    path = root / "images" / f"{number}_image.png"
+    image = cv2.cvtColor(_read(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    mask_path = root / "masks" / f"{number}_mask.png"
+    mask = read_mask(mask_path)
+    if mask.shape != image.shape[:2]:
+        raise ValueError(f"{mask_path} is {mask.shape}, its image {path.name} {image.shape[:2]}")
+    folder = root / "annotations"
+    if not folder.is_dir():
+        return CwfidImage(number, image, mask, (), path, False)
+    png, yml = folder / f"{number}_annotation.png", folder / f"{number}_annotation.yaml"
+    if png.is_file():
+        annotation = _read(png, cv2.IMREAD_COLOR)
+        if annotation.shape[:2] != image.shape[:2]:
+            raise ValueError(f"{png} is {annotation.shape[:2]}, its image {image.shape[:2]}")
+        plants = plants_from_annotation(annotation, min_area)
+    elif yml.is_file():
+        plants = plants_from_yaml(yml, image.shape[:2], min_area)
+    else:
+        raise FileNotFoundError(f"missing CWFID annotation {png} (or {yml.name})")
+    return CwfidImage(number, image, mask, plants, path, True)
+
+
+def iter_cwfid(
+    root: Path | str, numbers: Sequence[str] | None = None, min_area: int = MIN_PLANT_AREA
+) -> Iterator[CwfidImage]:
+    """Yield the images of a CWFID folder one at a time (each is ~4 MB in memory)."""
+    for number in image_numbers(root) if numbers is None else numbers:
+        yield read_cwfid_image(root, number, min_area)
+
+
+def load_cwfid(root: Path | str, min_area: int = MIN_PLANT_AREA) -> list[CwfidImage]:
+    """All images of a CWFID folder, in number order (see :func:`read_cwfid_image`)."""
+    return list(iter_cwfid(root, min_area=min_area))
+
+
+# ----------------------------------------------------------------------------- patches
+def square_box(box: tuple[int, int, int, int], margin: float = 0.1) -> tuple[int, int, int]:
+    """The square around a (x, y, w, h) box: ``(x0, y0, side)`` in pixels.
+
+    Centred on the box; ``side = round(max(w, h) * (1 + 2 * margin))``, i.e. ``margin`` is
+    the fraction of the longer side added on each side (0.1: 10 % context all round).
+    """
+    if margin < 0:
+        raise ValueError(f"margin must be >= 0, got {margin}")
+    x, y, w, h = box
+    side = max(1, round(max(w, h) * (1 + 2 * margin)))
+    cx, cy = x + w / 2, y + h / 2
+    return round(cx - side / 2), round(cy - side / 2), side
+
+
+def crop_square(image: np.ndarray, x0: int, y0: int, side: int, size: int) -> np.ndarray:
+    """The ``side`` square at (x0, y0) resized to ``size``; beyond the border it is mirrored.
+
+    Mirroring (``cv2.BORDER_REFLECT_101``) keeps soil texture at the edge instead of black
+    bars, which a classifier could otherwise learn as "plants near the border".
+    """
+    h, w = image.shape[:2]
+    pad = max(0, -x0, -y0, x0 + side - w, y0 + side - h)
+    if pad:
+        reflect = min(pad, min(h, w) - 1)
+        image = cv2.copyMakeBorder(
+            image, reflect, reflect, reflect, reflect, cv2.BORDER_REFLECT_101
+        )
+        if pad > reflect:  # a square wider than the image itself: fill the rest plainly
+            image = cv2.copyMakeBorder(
+                image, *(pad - reflect,) * 4, cv2.BORDER_CONSTANT, value=(0, 0, 0)
+            )
+        x0, y0 = x0 + pad, y0 + pad
+    patch = image[y0 : y0 + side, x0 : x0 + side]
+    interp = cv2.INTER_AREA if side > size else cv2.INTER_LINEAR
+    return cv2.resize(patch, (size, size), interpolation=interp)
+
+
+@dataclass(frozen=True)
+class PlantPatches:
+    """Per-plant patches: ``images`` (N, size, size, 3) uint8 RGB, ``labels`` (N,) index into
+    ``class_names`` (crop 0, weed 1), ``groups`` (N,) the image number of each plant (for
+    grouped cross-validation), ``plants`` the :class:`Plant` records."""
+
+    images: np.ndarray
+    labels: np.ndarray
+    groups: np.ndarray
+    plants: tuple[Plant, ...]
+    class_names: tuple[str, ...] = PLANT_TYPES
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+
+def plant_patches(
+    records: Sequence[CwfidImage], margin: float = 0.1, size: int = 128
+) -> PlantPatches:
+    """One square patch per annotated plant (:func:`square_box`, :func:`crop_square`).
+
+    ``margin``: context around the plant's bounding box, as a fraction of its longer side
+    on each side; ``size``: side of the output patches in pixels.  Images without plants
+    contribute nothing; no plant at all is an error.
+    """
+    if size < 8:
+        raise ValueError(f"size must be >= 8 pixels, got {size}")
+    images, labels, groups, plants = [], [], [], []
+    for rec in records:
+        for plant in rec.plants:
+            images.append(crop_square(rec.image, *square_box(plant.box, margin), size))
+            labels.append(plant.label)
+            groups.append(rec.number)
+            plants.append(plant)
+    if not images:
+        raise ValueError("no annotated plant in these images (is there an annotations/ folder?)")
+    return PlantPatches(
+        np.stack(images), np.asarray(labels, np.int64), np.asarray(groups), tuple(plants)
+    )
+
+
+def write_synthetic_cwfid(
+    root: Path | str,
+    n_images: int = 4,
+    shape: tuple[int, int] = (192, 256),
+    seed: int = 0,
+    annotations: bool = True,
+) -> Path:
+    """Write a tiny CWFID-format folder of synthetic images (for tests and offline demos).
+
+    Soil is reddish-grey noise; crops are round blobs and weeds elongated ellipses, both
+    bright in the green channel like plants in NIR; one plant per image quadrant.
+    Returns ``root``.
+    """
+    root = Path(root)
+    rng = np.random.default_rng(seed)
+    for sub in ("images", "masks") + (("annotations",) if annotations else ()):
+        (root / sub).mkdir(parents=True, exist_ok=True)
+    h, w = shape
+    for i in range(n_images):
+        soil = rng.normal(110, 12, (h, w, 1)).clip(0, 255)
+        image = np.concatenate([soil, soil * 0.8, soil], axis=2).astype(np.uint8)  # RGB, R = B
+        annotation = np.zeros((h, w, 3), np.uint8)
+        for k in range(4):
+            kind = PLANT_TYPES[(i + k) % 2]
+            # one plant per quadrant, jittered: plants never touch, so each is one component
+            cx = (2 * (k % 2) + 1) * w // 4 + int(rng.integers(-8, 9))
+            cy = (2 * (k // 2) + 1) * h // 4 + int(rng.integers(-8, 9))
+            axes = (20, 20) if kind == "crop" else (30, 12)
+            layer = np.zeros((h, w), np.uint8)
+            cv2.ellipse(layer, (cx, cy), axes, float(rng.uniform(0, 180)), 0, 360, 1, -1)
+            on = layer > 0
+            image[on] = (70, 200, 70) if kind == "crop" else (90, 170, 90)
+            annotation[on] = ANNOTATION_BGR[kind]
+        mask = np.where(annotation.any(axis=2), 0, 255).astype(np.uint8)
+        cv2.imwrite(str(root / "images" / f"{i + 1:03d}_image.png"), image[..., ::-1])
+        cv2.imwrite(str(root / "masks" / f"{i + 1:03d}_mask.png"), mask)
+        if annotations:
+            cv2.imwrite(str(root / "annotations" / f"{i + 1:03d}_annotation.png"), annotation)
+    return root

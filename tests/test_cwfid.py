@@ -1,0 +1,188 @@
+"""CWFID-format reading: a synthetic folder written here, and the real images when present."""
+
+from __future__ import annotations
+
+import shutil
+
+import cv2
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.cwfid import (
+    PLANT_TYPES,
+    crop_square,
+    image_numbers,
+    is_cwfid_folder,
+    load_cwfid,
+    plant_patches,
+    plants_from_annotation,
+    plants_from_yaml,
+    read_cwfid_image,
+    read_mask,
+    square_box,
+    write_synthetic_cwfid,
+)
+
+
+@pytest.fixture
+def folder(tmp_path):
+    return write_synthetic_cwfid(tmp_path / "cwfid", n_images=3, seed=1)
+
+
+def test_synthetic_folder_round_trip(folder):
+    assert is_cwfid_folder(folder)
+    assert image_numbers(folder) == ["001", "002", "003"]
+    records = load_cwfid(folder, min_area=0)
+    assert len(records) == 3
+    for rec in records:
+        assert rec.image.shape == (192, 256, 3) and rec.image.dtype == np.uint8
+        assert rec.mask.dtype == bool and rec.annotated
+        # the mask file stores plant as 0: after reading, plants are True and every
+        # annotated plant pixel lies inside the vegetation mask
+        annotation = cv2.imread(str(folder / "annotations" / f"{rec.number}_annotation.png"))
+        assert np.array_equal(rec.mask, annotation.any(axis=2))
+        assert rec.plants and {p.type for p in rec.plants} <= set(PLANT_TYPES)
+        for p in rec.plants:
+            x, y, w, h = p.box
+            assert rec.mask[y : y + h, x : x + w].any()
+            # the outline spans exactly the box
+            assert cv2.boundingRect(p.polygon) == p.box
+
+
+def test_plants_from_annotation_colours_and_min_area():
+    ann = np.zeros((50, 60, 3), np.uint8)
+    ann[5:15, 5:25] = (0, 255, 0)  # crop, 200 px, box (5, 5, 20, 10)
+    ann[30:34, 40:44] = (0, 0, 255)  # weed, 16 px
+    plants = plants_from_annotation(ann)
+    assert [(p.type, p.box, p.area) for p in plants] == [
+        ("crop", (5, 5, 20, 10), 200),
+        ("weed", (40, 30, 4, 4), 16),
+    ]
+    assert [p.label for p in plants] == [0, 1]
+    assert [p.type for p in plants_from_annotation(ann, min_area=20)] == ["crop"]
+
+
+def test_yaml_annotations_when_png_is_absent(folder):
+    (folder / "annotations" / "001_annotation.png").unlink()
+    (folder / "annotations" / "001_annotation.yaml").write_text(
+        "filename: 001_image.png\nannotation:\n"
+        "- type: weed\n  points:\n"
+        "    x: [10.0, 60.0, 60.0, 10.0]\n    y: [20.0, 20.0, 50.0, 50.0]\n"
+        "- type: crop\n  points: {x: 5.0, y: 5.0}\n"
+    )
+    rec = read_cwfid_image(folder, "001", min_area=0)
+    assert [p.type for p in rec.plants] == ["crop", "weed"]  # one-point polygon kept at 1 px
+    weed = rec.plants[1]
+    assert weed.box == (10, 20, 51, 31)
+    yaml_path = folder / "annotations" / "001_annotation.yaml"
+    assert [p.type for p in plants_from_yaml(yaml_path, (192, 256), 10)] == ["weed"]
+
+
+def test_bad_yaml_names_the_file(folder):
+    (folder / "annotations" / "002_annotation.png").unlink()
+    bad = folder / "annotations" / "002_annotation.yaml"
+    bad.write_text("annotation:\n- type: tree\n  points: {x: [1, 2, 3], y: [1, 2, 3]}\n")
+    with pytest.raises(ValueError, match="002_annotation.yaml.*tree"):
+        read_cwfid_image(folder, "002")
+
+
+def test_missing_and_unreadable_files_are_named(folder):
+    (folder / "masks" / "002_mask.png").unlink()
+    with pytest.raises(FileNotFoundError, match="002_mask.png"):
+        load_cwfid(folder)
+    (folder / "images" / "003_image.png").write_bytes(b"not a png")
+    with pytest.raises(ValueError, match="003_image.png"):
+        read_cwfid_image(folder, "003")
+    (folder / "annotations" / "001_annotation.png").unlink()
+    with pytest.raises(FileNotFoundError, match="001_annotation.png"):
+        read_cwfid_image(folder, "001")
+
+
+def test_mask_must_be_binary(tmp_path):
+    path = tmp_path / "m.png"
+    cv2.imwrite(str(path), np.full((4, 4), 128, np.uint8))
+    with pytest.raises(ValueError, match="m.png"):
+        read_mask(path)
+
+
+def test_folder_without_annotations_gives_images_and_masks(tmp_path):
+    root = write_synthetic_cwfid(tmp_path / "plain", n_images=2, annotations=False)
+    records = load_cwfid(root)
+    assert len(records) == 2 and all(not r.annotated and r.plants == () for r in records)
+    assert all(r.mask.any() for r in records)
+    with pytest.raises(ValueError, match="no annotated plant"):
+        plant_patches(records)
+
+
+def test_not_a_cwfid_folder(tmp_path):
+    assert not is_cwfid_folder(tmp_path)
+    with pytest.raises(FileNotFoundError, match="images"):
+        load_cwfid(tmp_path)
+    (tmp_path / "images").mkdir()
+    with pytest.raises(ValueError, match="NNN_image.png"):
+        load_cwfid(tmp_path)
+
+
+def test_square_box_and_mirrored_crop():
+    assert square_box((10, 20, 40, 20), margin=0.0) == (10, 10, 40)
+    assert square_box((10, 20, 40, 20), margin=0.25) == (0, 0, 60)
+    with pytest.raises(ValueError, match="margin"):
+        square_box((0, 0, 1, 1), -0.1)
+    image = np.zeros((20, 30, 3), np.uint8)
+    image[:, :6] = 200  # bright strip at the left edge (columns 0-5)
+    patch = crop_square(image, -5, 0, 10, 10)  # half outside: mirrored, not black
+    assert patch.shape == (10, 10, 3)
+    assert (patch == 200).all()  # columns -5..-1 mirror columns 5..1
+
+
+def test_plant_patches_labels_groups_and_size(folder):
+    records = load_cwfid(folder, min_area=0)
+    patches = plant_patches(records, margin=0.2, size=64)
+    n = sum(len(r.plants) for r in records)
+    assert patches.images.shape == (n, 64, 64, 3) and len(patches) == n
+    assert list(patches.labels) == [p.label for r in records for p in r.plants]
+    assert list(patches.groups) == [r.number for r in records for _ in r.plants]
+    # synthetic crops are (70, 200, 70), weeds (90, 170, 90): each patch centre shows its type
+    centre = patches.images[:, 32, 32]
+    expected = np.where(patches.labels[:, None] == 0, (70, 200, 70), (90, 170, 90))
+    assert (np.abs(centre.astype(int) - expected) <= 2).all()
+
+
+# ----------------------------------------------------------------------------- real data
+@pytest.fixture(scope="module")
+def real(shared):
+    root = shared / "data" / "cwfid"
+    if not root.is_dir():
+        pytest.skip(f"needs the CWFID images in {root}")
+    return root
+
+
+def test_real_cwfid_folder(real):
+    numbers = image_numbers(real)
+    assert len(numbers) == 39 and "028" not in numbers
+    rec = read_cwfid_image(real, numbers[0])
+    assert rec.image.shape == (966, 1296, 3)
+    # false colour: the red band sits in both red and blue
+    assert np.array_equal(rec.image[..., 0], rec.image[..., 2])
+    assert 0.005 < rec.mask.mean() < 0.5  # plants are the minority
+    # plants lie on vegetation
+    for p in rec.plants:
+        x, y, w, h = p.box
+        assert rec.mask[y : y + h, x : x + w].mean() > 0.2
+
+
+def test_real_plant_counts(real, tmp_path):
+    records = load_cwfid(real)
+    patches = plant_patches(records, size=32)
+    counts = np.bincount(patches.labels, minlength=2)
+    # the shared README's figure: 317 plants, 107 crop and 210 weed
+    assert len(patches) == 317 and tuple(counts) == (107, 210)
+    assert len(set(patches.groups)) == 39
+    # a copy without annotations still loads images and masks
+    copy = tmp_path / "noann"
+    for sub in ("images", "masks"):
+        (copy / sub).mkdir(parents=True)
+        name = f"{records[0].number}_{sub[:-1]}.png"
+        shutil.copy(real / sub / name, copy / sub / name)
+    rec = load_cwfid(copy)[0]
+    assert rec.plants == () and np.array_equal(rec.mask, records[0].mask)
