@@ -1,0 +1,152 @@
+"""``python -m agbot_lite weeds-eval --model MODEL --data DIR [--json OUT]``.
+
+Scores a model written by ``weeds-train`` on a CWFID-format folder (one patch per
+annotated plant) or a class-per-folder image set: accuracy, balanced accuracy, per-class
+precision / recall / F1 / support and the confusion matrix (rows: truth, columns:
+prediction).  For a CWFID folder it also segments the vegetation of every image (with the
+model's pixel vegetation model when it has one, else ExG + Otsu + opening/closing) and
+reports the mean IoU against the masks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+
+def evaluate(model_path: Path, data: Path, progress: bool = True) -> dict:
+    """The scores as a JSON-ready dict (keys documented in docs/commands.md)."""
+    from sklearn.metrics import (
+        balanced_accuracy_score,
+        confusion_matrix,
+        precision_recall_fscore_support,
+    )
+
+    from agbot_lite.commands.weeds_train import print_warnings
+    from agbot_lite.weeds.plant_data import load_plant_data
+    from agbot_lite.weeds.plants import PlantClassifier
+
+    clf = PlantClassifier.load(model_path)
+    clf.progress = progress
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        data_set = load_plant_data(data, clf.input_size, clf.class_names, need_labels=False)
+    print_warnings(caught)
+    names = list(clf.class_names)
+    result: dict = {
+        "model": str(model_path),
+        "data": str(data),
+        "layout": data_set.layout,
+        "classes": names,
+        "n": int(len(data_set.labels)),
+        "skipped": list(data_set.skipped),
+    }
+    if len(data_set.labels):
+        y, pred = data_set.labels, clf.predict(data_set.images)
+        labels = list(range(len(names)))
+        p, r, f, s = precision_recall_fscore_support(y, pred, labels=labels, zero_division=0)
+        result.update(
+            accuracy=float((pred == y).mean()),
+            balanced_accuracy=float(balanced_accuracy_score(y, pred)),
+            per_class={
+                n: {
+                    "precision": float(p[k]),
+                    "recall": float(r[k]),
+                    "f1": float(f[k]),
+                    "support": int(s[k]),
+                }
+                for k, n in enumerate(names)
+            },
+            confusion=confusion_matrix(y, pred, labels=labels).tolist(),
+        )
+    else:
+        result.update(accuracy=None, balanced_accuracy=None, per_class={}, confusion=[])
+    if data_set.layout == "cwfid":
+        result.update(vegetation_scores(clf, data_set.records))
+    return result
+
+
+def vegetation_scores(clf, records) -> dict:
+    """Mean and per-image IoU of the segmented vegetation against the CWFID masks."""
+    import numpy as np
+
+    from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
+
+    ious = {}
+    for rec in records:
+        if clf.vegetation_ is not None:
+            mask = clf.vegetation_.predict(rec.image)
+        else:
+            mask = segment_vegetation(rec.image, "rgb", index="exg", kernel_size=5).mask
+        ious[rec.number] = mask_iou(mask, rec.mask)
+    method = "pixel model" if clf.vegetation_ is not None else "ExG + Otsu + open-close (5 px)"
+    return {
+        "vegetation_iou": float(np.mean(list(ious.values()))),
+        "vegetation_method": method,
+        "vegetation_iou_per_image": ious,
+    }
+
+
+def print_report(result: dict) -> None:
+    names = result["classes"]
+    print(f"{result['n']} plants scored from {result['data']} ({result['layout']})")
+    if result["accuracy"] is not None:
+        print(f"accuracy           {result['accuracy']:.4f}")
+        print(f"balanced accuracy  {result['balanced_accuracy']:.4f}")
+        print(f"{'class':<14}{'precision':>10}{'recall':>8}{'f1':>8}{'support':>9}")
+        for name in names:
+            c = result["per_class"][name]
+            print(
+                f"{name:<14}{c['precision']:>10.4f}{c['recall']:>8.4f}{c['f1']:>8.4f}"
+                f"{c['support']:>9d}"
+            )
+        width = max(len(n) for n in names) + 2
+        print("confusion (rows: truth, columns: predicted)")
+        print(" " * width + "".join(f"{n:>{width}}" for n in names))
+        for name, row in zip(names, result["confusion"], strict=True):
+            print(f"{name:<{width}}" + "".join(f"{v:>{width}d}" for v in row))
+    else:
+        print("no annotated plants: classification not scored")
+    if "vegetation_iou" in result:
+        print(
+            f"vegetation IoU     {result['vegetation_iou']:.4f} "
+            f"(mean over {len(result['vegetation_iou_per_image'])} images, "
+            f"{result['vegetation_method']})"
+        )
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        if args.json is not None:
+            from agbot_lite.commands.weeds_train import check_output_path
+
+            check_output_path(args.json)
+        result = evaluate(args.model, args.data)
+        print_report(result)
+        if args.json is not None:
+            args.json.write_text(json.dumps(result, indent=2) + "\n")
+            print(f"wrote {args.json}")
+    except (OSError, ValueError, ImportError, RuntimeError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "weeds-eval",
+        help="score a weeds-train model on a CWFID folder or class-per-folder image set",
+        description=__doc__.split("\n\n")[1],
+    )
+    parser.add_argument("--model", type=Path, required=True, help="a file written by weeds-train")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        required=True,
+        help="CWFID-format folder or DIR/<class>/<image> folders",
+    )
+    parser.add_argument("--json", type=Path, default=None, help="also write the scores here")
+    parser.set_defaults(func=run)

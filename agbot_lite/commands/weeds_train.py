@@ -1,0 +1,147 @@
+"""``python -m agbot_lite weeds-train --data DIR --out MODEL [--kind transfer|cnn]``.
+
+Trains a plant classifier (:class:`agbot_lite.weeds.plants.PlantClassifier`) on either a
+CWFID-format folder (classes ``crop`` and ``weed``, one patch per annotated plant; a
+pixel vegetation model is trained on its masks as well and stored in the same file) or a
+class-per-folder image set (``DIR/<class>/<image>``), detected automatically.
+
+The output path is checked before any training (its folder must exist and be writable;
+an existing file is replaced only when it is itself a model written by this command).
+Unreadable images are skipped with a ``warning:`` line naming them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+
+def check_output_path(out: Path) -> None:
+    """Raise a clear error unless ``out`` can be written (before any work is done)."""
+    out = Path(out)
+    if out.is_dir():
+        raise IsADirectoryError(f"--out {out} is a folder; give a file name such as {out}/model.pt")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise FileNotFoundError(f"--out {out}: the folder {parent} does not exist")
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".weeds-train-"):
+            pass
+    except OSError as error:
+        raise PermissionError(f"--out {out}: cannot write in {parent} ({error.strerror})") from None
+    if out.exists():
+        from agbot_lite.weeds.plants import PlantClassifier
+
+        try:
+            PlantClassifier.load(out)
+        except (ValueError, OSError):
+            raise FileExistsError(
+                f"--out {out} exists and is not a model written by weeds-train; "
+                "not overwriting it (choose another path)"
+            ) from None
+        if not os.access(out, os.W_OK):
+            raise PermissionError(f"--out {out} exists and is read-only")
+
+
+def print_warnings(caught) -> None:
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+
+
+def train(
+    data: Path,
+    out: Path,
+    kind: str = "transfer",
+    epochs: int = 40,
+    seed: int = 0,
+    progress: bool = True,
+) -> dict:
+    """Train and save; returns a summary (layout, classes, counts, vegetation model)."""
+    import numpy as np
+
+    from agbot_lite.weeds.plant_data import load_plant_data
+    from agbot_lite.weeds.plants import PlantClassifier
+
+    check_output_path(out)
+    clf = PlantClassifier(kind, epochs=epochs, seed=seed, progress=progress)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        data_set = load_plant_data(data, clf.input_size)
+    print_warnings(caught)
+    clf.class_names = data_set.class_names
+    counts = np.bincount(data_set.labels, minlength=len(clf.class_names))
+    print(
+        f"training {kind} on {len(data_set.labels)} patches from {data} ({data_set.layout}): "
+        + ", ".join(f"{n} {name}" for name, n in zip(clf.class_names, counts, strict=True)),
+        file=sys.stderr,
+    )
+    clf.fit(data_set.images, data_set.labels)
+    if data_set.layout == "cwfid":
+        from agbot_lite.vision.learned_vegetation import PixelVegetationModel
+
+        records = data_set.records
+        clf.vegetation_ = PixelVegetationModel(random_state=seed).fit(
+            [r.image for r in records], [r.mask for r in records]
+        )
+    clf.save(out)
+    return {
+        "layout": data_set.layout,
+        "classes": list(clf.class_names),
+        "counts": counts.tolist(),
+        "vegetation_model": clf.vegetation_ is not None,
+        "skipped": list(data_set.skipped),
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        if args.epochs < 1:
+            raise ValueError(f"--epochs must be at least 1, got {args.epochs}")
+        if args.threads is not None:
+            import torch
+
+            torch.set_num_threads(args.threads)
+        summary = train(args.data, args.out, args.kind, args.epochs, args.seed)
+    except (OSError, ValueError, ImportError) as error:
+        # one line, whatever the cause (missing folder, unwritable --out, bad data, ...)
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    extra = " (+ vegetation pixel model)" if summary["vegetation_model"] else ""
+    print(f"saved {args.kind} model{extra} with classes {summary['classes']} to {args.out}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "weeds-train",
+        help="train a crop/weed classifier on a CWFID folder or a class-per-folder image set",
+        description=__doc__.split("\n\n")[1],
+    )
+    parser.add_argument(
+        "--data",
+        type=Path,
+        required=True,
+        help="CWFID-format folder or DIR/<class>/<image> folders",
+    )
+    parser.add_argument("--out", type=Path, required=True, help="model file to write (.pt)")
+    parser.add_argument(
+        "--kind",
+        choices=("transfer", "cnn"),
+        default="transfer",
+        help="frozen EfficientNet-Lite0 + logistic head (default) or model-1 from scratch",
+    )
+    parser.add_argument(
+        "--epochs",
+        type=int,
+        default=40,
+        help="training epochs of --kind cnn (default 40; transfer is one pass)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--threads", type=int, default=None, help="torch threads (default: torch's choice)"
+    )
+    parser.set_defaults(func=run)

@@ -1,0 +1,385 @@
+"""Crop versus weed on real plant patches: dihedral views, a transfer classifier, persistence.
+
+A top-view plant has no "up": its patch rotated by 90 degrees or mirrored is still the same
+plant.  :func:`dihedral_views` gives the 8 such views (4 rotations x mirror), exactly,
+without the interpolation and border artefacts of arbitrary-angle rotation.  They serve
+twice: as training augmentation (8 copies of every patch) and as **test-time
+augmentation** (the class probabilities averaged over the 8 views of a test patch).
+
+:class:`PlantClassifier` (scikit-learn conventions: constructor stores, ``fit``,
+``predict_proba``, ``predict``, ``save``/``load``) has two kinds:
+
+``"transfer"``
+    the ImageNet EfficientNet-Lite0 (:mod:`agbot_lite.weeds.models`), frozen, turns every
+    view into its 1280-d pooled embedding; a standardised L2-regularised logistic
+    regression (``sklearn.linear_model.LogisticRegression``, strength ``C``) is the new
+    head.  The embedding is computed once per view, so training is one backbone pass
+    over 8 x N patches plus a convex fit (no learning rate to collapse).
+``"cnn"``
+    the thesis's model-1 (:class:`~agbot_lite.weeds.models.EndToEndCNN`) trained from
+    scratch by :class:`~agbot_lite.weeds.train.WeedClassifier` with its random
+    rotation/shift/zoom/flip augmentation; prediction also averages the 8 views.
+
+The saved file (``torch.save``, loaded with ``weights_only=True``) holds the class names,
+the patch geometry, the weights, and optionally a pixel vegetation model
+(:class:`agbot_lite.vision.learned_vegetation.PixelVegetationModel`) so that one file
+carries everything ``weeds-eval`` needs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+FORMAT = "agbot_lite.plant_classifier"
+FORMAT_VERSION = 1
+KINDS = ("transfer", "cnn")
+
+
+def dihedral_views(images: np.ndarray) -> list[np.ndarray]:
+    """The 8 dihedral views of (N, S, S, 3) square images: rotations by 0/90/180/270
+    degrees, each also mirrored left-right.  View 0 is the input itself."""
+    images = np.asarray(images)
+    if images.ndim != 4 or images.shape[1] != images.shape[2]:
+        raise ValueError(f"need square images (N, S, S, C), got shape {images.shape}")
+    views = []
+    for k in range(4):
+        rotated = np.rot90(images, k, axes=(1, 2))
+        views += [np.ascontiguousarray(rotated), np.ascontiguousarray(rotated[:, :, ::-1])]
+    return views
+
+
+class PlantClassifier:
+    """Classify square plant patches (crop / weed, or any named classes).
+
+    Parameters
+    ----------
+    kind : {"transfer", "cnn"}, default="transfer"
+        Frozen EfficientNet-Lite0 + logistic regression, or model-1 from scratch.
+    class_names : sequence of str, default=("crop", "weed")
+        Class names, index order of the labels (at least two, distinct).
+    C : float, default=0.01
+        Inverse L2 strength of the logistic-regression head on standardised features
+        ("transfer"); chosen by grouped cross-validation on CWFID (see docs/weeds.md).
+    class_weight : {"balanced", None}, default="balanced"
+        Class weights of the head; "balanced" counters CWFID's 1 : 2 crop : weed ratio.
+    tta : bool, default=True
+        Average the class probabilities over the 8 dihedral views at prediction.
+    epochs : int, default=40
+        Training epochs of the "cnn" kind (ignored by "transfer").
+    seed : int, default=0
+        Seed of the augmentations and of the network initialisation.
+    progress : bool, default=True
+        Show tqdm progress bars while training.
+    """
+
+    def __init__(
+        self,
+        kind: str = "transfer",
+        class_names: tuple[str, ...] | list[str] = ("crop", "weed"),
+        *,
+        C: float = 0.01,
+        class_weight: str | None = "balanced",
+        tta: bool = True,
+        epochs: int = 40,
+        seed: int = 0,
+        progress: bool = True,
+    ):
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        if len(class_names) < 2 or len(set(class_names)) != len(class_names):
+            raise ValueError(f"need at least two distinct class names, got {list(class_names)}")
+        if not C > 0:
+            raise ValueError(f"C must be > 0, got {C}")
+        if class_weight not in ("balanced", None):
+            raise ValueError(f"class_weight must be 'balanced' or None, got {class_weight!r}")
+        if epochs < 1:
+            raise ValueError(f"epochs must be >= 1, got {epochs}")
+        self.kind = kind
+        self.class_names = tuple(class_names)
+        self.C = float(C)
+        self.class_weight = class_weight
+        self.tta = bool(tta)
+        self.epochs = int(epochs)
+        self.seed = int(seed)
+        self.progress = bool(progress)
+        self.head_ = None  # sklearn pipeline (transfer) or WeedClassifier (cnn)
+        self.vegetation_ = None  # optional PixelVegetationModel, carried in the saved file
+        self._backbone = None
+
+    # -- geometry ---------------------------------------------------------------------
+    @property
+    def input_size(self) -> int:
+        """Side in pixels of the patches the network sees (224 transfer, 150 cnn)."""
+        return 224 if self.kind == "transfer" else 150
+
+    # -- features -----------------------------------------------------------------------
+    def embed(self, images: np.ndarray, desc: str = "features", batch: int = 32) -> np.ndarray:
+        """Frozen EfficientNet-Lite0 embeddings of (N, S, S, 3) uint8 RGB patches, (N, 1280)."""
+        import torch
+
+        from agbot_lite.weeds.models import efficientnet_lite0, preprocess_batch
+
+        if self._backbone is None:
+            self._backbone = efficientnet_lite0(pretrained=True)
+        out = []
+        steps = range(0, len(images), batch)
+        with torch.inference_mode():
+            for i in tqdm(steps, desc=desc, disable=not self.progress, leave=False):
+                x = preprocess_batch(images[i : i + batch], self.input_size, 0, "imagenet")
+                out.append(self._backbone.features(torch.from_numpy(x)).numpy())
+        return np.concatenate(out).astype(np.float64)
+
+    def _check(self, images, labels=None):
+        from agbot_lite.weeds.train import check_images
+
+        images = check_images(np.asarray(images))
+        if labels is None:
+            return images, None
+        labels = np.asarray(labels)
+        if labels.shape != (len(images),) or not np.issubdtype(labels.dtype, np.integer):
+            raise ValueError(f"labels must be ({len(images)},) integers, got {labels.shape}")
+        if labels.min() < 0 or labels.max() >= len(self.class_names):
+            raise ValueError(f"labels must be in 0..{len(self.class_names) - 1}")
+        if len(np.unique(labels)) < 2:
+            raise ValueError(
+                f"need plants of at least two classes to train, got only "
+                f"{self.class_names[int(labels[0])]!r}"
+            )
+        return images, labels.astype(np.int64)
+
+    # -- training -------------------------------------------------------------------------
+    def fit(self, images: np.ndarray, labels: np.ndarray) -> PlantClassifier:
+        """Train on (N, S, S, 3) uint8 RGB square patches with integer ``labels`` (N,)."""
+        images, labels = self._check(images, labels)
+        if self.kind == "transfer":
+            views = dihedral_views(images)
+            features = self.embed(np.concatenate(views), desc="features (8 views)")
+            self.head_ = self._fit_head(features, np.tile(labels, len(views)))
+        else:
+            from agbot_lite.weeds.train import WeedClassifier
+
+            self.head_ = WeedClassifier(
+                "cnn",
+                self.class_names,
+                epochs=self.epochs,
+                seed=self.seed,
+                progress=self.progress,
+                patience=max(8, self.epochs // 4),
+            ).fit(images, labels)
+        return self
+
+    def _fit_head(self, features: np.ndarray, labels: np.ndarray):
+        from sklearn.linear_model import LogisticRegression
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+
+        head = LogisticRegression(C=self.C, class_weight=self.class_weight, max_iter=3000)
+        return make_pipeline(StandardScaler(), head).fit(features, labels)
+
+    # -- inference ------------------------------------------------------------------------
+    def predict_proba(self, images: np.ndarray) -> np.ndarray:
+        """Class probabilities (N, n_classes) of (N, S, S, 3) uint8 RGB square patches."""
+        if self.head_ is None:
+            raise RuntimeError("this PlantClassifier is not trained yet: call fit() or load()")
+        images, _ = self._check(images)
+        views = dihedral_views(images) if self.tta else [images]
+        if self.kind == "transfer":
+            features = self.embed(np.concatenate(views), desc="predict")
+            proba = self.head_.predict_proba(features)
+        else:
+            proba = np.concatenate([self.head_.predict_proba(v) for v in views])
+        return proba.reshape(len(views), len(images), -1).mean(axis=0)
+
+    def predict(self, images: np.ndarray) -> np.ndarray:
+        """Predicted class indices (N,)."""
+        return self.predict_proba(images).argmax(axis=1)
+
+    # -- persistence ----------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the trained classifier (and its vegetation model, if any) to ``path``."""
+        import torch
+
+        if self.head_ is None:
+            raise RuntimeError("nothing to save: the PlantClassifier is not trained")
+        if self.kind == "transfer":
+            from agbot_lite.vision.learned_vegetation import logistic_to_arrays
+
+            weights = {
+                k: torch.from_numpy(np.asarray(v, np.float64 if k != "classes" else np.int64))
+                for k, v in logistic_to_arrays(self.head_).items()
+            }
+        else:
+            weights = self.head_.model_.state_dict()
+        payload = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "kind": self.kind,
+            "class_names": list(self.class_names),
+            "params": {"C": self.C, "tta": self.tta, "epochs": self.epochs, "seed": self.seed},
+            "weights": weights,
+            "vegetation": None if self.vegetation_ is None else self.vegetation_.to_dict(),
+        }
+        path = Path(path)
+        torch.save(payload, path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> PlantClassifier:
+        """Read a file written by :meth:`save`; a clear error when it is not one."""
+        import torch
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"no model file at {path}")
+        try:
+            payload = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as error:  # noqa: BLE001 - any unpickling failure means "not ours"
+            raise ValueError(f"{path} is not a plant classifier file: {error}") from error
+        if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+            raise ValueError(f"{path} is not a plant classifier file (written by weeds-train)")
+        if payload.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"{path}: format version {payload.get('format_version')} unsupported")
+        p = payload["params"]
+        clf = cls(
+            payload["kind"],
+            payload["class_names"],
+            C=p["C"],
+            tta=p["tta"],
+            epochs=p["epochs"],
+            seed=p["seed"],
+            progress=False,
+        )
+        w = payload["weights"]
+        if clf.kind == "transfer":
+            from agbot_lite.vision.learned_vegetation import logistic_from_arrays
+
+            clf.head_ = logistic_from_arrays({k: v.numpy() for k, v in w.items()})
+        else:
+            from agbot_lite.weeds.models import EndToEndCNN
+            from agbot_lite.weeds.train import WeedClassifier
+
+            head = WeedClassifier("cnn", clf.class_names, progress=False)
+            net = EndToEndCNN(len(clf.class_names))
+            net.load_state_dict(w)
+            head.model_ = net.eval()
+            clf.head_ = head
+        if payload.get("vegetation") is not None:
+            from agbot_lite.vision.learned_vegetation import PixelVegetationModel
+
+            clf.vegetation_ = PixelVegetationModel.from_dict(payload["vegetation"])
+        return clf
+
+
+# ----------------------------------------------------------------------------- plant map
+@dataclass(frozen=True)
+class PlantMap:
+    """Whole-image crop/weed map: ``labels`` (H, W) int32 blob index per pixel (0 = soil,
+    k = blob k-1), ``boxes`` (B, 4) x, y, w, h in pixels, ``areas`` (B,) pixels,
+    ``proba`` (B, n_classes) class probabilities of each blob, ``class_names``."""
+
+    labels: np.ndarray
+    boxes: np.ndarray
+    areas: np.ndarray
+    proba: np.ndarray
+    class_names: tuple[str, ...]
+
+    @property
+    def predicted(self) -> np.ndarray:
+        """Class index of each blob (B,)."""
+        return self.proba.argmax(axis=1) if len(self.proba) else np.zeros(0, np.int64)
+
+
+def plant_map(
+    image: np.ndarray,
+    vegetation: np.ndarray,
+    classifier: PlantClassifier,
+    margin: float = 0.3,
+    min_area: int = 400,
+) -> PlantMap:
+    """Classify every vegetation blob of an (H, W, 3) uint8 RGB image.
+
+    ``vegetation``: bool (H, W) mask (from a segmentation); blobs are its 8-connected
+    components of at least ``min_area`` pixels, each cut as a square patch with
+    ``margin`` (:func:`agbot_lite.datasets.cwfid.square_box`) and classified.  Touching
+    plants form one blob and get one class: a limit of per-blob classification.
+    """
+    import cv2
+
+    from agbot_lite.datasets.cwfid import crop_square, square_box
+
+    mask = np.asarray(vegetation, bool)
+    if mask.shape != image.shape[:2]:
+        raise ValueError(f"vegetation mask {mask.shape} does not match the image {image.shape}")
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    keep = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= min_area]
+    labels = np.zeros(mask.shape, np.int32)
+    for j, k in enumerate(keep):
+        labels[comp == k] = j + 1
+    boxes = stats[keep, :4].astype(np.int64).reshape(-1, 4)
+    areas = stats[keep, cv2.CC_STAT_AREA].astype(np.int64)
+    if keep:
+        size = classifier.input_size
+        patches = np.stack([crop_square(image, *square_box(tuple(b), margin), size) for b in boxes])
+        proba = classifier.predict_proba(patches)
+    else:
+        proba = np.zeros((0, len(classifier.class_names)))
+    return PlantMap(labels, boxes, areas, proba, classifier.class_names)
+
+
+def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
+    """Per-plant weed detection scores of a :class:`PlantMap` against annotated plants.
+
+    Each annotated plant (``polygon``, ``type``) is assigned the blob covering most of its
+    pixels (none: missed).  A plant counts as *called weed* when that blob is classified
+    ``weed``; blobs covering no annotated plant that are called weed are false alarms.
+    Returns counts and ``precision`` = true weeds called weed / all weed calls (plants
+    and false-alarm blobs), ``recall`` = true weeds called weed / all weeds.
+    """
+    import cv2
+
+    k_weed = pmap.class_names.index(weed)
+    called = pmap.predicted == k_weed
+    used = np.zeros(len(pmap.areas), bool)
+    tp = fp = fn = missed = 0
+    for plant in plants:
+        layer = np.zeros(pmap.labels.shape, np.uint8)
+        cv2.fillPoly(layer, [plant.polygon.reshape(-1, 1, 2)], 1)
+        hits = np.bincount(pmap.labels[layer > 0], minlength=len(pmap.areas) + 1)[1:]
+        is_weed = plant.type == weed
+        if hits.sum() == 0:
+            missed += 1
+            fn += is_weed
+            continue
+        blob = int(hits.argmax())
+        used[blob] = True
+        if called[blob]:
+            tp += is_weed
+            fp += not is_weed
+        else:
+            fn += is_weed
+    false_alarms = int((called & ~used).sum())
+    fp += false_alarms
+    return {
+        "weeds_called": int(tp), "crops_called_weed": int(fp - false_alarms),
+        "false_alarm_blobs": false_alarms, "weeds_missed": int(fn), "plants_missed": missed,
+        "precision": tp / (tp + fp) if tp + fp else float("nan"),
+        "recall": tp / (tp + fn) if tp + fn else float("nan"),
+    }
+
+
+def spray_area(pmap: PlantMap, buffer: int = 10, weed: str = "weed") -> np.ndarray:
+    """Bool (H, W) area a spot sprayer covers: the boxes of the blobs called ``weed``,
+    grown by ``buffer`` pixels on each side (nozzle footprint and positioning error).
+    Its mean is the herbicide used relative to blanket spraying (which covers everything)."""
+    if buffer < 0:
+        raise ValueError(f"buffer must be >= 0 pixels, got {buffer}")
+    h, w = pmap.labels.shape
+    out = np.zeros((h, w), bool)
+    for (x, y, bw, bh), k in zip(pmap.boxes, pmap.predicted, strict=True):
+        if pmap.class_names[k] == weed:
+            out[max(0, y - buffer) : y + bh + buffer, max(0, x - buffer) : x + bw + buffer] = True
+    return out
