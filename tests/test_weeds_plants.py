@@ -1,0 +1,150 @@
+"""Plant patches -> classifier pieces: dihedral views, saving, blob maps, per-plant scores,
+spray area, and the pixel vegetation model (no backbone needed: these are fast)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.cwfid import load_cwfid, write_synthetic_cwfid
+from agbot_lite.vision.learned_vegetation import PixelVegetationModel, pixel_features
+from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
+from agbot_lite.weeds.plants import (
+    PlantClassifier,
+    dihedral_views,
+    match_plants,
+    plant_map,
+    spray_area,
+)
+
+
+def test_dihedral_views_are_the_eight_distinct_symmetries():
+    image = np.arange(2 * 3 * 3 * 1).reshape(2, 3, 3, 1)
+    views = dihedral_views(image)
+    assert len(views) == 8 and np.array_equal(views[0], image)
+    flat = {v[0].tobytes() for v in views}
+    assert len(flat) == 8  # an asymmetric image: all 8 views differ
+    # each view is a rotation or a mirrored rotation of the original
+    for v in views:
+        assert any(
+            np.array_equal(v[0], np.rot90(m, k))
+            for m in (image[0], image[0][:, ::-1])
+            for k in range(4)
+        )
+    with pytest.raises(ValueError, match="square"):
+        dihedral_views(np.zeros((1, 3, 4, 3)))
+
+
+def test_classifier_parameters_are_validated():
+    with pytest.raises(ValueError, match="kind"):
+        PlantClassifier("forest")
+    with pytest.raises(ValueError, match="two distinct"):
+        PlantClassifier(class_names=("weed", "weed"))
+    with pytest.raises(ValueError, match="C must"):
+        PlantClassifier(C=0)
+    with pytest.raises(RuntimeError, match="not trained"):
+        PlantClassifier().predict_proba(np.zeros((1, 8, 8, 3), np.uint8))
+
+
+def test_single_class_training_is_refused():
+    with pytest.raises(ValueError, match="two classes.*crop"):
+        PlantClassifier().fit(np.zeros((3, 8, 8, 3), np.uint8), np.zeros(3, int))
+
+
+def test_transfer_head_save_load_round_trip(tmp_path):
+    rng = np.random.default_rng(0)
+    features = rng.normal(size=(40, 1280))
+    labels = (features[:, 0] > 0).astype(int)
+    clf = PlantClassifier(progress=False)
+    clf.head_ = clf._fit_head(features, labels)
+    clf.vegetation_ = None
+    path = clf.save(tmp_path / "m.pt")
+    back = PlantClassifier.load(path)
+    assert back.class_names == ("crop", "weed") and back.kind == "transfer"
+    np.testing.assert_allclose(
+        back.head_.predict_proba(features), clf.head_.predict_proba(features), atol=1e-12
+    )
+    (tmp_path / "bad.pt").write_bytes(b"junk")
+    with pytest.raises(ValueError, match="bad.pt"):
+        PlantClassifier.load(tmp_path / "bad.pt")
+
+
+class ColourClassifier:
+    """Stand-in for a PlantClassifier (duck-typed): weed when the patch centre is paler."""
+
+    input_size = 32
+    class_names = ("crop", "weed")
+
+    def predict_proba(self, patches):
+        g = patches[:, 14:18, 14:18, 1].mean(axis=(1, 2))
+        weed = (g < 185).astype(float)  # synthetic crops have G = 200, weeds G = 170
+        return np.stack([1 - weed, weed], axis=1)
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    return load_cwfid(write_synthetic_cwfid(tmp_path_factory.mktemp("c"), n_images=3, seed=3))
+
+
+def test_plant_map_match_and_spray(synthetic):
+    rec = synthetic[0]
+    pmap = plant_map(rec.image, rec.mask, ColourClassifier(), margin=0.1, min_area=50)
+    assert len(pmap.areas) == len(rec.plants) == 4  # one blob per (separate) plant
+    assert set(np.unique(pmap.labels)) == set(range(5))
+    scores = match_plants(pmap, rec.plants)
+    n_weeds = sum(p.type == "weed" for p in rec.plants)
+    assert scores["weeds_called"] == n_weeds and scores["crops_called_weed"] == 0
+    assert scores["precision"] == 1.0 and scores["recall"] == 1.0
+    sprayed = spray_area(pmap, buffer=0)
+    weed_pixels = np.zeros(rec.mask.shape, bool)
+    crop_pixels = np.zeros(rec.mask.shape, bool)
+    for k, c in enumerate(pmap.predicted):
+        (weed_pixels if c == 1 else crop_pixels)[pmap.labels == k + 1] = True
+    assert sprayed[weed_pixels].all() and 0 < sprayed.mean() < 0.5
+    assert spray_area(pmap, buffer=10).sum() > sprayed.sum()
+    # a blob without any annotated plant that is called weed is a false alarm
+    scores = match_plants(pmap, [p for p in rec.plants if p.type == "crop"])
+    assert scores["false_alarm_blobs"] == n_weeds and scores["precision"] == 0.0
+    with pytest.raises(ValueError, match="buffer"):
+        spray_area(pmap, -1)
+
+
+def test_plant_map_without_vegetation(synthetic):
+    rec = synthetic[0]
+    pmap = plant_map(rec.image, np.zeros(rec.mask.shape, bool), ColourClassifier())
+    assert len(pmap.areas) == 0 and not spray_area(pmap).any()
+    scores = match_plants(pmap, rec.plants)
+    assert scores["plants_missed"] == len(rec.plants) and scores["recall"] == 0.0
+
+
+def test_pixel_vegetation_model_learns_and_round_trips(synthetic):
+    train, test = synthetic[:2], synthetic[2]
+    model = PixelVegetationModel(n_pixels=3000).fit(
+        [r.image for r in train], [r.mask for r in train]
+    )
+    iou = mask_iou(model.predict(test.image), test.mask)
+    assert iou > 0.9
+    back = PixelVegetationModel.from_dict(model.to_dict())
+    np.testing.assert_allclose(
+        back.predict_proba(test.image), model.predict_proba(test.image), atol=1e-6
+    )
+    assert pixel_features(test.image).shape == test.image.shape[:2] + (10,)
+    with pytest.raises(ValueError, match="one class"):
+        PixelVegetationModel().fit([test.image], [np.zeros(test.mask.shape, bool)])
+    with pytest.raises(RuntimeError, match="not fitted"):
+        PixelVegetationModel().predict(test.image)
+
+
+def test_pixel_model_on_real_cwfid_beats_nothing_but_chance(shared):
+    """On two real images: trained on one, the model must segment the other about as well
+    as the plain threshold (the full grouped comparison is in notebook 04e)."""
+    root = shared / "data" / "cwfid"
+    if not root.is_dir():
+        pytest.skip(f"needs the CWFID images in {root}")
+    from agbot_lite.datasets.cwfid import iter_cwfid
+
+    a, b = list(iter_cwfid(root, ["002", "005"]))
+    model = PixelVegetationModel(n_pixels=5000).fit([a.image], [a.mask])
+    learned = mask_iou(model.predict(b.image), b.mask)
+    plain = mask_iou(segment_vegetation(b.image, "rgb", index="exg").mask, b.mask)
+    assert learned > plain - 0.02 and learned > 0.75
