@@ -16,7 +16,7 @@ index barely passes the threshold.  The pixel model keeps the same index but add
 and a standardised logistic regression (``sklearn.linear_model.LogisticRegression``)
 learns from pixels sampled in the training masks which combination predicts "plant";
 the probability is thresholded at ``threshold`` and cleaned with opening and closing
-(:func:`~agbot_lite.vision.vegetation.clean_mask`).
+(:func:`~agbot_lite.vision.vegetation.clean_mask`, 3 px).
 
 A linear model on these features is deliberately small: 12 weights, storable as plain
 numbers (:meth:`PixelVegetationModel.to_dict`), a second per image to apply, and little
@@ -63,14 +63,15 @@ class PixelVegetationModel:
     ----------
     scales : sequence of float, default=(1, 2, 4, 8)
         Gaussian standard deviations (pixels) of the smoothed index features.
-    n_pixels : int, default=20000
+    n_pixels : int, default=5000
         Pixels sampled (uniformly, without replacement) from each training image.
     C : float, default=1.0
         Inverse L2 strength of the logistic regression (standardised features).
     threshold : float, default=0.5
         Probability above which a pixel is vegetation.
-    kernel_size : int, default=5
-        Odd size (pixels) of the opening/closing element applied to the thresholded mask.
+    kernel_size : int, default=3
+        Odd size (pixels) of the opening/closing element applied to the thresholded mask
+        (the defaults are the setting measured in grouped CV on CWFID, docs/weeds.md).
     random_state : int, default=0
         Seed of the pixel sampling.
     """
@@ -78,10 +79,10 @@ class PixelVegetationModel:
     def __init__(
         self,
         scales: Sequence[float] = (1, 2, 4, 8),
-        n_pixels: int = 20000,
+        n_pixels: int = 5000,
         C: float = 1.0,
         threshold: float = 0.5,
-        kernel_size: int = 5,
+        kernel_size: int = 3,
         random_state: int = 0,
     ):
         if not scales or min(scales) <= 0:

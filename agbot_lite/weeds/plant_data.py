@@ -31,9 +31,9 @@ from agbot_lite.datasets.cwfid import (
 )
 
 #: Patch geometry for CWFID plants: square box around the plant with this margin (fraction
-#: of its longer side, on each side).  0.3 was best of {0.1, 0.3, 0.6} in grouped CV on the
-#: 39 shared CWFID images (docs/weeds.md): some soil and neighbours are context.
-PATCH_MARGIN = 0.3
+#: of its longer side, on each side), the geometry of the shared README's measurements; the
+#: grouped-CV results in docs/weeds.md were measured with it.
+PATCH_MARGIN = 0.1
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,10 @@ augmentation** (the class probabilities averaged over the 8 views of a test patc
     scratch by :class:`~agbot_lite.weeds.train.WeedClassifier` with its random
     rotation/shift/zoom/flip augmentation; prediction also averages the 8 views.
 
+:func:`plant_map` classifies every blob of a segmented image (whole-image crop/weed map),
+:func:`match_plants` scores it per annotated plant (weed precision / recall) and
+:func:`spray_area` gives the area a spot sprayer covers (herbicide relative to blanket).
+
 The saved file (``torch.save``, loaded with ``weights_only=True``) holds the class names,
 the patch geometry, the weights, and optionally a pixel vegetation model
 (:class:`agbot_lite.vision.learned_vegetation.PixelVegetationModel`) so that one file
@@ -64,8 +68,9 @@ class PlantClassifier:
     C : float, default=0.01
         Inverse L2 strength of the logistic-regression head on standardised features
         ("transfer"); chosen by grouped cross-validation on CWFID (see docs/weeds.md).
-    class_weight : {"balanced", None}, default="balanced"
-        Class weights of the head; "balanced" counters CWFID's 1 : 2 crop : weed ratio.
+    class_weight : {"balanced", None}, default=None
+        Class weights of the head; "balanced" counters CWFID's 1 : 2 crop : weed ratio
+        (in grouped CV on CWFID it did not raise the accuracy, so it is off by default).
     tta : bool, default=True
         Average the class probabilities over the 8 dihedral views at prediction.
     epochs : int, default=40
@@ -82,7 +87,7 @@ class PlantClassifier:
         class_names: tuple[str, ...] | list[str] = ("crop", "weed"),
         *,
         C: float = 0.01,
-        class_weight: str | None = "balanced",
+        class_weight: str | None = None,
         tta: bool = True,
         epochs: int = 40,
         seed: int = 0,
@@ -297,7 +302,7 @@ def plant_map(
     image: np.ndarray,
     vegetation: np.ndarray,
     classifier: PlantClassifier,
-    margin: float = 0.3,
+    margin: float = 0.1,
     min_area: int = 400,
 ) -> PlantMap:
     """Classify every vegetation blob of an (H, W, 3) uint8 RGB image.
