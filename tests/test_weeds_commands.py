@@ -136,8 +136,25 @@ def test_unwritable_output_is_checked_before_training(tmp_path, capsys, monkeypa
     precious = tmp_path / "notes.txt"
     precious.write_text("keep me")
     code, _, err = run(capsys, "weeds-train", "--data", str(data), "--out", str(precious))
-    assert code != 0 and "not overwriting" in err
+    assert code != 0 and "not overwriting" in err and len(error_lines(err)) == 1
     assert precious.read_text() == "keep me"
+
+
+def test_eval_json_replaces_only_its_own_scores(cwfid_model, tmp_path, capsys):
+    from agbot_lite.commands.weeds_eval import is_scores_file
+    from agbot_lite.commands.weeds_train import check_output_path
+
+    data, model = cwfid_model
+    other = tmp_path / "settings.json"
+    other.write_text('{"lr": 0.1}')
+    code, _, err = run(capsys, "weeds-eval", "--model", str(model), "--data", str(data),
+                       "--json", str(other))
+    assert code != 0 and len(error_lines(err)) == 1 and "--json" in err
+    assert other.read_text() == '{"lr": 0.1}'
+    previous = tmp_path / "scores.json"
+    previous.write_text('{"n": 3, "accuracy": 1.0, "classes": ["a", "b"], "confusion": []}')
+    assert is_scores_file(previous) and not is_scores_file(other)
+    check_output_path(previous, "--json", is_scores_file)  # a previous result may be replaced
 
 
 def test_model_classes_must_match(cwfid_model, tmp_path, capsys):

@@ -90,6 +90,15 @@ def vegetation_scores(clf, records) -> dict:
     }
 
 
+def is_scores_file(path: Path) -> bool:
+    """True when ``path`` is a JSON file written by weeds-eval (safe to replace)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and {"n", "accuracy", "classes", "confusion"} <= set(data)
+
+
 def print_report(result: dict) -> None:
     names = result["classes"]
     print(f"{result['n']} plants scored from {result['data']} ({result['layout']})")
@@ -123,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
         if args.json is not None:
             from agbot_lite.commands.weeds_train import check_output_path
 
-            check_output_path(args.json)
+            check_output_path(args.json, "--json", is_scores_file)
         result = evaluate(args.model, args.data)
         print_report(result)
         if args.json is not None:

@@ -20,31 +20,43 @@ import warnings
 from pathlib import Path
 
 
-def check_output_path(out: Path) -> None:
-    """Raise a clear error unless ``out`` can be written (before any work is done)."""
+def check_output_path(out: Path, option: str = "--out", ours=None) -> None:
+    """Raise a clear error unless ``out`` can be written (before any work is done).
+
+    An existing file is only replaced when ``ours(out)`` says this command wrote it
+    (default: it loads as a weeds-train model); anything else is left alone.
+    """
     out = Path(out)
     if out.is_dir():
-        raise IsADirectoryError(f"--out {out} is a folder; give a file name such as {out}/model.pt")
+        raise IsADirectoryError(f"{option} {out} is a folder; give a file name inside it")
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
-        raise FileNotFoundError(f"--out {out}: the folder {parent} does not exist")
+        raise FileNotFoundError(f"{option} {out}: the folder {parent} does not exist")
     try:
-        with tempfile.NamedTemporaryFile(dir=parent, prefix=".weeds-train-"):
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".weeds-"):
             pass
     except OSError as error:
-        raise PermissionError(f"--out {out}: cannot write in {parent} ({error.strerror})") from None
+        why = error.strerror or error
+        raise PermissionError(f"{option} {out}: cannot write in {parent} ({why})") from None
     if out.exists():
-        from agbot_lite.weeds.plants import PlantClassifier
-
-        try:
-            PlantClassifier.load(out)
-        except (ValueError, OSError):
+        if not (ours or is_model_file)(out):
             raise FileExistsError(
-                f"--out {out} exists and is not a model written by weeds-train; "
+                f"{option} {out} exists and was not written by this command; "
                 "not overwriting it (choose another path)"
-            ) from None
+            )
         if not os.access(out, os.W_OK):
-            raise PermissionError(f"--out {out} exists and is read-only")
+            raise PermissionError(f"{option} {out} exists and is read-only")
+
+
+def is_model_file(path: Path) -> bool:
+    """True when ``path`` loads as a model written by weeds-train."""
+    from agbot_lite.weeds.plants import PlantClassifier
+
+    try:
+        PlantClassifier.load(path)
+    except (ValueError, OSError):
+        return False
+    return True
 
 
 def print_warnings(caught) -> None:

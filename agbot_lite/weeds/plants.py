@@ -71,6 +71,9 @@ class PlantClassifier:
     class_weight : {"balanced", None}, default=None
         Class weights of the head; "balanced" counters CWFID's 1 : 2 crop : weed ratio
         (in grouped CV on CWFID it did not raise the accuracy, so it is off by default).
+    augment : bool, default=True
+        Train on the 8 dihedral views of every patch ("transfer"); False: the patches as
+        given (8 times less backbone work, for quick demonstrations).
     tta : bool, default=True
         Average the class probabilities over the 8 dihedral views at prediction.
     epochs : int, default=40
@@ -88,6 +91,7 @@ class PlantClassifier:
         *,
         C: float = 0.01,
         class_weight: str | None = None,
+        augment: bool = True,
         tta: bool = True,
         epochs: int = 40,
         seed: int = 0,
@@ -107,6 +111,7 @@ class PlantClassifier:
         self.class_names = tuple(class_names)
         self.C = float(C)
         self.class_weight = class_weight
+        self.augment = bool(augment)
         self.tta = bool(tta)
         self.epochs = int(epochs)
         self.seed = int(seed)
@@ -161,8 +166,8 @@ class PlantClassifier:
         """Train on (N, S, S, 3) uint8 RGB square patches with integer ``labels`` (N,)."""
         images, labels = self._check(images, labels)
         if self.kind == "transfer":
-            views = dihedral_views(images)
-            features = self.embed(np.concatenate(views), desc="features (8 views)")
+            views = dihedral_views(images) if self.augment else [images]
+            features = self.embed(np.concatenate(views), desc=f"features ({len(views)} views)")
             self.head_ = self._fit_head(features, np.tile(labels, len(views)))
         else:
             from agbot_lite.weeds.train import WeedClassifier
