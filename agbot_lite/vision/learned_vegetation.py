@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import check_color_image
+from agbot_lite.vision.checks import check_color_image
 from agbot_lite.vision.vegetation import clean_mask, excess_green, otsu_threshold, to_uint8
 
 
