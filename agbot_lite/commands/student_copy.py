@@ -1,0 +1,110 @@
+"""``python -m agbot_lite student-copy --out DIR``: the notebooks without solutions or outputs.
+
+Every notebook of ``notebooks/`` is written to ``DIR`` with the cells tagged ``solution``
+removed (nbconvert's ``TagRemovePreprocessor``) and every output cleared
+(``ClearOutputPreprocessor``), plus a ``README.md`` for students.  ``DIR`` must not exist
+or be empty: the command never overwrites files it did not create.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+SOLUTION_TAG = "solution"
+
+STUDENT_README = """\
+# agbot_lite: student notebooks
+
+These are the course notebooks with the worked solutions removed and no stored outputs.
+
+* Open them with the repository's JupyterLab, from the repository root:
+  `.venv/bin/jupyter lab --ServerApp.root_dir=. {out}/00_start_here.ipynb`
+  (the notebooks import the `agbot_lite` package installed in `.venv`).
+* Run each notebook top to bottom (Run > Run All Cells); every exercise has a placeholder
+  (`answer = None`) or a function that raises `NotImplementedError` until you write it.
+* A cell that calls `check(...)` prints whether your answer is right and, when it is not, what
+  looks wrong (shape, sign, units, too large or too small). It never prints the answer.
+* Slow laptop? Start JupyterLab with `AGBOT_FAST=1` in front: the lessons shrink, the code is
+  the same.
+"""
+
+
+def strip_notebook(notebook):
+    """A copy of ``notebook`` without ``solution`` cells and without outputs."""
+    import copy
+
+    from nbconvert.preprocessors import ClearOutputPreprocessor, TagRemovePreprocessor
+
+    notebook = copy.deepcopy(notebook)
+    resources: dict = {}
+    remove = TagRemovePreprocessor(remove_cell_tags={SOLUTION_TAG}, enabled=True)
+    notebook, resources = remove.preprocess(notebook, resources)
+    notebook, resources = ClearOutputPreprocessor(enabled=True).preprocess(notebook, resources)
+    for cell in notebook.cells:
+        cell.metadata.pop("execution", None)
+    return notebook
+
+
+def write_student_copy(out: Path, notebooks: list[Path]) -> list[Path]:
+    """Write the stripped ``notebooks`` and a README into ``out``; return the paths written.
+
+    Parameters
+    ----------
+    out : Path
+        Target folder; it must not exist or be empty.
+    notebooks : list of Path
+        The ``.ipynb`` files to copy.
+    """
+    import nbformat
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        raise ValueError(
+            f"--out {out} is not empty; give a new or empty folder (nothing is overwritten)"
+        )
+    if not notebooks:
+        raise FileNotFoundError("no notebooks to copy (none found in ./notebooks)")
+    for path in notebooks:
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"notebook {path} does not exist")
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for path in notebooks:
+        notebook = strip_notebook(nbformat.read(path, as_version=4))
+        target = out / Path(path).name
+        nbformat.write(notebook, target)
+        written.append(target)
+    readme = out / "README.md"
+    readme.write_text(STUDENT_README.format(out=out))
+    written.append(readme)
+    return written
+
+
+def run(args: argparse.Namespace) -> int:
+    notebooks = args.notebooks or sorted(Path(args.source).glob("*.ipynb"))
+    written = write_student_copy(args.out, [Path(p) for p in notebooks])
+    print(f"wrote {len(written) - 1} student notebooks and README.md to {args.out}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "student-copy",
+        help="write the notebooks without solution cells and outputs, for students",
+        description=(
+            "Write every notebook without the cells tagged 'solution' and without outputs, "
+            "plus a README for students, into a new or empty folder."
+        ),
+    )
+    parser.add_argument("--out", type=Path, required=True, help="new or empty folder to write")
+    parser.add_argument(
+        "--source",
+        type=Path,
+        default=Path("notebooks"),
+        help="folder of notebooks (default: notebooks)",
+    )
+    parser.add_argument("notebooks", nargs="*", type=Path, help="default: all of --source/*.ipynb")
+    parser.set_defaults(func=run)

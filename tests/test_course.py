@@ -1,0 +1,207 @@
+"""Course material: self-checks, student copies, and the stored notebooks' hygiene."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+
+from agbot_lite.cli import main
+from agbot_lite.commands.student_copy import strip_notebook, write_student_copy
+from agbot_lite.exercises import check, diagnose, not_done
+
+REPO = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
+
+
+# --- agbot_lite.exercises ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "answer, expected, words",
+    [
+        (None, 0.25, "not answered"),
+        (-0.25, 0.25, "sign"),
+        (25.0, 0.25, "percentage"),
+        (0.3, 0.25, "too large"),
+        (0.2, 0.25, "too small"),
+        ([1.0, 2.0], [1.0, 2.0, 3.0], "shape"),
+        (np.arange(6.0).reshape(2, 3), np.arange(6.0).reshape(3, 2), "reshape"),
+        (np.array([[1.0, 2.0], [3.0, 4.0]]).T, np.array([[1.0, 2.0], [3.0, 4.0]]), "transposed"),
+        ([1.0, 9.0, 3.0], [1.0, 2.0, 3.0], "1 of 3 values"),
+        ([np.nan], [1.0], "NaN"),
+        ("far", "close", "not the expected"),
+        ("abc", 1.0, "number"),
+    ],
+)
+def test_diagnose_names_the_mistake_without_the_answer(answer, expected, words):
+    message = diagnose(answer, expected)
+    assert message is not None and words in message
+    for value in np.atleast_1d(np.asarray(expected, dtype=object)).ravel():
+        if isinstance(value, float) and value not in (1.0, 2.0, 3.0):
+            assert str(value) not in message, f"the message gives the answer away: {message}"
+
+
+def test_check_accepts_right_answers_within_tolerance(capsys):
+    assert check(0.2501, 0.25, name="ex 1")
+    assert check(np.eye(2), [[1, 0], [0, 1]], name="ex 2")
+    assert check(" Close", "close", name="ex 3")
+    assert "ex 1: correct." in capsys.readouterr().out
+
+
+def test_check_hint_only_after_a_wrong_answer(capsys):
+    assert not check(0.5, 0.25, name="ex", hint="divide by the sum")
+    assert "Hint: divide by the sum" in capsys.readouterr().out
+    assert not check(None, 0.25, name="ex", hint="divide by the sum")
+    out = capsys.readouterr().out
+    assert "not answered" in out and "Hint" not in out and "0.25" not in out
+
+
+def test_not_done_is_a_not_implemented_error_naming_the_exercise():
+    error = not_done("exercise 3")
+    assert isinstance(error, NotImplementedError) and "exercise 3" in str(error)
+
+
+# --- student-copy ------------------------------------------------------------------------
+
+
+def _toy_notebook(path: Path) -> None:
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    setup = nbformat.v4.new_code_cell("from agbot_lite.exercises import check, not_done\nx = 3")
+    placeholder = nbformat.v4.new_code_cell("answer = None  # your answer: x squared")
+    solution = nbformat.v4.new_code_cell("answer = x ** 2  # SECRET-SOLUTION")
+    solution.metadata["tags"] = ["solution"]
+    solution.metadata["jupyter"] = {"source_hidden": True}
+    checked = nbformat.v4.new_code_cell("check(answer, x ** 2, name='exercise 1')")
+    stub = nbformat.v4.new_code_cell("def cube(v):\n    raise not_done('exercise 2')")
+    stub_solution = nbformat.v4.new_code_cell("def cube(v):\n    return v ** 3  # SECRET-SOLUTION")
+    stub_solution.metadata["tags"] = ["solution"]
+    call = nbformat.v4.new_code_cell("assert cube(2) == 8")
+    call.metadata["tags"] = ["raises-exception"]
+    nb.cells = [setup, placeholder, solution, checked, stub, stub_solution, call]
+    for cell in nb.cells:
+        cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text="stored\n")]
+        cell.execution_count = 1
+    nbformat.write(nb, path)
+
+
+def test_student_copy_removes_solutions_and_outputs(tmp_path):
+    _toy_notebook(tmp_path / "toy.ipynb")
+    out = tmp_path / "students"
+    code = main(["student-copy", "--out", str(out), "--source", str(tmp_path)])
+    assert code == 0
+    assert (out / "README.md").is_file() and "check(" in (out / "README.md").read_text()
+    copy = nbformat.read(out / "toy.ipynb", as_version=4)
+    assert len(copy.cells) == 5
+    assert all("SECRET-SOLUTION" not in c.source for c in copy.cells)
+    assert all(not c.outputs and c.execution_count is None for c in copy.cells)
+
+
+def test_student_copy_refuses_a_non_empty_folder(tmp_path, capsys):
+    _toy_notebook(tmp_path / "toy.ipynb")
+    out = tmp_path / "students"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep me")
+    assert main(["student-copy", "--out", str(out), "--source", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "not empty" in err and str(out) in err
+    assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]
+
+
+def test_student_copy_of_a_missing_notebook_is_one_error(tmp_path, capsys):
+    assert main(["student-copy", "--out", str(tmp_path / "s"), str(tmp_path / "nope.ipynb")]) == 2
+    assert "nope.ipynb does not exist" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_toy_student_copy_executes_and_stops_only_in_tagged_cells(tmp_path):
+    from nbclient import NotebookClient
+
+    _toy_notebook(tmp_path / "toy.ipynb")
+    copy = strip_notebook(nbformat.read(tmp_path / "toy.ipynb", as_version=4))
+    NotebookClient(copy, timeout=120, kernel_name="python3").execute()
+    outputs = {i: c.outputs for i, c in enumerate(copy.cells)}
+    assert "not answered yet" in outputs[2][0]["text"]
+    error = outputs[4][0]
+    assert error["output_type"] == "error" and error["ename"] == "NotImplementedError"
+    assert "exercise 2" in error["evalue"]
+
+
+def test_no_notebook_solution_survives_the_student_copy(tmp_path):
+    written = write_student_copy(tmp_path / "s", NOTEBOOKS)
+    assert len(written) == len(NOTEBOOKS) + 1
+    for path, target in zip(NOTEBOOKS, written, strict=False):
+        original = nbformat.read(path, as_version=4)
+        solutions = [c.source for c in original.cells if "solution" in c.metadata.get("tags", [])]
+        copy = nbformat.read(target, as_version=4)
+        kept = {c.source for c in copy.cells}
+        assert not [s for s in solutions if s in kept], f"{path.name}: a solution survived"
+        assert all("solution" not in c.metadata.get("tags", []) for c in copy.cells)
+        assert all(not c.get("outputs") for c in copy.cells if c.cell_type == "code")
+
+
+# Light notebooks whose student copies are executed in the suite (the others are executed
+# with AGBOT_STUDENT_COPY_ALL=1, which costs as much as the notebooks themselves).
+STUDENT_RUN = ["06a_mass_functions_paradoxes.ipynb", "06b_belief_entropy.ipynb"]
+
+
+@pytest.mark.parametrize(
+    "name",
+    [p.name for p in NOTEBOOKS] if os.environ.get("AGBOT_STUDENT_COPY_ALL") == "1" else STUDENT_RUN,
+)
+def test_student_copy_executes(tmp_path, name):
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    copy = strip_notebook(nbformat.read(REPO / "notebooks" / name, as_version=4))
+    try:
+        NotebookClient(
+            copy,
+            timeout=600,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(REPO / "notebooks")}},
+        ).execute()
+    except CellExecutionError as error:
+        pytest.fail(f"student copy of {name} stops outside a cell tagged raises-exception: {error}")
+    for cell in copy.cells:
+        for out in cell.get("outputs", []):
+            if out["output_type"] == "error":
+                assert out["ename"] == "NotImplementedError", f"{name}: {out['ename']}"
+
+
+# --- stored notebooks --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_no_stored_figure_is_shown_twice_in_one_cell(path):
+    nb = nbformat.read(path, as_version=4)
+    for index, cell in enumerate(nb.cells):
+        if cell.cell_type != "code":
+            continue
+        digests = [
+            hashlib.sha256(out["data"]["image/png"].encode()).hexdigest()
+            for out in cell.outputs
+            if "image/png" in out.get("data", {})
+        ]
+        assert len(digests) == len(set(digests)), (
+            f"{path.name} cell {index} shows the same figure twice (end the display call with ';')"
+        )
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_solution_cells_are_collapsed(path):
+    nb = nbformat.read(path, as_version=4)
+    for index, cell in enumerate(nb.cells):
+        if "solution" in cell.metadata.get("tags", []):
+            assert cell.metadata.get("jupyter", {}).get("source_hidden") is True, (
+                f"{path.name} cell {index} is tagged solution but not collapsed"
+            )
