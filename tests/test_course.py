@@ -205,3 +205,54 @@ def test_solution_cells_are_collapsed(path):
             assert cell.metadata.get("jupyter", {}).get("source_hidden") is True, (
                 f"{path.name} cell {index} is tagged solution but not collapsed"
             )
+
+
+# --- the course site ---------------------------------------------------------------------
+
+
+def _internal_targets(html: str) -> list[str]:
+    import re
+
+    links = re.findall(r'(?:href|src)="([^"]+)"', html)
+    skip = ("http://", "https://", "mailto:", "data:", "javascript:", "#", "//")
+    return [link.split("#")[0].split("?")[0] for link in links if not link.startswith(skip)]
+
+
+def test_course_site_builds_offline_with_no_broken_internal_links(tmp_path, monkeypatch):
+    pytest.importorskip("mkdocs_jupyter", reason="pip install -r environment.txt (mkdocs-jupyter)")
+    from agbot_lite.commands.build_site import build_site
+
+    # any attempt to reach the network through a proxy-aware client fails at once
+    for var in ("http_proxy", "https_proxy", "HTTP_PROXY", "HTTPS_PROXY"):
+        monkeypatch.setenv(var, "http://127.0.0.1:9")
+    out = build_site(tmp_path / "site")
+    pages = sorted(out.rglob("*.html"))
+    assert (out / "index.html").is_file() and (out / "docs" / "chapters.html").is_file()
+    for path in NOTEBOOKS:
+        assert (out / "notebooks" / path.with_suffix(".html").name).is_file()
+    broken = []
+    for page in pages:
+        for target in _internal_targets(page.read_text(errors="replace")):
+            base = out if target.startswith("/") else page.parent
+            if target and not (base / target.lstrip("/")).resolve().exists():
+                broken.append(f"{page.relative_to(out)} -> {target}")
+    assert not broken, broken[:20]
+    chapter_map = (out / "docs" / "chapters.html").read_text()
+    assert "../notebooks/03a_projective_transform.html" in chapter_map
+    for path in NOTEBOOKS:
+        copy = nbformat.read(out / "notebooks" / path.name, as_version=4)
+        assert all("solution" not in c.metadata.get("tags", []) for c in copy.cells)
+
+
+def test_course_site_build_stops_on_a_broken_link(tmp_path):
+    pytest.importorskip("mkdocs_jupyter", reason="pip install -r environment.txt (mkdocs-jupyter)")
+    from agbot_lite.commands.build_site import build_site
+
+    repo = tmp_path / "repo"
+    (repo / "docs").mkdir(parents=True)
+    (repo / "notebooks").mkdir()
+    (repo / "README.md").write_text("# Home\n\n[docs](docs/index.md)\n")
+    (repo / "docs" / "index.md").write_text("# Docs\n\n[missing page](nowhere.md)\n")
+    _toy_notebook(repo / "notebooks" / "toy.ipynb")
+    with pytest.raises(Exception, match="(?i)warning|abort"):
+        build_site(tmp_path / "site", repo=repo)
