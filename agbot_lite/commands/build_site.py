@@ -87,6 +87,8 @@ def build_site(
                 {
                     "mkdocs-jupyter": {
                         "execute": False,
+                        # the converter's cache would land in the working directory
+                        "cache": False,
                         "include_source": True,
                         "ignore_h1_titles": True,
                         "remove_tag_config": {
