@@ -13,14 +13,17 @@ import importlib
 import pkgutil
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every command module's sub-command registered."""
     import agbot_lite.commands as commands
 
+    # the console script is installed as agbot-lite; anything else is "python -m agbot_lite"
+    script = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
     parser = argparse.ArgumentParser(
-        prog="python -m agbot_lite",
+        prog="agbot-lite" if script.startswith("agbot-lite") else "python -m agbot_lite",
         description="agbot_lite: precision-agriculture robotics teaching toolkit.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

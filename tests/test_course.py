@@ -286,3 +286,41 @@ def test_embedded_two_camera_pair_runs_the_command(capsys):
     corners = np.array([[100.0, 100.0, 1.0], [300.0, 200.0, 1.0]]).T
     mapped = [(m[:2] / m[2]) for m in (truth @ corners, fit @ corners)]
     assert np.abs(mapped[0] - mapped[1]).max() < 1.0  # px, on points inside the board
+
+
+@pytest.mark.parametrize(
+    "stored, flag, expected",
+    [("full", [], "0"), ("fast", [], "1"), (None, [], "0"), ("full", ["--fast"], "1")],
+)
+def test_execute_notebooks_honours_stored_mode_and_hides_shared_data(
+    tmp_path, capsys, stored, flag, expected
+):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    if stored is not None:
+        nb.metadata["agbot"] = {"stored_mode": stored}
+    nb.cells = [
+        nbformat.v4.new_code_cell(
+            "import os\nfrom agbot_lite.config import shared_dir\n"
+            "print(os.environ['AGBOT_FAST'], shared_dir())"
+        )
+    ]
+    path = tmp_path / "probe.ipynb"
+    nbformat.write(nb, path)
+    assert main(["execute-notebooks", *flag, str(path)]) == 0
+    mode = "fast" if expected == "1" else "full"
+    assert f"executed in {mode} mode" in capsys.readouterr().out
+    text = nbformat.read(path, as_version=4).cells[0].outputs[0]["text"]
+    assert text.split() == [expected, "None"]
+
+
+def test_execute_notebooks_rejects_an_unknown_stored_mode(tmp_path, capsys):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["agbot"] = {"stored_mode": "quick"}
+    nbformat.write(nb, tmp_path / "bad.ipynb")
+    assert main(["execute-notebooks", str(tmp_path / "bad.ipynb")]) == 2
+    assert "stored_mode must be one of" in capsys.readouterr().err

@@ -3,6 +3,12 @@
 Notebooks are committed executed so they read well without running.  This runs each one
 top to bottom in the current environment with static widgets (so the stored copy shows a
 figure where a live widget would be), and drops volatile metadata (execution timestamps).
+
+Which lesson size runs: ``--fast`` or ``--full`` decide for every notebook; without either,
+each notebook's ``metadata.agbot.stored_mode`` (``"full"`` or ``"fast"``) decides, and a
+notebook without it runs the full lesson.  The stored copies must not contain anything
+derived from the reference data, so the kernels see no ``../shared`` folder and no CRBD
+(``AGBOT_SHARED``/``AGBOT_CRBD`` point nowhere) unless ``--with-shared`` is given.
 """
 
 from __future__ import annotations
@@ -12,46 +18,90 @@ import os
 import time
 from pathlib import Path
 
+MODES = ("full", "fast")
+NO_DATA = "/nonexistent/agbot-stored-copies-use-no-reference-data"
 
-def execute_notebook(path: Path, timeout: int = 1800) -> float:
-    """Execute ``path`` in place with static widgets; return the wall time in seconds."""
+
+def stored_mode(notebook) -> str:
+    """The notebook's ``metadata.agbot.stored_mode``, ``"full"`` when it has none."""
+    mode = notebook.metadata.get("agbot", {}).get("stored_mode", "full")
+    if mode not in MODES:
+        raise ValueError(f"metadata.agbot.stored_mode must be one of {MODES}, got {mode!r}")
+    return mode
+
+
+def execute_notebook(
+    path: Path, timeout: int = 1800, mode: str | None = None, with_shared: bool = False
+) -> tuple[float, str]:
+    """Execute ``path`` in place with static widgets; return (wall time in s, mode run).
+
+    Parameters
+    ----------
+    path : Path
+        The notebook, rewritten in place.
+    timeout : int, default=1800
+        Seconds allowed per cell.
+    mode : {"full", "fast"} or None, default=None
+        Lesson size; ``None`` reads the notebook's ``metadata.agbot.stored_mode``.
+    with_shared : bool, default=False
+        Let the kernel find the reference data (``../shared``, ``AGBOT_CRBD``).
+    """
     import nbformat
     from nbclient import NotebookClient
 
-    os.environ["AGBOT_STATIC_WIDGETS"] = "1"
     notebook = nbformat.read(path, as_version=4)
+    mode = stored_mode(notebook) if mode is None else mode
+    saved = {k: os.environ.get(k) for k in ("AGBOT_FAST", "AGBOT_SHARED", "AGBOT_CRBD")}
+    os.environ["AGBOT_STATIC_WIDGETS"] = "1"
+    os.environ["AGBOT_FAST"] = "1" if mode == "fast" else "0"
+    if not with_shared:
+        os.environ["AGBOT_SHARED"] = NO_DATA
+        os.environ["AGBOT_CRBD"] = NO_DATA
     start = time.perf_counter()
-    client = NotebookClient(
-        notebook,
-        timeout=timeout,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(path.parent)}},
-    )
-    client.execute()
+    try:
+        client = NotebookClient(
+            notebook,
+            timeout=timeout,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(path.parent)}},
+        )
+        client.execute()
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
     for cell in notebook.cells:
         cell.metadata.pop("execution", None)
     nbformat.write(notebook, path)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, mode
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.fast is not None:
-        os.environ["AGBOT_FAST"] = "1" if args.fast else "0"
+    mode = None if args.fast is None else ("fast" if args.fast else "full")
     paths = args.notebooks or sorted(Path("notebooks").glob("*.ipynb"))
     if not paths:
         raise FileNotFoundError("no notebooks given and none found in ./notebooks")
     for path in paths:
-        path = Path(path)
-        if not path.is_file():
+        if not Path(path).is_file():
             raise FileNotFoundError(f"notebook {path} does not exist")
-        seconds = execute_notebook(path, args.timeout)
-        print(f"{path}: executed in {seconds:.1f} s")
+    for path in paths:
+        seconds, ran = execute_notebook(Path(path), args.timeout, mode, args.with_shared)
+        print(f"{path}: executed in {ran} mode in {seconds:.1f} s")
     return 0
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "execute-notebooks", help="execute notebooks in place (static widgets) for committing"
+        "execute-notebooks",
+        help="execute notebooks in place (static widgets) for committing",
+        description=(
+            "Execute notebooks in place with static widgets, for committing. Default mode: "
+            "each notebook's metadata.agbot.stored_mode ('full' or 'fast'), full when it has "
+            "none; --fast/--full override it for every notebook. The reference data is "
+            "hidden from the kernels unless --with-shared."
+        ),
     )
     parser.add_argument("notebooks", nargs="*", type=Path, help="default: notebooks/*.ipynb")
     mode = parser.add_mutually_exclusive_group()
@@ -60,8 +110,15 @@ def register(subparsers) -> None:
         dest="fast",
         action="store_true",
         default=None,
-        help="run the CI-sized lessons (AGBOT_FAST=1)",
+        help="run the CI-sized lessons (AGBOT_FAST=1) in every notebook",
     )
-    mode.add_argument("--full", dest="fast", action="store_false", help="run the full lessons")
-    parser.add_argument("--timeout", type=int, default=1800, help="seconds per cell")
+    mode.add_argument(
+        "--full", dest="fast", action="store_false", help="run the full lessons in every notebook"
+    )
+    parser.add_argument(
+        "--with-shared",
+        action="store_true",
+        help="let the notebooks use ../shared and AGBOT_CRBD (never commit such outputs)",
+    )
+    parser.add_argument("--timeout", type=int, default=1800, help="seconds per cell (default 1800)")
     parser.set_defaults(func=run)
