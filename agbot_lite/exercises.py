@@ -60,6 +60,22 @@ def diagnose(answer: Any, expected: Any, *, rtol: float = 1e-2, atol: float = 1e
     """
     if answer is None or answer is Ellipsis:
         return "not answered yet: replace the placeholder (None) with your answer."
+    if (
+        isinstance(expected, (list, tuple))
+        and expected
+        and all(isinstance(v, str) for v in expected)
+    ):
+        if not isinstance(answer, (list, tuple)) or len(answer) != len(expected):
+            return f"expected a list of {len(expected)} words."
+        wrong = [
+            i
+            for i, (a, e) in enumerate(zip(answer, expected, strict=True))
+            if str(a).strip().lower() != e.strip().lower()
+        ]
+        if not wrong:
+            return None
+        first = wrong[0]
+        return f"{len(wrong)} of {len(expected)} entries are not right (the first at index {first})."
     if isinstance(expected, (str, bool, np.bool_)):
         if isinstance(expected, str) and isinstance(answer, str):
             if answer.strip().lower() == expected.strip().lower():

@@ -36,6 +36,8 @@ NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
         ([np.nan], [1.0], "NaN"),
         ("far", "close", "not the expected"),
         ("abc", 1.0, "number"),
+        (["A", "A"], ["B", "A"], "1 of 2 entries"),
+        ("B", ["B", "A"], "list of 2 words"),
     ],
 )
 def test_diagnose_names_the_mistake_without_the_answer(answer, expected, words):
@@ -188,9 +190,10 @@ def test_no_stored_figure_is_shown_twice_in_one_cell(path):
         if cell.cell_type != "code":
             continue
         digests = [
-            hashlib.sha256(out["data"]["image/png"].encode()).hexdigest()
+            hashlib.sha256(out["data"][kind].encode()).hexdigest()
             for out in cell.outputs
-            if "image/png" in out.get("data", {})
+            for kind in ("image/png", "image/jpeg")
+            if kind in out.get("data", {})
         ]
         assert len(digests) == len(set(digests)), (
             f"{path.name} cell {index} shows the same figure twice (end the display call with ';')"
@@ -324,3 +327,22 @@ def test_execute_notebooks_rejects_an_unknown_stored_mode(tmp_path, capsys):
     nbformat.write(nb, tmp_path / "bad.ipynb")
     assert main(["execute-notebooks", str(tmp_path / "bad.ipynb")]) == 2
     assert "stored_mode must be one of" in capsys.readouterr().err
+
+
+# --- lesson numbers that used to be asserted inside student cells --------------------------
+
+
+def test_tour_threshold_lesson():
+    """00_start_here: a well-chosen ExG threshold separates the toy plants; too low lets soil
+    in, too high eats the leaves."""
+    import cv2
+
+    from agbot_lite.datasets.samples import sample_path
+    from agbot_lite.widgets.tour import exg_mask, mask_iou
+
+    image = cv2.cvtColor(cv2.imread(str(sample_path("toy", "toy_plants.png"))), cv2.COLOR_BGR2RGB)
+    truth = cv2.imread(str(sample_path("toy", "toy_plants_mask.png")), cv2.IMREAD_GRAYSCALE) > 0
+    best = mask_iou(exg_mask(image, 0.3), truth)
+    assert best > 0.9
+    assert mask_iou(exg_mask(image, 0.0), truth) < 0.5 < best
+    assert mask_iou(exg_mask(image, 0.5), truth) < best

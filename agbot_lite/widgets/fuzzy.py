@@ -17,6 +17,15 @@ from agbot_lite.vision._checks import to_rgb
 BOX_COLORS = {"left": "tab:orange", "right": "tab:cyan", "mapped": "tab:red"}
 
 
+
+# axis labels with units for the bounding-box fusion system's variables (figs. 7.8-7.12)
+AXIS_LABELS = {
+    "RightCam_y": "right box centre y (px)",
+    "LeftCam_y": "left box centre y (px)",
+    "IoU_overlap": "IoU after mapping (%)",
+    "Confidence": "confidence (0-100)",
+}
+
 def _plt():
     import matplotlib.pyplot as plt
 
@@ -123,7 +132,7 @@ def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "bgr"
         draw_box(
             axes[1], warp_box(left_box, H), BOX_COLORS["mapped"], "left box mapped by H", ls="--"
         )
-        axes[1].legend(loc="lower right", fontsize=6)
+        axes[1].legend(loc="lower right", fontsize=8)
     axes[1].set_title("right camera")
     for ax in axes:
         ax.set_xlim(0, right.shape[1])
@@ -148,7 +157,7 @@ def plot_iou_vs_distance(tables: Mapping[str, Mapping[str, tuple[float, float]]]
         ax.plot(names, after, "s-", color=color, label=f"{label}: after mapping")
     ax.set_xlabel("weed distance (nearest first)")
     ax.set_ylabel("IoU (%)")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -169,8 +178,10 @@ def plot_variable(system, name: str, ax=None, value: float | None = None, highli
     if value is not None:
         ax.axvline(value, color="k", lw=1, ls=":")
     ax.set_title(name)
+    ax.set_xlabel(AXIS_LABELS.get(name, name))
+    ax.set_ylabel("membership m(y)")
     ax.set_ylim(-0.02, 1.05)
-    ax.legend(fontsize=6, loc="upper right")
+    ax.legend(fontsize=8, loc="upper right")
     return ax
 
 
@@ -199,7 +210,8 @@ def plot_explanation(system, explanation, title: str | None = None):
         ax.axvline(explanation.output, color="k", lw=1.5)
         ax.set_title(f"{out.name} = {explanation.output:.1f}")
     ax.set_ylim(-0.02, 1.05)
-    ax.legend(fontsize=6, loc="upper left")
+    ax.set_xlabel(AXIS_LABELS.get(out.name, out.name))
+    ax.legend(fontsize=8, loc="upper left")
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -150,9 +150,9 @@ def draw_histograms(images, titles):
             ax.plot(hist[c], color=colour, lw=0.9,
                     label=f"{colour.upper()}: skew {s.skewness[c]:.2f}, kurt {s.kurtosis[c]:.2f}")
         ax.set_xlim(0, 255)
-        ax.set_yticks([])
+        ax.set(xlabel="grey level (0-255)", ylabel="pixels")
         ax.set_title(title)
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
