@@ -75,7 +75,7 @@ def diagnose(answer: Any, expected: Any, *, rtol: float = 1e-2, atol: float = 1e
         if not wrong:
             return None
         first = wrong[0]
-        return f"{len(wrong)} of {len(expected)} entries are not right (the first at index {first})."
+        return f"{len(wrong)} of {len(expected)} entries are wrong (the first at index {first})."
     if isinstance(expected, (str, bool, np.bool_)):
         if isinstance(expected, str) and isinstance(answer, str):
             if answer.strip().lower() == expected.strip().lower():

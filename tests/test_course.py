@@ -36,7 +36,7 @@ NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
         ([np.nan], [1.0], "NaN"),
         ("far", "close", "not the expected"),
         ("abc", 1.0, "number"),
-        (["A", "A"], ["B", "A"], "1 of 2 entries"),
+        (["A", "A"], ["B", "A"], "1 of 2 entries are wrong"),
         ("B", ["B", "A"], "list of 2 words"),
     ],
 )
