@@ -374,3 +374,13 @@ def test_every_notebook_has_an_exercise_ladder_and_key_ideas(path):
     solutions = [c for c in nb.cells if "solution" in c.metadata.get("tags", [])]
     assert len(solutions) >= 2, f"{path.name}: fewer than two worked solutions tagged 'solution'"
     assert any("## Key ideas" in c.source for c in nb.cells[-3:]), f"{path.name}: no Key ideas box"
+
+
+def test_build_site_refuses_a_non_empty_folder(tmp_path, capsys):
+    pytest.importorskip("mkdocs_jupyter", reason="pip install -r environment.txt (mkdocs-jupyter)")
+    out = tmp_path / "site"
+    out.mkdir()
+    (out / "keep.html").write_text("mine")
+    assert main(["build-site", "--out", str(out)]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert [p.name for p in out.iterdir()] == ["keep.html"]

@@ -56,12 +56,10 @@ def build_site(
     from mkdocs.commands.build import build
     from mkdocs.config import load_config
 
-    out = Path(out).resolve()
+    from agbot_lite.commands.student_copy import require_empty_folder, strip_notebook
+
+    out = require_empty_folder(out).resolve()
     repo = Path(repo)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out {out} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        raise ValueError(f"--out {out} is not empty; give a new or empty folder")
     for needed in ("README.md", "docs", "notebooks"):
         if not (repo / needed).exists():
             raise FileNotFoundError(f"{repo / needed} does not exist (not a repository root?)")
@@ -112,8 +110,6 @@ def build_site(
     if not with_solutions:
         # mkdocs also publishes the .ipynb files themselves: offer the student copy instead
         import nbformat
-
-        from agbot_lite.commands.student_copy import strip_notebook
 
         for path in notebooks:
             target = out / "notebooks" / Path(path).name

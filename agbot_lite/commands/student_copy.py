@@ -30,6 +30,18 @@ These are the course notebooks with the worked solutions removed and no stored o
 """
 
 
+def require_empty_folder(out: Path) -> Path:
+    """``out`` as a Path if it does not exist or is an empty folder; a clear error otherwise."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        raise ValueError(
+            f"--out {out} is not empty; give a new or empty folder (nothing is overwritten)"
+        )
+    return out
+
+
 def strip_notebook(notebook):
     """A copy of ``notebook`` without ``solution`` cells and without outputs."""
     import copy
@@ -58,13 +70,7 @@ def write_student_copy(out: Path, notebooks: list[Path]) -> list[Path]:
     """
     import nbformat
 
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out {out} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        raise ValueError(
-            f"--out {out} is not empty; give a new or empty folder (nothing is overwritten)"
-        )
+    out = require_empty_folder(out)
     if not notebooks:
         raise FileNotFoundError("no notebooks to copy (none found in ./notebooks)")
     for path in notebooks:

@@ -77,7 +77,7 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
         if s == 0:
             ax.set_ylabel("pignistic probability")
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=6, loc="upper left")
+            ax.legend(fontsize=8, loc="upper left")
     ax = axes[1, 2]
     rows = [f.rows for f in run.frames[: index + 1]]
     t = np.arange(len(rows))
@@ -89,7 +89,7 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
     ax.set_xlabel("frame")
     ax.set_ylabel("lateral offset (cm)")
     ax.set_title("steering offset")
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=8)
     fig.suptitle(f"frame {index}", fontsize=10)
     fig.tight_layout()
     return fig
@@ -112,7 +112,7 @@ def plot_timeline(run, section: int = 0,
     ax.set_ylim(-len(rows) + 0.4, 0.6)
     ax.set_xlabel("frame")
     handles = [plt.Rectangle((0, 0), 1, 1, color=COLOURS[s]) for s in SPECIES]
-    ax.legend(handles, SPECIES, ncol=3, fontsize=7, loc="upper right", bbox_to_anchor=(1, 1.35))
+    ax.legend(handles, SPECIES, ncol=3, fontsize=8, loc="upper right", bbox_to_anchor=(1, 1.35))
     ax.set_title(f"section {section}: decisions (hatched = wrong)", fontsize=9, loc="left")
     fig.tight_layout()
     return fig
@@ -131,7 +131,7 @@ def plot_ablation(ablation, metric: str = "species"):
                   fontsize=7)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel(f"{metric} accuracy" if metric != "herbicide" else "herbicide use")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
