@@ -50,3 +50,196 @@ def test_make_samples_unknown_group_is_a_clear_error(tmp_path, capsys):
     code = main(["make-samples", "--out", str(tmp_path), "--group", "nope"])
     assert code == 2
     assert "unknown sample group" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- make-samples keeps users' files
+def _tree(root):
+    return {p.relative_to(root).as_posix(): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+
+
+@pytest.mark.parametrize("user_file", ["mystuff/a.txt", "MANIFEST.json", "toy/notes.txt"])
+def test_make_samples_refuses_a_folder_it_did_not_write(tmp_path, capsys, user_file):
+    target = tmp_path / "target"
+    (target / user_file).parent.mkdir(parents=True, exist_ok=True)
+    (target / user_file).write_text("the user's")
+    before = _tree(target)
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1
+    assert str(target) in err and "not a samples folder" in err
+    assert _tree(target) == before  # nothing deleted, overwritten or added
+
+
+def test_make_samples_regenerates_only_its_own_files(tmp_path, capsys):
+    target = tmp_path / "target"
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    out = capsys.readouterr().out
+    assert f"under {target}" in out and "data/samples" not in out
+    generated = json.loads((target / "MANIFEST.json").read_text())
+    assert generated and all(k.startswith("toy/") for k in generated)
+    (target / "toy" / "my_notes.txt").write_text("keep me")
+    (target / "mystuff").mkdir()
+    (target / "mystuff" / "a.txt").write_text("keep me too")
+    stale = target / "toy" / "old_generated.png"  # a file an earlier version generated
+    stale.write_bytes(b"stale")
+    manifest = {**generated, "toy/old_generated.png": "0" * 64}
+    (target / "MANIFEST.json").write_text(json.dumps(manifest))
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    assert (target / "toy" / "my_notes.txt").read_text() == "keep me"
+    assert (target / "mystuff" / "a.txt").read_text() == "keep me too"
+    assert not stale.exists()  # listed by its own manifest: removed
+    again = json.loads((target / "MANIFEST.json").read_text())
+    assert again == generated  # the user's files are not hashed into the manifest
+
+
+def test_make_samples_never_overwrites_a_file_at_a_generated_name(tmp_path, capsys):
+    target = tmp_path / "target"
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    manifest = (target / "MANIFEST.json").read_text()
+    name = next(iter(json.loads(manifest)))
+    (target / name).unlink()
+    (target / "MANIFEST.json").write_text("{}")  # the file at that name is now the user's
+    (target / name).write_bytes(b"user image")
+    capsys.readouterr()
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 2
+    err = capsys.readouterr().err
+    assert "would overwrite" in err and name in err
+    assert (target / name).read_bytes() == b"user image"
+
+
+# ---------------------------------------------------------------- one error line per bad input
+SAMPLE = "data/samples/weeds/ragweed_0.png"
+
+
+def run_main(argv):
+    """(exit code, stderr) of ``main(argv)``, argparse's own exits included."""
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exit_:
+            code = exit_.code
+    return code, err.getvalue()
+
+
+def _thesis_values(tmp_path, text):
+    (tmp_path / "shared" / "reference").mkdir(parents=True)
+    (tmp_path / "shared" / "reference" / "thesis_values.json").write_text(text)
+    return str(tmp_path / "shared")
+
+
+BAD_ARGUMENTS = [
+    (["classify", SAMPLE, "--top", "0"], "argument --top: must be at least 1, got 0"),
+    (["classify", SAMPLE, "--top", "-1"], "argument --top: must be at least 1, got -1"),
+    (["demo", "--ts", "0"], "argument --ts: must be at least 1, got 0"),
+    (["demo", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
+    (["demo", "--frames", "1000000000"], "argument --frames: must be at most 600"),
+    (["demo", "--ts", "100000"], "argument --ts: must be at most 600, got 100000"),
+    (["two-camera-homography", SAMPLE, SAMPLE, "--ransac-threshold", "-1"],
+     "argument --ransac-threshold: must be greater than 0, got -1"),
+    (["two-camera-homography", SAMPLE, SAMPLE, "--ransac-threshold", "nan"],
+     "argument --ransac-threshold: must be a finite number, got 'nan'"),
+    (["two-camera-homography", SAMPLE, SAMPLE, "--pattern", "7x"],
+     "argument --pattern: must be inner corners like 7x7, got '7x'"),
+    (["two-camera-homography", SAMPLE, SAMPLE, "--pattern", "1000000x1000000"],
+     "argument --pattern: needs 2 to 100 inner corners each way"),
+    (["crbd-eval", "--images", "data/samples/field", "--tmgem", "/nonexistent"],
+     "--tmgem /nonexistent does not exist"),
+    (["crbd-eval", "--images", "data/samples/field", "--gt", "/nonexistent"],
+     "--gt /nonexistent does not exist"),
+    (["crbd-eval", "--images", "data/samples/field", "--jobs", "0"],
+     "argument --jobs: must be -1 (every core) or at least 1, got 0"),
+    (["crbd-eval", "--images", "data/samples/field", "--seeds", "0"],
+     "argument --seeds: must be at least 1, got 0"),
+    (["execute-notebooks", "--timeout", "0"], "argument --timeout: must be at least 1"),
+]
+
+
+@pytest.mark.parametrize("argv, message", BAD_ARGUMENTS,
+                         ids=[" ".join(a) for a, _ in BAD_ARGUMENTS])
+def test_bad_argument_is_one_error_line(argv, message):
+    code, err = run_main(argv)
+    assert code == 2
+    assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert message in err
+
+
+def test_reproduce_names_a_malformed_thesis_values_file(tmp_path):
+    shared = _thesis_values(tmp_path, '{"entropy": {\n  "example_6_5": [1, 2,\n}')
+    code, err = run_main(["reproduce", "--shared", shared, "--quiet"])
+    path = f"{shared}/reference/thesis_values.json"
+    assert code == 2 and err.count("\n") == 1
+    assert f"{path}:3:1: not valid JSON" in err
+
+
+@pytest.mark.parametrize("text, entry", [
+    ("{}", "'space_fusion_example_6_7'"),
+    ("[1, 2]", "expected a JSON object"),
+    ('{"space_fusion_example_6_7": {"distance_sums_d_i": 3}}',
+     "'space_fusion_example_6_7.distance_sums_d_i.printed'"),
+])
+def test_reproduce_names_missing_thesis_values(tmp_path, text, entry):
+    shared = _thesis_values(tmp_path, text)
+    code, err = run_main(["reproduce", "--shared", shared, "--quiet"])
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert f"{shared}/reference/thesis_values.json" in err and entry in err
+
+
+def test_execute_notebooks_failure_is_one_line_and_keeps_the_notebook(tmp_path):
+    nbformat = pytest.importorskip("nbformat")
+    notebook = nbformat.v4.new_notebook()
+    notebook.cells = [nbformat.v4.new_code_cell("x = 1"),
+                      nbformat.v4.new_code_cell("raise ValueError('broken lesson')")]
+    path = tmp_path / "broken.ipynb"
+    nbformat.write(notebook, path)
+    before = path.read_bytes()
+    code, err = run_main(["execute-notebooks", str(path)])
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"error: {path}: cell 1 failed with ValueError: broken lesson")
+    assert path.read_bytes() == before
+
+
+def test_unexpected_errors_print_one_line_and_debug_shows_the_traceback(monkeypatch):
+    import agbot_lite.commands.info as info
+
+    def broken():
+        raise KeyError("boom")
+
+    monkeypatch.setattr(info, "collect_info", broken)
+    code, err = run_main(["info"])
+    assert code == 2 and err == "error: KeyError: 'boom' (run with --debug for the traceback)\n"
+    for argv in (["--debug", "info"], ["info", "--debug"]):
+        with pytest.raises(KeyError):
+            main(argv)
+
+
+# ---------------------------------------------------------------- outputs never overwritten
+def test_demo_refuses_to_overwrite_results_and_checks_before_work(tmp_path):
+    (tmp_path / "ablation.md").write_text("my own table")
+    code, err = run_main(["demo", "--frames", "2", "--out", str(tmp_path), "--quiet"])
+    assert code == 2 and "already holds ablation.md" in err and "--overwrite" in err
+    assert (tmp_path / "ablation.md").read_text() == "my own table"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ablation.md"]
+
+
+def test_reproduce_refuses_to_overwrite_its_json(tmp_path):
+    (tmp_path / "reproduce.json").write_text("mine")
+    code, err = run_main(["reproduce", "--only", "ch5", "--out", str(tmp_path), "--quiet"])
+    assert code == 2 and "reproduce.json" in err and "--overwrite" in err
+    assert (tmp_path / "reproduce.json").read_text() == "mine"
+
+
+def test_two_camera_json_is_checked_before_work(tmp_path):
+    mine = tmp_path / "h.json"
+    mine.write_text("mine")
+    code, err = run_main(["two-camera-homography", SAMPLE, SAMPLE, "--json", str(mine)])
+    assert code == 2 and f"--json {mine} already exists" in err
+    assert mine.read_text() == "mine"
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    code, err = run_main(["two-camera-homography", SAMPLE, SAMPLE, "--json",
+                          str(blocker / "sub" / "h.json")])
+    assert code == 2 and f"{blocker} is a file, not a folder" in err

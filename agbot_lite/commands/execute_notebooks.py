@@ -18,6 +18,8 @@ import os
 import time
 from pathlib import Path
 
+from agbot_lite.commands._common import CommandError, integer
+
 MODES = ("full", "fast")
 NO_DATA = "/nonexistent/agbot-stored-copies-use-no-reference-data"
 
@@ -45,9 +47,13 @@ def execute_notebook(
         Lesson size; ``None`` reads the notebook's ``metadata.agbot.stored_mode``.
     with_shared : bool, default=False
         Let the kernel find the reference data (``../shared``, ``AGBOT_CRBD``).
+
+    A cell that fails (or times out) raises ``CommandError`` naming the notebook, the cell
+    and the error, and the file on disk is left exactly as it was.
     """
     import nbformat
     from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
     notebook = nbformat.read(path, as_version=4)
     mode = stored_mode(notebook) if mode is None else mode
@@ -66,6 +72,15 @@ def execute_notebook(
             resources={"metadata": {"path": str(path.parent)}},
         )
         client.execute()
+    except CellExecutionError as error:
+        cell = next((k for k, c in enumerate(notebook.cells) if any(
+            o.get("output_type") == "error" for o in c.get("outputs", []))), None)
+        where = f"cell {cell}" if cell is not None else "a cell"
+        raise CommandError(f"{path}: {where} failed with {error.ename}: {error.evalue} "
+                           "(notebook left unchanged)") from error
+    except (CellTimeoutError, DeadKernelError) as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise CommandError(f"{path}: {first} (notebook left unchanged)") from error
     finally:
         for key, value in saved.items():
             if value is None:
@@ -120,5 +135,6 @@ def register(subparsers) -> None:
         action="store_true",
         help="let the notebooks use ../shared and AGBOT_CRBD (never commit such outputs)",
     )
-    parser.add_argument("--timeout", type=int, default=1800, help="seconds per cell (default 1800)")
+    parser.add_argument("--timeout", type=integer(minimum=1), default=1800,
+                        help="seconds per cell, at least 1 (default 1800)")
     parser.set_defaults(func=run)

@@ -1,0 +1,264 @@
+"""The front end every crop-row detector shares (thesis §3.2, Algorithm 1 step 1).
+
+CAROLIF and the baselines (:mod:`agbot_lite.rows.baselines`) differ only in how they find
+rows in a vegetation mask; how they get that mask, and how their rows get back into the
+input image, is this module:
+
+:func:`working_view`
+    step 1.1: crop the region of interest (ROI) or warp a ground quadrilateral to a top view
+    (eq. 3.1-3.6), with the 3x3 homography from input to working pixels;
+:func:`segment_mask`
+    steps 1.2-1.3: the binary vegetation mask of the working image;
+:func:`mask_points`
+    the mask's foreground pixels as (x, y) points, optionally on coarser cells (speed);
+:func:`rows_to_image`
+    rows from working coordinates back into the input image (inverse homography);
+:func:`check_params`
+    the one declarative constructor validation of every detector: a table of rules
+    (:data:`FRONT_END_RULES` for the parameters they all share), one ``ValueError`` naming
+    the parameter.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable
+
+import cv2
+import numpy as np
+
+from agbot_lite.rows.base import RowCurve
+from agbot_lite.vision.homography import TopViewWarp, check_points
+from agbot_lite.vision.vegetation import MIN_EXG, segment_vegetation
+
+#: A parameter rule: returns None when the value is acceptable, else what it must be.
+Rule = Callable[[object], "str | None"]
+
+
+def _is_real(value) -> bool:
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+            and math.isfinite(float(value)))
+
+
+def _is_int(value) -> bool:
+    return _is_real(value) and float(value).is_integer()
+
+
+def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+           hi_open: bool = False, integer: bool = False, optional: bool = False,
+           unit: str = "") -> Rule:
+    """Rule for a finite (integer) number in a range; ``optional`` also accepts None."""
+    kind = "an integer" if integer else "a finite number"
+    bounds = []
+    if lo is not None:
+        bounds.append(f"{'>' if lo_open else '>='} {lo:g}")
+    if hi is not None:
+        bounds.append(f"{'<' if hi_open else '<='} {hi:g}")
+    need = " ".join([kind, " and ".join(bounds), f"({unit})" if unit else ""]).strip()
+    need = need.replace("  ", " ") + (" or None" if optional else "")
+
+    def rule(value):
+        if value is None and optional:
+            return None
+        ok = _is_int(value) if integer else _is_real(value)
+        if ok and lo is not None:
+            ok = value > lo if lo_open else value >= lo
+        if ok and hi is not None:
+            ok = value < hi if hi_open else value <= hi
+        return None if ok else need
+
+    return rule
+
+
+def choice(*options: str) -> Rule:
+    """Rule for one of the strings ``options``."""
+    need = "one of " + ", ".join(repr(o) for o in options)
+    return lambda value: None if isinstance(value, str) and value in options else need
+
+
+def flag(optional: bool = False) -> Rule:
+    """Rule for True/False (``optional``: or None)."""
+    need = "True or False" + (" or None" if optional else "")
+    return lambda value: None if isinstance(value, bool | np.bool_) or (
+        optional and value is None) else need
+
+
+def _numbers(value, n: int, integer: bool) -> tuple | None:
+    """``value`` as a tuple of ``n`` finite (integer) numbers, or None if it is not one."""
+    try:
+        items = tuple(value)
+    except TypeError:
+        return None
+    ok = len(items) == n and all((_is_int if integer else _is_real)(v) for v in items)
+    return items if ok else None
+
+
+def _roi(value) -> str | None:
+    need = "None or four integers (x0, y0, x1, y1) with x1 > x0 >= 0 and y1 > y0 >= 0 (pixels)"
+    if value is None:
+        return None
+    box = _numbers(value, 4, integer=True)
+    return None if box is not None and box[2] > box[0] >= 0 and box[3] > box[1] >= 0 else need
+
+
+def _top_view_size(value) -> str | None:
+    size = _numbers(value, 2, integer=True)
+    return None if size is not None and min(size) >= 4 else \
+        "two integers (width, height) >= 4 (pixels)"
+
+
+def _boundary_points(value) -> str | None:
+    if value is None:
+        return None
+    try:
+        pts = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        pts = np.zeros(0)
+    if pts.shape != (4, 2):
+        return "must be None or four (x, y) points: top-left, top-right, bottom-right, bottom-left"
+    if not np.isfinite(pts).all():
+        return "must be finite pixels (NaN or infinite coordinates found)"
+    try:
+        check_points(pts, "boundary_points")  # repeated or collinear points
+        TopViewWarp(pts, (4, 4))  # its order/convexity check (the size plays no part in it)
+    except ValueError as err:
+        return f"are degenerate ({str(err).removeprefix('boundary_points: ')})"
+    return None
+
+
+def _slope_window(value) -> str | None:
+    window = _numbers(value, 2, integer=False)
+    return None if window is not None and 0 <= window[0] < window[1] <= 180 else \
+        "(lo, hi) degrees with 0 <= lo < hi <= 180"
+
+
+#: Rules of the parameters every detector shares (:func:`check_params`).
+FRONT_END_RULES: dict[str, Rule] = {
+    "roi": _roi,
+    "boundary_points": _boundary_points,
+    "top_view_size": _top_view_size,
+    "row_distance": number(0, lo_open=True, unit="working pixels"),
+    "slope_window": _slope_window,
+    "min_exg": number(-1, 2, unit="ExG units"),
+}
+
+
+def check_params(owner: object, rules: dict[str, Rule]) -> None:
+    """Check ``owner``'s attributes against ``rules``; one ``ValueError`` naming the first bad one.
+
+    The message reads ``"<Class>: <parameter> must be <requirement>, got <value>"``
+    (boundary points also say which points are repeated or collinear).
+    """
+    for name, rule in rules.items():
+        value = getattr(owner, name)
+        problem = rule(value)
+        if problem is None:
+            continue
+        if not problem.startswith(("must", "are")):
+            problem = f"must be {problem}"
+        shown = np.asarray(value).tolist() if isinstance(value, np.ndarray) else value
+        raise ValueError(f"{type(owner).__name__}: {name} {problem}, got {shown!r}")
+
+
+def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG) -> np.ndarray:
+    """Binary vegetation mask of step 1.2-1.3: ExG, Otsu, 3x3 open + close; uint8 0/255.
+
+    The one segmentation of every row detector:
+    :func:`agbot_lite.vision.vegetation.segment_vegetation` with the ExG index (eq. 3.9),
+    Otsu's threshold floored at ``min_exg`` (ExG units; bare soil has ExG about 0, green
+    leaves 0.1-0.7, and Otsu always splits an image in two, even one without plants) and a
+    full 3x3 square for the opening and closing.
+    """
+    seg = segment_vegetation(image_rgb, "rgb", index="exg", morphology="open-close",
+                             kernel_size=3, min_exg=min_exg, kernel_shape="rect")
+    return seg.mask.view(np.uint8) * np.uint8(255)
+
+
+def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
+    """Foreground points (x, y) of a 0/255 mask, float (n, 2), in the mask's pixels.
+
+    With ``downscale`` f > 1 the mask is area-averaged to cells of f x f pixels and a cell
+    counts when at least half of it is foreground; its point is the cell centre, in
+    full-resolution pixels.
+    """
+    if downscale < 1:
+        raise ValueError(f"downscale must be >= 1, got {downscale}")
+    if downscale == 1:
+        ys, xs = np.nonzero(mask)
+        return np.column_stack([xs, ys]).astype(float)
+    h, w = mask.shape
+    small = cv2.resize(
+        mask, (max(1, w // downscale), max(1, h // downscale)), interpolation=cv2.INTER_AREA
+    )
+    ys, xs = np.nonzero(small >= 128)
+    centre = (downscale - 1) / 2.0
+    return np.column_stack([xs * downscale + centre, ys * downscale + centre]).astype(float)
+
+
+def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``.
+
+    Horner's scheme on coefficient arrays: ``r <- r * (a y + b) + c`` for each coefficient.
+    """
+    coef = np.asarray(coef, dtype=float)
+    out = np.zeros(1)
+    for c in coef:
+        out = np.convolve(out, [a, b])
+        out[-1] += c
+    return out[-coef.size :]
+
+
+def working_view(
+    rgb: np.ndarray,
+    roi: tuple[int, int, int, int] | None = None,
+    boundary_points: np.ndarray | None = None,
+    top_view_size: tuple[int, int] = (160, 120),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step 1.1: the working image (ROI crop or top view) and the 3x3 homography to it.
+
+    With ``boundary_points`` (top-left, top-right, bottom-right, bottom-left, input pixels)
+    the quadrilateral is warped onto a ``top_view_size`` (width, height) rectangle by
+    :class:`agbot_lite.vision.homography.TopViewWarp` (which rejects repeated, collinear or
+    misordered points); otherwise the ``roi`` (x0, y0, x1, y1) is cropped and the homography
+    is a pure translation.  The quadrilateral may reach outside the image (the warp fills
+    black there), so the points are not checked against the image size.
+    """
+    h, w = rgb.shape[:2]
+    if boundary_points is not None:
+        warp = TopViewWarp(boundary_points, top_view_size)
+        return warp.warp(rgb), warp.H
+    x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
+    x1, y1 = min(x1, w), min(y1, h)
+    if x1 - x0 < 4 or y1 - y0 < 4:
+        raise ValueError(f"roi {roi} leaves less than 4x4 pixels of a {w}x{h} image")
+    homography = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
+    return np.ascontiguousarray(rgb[y0:y1, x0:x1]), homography
+
+
+def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve]:
+    """Map rows from working coordinates back into the input image (inverse of ``homography``).
+
+    A translation keeps every polynomial exact.  A projective map keeps straight lines
+    straight (mapped through two points); a curve is sampled at 16 points, mapped and refitted
+    as a cubic ``x(y)``.
+    """
+    homography = np.asarray(homography, dtype=float)
+    inverse = np.linalg.inv(homography)
+    out = []
+    projective = not np.allclose(homography[2], [0, 0, 1]) or not np.allclose(
+        homography[:2, :2], np.eye(2)
+    )
+    for row in rows:
+        if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
+            x0, y0 = inverse[0, 2], inverse[1, 2]
+            coef = compose(row.coef, 1.0, -y0)
+            coef[-1] += x0
+            out.append(RowCurve(coef, row.y_min + y0, row.y_max + y0, row.support))
+            continue
+        n = 2 if row.degree <= 1 else 16
+        pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
+        mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+        fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
+        out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
+    return out
