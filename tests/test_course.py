@@ -349,7 +349,7 @@ def test_tour_threshold_lesson():
 
 
 # Notebooks owned by other branches when the exercise ladders were added; their ladders come
-# with the lead's merge (scratch script late_cells.py). Remove a name once its ladder is in.
+# with the lead's merge (/work/scratch-course/late_cells.py). Remove a name once its ladder is in.
 LADDER_PENDING = {
     "03d_carolif_pipeline.ipynb",
     "03e_crbd_benchmark.ipynb",
