@@ -22,34 +22,31 @@ robot.  For every frame of a :class:`~agbot_lite.synth.scenario.Scenario` it run
 6. **spray**: per nozzle section, spray when a weed is seen in the zone, with the
    herbicide of the fused species.
 
-The classifier.  The weeds chapter's CNN is not yet wired in by default: the default
-:class:`ThesisConfusionClassifier` is a clearly labelled **stand-in** that looks up the
-true species of the weed under a box (the simulator knows it) and produces a softmax whose
-confusion follows the thesis: a correct-class logit margin, Gaussian logit noise, a
-misclassification rate of ``1 - recall`` (table 6.8) in good conditions, much more during
-motion blur, the look-alike species for a faulty camera (fig. 6.10) and weak, look-alike
-biased output for a box cut by an occluder (fig. 6.12).  Any object with the same
-``predict_proba(view, boxes, rng)`` method can replace it (e.g. a CNN on image crops).
+The classifier is passed in (any object with ``predict_proba(view, boxes, rng)``); both
+implementations live in :mod:`agbot_lite.classifiers`: the default
+:class:`~agbot_lite.classifiers.ThesisConfusionClassifier`, a clearly labelled
+**stand-in** (a simulated sensor: it reads the species under a box from the simulator and
+draws a softmax from the shared :class:`~agbot_lite.synth.confusion.ConfusionModel`), and
+:class:`~agbot_lite.classifiers.SceneCNNClassifier`, the weeds chapter's network.
 
-The fuzzy box confidence.  The thesis's system (``fuzzy_bb_fusion.fis``, §7.4) is tuned
-to its two-webcam rig (720-pixel images, IoU values per weed distance before
-reprojection).  Here every camera's box is mapped into the centre camera through the
-ground-plane homography of the calibrated poses, where a correct box overlaps the other
-cameras' boxes well at any distance, so :func:`box_confidence_system` builds a small
-Mamdani system with the fuzzy module's classes (two inputs: IoU with the other cameras'
-mapped boxes and the box's relative size; the thesis's Low/OK/High output terms).
+The fuzzy box confidence is :func:`agbot_lite.fuzzy.box_confidence.box_confidence_system`
+(the thesis's §7.4 system adapted to boxes mapped into the centre camera); it weights the
+evidence by Shafer's discounting (:func:`agbot_lite.evidence.discount.discount`).  This
+module only orchestrates: every computation is one of the chapters' functions.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-from scipy.special import softmax
 
+from agbot_lite.classifiers import ThesisConfusionClassifier
 from agbot_lite.evidence import (
     MassFunction,
     TimeFusion,
@@ -57,12 +54,16 @@ from agbot_lite.evidence import (
     fuse,
     space_fusion,
 )
+from agbot_lite.evidence.discount import discount
 from agbot_lite.evidence.frame import Frame
-from agbot_lite.synth.field import ground_coordinates, row_truth
-from agbot_lite.synth.scenario import LOOK_ALIKE, SPECIES, CameraView, Scenario
-from agbot_lite.synth.streams import THESIS_PRECISION, THESIS_RECALL
+from agbot_lite.fuzzy.box_confidence import box_confidence_system
+from agbot_lite.synth.field import row_truth
+from agbot_lite.synth.scenario import SPECIES, CameraView, Scenario
+from agbot_lite.thesis import CAMERAS, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
+from agbot_lite.vision.boxes import box_area, grow_box, warp_box
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
-from agbot_lite.vision.boxes import warp_box
+from agbot_lite.vision.camera import ground_coordinates, project_ground
+from agbot_lite.vision.checks import Check, Interval, validate_params
 from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
@@ -91,110 +92,11 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     Four ground points spanning the decision zone are projected into both cameras and the
     four-point homography of eq. 3.6 is solved (:func:`homography_from_4_points`).
     """
-    from agbot_lite.synth.field import project_ground
 
     X = np.array([-0.6, 0.6, 0.6, -0.6])
     Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
     return homography_from_4_points(project_ground(src_pose, X, Y),
                                     project_ground(dst_pose, X, Y))
-
-
-# ----------------------------------------------------------------------------- fuzzy
-def box_confidence_system():
-    """Mamdani system: (IoU with other cameras' mapped boxes %, relative size %) -> 0-100.
-
-    Built with :mod:`agbot_lite.fuzzy` (Variable, Rule, FuzzySystem; min/max, centroid);
-    the output variable is the thesis's ``Confidence`` (Low trapezoid, OK pi, High
-    trapezoid, fig. 7.11) taken from :func:`agbot_lite.fuzzy.bb_fusion_system`.
-    """
-    from agbot_lite.fuzzy import bb_fusion_system
-    from agbot_lite.fuzzy.membership import MembershipFunction as MF
-    from agbot_lite.fuzzy.system import FuzzySystem, Rule, Variable
-
-    iou = Variable("IoU_overlap", (0, 100), (
-        MF("low", "trapmf", (-1, 0, 15, 35)),
-        MF("medium", "trimf", (20, 42, 65)),
-        MF("high", "trapmf", (50, 70, 100, 101)),
-    ))
-    size = Variable("Size_ratio", (0, 200), (
-        MF("small", "trapmf", (-1, 0, 40, 70)),
-        MF("normal", "trapmf", (50, 80, 125, 150)),
-        MF("large", "trapmf", (130, 160, 200, 201)),
-    ))
-    confidence = bb_fusion_system().outputs[0]
-    low, ok, high = 1, 2, 3
-    rules = [
-        Rule((3, 2), (high,)), Rule((2, 2), (ok,)), Rule((1, 0), (low,)),
-        Rule((3, 1), (ok,)), Rule((3, 3), (ok,)), Rule((2, 1), (low,)), Rule((2, 3), (low,)),
-    ]
-    return FuzzySystem("box_confidence", [iou, size], [confidence], rules,
-                       out_of_range="clip")
-
-
-def discount(m: MassFunction, alpha: float) -> MassFunction:
-    """Shafer's discounting: keep a share ``alpha`` in [0, 1] of every mass, move the rest
-    to Θ (a source trusted with reliability ``alpha``).  Adapter: not in the evidence module."""
-    if not 0.0 <= alpha <= 1.0:
-        raise ValueError(f"discount factor must be in [0, 1], got {alpha}")
-    v = m.values * alpha
-    v[m.frame.theta] += 1.0 - alpha
-    return MassFunction(m.frame, v)
-
-
-# ----------------------------------------------------------------------------- classifier
-class ThesisConfusionClassifier:
-    """**Stand-in** classifier: softmax with the thesis's confusion (see module docstring).
-
-    Parameters
-    ----------
-    confidence, noise:
-        Logit margin of the class the camera "sees" and the logit noise std.
-    blur_error:
-        Misclassification probability during motion blur.
-    fault_rate:
-        Probability that a faulty camera reports the look-alike species.
-    recall:
-        Per-class recall; in good conditions a box is misclassified with ``1 - recall``.
-    """
-
-    name = "stand-in (thesis confusion)"
-
-    def __init__(self, confidence: float = 3.0, noise: float = 0.7, blur_error: float = 0.5,
-                 fault_rate: float = 0.9, recall: dict | None = None):
-        self.confidence, self.noise = confidence, noise
-        self.blur_error, self.fault_rate = blur_error, fault_rate
-        self.recall = dict(THESIS_RECALL if recall is None else recall)
-
-    def predict_proba(self, view: CameraView, boxes: list, rng: np.random.Generator) -> np.ndarray:
-        """(n_boxes, 3) class probabilities for boxes (x0, y0, x1, y1) in ``view``."""
-        out = np.zeros((len(boxes), len(SPECIES)))
-        for i, (x0, y0, x1, y1) in enumerate(boxes):
-            ids = view.weed_ids[int(y0):int(y1), int(x0):int(x1)]
-            ids = ids[ids >= 0]
-            logits = rng.normal(0.0, self.noise, len(SPECIES))
-            if ids.size == 0:  # not a weed of the scenario (crop leaf, stray plant)
-                out[i] = softmax(logits)
-                continue
-            true = view.truth_species[int(np.bincount(ids).argmax())]
-            seen = true
-            weak = False
-            if view.state == "faulty" and rng.random() < self.fault_rate:
-                seen = LOOK_ALIKE[true]
-            elif view.state == "blur" and rng.random() < self.blur_error:
-                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
-            elif view.occluder.any():
-                cut = view.occluder[max(0, int(y0) - 4):int(y1) + 4,
-                                    max(0, int(x0) - 4):int(x1) + 4].mean()
-                weak = cut > 0.1
-            elif rng.random() > self.recall[true]:
-                seen = SPECIES[(SPECIES.index(true) + int(rng.integers(1, 3))) % 3]
-            if weak:
-                logits[SPECIES.index(true)] += 0.3 * self.confidence
-                logits[SPECIES.index(LOOK_ALIKE[true])] += 0.5 * self.confidence
-            else:
-                logits[SPECIES.index(seen)] += self.confidence
-            out[i] = softmax(logits)
-        return out
 
 
 # ----------------------------------------------------------------------------- results
@@ -279,89 +181,131 @@ class PipelineRun:
 
 
 # ----------------------------------------------------------------------------- pipeline
+def default_row_detector(boundary_points: np.ndarray):
+    """CAROLIF with the simulated boom's settings, on the calibrated boundary points."""
+    from agbot_lite.rows.carolif import Carolif
+
+    return Carolif(boundary_points=boundary_points, top_view_size=(160, 120),
+                   row_distance=80.0, min_cluster_size=100)
+
+
+def default_row_tracker():
+    """The Kalman row-centre tracker with the simulated boom's settings."""
+    from agbot_lite.rows.tracking import RowCenterTracker
+
+    return RowCenterTracker(q=1.0, r=4.0, gate=40.0, max_misses=8, min_hits=2)
+
+
+@dataclass(frozen=True)
+class RowStageConfig:
+    """The row stage's detector and tracker, built per scenario.
+
+    Parameters
+    ----------
+    make_detector : callable, default=default_row_detector
+        ``boundary_points (4, 2) -> detector`` with ``detect(image) -> result`` whose
+        ``rows`` have ``x_at(y)`` and which has ``total_ms`` (e.g. ``rows.Carolif``).
+    make_tracker : callable, default=default_row_tracker
+        ``() -> tracker`` with ``step(points (n, 2)) -> estimates`` (``rows.RowCenterTracker``).
+    """
+
+    make_detector: Callable = default_row_detector
+    make_tracker: Callable = default_row_tracker
+
+
 class Pipeline:
     """Rows, weeds, evidence, fusion and spray decisions for a simulated pass.
 
     Parameters
     ----------
-    ts:
+    ts : int, default=4
         Time-fusion window (frames), the thesis's ``t_s``.
-    classifier:
-        Object with ``predict_proba(view, boxes, rng)``; default the labelled stand-in.
-    precision, recall:
-        Per class, for eq. 6.29 (default table 6.8).
-    main:
-        The configuration that drives the sprayer (default ``"space+time"``).
-    crop_band:
+    classifier : object, default=None
+        Object with ``predict_proba(view, boxes, rng) -> (n, 3)``; None = the labelled
+        stand-in :class:`~agbot_lite.classifiers.ThesisConfusionClassifier`.
+    precision, recall : dict of str to float, default=None
+        Per class, for eq. 6.29 (None = table 6.8).
+    main : str, default="space+time"
+        The configuration of :data:`CONFIGS` that drives the sprayer.
+    crop_band : float, default=0.17
         Blobs whose ground position is within this distance (m) of a crop row are crop.
-    min_area, max_area:
+    min_area, max_area : int, default=25, 4000
         Blob size range (px) of weed candidates.
-    reset_after:
+    reset_after : int, default=2
         Forget a section's time windows after this many frames with no detection there.
-    box_margin:
+    herbicides : dict of str to str, default=None
+        Species -> herbicide (None = :data:`HERBICIDES`).
+    box_margin : float, default=0.5
         Boxes are grown by this fraction of their size per side before the fuzzy IoU.
-    herbicides:
-        Species -> herbicide (default :data:`HERBICIDES`).
-    seed:
+    seed : int, default=0
         Seed of the classifier's randomness.
+    row_stage : RowStageConfig, default=None
+        The row detector and tracker (None = CAROLIF + Kalman with the boom's settings).
     """
+
+    _parameter_constraints = {
+        "ts": Interval(int, 1),
+        "main": Check(lambda v: v in CONFIGS, f"a main configuration, one of {list(CONFIGS)}"),
+        "crop_band": Interval(float, 0),
+        "min_area": Interval(int, 1),
+        "max_area": Interval(int, 1),
+        "reset_after": Interval(int, 1),
+        "box_margin": Interval(float, 0),
+    }
 
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,
                  main: str = "space+time", crop_band: float = 0.17, min_area: int = 25,
                  max_area: int = 4000, reset_after: int = 2, herbicides: dict | None = None,
-                 box_margin: float = 0.5, seed: int = 0):
-        if isinstance(ts, bool) or not isinstance(ts, (int, np.integer)) or ts < 1:
-            raise ValueError(f"ts must be an integer >= 1, got {ts!r}")
-        if main not in CONFIGS:
-            raise ValueError(f"unknown main configuration {main!r}; choose one of {CONFIGS}")
+                 box_margin: float = 0.5, seed: int = 0,
+                 row_stage: RowStageConfig | None = None):
+        validate_params("Pipeline", locals(), self._parameter_constraints)
         self.ts = int(ts)
         self.classifier = classifier or ThesisConfusionClassifier()
-        self.precision = dict(THESIS_PRECISION if precision is None else precision)
-        self.recall = dict(THESIS_RECALL if recall is None else recall)
+        self.precision = dict(TABLE_6_8_PRECISION if precision is None else precision)
+        self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)
         self.main = main
         self.crop_band, self.min_area, self.max_area = crop_band, min_area, max_area
         self.reset_after = reset_after
         self.box_margin = box_margin
         self.herbicides = dict(HERBICIDES if herbicides is None else herbicides)
         self.seed = seed
+        self.row_stage = RowStageConfig() if row_stage is None else row_stage
         self.frame = Frame(SPECIES)
-        self._fuzzy = None
+        self.confidence_system = None
 
     # -- setup -----------------------------------------------------------------------
     def _setup(self, scenario: Scenario) -> None:
-        from agbot_lite.rows.carolif import Carolif
-        from agbot_lite.rows.tracking import RowCenterTracker
         from agbot_lite.vision.homography import boundary_points_from_truth
 
         cfg = scenario.config
         first = scenario.frames[0]
         nominal = [v.nominal for v in first.views]
-        truth = row_truth(nominal[1])
+        centre = CAMERAS.index("centre")
+        truth = row_truth(nominal[centre])
         W = truth.width
         ok = np.flatnonzero(truth.spacing < 0.44 * W)
         bottom = int(truth.first_row + ok[-1])
         top = int(truth.first_row + max(10, (bottom - truth.first_row) // 6))
         pts = boundary_points_from_truth(truth, top_row=top, bottom_row=bottom)
         self.y_ref = bottom
-        self.carolif = Carolif(boundary_points=pts, top_view_size=(160, 120), row_distance=80.0,
-                               min_cluster_size=100)
-        self.tracker = RowCenterTracker(q=1.0, r=4.0, gate=40.0, max_misses=8, min_hits=2)
-        self.row_spacing = nominal[1].row_spacing
+        self.carolif = self.row_stage.make_detector(pts)
+        self.tracker = self.row_stage.make_tracker()
+        self.row_spacing = nominal[centre].row_spacing
         # ground homographies from each camera into the centre camera (calibration)
-        self.to_centre = [ground_homography(p, nominal[1], cfg.zone) for p in nominal]
+        self.to_centre = [ground_homography(p, nominal[centre], cfg.zone) for p in nominal]
         self._rng = np.random.default_rng([self.seed, 88])
-        self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in range(3)]
+        self._windows = {name: [[TimeFusion(self.ts) for _ in cfg.sections] for _ in CAMERAS]
                          for name in ("time", "fuzzy")}
-        self._dempster = [[deque(maxlen=self.ts) for _ in cfg.sections] for _ in range(3)]
+        self._dempster = [[deque(maxlen=self.ts) for _ in cfg.sections] for _ in CAMERAS]
         self._idle = [0] * len(cfg.sections)
         self._last_raw = float("nan")
-        if self._fuzzy is None:
-            self._fuzzy = box_confidence_system()
+        if self.confidence_system is None:
+            self.confidence_system = box_confidence_system()
 
     # -- stages ----------------------------------------------------------------------
     def rows_stage(self, fr) -> RowEstimate:
         """CAROLIF on the centre image, Kalman-tracked centre row -> steering offset."""
-        view = fr.views[1]
+        view = fr.views[CAMERAS.index("centre")]
         det = self.carolif.detect(view.image)
         W = view.image.shape[1]
         y = self.y_ref
@@ -377,11 +321,6 @@ class Pipeline:
             tracked = float(cols[np.argmin(np.abs(cols - W / 2))] - W / 2)
         else:
             tracked = measured
-        # the truth is where the row would be without the shake: the camera at its
-        # calibrated pose moved by the vehicle's true offset (a tracker should smooth the
-        # jitter away, not follow it)
-        steady = fr.row_truth if fr.steer_truth is None else fr.steer_truth
-        truth_px = float(steady.offset[y - steady.first_row])
 
         def metres(px: float) -> float:
             # the row's lateral position relative to the camera, on the calibrated ground
@@ -393,8 +332,9 @@ class Pipeline:
             return -float(g[0, 0] - g[1, 0])
 
         offset = metres(tracked)
-        return RowEstimate(det.rows, y, measured, tracked, truth_px,
-                           offset if np.isfinite(offset) else 0.0, fr.drift, det.total_ms,
+        # the truth fields are filled by reference_truth, outside the robot's stages
+        return RowEstimate(det.rows, y, measured, tracked, float("nan"),
+                           offset if np.isfinite(offset) else 0.0, float("nan"), det.total_ms,
                            metres(held))
 
     def detect_weeds(self, view: CameraView, offset_m: float, zone, sections
@@ -448,7 +388,7 @@ class Pipeline:
         from the calibrated one, which should not read as disagreement.
         """
         g = self.box_margin
-        mapped = [[_grow(map_box(d.box, self.to_centre[c]), g) for d in cam]
+        mapped = [[grow_box(map_box(d.box, self.to_centre[c]), g) for d in cam]
                   for c, cam in enumerate(dets)]
         ious, ratios, where = [], [], []
         for c, cam in enumerate(dets):
@@ -464,15 +404,15 @@ class Pipeline:
                             continue
                         v = box_iou(mapped[c][i], mapped[c2][i2])
                         if v > best:
-                            a1 = _area(mapped[c][i])
-                            a2 = _area(mapped[c2][i2])
+                            a1 = box_area(mapped[c][i])
+                            a2 = box_area(mapped[c2][i2])
                             best, ratio = v, 100.0 * a1 / max(a2, 1e-9)
                 ious.append(100 * best)
                 ratios.append(ratio)
                 where.append((c, i))
         out = [list(cam) for cam in dets]
         if where:
-            conf = self._fuzzy.compute_many({"IoU_overlap": np.array(ious),
+            conf = self.confidence_system.compute_many({"IoU_overlap": np.array(ious),
                                              "Size_ratio": np.array(ratios)})
             for (c, i), v in zip(where, conf, strict=True):
                 d = out[c][i]
@@ -480,23 +420,9 @@ class Pipeline:
                                           float(np.nan_to_num(v, nan=0.0)))
         return out
 
-    def step(self, scenario: Scenario, fr) -> FrameResult:
-        """Run every stage on one frame."""
-        cfg = scenario.config
-        clock = [time.perf_counter()]
-        timings: dict[str, float] = {}
-
-        def lap(name: str) -> None:
-            clock.append(time.perf_counter())
-            timings[name] = 1e3 * (clock[-1] - clock[-2])
-
-        rows = self.rows_stage(fr)
-        lap("rows")
-        dets = [self.detect_weeds(v, rows.offset_m, cfg.zone, cfg.sections) for v in fr.views]
-        lap("weeds")
-        dets = self._confidences(dets)
-        lap("fuzzy")
-        n_sec = len(cfg.sections)
+    def evidence_stage(self, dets, n_sec: int):
+        """Per camera and section, the largest in-section box's BPA (eq. 6.29-6.30), its
+        probabilities and its fuzzy confidence (None where the camera saw nothing)."""
         evidence, probs, confs = [], [], []
         for cam in dets:
             ev, pr, cf = [], [], []
@@ -507,7 +433,7 @@ class Pipeline:
                     pr.append(None)
                     cf.append(None)
                     continue
-                d = max(inside, key=lambda d: _area(d.box))
+                d = max(inside, key=lambda d: box_area(d.box))
                 ev.append(bpa_from_classifier(d.probabilities, self.frame, self.precision,
                                               self.recall))
                 pr.append(d.probabilities)
@@ -515,21 +441,28 @@ class Pipeline:
             evidence.append(tuple(ev))
             probs.append(pr)
             confs.append(cf)
+        return evidence, probs, confs
+
+    def fusion_stage(self, evidence, probs, confs, n_sec: int):
+        """Per section: time fusion per camera (§6.6), space fusion across cameras (§6.5)
+        and the ablation's baselines; returns ``(fused, decisions, timed)``."""
+        n_cam = len(CAMERAS)
+        centre = CAMERAS.index("centre")
         fused: dict[str, list] = {k: [None] * n_sec for k in CONFIGS}
         decisions: dict[str, list] = {k: [-1] * n_sec for k in CONFIGS}
-        timed_all = [[None] * n_sec for _ in range(3)]
+        timed_all = [[None] * n_sec for _ in range(n_cam)]
         for s in range(n_sec):
-            seen = [c for c in range(3) if evidence[c][s] is not None]
+            seen = [c for c in range(n_cam) if evidence[c][s] is not None]
             if not seen:
                 self._idle[s] += 1
                 if self._idle[s] >= self.reset_after:
-                    for c in range(3):
+                    for c in range(n_cam):
                         for name in self._windows:
                             self._windows[name][c][s].reset()
                         self._dempster[c][s].clear()
                 continue
             self._idle[s] = 0
-            for c, cam in enumerate(("left", "centre", "right")):
+            for c, cam in enumerate(CAMERAS):
                 if probs[c][s] is not None:
                     decisions[f"raw {cam}"][s] = int(np.argmax(probs[c][s]))
             ms = [evidence[c][s] for c in seen]
@@ -540,8 +473,8 @@ class Pipeline:
                 alpha = confs[c][s] / 100.0 if np.isfinite(confs[c][s]) else 0.0
                 timed_f.append(self._windows["fuzzy"][c][s].update(
                     discount(evidence[c][s], min(1.0, max(0.05, alpha)))))
-            if 1 in seen:
-                fused["time centre"][s] = timed[seen.index(1)]
+            if centre in seen:
+                fused["time centre"][s] = timed[seen.index(centre)]
             fused["dempster"][s] = fuse(ms, "dempster")
             fused["murphy"][s] = fuse(ms, "murphy")
             fused["space"][s] = space_fusion(ms).fused if len(ms) > 1 else ms[0]
@@ -554,14 +487,40 @@ class Pipeline:
             for k, m in fused.items():
                 if m[s] is not None and not k.startswith("raw"):
                     decisions[k][s] = SPECIES.index(m[s].decision())
-        spray = tuple(self.herbicides[SPECIES[d]] if d >= 0 else None
-                      for d in decisions[self.main])
+        return fused, decisions, timed_all
+
+    def spray_stage(self, decisions) -> tuple[str | None, ...]:
+        """The herbicide per nozzle section (None = closed) of the main configuration."""
+        return tuple(self.herbicides[SPECIES[d]] if d >= 0 else None
+                     for d in decisions[self.main])
+
+    def step(self, scenario: Scenario, fr) -> FrameResult:
+        """Run the named stages on one frame: rows, weeds, fuzzy, evidence, fusion, spray."""
+        cfg = scenario.config
+        clock = [time.perf_counter()]
+        timings: dict[str, float] = {}
+
+        def lap(name: str) -> None:
+            clock.append(time.perf_counter())
+            timings[name] = 1e3 * (clock[-1] - clock[-2])
+
+        rows = self.rows_stage(fr)  # the robot's stages see images and poses only
+        lap("rows")
+        dets = [self.detect_weeds(v, rows.offset_m, cfg.zone, cfg.sections) for v in fr.views]
+        lap("weeds")
+        dets = self._confidences(dets)
+        lap("fuzzy")
+        n_sec = len(cfg.sections)
+        evidence, probs, confs = self.evidence_stage(dets, n_sec)
+        fused, decisions, timed_all = self.fusion_stage(evidence, probs, confs, n_sec)
+        spray = self.spray_stage(decisions)
         lap("evidence+fusion")
+        rows, truth = reference_truth(scenario, fr, rows)
         return FrameResult(
             fr.index, rows, tuple(tuple(c) for c in dets), tuple(evidence),
             tuple(tuple(c) for c in timed_all),
             {k: tuple(v) for k, v in fused.items()}, {k: tuple(v) for k, v in decisions.items()},
-            spray, tuple(_truth(scenario, fr)), timings,
+            spray, truth, timings,
         )
 
     def _dempster_window(self, c: int, s: int, m: MassFunction) -> MassFunction:
@@ -585,31 +544,36 @@ class Pipeline:
                                 classifier=self.classifier.name))
 
 
-def _grow(b, margin: float) -> tuple[float, float, float, float]:
-    w, h = b[2] - b[0], b[3] - b[1]
-    return (b[0] - margin * w, b[1] - margin * h, b[2] + margin * w, b[3] + margin * h)
+def reference_truth(scenario: Scenario, fr, rows: RowEstimate
+                    ) -> tuple[RowEstimate, tuple[int, ...]]:
+    """The simulator's truth recorded next to a frame's results, for scoring only.
 
-
-def _area(b) -> float:
-    return max(0.0, b[2] - b[0]) * max(0.0, b[3] - b[1])
-
-
-def _truth(scenario: Scenario, fr) -> list[int]:
-    return [SPECIES.index(scenario.weeds[w].species) if w >= 0 else -1 for w in fr.in_zone]
+    No stage reads it (they see images and calibrated poses); :mod:`agbot_lite.ablation`
+    and the figures compare against it.  The row truth is where the row would be without
+    the shake: the camera at its calibrated pose moved by the vehicle's true offset
+    (:attr:`ScenarioFrame.steer_truth`; a tracker should smooth the jitter away, not follow
+    it); the species truth is the weed species in each section's zone (-1 none).
+    """
+    steady = fr.row_truth if fr.steer_truth is None else fr.steer_truth
+    truth_px = float(steady.offset[rows.y_ref - steady.first_row])
+    species = tuple(SPECIES.index(scenario.weeds[w].species) if w >= 0 else -1
+                    for w in fr.in_zone)
+    return dataclasses.replace(rows, truth_px=truth_px, truth_m=fr.drift), species
 
 
 __all__ = [
     "CONFIGS",
+    "reference_truth",
+    "RowStageConfig",
+    "default_row_detector",
+    "default_row_tracker",
     "HERBICIDES",
     "FrameResult",
     "Pipeline",
     "PipelineRun",
     "RowEstimate",
-    "ThesisConfusionClassifier",
     "WeedDetection",
-    "box_confidence_system",
     "box_iou",
-    "discount",
     "ground_homography",
     "map_box",
 ]

@@ -69,19 +69,19 @@ def test_many_points_recover_a_known_homography():
     rng = np.random.default_rng(1)
     src = rng.uniform([20, 70], [300, 230], (60, 2))
     dst = apply_homography(H_true, src)
-    fit = estimate_homography(src, dst, "lstsq")
+    fit = estimate_homography(src, dst, "least_squares")
     np.testing.assert_allclose(fit.H, H_true, rtol=1e-6, atol=1e-8)
     assert fit.mean_error < 1e-6
     # RANSAC ignores gross outliers that spoil plain least squares
     bad = dst.copy()
     bad[:8] += rng.uniform(30, 60, (8, 2))
-    lsq = estimate_homography(src, bad, "lstsq")
+    lsq = estimate_homography(src, bad, "least_squares")
     assert lsq.inliers.all()
     ransac = estimate_homography(src, bad, "ransac", ransac_threshold=1.0)
     assert not ransac.inliers[:8].any() and ransac.inliers[8:].all()
     assert np.abs(ransac.H - H_true).max() < 1e-3 * np.abs(H_true).max()
     assert np.abs(lsq.H - H_true).max() > np.abs(ransac.H - H_true).max()
-    with pytest.raises(ValueError, match="unknown method"):
+    with pytest.raises(ValueError, match="unknown estimator"):
         estimate_homography(src, dst, "magic")
 
 
@@ -129,13 +129,13 @@ def test_top_view_makes_converging_rows_parallel():
 
 def test_crop_roi():
     image = np.arange(240 * 320 * 3, dtype=np.uint32).reshape(240, 320, 3)
-    roi = crop_roi(image, (100, 120, 120, 80))
+    roi = crop_roi(image, (100, 120, 220, 200))  # (x0, y0, x1, y1)
     assert roi.shape == (80, 120, 3)
     assert roi[0, 0, 0] == image[120, 100, 0]
     with pytest.raises(ValueError, match="does not fit"):
-        crop_roi(image, (250, 120, 120, 80))
-    with pytest.raises(ValueError, match="positive"):
-        crop_roi(image, (0, 0, 0, 10))
+        crop_roi(image, (250, 120, 370, 200))
+    with pytest.raises(ValueError, match=r"not \(x, y, width, height\)"):
+        crop_roi(image, (100, 120, 60, 80))  # width/height passed as corners
 
 
 def test_top_view_figure_reports_degenerate_points_instead_of_crashing():

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agbot_lite.commands._common import integer
+from agbot_lite.commands.common import integer
 
 
 def imagenet_names(n: int = 1000) -> list[str]:

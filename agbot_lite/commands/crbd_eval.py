@@ -20,7 +20,7 @@ import json
 import sys
 from pathlib import Path
 
-from agbot_lite.commands._common import (
+from agbot_lite.commands.common import (
     add_overwrite,
     check_in_dir,
     check_out_dir,

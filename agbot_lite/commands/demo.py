@@ -12,7 +12,7 @@ import argparse
 import os
 import time
 
-from agbot_lite.commands._common import add_overwrite, check_out_dir, integer
+from agbot_lite.commands.common import add_overwrite, check_out_dir, integer
 from agbot_lite.config import fast_mode
 
 FAULT_CHOICES = ("faulty", "occluded", "none")
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     classifier = None
     if args.classifier == "cnn":
-        from agbot_lite.pipeline_cnn import SceneCNNClassifier
+        from agbot_lite.classifiers import SceneCNNClassifier
 
         print("training (or loading from the cache) the EfficientNet-Lite0 head on scenario "
               "crops ...")

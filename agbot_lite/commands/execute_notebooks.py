@@ -18,7 +18,7 @@ import os
 import time
 from pathlib import Path
 
-from agbot_lite.commands._common import CommandError, integer
+from agbot_lite.commands.common import CommandError, integer
 
 MODES = ("full", "fast")
 NO_DATA = "/nonexistent/agbot-stored-copies-use-no-reference-data"

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from agbot_lite.commands._common import add_overwrite, check_out_dir
+from agbot_lite.commands.common import add_overwrite, check_out_dir
 
 CHAPTERS = ("ch3", "ch4", "ch5", "ch6", "ch7")
 

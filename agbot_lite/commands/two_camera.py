@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from agbot_lite.commands._common import add_overwrite, check_out_file, real
+from agbot_lite.commands.common import add_overwrite, check_out_file, real
 
 
 def pattern(text: str) -> str:

@@ -1,7 +1,8 @@
 """Vectorised kernels on mass vectors: arrays of shape ``(..., 2**M)`` indexed by bitmask.
 
-Every public function of :mod:`agbot_lite.evidence` is a thin wrapper around these, so a
-single mass function and a batch of ten thousand frames go through the same code.
+Batches (a ``MassBatch``, the ``*_arrays`` functions, time and space-time fusion) go
+through these; single mass functions with a few focal sets take the sparse path of
+:mod:`~agbot_lite.evidence._sparse`, and the tests check the two against each other.
 
 Two ways to combine are provided and checked against each other in the tests:
 
@@ -29,8 +30,26 @@ TABLE_MAX_HYPOTHESES = 6
 #: Frames up to this many hypotheses combine batches by looping over pairs of focal sets.
 PAIRS_MAX_HYPOTHESES = 5
 
+#: Numbers per chunk of the pairwise-difference array of :func:`jousselme_pairwise`.
+PAIRWISE_CHUNK = 1 << 22
+
 #: Conflicts at least this close to 1 count as total conflict (eq. 6.6, K = 1).
 TOTAL_CONFLICT_TOL = 1e-12
+
+
+#: Largest frame for the Jousselme distance: its Jaccard matrix ``D`` has ``4**M`` entries
+#: (128 MiB at 12 hypotheses; 16 hypotheses would need 32 GiB).
+MAX_DISTANCE_HYPOTHESES = 12
+
+
+def check_distance_frame(frame: Frame, what: str = "the Jousselme distance (eq. 6.13)") -> None:
+    """Raise :class:`EvidenceError` before ``D`` is built when the frame is too large for it."""
+    if frame.size > MAX_DISTANCE_HYPOTHESES:
+        raise EvidenceError(
+            f"{what} needs the {frame.n_subsets} x {frame.n_subsets} Jaccard matrix of the "
+            f"power set ({8 * 4 ** frame.size / 2**30:.3g} GiB for {frame.size} hypotheses); "
+            f"frames of at most {MAX_DISTANCE_HYPOTHESES} hypotheses are supported"
+        )
 
 
 class TotalConflictError(EvidenceError):
@@ -49,20 +68,21 @@ def _from_soa(x: np.ndarray, lead: tuple[int, ...]) -> np.ndarray:
 
 
 def _zeta(m: np.ndarray, size: int, *, superset: bool, inverse: bool) -> np.ndarray:
-    """Fast zeta/Möbius transforms over the subset lattice, ``O(M 2**M)`` row operations."""
-    x, lead = _to_soa(m)
-    n_sub = 1 << size
+    """Fast zeta/Möbius transforms over the subset lattice, ``O(M 2**M)`` operations.
+
+    For bit ``i`` the last axis is viewed as ``(2**(M-1-i), 2, 2**i)``: the middle index is
+    that bit, so one slice operation pairs every ``A`` without the bit with ``A ∪ {θ_i}``.
+    """
+    x = np.array(m, dtype=np.float64, copy=True)
+    lead = x.shape[:-1]
     for i in range(size):
-        bit = 1 << i
-        for a in range(n_sub):
-            if a & bit:
-                continue
-            lo, hi = (a, a | bit) if superset else (a | bit, a)
-            if inverse:
-                x[lo] -= x[hi]
-            else:
-                x[lo] += x[hi]
-    return _from_soa(x, lead)
+        v = x.reshape(lead + (1 << (size - 1 - i), 2, 1 << i))
+        lo, hi = (v[..., 0, :], v[..., 1, :]) if superset else (v[..., 1, :], v[..., 0, :])
+        if inverse:
+            lo -= hi
+        else:
+            lo += hi
+    return x
 
 
 def superset_sum(m: np.ndarray, size: int) -> np.ndarray:
@@ -161,24 +181,48 @@ def disjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "aut
     raise ValueError(f"unknown method {method!r}; use 'auto', 'table', 'pairs' or 'mobius'")
 
 
+def normalise_conjunctive(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Dempster's normalisation of conjunctive sums ``c`` ``(..., 2**M)`` in place → ``(m12, K)``.
+
+    The non-empty part is divided by its own sum, not by ``1 - K``: on exact inputs the two
+    are equal (eq. 6.6), but dividing by ``1 - K`` multiplies every earlier rounding error by
+    ``1 / (1 - K)``, so a long chain of combinations drifts away from ``Σ m = 1`` and can
+    end up reporting agreeing sources as totally conflicting.  Renormalising by the actual
+    sum keeps every step normalised to rounding.  ``K`` is returned as the conflicting share
+    of the product mass, ``c(∅) / Σ c`` (equal to eq. 6.6 for normalised inputs).
+
+    Raises :class:`TotalConflictError` if any item has ``K = 1`` (within
+    :data:`TOTAL_CONFLICT_TOL`).
+    """
+    empty = c[..., 0].copy()
+    c[..., 0] = 0.0
+    kept = c.sum(axis=-1)
+    total = kept + empty
+    total_conflict = kept <= TOTAL_CONFLICT_TOL * total
+    if np.any(total_conflict):
+        raise TotalConflictError(total_conflict_message(np.argwhere(np.atleast_1d(
+            total_conflict))[0] if c.ndim > 1 else None))
+    c /= kept[..., None]
+    return c, empty / total
+
+
+def total_conflict_message(where=None) -> str:
+    """The :class:`TotalConflictError` text; ``where`` is the batch index (or None)."""
+    at = "" if where is None else " (batch index " + ", ".join(str(int(i)) for i in where) + ")"
+    return (
+        "Dempster's rule is undefined: the two bodies of evidence are completely "
+        f"conflicting, K = 1{at} (the 'completely conflicting paradox', thesis §6.2.1); "
+        "no focal element of one intersects a focal element of the other. Use the "
+        "'yager', 'dubois_prade' or 'conjunctive' rule, or fuse(..., method='proposed')"
+    )
+
+
 def dempster(m1: np.ndarray, m2: np.ndarray, frame: Frame) -> tuple[np.ndarray, np.ndarray]:
     """Dempster's rule (eq. 6.5-6.6) on batches: returns ``(m12, K)``.
 
     Raises :class:`TotalConflictError` if any pair in the batch has ``K = 1``.
     """
-    c = conjunctive(m1, m2, frame)
-    k = c[..., 0].copy()
-    if np.any(k >= 1.0 - TOTAL_CONFLICT_TOL):
-        where = np.argwhere(np.atleast_1d(k >= 1.0 - TOTAL_CONFLICT_TOL))
-        at = "" if c.ndim == 1 else f" (batch index {tuple(where[0])})"
-        raise TotalConflictError(
-            "Dempster's rule is undefined: the two bodies of evidence are completely "
-            f"conflicting, K = 1{at} (the 'completely conflicting paradox', thesis §6.2.1); "
-            "no focal element of one intersects a focal element of the other. Use the "
-            "'yager', 'dubois_prade' or 'conjunctive' rule, or fuse(..., method='proposed')"
-        )
-    c[..., 0] = 0.0
-    return c / (1.0 - k)[..., None], k
+    return normalise_conjunctive(conjunctive(m1, m2, frame))
 
 
 def bel(m: np.ndarray, size: int) -> np.ndarray:
@@ -233,9 +277,17 @@ def jousselme_pairwise(x: np.ndarray, frame: Frame) -> np.ndarray:
     ``x`` has shape ``(..., n, 2**M)``; returns ``(..., n, n)`` with
     ``DM[i, j] = sqrt(0.5 (m_i - m_j) D (m_i - m_j)^T)`` (eq. 6.13).
     """
+    check_distance_frame(frame)
     # D is positive definite, D = L L^T, so (m_i - m_j) D (m_i - m_j)^T = |(m_i - m_j) L|^2:
     # one small matmul per mass, then plain squared differences (exactly 0 for equal rows).
     y = np.asarray(x, dtype=np.float64) @ frame.jaccard_factor
-    diff = y[..., :, None, :] - y[..., None, :, :]
-    quad = 0.5 * np.einsum("...k,...k->...", diff, diff)
-    return np.sqrt(np.maximum(quad, 0.0))
+    n = y.shape[-2]
+    out = np.empty(y.shape[:-1] + (n,))
+    # rows of the (n, n, K) difference array in chunks of about 2**22 numbers, so hundreds
+    # of sources do not allocate gigabytes
+    step = max(1, PAIRWISE_CHUNK // max(1, y.size))
+    for s in range(0, n, step):
+        diff = y[..., s : s + step, None, :] - y[..., None, :, :]
+        quad = 0.5 * np.einsum("...k,...k->...", diff, diff)
+        out[..., s : s + step, :] = np.sqrt(np.maximum(quad, 0.0))
+    return out

@@ -41,7 +41,7 @@ from agbot_lite.rows.frontend import (
     segment_mask,
     working_view,
 )
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
 

@@ -32,8 +32,8 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 
 Our additions (off in the thesis's configuration): ``extend`` follows each row through the
 whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
-repeats the random steps with several RANSAC seeds and keeps the rows with the best
-:func:`agbot_lite.rows.plant_score.plant_crda` (``select``).  The front end these steps
+repeats the random steps with several RANSAC seeds and keeps the rows with the highest
+:func:`agbot_lite.rows.plant_score.row_confidence` (``select``).  The front end these steps
 share with the baselines is :mod:`agbot_lite.rows.frontend`; the joint model is
 :mod:`agbot_lite.rows.refine`.
 
@@ -70,9 +70,9 @@ from agbot_lite.rows.frontend import (
     segment_mask,
     working_view,
 )
-from agbot_lite.rows.plant_score import plant_crda, plant_weights, running_sums
+from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
 from agbot_lite.rows.refine import refine_rows
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
 
@@ -106,8 +106,13 @@ class CarolifResult(Detection):
         With ``refine=True``: the rows (image coordinates) before the joint refinement,
         i.e. what the thesis's steps (and the curved extension) found; else ().
     hypothesis_scores:
-        With ``hypotheses > 1``: :func:`plant_crda` of each seed's rows (the highest
-        won); else ().
+        With ``hypotheses > 1``: :func:`agbot_lite.rows.plant_score.row_confidence` of each
+        seed's rows (the highest won); else ().
+    confidence:
+        :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found (before the
+        ``min_confidence`` gate), in [0, 1]; 0 with fewer than two rows.
+    reason:
+        Why ``rows`` is empty ('' when rows were found).
     """
 
     work_image: np.ndarray | None = None
@@ -121,6 +126,8 @@ class CarolifResult(Detection):
     n_points: int = 0
     seed_rows: tuple[RowCurve, ...] = ()
     hypothesis_scores: tuple[float, ...] = ()
+    confidence: float = 0.0
+    reason: str = ""
 
 
 def full_resolution_clusters(
@@ -453,12 +460,24 @@ class Carolif:
     hypotheses:
         Our addition against RANSAC's luck: the random steps (fit, follow, refine) run with
         ``hypotheses`` seeds (``random_state``, ``+ 1``, ...) on the same clusters, and the
-        result whose three rows have the highest
-        :func:`agbot_lite.rows.plant_score.plant_crda` (CRDA against the
-        plants' own centres) is kept.  On hard CRBD images one seed's rows
-        land on the plants and another's between them; the score tells them apart without
-        ground truth.  Costs ``hypotheses`` times those steps; scores in
+        result whose rows have the highest
+        :func:`agbot_lite.rows.plant_score.row_confidence` (how strongly the plants follow
+        the rows' pattern) is kept.  On hard CRBD images one seed's rows land on the plants
+        and another's between them; the score tells them apart without ground truth (it
+        replaced :func:`~agbot_lite.rows.plant_score.plant_crda`: curved option on
+        crbd-dev, seeds 0, 10, 20, 0.740 against 0.738, chosen by cross-validation; see
+        docs/rows.md).  Costs ``hypotheses`` times those steps; scores in
         ``result.hypothesis_scores``.
+    min_confidence:
+        Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
+        (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
+        with ``result.reason`` saying why (default
+        :data:`agbot_lite.rows.plant_score.MIN_CONFIDENCE`); 0 turns the gate off.
+    geometry_fallback:
+        When the clusters give fewer than two rows, start the joint model from the image's
+        own geometry instead (:func:`agbot_lite.rows.joint.rows_from_geometry`; the rows
+        then pass the same ``min_confidence`` gate).  Off by default; the CRBD settings
+        turn it on.
     """
 
     def __init__(
@@ -493,6 +512,8 @@ class Carolif:
         subsample: str = "random",
         ransac_stop_probability: float = 0.99,
         hypotheses: int = 1,
+        min_confidence: float = MIN_CONFIDENCE,
+        geometry_fallback: bool = False,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -523,6 +544,8 @@ class Carolif:
         self.subsample = subsample
         self.ransac_stop_probability = ransac_stop_probability
         self.hypotheses = hypotheses
+        self.min_confidence = min_confidence
+        self.geometry_fallback = geometry_fallback
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -554,6 +577,8 @@ class Carolif:
         "subsample": choice("grid", "random"),
         "ransac_stop_probability": number(0, 1, lo_open=True),
         "hypotheses": number(1, integer=True),
+        "min_confidence": number(0, 1),
+        "geometry_fallback": flag(),
     }
 
     def _check_params(self) -> None:
@@ -733,11 +758,27 @@ class Carolif:
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
-            sums = running_sums(weights)
-            scores = [plant_crda(*sums, candidate[2]) for candidate in candidates]
+            scores = [row_confidence(weights, candidate[2]) for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
         bottom = float(rgb.shape[0] - 1)
+        if self.geometry_fallback and len(image_rows) < 2:
+            # the clusters missed the rows: start the joint model from the image's own
+            # geometry (vanishing point and spacing from the plants' periodicity)
+            from agbot_lite.rows.joint import rows_from_geometry
+
+            weights = plant_weights(rgb) if weights is None else weights
+            image_rows = rows_from_geometry(weights, curved=self.curved)
+        confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
+                                    image_rows)
+        reason = ""
+        if len(image_rows) < 2:
+            reason = "fewer than two rows found" if image_rows else "no rows found"
+        elif confidence < self.min_confidence:
+            reason = (f"confidence {confidence:.3f} below min_confidence "
+                      f"{self.min_confidence}: the plants show no row pattern")
+        if reason:
+            image_rows = []
         return CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
@@ -754,6 +795,8 @@ class Carolif:
             n_points=n_points,
             seed_rows=seed_rows,
             hypothesis_scores=tuple(scores),
+            confidence=confidence,
+            reason=reason,
         )
 
     def _extends(self) -> bool:
@@ -797,9 +840,10 @@ class Carolif:
         seed_rows: tuple[RowCurve, ...] = ()
         if self.refine:
             t7 = time.perf_counter()
-            # straight: least squares in every pass; curved: RANSAC in the last three
-            # passes (a quadratic needs the outlier guard; alternatives: docs/rows.md)
-            extra = dict(degree=2, robust_iterations=3) if self.curved else {}
+            # then the joint model (rows.joint): straight lines through one vanishing point,
+            # or a cubic shape with a quadratic spacing for curved rows (docs/rows.md)
+            extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
+                     else dict(joint_degrees=(1, 1)))
             refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights, **extra)
             if refined is not None:
                 seed_rows = sort_rows(image_rows, bottom)

@@ -26,8 +26,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision._checks import to_rgb
+from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
 from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
+
+
+def _is_polygon(value) -> bool:
+    a = np.asarray(value, dtype=np.float64) if value is not None else np.zeros(0)
+    return a.ndim == 2 and a.shape[1] == 2 and len(a) >= 3 and bool(np.isfinite(a).all())
 
 
 class NoPlantFound(ValueError):
@@ -57,15 +62,62 @@ def box_center(box) -> tuple[float, float]:
     return float((b[0] + b[2]) / 2), float((b[1] + b[3]) / 2)
 
 
-def iou(a, b) -> float:
-    """Intersection over union of two boxes, in [0, 1] (0 for disjoint, 1 for identical)."""
+def as_boxes(boxes, *, name: str = "boxes") -> np.ndarray:
+    """Validate K boxes ``(x0, y0, x1, y1)``; return them as a float array of shape (K, 4).
+
+    Raises ``ValueError`` for a wrong shape, non-finite values or zero/negative area.
+    """
+    b = np.asarray(boxes, dtype=np.float64)
+    if b.ndim != 2 or b.shape[1] != 4:
+        raise ValueError(f"{name} must have shape (K, 4) as x0, y0, x1, y1, got {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise ValueError(f"{name} has non-finite coordinates")
+    bad = (b[:, 2] <= b[:, 0]) | (b[:, 3] <= b[:, 1])
+    if bad.any():
+        raise ValueError(
+            f"{name}: box {int(np.argmax(bad))} {b[bad][0].tolist()} has zero or negative "
+            "area (need x1 > x0 and y1 > y0)"
+        )
+    return b
+
+
+def box_area(boxes) -> float | np.ndarray:
+    """Area in px² of one box (4,) -> float, or of K boxes (K, 4) -> (K,)."""
+    if np.ndim(boxes) == 1:
+        b = as_box(boxes)
+        return float((b[2] - b[0]) * (b[3] - b[1]))
+    b = as_boxes(boxes)
+    return (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+
+
+def iou(a, b) -> float | np.ndarray:
+    """Intersection over union, in [0, 1] (0 for disjoint, 1 for identical).
+
+    Parameters
+    ----------
+    a : array_like of shape (4,)
+        One box ``(x0, y0, x1, y1)``, px.
+    b : array_like of shape (4,) or (K, 4)
+        One box (returns a float) or K boxes (one-to-many: returns shape (K,)).
+    """
     a = as_box(a, name="first box")
-    b = as_box(b, name="second box")
-    w = min(a[2], b[2]) - max(a[0], b[0])
-    h = min(a[3], b[3]) - max(a[1], b[1])
-    inter = max(w, 0.0) * max(h, 0.0)
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return float(inter / union)
+    many = np.ndim(b) == 2
+    bs = as_boxes(b, name="second boxes") if many else as_box(b, name="second box")[None]
+    w = np.clip(np.minimum(a[2], bs[:, 2]) - np.maximum(a[0], bs[:, 0]), 0.0, None)
+    h = np.clip(np.minimum(a[3], bs[:, 3]) - np.maximum(a[1], bs[:, 1]), 0.0, None)
+    inter = w * h
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (bs[:, 2] - bs[:, 0]) * (bs[:, 3] - bs[:, 1]) - inter
+    out = inter / union
+    return out if many else float(out[0])
+
+
+def grow_box(box, margin: float) -> np.ndarray:
+    """``box`` widened by ``margin`` times its width and height on every side; shape (4,)."""
+    b = as_box(box)
+    if margin < 0:
+        raise ValueError(f"margin must be >= 0, got {margin}")
+    w, h = b[2] - b[0], b[3] - b[1]
+    return b + margin * np.array([-w, -h, w, h])
 
 
 def warp_box(box, H: np.ndarray) -> np.ndarray:
@@ -149,10 +201,19 @@ class PlantBoxDetector:
         Leaves closer than this (px, at the working resolution) count as one plant.
     min_pixels:
         Plants with fewer vegetation pixels (at the working resolution) are ignored.
-    roi:
+    region:
         Optional polygon ((x, y), ...) in full-image pixels; only vegetation inside it is
-        considered (e.g. the mat region of a fixed camera).
+        considered (e.g. the mat region of a fixed camera).  A polygon, not a rectangle:
+        in this package an ``roi`` is always a rectangle ``(x0, y0, x1, y1)``.
     """
+
+    _parameter_constraints = {
+        "work_width": Interval(int, 32),
+        "max_a": Interval(float),
+        "group_px": Interval(int, 1),
+        "min_pixels": Interval(int, 1),
+        "region": Check(_is_polygon, "a polygon of shape (K >= 3, 2)", allow_none=True),
+    }
 
     def __init__(
         self,
@@ -160,24 +221,17 @@ class PlantBoxDetector:
         max_a: float = 4.0,
         group_px: int = 21,
         min_pixels: int = 20,
-        roi=None,
+        region=None,
     ) -> None:
-        if work_width < 32:
-            raise ValueError(f"work_width must be >= 32 px, got {work_width}")
-        if group_px < 1 or min_pixels < 1:
-            raise ValueError("group_px and min_pixels must be >= 1")
+        validate_params("PlantBoxDetector", locals(), self._parameter_constraints)
         self.work_width = int(work_width)
         self.max_a = float(max_a)
         self.group_px = int(group_px)
         self.min_pixels = int(min_pixels)
-        self.roi = None if roi is None else np.asarray(roi, dtype=np.float64)
-        if self.roi is not None and (
-            self.roi.ndim != 2 or self.roi.shape[1] != 2 or len(self.roi) < 3
-        ):
-            raise ValueError(f"roi must be a polygon of shape (K >= 3, 2), got {self.roi.shape}")
+        self.region = None if region is None else np.asarray(region, dtype=np.float64)
 
     def vegetation_mask(
-        self, image: np.ndarray, order: str = "bgr"
+        self, image: np.ndarray, order: str = "rgb"
     ) -> tuple[np.ndarray, float, float]:
         """Vegetation mask at the working size (h, w) uint8 0/255, Otsu threshold, scale."""
         rgb = to_rgb(image, order)
@@ -192,14 +246,14 @@ class PlantBoxDetector:
         threshold, mask = otsu_threshold(to_uint8(index))
         a_star = cv2.cvtColor(small, cv2.COLOR_RGB2LAB)[..., 1].astype(np.float32) - 128.0
         mask[a_star >= self.max_a] = 0
-        if self.roi is not None:
-            region = np.zeros(mask.shape, np.uint8)
-            cv2.fillPoly(region, [np.round(self.roi * scale).astype(np.int32)], 1)
-            mask[region == 0] = 0
+        if self.region is not None:
+            inside = np.zeros(mask.shape, np.uint8)
+            cv2.fillPoly(inside, [np.round(self.region * scale).astype(np.int32)], 1)
+            mask[inside == 0] = 0
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
         return mask, threshold, scale
 
-    def detect(self, image: np.ndarray, order: str = "bgr") -> PlantDetection:
+    def detect(self, image: np.ndarray, order: str = "rgb") -> PlantDetection:
         """Box the plant with the most vegetation pixels; :class:`NoPlantFound` if none."""
         mask, threshold, scale = self.vegetation_mask(image, order)
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.group_px, self.group_px))
