@@ -350,13 +350,7 @@ def test_tour_threshold_lesson():
 
 # Notebooks owned by other branches when the exercise ladders were added; their ladders come
 # with the lead's merge (/work/scratch-course/late_cells.py). Remove a name once its ladder is in.
-LADDER_PENDING = {
-    "03d_carolif_pipeline.ipynb",
-    "03e_crbd_benchmark.ipynb",
-    "03f_row_tracking.ipynb",
-    "07a_two_camera_homography.ipynb",
-    "08_full_pipeline.ipynb",
-}
+LADDER_PENDING: set[str] = set()
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
