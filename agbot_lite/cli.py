@@ -17,6 +17,7 @@ import importlib
 import pkgutil
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 #: Exit code of every error.
 ERROR_EXIT = 2
@@ -46,8 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every command module's sub-command registered."""
     import agbot_lite.commands as commands
 
+    # the console script is installed as agbot-lite; anything else is "python -m agbot_lite"
+    script = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
     parser = _OneLineParser(
-        prog="python -m agbot_lite",
+        prog="agbot-lite" if script.startswith("agbot-lite") else "python -m agbot_lite",
         description="agbot_lite: precision-agriculture robotics teaching toolkit.",
     )
     parser.add_argument("--debug", action="store_true",
