@@ -357,7 +357,7 @@ LADDER_PENDING: set[str] = set()
 def test_every_notebook_has_an_exercise_ladder_and_key_ideas(path):
     import re
 
-    if path.name in LADDER_PENDING or path.name.startswith("04e"):
+    if path.name in LADDER_PENDING:
         pytest.skip(f"{path.name}: exercise ladder not merged yet (see LADDER_PENDING)")
     nb = nbformat.read(path, as_version=4)
     exercises = [
