@@ -29,7 +29,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("evidence", ("evidence",)),  # ch. 6 Dempster-Shafer fusion (never sees an image)
     ("fuzzy", ("fuzzy",)),  # ch. 7 fuzzy box confidence
     ("pipeline", ("pipeline", "classifiers", "ablation", "reproduce", "samples")),
-    ("widgets", ("widgets",)),
+    ("widgets", ("widgets", "exercises")),  # notebook-facing: live controls, self-checks
     ("commands", ("commands", "cli", "__main__", "")),
 )
 
