@@ -127,8 +127,10 @@ def test_unwritable_output_is_checked_before_training(tmp_path, capsys, monkeypa
 
     monkeypatch.setattr(plant_data, "load_plant_data", no_loading)
     data = write_class_folders(tmp_path / "d")
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
     for out, words in [
-        (tmp_path / "missing" / "m.pt", "does not exist"),
+        (blocker / "m.pt", "is a file, not a folder"),
         (tmp_path, "is a folder"),
     ]:
         code, _, err = run(capsys, "weeds-train", "--data", str(data), "--out", str(out))
@@ -141,8 +143,8 @@ def test_unwritable_output_is_checked_before_training(tmp_path, capsys, monkeypa
 
 
 def test_eval_json_replaces_only_its_own_scores(cwfid_model, tmp_path, capsys):
+    from agbot_lite.commands.common import check_out_file
     from agbot_lite.commands.weeds_eval import is_scores_file
-    from agbot_lite.commands.weeds_train import check_output_path
 
     data, model = cwfid_model
     other = tmp_path / "settings.json"
@@ -154,7 +156,9 @@ def test_eval_json_replaces_only_its_own_scores(cwfid_model, tmp_path, capsys):
     previous = tmp_path / "scores.json"
     previous.write_text('{"n": 3, "accuracy": 1.0, "classes": ["a", "b"], "confusion": []}')
     assert is_scores_file(previous) and not is_scores_file(other)
-    check_output_path(previous, "--json", is_scores_file)  # a previous result may be replaced
+    check_out_file(previous, "--json", replaceable=is_scores_file)  # its own result may go
+    with pytest.raises(FileExistsError, match="not written by this command"):
+        check_out_file(other, "--json", replaceable=is_scores_file)
 
 
 def test_model_classes_must_match(cwfid_model, tmp_path, capsys):

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
 import tempfile
+import warnings
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -114,11 +117,19 @@ def check_out_dir(
     return out
 
 
-def check_out_file(path: str | Path, option: str = "--json", *, overwrite: bool = False) -> Path:
+def check_out_file(
+    path: str | Path,
+    option: str = "--json",
+    *,
+    overwrite: bool = False,
+    replaceable: Callable[[Path], bool] | None = None,
+) -> Path:
     """Check that the result file ``path`` can be written, before any work.
 
     Creates the missing parent folders; refuses a path that is a folder, a parent that is a
-    file, and an existing file unless ``overwrite``.
+    file, and an existing file unless ``overwrite``.  Commands without ``--overwrite`` pass
+    ``replaceable``: an existing file is then replaced only when ``replaceable(path)`` says
+    the command itself wrote it (e.g. it loads as that command's model), otherwise refused.
     """
     out = Path(path)
     if out.is_dir():
@@ -129,11 +140,26 @@ def check_out_file(path: str | Path, option: str = "--json", *, overwrite: bool 
             f"{option} {out}: cannot create it, {blocker} is a file, not a folder"
         )
     if out.exists() and not overwrite:
-        raise FileExistsError(
-            f"{option} {out} already exists; pass --overwrite to replace it, or choose another name"
-        )
+        if replaceable is None:
+            raise FileExistsError(
+                f"{option} {out} already exists; pass --overwrite to replace it, or choose "
+                "another name"
+            )
+        if not replaceable(out):
+            raise FileExistsError(
+                f"{option} {out} exists and was not written by this command; not overwriting "
+                "it (choose another path)"
+            )
+        if not os.access(out, os.W_OK):
+            raise PermissionError(f"{option} {out} exists and is read-only")
     _probe_write(out.parent, f"{option} {out}")
     return out
+
+
+def print_warnings(caught: Iterable[warnings.WarningMessage]) -> None:
+    """One ``warning: ...`` line on stderr per caught warning (e.g. a skipped image)."""
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
 
 
 def check_in_dir(path: str | Path | None, option: str) -> Path | None:

@@ -16,6 +16,8 @@ import sys
 import warnings
 from pathlib import Path
 
+from agbot_lite.commands.common import check_out_file, print_warnings
+
 
 def evaluate(model_path: Path, data: Path, progress: bool = True) -> dict:
     """The scores as a JSON-ready dict (keys documented in docs/commands.md)."""
@@ -25,7 +27,6 @@ def evaluate(model_path: Path, data: Path, progress: bool = True) -> dict:
         precision_recall_fscore_support,
     )
 
-    from agbot_lite.commands.weeds_train import print_warnings
     from agbot_lite.weeds.plant_data import load_plant_data
     from agbot_lite.weeds.plants import PlantClassifier
 
@@ -130,9 +131,7 @@ def print_report(result: dict) -> None:
 def run(args: argparse.Namespace) -> int:
     try:
         if args.json is not None:
-            from agbot_lite.commands.weeds_train import check_output_path
-
-            check_output_path(args.json, "--json", is_scores_file)
+            check_out_file(args.json, "--json", replaceable=is_scores_file)
         result = evaluate(args.model, args.data)
         print_report(result)
         if args.json is not None:

@@ -5,7 +5,7 @@ CWFID-format folder (classes ``crop`` and ``weed``, one patch per annotated plan
 pixel vegetation model is trained on its masks as well and stored in the same file) or a
 class-per-folder image set (``DIR/<class>/<image>``), detected automatically.
 
-The output path is checked before any training (its folder must exist and be writable;
+The output path is checked before any training (missing folders are created, it must be writable;
 an existing file is replaced only when it is itself a model written by this command).
 Unreadable images are skipped with a ``warning:`` line naming them.
 """
@@ -13,39 +13,11 @@ Unreadable images are skipped with a ``warning:`` line naming them.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 import warnings
 from pathlib import Path
 
-
-def check_output_path(out: Path, option: str = "--out", ours=None) -> None:
-    """Raise a clear error unless ``out`` can be written (before any work is done).
-
-    An existing file is only replaced when ``ours(out)`` says this command wrote it
-    (default: it loads as a weeds-train model); anything else is left alone.
-    """
-    out = Path(out)
-    if out.is_dir():
-        raise IsADirectoryError(f"{option} {out} is a folder; give a file name inside it")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise FileNotFoundError(f"{option} {out}: the folder {parent} does not exist")
-    try:
-        with tempfile.NamedTemporaryFile(dir=parent, prefix=".weeds-"):
-            pass
-    except OSError as error:
-        why = error.strerror or error
-        raise PermissionError(f"{option} {out}: cannot write in {parent} ({why})") from None
-    if out.exists():
-        if not (ours or is_model_file)(out):
-            raise FileExistsError(
-                f"{option} {out} exists and was not written by this command; "
-                "not overwriting it (choose another path)"
-            )
-        if not os.access(out, os.W_OK):
-            raise PermissionError(f"{option} {out} exists and is read-only")
+from agbot_lite.commands.common import check_out_file, print_warnings
 
 
 def is_model_file(path: Path) -> bool:
@@ -57,11 +29,6 @@ def is_model_file(path: Path) -> bool:
     except (ValueError, OSError):
         return False
     return True
-
-
-def print_warnings(caught) -> None:
-    for w in caught:
-        print(f"warning: {w.message}", file=sys.stderr)
 
 
 def train(
@@ -78,7 +45,7 @@ def train(
     from agbot_lite.weeds.plant_data import load_plant_data
     from agbot_lite.weeds.plants import PlantClassifier
 
-    check_output_path(out)
+    check_out_file(out, "--out", replaceable=is_model_file)
     clf = PlantClassifier(kind, epochs=epochs, seed=seed, progress=progress)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
