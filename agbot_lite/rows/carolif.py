@@ -478,6 +478,13 @@ class Carolif:
         own geometry instead (:func:`agbot_lite.rows.joint.rows_from_geometry`; the rows
         then pass the same ``min_confidence`` gate).  Off by default; the CRBD settings
         turn it on.
+    perspective:
+        After the refinement, refit each seed's rows with the perspective row model
+        (:func:`agbot_lite.rows.perspective.perspective_rows`: a shift tracker, then
+        ``x = c(y) + k d(y)`` with ``c`` in the basis ``u, 1, 1/u, ...`` of the distance
+        ``u`` below the horizon), which follows rows that bend near the horizon.  Needs
+        ``refine=True``; off by default, on in the curved CRBD setting (chosen by
+        cross-validation, docs/rows.md).
     """
 
     def __init__(
@@ -514,6 +521,7 @@ class Carolif:
         hypotheses: int = 1,
         min_confidence: float = MIN_CONFIDENCE,
         geometry_fallback: bool = False,
+        perspective: bool = False,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -546,6 +554,7 @@ class Carolif:
         self.hypotheses = hypotheses
         self.min_confidence = min_confidence
         self.geometry_fallback = geometry_fallback
+        self.perspective = perspective
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -579,6 +588,7 @@ class Carolif:
         "hypotheses": number(1, integer=True),
         "min_confidence": number(0, 1),
         "geometry_fallback": flag(),
+        "perspective": flag(),
     }
 
     def _check_params(self) -> None:
@@ -849,6 +859,15 @@ class Carolif:
                 seed_rows = sort_rows(image_rows, bottom)
                 image_rows = refined
             stages["refine"] = time.perf_counter() - t7
+            if self.perspective:
+                t8 = time.perf_counter()
+                from agbot_lite.rows.perspective import perspective_rows
+
+                bent = perspective_rows(weights if weights is not None else plant_weights(rgb),
+                                        image_rows)
+                if bent is not None:
+                    image_rows = bent
+                stages["perspective"] = time.perf_counter() - t8
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
         return kept, rejected, image_rows, seed_rows

@@ -1,0 +1,265 @@
+"""Rows that bend towards the horizon: a perspective row model and a shift tracker (our step).
+
+Why.  On crbd-dev the curved option scored well in the lower four fifths of the ground-truth
+image rows and badly in the top fifth (mean per-row CRDA 0.47 there, 0.75-0.84 below;
+measured in docs/rows.md).  Near the horizon curved rows bend sharply in the image, and a
+polynomial in the image row ``y`` (the joint model of :mod:`agbot_lite.rows.joint`) is
+flat there: its windows, centred on the straight-looking prediction, never see the bend.
+
+Model.  A row on flat ground that bends with a constant curvature, ``X(Z) = X0 + a Z +
+b Z^2`` (lateral position ``X`` against distance ``Z``), seen by a pinhole camera without
+roll at height ``H`` appears at ``x = f X / Z`` with ``y - y_h = f H / Z`` (``y_h`` the
+horizon row), so
+
+    x(y) = alpha u + beta + gamma / u (+ delta / u^2 for a cubic ground row),   u = y - y_h,
+
+and parallel rows ``D`` apart on the ground are ``d(y) = D u / H`` apart in the image: the
+spacing is linear in ``u`` and vanishes at the horizon.  The bend terms ``1 / u`` grow near
+the horizon, exactly where the polynomial is flat.  :func:`fit_perspective` fits rows
+``k = -2..2`` as ``x = c(y) + k d(y)`` with ``c`` in the basis ``u, 1, 1/u, 1/u^2, ...`` and
+``d`` a quadratic in ``y`` (lens distortion and a tilted ground bend it a little), by the
+same window centroids and Tukey-weighted least squares as :func:`agbot_lite.rows.joint.fit_rows`.
+The horizon comes from a straight-line fit of the start model's spacing (``d = 0`` there),
+and is kept above the image top.  Least-squares fits of this model to CRBD's own ground
+truth score a mean CRDA of 0.94 on crbd-dev (a cubic centre and quadratic spacing: 0.92).
+
+Shift tracker.  Where the bend is larger than the fit's windows, the start has to come
+closer first.  :func:`track_shift` finds, for every image row, how far the whole row
+pattern is shifted sideways: the plant weight in windows at ``c + (s + k) d`` for a grid of
+shifts ``s`` (fractions of the spacing, circular) is a comb-filter response, and the most
+plant-covered smooth path of shifts from the bottom row up (dynamic programming, a penalty
+per bin of change and a pull towards no shift) is the shift.  The bottom of the image,
+where the start model is good, anchors the path.
+
+:func:`perspective_rows` chains the two for CAROLIF (``Carolif(perspective=True)``): the
+rows come back as polynomials of ``y`` (:class:`~agbot_lite.rows.base.RowCurve`) fitted to
+the model's columns, which reproduce them to a small fraction of a pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.rows.base import RowCurve, rows_to_columns
+from agbot_lite.rows.plant_score import running_sums, window_centroids
+
+
+def perspective_basis(u: np.ndarray, n_terms: int) -> np.ndarray:
+    """Columns ``u, 1, 1/u, 1/u^2, ...`` (the first ``n_terms``) of the centre-row basis.
+
+    ``u``: (n,) distance below the horizon, in image heights (positive).  Returns (n,
+    n_terms).
+    """
+    if not 2 <= n_terms <= 6:
+        raise ValueError(f"n_terms must be in [2, 6], got {n_terms}")
+    u = np.asarray(u, dtype=float)
+    return np.column_stack([u ** (1 - j) for j in range(n_terms)])
+
+
+def track_shift(
+    weights: np.ndarray,
+    columns: np.ndarray,
+    *,
+    n_bins: int = 24,
+    half: float = 0.15,
+    ks: tuple[int, ...] = (-2, -1, 0, 1, 2),
+    change_cost: float = 1.0,
+    anchor_cost: float = 1.0,
+    smooth: int = 5,
+) -> np.ndarray:
+    """Sideways shift of the row pattern in every image row (pixels), by dynamic programming.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights (:func:`agbot_lite.rows.plant_score.plant_weights`).
+    columns : numpy.ndarray
+        (H, 3) start rows -1, 0, 1 (the ``.tmg`` form), finite.
+    n_bins : int, default=24
+        Shifts tried per image row: ``n_bins`` fractions of the spacing in [-0.5, 0.5).
+    half : float, default=0.15
+        Half-width of each row's window, in spacings.
+    ks : tuple of int, default=(-2, -1, 0, 1, 2)
+        Rows whose windows make up the comb.
+    change_cost : float, default=1.0
+        Cost per bin of change of the shift between neighbouring image rows, against a
+        response normalised to 1 for plants spread evenly over the shifts.
+    anchor_cost : float, default=1.0
+        Cost per bin of shift in the bottom image row (the start model is good there).
+    smooth : int, default=5
+        The response is averaged over ``2 smooth + 1`` image rows
+        (``scipy.ndimage.uniform_filter1d``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H,) shift in pixels (positive: the rows lie to the right of ``columns``),
+        unwrapped along the image so that it changes smoothly.
+    """
+    from scipy.ndimage import uniform_filter1d
+
+    columns = np.asarray(columns, dtype=float)
+    h, w = weights.shape
+    if columns.shape != (h, 3) or not np.isfinite(columns).all():
+        raise ValueError(f"columns must be finite with shape {(h, 3)}, got {columns.shape}")
+    s0, _ = running_sums(weights)
+    c = columns[:, 1]
+    d = np.maximum((columns[:, 2] - columns[:, 0]) / 2.0, 2.0)
+    frac = (np.arange(n_bins) - n_bins // 2) / n_bins
+    k = np.asarray(ks, dtype=float)
+    x = c[:, None, None] + (frac[None, :, None] + k[None, None, :]) * d[:, None, None]
+    hw = (half * d)[:, None, None]
+    lo = np.clip(np.floor(x - hw), 0, w).astype(int)
+    hi = np.clip(np.ceil(x + hw) + 1, 0, w).astype(int)
+    rows = np.arange(h)[:, None, None]
+    response = (s0[rows, hi] - s0[rows, lo]).sum(axis=2)  # (H, n_bins)
+    response = response / np.maximum(response.sum(axis=1, keepdims=True), 1e-9) * n_bins
+    if smooth:
+        response = uniform_filter1d(response, 2 * smooth + 1, axis=0, mode="nearest")
+    dist = np.abs(frac[:, None] - frac[None, :])
+    transition = change_cost * np.minimum(dist, 1.0 - dist) * n_bins  # (to, from), circular
+    # Viterbi from the bottom row up: cost of the best path ending in each bin
+    cost = -response[h - 1] + anchor_cost * np.abs(frac) * n_bins
+    back = np.zeros((h, n_bins), dtype=int)
+    for y in range(h - 2, -1, -1):
+        total = cost[None, :] + transition
+        back[y] = total.argmin(axis=1)
+        cost = total.min(axis=1) - response[y]
+    path = np.zeros(h, dtype=int)
+    path[0] = int(cost.argmin())
+    for y in range(h - 1):
+        path[y + 1] = back[y, path[y]]
+    shift = np.unwrap(frac[path][::-1] * 2 * np.pi)[::-1] / (2 * np.pi)
+    return shift * d
+
+
+def fit_perspective(
+    weights: np.ndarray,
+    columns: np.ndarray,
+    *,
+    n_terms: int = 5,
+    spacing_degree: int = 2,
+    fractions: tuple[float, ...] = (0.3, 0.25, 0.2, 0.2, 0.2),
+    ks: tuple[int, ...] = (-2, -1, 0, 1, 2),
+    tukey: float = 0.15,
+    row_step: int = 2,
+    min_u: float = 0.04,
+) -> np.ndarray | None:
+    """Rows -1, 0, 1 of the perspective model fitted to the plants (module docstring).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights.
+    columns : numpy.ndarray
+        (H, 3) start rows (``.tmg`` form), finite; their spacing gives the horizon.
+    n_terms : int, default=5
+        Terms of the centre row's basis ``u, 1, 1/u, 1/u^2, 1/u^3`` (:func:`perspective_basis`).
+    spacing_degree : int, default=2
+        Degree of the spacing ``d(y)``.
+    fractions : tuple of float, default=(0.3, 0.25, 0.2, 0.2, 0.2)
+        Window half-width per pass, in spacings.
+    ks : tuple of int, default=(-2, -1, 0, 1, 2)
+        Rows fitted together.
+    tukey : float, default=0.15
+        Tukey biweight cut-off, in spacings.
+    row_step : int, default=2
+        Every ``row_step``-th image row is observed (the bottom one always).
+    min_u : float, default=0.04
+        Smallest distance below the horizon used in the basis, image heights (keeps
+        ``1/u`` bounded when the horizon is just above the image).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        (H, 3) columns of rows -1, 0, 1; None when the start has no spacing that shrinks
+        towards the top, fewer than 20 windows hold plants, or the fitted rows cross
+        (spacing <= 1 px somewhere in the image).
+    """
+    columns = np.asarray(columns, dtype=float)
+    h, w = weights.shape
+    if columns.shape != (h, 3) or not np.isfinite(columns).all():
+        return None
+    full = np.arange(h, dtype=float)
+    spacing = (columns[:, 2] - columns[:, 0]) / 2.0
+    d1, d0 = np.polyfit(full, spacing, 1)
+    if d1 <= 1e-3:  # no vanishing point above the image: not a perspective row pattern
+        return None
+    horizon = min(-d0 / d1, -1.0)
+    s0, s1 = running_sums(weights)
+    y_obs = np.arange(h - 1, -1, -row_step)[::-1]
+    a0, a1 = s0[y_obs], s1[y_obs]
+    u = np.maximum((y_obs - horizon) / h, min_u)
+    yn = y_obs / h
+    c, d = columns[y_obs, 1], spacing[y_obs]
+    k = np.asarray(ks, dtype=float)
+    coef = None
+    for fraction in fractions:
+        dpos = np.maximum(np.abs(d), 2.0)
+        x = c[:, None] + k[None, :] * d[:, None]
+        found, mass = window_centroids(a0, a1, x, fraction * dpos[:, None] * np.ones_like(x),
+                                       w, return_mass=True)
+        inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
+        iy, ik = np.nonzero(np.isfinite(found) & inside)
+        if len(iy) < 20:
+            return None
+        scale = 1.0 / dpos[iy]  # residuals in spacings, CRDA's unit
+        b = found[iy, ik] * scale
+        a = np.hstack([perspective_basis(u[iy], n_terms),
+                       np.vander(yn[iy], spacing_degree + 1) * k[ik][:, None]]) * scale[:, None]
+        prior = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12))
+        wt = prior
+        for _ in range(3):  # IRLS with Tukey biweights
+            coef = np.linalg.lstsq(a * wt[:, None], b * wt, rcond=None)[0]
+            r = (b - a @ coef) / tukey
+            wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
+            if (wt > 0).sum() < a.shape[1] + 2:
+                break
+        c = perspective_basis(u, n_terms) @ coef[:n_terms]
+        d = np.vander(yn, spacing_degree + 1) @ coef[n_terms:]
+    uf = np.maximum((full - horizon) / h, min_u)
+    cf = perspective_basis(uf, n_terms) @ coef[:n_terms]
+    df = np.vander(full / h, spacing_degree + 1) @ coef[n_terms:]
+    if not np.all(df > 1.0):
+        return None
+    return np.column_stack([cf - df, cf, cf + df])
+
+
+def columns_to_rows(columns: np.ndarray, degree: int = 8, support: int = 0) -> list[RowCurve]:
+    """(H, 3) columns as three :class:`RowCurve` polynomials of ``degree`` over the image.
+
+    Fitted in ``t = y / (H - 1)`` (``numpy.polynomial.Polynomial.fit`` conditions it) and
+    converted to powers of ``y``, the form a RowCurve holds.
+    """
+    from numpy.polynomial import Polynomial
+
+    h = columns.shape[0]
+    y = np.arange(h, dtype=float)
+    out = []
+    for j in range(3):
+        p = Polynomial.fit(y, columns[:, j], degree).convert()  # powers of y, lowest first
+        out.append(RowCurve(p.coef[::-1].copy(), 0.0, float(h - 1), support))
+    return out
+
+
+def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, track: bool = True,
+                     **kwargs) -> list[RowCurve] | None:
+    """CAROLIF's last step with ``perspective=True``: :func:`track_shift` (if ``track``),
+    then :func:`fit_perspective`, started from ``rows`` (image coordinates).
+
+    Returns rows -1, 0, 1 over the whole image, or None (keep ``rows``) when there are
+    fewer than two rows or the fit fails.  ``kwargs`` go to :func:`fit_perspective`.
+    """
+    if len(rows) < 2:
+        return None
+    h, w = weights.shape
+    columns = rows_to_columns(rows, h, w)
+    if not np.isfinite(columns).all():
+        return None
+    if track:
+        columns = columns + track_shift(weights, columns)[:, None]
+    fitted = fit_perspective(weights, columns, **kwargs)
+    if fitted is None:
+        return None
+    support = int(max(r.support for r in rows))
+    return columns_to_rows(fitted, support=support)

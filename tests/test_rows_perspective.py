@@ -1,0 +1,129 @@
+"""The perspective row model and the shift tracker (``rows.perspective``), on synthetic frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.rows.evaluate import crda, rows_to_columns
+from agbot_lite.rows.perspective import (
+    columns_to_rows,
+    fit_perspective,
+    perspective_basis,
+    perspective_rows,
+    track_shift,
+)
+
+H, W = 240, 320
+HORIZON = -30.0  # image row of the horizon (above the image)
+
+
+def _bent_field(bend: float = 6.0, spacing_bottom: float = 100.0, row_width: float = 0.25):
+    """Plant weights of rows x = c(y) + k d(y) that bend towards the horizon, and the truth.
+
+    ``c(y) = W/2 + 0.1 u + bend * H / u`` with ``u = y - HORIZON``: the bend term of a ground
+    row of constant curvature; ``d`` is linear in ``u`` (parallel ground rows).  Rows are
+    ``row_width`` spacings wide.
+    """
+    y = np.arange(H, dtype=float)
+    u = y - HORIZON
+    c = W / 2 + 0.1 * (u - u[-1]) + bend * H / u - bend * H / u[-1]
+    d = spacing_bottom * u / u[-1]
+    x = np.arange(W, dtype=float)[None, :]
+    phase = (x - c[:, None]) / d[:, None]
+    dist = np.abs(phase - np.round(phase))
+    weights = np.where(dist < row_width / 2, 0.5, 0.0).astype(np.float32)
+    truth = CropRowTruth(offset=c - W / 2, spacing=d, first_row=0, height=H, width=W)
+    return weights, truth
+
+
+def _straight_start(truth: CropRowTruth) -> np.ndarray:
+    """Rows -1, 0, 1 as straight lines fitted to the lower half of the truth (CAROLIF-like)."""
+    y = np.arange(H, dtype=float)
+    low = y >= H / 2
+    cols = []
+    for k in (-1, 0, 1):
+        line = np.polyfit(y[low], truth.columns(k)[low], 1)
+        cols.append(np.polyval(line, y))
+    return np.column_stack(cols)
+
+
+def test_basis_holds_the_bend_terms():
+    u = np.array([0.5, 1.0, 2.0])
+    basis = perspective_basis(u, 4)
+    np.testing.assert_allclose(basis, np.column_stack([u, np.ones(3), 1 / u, 1 / u**2]))
+    with pytest.raises(ValueError, match="n_terms"):
+        perspective_basis(u, 1)
+
+
+def test_the_model_follows_rows_that_bend_near_the_horizon():
+    weights, truth = _bent_field()
+    start = _straight_start(truth)
+    before = crda(start, truth)
+    shifted = start + track_shift(weights, start)[:, None]
+    fitted = fit_perspective(weights, shifted)
+    assert fitted is not None
+    after = crda(fitted, truth)
+    # the straight start misses the top; the model puts the rows back on the plants
+    assert before < 0.75
+    assert after > 0.9
+    top = slice(0, H // 5)
+    err_before = np.abs(start[top, 1] - truth.columns(0)[top]).mean()
+    err_after = np.abs(fitted[top, 1] - truth.columns(0)[top]).mean()
+    assert err_after < 0.3 * err_before
+
+
+def test_shift_tracker_is_zero_on_rows_already_right():
+    weights, truth = _bent_field()
+    exact = truth.columns(np.array([-1, 0, 1]))
+    shift = track_shift(weights, exact)
+    assert np.abs(shift).max() < 0.1 * truth.spacing.min() + 1.0
+
+
+def test_shift_tracker_refuses_bad_columns():
+    weights, _ = _bent_field()
+    with pytest.raises(ValueError, match="finite"):
+        track_shift(weights, np.full((H, 3), np.nan))
+    with pytest.raises(ValueError, match="shape"):
+        track_shift(weights, np.zeros((10, 3)))
+
+
+def test_fit_gives_none_without_a_vanishing_point_or_plants():
+    weights, truth = _bent_field()
+    parallel = np.column_stack([np.full(H, 100.0), np.full(H, 160.0), np.full(H, 220.0)])
+    assert fit_perspective(weights, parallel) is None  # spacing does not shrink upwards
+    start = _straight_start(truth)
+    assert fit_perspective(np.zeros((H, W), np.float32), start) is None
+
+
+def test_columns_to_rows_reproduces_the_columns():
+    weights, truth = _bent_field()
+    fitted = fit_perspective(weights, truth.columns(np.array([-1, 0, 1])))
+    rows = columns_to_rows(fitted, support=7)
+    assert [r.support for r in rows] == [7, 7, 7]
+    back = rows_to_columns(rows, H, W)
+    assert crda(back, truth) == pytest.approx(crda(fitted, truth), abs=0.01)
+    assert np.median(np.abs(back - fitted)) < 0.2
+
+
+def test_perspective_rows_needs_two_rows():
+    weights, truth = _bent_field()
+    rows = columns_to_rows(_straight_start(truth))
+    assert perspective_rows(weights, rows[:1]) is None
+    out = perspective_rows(weights, rows)
+    assert out is not None and len(out) == 3
+    assert crda(rows_to_columns(out, H, W), truth) > 0.9
+
+
+def test_carolif_with_perspective_finds_synthetic_rows():
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.synth.field import render_field
+
+    frame = render_field("easy", seed=3)
+    detector = make_detector("carolif-curved")
+    assert detector.perspective
+    result = detector.detect(frame.image)
+    assert len(result.rows) == 3
+    assert "perspective" in result.timings
+    assert crda(result.columns(), frame.truth) > 0.8
