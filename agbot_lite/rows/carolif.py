@@ -71,7 +71,7 @@ from agbot_lite.rows.frontend import (
     working_view,
 )
 from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
-from agbot_lite.rows.refine import refine_rows
+from agbot_lite.rows.refine import refine_rows, refine_sums
 from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
@@ -747,21 +747,25 @@ class Carolif:
             full_mask = segment_mask(rgb, self.min_exg)
             follow = (full_mask, band_sums(full_mask))
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
-        weights = None
+        weights = sums = None
         if self.refine or self.hypotheses > 1:  # soft plant weights, shared by all seeds
             t_weights = time.perf_counter()
             weights = plant_weights(rgb)
+            if self.refine:  # and the refinement's running sums of them
+                sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
         candidates = [self._rows_from_clusters(clusters, rgb, homography, follow, weights,
-                                               self.random_state + k, timings)
+                                               self.random_state + k, timings, sums)
                       for k in range(self.hypotheses)]
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
             scores = [row_confidence(weights, candidate[2]) for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
-        kept, rejected, image_rows, seed_rows = candidates[int(np.argmax(scores or [0.0]))]
+        best = int(np.argmax(scores or [0.0]))
+        kept, rejected, image_rows, seed_rows = candidates[best]
         bottom = float(rgb.shape[0] - 1)
+        confidence = scores[best] if scores else None  # of image_rows, unless replaced below
         if self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
             # geometry (vanishing point and spacing from the plants' periodicity)
@@ -769,8 +773,10 @@ class Carolif:
 
             weights = plant_weights(rgb) if weights is None else weights
             image_rows = rows_from_geometry(weights, curved=self.curved)
-        confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
-                                    image_rows)
+            confidence = None
+        if confidence is None:
+            confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
+                                        image_rows)
         reason = ""
         if len(image_rows) < 2:
             reason = "fewer than two rows found" if image_rows else "no rows found"
@@ -811,11 +817,14 @@ class Carolif:
         weights: np.ndarray | None,
         seed: int,
         timings: dict[str, float],
+        sums: tuple[np.ndarray, ...] | None = None,
     ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...]]:
         """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
 
         Returns the kept and rejected working-image lines, the final image rows and the
         seed rows (before the refinement); adds each step's milliseconds to ``timings``.
+        ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
+        seeds.
         """
         t4 = time.perf_counter()
         lo, hi = self.slope_window
@@ -844,7 +853,8 @@ class Carolif:
             # or a cubic shape with a quadratic spacing for curved rows (docs/rows.md)
             extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
                      else dict(joint_degrees=(1, 1)))
-            refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights, **extra)
+            refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights,
+                                  sums=sums, **extra)
             if refined is not None:
                 seed_rows = sort_rows(image_rows, bottom)
                 image_rows = refined

@@ -92,6 +92,21 @@ def periodic_rows(
     return np.array([tc, xv - yv * tc, period, -yv * period])
 
 
+def refine_sums(
+    weights: np.ndarray, row_step: int = 2, *, presampled: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The observed image rows' plant weights and their :func:`running_sums`, as
+    :func:`refine_rows` uses them: every ``row_step``-th row of the (H, W) ``weights``,
+    the bottom one included (``presampled``: ``weights`` already holds only those rows).
+
+    They depend on the image only, so a detector with several seeds computes them once.
+    """
+    if not presampled:
+        h = weights.shape[0]
+        weights = weights[(h - 1) % row_step :: row_step]
+    return (weights, *running_sums(weights))
+
+
 def refine_rows(
     rgb: np.ndarray,
     rows: list[RowCurve],
@@ -109,6 +124,7 @@ def refine_rows(
     check_periodic: float = 1.0,
     weights: np.ndarray | None = None,
     joint_degrees: tuple[int, int] | None = None,
+    sums: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -151,6 +167,8 @@ def refine_rows(
         (:func:`agbot_lite.rows.joint.fit_rows`, IRLS) started from the passes' result;
         kept only if it passes :func:`agbot_lite.rows.joint.check_rows`.  CAROLIF uses
         (1, 1) for straight rows and (3, 2) with ``curved=True``; None = no joint fit.
+    sums: :func:`refine_sums` of ``weights`` for this ``row_step``, if already computed
+        (the detector computes them once for all its seeds); None = computed here.
 
     Returns
     -------
@@ -178,10 +196,11 @@ def refine_rows(
         columns[ys].ravel(), rcond=None,
     )[0]
     y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
-    start = int(y[0])
-    weights = (plant_weights(rgb[start::row_step], offset) if weights is None
-               else weights[start::row_step])
-    s0, s1 = running_sums(weights)
+    if sums is None:
+        start = int(y[0])
+        sums = refine_sums(plant_weights(rgb[start::row_step], offset) if weights is None
+                           else weights, row_step, presampled=weights is None)
+    weights, s0, s1 = sums
     if periodic:
         found = periodic_rows(weights, y, coef, y_lo)
         if found is not None and check_periodic:
