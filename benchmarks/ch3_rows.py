@@ -2,8 +2,11 @@
 
 Both run in the same process on the same frames, so a busy machine slows both alike; the
 ratio is what to read.  Times are CPU time of this process (``time.process_time``) with
-every thread pool limited to one thread, i.e. milliseconds of one core, which waiting for
-a shared CPU does not inflate; the fast detector takes the best of 3 runs per frame.
+every thread pool limited to one thread (OpenCV's, and numpy's BLAS/OpenMP through
+``OMP_NUM_THREADS=1`` and threadpoolctl), i.e. milliseconds of one core, which waiting for
+a shared CPU does not inflate; the wall time of the same runs is printed next to it (on a
+busy machine it is the larger one), with the load average before and after.  The fast
+detectors take the best of 3 runs per frame (by CPU time).
 
 The reference follows the thesis appendix: HDBSCAN with its default settings on every
 foreground pixel, sklearn's default RANSAC (``LinearRegression``, MAD threshold);
@@ -18,6 +21,9 @@ Three working-image sizes:
 * ``320x240``: the whole 320x240 frame as the working image (no ROI, no warp);
 * ``120x80``: the thesis's 120x80 ROI (table 3.1, fig. 3.10).
 
+Then the curved option with crbd-eval's settings (``make_detector("carolif-curved")``),
+against the same reference steps with its settings (``Carolif.reference``, three seeds).
+
 Frames: the CRBD images when ``crbd_dir()`` is available, else synthetic fields.
 
     PYTHONPATH=. python benchmarks/ch3_rows.py [--frames N] [--ref-frames M]
@@ -27,14 +33,17 @@ Frames: the CRBD images when ``crbd_dir()`` is available, else synthetic fields.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
-import numpy as np
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # before numpy loads its BLAS: one core
 
-from agbot_lite.config import crbd_dir
-from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS
-from agbot_lite.rows.carolif import Carolif
-from agbot_lite.rows.evaluate import crda
+import numpy as np  # noqa: E402
+
+from agbot_lite.config import crbd_dir  # noqa: E402
+from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS  # noqa: E402
+from agbot_lite.rows.carolif import Carolif  # noqa: E402
+from agbot_lite.rows.evaluate import crda  # noqa: E402
 
 
 def load_frames(n: int):
@@ -52,18 +61,25 @@ def load_frames(n: int):
 
 
 def time_detector(detector, frames, repeat: int = 1):
-    """Per-frame CPU milliseconds (best of ``repeat``, one thread) and CRDA."""
+    """Per-frame CPU and wall milliseconds (the run with the least CPU of ``repeat``, one
+    thread) and CRDA: three (n_frames,) arrays."""
     detector.detect(frames[0][0])  # warm-up (imports, caches)
-    times, scores = [], []
+    cpu, wall, scores = [], [], []
     for image, truth in frames:
-        best = np.inf
+        best = (np.inf, np.inf)
         for _ in range(repeat):
-            t0 = time.process_time()
+            t0, w0 = time.process_time(), time.perf_counter()
             result = detector.detect(image)
-            best = min(best, time.process_time() - t0)
-        times.append(best * 1e3)
+            best = min(best, (time.process_time() - t0, time.perf_counter() - w0))
+        cpu.append(best[0] * 1e3)
+        wall.append(best[1] * 1e3)
         scores.append(crda(result.columns(), truth))
-    return np.array(times), np.array(scores)
+    return np.array(cpu), np.array(wall), np.array(scores)
+
+
+def load() -> str:
+    """The 1-minute load average (how busy the shared machine was)."""
+    return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
 def detect_only(mode: str, n: int) -> None:
@@ -139,7 +155,7 @@ def run(args) -> None:
     source, frames = load_frames(args.frames)
     ref_frames = frames[: args.ref_frames]
     print(f"frames: {source}, {len(frames)} (reference: {len(ref_frames)}); one process, "
-          f"shared machine: read the ratios")
+          f"one thread; load average at start {load()} on {os.cpu_count()} cores")
     crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif"]}
     thesis_steps = {**crbd, "refine": False}
     configs = {
@@ -150,23 +166,29 @@ def run(args) -> None:
         "120x80 ROI (thesis)": {"roi": (100, 140, 220, 220), "row_distance": 30.0,
                                 "min_cluster_size": 50, "slope_window": (55.0, 125.0)},
     }
-    print(f"{'working image':<26}{'fast ms':>9}{'ref ms':>9}{'ratio':>8}"
+    curved = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved"]}
+    configs["crbd curved option"] = curved
+    print("median ms per frame, CPU of one core (wall in brackets); ratio of the CPU medians")
+    print(f"{'working image':<26}{'fast ms':>15}{'ref ms':>17}{'ratio':>8}"
           f"{'fast CRDA*':>12}{'ref CRDA*':>11}")
     for name, settings in configs.items():
         fast = Carolif(**settings)
         ref = Carolif.reference(**settings)
-        fast_t, fast_s = time_detector(fast, frames, repeat=3)
+        fast_t, fast_w, fast_s = time_detector(fast, frames, repeat=3)
         fast_sub = fast_s[: len(ref_frames)]
-        ref_t, ref_s = time_detector(ref, ref_frames)
+        ref_t, ref_w, ref_s = time_detector(ref, ref_frames)
         ratio = np.median(ref_t) / np.median(fast_t[: len(ref_frames)])
-        print(f"{name:<26}{np.median(fast_t):>9.1f}{np.median(ref_t):>9.1f}{ratio:>7.1f}x"
+        fast_ms = f"{np.median(fast_t):.1f} ({np.median(fast_w):.1f})"
+        ref_ms = f"{np.median(ref_t):.1f} ({np.median(ref_w):.1f})"
+        print(f"{name:<26}{fast_ms:>15}{ref_ms:>17}{ratio:>7.1f}x"
               f"{fast_sub.mean():>12.3f}{ref_s.mean():>11.3f}")
+        if settings is curved:
+            print(f"curved option (crbd settings): {np.median(fast_t):.1f} ms CPU "
+                  f"({np.median(fast_w):.1f} ms wall) per frame median, "
+                  f"mean CRDA {fast_s.mean():.3f} on {len(frames)} frames")
     print("* CRDA on the reference's frames (the first --ref-frames); only the crbd settings "
           "are meant for CRBD, the others show speed.")
-    curved = Carolif(**{**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved"]})
-    t, s = time_detector(curved, frames, repeat=3)
-    print(f"curved option (crbd settings): {np.median(t):.1f} ms/frame median, "
-          f"mean CRDA {s.mean():.3f} on {len(frames)} frames")
+    print(f"load average at the end {load()}")
     print("thesis table 3.3: CAROLIF 108.52 ms (120x80 ROI, dual-core 1.4 GHz i5); "
           "TMGEM 1750 ms (320x240)")
 
