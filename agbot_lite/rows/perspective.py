@@ -66,6 +66,8 @@ def track_shift(
     change_cost: float = 1.0,
     anchor_cost: float = 1.0,
     smooth: int = 5,
+    row_step: int = 2,
+    sums: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Sideways shift of the row pattern in every image row (pixels), by dynamic programming.
 
@@ -89,6 +91,12 @@ def track_shift(
     smooth : int, default=5
         The response is averaged over ``2 smooth + 1`` image rows
         (``scipy.ndimage.uniform_filter1d``).
+    row_step : int, default=2
+        Every ``row_step``-th image row (the bottom one always) is a step of the path; the
+        shift is interpolated in between.
+    sums : tuple of numpy.ndarray, optional
+        :func:`agbot_lite.rows.plant_score.running_sums` of ``weights``, if already
+        computed; None = computed here.
 
     Returns
     -------
@@ -102,35 +110,38 @@ def track_shift(
     h, w = weights.shape
     if columns.shape != (h, 3) or not np.isfinite(columns).all():
         raise ValueError(f"columns must be finite with shape {(h, 3)}, got {columns.shape}")
-    s0, _ = running_sums(weights)
-    c = columns[:, 1]
-    d = np.maximum((columns[:, 2] - columns[:, 0]) / 2.0, 2.0)
+    s0 = (running_sums(weights) if sums is None else sums)[0]
+    y_obs = np.arange(h - 1, -1, -row_step)[::-1]
+    c = columns[y_obs, 1]
+    d = np.maximum((columns[y_obs, 2] - columns[y_obs, 0]) / 2.0, 2.0)
     frac = (np.arange(n_bins) - n_bins // 2) / n_bins
     k = np.asarray(ks, dtype=float)
     x = c[:, None, None] + (frac[None, :, None] + k[None, None, :]) * d[:, None, None]
     hw = (half * d)[:, None, None]
     lo = np.clip(np.floor(x - hw), 0, w).astype(int)
     hi = np.clip(np.ceil(x + hw) + 1, 0, w).astype(int)
-    rows = np.arange(h)[:, None, None]
-    response = (s0[rows, hi] - s0[rows, lo]).sum(axis=2)  # (H, n_bins)
+    rows = y_obs[:, None, None]
+    response = (s0[rows, hi] - s0[rows, lo]).sum(axis=2)  # (n_obs, n_bins)
     response = response / np.maximum(response.sum(axis=1, keepdims=True), 1e-9) * n_bins
     if smooth:
-        response = uniform_filter1d(response, 2 * smooth + 1, axis=0, mode="nearest")
+        size = max(1, (2 * smooth) // row_step + 1)  # about 2 smooth + 1 image rows
+        response = uniform_filter1d(response, size, axis=0, mode="nearest")
     dist = np.abs(frac[:, None] - frac[None, :])
     transition = change_cost * np.minimum(dist, 1.0 - dist) * n_bins  # (to, from), circular
     # Viterbi from the bottom row up: cost of the best path ending in each bin
-    cost = -response[h - 1] + anchor_cost * np.abs(frac) * n_bins
-    back = np.zeros((h, n_bins), dtype=int)
-    for y in range(h - 2, -1, -1):
+    n = len(y_obs)
+    cost = -response[n - 1] + anchor_cost * np.abs(frac) * n_bins
+    back = np.zeros((n, n_bins), dtype=int)
+    for i in range(n - 2, -1, -1):
         total = cost[None, :] + transition
-        back[y] = total.argmin(axis=1)
-        cost = total.min(axis=1) - response[y]
-    path = np.zeros(h, dtype=int)
+        back[i] = total.argmin(axis=1)
+        cost = total.min(axis=1) - response[i] * row_step  # each step stands for row_step rows
+    path = np.zeros(n, dtype=int)
     path[0] = int(cost.argmin())
-    for y in range(h - 1):
-        path[y + 1] = back[y, path[y]]
-    shift = np.unwrap(frac[path][::-1] * 2 * np.pi)[::-1] / (2 * np.pi)
-    return shift * d
+    for i in range(n - 1):
+        path[i + 1] = back[i, path[i]]
+    shift = np.unwrap(frac[path][::-1] * 2 * np.pi)[::-1] / (2 * np.pi) * d
+    return np.interp(np.arange(h), y_obs, shift)
 
 
 def fit_perspective(
@@ -139,11 +150,12 @@ def fit_perspective(
     *,
     n_terms: int = 5,
     spacing_degree: int = 2,
-    fractions: tuple[float, ...] = (0.3, 0.25, 0.2, 0.2, 0.2),
+    fractions: tuple[float, ...] = (0.25, 0.15, 0.1),
     ks: tuple[int, ...] = (-2, -1, 0, 1, 2),
     tukey: float = 0.15,
     row_step: int = 2,
     min_u: float = 0.04,
+    sums: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray | None:
     """Rows -1, 0, 1 of the perspective model fitted to the plants (module docstring).
 
@@ -157,8 +169,9 @@ def fit_perspective(
         Terms of the centre row's basis ``u, 1, 1/u, 1/u^2, 1/u^3`` (:func:`perspective_basis`).
     spacing_degree : int, default=2
         Degree of the spacing ``d(y)``.
-    fractions : tuple of float, default=(0.3, 0.25, 0.2, 0.2, 0.2)
-        Window half-width per pass, in spacings.
+    fractions : tuple of float, default=(0.25, 0.15, 0.1)
+        Window half-width per pass, in spacings (narrowing: chosen by cross-validation on
+        crbd-dev among wider and longer schedules, docs/rows.md).
     ks : tuple of int, default=(-2, -1, 0, 1, 2)
         Rows fitted together.
     tukey : float, default=0.15
@@ -168,6 +181,9 @@ def fit_perspective(
     min_u : float, default=0.04
         Smallest distance below the horizon used in the basis, image heights (keeps
         ``1/u`` bounded when the horizon is just above the image).
+    sums : tuple of numpy.ndarray, optional
+        :func:`agbot_lite.rows.plant_score.running_sums` of ``weights``, if already
+        computed; None = computed here.
 
     Returns
     -------
@@ -186,7 +202,7 @@ def fit_perspective(
     if d1 <= 1e-3:  # no vanishing point above the image: not a perspective row pattern
         return None
     horizon = min(-d0 / d1, -1.0)
-    s0, s1 = running_sums(weights)
+    s0, s1 = running_sums(weights) if sums is None else sums
     y_obs = np.arange(h - 1, -1, -row_step)[::-1]
     a0, a1 = s0[y_obs], s1[y_obs]
     u = np.maximum((y_obs - horizon) / h, min_u)
@@ -256,9 +272,10 @@ def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, track: bool =
     columns = rows_to_columns(rows, h, w)
     if not np.isfinite(columns).all():
         return None
+    sums = running_sums(weights)  # shared by the tracker and the fit
     if track:
-        columns = columns + track_shift(weights, columns)[:, None]
-    fitted = fit_perspective(weights, columns, **kwargs)
+        columns = columns + track_shift(weights, columns, sums=sums)[:, None]
+    fitted = fit_perspective(weights, columns, sums=sums, **kwargs)
     if fitted is None:
         return None
     support = int(max(r.support for r in rows))
