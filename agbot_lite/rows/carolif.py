@@ -482,9 +482,10 @@ class Carolif:
         After the refinement, refit each seed's rows with the perspective row model
         (:func:`agbot_lite.rows.perspective.perspective_rows`: a shift tracker, then
         ``x = c(y) + k d(y)`` with ``c`` in the basis ``u, 1, 1/u, ...`` of the distance
-        ``u`` below the horizon), which follows rows that bend near the horizon.  Needs
-        ``refine=True``; off by default, on in the curved CRBD setting (chosen by
-        cross-validation, docs/rows.md).
+        ``u`` below the horizon), which follows rows that bend near the horizon; the refit
+        replaces the seed's rows when its :func:`~agbot_lite.rows.plant_score.row_confidence`
+        is at least theirs.  Needs ``refine=True``; off by default, on in the curved CRBD
+        setting (chosen by cross-validation, docs/rows.md).
     """
 
     def __init__(
@@ -873,9 +874,11 @@ class Carolif:
                 t8 = time.perf_counter()
                 from agbot_lite.rows.perspective import perspective_rows
 
-                bent = perspective_rows(weights if weights is not None else plant_weights(rgb),
-                                        image_rows)
-                if bent is not None:
+                w = weights if weights is not None else plant_weights(rgb)
+                bent = perspective_rows(w, image_rows)
+                # kept when the plants follow it at least as well: on straight rows the bend
+                # terms only add noise (docs/rows.md)
+                if bent is not None and row_confidence(w, bent) >= row_confidence(w, image_rows):
                     image_rows = bent
                 stages["perspective"] = time.perf_counter() - t8
         for name, seconds in stages.items():
