@@ -875,7 +875,8 @@ class Carolif:
                 from agbot_lite.rows.perspective import perspective_rows
 
                 w = weights if weights is not None else plant_weights(rgb)
-                bent = perspective_rows(w, image_rows)
+                bent = perspective_rows(w, image_rows,
+                                        sums=sums[1:] if sums is not None else None)
                 # kept when the plants follow it at least as well: on straight rows the bend
                 # terms only add noise (docs/rows.md)
                 if bent is not None and row_confidence(w, bent) >= row_confidence(w, image_rows):

@@ -95,8 +95,10 @@ def track_shift(
         Every ``row_step``-th image row (the bottom one always) is a step of the path; the
         shift is interpolated in between.
     sums : tuple of numpy.ndarray, optional
-        :func:`agbot_lite.rows.plant_score.running_sums` of ``weights``, if already
-        computed; None = computed here.
+        :func:`agbot_lite.rows.plant_score.running_sums` of the observed image rows of
+        ``weights`` (every ``row_step``-th from the bottom up, as
+        :func:`agbot_lite.rows.refine.refine_sums` gives them), if already computed;
+        None = computed here.
 
     Returns
     -------
@@ -110,8 +112,8 @@ def track_shift(
     h, w = weights.shape
     if columns.shape != (h, 3) or not np.isfinite(columns).all():
         raise ValueError(f"columns must be finite with shape {(h, 3)}, got {columns.shape}")
-    s0 = (running_sums(weights) if sums is None else sums)[0]
     y_obs = np.arange(h - 1, -1, -row_step)[::-1]
+    s0 = (running_sums(weights[y_obs]) if sums is None else sums)[0]
     c = columns[y_obs, 1]
     d = np.maximum((columns[y_obs, 2] - columns[y_obs, 0]) / 2.0, 2.0)
     frac = (np.arange(n_bins) - n_bins // 2) / n_bins
@@ -120,7 +122,7 @@ def track_shift(
     hw = (half * d)[:, None, None]
     lo = np.clip(np.floor(x - hw), 0, w).astype(int)
     hi = np.clip(np.ceil(x + hw) + 1, 0, w).astype(int)
-    rows = y_obs[:, None, None]
+    rows = np.arange(len(y_obs))[:, None, None]
     response = (s0[rows, hi] - s0[rows, lo]).sum(axis=2)  # (n_obs, n_bins)
     response = response / np.maximum(response.sum(axis=1, keepdims=True), 1e-9) * n_bins
     if smooth:
@@ -182,8 +184,10 @@ def fit_perspective(
         Smallest distance below the horizon used in the basis, image heights (keeps
         ``1/u`` bounded when the horizon is just above the image).
     sums : tuple of numpy.ndarray, optional
-        :func:`agbot_lite.rows.plant_score.running_sums` of ``weights``, if already
-        computed; None = computed here.
+        :func:`agbot_lite.rows.plant_score.running_sums` of the observed image rows of
+        ``weights`` (every ``row_step``-th from the bottom up, as
+        :func:`agbot_lite.rows.refine.refine_sums` gives them), if already computed;
+        None = computed here.
 
     Returns
     -------
@@ -202,9 +206,8 @@ def fit_perspective(
     if d1 <= 1e-3:  # no vanishing point above the image: not a perspective row pattern
         return None
     horizon = min(-d0 / d1, -1.0)
-    s0, s1 = running_sums(weights) if sums is None else sums
     y_obs = np.arange(h - 1, -1, -row_step)[::-1]
-    a0, a1 = s0[y_obs], s1[y_obs]
+    a0, a1 = running_sums(weights[y_obs]) if sums is None else sums
     u = np.maximum((y_obs - horizon) / h, min_u)
     yn = y_obs / h
     c, d = columns[y_obs, 1], spacing[y_obs]
@@ -244,27 +247,29 @@ def fit_perspective(
 def columns_to_rows(columns: np.ndarray, degree: int = 8, support: int = 0) -> list[RowCurve]:
     """(H, 3) columns as three :class:`RowCurve` polynomials of ``degree`` over the image.
 
-    Fitted in ``t = y / (H - 1)`` (``numpy.polynomial.Polynomial.fit`` conditions it) and
-    converted to powers of ``y``, the form a RowCurve holds.
+    Fitted in ``t = y / (H - 1)`` (``numpy.polynomial.polynomial.polyfit``, all three at
+    once; the scaling conditions the fit) and converted to powers of ``y``, the form a
+    RowCurve holds.
     """
-    from numpy.polynomial import Polynomial
+    from numpy.polynomial import polynomial
 
     h = columns.shape[0]
-    y = np.arange(h, dtype=float)
-    out = []
-    for j in range(3):
-        p = Polynomial.fit(y, columns[:, j], degree).convert()  # powers of y, lowest first
-        out.append(RowCurve(p.coef[::-1].copy(), 0.0, float(h - 1), support))
-    return out
+    scale = float(max(h - 1, 1))
+    coef_t = polynomial.polyfit(np.arange(h) / scale, columns, degree)  # (degree + 1, 3)
+    coef_y = coef_t / scale ** np.arange(degree + 1)[:, None]  # powers of y, lowest first
+    return [RowCurve(coef_y[::-1, j].copy(), 0.0, float(h - 1), support) for j in range(3)]
 
 
 def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, track: bool = True,
+                     sums: tuple[np.ndarray, np.ndarray] | None = None,
                      **kwargs) -> list[RowCurve] | None:
     """CAROLIF's last step with ``perspective=True``: :func:`track_shift` (if ``track``),
     then :func:`fit_perspective`, started from ``rows`` (image coordinates).
 
     Returns rows -1, 0, 1 over the whole image, or None (keep ``rows``) when there are
-    fewer than two rows or the fit fails.  ``kwargs`` go to :func:`fit_perspective`.
+    fewer than two rows or the fit fails.  ``sums``: running sums of every second image
+    row from the bottom (:func:`agbot_lite.rows.refine.refine_sums`, shared by a
+    detector's seeds), None = computed here.  ``kwargs`` go to :func:`fit_perspective`.
     """
     if len(rows) < 2:
         return None
@@ -272,7 +277,8 @@ def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, track: bool =
     columns = rows_to_columns(rows, h, w)
     if not np.isfinite(columns).all():
         return None
-    sums = running_sums(weights)  # shared by the tracker and the fit
+    if sums is None:  # shared by the tracker and the fit
+        sums = running_sums(weights[np.arange(h - 1, -1, -2)[::-1]])
     if track:
         columns = columns + track_shift(weights, columns, sums=sums)[:, None]
     fitted = fit_perspective(weights, columns, sums=sums, **kwargs)
