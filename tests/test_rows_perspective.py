@@ -9,9 +9,11 @@ from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.evaluate import crda, rows_to_columns
 from agbot_lite.rows.perspective import (
     columns_to_rows,
+    comb_response,
     fit_perspective,
     perspective_basis,
     perspective_rows,
+    search_bend,
     track_shift,
 )
 
@@ -57,11 +59,12 @@ def test_basis_holds_the_bend_terms():
         perspective_basis(u, 1)
 
 
-def test_the_model_follows_rows_that_bend_near_the_horizon():
+@pytest.mark.parametrize("tracker", [search_bend, track_shift])
+def test_the_model_follows_rows_that_bend_near_the_horizon(tracker):
     weights, truth = _bent_field()
     start = _straight_start(truth)
     before = crda(start, truth)
-    shifted = start + track_shift(weights, start)[:, None]
+    shifted = start + tracker(weights, start)[:, None]
     fitted = fit_perspective(weights, shifted)
     assert fitted is not None
     after = crda(fitted, truth)
@@ -76,11 +79,35 @@ def test_the_model_follows_rows_that_bend_near_the_horizon():
     assert err_after < 0.3 * err_before
 
 
-def test_shift_tracker_is_zero_on_rows_already_right():
+@pytest.mark.parametrize("tracker", [search_bend, track_shift])
+def test_shift_is_zero_on_rows_already_right(tracker):
     weights, truth = _bent_field()
     exact = truth.columns(np.array([-1, 0, 1]))
-    shift = track_shift(weights, exact)
+    shift = tracker(weights, exact)
     assert np.abs(shift).max() < 0.1 * truth.spacing.min() + 1.0
+
+
+def test_bend_search_moves_the_top_of_a_straight_start_towards_the_rows():
+    weights, truth = _bent_field()
+    start = _straight_start(truth)
+    shift = search_bend(weights, start)
+    need = truth.columns(0) - start[:, 1]
+    top = slice(H // 20, H // 5)
+    assert np.abs(need[top] - shift[top]).mean() < 0.4 * np.abs(need[top]).mean()
+    assert np.abs(shift[-20:]).max() < 1.0  # the bottom, where the start is right, stays
+
+
+def test_comb_response_peaks_at_the_true_shift():
+    weights, truth = _bent_field()
+    exact = truth.columns(np.array([-1, 0, 1]))
+    start = exact + 0.25 * truth.spacing[:, None]
+    y_obs, spacing, fractions, response = comb_response(weights, start)
+    assert response.shape == (len(y_obs), len(fractions)) == (H // 2, 24)
+    np.testing.assert_allclose(response.mean(axis=1)[response.sum(axis=1) > 0], 1.0)
+    # the start a quarter spacing right of the rows: the comb peaks at a shift of -0.25
+    peak = fractions[np.argmax(response[-40:].mean(axis=0))]
+    assert peak == pytest.approx(-0.25, abs=0.05)
+    np.testing.assert_allclose(spacing, truth.spacing[y_obs])
 
 
 def test_shift_tracker_refuses_bad_columns():
@@ -88,7 +115,7 @@ def test_shift_tracker_refuses_bad_columns():
     with pytest.raises(ValueError, match="finite"):
         track_shift(weights, np.full((H, 3), np.nan))
     with pytest.raises(ValueError, match="shape"):
-        track_shift(weights, np.zeros((10, 3)))
+        search_bend(weights, np.zeros((10, 3)))
 
 
 def test_fit_gives_none_without_a_vanishing_point_or_plants():
@@ -113,6 +140,8 @@ def test_perspective_rows_needs_two_rows():
     weights, truth = _bent_field()
     rows = columns_to_rows(_straight_start(truth))
     assert perspective_rows(weights, rows[:1]) is None
+    with pytest.raises(ValueError, match="shift"):
+        perspective_rows(weights, rows, shift="dp")
     out = perspective_rows(weights, rows)
     assert out is not None and len(out) == 3
     start = crda(rows_to_columns(rows, H, W), truth)

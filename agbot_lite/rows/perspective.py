@@ -23,17 +23,20 @@ The horizon comes from a straight-line fit of the start model's spacing (``d = 0
 and is kept above the image top.  Least-squares fits of this model to CRBD's own ground
 truth score a mean CRDA of 0.94 on crbd-dev (a cubic centre and quadratic spacing: 0.92).
 
-Shift tracker.  Where the bend is larger than the fit's windows, the start has to come
-closer first.  :func:`track_shift` finds, for every image row, how far the whole row
-pattern is shifted sideways: the plant weight in windows at ``c + (s + k) d`` for a grid of
-shifts ``s`` (fractions of the spacing, circular) is a comb-filter response, and the most
-plant-covered smooth path of shifts from the bottom row up (dynamic programming, a penalty
-per bin of change and a pull towards no shift) is the shift.  The bottom of the image,
-where the start model is good, anchors the path.
+Start.  Where the bend is larger than the fit's windows, the start has to come closer
+first.  :func:`comb_response` measures, for every image row and every sideways shift of
+the whole row pattern (fractions of the spacing), the plant weight in a comb of windows
+at ``c + (s + k) d``.  :func:`search_bend` then chooses the shift of the form of the bend
+terms, ``s(y) = a (1/u - 1/u_b) + b (1/u^2 - 1/u_b^2)`` (``u_b`` at the bottom row, where
+the start is good), with ``a`` and ``b`` on a grid: one global search over two numbers
+that collects the most plant weight over the whole image.  :func:`track_shift` is the
+free-form alternative (the best smooth path of shifts, by dynamic programming); on
+crbd-dev it followed fewer bends (docs/rows.md).
 
-:func:`perspective_rows` chains the two for CAROLIF (``Carolif(perspective=True)``): the
-rows come back as polynomials of ``y`` (:class:`~agbot_lite.rows.base.RowCurve`) fitted to
-the model's columns, which reproduce them to a small fraction of a pixel.
+:func:`perspective_rows` chains start and fit for CAROLIF (``Carolif(perspective=True)``):
+the rows come back as degree-8 polynomials of ``y`` (:class:`~agbot_lite.rows.base.RowCurve`)
+fitted to the model's columns (on crbd-dev within a fraction of a pixel over most of the
+image, a few pixels in the top rows of a steep bend; CRDA unchanged to 0.001).
 """
 
 from __future__ import annotations
@@ -56,20 +59,27 @@ def perspective_basis(u: np.ndarray, n_terms: int) -> np.ndarray:
     return np.column_stack([u ** (1 - j) for j in range(n_terms)])
 
 
-def track_shift(
+def _horizon(columns: np.ndarray) -> float | None:
+    """Image row where the spacing of the (H, 3) ``columns``, fitted by a straight line,
+    vanishes, kept above the image top (-1 at most); None if it does not shrink upwards."""
+    full = np.arange(columns.shape[0], dtype=float)
+    d1, d0 = np.polyfit(full, (columns[:, 2] - columns[:, 0]) / 2.0, 1)
+    if d1 <= 1e-3:  # no vanishing point above the image: not a perspective row pattern
+        return None
+    return min(-d0 / d1, -1.0)
+
+
+def comb_response(
     weights: np.ndarray,
     columns: np.ndarray,
     *,
     n_bins: int = 24,
     half: float = 0.15,
     ks: tuple[int, ...] = (-2, -1, 0, 1, 2),
-    change_cost: float = 1.0,
-    anchor_cost: float = 1.0,
-    smooth: int = 5,
     row_step: int = 2,
     sums: tuple[np.ndarray, np.ndarray] | None = None,
-) -> np.ndarray:
-    """Sideways shift of the row pattern in every image row (pixels), by dynamic programming.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Plant weight under a comb of row windows, for every sideways shift of the row pattern.
 
     Parameters
     ----------
@@ -78,36 +88,30 @@ def track_shift(
     columns : numpy.ndarray
         (H, 3) start rows -1, 0, 1 (the ``.tmg`` form), finite.
     n_bins : int, default=24
-        Shifts tried per image row: ``n_bins`` fractions of the spacing in [-0.5, 0.5).
+        Shifts per image row: ``n_bins`` fractions of the spacing in [-0.5, 0.5).
     half : float, default=0.15
         Half-width of each row's window, in spacings.
     ks : tuple of int, default=(-2, -1, 0, 1, 2)
         Rows whose windows make up the comb.
-    change_cost : float, default=1.0
-        Cost per bin of change of the shift between neighbouring image rows, against a
-        response normalised to 1 for plants spread evenly over the shifts.
-    anchor_cost : float, default=1.0
-        Cost per bin of shift in the bottom image row (the start model is good there).
-    smooth : int, default=5
-        The response is averaged over ``2 smooth + 1`` image rows
-        (``scipy.ndimage.uniform_filter1d``).
     row_step : int, default=2
-        Every ``row_step``-th image row (the bottom one always) is a step of the path; the
-        shift is interpolated in between.
+        Every ``row_step``-th image row (the bottom one always) is observed.
     sums : tuple of numpy.ndarray, optional
         :func:`agbot_lite.rows.plant_score.running_sums` of the observed image rows of
-        ``weights`` (every ``row_step``-th from the bottom up, as
-        :func:`agbot_lite.rows.refine.refine_sums` gives them), if already computed;
-        None = computed here.
+        ``weights`` (as :func:`agbot_lite.rows.refine.refine_sums` gives them), if already
+        computed; None = computed here.
 
     Returns
     -------
-    numpy.ndarray
-        (H,) shift in pixels (positive: the rows lie to the right of ``columns``),
-        unwrapped along the image so that it changes smoothly.
+    y_obs : numpy.ndarray
+        (n,) observed image rows.
+    spacing : numpy.ndarray
+        (n,) the start's spacing there, pixels.
+    fractions : numpy.ndarray
+        (n_bins,) the shifts, in spacings.
+    response : numpy.ndarray
+        (n, n_bins) plant weight in the comb at each shift, normalised so that plants spread
+        evenly over the shifts give 1.
     """
-    from scipy.ndimage import uniform_filter1d
-
     columns = np.asarray(columns, dtype=float)
     h, w = weights.shape
     if columns.shape != (h, 3) or not np.isfinite(columns).all():
@@ -125,6 +129,89 @@ def track_shift(
     rows = np.arange(len(y_obs))[:, None, None]
     response = (s0[rows, hi] - s0[rows, lo]).sum(axis=2)  # (n_obs, n_bins)
     response = response / np.maximum(response.sum(axis=1, keepdims=True), 1e-9) * n_bins
+    return y_obs, d, frac, response
+
+
+def search_bend(
+    weights: np.ndarray,
+    columns: np.ndarray,
+    *,
+    max_shift: float = 3.5,
+    n_grid: tuple[int, int] = (57, 29),
+    min_u: float = 0.04,
+    **comb,
+) -> np.ndarray:
+    """Sideways shift of the row pattern in every image row (pixels) with the form of a bend.
+
+    The shift ``s(y) = a g1(y) + b g2(y)`` (in spacings) is made of the perspective model's
+    bend terms, ``g1 ~ 1/u - 1/u_bottom`` and ``g2 ~ 1/u^2 - 1/u_bottom^2`` (each scaled to 1
+    in the top image row, 0 in the bottom one; ``u`` below the horizon of ``columns``'
+    spacing), and ``a``, ``b`` on a grid of ``n_grid`` values in ``[-max_shift, max_shift]``
+    spacings maximise the plant weight the comb collects along the whole image
+    (:func:`comb_response`).  One global search over two numbers: rows that bend by more
+    than the fit's windows, or where the top of the image has few plants, still get the
+    bend that the rest of the image supports.  ``comb``: options of :func:`comb_response`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H,) shift in pixels (0 without a horizon above the image).
+    """
+    h = weights.shape[0]
+    y_obs, d, frac, response = comb_response(weights, columns, **comb)
+    horizon = _horizon(np.asarray(columns, dtype=float))
+    if horizon is None:
+        return np.zeros(h)
+    u = np.maximum(y_obs - horizon, min_u * h)
+    g1 = 1 / u - 1 / u[-1]
+    g2 = 1 / u**2 - 1 / u[-1] ** 2
+    g1, g2 = g1 / g1[0], g2 / g2[0]
+    n_bins = len(frac)
+    a = np.linspace(-max_shift, max_shift, n_grid[0])
+    rows = np.arange(len(y_obs))[None, :]
+    best, best_ab = -np.inf, (0.0, 0.0)
+    for b in np.linspace(-max_shift, max_shift, n_grid[1]):
+        shift = a[:, None] * g1[None, :] + b * g2[None, :]  # (n_a, n_obs), spacings
+        index = (np.round(shift * n_bins).astype(int) + n_bins // 2) % n_bins
+        score = response[rows, index].sum(axis=1)
+        i = int(np.argmax(score))
+        if score[i] > best:
+            best, best_ab = float(score[i]), (float(a[i]), float(b))
+    shift = (best_ab[0] * g1 + best_ab[1] * g2) * d
+    return np.interp(np.arange(h), y_obs, shift)
+
+
+def track_shift(
+    weights: np.ndarray,
+    columns: np.ndarray,
+    *,
+    change_cost: float = 1.0,
+    anchor_cost: float = 1.0,
+    smooth: int = 5,
+    **comb,
+) -> np.ndarray:
+    """Sideways shift of the row pattern in every image row (pixels), by dynamic programming.
+
+    The free-form alternative to :func:`search_bend`: the most plant-covered smooth path of
+    shifts through :func:`comb_response` from the bottom row up (Viterbi), with a cost
+    ``change_cost`` per bin of change between neighbouring observed rows and ``anchor_cost``
+    per bin of shift in the bottom row (the start is good there), against a response of 1
+    for evenly spread plants; the response is first averaged over about ``2 smooth + 1``
+    image rows (``scipy.ndimage.uniform_filter1d``).  On crbd-dev it followed fewer bends
+    than :func:`search_bend` (docs/rows.md).  ``comb``: options of :func:`comb_response`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H,) shift in pixels (positive: the rows lie to the right of ``columns``),
+        unwrapped along the image so that it changes smoothly.
+    """
+    from scipy.ndimage import uniform_filter1d
+
+    h = weights.shape[0]
+    y_obs, d, frac, response = comb_response(weights, columns, **comb)
+    row_step = int(y_obs[-1] - y_obs[-2]) if len(y_obs) > 1 else 1
+    n_bins = len(frac)
     if smooth:
         size = max(1, (2 * smooth) // row_step + 1)  # about 2 smooth + 1 image rows
         response = uniform_filter1d(response, size, axis=0, mode="nearest")
@@ -202,10 +289,9 @@ def fit_perspective(
         return None
     full = np.arange(h, dtype=float)
     spacing = (columns[:, 2] - columns[:, 0]) / 2.0
-    d1, d0 = np.polyfit(full, spacing, 1)
-    if d1 <= 1e-3:  # no vanishing point above the image: not a perspective row pattern
+    horizon = _horizon(columns)
+    if horizon is None:
         return None
-    horizon = min(-d0 / d1, -1.0)
     y_obs = np.arange(h - 1, -1, -row_step)[::-1]
     a0, a1 = running_sums(weights[y_obs]) if sums is None else sums
     u = np.maximum((y_obs - horizon) / h, min_u)
@@ -260,11 +346,12 @@ def columns_to_rows(columns: np.ndarray, degree: int = 8, support: int = 0) -> l
     return [RowCurve(coef_y[::-1, j].copy(), 0.0, float(h - 1), support) for j in range(3)]
 
 
-def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, track: bool = True,
+def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, shift: str | None = "bend",
                      sums: tuple[np.ndarray, np.ndarray] | None = None,
                      **kwargs) -> list[RowCurve] | None:
-    """CAROLIF's last step with ``perspective=True``: :func:`track_shift` (if ``track``),
-    then :func:`fit_perspective`, started from ``rows`` (image coordinates).
+    """CAROLIF's last step with ``perspective=True``: the start ``rows`` (image coordinates)
+    shifted by :func:`search_bend` (``shift="bend"``, default) or :func:`track_shift`
+    (``"path"``) or not at all (None), then :func:`fit_perspective`.
 
     Returns rows -1, 0, 1 over the whole image, or None (keep ``rows``) when there are
     fewer than two rows or the fit fails.  ``sums``: running sums of every second image
@@ -279,8 +366,11 @@ def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, track: bool =
         return None
     if sums is None:  # shared by the tracker and the fit
         sums = running_sums(weights[np.arange(h - 1, -1, -2)[::-1]])
-    if track:
-        columns = columns + track_shift(weights, columns, sums=sums)[:, None]
+    if shift not in ("bend", "path", None):
+        raise ValueError(f"shift must be 'bend', 'path' or None, got {shift!r}")
+    if shift is not None:
+        tracker = search_bend if shift == "bend" else track_shift
+        columns = columns + tracker(weights, columns, sums=sums)[:, None]
     fitted = fit_perspective(weights, columns, sums=sums, **kwargs)
     if fitted is None:
         return None
