@@ -43,3 +43,90 @@ def test_selected_seed_keeps_its_own_score_as_the_confidence():
     assert len(result.rows) >= 2 and len(result.hypothesis_scores) == 3
     assert result.confidence == max(result.hypothesis_scores)
     assert result.confidence == row_confidence(plant_weights(image), list(result.rows))
+
+
+def test_polyfit_predict_is_numpy_polyval_exactly():
+    from agbot_lite.rows._estimators import PolyFit
+
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(200, 1))
+    for degree in range(4):
+        fit = PolyFit(degree)
+        fit.coef_ = rng.normal(size=degree + 1)
+        assert np.array_equal(fit.predict(X), np.polyval(fit.coef_, X[:, 0]))
+
+
+def test_polyfit_minimal_sample_solve_matches_lstsq_and_keeps_its_singular_answer():
+    from agbot_lite.rows._estimators import PolyFit
+
+    rng = np.random.default_rng(2)
+    for degree in (1, 2):
+        for _ in range(50):
+            t = rng.uniform(-1, 1, (degree + 1, 1))
+            x = rng.normal(0, 50, degree + 1)
+            want = np.linalg.lstsq(np.vander(t[:, 0], degree + 1), x, rcond=None)[0]
+            np.testing.assert_allclose(PolyFit(degree).fit(t, x).coef_, want, rtol=1e-9,
+                                       atol=1e-9)
+        t = np.full((degree + 1, 1), 0.25)  # repeated y: singular, lstsq's minimum norm
+        x = np.arange(degree + 1, dtype=float)
+        want = np.linalg.lstsq(np.vander(t[:, 0], degree + 1), x, rcond=None)[0]
+        assert np.array_equal(PolyFit(degree).fit(t, x).coef_, want)
+
+
+def test_joint_weighted_least_squares_matches_lstsq():
+    from agbot_lite.rows.joint import _weighted_lstsq
+
+    rng = np.random.default_rng(3)
+    y = rng.uniform(0, 1, 400)
+    k = rng.integers(-2, 3, 400).astype(float)
+    v = np.vander(y, 4)
+    a = np.hstack([v, v[:, 1:] * k[:, None]])
+    b = a @ rng.normal(size=a.shape[1]) + rng.normal(0, 0.01, 400)
+    wt = rng.uniform(0, 1, 400)
+    want = np.linalg.lstsq(a * wt[:, None], b * wt, rcond=None)[0]
+    np.testing.assert_allclose(_weighted_lstsq(a, b, wt), want, rtol=1e-9, atol=1e-10)
+    single = a.copy()
+    single[:, 4:] = 0.0  # one row only: the spacing is not determined (singular)
+    want = np.linalg.lstsq(single * wt[:, None], b * wt, rcond=None)[0]
+    np.testing.assert_allclose(_weighted_lstsq(single, b, wt), want, atol=1e-9)
+
+
+def plain_row_confidence(weights, rows, reach=3.5, row_step=2):
+    """The confidence over every pixel of the image (the formula of its docstring)."""
+    from agbot_lite.rows.base import rows_to_columns
+
+    h, w = weights.shape
+    cols = rows_to_columns(rows, h, w)[::row_step]
+    ok = np.isfinite(cols).all(axis=1)
+    c = cols[ok, 1]
+    d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
+    x = np.arange(w, dtype=float)[None, :]
+    wn = np.where(np.abs(x - c[:, None]) <= reach * d[:, None], weights[::row_step][ok], 0.0)
+    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
+    return max(0.0, float((wn * np.cos(theta)).sum())) / float(wn.sum())
+
+
+def test_row_confidence_on_the_plant_pixels_only_equals_the_whole_image_formula():
+    image, _ = perspective_field(weeds=40, seed=4)
+    weights = plant_weights(image)
+    for error in (0.0, 5.0, 30.0):
+        rows = seed_rows([-1, 0, 1], error=error)
+        assert abs(row_confidence(weights, rows) - plain_row_confidence(weights, rows)) < 1e-6
+
+
+def test_window_centroids_equal_the_take_along_axis_lookup():
+    from agbot_lite.rows.plant_score import running_sums, window_centroids
+
+    image, _ = perspective_field(weeds=40, seed=5)
+    s0, s1 = running_sums(plant_weights(image))
+    rng = np.random.default_rng(5)
+    x = rng.uniform(-20, 340, (s0.shape[0], 5))
+    half = rng.uniform(1, 15, x.shape)
+    got, mass = window_centroids(s0, s1, x, half, 320, return_mass=True)
+    lo = np.clip(np.floor(x - half), 0, 320).astype(int)
+    hi = np.clip(np.ceil(x + half) + 1, 0, 320).astype(int)
+    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    assert np.array_equal(mass, weight)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))

@@ -35,11 +35,31 @@ class PolyFit(RegressorMixin, BaseEstimator):
         return self
 
     def fit(self, X, y):
-        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
+        v = np.vander(X[:, 0], self.degree + 1)
+        if len(y) == self.degree + 1:
+            # RANSAC's minimal samples: the polynomial through the points, by an LU solve
+            # (3x cheaper than lstsq's SVD; same polynomial up to rounding); repeated y
+            # (a singular system) gets lstsq's minimum-norm answer as before
+            try:
+                self.coef_ = np.linalg.solve(v, y)
+                return self
+            except np.linalg.LinAlgError:
+                pass
+        self.coef_ = np.linalg.lstsq(v, y, rcond=None)[0]
         return self
 
     def predict(self, X):
-        return np.polyval(self.coef_, X[:, 0])
+        # Horner's scheme as numpy.polyval, without its zero start array (called on every
+        # point in every RANSAC trial); the same arithmetic, so the same values
+        t = X[:, 0]
+        coef = self.coef_
+        y = coef[0] * t if coef.size > 1 else np.full(t.shape, float(coef[0]))
+        for c in coef[1:-1]:
+            y += c
+            y *= t
+        if coef.size > 1:
+            y += coef[-1]
+        return y
 
     def score(self, X, y):
         residual = y - self.predict(X)

@@ -76,6 +76,24 @@ def _pad(coef: np.ndarray, n: int) -> np.ndarray:
     return np.concatenate([np.zeros(n - coef.size), coef])
 
 
+def _weighted_lstsq(a: np.ndarray, b: np.ndarray, wt: np.ndarray) -> np.ndarray:
+    """Least squares of ``a x = b`` with row weights ``wt`` (square roots of the IRLS weights).
+
+    Through the normal equations (``numpy.linalg.solve``, a 7x7 system at most), several
+    times cheaper than ``numpy.linalg.lstsq``'s SVD for these tall, well-conditioned
+    designs (columns are powers of y / H in [0, 1], times the row index); the two agree
+    to about 1e-12.  A singular system (e.g. every window of one row) falls back to lstsq.
+    """
+    aw = a * wt[:, None]
+    try:
+        coef = np.linalg.solve(aw.T @ aw, aw.T @ (b * wt))
+    except np.linalg.LinAlgError:
+        coef = None
+    if coef is None or not np.all(np.isfinite(coef)):
+        coef = np.linalg.lstsq(aw, b * wt, rcond=None)[0]
+    return coef
+
+
 def fit_rows(
     s0: np.ndarray,
     s1: np.ndarray,
@@ -160,13 +178,14 @@ def fit_rows(
         vc = np.vander(yo / h, pc + 1)
         vd = np.vander(yo / h, pd + 1)
         a = np.hstack([vc, vd * ko[:, None]]) * scale[:, None]
-        wt = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12))
+        m = mass[iy, ik]
+        prior = np.sqrt(m / max(float(m.max()), 1e-12))  # plant mass of each window
+        wt = prior
         coef = None
         for _ in range(3):  # IRLS with Tukey biweights
-            coef = np.linalg.lstsq(a * wt[:, None], b * wt, rcond=None)[0]
+            coef = _weighted_lstsq(a, b, wt)
             r = (b - a @ coef) / tukey
-            wt = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12)) * np.where(
-                np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
+            wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
             if (wt > 0).sum() < a.shape[1] + 2:
                 break
         # back from y / h to y

@@ -72,8 +72,9 @@ def window_centroids(
     """
     lo = np.clip(np.floor(x - half), 0, width).astype(int)
     hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
-    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    r = np.arange(len(s0))[:, None]  # each image row's own sums (take_along_axis, cheaper)
+    weight = s0[r, hi] - s0[r, lo]
+    moment = s1[r, hi] - s1[r, lo]
     with np.errstate(invalid="ignore", divide="ignore"):
         centroids = np.where(weight > 1e-6, moment / weight, np.nan)
     return (centroids, weight) if return_mass else centroids
@@ -116,10 +117,12 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
     c = cols[ok, 1]
     d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
     x = np.arange(w, dtype=float)[None, :]
-    near = np.abs(x - c[:, None]) <= reach * d[:, None]
-    wn = np.where(near, wts[ok], 0.0)
+    wts = wts[ok]
+    # only the plant pixels near the rows count: the cosines of those alone (speed)
+    iy, ix = np.nonzero((np.abs(x - c[:, None]) <= reach * d[:, None]) & (wts > 0))
+    wn = wts[iy, ix].astype(float)
     total = float(wn.sum())
     if total <= 1e-9:
         return 0.0
-    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
-    return float(max(0.0, float((wn * np.cos(theta)).sum())) / total)
+    theta = 2 * np.pi * (ix - c[iy]) / d[iy]
+    return float(max(0.0, float(wn @ np.cos(theta))) / total)
