@@ -91,29 +91,6 @@ def test_joint_weighted_least_squares_matches_lstsq():
     np.testing.assert_allclose(_weighted_lstsq(single, b, wt), want, atol=1e-9)
 
 
-def plain_row_confidence(weights, rows, reach=3.5, row_step=2):
-    """The confidence over every pixel of the image (the formula of its docstring)."""
-    from agbot_lite.rows.base import rows_to_columns
-
-    h, w = weights.shape
-    cols = rows_to_columns(rows, h, w)[::row_step]
-    ok = np.isfinite(cols).all(axis=1)
-    c = cols[ok, 1]
-    d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
-    x = np.arange(w, dtype=float)[None, :]
-    wn = np.where(np.abs(x - c[:, None]) <= reach * d[:, None], weights[::row_step][ok], 0.0)
-    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
-    return max(0.0, float((wn * np.cos(theta)).sum())) / float(wn.sum())
-
-
-def test_row_confidence_on_the_plant_pixels_only_equals_the_whole_image_formula():
-    image, _ = perspective_field(weeds=40, seed=4)
-    weights = plant_weights(image)
-    for error in (0.0, 5.0, 30.0):
-        rows = seed_rows([-1, 0, 1], error=error)
-        assert abs(row_confidence(weights, rows) - plain_row_confidence(weights, rows)) < 1e-6
-
-
 def test_window_centroids_equal_the_take_along_axis_lookup():
     from agbot_lite.rows.plant_score import running_sums, window_centroids
 

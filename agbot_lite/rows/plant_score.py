@@ -117,12 +117,10 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
     c = cols[ok, 1]
     d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
     x = np.arange(w, dtype=float)[None, :]
-    wts = wts[ok]
-    # only the plant pixels near the rows count: the cosines of those alone (speed)
-    iy, ix = np.nonzero((np.abs(x - c[:, None]) <= reach * d[:, None]) & (wts > 0))
-    wn = wts[iy, ix].astype(float)
+    near = np.abs(x - c[:, None]) <= reach * d[:, None]
+    wn = np.where(near, wts[ok], 0.0)
     total = float(wn.sum())
     if total <= 1e-9:
         return 0.0
-    theta = 2 * np.pi * (ix - c[iy]) / d[iy]
-    return float(max(0.0, float(wn @ np.cos(theta))) / total)
+    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
+    return float(max(0.0, float((wn * np.cos(theta)).sum())) / total)
