@@ -244,16 +244,18 @@ def extend_rows(
     starts = np.maximum(tops - band, 0)
     counts, x_sums, y_sums = band_sums(mask, band) if sums is None else sums
     out = []
+    # per band: first image row and middle row, as Python numbers (the loop below is scalar)
+    bands = list(zip(starts.tolist(), (0.5 * (starts + tops)).tolist(), strict=True))
     for i, row in enumerate(rows):
         px: list[float] = []
         py: list[float] = []
         line = None  # (slope, intercept) of the local tangent once there are enough centres
-        for b, y_hi in enumerate(tops):
-            y_lo = int(starts[b])
-            y_mid = 0.5 * (y_lo + y_hi)
-            x_pred = (line[0] * y_mid + line[1] if line is not None
-                      else float(np.polyval(row.coef, y_mid)))
-            half = max(2.0, window_fraction * float(spacing[i, b]))
+        # the seed row's prediction and the search half-width of every band, at once
+        seed_x = np.polyval(row.coef, 0.5 * (starts + tops)).tolist()
+        halves = np.maximum(2.0, window_fraction * spacing[i]).tolist()
+        for b, (y_lo, y_mid) in enumerate(bands):
+            x_pred = line[0] * y_mid + line[1] if line is not None else seed_x[b]
+            half = halves[b]
             x0 = int(max(0, math.floor(x_pred - half)))
             x1 = int(min(w, math.ceil(x_pred + half)))
             if x1 <= x0:
