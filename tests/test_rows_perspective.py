@@ -159,3 +159,12 @@ def test_carolif_with_perspective_finds_synthetic_rows():
     assert len(result.rows) == 3
     assert "perspective" in result.timings
     assert crda(result.columns(), frame.truth) > 0.8
+
+
+def test_carolif_perspective_needs_the_refinement():
+    from agbot_lite.rows.carolif import Carolif
+
+    with pytest.raises(ValueError, match="perspective=True needs refine=True"):
+        Carolif(perspective=True)
+    with pytest.raises(ValueError, match="perspective"):
+        Carolif(refine=True, perspective="yes")

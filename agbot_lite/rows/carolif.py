@@ -596,6 +596,9 @@ class Carolif:
 
     def _check_params(self) -> None:
         check_params(self, self.RULES)
+        if self.perspective and not self.refine:  # the perspective fit starts from the joint model
+            raise ValueError("Carolif: perspective=True needs refine=True (it refits the joint "
+                             "model's rows), got refine=False")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
