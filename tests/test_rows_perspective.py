@@ -168,3 +168,21 @@ def test_carolif_perspective_needs_the_refinement():
         Carolif(perspective=True)
     with pytest.raises(ValueError, match="perspective"):
         Carolif(refine=True, perspective="yes")
+
+
+def test_selected_refits_only_the_winning_seed():
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.rows.plant_score import plant_weights, row_confidence
+    from agbot_lite.synth.field import render_field
+
+    frame = render_field("challenging", seed=2)
+    every = make_detector("carolif-curved").detect(frame.image)
+    selected = make_detector("carolif-curved", perspective="selected").detect(frame.image)
+    plain = make_detector("carolif-curved", perspective=False).detect(frame.image)
+    assert "perspective" in selected.timings and "perspective" not in plain.timings
+    # the winning seed's rows are the plain detector's; the refit replaces them only when
+    # the plants follow it at least as well, and the confidence is that of the rows returned
+    weights = plant_weights(frame.image)
+    assert selected.confidence == pytest.approx(row_confidence(weights, list(selected.rows)))
+    assert selected.confidence >= plain.confidence - 1e-12
+    assert len(every.rows) == len(selected.rows) == 3

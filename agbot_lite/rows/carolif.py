@@ -486,8 +486,10 @@ class Carolif:
         ``x = c(y) + k d(y)`` with ``c`` in the basis ``u, 1, 1/u, ...`` of the distance
         ``u`` below the horizon), which follows rows that bend near the horizon; the refit
         replaces the seed's rows when its :func:`~agbot_lite.rows.plant_score.row_confidence`
-        is at least theirs.  Needs ``refine=True``; off by default, on in the curved CRBD
-        setting (chosen by cross-validation, docs/rows.md).
+        is at least theirs.  ``"selected"``: only the rows of the seed that won the
+        ``hypotheses`` selection are refitted (about a third of the cost with three seeds;
+        on crbd-dev 0.002 lower, docs/rows.md).  Needs ``refine=True``; off by default, True
+        in the curved CRBD setting (chosen by cross-validation).
     """
 
     def __init__(
@@ -524,7 +526,7 @@ class Carolif:
         hypotheses: int = 1,
         min_confidence: float = MIN_CONFIDENCE,
         geometry_fallback: bool = False,
-        perspective: bool = False,
+        perspective: bool | str = False,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -591,7 +593,8 @@ class Carolif:
         "hypotheses": number(1, integer=True),
         "min_confidence": number(0, 1),
         "geometry_fallback": flag(),
-        "perspective": flag(),
+        "perspective": lambda v: None if flag()(v) is None or (
+            isinstance(v, str) and v == "selected") else "True, False or 'selected'",
     }
 
     def _check_params(self) -> None:
@@ -782,6 +785,11 @@ class Carolif:
         kept, rejected, image_rows, seed_rows = candidates[best]
         bottom = float(rgb.shape[0] - 1)
         confidence = scores[best] if scores else None  # of image_rows, unless replaced below
+        if isinstance(self.perspective, str) and self.refine and len(image_rows) >= 2:
+            t_bend = time.perf_counter()
+            image_rows, bent_score = self._perspective_refit(image_rows, rgb, weights, sums)
+            confidence = bent_score if bent_score is not None else confidence
+            timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
         if self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
             # geometry (vanishing point and spacing from the plants' periodicity)
@@ -875,18 +883,30 @@ class Carolif:
                 seed_rows = sort_rows(image_rows, bottom)
                 image_rows = refined
             stages["refine"] = time.perf_counter() - t7
-            if self.perspective:
+            if self.perspective and not isinstance(self.perspective, str):  # every seed
+                # ("selected": only the winning seed, in detect)
                 t8 = time.perf_counter()
-                from agbot_lite.rows.perspective import perspective_rows
-
-                w = weights if weights is not None else plant_weights(rgb)
-                bent = perspective_rows(w, image_rows,
-                                        sums=sums[1:] if sums is not None else None)
-                # kept when the plants follow it at least as well: on straight rows the bend
-                # terms only add noise (docs/rows.md)
-                if bent is not None and row_confidence(w, bent) >= row_confidence(w, image_rows):
-                    image_rows = bent
+                image_rows = self._perspective_refit(image_rows, rgb, weights, sums)[0]
                 stages["perspective"] = time.perf_counter() - t8
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
         return kept, rejected, image_rows, seed_rows
+
+    def _perspective_refit(
+        self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+        sums: tuple[np.ndarray, ...] | None,
+    ) -> tuple[list[RowCurve], float | None]:
+        """``rows`` refitted by the perspective row model, kept only when the plants follow
+        them at least as well (:func:`row_confidence`; on straight rows the bend terms only
+        add noise, docs/rows.md).  Returns the rows and, when the refit was kept, their
+        confidence (else None)."""
+        from agbot_lite.rows.perspective import perspective_rows
+
+        w = weights if weights is not None else plant_weights(rgb)
+        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None)
+        if bent is None:
+            return list(rows), None
+        score = row_confidence(w, bent)
+        if score >= row_confidence(w, list(rows)):
+            return bent, score
+        return list(rows), None
