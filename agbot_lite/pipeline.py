@@ -4,9 +4,11 @@
 robot.  For every frame of a :class:`~agbot_lite.synth.scenario.Scenario` it runs
 
 1. **rows** (ch. 3): :class:`~agbot_lite.rows.carolif.Carolif` on the centre camera (top
-   view from four boundary points, eq. 3.6), the centre row's column at a reference image
-   row, smoothed by :class:`~agbot_lite.rows.tracking.RowCenterTracker` (Kalman, eq.
-   3.12-3.21) -> the vehicle's lateral offset from the row, i.e. the steering error;
+   view from four boundary points, eq. 3.6, calibrated from the camera's nominal mounting
+   and the planted row spacing, :func:`boundary_points_from_mounting`), the centre row's
+   column at a reference image row, smoothed by
+   :class:`~agbot_lite.rows.tracking.RowCenterTracker` (Kalman, eq. 3.12-3.21) -> the
+   vehicle's lateral offset from the row, i.e. the steering error;
 2. **weed boxes** per camera: vegetation segmentation (GREEN index + Otsu,
    :func:`~agbot_lite.vision.vegetation.segment_vegetation`), connected components
    (``cv2.connectedComponentsWithStats``), each blob placed on the ground with the camera's
@@ -57,12 +59,11 @@ from agbot_lite.evidence import (
 from agbot_lite.evidence.discount import discount
 from agbot_lite.evidence.frame import Frame
 from agbot_lite.fuzzy.box_confidence import box_confidence_system
-from agbot_lite.synth.field import row_truth
 from agbot_lite.synth.scenario import SPECIES, CameraView, Scenario
 from agbot_lite.thesis import CAMERAS, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 from agbot_lite.vision.boxes import box_area, grow_box, warp_box
 from agbot_lite.vision.boxes import iou as box_iou  # public alias, see __all__
-from agbot_lite.vision.camera import ground_coordinates, project_ground
+from agbot_lite.vision.camera import CameraPose, Pose, ground_coordinates, project_ground
 from agbot_lite.vision.checks import Check, Interval, validate_params
 from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
@@ -97,6 +98,65 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
     return homography_from_4_points(project_ground(src_pose, X, Y),
                                     project_ground(dst_pose, X, Y))
+
+
+def boundary_points_from_mounting(pose: Pose, row_spacing: float, max_spacing: float = 0.44
+                                  ) -> tuple[np.ndarray, int]:
+    """Top-view boundary points (TL, TR, BR, BL) from a camera's mounting and the row spacing.
+
+    What a robot knows before it sees a frame: its camera's calibrated pose (``pose``, see
+    :mod:`agbot_lite.vision.camera`) and the planted row spacing.  Driving centred on a row,
+    the rows lie on the ground at ``X = k * row_spacing`` (vehicle frame, the vehicle at
+    ``X = pose.x0``); rows ``k = -1`` and ``+1`` are projected into the image
+    (:func:`~agbot_lite.vision.camera.project_ground`) and sampled at two image rows: the
+    bottom one is the lowest where their half-distance is below ``max_spacing`` of the image
+    width (both stay inside the image with a margin), the top one a sixth of the way from
+    the first image row that sees the ground down to it (at least 10 rows).
+
+    Parameters
+    ----------
+    pose : Pose
+        The camera's calibrated (nominal) pose; only its camera fields are read.
+    row_spacing : float
+        Distance between crop rows, m, > 0.
+    max_spacing : float, default=0.44
+        Largest half-distance between the rows ``-1`` and ``+1`` at the bottom image row,
+        as a fraction of the image width.
+
+    Returns
+    -------
+    points : ndarray of shape (4, 2)
+        ``(x, y)`` pixels, the order of :class:`~agbot_lite.rows.carolif.Carolif`'s
+        ``boundary_points``.
+    bottom : int
+        The bottom image row (the pipeline's reference row for the steering offset).
+    """
+    if not np.isfinite(row_spacing) or row_spacing <= 0:
+        raise ValueError(f"row_spacing must be a finite distance > 0 m, got {row_spacing!r}")
+    pose = CameraPose.of(pose)
+    W, H = pose.width, pose.height
+    # every row as a dense ground line from 5 cm to 10 km ahead, read at each image row
+    Y = pose.y0 + np.geomspace(0.05, 1e4, 20000)
+    v = np.arange(H, dtype=float)
+    cols = np.empty((H, 3))
+    for i, k in enumerate((-1, 0, 1)):
+        uv = project_ground(pose, np.full_like(Y, pose.x0 + k * row_spacing), Y)
+        order = np.argsort(uv[:, 1])
+        cols[:, i] = np.interp(v, uv[order, 1], uv[order, 0], left=np.nan, right=np.nan)
+    spacing = (cols[:, 2] - cols[:, 0]) / 2
+    seen = np.flatnonzero(np.isfinite(spacing))
+    fits = seen[spacing[seen] < max_spacing * W]
+    if fits.size < 2:
+        raise ValueError(
+            f"rows {row_spacing} m apart do not fit in the {W}-pixel-wide image of this camera "
+            "pose; check the pose or the row spacing")
+    first, bottom = int(seen[0]), int(fits[-1])
+    top = first + max(10, (bottom - first) // 6)
+    if top >= bottom:
+        raise ValueError("the camera sees too few image rows of ground to calibrate a top view")
+    points = np.array([[cols[top, 0], top], [cols[top, 2], top], [cols[bottom, 2], bottom],
+                       [cols[bottom, 0], bottom]], float)
+    return points, bottom
 
 
 # ----------------------------------------------------------------------------- results
@@ -241,6 +301,9 @@ class Pipeline:
         Seed of the classifier's randomness.
     row_stage : RowStageConfig, default=None
         The row detector and tracker (None = CAROLIF + Kalman with the boom's settings).
+    row_spacing : float, default=0.75
+        The planted row spacing, m: a setting of the robot (like a seeder's), used with each
+        camera's nominal mounting to calibrate the top view and to tell crop from weeds.
     """
 
     _parameter_constraints = {
@@ -251,13 +314,14 @@ class Pipeline:
         "max_area": Interval(int, 1),
         "reset_after": Interval(int, 1),
         "box_margin": Interval(float, 0),
+        "row_spacing": Interval(float, 0, closed="neither"),
     }
 
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,
                  main: str = "space+time", crop_band: float = 0.17, min_area: int = 25,
                  max_area: int = 4000, reset_after: int = 2, herbicides: dict | None = None,
                  box_margin: float = 0.5, seed: int = 0,
-                 row_stage: RowStageConfig | None = None):
+                 row_stage: RowStageConfig | None = None, row_spacing: float = 0.75):
         validate_params("Pipeline", locals(), self._parameter_constraints)
         self.ts = int(ts)
         self.classifier = classifier or ThesisConfusionClassifier()
@@ -270,27 +334,19 @@ class Pipeline:
         self.herbicides = dict(HERBICIDES if herbicides is None else herbicides)
         self.seed = seed
         self.row_stage = RowStageConfig() if row_stage is None else row_stage
+        self.row_spacing = float(row_spacing)
         self.frame = Frame(SPECIES)
         self.confidence_system = None
 
     # -- setup -----------------------------------------------------------------------
     def _setup(self, scenario: Scenario) -> None:
-        from agbot_lite.vision.homography import boundary_points_from_truth
-
         cfg = scenario.config
-        first = scenario.frames[0]
-        nominal = [v.nominal for v in first.views]
+        # the calibration: each camera's nominal mounting (no image, no truth is read)
+        nominal = [CameraPose.of(v.nominal) for v in scenario.frames[0].views]
         centre = CAMERAS.index("centre")
-        truth = row_truth(nominal[centre])
-        W = truth.width
-        ok = np.flatnonzero(truth.spacing < 0.44 * W)
-        bottom = int(truth.first_row + ok[-1])
-        top = int(truth.first_row + max(10, (bottom - truth.first_row) // 6))
-        pts = boundary_points_from_truth(truth, top_row=top, bottom_row=bottom)
-        self.y_ref = bottom
+        pts, self.y_ref = boundary_points_from_mounting(nominal[centre], self.row_spacing)
         self.carolif = self.row_stage.make_detector(pts)
         self.tracker = self.row_stage.make_tracker()
-        self.row_spacing = nominal[centre].row_spacing
         # ground homographies from each camera into the centre camera (calibration)
         self.to_centre = [ground_homography(p, nominal[centre], cfg.zone) for p in nominal]
         self._rng = np.random.default_rng([self.seed, 88])
@@ -565,6 +621,7 @@ __all__ = [
     "CONFIGS",
     "reference_truth",
     "RowStageConfig",
+    "boundary_points_from_mounting",
     "default_row_detector",
     "default_row_tracker",
     "HERBICIDES",

@@ -45,6 +45,74 @@ def test_ground_homography_maps_ground_points_between_cameras():
     assert np.abs(mapped - project_ground(centre, X, Y)).max() < 0.5
 
 
+def _nominal_centre(y0: float = 0.0):
+    from agbot_lite.synth.field import FieldParams
+    from agbot_lite.synth.scenario import _camera_pose
+
+    base = FieldParams(width=320, height=240, focal_px=290.0)
+    return _camera_pose(base, ScenarioConfig().rig[1], 0.0, y0, None, 0.0)
+
+
+def test_mounting_calibration_equals_the_old_row_truth_quad():
+    """The quad from the camera model and the planted spacing is the one the pipeline used to
+    read from the simulator's row truth of the nominal pose (same rows, same image rows), so
+    the decisions did not change when the truth read went (see the issue-16 note)."""
+    from agbot_lite.pipeline import boundary_points_from_mounting
+    from agbot_lite.synth.field import row_truth
+    from agbot_lite.vision.homography import boundary_points_from_truth
+
+    nominal = _nominal_centre()
+    truth = row_truth(nominal)
+    ok = np.flatnonzero(truth.spacing < 0.44 * truth.width)
+    bottom = int(truth.first_row + ok[-1])
+    top = int(truth.first_row + max(10, (bottom - truth.first_row) // 6))
+    expected = boundary_points_from_truth(truth, top_row=top, bottom_row=bottom)
+    points, y_ref = boundary_points_from_mounting(nominal, nominal.row_spacing)
+    assert y_ref == bottom
+    np.testing.assert_allclose(points, expected, atol=1e-6)
+
+
+def test_calibration_reads_the_mounting_not_the_field():
+    """Field truth the robot cannot know (row pattern offset, curvature) must not move the
+    quad; the robot's own settings (row spacing, camera pose) must."""
+    from agbot_lite.pipeline import boundary_points_from_mounting
+
+    nominal = _nominal_centre()
+    points, y_ref = boundary_points_from_mounting(nominal, 0.75)
+    moved = nominal.replace(lateral_offset=0.3, curvature=0.05, row_spacing=0.5)
+    again, y_again = boundary_points_from_mounting(moved, 0.75)
+    np.testing.assert_array_equal(points, again)
+    assert y_again == y_ref
+    wider, _ = boundary_points_from_mounting(nominal, 0.9)
+    assert wider[1, 0] - wider[0, 0] > points[1, 0] - points[0, 0]
+    tilted, _ = boundary_points_from_mounting(nominal.replace(pitch_deg=40.0), 0.75)
+    assert not np.allclose(tilted, points)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="row_spacing"):
+            boundary_points_from_mounting(nominal, bad)
+    with pytest.raises(ValueError, match="do not fit"):
+        boundary_points_from_mounting(nominal, 50.0)
+
+
+def test_pipeline_setup_ignores_the_simulated_field():
+    """A scenario whose nominal poses carry a different (unknowable) field gives the same
+    top-view calibration: ``_setup`` reads only the cameras' mounting."""
+    import dataclasses
+
+    sc = simulate(n_frames=1, fault="none", seed=0)
+    views = tuple(dataclasses.replace(v, nominal=v.nominal.replace(lateral_offset=0.25,
+                                                                   curvature=0.04))
+                  for v in sc.frames[0].views)
+    odd = dataclasses.replace(sc, frames=(dataclasses.replace(sc.frames[0], views=views),))
+    a, b = Pipeline(), Pipeline()
+    a._setup(sc)
+    b._setup(odd)
+    np.testing.assert_array_equal(a.carolif.boundary_points, b.carolif.boundary_points)
+    assert a.y_ref == b.y_ref
+    with pytest.raises(ValueError, match="row_spacing"):
+        Pipeline(row_spacing=0)
+
+
 def test_fuzzy_confidence_orders_agreement():
     system = box_confidence_system()
     c = system.compute_many({"IoU_overlap": np.array([80.0, 40.0, 5.0]),
