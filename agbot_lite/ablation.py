@@ -243,9 +243,11 @@ def stream_masses(
 
 @dataclass(frozen=True)
 class StreamEvaluation:
-    """Fraction of frames whose decision is correct, per method and window length."""
+    """Fraction of frames whose decision is correct, per method and window length.
 
-    scenario: str
+    ``case`` the stream case (:data:`agbot_lite.synth.streams.STREAM_CASES`)."""
+
+    case: str
     raw: dict[str, float]
     fused: dict[tuple[str, int], float]
     decisions: dict[tuple[str, int], np.ndarray]
@@ -284,4 +286,4 @@ def evaluate_streams(
             dec = decisions_of(out, frame)
             decisions[(method, ts)] = dec
             fused[(method, ts)] = float(np.mean(dec == streams.truth))
-    return StreamEvaluation(streams.scenario, raw, fused, decisions)
+    return StreamEvaluation(streams.case, raw, fused, decisions)

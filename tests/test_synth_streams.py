@@ -7,17 +7,18 @@ import pytest
 
 from agbot_lite.ablation import evaluate_streams as evaluate
 from agbot_lite.ablation import stream_masses as to_masses
-from agbot_lite.synth.streams import CLASSES, SCENARIOS, three_camera_stream
+from agbot_lite.synth.streams import CLASSES, STREAM_CASES, three_camera_stream
 
 
-@pytest.mark.parametrize("scenario", SCENARIOS)
-def test_streams_are_valid_and_deterministic(scenario):
-    s = three_camera_stream(scenario, 60, seed=3)
+@pytest.mark.parametrize("case", STREAM_CASES)
+def test_streams_are_valid_and_deterministic(case):
+    s = three_camera_stream(case, 60, seed=3)
+    assert s.case == case and evaluate(s, ts_values=(1,), methods=("dempster",)).case == case
     assert s.probabilities.shape == (3, 60, 3)
     np.testing.assert_allclose(s.probabilities.sum(axis=-1), 1.0)
     assert s.truth[0] == CLASSES.index("ragweed") and s.truth[-1] == CLASSES.index("pigweed")
     assert s.truth[s.change_frame] == CLASSES.index("pigweed")
-    again = three_camera_stream(scenario, 60, seed=3)
+    again = three_camera_stream(case, 60, seed=3)
     np.testing.assert_array_equal(s.probabilities, again.probabilities)
     x = to_masses(s)
     assert x.shape == (3, 60, 8)
@@ -42,7 +43,7 @@ def test_occlusion_weakens_but_does_not_flip_all_cameras():
 
 
 def test_bad_arguments():
-    with pytest.raises(ValueError, match="unknown scenario"):
+    with pytest.raises(ValueError, match="unknown stream case"):
         three_camera_stream("fog")
     with pytest.raises(ValueError, match="n_frames"):
         three_camera_stream("clean", 5)

@@ -2,7 +2,8 @@
 
 The thesis feeds real CNN outputs from three cameras (left, centre, right) looking at a
 ragweed and then a pigweed; we cannot ship those videos, so this module generates
-streams with the same structure and *known* truth, one scenario per figure:
+streams with the same structure and *known* truth, one *stream case* per figure (a case
+says what disturbs the cameras; not a :mod:`~agbot_lite.synth.scenario`, the simulated pass):
 
 ``"clean"``      every camera sees the weed well; only frame-to-frame noise;
 ``"faulty"``     the right camera is faulty and reports the *other* weed for most of the
@@ -12,12 +13,12 @@ streams with the same structure and *known* truth, one scenario per figure:
                  camera's output is weak, with the look-alike weed slightly ahead;
 ``"noise"``      short bursts in which random cameras output a random class.
 
-In every scenario the weed changes from ragweed to pigweed part-way through
+In every case the weed changes from ragweed to pigweed part-way through
 (``change_at``), so a fusion method must be both steady and responsive.
 
 Each camera's output is a softmax over the classes: a logit ``confidence`` for the class
 the camera believes it sees, Gaussian logit noise ``noise``, and a *confusion* (a wrong
-class winning) during the scenario's disturbed frames.  The generator knows nothing about
+class winning) during the case's disturbed frames.  The generator knows nothing about
 evidence: :func:`agbot_lite.ablation.stream_masses` turns the probabilities into mass
 functions with eq. 6.29-6.30 and :func:`agbot_lite.ablation.evaluate_streams` measures how
 often each fusion method's decision is correct.
@@ -34,7 +35,8 @@ from agbot_lite.synth.confusion import LOOK_ALIKE, ConfusionModel
 from agbot_lite.thesis import CAMERAS
 from agbot_lite.thesis import SPECIES as CLASSES  # the classifier's classes (Θ of eq. 6.30)
 
-SCENARIOS = ("clean", "faulty", "occlusion", "noise")
+#: The stream cases, in figure order.
+STREAM_CASES = ("clean", "faulty", "occlusion", "noise")
 
 
 @dataclass(frozen=True)
@@ -45,10 +47,11 @@ class ClassifierStreams:
     ----------
     probabilities: ``(cameras, frames, classes)`` softmax outputs, rows sum to 1.
     truth: ``(frames,)`` index of the true class in ``classes``.
-    disturbed: ``(cameras, frames)`` bool, True where the scenario corrupted that camera.
+    disturbed: ``(cameras, frames)`` bool, True where the case corrupted that camera.
+    case: the stream case (one of :data:`STREAM_CASES`).
     """
 
-    scenario: str
+    case: str
     classes: tuple[str, ...]
     cameras: tuple[str, ...]
     probabilities: np.ndarray
@@ -66,7 +69,7 @@ def _span(n: int, a: float, b: float) -> slice:
 
 
 def three_camera_stream(
-    scenario: str = "faulty",
+    case: str = "faulty",
     n_frames: int = 150,
     *,
     seed: int = 0,
@@ -75,11 +78,11 @@ def three_camera_stream(
     noise: float = 0.7,
     flicker: float = 0.04,
 ) -> ClassifierStreams:
-    """Generate one scenario's three-camera stream (see the module docstring).
+    """Generate one stream case's three-camera stream (see the module docstring).
 
     Parameters
     ----------
-    scenario: ``"clean"``, ``"faulty"``, ``"occlusion"`` or ``"noise"``.
+    case: one of :data:`STREAM_CASES`: ``"clean"``, ``"faulty"``, ``"occlusion"`` or ``"noise"``.
     n_frames: number of video frames (>= 10).
     seed: the random seed (same seed, same stream).
     change_at: fraction of the stream after which the weed is a pigweed, not a ragweed.
@@ -87,8 +90,8 @@ def three_camera_stream(
     noise: standard deviation of the per-frame logit noise.
     flicker: per-frame probability that a camera briefly outputs a random wrong class.
     """
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; choose one of {list(SCENARIOS)}")
+    if case not in STREAM_CASES:
+        raise ValueError(f"unknown stream case {case!r}; choose one of {list(STREAM_CASES)}")
     if n_frames < 10:
         raise ValueError(f"n_frames must be at least 10, got {n_frames}")
     if not 0.0 < change_at < 1.0:
@@ -115,7 +118,7 @@ def three_camera_stream(
         occluded[cam, span] = True
         disturbed[cam, span] = True
 
-    if scenario == "faulty":
+    if case == "faulty":
         # the right camera swaps the two weeds over most of the stream (fig. 6.10)
         confuse(2, _span(n_frames, 0.13, 0.53))
         confuse(2, _span(n_frames, 0.67, 1.0))
@@ -126,13 +129,13 @@ def three_camera_stream(
                 hits = np.flatnonzero(rng.random(sl.stop - sl.start) < 0.25) + sl.start
                 seen[cam, hits] = look_alike[truth[hits]]
                 disturbed[cam, hits] = True
-    elif scenario == "occlusion":
+    elif case == "occlusion":
         # pigweed partly hidden from the left camera, later from centre and right (fig. 6.12)
         occlude(0, _span(n_frames, 0.13, 0.2))
         occlude(1, _span(n_frames, 0.47, 0.53))
         occlude(2, _span(n_frames, 0.47, 0.53))
         occlude(0, _span(n_frames, 0.75, 0.8))
-    elif scenario == "noise":
+    elif case == "noise":
         n_bursts = max(1, n_frames // 25)
         for _ in range(n_bursts):
             start = int(rng.integers(0, n_frames - 4))
@@ -155,7 +158,7 @@ def three_camera_stream(
     )
     probs = softmax(logits, axis=-1)
     return ClassifierStreams(
-        scenario=scenario,
+        case=case,
         classes=CLASSES,
         cameras=CAMERAS,
         probabilities=probs,
