@@ -165,3 +165,24 @@ def test_faulty_sensor_widget_caps_m_b_visibly(live, monkeypatch):
     assert (0.3, pytest.approx(0.7)) in drawn
     title = real(SENSORS, Frame("ABC"), 1, 0.3, 0.7).axes[0].get_title()
     assert "m(C) = 1 - m(A) - m(B) = 0.00" in title
+
+
+def test_fuzzy_plots_default_to_rgb_like_the_rest_of_the_package():
+    """A red RGB image shows red by default; ``order="bgr"`` swaps the channels."""
+    from agbot_lite.widgets import fuzzy as wf
+
+    red = np.zeros((40, 60, 3), np.uint8)
+    red[..., 0] = 255
+    corners = np.array([[10.0, 10.0], [20.0, 10.0], [20.0, 20.0]])
+    box = (5, 5, 30, 30)
+    figures = {
+        "corners": wf.plot_corners(red, red, corners, corners),
+        "overlay": wf.plot_overlay(red),
+        "pair": wf.plot_pair_boxes(red, red, box, box),
+    }
+    for name, fig in figures.items():
+        for ax in fig.axes:
+            shown = np.asarray(ax.images[0].get_array())
+            assert tuple(shown[0, 0]) == (255, 0, 0), name
+    fig = wf.plot_pair_boxes(red, red, box, box, order="bgr")
+    assert tuple(np.asarray(fig.axes[0].images[0].get_array())[0, 0]) == (0, 0, 255)

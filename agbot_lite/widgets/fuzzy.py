@@ -42,8 +42,11 @@ def draw_box(ax, box, color: str, label: str | None = None, lw: float = 2.0, ls:
     )
 
 
-def plot_corners(left, right, left_corners, right_corners, order: str = "bgr"):
-    """Figs. 7.2-7.3: the detected corners on both images, numbered from corner 0."""
+def plot_corners(left, right, left_corners, right_corners, order: str = "rgb"):
+    """Figs. 7.2-7.3: the detected corners on both images, numbered from corner 0.
+
+    ``order`` the images' channel order, ``"rgb"`` (default, as everywhere in the package)
+    or ``"bgr"`` (images read with ``cv2.imread``, e.g. the rig's JPEGs)."""
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(8, 2.6))
     for ax, image, corners, title in (
@@ -66,10 +69,12 @@ def plot_overlay(
     overlay_image,
     right_corners=None,
     mapped_corners=None,
-    order: str = "bgr",
+    order: str = "rgb",
     title: str = "left image warped onto the right image",
 ):
-    """Fig. 7.4: the warped-left / right blend, optionally with true and mapped corners."""
+    """Fig. 7.4: the warped-left / right blend, optionally with true and mapped corners.
+
+    ``order`` the blend's channel order, ``"rgb"`` (default) or ``"bgr"``."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3))
     ax.imshow(to_rgb(overlay_image, order))
@@ -117,8 +122,10 @@ def plot_error_bars(errors: Mapping[str, float], thesis: Mapping[str, float] | N
     return fig
 
 
-def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "bgr", title: str = ""):
-    """Both images with their boxes; with ``H`` the right image also shows the mapped left box."""
+def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "rgb", title: str = ""):
+    """Both images with their boxes; with ``H`` the right image also shows the mapped left box.
+
+    ``order`` the images' channel order, ``"rgb"`` (default) or ``"bgr"``."""
     from agbot_lite.vision.boxes import warp_box
 
     plt = _plt()
