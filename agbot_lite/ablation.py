@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +34,7 @@ from agbot_lite.evidence.fusion import decisions_of, space_time_arrays
 from agbot_lite.pipeline import CONFIGS, Pipeline, PipelineRun
 from agbot_lite.synth.scenario import ScenarioConfig, simulate
 from agbot_lite.synth.streams import ClassifierStreams
-from agbot_lite.thesis import TABLE_6_8_PRECISION, TABLE_6_8_RECALL
+from agbot_lite.thesis import CAMERAS, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 
 
 @dataclass(frozen=True)
@@ -72,6 +72,7 @@ class Measures:
     detection: dict[str, dict[str, float]]
     configs: dict[str, ConfigMeasures]
     ideal_herbicide_use: float
+    fault_frames: dict[str, int] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -121,14 +122,22 @@ def measure(run: PipelineRun) -> Measures:
             spray_accuracy=float(np.mean(correct_spray)),
             herbicide_use=float(np.mean(d >= 0)),
         )
-    return Measures(run.scenario.config.fault, len(run.frames), int(has.sum()), int(truth.size),
-                    row_m, detection, configs, float(np.mean(has)))
+    fault = run.scenario.config.fault
+    states = run.scenario.states
+    # which camera the pass disturbs: frames in the fault's state, per camera that has any
+    fault_frames = {cam: int(np.sum(states[c] == fault)) for c, cam in enumerate(CAMERAS)
+                    if fault != "none" and np.any(states[c] == fault)}
+    return Measures(fault, len(run.frames), int(has.sum()), int(truth.size),
+                    row_m, detection, configs, float(np.mean(has)), fault_frames)
 
 
-#: Rows of the ablation table (the issue's ladder plus the baselines).
+#: Rows of the ablation table (the issue's ladder plus the baselines).  The raw cameras are
+#: named by position only: which one a pass disturbs depends on the pass (the right camera
+#: in the faulty one, the left in the occluded one), and the table's notes say it.
 ABLATION_ROWS = (
+    ("single camera raw (left)", "raw left"),
     ("single camera raw (centre)", "raw centre"),
-    ("single camera raw (faulty/right)", "raw right"),
+    ("single camera raw (right)", "raw right"),
     ("+ time fusion (centre)", "time centre"),
     ("plain Dempster (space)", "dempster"),
     ("Murphy (space)", "murphy"),
@@ -179,8 +188,12 @@ class Ablation:
             f"Classifier: {self.classifier}. Weed sprites: {self.sprite_source}.",
         ]
         for f, m in self.measures.items():
+            disturbed = ("; disturbed: " + ", ".join(
+                f"{cam} camera {f} in {n} of {m.n_frames} frames"
+                for cam, n in m.fault_frames.items())) if m.fault_frames else ""
             notes.append(
-                f"- {f}: {m.n_frames} frames, {m.weed_pairs}/{m.pairs} weed pairs (ideal herbicide "
+                f"- {f}{disturbed}: {m.n_frames} frames, {m.weed_pairs}/{m.pairs} weed pairs "
+                f"(ideal herbicide "
                 f"use {m.ideal_herbicide_use:.3f}); rows: raw {m.rows.raw_px:.2f} px, tracked "
                 f"{m.rows.tracked_px:.2f} px from the steady truth; steering error raw "
                 f"{100 * m.rows.steering_raw_m:.1f} cm, tracked {100 * m.rows.steering_m:.1f} cm; "

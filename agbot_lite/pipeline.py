@@ -68,8 +68,11 @@ from agbot_lite.vision.checks import Check, Interval, validate_params
 from agbot_lite.vision.homography import homography_from_4_points
 from agbot_lite.vision.vegetation import segment_vegetation
 
-#: Placeholder herbicide tank per species (configurable; not agronomic advice).
-HERBICIDES = {"cocklebur": "tank A", "pigweed": "tank B", "ragweed": "tank C"}
+#: Herbicide per species and the tank holding it (placeholders named by their target weed;
+#: configurable with ``Pipeline(herbicides=...)``; not agronomic advice).
+HERBICIDES = {"cocklebur": "cocklebur herbicide (tank A)",
+              "pigweed": "pigweed herbicide (tank B)",
+              "ragweed": "ragweed herbicide (tank C)"}
 
 #: Fusion configurations of the ablation, in table order.
 CONFIGS = (

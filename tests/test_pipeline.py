@@ -9,7 +9,7 @@ from agbot_lite.ablation import measure
 from agbot_lite.evidence import MassFunction
 from agbot_lite.evidence.discount import discount
 from agbot_lite.fuzzy.box_confidence import box_confidence_system
-from agbot_lite.pipeline import Pipeline, box_iou, ground_homography, map_box
+from agbot_lite.pipeline import HERBICIDES, Pipeline, box_iou, ground_homography, map_box
 from agbot_lite.synth.field import project_ground
 from agbot_lite.synth.scenario import ScenarioConfig, simulate
 from agbot_lite.vision.homography import apply_homography
@@ -139,7 +139,8 @@ def test_clean_pass_rows_detection_and_spray(clean_run):
     # every stage's output is kept
     fr = clean_run.frames[-1]
     assert len(fr.detections) == 3 and len(fr.evidence) == 3 and len(fr.timed) == 3
-    assert set(fr.spray) <= {None, "tank A", "tank B", "tank C"}
+    assert set(fr.spray) <= {None, *HERBICIDES.values()}
+    assert HERBICIDES["pigweed"].startswith("pigweed herbicide")  # named, not just a tank
 
 
 def test_bad_pipeline_arguments():

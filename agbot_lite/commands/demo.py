@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     for name, fig in figures.items():
-        fig.savefig(out / name)
+        fig.savefig(out / name, dpi=110)  # 8 pt legends stay legible in an image viewer
         plt.close(fig)
         written.append(out / name)
     elapsed = time.perf_counter() - start

@@ -8,9 +8,11 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from agbot_lite.synth.scenario import SPECIES
+from agbot_lite.synth.scenario import CAMERAS, SPECIES
 
 COLOURS = {"cocklebur": "tab:orange", "pigweed": "tab:purple", "ragweed": "tab:red"}
+#: One colour per camera in the evidence bars (none of the species' box colours).
+CAMERA_COLOURS = {"left": "tab:blue", "centre": "tab:brown", "right": "tab:green"}
 
 
 def _species_colour(idx: int) -> str:
@@ -27,18 +29,59 @@ def pick_frame(run) -> int:
     return max(range(len(run.frames)), key=score)
 
 
+def fault_note(run) -> str:
+    """Which camera the pass disturbs and in how many frames, read from the camera states
+    (e.g. ``"occluded pass: left camera occluded in 4 of 12 frames"``)."""
+    fault = run.scenario.config.fault
+    states = run.scenario.states
+    if fault == "none":
+        return "pass without a camera fault"
+    hit = [f"{cam} camera {fault} in {int(np.sum(states[c] == fault))} of {states.shape[1]} "
+           "frames" for c, cam in enumerate(CAMERAS) if np.any(states[c] == fault)]
+    return f"{fault} pass: " + (", ".join(hit) if hit else f"no {fault} frame in this stretch")
+
+
+def _frame_legend(fig) -> None:
+    """What the boxes, colours and lines of :func:`draw_frame` mean, once for the figure."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Patch(fill=False, ec=COLOURS[s], lw=1.5, label=f"box: camera's top class {s}")
+               for s in SPECIES]
+    handles += [
+        Patch(fill=False, ec="w", lw=1.2, ls=":", label="box outside the decision zone"),
+        Line2D([], [], color="c", lw=1.2, label="crop rows found by CAROLIF (centre)"),
+        Line2D([], [], color="y", lw=0.8, ls="--", label="reference image row (steering)"),
+        Line2D([], [], ls="none", marker="$87$", color="k", ms=9,
+               label="number above a box: fuzzy box confidence 0-100"),
+    ]
+    leg = fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8,
+                     frameon=True, bbox_to_anchor=(0.5, 0.0))
+    leg.get_frame().set_facecolor("0.85")  # the white outside-zone box needs a grey ground
+
+
 def draw_frame(run, index: int = 0, config: str = "space+time"):
     """Per-stage panels of one frame: the three views with boxes and rows, each camera's
-    pignistic probabilities per section, the fused result of ``config`` and the spray."""
+    pignistic probabilities per section, the fused result of ``config`` and the spray.
+
+    Everything drawn is explained in the figure: a legend for box colours and styles and the
+    row lines, camera titles with each camera's state this frame, the fault of the pass in
+    the title, the herbicide per section, and "nothing detected" on a section no camera saw a
+    weed in.
+    """
     index = int(np.clip(index, 0, len(run.frames) - 1))
     fr = run.frames[index]
     sc_frame = run.scenario.frames[index]
     n_sec = len(run.scenario.config.sections)
-    fig, axes = plt.subplots(2, 3, figsize=(9.5, 5.2))
+    fig, axes = plt.subplots(2, 3, figsize=(10, 6.6))
     for c, view in enumerate(sc_frame.views):
         ax = axes[0, c]
         ax.imshow(view.image)
-        ax.set_title(f"{view.name} ({view.state})")
+        n_zone = sum(d.section >= 0 for d in fr.detections[c])
+        state = "ok" if view.state == "ok" else view.state.upper()
+        ax.set_title(f"{view.name} camera: {state}\n"
+                     + (f"{n_zone} weed box(es) in the zone" if n_zone else
+                        "no weed box in the zone"), fontsize=9)
         ax.axis("off")
         for d in fr.detections[c]:
             x0, y0, x1, y1 = d.box
@@ -46,8 +89,8 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
             ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1.2,
                                        ec=colour, ls="-" if d.section >= 0 else ":"))
             if d.section >= 0 and np.isfinite(d.confidence):
-                ax.text(x0, y0 - 2, f"{d.confidence:.0f}", color="w", fontsize=7)
-        if c == 1:
+                ax.text(x0, y0 - 2, f"{d.confidence:.0f}", color="w", fontsize=8)
+        if c == CAMERAS.index("centre"):
             h = view.image.shape[0]
             y = np.linspace(0, h - 1, 20)
             for row in fr.rows.rows:
@@ -63,21 +106,29 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
             if m is None:
                 continue
             p = m.pignistic()
+            name = sc_frame.views[c].name
             ax.bar(np.arange(3) + (c - 1) * width, [p[k] for k in SPECIES], width,
-                   label=sc_frame.views[c].name, alpha=0.8)
+                   label=f"{name} camera", alpha=0.8, color=CAMERA_COLOURS.get(name))
         fused = fr.fused[config][s]
         if fused is not None:
             p = fused.pignistic()
-            ax.plot(np.arange(3), [p[k] for k in SPECIES], "k_", ms=25, mew=2, label=config)
+            ax.plot(np.arange(3), [p[k] for k in SPECIES], "k_", ms=25, mew=2,
+                    label=f"fused ({config})")
+        if all(fr.evidence[c][s] is None for c in range(3)):
+            ax.text(1, 0.5, "nothing detected:\nno camera saw a weed\nin this section's zone",
+                    ha="center", va="center", fontsize=9, color="0.3")
         truth = fr.truth[s]
         ax.set_xticks(range(3), SPECIES)
-        ax.set_ylim(0, 1)
-        ax.set_title(f"section {s}: truth {SPECIES[truth] if truth >= 0 else 'none'}, "
-                     f"spray {fr.spray[s] or 'off'}", fontsize=8)
+        ax.set_ylim(0, 1.42)  # headroom above 1 for the legend, clear of the bars
+        ax.set_yticks(np.linspace(0, 1, 6))
+        spray = f"spray {fr.spray[s]}" if fr.spray[s] else "nozzles closed"
+        ax.set_title(f"section {s}: truth {SPECIES[truth] if truth >= 0 else 'no weed'}\n"
+                     f"{spray}", fontsize=9)
+        ax.set_xlabel("species")
         if s == 0:
             ax.set_ylabel("pignistic probability")
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8, loc="upper left")
+            ax.legend(fontsize=8, loc="upper center", ncol=2)
     ax = axes[1, 2]
     rows = [f.rows for f in run.frames[: index + 1]]
     t = np.arange(len(rows))
@@ -88,10 +139,11 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
     ax.set_xlim(0, len(run.frames))
     ax.set_xlabel("frame")
     ax.set_ylabel("lateral offset (cm)")
-    ax.set_title("steering offset")
+    ax.set_title("steering offset", fontsize=9)
     ax.legend(fontsize=8)
-    fig.suptitle(f"frame {index}", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle(f"frame {index} · {fault_note(run)}", fontsize=10)
+    _frame_legend(fig)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     return fig
 
 
@@ -128,7 +180,7 @@ def plot_ablation(ablation, metric: str = "species"):
         ax.bar(np.arange(len(rows)) + (j - (len(faults) - 1) / 2) * width,
                [r[f"{f}: {metric}"] for r in rows], width, label=f)
     ax.set_xticks(range(len(rows)), [r["stage"] for r in rows], rotation=35, ha="right",
-                  fontsize=7)
+                  fontsize=8)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel(f"{metric} accuracy" if metric != "herbicide" else "herbicide use")
     ax.legend(fontsize=8)
@@ -136,4 +188,4 @@ def plot_ablation(ablation, metric: str = "species"):
     return fig
 
 
-__all__ = ["draw_frame", "pick_frame", "plot_ablation", "plot_timeline"]
+__all__ = ["draw_frame", "fault_note", "pick_frame", "plot_ablation", "plot_timeline"]
