@@ -186,3 +186,31 @@ def test_fuzzy_plots_default_to_rgb_like_the_rest_of_the_package():
             assert tuple(shown[0, 0]) == (255, 0, 0), name
     fig = wf.plot_pair_boxes(red, red, box, box, order="bgr")
     assert tuple(np.asarray(fig.axes[0].images[0].get_array())[0, 0]) == (0, 0, 255)
+
+
+def test_no_legend_below_8_pt_in_the_figure_code():
+    """Every ``legend(...)`` of the package's figure code has a font of at least 8 pt (the
+    house rule for figures): an explicit ``fontsize`` below 8 fails, and the style's
+    default (``set_style``) is 8."""
+    import ast
+    from pathlib import Path
+
+    import agbot_lite
+    from agbot_lite.plotting import set_style
+
+    root = Path(agbot_lite.__file__).parent
+    small = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr == "legend"):
+                continue
+            for kw in node.keywords:
+                if (kw.arg == "fontsize" and isinstance(kw.value, ast.Constant)
+                        and isinstance(kw.value.value, (int, float)) and kw.value.value < 8):
+                    where = f"{path.relative_to(root)}:{node.lineno}"
+                    small.append(f"{where} fontsize={kw.value.value}")
+    assert not small, small
+    with matplotlib.rc_context():
+        set_style()
+        assert matplotlib.rcParams["legend.fontsize"] >= 8

@@ -201,7 +201,7 @@ def tracking_figure(seq, errors, title: str = ""):
     ax.set_xlabel("frame")
     ax.set_ylabel("error (px)")
     ax.set_title(title)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -246,7 +246,7 @@ def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: i
     ax.plot(plain.x_at(yy), yy, color="tab:blue", label="least squares")
     ax.plot(robust.x_at(yy), yy, color="tab:red", label=f"RANSAC ({robust.support} inliers)")
     ax.invert_yaxis()
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8)
     ax.set_title(f"{n_weed_points} weed pixels")
     fig.tight_layout()
     return fig

@@ -65,7 +65,7 @@ def draw_curves(histories: dict, title: str = "learning curves"):
     a2.set(
         xlabel="epoch", ylabel="cross-entropy loss", title="loss (solid train, dashed validation)"
     )
-    a1.legend(fontsize=7)
+    a1.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -141,7 +141,7 @@ def draw_accuracy_curves(curves: dict, xlabel: str, title: str, thesis: float | 
     if thesis is not None:
         ax.axhline(thesis, color="k", lw=0.6, ls=":", label="thesis clean test accuracy")
     ax.set(xlabel=xlabel, ylabel="test accuracy", ylim=(0, 1.02), title=title)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -201,7 +201,7 @@ def draw_sequence(probs: np.ndarray, visible: np.ndarray, scenario, class_names)
         ax.axvline(s - 0.5, color="k", lw=0.5)
         ax.text(s, 1.04, scenario[s], fontsize=7)
     ax.set(xlabel="frame", ylabel="probability", ylim=(0, 1.12))
-    ax.legend(fontsize=7, loc="center right", bbox_to_anchor=(1.22, 0.5))
+    ax.legend(fontsize=8, loc="center right", bbox_to_anchor=(1.25, 0.5))
     fig.tight_layout()
     return fig
 
