@@ -1,0 +1,53 @@
+"""docs/commands.md agrees with the commands' own --help: every option of every command is in
+its row, and the two rows whose wording the help fixes say what the help says."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+from agbot_lite.cli import build_parser
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "commands.md"
+
+
+def _subparsers() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def _rows() -> dict[str, str]:
+    rows = {}
+    for line in DOC.read_text().splitlines():
+        m = re.match(r"\| `([a-z-]+)[ `]", line)
+        if m:
+            rows[m.group(1)] = line
+    return rows
+
+
+def test_every_command_and_option_is_in_its_row():
+    rows = _rows()
+    missing = []
+    for name, sub in _subparsers().items():
+        if name not in rows:
+            missing.append(f"{name}: no row")
+            continue
+        for action in sub._actions:
+            for opt in action.option_strings:
+                shared = opt in ("--help", "--debug")  # every command has them (see the top)
+                if opt.startswith("--") and not shared and opt not in rows[name]:
+                    missing.append(f"{name} {opt}")
+    assert not missing, missing
+
+
+def test_execute_notebooks_and_classify_rows_say_what_the_help_says():
+    rows, subs = _rows(), _subparsers()
+    help_text = subs["execute-notebooks"].format_help()
+    assert "stored_mode" in help_text and "stored_mode" in rows["execute-notebooks"]
+    assert "full when it" in help_text and "`full` when it has none" in rows["execute-notebooks"]
+    assert "default 1800" in help_text and "default 1800" in rows["execute-notebooks"]
+    help_text = " ".join(subs["classify"].format_help().split())
+    assert "ImageNet class names" in help_text and "ImageNet class names" in rows["classify"]
+    assert "ImageNet indices" not in rows["classify"]
