@@ -56,23 +56,6 @@ def test_polyfit_predict_is_numpy_polyval_exactly():
         assert np.array_equal(fit.predict(X), np.polyval(fit.coef_, X[:, 0]))
 
 
-def test_polyfit_minimal_sample_solve_matches_lstsq_and_keeps_its_singular_answer():
-    from agbot_lite.rows._estimators import PolyFit
-
-    rng = np.random.default_rng(2)
-    for degree in (1, 2):
-        for _ in range(50):
-            t = rng.uniform(-1, 1, (degree + 1, 1))
-            x = rng.normal(0, 50, degree + 1)
-            want = np.linalg.lstsq(np.vander(t[:, 0], degree + 1), x, rcond=None)[0]
-            np.testing.assert_allclose(PolyFit(degree).fit(t, x).coef_, want, rtol=1e-9,
-                                       atol=1e-9)
-        t = np.full((degree + 1, 1), 0.25)  # repeated y: singular, lstsq's minimum norm
-        x = np.arange(degree + 1, dtype=float)
-        want = np.linalg.lstsq(np.vander(t[:, 0], degree + 1), x, rcond=None)[0]
-        assert np.array_equal(PolyFit(degree).fit(t, x).coef_, want)
-
-
 def test_joint_weighted_least_squares_matches_lstsq():
     from agbot_lite.rows.joint import _weighted_lstsq
 

@@ -35,17 +35,10 @@ class PolyFit(RegressorMixin, BaseEstimator):
         return self
 
     def fit(self, X, y):
-        v = np.vander(X[:, 0], self.degree + 1)
-        if len(y) == self.degree + 1:
-            # RANSAC's minimal samples: the polynomial through the points, by an LU solve
-            # (3x cheaper than lstsq's SVD; same polynomial up to rounding); repeated y
-            # (a singular system) gets lstsq's minimum-norm answer as before
-            try:
-                self.coef_ = np.linalg.solve(v, y)
-                return self
-            except np.linalg.LinAlgError:
-                pass
-        self.coef_ = np.linalg.lstsq(v, y, rcond=None)[0]
+        # lstsq also for RANSAC's minimal samples: an LU solve is cheaper, but its last-bit
+        # differences move residuals that sit exactly on the threshold (pixel data), which
+        # changed 3 of 57 curved crbd-dev results (docs/rows.md, "Speed")
+        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
         return self
 
     def predict(self, X):
