@@ -35,11 +35,24 @@ class PolyFit(RegressorMixin, BaseEstimator):
         return self
 
     def fit(self, X, y):
+        # lstsq also for RANSAC's minimal samples: an LU solve is cheaper, but its last-bit
+        # differences move residuals that sit exactly on the threshold (pixel data), which
+        # changed 3 of 57 curved crbd-dev results (docs/rows.md, "Speed")
         self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
         return self
 
     def predict(self, X):
-        return np.polyval(self.coef_, X[:, 0])
+        # Horner's scheme as numpy.polyval, without its zero start array (called on every
+        # point in every RANSAC trial); the same arithmetic, so the same values
+        t = X[:, 0]
+        coef = self.coef_
+        y = coef[0] * t if coef.size > 1 else np.full(t.shape, float(coef[0]))
+        for c in coef[1:-1]:
+            y += c
+            y *= t
+        if coef.size > 1:
+            y += coef[-1]
+        return y
 
     def score(self, X, y):
         residual = y - self.predict(X)

@@ -72,8 +72,9 @@ def window_centroids(
     """
     lo = np.clip(np.floor(x - half), 0, width).astype(int)
     hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
-    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    r = np.arange(len(s0))[:, None]  # each image row's own sums (take_along_axis, cheaper)
+    weight = s0[r, hi] - s0[r, lo]
+    moment = s1[r, hi] - s1[r, lo]
     with np.errstate(invalid="ignore", divide="ignore"):
         centroids = np.where(weight > 1e-6, moment / weight, np.nan)
     return (centroids, weight) if return_mass else centroids

@@ -1,0 +1,92 @@
+"""Speed paths of the row detectors give exactly what the plain paths give.
+
+Each optimisation in ``rows/`` that replaces a loop or shares work between RANSAC seeds is
+checked here against the plain computation it replaces (exact equality: the speed-ups are
+meant to be output-preserving; speed itself is measured in ``benchmarks/ch3_rows.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.rows.benchmark import CRBD_SETTINGS
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.plant_score import plant_weights, row_confidence
+from agbot_lite.rows.refine import refine_rows, refine_sums
+from tests.test_rows_refine import perspective_field, seed_rows
+
+CURVED = dict(CRBD_SETTINGS, min_cluster_size=50, curved=True, refine=True, min_exg=0.03,
+              subsample="grid")
+
+
+def same_rows(a, b) -> bool:
+    return len(a) == len(b) and all(
+        np.array_equal(x.coef, y.coef) and (x.y_min, x.y_max, x.support)
+        == (y.y_min, y.y_max, y.support) for x, y in zip(a, b, strict=True))
+
+
+def test_refine_with_shared_sums_equals_refine_computing_them():
+    image, _ = perspective_field(weeds=30, seed=2)
+    weights = plant_weights(image)
+    start = seed_rows([-1, 0, 1], error=3.0)
+    for extra in (dict(), dict(degree=2, joint_degrees=(3, 2))):
+        plain = refine_rows(image, start, **extra)
+        given_weights = refine_rows(image, start, weights=weights, **extra)
+        shared = refine_rows(image, start, weights=weights, sums=refine_sums(weights), **extra)
+        assert plain is not None
+        assert same_rows(plain, given_weights) and same_rows(plain, shared)
+
+
+def test_selected_seed_keeps_its_own_score_as_the_confidence():
+    image, _ = perspective_field(weeds=600, seed=1)
+    result = Carolif(**CURVED, hypotheses=3).detect(image)
+    assert len(result.rows) >= 2 and len(result.hypothesis_scores) == 3
+    assert result.confidence == max(result.hypothesis_scores)
+    assert result.confidence == row_confidence(plant_weights(image), list(result.rows))
+
+
+def test_polyfit_predict_is_numpy_polyval_exactly():
+    from agbot_lite.rows._estimators import PolyFit
+
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(200, 1))
+    for degree in range(4):
+        fit = PolyFit(degree)
+        fit.coef_ = rng.normal(size=degree + 1)
+        assert np.array_equal(fit.predict(X), np.polyval(fit.coef_, X[:, 0]))
+
+
+def test_joint_weighted_least_squares_matches_lstsq():
+    from agbot_lite.rows.joint import _weighted_lstsq
+
+    rng = np.random.default_rng(3)
+    y = rng.uniform(0, 1, 400)
+    k = rng.integers(-2, 3, 400).astype(float)
+    v = np.vander(y, 4)
+    a = np.hstack([v, v[:, 1:] * k[:, None]])
+    b = a @ rng.normal(size=a.shape[1]) + rng.normal(0, 0.01, 400)
+    wt = rng.uniform(0, 1, 400)
+    want = np.linalg.lstsq(a * wt[:, None], b * wt, rcond=None)[0]
+    np.testing.assert_allclose(_weighted_lstsq(a, b, wt), want, rtol=1e-9, atol=1e-10)
+    single = a.copy()
+    single[:, 4:] = 0.0  # one row only: the spacing is not determined (singular)
+    want = np.linalg.lstsq(single * wt[:, None], b * wt, rcond=None)[0]
+    np.testing.assert_allclose(_weighted_lstsq(single, b, wt), want, atol=1e-9)
+
+
+def test_window_centroids_equal_the_take_along_axis_lookup():
+    from agbot_lite.rows.plant_score import running_sums, window_centroids
+
+    image, _ = perspective_field(weeds=40, seed=5)
+    s0, s1 = running_sums(plant_weights(image))
+    rng = np.random.default_rng(5)
+    x = rng.uniform(-20, 340, (s0.shape[0], 5))
+    half = rng.uniform(1, 15, x.shape)
+    got, mass = window_centroids(s0, s1, x, half, 320, return_mass=True)
+    lo = np.clip(np.floor(x - half), 0, 320).astype(int)
+    hi = np.clip(np.ceil(x + half) + 1, 0, 320).astype(int)
+    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+    assert np.array_equal(mass, weight)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))
