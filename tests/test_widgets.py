@@ -188,10 +188,10 @@ def test_fuzzy_plots_default_to_rgb_like_the_rest_of_the_package():
     assert tuple(np.asarray(fig.axes[0].images[0].get_array())[0, 0]) == (0, 0, 255)
 
 
-def test_no_legend_below_8_pt_in_the_figure_code():
-    """Every ``legend(...)`` of the package's figure code has a font of at least 8 pt (the
-    house rule for figures): an explicit ``fontsize`` below 8 fails, and the style's
-    default (``set_style``) is 8."""
+def test_no_text_below_8_pt_in_the_figure_code():
+    """Every call of the package's figure code that sets a font (legends, titles, tick
+    labels, annotations) uses at least 8 pt (the house rule for figures): an explicit
+    ``fontsize`` below 8 fails, and the style's legend default (``set_style``) is 8."""
     import ast
     from pathlib import Path
 
@@ -202,8 +202,7 @@ def test_no_legend_below_8_pt_in_the_figure_code():
     small = []
     for path in sorted(root.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
-            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
-                    and node.func.attr == "legend"):
+            if not isinstance(node, ast.Call):
                 continue
             for kw in node.keywords:
                 if (kw.arg == "fontsize" and isinstance(kw.value, ast.Constant)

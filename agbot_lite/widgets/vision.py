@@ -46,7 +46,7 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
         warp = TopViewWarp(pts, out_size, margin=margin)
     except DegeneratePointsError as error:
         b.text(0.5, 0.5, f"no homography:\n{error}", ha="center", va="center", wrap=True,
-               fontsize=7, transform=b.transAxes)
+               fontsize=8, transform=b.transAxes)
         b.axis("off")
         return fig
     b.imshow(warp.warp(image))

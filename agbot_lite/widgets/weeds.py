@@ -44,7 +44,7 @@ def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: flo
         ax.axis("off")
     for k in range(n):
         axes.flat[k].imshow(images[k])
-        axes.flat[k].set_title(class_names[labels[k]], fontsize=7)
+        axes.flat[k].set_title(class_names[labels[k]], fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -88,8 +88,8 @@ def draw_confusion(cm: np.ndarray, class_names, title: str = "", ax=None):
                 color="w" if cm[i, j] > cm.max() / 2 else "k",
                 fontsize=8,
             )
-    ax.set_xticks(range(len(class_names)), class_names, rotation=30, fontsize=7)
-    ax.set_yticks(range(len(class_names)), class_names, fontsize=7)
+    ax.set_xticks(range(len(class_names)), class_names, rotation=30, fontsize=8)
+    ax.set_yticks(range(len(class_names)), class_names, fontsize=8)
     ax.set(xlabel="predicted", ylabel="true", title=title)
     return fig
 
@@ -174,12 +174,12 @@ def draw_detections(
                 plt.Rectangle(b[:2], b[2] - b[0], b[3] - b[1], fill=False, ls="--", ec="w")
             )
             if truth_labels is not None:
-                ax.text(b[0], b[3], truth_labels[k], color="w", fontsize=7, va="top")
+                ax.text(b[0], b[3], truth_labels[k], color="w", fontsize=8, va="top")
     for b, s, name in zip(detections.boxes, detections.scores, detections.labels, strict=True):
         c = SPECIES_COLOURS.get(name, "red")
         ax.add_patch(plt.Rectangle(b[:2], b[2] - b[0], b[3] - b[1], fill=False, lw=1.6, ec=c))
         ax.text(
-            b[0], b[1], f"{name} {s:.2f}", color="w", fontsize=7, bbox=dict(fc=c, ec="none", pad=1)
+            b[0], b[1], f"{name} {s:.2f}", color="w", fontsize=8, bbox=dict(fc=c, ec="none", pad=1)
         )
     ax.set_title(title)
     ax.axis("off")
@@ -199,7 +199,7 @@ def draw_sequence(probs: np.ndarray, visible: np.ndarray, scenario, class_names)
     starts = [0] + [i for i in range(1, len(t)) if scenario[i] != scenario[i - 1]]
     for s in starts:
         ax.axvline(s - 0.5, color="k", lw=0.5)
-        ax.text(s, 1.04, scenario[s], fontsize=7)
+        ax.text(s, 1.04, scenario[s], fontsize=8)
     ax.set(xlabel="frame", ylabel="probability", ylim=(0, 1.12))
     ax.legend(fontsize=8, loc="center right", bbox_to_anchor=(1.25, 0.5))
     fig.tight_layout()
@@ -216,7 +216,7 @@ def draw_prediction(image: np.ndarray, classifiers: dict, title: str = ""):
         p = clf.predict_proba(image[None])[0]
         colours = [SPECIES_COLOURS.get(c, "gray") for c in clf.class_names]
         ax.barh(range(len(p)), p, color=colours)
-        ax.set_yticks(range(len(p)), clf.class_names, fontsize=7)
+        ax.set_yticks(range(len(p)), clf.class_names, fontsize=8)
         ax.set(xlim=(0, 1), title=name, xlabel="probability")
     fig.tight_layout()
     return fig
