@@ -3,9 +3,36 @@
 Set before any notebook kernel starts (nbval kernels inherit this environment): every
 notebook runs its CI-sized lesson (``AGBOT_FAST=1``) and draws static figures instead of
 live widgets.  Export ``AGBOT_FAST=0`` to test the full lessons.
+
+The suite runs in parallel (pytest-xdist, ``-n auto --dist loadfile`` in pyproject.toml):
+one worker per core, each test file or notebook whole in one worker, in order.
+``python -m pytest -n 0`` runs it serially in one process.
 """
 
 import os
 
 os.environ.setdefault("AGBOT_FAST", "1")
 os.environ.setdefault("AGBOT_STATIC_WIDGETS", "1")
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # One thread per worker (and per notebook kernel it starts): the workers already fill
+    # the cores, and torch/OpenMP, BLAS or OpenCV pools of one thread per core in every
+    # worker would only fight over them.  Set before torch, numpy or cv2 is imported.
+    for _var in (
+        "OMP_NUM_THREADS",
+        "MKL_NUM_THREADS",
+        "OPENBLAS_NUM_THREADS",
+        "OPENCV_FOR_THREADS_NUM",
+    ):
+        os.environ.setdefault(_var, "1")
+
+
+def pytest_configure(config):
+    # The browser test (tests/browser) drives one JupyterLab and one Chromium for the whole
+    # session and prints its report from the main process: whenever the mark expression can
+    # select it, the run stays serial.  (xdist's own pytest_configure runs after this one.)
+    markexpr = (config.getoption("markexpr", "") or "").replace(" ", "")
+    if "browser" in markexpr and markexpr != "notbrowser" and hasattr(config.option, "tx"):
+        config.option.numprocesses = 0
+        config.option.dist = "no"
+        config.option.tx = []

@@ -40,6 +40,9 @@ def _pytest(path):
             str(REPO),
             "-p",
             "no:randomly",
+            # one probe notebook: in this process, not in a fresh pair of xdist workers
+            "-n",
+            "0",
             str(path),
         ],
         capture_output=True,

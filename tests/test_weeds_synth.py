@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import cv2
 import numpy as np
@@ -116,6 +117,24 @@ def test_write_and_load_folder(tmp_path):
     again = write_weed_dataset(tmp_path / "ds", sizes={"train": 3, "val": 1, "test": 2}, size=48)
     assert again == root and (root / ".complete").stat().st_mtime_ns == stamp
     assert first_png.read_bytes() == b"sentinel"
+
+
+def test_concurrent_writers_of_one_folder_leave_whole_images(tmp_path):
+    """Two writers filling the same folder at once (parallel notebooks sharing the cache):
+    every image is complete and right, and no partial file is left behind."""
+    sizes = {"train": 4, "val": 1, "test": 1}
+    with ThreadPoolExecutor(2) as pool:
+        roots = list(
+            pool.map(lambda _: write_weed_dataset(tmp_path / "ds", sizes=sizes, size=48), range(2))
+        )
+    assert roots[0] == roots[1]
+    assert not [p for p in roots[0].rglob("*") if p.name.endswith(".part")]
+    rendered = make_weed_dataset(4, 48, 1)
+    train = load_splits(roots[0], size=48)["train"]
+    for c in range(len(SPECIES)):
+        np.testing.assert_array_equal(
+            train.images[train.labels == c], rendered.images[rendered.labels == c]
+        )
 
 
 def test_loader_skips_corrupt_and_rejects_empty(tmp_path):

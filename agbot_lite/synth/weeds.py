@@ -29,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -472,7 +473,9 @@ def write_weed_dataset(
 
     ``root`` defaults to a folder in :func:`cache_dir` named after the arguments' hash, so
     repeated calls with the same arguments render only once.  Splits use different seeds
-    (disjoint images).  Returns ``root``.
+    (disjoint images).  Each PNG appears at once, complete (written beside it, then renamed),
+    so two writers filling the same cache folder at the same time (notebooks run in
+    parallel by the test suite) never read a half-written image.  Returns ``root``.
     """
     sizes = sizes or split_sizes(n_train_per_class)
     key = json.dumps(
@@ -492,7 +495,10 @@ def write_weed_dataset(
             name = classes[label]
             path = root / split / name / f"{counters[name]:04d}.png"
             counters[name] += 1
-            cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+            encoded = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))[1]
+            partial = path.with_name(f".{path.name}.{os.getpid()}-{threading.get_ident()}.part")
+            partial.write_bytes(encoded.tobytes())
+            os.replace(partial, path)
     done.write_text(key)
     return root
 
