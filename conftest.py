@@ -36,3 +36,11 @@ def pytest_configure(config):
         config.option.numprocesses = 0
         config.option.dist = "no"
         config.option.tx = []
+
+
+def pytest_collection_modifyitems(config, items):
+    # Notebooks first, then the test files (each group in its own order; the sort is
+    # stable): the notebooks are the long units (a kernel each, up to a minute in fast
+    # mode), so the many short test files come last and even out when the parallel
+    # workers finish.  pyproject.toml's --no-loadscope-reorder keeps this order.
+    items.sort(key=lambda item: item.path.suffix != ".ipynb")
