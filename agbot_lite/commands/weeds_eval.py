@@ -45,8 +45,18 @@ def evaluate(model_path: Path, data: Path, progress: bool = True) -> dict:
         "n": int(len(data_set.labels)),
         "skipped": list(data_set.skipped),
     }
+    sites = None
+    if clf.context and len(data_set.labels):
+        if data_set.layout != "cwfid":
+            raise ValueError(
+                f"{model_path} uses plant context ({', '.join(clf.context)}), which needs a "
+                f"CWFID-format folder; {data} is a class-per-folder set"
+            )
+        from agbot_lite.weeds.plant_context import cwfid_sites
+
+        sites = cwfid_sites(data_set.records)
     if len(data_set.labels):
-        y, pred = data_set.labels, clf.predict(data_set.images)
+        y, pred = data_set.labels, clf.predict(data_set.images, sites)
         labels = list(range(len(names)))
         p, r, f, s = precision_recall_fscore_support(y, pred, labels=labels, zero_division=0)
         result.update(

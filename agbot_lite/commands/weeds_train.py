@@ -19,6 +19,17 @@ from pathlib import Path
 
 from agbot_lite.commands.common import check_out_file, print_warnings
 
+#: Context features of the second stage for CWFID folders (chosen by grouped CV over the
+#: 39 shared images, docs/weeds.md); class-per-folder sets have no field context.
+CWFID_CONTEXT = (
+    "red_mean",
+    "green_mean",
+    "green_std",
+    "ndvi_mean",
+    "ndvi_std",
+    "row_distance_crop_weighted",
+)
+
 
 def is_model_file(path: Path) -> bool:
     """True when ``path`` loads as a model written by weeds-train."""
@@ -51,6 +62,15 @@ def train(
         warnings.simplefilter("always")
         data_set = load_plant_data(data, clf.input_size)
     print_warnings(caught)
+    sites = None
+    if data_set.layout == "cwfid" and kind == "transfer":
+        from agbot_lite.weeds.plant_context import cwfid_sites
+
+        # field images: a second stage on where each plant grows (docs/weeds.md)
+        clf = PlantClassifier(
+            kind, context=CWFID_CONTEXT, epochs=epochs, seed=seed, progress=progress
+        )
+        sites = cwfid_sites(data_set.records)
     clf.class_names = data_set.class_names
     counts = np.bincount(data_set.labels, minlength=len(clf.class_names))
     print(
@@ -58,7 +78,7 @@ def train(
         + ", ".join(f"{n} {name}" for name, n in zip(clf.class_names, counts, strict=True)),
         file=sys.stderr,
     )
-    clf.fit(data_set.images, data_set.labels)
+    clf.fit(data_set.images, data_set.labels, sites)
     if data_set.layout == "cwfid":
         from agbot_lite.vision.learned_vegetation import PixelVegetationModel
 
@@ -72,6 +92,7 @@ def train(
         "classes": list(clf.class_names),
         "counts": counts.tolist(),
         "vegetation_model": clf.vegetation_ is not None,
+        "context": list(clf.context),
         "skipped": list(data_set.skipped),
     }
 
@@ -90,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     extra = " (+ vegetation pixel model)" if summary["vegetation_model"] else ""
+    if summary["context"]:
+        extra += f" (+ context stage: {', '.join(summary['context'])})"
     print(f"saved {args.kind} model{extra} with classes {summary['classes']} to {args.out}")
     return 0
 

@@ -39,7 +39,9 @@ import numpy as np
 from tqdm import tqdm
 
 FORMAT = "agbot_lite.plant_classifier"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: Older file versions :meth:`PlantClassifier.load` still reads (version 1: no context).
+READABLE_VERSIONS = (1, 2)
 KINDS = ("transfer", "cnn")
 
 
@@ -76,6 +78,18 @@ class PlantClassifier:
         given (8 times less backbone work, for quick demonstrations).
     tta : bool, default=True
         Average the class probabilities over the 8 dihedral views at prediction.
+    context : sequence of str, default=()
+        Context features (names from
+        :data:`agbot_lite.weeds.plant_context.CONTEXT_NAMES`) for a second stage
+        ("transfer" only): a standardised logistic regression on these features of the
+        plant plus the logit of the first stage's (patch) weed probability.  Empty: the
+        patch classifier alone.  With context, ``fit`` and ``predict_proba`` need the
+        plants' :class:`~agbot_lite.weeds.plant_context.PlantSites`; the first-stage
+        probabilities the second stage trains on are out-of-fold (grouped by image).
+    context_C : float, default=1.0
+        Inverse L2 strength of the second-stage logistic regression.
+    inner_folds : int, default=5
+        Grouped folds (over images) of the out-of-fold first-stage probabilities.
     epochs : int, default=40
         Training epochs of the "cnn" kind (ignored by "transfer").
     seed : int, default=0
@@ -93,6 +107,9 @@ class PlantClassifier:
         class_weight: str | None = None,
         augment: bool = True,
         tta: bool = True,
+        context: tuple[str, ...] | list[str] = (),
+        context_C: float = 1.0,
+        inner_folds: int = 5,
         epochs: int = 40,
         seed: int = 0,
         progress: bool = True,
@@ -107,16 +124,33 @@ class PlantClassifier:
             raise ValueError(f"class_weight must be 'balanced' or None, got {class_weight!r}")
         if epochs < 1:
             raise ValueError(f"epochs must be >= 1, got {epochs}")
+        from agbot_lite.weeds.plant_context import CONTEXT_NAMES
+
+        unknown = [c for c in context if c not in CONTEXT_NAMES]
+        if unknown or len(set(context)) != len(context):
+            raise ValueError(
+                f"context must be distinct names from {list(CONTEXT_NAMES)}, got {list(context)}"
+            )
+        if context and kind != "transfer":
+            raise ValueError("context features need kind='transfer'")
+        if not context_C > 0:
+            raise ValueError(f"context_C must be > 0, got {context_C}")
+        if inner_folds < 2:
+            raise ValueError(f"inner_folds must be >= 2, got {inner_folds}")
         self.kind = kind
         self.class_names = tuple(class_names)
         self.C = float(C)
         self.class_weight = class_weight
         self.augment = bool(augment)
         self.tta = bool(tta)
+        self.context = tuple(context)
+        self.context_C = float(context_C)
+        self.inner_folds = int(inner_folds)
         self.epochs = int(epochs)
         self.seed = int(seed)
         self.progress = bool(progress)
         self.head_ = None  # sklearn pipeline (transfer) or WeedClassifier (cnn)
+        self.context_head_ = None  # second-stage sklearn pipeline when context is used
         self.vegetation_ = None  # optional PixelVegetationModel, carried in the saved file
         self._backbone = None
 
@@ -162,13 +196,20 @@ class PlantClassifier:
         return images, labels.astype(np.int64)
 
     # -- training -------------------------------------------------------------------------
-    def fit(self, images: np.ndarray, labels: np.ndarray) -> PlantClassifier:
-        """Train on (N, S, S, 3) uint8 RGB square patches with integer ``labels`` (N,)."""
+    def fit(self, images: np.ndarray, labels: np.ndarray, sites=None) -> PlantClassifier:
+        """Train on (N, S, S, 3) uint8 RGB square patches with integer ``labels`` (N,).
+
+        ``sites``: the plants' :class:`~agbot_lite.weeds.plant_context.PlantSites`
+        (needed when ``context`` is set, ignored otherwise).
+        """
         images, labels = self._check(images, labels)
+        sites = self._check_sites(sites, len(images))
         if self.kind == "transfer":
             views = dihedral_views(images) if self.augment else [images]
             features = self.embed(np.concatenate(views), desc=f"features ({len(views)} views)")
             self.head_ = self._fit_head(features, np.tile(labels, len(views)))
+            if self.context:
+                self._fit_context(features.reshape(len(views), len(images), -1), labels, sites)
         else:
             from agbot_lite.weeds.train import WeedClassifier
 
@@ -182,31 +223,93 @@ class PlantClassifier:
             ).fit(images, labels)
         return self
 
-    def _fit_head(self, features: np.ndarray, labels: np.ndarray):
+    def _fit_head(self, features: np.ndarray, labels: np.ndarray, C: float | None = None):
         from sklearn.linear_model import LogisticRegression
         from sklearn.pipeline import make_pipeline
         from sklearn.preprocessing import StandardScaler
 
-        head = LogisticRegression(C=self.C, class_weight=self.class_weight, max_iter=3000)
+        C = self.C if C is None else C
+        head = LogisticRegression(C=C, class_weight=self.class_weight, max_iter=3000)
         return make_pipeline(StandardScaler(), head).fit(features, labels)
 
+    def _check_sites(self, sites, n: int):
+        if not self.context:
+            return None
+        if sites is None:
+            raise ValueError(
+                f"this classifier uses context features {list(self.context)}: pass the "
+                f"plants' PlantSites (a CWFID folder or a segmented image gives them)"
+            )
+        if len(sites) != n:
+            raise ValueError(f"{len(sites)} plant sites for {n} patches")
+        return sites
+
+    def _context_input(self, stage1: np.ndarray, sites) -> np.ndarray:
+        """Second-stage input: the chosen context columns and the first-stage logit."""
+        from agbot_lite.weeds.plant_context import CONTEXT_NAMES
+
+        # two classes: column 0 is the crop (the class the row is made of), column 1 weed
+        p = np.clip(stage1[:, 1], 1e-4, 1 - 1e-4)
+        # the second-pass row weights the plants by their first-stage crop probability
+        matrix = sites.matrix(crop_proba=stage1[:, 0])
+        columns = [CONTEXT_NAMES.index(c) for c in self.context]
+        return np.column_stack([matrix[:, columns], np.log(p / (1 - p))])
+
+    def _fit_context(self, view_features: np.ndarray, labels: np.ndarray, sites) -> None:
+        """Second stage on out-of-fold first-stage probabilities (grouped by image)."""
+        from sklearn.model_selection import GroupKFold
+
+        if len(self.class_names) != 2:
+            raise ValueError("context features need exactly two classes (crop, weed)")
+        n_groups = len(np.unique(sites.groups))
+        if n_groups < 2:
+            raise ValueError("context features need plants from at least two images to train")
+        n_views = len(view_features)
+        oof = np.zeros((len(labels), 2))
+        folds = GroupKFold(min(self.inner_folds, n_groups))
+        for train, test in folds.split(labels, labels, sites.groups):
+            if len(np.unique(labels[train])) < 2:  # a fold with one class: neutral evidence
+                oof[test] = 0.5
+                continue
+            head = self._fit_head(
+                view_features[:, train].reshape(-1, view_features.shape[2]),
+                np.tile(labels[train], n_views),
+            )
+            oof[test] = self._average_views(head, view_features[:, test])
+        self.context_head_ = self._fit_head(
+            self._context_input(oof, sites), labels, C=self.context_C
+        )
+
+    def _average_views(self, head, view_features: np.ndarray) -> np.ndarray:
+        """First-stage probabilities averaged over the views ``self.tta`` uses."""
+        used = view_features if self.tta else view_features[:1]
+        return np.mean([head.predict_proba(v) for v in used], axis=0)
+
     # -- inference ------------------------------------------------------------------------
-    def predict_proba(self, images: np.ndarray) -> np.ndarray:
-        """Class probabilities (N, n_classes) of (N, S, S, 3) uint8 RGB square patches."""
+    def predict_proba(self, images: np.ndarray, sites=None) -> np.ndarray:
+        """Class probabilities (N, n_classes) of (N, S, S, 3) uint8 RGB square patches.
+
+        ``sites``: the plants' :class:`~agbot_lite.weeds.plant_context.PlantSites`, needed
+        when the classifier uses context.
+        """
         if self.head_ is None:
             raise RuntimeError("this PlantClassifier is not trained yet: call fit() or load()")
         images, _ = self._check(images)
+        sites = self._check_sites(sites, len(images))
         views = dihedral_views(images) if self.tta else [images]
         if self.kind == "transfer":
             features = self.embed(np.concatenate(views), desc="predict")
             proba = self.head_.predict_proba(features)
         else:
             proba = np.concatenate([self.head_.predict_proba(v) for v in views])
-        return proba.reshape(len(views), len(images), -1).mean(axis=0)
+        proba = proba.reshape(len(views), len(images), -1).mean(axis=0)
+        if self.context and len(images):
+            proba = self.context_head_.predict_proba(self._context_input(proba, sites))
+        return proba
 
-    def predict(self, images: np.ndarray) -> np.ndarray:
+    def predict(self, images: np.ndarray, sites=None) -> np.ndarray:
         """Predicted class indices (N,)."""
-        return self.predict_proba(images).argmax(axis=1)
+        return self.predict_proba(images, sites).argmax(axis=1)
 
     # -- persistence ----------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
@@ -215,22 +318,31 @@ class PlantClassifier:
 
         if self.head_ is None:
             raise RuntimeError("nothing to save: the PlantClassifier is not trained")
-        if self.kind == "transfer":
-            from agbot_lite.vision.learned_vegetation import logistic_to_arrays
+        from agbot_lite.vision.learned_vegetation import logistic_to_arrays
 
-            weights = {
+        def tensors(pipeline) -> dict:
+            return {
                 k: torch.from_numpy(np.asarray(v, np.float64 if k != "classes" else np.int64))
-                for k, v in logistic_to_arrays(self.head_).items()
+                for k, v in logistic_to_arrays(pipeline).items()
             }
-        else:
-            weights = self.head_.model_.state_dict()
+
+        weights = tensors(self.head_) if self.kind == "transfer" else self.head_.model_.state_dict()
         payload = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
             "kind": self.kind,
             "class_names": list(self.class_names),
-            "params": {"C": self.C, "tta": self.tta, "epochs": self.epochs, "seed": self.seed},
+            "params": {
+                "C": self.C,
+                "tta": self.tta,
+                "epochs": self.epochs,
+                "seed": self.seed,
+                "context": list(self.context),
+                "context_C": self.context_C,
+                "inner_folds": self.inner_folds,
+            },
             "weights": weights,
+            "context_weights": None if not self.context else tensors(self.context_head_),
             "vegetation": None if self.vegetation_ is None else self.vegetation_.to_dict(),
         }
         path = Path(path)
@@ -251,14 +363,21 @@ class PlantClassifier:
             raise ValueError(f"{path} is not a plant classifier file: {error}") from error
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise ValueError(f"{path} is not a plant classifier file (written by weeds-train)")
-        if payload.get("format_version") != FORMAT_VERSION:
-            raise ValueError(f"{path}: format version {payload.get('format_version')} unsupported")
+        version = payload.get("format_version")
+        if version not in READABLE_VERSIONS:
+            raise ValueError(
+                f"{path}: format version {version} unsupported (this agbot_lite reads "
+                f"{list(READABLE_VERSIONS)}; retrain it with weeds-train)"
+            )
         p = payload["params"]
         clf = cls(
             payload["kind"],
             payload["class_names"],
             C=p["C"],
             tta=p["tta"],
+            context=tuple(p.get("context", ())),  # version 1 files have no context
+            context_C=p.get("context_C", 1.0),
+            inner_folds=p.get("inner_folds", 5),
             epochs=p["epochs"],
             seed=p["seed"],
             progress=False,
@@ -268,6 +387,11 @@ class PlantClassifier:
             from agbot_lite.vision.learned_vegetation import logistic_from_arrays
 
             clf.head_ = logistic_from_arrays({k: v.numpy() for k, v in w.items()})
+            if clf.context:
+                arrays = {k: v.numpy() for k, v in payload["context_weights"].items()}
+                if arrays["coef"].shape[1] != len(clf.context) + 1:
+                    raise ValueError(f"{path}: context weights do not match its context features")
+                clf.context_head_ = logistic_from_arrays(arrays)
         else:
             from agbot_lite.weeds.models import EndToEndCNN
             from agbot_lite.weeds.train import WeedClassifier
@@ -334,7 +458,14 @@ def plant_map(
     if keep:
         size = classifier.input_size
         patches = np.stack([crop_square(image, *square_box(tuple(b), margin), size) for b in boxes])
-        proba = classifier.predict_proba(patches)
+        sites = None
+        if getattr(classifier, "context", ()):
+            from agbot_lite.weeds.plant_context import image_sites
+
+            sites = image_sites(image, [labels == j + 1 for j in range(len(keep))])
+        proba = (
+            classifier.predict_proba(patches, sites) if sites else classifier.predict_proba(patches)
+        )
     else:
         proba = np.zeros((0, len(classifier.class_names)))
     return PlantMap(labels, boxes, areas, proba, classifier.class_names)
@@ -374,8 +505,11 @@ def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
     false_alarms = int((called & ~used).sum())
     fp += false_alarms
     return {
-        "weeds_called": int(tp), "crops_called_weed": int(fp - false_alarms),
-        "false_alarm_blobs": false_alarms, "weeds_missed": int(fn), "plants_missed": missed,
+        "weeds_called": int(tp),
+        "crops_called_weed": int(fp - false_alarms),
+        "false_alarm_blobs": false_alarms,
+        "weeds_missed": int(fn),
+        "plants_missed": missed,
         "precision": tp / (tp + fp) if tp + fp else float("nan"),
         "recall": tp / (tp + fn) if tp + fn else float("nan"),
     }
