@@ -58,6 +58,19 @@ def dihedral_views(images: np.ndarray) -> list[np.ndarray]:
     return views
 
 
+def image_folds(groups: np.ndarray, n_folds: int):
+    """Grouped folds over images: yields (train, test) index arrays such that no image
+    (``groups`` value) has plants on both sides (``sklearn.model_selection.GroupKFold``,
+    at most one fold per image)."""
+    from sklearn.model_selection import GroupKFold
+
+    groups = np.asarray(groups)
+    n_groups = len(np.unique(groups))
+    if n_groups < 2:
+        raise ValueError(f"grouped folds need plants from at least two images, got {n_groups}")
+    yield from GroupKFold(min(int(n_folds), n_groups)).split(groups, groups, groups)
+
+
 class PlantClassifier:
     """Classify square plant patches (crop / weed, or any named classes).
 
@@ -257,17 +270,11 @@ class PlantClassifier:
 
     def _fit_context(self, view_features: np.ndarray, labels: np.ndarray, sites) -> None:
         """Second stage on out-of-fold first-stage probabilities (grouped by image)."""
-        from sklearn.model_selection import GroupKFold
-
         if len(self.class_names) != 2:
             raise ValueError("context features need exactly two classes (crop, weed)")
-        n_groups = len(np.unique(sites.groups))
-        if n_groups < 2:
-            raise ValueError("context features need plants from at least two images to train")
         n_views = len(view_features)
         oof = np.zeros((len(labels), 2))
-        folds = GroupKFold(min(self.inner_folds, n_groups))
-        for train, test in folds.split(labels, labels, sites.groups):
+        for train, test in image_folds(sites.groups, self.inner_folds):
             if len(np.unique(labels[train])) < 2:  # a fold with one class: neutral evidence
                 oof[test] = 0.5
                 continue
