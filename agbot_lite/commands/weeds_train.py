@@ -19,17 +19,6 @@ from pathlib import Path
 
 from agbot_lite.commands.common import check_out_file, print_warnings
 
-#: Context features of the second stage for CWFID folders (chosen by grouped CV over the
-#: 39 shared images, docs/weeds.md); class-per-folder sets have no field context.
-CWFID_CONTEXT = (
-    "red_mean",
-    "green_mean",
-    "green_std",
-    "ndvi_mean",
-    "ndvi_std",
-    "row_distance_crop_weighted",
-)
-
 
 def is_model_file(path: Path) -> bool:
     """True when ``path`` loads as a model written by weeds-train."""
@@ -64,7 +53,7 @@ def train(
     print_warnings(caught)
     sites = None
     if data_set.layout == "cwfid" and kind == "transfer":
-        from agbot_lite.weeds.plant_context import cwfid_sites
+        from agbot_lite.weeds.plant_context import CWFID_CONTEXT, cwfid_sites
 
         # field images: a second stage on where each plant grows (docs/weeds.md)
         clf = PlantClassifier(

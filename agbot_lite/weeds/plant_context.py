@@ -15,9 +15,10 @@ for each plant region of an image,
 * **row position**: the distance of the region's centroid to the crop row, as a fraction
   of the image width.  The row is estimated **from the image itself** (never from
   annotations) as a line x = a + b y (the camera travels along the row, so the row runs
-  along the image's y axis, as on CWFID), fitted with scikit-learn's ``HuberRegressor``
-  to the regions' centroids weighted by their area -- or, in the second pass, by their
-  area times their crop probability from the patch classifier (:func:`row_distances`).
+  along the image's y axis, as on CWFID), fitted by weighted least squares
+  (:func:`fit_row`) to the regions' centroids weighted by their area -- or, in the
+  second pass, by their area times their crop probability from the patch classifier
+  (:func:`row_distances`).
   Each region's distance is to the line fitted to the *other* regions, so a plant does
   not pull the row onto itself.
 
@@ -110,14 +111,16 @@ def centroids(regions: Sequence[np.ndarray]) -> np.ndarray:
     return np.asarray(out, np.float64).reshape(-1, 3)
 
 
-def fit_row(points: np.ndarray, weights: np.ndarray, epsilon: float = 1.35) -> tuple[float, float]:
-    """Robust weighted line x = a + b y through (P, 2) x, y ``points``: returns (a, b).
+def fit_row(points: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
+    """Weighted least-squares line x = a + b y through (P, 2) x, y ``points``: returns (a, b).
 
-    ``HuberRegressor`` (scikit-learn) with ``sample_weight``; one point or all weight on
-    one point gives the vertical line through it (b = 0); no usable point is an error.
+    ``numpy.polyfit`` with weights sqrt(``weights``) (so each point counts in proportion
+    to its weight).  Robustness comes from the weights: in the second pass a weed's
+    weight is its area times its small crop probability.  (A Huber fit from scikit-learn
+    was tried first; it cost about 0.3 s per line, too slow for a leave-one-out fit per
+    plant.)  Fewer than three weighted points, or all at one height, give the vertical
+    line through their weighted mean (b = 0); no usable point is an error.
     """
-    from sklearn.linear_model import HuberRegressor
-
     points = np.asarray(points, np.float64).reshape(-1, 2)
     weights = np.asarray(weights, np.float64).reshape(-1)
     if len(weights) != len(points) or not np.all(np.isfinite(weights)) or (weights < 0).any():
@@ -128,10 +131,8 @@ def fit_row(points: np.ndarray, weights: np.ndarray, epsilon: float = 1.35) -> t
     x, y, w = points[use, 0], points[use, 1], weights[use]
     if use.sum() < 3 or np.ptp(y) < 1.0:
         return float(np.average(x, weights=w)), 0.0
-    scale = max(float(np.ptp(y)), 1.0)  # fit in a scaled y so the slope is well conditioned
-    huber = HuberRegressor(epsilon=epsilon, alpha=1e-4, max_iter=500)
-    huber.fit((y / scale)[:, None], x, sample_weight=w / w.mean())
-    return float(huber.intercept_), float(huber.coef_[0] / scale)
+    b, a = np.polyfit(y, x, 1, w=np.sqrt(w / w.max()))
+    return float(a), float(b)
 
 
 def row_distances(
@@ -174,6 +175,10 @@ def row_distances(
 
 #: Names of the columns of :meth:`PlantSites.matrix`.
 CONTEXT_NAMES = SHAPE_SPECTRAL_NAMES + ("row_distance", "row_distance_crop_weighted")
+#: The context ``weeds-train`` uses on CWFID folders: every shape and spectral column and
+#: the crop-weighted row distance (grouped 5-fold CV over the 39 shared images: 0.940
+#: against 0.909 without context; docs/weeds.md has the other candidates).
+CWFID_CONTEXT = SHAPE_SPECTRAL_NAMES + ("row_distance_crop_weighted",)
 
 
 def plant_regions(plants, shape: tuple[int, int]) -> list[np.ndarray]:
