@@ -3,11 +3,14 @@
 Acceptance (issue 13): the command finishes in at most 10 minutes on 2 cores.  Printed:
 wall time and CPU time (user + system of this process and its threads; on a shared
 machine the wall time includes waiting for a core, the CPU time does not), split into
-loading + patches, backbone features of the 8 dihedral views, logistic head and pixel
-vegetation model, and as a plain reference in the same run one backbone pass over the
+loading + patches, plant context (shape, spectral, row), backbone features of the 8
+dihedral views, logistic head, the context stage (5 grouped inner folds of the head for
+out-of-fold probabilities) and pixel vegetation model, and as a plain reference in the
+same run one backbone pass over the
 patches (1 view), so the ratio "training / one pass" is machine-independent.
 
     PYTHONPATH=$PWD python benchmarks/ch4_cwfid_train.py [--data ../shared/data/cwfid] [--threads 2]
+        [--keep MODEL]   # also keep the trained model (e.g. for an in-sample weeds-eval)
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", type=Path, default=None)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--keep", type=Path, default=None, help="copy the model here")
     args = parser.parse_args()
     import torch
 
@@ -51,6 +55,10 @@ def main() -> None:
         if code != 0:
             sys.exit(f"weeds-train failed with exit code {code}")
         size_kb = out.stat().st_size / 1024
+        if args.keep is not None:
+            import shutil
+
+            shutil.copyfile(out, args.keep)
 
     from agbot_lite.weeds.plant_data import load_plant_data
     from agbot_lite.weeds.plants import PlantClassifier
