@@ -188,3 +188,17 @@ def test_corrupt_cwfid_image_is_skipped_with_a_warning(cwfid_model, tmp_path, ca
     code, _, err = run(capsys, "weeds-eval", "--model", str(model), "--data", str(data))
     assert code == 0, err
     assert any(line.startswith("warning:") and "002_image.png" in line for line in err.splitlines())
+
+
+def test_cwfid_model_has_a_context_stage_that_needs_a_cwfid_folder(cwfid_model, tmp_path, capsys):
+    """weeds-train on a CWFID folder stores the context stage; scoring it on class folders
+    (same class names, but no field images to estimate a row from) is one clear error."""
+    from agbot_lite.weeds.plant_context import CWFID_CONTEXT
+    from agbot_lite.weeds.plants import PlantClassifier
+
+    _, model = cwfid_model
+    assert PlantClassifier.load(model).context == CWFID_CONTEXT
+    data = write_class_folders(tmp_path / "folders", classes=("crop", "weed"))
+    code, _, err = run(capsys, "weeds-eval", "--model", str(model), "--data", str(data))
+    assert code != 0 and len(error_lines(err)) == 1
+    assert "plant context" in err and "CWFID-format folder" in err
