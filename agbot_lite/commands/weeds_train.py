@@ -2,8 +2,10 @@
 
 Trains a plant classifier (:class:`agbot_lite.weeds.plants.PlantClassifier`) on either a
 CWFID-format folder (classes ``crop`` and ``weed``, one patch per annotated plant; a
-pixel vegetation model is trained on its masks as well and stored in the same file) or a
-class-per-folder image set (``DIR/<class>/<image>``), detected automatically.
+pixel vegetation model is trained on its masks as well and stored in the same file, and
+the transfer model adds a second stage on plant context: shape, NIR/red statistics and the
+distance to a crop row estimated from each image) or a class-per-folder image set
+(``DIR/<class>/<image>``), detected automatically.
 
 The output path is checked before any training (missing folders are created, it must be writable;
 an existing file is replaced only when it is itself a model written by this command).
