@@ -2,8 +2,10 @@
 
 Trains a plant classifier (:class:`agbot_lite.weeds.plants.PlantClassifier`) on either a
 CWFID-format folder (classes ``crop`` and ``weed``, one patch per annotated plant; a
-pixel vegetation model is trained on its masks as well and stored in the same file) or a
-class-per-folder image set (``DIR/<class>/<image>``), detected automatically.
+pixel vegetation model is trained on its masks as well and stored in the same file, and
+the transfer model adds a second stage on plant context: shape, NIR/red statistics and the
+distance to a crop row estimated from each image) or a class-per-folder image set
+(``DIR/<class>/<image>``), detected automatically.
 
 The output path is checked before any training (missing folders are created, it must be writable;
 an existing file is replaced only when it is itself a model written by this command).
@@ -51,6 +53,15 @@ def train(
         warnings.simplefilter("always")
         data_set = load_plant_data(data, clf.input_size)
     print_warnings(caught)
+    sites = None
+    if data_set.layout == "cwfid" and kind == "transfer":
+        from agbot_lite.weeds.plant_context import CWFID_CONTEXT, cwfid_sites
+
+        # field images: a second stage on where each plant grows (docs/weeds.md)
+        clf = PlantClassifier(
+            kind, context=CWFID_CONTEXT, epochs=epochs, seed=seed, progress=progress
+        )
+        sites = cwfid_sites(data_set.records)
     clf.class_names = data_set.class_names
     counts = np.bincount(data_set.labels, minlength=len(clf.class_names))
     print(
@@ -58,7 +69,7 @@ def train(
         + ", ".join(f"{n} {name}" for name, n in zip(clf.class_names, counts, strict=True)),
         file=sys.stderr,
     )
-    clf.fit(data_set.images, data_set.labels)
+    clf.fit(data_set.images, data_set.labels, sites)
     if data_set.layout == "cwfid":
         from agbot_lite.vision.learned_vegetation import PixelVegetationModel
 
@@ -72,6 +83,7 @@ def train(
         "classes": list(clf.class_names),
         "counts": counts.tolist(),
         "vegetation_model": clf.vegetation_ is not None,
+        "context": list(clf.context),
         "skipped": list(data_set.skipped),
     }
 
@@ -90,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     extra = " (+ vegetation pixel model)" if summary["vegetation_model"] else ""
+    if summary["context"]:
+        extra += f" (+ context stage: {', '.join(summary['context'])})"
     print(f"saved {args.kind} model{extra} with classes {summary['classes']} to {args.out}")
     return 0
 
