@@ -137,6 +137,17 @@ def test_concurrent_writers_of_one_folder_leave_whole_images(tmp_path):
         )
 
 
+def test_progress_bar_counts_rendered_images_and_stays_quiet_on_a_cache_hit(tmp_path, capsys):
+    """``progress=True`` reports every rendered image (3 splits x 3 classes here) on
+    stderr; a second call finds the complete cache and renders, so reports, nothing."""
+    sizes = {"train": 2, "val": 1, "test": 1}
+    write_weed_dataset(tmp_path / "ds", sizes=sizes, size=32, progress=True)
+    err = capsys.readouterr().err
+    assert "rendering weeds" in err and f"{4 * len(SPECIES)}/{4 * len(SPECIES)}" in err
+    write_weed_dataset(tmp_path / "ds", sizes=sizes, size=32, progress=True)
+    assert "rendering weeds" not in capsys.readouterr().err
+
+
 def test_loader_skips_corrupt_and_rejects_empty(tmp_path):
     for name in ("a", "b"):
         (tmp_path / name).mkdir()

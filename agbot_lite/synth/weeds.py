@@ -35,6 +35,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from tqdm import tqdm
 
 from agbot_lite.config import repo_root
 from agbot_lite.thesis import SPECIES  # the class names, alphabetical (table 4.6: C, P, R)
@@ -468,8 +469,12 @@ def write_weed_dataset(
     classes: tuple[str, ...] = SPECIES,
     params: RenderParams = DEFAULT_PARAMS,
     sizes: dict[str, int] | None = None,
+    progress: bool = False,
 ) -> Path:
     """Write ``root/{train,val,test}/<class>/NNNN.png``; reuse it when already complete.
+
+    ``progress=True`` shows a tqdm bar over the images while a dataset is rendered (none
+    when the cache already holds it); it advances one split at a time.
 
     ``root`` defaults to a folder in :func:`cache_dir` named after the arguments' hash, so
     repeated calls with the same arguments render only once.  Splits use different seeds
@@ -486,8 +491,17 @@ def write_weed_dataset(
     done = root / ".complete"
     if done.exists() and done.read_text() == key:
         return root
+    bar = tqdm(
+        total=sum(sizes.values()) * len(classes),
+        desc="rendering weeds",
+        unit="image",
+        disable=not progress,
+        leave=False,
+        mininterval=0,  # one update per split: show each
+    )
     for k, (split, n) in enumerate(sizes.items()):
         data = make_weed_dataset(n, size, seed * 1000 + 17 * k + 1, classes, params)
+        bar.update(len(data.labels))
         for c in classes:
             (root / split / c).mkdir(parents=True, exist_ok=True)
         counters = dict.fromkeys(classes, 0)
@@ -499,6 +513,7 @@ def write_weed_dataset(
             partial = path.with_name(f".{path.name}.{os.getpid()}-{threading.get_ident()}.part")
             partial.write_bytes(encoded.tobytes())
             os.replace(partial, path)
+    bar.close()
     done.write_text(key)
     return root
 
