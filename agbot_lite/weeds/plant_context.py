@@ -177,7 +177,8 @@ def row_distances(
 CONTEXT_NAMES = SHAPE_SPECTRAL_NAMES + ("row_distance", "row_distance_crop_weighted")
 #: The context ``weeds-train`` uses on CWFID folders: every shape and spectral column and
 #: the crop-weighted row distance (grouped 5-fold CV over the 39 shared images: 0.940
-#: against 0.909 without context; docs/weeds.md has the other candidates).
+#: against 0.909 without context, 0.934 when the variant is also chosen inside each
+#: training fold, i.e. without selection bias; docs/weeds.md has the other candidates).
 CWFID_CONTEXT = SHAPE_SPECTRAL_NAMES + ("row_distance_crop_weighted",)
 
 
