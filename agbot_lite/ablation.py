@@ -131,9 +131,10 @@ def measure(run: PipelineRun) -> Measures:
                     row_m, detection, configs, float(np.mean(has)), fault_frames)
 
 
-#: Rows of the ablation table (the issue's ladder plus the baselines).  The raw cameras are
-#: named by position only: which one a pass disturbs depends on the pass (the right camera
-#: in the faulty one, the left in the occluded one), and the table's notes say it.
+#: Rows of the ablation table (the ladder from single cameras to fused decisions, plus the
+#: baselines).  The raw cameras are named by position only: which one a pass disturbs
+#: depends on the pass (the right camera in the faulty one, the left in the occluded one),
+#: and the table's notes say it.
 ABLATION_ROWS = (
     ("single camera raw (left)", "raw left"),
     ("single camera raw (centre)", "raw centre"),

@@ -1,6 +1,6 @@
 """Chapter 4 benchmark: ``weeds-train`` on the 39 CWFID images with the transfer model.
 
-Acceptance (issue 13): the command finishes in at most 10 minutes on 2 cores.  Printed:
+Target: the command finishes in at most 10 minutes on 2 cores.  Printed:
 wall time and CPU time (user + system of this process and its threads; on a shared
 machine the wall time includes waiting for a core, the CPU time does not), split into
 loading + patches, plant context (shape, spectral, row), backbone features of the 8
