@@ -186,3 +186,15 @@ def test_selected_refits_only_the_winning_seed():
     assert selected.confidence == pytest.approx(row_confidence(weights, list(selected.rows)))
     assert selected.confidence >= plain.confidence - 1e-12
     assert len(every.rows) == len(selected.rows) == 3
+
+
+@pytest.mark.parametrize("spacing_bottom", [90.0, 100.0])
+def test_windows_cut_by_the_border_do_not_pull_the_fit(spacing_bottom):
+    """Wide rows whose outer windows the image border cuts: only whole windows are fitted
+    (a cut window's plant centre lies inside the image, off the row), so the fit started
+    on the truth stays on it (about 0.004 spacings off on average with cut windows)."""
+    weights, truth = _bent_field(bend=6.0, spacing_bottom=spacing_bottom, row_width=0.4)
+    start = truth.columns(np.array([-1, 0, 1]))
+    out = fit_perspective(weights, start)
+    assert out is not None
+    assert np.mean(np.abs(out - start) / truth.spacing[:, None]) < 0.002

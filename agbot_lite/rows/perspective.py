@@ -304,7 +304,10 @@ def fit_perspective(
         x = c[:, None] + k[None, :] * d[:, None]
         found, mass = window_centroids(a0, a1, x, fraction * dpos[:, None] * np.ones_like(x),
                                        w, return_mass=True)
-        inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
+        # only windows wholly inside the image: a window cut by the border has its plant
+        # centre pulled towards the image (the fit would follow it)
+        hw = fraction * dpos[:, None]
+        inside = (x - hw > 0) & (x + hw < w - 1)
         iy, ik = np.nonzero(np.isfinite(found) & inside)
         if len(iy) < 20:
             return None
