@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -490,6 +490,21 @@ class Carolif:
         ``hypotheses`` selection are refitted (about a third of the cost with three seeds;
         on crbd-dev 0.002 lower, docs/rows.md).  Needs ``refine=True``; off by default, True
         in the curved CRBD setting (chosen by cross-validation).
+    alias_check:
+        After the seeds' rows are found (before the selection), test each for a half-spacing
+        alias (:func:`agbot_lite.rows.spacing.alias_parity`: every second row is as empty
+        as the gaps); when most seeds' rows are aliases, refit those at twice their spacing
+        and keep a refit the plants follow at least as well.  Needs ``refine=True``; off by
+        default, True in the curved CRBD setting (docs/rows.md).
+    retry_below, retry_scale:
+        When the rows found have a :func:`~agbot_lite.rows.plant_score.row_confidence` below
+        ``retry_below``, detect again expecting rows ``retry_scale`` times as far apart and
+        as wide (``row_distance`` and ``min_cluster_size`` scaled) and keep those rows if
+        their confidence is higher and at least ``retry_below``: for dense, narrow rows,
+        which the fixed row distance merges or deletes.  ``retry_below=0`` (default)
+        never retries; the curved CRBD setting retries below 0.1 with half the row
+        distance and cluster size (chosen by cross-validation, docs/rows.md).  A frame
+        that retries costs about twice the time (on crbd-dev 5 % of the frames).
     """
 
     def __init__(
@@ -527,6 +542,9 @@ class Carolif:
         min_confidence: float = MIN_CONFIDENCE,
         geometry_fallback: bool = False,
         perspective: bool | str = False,
+        alias_check: bool = False,
+        retry_below: float = 0.0,
+        retry_scale: float = 0.5,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -560,6 +578,9 @@ class Carolif:
         self.min_confidence = min_confidence
         self.geometry_fallback = geometry_fallback
         self.perspective = perspective
+        self.alias_check = alias_check
+        self.retry_below = retry_below
+        self.retry_scale = retry_scale
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -595,6 +616,9 @@ class Carolif:
         "geometry_fallback": flag(),
         "perspective": lambda v: None if flag()(v) is None or (
             isinstance(v, str) and v == "selected") else "True, False or 'selected'",
+        "alias_check": flag(),
+        "retry_below": number(0, 1),
+        "retry_scale": number(0, 1, lo_open=True, hi_open=True),
     }
 
     def _check_params(self) -> None:
@@ -602,6 +626,9 @@ class Carolif:
         if self.perspective and not self.refine:  # the perspective fit starts from the joint model
             raise ValueError("Carolif: perspective=True needs refine=True (it refits the joint "
                              "model's rows), got refine=False")
+        if self.alias_check and not self.refine:  # a doubled start is refitted by it
+            raise ValueError("Carolif: alias_check=True needs refine=True (the doubled rows "
+                             "are refitted by the joint model), got refine=False")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -776,6 +803,10 @@ class Carolif:
         candidates = [self._rows_from_clusters(clusters, rgb, homography, follow, weights,
                                                self.random_state + k, timings, sums)
                       for k in range(self.hypotheses)]
+        if self.alias_check:  # (needs refine=True, so weights and sums exist)
+            t_alias = time.perf_counter()
+            candidates = self._undo_aliases(candidates, rgb, weights, sums)
+            timings["alias"] = (time.perf_counter() - t_alias) * 1e3
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
@@ -809,7 +840,7 @@ class Carolif:
                       f"{self.min_confidence}: the plants show no row pattern")
         if reason:
             image_rows = []
-        return CarolifResult(
+        result = CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
             timings=timings,
@@ -828,6 +859,37 @@ class Carolif:
             confidence=confidence,
             reason=reason,
         )
+        if confidence < self.retry_below:
+            return self._retry_dense(result, rgb)
+        return result
+
+    def _retry_dense(self, result: CarolifResult, rgb: np.ndarray) -> CarolifResult:
+        """``result`` or, if the plants follow them better, the rows of a second run that
+        expects rows ``retry_scale`` times as far apart and as wide (``row_distance`` and
+        ``min_cluster_size`` scaled; every other setting the same, no further retry).
+        Its timings are the first run's plus ``"retry"``, the second run's total.
+
+        The fixed top view and row distance suit most CRBD fields; where rows are narrower
+        and denser, the row-distance check deletes the clusters of neighbouring rows and the
+        rows found do not follow the plants (a low :func:`row_confidence`).  The second run's
+        result is kept when its confidence is higher and at least ``retry_below`` (a
+        half-spacing alias of the true rows is caught by ``alias_check``, not by the
+        confidence).
+        """
+        params = self.get_params()
+        params.update(
+            row_distance=self.row_distance * self.retry_scale,
+            min_cluster_size=max(2, int(round(self.min_cluster_size * self.retry_scale))),
+            retry_below=0.0,
+        )
+        second = type(self)(**params).detect(rgb)
+        # the first run's steps, and the whole second run as one entry
+        timings = {**result.timings, "retry": sum(second.timings.values())}
+        # kept only when it reaches the confidence the first run missed: rows the plants
+        # follow better, and not just chance clusters (noise gives dense ones, about 0.07)
+        if second.confidence > result.confidence and second.confidence >= self.retry_below:
+            return replace(second, timings=timings)
+        return replace(result, timings=timings)
 
     def _extends(self) -> bool:
         return bool(self.curved if self.extend is None else self.extend)
@@ -891,6 +953,48 @@ class Carolif:
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
         return kept, rejected, image_rows, seed_rows
+
+    def _undo_aliases(self, candidates: list[tuple], rgb: np.ndarray, weights: np.ndarray,
+                      sums: tuple[np.ndarray, ...]) -> list[tuple]:
+        """Seeds' rows at half the true spacing replaced by a refit at twice their spacing.
+
+        Only when more than half of the seeds' rows are aliases
+        (:func:`agbot_lite.rows.spacing.alias_parity`): one seed's poor rows (a central row
+        on a weed) can look like an alias, an alias of the image's evidence shows in most
+        seeds.  Each flagged seed's doubled start is refitted as a seed's rows are (joint
+        model, then the perspective model if on) and kept when its
+        :func:`row_confidence` is at least the alias's (see :mod:`agbot_lite.rows.spacing`).
+        """
+        from agbot_lite.rows.base import rows_to_columns
+        from agbot_lite.rows.perspective import columns_to_rows
+        from agbot_lite.rows.spacing import alias_parity, doubled_columns
+
+        h, w = rgb.shape[:2]
+        parities = []
+        for _, _, rows, _ in candidates:
+            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+            ok = cols is not None and bool(np.isfinite(cols).all())
+            parities.append(alias_parity(weights, cols, sums=sums[1:]) if ok else None)
+        if 2 * sum(p is not None for p in parities) <= len(candidates):
+            return candidates
+        out = []
+        for k, (candidate, parity) in enumerate(zip(candidates, parities, strict=True)):
+            if parity is None:
+                out.append(candidate)
+                continue
+            kept, rejected, rows, seed_rows = candidate
+            start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
+                                    support=int(max(r.support for r in rows)))
+            extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
+                     else dict(joint_degrees=(1, 1)))
+            refit = refine_rows(rgb, start, random_state=self.random_state + k,
+                                weights=weights, sums=sums, **extra) or start
+            if self.perspective:
+                refit = self._perspective_refit(refit, rgb, weights, sums)[0]
+            if row_confidence(weights, refit) >= row_confidence(weights, rows):
+                candidate = (kept, rejected, refit, seed_rows)
+            out.append(candidate)
+        return out
 
     def _perspective_refit(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
