@@ -8,7 +8,7 @@ import pytest
 from agbot_lite.rows.evaluate import crda, rows_to_columns
 from agbot_lite.rows.perspective import columns_to_rows
 from agbot_lite.rows.plant_score import plant_weights
-from agbot_lite.rows.spacing import alias_parity, doubled_columns, row_densities
+from agbot_lite.rows.spacing import alias_parity, doubled_columns, row_densities, undo_aliases
 from agbot_lite.rows.synthetic import row_field
 
 SPACING = 90.0
@@ -69,12 +69,12 @@ def test_detector_undoes_an_alias_most_seeds_agree_on():
     detector = make_detector("carolif-curved")
     assert detector.alias_check
     sums = refine_sums(weights)
-    out = detector._undo_aliases(_candidates(truth, (0.5, 0.5, 1.0)), image, weights, sums)
+    out = undo_aliases(detector, _candidates(truth, (0.5, 0.5, 1.0)), image, weights, sums)
     for _, _, rows, _ in out:
         assert crda(rows_to_columns(rows, *image.shape[:2]), truth) > 0.9
     # one alias among three seeds is left alone (one seed's poor rows can look like one)
     alone = _candidates(truth, (0.5, 1.0, 1.0))
-    kept = detector._undo_aliases(alone, image, weights, sums)
+    kept = undo_aliases(detector, alone, image, weights, sums)
     assert all(a[2] is b[2] for a, b in zip(alone, kept, strict=True))
 
 

@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -805,7 +805,9 @@ class Carolif:
                       for k in range(self.hypotheses)]
         if self.alias_check:  # (needs refine=True, so weights and sums exist)
             t_alias = time.perf_counter()
-            candidates = self._undo_aliases(candidates, rgb, weights, sums)
+            from agbot_lite.rows.spacing import undo_aliases
+
+            candidates = undo_aliases(self, candidates, rgb, weights, sums)
             timings["alias"] = (time.perf_counter() - t_alias) * 1e3
         scores: list[float] = []
         if self.hypotheses > 1:
@@ -859,37 +861,11 @@ class Carolif:
             confidence=confidence,
             reason=reason,
         )
-        if confidence < self.retry_below:
-            return self._retry_dense(result, rgb)
+        if confidence < self.retry_below:  # dense, narrow rows? (rows.spacing.retry_dense)
+            from agbot_lite.rows.spacing import retry_dense
+
+            return retry_dense(self, result, rgb)
         return result
-
-    def _retry_dense(self, result: CarolifResult, rgb: np.ndarray) -> CarolifResult:
-        """``result`` or, if the plants follow them better, the rows of a second run that
-        expects rows ``retry_scale`` times as far apart and as wide (``row_distance`` and
-        ``min_cluster_size`` scaled; every other setting the same, no further retry).
-        Its timings are the first run's plus ``"retry"``, the second run's total.
-
-        The fixed top view and row distance suit most CRBD fields; where rows are narrower
-        and denser, the row-distance check deletes the clusters of neighbouring rows and the
-        rows found do not follow the plants (a low :func:`row_confidence`).  The second run's
-        result is kept when its confidence is higher and at least ``retry_below`` (a
-        half-spacing alias of the true rows is caught by ``alias_check``, not by the
-        confidence).
-        """
-        params = self.get_params()
-        params.update(
-            row_distance=self.row_distance * self.retry_scale,
-            min_cluster_size=max(2, int(round(self.min_cluster_size * self.retry_scale))),
-            retry_below=0.0,
-        )
-        second = type(self)(**params).detect(rgb)
-        # the first run's steps, and the whole second run as one entry
-        timings = {**result.timings, "retry": sum(second.timings.values())}
-        # kept only when it reaches the confidence the first run missed: rows the plants
-        # follow better, and not just chance clusters (noise gives dense ones, about 0.07)
-        if second.confidence > result.confidence and second.confidence >= self.retry_below:
-            return replace(second, timings=timings)
-        return replace(result, timings=timings)
 
     def _extends(self) -> bool:
         return bool(self.curved if self.extend is None else self.extend)
@@ -953,48 +929,6 @@ class Carolif:
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
         return kept, rejected, image_rows, seed_rows
-
-    def _undo_aliases(self, candidates: list[tuple], rgb: np.ndarray, weights: np.ndarray,
-                      sums: tuple[np.ndarray, ...]) -> list[tuple]:
-        """Seeds' rows at half the true spacing replaced by a refit at twice their spacing.
-
-        Only when more than half of the seeds' rows are aliases
-        (:func:`agbot_lite.rows.spacing.alias_parity`): one seed's poor rows (a central row
-        on a weed) can look like an alias, an alias of the image's evidence shows in most
-        seeds.  Each flagged seed's doubled start is refitted as a seed's rows are (joint
-        model, then the perspective model if on) and kept when its
-        :func:`row_confidence` is at least the alias's (see :mod:`agbot_lite.rows.spacing`).
-        """
-        from agbot_lite.rows.base import rows_to_columns
-        from agbot_lite.rows.perspective import columns_to_rows
-        from agbot_lite.rows.spacing import alias_parity, doubled_columns
-
-        h, w = rgb.shape[:2]
-        parities = []
-        for _, _, rows, _ in candidates:
-            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
-            ok = cols is not None and bool(np.isfinite(cols).all())
-            parities.append(alias_parity(weights, cols, sums=sums[1:]) if ok else None)
-        if 2 * sum(p is not None for p in parities) <= len(candidates):
-            return candidates
-        out = []
-        for k, (candidate, parity) in enumerate(zip(candidates, parities, strict=True)):
-            if parity is None:
-                out.append(candidate)
-                continue
-            kept, rejected, rows, seed_rows = candidate
-            start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
-                                    support=int(max(r.support for r in rows)))
-            extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
-                     else dict(joint_degrees=(1, 1)))
-            refit = refine_rows(rgb, start, random_state=self.random_state + k,
-                                weights=weights, sums=sums, **extra) or start
-            if self.perspective:
-                refit = self._perspective_refit(refit, rgb, weights, sums)[0]
-            if row_confidence(weights, refit) >= row_confidence(weights, rows):
-                candidate = (kept, rejected, refit, seed_rows)
-            out.append(candidate)
-        return out
 
     def _perspective_refit(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,

@@ -21,12 +21,16 @@ spacing from a crop row (as empty as a gap for thin rows, denser for wide ones),
 half as dense as its neighbours (above the gap level) trips it.
 
 :func:`doubled_columns` then gives the start at twice the spacing, centred on the strong
-rows.  The detector (``Carolif(alias_check=True)``) undoes an alias only when most of its
-seeds agree the spacing is an alias (a single seed's poor rows, e.g. a centre row pulled
-onto a weed, also look like one), refits the doubled start with its usual refinement and
-keeps the refit only if the plants follow it at least as well (``row_confidence``: at the
-true spacing the coherence is the row pattern's fundamental, at the alias its second
-harmonic, which is never stronger for rows of a natural, single-peaked profile).
+rows.  The detector (``Carolif(alias_check=True)``, :func:`undo_aliases`) undoes an alias
+only when most of its seeds agree the spacing is an alias (a single seed's poor rows, e.g.
+a centre row pulled onto a weed, also look like one), refits the doubled start with its
+usual refinement and keeps the refit only if the plants follow it at least as well
+(``row_confidence``: at the true spacing the coherence is the row pattern's fundamental, at
+the alias its second harmonic, which is never stronger for rows of a natural, single-peaked
+profile).
+
+:func:`retry_dense` is the detector's other spacing step (``Carolif(retry_below=...)``):
+when the rows found hardly follow the plants, detect again expecting denser, narrower rows.
 Measured on crbd-dev in docs/rows.md.
 """
 
@@ -136,3 +140,98 @@ def doubled_columns(columns: np.ndarray, parity: int, width: int) -> np.ndarray:
     elif parity != 0:
         raise ValueError(f"parity must be 0 or 1, got {parity!r}")
     return np.column_stack([c - 2 * d, c, c + 2 * d])
+
+
+def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np.ndarray,
+                 sums: tuple[np.ndarray, ...]) -> list[tuple]:
+    """``Carolif(alias_check=True)``'s step: seeds' rows at half the true spacing replaced
+    by a refit at twice their spacing.
+
+    Parameters
+    ----------
+    detector : agbot_lite.rows.carolif.Carolif
+        The detector (its ``curved``, ``perspective`` and ``random_state`` settings).
+    candidates : list of tuple
+        Per seed ``(kept, rejected, image_rows, seed_rows)``, as the detector builds them.
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3).
+    weights : numpy.ndarray
+        (H, W) plant weights (:func:`agbot_lite.rows.plant_score.plant_weights`).
+    sums : tuple of numpy.ndarray
+        :func:`agbot_lite.rows.refine.refine_sums` of ``weights``.
+
+    Returns
+    -------
+    list of tuple
+        ``candidates``, unchanged unless more than half of the seeds' rows are aliases
+        (:func:`alias_parity`: one seed's poor rows, e.g. a central row on a weed, can look
+        like one; an alias of the image's evidence shows in most seeds).  Then each flagged
+        seed's doubled start is refitted as a seed's rows are (joint model, then the
+        perspective model if on) and replaces the alias when its ``row_confidence`` is at
+        least the alias's.
+    """
+    from agbot_lite.rows.base import rows_to_columns
+    from agbot_lite.rows.perspective import columns_to_rows
+    from agbot_lite.rows.plant_score import row_confidence
+    from agbot_lite.rows.refine import refine_rows
+
+    h, w = rgb.shape[:2]
+    parities = []
+    for _, _, rows, _ in candidates:
+        cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+        ok = cols is not None and bool(np.isfinite(cols).all())
+        parities.append(alias_parity(weights, cols, sums=sums[1:]) if ok else None)
+    if 2 * sum(p is not None for p in parities) <= len(candidates):
+        return candidates
+    out = []
+    for k, (candidate, parity) in enumerate(zip(candidates, parities, strict=True)):
+        if parity is None:
+            out.append(candidate)
+            continue
+        kept, rejected, rows, seed_rows = candidate
+        start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
+                                support=int(max(r.support for r in rows)))
+        extra = (dict(degree=2, joint_degrees=(3, 2)) if detector.curved
+                 else dict(joint_degrees=(1, 1)))
+        refit = refine_rows(rgb, start, random_state=detector.random_state + k,
+                            weights=weights, sums=sums, **extra) or start
+        if detector.perspective:
+            refit = detector._perspective_refit(refit, rgb, weights, sums)[0]
+        if row_confidence(weights, refit) >= row_confidence(weights, rows):
+            candidate = (kept, rejected, refit, seed_rows)
+        out.append(candidate)
+    return out
+
+
+def retry_dense(detector, result, rgb: np.ndarray):
+    """``Carolif(retry_below=...)``'s step: ``result`` or, if the plants follow them better,
+    the rows of a second run that expects rows ``retry_scale`` times as far apart and as
+    wide (``row_distance`` and ``min_cluster_size`` scaled; every other setting the same,
+    no further retry).
+
+    The fixed top view and row distance suit most CRBD fields; where rows are narrower and
+    denser, the row-distance check deletes the clusters of neighbouring rows and the rows
+    found do not follow the plants (a low ``row_confidence``).  The second run's result is
+    kept when its confidence is higher and at least ``retry_below`` (a half-spacing alias
+    of the true rows is caught by the alias check, not by the confidence).  Either way the
+    returned result's timings are the first run's plus ``"retry"``, the second run's total.
+
+    ``detector``: the :class:`~agbot_lite.rows.carolif.Carolif` that found ``result``
+    (a ``CarolifResult``) in the uint8 (H, W, 3) RGB image ``rgb``.
+    """
+    from dataclasses import replace
+
+    params = detector.get_params()
+    params.update(
+        row_distance=detector.row_distance * detector.retry_scale,
+        min_cluster_size=max(2, int(round(detector.min_cluster_size * detector.retry_scale))),
+        retry_below=0.0,
+    )
+    second = type(detector)(**params).detect(rgb)
+    # the first run's steps, and the whole second run as one entry
+    timings = {**result.timings, "retry": sum(second.timings.values())}
+    # kept only when it reaches the confidence the first run missed: rows the plants follow
+    # better, and not just chance clusters (noise gives dense ones, about 0.07)
+    if second.confidence > result.confidence and second.confidence >= detector.retry_below:
+        return replace(second, timings=timings)
+    return replace(result, timings=timings)
