@@ -32,7 +32,10 @@ CRBD_SETTINGS: dict = {
 #: Extra settings per method (on top of CRBD_SETTINGS).
 METHOD_SETTINGS: dict[str, dict] = {
     "carolif": {"min_cluster_size": 50, "refine": True, "max_fit_points": 200, "min_exg": 0.03,
-                "subsample": "grid", "geometry_fallback": True},
+                "subsample": "grid", "geometry_fallback": True, "geometry_rescue": True,
+                # chosen by cross-validation on crbd-dev (docs/rows.md, "rows-straight")
+                "joint_options": {"whole_windows": True,
+                                  "fractions": (0.35, 0.3, 0.25, 0.2, 0.15, 0.1)}},
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
                        "subsample": "grid", "hypotheses": 3, "geometry_fallback": True,
                        "perspective": True},

@@ -57,7 +57,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agbot_lite.rows.base import Detection, RowCurve, sort_rows
+from agbot_lite.rows.base import Detection, RowCurve, rows_to_columns, sort_rows
 from agbot_lite.rows.frontend import (
     FRONT_END_RULES,
     check_params,
@@ -376,6 +376,18 @@ def ransac_row(
     return RowCurve(coef, float(yi.min()), float(yi.max()), int(inliers.sum()))
 
 
+def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool:
+    """Whether the spacing of the three central rows is larger at the top of the image than
+    at the bottom: impossible for rows on flat ground seen from above (they converge towards
+    the horizon, above the rows), so such rows are a wrong pattern."""
+    cols = rows_to_columns(rows, height, width)
+    ok = np.flatnonzero(np.isfinite(cols).all(axis=1))
+    if len(ok) < 2:
+        return False
+    d = np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0
+    return bool(d[0] > d[-1])
+
+
 class Carolif:
     """CAROLIF crop-row detector (thesis Algorithm 1), scikit-learn style.
 
@@ -480,6 +492,22 @@ class Carolif:
         own geometry instead (:func:`agbot_lite.rows.joint.rows_from_geometry`; the rows
         then pass the same ``min_confidence`` gate).  Off by default; the CRBD settings
         turn it on.
+    geometry_rescue:
+        Also start from the image's geometry when the clusters' rows would fail the
+        ``min_confidence`` gate or their spacing grows towards the image top (impossible
+        for rows on flat ground below the horizon): the clusters locked onto a wrong
+        pattern.  The geometry's rows (through the joint model with ``joint_options``,
+        without the geometry's own strength gate) are kept when their
+        :func:`~agbot_lite.rows.plant_score.row_confidence` is higher; they then pass the
+        same gate.  With ``geometry_fallback`` too, the fewer-than-two-rows case goes the
+        same way (no strength gate either).  Costs the geometry search (about 25 ms) on the frames
+        that need it only.  Off by default; on in the straight CRBD setting.
+    joint_options:
+        Extra keyword arguments of the joint model's fit
+        (:func:`agbot_lite.rows.joint.fit_rows`: ``fractions``, ``whole_windows``, ...)
+        in the refinement and the geometry rescue; None = its defaults.  The straight CRBD
+        setting uses whole windows and windows narrowing to 0.1 spacing (docs/rows.md,
+        "rows-straight").
     perspective:
         After the refinement, refit each seed's rows with the perspective row model
         (:func:`agbot_lite.rows.perspective.perspective_rows`: a shift tracker, then
@@ -526,6 +554,8 @@ class Carolif:
         hypotheses: int = 1,
         min_confidence: float = MIN_CONFIDENCE,
         geometry_fallback: bool = False,
+        geometry_rescue: bool = False,
+        joint_options: dict | None = None,
         perspective: bool | str = False,
     ):
         self.roi = roi
@@ -559,6 +589,8 @@ class Carolif:
         self.hypotheses = hypotheses
         self.min_confidence = min_confidence
         self.geometry_fallback = geometry_fallback
+        self.geometry_rescue = geometry_rescue
+        self.joint_options = joint_options
         self.perspective = perspective
         self._check_params()
 
@@ -593,6 +625,8 @@ class Carolif:
         "hypotheses": number(1, integer=True),
         "min_confidence": number(0, 1),
         "geometry_fallback": flag(),
+        "geometry_rescue": flag(),
+        "joint_options": lambda v: None if v is None or isinstance(v, dict) else "None or a dict",
         "perspective": lambda v: None if flag()(v) is None or (
             isinstance(v, str) and v == "selected") else "True, False or 'selected'",
     }
@@ -602,6 +636,19 @@ class Carolif:
         if self.perspective and not self.refine:  # the perspective fit starts from the joint model
             raise ValueError("Carolif: perspective=True needs refine=True (it refits the joint "
                              "model's rows), got refine=False")
+        if self.joint_options:
+            import inspect
+
+            from agbot_lite.rows.joint import fit_rows
+
+            # the refinement passes the model, the observed rows and the degrees itself
+            allowed = set(inspect.signature(fit_rows).parameters) - {
+                "s0", "s1", "centre", "spacing", "degrees", "rows_y", "image_shape"}
+            unknown = sorted(set(self.joint_options) - allowed)
+            if unknown:
+                raise ValueError(f"Carolif: joint_options takes keyword arguments of "
+                                 f"rows.joint.fit_rows ({', '.join(sorted(allowed))}), "
+                                 f"got {', '.join(map(repr, unknown))}")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -790,7 +837,11 @@ class Carolif:
             image_rows, bent_score = self._perspective_refit(image_rows, rgb, weights, sums)
             confidence = bent_score if bent_score is not None else confidence
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
-        if self.geometry_fallback and len(image_rows) < 2:
+        if self.geometry_rescue and (len(image_rows) >= 2 or self.geometry_fallback):
+            weights = plant_weights(rgb) if weights is None else weights
+            image_rows, confidence = self._geometry_rescue(image_rows, confidence, weights,
+                                                           timings)
+        elif self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
             # geometry (vanishing point and spacing from the plants' periodicity)
             from agbot_lite.rows.joint import rows_from_geometry
@@ -828,6 +879,33 @@ class Carolif:
             confidence=confidence,
             reason=reason,
         )
+
+    def _geometry_rescue(
+        self, rows: list[RowCurve], confidence: float | None, weights: np.ndarray,
+        timings: dict[str, float],
+    ) -> tuple[list[RowCurve], float]:
+        """The rows, or the rows started from the image's own geometry
+        (:func:`agbot_lite.rows.joint.rows_from_geometry`) when the clusters gave fewer than
+        two rows, or rows that would fail the ``min_confidence`` gate or whose spacing grows
+        towards the top (:func:`_spacing_grows_upward`): the clusters locked onto a wrong
+        pattern.  The geometry's rows replace rows only with a higher
+        :func:`row_confidence`.  Returns the rows and their confidence."""
+        if len(rows) >= 2 and confidence is None:
+            confidence = row_confidence(weights, rows)
+        if (len(rows) >= 2 and confidence >= self.min_confidence
+                and not _spacing_grows_upward(rows, *weights.shape)):
+            return rows, confidence
+        from agbot_lite.rows.joint import rows_from_geometry
+
+        t0 = time.perf_counter()
+        # no strength gate of the geometry's own: its rows pass min_confidence like any rows
+        rescued = rows_from_geometry(weights, curved=self.curved, min_strength=0.0,
+                                     fit_options=self.joint_options)
+        score = row_confidence(weights, rescued)
+        timings["rescue"] = (time.perf_counter() - t0) * 1e3
+        if len(rows) < 2 or score > confidence:
+            return rescued, score
+        return rows, confidence
 
     def _extends(self) -> bool:
         return bool(self.curved if self.extend is None else self.extend)
@@ -878,7 +956,7 @@ class Carolif:
             extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
                      else dict(joint_degrees=(1, 1)))
             refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights,
-                                  sums=sums, **extra)
+                                  sums=sums, joint_options=self.joint_options, **extra)
             if refined is not None:
                 seed_rows = sort_rows(image_rows, bottom)
                 image_rows = refined

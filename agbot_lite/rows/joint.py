@@ -107,6 +107,7 @@ def fit_rows(
     tukey: float = 0.15,
     rows_y: np.ndarray | None = None,
     image_shape: tuple[int, int] | None = None,
+    whole_windows: bool = False,
 ) -> JointRows | None:
     """Fit the joint model ``x = c(y) + k d(y)`` to the plants (see module docstring).
 
@@ -134,6 +135,12 @@ def fit_rows(
         some image rows; then ``row_step`` is not used and ``image_shape`` is required.
     image_shape : tuple of int, optional
         (height, width) of the image; default ``s0``'s.
+    whole_windows : bool, default=False
+        Observe a row only where its whole window lies inside the image.  A window cut by
+        the image border holds only the inner part of its row, so its centroid is pulled
+        towards the image centre (by up to half the window), which shrinks the fitted
+        spacing where the outer rows leave the image.  False: windows whose centre is
+        within half a spacing of the image count, clipped (the curved option's setting).
 
     Returns
     -------
@@ -165,9 +172,12 @@ def fit_rows(
             return None
         dpos = np.maximum(np.abs(d), 2.0)
         x = c[:, None] + k[None, :] * d[:, None]
-        found, mass = window_centroids(a0, a1, x, fraction * dpos[:, None] * np.ones_like(x), w,
-                                       return_mass=True)
-        inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
+        half = fraction * dpos[:, None] * np.ones_like(x)
+        found, mass = window_centroids(a0, a1, x, half, w, return_mass=True)
+        if whole_windows:  # a window cut by the image border has its centroid pulled inwards
+            inside = (x - half >= 0) & (x + half <= w - 1)
+        else:
+            inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
         ok = np.isfinite(found) & inside
         iy, ik = np.nonzero(ok)
         if len(iy) < 10:
@@ -215,13 +225,15 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
 
 
 def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
-                       min_strength: float = 0.2) -> list[RowCurve]:
+                       min_strength: float = 0.2,
+                       fit_options: dict | None = None) -> list[RowCurve]:
     """Rows -1, 0, 1 from the image alone: :func:`~agbot_lite.rows.geometry.estimate_geometry`
     as the start of :func:`fit_rows` (straight lines, or degrees (3, 2) with ``curved``).
 
-    For when the clusters found fewer than two rows.  Returns [] when the plants show no
-    row pattern (periodicity strength below ``min_strength``) or the fit breaks the
-    constraints of :func:`check_rows`.
+    For when the clusters found fewer than two rows (or rows the plants do not follow,
+    ``Carolif(geometry_rescue=True)``).  ``fit_options`` are extra keyword arguments of
+    :func:`fit_rows`.  Returns [] when the plants show no row pattern (periodicity strength
+    below ``min_strength``) or the fit breaks the constraints of :func:`check_rows`.
     """
     from agbot_lite.rows.geometry import estimate_geometry
     from agbot_lite.rows.plant_score import running_sums
@@ -231,7 +243,7 @@ def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
         return []
     s0, s1 = running_sums(weights)
     joint = fit_rows(s0, s1, geometry.centre, geometry.spacing,
-                     degrees=(3, 2) if curved else (1, 1))
+                     degrees=(3, 2) if curved else (1, 1), **(fit_options or {}))
     if joint is None or check_rows(joint) is not None:
         return []
     return joint.rows()

@@ -125,6 +125,7 @@ def refine_rows(
     weights: np.ndarray | None = None,
     joint_degrees: tuple[int, int] | None = None,
     sums: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    joint_options: dict | None = None,
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -169,6 +170,9 @@ def refine_rows(
         (1, 1) for straight rows and (3, 2) with ``curved=True``; None = no joint fit.
     sums: :func:`refine_sums` of ``weights`` for this ``row_step``, if already computed
         (the detector computes them once for all its seeds); None = computed here.
+    joint_options: extra keyword arguments of the joint fit
+        (:func:`agbot_lite.rows.joint.fit_rows`, e.g. ``fractions``, ``whole_windows``);
+        None = its defaults.
 
     Returns
     -------
@@ -247,7 +251,7 @@ def refine_rows(
         from agbot_lite.rows.joint import check_rows, fit_rows
 
         joint = fit_rows(s0, s1, coef[:n], coef[n:], degrees=joint_degrees, rows_y=y,
-                         image_shape=(h, w))
+                         image_shape=(h, w), **(joint_options or {}))
         if joint is not None and check_rows(joint, y_lo) is None:
             return [RowCurve(r.coef, r.y_min, r.y_max, support) for r in joint.rows()]
     return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]

@@ -1,0 +1,147 @@
+"""The straight method's joint fit and its geometry rescue (``rows.joint``, ``Carolif``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.base import RowCurve
+from agbot_lite.rows.benchmark import make_detector
+from agbot_lite.rows.carolif import Carolif, _spacing_grows_upward
+from agbot_lite.rows.evaluate import crda, rows_to_columns
+from agbot_lite.rows.joint import fit_rows
+from agbot_lite.rows.plant_score import plant_weights, row_confidence, running_sums
+from agbot_lite.rows.synthetic import row_field
+
+H, W = 240, 320
+
+
+def perspective_rows(d_bottom: float, horizon: float = -60.0, row_width: float = 0.5):
+    """Plant weights (H, W) of straight rows through one vanishing point ``(160, horizon)``:
+    row ``k`` at ``x = 160 + k d(y)``, ``d(y) = d_bottom (y - horizon) / (H - 1 - horizon)``,
+    each ``row_width`` spacings wide; and the true ``c``, ``d`` coefficients (highest first).
+    """
+    y = np.arange(H, dtype=float)[:, None]
+    x = np.arange(W, dtype=float)[None, :]
+    d = d_bottom * (y - horizon) / (H - 1 - horizon)
+    phase = (x - 160.0) / d
+    weights = (np.abs(phase - np.round(phase)) < row_width / 2).astype(float)
+    d_coef = np.array([d_bottom / (H - 1 - horizon), -d_bottom * horizon / (H - 1 - horizon)])
+    return weights, np.array([0.0, 160.0]), d_coef
+
+
+@pytest.mark.parametrize("d_bottom", [150.0, 160.0])
+def test_whole_windows_keep_the_spacing_where_rows_leave_the_image(d_bottom):
+    # rows +-1 reach the image border at the bottom: their plants and windows are cut
+    # there, so a clipped window's centroid lies inwards and the fitted spacing shrinks
+    weights, c_true, d_true = perspective_rows(d_bottom)
+    y = np.arange(H - 1, -1, -2)[::-1]
+    s0, s1 = running_sums(weights[y])
+    start = dict(centre=c_true + [0.0, 3.0], spacing=d_true * [1.0, 0.97])
+    errors = {}
+    for whole in (False, True):
+        fit = fit_rows(s0, s1, rows_y=y, image_shape=(H, W), whole_windows=whole, **start)
+        errors[whole] = (np.polyval(fit.spacing, H - 1) / np.polyval(d_true, H - 1)) - 1
+    assert errors[False] < -0.02  # the clipped windows' bias, 3-6 % of the spacing
+    assert abs(errors[True]) < 0.005
+    # the centre row, far from the border, is right either way
+    assert abs(np.polyval(fit.centre, H - 1) - 160.0) < 1.0
+
+
+def test_whole_windows_change_nothing_away_from_the_border():
+    image, truth = row_field(spacing=50.0, row_width=10.0, seed=3)
+    s0, s1 = running_sums(plant_weights(image))
+    y = np.arange(H)
+    start = dict(centre=np.array([0.0, 160.0 + truth.offset[0] + 2.0]),
+                 spacing=np.array([0.0, 49.0]))
+    a = fit_rows(s0, s1, rows_y=y, image_shape=(H, W), ks=(-1, 0, 1), **start)
+    b = fit_rows(s0, s1, rows_y=y, image_shape=(H, W), ks=(-1, 0, 1), whole_windows=True,
+                 **start)
+    np.testing.assert_allclose(a.centre, b.centre, atol=1e-9)
+    np.testing.assert_allclose(a.spacing, b.spacing, atol=1e-9)
+
+
+def line_rows(x_bottom: tuple[float, float, float], x_top: tuple[float, float, float]):
+    return [RowCurve(np.array([(b - t) / (H - 1), t]), 0.0, H - 1.0, 100)
+            for b, t in zip(x_bottom, x_top, strict=True)]
+
+
+def test_spacing_growing_upwards_is_flagged():
+    # rows converging towards the top (a vanishing point above) are possible, rows
+    # diverging towards it are not
+    assert not _spacing_grows_upward(line_rows((60, 160, 260), (130, 160, 190)), H, W)
+    assert _spacing_grows_upward(line_rows((130, 160, 190), (60, 160, 260)), H, W)
+    assert not _spacing_grows_upward(line_rows((60, 160, 260), (60, 160, 260)), H, W)
+
+
+@pytest.fixture(scope="module")
+def field():
+    weights, c_true, d_true = perspective_rows(110.0, row_width=0.2)
+    rgb = np.where(weights[..., None] > 0, [60, 135, 45], [125, 95, 70]).astype(np.uint8)
+    return rgb, plant_weights(rgb)
+
+
+def true_columns(rows: list[RowCurve]) -> np.ndarray:
+    return rows_to_columns(rows, H, W)
+
+
+def test_rescue_replaces_rows_between_the_plants(field):
+    rgb, weights = field
+    det = make_detector("carolif")
+    # the true rows at the bottom are 50, 160, 270; these lie half a spacing beside them
+    wrong = line_rows((105, 215, 325), (144, 174, 204))
+    score = row_confidence(weights, wrong)
+    assert score < det.min_confidence
+    rows, confidence = det._geometry_rescue(wrong, score, weights, {})
+    cols = true_columns(rows)
+    assert confidence > 0.5 and confidence == pytest.approx(row_confidence(weights, rows))
+    np.testing.assert_allclose(cols[-1], [50.0, 160.0, 270.0], atol=3.0)
+    # rows the plants follow are kept as they are (no geometry search)
+    good = line_rows((50, 160, 270), (143, 160, 177))
+    timings: dict = {}
+    kept, _ = det._geometry_rescue(good, None, weights, timings)
+    assert kept == good and "rescue" not in timings
+
+
+def test_rescue_replaces_rows_whose_spacing_grows_upwards(field):
+    rgb, weights = field
+    det = make_detector("carolif")
+    # on the plants at the bottom, but diverging towards the top
+    wrong = line_rows((50, 160, 270), (20, 160, 300))
+    score = row_confidence(weights, wrong)
+    assert score >= det.min_confidence  # the gate alone would keep them
+    rows, _ = det._geometry_rescue(wrong, score, weights, {})
+    cols = true_columns(rows)
+    assert abs((cols[0, 2] - cols[0, 0]) / 2 - 110.0 * 60 / 299) < 3.0  # converging again
+
+
+def test_rescue_keeps_its_rows_when_the_geometry_is_no_better():
+    # no row pattern at all: the geometry finds nothing better, nothing is invented
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (H, W, 3), dtype=np.uint8)
+    det = make_detector("carolif")
+    result = det.detect(rgb)
+    assert result.rows == () and result.reason
+
+
+def test_the_straight_crbd_setting_finds_the_rows_of_a_synthetic_frame(field):
+    rgb, _ = field
+    image, truth = row_field(spacing=60.0, row_width=10.0, seed=1)
+    for frame, t in ((image, truth),):
+        result = make_detector("carolif").detect(frame)
+        assert crda(rows_to_columns(result.rows, *result.image_shape), t) > 0.9
+    # and of the perspective frame: three rows on the plants, straight lines
+    result = make_detector("carolif").detect(rgb)
+    cols = rows_to_columns(result.rows, H, W)
+    np.testing.assert_allclose(cols[-1], [50.0, 160.0, 270.0], atol=3.0)
+    assert all(len(r.coef) == 2 for r in result.rows)
+
+
+def test_joint_options_are_checked():
+    with pytest.raises(ValueError, match="joint_options takes keyword arguments of "
+                                         "rows.joint.fit_rows.*'whole_window'"):
+        Carolif(refine=True, joint_options={"whole_window": True})
+    with pytest.raises(ValueError, match="joint_options"):
+        Carolif(refine=True, joint_options=[("whole_windows", True)])
+    with pytest.raises(ValueError, match="geometry_rescue"):
+        Carolif(geometry_rescue="yes")
