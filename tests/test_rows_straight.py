@@ -145,3 +145,16 @@ def test_joint_options_are_checked():
         Carolif(refine=True, joint_options=[("whole_windows", True)])
     with pytest.raises(ValueError, match="geometry_rescue"):
         Carolif(geometry_rescue="yes")
+
+
+def test_rescue_belongs_to_the_refinement(field):
+    # the thesis's steps alone (refine=False) are not rescued: wrong rows stay wrong
+    rgb, weights = field
+    thesis = make_detector("carolif", refine=False)
+    refined = make_detector("carolif")
+    calls = []
+    for det in (thesis, refined):
+        det._geometry_rescue = lambda rows, conf, w, t, calls=calls: (calls.append(1),
+                                                                       (rows, conf))[1]
+        det.detect(rgb)
+    assert len(calls) == 1

@@ -500,8 +500,10 @@ class Carolif:
         without the geometry's own strength gate) are kept when their
         :func:`~agbot_lite.rows.plant_score.row_confidence` is higher; they then pass the
         same gate.  With ``geometry_fallback`` too, the fewer-than-two-rows case goes the
-        same way (no strength gate either).  Costs the geometry search (about 25 ms) on the frames
-        that need it only.  Off by default; on in the straight CRBD setting.
+        same way (no strength gate either).  A step of our refinement: only with
+        ``refine=True`` (without it, e.g. the thesis's steps alone, it does nothing).
+        Costs the geometry search (about 25 ms) on the frames that need it only (3 of 57
+        crbd-dev frames, seed 0).  Off by default; on in the straight CRBD setting.
     joint_options:
         Extra keyword arguments of the joint model's fit
         (:func:`agbot_lite.rows.joint.fit_rows`: ``fractions``, ``whole_windows``, ...)
@@ -837,7 +839,8 @@ class Carolif:
             image_rows, bent_score = self._perspective_refit(image_rows, rgb, weights, sums)
             confidence = bent_score if bent_score is not None else confidence
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
-        if self.geometry_rescue and (len(image_rows) >= 2 or self.geometry_fallback):
+        if self.geometry_rescue and self.refine and (len(image_rows) >= 2
+                                                     or self.geometry_fallback):
             weights = plant_weights(rgb) if weights is None else weights
             image_rows, confidence = self._geometry_rescue(image_rows, confidence, weights,
                                                            timings)
