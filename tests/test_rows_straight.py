@@ -115,8 +115,8 @@ def test_rescue_replaces_rows_whose_spacing_grows_upwards(field):
     assert abs((cols[0, 2] - cols[0, 0]) / 2 - 110.0 * 60 / 299) < 3.0  # converging again
 
 
-def test_rescue_keeps_its_rows_when_the_geometry_is_no_better():
-    # no row pattern at all: the geometry finds nothing better, nothing is invented
+def test_noise_still_gives_no_rows_with_the_rescue():
+    # no row pattern at all: the rescue's geometry finds nothing that passes the gate
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 256, (H, W, 3), dtype=np.uint8)
     det = make_detector("carolif")
@@ -127,9 +127,8 @@ def test_rescue_keeps_its_rows_when_the_geometry_is_no_better():
 def test_the_straight_crbd_setting_finds_the_rows_of_a_synthetic_frame(field):
     rgb, _ = field
     image, truth = row_field(spacing=60.0, row_width=10.0, seed=1)
-    for frame, t in ((image, truth),):
-        result = make_detector("carolif").detect(frame)
-        assert crda(rows_to_columns(result.rows, *result.image_shape), t) > 0.9
+    result = make_detector("carolif").detect(image)
+    assert crda(rows_to_columns(result.rows, *result.image_shape), truth) > 0.9
     # and of the perspective frame: three rows on the plants, straight lines
     result = make_detector("carolif").detect(rgb)
     cols = rows_to_columns(result.rows, H, W)
