@@ -72,6 +72,8 @@ def test_spacing_growing_upwards_is_flagged():
     assert not _spacing_grows_upward(line_rows((60, 160, 260), (130, 160, 190)), H, W)
     assert _spacing_grows_upward(line_rows((130, 160, 190), (60, 160, 260)), H, W)
     assert not _spacing_grows_upward(line_rows((60, 160, 260), (60, 160, 260)), H, W)
+    # parallel up to a fraction of a pixel (a top view, a distant horizon) is not flagged
+    assert not _spacing_grows_upward(line_rows((60, 160, 260), (59.8, 160, 260.2)), H, W)
 
 
 @pytest.fixture(scope="module")

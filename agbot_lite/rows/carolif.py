@@ -379,13 +379,15 @@ def ransac_row(
 def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool:
     """Whether the spacing of the three central rows is larger at the top of the image than
     at the bottom: impossible for rows on flat ground seen from above (they converge towards
-    the horizon, above the rows), so such rows are a wrong pattern."""
+    the horizon, above the rows), so such rows are a wrong pattern.  Up to 5 % of the mean
+    spacing is allowed, the wobble :func:`agbot_lite.rows.joint.check_rows` allows (rows
+    seen straight from above are parallel)."""
     cols = rows_to_columns(rows, height, width)
     ok = np.flatnonzero(np.isfinite(cols).all(axis=1))
     if len(ok) < 2:
         return False
     d = np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0
-    return bool(d[0] > d[-1])
+    return bool(d[0] - d[-1] > 0.05 * float(d.mean()))
 
 
 class Carolif:
