@@ -522,6 +522,21 @@ class Carolif:
         ``hypotheses`` selection are refitted (about a third of the cost with three seeds;
         on crbd-dev 0.002 lower, docs/rows.md).  Needs ``refine=True``; off by default, True
         in the curved CRBD setting (chosen by cross-validation).
+    alias_check:
+        After the seeds' rows are found (before the selection), test each for a half-spacing
+        alias (:func:`agbot_lite.rows.spacing.alias_parity`: every second row is as empty
+        as the gaps); when most seeds' rows are aliases, refit those at twice their spacing
+        and keep a refit the plants follow at least as well.  Needs ``refine=True``; off by
+        default, True in the curved CRBD setting (docs/rows.md).
+    retry_below, retry_scale:
+        When the rows found have a :func:`~agbot_lite.rows.plant_score.row_confidence` below
+        ``retry_below``, detect again expecting rows ``retry_scale`` times as far apart and
+        as wide (``row_distance`` and ``min_cluster_size`` scaled) and keep those rows if
+        their confidence is higher and at least ``retry_below``: for dense, narrow rows,
+        which the fixed row distance merges or deletes.  ``retry_below=0`` (default)
+        never retries; the curved CRBD setting retries below 0.1 with half the row
+        distance and cluster size (chosen by cross-validation, docs/rows.md).  A frame
+        that retries costs about twice the time (on crbd-dev 5 % of the frames).
     """
 
     def __init__(
@@ -561,6 +576,9 @@ class Carolif:
         geometry_rescue: bool = False,
         joint_options: dict | None = None,
         perspective: bool | str = False,
+        alias_check: bool = False,
+        retry_below: float = 0.0,
+        retry_scale: float = 0.5,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -596,6 +614,9 @@ class Carolif:
         self.geometry_rescue = geometry_rescue
         self.joint_options = joint_options
         self.perspective = perspective
+        self.alias_check = alias_check
+        self.retry_below = retry_below
+        self.retry_scale = retry_scale
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -633,6 +654,9 @@ class Carolif:
         "joint_options": lambda v: None if v is None or isinstance(v, dict) else "None or a dict",
         "perspective": lambda v: None if flag()(v) is None or (
             isinstance(v, str) and v == "selected") else "True, False or 'selected'",
+        "alias_check": flag(),
+        "retry_below": number(0, 1),
+        "retry_scale": number(0, 1, lo_open=True, hi_open=True),
     }
 
     def _check_params(self) -> None:
@@ -640,6 +664,9 @@ class Carolif:
         if self.perspective and not self.refine:  # the perspective fit starts from the joint model
             raise ValueError("Carolif: perspective=True needs refine=True (it refits the joint "
                              "model's rows), got refine=False")
+        if self.alias_check and not self.refine:  # a doubled start is refitted by it
+            raise ValueError("Carolif: alias_check=True needs refine=True (the doubled rows "
+                             "are refitted by the joint model), got refine=False")
         if self.joint_options:
             import inspect
 
@@ -827,6 +854,12 @@ class Carolif:
         candidates = [self._rows_from_clusters(clusters, rgb, homography, follow, weights,
                                                self.random_state + k, timings, sums)
                       for k in range(self.hypotheses)]
+        if self.alias_check:  # (needs refine=True, so weights and sums exist)
+            t_alias = time.perf_counter()
+            from agbot_lite.rows.spacing import undo_aliases
+
+            candidates = undo_aliases(self, candidates, rgb, weights, sums)
+            timings["alias"] = (time.perf_counter() - t_alias) * 1e3
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
@@ -865,7 +898,7 @@ class Carolif:
                       f"{self.min_confidence}: the plants show no row pattern")
         if reason:
             image_rows = []
-        return CarolifResult(
+        result = CarolifResult(
             rows=sort_rows(image_rows, bottom),
             image_shape=rgb.shape[:2],
             timings=timings,
@@ -884,6 +917,11 @@ class Carolif:
             confidence=confidence,
             reason=reason,
         )
+        if confidence < self.retry_below:  # dense, narrow rows? (rows.spacing.retry_dense)
+            from agbot_lite.rows.spacing import retry_dense
+
+            return retry_dense(self, result, rgb)
+        return result
 
     def _geometry_rescue(
         self, rows: list[RowCurve], confidence: float | None, weights: np.ndarray,
