@@ -90,3 +90,63 @@ def test_window_centroids_equal_the_take_along_axis_lookup():
     assert np.array_equal(mass, weight)
     with np.errstate(invalid="ignore", divide="ignore"):
         np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))
+
+
+def test_seeded_random_state_draws_what_a_new_random_state_draws():
+    from agbot_lite.rows._estimators import seeded_random_state
+
+    for seed in (0, 1, 22, 2**32 - 1):
+        shared = seeded_random_state(seed)
+        assert shared is seeded_random_state(seed)  # one object, re-seeded in place
+        shared.randint(0, 100, 7)  # a used state is re-seeded all the same
+        shared = seeded_random_state(seed)
+        fresh = np.random.RandomState(seed)
+        assert np.array_equal(shared.randint(0, 10**6, 50), fresh.randint(0, 10**6, 50))
+        assert np.array_equal(shared.normal(size=5), fresh.normal(size=5))
+
+
+def test_ransac_with_the_shared_state_equals_ransac_with_an_integer_seed():
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit
+    from agbot_lite.rows.carolif import ransac_row
+
+    rng = np.random.default_rng(4)
+    y = rng.uniform(0, 120, 150)
+    x = 0.2 * y + 40 + rng.normal(0, 1.0, 150)
+    x[:40] = rng.uniform(0, 160, 40)  # outliers: RANSAC needs several trials
+    points = np.column_stack([x, y])
+    for seed in (0, 10, 21):
+        row = ransac_row(points, 1, 3.0, random_state=seed)
+        t = ((y - y.mean()) / np.ptp(y))[:, None]
+        plain = RANSACRegressor(PolyFit(1), min_samples=2, residual_threshold=3.0,
+                                max_trials=50, random_state=seed)
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            plain.fit(t, x)
+        assert row.support == int(plain.inlier_mask_.sum()) and plain.n_trials_ > 1
+        assert row.y_min == y[plain.inlier_mask_].min()
+        assert row.y_max == y[plain.inlier_mask_].max()
+
+
+def test_curved_selection_reuses_the_perspective_step_scores():
+    image, _ = perspective_field(weeds=600, seed=1)
+    weights = plant_weights(image)
+    detector = Carolif(**CURVED, hypotheses=3, perspective=True)
+    result = detector.detect(image)
+    assert len(result.hypothesis_scores) == 3
+    # every seed's score is the confidence of that seed's final rows, computed afresh
+    for k, score in enumerate(result.hypothesis_scores):
+        rows = detector._rows_from_clusters(list(result.clusters), image, result.homography,
+                                            *_follow_and_sums(detector, image, weights), k,
+                                            {}, refine_sums(weights))
+        assert rows[4] == score == row_confidence(weights, rows[2])
+    assert result.confidence == max(result.hypothesis_scores)
+
+
+def _follow_and_sums(detector, image, weights):
+    from agbot_lite.rows.carolif import band_sums
+    from agbot_lite.rows.frontend import segment_mask
+
+    mask = segment_mask(image, detector.min_exg)
+    return (mask, band_sums(mask)), weights

@@ -4,8 +4,35 @@ load this module when they fit)."""
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
+
+_LOCAL = threading.local()
+
+
+def seeded_random_state(seed: int) -> np.random.RandomState:
+    """A ``numpy.random.RandomState`` that draws exactly what ``RandomState(seed)`` draws.
+
+    sklearn's ``check_random_state(seed)`` builds a new ``RandomState`` for an integer
+    seed, and its default ``MT19937`` first seeds itself from the operating system's
+    entropy before the legacy seeding replaces that state: about 0.1-0.2 ms, a fifth of a
+    small RANSAC fit, on every ``RANSACRegressor.fit``.  Here one ``RandomState`` per
+    thread is re-seeded in place by its documented legacy ``RandomState.seed(seed)``
+    (about 2 us), and passed as ``random_state`` (which sklearn accepts as it is).
+
+    seed : int
+        Seed in [0, 2**32 - 1], as sklearn's integer ``random_state``.
+
+    The returned object is shared: it is only valid until the next call in the same
+    thread, so pass it to one fit and do not keep it.
+    """
+    state = getattr(_LOCAL, "state", None)
+    if state is None:
+        state = _LOCAL.state = np.random.RandomState()
+    state.seed(seed)
+    return state
 
 
 class PolyFit(RegressorMixin, BaseEstimator):

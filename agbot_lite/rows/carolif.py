@@ -333,7 +333,7 @@ def ransac_row(
     import sklearn
     from sklearn.linear_model import RANSACRegressor
 
-    from agbot_lite.rows._estimators import PolyFit
+    from agbot_lite.rows._estimators import PolyFit, seeded_random_state
 
     x, y = points[:, 0].astype(float), points[:, 1].astype(float)
     if len(points) < degree + 3 or np.ptp(y) < 2:
@@ -361,7 +361,8 @@ def ransac_row(
             residual_threshold=residual_threshold,
             max_trials=max_trials,
             stop_probability=stop_probability,
-            random_state=random_state,
+            # RandomState(random_state)'s draws without building one per fit (speed)
+            random_state=seeded_random_state(random_state),
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             try:
@@ -779,16 +780,18 @@ class Carolif:
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
-            scores = [row_confidence(weights, candidate[2]) for candidate in candidates]
+            # a seed's confidence is already known when its perspective refit scored its rows
+            scores = [row_confidence(weights, candidate[2]) if candidate[4] is None
+                      else candidate[4] for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         best = int(np.argmax(scores or [0.0]))
-        kept, rejected, image_rows, seed_rows = candidates[best]
+        kept, rejected, image_rows, seed_rows, known = candidates[best]
         bottom = float(rgb.shape[0] - 1)
-        confidence = scores[best] if scores else None  # of image_rows, unless replaced below
+        confidence = scores[best] if scores else known  # of image_rows, unless replaced below
         if isinstance(self.perspective, str) and self.refine and len(image_rows) >= 2:
             t_bend = time.perf_counter()
-            image_rows, bent_score = self._perspective_refit(image_rows, rgb, weights, sums)
-            confidence = bent_score if bent_score is not None else confidence
+            image_rows, refit_score = self._perspective_refit(image_rows, rgb, weights, sums)
+            confidence = refit_score if refit_score is not None else confidence
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
         if self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
@@ -842,11 +845,14 @@ class Carolif:
         seed: int,
         timings: dict[str, float],
         sums: tuple[np.ndarray, ...] | None = None,
-    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...]]:
+    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...],
+               float | None]:
         """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
 
-        Returns the kept and rejected working-image lines, the final image rows and the
-        seed rows (before the refinement); adds each step's milliseconds to ``timings``.
+        Returns the kept and rejected working-image lines, the final image rows, the
+        seed rows (before the refinement) and the final rows' :func:`row_confidence` when
+        the perspective step computed it (else None); adds each step's milliseconds to
+        ``timings``.
         ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
         seeds.
         """
@@ -871,6 +877,7 @@ class Carolif:
                 image_rows = merge_duplicate_rows(image_rows)
             stages["extend"] = time.perf_counter() - t6
         seed_rows: tuple[RowCurve, ...] = ()
+        confidence = None
         if self.refine:
             t7 = time.perf_counter()
             # then the joint model (rows.joint): straight lines through one vanishing point,
@@ -886,11 +893,12 @@ class Carolif:
             if self.perspective and not isinstance(self.perspective, str):  # every seed
                 # ("selected": only the winning seed, in detect)
                 t8 = time.perf_counter()
-                image_rows = self._perspective_refit(image_rows, rgb, weights, sums)[0]
+                image_rows, confidence = self._perspective_refit(image_rows, rgb, weights,
+                                                                 sums)
                 stages["perspective"] = time.perf_counter() - t8
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
-        return kept, rejected, image_rows, seed_rows
+        return kept, rejected, image_rows, seed_rows, confidence
 
     def _perspective_refit(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
@@ -898,8 +906,9 @@ class Carolif:
     ) -> tuple[list[RowCurve], float | None]:
         """``rows`` refitted by the perspective row model, kept only when the plants follow
         them at least as well (:func:`row_confidence`; on straight rows the bend terms only
-        add noise, docs/rows.md).  Returns the rows and, when the refit was kept, their
-        confidence (else None)."""
+        add noise, docs/rows.md).  Returns the rows and their confidence (both were scored
+        to compare them; the selection of seeds reuses it), or None when the refit failed
+        and nothing was scored."""
         from agbot_lite.rows.perspective import perspective_rows
 
         w = weights if weights is not None else plant_weights(rgb)
@@ -907,6 +916,7 @@ class Carolif:
         if bent is None:
             return list(rows), None
         score = row_confidence(w, bent)
-        if score >= row_confidence(w, list(rows)):
+        before = row_confidence(w, list(rows))
+        if score >= before:
             return bent, score
-        return list(rows), None
+        return list(rows), before
