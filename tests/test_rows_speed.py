@@ -150,3 +150,51 @@ def _follow_and_sums(detector, image, weights):
 
     mask = segment_mask(image, detector.min_exg)
     return (mask, band_sums(mask)), weights
+
+
+def _plain_full_resolution(mask, clusters, noise, spacing):
+    """The label spreading by a tree search for every pixel (before the block shortcut)."""
+    from scipy.spatial import cKDTree
+
+    from agbot_lite.rows.frontend import mask_points
+
+    pixels = mask_points(mask, 1)
+    sample = np.vstack([*clusters, noise]) if len(noise) else np.vstack(clusters)
+    labels = np.concatenate(
+        [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)])
+    dist, idx = cKDTree(sample).query(pixels, distance_upper_bound=1.5 * spacing + 1.0)
+    found = np.isfinite(dist)
+    pixel_labels = np.full(len(pixels), -1)
+    pixel_labels[found] = labels[idx[found]]
+    return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
+
+
+def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
+    from agbot_lite.rows.carolif import full_resolution_clusters
+    from agbot_lite.rows.frontend import mask_points
+
+    rng = np.random.default_rng(0)
+    for trial in range(24):
+        h, w = rng.integers(20, 90, 2)
+        mask = np.where(rng.random((h, w)) < rng.uniform(0.2, 0.8), 255, 0).astype(np.uint8)
+        cell = int(rng.integers(2, 7))
+        points = mask_points(mask, cell)
+        if trial % 2:  # a random subset of the blocks, as subsample="random" keeps
+            points = points[rng.random(len(points)) < 0.6]
+        if len(points) < 4:
+            continue
+        # labels in vertical stripes (rows), some points noise: ties between blocks of
+        # different labels are where a shortcut could differ
+        label = (points[:, 0] // rng.integers(5, 25)).astype(int) % 3
+        label[rng.random(len(points)) < 0.2] = -1
+        clusters = [points[label == k] for k in range(3) if (label == k).any()]
+        noise = points[label < 0]
+        spacing = float(cell) * rng.uniform(1.0, 1.4)
+        fast = full_resolution_clusters(mask, clusters, noise, spacing, cell)
+        plain = _plain_full_resolution(mask, clusters, noise, spacing)
+        assert len(fast[0]) == len(plain[0])
+        assert all(np.array_equal(a, b) for a, b in zip(fast[0], plain[0], strict=True))
+        assert np.array_equal(fast[1], plain[1])
+        # and without the block size the function is the plain search itself
+        slow = full_resolution_clusters(mask, clusters, noise, spacing)
+        assert all(np.array_equal(a, b) for a, b in zip(slow[0], plain[0], strict=True))

@@ -131,13 +131,21 @@ class CarolifResult(Detection):
 
 
 def full_resolution_clusters(
-    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float
+    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float,
+    cell: int | None = None,
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """Spread cluster labels from reduced points to every foreground pixel of ``mask``.
 
     Each pixel takes the label of its nearest reduced point (``scipy.spatial.cKDTree``) if
     that point lies within ``1.5 * spacing + 1`` pixels (``spacing``: mean distance between
     the reduced points), else it is noise; a pixel nearest to a noise point is noise.
+
+    ``cell``: when every reduced point is the centre of a ``cell`` x ``cell`` block of the
+    mask (:func:`agbot_lite.rows.frontend.mask_points` with that ``downscale``), a pixel
+    inside a block that holds a point takes that point's label without a search: every
+    other block centre is at least one pixel farther in x or y, so it is the pixel's unique
+    nearest point (the one the tree returns), well within the distance bound.  Only the
+    other pixels are looked up in the tree (speed; the same labels).
     """
     from scipy.spatial import cKDTree
 
@@ -146,10 +154,24 @@ def full_resolution_clusters(
     labels = np.concatenate(
         [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)]
     )
-    dist, idx = cKDTree(sample).query(pixels, distance_upper_bound=1.5 * spacing + 1.0)
-    found = np.isfinite(dist)
+    bound = 1.5 * spacing + 1.0
     pixel_labels = np.full(len(pixels), -1)
-    pixel_labels[found] = labels[idx[found]]
+    search = np.ones(len(pixels), bool)
+    if cell is not None and cell > 1 and (cell - 1) / math.sqrt(2.0) < bound:
+        h, w = mask.shape
+        blocks = np.full((h // cell + 1, w // cell + 1), -2)  # -2: no point in the block
+        centre = (cell - 1) / 2.0
+        bx = np.rint((sample[:, 0] - centre) / cell).astype(int)
+        by = np.rint((sample[:, 1] - centre) / cell).astype(int)
+        blocks[by, bx] = labels
+        own = blocks[pixels[:, 1].astype(int) // cell, pixels[:, 0].astype(int) // cell]
+        search = own == -2
+        pixel_labels[~search] = own[~search]
+    dist, idx = cKDTree(sample).query(pixels[search], distance_upper_bound=bound)
+    found = np.isfinite(dist)
+    searched = np.full(int(search.sum()), -1)
+    searched[found] = labels[idx[found]]
+    pixel_labels[search] = searched
     return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
 
 
@@ -739,11 +761,11 @@ class Carolif:
         mask = segment_mask(work, self.min_exg)
         t2 = time.perf_counter()
         timings["segment"] = (t2 - t1) * 1e3
-        points = mask_points(mask, int(self.downscale))
+        cell = int(self.downscale)  # the points are centres of cell x cell blocks
+        points = mask_points(mask, cell)
         n_points = len(points)
         factor = float(self.downscale) ** 2
         if self.max_points is not None and n_points > self.max_points and self.subsample == "grid":
-            cell = int(self.downscale)
             while len(points) > self.max_points:  # coarser cells until few enough points
                 cell += 1
                 points = mask_points(mask, cell)
@@ -755,7 +777,7 @@ class Carolif:
         clusters, noise, iterations = self._cluster(points, factor)
         if self.fit_full_resolution and factor > 1 and clusters:
             spacing = float(np.sqrt(factor))  # pixels between the reduced points
-            clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing)
+            clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing, cell)
         t3 = time.perf_counter()
         timings["cluster"] = (t3 - t2) * 1e3
         clusters, deleted = self._distance_check(clusters)
