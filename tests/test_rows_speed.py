@@ -198,3 +198,63 @@ def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
         # and without the block size the function is the plain search itself
         slow = full_resolution_clusters(mask, clusters, noise, spacing)
         assert all(np.array_equal(a, b) for a, b in zip(slow[0], plain[0], strict=True))
+
+
+def test_vander_is_numpy_vander_bit_for_bit():
+    from agbot_lite.rows._estimators import vander
+
+    rng = np.random.default_rng(3)
+    for m in (1, 2, 3, 50):
+        t = rng.normal(size=(m, 2))[:, 0]  # a strided column, as RANSAC passes X[:, 0]
+        for n in range(1, 6):
+            assert np.array_equal(vander(t, n), np.vander(t, n))
+
+
+def test_rows_to_image_with_the_cached_inverse_equals_the_plain_mapping():
+    import cv2
+
+    from agbot_lite.rows.base import RowCurve
+    from agbot_lite.rows.frontend import compose, rows_to_image, working_view
+
+    rows = [RowCurve(np.array([0.1, 40.0]), 5.0, 110.0, 30),
+            RowCurve(np.array([0.002, -0.3, 80.0]), 0.0, 119.0, 50)]
+    image = np.zeros((240, 320, 3), np.uint8)
+    _, warp_h = working_view(image, None, CRBD_SETTINGS["boundary_points"], (160, 120))
+    shift = np.array([[1.0, 0, -100], [0, 1.0, -140], [0, 0, 1.0]])
+    for homography in (warp_h, shift, warp_h):  # the third call hits the cache
+        got = rows_to_image(rows, homography)
+        inverse = np.linalg.inv(homography)
+        for row, out in zip(rows, got, strict=True):
+            if homography is shift:
+                coef = compose(row.coef, 1.0, -inverse[1, 2])
+                coef[-1] += inverse[0, 2]
+                assert np.array_equal(out.coef, coef)
+                continue
+            n = 2 if row.degree <= 1 else 16
+            pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
+            mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+            fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
+            assert np.array_equal(out.coef, fitted.coef)
+            assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
+                                                            row.support)
+
+
+def test_row_curve_with_its_cached_derivative_equals_polyder_each_time():
+    from agbot_lite.rows.base import RowCurve
+
+    rng = np.random.default_rng(5)
+    y = np.linspace(-50.0, 300.0, 97)
+    for degree in range(0, 9):
+        coef = rng.normal(size=degree + 1) * 10.0 ** -np.arange(degree + 1)[::-1]
+        row = RowCurve(coef, 20.0, 200.0)
+        for _ in range(2):  # the first call computes the derivative, the second reuses it
+            if degree >= 2:
+                inside = np.clip(y, 20.0, 200.0)
+                plain = np.polyval(coef, inside) + np.polyval(np.polyder(coef), inside) * (
+                    y - inside)
+            else:
+                plain = np.polyval(coef, y)
+            assert np.array_equal(row.x_at(y), plain)
+            dxdy = float(np.polyval(np.polyder(coef), 110.0)) if degree >= 1 else 0.0
+            assert row.angle_deg() == float(np.degrees(np.arctan2(1.0, -dxdy)))
+        assert "_polyder" not in repr(row)  # a cache, not a field

@@ -62,8 +62,17 @@ class RowCurve:
         lo, hi = self.y_min, self.y_max
         inside = np.clip(y, lo, hi)
         x = np.polyval(self.coef, inside)
-        slope = np.polyval(np.polyder(self.coef), inside)
+        slope = np.polyval(self._derivative(), inside)
         return x + slope * (y - inside)
+
+    def _derivative(self) -> np.ndarray:
+        """``numpy.polyder(coef)``, computed once per curve (rows are evaluated many times:
+        following, merging, sorting, scoring)."""
+        derivative = self.__dict__.get("_polyder")
+        if derivative is None:
+            derivative = np.polyder(self.coef)
+            object.__setattr__(self, "_polyder", derivative)
+        return derivative
 
     def angle_deg(self, y: float | None = None) -> float:
         """Angle of the row to the image's horizontal axis, degrees in (0, 180).
@@ -72,7 +81,7 @@ class RowCurve:
         90.  For a curve, the tangent at ``y`` (default: middle of the support).
         """
         y = 0.5 * (self.y_min + self.y_max) if y is None else y
-        dxdy = float(np.polyval(np.polyder(self.coef), y)) if self.degree >= 1 else 0.0
+        dxdy = float(np.polyval(self._derivative(), y)) if self.degree >= 1 else 0.0
         # direction of travel up the image: (dx, dy) = (-dxdy, -1) in image axes (y down);
         # in a y-up frame that is (-dxdy, +1).
         return float(np.degrees(np.arctan2(1.0, -dxdy)))

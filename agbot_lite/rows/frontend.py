@@ -245,6 +245,19 @@ def _top_view(points: tuple, size: tuple[int, int]) -> TopViewWarp:
     return TopViewWarp(points, size)
 
 
+@functools.lru_cache(maxsize=32)
+def _inverse(homography: bytes) -> tuple[np.ndarray, bool]:
+    """Inverse of a 3x3 float homography (given as its bytes) and whether it is projective
+    (not a pure translation).  A detector maps every seed's rows through the same one or
+    two homographies on every frame; the inverse and the two ``allclose`` tests cost more
+    than mapping a straight row.  The returned array is shared: read it, do not write it."""
+    h = np.frombuffer(homography, dtype=float).reshape(3, 3)
+    inverse = np.linalg.inv(h)
+    inverse.flags.writeable = False
+    projective = not np.allclose(h[2], [0, 0, 1]) or not np.allclose(h[:2, :2], np.eye(2))
+    return inverse, bool(projective)
+
+
 def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve]:
     """Map rows from working coordinates back into the input image (inverse of ``homography``).
 
@@ -253,11 +266,8 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
     as a cubic ``x(y)``.
     """
     homography = np.asarray(homography, dtype=float)
-    inverse = np.linalg.inv(homography)
+    inverse, projective = _inverse(homography.tobytes())
     out = []
-    projective = not np.allclose(homography[2], [0, 0, 1]) or not np.allclose(
-        homography[:2, :2], np.eye(2)
-    )
     for row in rows:
         if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
             x0, y0 = inverse[0, 2], inverse[1, 2]
