@@ -258,3 +258,65 @@ def test_row_curve_with_its_cached_derivative_equals_polyder_each_time():
             dxdy = float(np.polyval(np.polyder(coef), 110.0)) if degree >= 1 else 0.0
             assert row.angle_deg() == float(np.degrees(np.arctan2(1.0, -dxdy)))
         assert "_polyder" not in repr(row)  # a cache, not a field
+
+
+def _plain_search_bend(weights, columns, max_shift=3.5, n_grid=(57, 29), min_u=0.04):
+    """search_bend's grid search as a plain loop (before the in-place arithmetic)."""
+    from agbot_lite.rows.perspective import _horizon, comb_response
+
+    h = weights.shape[0]
+    y_obs, d, frac, response = comb_response(weights, columns)
+    horizon = _horizon(np.asarray(columns, dtype=float))
+    if horizon is None:
+        return np.zeros(h)
+    u = np.maximum(y_obs - horizon, min_u * h)
+    g1 = 1 / u - 1 / u[-1]
+    g2 = 1 / u**2 - 1 / u[-1] ** 2
+    g1, g2 = g1 / g1[0], g2 / g2[0]
+    n_bins = len(frac)
+    a = np.linspace(-max_shift, max_shift, n_grid[0])
+    rows = np.arange(len(y_obs))[None, :]
+    best, best_ab = -np.inf, (0.0, 0.0)
+    for b in np.linspace(-max_shift, max_shift, n_grid[1]):
+        shift = a[:, None] * g1[None, :] + b * g2[None, :]
+        index = (np.round(shift * n_bins).astype(int) + n_bins // 2) % n_bins
+        score = response[rows, index].sum(axis=1)
+        i = int(np.argmax(score))
+        if score[i] > best:
+            best, best_ab = float(score[i]), (float(a[i]), float(b))
+    shift = (best_ab[0] * g1 + best_ab[1] * g2) * d
+    return np.interp(np.arange(h), y_obs, shift)
+
+
+def test_bend_search_in_place_equals_the_plain_grid_loop():
+    from agbot_lite.rows.base import rows_to_columns
+    from agbot_lite.rows.perspective import search_bend
+
+    rng = np.random.default_rng(7)
+    for seed in range(4):
+        image, _ = perspective_field(weeds=100 * seed, seed=seed)
+        weights = plant_weights(image)
+        h, w = weights.shape
+        for error in (0.0, 4.0, 9.0):
+            start = seed_rows([-1, 0, 1], error=error)
+            columns = rows_to_columns(start, h, w) + rng.normal(0, 1.0, (h, 1))
+            assert np.array_equal(search_bend(weights, columns),
+                                  _plain_search_bend(weights, columns))
+
+
+def test_stored_fit_signatures_are_the_functions_own():
+    import inspect
+
+    from sklearn.utils.validation import has_fit_parameter
+
+    from agbot_lite.rows._estimators import LinearFit, PolyFit
+
+    for estimator in (PolyFit, LinearFit):
+        stored = inspect.signature(estimator.fit)
+        del estimator.fit.__signature__
+        try:
+            assert inspect.signature(estimator.fit) == stored
+            assert str(inspect.signature(estimator(1).fit)) == "(X, y)"
+        finally:
+            estimator.fit.__signature__ = stored
+        assert not has_fit_parameter(estimator(1), "sample_weight")

@@ -4,6 +4,7 @@ load this module when they fit)."""
 
 from __future__ import annotations
 
+import inspect
 import threading
 
 import numpy as np
@@ -117,3 +118,12 @@ class LinearFit(PolyFit):
 
     def predict(self, X):
         return X @ self.coef_
+
+
+# sklearn's RANSAC asks ``inspect.signature(estimator.fit)`` on every fit whether the
+# estimator takes ``sample_weight`` (``has_fit_parameter``); a signature stored once as the
+# function's ``__signature__`` (PEP 362, which ``inspect`` reads first) answers that without
+# rebuilding it from the code object: about half of that check's cost.
+for _estimator in (PolyFit, LinearFit):
+    _estimator.fit.__signature__ = inspect.signature(_estimator.fit)
+del _estimator
