@@ -78,18 +78,21 @@ def test_window_centroids_equal_the_take_along_axis_lookup():
     from agbot_lite.rows.plant_score import running_sums, window_centroids
 
     image, _ = perspective_field(weeds=40, seed=5)
-    s0, s1 = running_sums(plant_weights(image))
+    full0, full1 = running_sums(plant_weights(image))
     rng = np.random.default_rng(5)
-    x = rng.uniform(-20, 340, (s0.shape[0], 5))
-    half = rng.uniform(1, 15, x.shape)
-    got, mass = window_centroids(s0, s1, x, half, 320, return_mass=True)
-    lo = np.clip(np.floor(x - half), 0, 320).astype(int)
-    hi = np.clip(np.ceil(x + half) + 1, 0, 320).astype(int)
-    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
-    assert np.array_equal(mass, weight)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))
+    # contiguous sums, and strided views of them (the flat look-up must follow the view)
+    for s0, s1 in ((full0, full1), (full0[1::2], full1[1::2]), (full0[:, :-1], full1[:, :-1])):
+        width = s0.shape[1] - 1
+        x = rng.uniform(-20, width + 20, (s0.shape[0], 5))
+        half = rng.uniform(1, 15, x.shape)
+        got, mass = window_centroids(s0, s1, x, half, width, return_mass=True)
+        lo = np.clip(np.floor(x - half), 0, width).astype(int)
+        hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+        weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+        moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+        assert np.array_equal(mass, weight)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))
 
 
 def test_seeded_random_state_draws_what_a_new_random_state_draws():
@@ -320,3 +323,66 @@ def test_stored_fit_signatures_are_the_functions_own():
         finally:
             estimator.fit.__signature__ = stored
         assert not has_fit_parameter(estimator(1), "sample_weight")
+
+
+def test_perspective_bases_of_some_rows_are_those_rows_of_the_full_bases():
+    """fit_perspective builds its two bases once and takes the observed rows from them."""
+    from agbot_lite.rows.perspective import fit_perspective, perspective_basis
+
+    rng = np.random.default_rng(8)
+    u = rng.uniform(0.04, 1.5, 120)
+    yn = np.sort(rng.uniform(0, 1, 120))
+    iy = np.sort(rng.choice(120, 300))  # repeated rows, as (row, k) observations are
+    for n_terms in range(2, 7):
+        assert np.array_equal(perspective_basis(u[iy], n_terms), perspective_basis(u, n_terms)[iy])
+    for n in (1, 2, 3, 4):
+        assert np.array_equal(np.vander(yn[iy], n), np.vander(yn, n)[iy])
+    # and the fit still finds the rows of a perspective field
+    image, _ = perspective_field(weeds=50, seed=3)
+    from agbot_lite.rows.base import rows_to_columns
+
+    weights = plant_weights(image)
+    columns = rows_to_columns(seed_rows([-1, 0, 1], error=2.0), *weights.shape)
+    fitted = fit_perspective(weights, columns)
+    assert fitted is not None and np.abs(fitted - rows_to_columns(
+        seed_rows([-1, 0, 1]), *weights.shape)).mean() < 2.0
+
+
+def _plain_row_confidence(weights, rows, reach=3.5, row_step=2):
+    """row_confidence without the in-place arithmetic (the plain formula)."""
+    from agbot_lite.rows.base import rows_to_columns
+
+    if len(rows) < 2:
+        return 0.0
+    h, w = weights.shape
+    cols = rows_to_columns(rows, h, w)[::row_step]
+    wts = weights[::row_step]
+    ok = np.isfinite(cols).all(axis=1)
+    if not ok.any():
+        return 0.0
+    c = cols[ok, 1]
+    d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
+    x = np.arange(w, dtype=float)[None, :]
+    near = np.abs(x - c[:, None]) <= reach * d[:, None]
+    wn = np.where(near, wts[ok], 0.0)
+    total = float(wn.sum())
+    if total <= 1e-9:
+        return 0.0
+    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
+    return float(max(0.0, float((wn * np.cos(theta)).sum())) / total)
+
+
+def test_row_confidence_in_place_equals_the_plain_formula():
+    from agbot_lite.rows.base import RowCurve
+
+    for seed in range(3):
+        image, _ = perspective_field(weeds=200 * seed, seed=seed)
+        weights = plant_weights(image)
+        for error in (0.0, 5.0, 20.0):
+            rows = seed_rows([-1, 0, 1], error=error)
+            assert row_confidence(weights, rows) == _plain_row_confidence(weights, rows)
+            two = rows[:2]  # two rows: the third one extrapolated
+            assert row_confidence(weights, two) == _plain_row_confidence(weights, two)
+        # rows that leave some image rows undefined (NaN columns): the rows kept by ``ok``
+        bent = [RowCurve(np.array([0.05, -3.0, 140.0 + 40 * k]), 100.0, 239.0) for k in (-1, 0, 1)]
+        assert row_confidence(weights, bent) == _plain_row_confidence(weights, bent)

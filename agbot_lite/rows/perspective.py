@@ -308,6 +308,10 @@ def fit_perspective(
     yn = y_obs / h
     c, d = columns[y_obs, 1], spacing[y_obs]
     k = np.asarray(ks, dtype=float)
+    # both bases of every observed row, once: each pass uses some of their rows (the same
+    # numbers as building them for those rows) and all of them for its prediction
+    basis_c = perspective_basis(u, n_terms)
+    basis_d = np.vander(yn, spacing_degree + 1)
     coef = None
     for fraction in fractions:
         dpos = np.maximum(np.abs(d), 2.0)
@@ -320,8 +324,7 @@ def fit_perspective(
             return None
         scale = 1.0 / dpos[iy]  # residuals in spacings, CRDA's unit
         b = found[iy, ik] * scale
-        a = np.hstack([perspective_basis(u[iy], n_terms),
-                       np.vander(yn[iy], spacing_degree + 1) * k[ik][:, None]]) * scale[:, None]
+        a = np.hstack([basis_c[iy], basis_d[iy] * k[ik][:, None]]) * scale[:, None]
         prior = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12))
         wt = prior
         for _ in range(3):  # IRLS with Tukey biweights
@@ -330,8 +333,8 @@ def fit_perspective(
             wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
             if (wt > 0).sum() < a.shape[1] + 2:
                 break
-        c = perspective_basis(u, n_terms) @ coef[:n_terms]
-        d = np.vander(yn, spacing_degree + 1) @ coef[n_terms:]
+        c = basis_c @ coef[:n_terms]
+        d = basis_d @ coef[n_terms:]
     uf = np.maximum((full - horizon) / h, min_u)
     cf = perspective_basis(uf, n_terms) @ coef[:n_terms]
     df = np.vander(full / h, spacing_degree + 1) @ coef[n_terms:]

@@ -72,9 +72,14 @@ def window_centroids(
     """
     lo = np.clip(np.floor(x - half), 0, width).astype(int)
     hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
-    r = np.arange(len(s0))[:, None]  # each image row's own sums (take_along_axis, cheaper)
-    weight = s0[r, hi] - s0[r, lo]
-    moment = s1[r, hi] - s1[r, lo]
+    # each image row's own sums, looked up by flat index (the same entries as s0[r, hi]
+    # with r the row numbers, and cheaper than that broadcast fancy index)
+    start = np.arange(0, s0.shape[0] * s0.shape[1], s0.shape[1])[:, None]
+    lo = lo + start
+    hi = hi + start
+    f0, f1 = s0.ravel(), s1.ravel()
+    weight = f0.take(hi) - f0.take(lo)
+    moment = f1.take(hi) - f1.take(lo)
     with np.errstate(invalid="ignore", divide="ignore"):
         centroids = np.where(weight > 1e-6, moment / weight, np.nan)
     return (centroids, weight) if return_mass else centroids
@@ -117,10 +122,12 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
     c = cols[ok, 1]
     d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
     x = np.arange(w, dtype=float)[None, :]
-    near = np.abs(x - c[:, None]) <= reach * d[:, None]
-    wn = np.where(near, wts[ok], 0.0)
+    offset = x - c[:, None]  # pixels from the central row (speed: once, then in place)
+    near = np.abs(offset) <= reach * d[:, None]
+    wn = np.where(near, wts if ok.all() else wts[ok], 0.0)
     total = float(wn.sum())
     if total <= 1e-9:
         return 0.0
-    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
-    return float(max(0.0, float((wn * np.cos(theta)).sum())) / total)
+    theta = np.divide(np.multiply(2 * np.pi, offset, out=offset), d[:, None], out=offset)
+    return float(max(0.0, float(np.multiply(wn, np.cos(theta, out=theta), out=theta).sum()))
+                 / total)
