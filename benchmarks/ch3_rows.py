@@ -28,6 +28,7 @@ Frames: the CRBD images when ``crbd_dir()`` is available, else synthetic fields.
 
     PYTHONPATH=. python benchmarks/ch3_rows.py [--frames N] [--ref-frames M]
     PYTHONPATH=. python benchmarks/ch3_rows.py --callgrind 10 30   # instructions, no clock
+    PYTHONPATH=. python benchmarks/ch3_rows.py --callgrind 2 8 --curved   # the curved option
 """
 
 from __future__ import annotations
@@ -83,22 +84,28 @@ def load() -> str:
 
 
 def detect_only(mode: str, n: int) -> None:
-    """Run one detector (crbd settings) over the first ``n`` frames; for ``--callgrind``."""
-    crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif"]}
-    detector = Carolif(**crbd) if mode == "fast" else Carolif.reference(**crbd)
+    """Run one detector over the first ``n`` frames; for ``--callgrind``.
+
+    ``mode``: "fast" or "reference", with "-curved" for the curved option's settings
+    (else the straight crbd settings)."""
+    kind, _, curved = mode.partition("-")
+    crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved" if curved else "carolif"]}
+    detector = Carolif(**crbd) if kind == "fast" else Carolif.reference(**crbd)
     _, frames = load_frames(n)
     detector.detect(frames[0][0])
     for image, _ in frames:
         detector.detect(image)
 
 
-def callgrind(first: int, last: int) -> None:
+def callgrind(first: int, last: int, curved: bool = False) -> None:
     """Instructions per frame, counted by valgrind's callgrind (repeatable whatever the load).
 
     Each detector runs over the first ``first`` and the first ``last`` frames in two
     processes; the difference divided by ``last - first`` is its count per frame on frames
     ``first + 1 .. last``, with start-up, imports and warm-up cancelled out.  Slow: valgrind
     runs Python about 50 times slower (about 5 minutes on two cores).
+    ``curved``: the curved option's settings (about four times the instructions;
+    the reference with them is slow under valgrind, use few frames).
     """
     import re
     import shutil
@@ -114,16 +121,18 @@ def callgrind(first: int, last: int) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             out = subprocess.run(
                 ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out",
-                 sys.executable, __file__, "--detect-only", mode, str(n)],
+                 sys.executable, __file__, "--detect-only", mode + suffix, str(n)],
                 capture_output=True, text=True, check=True)
         return int(re.search(r"Collected : (\d+)", out.stderr).group(1))
 
+    suffix = "-curved" if curved else ""
     runs = [(m, n) for m in ("fast", "reference") for n in (first, last)]
     with ThreadPoolExecutor(2) as pool:
         counts = dict(zip(runs, pool.map(lambda r: count(*r), runs), strict=True))
     per_frame = {m: (counts[m, last] - counts[m, first]) / (last - first)
                  for m in ("fast", "reference")}
-    print(f"instructions per frame, crbd settings, frames {first + 1}-{last} (callgrind):")
+    which = "curved option" if curved else "crbd settings"
+    print(f"instructions per frame, {which}, frames {first + 1}-{last} (callgrind):")
     for m, v in per_frame.items():
         print(f"  {m:<10} {v / 1e6:8.1f} M")
     print(f"  ratio      {per_frame['reference'] / per_frame['fast']:8.2f}x")
@@ -136,6 +145,9 @@ def main() -> None:
     parser.add_argument("--callgrind", nargs=2, type=int, metavar=("FIRST", "LAST"),
                         help="instead of timing, count instructions per frame with valgrind "
                              "over frames FIRST+1..LAST (e.g. 10 30)")
+    parser.add_argument("--curved", action="store_true",
+                        help="with --callgrind: the curved option's settings (crbd-eval's "
+                             "carolif-curved) instead of the straight ones")
     parser.add_argument("--detect-only", nargs=2, metavar=("MODE", "N"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     import cv2
@@ -146,7 +158,7 @@ def main() -> None:
         if args.detect_only:
             detect_only(args.detect_only[0], int(args.detect_only[1]))
         elif args.callgrind:
-            callgrind(*args.callgrind)
+            callgrind(*args.callgrind, curved=args.curved)
         else:
             run(args)
 
