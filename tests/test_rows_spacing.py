@@ -7,7 +7,7 @@ import pytest
 
 from agbot_lite.rows.evaluate import crda, rows_to_columns
 from agbot_lite.rows.perspective import columns_to_rows
-from agbot_lite.rows.plant_score import plant_weights
+from agbot_lite.rows.plant_score import plant_weights, row_confidence
 from agbot_lite.rows.spacing import alias_parity, doubled_columns, row_densities, undo_aliases
 from agbot_lite.rows.synthetic import row_field
 
@@ -57,8 +57,10 @@ def test_too_little_visible_gives_no_verdict():
 
 
 def _candidates(truth, factors):
-    """Detector candidates (kept, rejected, image rows, seed rows) at the given spacings."""
-    return [([], [], columns_to_rows(_columns(truth, f), support=100), ()) for f in factors]
+    """Detector candidates (kept, rejected, image rows, seed rows, confidence not yet
+    computed) at the given spacings."""
+    return [([], [], columns_to_rows(_columns(truth, f), support=100), (), None)
+            for f in factors]
 
 
 def test_detector_undoes_an_alias_most_seeds_agree_on():
@@ -70,8 +72,10 @@ def test_detector_undoes_an_alias_most_seeds_agree_on():
     assert detector.alias_check
     sums = refine_sums(weights)
     out = undo_aliases(detector, _candidates(truth, (0.5, 0.5, 1.0)), image, weights, sums)
-    for _, _, rows, _ in out:
+    for _, _, rows, _, confidence in out:
         assert crda(rows_to_columns(rows, *image.shape[:2]), truth) > 0.9
+        # the confidence handed on to the selection is that of the rows handed on
+        assert confidence is None or confidence == pytest.approx(row_confidence(weights, rows))
     # one alias among three seeds is left alone (one seed's poor rows can look like one)
     alone = _candidates(truth, (0.5, 1.0, 1.0))
     kept = undo_aliases(detector, alone, image, weights, sums)

@@ -152,7 +152,9 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
     detector : agbot_lite.rows.carolif.Carolif
         The detector (its ``curved``, ``perspective`` and ``random_state`` settings).
     candidates : list of tuple
-        Per seed ``(kept, rejected, image_rows, seed_rows)``, as the detector builds them.
+        Per seed ``(kept, rejected, image_rows, seed_rows, confidence)``, as the detector
+        builds them (``confidence``: the ``row_confidence`` of ``image_rows`` when already
+        computed, else None).
     rgb : numpy.ndarray
         The input image, uint8 (H, W, 3).
     weights : numpy.ndarray
@@ -177,7 +179,7 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
 
     h, w = rgb.shape[:2]
     parities = []
-    for _, _, rows, _ in candidates:
+    for _, _, rows, _, _ in candidates:
         cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
         ok = cols is not None and bool(np.isfinite(cols).all())
         parities.append(alias_parity(weights, cols, sums=sums[1:]) if ok else None)
@@ -188,17 +190,20 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
         if parity is None:
             out.append(candidate)
             continue
-        kept, rejected, rows, seed_rows = candidate
+        kept, rejected, rows, seed_rows, known = candidate
         start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
                                 support=int(max(r.support for r in rows)))
         extra = (dict(degree=2, joint_degrees=(3, 2)) if detector.curved
                  else dict(joint_degrees=(1, 1)))
         refit = refine_rows(rgb, start, random_state=detector.random_state + k,
                             weights=weights, sums=sums, **extra) or start
+        refit_score = None
         if detector.perspective:
-            refit = detector._perspective_refit(refit, rgb, weights, sums)[0]
-        if row_confidence(weights, refit) >= row_confidence(weights, rows):
-            candidate = (kept, rejected, refit, seed_rows)
+            refit, refit_score = detector._perspective_refit(refit, rgb, weights, sums)
+        if refit_score is None:
+            refit_score = row_confidence(weights, refit)
+        if refit_score >= (known if known is not None else row_confidence(weights, rows)):
+            candidate = (kept, rejected, refit, seed_rows, refit_score)
         out.append(candidate)
     return out
 
