@@ -78,15 +78,311 @@ def test_window_centroids_equal_the_take_along_axis_lookup():
     from agbot_lite.rows.plant_score import running_sums, window_centroids
 
     image, _ = perspective_field(weeds=40, seed=5)
-    s0, s1 = running_sums(plant_weights(image))
+    full0, full1 = running_sums(plant_weights(image))
     rng = np.random.default_rng(5)
-    x = rng.uniform(-20, 340, (s0.shape[0], 5))
-    half = rng.uniform(1, 15, x.shape)
-    got, mass = window_centroids(s0, s1, x, half, 320, return_mass=True)
-    lo = np.clip(np.floor(x - half), 0, 320).astype(int)
-    hi = np.clip(np.ceil(x + half) + 1, 0, 320).astype(int)
-    weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
-    moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
-    assert np.array_equal(mass, weight)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))
+    # contiguous sums, and strided views of them (the flat look-up must follow the view)
+    for s0, s1 in ((full0, full1), (full0[1::2], full1[1::2]), (full0[:, :-1], full1[:, :-1])):
+        width = s0.shape[1] - 1
+        x = rng.uniform(-20, width + 20, (s0.shape[0], 5))
+        half = rng.uniform(1, 15, x.shape)
+        got, mass = window_centroids(s0, s1, x, half, width, return_mass=True)
+        lo = np.clip(np.floor(x - half), 0, width).astype(int)
+        hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+        weight = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+        moment = np.take_along_axis(s1, hi, 1) - np.take_along_axis(s1, lo, 1)
+        assert np.array_equal(mass, weight)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            np.testing.assert_array_equal(got, np.where(weight > 1e-6, moment / weight, np.nan))
+
+
+def test_seeded_random_state_draws_what_a_new_random_state_draws():
+    from agbot_lite.rows._estimators import seeded_random_state
+
+    for seed in (0, 1, 22, 2**32 - 1):
+        shared = seeded_random_state(seed)
+        assert shared is seeded_random_state(seed)  # one object, re-seeded in place
+        shared.randint(0, 100, 7)  # a used state is re-seeded all the same
+        shared = seeded_random_state(seed)
+        fresh = np.random.RandomState(seed)
+        assert np.array_equal(shared.randint(0, 10**6, 50), fresh.randint(0, 10**6, 50))
+        assert np.array_equal(shared.normal(size=5), fresh.normal(size=5))
+
+
+def test_ransac_with_the_shared_state_equals_ransac_with_an_integer_seed():
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit
+    from agbot_lite.rows.carolif import ransac_row
+
+    rng = np.random.default_rng(4)
+    y = rng.uniform(0, 120, 150)
+    x = 0.2 * y + 40 + rng.normal(0, 1.0, 150)
+    x[:40] = rng.uniform(0, 160, 40)  # outliers: RANSAC needs several trials
+    points = np.column_stack([x, y])
+    for seed in (0, 10, 21):
+        row = ransac_row(points, 1, 3.0, random_state=seed)
+        t = ((y - y.mean()) / np.ptp(y))[:, None]
+        plain = RANSACRegressor(PolyFit(1), min_samples=2, residual_threshold=3.0,
+                                max_trials=50, random_state=seed)
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            plain.fit(t, x)
+        assert row.support == int(plain.inlier_mask_.sum()) and plain.n_trials_ > 1
+        assert row.y_min == y[plain.inlier_mask_].min()
+        assert row.y_max == y[plain.inlier_mask_].max()
+
+
+def test_curved_selection_reuses_the_perspective_step_scores():
+    image, _ = perspective_field(weeds=600, seed=1)
+    weights = plant_weights(image)
+    detector = Carolif(**CURVED, hypotheses=3, perspective=True)
+    result = detector.detect(image)
+    assert len(result.hypothesis_scores) == 3
+    # every seed's score is the confidence of that seed's final rows, computed afresh
+    for k, score in enumerate(result.hypothesis_scores):
+        rows = detector._rows_from_clusters(list(result.clusters), image, result.homography,
+                                            *_follow_and_sums(detector, image, weights), k,
+                                            {}, refine_sums(weights))
+        assert rows[4] == score == row_confidence(weights, rows[2])
+    assert result.confidence == max(result.hypothesis_scores)
+
+
+def _follow_and_sums(detector, image, weights):
+    from agbot_lite.rows.carolif import band_sums
+    from agbot_lite.rows.frontend import segment_mask
+
+    mask = segment_mask(image, detector.min_exg)
+    return (mask, band_sums(mask)), weights
+
+
+def _plain_full_resolution(mask, clusters, noise, spacing):
+    """The label spreading by a tree search for every pixel (before the block shortcut)."""
+    from scipy.spatial import cKDTree
+
+    from agbot_lite.rows.frontend import mask_points
+
+    pixels = mask_points(mask, 1)
+    sample = np.vstack([*clusters, noise]) if len(noise) else np.vstack(clusters)
+    labels = np.concatenate(
+        [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)])
+    dist, idx = cKDTree(sample).query(pixels, distance_upper_bound=1.5 * spacing + 1.0)
+    found = np.isfinite(dist)
+    pixel_labels = np.full(len(pixels), -1)
+    pixel_labels[found] = labels[idx[found]]
+    return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
+
+
+def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
+    from agbot_lite.rows.carolif import full_resolution_clusters
+    from agbot_lite.rows.frontend import mask_points
+
+    rng = np.random.default_rng(0)
+    for trial in range(24):
+        h, w = rng.integers(20, 90, 2)
+        mask = np.where(rng.random((h, w)) < rng.uniform(0.2, 0.8), 255, 0).astype(np.uint8)
+        cell = int(rng.integers(2, 7))
+        points = mask_points(mask, cell)
+        if trial % 2:  # a random subset of the blocks, as subsample="random" keeps
+            points = points[rng.random(len(points)) < 0.6]
+        if len(points) < 4:
+            continue
+        # labels in vertical stripes (rows), some points noise: ties between blocks of
+        # different labels are where a shortcut could differ
+        label = (points[:, 0] // rng.integers(5, 25)).astype(int) % 3
+        label[rng.random(len(points)) < 0.2] = -1
+        clusters = [points[label == k] for k in range(3) if (label == k).any()]
+        noise = points[label < 0]
+        spacing = float(cell) * rng.uniform(1.0, 1.4)
+        fast = full_resolution_clusters(mask, clusters, noise, spacing, cell)
+        plain = _plain_full_resolution(mask, clusters, noise, spacing)
+        assert len(fast[0]) == len(plain[0])
+        assert all(np.array_equal(a, b) for a, b in zip(fast[0], plain[0], strict=True))
+        assert np.array_equal(fast[1], plain[1])
+        # and without the block size the function is the plain search itself
+        slow = full_resolution_clusters(mask, clusters, noise, spacing)
+        assert all(np.array_equal(a, b) for a, b in zip(slow[0], plain[0], strict=True))
+
+
+def test_vander_is_numpy_vander_bit_for_bit():
+    from agbot_lite.rows._estimators import vander
+
+    rng = np.random.default_rng(3)
+    for m in (1, 2, 3, 50):
+        t = rng.normal(size=(m, 2))[:, 0]  # a strided column, as RANSAC passes X[:, 0]
+        for n in range(1, 6):
+            assert np.array_equal(vander(t, n), np.vander(t, n))
+
+
+def test_rows_to_image_with_the_cached_inverse_equals_the_plain_mapping():
+    import cv2
+
+    from agbot_lite.rows.base import RowCurve
+    from agbot_lite.rows.frontend import compose, rows_to_image, working_view
+
+    rows = [RowCurve(np.array([0.1, 40.0]), 5.0, 110.0, 30),
+            RowCurve(np.array([0.002, -0.3, 80.0]), 0.0, 119.0, 50)]
+    image = np.zeros((240, 320, 3), np.uint8)
+    _, warp_h = working_view(image, None, CRBD_SETTINGS["boundary_points"], (160, 120))
+    shift = np.array([[1.0, 0, -100], [0, 1.0, -140], [0, 0, 1.0]])
+    for homography in (warp_h, shift, warp_h):  # the third call hits the cache
+        got = rows_to_image(rows, homography)
+        inverse = np.linalg.inv(homography)
+        for row, out in zip(rows, got, strict=True):
+            if homography is shift:
+                coef = compose(row.coef, 1.0, -inverse[1, 2])
+                coef[-1] += inverse[0, 2]
+                assert np.array_equal(out.coef, coef)
+                continue
+            n = 2 if row.degree <= 1 else 16
+            pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
+            mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+            fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
+            assert np.array_equal(out.coef, fitted.coef)
+            assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
+                                                            row.support)
+
+
+def test_row_curve_with_its_cached_derivative_equals_polyder_each_time():
+    from agbot_lite.rows.base import RowCurve
+
+    rng = np.random.default_rng(5)
+    y = np.linspace(-50.0, 300.0, 97)
+    for degree in range(0, 9):
+        coef = rng.normal(size=degree + 1) * 10.0 ** -np.arange(degree + 1)[::-1]
+        row = RowCurve(coef, 20.0, 200.0)
+        for _ in range(2):  # the first call computes the derivative, the second reuses it
+            if degree >= 2:
+                inside = np.clip(y, 20.0, 200.0)
+                plain = np.polyval(coef, inside) + np.polyval(np.polyder(coef), inside) * (
+                    y - inside)
+            else:
+                plain = np.polyval(coef, y)
+            assert np.array_equal(row.x_at(y), plain)
+            dxdy = float(np.polyval(np.polyder(coef), 110.0)) if degree >= 1 else 0.0
+            assert row.angle_deg() == float(np.degrees(np.arctan2(1.0, -dxdy)))
+        assert "_polyder" not in repr(row)  # a cache, not a field
+
+
+def _plain_search_bend(weights, columns, max_shift=3.5, n_grid=(57, 29), min_u=0.04):
+    """search_bend's grid search as a plain loop (before the in-place arithmetic)."""
+    from agbot_lite.rows.perspective import _horizon, comb_response
+
+    h = weights.shape[0]
+    y_obs, d, frac, response = comb_response(weights, columns)
+    horizon = _horizon(np.asarray(columns, dtype=float))
+    if horizon is None:
+        return np.zeros(h)
+    u = np.maximum(y_obs - horizon, min_u * h)
+    g1 = 1 / u - 1 / u[-1]
+    g2 = 1 / u**2 - 1 / u[-1] ** 2
+    g1, g2 = g1 / g1[0], g2 / g2[0]
+    n_bins = len(frac)
+    a = np.linspace(-max_shift, max_shift, n_grid[0])
+    rows = np.arange(len(y_obs))[None, :]
+    best, best_ab = -np.inf, (0.0, 0.0)
+    for b in np.linspace(-max_shift, max_shift, n_grid[1]):
+        shift = a[:, None] * g1[None, :] + b * g2[None, :]
+        index = (np.round(shift * n_bins).astype(int) + n_bins // 2) % n_bins
+        score = response[rows, index].sum(axis=1)
+        i = int(np.argmax(score))
+        if score[i] > best:
+            best, best_ab = float(score[i]), (float(a[i]), float(b))
+    shift = (best_ab[0] * g1 + best_ab[1] * g2) * d
+    return np.interp(np.arange(h), y_obs, shift)
+
+
+def test_bend_search_in_place_equals_the_plain_grid_loop():
+    from agbot_lite.rows.base import rows_to_columns
+    from agbot_lite.rows.perspective import search_bend
+
+    rng = np.random.default_rng(7)
+    for seed in range(4):
+        image, _ = perspective_field(weeds=100 * seed, seed=seed)
+        weights = plant_weights(image)
+        h, w = weights.shape
+        for error in (0.0, 4.0, 9.0):
+            start = seed_rows([-1, 0, 1], error=error)
+            columns = rows_to_columns(start, h, w) + rng.normal(0, 1.0, (h, 1))
+            assert np.array_equal(search_bend(weights, columns),
+                                  _plain_search_bend(weights, columns))
+
+
+def test_stored_fit_signatures_are_the_functions_own():
+    import inspect
+
+    from sklearn.utils.validation import has_fit_parameter
+
+    from agbot_lite.rows._estimators import LinearFit, PolyFit
+
+    for estimator in (PolyFit, LinearFit):
+        stored = inspect.signature(estimator.fit)
+        del estimator.fit.__signature__
+        try:
+            assert inspect.signature(estimator.fit) == stored
+            assert str(inspect.signature(estimator(1).fit)) == "(X, y)"
+        finally:
+            estimator.fit.__signature__ = stored
+        assert not has_fit_parameter(estimator(1), "sample_weight")
+
+
+def test_perspective_bases_of_some_rows_are_those_rows_of_the_full_bases():
+    """fit_perspective builds its two bases once and takes the observed rows from them."""
+    from agbot_lite.rows.perspective import fit_perspective, perspective_basis
+
+    rng = np.random.default_rng(8)
+    u = rng.uniform(0.04, 1.5, 120)
+    yn = np.sort(rng.uniform(0, 1, 120))
+    iy = np.sort(rng.choice(120, 300))  # repeated rows, as (row, k) observations are
+    for n_terms in range(2, 7):
+        assert np.array_equal(perspective_basis(u[iy], n_terms), perspective_basis(u, n_terms)[iy])
+    for n in (1, 2, 3, 4):
+        assert np.array_equal(np.vander(yn[iy], n), np.vander(yn, n)[iy])
+    # and the fit still finds the rows of a perspective field
+    image, _ = perspective_field(weeds=50, seed=3)
+    from agbot_lite.rows.base import rows_to_columns
+
+    weights = plant_weights(image)
+    columns = rows_to_columns(seed_rows([-1, 0, 1], error=2.0), *weights.shape)
+    fitted = fit_perspective(weights, columns)
+    assert fitted is not None and np.abs(fitted - rows_to_columns(
+        seed_rows([-1, 0, 1]), *weights.shape)).mean() < 2.0
+
+
+def _plain_row_confidence(weights, rows, reach=3.5, row_step=2):
+    """row_confidence without the in-place arithmetic (the plain formula)."""
+    from agbot_lite.rows.base import rows_to_columns
+
+    if len(rows) < 2:
+        return 0.0
+    h, w = weights.shape
+    cols = rows_to_columns(rows, h, w)[::row_step]
+    wts = weights[::row_step]
+    ok = np.isfinite(cols).all(axis=1)
+    if not ok.any():
+        return 0.0
+    c = cols[ok, 1]
+    d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
+    x = np.arange(w, dtype=float)[None, :]
+    near = np.abs(x - c[:, None]) <= reach * d[:, None]
+    wn = np.where(near, wts[ok], 0.0)
+    total = float(wn.sum())
+    if total <= 1e-9:
+        return 0.0
+    theta = 2 * np.pi * (x - c[:, None]) / d[:, None]
+    return float(max(0.0, float((wn * np.cos(theta)).sum())) / total)
+
+
+def test_row_confidence_in_place_equals_the_plain_formula():
+    from agbot_lite.rows.base import RowCurve
+
+    for seed in range(3):
+        image, _ = perspective_field(weeds=200 * seed, seed=seed)
+        weights = plant_weights(image)
+        for error in (0.0, 5.0, 20.0):
+            rows = seed_rows([-1, 0, 1], error=error)
+            assert row_confidence(weights, rows) == _plain_row_confidence(weights, rows)
+            two = rows[:2]  # two rows: the third one extrapolated
+            assert row_confidence(weights, two) == _plain_row_confidence(weights, two)
+        # rows that leave some image rows undefined (NaN columns): the rows kept by ``ok``
+        bent = [RowCurve(np.array([0.05, -3.0, 140.0 + 40 * k]), 100.0, 239.0) for k in (-1, 0, 1)]
+        assert row_confidence(weights, bent) == _plain_row_confidence(weights, bent)

@@ -4,8 +4,57 @@ load this module when they fit)."""
 
 from __future__ import annotations
 
+import inspect
+import threading
+
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
+
+_LOCAL = threading.local()
+
+
+def seeded_random_state(seed: int) -> np.random.RandomState:
+    """A ``numpy.random.RandomState`` that draws exactly what ``RandomState(seed)`` draws.
+
+    sklearn's ``check_random_state(seed)`` builds a new ``RandomState`` for an integer
+    seed, and its default ``MT19937`` first seeds itself from the operating system's
+    entropy before the legacy seeding replaces that state: about 0.1-0.2 ms, a fifth of a
+    small RANSAC fit, on every ``RANSACRegressor.fit``.  Here one ``RandomState`` per
+    thread is re-seeded in place by its documented legacy ``RandomState.seed(seed)``
+    (about 2 us), and passed as ``random_state`` (which sklearn accepts as it is).
+
+    seed : int
+        Seed in [0, 2**32 - 1], as sklearn's integer ``random_state``.
+
+    The returned object is shared: it is only valid until the next call in the same
+    thread, so pass it to one fit and do not keep it.
+    """
+    state = getattr(_LOCAL, "state", None)
+    if state is None:
+        state = _LOCAL.state = np.random.RandomState()
+    state.seed(seed)
+    return state
+
+
+def vander(t: np.ndarray, n: int) -> np.ndarray:
+    """``numpy.vander(t, n)`` (columns ``t**(n-1), ..., t, 1``), bit for bit.
+
+    numpy builds the powers by a running product from the right (``1, t, t*t, (t*t)*t``);
+    so does this, into one preallocated array, without ``numpy.vander``'s generic set-up
+    (half of its cost on RANSAC's minimal samples of two or three points).
+
+    t : numpy.ndarray
+        (m,) float values.
+    n : int
+        Columns, >= 1.
+    """
+    out = np.empty((t.shape[0], n))
+    out[:, n - 1] = 1.0
+    if n > 1:
+        out[:, n - 2] = t
+    for j in range(n - 3, -1, -1):
+        np.multiply(out[:, j + 1], t, out=out[:, j])
+    return out
 
 
 class PolyFit(RegressorMixin, BaseEstimator):
@@ -38,7 +87,7 @@ class PolyFit(RegressorMixin, BaseEstimator):
         # lstsq also for RANSAC's minimal samples: an LU solve is cheaper, but its last-bit
         # differences move residuals that sit exactly on the threshold (pixel data), which
         # changed 3 of 57 curved crbd-dev results (docs/rows.md, "Speed")
-        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
+        self.coef_ = np.linalg.lstsq(vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
         return self
 
     def predict(self, X):
@@ -69,3 +118,12 @@ class LinearFit(PolyFit):
 
     def predict(self, X):
         return X @ self.coef_
+
+
+# sklearn's RANSAC asks ``inspect.signature(estimator.fit)`` on every fit whether the
+# estimator takes ``sample_weight`` (``has_fit_parameter``); a signature stored once as the
+# function's ``__signature__`` (PEP 362, which ``inspect`` reads first) answers that without
+# rebuilding it from the code object: about half of that check's cost.
+for _estimator in (PolyFit, LinearFit):
+    _estimator.fit.__signature__ = inspect.signature(_estimator.fit)
+del _estimator

@@ -131,13 +131,21 @@ class CarolifResult(Detection):
 
 
 def full_resolution_clusters(
-    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float
+    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float,
+    cell: int | None = None,
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """Spread cluster labels from reduced points to every foreground pixel of ``mask``.
 
     Each pixel takes the label of its nearest reduced point (``scipy.spatial.cKDTree``) if
     that point lies within ``1.5 * spacing + 1`` pixels (``spacing``: mean distance between
     the reduced points), else it is noise; a pixel nearest to a noise point is noise.
+
+    ``cell``: when every reduced point is the centre of a ``cell`` x ``cell`` block of the
+    mask (:func:`agbot_lite.rows.frontend.mask_points` with that ``downscale``), a pixel
+    inside a block that holds a point takes that point's label without a search: every
+    other block centre is at least one pixel farther in x or y, so it is the pixel's unique
+    nearest point (the one the tree returns), well within the distance bound.  Only the
+    other pixels are looked up in the tree (speed; the same labels).
     """
     from scipy.spatial import cKDTree
 
@@ -146,10 +154,24 @@ def full_resolution_clusters(
     labels = np.concatenate(
         [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)]
     )
-    dist, idx = cKDTree(sample).query(pixels, distance_upper_bound=1.5 * spacing + 1.0)
-    found = np.isfinite(dist)
+    bound = 1.5 * spacing + 1.0
     pixel_labels = np.full(len(pixels), -1)
-    pixel_labels[found] = labels[idx[found]]
+    search = np.ones(len(pixels), bool)
+    if cell is not None and cell > 1 and (cell - 1) / math.sqrt(2.0) < bound:
+        h, w = mask.shape
+        blocks = np.full((h // cell + 1, w // cell + 1), -2)  # -2: no point in the block
+        centre = (cell - 1) / 2.0
+        bx = np.rint((sample[:, 0] - centre) / cell).astype(int)
+        by = np.rint((sample[:, 1] - centre) / cell).astype(int)
+        blocks[by, bx] = labels
+        own = blocks[pixels[:, 1].astype(int) // cell, pixels[:, 0].astype(int) // cell]
+        search = own == -2
+        pixel_labels[~search] = own[~search]
+    dist, idx = cKDTree(sample).query(pixels[search], distance_upper_bound=bound)
+    found = np.isfinite(dist)
+    searched = np.full(int(search.sum()), -1)
+    searched[found] = labels[idx[found]]
+    pixel_labels[search] = searched
     return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
 
 
@@ -333,7 +355,7 @@ def ransac_row(
     import sklearn
     from sklearn.linear_model import RANSACRegressor
 
-    from agbot_lite.rows._estimators import PolyFit
+    from agbot_lite.rows._estimators import PolyFit, seeded_random_state
 
     x, y = points[:, 0].astype(float), points[:, 1].astype(float)
     if len(points) < degree + 3 or np.ptp(y) < 2:
@@ -361,7 +383,8 @@ def ransac_row(
             residual_threshold=residual_threshold,
             max_trials=max_trials,
             stop_probability=stop_probability,
-            random_state=random_state,
+            # RandomState(random_state)'s draws without building one per fit (speed)
+            random_state=seeded_random_state(random_state),
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             try:
@@ -816,11 +839,11 @@ class Carolif:
         mask = segment_mask(work, self.min_exg)
         t2 = time.perf_counter()
         timings["segment"] = (t2 - t1) * 1e3
-        points = mask_points(mask, int(self.downscale))
+        cell = int(self.downscale)  # the points are centres of cell x cell blocks
+        points = mask_points(mask, cell)
         n_points = len(points)
         factor = float(self.downscale) ** 2
         if self.max_points is not None and n_points > self.max_points and self.subsample == "grid":
-            cell = int(self.downscale)
             while len(points) > self.max_points:  # coarser cells until few enough points
                 cell += 1
                 points = mask_points(mask, cell)
@@ -832,7 +855,7 @@ class Carolif:
         clusters, noise, iterations = self._cluster(points, factor)
         if self.fit_full_resolution and factor > 1 and clusters:
             spacing = float(np.sqrt(factor))  # pixels between the reduced points
-            clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing)
+            clusters, noise = full_resolution_clusters(mask, clusters, noise, spacing, cell)
         t3 = time.perf_counter()
         timings["cluster"] = (t3 - t2) * 1e3
         clusters, deleted = self._distance_check(clusters)
@@ -863,16 +886,18 @@ class Carolif:
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
-            scores = [row_confidence(weights, candidate[2]) for candidate in candidates]
+            # a seed's confidence is already known when its perspective refit scored its rows
+            scores = [row_confidence(weights, candidate[2]) if candidate[4] is None
+                      else candidate[4] for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         best = int(np.argmax(scores or [0.0]))
-        kept, rejected, image_rows, seed_rows = candidates[best]
+        kept, rejected, image_rows, seed_rows, known = candidates[best]
         bottom = float(rgb.shape[0] - 1)
-        confidence = scores[best] if scores else None  # of image_rows, unless replaced below
+        confidence = scores[best] if scores else known  # of image_rows, unless replaced below
         if isinstance(self.perspective, str) and self.refine and len(image_rows) >= 2:
             t_bend = time.perf_counter()
-            image_rows, bent_score = self._perspective_refit(image_rows, rgb, weights, sums)
-            confidence = bent_score if bent_score is not None else confidence
+            image_rows, refit_score = self._perspective_refit(image_rows, rgb, weights, sums)
+            confidence = refit_score if refit_score is not None else confidence
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
         if self.geometry_rescue and self.refine and (len(image_rows) >= 2
                                                      or self.geometry_fallback):
@@ -963,11 +988,14 @@ class Carolif:
         seed: int,
         timings: dict[str, float],
         sums: tuple[np.ndarray, ...] | None = None,
-    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...]]:
+    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...],
+               float | None]:
         """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
 
-        Returns the kept and rejected working-image lines, the final image rows and the
-        seed rows (before the refinement); adds each step's milliseconds to ``timings``.
+        Returns the kept and rejected working-image lines, the final image rows, the
+        seed rows (before the refinement) and the final rows' :func:`row_confidence` when
+        the perspective step computed it (else None); adds each step's milliseconds to
+        ``timings``.
         ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
         seeds.
         """
@@ -992,6 +1020,7 @@ class Carolif:
                 image_rows = merge_duplicate_rows(image_rows)
             stages["extend"] = time.perf_counter() - t6
         seed_rows: tuple[RowCurve, ...] = ()
+        confidence = None
         if self.refine:
             t7 = time.perf_counter()
             # then the joint model (rows.joint): straight lines through one vanishing point,
@@ -1007,11 +1036,12 @@ class Carolif:
             if self.perspective and not isinstance(self.perspective, str):  # every seed
                 # ("selected": only the winning seed, in detect)
                 t8 = time.perf_counter()
-                image_rows = self._perspective_refit(image_rows, rgb, weights, sums)[0]
+                image_rows, confidence = self._perspective_refit(image_rows, rgb, weights,
+                                                                 sums)
                 stages["perspective"] = time.perf_counter() - t8
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
-        return kept, rejected, image_rows, seed_rows
+        return kept, rejected, image_rows, seed_rows, confidence
 
     def _perspective_refit(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
@@ -1019,8 +1049,9 @@ class Carolif:
     ) -> tuple[list[RowCurve], float | None]:
         """``rows`` refitted by the perspective row model, kept only when the plants follow
         them at least as well (:func:`row_confidence`; on straight rows the bend terms only
-        add noise, docs/rows.md).  Returns the rows and, when the refit was kept, their
-        confidence (else None)."""
+        add noise, docs/rows.md).  Returns the rows and their confidence (both were scored
+        to compare them; the selection of seeds reuses it), or None when the refit failed
+        and nothing was scored."""
         from agbot_lite.rows.perspective import perspective_rows
 
         w = weights if weights is not None else plant_weights(rgb)
@@ -1028,6 +1059,7 @@ class Carolif:
         if bent is None:
             return list(rows), None
         score = row_confidence(w, bent)
-        if score >= row_confidence(w, list(rows)):
+        before = row_confidence(w, list(rows))
+        if score >= before:
             return bent, score
-        return list(rows), None
+        return list(rows), before

@@ -168,12 +168,22 @@ def search_bend(
     g1, g2 = g1 / g1[0], g2 / g2[0]
     n_bins = len(frac)
     a = np.linspace(-max_shift, max_shift, n_grid[0])
-    rows = np.arange(len(y_obs))[None, :]
+    # speed: the loop's arithmetic in place in two preallocated arrays, a * g1 once, and the
+    # comb looked up by flat index (the same numbers as response[rows, index], in half the time)
+    a_g1 = a[:, None] * g1[None, :]
+    flat = response.ravel()
+    row_start = (np.arange(len(y_obs)) * n_bins)[None, :]
+    shift = np.empty_like(a_g1)
+    index = np.empty(a_g1.shape, np.intp)
     best, best_ab = -np.inf, (0.0, 0.0)
     for b in np.linspace(-max_shift, max_shift, n_grid[1]):
-        shift = a[:, None] * g1[None, :] + b * g2[None, :]  # (n_a, n_obs), spacings
-        index = (np.round(shift * n_bins).astype(int) + n_bins // 2) % n_bins
-        score = response[rows, index].sum(axis=1)
+        np.add(a_g1, b * g2[None, :], out=shift)  # (n_a, n_obs), spacings
+        np.rint(np.multiply(shift, n_bins, out=shift), out=shift)  # = np.round(shift * n_bins)
+        index[...] = shift
+        index += n_bins // 2
+        np.remainder(index, n_bins, out=index)
+        index += row_start
+        score = flat.take(index).sum(axis=1)
         i = int(np.argmax(score))
         if score[i] > best:
             best, best_ab = float(score[i]), (float(a[i]), float(b))
@@ -298,6 +308,10 @@ def fit_perspective(
     yn = y_obs / h
     c, d = columns[y_obs, 1], spacing[y_obs]
     k = np.asarray(ks, dtype=float)
+    # both bases of every observed row, once: each pass uses some of their rows (the same
+    # numbers as building them for those rows) and all of them for its prediction
+    basis_c = perspective_basis(u, n_terms)
+    basis_d = np.vander(yn, spacing_degree + 1)
     coef = None
     for fraction in fractions:
         dpos = np.maximum(np.abs(d), 2.0)
@@ -313,8 +327,7 @@ def fit_perspective(
             return None
         scale = 1.0 / dpos[iy]  # residuals in spacings, CRDA's unit
         b = found[iy, ik] * scale
-        a = np.hstack([perspective_basis(u[iy], n_terms),
-                       np.vander(yn[iy], spacing_degree + 1) * k[ik][:, None]]) * scale[:, None]
+        a = np.hstack([basis_c[iy], basis_d[iy] * k[ik][:, None]]) * scale[:, None]
         prior = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12))
         wt = prior
         for _ in range(3):  # IRLS with Tukey biweights
@@ -323,8 +336,8 @@ def fit_perspective(
             wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
             if (wt > 0).sum() < a.shape[1] + 2:
                 break
-        c = perspective_basis(u, n_terms) @ coef[:n_terms]
-        d = np.vander(yn, spacing_degree + 1) @ coef[n_terms:]
+        c = basis_c @ coef[:n_terms]
+        d = basis_d @ coef[n_terms:]
     uf = np.maximum((full - horizon) / h, min_u)
     cf = perspective_basis(uf, n_terms) @ coef[:n_terms]
     df = np.vander(full / h, spacing_degree + 1) @ coef[n_terms:]
