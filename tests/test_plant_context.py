@@ -175,3 +175,84 @@ def test_image_sites_match_cwfid_sites_for_the_same_regions(tmp_path):
 
     a = image_sites(rec.image, plant_regions(rec.plants, rec.image.shape[:2]), rec.number)
     np.testing.assert_allclose(a.matrix(), cwfid_sites(records).matrix())
+
+
+def two_layer_embedding(self, images, desc="features", batch=32):
+    """Stand-in for a two-layer backbone pass: the colour feature for the head, and for
+    'block14' the mean colour of the patch border (a second, different view of the plant)."""
+    head = colour_embedding(self, images)
+    border = images.astype(np.float64).copy()
+    s = images.shape[1]
+    border[:, s // 8 : 7 * s // 8, s // 8 : 7 * s // 8] = np.nan
+    block = np.column_stack([np.nanmean(border, axis=(1, 2)), np.nanstd(border, axis=(1, 2))])
+    return [{"head": head, "block14": block}[name] for name in self.layers]
+
+
+def test_two_layer_first_stage_weighs_both_logits_and_round_trips(tmp_path, monkeypatch):
+    monkeypatch.setattr(PlantClassifier, "embed_layers", two_layer_embedding)
+    records = load_cwfid(write_synthetic_cwfid(tmp_path / "d", n_images=6, seed=3))
+    patches = plant_patches(records, size=32)
+    sites = cwfid_sites(records)
+    context = ("elongation", "row_distance_crop_weighted")
+    clf = PlantClassifier(context=context, layers=("head", "block14"), progress=False)
+    clf.fit(patches.images, patches.labels, sites)
+    # one logistic head per layer, the second stage has a logit column for each
+    assert set(clf.layer_heads_) == {"block14"}
+    assert clf.context_head_[-1].coef_.shape == (1, len(context) + 2)
+    proba = clf.predict_proba(patches.images, sites)
+    assert (proba.argmax(1) == patches.labels).mean() >= 0.9
+    back = PlantClassifier.load(clf.save(tmp_path / "m.pt"))
+    assert back.layers == ("head", "block14")
+    np.testing.assert_allclose(back.predict_proba(patches.images, sites), proba, atol=1e-9)
+    # a file whose layer weights do not match its layers is refused, naming the file
+    payload = torch.load(tmp_path / "m.pt", weights_only=True)
+    torch.save(dict(payload, layer_weights={}), tmp_path / "broken.pt")
+    with pytest.raises(ValueError, match="broken.pt: layer weights"):
+        PlantClassifier.load(tmp_path / "broken.pt")
+
+
+def test_version_2_files_load_as_head_only(tmp_path):
+    rng = np.random.default_rng(1)
+    features = rng.normal(size=(30, 4))
+    clf = PlantClassifier(progress=False)
+    clf.head_ = clf._fit_head(features, (features[:, 0] > 0).astype(int))
+    payload = torch.load(clf.save(tmp_path / "m.pt"), weights_only=True)
+    assert payload["format_version"] == 3
+    old = dict(payload, format_version=2, params=dict(payload["params"]))
+    old["params"].pop("layers")
+    old.pop("layer_weights")
+    torch.save(old, tmp_path / "v2.pt")
+    back = PlantClassifier.load(tmp_path / "v2.pt")
+    assert back.layers == ("head",) and back.layer_heads_ == {}
+    np.testing.assert_allclose(
+        back.head_.predict_proba(features), clf.head_.predict_proba(features), atol=1e-12
+    )
+
+
+def test_bad_layer_settings_are_refused():
+    with pytest.raises(ValueError, match="layers must be distinct names"):
+        PlantClassifier(layers=("head", "block3"), context=("log_area",))
+    with pytest.raises(ValueError, match="layers must be distinct names"):
+        PlantClassifier(layers=())
+    with pytest.raises(ValueError, match="several layers need context"):
+        PlantClassifier(layers=("head", "block14"))
+    with pytest.raises(ValueError, match="need kind='transfer'"):
+        PlantClassifier("cnn", layers=("block14",))
+
+
+def test_pooled_features_tap_blocks_in_one_pass():
+    from agbot_lite.weeds.models import EfficientNetLite0
+
+    torch.manual_seed(0)
+    net = EfficientNetLite0().eval()
+    x = torch.randn(2, 3, 64, 64)
+    with torch.inference_mode():
+        block10, block14, head = net.pooled_features(x, (10, 14))
+        np.testing.assert_allclose(head.numpy(), net.features(x).numpy(), atol=1e-5)
+        # block 14 is the last 192-channel block; its pooled output equals a partial pass
+        np.testing.assert_allclose(
+            block14.numpy(), net.feature_map(x, upto=15).mean(dim=(2, 3)).numpy(), atol=1e-5
+        )
+    assert block10.shape == (2, 112) and block14.shape == (2, 192)
+    with pytest.raises(ValueError, match="blocks must be in 0..15"):
+        net.pooled_features(x, (16,))

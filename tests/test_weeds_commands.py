@@ -194,10 +194,14 @@ def test_cwfid_model_has_a_context_stage_that_needs_a_cwfid_folder(cwfid_model, 
     """weeds-train on a CWFID folder stores the context stage; scoring it on class folders
     (same class names, but no field images to estimate a row from) is one clear error."""
     from agbot_lite.weeds.plant_context import CWFID_CONTEXT
-    from agbot_lite.weeds.plants import PlantClassifier
+    from agbot_lite.weeds.plants import CWFID_CONTEXT_C, CWFID_LAYERS, PlantClassifier
 
     _, model = cwfid_model
-    assert PlantClassifier.load(model).context == CWFID_CONTEXT
+    loaded = PlantClassifier.load(model)
+    assert loaded.context == CWFID_CONTEXT
+    # the first stage has a head per backbone layer, and the file keeps them all
+    assert loaded.layers == CWFID_LAYERS and set(loaded.layer_heads_) == set(CWFID_LAYERS[1:])
+    assert loaded.context_C == CWFID_CONTEXT_C
     data = write_class_folders(tmp_path / "folders", classes=("crop", "weed"))
     code, _, err = run(capsys, "weeds-eval", "--model", str(model), "--data", str(data))
     assert code != 0 and len(error_lines(err)) == 1

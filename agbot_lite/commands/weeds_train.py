@@ -56,10 +56,18 @@ def train(
     sites = None
     if data_set.layout == "cwfid" and kind == "transfer":
         from agbot_lite.weeds.plant_context import CWFID_CONTEXT, cwfid_sites
+        from agbot_lite.weeds.plants import CWFID_CONTEXT_C, CWFID_LAYERS
 
-        # field images: a second stage on where each plant grows (docs/weeds.md)
+        # field images: heads on two backbone layers and a second stage on where each
+        # plant grows and what it reflects (docs/weeds.md)
         clf = PlantClassifier(
-            kind, context=CWFID_CONTEXT, epochs=epochs, seed=seed, progress=progress
+            kind,
+            context=CWFID_CONTEXT,
+            context_C=CWFID_CONTEXT_C,
+            layers=CWFID_LAYERS,
+            epochs=epochs,
+            seed=seed,
+            progress=progress,
         )
         sites = cwfid_sites(data_set.records)
     clf.class_names = data_set.class_names

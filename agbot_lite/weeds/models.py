@@ -205,6 +205,22 @@ class EfficientNetLite0(nn.Module):
         """Global-average-pooled 1280-d features, (N, 1280)."""
         return self.feature_map(x).mean(dim=(2, 3))
 
+    def pooled_features(self, x: torch.Tensor, blocks: tuple[int, ...] = ()) -> list[torch.Tensor]:
+        """Global-average-pooled outputs of the MBConv ``blocks`` (0-based indices into the
+        16 blocks, e.g. 14: the last 192-channel block) and, last, the 1280-d head, in one
+        pass: ``[(N, C_b) for b in blocks] + [(N, 1280)]``."""
+        _check_batch(x)
+        if any(not 0 <= b < len(self._blocks) for b in blocks):
+            raise ValueError(f"blocks must be in 0..{len(self._blocks) - 1}, got {blocks}")
+        out = {}
+        x = F.relu6(self._bn0(self._conv_stem(x)))
+        for k, block in enumerate(self._blocks):
+            x = block(x)
+            if k in blocks:
+                out[k] = x.mean(dim=(2, 3))
+        head = F.relu6(self._bn1(self._conv_head(x))).mean(dim=(2, 3))
+        return [out[b] for b in blocks] + [head]
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self._fc(self._dropout(self.features(x)))
 

@@ -14,7 +14,9 @@ augmentation** (the class probabilities averaged over the 8 views of a test patc
     view into its 1280-d pooled embedding; a standardised L2-regularised logistic
     regression (``sklearn.linear_model.LogisticRegression``, strength ``C``) is the new
     head.  The embedding is computed once per view, so training is one backbone pass
-    over 8 x N patches plus a convex fit (no learning rate to collapse).
+    over 8 x N patches plus a convex fit (no learning rate to collapse).  With
+    ``layers=("head", "block14")`` the same pass also pools a mid-level block, which gets
+    its own head; the context stage then weighs both logits (stacking).
 ``"cnn"``
     the thesis's model-1 (:class:`~agbot_lite.weeds.models.EndToEndCNN`) trained from
     scratch by :class:`~agbot_lite.weeds.train.WeedClassifier` with its random
@@ -39,10 +41,20 @@ import numpy as np
 from tqdm import tqdm
 
 FORMAT = "agbot_lite.plant_classifier"
-FORMAT_VERSION = 2
-#: Older file versions :meth:`PlantClassifier.load` still reads (version 1: no context).
-READABLE_VERSIONS = (1, 2)
+FORMAT_VERSION = 3
+#: Older file versions :meth:`PlantClassifier.load` still reads (version 1: no context;
+#: version 2: one backbone layer).
+READABLE_VERSIONS = (1, 2, 3)
 KINDS = ("transfer", "cnn")
+#: Backbone layers a "transfer" first stage can read: the 1280-d pooled head ("head") and
+#: the pooled output of MBConv block 14 (0-based; the last 192-channel block, stride 32),
+#: whose mid-level texture and vein features the head has partly abstracted away.
+LAYER_BLOCKS = {"head": None, "block14": 14}
+#: The layers ``weeds-train`` uses on CWFID folders, each with its own logistic head whose
+#: logit the context stage weighs (grouped CV on the 39 shared images: docs/weeds.md).
+CWFID_LAYERS = ("head", "block14")
+#: ``context_C`` of ``weeds-train`` on CWFID folders (docs/weeds.md).
+CWFID_CONTEXT_C = 0.1
 
 
 def dihedral_views(images: np.ndarray) -> list[np.ndarray]:
@@ -101,6 +113,11 @@ class PlantClassifier:
         probabilities the second stage trains on are out-of-fold (grouped by image).
     context_C : float, default=1.0
         Inverse L2 strength of the second-stage logistic regression.
+    layers : sequence of str, default=("head",)
+        Backbone layers of the first stage ("transfer"; names from :data:`LAYER_BLOCKS`),
+        each pooled over the patch and given its own logistic head (strength ``C``).
+        More than one layer needs ``context``: the second stage weighs their logits (and
+        the first layer's crop probability weights the row).
     inner_folds : int, default=5
         Grouped folds (over images) of the out-of-fold first-stage probabilities.
     epochs : int, default=40
@@ -122,6 +139,7 @@ class PlantClassifier:
         tta: bool = True,
         context: tuple[str, ...] | list[str] = (),
         context_C: float = 1.0,
+        layers: tuple[str, ...] | list[str] = ("head",),
         inner_folds: int = 5,
         epochs: int = 40,
         seed: int = 0,
@@ -150,6 +168,18 @@ class PlantClassifier:
             raise ValueError(f"context_C must be > 0, got {context_C}")
         if inner_folds < 2:
             raise ValueError(f"inner_folds must be >= 2, got {inner_folds}")
+        unknown = [name for name in layers if name not in LAYER_BLOCKS]
+        if not layers or unknown or len(set(layers)) != len(layers):
+            raise ValueError(
+                f"layers must be distinct names from {list(LAYER_BLOCKS)}, got {list(layers)}"
+            )
+        if tuple(layers) != ("head",) and kind != "transfer":
+            raise ValueError("backbone layers other than ('head',) need kind='transfer'")
+        if len(layers) > 1 and not context:
+            raise ValueError(
+                f"layers {list(layers)}: several layers need context features (the second "
+                f"stage combines their logits)"
+            )
         self.kind = kind
         self.class_names = tuple(class_names)
         self.C = float(C)
@@ -158,11 +188,13 @@ class PlantClassifier:
         self.tta = bool(tta)
         self.context = tuple(context)
         self.context_C = float(context_C)
+        self.layers = tuple(layers)
         self.inner_folds = int(inner_folds)
         self.epochs = int(epochs)
         self.seed = int(seed)
         self.progress = bool(progress)
-        self.head_ = None  # sklearn pipeline (transfer) or WeedClassifier (cnn)
+        self.head_ = None  # sklearn pipeline (transfer, first layer) or WeedClassifier (cnn)
+        self.layer_heads_ = {}  # first-stage pipelines of the layers after the first
         self.context_head_ = None  # second-stage sklearn pipeline when context is used
         self.vegetation_ = None  # optional PixelVegetationModel, carried in the saved file
         self._backbone = None
@@ -189,6 +221,33 @@ class PlantClassifier:
                 x = preprocess_batch(images[i : i + batch], self.input_size, 0, "imagenet")
                 out.append(self._backbone.features(torch.from_numpy(x)).numpy())
         return np.concatenate(out).astype(np.float64)
+
+    def embed_layers(self, images: np.ndarray, desc: str = "features", batch: int = 32):
+        """Pooled embeddings of ``self.layers`` for (N, S, S, 3) uint8 RGB patches, one
+        backbone pass: a list of (N, C_layer) arrays in ``self.layers`` order."""
+        if self.layers == ("head",):
+            return [self.embed(images, desc=desc, batch=batch)]
+        import torch
+
+        from agbot_lite.weeds.models import efficientnet_lite0, preprocess_batch
+
+        if self._backbone is None:
+            self._backbone = efficientnet_lite0(pretrained=True)
+        taps = tuple(LAYER_BLOCKS[name] for name in self.layers if LAYER_BLOCKS[name] is not None)
+        out = {name: [] for name in self.layers}
+        steps = range(0, len(images), batch)
+        with torch.inference_mode():
+            for i in tqdm(steps, desc=desc, disable=not self.progress, leave=False):
+                x = preprocess_batch(images[i : i + batch], self.input_size, 0, "imagenet")
+                pooled = self._backbone.pooled_features(torch.from_numpy(x), taps)
+                by_block = dict(zip(taps + (None,), pooled, strict=True))
+                for name in self.layers:
+                    out[name].append(by_block[LAYER_BLOCKS[name]].numpy())
+        return [np.concatenate(out[name]).astype(np.float64) for name in self.layers]
+
+    def _heads(self) -> list:
+        """First-stage heads in ``self.layers`` order."""
+        return [self.head_] + [self.layer_heads_[name] for name in self.layers[1:]]
 
     def _check(self, images, labels=None):
         from agbot_lite.weeds.train import check_images
@@ -219,10 +278,16 @@ class PlantClassifier:
         sites = self._check_sites(sites, len(images))
         if self.kind == "transfer":
             views = dihedral_views(images) if self.augment else [images]
-            features = self.embed(np.concatenate(views), desc=f"features ({len(views)} views)")
-            self.head_ = self._fit_head(features, np.tile(labels, len(views)))
+            per_layer = self.embed_layers(
+                np.concatenate(views), desc=f"features ({len(views)} views)"
+            )
+            heads = [self._fit_head(f, np.tile(labels, len(views))) for f in per_layer]
+            self.head_ = heads[0]
+            self.layer_heads_ = dict(zip(self.layers[1:], heads[1:], strict=True))
             if self.context:
-                self._fit_context(features.reshape(len(views), len(images), -1), labels, sites)
+                self._fit_context(
+                    [f.reshape(len(views), len(images), -1) for f in per_layer], labels, sites
+                )
         else:
             from agbot_lite.weeds.train import WeedClassifier
 
@@ -257,32 +322,38 @@ class PlantClassifier:
             raise ValueError(f"{len(sites)} plant sites for {n} patches")
         return sites
 
-    def _context_input(self, stage1: np.ndarray, sites) -> np.ndarray:
-        """Second-stage input: the chosen context columns and the first-stage logit."""
+    def _context_input(self, stage1: list[np.ndarray], sites) -> np.ndarray:
+        """Second-stage input: the chosen context columns and each layer's first-stage logit
+        (``stage1``: one (N, 2) probability array per layer)."""
         from agbot_lite.weeds.plant_context import CONTEXT_NAMES
 
-        # two classes: column 0 is the crop (the class the row is made of), column 1 weed
-        p = np.clip(stage1[:, 1], 1e-4, 1 - 1e-4)
-        # the second-pass row weights the plants by their first-stage crop probability
-        matrix = sites.matrix(crop_proba=stage1[:, 0])
+        # two classes: column 0 is the crop (the class the row is made of), column 1 weed;
+        # the second-pass row weights the plants by the first layer's crop probability
+        matrix = sites.matrix(crop_proba=stage1[0][:, 0])
         columns = [CONTEXT_NAMES.index(c) for c in self.context]
-        return np.column_stack([matrix[:, columns], np.log(p / (1 - p))])
+        logits = []
+        for proba in stage1:
+            p = np.clip(proba[:, 1], 1e-4, 1 - 1e-4)
+            logits.append(np.log(p / (1 - p)))
+        return np.column_stack([matrix[:, columns], *logits])
 
-    def _fit_context(self, view_features: np.ndarray, labels: np.ndarray, sites) -> None:
-        """Second stage on out-of-fold first-stage probabilities (grouped by image)."""
+    def _fit_context(self, layer_views: list[np.ndarray], labels: np.ndarray, sites) -> None:
+        """Second stage on out-of-fold first-stage probabilities (grouped by image).
+
+        ``layer_views``: per layer, the (V, N, C) features of the V training views."""
         if len(self.class_names) != 2:
             raise ValueError("context features need exactly two classes (crop, weed)")
-        n_views = len(view_features)
-        oof = np.zeros((len(labels), 2))
+        oof = [np.zeros((len(labels), 2)) for _ in layer_views]
         for train, test in image_folds(sites.groups, self.inner_folds):
-            if len(np.unique(labels[train])) < 2:  # a fold with one class: neutral evidence
-                oof[test] = 0.5
-                continue
-            head = self._fit_head(
-                view_features[:, train].reshape(-1, view_features.shape[2]),
-                np.tile(labels[train], n_views),
-            )
-            oof[test] = self._average_views(head, view_features[:, test])
+            for k, view_features in enumerate(layer_views):
+                if len(np.unique(labels[train])) < 2:  # a fold with one class: no evidence
+                    oof[k][test] = 0.5
+                    continue
+                head = self._fit_head(
+                    view_features[:, train].reshape(-1, view_features.shape[2]),
+                    np.tile(labels[train], len(view_features)),
+                )
+                oof[k][test] = self._average_views(head, view_features[:, test])
         self.context_head_ = self._fit_head(
             self._context_input(oof, sites), labels, C=self.context_C
         )
@@ -305,14 +376,17 @@ class PlantClassifier:
         sites = self._check_sites(sites, len(images))
         views = dihedral_views(images) if self.tta else [images]
         if self.kind == "transfer":
-            features = self.embed(np.concatenate(views), desc="predict")
-            proba = self.head_.predict_proba(features)
+            per_layer = self.embed_layers(np.concatenate(views), desc="predict")
+            probas = [
+                head.predict_proba(f).reshape(len(views), len(images), -1).mean(axis=0)
+                for head, f in zip(self._heads(), per_layer, strict=True)
+            ]
         else:
             proba = np.concatenate([self.head_.predict_proba(v) for v in views])
-        proba = proba.reshape(len(views), len(images), -1).mean(axis=0)
+            probas = [proba.reshape(len(views), len(images), -1).mean(axis=0)]
         if self.context and len(images):
-            proba = self.context_head_.predict_proba(self._context_input(proba, sites))
-        return proba
+            return self.context_head_.predict_proba(self._context_input(probas, sites))
+        return probas[0]
 
     def predict(self, images: np.ndarray, sites=None) -> np.ndarray:
         """Predicted class indices (N,)."""
@@ -346,9 +420,11 @@ class PlantClassifier:
                 "seed": self.seed,
                 "context": list(self.context),
                 "context_C": self.context_C,
+                "layers": list(self.layers),
                 "inner_folds": self.inner_folds,
             },
             "weights": weights,
+            "layer_weights": {name: tensors(h) for name, h in self.layer_heads_.items()},
             "context_weights": None if not self.context else tensors(self.context_head_),
             "vegetation": None if self.vegetation_ is None else self.vegetation_.to_dict(),
         }
@@ -384,6 +460,7 @@ class PlantClassifier:
             tta=p["tta"],
             context=tuple(p.get("context", ())),  # version 1 files have no context
             context_C=p.get("context_C", 1.0),
+            layers=tuple(p.get("layers", ("head",))),  # versions 1-2: the head only
             inner_folds=p.get("inner_folds", 5),
             epochs=p["epochs"],
             seed=p["seed"],
@@ -394,9 +471,16 @@ class PlantClassifier:
             from agbot_lite.vision.learned_vegetation import logistic_from_arrays
 
             clf.head_ = logistic_from_arrays({k: v.numpy() for k, v in w.items()})
+            stored = payload.get("layer_weights") or {}
+            if sorted(stored) != sorted(clf.layers[1:]):
+                raise ValueError(f"{path}: layer weights {sorted(stored)} do not match its layers")
+            clf.layer_heads_ = {
+                name: logistic_from_arrays({k: v.numpy() for k, v in stored[name].items()})
+                for name in clf.layers[1:]
+            }
             if clf.context:
                 arrays = {k: v.numpy() for k, v in payload["context_weights"].items()}
-                if arrays["coef"].shape[1] != len(clf.context) + 1:
+                if arrays["coef"].shape[1] != len(clf.context) + len(clf.layers):
                     raise ValueError(f"{path}: context weights do not match its context features")
                 clf.context_head_ = logistic_from_arrays(arrays)
         else:
