@@ -2,12 +2,12 @@
 
 Target: the command finishes in at most 10 minutes on 2 cores.  Printed:
 wall time and CPU time (user + system of this process and its threads; on a shared
-machine the wall time includes waiting for a core, the CPU time does not), split into
-loading + patches, plant context (shape, spectral, row), backbone features of the 8
-dihedral views, logistic head, the context stage (5 grouped inner folds of the head for
-out-of-fold probabilities) and pixel vegetation model, and as a plain reference in the
-same run one backbone pass over the
-patches (1 view), so the ratio "training / one pass" is machine-independent.
+machine the wall time includes waiting for a core, the CPU time does not), and as a plain
+reference in the same run the loading + patches and one backbone pass over the patches
+(1 view), so the ratio "training / one pass" is machine-independent.  Training is the plant
+context (shape, spectral, row), backbone features of the 8 dihedral views (head and
+block-14 layers, one pass), a logistic head per layer, the context stage (5 grouped inner
+folds of the heads for out-of-fold probabilities) and the pixel vegetation model.
 
     PYTHONPATH=$PWD python benchmarks/ch4_cwfid_train.py [--data ../shared/data/cwfid] [--threads 2]
         [--keep MODEL]   # also keep the trained model (e.g. for an in-sample weeds-eval)

@@ -177,8 +177,9 @@ def row_distances(
 CONTEXT_NAMES = SHAPE_SPECTRAL_NAMES + ("row_distance", "row_distance_crop_weighted")
 #: The context ``weeds-train`` uses on CWFID folders: every shape and spectral column and
 #: the crop-weighted row distance (grouped 5-fold CV over the 39 shared images: 0.940
-#: against 0.909 without context, 0.934 when the variant is also chosen inside each
-#: training fold, i.e. without selection bias; docs/weeds.md has the other candidates).
+#: against 0.909 without context on the head's logit; 0.953 on the logits of the head and
+#: block 14, ``plants.CWFID_LAYERS``; 0.943 when the variant is also chosen inside each
+#: training fold among all 169 compared, i.e. without selection bias; docs/weeds.md).
 CWFID_CONTEXT = SHAPE_SPECTRAL_NAMES + ("row_distance_crop_weighted",)
 
 
