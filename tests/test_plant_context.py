@@ -229,14 +229,16 @@ def test_version_2_files_load_as_head_only(tmp_path):
     )
 
 
+@pytest.mark.parametrize("layers", [("head", "block3"), (), None, "head", ("head", "head")])
+def test_bad_layer_names_are_refused_with_one_clear_error(layers):
+    with pytest.raises(ValueError, match="layers must be a non-empty tuple of distinct names"):
+        PlantClassifier(layers=layers, context=("log_area",))
+
+
 def test_bad_layer_settings_are_refused():
-    with pytest.raises(ValueError, match="layers must be distinct names"):
-        PlantClassifier(layers=("head", "block3"), context=("log_area",))
-    with pytest.raises(ValueError, match="layers must be distinct names"):
-        PlantClassifier(layers=())
     with pytest.raises(ValueError, match="several layers need context"):
         PlantClassifier(layers=("head", "block14"))
-    with pytest.raises(ValueError, match="need kind='transfer'"):
+    with pytest.raises(ValueError, match="need kind='transfer', got kind='cnn'"):
         PlantClassifier("cnn", layers=("block14",))
 
 

@@ -203,16 +203,6 @@ def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
         assert all(np.array_equal(a, b) for a, b in zip(slow[0], plain[0], strict=True))
 
 
-def test_vander_is_numpy_vander_bit_for_bit():
-    from agbot_lite.rows._estimators import vander
-
-    rng = np.random.default_rng(3)
-    for m in (1, 2, 3, 50):
-        t = rng.normal(size=(m, 2))[:, 0]  # a strided column, as RANSAC passes X[:, 0]
-        for n in range(1, 6):
-            assert np.array_equal(vander(t, n), np.vander(t, n))
-
-
 def test_rows_to_image_with_the_cached_inverse_equals_the_plain_mapping():
     import cv2
 
@@ -383,6 +373,6 @@ def test_row_confidence_in_place_equals_the_plain_formula():
             assert row_confidence(weights, rows) == _plain_row_confidence(weights, rows)
             two = rows[:2]  # two rows: the third one extrapolated
             assert row_confidence(weights, two) == _plain_row_confidence(weights, two)
-        # rows that leave some image rows undefined (NaN columns): the rows kept by ``ok``
+        # bent rows supported on the lower part of the image only (extrapolated above it)
         bent = [RowCurve(np.array([0.05, -3.0, 140.0 + 40 * k]), 100.0, 239.0) for k in (-1, 0, 1)]
         assert row_confidence(weights, bent) == _plain_row_confidence(weights, bent)

@@ -42,10 +42,10 @@ def test_whole_windows_keep_the_spacing_where_rows_leave_the_image(d_bottom):
     for whole in (False, True):
         fit = fit_rows(s0, s1, rows_y=y, image_shape=(H, W), whole_windows=whole, **start)
         errors[whole] = (np.polyval(fit.spacing, H - 1) / np.polyval(d_true, H - 1)) - 1
+        # the centre row, far from the border, is right either way
+        assert abs(np.polyval(fit.centre, H - 1) - 160.0) < 1.0
     assert errors[False] < -0.02  # the clipped windows' bias, 3-6 % of the spacing
     assert abs(errors[True]) < 0.005
-    # the centre row, far from the border, is right either way
-    assert abs(np.polyval(fit.centre, H - 1) - 160.0) < 1.0
 
 
 def test_whole_windows_change_nothing_away_from_the_border():
@@ -123,6 +123,7 @@ def test_noise_still_gives_no_rows_with_the_rescue():
     rgb = rng.integers(0, 256, (H, W, 3), dtype=np.uint8)
     det = make_detector("carolif")
     result = det.detect(rgb)
+    assert "rescue" in result.timings  # the rescue ran, and found nothing either
     assert result.rows == () and result.reason
 
 
@@ -138,24 +139,26 @@ def test_the_straight_crbd_setting_finds_the_rows_of_a_synthetic_frame(field):
     assert all(len(r.coef) == 2 for r in result.rows)
 
 
-def test_joint_options_are_checked():
-    with pytest.raises(ValueError, match="joint_options takes keyword arguments of "
-                                         "rows.joint.fit_rows.*'whole_window'"):
-        Carolif(refine=True, joint_options={"whole_window": True})
-    with pytest.raises(ValueError, match="joint_options"):
-        Carolif(refine=True, joint_options=[("whole_windows", True)])
+@pytest.mark.parametrize("options, message", [
+    ({"whole_window": True}, "keys from fractions, row_step, tukey, whole_windows.*'whole_window'"),
+    ({"ks": (0,)}, "not 'ks'"),  # the detector relies on rows -2..2
+    ([("whole_windows", True)], "None or a dict"),
+    ({"fractions": "abc"}, "'fractions' is a non-empty tuple"),
+    ({"fractions": ()}, "'fractions' is a non-empty tuple"),
+    ({"fractions": (0.3, 1.5)}, "'fractions' is a non-empty tuple"),
+    ({"tukey": -5}, "'tukey' is a finite number > 0"),
+    ({"row_step": 0}, "'row_step' is an integer >= 1"),
+    ({"whole_windows": "no"}, "'whole_windows' is True or False"),
+])
+def test_joint_options_are_checked(options, message):
+    with pytest.raises(ValueError, match=f"Carolif: joint_options must be .*{message}"):
+        Carolif(refine=True, joint_options=options)
+
+
+def test_rescue_belongs_to_the_refinement():
     with pytest.raises(ValueError, match="geometry_rescue"):
-        Carolif(geometry_rescue="yes")
-
-
-def test_rescue_belongs_to_the_refinement(field):
-    # the thesis's steps alone (refine=False) are not rescued: wrong rows stay wrong
-    rgb, weights = field
-    thesis = make_detector("carolif", refine=False)
-    refined = make_detector("carolif")
-    calls = []
-    for det in (thesis, refined):
-        det._geometry_rescue = lambda rows, conf, w, t, calls=calls: (calls.append(1),
-                                                                       (rows, conf))[1]
-        det.detect(rgb)
-    assert len(calls) == 1
+        Carolif(refine=True, geometry_rescue="yes")
+    # the thesis's steps alone (refine=False) have no joint model to restart
+    with pytest.raises(ValueError, match="geometry_rescue=True needs refine=True"):
+        make_detector("carolif", refine=False)
+    assert not make_detector("carolif", refine=False, geometry_rescue=False).refine

@@ -36,27 +36,6 @@ def seeded_random_state(seed: int) -> np.random.RandomState:
     return state
 
 
-def vander(t: np.ndarray, n: int) -> np.ndarray:
-    """``numpy.vander(t, n)`` (columns ``t**(n-1), ..., t, 1``), bit for bit.
-
-    numpy builds the powers by a running product from the right (``1, t, t*t, (t*t)*t``);
-    so does this, into one preallocated array, without ``numpy.vander``'s generic set-up
-    (half of its cost on RANSAC's minimal samples of two or three points).
-
-    t : numpy.ndarray
-        (m,) float values.
-    n : int
-        Columns, >= 1.
-    """
-    out = np.empty((t.shape[0], n))
-    out[:, n - 1] = 1.0
-    if n > 1:
-        out[:, n - 2] = t
-    for j in range(n - 3, -1, -1):
-        np.multiply(out[:, j + 1], t, out=out[:, j])
-    return out
-
-
 class PolyFit(RegressorMixin, BaseEstimator):
     """Least-squares polynomial ``y = polyval(coef_, X[:, 0])``, a light sklearn estimator.
 
@@ -87,7 +66,7 @@ class PolyFit(RegressorMixin, BaseEstimator):
         # lstsq also for RANSAC's minimal samples: an LU solve is cheaper, but its last-bit
         # differences move residuals that sit exactly on the threshold (pixel data), which
         # changed 3 of 57 curved crbd-dev results (docs/rows.md, "Speed")
-        self.coef_ = np.linalg.lstsq(vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
+        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
         return self
 
     def predict(self, X):

@@ -413,6 +413,35 @@ def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool
     return bool(d[0] - d[-1] > 0.05 * float(d.mean()))
 
 
+#: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
+#: ``Carolif(joint_options=...)`` may set, each with its rule (the refinement passes the
+#: model, the observed rows, the degrees and the rows -2..2 itself).
+JOINT_OPTION_RULES = {
+    "fractions": lambda v: None if (isinstance(v, tuple | list) and len(v) > 0 and all(
+        number(0, 1, lo_open=True)(f) is None for f in v)) else (
+        "a non-empty tuple of window half-widths in (0, 1] (row spacings)"),
+    "row_step": number(1, integer=True, unit="image rows"),
+    "tukey": number(0, lo_open=True, unit="row spacings"),
+    "whole_windows": flag(),
+}
+
+
+def _joint_options(value) -> str | None:
+    """Rule for ``joint_options``: None or a dict of :data:`JOINT_OPTION_RULES` entries."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        return "None or a dict"
+    for key, option in value.items():
+        if key not in JOINT_OPTION_RULES:
+            return (f"a dict with keys from {', '.join(JOINT_OPTION_RULES)} (keyword arguments "
+                    f"of rows.joint.fit_rows), not {key!r}")
+        problem = JOINT_OPTION_RULES[key](option)
+        if problem is not None:
+            return f"a dict whose {key!r} is {problem}"
+    return None
+
+
 class Carolif:
     """CAROLIF crop-row detector (thesis Algorithm 1), scikit-learn style.
 
@@ -674,7 +703,7 @@ class Carolif:
         "min_confidence": number(0, 1),
         "geometry_fallback": flag(),
         "geometry_rescue": flag(),
-        "joint_options": lambda v: None if v is None or isinstance(v, dict) else "None or a dict",
+        "joint_options": lambda v: _joint_options(v),
         "perspective": lambda v: None if flag()(v) is None or (
             isinstance(v, str) and v == "selected") else "True, False or 'selected'",
         "alias_check": flag(),
@@ -690,19 +719,9 @@ class Carolif:
         if self.alias_check and not self.refine:  # a doubled start is refitted by it
             raise ValueError("Carolif: alias_check=True needs refine=True (the doubled rows "
                              "are refitted by the joint model), got refine=False")
-        if self.joint_options:
-            import inspect
-
-            from agbot_lite.rows.joint import fit_rows
-
-            # the refinement passes the model, the observed rows and the degrees itself
-            allowed = set(inspect.signature(fit_rows).parameters) - {
-                "s0", "s1", "centre", "spacing", "degrees", "rows_y", "image_shape"}
-            unknown = sorted(set(self.joint_options) - allowed)
-            if unknown:
-                raise ValueError(f"Carolif: joint_options takes keyword arguments of "
-                                 f"rows.joint.fit_rows ({', '.join(sorted(allowed))}), "
-                                 f"got {', '.join(map(repr, unknown))}")
+        if self.geometry_rescue and not self.refine:  # it restarts the joint model
+            raise ValueError("Carolif: geometry_rescue=True needs refine=True (it restarts the "
+                             "joint model from the image's geometry), got refine=False")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -1022,26 +1041,62 @@ class Carolif:
         seed_rows: tuple[RowCurve, ...] = ()
         confidence = None
         if self.refine:
-            t7 = time.perf_counter()
-            # then the joint model (rows.joint): straight lines through one vanishing point,
-            # or a cubic shape with a quadratic spacing for curved rows (docs/rows.md)
-            extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
-                     else dict(joint_degrees=(1, 1)))
-            refined = refine_rows(rgb, image_rows, random_state=seed, weights=weights,
-                                  sums=sums, joint_options=self.joint_options, **extra)
-            if refined is not None:
+            refined_rows, refined, confidence = self.refine_seed(image_rows, rgb, weights, sums,
+                                                                 seed, stages)
+            if refined:
                 seed_rows = sort_rows(image_rows, bottom)
-                image_rows = refined
-            stages["refine"] = time.perf_counter() - t7
-            if self.perspective and not isinstance(self.perspective, str):  # every seed
-                # ("selected": only the winning seed, in detect)
-                t8 = time.perf_counter()
-                image_rows, confidence = self._perspective_refit(image_rows, rgb, weights,
-                                                                 sums)
-                stages["perspective"] = time.perf_counter() - t8
+            image_rows = refined_rows
         for name, seconds in stages.items():
             timings[name] = timings.get(name, 0.0) + seconds * 1e3
         return kept, rejected, image_rows, seed_rows, confidence
+
+    def refine_seed(
+        self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+        sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float] | None = None,
+    ) -> tuple[list[RowCurve], bool, float | None]:
+        """One seed's image rows through our refinement (``refine=True``): the joint model
+        (:func:`agbot_lite.rows.refine.refine_rows` with ``joint_options``) and, with
+        ``perspective=True``, the perspective refit (with ``"selected"`` only the winning
+        seed is refitted, in :meth:`detect`).  Every seed's rows and the alias check's
+        doubled starts (:func:`agbot_lite.rows.spacing.undo_aliases`) go through here.
+
+        Parameters
+        ----------
+        rows : list of RowCurve
+            The seed's rows in image pixels.
+        rgb : numpy.ndarray
+            The input image, uint8 (H, W, 3).
+        weights, sums : numpy.ndarray, tuple of numpy.ndarray or None
+            :func:`~agbot_lite.rows.plant_score.plant_weights` of ``rgb`` and their
+            :func:`~agbot_lite.rows.refine.refine_sums` (None: computed here).
+        seed : int
+            The seed's random state.
+        stages : dict of str to float, optional
+            Seconds spent, added under "refine" and "perspective".
+
+        Returns
+        -------
+        tuple
+            ``(rows, refined, confidence)``: the refined rows (``rows`` when the joint fit
+            failed), whether the joint fit succeeded, and the rows' ``row_confidence`` when
+            the perspective step already computed it (else None).
+        """
+        stages = {} if stages is None else stages
+        t0 = time.perf_counter()
+        # the joint model (rows.joint): straight lines through one vanishing point, or a
+        # cubic shape with a quadratic spacing for curved rows (docs/rows.md)
+        extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
+                 else dict(joint_degrees=(1, 1)))
+        refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
+                              joint_options=self.joint_options, **extra)
+        out = list(rows) if refined is None else refined
+        stages["refine"] = stages.get("refine", 0.0) + time.perf_counter() - t0
+        confidence = None
+        if self.perspective is True:
+            t1 = time.perf_counter()
+            out, confidence = self._perspective_refit(out, rgb, weights, sums)
+            stages["perspective"] = stages.get("perspective", 0.0) + time.perf_counter() - t1
+        return out, refined is not None, confidence
 
     def _perspective_refit(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,

@@ -175,8 +175,6 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
     from agbot_lite.rows.base import rows_to_columns
     from agbot_lite.rows.perspective import columns_to_rows
     from agbot_lite.rows.plant_score import row_confidence
-    from agbot_lite.rows.refine import refine_rows
-
     h, w = rgb.shape[:2]
     parities = []
     for _, _, rows, _, _ in candidates:
@@ -193,13 +191,8 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
         kept, rejected, rows, seed_rows, known = candidate
         start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
                                 support=int(max(r.support for r in rows)))
-        extra = (dict(degree=2, joint_degrees=(3, 2)) if detector.curved
-                 else dict(joint_degrees=(1, 1)))
-        refit = refine_rows(rgb, start, random_state=detector.random_state + k,
-                            weights=weights, sums=sums, **extra) or start
-        refit_score = None
-        if detector.perspective:
-            refit, refit_score = detector._perspective_refit(refit, rgb, weights, sums)
+        refit, _, refit_score = detector.refine_seed(start, rgb, weights, sums,
+                                                     detector.random_state + k)
         if refit_score is None:
             refit_score = row_confidence(weights, refit)
         if refit_score >= (known if known is not None else row_confidence(weights, rows)):

@@ -191,12 +191,19 @@ class EfficientNetLite0(nn.Module):
         self._dropout = nn.Dropout(dropout)
         self._fc = nn.Linear(1280, num_classes)
 
-    def feature_map(self, x: torch.Tensor, upto: int | None = None) -> torch.Tensor:
-        """Stem and blocks (all, or the first ``upto``) and, when complete, the head conv."""
+    def feature_map(
+        self, x: torch.Tensor, upto: int | None = None, taps: dict | None = None
+    ) -> torch.Tensor:
+        """Stem and blocks (all, or the first ``upto``) and, when complete, the head conv.
+
+        ``taps``: a dict whose keys are block indices (0-based); each gets the
+        global-average-pooled output of its block, (N, C_block), on the way."""
         _check_batch(x)
         x = F.relu6(self._bn0(self._conv_stem(x)))
-        for block in self._blocks[:upto]:
+        for k, block in enumerate(self._blocks[:upto]):
             x = block(x)
+            if taps is not None and k in taps:
+                taps[k] = x.mean(dim=(2, 3))
         if upto is None:
             x = F.relu6(self._bn1(self._conv_head(x)))
         return x
@@ -209,17 +216,11 @@ class EfficientNetLite0(nn.Module):
         """Global-average-pooled outputs of the MBConv ``blocks`` (0-based indices into the
         16 blocks, e.g. 14: the last 192-channel block) and, last, the 1280-d head, in one
         pass: ``[(N, C_b) for b in blocks] + [(N, 1280)]``."""
-        _check_batch(x)
         if any(not 0 <= b < len(self._blocks) for b in blocks):
             raise ValueError(f"blocks must be in 0..{len(self._blocks) - 1}, got {blocks}")
-        out = {}
-        x = F.relu6(self._bn0(self._conv_stem(x)))
-        for k, block in enumerate(self._blocks):
-            x = block(x)
-            if k in blocks:
-                out[k] = x.mean(dim=(2, 3))
-        head = F.relu6(self._bn1(self._conv_head(x))).mean(dim=(2, 3))
-        return [out[b] for b in blocks] + [head]
+        taps = dict.fromkeys(blocks)
+        head = self.feature_map(x, taps=taps).mean(dim=(2, 3))
+        return [taps[b] for b in blocks] + [head]
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self._fc(self._dropout(self.features(x)))

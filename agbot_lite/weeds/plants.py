@@ -168,13 +168,21 @@ class PlantClassifier:
             raise ValueError(f"context_C must be > 0, got {context_C}")
         if inner_folds < 2:
             raise ValueError(f"inner_folds must be >= 2, got {inner_folds}")
-        unknown = [name for name in layers if name not in LAYER_BLOCKS]
-        if not layers or unknown or len(set(layers)) != len(layers):
+        if (
+            isinstance(layers, str)
+            or not isinstance(layers, tuple | list)
+            or not layers
+            or any(name not in LAYER_BLOCKS for name in layers)
+            or len(set(layers)) != len(layers)
+        ):
             raise ValueError(
-                f"layers must be distinct names from {list(LAYER_BLOCKS)}, got {list(layers)}"
+                f"layers must be a non-empty tuple of distinct names from "
+                f"{list(LAYER_BLOCKS)}, got {layers!r}"
             )
         if tuple(layers) != ("head",) and kind != "transfer":
-            raise ValueError("backbone layers other than ('head',) need kind='transfer'")
+            raise ValueError(
+                f"backbone layers other than ('head',) need kind='transfer', got kind={kind!r}"
+            )
         if len(layers) > 1 and not context:
             raise ValueError(
                 f"layers {list(layers)}: several layers need context features (the second "
@@ -345,10 +353,11 @@ class PlantClassifier:
             raise ValueError("context features need exactly two classes (crop, weed)")
         oof = [np.zeros((len(labels), 2)) for _ in layer_views]
         for train, test in image_folds(sites.groups, self.inner_folds):
-            for k, view_features in enumerate(layer_views):
-                if len(np.unique(labels[train])) < 2:  # a fold with one class: no evidence
+            if len(np.unique(labels[train])) < 2:  # a fold with one class: no evidence
+                for k in range(len(layer_views)):
                     oof[k][test] = 0.5
-                    continue
+                continue
+            for k, view_features in enumerate(layer_views):
                 head = self._fit_head(
                     view_features[:, train].reshape(-1, view_features.shape[2]),
                     np.tile(labels[train], len(view_features)),
