@@ -60,6 +60,15 @@ def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowC
     return float(crda_scores(x, centres, d).mean())
 
 
+def window_bounds(x: np.ndarray, half: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel ranges ``[lo, hi)`` of the windows ``x +- half`` (columns, any shape; widened
+    to whole pixels), clipped to an image ``width`` pixels wide: the entries of a running
+    sum whose difference is the window's sum (:func:`window_centroids`)."""
+    lo = np.clip(np.floor(x - half), 0, width).astype(int)
+    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+    return lo, hi
+
+
 def window_centroids(
     s0: np.ndarray, s1: np.ndarray, x: np.ndarray, half: np.ndarray, width: int,
     return_mass: bool = False,
@@ -70,8 +79,7 @@ def window_centroids(
     image row, so each window sum is a difference of two entries (all windows at once).
     With ``return_mass`` also the windows' plant weight (same shape).
     """
-    lo = np.clip(np.floor(x - half), 0, width).astype(int)
-    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
+    lo, hi = window_bounds(x, half, width)
     # each image row's own sums, looked up by flat index (the same entries as s0[r, hi]
     # with r the row numbers, and cheaper than that broadcast fancy index)
     start = np.arange(0, s0.shape[0] * s0.shape[1], s0.shape[1])[:, None]

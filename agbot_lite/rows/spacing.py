@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agbot_lite.rows.plant_score import running_sums
+from agbot_lite.rows.plant_score import running_sums, window_bounds, window_centroids
 
 
 def row_densities(
@@ -81,7 +81,7 @@ def row_densities(
     if columns.shape != (h, 3):
         raise ValueError(f"columns must have shape {(h, 3)}, got {columns.shape}")
     y_obs = np.arange(h - 1, -1, -row_step)[::-1]
-    s0 = (running_sums(weights[y_obs]) if sums is None else sums)[0]
+    s0, s1 = running_sums(weights[y_obs]) if sums is None else sums
     c = columns[y_obs, 1]
     with np.errstate(invalid="ignore"):
         d = np.maximum((columns[y_obs, 2] - columns[y_obs, 0]) / 2.0, 1.0)
@@ -92,11 +92,10 @@ def row_densities(
         return None
     t = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
     x = c[sel, None] + t[None, :] * d[sel, None]
-    hw = half * d[sel, None]
-    lo = np.clip(np.floor(x - hw), 0, w).astype(int)
-    hi = np.clip(np.ceil(x + hw) + 1, 0, w).astype(int)
-    r = sel[:, None]
-    density = (s0[r, hi] - s0[r, lo]).sum(axis=0) / np.maximum((hi - lo).sum(axis=0), 1)
+    hw = half * d[sel, None] * np.ones_like(x)
+    lo, hi = window_bounds(x, hw, w)
+    _, mass = window_centroids(s0[sel], s1[sel], x, hw, w, return_mass=True)
+    density = mass.sum(axis=0) / np.maximum((hi - lo).sum(axis=0), 1)
     return density[::2], density[1::2]
 
 
