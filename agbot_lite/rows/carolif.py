@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -442,6 +442,15 @@ def _joint_options(value) -> str | None:
     return None
 
 
+def _retry_scale(value) -> str | None:
+    """Rule for ``retry_scale``: a number in (0, 1) or a non-empty tuple of them."""
+    rule = number(0, 1, lo_open=True, hi_open=True)
+    values = value if isinstance(value, tuple | list) else (value,)
+    if len(values) > 0 and all(rule(v) is None for v in values):
+        return None
+    return "a finite number in (0, 1) or a non-empty tuple of them"
+
+
 class Carolif:
     """CAROLIF crop-row detector (thesis Algorithm 1), scikit-learn style.
 
@@ -630,7 +639,8 @@ class Carolif:
         perspective: bool | str = False,
         alias_check: bool = False,
         retry_below: float = 0.0,
-        retry_scale: float = 0.5,
+        retry_scale: float | tuple[float, ...] = 0.5,
+        row_relax: float | None = None,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -669,6 +679,7 @@ class Carolif:
         self.alias_check = alias_check
         self.retry_below = retry_below
         self.retry_scale = retry_scale
+        self.row_relax = row_relax
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -708,7 +719,8 @@ class Carolif:
             isinstance(v, str) and v == "selected") else "True, False or 'selected'",
         "alias_check": flag(),
         "retry_below": number(0, 1),
-        "retry_scale": number(0, 1, lo_open=True, hi_open=True),
+        "retry_scale": lambda v: _retry_scale(v),
+        "row_relax": number(0, optional=True),
     }
 
     def _check_params(self) -> None:
@@ -719,6 +731,10 @@ class Carolif:
         if self.alias_check and not self.refine:  # a doubled start is refitted by it
             raise ValueError("Carolif: alias_check=True needs refine=True (the doubled rows "
                              "are refitted by the joint model), got refine=False")
+        if self.row_relax is not None and (self.curved or not self.refine):
+            raise ValueError("Carolif: row_relax needs curved=False and refine=True (it "
+                             f"refits the straight joint model's rows), got curved={self.curved}, "
+                             f"refine={self.refine}")
         if self.geometry_rescue and not self.refine:  # it restarts the joint model
             raise ValueError("Carolif: geometry_rescue=True needs refine=True (it restarts the "
                              "joint model from the image's geometry), got refine=False")
@@ -964,7 +980,17 @@ class Carolif:
         if confidence < self.retry_below:  # dense, narrow rows? (rows.spacing.retry_dense)
             from agbot_lite.rows.spacing import retry_dense
 
-            return retry_dense(self, result, rgb)
+            if not isinstance(self.retry_scale, tuple | list):
+                return retry_dense(self, result, rgb)
+            # several scales: each tried on the first run's result, the most confident kept
+            best, spent = result, 0.0
+            for scale in self.retry_scale:
+                other = type(self)(**{**self.get_params(), "retry_scale": float(scale)})
+                second = retry_dense(other, result, rgb)
+                spent += second.timings["retry"]
+                if second.confidence > best.confidence:  # (retry_dense kept the second run)
+                    best = second
+            return replace(best, timings={**best.timings, "retry": spent})
         return result
 
     def _geometry_rescue(
@@ -1087,6 +1113,8 @@ class Carolif:
         # cubic shape with a quadratic spacing for curved rows (docs/rows.md)
         extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
                  else dict(joint_degrees=(1, 1)))
+        if self.row_relax is not None and not self.curved:  # free per-row straight lines
+            extra["relax"] = self.row_relax
         refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
                               joint_options=self.joint_options, **extra)
         out = list(rows) if refined is None else refined

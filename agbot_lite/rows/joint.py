@@ -205,6 +205,106 @@ def fit_rows(
     return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
 
 
+def relax_rows(
+    s0: np.ndarray,
+    s1: np.ndarray,
+    joint: JointRows,
+    *,
+    shrink: float = 3.0,
+    ks: tuple[int, ...] = (-1, 0, 1),
+    fractions: tuple[float, ...] = (0.2, 0.15, 0.1),
+    tukey: float = 0.15,
+    row_step: int = 2,
+    rows_y: np.ndarray | None = None,
+) -> list[RowCurve]:
+    """Rows ``ks`` of a straight joint model, each refitted alone as a straight line, pulled
+    towards the joint model's line (free per-row lines with a prior).
+
+    The joint model holds every row to equal spacing through one vanishing point; a row
+    whose plants lie beside that pattern (a sowing error, a row pulled by weeds) cannot be
+    followed by it.  Here each row ``k`` gets its own line ``x = x_k(y) + a + b y / H``
+    around the joint model's line ``x_k``: ExG-weighted window centroids (whole windows
+    inside the image, half-widths ``fractions`` of the joint model's spacing, narrowing
+    pass by pass around the current line), Tukey-reweighted least squares in row spacings
+    (CRDA's unit), and a Gaussian prior on the change ``(a, b)`` in units of the median
+    spacing whose weight is ``shrink`` times the data's total weight: ``shrink=0`` is the
+    free line (on crbd-dev it follows plants beside the annotated rows and loses 0.015
+    CRDA), large ``shrink`` the joint line; in between the row moves about
+    ``1 / (1 + shrink)`` of the way towards its free line (docs/rows.md, "straight-free").
+
+    Parameters
+    ----------
+    s0, s1 : numpy.ndarray
+        (n, W + 1) running sums of the plant weights and of weight * column of the observed
+        image rows (as for :func:`fit_rows`).
+    joint : JointRows
+        The straight joint model (degrees (1, 1)) the rows start from.
+    shrink : float, default=3.0
+        Weight of the prior towards the joint line, relative to the data's (>= 0).
+    ks : tuple of int, default=(-1, 0, 1)
+        Rows refitted, in the joint model's numbering.
+    fractions : tuple of float, default=(0.2, 0.15, 0.1)
+        Window half-width per pass, in row spacings.
+    tukey : float, default=0.15
+        Tukey biweight cut-off, row spacings.
+    row_step : int, default=2
+        With ``rows_y=None``: ``s0`` holds every image row and every ``row_step``-th one
+        from the bottom up is observed.
+    rows_y : numpy.ndarray, optional
+        Image rows (pixels) of the rows of ``s0``, ``s1`` when those hold only some.
+
+    Returns
+    -------
+    list of RowCurve
+        One straight line per ``k`` over the whole image height; a row with fewer than 10
+        observed windows keeps its joint line.
+    """
+    if joint.centre.size > 2 or joint.spacing.size > 2:
+        raise ValueError("relax_rows: joint must be a straight model (degrees (1, 1)), got "
+                         f"degrees ({joint.centre.size - 1}, {joint.spacing.size - 1})")
+    if not (np.isfinite(shrink) and shrink >= 0):
+        raise ValueError(f"relax_rows: shrink must be a finite number >= 0, got {shrink!r}")
+    h, w = joint.image_shape
+    if rows_y is None:
+        y_all = np.arange(s0.shape[0] - 1, -1, -row_step)[::-1]
+        s0, s1 = s0[y_all], s1[y_all]
+    else:
+        y_all = np.asarray(rows_y)
+    y = y_all.astype(float)
+    d = np.maximum(np.abs(np.polyval(joint.spacing, y)), 2.0)
+    out = []
+    for row in joint.rows(ks):
+        base = np.polyval(row.coef, y)
+        change = np.zeros(2)  # (a, b) in pixels: x = base + a + b * y / h
+        for fraction in fractions:
+            x = base + change[0] + change[1] * y / h
+            half = fraction * d
+            found, mass = window_centroids(s0, s1, x[:, None], half[:, None], w,
+                                           return_mass=True)
+            found, mass = found[:, 0], mass[:, 0]
+            ok = np.isfinite(found) & (x - half >= 0) & (x + half <= w - 1)
+            if ok.sum() < 10:
+                break
+            do = d[ok]
+            a = np.column_stack([np.ones(ok.sum()), y[ok] / h]) / do[:, None]
+            b = (found[ok] - base[ok]) / do
+            prior = np.sqrt(mass[ok] / max(float(mass[ok].max()), 1e-12))
+            # the prior's information per unit of data weight: 1 / (median spacing)^2
+            ridge = shrink / float(np.median(do)) ** 2
+            wt = prior
+            for _ in range(3):  # IRLS with Tukey biweights, ridge towards change = 0
+                aw = a * np.sqrt(wt)[:, None]
+                normal = aw.T @ aw + (ridge * wt.sum() + 1e-12) * np.eye(2)
+                change = np.linalg.solve(normal, aw.T @ (b * np.sqrt(wt)))
+                r = (b - a @ change) / tukey
+                wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
+                if (wt > 0).sum() < 4:
+                    break
+        coef = row.coef + np.array([change[1] / h, change[0]])
+        out.append(RowCurve(coef, row.y_min, row.y_max, row.support))
+    return out
+
+
 def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
     """Why the model breaks the field's constraints between ``y_top`` and the bottom, or None.
 

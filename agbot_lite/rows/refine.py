@@ -126,6 +126,7 @@ def refine_rows(
     joint_degrees: tuple[int, int] | None = None,
     sums: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     joint_options: dict | None = None,
+    relax: float | None = None,
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -173,6 +174,11 @@ def refine_rows(
     joint_options: extra keyword arguments of the joint fit
         (:func:`agbot_lite.rows.joint.fit_rows`, e.g. ``fractions``, ``whole_windows``);
         None = its defaults.
+    relax: with a straight joint fit (``joint_degrees=(1, 1)``), each of its rows -1, 0, 1
+        refitted alone as a straight line pulled towards the joint line with this prior
+        weight (:func:`agbot_lite.rows.joint.relax_rows`'s ``shrink``); the three lines are
+        kept only if they keep their order (more than 1 pixel apart) from the support's
+        top to the bottom.  None = the joint lines.
 
     Returns
     -------
@@ -253,5 +259,14 @@ def refine_rows(
         joint = fit_rows(s0, s1, coef[:n], coef[n:], degrees=joint_degrees, rows_y=y,
                          image_shape=(h, w), **(joint_options or {}))
         if joint is not None and check_rows(joint, y_lo) is None:
-            return [RowCurve(r.coef, r.y_min, r.y_max, support) for r in joint.rows()]
+            out = joint.rows()
+            if relax is not None and joint_degrees == (1, 1):
+                from agbot_lite.rows.joint import relax_rows
+
+                relaxed = relax_rows(s0, s1, joint, shrink=relax, rows_y=y)
+                yy = np.linspace(y_lo, h - 1.0, 32)
+                xs = np.array([r.x_at(yy) for r in relaxed])
+                if np.all(np.diff(xs, axis=0) > 1.0):  # still ordered, not crossing
+                    out = relaxed
+            return [RowCurve(r.coef, r.y_min, r.y_max, support) for r in out]
     return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]
