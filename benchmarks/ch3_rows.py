@@ -169,7 +169,9 @@ def run(args) -> None:
     print(f"frames: {source}, {len(frames)} (reference: {len(ref_frames)}); one process, "
           f"one thread; load average at start {load()} on {os.cpu_count()} cores")
     crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif"]}
-    thesis_steps = {**crbd, "refine": False, "geometry_rescue": False}  # rescue: ours
+    # the rescue, the free per-row lines and the retry are ours
+    thesis_steps = {**crbd, "refine": False, "geometry_rescue": False, "row_relax": None,
+                    "retry_below": 0.0}
     configs = {
         "crbd (160x120 top view)": crbd,
         "crbd, thesis steps only": thesis_steps,

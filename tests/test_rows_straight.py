@@ -161,4 +161,5 @@ def test_rescue_belongs_to_the_refinement():
     # the thesis's steps alone (refine=False) have no joint model to restart
     with pytest.raises(ValueError, match="geometry_rescue=True needs refine=True"):
         make_detector("carolif", refine=False)
-    assert not make_detector("carolif", refine=False, geometry_rescue=False).refine
+    assert not make_detector("carolif", refine=False, geometry_rescue=False,
+                             row_relax=None).refine

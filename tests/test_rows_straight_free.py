@@ -127,3 +127,26 @@ def test_retry_scales_are_checked(scale):
     with pytest.raises(ValueError, match="retry_scale must be a finite number in .0, 1. or a "
                                          "non-empty tuple"):
         Carolif(retry_scale=scale)
+
+
+
+def test_the_geometry_rescue_relaxes_its_rows_too():
+    # rows between the plants fail the gate; the rows the rescue starts from the image's
+    # geometry get the same free per-row lines as the refinement's
+    from agbot_lite.rows.base import RowCurve
+    from agbot_lite.rows.plant_score import plant_weights, row_confidence
+
+    rgb = np.where(offset_field(shift=0.08)[..., None] > 0, [60, 135, 45],
+                   [125, 95, 70]).astype(np.uint8)
+    weights = plant_weights(rgb)
+    between = [RowCurve(np.array([(b - t) / (H - 1), t]), 0.0, H - 1.0, 100)
+               for b, t in zip((110, 210, 310), (143, 163, 183), strict=True)]
+    yy = np.linspace(60.0, H - 1.0, 50)
+    errors = {}
+    for relax in (None, 0.0):
+        det = make_detector("carolif", row_relax=relax)
+        score = row_confidence(weights, between)
+        assert score < det.min_confidence
+        rows, _ = det._geometry_rescue(between, score, weights, {})
+        errors[relax] = row_error(sorted(rows, key=lambda r: float(r.x_at(H - 1)))[2], 1.08, yy)
+    assert errors[0.0] < 0.02 < errors[None]

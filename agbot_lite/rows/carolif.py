@@ -731,13 +731,13 @@ class Carolif:
         if self.alias_check and not self.refine:  # a doubled start is refitted by it
             raise ValueError("Carolif: alias_check=True needs refine=True (the doubled rows "
                              "are refitted by the joint model), got refine=False")
+        if self.geometry_rescue and not self.refine:  # it restarts the joint model
+            raise ValueError("Carolif: geometry_rescue=True needs refine=True (it restarts the "
+                             "joint model from the image's geometry), got refine=False")
         if self.row_relax is not None and (self.curved or not self.refine):
             raise ValueError("Carolif: row_relax needs curved=False and refine=True (it "
                              f"refits the straight joint model's rows), got curved={self.curved}, "
                              f"refine={self.refine}")
-        if self.geometry_rescue and not self.refine:  # it restarts the joint model
-            raise ValueError("Carolif: geometry_rescue=True needs refine=True (it restarts the "
-                             "joint model from the image's geometry), got refine=False")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -1013,7 +1013,7 @@ class Carolif:
         t0 = time.perf_counter()
         # no strength gate of the geometry's own: its rows pass min_confidence like any rows
         rescued = rows_from_geometry(weights, curved=self.curved, min_strength=0.0,
-                                     fit_options=self.joint_options)
+                                     fit_options=self.joint_options, relax=self.row_relax)
         score = row_confidence(weights, rescued)
         timings["rescue"] = (time.perf_counter() - t0) * 1e3
         if len(rows) < 2 or score > confidence:

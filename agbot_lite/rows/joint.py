@@ -226,11 +226,12 @@ def relax_rows(
     around the joint model's line ``x_k``: ExG-weighted window centroids (whole windows
     inside the image, half-widths ``fractions`` of the joint model's spacing, narrowing
     pass by pass around the current line), Tukey-reweighted least squares in row spacings
-    (CRDA's unit), and a Gaussian prior on the change ``(a, b)`` in units of the median
-    spacing whose weight is ``shrink`` times the data's total weight: ``shrink=0`` is the
-    free line (on crbd-dev it follows plants beside the annotated rows and loses 0.015
-    CRDA), large ``shrink`` the joint line; in between the row moves about
-    ``1 / (1 + shrink)`` of the way towards its free line (docs/rows.md, "straight-free").
+    (CRDA's unit), and a Gaussian prior on the change ``(a, b)`` that holds ``shrink``
+    times the data's own information on each of them (a ridge of ``shrink`` times the
+    normal equations' diagonal): ``shrink=0`` is the free line (on crbd-dev it follows
+    plants beside the annotated rows and loses 0.015 CRDA), a large ``shrink`` the joint
+    line; in between a row moves about ``1 / (1 + shrink)`` of the way towards its free
+    line (docs/rows.md, "straight-free").
 
     Parameters
     ----------
@@ -272,37 +273,44 @@ def relax_rows(
         y_all = np.asarray(rows_y)
     y = y_all.astype(float)
     d = np.maximum(np.abs(np.polyval(joint.spacing, y)), 2.0)
-    out = []
-    for row in joint.rows(ks):
-        base = np.polyval(row.coef, y)
-        change = np.zeros(2)  # (a, b) in pixels: x = base + a + b * y / h
-        for fraction in fractions:
-            x = base + change[0] + change[1] * y / h
-            half = fraction * d
-            found, mass = window_centroids(s0, s1, x[:, None], half[:, None], w,
-                                           return_mass=True)
-            found, mass = found[:, 0], mass[:, 0]
-            ok = np.isfinite(found) & (x - half >= 0) & (x + half <= w - 1)
-            if ok.sum() < 10:
+    rows = joint.rows(ks)
+    base = np.column_stack([np.polyval(r.coef, y) for r in rows])  # (n, rows)
+    # the change x = base + a + b y / h of every row, all rows at once; in row spacings the
+    # design of (a, b) is (1, y / h) / d and the observation (centroid - base) / d
+    u, v = 1.0 / d, y / h / d
+    moments = np.column_stack([u * u, u * v, v * v])  # the normal equations' entries
+    design = np.column_stack([u, v])
+    change = np.zeros((2, len(rows)))
+    active = np.ones(len(rows), bool)  # rows still observed (>= 10 windows)
+    for fraction in fractions:
+        x = base + change[0] + change[1] * (y / h)[:, None]
+        half = (fraction * d)[:, None] * np.ones_like(x)
+        found, mass = window_centroids(s0, s1, x, half, w, return_mass=True)
+        ok = np.isfinite(found) & (x - half >= 0) & (x + half <= w - 1)
+        active &= ok.sum(axis=0) >= 10
+        if not active.any():
+            break
+        ok &= active[None, :]
+        b = np.where(ok, found - base, 0.0) * u[:, None]
+        m = np.where(ok, mass, 0.0)
+        prior = np.sqrt(m / np.maximum(m.max(axis=0), 1e-12))  # plant mass of each window
+        wt = prior
+        for _ in range(3):  # IRLS with Tukey biweights; 2 x 2 normal equations per row
+            s_uu, s_uv, s_vv = (wt.T @ moments).T
+            t_u, t_v = ((wt * b).T @ design).T
+            # the prior: shrink times the data's own information on each of a, b
+            p_uu, p_vv = (1.0 + shrink) * s_uu, (1.0 + shrink) * s_vv
+            det = p_uu * p_vv - s_uv**2
+            good = active & (det > 1e-12 * p_uu * p_vv) & (p_uu > 0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                new = np.array([p_vv * t_u - s_uv * t_v, p_uu * t_v - s_uv * t_u]) / det
+            change[:, good] = new[:, good]
+            r = (b - design @ change) / tukey
+            wt = prior * np.maximum(1.0 - r**2, 0.0) ** 2
+            if np.any((wt > 0).sum(axis=0)[active] < 4):
                 break
-            do = d[ok]
-            a = np.column_stack([np.ones(ok.sum()), y[ok] / h]) / do[:, None]
-            b = (found[ok] - base[ok]) / do
-            prior = np.sqrt(mass[ok] / max(float(mass[ok].max()), 1e-12))
-            # the prior's information per unit of data weight: 1 / (median spacing)^2
-            ridge = shrink / float(np.median(do)) ** 2
-            wt = prior
-            for _ in range(3):  # IRLS with Tukey biweights, ridge towards change = 0
-                aw = a * np.sqrt(wt)[:, None]
-                normal = aw.T @ aw + (ridge * wt.sum() + 1e-12) * np.eye(2)
-                change = np.linalg.solve(normal, aw.T @ (b * np.sqrt(wt)))
-                r = (b - a @ change) / tukey
-                wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
-                if (wt > 0).sum() < 4:
-                    break
-        coef = row.coef + np.array([change[1] / h, change[0]])
-        out.append(RowCurve(coef, row.y_min, row.y_max, row.support))
-    return out
+    return [RowCurve(r.coef + np.array([change[1, j] / h, change[0, j]]), r.y_min, r.y_max,
+                     r.support) for j, r in enumerate(rows)]
 
 
 def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
@@ -326,14 +334,17 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
 
 def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
                        min_strength: float = 0.2,
-                       fit_options: dict | None = None) -> list[RowCurve]:
+                       fit_options: dict | None = None,
+                       relax: float | None = None) -> list[RowCurve]:
     """Rows -1, 0, 1 from the image alone: :func:`~agbot_lite.rows.geometry.estimate_geometry`
     as the start of :func:`fit_rows` (straight lines, or degrees (3, 2) with ``curved``).
 
     For when the clusters found fewer than two rows (or rows the plants do not follow,
     ``Carolif(geometry_rescue=True)``).  ``fit_options`` are extra keyword arguments of
-    :func:`fit_rows`.  Returns [] when the plants show no row pattern (periodicity strength
-    below ``min_strength``) or the fit breaks the constraints of :func:`check_rows`.
+    :func:`fit_rows`; ``relax`` (straight rows only): the rows refitted by
+    :func:`relax_rows` with that ``shrink``, as the refinement does with
+    ``Carolif(row_relax=...)``.  Returns [] when the plants show no row pattern (periodicity
+    strength below ``min_strength``) or the fit breaks the constraints of :func:`check_rows`.
     """
     from agbot_lite.rows.geometry import estimate_geometry
     from agbot_lite.rows.plant_score import running_sums
@@ -346,4 +357,7 @@ def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
                      degrees=(3, 2) if curved else (1, 1), **(fit_options or {}))
     if joint is None or check_rows(joint) is not None:
         return []
+    if relax is not None and not curved:
+        step = (fit_options or {}).get("row_step", 2)
+        return relax_rows(s0, s1, joint, shrink=relax, row_step=step)
     return joint.rows()
