@@ -150,3 +150,23 @@ def test_the_geometry_rescue_relaxes_its_rows_too():
         rows, _ = det._geometry_rescue(between, score, weights, {})
         errors[relax] = row_error(sorted(rows, key=lambda r: float(r.x_at(H - 1)))[2], 1.08, yy)
     assert errors[0.0] < 0.02 < errors[None]
+
+
+
+def test_relaxed_lines_that_would_cross_give_the_joint_lines():
+    # parallel rows 12 px apart; the plants of row -1 lean towards row 0 (a band from
+    # x = 148 at the bottom, 0.1 px per image row): its refitted line crosses row 0 above
+    # image row 120, so the joint lines are returned, unless only the bottom is checked
+    y = np.arange(H, dtype=float)[:, None]
+    x = np.arange(W, dtype=float)[None, :]
+    weights = np.zeros((H, W))
+    for centre in (160.0 + 0 * y, 172.0 + 0 * y, 148.0 + (H - 1 - y) * 0.1):
+        weights[np.abs(x - centre) < 1.5] = 1.0
+    joint = JointRows(np.array([0.0, 160.0]), np.array([0.0, 12.0]), (H, W))
+    rows_y = np.arange(H - 1, -1, -2)[::-1]
+    s0, s1 = running_sums(weights[rows_y])
+    options = dict(shrink=0.0, rows_y=rows_y, fractions=(0.45, 0.45))
+    bottom_only = relax_rows(s0, s1, joint, y_top=H - 1.0, **options)
+    assert bottom_only[0].x_at(0.0) > bottom_only[1].x_at(0.0)  # row -1 crosses row 0
+    for a, b in zip(relax_rows(s0, s1, joint, **options), joint.rows(), strict=True):
+        np.testing.assert_array_equal(a.coef, b.coef)

@@ -216,6 +216,7 @@ def relax_rows(
     tukey: float = 0.15,
     row_step: int = 2,
     rows_y: np.ndarray | None = None,
+    y_top: float = 0.0,
 ) -> list[RowCurve]:
     """Rows ``ks`` of a straight joint model, each refitted alone as a straight line, pulled
     towards the joint model's line (free per-row lines with a prior).
@@ -253,6 +254,9 @@ def relax_rows(
         from the bottom up is observed.
     rows_y : numpy.ndarray, optional
         Image rows (pixels) of the rows of ``s0``, ``s1`` when those hold only some.
+    y_top : float, default=0.0
+        The refitted lines must keep their order (more than 1 pixel apart) from this image
+        row to the bottom, else the joint model's lines are returned.
 
     Returns
     -------
@@ -309,8 +313,12 @@ def relax_rows(
             wt = prior * np.maximum(1.0 - r**2, 0.0) ** 2
             if np.any((wt > 0).sum(axis=0)[active] < 4):
                 break
-    return [RowCurve(r.coef + np.array([change[1, j] / h, change[0, j]]), r.y_min, r.y_max,
-                     r.support) for j, r in enumerate(rows)]
+    out = [RowCurve(r.coef + np.array([change[1, j] / h, change[0, j]]), r.y_min, r.y_max,
+                    r.support) for j, r in enumerate(rows)]
+    yy = np.linspace(max(0.0, y_top), h - 1.0, 32)
+    if np.all(np.diff([r.x_at(yy) for r in out], axis=0) > 1.0):  # ordered, not crossing
+        return out
+    return rows
 
 
 def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:

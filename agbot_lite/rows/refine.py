@@ -176,9 +176,8 @@ def refine_rows(
         None = its defaults.
     relax: with a straight joint fit (``joint_degrees=(1, 1)``), each of its rows -1, 0, 1
         refitted alone as a straight line pulled towards the joint line with this prior
-        weight (:func:`agbot_lite.rows.joint.relax_rows`'s ``shrink``); the three lines are
-        kept only if they keep their order (more than 1 pixel apart) from the support's
-        top to the bottom.  None = the joint lines.
+        weight (:func:`agbot_lite.rows.joint.relax_rows`'s ``shrink``), kept only if they
+        keep their order from the support's top to the bottom.  None = the joint lines.
 
     Returns
     -------
@@ -263,10 +262,6 @@ def refine_rows(
             if relax is not None and joint_degrees == (1, 1):
                 from agbot_lite.rows.joint import relax_rows
 
-                relaxed = relax_rows(s0, s1, joint, shrink=relax, rows_y=y)
-                yy = np.linspace(y_lo, h - 1.0, 32)
-                xs = np.array([r.x_at(yy) for r in relaxed])
-                if np.all(np.diff(xs, axis=0) > 1.0):  # still ordered, not crossing
-                    out = relaxed
+                out = relax_rows(s0, s1, joint, shrink=relax, rows_y=y, y_top=y_lo)
             return [RowCurve(r.coef, r.y_min, r.y_max, support) for r in out]
     return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]
