@@ -598,6 +598,18 @@ class Carolif:
         never retries; the curved CRBD setting retries below 0.1 with half the row
         distance and cluster size (chosen by cross-validation, docs/rows.md).  A frame
         that retries costs about twice the time (on crbd-dev 5 % of the frames).
+        ``retry_scale`` may be a tuple: each scale is tried on the first run's result and
+        the most confident run kept (the straight CRBD setting: below 0.15, half and a
+        third of the row distance, 7-8 of 57 crbd-dev frames; docs/rows.md,
+        "straight-free").
+    row_relax:
+        Straight rows only (``curved=False``, ``refine=True``): after the joint model, each
+        of rows -1, 0, 1 is refitted alone as a straight line, pulled towards the joint
+        model's line by a prior of ``row_relax`` times the data's information
+        (:func:`agbot_lite.rows.joint.relax_rows`; 0 = free lines); also the geometry
+        rescue's rows.  For a row whose plants lie beside the equal spacing.  None
+        (default) keeps the joint lines; the straight CRBD setting uses 3 (+0.003 CRDA on
+        crbd-dev, about 0.5 ms per frame; free lines lose 0.015 there, docs/rows.md).
     """
 
     def __init__(
