@@ -205,6 +205,122 @@ def fit_rows(
     return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
 
 
+def relax_rows(
+    s0: np.ndarray,
+    s1: np.ndarray,
+    joint: JointRows,
+    *,
+    shrink: float = 3.0,
+    ks: tuple[int, ...] = (-1, 0, 1),
+    fractions: tuple[float, ...] = (0.2, 0.15, 0.1),
+    tukey: float = 0.15,
+    row_step: int = 2,
+    rows_y: np.ndarray | None = None,
+    y_top: float = 0.0,
+) -> list[RowCurve]:
+    """Rows ``ks`` of a straight joint model, each refitted alone as a straight line, pulled
+    towards the joint model's line (free per-row lines with a prior).
+
+    The joint model holds every row to equal spacing through one vanishing point; a row
+    whose plants lie beside that pattern (a sowing error, a row pulled by weeds) cannot be
+    followed by it.  Here each row ``k`` gets its own line ``x = x_k(y) + a + b y / H``
+    around the joint model's line ``x_k``: ExG-weighted window centroids (whole windows
+    inside the image, half-widths ``fractions`` of the joint model's spacing, narrowing
+    pass by pass around the current line), Tukey-reweighted least squares in row spacings
+    (CRDA's unit), and a Gaussian prior on the change ``(a, b)`` that holds ``shrink``
+    times the data's own information on each of them (a ridge of ``shrink`` times the
+    normal equations' diagonal): ``shrink=0`` is the free line (on crbd-dev it follows
+    plants beside the annotated rows and loses 0.015 CRDA), a large ``shrink`` the joint
+    line; in between a row moves about ``1 / (1 + shrink)`` of the way towards its free
+    line (docs/rows.md, "straight-free").
+
+    Parameters
+    ----------
+    s0, s1 : numpy.ndarray
+        (n, W + 1) running sums of the plant weights and of weight * column of the observed
+        image rows (as for :func:`fit_rows`).
+    joint : JointRows
+        The straight joint model (degrees (1, 1)) the rows start from.
+    shrink : float, default=3.0
+        Weight of the prior towards the joint line, relative to the data's (>= 0).
+    ks : tuple of int, default=(-1, 0, 1)
+        Rows refitted, in the joint model's numbering.
+    fractions : tuple of float, default=(0.2, 0.15, 0.1)
+        Window half-width per pass, in row spacings.
+    tukey : float, default=0.15
+        Tukey biweight cut-off, row spacings.
+    row_step : int, default=2
+        With ``rows_y=None``: ``s0`` holds every image row and every ``row_step``-th one
+        from the bottom up is observed.
+    rows_y : numpy.ndarray, optional
+        Image rows (pixels) of the rows of ``s0``, ``s1`` when those hold only some.
+    y_top : float, default=0.0
+        The refitted lines must keep their order (more than 1 pixel apart) from this image
+        row to the bottom, else the joint model's lines are returned.
+
+    Returns
+    -------
+    list of RowCurve
+        One straight line per ``k`` over the whole image height; a row with fewer than 10
+        observed windows keeps its joint line.
+    """
+    if joint.centre.size > 2 or joint.spacing.size > 2:
+        raise ValueError("relax_rows: joint must be a straight model (degrees (1, 1)), got "
+                         f"degrees ({joint.centre.size - 1}, {joint.spacing.size - 1})")
+    if not (np.isfinite(shrink) and shrink >= 0):
+        raise ValueError(f"relax_rows: shrink must be a finite number >= 0, got {shrink!r}")
+    h, w = joint.image_shape
+    if rows_y is None:
+        y_all = np.arange(s0.shape[0] - 1, -1, -row_step)[::-1]
+        s0, s1 = s0[y_all], s1[y_all]
+    else:
+        y_all = np.asarray(rows_y)
+    y = y_all.astype(float)
+    d = np.maximum(np.abs(np.polyval(joint.spacing, y)), 2.0)
+    rows = joint.rows(ks)
+    base = np.column_stack([np.polyval(r.coef, y) for r in rows])  # (n, rows)
+    # the change x = base + a + b y / h of every row, all rows at once; in row spacings the
+    # design of (a, b) is (1, y / h) / d and the observation (centroid - base) / d
+    u, v = 1.0 / d, y / h / d
+    moments = np.column_stack([u * u, u * v, v * v])  # the normal equations' entries
+    design = np.column_stack([u, v])
+    change = np.zeros((2, len(rows)))
+    active = np.ones(len(rows), bool)  # rows still observed (>= 10 windows)
+    for fraction in fractions:
+        x = base + change[0] + change[1] * (y / h)[:, None]
+        half = (fraction * d)[:, None] * np.ones_like(x)
+        found, mass = window_centroids(s0, s1, x, half, w, return_mass=True)
+        ok = np.isfinite(found) & (x - half >= 0) & (x + half <= w - 1)
+        active &= ok.sum(axis=0) >= 10
+        if not active.any():
+            break
+        ok &= active[None, :]
+        b = np.where(ok, found - base, 0.0) * u[:, None]
+        m = np.where(ok, mass, 0.0)
+        prior = np.sqrt(m / np.maximum(m.max(axis=0), 1e-12))  # plant mass of each window
+        wt = prior
+        for _ in range(3):  # IRLS with Tukey biweights; 2 x 2 normal equations per row
+            s_uu, s_uv, s_vv = (wt.T @ moments).T
+            t_u, t_v = ((wt * b).T @ design).T
+            # the prior: shrink times the data's own information on each of a, b
+            p_uu, p_vv = (1.0 + shrink) * s_uu, (1.0 + shrink) * s_vv
+            det = p_uu * p_vv - s_uv**2
+            good = active & (det > 1e-12 * p_uu * p_vv) & (p_uu > 0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                new = np.array([p_vv * t_u - s_uv * t_v, p_uu * t_v - s_uv * t_u]) / det
+            change[:, good] = new[:, good]
+            r = (b - design @ change) / tukey
+            wt = prior * np.maximum(1.0 - r**2, 0.0) ** 2
+            if np.any((wt > 0).sum(axis=0)[active] < 4):
+                break
+    out = [RowCurve(r.coef + np.array([change[1, j] / h, change[0, j]]), r.y_min, r.y_max,
+                    r.support) for j, r in enumerate(rows)]
+    yy = np.linspace(max(0.0, y_top), h - 1.0, 32)
+    if np.all(np.diff([r.x_at(yy) for r in out], axis=0) > 1.0):  # ordered, not crossing
+        return out
+    return rows
+
+
 def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
     """Why the model breaks the field's constraints between ``y_top`` and the bottom, or None.
 
@@ -226,14 +342,17 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
 
 def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
                        min_strength: float = 0.2,
-                       fit_options: dict | None = None) -> list[RowCurve]:
+                       fit_options: dict | None = None,
+                       relax: float | None = None) -> list[RowCurve]:
     """Rows -1, 0, 1 from the image alone: :func:`~agbot_lite.rows.geometry.estimate_geometry`
     as the start of :func:`fit_rows` (straight lines, or degrees (3, 2) with ``curved``).
 
     For when the clusters found fewer than two rows (or rows the plants do not follow,
     ``Carolif(geometry_rescue=True)``).  ``fit_options`` are extra keyword arguments of
-    :func:`fit_rows`.  Returns [] when the plants show no row pattern (periodicity strength
-    below ``min_strength``) or the fit breaks the constraints of :func:`check_rows`.
+    :func:`fit_rows`; ``relax`` (straight rows only): the rows refitted by
+    :func:`relax_rows` with that ``shrink``, as the refinement does with
+    ``Carolif(row_relax=...)``.  Returns [] when the plants show no row pattern (periodicity
+    strength below ``min_strength``) or the fit breaks the constraints of :func:`check_rows`.
     """
     from agbot_lite.rows.geometry import estimate_geometry
     from agbot_lite.rows.plant_score import running_sums
@@ -246,4 +365,7 @@ def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
                      degrees=(3, 2) if curved else (1, 1), **(fit_options or {}))
     if joint is None or check_rows(joint) is not None:
         return []
+    if relax is not None and not curved:
+        step = (fit_options or {}).get("row_step", 2)
+        return relax_rows(s0, s1, joint, shrink=relax, row_step=step)
     return joint.rows()
