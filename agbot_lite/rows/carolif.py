@@ -413,6 +413,23 @@ def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool
     return bool(d[0] - d[-1] > 0.05 * float(d.mean()))
 
 
+def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10) -> float:
+    """Mean distance of two (H, 3) ``.tmg``-form row sets, in row spacings of ``b``.
+
+    Over the image rows where both are finite, ``|a - b| / d_b`` averaged over the three
+    rows, with ``d_b`` half the distance of ``b``'s outer rows; ``inf`` when either is None
+    or fewer than ``min_rows`` image rows are finite in both (nothing to compare).  Used by
+    ``Carolif(same_rows=...)`` to tell seeds whose followed rows coincide.
+    """
+    if a is None or b is None:
+        return float("inf")
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    if int(ok.sum()) < min_rows:
+        return float("inf")
+    d = np.maximum(np.abs(b[ok, 2] - b[ok, 0]) / 2.0, 1e-9)
+    return float(np.mean(np.abs(a[ok] - b[ok]) / d[:, None]))
+
+
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
 #: ``Carolif(joint_options=...)`` may set, each with its rule (the refinement passes the
 #: model, the observed rows, the degrees and the rows -2..2 itself).
@@ -589,6 +606,22 @@ class Carolif:
         never retries; the curved CRBD setting retries below 0.1 with half the row
         distance and cluster size (chosen by cross-validation, docs/rows.md).  A frame
         that retries costs about twice the time (on crbd-dev 5 % of the frames).
+    stop_confidence:
+        Speed of the ``hypotheses`` loop: stop after the first seed whose rows reach this
+        :func:`~agbot_lite.rows.plant_score.row_confidence` (in [0, 1]) and are not a
+        half-spacing alias (:func:`agbot_lite.rows.spacing.alias_parity`, only with
+        ``alias_check``); the seeds left would only be kept if they scored higher.  None
+        (default) always runs every seed.  Needs ``refine=True``.
+    same_rows:
+        Speed of the ``hypotheses`` loop: a seed whose followed rows (before the
+        refinement) lie within this mean distance of an earlier seed's, in row spacings
+        (:func:`rows_distance`), takes that seed's refined rows and score instead of
+        refining again (the refinement is deterministic and converges from nearby starts
+        alike).  None (default) refines every seed.  Needs ``refine=True``.
+    bend_stride:
+        (sa, sb): the perspective refit's bend search
+        (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
+        ``sb``-th grid value first (speed); (1, 1) (default) searches the whole grid.
     """
 
     def __init__(
@@ -631,6 +664,9 @@ class Carolif:
         alias_check: bool = False,
         retry_below: float = 0.0,
         retry_scale: float = 0.5,
+        stop_confidence: float | None = None,
+        same_rows: float | None = None,
+        bend_stride: tuple[int, int] = (1, 1),
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -669,6 +705,9 @@ class Carolif:
         self.alias_check = alias_check
         self.retry_below = retry_below
         self.retry_scale = retry_scale
+        self.stop_confidence = stop_confidence
+        self.same_rows = same_rows
+        self.bend_stride = bend_stride
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -709,6 +748,10 @@ class Carolif:
         "alias_check": flag(),
         "retry_below": number(0, 1),
         "retry_scale": number(0, 1, lo_open=True, hi_open=True),
+        "stop_confidence": number(0, 1, optional=True),
+        "same_rows": number(0, optional=True, unit="row spacings"),
+        "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
+            number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
     }
 
     def _check_params(self) -> None:
@@ -722,6 +765,10 @@ class Carolif:
         if self.geometry_rescue and not self.refine:  # it restarts the joint model
             raise ValueError("Carolif: geometry_rescue=True needs refine=True (it restarts the "
                              "joint model from the image's geometry), got refine=False")
+        for name in ("stop_confidence", "same_rows"):  # both compare refined seeds' results
+            if getattr(self, name) is not None and not self.refine:
+                raise ValueError(f"Carolif: {name}={getattr(self, name)!r} needs refine=True "
+                                 "(it skips seeds' refinements), got refine=False")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -893,9 +940,7 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates = [self._rows_from_clusters(clusters, rgb, homography, follow, weights,
-                                               self.random_state + k, timings, sums)
-                      for k in range(self.hypotheses)]
+        candidates = self._hypotheses(clusters, rgb, homography, follow, weights, timings, sums)
         if self.alias_check:  # (needs refine=True, so weights and sums exist)
             t_alias = time.perf_counter()
             from agbot_lite.rows.spacing import undo_aliases
@@ -1018,6 +1063,25 @@ class Carolif:
         ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
         seeds.
         """
+        stages: dict[str, float] = {}
+        kept, rejected, image_rows = self._follow_seed(clusters, rgb, homography, follow, seed,
+                                                       stages)
+        candidate = (kept, rejected, *self._refined(image_rows, rgb, weights, sums, seed, stages))
+        for name, seconds in stages.items():
+            timings[name] = timings.get(name, 0.0) + seconds * 1e3
+        return candidate
+
+    def _follow_seed(
+        self,
+        clusters: list[np.ndarray],
+        rgb: np.ndarray,
+        homography: np.ndarray,
+        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+        seed: int,
+        stages: dict[str, float],
+    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve]]:
+        """Steps fit, slope window, map, (extend) for one RANSAC seed: the kept and rejected
+        working-image lines and the image rows; adds seconds per step to ``stages``."""
         t4 = time.perf_counter()
         lo, hi = self.slope_window
         kept, rejected = [], []
@@ -1028,27 +1092,111 @@ class Carolif:
             (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
         t5 = time.perf_counter()
         image_rows = rows_to_image(kept, homography)
-        bottom = float(rgb.shape[0] - 1)
         t6 = time.perf_counter()
-        stages = {"fit": t5 - t4, "map": t6 - t5}
+        stages["fit"] = stages.get("fit", 0.0) + t5 - t4
+        stages["map"] = stages.get("map", 0.0) + t6 - t5
         if follow is not None:
             degree = 2 if self.curved else 1
             image_rows = extend_rows(image_rows, follow[0], degree=degree, sums=follow[1],
                                      window_fraction=self.extend_window, random_state=seed)
             if self.curved:
                 image_rows = merge_duplicate_rows(image_rows)
-            stages["extend"] = time.perf_counter() - t6
+            stages["extend"] = stages.get("extend", 0.0) + time.perf_counter() - t6
+        return kept, rejected, image_rows
+
+    def _refined(
+        self, image_rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+        sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float],
+    ) -> tuple[list[RowCurve], tuple[RowCurve, ...], float | None]:
+        """One seed's image rows through the refinement if on (:meth:`refine_seed`): the
+        final rows, the seed rows before it (sorted; empty without a refinement) and the
+        final rows' confidence when the perspective step computed it (else None)."""
         seed_rows: tuple[RowCurve, ...] = ()
         confidence = None
         if self.refine:
             refined_rows, refined, confidence = self.refine_seed(image_rows, rgb, weights, sums,
                                                                  seed, stages)
             if refined:
-                seed_rows = sort_rows(image_rows, bottom)
+                seed_rows = sort_rows(image_rows, float(rgb.shape[0] - 1))
             image_rows = refined_rows
-        for name, seconds in stages.items():
-            timings[name] = timings.get(name, 0.0) + seconds * 1e3
-        return kept, rejected, image_rows, seed_rows, confidence
+        return image_rows, seed_rows, confidence
+
+    def _hypotheses(
+        self,
+        clusters: list[np.ndarray],
+        rgb: np.ndarray,
+        homography: np.ndarray,
+        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+        weights: np.ndarray | None,
+        timings: dict[str, float],
+        sums: tuple[np.ndarray, ...] | None,
+    ) -> list[tuple]:
+        """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
+        each), with the two shortcuts ``same_rows`` and ``stop_confidence``: a seed whose
+        followed rows lie within ``same_rows`` spacings of an earlier seed's takes that
+        seed's refined rows and score, and the loop stops after a seed whose rows reach
+        ``stop_confidence`` without being a half-spacing alias.  Adds each step's
+        milliseconds to ``timings`` (and "skipped", the seeds not refined or not run)."""
+        h, w = rgb.shape[:2]
+        candidates: list[tuple] = []
+        followed: list[np.ndarray | None] = []  # each refined seed's followed columns
+        refined_from: list[int] = []  # candidate index of each entry of followed
+        skipped = 0
+        for k in range(self.hypotheses):
+            seed = self.random_state + k
+            if self.same_rows is None and self.stop_confidence is None:
+                candidates.append(self._rows_from_clusters(clusters, rgb, homography, follow,
+                                                           weights, seed, timings, sums))
+                continue
+            stages: dict[str, float] = {}
+            kept, rejected, rows = self._follow_seed(clusters, rgb, homography, follow, seed,
+                                                     stages)
+            twin = None
+            if self.same_rows is not None:
+                cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+                near = [j for j, other in zip(refined_from, followed, strict=True)
+                        if rows_distance(cols, other) <= self.same_rows]
+                twin = near[0] if near else None
+            if twin is not None:  # its refinement would start where the twin's did
+                candidate = (kept, rejected, *candidates[twin][2:])
+                skipped += 1
+            else:
+                candidate = (kept, rejected, *self._refined(rows, rgb, weights, sums, seed,
+                                                            stages))
+                if self.same_rows is not None:
+                    followed.append(cols)
+                    refined_from.append(k)
+            for name, seconds in stages.items():
+                timings[name] = timings.get(name, 0.0) + seconds * 1e3
+            if self.stop_confidence is not None and len(candidate[2]) >= 2:
+                score = candidate[4]
+                if score is None:  # scored once here, reused by the selection
+                    score = row_confidence(weights if weights is not None
+                                           else plant_weights(rgb), candidate[2])
+                    candidate = (*candidate[:4], score)
+                candidates.append(candidate)
+                if score >= self.stop_confidence and not self._aliased(candidate[2], weights,
+                                                                       sums):
+                    skipped += self.hypotheses - 1 - k
+                    break
+            else:
+                candidates.append(candidate)
+        if skipped:
+            timings["skipped"] = float(skipped)
+        return candidates
+
+    def _aliased(self, rows: list[RowCurve], weights: np.ndarray | None,
+                 sums: tuple[np.ndarray, ...] | None) -> bool:
+        """Whether ``alias_check`` is on and ``rows`` look like a half-spacing alias
+        (:func:`agbot_lite.rows.spacing.alias_parity`): then the other seeds are needed for
+        the alias check's vote."""
+        if not self.alias_check or weights is None or sums is None:
+            return False
+        from agbot_lite.rows.spacing import alias_parity
+
+        cols = rows_to_columns(rows, *weights.shape)
+        return bool(np.isfinite(cols).all()) and alias_parity(weights, cols,
+                                                              sums=sums[1:]) is not None
 
     def refine_seed(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
@@ -1110,7 +1258,9 @@ class Carolif:
         from agbot_lite.rows.perspective import perspective_rows
 
         w = weights if weights is not None else plant_weights(rgb)
-        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None)
+        stride = tuple(int(v) for v in self.bend_stride)
+        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
+                                shift_options={"stride": stride} if stride != (1, 1) else None)
         if bent is None:
             return list(rows), None
         score = row_confidence(w, bent)

@@ -139,6 +139,7 @@ def search_bend(
     max_shift: float = 3.5,
     n_grid: tuple[int, int] = (57, 29),
     min_u: float = 0.04,
+    stride: tuple[int, int] = (1, 1),
     **comb,
 ) -> np.ndarray:
     """Sideways shift of the row pattern in every image row (pixels) with the form of a bend.
@@ -151,6 +152,11 @@ def search_bend(
     (:func:`comb_response`).  One global search over two numbers: rows that bend by more
     than the fit's windows, or where the top of the image has few plants, still get the
     bend that the rest of the image supports.  ``comb``: options of :func:`comb_response`.
+
+    ``stride`` = (sa, sb) > 1 searches coarse to fine (speed): first every ``sa``-th value
+    of ``a`` and ``sb``-th of ``b`` (both ends included), then every grid point within
+    ``sa``, ``sb`` steps of the coarse best.  (1, 1), the default, is the full grid; a
+    coarse grid can miss a narrow peak that falls between its points.
 
     Returns
     -------
@@ -168,26 +174,42 @@ def search_bend(
     g1, g2 = g1 / g1[0], g2 / g2[0]
     n_bins = len(frac)
     a = np.linspace(-max_shift, max_shift, n_grid[0])
-    # speed: the loop's arithmetic in place in two preallocated arrays, a * g1 once, and the
-    # comb looked up by flat index (the same numbers as response[rows, index], in half the time)
-    a_g1 = a[:, None] * g1[None, :]
+    b_grid = np.linspace(-max_shift, max_shift, n_grid[1])
     flat = response.ravel()
     row_start = (np.arange(len(y_obs)) * n_bins)[None, :]
-    shift = np.empty_like(a_g1)
-    index = np.empty(a_g1.shape, np.intp)
-    best, best_ab = -np.inf, (0.0, 0.0)
-    for b in np.linspace(-max_shift, max_shift, n_grid[1]):
-        np.add(a_g1, b * g2[None, :], out=shift)  # (n_a, n_obs), spacings
-        np.rint(np.multiply(shift, n_bins, out=shift), out=shift)  # = np.round(shift * n_bins)
-        index[...] = shift
-        index += n_bins // 2
-        np.remainder(index, n_bins, out=index)
-        index += row_start
-        score = flat.take(index).sum(axis=1)
-        i = int(np.argmax(score))
-        if score[i] > best:
-            best, best_ab = float(score[i]), (float(a[i]), float(b))
-    shift = (best_ab[0] * g1 + best_ab[1] * g2) * d
+
+    def best_on(ia: np.ndarray, ib: np.ndarray) -> tuple[float, int, int]:
+        # speed: the loop's arithmetic in place in two preallocated arrays, a * g1 once, and
+        # the comb looked up by flat index (the same numbers as response[rows, index])
+        a_g1 = a[ia][:, None] * g1[None, :]
+        shift = np.empty_like(a_g1)
+        index = np.empty(a_g1.shape, np.intp)
+        best = (-np.inf, 0, 0)
+        for j in ib:
+            np.add(a_g1, b_grid[j] * g2[None, :], out=shift)  # (n_a, n_obs), spacings
+            np.rint(np.multiply(shift, n_bins, out=shift), out=shift)  # = np.round(shift * n_bins)
+            index[...] = shift
+            index += n_bins // 2
+            np.remainder(index, n_bins, out=index)
+            index += row_start
+            score = flat.take(index).sum(axis=1)
+            i = int(np.argmax(score))
+            if score[i] > best[0]:
+                best = (float(score[i]), int(ia[i]), int(j))
+        return best
+
+    sa, sb = (int(v) for v in stride)
+    if sa < 1 or sb < 1:
+        raise ValueError(f"stride must be two integers >= 1, got {stride!r}")
+
+    def coarse(n: int, step: int) -> np.ndarray:
+        return np.unique(np.r_[np.arange(0, n, step), n - 1])
+
+    _, i_a, i_b = best_on(coarse(n_grid[0], sa), coarse(n_grid[1], sb))
+    if sa > 1 or sb > 1:  # the full grid around the coarse best
+        _, i_a, i_b = best_on(np.arange(max(0, i_a - sa), min(n_grid[0], i_a + sa + 1)),
+                              np.arange(max(0, i_b - sb), min(n_grid[1], i_b + sb + 1)))
+    shift = (float(a[i_a]) * g1 + float(b_grid[i_b]) * g2) * d
     return np.interp(np.arange(h), y_obs, shift)
 
 
@@ -364,6 +386,7 @@ def columns_to_rows(columns: np.ndarray, degree: int = 8, support: int = 0) -> l
 
 def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, shift: str | None = "bend",
                      sums: tuple[np.ndarray, np.ndarray] | None = None,
+                     shift_options: dict | None = None,
                      **kwargs) -> list[RowCurve] | None:
     """CAROLIF's last step with ``perspective=True``: the start ``rows`` (image coordinates)
     shifted by :func:`search_bend` (``shift="bend"``, default) or :func:`track_shift`
@@ -372,7 +395,9 @@ def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, shift: str | 
     Returns rows -1, 0, 1 over the whole image, or None (keep ``rows``) when there are
     fewer than two rows or the fit fails.  ``sums``: running sums of every second image
     row from the bottom (:func:`agbot_lite.rows.refine.refine_sums`, shared by a
-    detector's seeds), None = computed here.  ``kwargs`` go to :func:`fit_perspective`.
+    detector's seeds), None = computed here.  ``shift_options`` go to the shift's function
+    (e.g. ``{"stride": (4, 2)}`` for :func:`search_bend`), ``kwargs`` to
+    :func:`fit_perspective`.
     """
     if len(rows) < 2:
         return None
@@ -386,7 +411,7 @@ def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, shift: str | 
         raise ValueError(f"shift must be 'bend', 'path' or None, got {shift!r}")
     if shift is not None:
         tracker = search_bend if shift == "bend" else track_shift
-        columns = columns + tracker(weights, columns, sums=sums)[:, None]
+        columns = columns + tracker(weights, columns, sums=sums, **(shift_options or {}))[:, None]
     fitted = fit_perspective(weights, columns, sums=sums, **kwargs)
     if fitted is None:
         return None

@@ -1,0 +1,132 @@
+"""Shortcuts of the curved option's seed loop and perspective refit (speed, curved-speed).
+
+Each shortcut is checked against the plain computation it skips: a seed that is not
+refined or not run gives what running it would give, a coarse-to-fine bend search lands
+where the whole grid does; speed itself is measured in ``benchmarks/ch3_rows.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.base import rows_to_columns
+from agbot_lite.rows.carolif import Carolif, rows_distance
+from agbot_lite.rows.evaluate import crda
+from agbot_lite.rows.perspective import search_bend
+from tests.test_rows_perspective import _bent_field, _straight_start
+from tests.test_rows_refine import perspective_field
+from tests.test_rows_speed import CURVED, same_rows
+
+
+def _count_refinements(monkeypatch) -> list[int]:
+    calls: list[int] = []
+    plain = Carolif.refine_seed
+
+    def counted(self, rows, rgb, weights, sums, seed, stages=None):
+        calls.append(seed)
+        return plain(self, rows, rgb, weights, sums, seed, stages)
+
+    monkeypatch.setattr(Carolif, "refine_seed", counted)
+    return calls
+
+
+def test_rows_distance_is_the_mean_offset_in_spacings():
+    h = 50
+    base = np.column_stack([np.full(h, 100.0), np.full(h, 140.0), np.full(h, 180.0)])
+    assert rows_distance(base, base) == 0.0
+    assert rows_distance(base + 4.0, base) == pytest.approx(0.1)  # 4 px of a 40 px spacing
+    part = base.copy()
+    part[: h - 5] = np.nan  # 5 comparable image rows are too few
+    assert rows_distance(part, base) == np.inf
+    assert rows_distance(None, base) == np.inf
+
+
+def test_a_seed_with_the_same_followed_rows_takes_the_earlier_seeds_result(monkeypatch):
+    image, _ = perspective_field(weeds=600, seed=1)  # weedy: the seeds' rows differ a little
+    plain = Carolif(**CURVED, hypotheses=3, perspective=True).detect(image)
+    calls = _count_refinements(monkeypatch)
+    # tolerance 0: only seeds whose followed rows are exactly an earlier seed's are skipped,
+    # so the result is the plain one (the refinement is deterministic)
+    exact = Carolif(**CURVED, hypotheses=3, perspective=True, same_rows=0.0).detect(image)
+    assert same_rows(exact.rows, plain.rows)
+    assert exact.hypothesis_scores == plain.hypothesis_scores
+    refined_exact = len(calls)
+    calls.clear()
+    # a tolerance above every seed's distance: only seed 0 is refined, and every seed
+    # then scores what seed 0 scores
+    loose = Carolif(**CURVED, hypotheses=3, perspective=True, same_rows=1e9).detect(image)
+    assert calls == [0]
+    assert loose.timings["skipped"] == 2.0
+    assert len(set(loose.hypothesis_scores)) == 1
+    single = Carolif(**CURVED, hypotheses=1, perspective=True).detect(image)
+    assert same_rows(loose.rows, single.rows)
+    assert refined_exact >= 1
+
+
+def test_stopping_at_a_confident_seed_returns_that_seeds_rows(monkeypatch):
+    image, truth = perspective_field(weeds=30, seed=2)
+    single = Carolif(**CURVED, hypotheses=1, perspective=True).detect(image)
+    assert single.confidence > 0.3
+    calls = _count_refinements(monkeypatch)
+    stopped = Carolif(**CURVED, hypotheses=3, perspective=True,
+                      stop_confidence=0.3).detect(image)
+    assert calls == [0]  # seeds 1 and 2 were not run
+    assert stopped.timings["skipped"] == 2.0
+    assert stopped.hypothesis_scores == (single.confidence,)
+    assert same_rows(stopped.rows, single.rows)
+    assert crda(rows_to_columns(stopped.rows, *image.shape[:2]), truth) > 0.9
+    calls.clear()
+    # a confidence no seed reaches: every seed runs, the plain selection
+    never = Carolif(**CURVED, hypotheses=3, perspective=True, stop_confidence=1.0).detect(image)
+    assert calls == [0, 1, 2]
+    plain = Carolif(**CURVED, hypotheses=3, perspective=True).detect(image)
+    assert same_rows(never.rows, plain.rows)
+    assert never.hypothesis_scores == plain.hypothesis_scores
+
+
+def test_an_alias_does_not_stop_the_seed_loop(monkeypatch):
+    image, _ = perspective_field(weeds=30, seed=2)
+    calls = _count_refinements(monkeypatch)
+    monkeypatch.setattr(Carolif, "_aliased", lambda self, rows, weights, sums: True)
+    result = Carolif(**CURVED, hypotheses=3, perspective=True, alias_check=True,
+                     stop_confidence=0.0).detect(image)
+    # every seed is needed for the alias check's vote (the alias refits add calls)
+    assert calls[:3] == [0, 1, 2]
+    assert len(result.hypothesis_scores) == 3
+
+
+def test_coarse_to_fine_bend_search_finds_the_full_grid_shift():
+    weights, truth = _bent_field()
+    start = _straight_start(truth)
+    full = search_bend(weights, start)
+    for stride in [(2, 2), (4, 2)]:
+        np.testing.assert_allclose(search_bend(weights, start, stride=stride), full)
+    assert np.array_equal(search_bend(weights, start, stride=(1, 1)), full)
+    with pytest.raises(ValueError, match="stride"):
+        search_bend(weights, start, stride=(0, 2))
+
+
+def test_the_curved_shortcuts_still_find_synthetic_rows():
+    fast = dict(CURVED, hypotheses=3, perspective=True, alias_check=True,
+                stop_confidence=0.4, same_rows=0.05, bend_stride=(4, 2))
+    for seed in range(3):
+        image, truth = perspective_field(weeds=30, seed=seed)
+        result = Carolif(**fast).detect(image)
+        assert crda(rows_to_columns(result.rows, *image.shape[:2]), truth) > 0.85
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(stop_confidence=1.5), "stop_confidence"),
+    (dict(stop_confidence=float("nan")), "stop_confidence"),
+    (dict(same_rows=-0.1), "same_rows"),
+    (dict(bend_stride=(0, 2)), "bend_stride"),
+    (dict(bend_stride=(2,)), "bend_stride"),
+    (dict(stop_confidence=0.4, refine=False, perspective=False), "stop_confidence"),
+    (dict(same_rows=0.05, refine=False, perspective=False), "same_rows"),
+])
+def test_bad_shortcut_settings_name_the_argument(bad, match):
+    with pytest.raises(ValueError, match=match):
+        Carolif(**dict(CURVED, **bad))
+
+
