@@ -64,6 +64,26 @@ def test_a_seed_with_the_same_followed_rows_takes_the_earlier_seeds_result(monke
     assert refined_exact >= 1
 
 
+def test_two_agreeing_seeds_stop_the_loop(monkeypatch):
+    image, _ = perspective_field(weeds=600, seed=1)
+    calls = _count_refinements(monkeypatch)
+    follows: list[int] = []
+    plain_follow = Carolif._follow_seed
+
+    def counted(self, clusters, rgb, homography, follow, seed, stages):
+        follows.append(seed)
+        return plain_follow(self, clusters, rgb, homography, follow, seed, stages)
+
+    monkeypatch.setattr(Carolif, "_follow_seed", counted)
+    result = Carolif(**CURVED, hypotheses=3, perspective=True, same_rows=1e9,
+                     stop_on_same=True).detect(image)
+    # seed 1 coincides with seed 0 (any distance does here): seed 2 is not even followed
+    assert follows == [0, 1] and calls == [0]
+    assert len(result.hypothesis_scores) == 2
+    assert result.hypothesis_scores[0] == result.hypothesis_scores[1]
+    assert result.timings["skipped"] == 2.0
+
+
 def test_stopping_at_a_confident_seed_returns_that_seeds_rows(monkeypatch):
     image, truth = perspective_field(weeds=30, seed=2)
     single = Carolif(**CURVED, hypotheses=1, perspective=True).detect(image)
@@ -109,7 +129,7 @@ def test_coarse_to_fine_bend_search_finds_the_full_grid_shift():
 
 def test_the_curved_shortcuts_still_find_synthetic_rows():
     fast = dict(CURVED, hypotheses=3, perspective=True, alias_check=True,
-                stop_confidence=0.4, same_rows=0.05, bend_stride=(4, 2))
+                stop_confidence=0.4, same_rows=0.02, stop_on_same=True, bend_stride=(4, 2))
     for seed in range(3):
         image, truth = perspective_field(weeds=30, seed=seed)
         result = Carolif(**fast).detect(image)
@@ -124,6 +144,8 @@ def test_the_curved_shortcuts_still_find_synthetic_rows():
     (dict(bend_stride=(2,)), "bend_stride"),
     (dict(stop_confidence=0.4, refine=False, perspective=False), "stop_confidence"),
     (dict(same_rows=0.05, refine=False, perspective=False), "same_rows"),
+    (dict(stop_on_same=True), "same_rows"),
+    (dict(stop_on_same=1, same_rows=0.05), "stop_on_same"),
 ])
 def test_bad_shortcut_settings_name_the_argument(bad, match):
     with pytest.raises(ValueError, match=match):

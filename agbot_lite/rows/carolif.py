@@ -618,6 +618,10 @@ class Carolif:
         (:func:`rows_distance`), takes that seed's refined rows and score instead of
         refining again (the refinement is deterministic and converges from nearby starts
         alike).  None (default) refines every seed.  Needs ``refine=True``.
+    stop_on_same:
+        With ``same_rows``: stop the ``hypotheses`` loop at the first seed whose followed
+        rows coincide with an earlier seed's (two seeds that agree: the rows are stable
+        under RANSAC's sampling, the other seeds are not run).  Off by default.
     bend_stride:
         (sa, sb): the perspective refit's bend search
         (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
@@ -666,6 +670,7 @@ class Carolif:
         retry_scale: float = 0.5,
         stop_confidence: float | None = None,
         same_rows: float | None = None,
+        stop_on_same: bool = False,
         bend_stride: tuple[int, int] = (1, 1),
     ):
         self.roi = roi
@@ -707,6 +712,7 @@ class Carolif:
         self.retry_scale = retry_scale
         self.stop_confidence = stop_confidence
         self.same_rows = same_rows
+        self.stop_on_same = stop_on_same
         self.bend_stride = bend_stride
         self._check_params()
 
@@ -750,6 +756,7 @@ class Carolif:
         "retry_scale": number(0, 1, lo_open=True, hi_open=True),
         "stop_confidence": number(0, 1, optional=True),
         "same_rows": number(0, optional=True, unit="row spacings"),
+        "stop_on_same": flag(),
         "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
             number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
     }
@@ -769,6 +776,9 @@ class Carolif:
             if getattr(self, name) is not None and not self.refine:
                 raise ValueError(f"Carolif: {name}={getattr(self, name)!r} needs refine=True "
                                  "(it skips seeds' refinements), got refine=False")
+        if self.stop_on_same and self.same_rows is None:
+            raise ValueError("Carolif: stop_on_same=True needs same_rows (the distance at "
+                             "which two seeds' rows coincide), got same_rows=None")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -1134,8 +1144,9 @@ class Carolif:
         """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
         each), with the two shortcuts ``same_rows`` and ``stop_confidence``: a seed whose
         followed rows lie within ``same_rows`` spacings of an earlier seed's takes that
-        seed's refined rows and score, and the loop stops after a seed whose rows reach
-        ``stop_confidence`` without being a half-spacing alias.  Adds each step's
+        seed's refined rows and score (and with ``stop_on_same`` the loop stops there), and
+        the loop stops after a seed whose rows reach ``stop_confidence`` without being a
+        half-spacing alias.  Adds each step's
         milliseconds to ``timings`` (and "skipped", the seeds not refined or not run)."""
         h, w = rgb.shape[:2]
         candidates: list[tuple] = []
@@ -1160,6 +1171,12 @@ class Carolif:
             if twin is not None:  # its refinement would start where the twin's did
                 candidate = (kept, rejected, *candidates[twin][2:])
                 skipped += 1
+                if self.stop_on_same:  # two seeds agree: the rest are not run
+                    candidates.append(candidate)
+                    for name, seconds in stages.items():
+                        timings[name] = timings.get(name, 0.0) + seconds * 1e3
+                    skipped += self.hypotheses - 1 - k
+                    break
             else:
                 candidate = (kept, rejected, *self._refined(rows, rgb, weights, sums, seed,
                                                             stages))

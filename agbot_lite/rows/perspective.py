@@ -198,9 +198,20 @@ def search_bend(
                 best = (float(score[i]), int(ia[i]), int(j))
         return best
 
+    def best_at_once(ia: np.ndarray, ib: np.ndarray) -> tuple[float, int, int]:
+        # the few points of a coarse or fine stage in one (n_b, n_a, n_obs) array (small
+        # enough to stay in the cache); ties go to the first b, then the first a, as above
+        shift = (a[ia][None, :, None] * g1 + b_grid[ib][:, None, None] * g2) * n_bins
+        index = (np.rint(shift).astype(np.intp) + n_bins // 2) % n_bins + row_start
+        score = flat.take(index).sum(axis=2)
+        j, i = np.unravel_index(int(np.argmax(score)), score.shape)
+        return float(score[j, i]), int(ia[i]), int(ib[j])
+
     sa, sb = (int(v) for v in stride)
     if sa < 1 or sb < 1:
         raise ValueError(f"stride must be two integers >= 1, got {stride!r}")
+    if sa > 1 or sb > 1:
+        best_on = best_at_once  # noqa: F811 (speed: few points, one array)
 
     def coarse(n: int, step: int) -> np.ndarray:
         return np.unique(np.r_[np.arange(0, n, step), n - 1])
