@@ -14,6 +14,8 @@ from agbot_lite.rows.base import rows_to_columns
 from agbot_lite.rows.carolif import Carolif, rows_distance
 from agbot_lite.rows.evaluate import crda
 from agbot_lite.rows.perspective import search_bend
+from agbot_lite.rows.plant_score import plant_weights
+from agbot_lite.rows.refine import refine_sums
 from tests.test_rows_perspective import _bent_field, _straight_start
 from tests.test_rows_refine import perspective_field
 from tests.test_rows_speed import CURVED, same_rows
@@ -152,3 +154,40 @@ def test_bad_shortcut_settings_name_the_argument(bad, match):
         Carolif(**dict(CURVED, **bad))
 
 
+
+
+def test_alias_check_tests_and_refits_seeds_sharing_rows_once(monkeypatch):
+    from agbot_lite.rows import spacing
+
+    image, _ = perspective_field(weeds=30, seed=2)
+    detector = Carolif(**CURVED, hypotheses=3, perspective=True, alias_check=True)
+    single = Carolif(**CURVED, hypotheses=1, perspective=True).detect(image)
+    rows = list(single.rows)
+    weights = plant_weights(image)
+    sums = refine_sums(weights)
+    tested: list[int] = []
+    monkeypatch.setattr(spacing, "alias_parity",
+                        lambda w, cols, **kw: tested.append(1) or 0)  # every seed an alias
+    calls = _count_refinements(monkeypatch)
+    candidates = [([], [], rows, (), 0.0), ([], [], rows, (), 0.0),
+                  ([], [], list(rows), (), 0.0)]  # two seeds share one list, one a copy
+    out = spacing.undo_aliases(detector, candidates, image, weights, sums)
+    assert len(tested) == 2 and len(calls) == 2  # the shared list once, the copy once
+    assert out[0][2] is out[1][2]  # the twins get the same refit
+    assert same_rows(out[0][2], out[2][2])
+
+
+def test_a_stop_at_the_first_seed_skips_the_alias_vote(monkeypatch):
+    from agbot_lite.rows import spacing
+
+    image, _ = perspective_field(weeds=30, seed=2)
+    votes: list[int] = []
+    plain = spacing.undo_aliases
+    monkeypatch.setattr(spacing, "undo_aliases",
+                        lambda *a: votes.append(len(a[1])) or plain(*a))
+    settings = dict(CURVED, perspective=True, alias_check=True)
+    one = Carolif(**settings, hypotheses=1).detect(image)
+    assert votes == [1]
+    stopped = Carolif(**settings, hypotheses=3, stop_confidence=0.0).detect(image)
+    assert votes == [1]  # no vote: one seed that is no alias cannot be most seeds
+    assert same_rows(stopped.rows, one.rows)

@@ -950,8 +950,10 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates = self._hypotheses(clusters, rgb, homography, follow, weights, timings, sums)
-        if self.alias_check:  # (needs refine=True, so weights and sums exist)
+        candidates, no_alias_vote = self._hypotheses(clusters, rgb, homography, follow, weights,
+                                                     timings, sums)
+        # (after a stop at a seed that is no alias, most seeds cannot be aliases: no vote)
+        if self.alias_check and not no_alias_vote:  # (needs refine=True: weights, sums exist)
             t_alias = time.perf_counter()
             from agbot_lite.rows.spacing import undo_aliases
 
@@ -1140,14 +1142,18 @@ class Carolif:
         weights: np.ndarray | None,
         timings: dict[str, float],
         sums: tuple[np.ndarray, ...] | None,
-    ) -> list[tuple]:
+    ) -> tuple[list[tuple], bool]:
         """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
         each), with the two shortcuts ``same_rows`` and ``stop_confidence``: a seed whose
         followed rows lie within ``same_rows`` spacings of an earlier seed's takes that
         seed's refined rows and score (and with ``stop_on_same`` the loop stops there), and
         the loop stops after a seed whose rows reach ``stop_confidence`` without being a
         half-spacing alias.  Adds each step's
-        milliseconds to ``timings`` (and "skipped", the seeds not refined or not run)."""
+        milliseconds to ``timings`` (and "skipped", the seeds not refined or not run).
+
+        Returns the candidates and whether the loop stopped at a seed that is no alias with
+        at most one seed before it (then the alias check's majority of aliases is
+        impossible and it need not run)."""
         h, w = rgb.shape[:2]
         candidates: list[tuple] = []
         followed: list[np.ndarray | None] = []  # each refined seed's followed columns
@@ -1195,12 +1201,15 @@ class Carolif:
                 if score >= self.stop_confidence and not self._aliased(candidate[2], weights,
                                                                        sums):
                     skipped += self.hypotheses - 1 - k
-                    break
+                    if skipped:
+                        timings["skipped"] = float(skipped)
+                    # most of k + 1 <= 2 seeds cannot be aliases when seed k is none
+                    return candidates, k <= 1
             else:
                 candidates.append(candidate)
         if skipped:
             timings["skipped"] = float(skipped)
-        return candidates
+        return candidates, False
 
     def _aliased(self, rows: list[RowCurve], weights: np.ndarray | None,
                  sums: tuple[np.ndarray, ...] | None) -> bool:

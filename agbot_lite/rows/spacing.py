@@ -176,24 +176,33 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
     from agbot_lite.rows.plant_score import row_confidence
     h, w = rgb.shape[:2]
     parities = []
+    # seeds that took an earlier seed's rows (Carolif(same_rows=...)) hold the same list:
+    # tested and refitted once (the refinement does not depend on the seed)
+    tested: dict[int, int | None] = {}
     for _, _, rows, _, _ in candidates:
-        cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
-        ok = cols is not None and bool(np.isfinite(cols).all())
-        parities.append(alias_parity(weights, cols, sums=sums[1:]) if ok else None)
+        if id(rows) not in tested:
+            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+            ok = cols is not None and bool(np.isfinite(cols).all())
+            tested[id(rows)] = alias_parity(weights, cols, sums=sums[1:]) if ok else None
+        parities.append(tested[id(rows)])
     if 2 * sum(p is not None for p in parities) <= len(candidates):
         return candidates
     out = []
+    refits: dict[int, tuple] = {}
     for k, (candidate, parity) in enumerate(zip(candidates, parities, strict=True)):
         if parity is None:
             out.append(candidate)
             continue
         kept, rejected, rows, seed_rows, known = candidate
-        start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
-                                support=int(max(r.support for r in rows)))
-        refit, _, refit_score = detector.refine_seed(start, rgb, weights, sums,
-                                                     detector.random_state + k)
-        if refit_score is None:
-            refit_score = row_confidence(weights, refit)
+        if id(rows) not in refits:
+            start = columns_to_rows(doubled_columns(rows_to_columns(rows, h, w), parity, w),
+                                    support=int(max(r.support for r in rows)))
+            refit, _, refit_score = detector.refine_seed(start, rgb, weights, sums,
+                                                         detector.random_state + k)
+            if refit_score is None:
+                refit_score = row_confidence(weights, refit)
+            refits[id(rows)] = (refit, refit_score)
+        refit, refit_score = refits[id(rows)]
         if refit_score >= (known if known is not None else row_confidence(weights, rows)):
             candidate = (kept, rejected, refit, seed_rows, refit_score)
         out.append(candidate)
