@@ -147,6 +147,8 @@ def test_the_curved_shortcuts_still_find_synthetic_rows():
     (dict(stop_confidence=0.4, refine=False, perspective=False), "stop_confidence"),
     (dict(same_rows=0.05, refine=False, perspective=False), "same_rows"),
     (dict(stop_on_same=True), "same_rows"),
+    (dict(stop_moved=-1.0), "stop_moved"),
+    (dict(stop_moved=0.1, refine=False, perspective=False), "stop_moved"),
     (dict(stop_on_same=1, same_rows=0.05), "stop_on_same"),
 ])
 def test_bad_shortcut_settings_name_the_argument(bad, match):
@@ -191,3 +193,21 @@ def test_a_stop_at_the_first_seed_skips_the_alias_vote(monkeypatch):
     stopped = Carolif(**settings, hypotheses=3, stop_confidence=0.0).detect(image)
     assert votes == [1]  # no vote: one seed that is no alias cannot be most seeds
     assert same_rows(stopped.rows, one.rows)
+
+
+def test_a_seed_the_refinement_hardly_moved_stops_the_loop(monkeypatch):
+    image, truth = perspective_field(weeds=30, seed=2)
+    single = Carolif(**CURVED, hypotheses=1, perspective=True).detect(image)
+    refined = rows_to_columns(single.rows, *image.shape[:2])
+    followed = rows_to_columns(single.seed_rows, *image.shape[:2])
+    moved = rows_distance(followed, refined)
+    assert 0.0 < moved < 0.5
+    calls = _count_refinements(monkeypatch)
+    # at or above the distance seed 0's refinement moved its rows: stop there
+    stopped = Carolif(**CURVED, hypotheses=3, perspective=True, stop_moved=moved).detect(image)
+    assert calls == [0] and stopped.timings["skipped"] == 2.0
+    assert same_rows(stopped.rows, single.rows)
+    calls.clear()
+    # below it: seed 0 does not stop the loop
+    Carolif(**CURVED, hypotheses=3, perspective=True, stop_moved=0.5 * moved).detect(image)
+    assert calls[0] == 0 and len(calls) >= 2

@@ -618,6 +618,14 @@ class Carolif:
         (:func:`rows_distance`), takes that seed's refined rows and score instead of
         refining again (the refinement is deterministic and converges from nearby starts
         alike).  None (default) refines every seed.  Needs ``refine=True``.
+    stop_moved:
+        Speed of the ``hypotheses`` loop: stop after the first seed whose refinement moved
+        its followed rows by at most this mean distance (:func:`rows_distance`, row
+        spacings) and whose rows are not a half-spacing alias: the followed rows already
+        lay where the plants hold the refined model, so other seeds, which start near
+        them, end there too (on crbd-dev the extra seeds help where the refinement moved
+        the start far: there the result depends on the start).  None (default): no such
+        stop.  Needs ``refine=True``.
     stop_on_same:
         With ``same_rows``: stop the ``hypotheses`` loop at the first seed whose followed
         rows coincide with an earlier seed's (two seeds that agree: the rows are stable
@@ -670,6 +678,7 @@ class Carolif:
         retry_scale: float = 0.5,
         stop_confidence: float | None = None,
         same_rows: float | None = None,
+        stop_moved: float | None = None,
         stop_on_same: bool = False,
         bend_stride: tuple[int, int] = (1, 1),
     ):
@@ -712,6 +721,7 @@ class Carolif:
         self.retry_scale = retry_scale
         self.stop_confidence = stop_confidence
         self.same_rows = same_rows
+        self.stop_moved = stop_moved
         self.stop_on_same = stop_on_same
         self.bend_stride = bend_stride
         self._check_params()
@@ -756,6 +766,7 @@ class Carolif:
         "retry_scale": number(0, 1, lo_open=True, hi_open=True),
         "stop_confidence": number(0, 1, optional=True),
         "same_rows": number(0, optional=True, unit="row spacings"),
+        "stop_moved": number(0, optional=True, unit="row spacings"),
         "stop_on_same": flag(),
         "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
             number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
@@ -772,7 +783,7 @@ class Carolif:
         if self.geometry_rescue and not self.refine:  # it restarts the joint model
             raise ValueError("Carolif: geometry_rescue=True needs refine=True (it restarts the "
                              "joint model from the image's geometry), got refine=False")
-        for name in ("stop_confidence", "same_rows"):  # both compare refined seeds' results
+        for name in ("stop_confidence", "same_rows", "stop_moved"):  # they use refined seeds
             if getattr(self, name) is not None and not self.refine:
                 raise ValueError(f"Carolif: {name}={getattr(self, name)!r} needs refine=True "
                                  "(it skips seeds' refinements), got refine=False")
@@ -1144,69 +1155,74 @@ class Carolif:
         sums: tuple[np.ndarray, ...] | None,
     ) -> tuple[list[tuple], bool]:
         """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
-        each), with the two shortcuts ``same_rows`` and ``stop_confidence``: a seed whose
-        followed rows lie within ``same_rows`` spacings of an earlier seed's takes that
-        seed's refined rows and score (and with ``stop_on_same`` the loop stops there), and
-        the loop stops after a seed whose rows reach ``stop_confidence`` without being a
-        half-spacing alias.  Adds each step's
-        milliseconds to ``timings`` (and "skipped", the seeds not refined or not run).
+        each), with the shortcuts ``same_rows`` (a seed whose followed rows lie within
+        ``same_rows`` spacings of an earlier seed's takes that seed's refined rows and
+        score; with ``stop_on_same`` the loop stops there) and ``stop_confidence`` /
+        ``stop_moved`` (the loop stops after a seed whose rows reach ``stop_confidence``
+        or moved at most ``stop_moved`` spacings in the refinement, without being a
+        half-spacing alias).  Adds each step's milliseconds to ``timings`` (and
+        "skipped", the seeds not refined or not run).
 
         Returns the candidates and whether the loop stopped at a seed that is no alias with
         at most one seed before it (then the alias check's majority of aliases is
         impossible and it need not run)."""
         h, w = rgb.shape[:2]
+        stops = self.stop_confidence is not None or self.stop_moved is not None
         candidates: list[tuple] = []
         followed: list[np.ndarray | None] = []  # each refined seed's followed columns
         refined_from: list[int] = []  # candidate index of each entry of followed
         skipped = 0
         for k in range(self.hypotheses):
             seed = self.random_state + k
-            if self.same_rows is None and self.stop_confidence is None:
+            if self.same_rows is None and not stops:
                 candidates.append(self._rows_from_clusters(clusters, rgb, homography, follow,
                                                            weights, seed, timings, sums))
                 continue
             stages: dict[str, float] = {}
             kept, rejected, rows = self._follow_seed(clusters, rgb, homography, follow, seed,
                                                      stages)
-            twin = None
-            if self.same_rows is not None:
-                cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
-                near = [j for j, other in zip(refined_from, followed, strict=True)
-                        if rows_distance(cols, other) <= self.same_rows]
-                twin = near[0] if near else None
+            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+            near = [j for j, other in zip(refined_from, followed, strict=True)
+                    if rows_distance(cols, other) <= self.same_rows] \
+                if self.same_rows is not None else []
+            twin = near[0] if near else None
             if twin is not None:  # its refinement would start where the twin's did
                 candidate = (kept, rejected, *candidates[twin][2:])
                 skipped += 1
-                if self.stop_on_same:  # two seeds agree: the rest are not run
-                    candidates.append(candidate)
-                    for name, seconds in stages.items():
-                        timings[name] = timings.get(name, 0.0) + seconds * 1e3
-                    skipped += self.hypotheses - 1 - k
-                    break
             else:
                 candidate = (kept, rejected, *self._refined(rows, rgb, weights, sums, seed,
                                                             stages))
-                if self.same_rows is not None:
-                    followed.append(cols)
-                    refined_from.append(k)
+                followed.append(cols)
+                refined_from.append(k)
             for name, seconds in stages.items():
                 timings[name] = timings.get(name, 0.0) + seconds * 1e3
-            if self.stop_confidence is not None and len(candidate[2]) >= 2:
-                score = candidate[4]
-                if score is None:  # scored once here, reused by the selection
-                    score = row_confidence(weights if weights is not None
-                                           else plant_weights(rgb), candidate[2])
-                    candidate = (*candidate[:4], score)
+            if twin is not None and self.stop_on_same:  # two seeds agree: the rest not run
                 candidates.append(candidate)
-                if score >= self.stop_confidence and not self._aliased(candidate[2], weights,
-                                                                       sums):
+                skipped += self.hypotheses - 1 - k
+                break
+            if twin is None and stops and len(candidate[2]) >= 2:
+                reached = False
+                if self.stop_confidence is not None:
+                    score = candidate[4]
+                    if score is None:  # scored once here, reused by the selection
+                        score = row_confidence(weights if weights is not None
+                                               else plant_weights(rgb), candidate[2])
+                        candidate = (*candidate[:4], score)
+                    reached = score >= self.stop_confidence
+                if not reached and self.stop_moved is not None:
+                    # the refinement hardly moved the followed rows: they were already
+                    # where the plants hold the model, which other starts reach too
+                    reached = rows_distance(cols, rows_to_columns(candidate[2], h, w)) \
+                        <= self.stop_moved
+                candidates.append(candidate)
+                if reached and not self._aliased(candidate[2], weights, sums):
                     skipped += self.hypotheses - 1 - k
                     if skipped:
                         timings["skipped"] = float(skipped)
                     # most of k + 1 <= 2 seeds cannot be aliases when seed k is none
                     return candidates, k <= 1
-            else:
-                candidates.append(candidate)
+                continue
+            candidates.append(candidate)
         if skipped:
             timings["skipped"] = float(skipped)
         return candidates, False
