@@ -39,7 +39,12 @@ METHOD_SETTINGS: dict[str, dict] = {
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
                        "subsample": "grid", "hypotheses": 3, "geometry_fallback": True,
                        "perspective": True, "alias_check": True,
-                       "retry_below": 0.1},
+                       "retry_below": 0.1,
+                       # speed: seeds 1 and 2 only where seed 0 is not settled, a seed
+                       # equal to an earlier one not refined again, a coarse-to-fine bend
+                       # search (docs/rows.md, "curved-speed")
+                       "stop_moved": 0.15, "stop_confidence": 0.4, "same_rows": 0.02,
+                       "stop_on_same": True, "bend_stride": (4, 2)},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

@@ -969,7 +969,7 @@ class Carolif:
             from agbot_lite.rows.spacing import undo_aliases
 
             candidates = undo_aliases(self, candidates, rgb, weights, sums)
-            timings["alias"] = (time.perf_counter() - t_alias) * 1e3
+            timings["alias"] = timings.get("alias", 0.0) + (time.perf_counter() - t_alias) * 1e3
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
@@ -1215,7 +1215,12 @@ class Carolif:
                     reached = rows_distance(cols, rows_to_columns(candidate[2], h, w)) \
                         <= self.stop_moved
                 candidates.append(candidate)
-                if reached and not self._aliased(candidate[2], weights, sums):
+                if reached and self.alias_check:  # the alias test of the stop, timed as such
+                    t_alias = time.perf_counter()
+                    reached = not self._aliased(candidate[2], weights, sums)
+                    timings["alias"] = (timings.get("alias", 0.0)
+                                        + (time.perf_counter() - t_alias) * 1e3)
+                if reached:
                     skipped += self.hypotheses - 1 - k
                     if skipped:
                         timings["skipped"] = float(skipped)
