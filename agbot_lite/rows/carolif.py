@@ -551,8 +551,9 @@ class Carolif:
         and another's between them; the score tells them apart without ground truth (it
         replaced :func:`~agbot_lite.rows.plant_score.plant_crda`: curved option on
         crbd-dev, seeds 0, 10, 20, 0.740 against 0.738, chosen by cross-validation; see
-        docs/rows.md).  Costs ``hypotheses`` times those steps; scores in
-        ``result.hypothesis_scores``.
+        docs/rows.md).  Costs ``hypotheses`` times those steps (fewer with ``stop_moved``,
+        ``stop_confidence`` and ``same_rows``, which the curved CRBD setting uses: there most
+        frames run one seed); scores in ``result.hypothesis_scores``, one per seed run.
     min_confidence:
         Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
         (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
