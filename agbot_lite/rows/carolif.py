@@ -413,6 +413,23 @@ def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool
     return bool(d[0] - d[-1] > 0.05 * float(d.mean()))
 
 
+def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10) -> float:
+    """Mean distance of two (H, 3) ``.tmg``-form row sets, in row spacings of ``b``.
+
+    Over the image rows where both are finite, ``|a - b| / d_b`` averaged over the three
+    rows, with ``d_b`` half the distance of ``b``'s outer rows; ``inf`` when either is None
+    or fewer than ``min_rows`` image rows are finite in both (nothing to compare).  Used by
+    ``Carolif(same_rows=...)`` to tell seeds whose followed rows coincide.
+    """
+    if a is None or b is None:
+        return float("inf")
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    if int(ok.sum()) < min_rows:
+        return float("inf")
+    d = np.maximum(np.abs(b[ok, 2] - b[ok, 0]) / 2.0, 1e-9)
+    return float(np.mean(np.abs(a[ok] - b[ok]) / d[:, None]))
+
+
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
 #: ``Carolif(joint_options=...)`` may set, each with its rule (the refinement passes the
 #: model, the observed rows, the degrees and the rows -2..2 itself).
@@ -543,8 +560,9 @@ class Carolif:
         and another's between them; the score tells them apart without ground truth (it
         replaced :func:`~agbot_lite.rows.plant_score.plant_crda`: curved option on
         crbd-dev, seeds 0, 10, 20, 0.740 against 0.738, chosen by cross-validation; see
-        docs/rows.md).  Costs ``hypotheses`` times those steps; scores in
-        ``result.hypothesis_scores``.
+        docs/rows.md).  Costs ``hypotheses`` times those steps (fewer with ``stop_moved``,
+        ``stop_confidence`` and ``same_rows``, which the curved CRBD setting uses: there most
+        frames run one seed); scores in ``result.hypothesis_scores``, one per seed run.
     min_confidence:
         Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
         (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
@@ -610,6 +628,34 @@ class Carolif:
         rescue's rows.  For a row whose plants lie beside the equal spacing.  None
         (default) keeps the joint lines; the straight CRBD setting uses 3 (+0.003 CRDA on
         crbd-dev, about 0.5 ms per frame; free lines lose 0.015 there, docs/rows.md).
+    stop_confidence:
+        Speed of the ``hypotheses`` loop: stop after the first seed whose rows reach this
+        :func:`~agbot_lite.rows.plant_score.row_confidence` (in [0, 1]) and are not a
+        half-spacing alias (:func:`agbot_lite.rows.spacing.alias_parity`, only with
+        ``alias_check``); the seeds left would only be kept if they scored higher.  None
+        (default) always runs every seed.  Needs ``refine=True``.
+    same_rows:
+        Speed of the ``hypotheses`` loop: a seed whose followed rows (before the
+        refinement) lie within this mean distance of an earlier seed's, in row spacings
+        (:func:`rows_distance`), takes that seed's refined rows and score instead of
+        refining again (the refinement is deterministic and converges from nearby starts
+        alike).  None (default) refines every seed.  Needs ``refine=True``.
+    stop_moved:
+        Speed of the ``hypotheses`` loop: stop after the first seed whose refinement moved
+        its followed rows by at most this mean distance (:func:`rows_distance`, row
+        spacings) and whose rows are not a half-spacing alias: the followed rows already
+        lay where the plants hold the refined model, so other seeds, which start near
+        them, end there too (on crbd-dev the extra seeds help where the refinement moved
+        the start far: there the result depends on the start).  None (default): no such
+        stop.  Needs ``refine=True``.
+    stop_on_same:
+        With ``same_rows``: stop the ``hypotheses`` loop at the first seed whose followed
+        rows coincide with an earlier seed's (two seeds that agree: the rows are stable
+        under RANSAC's sampling, the other seeds are not run).  Off by default.
+    bend_stride:
+        (sa, sb): the perspective refit's bend search
+        (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
+        ``sb``-th grid value first (speed); (1, 1) (default) searches the whole grid.
     """
 
     def __init__(
@@ -653,6 +699,11 @@ class Carolif:
         retry_below: float = 0.0,
         retry_scale: float | tuple[float, ...] = 0.5,
         row_relax: float | None = None,
+        stop_confidence: float | None = None,
+        same_rows: float | None = None,
+        stop_moved: float | None = None,
+        stop_on_same: bool = False,
+        bend_stride: tuple[int, int] = (1, 1),
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -692,6 +743,11 @@ class Carolif:
         self.retry_below = retry_below
         self.retry_scale = retry_scale
         self.row_relax = row_relax
+        self.stop_confidence = stop_confidence
+        self.same_rows = same_rows
+        self.stop_moved = stop_moved
+        self.stop_on_same = stop_on_same
+        self.bend_stride = bend_stride
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -733,6 +789,12 @@ class Carolif:
         "retry_below": number(0, 1),
         "retry_scale": lambda v: _retry_scale(v),
         "row_relax": number(0, optional=True),
+        "stop_confidence": number(0, 1, optional=True),
+        "same_rows": number(0, optional=True, unit="row spacings"),
+        "stop_moved": number(0, optional=True, unit="row spacings"),
+        "stop_on_same": flag(),
+        "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
+            number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
     }
 
     def _check_params(self) -> None:
@@ -750,6 +812,13 @@ class Carolif:
             raise ValueError("Carolif: row_relax needs curved=False and refine=True (it "
                              f"refits the straight joint model's rows), got curved={self.curved}, "
                              f"refine={self.refine}")
+        for name in ("stop_confidence", "same_rows", "stop_moved"):  # they use refined seeds
+            if getattr(self, name) is not None and not self.refine:
+                raise ValueError(f"Carolif: {name}={getattr(self, name)!r} needs refine=True "
+                                 "(it skips seeds' refinements), got refine=False")
+        if self.stop_on_same and self.same_rows is None:
+            raise ValueError("Carolif: stop_on_same=True needs same_rows (the distance at "
+                             "which two seeds' rows coincide), got same_rows=None")
 
     def get_params(self) -> dict:
         """Constructor parameters (for printing the settings used)."""
@@ -921,15 +990,15 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates = [self._rows_from_clusters(clusters, rgb, homography, follow, weights,
-                                               self.random_state + k, timings, sums)
-                      for k in range(self.hypotheses)]
-        if self.alias_check:  # (needs refine=True, so weights and sums exist)
+        candidates, no_alias_vote = self._hypotheses(clusters, rgb, homography, follow, weights,
+                                                     timings, sums)
+        # (after a stop at a seed that is no alias, most seeds cannot be aliases: no vote)
+        if self.alias_check and not no_alias_vote:  # (needs refine=True: weights, sums exist)
             t_alias = time.perf_counter()
             from agbot_lite.rows.spacing import undo_aliases
 
             candidates = undo_aliases(self, candidates, rgb, weights, sums)
-            timings["alias"] = (time.perf_counter() - t_alias) * 1e3
+            timings["alias"] = timings.get("alias", 0.0) + (time.perf_counter() - t_alias) * 1e3
         scores: list[float] = []
         if self.hypotheses > 1:
             t_select = time.perf_counter()
@@ -1056,6 +1125,25 @@ class Carolif:
         ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
         seeds.
         """
+        stages: dict[str, float] = {}
+        kept, rejected, image_rows = self._follow_seed(clusters, rgb, homography, follow, seed,
+                                                       stages)
+        candidate = (kept, rejected, *self._refined(image_rows, rgb, weights, sums, seed, stages))
+        for name, seconds in stages.items():
+            timings[name] = timings.get(name, 0.0) + seconds * 1e3
+        return candidate
+
+    def _follow_seed(
+        self,
+        clusters: list[np.ndarray],
+        rgb: np.ndarray,
+        homography: np.ndarray,
+        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+        seed: int,
+        stages: dict[str, float],
+    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve]]:
+        """Steps fit, slope window, map, (extend) for one RANSAC seed: the kept and rejected
+        working-image lines and the image rows; adds seconds per step to ``stages``."""
         t4 = time.perf_counter()
         lo, hi = self.slope_window
         kept, rejected = [], []
@@ -1066,27 +1154,135 @@ class Carolif:
             (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
         t5 = time.perf_counter()
         image_rows = rows_to_image(kept, homography)
-        bottom = float(rgb.shape[0] - 1)
         t6 = time.perf_counter()
-        stages = {"fit": t5 - t4, "map": t6 - t5}
+        stages["fit"] = stages.get("fit", 0.0) + t5 - t4
+        stages["map"] = stages.get("map", 0.0) + t6 - t5
         if follow is not None:
             degree = 2 if self.curved else 1
             image_rows = extend_rows(image_rows, follow[0], degree=degree, sums=follow[1],
                                      window_fraction=self.extend_window, random_state=seed)
             if self.curved:
                 image_rows = merge_duplicate_rows(image_rows)
-            stages["extend"] = time.perf_counter() - t6
+            stages["extend"] = stages.get("extend", 0.0) + time.perf_counter() - t6
+        return kept, rejected, image_rows
+
+    def _refined(
+        self, image_rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+        sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float],
+    ) -> tuple[list[RowCurve], tuple[RowCurve, ...], float | None]:
+        """One seed's image rows through the refinement if on (:meth:`refine_seed`): the
+        final rows, the seed rows before it (sorted; empty without a refinement) and the
+        final rows' confidence when the perspective step computed it (else None)."""
         seed_rows: tuple[RowCurve, ...] = ()
         confidence = None
         if self.refine:
             refined_rows, refined, confidence = self.refine_seed(image_rows, rgb, weights, sums,
                                                                  seed, stages)
             if refined:
-                seed_rows = sort_rows(image_rows, bottom)
+                seed_rows = sort_rows(image_rows, float(rgb.shape[0] - 1))
             image_rows = refined_rows
-        for name, seconds in stages.items():
-            timings[name] = timings.get(name, 0.0) + seconds * 1e3
-        return kept, rejected, image_rows, seed_rows, confidence
+        return image_rows, seed_rows, confidence
+
+    def _hypotheses(
+        self,
+        clusters: list[np.ndarray],
+        rgb: np.ndarray,
+        homography: np.ndarray,
+        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+        weights: np.ndarray | None,
+        timings: dict[str, float],
+        sums: tuple[np.ndarray, ...] | None,
+    ) -> tuple[list[tuple], bool]:
+        """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
+        each), with the shortcuts ``same_rows`` (a seed whose followed rows lie within
+        ``same_rows`` spacings of an earlier seed's takes that seed's refined rows and
+        score; with ``stop_on_same`` the loop stops there) and ``stop_confidence`` /
+        ``stop_moved`` (the loop stops after a seed whose rows reach ``stop_confidence``
+        or moved at most ``stop_moved`` spacings in the refinement, without being a
+        half-spacing alias).  Adds each step's milliseconds to ``timings`` (and
+        "skipped", the seeds not refined or not run).
+
+        Returns the candidates and whether the loop stopped at a seed that is no alias with
+        at most one seed before it (then the alias check's majority of aliases is
+        impossible and it need not run)."""
+        h, w = rgb.shape[:2]
+        stops = self.stop_confidence is not None or self.stop_moved is not None
+        candidates: list[tuple] = []
+        followed: list[np.ndarray | None] = []  # each refined seed's followed columns
+        refined_from: list[int] = []  # candidate index of each entry of followed
+        skipped = 0
+        for k in range(self.hypotheses):
+            seed = self.random_state + k
+            if self.same_rows is None and not stops:
+                candidates.append(self._rows_from_clusters(clusters, rgb, homography, follow,
+                                                           weights, seed, timings, sums))
+                continue
+            stages: dict[str, float] = {}
+            kept, rejected, rows = self._follow_seed(clusters, rgb, homography, follow, seed,
+                                                     stages)
+            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+            near = [j for j, other in zip(refined_from, followed, strict=True)
+                    if rows_distance(cols, other) <= self.same_rows] \
+                if self.same_rows is not None else []
+            twin = near[0] if near else None
+            if twin is not None:  # its refinement would start where the twin's did
+                candidate = (kept, rejected, *candidates[twin][2:])
+                skipped += 1
+            else:
+                candidate = (kept, rejected, *self._refined(rows, rgb, weights, sums, seed,
+                                                            stages))
+                followed.append(cols)
+                refined_from.append(k)
+            for name, seconds in stages.items():
+                timings[name] = timings.get(name, 0.0) + seconds * 1e3
+            if twin is not None and self.stop_on_same:  # two seeds agree: the rest not run
+                candidates.append(candidate)
+                skipped += self.hypotheses - 1 - k
+                break
+            if twin is None and stops and len(candidate[2]) >= 2:
+                reached = False
+                if self.stop_confidence is not None:
+                    score = candidate[4]
+                    if score is None:  # scored once here, reused by the selection
+                        score = row_confidence(weights if weights is not None
+                                               else plant_weights(rgb), candidate[2])
+                        candidate = (*candidate[:4], score)
+                    reached = score >= self.stop_confidence
+                if not reached and self.stop_moved is not None:
+                    # the refinement hardly moved the followed rows: they were already
+                    # where the plants hold the model, which other starts reach too
+                    reached = rows_distance(cols, rows_to_columns(candidate[2], h, w)) \
+                        <= self.stop_moved
+                candidates.append(candidate)
+                if reached and self.alias_check:  # the alias test of the stop, timed as such
+                    t_alias = time.perf_counter()
+                    reached = not self._aliased(candidate[2], weights, sums)
+                    timings["alias"] = (timings.get("alias", 0.0)
+                                        + (time.perf_counter() - t_alias) * 1e3)
+                if reached:
+                    skipped += self.hypotheses - 1 - k
+                    if skipped:
+                        timings["skipped"] = float(skipped)
+                    # most of k + 1 <= 2 seeds cannot be aliases when seed k is none
+                    return candidates, k <= 1
+                continue
+            candidates.append(candidate)
+        if skipped:
+            timings["skipped"] = float(skipped)
+        return candidates, False
+
+    def _aliased(self, rows: list[RowCurve], weights: np.ndarray | None,
+                 sums: tuple[np.ndarray, ...] | None) -> bool:
+        """Whether ``alias_check`` is on and ``rows`` look like a half-spacing alias
+        (:func:`agbot_lite.rows.spacing.alias_parity`): then the other seeds are needed for
+        the alias check's vote."""
+        if not self.alias_check or weights is None or sums is None:
+            return False
+        from agbot_lite.rows.spacing import alias_parity
+
+        cols = rows_to_columns(rows, *weights.shape)
+        return bool(np.isfinite(cols).all()) and alias_parity(weights, cols,
+                                                              sums=sums[1:]) is not None
 
     def refine_seed(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
@@ -1150,7 +1346,9 @@ class Carolif:
         from agbot_lite.rows.perspective import perspective_rows
 
         w = weights if weights is not None else plant_weights(rgb)
-        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None)
+        stride = tuple(int(v) for v in self.bend_stride)
+        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
+                                shift_options={"stride": stride} if stride != (1, 1) else None)
         if bent is None:
             return list(rows), None
         score = row_confidence(w, bent)
