@@ -376,3 +376,97 @@ def test_row_confidence_in_place_equals_the_plain_formula():
         # bent rows supported on the lower part of the image only (extrapolated above it)
         bent = [RowCurve(np.array([0.05, -3.0, 140.0 + 40 * k]), 100.0, 239.0) for k in (-1, 0, 1)]
         assert row_confidence(weights, bent) == _plain_row_confidence(weights, bent)
+
+
+def _plain_fit_rows(s0, s1, centre, spacing, *, degrees=(1, 1), ks=(-2, -1, 0, 1, 2),
+                    fractions=(0.35, 0.3, 0.25, 0.2, 0.2, 0.2), row_step=2, tukey=0.15,
+                    rows_y=None, image_shape=None, whole_windows=False):
+    """rows.joint.fit_rows as it was before the shared-speed round: each pass builds its
+    Vandermonde matrices from its own observations and indexes them by (row, k) pairs."""
+    from agbot_lite.rows.joint import JointRows, _weighted_lstsq
+    from agbot_lite.rows.plant_score import window_centroids
+
+    if rows_y is None:
+        h, w = s0.shape[0], s0.shape[1] - 1
+        y_all = np.arange(h - 1, -1, -row_step)[::-1]
+        a0, a1 = s0[y_all], s1[y_all]
+    else:
+        h, w = image_shape
+        y_all, a0, a1 = np.asarray(rows_y), s0, s1
+    y = y_all.astype(float)
+    k = np.asarray(ks, dtype=float)
+    dc, dd = degrees
+    n_pass = len(fractions)
+    c_coef, d_coef = np.asarray(centre, float), np.asarray(spacing, float)
+    n_obs = 0
+    for step, fraction in enumerate(fractions):
+        left = n_pass - 1 - step
+        pc = min(dc, 1 if left >= 3 else 2 if left >= 1 and dc > 2 else dc)
+        pd = min(dd, 1 if left >= 3 else dd)
+        c = np.polyval(c_coef, y)
+        d = np.polyval(d_coef, y)
+        if not np.all(np.isfinite(d)) or np.median(d) <= 1.0:
+            return None
+        dpos = np.maximum(np.abs(d), 2.0)
+        x = c[:, None] + k[None, :] * d[:, None]
+        half = fraction * dpos[:, None] * np.ones_like(x)
+        found, mass = window_centroids(a0, a1, x, half, w, return_mass=True)
+        if whole_windows:
+            inside = (x - half >= 0) & (x + half <= w - 1)
+        else:
+            inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
+        ok = np.isfinite(found) & inside
+        iy, ik = np.nonzero(ok)
+        if len(iy) < 10:
+            return None
+        yo, ko = y[iy], k[ik]
+        scale = 1.0 / dpos[iy]
+        b = found[iy, ik] * scale
+        vc = np.vander(yo / h, pc + 1)
+        vd = np.vander(yo / h, pd + 1)
+        a = np.hstack([vc, vd * ko[:, None]]) * scale[:, None]
+        m = mass[iy, ik]
+        prior = np.sqrt(m / max(float(m.max()), 1e-12))
+        wt = prior
+        coef = None
+        for _ in range(3):
+            coef = _weighted_lstsq(a, b, wt)
+            r = (b - a @ coef) / tukey
+            wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
+            if (wt > 0).sum() < a.shape[1] + 2:
+                break
+        c_coef = coef[: pc + 1] / h ** np.arange(pc, -1, -1)
+        d_coef = coef[pc + 1 :] / h ** np.arange(pd, -1, -1)
+        n_obs = int((wt > 0).sum())
+    return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
+
+
+def test_joint_fit_with_shared_powers_equals_the_plain_passes():
+    from agbot_lite.rows.joint import fit_rows
+    from agbot_lite.rows.plant_score import running_sums
+    from tests.test_rows_refine import T0, XV, YV, P
+
+    fits = 0
+    for seed in range(3):
+        image, _ = perspective_field(weeds=150 * seed, seed=seed)
+        s0, s1 = running_sums(plant_weights(image))
+        h = s0.shape[0]
+        rows_y = np.arange(h - 1, -1, -2)[::-1]
+        for error in (0.0, 4.0, 15.0):
+            # the field's model x = c(y) + k d(y), shifted by ``error`` pixels
+            centre = np.array([T0, XV - YV * T0 + error])
+            spacing = np.array([P, -YV * P]) * (1.0 + error / 100.0)
+            for degrees in ((1, 1), (2, 1), (3, 2)):
+                for whole in (False, True):
+                    options = dict(degrees=degrees, whole_windows=whole)
+                    for extra in (dict(), dict(rows_y=rows_y, image_shape=image.shape[:2])):
+                        sums = (s0[rows_y], s1[rows_y]) if extra else (s0, s1)
+                        want = _plain_fit_rows(*sums, centre, spacing, **options, **extra)
+                        got = fit_rows(*sums, centre, spacing, **options, **extra)
+                        assert (got is None) == (want is None)
+                        if want is not None:
+                            fits += 1
+                            assert np.array_equal(got.centre, want.centre)
+                            assert np.array_equal(got.spacing, want.spacing)
+                            assert got.n_observations == want.n_observations
+    assert fits > 100

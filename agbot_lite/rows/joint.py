@@ -162,6 +162,13 @@ def fit_rows(
     n_pass = len(fractions)
     c_coef, d_coef = np.asarray(centre, float), np.asarray(spacing, float)
     n_obs = 0
+    # speed (the same numbers): the powers of y / h of every observed row once (a pass's
+    # Vandermonde columns are those rows of them, numpy.vander builds each power by the same
+    # running product), the windows' half-widths broadcast per image row, and the observed
+    # windows picked by one flat index (docs/rows.md, "shared-speed")
+    n_pow = max(dc, dd) + 1
+    powers = np.vander(y / h, n_pow)
+    n_k = len(k)
     for step, fraction in enumerate(fractions):
         left = n_pass - 1 - step  # passes still to come
         pc = min(dc, 1 if left >= 3 else 2 if left >= 1 and dc > 2 else dc)
@@ -172,23 +179,24 @@ def fit_rows(
             return None
         dpos = np.maximum(np.abs(d), 2.0)
         x = c[:, None] + k[None, :] * d[:, None]
-        half = fraction * dpos[:, None] * np.ones_like(x)
+        half = fraction * dpos[:, None]  # (n, 1): the same half-width for every row k
         found, mass = window_centroids(a0, a1, x, half, w, return_mass=True)
         if whole_windows:  # a window cut by the image border has its centroid pulled inwards
             inside = (x - half >= 0) & (x + half <= w - 1)
         else:
             inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
-        ok = np.isfinite(found) & inside
-        iy, ik = np.nonzero(ok)
-        if len(iy) < 10:
+        inside &= np.isfinite(found)
+        flat = np.flatnonzero(inside)
+        if len(flat) < 10:
             return None
-        yo, ko = y[iy], k[ik]
+        iy = flat // n_k
+        ko = k[flat - iy * n_k]
         scale = 1.0 / dpos[iy]
-        b = found[iy, ik] * scale
-        vc = np.vander(yo / h, pc + 1)
-        vd = np.vander(yo / h, pd + 1)
-        a = np.hstack([vc, vd * ko[:, None]]) * scale[:, None]
-        m = mass[iy, ik]
+        b = found.ravel().take(flat) * scale
+        rows = powers[iy]
+        a = np.hstack([rows[:, n_pow - pc - 1 :], rows[:, n_pow - pd - 1 :] * ko[:, None]])
+        a *= scale[:, None]
+        m = mass.ravel().take(flat)
         prior = np.sqrt(m / max(float(m.max()), 1e-12))  # plant mass of each window
         wt = prior
         coef = None
