@@ -470,3 +470,44 @@ def test_joint_fit_with_shared_powers_equals_the_plain_passes():
                             assert np.array_equal(got.spacing, want.spacing)
                             assert got.n_observations == want.n_observations
     assert fits > 100
+
+
+def test_window_bounds_by_ufuncs_equal_numpy_clip():
+    from agbot_lite.rows.plant_score import window_bounds
+
+    rng = np.random.default_rng(8)
+    width = 320
+    x = rng.uniform(-60, width + 60, (120, 5))
+    half = rng.uniform(0, 20, (120, 1))
+    x[0, :3] = [np.nan, -0.0, 5.0]  # NaN, a -0.0 difference and a window of width 0
+    half[0] = 0.0
+    x[1, :2] = [1e12, -1e12]
+    for h in (half, half * np.ones((1, 5)), 3.0):
+        with np.errstate(invalid="ignore"):  # NaN to int, as before
+            lo, hi = window_bounds(x, h, width)
+            assert np.array_equal(lo, np.clip(np.floor(x - h), 0, width).astype(int))
+            assert np.array_equal(hi, np.clip(np.ceil(x + h) + 1, 0, width).astype(int))
+    assert window_bounds(-3.5, 2.0, width) == (0, 0)
+    assert window_bounds(10.2, 2.0, width) == (8, 14)
+
+
+def test_window_centroids_divide_only_where_there_is_weight():
+    from agbot_lite.rows.plant_score import running_sums, window_bounds, window_centroids
+
+    image, _ = perspective_field(weeds=40, seed=6)
+    weights = plant_weights(image)
+    weights[:, 100:140] = 0.0  # empty windows (weight 0 -> NaN) inside the image too
+    s0, s1 = running_sums(weights)
+    width = s0.shape[1] - 1
+    rng = np.random.default_rng(6)
+    x = rng.uniform(-30, width + 30, (s0.shape[0], 5))
+    half = rng.uniform(0, 12, (s0.shape[0], 1))
+    got, mass = window_centroids(s0, s1, x, half, width, return_mass=True)
+    lo, hi = window_bounds(x, half, width)
+    rows = np.arange(s0.shape[0])[:, None]
+    weight, moment = s0[rows, hi] - s0[rows, lo], s1[rows, hi] - s1[rows, lo]
+    assert np.array_equal(mass, weight)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        want = np.where(weight > 1e-6, moment / weight, np.nan)
+    assert np.isnan(want).sum() > 20
+    np.testing.assert_array_equal(got, want)

@@ -64,9 +64,17 @@ def window_bounds(x: np.ndarray, half: np.ndarray, width: int) -> tuple[np.ndarr
     """Pixel ranges ``[lo, hi)`` of the windows ``x +- half`` (columns, any shape; widened
     to whole pixels), clipped to an image ``width`` pixels wide: the entries of a running
     sum whose difference is the window's sum (:func:`window_centroids`)."""
-    lo = np.clip(np.floor(x - half), 0, width).astype(int)
-    hi = np.clip(np.ceil(x + half) + 1, 0, width).astype(int)
-    return lo, hi
+    # numpy.clip's Python dispatch costs more than these two ufuncs on the small arrays
+    # here (about 12 calls per refinement); the same integers (a -0.0 becomes 0 as with clip)
+    lo = np.floor(x - half)
+    if not isinstance(lo, np.ndarray):  # scalars: nothing to gain
+        return (int(np.clip(lo, 0, width)), int(np.clip(np.ceil(x + half) + 1, 0, width)))
+    hi = np.ceil(x + half)
+    hi += 1
+    for edge in (lo, hi):
+        np.maximum(edge, 0, out=edge)
+        np.minimum(edge, width, out=edge)
+    return lo.astype(int), hi.astype(int)
 
 
 def window_centroids(
@@ -88,8 +96,9 @@ def window_centroids(
     f0, f1 = s0.ravel(), s1.ravel()
     weight = f0.take(hi) - f0.take(lo)
     moment = f1.take(hi) - f1.take(lo)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        centroids = np.where(weight > 1e-6, moment / weight, np.nan)
+    # divided only where there is plant weight: the same quotients without an errstate
+    centroids = np.full(weight.shape, np.nan)
+    np.divide(moment, weight, out=centroids, where=weight > 1e-6)
     return (centroids, weight) if return_mass else centroids
 
 
