@@ -511,3 +511,47 @@ def test_window_centroids_divide_only_where_there_is_weight():
         want = np.where(weight > 1e-6, moment / weight, np.nan)
     assert np.isnan(want).sum() > 20
     np.testing.assert_array_equal(got, want)
+
+
+def test_polyfit_score_is_the_r2_with_numpy_mean_exactly():
+    from agbot_lite.rows._estimators import PolyFit
+
+    rng = np.random.default_rng(4)
+    for n in (3, 17, 200, 1001):
+        X = rng.normal(size=(n, 1))
+        y = 3.0 * X[:, 0] + rng.normal(0, 0.5, n) + 100.0 * rng.uniform()
+        fit = PolyFit(1).fit(X, y)
+        residual = y - np.polyval(fit.coef_, X[:, 0])
+        total = float(((y - y.mean()) ** 2).sum())
+        assert fit.score(X, y) == 1.0 - float(residual @ residual) / max(total, 1e-12)
+
+
+def test_ransac_row_equals_the_plain_sklearn_call():
+    """ransac_row's own preparation (extent once) around the same RANSACRegressor call."""
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit
+    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.frontend import compose
+
+    rng = np.random.default_rng(2)
+    for trial in range(12):
+        n = int(rng.integers(5, 300))
+        y = np.round(rng.uniform(0, 120, n))
+        x = np.round(0.2 * y + 40 + rng.normal(0, 2, n) + (rng.random(n) < 0.2) * 25)
+        points = np.column_stack([x, y])
+        degree = 1 + trial % 2
+        got = ransac_row(points, degree, 4.0, random_state=trial)
+        scale = max(float(np.ptp(y)), 1.0)
+        t = ((y - y.mean()) / scale)[:, None]
+        ransac = RANSACRegressor(PolyFit(degree), min_samples=degree + 1, residual_threshold=4.0,
+                                 max_trials=50, random_state=trial)
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            ransac.fit(t, x)
+        coef = compose(ransac.estimator_.coef_, 1.0 / scale, -float(y.mean()) / scale)
+        assert np.array_equal(got.coef, coef)
+        inliers = y[ransac.inlier_mask_]
+        assert (got.y_min, got.y_max, got.support) == (inliers.min(), inliers.max(),
+                                                       ransac.inlier_mask_.sum())
+    assert ransac_row(np.array([[1.0, 5.0], [2.0, 5.5], [3.0, 6.0], [4.0, 6.9]]), 1) is None

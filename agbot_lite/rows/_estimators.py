@@ -83,8 +83,10 @@ class PolyFit(RegressorMixin, BaseEstimator):
         return y
 
     def score(self, X, y):
+        # RANSAC scores every trial's inliers; numpy.mean is this same sum divided by the
+        # count (umr_sum, then a float64 division), through several Python layers
         residual = y - self.predict(X)
-        total = float(((y - y.mean()) ** 2).sum())
+        total = float(((y - y.sum() / y.shape[0]) ** 2).sum())
         return 1.0 - float(residual @ residual) / max(total, 1e-12)
 
 

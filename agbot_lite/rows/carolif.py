@@ -358,10 +358,13 @@ def ransac_row(
     from agbot_lite.rows._estimators import PolyFit, seeded_random_state
 
     x, y = points[:, 0].astype(float), points[:, 1].astype(float)
-    if len(points) < degree + 3 or np.ptp(y) < 2:
+    if len(points) < degree + 3:
+        return None
+    extent = float(y.max() - y.min())  # numpy.ptp, once
+    if extent < 2:
         return None
     y0 = float(y.mean())
-    scale = max(float(np.ptp(y)), 1.0)
+    scale = max(extent, 1.0)
     t = ((y - y0) / scale)[:, None]
     if robust and plain:
         from sklearn.linear_model import LinearRegression
