@@ -555,3 +555,55 @@ def test_ransac_row_equals_the_plain_sklearn_call():
         assert (got.y_min, got.y_max, got.support) == (inliers.min(), inliers.max(),
                                                        ransac.inlier_mask_.sum())
     assert ransac_row(np.array([[1.0, 5.0], [2.0, 5.5], [3.0, 6.0], [4.0, 6.9]]), 1) is None
+
+
+def _plain_rows_to_columns(rows, height, width, extrapolate=True):
+    """rows_to_columns as before the shared-speed round (each row's column at the bottom
+    evaluated twice: for the sort and for the centre test)."""
+    y_ref = float(height - 1)
+    y = np.arange(height, dtype=float)
+    out = np.full((height, 3), np.nan)
+    if len(rows) == 0:
+        return out
+    order = sorted(rows, key=lambda r: float(r.x_at(y_ref)))
+    x_ref = np.array([float(r.x_at(y_ref)) for r in order])
+    centre = width / 2.0
+    curves = [r.x_at(y) for r in order]
+    if len(order) >= 3:
+        middles = np.arange(1, len(order) - 1)
+        m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
+        return np.column_stack(curves[m - 1 : m + 2])
+    if len(order) == 1:
+        out[:, 1] = curves[0]
+        return out
+    left, right = curves
+    if not extrapolate:
+        side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
+        out[:, side] = left
+        out[:, side + 1] = right
+        return out
+    if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre):
+        return np.column_stack([2 * left - right, left, right])
+    return np.column_stack([left, right, 2 * right - left])
+
+
+def test_rows_to_columns_with_each_bottom_column_once_equals_the_plain_version():
+    from agbot_lite.rows.base import RowCurve, rows_to_columns
+
+    rng = np.random.default_rng(9)
+    for trial in range(60):
+        n = int(rng.integers(0, 7))
+        rows = []
+        for _ in range(n):
+            if trial % 3 == 0:  # curves on part of the image (continued linearly outside)
+                coef = np.array([rng.normal(0, 0.003), rng.normal(0, 0.5), rng.uniform(0, 320)])
+                rows.append(RowCurve(coef, float(rng.uniform(0, 100)), 239.0))
+            else:
+                rows.append(RowCurve(np.array([rng.normal(0, 0.5), rng.uniform(0, 320)]),
+                                     0.0, 239.0))
+        if n >= 2 and trial % 4 == 1:
+            rows.append(rows[0])  # a tie: two rows with the same bottom column
+        for extrapolate in (True, False):
+            got = rows_to_columns(rows, 240, 320, extrapolate=extrapolate)
+            want = _plain_rows_to_columns(rows, 240, 320, extrapolate=extrapolate)
+            np.testing.assert_array_equal(got, want)

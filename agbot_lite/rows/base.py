@@ -178,8 +178,12 @@ def rows_to_columns(
     out = np.full((height, 3), np.nan)
     if len(rows) == 0:
         return out
-    order = sorted(rows, key=lambda r: float(r.x_at(y_ref)))
-    x_ref = np.array([float(r.x_at(y_ref)) for r in order])
+    # each row's column at y_ref once, for the order and the centre test (stable sort by
+    # the same keys: the same order)
+    keyed = sorted(((float(r.x_at(y_ref)), i) for i, r in enumerate(rows)),
+                   key=lambda pair: pair[0])
+    order = [rows[i] for _, i in keyed]
+    x_ref = np.array([x for x, _ in keyed])
     centre = width / 2.0
     curves = [r.x_at(y) for r in order]
     if len(order) >= 3:
