@@ -607,3 +607,91 @@ def test_rows_to_columns_with_each_bottom_column_once_equals_the_plain_version()
             got = rows_to_columns(rows, 240, 320, extrapolate=extrapolate)
             want = _plain_rows_to_columns(rows, 240, 320, extrapolate=extrapolate)
             np.testing.assert_array_equal(got, want)
+
+
+def test_window_centroids_with_half_widths_per_image_row_equal_the_full_array():
+    from agbot_lite.rows.plant_score import running_sums, window_centroids
+
+    image, _ = perspective_field(weeds=80, seed=7)
+    s0, s1 = running_sums(plant_weights(image))
+    rng = np.random.default_rng(7)
+    x = rng.uniform(-30, 350, (s0.shape[0], 3))
+    half = rng.uniform(0.5, 25, (s0.shape[0], 1))
+    got = window_centroids(s0, s1, x, half, 320, return_mass=True)
+    want = window_centroids(s0, s1, x, half * np.ones((1, 3)), 320, return_mass=True)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_array_equal(g, w)
+
+
+def _plain_row_density(s0, y, coef, half):
+    width = s0.shape[1] - 1
+    c = coef[0] * y + coef[1]
+    d = np.abs(coef[2] * y + coef[3])
+    x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
+    lo = np.clip(np.round(x - half[:, None]), 0, width).astype(int)
+    hi = np.clip(np.round(x + half[:, None]) + 1, 0, width).astype(int)
+    mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    return float(mass.sum() / max(3.0 * float((2 * np.round(half) + 1).sum()), 1.0))
+
+
+def _plain_periodic_rows(weights, y_rows, coef, y0, lags=(0.4, 2.5), peak=0.8,
+                         bins_per_row=10, column_step=2):
+    """rows.refine.periodic_rows as before the shared-speed round (two copies of the
+    weights: the rows below y0, then every column_step-th column of them)."""
+    w = weights.shape[1]
+    y_rows = np.asarray(y_rows, dtype=float)
+    bottom = float(y_rows[-1])
+    c1, c0, d1, d0 = (float(v) for v in coef)
+    if d1 <= 1e-3:
+        return None
+    yv = -d0 / d1
+    if yv > y0 - 5:
+        return None
+    xv = c1 * yv + c0
+    below = y_rows >= y0
+    cols = np.arange(0, w, column_step, dtype=float)
+    weights = weights[below][:, ::column_step]
+    t = (cols[None, :] - xv) / (y_rows[below][:, None] - yv)
+    width = d1 / bins_per_row
+    index = ((t - t.min()) / width).astype(int).ravel()
+    hist = np.bincount(index, weights.ravel())
+    hist -= hist.mean()
+    ac = np.correlate(hist, hist, "full")[len(hist) - 1:]
+    lag = np.arange(len(ac))
+    local = np.zeros(len(ac), bool)
+    local[1:-1] = (ac[1:-1] > ac[:-2]) & (ac[1:-1] >= ac[2:])
+    local &= (lag >= lags[0] * bins_per_row) & (lag <= lags[1] * bins_per_row)
+    if not local.any() or ac[local].max() <= 0:
+        return None
+    period = float(lag[local][ac[local] >= peak * ac[local].max()].min()) * width
+    angle = 2 * np.pi * t / period
+    phase = np.arctan2((weights * np.sin(angle)).sum(), (weights * np.cos(angle)).sum())
+    phase /= 2 * np.pi
+    t_bottom = (w / 2.0 - xv) / (bottom - yv)
+    tc = (phase + np.round(t_bottom / period - phase)) * period
+    return np.array([tc, xv - yv * tc, period, -yv * period])
+
+
+def test_periodicity_and_row_density_equal_the_plain_versions():
+    from agbot_lite.rows.refine import _row_density, periodic_rows
+    from tests.test_rows_refine import T0, XV, YV, P
+
+    found = 0
+    for seed in range(3):
+        image, _ = perspective_field(weeds=200 * seed, seed=seed)
+        weights, s0, _ = refine_sums(plant_weights(image))
+        y = np.arange(1, 240, 2, dtype=float)
+        for error in (0.0, 3.0, 12.0):
+            coef = np.array([T0, XV - YV * T0 + error, P * (1 + error / 50), -YV * P])
+            for y0 in (60.0, 140.0, 230.0):
+                want = _plain_periodic_rows(weights, y, coef, y0)
+                got = periodic_rows(weights, y, coef, y0)
+                assert (got is None) == (want is None)
+                if want is not None:
+                    found += 1
+                    assert np.array_equal(got, want)
+                below = y >= y0
+                half = np.maximum(0.2 * np.abs(coef[2] * y[below] + coef[3]), 1.0)
+                assert _row_density(s0[below], y[below], coef, half) == _plain_row_density(
+                    s0[below], y[below], coef, half)
+    assert found > 10

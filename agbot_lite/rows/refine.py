@@ -31,8 +31,14 @@ def _row_density(s0: np.ndarray, y: np.ndarray, coef: np.ndarray, half: np.ndarr
     c = coef[0] * y + coef[1]
     d = np.abs(coef[2] * y + coef[3])
     x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
-    lo = np.clip(np.round(x - half[:, None]), 0, width).astype(int)
-    hi = np.clip(np.round(x + half[:, None]) + 1, 0, width).astype(int)
+    # two ufuncs in place rather than numpy.clip's dispatch (the same integers)
+    lo = np.round(x - half[:, None])
+    hi = np.round(x + half[:, None])
+    hi += 1
+    for edge in (lo, hi):
+        np.maximum(edge, 0, out=edge)
+        np.minimum(edge, width, out=edge)
+    lo, hi = lo.astype(int), hi.astype(int)
     mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
     return float(mass.sum() / max(3.0 * float((2 * np.round(half) + 1).sum()), 1.0))
 
@@ -70,7 +76,7 @@ def periodic_rows(
     xv = c1 * yv + c0
     below = y_rows >= y0
     cols = np.arange(0, w, column_step, dtype=float)
-    weights = weights[below][:, ::column_step]
+    weights = weights[below, ::column_step]  # one copy of the rows and columns used
     t = (cols[None, :] - xv) / (y_rows[below][:, None] - yv)
     width = d1 / bins_per_row
     index = ((t - t.min()) / width).astype(int).ravel()
@@ -225,7 +231,8 @@ def refine_rows(
         v = np.vander(y, current + 1)
         c, d = v @ coef[: current + 1], v @ coef[current + 1 :]
         x = c[:, None] + ks[None, :] * d[:, None]
-        found = window_centroids(s0, s1, x, fraction * np.abs(d)[:, None] * np.ones((1, 3)), w)
+        # the half-width of each image row, broadcast over the three rows
+        found = window_centroids(s0, s1, x, fraction * np.abs(d)[:, None], w)
         iy, ik = np.nonzero((y >= top)[:, None] & np.isfinite(found))
         if len(iy) < 10:
             break
