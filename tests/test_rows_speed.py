@@ -695,3 +695,33 @@ def test_periodicity_and_row_density_equal_the_plain_versions():
                 assert _row_density(s0[below], y[below], coef, half) == _plain_row_density(
                     s0[below], y[below], coef, half)
     assert found > 10
+
+
+def test_mask_points_from_find_non_zero_equal_numpy_nonzero():
+    import cv2
+
+    from agbot_lite.rows.frontend import mask_points
+
+    rng = np.random.default_rng(10)
+    masks = [((rng.random((120, 160)) < p) * 255).astype(np.uint8) for p in (0.0, 0.02, 0.4)]
+    masks.append(np.zeros((0, 5), np.uint8))
+    masks.append(rng.random((37, 53)) < 0.3)  # bool
+    masks.append((rng.random((40, 60)) < 0.3).astype(np.int32) * 7)  # another dtype
+    masks.append(((rng.random((90, 140)) < 0.3) * 255).astype(np.uint8)[::2, 1::3])  # view
+    for mask in masks:
+        for downscale in (1, 2, 3, 5):
+            if downscale > 1 and (mask.dtype != np.uint8 or mask.size == 0):
+                continue  # cv2.resize takes the detectors' uint8 masks
+            got = mask_points(mask, downscale)
+            if downscale == 1:
+                ys, xs = np.nonzero(mask)
+                want = np.column_stack([xs, ys]).astype(float)
+            else:
+                h, w = mask.shape
+                small = cv2.resize(mask, (max(1, w // downscale), max(1, h // downscale)),
+                                   interpolation=cv2.INTER_AREA)
+                ys, xs = np.nonzero(small >= 128)
+                c = (downscale - 1) / 2.0
+                want = np.column_stack([xs * downscale + c, ys * downscale + c]).astype(float)
+            assert got.dtype == want.dtype and got.shape == want.shape
+            np.testing.assert_array_equal(got, want)

@@ -186,15 +186,27 @@ def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
     if downscale < 1:
         raise ValueError(f"downscale must be >= 1, got {downscale}")
     if downscale == 1:
-        ys, xs = np.nonzero(mask)
-        return np.column_stack([xs, ys]).astype(float)
+        return _nonzero_xy(mask).astype(float)
     h, w = mask.shape
     small = cv2.resize(
         mask, (max(1, w // downscale), max(1, h // downscale)), interpolation=cv2.INTER_AREA
     )
-    ys, xs = np.nonzero(small >= 128)
+    xy = _nonzero_xy(small >= 128)
     centre = (downscale - 1) / 2.0
-    return np.column_stack([xs * downscale + centre, ys * downscale + centre]).astype(float)
+    return (xy * downscale + centre).astype(float)
+
+
+def _nonzero_xy(mask: np.ndarray) -> np.ndarray:
+    """(x, y) of the nonzero pixels of a 2-D mask in row-major order, int (n, 2): what
+    ``numpy.nonzero`` gives, from ``cv2.findNonZero`` (several times faster on the
+    detectors' uint8 and bool masks; the same points in the same order)."""
+    if mask.dtype == bool:
+        mask = mask.view(np.uint8)
+    if mask.dtype != np.uint8 or mask.ndim != 2 or mask.size == 0:
+        ys, xs = np.nonzero(mask)
+        return np.column_stack([xs, ys])
+    points = cv2.findNonZero(np.ascontiguousarray(mask))
+    return np.zeros((0, 2), np.int32) if points is None else points.reshape(-1, 2)
 
 
 def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
