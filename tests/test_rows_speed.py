@@ -725,3 +725,30 @@ def test_mask_points_from_find_non_zero_equal_numpy_nonzero():
                 want = np.column_stack([xs * downscale + c, ys * downscale + c]).astype(float)
             assert got.dtype == want.dtype and got.shape == want.shape
             np.testing.assert_array_equal(got, want)
+
+
+def test_rows_to_image_in_one_transform_equals_mapping_each_row_alone():
+    import cv2
+
+    from agbot_lite.rows.base import RowCurve
+    from agbot_lite.rows.frontend import rows_to_image, working_view
+
+    image = np.zeros((240, 320, 3), np.uint8)
+    _, homography = working_view(image, None, CRBD_SETTINGS["boundary_points"], (160, 120))
+    inverse = np.linalg.inv(homography)
+    rng = np.random.default_rng(11)
+    assert rows_to_image([], homography) == []
+    for n in (1, 3, 6):
+        rows = []
+        for k in range(n):
+            lo = float(rng.uniform(0, 60))
+            coef = (np.array([rng.normal(0, 0.2), rng.uniform(0, 160)]) if k % 2 else
+                    np.array([rng.normal(0, 0.003), rng.normal(0, 0.2), rng.uniform(0, 160)]))
+            rows.append(RowCurve(coef, lo, float(rng.uniform(lo + 5, 119)), int(rng.integers(99))))
+        for row, out in zip(rows, rows_to_image(rows, homography), strict=True):
+            pts = row.segment(2 if row.degree <= 1 else 16).reshape(-1, 1, 2).astype(np.float64)
+            mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+            fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
+            assert np.array_equal(out.coef, fitted.coef)
+            assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
+                                                            row.support)

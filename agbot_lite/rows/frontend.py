@@ -279,17 +279,25 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
     """
     homography = np.asarray(homography, dtype=float)
     inverse, projective = _inverse(homography.tobytes())
-    out = []
-    for row in rows:
-        if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
-            x0, y0 = inverse[0, 2], inverse[1, 2]
+    if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
+        x0, y0 = inverse[0, 2], inverse[1, 2]
+        out = []
+        for row in rows:
             coef = compose(row.coef, 1.0, -y0)
             coef[-1] += x0
             out.append(RowCurve(coef, row.y_min + y0, row.y_max + y0, row.support))
-            continue
-        n = 2 if row.degree <= 1 else 16
-        pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
-        mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
-        fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
-        out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
+        return out
+    if not rows:
+        return []
+    # every row's points through one perspectiveTransform (a per-point map: the same
+    # points), then each row's least-squares fit (RowCurve.from_points' polyfit) directly
+    segments = [row.segment(2 if row.degree <= 1 else 16) for row in rows]
+    pts = np.concatenate(segments).reshape(-1, 1, 2).astype(np.float64)
+    mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+    out, start = [], 0
+    for row, segment in zip(rows, segments, strict=True):
+        x, y = mapped[start : start + len(segment), 0], mapped[start : start + len(segment), 1]
+        start += len(segment)
+        coef = np.polyfit(y, x, 1 if row.degree <= 1 else 3)
+        out.append(RowCurve(coef, float(y.min()), float(y.max()), row.support))
     return out
