@@ -383,8 +383,18 @@ def _plain_fit_rows(s0, s1, centre, spacing, *, degrees=(1, 1), ks=(-2, -1, 0, 1
                     rows_y=None, image_shape=None, whole_windows=False):
     """rows.joint.fit_rows as it was before the shared-speed round: each pass builds its
     Vandermonde matrices from its own observations and indexes them by (row, k) pairs."""
-    from agbot_lite.rows.joint import JointRows, _weighted_lstsq
+    from agbot_lite.rows.joint import JointRows
     from agbot_lite.rows.plant_score import window_centroids
+
+    def _weighted_lstsq(a, b, wt):  # as it was, too (numpy.all, (wt > 0).sum())
+        aw = a * wt[:, None]
+        try:
+            coef = np.linalg.solve(aw.T @ aw, aw.T @ (b * wt))
+        except np.linalg.LinAlgError:
+            coef = None
+        if coef is None or not np.all(np.isfinite(coef)):
+            coef = np.linalg.lstsq(aw, b * wt, rcond=None)[0]
+        return coef
 
     if rows_y is None:
         h, w = s0.shape[0], s0.shape[1] - 1

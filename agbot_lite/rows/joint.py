@@ -89,7 +89,7 @@ def _weighted_lstsq(a: np.ndarray, b: np.ndarray, wt: np.ndarray) -> np.ndarray:
         coef = np.linalg.solve(aw.T @ aw, aw.T @ (b * wt))
     except np.linalg.LinAlgError:
         coef = None
-    if coef is None or not np.all(np.isfinite(coef)):
+    if coef is None or not np.isfinite(coef).all():  # (the method: no numpy.all dispatch)
         coef = np.linalg.lstsq(aw, b * wt, rcond=None)[0]
     return coef
 
@@ -175,7 +175,7 @@ def fit_rows(
         pd = min(dd, 1 if left >= 3 else dd)
         c = np.polyval(c_coef, y)
         d = np.polyval(d_coef, y)
-        if not np.all(np.isfinite(d)) or np.median(d) <= 1.0:
+        if not np.isfinite(d).all() or np.median(d) <= 1.0:
             return None
         dpos = np.maximum(np.abs(d), 2.0)
         x = c[:, None] + k[None, :] * d[:, None]
@@ -204,12 +204,12 @@ def fit_rows(
             coef = _weighted_lstsq(a, b, wt)
             r = (b - a @ coef) / tukey
             wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
-            if (wt > 0).sum() < a.shape[1] + 2:
+            if np.count_nonzero(wt > 0) < a.shape[1] + 2:
                 break
         # back from y / h to y
         c_coef = coef[: pc + 1] / h ** np.arange(pc, -1, -1)
         d_coef = coef[pc + 1 :] / h ** np.arange(pd, -1, -1)
-        n_obs = int((wt > 0).sum())
+        n_obs = int(np.count_nonzero(wt > 0))
     return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
 
 
