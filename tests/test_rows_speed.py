@@ -762,3 +762,18 @@ def test_rows_to_image_in_one_transform_equals_mapping_each_row_alone():
             assert np.array_equal(out.coef, fitted.coef)
             assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
                                                             row.support)
+
+
+def test_plant_weights_in_place_equal_the_clipped_difference():
+    from agbot_lite.vision.vegetation import excess_green
+
+    rng = np.random.default_rng(12)
+    images = [perspective_field(weeds=100, seed=1)[0],
+              rng.integers(0, 256, (60, 80, 3), dtype=np.uint8),
+              np.zeros((10, 12, 3), np.uint8)]
+    for image in images:
+        for offset in (0.0, 0.02, 0.1):
+            got = plant_weights(image, offset)
+            want = np.clip(excess_green(image) - offset, 0.0, None)
+            assert got.dtype == want.dtype == np.float32
+            assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))

@@ -19,7 +19,9 @@ from agbot_lite.vision.vegetation import excess_green
 
 def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
     """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W)."""
-    return np.clip(excess_green(rgb) - offset, 0.0, None)
+    weights = excess_green(rgb)  # a new array: subtract and floor it in place (speed)
+    weights -= offset
+    return np.maximum(weights, 0.0, out=weights)
 
 
 def running_sums(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
