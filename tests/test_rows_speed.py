@@ -376,3 +376,404 @@ def test_row_confidence_in_place_equals_the_plain_formula():
         # bent rows supported on the lower part of the image only (extrapolated above it)
         bent = [RowCurve(np.array([0.05, -3.0, 140.0 + 40 * k]), 100.0, 239.0) for k in (-1, 0, 1)]
         assert row_confidence(weights, bent) == _plain_row_confidence(weights, bent)
+
+
+def _plain_fit_rows(s0, s1, centre, spacing, *, degrees=(1, 1), ks=(-2, -1, 0, 1, 2),
+                    fractions=(0.35, 0.3, 0.25, 0.2, 0.2, 0.2), row_step=2, tukey=0.15,
+                    rows_y=None, image_shape=None, whole_windows=False):
+    """rows.joint.fit_rows as it was before the shared-speed round: each pass builds its
+    Vandermonde matrices from its own observations and indexes them by (row, k) pairs."""
+    from agbot_lite.rows.joint import JointRows
+    from agbot_lite.rows.plant_score import window_centroids
+
+    def _weighted_lstsq(a, b, wt):  # as it was, too (numpy.all, (wt > 0).sum())
+        aw = a * wt[:, None]
+        try:
+            coef = np.linalg.solve(aw.T @ aw, aw.T @ (b * wt))
+        except np.linalg.LinAlgError:
+            coef = None
+        if coef is None or not np.all(np.isfinite(coef)):
+            coef = np.linalg.lstsq(aw, b * wt, rcond=None)[0]
+        return coef
+
+    if rows_y is None:
+        h, w = s0.shape[0], s0.shape[1] - 1
+        y_all = np.arange(h - 1, -1, -row_step)[::-1]
+        a0, a1 = s0[y_all], s1[y_all]
+    else:
+        h, w = image_shape
+        y_all, a0, a1 = np.asarray(rows_y), s0, s1
+    y = y_all.astype(float)
+    k = np.asarray(ks, dtype=float)
+    dc, dd = degrees
+    n_pass = len(fractions)
+    c_coef, d_coef = np.asarray(centre, float), np.asarray(spacing, float)
+    n_obs = 0
+    for step, fraction in enumerate(fractions):
+        left = n_pass - 1 - step
+        pc = min(dc, 1 if left >= 3 else 2 if left >= 1 and dc > 2 else dc)
+        pd = min(dd, 1 if left >= 3 else dd)
+        c = np.polyval(c_coef, y)
+        d = np.polyval(d_coef, y)
+        if not np.all(np.isfinite(d)) or np.median(d) <= 1.0:
+            return None
+        dpos = np.maximum(np.abs(d), 2.0)
+        x = c[:, None] + k[None, :] * d[:, None]
+        half = fraction * dpos[:, None] * np.ones_like(x)
+        found, mass = window_centroids(a0, a1, x, half, w, return_mass=True)
+        if whole_windows:
+            inside = (x - half >= 0) & (x + half <= w - 1)
+        else:
+            inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
+        ok = np.isfinite(found) & inside
+        iy, ik = np.nonzero(ok)
+        if len(iy) < 10:
+            return None
+        yo, ko = y[iy], k[ik]
+        scale = 1.0 / dpos[iy]
+        b = found[iy, ik] * scale
+        vc = np.vander(yo / h, pc + 1)
+        vd = np.vander(yo / h, pd + 1)
+        a = np.hstack([vc, vd * ko[:, None]]) * scale[:, None]
+        m = mass[iy, ik]
+        prior = np.sqrt(m / max(float(m.max()), 1e-12))
+        wt = prior
+        coef = None
+        for _ in range(3):
+            coef = _weighted_lstsq(a, b, wt)
+            r = (b - a @ coef) / tukey
+            wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
+            if (wt > 0).sum() < a.shape[1] + 2:
+                break
+        c_coef = coef[: pc + 1] / h ** np.arange(pc, -1, -1)
+        d_coef = coef[pc + 1 :] / h ** np.arange(pd, -1, -1)
+        n_obs = int((wt > 0).sum())
+    return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
+
+
+def test_joint_fit_with_shared_powers_equals_the_plain_passes():
+    from agbot_lite.rows.joint import fit_rows
+    from agbot_lite.rows.plant_score import running_sums
+    from tests.test_rows_refine import T0, XV, YV, P
+
+    fits = 0
+    for seed in range(3):
+        image, _ = perspective_field(weeds=150 * seed, seed=seed)
+        s0, s1 = running_sums(plant_weights(image))
+        h = s0.shape[0]
+        rows_y = np.arange(h - 1, -1, -2)[::-1]
+        for error in (0.0, 4.0, 15.0):
+            # the field's model x = c(y) + k d(y), shifted by ``error`` pixels
+            centre = np.array([T0, XV - YV * T0 + error])
+            spacing = np.array([P, -YV * P]) * (1.0 + error / 100.0)
+            for degrees in ((1, 1), (2, 1), (3, 2)):
+                for whole in (False, True):
+                    options = dict(degrees=degrees, whole_windows=whole)
+                    for extra in (dict(), dict(rows_y=rows_y, image_shape=image.shape[:2])):
+                        sums = (s0[rows_y], s1[rows_y]) if extra else (s0, s1)
+                        want = _plain_fit_rows(*sums, centre, spacing, **options, **extra)
+                        got = fit_rows(*sums, centre, spacing, **options, **extra)
+                        assert (got is None) == (want is None)
+                        if want is not None:
+                            fits += 1
+                            assert np.array_equal(got.centre, want.centre)
+                            assert np.array_equal(got.spacing, want.spacing)
+                            assert got.n_observations == want.n_observations
+    assert fits > 100
+
+
+def test_window_bounds_by_ufuncs_equal_numpy_clip():
+    from agbot_lite.rows.plant_score import window_bounds
+
+    rng = np.random.default_rng(8)
+    width = 320
+    x = rng.uniform(-60, width + 60, (120, 5))
+    half = rng.uniform(0, 20, (120, 1))
+    x[0, :3] = [np.nan, -0.0, 5.0]  # NaN, a -0.0 difference and a window of width 0
+    half[0] = 0.0
+    x[1, :2] = [1e12, -1e12]
+    for h in (half, half * np.ones((1, 5)), 3.0):
+        with np.errstate(invalid="ignore"):  # NaN to int, as before
+            lo, hi = window_bounds(x, h, width)
+            assert np.array_equal(lo, np.clip(np.floor(x - h), 0, width).astype(int))
+            assert np.array_equal(hi, np.clip(np.ceil(x + h) + 1, 0, width).astype(int))
+    assert window_bounds(-3.5, 2.0, width) == (0, 0)
+    assert window_bounds(10.2, 2.0, width) == (8, 14)
+
+
+def test_window_centroids_divide_only_where_there_is_weight():
+    from agbot_lite.rows.plant_score import running_sums, window_bounds, window_centroids
+
+    image, _ = perspective_field(weeds=40, seed=6)
+    weights = plant_weights(image)
+    weights[:, 100:140] = 0.0  # empty windows (weight 0 -> NaN) inside the image too
+    s0, s1 = running_sums(weights)
+    width = s0.shape[1] - 1
+    rng = np.random.default_rng(6)
+    x = rng.uniform(-30, width + 30, (s0.shape[0], 5))
+    half = rng.uniform(0, 12, (s0.shape[0], 1))
+    got, mass = window_centroids(s0, s1, x, half, width, return_mass=True)
+    lo, hi = window_bounds(x, half, width)
+    rows = np.arange(s0.shape[0])[:, None]
+    weight, moment = s0[rows, hi] - s0[rows, lo], s1[rows, hi] - s1[rows, lo]
+    assert np.array_equal(mass, weight)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        want = np.where(weight > 1e-6, moment / weight, np.nan)
+    assert np.isnan(want).sum() > 20
+    np.testing.assert_array_equal(got, want)
+
+
+def test_polyfit_score_is_the_r2_with_numpy_mean_exactly():
+    from agbot_lite.rows._estimators import PolyFit
+
+    rng = np.random.default_rng(4)
+    for n in (3, 17, 200, 1001):
+        X = rng.normal(size=(n, 1))
+        y = 3.0 * X[:, 0] + rng.normal(0, 0.5, n) + 100.0 * rng.uniform()
+        fit = PolyFit(1).fit(X, y)
+        residual = y - np.polyval(fit.coef_, X[:, 0])
+        total = float(((y - y.mean()) ** 2).sum())
+        assert fit.score(X, y) == 1.0 - float(residual @ residual) / max(total, 1e-12)
+
+
+def test_ransac_row_equals_the_plain_sklearn_call():
+    """ransac_row's own preparation (extent once) around the same RANSACRegressor call."""
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit
+    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.frontend import compose
+
+    rng = np.random.default_rng(2)
+    for trial in range(12):
+        n = int(rng.integers(5, 300))
+        y = np.round(rng.uniform(0, 120, n))
+        x = np.round(0.2 * y + 40 + rng.normal(0, 2, n) + (rng.random(n) < 0.2) * 25)
+        points = np.column_stack([x, y])
+        degree = 1 + trial % 2
+        got = ransac_row(points, degree, 4.0, random_state=trial)
+        scale = max(float(np.ptp(y)), 1.0)
+        t = ((y - y.mean()) / scale)[:, None]
+        ransac = RANSACRegressor(PolyFit(degree), min_samples=degree + 1, residual_threshold=4.0,
+                                 max_trials=50, random_state=trial)
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            ransac.fit(t, x)
+        coef = compose(ransac.estimator_.coef_, 1.0 / scale, -float(y.mean()) / scale)
+        assert np.array_equal(got.coef, coef)
+        inliers = y[ransac.inlier_mask_]
+        assert (got.y_min, got.y_max, got.support) == (inliers.min(), inliers.max(),
+                                                       ransac.inlier_mask_.sum())
+    assert ransac_row(np.array([[1.0, 5.0], [2.0, 5.5], [3.0, 6.0], [4.0, 6.9]]), 1) is None
+
+
+def _plain_rows_to_columns(rows, height, width, extrapolate=True):
+    """rows_to_columns as before the shared-speed round (each row's column at the bottom
+    evaluated twice: for the sort and for the centre test)."""
+    y_ref = float(height - 1)
+    y = np.arange(height, dtype=float)
+    out = np.full((height, 3), np.nan)
+    if len(rows) == 0:
+        return out
+    order = sorted(rows, key=lambda r: float(r.x_at(y_ref)))
+    x_ref = np.array([float(r.x_at(y_ref)) for r in order])
+    centre = width / 2.0
+    curves = [r.x_at(y) for r in order]
+    if len(order) >= 3:
+        middles = np.arange(1, len(order) - 1)
+        m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
+        return np.column_stack(curves[m - 1 : m + 2])
+    if len(order) == 1:
+        out[:, 1] = curves[0]
+        return out
+    left, right = curves
+    if not extrapolate:
+        side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
+        out[:, side] = left
+        out[:, side + 1] = right
+        return out
+    if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre):
+        return np.column_stack([2 * left - right, left, right])
+    return np.column_stack([left, right, 2 * right - left])
+
+
+def test_rows_to_columns_with_each_bottom_column_once_equals_the_plain_version():
+    from agbot_lite.rows.base import RowCurve, rows_to_columns
+
+    rng = np.random.default_rng(9)
+    for trial in range(60):
+        n = int(rng.integers(0, 7))
+        rows = []
+        for _ in range(n):
+            if trial % 3 == 0:  # curves on part of the image (continued linearly outside)
+                coef = np.array([rng.normal(0, 0.003), rng.normal(0, 0.5), rng.uniform(0, 320)])
+                rows.append(RowCurve(coef, float(rng.uniform(0, 100)), 239.0))
+            else:
+                rows.append(RowCurve(np.array([rng.normal(0, 0.5), rng.uniform(0, 320)]),
+                                     0.0, 239.0))
+        if n >= 2 and trial % 4 == 1:
+            rows.append(rows[0])  # a tie: two rows with the same bottom column
+        for extrapolate in (True, False):
+            got = rows_to_columns(rows, 240, 320, extrapolate=extrapolate)
+            want = _plain_rows_to_columns(rows, 240, 320, extrapolate=extrapolate)
+            np.testing.assert_array_equal(got, want)
+
+
+def test_window_centroids_with_half_widths_per_image_row_equal_the_full_array():
+    from agbot_lite.rows.plant_score import running_sums, window_centroids
+
+    image, _ = perspective_field(weeds=80, seed=7)
+    s0, s1 = running_sums(plant_weights(image))
+    rng = np.random.default_rng(7)
+    x = rng.uniform(-30, 350, (s0.shape[0], 3))
+    half = rng.uniform(0.5, 25, (s0.shape[0], 1))
+    got = window_centroids(s0, s1, x, half, 320, return_mass=True)
+    want = window_centroids(s0, s1, x, half * np.ones((1, 3)), 320, return_mass=True)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_array_equal(g, w)
+
+
+def _plain_row_density(s0, y, coef, half):
+    width = s0.shape[1] - 1
+    c = coef[0] * y + coef[1]
+    d = np.abs(coef[2] * y + coef[3])
+    x = c[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * d[:, None]
+    lo = np.clip(np.round(x - half[:, None]), 0, width).astype(int)
+    hi = np.clip(np.round(x + half[:, None]) + 1, 0, width).astype(int)
+    mass = np.take_along_axis(s0, hi, 1) - np.take_along_axis(s0, lo, 1)
+    return float(mass.sum() / max(3.0 * float((2 * np.round(half) + 1).sum()), 1.0))
+
+
+def _plain_periodic_rows(weights, y_rows, coef, y0, lags=(0.4, 2.5), peak=0.8,
+                         bins_per_row=10, column_step=2):
+    """rows.refine.periodic_rows as before the shared-speed round (two copies of the
+    weights: the rows below y0, then every column_step-th column of them)."""
+    w = weights.shape[1]
+    y_rows = np.asarray(y_rows, dtype=float)
+    bottom = float(y_rows[-1])
+    c1, c0, d1, d0 = (float(v) for v in coef)
+    if d1 <= 1e-3:
+        return None
+    yv = -d0 / d1
+    if yv > y0 - 5:
+        return None
+    xv = c1 * yv + c0
+    below = y_rows >= y0
+    cols = np.arange(0, w, column_step, dtype=float)
+    weights = weights[below][:, ::column_step]
+    t = (cols[None, :] - xv) / (y_rows[below][:, None] - yv)
+    width = d1 / bins_per_row
+    index = ((t - t.min()) / width).astype(int).ravel()
+    hist = np.bincount(index, weights.ravel())
+    hist -= hist.mean()
+    ac = np.correlate(hist, hist, "full")[len(hist) - 1:]
+    lag = np.arange(len(ac))
+    local = np.zeros(len(ac), bool)
+    local[1:-1] = (ac[1:-1] > ac[:-2]) & (ac[1:-1] >= ac[2:])
+    local &= (lag >= lags[0] * bins_per_row) & (lag <= lags[1] * bins_per_row)
+    if not local.any() or ac[local].max() <= 0:
+        return None
+    period = float(lag[local][ac[local] >= peak * ac[local].max()].min()) * width
+    angle = 2 * np.pi * t / period
+    phase = np.arctan2((weights * np.sin(angle)).sum(), (weights * np.cos(angle)).sum())
+    phase /= 2 * np.pi
+    t_bottom = (w / 2.0 - xv) / (bottom - yv)
+    tc = (phase + np.round(t_bottom / period - phase)) * period
+    return np.array([tc, xv - yv * tc, period, -yv * period])
+
+
+def test_periodicity_and_row_density_equal_the_plain_versions():
+    from agbot_lite.rows.refine import _row_density, periodic_rows
+    from tests.test_rows_refine import T0, XV, YV, P
+
+    found = 0
+    for seed in range(3):
+        image, _ = perspective_field(weeds=200 * seed, seed=seed)
+        weights, s0, _ = refine_sums(plant_weights(image))
+        y = np.arange(1, 240, 2, dtype=float)
+        for error in (0.0, 3.0, 12.0):
+            coef = np.array([T0, XV - YV * T0 + error, P * (1 + error / 50), -YV * P])
+            for y0 in (60.0, 140.0, 230.0):
+                want = _plain_periodic_rows(weights, y, coef, y0)
+                got = periodic_rows(weights, y, coef, y0)
+                assert (got is None) == (want is None)
+                if want is not None:
+                    found += 1
+                    assert np.array_equal(got, want)
+                below = y >= y0
+                half = np.maximum(0.2 * np.abs(coef[2] * y[below] + coef[3]), 1.0)
+                assert _row_density(s0[below], y[below], coef, half) == _plain_row_density(
+                    s0[below], y[below], coef, half)
+    assert found > 10
+
+
+def test_mask_points_from_find_non_zero_equal_numpy_nonzero():
+    import cv2
+
+    from agbot_lite.rows.frontend import mask_points
+
+    rng = np.random.default_rng(10)
+    masks = [((rng.random((120, 160)) < p) * 255).astype(np.uint8) for p in (0.0, 0.02, 0.4)]
+    masks.append(np.zeros((0, 5), np.uint8))
+    masks.append(rng.random((37, 53)) < 0.3)  # bool
+    masks.append((rng.random((40, 60)) < 0.3).astype(np.int32) * 7)  # another dtype
+    masks.append(((rng.random((90, 140)) < 0.3) * 255).astype(np.uint8)[::2, 1::3])  # view
+    for mask in masks:
+        for downscale in (1, 2, 3, 5):
+            if downscale > 1 and (mask.dtype != np.uint8 or mask.size == 0):
+                continue  # cv2.resize takes the detectors' uint8 masks
+            got = mask_points(mask, downscale)
+            if downscale == 1:
+                ys, xs = np.nonzero(mask)
+                want = np.column_stack([xs, ys]).astype(float)
+            else:
+                h, w = mask.shape
+                small = cv2.resize(mask, (max(1, w // downscale), max(1, h // downscale)),
+                                   interpolation=cv2.INTER_AREA)
+                ys, xs = np.nonzero(small >= 128)
+                c = (downscale - 1) / 2.0
+                want = np.column_stack([xs * downscale + c, ys * downscale + c]).astype(float)
+            assert got.dtype == want.dtype and got.shape == want.shape
+            np.testing.assert_array_equal(got, want)
+
+
+def test_rows_to_image_in_one_transform_equals_mapping_each_row_alone():
+    import cv2
+
+    from agbot_lite.rows.base import RowCurve
+    from agbot_lite.rows.frontend import rows_to_image, working_view
+
+    image = np.zeros((240, 320, 3), np.uint8)
+    _, homography = working_view(image, None, CRBD_SETTINGS["boundary_points"], (160, 120))
+    inverse = np.linalg.inv(homography)
+    rng = np.random.default_rng(11)
+    assert rows_to_image([], homography) == []
+    for n in (1, 3, 6):
+        rows = []
+        for k in range(n):
+            lo = float(rng.uniform(0, 60))
+            coef = (np.array([rng.normal(0, 0.2), rng.uniform(0, 160)]) if k % 2 else
+                    np.array([rng.normal(0, 0.003), rng.normal(0, 0.2), rng.uniform(0, 160)]))
+            rows.append(RowCurve(coef, lo, float(rng.uniform(lo + 5, 119)), int(rng.integers(99))))
+        for row, out in zip(rows, rows_to_image(rows, homography), strict=True):
+            pts = row.segment(2 if row.degree <= 1 else 16).reshape(-1, 1, 2).astype(np.float64)
+            mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+            fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
+            assert np.array_equal(out.coef, fitted.coef)
+            assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
+                                                            row.support)
+
+
+def test_plant_weights_in_place_equal_the_clipped_difference():
+    from agbot_lite.vision.vegetation import excess_green
+
+    rng = np.random.default_rng(12)
+    images = [perspective_field(weeds=100, seed=1)[0],
+              rng.integers(0, 256, (60, 80, 3), dtype=np.uint8),
+              np.zeros((10, 12, 3), np.uint8)]
+    for image in images:
+        for offset in (0.0, 0.02, 0.1):
+            got = plant_weights(image, offset)
+            want = np.clip(excess_green(image) - offset, 0.0, None)
+            assert got.dtype == want.dtype == np.float32
+            assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))

@@ -186,15 +186,27 @@ def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
     if downscale < 1:
         raise ValueError(f"downscale must be >= 1, got {downscale}")
     if downscale == 1:
-        ys, xs = np.nonzero(mask)
-        return np.column_stack([xs, ys]).astype(float)
+        return _nonzero_xy(mask).astype(float)
     h, w = mask.shape
     small = cv2.resize(
         mask, (max(1, w // downscale), max(1, h // downscale)), interpolation=cv2.INTER_AREA
     )
-    ys, xs = np.nonzero(small >= 128)
+    xy = _nonzero_xy(small >= 128)
     centre = (downscale - 1) / 2.0
-    return np.column_stack([xs * downscale + centre, ys * downscale + centre]).astype(float)
+    return (xy * downscale + centre).astype(float)
+
+
+def _nonzero_xy(mask: np.ndarray) -> np.ndarray:
+    """(x, y) of the nonzero pixels of a 2-D mask in row-major order, int (n, 2): what
+    ``numpy.nonzero`` gives, from ``cv2.findNonZero`` (several times faster on the
+    detectors' uint8 and bool masks; the same points in the same order)."""
+    if mask.dtype == bool:
+        mask = mask.view(np.uint8)
+    if mask.dtype != np.uint8 or mask.ndim != 2 or mask.size == 0:
+        ys, xs = np.nonzero(mask)
+        return np.column_stack([xs, ys])
+    points = cv2.findNonZero(np.ascontiguousarray(mask))
+    return np.zeros((0, 2), np.int32) if points is None else points.reshape(-1, 2)
 
 
 def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
@@ -267,17 +279,25 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
     """
     homography = np.asarray(homography, dtype=float)
     inverse, projective = _inverse(homography.tobytes())
-    out = []
-    for row in rows:
-        if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
-            x0, y0 = inverse[0, 2], inverse[1, 2]
+    if not projective:  # x_img(y) = p(y - y0) + x0 with (x0, y0) the ROI corner
+        x0, y0 = inverse[0, 2], inverse[1, 2]
+        out = []
+        for row in rows:
             coef = compose(row.coef, 1.0, -y0)
             coef[-1] += x0
             out.append(RowCurve(coef, row.y_min + y0, row.y_max + y0, row.support))
-            continue
-        n = 2 if row.degree <= 1 else 16
-        pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
-        mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
-        fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
-        out.append(RowCurve(fitted.coef, fitted.y_min, fitted.y_max, row.support))
+        return out
+    if not rows:
+        return []
+    # every row's points through one perspectiveTransform (a per-point map: the same
+    # points), then each row's least-squares fit (RowCurve.from_points' polyfit) directly
+    segments = [row.segment(2 if row.degree <= 1 else 16) for row in rows]
+    pts = np.concatenate(segments).reshape(-1, 1, 2).astype(np.float64)
+    mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
+    out, start = [], 0
+    for row, segment in zip(rows, segments, strict=True):
+        x, y = mapped[start : start + len(segment), 0], mapped[start : start + len(segment), 1]
+        start += len(segment)
+        coef = np.polyfit(y, x, 1 if row.degree <= 1 else 3)
+        out.append(RowCurve(coef, float(y.min()), float(y.max()), row.support))
     return out

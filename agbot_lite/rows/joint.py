@@ -89,7 +89,7 @@ def _weighted_lstsq(a: np.ndarray, b: np.ndarray, wt: np.ndarray) -> np.ndarray:
         coef = np.linalg.solve(aw.T @ aw, aw.T @ (b * wt))
     except np.linalg.LinAlgError:
         coef = None
-    if coef is None or not np.all(np.isfinite(coef)):
+    if coef is None or not np.isfinite(coef).all():  # (the method: no numpy.all dispatch)
         coef = np.linalg.lstsq(aw, b * wt, rcond=None)[0]
     return coef
 
@@ -162,33 +162,41 @@ def fit_rows(
     n_pass = len(fractions)
     c_coef, d_coef = np.asarray(centre, float), np.asarray(spacing, float)
     n_obs = 0
+    # speed (the same numbers): the powers of y / h of every observed row once (a pass's
+    # Vandermonde columns are those rows of them, numpy.vander builds each power by the same
+    # running product), the windows' half-widths broadcast per image row, and the observed
+    # windows picked by one flat index (docs/rows.md, "shared-speed")
+    n_pow = max(dc, dd) + 1
+    powers = np.vander(y / h, n_pow)
+    n_k = len(k)
     for step, fraction in enumerate(fractions):
         left = n_pass - 1 - step  # passes still to come
         pc = min(dc, 1 if left >= 3 else 2 if left >= 1 and dc > 2 else dc)
         pd = min(dd, 1 if left >= 3 else dd)
         c = np.polyval(c_coef, y)
         d = np.polyval(d_coef, y)
-        if not np.all(np.isfinite(d)) or np.median(d) <= 1.0:
+        if not np.isfinite(d).all() or np.median(d) <= 1.0:
             return None
         dpos = np.maximum(np.abs(d), 2.0)
         x = c[:, None] + k[None, :] * d[:, None]
-        half = fraction * dpos[:, None] * np.ones_like(x)
+        half = fraction * dpos[:, None]  # (n, 1): the same half-width for every row k
         found, mass = window_centroids(a0, a1, x, half, w, return_mass=True)
         if whole_windows:  # a window cut by the image border has its centroid pulled inwards
             inside = (x - half >= 0) & (x + half <= w - 1)
         else:
             inside = (x > -0.5 * dpos[:, None]) & (x < w - 1 + 0.5 * dpos[:, None])
-        ok = np.isfinite(found) & inside
-        iy, ik = np.nonzero(ok)
-        if len(iy) < 10:
+        inside &= np.isfinite(found)
+        flat = np.flatnonzero(inside)
+        if len(flat) < 10:
             return None
-        yo, ko = y[iy], k[ik]
+        iy = flat // n_k
+        ko = k[flat - iy * n_k]
         scale = 1.0 / dpos[iy]
-        b = found[iy, ik] * scale
-        vc = np.vander(yo / h, pc + 1)
-        vd = np.vander(yo / h, pd + 1)
-        a = np.hstack([vc, vd * ko[:, None]]) * scale[:, None]
-        m = mass[iy, ik]
+        b = found.ravel().take(flat) * scale
+        rows = powers[iy]
+        a = np.hstack([rows[:, n_pow - pc - 1 :], rows[:, n_pow - pd - 1 :] * ko[:, None]])
+        a *= scale[:, None]
+        m = mass.ravel().take(flat)
         prior = np.sqrt(m / max(float(m.max()), 1e-12))  # plant mass of each window
         wt = prior
         coef = None
@@ -196,12 +204,12 @@ def fit_rows(
             coef = _weighted_lstsq(a, b, wt)
             r = (b - a @ coef) / tukey
             wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
-            if (wt > 0).sum() < a.shape[1] + 2:
+            if np.count_nonzero(wt > 0) < a.shape[1] + 2:
                 break
         # back from y / h to y
         c_coef = coef[: pc + 1] / h ** np.arange(pc, -1, -1)
         d_coef = coef[pc + 1 :] / h ** np.arange(pd, -1, -1)
-        n_obs = int((wt > 0).sum())
+        n_obs = int(np.count_nonzero(wt > 0))
     return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
 
 
