@@ -112,13 +112,17 @@ def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
     return out
 
 
-def _score_item(item: CRBDItem, methods: list[str], detectors: dict):
-    """Scores of every method on one image, its columns per method, and whether a .tmg
-    result was missing (one unit of work for joblib: no shared state, no file written)."""
+def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=None):
+    """Scores of every method on one image (seen through ``variant``'s camera, if given),
+    its columns per method, and whether a .tmg result was missing (one unit of work for
+    joblib: no shared state, no file written)."""
     from agbot_lite.datasets.crbd import read_tmg
+    from agbot_lite.rows.variants import apply_variant, transform_columns
 
     image = item.load_image()
     truth = item.load_truth(image.shape)
+    if variant is not None:
+        image, truth = apply_variant(image, truth, variant)
     scores, columns, missing = [], {}, False
     for m in methods:
         if m == "tmgem":
@@ -126,6 +130,8 @@ def _score_item(item: CRBDItem, methods: list[str], detectors: dict):
                 missing = True
                 continue
             cols, ms, n = read_tmg(item.tmg_path, truth.height), float("nan"), 3
+            if variant is not None:  # the published rows carried into the variant's frame
+                cols = transform_columns(cols, variant)
         else:
             t0 = time.perf_counter()
             result = detectors[m].detect(image)
@@ -150,6 +156,7 @@ def evaluate_folder(
     on_missing: Callable[[CRBDItem], None] | None = None,
     settings: dict | None = None,
     n_jobs: int = 1,
+    variant=None,
 ) -> list[ImageScore]:
     """Score ``methods`` on every image of a CRBD-format folder.
 
@@ -161,13 +168,26 @@ def evaluate_folder(
     ``n_jobs`` images are scored at once by :class:`joblib.Parallel` (1: in this process;
     -1: every core; the active ``joblib.parallel_config`` backend, e.g. dask or ray, is
     used); the scores do not depend on it, only ``ms`` does (processes share the cores).
+    ``variant`` (a :class:`~agbot_lite.rows.variants.Variant` or the name of one of
+    :func:`~agbot_lite.rows.variants.stress_variants`) scores every image as seen by that
+    camera, its ground truth moved with it (the camera-variant stress test); ``save_tmg``
+    then holds rows in the variant's frame.  'tmgem' has no run on a variant: its published
+    rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
+    transform_columns`), what a detector that sees every camera alike would score.
     """
     from joblib import Parallel, delayed
+
+    from agbot_lite.rows.variants import Variant, variant_by_name
 
     methods = list(methods)
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    if isinstance(variant, str):
+        variant = variant_by_name(variant)
+    elif variant is not None and not isinstance(variant, Variant):
+        raise TypeError(f"variant must be a Variant, a variant name or None, got "
+                        f"{type(variant).__name__}")
     if save_tmg is not None:  # before any scoring: nothing is replaced unasked
         check_tmg_folder(save_tmg, overwrite=overwrite)
     items = list(iter_crbd(images, gt, tmgem))
@@ -181,7 +201,7 @@ def evaluate_folder(
                 on_missing(item)
         else:
             scored.append(item)
-    tasks = (delayed(_score_item)(item, methods, detectors)
+    tasks = (delayed(_score_item)(item, methods, detectors, variant)
              for item in (progress(scored) if progress else scored))
     scores: list[ImageScore] = []
     results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)

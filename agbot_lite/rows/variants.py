@@ -1,0 +1,383 @@
+"""Camera variants of a CRBD-format image and its ground truth: a stress test for detectors.
+
+CRBD's images come from cameras that differ in pitch, height, roll, white balance and
+exposure; a detector tuned on a few of them meets other cameras on unseen images.  A
+:class:`Variant` imitates one such difference on an image we have, and moves the ground
+truth with it, so a detector can be scored on "the same field seen by another camera":
+
+* geometric variants are affine maps of the pixel grid ``(x', y') = M (x, y, 1)``:
+  :func:`zoom` about the bottom centre (a longer / shorter focal length or a lower / higher
+  camera: rows further apart or closer, the horizon moves), :func:`shift_down` (the camera
+  pitched up: the horizon moves down, the bottom of the view is cut), :func:`shear` (the
+  robot heading at an angle to the rows: the vanishing point moves sideways), :func:`mirror`
+  and :func:`rotate` about the bottom centre (camera roll; its truth is approximate);
+* photometric variants (:func:`photometric`) scale each RGB channel and add an offset
+  (exposure, contrast, white balance); the truth does not move.
+
+Every variant keeps the 320x240 frame (the CRBD settings assume it).  Pixels that come from
+outside the original image are filled with the image's per-channel median (mostly soil), not
+black, so the border does not look like a strong edge.
+
+**Ground truth.** CRBD's ``.crp`` form (:class:`~agbot_lite.datasets.crbd.CropRowTruth`) puts
+crop row ``k`` at column ``W/2 + c(y) + k d(y)`` in every image row ``y`` from the first row
+with visible crops down to the bottom.  :func:`transform_truth` maps the truth's rows
+``k = -5..5`` point by point (each image row of each crop row), reads every mapped row off
+at the new integer image rows (linear interpolation along the mapped curve) and fits
+``c', d'`` per new image row by least squares over ``k = -2..2``.  Zoom, shift and mirror
+keep image rows horizontal, so equally spaced rows stay equally spaced and the fit is exact
+(to rounding).  A roll tilts the image rows against the ground, and rows at different depths
+along one new image row are no longer equally spaced; :func:`truth_fit_error` reports how
+far the fitted rows are from the mapped ones (on crbd-dev with 5 degrees: 3-14 % of the
+spacing, so rolls are not in the stress test).  Below the bottom row the truth is extrapolated
+linearly (a rolled frame's bottom row reaches a few pixels below the original's on one side).
+Mirroring swaps rows ``k`` and ``-k``; the fit keeps ``d' > 0``.
+
+:func:`transform_columns` maps a detection in ``.tmg`` form (three columns per image row) the
+same way; scoring the original detection mapped into the variant against the variant's truth
+is what a perfectly camera-independent detector would score there (the "transported" score),
+the baseline a real run on the variant is compared with.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from agbot_lite.datasets.crbd import CropRowTruth
+
+#: Crop rows mapped by :func:`transform_truth` (CRDA compares rows -4..4 at most).
+TRUTH_ROWS = tuple(range(-5, 6))
+#: Rows whose mapped columns the per-row least-squares fit of ``c', d'`` uses.
+FIT_ROWS = tuple(range(-2, 3))
+#: Image rows of linear extrapolation below the truth's bottom row (rolled frames).
+EXTRAPOLATE_ROWS = 40
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One camera variant: an affine map of the pixel grid and a photometric change.
+
+    Attributes
+    ----------
+    name : str
+        Label (used by ``crbd-eval --variant`` and the stress-test tables).
+    matrix : numpy.ndarray
+        (2, 3) affine map from original to new pixel coordinates, ``(x', y') = M (x, y, 1)``,
+        pixel centres at integer coordinates (OpenCV's convention).  Identity for photometric
+        variants.
+    gains : tuple of float, default=(1, 1, 1)
+        Factor per RGB channel (exposure, contrast, white balance).
+    offset : float, default=0
+        Added to every channel after the gains (0-255 scale); the result is clipped to 0-255.
+    """
+
+    name: str
+    matrix: np.ndarray = field(default_factory=lambda: np.eye(2, 3))
+    gains: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    offset: float = 0.0
+
+    def __post_init__(self):
+        matrix = np.asarray(self.matrix, dtype=float)
+        if matrix.shape != (2, 3) or not np.all(np.isfinite(matrix)):
+            raise ValueError(f"matrix must be a finite (2, 3) affine map, got {self.matrix!r}")
+        if abs(np.linalg.det(matrix[:, :2])) < 1e-6:
+            raise ValueError("matrix must be invertible (its 2x2 part has determinant ~0)")
+        gains = tuple(float(g) for g in self.gains)
+        if len(gains) != 3 or not all(math.isfinite(g) and g > 0 for g in gains):
+            raise ValueError(f"gains must be three finite numbers > 0, got {self.gains!r}")
+        if not math.isfinite(self.offset):
+            raise ValueError(f"offset must be finite, got {self.offset!r}")
+        object.__setattr__(self, "matrix", matrix)
+        object.__setattr__(self, "gains", gains)
+
+    @property
+    def geometric(self) -> bool:
+        """True when the variant moves pixels (and therefore the ground truth)."""
+        return not np.allclose(self.matrix, np.eye(2, 3))
+
+    def inverse(self) -> Variant:
+        """The geometric inverse (photometric part dropped): maps the new frame back."""
+        full = np.vstack([self.matrix, [0.0, 0.0, 1.0]])
+        return Variant(f"inverse of {self.name}", np.linalg.inv(full)[:2])
+
+
+def _positive(value: float, name: str) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return value
+
+
+def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None = None) -> Variant:
+    """Scale the image by ``scale`` about its bottom-centre pixel (the bottom row stays).
+
+    ``scale > 1`` crops (rows further apart, the top of the view and the sides cut: a longer
+    focal length or a lower camera); ``scale < 1`` pads the top and sides (rows closer
+    together, the horizon lower in the frame).  ``height``, ``width``: frame size in pixels.
+    """
+    s = _positive(scale, "scale")
+    cx, by = (width - 1) / 2, height - 1.0
+    matrix = np.array([[s, 0.0, cx * (1 - s)], [0.0, s, by * (1 - s)]])
+    return Variant(name or f"zoom-{s:g}", matrix)
+
+
+def shift_down(pixels: float, *, name: str | None = None) -> Variant:
+    """Move the image ``pixels`` down (the camera pitched up): the horizon and the far rows
+    come down, the top is padded and the bottom ``pixels`` rows leave the frame.  A small
+    pitch is close to a vertical shift of the image; ``pixels`` must be >= 0, so that the
+    ground truth still reaches the bottom row."""
+    t = float(pixels)
+    if not (math.isfinite(t) and t >= 0):
+        raise ValueError(f"pixels must be a finite number >= 0, got {pixels!r}")
+    return Variant(name or f"shift-down-{t:g}", np.array([[1.0, 0.0, 0.0], [0.0, 1.0, t]]))
+
+
+def rotate(degrees: float, *, height: int = 240, width: int = 320,
+           name: str | None = None) -> Variant:
+    """Rotate the image by ``degrees`` (counter-clockwise on screen) about its bottom centre:
+    camera roll.  ``abs(degrees)`` must be at most 20 (larger rolls put most of the rows'
+    bottom outside the truth)."""
+    a = float(degrees)
+    if not (math.isfinite(a) and abs(a) <= 20):
+        raise ValueError(f"degrees must be a finite number in [-20, 20], got {degrees!r}")
+    centre = ((width - 1) / 2, height - 1.0)
+    return Variant(name or f"rotate{a:+g}", cv2.getRotationMatrix2D(centre, a, 1.0))
+
+
+def shear(slope: float, *, height: int = 240, name: str | None = None) -> Variant:
+    """Shift every image row sideways by ``slope * (bottom row - y)`` pixels (the bottom row
+    stays): the vanishing point moves sideways, as when the robot heads at an angle to the
+    rows.  Image rows stay horizontal, so equally spaced rows stay equally spaced (exact in
+    the ``.crp`` form, unlike a roll).  ``abs(slope)`` at most 1."""
+    a = float(slope)
+    if not (math.isfinite(a) and abs(a) <= 1):
+        raise ValueError(f"slope must be a finite number in [-1, 1], got {slope!r}")
+    by = height - 1.0
+    return Variant(name or f"shear{a:+g}", np.array([[1.0, -a, a * by], [0.0, 1.0, 0.0]]))
+
+
+def mirror(*, width: int = 320, name: str = "mirror") -> Variant:
+    """Mirror the image left-right (rows bending left now bend right)."""
+    return Variant(name, np.array([[-1.0, 0.0, width - 1.0], [0.0, 1.0, 0.0]]))
+
+
+def photometric(gain: float = 1.0, offset: float = 0.0,
+                channel_gains: tuple[float, float, float] = (1.0, 1.0, 1.0), *,
+                name: str | None = None) -> Variant:
+    """Exposure / contrast / white balance: ``clip(gain * channel_gains * rgb + offset)``.
+
+    E.g. ``photometric(0.6)`` underexposed, ``photometric(0.6, 60)`` low contrast,
+    ``photometric(channel_gains=(1.15, 1, 0.8))`` a warm white balance.
+    """
+    g = _positive(gain, "gain")
+    gains = tuple(g * _positive(c, "channel_gains") for c in channel_gains)
+    if len(gains) != 3:
+        raise ValueError(f"channel_gains must be three numbers, got {channel_gains!r}")
+    return Variant(name or f"photometric-{g:g}-{offset:g}", gains=gains, offset=float(offset))
+
+
+def stress_variants(height: int = 240, width: int = 320) -> tuple[Variant, ...]:
+    """The camera-variant stress test (docs/rows.md, "generalise"), for ``height x width``
+    frames: zoom 1.2 / 0.8, a 40-pixel shift down, shears of +-0.15 (heading), the mirror,
+    and three photometric changes (dark, low contrast, warm white balance).
+
+    No roll: the ``.crp`` form has one ``(c, d)`` per image row, and along a rolled image row
+    the rows are not equally spaced (5 degrees: the fitted truth is 3-14 % of a spacing off
+    the mapped rows on crbd-dev, and CRDA's tolerance is 10 %), so :func:`rotate`'s truth is
+    only approximate (:func:`truth_fit_error`)."""
+    return (
+        zoom(1.2, height=height, width=width, name="zoom-in-1.2"),
+        zoom(0.8, height=height, width=width, name="zoom-out-0.8"),
+        shift_down(40, name="horizon-down-40"),
+        shear(0.15, height=height, name="heading+0.15"),
+        shear(-0.15, height=height, name="heading-0.15"),
+        mirror(width=width),
+        photometric(0.6, name="dark-0.6"),
+        photometric(0.6, 60, name="low-contrast"),
+        photometric(channel_gains=(1.15, 1.0, 0.8), name="warm"),
+    )
+
+
+#: Names of :func:`stress_variants` (320x240), in order.
+STRESS_VARIANT_NAMES = tuple(v.name for v in stress_variants())
+
+
+def variant_by_name(name: str, height: int = 240, width: int = 320) -> Variant:
+    """The stress-test variant called ``name`` (one of :data:`STRESS_VARIANT_NAMES`)."""
+    for v in stress_variants(height, width):
+        if v.name == name:
+            return v
+    raise ValueError(f"unknown variant {name!r}; choose from {', '.join(STRESS_VARIANT_NAMES)}")
+
+
+def _check_image(image: np.ndarray) -> np.ndarray:
+    image = np.asarray(image)
+    if (image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8
+            or min(image.shape[:2]) < 2):
+        raise ValueError(f"image must be an (H, W, 3) uint8 RGB array, got "
+                         f"{image.dtype} {image.shape}")
+    return image
+
+
+def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
+    """``image`` (H, W, 3) uint8 RGB as seen by ``variant``'s camera, same size and dtype.
+
+    Geometric part: :func:`cv2.warpAffine` (bilinear), outside pixels the image's per-channel
+    median; then the photometric part, clipped to 0-255."""
+    image = _check_image(image)
+    out = image
+    if variant.geometric:
+        fill = tuple(float(v) for v in np.median(image.reshape(-1, 3), axis=0))
+        h, w = image.shape[:2]
+        out = cv2.warpAffine(image, variant.matrix, (w, h), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
+    if variant.gains != (1.0, 1.0, 1.0) or variant.offset != 0.0:
+        scaled = out.astype(np.float32) * np.array(variant.gains, np.float32) + variant.offset
+        out = np.clip(np.rint(scaled), 0, 255).astype(np.uint8)
+    return out
+
+
+def _map_curves(ys: np.ndarray, xs: np.ndarray, matrix: np.ndarray, height: int) -> np.ndarray:
+    """Curves given as columns ``xs`` (n, m) at image rows ``ys`` (n,), mapped by ``matrix``
+    and read off at every new integer image row: (height, m), NaN where a curve does not
+    reach.  NaN inputs break a curve into the stretches where it is defined."""
+    new_x = matrix[0, 0] * xs + matrix[0, 1] * ys[:, None] + matrix[0, 2]
+    new_y = matrix[1, 0] * xs + matrix[1, 1] * ys[:, None] + matrix[1, 2]
+    rows = np.arange(height, dtype=float)
+    inverse = np.linalg.inv(np.vstack([matrix, [0.0, 0.0, 1.0]]))
+    out = np.full((height, xs.shape[1]), np.nan)
+    for j in range(xs.shape[1]):
+        ok = np.isfinite(new_x[:, j])
+        if ok.sum() < 2:
+            continue
+        y, x = new_y[ok, j], new_x[ok, j]
+        if y[-1] < y[0]:  # a flip of the vertical axis: read the curve the other way
+            y, x = y[::-1], x[::-1]
+        if np.any(np.diff(y) <= 0):
+            raise ValueError("the variant folds a row over itself in y (rotation too large "
+                             "for rows this slanted); use a smaller rotation")
+        inside = (rows >= y[0]) & (rows <= y[-1])
+        vals = np.interp(rows[inside], y, x)
+        if not ok.all():  # stretches between NaNs stay apart: blank what lies across a gap
+            src = inverse[1, 0] * vals + inverse[1, 1] * rows[inside] + inverse[1, 2]
+            lo = np.clip(np.floor(src - ys[0]).astype(int), 0, len(ys) - 1)
+            hi = np.clip(lo + 1, 0, len(ys) - 1)
+            vals = np.where(ok[lo] & ok[hi], vals, np.nan)
+        out[inside, j] = vals
+    return out
+
+
+def _truth_columns(truth: CropRowTruth, ks: np.ndarray,
+                   extend: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``ks``' columns at the truth's image rows, extended ``extend`` rows below the
+    bottom by a straight-line fit of ``c`` and ``d`` over the last 15 rows."""
+    ys = truth.rows.astype(float)
+    cols = truth.columns(ks)  # (n, m)
+    if extend > 0:
+        tail = slice(max(0, len(ys) - 15), len(ys))
+        extra = np.arange(1, extend + 1) + ys[-1]
+        if len(ys) >= 2:
+            pc = np.polyfit(ys[tail], truth.offset[tail], 1)
+            pd = np.polyfit(ys[tail], truth.spacing[tail], 1)
+            c, d = np.polyval(pc, extra), np.polyval(pd, extra)
+        else:
+            c = np.full(extend, truth.offset[-1])
+            d = np.full(extend, truth.spacing[-1])
+        cols = np.vstack([cols, truth.width / 2 + c[:, None] + ks[None, :] * d[:, None]])
+        ys = np.concatenate([ys, extra])
+    return ys, cols
+
+
+def mapped_truth_rows(truth: CropRowTruth, variant: Variant,
+                      ks: tuple[int, ...] = TRUTH_ROWS) -> np.ndarray:
+    """Columns of truth rows ``ks`` in the variant's frame, every new image row: (H, len(ks)),
+    NaN where a row does not reach (point-wise map, no model: the reference of
+    :func:`truth_fit_error`)."""
+    if not isinstance(truth, CropRowTruth):
+        raise TypeError(f"truth must be a CropRowTruth, got {type(truth).__name__}")
+    k = np.asarray(ks, dtype=float)
+    extend = EXTRAPOLATE_ROWS if variant.geometric else 0
+    ys, cols = _truth_columns(truth, k, extend)
+    if not variant.geometric:
+        out = np.full((truth.height, len(k)), np.nan)
+        out[truth.first_row:] = cols
+        return out
+    return _map_curves(ys, cols, variant.matrix, truth.height)
+
+
+def transform_truth(truth: CropRowTruth, variant: Variant, *, min_rows: int = 10) -> CropRowTruth:
+    """``truth`` in the frame of ``variant`` (same image size), as a ``.crp``-form truth.
+
+    Rows ``k = -5..5`` are mapped point by point (:func:`mapped_truth_rows`); in every new
+    image row where rows -2..2 are all defined, ``c'`` and ``d'`` are their least-squares
+    line over ``k`` (``d' > 0``: a mirror swaps ``k`` and ``-k``).  The new truth starts at
+    the first image row from which that holds down to the bottom.  ValueError when fewer
+    than ``min_rows`` image rows keep a truth (e.g. a shift that moves it out of the frame).
+    """
+    mapped = mapped_truth_rows(truth, variant, TRUTH_ROWS)
+    fit = np.isin(TRUTH_ROWS, FIT_ROWS)
+    k = np.asarray(TRUTH_ROWS, float)[fit]
+    cols = mapped[:, fit]
+    ok = np.all(np.isfinite(cols), axis=1)
+    bad = np.flatnonzero(~ok)
+    first = int(bad[-1]) + 1 if bad.size else 0
+    n = truth.height - first
+    if n < max(1, int(min_rows)):
+        raise ValueError(f"variant {variant.name!r} leaves {n} image rows of ground truth "
+                         f"(fewer than min_rows={min_rows})")
+    cols = cols[first:]
+    kc = k - k.mean()
+    slope = (cols - cols.mean(axis=1, keepdims=True)) @ kc / (kc @ kc)  # d' per image row
+    centre = cols.mean(axis=1) - slope * k.mean()
+    if np.median(slope) < 0:  # mirrored: relabel k -> -k
+        slope = -slope
+    return CropRowTruth(centre - truth.width / 2, slope, first, truth.height, truth.width)
+
+
+def truth_fit_error(truth: CropRowTruth, variant: Variant,
+                    ks: tuple[int, ...] = (-1, 0, 1)) -> float:
+    """Largest distance, in spacings of the new truth, between :func:`transform_truth`'s
+    equally spaced rows ``ks`` and the point-wise mapped truth rows (0 for zoom, shift,
+    mirror and photometric variants, up to rounding; non-zero for rolls)."""
+    new = transform_truth(truth, variant)
+    mapped = mapped_truth_rows(truth, variant, TRUTH_ROWS)[new.first_row:]
+    k = np.asarray(ks, float)
+    fitted = new.columns(k)
+    index = [TRUTH_ROWS.index(int(x)) for x in ks]
+    sign = 1.0 if np.median(np.diff(mapped[:, [4, 6]], axis=1)) > 0 else -1.0
+    if sign < 0:  # mirrored: fitted row k is mapped row -k
+        index = [TRUTH_ROWS.index(-int(x)) for x in ks]
+    err = np.abs(fitted - mapped[:, index]) / new.spacing[:, None]
+    return float(np.nanmax(err))
+
+
+def transform_columns(columns: np.ndarray, variant: Variant) -> np.ndarray:
+    """A detection in ``.tmg`` form, (H, 3) absolute columns per image row (NaN = none),
+    mapped into ``variant``'s frame: (H, 3), NaN where a mapped row does not reach.
+
+    Scoring it against :func:`transform_truth` gives what a detector that sees the same
+    rows in every camera would score on the variant."""
+    columns = np.asarray(columns, dtype=float)
+    if columns.ndim != 2 or columns.shape[1] != 3:
+        raise ValueError(f"columns must have shape (height, 3) (the .tmg form), got "
+                         f"{columns.shape}")
+    if not variant.geometric:
+        return columns.copy()
+    ys = np.arange(columns.shape[0], dtype=float)
+    out = _map_curves(ys, columns, variant.matrix, columns.shape[0])
+    # a mirror reverses left and right: keep the .tmg columns in left-to-right order
+    return out[:, ::-1].copy() if variant.matrix[0, 0] < 0 else out
+
+
+def apply_variant(image: np.ndarray, truth: CropRowTruth,
+                  variant: Variant) -> tuple[np.ndarray, CropRowTruth]:
+    """``(transform_image(image, variant), transform_truth(truth, variant))``; the truth
+    must belong to the image (same size)."""
+    image = _check_image(image)
+    if image.shape[:2] != (truth.height, truth.width):
+        raise ValueError(f"truth is for a {truth.height}x{truth.width} image, the image is "
+                         f"{image.shape[0]}x{image.shape[1]}")
+    return transform_image(image, variant), transform_truth(truth, variant)
