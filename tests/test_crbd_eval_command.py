@@ -216,3 +216,24 @@ def test_jobs_gives_the_same_scores_as_one_process(tmp_path):
     assert len(results["1"]) == 8
     assert results["1"] == results["2"]
     assert results["1tmg"] == results["2tmg"]
+
+
+def test_crbd_eval_variant_scores_the_moved_truth(tmp_path, capsys):
+    from agbot_lite.rows.variants import transform_truth, variant_by_name
+
+    truths = make_folder(tmp_path / "data", n=1, missing_gt=False)
+    tmg = tmp_path / "tmg"
+    assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding",
+                 "--variant", "zoom-in-1.2", "--save-tmg", str(tmg)]) == 0
+    printed = capsys.readouterr().out
+    mean = float(printed.split("sliding")[-1].split()[1])
+    # the saved rows are in the variant's frame: scored against the moved truth they give
+    # the printed score, against the original truth they do not
+    moved = transform_truth(truths["crop_row_000"], variant_by_name("zoom-in-1.2"))
+    cols = read_tmg(tmg / "sliding" / "crop_row_000.tmg")
+    cols[cols < 0] = np.nan
+    assert crda(cols, moved) == pytest.approx(mean, abs=1e-4)
+    assert abs(crda(cols, truths["crop_row_000"]) - mean) > 0.05
+    with pytest.raises(SystemExit):
+        main(["crbd-eval", "--images", str(tmp_path / "data"), "--variant", "fisheye"])
+    assert "invalid choice" in capsys.readouterr().err

@@ -9,7 +9,9 @@ ground truth, for a folder from one known camera).  ``--json`` writes per-image 
 
 Every input folder and output path is checked before the first image is scored; an existing
 ``--json`` file or a ``--save-tmg`` folder that already holds ``.tmg`` files is refused unless
-``--overwrite`` is given.  ``--jobs N`` scores the images in N processes (joblib); the scores
+``--overwrite`` is given.  ``--variant NAME`` scores the images as seen by another camera
+(:mod:`agbot_lite.rows.variants`; the ground truth is moved with the image).  ``--jobs N``
+scores the images in N processes (joblib); the scores
 are identical to ``--jobs 1``, only the milliseconds change (the processes share the cores).
 """
 
@@ -102,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
             on_missing=report_missing,
             settings=overrides,
             n_jobs=args.jobs,
+            variant=args.variant,
         )
     finally:  # an error then prints after a finished bar line, not inside it
         for bar in bars:
@@ -152,7 +155,7 @@ def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | 
     for seed in range(1, args.seeds):
         settings = {**(overrides or {}), "random_state": 10 * seed}
         scores = evaluate_folder(args.images, args.gt, methods, settings=settings,
-                                 n_jobs=args.jobs)
+                                 n_jobs=args.jobs, variant=getattr(args, "variant", None))
         for summary in summarize(scores):
             spread[summary.method].append(summary.mean_crda)
     return spread
@@ -160,6 +163,7 @@ def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | 
 
 def register(subparsers) -> None:
     from agbot_lite.rows.benchmark import METHODS
+    from agbot_lite.rows.variants import STRESS_VARIANT_NAMES
 
     parser = subparsers.add_parser(
         "crbd-eval", help="score crop-row detectors (CRDA, IoU, ms/frame) on a CRBD folder"
@@ -185,4 +189,8 @@ def register(subparsers) -> None:
     parser.add_argument("--seeds", type=integer(minimum=1), default=1,
                         help="also score carolif/carolif-curved with this many RANSAC seeds and "
                              "print the mean CRDA's spread (default 1: seed 0 only)")
+    parser.add_argument("--variant", choices=STRESS_VARIANT_NAMES, default=None,
+                        help="score every image as seen by another camera (zoom, horizon "
+                             "shift, heading, mirror, exposure; the ground truth moved with "
+                             "it): the camera-variant stress test, see docs/rows.md")
     parser.set_defaults(func=run)
