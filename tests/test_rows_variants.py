@@ -249,3 +249,10 @@ def test_evaluate_folder_scores_the_variant_frame(tmp_path):
         evaluate_folder(root, None, ["sliding"], variant="fisheye")
     with pytest.raises(TypeError, match="variant must be"):
         evaluate_folder(root, None, ["sliding"], variant=1.2)
+
+
+def test_padding_is_soil_even_where_plants_cover_most_of_the_frame():
+    image, truth = row_field(spacing=40, row_width=28)  # 70 % of the pixels are leaves
+    fill = np.array(transform_image(image, zoom(0.8))[5, 5], float)
+    exg = 2 * fill[1] - fill[0] - fill[2]
+    assert exg < 10 and np.abs(fill - [125, 95, 70]).max() < 15  # the soil's colour

@@ -15,8 +15,9 @@ truth with it, so a detector can be scored on "the same field seen by another ca
   (exposure, contrast, white balance); the truth does not move.
 
 Every variant keeps the 320x240 frame (the CRBD settings assume it).  Pixels that come from
-outside the original image are filled with the image's per-channel median (mostly soil), not
-black, so the border does not look like a strong edge.
+outside the original image are filled with the image's soil colour (:func:`soil_colour`), not
+black, so the border does not look like a strong edge, nor green on fields mostly covered
+by plants.
 
 **Ground truth.** CRBD's ``.crp`` form (:class:`~agbot_lite.datasets.crbd.CropRowTruth`) puts
 crop row ``k`` at column ``W/2 + c(y) + k d(y)`` in every image row ``y`` from the first row
@@ -222,15 +223,25 @@ def _check_image(image: np.ndarray) -> np.ndarray:
     return image
 
 
+def soil_colour(image: np.ndarray) -> tuple[float, float, float]:
+    """Per-channel median RGB of the least green quarter of ``image`` (H, W, 3) uint8 (excess
+    green ``2G - R - B`` up to its 25th percentile): the fill of pixels from outside the
+    frame.  The median of the whole image would be green on fields mostly covered by plants."""
+    pixels = _check_image(image).reshape(-1, 3).astype(float)
+    exg = 2 * pixels[:, 1] - pixels[:, 0] - pixels[:, 2]
+    soil = pixels[exg <= np.percentile(exg, 25)]
+    return tuple(float(v) for v in np.median(soil, axis=0))
+
+
 def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
     """``image`` (H, W, 3) uint8 RGB as seen by ``variant``'s camera, same size and dtype.
 
-    Geometric part: :func:`cv2.warpAffine` (bilinear), outside pixels the image's per-channel
-    median; then the photometric part, clipped to 0-255."""
+    Geometric part: :func:`cv2.warpAffine` (bilinear), outside pixels :func:`soil_colour`;
+    then the photometric part, clipped to 0-255."""
     image = _check_image(image)
     out = image
     if variant.geometric:
-        fill = tuple(float(v) for v in np.median(image.reshape(-1, 3), axis=0))
+        fill = soil_colour(image)
         h, w = image.shape[:2]
         out = cv2.warpAffine(image, variant.matrix, (w, h), flags=cv2.INTER_LINEAR,
                              borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
