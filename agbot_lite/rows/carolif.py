@@ -57,7 +57,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agbot_lite.rows.base import Detection, RowCurve, rows_to_columns, sort_rows
+from agbot_lite.rows.base import Detection, RowCurve, sort_rows
 from agbot_lite.rows.frontend import (
     FRONT_END_RULES,
     check_params,
@@ -404,13 +404,11 @@ def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool
     at the bottom: impossible for rows on flat ground seen from above (they converge towards
     the horizon, above the rows), so such rows are a wrong pattern.  Up to 5 % of the mean
     spacing is allowed, the wobble :func:`agbot_lite.rows.joint.check_rows` allows (rows
-    seen straight from above are parallel)."""
-    cols = rows_to_columns(rows, height, width)
-    ok = np.flatnonzero(np.isfinite(cols).all(axis=1))
-    if len(ok) < 2:
-        return False
-    d = np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0
-    return bool(d[0] - d[-1] > 0.05 * float(d.mean()))
+    seen straight from above are parallel).  :func:`agbot_lite.rows.plausible.
+    spacing_grows_upward`."""
+    from agbot_lite.rows.plausible import spacing_grows_upward
+
+    return spacing_grows_upward(rows, (height, width))
 
 
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
@@ -589,6 +587,11 @@ class Carolif:
         never retries; the curved CRBD setting retries below 0.1 with half the row
         distance and cluster size (chosen by cross-validation, docs/rows.md).  A frame
         that retries costs about twice the time (on crbd-dev 5 % of the frames).
+    plausible_selection:
+        With ``hypotheses > 1``, choose only among the seeds whose rows' spacing does not
+        grow towards the image top (rows on flat ground converge towards the horizon; see
+        :func:`agbot_lite.rows.plausible.plausible_best`), unless no seed's rows pass.
+        Off by default (docs/rows.md, "generalise").
     """
 
     def __init__(
@@ -631,6 +634,7 @@ class Carolif:
         alias_check: bool = False,
         retry_below: float = 0.0,
         retry_scale: float = 0.5,
+        plausible_selection: bool = False,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -669,6 +673,7 @@ class Carolif:
         self.alias_check = alias_check
         self.retry_below = retry_below
         self.retry_scale = retry_scale
+        self.plausible_selection = plausible_selection
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -709,6 +714,7 @@ class Carolif:
         "alias_check": flag(),
         "retry_below": number(0, 1),
         "retry_scale": number(0, 1, lo_open=True, hi_open=True),
+        "plausible_selection": flag(),
     }
 
     def _check_params(self) -> None:
@@ -910,6 +916,10 @@ class Carolif:
                       else candidate[4] for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         best = int(np.argmax(scores or [0.0]))
+        if self.plausible_selection and scores:  # no seed whose spacing grows upwards
+            from agbot_lite.rows.plausible import plausible_best
+
+            best = plausible_best(scores, [c[2] for c in candidates], rgb.shape[:2])
         kept, rejected, image_rows, seed_rows, known = candidates[best]
         bottom = float(rgb.shape[0] - 1)
         confidence = scores[best] if scores else known  # of image_rows, unless replaced below

@@ -1,0 +1,75 @@
+"""Which detected rows a camera looking down at flat ground can see (rows.plausible).
+
+Rows that are parallel on the ground converge towards the horizon, which lies above them,
+so in every image their spacing shrinks (or, seen straight from above, stays) from the
+bottom of the image to the top.  Rows whose spacing *grows* towards the top are a wrong
+pattern: on zoomed-in CRBD frames (the camera-variant stress test, docs/rows.md,
+"generalise") seeds lock onto rows that diverge towards the horizon, 1.1-1.2 times as far
+apart at the top as at the bottom, while the annotated rows there are a quarter as far apart.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agbot_lite.rows.base import RowCurve, rows_to_columns
+
+#: Spacing growth towards the top that still counts as parallel (fraction of the mean
+#: spacing; the wobble :func:`agbot_lite.rows.joint.check_rows` allows).
+GROWTH_TOLERANCE = 0.05
+
+
+def spacing_grows_upward(rows: list[RowCurve], shape: tuple[int, int],
+                         tolerance: float = GROWTH_TOLERANCE) -> bool:
+    """Whether the three central rows (:func:`~agbot_lite.rows.base.rows_to_columns`) are
+    further apart in their top image row than in their bottom one by more than
+    ``tolerance`` times their mean spacing.  ``shape``: image (height, width) in pixels.
+    False for fewer than two rows or fewer than two image rows where all three are defined
+    (nothing to judge)."""
+    height, width = (int(v) for v in shape[:2])
+    if not (np.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
+    if len(rows) < 2:
+        return False
+    cols = rows_to_columns(rows, height, width)
+    ok = np.flatnonzero(np.isfinite(cols).all(axis=1))
+    if len(ok) < 2:
+        return False
+    d = np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0
+    return bool(d[0] - d[-1] > tolerance * float(d.mean()))
+
+
+def rows_cross(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
+    """Whether two of the three central rows (:func:`~agbot_lite.rows.base.rows_to_columns`)
+    meet or swap sides in some image row where all three are defined: parallel ground rows
+    never cross below the horizon.  ``shape``: image (height, width) in pixels."""
+    height, width = (int(v) for v in shape[:2])
+    if len(rows) < 2:
+        return False
+    cols = rows_to_columns(rows, height, width)
+    cols = cols[np.isfinite(cols).all(axis=1)]
+    if len(cols) < 2:
+        return False
+    gaps = np.diff(cols, axis=1)  # (n, 2): left gap, right gap per image row
+    sign = np.sign(gaps[-1])  # the order at the bottom
+    return bool(np.any(gaps * sign <= 0))
+
+
+def plausible(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
+    """Neither :func:`spacing_grows_upward` nor :func:`rows_cross`."""
+    return not (spacing_grows_upward(rows, shape) or rows_cross(rows, shape))
+
+
+def plausible_best(scores: list[float], candidates: list[list[RowCurve]],
+                   shape: tuple[int, int]) -> int:
+    """Index of the highest of ``scores`` among the ``candidates`` (one list of rows each)
+    that are :func:`plausible` (rows that neither cross nor grow apart towards the top); the
+    highest of all when none passes.  Ties go to the first, as ``numpy.argmax``."""
+    if len(scores) != len(candidates) or not scores:
+        raise ValueError(f"scores and candidates must be non-empty and of one length, got "
+                         f"{len(scores)} and {len(candidates)}")
+    values = np.asarray(scores, dtype=float)
+    ok = np.array([plausible(rows, shape) for rows in candidates])
+    if not ok.any():
+        return int(np.argmax(values))
+    return int(np.argmax(np.where(ok, values, -np.inf)))

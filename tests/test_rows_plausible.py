@@ -1,0 +1,89 @@
+"""rows.plausible: rows whose spacing grows towards the top are not chosen."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.base import RowCurve
+from agbot_lite.rows.plausible import (
+    plausible,
+    plausible_best,
+    rows_cross,
+    spacing_grows_upward,
+)
+
+
+def fan(bottom_spacing: float, top_spacing: float, centre: float = 160.0) -> list[RowCurve]:
+    """Three straight rows over image rows 0..239, ``bottom_spacing`` apart at row 239 and
+    ``top_spacing`` apart at row 0."""
+    rows = []
+    for k in (-1, 0, 1):
+        x0, x1 = centre + k * top_spacing, centre + k * bottom_spacing
+        rows.append(RowCurve(np.array([(x1 - x0) / 239.0, x0]), 0.0, 239.0, 100))
+    return rows
+
+
+def test_converging_and_parallel_rows_pass_diverging_rows_do_not():
+    shape = (240, 320)
+    assert not spacing_grows_upward(fan(80, 20), shape)  # towards a horizon above
+    assert not spacing_grows_upward(fan(60, 62), shape)  # parallel, within 5 %
+    assert spacing_grows_upward(fan(60, 70), shape)  # diverging towards the top
+    assert not spacing_grows_upward(fan(60, 70)[:1], shape)  # one row: nothing to judge
+    assert not spacing_grows_upward(fan(60, 70), shape, tolerance=0.3)
+
+
+def test_the_best_plausible_seed_is_chosen_unless_none_is():
+    shape = (240, 320)
+    good, bad = fan(80, 20), fan(60, 75)
+    assert plausible_best([0.3, 0.2, 0.25], [bad, good, good], shape) == 2
+    assert plausible_best([0.3, 0.2], [bad, bad], shape) == 0  # none passes: plain argmax
+    assert plausible_best([0.2, 0.2], [good, good], shape) == 0  # ties: the first
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="scores and candidates"):
+        plausible_best([0.1], [], (240, 320))
+    with pytest.raises(ValueError, match="scores and candidates"):
+        plausible_best([], [], (240, 320))
+    with pytest.raises(ValueError, match="tolerance"):
+        spacing_grows_upward(fan(80, 20), (240, 320), tolerance=float("nan"))
+
+
+def test_carolif_plausible_selection_flag_is_checked():
+    from agbot_lite.rows.carolif import Carolif
+
+    with pytest.raises(ValueError, match="plausible_selection"):
+        Carolif(plausible_selection="yes")
+    assert Carolif(plausible_selection=True).plausible_selection is True
+
+
+def test_crossing_rows_are_implausible():
+    shape = (240, 320)
+    crossing = fan(60, -20)  # the outer rows swap sides above the image's middle
+    assert rows_cross(crossing, shape) and not plausible(crossing, shape)
+    assert not rows_cross(fan(80, 20), shape) and plausible(fan(80, 20), shape)
+    assert not rows_cross(fan(80, 20)[:1], shape)
+    assert plausible_best([0.5, 0.1], [crossing, fan(80, 20)], shape) == 1
+
+
+def test_detect_skips_an_implausible_winner(monkeypatch):
+    """With three seeds whose rows are given (the diverging ones score highest), the flag
+    makes ``detect`` return the plausible seed's rows; without it the diverging ones."""
+    from agbot_lite.rows.carolif import Carolif
+    from agbot_lite.rows.synthetic import row_field
+
+    image, _ = row_field(spacing=60)
+    good, bad = fan(80, 20), fan(60, 75)
+    by_seed = {0: (bad, 0.4), 1: (good, 0.3), 2: (bad, 0.35)}
+
+    def fake(self, clusters, rgb, homography, follow, weights, seed, timings, sums=None):
+        rows, score = by_seed[seed - self.random_state]
+        return [], [], list(rows), (), score
+
+    monkeypatch.setattr(Carolif, "_rows_from_clusters", fake)
+    chosen = Carolif(hypotheses=3, plausible_selection=True).detect(image)
+    plain = Carolif(hypotheses=3).detect(image)
+    assert chosen.confidence == pytest.approx(0.3) and plain.confidence == pytest.approx(0.4)
+    assert not spacing_grows_upward(list(chosen.rows), (240, 320))
+    assert spacing_grows_upward(list(plain.rows), (240, 320))
