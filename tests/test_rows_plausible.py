@@ -7,6 +7,7 @@ import pytest
 
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.plausible import (
+    ground_spacing_grows,
     plausible,
     plausible_best,
     rows_cross,
@@ -60,7 +61,8 @@ def test_carolif_plausible_selection_flag_is_checked():
 
 def test_crossing_rows_are_implausible():
     shape = (240, 320)
-    crossing = fan(60, -20)  # the outer rows swap sides above the image's middle
+    crossing = fan(60, 20)  # rows -1 and 0 cross at mid-height, row 1 does not
+    crossing[0] = RowCurve(np.array([-80 / 239, 180.0]), 0.0, 239.0)  # x 180 top, 100 bottom
     assert rows_cross(crossing, shape) and not plausible(crossing, shape)
     assert not rows_cross(fan(80, 20), shape) and plausible(fan(80, 20), shape)
     assert not rows_cross(fan(80, 20)[:1], shape)
@@ -87,3 +89,17 @@ def test_detect_skips_an_implausible_winner(monkeypatch):
     assert chosen.confidence == pytest.approx(0.3) and plain.confidence == pytest.approx(0.4)
     assert not spacing_grows_upward(list(chosen.rows), (240, 320))
     assert spacing_grows_upward(list(plain.rows), (240, 320))
+
+
+def test_rows_meeting_at_a_vanishing_point_inside_the_frame_are_plausible():
+    """A horizon inside the image (e.g. a zoomed-out camera): the rows meet at image row 130
+    and swap sides above it; that is not a crossing, and the spacing above is not ground."""
+    shape = (240, 320)
+    rows = []
+    for k in (-1, 0, 1):  # x = 160 + k * 60 * (y - 130) / 109
+        rows.append(RowCurve(np.array([k * 60 / 109, 160 - k * 60 * 130 / 109]), 0.0, 239.0))
+    assert plausible(rows, shape) and not rows_cross(rows, shape)
+    assert not ground_spacing_grows(rows, shape)
+    assert spacing_grows_upward(rows, shape)  # the top-against-bottom rule misfires here
+    with pytest.raises(ValueError, match="tolerance"):
+        ground_spacing_grows(rows, shape, tolerance=-1)

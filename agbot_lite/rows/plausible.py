@@ -39,25 +39,66 @@ def spacing_grows_upward(rows: list[RowCurve], shape: tuple[int, int],
     return bool(d[0] - d[-1] > tolerance * float(d.mean()))
 
 
-def rows_cross(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
-    """Whether two of the three central rows (:func:`~agbot_lite.rows.base.rows_to_columns`)
-    meet or swap sides in some image row where all three are defined: parallel ground rows
-    never cross below the horizon.  ``shape``: image (height, width) in pixels."""
+#: At the first image row (from the bottom) where one of the two gaps between the three
+#: central rows closes, the other must be below this fraction of its bottom width: rows
+#: through one vanishing point close both gaps there together.
+VANISHING_FRACTION = 0.25
+
+
+def _gaps(rows: list[RowCurve], shape: tuple[int, int]) -> np.ndarray | None:
+    """(n, 2) left and right gaps between the three central rows, bottom row first, signed so
+    that both are positive at the bottom; None when there is nothing to judge."""
     height, width = (int(v) for v in shape[:2])
     if len(rows) < 2:
-        return False
+        return None
     cols = rows_to_columns(rows, height, width)
-    cols = cols[np.isfinite(cols).all(axis=1)]
+    cols = cols[np.isfinite(cols).all(axis=1)][::-1]
     if len(cols) < 2:
+        return None
+    gaps = np.diff(cols, axis=1)
+    return gaps * np.where(gaps[0] < 0, -1.0, 1.0)
+
+
+def rows_cross(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
+    """Whether two of the three central rows (:func:`~agbot_lite.rows.base.rows_to_columns`)
+    cross where the third does not: going up from the bottom, at the first image row where
+    one gap between them closes the other is still wider than :data:`VANISHING_FRACTION` of
+    its width at the bottom.  Rows meeting at one vanishing point (inside the frame when
+    the horizon is) close both gaps together and pass.  ``shape``: (height, width) pixels."""
+    gaps = _gaps(rows, shape)
+    if gaps is None:
         return False
-    gaps = np.diff(cols, axis=1)  # (n, 2): left gap, right gap per image row
-    sign = np.sign(gaps[-1])  # the order at the bottom
-    return bool(np.any(gaps * sign <= 0))
+    closed = np.flatnonzero((gaps <= 0).any(axis=1))
+    if not closed.size:
+        return False
+    i = int(closed[0])
+    return bool(np.any(gaps[i] > VANISHING_FRACTION * gaps[0]))
+
+
+def ground_spacing_grows(rows: list[RowCurve], shape: tuple[int, int],
+                         tolerance: float = GROWTH_TOLERANCE) -> bool:
+    """Whether the three central rows' mean gap rises above its bottom value by more than
+    ``tolerance`` times the bottom value anywhere below the image row where a gap first
+    closes (the vanishing point; above it there is no ground).  ``shape``: (height, width)
+    pixels.  Unlike :func:`spacing_grows_upward` (top against bottom image row only) it
+    holds for frames whose horizon lies inside the image."""
+    if not (np.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
+    gaps = _gaps(rows, shape)
+    if gaps is None:
+        return False
+    closed = np.flatnonzero((gaps <= 0).any(axis=1))
+    ground = gaps[: int(closed[0])] if closed.size else gaps
+    if len(ground) < 2:
+        return False
+    mean = ground.mean(axis=1)
+    return bool(mean.max() > (1.0 + tolerance) * mean[0])
 
 
 def plausible(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
-    """Neither :func:`spacing_grows_upward` nor :func:`rows_cross`."""
-    return not (spacing_grows_upward(rows, shape) or rows_cross(rows, shape))
+    """Neither :func:`ground_spacing_grows` nor :func:`rows_cross`: rows a camera above flat
+    ground can see."""
+    return not (ground_spacing_grows(rows, shape) or rows_cross(rows, shape))
 
 
 def plausible_best(scores: list[float], candidates: list[list[RowCurve]],
