@@ -103,3 +103,10 @@ def test_rows_meeting_at_a_vanishing_point_inside_the_frame_are_plausible():
     assert spacing_grows_upward(rows, shape)  # the top-against-bottom rule misfires here
     with pytest.raises(ValueError, match="tolerance"):
         ground_spacing_grows(rows, shape, tolerance=-1)
+
+
+def test_the_curved_crbd_setting_selects_plausible_rows():
+    from agbot_lite.rows.benchmark import make_detector
+
+    assert make_detector("carolif-curved").plausible_selection is True
+    assert make_detector("carolif").plausible_selection is False  # one seed: no selection

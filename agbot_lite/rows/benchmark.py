@@ -39,7 +39,10 @@ METHOD_SETTINGS: dict[str, dict] = {
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
                        "subsample": "grid", "hypotheses": 3, "geometry_fallback": True,
                        "perspective": True, "alias_check": True,
-                       "retry_below": 0.1},
+                       "retry_below": 0.1,
+                       # the camera-variant stress test (docs/rows.md, "generalise"): no change
+                       # on crbd-dev itself, rows that cross or diverge no longer win elsewhere
+                       "plausible_selection": True},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},
