@@ -256,3 +256,36 @@ def test_padding_is_soil_even_where_plants_cover_most_of_the_frame():
     fill = np.array(transform_image(image, zoom(0.8))[5, 5], float)
     exg = 2 * fill[1] - fill[0] - fill[2]
     assert exg < 10 and np.abs(fill - [125, 95, 70]).max() < 15  # the soil's colour
+
+
+def test_stress_test_averages_seeds_per_variant(tmp_path):
+    import cv2
+
+    from agbot_lite.datasets.crbd import write_crp
+    from agbot_lite.rows.benchmark import evaluate_folder, stress_test
+
+    root = tmp_path / "data"
+    for sub in ("images", "gt"):
+        (root / sub).mkdir(parents=True)
+    for k in range(2):
+        image, truth = row_field(spacing=70.0, offset=5.0 * k, tilt=0.05, weeds=10, seed=k)
+        cv2.imwrite(str(root / "images" / f"crop_row_{k:03d}.png"),
+                    cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        write_crp(truth, root / "gt" / f"crop_row_{k:03d}.crp")
+    result = stress_test(root, methods=["sliding"], variants=[zoom(1.2), mirror()],
+                         seeds=(0, 10))
+    assert [(r.variant, r.method) for r in result] == [
+        ("original", "sliding"), ("zoom-1.2", "sliding"), ("mirror", "sliding")]
+    plain = evaluate_folder(root, None, ["sliding"], variant=zoom(1.2))
+    assert result[1].names == ("crop_row_000", "crop_row_001")
+    # sliding windows do not depend on the seed: the seed average is the single run
+    np.testing.assert_allclose(result[1].per_image, [s.crda for s in plain])
+    assert result[1].mean_crda == pytest.approx(np.mean([s.crda for s in plain]))
+    assert result[1].below == int(sum(s.crda < 0.5 for s in plain))
+    seeded = stress_test(root, methods=["carolif"], variants=[mirror()], seeds=(0, 10))
+    runs = [[s.crda for s in evaluate_folder(root, None, ["carolif"], variant=mirror(),
+                                             settings={"random_state": seed})]
+            for seed in (0, 10)]
+    np.testing.assert_allclose(seeded[1].per_image, np.mean(runs, axis=0))
+    with pytest.raises(ValueError, match="seeds"):
+        stress_test(root, methods=["sliding"], seeds=())

@@ -19,6 +19,8 @@ from agbot_lite.datasets.crbd import CRBDItem, iter_crbd, write_tmg
 from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
 
 METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
+#: Methods whose result depends on ``random_state`` (RANSAC's samples).
+SEEDED_METHODS = ("carolif", "carolif-curved")
 
 #: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
 CRBD_BOUNDARY = [[80, 80], [240, 80], [320, 239], [0, 239]]
@@ -374,3 +376,78 @@ def cross_validate(
     return CrossValidation(float(held_out.mean()), float(table[best_all].mean()),
                            names[best_all], tuple(chosen), held_out,
                            int((held_out < threshold).sum()))
+
+
+@dataclass(frozen=True)
+class VariantScore:
+    """One method on one camera variant of a folder (:func:`stress_test`).
+
+    Attributes
+    ----------
+    variant : str
+        The variant's name ("original" for the images as they are).
+    method : str
+        The method.
+    mean_crda : float
+        Mean over the images of the seed-averaged CRDA.
+    below : int
+        Images whose seed-averaged CRDA is below 0.5.
+    names : tuple of str
+        The images, in the order of ``per_image``.
+    per_image : numpy.ndarray
+        (n_images,) seed-averaged CRDA per image.
+    """
+
+    variant: str
+    method: str
+    mean_crda: float
+    below: int
+    names: tuple[str, ...]
+    per_image: np.ndarray
+
+
+def stress_test(
+    images: str | Path,
+    gt: str | Path | None = None,
+    methods: Iterable[str] = ("carolif", "carolif-curved"),
+    *,
+    variants=None,
+    seeds: Iterable[int] = (0, 10, 20),
+    tmgem: str | Path | None = None,
+    n_jobs: int = 1,
+) -> list[VariantScore]:
+    """The camera-variant stress test: ``methods`` on the images as they are and on every
+    variant (default :func:`~agbot_lite.rows.variants.stress_variants`), per-image CRDA
+    averaged over the RANSAC ``seeds`` (``random_state`` of :data:`SEEDED_METHODS`; the
+    other methods are scored once, 'tmgem' with its published rows carried into each
+    variant's frame).  One :class:`VariantScore` per
+    (variant, method), the original first.  ``images``, ``gt``, ``tmgem``, ``n_jobs`` as in
+    :func:`evaluate_folder`.  Takes ``(1 + len(variants)) * len(seeds)`` runs of every
+    detector over the folder (docs/rows.md, "generalise")."""
+    from agbot_lite.rows.variants import stress_variants
+
+    seeds = [int(s) for s in seeds]
+    if not seeds or any(s < 0 for s in seeds):
+        raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {seeds!r}")
+    methods = list(methods)
+    conditions = [None, *(stress_variants() if variants is None else variants)]
+    out = []
+    for variant in conditions:
+        per_method: dict[str, list[dict[str, float]]] = {m: [] for m in methods}
+        seeded = [m for m in methods if m in SEEDED_METHODS]
+        runs = [(seeded, {"random_state": seed}) for seed in seeds] if seeded else []
+        unseeded = [m for m in methods if m not in SEEDED_METHODS]
+        if unseeded:  # no RANSAC: one run
+            runs.append((unseeded, None))
+        for run, settings in runs:
+            scores = evaluate_folder(images, gt, run, tmgem=tmgem, n_jobs=n_jobs,
+                                     settings=settings, variant=variant)
+            for m in run:
+                per_method[m].append({s.name: s.crda for s in scores if s.method == m})
+        for m in methods:
+            names = tuple(per_method[m][0])
+            table = np.array([[run[n] for n in names] for run in per_method[m]]).mean(axis=0)
+            name = "original" if variant is None else getattr(variant, "name", str(variant))
+            out.append(VariantScore(name, m, float(table.mean()), int((table < 0.5).sum()),
+                                    names, table))
+    return out
