@@ -59,6 +59,26 @@ def _gaps(rows: list[RowCurve], shape: tuple[int, int]) -> np.ndarray | None:
     return gaps * np.where(gaps[0] < 0, -1.0, 1.0)
 
 
+def _closes(gaps: np.ndarray) -> int | None:
+    """Index (from the bottom) of the first image row where a gap closes, or None."""
+    closed = np.flatnonzero((gaps <= 0).any(axis=1))
+    return int(closed[0]) if closed.size else None
+
+
+def _crossing(gaps: np.ndarray) -> bool:
+    i = _closes(gaps)
+    return i is not None and bool(np.any(gaps[i] > VANISHING_FRACTION * gaps[0]))
+
+
+def _growing(gaps: np.ndarray, tolerance: float) -> bool:
+    i = _closes(gaps)
+    ground = gaps if i is None else gaps[:i]
+    if len(ground) < 2:
+        return False
+    mean = ground.mean(axis=1)
+    return bool(mean.max() > (1.0 + tolerance) * mean[0])
+
+
 def rows_cross(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
     """Whether two of the three central rows (:func:`~agbot_lite.rows.base.rows_to_columns`)
     cross where the third does not: going up from the bottom, at the first image row where
@@ -66,13 +86,7 @@ def rows_cross(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
     its width at the bottom.  Rows meeting at one vanishing point (inside the frame when
     the horizon is) close both gaps together and pass.  ``shape``: (height, width) pixels."""
     gaps = _gaps(rows, shape)
-    if gaps is None:
-        return False
-    closed = np.flatnonzero((gaps <= 0).any(axis=1))
-    if not closed.size:
-        return False
-    i = int(closed[0])
-    return bool(np.any(gaps[i] > VANISHING_FRACTION * gaps[0]))
+    return gaps is not None and _crossing(gaps)
 
 
 def ground_spacing_grows(rows: list[RowCurve], shape: tuple[int, int],
@@ -85,20 +99,14 @@ def ground_spacing_grows(rows: list[RowCurve], shape: tuple[int, int],
     if not (np.isfinite(tolerance) and tolerance >= 0):
         raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
     gaps = _gaps(rows, shape)
-    if gaps is None:
-        return False
-    closed = np.flatnonzero((gaps <= 0).any(axis=1))
-    ground = gaps[: int(closed[0])] if closed.size else gaps
-    if len(ground) < 2:
-        return False
-    mean = ground.mean(axis=1)
-    return bool(mean.max() > (1.0 + tolerance) * mean[0])
+    return gaps is not None and _growing(gaps, tolerance)
 
 
 def plausible(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
     """Neither :func:`ground_spacing_grows` nor :func:`rows_cross`: rows a camera above flat
-    ground can see."""
-    return not (ground_spacing_grows(rows, shape) or rows_cross(rows, shape))
+    ground can see (the rows' columns are computed once)."""
+    gaps = _gaps(rows, shape)
+    return gaps is None or not (_growing(gaps, GROWTH_TOLERANCE) or _crossing(gaps))
 
 
 def plausible_best(scores: list[float], candidates: list[list[RowCurve]],
@@ -110,7 +118,8 @@ def plausible_best(scores: list[float], candidates: list[list[RowCurve]],
         raise ValueError(f"scores and candidates must be non-empty and of one length, got "
                          f"{len(scores)} and {len(candidates)}")
     values = np.asarray(scores, dtype=float)
-    ok = np.array([plausible(rows, shape) for rows in candidates])
-    if not ok.any():
-        return int(np.argmax(values))
-    return int(np.argmax(np.where(ok, values, -np.inf)))
+    order = np.argsort(-values, kind="stable")  # best first, ties in their order
+    for i in order:  # usually the best passes: one look at its rows
+        if plausible(candidates[i], shape):
+            return int(i)
+    return int(order[0])
