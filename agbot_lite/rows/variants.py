@@ -24,8 +24,8 @@ crop row ``k`` at column ``W/2 + c(y) + k d(y)`` in every image row ``y`` from t
 with visible crops down to the bottom.  :func:`transform_truth` maps the truth's rows
 ``k = -5..5`` point by point (each image row of each crop row), reads every mapped row off
 at the new integer image rows (linear interpolation along the mapped curve) and fits
-``c', d'`` per new image row by least squares over ``k = -2..2``.  Zoom, shift and mirror
-keep image rows horizontal, so equally spaced rows stay equally spaced and the fit is exact
+``c', d'`` per new image row by least squares over ``k = -2..2``.  Zoom, shift, shear and
+mirror keep image rows horizontal, so equally spaced rows stay equally spaced and the fit is exact
 (to rounding).  A roll tilts the image rows against the ground, and rows at different depths
 along one new image row are no longer equally spaced; :func:`truth_fit_error` reports how
 far the fitted rows are from the mapped ones (on crbd-dev with 5 degrees: 3-14 % of the
