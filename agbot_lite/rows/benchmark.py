@@ -19,6 +19,8 @@ from agbot_lite.datasets.crbd import CRBDItem, iter_crbd, write_tmg
 from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
 
 METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
+#: Methods whose result depends on ``random_state`` (RANSAC's samples).
+SEEDED_METHODS = ("carolif", "carolif-curved")
 
 #: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
 CRBD_BOUNDARY = [[80, 80], [240, 80], [320, 239], [0, 239]]
@@ -47,7 +49,10 @@ METHOD_SETTINGS: dict[str, dict] = {
                        # equal to an earlier one not refined again, a coarse-to-fine bend
                        # search (docs/rows.md, "curved-speed")
                        "stop_moved": 0.15, "stop_confidence": 0.4, "same_rows": 0.02,
-                       "stop_on_same": True, "bend_stride": (4, 2)},
+                       "stop_on_same": True, "bend_stride": (4, 2),
+                       # the camera-variant stress test (docs/rows.md, "generalise"): no change
+                       # on crbd-dev itself, rows that cross or diverge no longer win elsewhere
+                       "plausible_selection": True},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},
@@ -120,13 +125,17 @@ def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
     return out
 
 
-def _score_item(item: CRBDItem, methods: list[str], detectors: dict):
-    """Scores of every method on one image, its columns per method, and whether a .tmg
-    result was missing (one unit of work for joblib: no shared state, no file written)."""
+def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=None):
+    """Scores of every method on one image (seen through ``variant``'s camera, if given),
+    its columns per method, and whether a .tmg result was missing (one unit of work for
+    joblib: no shared state, no file written)."""
     from agbot_lite.datasets.crbd import read_tmg
+    from agbot_lite.rows.variants import apply_variant, transform_columns
 
     image = item.load_image()
     truth = item.load_truth(image.shape)
+    if variant is not None:
+        image, truth = apply_variant(image, truth, variant)
     scores, columns, missing = [], {}, False
     for m in methods:
         if m == "tmgem":
@@ -134,6 +143,8 @@ def _score_item(item: CRBDItem, methods: list[str], detectors: dict):
                 missing = True
                 continue
             cols, ms, n = read_tmg(item.tmg_path, truth.height), float("nan"), 3
+            if variant is not None:  # the published rows carried into the variant's frame
+                cols = transform_columns(cols, variant)
         else:
             t0 = time.perf_counter()
             result = detectors[m].detect(image)
@@ -158,6 +169,7 @@ def evaluate_folder(
     on_missing: Callable[[CRBDItem], None] | None = None,
     settings: dict | None = None,
     n_jobs: int = 1,
+    variant=None,
 ) -> list[ImageScore]:
     """Score ``methods`` on every image of a CRBD-format folder.
 
@@ -169,13 +181,26 @@ def evaluate_folder(
     ``n_jobs`` images are scored at once by :class:`joblib.Parallel` (1: in this process;
     -1: every core; the active ``joblib.parallel_config`` backend, e.g. dask or ray, is
     used); the scores do not depend on it, only ``ms`` does (processes share the cores).
+    ``variant`` (a :class:`~agbot_lite.rows.variants.Variant` or the name of one of
+    :func:`~agbot_lite.rows.variants.stress_variants`) scores every image as seen by that
+    camera, its ground truth moved with it (the camera-variant stress test); ``save_tmg``
+    then holds rows in the variant's frame.  'tmgem' has no run on a variant: its published
+    rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
+    transform_columns`), what a detector that sees every camera alike would score.
     """
     from joblib import Parallel, delayed
+
+    from agbot_lite.rows.variants import Variant, variant_by_name
 
     methods = list(methods)
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    if isinstance(variant, str):
+        variant = variant_by_name(variant)
+    elif variant is not None and not isinstance(variant, Variant):
+        raise TypeError(f"variant must be a Variant, a variant name or None, got "
+                        f"{type(variant).__name__}")
     if save_tmg is not None:  # before any scoring: nothing is replaced unasked
         check_tmg_folder(save_tmg, overwrite=overwrite)
     items = list(iter_crbd(images, gt, tmgem))
@@ -189,7 +214,7 @@ def evaluate_folder(
                 on_missing(item)
         else:
             scored.append(item)
-    tasks = (delayed(_score_item)(item, methods, detectors)
+    tasks = (delayed(_score_item)(item, methods, detectors, variant)
              for item in (progress(scored) if progress else scored))
     scores: list[ImageScore] = []
     results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
@@ -359,3 +384,78 @@ def cross_validate(
     return CrossValidation(float(held_out.mean()), float(table[best_all].mean()),
                            names[best_all], tuple(chosen), held_out,
                            int((held_out < threshold).sum()))
+
+
+@dataclass(frozen=True)
+class VariantScore:
+    """One method on one camera variant of a folder (:func:`stress_test`).
+
+    Attributes
+    ----------
+    variant : str
+        The variant's name ("original" for the images as they are).
+    method : str
+        The method.
+    mean_crda : float
+        Mean over the images of the seed-averaged CRDA.
+    below : int
+        Images whose seed-averaged CRDA is below 0.5.
+    names : tuple of str
+        The images, in the order of ``per_image``.
+    per_image : numpy.ndarray
+        (n_images,) seed-averaged CRDA per image.
+    """
+
+    variant: str
+    method: str
+    mean_crda: float
+    below: int
+    names: tuple[str, ...]
+    per_image: np.ndarray
+
+
+def stress_test(
+    images: str | Path,
+    gt: str | Path | None = None,
+    methods: Iterable[str] = ("carolif", "carolif-curved"),
+    *,
+    variants=None,
+    seeds: Iterable[int] = (0, 10, 20),
+    tmgem: str | Path | None = None,
+    n_jobs: int = 1,
+) -> list[VariantScore]:
+    """The camera-variant stress test: ``methods`` on the images as they are and on every
+    variant (default :func:`~agbot_lite.rows.variants.stress_variants`), per-image CRDA
+    averaged over the RANSAC ``seeds`` (``random_state`` of :data:`SEEDED_METHODS`; the
+    other methods are scored once, 'tmgem' with its published rows carried into each
+    variant's frame).  One :class:`VariantScore` per
+    (variant, method), the original first.  ``images``, ``gt``, ``tmgem``, ``n_jobs`` as in
+    :func:`evaluate_folder`.  Takes ``(1 + len(variants)) * len(seeds)`` runs of every
+    detector over the folder (docs/rows.md, "generalise")."""
+    from agbot_lite.rows.variants import stress_variants
+
+    seeds = [int(s) for s in seeds]
+    if not seeds or any(s < 0 for s in seeds):
+        raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {seeds!r}")
+    methods = list(methods)
+    conditions = [None, *(stress_variants() if variants is None else variants)]
+    out = []
+    for variant in conditions:
+        per_method: dict[str, list[dict[str, float]]] = {m: [] for m in methods}
+        seeded = [m for m in methods if m in SEEDED_METHODS]
+        runs = [(seeded, {"random_state": seed}) for seed in seeds] if seeded else []
+        unseeded = [m for m in methods if m not in SEEDED_METHODS]
+        if unseeded:  # no RANSAC: one run
+            runs.append((unseeded, None))
+        for run, settings in runs:
+            scores = evaluate_folder(images, gt, run, tmgem=tmgem, n_jobs=n_jobs,
+                                     settings=settings, variant=variant)
+            for m in run:
+                per_method[m].append({s.name: s.crda for s in scores if s.method == m})
+        for m in methods:
+            names = tuple(per_method[m][0])
+            table = np.array([[run[n] for n in names] for run in per_method[m]]).mean(axis=0)
+            name = "original" if variant is None else getattr(variant, "name", str(variant))
+            out.append(VariantScore(name, m, float(table.mean()), int((table < 0.5).sum()),
+                                    names, table))
+    return out

@@ -407,13 +407,11 @@ def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool
     at the bottom: impossible for rows on flat ground seen from above (they converge towards
     the horizon, above the rows), so such rows are a wrong pattern.  Up to 5 % of the mean
     spacing is allowed, the wobble :func:`agbot_lite.rows.joint.check_rows` allows (rows
-    seen straight from above are parallel)."""
-    cols = rows_to_columns(rows, height, width)
-    ok = np.flatnonzero(np.isfinite(cols).all(axis=1))
-    if len(ok) < 2:
-        return False
-    d = np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0
-    return bool(d[0] - d[-1] > 0.05 * float(d.mean()))
+    seen straight from above are parallel).  :func:`agbot_lite.rows.plausible.
+    spacing_grows_upward`."""
+    from agbot_lite.rows.plausible import spacing_grows_upward
+
+    return spacing_grows_upward(rows, (height, width))
 
 
 def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10) -> float:
@@ -659,6 +657,11 @@ class Carolif:
         (sa, sb): the perspective refit's bend search
         (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
         ``sb``-th grid value first (speed); (1, 1) (default) searches the whole grid.
+    plausible_selection:
+        With ``hypotheses > 1``, choose only among the seeds whose rows' spacing does not
+        grow towards the image top (rows on flat ground converge towards the horizon; see
+        :func:`agbot_lite.rows.plausible.plausible_best`), unless no seed's rows pass.
+        Off by default (docs/rows.md, "generalise").
     """
 
     def __init__(
@@ -707,6 +710,7 @@ class Carolif:
         stop_moved: float | None = None,
         stop_on_same: bool = False,
         bend_stride: tuple[int, int] = (1, 1),
+        plausible_selection: bool = False,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -751,6 +755,7 @@ class Carolif:
         self.stop_moved = stop_moved
         self.stop_on_same = stop_on_same
         self.bend_stride = bend_stride
+        self.plausible_selection = plausible_selection
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -798,6 +803,7 @@ class Carolif:
         "stop_on_same": flag(),
         "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
             number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
+        "plausible_selection": flag(),
     }
 
     def _check_params(self) -> None:
@@ -1010,6 +1016,10 @@ class Carolif:
                       else candidate[4] for candidate in candidates]
             timings["select"] = (time.perf_counter() - t_select) * 1e3
         best = int(np.argmax(scores or [0.0]))
+        if self.plausible_selection and scores:  # no seed whose spacing grows upwards
+            from agbot_lite.rows.plausible import plausible_best
+
+            best = plausible_best(scores, [c[2] for c in candidates], rgb.shape[:2])
         kept, rejected, image_rows, seed_rows, known = candidates[best]
         bottom = float(rgb.shape[0] - 1)
         confidence = scores[best] if scores else known  # of image_rows, unless replaced below
