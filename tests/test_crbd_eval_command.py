@@ -237,3 +237,16 @@ def test_crbd_eval_variant_scores_the_moved_truth(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["crbd-eval", "--images", str(tmp_path / "data"), "--variant", "fisheye"])
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_crbd_eval_records_the_variant_and_refuses_it_with_calibrate(tmp_path, capsys):
+    make_folder(tmp_path / "data", n=1, missing_gt=False)
+    out = tmp_path / "r.json"
+    assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding",
+                 "--variant", "mirror", "--json", str(out)]) == 0
+    assert "variant: mirror" in capsys.readouterr().out
+    assert json.loads(out.read_text())["settings"]["variant"] == "mirror"
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding",
+                 "--variant", "mirror", "--calibrate"])
+    err = capsys.readouterr().err
+    assert code != 0 and err.count("error:") == 1 and "--calibrate and --variant" in err

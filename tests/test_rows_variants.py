@@ -289,3 +289,66 @@ def test_stress_test_averages_seeds_per_variant(tmp_path):
     np.testing.assert_allclose(seeded[1].per_image, np.mean(runs, axis=0))
     with pytest.raises(ValueError, match="seeds"):
         stress_test(root, methods=["sliding"], seeds=())
+
+
+def _folder(root, images_truths):
+    import cv2
+
+    from agbot_lite.datasets.crbd import write_crp, write_tmg
+
+    for sub in ("images", "gt", "tmgem"):
+        (root / sub).mkdir(parents=True)
+    for k, (image, truth) in enumerate(images_truths):
+        cv2.imwrite(str(root / "images" / f"crop_row_{k:03d}.png"),
+                    cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        write_crp(truth, root / "gt" / f"crop_row_{k:03d}.crp")
+        write_tmg(tmg(truth), root / "tmgem" / f"crop_row_{k:03d}.tmg")
+    return root
+
+
+def test_a_variant_name_is_built_for_each_image_size(tmp_path):
+    from agbot_lite.rows.benchmark import evaluate_folder, make_detector
+    from agbot_lite.rows.evaluate import rows_to_columns
+
+    # a 640x480 frame: "mirror" must reflect about ITS centre column (the image flipped)
+    image, truth = row_field(480, 640, spacing=120.0, offset=40.0, seed=3)
+    root = _folder(tmp_path / "data", [(image, truth)])
+    score = evaluate_folder(root, None, ["sliding"], variant="mirror")[0].crda
+    flipped = np.ascontiguousarray(image[:, ::-1])
+    result = make_detector("sliding").detect(flipped)
+    expected = crda(rows_to_columns(result.rows, *result.image_shape),
+                    transform_truth(truth, mirror(width=640)))
+    assert score == pytest.approx(expected)
+    np.testing.assert_array_equal(transform_image(image, mirror(width=640)), flipped)
+    # the 320x240 mirror fills the right half with soil: not the flipped frame
+    assert not np.array_equal(transform_image(image, mirror(width=320)), flipped)
+
+
+def test_an_image_the_variant_leaves_without_truth_stops_before_any_output(tmp_path):
+    from agbot_lite.rows.benchmark import evaluate_folder
+
+    image, truth = row_field(seed=1)
+    short = CropRowTruth(truth.offset[-15:], truth.spacing[-15:], 225)  # the last 15 rows only
+    root = _folder(tmp_path / "data", [(image, truth), (image, short)])
+    out = tmp_path / "tmg"
+    with pytest.raises(ValueError, match=r"crop_row_001\.png: variant 'horizon-down-40' leaves"):
+        evaluate_folder(root, None, ["sliding"], variant="horizon-down-40", save_tmg=out)
+    assert not list(out.rglob("*.tmg"))  # nothing written for the first image either
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    ({"variants": "mirror"}, TypeError, "one: 'mirror'"),
+    ({"variants": ["mirror", 3]}, TypeError, "int"),
+    ({"variants": ["fisheye"]}, ValueError, "unknown variant"),
+    ({"seeds": (0.7,)}, ValueError, "seeds"),
+    ({"seeds": (True,)}, ValueError, "seeds"),
+])
+def test_stress_test_refuses_bad_variants_and_seeds_before_any_run(tmp_path, monkeypatch,
+                                                                   kwargs, error, message):
+    from agbot_lite.rows import benchmark
+
+    calls = []
+    monkeypatch.setattr(benchmark, "evaluate_folder", lambda *a, **k: calls.append(a))
+    with pytest.raises(error, match=message):
+        benchmark.stress_test(tmp_path, methods=["sliding"], **kwargs)
+    assert not calls  # refused before the first (original) run

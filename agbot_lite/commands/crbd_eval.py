@@ -61,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     from agbot_lite.rows.benchmark import (
         CRBD_SETTINGS,
         METHOD_SETTINGS,
+        SEEDED_METHODS,
         calibrate_folder,
         evaluate_folder,
         scores_to_json,
@@ -70,6 +71,11 @@ def run(args: argparse.Namespace) -> int:
     methods = args.method or ["carolif"]
     if args.seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    if args.calibrate and getattr(args, "variant", None) is not None:
+        # the calibration would come from the original camera, not the variant's
+        raise ValueError("--calibrate and --variant cannot be combined: --calibrate takes the "
+                         "top view and spacing from the original images' truth, not from the "
+                         "variant's camera")
     check_paths(args, methods)
     missing = []
 
@@ -83,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
     own = {m: {k: v for k, v in METHOD_SETTINGS[m].items() if k not in (overrides or {})}
            for m in methods}
     settings = {"shared": shared, **own}
+    if getattr(args, "variant", None) is not None:  # recorded with the scores and the JSON
+        settings["variant"] = args.variant
     print("settings (same for every image):")
     for key, value in settings.items():
         print(f"  {key}: {value}")
@@ -137,10 +145,6 @@ def run(args: argparse.Namespace) -> int:
     if args.save_tmg is not None:
         print(f".tmg files written to {args.save_tmg}/<method>/")
     return 0
-
-
-#: Methods whose result depends on ``random_state`` (RANSAC's samples).
-SEEDED_METHODS = ("carolif", "carolif-curved")
 
 
 def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | None,

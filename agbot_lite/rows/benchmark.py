@@ -17,6 +17,7 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CRBDItem, iter_crbd, write_tmg
 from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
+from agbot_lite.rows.variants import Variant, transform_truth, variant_by_name
 
 METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
 #: Methods whose result depends on ``random_state`` (RANSAC's samples).
@@ -135,6 +136,7 @@ def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=Non
     image = item.load_image()
     truth = item.load_truth(image.shape)
     if variant is not None:
+        variant = _variant_for(variant, image.shape)
         image, truth = apply_variant(image, truth, variant)
     scores, columns, missing = [], {}, False
     for m in methods:
@@ -157,6 +159,13 @@ def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=Non
     return scores, columns, missing
 
 
+def _variant_for(variant, shape: tuple[int, ...]):
+    """``variant`` for an image of ``shape``: a stress-test name is built for that frame
+    size (its zoom centre, mirror axis ...), a :class:`~agbot_lite.rows.variants.Variant`
+    is used as given."""
+    return variant_by_name(variant, shape[0], shape[1]) if isinstance(variant, str) else variant
+
+
 def evaluate_folder(
     images: str | Path,
     gt: str | Path | None = None,
@@ -169,7 +178,7 @@ def evaluate_folder(
     on_missing: Callable[[CRBDItem], None] | None = None,
     settings: dict | None = None,
     n_jobs: int = 1,
-    variant=None,
+    variant: Variant | str | None = None,
 ) -> list[ImageScore]:
     """Score ``methods`` on every image of a CRBD-format folder.
 
@@ -183,27 +192,36 @@ def evaluate_folder(
     used); the scores do not depend on it, only ``ms`` does (processes share the cores).
     ``variant`` (a :class:`~agbot_lite.rows.variants.Variant` or the name of one of
     :func:`~agbot_lite.rows.variants.stress_variants`) scores every image as seen by that
-    camera, its ground truth moved with it (the camera-variant stress test); ``save_tmg``
-    then holds rows in the variant's frame.  'tmgem' has no run on a variant: its published
-    rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
+    camera, its ground truth moved with it (the camera-variant stress test); a name is built
+    for each image's own size, a ``Variant`` is applied as given.  Every image's truth is
+    moved before the first image is scored, so an image the variant leaves without ground
+    truth stops the run with a ValueError naming it, before any ``.tmg`` is written;
+    ``save_tmg`` then holds rows in the variant's frame.  'tmgem' has no run on a variant:
+    its published rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
     transform_columns`), what a detector that sees every camera alike would score.
     """
     from joblib import Parallel, delayed
-
-    from agbot_lite.rows.variants import Variant, variant_by_name
 
     methods = list(methods)
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
     if isinstance(variant, str):
-        variant = variant_by_name(variant)
+        variant_by_name(variant)  # an unknown name fails here, before anything is read
     elif variant is not None and not isinstance(variant, Variant):
         raise TypeError(f"variant must be a Variant, a variant name or None, got "
                         f"{type(variant).__name__}")
     if save_tmg is not None:  # before any scoring: nothing is replaced unasked
         check_tmg_folder(save_tmg, overwrite=overwrite)
     items = list(iter_crbd(images, gt, tmgem))
+    if variant is not None:  # every truth moved first: a failure names its image, no output yet
+        for item in items:
+            if item.gt_path is not None:
+                shape = item.load_image().shape
+                try:
+                    transform_truth(item.load_truth(shape), _variant_for(variant, shape))
+                except ValueError as err:
+                    raise ValueError(f"{item.image_path.name}: {err}") from None
     detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
     if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
         raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
@@ -419,7 +437,7 @@ def stress_test(
     gt: str | Path | None = None,
     methods: Iterable[str] = ("carolif", "carolif-curved"),
     *,
-    variants=None,
+    variants: Iterable[Variant | str] | None = None,
     seeds: Iterable[int] = (0, 10, 20),
     tmgem: str | Path | None = None,
     n_jobs: int = 1,
@@ -434,11 +452,23 @@ def stress_test(
     detector over the folder (docs/rows.md, "generalise")."""
     from agbot_lite.rows.variants import stress_variants
 
-    seeds = [int(s) for s in seeds]
-    if not seeds or any(s < 0 for s in seeds):
+    seeds = list(seeds)
+    if not seeds or not all(isinstance(s, int | np.integer) and not isinstance(s, bool)
+                            and s >= 0 for s in seeds):
         raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {seeds!r}")
+    seeds = [int(s) for s in seeds]
+    if isinstance(variants, str | Variant):
+        raise TypeError(f"variants must be a list of Variants or variant names, got one: "
+                        f"{variants!r}; pass [{variants!r}]")
+    variants = list(stress_variants() if variants is None else variants)
+    for v in variants:  # all checked before the first run
+        if isinstance(v, str):
+            variant_by_name(v)
+        elif not isinstance(v, Variant):
+            raise TypeError(f"variants must hold Variants or variant names, got "
+                            f"{type(v).__name__}")
     methods = list(methods)
-    conditions = [None, *(stress_variants() if variants is None else variants)]
+    conditions = [None, *variants]
     out = []
     for variant in conditions:
         per_method: dict[str, list[dict[str, float]]] = {m: [] for m in methods}
