@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agbot_lite.rows.base import rows_to_columns
-from agbot_lite.rows.carolif import Carolif, rows_distance
+from agbot_lite.rows.base import rows_distance, rows_to_columns
+from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.evaluate import crda
 from agbot_lite.rows.perspective import search_bend
 from agbot_lite.rows.plant_score import plant_weights

@@ -8,7 +8,8 @@ import pytest
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
-from agbot_lite.rows.carolif import Carolif, ransac_row
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.cluster_rows import ransac_row
 from agbot_lite.rows.evaluate import crda, rows_to_columns
 from agbot_lite.rows.frontend import compose
 

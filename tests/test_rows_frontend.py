@@ -9,7 +9,8 @@ import pytest
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
 from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS
-from agbot_lite.rows.carolif import Carolif, band_sums, extend_rows
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.cluster_rows import band_sums, extend_rows
 from agbot_lite.rows.frontend import segment_mask, working_view
 from agbot_lite.vision.vegetation import excess_green, segment_vegetation
 
@@ -169,6 +170,16 @@ def test_band_sums_give_the_window_pixels_exactly(height):
         if n:
             assert (x_sums[b, x1] - x_sums[b, x0] - x0 * n) / n == xs.mean()
             assert (y_sums[b, x1] - y_sums[b, x0]) / n == ys.mean()
+
+
+@pytest.mark.parametrize(("mask", "band", "name"), [
+    (np.zeros((20, 30, 3), np.uint8), 8, "mask"),  # a colour image, not a mask
+    (np.zeros((20, 30), np.uint8), 0, "band"),
+    (np.zeros((20, 30), np.uint8), 2.5, "band"),
+])
+def test_band_sums_names_a_bad_argument(mask, band, name):
+    with pytest.raises(ValueError, match=f"band_sums: {name} must be"):
+        band_sums(mask, band)
 
 
 def test_following_a_curved_row_reaches_the_top():

@@ -118,7 +118,7 @@ def test_periodic_estimate_is_checked_against_the_seeds():
 
 
 def test_merge_duplicate_rows_drops_the_weaker_twin():
-    from agbot_lite.rows.carolif import merge_duplicate_rows
+    from agbot_lite.rows.cluster_rows import merge_duplicate_rows
 
     rows = seed_rows([-1, 0, 1], y_min=100.0)
     twin = RowCurve(rows[1].coef + np.array([0.0, 3.0]), 100.0, H - 1.0, support=5)

@@ -113,7 +113,7 @@ def test_ransac_with_the_shared_state_equals_ransac_with_an_integer_seed():
     from sklearn.linear_model import RANSACRegressor
 
     from agbot_lite.rows._estimators import PolyFit
-    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.cluster_rows import ransac_row
 
     rng = np.random.default_rng(4)
     y = rng.uniform(0, 120, 150)
@@ -148,7 +148,7 @@ def test_curved_selection_reuses_the_perspective_step_scores():
 
 
 def _follow_and_sums(detector, image, weights):
-    from agbot_lite.rows.carolif import band_sums
+    from agbot_lite.rows.cluster_rows import band_sums
     from agbot_lite.rows.frontend import segment_mask
 
     mask = segment_mask(image, detector.min_exg)
@@ -173,7 +173,7 @@ def _plain_full_resolution(mask, clusters, noise, spacing):
 
 
 def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
-    from agbot_lite.rows.carolif import full_resolution_clusters
+    from agbot_lite.rows.cluster_rows import full_resolution_clusters
     from agbot_lite.rows.frontend import mask_points
 
     rng = np.random.default_rng(0)
@@ -542,7 +542,7 @@ def test_ransac_row_equals_the_plain_sklearn_call():
     from sklearn.linear_model import RANSACRegressor
 
     from agbot_lite.rows._estimators import PolyFit
-    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.cluster_rows import ransac_row
     from agbot_lite.rows.frontend import compose
 
     rng = np.random.default_rng(2)

@@ -202,3 +202,21 @@ def rows_to_columns(
     if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre):  # left one is the middle row
         return np.column_stack([2 * left - right, left, right])
     return np.column_stack([left, right, 2 * right - left])
+
+
+def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10) -> float:
+    """Mean distance of two (H, 3) ``.tmg``-form row sets, in row spacings of ``b``.
+
+    Over the image rows where both are finite, ``|a - b| / d_b`` averaged over the three
+    rows, with ``d_b`` half the distance of ``b``'s outer rows; ``inf`` when either is None
+    or fewer than ``min_rows`` image rows are finite in both (nothing to compare).  ``a``
+    and ``b`` are :func:`rows_to_columns` output.  Used by ``Carolif(same_rows=...)`` to
+    tell seeds whose followed rows coincide.
+    """
+    if a is None or b is None:
+        return float("inf")
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    if int(ok.sum()) < min_rows:
+        return float("inf")
+    d = np.maximum(np.abs(b[ok, 2] - b[ok, 0]) / 2.0, 1e-9)
+    return float(np.mean(np.abs(a[ok] - b[ok]) / d[:, None]))

@@ -32,7 +32,8 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import read_tmg
 from agbot_lite.rows.base import Detection, RowCurve, sort_rows
-from agbot_lite.rows.carolif import Carolif, ransac_row
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.cluster_rows import ransac_row
 from agbot_lite.rows.frontend import (
     FRONT_END_RULES,
     check_params,

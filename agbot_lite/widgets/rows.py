@@ -229,7 +229,7 @@ def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
 
 def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: int = 0):
     """Widget: one row cluster with a weed patch; RANSAC versus least squares."""
-    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.cluster_rows import ransac_row
 
     rng = np.random.default_rng(seed)
     y = rng.uniform(0, 100, 300)
