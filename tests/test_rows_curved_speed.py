@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from agbot_lite.rows import hypotheses
 from agbot_lite.rows.base import rows_distance, rows_to_columns
 from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.evaluate import crda
@@ -23,13 +24,13 @@ from tests.test_rows_speed import CURVED, same_rows
 
 def _count_refinements(monkeypatch) -> list[int]:
     calls: list[int] = []
-    plain = Carolif.refine_seed
+    plain = hypotheses.refine_seed
 
-    def counted(self, rows, rgb, weights, sums, seed, stages=None):
+    def counted(detector, rows, rgb, weights, sums, seed, stages=None):
         calls.append(seed)
-        return plain(self, rows, rgb, weights, sums, seed, stages)
+        return plain(detector, rows, rgb, weights, sums, seed, stages)
 
-    monkeypatch.setattr(Carolif, "refine_seed", counted)
+    monkeypatch.setattr(hypotheses, "refine_seed", counted)
     return calls
 
 
@@ -70,13 +71,13 @@ def test_two_agreeing_seeds_stop_the_loop(monkeypatch):
     image, _ = perspective_field(weeds=600, seed=1)
     calls = _count_refinements(monkeypatch)
     follows: list[int] = []
-    plain_follow = Carolif._follow_seed
+    plain_follow = hypotheses.follow_seed
 
-    def counted(self, clusters, rgb, homography, follow, seed, stages):
+    def counted(detector, fit, clusters, homography, follow, seed, stages):
         follows.append(seed)
-        return plain_follow(self, clusters, rgb, homography, follow, seed, stages)
+        return plain_follow(detector, fit, clusters, homography, follow, seed, stages)
 
-    monkeypatch.setattr(Carolif, "_follow_seed", counted)
+    monkeypatch.setattr(hypotheses, "follow_seed", counted)
     result = Carolif(**CURVED, hypotheses=3, perspective=True, same_rows=1e9,
                      stop_on_same=True).detect(image)
     # seed 1 coincides with seed 0 (any distance does here): seed 2 is not even followed
@@ -110,7 +111,7 @@ def test_stopping_at_a_confident_seed_returns_that_seeds_rows(monkeypatch):
 def test_an_alias_does_not_stop_the_seed_loop(monkeypatch):
     image, _ = perspective_field(weeds=30, seed=2)
     calls = _count_refinements(monkeypatch)
-    monkeypatch.setattr(Carolif, "_aliased", lambda self, rows, weights, sums: True)
+    monkeypatch.setattr(hypotheses, "aliased", lambda detector, rows, weights, sums: True)
     result = Carolif(**CURVED, hypotheses=3, perspective=True, alias_check=True,
                      stop_confidence=0.0).detect(image)
     # every seed is needed for the alias check's vote (the alias refits add calls)

@@ -1,4 +1,5 @@
-"""Grid subsampling of the clustered points and the best-of-several-seeds option."""
+"""Grid subsampling of the clustered points and the best-of-several-seeds option
+(``Carolif(hypotheses=...)``, the seed loop of ``rows.hypotheses``)."""
 
 from __future__ import annotations
 
@@ -93,3 +94,13 @@ def test_all_soil_image_still_gives_no_rows_with_hypotheses():
     soil = np.full((H, W, 3), (125, 95, 70), np.uint8)
     result = Carolif(**CRBD_LIKE, hypotheses=3, curved=True, refine=True).detect(soil)
     assert result.rows == ()
+
+
+def test_the_seed_loop_names_weights_of_another_image():
+    from agbot_lite.rows.hypotheses import run_hypotheses
+
+    image, _ = perspective_field()
+    detector = Carolif(**CRBD_LIKE, hypotheses=2)
+    with pytest.raises(ValueError, match="run_hypotheses: weights must have rgb's shape"):
+        run_hypotheses(detector, detector._fit, [], image, np.eye(3), None,
+                       np.zeros((H // 2, W)), {}, None)

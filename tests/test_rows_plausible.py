@@ -72,6 +72,7 @@ def test_crossing_rows_are_implausible():
 def test_detect_skips_an_implausible_winner(monkeypatch):
     """With three seeds whose rows are given (the diverging ones score highest), the flag
     makes ``detect`` return the plausible seed's rows; without it the diverging ones."""
+    from agbot_lite.rows import hypotheses
     from agbot_lite.rows.carolif import Carolif
     from agbot_lite.rows.synthetic import row_field
 
@@ -79,11 +80,12 @@ def test_detect_skips_an_implausible_winner(monkeypatch):
     good, bad = fan(80, 20), fan(60, 75)
     by_seed = {0: (bad, 0.4), 1: (good, 0.3), 2: (bad, 0.35)}
 
-    def fake(self, clusters, rgb, homography, follow, weights, seed, timings, sums=None):
-        rows, score = by_seed[seed - self.random_state]
+    def fake(detector, fit, clusters, rgb, homography, follow, weights, seed, timings,
+             sums=None):
+        rows, score = by_seed[seed - detector.random_state]
         return [], [], list(rows), (), score
 
-    monkeypatch.setattr(Carolif, "_rows_from_clusters", fake)
+    monkeypatch.setattr(hypotheses, "rows_from_clusters", fake)
     chosen = Carolif(hypotheses=3, plausible_selection=True).detect(image)
     plain = Carolif(hypotheses=3).detect(image)
     assert chosen.confidence == pytest.approx(0.3) and plain.confidence == pytest.approx(0.4)

@@ -139,27 +139,28 @@ def test_retry_settings_are_checked():
 
 
 def test_doubled_starts_are_refitted_as_the_seeds_are(monkeypatch):
-    """The alias check refits through ``Carolif.refine_seed``, the seeds' own path: the
-    detector's ``joint_options`` reach the joint fit, and with ``perspective="selected"``
-    (only the winning seed is refitted, later) no doubled start gets a perspective refit."""
-    import agbot_lite.rows.carolif as carolif_module
+    """The alias check refits through ``Carolif.refine_seed`` (``rows.hypotheses``), the
+    seeds' own path: the detector's ``joint_options`` reach the joint fit, and with
+    ``perspective="selected"`` (only the winning seed is refitted, later) no doubled start
+    gets a perspective refit."""
+    import agbot_lite.rows.hypotheses as hypotheses_module
     from agbot_lite.rows.benchmark import make_detector
     from agbot_lite.rows.refine import refine_sums
 
     image, truth, weights = _field()
     sums = refine_sums(weights)
     seen_options, refits = [], []
-    real_refine = carolif_module.refine_rows
+    real_refine = hypotheses_module.refine_rows
 
     def spy_refine(*args, **kwargs):
         seen_options.append(kwargs.get("joint_options"))
         return real_refine(*args, **kwargs)
 
-    monkeypatch.setattr(carolif_module, "refine_rows", spy_refine)
+    monkeypatch.setattr(hypotheses_module, "refine_rows", spy_refine)
     options = {"whole_windows": True}
     detector = make_detector("carolif-curved", perspective="selected", joint_options=options)
-    monkeypatch.setattr(detector, "_perspective_refit",
-                        lambda *a, **k: refits.append(1) or (a[0], None))
+    monkeypatch.setattr(hypotheses_module, "perspective_refit",
+                        lambda *a, **k: refits.append(1) or (a[1], None))
     out = undo_aliases(detector, _candidates(truth, (0.5, 0.5, 1.0)), image, weights, sums)
     assert seen_options == [options, options]  # the two flagged seeds
     assert refits == []

@@ -11,6 +11,7 @@ import numpy as np
 
 from agbot_lite.rows.benchmark import CRBD_SETTINGS
 from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.hypotheses import rows_from_clusters
 from agbot_lite.rows.plant_score import plant_weights, row_confidence
 from agbot_lite.rows.refine import refine_rows, refine_sums
 from tests.test_rows_refine import perspective_field, seed_rows
@@ -140,9 +141,9 @@ def test_curved_selection_reuses_the_perspective_step_scores():
     assert len(result.hypothesis_scores) == 3
     # every seed's score is the confidence of that seed's final rows, computed afresh
     for k, score in enumerate(result.hypothesis_scores):
-        rows = detector._rows_from_clusters(list(result.clusters), image, result.homography,
-                                            *_follow_and_sums(detector, image, weights), k,
-                                            {}, refine_sums(weights))
+        rows = rows_from_clusters(detector, detector._fit, list(result.clusters), image,
+                                  result.homography, *_follow_and_sums(detector, image, weights),
+                                  k, {}, refine_sums(weights))
         assert rows[4] == score == row_confidence(weights, rows[2])
     assert result.confidence == max(result.hypothesis_scores)
 

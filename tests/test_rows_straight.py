@@ -9,6 +9,7 @@ from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.benchmark import make_detector
 from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.evaluate import crda, rows_to_columns
+from agbot_lite.rows.hypotheses import geometry_rescue
 from agbot_lite.rows.joint import fit_rows
 from agbot_lite.rows.plant_score import plant_weights, row_confidence, running_sums
 from agbot_lite.rows.plausible import spacing_grows_upward
@@ -95,14 +96,14 @@ def test_rescue_replaces_rows_between_the_plants(field):
     wrong = line_rows((105, 215, 325), (144, 174, 204))
     score = row_confidence(weights, wrong)
     assert score < det.min_confidence
-    rows, confidence = det._geometry_rescue(wrong, score, weights, {})
+    rows, confidence = geometry_rescue(det, wrong, score, weights, {})
     cols = true_columns(rows)
     assert confidence > 0.5 and confidence == pytest.approx(row_confidence(weights, rows))
     np.testing.assert_allclose(cols[-1], [50.0, 160.0, 270.0], atol=3.0)
     # rows the plants follow are kept as they are (no geometry search)
     good = line_rows((50, 160, 270), (143, 160, 177))
     timings: dict = {}
-    kept, _ = det._geometry_rescue(good, None, weights, timings)
+    kept, _ = geometry_rescue(det, good, None, weights, timings)
     assert kept == good and "rescue" not in timings
 
 
@@ -113,7 +114,7 @@ def test_rescue_replaces_rows_whose_spacing_grows_upwards(field):
     wrong = line_rows((50, 160, 270), (20, 160, 300))
     score = row_confidence(weights, wrong)
     assert score >= det.min_confidence  # the gate alone would keep them
-    rows, _ = det._geometry_rescue(wrong, score, weights, {})
+    rows, _ = geometry_rescue(det, wrong, score, weights, {})
     cols = true_columns(rows)
     assert abs((cols[0, 2] - cols[0, 0]) / 2 - 110.0 * 60 / 299) < 3.0  # converging again
 

@@ -9,6 +9,7 @@ import pytest
 from agbot_lite.rows.benchmark import make_detector
 from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.evaluate import crda
+from agbot_lite.rows.hypotheses import geometry_rescue
 from agbot_lite.rows.joint import JointRows, fit_rows, relax_rows
 from agbot_lite.rows.plant_score import running_sums
 from agbot_lite.rows.synthetic import row_field
@@ -147,7 +148,7 @@ def test_the_geometry_rescue_relaxes_its_rows_too():
         det = make_detector("carolif", row_relax=relax)
         score = row_confidence(weights, between)
         assert score < det.min_confidence
-        rows, _ = det._geometry_rescue(between, score, weights, {})
+        rows, _ = geometry_rescue(det, between, score, weights, {})
         errors[relax] = row_error(sorted(rows, key=lambda r: float(r.x_at(H - 1)))[2], 1.08, yy)
     assert errors[0.0] < 0.02 < errors[None]
 

@@ -33,7 +33,8 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 Our additions (off in the thesis's configuration): ``extend`` follows each row through the
 whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
 repeats the random steps with several RANSAC seeds and keeps the rows with the highest
-:func:`agbot_lite.rows.plant_score.row_confidence` (``select``).  The front end these steps
+:func:`agbot_lite.rows.plant_score.row_confidence` (``select``; the seed loop and the
+refinement of each seed's rows are :mod:`agbot_lite.rows.hypotheses`).  The front end these steps
 share with the baselines is :mod:`agbot_lite.rows.frontend`; the fit step's RANSAC and the
 row following are :mod:`agbot_lite.rows.cluster_rows`; the joint model is
 :mod:`agbot_lite.rows.refine`.
@@ -57,14 +58,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from agbot_lite.rows.base import Detection, RowCurve, rows_distance, rows_to_columns, sort_rows
-from agbot_lite.rows.cluster_rows import (
-    band_sums,
-    extend_rows,
-    full_resolution_clusters,
-    merge_duplicate_rows,
-    ransac_row,
-)
+from agbot_lite.rows import hypotheses as seed_loop
+from agbot_lite.rows.base import Detection, RowCurve, sort_rows
+from agbot_lite.rows.cluster_rows import band_sums, full_resolution_clusters, ransac_row
 from agbot_lite.rows.frontend import (
     FRONT_END_RULES,
     check_params,
@@ -72,13 +68,11 @@ from agbot_lite.rows.frontend import (
     flag,
     mask_points,
     number,
-    rows_to_image,
     segment_mask,
     working_view,
 )
 from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
-from agbot_lite.rows.plausible import spacing_grows_upward
-from agbot_lite.rows.refine import refine_rows, refine_sums
+from agbot_lite.rows.refine import refine_sums
 from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
@@ -707,8 +701,8 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates, no_alias_vote = self._hypotheses(clusters, rgb, homography, follow, weights,
-                                                     timings, sums)
+        candidates, no_alias_vote = seed_loop.run_hypotheses(
+            self, self._fit, clusters, rgb, homography, follow, weights, timings, sums)
         # (after a stop at a seed that is no alias, most seeds cannot be aliases: no vote)
         if self.alias_check and not no_alias_vote:  # (needs refine=True: weights, sums exist)
             t_alias = time.perf_counter()
@@ -733,14 +727,15 @@ class Carolif:
         confidence = scores[best] if scores else known  # of image_rows, unless replaced below
         if isinstance(self.perspective, str) and self.refine and len(image_rows) >= 2:
             t_bend = time.perf_counter()
-            image_rows, refit_score = self._perspective_refit(image_rows, rgb, weights, sums)
+            image_rows, refit_score = seed_loop.perspective_refit(self, image_rows, rgb, weights,
+                                                                  sums)
             confidence = refit_score if refit_score is not None else confidence
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
         if self.geometry_rescue and self.refine and (len(image_rows) >= 2
                                                      or self.geometry_fallback):
             weights = plant_weights(rgb) if weights is None else weights
-            image_rows, confidence = self._geometry_rescue(image_rows, confidence, weights,
-                                                           timings)
+            image_rows, confidence = seed_loop.geometry_rescue(self, image_rows, confidence,
+                                                               weights, timings)
         elif self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
             # geometry (vanishing point and spacing from the plants' periodicity)
@@ -795,285 +790,16 @@ class Carolif:
             return replace(best, timings={**best.timings, "retry": spent})
         return result
 
-    def _geometry_rescue(
-        self, rows: list[RowCurve], confidence: float | None, weights: np.ndarray,
-        timings: dict[str, float],
-    ) -> tuple[list[RowCurve], float]:
-        """The rows, or the rows started from the image's own geometry
-        (:func:`agbot_lite.rows.joint.rows_from_geometry`) when the clusters gave fewer than
-        two rows, or rows that would fail the ``min_confidence`` gate or whose spacing grows
-        towards the top (:func:`agbot_lite.rows.plausible.spacing_grows_upward`): the
-        clusters locked onto a wrong pattern.  The geometry's rows replace rows only with a
-        higher :func:`row_confidence`.  Returns the rows and their confidence."""
-        if len(rows) >= 2 and confidence is None:
-            confidence = row_confidence(weights, rows)
-        if (len(rows) >= 2 and confidence >= self.min_confidence
-                and not spacing_grows_upward(rows, weights.shape)):
-            return rows, confidence
-        from agbot_lite.rows.joint import rows_from_geometry
-
-        t0 = time.perf_counter()
-        # no strength gate of the geometry's own: its rows pass min_confidence like any rows
-        rescued = rows_from_geometry(weights, curved=self.curved, min_strength=0.0,
-                                     fit_options=self.joint_options, relax=self.row_relax)
-        score = row_confidence(weights, rescued)
-        timings["rescue"] = (time.perf_counter() - t0) * 1e3
-        if len(rows) < 2 or score > confidence:
-            return rescued, score
-        return rows, confidence
-
-    def _extends(self) -> bool:
-        return bool(self.curved if self.extend is None else self.extend)
-
-    def _rows_from_clusters(
-        self,
-        clusters: list[np.ndarray],
-        rgb: np.ndarray,
-        homography: np.ndarray,
-        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
-        weights: np.ndarray | None,
-        seed: int,
-        timings: dict[str, float],
-        sums: tuple[np.ndarray, ...] | None = None,
-    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...],
-               float | None]:
-        """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
-
-        Returns the kept and rejected working-image lines, the final image rows, the
-        seed rows (before the refinement) and the final rows' :func:`row_confidence` when
-        the perspective step computed it (else None); adds each step's milliseconds to
-        ``timings``.
-        ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
-        seeds.
-        """
-        stages: dict[str, float] = {}
-        kept, rejected, image_rows = self._follow_seed(clusters, rgb, homography, follow, seed,
-                                                       stages)
-        candidate = (kept, rejected, *self._refined(image_rows, rgb, weights, sums, seed, stages))
-        for name, seconds in stages.items():
-            timings[name] = timings.get(name, 0.0) + seconds * 1e3
-        return candidate
-
-    def _follow_seed(
-        self,
-        clusters: list[np.ndarray],
-        rgb: np.ndarray,
-        homography: np.ndarray,
-        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
-        seed: int,
-        stages: dict[str, float],
-    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve]]:
-        """Steps fit, slope window, map, (extend) for one RANSAC seed: the kept and rejected
-        working-image lines and the image rows; adds seconds per step to ``stages``."""
-        t4 = time.perf_counter()
-        lo, hi = self.slope_window
-        kept, rejected = [], []
-        for cluster in clusters:
-            row = self._fit(cluster, seed)
-            if row is None:
-                continue
-            (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
-        t5 = time.perf_counter()
-        image_rows = rows_to_image(kept, homography)
-        t6 = time.perf_counter()
-        stages["fit"] = stages.get("fit", 0.0) + t5 - t4
-        stages["map"] = stages.get("map", 0.0) + t6 - t5
-        if follow is not None:
-            degree = 2 if self.curved else 1
-            image_rows = extend_rows(image_rows, follow[0], degree=degree, sums=follow[1],
-                                     window_fraction=self.extend_window, random_state=seed)
-            if self.curved:
-                image_rows = merge_duplicate_rows(image_rows)
-            stages["extend"] = stages.get("extend", 0.0) + time.perf_counter() - t6
-        return kept, rejected, image_rows
-
-    def _refined(
-        self, image_rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
-        sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float],
-    ) -> tuple[list[RowCurve], tuple[RowCurve, ...], float | None]:
-        """One seed's image rows through the refinement if on (:meth:`refine_seed`): the
-        final rows, the seed rows before it (sorted; empty without a refinement) and the
-        final rows' confidence when the perspective step computed it (else None)."""
-        seed_rows: tuple[RowCurve, ...] = ()
-        confidence = None
-        if self.refine:
-            refined_rows, refined, confidence = self.refine_seed(image_rows, rgb, weights, sums,
-                                                                 seed, stages)
-            if refined:
-                seed_rows = sort_rows(image_rows, float(rgb.shape[0] - 1))
-            image_rows = refined_rows
-        return image_rows, seed_rows, confidence
-
-    def _hypotheses(
-        self,
-        clusters: list[np.ndarray],
-        rgb: np.ndarray,
-        homography: np.ndarray,
-        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
-        weights: np.ndarray | None,
-        timings: dict[str, float],
-        sums: tuple[np.ndarray, ...] | None,
-    ) -> tuple[list[tuple], bool]:
-        """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
-        each), with the shortcuts ``same_rows`` (a seed whose followed rows lie within
-        ``same_rows`` spacings of an earlier seed's takes that seed's refined rows and
-        score; with ``stop_on_same`` the loop stops there) and ``stop_confidence`` /
-        ``stop_moved`` (the loop stops after a seed whose rows reach ``stop_confidence``
-        or moved at most ``stop_moved`` spacings in the refinement, without being a
-        half-spacing alias).  Adds each step's milliseconds to ``timings`` (and
-        "skipped", the seeds not refined or not run).
-
-        Returns the candidates and whether the loop stopped at a seed that is no alias with
-        at most one seed before it (then the alias check's majority of aliases is
-        impossible and it need not run)."""
-        h, w = rgb.shape[:2]
-        stops = self.stop_confidence is not None or self.stop_moved is not None
-        candidates: list[tuple] = []
-        followed: list[np.ndarray | None] = []  # each refined seed's followed columns
-        refined_from: list[int] = []  # candidate index of each entry of followed
-        skipped = 0
-        for k in range(self.hypotheses):
-            seed = self.random_state + k
-            if self.same_rows is None and not stops:
-                candidates.append(self._rows_from_clusters(clusters, rgb, homography, follow,
-                                                           weights, seed, timings, sums))
-                continue
-            stages: dict[str, float] = {}
-            kept, rejected, rows = self._follow_seed(clusters, rgb, homography, follow, seed,
-                                                     stages)
-            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
-            near = [j for j, other in zip(refined_from, followed, strict=True)
-                    if rows_distance(cols, other) <= self.same_rows] \
-                if self.same_rows is not None else []
-            twin = near[0] if near else None
-            if twin is not None:  # its refinement would start where the twin's did
-                candidate = (kept, rejected, *candidates[twin][2:])
-                skipped += 1
-            else:
-                candidate = (kept, rejected, *self._refined(rows, rgb, weights, sums, seed,
-                                                            stages))
-                followed.append(cols)
-                refined_from.append(k)
-            for name, seconds in stages.items():
-                timings[name] = timings.get(name, 0.0) + seconds * 1e3
-            if twin is not None and self.stop_on_same:  # two seeds agree: the rest not run
-                candidates.append(candidate)
-                skipped += self.hypotheses - 1 - k
-                break
-            if twin is None and stops and len(candidate[2]) >= 2:
-                reached = False
-                if self.stop_confidence is not None:
-                    score = candidate[4]
-                    if score is None:  # scored once here, reused by the selection
-                        score = row_confidence(weights if weights is not None
-                                               else plant_weights(rgb), candidate[2])
-                        candidate = (*candidate[:4], score)
-                    reached = score >= self.stop_confidence
-                if not reached and self.stop_moved is not None:
-                    # the refinement hardly moved the followed rows: they were already
-                    # where the plants hold the model, which other starts reach too
-                    reached = rows_distance(cols, rows_to_columns(candidate[2], h, w)) \
-                        <= self.stop_moved
-                candidates.append(candidate)
-                if reached and self.alias_check:  # the alias test of the stop, timed as such
-                    t_alias = time.perf_counter()
-                    reached = not self._aliased(candidate[2], weights, sums)
-                    timings["alias"] = (timings.get("alias", 0.0)
-                                        + (time.perf_counter() - t_alias) * 1e3)
-                if reached:
-                    skipped += self.hypotheses - 1 - k
-                    if skipped:
-                        timings["skipped"] = float(skipped)
-                    # most of k + 1 <= 2 seeds cannot be aliases when seed k is none
-                    return candidates, k <= 1
-                continue
-            candidates.append(candidate)
-        if skipped:
-            timings["skipped"] = float(skipped)
-        return candidates, False
-
-    def _aliased(self, rows: list[RowCurve], weights: np.ndarray | None,
-                 sums: tuple[np.ndarray, ...] | None) -> bool:
-        """Whether ``alias_check`` is on and ``rows`` look like a half-spacing alias
-        (:func:`agbot_lite.rows.spacing.alias_parity`): then the other seeds are needed for
-        the alias check's vote."""
-        if not self.alias_check or weights is None or sums is None:
-            return False
-        from agbot_lite.rows.spacing import alias_parity
-
-        cols = rows_to_columns(rows, *weights.shape)
-        return bool(np.isfinite(cols).all()) and alias_parity(weights, cols,
-                                                              sums=sums[1:]) is not None
-
     def refine_seed(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
         sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float] | None = None,
     ) -> tuple[list[RowCurve], bool, float | None]:
-        """One seed's image rows through our refinement (``refine=True``): the joint model
-        (:func:`agbot_lite.rows.refine.refine_rows` with ``joint_options``) and, with
-        ``perspective=True``, the perspective refit (with ``"selected"`` only the winning
-        seed is refitted, in :meth:`detect`).  Every seed's rows and the alias check's
-        doubled starts (:func:`agbot_lite.rows.spacing.undo_aliases`) go through here.
+        """One seed's image rows through our refinement with this detector's settings:
+        :func:`agbot_lite.rows.hypotheses.refine_seed` (parameters and return value there).
+        The step :func:`agbot_lite.rows.spacing.undo_aliases` calls on the detector it is
+        given (the seed loop imports ``rows.spacing``, so ``rows.spacing`` cannot import
+        the loop)."""
+        return seed_loop.refine_seed(self, rows, rgb, weights, sums, seed, stages)
 
-        Parameters
-        ----------
-        rows : list of RowCurve
-            The seed's rows in image pixels.
-        rgb : numpy.ndarray
-            The input image, uint8 (H, W, 3).
-        weights, sums : numpy.ndarray, tuple of numpy.ndarray or None
-            :func:`~agbot_lite.rows.plant_score.plant_weights` of ``rgb`` and their
-            :func:`~agbot_lite.rows.refine.refine_sums` (None: computed here).
-        seed : int
-            The seed's random state.
-        stages : dict of str to float, optional
-            Seconds spent, added under "refine" and "perspective".
-
-        Returns
-        -------
-        tuple
-            ``(rows, refined, confidence)``: the refined rows (``rows`` when the joint fit
-            failed), whether the joint fit succeeded, and the rows' ``row_confidence`` when
-            the perspective step already computed it (else None).
-        """
-        stages = {} if stages is None else stages
-        t0 = time.perf_counter()
-        # the joint model (rows.joint): straight lines through one vanishing point, or a
-        # cubic shape with a quadratic spacing for curved rows (docs/rows.md)
-        extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
-                 else dict(joint_degrees=(1, 1)))
-        if self.row_relax is not None and not self.curved:  # free per-row straight lines
-            extra["relax"] = self.row_relax
-        refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
-                              joint_options=self.joint_options, **extra)
-        out = list(rows) if refined is None else refined
-        stages["refine"] = stages.get("refine", 0.0) + time.perf_counter() - t0
-        confidence = None
-        if self.perspective is True:
-            t1 = time.perf_counter()
-            out, confidence = self._perspective_refit(out, rgb, weights, sums)
-            stages["perspective"] = stages.get("perspective", 0.0) + time.perf_counter() - t1
-        return out, refined is not None, confidence
-
-    def _perspective_refit(
-        self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
-        sums: tuple[np.ndarray, ...] | None,
-    ) -> tuple[list[RowCurve], float | None]:
-        """``rows`` refitted by the perspective row model, kept only when the plants follow
-        them at least as well (:func:`row_confidence`; on straight rows the bend terms only
-        add noise, docs/rows.md).  Returns the rows and their confidence (both were scored
-        to compare them; the selection of seeds reuses it), or None when the refit failed
-        and nothing was scored."""
-        from agbot_lite.rows.perspective import perspective_rows
-
-        w = weights if weights is not None else plant_weights(rgb)
-        stride = tuple(int(v) for v in self.bend_stride)
-        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
-                                shift_options={"stride": stride} if stride != (1, 1) else None)
-        if bent is None:
-            return list(rows), None
-        score = row_confidence(w, bent)
-        before = row_confidence(w, list(rows))
-        if score >= before:
-            return bent, score
-        return list(rows), before
+    def _extends(self) -> bool:
+        return bool(self.curved if self.extend is None else self.extend)

@@ -1,0 +1,378 @@
+"""The seed loop: our addition on top of Algorithm 1 (not in the thesis).
+
+RANSAC's sampling is random, and on hard images one seed's rows land on the plants and
+another's between them.  :class:`agbot_lite.rows.carolif.Carolif` therefore runs the random
+steps after the clusters (fit, slope window, map, follow, refine) once per seed
+(``hypotheses``) on the same clusters and keeps the rows the plants follow best
+(:func:`agbot_lite.rows.plant_score.row_confidence`).  This module holds that loop and the
+refinement each seed's rows go through:
+
+- :func:`run_hypotheses` runs the seeds, with the shortcuts ``same_rows``,
+  ``stop_on_same``, ``stop_confidence`` and ``stop_moved`` (speed);
+- :func:`rows_from_clusters` is one seed: :func:`follow_seed` (fit, slope window, map,
+  the curved extension) and :func:`refine_followed` (:func:`refine_seed`: the joint model,
+  then :func:`perspective_refit` with ``perspective=True``);
+- :func:`aliased` is the loop's half-spacing alias test;
+- :func:`geometry_rescue` restarts the joint model from the image's own geometry when the
+  winning rows fail the confidence gate or their spacing grows towards the top.
+
+Every function takes the detector and reads only its public parameters (``hypotheses``,
+``random_state``, ``curved``, ``refine``, ``joint_options``, ...: :class:`SeedSettings`); the
+one detector step they need, the fit of a cluster (``fit(cluster, seed) -> RowCurve |
+None``, :data:`FitStep`), is passed in by the detector.  Each candidate is a tuple
+``(kept, rejected, image_rows, seed_rows, confidence)``: the kept and rejected
+working-image lines, the final image rows, the rows before the refinement and the final
+rows' confidence when already computed (else None);
+:func:`agbot_lite.rows.spacing.undo_aliases` takes and returns the same tuples (and refits
+through the detector's public :meth:`~agbot_lite.rows.carolif.Carolif.refine_seed`, which
+is :func:`refine_seed`: this module imports :mod:`agbot_lite.rows.spacing`, not the other
+way round).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from agbot_lite.rows.base import RowCurve, rows_distance, rows_to_columns, sort_rows
+from agbot_lite.rows.cluster_rows import extend_rows, merge_duplicate_rows
+from agbot_lite.rows.frontend import rows_to_image
+from agbot_lite.rows.plant_score import plant_weights, row_confidence
+from agbot_lite.rows.plausible import spacing_grows_upward
+from agbot_lite.rows.refine import refine_rows
+
+
+class SeedSettings(Protocol):
+    """The public parameters of :class:`agbot_lite.rows.carolif.Carolif` this module reads
+    (their meaning: the detector's docstring).  A protocol rather than the class itself, so
+    that this module does not import the detector that imports it."""
+
+    hypotheses: int
+    random_state: int
+    same_rows: float | None
+    stop_confidence: float | None
+    stop_moved: float | None
+    stop_on_same: bool
+    alias_check: bool
+    slope_window: tuple[float, float]
+    curved: bool
+    extend_window: float
+    refine: bool
+    row_relax: float | None
+    joint_options: dict | None
+    perspective: bool | str
+    bend_stride: tuple[int, int]
+    min_confidence: float
+
+
+#: The detector's fit of one cluster's points (n, 2) with a RANSAC seed: a row in working
+#: coordinates, or None when the cluster cannot be fitted.
+FitStep = Callable[[np.ndarray, int], "RowCurve | None"]
+
+
+def run_hypotheses(
+    detector: SeedSettings,
+    fit: FitStep,
+    clusters: list[np.ndarray],
+    rgb: np.ndarray,
+    homography: np.ndarray,
+    follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+    weights: np.ndarray | None,
+    timings: dict[str, float],
+    sums: tuple[np.ndarray, ...] | None,
+) -> tuple[list[tuple], bool]:
+    """The candidates of seeds ``random_state``, ``+ 1``, ... (:func:`rows_from_clusters`
+    each), with the shortcuts ``same_rows`` (a seed whose followed rows lie within
+    ``same_rows`` spacings of an earlier seed's takes that seed's refined rows and
+    score; with ``stop_on_same`` the loop stops there) and ``stop_confidence`` /
+    ``stop_moved`` (the loop stops after a seed whose rows reach ``stop_confidence``
+    or moved at most ``stop_moved`` spacings in the refinement, without being a
+    half-spacing alias).  Adds each step's milliseconds to ``timings`` (and
+    "skipped", the seeds not refined or not run).
+
+    Returns the candidates and whether the loop stopped at a seed that is no alias with
+    at most one seed before it (then the alias check's majority of aliases is
+    impossible and it need not run).  ``weights`` (None or the (H, W) plant weights of the
+    (H, W, 3) ``rgb``) and ``sums`` are shared by the seeds."""
+    h, w = rgb.shape[:2]
+    if weights is not None and np.shape(weights) != (h, w):  # the scores would index past it
+        raise ValueError(f"run_hypotheses: weights must have rgb's shape (H, W) = {(h, w)}, "
+                         f"got {np.shape(weights)}")
+    stops = detector.stop_confidence is not None or detector.stop_moved is not None
+    candidates: list[tuple] = []
+    followed: list[np.ndarray | None] = []  # each refined seed's followed columns
+    refined_from: list[int] = []  # candidate index of each entry of followed
+    skipped = 0
+    for k in range(detector.hypotheses):
+        seed = detector.random_state + k
+        if detector.same_rows is None and not stops:
+            candidates.append(rows_from_clusters(detector, fit, clusters, rgb, homography,
+                                                 follow, weights, seed, timings, sums))
+            continue
+        stages: dict[str, float] = {}
+        kept, rejected, rows = follow_seed(detector, fit, clusters, homography, follow, seed,
+                                           stages)
+        cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
+        near = [j for j, other in zip(refined_from, followed, strict=True)
+                if rows_distance(cols, other) <= detector.same_rows] \
+            if detector.same_rows is not None else []
+        twin = near[0] if near else None
+        if twin is not None:  # its refinement would start where the twin's did
+            candidate = (kept, rejected, *candidates[twin][2:])
+            skipped += 1
+        else:
+            candidate = (kept, rejected,
+                         *refine_followed(detector, rows, rgb, weights, sums, seed, stages))
+            followed.append(cols)
+            refined_from.append(k)
+        for name, seconds in stages.items():
+            timings[name] = timings.get(name, 0.0) + seconds * 1e3
+        if twin is not None and detector.stop_on_same:  # two seeds agree: the rest not run
+            candidates.append(candidate)
+            skipped += detector.hypotheses - 1 - k
+            break
+        if twin is None and stops and len(candidate[2]) >= 2:
+            reached = False
+            if detector.stop_confidence is not None:
+                score = candidate[4]
+                if score is None:  # scored once here, reused by the selection
+                    score = row_confidence(weights if weights is not None
+                                           else plant_weights(rgb), candidate[2])
+                    candidate = (*candidate[:4], score)
+                reached = score >= detector.stop_confidence
+            if not reached and detector.stop_moved is not None:
+                # the refinement hardly moved the followed rows: they were already
+                # where the plants hold the model, which other starts reach too
+                reached = rows_distance(cols, rows_to_columns(candidate[2], h, w)) \
+                    <= detector.stop_moved
+            candidates.append(candidate)
+            if reached and detector.alias_check:  # the alias test of the stop, timed as such
+                t_alias = time.perf_counter()
+                reached = not aliased(detector, candidate[2], weights, sums)
+                timings["alias"] = (timings.get("alias", 0.0)
+                                    + (time.perf_counter() - t_alias) * 1e3)
+            if reached:
+                skipped += detector.hypotheses - 1 - k
+                if skipped:
+                    timings["skipped"] = float(skipped)
+                # most of k + 1 <= 2 seeds cannot be aliases when seed k is none
+                return candidates, k <= 1
+            continue
+        candidates.append(candidate)
+    if skipped:
+        timings["skipped"] = float(skipped)
+    return candidates, False
+
+
+def rows_from_clusters(
+    detector: SeedSettings,
+    fit: FitStep,
+    clusters: list[np.ndarray],
+    rgb: np.ndarray,
+    homography: np.ndarray,
+    follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+    weights: np.ndarray | None,
+    seed: int,
+    timings: dict[str, float],
+    sums: tuple[np.ndarray, ...] | None = None,
+) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...],
+           float | None]:
+    """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
+
+    Returns the kept and rejected working-image lines, the final image rows, the
+    seed rows (before the refinement) and the final rows' :func:`row_confidence` when
+    the perspective step computed it (else None); adds each step's milliseconds to
+    ``timings``.
+    ``weights`` and the refinement's ``sums`` (:func:`agbot_lite.rows.refine.refine_sums`)
+    are shared by all seeds.
+    """
+    stages: dict[str, float] = {}
+    kept, rejected, image_rows = follow_seed(detector, fit, clusters, homography, follow, seed,
+                                             stages)
+    candidate = (kept, rejected,
+                 *refine_followed(detector, image_rows, rgb, weights, sums, seed, stages))
+    for name, seconds in stages.items():
+        timings[name] = timings.get(name, 0.0) + seconds * 1e3
+    return candidate
+
+
+def follow_seed(
+    detector: SeedSettings,
+    fit: FitStep,
+    clusters: list[np.ndarray],
+    homography: np.ndarray,
+    follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
+    seed: int,
+    stages: dict[str, float],
+) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve]]:
+    """Steps fit, slope window, map, (extend) for one RANSAC seed: the kept and rejected
+    working-image lines and the image rows; adds seconds per step to ``stages``.
+    ``homography`` maps input-image pixels to working pixels; ``follow``: the whole image's
+    mask and its :func:`agbot_lite.rows.cluster_rows.band_sums` when the rows are followed
+    (``Carolif(extend=...)``), else None."""
+    t4 = time.perf_counter()
+    lo, hi = detector.slope_window
+    kept, rejected = [], []
+    for cluster in clusters:
+        row = fit(cluster, seed)
+        if row is None:
+            continue
+        (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
+    t5 = time.perf_counter()
+    image_rows = rows_to_image(kept, homography)
+    t6 = time.perf_counter()
+    stages["fit"] = stages.get("fit", 0.0) + t5 - t4
+    stages["map"] = stages.get("map", 0.0) + t6 - t5
+    if follow is not None:
+        degree = 2 if detector.curved else 1
+        image_rows = extend_rows(image_rows, follow[0], degree=degree, sums=follow[1],
+                                 window_fraction=detector.extend_window, random_state=seed)
+        if detector.curved:
+            image_rows = merge_duplicate_rows(image_rows)
+        stages["extend"] = stages.get("extend", 0.0) + time.perf_counter() - t6
+    return kept, rejected, image_rows
+
+
+def refine_followed(
+    detector: SeedSettings, image_rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+    sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float],
+) -> tuple[list[RowCurve], tuple[RowCurve, ...], float | None]:
+    """One seed's image rows through the refinement if on (:func:`refine_seed`): the
+    final rows, the seed rows before it (sorted; empty without a refinement) and the
+    final rows' confidence when the perspective step computed it (else None)."""
+    seed_rows: tuple[RowCurve, ...] = ()
+    confidence = None
+    if detector.refine:
+        refined_rows, ok, confidence = refine_seed(detector, image_rows, rgb, weights, sums,
+                                                   seed, stages)
+        if ok:
+            seed_rows = sort_rows(image_rows, float(rgb.shape[0] - 1))
+        image_rows = refined_rows
+    return image_rows, seed_rows, confidence
+
+
+def refine_seed(
+    detector: SeedSettings, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+    sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float] | None = None,
+) -> tuple[list[RowCurve], bool, float | None]:
+    """One seed's image rows through our refinement (``refine=True``): the joint model
+    (:func:`agbot_lite.rows.refine.refine_rows` with ``joint_options``) and, with
+    ``perspective=True``, the perspective refit (with ``"selected"`` only the winning
+    seed is refitted, in :meth:`~agbot_lite.rows.carolif.Carolif.detect`).  Every seed's
+    rows and the alias check's doubled starts (:func:`agbot_lite.rows.spacing.undo_aliases`)
+    go through here.
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``curved``,
+        ``row_relax``, ``joint_options``, ``perspective`` and ``bend_stride`` settings.
+    rows : list of RowCurve
+        The seed's rows in image pixels.
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3).
+    weights, sums : numpy.ndarray, tuple of numpy.ndarray or None
+        :func:`~agbot_lite.rows.plant_score.plant_weights` of ``rgb`` and their
+        :func:`~agbot_lite.rows.refine.refine_sums` (None: computed here).
+    seed : int
+        The seed's random state.
+    stages : dict of str to float, optional
+        Seconds spent, added under "refine" and "perspective".
+
+    Returns
+    -------
+    tuple
+        ``(rows, refined, confidence)``: the refined rows (``rows`` when the joint fit
+        failed), whether the joint fit succeeded, and the rows' ``row_confidence`` when
+        the perspective step already computed it (else None).
+    """
+    stages = {} if stages is None else stages
+    t0 = time.perf_counter()
+    # the joint model (rows.joint): straight lines through one vanishing point, or a
+    # cubic shape with a quadratic spacing for curved rows (docs/rows.md)
+    extra = (dict(degree=2, joint_degrees=(3, 2)) if detector.curved
+             else dict(joint_degrees=(1, 1)))
+    if detector.row_relax is not None and not detector.curved:  # free per-row straight lines
+        extra["relax"] = detector.row_relax
+    refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
+                          joint_options=detector.joint_options, **extra)
+    out = list(rows) if refined is None else refined
+    stages["refine"] = stages.get("refine", 0.0) + time.perf_counter() - t0
+    confidence = None
+    if detector.perspective is True:
+        t1 = time.perf_counter()
+        out, confidence = perspective_refit(detector, out, rgb, weights, sums)
+        stages["perspective"] = stages.get("perspective", 0.0) + time.perf_counter() - t1
+    return out, refined is not None, confidence
+
+
+def perspective_refit(
+    detector: SeedSettings, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
+    sums: tuple[np.ndarray, ...] | None,
+) -> tuple[list[RowCurve], float | None]:
+    """``rows`` refitted by the perspective row model, kept only when the plants follow
+    them at least as well (:func:`row_confidence`; on straight rows the bend terms only
+    add noise, docs/rows.md).  Returns the rows and their confidence (both were scored
+    to compare them; the selection of seeds reuses it), or None when the refit failed
+    and nothing was scored."""
+    from agbot_lite.rows.perspective import perspective_rows
+
+    w = weights if weights is not None else plant_weights(rgb)
+    stride = tuple(int(v) for v in detector.bend_stride)
+    bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
+                            shift_options={"stride": stride} if stride != (1, 1) else None)
+    if bent is None:
+        return list(rows), None
+    score = row_confidence(w, bent)
+    before = row_confidence(w, list(rows))
+    if score >= before:
+        return bent, score
+    return list(rows), before
+
+
+def aliased(detector: SeedSettings, rows: list[RowCurve], weights: np.ndarray | None,
+            sums: tuple[np.ndarray, ...] | None) -> bool:
+    """Whether ``alias_check`` is on and ``rows`` look like a half-spacing alias
+    (:func:`agbot_lite.rows.spacing.alias_parity`): then the other seeds are needed for
+    the alias check's vote."""
+    if not detector.alias_check or weights is None or sums is None:
+        return False
+    from agbot_lite.rows.spacing import alias_parity
+
+    cols = rows_to_columns(rows, *weights.shape)
+    return bool(np.isfinite(cols).all()) and alias_parity(weights, cols,
+                                                          sums=sums[1:]) is not None
+
+
+def geometry_rescue(
+    detector: SeedSettings, rows: list[RowCurve], confidence: float | None, weights: np.ndarray,
+    timings: dict[str, float],
+) -> tuple[list[RowCurve], float]:
+    """The rows, or the rows started from the image's own geometry
+    (:func:`agbot_lite.rows.joint.rows_from_geometry`) when the clusters gave fewer than
+    two rows, or rows that would fail the ``min_confidence`` gate or whose spacing grows
+    towards the top (:func:`agbot_lite.rows.plausible.spacing_grows_upward`): the
+    clusters locked onto a wrong pattern.  The geometry's rows replace rows only with a
+    higher :func:`row_confidence`.  ``confidence``: the rows' confidence if known (None:
+    computed here); ``weights``: the (H, W) plant weights; ``timings`` gets "rescue" (ms)
+    when the geometry was searched.  Returns the rows and their confidence
+    (``Carolif(geometry_rescue=True)``'s step)."""
+    if len(rows) >= 2 and confidence is None:
+        confidence = row_confidence(weights, rows)
+    if (len(rows) >= 2 and confidence >= detector.min_confidence
+            and not spacing_grows_upward(rows, weights.shape)):
+        return rows, confidence
+    from agbot_lite.rows.joint import rows_from_geometry
+
+    t0 = time.perf_counter()
+    # no strength gate of the geometry's own: its rows pass min_confidence like any rows
+    rescued = rows_from_geometry(weights, curved=detector.curved, min_strength=0.0,
+                                 fit_options=detector.joint_options, relax=detector.row_relax)
+    score = row_confidence(weights, rescued)
+    timings["rescue"] = (time.perf_counter() - t0) * 1e3
+    if len(rows) < 2 or score > confidence:
+        return rescued, score
+    return rows, confidence
