@@ -11,6 +11,7 @@ import numpy as np
 
 from agbot_lite.rows.benchmark import CRBD_SETTINGS
 from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.hypotheses import rows_from_clusters
 from agbot_lite.rows.plant_score import plant_weights, row_confidence
 from agbot_lite.rows.refine import refine_rows, refine_sums
 from tests.test_rows_refine import perspective_field, seed_rows
@@ -113,7 +114,7 @@ def test_ransac_with_the_shared_state_equals_ransac_with_an_integer_seed():
     from sklearn.linear_model import RANSACRegressor
 
     from agbot_lite.rows._estimators import PolyFit
-    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.cluster_rows import ransac_row
 
     rng = np.random.default_rng(4)
     y = rng.uniform(0, 120, 150)
@@ -140,15 +141,15 @@ def test_curved_selection_reuses_the_perspective_step_scores():
     assert len(result.hypothesis_scores) == 3
     # every seed's score is the confidence of that seed's final rows, computed afresh
     for k, score in enumerate(result.hypothesis_scores):
-        rows = detector._rows_from_clusters(list(result.clusters), image, result.homography,
-                                            *_follow_and_sums(detector, image, weights), k,
-                                            {}, refine_sums(weights))
+        rows = rows_from_clusters(detector, detector._fit, list(result.clusters), image,
+                                  result.homography, *_follow_and_sums(detector, image, weights),
+                                  k, {}, refine_sums(weights))
         assert rows[4] == score == row_confidence(weights, rows[2])
     assert result.confidence == max(result.hypothesis_scores)
 
 
 def _follow_and_sums(detector, image, weights):
-    from agbot_lite.rows.carolif import band_sums
+    from agbot_lite.rows.cluster_rows import band_sums
     from agbot_lite.rows.frontend import segment_mask
 
     mask = segment_mask(image, detector.min_exg)
@@ -173,7 +174,7 @@ def _plain_full_resolution(mask, clusters, noise, spacing):
 
 
 def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
-    from agbot_lite.rows.carolif import full_resolution_clusters
+    from agbot_lite.rows.cluster_rows import full_resolution_clusters
     from agbot_lite.rows.frontend import mask_points
 
     rng = np.random.default_rng(0)
@@ -542,7 +543,7 @@ def test_ransac_row_equals_the_plain_sklearn_call():
     from sklearn.linear_model import RANSACRegressor
 
     from agbot_lite.rows._estimators import PolyFit
-    from agbot_lite.rows.carolif import ransac_row
+    from agbot_lite.rows.cluster_rows import ransac_row
     from agbot_lite.rows.frontend import compose
 
     rng = np.random.default_rng(2)

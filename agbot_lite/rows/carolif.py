@@ -33,8 +33,10 @@ Steps (Algorithm 1), each timed in :attr:`CarolifResult.timings` (milliseconds):
 Our additions (off in the thesis's configuration): ``extend`` follows each row through the
 whole image (curved rows), ``refine`` fits three adjacent rows jointly, and ``hypotheses``
 repeats the random steps with several RANSAC seeds and keeps the rows with the highest
-:func:`agbot_lite.rows.plant_score.row_confidence` (``select``).  The front end these steps
-share with the baselines is :mod:`agbot_lite.rows.frontend`; the joint model is
+:func:`agbot_lite.rows.plant_score.row_confidence` (``select``; the seed loop and the
+refinement of each seed's rows are :mod:`agbot_lite.rows.hypotheses`).  The front end these steps
+share with the baselines is :mod:`agbot_lite.rows.frontend`; the fit step's RANSAC and the
+row following are :mod:`agbot_lite.rows.cluster_rows`; the joint model is
 :mod:`agbot_lite.rows.refine`.
 
 Speed.  The thesis spends over 90 % of its 108 ms in HDBSCAN on every foreground pixel.
@@ -51,27 +53,26 @@ default HDBSCAN and RANSAC) that the benchmark compares against.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from agbot_lite.rows.base import Detection, RowCurve, rows_to_columns, sort_rows
+from agbot_lite.rows import hypotheses as seed_loop
+from agbot_lite.rows.base import Detection, RowCurve, sort_rows
+from agbot_lite.rows.cluster_rows import band_sums, full_resolution_clusters, ransac_row
 from agbot_lite.rows.frontend import (
     FRONT_END_RULES,
     check_params,
     choice,
-    compose,
     flag,
     mask_points,
     number,
-    rows_to_image,
     segment_mask,
     working_view,
 )
 from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
-from agbot_lite.rows.refine import refine_rows, refine_sums
+from agbot_lite.rows.refine import refine_sums
 from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
@@ -128,307 +129,6 @@ class CarolifResult(Detection):
     hypothesis_scores: tuple[float, ...] = ()
     confidence: float = 0.0
     reason: str = ""
-
-
-def full_resolution_clusters(
-    mask: np.ndarray, clusters: list[np.ndarray], noise: np.ndarray, spacing: float,
-    cell: int | None = None,
-) -> tuple[list[np.ndarray], np.ndarray]:
-    """Spread cluster labels from reduced points to every foreground pixel of ``mask``.
-
-    Each pixel takes the label of its nearest reduced point (``scipy.spatial.cKDTree``) if
-    that point lies within ``1.5 * spacing + 1`` pixels (``spacing``: mean distance between
-    the reduced points), else it is noise; a pixel nearest to a noise point is noise.
-
-    ``cell``: when every reduced point is the centre of a ``cell`` x ``cell`` block of the
-    mask (:func:`agbot_lite.rows.frontend.mask_points` with that ``downscale``), a pixel
-    inside a block that holds a point takes that point's label without a search: every
-    other block centre is at least one pixel farther in x or y, so it is the pixel's unique
-    nearest point (the one the tree returns), well within the distance bound.  Only the
-    other pixels are looked up in the tree (speed; the same labels).
-    """
-    from scipy.spatial import cKDTree
-
-    pixels = mask_points(mask, 1)
-    sample = np.vstack([*clusters, noise]) if len(noise) else np.vstack(clusters)
-    labels = np.concatenate(
-        [np.full(len(c), k) for k, c in enumerate(clusters)] + [np.full(len(noise), -1)]
-    )
-    bound = 1.5 * spacing + 1.0
-    pixel_labels = np.full(len(pixels), -1)
-    search = np.ones(len(pixels), bool)
-    if cell is not None and cell > 1 and (cell - 1) / math.sqrt(2.0) < bound:
-        h, w = mask.shape
-        blocks = np.full((h // cell + 1, w // cell + 1), -2)  # -2: no point in the block
-        centre = (cell - 1) / 2.0
-        bx = np.rint((sample[:, 0] - centre) / cell).astype(int)
-        by = np.rint((sample[:, 1] - centre) / cell).astype(int)
-        blocks[by, bx] = labels
-        own = blocks[pixels[:, 1].astype(int) // cell, pixels[:, 0].astype(int) // cell]
-        search = own == -2
-        pixel_labels[~search] = own[~search]
-    dist, idx = cKDTree(sample).query(pixels[search], distance_upper_bound=bound)
-    found = np.isfinite(dist)
-    searched = np.full(int(search.sum()), -1)
-    searched[found] = labels[idx[found]]
-    pixel_labels[search] = searched
-    return [pixels[pixel_labels == k] for k in range(len(clusters))], pixels[pixel_labels < 0]
-
-
-def _band_sums(fg: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Running sums along x of the plant pixels of each band of image rows.
-
-    ``fg``: bool (H, W) mask; band ``b`` holds rows ``starts[b]`` up to the next start (the
-    bands are given top-down or bottom-up, each ``starts[b]`` its first row).  Returns three
-    int64 (n_bands, W + 1) arrays starting with 0: pixel counts, sums of the column and sums
-    of the row within the band, so a window's count and centre are two look-ups each (and
-    the same integers ``np.nonzero`` on the window would sum).
-    """
-    h, w = fg.shape
-    order = np.argsort(starts)
-    first = starts[order]
-    band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
-    rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
-    pixels = fg.view(np.uint8) if fg.dtype == bool else (fg > 0).view(np.uint8)
-    counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
-    y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
-                             dtype=np.int64)
-    back = np.empty_like(order)
-    back[order] = np.arange(len(order))
-    out = []
-    for per_column in (counts, counts * np.arange(w), y_sums):
-        total = np.zeros((len(first), w + 1), np.int64)
-        np.cumsum(per_column[back], axis=1, out=total[:, 1:])
-        out.append(total)
-    return tuple(out)
-
-
-def band_sums(mask: np.ndarray, band: int = 8) -> tuple[np.ndarray, ...]:
-    """The running sums :func:`extend_rows` follows rows on: bands of ``band`` image rows
-    from the bottom of the (H, W) 0/255 ``mask`` up (see :func:`_band_sums`)."""
-    h = mask.shape[0]
-    return _band_sums(mask > 0, np.maximum(np.arange(h, 0, -band) - band, 0))
-
-
-def _tangent(y: list[float], x: list[float]) -> tuple[float, float]:
-    """Least-squares line ``x = slope y + intercept`` through a few points (y not constant)."""
-    n = len(y)
-    ym, xm = sum(y) / n, sum(x) / n
-    syy = sum((v - ym) ** 2 for v in y)
-    slope = sum((v - ym) * (u - xm) for v, u in zip(y, x, strict=True)) / syy
-    return slope, xm - slope * ym
-
-
-def extend_rows(
-    rows: list[RowCurve],
-    mask: np.ndarray,
-    *,
-    degree: int = 2,
-    band: int = 8,
-    window_fraction: float = 0.3,
-    min_pixels: int = 3,
-    recent: int = 6,
-    residual_threshold: float = 3.0,
-    random_state: int = 0,
-    sums: tuple[np.ndarray, ...] | None = None,
-) -> list[RowCurve]:
-    """Follow each row through the whole image and refit it there (our curved-row extension).
-
-    CAROLIF fits rows inside its ROI only; curved rows leave that fit above the ROI.  Here
-    each row (image coordinates, sorted left to right) is followed band by band (``band``
-    image rows at a time) from the bottom to the top of the full-image vegetation ``mask``:
-    the plant pixels within ``window_fraction`` of the local distance to the neighbouring
-    row around the current prediction give one centre point per band, and the prediction is
-    the local tangent (a line through the last ``recent`` centres).  The final row is a
-    RANSAC polynomial of ``degree`` through all band centres; if it strays from the seed
-    row over the seed's own support (mean gap above the search half-width), the seed is
-    kept.  With fewer than two rows the spacing is unknown and the rows are returned
-    unchanged.  ``sums``: :func:`band_sums` of ``mask`` for this ``band``, if already
-    computed (the detector shares them between its seeds); None = computed here.
-
-    The band centres come from running sums of the plant pixels along each band
-    (:func:`band_sums`, two look-ups per window instead of a search of the window's pixels),
-    and the local tangent is a closed-form least-squares line: the same centres, at a
-    fraction of the cost.
-    """
-    if len(rows) < 2:
-        return list(rows)
-    h, w = mask.shape
-    tops = np.arange(h, 0, -band)
-    centres_y = tops - band / 2.0
-    xs_all = np.array([r.x_at(centres_y) for r in rows])  # (n_rows, n_bands) initial guess
-    order = np.argsort(xs_all[:, 0])
-    xs_all = xs_all[order]
-    rows = [rows[i] for i in order]
-    gaps = np.abs(np.diff(xs_all, axis=0))
-    spacing = np.vstack([gaps[:1], np.minimum(gaps[:-1], gaps[1:]), gaps[-1:]]) \
-        if len(rows) > 2 else np.vstack([gaps, gaps])
-    starts = np.maximum(tops - band, 0)
-    counts, x_sums, y_sums = band_sums(mask, band) if sums is None else sums
-    out = []
-    # per band: first image row and middle row, as Python numbers (the loop below is scalar)
-    bands = list(zip(starts.tolist(), (0.5 * (starts + tops)).tolist(), strict=True))
-    for i, row in enumerate(rows):
-        px: list[float] = []
-        py: list[float] = []
-        line = None  # (slope, intercept) of the local tangent once there are enough centres
-        # the seed row's prediction and the search half-width of every band, at once
-        seed_x = np.polyval(row.coef, 0.5 * (starts + tops)).tolist()
-        halves = np.maximum(2.0, window_fraction * spacing[i]).tolist()
-        for b, (y_lo, y_mid) in enumerate(bands):
-            x_pred = line[0] * y_mid + line[1] if line is not None else seed_x[b]
-            half = halves[b]
-            x0 = int(max(0, math.floor(x_pred - half)))
-            x1 = int(min(w, math.ceil(x_pred + half)))
-            if x1 <= x0:
-                continue
-            n = int(counts[b, x1] - counts[b, x0])  # plant pixels in the window (running sums)
-            if n >= min_pixels:
-                px.append(float(int(x_sums[b, x1] - x_sums[b, x0]) - x0 * n) / n + x0)
-                py.append(float(int(y_sums[b, x1] - y_sums[b, x0])) / n + y_lo)
-                if len(px) >= 4 and max(py[-recent:]) > min(py[-recent:]):
-                    # predict from the local tangent of the last few centres
-                    line = _tangent(py[-recent:], px[-recent:])
-        fitted = None
-        if len(px) >= degree + 3:
-            fitted = ransac_row(np.column_stack([px, py]), degree, residual_threshold,
-                                random_state=random_state)
-        if fitted is not None:
-            # guard: over the seed's own support the refit must stay on the seed row
-            ys_seed = np.linspace(row.y_min, row.y_max, 20)
-            gap = np.abs(fitted.x_at(ys_seed) - row.x_at(ys_seed)).mean()
-            i_mid = int(np.clip(np.searchsorted(-tops, -row.y_max), 0, len(tops) - 1))
-            if gap > window_fraction * float(spacing[i, i_mid]):
-                fitted = None
-        out.append(fitted if fitted is not None else row)
-    return out
-
-
-def merge_duplicate_rows(rows: list[RowCurve], fraction: float = 0.3) -> list[RowCurve]:
-    """Drop rows that run along a neighbour (two seeds followed onto the same crop row).
-
-    Following (:func:`extend_rows`) can pull two CAROLIF rows, e.g. two clusters of one
-    row, onto the same plants.  With the rows sorted left to right, the distance of a pair of
-    neighbours is their mean horizontal gap over the image rows both cover (their whole
-    span if they do not overlap).  A pair closer than ``fraction`` of the median neighbour
-    distance is one row: the one with the smaller support is dropped, and the test repeats.
-    With fewer than three rows there is no spacing to compare with and nothing is dropped.
-    Returns the kept rows sorted left to right.
-    """
-    rows = sorted(rows, key=lambda r: float(r.x_at(max(r.y_max, 0.0))))
-    while len(rows) >= 3:
-        gaps = []
-        for a, b in zip(rows[:-1], rows[1:], strict=True):
-            lo, hi = max(a.y_min, b.y_min), min(a.y_max, b.y_max)
-            if hi - lo < 2:
-                lo, hi = min(a.y_min, b.y_min), max(a.y_max, b.y_max)
-            ys = np.linspace(lo, hi, 16)
-            gaps.append(float(np.abs(b.x_at(ys) - a.x_at(ys)).mean()))
-        gaps_arr = np.array(gaps)
-        i = int(np.argmin(gaps_arr))
-        if gaps_arr[i] >= fraction * float(np.median(gaps_arr)):
-            break
-        drop = i if rows[i].support < rows[i + 1].support else i + 1
-        rows = rows[:drop] + rows[drop + 1 :]
-    return rows
-
-
-def ransac_row(
-    points: np.ndarray,
-    degree: int = 1,
-    residual_threshold: float | None = 3.0,
-    *,
-    max_trials: int = 50,
-    random_state: int = 0,
-    robust: bool = True,
-    plain: bool = False,
-    stop_probability: float = 0.99,
-) -> RowCurve | None:
-    """Fit x as a polynomial of y through points (n, 2) = (x, y); RANSAC unless not ``robust``.
-
-    ``residual_threshold`` is in pixels (None: sklearn's default, the median absolute
-    deviation of x).  The fit is done in a centred, scaled variable for conditioning and
-    converted back.  Returns None when there are too few points or no consensus.
-    ``plain=True`` uses sklearn's defaults throughout (``LinearRegression`` on the features
-    t, t^2, ..., full input validation), as the thesis appendix does.
-    """
-    import sklearn
-    from sklearn.linear_model import RANSACRegressor
-
-    from agbot_lite.rows._estimators import PolyFit, seeded_random_state
-
-    x, y = points[:, 0].astype(float), points[:, 1].astype(float)
-    if len(points) < degree + 3:
-        return None
-    extent = float(y.max() - y.min())  # numpy.ptp, once
-    if extent < 2:
-        return None
-    y0 = float(y.mean())
-    scale = max(extent, 1.0)
-    t = ((y - y0) / scale)[:, None]
-    if robust and plain:
-        from sklearn.linear_model import LinearRegression
-
-        features = np.hstack([t**p for p in range(1, degree + 1)])
-        ransac = RANSACRegressor(
-            LinearRegression(), residual_threshold=residual_threshold, random_state=random_state
-        )
-        try:
-            ransac.fit(features, x)
-        except ValueError:
-            return None
-        coef_t = np.concatenate([ransac.estimator_.coef_[::-1], [ransac.estimator_.intercept_]])
-        inliers = ransac.inlier_mask_
-    elif robust:
-        ransac = RANSACRegressor(
-            PolyFit(degree),
-            min_samples=degree + 1,
-            residual_threshold=residual_threshold,
-            max_trials=max_trials,
-            stop_probability=stop_probability,
-            # RandomState(random_state)'s draws without building one per fit (speed)
-            random_state=seeded_random_state(random_state),
-        )
-        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-            try:
-                ransac.fit(t, x)
-            except ValueError:  # RANSAC found no valid consensus set
-                return None
-        coef_t, inliers = ransac.estimator_.coef_, ransac.inlier_mask_
-    else:
-        coef_t, inliers = PolyFit(degree).fit(t, x).coef_, np.ones(len(x), bool)
-    coef = compose(coef_t, 1.0 / scale, -y0 / scale)
-    yi = y[inliers]
-    return RowCurve(coef, float(yi.min()), float(yi.max()), int(inliers.sum()))
-
-
-def _spacing_grows_upward(rows: list[RowCurve], height: int, width: int) -> bool:
-    """Whether the spacing of the three central rows is larger at the top of the image than
-    at the bottom: impossible for rows on flat ground seen from above (they converge towards
-    the horizon, above the rows), so such rows are a wrong pattern.  Up to 5 % of the mean
-    spacing is allowed, the wobble :func:`agbot_lite.rows.joint.check_rows` allows (rows
-    seen straight from above are parallel).  :func:`agbot_lite.rows.plausible.
-    spacing_grows_upward`."""
-    from agbot_lite.rows.plausible import spacing_grows_upward
-
-    return spacing_grows_upward(rows, (height, width))
-
-
-def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10) -> float:
-    """Mean distance of two (H, 3) ``.tmg``-form row sets, in row spacings of ``b``.
-
-    Over the image rows where both are finite, ``|a - b| / d_b`` averaged over the three
-    rows, with ``d_b`` half the distance of ``b``'s outer rows; ``inf`` when either is None
-    or fewer than ``min_rows`` image rows are finite in both (nothing to compare).  Used by
-    ``Carolif(same_rows=...)`` to tell seeds whose followed rows coincide.
-    """
-    if a is None or b is None:
-        return float("inf")
-    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
-    if int(ok.sum()) < min_rows:
-        return float("inf")
-    d = np.maximum(np.abs(b[ok, 2] - b[ok, 0]) / 2.0, 1e-9)
-    return float(np.mean(np.abs(a[ok] - b[ok]) / d[:, None]))
 
 
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
@@ -503,10 +203,12 @@ class Carolif:
     curved:
         Curved rows (our option, not in the thesis): each cluster's straight RANSAC line is
         only the seed; the row is followed through the whole image and refitted as a
-        robust (RANSAC) quadratic ``x = a y^2 + b y + c`` (:func:`extend_rows`); followed
-        rows that land on one crop row are merged (:func:`merge_duplicate_rows`).  The
-        curvature is fitted on the followed rows, not on the ROI cluster: a short cluster
-        pins it down poorly, and it matters most above the ROI (measurements: ``docs/rows.md``).
+        robust (RANSAC) quadratic ``x = a y^2 + b y + c``
+        (:func:`~agbot_lite.rows.cluster_rows.extend_rows`); followed rows that land on one
+        crop row are merged (:func:`~agbot_lite.rows.cluster_rows.merge_duplicate_rows`).
+        The curvature is fitted on the followed rows, not on the ROI cluster: a short
+        cluster pins it down poorly, and it matters most above the ROI (measurements:
+        ``docs/rows.md``).
     extend:
         Follow and refit rows through the whole image; None (default) = same as ``curved``.
         ``extend=True`` with ``curved=False`` refits straight lines on the followed rows.
@@ -638,17 +340,17 @@ class Carolif:
     same_rows:
         Speed of the ``hypotheses`` loop: a seed whose followed rows (before the
         refinement) lie within this mean distance of an earlier seed's, in row spacings
-        (:func:`rows_distance`), takes that seed's refined rows and score instead of
-        refining again (the refinement is deterministic and converges from nearby starts
-        alike).  None (default) refines every seed.  Needs ``refine=True``.
+        (:func:`~agbot_lite.rows.base.rows_distance`), takes that seed's refined rows and
+        score instead of refining again (the refinement is deterministic and converges from
+        nearby starts alike).  None (default) refines every seed.  Needs ``refine=True``.
     stop_moved:
         Speed of the ``hypotheses`` loop: stop after the first seed whose refinement moved
-        its followed rows by at most this mean distance (:func:`rows_distance`, row
-        spacings) and whose rows are not a half-spacing alias: the followed rows already
-        lay where the plants hold the refined model, so other seeds, which start near
-        them, end there too (on crbd-dev the extra seeds help where the refinement moved
-        the start far: there the result depends on the start).  None (default): no such
-        stop.  Needs ``refine=True``.
+        its followed rows by at most this mean distance
+        (:func:`~agbot_lite.rows.base.rows_distance`, row spacings) and whose rows are not a
+        half-spacing alias: the followed rows already lay where the plants hold the refined
+        model, so other seeds, which start near them, end there too (on crbd-dev the extra
+        seeds help where the refinement moved the start far: there the result depends on
+        the start).  None (default): no such stop.  Needs ``refine=True``.
     stop_on_same:
         With ``same_rows``: stop the ``hypotheses`` loop at the first seed whose followed
         rows coincide with an earlier seed's (two seeds that agree: the rows are stable
@@ -999,8 +701,8 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates, no_alias_vote = self._hypotheses(clusters, rgb, homography, follow, weights,
-                                                     timings, sums)
+        candidates, no_alias_vote = seed_loop.run_hypotheses(
+            self, self._fit, clusters, rgb, homography, follow, weights, timings, sums)
         # (after a stop at a seed that is no alias, most seeds cannot be aliases: no vote)
         if self.alias_check and not no_alias_vote:  # (needs refine=True: weights, sums exist)
             t_alias = time.perf_counter()
@@ -1025,14 +727,15 @@ class Carolif:
         confidence = scores[best] if scores else known  # of image_rows, unless replaced below
         if isinstance(self.perspective, str) and self.refine and len(image_rows) >= 2:
             t_bend = time.perf_counter()
-            image_rows, refit_score = self._perspective_refit(image_rows, rgb, weights, sums)
+            image_rows, refit_score = seed_loop.perspective_refit(self, image_rows, rgb, weights,
+                                                                  sums)
             confidence = refit_score if refit_score is not None else confidence
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
         if self.geometry_rescue and self.refine and (len(image_rows) >= 2
                                                      or self.geometry_fallback):
             weights = plant_weights(rgb) if weights is None else weights
-            image_rows, confidence = self._geometry_rescue(image_rows, confidence, weights,
-                                                           timings)
+            image_rows, confidence = seed_loop.geometry_rescue(self, image_rows, confidence,
+                                                               weights, timings)
         elif self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
             # geometry (vanishing point and spacing from the plants' periodicity)
@@ -1087,285 +790,16 @@ class Carolif:
             return replace(best, timings={**best.timings, "retry": spent})
         return result
 
-    def _geometry_rescue(
-        self, rows: list[RowCurve], confidence: float | None, weights: np.ndarray,
-        timings: dict[str, float],
-    ) -> tuple[list[RowCurve], float]:
-        """The rows, or the rows started from the image's own geometry
-        (:func:`agbot_lite.rows.joint.rows_from_geometry`) when the clusters gave fewer than
-        two rows, or rows that would fail the ``min_confidence`` gate or whose spacing grows
-        towards the top (:func:`_spacing_grows_upward`): the clusters locked onto a wrong
-        pattern.  The geometry's rows replace rows only with a higher
-        :func:`row_confidence`.  Returns the rows and their confidence."""
-        if len(rows) >= 2 and confidence is None:
-            confidence = row_confidence(weights, rows)
-        if (len(rows) >= 2 and confidence >= self.min_confidence
-                and not _spacing_grows_upward(rows, *weights.shape)):
-            return rows, confidence
-        from agbot_lite.rows.joint import rows_from_geometry
-
-        t0 = time.perf_counter()
-        # no strength gate of the geometry's own: its rows pass min_confidence like any rows
-        rescued = rows_from_geometry(weights, curved=self.curved, min_strength=0.0,
-                                     fit_options=self.joint_options, relax=self.row_relax)
-        score = row_confidence(weights, rescued)
-        timings["rescue"] = (time.perf_counter() - t0) * 1e3
-        if len(rows) < 2 or score > confidence:
-            return rescued, score
-        return rows, confidence
-
-    def _extends(self) -> bool:
-        return bool(self.curved if self.extend is None else self.extend)
-
-    def _rows_from_clusters(
-        self,
-        clusters: list[np.ndarray],
-        rgb: np.ndarray,
-        homography: np.ndarray,
-        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
-        weights: np.ndarray | None,
-        seed: int,
-        timings: dict[str, float],
-        sums: tuple[np.ndarray, ...] | None = None,
-    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve], tuple[RowCurve, ...],
-               float | None]:
-        """Steps fit, slope window, map, (extend), (refine) for one RANSAC seed.
-
-        Returns the kept and rejected working-image lines, the final image rows, the
-        seed rows (before the refinement) and the final rows' :func:`row_confidence` when
-        the perspective step computed it (else None); adds each step's milliseconds to
-        ``timings``.
-        ``weights`` and the refinement's ``sums`` (:func:`refine_sums`) are shared by all
-        seeds.
-        """
-        stages: dict[str, float] = {}
-        kept, rejected, image_rows = self._follow_seed(clusters, rgb, homography, follow, seed,
-                                                       stages)
-        candidate = (kept, rejected, *self._refined(image_rows, rgb, weights, sums, seed, stages))
-        for name, seconds in stages.items():
-            timings[name] = timings.get(name, 0.0) + seconds * 1e3
-        return candidate
-
-    def _follow_seed(
-        self,
-        clusters: list[np.ndarray],
-        rgb: np.ndarray,
-        homography: np.ndarray,
-        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
-        seed: int,
-        stages: dict[str, float],
-    ) -> tuple[list[RowCurve], list[RowCurve], list[RowCurve]]:
-        """Steps fit, slope window, map, (extend) for one RANSAC seed: the kept and rejected
-        working-image lines and the image rows; adds seconds per step to ``stages``."""
-        t4 = time.perf_counter()
-        lo, hi = self.slope_window
-        kept, rejected = [], []
-        for cluster in clusters:
-            row = self._fit(cluster, seed)
-            if row is None:
-                continue
-            (kept if lo <= row.angle_deg() <= hi else rejected).append(row)
-        t5 = time.perf_counter()
-        image_rows = rows_to_image(kept, homography)
-        t6 = time.perf_counter()
-        stages["fit"] = stages.get("fit", 0.0) + t5 - t4
-        stages["map"] = stages.get("map", 0.0) + t6 - t5
-        if follow is not None:
-            degree = 2 if self.curved else 1
-            image_rows = extend_rows(image_rows, follow[0], degree=degree, sums=follow[1],
-                                     window_fraction=self.extend_window, random_state=seed)
-            if self.curved:
-                image_rows = merge_duplicate_rows(image_rows)
-            stages["extend"] = stages.get("extend", 0.0) + time.perf_counter() - t6
-        return kept, rejected, image_rows
-
-    def _refined(
-        self, image_rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
-        sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float],
-    ) -> tuple[list[RowCurve], tuple[RowCurve, ...], float | None]:
-        """One seed's image rows through the refinement if on (:meth:`refine_seed`): the
-        final rows, the seed rows before it (sorted; empty without a refinement) and the
-        final rows' confidence when the perspective step computed it (else None)."""
-        seed_rows: tuple[RowCurve, ...] = ()
-        confidence = None
-        if self.refine:
-            refined_rows, refined, confidence = self.refine_seed(image_rows, rgb, weights, sums,
-                                                                 seed, stages)
-            if refined:
-                seed_rows = sort_rows(image_rows, float(rgb.shape[0] - 1))
-            image_rows = refined_rows
-        return image_rows, seed_rows, confidence
-
-    def _hypotheses(
-        self,
-        clusters: list[np.ndarray],
-        rgb: np.ndarray,
-        homography: np.ndarray,
-        follow: tuple[np.ndarray, tuple[np.ndarray, ...]] | None,
-        weights: np.ndarray | None,
-        timings: dict[str, float],
-        sums: tuple[np.ndarray, ...] | None,
-    ) -> tuple[list[tuple], bool]:
-        """The candidates of seeds ``random_state``, ``+ 1``, ... (:meth:`_rows_from_clusters`
-        each), with the shortcuts ``same_rows`` (a seed whose followed rows lie within
-        ``same_rows`` spacings of an earlier seed's takes that seed's refined rows and
-        score; with ``stop_on_same`` the loop stops there) and ``stop_confidence`` /
-        ``stop_moved`` (the loop stops after a seed whose rows reach ``stop_confidence``
-        or moved at most ``stop_moved`` spacings in the refinement, without being a
-        half-spacing alias).  Adds each step's milliseconds to ``timings`` (and
-        "skipped", the seeds not refined or not run).
-
-        Returns the candidates and whether the loop stopped at a seed that is no alias with
-        at most one seed before it (then the alias check's majority of aliases is
-        impossible and it need not run)."""
-        h, w = rgb.shape[:2]
-        stops = self.stop_confidence is not None or self.stop_moved is not None
-        candidates: list[tuple] = []
-        followed: list[np.ndarray | None] = []  # each refined seed's followed columns
-        refined_from: list[int] = []  # candidate index of each entry of followed
-        skipped = 0
-        for k in range(self.hypotheses):
-            seed = self.random_state + k
-            if self.same_rows is None and not stops:
-                candidates.append(self._rows_from_clusters(clusters, rgb, homography, follow,
-                                                           weights, seed, timings, sums))
-                continue
-            stages: dict[str, float] = {}
-            kept, rejected, rows = self._follow_seed(clusters, rgb, homography, follow, seed,
-                                                     stages)
-            cols = rows_to_columns(rows, h, w) if len(rows) >= 2 else None
-            near = [j for j, other in zip(refined_from, followed, strict=True)
-                    if rows_distance(cols, other) <= self.same_rows] \
-                if self.same_rows is not None else []
-            twin = near[0] if near else None
-            if twin is not None:  # its refinement would start where the twin's did
-                candidate = (kept, rejected, *candidates[twin][2:])
-                skipped += 1
-            else:
-                candidate = (kept, rejected, *self._refined(rows, rgb, weights, sums, seed,
-                                                            stages))
-                followed.append(cols)
-                refined_from.append(k)
-            for name, seconds in stages.items():
-                timings[name] = timings.get(name, 0.0) + seconds * 1e3
-            if twin is not None and self.stop_on_same:  # two seeds agree: the rest not run
-                candidates.append(candidate)
-                skipped += self.hypotheses - 1 - k
-                break
-            if twin is None and stops and len(candidate[2]) >= 2:
-                reached = False
-                if self.stop_confidence is not None:
-                    score = candidate[4]
-                    if score is None:  # scored once here, reused by the selection
-                        score = row_confidence(weights if weights is not None
-                                               else plant_weights(rgb), candidate[2])
-                        candidate = (*candidate[:4], score)
-                    reached = score >= self.stop_confidence
-                if not reached and self.stop_moved is not None:
-                    # the refinement hardly moved the followed rows: they were already
-                    # where the plants hold the model, which other starts reach too
-                    reached = rows_distance(cols, rows_to_columns(candidate[2], h, w)) \
-                        <= self.stop_moved
-                candidates.append(candidate)
-                if reached and self.alias_check:  # the alias test of the stop, timed as such
-                    t_alias = time.perf_counter()
-                    reached = not self._aliased(candidate[2], weights, sums)
-                    timings["alias"] = (timings.get("alias", 0.0)
-                                        + (time.perf_counter() - t_alias) * 1e3)
-                if reached:
-                    skipped += self.hypotheses - 1 - k
-                    if skipped:
-                        timings["skipped"] = float(skipped)
-                    # most of k + 1 <= 2 seeds cannot be aliases when seed k is none
-                    return candidates, k <= 1
-                continue
-            candidates.append(candidate)
-        if skipped:
-            timings["skipped"] = float(skipped)
-        return candidates, False
-
-    def _aliased(self, rows: list[RowCurve], weights: np.ndarray | None,
-                 sums: tuple[np.ndarray, ...] | None) -> bool:
-        """Whether ``alias_check`` is on and ``rows`` look like a half-spacing alias
-        (:func:`agbot_lite.rows.spacing.alias_parity`): then the other seeds are needed for
-        the alias check's vote."""
-        if not self.alias_check or weights is None or sums is None:
-            return False
-        from agbot_lite.rows.spacing import alias_parity
-
-        cols = rows_to_columns(rows, *weights.shape)
-        return bool(np.isfinite(cols).all()) and alias_parity(weights, cols,
-                                                              sums=sums[1:]) is not None
-
     def refine_seed(
         self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
         sums: tuple[np.ndarray, ...] | None, seed: int, stages: dict[str, float] | None = None,
     ) -> tuple[list[RowCurve], bool, float | None]:
-        """One seed's image rows through our refinement (``refine=True``): the joint model
-        (:func:`agbot_lite.rows.refine.refine_rows` with ``joint_options``) and, with
-        ``perspective=True``, the perspective refit (with ``"selected"`` only the winning
-        seed is refitted, in :meth:`detect`).  Every seed's rows and the alias check's
-        doubled starts (:func:`agbot_lite.rows.spacing.undo_aliases`) go through here.
+        """One seed's image rows through our refinement with this detector's settings:
+        :func:`agbot_lite.rows.hypotheses.refine_seed` (parameters and return value there).
+        The step :func:`agbot_lite.rows.spacing.undo_aliases` calls on the detector it is
+        given (the seed loop imports ``rows.spacing``, so ``rows.spacing`` cannot import
+        the loop)."""
+        return seed_loop.refine_seed(self, rows, rgb, weights, sums, seed, stages)
 
-        Parameters
-        ----------
-        rows : list of RowCurve
-            The seed's rows in image pixels.
-        rgb : numpy.ndarray
-            The input image, uint8 (H, W, 3).
-        weights, sums : numpy.ndarray, tuple of numpy.ndarray or None
-            :func:`~agbot_lite.rows.plant_score.plant_weights` of ``rgb`` and their
-            :func:`~agbot_lite.rows.refine.refine_sums` (None: computed here).
-        seed : int
-            The seed's random state.
-        stages : dict of str to float, optional
-            Seconds spent, added under "refine" and "perspective".
-
-        Returns
-        -------
-        tuple
-            ``(rows, refined, confidence)``: the refined rows (``rows`` when the joint fit
-            failed), whether the joint fit succeeded, and the rows' ``row_confidence`` when
-            the perspective step already computed it (else None).
-        """
-        stages = {} if stages is None else stages
-        t0 = time.perf_counter()
-        # the joint model (rows.joint): straight lines through one vanishing point, or a
-        # cubic shape with a quadratic spacing for curved rows (docs/rows.md)
-        extra = (dict(degree=2, joint_degrees=(3, 2)) if self.curved
-                 else dict(joint_degrees=(1, 1)))
-        if self.row_relax is not None and not self.curved:  # free per-row straight lines
-            extra["relax"] = self.row_relax
-        refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
-                              joint_options=self.joint_options, **extra)
-        out = list(rows) if refined is None else refined
-        stages["refine"] = stages.get("refine", 0.0) + time.perf_counter() - t0
-        confidence = None
-        if self.perspective is True:
-            t1 = time.perf_counter()
-            out, confidence = self._perspective_refit(out, rgb, weights, sums)
-            stages["perspective"] = stages.get("perspective", 0.0) + time.perf_counter() - t1
-        return out, refined is not None, confidence
-
-    def _perspective_refit(
-        self, rows: list[RowCurve], rgb: np.ndarray, weights: np.ndarray | None,
-        sums: tuple[np.ndarray, ...] | None,
-    ) -> tuple[list[RowCurve], float | None]:
-        """``rows`` refitted by the perspective row model, kept only when the plants follow
-        them at least as well (:func:`row_confidence`; on straight rows the bend terms only
-        add noise, docs/rows.md).  Returns the rows and their confidence (both were scored
-        to compare them; the selection of seeds reuses it), or None when the refit failed
-        and nothing was scored."""
-        from agbot_lite.rows.perspective import perspective_rows
-
-        w = weights if weights is not None else plant_weights(rgb)
-        stride = tuple(int(v) for v in self.bend_stride)
-        bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
-                                shift_options={"stride": stride} if stride != (1, 1) else None)
-        if bent is None:
-            return list(rows), None
-        score = row_confidence(w, bent)
-        before = row_confidence(w, list(rows))
-        if score >= before:
-            return bent, score
-        return list(rows), before
+    def _extends(self) -> bool:
+        return bool(self.curved if self.extend is None else self.extend)
