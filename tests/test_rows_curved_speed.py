@@ -60,7 +60,7 @@ def test_a_seed_with_the_same_followed_rows_takes_the_earlier_seeds_result(monke
     # then scores what seed 0 scores
     loose = Carolif(**CURVED, hypotheses=3, perspective=True, same_rows=1e9).detect(image)
     assert calls == [0]
-    assert loose.timings["skipped"] == 2.0
+    assert loose.seeds_skipped == 2
     assert len(set(loose.hypothesis_scores)) == 1
     single = Carolif(**CURVED, hypotheses=1, perspective=True).detect(image)
     assert same_rows(loose.rows, single.rows)
@@ -84,7 +84,20 @@ def test_two_agreeing_seeds_stop_the_loop(monkeypatch):
     assert follows == [0, 1] and calls == [0]
     assert len(result.hypothesis_scores) == 2
     assert result.hypothesis_scores[0] == result.hypothesis_scores[1]
-    assert result.timings["skipped"] == 2.0
+    assert result.seeds_skipped == 2 and "skipped" not in result.timings  # a count, not ms
+
+
+def test_with_plausible_selection_the_loop_does_not_stop_at_an_implausible_seed(monkeypatch):
+    image, _ = perspective_field(weeds=30, seed=2)
+    calls = _count_refinements(monkeypatch)
+    monkeypatch.setattr(hypotheses, "plausible", lambda rows, shape: False)
+    Carolif(**CURVED, hypotheses=3, perspective=True, stop_confidence=0.3,
+            plausible_selection=True).detect(image)
+    assert calls == [0, 1, 2]  # every seed ran: a stop would leave nothing to choose from
+    calls.clear()
+    stopped = Carolif(**CURVED, hypotheses=3, perspective=True,
+                      stop_confidence=0.3).detect(image)
+    assert calls == [0] and stopped.seeds_skipped == 2  # without the selection it stops
 
 
 def test_stopping_at_a_confident_seed_returns_that_seeds_rows(monkeypatch):
@@ -95,7 +108,7 @@ def test_stopping_at_a_confident_seed_returns_that_seeds_rows(monkeypatch):
     stopped = Carolif(**CURVED, hypotheses=3, perspective=True,
                       stop_confidence=0.3).detect(image)
     assert calls == [0]  # seeds 1 and 2 were not run
-    assert stopped.timings["skipped"] == 2.0
+    assert stopped.seeds_skipped == 2
     assert stopped.hypothesis_scores == (single.confidence,)
     assert same_rows(stopped.rows, single.rows)
     assert crda(rows_to_columns(stopped.rows, *image.shape[:2]), truth) > 0.9
@@ -206,7 +219,7 @@ def test_a_seed_the_refinement_hardly_moved_stops_the_loop(monkeypatch):
     calls = _count_refinements(monkeypatch)
     # at or above the distance seed 0's refinement moved its rows: stop there
     stopped = Carolif(**CURVED, hypotheses=3, perspective=True, stop_moved=moved).detect(image)
-    assert calls == [0] and stopped.timings["skipped"] == 2.0
+    assert calls == [0] and stopped.seeds_skipped == 2
     assert same_rows(stopped.rows, single.rows)
     calls.clear()
     # below it: seed 0 does not stop the loop

@@ -114,6 +114,9 @@ class CarolifResult(Detection):
         ``min_confidence`` gate), in [0, 1]; 0 with fewer than two rows.
     reason:
         Why ``rows`` is empty ('' when rows were found).
+    seeds_skipped:
+        Of the ``hypotheses`` seeds, how many the seed loop's stops left unrefined or unrun
+        (``same_rows``, ``stop_moved``, ``stop_confidence``); 0 without them.
     """
 
     work_image: np.ndarray | None = None
@@ -129,6 +132,7 @@ class CarolifResult(Detection):
     hypothesis_scores: tuple[float, ...] = ()
     confidence: float = 0.0
     reason: str = ""
+    seeds_skipped: int = 0
 
 
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
@@ -701,7 +705,7 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
-        candidates, no_alias_vote = seed_loop.run_hypotheses(
+        candidates, no_alias_vote, seeds_skipped = seed_loop.run_hypotheses(
             self, self._fit, clusters, rgb, homography, follow, weights, timings, sums)
         # (after a stop at a seed that is no alias, most seeds cannot be aliases: no vote)
         if self.alias_check and not no_alias_vote:  # (needs refine=True: weights, sums exist)
@@ -773,6 +777,7 @@ class Carolif:
             hypothesis_scores=tuple(scores),
             confidence=confidence,
             reason=reason,
+            seeds_skipped=seeds_skipped,
         )
         if confidence < self.retry_below:  # dense, narrow rows? (rows.spacing.retry_dense)
             from agbot_lite.rows.spacing import retry_dense
