@@ -11,7 +11,6 @@ from agbot_lite.rows.plausible import (
     plausible,
     plausible_best,
     rows_cross,
-    spacing_grows_upward,
 )
 
 
@@ -27,11 +26,11 @@ def fan(bottom_spacing: float, top_spacing: float, centre: float = 160.0) -> lis
 
 def test_converging_and_parallel_rows_pass_diverging_rows_do_not():
     shape = (240, 320)
-    assert not spacing_grows_upward(fan(80, 20), shape)  # towards a horizon above
-    assert not spacing_grows_upward(fan(60, 62), shape)  # parallel, within 5 %
-    assert spacing_grows_upward(fan(60, 70), shape)  # diverging towards the top
-    assert not spacing_grows_upward(fan(60, 70)[:1], shape)  # one row: nothing to judge
-    assert not spacing_grows_upward(fan(60, 70), shape, tolerance=0.3)
+    assert not ground_spacing_grows(fan(80, 20), shape)  # towards a horizon above
+    assert not ground_spacing_grows(fan(60, 62), shape)  # parallel, within 5 %
+    assert ground_spacing_grows(fan(60, 70), shape)  # diverging towards the top
+    assert not ground_spacing_grows(fan(60, 70)[:1], shape)  # one row: nothing to judge
+    assert not ground_spacing_grows(fan(60, 70), shape, tolerance=0.3)
 
 
 def test_the_best_plausible_seed_is_chosen_unless_none_is():
@@ -48,7 +47,7 @@ def test_bad_input_is_refused():
     with pytest.raises(ValueError, match="scores and candidates"):
         plausible_best([], [], (240, 320))
     with pytest.raises(ValueError, match="tolerance"):
-        spacing_grows_upward(fan(80, 20), (240, 320), tolerance=float("nan"))
+        ground_spacing_grows(fan(80, 20), (240, 320), tolerance=float("nan"))
 
 
 def test_carolif_plausible_selection_flag_is_checked():
@@ -89,8 +88,8 @@ def test_detect_skips_an_implausible_winner(monkeypatch):
     chosen = Carolif(hypotheses=3, plausible_selection=True).detect(image)
     plain = Carolif(hypotheses=3).detect(image)
     assert chosen.confidence == pytest.approx(0.3) and plain.confidence == pytest.approx(0.4)
-    assert not spacing_grows_upward(list(chosen.rows), (240, 320))
-    assert spacing_grows_upward(list(plain.rows), (240, 320))
+    assert not ground_spacing_grows(list(chosen.rows), (240, 320))
+    assert ground_spacing_grows(list(plain.rows), (240, 320))
 
 
 def test_rows_meeting_at_a_vanishing_point_inside_the_frame_are_plausible():
@@ -102,7 +101,7 @@ def test_rows_meeting_at_a_vanishing_point_inside_the_frame_are_plausible():
         rows.append(RowCurve(np.array([k * 60 / 109, 160 - k * 60 * 130 / 109]), 0.0, 239.0))
     assert plausible(rows, shape) and not rows_cross(rows, shape)
     assert not ground_spacing_grows(rows, shape)
-    assert spacing_grows_upward(rows, shape)  # the top-against-bottom rule misfires here
+    # (comparing only the top and bottom image rows would call these rows diverging)
     with pytest.raises(ValueError, match="tolerance"):
         ground_spacing_grows(rows, shape, tolerance=-1)
 

@@ -12,7 +12,7 @@ from agbot_lite.rows.evaluate import crda, rows_to_columns
 from agbot_lite.rows.hypotheses import geometry_rescue
 from agbot_lite.rows.joint import fit_rows
 from agbot_lite.rows.plant_score import plant_weights, row_confidence, running_sums
-from agbot_lite.rows.plausible import spacing_grows_upward
+from agbot_lite.rows.plausible import ground_spacing_grows
 from agbot_lite.rows.synthetic import row_field
 
 H, W = 240, 320
@@ -71,11 +71,11 @@ def line_rows(x_bottom: tuple[float, float, float], x_top: tuple[float, float, f
 def test_spacing_growing_upwards_is_flagged():
     # rows converging towards the top (a vanishing point above) are possible, rows
     # diverging towards it are not
-    assert not spacing_grows_upward(line_rows((60, 160, 260), (130, 160, 190)), (H, W))
-    assert spacing_grows_upward(line_rows((130, 160, 190), (60, 160, 260)), (H, W))
-    assert not spacing_grows_upward(line_rows((60, 160, 260), (60, 160, 260)), (H, W))
+    assert not ground_spacing_grows(line_rows((60, 160, 260), (130, 160, 190)), (H, W))
+    assert ground_spacing_grows(line_rows((130, 160, 190), (60, 160, 260)), (H, W))
+    assert not ground_spacing_grows(line_rows((60, 160, 260), (60, 160, 260)), (H, W))
     # parallel up to a fraction of a pixel (a top view, a distant horizon) is not flagged
-    assert not spacing_grows_upward(line_rows((60, 160, 260), (59.8, 160, 260.2)), (H, W))
+    assert not ground_spacing_grows(line_rows((60, 160, 260), (59.8, 160, 260.2)), (H, W))
 
 
 @pytest.fixture(scope="module")

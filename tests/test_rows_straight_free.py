@@ -92,6 +92,22 @@ def test_relax_rows_checks_its_input():
     curved = JointRows(np.array([0.0, 0.0, 160.0]), joint.spacing, (H, W))
     with pytest.raises(ValueError, match="joint must be a straight model"):
         relax_rows(s0, s1, curved, rows_y=y)
+    bad = [
+        (dict(row_step=0), "row_step must be an integer >= 1"),
+        (dict(tukey=0.0, rows_y=y), "tukey must be a finite number > 0"),
+        (dict(tukey=float("nan"), rows_y=y), "tukey"),
+        (dict(fractions=(-1.0,), rows_y=y), "fractions must be"),
+        (dict(fractions=(), rows_y=y), "fractions must be"),
+        (dict(ks=(), rows_y=y), "ks must be"),
+        (dict(ks=(1, 0, -1), rows_y=y), "ks must be"),
+        (dict(rows_y=y[:-3]), "rows_y must give one image row per row of s0"),
+        (dict(shrink=float("nan"), rows_y=y), "shrink"),
+    ]
+    for kwargs, message in bad:
+        with pytest.raises(ValueError, match=message):
+            relax_rows(s0, s1, joint, **kwargs)
+    with pytest.raises(ValueError, match="s0 and s1 must be"):
+        relax_rows(s0, s1[:-1], joint, rows_y=y)
 
 
 def test_detector_relaxes_only_straight_rows():

@@ -352,3 +352,22 @@ def test_stress_test_refuses_bad_variants_and_seeds_before_any_run(tmp_path, mon
     with pytest.raises(error, match=message):
         benchmark.stress_test(tmp_path, methods=["sliding"], **kwargs)
     assert not calls  # refused before the first (original) run
+
+
+@pytest.mark.parametrize("make, error, message", [
+    (lambda: photometric(offset="x"), ValueError, "offset must be a number"),
+    (lambda: photometric(channel_gains=1.0), ValueError, "channel_gains must be three numbers"),
+    (lambda: Variant("x", offset="a"), ValueError, "offset must be a number"),
+    (lambda: zoom(1.2, height=0, width=-5), ValueError, "height must be an integer >= 2"),
+    (lambda: mirror(width=1.5), ValueError, "width must be an integer >= 2"),
+    (lambda: shear("steep"), ValueError, "slope must be a number"),
+    (lambda: transform_image(row_field()[0], None), TypeError, "variant must be a Variant"),
+    (lambda: transform_truth(row_field()[1], "mirror"), TypeError, "variant must be a Variant"),
+    (lambda: transform_columns(np.zeros((240, 3)), None), TypeError, "variant must be"),
+    (lambda: transform_truth(row_field()[1], zoom(1.2), min_rows=float("nan")), ValueError,
+     "min_rows must be an integer >= 1"),
+    (lambda: truth_fit_error(row_field()[1], zoom(1.2), ks=(7,)), ValueError, "ks must be"),
+])
+def test_bad_arguments_give_one_clear_error_naming_them(make, error, message):
+    with pytest.raises(error, match=message):
+        make()

@@ -334,7 +334,8 @@ class Carolif:
         (:func:`agbot_lite.rows.joint.relax_rows`; 0 = free lines); also the geometry
         rescue's rows.  For a row whose plants lie beside the equal spacing.  None
         (default) keeps the joint lines; the straight CRBD setting uses 3 (+0.003 CRDA on
-        crbd-dev, about 0.5 ms per frame; free lines lose 0.015 there, docs/rows.md).
+        crbd-dev, about 1.2 ms more per frame at the median; free lines lose 0.015 there,
+        docs/rows.md, "straight-free").
     stop_confidence:
         Speed of the ``hypotheses`` loop: stop after the first seed whose rows reach this
         :func:`~agbot_lite.rows.plant_score.row_confidence` (in [0, 1]) and are not a

@@ -41,7 +41,7 @@ from agbot_lite.rows.base import RowCurve, rows_distance, rows_to_columns, sort_
 from agbot_lite.rows.cluster_rows import extend_rows, merge_duplicate_rows
 from agbot_lite.rows.frontend import rows_to_image
 from agbot_lite.rows.plant_score import plant_weights, row_confidence
-from agbot_lite.rows.plausible import plausible, spacing_grows_upward
+from agbot_lite.rows.plausible import ground_spacing_grows, plausible
 from agbot_lite.rows.refine import refine_rows
 
 
@@ -357,7 +357,7 @@ def geometry_rescue(
     """The rows, or the rows started from the image's own geometry
     (:func:`agbot_lite.rows.joint.rows_from_geometry`) when the clusters gave fewer than
     two rows, or rows that would fail the ``min_confidence`` gate or whose spacing grows
-    towards the top (:func:`agbot_lite.rows.plausible.spacing_grows_upward`): the
+    towards the top (:func:`agbot_lite.rows.plausible.ground_spacing_grows`): the
     clusters locked onto a wrong pattern.  The geometry's rows replace rows only with a
     higher :func:`row_confidence`.  ``confidence``: the rows' confidence if known (None:
     computed here); ``weights``: the (H, W) plant weights; ``timings`` gets "rescue" (ms)
@@ -366,7 +366,7 @@ def geometry_rescue(
     if len(rows) >= 2 and confidence is None:
         confidence = row_confidence(weights, rows)
     if (len(rows) >= 2 and confidence >= detector.min_confidence
-            and not spacing_grows_upward(rows, weights.shape)):
+            and not ground_spacing_grows(rows, weights.shape)):
         return rows, confidence
     from agbot_lite.rows.joint import rows_from_geometry
 

@@ -213,6 +213,37 @@ def fit_rows(
     return JointRows(c_coef, d_coef, image_shape or (h, w), n_obs)
 
 
+def _positive_number(value) -> bool:
+    return (isinstance(value, int | float | np.integer | np.floating)
+            and not isinstance(value, bool) and bool(np.isfinite(value)) and value > 0)
+
+
+def _check_relax_arguments(s0, s1, shrink, ks, fractions, tukey, row_step, rows_y) -> None:
+    """One clear error, naming the argument, for each bad input of :func:`relax_rows`."""
+    problem = None
+    if np.ndim(s0) != 2 or np.shape(s0) != np.shape(s1):
+        problem = (f"s0 and s1 must be (n, W + 1) arrays of one shape, got {np.shape(s0)} and "
+                   f"{np.shape(s1)}")
+    elif not (_positive_number(shrink) or shrink == 0):
+        problem = f"shrink must be a finite number >= 0, got {shrink!r}"
+    elif (not isinstance(ks, tuple | list) or not ks
+          or not all(isinstance(k, int | np.integer) for k in ks)
+          or list(ks) != sorted(set(ks))):
+        problem = f"ks must be a non-empty increasing tuple of row numbers, got {ks!r}"
+    elif (not isinstance(fractions, tuple | list) or not fractions
+          or not all(_positive_number(f) and f <= 1 for f in fractions)):
+        problem = f"fractions must be a non-empty tuple of numbers in (0, 1], got {fractions!r}"
+    elif not _positive_number(tukey):
+        problem = f"tukey must be a finite number > 0 (row spacings), got {tukey!r}"
+    elif rows_y is None and not (isinstance(row_step, int | np.integer) and row_step >= 1):
+        problem = f"row_step must be an integer >= 1, got {row_step!r}"
+    elif rows_y is not None and np.shape(rows_y) != (np.shape(s0)[0],):
+        problem = (f"rows_y must give one image row per row of s0 ({np.shape(s0)[0]}), got "
+                   f"shape {np.shape(rows_y)}")
+    if problem is not None:
+        raise ValueError(f"relax_rows: {problem}")
+
+
 def relax_rows(
     s0: np.ndarray,
     s1: np.ndarray,
@@ -237,10 +268,12 @@ def relax_rows(
     pass by pass around the current line), Tukey-reweighted least squares in row spacings
     (CRDA's unit), and a Gaussian prior on the change ``(a, b)`` that holds ``shrink``
     times the data's own information on each of them (a ridge of ``shrink`` times the
-    normal equations' diagonal): ``shrink=0`` is the free line (on crbd-dev it follows
-    plants beside the annotated rows and loses 0.015 CRDA), a large ``shrink`` the joint
-    line; in between a row moves about ``1 / (1 + shrink)`` of the way towards its free
-    line (docs/rows.md, "straight-free").
+    normal equations' diagonal, the off-diagonal unchanged): ``shrink=0`` is the free line
+    (on crbd-dev it follows plants beside the annotated rows and loses 0.015 CRDA), a large
+    ``shrink`` the joint line.  In between the change is shrunk, but not uniformly: ``y / H``
+    runs from the image top, so a parallel offset of the plants comes out partly as a tilt
+    (plants 6 px beside the line, ``shrink=3``: 1.3 px at the top, 3.0 px at the bottom;
+    docs/rows.md, "straight-free").
 
     Parameters
     ----------
@@ -269,14 +302,14 @@ def relax_rows(
     Returns
     -------
     list of RowCurve
-        One straight line per ``k`` over the whole image height; a row with fewer than 10
-        observed windows keeps its joint line.
+        One straight line per ``k`` over the whole image height.  A row observed in fewer
+        than 10 windows in a pass is not updated from that pass on (it keeps the change of
+        the passes before; with fewer than 10 in the first pass, its joint line).
     """
     if joint.centre.size > 2 or joint.spacing.size > 2:
         raise ValueError("relax_rows: joint must be a straight model (degrees (1, 1)), got "
                          f"degrees ({joint.centre.size - 1}, {joint.spacing.size - 1})")
-    if not (np.isfinite(shrink) and shrink >= 0):
-        raise ValueError(f"relax_rows: shrink must be a finite number >= 0, got {shrink!r}")
+    _check_relax_arguments(s0, s1, shrink, ks, fractions, tukey, row_step, rows_y)
     h, w = joint.image_shape
     if rows_y is None:
         y_all = np.arange(s0.shape[0] - 1, -1, -row_step)[::-1]

@@ -19,26 +19,6 @@ from agbot_lite.rows.base import RowCurve, rows_to_columns
 GROWTH_TOLERANCE = 0.05
 
 
-def spacing_grows_upward(rows: list[RowCurve], shape: tuple[int, int],
-                         tolerance: float = GROWTH_TOLERANCE) -> bool:
-    """Whether the three central rows (:func:`~agbot_lite.rows.base.rows_to_columns`) are
-    further apart in their top image row than in their bottom one by more than
-    ``tolerance`` times their mean spacing.  ``shape``: image (height, width) in pixels.
-    False for fewer than two rows or fewer than two image rows where all three are defined
-    (nothing to judge)."""
-    height, width = (int(v) for v in shape[:2])
-    if not (np.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
-    if len(rows) < 2:
-        return False
-    cols = rows_to_columns(rows, height, width)
-    ok = np.flatnonzero(np.isfinite(cols).all(axis=1))
-    if len(ok) < 2:
-        return False
-    d = np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0
-    return bool(d[0] - d[-1] > tolerance * float(d.mean()))
-
-
 #: At the first image row (from the bottom) where one of the two gaps between the three
 #: central rows closes, the other must be below this fraction of its bottom width: rows
 #: through one vanishing point close both gaps there together.
@@ -94,8 +74,9 @@ def ground_spacing_grows(rows: list[RowCurve], shape: tuple[int, int],
     """Whether the three central rows' mean gap rises above its bottom value by more than
     ``tolerance`` times the bottom value anywhere below the image row where a gap first
     closes (the vanishing point; above it there is no ground).  ``shape``: (height, width)
-    pixels.  Unlike :func:`spacing_grows_upward` (top against bottom image row only) it
-    holds for frames whose horizon lies inside the image."""
+    pixels.  Unlike comparing the top and bottom image rows only, it
+    holds for frames whose horizon lies inside the image, where rows through the vanishing
+    point swap sides above it and their top image row is wider than the bottom one."""
     if not (np.isfinite(tolerance) and tolerance >= 0):
         raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
     gaps = _gaps(rows, shape)

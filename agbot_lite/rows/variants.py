@@ -28,7 +28,7 @@ at the new integer image rows (linear interpolation along the mapped curve) and 
 mirror keep image rows horizontal, so equally spaced rows stay equally spaced and the fit is exact
 (to rounding).  A roll tilts the image rows against the ground, and rows at different depths
 along one new image row are no longer equally spaced; :func:`truth_fit_error` reports how
-far the fitted rows are from the mapped ones (on crbd-dev with 5 degrees: 3-14 % of the
+far the fitted rows are from the mapped ones (on crbd-dev with +-5 degrees: 2-15 % of the
 spacing, so rolls are not in the stress test).  Below the bottom row the truth is extrapolated
 linearly (a rolled frame's bottom row reaches a few pixels below the original's on one side).
 Mirroring swaps rows ``k`` and ``-k``; the fit keeps ``d' > 0``.
@@ -89,7 +89,7 @@ class Variant:
         gains = tuple(float(g) for g in self.gains)
         if len(gains) != 3 or not all(math.isfinite(g) and g > 0 for g in gains):
             raise ValueError(f"gains must be three finite numbers > 0, got {self.gains!r}")
-        if not math.isfinite(self.offset):
+        if not math.isfinite(_number(self.offset, "offset")):
             raise ValueError(f"offset must be finite, got {self.offset!r}")
         object.__setattr__(self, "matrix", matrix)
         object.__setattr__(self, "gains", gains)
@@ -105,11 +105,31 @@ class Variant:
         return Variant(f"inverse of {self.name}", np.linalg.inv(full)[:2])
 
 
+def _number(value, name: str) -> float:
+    """``value`` as a float; one clear error naming ``name`` when it is not a real number."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    return float(value)
+
+
 def _positive(value: float, name: str) -> float:
-    value = float(value)
+    value = _number(value, name)
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return value
+
+
+def _frame(**sizes: int) -> None:
+    """Frame sizes (``height=``, ``width=``) of at least 2 pixels, as integers."""
+    for name, value in sizes.items():
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 2:
+            raise ValueError(f"{name} must be an integer >= 2 (pixels), got {value!r}")
+
+
+def _check_variant(variant) -> None:
+    if not isinstance(variant, Variant):
+        raise TypeError(f"variant must be a Variant (rows.variants), got "
+                        f"{type(variant).__name__}")
 
 
 def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None = None) -> Variant:
@@ -120,6 +140,7 @@ def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None 
     together, the horizon lower in the frame).  ``height``, ``width``: frame size in pixels.
     """
     s = _positive(scale, "scale")
+    _frame(height=height, width=width)
     cx, by = (width - 1) / 2, height - 1.0
     matrix = np.array([[s, 0.0, cx * (1 - s)], [0.0, s, by * (1 - s)]])
     return Variant(name or f"zoom-{s:g}", matrix)
@@ -141,7 +162,8 @@ def rotate(degrees: float, *, height: int = 240, width: int = 320,
     """Rotate the image by ``degrees`` (counter-clockwise on screen) about its bottom centre:
     camera roll.  ``abs(degrees)`` must be at most 20 (larger rolls put most of the rows'
     bottom outside the truth)."""
-    a = float(degrees)
+    a = _number(degrees, "degrees")
+    _frame(height=height, width=width)
     if not (math.isfinite(a) and abs(a) <= 20):
         raise ValueError(f"degrees must be a finite number in [-20, 20], got {degrees!r}")
     centre = ((width - 1) / 2, height - 1.0)
@@ -153,7 +175,8 @@ def shear(slope: float, *, height: int = 240, name: str | None = None) -> Varian
     stays): the vanishing point moves sideways, as when the robot heads at an angle to the
     rows.  Image rows stay horizontal, so equally spaced rows stay equally spaced (exact in
     the ``.crp`` form, unlike a roll).  ``abs(slope)`` at most 1."""
-    a = float(slope)
+    a = _number(slope, "slope")
+    _frame(height=height)
     if not (math.isfinite(a) and abs(a) <= 1):
         raise ValueError(f"slope must be a finite number in [-1, 1], got {slope!r}")
     by = height - 1.0
@@ -161,7 +184,9 @@ def shear(slope: float, *, height: int = 240, name: str | None = None) -> Varian
 
 
 def mirror(*, width: int = 320, name: str = "mirror") -> Variant:
-    """Mirror the image left-right (rows bending left now bend right)."""
+    """Mirror the image left-right (rows bending left now bend right) in a frame ``width``
+    pixels wide."""
+    _frame(width=width)
     return Variant(name, np.array([[-1.0, 0.0, width - 1.0], [0.0, 1.0, 0.0]]))
 
 
@@ -174,10 +199,11 @@ def photometric(gain: float = 1.0, offset: float = 0.0,
     ``photometric(channel_gains=(1.15, 1, 0.8))`` a warm white balance.
     """
     g = _positive(gain, "gain")
-    gains = tuple(g * _positive(c, "channel_gains") for c in channel_gains)
-    if len(gains) != 3:
+    if not isinstance(channel_gains, tuple | list) or len(channel_gains) != 3:
         raise ValueError(f"channel_gains must be three numbers, got {channel_gains!r}")
-    return Variant(name or f"photometric-{g:g}-{offset:g}", gains=gains, offset=float(offset))
+    gains = tuple(g * _positive(c, "channel_gains") for c in channel_gains)
+    offset = _number(offset, "offset")
+    return Variant(name or f"photometric-{g:g}-{offset:g}", gains=gains, offset=offset)
 
 
 def stress_variants(height: int = 240, width: int = 320) -> tuple[Variant, ...]:
@@ -186,7 +212,7 @@ def stress_variants(height: int = 240, width: int = 320) -> tuple[Variant, ...]:
     and three photometric changes (dark, low contrast, warm white balance).
 
     No roll: the ``.crp`` form has one ``(c, d)`` per image row, and along a rolled image row
-    the rows are not equally spaced (5 degrees: the fitted truth is 3-14 % of a spacing off
+    the rows are not equally spaced (+-5 degrees: the fitted truth is 2-15 % of a spacing off
     the mapped rows on crbd-dev, and CRDA's tolerance is 10 %), so :func:`rotate`'s truth is
     only approximate (:func:`truth_fit_error`)."""
     return (
@@ -239,6 +265,7 @@ def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
     Geometric part: :func:`cv2.warpAffine` (bilinear), outside pixels :func:`soil_colour`;
     then the photometric part, clipped to 0-255."""
     image = _check_image(image)
+    _check_variant(variant)
     out = image
     if variant.geometric:
         fill = soil_colour(image)
@@ -309,6 +336,7 @@ def mapped_truth_rows(truth: CropRowTruth, variant: Variant,
     :func:`truth_fit_error`)."""
     if not isinstance(truth, CropRowTruth):
         raise TypeError(f"truth must be a CropRowTruth, got {type(truth).__name__}")
+    _check_variant(variant)
     k = np.asarray(ks, dtype=float)
     extend = EXTRAPOLATE_ROWS if variant.geometric else 0
     ys, cols = _truth_columns(truth, k, extend)
@@ -328,6 +356,8 @@ def transform_truth(truth: CropRowTruth, variant: Variant, *, min_rows: int = 10
     the first image row from which that holds down to the bottom.  ValueError when fewer
     than ``min_rows`` image rows keep a truth (e.g. a shift that moves it out of the frame).
     """
+    if isinstance(min_rows, bool) or not isinstance(min_rows, int | np.integer) or min_rows < 1:
+        raise ValueError(f"min_rows must be an integer >= 1, got {min_rows!r}")
     mapped = mapped_truth_rows(truth, variant, TRUTH_ROWS)
     fit = np.isin(TRUTH_ROWS, FIT_ROWS)
     k = np.asarray(TRUTH_ROWS, float)[fit]
@@ -352,7 +382,10 @@ def truth_fit_error(truth: CropRowTruth, variant: Variant,
                     ks: tuple[int, ...] = (-1, 0, 1)) -> float:
     """Largest distance, in spacings of the new truth, between :func:`transform_truth`'s
     equally spaced rows ``ks`` and the point-wise mapped truth rows (0 for zoom, shift,
-    mirror and photometric variants, up to rounding; non-zero for rolls)."""
+    mirror and photometric variants, up to rounding; non-zero for rolls).  ``ks`` from
+    -4..4 (the mirror maps row k to -k, and rows -5..5 are mapped)."""
+    if not ks or not all(isinstance(k, int | np.integer) and abs(k) <= 4 for k in ks):
+        raise ValueError(f"ks must be a non-empty tuple of row numbers in -4..4, got {ks!r}")
     new = transform_truth(truth, variant)
     mapped = mapped_truth_rows(truth, variant, TRUTH_ROWS)[new.first_row:]
     k = np.asarray(ks, float)
@@ -371,6 +404,7 @@ def transform_columns(columns: np.ndarray, variant: Variant) -> np.ndarray:
 
     Scoring it against :func:`transform_truth` gives what a detector that sees the same
     rows in every camera would score on the variant."""
+    _check_variant(variant)
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(f"columns must have shape (height, 3) (the .tmg form), got "
