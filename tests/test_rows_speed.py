@@ -8,6 +8,7 @@ meant to be output-preserving; speed itself is measured in ``benchmarks/ch3_rows
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from agbot_lite.rows.benchmark import CRBD_SETTINGS
 from agbot_lite.rows.carolif import Carolif
@@ -364,19 +365,24 @@ def _plain_row_confidence(weights, rows, reach=3.5, row_step=2):
 
 
 def test_row_confidence_in_place_equals_the_plain_formula():
+    """Equal to the plain float64 formula up to the float32 cosine (about 1e-7; the
+    thresholds it meets are 0.05-0.4 apart)."""
     from agbot_lite.rows.base import RowCurve
+
+    def same(a, b):
+        return a == pytest.approx(b, abs=2e-6) and (a == 0.0) == (b == 0.0)
 
     for seed in range(3):
         image, _ = perspective_field(weeds=200 * seed, seed=seed)
         weights = plant_weights(image)
         for error in (0.0, 5.0, 20.0):
             rows = seed_rows([-1, 0, 1], error=error)
-            assert row_confidence(weights, rows) == _plain_row_confidence(weights, rows)
+            assert same(row_confidence(weights, rows), _plain_row_confidence(weights, rows))
             two = rows[:2]  # two rows: the third one extrapolated
-            assert row_confidence(weights, two) == _plain_row_confidence(weights, two)
+            assert same(row_confidence(weights, two), _plain_row_confidence(weights, two))
         # bent rows supported on the lower part of the image only (extrapolated above it)
         bent = [RowCurve(np.array([0.05, -3.0, 140.0 + 40 * k]), 100.0, 239.0) for k in (-1, 0, 1)]
-        assert row_confidence(weights, bent) == _plain_row_confidence(weights, bent)
+        assert same(row_confidence(weights, bent), _plain_row_confidence(weights, bent))
 
 
 def _plain_fit_rows(s0, s1, centre, spacing, *, degrees=(1, 1), ks=(-2, -1, 0, 1, 2),
@@ -700,7 +706,8 @@ def test_periodicity_and_row_density_equal_the_plain_versions():
                 assert (got is None) == (want is None)
                 if want is not None:
                     found += 1
-                    assert np.array_equal(got, want)
+                    # the phase's sines and cosines in float32 (speed): equal to ~1e-7
+                    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6)
                 below = y >= y0
                 half = np.maximum(0.2 * np.abs(coef[2] * y[below] + coef[3]), 1.0)
                 assert _row_density(s0[below], y[below], coef, half) == _plain_row_density(

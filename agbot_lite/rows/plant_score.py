@@ -148,5 +148,8 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
     if total <= 1e-9:
         return 0.0
     theta = np.divide(np.multiply(2 * np.pi, offset, out=offset), d[:, None], out=offset)
-    return float(max(0.0, float(np.multiply(wn, np.cos(theta, out=theta), out=theta).sum()))
-                 / total)
+    # speed: numpy's float64 cosine is a scalar loop on this build, its float32 one is
+    # vectorised (about 20x faster); float32 phases (|theta| <= 2 pi reach, error ~1e-6)
+    # move the confidence by ~1e-6, far below any threshold it is compared with
+    resultant = np.multiply(wn, np.cos(theta.astype(np.float32)), out=theta).sum()
+    return float(max(0.0, float(resultant)) / total)

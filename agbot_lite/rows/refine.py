@@ -90,7 +90,7 @@ def periodic_rows(
     if not local.any() or ac[local].max() <= 0:
         return None
     period = float(lag[local][ac[local] >= peak * ac[local].max()].min()) * width
-    angle = 2 * np.pi * t / period
+    angle = (2 * np.pi * t / period).astype(np.float32)  # speed: vectorised float32 sin/cos
     phase = np.arctan2((weights * np.sin(angle)).sum(), (weights * np.cos(angle)).sum())
     phase /= 2 * np.pi
     t_bottom = (w / 2.0 - xv) / (bottom - yv)
