@@ -43,6 +43,10 @@ def test_rows_distance_is_the_mean_offset_in_spacings():
     part[: h - 5] = np.nan  # 5 comparable image rows are too few
     assert rows_distance(part, base) == np.inf
     assert rows_distance(None, base) == np.inf
+    with pytest.raises(ValueError, match=r"rows_distance: a and b must be \(H, 3\)"):
+        rows_distance(base[:, :2], base[:, :2])
+    with pytest.raises(ValueError, match="of one shape"):
+        rows_distance(base[:-1], base)
 
 
 def test_a_seed_with_the_same_followed_rows_takes_the_earlier_seeds_result(monkeypatch):

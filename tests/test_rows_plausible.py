@@ -111,3 +111,11 @@ def test_the_curved_crbd_setting_selects_plausible_rows():
 
     assert make_detector("carolif-curved").plausible_selection is True
     assert make_detector("carolif").plausible_selection is False  # one seed: no selection
+
+
+def test_a_bad_shape_is_refused_naming_it():
+    for shape in ((), (240,), "240x320", (0, 320), None):
+        with pytest.raises(ValueError, match="shape must be the image's"):
+            plausible(fan(80, 20), shape)
+    with pytest.raises(ValueError, match="shape must be the image's"):
+        ground_spacing_grows(fan(80, 20), (240, -1))

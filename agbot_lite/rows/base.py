@@ -215,6 +215,10 @@ def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10
     """
     if a is None or b is None:
         return float("inf")
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3 or a.shape != b.shape:
+        raise ValueError(f"rows_distance: a and b must be (H, 3) .tmg-form arrays of one "
+                         f"shape, got {a.shape} and {b.shape}")
     ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
     if int(ok.sum()) < min_rows:
         return float("inf")

@@ -25,10 +25,24 @@ GROWTH_TOLERANCE = 0.05
 VANISHING_FRACTION = 0.25
 
 
+def _image_shape(shape) -> tuple[int, int]:
+    """``shape`` as the image's (height, width) in pixels; one clear error otherwise."""
+    try:
+        height, width = (int(v) for v in tuple(shape)[:2])
+    except (TypeError, ValueError):
+        height = width = 0
+    if isinstance(shape, str):  # tuple("240x320") would read as (2, 4)
+        height = width = 0
+    if height < 2 or width < 2:
+        raise ValueError(f"shape must be the image's (height, width) in pixels (>= 2 each), "
+                         f"got {shape!r}")
+    return height, width
+
+
 def _gaps(rows: list[RowCurve], shape: tuple[int, int]) -> np.ndarray | None:
     """(n, 2) left and right gaps between the three central rows, bottom row first, signed so
     that both are positive at the bottom; None when there is nothing to judge."""
-    height, width = (int(v) for v in shape[:2])
+    height, width = _image_shape(shape)
     if len(rows) < 2:
         return None
     cols = rows_to_columns(rows, height, width)

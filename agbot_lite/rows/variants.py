@@ -137,7 +137,20 @@ def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None 
 
     ``scale > 1`` crops (rows further apart, the top of the view and the sides cut: a longer
     focal length or a lower camera); ``scale < 1`` pads the top and sides (rows closer
-    together, the horizon lower in the frame).  ``height``, ``width``: frame size in pixels.
+    together, the horizon lower in the frame).
+
+    Parameters
+    ----------
+    scale : float
+        Zoom factor (> 0, finite).
+    height, width : int, default=240, 320
+        Frame size in pixels (at least 2 each).
+    name : str, optional
+        Label of the variant; default built from the parameters.
+
+    Returns
+    -------
+    Variant
     """
     s = _positive(scale, "scale")
     _frame(height=height, width=width)
@@ -149,9 +162,20 @@ def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None 
 def shift_down(pixels: float, *, name: str | None = None) -> Variant:
     """Move the image ``pixels`` down (the camera pitched up): the horizon and the far rows
     come down, the top is padded and the bottom ``pixels`` rows leave the frame.  A small
-    pitch is close to a vertical shift of the image; ``pixels`` must be >= 0, so that the
-    ground truth still reaches the bottom row."""
-    t = float(pixels)
+    pitch is close to a vertical shift of the image.
+
+    Parameters
+    ----------
+    pixels : float
+        Shift in pixels, >= 0 (so that the ground truth still reaches the bottom row).
+    name : str, optional
+        Label of the variant; default built from the parameters.
+
+    Returns
+    -------
+    Variant
+    """
+    t = _number(pixels, "pixels")
     if not (math.isfinite(t) and t >= 0):
         raise ValueError(f"pixels must be a finite number >= 0, got {pixels!r}")
     return Variant(name or f"shift-down-{t:g}", np.array([[1.0, 0.0, 0.0], [0.0, 1.0, t]]))
@@ -160,8 +184,22 @@ def shift_down(pixels: float, *, name: str | None = None) -> Variant:
 def rotate(degrees: float, *, height: int = 240, width: int = 320,
            name: str | None = None) -> Variant:
     """Rotate the image by ``degrees`` (counter-clockwise on screen) about its bottom centre:
-    camera roll.  ``abs(degrees)`` must be at most 20 (larger rolls put most of the rows'
-    bottom outside the truth)."""
+    camera roll.  Its truth is only approximate (:func:`truth_fit_error`).
+
+    Parameters
+    ----------
+    degrees : float
+        Roll in degrees, at most 20 either way (larger rolls put most of the rows' bottom
+        outside the truth).
+    height, width : int, default=240, 320
+        Frame size in pixels (at least 2 each).
+    name : str, optional
+        Label of the variant; default built from the parameters.
+
+    Returns
+    -------
+    Variant
+    """
     a = _number(degrees, "degrees")
     _frame(height=height, width=width)
     if not (math.isfinite(a) and abs(a) <= 20):
@@ -174,7 +212,21 @@ def shear(slope: float, *, height: int = 240, name: str | None = None) -> Varian
     """Shift every image row sideways by ``slope * (bottom row - y)`` pixels (the bottom row
     stays): the vanishing point moves sideways, as when the robot heads at an angle to the
     rows.  Image rows stay horizontal, so equally spaced rows stay equally spaced (exact in
-    the ``.crp`` form, unlike a roll).  ``abs(slope)`` at most 1."""
+    the ``.crp`` form, unlike a roll).
+
+    Parameters
+    ----------
+    slope : float
+        Sideways pixels per image row above the bottom, in [-1, 1].
+    height : int, default=240
+        Frame height in pixels (at least 2).
+    name : str, optional
+        Label of the variant; default built from the parameters.
+
+    Returns
+    -------
+    Variant
+    """
     a = _number(slope, "slope")
     _frame(height=height)
     if not (math.isfinite(a) and abs(a) <= 1):
@@ -184,8 +236,19 @@ def shear(slope: float, *, height: int = 240, name: str | None = None) -> Varian
 
 
 def mirror(*, width: int = 320, name: str = "mirror") -> Variant:
-    """Mirror the image left-right (rows bending left now bend right) in a frame ``width``
-    pixels wide."""
+    """Mirror the image left-right (rows bending left now bend right).
+
+    Parameters
+    ----------
+    width : int, default=320
+        Frame width in pixels (at least 2); the mirror axis is its centre column.
+    name : str, default="mirror"
+        Label of the variant.
+
+    Returns
+    -------
+    Variant
+    """
     _frame(width=width)
     return Variant(name, np.array([[-1.0, 0.0, width - 1.0], [0.0, 1.0, 0.0]]))
 
@@ -197,6 +260,21 @@ def photometric(gain: float = 1.0, offset: float = 0.0,
 
     E.g. ``photometric(0.6)`` underexposed, ``photometric(0.6, 60)`` low contrast,
     ``photometric(channel_gains=(1.15, 1, 0.8))`` a warm white balance.
+
+    Parameters
+    ----------
+    gain : float, default=1.0
+        Factor on every channel (> 0).
+    offset : float, default=0.0
+        Added after the gains, on the 0-255 scale.
+    channel_gains : tuple of 3 float, default=(1.0, 1.0, 1.0)
+        Extra factor per R, G, B channel (> 0 each).
+    name : str, optional
+        Label of the variant; default built from the parameters.
+
+    Returns
+    -------
+    Variant
     """
     g = _positive(gain, "gain")
     if not isinstance(channel_gains, tuple | list) or len(channel_gains) != 3:
