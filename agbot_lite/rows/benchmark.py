@@ -443,13 +443,32 @@ def stress_test(
     n_jobs: int = 1,
 ) -> list[VariantScore]:
     """The camera-variant stress test: ``methods`` on the images as they are and on every
-    variant (default :func:`~agbot_lite.rows.variants.stress_variants`), per-image CRDA
-    averaged over the RANSAC ``seeds`` (``random_state`` of :data:`SEEDED_METHODS`; the
-    other methods are scored once, 'tmgem' with its published rows carried into each
-    variant's frame).  One :class:`VariantScore` per
-    (variant, method), the original first.  ``images``, ``gt``, ``tmgem``, ``n_jobs`` as in
-    :func:`evaluate_folder`.  Takes ``(1 + len(variants)) * len(seeds)`` runs of every
-    detector over the folder (docs/rows.md, "generalise")."""
+    variant, per-image CRDA averaged over the RANSAC seeds (docs/rows.md, "generalise").
+
+    Takes ``(1 + len(variants)) * len(seeds)`` runs of every seeded detector over the
+    folder; variants and seeds are checked before the first run.
+
+    Parameters
+    ----------
+    images, gt, tmgem : str or Path
+        As in :func:`evaluate_folder` ('tmgem' is scored with its published rows carried
+        into each variant's frame).
+    methods : iterable of str, default=("carolif", "carolif-curved")
+        Methods of :data:`METHODS`.
+    variants : list of Variant or str, optional
+        The variants (objects or names of :func:`~agbot_lite.rows.variants.stress_variants`);
+        default all of :func:`~agbot_lite.rows.variants.stress_variants`.
+    seeds : iterable of int, default=(0, 10, 20)
+        ``random_state`` of the methods in :data:`SEEDED_METHODS` (integers >= 0); the
+        other methods are scored once.
+    n_jobs : int, default=1
+        As in :func:`evaluate_folder`.
+
+    Returns
+    -------
+    list of VariantScore
+        One per (variant, method), the original images first.
+    """
     from agbot_lite.rows.variants import stress_variants
 
     seeds = list(seeds)

@@ -99,7 +99,21 @@ def ground_spacing_grows(rows: list[RowCurve], shape: tuple[int, int],
 
 def plausible(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
     """Neither :func:`ground_spacing_grows` nor :func:`rows_cross`: rows a camera above flat
-    ground can see (the rows' columns are computed once)."""
+    ground can see (the rows' columns are computed once).
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Detected rows in image pixels.
+    shape : tuple of int
+        The image's (height, width) in pixels.
+
+    Returns
+    -------
+    bool
+        True also when there is nothing to judge (fewer than two rows, or fewer than two
+        image rows where the three central rows are all defined).
+    """
     gaps = _gaps(rows, shape)
     return gaps is None or not (_growing(gaps, GROWTH_TOLERANCE) or _crossing(gaps))
 

@@ -341,7 +341,20 @@ def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
     """``image`` (H, W, 3) uint8 RGB as seen by ``variant``'s camera, same size and dtype.
 
     Geometric part: :func:`cv2.warpAffine` (bilinear), outside pixels :func:`soil_colour`;
-    then the photometric part, clipped to 0-255."""
+    then the photometric part, clipped to 0-255.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W, 3) uint8 RGB.
+    variant : Variant
+        The camera variant (built for this frame size, e.g. :func:`variant_by_name`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) uint8 RGB.
+    """
     image = _check_image(image)
     _check_variant(variant)
     out = image
@@ -431,8 +444,27 @@ def transform_truth(truth: CropRowTruth, variant: Variant, *, min_rows: int = 10
     Rows ``k = -5..5`` are mapped point by point (:func:`mapped_truth_rows`); in every new
     image row where rows -2..2 are all defined, ``c'`` and ``d'`` are their least-squares
     line over ``k`` (``d' > 0``: a mirror swaps ``k`` and ``-k``).  The new truth starts at
-    the first image row from which that holds down to the bottom.  ValueError when fewer
-    than ``min_rows`` image rows keep a truth (e.g. a shift that moves it out of the frame).
+    the first image row from which that holds down to the bottom.
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The ground truth of the original image (``.crp`` form).
+    variant : Variant
+        The camera variant.
+    min_rows : int, default=10
+        Fewest image rows of truth the variant must leave (>= 1).
+
+    Returns
+    -------
+    CropRowTruth
+        The moved truth, same image size.
+
+    Raises
+    ------
+    ValueError
+        When fewer than ``min_rows`` image rows keep a truth (e.g. a shift that moves it
+        out of the frame).
     """
     if isinstance(min_rows, bool) or not isinstance(min_rows, int | np.integer) or min_rows < 1:
         raise ValueError(f"min_rows must be an integer >= 1, got {min_rows!r}")
@@ -481,7 +513,20 @@ def transform_columns(columns: np.ndarray, variant: Variant) -> np.ndarray:
     mapped into ``variant``'s frame: (H, 3), NaN where a mapped row does not reach.
 
     Scoring it against :func:`transform_truth` gives what a detector that sees the same
-    rows in every camera would score on the variant."""
+    rows in every camera would score on the variant.
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (H, 3) columns in pixels of rows -1, 0, 1 per image row, NaN where absent.
+    variant : Variant
+        The camera variant.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, 3) columns in the variant's frame, left to right.
+    """
     _check_variant(variant)
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
