@@ -17,7 +17,14 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CRBDItem, iter_crbd, write_tmg
 from agbot_lite.rows.evaluate import crda, row_iou, rows_to_columns
-from agbot_lite.rows.variants import Variant, transform_truth, variant_by_name
+from agbot_lite.rows.variants import (
+    Variant,
+    apply_variant,
+    stress_variants,
+    transform_columns,
+    transform_truth,
+    variant_by_name,
+)
 
 METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmgem")
 #: Methods whose result depends on ``random_state`` (RANSAC's samples).
@@ -131,7 +138,6 @@ def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=Non
     its columns per method, and whether a .tmg result was missing (one unit of work for
     joblib: no shared state, no file written)."""
     from agbot_lite.datasets.crbd import read_tmg
-    from agbot_lite.rows.variants import apply_variant, transform_columns
 
     image = item.load_image()
     truth = item.load_truth(image.shape)
@@ -469,8 +475,6 @@ def stress_test(
     list of VariantScore
         One per (variant, method), the original images first.
     """
-    from agbot_lite.rows.variants import stress_variants
-
     seeds = list(seeds)
     if not seeds or not all(isinstance(s, int | np.integer) and not isinstance(s, bool)
                             and s >= 0 for s in seeds):
