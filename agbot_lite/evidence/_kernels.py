@@ -43,7 +43,20 @@ MAX_DISTANCE_HYPOTHESES = 12
 
 
 def check_distance_frame(frame: Frame, what: str = "the Jousselme distance (eq. 6.13)") -> None:
-    """Raise :class:`EvidenceError` before ``D`` is built when the frame is too large for it."""
+    """Raise :class:`EvidenceError` before ``D`` is built when the frame is too large for it.
+
+    Parameters
+    ----------
+    frame : Frame
+        The frame.
+    what : str, default="the Jousselme distance (eq. 6.13)"
+        What needs the distance (starts the error message).
+
+    Raises
+    ------
+    EvidenceError
+        ``frame`` has more than :data:`MAX_DISTANCE_HYPOTHESES` hypotheses.
+    """
     if frame.size > MAX_DISTANCE_HYPOTHESES:
         raise EvidenceError(
             f"{what} needs the {frame.n_subsets} x {frame.n_subsets} Jaccard matrix of the "
@@ -86,22 +99,74 @@ def _zeta(m: np.ndarray, size: int, *, superset: bool, inverse: bool) -> np.ndar
 
 
 def superset_sum(m: np.ndarray, size: int) -> np.ndarray:
-    """Commonality transform ``q(A) = Σ_{B ⊇ A} m(B)`` along the last axis."""
+    """Commonality transform ``q(A) = Σ_{B ⊇ A} m(B)`` along the last axis.
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        Mass vectors ``(..., 2**size)``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**size)`` commonalities.
+    """
     return _zeta(m, size, superset=True, inverse=False)
 
 
 def superset_diff(q: np.ndarray, size: int) -> np.ndarray:
-    """Inverse of :func:`superset_sum` (Möbius transform from commonalities to masses)."""
+    """Inverse of :func:`superset_sum` (Möbius transform from commonalities to masses).
+
+    Parameters
+    ----------
+    q : numpy.ndarray
+        Commonalities ``(..., 2**size)``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**size)`` masses.
+    """
     return _zeta(q, size, superset=True, inverse=True)
 
 
 def subset_sum(m: np.ndarray, size: int) -> np.ndarray:
-    """Implicability transform ``b(A) = Σ_{B ⊆ A} m(B)`` (includes ``m(∅)``)."""
+    """Implicability transform ``b(A) = Σ_{B ⊆ A} m(B)`` (includes ``m(∅)``).
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        Mass vectors ``(..., 2**size)``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**size)`` implicabilities.
+    """
     return _zeta(m, size, superset=False, inverse=False)
 
 
 def subset_diff(b: np.ndarray, size: int) -> np.ndarray:
-    """Inverse of :func:`subset_sum`."""
+    """Inverse of :func:`subset_sum`.
+
+    Parameters
+    ----------
+    b : numpy.ndarray
+        Implicabilities ``(..., 2**size)``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**size)`` masses.
+    """
     return _zeta(b, size, superset=False, inverse=True)
 
 
@@ -152,6 +217,25 @@ def conjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "aut
 
     ``method``: ``"table"``, ``"pairs"``, ``"mobius"`` or ``"auto"`` (table for a few
     vectors, pairs for batches on small frames, Möbius for large frames).
+
+    Parameters
+    ----------
+    m1, m2 : numpy.ndarray
+        Mass vectors ``(..., 2**M)`` (broadcast against each other).
+    frame : Frame
+        Their frame.
+    method : {"auto", "table", "pairs", "mobius"}, default="auto"
+        Kernel.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**M)``, open world.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``method``.
     """
     method = _choose(method, frame, m1, m2)
     if method == "table":
@@ -167,7 +251,27 @@ def conjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "aut
 
 
 def disjunctive(m1: np.ndarray, m2: np.ndarray, frame: Frame, method: str = "auto") -> np.ndarray:
-    """Disjunctive rule: ``m(C) = Σ_{A ∪ B = C} m1(A) m2(B)``."""
+    """Disjunctive rule: ``m(C) = Σ_{A ∪ B = C} m1(A) m2(B)``.
+
+    Parameters
+    ----------
+    m1, m2 : numpy.ndarray
+        Mass vectors ``(..., 2**M)`` (broadcast against each other).
+    frame : Frame
+        Their frame.
+    method : {"auto", "table", "pairs", "mobius"}, default="auto"
+        Kernel (as :func:`conjunctive`).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**M)``.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``method``.
+    """
     method = _choose(method, frame, m1, m2)
     if method == "table":
         return _pairwise(m1, m2, frame.or_table)
@@ -193,6 +297,18 @@ def normalise_conjunctive(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Raises :class:`TotalConflictError` if any item has ``K = 1`` (within
     :data:`TOTAL_CONFLICT_TOL`).
+
+    Parameters
+    ----------
+    c : numpy.ndarray
+        Conjunctive sums ``(..., 2**M)`` float, overwritten.
+
+    Returns
+    -------
+    m12 : numpy.ndarray
+        ``c`` itself, ``(..., 2**M)``, closed world.
+    K : numpy.ndarray
+        ``(...)`` conflicts.
     """
     empty = c[..., 0].copy()
     c[..., 0] = 0.0
@@ -207,7 +323,18 @@ def normalise_conjunctive(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def total_conflict_message(where=None) -> str:
-    """The :class:`TotalConflictError` text; ``where`` is the batch index (or None)."""
+    """The :class:`TotalConflictError` text; ``where`` is the batch index (or None).
+
+    Parameters
+    ----------
+    where : sequence of int or None, default=None
+        Batch index of the conflicting item.
+
+    Returns
+    -------
+    str
+        The message.
+    """
     at = "" if where is None else " (batch index " + ", ".join(str(int(i)) for i in where) + ")"
     return (
         "Dempster's rule is undefined: the two bodies of evidence are completely "
@@ -221,18 +348,58 @@ def dempster(m1: np.ndarray, m2: np.ndarray, frame: Frame) -> tuple[np.ndarray, 
     """Dempster's rule (eq. 6.5-6.6) on batches: returns ``(m12, K)``.
 
     Raises :class:`TotalConflictError` if any pair in the batch has ``K = 1``.
+
+    Parameters
+    ----------
+    m1, m2 : numpy.ndarray
+        Mass vectors ``(..., 2**M)`` (broadcast against each other).
+    frame : Frame
+        Their frame.
+
+    Returns
+    -------
+    m12 : numpy.ndarray
+        ``(..., 2**M)`` closed-world combinations.
+    K : numpy.ndarray
+        ``(...)`` conflicts.
     """
     return normalise_conjunctive(conjunctive(m1, m2, frame))
 
 
 def bel(m: np.ndarray, size: int) -> np.ndarray:
-    """``Bel(A) = Σ_{∅ ≠ B ⊆ A} m(B)`` (eq. 6.7) for every ``A``; ``Bel(∅) = 0``."""
+    """``Bel(A) = Σ_{∅ ≠ B ⊆ A} m(B)`` (eq. 6.7) for every ``A``; ``Bel(∅) = 0``.
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        Mass vectors ``(..., 2**size)``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**size)``.
+    """
     b = subset_sum(m, size)
     return b - m[..., :1]
 
 
 def pl(m: np.ndarray, size: int) -> np.ndarray:
-    """``Pl(A) = Σ_{B ∩ A ≠ ∅} m(B)`` for every ``A`` (eq. 6.8 for closed-world masses)."""
+    """``Pl(A) = Σ_{B ∩ A ≠ ∅} m(B)`` for every ``A`` (eq. 6.8 for closed-world masses).
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        Mass vectors ``(..., 2**size)``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**size)``.
+    """
     b = subset_sum(m, size)
     total = m.sum(axis=-1, keepdims=True)
     theta = (1 << size) - 1
@@ -244,6 +411,25 @@ def entropy(m: np.ndarray, frame: Frame, kind: str) -> np.ndarray:
     """Shannon (eq. 6.9 over focal elements), Deng (eq. 6.10) or proposed (eq. 6.11), bits.
 
     Sums run over the focal elements (``m(A) > 0``) only; shape ``(...,)``.
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        Mass vectors ``(..., 2**M)``.
+    frame : Frame
+        Their frame.
+    kind : {"shannon", "deng", "proposed"}
+        Which measure.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(...)`` entropies in bits.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``kind``.
     """
     card = frame.cardinality
     focal = m > 0
@@ -276,6 +462,18 @@ def jousselme_pairwise(x: np.ndarray, frame: Frame) -> np.ndarray:
 
     ``x`` has shape ``(..., n, 2**M)``; returns ``(..., n, n)`` with
     ``DM[i, j] = sqrt(0.5 (m_i - m_j) D (m_i - m_j)^T)`` (eq. 6.13).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Mass vectors ``(..., n, 2**M)``.
+    frame : Frame
+        Their frame (at most :data:`MAX_DISTANCE_HYPOTHESES` hypotheses).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., n, n)`` float64, zero diagonal.
     """
     check_distance_frame(frame)
     # D is positive definite, D = L L^T, so (m_i - m_j) D (m_i - m_j)^T = |(m_i - m_j) L|^2:

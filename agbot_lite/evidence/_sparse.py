@@ -29,12 +29,36 @@ SPARSE_MAX_PAIRS = 256
 
 
 def use_sparse(f1: Focal, f2: Focal) -> bool:
-    """True when combining ``f1`` and ``f2`` pair by pair is cheaper than the dense kernels."""
+    """True when combining ``f1`` and ``f2`` pair by pair is cheaper than the dense kernels.
+
+    Parameters
+    ----------
+    f1, f2 : dict of int to float
+        ``{bitmask: mass}`` of the focal sets.
+
+    Returns
+    -------
+    bool
+        At most :data:`SPARSE_MAX_PAIRS` pairs of focal sets.
+    """
     return len(f1) * len(f2) <= SPARSE_MAX_PAIRS
 
 
 def dempster(f1: Focal, f2: Focal) -> tuple[Focal, float]:
-    """Dempster's rule (eq. 6.5-6.6) → ``(m12, K)``; raises :class:`TotalConflictError`."""
+    """Dempster's rule (eq. 6.5-6.6) → ``(m12, K)``; raises :class:`TotalConflictError`.
+
+    Parameters
+    ----------
+    f1, f2 : dict of int to float
+        ``{bitmask: mass}`` of the focal sets.
+
+    Returns
+    -------
+    m12 : dict of int to float
+        The combination's focal sets.
+    K : float
+        The conflict.
+    """
     out: Focal = {}
     get = out.get
     empty = 0.0
@@ -56,6 +80,20 @@ def dempster(f1: Focal, f2: Focal) -> tuple[Focal, float]:
 def conjunctive(f1: Focal, f2: Focal, theta: int, rule: str) -> Focal:
     """Unnormalised rules: ``"conjunctive"`` (∅ kept), ``"yager"`` (∅ → Θ), ``"dubois_prade"``
     (a conflicting product goes to ``A ∪ B``) or ``"disjunctive"`` (every product to ``A ∪ B``).
+
+    Parameters
+    ----------
+    f1, f2 : dict of int to float
+        ``{bitmask: mass}`` of the focal sets.
+    theta : int
+        Bitmask of Θ (the target of ``"yager"``'s conflict).
+    rule : {"conjunctive", "yager", "dubois_prade", "disjunctive"}
+        The rule (any other value behaves as ``"conjunctive"``).
+
+    Returns
+    -------
+    dict of int to float
+        The combination's focal sets (mass > 0).
     """
     out: Focal = {}
     get = out.get
@@ -75,7 +113,20 @@ def conjunctive(f1: Focal, f2: Focal, theta: int, rule: str) -> Focal:
 
 
 def average(focals: list[Focal], weights: list[float] | None = None) -> Focal:
-    """``Σ_i w_i m_i`` (plain mean when ``weights`` is None)."""
+    """``Σ_i w_i m_i`` (plain mean when ``weights`` is None).
+
+    Parameters
+    ----------
+    focals : list of dict of int to float
+        Mass functions.
+    weights : list of float or None, default=None
+        One per mass function; None gives ``1 / n`` each.
+
+    Returns
+    -------
+    dict of int to float
+        Focal sets with mass > 0.
+    """
     n = len(focals)
     out: Focal = {}
     get = out.get
@@ -87,22 +138,74 @@ def average(focals: list[Focal], weights: list[float] | None = None) -> Focal:
 
 
 def bel(f: Focal, a: int) -> float:
-    """``Bel(A) = Σ_{∅ ≠ B ⊆ A} m(B)`` (eq. 6.7)."""
+    """``Bel(A) = Σ_{∅ ≠ B ⊆ A} m(B)`` (eq. 6.7).
+
+    Parameters
+    ----------
+    f : dict of int to float
+        ``{bitmask: mass}``.
+    a : int
+        Bitmask of ``A``.
+
+    Returns
+    -------
+    float
+        ``Bel(A)``.
+    """
     return sum(x for b, x in f.items() if b and not b & ~a)
 
 
 def pl(f: Focal, a: int) -> float:
-    """``Pl(A) = Σ_{B ∩ A ≠ ∅} m(B)``."""
+    """``Pl(A) = Σ_{B ∩ A ≠ ∅} m(B)``.
+
+    Parameters
+    ----------
+    f : dict of int to float
+        ``{bitmask: mass}``.
+    a : int
+        Bitmask of ``A``.
+
+    Returns
+    -------
+    float
+        ``Pl(A)``.
+    """
     return sum(x for b, x in f.items() if b & a)
 
 
 def commonality(f: Focal, a: int) -> float:
-    """``q(A) = Σ_{B ⊇ A} m(B)``."""
+    """``q(A) = Σ_{B ⊇ A} m(B)``.
+
+    Parameters
+    ----------
+    f : dict of int to float
+        ``{bitmask: mass}``.
+    a : int
+        Bitmask of ``A``.
+
+    Returns
+    -------
+    float
+        ``q(A)``.
+    """
     return sum(x for b, x in f.items() if b & a == a)
 
 
 def pignistic(f: Focal, size: int) -> list[float]:
-    """``BetP(θ_i) = Σ_{A ∋ θ_i} m(A) / (|A| (1 - m(∅)))`` in frame order."""
+    """``BetP(θ_i) = Σ_{A ∋ θ_i} m(A) / (|A| (1 - m(∅)))`` in frame order.
+
+    Parameters
+    ----------
+    f : dict of int to float
+        ``{bitmask: mass}``.
+    size : int
+        Number of hypotheses ``M``.
+
+    Returns
+    -------
+    list of float
+        ``M`` probabilities (not divided by ``1 - m(∅)`` when that is 0).
+    """
     out = [0.0] * size
     for a, x in f.items():
         if not a:
@@ -118,7 +221,22 @@ def pignistic(f: Focal, size: int) -> list[float]:
 
 
 def entropy(f: Focal, size: int, kind: str) -> float:
-    """Shannon (6.9 over focal sets), Deng (6.10) or proposed (6.11) entropy in bits."""
+    """Shannon (6.9 over focal sets), Deng (6.10) or proposed (6.11) entropy in bits.
+
+    Parameters
+    ----------
+    f : dict of int to float
+        ``{bitmask: mass}``.
+    size : int
+        Number of hypotheses ``M``.
+    kind : {"shannon", "deng", "proposed"}
+        Which measure; any other value is computed as ``"proposed"`` (callers check it).
+
+    Returns
+    -------
+    float
+        Entropy in bits.
+    """
     out = 0.0
     for a, x in f.items():
         if not a:
@@ -135,7 +253,18 @@ def entropy(f: Focal, size: int, kind: str) -> float:
 
 
 def jousselme(f1: Focal, f2: Focal) -> float:
-    """Eq. 6.13 summed over the focal sets of either mass (``D`` restricted to them)."""
+    """Eq. 6.13 summed over the focal sets of either mass (``D`` restricted to them).
+
+    Parameters
+    ----------
+    f1, f2 : dict of int to float
+        ``{bitmask: mass}`` of the two mass functions.
+
+    Returns
+    -------
+    float
+        ``d_J`` in [0, 1].
+    """
     diff = dict(f1)
     for b, y in f2.items():
         diff[b] = diff.get(b, 0.0) - y

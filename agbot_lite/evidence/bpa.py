@@ -45,7 +45,31 @@ def _per_class(values, frame: Frame, what: str) -> np.ndarray:
 def bpa_arrays(
     probabilities: np.ndarray, frame: Frame, precision, recall, *, tol: float = 1e-6
 ) -> np.ndarray:
-    """Vectorised eq. 6.29-6.30: probabilities ``(..., M)`` → mass vectors ``(..., 2**M)``."""
+    """Vectorised eq. 6.29-6.30: probabilities ``(..., M)`` → mass vectors ``(..., 2**M)``.
+
+    Parameters
+    ----------
+    probabilities : numpy.ndarray
+        Class probabilities ``(..., M)`` in frame order, finite, non-negative, each row
+        summing to at most ``1 + tol``.
+    frame : Frame
+        The frame of the ``M`` classes.
+    precision, recall : mapping of str to float or sequence of float
+        Per class, in [0, 1], as dicts naming every class or ``M`` numbers in frame order.
+    tol : float, default=1e-6
+        Tolerance on a row's sum exceeding 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        Mass vectors ``(..., 2**M)`` float64 indexed by bitmask: singletons plus Θ.
+
+    Raises
+    ------
+    EvidenceError
+        Wrong last axis, negative or non-finite probabilities, rows summing to more than 1,
+        precision/recall outside [0, 1] or not naming the classes.
+    """
     p = np.asarray(probabilities, dtype=np.float64)
     if p.shape[-1:] != (frame.size,):
         raise EvidenceError(
@@ -77,15 +101,23 @@ def bpa_from_classifier(
 
     Parameters
     ----------
-    probabilities:
+    probabilities : mapping of str to float, sequence of float or numpy.ndarray
         One output (``{class: p}``, or ``M`` numbers in frame order; classes left out of a
         dict score 0) or a batch ``(n, M)``; each row sums to at most 1.
-    frame:
+    frame : Frame, sequence of str or str
         The classes (e.g. ``("cocklebur", "pigweed", "ragweed")``).
-    precision, recall:
+    precision, recall : mapping of str to float or sequence of float
         Per class, in [0, 1], as dicts or in frame order.
 
-    Returns a :class:`MassFunction` for one output, a :class:`MassBatch` for a batch.
+    Returns
+    -------
+    MassFunction or MassBatch
+        A :class:`MassFunction` for one output, a :class:`MassBatch` for a batch.
+
+    Raises
+    ------
+    EvidenceError
+        Unknown classes, bad shapes or values (see :func:`bpa_arrays`).
     """
     f = as_frame(frame)
     if isinstance(probabilities, Mapping):

@@ -20,7 +20,17 @@ def discount(m: MassFunction, alpha: float) -> MassFunction:
     m : MassFunction
         The source's evidence.
     alpha : float
-        Reliability in [0, 1]; ``ValueError`` outside.
+        Reliability in [0, 1].
+
+    Returns
+    -------
+    MassFunction
+        Over the same frame.
+
+    Raises
+    ------
+    ValueError
+        ``alpha`` outside [0, 1].
     """
     if not 0.0 <= alpha <= 1.0:
         raise ValueError(f"discount factor must be in [0, 1], got {alpha}")

@@ -39,16 +39,21 @@ EMPTY_ALIASES = ("∅", "{}", "empty")
 class Frame:
     """An ordered frame of discernment ``Θ`` with named hypotheses.
 
-    Parameters
-    ----------
-    names:
-        Distinct, non-empty hypothesis names, e.g. ``("A", "B", "C")`` or
-        ``("ragweed", "pigweed", "cocklebur")``.  A plain string of single letters
-        (``"ABC"``) is read as one hypothesis per letter.
-
     Focal sets can then be written as a single name (``"pigweed"``), the concatenation of
     single-letter names (``"AC"``), a tuple/set of names (``("A", "C")``), an integer
     bitmask, or ``"Θ"`` / ``"theta"`` for the whole frame.
+
+    Parameters
+    ----------
+    names : iterable of str, str or Frame
+        Distinct, non-empty hypothesis names, e.g. ``("A", "B", "C")`` or
+        ``("ragweed", "pigweed", "cocklebur")``.  A plain string of single letters
+        (``"ABC"``) is read as one hypothesis per letter; a :class:`Frame` is copied.
+
+    Raises
+    ------
+    EvidenceError
+        No names, empty or repeated names, or more than :data:`MAX_HYPOTHESES`.
     """
 
     def __init__(self, names: Iterable[str] | str):
@@ -226,5 +231,16 @@ class Frame:
 
 
 def as_frame(frame: Frame | Sequence[str] | str) -> Frame:
-    """Return ``frame`` as a :class:`Frame` (accepts a Frame, a sequence of names, or "ABC")."""
+    """Return ``frame`` as a :class:`Frame` (accepts a Frame, a sequence of names, or "ABC").
+
+    Parameters
+    ----------
+    frame : Frame, sequence of str or str
+        A frame, hypothesis names, or a string of single-letter names.
+
+    Returns
+    -------
+    Frame
+        ``frame`` itself when it already is one.
+    """
     return frame if isinstance(frame, Frame) else Frame(frame)

@@ -77,6 +77,37 @@ def eight_step_arrays(
     printed values).  ``valid`` ``(..., n)`` marks the members of windows padded to a common
     length (the last ones of each item; padding gets weight 0 and the item ``count - 1``
     combinations), and ``distance_sums`` gives step 3's ``d`` if already known.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Closed-world mass vectors ``(..., n, 2**M)``, ``n >= 1`` bodies per item.
+    frame : Frame
+        Their frame.
+    entropies : numpy.ndarray or None, default=None
+        ``(..., n)`` (broadcast) finite non-negative entropies replacing step 5's.
+    entropy_kind : str, default="proposed"
+        Entropy of step 5 (``"proposed"``, ``"deng"`` or ``"shannon"``).
+    eps : float, default=ENTROPY_FLOOR
+        Floor on the entropies (:data:`ENTROPY_FLOOR` is 1e-4).
+    history : bool, default=False
+        Also return the running result after each step-8 combination.
+    valid : numpy.ndarray or None, default=None
+        ``(..., n)`` bool, True on the members of padded windows (the last ones of each
+        item); None means every body is a member.
+    distance_sums : numpy.ndarray or None, default=None
+        ``(..., n)`` step-3 distance sums, if already known.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The intermediates listed above.
+
+    Raises
+    ------
+    EvidenceError
+        Wrong shape, no body of evidence, a frame too large for the distance, or negative
+        or non-finite ``entropies``.
     """
     x = np.asarray(x, dtype=np.float64)
     if x.ndim < 2 or x.shape[-1] != frame.n_subsets:
@@ -184,19 +215,34 @@ def eight_step_arrays(
 class SpaceFusionResult:
     """Every intermediate of the eight-step algorithm (§6.5) for ``n`` bodies of evidence.
 
-    Attributes
+    Parameters
     ----------
-    inputs: the ``n`` original mass functions (step 1).
-    distances: ``(n, n)`` Jousselme distances (step 2, eq. 6.13).
-    d: ``(n,)`` distance sums (step 3, eq. 6.14); ``d_mean`` their mean (step 4, eq. 6.15).
-    entropies, entropies_normalized: ``(n,)`` belief entropies and their shares (step 5).
-    credible: ``(n,)`` bool, ``d_i ≤ d̄`` (step 6, eq. 6.17).
-    scores: ``(n,)`` reward (credible) or penalty (incredible) values (eq. 6.18).
-    weights: ``(n,)`` normalised scores.
-    modified: the weighted-average evidence (step 7, eq. 6.19).
-    history: the running result after each of the ``n - 1`` Dempster combinations (step 8).
-    conflicts: ``K`` of each of those combinations.
-    fused: the final fused mass function (``history[-1]``, or the input when ``n = 1``).
+    frame : Frame
+        The common frame.
+    inputs : MassBatch
+        The ``n`` original mass functions (step 1).
+    distances : numpy.ndarray
+        ``(n, n)`` Jousselme distances (step 2, eq. 6.13).
+    d : numpy.ndarray
+        ``(n,)`` distance sums (step 3, eq. 6.14).
+    d_mean : float
+        Their mean (step 4, eq. 6.15).
+    entropies, entropies_normalized : numpy.ndarray
+        ``(n,)`` belief entropies (floored at ``eps``) and their shares (step 5).
+    credible : numpy.ndarray
+        ``(n,)`` bool, ``d_i ≤ d̄`` (step 6, eq. 6.17).
+    scores : numpy.ndarray
+        ``(n,)`` reward (credible) or penalty (incredible) values (eq. 6.18).
+    weights : numpy.ndarray
+        ``(n,)`` normalised scores.
+    modified : MassFunction
+        The weighted-average evidence (step 7, eq. 6.19).
+    history : tuple of MassFunction
+        The running result after each of the ``n - 1`` Dempster combinations (step 8).
+    conflicts : numpy.ndarray
+        ``(n - 1,)`` ``K`` of each of those combinations.
+    fused : MassFunction
+        The final fused mass function (``history[-1]``, or the input when ``n = 1``).
     """
 
     frame: Frame
@@ -266,15 +312,25 @@ def space_fusion(
 
     Parameters
     ----------
-    masses:
+    masses : sequence of MassFunction or MassBatch
         The sensors' mass functions (same frame, closed world).
-    entropies:
-        Optional entropies to use in step 5 instead of computing them, e.g. the values the
+    entropies : sequence of float or None, default=None
+        ``n`` entropies to use in step 5 instead of computing them, e.g. the values the
         thesis prints for example 6.7 (which differ from eq. 6.11 for sensors 3-5).
-    entropy_kind:
-        Entropy of step 5: ``"proposed"`` (eq. 6.11, default), ``"deng"`` or ``"shannon"``.
-    eps:
+    entropy_kind : str, default="proposed"
+        Entropy of step 5: ``"proposed"`` (eq. 6.11), ``"deng"`` or ``"shannon"``.
+    eps : float, default=ENTROPY_FLOOR
         Floor on the entropies (keeps a certain sensor's weight finite).
+
+    Returns
+    -------
+    SpaceFusionResult
+        Every intermediate and the fused evidence.
+
+    Raises
+    ------
+    EvidenceError
+        No mass function, mass on ∅, or ``entropies`` not of shape ``(n,)``.
     """
     batch = _as_batch(masses)
     Kn.check_distance_frame(batch.frame, "space_fusion (its Jousselme distance, eq. 6.13)")
@@ -338,6 +394,30 @@ def sliding_fusion_arrays(
     depend on the window, so it is computed once per pair of frames less than ``ts`` apart
     and each window's distance sums are read from running sums (``O(T ts)``, not
     ``O(T ts²)``), which keeps ``ts`` up to the sequence length cheap.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Mass vectors ``(..., T, 2**M)`` in time order.
+    frame : Frame
+        Their frame.
+    ts : int
+        Window length in frames (>= 1; longer than ``T`` means the whole sequence so far).
+    method : str, default="proposed"
+        ``"proposed"``, ``"dempster"``, ``"murphy"`` or ``"deng"``.
+    **kw : dict
+        For ``"proposed"`` only: ``entropies`` ``(..., T)``, ``entropy_kind`` and the other
+        keywords of :func:`eight_step_arrays` (e.g. ``eps``); ignored by the other methods.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., T, 2**M)`` float64.
+
+    Raises
+    ------
+    EvidenceError
+        Bad ``ts``, ``method`` or shape.
     """
     ts = _check_ts(ts)
     _check_method(method)
@@ -412,6 +492,23 @@ class TimeFusionResult:
 
     ``per_frame[t]`` fuses the frames ``max(0, t - ts + 1) .. t``; ``fused`` is the window
     ending at the last frame (``per_frame[-1]``) and ``last_window`` its eight-step details.
+
+    Parameters
+    ----------
+    frame : Frame
+        The frame.
+    ts : int
+        Window length in frames.
+    method : str
+        The fusion method.
+    inputs : MassBatch
+        The sequence, ``T`` frames.
+    per_frame : MassBatch
+        ``T`` fused windows.
+    fused : MassFunction
+        ``per_frame[-1]``.
+    last_window : SpaceFusionResult or None, default=None
+        The eight-step details of the last window (method ``"proposed"`` only).
     """
 
     frame: Frame
@@ -434,15 +531,25 @@ def time_fusion(
 
     Parameters
     ----------
-    sequence:
-        One sensor's mass functions in time order.
-    ts:
-        Window length in frames (the thesis's fusion time ``t_s``).
-    method:
-        ``"proposed"`` (the eight steps on each window, default), ``"dempster"``,
-        ``"murphy"`` or ``"deng"``.
-    **kw:
-        ``entropy_kind``/``eps`` for the proposed method.
+    sequence : sequence of MassFunction or MassBatch
+        One sensor's closed-world mass functions in time order.
+    ts : int
+        Window length in frames (the thesis's fusion time ``t_s``, >= 1).
+    method : str, default="proposed"
+        ``"proposed"`` (the eight steps on each window), ``"dempster"``, ``"murphy"`` or
+        ``"deng"``.
+    **kw : dict
+        ``entropy_kind``/``eps`` for the proposed method (ignored by the others).
+
+    Returns
+    -------
+    TimeFusionResult
+        The fused window ending at every frame.
+
+    Raises
+    ------
+    EvidenceError
+        Empty sequence, bad ``ts`` or ``method``, or mass on ∅.
     """
     batch = _as_batch(sequence)
     ts = _check_ts(ts)
@@ -475,6 +582,21 @@ class TimeFusion:
 
     :meth:`update_array` is the same on a bare mass vector ``(2**M,)`` (no validation),
     for pipelines that already hold arrays.
+
+    Parameters
+    ----------
+    ts : int
+        Window length in frames (>= 1).
+    method : str, default="proposed"
+        ``"proposed"``, ``"dempster"``, ``"murphy"`` or ``"deng"``.
+    **kw : dict
+        For ``"proposed"``: keywords of :func:`eight_step_arrays` (e.g. ``eps``,
+        ``entropy_kind``); ignored by the other methods.
+
+    Raises
+    ------
+    EvidenceError
+        Bad ``ts`` or ``method``.
     """
 
     def __init__(self, ts: int, *, method: str = "proposed", **kw):
@@ -540,6 +662,21 @@ class SpaceTimeResult:
 
     ``time_fused`` ``(S, T, 2**M)``, ``per_frame`` ``(T, 2**M)`` as a :class:`MassBatch`,
     ``fused`` the last frame's result.
+
+    Parameters
+    ----------
+    frame : Frame
+        The frame.
+    ts : int
+        Window length in frames.
+    method : str
+        The time-fusion method.
+    time_fused : numpy.ndarray
+        ``(S, T, 2**M)`` each sensor's time-fused evidence.
+    per_frame : MassBatch
+        ``T`` space-fused frames.
+    fused : MassFunction
+        ``per_frame[-1]``.
     """
 
     frame: Frame
@@ -561,6 +698,26 @@ def space_time_arrays(
 
     Time first (per sensor, window ``ts``), then space (the ``S`` time-fused sensors of each
     frame).  ``space_method`` defaults to ``method``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        ``(S, T, 2**M)``: ``S`` sensors, ``T`` frames.
+    frame : Frame
+        Their frame.
+    ts : int
+        Time window in frames (>= 1).
+    method : str, default="proposed"
+        Time-fusion method (as :func:`sliding_fusion_arrays`).
+    space_method : str or None, default=None
+        Space-fusion method; None means ``method``.
+
+    Returns
+    -------
+    time_fused : numpy.ndarray
+        ``(S, T, 2**M)``.
+    fused : numpy.ndarray
+        ``(T, 2**M)``.
     """
     x = np.asarray(x, dtype=np.float64)
     if x.ndim != 3 or x.shape[-1] != frame.n_subsets:
@@ -587,6 +744,27 @@ def space_time_fusion(
     """Fuse several sensors' sequences: time first per sensor, then space (fig. 6.9).
 
     ``streams[s]`` is sensor ``s``'s sequence (all the same length and frame).
+
+    Parameters
+    ----------
+    streams : sequence of (sequence of MassFunction or MassBatch) or (numpy.ndarray, Frame)
+        One closed-world stream per sensor, or an ``(S, T, 2**M)`` array with its frame.
+    ts : int
+        Time window in frames (>= 1).
+    method : str, default="proposed"
+        Time-fusion method: ``"proposed"``, ``"dempster"``, ``"murphy"`` or ``"deng"``.
+    space_method : str or None, default=None
+        Space-fusion method; None means ``method``.
+
+    Returns
+    -------
+    SpaceTimeResult
+        The time-fused streams and the fused evidence of every frame.
+
+    Raises
+    ------
+    EvidenceError
+        No stream, streams of different frames or lengths, bad ``ts``/``method``, mass on ∅.
     """
     ts = _check_ts(ts)
     _check_method(method)
@@ -603,7 +781,17 @@ def space_time_fusion(
 
 @dataclass(frozen=True)
 class SpaceTimeStep:
-    """One frame of :class:`SpaceTimeFusion`: each sensor's time-fused evidence, then space."""
+    """One frame of :class:`SpaceTimeFusion`: each sensor's time-fused evidence, then space.
+
+    Parameters
+    ----------
+    time_fused : tuple of MassFunction
+        Each sensor's time-fused evidence.
+    space : SpaceFusionResult or None
+        The space fusion's intermediates (method ``"proposed"`` only).
+    fused : MassFunction
+        This frame's fused evidence.
+    """
 
     time_fused: tuple[MassFunction, ...]
     space: SpaceFusionResult | None
@@ -618,6 +806,19 @@ class SpaceTimeFusion:
     fusion's intermediates (for the proposed method) and the fused result.
     :meth:`update_array` does the same on a ``(sensors, 2**M)`` array and returns the fused
     vector only (all sensors' windows are fused in one batched call).
+
+    Parameters
+    ----------
+    ts : int
+        Window length in frames (>= 1).
+    method : str, default="proposed"
+        Time- and space-fusion method: ``"proposed"``, ``"dempster"``, ``"murphy"`` or
+        ``"deng"``.
+
+    Raises
+    ------
+    EvidenceError
+        Bad ``ts`` or ``method``.
     """
 
     def __init__(self, ts: int, *, method: str = "proposed"):
@@ -668,7 +869,20 @@ class SpaceTimeFusion:
 
 
 def decisions_of(values: np.ndarray, frame: Frame) -> np.ndarray:
-    """Decision (argmax of the pignistic probability) of mass vectors ``(..., 2**M)``."""
+    """Decision (argmax of the pignistic probability) of mass vectors ``(..., 2**M)``.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Mass vectors ``(..., 2**M)``.
+    frame : Frame
+        Their frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(...)`` int, hypothesis index in frame order (first one on ties).
+    """
     from agbot_lite.evidence.mass import pignistic_array
 
     return np.argmax(pignistic_array(values, frame), axis=-1)
@@ -710,6 +924,22 @@ def self_combine(
     Always the running result with ``avg``: ``r_1 = avg ⊕ avg``, ``r_k = r_{k-1} ⊕ avg``.
     ``count`` ``(...)`` gives each batch item its own number of copies (at most ``n``; sliding
     windows still filling up).  Self-combination never meets total conflict.
+
+    Parameters
+    ----------
+    avg : numpy.ndarray
+        Mass vectors ``(..., 2**M)``.
+    frame : Frame
+        Their frame.
+    n : int
+        Number of copies (``n - 1`` combinations; 1 returns ``avg``).
+    count : numpy.ndarray or None, default=None
+        ``(...)`` int, each item's own number of copies (<= ``n``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**M)`` float64.
     """
     run = avg
     for i in range(n - 1):
@@ -745,6 +975,13 @@ def fuse(masses: Iterable[MassFunction], method: str = "dempster") -> MassFuncti
     -------
     MassFunction
         The fused evidence, normalised to rounding however many sources are fused.
+
+    Raises
+    ------
+    EvidenceError
+        No mass function, different frames, mass on ∅ or an unknown ``method``.
+    TotalConflictError
+        ``"dempster"`` meeting total conflict (the message names the source).
     """
     masses = list(masses)
     if not masses:
@@ -805,18 +1042,32 @@ def fuse_arrays(
 
     Parameters
     ----------
-    x : ndarray of shape (..., n, 2**M)
-        Closed-world mass vectors; the ``n`` sources of each batch item are fused.
+    x : numpy.ndarray
+        Closed-world mass vectors ``(..., n, 2**M)``; the ``n`` sources of each batch item are
+        fused.
     frame : Frame
         Their frame.
     method : str, default="dempster"
         As :func:`fuse`.
-    valid : ndarray of bool, shape (..., n), optional
-        Windows of different lengths padded to ``n``: ``valid`` is True on the members, which
-        must be the last ones of each item (sliding windows still filling up).
-    distance_sums : ndarray of shape (..., n), optional
-        ``Σ_j d_J(m_i, m_j)`` over each item's members, if already known (``"deng"`` and
-        ``"proposed"``).
+    valid : numpy.ndarray or None, default=None
+        ``(..., n)`` bool.  Windows of different lengths padded to ``n``: ``valid`` is True on
+        the members, which must be the last ones of each item (sliding windows still filling
+        up); None means every source is a member.
+    distance_sums : numpy.ndarray or None, default=None
+        ``(..., n)`` ``Σ_j d_J(m_i, m_j)`` over each item's members, if already known
+        (``"deng"`` and ``"proposed"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**M)`` float64.
+
+    Raises
+    ------
+    EvidenceError
+        Wrong shape or unknown ``method``.
+    TotalConflictError
+        ``"dempster"`` meeting total conflict.
     """
     x = np.asarray(x, dtype=np.float64)
     if x.ndim < 2 or x.shape[-1] != frame.n_subsets or x.shape[-2] == 0:

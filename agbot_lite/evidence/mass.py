@@ -78,19 +78,20 @@ class MassFunction:
 
     Parameters
     ----------
-    frame:
+    frame : Frame, sequence of str or str
         The frame of discernment: a :class:`Frame`, a sequence of names, or a string of
         single-letter names (``"ABC"``).
-    masses:
+    masses : mapping, numpy.ndarray or MassFunction
         ``{focal set: mass}`` with focal sets written as names, concatenated letters
         (``"AC"``), tuples (``("A", "C")``), ``"Θ"``, or bitmasks; or a dense vector of
-        length ``2**M`` indexed by bitmask.
-    allow_empty:
-        Accept mass on the empty set (open world, Smets).  Default False.
-    normalize:
-        Rescale non-negative masses to sum to 1 instead of rejecting them.
-    tol:
-        Tolerance on ``Σ m = 1``.
+        length ``2**M`` indexed by bitmask; or a :class:`MassFunction` over the same frame.
+    allow_empty : bool, default=False
+        Accept mass on the empty set (open world, Smets).
+    normalize : bool, default=False
+        Rescale non-negative masses to sum to 1 instead of rejecting them (mass on ∅ is
+        dropped first unless ``allow_empty``).
+    tol : float, default=SUM_TOL
+        Tolerance on ``Σ m = 1`` (:data:`SUM_TOL` is 1e-6).
 
     Raises
     ------
@@ -284,7 +285,25 @@ class MassFunction:
 
 
 def check_same_frame(*masses: MassFunction) -> Frame:
-    """The common frame of ``masses``; :class:`FrameMismatchError` if they differ."""
+    """The common frame of ``masses``; :class:`FrameMismatchError` if they differ.
+
+    Parameters
+    ----------
+    *masses : MassFunction
+        At least one mass function.
+
+    Returns
+    -------
+    Frame
+        The frame of the first one.
+
+    Raises
+    ------
+    EvidenceError
+        No mass function, or an argument that is not a :class:`MassFunction`.
+    FrameMismatchError
+        The frames differ.
+    """
     if not masses:
         raise EvidenceError("need at least one mass function")
     for m in masses:
@@ -301,7 +320,20 @@ def check_same_frame(*masses: MassFunction) -> Frame:
 
 
 def pignistic_array(m: np.ndarray, frame: Frame) -> np.ndarray:
-    """Pignistic probabilities of a batch ``(..., 2**M)`` → ``(..., M)``."""
+    """Pignistic probabilities of a batch ``(..., 2**M)`` → ``(..., M)``.
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        Mass vectors ``(..., 2**M)`` indexed by bitmask.
+    frame : Frame
+        Their frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., M)`` float64 in frame order (divided by ``1 - m(∅)`` where that is positive).
+    """
     card = frame.cardinality.astype(np.float64)
     card[0] = 1.0
     share = m / card
@@ -317,6 +349,22 @@ class MassBatch:
 
     Rows are validated like :class:`MassFunction` (non-negative, sum to 1, closed world
     unless ``allow_empty``).  Index it to get a row as a :class:`MassFunction`.
+
+    Parameters
+    ----------
+    frame : Frame, sequence of str or str
+        The common frame of ``M`` hypotheses.
+    values : array-like
+        ``(n, 2**M)`` masses indexed by bitmask (copied).
+    allow_empty : bool, default=False
+        Accept mass on the empty set (open world).
+    tol : float, default=SUM_TOL
+        Tolerance on every row's ``Σ m = 1``.
+
+    Raises
+    ------
+    EvidenceError
+        Wrong shape, non-finite or negative masses, rows not summing to 1, mass on ∅.
     """
 
     __slots__ = ("frame", "values")

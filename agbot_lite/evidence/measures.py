@@ -29,12 +29,39 @@ ENTROPY_KINDS = ("shannon", "deng", "proposed")
 
 
 def jaccard_matrix(frame: Frame | Sequence[str] | str) -> np.ndarray:
-    """The matrix ``D`` of eq. 6.13 over all ``2**M`` subsets (bitmask order), a copy."""
+    """The matrix ``D`` of eq. 6.13 over all ``2**M`` subsets (bitmask order), a copy.
+
+    Parameters
+    ----------
+    frame : Frame, sequence of str or str
+        The frame of ``M`` hypotheses.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(2**M, 2**M)`` float64.
+    """
     return as_frame(frame).jaccard.copy()
 
 
 def jousselme(m1: MassFunction, m2: MassFunction) -> float:
-    """Jousselme distance between two mass functions over the same frame (eq. 6.13)."""
+    """Jousselme distance between two mass functions over the same frame (eq. 6.13).
+
+    Parameters
+    ----------
+    m1, m2 : MassFunction
+        Mass functions over the same frame.
+
+    Returns
+    -------
+    float
+        ``d_J`` in [0, 1].
+
+    Raises
+    ------
+    FrameMismatchError
+        The frames differ.
+    """
     frame = check_same_frame(m1, m2)
     Kn.check_distance_frame(frame)
     f1, f2 = m1._focal(), m2._focal()
@@ -45,7 +72,18 @@ def jousselme(m1: MassFunction, m2: MassFunction) -> float:
 
 
 def distance_matrix(masses: Sequence[MassFunction]) -> np.ndarray:
-    """All pairwise Jousselme distances, shape ``(n, n)``, zero diagonal."""
+    """All pairwise Jousselme distances, shape ``(n, n)``, zero diagonal.
+
+    Parameters
+    ----------
+    masses : sequence of MassFunction
+        At least one mass function, all over the same frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n, n)`` float64, symmetric.
+    """
     masses = list(masses)
     frame = check_same_frame(*masses)
     Kn.check_distance_frame(frame)
@@ -57,6 +95,25 @@ def entropy(m: MassFunction, kind: str = "proposed") -> float:
     """Entropy of a mass function in bits: ``kind`` is ``"shannon"``, ``"deng"`` or ``"proposed"``.
 
     See the module docstring for the three formulas (eq. 6.9, 6.10, 6.11).
+
+    Parameters
+    ----------
+    m : MassFunction
+        The mass function.
+    kind : {"shannon", "deng", "proposed"}, default="proposed"
+        Which measure.
+
+    Returns
+    -------
+    float
+        Entropy in bits.
+
+    Raises
+    ------
+    TypeError
+        ``m`` is not a :class:`MassFunction`.
+    ValueError
+        Unknown ``kind``.
     """
     if not isinstance(m, MassFunction):
         raise TypeError(f"entropy needs a MassFunction, got {type(m).__name__}")
@@ -73,6 +130,18 @@ def entropy_terms(m: MassFunction, kind: str = "proposed") -> list[tuple[str, fl
 
     ``weight`` is ``m(A)`` (Shannon, Deng) or ``(Bel(A) + Pl(A)) / 2`` (proposed) and the
     terms add up to :func:`entropy`.
+
+    Parameters
+    ----------
+    m : MassFunction
+        The mass function.
+    kind : {"shannon", "deng", "proposed"}, default="proposed"
+        Which measure.
+
+    Returns
+    -------
+    list of tuple of (str, float, float)
+        ``(label, weight, term)`` per non-empty focal element, by bitmask.
     """
     frame = m.frame
     rows = []

@@ -16,13 +16,40 @@ Mass = dict
 
 
 def powerset(theta: frozenset) -> list[frozenset]:
-    """All non-empty subsets of ``theta``."""
+    """All non-empty subsets of ``theta``.
+
+    Parameters
+    ----------
+    theta : frozenset
+        The frame.
+
+    Returns
+    -------
+    list of frozenset
+        By size, then in sorted order within a size.
+    """
     items = sorted(theta)
     return [frozenset(c) for r in range(1, len(items) + 1) for c in combinations(items, r)]
 
 
 def dempster(m1: Mass, m2: Mass) -> Mass:
-    """Eq. 6.5-6.6 by enumerating pairs of focal sets."""
+    """Eq. 6.5-6.6 by enumerating pairs of focal sets.
+
+    Parameters
+    ----------
+    m1, m2 : dict of frozenset to float
+        Mass functions.
+
+    Returns
+    -------
+    dict of frozenset to float
+        The combination.
+
+    Raises
+    ------
+    ZeroDivisionError
+        Total conflict (``K = 1``).
+    """
     out: Mass = {}
     k = 0.0
     for b, x in m1.items():
@@ -38,7 +65,20 @@ def dempster(m1: Mass, m2: Mass) -> Mass:
 
 
 def average(masses: list[Mass], weights: list[float] | None = None) -> Mass:
-    """``Σ_i w_i m_i`` (the plain mean when ``weights`` is None)."""
+    """``Σ_i w_i m_i`` (the plain mean when ``weights`` is None).
+
+    Parameters
+    ----------
+    masses : list of dict of frozenset to float
+        Mass functions.
+    weights : list of float or None, default=None
+        One per mass function; None gives ``1 / n`` each.
+
+    Returns
+    -------
+    dict of frozenset to float
+        The weighted sum.
+    """
     n = len(masses)
     out: Mass = {}
     for i, m in enumerate(masses):
@@ -49,7 +89,18 @@ def average(masses: list[Mass], weights: list[float] | None = None) -> Mass:
 
 
 def murphy(masses: list[Mass]) -> Mass:
-    """Murphy (2000): the mean combined with itself ``n - 1`` times by Dempster's rule."""
+    """Murphy (2000): the mean combined with itself ``n - 1`` times by Dempster's rule.
+
+    Parameters
+    ----------
+    masses : list of dict of frozenset to float
+        At least one mass function.
+
+    Returns
+    -------
+    dict of frozenset to float
+        The combination.
+    """
     avg = average(masses)
     run = avg
     for _ in range(len(masses) - 1):
@@ -58,7 +109,20 @@ def murphy(masses: list[Mass]) -> Mass:
 
 
 def deng(masses: list[Mass], theta: frozenset) -> Mass:
-    """Deng et al. (2004): weights from the support ``Σ_{j≠i} (1 - d_J)``, then as Murphy."""
+    """Deng et al. (2004): weights from the support ``Σ_{j≠i} (1 - d_J)``, then as Murphy.
+
+    Parameters
+    ----------
+    masses : list of dict of frozenset to float
+        At least one mass function.
+    theta : frozenset
+        The frame.
+
+    Returns
+    -------
+    dict of frozenset to float
+        The combination.
+    """
     n = len(masses)
     support = [
         sum(1.0 - jousselme(a, b, theta) for j, b in enumerate(masses) if j != i)
@@ -74,17 +138,56 @@ def deng(masses: list[Mass], theta: frozenset) -> Mass:
 
 
 def bel(m: Mass, a: frozenset) -> float:
-    """Eq. 6.7."""
+    """Eq. 6.7.
+
+    Parameters
+    ----------
+    m : dict of frozenset to float
+        Mass function.
+    a : frozenset
+        The set.
+
+    Returns
+    -------
+    float
+        ``Bel(a)``.
+    """
     return sum(v for b, v in m.items() if b and b <= a)
 
 
 def pl(m: Mass, a: frozenset) -> float:
-    """``Σ_{B ∩ A ≠ ∅} m(B)``."""
+    """``Σ_{B ∩ A ≠ ∅} m(B)``.
+
+    Parameters
+    ----------
+    m : dict of frozenset to float
+        Mass function.
+    a : frozenset
+        The set.
+
+    Returns
+    -------
+    float
+        ``Pl(a)``.
+    """
     return sum(v for b, v in m.items() if b & a)
 
 
 def jousselme(m1: Mass, m2: Mass, theta: frozenset) -> float:
-    """Eq. 6.13 with the Jaccard matrix over the power set."""
+    """Eq. 6.13 with the Jaccard matrix over the power set.
+
+    Parameters
+    ----------
+    m1, m2 : dict of frozenset to float
+        Mass functions over ``theta``.
+    theta : frozenset
+        The frame.
+
+    Returns
+    -------
+    float
+        ``d_J`` in [0, 1].
+    """
     subsets = powerset(theta)
     diff = [m1.get(s, 0.0) - m2.get(s, 0.0) for s in subsets]
     total = 0.0
@@ -95,7 +198,20 @@ def jousselme(m1: Mass, m2: Mass, theta: frozenset) -> float:
 
 
 def proposed_entropy(m: Mass, theta: frozenset) -> float:
-    """Eq. 6.11 over the focal elements."""
+    """Eq. 6.11 over the focal elements.
+
+    Parameters
+    ----------
+    m : dict of frozenset to float
+        Mass function.
+    theta : frozenset
+        The frame.
+
+    Returns
+    -------
+    float
+        Entropy in bits.
+    """
     out = 0.0
     for a, v in m.items():
         if v <= 0:
@@ -106,7 +222,22 @@ def proposed_entropy(m: Mass, theta: frozenset) -> float:
 
 
 def eight_step(masses: list[Mass], theta: frozenset, eps: float = 1e-4) -> Mass:
-    """The eight-step algorithm of §6.5, written out step by step."""
+    """The eight-step algorithm of §6.5, written out step by step.
+
+    Parameters
+    ----------
+    masses : list of dict of frozenset to float
+        At least one mass function (one source is returned as a copy).
+    theta : frozenset
+        The frame.
+    eps : float, default=1e-4
+        Floor of each entropy before normalising (step 4).
+
+    Returns
+    -------
+    dict of frozenset to float
+        The fused mass function.
+    """
     n = len(masses)
     if n == 1:
         return dict(masses[0])
@@ -130,7 +261,22 @@ def eight_step(masses: list[Mass], theta: frozenset, eps: float = 1e-4) -> Mass:
 
 
 def space_time(streams: list[list[Mass]], theta: frozenset, ts: int) -> list[Mass]:
-    """Time fusion per sensor (window ``ts``, growing at the start), then space fusion."""
+    """Time fusion per sensor (window ``ts``, growing at the start), then space fusion.
+
+    Parameters
+    ----------
+    streams : list of list of dict of frozenset to float
+        One stream per sensor, all of the same length (frames).
+    theta : frozenset
+        The frame.
+    ts : int
+        Time window in frames (>= 1).
+
+    Returns
+    -------
+    list of dict of frozenset to float
+        One fused mass function per frame.
+    """
     n_frames = len(streams[0])
     timed = [
         [eight_step(s[max(0, t - ts + 1) : t + 1], theta) for t in range(n_frames)]

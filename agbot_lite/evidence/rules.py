@@ -28,7 +28,18 @@ RULES = ("dempster", "conjunctive", "disjunctive", "yager", "dubois_prade")
 
 
 def conflict(m1: MassFunction, m2: MassFunction) -> float:
-    """Degree of conflict ``K = Σ_{B ∩ C = ∅} m1(B) m2(C)`` (eq. 6.6)."""
+    """Degree of conflict ``K = Σ_{B ∩ C = ∅} m1(B) m2(C)`` (eq. 6.6).
+
+    Parameters
+    ----------
+    m1, m2 : MassFunction
+        Mass functions over the same frame.
+
+    Returns
+    -------
+    float
+        ``K`` in [0, 1].
+    """
     frame = check_same_frame(m1, m2)
     f1, f2 = m1._focal(), m2._focal()
     if Sp.use_sparse(f1, f2):
@@ -39,7 +50,29 @@ def conflict(m1: MassFunction, m2: MassFunction) -> float:
 def combine_arrays(
     m1: np.ndarray, m2: np.ndarray, frame: Frame, rule: str = "dempster"
 ) -> np.ndarray:
-    """Combine batches of mass vectors ``(..., 2**M)`` by ``rule``; returns the same shape."""
+    """Combine batches of mass vectors ``(..., 2**M)`` by ``rule``; returns the same shape.
+
+    Parameters
+    ----------
+    m1, m2 : numpy.ndarray
+        Mass vectors ``(..., 2**M)`` indexed by bitmask (broadcast against each other).
+    frame : Frame
+        Their frame of ``M`` hypotheses.
+    rule : str, default="dempster"
+        One of :data:`RULES` (as in :func:`combine`).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2**M)`` float64.
+
+    Raises
+    ------
+    EvidenceError
+        Unknown ``rule``.
+    TotalConflictError
+        Dempster's rule with ``K = 1``.
+    """
     if rule == "dempster":
         return Kn.dempster(m1, m2, frame)[0]
     if rule == "conjunctive":
@@ -77,14 +110,21 @@ def combine(m1: MassFunction, m2: MassFunction, rule: str = "dempster") -> MassF
 
     Parameters
     ----------
-    m1, m2:
+    m1, m2 : MassFunction
         Mass functions over the same frame (:class:`FrameMismatchError` otherwise).
-    rule:
+    rule : str, default="dempster"
         ``"dempster"`` (eq. 6.5-6.6), ``"conjunctive"`` (Smets, keeps ``m(∅) = K``),
         ``"disjunctive"``, ``"yager"`` or ``"dubois_prade"``.
 
+    Returns
+    -------
+    MassFunction
+        Over the same frame (open world for ``"conjunctive"``).
+
     Raises
     ------
+    EvidenceError
+        Unknown ``rule``.
     TotalConflictError
         Dempster's rule with ``K = 1`` (the completely conflicting paradox, §6.2.1).
     """
@@ -105,7 +145,20 @@ def combine(m1: MassFunction, m2: MassFunction, rule: str = "dempster") -> MassF
 
 
 def deng_weights(x: np.ndarray, frame: Frame) -> np.ndarray:
-    """Deng et al.'s credibility weights for ``x`` of shape ``(..., n, 2**M)`` → ``(..., n)``."""
+    """Deng et al.'s credibility weights for ``x`` of shape ``(..., n, 2**M)`` → ``(..., n)``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Mass vectors ``(..., n, 2**M)``: ``n`` sources per group.
+    frame : Frame
+        Their frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., n)`` float64, each group summing to 1.
+    """
     dm = Kn.jousselme_pairwise(x, frame)
     return deng_weights_from_distances(dm.sum(axis=-1))
 
@@ -116,6 +169,18 @@ def deng_weights_from_distances(d: np.ndarray, valid: np.ndarray | None = None) 
     The support ``Σ_{j≠i} (1 - d_J(m_i, m_j))`` is ``n - 1 - d_i``, normalised to sum to 1
     (uniform weights when every support is 0).  ``valid`` ``(..., n)`` marks the members of
     windows padded to a common length (padding gets weight 0).
+
+    Parameters
+    ----------
+    d : numpy.ndarray
+        Distance sums ``(..., n)``.
+    valid : numpy.ndarray or None, default=None
+        ``(..., n)`` bool, True for real members; None means all are.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., n)`` float64 weights summing to 1 over the valid members.
     """
     if valid is None:
         n = np.full(d.shape[:-1], float(d.shape[-1]))

@@ -1,0 +1,172 @@
+"""Public functions and classes of the listed modules have numpydoc ``Parameters`` sections.
+
+For every public function and every public class (its constructor, documented in the class
+docstring as scikit-learn does) that takes parameters, the docstring has a ``Parameters``
+section whose documented names are exactly the signature's names in order (``self`` excluded;
+``*args`` / ``**kwargs`` may be documented as ``*args`` / ``**kwargs`` but need not be),
+each on a ``name : type`` line, with ``default=`` on the line of every parameter that has a
+default.  Several names may share a line (``images, gt : str or Path``).  Adding or renaming
+a parameter without documenting it fails the test.
+"""
+
+from __future__ import annotations
+
+import enum
+import importlib
+import inspect
+import re
+
+import pytest
+
+#: Modules whose public API is documented to this standard (extend as modules are done).
+MODULES: list[str] = [
+    "agbot_lite.evidence._kernels",
+    "agbot_lite.evidence._sparse",
+    "agbot_lite.evidence.bpa",
+    "agbot_lite.evidence.discount",
+    "agbot_lite.evidence.frame",
+    "agbot_lite.evidence.fusion",
+    "agbot_lite.evidence.mass",
+    "agbot_lite.evidence.measures",
+    "agbot_lite.evidence.reference",
+    "agbot_lite.evidence.rules",
+]
+
+_HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"
+                     r"(?:\s+:\s+(?P<type>\S.*))?$")
+
+
+def _sections(doc: str) -> dict[str, list[str]]:
+    """The docstring's numpydoc sections: title -> its lines (dedented, header excluded)."""
+    lines = inspect.cleandoc(doc).splitlines()
+    out: dict[str, list[str]] = {}
+    title = None
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        underline = lines[i + 1].strip() if i + 1 < len(lines) else ""
+        if line.strip() and underline and set(underline) == {"-"} and len(underline) >= 3:
+            title = line.strip()
+            out[title] = []
+            i += 2
+            continue
+        if title is not None:
+            out[title].append(line)
+        i += 1
+    return out
+
+
+def documented_parameters(doc: str | None) -> list[tuple[list[str], str | None]] | None:
+    """``[(names, type text or None), ...]`` of the Parameters section, None without one."""
+    section = _sections(doc or "").get("Parameters")
+    if section is None:
+        return None
+    entries = []
+    for line in section:
+        if not line.strip() or line[0].isspace():
+            continue  # blank or description line
+        match = _HEADER.match(line.strip())
+        if match is None:
+            entries.append(([line.strip()], None))
+            continue
+        names = [n.strip() for n in match["names"].split(",")]
+        entries.append((names, match["type"]))
+    return entries
+
+
+def parameter_problems(obj) -> list[str]:
+    """Why ``obj``'s docstring does not document its signature (empty when it does)."""
+    try:
+        signature = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return []
+    params = [p for p in signature.parameters.values() if p.name not in ("self", "cls")]
+    if not params:
+        return []
+    entries = documented_parameters(obj.__doc__)
+    if entries is None:
+        return ["no Parameters section"]
+    problems = []
+    typed: dict[str, str | None] = {}
+    order: list[str] = []
+    for names, type_text in entries:
+        for name in names:
+            order.append(name)
+            typed[name] = type_text
+    wanted = [p.name for p in params
+              if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
+    starred = {("*" if p.kind is p.VAR_POSITIONAL else "**") + p.name for p in params
+               if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+    plain = [n for n in order if n not in starred]
+    if plain != wanted:
+        problems.append(f"documents {plain}, signature has {wanted}")
+    for p in params:
+        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) or p.name not in typed:
+            continue
+        type_text = typed[p.name]
+        if type_text is None:
+            problems.append(f"{p.name}: no 'name : type' line")
+        elif p.default is not p.empty and "default=" not in type_text:
+            problems.append(f"{p.name}: has a default but no 'default=' on its line")
+    return problems
+
+
+def public_api(module_name: str):
+    """``(qualified name, object)`` of the module's own public functions and classes."""
+    module = importlib.import_module(module_name)
+    for name, obj in sorted(vars(module).items()):
+        if name.startswith("_") or getattr(obj, "__module__", None) != module_name:
+            continue
+        if inspect.isfunction(obj):
+            yield f"{module_name}.{name}", obj
+        elif inspect.isclass(obj) and not issubclass(obj, (enum.Enum, BaseException)):
+            yield f"{module_name}.{name}", obj
+
+
+def _cases():
+    return [pytest.param(name, obj, id=name)
+            for module in MODULES for name, obj in public_api(module)]
+
+
+@pytest.mark.parametrize(("name", "obj"), _cases())
+def test_parameters_documented(name, obj):
+    problems = parameter_problems(obj)
+    assert not problems, f"{name}: " + "; ".join(problems)
+
+
+def test_checker_catches_an_undocumented_parameter():
+    def documented(a: int, b: float = 1.0, **kwargs) -> float:
+        """Sum.
+
+        Parameters
+        ----------
+        a : int
+            First.
+        b : float, default=1.0
+            Second.
+        **kwargs : dict
+            Ignored.
+        """
+        return a + b
+
+    def renamed(a: int, c: float = 1.0) -> float:
+        return a + c
+
+    renamed.__doc__ = documented.__doc__
+
+    def untyped(a: int, b: float = 1.0) -> float:
+        """Sum.
+
+        Parameters
+        ----------
+        a
+            First.
+        b : float
+            Second.
+        """
+        return a + b
+
+    assert parameter_problems(documented) == []
+    assert parameter_problems(renamed)
+    assert any("no 'name : type'" in p for p in parameter_problems(untyped))
+    assert any("default=" in p for p in parameter_problems(untyped))
