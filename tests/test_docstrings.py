@@ -30,6 +30,13 @@ MODULES: list[str] = [
     "agbot_lite.evidence.measures",
     "agbot_lite.evidence.reference",
     "agbot_lite.evidence.rules",
+    "agbot_lite.fuzzy.bb_fusion",
+    "agbot_lite.fuzzy.box_confidence",
+    "agbot_lite.fuzzy.detection_cases",
+    "agbot_lite.fuzzy.fis",
+    "agbot_lite.fuzzy.membership",
+    "agbot_lite.fuzzy.rig",
+    "agbot_lite.fuzzy.system",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

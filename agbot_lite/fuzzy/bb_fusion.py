@@ -55,7 +55,20 @@ TABLE_7_2: tuple[tuple[tuple[int, int, int], int], ...] = (
 
 
 def bb_fusion_system(points: int | None = None, out_of_range: str = "error") -> FuzzySystem:
-    """The chapter-7 confidence system, identical to the author's ``fuzzy_bb_fusion.fis``."""
+    """The chapter-7 confidence system, identical to the author's ``fuzzy_bb_fusion.fis``.
+
+    Parameters
+    ----------
+    points : int or None, default=None
+        Universe samples (see :class:`~agbot_lite.fuzzy.system.FuzzySystem`).
+    out_of_range : {"error", "clip"}, default="error"
+        What an input outside its range does.
+
+    Returns
+    -------
+    FuzzySystem
+        Inputs ``RightCam_y``, ``IoU_overlap``, ``LeftCam_y``; output ``Confidence``.
+    """
     right = Variable(
         "RightCam_y",
         (0, 720),
@@ -114,6 +127,18 @@ def confidence_inputs(left_box, right_box, H) -> dict[str, float]:
     ``RightCam_y`` / ``LeftCam_y``: vertical centres of the boxes (px from the top);
     ``IoU_overlap``: IoU, in percent, of the right box and the left box mapped into the
     right image through ``H`` (left -> right, see :func:`agbot_lite.vision.boxes.warp_box`).
+
+    Parameters
+    ----------
+    left_box, right_box : array-like
+        ``(x0, y0, x1, y1)`` px in the left and right images.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, left image pixels -> right image pixels.
+
+    Returns
+    -------
+    dict of str to float
+        ``{"RightCam_y": px, "IoU_overlap": %, "LeftCam_y": px}``.
     """
     from agbot_lite.vision.boxes import box_center, iou, warp_box
 
@@ -130,6 +155,26 @@ def calibrate_iou_terms(system: FuzzySystem, measured: dict[str, float]) -> Fuzz
     This is how the thesis designed fig. 7.10: each term is centred on the IoU that a
     correct detection gives at that distance on *its* rig with *its* detector (fig. 7.7a).
     ``measured`` maps IoU term names (``too_close`` ...) to IoU in percent.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        A system with an ``IoU_overlap`` input of Gaussian terms (e.g.
+        :func:`bb_fusion_system`).
+    measured : dict of str to float
+        ``{IoU term name: IoU %}``, within the variable's range.
+
+    Returns
+    -------
+    FuzzySystem
+        A copy with the centres moved.
+
+    Raises
+    ------
+    ValueError
+        A term that is not a ``gaussmf`` or a value outside the range.
+    KeyError
+        An unknown term name.
     """
     var = system.variable("IoU_overlap")
     for term, value in measured.items():

@@ -31,7 +31,19 @@ CASES = ("High", "OK", "Low", "Both wrong")
 
 @dataclass(frozen=True)
 class CaseResult:
-    """One case: its boxes (4,) px, the fuzzy inputs and the full explanation."""
+    """One case: its boxes (4,) px, the fuzzy inputs and the full explanation.
+
+    Parameters
+    ----------
+    name : str
+        The case (one of :data:`CASES`).
+    left_box, right_box : numpy.ndarray
+        ``(4,)`` boxes ``(x0, y0, x1, y1)`` px.
+    inputs : dict of str to float
+        The fuzzy inputs (:func:`~agbot_lite.fuzzy.bb_fusion.confidence_inputs`).
+    explanation : FuzzyExplanation
+        The full inference.
+    """
 
     name: str
     left_box: np.ndarray
@@ -54,10 +66,27 @@ def case_boxes(
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """(left, right) boxes of each case from one correct pair.
 
-    ``ok_dx``: sideways shift of the left box as a fraction of its width (OK);
-    ``low_dy``: vertical shift of the left box in px (Low; negative = up);
-    ``wrong``: the (left, right) boxes both cameras report in the limitation case,
-    e.g. the correct boxes of a weed at another distance; omitted, it is left out.
+    Parameters
+    ----------
+    left_box, right_box : array-like
+        A correct pair ``(x0, y0, x1, y1)`` px.
+    ok_dx : float, default=-0.3
+        Sideways shift of the left box as a fraction of its width (OK).
+    low_dy : float, default=-250.0
+        Vertical shift of the left box in px (Low; negative = up).
+    wrong : tuple of array-like or None, default=None
+        The (left, right) boxes both cameras report in the limitation case, e.g. the
+        correct boxes of a weed at another distance; None leaves that case out.
+
+    Returns
+    -------
+    dict of str to tuple of numpy.ndarray
+        ``{case: (left box, right box)}`` in :data:`CASES` order.
+
+    Raises
+    ------
+    ValueError
+        A malformed box.
     """
     left = as_box(left_box, name="left box")
     right = as_box(right_box, name="right box")
@@ -77,7 +106,22 @@ def case_boxes(
 def evaluate_cases(
     boxes: dict[str, tuple[np.ndarray, np.ndarray]], H: np.ndarray, system: FuzzySystem
 ) -> dict[str, CaseResult]:
-    """Confidence (with every intermediate) for each case's boxes."""
+    """Confidence (with every intermediate) for each case's boxes.
+
+    Parameters
+    ----------
+    boxes : dict of str to tuple of numpy.ndarray
+        ``{case: (left box, right box)}`` (e.g. :func:`case_boxes`).
+    H : numpy.ndarray
+        ``(3, 3)`` homography, left -> right image pixels.
+    system : FuzzySystem
+        The confidence system (e.g. :func:`~agbot_lite.fuzzy.bb_fusion.bb_fusion_system`).
+
+    Returns
+    -------
+    dict of str to CaseResult
+        One per case, same keys.
+    """
     results = {}
     for name, (left, right) in boxes.items():
         inputs = confidence_inputs(left, right, H)
@@ -86,7 +130,20 @@ def evaluate_cases(
 
 
 def case_table(results: dict[str, CaseResult], digits: int = 1) -> str:
-    """Case, inputs, strongest rules and confidence, one line each."""
+    """Case, inputs, strongest rules and confidence, one line each.
+
+    Parameters
+    ----------
+    results : dict of str to CaseResult
+        From :func:`evaluate_cases`.
+    digits : int, default=1
+        Decimals of the confidence.
+
+    Returns
+    -------
+    str
+        A header and one line per case.
+    """
     lines = [
         f"{'case':11s} {'RightCam_y':>10s} {'IoU %':>6s} {'LeftCam_y':>9s}  "
         f"{'rules fired (strength)':34s} {'confidence':>10s}"

@@ -92,6 +92,20 @@ def read_fis(
     ``points`` (universe samples) and ``out_of_range`` are passed to the system (the file
     does not store them).  Raises ``FileNotFoundError`` for a missing file and
     :class:`FisFormatError` (a ``ValueError``) naming the line for anything malformed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.fis`` file (UTF-8).
+    points : int or None, default=None
+        Universe samples of :class:`~agbot_lite.fuzzy.system.FuzzySystem`.
+    out_of_range : {"error", "clip"}, default="error"
+        As :class:`~agbot_lite.fuzzy.system.FuzzySystem`.
+
+    Returns
+    -------
+    FuzzySystem
+        The Mamdani system of the file.
     """
     path = Path(path)
     if not path.is_file():
@@ -333,7 +347,18 @@ def _fmt(value: float) -> str:
 
 
 def fis_text(system: FuzzySystem) -> str:
-    """The MATLAB ``.fis`` text of a system (what :func:`write_fis` writes)."""
+    """The MATLAB ``.fis`` text of a system (what :func:`write_fis` writes).
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        The system.
+
+    Returns
+    -------
+    str
+        The file's text, sections ``[System]``, ``[InputK]``, ``[OutputK]``, ``[Rules]``.
+    """
     lines = [
         "[System]",
         f"Name='{system.name}'",
@@ -374,6 +399,23 @@ def write_fis(system: FuzzySystem, path: str | Path) -> Path:
     """Write ``system`` as a MATLAB ``.fis`` file; return the path.
 
     Names containing a quote cannot be written (MATLAB has no escape for them).
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        The system.
+    path : str or Path
+        Where to write (UTF-8, overwritten).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        A variable or term name contains a quote.
     """
     for var in system.inputs + system.outputs:
         for label in [var.name] + var.term_names:

@@ -96,6 +96,22 @@ class MembershipFunction:
 
     Calling it evaluates the degree of membership, in [0, 1], at any array of x values
     (same shape out as in).
+
+    Parameters
+    ----------
+    name : str
+        The term's name (non-empty).
+    kind : str
+        MATLAB type name, a key of :data:`MF_TYPES` (``"trimf"``, ``"gaussmf"`` ...).
+    params : tuple of float
+        The type's parameters in MATLAB order (count and ordering checked, see the module
+        docstring), in the variable's units.
+
+    Raises
+    ------
+    ValueError
+        Empty name, unknown type, wrong number of parameters, non-finite or badly ordered
+        parameters.
     """
 
     name: str

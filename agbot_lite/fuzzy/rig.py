@@ -22,7 +22,20 @@ from agbot_lite.vision.two_camera import TwoCameraHomography
 
 
 def rig_homography(method: str = "least_squares", pattern: str = "7x7") -> np.ndarray:
-    """The rig's left -> right homography fitted on its checkerboard pair (eq. 7.8's role)."""
+    """The rig's left -> right homography fitted on its checkerboard pair (eq. 7.8's role).
+
+    Parameters
+    ----------
+    method : str, default="least_squares"
+        Estimator of :class:`~agbot_lite.vision.two_camera.TwoCameraHomography`.
+    pattern : str, default="7x7"
+        Inner-corner grid of the checkerboard (``"COLSxROWS"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3, 3)`` homography, left image pixels -> right image pixels.
+    """
     return (
         TwoCameraHomography(pattern, estimators=(method,))
         .fit(*checkerboard_pair(), order="bgr")
@@ -40,6 +53,23 @@ def rig_boxes(
     restricted to :data:`LEFT_MAT_REGION`).  With ``box_size=(w, h)`` each box is replaced by
     a fixed-size box on the detection's centre, as the thesis does (§7.3.1); ``None``
     keeps the tight detector boxes.
+
+    Parameters
+    ----------
+    placement : {"center", "corner"}, default="center"
+        Which image set of the rig.
+    box_size : tuple of float or None, default=(500.0, 350.0)
+        ``(width, height)`` of the fixed-size boxes in pixels; None keeps the detector boxes.
+
+    Returns
+    -------
+    dict of str to tuple of numpy.ndarray
+        ``{distance: (left box, right box)}``, boxes ``(x0, y0, x1, y1)`` float px.
+
+    Raises
+    ------
+    NoPlantFound
+        The detector found no plant in an image.
     """
     detectors = (PlantBoxDetector(region=LEFT_MAT_REGION), PlantBoxDetector())
     out = {}

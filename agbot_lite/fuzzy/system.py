@@ -46,7 +46,22 @@ OR_METHODS = ("max", "probor")
 
 @dataclass(frozen=True)
 class Variable:
-    """An input or output variable: name, range ``(lo, hi)`` and its terms."""
+    """An input or output variable: name, range ``(lo, hi)`` and its terms.
+
+    Parameters
+    ----------
+    name : str
+        Variable name (non-empty).
+    range : tuple of float
+        ``(lo, hi)``, finite, ``lo < hi``, in the variable's units.
+    mfs : tuple of MembershipFunction
+        Its terms (at least one, distinct names).
+
+    Raises
+    ------
+    ValueError
+        Empty name, bad range, no terms or repeated term names.
+    """
 
     name: str
     range: tuple[float, float]
@@ -111,6 +126,22 @@ class Rule:
     does not take part), negative = NOT that term.  ``consequents``: one entry per output,
     1-based term index or 0 (the rule does not touch that output).  ``weight`` in [0, 1]
     scales the firing strength; ``connective`` joins the antecedents: "and" or "or".
+
+    Parameters
+    ----------
+    antecedents : tuple of int
+        One entry per input (see above).
+    consequents : tuple of int
+        One entry per output, >= 0, not all 0.
+    weight : float, default=1.0
+        In [0, 1].
+    connective : {"and", "or"}, default="and"
+        How the antecedents are joined.
+
+    Raises
+    ------
+    ValueError
+        Bad connective or weight, no antecedent, no consequent, a negated consequent.
     """
 
     antecedents: tuple[int, ...]
@@ -139,7 +170,19 @@ class Rule:
 
 @dataclass(frozen=True)
 class RuleFiring:
-    """How strongly one rule fired: 1-based ``index``, readable ``text``, ``strength``."""
+    """How strongly one rule fired: 1-based ``index``, readable ``text``, ``strength``.
+
+    Parameters
+    ----------
+    index : int
+        1-based rule number.
+    text : str
+        The rule as text.
+    strength : float
+        Firing strength in [0, 1] after the weight.
+    consequent : str
+        Name of the output term it clips (``"-"`` when it does not touch the output).
+    """
 
     index: int
     text: str
@@ -156,6 +199,34 @@ class FuzzyExplanation:
     term (max over its rules); ``universe`` (U,) output values; ``term_sets[term]`` (U,) the
     clipped output sets; ``aggregated`` (U,) their max; ``output`` the centroid (NaN when
     no rule fired).
+
+    Parameters
+    ----------
+    inputs : dict of str to float
+        The input values used (after clipping).
+    output_name : str
+        The explained output variable.
+    memberships : dict of str to dict of str to float
+        ``memberships[input][term]``.
+    rule_strengths : numpy.ndarray
+        ``(R,)``.
+    rule_texts : tuple of str
+        ``R`` rule descriptions.
+    rule_consequents : tuple of str
+        ``R`` output term names (``"-"`` for rules not touching the output).
+    term_activation : dict of str to float
+        Clip height of each output term.
+    universe : numpy.ndarray
+        ``(U,)`` output values.
+    term_sets : dict of str to numpy.ndarray
+        ``(U,)`` clipped set of each output term.
+    aggregated : numpy.ndarray
+        ``(U,)`` their max.
+    output : float
+        The centroid (NaN when no rule fired).
+    clipped : dict of str to int, default={}
+        Number of values clipped to the range, per input that had any
+        (``out_of_range="clip"``).
     """
 
     inputs: dict[str, float]
@@ -169,7 +240,7 @@ class FuzzyExplanation:
     term_sets: dict[str, np.ndarray]
     aggregated: np.ndarray
     output: float
-    clipped: dict[str, float] = field(default_factory=dict)
+    clipped: dict[str, int] = field(default_factory=dict)
 
     @property
     def no_rule_fired(self) -> bool:
@@ -226,24 +297,32 @@ class FuzzySystem:
 
     Parameters
     ----------
-    name:
+    name : str
         Name of the system (the ``.fis`` ``Name``).
-    inputs, outputs:
-        The variables, in ``.fis`` order.
-    rules:
-        :class:`Rule` objects; each has one antecedent entry per input and one consequent
-        entry per output.
-    and_method, or_method:
-        ``"min"`` or ``"prod"``; ``"max"`` or ``"probor"``.  Implication is min,
-        aggregation max, defuzzification centroid (what scikit-fuzzy's control module does).
-    points:
-        Samples of every variable's universe (the output set is integrated on it; input
-        terms are sampled on it, as scikit-fuzzy does).  ``None`` (default) chooses at
-        least 1001 per variable so that integer breakpoints fall on samples (see
+    inputs, outputs : sequence of Variable
+        The variables, in ``.fis`` order (at least one each, distinct names).
+    rules : sequence of Rule
+        At least one rule; each has one antecedent entry per input and one consequent entry
+        per output.
+    and_method : {"min", "prod"}, default="min"
+        The AND of the antecedents.
+    or_method : {"max", "probor"}, default="max"
+        The OR of the antecedents.  Implication is min, aggregation max, defuzzification
+        centroid (what scikit-fuzzy's control module does).
+    points : int or None, default=None
+        Samples of every variable's universe (>= 11; the output set is integrated on it;
+        input terms are sampled on it, as scikit-fuzzy does).  None chooses at least 1001
+        per variable so that integer breakpoints fall on samples (see
         :meth:`Variable.universe`).
-    out_of_range:
-        ``"error"`` (default): an input outside its variable's range raises ``ValueError``;
+    out_of_range : {"error", "clip"}, default="error"
+        ``"error"``: an input outside its variable's range raises ``ValueError``;
         ``"clip"``: such inputs are clipped to the range (recorded in ``explain``'s result).
+
+    Raises
+    ------
+    ValueError
+        An inconsistent system (no variable or rule, repeated names, rules that do not
+        match the variables, unknown methods, ``points < 11``).
     """
 
     def __init__(
