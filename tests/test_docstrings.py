@@ -37,6 +37,14 @@ MODULES: list[str] = [
     "agbot_lite.fuzzy.membership",
     "agbot_lite.fuzzy.rig",
     "agbot_lite.fuzzy.system",
+    "agbot_lite.vision.boxes",
+    "agbot_lite.vision.camera",
+    "agbot_lite.vision.checks",
+    "agbot_lite.vision.homography",
+    "agbot_lite.vision.learned_vegetation",
+    "agbot_lite.vision.quality",
+    "agbot_lite.vision.two_camera",
+    "agbot_lite.vision.vegetation",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"
@@ -88,8 +96,8 @@ def parameter_problems(obj) -> list[str]:
     except (TypeError, ValueError):
         return []
     params = [p for p in signature.parameters.values() if p.name not in ("self", "cls")]
-    if not params:
-        return []
+    if all(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in params):
+        return []  # nothing named to document (also a Protocol's placeholder constructor)
     entries = documented_parameters(obj.__doc__)
     if entries is None:
         return ["no Parameters section"]
@@ -119,14 +127,18 @@ def parameter_problems(obj) -> list[str]:
 
 
 def public_api(module_name: str):
-    """``(qualified name, object)`` of the module's own public functions and classes."""
+    """``(qualified name, object)`` of the module's own public functions and classes.
+
+    Enums, exceptions and typing protocols (never constructed by a caller) are left out.
+    """
     module = importlib.import_module(module_name)
     for name, obj in sorted(vars(module).items()):
         if name.startswith("_") or getattr(obj, "__module__", None) != module_name:
             continue
         if inspect.isfunction(obj):
             yield f"{module_name}.{name}", obj
-        elif inspect.isclass(obj) and not issubclass(obj, (enum.Enum, BaseException)):
+        elif (inspect.isclass(obj) and not issubclass(obj, (enum.Enum, BaseException))
+              and not getattr(obj, "_is_protocol", False)):
             yield f"{module_name}.{name}", obj
 
 

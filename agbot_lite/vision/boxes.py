@@ -43,6 +43,18 @@ def as_box(box, *, name: str = "box") -> np.ndarray:
     """Validate a box ``(x0, y0, x1, y1)``; return it as a float array of shape (4,).
 
     Raises ``ValueError`` for a wrong shape, non-finite values or zero/negative area.
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px.
+    name : str, default="box"
+        What the box is, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4,)`` float64.
     """
     b = np.asarray(box, dtype=np.float64)
     if b.shape != (4,):
@@ -57,7 +69,18 @@ def as_box(box, *, name: str = "box") -> np.ndarray:
 
 
 def box_center(box) -> tuple[float, float]:
-    """Centre ``(x, y)`` of a box, px.  ``y`` is the fuzzy system's ``*Cam_y`` input."""
+    """Centre ``(x, y)`` of a box, px.  ``y`` is the fuzzy system's ``*Cam_y`` input.
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px.
+
+    Returns
+    -------
+    tuple of float
+        ``(x, y)`` px.
+    """
     b = as_box(box)
     return float((b[0] + b[2]) / 2), float((b[1] + b[3]) / 2)
 
@@ -66,6 +89,18 @@ def as_boxes(boxes, *, name: str = "boxes") -> np.ndarray:
     """Validate K boxes ``(x0, y0, x1, y1)``; return them as a float array of shape (K, 4).
 
     Raises ``ValueError`` for a wrong shape, non-finite values or zero/negative area.
+
+    Parameters
+    ----------
+    boxes : array-like
+        ``(K, 4)`` boxes ``(x0, y0, x1, y1)`` px.
+    name : str, default="boxes"
+        What the boxes are, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(K, 4)`` float64.
     """
     b = np.asarray(boxes, dtype=np.float64)
     if b.ndim != 2 or b.shape[1] != 4:
@@ -82,7 +117,23 @@ def as_boxes(boxes, *, name: str = "boxes") -> np.ndarray:
 
 
 def box_area(boxes) -> float | np.ndarray:
-    """Area in px² of one box (4,) -> float, or of K boxes (K, 4) -> (K,)."""
+    """Area in px² of one box (4,) -> float, or of K boxes (K, 4) -> (K,).
+
+    Parameters
+    ----------
+    boxes : array-like
+        One box ``(4,)`` or ``(K, 4)`` boxes ``(x0, y0, x1, y1)`` px.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        px²; ``(K,)`` for K boxes.
+
+    Raises
+    ------
+    ValueError
+        A malformed box.
+    """
     if np.ndim(boxes) == 1:
         b = as_box(boxes)
         return float((b[2] - b[0]) * (b[3] - b[1]))
@@ -99,6 +150,16 @@ def iou(a, b) -> float | np.ndarray:
         One box ``(x0, y0, x1, y1)``, px.
     b : array_like of shape (4,) or (K, 4)
         One box (returns a float) or K boxes (one-to-many: returns shape (K,)).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        IoU in [0, 1]; ``(K,)`` when ``b`` holds K boxes.
+
+    Raises
+    ------
+    ValueError
+        A malformed box.
     """
     a = as_box(a, name="first box")
     many = np.ndim(b) == 2
@@ -112,7 +173,25 @@ def iou(a, b) -> float | np.ndarray:
 
 
 def grow_box(box, margin: float) -> np.ndarray:
-    """``box`` widened by ``margin`` times its width and height on every side; shape (4,)."""
+    """``box`` widened by ``margin`` times its width and height on every side; shape (4,).
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px.
+    margin : float
+        Fraction of the width/height added on each side (>= 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4,)`` float64 px (may extend outside the image).
+
+    Raises
+    ------
+    ValueError
+        A malformed box or ``margin < 0``.
+    """
     b = as_box(box)
     if margin < 0:
         raise ValueError(f"margin must be >= 0, got {margin}")
@@ -125,6 +204,18 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
 
     Raises ``ValueError`` when a corner maps to infinity (the box crosses the homography's
     horizon line, where the mapping is undefined).
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px in the source image.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, source -> target pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4,)`` float64 box in target pixels.
     """
     b = as_box(box)
     H = np.asarray(H, dtype=np.float64)
@@ -140,7 +231,25 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
 
 
 def clip_box(box, width: int, height: int) -> np.ndarray:
-    """The part of ``box`` inside a ``width`` x ``height`` image (error if nothing is)."""
+    """The part of ``box`` inside a ``width`` x ``height`` image (error if nothing is).
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px.
+    width, height : int
+        Image size in px.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4,)`` float64.
+
+    Raises
+    ------
+    ValueError
+        A malformed box, or no part of it inside the image.
+    """
     b = as_box(box)
     clipped = np.array([max(b[0], 0), max(b[1], 0), min(b[2], width), min(b[3], height)], float)
     return as_box(clipped, name=f"box {b.tolist()} clipped to the {width}x{height} image")
@@ -153,6 +262,25 @@ def fixed_size_box(center, size: tuple[float, float], image_size: tuple[int, int
     places it on the detected weed; near an image border the box slides inwards rather
     than being cut, so its centre can differ from ``center``.  ``image_size`` is
     ``(width, height)``.
+
+    Parameters
+    ----------
+    center : tuple of float
+        ``(x, y)`` px.
+    size : tuple of float
+        ``(width, height)`` px, positive, at most the image size.
+    image_size : tuple of int
+        ``(width, height)`` px.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4,)`` float64 ``(x0, y0, x1, y1)`` px.
+
+    Raises
+    ------
+    ValueError
+        Non-positive ``size`` or a box larger than the image.
     """
     bw, bh = (float(v) for v in size)
     iw, ih = (float(v) for v in image_size)
@@ -167,7 +295,20 @@ def fixed_size_box(center, size: tuple[float, float], image_size: tuple[int, int
 
 
 def shift_box(box, dx: float = 0.0, dy: float = 0.0) -> np.ndarray:
-    """The box moved by ``(dx, dy)`` px (to simulate a detector that is partly off)."""
+    """The box moved by ``(dx, dy)`` px (to simulate a detector that is partly off).
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px.
+    dx, dy : float, default=0.0
+        Shift in px (x right, y down).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4,)`` float64.
+    """
     b = as_box(box)
     return b + np.array([dx, dy, dx, dy], float)
 
@@ -176,7 +317,21 @@ def shift_box(box, dx: float = 0.0, dy: float = 0.0) -> np.ndarray:
 class PlantDetection:
     """A detected plant: ``box`` (4,) px in the full image, the vegetation ``mask`` (H, W)
     bool at full size, the ExG Otsu ``threshold`` (on the 0-255 scaled index) and the
-    number of vegetation pixels in the chosen plant (at the working resolution)."""
+    number of vegetation pixels in the chosen plant (at the working resolution).
+
+    Parameters
+    ----------
+    box : numpy.ndarray
+        ``(4,)`` float ``(x0, y0, x1, y1)`` px in the full image.
+    mask : numpy.ndarray
+        ``(H, W)`` bool vegetation mask at full size.
+    plant_mask : numpy.ndarray
+        ``(H, W)`` bool, the chosen plant's vegetation pixels at full size.
+    threshold : float
+        Otsu threshold on the 0-255 scaled ExG index.
+    pixels : int
+        Vegetation pixels of the chosen plant at the working resolution.
+    """
 
     box: np.ndarray
     mask: np.ndarray
@@ -190,21 +345,26 @@ class PlantBoxDetector:
 
     Parameters
     ----------
-    work_width:
-        The image is shrunk to this width (px) for segmentation (speed; boxes are scaled
-        back to full size).
-    max_a:
+    work_width : int, default=320
+        The image is shrunk to this width (px, >= 32) for segmentation (speed; boxes are
+        scaled back to full size).
+    max_a : float, default=4.0
         Keep only pixels whose CIELAB a* (OpenCV's 0-255 scale minus 128) is below this:
         0 is neutral, negative green, positive red.  Leaves under the rig's warm light sit
         near a* = -2, the tan floor near +7; the default 4 separates them.
-    group_px:
-        Leaves closer than this (px, at the working resolution) count as one plant.
-    min_pixels:
-        Plants with fewer vegetation pixels (at the working resolution) are ignored.
-    region:
-        Optional polygon ((x, y), ...) in full-image pixels; only vegetation inside it is
-        considered (e.g. the mat region of a fixed camera).  A polygon, not a rectangle:
-        in this package an ``roi`` is always a rectangle ``(x0, y0, x1, y1)``.
+    group_px : int, default=21
+        Leaves closer than this (px, at the working resolution, >= 1) count as one plant.
+    min_pixels : int, default=20
+        Plants with fewer vegetation pixels (at the working resolution, >= 1) are ignored.
+    region : array-like or None, default=None
+        Optional polygon ``(K >= 3, 2)`` of ``(x, y)`` in full-image pixels; only vegetation
+        inside it is considered (e.g. the mat region of a fixed camera).  A polygon, not a
+        rectangle: in this package an ``roi`` is always a rectangle ``(x0, y0, x1, y1)``.
+
+    Raises
+    ------
+    ValueError
+        A parameter outside its range (one message naming it).
     """
 
     _parameter_constraints = {
@@ -283,10 +443,36 @@ class PlantBoxDetector:
 
 def overlap_before_after(left_box, right_box, H: np.ndarray) -> tuple[float, float]:
     """IoU of the two cameras' boxes as drawn, and after mapping the left box through
-    ``H`` (left -> right) into the right image (figs. 7.6-7.7)."""
+    ``H`` (left -> right) into the right image (figs. 7.6-7.7).
+
+    Parameters
+    ----------
+    left_box, right_box : array-like
+        ``(x0, y0, x1, y1)`` px in the left and right images.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, left -> right image pixels.
+
+    Returns
+    -------
+    tuple of float
+        ``(IoU before, IoU after mapping)``, each in [0, 1].
+    """
     return iou(left_box, right_box), iou(warp_box(left_box, H), right_box)
 
 
 def overlap_table(boxes: dict, H: np.ndarray) -> dict[str, tuple[float, float]]:
-    """``{name: (IoU before, IoU after mapping)}`` for ``{name: (left_box, right_box)}``."""
+    """``{name: (IoU before, IoU after mapping)}`` for ``{name: (left_box, right_box)}``.
+
+    Parameters
+    ----------
+    boxes : dict of str to tuple of array-like
+        ``{name: (left_box, right_box)}``.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, left -> right image pixels.
+
+    Returns
+    -------
+    dict of str to tuple of float
+        ``{name: (IoU before, IoU after mapping)}``.
+    """
     return {name: overlap_before_after(left, right, H) for name, (left, right) in boxes.items()}

@@ -71,7 +71,22 @@ class CameraPose:
 
 def camera_rotation(pitch_deg: float, yaw_deg: float = 0.0, roll_deg: float = 0.0) -> np.ndarray:
     """3x3 rotation taking camera-frame directions (x right, y down, z forward) to the world
-    (X right, Y forward, Z up)."""
+    (X right, Y forward, Z up).
+
+    Parameters
+    ----------
+    pitch_deg : float
+        Tilt down from the horizontal, degrees.
+    yaw_deg : float, default=0.0
+        Heading (+ right), degrees.
+    roll_deg : float, default=0.0
+        Roll, degrees.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3, 3)`` rotation matrix.
+    """
     p, y, r = np.radians([pitch_deg, yaw_deg, roll_deg])
     base = np.array(
         [[1.0, 0.0, 0.0], [0.0, -np.sin(p), np.cos(p)], [0.0, -np.cos(p), -np.sin(p)]]
@@ -86,6 +101,18 @@ def ground_coordinates(pose: Pose, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
     ``u``, ``v`` broadcastable arrays of pixel coordinates (pixel centres are integers);
     returns shape ``broadcast(u, v).shape + (2,)``, metres.
+
+    Parameters
+    ----------
+    pose : Pose
+        The camera (any object with the :class:`Pose` attributes).
+    u, v : numpy.ndarray
+        Pixel coordinates, broadcastable.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``broadcast(u, v).shape + (2,)`` ground ``(X, Y)`` in metres.
     """
     rot = camera_rotation(pose.pitch_deg, pose.yaw_deg, pose.roll_deg)
     u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
@@ -100,7 +127,20 @@ def ground_coordinates(pose: Pose, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def project_ground(pose: Pose, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """Pixel (u, v) of ground points (X, Y) (metres); NaN for points behind the camera."""
+    """Pixel (u, v) of ground points (X, Y) (metres); NaN for points behind the camera.
+
+    Parameters
+    ----------
+    pose : Pose
+        The camera (any object with the :class:`Pose` attributes).
+    X, Y : numpy.ndarray
+        Ground coordinates in metres (across, along the rows), broadcastable.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``broadcast(X, Y).shape + (2,)`` pixel ``(u, v)``.
+    """
     rot = camera_rotation(pose.pitch_deg, pose.yaw_deg, pose.roll_deg)
     X, Y = np.broadcast_arrays(np.asarray(X, float), np.asarray(Y, float))
     rel = np.stack([X.ravel() - pose.x0, Y.ravel() - pose.y0, np.full(X.size, -pose.cam_height)])

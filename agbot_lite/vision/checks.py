@@ -16,6 +16,20 @@ def check_color_image(image: np.ndarray, order: str, *, name: str = "image") -> 
 
     Returns the image unchanged.  Raises ``TypeError`` for a non-array or a wrong dtype and
     ``ValueError`` for a wrong shape or an unknown channel order, naming what was found.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}
+        The channel order.
+    name : str, default="image"
+        What the image is, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``image`` itself.
     """
     if order not in CHANNEL_ORDERS:
         raise ValueError(f"channel order must be 'rgb' or 'bgr' (say which), got {order!r}")
@@ -33,7 +47,27 @@ def check_color_image(image: np.ndarray, order: str, *, name: str = "image") -> 
 
 
 def check_gray_image(image: np.ndarray, *, name: str = "image") -> np.ndarray:
-    """Check that ``image`` is a non-empty HxW uint8 array; return it."""
+    """Check that ``image`` is a non-empty HxW uint8 array; return it.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W)`` uint8.
+    name : str, default="image"
+        What the image is, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``image`` itself.
+
+    Raises
+    ------
+    TypeError
+        Not an array, or not uint8.
+    ValueError
+        Empty or not two-dimensional.
+    """
     if not isinstance(image, np.ndarray):
         raise TypeError(f"{name} must be a numpy array, got {type(image).__name__}")
     if image.size == 0:
@@ -48,7 +82,25 @@ def check_gray_image(image: np.ndarray, *, name: str = "image") -> np.ndarray:
 
 
 def to_rgb(image: np.ndarray, order: str) -> np.ndarray:
-    """Validate and return an RGB view of ``image`` given its channel ``order``."""
+    """Validate and return an RGB view of ``image`` given its channel ``order``.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}
+        Its channel order.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB (a reversed view for ``"bgr"``, no copy).
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`check_color_image`.
+    """
     check_color_image(image, order)
     return image if order == "rgb" else image[..., ::-1]
 
@@ -63,6 +115,15 @@ class Interval:
     """A real (or integer) number in an interval; ``None`` leaves a side open-ended.
 
     ``closed`` is ``"both"``, ``"left"``, ``"right"`` or ``"neither"``.
+
+    Parameters
+    ----------
+    kind : type
+        ``int`` (integers only) or ``float`` (any finite real).
+    low, high : float or None, default=None
+        Bounds; None leaves that side open-ended.
+    closed : {"both", "left", "right", "neither"}, default="both"
+        Which bounds belong to the interval.
     """
 
     kind: type
@@ -96,7 +157,13 @@ class Interval:
 
 @dataclass(frozen=True)
 class Options:
-    """One of a fixed set of values."""
+    """One of a fixed set of values.
+
+    Parameters
+    ----------
+    values : tuple
+        The accepted values.
+    """
 
     values: tuple
 
@@ -109,7 +176,17 @@ class Options:
 
 @dataclass(frozen=True)
 class Check:
-    """Any predicate, with the phrase the error message uses (``"a (K >= 3, 2) polygon"``)."""
+    """Any predicate, with the phrase the error message uses (``"a (K >= 3, 2) polygon"``).
+
+    Parameters
+    ----------
+    predicate : callable
+        ``value -> bool``.
+    description : str
+        What the predicate accepts, for the error message.
+    allow_none : bool, default=False
+        Also accept None.
+    """
 
     predicate: Callable[[object], bool]
     description: str
@@ -127,6 +204,20 @@ def validate_params(owner: str, params: dict[str, object], constraints: dict) ->
 
     ``constraints`` maps a parameter name to an :class:`Interval`, :class:`Options` or
     :class:`Check`; the message reads ``"Owner: name must be <constraint>, got <value>"``.
+
+    Parameters
+    ----------
+    owner : str
+        The class (or function) named in the message.
+    params : dict of str to object
+        The values by parameter name (e.g. ``locals()`` of ``__init__``).
+    constraints : dict of str to Interval, Options or Check
+        The constraint of every parameter to check (each must be in ``params``).
+
+    Raises
+    ------
+    ValueError
+        The first parameter breaking its constraint.
     """
     for name, constraint in constraints.items():
         value = params[name]

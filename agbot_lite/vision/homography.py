@@ -74,6 +74,29 @@ def check_points(
     non-collinear quadruple is needed, checked as "not all on one line"); and, when
     ``image_size = (width, height)`` is given, every point inside ``[0, width] x [0, height]``.
     Returns the points as an (N, 2) float64 array.
+
+    Parameters
+    ----------
+    points : array-like
+        ``(N, 2)`` (or OpenCV's ``(N, 1, 2)``) finite pixel coordinates ``(x, y)``.
+    name : str, default="points"
+        What the points are, for the error message.
+    image_size : tuple of int or None, default=None
+        ``(width, height)`` px of the image the points must lie in; None skips that check.
+    tol : float, default=1e-6
+        Two points closer than ``tol`` times the points' extent are the same point.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, 2)`` float64.
+
+    Raises
+    ------
+    ValueError
+        Wrong shape or non-finite coordinates.
+    DegeneratePointsError
+        Fewer than four points, repeated or collinear points, points outside the image.
     """
     pts = _as_points(points, name)
     if len(pts) < 4:
@@ -119,8 +142,22 @@ def homography_from_4_points(src, dst) -> np.ndarray:
     for ``h = (h11, h12, h13, h21, h22, h23, h31, h32)``, with ``h33 = 1``; the 8x8 system
     is solved with ``numpy.linalg.solve``.
 
-    ``src``, ``dst``: (4, 2) pixel coordinates.  Returns H, (3, 3) float64, ``H[2, 2] = 1``.
-    Raises :class:`DegeneratePointsError` for repeated or collinear points.
+    Parameters
+    ----------
+    src, dst : array-like
+        ``(4, 2)`` pixel coordinates.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``H``, ``(3, 3)`` float64, ``H[2, 2] = 1``.
+
+    Raises
+    ------
+    DegeneratePointsError
+        Repeated or collinear points.
+    ValueError
+        Not four finite points each.
     """
     src = check_points(_as_points(src, "src", 4), "src")
     dst = check_points(_as_points(dst, "dst", 4), "dst")
@@ -139,7 +176,25 @@ def homography_from_4_points(src, dst) -> np.ndarray:
 
 
 def reprojection_errors(H, src, dst) -> np.ndarray:
-    """Distance in px between ``dst`` and ``src`` mapped through ``H``, per point, shape (N,)."""
+    """Distance in px between ``dst`` and ``src`` mapped through ``H``, per point, shape (N,).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        ``(3, 3)`` homography, ``src`` -> ``dst`` pixels (finite, non-singular).
+    src, dst : array-like
+        ``(N, 2)`` matching pixel points.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N,)`` float64 px.
+
+    Raises
+    ------
+    ValueError
+        Mismatched shapes or a bad ``H``.
+    """
     src = _as_points(src, "src")
     dst = _as_points(dst, "dst")
     if src.shape != dst.shape:
@@ -151,17 +206,19 @@ def reprojection_errors(H, src, dst) -> np.ndarray:
 class HomographyFit:
     """One estimator's result: ``H`` (3, 3), ``H[2, 2] = 1``, maps ``src`` pixels to ``dst``.
 
-    Attributes
+    Parameters
     ----------
     method : str
         The estimator, a key of :data:`ESTIMATORS`.
-    H : ndarray of shape (3, 3)
-        The homography.
-    inliers : ndarray of shape (N,), bool
-        The pairs the estimator kept (all True for least squares).
-    errors : ndarray of shape (N,)
-        Reprojection error ``|H src - dst|`` of every pair, px.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, ``H[2, 2] = 1``.
+    inliers : numpy.ndarray
+        ``(N,)`` bool, the pairs the estimator kept (all True for least squares).
+    errors : numpy.ndarray
+        ``(N,)`` reprojection error ``|H src - dst|`` of every pair, px.
 
+    Notes
+    -----
     Three summaries of ``errors``: :attr:`mean_error` (all points, px/point: how table 7.1
     reports it, "how much each corner deviates"), :attr:`inlier_mean_error` (the robust
     estimators' own view, outliers left out) and :attr:`sum_squared_error` (px², the
@@ -205,17 +262,25 @@ def estimate_homography(
 
     Parameters
     ----------
-    src, dst : array_like of shape (N, 2)
-        Matching pixel points, N >= 4, not all on one line.
+    src, dst : array-like
+        ``(N, 2)`` matching pixel points, N >= 4, not all on one line.
     method : str, default="least_squares"
         One of :data:`ESTIMATORS`: ``"least_squares"`` (all points), ``"ransac"``,
         ``"lmeds"`` or ``"prosac"`` (``cv2.USAC_PROSAC``), as in table 7.1.
     ransac_threshold : float, default=3.0
         Inlier distance in px for RANSAC and PROSAC.
 
-    Raises ``ValueError`` for an unknown method or mismatched shapes and
-    :class:`DegeneratePointsError` (a ``ValueError``) for fewer than 4 points, degenerate
-    points, or when OpenCV finds no homography.
+    Returns
+    -------
+    HomographyFit
+        ``H`` normalised to ``H[2, 2] = 1``, inliers and reprojection errors.
+
+    Raises
+    ------
+    ValueError
+        An unknown method or mismatched shapes.
+    DegeneratePointsError
+        Fewer than 4 points, degenerate points, or OpenCV finds no homography.
     """
     if method not in ESTIMATORS:
         raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
@@ -249,6 +314,23 @@ def apply_homography(H, points) -> np.ndarray:
     """Map (N, 2) pixel points through H (``cv2.perspectiveTransform``); returns (N, 2).
 
     Points that map to infinity (on the line sent to the horizon) come back as inf/NaN.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        ``(3, 3)`` finite, non-singular.
+    points : array-like
+        ``(N, 2)`` pixel points.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, 2)`` float64.
+
+    Raises
+    ------
+    ValueError
+        A bad ``H`` or points of the wrong shape.
     """
     H = _check_h(H)
     pts = _as_points(points, "points")
@@ -262,6 +344,23 @@ def transform_lines(H, lines) -> np.ndarray:
 
     Points map by ``x' = H x``, so lines map by ``l' = H^-T l`` (a line is the set of
     points with ``l . x = 0``).  Returned lines are scaled so ``a**2 + b**2 = 1``.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        ``(3, 3)`` point homography, finite, non-singular.
+    lines : array-like
+        ``(N, 3)`` lines ``(a, b, c)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, 3)`` float64, ``a**2 + b**2 = 1``.
+
+    Raises
+    ------
+    ValueError
+        A bad ``H`` or shape, or a line mapped to the line at infinity.
     """
     H = _check_h(H)
     lines = np.asarray(lines, dtype=float)
@@ -275,7 +374,23 @@ def transform_lines(H, lines) -> np.ndarray:
 
 
 def line_through(p, q) -> np.ndarray:
-    """The line ``(a, b, c)`` through two points, normalised so ``a**2 + b**2 = 1``."""
+    """The line ``(a, b, c)`` through two points, normalised so ``a**2 + b**2 = 1``.
+
+    Parameters
+    ----------
+    p, q : sequence of float
+        Two points ``(x, y)`` px.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3,)`` float64 ``(a, b, c)``.
+
+    Raises
+    ------
+    ValueError
+        The points coincide.
+    """
     l = np.cross([p[0], p[1], 1.0], [q[0], q[1], 1.0])
     n = np.hypot(l[0], l[1])
     if n < 1e-12:
@@ -288,6 +403,23 @@ def crop_roi(image: np.ndarray, roi: tuple[int, int, int, int]) -> np.ndarray:
     like ``Carolif(roi=...)``) out of ``image``.
 
     Works for grey and colour images; returns a copy.  The ROI must lie inside the image.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W)`` or ``(H, W, C)``, any dtype.
+    roi : tuple of int
+        ``(x0, y0, x1, y1)`` px, ``x1 > x0``, ``y1 > y0``, inside the image.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(y1 - y0, x1 - x0[, C])``, same dtype.
+
+    Raises
+    ------
+    ValueError
+        A bad image or ROI.
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
         raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
@@ -321,19 +453,34 @@ class TopViewWarp:
 
     Parameters
     ----------
-    src_points:
-        (4, 2) boundary points in the camera image, in the order top-left, top-right,
-        bottom-right, bottom-left (e.g. two points on a left crop row and two on a right one).
-    out_size:
-        ``(width, height)`` of the top view in pixels; the points map to its corners.
-    margin:
+    src_points : array-like
+        ``(4, 2)`` boundary points in the camera image, in the order top-left, top-right,
+        bottom-right, bottom-left (e.g. two points on a left crop row and two on a right one),
+        forming a convex quadrilateral.
+    out_size : tuple of int, default=(120, 80)
+        ``(width, height)`` of the top view in pixels (at least 2x2); the points map to its
+        corners.
+    image_size : tuple of int or None, default=None
+        ``(width, height)`` of the camera image; when given, points outside it raise and
+        :meth:`warp` refuses images of another size.
+    margin : float, default=0.0
         Pixels between the top view's left/right edges and the mapped points, so plants on
         the boundary rows stay whole: the points go to columns ``margin`` and
-        ``width - 1 - margin`` (top and bottom stay at the edges).
-    image_size:
-        ``(width, height)`` of the camera image; when given, points outside it raise.
+        ``width - 1 - margin`` (top and bottom stay at the edges); in ``[0, (width - 1) / 2)``.
 
-    Attributes ``H`` (camera -> top view) and ``H_inv`` (top view -> camera), (3, 3).
+    Attributes
+    ----------
+    H : numpy.ndarray
+        ``(3, 3)`` camera -> top view.
+    H_inv : numpy.ndarray
+        ``(3, 3)`` top view -> camera.
+
+    Raises
+    ------
+    ValueError
+        A bad ``out_size`` or ``margin``.
+    DegeneratePointsError
+        Degenerate or non-convex boundary points, or points outside the image.
     """
 
     def __init__(self, src_points, out_size: tuple[int, int] = (120, 80),
@@ -396,6 +543,27 @@ def boundary_points_from_truth(truth, top_row: int | None = None, bottom_row: in
     half-way down the ground-truth rows) and ``bottom_row`` (default: the last image row).
     A point that falls outside the image raises ``ValueError`` (choose a higher
     ``bottom_row`` or rows nearer the centre).
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The ground truth.
+    top_row : int or None, default=None
+        Image row of the top points; None is half-way down the ground-truth rows.
+    bottom_row : int or None, default=None
+        Image row of the bottom points; None is the last image row.
+    k_left, k_right : int, default=-1, 1
+        The two crop rows, relative to the central row (0).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4, 2)`` float64 ``(x, y)`` px: TL, TR, BR, BL.
+
+    Raises
+    ------
+    ValueError
+        Rows out of order or outside the truth, or a point outside the image.
     """
     rows = truth.rows
     top = rows[len(rows) // 2] if top_row is None else int(top_row)

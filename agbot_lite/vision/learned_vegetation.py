@@ -41,6 +41,20 @@ def pixel_features(
 
     F = 1 + len(scales) + 1 + 4: ``d``, ``d`` smoothed at each scale, local std of ``d``
     (at scale 3 px), red and green plain and smoothed at 4 px.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+    scales : sequence of float, default=(1, 2, 4, 8)
+        Gaussian standard deviations (pixels) of the smoothed index features.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, F)`` float32.
     """
     check_color_image(image, order)
     rgb = image if order == "rgb" else image[..., ::-1]
@@ -171,7 +185,18 @@ class PixelVegetationModel:
 
 
 def logistic_to_arrays(pipeline) -> dict[str, np.ndarray]:
-    """The arrays of a fitted ``StandardScaler -> LogisticRegression`` pipeline."""
+    """The arrays of a fitted ``StandardScaler -> LogisticRegression`` pipeline.
+
+    Parameters
+    ----------
+    pipeline : sklearn.pipeline.Pipeline
+        Fitted, first step a ``StandardScaler``, last a ``LogisticRegression``.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``mean``, ``scale``, ``coef``, ``intercept``, ``classes``.
+    """
     scaler, lr = pipeline[0], pipeline[-1]
     return {
         "mean": scaler.mean_,
@@ -184,7 +209,18 @@ def logistic_to_arrays(pipeline) -> dict[str, np.ndarray]:
 
 def logistic_from_arrays(arrays: dict):
     """The fitted pipeline back from :func:`logistic_to_arrays` (sklearn objects whose
-    fitted attributes are set; predictions equal the original's)."""
+    fitted attributes are set; predictions equal the original's).
+
+    Parameters
+    ----------
+    arrays : dict of str to array-like
+        As returned by :func:`logistic_to_arrays`.
+
+    Returns
+    -------
+    sklearn.pipeline.Pipeline
+        ``StandardScaler -> LogisticRegression``, ready to predict.
+    """
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler

@@ -37,6 +37,17 @@ class ChannelStats:
 
     ``mean`` and ``variance`` in grey levels and grey levels squared; ``skewness`` and
     ``kurtosis`` dimensionless (kurtosis not in excess: 3 for a Gaussian).
+
+    Parameters
+    ----------
+    mean : numpy.ndarray
+        ``(3,)`` grey levels.
+    variance : numpy.ndarray
+        ``(3,)`` grey levels squared.
+    skewness : numpy.ndarray
+        ``(3,)``.
+    kurtosis : numpy.ndarray
+        ``(3,)``.
     """
 
     mean: np.ndarray
@@ -54,7 +65,20 @@ class ChannelStats:
 
 
 def channel_histograms(image: np.ndarray, order: str = "rgb") -> np.ndarray:
-    """Histograms of R, G, B: int64 array (3, 256) of pixel counts per grey level."""
+    """Histograms of R, G, B: int64 array (3, 256) of pixel counts per grey level.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3, 256)`` int64, R, G, B.
+    """
     rgb = to_rgb(image, order)
     return np.stack([np.bincount(rgb[..., c].ravel(), minlength=256) for c in range(3)])
 
@@ -66,6 +90,16 @@ def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
     ``scipy.stats.skew`` / ``scipy.stats.kurtosis(fisher=False)`` on the raw pixels.
     ``hist``: (256,) or (C, 256) counts.  A channel with zero variance (a flat colour) has
     undefined skewness and kurtosis and raises ``ValueError``.
+
+    Parameters
+    ----------
+    hist : numpy.ndarray
+        ``(256,)`` or ``(C, 256)`` non-negative counts, at least one pixel per channel.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(mean, variance, skewness, kurtosis)``, each ``(C,)``.
     """
     hist = np.atleast_2d(np.asarray(hist, dtype=float))
     if hist.ndim != 2 or np.any(hist < 0) or np.any(hist.sum(axis=1) <= 0):
@@ -83,7 +117,20 @@ def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def image_statistics(image: np.ndarray, order: str = "rgb") -> ChannelStats:
-    """Per-channel mean, variance, skewness and kurtosis of a uint8 colour image."""
+    """Per-channel mean, variance, skewness and kurtosis of a uint8 colour image.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    ChannelStats
+        R, G, B statistics.
+    """
     return ChannelStats(*histogram_moments(channel_histograms(image, order)))
 
 
@@ -95,6 +142,15 @@ class QualityThresholds:
     every channel must lie in.  Skewness and kurtosis do not change when the exposure
     scales all grey levels, so eq. 5.10 alone cannot see an evenly under-exposed image;
     the mean can (§5.2 names "mean values either low or high" as a sign of a bad image).
+
+    Parameters
+    ----------
+    kurtosis : tuple of float, default=(1.73, 2.07, 1.98)
+        Upper limits (R, G, B).
+    skewness : tuple of float, default=(0.37, 0.62, 0.34)
+        Upper limits (R, G, B).
+    mean_range : tuple of float or None, default=None
+        ``(low, high)`` grey levels, see above; None skips the check.
     """
 
     kurtosis: tuple[float, float, float] = (1.73, 2.07, 1.98)
@@ -108,6 +164,15 @@ class QualityDecision:
 
     ``checks`` maps e.g. ``"G kurtosis"`` to ``(value, threshold, passed)`` (for the
     optional mean check the threshold is the ``(low, high)`` range).
+
+    Parameters
+    ----------
+    good : bool
+        Every check passed.
+    stats : ChannelStats
+        The statistics judged.
+    checks : dict of str to tuple, default={}
+        ``{check name: (value, threshold, passed)}``.
     """
 
     good: bool
@@ -130,6 +195,25 @@ def assess_quality(
     Skewness is compared with its sign, as printed: a left-leaning histogram (negative
     skew, e.g. a bright image) passes the skewness test and is caught, if at all, by the
     kurtosis test.
+
+    Parameters
+    ----------
+    stats : ChannelStats or numpy.ndarray
+        Statistics, or an ``(H, W, 3)`` uint8 image.
+    thresholds : QualityThresholds or None, default=None
+        None is ``QualityThresholds()`` (eq. 5.10).
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order when ``stats`` is an image.
+
+    Returns
+    -------
+    QualityDecision
+        The verdict and every check.
+
+    Raises
+    ------
+    TypeError
+        ``stats`` is neither.
     """
     if isinstance(stats, np.ndarray):
         stats = image_statistics(stats, order)
@@ -161,6 +245,29 @@ def apply_clahe(
     ``mode="channels"`` equalises R, G and B separately, as the thesis's per-channel
     histograms show (fig. 5.6); ``mode="lab"`` equalises only the lightness L of CIELAB,
     which keeps the hue.  Returns a uint8 image in the same channel order.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+    clip_limit : float, default=3.0
+        CLAHE clip limit (> 0).
+    grid : tuple of int, default=(8, 8)
+        Tile grid (two positive counts).
+    mode : {"channels", "lab"}, default="channels"
+        Per channel, or CIELAB lightness only.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8 in ``order``.
+
+    Raises
+    ------
+    ValueError
+        Bad ``clip_limit``, ``grid`` or ``mode``.
     """
     check_color_image(image, order)
     if clip_limit <= 0:
@@ -185,6 +292,17 @@ class QualityPolicyResult:
 
     ``decision`` the eq. 5.10 verdict on the input; ``clahe_applied``; ``image`` the image
     that was segmented (the input, or its CLAHE version); ``segmentation``.
+
+    Parameters
+    ----------
+    decision : QualityDecision
+        Eq. 5.10 on the input.
+    clahe_applied : bool
+        Whether CLAHE ran.
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8, the image segmented.
+    segmentation : VegetationSegmentation
+        Its segmentation.
     """
 
     decision: QualityDecision
@@ -215,6 +333,34 @@ def quality_policy(
     Statistics -> eq. 5.10 -> CLAHE only if the image is bad -> vegetation index (GREEN by
     default) with Otsu -> opening and closing.  ``force=True``/``False`` overrides the
     decision (always / never CLAHE), for comparisons.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+    index : str, default="green"
+        Vegetation index (:data:`~agbot_lite.vision.vegetation.INDEX_NAMES`).
+    morphology : str or None, default="open-close"
+        As :func:`~agbot_lite.vision.vegetation.clean_mask`.
+    kernel_size : int, default=3
+        Odd structuring-element side, pixels.
+    thresholds : QualityThresholds or None, default=None
+        Eq. 5.10 limits; None is the thesis's.
+    clip_limit : float, default=3.0
+        CLAHE clip limit.
+    grid : tuple of int, default=(8, 8)
+        CLAHE tile grid.
+    clahe_mode : {"channels", "lab"}, default="channels"
+        As :func:`apply_clahe`'s ``mode``.
+    force : bool or None, default=None
+        True always applies CLAHE, False never; None follows the decision.
+
+    Returns
+    -------
+    QualityPolicyResult
+        Decision, the image segmented and its segmentation.
     """
     decision = assess_quality(image_statistics(image, order), thresholds)
     use_clahe = (not decision.good) if force is None else bool(force)

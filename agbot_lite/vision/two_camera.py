@@ -45,7 +45,23 @@ class CheckerboardNotFound(ValueError):
 
 
 def parse_pattern(pattern: str | tuple[int, int]) -> tuple[int, int]:
-    """``"7x7"`` or ``(7, 7)`` -> ``(columns, rows)`` of inner corners (each >= 2)."""
+    """``"7x7"`` or ``(7, 7)`` -> ``(columns, rows)`` of inner corners (each >= 2).
+
+    Parameters
+    ----------
+    pattern : str or tuple of int
+        ``"COLSxROWS"`` (``x`` or ``×``) or ``(cols, rows)`` inner corners.
+
+    Returns
+    -------
+    tuple of int
+        ``(cols, rows)``.
+
+    Raises
+    ------
+    ValueError
+        Unreadable text or fewer than 2 corners either way.
+    """
     if isinstance(pattern, str):
         parts = pattern.lower().replace("×", "x").split("x")
         if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
@@ -76,6 +92,24 @@ def find_checkerboard_corners(
     ``image`` is a uint8 colour image in channel ``order`` or a uint8 grey image.  Corners
     come row by row in OpenCV's order.  Raises :class:`CheckerboardNotFound` naming the
     image and pattern when the full pattern is not found.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 in channel ``order``, or ``(H, W)`` uint8 grey.
+    pattern : str or tuple of int, default=(7, 7)
+        Inner corners (see :func:`parse_pattern`).
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of a colour ``image``.
+    subpix_window : int, default=11
+        Half-size of ``cv2.cornerSubPix``'s search window, px.
+    name : str, default="image"
+        What the image is, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(cols * rows, 2)`` float64 ``(x, y)`` px.
     """
     cols, rows = parse_pattern(pattern)
     gray = _gray(image, order)
@@ -133,6 +167,23 @@ def match_corner_order(
     well*: the fit cannot tell them apart.  Two cameras of a rig see the board turned by
     much less than 45 degrees relative to each other, so the renumbering whose grid rows
     and columns point the most nearly the same way in both images is the physical one.
+
+    Parameters
+    ----------
+    src, dst : numpy.ndarray
+        ``(cols * rows, 2)`` corners px of the two images.
+    pattern : str or tuple of int
+        Inner corners (see :func:`parse_pattern`).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(cols * rows, 2)``, ``dst`` renumbered.
+
+    Raises
+    ------
+    ValueError
+        Wrong shapes or counts.
     """
     cols, rows = parse_pattern(pattern)
     src = _check_points(src, "src")
@@ -152,7 +203,17 @@ def match_corner_order(
 
 @dataclass(frozen=True)
 class TwoCameraCalibration:
-    """The checkerboard pair's corners and every estimator's fit (left -> right)."""
+    """The checkerboard pair's corners and every estimator's fit (left -> right).
+
+    Parameters
+    ----------
+    pattern : tuple of int
+        ``(cols, rows)`` inner corners.
+    left_corners, right_corners : numpy.ndarray
+        ``(N, 2)`` corners px, same board corner at the same index.
+    fits : dict of str to HomographyFit
+        Estimator name -> its fit (left -> right).
+    """
 
     pattern: tuple[int, int]
     left_corners: np.ndarray
@@ -189,12 +250,12 @@ class TwoCameraHomography:
 
     Parameters
     ----------
-    pattern : str or tuple of 2 ints, default=(7, 7)
+    pattern : str or tuple of int, default=(7, 7)
         Inner corners, ``"7x7"`` or ``(cols, rows)``.
-    estimators : tuple of str, default=all four of table 7.1
-        Names from :data:`ESTIMATORS`.
+    estimators : tuple of str, default=tuple(ESTIMATORS)
+        Names from :data:`ESTIMATORS` (all four of table 7.1 by default).
     ransac_threshold : float, default=3.0
-        Inlier distance in px for RANSAC and PROSAC.
+        Inlier distance in px for RANSAC and PROSAC (> 0).
     subpix_window : int, default=11
         Half-size ``w`` of ``cv2.cornerSubPix``'s search window (``winSize=(w, w)``, a
         ``2w+1`` px square), px.  The default 11 was chosen by measurement on the rig's
@@ -202,6 +263,11 @@ class TwoCameraHomography:
         px/point): w = 3: 1.43, 5: 0.65, 7: 0.55, 9: 0.48, 11: 0.47, 13: 0.45, 15: 0.47; the
         board's inner corners are at least 19 px apart there, so w = 11 stays clear of the
         neighbouring corners.
+
+    Raises
+    ------
+    ValueError
+        A bad pattern, an unknown estimator or a parameter out of range.
     """
 
     _parameter_constraints = {
@@ -253,6 +319,20 @@ def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.
 
     ``size`` is the right image's ``(width, height)`` in pixels (width first, as everywhere
     in the package and in OpenCV's ``dsize``).
+
+    Parameters
+    ----------
+    left : numpy.ndarray
+        ``(H, W[, C])`` left image.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, left -> right pixels.
+    size : tuple of int
+        ``(width, height)`` px of the output.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(height, width[, C])``, ``left``'s dtype; black outside the warped image.
     """
     H = np.asarray(H, dtype=np.float64)
     if H.shape != (3, 3):
@@ -267,6 +347,25 @@ def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0
     """Fig. 7.4: the warped left image blended over the right image (same channel order).
 
     Where the warped left image has no pixels the right image shows alone.
+
+    Parameters
+    ----------
+    left, right : numpy.ndarray
+        ``(H, W[, C])`` images, same channels and dtype (sizes may differ).
+    H : numpy.ndarray
+        ``(3, 3)`` homography, left -> right pixels.
+    alpha : float, default=0.5
+        Weight of the warped left image, in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        The size and dtype of ``right``.
+
+    Raises
+    ------
+    ValueError
+        Mismatched channels or dtype, or ``alpha`` outside [0, 1].
     """
     if left.shape[2:] != right.shape[2:] or left.dtype != right.dtype:
         raise ValueError("left and right images must have the same channels and dtype")

@@ -23,6 +23,18 @@ def normalized_rgb(image: np.ndarray, order: str = "rgb") -> np.ndarray:
 
     Each channel is first scaled to [0, 1], then divided by the pixel's channel sum; a black
     pixel (sum 0) gets r = g = b = 0 instead of a division by zero.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` float32 ``(r, g, b)``.
     """
     rgb = to_rgb(image, order).astype(np.float32) / 255.0
     total = rgb.sum(axis=2, keepdims=True)
@@ -51,6 +63,18 @@ def excess_green(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     (the scaling to [0, 1] and the channel sum cancel), with OpenCV array operations: about
     ten times faster than going through :func:`normalized_rgb`, and ExG is on the hot path
     of every row detector.  A black pixel gives 0.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` float32.
     """
     r, g, b = cv2.split(to_rgb(image, order))
     total = cv2.add(cv2.add(r, g, dtype=cv2.CV_32F), b, dtype=cv2.CV_32F)
@@ -64,6 +88,21 @@ def to_uint8(index: np.ndarray) -> np.ndarray:
     """Map a float index image linearly onto 0-255 (its own min to 0, max to 255).
 
     A constant image maps to all zeros.
+
+    Parameters
+    ----------
+    index : numpy.ndarray
+        Float index image, any shape, non-empty.
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape, uint8 (rounded).
+
+    Raises
+    ------
+    ValueError
+        An empty image.
     """
     index = np.asarray(index, dtype=np.float32)
     if index.size == 0:
@@ -75,7 +114,20 @@ def to_uint8(index: np.ndarray) -> np.ndarray:
 
 
 def otsu_threshold(gray: np.ndarray) -> tuple[float, np.ndarray]:
-    """Otsu's threshold of a uint8 image (``cv2.threshold``); returns (threshold, 0/255 mask)."""
+    """Otsu's threshold of a uint8 image (``cv2.threshold``); returns (threshold, 0/255 mask).
+
+    Parameters
+    ----------
+    gray : numpy.ndarray
+        ``(H, W)`` uint8.
+
+    Returns
+    -------
+    threshold : float
+        Otsu's threshold, 0-255.
+    mask : numpy.ndarray
+        ``(H, W)`` uint8, 255 where ``gray > threshold``, else 0.
+    """
     check_gray_image(gray, name="index image")
     threshold, mask = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     return float(threshold), mask
@@ -114,6 +166,18 @@ def excess_green_minus_red(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     The thesis prints ``ExGR = ExG - 1.4r - g``; its source (Meyer & Neto, ref. [110])
     subtracts the excess red ``ExR = 1.4r - g`` as a whole, i.e. ``ExG - 1.4r + g``, which
     is what this function computes (the literal reading would subtract green twice over).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` float32.
     """
     return _exgr(normalized_rgb(image, order))
 
@@ -123,6 +187,18 @@ def cive(image: np.ndarray, order: str = "rgb") -> np.ndarray:
 
     Note the sign: CIVE is *low* on vegetation (green has the negative weight), so
     segmentation keeps the pixels below the threshold (see :func:`vegetation_index`).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` float32.
     """
     return _cive(normalized_rgb(image, order))
 
@@ -134,6 +210,26 @@ def green_index(image: np.ndarray, order: str = "rgb", weights: dict | None = No
     printed, CIVE with a positive weight; since CIVE falls on vegetation it partly cancels
     the other two, but the net green coefficient stays positive (r: -0.93, g: +1.27,
     b: -0.47 per unit of chromatic coordinate), so GREEN is high on plants.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+    weights : dict of str to float or None, default=None
+        ``{"ExG": w, "ExGR": w, "CIVE": w}`` (exactly these keys); None is
+        :data:`GREEN_WEIGHTS`.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` float32.
+
+    Raises
+    ------
+    ValueError
+        ``weights`` with other keys.
     """
     w = dict(GREEN_WEIGHTS if weights is None else weights)
     if set(w) != set(GREEN_WEIGHTS):
@@ -147,6 +243,25 @@ def vegetation_index(image: np.ndarray, index: str = "green", order: str = "rgb"
 
     ``"exg"``, ``"exgr"``, ``"green"`` are returned as defined; ``"cive"`` is returned
     negated (``-CIVE``) so every index can be mapped to 0-255 and thresholded the same way.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    index : str, default="green"
+        One of :data:`INDEX_NAMES` (case-insensitive).
+    order : {"rgb", "bgr"}, default="rgb"
+        Channel order of ``image``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` float32.
+
+    Raises
+    ------
+    ValueError
+        An unknown index.
     """
     key = str(index).lower()
     if key == "exg":
@@ -169,6 +284,28 @@ def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
     pixels of the structuring element; ``kernel_shape``: a key of :data:`KERNEL_SHAPES`
     ("ellipse", a 3x3 ellipse is a cross; "rect", the full square the row detectors use).
     Returns a bool (H, W) mask.
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        ``(H, W)`` binary mask (any dtype; > 0 is foreground).
+    morphology : str or None, default="open-close"
+        A key of :data:`MORPHOLOGY`.
+    kernel_size : int, default=3
+        Odd side of the structuring element, pixels.
+    kernel_shape : str, default="ellipse"
+        A key of :data:`KERNEL_SHAPES`.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` bool.
+
+    Raises
+    ------
+    ValueError
+        Unknown morphology or kernel shape, an even or non-positive kernel size, a mask that
+        is not a non-empty 2-D array.
     """
     if morphology not in MORPHOLOGY:
         raise ValueError(f"unknown morphology {morphology!r}; choose one of "
@@ -196,6 +333,25 @@ class VegetationSegmentation:
     morphology; ``index`` float32 (H, W) the index, plants high; ``index_u8`` uint8 its
     linear 0-255 mapping; ``threshold`` on the 0-255 scale (Otsu's or the one given);
     ``index_name``; ``morphology``; ``min_exg`` the ExG floor used (None: none).
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        ``(H, W)`` bool, after morphology.
+    raw_mask : numpy.ndarray
+        ``(H, W)`` bool, before morphology.
+    index : numpy.ndarray
+        ``(H, W)`` float32 index, plants high.
+    index_u8 : numpy.ndarray
+        ``(H, W)`` uint8 linear 0-255 mapping of ``index``.
+    threshold : float
+        On the 0-255 scale.
+    index_name : str
+        Lower-case index name.
+    morphology : str or None
+        The morphology recipe.
+    min_exg : float or None, default=None
+        The ExG floor used (None: none).
     """
 
     mask: np.ndarray
@@ -248,6 +404,19 @@ def segment_vegetation(
         empty.  With ``index="exg"`` it is a floor on the threshold itself.  None: no floor.
     kernel_shape : str, default="ellipse"
         A key of :data:`KERNEL_SHAPES`, see :func:`clean_mask`.
+
+    Returns
+    -------
+    VegetationSegmentation
+        The masks, the index and the threshold.
+
+    Raises
+    ------
+    ValueError
+        Bad ``index``, ``threshold`` outside [0, 255], non-finite ``min_exg`` or bad
+        morphology settings.
+    TypeError
+        ``image`` not a uint8 array.
     """
     values = vegetation_index(image, index, order)
     u8 = to_uint8(values)
@@ -272,7 +441,23 @@ def segment_vegetation(
 
 
 def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
-    """Intersection over union of two boolean (H, W) masks; 1.0 when both are empty."""
+    """Intersection over union of two boolean (H, W) masks; 1.0 when both are empty.
+
+    Parameters
+    ----------
+    predicted, truth : numpy.ndarray
+        ``(H, W)`` masks (cast to bool), same shape.
+
+    Returns
+    -------
+    float
+        IoU in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        The shapes differ.
+    """
     a, b = np.asarray(predicted, bool), np.asarray(truth, bool)
     if a.shape != b.shape:
         raise ValueError(f"mask shapes differ: {a.shape} vs {b.shape}")
