@@ -45,6 +45,15 @@ MODULES: list[str] = [
     "agbot_lite.vision.quality",
     "agbot_lite.vision.two_camera",
     "agbot_lite.vision.vegetation",
+    "agbot_lite.weeds.detect",
+    "agbot_lite.weeds.metrics",
+    "agbot_lite.weeds.models",
+    "agbot_lite.weeds.plant_context",
+    "agbot_lite.weeds.plant_data",
+    "agbot_lite.weeds.plants",
+    "agbot_lite.weeds.robustness",
+    "agbot_lite.weeds.train",
+    "agbot_lite.weeds.video",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

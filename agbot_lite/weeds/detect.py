@@ -39,7 +39,27 @@ def _check_boxes(boxes: np.ndarray, scores: np.ndarray | None = None) -> np.ndar
 
 
 def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float = 0.3) -> np.ndarray:
-    """Greedy NMS; indices of the kept boxes, highest score first (ties: lower index first)."""
+    """Greedy NMS; indices of the kept boxes, highest score first (ties: lower index first).
+
+    Parameters
+    ----------
+    boxes : numpy.ndarray
+        ``(K, 4)`` boxes ``(x0, y0, x1, y1)`` px.
+    scores : numpy.ndarray
+        ``(K,)`` scores.
+    iou_threshold : float, default=0.3
+        In [0, 1]; a box overlapping a kept one by more is dropped.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(k,)`` int64 indices into ``boxes``.
+
+    Raises
+    ------
+    ValueError
+        Malformed boxes, one score per box missing, or a threshold outside [0, 1].
+    """
     boxes = _check_boxes(boxes, scores)
     if not 0 <= iou_threshold <= 1:
         raise ValueError(f"iou_threshold must be in [0, 1], got {iou_threshold}")
@@ -56,7 +76,22 @@ def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float = 0.3) -> np
 
 
 def nms_bruteforce(boxes, scores, iou_threshold: float = 0.3) -> list[int]:
-    """Reference NMS in plain Python loops (teaching re-derivation; slow, obviously right)."""
+    """Reference NMS in plain Python loops (teaching re-derivation; slow, obviously right).
+
+    Parameters
+    ----------
+    boxes : array-like
+        ``(K, 4)`` boxes ``(x0, y0, x1, y1)`` px.
+    scores : array-like
+        ``(K,)`` scores.
+    iou_threshold : float, default=0.3
+        A box overlapping a kept one by more is dropped.
+
+    Returns
+    -------
+    list of int
+        Kept indices, highest score first.
+    """
     items = sorted(range(len(scores)), key=lambda k: (-float(scores[k]), k))
     suppressed = [False] * len(items)
     keep = []
@@ -80,7 +115,24 @@ def nms_bruteforce(boxes, scores, iou_threshold: float = 0.3) -> list[int]:
 
 
 def nms_per_class(boxes, scores, labels, iou_threshold: float = 0.3) -> np.ndarray:
-    """NMS run separately inside each class; kept indices sorted by score."""
+    """NMS run separately inside each class; kept indices sorted by score.
+
+    Parameters
+    ----------
+    boxes : numpy.ndarray
+        ``(K, 4)`` boxes ``(x0, y0, x1, y1)`` px.
+    scores : numpy.ndarray
+        ``(K,)`` scores.
+    labels : array-like
+        ``(K,)`` class of every box.
+    iou_threshold : float, default=0.3
+        In [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 indices into ``boxes``, highest score first.
+    """
     labels = np.asarray(labels)
     keep = []
     for c in np.unique(labels):
@@ -93,7 +145,27 @@ def nms_per_class(boxes, scores, labels, iou_threshold: float = 0.3) -> np.ndarr
 # ----------------------------------------------------------------------------- detector
 @dataclass(frozen=True)
 class Detections:
-    """Detector output: boxes in the input image's pixels, their class and score."""
+    """Detector output: boxes in the input image's pixels, their class and score.
+
+    Parameters
+    ----------
+    boxes : numpy.ndarray
+        ``(K, 4)`` float ``(x0, y0, x1, y1)`` px after NMS.
+    scores : numpy.ndarray
+        ``(K,)`` class probability of each kept window.
+    labels : tuple of str
+        Class name per kept box.
+    candidates : numpy.ndarray
+        ``(M, 4)`` all weed windows before NMS, px.
+    candidate_scores : numpy.ndarray
+        ``(M,)``.
+    candidate_labels : tuple of str
+        ``M`` class names.
+    n_windows : int
+        Windows looked at (all levels).
+    n_classified : int
+        Windows that passed the green gate and went to the network.
+    """
 
     boxes: np.ndarray  #: (K, 4) x0, y0, x1, y1
     scores: np.ndarray  #: (K,) class probability of the window
@@ -109,7 +181,30 @@ class Detections:
 
 
 def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_levels: int = 8):
-    """Image pyramid: list of ``(factor, image)`` from full size down by ``scale`` each level."""
+    """Image pyramid: list of ``(factor, image)`` from full size down by ``scale`` each level.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W[, C])``.
+    scale : float, default=1.5
+        Size ratio between levels (> 1).
+    min_size : int, default=64
+        Levels whose smaller side is below this (px) are left out.
+    max_levels : int, default=8
+        At most this many levels.
+
+    Returns
+    -------
+    list of tuple of (float, numpy.ndarray)
+        ``(factor, image)``, ``factor`` the level's size relative to the input (1 first);
+        each level is resized from the full image (``cv2.INTER_AREA``).
+
+    Raises
+    ------
+    ValueError
+        ``scale <= 1``.
+    """
     if scale <= 1:
         raise ValueError(f"pyramid scale must be > 1, got {scale}")
     levels, factor = [], 1.0
@@ -127,7 +222,22 @@ def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_level
 
 
 def window_grid(height: int, width: int, window: int, step: int) -> np.ndarray:
-    """Top-left corners (K, 2) as (x, y) of all windows of side ``window`` with ``step``."""
+    """Top-left corners (K, 2) as (x, y) of all windows of side ``window`` with ``step``.
+
+    Parameters
+    ----------
+    height, width : int
+        Image size, px.
+    window : int
+        Window side, px.
+    step : int
+        Stride, px.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(K, 2)`` int ``(x, y)``; empty when the window does not fit.
+    """
     if window > min(height, width):
         return np.zeros((0, 2), int)
     ys = np.arange(0, height - window + 1, step)
@@ -174,27 +284,36 @@ class SlidingWindowDetector:
 
     Parameters
     ----------
-    classifier:
-        e.g. a :class:`agbot_lite.weeds.train.WeedClassifier`; its classes named
-        ``background_class`` are never reported.
-    window, step:
-        Window side and stride in pixels at each pyramid level.
-    scale, min_size:
-        Pyramid factor between levels and the smallest level side.
-    min_score:
+    classifier : object
+        Has ``predict_proba(crops)`` on ``(n, window, window, 3)`` uint8 RGB and
+        ``class_names``, e.g. a :class:`agbot_lite.weeds.train.WeedClassifier`.
+    window : int, default=96
+        Window side in pixels at each pyramid level (>= 8).
+    step : int, default=24
+        Stride in pixels (>= 1).
+    scale : float, default=1.5
+        Pyramid factor between levels (> 1).
+    min_size : int or None, default=None
+        Smallest level side, px; None is ``window``.
+    min_score : float, default=0.8
         Keep windows whose weed probability is at least this.
-    iou_threshold:
+    iou_threshold : float, default=0.3
         NMS overlap above which the weaker box is dropped.
-    class_agnostic:
+    min_green : float, default=0.05
+        Skip windows whose fraction of green pixels (ExG > 0.1) is below this.
+    background_class : str, default="background"
+        Class name never reported (any class of that name is masked out).
+    batch : int, default=64
+        Windows classified per call of the classifier.
+    class_agnostic : bool, default=True
         True: one NMS over all classes (one box per plant, whatever its class);
         False: NMS inside each class.
-    min_green:
-        Skip windows whose fraction of green pixels (ExG > 0.1) is below this.
-    batch:
-        Windows classified per call of the classifier.
 
-    Every numeric parameter is checked here against :data:`PARAMETER_CONSTRAINTS`
-    (``min_score``, ``iou_threshold`` and ``min_green`` are fractions in [0, 1]).
+    Raises
+    ------
+    ValueError
+        A numeric parameter breaking :data:`PARAMETER_CONSTRAINTS` (``min_score``,
+        ``iou_threshold`` and ``min_green`` are fractions in [0, 1]).
     """
 
     def __init__(

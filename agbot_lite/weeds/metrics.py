@@ -22,7 +22,26 @@ import numpy as np
 
 
 def confusion_matrix(y_true, y_pred, n_classes: int | None = None) -> np.ndarray:
-    """(n, n) int64 counts: row = true class, column = predicted class (table 4.5)."""
+    """(n, n) int64 counts: row = true class, column = predicted class (table 4.5).
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like
+        ``(N,)`` non-negative integer class indices, ``N >= 1``.
+    n_classes : int or None, default=None
+        Number of classes; None is the largest label + 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_classes, n_classes)`` int64.
+
+    Raises
+    ------
+    ValueError
+        Shapes differ, no sample, labels not non-negative integers or not below
+        ``n_classes``.
+    """
     y_true = np.asarray(y_true)
     y_pred = np.asarray(y_pred)
     if y_true.shape != y_pred.shape or y_true.ndim != 1:
@@ -50,7 +69,21 @@ def _safe_div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ClassificationReport:
-    """Per-class precision, recall, F1 and support, overall accuracy; the matrix it came from."""
+    """Per-class precision, recall, F1 and support, overall accuracy; the matrix it came from.
+
+    Parameters
+    ----------
+    confusion : numpy.ndarray
+        ``(n, n)`` counts, rows true, columns predicted.
+    class_names : tuple of str
+        ``n`` names.
+    precision, recall, f1 : numpy.ndarray
+        ``(n,)`` each, in [0, 1].
+    support : numpy.ndarray
+        ``(n,)`` samples per true class.
+    accuracy : float
+        In [0, 1].
+    """
 
     confusion: np.ndarray
     class_names: tuple[str, ...]
@@ -79,7 +112,26 @@ class ClassificationReport:
 
 
 def classification_report(confusion: np.ndarray, class_names=None) -> ClassificationReport:
-    """Eq. 4.1-4.4 from a confusion matrix (rows true, columns predicted)."""
+    """Eq. 4.1-4.4 from a confusion matrix (rows true, columns predicted).
+
+    Parameters
+    ----------
+    confusion : numpy.ndarray
+        ``(n, n)`` non-negative counts, not all zero.
+    class_names : sequence of str or None, default=None
+        ``n`` names; None names the classes ``"0"``, ``"1"`` ...
+
+    Returns
+    -------
+    ClassificationReport
+        Per-class metrics and the accuracy.
+
+    Raises
+    ------
+    ValueError
+        A non-square or empty matrix, negative or all-zero counts, or the wrong number of
+        names.
+    """
     cm = np.asarray(confusion)
     if cm.ndim != 2 or cm.shape[0] != cm.shape[1] or cm.shape[0] == 0:
         raise ValueError(f"confusion matrix must be square (n, n), got shape {cm.shape}")
@@ -98,13 +150,38 @@ def classification_report(confusion: np.ndarray, class_names=None) -> Classifica
 
 
 def report_from_predictions(y_true, y_pred, class_names) -> ClassificationReport:
-    """Shortcut: confusion matrix then :func:`classification_report`."""
+    """Shortcut: confusion matrix then :func:`classification_report`.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like
+        ``(N,)`` integer class indices.
+    class_names : sequence of str
+        The classes (their count fixes the matrix size).
+
+    Returns
+    -------
+    ClassificationReport
+        As :func:`classification_report`.
+    """
     return classification_report(confusion_matrix(y_true, y_pred, len(class_names)), class_names)
 
 
 @dataclass(frozen=True)
 class Timing:
-    """Inference time at batch 1: median and spread over repeats (seconds per image)."""
+    """Inference time at batch 1: median and spread over repeats (seconds per image).
+
+    Parameters
+    ----------
+    median_s : float
+        Median seconds per image.
+    p10_s, p90_s : float
+        10th and 90th percentiles, seconds.
+    repeats : int
+        Timed runs.
+    threads : int
+        Torch threads used.
+    """
 
     median_s: float
     p10_s: float
@@ -124,6 +201,29 @@ def inference_time(
 
     ``threads`` sets ``torch.set_num_threads`` for the measurement (restored after);
     the median is robust to the odd slow run on a shared machine.
+
+    Parameters
+    ----------
+    model : torch.nn.Module
+        Put in eval mode.
+    input_size : int
+        Side of the square input, px.
+    repeats : int, default=20
+        Timed passes (>= 1).
+    warmup : int, default=3
+        Untimed passes first.
+    threads : int or None, default=2
+        Torch threads during the measurement; None keeps the current setting.
+
+    Returns
+    -------
+    Timing
+        Median and spread in seconds per image.
+
+    Raises
+    ------
+    ValueError
+        ``repeats < 1``.
     """
     import torch
 

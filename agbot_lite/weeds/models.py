@@ -46,6 +46,13 @@ class EndToEndCNN(nn.Module):
 
     Layer shapes at 150x150: conv 148x148x32, pool 74, conv 72x72x64, pool 36,
     conv 34x34x128, pool 17, conv 15x15x128, pool 7, flatten 6272, dense 512, dense n.
+
+    Parameters
+    ----------
+    n_classes : int, default=3
+        Outputs (logits).
+    dropout : float, default=0.0
+        Dropout probability before the 512-unit dense layer.
     """
 
     input_size = 150
@@ -85,6 +92,17 @@ class SameConv2d(nn.Conv2d):
 
     With stride 1 and an odd kernel 'SAME' is symmetric, so the convolution pads itself;
     only strided convolutions need an explicit (asymmetric) ``F.pad``.
+
+    Parameters
+    ----------
+    cin, cout : int
+        Input and output channels.
+    k : int
+        Kernel side, px.
+    stride : int, default=1
+        Stride.
+    groups : int, default=1
+        Convolution groups (``cin`` for depthwise).
     """
 
     def __init__(self, cin: int, cout: int, k: int, stride: int = 1, groups: int = 1):
@@ -109,6 +127,16 @@ def fold_batchnorm(model: nn.Module) -> nn.Module:
     weights ``W * gamma / sqrt(var + eps)`` and bias ``beta - mu * gamma / sqrt(var + eps)``:
     the same outputs (to float rounding) with half the operations, for faster inference.
     The copy cannot be trained further (the statistics are baked in).
+
+    Parameters
+    ----------
+    model : torch.nn.Module
+        An :class:`EfficientNetLite0` (not changed).
+
+    Returns
+    -------
+    torch.nn.Module
+        The folded copy, in eval mode.
     """
     import copy
 
@@ -134,7 +162,19 @@ def _bn(c: int) -> nn.BatchNorm2d:
 
 
 class MBConv(nn.Module):
-    """Mobile inverted bottleneck: 1x1 expand, depthwise kxk, 1x1 project (+ skip)."""
+    """Mobile inverted bottleneck: 1x1 expand, depthwise kxk, 1x1 project (+ skip).
+
+    Parameters
+    ----------
+    cin, cout : int
+        Input and output channels.
+    k : int
+        Depthwise kernel side, px.
+    stride : int
+        Depthwise stride (the skip connection needs 1 and ``cin == cout``).
+    expand : int
+        Expansion ratio (1: no expand convolution).
+    """
 
     def __init__(self, cin: int, cout: int, k: int, stride: int, expand: int):
         super().__init__()
@@ -172,6 +212,13 @@ class EfficientNetLite0(nn.Module):
     """EfficientNet-Lite0 for (N, 3, 224, 224) ImageNet-normalised inputs -> (N, n) logits.
 
     :meth:`features` returns the (N, 1280) pooled embedding used for transfer learning.
+
+    Parameters
+    ----------
+    num_classes : int, default=1000
+        Outputs of the final linear layer.
+    dropout : float, default=0.2
+        Dropout probability before it.
     """
 
     input_size = 224
@@ -252,6 +299,25 @@ def efficientnet_lite0(pretrained: bool = True, num_classes: int = 1000) -> Effi
     """EfficientNet-Lite0 in eval mode; ``pretrained`` loads the ImageNet weights (strict).
 
     With ``num_classes != 1000`` the backbone is loaded and the new ``_fc`` is random.
+
+    Parameters
+    ----------
+    pretrained : bool, default=True
+        Load the ImageNet weights (needs :data:`WEIGHTS_PACKAGE`).
+    num_classes : int, default=1000
+        Outputs of ``_fc``.
+
+    Returns
+    -------
+    EfficientNetLite0
+        In eval mode.
+
+    Raises
+    ------
+    ImportError, FileNotFoundError
+        The weights are not installed (:func:`weights_path`).
+    RuntimeError
+        The weights do not match the network.
     """
     model = EfficientNetLite0(num_classes)
     if pretrained:
@@ -273,6 +339,13 @@ class VGG16(nn.Module):
     """VGG16's 13-convolution base plus a 256-unit head (timing only; random weights).
 
     At 150x150 the base ends at 4x4x512, as Keras's VGG16 does with ``include_top=False``.
+
+    Parameters
+    ----------
+    n_classes : int, default=3
+        Outputs (logits).
+    input_size : int, default=150
+        Side of the square input, px (the head's size is ``512 (input_size // 32)**2``).
     """
 
     cfg = (64, 64, "M", 128, 128, "M", 256, 256, 256, "M", 512, 512, 512, "M", 512, 512, 512, "M")
@@ -306,6 +379,17 @@ class TransferModel(nn.Module):
 
     ``fine_tune_blocks`` > 0 unfreezes the last MBConv blocks and the head convolution.
     The frozen part always runs in eval mode (batch-norm statistics stay ImageNet's).
+
+    Parameters
+    ----------
+    n_classes : int
+        Outputs of the new head.
+    fine_tune_blocks : int, default=0
+        Last MBConv blocks to unfreeze (0: frozen backbone).
+    dropout : float, default=0.2
+        Dropout probability of the head.
+    backbone : EfficientNetLite0 or None, default=None
+        The backbone; None loads the pretrained one (:func:`efficientnet_lite0`).
     """
 
     def __init__(
@@ -346,7 +430,20 @@ class TransferModel(nn.Module):
 
 
 def count_parameters(model: nn.Module, trainable_only: bool = False) -> int:
-    """Number of (trainable) parameters."""
+    """Number of (trainable) parameters.
+
+    Parameters
+    ----------
+    model : torch.nn.Module
+        The model.
+    trainable_only : bool, default=False
+        Count only parameters with ``requires_grad``.
+
+    Returns
+    -------
+    int
+        Number of scalar parameters.
+    """
     return sum(p.numel() for p in model.parameters() if p.requires_grad or not trainable_only)
 
 
@@ -360,6 +457,21 @@ def imagenet_preprocess(
     usual 256 for 224) with area/linear interpolation, then the centre ``size`` square is
     cropped, scaled to [0, 1] and normalised with :data:`IMAGENET_MEAN` / :data:`IMAGENET_STD`
     (the normalisation these ImageNet weights were trained with).
+
+    Parameters
+    ----------
+    image_rgb_uint8 : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    size : int, default=224
+        Side of the output square, px.
+    resize : int or None, default=None
+        Shorter side before the crop, px; None is ``round(size * 256 / 224)``; 0 resizes the
+        whole image to ``size`` x ``size`` without cropping.
+
+    Returns
+    -------
+    torch.Tensor
+        ``(3, size, size)`` float32.
     """
     return torch.from_numpy(preprocess_batch([image_rgb_uint8], size, resize, "imagenet")[0])
 
@@ -373,6 +485,30 @@ def preprocess_batch(
     or 'unit' (plain [0, 1], for the end-to-end CNN).
 
     ``resize=0`` skips the centre crop and resizes the whole image to ``size`` x ``size``.
+
+    Parameters
+    ----------
+    images : sequence of numpy.ndarray or numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB images, as a list or an ``(N, H, W, 3)`` array.
+    size : int
+        Side of the output square, px.
+    resize : int or None, default=None
+        Shorter side before the centre crop, px; None is ``round(size * 256 / 224)``; 0
+        resizes the whole image to ``size`` x ``size``.
+    norm : {"imagenet", "torchvision", "unit"}, default="imagenet"
+        Normalisation.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, 3, size, size)`` float32.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``norm`` or a single image passed (not a batch).
+    TypeError
+        An image that is not uint8.
     """
     if norm not in ("imagenet", "torchvision", "unit"):
         raise ValueError(f"norm must be 'imagenet', 'torchvision' or 'unit', got {norm!r}")

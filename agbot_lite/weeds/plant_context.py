@@ -50,7 +50,25 @@ SHAPE_SPECTRAL_NAMES = (
 
 
 def check_regions(regions: Sequence[np.ndarray], shape: tuple[int, int]) -> list[np.ndarray]:
-    """Each region as a bool (H, W) mask with at least one pixel; a clear error otherwise."""
+    """Each region as a bool (H, W) mask with at least one pixel; a clear error otherwise.
+
+    Parameters
+    ----------
+    regions : sequence of numpy.ndarray
+        ``(H, W)`` masks (cast to bool).
+    shape : tuple of int
+        The image's ``(H, W)``.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        ``(H, W)`` bool masks.
+
+    Raises
+    ------
+    ValueError
+        A region of another shape, or an empty one.
+    """
     out = []
     for k, region in enumerate(regions):
         region = np.asarray(region)
@@ -68,6 +86,18 @@ def region_features(image: np.ndarray, regions: Sequence[np.ndarray]) -> np.ndar
 
     Columns: :data:`SHAPE_SPECTRAL_NAMES`.  Channels 0 and 1 of ``image`` are the red and
     the green (NIR on CWFID) band; values are on the 0-1 scale.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    regions : sequence of numpy.ndarray
+        ``R`` non-empty ``(H, W)`` bool masks.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(R, 11)`` float64.
     """
     from agbot_lite.vision.checks import check_color_image
 
@@ -103,7 +133,18 @@ def region_features(image: np.ndarray, regions: Sequence[np.ndarray]) -> np.ndar
 
 
 def centroids(regions: Sequence[np.ndarray]) -> np.ndarray:
-    """(R, 2) x, y centroids in pixels and (R,) areas of bool regions."""
+    """x, y centroid (pixels) and area (pixels) of each bool region, one (R, 3) array.
+
+    Parameters
+    ----------
+    regions : sequence of numpy.ndarray
+        ``R`` non-empty ``(H, W)`` bool masks.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(R, 3)`` float64 ``(x, y, area)``.
+    """
     out = []
     for region in regions:
         ys, xs = np.nonzero(region)
@@ -120,6 +161,23 @@ def fit_row(points: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
     was tried first; it cost about 0.3 s per line, too slow for a leave-one-out fit per
     plant.)  Fewer than three weighted points, or all at one height, give the vertical
     line through their weighted mean (b = 0); no usable point is an error.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        ``(P, 2)`` ``(x, y)`` pixels.
+    weights : numpy.ndarray
+        ``(P,)`` finite, >= 0, at least one positive.
+
+    Returns
+    -------
+    tuple of float
+        ``(a, b)``: ``a`` in pixels, ``b`` pixels of x per pixel of y.
+
+    Raises
+    ------
+    ValueError
+        Bad weights or no point with positive weight.
     """
     points = np.asarray(points, np.float64).reshape(-1, 2)
     weights = np.asarray(weights, np.float64).reshape(-1)
@@ -148,6 +206,25 @@ def row_distances(
     centroids weighted by area (``crop_proba`` None: the first pass, vegetation only) or
     by area x crop probability (the second pass).  A region alone in its image gets 0.5
     (no row evidence: half the image width, an uninformative mid value).
+
+    Parameters
+    ----------
+    cents : numpy.ndarray
+        ``(R, 3)`` ``(x, y, area)`` pixels (:func:`centroids`).
+    width : int
+        Image width, pixels (>= 1).
+    crop_proba : numpy.ndarray or None, default=None
+        ``(R,)`` crop probabilities in [0, 1] for the second pass; None: the first pass.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(R,)`` float64 fractions of ``width``.
+
+    Raises
+    ------
+    ValueError
+        Bad ``width``, ``cents`` or ``crop_proba``.
     """
     if width < 1:
         raise ValueError(f"width must be >= 1 pixel, got {width}")
@@ -184,7 +261,20 @@ CWFID_CONTEXT = SHAPE_SPECTRAL_NAMES + ("row_distance_crop_weighted",)
 
 
 def plant_regions(plants, shape: tuple[int, int]) -> list[np.ndarray]:
-    """Bool (H, W) region of each plant (its filled ``polygon``); the plant's type is not used."""
+    """Bool (H, W) region of each plant (its filled ``polygon``); the plant's type is not used.
+
+    Parameters
+    ----------
+    plants : iterable
+        Objects with a ``polygon`` ``(K, 2)`` of ``(x, y)`` pixels.
+    shape : tuple of int
+        The image's ``(H, W)``.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        ``(H, W)`` bool masks.
+    """
     out = []
     for plant in plants:
         layer = np.zeros(shape, np.uint8)
@@ -260,7 +350,22 @@ class PlantSites:
 
 
 def image_sites(image: np.ndarray, regions: Sequence[np.ndarray], group=0) -> PlantSites:
-    """:class:`PlantSites` of the bool ``regions`` of one (H, W, 3) uint8 image."""
+    """:class:`PlantSites` of the bool ``regions`` of one (H, W, 3) uint8 image.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8.
+    regions : sequence of numpy.ndarray
+        ``(H, W)`` bool masks, one per plant.
+    group : object, default=0
+        Identifier of the image (every plant's ``groups`` entry).
+
+    Returns
+    -------
+    PlantSites
+        One row per region.
+    """
     regions = check_regions(regions, image.shape[:2])
     n = len(regions)
     return PlantSites(
@@ -273,7 +378,23 @@ def image_sites(image: np.ndarray, regions: Sequence[np.ndarray], group=0) -> Pl
 
 def cwfid_sites(records) -> PlantSites:
     """:class:`PlantSites` of the annotated plants of CWFID records (in :func:`plant_patches`
-    order): the plants' polygons localise them, their types are not read."""
+    order): the plants' polygons localise them, their types are not read.
+
+    Parameters
+    ----------
+    records : iterable of CwfidRecord
+        With ``image``, ``plants`` and ``number``.
+
+    Returns
+    -------
+    PlantSites
+        The plants of every record with plants, in order.
+
+    Raises
+    ------
+    ValueError
+        No annotated plant.
+    """
     parts = [
         image_sites(rec.image, plant_regions(rec.plants, rec.image.shape[:2]), rec.number)
         for rec in records

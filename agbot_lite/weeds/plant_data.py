@@ -40,7 +40,25 @@ PATCH_MARGIN = 0.1
 class PlantData:
     """Patches ``images`` (N, S, S, 3) uint8 RGB, ``labels`` (N,), ``class_names``,
     ``groups`` (N,) the source image of each patch, ``layout`` ('cwfid' or 'folders'),
-    ``records`` the CWFID images (empty for class folders), ``skipped`` unreadable files."""
+    ``records`` the CWFID images (empty for class folders), ``skipped`` unreadable files.
+
+    Parameters
+    ----------
+    images : numpy.ndarray
+        ``(N, S, S, 3)`` uint8 RGB patches.
+    labels : numpy.ndarray
+        ``(N,)`` int class indices.
+    class_names : tuple of str
+        Class names by index.
+    groups : numpy.ndarray
+        ``(N,)`` source image of each patch (CWFID number or file path).
+    layout : {"cwfid", "folders"}
+        The folder layout.
+    records : tuple of CwfidImage
+        The CWFID images (empty for class folders).
+    skipped : tuple of str
+        Unreadable files or image numbers.
+    """
 
     images: np.ndarray
     labels: np.ndarray
@@ -53,7 +71,25 @@ class PlantData:
 
 def read_cwfid_records(root: Path) -> tuple[list[CwfidImage], list[str]]:
     """Every readable image of a CWFID folder; unreadable or incomplete ones are skipped
-    with a warning naming the file."""
+    with a warning naming the file.
+
+    Parameters
+    ----------
+    root : Path
+        A CWFID-format folder.
+
+    Returns
+    -------
+    records : list of CwfidImage
+        The readable images.
+    skipped : list of str
+        Numbers of the skipped ones.
+
+    Raises
+    ------
+    ValueError
+        No readable image.
+    """
     records, skipped = [], []
     for number in image_numbers(root):
         try:
@@ -78,6 +114,32 @@ def load_plant_data(
     ``class_names``: the classes a trained model expects; the folder's classes must be
     exactly these (a ``ValueError`` says how they differ).  ``need_labels=False`` lets a
     CWFID folder without annotations through (no patches; images and masks only).
+
+    Parameters
+    ----------
+    root : Path or str
+        A CWFID-format or class-per-folder directory.
+    size : int
+        Patch side, pixels.
+    class_names : tuple of str or None, default=None
+        The classes a trained model expects; None accepts the folder's.
+    margin : float, default=PATCH_MARGIN
+        CWFID patch margin, fraction of the plant's longer side on each side.
+    need_labels : bool, default=True
+        Require annotated plants of at least two classes.
+
+    Returns
+    -------
+    PlantData
+        Patches, labels and groups.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``root`` does not exist.
+    ValueError
+        Classes that differ from ``class_names``, nothing usable, or fewer than two classes
+        when ``need_labels``.
     """
     root = Path(root)
     if not root.is_dir():

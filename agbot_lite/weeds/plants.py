@@ -59,7 +59,23 @@ CWFID_CONTEXT_C = 0.1
 
 def dihedral_views(images: np.ndarray) -> list[np.ndarray]:
     """The 8 dihedral views of (N, S, S, 3) square images: rotations by 0/90/180/270
-    degrees, each also mirrored left-right.  View 0 is the input itself."""
+    degrees, each also mirrored left-right.  View 0 is the input itself.
+
+    Parameters
+    ----------
+    images : numpy.ndarray
+        ``(N, S, S, C)`` square images.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        8 contiguous arrays of the input's shape.
+
+    Raises
+    ------
+    ValueError
+        Images that are not a square batch.
+    """
     images = np.asarray(images)
     if images.ndim != 4 or images.shape[1] != images.shape[2]:
         raise ValueError(f"need square images (N, S, S, C), got shape {images.shape}")
@@ -73,7 +89,25 @@ def dihedral_views(images: np.ndarray) -> list[np.ndarray]:
 def image_folds(groups: np.ndarray, n_folds: int):
     """Grouped folds over images: yields (train, test) index arrays such that no image
     (``groups`` value) has plants on both sides (``sklearn.model_selection.GroupKFold``,
-    at most one fold per image)."""
+    at most one fold per image).
+
+    Parameters
+    ----------
+    groups : numpy.ndarray
+        ``(N,)`` source image of each plant (at least two distinct values).
+    n_folds : int
+        Folds (at most the number of images).
+
+    Yields
+    ------
+    train, test : numpy.ndarray
+        Index arrays into ``groups``.
+
+    Raises
+    ------
+    ValueError
+        Plants from fewer than two images.
+    """
     from sklearn.model_selection import GroupKFold
 
     groups = np.asarray(groups)
@@ -513,7 +547,22 @@ class PlantClassifier:
 class PlantMap:
     """Whole-image crop/weed map: ``labels`` (H, W) int32 blob index per pixel (0 = soil,
     k = blob k-1), ``boxes`` (B, 4) x, y, w, h in pixels, ``areas`` (B,) pixels,
-    ``proba`` (B, n_classes) class probabilities of each blob, ``class_names``."""
+    ``proba`` (B, n_classes) class probabilities of each blob, ``class_names``.
+
+    Parameters
+    ----------
+    labels : numpy.ndarray
+        ``(H, W)`` int32 blob index per pixel (0 = soil).
+    boxes : numpy.ndarray
+        ``(B, 4)`` int64 ``(x, y, w, h)`` px (OpenCV's component statistics, not the
+        package's ``(x0, y0, x1, y1)``).
+    areas : numpy.ndarray
+        ``(B,)`` int64 pixels.
+    proba : numpy.ndarray
+        ``(B, n_classes)`` class probabilities.
+    class_names : tuple of str
+        Class names by index.
+    """
 
     labels: np.ndarray
     boxes: np.ndarray
@@ -540,6 +589,30 @@ def plant_map(
     components of at least ``min_area`` pixels, each cut as a square patch with
     ``margin`` (:func:`agbot_lite.datasets.cwfid.square_box`) and classified.  Touching
     plants form one blob and get one class: a limit of per-blob classification.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    vegetation : numpy.ndarray
+        ``(H, W)`` bool vegetation mask.
+    classifier : PlantClassifier
+        Fitted (its ``input_size`` is the patch side; with ``context`` the blobs' sites are
+        computed from the image).
+    margin : float, default=0.1
+        Patch margin, fraction of the blob's longer side on each side.
+    min_area : int, default=400
+        Smallest blob kept, pixels.
+
+    Returns
+    -------
+    PlantMap
+        Blobs, boxes and class probabilities.
+
+    Raises
+    ------
+    ValueError
+        A mask of another size than the image.
     """
     import cv2
 
@@ -579,6 +652,21 @@ def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
     ``weed``; blobs covering no annotated plant that are called weed are false alarms.
     Returns counts and ``precision`` = true weeds called weed / all weed calls (plants
     and false-alarm blobs), ``recall`` = true weeds called weed / all weeds.
+
+    Parameters
+    ----------
+    pmap : PlantMap
+        The map.
+    plants : iterable
+        Annotated plants with ``polygon`` ``(K, 2)`` int px and ``type`` (str).
+    weed : str, default="weed"
+        The weed class name (must be in ``pmap.class_names``).
+
+    Returns
+    -------
+    dict
+        ``weeds_called``, ``crops_called_weed``, ``false_alarm_blobs``, ``weeds_missed``,
+        ``plants_missed`` (int) and ``precision``, ``recall`` (float, NaN when undefined).
     """
     import cv2
 
@@ -618,7 +706,27 @@ def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
 def spray_area(pmap: PlantMap, buffer: int = 10, weed: str = "weed") -> np.ndarray:
     """Bool (H, W) area a spot sprayer covers: the boxes of the blobs called ``weed``,
     grown by ``buffer`` pixels on each side (nozzle footprint and positioning error).
-    Its mean is the herbicide used relative to blanket spraying (which covers everything)."""
+    Its mean is the herbicide used relative to blanket spraying (which covers everything).
+
+    Parameters
+    ----------
+    pmap : PlantMap
+        The map.
+    buffer : int, default=10
+        Growth of every weed box on each side, pixels (>= 0).
+    weed : str, default="weed"
+        The weed class name.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` bool.
+
+    Raises
+    ------
+    ValueError
+        ``buffer < 0``.
+    """
     if buffer < 0:
         raise ValueError(f"buffer must be >= 0 pixels, got {buffer}")
     h, w = pmap.labels.shape

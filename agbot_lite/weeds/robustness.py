@@ -23,7 +23,27 @@ from agbot_lite.vision.checks import check_color_image
 def gaussian_noise(
     image: np.ndarray, sigma: float, rng: np.random.Generator | int = 0
 ) -> np.ndarray:
-    """Add zero-mean Gaussian noise of standard deviation ``sigma`` grey levels, clip to 0-255."""
+    """Add zero-mean Gaussian noise of standard deviation ``sigma`` grey levels, clip to 0-255.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    sigma : float
+        Standard deviation in grey levels (>= 0).
+    rng : numpy.random.Generator or int, default=0
+        Generator or seed.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8.
+
+    Raises
+    ------
+    ValueError
+        ``sigma < 0``.
+    """
     check_color_image(image, "rgb")
     if sigma < 0:
         raise ValueError(f"sigma must be >= 0, got {sigma}")
@@ -35,7 +55,27 @@ def gaussian_noise(
 def salt_and_pepper(
     image: np.ndarray, amount: float, rng: np.random.Generator | int = 0
 ) -> np.ndarray:
-    """Set a fraction ``amount`` (0-1) of pixels to black or white (half each), all channels."""
+    """Set a fraction ``amount`` (0-1) of pixels to black or white (half each), all channels.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    amount : float
+        Fraction of pixels, in [0, 1].
+    rng : numpy.random.Generator or int, default=0
+        Generator or seed.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8.
+
+    Raises
+    ------
+    ValueError
+        ``amount`` outside [0, 1].
+    """
     check_color_image(image, "rgb")
     if not 0 <= amount <= 1:
         raise ValueError(f"amount must be in [0, 1], got {amount}")
@@ -48,7 +88,25 @@ def salt_and_pepper(
 
 
 def motion_kernel(length: int, angle_deg: float = 0.0) -> np.ndarray:
-    """Normalised line kernel (length x length) float32 at ``angle_deg`` (0 = horizontal)."""
+    """Normalised line kernel (length x length) float32 at ``angle_deg`` (0 = horizontal).
+
+    Parameters
+    ----------
+    length : int
+        Blur length in pixels (>= 1).
+    angle_deg : float, default=0.0
+        Direction, degrees (0 = horizontal).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(length, length)`` float32 summing to 1.
+
+    Raises
+    ------
+    ValueError
+        ``length < 1``.
+    """
     length = int(length)
     if length < 1:
         raise ValueError(f"blur length must be >= 1 pixel, got {length}")
@@ -61,7 +119,28 @@ def motion_kernel(length: int, angle_deg: float = 0.0) -> np.ndarray:
 
 
 def motion_blur(image: np.ndarray, fraction: float, angle_deg: float = 0.0) -> np.ndarray:
-    """Linear motion blur of length ``fraction * width`` pixels (e.g. 0.10, 0.25, 0.40)."""
+    """Linear motion blur of length ``fraction * width`` pixels (e.g. 0.10, 0.25, 0.40).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    fraction : float
+        Blur length as a fraction of the image width, in [0, 1] (a length of at most one
+        pixel returns a copy).
+    angle_deg : float, default=0.0
+        Direction, degrees (0 = horizontal).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8.
+
+    Raises
+    ------
+    ValueError
+        ``fraction`` outside [0, 1].
+    """
     check_color_image(image, "rgb")
     if not 0 <= fraction <= 1:
         raise ValueError(f"blur fraction must be in [0, 1], got {fraction}")
@@ -74,7 +153,27 @@ def motion_blur(image: np.ndarray, fraction: float, angle_deg: float = 0.0) -> n
 
 
 def unsharp_mask(image: np.ndarray, sigma: float = 2.0, amount: float = 1.5) -> np.ndarray:
-    """Sharpen: ``(1 + amount) * I - amount * GaussianBlur(I, sigma)``, clipped to 0-255."""
+    """Sharpen: ``(1 + amount) * I - amount * GaussianBlur(I, sigma)``, clipped to 0-255.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    sigma : float, default=2.0
+        Gaussian blur standard deviation, px (> 0).
+    amount : float, default=1.5
+        Sharpening gain (>= 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8.
+
+    Raises
+    ------
+    ValueError
+        ``sigma <= 0`` or ``amount < 0``.
+    """
     check_color_image(image, "rgb")
     if sigma <= 0 or amount < 0:
         raise ValueError(f"need sigma > 0 and amount >= 0, got sigma={sigma}, amount={amount}")
@@ -86,6 +185,20 @@ def kernel_response(length: int, n: int = 257) -> tuple[np.ndarray, np.ndarray]:
     """|frequency response| of a horizontal line kernel: (frequencies in cycles/px, gain).
 
     Equal to ``|sin(pi f L) / (L sin(pi f))|``; zero at ``f = k / L``.
+
+    Parameters
+    ----------
+    length : int
+        Kernel length ``L`` in pixels.
+    n : int, default=257
+        Frequencies sampled on [0, 0.5] cycles/px.
+
+    Returns
+    -------
+    frequencies : numpy.ndarray
+        ``(n,)`` cycles/px.
+    gain : numpy.ndarray
+        ``(n,)`` in [0, 1].
     """
     f = np.linspace(0, 0.5, n)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -95,7 +208,31 @@ def kernel_response(length: int, n: int = 257) -> tuple[np.ndarray, np.ndarray]:
 
 
 def apply_batch(fn, images: np.ndarray, *args, seed: int = 0, **kwargs) -> np.ndarray:
-    """Apply a degradation to every image of an (N, H, W, 3) batch (noise seeded per image)."""
+    """Apply a degradation to every image of an (N, H, W, 3) batch (noise seeded per image).
+
+    Parameters
+    ----------
+    fn : callable
+        A degradation of this module (``image, level, ...`` -> image).
+    images : numpy.ndarray
+        ``(N, H, W, 3)`` uint8 RGB.
+    *args
+        Passed to ``fn`` after the image (e.g. the level).
+    seed : int, default=0
+        Image ``k`` gets ``rng=seed + k`` (noise functions only).
+    **kwargs
+        Passed to ``fn``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, H, W, 3)`` uint8.
+
+    Raises
+    ------
+    ValueError
+        ``images`` is not 4-D.
+    """
     if images.ndim != 4:
         raise ValueError(f"expected an (N, H, W, 3) batch, got shape {images.shape}")
     noisy = fn in (gaussian_noise, salt_and_pepper)
@@ -108,7 +245,28 @@ def apply_batch(fn, images: np.ndarray, *args, seed: int = 0, **kwargs) -> np.nd
 def accuracy_curve(
     classifier, images: np.ndarray, labels: np.ndarray, fn, levels, **kwargs
 ) -> np.ndarray:
-    """Test accuracy of ``classifier`` (with ``score``) for each degradation level."""
+    """Test accuracy of ``classifier`` (with ``score``) for each degradation level.
+
+    Parameters
+    ----------
+    classifier : object
+        Has ``score(images, labels) -> float``.
+    images : numpy.ndarray
+        ``(N, H, W, 3)`` uint8 RGB.
+    labels : numpy.ndarray
+        ``(N,)`` int.
+    fn : callable
+        The degradation (see :func:`apply_batch`).
+    levels : iterable of float
+        The degradation levels.
+    **kwargs
+        Passed to :func:`apply_batch` (``seed``) and ``fn``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(len(levels),)`` accuracies in [0, 1].
+    """
     return np.array(
         [classifier.score(apply_batch(fn, images, level, **kwargs), labels) for level in levels]
     )

@@ -50,7 +50,19 @@ KINDS = ("cnn", "transfer")
 # ----------------------------------------------------------------------------- augmentation
 @dataclass(frozen=True)
 class Augment:
-    """Random geometric augmentation (degrees, fractions of the side)."""
+    """Random geometric augmentation (degrees, fractions of the side).
+
+    Parameters
+    ----------
+    rotation : float, default=30.0
+        Max rotation, degrees.
+    shift : float, default=0.15
+        Max width/height shift, fraction of the side.
+    zoom : float, default=0.15
+        Zoom range: scale in ``[1 - zoom, 1 + zoom]``.
+    flip : bool, default=True
+        Random horizontal and vertical flips (a top view has no up).
+    """
 
     rotation: float = 30.0  #: max rotation, degrees
     shift: float = 0.15  #: max width/height shift, fraction of the side
@@ -81,7 +93,19 @@ class Augment:
 # ----------------------------------------------------------------------------- history
 @dataclass
 class History:
-    """Learning curves (one value per epoch) and where early stopping kept the weights."""
+    """Learning curves (one value per epoch) and where early stopping kept the weights.
+
+    Parameters
+    ----------
+    train_loss, train_acc, val_loss, val_acc : list of float, default=[]
+        One value per epoch (validation lists empty without a validation set).
+    best_epoch : int, default=-1
+        Epoch (0-based) whose weights were kept.
+    stopped_early : bool, default=False
+        Whether early stopping ended training.
+    seconds : float, default=0.0
+        Wall time of training, s.
+    """
 
     train_loss: list = field(default_factory=list)
     train_acc: list = field(default_factory=list)
@@ -97,7 +121,27 @@ class History:
 
 
 def check_images(images, name: str = "images") -> np.ndarray:
-    """Validate an (N, H, W, 3) uint8 RGB array (or list of such images) and return it."""
+    """Validate an (N, H, W, 3) uint8 RGB array (or list of such images) and return it.
+
+    Parameters
+    ----------
+    images : numpy.ndarray or list of numpy.ndarray
+        ``(N, H, W, 3)`` uint8 RGB, or a non-empty list of ``(H, W, 3)`` uint8 images.
+    name : str, default="images"
+        What the images are, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray or list of numpy.ndarray
+        ``images`` itself.
+
+    Raises
+    ------
+    TypeError
+        Not an array, or not uint8.
+    ValueError
+        Empty, a single image, or a wrong shape.
+    """
     if isinstance(images, list | tuple):
         if not images:
             raise ValueError(f"{name} is empty")
@@ -125,22 +169,37 @@ class WeedClassifier:
 
     Parameters
     ----------
-    kind:
+    kind : {"transfer", "cnn"}, default="transfer"
         ``"transfer"`` (frozen EfficientNet-Lite0 + new head) or ``"cnn"`` (model-1).
-    class_names:
-        Names of the classes, index order of the labels.
-    epochs, batch_size, lr, patience:
-        Training length, mini-batch size, learning rate (default 1e-4 for 'cnn' with
-        RMSprop as the thesis, 3e-3 for the transfer head with Adam) and early-stopping
-        patience in epochs without a better validation loss.
-    augment:
-        An :class:`Augment` or ``None`` for no augmentation.
-    n_augment:
-        Transfer learning: augmented copies per training image whose features are cached.
-    fine_tune_blocks:
-        Transfer learning: how many of the last MBConv blocks train with the head.
-    progress:
+    class_names : sequence of str, default=("cocklebur", "pigweed", "ragweed")
+        Names of the classes, index order of the labels (at least two, distinct).
+    epochs : int, default=100
+        Training length, epochs (>= 1).
+    batch_size : int, default=32
+        Mini-batch size (>= 1).
+    lr : float or None, default=None
+        Learning rate; None is 1e-4 for 'cnn' (RMSprop, as the thesis) and 3e-3 for the
+        transfer head (Adam).
+    patience : int, default=8
+        Early-stopping patience in epochs without a better validation loss (>= 1).
+    augment : Augment or None, default=Augment()
+        The augmentation, or None for none.
+    n_augment : int, default=2
+        Transfer learning: augmented copies per training image whose features are cached
+        (>= 0).
+    fine_tune_blocks : int, default=0
+        Transfer learning: how many of the last MBConv blocks train with the head (0-16).
+    weight_decay : float, default=1e-4
+        Adam's weight decay (transfer learning; RMSprop for 'cnn' has none).
+    seed : int, default=0
+        Seed of torch and of the augmentations.
+    progress : bool, default=True
         Show a tqdm progress bar over epochs.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``kind``, fewer than two distinct classes, or a count out of range.
     """
 
     def __init__(

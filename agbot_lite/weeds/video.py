@@ -26,6 +26,21 @@ def train_small_transfer(train, val, class_names: Classes[str], seed: int = 0):
 
     ``train``, ``val`` : objects with ``images`` (N, H, W, 3) uint8 RGB and ``labels`` (N,)
     int (e.g. ``synth.weeds.make_weed_dataset``); ``class_names`` the labels' names.
+
+    Parameters
+    ----------
+    train, val : object
+        With ``images`` ``(N, H, W, 3)`` uint8 RGB and ``labels`` ``(N,)`` int (e.g.
+        ``synth.weeds.make_weed_dataset``).
+    class_names : sequence of str
+        The labels' names.
+    seed : int, default=0
+        Seed of the classifier.
+
+    Returns
+    -------
+    WeedClassifier
+        Fitted, kind ``"transfer"``.
     """
     import torch
 
@@ -44,7 +59,25 @@ def train_small_transfer(train, val, class_names: Classes[str], seed: int = 0):
 
 
 def sequence_probabilities(sequence: Sequence, classifier) -> np.ndarray:
-    """(T, n_classes) class probabilities of every frame."""
+    """(T, n_classes) class probabilities of every frame.
+
+    Parameters
+    ----------
+    sequence : Sequence
+        Frames ``(T, S, S, 3)`` uint8 RGB and ``class_names`` (see :data:`Sequence`).
+    classifier : WeedClassifier
+        Fitted on the same class names, in the same order.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(T, n_classes)`` float.
+
+    Raises
+    ------
+    ValueError
+        The class names differ.
+    """
     if tuple(classifier.class_names) != tuple(sequence.class_names):
         raise ValueError(
             f"classifier classes {classifier.class_names} differ from the sequence's "
@@ -54,7 +87,22 @@ def sequence_probabilities(sequence: Sequence, classifier) -> np.ndarray:
 
 
 def write_sequence_probabilities(sequence: Sequence, path: Path, classifier) -> Path:
-    """Write ``frame,scenario,p_<class>...,visible_<class>...`` rows (3 decimals) to ``path``."""
+    """Write ``frame,scenario,p_<class>...,visible_<class>...`` rows (3 decimals) to ``path``.
+
+    Parameters
+    ----------
+    sequence : Sequence
+        The sequence (see :data:`Sequence`).
+    path : Path
+        The CSV file (overwritten).
+    classifier : WeedClassifier
+        Fitted on the sequence's classes.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     probs = sequence_probabilities(sequence, classifier)
     names = sequence.class_names
     header = ["frame", "scenario"] + [f"p_{n}" for n in names] + [f"visible_{n}" for n in names]
@@ -72,7 +120,19 @@ def write_sequence_probabilities(sequence: Sequence, path: Path, classifier) -> 
 
 
 def read_sequence_probabilities(path: Path) -> dict:
-    """Read the CSV of :func:`write_sequence_probabilities`: dict of arrays."""
+    """Read the CSV of :func:`write_sequence_probabilities`: dict of arrays.
+
+    Parameters
+    ----------
+    path : Path
+        A CSV of :func:`write_sequence_probabilities`.
+
+    Returns
+    -------
+    dict
+        ``frame`` ``(T,)`` int, ``scenario`` ``(T,)`` str, ``probs`` and ``visible``
+        ``(T, n_classes)`` float, ``class_names`` tuple of str.
+    """
     lines = Path(path).read_text().strip().splitlines()
     header = lines[0].split(",")
     rows = [line.split(",") for line in lines[1:]]
