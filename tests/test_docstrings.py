@@ -54,6 +54,12 @@ MODULES: list[str] = [
     "agbot_lite.weeds.robustness",
     "agbot_lite.weeds.train",
     "agbot_lite.weeds.video",
+    "agbot_lite.datasets.crbd",
+    "agbot_lite.datasets.cwfid",
+    "agbot_lite.datasets.image_folder",
+    "agbot_lite.datasets.samples",
+    "agbot_lite.datasets.shared",
+    "agbot_lite.datasets.two_camera",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

@@ -42,6 +42,23 @@ def read_image_file(path: str | Path) -> np.ndarray:
     OpenCV decodes a JPEG cut in half without an error (the missing part comes out grey,
     with only a warning on stderr), which would be scored as if it were the picture; a JPEG
     or PNG whose end marker is missing is therefore refused as truncated.
+
+    Parameters
+    ----------
+    path : str or Path
+        A JPEG, PNG or other file OpenCV decodes.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        An empty, truncated or undecodable file.
     """
     path = Path(path)
     if not path.is_file():
@@ -62,16 +79,24 @@ def read_image_file(path: str | Path) -> np.ndarray:
 class CropRowTruth:
     """Ground truth of one image in CRBD's ``.crp`` form.
 
-    Attributes
+    Parameters
     ----------
-    offset:
-        ``c`` per image row, shape (n,), pixels from the image centre column.
-    spacing:
-        ``d`` per image row, shape (n,), pixels between adjacent rows.
-    first_row:
+    offset : numpy.ndarray
+        ``c`` per image row, shape ``(n,)``, pixels from the image centre column.
+    spacing : numpy.ndarray
+        ``d`` per image row, shape ``(n,)``, pixels between adjacent rows.
+    first_row : int
         Image row (0 = top) of the first line; the last line is image row ``height - 1``.
-    height, width:
-        Image size in pixels.
+    height : int, default=240
+        Image height in pixels.
+    width : int, default=320
+        Image width in pixels.
+
+    Raises
+    ------
+    ValueError
+        ``offset`` and ``spacing`` not 1-D of one length, or lines not ending at the bottom
+        row.
     """
 
     offset: np.ndarray
@@ -111,6 +136,27 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
 
     Every value must be finite and every spacing ``d`` positive (a NaN line would otherwise
     be scored as if it were a row, and a zero spacing puts every row on the central one).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.crp`` file.
+    height : int, default=240
+        Image height, pixels (the lines end at its bottom row).
+    width : int, default=320
+        Image width, pixels.
+
+    Returns
+    -------
+    CropRowTruth
+        The ground truth.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        A malformed line, no line, or more lines than ``height``.
     """
     path = Path(path)
     if not path.is_file():
@@ -140,13 +186,41 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
 
 
 def write_crp(truth: CropRowTruth, path: str | Path) -> None:
-    """Write ``truth`` in ``.crp`` form (tab-separated, 6 decimals, LF)."""
+    """Write ``truth`` in ``.crp`` form (tab-separated, 6 decimals, LF).
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The ground truth.
+    path : str or Path
+        The file (overwritten).
+    """
     lines = [f"{c:.6f}\t{d:.6f}" for c, d in zip(truth.offset, truth.spacing, strict=True)]
     Path(path).write_text("\n".join(lines) + "\n")
 
 
 def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
-    """Read a ``.tmg`` file: array (height, 3) of absolute columns of three adjacent rows."""
+    """Read a ``.tmg`` file: array (height, 3) of absolute columns of three adjacent rows.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.tmg`` file.
+    height : int, default=240
+        Image height, pixels (one line per image row).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(height, 3)`` float64 columns, pixels.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not numbers, or not ``height`` lines of 3 columns.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"result file {path} does not exist")
@@ -160,7 +234,20 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
 
 
 def write_tmg(columns: np.ndarray, path: str | Path) -> None:
-    """Write a (height, 3) array of absolute columns in ``.tmg`` form."""
+    """Write a (height, 3) array of absolute columns in ``.tmg`` form.
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        ``(height, 3)`` absolute columns, pixels.
+    path : str or Path
+        The file (overwritten; tab-terminated values, 6 decimals, LF).
+
+    Raises
+    ------
+    ValueError
+        ``columns`` not of shape ``(height, 3)``.
+    """
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(f"expected an array of shape (height, 3), got {columns.shape}")
@@ -170,7 +257,19 @@ def write_tmg(columns: np.ndarray, path: str | Path) -> None:
 
 @dataclass(frozen=True)
 class CRBDItem:
-    """One image of a CRBD-format folder and the paths of its companions."""
+    """One image of a CRBD-format folder and the paths of its companions.
+
+    Parameters
+    ----------
+    name : str
+        The image's file stem.
+    image_path : Path
+        The image file.
+    gt_path : Path or None
+        Its ``.crp`` (None: none found).
+    tmg_path : Path or None, default=None
+        Its TMGEM ``.tmg`` result (None: none found).
+    """
 
     name: str
     image_path: Path
@@ -201,6 +300,26 @@ def iter_crbd(
     ``images`` is either the dataset folder (holding ``images/``, ``gt/``, ``tmgem/``) or the
     images folder itself, with ``gt``/``tmgem`` given separately.  An image without a ``.crp``
     is still yielded, with ``gt_path=None``, so callers can report it and go on.
+
+    Parameters
+    ----------
+    images : str or Path
+        The dataset folder, or its images folder.
+    gt : str or Path or None, default=None
+        The ``.crp`` folder; None is ``<dataset>/gt`` when ``images`` is the dataset folder,
+        else no ground truth.
+    tmgem : str or Path or None, default=None
+        The ``.tmg`` folder; None is ``<dataset>/tmgem`` when it exists.
+
+    Yields
+    ------
+    CRBDItem
+        One per image (suffixes :data:`IMAGE_SUFFIXES`), by name.
+
+    Raises
+    ------
+    FileNotFoundError
+        No image folder, or no image in it.
     """
     images = Path(images)
     if (images / "images").is_dir():

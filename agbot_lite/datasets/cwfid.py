@@ -44,6 +44,17 @@ class Plant:
 
     ``polygon`` (K, 2) int32 outline (x, y) in pixels; ``type`` 'crop' or 'weed';
     ``box`` (x, y, w, h) in pixels, the axis-aligned bounding box; ``area`` in pixels.
+
+    Parameters
+    ----------
+    polygon : numpy.ndarray
+        ``(K, 2)`` int32 outline ``(x, y)``, pixels.
+    type : {"crop", "weed"}
+        The plant type.
+    box : tuple of int
+        ``(x, y, w, h)`` pixels.
+    area : int
+        Pixels.
     """
 
     polygon: np.ndarray
@@ -60,7 +71,24 @@ class Plant:
 @dataclass(frozen=True)
 class CwfidImage:
     """One CWFID image: ``image`` (H, W, 3) uint8 RGB, ``mask`` (H, W) bool (plant = True),
-    ``plants`` (empty when the folder has no annotations), ``number`` (the NNN), ``path``."""
+    ``plants`` (empty when the folder has no annotations), ``number`` (the NNN), ``path``.
+
+    Parameters
+    ----------
+    number : str
+        The image number ``NNN``.
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    mask : numpy.ndarray
+        ``(H, W)`` bool, plant = True.
+    plants : tuple of Plant
+        The annotated plants.
+    path : Path
+        The image file.
+    annotated : bool
+        Whether the folder has annotations (False: ``plants`` is empty by absence, not
+        because the image has none).
+    """
 
     number: str
     image: np.ndarray
@@ -71,7 +99,18 @@ class CwfidImage:
 
 
 def is_cwfid_folder(root: Path | str) -> bool:
-    """True when ``root`` has ``images/`` with at least one ``NNN_image.png`` and ``masks/``."""
+    """True when ``root`` has ``images/`` with at least one ``NNN_image.png`` and ``masks/``.
+
+    Parameters
+    ----------
+    root : Path or str
+        The folder.
+
+    Returns
+    -------
+    bool
+        Whether it has ``images/`` with an ``NNN_image.png`` and ``masks/``.
+    """
     root = Path(root)
     images = root / "images"
     return (
@@ -82,7 +121,25 @@ def is_cwfid_folder(root: Path | str) -> bool:
 
 
 def image_numbers(root: Path | str) -> list[str]:
-    """The image numbers ``NNN`` of a CWFID folder, sorted; an error when there are none."""
+    """The image numbers ``NNN`` of a CWFID folder, sorted; an error when there are none.
+
+    Parameters
+    ----------
+    root : Path or str
+        A CWFID folder.
+
+    Returns
+    -------
+    list of str
+        The ``NNN`` of every ``images/NNN_image.png``, sorted.
+
+    Raises
+    ------
+    FileNotFoundError
+        No ``images/`` folder.
+    ValueError
+        No image in it.
+    """
     root = Path(root)
     if not (root / "images").is_dir():
         raise FileNotFoundError(f"{root} is not a CWFID folder: {root / 'images'} does not exist")
@@ -105,7 +162,25 @@ def _read(path: Path, flags: int) -> np.ndarray:
 
 
 def read_mask(path: Path | str) -> np.ndarray:
-    """A CWFID vegetation mask file as bool (H, W), plant = True (the file stores plant as 0)."""
+    """A CWFID vegetation mask file as bool (H, W), plant = True (the file stores plant as 0).
+
+    Parameters
+    ----------
+    path : Path or str
+        A single-channel 0/255 mask image.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` bool.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Unreadable, or values other than 0 and 255.
+    """
     path = Path(path)
     mask = _read(path, cv2.IMREAD_GRAYSCALE)
     values = np.unique(mask)
@@ -120,6 +195,18 @@ def plants_from_annotation(annotation_bgr: np.ndarray, min_area: int = 0) -> tup
 
     ``min_area``: components smaller than this (pixels) are dropped (annotation specks).
     Components are 8-connected; the polygon is the outer contour of the component.
+
+    Parameters
+    ----------
+    annotation_bgr : numpy.ndarray
+        ``(H, W, 3)`` uint8 BGR annotation image (:data:`ANNOTATION_BGR` colours).
+    min_area : int, default=0
+        Smallest component kept, pixels.
+
+    Returns
+    -------
+    tuple of Plant
+        Sorted top to bottom, then left to right (by box corner).
     """
     plants = []
     for kind in PLANT_TYPES:
@@ -143,6 +230,27 @@ def plants_from_yaml(
 
     ``shape`` (H, W) of the image, to clip the polygons and measure their area.
     Needs PyYAML (``pip install pyyaml``); only used when the annotation PNG is absent.
+
+    Parameters
+    ----------
+    path : Path or str
+        The ``NNN_annotation.yaml`` file.
+    shape : tuple of int
+        ``(H, W)`` of the image, pixels.
+    min_area : int, default=0
+        Smallest polygon kept, pixels (at least 1).
+
+    Returns
+    -------
+    tuple of Plant
+        Sorted top to bottom, then left to right (by box corner).
+
+    Raises
+    ------
+    ImportError
+        PyYAML is not installed.
+    ValueError
+        Not a CWFID annotation file, or an unknown plant type.
     """
     path = Path(path)
     try:
@@ -185,6 +293,27 @@ def read_cwfid_image(root: Path | str, number: str, min_area: int = MIN_PLANT_AR
     The mask must exist and match the image size; annotations are optional (no
     ``annotations/`` folder: no plants, ``annotated=False``), but when the folder exists
     the image's PNG or YAML must be in it.
+
+    Parameters
+    ----------
+    root : Path or str
+        A CWFID folder.
+    number : str
+        The image number, e.g. ``"002"``.
+    min_area : int, default=MIN_PLANT_AREA
+        Smallest plant kept, pixels (:data:`MIN_PLANT_AREA` is 400).
+
+    Returns
+    -------
+    CwfidImage
+        Image, mask and plants.
+
+    Raises
+    ------
+    FileNotFoundError
+        A missing image, mask or (with ``annotations/``) annotation.
+    ValueError
+        An unreadable file or sizes that differ.
     """
     root = Path(root)
     path = root / "images" / f"{number}_image.png"
@@ -212,13 +341,41 @@ def read_cwfid_image(root: Path | str, number: str, min_area: int = MIN_PLANT_AR
 def iter_cwfid(
     root: Path | str, numbers: Sequence[str] | None = None, min_area: int = MIN_PLANT_AREA
 ) -> Iterator[CwfidImage]:
-    """Yield the images of a CWFID folder one at a time (each is ~4 MB in memory)."""
+    """Yield the images of a CWFID folder one at a time (each is ~4 MB in memory).
+
+    Parameters
+    ----------
+    root : Path or str
+        A CWFID folder.
+    numbers : sequence of str or None, default=None
+        Image numbers to read; None reads all (:func:`image_numbers`).
+    min_area : int, default=MIN_PLANT_AREA
+        Smallest plant kept, pixels.
+
+    Yields
+    ------
+    CwfidImage
+        One per number, in order.
+    """
     for number in image_numbers(root) if numbers is None else numbers:
         yield read_cwfid_image(root, number, min_area)
 
 
 def load_cwfid(root: Path | str, min_area: int = MIN_PLANT_AREA) -> list[CwfidImage]:
-    """All images of a CWFID folder, in number order (see :func:`read_cwfid_image`)."""
+    """All images of a CWFID folder, in number order (see :func:`read_cwfid_image`).
+
+    Parameters
+    ----------
+    root : Path or str
+        A CWFID folder.
+    min_area : int, default=MIN_PLANT_AREA
+        Smallest plant kept, pixels.
+
+    Returns
+    -------
+    list of CwfidImage
+        Every image.
+    """
     return list(iter_cwfid(root, min_area=min_area))
 
 
@@ -228,6 +385,23 @@ def square_box(box: tuple[int, int, int, int], margin: float = 0.1) -> tuple[int
 
     Centred on the box; ``side = round(max(w, h) * (1 + 2 * margin))``, i.e. ``margin`` is
     the fraction of the longer side added on each side (0.1: 10 % context all round).
+
+    Parameters
+    ----------
+    box : tuple of int
+        ``(x, y, w, h)`` pixels.
+    margin : float, default=0.1
+        Fraction of the longer side added on each side (>= 0).
+
+    Returns
+    -------
+    tuple of int
+        ``(x0, y0, side)`` pixels (``x0``, ``y0`` may be negative).
+
+    Raises
+    ------
+    ValueError
+        ``margin < 0``.
     """
     if margin < 0:
         raise ValueError(f"margin must be >= 0, got {margin}")
@@ -242,6 +416,22 @@ def crop_square(image: np.ndarray, x0: int, y0: int, side: int, size: int) -> np
 
     Mirroring (``cv2.BORDER_REFLECT_101``) keeps soil texture at the edge instead of black
     bars, which a classifier could otherwise learn as "plants near the border".
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W[, C])``.
+    x0, y0 : int
+        Top-left corner of the square, pixels (may lie outside the image).
+    side : int
+        Side of the square, pixels.
+    size : int
+        Side of the output, pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(size, size[, C])``, ``image``'s dtype.
     """
     h, w = image.shape[:2]
     pad = max(0, -x0, -y0, x0 + side - w, y0 + side - h)
@@ -264,7 +454,21 @@ def crop_square(image: np.ndarray, x0: int, y0: int, side: int, size: int) -> np
 class PlantPatches:
     """Per-plant patches: ``images`` (N, size, size, 3) uint8 RGB, ``labels`` (N,) index into
     ``class_names`` (crop 0, weed 1), ``groups`` (N,) the image number of each plant (for
-    grouped cross-validation), ``plants`` the :class:`Plant` records."""
+    grouped cross-validation), ``plants`` the :class:`Plant` records.
+
+    Parameters
+    ----------
+    images : numpy.ndarray
+        ``(N, size, size, 3)`` uint8 RGB.
+    labels : numpy.ndarray
+        ``(N,)`` int64 index into ``class_names``.
+    groups : numpy.ndarray
+        ``(N,)`` str image number of each plant.
+    plants : tuple of Plant
+        ``N`` plant records.
+    class_names : tuple of str, default=PLANT_TYPES
+        ``("crop", "weed")``.
+    """
 
     images: np.ndarray
     labels: np.ndarray
@@ -284,6 +488,25 @@ def plant_patches(
     ``margin``: context around the plant's bounding box, as a fraction of its longer side
     on each side; ``size``: side of the output patches in pixels.  Images without plants
     contribute nothing; no plant at all is an error.
+
+    Parameters
+    ----------
+    records : sequence of CwfidImage
+        The images.
+    margin : float, default=0.1
+        Context around each plant's box, fraction of its longer side on each side.
+    size : int, default=128
+        Side of the patches, pixels (>= 8).
+
+    Returns
+    -------
+    PlantPatches
+        One patch per plant.
+
+    Raises
+    ------
+    ValueError
+        ``size < 8`` or no annotated plant.
     """
     if size < 8:
         raise ValueError(f"size must be >= 8 pixels, got {size}")
@@ -313,6 +536,24 @@ def write_synthetic_cwfid(
     Soil is reddish-grey noise; crops are round blobs and weeds elongated ellipses, both
     bright in the green channel like plants in NIR; one plant per image quadrant.
     Returns ``root``.
+
+    Parameters
+    ----------
+    root : Path or str
+        Folder to write into (created; files overwritten).
+    n_images : int, default=4
+        Images to write.
+    shape : tuple of int, default=(192, 256)
+        ``(H, W)`` of every image, pixels.
+    seed : int, default=0
+        Seed of the soil noise and the plant placement.
+    annotations : bool, default=True
+        Also write ``annotations/``.
+
+    Returns
+    -------
+    Path
+        ``root``.
     """
     root = Path(root)
     rng = np.random.default_rng(seed)

@@ -20,7 +20,21 @@ SPLITS = ("train", "val", "test")
 
 @dataclass(frozen=True)
 class ImageFolder:
-    """Loaded images: ``images`` (N, S, S, 3) uint8 RGB when resized, else a list."""
+    """Loaded images: ``images`` (N, S, S, 3) uint8 RGB when resized, else a list.
+
+    Parameters
+    ----------
+    images : numpy.ndarray or list of numpy.ndarray
+        ``(N, S, S, 3)`` uint8 RGB, or a list of ``(H, W, 3)`` uint8 RGB images.
+    labels : numpy.ndarray
+        ``(N,)`` int64 index into ``class_names``.
+    class_names : tuple of str
+        Class names by index.
+    paths : tuple of Path
+        ``N`` source files.
+    skipped : tuple of Path
+        Unreadable files.
+    """
 
     images: np.ndarray | list
     labels: np.ndarray  #: (N,) int64 index into ``class_names``
@@ -33,7 +47,18 @@ class ImageFolder:
 
 
 def read_rgb(path: Path | str) -> np.ndarray | None:
-    """An image file as (H, W, 3) uint8 RGB, or None when OpenCV cannot decode it."""
+    """An image file as (H, W, 3) uint8 RGB, or None when OpenCV cannot decode it.
+
+    Parameters
+    ----------
+    path : Path or str
+        The image file.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``(H, W, 3)`` uint8 RGB.
+    """
     data = np.fromfile(str(path), np.uint8)
     image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
     return None if image is None else cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
@@ -46,6 +71,28 @@ def load_image_folder(
 
     ``size`` resizes every image to ``size`` x ``size`` (area interpolation when shrinking)
     so they stack into one array; ``None`` keeps them as a list at their own sizes.
+
+    Parameters
+    ----------
+    root : Path or str
+        The folder, one sub-folder per class.
+    size : int or None, default=160
+        Side of the square every image is resized to, px; None keeps the sizes.
+    class_names : tuple of str or None, default=None
+        Classes to load, in label order (other sub-folders are ignored); None loads every
+        sub-folder, sorted by name.
+
+    Returns
+    -------
+    ImageFolder
+        Images, labels and paths.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``root`` does not exist.
+    ValueError
+        No class folder, a missing class folder, or a class folder without a readable image.
     """
     root = Path(root)
     if not root.is_dir():
@@ -86,7 +133,32 @@ def load_image_folder(
 def load_splits(
     root: Path | str, size: int | None = 160, splits: tuple[str, ...] = SPLITS
 ) -> dict[str, ImageFolder]:
-    """Load ``root/<split>/<class>/...`` for each split; every split must have the same classes."""
+    """Load ``root/<split>/<class>/...`` for each split, every split with the first one's classes.
+
+    Later splits are loaded with the first split's class names (in its label order): a
+    class folder missing from a later split is an error, an extra one is ignored.
+
+    Parameters
+    ----------
+    root : Path or str
+        The folder holding one sub-folder per split.
+    size : int or None, default=160
+        As :func:`load_image_folder`.
+    splits : tuple of str, default=SPLITS
+        The split folders (``("train", "val", "test")``).
+
+    Returns
+    -------
+    dict of str to ImageFolder
+        One per split.
+
+    Raises
+    ------
+    FileNotFoundError
+        A split folder is missing.
+    ValueError
+        A later split lacks one of the first split's class folders.
+    """
     root = Path(root)
     out = {}
     for split in splits:

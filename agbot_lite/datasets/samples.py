@@ -20,7 +20,18 @@ MARKER_NAME = ".agbot-samples"
 
 
 def sha256(path: Path) -> str:
-    """Hex SHA-256 of a file's bytes."""
+    """Hex SHA-256 of a file's bytes.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         for block in iter(lambda: handle.read(1 << 20), b""):
@@ -29,7 +40,23 @@ def sha256(path: Path) -> str:
 
 
 def read_manifest(root: Path | None = None) -> dict[str, str]:
-    """The manifest of ``root`` (default ``data/samples``) as ``{relative path: sha256}``."""
+    """The manifest of ``root`` (default ``data/samples``) as ``{relative path: sha256}``.
+
+    Parameters
+    ----------
+    root : Path or None, default=None
+        The samples folder; None is ``data/samples``.
+
+    Returns
+    -------
+    dict of str to str
+        ``{relative path: sha256}``.
+
+    Raises
+    ------
+    FileNotFoundError
+        No ``MANIFEST.json`` in ``root``.
+    """
     root = Path(root) if root is not None else samples_dir()
     path = root / MANIFEST_NAME
     if not path.exists():

@@ -39,7 +39,25 @@ def two_camera_dir() -> Path:
 
 
 def read_image(path: Path) -> np.ndarray:
-    """A BGR uint8 image from disk; clear errors for a missing or unreadable file."""
+    """A BGR uint8 image from disk; clear errors for a missing or unreadable file.
+
+    Parameters
+    ----------
+    path : Path
+        The image file.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8 BGR.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        OpenCV cannot decode it.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"image {path} does not exist")
@@ -56,7 +74,27 @@ def checkerboard_pair() -> tuple[np.ndarray, np.ndarray]:
 
 
 def weed_pair(placement: str, distance: str) -> tuple[np.ndarray, np.ndarray]:
-    """The weed at ``distance`` in the ``placement`` ('center' or 'corner') set, (left, right)."""
+    """The weed at ``distance`` in the ``placement`` ('center' or 'corner') set, (left, right).
+
+    Parameters
+    ----------
+    placement : {"center", "corner"}
+        The image set.
+    distance : str
+        One of :data:`DISTANCES`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(left, right)``, each ``(720, 1280, 3)`` uint8 BGR.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``placement`` or ``distance``.
+    SharedDataMissing
+        The rig's images are not on this machine.
+    """
     if placement not in ("center", "corner"):
         raise ValueError(f"placement must be 'center' or 'corner', got {placement!r}")
     if distance not in DISTANCES:
@@ -66,7 +104,18 @@ def weed_pair(placement: str, distance: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def available_distances(placement: str) -> list[str]:
-    """Distances for which both images of ``placement`` exist, nearest first."""
+    """Distances for which both images of ``placement`` exist, nearest first.
+
+    Parameters
+    ----------
+    placement : {"center", "corner"}
+        The image set.
+
+    Returns
+    -------
+    list of str
+        Names from :data:`DISTANCES`.
+    """
     root = two_camera_dir() / placement
     return [
         d
