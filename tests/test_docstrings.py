@@ -60,6 +60,16 @@ MODULES: list[str] = [
     "agbot_lite.datasets.samples",
     "agbot_lite.datasets.shared",
     "agbot_lite.datasets.two_camera",
+    "agbot_lite.synth.checkerboard",
+    "agbot_lite.synth.confusion",
+    "agbot_lite.synth.field",
+    "agbot_lite.synth.field_samples",
+    "agbot_lite.synth.scenario",
+    "agbot_lite.synth.streams",
+    "agbot_lite.synth.toy",
+    "agbot_lite.synth.two_camera_boxes",
+    "agbot_lite.synth.two_camera_samples",
+    "agbot_lite.synth.weeds",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

@@ -25,6 +25,21 @@ class SyntheticPair:
 
     ``left_corners``/``right_corners`` (N, 2) px, row by row as OpenCV orders them in
     the left image; ``board_corners`` (N, 2) the same corners in board units.
+
+    Parameters
+    ----------
+    left, right : numpy.ndarray
+        ``(height, width, 3)`` uint8 BGR images.
+    H : numpy.ndarray
+        ``(3, 3)`` true left -> right homography, ``H[2, 2] = 1``.
+    H_left, H_right : numpy.ndarray
+        ``(3, 3)`` board pixels -> left / right image pixels.
+    pattern : tuple of int
+        ``(cols, rows)`` inner corners.
+    board_corners : numpy.ndarray
+        ``(N, 2)`` inner corners in board pixels.
+    left_corners, right_corners : numpy.ndarray
+        ``(N, 2)`` true corner positions in the two images, px.
     """
 
     left: np.ndarray
@@ -41,7 +56,22 @@ class SyntheticPair:
 def board_image(
     pattern: tuple[int, int] = (7, 7), square: int = 40, margin: int = 40
 ) -> np.ndarray:
-    """A grey checkerboard with ``pattern`` inner corners on a white margin, uint8 (H, W)."""
+    """A grey checkerboard with ``pattern`` inner corners on a white margin, uint8 (H, W).
+
+    Parameters
+    ----------
+    pattern : tuple of int, default=(7, 7)
+        ``(cols, rows)`` inner corners.
+    square : int, default=40
+        Square side, board pixels.
+    margin : int, default=40
+        White margin, board pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``((rows + 1) * square + 2 * margin, (cols + 1) * square + 2 * margin)`` uint8.
+    """
     cols, rows = pattern
     h = (rows + 1) * square + 2 * margin
     w = (cols + 1) * square + 2 * margin
@@ -61,6 +91,20 @@ def inner_corners(
 
     Pixel centres are at integer coordinates, so a corner between pixels ``k-1`` and
     ``k`` lies at ``k - 0.5``.
+
+    Parameters
+    ----------
+    pattern : tuple of int, default=(7, 7)
+        ``(cols, rows)`` inner corners.
+    square : int, default=40
+        Square side, board pixels.
+    margin : int, default=40
+        White margin, board pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(cols * rows, 2)`` float64 ``(x, y)``.
     """
     cols, rows = pattern
     xs = margin + square * np.arange(1, cols + 1) - 0.5
@@ -123,6 +167,29 @@ def synthetic_two_camera_pair(
 
     ``size`` is (width, height) of each image, pixels (width first, as everywhere in the
     package); same seed, same pixels and matrices.
+
+    Parameters
+    ----------
+    seed : int, default=0
+        Random seed of the viewpoints and the noise.
+    size : tuple of int, default=(640, 360)
+        ``(width, height)`` of each image, pixels (at least 160x120).
+    pattern : tuple of int, default=(7, 7)
+        ``(cols, rows)`` inner corners.
+    supersample : int, default=4
+        Rendering oversampling factor.
+    noise : float, default=2.0
+        Standard deviation of the sensor noise, grey levels.
+
+    Returns
+    -------
+    SyntheticPair
+        Images, true homographies and corners.
+
+    Raises
+    ------
+    ValueError
+        ``size`` not two numbers of at least 160x120.
     """
     if len(size) != 2 or size[0] < 160 or size[1] < 120:
         raise ValueError(f"size must be (width, height) of at least 160x120 pixels, got {size}")

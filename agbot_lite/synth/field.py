@@ -68,33 +68,88 @@ SKY_RGB = (186, 196, 210)
 class FieldParams(CameraPose):
     """Every knob of the synthetic field.  Lengths in metres, angles in degrees.
 
-    Camera: ``width``, ``height`` (pixels), ``focal_px`` (focal length in pixels),
-    ``cam_height`` (m above the ground), ``pitch_deg`` (down from horizontal, 0 < pitch < 90),
-    ``yaw_deg`` (heading relative to the rows, + turns right), ``roll_deg``.
+    The camera and vehicle fields are those of :class:`agbot_lite.vision.camera.CameraPose`
+    (a ``FieldParams`` is a camera pose); :func:`render_drive` moves the vehicle.
 
-    Rows: ``n_rows``, ``row_spacing``, ``lateral_offset`` (of the row pattern, + right),
-    ``curvature`` (1/m; rows bend by ``curvature * Y**2 / 2``), ``plant_spacing`` along a
-    row, ``plant_size`` (mean plant radius, the growth stage), ``plant_size_jitter``
-    (relative), ``plant_jitter`` (m, plant position scatter), ``gap_prob`` (missing plants).
+    Parameters
+    ----------
+    width, height : int, default=320, 240
+        Camera: image size in pixels (each >= 16).
+    focal_px : float, default=290.0
+        Focal length in pixels.
+    cam_height : float, default=1.2
+        Height above the ground, m.
+    pitch_deg : float, default=40.0
+        Down from horizontal, in (0, 90).
+    yaw_deg : float, default=0.0
+        Heading relative to the rows, + turns right, in (-60, 60).
+    roll_deg : float, default=0.0
+        Roll, in (-45, 45).
+    x0, y0 : float, default=0.0
+        Vehicle: the camera's position on the ground (across and along the rows), m.
+    n_rows : int, default=7
+        Rows: number of crop rows (>= 1).
+    row_spacing : float, default=0.75
+        Distance between rows, m.
+    lateral_offset : float, default=0.0
+        Of the row pattern, + right, m.
+    curvature : float, default=0.0
+        1/m; rows bend by ``curvature * Y**2 / 2``.
+    plant_spacing : float, default=0.16
+        Along a row, m.
+    plant_size : float, default=0.10
+        Mean plant radius (the growth stage), m, below ``row_spacing / 2``.
+    plant_size_jitter : float, default=0.25
+        Relative, in [0, 1).
+    plant_jitter : float, default=0.02
+        Plant position scatter, m.
+    gap_prob : float, default=0.03
+        Chance of a missing plant, in [0, 1].
+    weed_pressure : float, default=0.05
+        Weeds: chance in [0, 1] that a weed cell holds a weed.
+    weed_cell : float, default=0.3
+        Cell size, m: one weed per cell at most.
+    weed_size : float, default=0.05
+        Maximum weed radius, m, up to ``weed_cell``.
+    weed_patchiness : float, default=0.5
+        0 uniform, 1 weeds only in patches.
+    soil_rgb : tuple of int, default=(128, 100, 76)
+        Scene: soil colour, 0-255.
+    soil_texture : float, default=0.18
+        Relative amplitude of the soil texture.
+    soil_moisture : float, default=0.3
+        0-1, how much of the soil is darker wet patches.
+    residue : float, default=0.05
+        0-1, cover of straw fragments (yellowish, counted as soil).
+    shadow_strength : float, default=0.0
+        0 none, 1 black.
+    shadow_cover : float, default=0.3
+        Fraction of the ground in shadow.
+    glare : float, default=0.0
+        0-1, strength of a sun flare.
+    glare_pos : tuple of float, default=(0.7, 0.05)
+        ``(x, y)`` of the flare as fractions of the image.
+    glare_radius : float, default=0.45
+        Fraction of the image diagonal (> 0).
+    exposure : float, default=1.0
+        Gain (> 0).
+    white_balance : tuple of float, default=(1.0, 1.0, 1.0)
+        Per-channel R, G, B gains (> 0): the colour of the light, e.g. bluish skylight in
+        shade.
+    contrast : float, default=1.0
+        About mid-grey (> 0).
+    gamma : float, default=1.0
+        Display gamma (> 0).
+    noise_sigma : float, default=3.0
+        Sensor noise, grey levels, independent per channel (>= 0).
+    jpeg_quality : int, default=90
+        0 = no compression; otherwise (10-100) the image goes through a JPEG round trip
+        with 4:2:0 chroma subsampling, like CRBD's JPEG files.
 
-    Weeds: ``weed_pressure`` (chance in [0, 1] that a weed cell holds a weed),
-    ``weed_cell`` (m, cell size: one weed per cell at most), ``weed_size`` (maximum weed
-    radius, up to the crop size), ``weed_patchiness`` (0 uniform, 1 weeds only in patches).
-
-    Scene: ``soil_rgb``, ``soil_texture`` (relative amplitude), ``soil_moisture`` (0-1, how
-    much of the soil is darker wet patches), ``residue`` (0-1, cover of straw fragments,
-    yellowish, counted as soil), ``shadow_strength`` (0 none, 1 black), ``shadow_cover``
-    (fraction of the ground in shadow), ``glare`` (0-1, strength of a sun flare),
-    ``glare_pos`` (x, y as fractions of the image), ``glare_radius`` (fraction of the image
-    diagonal), ``exposure`` (gain), ``white_balance`` (per-channel R, G, B gains: the colour
-    of the light, e.g. bluish skylight in shade), ``contrast`` (about mid-grey), ``gamma``,
-    ``noise_sigma`` (sensor noise, grey levels, independent per channel),
-    ``jpeg_quality`` (0 = no compression; otherwise the image goes through a JPEG round trip
-    with 4:2:0 chroma subsampling, like CRBD's JPEG files).
-
-    Vehicle: ``x0``, ``y0`` (m), the camera's position on the ground (across and along the
-    rows); :func:`render_drive` moves it.  The camera and vehicle fields are those of
-    :class:`agbot_lite.vision.camera.CameraPose` (a ``FieldParams`` is a camera pose).
+    Raises
+    ------
+    ValueError
+        A field outside its range (the message names it).
     """
 
     # the camera fields (width ... roll_deg, x0, y0) come from vision.camera.CameraPose
@@ -207,6 +262,27 @@ class FieldFrame:
     ``steady_truth`` (drive frames only) the truth of the same pose without the camera's
     vibration (pitch, roll and height reset to the drive's base values, heading and drift
     kept): where the rows are relative to the vehicle, which a tracker should follow.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    labels : numpy.ndarray
+        ``(H, W)`` uint8 labels.
+    truth : CropRowTruth
+        Crop-row ground truth.
+    params : FieldParams
+        The pose and scene.
+    seed : int, default=0
+        Scene seed.
+    lost : bool, default=False
+        A dropped video frame.
+    ground : numpy.ndarray or None, default=None
+        ``(H, W, 2)`` float32 ground ``(X, Y)``, m (None for lost frames).
+    time : float, default=0.0
+        Seconds since the drive's start.
+    steady_truth : CropRowTruth or None, default=None
+        Drive frames only (see above).
     """
 
     image: np.ndarray
@@ -233,7 +309,21 @@ class FieldFrame:
 @dataclass(frozen=True)
 class DriveSequence:
     """A forward drive: ``frames`` (list of :class:`FieldFrame`), ``fps``, ``speed`` (m/s),
-    ``params`` (the base parameters) and ``lost`` (indices of dropped frames)."""
+    ``params`` (the base parameters) and ``lost`` (indices of dropped frames).
+
+    Parameters
+    ----------
+    frames : list of FieldFrame
+        The frames in order.
+    params : FieldParams
+        The base parameters.
+    fps : float
+        Frames per second.
+    speed : float
+        Vehicle speed, m/s.
+    seed : int
+        Scene seed.
+    """
 
     frames: list[FieldFrame]
     params: FieldParams
@@ -302,7 +392,22 @@ def _value_noise(seed: int, channel: int, x: np.ndarray, y: np.ndarray) -> np.nd
 
 # ----------------------------------------------------------------------------- scene
 def row_centre(params: FieldParams, k: np.ndarray | float, Y: np.ndarray | float) -> np.ndarray:
-    """Lateral position X (m) of crop row ``k`` at forward distance ``Y`` (m)."""
+    """Lateral position X (m) of crop row ``k`` at forward distance ``Y`` (m).
+
+    Parameters
+    ----------
+    params : FieldParams
+        The field.
+    k : numpy.ndarray or float
+        Row index (0 = leftmost; fractional values interpolate).
+    Y : numpy.ndarray or float
+        Forward distance, m (broadcast against ``k``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``X`` in metres, ``broadcast(k, Y).shape``.
+    """
     k = np.asarray(k, float)
     Y = np.asarray(Y, float)
     return (
@@ -508,6 +613,23 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
     two samples that bracket crop row ``k`` the crossing is solved on the ground (exact for
     straight rows, where the row coordinate is linear along the line) and projected back to
     the image.
+
+    Parameters
+    ----------
+    params : FieldParams
+        The pose and field.
+    step : float, default=8.0
+        Sampling step along each image row, pixels.
+
+    Returns
+    -------
+    CropRowTruth
+        The truth, from the first image row that sees three crop rows.
+
+    Raises
+    ------
+    ValueError
+        The pose sees no ground at the bottom, no three rows, or rows leaving the bottom.
     """
     p = params
     H, W = p.height, p.width
@@ -579,6 +701,25 @@ def render_image(
     camera turned inwards, say), so the CRBD-form truth is undefined. Returns ``(image,
     labels, ground)``: (H, W, 3) uint8 RGB, (H, W) uint8 labels and the ground-plane
     coordinates of every pixel, exactly as :func:`render_field` computes them.
+
+    Parameters
+    ----------
+    params : FieldParams
+        The pose and scene.
+    seed : int, default=0
+        Scene seed (non-negative).
+    rng : numpy.random.Generator or None, default=None
+        Generator of the sensor noise; None is ``default_rng([seed, 1])`` (as
+        :func:`render_field`).
+
+    Returns
+    -------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    labels : numpy.ndarray
+        ``(H, W)`` uint8.
+    ground : numpy.ndarray
+        ``(H, W, 2)`` float32 ``(X, Y)`` m, NaN above the horizon.
     """
     seed = _check_seed(seed)
     rng = rng if rng is not None else np.random.default_rng([seed, 1])
@@ -596,19 +737,27 @@ def render_field(
 
     Parameters
     ----------
-    preset:
-        A name in :data:`PRESETS` (default ``"easy"`` when ``params`` is not given).
-    seed:
-        Scene seed: same seed and parameters, same pixels.
-    params:
-        A full :class:`FieldParams` instead of a preset.
-    **overrides:
+    preset : str or None, default=None
+        A name in :data:`PRESETS` (``"easy"`` when neither ``preset`` nor ``params`` is
+        given).
+    seed : int, default=0
+        Scene seed (non-negative): same seed and parameters, same pixels.
+    params : FieldParams or None, default=None
+        A full :class:`FieldParams` instead of a preset (not both).
+    **overrides : Any
         Any :class:`FieldParams` field, replacing the preset's value.
 
     Returns
     -------
     FieldFrame
         ``image`` (H, W, 3) uint8 RGB, ``labels`` (H, W) uint8, ``truth`` (``.crp`` form).
+
+    Raises
+    ------
+    ValueError
+        Both ``preset`` and ``params``, an unknown preset, a bad seed or field value.
+    TypeError
+        An unknown field name, or ``params`` not a :class:`FieldParams`.
     """
     seed = _check_seed(seed)
     p = _resolve(preset, params, overrides)
@@ -644,6 +793,43 @@ def render_drive(
     image and all-soil labels, but its ``truth`` still holds where the rows really were.
 
     Returns a :class:`DriveSequence`; frame ``i`` has ``time = i / fps``.
+
+    Parameters
+    ----------
+    preset : str or None, default=None
+        A name in :data:`PRESETS` (as :func:`render_field`).
+    n_frames : int, default=40
+        Frames (>= 1).
+    seed : int, default=0
+        Scene seed.
+    params : FieldParams or None, default=None
+        Base parameters instead of a preset.
+    fps : float, default=10.0
+        Frames per second (> 0).
+    speed : float, default=1.5
+        m/s (>= 0).
+    vibration_deg : float, default=0.6
+        Standard deviation of the pitch and roll jitter, degrees.
+    bounce_m : float, default=0.01
+        Standard deviation of the height bounce, m.
+    wander_deg : float, default=1.5
+        Bound of the heading's random walk, degrees.
+    drift_m : float, default=0.05
+        Bound of the sideways drift, m.
+    lost_prob : float, default=0.05
+        Chance that a frame (not the first) is lost, in [0, 1).
+    **overrides : Any
+        :class:`FieldParams` fields replacing the base's.
+
+    Returns
+    -------
+    DriveSequence
+        The frames.
+
+    Raises
+    ------
+    ValueError
+        A count, rate or amplitude out of range (or as :func:`render_field`).
     """
     if n_frames < 1:
         raise ValueError(f"n_frames must be >= 1, got {n_frames}")

@@ -52,6 +52,23 @@ def write_field_frames(folder: Path, frames: Iterable[tuple[str, str, int]]) -> 
 
     Each frame gives ``images/<name>.png``, ``gt/<name>.crp`` (exact truth) and
     ``labels/<name>.png``; returns the files written.
+
+    Parameters
+    ----------
+    folder : Path
+        Output folder (sub-folders created).
+    frames : iterable of tuple of (str, str, int)
+        ``(name, preset, seed)`` of every frame.
+
+    Returns
+    -------
+    list of Path
+        Three files per frame.
+
+    Raises
+    ------
+    OSError
+        OpenCV could not write an image.
     """
     folder = Path(folder)
     written: list[Path] = []
@@ -61,7 +78,18 @@ def write_field_frames(folder: Path, frames: Iterable[tuple[str, str, int]]) -> 
 
 
 def make_samples(folder: Path) -> list[Path]:
-    """Write the field sample group into ``folder``; return the files written."""
+    """Write the field sample group into ``folder``; return the files written.
+
+    Parameters
+    ----------
+    folder : Path
+        Output folder.
+
+    Returns
+    -------
+    list of Path
+        Every file written.
+    """
     folder = Path(folder)
     written = write_field_frames(
         folder,

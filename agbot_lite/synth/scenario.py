@@ -61,7 +61,27 @@ STATES = ("ok", "blur", "occluded", "faulty", "lost")
 
 @dataclass(frozen=True)
 class CameraSpec:
-    """One boom camera: lateral mount position (m, + right), heading and photometry."""
+    """One boom camera: lateral mount position (m, + right), heading and photometry.
+
+    Parameters
+    ----------
+    name : str
+        Camera name (``"left"``, ``"centre"``, ``"right"``).
+    lateral : float
+        Mount position across the boom, m, + right.
+    yaw_deg : float
+        Heading, degrees, + right.
+    pitch_deg : float, default=40.0
+        Down from horizontal, degrees.
+    height : float, default=1.2
+        Above the ground, m.
+    exposure : float, default=1.0
+        Gain.
+    white_balance : tuple of float, default=(1.0, 1.0, 1.0)
+        R, G, B gains.
+    noise_sigma : float, default=3.0
+        Sensor noise, grey levels.
+    """
 
     name: str
     lateral: float
@@ -85,25 +105,62 @@ DEFAULT_RIG = (
 class ScenarioConfig:
     """Every knob of the simulated pass.
 
-    ``n_frames`` at ``fps`` and ``speed`` (m/s); ``fault`` one of :data:`FAULTS`;
-    ``weed_gap`` (m, along a section between consecutive weeds, plus jitter);
-    ``weed_radius`` (m, range); ``sections`` lateral bands (m, vehicle coordinates);
-    ``zone`` (near, far) metres ahead of the vehicle where decisions are made;
-    ``blur_bursts`` vibration stretches per 60 frames, ``blur_share`` the chance that a
-    camera's frame in a stretch is blurred, ``blur_length`` the blur in px;
-    ``vibration_deg`` per-frame pitch/roll jitter of each camera on its own mount;
-    ``drift_m`` bounded lateral wander of the vehicle off the row centre (what steering
-    must correct); ``lost_prob`` the chance that a camera drops a frame (black image,
-    state ``lost``); ``image_size``.
+    Parameters
+    ----------
+    n_frames : int, default=60
+        Frames of the pass (>= 1).
+    fault : str, default="faulty"
+        One of :data:`FAULTS`.
+    seed : int, default=0
+        Seed of everything random in the pass.
+    fps : float, default=10.0
+        Frames per second (> 0).
+    speed : float, default=0.8
+        Vehicle speed, m/s (> 0).
+    weed_gap : tuple of float, default=(1.1, 2.4)
+        ``(min, max)`` m along a section between consecutive weeds (uniform jitter).
+    weed_radius : tuple of float, default=(0.08, 0.12)
+        ``(min, max)`` weed radius, m.
+    sections : tuple of tuple of float, default=((-0.75, 0.0), (0.0, 0.75))
+        Nozzle sections: lateral ``(lo, hi)`` bands, m, vehicle coordinates.
+    zone : tuple of float, default=(0.9, 1.7)
+        ``(near, far)`` metres ahead of the vehicle where decisions are made.
+    blur_bursts : int, default=3
+        Vibration stretches per 60 frames (none when ``fault="none"``).
+    blur_share : float, default=0.5
+        Chance that a camera's frame in a stretch is blurred.
+    blur_length : int, default=11
+        The blur, px.
+    vibration_deg : float, default=0.6
+        Per-frame pitch/roll jitter (std, degrees) of each camera on its own mount.
+    drift_m : float, default=0.08
+        Bounded lateral wander of the vehicle off the row centre, m (what steering must
+        correct).
+    lost_prob : float, default=0.05
+        Chance that a camera drops a frame (black image, state ``lost``).
+    shake_deg : tuple of float, default=(0.2, 0.6, 0.8)
+        Shake of the whole boom (thesis §3.5.4/§3.6: an engine and uneven ground make the
+        vehicle vibrate, so the rows jump in the image from frame to frame; see
+        :func:`boom_shake`): (pitch, roll, yaw) standard deviations in degrees of the
+        per-frame jitter shared by all three cameras (each >= 0).
+    sway_m : float, default=0.015
+        Lateral sway of the boom (m, std per frame; the cameras swing, the vehicle does
+        not).
+    bump_prob : float, default=0.05
+        Chance per frame, in [0, 1], that a wheel hits a clod or rut: a jolt of up to
+        ``bump_deg`` degrees (mostly roll and yaw, random signs) that dies out by half each
+        frame.  All shake terms zero give the smooth drive of the first version.
+    bump_deg : float, default=1.5
+        Size of a bump's jolt, degrees (>= 0).
+    image_size : tuple of int, default=(320, 240)
+        ``(width, height)`` of every camera's image, px.
+    rig : tuple of CameraSpec, default=DEFAULT_RIG
+        Exactly three cameras (left, centre, right).
 
-    Shake of the whole boom (thesis §3.5.4/§3.6: an engine and uneven ground make the
-    vehicle vibrate, so the rows jump in the image from frame to frame; see
-    :func:`boom_shake`): ``shake_deg`` (pitch, roll, yaw) standard deviations in degrees
-    of the per-frame jitter shared by all three cameras, ``sway_m`` the lateral sway of
-    the boom (m, std per frame; the cameras swing, the vehicle does not), ``bump_prob``
-    the chance per frame that a wheel hits a clod or rut: a jolt of up to ``bump_deg``
-    degrees (mostly roll and yaw, random signs) that dies out by half each frame.  All zero gives
-    the smooth drive of the first version.
+    Raises
+    ------
+    ValueError
+        A field out of range (the message names it).
     """
 
     n_frames: int = 60
@@ -158,7 +215,21 @@ class ScenarioConfig:
 
 @dataclass(frozen=True)
 class Weed:
-    """A weed at field position (x, y) metres, radius metres, species name."""
+    """A weed at field position (x, y) metres, radius metres, species name.
+
+    Parameters
+    ----------
+    id : int
+        Index in :attr:`Scenario.weeds`.
+    species : str
+        One of :data:`SPECIES`.
+    x, y : float
+        Field position, m.
+    radius : float
+        m.
+    section : int
+        Index of its nozzle section.
+    """
 
     id: int
     species: str
@@ -179,6 +250,29 @@ class CameraView:
     ``occluder`` (H, W) bool, pixels hidden by mud (all False when not occluded);
     ``truth_boxes`` weed id -> visible box (x0, y0, x1, y1) px; ``truth_species`` weed
     id -> species of the weeds in view (what a stand-in classifier may consult).
+
+    Parameters
+    ----------
+    name : str
+        The camera.
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    weed_ids : numpy.ndarray
+        ``(H, W)`` int16.
+    labels : numpy.ndarray
+        ``(H, W)`` uint8 labels.
+    pose : FieldParams
+        Pose this frame (jittered).
+    nominal : FieldParams
+        Calibrated pose.
+    state : str
+        One of :data:`STATES`.
+    occluder : numpy.ndarray
+        ``(H, W)`` bool.
+    truth_boxes : dict of int to tuple of int, default={}
+        Weed id -> ``(x0, y0, x1, y1)`` px.
+    truth_species : dict of int to str, default={}
+        Weed id -> species.
     """
 
     name: str
@@ -204,6 +298,27 @@ class ScenarioFrame:
     true offset without any shake (the calibrated pose moved by ``drift``): where the rows
     would be if the camera did not vibrate, which is what steering must follow;
     ``shake`` this frame's boom shake (pitch, roll, yaw deg, sway m), see :func:`boom_shake`.
+
+    Parameters
+    ----------
+    index : int
+        Frame number.
+    time : float
+        Seconds since the start.
+    x0, y0 : float
+        Vehicle position, m.
+    views : tuple of CameraView
+        Left, centre, right.
+    in_zone : tuple of int
+        One weed id (or -1) per section.
+    row_truth : CropRowTruth
+        Centre camera's truth in its image.
+    drift : float
+        Vehicle's lateral offset, m.
+    steer_truth : CropRowTruth or None, default=None
+        The un-shaken truth (see above).
+    shake : tuple of float, default=(0.0, 0.0, 0.0, 0.0)
+        (pitch, roll, yaw deg, sway m).
     """
 
     index: int
@@ -220,7 +335,21 @@ class ScenarioFrame:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A simulated pass: config, weeds, frames and per-camera states ``(3, n_frames)``."""
+    """A simulated pass: config, weeds, frames and per-camera states ``(3, n_frames)``.
+
+    Parameters
+    ----------
+    config : ScenarioConfig
+        The configuration used.
+    weeds : tuple of Weed
+        Every weed of the pass.
+    frames : tuple of ScenarioFrame
+        The frames.
+    states : numpy.ndarray
+        ``(3, n_frames)`` object array of :data:`STATES` names.
+    sprite_source : str
+        Where the weed sprites came from.
+    """
 
     config: ScenarioConfig
     weeds: tuple[Weed, ...]
@@ -271,6 +400,19 @@ def camera_states(cfg: ScenarioConfig, rng: np.random.Generator) -> np.ndarray:
     boom; within a stretch each camera's frame is motion-blurred with probability
     ``blur_share``, independently (the blur changes from frame to frame).  The faulty
     camera stays faulty and the occluded one occluded during a stretch.
+
+    Parameters
+    ----------
+    cfg : ScenarioConfig
+        The configuration.
+    rng : numpy.random.Generator
+        Draws the vibration stretches (lost frames come from a generator seeded by
+        ``cfg.seed`` alone).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3, n_frames)`` object array of state names.
     """
     n = cfg.n_frames
     states = np.full((3, n), "ok", dtype=object)
@@ -304,6 +446,16 @@ def boom_shake(cfg: ScenarioConfig) -> np.ndarray:
     times :data:`BUMP_AXES` on (pitch, roll, yaw) with random signs, halving every frame
     after (a damped suspension).  Seeded by ``cfg.seed`` alone, from its own generator, so the
     other random streams of the scenario do not depend on it.  Frame 0 is still.
+
+    Parameters
+    ----------
+    cfg : ScenarioConfig
+        The configuration.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_frames, 4)`` float64.
     """
     n = cfg.n_frames
     rng = np.random.default_rng([cfg.seed, 8, 4])
@@ -401,6 +553,25 @@ def simulate(config: ScenarioConfig | None = None, progress=None, **overrides) -
     ``progress`` an optional callable ``progress(i, n)`` called after each frame (e.g. a
     tqdm update).  Keyword overrides replace :class:`ScenarioConfig` fields.
     Cost: three field renders per frame, about 0.15-0.3 s per frame on one core.
+
+    Parameters
+    ----------
+    config : ScenarioConfig or None, default=None
+        The configuration; None is ``ScenarioConfig()``.
+    progress : callable or None, default=None
+        ``progress(i, n)`` after each frame.
+    **overrides
+        :class:`ScenarioConfig` fields replacing ``config``'s.
+
+    Returns
+    -------
+    Scenario
+        Weeds, frames and camera states.
+
+    Raises
+    ------
+    ValueError
+        An override out of range (see :class:`ScenarioConfig`).
     """
     cfg = (config or ScenarioConfig())
     if overrides:

@@ -43,12 +43,22 @@ STREAM_CASES = ("clean", "faulty", "occlusion", "noise")
 class ClassifierStreams:
     """Per-camera class probabilities and the truth.
 
-    Attributes
+    Parameters
     ----------
-    probabilities: ``(cameras, frames, classes)`` softmax outputs, rows sum to 1.
-    truth: ``(frames,)`` index of the true class in ``classes``.
-    disturbed: ``(cameras, frames)`` bool, True where the case corrupted that camera.
-    case: the stream case (one of :data:`STREAM_CASES`).
+    case : str
+        The stream case (one of :data:`STREAM_CASES`).
+    classes : tuple of str
+        The classifier's classes.
+    cameras : tuple of str
+        The camera names.
+    probabilities : numpy.ndarray
+        ``(cameras, frames, classes)`` softmax outputs, rows sum to 1.
+    truth : numpy.ndarray
+        ``(frames,)`` index of the true class in ``classes``.
+    disturbed : numpy.ndarray
+        ``(cameras, frames)`` bool, True where the case corrupted that camera.
+    change_frame : int
+        First frame of the second weed.
     """
 
     case: str
@@ -82,13 +92,32 @@ def three_camera_stream(
 
     Parameters
     ----------
-    case: one of :data:`STREAM_CASES`: ``"clean"``, ``"faulty"``, ``"occlusion"`` or ``"noise"``.
-    n_frames: number of video frames (>= 10).
-    seed: the random seed (same seed, same stream).
-    change_at: fraction of the stream after which the weed is a pigweed, not a ragweed.
-    confidence: logit margin of the class a camera believes in.
-    noise: standard deviation of the per-frame logit noise.
-    flicker: per-frame probability that a camera briefly outputs a random wrong class.
+    case : str, default="faulty"
+        One of :data:`STREAM_CASES`: ``"clean"``, ``"faulty"``, ``"occlusion"`` or
+        ``"noise"``.
+    n_frames : int, default=150
+        Number of video frames (>= 10).
+    seed : int, default=0
+        The random seed (same seed, same stream).
+    change_at : float, default=0.6
+        Fraction of the stream, in (0, 1), after which the weed is a pigweed, not a ragweed.
+    confidence : float, default=3.0
+        Logit margin of the class a camera believes in (>= 0).
+    noise : float, default=0.7
+        Standard deviation of the per-frame logit noise (>= 0).
+    flicker : float, default=0.04
+        Per-frame probability that a camera briefly outputs a random wrong class.
+
+    Returns
+    -------
+    ClassifierStreams
+        Probabilities and truth.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``case``, too few frames, ``change_at`` outside (0, 1), or a negative
+        ``confidence`` or ``noise``.
     """
     if case not in STREAM_CASES:
         raise ValueError(f"unknown stream case {case!r}; choose one of {list(STREAM_CASES)}")

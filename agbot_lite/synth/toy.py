@@ -29,6 +29,31 @@ def render_toy_plants(
 
     Returns ``(image, mask)``: image (height, width, 3) uint8 RGB, mask (height, width)
     bool, True where a plant was drawn.  Same seed, same pixels.
+
+    Parameters
+    ----------
+    height, width : int, default=120, 160
+        Image size, pixels (each >= 8).
+    n_plants : int, default=12
+        Discs drawn (>= 0; they may overlap).
+    radius : tuple of int, default=(4, 11)
+        ``(min, max)`` disc radius, pixels, inclusive.
+    soil_noise : float, default=12.0
+        Standard deviation of the soil grain, grey levels.
+    seed : int, default=0
+        Random seed.
+
+    Returns
+    -------
+    image : numpy.ndarray
+        ``(height, width, 3)`` uint8 RGB.
+    mask : numpy.ndarray
+        ``(height, width)`` bool.
+
+    Raises
+    ------
+    ValueError
+        An image smaller than 8x8 or ``n_plants < 0``.
     """
     if height < 8 or width < 8:
         raise ValueError(f"image must be at least 8x8 pixels, got {height}x{width}")
@@ -57,7 +82,18 @@ def render_toy_plants(
 
 
 def make_samples(folder: Path) -> list[Path]:
-    """Write the toy scene (``toy_plants.png``) and its mask (``toy_plants_mask.png``)."""
+    """Write the toy scene (``toy_plants.png``) and its mask (``toy_plants_mask.png``).
+
+    Parameters
+    ----------
+    folder : Path
+        Output folder (created).
+
+    Returns
+    -------
+    list of Path
+        The two PNG files.
+    """
     folder.mkdir(parents=True, exist_ok=True)
     image, mask = render_toy_plants(seed=0)
     paths = [folder / "toy_plants.png", folder / "toy_plants_mask.png"]

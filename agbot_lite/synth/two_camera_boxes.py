@@ -30,7 +30,19 @@ THESIS_DESIGN = {
 
 @dataclass(frozen=True)
 class SyntheticRig:
-    """``H`` (3x3, left -> right), ``boxes[distance] = (left_box, right_box)``, image size."""
+    """``H`` (3x3, left -> right), ``boxes[distance] = (left_box, right_box)``, image size.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        ``(3, 3)`` left -> right homography (a pure x shift).
+    boxes : dict of str to tuple of numpy.ndarray
+        ``{distance: (left_box, right_box)}``, boxes ``(x0, y0, x1, y1)`` px.
+    image_size : tuple of int
+        ``(width, height)`` px of both images.
+    targets : dict of str to float
+        Target IoU % per distance.
+    """
 
     H: np.ndarray
     boxes: dict[str, tuple[np.ndarray, np.ndarray]]
@@ -46,6 +58,27 @@ def synthetic_rig(
     """Boxes for a weed at each distance of ``design`` (default :data:`THESIS_DESIGN`).
 
     ``box_size`` is (width, height) px, ``shift`` the homography's left-to-right shift, px.
+
+    Parameters
+    ----------
+    box_size : tuple of float, default=(500.0, 350.0)
+        ``(width, height)`` of every box, px (positive).
+    shift : float, default=300.0
+        The homography's left-to-right x shift, px.
+    design : dict of str to tuple of float or None, default=None
+        ``{distance: (target IoU %, right box y centre px, left box y centre px)}``; None
+        is :data:`THESIS_DESIGN`.
+
+    Returns
+    -------
+    SyntheticRig
+        Homography and boxes.
+
+    Raises
+    ------
+    ValueError
+        A non-positive box size, a target IoU outside (0, 100) % or one the vertical offset
+        makes unreachable.
     """
     design = THESIS_DESIGN if design is None else design
     w, h = (float(v) for v in box_size)

@@ -20,7 +20,18 @@ SEED = 0
 
 
 def make_samples(folder: Path) -> list[Path]:
-    """Write ``left.png``, ``right.png`` (BGR, 640x360) and ``truth.json`` (``H``, pattern)."""
+    """Write ``left.png``, ``right.png`` (BGR, 640x360) and ``truth.json`` (``H``, pattern).
+
+    Parameters
+    ----------
+    folder : Path
+        Output folder (created).
+
+    Returns
+    -------
+    list of Path
+        ``left.png``, ``right.png``, ``truth.json``.
+    """
     folder.mkdir(parents=True, exist_ok=True)
     pair = synthetic_two_camera_pair(seed=SEED)
     paths = [folder / "left.png", folder / "right.png", folder / "truth.json"]

@@ -55,6 +55,31 @@ class RenderParams:
     """Ranges the renderer samples from (all uniform); defaults give a varied dataset.
 
     Sizes are fractions of the image side; colours are RGB 0-255.
+
+    Parameters
+    ----------
+    stage : tuple of float, default=(0.0, 1.0)
+        Growth stage range, 0 (two leaves) .. 1 (older).
+    scale : tuple of float, default=(0.75, 1.15)
+        Plant size multiplier range.
+    offset : float, default=0.12
+        Max centre offset, fraction of the side.
+    leaf_green : tuple of float, default=(0.0, 1.0)
+        Leaf colour range, 0 yellowish-light .. 1 dark green.
+    gain : tuple of float, default=(0.7, 1.3)
+        Global illumination gain range.
+    gradient : float, default=0.25
+        Max illumination gradient across the image.
+    shadow : float, default=0.5
+        Probability of a cast shadow.
+    occlusion : float, default=0.3
+        Probability of a debris occluder.
+    corn : float, default=0.0
+        Probability of a corn plant distractor.
+    partial : float, default=0.5
+        Background only: probability of a plant mostly off-view.
+    noise : float, default=4.0
+        Sensor noise sigma, grey levels.
     """
 
     stage: tuple[float, float] = (0.0, 1.0)  #: growth stage 0 (two leaves) .. 1 (older)
@@ -86,6 +111,20 @@ def ragweed_leaf(rng: np.random.Generator, n_lobes: int = 3) -> tuple[list[np.nd
 
     Returns ``(polygons, veins)`` in leaf units: the petiole sits at (0, 0), the leaf
     points along +x with length about 1; veins are (2, 2) segments, one per lobe.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Random generator.
+    n_lobes : int, default=3
+        Lobes (3 or 5 in the renderer).
+
+    Returns
+    -------
+    polygons : list of numpy.ndarray
+        ``n_lobes`` lobe outlines and, last, the palm joining them (``n_lobes + 1``).
+    veins : list of numpy.ndarray
+        ``n_lobes`` segments of shape (2, 2).
     """
     spread = np.deg2rad(rng.uniform(38, 55))
     angles = (np.arange(n_lobes) - (n_lobes - 1) / 2) * spread
@@ -104,7 +143,20 @@ def ragweed_leaf(rng: np.random.Generator, n_lobes: int = 3) -> tuple[list[np.nd
 
 
 def pigweed_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
-    """Ovate-rhombic leaf with an entire, slightly wavy margin and a pinnate vein set."""
+    """Ovate-rhombic leaf with an entire, slightly wavy margin and a pinnate vein set.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Random generator.
+
+    Returns
+    -------
+    polygons : list of numpy.ndarray
+        One ``(K, 2)`` outline, leaf units (petiole at (0, 0), tip near (1, 0)).
+    veins : list of numpy.ndarray
+        ``(2, 2)`` segments: midrib and laterals.
+    """
     n = 40
     t = np.linspace(0.0, 1.0, n)
     widest = rng.uniform(0.35, 0.5)
@@ -122,7 +174,20 @@ def pigweed_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
 
 
 def cocklebur_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
-    """Broadly triangular / heart-shaped leaf, coarsely toothed, often shallowly 3-lobed."""
+    """Broadly triangular / heart-shaped leaf, coarsely toothed, often shallowly 3-lobed.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Random generator.
+
+    Returns
+    -------
+    polygons : list of numpy.ndarray
+        ``(K, 2)`` outlines, leaf units (petiole at (0, 0), pointing along +x).
+    veins : list of numpy.ndarray
+        Vein polylines, leaf units.
+    """
     n = 90
     theta = np.linspace(-np.pi, np.pi, n, endpoint=False)
     # polar outline around a centre at x = 0.45: triangle-ish (3-fold) with a cordate notch
@@ -144,7 +209,20 @@ def cocklebur_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
 
 
 def corn_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
-    """Long strap-shaped grass leaf with a pale midrib (the crop, a distractor)."""
+    """Long strap-shaped grass leaf with a pale midrib (the crop, a distractor).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Random generator.
+
+    Returns
+    -------
+    polygons : list of numpy.ndarray
+        One ``(K, 2)`` outline, leaf units.
+    veins : list of numpy.ndarray
+        The midrib polyline.
+    """
     t = np.linspace(0.0, 1.0, 24)
     w = 0.05 * np.minimum(1.0, 4 * (1 - t)) * rng.uniform(0.8, 1.2)
     bend = rng.uniform(-0.15, 0.15) * t**2
@@ -157,7 +235,17 @@ def corn_leaf(rng: np.random.Generator) -> tuple[list[np.ndarray], list]:
 # ----------------------------------------------------------------------------- plants
 @dataclass(frozen=True)
 class Leaf:
-    """One leaf placed in the image: polygons and veins already in pixel coordinates."""
+    """One leaf placed in the image: polygons and veins already in pixel coordinates.
+
+    Parameters
+    ----------
+    polygons : list of numpy.ndarray
+        ``(K, 2)`` outlines, pixels.
+    veins : list of numpy.ndarray
+        Vein polylines, pixels.
+    rgb : numpy.ndarray
+        ``(3,)`` float leaf colour, 0-255.
+    """
 
     polygons: list
     veins: list
@@ -185,6 +273,31 @@ def plant_leaves(
     ``stage`` 0..1 sets the number of leaves (2 cotyledon-like leaves up to about 8) and
     their sizes; newer (inner) leaves are smaller.  Leaves are returned oldest first, so
     drawing them in order puts young leaves on top, as seen from above.
+
+    Parameters
+    ----------
+    species : str
+        One of :data:`SPECIES`, or ``"corn"``.
+    centre : sequence of float
+        ``(x, y)`` of the plant, pixels.
+    size : float
+        Leaf length of a mature leaf, pixels.
+    stage : float
+        Growth stage, 0..1.
+    rng : numpy.random.Generator
+        Random generator.
+    greenness : float
+        Leaf colour, 0 yellowish-light .. 1 dark green.
+
+    Returns
+    -------
+    list of Leaf
+        Oldest first.
+
+    Raises
+    ------
+    ValueError
+        An unknown species.
     """
     if species not in SPECIES and species != "corn":
         raise ValueError(f"unknown species {species!r}; expected one of {SPECIES + ('corn',)}")
@@ -237,7 +350,20 @@ def _make_leaf(polys, veins, centre, angle, length, base_rgb, rng) -> Leaf:
 
 # ----------------------------------------------------------------------------- soil & scene
 def render_soil(height: int, width: int, rng: np.random.Generator) -> np.ndarray:
-    """Textured soil, float32 RGB (height, width, 3): clods, pebbles and fine grain."""
+    """Textured soil, float32 RGB (height, width, 3): clods, pebbles and fine grain.
+
+    Parameters
+    ----------
+    height, width : int
+        Size, pixels.
+    rng : numpy.random.Generator
+        Random generator.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(height, width, 3)`` float32 RGB, 0-255 scale (not clipped).
+    """
     base = np.array([120, 92, 66], float) * rng.uniform(0.7, 1.2) * rng.uniform(0.94, 1.06, 3)
     coarse = cv2.resize(
         rng.normal(0, 1, (max(2, height // 16), max(2, width // 16))).astype(np.float32),
@@ -267,7 +393,19 @@ def draw_leaves(
     mask: np.ndarray | None = None,
     vein_strength: float = 1.0,
 ) -> None:
-    """Draw leaves (in order) onto a float32 RGB canvas; also fill ``mask`` with 1."""
+    """Draw leaves (in order) onto a float32 RGB canvas; also fill ``mask`` with 1.
+
+    Parameters
+    ----------
+    canvas : numpy.ndarray
+        ``(H, W, 3)`` float32 RGB, drawn in place.
+    leaves : list of Leaf
+        In drawing order.
+    mask : numpy.ndarray or None, default=None
+        ``(H, W)`` uint8, set to 1 under the leaves (in place).
+    vein_strength : float, default=1.0
+        How much lighter the veins are (0: invisible).
+    """
     width = canvas.shape[1]
     for leaf in leaves:
         _fill(canvas, leaf.polygons, leaf.rgb, mask)
@@ -282,7 +420,21 @@ def draw_leaves(
 
 @dataclass(frozen=True)
 class WeedImage:
-    """A rendered image with its ground truth."""
+    """A rendered image with its ground truth.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    mask : numpy.ndarray
+        ``(H, W)`` bool, True on the labelled plant's leaves.
+    label : str
+        Species (or ``"background"``).
+    box : tuple of int or None
+        ``(x0, y0, x1, y1)`` of the plant, pixels; None for background.
+    meta : dict, default={}
+        ``stage``, ``corn``, ``n_leaves``.
+    """
 
     image: np.ndarray  #: (H, W, 3) uint8 RGB
     mask: np.ndarray  #: (H, W) bool, True on the labelled plant's leaves
@@ -339,16 +491,28 @@ def render_weed(
 
     Parameters
     ----------
-    species:
+    species : str
         One of :data:`SPECIES`, or ``"background"`` for soil (possibly with corn) only.
-    size:
+    size : int, default=160
         Image side in pixels (at least 32).
-    seed:
+    seed : int or numpy.random.Generator, default=0
         An integer seed or a NumPy Generator; the same seed gives the same pixels.
-    params:
+    params : RenderParams, default=DEFAULT_PARAMS
         Sampling ranges, see :class:`RenderParams`.
-    stage, corn:
-        Override the growth stage (0..1) or force the corn distractor on/off.
+    stage : float or None, default=None
+        Override the growth stage (0..1); None samples it from ``params.stage``.
+    corn : bool or None, default=None
+        Force the corn distractor on/off; None samples it from ``params.corn``.
+
+    Returns
+    -------
+    WeedImage
+        The image, the plant's mask and box.
+
+    Raises
+    ------
+    ValueError
+        An unknown species or ``size < 32``.
     """
     if species not in SPECIES and species != BACKGROUND:
         raise ValueError(f"unknown species {species!r}; expected one of {SPECIES} or 'background'")
@@ -408,7 +572,24 @@ def render_batch(
     seed: int = 0,
     params: RenderParams = DEFAULT_PARAMS,
 ) -> np.ndarray:
-    """Render one image per label: (N, size, size, 3) uint8.  Deterministic in ``seed``."""
+    """Render one image per label: (N, size, size, 3) uint8.  Deterministic in ``seed``.
+
+    Parameters
+    ----------
+    labels : list of str or tuple of str
+        Species (or ``"background"``) of every image.
+    size : int, default=160
+        Image side, pixels.
+    seed : int, default=0
+        Seed (each image gets its own spawned stream).
+    params : RenderParams, default=DEFAULT_PARAMS
+        Sampling ranges.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, size, size, 3)`` uint8 RGB.
+    """
     seeds = np.random.SeedSequence(seed).spawn(len(labels))
     out = np.empty((len(labels), size, size, 3), np.uint8)
     for k, (label, s) in enumerate(zip(labels, seeds, strict=True)):
@@ -419,7 +600,17 @@ def render_batch(
 # ----------------------------------------------------------------------------- datasets
 @dataclass(frozen=True)
 class WeedDataset:
-    """Images in memory: ``images`` (N, H, W, 3) uint8 RGB, ``labels`` (N,) int."""
+    """Images in memory: ``images`` (N, H, W, 3) uint8 RGB, ``labels`` (N,) int.
+
+    Parameters
+    ----------
+    images : numpy.ndarray
+        ``(N, H, W, 3)`` uint8 RGB.
+    labels : numpy.ndarray
+        ``(N,)`` int64 index into ``class_names``.
+    class_names : tuple of str
+        Class names by index.
+    """
 
     images: np.ndarray
     labels: np.ndarray
@@ -436,7 +627,31 @@ def make_weed_dataset(
     classes: tuple[str, ...] = SPECIES,
     params: RenderParams = DEFAULT_PARAMS,
 ) -> WeedDataset:
-    """Render a balanced (or per-class sized) dataset in memory, classes interleaved."""
+    """Render a balanced (or per-class sized) dataset in memory, classes interleaved.
+
+    Parameters
+    ----------
+    n_per_class : int or tuple of int
+        Images per class (one count, or one per class; each >= 0).
+    size : int, default=160
+        Image side, pixels.
+    seed : int, default=0
+        Seed of the order and the images.
+    classes : tuple of str, default=SPECIES
+        Class names (species or ``"background"``).
+    params : RenderParams, default=DEFAULT_PARAMS
+        Sampling ranges.
+
+    Returns
+    -------
+    WeedDataset
+        Shuffled images and labels.
+
+    Raises
+    ------
+    ValueError
+        Counts that do not match the classes, or negative.
+    """
     counts = (n_per_class,) * len(classes) if isinstance(n_per_class, int) else tuple(n_per_class)
     if len(counts) != len(classes) or min(counts) < 0:
         raise ValueError(f"need one non-negative count per class {classes}, got {counts}")
@@ -448,7 +663,23 @@ def make_weed_dataset(
 
 
 def split_sizes(n_train_per_class: int) -> dict[str, int]:
-    """Per-class split sizes in the ~80/10/10 proportions of table 4.1."""
+    """Per-class split sizes in the ~80/10/10 proportions of table 4.1.
+
+    Parameters
+    ----------
+    n_train_per_class : int
+        Training images per class (>= 1).
+
+    Returns
+    -------
+    dict of str to int
+        ``{"train": n, "val": m, "test": m}``, ``m = max(1, round(n / 8))``.
+
+    Raises
+    ------
+    ValueError
+        ``n_train_per_class < 1``.
+    """
     if n_train_per_class < 1:
         raise ValueError(f"need at least one training image per class, got {n_train_per_class}")
     other = max(1, int(round(n_train_per_class / 8)))
@@ -481,6 +712,30 @@ def write_weed_dataset(
     (disjoint images).  Each PNG appears at once, complete (written beside it, then renamed),
     so two writers filling the same cache folder at the same time (notebooks run in
     parallel by the test suite) never read a half-written image.  Returns ``root``.
+
+    Parameters
+    ----------
+    root : Path or str or None, default=None
+        Output folder; None is a folder in :func:`cache_dir` named after the arguments.
+    n_train_per_class : int, default=200
+        Training images per class (:func:`split_sizes` gives the others).
+    size : int, default=160
+        Image side, pixels.
+    seed : int, default=0
+        Base seed (each split derives its own).
+    classes : tuple of str, default=SPECIES
+        Class names.
+    params : RenderParams, default=DEFAULT_PARAMS
+        Sampling ranges.
+    sizes : dict of str to int or None, default=None
+        ``{split: images per class}`` instead of :func:`split_sizes`.
+    progress : bool, default=False
+        Show a tqdm bar.
+
+    Returns
+    -------
+    Path
+        ``root``.
     """
     sizes = sizes or split_sizes(n_train_per_class)
     key = json.dumps(
@@ -521,7 +776,17 @@ def write_weed_dataset(
 # ----------------------------------------------------------------------------- scenes
 @dataclass(frozen=True)
 class Scene:
-    """A field image with several plants and their boxes (for the detector)."""
+    """A field image with several plants and their boxes (for the detector).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    boxes : numpy.ndarray
+        ``(K, 4)`` float ``(x0, y0, x1, y1)`` pixels.
+    labels : tuple of str
+        Species of each box.
+    """
 
     image: np.ndarray  #: (H, W, 3) uint8 RGB
     boxes: np.ndarray  #: (K, 4) x0, y0, x1, y1 pixels
@@ -542,6 +807,28 @@ def render_scene(
 
     ``plant_size`` is the leaf length of a mature leaf in pixels; ``positions`` (K, 2)
     optionally fixes the plant centres (x, y), otherwise they are spread without overlap.
+
+    Parameters
+    ----------
+    species : tuple of str or list of str, default=("ragweed", "pigweed", "cocklebur")
+        One plant per entry.
+    height, width : int, default=240, 400
+        Image size, pixels.
+    plant_size : float, default=60.0
+        Leaf length of a mature leaf, pixels.
+    seed : int, default=0
+        Random seed.
+    corn : bool, default=True
+        Draw a corn row along the top.
+    positions : numpy.ndarray or None, default=None
+        ``(K, 2)`` plant centres ``(x, y)`` pixels; None spreads them across the image.
+    occluders : int, default=0
+        Debris occluders drawn over the scene.
+
+    Returns
+    -------
+    Scene
+        Image, boxes and labels (a plant with no visible pixel gets no box).
     """
     rng = np.random.default_rng(seed)
     canvas = render_soil(height, width, rng)
@@ -583,7 +870,19 @@ def render_scene(
 
 @dataclass(frozen=True)
 class Sequence:
-    """A video-like sequence: frames, which plants are in view and the scenario of each frame."""
+    """A video-like sequence: frames, which plants are in view and the scenario of each frame.
+
+    Parameters
+    ----------
+    frames : numpy.ndarray
+        ``(T, S, S, 3)`` uint8 RGB.
+    visible : numpy.ndarray
+        ``(T, n_species)`` float, visible leaf-area fraction per species.
+    scenario : numpy.ndarray
+        ``(T,)`` str, the situation of each frame (:data:`SITUATIONS`).
+    class_names : tuple of str
+        Species order of ``visible``.
+    """
 
     frames: np.ndarray  #: (T, S, S, 3) uint8 RGB
     visible: np.ndarray  #: (T, n_species) float, visible leaf-area fraction per species
@@ -603,6 +902,20 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
     3. a cocklebur that drifts out of the view; 4. a ragweed progressively hidden by a
     straw-coloured occluder.  ``visible[t, k]`` is the fraction of frame ``t`` covered by
     species ``k`` (ground truth for the evidence chapter).
+
+    Parameters
+    ----------
+    frames_per_scenario : int, default=15
+        Frames per situation.
+    size : int, default=160
+        Frame side, pixels.
+    seed : int, default=0
+        Random seed.
+
+    Returns
+    -------
+    Sequence
+        ``4 * frames_per_scenario`` frames.
     """
     rng = np.random.default_rng(seed)
     T = frames_per_scenario
@@ -662,6 +975,16 @@ def make_samples(folder: Path) -> list[Path]:
     ``python -m agbot_lite make-samples`` adds ``sequence_probs.csv``, the per-frame class
     probabilities of a small trained classifier (:mod:`agbot_lite.samples`; a generator
     runs no classifier).
+
+    Parameters
+    ----------
+    folder : Path
+        Output folder (created).
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -701,6 +1024,26 @@ def scene_windows(
     ``negatives_per_scene`` random windows overlapping no plant by more than 0.15 IoU
     are labelled ``"background"``.  All windows are resized to ``window`` pixels.
     Classes: :data:`SPECIES` + ``("background",)``.
+
+    Parameters
+    ----------
+    n_scenes : int
+        Scenes rendered.
+    window : int, default=96
+        Output window side, pixels.
+    seed : int, default=0
+        Random seed.
+    plant_size : float, default=36.0
+        Leaf length of a mature leaf, pixels (:func:`render_scene`).
+    negatives_per_scene : int, default=1
+        Background windows per scene (fewer when none is found in 50 tries each).
+    height, width : int, default=240, 400
+        Scene size, pixels.
+
+    Returns
+    -------
+    WeedDataset
+        ``(N, window, window, 3)`` windows, classes :data:`SPECIES` + ``("background",)``.
     """
     rng = np.random.default_rng(seed)
     classes = SPECIES + (BACKGROUND,)
