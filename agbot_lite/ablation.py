@@ -39,7 +39,19 @@ from agbot_lite.thesis import CAMERAS, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
 
 @dataclass(frozen=True)
 class RowMeasures:
-    """Row-stage errors: px at the reference row, steering offset in metres."""
+    """Row-stage errors: px at the reference row, steering offset in metres.
+
+    Parameters
+    ----------
+    raw_px, tracked_px : float
+        Mean absolute column error at the reference row, px (raw CAROLIF, tracked).
+    steering_raw_m, steering_m : float
+        Mean absolute steering offset error, m (raw, tracked).
+    drift_std_m : float
+        Standard deviation of the vehicle's true drift, m.
+    detected_share : float
+        Share of frames with a detected centre row.
+    """
 
     raw_px: float
     tracked_px: float
@@ -51,7 +63,21 @@ class RowMeasures:
 
 @dataclass(frozen=True)
 class ConfigMeasures:
-    """One fusion configuration's scores (fractions in [0, 1])."""
+    """One fusion configuration's scores (fractions in [0, 1]).
+
+    Parameters
+    ----------
+    config : str
+        One of :data:`~agbot_lite.pipeline.CONFIGS`.
+    species_accuracy : float
+        Share of weed pairs decided right (no decision = wrong).
+    decided_accuracy : float
+        The same among decided weed pairs (NaN: none decided).
+    spray_accuracy : float
+        Share of all pairs with the right action.
+    herbicide_use : float
+        Share of pairs sprayed.
+    """
 
     config: str
     species_accuracy: float
@@ -62,7 +88,29 @@ class ConfigMeasures:
 
 @dataclass(frozen=True)
 class Measures:
-    """All measures of one run."""
+    """All measures of one run.
+
+    Parameters
+    ----------
+    fault : str
+        The scenario's fault.
+    n_frames : int
+        Frames of the run.
+    weed_pairs : int
+        (frame, section) pairs with a weed.
+    pairs : int
+        All (frame, section) pairs.
+    rows : RowMeasures
+        Row-stage errors.
+    detection : dict of str to dict of str to float
+        Per camera, ``precision`` and ``recall``.
+    configs : dict of str to ConfigMeasures
+        Per fusion configuration.
+    ideal_herbicide_use : float
+        Share of pairs with a weed.
+    fault_frames : dict of str to int, default={}
+        Frames in the fault's state, per disturbed camera.
+    """
 
     fault: str
     n_frames: int
@@ -87,7 +135,18 @@ def _nanmean_abs(x) -> float:
 
 
 def measure(run: PipelineRun) -> Measures:
-    """Score ``run`` against its scenario's truth (see the module docstring)."""
+    """Score ``run`` against its scenario's truth (see the module docstring).
+
+    Parameters
+    ----------
+    run : PipelineRun
+        A pipeline run.
+
+    Returns
+    -------
+    Measures
+        Every measure of the run.
+    """
     truth = run.truth()
     has = truth >= 0
     rows = [f.rows for f in run.frames]
@@ -151,7 +210,19 @@ ABLATION_ROWS = (
 
 @dataclass(frozen=True)
 class Ablation:
-    """Measures for each scenario (fault) and the table built from them."""
+    """Measures for each scenario (fault) and the table built from them.
+
+    Parameters
+    ----------
+    measures : dict of str to Measures
+        Per fault.
+    ts : int
+        Time-fusion window, frames.
+    classifier : str
+        The classifier's name.
+    sprite_source : str
+        Where the weed sprites came from.
+    """
 
     measures: dict[str, Measures]
     ts: int
@@ -219,7 +290,32 @@ def run_scenario(fault: str, n_frames: int, seed: int = 0, ts: int = 4, progress
                  classifier=None, **config) -> tuple[PipelineRun, Measures]:
     """Simulate one pass and run the pipeline on it; returns (run, measures).
 
-    ``classifier`` as :class:`~agbot_lite.pipeline.Pipeline` (default the stand-in)."""
+    ``classifier`` as :class:`~agbot_lite.pipeline.Pipeline` (default the stand-in).
+
+    Parameters
+    ----------
+    fault : str
+        One of :data:`~agbot_lite.synth.scenario.FAULTS`.
+    n_frames : int
+        Frames of the pass.
+    seed : int, default=0
+        Seed of the scenario and of the pipeline.
+    ts : int, default=4
+        Time-fusion window, frames.
+    progress : callable or None, default=None
+        ``progress(i, n)`` after each simulated frame.
+    classifier : object or None, default=None
+        As :class:`~agbot_lite.pipeline.Pipeline`.
+    **config
+        Other :class:`~agbot_lite.synth.scenario.ScenarioConfig` fields.
+
+    Returns
+    -------
+    run : PipelineRun
+        The pipeline's results.
+    measures : Measures
+        Their scores.
+    """
     scenario = simulate(ScenarioConfig(n_frames=n_frames, fault=fault, seed=seed, **config),
                         progress=progress)
     run = Pipeline(ts=ts, seed=seed, classifier=classifier).run(scenario)
@@ -228,7 +324,30 @@ def run_scenario(fault: str, n_frames: int, seed: int = 0, ts: int = 4, progress
 
 def ablation(faults=("faulty", "none"), n_frames: int = 60, seed: int = 0, ts: int = 4,
              progress=None, classifier=None) -> tuple[Ablation, dict[str, PipelineRun]]:
-    """Run the scenario for each fault and tabulate every configuration."""
+    """Run the scenario for each fault and tabulate every configuration.
+
+    Parameters
+    ----------
+    faults : iterable of str, default=("faulty", "none")
+        One scenario per fault (at least one).
+    n_frames : int, default=60
+        Frames per scenario.
+    seed : int, default=0
+        Seed of every scenario.
+    ts : int, default=4
+        Time-fusion window, frames.
+    progress : callable or None, default=None
+        ``progress(i, n)`` after each simulated frame.
+    classifier : object or None, default=None
+        As :class:`~agbot_lite.pipeline.Pipeline`.
+
+    Returns
+    -------
+    table : Ablation
+        The measures and the table.
+    runs : dict of str to PipelineRun
+        Per fault.
+    """
     measures, runs = {}, {}
     for fault in faults:
         run, m = run_scenario(fault, n_frames, seed, ts, progress=progress,
@@ -249,7 +368,20 @@ def stream_masses(
     precision: dict[str, float] | Sequence[float] | None = None,
     recall: dict[str, float] | Sequence[float] | None = None,
 ) -> np.ndarray:
-    """Mass vectors ``(cameras, frames, 2**M)`` by eq. 6.29-6.30 (default: table 6.8)."""
+    """Mass vectors ``(cameras, frames, 2**M)`` by eq. 6.29-6.30 (default: table 6.8).
+
+    Parameters
+    ----------
+    streams : ClassifierStreams
+        The streams.
+    precision, recall : dict of str to float, sequence of float or None, default=None
+        Per class (None = table 6.8).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(cameras, frames, 2**M)`` float64.
+    """
     precision = TABLE_6_8_PRECISION if precision is None else precision
     recall = TABLE_6_8_RECALL if recall is None else recall
     return bpa_arrays(streams.probabilities, Frame(streams.classes), precision, recall)
@@ -259,7 +391,19 @@ def stream_masses(
 class StreamEvaluation:
     """Fraction of frames whose decision is correct, per method and window length.
 
-    ``case`` the stream case (:data:`agbot_lite.synth.streams.STREAM_CASES`)."""
+    ``case`` the stream case (:data:`agbot_lite.synth.streams.STREAM_CASES`).
+
+    Parameters
+    ----------
+    case : str
+        The stream case.
+    raw : dict of str to float
+        Accuracy of each camera alone.
+    fused : dict of tuple of (str, int) to float
+        Accuracy per ``(method, ts)``.
+    decisions : dict of tuple of (str, int) to numpy.ndarray
+        ``(frames,)`` class index per ``(method, ts)``.
+    """
 
     case: str
     raw: dict[str, float]
@@ -286,6 +430,22 @@ def evaluate_streams(
     Fusion is space-time (fig. 6.9): time fusion per camera over ``ts`` frames with the
     method, then space fusion of the three cameras with the same method.  The decision is
     the class of largest pignistic probability.
+
+    Parameters
+    ----------
+    streams : ClassifierStreams
+        The streams.
+    ts_values : sequence of int, default=(1, 3, 5, 10)
+        Time windows, frames.
+    methods : sequence of str, default=("dempster", "murphy", "proposed")
+        Fusion methods (:data:`~agbot_lite.evidence.fusion.METHODS`).
+    masses : numpy.ndarray or None, default=None
+        ``(cameras, frames, 2**M)`` mass vectors; None is :func:`stream_masses` (table 6.8).
+
+    Returns
+    -------
+    StreamEvaluation
+        Accuracies and decisions.
     """
     frame = Frame(streams.classes)
     x = stream_masses(streams) if masses is None else masses

@@ -110,7 +110,25 @@ class ThesisConfusionClassifier:
 
 
 def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.ndarray:
-    """The box (x0, y0, x1, y1) grown by ``margin`` of its size, clipped to the image."""
+    """The box (x0, y0, x1, y1) grown by ``margin`` of its size, clipped to the image.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W[, C])``.
+    box : sequence of float
+        ``(x0, y0, x1, y1)`` px.
+    margin : float, default=0.3
+        Growth per side as a fraction of the box's width/height (at least 2 px).
+    min_side : int, default=8
+        A crop narrower or lower than this is replaced by the window of half-side
+        ``min_side`` around its centre (clipped to the image).
+
+    Returns
+    -------
+    numpy.ndarray
+        A contiguous copy of the cut.
+    """
     H, W = image.shape[:2]
     x0, y0, x1, y1 = (float(v) for v in box)
     mx = max(2.0, margin * (x1 - x0))
@@ -127,7 +145,24 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
 def training_crops(scenario: Scenario, min_area: int = 60,
                    stride: int = 1) -> tuple[list[np.ndarray], np.ndarray]:
     """Crops of every visible weed in every healthy view (every ``stride``-th frame), and
-    their species indices."""
+    their species indices.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A simulated pass.
+    min_area : int, default=60
+        Smallest visible weed box, px².
+    stride : int, default=1
+        Use every ``stride``-th frame.
+
+    Returns
+    -------
+    crops : list of numpy.ndarray
+        :func:`crop` of every box.
+    labels : numpy.ndarray
+        ``(N,)`` species indices.
+    """
     crops, labels = [], []
     for fr in scenario.frames[::stride]:
         for view in fr.views:
@@ -156,15 +191,23 @@ class SceneCNNClassifier:
 
     Parameters
     ----------
-    train_frames, train_seed, n_drives:
-        The training drives (fault-free, seeds ``train_seed ..``, weeds twice as dense as
-        the default scenario) to cut crops from, every second frame.
-    epochs:
+    train_frames : int, default=40
+        Frames of each training drive.
+    train_seed : int, default=101
+        Seed of the first drive (the others ``train_seed + 1 ..``); also the classifier's
+        seed.
+    n_drives : int, default=4
+        Training drives (fault-free, weeds twice as dense as the default scenario), cropped
+        every second frame.
+    epochs : int, default=40
         Head training epochs (early stopping on a validation split).
-    fault_rate:
+    fault_rate : float, default=0.9
         Probability that a faulty camera's output is swapped to the look-alike species.
-    cache:
-        Folder for the trained head (default ``synth.weeds.cache_dir()``); None = no cache.
+    cache : str or Path or None, default="default"
+        Folder for the trained head; ``"default"`` is ``synth.weeds.cache_dir() / "pipeline"``,
+        None = no cache.
+    progress : bool, default=False
+        Show training progress bars.
     """
 
     name = "EfficientNet-Lite0 transfer head on scenario crops"

@@ -86,7 +86,20 @@ CONFIGS = (
 # ----------------------------------------------------------------------------- boxes
 def map_box(box, H: np.ndarray) -> tuple[float, float, float, float]:
     """Bounding box of a box's four corners mapped by homography ``H`` (3x3):
-    :func:`agbot_lite.vision.boxes.warp_box` as a tuple."""
+    :func:`agbot_lite.vision.boxes.warp_box` as a tuple.
+
+    Parameters
+    ----------
+    box : array-like
+        ``(x0, y0, x1, y1)`` px in the source image.
+    H : numpy.ndarray
+        ``(3, 3)`` homography, source -> target pixels.
+
+    Returns
+    -------
+    tuple of float
+        ``(x0, y0, x1, y1)`` px in the target image.
+    """
     return tuple(float(v) for v in warp_box(box, H))
 
 
@@ -95,6 +108,18 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
 
     Four ground points spanning the decision zone are projected into both cameras and the
     four-point homography of eq. 3.6 is solved (:func:`homography_from_4_points`).
+
+    Parameters
+    ----------
+    src_pose, dst_pose : Pose
+        Calibrated poses of the two cameras.
+    zone : tuple of float
+        ``(near, far)`` metres ahead of ``dst_pose``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3, 3)``, ``src`` image pixels -> ``dst`` image pixels.
     """
 
     X = np.array([-0.6, 0.6, 0.6, -0.6])
@@ -174,6 +199,23 @@ class RowEstimate:
     steering error), ``raw_offset_m`` the same from the raw detection (the last one held
     when a frame has none), ``truth_m`` the
     vehicle's true offset.
+
+    Parameters
+    ----------
+    rows : tuple
+        The detected rows (``x_at(y)``).
+    y_ref : int
+        Reference image row, px.
+    measured_px, tracked_px, truth_px : float
+        Centre-row columns minus the image centre, px.
+    offset_m : float
+        Tracked vehicle offset, m (0 when unknown).
+    truth_m : float
+        True vehicle offset, m.
+    ms : float
+        Row detection time, ms.
+    raw_offset_m : float, default=nan
+        Offset from the raw (held) detection, m.
     """
 
     rows: tuple
@@ -190,7 +232,23 @@ class RowEstimate:
 @dataclass(frozen=True)
 class WeedDetection:
     """One weed box in one camera: box px, ground position (m, vehicle frame), section
-    (-1 = outside every section or the zone), class probabilities, fuzzy confidence 0-100."""
+    (-1 = outside every section or the zone), class probabilities, fuzzy confidence 0-100.
+
+    Parameters
+    ----------
+    camera : str
+        Camera name.
+    box : tuple of float
+        ``(x0, y0, x1, y1)`` px.
+    ground : tuple of float
+        ``(X, Y)`` m, vehicle frame.
+    section : int
+        Nozzle section, -1 outside.
+    probabilities : numpy.ndarray
+        ``(3,)`` class probabilities (species order).
+    confidence : float, default=nan
+        Fuzzy confidence, 0-100 (NaN: not computed, outside the zone).
+    """
 
     camera: str
     box: tuple[float, float, float, float]
@@ -210,6 +268,29 @@ class FrameResult:
     (no weed seen); ``fused[config][s]`` the fused mass function (or None);
     ``spray[s]`` the herbicide (None = closed) of the main configuration; ``truth[s]`` the
     species index in the zone (-1 none); ``timings`` milliseconds per stage.
+
+    Parameters
+    ----------
+    index : int
+        Frame number.
+    rows : RowEstimate
+        Row stage.
+    detections : tuple of tuple of WeedDetection
+        Per camera.
+    evidence : tuple of tuple of (MassFunction or None)
+        Per camera and section.
+    timed : tuple of tuple of (MassFunction or None)
+        Per camera and section.
+    fused : dict of str to tuple of (MassFunction or None)
+        Per configuration and section.
+    decisions : dict of str to tuple of int
+        Per configuration and section.
+    spray : tuple of (str or None)
+        Per section.
+    truth : tuple of int
+        Per section.
+    timings : dict of str to float, default={}
+        Per stage, ms.
     """
 
     index: int
@@ -226,7 +307,23 @@ class FrameResult:
 
 @dataclass(frozen=True)
 class PipelineRun:
-    """A scenario run: per-frame results plus the settings used."""
+    """A scenario run: per-frame results plus the settings used.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The simulated pass.
+    frames : tuple of FrameResult
+        One per frame.
+    ts : int
+        Time-fusion window, frames.
+    classifier : str
+        The classifier's name.
+    main : str
+        The configuration that drove the sprayer.
+    settings : dict, default={}
+        Settings recorded with the run.
+    """
 
     scenario: Scenario
     frames: tuple[FrameResult, ...]
@@ -245,7 +342,18 @@ class PipelineRun:
 
 # ----------------------------------------------------------------------------- pipeline
 def default_row_detector(boundary_points: np.ndarray):
-    """CAROLIF with the simulated boom's settings, on the calibrated boundary points."""
+    """CAROLIF with the simulated boom's settings, on the calibrated boundary points.
+
+    Parameters
+    ----------
+    boundary_points : numpy.ndarray
+        ``(4, 2)`` top-view boundary points px (TL, TR, BR, BL).
+
+    Returns
+    -------
+    Carolif
+        The detector.
+    """
     from agbot_lite.rows.carolif import Carolif
 
     return Carolif(boundary_points=boundary_points, top_view_size=(160, 120),
@@ -612,6 +720,22 @@ def reference_truth(scenario: Scenario, fr, rows: RowEstimate
     the shake: the camera at its calibrated pose moved by the vehicle's true offset
     (:attr:`ScenarioFrame.steer_truth`; a tracker should smooth the jitter away, not follow
     it); the species truth is the weed species in each section's zone (-1 none).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The simulated pass.
+    fr : ScenarioFrame
+        The frame.
+    rows : RowEstimate
+        The row stage's estimate of that frame.
+
+    Returns
+    -------
+    rows : RowEstimate
+        ``rows`` with ``truth_px`` and ``truth_m`` filled in.
+    species : tuple of int
+        Species index per section (-1 none).
     """
     steady = fr.row_truth if fr.steer_truth is None else fr.steer_truth
     truth_px = float(steady.offset[rows.y_ref - steady.first_row])

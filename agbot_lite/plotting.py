@@ -16,7 +16,13 @@ FIGSIZE = (7.0, 3.2)
 
 
 def set_style(dpi: int = 80) -> None:
-    """Apply the toolkit's figure style (modest size, readable fonts, no top/right spines)."""
+    """Apply the toolkit's figure style (modest size, readable fonts, no top/right spines).
+
+    Parameters
+    ----------
+    dpi : int, default=80
+        Figure and savefig resolution, dots per inch.
+    """
     mpl.rcParams.update(
         {
             "figure.figsize": FIGSIZE,
@@ -46,6 +52,30 @@ def show_images(
 
     ``images`` are HxW (drawn with ``cmap``) or HxWx3 RGB arrays; ``size`` is the height
     of one panel in inches.
+
+    Parameters
+    ----------
+    images : sequence of numpy.ndarray
+        At least one image, ``(H, W)`` or ``(H, W, 3)`` RGB (the first one's aspect sets the
+        panel shape).
+    titles : sequence of str or None, default=None
+        One title per image.
+    cmap : str, default="gray"
+        Colour map of the single-channel images.
+    ncols : int or None, default=None
+        Panels per row; None puts all in one row.
+    size : float, default=2.4
+        Height of one panel, inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ValueError
+        No image, or a title count that differs from the image count.
     """
     import matplotlib.pyplot as plt
 

@@ -38,7 +38,23 @@ DEFAULT_TOL = 1e-3
 
 @dataclass(frozen=True)
 class Row:
-    """One line of the report."""
+    """One line of the report.
+
+    Parameters
+    ----------
+    section : str
+        Chapter heading the row belongs to.
+    item : str
+        What is compared.
+    printed : str
+        The printed value, formatted.
+    computed : str
+        The computed value, formatted.
+    status : str
+        One of the statuses of the module docstring.
+    reason : str, default=""
+        Tolerance, slip or why the row is only reported.
+    """
 
     section: str
     item: str
@@ -78,7 +94,32 @@ def _close(a, b, tol: float) -> bool:
 
 def compare(section: str, item: str, computed, printed, tol: float = DEFAULT_TOL,
             verified=None, slip: str = "") -> Row:
-    """A row: ``matched`` / ``matched verified`` (with the slip) / ``MISMATCH``."""
+    """A row: ``matched`` / ``matched verified`` (with the slip) / ``documented slip`` /
+    ``MISMATCH``.
+
+    Parameters
+    ----------
+    section : str
+        Chapter heading.
+    item : str
+        What is compared.
+    computed : object
+        Number, sequence, array or dict of numbers.
+    printed : object or None
+        The printed value (same structure), None when unknown.
+    tol : float, default=DEFAULT_TOL
+        Absolute tolerance (:data:`DEFAULT_TOL` is 1e-3).
+    verified : object or None, default=None
+        The independently verified value, when the print is known to be wrong.
+    slip : str, default=""
+        Why the print is wrong.
+
+    Returns
+    -------
+    Row
+        ``matched``, ``matched verified``, ``documented slip`` (a ``slip`` without a
+        ``verified`` value) or ``MISMATCH``.
+    """
     if printed is not None and _close(computed, printed, tol):
         return Row(section, item, _fmt(printed), _fmt(computed), "matched", f"tol {tol:g}")
     if verified is not None and _close(computed, verified, tol):
@@ -109,6 +150,18 @@ class _Values:
 
 # ----------------------------------------------------------------------------- chapter 6
 def rows_evidence(v: _Values) -> list[Row]:
+    """Chapter 6 rows: the worked examples of the evidence chapter, recomputed.
+
+    Parameters
+    ----------
+    v : _Values
+        Printed/verified values and tolerances.
+
+    Returns
+    -------
+    list of Row
+        One per compared number.
+    """
     from agbot_lite.evidence import (
         MassFunction,
         bpa_from_classifier,
@@ -224,6 +277,18 @@ def rows_evidence(v: _Values) -> list[Row]:
 
 # ----------------------------------------------------------------------------- chapter 5
 def rows_quality(v: _Values) -> list[Row]:
+    """Chapter 5 rows: the GREEN weights, eq. 5.10 thresholds and CLAHE settings.
+
+    Parameters
+    ----------
+    v : _Values
+        Printed/verified values and tolerances.
+
+    Returns
+    -------
+    list of Row
+        One per compared number.
+    """
     from agbot_lite.vision.quality import (
         ChannelStats,
         QualityThresholds,
@@ -262,6 +327,23 @@ def rows_quality(v: _Values) -> list[Row]:
 
 # ----------------------------------------------------------------------------- chapter 3
 def rows_crop_rows(v: _Values, shared: Path | None, work: Path) -> list[Row]:
+    """Chapter 3 rows: crop-row detection on crbd-dev (when present) and on synthetic frames.
+
+    Parameters
+    ----------
+    v : _Values
+        Printed/verified values and tolerances.
+    shared : Path or None
+        The reference-data folder; None (or no crbd-dev in it): the embedded sample frames,
+        or synthetic frames rendered into ``work``, replace crbd-dev.
+    work : Path
+        Scratch folder for synthetic frames.
+
+    Returns
+    -------
+    list of Row
+        One per compared number.
+    """
     from agbot_lite.rows.benchmark import evaluate_folder, summarize
 
     sec = "ch. 3 crop rows"
@@ -347,6 +429,18 @@ def _table_3_4(sec: str, j: dict, n_frames: int = 12) -> list[Row]:
 
 # ----------------------------------------------------------------------------- chapter 4
 def rows_weeds(v: _Values) -> list[Row]:
+    """Chapter 4 rows: inference times of the two networks (accuracy is only reported).
+
+    Parameters
+    ----------
+    v : _Values
+        Printed/verified values and tolerances.
+
+    Returns
+    -------
+    list of Row
+        One per compared number.
+    """
     sec = "ch. 4 weeds"
     try:
         from agbot_lite.weeds import models  # noqa: F401
@@ -374,6 +468,20 @@ def rows_weeds(v: _Values) -> list[Row]:
 
 # ----------------------------------------------------------------------------- chapter 7
 def rows_fuzzy(v: _Values, shared: Path | None) -> list[Row]:
+    """Chapter 7 rows: the two-camera homography and the fuzzy confidence scores.
+
+    Parameters
+    ----------
+    v : _Values
+        Printed/verified values and tolerances.
+    shared : Path or None
+        The reference-data folder (None: the rig's table 7.1 rows are skipped).
+
+    Returns
+    -------
+    list of Row
+        One per compared number.
+    """
     sec = "ch. 7 two cameras"
     out = []
     j = v.j or {}
@@ -456,6 +564,24 @@ def reproduce(shared: Path | None = None, work: Path | None = None,
 
     ``shared`` the reference-data folder (None = not available); ``work`` a scratch folder
     (synthetic frames); ``only`` restricts to some of ``("ch3", "ch4", "ch5", "ch6", "ch7")``.
+
+    Parameters
+    ----------
+    shared : Path or None, default=None
+        The reference-data folder (None = not available).
+    work : Path or None, default=None
+        Scratch folder for synthetic frames; None uses a temporary one.
+    only : tuple of str or None, default=None
+        Chapters to run, some of ``("ch3", "ch4", "ch5", "ch6", "ch7")``; None runs all.
+    progress : callable or None, default=None
+        ``progress(key)`` after each chapter.
+
+    Returns
+    -------
+    rows : list of Row
+        Every row.
+    info : dict
+        ``values`` (the source of the printed values), ``shared``, ``seconds`` per chapter.
     """
     import tempfile
 
@@ -519,7 +645,18 @@ def _check_quoted(j: dict) -> Row:
 
 
 def format_rows(rows: list[Row]) -> str:
-    """A plain-text table, one line per row."""
+    """A plain-text table, one line per row.
+
+    Parameters
+    ----------
+    rows : list of Row
+        At least one row.
+
+    Returns
+    -------
+    str
+        Sections as headings, one line per row.
+    """
     w_item = max(len(r.item) for r in rows)
     lines = []
     current = None
@@ -533,6 +670,18 @@ def format_rows(rows: list[Row]) -> str:
 
 
 def status_counts(rows: list[Row]) -> dict[str, int]:
+    """How many rows have each status.
+
+    Parameters
+    ----------
+    rows : list of Row
+        The rows.
+
+    Returns
+    -------
+    dict of str to int
+        ``{status: count}``.
+    """
     out: dict[str, int] = {}
     for r in rows:
         out[r.status] = out.get(r.status, 0) + 1
@@ -540,6 +689,20 @@ def status_counts(rows: list[Row]) -> dict[str, int]:
 
 
 def rows_to_json(rows: list[Row], info: dict) -> dict:
+    """The report as JSON-ready data.
+
+    Parameters
+    ----------
+    rows : list of Row
+        The rows.
+    info : dict
+        As returned by :func:`reproduce`.
+
+    Returns
+    -------
+    dict
+        ``info``, ``counts`` (:func:`status_counts`) and ``rows`` (dicts).
+    """
     return dict(info=info, counts=status_counts(rows), rows=[asdict(r) for r in rows])
 
 

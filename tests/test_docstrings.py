@@ -70,6 +70,11 @@ MODULES: list[str] = [
     "agbot_lite.synth.two_camera_boxes",
     "agbot_lite.synth.two_camera_samples",
     "agbot_lite.synth.weeds",
+    "agbot_lite.ablation",
+    "agbot_lite.classifiers",
+    "agbot_lite.pipeline",
+    "agbot_lite.plotting",
+    "agbot_lite.reproduce",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"
