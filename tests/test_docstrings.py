@@ -75,6 +75,19 @@ MODULES: list[str] = [
     "agbot_lite.pipeline",
     "agbot_lite.plotting",
     "agbot_lite.reproduce",
+    "agbot_lite.commands.build_site",
+    "agbot_lite.commands.classify",
+    "agbot_lite.commands.common",
+    "agbot_lite.commands.crbd_eval",
+    "agbot_lite.commands.demo",
+    "agbot_lite.commands.execute_notebooks",
+    "agbot_lite.commands.info",
+    "agbot_lite.commands.make_samples",
+    "agbot_lite.commands.reproduce",
+    "agbot_lite.commands.student_copy",
+    "agbot_lite.commands.two_camera",
+    "agbot_lite.commands.weeds_eval",
+    "agbot_lite.commands.weeds_train",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

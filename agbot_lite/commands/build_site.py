@@ -118,6 +118,18 @@ def build_site(
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``build-site`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     start = time.perf_counter()
     out = build_site(args.out, with_solutions=args.with_solutions)
     print(
@@ -127,6 +139,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``build-site`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "build-site",
         help="build the course as a static HTML site (docs + stored notebooks), offline",

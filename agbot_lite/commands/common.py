@@ -24,7 +24,18 @@ class CommandError(RuntimeError):
 
 
 def integer(minimum: int | None = None, maximum: int | None = None) -> Callable[[str], int]:
-    """An argparse ``type`` accepting integers in ``[minimum, maximum]`` (None: unbounded)."""
+    """An argparse ``type`` accepting integers in ``[minimum, maximum]`` (None: unbounded).
+
+    Parameters
+    ----------
+    minimum, maximum : int or None, default=None
+        Inclusive bounds; None leaves that side open.
+
+    Returns
+    -------
+    callable
+        ``str -> int``, raising ``argparse.ArgumentTypeError`` for bad text.
+    """
 
     def parse(text: str) -> int:
         try:
@@ -47,6 +58,18 @@ def real(
 
     ``exclusive_minimum`` makes the lower bound strict (``> minimum``).  ``nan`` and ``inf``
     are always refused: no option of the toolkit means anything with them.
+
+    Parameters
+    ----------
+    minimum, maximum : float or None, default=None
+        Bounds (``maximum`` inclusive); None leaves that side open.
+    exclusive_minimum : bool, default=False
+        Make the lower bound strict.
+
+    Returns
+    -------
+    callable
+        ``str -> float``, raising ``argparse.ArgumentTypeError`` for bad text.
     """
 
     def parse(text: str) -> float:
@@ -98,6 +121,31 @@ def check_out_dir(
     ``results`` are the file names the command will write there: when one already exists
     and ``overwrite`` is False, a ``FileExistsError`` names it (nothing is replaced without
     ``--overwrite``).  Errors name ``option``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output folder (created with its parents).
+    option : str, default="--out"
+        The option named in the errors.
+    results : iterable of str, default=()
+        File names the command will write into the folder.
+    overwrite : bool, default=False
+        Allow replacing existing ``results``.
+
+    Returns
+    -------
+    Path
+        The folder.
+
+    Raises
+    ------
+    NotADirectoryError
+        ``path`` or a parent is a file.
+    FileExistsError
+        A result file exists and ``overwrite`` is False.
+    PermissionError
+        The folder cannot be written.
     """
     out = Path(path)
     if out.exists() and not out.is_dir():
@@ -130,6 +178,34 @@ def check_out_file(
     file, and an existing file unless ``overwrite``.  Commands without ``--overwrite`` pass
     ``replaceable``: an existing file is then replaced only when ``replaceable(path)`` says
     the command itself wrote it (e.g. it loads as that command's model), otherwise refused.
+
+    Parameters
+    ----------
+    path : str or Path
+        The result file.
+    option : str, default="--json"
+        The option named in the errors.
+    overwrite : bool, default=False
+        Allow replacing an existing file.
+    replaceable : callable or None, default=None
+        ``Path -> bool``: whether an existing file was written by this command (for commands
+        without ``--overwrite``).
+
+    Returns
+    -------
+    Path
+        The file path.
+
+    Raises
+    ------
+    IsADirectoryError
+        ``path`` is a folder.
+    NotADirectoryError
+        A parent is a file.
+    FileExistsError
+        The file exists and may not be replaced.
+    PermissionError
+        The file is read-only or its folder cannot be written.
     """
     out = Path(path)
     if out.is_dir():
@@ -157,13 +233,39 @@ def check_out_file(
 
 
 def print_warnings(caught: Iterable[warnings.WarningMessage]) -> None:
-    """One ``warning: ...`` line on stderr per caught warning (e.g. a skipped image)."""
+    """One ``warning: ...`` line on stderr per caught warning (e.g. a skipped image).
+
+    Parameters
+    ----------
+    caught : iterable of warnings.WarningMessage
+        From ``warnings.catch_warnings(record=True)``.
+    """
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
 
 
 def check_in_dir(path: str | Path | None, option: str) -> Path | None:
-    """``path`` as a Path when it is an existing folder (None passes); errors name ``option``."""
+    """``path`` as a Path when it is an existing folder (None passes); errors name ``option``.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        The input folder.
+    option : str
+        The option named in the errors.
+
+    Returns
+    -------
+    Path or None
+        ``path`` as a Path (None passes through).
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` does not exist.
+    NotADirectoryError
+        ``path`` is not a folder.
+    """
     if path is None:
         return None
     folder = Path(path)
@@ -175,7 +277,15 @@ def check_in_dir(path: str | Path | None, option: str) -> Path | None:
 
 
 def add_overwrite(parser: argparse.ArgumentParser, what: str) -> None:
-    """The ``--overwrite`` flag, with the same wording in every command."""
+    """The ``--overwrite`` flag, with the same wording in every command.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The sub-command's parser.
+    what : str
+        What would be replaced, for the help text.
+    """
     parser.add_argument(
         "--overwrite", action="store_true", help=f"replace {what} if they already exist"
     )

@@ -32,7 +32,21 @@ from agbot_lite.commands.common import (
 
 
 def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
-    """Every input folder exists and every output can be written, before any scoring."""
+    """Every input folder exists and every output can be written, before any scoring.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (``images``, ``gt``, ``tmgem``, ``json``, ``save_tmg``,
+        ``overwrite``).
+    methods : list of str
+        The methods to be scored (one ``--save-tmg`` sub-folder each).
+
+    Raises
+    ------
+    FileNotFoundError, NotADirectoryError, FileExistsError, PermissionError
+        A missing input folder or an output that cannot (or may not) be written.
+    """
     check_in_dir(args.images, "--images")
     check_in_dir(args.gt, "--gt")
     check_in_dir(args.tmgem, "--tmgem")
@@ -48,7 +62,23 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
 
 
 def jobs(text: str) -> int:
-    """``--jobs``: -1 (every core) or a number of processes >= 1."""
+    """``--jobs``: -1 (every core) or a number of processes >= 1.
+
+    Parameters
+    ----------
+    text : str
+        The option's text.
+
+    Returns
+    -------
+    int
+        -1 or a count >= 1.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not an integer, below -1, or 0.
+    """
     n = integer(minimum=-1)(text)
     if n == 0:
         raise argparse.ArgumentTypeError("must be -1 (every core) or at least 1, got 0")
@@ -56,6 +86,18 @@ def jobs(text: str) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``crbd-eval`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     from tqdm import tqdm
 
     from agbot_lite.rows.benchmark import (
@@ -152,7 +194,24 @@ def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | 
     """Mean CRDA of each method for ``args.seeds`` seeds, 0, 10, 20, ... (10 apart, so the
     seeds of ``hypotheses`` > 1, ``random_state + k``, never overlap between runs).
 
-    ``first``: each method's mean CRDA with seed 0, already scored by the main run."""
+    ``first``: each method's mean CRDA with seed 0, already scored by the main run.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (``seeds``, ``images``, ``gt``, ``jobs``, ``variant``).
+    methods : list of str
+        Methods scored.
+    overrides : dict or None
+        Settings applied to every method (None: the defaults).
+    first : dict of str to float
+        Mean CRDA of each method with seed 0.
+
+    Returns
+    -------
+    dict of str to list of float
+        ``args.seeds`` mean CRDAs per method, seed 0 first.
+    """
     from agbot_lite.rows.benchmark import evaluate_folder, summarize
 
     spread: dict[str, list[float]] = {m: [first[m]] for m in methods}
@@ -166,6 +225,13 @@ def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | 
 
 
 def register(subparsers) -> None:
+    """Add the ``crbd-eval`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     from agbot_lite.rows.benchmark import METHODS
     from agbot_lite.rows.variants import STRESS_VARIANT_NAMES
 

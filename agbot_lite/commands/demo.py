@@ -28,6 +28,18 @@ RESULT_FILES = ("ablation.md", "ablation.json", "frame.png", "timeline.png", "ab
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``demo`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     if args.fault not in FAULT_CHOICES:  # argparse checks too; keep the message if called directly
         raise ValueError(f"unknown --fault {args.fault!r}; choose one of {list(FAULT_CHOICES)}")
     n_frames = args.frames or (60 if fast_mode() else 120)
@@ -86,6 +98,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``demo`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "demo", help="simulate the three-camera robot and write the ablation table and figures")
     parser.add_argument("--frames", type=integer(1, MAX_FRAMES), default=None,

@@ -25,7 +25,23 @@ NO_DATA = "/nonexistent/agbot-stored-copies-use-no-reference-data"
 
 
 def stored_mode(notebook) -> str:
-    """The notebook's ``metadata.agbot.stored_mode``, ``"full"`` when it has none."""
+    """The notebook's ``metadata.agbot.stored_mode``, ``"full"`` when it has none.
+
+    Parameters
+    ----------
+    notebook : nbformat.NotebookNode
+        A read notebook.
+
+    Returns
+    -------
+    str
+        ``"full"`` or ``"fast"``.
+
+    Raises
+    ------
+    ValueError
+        Another value in the metadata.
+    """
     mode = notebook.metadata.get("agbot", {}).get("stored_mode", "full")
     if mode not in MODES:
         raise ValueError(f"metadata.agbot.stored_mode must be one of {MODES}, got {mode!r}")
@@ -36,6 +52,9 @@ def execute_notebook(
     path: Path, timeout: int = 1800, mode: str | None = None, with_shared: bool = False
 ) -> tuple[float, str]:
     """Execute ``path`` in place with static widgets; return (wall time in s, mode run).
+
+    A cell that fails (or times out) raises ``CommandError`` naming the notebook, the cell
+    and the error, and the file on disk is left exactly as it was.
 
     Parameters
     ----------
@@ -48,8 +67,12 @@ def execute_notebook(
     with_shared : bool, default=False
         Let the kernel find the reference data (``../shared``, ``AGBOT_CRBD``).
 
-    A cell that fails (or times out) raises ``CommandError`` naming the notebook, the cell
-    and the error, and the file on disk is left exactly as it was.
+    Returns
+    -------
+    seconds : float
+        Wall time of the execution, s.
+    mode : str
+        The lesson size run.
     """
     import nbformat
     from nbclient import NotebookClient
@@ -94,6 +117,18 @@ def execute_notebook(
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``execute-notebooks`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     mode = None if args.fast is None else ("fast" if args.fast else "full")
     paths = args.notebooks or sorted(Path("notebooks").glob("*.ipynb"))
     if not paths:
@@ -108,6 +143,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``execute-notebooks`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "execute-notebooks",
         help="execute notebooks in place (static widgets) for committing",

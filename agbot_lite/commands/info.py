@@ -88,7 +88,18 @@ def collect_info() -> dict:
 
 
 def format_info(info: dict) -> str:
-    """Human-readable report of :func:`collect_info`."""
+    """Human-readable report of :func:`collect_info`.
+
+    Parameters
+    ----------
+    info : dict
+        As returned by :func:`collect_info`.
+
+    Returns
+    -------
+    str
+        Multi-line report.
+    """
     lines = [f"agbot_lite {info['agbot_lite']}  (Python {info['python']}, {info['platform']})", ""]
     lines.append("libraries:")
     for name, version in info["versions"].items():
@@ -123,12 +134,31 @@ def format_info(info: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``info`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     info = collect_info()
     print(json.dumps(info, indent=2) if args.json else format_info(info))
     return 0
 
 
 def register(subparsers) -> None:
+    """Add the ``info`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser("info", help="library versions, torch, weights, data locations")
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
     parser.set_defaults(func=run)

@@ -11,6 +11,18 @@ from pathlib import Path
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``make-samples`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     from agbot_lite.samples import make_samples, sample_groups
 
     if args.list:
@@ -26,6 +38,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``make-samples`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "make-samples", help="regenerate the embedded samples deterministically"
     )

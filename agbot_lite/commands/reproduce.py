@@ -28,7 +28,19 @@ REQUIRED_VALUES = (
 
 
 def check_thesis_values(shared: Path) -> None:
-    """Refuse a malformed ``reference/thesis_values.json`` with its path (and line)."""
+    """Refuse a malformed ``reference/thesis_values.json`` with its path (and line).
+
+    Parameters
+    ----------
+    shared : Path
+        The reference-data folder (a missing ``thesis_values.json`` is fine).
+
+    Raises
+    ------
+    ValueError
+        The file is not UTF-8 JSON, not an object, or lacks an entry of
+        :data:`REQUIRED_VALUES`.
+    """
     path = shared / "reference" / "thesis_values.json"
     if not path.is_file():
         return  # optional: reproduce then uses the quoted printed values
@@ -51,6 +63,18 @@ def check_thesis_values(shared: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``reproduce`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0, or 1 when a row is a ``MISMATCH``.
+    """
     from agbot_lite.config import shared_dir
     from agbot_lite.reproduce import format_rows, reproduce, rows_to_json, status_counts
 
@@ -97,6 +121,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``reproduce`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "reproduce", help="recompute the thesis's numbers: printed vs computed, with a status")
     parser.add_argument("--out", default=None, help="folder for reproduce.json (optional)")

@@ -31,7 +31,25 @@ These are the course notebooks with the worked solutions removed and no stored o
 
 
 def require_empty_folder(out: Path) -> Path:
-    """``out`` as a Path if it does not exist or is an empty folder; a clear error otherwise."""
+    """``out`` as a Path if it does not exist or is an empty folder; a clear error otherwise.
+
+    Parameters
+    ----------
+    out : Path
+        The target folder.
+
+    Returns
+    -------
+    Path
+        ``out``.
+
+    Raises
+    ------
+    NotADirectoryError
+        ``out`` is a file.
+    ValueError
+        ``out`` is a folder that is not empty.
+    """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out} exists and is not a folder")
@@ -43,7 +61,18 @@ def require_empty_folder(out: Path) -> Path:
 
 
 def strip_notebook(notebook):
-    """A copy of ``notebook`` without ``solution`` cells and without outputs."""
+    """A copy of ``notebook`` without ``solution`` cells and without outputs.
+
+    Parameters
+    ----------
+    notebook : nbformat.NotebookNode
+        A read notebook (not changed).
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The stripped copy.
+    """
     import copy
 
     from nbconvert.preprocessors import ClearOutputPreprocessor, TagRemovePreprocessor
@@ -67,6 +96,18 @@ def write_student_copy(out: Path, notebooks: list[Path]) -> list[Path]:
         Target folder; it must not exist or be empty.
     notebooks : list of Path
         The ``.ipynb`` files to copy.
+
+    Returns
+    -------
+    list of Path
+        The notebooks written, then ``README.md``.
+
+    Raises
+    ------
+    NotADirectoryError, ValueError
+        As :func:`require_empty_folder`.
+    FileNotFoundError
+        No notebook given, or one that does not exist.
     """
     import nbformat
 
@@ -90,6 +131,18 @@ def write_student_copy(out: Path, notebooks: list[Path]) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``student-copy`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     notebooks = args.notebooks or sorted(Path(args.source).glob("*.ipynb"))
     written = write_student_copy(args.out, [Path(p) for p in notebooks])
     print(f"wrote {len(written) - 1} student notebooks and README.md to {args.out}")
@@ -97,6 +150,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``student-copy`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "student-copy",
         help="write the notebooks without solution cells and outputs, for students",

@@ -19,7 +19,23 @@ from agbot_lite.commands.common import add_overwrite, check_out_file, real
 
 
 def pattern(text: str) -> str:
-    """``--pattern``: inner corners as COLSxROWS, each from 2 to 100 (the text is passed on)."""
+    """``--pattern``: inner corners as COLSxROWS, each from 2 to 100 (the text is passed on).
+
+    Parameters
+    ----------
+    text : str
+        The option's text.
+
+    Returns
+    -------
+    str
+        ``text`` unchanged.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not ``COLSxROWS`` with 2 to 100 each.
+    """
     parts = text.lower().split("x")
     if len(parts) != 2 or not all(p.isdigit() for p in parts):
         raise argparse.ArgumentTypeError(f"must be inner corners like 7x7, got {text!r}")
@@ -29,7 +45,28 @@ def pattern(text: str) -> str:
 
 
 def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: float = 3.0) -> dict:
-    """Everything the command reports, as a JSON-ready dict."""
+    """Everything the command reports, as a JSON-ready dict.
+
+    Parameters
+    ----------
+    left, right : Path
+        The two camera images of the checkerboard.
+    pattern : str, default="7x7"
+        Inner corners, ``COLSxROWS``.
+    ransac_threshold : float, default=3.0
+        Inlier distance in px for RANSAC and PROSAC (> 0).
+
+    Returns
+    -------
+    dict
+        ``left``, ``right``, ``pattern``, ``corners``, ``direction`` and per estimator ``H``
+        and its errors (px/point, px²) and inlier count.
+
+    Raises
+    ------
+    CheckerboardNotFound
+        The pattern is not found in an image.
+    """
     from agbot_lite.datasets.two_camera import read_image
     from agbot_lite.vision.two_camera import ESTIMATOR_LABELS, TwoCameraHomography
 
@@ -61,7 +98,18 @@ def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: f
 
 
 def format_report(report: dict) -> str:
-    """Human-readable version of :func:`calibrate`'s dict."""
+    """Human-readable version of :func:`calibrate`'s dict.
+
+    Parameters
+    ----------
+    report : dict
+        As returned by :func:`calibrate`.
+
+    Returns
+    -------
+    str
+        Multi-line report.
+    """
     cols, rows = report["pattern"]
     lines = [f"{report['corners']} corners ({cols}x{rows}), homography {report['direction']}", ""]
     for name, fit in report["estimators"].items():
@@ -78,6 +126,18 @@ def format_report(report: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``two-camera-homography`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
+    """
     if args.json is not None:
         check_out_file(args.json, "--json", overwrite=args.overwrite)
     report = calibrate(args.left, args.right, args.pattern, args.ransac_threshold)
@@ -89,6 +149,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``two-camera-homography`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "two-camera-homography",
         help="checkerboard homography between two cameras, per estimator (table 7.1)",

@@ -20,7 +20,30 @@ from agbot_lite.commands.common import check_out_file, print_warnings
 
 
 def evaluate(model_path: Path, data: Path, progress: bool = True) -> dict:
-    """The scores as a JSON-ready dict (keys documented in docs/commands.md)."""
+    """The scores as a JSON-ready dict (keys documented in docs/commands.md).
+
+    Parameters
+    ----------
+    model_path : Path
+        A model written by ``weeds-train``.
+    data : Path
+        A CWFID-format or class-per-folder directory.
+    progress : bool, default=True
+        Show progress bars while predicting.
+
+    Returns
+    -------
+    dict
+        ``model``, ``data``, ``layout``, ``classes``, ``n``, ``skipped``, ``accuracy``,
+        ``balanced_accuracy``, ``per_class``, ``confusion`` (None / empty without annotated
+        plants) and, for CWFID folders, :func:`vegetation_scores`' keys.
+
+    Raises
+    ------
+    ValueError
+        A context model on a class-per-folder set, or unusable data (see
+        :func:`~agbot_lite.weeds.plant_data.load_plant_data`).
+    """
     from sklearn.metrics import (
         balanced_accuracy_score,
         confusion_matrix,
@@ -81,7 +104,21 @@ def evaluate(model_path: Path, data: Path, progress: bool = True) -> dict:
 
 
 def vegetation_scores(clf, records) -> dict:
-    """Mean and per-image IoU of the segmented vegetation against the CWFID masks."""
+    """Mean and per-image IoU of the segmented vegetation against the CWFID masks.
+
+    Parameters
+    ----------
+    clf : PlantClassifier
+        The loaded model (its ``vegetation_`` pixel model when it has one, else ExG + Otsu).
+    records : iterable of CwfidImage
+        Images with their vegetation masks.
+
+    Returns
+    -------
+    dict
+        ``vegetation_iou`` (mean), ``vegetation_method`` and ``vegetation_iou_per_image``
+        (``{number: IoU}``).
+    """
     import numpy as np
 
     from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
@@ -102,7 +139,18 @@ def vegetation_scores(clf, records) -> dict:
 
 
 def is_scores_file(path: Path) -> bool:
-    """True when ``path`` is a JSON file written by weeds-eval (safe to replace)."""
+    """True when ``path`` is a JSON file written by weeds-eval (safe to replace).
+
+    Parameters
+    ----------
+    path : Path
+        An existing file.
+
+    Returns
+    -------
+    bool
+        Whether it is a JSON object with weeds-eval's keys.
+    """
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, ValueError):
@@ -111,6 +159,13 @@ def is_scores_file(path: Path) -> bool:
 
 
 def print_report(result: dict) -> None:
+    """Print the scores of :func:`evaluate` as text on stdout.
+
+    Parameters
+    ----------
+    result : dict
+        As returned by :func:`evaluate`.
+    """
     names = result["classes"]
     print(f"{result['n']} plants scored from {result['data']} ({result['layout']})")
     if result["accuracy"] is not None:
@@ -139,6 +194,19 @@ def print_report(result: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``weeds-eval`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0, or 2 after printing one ``error:`` line (unreadable data, bad
+        model, ...).
+    """
     try:
         if args.json is not None:
             check_out_file(args.json, "--json", replaceable=is_scores_file)
@@ -154,6 +222,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``weeds-eval`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "weeds-eval",
         help="score a weeds-train model on a CWFID folder or class-per-folder image set",

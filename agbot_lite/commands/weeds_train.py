@@ -23,7 +23,18 @@ from agbot_lite.commands.common import check_out_file, print_warnings
 
 
 def is_model_file(path: Path) -> bool:
-    """True when ``path`` loads as a model written by weeds-train."""
+    """True when ``path`` loads as a model written by weeds-train.
+
+    Parameters
+    ----------
+    path : Path
+        An existing file.
+
+    Returns
+    -------
+    bool
+        Whether :meth:`~agbot_lite.weeds.plants.PlantClassifier.load` reads it.
+    """
     from agbot_lite.weeds.plants import PlantClassifier
 
     try:
@@ -41,7 +52,35 @@ def train(
     seed: int = 0,
     progress: bool = True,
 ) -> dict:
-    """Train and save; returns a summary (layout, classes, counts, vegetation model)."""
+    """Train and save; returns a summary (layout, classes, counts, vegetation model).
+
+    Parameters
+    ----------
+    data : Path
+        A CWFID-format or class-per-folder directory.
+    out : Path
+        Model file to write (replaced only when it is a weeds-train model).
+    kind : {"transfer", "cnn"}, default="transfer"
+        The classifier (a CWFID folder with ``"transfer"`` also gets plant context).
+    epochs : int, default=40
+        Training epochs of the ``"cnn"`` kind.
+    seed : int, default=0
+        Seed of the classifier and of the vegetation model.
+    progress : bool, default=True
+        Show progress bars.
+
+    Returns
+    -------
+    dict
+        ``layout``, ``classes``, ``counts``, ``vegetation_model``, ``context``, ``skipped``.
+
+    Raises
+    ------
+    FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError
+        ``out`` cannot or may not be written.
+    ValueError
+        Unusable data (see :func:`~agbot_lite.weeds.plant_data.load_plant_data`).
+    """
     import numpy as np
 
     from agbot_lite.weeds.plant_data import load_plant_data
@@ -97,6 +136,19 @@ def train(
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the ``weeds-train`` command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        Exit status: 0, or 2 after printing one ``error:`` line (missing folder,
+        unwritable ``--out``, bad data, ...).
+    """
     try:
         if args.epochs < 1:
             raise ValueError(f"--epochs must be at least 1, got {args.epochs}")
@@ -117,6 +169,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``weeds-train`` sub-command and its options to the CLI.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``; the new parser's ``func`` is :func:`run`.
+    """
     parser = subparsers.add_parser(
         "weeds-train",
         help="train a crop/weed classifier on a CWFID folder or a class-per-folder image set",
