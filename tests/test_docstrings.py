@@ -88,6 +88,14 @@ MODULES: list[str] = [
     "agbot_lite.commands.two_camera",
     "agbot_lite.commands.weeds_eval",
     "agbot_lite.commands.weeds_train",
+    "agbot_lite.widgets",
+    "agbot_lite.widgets.evidence",
+    "agbot_lite.widgets.fuzzy",
+    "agbot_lite.widgets.robot",
+    "agbot_lite.widgets.rows",
+    "agbot_lite.widgets.tour",
+    "agbot_lite.widgets.vision",
+    "agbot_lite.widgets.weeds",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

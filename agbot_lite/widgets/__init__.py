@@ -30,7 +30,33 @@ def slider(
     integer: bool | None = None,
     continuous_update: bool = False,
 ):
-    """An ipywidgets slider (int or float by the type of ``value``) with our defaults."""
+    """An ipywidgets slider (int or float by the type of ``value``) with our defaults.
+
+    Parameters
+    ----------
+    value : float
+        Initial value, in ``[min, max]``.
+    min, max : float
+        Range.
+    step : float or None, default=None
+        Step; None keeps ipywidgets' default.
+    description : str, default=""
+        Label.
+    integer : bool or None, default=None
+        ``IntSlider`` or ``FloatSlider``; None decides by the type of ``value``.
+    continuous_update : bool, default=False
+        Redraw while dragging.
+
+    Returns
+    -------
+    ipywidgets.IntSlider or ipywidgets.FloatSlider
+        The slider.
+
+    Raises
+    ------
+    ValueError
+        ``value`` outside ``[min, max]``.
+    """
     import ipywidgets as w
 
     if not (min <= value <= max):
@@ -51,7 +77,18 @@ def slider(
 
 
 def control_value(control: Any) -> Any:
-    """The current value of an ipywidgets control, or the object itself for plain values."""
+    """The current value of an ipywidgets control, or the object itself for plain values.
+
+    Parameters
+    ----------
+    control : object
+        An ipywidgets control or a plain value.
+
+    Returns
+    -------
+    object
+        ``control.value``, or ``control`` itself.
+    """
     return getattr(control, "value", control)
 
 
@@ -61,6 +98,16 @@ def gray_limits(image) -> tuple[float | None, float | None]:
     Without them ``imshow`` stretches the colour map to the data, so an all-plant (all
     True) mask is drawn black like an empty one.  bool -> (0, 1), integers -> the dtype's
     range (uint8: 0-255); floats keep matplotlib's autoscaling (None, None).
+
+    Parameters
+    ----------
+    image : array-like
+        A one-channel image.
+
+    Returns
+    -------
+    tuple of (float or None)
+        ``(vmin, vmax)``.
     """
     import numpy as np
 
@@ -78,6 +125,20 @@ def show_gray(ax, image, **kwargs):
 
     ``image`` : (H, W) bool, integer or float array; see :func:`gray_limits`.  Colour
     (H, W, 3) images are drawn as they are.  Extra keyword arguments go to ``imshow``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    image : array-like
+        ``(H, W)`` or ``(H, W, 3)``.
+    **kwargs
+        Passed to ``imshow`` (override the grey defaults).
+
+    Returns
+    -------
+    matplotlib.image.AxesImage
+        The image artist.
     """
     import numpy as np
 
@@ -96,15 +157,15 @@ class Interaction:
     ``interact(...)`` shows the controls and the figure exactly once, with or without a
     trailing ``;``.
 
-    Attributes
+    Parameters
     ----------
     controls : dict
         The ipywidgets controls by name (live mode) or their values (static mode).
-    box : ipywidgets.VBox or None
+    box : ipywidgets.VBox or None, default=None
         The displayed container (controls, then the output), None in static mode.
-    output : ipywidgets.Output or None
+    output : ipywidgets.Output or None, default=None
         Where ``draw`` redraws, None in static mode.
-    result : object
+    result : object, default=None
         ``draw``'s return value in static mode (the figure), None in live mode.
     """
 
@@ -126,6 +187,18 @@ def interact(draw: Callable[..., Any], **controls: Any) -> Interaction:
 
     Returns an :class:`Interaction` that is not displayable itself: ``interact`` has
     already displayed the controls and the figure, once.
+
+    Parameters
+    ----------
+    draw : callable
+        ``draw(**values)``, drawing a matplotlib figure.
+    **controls
+        ipywidgets controls or fixed values, by ``draw``'s keyword.
+
+    Returns
+    -------
+    Interaction
+        The controls, container and output (live) or the result (static).
     """
     import matplotlib.pyplot as plt
 

@@ -39,7 +39,22 @@ METHOD_COLORS = {"dempster": "tab:red", "murphy": "tab:blue", "deng": "tab:orang
 
 
 def html_table(rows: Sequence[Sequence[object]], headers: Sequence[str], digits: int = 4):
-    """An IPython ``HTML`` table; floats rounded to ``digits``."""
+    """An IPython ``HTML`` table; floats rounded to ``digits``.
+
+    Parameters
+    ----------
+    rows : sequence of sequence of object
+        Table rows.
+    headers : sequence of str
+        Column titles.
+    digits : int, default=4
+        Decimals of float cells.
+
+    Returns
+    -------
+    IPython.display.HTML
+        The table.
+    """
     from IPython.display import HTML
 
     def fmt(v):
@@ -53,7 +68,25 @@ def html_table(rows: Sequence[Sequence[object]], headers: Sequence[str], digits:
 
 
 def masses_from_sliders(a: float, b: float, c: float, frame: Frame = ABC) -> MassFunction:
-    """A Bayesian mass function from three slider values, rescaled to sum to 1."""
+    """A Bayesian mass function from three slider values, rescaled to sum to 1.
+
+    Parameters
+    ----------
+    a, b, c : float
+        Non-negative weights of the three singletons (not all zero).
+    frame : Frame, default=ABC
+        A frame of three hypotheses.
+
+    Returns
+    -------
+    MassFunction
+        Bayesian.
+
+    Raises
+    ------
+    EvidenceError
+        All weights zero (or a negative one).
+    """
     v = np.array([a, b, c], dtype=float)
     if v.sum() <= 0:
         raise EvidenceError("at least one slider must be above zero")
@@ -61,7 +94,19 @@ def masses_from_sliders(a: float, b: float, c: float, frame: Frame = ABC) -> Mas
 
 
 def rules_rows(masses: Sequence[MassFunction]) -> list[list[object]]:
-    """One row per rule: name, m(A), m(B), m(C), m(Θ), m(∅) of combining ``masses`` in order."""
+    """One row per rule: name, m(A), m(B), m(C), m(Θ), m(∅) of combining ``masses`` in order.
+
+    Parameters
+    ----------
+    masses : sequence of MassFunction
+        At least two closed-world mass functions over ``{A, B, C}``.
+
+    Returns
+    -------
+    list of list of object
+        ``[label, m(A), m(B), m(C), m(other sets), m(∅)]`` per rule of :data:`RULES`, then
+        Murphy, Deng and the proposed method (``"K = 1"`` when Dempster's rule fails).
+    """
     rows = []
     for rule in RULES:
         try:
@@ -88,6 +133,22 @@ def draw_paradox(
     """Two or three sensors' masses on A, B, C; bar chart of m(A) under every rule and a table.
 
     Returns the figure; displays the table of every rule's full result.
+
+    Parameters
+    ----------
+    a1, b1, c1 : float, default=0.7, 0.2, 0.1
+        Sensor 1's weights on A, B, C (rescaled to sum 1).
+    a2, b2, c2 : float, default=0.0, 0.9, 0.1
+        Sensor 2's weights.
+    a3, b3, c3 : float, default=0.75, 0.15, 0.1
+        Sensor 3's weights (used when ``n_sensors >= 3``).
+    n_sensors : int, default=3
+        2 or 3.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The bar chart.
     """
     import matplotlib.pyplot as plt
     from IPython.display import display
@@ -117,7 +178,18 @@ def draw_entropies(
     a: float = 1.0, b: float = 1.0, c: float = 1.0,
     ab: float = 1.0, ac: float = 1.0, bc: float = 1.0, abc: float = 1.0,
 ):
-    """Edit a mass function on {a, b, c} (weights rescaled to sum 1); bar chart of 3 entropies."""
+    """Edit a mass function on {a, b, c} (weights rescaled to sum 1); bar chart of 3 entropies.
+
+    Parameters
+    ----------
+    a, b, c, ab, ac, bc, abc : float, default=1.0
+        Non-negative weights of the seven focal sets (rescaled to sum 1).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The bar chart (the table is displayed).
+    """
     import matplotlib.pyplot as plt
     from IPython.display import display
 
@@ -147,6 +219,20 @@ def convergence_curves(
     """``m(focal)`` after fusing the first k sensors, k = 2..n, per method (fig. 6.1).
 
     A total conflict (Dempster, K = 1) gives NaN for that point.
+
+    Parameters
+    ----------
+    sensors : sequence of MassFunction
+        At least two sensors, one frame.
+    methods : sequence of str, default=("dempster", "murphy", "deng", "proposed")
+        Fusion methods.
+    focal : str, default="A"
+        The focal set read.
+
+    Returns
+    -------
+    dict of str to list of float
+        ``n - 1`` values per method.
     """
 
     def one(method: str, k: int) -> float:
@@ -164,6 +250,20 @@ def draw_convergence(
     """Fig. 6.1 re-drawn: fused m(A) against the number of sensors, one line per method.
 
     ``extra`` adds ``{label: list of values}`` lines (e.g. the thesis's printed row).
+
+    Parameters
+    ----------
+    sensors : sequence of MassFunction
+        At least two sensors, one frame.
+    focal : str, default="A"
+        The focal set plotted.
+    extra : dict of str to list of float or None, default=None
+        Extra dashed lines, ``n - 1`` values each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     import matplotlib.pyplot as plt
 
@@ -213,7 +313,24 @@ def replace_sensor(sensors: Sequence, frame: Frame, index: int, m_a: float,
 
 def draw_faulty_sensor(sensors: Sequence, frame: Frame, index: int = 1, m_a: float = 0.0,
                        m_b: float = 0.9):
-    """Fig. 6.1 with sensor ``index`` set by hand; the title gives its three masses."""
+    """Fig. 6.1 with sensor ``index`` set by hand; the title gives its three masses.
+
+    Parameters
+    ----------
+    sensors : sequence of dict or MassFunction
+        The sensors' BPAs on ``frame``.
+    frame : Frame
+        The frame {A, B, C}.
+    index : int, default=1
+        The sensor set by hand (0-based).
+    m_a, m_b : float, default=0.0, 0.9
+        Its masses on {A} and {B} (see :func:`replace_sensor`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig = draw_convergence(replace_sensor(sensors, frame, index, m_a, m_b))
     fig.axes[0].set_title(f"sensor {index + 1}: m(A) = {m_a:.2f}, m(B) = {m_b:.2f}, "
                           f"m(C) = 1 - m(A) - m(B) = {max(0.0, 1 - m_a - m_b):.2f}", fontsize=9)
@@ -227,6 +344,26 @@ def faulty_sensor_widget(sensors: Sequence, frame: Frame, index: int = 1, m_a: f
     A mass function sums to one, so m(B) can be at most 1 - m(A): the m(B) slider's
     maximum follows m(A) (and m(B) comes down with it), instead of a silent cap.
     Returns the :class:`~agbot_lite.widgets.Interaction`.
+
+    Parameters
+    ----------
+    sensors : sequence of dict or MassFunction
+        The sensors' BPAs on ``frame``.
+    frame : Frame
+        The frame {A, B, C}.
+    index : int, default=1
+        The sensor set by the sliders (0-based).
+    m_a, m_b : float, default=0.0, 0.9
+        Initial slider values.
+    a_max : float, default=0.5
+        Maximum of the m(A) slider.
+    step : float, default=0.05
+        Slider step.
+
+    Returns
+    -------
+    Interaction
+        The controls and the figure.
     """
     a = slider(m_a, 0.0, a_max, step, f"sensor {index + 1}: m(A)")
     b = slider(m_b, 0.0, round(1.0 - m_a, 10), step, f"sensor {index + 1}: m(B) (<= 1 - m(A))")
@@ -243,6 +380,20 @@ def draw_time_window(probabilities: np.ndarray, classes: Sequence[str], ts: int 
     """One camera's per-frame class probabilities and its time-fused masses for window ``ts``.
 
     ``probabilities`` ``(frames, classes)`` are used as Bayesian mass functions.
+
+    Parameters
+    ----------
+    probabilities : numpy.ndarray
+        ``(frames, classes)`` rows summing to 1.
+    classes : sequence of str
+        Class names.
+    ts : int, default=5
+        Time window, frames.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     import matplotlib.pyplot as plt
 
@@ -271,6 +422,24 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
 
     ``streams`` is a :class:`~agbot_lite.synth.streams.ClassifierStreams`, ``masses`` its
     BPAs ``(cameras, frames, 2**M)``.
+
+    Parameters
+    ----------
+    streams : ClassifierStreams
+        The streams.
+    masses : numpy.ndarray
+        ``(cameras, frames, 2**M)`` BPAs.
+    ts : int, default=5
+        Time window, frames.
+    method : str, default="proposed"
+        Fusion method.
+    weed : str, default="ragweed"
+        The class plotted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     import matplotlib.pyplot as plt
 

@@ -33,7 +33,23 @@ def _plt():
 
 
 def draw_box(ax, box, color: str, label: str | None = None, lw: float = 2.0, ls: str = "-"):
-    """Draw an ``(x0, y0, x1, y1)`` box on an image axis."""
+    """Draw an ``(x0, y0, x1, y1)`` box on an image axis.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        An image axis.
+    box : sequence of float
+        ``(x0, y0, x1, y1)`` px.
+    color : str
+        Matplotlib colour.
+    label : str or None, default=None
+        Legend label.
+    lw : float, default=2.0
+        Line width, points.
+    ls : str, default="-"
+        Line style.
+    """
     from matplotlib.patches import Rectangle
 
     x0, y0, x1, y1 = (float(v) for v in box)
@@ -46,7 +62,22 @@ def plot_corners(left, right, left_corners, right_corners, order: str = "rgb"):
     """Figs. 7.2-7.3: the detected corners on both images, numbered from corner 0.
 
     ``order`` the images' channel order, ``"rgb"`` (default, as everywhere in the package)
-    or ``"bgr"`` (images read with ``cv2.imread``, e.g. the rig's JPEGs)."""
+    or ``"bgr"`` (images read with ``cv2.imread``, e.g. the rig's JPEGs).
+
+    Parameters
+    ----------
+    left, right : numpy.ndarray
+        ``(H, W, 3)`` uint8 images.
+    left_corners, right_corners : numpy.ndarray
+        ``(N, 2)`` corners px.
+    order : {"rgb", "bgr"}, default="rgb"
+        The images' channel order.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(8, 2.6))
     for ax, image, corners, title in (
@@ -74,7 +105,26 @@ def plot_overlay(
 ):
     """Fig. 7.4: the warped-left / right blend, optionally with true and mapped corners.
 
-    ``order`` the blend's channel order, ``"rgb"`` (default) or ``"bgr"``."""
+    ``order`` the blend's channel order, ``"rgb"`` (default) or ``"bgr"``.
+
+    Parameters
+    ----------
+    overlay_image : numpy.ndarray
+        ``(H, W, 3)`` uint8 blend (:func:`~agbot_lite.vision.two_camera.overlay`).
+    right_corners : numpy.ndarray or None, default=None
+        ``(N, 2)`` right-image corners px.
+    mapped_corners : numpy.ndarray or None, default=None
+        ``(N, 2)`` left corners mapped by ``H``, px.
+    order : {"rgb", "bgr"}, default="rgb"
+        The blend's channel order.
+    title : str, default="left image warped onto the right image"
+        Axis title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3))
     ax.imshow(to_rgb(overlay_image, order))
@@ -104,7 +154,20 @@ def plot_overlay(
 
 
 def plot_error_bars(errors: Mapping[str, float], thesis: Mapping[str, float] | None = None):
-    """Table 7.1 as bars: mean reprojection error per estimator, ours vs the thesis."""
+    """Table 7.1 as bars: mean reprojection error per estimator, ours vs the thesis.
+
+    Parameters
+    ----------
+    errors : mapping of str to float
+        Mean reprojection error per estimator, px/point.
+    thesis : mapping of str to float or None, default=None
+        The thesis's values (missing estimators drawn as NaN).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _plt()
     names = list(errors)
     x = np.arange(len(names))
@@ -125,7 +188,26 @@ def plot_error_bars(errors: Mapping[str, float], thesis: Mapping[str, float] | N
 def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "rgb", title: str = ""):
     """Both images with their boxes; with ``H`` the right image also shows the mapped left box.
 
-    ``order`` the images' channel order, ``"rgb"`` (default) or ``"bgr"``."""
+    ``order`` the images' channel order, ``"rgb"`` (default) or ``"bgr"``.
+
+    Parameters
+    ----------
+    left, right : numpy.ndarray
+        ``(H, W, 3)`` uint8 images (both axes use the right image's size).
+    left_box, right_box : sequence of float
+        ``(x0, y0, x1, y1)`` px.
+    H : numpy.ndarray or None, default=None
+        ``(3, 3)`` left -> right homography.
+    order : {"rgb", "bgr"}, default="rgb"
+        The images' channel order.
+    title : str, default=""
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from agbot_lite.vision.boxes import warp_box
 
     plt = _plt()
@@ -152,7 +234,19 @@ def plot_pair_boxes(left, right, left_box, right_box, H=None, order: str = "rgb"
 
 
 def plot_iou_vs_distance(tables: Mapping[str, Mapping[str, tuple[float, float]]]):
-    """Fig. 7.7: IoU (%) before and after mapping vs distance, one line pair per table."""
+    """Fig. 7.7: IoU (%) before and after mapping vs distance, one line pair per table.
+
+    Parameters
+    ----------
+    tables : mapping of str to mapping of str to tuple of float
+        ``{label: {distance: (IoU before, IoU after)}}``, IoUs in [0, 1]
+        (:func:`~agbot_lite.vision.boxes.overlap_table`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 2.8))
     for k, (label, table) in enumerate(tables.items()):
@@ -170,7 +264,26 @@ def plot_iou_vs_distance(tables: Mapping[str, Mapping[str, tuple[float, float]]]
 
 
 def plot_variable(system, name: str, ax=None, value: float | None = None, highlight=None):
-    """The terms of one variable; with ``value`` a line and each term's degree there."""
+    """The terms of one variable; with ``value`` a line and each term's degree there.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        The system.
+    name : str
+        The variable.
+    ax : matplotlib.axes.Axes or None, default=None
+        Where to draw; None makes a figure.
+    value : float or None, default=None
+        An input value to mark.
+    highlight : str or None, default=None
+        A term drawn thicker.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axis.
+    """
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 2))
@@ -193,7 +306,22 @@ def plot_variable(system, name: str, ax=None, value: float | None = None, highli
 
 
 def plot_explanation(system, explanation, title: str | None = None):
-    """Fig. 7.13-style: the inputs on their terms, and the aggregated output with centroid."""
+    """Fig. 7.13-style: the inputs on their terms, and the aggregated output with centroid.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        The system.
+    explanation : FuzzyExplanation
+        From ``system.explain``.
+    title : str or None, default=None
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, len(system.inputs) + 1, figsize=(10, 2.3))
     for ax, var in zip(axes, system.inputs, strict=False):
@@ -234,7 +362,28 @@ def plot_surface(
     ax=None,
     point: Mapping[str, float] | None = None,
 ):
-    """Control surface: the output over two inputs (others fixed), by ``compute_many``."""
+    """Control surface: the output over two inputs (others fixed), by ``compute_many``.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        The system.
+    x, y : str
+        The two input variables on the axes.
+    fixed : mapping of str to float
+        Values of the other inputs.
+    n : int, default=60
+        Grid samples per axis.
+    ax : matplotlib.axes.Axes or None, default=None
+        Where to draw; None makes a figure.
+    point : mapping of str to float or None, default=None
+        Inputs marked with a star.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axis.
+    """
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 3))
@@ -267,7 +416,23 @@ def membership_design(
 ):
     """Design widget body: move the IoU 'too_close' Gaussian and the right camera's
     'too_close' triangle, see the terms, the control surface and the scenario's confidence.
-    Returns the figure."""
+    Returns the figure.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        The bounding-box fusion system.
+    scenario_inputs : mapping of str to float
+        ``RightCam_y``, ``IoU_overlap``, ``LeftCam_y``.
+    iou_too_close_centre : float, default=2.0
+        Centre of the IoU ``too_close`` Gaussian, %.
+    iou_too_close_sigma : float, default=1.5
+        Its sigma, %.
+    right_too_close_peak : float, default=550.0
+        Peak of the right camera's ``too_close`` triangle, px.
+    right_too_close_half_width : float, default=100.0
+        Its half-width, px.
+    """
     plt = _plt()
     s = system.with_term("IoU_overlap", "too_close", iou_too_close_sigma, iou_too_close_centre)
     lo = right_too_close_peak - right_too_close_half_width

@@ -20,7 +20,18 @@ def _species_colour(idx: int) -> str:
 
 
 def pick_frame(run) -> int:
-    """A frame worth showing: weeds in most sections, some camera disturbed, past frame 4."""
+    """A frame worth showing: weeds in most sections, some camera disturbed, past frame 4.
+
+    Parameters
+    ----------
+    run : PipelineRun
+        A pipeline run.
+
+    Returns
+    -------
+    int
+        Frame index.
+    """
     def score(i: int) -> float:
         fr = run.frames[i]
         states = run.scenario.states[:, i]
@@ -31,7 +42,18 @@ def pick_frame(run) -> int:
 
 def fault_note(run) -> str:
     """Which camera the pass disturbs and in how many frames, read from the camera states
-    (e.g. ``"occluded pass: left camera occluded in 4 of 12 frames"``)."""
+    (e.g. ``"occluded pass: left camera occluded in 4 of 12 frames"``).
+
+    Parameters
+    ----------
+    run : PipelineRun
+        A pipeline run.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     fault = run.scenario.config.fault
     states = run.scenario.states
     if fault == "none":
@@ -68,6 +90,20 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
     row lines, camera titles with each camera's state this frame, the fault of the pass in
     the title, the herbicide per section, and "nothing detected" on a section no camera saw a
     weed in.
+
+    Parameters
+    ----------
+    run : PipelineRun
+        A pipeline run.
+    index : int, default=0
+        The frame (clipped to the run).
+    config : str, default="space+time"
+        Fusion configuration shown (:data:`~agbot_lite.pipeline.CONFIGS`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     index = int(np.clip(index, 0, len(run.frames) - 1))
     fr = run.frames[index]
@@ -149,7 +185,22 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
 
 def plot_timeline(run, section: int = 0,
                   configs=("raw centre", "raw right", "dempster", "space+time")):
-    """Decided species over time for one section, per configuration, against the truth."""
+    """Decided species over time for one section, per configuration, against the truth.
+
+    Parameters
+    ----------
+    run : PipelineRun
+        A pipeline run.
+    section : int, default=0
+        Nozzle section.
+    configs : sequence of str, default=("raw centre", "raw right", "dempster", "space+time")
+        Configurations drawn below the truth.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     truth = run.truth()[:, section]
     fig, ax = plt.subplots(figsize=(8, 0.5 + 0.45 * (len(configs) + 1)))
     rows = [("truth", truth)] + [(k, run.decisions(k)[:, section]) for k in configs]
@@ -171,7 +222,20 @@ def plot_timeline(run, section: int = 0,
 
 
 def plot_ablation(ablation, metric: str = "species"):
-    """Bar chart of one ablation metric for every row and scenario."""
+    """Bar chart of one ablation metric for every row and scenario.
+
+    Parameters
+    ----------
+    ablation : Ablation
+        The ablation.
+    metric : {"species", "decided", "spray", "herbicide"}, default="species"
+        The measure plotted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     rows = ablation.rows()
     faults = list(ablation.measures)
     fig, ax = plt.subplots(figsize=(8, 3.2))

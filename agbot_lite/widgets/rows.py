@@ -32,7 +32,19 @@ def _plt():
 
 
 def draw_truth(ax, truth: CropRowTruth, ks: Sequence[int] = (-1, 0, 1), **kw) -> None:
-    """Ground-truth rows ``ks`` as dashed lines over their image rows."""
+    """Ground-truth rows ``ks`` as dashed lines over their image rows.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Image axis.
+    truth : CropRowTruth
+        The ground truth.
+    ks : sequence of int, default=(-1, 0, 1)
+        Crop rows relative to the central one.
+    **kw
+        Matplotlib line style overrides.
+    """
     style = dict(color="white", ls="--", lw=1.0)
     style.update(kw)
     for k in ks:
@@ -40,7 +52,21 @@ def draw_truth(ax, truth: CropRowTruth, ks: Sequence[int] = (-1, 0, 1), **kw) ->
 
 
 def draw_rows(ax, rows: Sequence[RowCurve], height: int, *, full: bool = True, **kw) -> None:
-    """Detected rows: over the whole image height (``full``) or their support only."""
+    """Detected rows: over the whole image height (``full``) or their support only.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Image axis.
+    rows : sequence of RowCurve
+        Detected rows, image pixels.
+    height : int
+        Image height, px.
+    full : bool, default=True
+        Draw over the whole height; False draws each row's support only.
+    **kw
+        Matplotlib line style overrides.
+    """
     style = dict(color="tab:red", lw=1.5)
     style.update(kw)
     for row in rows:
@@ -49,7 +75,17 @@ def draw_rows(ax, rows: Sequence[RowCurve], height: int, *, full: bool = True, *
 
 
 def draw_columns(ax, columns: np.ndarray, **kw) -> None:
-    """The (H, 3) ``.tmg`` form: three adjacent rows, one column per image row."""
+    """The (H, 3) ``.tmg`` form: three adjacent rows, one column per image row.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Image axis.
+    columns : numpy.ndarray
+        ``(H, 3)`` columns, px.
+    **kw
+        Matplotlib line style overrides.
+    """
     style = dict(color="yellow", lw=1.2)
     style.update(kw)
     y = np.arange(columns.shape[0])
@@ -59,7 +95,23 @@ def draw_columns(ax, columns: np.ndarray, **kw) -> None:
 
 def show_detection(ax, image, result, truth: CropRowTruth | None = None, title: str = "",
                    color: str = "tab:red") -> None:
-    """An image with a detector's rows (full height) and, optionally, the truth."""
+    """An image with a detector's rows (full height) and, optionally, the truth.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Image axis.
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB (or one channel).
+    result : object
+        A detection with ``rows`` (e.g. a CAROLIF result).
+    truth : CropRowTruth or None, default=None
+        Drawn dashed when given.
+    title : str, default=""
+        Axis title.
+    color : str, default="tab:red"
+        Colour of the detected rows.
+    """
     show_gray(ax, image)
     if truth is not None:
         draw_truth(ax, truth)
@@ -71,7 +123,18 @@ def show_detection(ax, image, result, truth: CropRowTruth | None = None, title: 
 
 
 def draw_clusters(ax, result, *, background: str = "image") -> None:
-    """CAROLIF's working view: clusters in colour, noise black, deleted white, lines."""
+    """CAROLIF's working view: clusters in colour, noise black, deleted white, lines.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axis.
+    result : object
+        A CAROLIF result (``work_image``, ``mask``, ``clusters``, ``noise``, ``deleted``,
+        ``work_rows``, ``rejected_rows``).
+    background : {"image", "mask"}, default="image"
+        The working view or the vegetation mask underneath.
+    """
     plt = _plt()
     base = result.work_image if background == "image" else result.mask
     show_gray(ax, base, alpha=0.5)
@@ -95,7 +158,24 @@ def draw_clusters(ax, result, *, background: str = "image") -> None:
 
 
 def carolif_steps_figure(image, result, truth: CropRowTruth | None = None, boundary=None):
-    """Algorithm 1 step by step: input, working view, mask, clusters, fits, output."""
+    """Algorithm 1 step by step: input, working view, mask, clusters, fits, output.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    result : object
+        CAROLIF's result on ``image``.
+    truth : CropRowTruth or None, default=None
+        Drawn in the last panel when given.
+    boundary : numpy.ndarray or None, default=None
+        ``(4, 2)`` boundary points px, drawn on the input.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Five panels.
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, 5, figsize=(12, 2.6))
     axes[0].imshow(image)
@@ -121,7 +201,28 @@ def carolif_steps_figure(image, result, truth: CropRowTruth | None = None, bound
 def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | None = None,
                   scores: Mapping[str, float] | None = None, size: float = 2.2,
                   title: str = ""):
-    """One image, every method side by side (title: method and its CRDA when given)."""
+    """One image, every method side by side (title: method and its CRDA when given).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    results : mapping of str to object
+        Per method, a detection with ``rows`` or ``(H, 3)`` ``.tmg`` columns.
+    truth : CropRowTruth or None, default=None
+        Drawn dashed when given.
+    scores : mapping of str to float or None, default=None
+        CRDA per method, shown in the titles.
+    size : float, default=2.2
+        Panel height, inches.
+    title : str, default=""
+        Text left of the first panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per method.
+    """
     plt = _plt()
     n = len(results)
     fig, axes = plt.subplots(1, n, figsize=(size * 1.33 * n, size), squeeze=False)
@@ -147,7 +248,22 @@ def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | No
 
 
 def clustering_figure(points: np.ndarray, runs, size: float = 2.4):
-    """Fig. 3.3: the same points coloured by each clusterer; run time in each title."""
+    """Fig. 3.3: the same points coloured by each clusterer; run time in each title.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        ``(N, 2)`` ``(x, y)`` points.
+    runs : sequence
+        Clusterer runs with ``labels`` ``(N,)``, ``name``, ``ms``, ``n_clusters``, ``ari``.
+    size : float, default=2.4
+        Panel size, inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per run.
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, len(runs), figsize=(size * len(runs), size * 0.9),
                              squeeze=False)
@@ -167,7 +283,18 @@ def clustering_figure(points: np.ndarray, runs, size: float = 2.4):
 
 
 def cumulative_crda_figure(scores: Mapping[str, Sequence[float]]):
-    """Fraction of images with CRDA at least s, against s (the benchmark's curve)."""
+    """Fraction of images with CRDA at least s, against s (the benchmark's curve).
+
+    Parameters
+    ----------
+    scores : mapping of str to sequence of float
+        Per-image CRDA per method.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3.2))
     s = np.linspace(0, 1, 101)
@@ -183,7 +310,22 @@ def cumulative_crda_figure(scores: Mapping[str, Sequence[float]]):
 
 
 def tracking_figure(seq, errors, title: str = ""):
-    """Per-frame error of raw detections and tracked centres (mean over rows)."""
+    """Per-frame error of raw detections and tracked centres (mean over rows).
+
+    Parameters
+    ----------
+    seq : object
+        The video sequence (``detections``, ``truth``).
+    errors : object
+        Tracking errors (``raw``, ``tracked`` ``(frames, rows)`` px and their RMSEs).
+    title : str, default=""
+        Axis title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import warnings
 
     plt = _plt()
@@ -209,7 +351,26 @@ def tracking_figure(seq, errors, title: str = ""):
 # ----------------------------------------------------------------- widget draw functions
 def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
                         row_distance_scale: float = 1.0, truth=None):
-    """Widget: CAROLIF's clusters and rows for one ``min_cluster_size`` and row distance."""
+    """Widget: CAROLIF's clusters and rows for one ``min_cluster_size`` and row distance.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    settings : dict
+        CAROLIF settings including ``row_distance`` (px).
+    min_cluster_size : int, default=150
+        HDBSCAN's smallest cluster, points.
+    row_distance_scale : float, default=1.0
+        Factor on ``settings["row_distance"]``.
+    truth : CropRowTruth or None, default=None
+        Scores the result (CRDA) when given.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from agbot_lite.rows.carolif import Carolif
     from agbot_lite.rows.evaluate import crda
 
@@ -228,7 +389,22 @@ def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
 
 
 def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: int = 0):
-    """Widget: one row cluster with a weed patch; RANSAC versus least squares."""
+    """Widget: one row cluster with a weed patch; RANSAC versus least squares.
+
+    Parameters
+    ----------
+    n_weed_points : int, default=120
+        Points of the weed patch.
+    threshold : float, default=3.0
+        RANSAC's inlier distance, px.
+    seed : int, default=0
+        Random seed of the points.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from agbot_lite.rows.cluster_rows import ransac_row
 
     rng = np.random.default_rng(seed)
@@ -253,7 +429,24 @@ def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: i
 
 
 def draw_tracking(seq, q: float = 0.3, r: float = 5.0, gate: float = 30.0):
-    """Widget: run the tracker with process noise ``q`` and measurement noise ``r``."""
+    """Widget: run the tracker with process noise ``q`` and measurement noise ``r``.
+
+    Parameters
+    ----------
+    seq : object
+        The video sequence (``rows.video``).
+    q : float, default=0.3
+        Process noise, px/frame².
+    r : float, default=5.0
+        Measurement noise, px.
+    gate : float, default=30.0
+        Association gate, px.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from agbot_lite.rows.tracking import RowCenterTracker, tracking_errors
 
     errors = tracking_errors(seq, RowCenterTracker(q=q, r=r, gate=gate))

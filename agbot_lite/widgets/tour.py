@@ -11,12 +11,40 @@ __all__ = ["draw_exg_threshold", "exg_mask", "mask_iou"]
 
 
 def exg_mask(image: np.ndarray, threshold: float) -> np.ndarray:
-    """Plant mask (H, W) bool: pixels whose ExG (eq. 3.7-3.8 based) exceeds ``threshold``."""
+    """Plant mask (H, W) bool: pixels whose ExG (eq. 3.7-3.8 based) exceeds ``threshold``.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    threshold : float
+        ExG threshold (ExG in [-1, 2]).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` bool.
+    """
     return excess_green(image, order="rgb") > threshold
 
 
 def draw_exg_threshold(image: np.ndarray, truth: np.ndarray, threshold: float = 0.1):
-    """Image, ExG index, and the thresholded mask with its IoU against ``truth``."""
+    """Image, ExG index, and the thresholded mask with its IoU against ``truth``.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    truth : numpy.ndarray
+        ``(H, W)`` bool true plant mask.
+    threshold : float, default=0.1
+        ExG threshold.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels.
+    """
     import matplotlib.pyplot as plt
 
     index = excess_green(image, order="rgb")

@@ -16,7 +16,18 @@ LABEL_COLOURS = np.array([[200, 180, 150], [40, 160, 40], [230, 60, 40]], np.uin
 
 
 def label_image(labels: np.ndarray) -> np.ndarray:
-    """RGB picture of a label mask: soil beige, crop green, weed red."""
+    """RGB picture of a label mask: soil beige, crop green, weed red.
+
+    Parameters
+    ----------
+    labels : numpy.ndarray
+        ``(H, W)`` labels 0 soil, 1 crop, 2 weed.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    """
     return LABEL_COLOURS[np.asarray(labels, np.intp)]
 
 
@@ -26,6 +37,24 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
 
     ``truth`` (optional ``CropRowTruth``) draws the ground-truth rows in both views, mapped
     into the top view with the homography, so you can see whether they became parallel.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    src_points : array-like
+        ``(4, 2)`` boundary points px (TL, TR, BR, BL).
+    out_size : tuple of int, default=(120, 80)
+        ``(width, height)`` of the top view, px.
+    truth : CropRowTruth or None, default=None
+        Drawn in both views when given.
+    margin : float, default=0.0
+        As :class:`~agbot_lite.vision.homography.TopViewWarp`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (a note instead of the top view for degenerate points).
     """
     import matplotlib.pyplot as plt
 
@@ -64,7 +93,26 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
 
 def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
                     margin: float = 0.0):
-    """Move the four boundary points with sliders and watch the top view."""
+    """Move the four boundary points with sliders and watch the top view.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    src_points : array-like
+        ``(4, 2)`` initial boundary points px (TL, TR, BR, BL).
+    out_size : tuple of int, default=(120, 80)
+        ``(width, height)`` of the top view, px.
+    truth : CropRowTruth or None, default=None
+        Drawn in both views when given.
+    margin : float, default=0.0
+        As :class:`~agbot_lite.vision.homography.TopViewWarp`.
+
+    Returns
+    -------
+    Interaction
+        The controls and the figure.
+    """
     pts = np.rint(np.asarray(src_points, float)).astype(int)
     w, h = image.shape[1], image.shape[0]
 
@@ -88,7 +136,28 @@ def draw_segmentation(image: np.ndarray, plant_mask: np.ndarray | None = None,
                       index: str = "green", threshold: float | None = None,
                       morphology: str | None = "open-close", kernel_size: int = 3):
     """Image, mapped index with its threshold, and the mask (IoU in the title when the
-    true plant mask is given)."""
+    true plant mask is given).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    plant_mask : numpy.ndarray or None, default=None
+        ``(H, W)`` bool true plant mask.
+    index : str, default="green"
+        Vegetation index (:data:`~agbot_lite.vision.vegetation.INDEX_NAMES`).
+    threshold : float or None, default=None
+        On the 0-255 mapped index; None is Otsu's.
+    morphology : str or None, default="open-close"
+        As :func:`~agbot_lite.vision.vegetation.clean_mask`.
+    kernel_size : int, default=3
+        Odd structuring-element side, px.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import matplotlib.pyplot as plt
 
     from agbot_lite.vision.vegetation import mask_iou, segment_vegetation
@@ -117,7 +186,20 @@ def draw_segmentation(image: np.ndarray, plant_mask: np.ndarray | None = None,
 
 
 def segmentation_widget(image: np.ndarray, plant_mask: np.ndarray | None = None):
-    """Index, threshold (0 = Otsu), morphology and kernel size as controls."""
+    """Index, threshold (0 = Otsu), morphology and kernel size as controls.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    plant_mask : numpy.ndarray or None, default=None
+        ``(H, W)`` bool true plant mask.
+
+    Returns
+    -------
+    Interaction
+        The controls and the figure.
+    """
     import ipywidgets as w
 
     def draw(index, threshold, morphology, kernel_size):
@@ -137,7 +219,20 @@ def segmentation_widget(image: np.ndarray, plant_mask: np.ndarray | None = None)
 
 
 def draw_histograms(images, titles):
-    """R, G, B histograms of some images side by side, with mean/skew/kurtosis in legends."""
+    """R, G, B histograms of some images side by side, with mean/skew/kurtosis in legends.
+
+    Parameters
+    ----------
+    images : sequence of numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB images.
+    titles : sequence of str
+        One per image.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import matplotlib.pyplot as plt
 
     from agbot_lite.vision.quality import ChannelStats, channel_histograms, histogram_moments
@@ -159,7 +254,26 @@ def draw_histograms(images, titles):
 
 def draw_clahe(image: np.ndarray, plant_mask: np.ndarray | None = None,
                clip_limit: float = 3.0, grid: int = 8, mode: str = "channels"):
-    """Before/after CLAHE: images and GREEN masks (IoU when the plant mask is given)."""
+    """Before/after CLAHE: images and GREEN masks (IoU when the plant mask is given).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    plant_mask : numpy.ndarray or None, default=None
+        ``(H, W)`` bool true plant mask.
+    clip_limit : float, default=3.0
+        CLAHE clip limit.
+    grid : int, default=8
+        Tiles per side.
+    mode : {"channels", "lab"}, default="channels"
+        As :func:`~agbot_lite.vision.quality.apply_clahe`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import matplotlib.pyplot as plt
 
     from agbot_lite.vision.quality import apply_clahe
@@ -184,7 +298,20 @@ def draw_clahe(image: np.ndarray, plant_mask: np.ndarray | None = None,
 
 
 def clahe_widget(image: np.ndarray, plant_mask: np.ndarray | None = None):
-    """CLAHE clip limit, tile grid and mode as controls."""
+    """CLAHE clip limit, tile grid and mode as controls.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    plant_mask : numpy.ndarray or None, default=None
+        ``(H, W)`` bool true plant mask.
+
+    Returns
+    -------
+    Interaction
+        The controls and the figure.
+    """
     import ipywidgets as w
 
     return interact(

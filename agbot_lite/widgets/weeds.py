@@ -21,7 +21,24 @@ SPECIES_COLOURS = {
 
 
 def draw_species(stage: float = 0.6, seed: int = 0, size: int = 160, corn: bool = False):
-    """One plant of each species at the same growth stage, with its leaf mask outline."""
+    """One plant of each species at the same growth stage, with its leaf mask outline.
+
+    Parameters
+    ----------
+    stage : float, default=0.6
+        Growth stage, 0..1.
+    seed : int, default=0
+        Seed of every plant.
+    size : int, default=160
+        Image side, px.
+    corn : bool, default=False
+        Add the corn distractor.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per species.
+    """
     fig, axes = plt.subplots(1, len(SPECIES), figsize=(2.6 * len(SPECIES), 2.8))
     for ax, name in zip(axes, SPECIES, strict=True):
         w = render_weed(name, size, seed=seed, stage=stage, corn=corn)
@@ -34,7 +51,26 @@ def draw_species(stage: float = 0.6, seed: int = 0, size: int = 160, corn: bool 
 
 
 def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: float = 1.2):
-    """A grid of images titled by class name."""
+    """A grid of images titled by class name.
+
+    Parameters
+    ----------
+    images : numpy.ndarray
+        ``(N, H, W, 3)`` uint8 RGB.
+    labels : sequence of int
+        ``N`` class indices.
+    class_names : sequence of str
+        Class names by index.
+    ncols : int, default=8
+        Panels per row.
+    size : float, default=1.2
+        Panel size, inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The grid.
+    """
     n = len(images)
     nrows = int(np.ceil(n / ncols))
     fig, axes = plt.subplots(
@@ -50,7 +86,20 @@ def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: flo
 
 
 def draw_curves(histories: dict, title: str = "learning curves"):
-    """Training/validation accuracy and loss per epoch (fig. 4.5-4.7 style) for several runs."""
+    """Training/validation accuracy and loss per epoch (fig. 4.5-4.7 style) for several runs.
+
+    Parameters
+    ----------
+    histories : dict of str to History
+        Training histories by run name.
+    title : str, default="learning curves"
+        Title of the accuracy panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 2.8))
     for name, h in histories.items():
         ep = np.arange(1, h.epochs + 1)
@@ -71,7 +120,24 @@ def draw_curves(histories: dict, title: str = "learning curves"):
 
 
 def draw_confusion(cm: np.ndarray, class_names, title: str = "", ax=None):
-    """A confusion matrix (rows true, columns predicted) with counts in the cells."""
+    """A confusion matrix (rows true, columns predicted) with counts in the cells.
+
+    Parameters
+    ----------
+    cm : numpy.ndarray
+        ``(n, n)`` int counts, rows true.
+    class_names : sequence of str
+        ``n`` names.
+    title : str, default=""
+        Axis title.
+    ax : matplotlib.axes.Axes or None, default=None
+        Where to draw; None makes a figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of ``ax``.
+    """
     if ax is None:
         fig, ax = plt.subplots(figsize=(3.0, 2.8))
     else:
@@ -101,7 +167,26 @@ def draw_degradation(
     blur: float = 0.25,
     sharpen: float = 1.5,
 ):
-    """The image with Gaussian noise, salt-and-pepper, motion blur, and blur + unsharp mask."""
+    """The image with Gaussian noise, salt-and-pepper, motion blur, and blur + unsharp mask.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    sigma : float, default=20.0
+        Gaussian noise, grey levels.
+    amount : float, default=0.05
+        Salt-and-pepper fraction, 0-1.
+    blur : float, default=0.25
+        Motion blur length, fraction of the width.
+    sharpen : float, default=1.5
+        Unsharp-mask amount.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Five panels.
+    """
     from agbot_lite.weeds.robustness import (  # no torch: robustness is numpy/OpenCV
         gaussian_noise,
         motion_blur,
@@ -134,7 +219,24 @@ def draw_degradation(
 
 
 def draw_accuracy_curves(curves: dict, xlabel: str, title: str, thesis: float | None = None):
-    """Accuracy against degradation level; ``curves`` maps a name to (levels, accuracies)."""
+    """Accuracy against degradation level; ``curves`` maps a name to (levels, accuracies).
+
+    Parameters
+    ----------
+    curves : dict of str to tuple of (sequence of float, sequence of float)
+        ``{name: (levels, accuracies)}``.
+    xlabel : str
+        Axis label of the levels.
+    title : str
+        Axis title.
+    thesis : float or None, default=None
+        A reference accuracy drawn dotted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = plt.subplots(figsize=(4.2, 2.8))
     for name, (levels, acc) in curves.items():
         ax.plot(levels, acc, "o-", label=name)
@@ -155,7 +257,30 @@ def draw_detections(
     show_candidates: bool = False,
     ax=None,
 ):
-    """Boxes (class and score) over the image; ground-truth boxes dashed white."""
+    """Boxes (class and score) over the image; ground-truth boxes dashed white.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    detections : Detections
+        A detector's output (px).
+    truth_boxes : array-like or None, default=None
+        ``(K, 4)`` true boxes px, dashed white.
+    truth_labels : sequence of str or None, default=None
+        Their labels.
+    title : str, default=""
+        Axis title.
+    show_candidates : bool, default=False
+        Also draw every candidate before NMS.
+    ax : matplotlib.axes.Axes or None, default=None
+        Where to draw; None makes a figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of ``ax``.
+    """
     if ax is None:
         fig, ax = plt.subplots(figsize=(6, 6 * image.shape[0] / image.shape[1] + 0.4))
     else:
@@ -187,7 +312,24 @@ def draw_detections(
 
 
 def draw_sequence(probs: np.ndarray, visible: np.ndarray, scenario, class_names):
-    """Per-frame class probabilities (solid) and visible leaf area (shaded), by scenario."""
+    """Per-frame class probabilities (solid) and visible leaf area (shaded), by scenario.
+
+    Parameters
+    ----------
+    probs : numpy.ndarray
+        ``(T, n_classes)`` class probabilities.
+    visible : numpy.ndarray
+        ``(T, n_classes)`` visible leaf area (scaled to its maximum for display).
+    scenario : sequence of str
+        ``T`` situation names.
+    class_names : sequence of str
+        Class names by column.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     scenario = np.asarray(scenario)
     fig, ax = plt.subplots(figsize=(8, 2.8))
     t = np.arange(len(probs))
@@ -207,7 +349,22 @@ def draw_sequence(probs: np.ndarray, visible: np.ndarray, scenario, class_names)
 
 
 def draw_prediction(image: np.ndarray, classifiers: dict, title: str = ""):
-    """An image and each classifier's class probabilities as horizontal bars."""
+    """An image and each classifier's class probabilities as horizontal bars.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    classifiers : dict
+        ``{name: classifier}`` with ``predict_proba`` and ``class_names``.
+    title : str, default=""
+        Title of the image panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = plt.subplots(1, 1 + len(classifiers), figsize=(2.6 * (1 + len(classifiers)), 2.4))
     axes[0].imshow(image)
     axes[0].set_title(title)
@@ -256,6 +413,26 @@ def draw_thresholds(image: np.ndarray, detections, min_score: float = 0.7,
 
     Thin yellow: candidates with a score ``>= min_score``; boxes: what NMS keeps of them.
     The title counts both, so every candidate crossing the threshold shows.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W, 3)`` uint8 RGB.
+    detections : Detections
+        A detector's output with its candidates.
+    min_score : float, default=0.7
+        Candidate score threshold, 0-1.
+    iou_threshold : float, default=0.2
+        NMS overlap threshold, 0-1.
+    truth_boxes : array-like or None, default=None
+        ``(K, 4)`` true boxes px.
+    truth_labels : sequence of str or None, default=None
+        Their labels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     view = threshold_view(detections, min_score, iou_threshold)
     return draw_detections(
