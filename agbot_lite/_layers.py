@@ -54,6 +54,16 @@ def layer_of(module: str) -> int:
 
     The longest matching prefix wins.  Raises ``KeyError`` for a module no layer claims, so
     a new top-level module must be placed in the contract before it can be imported.
+
+    Parameters
+    ----------
+    module : str
+        Dotted module name without ``agbot_lite.`` (``""`` is the package itself).
+
+    Returns
+    -------
+    int
+        Index into :data:`LAYERS` (0 = bottom).
     """
     best, best_len = None, -1
     for index, (_, prefixes) in enumerate(LAYERS):
@@ -69,6 +79,16 @@ def package_of(module: str) -> str:
     """The unit that owns ``module`` for same-layer and private-module checks.
 
     ``"rows.carolif"`` -> ``"rows"``; a top-level module is its own unit (``"pipeline"``).
+
+    Parameters
+    ----------
+    module : str
+        Dotted module name without ``agbot_lite.``.
+
+    Returns
+    -------
+    str
+        Its first component.
     """
     return module.split(".", 1)[0]
 

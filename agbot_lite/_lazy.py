@@ -13,6 +13,20 @@ def lazy_exports(
 
     ``exports`` maps a public name to the module defining it, either absolute
     (``"agbot_lite.fuzzy.fis"``) or relative to the package (``"models"``).
+
+    Parameters
+    ----------
+    package : str
+        The package's dotted name.
+    exports : dict of str to str
+        Public name -> defining module.
+
+    Returns
+    -------
+    getattr : callable
+        ``name -> object``, raising ``AttributeError`` for other names.
+    dir : callable
+        ``() -> list of str``, the exported names sorted.
     """
 
     def __getattr__(name: str) -> object:

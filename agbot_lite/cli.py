@@ -68,7 +68,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; return its exit code (errors print one line and return 2)."""
+    """Run one command; return its exit code (errors print one line and return 2).
+
+    Parameters
+    ----------
+    argv : sequence of str or None, default=None
+        Command-line arguments without the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The command's exit code; :data:`ERROR_EXIT` after printing one ``error:`` line
+        (the traceback is raised instead with ``--debug``), 130 when interrupted.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -62,7 +62,20 @@ def static_widgets() -> bool:
 
 
 def pick(full, fast):
-    """Return ``fast`` in fast mode and ``full`` otherwise (epochs, frames, sweep sizes)."""
+    """Return ``fast`` in fast mode and ``full`` otherwise (epochs, frames, sweep sizes).
+
+    Parameters
+    ----------
+    full : object
+        The value of a full lesson.
+    fast : object
+        The value in fast mode.
+
+    Returns
+    -------
+    object
+        ``fast`` or ``full``.
+    """
     return fast if fast_mode() else full
 
 
@@ -71,16 +84,21 @@ def seed_everything(seed: int = DEFAULT_SEED, *, torch: bool | None = None) -> n
 
     Parameters
     ----------
-    seed:
+    seed : int, default=DEFAULT_SEED
         Any non-negative integer.
-    torch:
-        ``True`` seeds torch (importing it), ``False`` never touches it, ``None`` (default)
-        seeds torch only when it has already been imported, so light notebooks stay light.
+    torch : bool or None, default=None
+        ``True`` seeds torch (importing it), ``False`` never touches it, ``None`` seeds torch
+        only when it has already been imported, so light notebooks stay light.
 
     Returns
     -------
     numpy.random.Generator
         A fresh generator seeded with ``seed``; pass it to functions that take ``rng``.
+
+    Raises
+    ------
+    ValueError
+        ``seed`` not a non-negative integer.
     """
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")

@@ -56,7 +56,15 @@ EXTRA_STEPS: dict[str, tuple[Callable[[Path], list[Path]], ...]] = {
 
 @dataclass(frozen=True)
 class SampleGroup:
-    """One folder of ``data/samples`` and the module that generates it."""
+    """One folder of ``data/samples`` and the module that generates it.
+
+    Parameters
+    ----------
+    name : str
+        The folder name under ``data/samples``.
+    module : module
+        The generator module (its ``make_samples(folder)``).
+    """
 
     name: str
     module: ModuleType
@@ -143,6 +151,27 @@ def make_samples(
     samples folder written before (marker file :data:`MARKER_NAME`), otherwise
     ``FileExistsError``; other files in it are left alone and kept out of the manifest, and
     a generated file whose name is taken by such a file is refused before anything changes.
+
+    Parameters
+    ----------
+    root : Path or None, default=None
+        The samples folder; None is ``data/samples``.
+    groups : list of str or None, default=None
+        Group names to regenerate; None regenerates all.
+    clean : bool, default=True
+        Remove the files a previous run generated for those groups.
+
+    Returns
+    -------
+    dict of str to str
+        ``{relative path: sha256}`` (the manifest's content).
+
+    Raises
+    ------
+    ValueError
+        An unknown group name.
+    FileExistsError
+        ``root`` is not a samples folder, or a generated file's name is taken.
     """
     root = Path(root) if root is not None else samples_dir()
     available = {g.name: g for g in sample_groups()}

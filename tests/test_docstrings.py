@@ -96,6 +96,13 @@ MODULES: list[str] = [
     "agbot_lite.widgets.tour",
     "agbot_lite.widgets.vision",
     "agbot_lite.widgets.weeds",
+    "agbot_lite._layers",
+    "agbot_lite._lazy",
+    "agbot_lite.cli",
+    "agbot_lite.config",
+    "agbot_lite.exercises",
+    "agbot_lite.samples",
+    "agbot_lite.thesis",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"

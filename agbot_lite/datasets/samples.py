@@ -67,7 +67,23 @@ def read_manifest(root: Path | None = None) -> dict[str, str]:
 
 
 def sample_path(*parts: str) -> Path:
-    """Path of one embedded sample file; a clear error when it has not been generated."""
+    """Path of one embedded sample file; a clear error when it has not been generated.
+
+    Parameters
+    ----------
+    *parts : str
+        Path components inside ``data/samples``.
+
+    Returns
+    -------
+    Path
+        The existing path.
+
+    Raises
+    ------
+    FileNotFoundError
+        The sample has not been generated.
+    """
     path = samples_dir().joinpath(*parts)
     if not path.exists():
         raise FileNotFoundError(

@@ -20,6 +20,21 @@ def require_shared(*parts: str) -> Path:
 
     >>> require_shared("reference", "thesis_values.json")  # doctest: +SKIP
     PosixPath('/.../shared/reference/thesis_values.json')
+
+    Parameters
+    ----------
+    *parts : str
+        Path components inside the shared folder.
+
+    Returns
+    -------
+    Path
+        The existing path.
+
+    Raises
+    ------
+    SharedDataMissing
+        No shared folder, or the path does not exist in it.
     """
     root = shared_dir()
     if root is None:
