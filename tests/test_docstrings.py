@@ -20,6 +20,14 @@ import pytest
 
 #: Modules whose public API is documented to this standard (extend as modules are done).
 MODULES: list[str] = [
+    "agbot_lite",
+    "agbot_lite.commands",
+    "agbot_lite.datasets",
+    "agbot_lite.evidence",
+    "agbot_lite.fuzzy",
+    "agbot_lite.synth",
+    "agbot_lite.vision",
+    "agbot_lite.weeds",
     "agbot_lite.evidence._kernels",
     "agbot_lite.evidence._sparse",
     "agbot_lite.evidence.bpa",
