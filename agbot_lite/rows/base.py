@@ -212,6 +212,20 @@ def rows_distance(a: np.ndarray | None, b: np.ndarray | None, min_rows: int = 10
     or fewer than ``min_rows`` image rows are finite in both (nothing to compare).  ``a``
     and ``b`` are :func:`rows_to_columns` output.  Used by ``Carolif(same_rows=...)`` to
     tell seeds whose followed rows coincide.
+
+    Parameters
+    ----------
+    a : numpy.ndarray or None
+        (H, 3) columns in pixels of rows -1, 0, 1 per image row, NaN where a row is absent.
+    b : numpy.ndarray or None
+        (H, 3) the same for the rows compared against; its spacing is the unit.
+    min_rows : int, default=10
+        Fewest image rows finite in both for a finite answer.
+
+    Returns
+    -------
+    float
+        Mean distance in row spacings of ``b``; ``inf`` when there is nothing to compare.
     """
     if a is None or b is None:
         return float("inf")

@@ -78,7 +78,21 @@ def rows_cross(rows: list[RowCurve], shape: tuple[int, int]) -> bool:
     cross where the third does not: going up from the bottom, at the first image row where
     one gap between them closes the other is still wider than :data:`VANISHING_FRACTION` of
     its width at the bottom.  Rows meeting at one vanishing point (inside the frame when
-    the horizon is) close both gaps together and pass.  ``shape``: (height, width) pixels."""
+    the horizon is) close both gaps together and pass.
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Detected rows in image pixels.
+    shape : tuple of int
+        The image's (height, width) in pixels.
+
+    Returns
+    -------
+    bool
+        False also when there is nothing to judge (fewer than two rows, or fewer than two
+        image rows where the three central rows are all defined).
+    """
     gaps = _gaps(rows, shape)
     return gaps is not None and _crossing(gaps)
 
@@ -87,10 +101,25 @@ def ground_spacing_grows(rows: list[RowCurve], shape: tuple[int, int],
                          tolerance: float = GROWTH_TOLERANCE) -> bool:
     """Whether the three central rows' mean gap rises above its bottom value by more than
     ``tolerance`` times the bottom value anywhere below the image row where a gap first
-    closes (the vanishing point; above it there is no ground).  ``shape``: (height, width)
-    pixels.  Unlike comparing the top and bottom image rows only, it
-    holds for frames whose horizon lies inside the image, where rows through the vanishing
-    point swap sides above it and their top image row is wider than the bottom one."""
+    closes (the vanishing point; above it there is no ground).  Unlike comparing the top
+    and bottom image rows only, it holds for frames whose horizon lies inside the image,
+    where rows through the vanishing point swap sides above it and their top image row is
+    wider than the bottom one.
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Detected rows in image pixels.
+    shape : tuple of int
+        The image's (height, width) in pixels.
+    tolerance : float, default=GROWTH_TOLERANCE
+        Allowed rise of the mean gap, as a fraction of its bottom value (finite, >= 0).
+
+    Returns
+    -------
+    bool
+        False also when there is nothing to judge (as :func:`rows_cross`).
+    """
     if not (np.isfinite(tolerance) and tolerance >= 0):
         raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
     gaps = _gaps(rows, shape)

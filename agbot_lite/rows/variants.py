@@ -422,9 +422,24 @@ def _truth_columns(truth: CropRowTruth, ks: np.ndarray,
 
 def mapped_truth_rows(truth: CropRowTruth, variant: Variant,
                       ks: tuple[int, ...] = TRUTH_ROWS) -> np.ndarray:
-    """Columns of truth rows ``ks`` in the variant's frame, every new image row: (H, len(ks)),
-    NaN where a row does not reach (point-wise map, no model: the reference of
-    :func:`truth_fit_error`)."""
+    """Columns of truth rows ``ks`` in the variant's frame, every new image row, mapped
+    point by point with no row model (the reference of :func:`truth_fit_error`).
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The original image's ground truth.
+    variant : Variant
+        The camera variant (built for the image's size).
+    ks : tuple of int, default=TRUTH_ROWS
+        Row numbers to map (0 the central row).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, len(ks)) columns in pixels of the variant's frame, NaN where a row does not
+        reach.
+    """
     if not isinstance(truth, CropRowTruth):
         raise TypeError(f"truth must be a CropRowTruth, got {type(truth).__name__}")
     _check_variant(variant)
@@ -492,8 +507,23 @@ def truth_fit_error(truth: CropRowTruth, variant: Variant,
                     ks: tuple[int, ...] = (-1, 0, 1)) -> float:
     """Largest distance, in spacings of the new truth, between :func:`transform_truth`'s
     equally spaced rows ``ks`` and the point-wise mapped truth rows (0 for zoom, shift,
-    mirror and photometric variants, up to rounding; non-zero for rolls).  ``ks`` from
-    -4..4 (the mirror maps row k to -k, and rows -5..5 are mapped)."""
+    mirror and photometric variants, up to rounding; non-zero for rolls).
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The original image's ground truth.
+    variant : Variant
+        The camera variant (built for the image's size).
+    ks : tuple of int, default=(-1, 0, 1)
+        Row numbers compared, each in -4..4 (the mirror maps row k to -k, and rows -5..5
+        are mapped).
+
+    Returns
+    -------
+    float
+        The largest distance in row spacings of the moved truth.
+    """
     if not ks or not all(isinstance(k, int | np.integer) and abs(k) <= 4 for k in ks):
         raise ValueError(f"ks must be a non-empty tuple of row numbers in -4..4, got {ks!r}")
     new = transform_truth(truth, variant)
