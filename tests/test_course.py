@@ -296,8 +296,11 @@ def test_embedded_two_camera_pair_runs_the_command(capsys):
     [("full", [], "0"), ("fast", [], "1"), (None, [], "0"), ("full", ["--fast"], "1")],
 )
 def test_execute_notebooks_honours_stored_mode_and_hides_shared_data(
-    tmp_path, capsys, stored, flag, expected
+    tmp_path, capsys, monkeypatch, stored, flag, expected
 ):
+    # the caller's environment comes back unchanged afterwards (set, and unset)
+    monkeypatch.setenv("AGBOT_FAST", "caller")
+    monkeypatch.delenv("AGBOT_STATIC_WIDGETS", raising=False)
     nb = nbformat.v4.new_notebook()
     nb.metadata["kernelspec"] = {
         "name": "python3",
@@ -319,6 +322,7 @@ def test_execute_notebooks_honours_stored_mode_and_hides_shared_data(
     assert f"executed in {mode} mode" in capsys.readouterr().out
     text = nbformat.read(path, as_version=4).cells[0].outputs[0]["text"]
     assert text.split() == [expected, "None"]
+    assert os.environ["AGBOT_FAST"] == "caller" and "AGBOT_STATIC_WIDGETS" not in os.environ
 
 
 def test_execute_notebooks_rejects_an_unknown_stored_mode(tmp_path, capsys):

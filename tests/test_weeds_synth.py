@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
@@ -117,6 +118,20 @@ def test_write_and_load_folder(tmp_path):
     again = write_weed_dataset(tmp_path / "ds", sizes={"train": 3, "val": 1, "test": 2}, size=48)
     assert again == root and (root / ".complete").stat().st_mtime_ns == stamp
     assert first_png.read_bytes() == b"sentinel"
+
+
+def test_load_splits_refuses_a_later_split_with_another_class_folder(tmp_path):
+    """A class folder only the test split has would be dropped without a word (labels come
+    from the first split): it is an error naming the split and the folder; a missing one too."""
+    root = write_weed_dataset(tmp_path / "ds", sizes={"train": 2, "val": 1, "test": 1}, size=48)
+    shutil.copytree(root / "test" / SPECIES[0], root / "test" / "thistle")
+    with pytest.raises(ValueError, match=r"split 'test'.*\['thistle'\].*'train' lacks"):
+        load_splits(root, size=48)
+    shutil.rmtree(root / "test" / "thistle")
+    assert load_splits(root, size=48)["test"].class_names == SPECIES
+    shutil.rmtree(root / "val" / SPECIES[1])
+    with pytest.raises(ValueError, match="lacks the class folder"):
+        load_splits(root, size=48)
 
 
 def test_concurrent_writers_of_one_folder_leave_whole_images(tmp_path):

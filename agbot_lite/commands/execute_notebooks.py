@@ -80,7 +80,8 @@ def execute_notebook(
 
     notebook = nbformat.read(path, as_version=4)
     mode = stored_mode(notebook) if mode is None else mode
-    saved = {k: os.environ.get(k) for k in ("AGBOT_FAST", "AGBOT_SHARED", "AGBOT_CRBD")}
+    saved = {k: os.environ.get(k) for k in ("AGBOT_STATIC_WIDGETS", "AGBOT_FAST", "AGBOT_SHARED",
+                                             "AGBOT_CRBD")}
     os.environ["AGBOT_STATIC_WIDGETS"] = "1"
     os.environ["AGBOT_FAST"] = "1" if mode == "fast" else "0"
     if not with_shared:

@@ -135,8 +135,9 @@ def load_splits(
 ) -> dict[str, ImageFolder]:
     """Load ``root/<split>/<class>/...`` for each split, every split with the first one's classes.
 
-    Later splits are loaded with the first split's class names (in its label order): a
-    class folder missing from a later split is an error, an extra one is ignored.
+    Later splits are loaded with the first split's class names (in its label order), so a
+    label means the same class in every split; a later split with a missing or an extra
+    class folder is an error (an extra folder's images would otherwise be dropped unseen).
 
     Parameters
     ----------
@@ -157,7 +158,7 @@ def load_splits(
     FileNotFoundError
         A split folder is missing.
     ValueError
-        A later split lacks one of the first split's class folders.
+        A later split lacks one of the first split's class folders or holds one more.
     """
     root = Path(root)
     out = {}
@@ -167,7 +168,12 @@ def load_splits(
                 f"{root} has no '{split}' folder (expected {root}/{split}/<class>/)"
             )
         first = next(iter(out.values())).class_names if out else None
+        if first is not None:
+            extra = sorted(p.name for p in (root / split).iterdir() if p.is_dir()
+                           and not p.name.startswith(".") and p.name not in first)
+            if extra:
+                raise ValueError(f"split '{split}' ({root / split}) has class folder(s) "
+                                 f"{extra} that the first split '{splits[0]}' lacks; its "
+                                 f"classes are {list(first)}")
         out[split] = load_image_folder(root / split, size, first)
-        if first is not None and out[split].class_names != first:
-            raise ValueError(f"split {split} has classes {out[split].class_names}, not {first}")
     return out

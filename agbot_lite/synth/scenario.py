@@ -1,4 +1,4 @@
-"""A seeded three-camera pass over a weedy field, with exact ground truth (issue 8).
+"""A seeded three-camera pass over a weedy field, with exact ground truth.
 
 The thesis draws the whole robot in fig. 1.3 but never runs it end to end; this module
 simulates the input such a run needs.  A vehicle drives forward along the crop rows of a
