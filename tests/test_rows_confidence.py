@@ -120,3 +120,41 @@ def test_cross_validation_picks_on_other_folds_and_reports_the_optimism():
     assert result.below == int((result.per_image < 0.5).sum())
     with pytest.raises(ValueError, match="n_folds"):
         cross_validate({"good": good}, n_folds=1)
+
+
+def test_grouped_cross_validation_keeps_an_images_variants_in_one_fold():
+    # 12 images x 4 camera variants, two settings with random scores per column: a fold's
+    # held-out columns all get that fold's one chosen setting, so with groups= every image's
+    # four variants come from the same setting (they share a fold); column folds split them
+    n_images, n_variants = 12, 4
+    image = np.repeat(np.arange(n_images), n_variants)
+    variant = np.tile(np.arange(n_variants), n_images)
+    rng = np.random.default_rng(3)
+    scores = {"a": rng.uniform(0.4, 1.0, image.size), "b": rng.uniform(0.4, 1.0, image.size)}
+
+    def source(result):  # which setting each held-out column came from
+        return np.where(result.per_image == scores["a"], 0, 1)
+
+    split_somewhere = False
+    for seed in range(5):
+        grouped = cross_validate(scores, n_folds=4, random_state=seed, groups=image)
+        assert len(grouped.chosen) == 4
+        src = source(grouped).reshape(n_images, n_variants)
+        assert (src == src[:, :1]).all()
+        plain = source(cross_validate(scores, n_folds=4, random_state=seed))
+        split_somewhere |= bool((plain.reshape(n_images, n_variants).std(axis=1) > 0).any())
+    assert split_somewhere  # (the check above could fail: plain folds mix the settings)
+    # leave one variant out: n_folds = number of variants, each fold one variant; "b" is
+    # better on variant 2 only, so it is chosen only where variant 2 is in the training
+    # folds, and the held-out variant 2 itself gets "a"
+    a = 0.7 + 0.01 * rng.standard_normal(image.size)
+    b = np.where(variant == 2, a + 0.3, a - 0.05)
+    lovo = cross_validate({"a": a, "b": b}, n_folds=n_variants, groups=variant)
+    assert lovo.chosen.count("b") == n_variants - 1 and lovo.in_sample_setting == "b"
+    np.testing.assert_allclose(lovo.per_image[variant == 2], a[variant == 2])
+    np.testing.assert_allclose(lovo.per_image[variant != 2], b[variant != 2])
+    assert lovo.cv_mean < lovo.in_sample_mean
+    with pytest.raises(ValueError, match=r"n_folds must be in \[2, 4\].*groups"):
+        cross_validate(scores, n_folds=5, groups=variant)
+    with pytest.raises(ValueError, match="groups must hold one label per image"):
+        cross_validate(scores, n_folds=2, groups=variant[:-1])

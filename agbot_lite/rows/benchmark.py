@@ -363,6 +363,7 @@ def cross_validate(
     *,
     random_state: int = 0,
     threshold: float = 0.5,
+    groups: np.ndarray | list | None = None,
 ) -> CrossValidation:
     """Honest tuning: choose a setting on ``n_folds - 1`` folds, score it on the last one.
 
@@ -378,6 +379,15 @@ def cross_validate(
         Seed of the fold assignment.
     threshold : float, default=0.5
         Score below which an image counts in :attr:`CrossValidation.below`.
+    groups : array-like of shape (n_images,), optional
+        A label per score column; columns of one label always fall in the same fold
+        (``sklearn.model_selection.GroupKFold``, shuffled with ``random_state``), e.g. the
+        image a camera variant was made from, so that no fold is chosen on another camera's
+        view of the images it is scored on.  With ``n_folds`` equal to the number of labels
+        every fold is one label: leave-one-group-out (e.g. labels = the variant's name:
+        choose on the other cameras, score the one held out).  ``n_folds`` is then at most
+        the number of distinct labels.  None (default): every column its own group
+        (``KFold``, shuffled; the folds of earlier runs).
 
     Returns
     -------
@@ -385,7 +395,7 @@ def cross_validate(
         Held-out and in-sample means; the gap between them is the optimism of tuning on
         the images one reports on.
     """
-    from sklearn.model_selection import KFold
+    from sklearn.model_selection import GroupKFold, KFold
 
     if not scores:
         raise ValueError("cross_validate needs at least one setting's scores")
@@ -395,11 +405,25 @@ def cross_validate(
     if table.ndim != 2 or not np.all(np.isfinite(table)):
         raise ValueError("scores must be finite arrays of the same number of images")
     n_images = table.shape[1]
-    if not 2 <= n_folds <= n_images:
-        raise ValueError(f"n_folds must be in [2, {n_images}], got {n_folds}")
+    if groups is None:
+        n_groups = n_images
+        splitter = KFold(n_folds, shuffle=True, random_state=random_state) \
+            if 2 <= n_folds <= n_images else None
+    else:
+        groups = np.asarray(groups)
+        if groups.shape != (n_images,):
+            raise ValueError(f"groups must hold one label per image ({n_images},), got shape "
+                             f"{groups.shape}")
+        n_groups = len(np.unique(groups))
+        splitter = GroupKFold(n_folds, shuffle=True, random_state=random_state) \
+            if 2 <= n_folds <= n_groups else None
+    if splitter is None:
+        what = "images" if groups is None else "groups"
+        raise ValueError(f"n_folds must be in [2, {n_groups}] (the number of {what}), "
+                         f"got {n_folds}")
     held_out = np.zeros(n_images)
     chosen = []
-    folds = KFold(n_folds, shuffle=True, random_state=random_state).split(np.arange(n_images))
+    folds = splitter.split(np.arange(n_images), groups=groups)
     for train, test in folds:
         best = int(np.argmax(table[:, train].mean(axis=1)))  # first best on ties
         chosen.append(names[best])
