@@ -112,12 +112,17 @@ def test_dense_narrow_rows_are_found_by_the_retry(spacing):
                              seed=2)
     detector = make_detector("carolif-curved")
     assert detector.retry_below > 0
-    without = make_detector("carolif-curved", retry_below=0.0).detect(image)
+    # (without the geometry retry too, which also finds them: rows.camera)
+    without = make_detector("carolif-curved", retry_below=0.0,
+                            geometry_retry_below=0.0).detect(image)
     assert without.confidence < detector.retry_below and "retry" not in without.timings
     result = detector.detect(image)
     assert "retry" in result.timings
     assert result.confidence >= detector.retry_below
     assert crda(result.columns(), truth) > 0.95 > crda(without.columns(), truth) + 0.5
+    geometry_only = make_detector("carolif-curved", retry_below=0.0).detect(image)
+    assert "geometry_retry" in geometry_only.timings
+    assert crda(geometry_only.columns(), truth) > 0.95
 
 
 def test_confident_rows_are_not_retried():

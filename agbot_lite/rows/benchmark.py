@@ -60,7 +60,11 @@ METHOD_SETTINGS: dict[str, dict] = {
                        "stop_on_same": True, "bend_stride": (4, 2),
                        # the camera-variant stress test (docs/rows.md, "generalise"): no change
                        # on crbd-dev itself, rows that cross or diverge no longer win elsewhere
-                       "plausible_selection": True},
+                       "plausible_selection": True,
+                       # cameras we did not tune on (docs/rows.md, "camera"): frames whose
+                       # rows the plants hardly follow are looked at again through the
+                       # image's own top view (rows.camera.retry_geometry)
+                       "geometry_retry_below": 0.15},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

@@ -369,6 +369,17 @@ class Carolif:
         grow towards the image top (rows on flat ground converge towards the horizon; see
         :func:`agbot_lite.rows.plausible.plausible_best`), unless no seed's rows pass.
         Off by default (docs/rows.md, "generalise").
+    geometry_retry_below, geometry_retry_sides:
+        When the rows found (after the ``retry_below`` retry) have a
+        :func:`~agbot_lite.rows.plant_score.row_confidence` below ``geometry_retry_below``,
+        detect again through the image's own top view: the quad between the rows
+        ``-geometry_retry_sides`` and ``+geometry_retry_sides`` of the image's
+        :func:`~agbot_lite.rows.geometry.estimate_geometry` (row spacings; the top view's row
+        distance follows from it) and keep those rows if the plants follow them better and
+        they are :func:`~agbot_lite.rows.plausible.plausible`
+        (:func:`agbot_lite.rows.camera.retry_geometry`): for cameras whose pitch, heading or
+        row spacing the fixed quad does not suit.  ``0`` (default) never retries; the curved
+        CRBD setting retries below 0.15 with 1.6 rows each side (docs/rows.md, "camera").
     """
 
     def __init__(
@@ -418,6 +429,8 @@ class Carolif:
         stop_on_same: bool = False,
         bend_stride: tuple[int, int] = (1, 1),
         plausible_selection: bool = False,
+        geometry_retry_below: float = 0.0,
+        geometry_retry_sides: float = 1.6,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -463,6 +476,8 @@ class Carolif:
         self.stop_on_same = stop_on_same
         self.bend_stride = bend_stride
         self.plausible_selection = plausible_selection
+        self.geometry_retry_below = geometry_retry_below
+        self.geometry_retry_sides = geometry_retry_sides
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -511,6 +526,8 @@ class Carolif:
         "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
             number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
         "plausible_selection": flag(),
+        "geometry_retry_below": number(0, 1),
+        "geometry_retry_sides": number(0, lo_open=True, unit="row spacings"),
     }
 
     def _check_params(self) -> None:
@@ -784,16 +801,21 @@ class Carolif:
             from agbot_lite.rows.spacing import retry_dense
 
             if not isinstance(self.retry_scale, tuple | list):
-                return retry_dense(self, result, rgb)
-            # several scales: each tried on the first run's result, the most confident kept
-            best, spent = result, 0.0
-            for scale in self.retry_scale:
-                other = type(self)(**{**self.get_params(), "retry_scale": float(scale)})
-                second = retry_dense(other, result, rgb)
-                spent += second.timings["retry"]
-                if second.confidence > best.confidence:  # (retry_dense kept the second run)
-                    best = second
-            return replace(best, timings={**best.timings, "retry": spent})
+                result = retry_dense(self, result, rgb)
+            else:
+                # several scales: each tried on the first run's result, the most confident kept
+                best, spent = result, 0.0
+                for scale in self.retry_scale:
+                    other = type(self)(**{**self.get_params(), "retry_scale": float(scale)})
+                    second = retry_dense(other, result, rgb)
+                    spent += second.timings["retry"]
+                    if second.confidence > best.confidence:  # (retry_dense kept the second run)
+                        best = second
+                result = replace(best, timings={**best.timings, "retry": spent})
+        if result.confidence < self.geometry_retry_below:  # another camera? (rows.camera)
+            from agbot_lite.rows.camera import retry_geometry
+
+            result = retry_geometry(self, result, rgb, weights)
         return result
 
     def refine_seed(

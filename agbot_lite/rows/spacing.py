@@ -232,6 +232,7 @@ def retry_dense(detector, result, rgb: np.ndarray):
         row_distance=detector.row_distance * detector.retry_scale,
         min_cluster_size=max(2, int(round(detector.min_cluster_size * detector.retry_scale))),
         retry_below=0.0,
+        geometry_retry_below=0.0,  # the geometry retry looks at the final result, once
     )
     second = type(detector)(**params).detect(rgb)
     # the first run's steps, and the whole second run as one entry

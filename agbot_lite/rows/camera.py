@@ -1,0 +1,117 @@
+"""A second look through the image's own camera: the geometry retry (our step).
+
+Why.  CAROLIF's top view is one fixed quad and one row distance, chosen for crbd-dev's
+cameras (:data:`agbot_lite.rows.benchmark.CRBD_BOUNDARY`, 30 px).  On a field seen by
+another camera (rows twice as far apart, a heading at an angle to the rows, the horizon
+lower) the rows in that top view are too wide, too dense or tilted beyond the slope
+window, and the detector finds rows the plants hardly follow, or none.  The image itself
+says where its rows converge and how far apart they are
+(:func:`agbot_lite.rows.geometry.estimate_geometry`); a top view between the estimated
+rows ``-sides`` and ``+sides`` makes the rows vertical and ``(width - 1) / (2 sides)``
+working pixels apart whatever the camera was.
+
+The estimate is wrong on some images (a large green patch, very dense rows; docs/rows.md,
+"Rows on fields nobody tuned on"), and used on every frame it cost crbd-dev 0.02.  So it is
+a retry: only a frame whose rows have a low :func:`~agbot_lite.rows.plant_score.row_confidence`
+is detected again through the estimated quad, and the second rows are kept only when the
+plants follow them better and they are rows a camera above flat ground can see
+(:func:`agbot_lite.rows.plausible.plausible`).  Measured in docs/rows.md, section "camera".
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from agbot_lite.rows.geometry import RowGeometry, estimate_geometry
+from agbot_lite.rows.plant_score import plant_weights
+from agbot_lite.rows.plausible import plausible
+
+#: Where the quad's top edge lies between the horizon (or the image top, if the horizon is
+#: above it) and the bottom row: half-way, as in the fixed CRBD quad (its sides meet 318 px
+#: above the bottom row, its top edge is 159 px above it).
+TOP_FRACTION = 0.5
+
+
+def geometry_quad(geometry: RowGeometry, sides: float = 1.6,
+                  top_fraction: float = TOP_FRACTION) -> np.ndarray:
+    """Top-view quad (TL, TR, BR, BL; input pixels, float (4, 2)) from an image's geometry.
+
+    Parameters
+    ----------
+    geometry : RowGeometry
+        The image's row pattern (:func:`agbot_lite.rows.geometry.estimate_geometry`).
+    sides : float, default=1.6
+        The quad's sides are the pattern's straight rows ``-sides`` and ``+sides`` (row
+        spacings from the central row), through its vanishing point.
+    top_fraction : float, default=TOP_FRACTION
+        The top edge lies this fraction of the way from ``max(0, horizon)`` down to the
+        bottom row, in (0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 2) corners; they may lie outside the image (the warp fills with black, which
+        segments as soil).
+    """
+    if not (np.isfinite(sides) and sides > 0):
+        raise ValueError(f"sides must be a finite number > 0, got {sides!r}")
+    if not (np.isfinite(top_fraction) and 0 < top_fraction < 1):
+        raise ValueError(f"top_fraction must be in (0, 1), got {top_fraction!r}")
+    bottom = float(geometry.image_shape[0] - 1)
+    start = min(max(0.0, geometry.horizon), bottom - 1.0)
+    top = start + top_fraction * (bottom - start)
+    return geometry.boundary_points(top=top, rows_each_side=sides)
+
+
+def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None = None):
+    """``Carolif(geometry_retry_below=...)``'s step: ``result`` or, if better, the rows of a
+    second run through the image's own top view (module docstring).
+
+    The second run has every setting of ``detector`` except ``boundary_points`` (the
+    :func:`geometry_quad` of the image's :func:`~agbot_lite.rows.geometry.estimate_geometry`,
+    ``detector.geometry_retry_sides`` rows each side), ``row_distance`` (that top view's,
+    ``(width - 1) / (2 sides)``) and no further retries.  Its rows are kept when their
+    confidence is higher than ``result``'s, they are at least two and
+    :func:`~agbot_lite.rows.plausible.plausible`.  No geometry (no plants), or a quad the
+    front end refuses (degenerate corners), keeps ``result``.  Either way the returned
+    result's timings are ``result``'s plus ``"geometry_retry"``, the whole second look's
+    milliseconds.
+
+    Parameters
+    ----------
+    detector : Carolif
+        The detector that found ``result``.
+    result : CarolifResult
+        Its result on ``rgb``.
+    rgb : numpy.ndarray
+        The uint8 (H, W, 3) RGB image.
+    weights : numpy.ndarray, optional
+        ``plant_weights(rgb)`` (H, W) if already computed.
+
+    Returns
+    -------
+    CarolifResult
+    """
+    t0 = time.perf_counter()
+    sides = float(detector.geometry_retry_sides)
+    geometry = estimate_geometry(plant_weights(rgb) if weights is None else weights)
+    second = None
+    if geometry is not None:
+        quad = geometry_quad(geometry, sides)
+        params = detector.get_params()
+        params.update(boundary_points=quad.tolist(), retry_below=0.0, geometry_retry_below=0.0,
+                      row_distance=float((detector.top_view_size[0] - 1) / (2.0 * sides)))
+        try:
+            other = type(detector)(**params)
+        except ValueError:  # corners the front end refuses (collinear, far outside): no retry
+            other = None
+        if other is not None:
+            second = other.detect(rgb)
+    timings = {**result.timings, "geometry_retry": (time.perf_counter() - t0) * 1e3}
+    if (second is not None and len(second.rows) >= 2 and second.confidence > result.confidence
+            and plausible(list(second.rows), rgb.shape[:2])):
+        return replace(second, timings=timings)
+    return replace(result, timings=timings)

@@ -1,0 +1,90 @@
+"""The geometry retry (rows.camera): a second look through the image's own top view."""
+
+import numpy as np
+import pytest
+
+from agbot_lite.rows.benchmark import METHOD_SETTINGS, make_detector
+from agbot_lite.rows.camera import geometry_quad, retry_geometry
+from agbot_lite.rows.carolif import Carolif
+from agbot_lite.rows.evaluate import crda, rows_to_columns
+from agbot_lite.rows.geometry import estimate_geometry
+from agbot_lite.rows.plant_score import plant_weights
+from agbot_lite.synth.field import render_field
+
+
+def _score(result, truth) -> float:
+    return crda(rows_to_columns(result.rows, *result.image_shape), truth)
+
+
+def test_geometry_quad_follows_the_rows_the_generator_drew():
+    # a camera whose rows are CRBD-like (about 58 px apart at the bottom), straight, no yaw:
+    # the quad's sides must lie on the true rows -1.6 and +1.6 at its bottom and top edges
+    frame = render_field("easy", 0, row_spacing=0.25)
+    truth = frame.truth
+    geometry = estimate_geometry(plant_weights(frame.image))
+    quad = geometry_quad(geometry, sides=1.6)
+    bottom = truth.height - 1
+    np.testing.assert_allclose(quad[2:, 1], bottom)
+    top = quad[0, 1]
+    assert quad[1, 1] == top and truth.first_row <= top < bottom
+    # top edge half-way between the horizon (or the image top) and the bottom row
+    start = max(0.0, geometry.horizon)
+    assert top == pytest.approx(start + 0.5 * (bottom - start))
+    for y, (left, right) in ((bottom, (quad[3, 0], quad[2, 0])), (top, (quad[0, 0], quad[1, 0]))):
+        row = int(round(y)) - truth.first_row
+        want = truth.columns(np.array([-1.6, 1.6]))[row]
+        spacing = truth.spacing[row]
+        assert abs(left - want[0]) < 0.15 * spacing and abs(right - want[1]) < 0.15 * spacing
+    with pytest.raises(ValueError, match="sides"):
+        geometry_quad(geometry, sides=0.0)
+    with pytest.raises(ValueError, match="top_fraction"):
+        geometry_quad(geometry, top_fraction=1.0)
+
+
+def test_geometry_retry_recovers_rows_the_fixed_top_view_misses():
+    # heading 22 degrees to rows 0.25 m apart: in CRBD's fixed top view the rows tilt out
+    # of the slope window and the rows found hardly follow the plants (a low confidence)
+    frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
+    assert METHOD_SETTINGS["carolif-curved"]["geometry_retry_below"] > 0
+    without = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
+    assert without.confidence < METHOD_SETTINGS["carolif-curved"]["geometry_retry_below"]
+    assert "geometry_retry" not in without.timings
+    assert _score(without, frame.truth) < 0.5
+    detector = make_detector("carolif-curved")
+    with_retry = detector.detect(frame.image)
+    assert with_retry.confidence > without.confidence
+    assert _score(with_retry, frame.truth) > 0.9
+    assert with_retry.timings["geometry_retry"] > 0
+    # the step itself: it keeps the better of the two, and a confident frame is not retried
+    again = retry_geometry(detector, without, frame.image)
+    assert _score(again, frame.truth) == pytest.approx(_score(with_retry, frame.truth))
+    easy = render_field("easy", 1, row_spacing=0.25)
+    confident = detector.detect(easy.image)
+    assert confident.confidence >= 0.15 and "geometry_retry" not in confident.timings
+
+
+def test_geometry_retry_keeps_the_first_rows_without_plants_or_better_rows():
+    detector = make_detector("carolif-curved")
+    soil = np.zeros((240, 320, 3), np.uint8)
+    soil[...] = (128, 100, 76)
+    first = detector.detect(soil)
+    assert first.rows == () and first.reason
+    assert retry_geometry(detector, first, soil).rows == ()  # no plants: no geometry
+    frame = render_field("easy", 1, row_spacing=0.25)
+    good = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
+    kept = retry_geometry(detector, good, frame.image)
+    # a second look is kept only if the plants follow it better
+    assert kept.confidence >= good.confidence
+    assert "geometry_retry" in kept.timings
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, float("nan")])
+def test_geometry_retry_below_is_checked(value):
+    with pytest.raises(ValueError, match="geometry_retry_below"):
+        Carolif(geometry_retry_below=value)
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, float("inf")])
+def test_geometry_retry_sides_is_checked(value):
+    with pytest.raises(ValueError, match="geometry_retry_sides"):
+        Carolif(geometry_retry_sides=value)
