@@ -64,7 +64,7 @@ METHOD_SETTINGS: dict[str, dict] = {
                        # cameras we did not tune on (docs/rows.md, "camera"): frames whose
                        # rows the plants hardly follow are looked at again through the
                        # image's own top view (rows.camera.retry_geometry)
-                       "geometry_retry_below": 0.15},
+                       "geometry_retry_below": 0.15, "geometry_retry_sides": 1.3},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

@@ -379,7 +379,7 @@ class Carolif:
         they are :func:`~agbot_lite.rows.plausible.plausible`
         (:func:`agbot_lite.rows.camera.retry_geometry`): for cameras whose pitch, heading or
         row spacing the fixed quad does not suit.  ``0`` (default) never retries; the curved
-        CRBD setting retries below 0.15 with 1.6 rows each side (docs/rows.md, "camera").
+        CRBD setting retries below 0.15 with 1.3 rows each side (docs/rows.md, "camera").
     """
 
     def __init__(
