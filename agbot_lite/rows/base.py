@@ -25,15 +25,22 @@ import numpy as np
 class RowCurve:
     """One detected crop row, ``x = polyval(coef, y)`` in image pixels.
 
-    Attributes
+    Parameters
     ----------
-    coef:
-        Polynomial coefficients, highest degree first (``numpy.polyval`` order); degree 1 is
-        a straight line ``x = a*y + b``.
-    y_min, y_max:
+    coef : array_like of float
+        Polynomial coefficients, shape ``(degree + 1,)``, highest degree first
+        (``numpy.polyval`` order); degree 1 is a straight line ``x = a*y + b`` (x and y in
+        pixels).  Stored as a float ``numpy.ndarray`` (a scalar becomes shape (1,)).
+    y_min, y_max : float
         Image rows (pixels) over which the curve was fitted; also the segment drawn.
-    support:
+    support : int, default=0
         Number of pixels (or points) the fit used; 0 when unknown.
+
+    Raises
+    ------
+    ValueError
+        ``coef`` not a non-empty 1-D array of finite numbers, or ``y_min``, ``y_max`` not
+        finite with ``y_min <= y_max``.
     """
 
     coef: np.ndarray
@@ -55,7 +62,18 @@ class RowCurve:
         return self.coef.size - 1
 
     def x_at(self, y: np.ndarray | float) -> np.ndarray:
-        """Column(s) of the row at image row(s) ``y``; linear continuation outside the support."""
+        """Column(s) of the row at image row(s) ``y``; linear continuation outside the support.
+
+        Parameters
+        ----------
+        y : float or numpy.ndarray
+            Image row(s), pixels (0 = top), any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            Columns in pixels, the shape of ``y`` (a numpy float for a scalar ``y``).
+        """
         y = np.asarray(y, dtype=float)
         if self.degree <= 1:
             return np.polyval(self.coef, y)
@@ -79,6 +97,16 @@ class RowCurve:
 
         90 is a vertical row; rows leaning right at the top (x grows as y falls) are below
         90.  For a curve, the tangent at ``y`` (default: middle of the support).
+
+        Parameters
+        ----------
+        y : float or None, default=None
+            Image row (pixels) of the tangent; None = ``(y_min + y_max) / 2``.
+
+        Returns
+        -------
+        float
+            Degrees in (0, 180).
         """
         y = 0.5 * (self.y_min + self.y_max) if y is None else y
         dxdy = float(np.polyval(self._derivative(), y)) if self.degree >= 1 else 0.0
@@ -87,13 +115,42 @@ class RowCurve:
         return float(np.degrees(np.arctan2(1.0, -dxdy)))
 
     def segment(self, n: int = 2) -> np.ndarray:
-        """``n`` points (x, y) along the support, shape (n, 2), for drawing."""
+        """``n`` points (x, y) along the support, shape (n, 2), for drawing.
+
+        Parameters
+        ----------
+        n : int, default=2
+            Number of points, evenly spaced from ``y_min`` to ``y_max``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, 2), (x, y) pixels.
+        """
         y = np.linspace(self.y_min, self.y_max, n)
         return np.column_stack([self.x_at(y), y])
 
     @classmethod
     def from_points(cls, x: np.ndarray, y: np.ndarray, degree: int = 1) -> RowCurve:
-        """Least-squares polynomial ``x(y)`` through points (pixels); for mapped-back fits."""
+        """Least-squares polynomial ``x(y)`` through points (pixels); for mapped-back fits.
+
+        Parameters
+        ----------
+        x, y : numpy.ndarray
+            Columns and image rows of the points, pixels, one shape ``(n,)``.
+        degree : int, default=1
+            Polynomial degree.
+
+        Returns
+        -------
+        RowCurve
+            Support ``y.min() .. y.max()``, ``support = n``.
+
+        Raises
+        ------
+        ValueError
+            ``x`` and ``y`` of different shapes, or fewer than ``degree + 1`` points.
+        """
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         if x.shape != y.shape or x.size < degree + 1:
@@ -105,17 +162,18 @@ class RowCurve:
 class Detection:
     """What a detector's ``detect`` returns (CAROLIF and the baselines extend it).
 
-    Attributes
+    Parameters
     ----------
-    rows:
-        Detected rows, sorted left to right at the bottom of their common support.
-    image_shape:
+    rows : tuple of RowCurve
+        Detected rows in input-image pixels, sorted left to right by their column at the
+        bottom image row (``height - 1``; :func:`sort_rows`).
+    image_shape : tuple of int
         (height, width) of the input image, pixels.
-    timings:
+    timings : dict of str to float, default={}
         Milliseconds per step, in the order the steps ran.
-    mask:
+    mask : numpy.ndarray or None, default=None
         The binary vegetation mask the detector worked on (ROI / top-view coordinates),
-        uint8 0/255, or None.
+        (h, w) uint8 0/255, or None.
     """
 
     rows: tuple[RowCurve, ...]
@@ -131,13 +189,34 @@ class Detection:
     def columns(self, **kwargs) -> np.ndarray:
         """The three rows nearest the image centre as a (height, 3) ``.tmg`` array.
 
-        See :func:`rows_to_columns` for the keyword arguments.
+        Parameters
+        ----------
+        **kwargs : dict
+            ``y_ref`` and ``extrapolate`` of :func:`rows_to_columns`.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (height, 3), pixels, NaN where a row is missing.
         """
         return rows_to_columns(self.rows, *self.image_shape, **kwargs)
 
 
 def sort_rows(rows: list[RowCurve], y: float) -> tuple[RowCurve, ...]:
-    """Rows sorted by their column at image row ``y`` (left to right)."""
+    """Rows sorted by their column at image row ``y`` (left to right).
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Rows in one image's coordinates.
+    y : float
+        Image row (pixels) at which the columns are compared.
+
+    Returns
+    -------
+    tuple of RowCurve
+        The same rows, left to right (a stable sort: ties keep their order).
+    """
     return tuple(sorted(rows, key=lambda r: float(r.x_at(y))))
 
 
@@ -153,14 +232,14 @@ def rows_to_columns(
 
     Parameters
     ----------
-    rows:
+    rows : sequence of RowCurve
         Detected rows in image coordinates (any order).
-    height, width:
+    height, width : int
         Image size, pixels.
-    y_ref:
-        Image row at which rows are ordered and "nearest the centre" is judged; default the
+    y_ref : float or None, default=None
+        Image row at which rows are ordered and "nearest the centre" is judged; None = the
         bottom row ``height - 1`` (every ``.crp`` ground truth reaches the bottom).
-    extrapolate:
+    extrapolate : bool, default=True
         With exactly two detected rows, add the third one spacing further out on the side
         that keeps the middle row nearest the centre (``2 x_L - x_R`` or ``2 x_R - x_L`` per
         image row).  With False, or with a single row, missing rows are NaN.
@@ -169,7 +248,13 @@ def rows_to_columns(
     -------
     numpy.ndarray
         Shape (height, 3), absolute columns (pixels) of rows -1, 0, +1 in every image row:
-        the ``.tmg`` form.  NaN where a row is missing (scores 0 in :func:`crda`).
+        the ``.tmg`` form.  NaN where a row is missing (scores 0 in
+        :func:`~agbot_lite.rows.evaluate.crda`).
+
+    Raises
+    ------
+    ValueError
+        ``height`` or ``width`` below 1.
     """
     if height < 1 or width < 1:
         raise ValueError(f"image size must be positive, got {height}x{width}")

@@ -36,6 +36,42 @@ def row_field(
     patches are scattered at random; ``gaps`` removes every fourth 15-pixel stretch of
     every row (intermittent growth).  Returns ``(image, truth)``: image (height, width, 3)
     uint8 RGB, truth over every image row.
+
+    Parameters
+    ----------
+    height : int, default=240
+        Image height, pixels (at least 16).
+    width : int, default=320
+        Image width, pixels (at least 16).
+    spacing : float, default=60.0
+        Distance between adjacent rows, pixels (constant down the image: a flat top view).
+    offset : float, default=7.0
+        Column of the central row at the bottom image row, pixels right of ``width / 2``.
+    tilt : float, default=0.0
+        Sideways lean, pixels of column per image row (``x`` changes by ``tilt`` per row
+        down, i.e. positive leans left towards the top).
+    bend : float, default=0.0
+        Sideways curve at the top image row, pixels (quadratic in ``t``).
+    row_width : float, default=10.0
+        Width of each plant stripe, pixels; must be below ``spacing``.
+    weeds : int, default=0
+        Number of round weed patches (radius 3-6 pixels) at random places.
+    gaps : bool, default=False
+        Remove every fourth 15-pixel stretch of every row.
+    seed : int, default=0
+        Seed of the soil texture, leaf shading and weed positions.
+
+    Returns
+    -------
+    image : numpy.ndarray
+        (height, width, 3) uint8 RGB.
+    truth : CropRowTruth
+        ``.crp``-form truth over all ``height`` image rows (``first_row = 0``).
+
+    Raises
+    ------
+    ValueError
+        ``height`` or ``width`` below 16, or ``spacing <= row_width``.
     """
     if height < 16 or width < 16:
         raise ValueError(f"field must be at least 16x16 pixels, got {height}x{width}")
