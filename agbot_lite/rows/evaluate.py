@@ -66,15 +66,15 @@ CRDA_SHIFTS = tuple(range(-3, 4))
 class CRDAResult:
     """CRDA of one image with its intermediates.
 
-    Attributes
+    Parameters
     ----------
-    score:
+    score : float
         The image's CRDA in [0, 1].
-    shift:
+    shift : int
         Best window shift ``s``: detected rows -1, 0, 1 matched to true rows s-1, s, s+1.
-    per_row:
+    per_row : numpy.ndarray
         Scores (n_gt_rows, 3) at the best shift, per ground-truth image row and crop row.
-    by_shift:
+    by_shift : numpy.ndarray
         Mean score for every shift, shape (len(shifts),).
     """
 
@@ -103,9 +103,25 @@ def crda_scores(
 ) -> np.ndarray:
     """CRDA's per-row score ``max(0, 1 - ((reference - detected) / (sigma d))^2)``.
 
-    ``detected``, ``reference``: (n, 3) columns; ``spacing``: (n,) row spacing ``d`` in
-    pixels.  NaN on either side scores 0.  Used by :func:`crda_details` against the ground
+    NaN on either side scores 0.  Used by :func:`crda_details` against the ground
     truth and by :func:`agbot_lite.rows.plant_score.plant_crda` against the plants' centres.
+
+    Parameters
+    ----------
+    detected : numpy.ndarray
+        (n, 3) detected columns, pixels (NaN where a row is missing).
+    reference : numpy.ndarray
+        (n, 3) reference columns (ground truth or plant centres), pixels.
+    spacing : numpy.ndarray
+        (n,) row spacing ``d`` of each image row, pixels.
+    sigma : float, default=CRDA_SIGMA
+        Tolerance as a fraction of the spacing (0.1).  Not checked here (a zero or negative
+        ``sigma`` gives meaningless scores); :func:`crda_details` checks it.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) scores in [0, 1].
     """
     with np.errstate(invalid="ignore"):
         per_row = np.maximum(0.0, 1.0 - ((reference - detected) / (sigma * spacing[:, None])) ** 2)
@@ -122,6 +138,28 @@ def crda_details(
     """CRDA of a (height, 3) ``.tmg``-form detection against ``.crp`` ground truth.
 
     Only the ground-truth image rows (``truth.rows``) are scored; NaN columns score 0.
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (truth.height, 3) absolute columns in pixels of detected rows -1, 0, 1 per image row
+        (:func:`~agbot_lite.rows.base.rows_to_columns`), NaN where a row is missing.
+    truth : CropRowTruth
+        The image's ``.crp`` ground truth.
+    sigma : float, default=CRDA_SIGMA
+        Tolerance as a fraction of the row spacing (the benchmark's 0.1).
+    shifts : sequence of int, default=CRDA_SHIFTS
+        Window shifts ``s`` tried (-3 .. 3); the best wins.  Must not be empty.
+
+    Returns
+    -------
+    CRDAResult
+        Score, best shift, per-row scores and the mean of every shift.
+
+    Raises
+    ------
+    ValueError
+        ``columns`` not of shape (truth.height, 3), or ``sigma <= 0``.
     """
     columns = _check_columns(columns, truth)
     if sigma <= 0:
@@ -139,7 +177,27 @@ def crda_details(
 
 
 def crda(columns: np.ndarray, truth: CropRowTruth, *, sigma: float = CRDA_SIGMA) -> float:
-    """The benchmark's CRDA score of one image, in [0, 1] (see the module docstring)."""
+    """The benchmark's CRDA score of one image, in [0, 1] (see the module docstring).
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (truth.height, 3) ``.tmg``-form detection, pixels, NaN where a row is missing.
+    truth : CropRowTruth
+        The image's ``.crp`` ground truth.
+    sigma : float, default=CRDA_SIGMA
+        Tolerance as a fraction of the row spacing (0.1).
+
+    Returns
+    -------
+    float
+        ``crda_details(columns, truth, sigma=sigma).score``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`crda_details`.
+    """
     return crda_details(columns, truth, sigma=sigma).score
 
 
@@ -148,15 +206,15 @@ def crda(columns: np.ndarray, truth: CropRowTruth, *, sigma: float = CRDA_SIGMA)
 class IoUResult:
     """Bounding-box IoU of one image (our definition of thesis §3.5.2, module docstring).
 
-    Attributes
+    Parameters
     ----------
-    score:
+    score : float
         Mean IoU over the three rows, in [0, 1].
-    shift:
+    shift : int
         Best window shift, as in :class:`CRDAResult`.
-    per_row:
+    per_row : numpy.ndarray
         IoU of each of the three rows, shape (3,).
-    truth_boxes, detected_boxes:
+    truth_boxes, detected_boxes : numpy.ndarray
         Boxes (x0, y0, x1, y1) in pixels, shape (3, 4); NaN rows for missing detections.
     """
 
@@ -189,6 +247,28 @@ def row_iou(
     ``columns`` is the (height, 3) ``.tmg`` form; see the module docstring for the
     definition (ground-truth vertical extent, boxes padded by ``pad_fraction`` times the
     mean row spacing, best of the shifts, missing rows score 0).
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (truth.height, 3) ``.tmg``-form detection, pixels, NaN where a row is missing.
+    truth : CropRowTruth
+        The image's ``.crp`` ground truth.
+    pad_fraction : float, default=0.25
+        Box padding on each side, in mean row spacings.
+    shifts : sequence of int, default=CRDA_SHIFTS
+        Window shifts tried (-3 .. 3); the first with the best mean IoU wins.  Must not be
+        empty.
+
+    Returns
+    -------
+    IoUResult
+        Mean and per-row IoU, best shift, both sets of boxes.
+
+    Raises
+    ------
+    ValueError
+        ``columns`` not of shape (truth.height, 3), or ``pad_fraction <= 0``.
     """
     columns = _check_columns(columns, truth)
     if pad_fraction <= 0:
@@ -214,7 +294,19 @@ def row_iou(
 # --------------------------------------------------------------------------- counts
 @dataclass(frozen=True)
 class DetectionCounts:
-    """True/false positive and false negative rows, summed over frames (table 3.4)."""
+    """True/false positive and false negative rows, summed over frames (table 3.4).
+
+    Counts add with ``+``.
+
+    Parameters
+    ----------
+    tp : int, default=0
+        Detected rows matched to a true row.
+    fp : int, default=0
+        Detected rows matched to none.
+    fn : int, default=0
+        True rows no detection matched.
+    """
 
     tp: int = 0
     fp: int = 0
@@ -259,6 +351,32 @@ def count_detections(
     column at the middle of ``y_range`` lies in ``x_range`` (default the image width):
     pass the ROI's columns for a detector that only looks at an ROI.  Detected rows whose
     column there lies outside ``x_range`` are ignored (neither true nor false positives).
+
+    Parameters
+    ----------
+    rows : sequence of RowCurve
+        Detected rows of the frame, image pixels.
+    truth : CropRowTruth
+        The frame's ground truth.
+    x_range : tuple of float or None, default=None
+        ``(lo, hi)`` columns, pixels, half-open ``[lo, hi)``, in which rows count (judged
+        at the middle ground-truth image row of ``y_range``); None = ``(0, truth.width)``.
+        Not checked: ``lo >= hi`` silently counts nothing.
+    y_range : tuple of float or None, default=None
+        ``(lo, hi)`` image rows, pixels, inclusive, over which distances are averaged;
+        None = every ground-truth image row.
+    tol_fraction : float, default=0.25
+        Match tolerance, in mean row spacings over ``y_range``.
+
+    Returns
+    -------
+    DetectionCounts
+        This frame's TP, FP and FN.
+
+    Raises
+    ------
+    ValueError
+        ``tol_fraction <= 0``, or ``y_range`` holding no ground-truth image row.
     """
     from scipy.optimize import linear_sum_assignment
 
@@ -299,11 +417,43 @@ def truth_rows(truth: CropRowTruth, ks: Sequence[int]) -> list[RowCurve]:
     Exact when the ``.crp`` offsets and spacings change linearly with the image row (every
     straight-row image); a least-squares line otherwise.  Same as
     ``truth_curves(truth, ks, degree=1)``.
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The image's ground truth.
+    ks : sequence of int
+        Row indices, 0 the central row, -1 the one to its left, ...
+
+    Returns
+    -------
+    list of RowCurve
+        One degree-1 curve per ``k``, supported over the ground-truth image rows.
     """
     return truth_curves(truth, ks, degree=1)
 
 
 def truth_curves(truth: CropRowTruth, ks: Sequence[int], degree: int = 3) -> list[RowCurve]:
-    """Ground-truth rows ``ks`` as least-squares polynomials ``x(y)`` of ``degree``."""
+    """Ground-truth rows ``ks`` as least-squares polynomials ``x(y)`` of ``degree``.
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The image's ground truth.
+    ks : sequence of int
+        Row indices, 0 the central row, -1 the one to its left, ...
+    degree : int, default=3
+        Polynomial degree.
+
+    Returns
+    -------
+    list of RowCurve
+        One curve per ``k``, supported over the ground-truth image rows.
+
+    Raises
+    ------
+    ValueError
+        Fewer than ``degree + 1`` ground-truth image rows.
+    """
     ys = truth.rows.astype(float)
     return [RowCurve.from_points(truth.columns(int(k)), ys, degree=degree) for k in ks]
