@@ -43,7 +43,23 @@ H = np.array([[1.0, 0, 0, 0], [0, 1, 0, 0]])
 
 
 def process_noise(q: float) -> np.ndarray:
-    """Q (4x4) for a white-noise acceleration of std ``q`` px/frame^2 on each axis."""
+    """Q (4x4) for a white-noise acceleration of std ``q`` px/frame^2 on each axis.
+
+    Parameters
+    ----------
+    q : float
+        Acceleration standard deviation, px/frame^2 (0 = a perfectly constant velocity).
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 4) covariance in the state order (x, y, v_x, v_y).
+
+    Raises
+    ------
+    ValueError
+        ``q < 0``.
+    """
     if q < 0:
         raise ValueError(f"process noise q must be >= 0 px/frame^2, got {q}")
     block = q**2 * np.array([[0.25, 0.5], [0.5, 1.0]])
@@ -54,7 +70,23 @@ def process_noise(q: float) -> np.ndarray:
 
 
 def measurement_noise(r: float) -> np.ndarray:
-    """R (2x2) for a measurement noise of std ``r`` px on each axis."""
+    """R (2x2) for a measurement noise of std ``r`` px on each axis.
+
+    Parameters
+    ----------
+    r : float
+        Measurement standard deviation, pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        (2, 2) covariance ``r^2 I``.
+
+    Raises
+    ------
+    ValueError
+        ``r <= 0``.
+    """
     if r <= 0:
         raise ValueError(f"measurement noise r must be > 0 px, got {r}")
     return r**2 * np.eye(2)
@@ -65,12 +97,21 @@ class KalmanCV:
 
     Parameters
     ----------
-    z0:
-        First measured centre (x, y), pixels; the velocity starts at 0.
-    q, r:
-        Process (px/frame^2) and measurement (px) noise standard deviations.
-    p0_velocity:
+    z0 : array_like of float
+        First measured centre (x, y), pixels, shape (2,); the velocity starts at 0 and the
+        position's standard deviation at ``r``.
+    q : float, default=1.0
+        Process noise: acceleration standard deviation, px/frame^2 (:func:`process_noise`).
+    r : float, default=3.0
+        Measurement noise standard deviation, pixels (:func:`measurement_noise`).
+    p0_velocity : float, default=10.0
         Initial velocity standard deviation, px/frame (how unsure the first frame is).
+        Not checked (only its square is used).
+
+    Raises
+    ------
+    ValueError
+        ``z0`` not of shape (2,), ``q < 0`` or ``r <= 0``.
     """
 
     def __init__(self, z0, q: float = 1.0, r: float = 3.0, p0_velocity: float = 10.0):
@@ -89,7 +130,18 @@ class KalmanCV:
         return self.x[:2].copy()
 
     def update(self, z) -> np.ndarray:
-        """Eq. 3.19-3.21 with measurement ``z`` = (x, y); returns the corrected (x, y)."""
+        """Eq. 3.19-3.21 with measurement ``z`` = (x, y); returns the corrected (x, y).
+
+        Parameters
+        ----------
+        z : array_like of float
+            Measured centre (x, y), pixels, shape (2,) (not checked).
+
+        Returns
+        -------
+        numpy.ndarray
+            Corrected position (x, y), pixels, shape (2,).
+        """
         z = np.asarray(z, dtype=float)
         S = H @ self.P @ H.T + self.R
         K = self.P @ H.T @ np.linalg.inv(S)  # eq. 3.19
@@ -109,6 +161,27 @@ def cv_axis_step(pos, vel, p11, p12, p22, z, q, r):
     one axis (x and y do not mix: A, H, Q and R are block diagonal).  The covariance is
     ``[[p11, p12], [p12, p22]]``.  ``z=None`` skips the correction (a missed detection).
     Returns the new ``(pos, vel, p11, p12, p22)``.
+
+    Parameters
+    ----------
+    pos : float
+        Position estimate, pixels.
+    vel : float
+        Velocity estimate, px/frame.
+    p11, p12, p22 : float
+        Covariance entries: position variance (px^2), position-velocity covariance
+        (px^2/frame), velocity variance (px^2/frame^2).
+    z : float or None
+        Measured position, pixels; None = no measurement this frame.
+    q : float
+        Acceleration standard deviation, px/frame^2.
+    r : float
+        Measurement standard deviation, pixels.
+
+    Returns
+    -------
+    tuple of float
+        ``(pos, vel, p11, p12, p22)`` after the step.
     """
     # predict: pos += vel; P = A P A^T + Q with A = [[1, 1], [0, 1]]
     pos, vel = pos + vel, vel
@@ -131,7 +204,21 @@ def cv_axis_step(pos, vel, p11, p12, p22, z, q, r):
 
 @dataclass
 class Track:
-    """One tracked row centre."""
+    """One tracked row centre (the bookkeeping of :class:`RowCenterTracker`).
+
+    Parameters
+    ----------
+    id : int
+        Track number, unique within its tracker.
+    kf : KalmanCV
+        The track's filter.
+    hits : int, default=1
+        Detections assigned so far, the one that started the track included.
+    misses : int, default=0
+        Consecutive frames without a detection.
+    history : list, default=[]
+        Free for a caller's use; the tracker does not fill it.
+    """
 
     id: int
     kf: KalmanCV
@@ -146,7 +233,21 @@ class Track:
 
 @dataclass(frozen=True)
 class TrackEstimate:
-    """A track's state after one frame: id, (x, y) px, (vx, vy) px/frame, confirmed flag."""
+    """A track's state after one frame: id, (x, y) px, (vx, vy) px/frame, flags.
+
+    Parameters
+    ----------
+    id : int
+        Track number.
+    position : numpy.ndarray
+        Filtered centre (x, y), pixels, shape (2,).
+    velocity : numpy.ndarray
+        Filtered velocity (v_x, v_y), px/frame, shape (2,).
+    confirmed : bool
+        The track has at least ``min_hits`` detections (reported as a row).
+    measured : bool
+        A detection was assigned to it this frame (else ``position`` is the prediction).
+    """
 
     id: int
     position: np.ndarray
@@ -160,14 +261,24 @@ class RowCenterTracker:
 
     Parameters
     ----------
-    q, r:
-        Noise standard deviations of every track's filter (see :class:`KalmanCV`).
-    gate:
+    q : float, default=1.0
+        Process noise of every track's filter, px/frame^2 (see :class:`KalmanCV`).  Checked
+        only when the first track is born (:meth:`step`), not here.
+    r : float, default=3.0
+        Measurement noise of every track's filter, pixels; checked as ``q``.
+    gate : float, default=20.0
         Largest distance (px) between a predicted track and a detection that may be paired.
-    max_misses:
-        A track dies after this many consecutive frames without a detection.
-    min_hits:
-        A track is *confirmed* (reported as a row) after this many detections.
+    max_misses : int, default=5
+        A track survives this many consecutive frames without a detection and dies at the
+        next miss (0: it dies at its first miss).
+    min_hits : int, default=2
+        A track is *confirmed* (reported as a row) once it has this many detections, the
+        one that started it included (1: confirmed at birth).
+
+    Raises
+    ------
+    ValueError
+        ``gate <= 0``, ``max_misses < 0`` or ``min_hits < 1``.
     """
 
     def __init__(self, q: float = 1.0, r: float = 3.0, gate: float = 20.0,
@@ -182,7 +293,29 @@ class RowCenterTracker:
         self._next_id = 0
 
     def step(self, detections) -> list[TrackEstimate]:
-        """Advance one frame with detected centres (n, 2) px (n may be 0); return estimates."""
+        """Advance one frame with detected centres (n, 2) px (n may be 0); return estimates.
+
+        Every track predicts; the Hungarian algorithm pairs predictions and detections by
+        distance, pairs within ``gate`` update their track; unpaired tracks count a miss;
+        every unpaired detection starts a new track.
+
+        Parameters
+        ----------
+        detections : array_like of float
+            Centres (x, y) in pixels, reshaped to (n, 2); an empty list for none.  The
+            reshape does not check the shape: an (m, k) array with ``m k`` even is taken
+            as ``m k / 2`` points.
+
+        Returns
+        -------
+        list of TrackEstimate
+            One per live track, confirmed or not, in birth order.
+
+        Raises
+        ------
+        ValueError
+            A new track with an invalid ``q`` or ``r`` (see :class:`KalmanCV`).
+        """
         from scipy.optimize import linear_sum_assignment
 
         z = np.asarray(detections, dtype=float).reshape(-1, 2)
@@ -218,8 +351,13 @@ class RowCenterTracker:
 class CentreSequence:
     """A synthetic video of row centres with exact truth.
 
-    ``truth`` (n_frames, n_rows, 2) px; ``detections`` a list of (n_t, 2) arrays (jittered,
-    some rows dropped, occasional false detections).
+    Parameters
+    ----------
+    truth : numpy.ndarray
+        (n_frames, n_rows, 2) true centres (x, y), pixels.
+    detections : list of numpy.ndarray
+        One (n_t, 2) array of measured centres (x, y), pixels, per frame (jittered, some
+        rows dropped, occasional false detections).
     """
 
     truth: np.ndarray
@@ -242,7 +380,45 @@ def synthetic_centres(
     """Row centres drifting smoothly sideways (a gentle turn of ``turn`` px over the drive),
     measured with camera vibration of std ``vibration`` px (shared by all rows of a frame,
     plus a third of it per row), each row missed with probability ``dropout`` and a false
-    detection with probability ``false_rate`` per frame."""
+    detection with probability ``false_rate`` per frame.
+
+    Parameters
+    ----------
+    n_frames : int, default=120
+        Frames (at least 2).
+    n_rows : int, default=3
+        Rows (at least 1), centred on ``width / 2``.
+    spacing : float, default=60.0
+        Distance between adjacent rows, pixels.
+    vibration : float, default=4.0
+        Standard deviation of the frame's common shake, pixels (each row adds a third of it
+        of its own), on x and y.
+    dropout : float, default=0.2
+        Probability that a row is missed in a frame.
+    false_rate : float, default=0.05
+        Probability of one false detection in a frame (uniform column, ``y`` jittered by
+        20 px).
+    turn : float, default=40.0
+        Total sideways drift of every row over the drive, pixels (a half cosine: slow at
+        the start and end).
+    width : int, default=320
+        Image width, pixels.
+    y : float, default=160.0
+        Image row of the centres, pixels.
+    seed : int, default=0
+        Seed of the noise, dropouts and false detections.
+
+    Returns
+    -------
+    CentreSequence
+        Truth and detections.
+
+    Raises
+    ------
+    ValueError
+        ``n_frames < 2`` or ``n_rows < 1``.  ``dropout`` and ``false_rate`` are not checked
+        (values outside [0, 1] act as 0 or 1).
+    """
     if n_frames < 2 or n_rows < 1:
         raise ValueError("need at least 2 frames and 1 row")
     rng = np.random.default_rng(seed)
@@ -270,6 +446,14 @@ class TrackingErrors:
 
     ``raw`` holds the last detection of a row when the current frame misses it (what a
     controller without a tracker would have to use); NaN before the first detection.
+
+    Parameters
+    ----------
+    raw : numpy.ndarray
+        (n_frames, n_rows) distance of the latest detection to the true centre, pixels.
+    tracked : numpy.ndarray
+        (n_frames, n_rows) distance of the nearest confirmed track, pixels; NaN when none
+        is within the match radius.
     """
 
     raw: np.ndarray
@@ -296,6 +480,21 @@ def tracking_errors(seq: CentreSequence, tracker: RowCenterTracker,
     A true row takes the nearest detection (raw) or confirmed track (tracked) within
     ``match_radius`` (default half the smallest distance between true rows); a row with
     nothing within the radius is NaN that frame (see :attr:`TrackingErrors.coverage`).
+
+    Parameters
+    ----------
+    seq : CentreSequence
+        Truth and detections.
+    tracker : RowCenterTracker
+        Stepped once per frame, so it keeps its state: pass a fresh one.
+    match_radius : float or None, default=None
+        Pixels; None = half the smallest distance between the true rows of the first
+        frame (50 px with a single row).
+
+    Returns
+    -------
+    TrackingErrors
+        Raw and tracked errors, (n_frames, n_rows) each.
     """
     n_frames, n_rows, _ = seq.truth.shape
     if match_radius is None:
