@@ -26,6 +26,26 @@ def roi_without_warp(settings: dict, truth) -> dict:
     The ROI is the bounding box of the four boundary points (clipped to the image); the row
     distance is the true spacing at the middle of that box (image pixels); every other
     setting is kept.
+
+    Parameters
+    ----------
+    settings : dict
+        Keyword arguments of :class:`~agbot_lite.rows.carolif.Carolif` with
+        ``boundary_points`` (four (x, y) input-image points, pixels).
+    truth : CropRowTruth
+        Ground truth of the image (its size and row spacing).
+
+    Returns
+    -------
+    dict
+        ``settings`` without ``boundary_points`` and ``top_view_size``, with ``roi``
+        ``(x0, y0, x1, y1)`` pixels (``x1``, ``y1`` one past the last column / row) and
+        ``row_distance`` in image pixels.
+
+    Raises
+    ------
+    KeyError
+        ``settings`` without ``boundary_points``.
     """
     pts = np.asarray(settings["boundary_points"], dtype=float)
     x0, y0 = np.floor(pts.min(axis=0)).astype(int)
@@ -41,7 +61,17 @@ def roi_without_warp(settings: dict, truth) -> dict:
 
 @dataclass(frozen=True)
 class DriveCounts:
-    """Detection counts summed over a drive; ``used`` frames scored, ``lost`` skipped."""
+    """Detection counts summed over a drive; ``used`` frames scored, ``lost`` skipped.
+
+    Parameters
+    ----------
+    counts : DetectionCounts
+        TP, FP and FN summed over the used frames.
+    used : int
+        Frames scored.
+    lost : int
+        Lost frames skipped.
+    """
 
     counts: DetectionCounts
     used: int
@@ -54,7 +84,32 @@ def drive_counts(frames: Sequence, detector, *, rows_each_side: float = 1.5,
 
     Only the central rows count: those (and the detections) within ``rows_each_side``
     spacings of the central true row at the middle of the ground truth, i.e. rows -1, 0, 1.
-    Lost frames (no image) are skipped, as the thesis discards frames without detections.
+    Lost frames (``frame.lost``, an all-black image) are skipped, as the thesis discards
+    frames without detections.
+
+    Parameters
+    ----------
+    frames : sequence
+        Drive frames (:class:`~agbot_lite.synth.field.FieldFrame`: ``image``, ``truth``,
+        ``lost``), e.g. ``render_drive(...).frames``.
+    detector : object
+        A row detector with ``detect(image)`` returning rows in image pixels.
+    rows_each_side : float, default=1.5
+        Half-width of the counted column band, in row spacings (at the middle ground-truth
+        image row).  Not checked: 0 or less counts nothing (all counts 0).
+    tol_fraction : float, default=0.25
+        Match tolerance of :func:`~agbot_lite.rows.evaluate.count_detections`, row
+        spacings.
+
+    Returns
+    -------
+    DriveCounts
+        Summed counts, frames used and frames lost.
+
+    Raises
+    ------
+    ValueError
+        ``tol_fraction <= 0`` (on the first used frame).
     """
     total = DetectionCounts()
     used = lost = 0
@@ -86,6 +141,34 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
     kept): where the rows are relative to the vehicle, which is what steering needs and
     what vibration hides (the drive's frames carry it as ``steady_truth``).
     ``steady=False`` uses each shaken frame's own truth.
+
+    Parameters
+    ----------
+    drive : DriveSequence
+        A drive from :func:`agbot_lite.synth.field.render_drive` (its ``frames``).
+    detector : object
+        A row detector with ``detect(image)`` returning rows in image pixels.
+    y_ref : float or None, default=None
+        Image row of the centres, pixels; None = ``0.75 (height - 1)``.  It must lie in
+        the ground-truth rows (``first_row .. height - 1``): not checked, a row above
+        ``first_row`` silently reads the truth of a row counted from the bottom (numpy's
+        negative indices), one below the image raises ``IndexError``.
+    ks : sequence of int, default=(-1, 0, 1)
+        True rows recorded (0 the central row).
+    steady : bool, default=True
+        Truth without the camera's vibration (``frame.steady_truth``); False: each
+        frame's own truth.
+
+    Returns
+    -------
+    CentreSequence
+        ``truth`` (n_frames, len(ks), 2) and one (n_t, 2) detection array per frame,
+        pixels.
+
+    Raises
+    ------
+    ValueError
+        ``steady=True`` and a frame without ``steady_truth``.
     """
     frames = drive.frames
     truth0 = frames[0].truth
@@ -149,7 +232,19 @@ class WarmStartRows:
         self.full_frames = 0
 
     def detect(self, image: np.ndarray):
-        """Rows of one frame; ``result.timings`` has ``"warm"`` for a warm-started frame."""
+        """Rows of one frame; ``result.timings`` has ``"warm"`` for a warm-started frame.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            (H, W, 3) uint8 RGB frame.
+
+        Returns
+        -------
+        Detection
+            A plain :class:`~agbot_lite.rows.base.Detection` for a warm frame, else the
+            full detector's result.
+        """
         import time
 
         from agbot_lite.rows.base import Detection, sort_rows
