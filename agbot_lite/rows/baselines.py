@@ -23,6 +23,7 @@ per-image results (``.tmg`` files) so it can sit in the same tables.
 
 from __future__ import annotations
 
+import inspect
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +53,27 @@ class BaselineResult(Detection):
 
     ``work_rows`` are in working (ROI / top-view) pixels; ``points`` are the (x, y) working
     pixels the method fitted to (window centres, edge pixels, ...), one array per row.
+
+    Parameters
+    ----------
+    rows : tuple of RowCurve
+        Rows in input-image pixels, left to right at the bottom image row.
+    image_shape : tuple of int
+        (height, width) of the input image, pixels.
+    timings : dict of str to float, default={}
+        Milliseconds of ``"segment"``, the method's own step (``"hough"``, ``"windows"``)
+        and ``"map"`` (back to image coordinates).
+    mask : numpy.ndarray or None, default=None
+        (h, w) uint8 0/255 vegetation mask of the working view.
+    work_image : numpy.ndarray or None, default=None
+        The cropped / warped colour image, (h, w, 3) uint8 RGB.
+    homography : numpy.ndarray or None, default=None
+        (3, 3) map from input-image pixels to working pixels.
+    work_rows : tuple of RowCurve, default=()
+        Rows in working pixels, left to right at the working image's bottom row.
+    points : tuple of numpy.ndarray, default=()
+        (n_i, 2) (x, y) working pixels fitted, one array per row (:class:`HoughRows`: one
+        array, every edge pixel).
     """
 
     work_image: np.ndarray | None = None
@@ -123,16 +145,38 @@ class _Front:
 class HoughRows(_Front):
     """Hough-transform rows (thesis §3.4, first method).
 
-    Parameters (besides the shared ``roi``, ``boundary_points``, ``top_view_size``,
-    ``row_distance``, ``slope_window``, ``min_exg``):
-
-    threshold:
+    Parameters
+    ----------
+    roi : tuple of int or None, default=None
+        (x0, y0, x1, y1) pixels of the input image to work in (``x1``, ``y1`` exclusive);
+        None = the whole image.  Ignored when ``boundary_points`` are given.
+    boundary_points : array_like of float or None, default=None
+        Four (x, y) input-image points, shape (4, 2): top-left, top-right, bottom-right,
+        bottom-left of a ground quadrilateral warped to a ``top_view_size`` rectangle
+        (as :class:`~agbot_lite.rows.carolif.Carolif`); None = no warp.
+    top_view_size : tuple of int, default=(160, 120)
+        (width, height) of the top view, pixels (at least 4 each).
+    row_distance : float, default=25.0
+        Expected distance between adjacent rows, working pixels.
+    slope_window : tuple of float, default=(70.0, 110.0)
+        (lo, hi) allowed row angle to the horizontal, degrees in working coordinates,
+        ``0 <= lo < hi <= 180``.
+    min_exg : float, default=MIN_EXG
+        Floor on the segmentation threshold, ExG units in [-1, 2]
+        (:func:`agbot_lite.rows.frontend.segment_mask`).
+    threshold : int or None, default=None
         Minimum accumulator votes for ``cv2.HoughLines`` (the thesis's unintuitive knob);
-        None = a fifth of the working image's height.
-    max_rows:
-        Keep at most this many lines after filtering.
-    canny:
-        (low, high) thresholds of ``cv2.Canny`` on the binary mask.
+        None = a fifth of the working image's height, at least 10.
+    max_rows : int, default=6
+        Keep at most this many rows (groups of near-duplicate lines), the strongest first.
+    canny : tuple of int, default=(50, 150)
+        (low, high) thresholds of ``cv2.Canny`` on the binary mask, in [0, 255].
+
+    Raises
+    ------
+    ValueError
+        A parameter out of its range (one message naming it,
+        :func:`~agbot_lite.rows.frontend.check_params`).
     """
 
     RULES = {
@@ -155,7 +199,20 @@ class HoughRows(_Front):
         check_params(self, self.RULES)
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
-        """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
+        """Rows of one uint8 colour image (H, W, 3); see the class docstring.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            (H, W, 3) uint8 colour image.
+        order : {"rgb", "bgr"}, default="rgb"
+            Channel order of ``image``.
+
+        Returns
+        -------
+        BaselineResult
+            Rows in input-image pixels and the working-view intermediates.
+        """
         rgb, work, homography, mask, timings = self._front(image, order)
         t = time.perf_counter()
         edges = cv2.Canny(mask, *self.canny)
@@ -195,15 +252,45 @@ class HoughRows(_Front):
 class SlidingWindowRows(_Front):
     """Sliding-window centres + least squares (thesis §3.4, second method).
 
-    window:
-        Side of the square window, working pixels (thesis: 20).
-    min_pixels:
+    A start column's windows climb the working image in steps of ``window`` rows; a row
+    needs at least four window centres (spanning at least 2 pixels vertically) for its
+    least-squares line, and the line must lie in ``slope_window``.
+
+    Parameters
+    ----------
+    roi : tuple of int or None, default=None
+        (x0, y0, x1, y1) pixels of the input image to work in (``x1``, ``y1`` exclusive);
+        None = the whole image.  Ignored when ``boundary_points`` are given.
+    boundary_points : array_like of float or None, default=None
+        Four (x, y) input-image points, shape (4, 2): top-left, top-right, bottom-right,
+        bottom-left of a ground quadrilateral warped to a ``top_view_size`` rectangle
+        (as :class:`~agbot_lite.rows.carolif.Carolif`); None = no warp.
+    top_view_size : tuple of int, default=(160, 120)
+        (width, height) of the top view, pixels (at least 4 each).
+    row_distance : float, default=25.0
+        Expected distance between adjacent rows, working pixels.
+    slope_window : tuple of float, default=(70.0, 110.0)
+        (lo, hi) allowed row angle to the horizontal, degrees in working coordinates,
+        ``0 <= lo < hi <= 180``.
+    min_exg : float, default=MIN_EXG
+        Floor on the segmentation threshold, ExG units in [-1, 2]
+        (:func:`agbot_lite.rows.frontend.segment_mask`).
+    window : int, default=20
+        Side of the square window, working pixels (thesis: 20), at least 3; also the
+        width of the box filter smoothing the start histogram.
+    min_pixels : int, default=10
         A window re-centres (and contributes a centre) only with this many plant pixels.
-    start_band:
-        Fraction of the working image height, at the bottom, whose column histogram gives
-        the start positions (peaks at least ``row_distance`` apart).
-    max_rows:
+    start_band : float, default=0.3
+        Fraction of the working image height, in (0, 1], at the bottom, whose column
+        histogram gives the start positions (peaks at least ``row_distance`` apart).
+    max_rows : int, default=6
         At most this many starting peaks (the tallest).
+
+    Raises
+    ------
+    ValueError
+        A parameter out of its range (one message naming it,
+        :func:`~agbot_lite.rows.frontend.check_params`).
     """
 
     RULES = {
@@ -227,7 +314,19 @@ class SlidingWindowRows(_Front):
         check_params(self, self.RULES)
 
     def start_columns(self, mask: np.ndarray) -> np.ndarray:
-        """Start columns: peaks of the bottom band's column histogram, >= row_distance apart."""
+        """Start columns: peaks of the bottom band's column histogram, >= row_distance apart.
+
+        Parameters
+        ----------
+        mask : numpy.ndarray
+            (h, w) working-view vegetation mask, nonzero = plant.
+
+        Returns
+        -------
+        numpy.ndarray
+            Start columns, working pixels, ascending; at most ``max_rows``, each a peak of
+            at least ``min_pixels / window`` plant pixels per column after smoothing.
+        """
         from scipy.signal import find_peaks
 
         h = mask.shape[0]
@@ -240,7 +339,20 @@ class SlidingWindowRows(_Front):
         return np.sort(peaks[order])
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
-        """Rows of one uint8 colour image (H, W, 3); see the class docstring."""
+        """Rows of one uint8 colour image (H, W, 3); see the class docstring.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            (H, W, 3) uint8 colour image.
+        order : {"rgb", "bgr"}, default="rgb"
+            Channel order of ``image``.
+
+        Returns
+        -------
+        BaselineResult
+            Rows in input-image pixels and the working-view intermediates.
+        """
         rgb, work, homography, mask, timings = self._front(image, order)
         t = time.perf_counter()
         h, w = mask.shape
@@ -274,10 +386,31 @@ class ClusterLSQRows(Carolif):
     """CAROLIF's clusters with ordinary least squares instead of RANSAC (thesis §3.4, fourth).
 
     Same parameters as :class:`~agbot_lite.rows.carolif.Carolif`; only the line fit differs.
+    (The ``Parameters`` section below is made from Carolif's signature when this module is
+    imported, so it lists exactly the parameters the constructor takes.)
     """
 
     def _fit(self, cluster: np.ndarray, seed: int | None = None) -> RowCurve | None:
         return ransac_row(cluster, 2 if self.curved else 1, robust=False)
+
+
+def _with_parameters_of(doc: str | None, cls: type) -> str:
+    """``doc`` with a numpydoc ``Parameters`` section listing ``cls``'s constructor
+    parameters (annotation as the type, default), each described as "as in ``cls``": for a
+    subclass that takes its parent's parameters unchanged, so its documented names follow
+    the parent's signature instead of a copy that would go stale."""
+    target = f":class:`~{cls.__module__}.{cls.__qualname__}`"
+    lines = [inspect.cleandoc(doc or ""), "", "Parameters", "----------"]
+    for p in inspect.signature(cls).parameters.values():
+        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+            continue
+        kind = "object" if p.annotation is p.empty else str(p.annotation)
+        default = "" if p.default is p.empty else f", default={p.default!r}"
+        lines += [f"{p.name} : {kind}{default}", f"    As in {target}."]
+    return "\n".join(lines) + "\n"
+
+
+ClusterLSQRows.__doc__ = _with_parameters_of(ClusterLSQRows.__doc__, Carolif)
 
 
 class TmgemResults:
@@ -285,6 +418,16 @@ class TmgemResults:
 
     ``columns(name)`` returns the (240, 3) array of ``<folder>/<name>.tmg``; there is no
     ``detect`` because TMGEM is not reimplemented here.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Folder of the ``.tmg`` files (one per image, named by its file stem).
+
+    Raises
+    ------
+    FileNotFoundError
+        ``folder`` is not a directory.
     """
 
     def __init__(self, folder: str | Path):
@@ -293,10 +436,24 @@ class TmgemResults:
             raise FileNotFoundError(f"TMGEM result folder {self.folder} does not exist")
 
     def path(self, name: str) -> Path:
+        """``<folder>/<name>.tmg`` (not checked to exist)."""
         return self.folder / f"{name}.tmg"
 
     def columns(self, name: str, height: int = 240) -> np.ndarray:
-        """The (height, 3) columns TMGEM published for image ``name`` (file stem)."""
+        """The (height, 3) columns TMGEM published for image ``name`` (file stem).
+
+        Parameters
+        ----------
+        name : str
+            Image file stem, e.g. ``"crop_row_001"``.
+        height : int, default=240
+            Image height, pixels (image rows in the file).
+
+        Returns
+        -------
+        numpy.ndarray
+            (height, 3) absolute columns, pixels, of rows -1, 0, 1 (the ``.tmg`` form).
+        """
         return read_tmg(self.path(name), height)
 
     def __repr__(self) -> str:
