@@ -2,8 +2,9 @@
 
 :func:`plant_crda` judges three adjacent rows by how well they sit on the plants: in every
 image row, the ExG-weighted mean column of the plants near each row stands in for the
-ground truth of CRDA (:func:`agbot_lite.rows.evaluate.crda_scores`).  CAROLIF uses it to
-choose between RANSAC seeds (``hypotheses``); the joint refinement
+ground truth of CRDA (:func:`agbot_lite.rows.evaluate.crda_scores`).  CAROLIF used it to
+choose between RANSAC seeds (``hypotheses``) until :func:`row_confidence` replaced it (chosen
+by cross-validation, see ``Carolif``'s ``hypotheses``); the joint refinement
 (:mod:`agbot_lite.rows.refine`) shares the soft weights (:func:`plant_weights`) and the
 running sums (:func:`running_sums`) that make every window's sum two look-ups.
 """
@@ -18,7 +19,20 @@ from agbot_lite.vision.vegetation import excess_green
 
 
 def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
-    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W)."""
+    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W).
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        (H, W, 3) uint8 RGB image.
+    offset : float, default=0.02
+        ExG subtracted before flooring at 0 (ExG units: bare soil about 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W) float32 weights >= 0.
+    """
     weights = excess_green(rgb)  # a new array: subtract and floor it in place (speed)
     weights -= offset
     return np.maximum(weights, 0.0, out=weights)
@@ -26,7 +40,19 @@ def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
 
 def running_sums(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Running sums along each image row of ``weights`` (H, W) and of weight * column: two
-    (H, W + 1) float arrays starting with 0, so any window's sum is a difference of two."""
+    (H, W + 1) float arrays starting with 0, so any window's sum is a difference of two.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights (:func:`plant_weights`).
+
+    Returns
+    -------
+    s0, s1 : numpy.ndarray
+        (H, W + 1) float64 each: ``s0[r, j]`` the sum of ``weights[r, :j]``, ``s1[r, j]``
+        that of ``weights[r, c] * c`` for ``c < j``.
+    """
     h, w = weights.shape
     s0, s1 = np.zeros((h, w + 1)), np.zeros((h, w + 1))
     np.cumsum(weights, axis=1, out=s0[:, 1:])
@@ -35,7 +61,20 @@ def running_sums(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def plant_sums(rgb: np.ndarray, offset: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`running_sums` of :func:`plant_weights`, the input of :func:`plant_crda`."""
+    """:func:`running_sums` of :func:`plant_weights`, the input of :func:`plant_crda`.
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        (H, W, 3) uint8 RGB image.
+    offset : float, default=0.02
+        As :func:`plant_weights`.
+
+    Returns
+    -------
+    s0, s1 : numpy.ndarray
+        (H, W + 1) running sums of the weights and of weight * column.
+    """
     return running_sums(plant_weights(rgb, offset))
 
 
@@ -51,6 +90,21 @@ def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowC
     window without plants scores 0.  The mean over image rows and rows is in [0, 1]: rows
     centred on the plants score high, rows beside them or between them low.  Fewer than two
     rows score -inf.
+
+    Parameters
+    ----------
+    weight_sums, moment_sums : numpy.ndarray
+        (H, W + 1) running sums (:func:`plant_sums`).
+    rows : list of RowCurve
+        Detected rows, image pixels (any order).
+    window : float, default=0.2
+        Half-width of each row's plant window, row spacings (at least 1 pixel; the spacing
+        is floored at 2 pixels).
+
+    Returns
+    -------
+    float
+        In [0, 1], or ``-inf`` with fewer than two rows.
     """
     if len(rows) < 2:
         return float("-inf")
@@ -65,7 +119,24 @@ def plant_crda(weight_sums: np.ndarray, moment_sums: np.ndarray, rows: list[RowC
 def window_bounds(x: np.ndarray, half: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
     """Pixel ranges ``[lo, hi)`` of the windows ``x +- half`` (columns, any shape; widened
     to whole pixels), clipped to an image ``width`` pixels wide: the entries of a running
-    sum whose difference is the window's sum (:func:`window_centroids`)."""
+    sum whose difference is the window's sum (:func:`window_centroids`).
+
+    Parameters
+    ----------
+    x : numpy.ndarray or float
+        Window centres, columns in pixels, any shape.
+    half : numpy.ndarray or float
+        Half-widths, pixels, broadcastable to ``x``.
+    width : int
+        Image width, pixels.
+
+    Returns
+    -------
+    lo, hi : numpy.ndarray or int
+        Integer bounds in [0, width], ``floor(x - half)`` and ``ceil(x + half) + 1``;
+        ints for scalar input.  NaN centres are not checked: their bounds are
+        meaningless (numpy's cast of NaN to int).
+    """
     # numpy.clip's Python dispatch costs more than these two ufuncs on the small arrays
     # here (about 12 calls per refinement); the same integers (a -0.0 becomes 0 as with clip)
     lo = np.floor(x - half)
@@ -88,6 +159,26 @@ def window_centroids(
     ``s0``, ``s1``: (H, W + 1) running sums of the weights and of weight * column along each
     image row, so each window sum is a difference of two entries (all windows at once).
     With ``return_mass`` also the windows' plant weight (same shape).
+
+    Parameters
+    ----------
+    s0, s1 : numpy.ndarray
+        (n, W + 1) running sums (:func:`running_sums`) of the n image rows looked at (all
+        ``H`` or a selection, e.g. ``s0[rows]``).
+    x : numpy.ndarray
+        (n, k) window centres, columns in pixels, one row per row of ``s0``.
+    half : numpy.ndarray
+        Half-widths, pixels, broadcastable to ``x``.
+    width : int
+        Image width ``W``, pixels.
+    return_mass : bool, default=False
+        Also return the windows' plant weight.
+
+    Returns
+    -------
+    numpy.ndarray or tuple of numpy.ndarray
+        (n, k) centroids in pixels (NaN where the weight is at most 1e-6); with
+        ``return_mass`` ``(centroids, weight)``.
     """
     lo, hi = window_bounds(x, half, width)
     # each image row's own sums, looked up by flat index (the same entries as s0[r, hi]
@@ -129,6 +220,22 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
 
     ``weights``: (H, W) plant weights (:func:`plant_weights`); every ``row_step``-th image
     row is used.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights (:func:`plant_weights`).
+    rows : list of RowCurve
+        Detected rows, image pixels (any order).
+    reach : float, default=3.5
+        Plant pixels farther than this many spacings from the central row are left out.
+    row_step : int, default=2
+        Use every ``row_step``-th image row (speed).
+
+    Returns
+    -------
+    float
+        Confidence in [0, 1].
     """
     if len(rows) < 2:
         return 0.0
