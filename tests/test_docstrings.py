@@ -111,6 +111,14 @@ MODULES: list[str] = [
     "agbot_lite.exercises",
     "agbot_lite.samples",
     "agbot_lite.thesis",
+    "agbot_lite.rows",
+    "agbot_lite.rows.base",
+    "agbot_lite.rows.baselines",
+    "agbot_lite.rows.evaluate",
+    "agbot_lite.rows.plant_score",
+    "agbot_lite.rows.synthetic",
+    "agbot_lite.rows.tracking",
+    "agbot_lite.rows.video",
 ]
 
 _HEADER = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)"
