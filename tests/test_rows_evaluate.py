@@ -203,3 +203,39 @@ def test_methods_panel_labels_the_row_with_its_title_not_the_last_method():
     assert [t.get_text() for t in axes[0].texts] == ["case A"]
     untitled = methods_panel(image, results)
     assert list(untitled.axes[0].texts) == []
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(shifts=()), "shifts must be a non-empty"),
+    (dict(shifts=(0.5,)), "shifts must be a non-empty"),
+    (dict(sigma=float("nan")), "sigma must be a finite number > 0"),
+    (dict(sigma=0.0), "sigma must be a finite number > 0"),
+])
+def test_crda_details_refuses_empty_shifts_and_bad_sigma(bad, match):
+    truth = make_truth()
+    with pytest.raises(ValueError, match=match):
+        crda_details(perfect_columns(truth), truth, **bad)
+
+
+def test_crda_scores_and_row_iou_name_their_bad_arguments():
+    from agbot_lite.rows.evaluate import crda_scores
+
+    truth = make_truth()
+    cols = perfect_columns(truth)
+    with pytest.raises(ValueError, match="shifts must be a non-empty"):
+        row_iou(cols, truth, shifts=[])
+    with pytest.raises(ValueError, match="pad_fraction"):
+        row_iou(cols, truth, pad_fraction=float("nan"))
+    u = cols[truth.rows]
+    assert crda_scores(u, u, truth.spacing).min() == 1.0  # the checked path still scores
+    with pytest.raises(ValueError, match="sigma"):
+        crda_scores(u, u, truth.spacing, sigma=-0.1)
+
+
+@pytest.mark.parametrize("x_range", [(200.0, 100.0), (50.0, 50.0), (0.0, float("nan"))])
+def test_count_detections_refuses_an_empty_or_reversed_x_range(x_range):
+    truth = make_truth()
+    rows = truth_curves(truth, (-1, 0, 1))
+    assert count_detections(rows, truth).tp == 3
+    with pytest.raises(ValueError, match="x_range"):
+        count_detections(rows, truth, x_range=x_range)

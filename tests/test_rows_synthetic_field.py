@@ -1,4 +1,4 @@
-"""Detectors, table 3.4 counts and tracking on the synthetic field renderer (issue 3)."""
+"""Detectors, table 3.4 counts and tracking on the synthetic field renderer."""
 
 from __future__ import annotations
 
@@ -52,3 +52,20 @@ def test_tracking_beats_raw_detections_on_challenging_drives():
         coverage.append(errors.coverage[1])
     assert np.sqrt(np.mean(tracked)) < 0.95 * np.sqrt(np.mean(raw))
     assert min(coverage) > 0.8  # the first frame of a track is unconfirmed
+
+
+def test_video_helpers_refuse_bad_arguments_with_their_names():
+    drive = field.render_drive("easy", n_frames=2, seed=1)
+    truth = drive.frames[0].truth
+    detector = Carolif(**settings_for_camera(truth))
+    above = truth.first_row - 3.0  # (-3 when the truth starts at the top row)
+    with pytest.raises(ValueError, match=f"y_ref={above:g} is outside frame 0"):
+        centres_from_drive(drive, detector, y_ref=above)
+    with pytest.raises(ValueError, match="y_ref=400"):
+        centres_from_drive(drive, detector, y_ref=400.0)
+    with pytest.raises(ValueError, match="rows_each_side"):
+        drive_counts(drive.frames, detector, rows_each_side=0.0)
+    with pytest.raises(ValueError, match="no boundary_points"):
+        roi_without_warp({"row_distance": 30.0}, truth)
+    with pytest.raises(ValueError, match="four finite"):
+        roi_without_warp({"boundary_points": [[0, 0], [1, 1]]}, truth)

@@ -82,3 +82,35 @@ def test_tracked_centres_beat_raw_detections_on_a_shaky_drive():
     calm = synthetic_centres(n_frames=60, vibration=0.01, dropout=0.0, false_rate=0.0)
     e = tracking_errors(calm, RowCenterTracker(q=0.2, r=4.0))
     assert e.raw_rmse < 0.05
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(q=-1.0), "process noise q"),
+    (dict(r=0.0), "measurement noise r"),
+    (dict(q=float("nan")), "finite"),
+    (dict(gate=float("nan")), "gate"),
+])
+def test_tracker_checks_its_noise_when_built_not_at_the_first_track(bad, match):
+    with pytest.raises(ValueError, match=match):
+        RowCenterTracker(**bad)
+
+
+def test_tracker_step_refuses_detections_that_are_not_n_by_2():
+    tracker = RowCenterTracker()
+    assert len(tracker.step([[10.0, 100.0], [70.0, 100.0]])) == 2
+    assert len(tracker.step(np.array([12.0, 100.0]))) == 2  # one (2,) centre is one point
+    assert len(tracker.step([])) == 2  # none: both coast
+    for bad in (np.zeros((2, 3)), np.zeros((3, 2, 2)), [[np.nan, 1.0]]):
+        with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
+            tracker.step(bad)
+
+
+def test_kalman_and_synthetic_centres_refuse_values_outside_their_range():
+    with pytest.raises(ValueError, match="p0_velocity"):
+        KalmanCV([1.0, 2.0], p0_velocity=0.0)
+    with pytest.raises(ValueError, match="finite"):
+        KalmanCV([np.inf, 2.0])
+    for name in ("dropout", "false_rate"):
+        with pytest.raises(ValueError, match=name):
+            synthetic_centres(**{name: 1.5})
+    assert all(len(d) == 0 for d in synthetic_centres(10, dropout=1.0, false_rate=0.0).detections)

@@ -115,17 +115,38 @@ def crda_scores(
     spacing : numpy.ndarray
         (n,) row spacing ``d`` of each image row, pixels.
     sigma : float, default=CRDA_SIGMA
-        Tolerance as a fraction of the spacing (0.1).  Not checked here (a zero or negative
-        ``sigma`` gives meaningless scores); :func:`crda_details` checks it.
+        Tolerance as a fraction of the spacing (0.1), finite and > 0.
 
     Returns
     -------
     numpy.ndarray
         (n, 3) scores in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        ``sigma`` not a finite number > 0.
     """
+    _check_sigma(sigma)
     with np.errstate(invalid="ignore"):
         per_row = np.maximum(0.0, 1.0 - ((reference - detected) / (sigma * spacing[:, None])) ** 2)
     return np.nan_to_num(per_row, nan=0.0)
+
+
+def _check_sigma(sigma: float) -> None:
+    if not (np.isfinite(sigma) and sigma > 0):
+        raise ValueError(f"sigma must be a finite number > 0 (a fraction of the row spacing), "
+                         f"got {sigma!r}")
+
+
+def _check_shifts(shifts: Sequence[int]) -> tuple[int, ...]:
+    """``shifts`` as a tuple of ints; one clear error for an empty or non-integer one."""
+    out = tuple(shifts)
+    if not out or not all(isinstance(s, int | np.integer) and not isinstance(s, bool)
+                          for s in out):
+        raise ValueError(f"shifts must be a non-empty sequence of integer row shifts, got "
+                         f"{shifts!r}")
+    return out
 
 
 def crda_details(
@@ -159,11 +180,12 @@ def crda_details(
     Raises
     ------
     ValueError
-        ``columns`` not of shape (truth.height, 3), or ``sigma <= 0``.
+        ``columns`` not of shape (truth.height, 3), ``sigma`` not a finite number > 0, or
+        ``shifts`` empty or not integers.
     """
     columns = _check_columns(columns, truth)
-    if sigma <= 0:
-        raise ValueError(f"sigma must be positive, got {sigma}")
+    _check_sigma(sigma)
+    shifts = _check_shifts(shifts)
     u = columns[truth.rows]  # (n, 3)
     scores = []
     per_rows = []
@@ -268,11 +290,13 @@ def row_iou(
     Raises
     ------
     ValueError
-        ``columns`` not of shape (truth.height, 3), or ``pad_fraction <= 0``.
+        ``columns`` not of shape (truth.height, 3), ``pad_fraction <= 0``, or ``shifts``
+        empty or not integers.
     """
     columns = _check_columns(columns, truth)
-    if pad_fraction <= 0:
-        raise ValueError(f"pad_fraction must be positive, got {pad_fraction}")
+    if not (np.isfinite(pad_fraction) and pad_fraction > 0):
+        raise ValueError(f"pad_fraction must be a finite number > 0, got {pad_fraction!r}")
+    shifts = _check_shifts(shifts)
     u = columns[truth.rows]
     pad = pad_fraction * float(np.mean(truth.spacing))
     y0, y1 = float(truth.first_row), float(truth.height)
@@ -361,7 +385,6 @@ def count_detections(
     x_range : tuple of float or None, default=None
         ``(lo, hi)`` columns, pixels, half-open ``[lo, hi)``, in which rows count (judged
         at the middle ground-truth image row of ``y_range``); None = ``(0, truth.width)``.
-        Not checked: ``lo >= hi`` silently counts nothing.
     y_range : tuple of float or None, default=None
         ``(lo, hi)`` image rows, pixels, inclusive, over which distances are averaged;
         None = every ground-truth image row.
@@ -376,13 +399,17 @@ def count_detections(
     Raises
     ------
     ValueError
-        ``tol_fraction <= 0``, or ``y_range`` holding no ground-truth image row.
+        ``tol_fraction <= 0``, ``x_range`` not two finite columns with ``lo < hi``, or
+        ``y_range`` holding no ground-truth image row.
     """
     from scipy.optimize import linear_sum_assignment
 
     if tol_fraction <= 0:
         raise ValueError(f"tol_fraction must be positive, got {tol_fraction}")
     lo, hi = (0.0, float(truth.width)) if x_range is None else map(float, x_range)
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ValueError(f"x_range must be two finite columns (lo, hi) with lo < hi, got "
+                         f"{x_range!r}")
     ys = truth.rows.astype(float)
     if y_range is not None:
         ys = ys[(ys >= y_range[0]) & (ys <= y_range[1])]

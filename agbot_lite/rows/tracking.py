@@ -105,19 +105,23 @@ class KalmanCV:
     r : float, default=3.0
         Measurement noise standard deviation, pixels (:func:`measurement_noise`).
     p0_velocity : float, default=10.0
-        Initial velocity standard deviation, px/frame (how unsure the first frame is).
-        Not checked (only its square is used).
+        Initial velocity standard deviation, px/frame (how unsure the first frame is),
+        finite and > 0.
 
     Raises
     ------
     ValueError
-        ``z0`` not of shape (2,), ``q < 0`` or ``r <= 0``.
+        ``z0`` not of shape (2,) or not finite, ``q < 0``, ``r <= 0`` or ``p0_velocity``
+        not a finite number > 0.
     """
 
     def __init__(self, z0, q: float = 1.0, r: float = 3.0, p0_velocity: float = 10.0):
         z0 = np.asarray(z0, dtype=float)
-        if z0.shape != (2,):
-            raise ValueError(f"a row centre is (x, y), got shape {z0.shape}")
+        if z0.shape != (2,) or not np.isfinite(z0).all():
+            raise ValueError(f"a row centre is a finite (x, y), got {z0!r}")
+        if not (np.isfinite(p0_velocity) and p0_velocity > 0):
+            raise ValueError(f"p0_velocity must be a finite number > 0 px/frame, got "
+                             f"{p0_velocity!r}")
         self.x = np.array([z0[0], z0[1], 0.0, 0.0])
         self.P = np.diag([r**2, r**2, p0_velocity**2, p0_velocity**2])
         self.Q = process_noise(q)
@@ -262,10 +266,9 @@ class RowCenterTracker:
     Parameters
     ----------
     q : float, default=1.0
-        Process noise of every track's filter, px/frame^2 (see :class:`KalmanCV`).  Checked
-        only when the first track is born (:meth:`step`), not here.
+        Process noise of every track's filter, px/frame^2 (see :class:`KalmanCV`), >= 0.
     r : float, default=3.0
-        Measurement noise of every track's filter, pixels; checked as ``q``.
+        Measurement noise of every track's filter, pixels, > 0.
     gate : float, default=20.0
         Largest distance (px) between a predicted track and a detection that may be paired.
     max_misses : int, default=5
@@ -278,12 +281,16 @@ class RowCenterTracker:
     Raises
     ------
     ValueError
-        ``gate <= 0``, ``max_misses < 0`` or ``min_hits < 1``.
+        ``q`` or ``r`` out of range (as :class:`KalmanCV`), ``gate <= 0``,
+        ``max_misses < 0`` or ``min_hits < 1``.
     """
 
     def __init__(self, q: float = 1.0, r: float = 3.0, gate: float = 20.0,
                  max_misses: int = 5, min_hits: int = 2):
-        if gate <= 0:
+        process_noise(q), measurement_noise(r)  # their checks, before any track is born
+        if not (np.isfinite(q) and np.isfinite(r)):
+            raise ValueError(f"q and r must be finite, got q={q!r}, r={r!r}")
+        if not gate > 0:
             raise ValueError(f"gate must be a positive distance in pixels, got {gate}")
         if max_misses < 0 or min_hits < 1:
             raise ValueError("max_misses must be >= 0 and min_hits >= 1")
@@ -302,9 +309,8 @@ class RowCenterTracker:
         Parameters
         ----------
         detections : array_like of float
-            Centres (x, y) in pixels, reshaped to (n, 2); an empty list for none.  The
-            reshape does not check the shape: an (m, k) array with ``m k`` even is taken
-            as ``m k / 2`` points.
+            Centres (x, y) in pixels, shape (n, 2) (a single (2,) centre is one point); an
+            empty list for none.
 
         Returns
         -------
@@ -314,11 +320,18 @@ class RowCenterTracker:
         Raises
         ------
         ValueError
-            A new track with an invalid ``q`` or ``r`` (see :class:`KalmanCV`).
+            ``detections`` not of shape (n, 2) or not finite.
         """
         from scipy.optimize import linear_sum_assignment
 
-        z = np.asarray(detections, dtype=float).reshape(-1, 2)
+        z = np.asarray(detections, dtype=float)
+        if z.size == 0:
+            z = z.reshape(0, 2)
+        elif z.shape == (2,):
+            z = z[None, :]
+        if z.ndim != 2 or z.shape[1] != 2 or not np.isfinite(z).all():
+            raise ValueError(f"detections must be finite (x, y) centres of shape (n, 2), got "
+                             f"shape {z.shape}")
         predicted = np.array([t.kf.predict() for t in self.tracks]).reshape(-1, 2)
         matched_tracks, matched_dets = set(), set()
         if len(self.tracks) and len(z):
@@ -416,11 +429,13 @@ def synthetic_centres(
     Raises
     ------
     ValueError
-        ``n_frames < 2`` or ``n_rows < 1``.  ``dropout`` and ``false_rate`` are not checked
-        (values outside [0, 1] act as 0 or 1).
+        ``n_frames < 2``, ``n_rows < 1``, or ``dropout`` / ``false_rate`` outside [0, 1].
     """
     if n_frames < 2 or n_rows < 1:
         raise ValueError("need at least 2 frames and 1 row")
+    for name, value in (("dropout", dropout), ("false_rate", false_rate)):
+        if not 0 <= value <= 1:
+            raise ValueError(f"{name} is a probability in [0, 1], got {value!r}")
     rng = np.random.default_rng(seed)
     t = np.arange(n_frames)
     drift = turn * 0.5 * (1 - np.cos(np.pi * t / (n_frames - 1)))

@@ -44,10 +44,16 @@ def roi_without_warp(settings: dict, truth) -> dict:
 
     Raises
     ------
-    KeyError
-        ``settings`` without ``boundary_points``.
+    ValueError
+        ``settings`` without ``boundary_points``, or not four finite (x, y) points.
     """
+    if settings.get("boundary_points") is None:
+        raise ValueError("roi_without_warp: settings has no boundary_points (the top view "
+                         "whose region the ROI copies)")
     pts = np.asarray(settings["boundary_points"], dtype=float)
+    if pts.shape != (4, 2) or not np.isfinite(pts).all():
+        raise ValueError(f"roi_without_warp: boundary_points must be four finite (x, y) "
+                         f"points, got shape {pts.shape}")
     x0, y0 = np.floor(pts.min(axis=0)).astype(int)
     x1, y1 = np.ceil(pts.max(axis=0)).astype(int) + 1
     x0, y0 = max(0, x0), max(0, y0)
@@ -96,7 +102,7 @@ def drive_counts(frames: Sequence, detector, *, rows_each_side: float = 1.5,
         A row detector with ``detect(image)`` returning rows in image pixels.
     rows_each_side : float, default=1.5
         Half-width of the counted column band, in row spacings (at the middle ground-truth
-        image row).  Not checked: 0 or less counts nothing (all counts 0).
+        image row), finite and > 0.
     tol_fraction : float, default=0.25
         Match tolerance of :func:`~agbot_lite.rows.evaluate.count_detections`, row
         spacings.
@@ -109,8 +115,13 @@ def drive_counts(frames: Sequence, detector, *, rows_each_side: float = 1.5,
     Raises
     ------
     ValueError
-        ``tol_fraction <= 0`` (on the first used frame).
+        ``rows_each_side`` not a finite number > 0, or ``tol_fraction <= 0``.
     """
+    if not (np.isfinite(rows_each_side) and rows_each_side > 0):
+        raise ValueError(f"rows_each_side must be a finite number > 0 (row spacings), got "
+                         f"{rows_each_side!r}")
+    if not tol_fraction > 0:
+        raise ValueError(f"tol_fraction must be positive, got {tol_fraction!r}")
     total = DetectionCounts()
     used = lost = 0
     for frame in frames:
@@ -149,10 +160,8 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
     detector : object
         A row detector with ``detect(image)`` returning rows in image pixels.
     y_ref : float or None, default=None
-        Image row of the centres, pixels; None = ``0.75 (height - 1)``.  It must lie in
-        the ground-truth rows (``first_row .. height - 1``): not checked, a row above
-        ``first_row`` silently reads the truth of a row counted from the bottom (numpy's
-        negative indices), one below the image raises ``IndexError``.
+        Image row of the centres, pixels; None = ``0.75 (height - 1)``.  It must round to
+        a ground-truth image row of every frame (``first_row .. height - 1``).
     ks : sequence of int, default=(-1, 0, 1)
         True rows recorded (0 the central row).
     steady : bool, default=True
@@ -168,7 +177,8 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
     Raises
     ------
     ValueError
-        ``steady=True`` and a frame without ``steady_truth``.
+        ``steady=True`` and a frame without ``steady_truth``, or ``y_ref`` outside a
+        frame's ground-truth rows.
     """
     frames = drive.frames
     truth0 = frames[0].truth
@@ -181,6 +191,9 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
         if t is None:
             raise ValueError(f"frame {i} has no steady_truth (not a drive frame); "
                              "pass steady=False")
+        if not t.first_row <= row <= t.height - 1:  # a negative index would read another row
+            raise ValueError(f"y_ref={y_ref:g} is outside frame {i}'s ground-truth rows "
+                             f"({t.first_row}..{t.height - 1})")
         truth[i, :, 0] = t.columns(np.asarray(ks))[row - t.first_row]
         truth[i, :, 1] = y_ref
         if frame.lost:
