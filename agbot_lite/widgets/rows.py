@@ -451,3 +451,60 @@ def draw_tracking(seq, q: float = 0.3, r: float = 5.0, gate: float = 30.0):
 
     errors = tracking_errors(seq, RowCenterTracker(q=q, r=r, gate=gate))
     return tracking_figure(seq, errors, f"q = {q:g} px/frame², r = {r:g} px")
+
+
+def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
+                        row_spacing: float = 0.22, seed: int = 0):
+    """Widget: one field seen by another camera, through the fixed CRBD top view and through
+    the image's own (the curved option's geometry retry, :mod:`agbot_lite.rows.camera`).
+
+    Parameters
+    ----------
+    yaw_deg : float, default=20.0
+        The vehicle's heading against the rows, degrees.
+    pitch_deg : float, default=50.0
+        Camera pitch below the horizontal, degrees.
+    row_spacing : float, default=0.22
+        Distance between the rows on the ground, metres (more than twice the 0.1 m plants).
+    seed : int, default=0
+        Seed of the synthetic field (:func:`agbot_lite.synth.field.render_field`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: one look through the fixed quad; right: the rows kept with the retry, and the
+        quad estimated from the image (none is drawn when it finds no geometry).
+    """
+    from agbot_lite.rows.benchmark import CRBD_BOUNDARY, make_detector
+    from agbot_lite.rows.camera import geometry_quad
+    from agbot_lite.rows.evaluate import crda
+    from agbot_lite.rows.geometry import estimate_geometry
+    from agbot_lite.rows.plant_score import plant_weights
+    from agbot_lite.synth.field import render_field
+
+    frame = render_field("easy", int(seed), yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg),
+                         row_spacing=float(row_spacing))
+    detector = make_detector("carolif-curved")
+    one = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
+    two = detector.detect(frame.image)
+    geometry = estimate_geometry(plant_weights(frame.image))
+    own = None if geometry is None else geometry_quad(geometry, detector.geometry_retry_sides)
+    if "geometry_retry" not in two.timings:
+        second = "not retried (confident enough)"
+    else:
+        second = "retry kept" if two.confidence > one.confidence else "retry not kept"
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    panels = ((one, np.asarray(CRBD_BOUNDARY, float), "fixed CRBD top view", "one look"),
+              (two, own, "the image's own top view", second))
+    for ax, (result, quad, quad_label, label) in zip(axes, panels, strict=True):
+        score = crda(result.columns(), frame.truth)
+        show_detection(ax, frame.image, result, frame.truth,
+                       f"{label}\nCRDA {score:.2f}, confidence {result.confidence:.2f}")
+        if quad is not None:
+            ring = np.vstack([quad, quad[:1]])
+            ax.plot(ring[:, 0], ring[:, 1], color="cyan", lw=1.2, label=quad_label)
+            ax.legend(fontsize=8, loc="lower left")
+        ax.title.set_fontsize(9)
+    fig.tight_layout()
+    return fig
