@@ -94,3 +94,39 @@ def test_confidence_separates_rows_from_patternless_green():
     assert row_confidence(noise, geometry.rows()) < 0.05
     assert row_confidence(uniform, geometry.rows()) < 0.01
     assert row_confidence(weights, geometry.rows()[:1]) == 0.0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_interior_patterns_in_bands_find_rows_with_bare_soil_beside_them(seed):
+    # plants over the middle 60 % of the width only (a field edge each side, or the soil
+    # the zoom-out variant pads with): the box of plants has a strong low-frequency
+    # component at the largest searched spacing and nearly parallel edges, a maximum of R on
+    # the search ranges' edges; rows 0.25 m apart are 58 px at the bottom
+    frame = render_field("easy", seed=seed, pitch_deg=40.0, row_spacing=0.25)
+    weights = plant_weights(frame.image)
+    weights[:, :64] = 0.0
+    weights[:, 256:] = 0.0
+    p = frame.params
+    bottom = p.height - 1.0
+    horizon = p.height / 2 - p.focal_px * np.tan(np.radians(40.0))
+    true_spacing = frame.truth.spacing[-1]
+    found = estimate_geometry(weights, spacing_bands=3, interior=True)
+    assert found.spacing_at(bottom) == pytest.approx(true_spacing, rel=0.1)
+    assert abs(found.horizon - horizon) < 0.1 * (bottom - horizon)
+    # and it is not the default search's pattern, which the box's edges win
+    default = estimate_geometry(weights)
+    assert abs(default.spacing_at(bottom) / true_spacing - 1) > 0.1
+    # (nearly parallel edges: the vanishing point at the search's limit, 8 heights up)
+    assert bottom - default.horizon == pytest.approx(8.0 * p.height, rel=0.01)
+
+
+def test_geometry_options_are_checked():
+    weights = plant_weights(render_field("easy", seed=0).image)
+    with pytest.raises(ValueError, match="spacing_bands"):
+        estimate_geometries(weights, spacing_bands=0)
+    with pytest.raises(ValueError, match="interior"):
+        estimate_geometries(weights, interior="yes")
+    # one band is the plain search: the same patterns
+    a = estimate_geometries(weights)
+    b = estimate_geometries(weights, spacing_bands=1)
+    assert [g.strength for g in a] == [g.strength for g in b]

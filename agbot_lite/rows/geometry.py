@@ -157,6 +157,8 @@ def estimate_geometries(
     scale: int = 2,
     bands: int = 12,
     candidates: int = 6,
+    spacing_bands: int = 1,
+    interior: bool = False,
 ) -> RowGeometry | None:
     """Row patterns of one image from its plant weights, strongest first (module docstring).
 
@@ -179,12 +181,31 @@ def estimate_geometries(
         Bands of image rows for the curved shifts.
     candidates : int, default=6
         (spacing, horizon) pairs of the incoherent search that get a vanishing-point search.
+    spacing_bands : int, default=1
+        The bottom-spacing range is cut into this many bands of equal log width, and each
+        band gets ``ceil(candidates / spacing_bands)`` of the candidates (its strongest).
+        With 1 the candidates are the strongest overall, and plants covering only part of
+        the width (a field edge, grass) can fill them all with low frequencies so that
+        narrow rows never get the coherent search; the coherent ``R`` then decides between
+        the bands.
+    interior : bool, default=False
+        Keep only patterns whose bottom spacing and horizon distance end inside their
+        search ranges (more than a twentieth of a grid step from either end).  A maximum of
+        ``R`` on the range's edge is no peak: ``R`` still grows outside the range, which is
+        what a low-frequency trend does (plants over part of the width: the box's edges
+        look like two parallel rows, spacing and horizon distance at their largest), and a
+        pattern of rows does not.  The strongest patterns are refined until ``n_results``
+        interior ones are found (at most ``candidates``).
 
     Returns
     -------
     list of RowGeometry
         Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight.
     """
+    if not (isinstance(spacing_bands, int | np.integer) and spacing_bands >= 1):
+        raise ValueError(f"spacing_bands must be an int >= 1, got {spacing_bands!r}")
+    if not isinstance(interior, bool | np.bool_):
+        raise ValueError(f"interior must be a bool, got {interior!r}")
     h, w = weights.shape
     total = float(weights.sum())
     if not np.isfinite(total) or total <= 1e-9:
@@ -232,12 +253,17 @@ def estimate_geometries(
     # 2. the column of the vanishing point, for the strongest (spacing, horizon) pairs of
     # clearly different spacings (the coherent R tells a spacing from its aliases, and low
     # frequencies also collect the power of large green areas)
+    quota = -(-candidates // spacing_bands)
+    band = np.minimum((spacing_bands * (g_db - lo_db) / max(hi_db - lo_db, 1e-12)).astype(int),
+                      spacing_bands - 1)
+    taken = np.zeros(spacing_bands, dtype=int)
     starts: list[tuple[float, np.ndarray]] = []
     for j in np.argsort(-power):
-        if len(starts) == candidates:
+        if len(starts) == quota * spacing_bands:
             break
-        if any(abs(g_db[j] - q[0]) < np.log(1.15) for _, q in starts):
+        if taken[band[j]] == quota or any(abs(g_db[j] - q[0]) < np.log(1.15) for _, q in starts):
             continue
+        taken[band[j]] += 1
         dist = np.exp(g_r[j]) * h
         db = np.exp(g_db[j]) * w
         d_top = max(db * (dist - bottom) / dist, 2.5 * fx)
@@ -252,7 +278,10 @@ def estimate_geometries(
     # 3. local refinement of all three together (shrinking 5 x 5 x 5 grids), per start
     offs = np.array(np.meshgrid(*[np.linspace(-1, 1, 5)] * 3)).reshape(3, -1).T
     out: list[RowGeometry] = []
-    for _, p in starts[:n_results]:
+    edge = np.array([(hi_db - lo_db) / 23, (hi_r - lo_r) / 11]) / 20.0
+    for _, p in starts if interior else starts[:n_results]:
+        if len(out) == n_results:
+            break
         steps = np.array([(hi_db - lo_db) / 23, (hi_r - lo_r) / 11,
                           max(0.5, 0.05 * np.exp(p[0]) * w * np.exp(p[1]))])
         for _ in range(5):
@@ -262,6 +291,9 @@ def estimate_geometries(
             r = np.abs(resultant(cand[:, 0], cand[:, 1], cand[:, 2])) / mass
             p = cand[int(np.argmax(r))]
             steps /= 2.0
+        if interior and (np.any(p[:2] <= np.array([lo_db, lo_r]) + edge)
+                         or np.any(p[:2] >= np.array([hi_db, hi_r]) - edge)):
+            continue
         z = complex(resultant(p[:1], p[1:2], p[2:])[0])
         db, yv, xv = float(np.exp(p[0]) * w), float(bottom - np.exp(p[1]) * h), float(p[2])
         d1 = db / (bottom - yv)
