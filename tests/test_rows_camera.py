@@ -88,3 +88,26 @@ def test_geometry_retry_below_is_checked(value):
 def test_geometry_retry_sides_is_checked(value):
     with pytest.raises(ValueError, match="geometry_retry_sides"):
         Carolif(geometry_retry_sides=value)
+
+
+def test_geometry_retry_finds_rows_with_bare_soil_beside_them(monkeypatch):
+    # the frame of the test above (heading 22 degrees, rows 0.25 m apart) with bare soil
+    # over the outer 64 columns each side, as a field edge or the zoom-out variant's padding:
+    # the plain geometry search locks onto the box of plants (nearly parallel edges, the
+    # vanishing point at its search limit) and its top view finds no better rows; the
+    # retry's options (candidates in spacing bands, interior maxima only) find the rows
+    import agbot_lite.rows.camera as camera
+
+    frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
+    image = frame.image.copy()
+    image[:, :64] = (128, 100, 76)
+    image[:, 256:] = (128, 100, 76)
+    assert camera.GEOMETRY_OPTIONS == {"spacing_bands": 3, "interior": True}
+    detector = make_detector("carolif-curved")
+    found = detector.detect(image)
+    assert "geometry_retry" in found.timings
+    assert _score(found, frame.truth) > 0.5
+    monkeypatch.setattr(camera, "GEOMETRY_OPTIONS", {})
+    plain = detector.detect(image)
+    assert _score(plain, frame.truth) < 0.2
+    assert plain.confidence < found.confidence

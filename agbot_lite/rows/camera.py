@@ -34,6 +34,12 @@ from agbot_lite.rows.plausible import plausible
 #: above the bottom row, its top edge is 159 px above it).
 TOP_FRACTION = 0.5
 
+#: :func:`~agbot_lite.rows.geometry.estimate_geometries` options of the retry's geometry:
+#: the candidates spread over three bands of bottom spacing and only patterns inside the
+#: search ranges (a maximum on a range's edge is a trend of plants over part of the width,
+#: not rows).  Measured in docs/rows.md, section "camera2".
+GEOMETRY_OPTIONS: dict = {"spacing_bands": 3, "interior": True}
+
 
 def geometry_quad(geometry: RowGeometry, sides: float = 1.6,
                   top_fraction: float = TOP_FRACTION) -> np.ndarray:
@@ -71,7 +77,8 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
     second run through the image's own top view (module docstring).
 
     The second run has every setting of ``detector`` except ``boundary_points`` (the
-    :func:`geometry_quad` of the image's :func:`~agbot_lite.rows.geometry.estimate_geometry`,
+    :func:`geometry_quad` of the image's :func:`~agbot_lite.rows.geometry.estimate_geometry`
+    (with :data:`GEOMETRY_OPTIONS`),
     ``detector.geometry_retry_sides`` rows each side), ``row_distance`` (that top view's,
     ``(width - 1) / (2 sides)``) and no further retries.  Its rows are kept when their
     confidence is higher than ``result``'s, they are at least two and
@@ -97,7 +104,8 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
     """
     t0 = time.perf_counter()
     sides = float(detector.geometry_retry_sides)
-    geometry = estimate_geometry(plant_weights(rgb) if weights is None else weights)
+    geometry = estimate_geometry(plant_weights(rgb) if weights is None else weights,
+                                 **GEOMETRY_OPTIONS)
     second = None
     if geometry is not None:
         quad = geometry_quad(geometry, sides)
