@@ -785,3 +785,30 @@ def test_plant_weights_in_place_equal_the_clipped_difference():
             want = np.clip(excess_green(image) - offset, 0.0, None)
             assert got.dtype == want.dtype == np.float32
             assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def test_lstsq_through_scipy_dgelsd_equals_numpy_lstsq_exactly():
+    """rows._lstsq.lstsq is numpy.linalg.lstsq(a, b, rcond=None)[0] bit for bit, on the
+    shapes the detectors solve (RANSAC's minimal samples and inlier refits, the
+    refinement's and the perspective fit's designs), rank-deficient systems included."""
+    from agbot_lite.rows._lstsq import lstsq
+
+    rng = np.random.default_rng(12)
+    for m, n in [(2, 2), (3, 3), (4, 2), (40, 3), (120, 4), (300, 5), (700, 7)]:
+        for trial in range(60):
+            if trial % 3 == 0:  # pixel rows, centred and scaled as ransac_row does
+                t = np.round(rng.uniform(0, 120, m))
+                a = np.vander((t - t.mean()) / max(float(np.ptp(t)), 1.0), n)
+            elif trial % 3 == 1:
+                a = rng.normal(size=(m, n)) * 10.0 ** rng.uniform(-3, 3, n)
+            else:  # rank-deficient: a repeated column
+                a = rng.normal(size=(m, n))
+                a[:, -1] = a[:, 0]
+            b = np.round(rng.uniform(0, 320, m))
+            assert np.array_equal(lstsq(a, b), np.linalg.lstsq(a, b, rcond=None)[0])
+    # shapes outside the fast path go through numpy itself
+    wide, b2 = rng.normal(size=(2, 3)), rng.normal(size=(4, 2))
+    assert np.array_equal(lstsq(wide, np.ones(2)), np.linalg.lstsq(wide, np.ones(2),
+                                                                    rcond=None)[0])
+    tall = rng.normal(size=(4, 2))
+    assert np.array_equal(lstsq(tall, b2), np.linalg.lstsq(tall, b2, rcond=None)[0])

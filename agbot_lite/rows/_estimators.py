@@ -10,6 +10,8 @@ import threading
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 
+from agbot_lite.rows._lstsq import lstsq
+
 _LOCAL = threading.local()
 
 
@@ -66,7 +68,8 @@ class PolyFit(RegressorMixin, BaseEstimator):
         # lstsq also for RANSAC's minimal samples: an LU solve is cheaper, but its last-bit
         # differences move residuals that sit exactly on the threshold (pixel data), which
         # changed 3 of 57 curved crbd-dev results (docs/rows.md, "Speed")
-        self.coef_ = np.linalg.lstsq(np.vander(X[:, 0], self.degree + 1), y, rcond=None)[0]
+        # (numpy.linalg.lstsq's result through less Python: rows._lstsq)
+        self.coef_ = lstsq(np.vander(X[:, 0], self.degree + 1), y)
         return self
 
     def predict(self, X):
@@ -94,7 +97,7 @@ class LinearFit(PolyFit):
     """Least squares ``y = X @ coef_`` (no intercept) for RANSAC on a given design matrix."""
 
     def fit(self, X, y):
-        self.coef_ = np.linalg.lstsq(X, y, rcond=None)[0]
+        self.coef_ = lstsq(X, y)
         return self
 
     def predict(self, X):

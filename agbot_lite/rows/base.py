@@ -185,15 +185,15 @@ def rows_to_columns(
     order = [rows[i] for _, i in keyed]
     x_ref = np.array([x for x, _ in keyed])
     centre = width / 2.0
-    curves = [r.x_at(y) for r in order]
     if len(order) >= 3:
         middles = np.arange(1, len(order) - 1)
         m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
-        return np.column_stack(curves[m - 1 : m + 2])
+        # only the three rows returned are evaluated over the image (speed)
+        return np.column_stack([r.x_at(y) for r in order[m - 1 : m + 2]])
     if len(order) == 1:
-        out[:, 1] = curves[0]
+        out[:, 1] = order[0].x_at(y)
         return out
-    left, right = curves
+    left, right = (r.x_at(y) for r in order)
     if not extrapolate:
         side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
         out[:, side] = left

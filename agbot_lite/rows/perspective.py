@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agbot_lite.rows._lstsq import lstsq
 from agbot_lite.rows.base import RowCurve, rows_to_columns
 from agbot_lite.rows.plant_score import running_sums, window_centroids
 
@@ -364,7 +365,7 @@ def fit_perspective(
         prior = np.sqrt(mass[iy, ik] / max(float(mass[iy, ik].max()), 1e-12))
         wt = prior
         for _ in range(3):  # IRLS with Tukey biweights
-            coef = np.linalg.lstsq(a * wt[:, None], b * wt, rcond=None)[0]
+            coef = lstsq(a * wt[:, None], b * wt)  # (numpy's lstsq: rows._lstsq)
             r = (b - a @ coef) / tukey
             wt = prior * np.where(np.abs(r) < 1, (1 - r**2) ** 2, 0.0)
             if (wt > 0).sum() < a.shape[1] + 2:

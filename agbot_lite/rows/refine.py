@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agbot_lite.rows._lstsq import lstsq
 from agbot_lite.rows.base import RowCurve, rows_to_columns
 from agbot_lite.rows.plant_score import plant_weights, running_sums, window_centroids
 
@@ -206,10 +207,8 @@ def refine_rows(
     if len(ys) < 3:
         return None
     ks = np.array([-1.0, 0.0, 1.0])
-    coef = np.linalg.lstsq(
-        _row_design(np.repeat(ys.astype(float), 3), np.tile(ks, len(ys)), 1),
-        columns[ys].ravel(), rcond=None,
-    )[0]
+    coef = lstsq(_row_design(np.repeat(ys.astype(float), 3), np.tile(ks, len(ys)), 1),
+                 columns[ys].ravel())
     y = np.arange(h - 1, -1, -row_step, dtype=float)[::-1]  # observed rows, bottom included
     if sums is None:
         start = int(y[0])
@@ -245,7 +244,7 @@ def refine_rows(
         scale = 1.0 / np.maximum(np.abs(d[iy]), 2.0)
         a = _row_design(y[iy], ks[ik], new) * scale[:, None]
         b = found[iy, ik] * scale
-        coef = np.linalg.lstsq(a, b, rcond=None)[0]
+        coef = lstsq(a, b)
         if step >= len(schedule) - robust_iterations:
             ransac = RANSACRegressor(LinearFit(), min_samples=a.shape[1] + 2,
                                      residual_threshold=threshold, max_trials=max_trials,
@@ -253,7 +252,7 @@ def refine_rows(
             try:
                 ransac.fit(a, b)
                 inliers = ransac.inlier_mask_
-                coef = np.linalg.lstsq(a[inliers], b[inliers], rcond=None)[0]
+                coef = lstsq(a[inliers], b[inliers])
             except ValueError:  # no consensus: keep the least-squares fit
                 pass
         current = new
