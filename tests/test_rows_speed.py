@@ -812,3 +812,32 @@ def test_lstsq_through_scipy_dgelsd_equals_numpy_lstsq_exactly():
                                                                     rcond=None)[0])
     tall = rng.normal(size=(4, 2))
     assert np.array_equal(lstsq(tall, b2), np.linalg.lstsq(tall, b2, rcond=None)[0])
+
+
+def test_ransac_on_the_vandermonde_matrix_equals_ransac_on_t():
+    """VanderFit on numpy.vander(t) (built once per fit) gives RANSAC exactly what PolyFit
+    on t gives: coefficients, inlier mask and number of trials, degrees 0-3."""
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit, VanderFit
+
+    rng = np.random.default_rng(5)
+    for trial in range(24):
+        degree = trial % 4
+        n = int(rng.integers(degree + 3, 250))
+        t = rng.uniform(-0.5, 0.5, n)
+        x = np.round(3 * t**2 - 20 * t + 60 + rng.normal(0, 1.5, n)
+                     + (rng.random(n) < 0.25) * rng.uniform(-30, 30, n))
+        fits = []
+        for estimator, design in ((PolyFit(degree), t[:, None]),
+                                  (VanderFit(degree), np.vander(t, degree + 1))):
+            ransac = RANSACRegressor(estimator, min_samples=degree + 1, residual_threshold=3.0,
+                                     max_trials=50, random_state=trial)
+            with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+                ransac.fit(design, x)
+            fits.append(ransac)
+        plain, fast = fits
+        assert np.array_equal(plain.estimator_.coef_, fast.estimator_.coef_)
+        assert np.array_equal(plain.inlier_mask_, fast.inlier_mask_)
+        assert plain.n_trials_ == fast.n_trials_

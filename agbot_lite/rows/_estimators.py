@@ -93,6 +93,27 @@ class PolyFit(RegressorMixin, BaseEstimator):
         return 1.0 - float(residual @ residual) / max(total, 1e-12)
 
 
+class VanderFit(PolyFit):
+    """:class:`PolyFit` on its Vandermonde matrix: ``X`` is ``numpy.vander(t, degree + 1)``
+    (powers of ``t`` highest first, ``t`` in column ``-2``), built once per RANSAC fit.
+
+    RANSAC fits its estimator on ``X[idx]`` for every random minimal sample; the rows of
+    the Vandermonde matrix of all points are the Vandermonde matrix of the sample's points
+    (``numpy.vander`` builds each row from its own ``t`` alone), so ``fit`` solves exactly
+    :class:`PolyFit`'s system without building it again per trial, and ``predict`` is
+    :class:`PolyFit`'s Horner scheme on the ``t`` column: the same coefficients, residuals
+    and inliers.
+    """
+
+    def fit(self, X, y):
+        self.coef_ = lstsq(X, y)
+        return self
+
+    def predict(self, X):
+        # t is column -2 (column -1 holds t**0 = 1); degree 0 has no t and is a constant
+        return super().predict(X[:, -2:-1] if self.degree >= 1 else X)
+
+
 class LinearFit(PolyFit):
     """Least squares ``y = X @ coef_`` (no intercept) for RANSAC on a given design matrix."""
 
@@ -108,6 +129,6 @@ class LinearFit(PolyFit):
 # estimator takes ``sample_weight`` (``has_fit_parameter``); a signature stored once as the
 # function's ``__signature__`` (PEP 362, which ``inspect`` reads first) answers that without
 # rebuilding it from the code object: about half of that check's cost.
-for _estimator in (PolyFit, LinearFit):
+for _estimator in (PolyFit, VanderFit, LinearFit):
     _estimator.fit.__signature__ = inspect.signature(_estimator.fit)
 del _estimator

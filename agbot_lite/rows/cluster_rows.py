@@ -253,7 +253,7 @@ def ransac_row(
     import sklearn
     from sklearn.linear_model import RANSACRegressor
 
-    from agbot_lite.rows._estimators import PolyFit, seeded_random_state
+    from agbot_lite.rows._estimators import PolyFit, VanderFit, seeded_random_state
 
     x, y = points[:, 0].astype(float), points[:, 1].astype(float)
     if len(points) < degree + 3:
@@ -279,7 +279,7 @@ def ransac_row(
         inliers = ransac.inlier_mask_
     elif robust:
         ransac = RANSACRegressor(
-            PolyFit(degree),
+            VanderFit(degree),  # PolyFit on the Vandermonde matrix built once (speed)
             min_samples=degree + 1,
             residual_threshold=residual_threshold,
             max_trials=max_trials,
@@ -289,7 +289,7 @@ def ransac_row(
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             try:
-                ransac.fit(t, x)
+                ransac.fit(np.vander(t[:, 0], degree + 1), x)
             except ValueError:  # RANSAC found no valid consensus set
                 return None
         coef_t, inliers = ransac.estimator_.coef_, ransac.inlier_mask_
