@@ -841,3 +841,42 @@ def test_ransac_on_the_vandermonde_matrix_equals_ransac_on_t():
         assert np.array_equal(plain.estimator_.coef_, fast.estimator_.coef_)
         assert np.array_equal(plain.inlier_mask_, fast.inlier_mask_)
         assert plain.n_trials_ == fast.n_trials_
+
+
+def test_row_curve_evaluation_equals_numpy_polyval_bit_for_bit():
+    """RowCurve.x_at / angle_deg by the in-place Horner scheme (arrays) and on Python floats
+    (one image row) against numpy.polyval and numpy.clip, signs of zero, NaN and infinite
+    rows included."""
+    from agbot_lite.rows.base import RowCurve
+
+    def plain(row, y):
+        y = np.asarray(y, dtype=float)
+        if row.degree <= 1:
+            return np.polyval(row.coef, y)
+        inside = np.clip(y, row.y_min, row.y_max)
+        return np.polyval(row.coef, inside) + np.polyval(np.polyder(row.coef), inside) * (
+            y - inside)
+
+    rng = np.random.default_rng(21)
+    special = [0.0, -0.0, 20.0, 200.0, np.nan, np.inf, -np.inf, 1e300]
+    for trial in range(80):
+        degree = trial % 5
+        coef = rng.normal(size=degree + 1) * 10.0 ** -rng.uniform(0, 4, degree + 1)
+        if trial % 7 == 0:
+            coef[rng.integers(0, degree + 1)] = (0.0, -0.0)[trial % 2]
+        row = RowCurve(coef, 20.0, 200.0)
+        ys = np.concatenate([rng.uniform(-100, 400, 50), np.round(rng.uniform(-5, 245, 20)),
+                             special])
+        with np.errstate(all="ignore"):
+            want = plain(row, ys)
+            got = row.x_at(ys)
+            assert np.array_equal(np.signbit(got), np.signbit(want))
+            np.testing.assert_array_equal(got, want)
+            for y in ys:
+                one = row.x_at(float(y))
+                ref = plain(row, float(y))
+                assert isinstance(one, np.float64)
+                assert (np.isnan(one) and np.isnan(ref)) or (one == ref and np.signbit(one)
+                                                             == np.signbit(ref))
+        dxdy = float(np.polyval(np.polyder(coef), 110.0)) if degree >= 1 else 0.0
+        assert row.angle_deg() == float(np.degrees(np.arctan2(1.0, -dxdy)))

@@ -21,6 +21,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+def _polyval(coef: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``numpy.polyval(coef, y)`` for a float array ``y``: its Horner scheme from
+    ``0 * y``, operation for operation, in place in one new array instead of a new array
+    per coefficient and a ``zeros_like`` start (speed; the same values, bit for bit)."""
+    out = y * 0.0
+    out += coef[0]
+    for c in coef[1:]:
+        out *= y
+        out += c
+    return out
+
+
+def _polyval_float(coef: tuple[float, ...], y: float) -> float:
+    """``numpy.polyval(coef, y)`` for one float ``y``, the same operations on Python
+    floats (IEEE doubles, as numpy's float64 scalars)."""
+    out = y * 0.0
+    out += coef[0]
+    for c in coef[1:]:
+        out = out * y + c
+    return out
+
+
 @dataclass(frozen=True)
 class RowCurve:
     """One detected crop row, ``x = polyval(coef, y)`` in image pixels.
@@ -57,13 +79,37 @@ class RowCurve:
     def x_at(self, y: np.ndarray | float) -> np.ndarray:
         """Column(s) of the row at image row(s) ``y``; linear continuation outside the support."""
         y = np.asarray(y, dtype=float)
+        if y.ndim == 0:  # one image row (sorting, centre tests): in Python floats
+            return np.float64(self._x_at_scalar(float(y)))
         if self.degree <= 1:
-            return np.polyval(self.coef, y)
+            return _polyval(self.coef, y)
         lo, hi = self.y_min, self.y_max
         inside = np.clip(y, lo, hi)
-        x = np.polyval(self.coef, inside)
-        slope = np.polyval(self._derivative(), inside)
+        x = _polyval(self.coef, inside)
+        slope = _polyval(self._derivative(), inside)
         return x + slope * (y - inside)
+
+    def _x_at_scalar(self, y: float) -> float:
+        """:meth:`x_at` of one float ``y``: numpy.polyval's operations on Python floats
+        (IEEE doubles, as numpy's float64 scalars), without its array set-up (speed:
+        rows are evaluated at one image row thousands of times per frame)."""
+        coef = self._floats("_coef_floats", self.coef)
+        if self.degree <= 1:
+            return _polyval_float(coef, y)
+        # numpy.clip of a scalar, as its C loop decides (NaN kept, ties to the bound)
+        above = y if (y != y or y > self.y_min) else self.y_min
+        inside = above if (above != above or above < self.y_max) else self.y_max
+        x = _polyval_float(coef, inside)
+        slope = _polyval_float(self._floats("_polyder_floats", self._derivative()), inside)
+        return x + slope * (y - inside)
+
+    def _floats(self, name: str, values: np.ndarray) -> tuple[float, ...]:
+        """``values`` as a tuple of Python floats, kept on the curve under ``name``."""
+        cached = self.__dict__.get(name)
+        if cached is None:
+            cached = tuple(values.tolist())
+            object.__setattr__(self, name, cached)
+        return cached
 
     def _derivative(self) -> np.ndarray:
         """``numpy.polyder(coef)``, computed once per curve (rows are evaluated many times:
@@ -81,7 +127,8 @@ class RowCurve:
         90.  For a curve, the tangent at ``y`` (default: middle of the support).
         """
         y = 0.5 * (self.y_min + self.y_max) if y is None else y
-        dxdy = float(np.polyval(self._derivative(), y)) if self.degree >= 1 else 0.0
+        dxdy = (_polyval_float(self._floats("_polyder_floats", self._derivative()), float(y))
+                if self.degree >= 1 else 0.0)
         # direction of travel up the image: (dx, dy) = (-dxdy, -1) in image axes (y down);
         # in a y-up frame that is (-dxdy, +1).
         return float(np.degrees(np.arctan2(1.0, -dxdy)))
