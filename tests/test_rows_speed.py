@@ -880,3 +880,23 @@ def test_row_curve_evaluation_equals_numpy_polyval_bit_for_bit():
                                                              == np.signbit(ref))
         dxdy = float(np.polyval(np.polyder(coef), 110.0)) if degree >= 1 else 0.0
         assert row.angle_deg() == float(np.degrees(np.arctan2(1.0, -dxdy)))
+
+
+def test_plant_weights_from_the_segmentation_exg_equal_their_own_exg():
+    """The curved detector's plant weights from the full-image segmentation's ExG
+    (segment_mask(return_exg=True)) are plant_weights(rgb) exactly, and the mask is the same."""
+    from agbot_lite.rows.frontend import segment_mask
+
+    rng = np.random.default_rng(4)
+    image, _ = perspective_field(weeds=300, seed=3)
+    noisy = np.clip(image.astype(int) + rng.integers(-40, 40, image.shape), 0, 255).astype(
+        np.uint8)
+    black = noisy.copy()
+    black[:20] = 0  # black pixels: ExG's 0 / max(total, 1)
+    for rgb in (image, noisy, black):
+        for min_exg in (0.03, 0.1):
+            mask, exg = segment_mask(rgb, min_exg, return_exg=True)
+            assert np.array_equal(mask, segment_mask(rgb, min_exg))
+            want = plant_weights(rgb)
+            got = plant_weights(rgb, exg=exg)
+            assert got.dtype == want.dtype and np.array_equal(got, want)

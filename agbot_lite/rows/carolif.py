@@ -693,16 +693,17 @@ class Carolif:
         clusters, deleted = self._distance_check(clusters)
         t4 = time.perf_counter()
         timings["filter"] = (t4 - t3) * 1e3
-        follow = None
+        follow = exg = None
         if self._extends():  # the whole image's mask and band sums for following (shared)
             t_mask = time.perf_counter()
-            full_mask = segment_mask(rgb, self.min_exg)
+            # (with its ExG, which the plant weights below reuse: one ExG of the image less)
+            full_mask, exg = segment_mask(rgb, self.min_exg, return_exg=True)
             follow = (full_mask, band_sums(full_mask))
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
         weights = sums = None
         if self.refine or self.hypotheses > 1:  # soft plant weights, shared by all seeds
             t_weights = time.perf_counter()
-            weights = plant_weights(rgb)
+            weights = plant_weights(rgb, exg=exg)
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3

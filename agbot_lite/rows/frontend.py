@@ -162,7 +162,8 @@ def check_params(owner: object, rules: dict[str, Rule]) -> None:
         raise ValueError(f"{type(owner).__name__}: {name} {problem}, got {shown!r}")
 
 
-def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG) -> np.ndarray:
+def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG, *,
+                 return_exg: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Binary vegetation mask of step 1.2-1.3: ExG, Otsu, 3x3 open + close; uint8 0/255.
 
     The one segmentation of every row detector:
@@ -170,10 +171,16 @@ def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG) -> np.ndarray:
     Otsu's threshold floored at ``min_exg`` (ExG units; bare soil has ExG about 0, green
     leaves 0.1-0.7, and Otsu always splits an image in two, even one without plants) and a
     full 3x3 square for the opening and closing.
+
+    ``return_exg``: also return the ExG image the mask was thresholded from
+    (:func:`agbot_lite.vision.vegetation.excess_green` of ``image_rgb``, float32 (H, W), a
+    new array nothing else holds), so a caller that needs ExG of the same image does not
+    compute it again (:func:`agbot_lite.rows.plant_score.plant_weights`' ``exg``).
     """
     seg = segment_vegetation(image_rgb, "rgb", index="exg", morphology="open-close",
                              kernel_size=3, min_exg=min_exg, kernel_shape="rect")
-    return seg.mask.view(np.uint8) * np.uint8(255)
+    mask = seg.mask.view(np.uint8) * np.uint8(255)
+    return (mask, seg.index) if return_exg else mask
 
 
 def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:

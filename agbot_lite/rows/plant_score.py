@@ -17,9 +17,16 @@ from agbot_lite.rows.evaluate import crda_scores
 from agbot_lite.vision.vegetation import excess_green
 
 
-def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
-    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W)."""
-    weights = excess_green(rgb)  # a new array: subtract and floor it in place (speed)
+def plant_weights(rgb: np.ndarray, offset: float = 0.02,
+                  exg: np.ndarray | None = None) -> np.ndarray:
+    """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W).
+
+    ``exg``: ``excess_green(rgb)`` if already computed (e.g. by
+    :func:`agbot_lite.rows.frontend.segment_mask` with ``return_exg=True``); it is turned
+    into the weights in place, so pass an array nothing else uses.  None: computed here.
+    """
+    # a new array: subtract and floor it in place (speed)
+    weights = excess_green(rgb) if exg is None else exg
     weights -= offset
     return np.maximum(weights, 0.0, out=weights)
 
