@@ -900,3 +900,24 @@ def test_plant_weights_from_the_segmentation_exg_equal_their_own_exg():
             want = plant_weights(rgb)
             got = plant_weights(rgb, exg=exg)
             assert got.dtype == want.dtype and np.array_equal(got, want)
+
+
+def test_row_curve_checks_refuse_what_numpy_isfinite_refuses():
+    """RowCurve's bound checks (math.isfinite for floats) accept and refuse exactly what
+    numpy.isfinite did, for Python, numpy and 0-d array bounds."""
+    from agbot_lite.rows.base import RowCurve
+
+    values = [0.0, 3, np.float64(2.0), np.float32(1.5), np.int64(4), np.array(5.0), np.nan,
+              np.inf, -np.inf, np.float32(np.nan), np.array(np.inf)]
+    for lo in values:
+        for hi in values:
+            want = bool(np.isfinite(lo) and np.isfinite(hi)) and not hi < lo
+            try:
+                RowCurve(np.array([0.5, 10.0]), lo, hi)
+                got = True
+            except ValueError:
+                got = False
+            assert got == want, (lo, hi)
+    for coef in ([1.0, np.nan], [np.inf], []):
+        with pytest.raises(ValueError):
+            RowCurve(np.array(coef), 0.0, 1.0)

@@ -15,10 +15,19 @@ run away when a row is extended to the full image height.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+
+def _finite(value) -> bool:
+    """``numpy.isfinite`` of a row bound: ``math.isfinite`` for Python floats and ints (and
+    numpy's float64, a float), numpy's own test for anything else."""
+    if isinstance(value, float | int):
+        return math.isfinite(value)
+    return bool(np.isfinite(value))
 
 
 def _polyval(coef: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -65,9 +74,11 @@ class RowCurve:
 
     def __post_init__(self):
         coef = np.atleast_1d(np.asarray(self.coef, dtype=float))
-        if coef.ndim != 1 or coef.size < 1 or not np.all(np.isfinite(coef)):
+        # (the array method and math.isfinite: the same tests without numpy's dispatch on
+        # every curve built, about 25 per frame)
+        if coef.ndim != 1 or coef.size < 1 or not np.isfinite(coef).all():
             raise ValueError(f"row polynomial needs finite coefficients, got {self.coef!r}")
-        if not (np.isfinite(self.y_min) and np.isfinite(self.y_max)) or self.y_max < self.y_min:
+        if not (_finite(self.y_min) and _finite(self.y_max)) or self.y_max < self.y_min:
             raise ValueError(f"row support y_min={self.y_min}, y_max={self.y_max} is not a range")
         object.__setattr__(self, "coef", coef)
 
