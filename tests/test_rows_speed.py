@@ -831,19 +831,16 @@ def test_ransac_on_the_vandermonde_matrix_equals_ransac_on_t():
                      + (rng.random(n) < 0.25) * rng.uniform(-30, 30, n))
         fits = []
         for estimator, design in ((PolyFit(degree), t[:, None]),
-                                  (VanderFit(degree), np.vander(t, degree + 1)),
-                                  (VanderFit(degree),
-                                   np.asfortranarray(np.vander(t, degree + 1)))):
+                                  (VanderFit(degree), np.vander(t, degree + 1))):
             ransac = RANSACRegressor(estimator, min_samples=degree + 1, residual_threshold=3.0,
                                      max_trials=50, random_state=trial)
             with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
                 ransac.fit(design, x)
             fits.append(ransac)
-        plain = fits[0]
-        for fast in fits[1:]:  # (C and Fortran order)
-            assert np.array_equal(plain.estimator_.coef_, fast.estimator_.coef_)
-            assert np.array_equal(plain.inlier_mask_, fast.inlier_mask_)
-            assert plain.n_trials_ == fast.n_trials_
+        plain, fast = fits
+        assert np.array_equal(plain.estimator_.coef_, fast.estimator_.coef_)
+        assert np.array_equal(plain.inlier_mask_, fast.inlier_mask_)
+        assert plain.n_trials_ == fast.n_trials_
 
 
 def test_row_curve_evaluation_equals_numpy_polyval_bit_for_bit():

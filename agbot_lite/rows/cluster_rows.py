@@ -289,9 +289,7 @@ def ransac_row(
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             try:
-                # Fortran order: the t column that every trial's prediction reads is
-                # contiguous (the same numbers in another memory layout)
-                ransac.fit(np.asfortranarray(np.vander(t[:, 0], degree + 1)), x)
+                ransac.fit(np.vander(t[:, 0], degree + 1), x)
             except ValueError:  # RANSAC found no valid consensus set
                 return None
         coef_t, inliers = ransac.estimator_.coef_, ransac.inlier_mask_
