@@ -921,3 +921,43 @@ def test_row_curve_checks_refuse_what_numpy_isfinite_refuses():
     for coef in ([1.0, np.nan], [np.inf], []):
         with pytest.raises(ValueError):
             RowCurve(np.array(coef), 0.0, 1.0)
+
+
+def test_band_sums_of_equal_bands_equal_reduceat():
+    """_band_sums' reshaped sums for bands of equal height are the integers numpy's
+    reduceat gives (the general path), for every band height dividing the image; other
+    heights go through reduceat itself."""
+    from agbot_lite.rows.cluster_rows import _band_sums, band_sums
+
+    def plain(fg, starts):
+        h, w = fg.shape
+        order = np.argsort(starts)
+        first = starts[order]
+        band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
+        rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
+        pixels = fg.view(np.uint8)
+        counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
+        y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
+                                 dtype=np.int64)
+        back = np.empty_like(order)
+        back[order] = np.arange(len(order))
+        out = []
+        for per_column in (counts, counts * np.arange(w), y_sums):
+            total = np.zeros((len(first), w + 1), np.int64)
+            np.cumsum(per_column[back], axis=1, out=total[:, 1:])
+            out.append(total)
+        return out
+
+    rng = np.random.default_rng(8)
+    for h, w, band in [(240, 320, 8), (240, 320, 7), (120, 160, 1), (96, 50, 96), (61, 40, 4),
+                       (64, 33, 16), (300, 10, 300)]:
+        fg = rng.random((h, w)) < rng.uniform(0.05, 0.9)
+        starts = np.maximum(np.arange(h, 0, -band) - band, 0)
+        for got, want in zip(_band_sums(fg, starts), plain(fg, starts), strict=True):
+            assert got.dtype == np.int64 and np.array_equal(got, want)
+        top_down = np.arange(0, h, band)  # bands given top-down
+        for got, want in zip(_band_sums(fg, top_down), plain(fg, top_down), strict=True):
+            assert np.array_equal(got, want)
+        mask = fg.astype(np.uint8) * 255
+        for got, want in zip(band_sums(mask, band), plain(fg, starts), strict=True):
+            assert np.array_equal(got, want)

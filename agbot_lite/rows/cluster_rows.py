@@ -80,12 +80,22 @@ def _band_sums(fg: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
     h, w = fg.shape
     order = np.argsort(starts)
     first = starts[order]
-    band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
-    rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
     pixels = fg.view(np.uint8) if fg.dtype == bool else (fg > 0).view(np.uint8)
-    counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
-    y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
-                             dtype=np.int64)
+    step = h // max(len(first), 1)
+    if step >= 1 and len(first) * step == h and np.array_equal(first, np.arange(0, h, step)):
+        # bands of equal height covering the image (CRBD's 240 rows in bands of 8): sums
+        # over the middle axis of a reshaped view, about three times faster than reduceat
+        # with its casts, and the same integers
+        blocks = pixels.reshape(len(first), step, w)
+        counts = blocks.sum(axis=1, dtype=np.int64)
+        y_sums = (blocks * np.arange(step, dtype=np.int32)[:, None]).sum(axis=1,
+                                                                        dtype=np.int64)
+    else:
+        band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
+        rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
+        counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
+        y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
+                                 dtype=np.int64)
     back = np.empty_like(order)
     back[order] = np.arange(len(order))
     out = []
