@@ -812,6 +812,21 @@ def test_lstsq_through_scipy_dgelsd_equals_numpy_lstsq_exactly():
                                                                     rcond=None)[0])
     tall = rng.normal(size=(4, 2))
     assert np.array_equal(lstsq(tall, b2), np.linalg.lstsq(tall, b2, rcond=None)[0])
+    # non-finite input: numpy's answer or numpy's error, either way the same
+    for bad in (np.nan, np.inf):
+        a = rng.normal(size=(6, 3))
+        a[2, 1] = bad
+        outcome = []
+        for solve in (lstsq, lambda a, b: np.linalg.lstsq(a, b, rcond=None)[0]):
+            try:
+                outcome.append(solve(a, np.ones(6)))
+            except np.linalg.LinAlgError as error:
+                outcome.append(str(error))
+        assert type(outcome[0]) is type(outcome[1])
+        if isinstance(outcome[0], str):
+            assert outcome[0] == outcome[1]
+        else:
+            np.testing.assert_array_equal(outcome[0], outcome[1])
 
 
 def test_ransac_on_the_vandermonde_matrix_equals_ransac_on_t():

@@ -21,7 +21,7 @@ import numpy as np
 # (m, n) -> (lwork, liwork) from LAPACK's workspace query, as numpy's lstsq makes it
 _WORKSPACE: dict[tuple[int, int], tuple[int, int]] = {}
 _EPS = float(np.finfo(np.float64).eps)
-_LAPACK: list = []  # (dgelsd, dgelsd_lwork), imported on first use (SciPy loads slowly)
+_LAPACK: tuple | None = None  # (dgelsd, dgelsd_lwork), imported on first use
 
 
 def lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -38,12 +38,7 @@ def lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if (a.ndim != 2 or b.ndim != 1 or a.dtype != np.float64 or b.dtype != np.float64
             or a.shape[0] < a.shape[1] or a.shape[0] != b.shape[0] or a.shape[1] == 0):
         return np.linalg.lstsq(a, b, rcond=None)[0]
-    if not _LAPACK:
-        from scipy.linalg.lapack import dgelsd as solver
-        from scipy.linalg.lapack import dgelsd_lwork as query
-
-        _LAPACK.extend((solver, query))
-    dgelsd, dgelsd_lwork = _LAPACK
+    dgelsd, dgelsd_lwork = _LAPACK or _load_lapack()
     m, n = a.shape
     sizes = _WORKSPACE.get((m, n))
     if sizes is None:
@@ -55,3 +50,13 @@ def lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if info != 0:  # (SVD did not converge, or bad input: numpy's own error)
         return np.linalg.lstsq(a, b, rcond=None)[0]
     return x[:n] if m > n else x
+
+
+def _load_lapack() -> tuple:
+    """SciPy's ``dgelsd`` and its workspace query, imported once (threads racing here
+    store the same pair)."""
+    global _LAPACK
+    from scipy.linalg.lapack import dgelsd, dgelsd_lwork
+
+    _LAPACK = (dgelsd, dgelsd_lwork)
+    return _LAPACK
