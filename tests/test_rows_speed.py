@@ -785,3 +785,194 @@ def test_plant_weights_in_place_equal_the_clipped_difference():
             want = np.clip(excess_green(image) - offset, 0.0, None)
             assert got.dtype == want.dtype == np.float32
             assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def test_lstsq_through_scipy_dgelsd_equals_numpy_lstsq_exactly():
+    """rows._lstsq.lstsq is numpy.linalg.lstsq(a, b, rcond=None)[0] bit for bit, on the
+    shapes the detectors solve (RANSAC's minimal samples and inlier refits, the
+    refinement's and the perspective fit's designs), rank-deficient systems included."""
+    from agbot_lite.rows._lstsq import lstsq
+
+    rng = np.random.default_rng(12)
+    for m, n in [(2, 2), (3, 3), (4, 2), (40, 3), (120, 4), (300, 5), (700, 7)]:
+        for trial in range(60):
+            if trial % 3 == 0:  # pixel rows, centred and scaled as ransac_row does
+                t = np.round(rng.uniform(0, 120, m))
+                a = np.vander((t - t.mean()) / max(float(np.ptp(t)), 1.0), n)
+            elif trial % 3 == 1:
+                a = rng.normal(size=(m, n)) * 10.0 ** rng.uniform(-3, 3, n)
+            else:  # rank-deficient: a repeated column
+                a = rng.normal(size=(m, n))
+                a[:, -1] = a[:, 0]
+            b = np.round(rng.uniform(0, 320, m))
+            assert np.array_equal(lstsq(a, b), np.linalg.lstsq(a, b, rcond=None)[0])
+    # shapes outside the fast path go through numpy itself
+    wide, b2 = rng.normal(size=(2, 3)), rng.normal(size=(4, 2))
+    assert np.array_equal(lstsq(wide, np.ones(2)), np.linalg.lstsq(wide, np.ones(2),
+                                                                    rcond=None)[0])
+    tall = rng.normal(size=(4, 2))
+    assert np.array_equal(lstsq(tall, b2), np.linalg.lstsq(tall, b2, rcond=None)[0])
+    # non-finite input: numpy's answer or numpy's error, either way the same
+    for bad in (np.nan, np.inf):
+        a = rng.normal(size=(6, 3))
+        a[2, 1] = bad
+        outcome = []
+        for solve in (lstsq, lambda a, b: np.linalg.lstsq(a, b, rcond=None)[0]):
+            try:
+                outcome.append(solve(a, np.ones(6)))
+            except np.linalg.LinAlgError as error:
+                outcome.append(str(error))
+        assert type(outcome[0]) is type(outcome[1])
+        if isinstance(outcome[0], str):
+            assert outcome[0] == outcome[1]
+        else:
+            np.testing.assert_array_equal(outcome[0], outcome[1])
+
+
+def test_ransac_on_the_vandermonde_matrix_equals_ransac_on_t():
+    """VanderFit on numpy.vander(t) (built once per fit) gives RANSAC exactly what PolyFit
+    on t gives: coefficients, inlier mask and number of trials, degrees 0-3."""
+    import sklearn
+    from sklearn.linear_model import RANSACRegressor
+
+    from agbot_lite.rows._estimators import PolyFit, VanderFit
+
+    rng = np.random.default_rng(5)
+    for trial in range(24):
+        degree = trial % 4
+        n = int(rng.integers(degree + 3, 250))
+        t = rng.uniform(-0.5, 0.5, n)
+        x = np.round(3 * t**2 - 20 * t + 60 + rng.normal(0, 1.5, n)
+                     + (rng.random(n) < 0.25) * rng.uniform(-30, 30, n))
+        fits = []
+        for estimator, design in ((PolyFit(degree), t[:, None]),
+                                  (VanderFit(degree), np.vander(t, degree + 1))):
+            ransac = RANSACRegressor(estimator, min_samples=degree + 1, residual_threshold=3.0,
+                                     max_trials=50, random_state=trial)
+            with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+                ransac.fit(design, x)
+            fits.append(ransac)
+        plain, fast = fits
+        assert np.array_equal(plain.estimator_.coef_, fast.estimator_.coef_)
+        assert np.array_equal(plain.inlier_mask_, fast.inlier_mask_)
+        assert plain.n_trials_ == fast.n_trials_
+
+
+def test_row_curve_evaluation_equals_numpy_polyval_bit_for_bit():
+    """RowCurve.x_at / angle_deg by the in-place Horner scheme (arrays) and on Python floats
+    (one image row) against numpy.polyval and numpy.clip, signs of zero, NaN and infinite
+    rows included."""
+    from agbot_lite.rows.base import RowCurve
+
+    def plain(row, y):
+        y = np.asarray(y, dtype=float)
+        if row.degree <= 1:
+            return np.polyval(row.coef, y)
+        inside = np.clip(y, row.y_min, row.y_max)
+        return np.polyval(row.coef, inside) + np.polyval(np.polyder(row.coef), inside) * (
+            y - inside)
+
+    rng = np.random.default_rng(21)
+    special = [0.0, -0.0, 20.0, 200.0, np.nan, np.inf, -np.inf, 1e300]
+    for trial in range(80):
+        degree = trial % 5
+        coef = rng.normal(size=degree + 1) * 10.0 ** -rng.uniform(0, 4, degree + 1)
+        if trial % 7 == 0:
+            coef[rng.integers(0, degree + 1)] = (0.0, -0.0)[trial % 2]
+        row = RowCurve(coef, 20.0, 200.0)
+        ys = np.concatenate([rng.uniform(-100, 400, 50), np.round(rng.uniform(-5, 245, 20)),
+                             special])
+        with np.errstate(all="ignore"):
+            want = plain(row, ys)
+            got = row.x_at(ys)
+            assert np.array_equal(np.signbit(got), np.signbit(want))
+            np.testing.assert_array_equal(got, want)
+            for y in ys:
+                one = row.x_at(float(y))
+                ref = plain(row, float(y))
+                assert isinstance(one, np.float64)
+                assert (np.isnan(one) and np.isnan(ref)) or (one == ref and np.signbit(one)
+                                                             == np.signbit(ref))
+        dxdy = float(np.polyval(np.polyder(coef), 110.0)) if degree >= 1 else 0.0
+        assert row.angle_deg() == float(np.degrees(np.arctan2(1.0, -dxdy)))
+
+
+def test_plant_weights_from_the_segmentation_exg_equal_their_own_exg():
+    """The curved detector's plant weights from the full-image segmentation's ExG
+    (segment_mask(return_exg=True)) are plant_weights(rgb) exactly, and the mask is the same."""
+    from agbot_lite.rows.frontend import segment_mask
+
+    rng = np.random.default_rng(4)
+    image, _ = perspective_field(weeds=300, seed=3)
+    noisy = np.clip(image.astype(int) + rng.integers(-40, 40, image.shape), 0, 255).astype(
+        np.uint8)
+    black = noisy.copy()
+    black[:20] = 0  # black pixels: ExG's 0 / max(total, 1)
+    for rgb in (image, noisy, black):
+        for min_exg in (0.03, 0.1):
+            mask, exg = segment_mask(rgb, min_exg, return_exg=True)
+            assert np.array_equal(mask, segment_mask(rgb, min_exg))
+            want = plant_weights(rgb)
+            got = plant_weights(rgb, exg=exg)
+            assert got.dtype == want.dtype and np.array_equal(got, want)
+
+
+def test_row_curve_checks_refuse_what_numpy_isfinite_refuses():
+    """RowCurve's bound checks (math.isfinite for floats) accept and refuse exactly what
+    numpy.isfinite did, for Python, numpy and 0-d array bounds."""
+    from agbot_lite.rows.base import RowCurve
+
+    values = [0.0, 3, np.float64(2.0), np.float32(1.5), np.int64(4), np.array(5.0), np.nan,
+              np.inf, -np.inf, np.float32(np.nan), np.array(np.inf)]
+    for lo in values:
+        for hi in values:
+            want = bool(np.isfinite(lo) and np.isfinite(hi)) and not hi < lo
+            try:
+                RowCurve(np.array([0.5, 10.0]), lo, hi)
+                got = True
+            except ValueError:
+                got = False
+            assert got == want, (lo, hi)
+    for coef in ([1.0, np.nan], [np.inf], []):
+        with pytest.raises(ValueError):
+            RowCurve(np.array(coef), 0.0, 1.0)
+
+
+def test_band_sums_of_equal_bands_equal_reduceat():
+    """_band_sums' reshaped sums for bands of equal height are the integers numpy's
+    reduceat gives (the general path), for every band height dividing the image; other
+    heights go through reduceat itself."""
+    from agbot_lite.rows.cluster_rows import _band_sums, band_sums
+
+    def plain(fg, starts):
+        h, w = fg.shape
+        order = np.argsort(starts)
+        first = starts[order]
+        band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
+        rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
+        pixels = fg.view(np.uint8)
+        counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
+        y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
+                                 dtype=np.int64)
+        back = np.empty_like(order)
+        back[order] = np.arange(len(order))
+        out = []
+        for per_column in (counts, counts * np.arange(w), y_sums):
+            total = np.zeros((len(first), w + 1), np.int64)
+            np.cumsum(per_column[back], axis=1, out=total[:, 1:])
+            out.append(total)
+        return out
+
+    rng = np.random.default_rng(8)
+    for h, w, band in [(240, 320, 8), (240, 320, 7), (120, 160, 1), (96, 50, 96), (61, 40, 4),
+                       (64, 33, 16), (300, 10, 300)]:
+        fg = rng.random((h, w)) < rng.uniform(0.05, 0.9)
+        starts = np.maximum(np.arange(h, 0, -band) - band, 0)
+        for got, want in zip(_band_sums(fg, starts), plain(fg, starts), strict=True):
+            assert got.dtype == np.int64 and np.array_equal(got, want)
+        top_down = np.arange(0, h, band)  # bands given top-down
+        for got, want in zip(_band_sums(fg, top_down), plain(fg, top_down), strict=True):
+            assert np.array_equal(got, want)
+        mask = fg.astype(np.uint8) * 255
+        for got, want in zip(band_sums(mask, band), plain(fg, starts), strict=True):
+            assert np.array_equal(got, want)

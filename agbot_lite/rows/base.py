@@ -15,10 +15,41 @@ run away when a row is extended to the full image height.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+
+def _finite(value) -> bool:
+    """``numpy.isfinite`` of a row bound: ``math.isfinite`` for Python floats and ints (and
+    numpy's float64, a float), numpy's own test for anything else."""
+    if isinstance(value, float | int):
+        return math.isfinite(value)
+    return bool(np.isfinite(value))
+
+
+def _polyval(coef: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``numpy.polyval(coef, y)`` for a float array ``y``: its Horner scheme from
+    ``0 * y``, operation for operation, in place in one new array instead of a new array
+    per coefficient and a ``zeros_like`` start (speed; the same values, bit for bit)."""
+    out = y * 0.0
+    out += coef[0]
+    for c in coef[1:]:
+        out *= y
+        out += c
+    return out
+
+
+def _polyval_float(coef: tuple[float, ...], y: float) -> float:
+    """``numpy.polyval(coef, y)`` for one float ``y``, the same operations on Python
+    floats (IEEE doubles, as numpy's float64 scalars)."""
+    out = y * 0.0
+    out += coef[0]
+    for c in coef[1:]:
+        out = out * y + c
+    return out
 
 
 @dataclass(frozen=True)
@@ -50,9 +81,11 @@ class RowCurve:
 
     def __post_init__(self):
         coef = np.atleast_1d(np.asarray(self.coef, dtype=float))
-        if coef.ndim != 1 or coef.size < 1 or not np.all(np.isfinite(coef)):
+        # (the array method and math.isfinite: the same tests without numpy's dispatch on
+        # every curve built, about 25 per frame)
+        if coef.ndim != 1 or coef.size < 1 or not np.isfinite(coef).all():
             raise ValueError(f"row polynomial needs finite coefficients, got {self.coef!r}")
-        if not (np.isfinite(self.y_min) and np.isfinite(self.y_max)) or self.y_max < self.y_min:
+        if not (_finite(self.y_min) and _finite(self.y_max)) or self.y_max < self.y_min:
             raise ValueError(f"row support y_min={self.y_min}, y_max={self.y_max} is not a range")
         object.__setattr__(self, "coef", coef)
 
@@ -75,13 +108,37 @@ class RowCurve:
             Columns in pixels, the shape of ``y`` (a numpy float for a scalar ``y``).
         """
         y = np.asarray(y, dtype=float)
+        if y.ndim == 0:  # one image row (sorting, centre tests): in Python floats
+            return np.float64(self._x_at_scalar(float(y)))
         if self.degree <= 1:
-            return np.polyval(self.coef, y)
+            return _polyval(self.coef, y)
         lo, hi = self.y_min, self.y_max
         inside = np.clip(y, lo, hi)
-        x = np.polyval(self.coef, inside)
-        slope = np.polyval(self._derivative(), inside)
+        x = _polyval(self.coef, inside)
+        slope = _polyval(self._derivative(), inside)
         return x + slope * (y - inside)
+
+    def _x_at_scalar(self, y: float) -> float:
+        """:meth:`x_at` of one float ``y``: numpy.polyval's operations on Python floats
+        (IEEE doubles, as numpy's float64 scalars), without its array set-up (speed:
+        rows are evaluated at one image row thousands of times per frame)."""
+        coef = self._floats("_coef_floats", self.coef)
+        if self.degree <= 1:
+            return _polyval_float(coef, y)
+        # numpy.clip of a scalar, as its C loop decides (NaN kept, ties to the bound)
+        above = y if (y != y or y > self.y_min) else self.y_min
+        inside = above if (above != above or above < self.y_max) else self.y_max
+        x = _polyval_float(coef, inside)
+        slope = _polyval_float(self._floats("_polyder_floats", self._derivative()), inside)
+        return x + slope * (y - inside)
+
+    def _floats(self, name: str, values: np.ndarray) -> tuple[float, ...]:
+        """``values`` as a tuple of Python floats, kept on the curve under ``name``."""
+        cached = self.__dict__.get(name)
+        if cached is None:
+            cached = tuple(values.tolist())
+            object.__setattr__(self, name, cached)
+        return cached
 
     def _derivative(self) -> np.ndarray:
         """``numpy.polyder(coef)``, computed once per curve (rows are evaluated many times:
@@ -109,7 +166,8 @@ class RowCurve:
             Degrees in (0, 180).
         """
         y = 0.5 * (self.y_min + self.y_max) if y is None else y
-        dxdy = float(np.polyval(self._derivative(), y)) if self.degree >= 1 else 0.0
+        dxdy = (_polyval_float(self._floats("_polyder_floats", self._derivative()), float(y))
+                if self.degree >= 1 else 0.0)
         # direction of travel up the image: (dx, dy) = (-dxdy, -1) in image axes (y down);
         # in a y-up frame that is (-dxdy, +1).
         return float(np.degrees(np.arctan2(1.0, -dxdy)))
@@ -270,15 +328,15 @@ def rows_to_columns(
     order = [rows[i] for _, i in keyed]
     x_ref = np.array([x for x, _ in keyed])
     centre = width / 2.0
-    curves = [r.x_at(y) for r in order]
     if len(order) >= 3:
         middles = np.arange(1, len(order) - 1)
         m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
-        return np.column_stack(curves[m - 1 : m + 2])
+        # only the three rows returned are evaluated over the image (speed)
+        return np.column_stack([r.x_at(y) for r in order[m - 1 : m + 2]])
     if len(order) == 1:
-        out[:, 1] = curves[0]
+        out[:, 1] = order[0].x_at(y)
         return out
-    left, right = curves
+    left, right = (r.x_at(y) for r in order)
     if not extrapolate:
         side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
         out[:, side] = left

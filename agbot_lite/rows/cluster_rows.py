@@ -80,12 +80,22 @@ def _band_sums(fg: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
     h, w = fg.shape
     order = np.argsort(starts)
     first = starts[order]
-    band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
-    rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
     pixels = fg.view(np.uint8) if fg.dtype == bool else (fg > 0).view(np.uint8)
-    counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
-    y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
-                             dtype=np.int64)
+    step = h // max(len(first), 1)
+    if step >= 1 and len(first) * step == h and np.array_equal(first, np.arange(0, h, step)):
+        # bands of equal height covering the image (CRBD's 240 rows in bands of 8): sums
+        # over the middle axis of a reshaped view, about three times faster than reduceat
+        # with its casts, and the same integers
+        blocks = pixels.reshape(len(first), step, w)
+        counts = blocks.sum(axis=1, dtype=np.int64)
+        y_sums = (blocks * np.arange(step, dtype=np.int32)[:, None]).sum(axis=1,
+                                                                        dtype=np.int64)
+    else:
+        band_of_row = np.searchsorted(first, np.arange(h), side="right") - 1
+        rel_y = np.arange(h) - first[np.clip(band_of_row, 0, None)]
+        counts = np.add.reduceat(pixels, first, axis=0, dtype=np.int64)
+        y_sums = np.add.reduceat(pixels * rel_y.astype(np.int32)[:, None], first, axis=0,
+                                 dtype=np.int64)
     back = np.empty_like(order)
     back[order] = np.arange(len(order))
     out = []
@@ -253,7 +263,7 @@ def ransac_row(
     import sklearn
     from sklearn.linear_model import RANSACRegressor
 
-    from agbot_lite.rows._estimators import PolyFit, seeded_random_state
+    from agbot_lite.rows._estimators import PolyFit, VanderFit, seeded_random_state
 
     x, y = points[:, 0].astype(float), points[:, 1].astype(float)
     if len(points) < degree + 3:
@@ -279,7 +289,7 @@ def ransac_row(
         inliers = ransac.inlier_mask_
     elif robust:
         ransac = RANSACRegressor(
-            PolyFit(degree),
+            VanderFit(degree),  # PolyFit on the Vandermonde matrix built once (speed)
             min_samples=degree + 1,
             residual_threshold=residual_threshold,
             max_trials=max_trials,
@@ -289,7 +299,7 @@ def ransac_row(
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             try:
-                ransac.fit(t, x)
+                ransac.fit(np.vander(t[:, 0], degree + 1), x)
             except ValueError:  # RANSAC found no valid consensus set
                 return None
         coef_t, inliers = ransac.estimator_.coef_, ransac.inlier_mask_

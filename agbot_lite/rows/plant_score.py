@@ -18,7 +18,8 @@ from agbot_lite.rows.evaluate import crda_scores
 from agbot_lite.vision.vegetation import excess_green
 
 
-def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
+def plant_weights(rgb: np.ndarray, offset: float = 0.02,
+                  exg: np.ndarray | None = None) -> np.ndarray:
     """Soft plant weights ``max(0, ExG - offset)``, float32 (H, W).
 
     Parameters
@@ -27,13 +28,19 @@ def plant_weights(rgb: np.ndarray, offset: float = 0.02) -> np.ndarray:
         (H, W, 3) uint8 RGB image.
     offset : float, default=0.02
         ExG subtracted before flooring at 0 (ExG units: bare soil about 0).
+    exg : numpy.ndarray or None, default=None
+        ``excess_green(rgb)`` (H, W) float32 if already computed (e.g. by
+        :func:`agbot_lite.rows.frontend.segment_mask` with ``return_exg=True``); it is
+        turned into the weights in place, so pass an array nothing else uses.  None:
+        computed here.
 
     Returns
     -------
     numpy.ndarray
-        (H, W) float32 weights >= 0.
+        (H, W) float32 weights >= 0 (``exg`` itself when given).
     """
-    weights = excess_green(rgb)  # a new array: subtract and floor it in place (speed)
+    # a new array: subtract and floor it in place (speed)
+    weights = excess_green(rgb) if exg is None else exg
     weights -= offset
     return np.maximum(weights, 0.0, out=weights)
 
