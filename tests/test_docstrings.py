@@ -114,6 +114,7 @@ MODULES: list[str] = [
     "agbot_lite.rows",
     "agbot_lite.rows.base",
     "agbot_lite.rows.baselines",
+    "agbot_lite.rows.carolif",
     "agbot_lite.rows.evaluate",
     "agbot_lite.rows.plant_score",
     "agbot_lite.rows.synthetic",

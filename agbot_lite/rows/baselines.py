@@ -386,8 +386,9 @@ class ClusterLSQRows(Carolif):
     """CAROLIF's clusters with ordinary least squares instead of RANSAC (thesis §3.4, fourth).
 
     Same parameters as :class:`~agbot_lite.rows.carolif.Carolif`; only the line fit differs.
-    (The ``Parameters`` section below is made from Carolif's signature when this module is
-    imported, so it lists exactly the parameters the constructor takes.)
+    (The ``Parameters`` section below is made from Carolif's signature and documented
+    types when this module is imported, so it lists exactly the parameters the constructor
+    takes.)
     """
 
     def _fit(self, cluster: np.ndarray, seed: int | None = None) -> RowCurve | None:
@@ -396,17 +397,32 @@ class ClusterLSQRows(Carolif):
 
 def _with_parameters_of(doc: str | None, cls: type) -> str:
     """``doc`` with a numpydoc ``Parameters`` section listing ``cls``'s constructor
-    parameters (annotation as the type, default), each described as "as in ``cls``": for a
-    subclass that takes its parent's parameters unchanged, so its documented names follow
-    the parent's signature instead of a copy that would go stale."""
+    parameters, each with the ``name : type, default=...`` line of ``cls``'s own docstring
+    and described as "as in ``cls``": for a subclass that takes its parent's parameters
+    unchanged, so its documented names follow the parent's signature instead of a copy that
+    would go stale.  A parameter ``cls`` does not document gets its annotation and default."""
     target = f":class:`~{cls.__module__}.{cls.__qualname__}`"
+    headers: dict[str, str] = {}  # name -> its header line in cls's Parameters section
+    parent = inspect.cleandoc(cls.__doc__ or "").splitlines()
+    if "Parameters" in parent:
+        start = parent.index("Parameters") + 2  # past the title and its underline
+        for k, line in enumerate(parent[start:], start):
+            if line.strip() and k + 1 < len(parent) and set(parent[k + 1].strip()) == {"-"}:
+                break  # the next section's title
+            if line and not line[0].isspace() and " : " in line:
+                for name in line.split(" : ", 1)[0].split(","):
+                    headers[name.strip()] = line
     lines = [inspect.cleandoc(doc or ""), "", "Parameters", "----------"]
     for p in inspect.signature(cls).parameters.values():
         if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             continue
-        kind = "object" if p.annotation is p.empty else str(p.annotation)
-        default = "" if p.default is p.empty else f", default={p.default!r}"
-        lines += [f"{p.name} : {kind}{default}", f"    As in {target}."]
+        if p.name in headers:
+            header = f"{p.name} : {headers[p.name].split(' : ', 1)[1]}"
+        else:
+            kind = "object" if p.annotation is p.empty else str(p.annotation)
+            default = "" if p.default is p.empty else f", default={p.default!r}"
+            header = f"{p.name} : {kind}{default}"
+        lines += [header, f"    As in {target}."]
     return "\n".join(lines) + "\n"
 
 

@@ -85,36 +85,47 @@ class CarolifResult(Detection):
     of the *working* image (the cropped ROI or the top view, ``work_image``); ``rows`` are in
     the input image's coordinates.  ``homography`` maps input-image pixels to working pixels.
 
-    Attributes
+    Parameters
     ----------
-    work_image:
+    rows : tuple of RowCurve
+        As in :class:`~agbot_lite.rows.base.Detection`: the rows found, input-image pixels.
+    image_shape : tuple of int
+        (height, width) of the input image, pixels.
+    timings : dict of str to float, default={}
+        Milliseconds per step of Algorithm 1, in the order the steps ran.
+    mask : numpy.ndarray or None, default=None
+        The binary vegetation mask of the working image, (h, w) uint8 0/255.
+    work_image : numpy.ndarray or None, default=None
         The cropped / warped colour image, (h, w, 3) uint8 RGB.
-    clusters:
+    homography : numpy.ndarray, default=np.eye(3)
+        (3, 3) matrix mapping input-image pixels to working pixels (identity without
+        a ROI or top view; a translation for a ROI).
+    clusters : tuple of numpy.ndarray, default=()
         Points (n_i, 2) of every cluster that survived the row-distance check.
-    deleted:
+    deleted : tuple of numpy.ndarray, default=()
         Points of the clusters the row-distance check removed.
-    noise:
+    noise : numpy.ndarray, default=np.zeros((0, 2))
         Points HDBSCAN labelled as noise or the outlier iteration dropped, (n, 2).
-    work_rows:
+    work_rows : tuple of RowCurve, default=()
         Fitted rows in working coordinates, after the slope window.
-    rejected_rows:
+    rejected_rows : tuple of RowCurve, default=()
         Fitted rows the slope window removed (working coordinates).
-    iterations:
+    iterations : int, default=0
         Outlier-removal re-clusterings that were needed (0 in the easy case).
-    n_points:
+    n_points : int, default=0
         Foreground points of the mask at ``downscale`` (before ``max_points``).
-    seed_rows:
+    seed_rows : tuple of RowCurve, default=()
         With ``refine=True``: the rows (image coordinates) before the joint refinement,
         i.e. what the thesis's steps (and the curved extension) found; else ().
-    hypothesis_scores:
+    hypothesis_scores : tuple of float, default=()
         With ``hypotheses > 1``: :func:`agbot_lite.rows.plant_score.row_confidence` of each
         seed's rows (the highest won); else ().
-    confidence:
+    confidence : float, default=0.0
         :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found (before the
         ``min_confidence`` gate), in [0, 1]; 0 with fewer than two rows.
-    reason:
+    reason : str, default=''
         Why ``rows`` is empty ('' when rows were found).
-    seeds_skipped:
+    seeds_skipped : int, default=0
         Of the ``hypotheses`` seeds, how many the seed loop's stops left unrefined or unrun
         (``same_rows``, ``stop_moved``, ``stop_confidence``); 0 without them.
     """
@@ -178,33 +189,33 @@ class Carolif:
 
     Parameters
     ----------
-    roi:
+    roi : tuple of int or None, default=None
         (x0, y0, x1, y1) pixels of the input image to work in; None = the whole image.
         Ignored when ``boundary_points`` are given.
-    boundary_points:
+    boundary_points : numpy.ndarray or None, default=None
         Four (x, y) input-image points, top-left, top-right, bottom-right, bottom-left, of a
         ground quadrilateral whose sides follow the crop rows; it is warped to a
         ``top_view_size`` rectangle so the rows become parallel (fig. 3.2).
-    top_view_size:
+    top_view_size : tuple of int, default=(160, 120)
         (width, height) of the top view, pixels.
-    min_cluster_size:
+    min_cluster_size : int, default=50
         HDBSCAN's smallest cluster, in full-resolution working pixels (table 3.1: 50-200).
-    min_samples:
+    min_samples : int or None, default=None
         HDBSCAN's density smoothing (full-resolution pixels); None = ``min_cluster_size``
         as in HDBSCAN's own default.
-    min_rows:
+    min_rows : int, default=3
         Fewest clusters expected in the ROI; fewer triggers the outlier iteration.
-    row_distance:
+    row_distance : float, default=25.0
         Expected distance between adjacent rows in working pixels (table 3.1: 15-30 for
         the 120x80 ROI).
-    row_distance_tolerance:
+    row_distance_tolerance : float, default=0.3
         Clusters closer than ``(1 - tolerance) * row_distance`` are duplicates (thesis: 0.3).
-    slope_window:
+    slope_window : tuple of float, default=(70.0, 110.0)
         Allowed row angle to the horizontal, degrees, in working coordinates.
-    ransac_threshold:
+    ransac_threshold : float, 'auto' or None, default='auto'
         RANSAC's inlier residual, working pixels; ``"auto"`` = a quarter of the row
         distance (about a row's half-width); None = sklearn's default (MAD of x).
-    curved:
+    curved : bool, default=False
         Curved rows (our option, not in the thesis): each cluster's straight RANSAC line is
         only the seed; the row is followed through the whole image and refitted as a
         robust (RANSAC) quadratic ``x = a y^2 + b y + c``
@@ -213,29 +224,48 @@ class Carolif:
         The curvature is fitted on the followed rows, not on the ROI cluster: a short
         cluster pins it down poorly, and it matters most above the ROI (measurements:
         ``docs/rows.md``).
-    extend:
+    extend : bool or None, default=None
         Follow and refit rows through the whole image; None (default) = same as ``curved``.
         ``extend=True`` with ``curved=False`` refits straight lines on the followed rows.
-    refine:
+    refine : bool, default=False
         Our last step (not in the thesis), :func:`agbot_lite.rows.refine.refine_rows`:
         replace the rows by the three rows nearest the image centre fitted jointly over the
         whole image as ``x = c(y) + k d(y)`` (straight lines through one vanishing point;
         quadratics with ``curved=True``), on the soft ExG weights.  ``result.rows`` are then
         those three rows and ``result.seed_rows`` the rows before.  Off by default; the CRBD
         settings (:data:`agbot_lite.rows.benchmark.METHOD_SETTINGS`) turn it on.
-    extend_window:
+    extend_window : float, default=0.3
         Search half-width of the row following, as a fraction of the local row spacing.
-    downscale:
+    downscale : int, default=2
         Cluster on a mask reduced by this factor per side (1 = every pixel).
-    max_iterations, keep_quantile:
-        Outlier iteration: at most this many re-clusterings, each keeping the points whose
-        outlier score is at most the ``keep_quantile`` quantile (thesis: 3 and 0.85).
-    min_exg:
+    max_iterations : int, default=3
+        Outlier iteration: at most this many re-clusterings (thesis: 3).
+    keep_quantile : float, default=0.85
+        Outlier iteration: each re-clustering keeps the points whose outlier score is at
+        most this quantile of the scores (thesis: 0.85).
+    min_exg : float, default=MIN_EXG
         Floor on the segmentation threshold in ExG units
         (:func:`agbot_lite.rows.frontend.segment_mask`).
-    max_points:
+    hdbscan_algorithm : str, default='prims_kdtree'
+        HDBSCAN's ``algorithm`` (``'best'``, ``'generic'``, ``'prims_kdtree'``,
+        ``'prims_balltree'``, ``'boruvka_kdtree'``, ``'boruvka_balltree'``); speed only.
+    leaf_size : int, default=40
+        HDBSCAN's tree leaf size; speed only.
+    ransac_max_trials : int, default=50
+        RANSAC's ``max_trials`` per fit; speed only.
+    max_points : int or None, default=600
         Cluster at most this many points (None = all); how they are chosen is ``subsample``.
-    subsample:
+    fit_full_resolution : bool, default=True
+        After clustering the reduced points, give every full-resolution plant pixel the
+        label of its nearest clustered point (within about two point spacings; others are
+        noise), so the checks and RANSAC see every pixel, as in the thesis.
+    max_fit_points : int or None, default=None
+        RANSAC sees at most this many (seeded random) pixels of a cluster; None = all.
+    plain_ransac : bool, default=False
+        Use sklearn's default RANSAC (``LinearRegression``, full validation, 100 trials).
+    random_state : int, default=0
+        Seed of RANSAC's sampling, for repeatable results.
+    subsample : {'random', 'grid'}, default='random'
         How ``max_points`` are chosen.  ``"random"`` (default): a seeded random subsample of
         the ``downscale`` cells.  ``"grid"``: coarser and coarser cells (``downscale + 1``,
         ``+ 2``, ... pixels per side, a cell counts when half of it is plant) until at most
@@ -243,22 +273,10 @@ class Carolif:
         ``min_cluster_size`` is scaled by the pixels each point stands for either way.
         crbd-eval uses the grid; the default stays random because coarse cells drop thin
         rows (why, measured: ``docs/rows.md``, "Speed").
-    fit_full_resolution:
-        After clustering the reduced points, give every full-resolution plant pixel the
-        label of its nearest clustered point (within about two point spacings; others are
-        noise), so the checks and RANSAC see every pixel, as in the thesis.
-    max_fit_points:
-        RANSAC sees at most this many (seeded random) pixels of a cluster; None = all.
-    hdbscan_algorithm, leaf_size, ransac_max_trials:
-        Solver settings (speed only).
-    plain_ransac:
-        Use sklearn's default RANSAC (``LinearRegression``, full validation, 100 trials).
-    random_state:
-        Seed of RANSAC's sampling, for repeatable results.
-    ransac_stop_probability:
+    ransac_stop_probability : float, default=0.99
         sklearn's ``stop_probability``: RANSAC stops once a sample free of outliers has
         been drawn with this probability (0.99: a handful of trials for a clean cluster).
-    hypotheses:
+    hypotheses : int, default=1
         Our addition against RANSAC's luck: the random steps (fit, follow, refine) run with
         ``hypotheses`` seeds (``random_state``, ``+ 1``, ...) on the same clusters, and the
         result whose rows have the highest
@@ -270,17 +288,17 @@ class Carolif:
         docs/rows.md).  Costs ``hypotheses`` times those steps (fewer with ``stop_moved``,
         ``stop_confidence`` and ``same_rows``, which the curved CRBD setting uses: there most
         frames run one seed); scores in ``result.hypothesis_scores``, one per seed run.
-    min_confidence:
+    min_confidence : float, default=MIN_CONFIDENCE
         Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
         (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
         with ``result.reason`` saying why (default
         :data:`agbot_lite.rows.plant_score.MIN_CONFIDENCE`); 0 turns the gate off.
-    geometry_fallback:
+    geometry_fallback : bool, default=False
         When the clusters give fewer than two rows, start the joint model from the image's
         own geometry instead (:func:`agbot_lite.rows.joint.rows_from_geometry`; the rows
         then pass the same ``min_confidence`` gate).  Off by default; the CRBD settings
         turn it on.
-    geometry_rescue:
+    geometry_rescue : bool, default=False
         Also start from the image's geometry when the clusters' rows would fail the
         ``min_confidence`` gate or their spacing grows towards the image top (impossible
         for rows on flat ground below the horizon): the clusters locked onto a wrong
@@ -292,13 +310,13 @@ class Carolif:
         ``refine=True`` (without it, e.g. the thesis's steps alone, it does nothing).
         Costs the geometry search (about 25 ms) on the frames that need it only (3 of 57
         crbd-dev frames, seed 0).  Off by default; on in the straight CRBD setting.
-    joint_options:
+    joint_options : dict or None, default=None
         Extra keyword arguments of the joint model's fit
         (:func:`agbot_lite.rows.joint.fit_rows`: ``fractions``, ``whole_windows``, ...)
         in the refinement and the geometry rescue; None = its defaults.  The straight CRBD
         setting uses whole windows and windows narrowing to 0.1 spacing (docs/rows.md,
         "rows-straight").
-    perspective:
+    perspective : bool or 'selected', default=False
         After the refinement, refit each seed's rows with the perspective row model
         (:func:`agbot_lite.rows.perspective.perspective_rows`: a shift tracker, then
         ``x = c(y) + k d(y)`` with ``c`` in the basis ``u, 1, 1/u, ...`` of the distance
@@ -308,13 +326,13 @@ class Carolif:
         ``hypotheses`` selection are refitted (about a third of the cost with three seeds;
         on crbd-dev 0.002 lower, docs/rows.md).  Needs ``refine=True``; off by default, True
         in the curved CRBD setting (chosen by cross-validation).
-    alias_check:
+    alias_check : bool, default=False
         After the seeds' rows are found (before the selection), test each for a half-spacing
         alias (:func:`agbot_lite.rows.spacing.alias_parity`: every second row is as empty
         as the gaps); when most seeds' rows are aliases, refit those at twice their spacing
         and keep a refit the plants follow at least as well.  Needs ``refine=True``; off by
         default, True in the curved CRBD setting (docs/rows.md).
-    retry_below, retry_scale:
+    retry_below : float, default=0.0
         When the rows found have a :func:`~agbot_lite.rows.plant_score.row_confidence` below
         ``retry_below``, detect again expecting rows ``retry_scale`` times as far apart and
         as wide (``row_distance`` and ``min_cluster_size`` scaled) and keep those rows if
@@ -327,7 +345,10 @@ class Carolif:
         the most confident run kept (the straight CRBD setting: below 0.15, half and a
         third of the row distance, 7-8 of 57 crbd-dev frames; docs/rows.md,
         "straight-free").
-    row_relax:
+    retry_scale : float or tuple of float, default=0.5
+        Factor (or factors, each tried) in (0, 1) by which the ``retry_below`` retry scales
+        ``row_distance`` and ``min_cluster_size``; see ``retry_below``.
+    row_relax : float or None, default=None
         Straight rows only (``curved=False``, ``refine=True``): after the joint model, each
         of rows -1, 0, 1 is refitted alone as a straight line, pulled towards the joint
         model's line by a prior of ``row_relax`` times the data's information
@@ -336,19 +357,19 @@ class Carolif:
         (default) keeps the joint lines; the straight CRBD setting uses 3 (+0.003 CRDA on
         crbd-dev, about 1.2 ms more per frame at the median; free lines lose 0.015 there,
         docs/rows.md, "straight-free").
-    stop_confidence:
+    stop_confidence : float or None, default=None
         Speed of the ``hypotheses`` loop: stop after the first seed whose rows reach this
         :func:`~agbot_lite.rows.plant_score.row_confidence` (in [0, 1]) and are not a
         half-spacing alias (:func:`agbot_lite.rows.spacing.alias_parity`, only with
         ``alias_check``); the seeds left would only be kept if they scored higher.  None
         (default) always runs every seed.  Needs ``refine=True``.
-    same_rows:
+    same_rows : float or None, default=None
         Speed of the ``hypotheses`` loop: a seed whose followed rows (before the
         refinement) lie within this mean distance of an earlier seed's, in row spacings
         (:func:`~agbot_lite.rows.base.rows_distance`), takes that seed's refined rows and
         score instead of refining again (the refinement is deterministic and converges from
         nearby starts alike).  None (default) refines every seed.  Needs ``refine=True``.
-    stop_moved:
+    stop_moved : float or None, default=None
         Speed of the ``hypotheses`` loop: stop after the first seed whose refinement moved
         its followed rows by at most this mean distance
         (:func:`~agbot_lite.rows.base.rows_distance`, row spacings) and whose rows are not a
@@ -356,20 +377,20 @@ class Carolif:
         model, so other seeds, which start near them, end there too (on crbd-dev the extra
         seeds help where the refinement moved the start far: there the result depends on
         the start).  None (default): no such stop.  Needs ``refine=True``.
-    stop_on_same:
+    stop_on_same : bool, default=False
         With ``same_rows``: stop the ``hypotheses`` loop at the first seed whose followed
         rows coincide with an earlier seed's (two seeds that agree: the rows are stable
         under RANSAC's sampling, the other seeds are not run).  Off by default.
-    bend_stride:
+    bend_stride : tuple of int, default=(1, 1)
         (sa, sb): the perspective refit's bend search
         (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
         ``sb``-th grid value first (speed); (1, 1) (default) searches the whole grid.
-    plausible_selection:
+    plausible_selection : bool, default=False
         With ``hypotheses > 1``, choose only among the seeds whose rows' spacing does not
         grow towards the image top (rows on flat ground converge towards the horizon; see
         :func:`agbot_lite.rows.plausible.plausible_best`), unless no seed's rows pass.
         Off by default (docs/rows.md, "generalise").
-    geometry_retry_below, geometry_retry_sides:
+    geometry_retry_below : float, default=0.0
         When the rows found (after the ``retry_below`` retry) have a
         :func:`~agbot_lite.rows.plant_score.row_confidence` below ``geometry_retry_below``,
         detect again through the image's own top view: the quad between the rows
@@ -380,6 +401,9 @@ class Carolif:
         (:func:`agbot_lite.rows.camera.retry_geometry`): for cameras whose pitch, heading or
         row spacing the fixed quad does not suit.  ``0`` (default) never retries; the curved
         CRBD setting retries below 0.15 with 1.3 rows each side (docs/rows.md, "camera").
+    geometry_retry_sides : float, default=1.6
+        Half-width of the ``geometry_retry_below`` retry's quad, in row spacings of the
+        image's estimated geometry (rows ``-sides`` to ``+sides``); see ``geometry_retry_below``.
     """
 
     def __init__(
