@@ -116,6 +116,7 @@ MODULES: list[str] = [
     "agbot_lite.rows.baselines",
     "agbot_lite.rows.carolif",
     "agbot_lite.rows.evaluate",
+    "agbot_lite.rows.frontend",
     "agbot_lite.rows.plant_score",
     "agbot_lite.rows.synthetic",
     "agbot_lite.rows.tracking",

@@ -49,7 +49,27 @@ def _is_int(value) -> bool:
 def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
            hi_open: bool = False, integer: bool = False, optional: bool = False,
            unit: str = "") -> Rule:
-    """Rule for a finite (integer) number in a range; ``optional`` also accepts None."""
+    """Rule for a finite (integer) number in a range; ``optional`` also accepts None.
+
+    Parameters
+    ----------
+    lo, hi : float or None, default=None
+        Lower / upper bound of the range (None: unbounded on that side).
+    lo_open, hi_open : bool, default=False
+        Exclude the bound itself (``> lo`` / ``< hi`` instead of ``>=`` / ``<=``).
+    integer : bool, default=False
+        Accept only integral values (``3.0`` passes, ``True`` / ``False`` never do).
+    optional : bool, default=False
+        Also accept None.
+    unit : str, default=''
+        Unit named in the rule's requirement text (e.g. ``"working pixels"``).
+
+    Returns
+    -------
+    Rule
+        Function of a value: None when it is acceptable, else the requirement text
+        (e.g. ``"an integer >= 2 (working pixels)"``).
+    """
     kind = "an integer" if integer else "a finite number"
     bounds = []
     if lo is not None:
@@ -73,13 +93,36 @@ def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = 
 
 
 def choice(*options: str) -> Rule:
-    """Rule for one of the strings ``options``."""
+    """Rule for one of the strings ``options``.
+
+    Parameters
+    ----------
+    *options : str
+        The accepted strings.
+
+    Returns
+    -------
+    Rule
+        None for one of ``options``, else ``"one of 'a', 'b', ..."``.
+    """
     need = "one of " + ", ".join(repr(o) for o in options)
     return lambda value: None if isinstance(value, str) and value in options else need
 
 
 def flag(optional: bool = False) -> Rule:
-    """Rule for True/False (``optional``: or None)."""
+    """Rule for True/False (``optional``: or None).
+
+    Parameters
+    ----------
+    optional : bool, default=False
+        Also accept None.
+
+    Returns
+    -------
+    Rule
+        None for a Python or numpy bool (or None when ``optional``), else the requirement;
+        ``0`` and ``1`` are not flags.
+    """
     need = "True or False" + (" or None" if optional else "")
     return lambda value: None if isinstance(value, bool | np.bool_) or (
         optional and value is None) else need
@@ -150,6 +193,19 @@ def check_params(owner: object, rules: dict[str, Rule]) -> None:
 
     The message reads ``"<Class>: <parameter> must be <requirement>, got <value>"``
     (boundary points also say which points are repeated or collinear).
+
+    Parameters
+    ----------
+    owner : object
+        The detector; each rule's name is one of its attributes.
+    rules : dict of str to Rule
+        Parameter name -> rule (:func:`number`, :func:`choice`, :func:`flag`, ...), checked in
+        the dict's order.
+
+    Raises
+    ------
+    ValueError
+        For the first attribute its rule rejects.
     """
     for name, rule in rules.items():
         value = getattr(owner, name)
@@ -176,6 +232,22 @@ def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG, *,
     (:func:`agbot_lite.vision.vegetation.excess_green` of ``image_rgb``, float32 (H, W), a
     new array nothing else holds), so a caller that needs ExG of the same image does not
     compute it again (:func:`agbot_lite.rows.plant_score.plant_weights`' ``exg``).
+
+    Parameters
+    ----------
+    image_rgb : numpy.ndarray
+        (H, W, 3) uint8 RGB image.
+    min_exg : float, default=MIN_EXG
+        Floor on Otsu's threshold, ExG units.
+    return_exg : bool, default=False
+        Also return the ExG image.
+
+    Returns
+    -------
+    mask : numpy.ndarray
+        (H, W) uint8, 255 on vegetation, 0 elsewhere.
+    exg : numpy.ndarray
+        Only with ``return_exg``: (H, W) float32 ExG.
     """
     seg = segment_vegetation(image_rgb, "rgb", index="exg", morphology="open-close",
                              kernel_size=3, min_exg=min_exg, kernel_shape="rect")
@@ -189,6 +261,24 @@ def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
     With ``downscale`` f > 1 the mask is area-averaged to cells of f x f pixels and a cell
     counts when at least half of it is foreground; its point is the cell centre, in
     full-resolution pixels.
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        (h, w) uint8 0/255 mask (with ``downscale`` 1 any 2-D array: nonzero is foreground).
+    downscale : int, default=1
+        Cell size f, pixels per side (1 = every pixel).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2) float (x, y) of the foreground pixels or cell centres, row-major order,
+        full-resolution mask pixels.
+
+    Raises
+    ------
+    ValueError
+        If ``downscale`` < 1.
     """
     if downscale < 1:
         raise ValueError(f"downscale must be >= 1, got {downscale}")
@@ -220,6 +310,18 @@ def compose(coef: np.ndarray, a: float, b: float) -> np.ndarray:
     """Coefficients (highest first, same length) of ``p(a y + b)`` for ``p = coef``.
 
     Horner's scheme on coefficient arrays: ``r <- r * (a y + b) + c`` for each coefficient.
+
+    Parameters
+    ----------
+    coef : array-like of float
+        (d + 1,) polynomial coefficients, highest power first (numpy ``polyval`` order).
+    a, b : float
+        The affine substitution ``y -> a y + b``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (d + 1,) float coefficients of the composed polynomial, highest first.
     """
     coef = np.asarray(coef, dtype=float)
     out = np.zeros(1)
@@ -243,6 +345,32 @@ def working_view(
     misordered points); otherwise the ``roi`` (x0, y0, x1, y1) is cropped and the homography
     is a pure translation.  The quadrilateral may reach outside the image (the warp fills
     black there), so the points are not checked against the image size.
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        (H, W, 3) input image.
+    roi : tuple of int or None, default=None
+        (x0, y0, x1, y1) input pixels to crop; None = the whole image.  ``x1`` / ``y1`` are
+        clipped to the image.  Ignored with ``boundary_points``.
+    boundary_points : numpy.ndarray or None, default=None
+        (4, 2) input-image (x, y) pixels of the ground quadrilateral, or None.
+    top_view_size : tuple of int, default=(160, 120)
+        (width, height) of the top view, working pixels.
+
+    Returns
+    -------
+    work : numpy.ndarray
+        The working image, (h, w, 3) of ``rgb``'s dtype (``h, w`` = the ROI's or
+        ``top_view_size`` reversed).
+    homography : numpy.ndarray
+        (3, 3) float matrix from input-image pixels to working pixels (a new array).
+
+    Raises
+    ------
+    ValueError
+        If the clipped ROI leaves less than 4x4 pixels, or (from ``TopViewWarp``) if the
+        boundary points are repeated, collinear or misordered.
     """
     h, w = rgb.shape[:2]
     if boundary_points is not None:
@@ -283,6 +411,19 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
     A translation keeps every polynomial exact.  A projective map keeps straight lines
     straight (mapped through two points); a curve is sampled at 16 points, mapped and refitted
     as a cubic ``x(y)``.
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Rows ``x(y)`` in working pixels.
+    homography : numpy.ndarray
+        (3, 3) map from input-image pixels to working pixels (as :func:`working_view` returns).
+
+    Returns
+    -------
+    list of RowCurve
+        The rows in input-image pixels, same order and ``support``; ``y_min``/``y_max`` the
+        mapped extent.
     """
     homography = np.asarray(homography, dtype=float)
     inverse, projective = _inverse(homography.tobytes())
