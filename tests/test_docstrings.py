@@ -115,6 +115,7 @@ MODULES: list[str] = [
     "agbot_lite.rows.base",
     "agbot_lite.rows.baselines",
     "agbot_lite.rows.carolif",
+    "agbot_lite.rows.cluster_rows",
     "agbot_lite.rows.evaluate",
     "agbot_lite.rows.frontend",
     "agbot_lite.rows.plant_score",

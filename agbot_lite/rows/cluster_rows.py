@@ -39,6 +39,27 @@ def full_resolution_clusters(
     other block centre is at least one pixel farther in x or y, so it is the pixel's unique
     nearest point (the one the tree returns), well within the distance bound.  Only the
     other pixels are looked up in the tree (speed; the same labels).
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        (h, w) uint8 0/255 working mask the reduced points were taken from.
+    clusters : list of numpy.ndarray
+        Reduced points of each cluster, (n_i, 2) float (x, y) working pixels; at least one.
+    noise : numpy.ndarray
+        (m, 2) reduced points labelled noise (may be empty).
+    spacing : float
+        Mean distance between the reduced points, working pixels.
+    cell : int or None, default=None
+        Block size of the reduced points (the ``downscale`` of ``mask_points``), or None:
+        every pixel is looked up in the tree.
+
+    Returns
+    -------
+    clusters : list of numpy.ndarray
+        Every foreground pixel of each cluster, (N_i, 2) float (x, y), same order as given.
+    noise : numpy.ndarray
+        (N, 2) float foreground pixels that took no cluster's label.
     """
     from scipy.spatial import cKDTree
 
@@ -108,7 +129,26 @@ def _band_sums(fg: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def band_sums(mask: np.ndarray, band: int = 8) -> tuple[np.ndarray, ...]:
     """The running sums :func:`extend_rows` follows rows on: bands of ``band`` image rows
-    from the bottom of the (H, W) 0/255 ``mask`` up (see :func:`_band_sums`)."""
+    from the bottom of the (H, W) 0/255 ``mask`` up (see :func:`_band_sums`).
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        (H, W) vegetation mask, nonzero on plants.
+    band : int, default=8
+        Band height, image rows.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Three int64 (n_bands, W + 1) running sums along x (pixel counts, column sums, in-band
+        row sums), bands bottom-up, ``n_bands = ceil(H / band)``.
+
+    Raises
+    ------
+    ValueError
+        If ``mask`` is not 2-D or ``band`` is not an integer >= 1.
+    """
     if np.ndim(mask) != 2:
         raise ValueError(f"band_sums: mask must be a 2-D (H, W) array, got shape "
                          f"{np.shape(mask)}")
@@ -158,6 +198,36 @@ def extend_rows(
     (:func:`band_sums`, two look-ups per window instead of a search of the window's pixels),
     and the local tangent is a closed-form least-squares line: the same centres, at a
     fraction of the cost.
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Seed rows, input-image pixels, sorted left to right.
+    mask : numpy.ndarray
+        (H, W) uint8 0/255 full-image vegetation mask.
+    degree : int, default=2
+        Degree of the refitted ``x(y)`` polynomial (1 = straight).
+    band : int, default=8
+        Image rows per followed band.
+    window_fraction : float, default=0.3
+        Search half-width, fraction of the local distance to the neighbouring row.
+    min_pixels : int, default=3
+        Fewest plant pixels in a window for its band to give a centre.
+    recent : int, default=6
+        Centres the local tangent is fitted through.
+    residual_threshold : float, default=3.0
+        RANSAC inlier residual of the refit, pixels.
+    random_state : int, default=0
+        RANSAC seed.
+    sums : tuple of numpy.ndarray or None, default=None
+        :func:`band_sums` of ``mask`` for this ``band``, or None.
+
+    Returns
+    -------
+    list of RowCurve
+        The followed rows (or their seeds where following failed), input-image pixels,
+        sorted by their column at the bottom band (the given rows unchanged when fewer
+        than two).
     """
     if len(rows) < 2:
         return list(rows)
@@ -222,6 +292,18 @@ def merge_duplicate_rows(rows: list[RowCurve], fraction: float = 0.3) -> list[Ro
     distance is one row: the one with the smaller support is dropped, and the test repeats.
     With fewer than three rows there is no spacing to compare with and nothing is dropped.
     Returns the kept rows sorted left to right.
+
+    Parameters
+    ----------
+    rows : list of RowCurve
+        Rows in one image's pixels.
+    fraction : float, default=0.3
+        Duplicate threshold, fraction of the median neighbour distance.
+
+    Returns
+    -------
+    list of RowCurve
+        The kept rows, sorted left to right.
     """
     rows = sorted(rows, key=lambda r: float(r.x_at(max(r.y_max, 0.0))))
     while len(rows) >= 3:
@@ -259,6 +341,30 @@ def ransac_row(
     converted back.  Returns None when there are too few points or no consensus.
     ``plain=True`` uses sklearn's defaults throughout (``LinearRegression`` on the features
     t, t^2, ..., full input validation), as the thesis appendix does.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (n, 2) (x, y) pixels; at least ``degree + 3`` spanning 2 or more pixels in y.
+    degree : int, default=1
+        Polynomial degree of ``x(y)``.
+    residual_threshold : float or None, default=3.0
+        RANSAC's inlier residual, pixels; None = sklearn's MAD default.
+    max_trials : int, default=50
+        RANSAC's ``max_trials`` (not with ``plain``).
+    random_state : int, default=0
+        RANSAC's seed.
+    robust : bool, default=True
+        RANSAC; False = one ordinary least-squares fit of all points.
+    plain : bool, default=False
+        sklearn's RANSAC defaults (``LinearRegression``, 100 trials, full validation).
+    stop_probability : float, default=0.99
+        RANSAC's ``stop_probability`` (not with ``plain``).
+
+    Returns
+    -------
+    RowCurve or None
+        The fitted row, its extent and ``support`` those of the inliers; None as above.
     """
     import sklearn
     from sklearn.linear_model import RANSACRegressor
