@@ -100,7 +100,41 @@ def run_hypotheses(
     it need not run; a seed-0 alias is thereby never outvoted, which the full loop could
     do: 0 of 31 such stops on crbd-dev and four stress variants), and how many seeds were
     not refined or not run.  ``weights`` (None or the (H, W) plant weights of the
-    (H, W, 3) ``rgb``) and ``sums`` are shared by the seeds."""
+    (H, W, 3) ``rgb``) and ``sums`` are shared by the seeds.
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``hypotheses``,
+        ``random_state`` and seed-loop settings.
+    fit : FitStep
+        The detector's fit of one cluster, ``fit(cluster, seed) -> RowCurve or None``.
+    clusters : list of numpy.ndarray
+        (n_i, 2) (x, y) working-pixel points of each cluster.
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3).
+    homography : numpy.ndarray
+        (3, 3) map from input-image pixels to working pixels.
+    follow : tuple or None
+        ``(mask, band_sums)``: the (H, W) uint8 0/255 full-image mask and its
+        :func:`~agbot_lite.rows.cluster_rows.band_sums`, when the rows are followed; else None.
+    weights : numpy.ndarray or None
+        (H, W) plant weights of ``rgb``, or None (then no refinement needs them).
+    timings : dict of str to float
+        Milliseconds per step, added to in place.
+    sums : tuple of numpy.ndarray or None
+        :func:`~agbot_lite.rows.refine.refine_sums` of ``weights``, or None.
+
+    Returns
+    -------
+    candidates : list of tuple
+        One ``(kept, rejected, image_rows, seed_rows, confidence)`` per seed run (module
+        docstring).
+    early_stop : bool
+        Whether the loop stopped at a non-alias seed with at most one seed before it.
+    skipped : int
+        Seeds not refined or not run.
+    """
     h, w = rgb.shape[:2]
     if weights is not None and np.shape(weights) != (h, w):  # the scores would index past it
         raise ValueError(f"run_hypotheses: weights must have rgb's shape (H, W) = {(h, w)}, "
@@ -191,6 +225,36 @@ def rows_from_clusters(
     ``timings``.
     ``weights`` and the refinement's ``sums`` (:func:`agbot_lite.rows.refine.refine_sums`)
     are shared by all seeds.
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`).
+    fit : FitStep
+        The detector's fit of one cluster, ``fit(cluster, seed) -> RowCurve or None``.
+    clusters : list of numpy.ndarray
+        (n_i, 2) (x, y) working-pixel points of each cluster.
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3).
+    homography : numpy.ndarray
+        (3, 3) map from input-image pixels to working pixels.
+    follow : tuple or None
+        ``(mask, band_sums)`` of the full image when the rows are followed, else None
+        (:func:`follow_seed`).
+    weights : numpy.ndarray or None
+        (H, W) plant weights of ``rgb``, or None.
+    seed : int
+        RANSAC's random state for this seed.
+    timings : dict of str to float
+        Milliseconds per step, added to in place.
+    sums : tuple of numpy.ndarray or None, default=None
+        :func:`~agbot_lite.rows.refine.refine_sums` of ``weights``, or None (computed when
+        needed).
+
+    Returns
+    -------
+    tuple
+        ``(kept, rejected, image_rows, seed_rows, confidence)`` as above.
     """
     stages: dict[str, float] = {}
     kept, rejected, image_rows = follow_seed(detector, fit, clusters, homography, follow, seed,
@@ -215,7 +279,33 @@ def follow_seed(
     working-image lines and the image rows; adds seconds per step to ``stages``.
     ``homography`` maps input-image pixels to working pixels; ``follow``: the whole image's
     mask and its :func:`agbot_lite.rows.cluster_rows.band_sums` when the rows are followed
-    (``Carolif(extend=...)``), else None."""
+    (``Carolif(extend=...)``), else None.
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``slope_window``,
+        ``curved``, ``extend`` and ``extend_window`` settings.
+    fit : FitStep
+        The detector's fit of one cluster, ``fit(cluster, seed) -> RowCurve or None``.
+    clusters : list of numpy.ndarray
+        (n_i, 2) (x, y) working-pixel points of each cluster.
+    homography : numpy.ndarray
+        (3, 3) map from input-image pixels to working pixels.
+    follow : tuple or None
+        ``(mask, band_sums)`` or None, as above.
+    seed : int
+        RANSAC's random state.
+    stages : dict of str to float
+        Seconds per step ("fit", "map", "extend"), added to in place.
+
+    Returns
+    -------
+    kept, rejected : list of RowCurve
+        Working-image lines inside / outside the slope window.
+    image_rows : list of RowCurve
+        The kept lines in input-image pixels (followed when ``follow`` is given).
+    """
     t4 = time.perf_counter()
     lo, hi = detector.slope_window
     kept, rejected = [], []
@@ -245,7 +335,31 @@ def refine_followed(
 ) -> tuple[list[RowCurve], tuple[RowCurve, ...], float | None]:
     """One seed's image rows through the refinement if on (:func:`refine_seed`): the
     final rows, the seed rows before it (sorted; empty without a refinement) and the
-    final rows' confidence when the perspective step computed it (else None)."""
+    final rows' confidence when the perspective step computed it (else None).
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``refine`` setting and
+        those of :func:`refine_seed`.
+    image_rows : list of RowCurve
+        The seed's rows in input-image pixels.
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3).
+    weights : numpy.ndarray or None
+        (H, W) plant weights of ``rgb``, or None (computed when needed).
+    sums : tuple of numpy.ndarray or None
+        :func:`~agbot_lite.rows.refine.refine_sums` of ``weights``, or None.
+    seed : int
+        The seed's random state.
+    stages : dict of str to float
+        Seconds per step, added to in place.
+
+    Returns
+    -------
+    tuple
+        ``(rows, seed_rows, confidence)`` as above.
+    """
     seed_rows: tuple[RowCurve, ...] = ()
     confidence = None
     if detector.refine:
@@ -282,8 +396,8 @@ def refine_seed(
         :func:`~agbot_lite.rows.refine.refine_sums` (None: computed here).
     seed : int
         The seed's random state.
-    stages : dict of str to float, optional
-        Seconds spent, added under "refine" and "perspective".
+    stages : dict of str to float or None, default=None
+        Seconds spent, added under "refine" and "perspective"; None: not recorded.
 
     Returns
     -------
@@ -320,7 +434,28 @@ def perspective_refit(
     them at least as well (:func:`row_confidence`; on straight rows the bend terms only
     add noise, docs/rows.md).  Returns the rows and their confidence (both were scored
     to compare them; the selection of seeds reuses it), or None when the refit failed
-    and nothing was scored."""
+    and nothing was scored.
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``bend_stride``.
+    rows : list of RowCurve
+        Rows in input-image pixels (the joint model's).
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3).
+    weights : numpy.ndarray or None
+        (H, W) plant weights of ``rgb``, or None (computed here).
+    sums : tuple of numpy.ndarray or None
+        :func:`~agbot_lite.rows.refine.refine_sums` of ``weights``, or None.
+
+    Returns
+    -------
+    rows : list of RowCurve
+        The refit or ``rows``, whichever the plants follow better (ties: the refit).
+    confidence : float or None
+        Their :func:`row_confidence`; None when the refit failed.
+    """
     from agbot_lite.rows.perspective import perspective_rows
 
     w = weights if weights is not None else plant_weights(rgb)
@@ -340,7 +475,25 @@ def aliased(detector: SeedSettings, rows: list[RowCurve], weights: np.ndarray | 
             sums: tuple[np.ndarray, ...] | None) -> bool:
     """Whether ``alias_check`` is on and ``rows`` look like a half-spacing alias
     (:func:`agbot_lite.rows.spacing.alias_parity`): then the other seeds are needed for
-    the alias check's vote."""
+    the alias check's vote.
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``alias_check``.
+    rows : list of RowCurve
+        Rows in input-image pixels.
+    weights : numpy.ndarray or None
+        (H, W) plant weights, or None.
+    sums : tuple of numpy.ndarray or None
+        :func:`~agbot_lite.rows.refine.refine_sums` of ``weights``, or None.
+
+    Returns
+    -------
+    bool
+        True for a half-spacing alias (always False with ``alias_check`` off or without
+        ``weights`` and ``sums``).
+    """
     if not detector.alias_check or weights is None or sums is None:
         return False
     from agbot_lite.rows.spacing import alias_parity
@@ -362,7 +515,29 @@ def geometry_rescue(
     higher :func:`row_confidence`.  ``confidence``: the rows' confidence if known (None:
     computed here); ``weights``: the (H, W) plant weights; ``timings`` gets "rescue" (ms)
     when the geometry was searched.  Returns the rows and their confidence
-    (``Carolif(geometry_rescue=True)``'s step)."""
+    (``Carolif(geometry_rescue=True)``'s step).
+
+    Parameters
+    ----------
+    detector : SeedSettings
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``min_confidence``,
+        ``curved``, ``joint_options`` and ``row_relax``.
+    rows : list of RowCurve
+        The winning rows in input-image pixels.
+    confidence : float or None
+        Their :func:`row_confidence`, or None.
+    weights : numpy.ndarray
+        (H, W) plant weights of the input image.
+    timings : dict of str to float
+        Milliseconds per step; "rescue" is set when the geometry was searched.
+
+    Returns
+    -------
+    rows : list of RowCurve
+        ``rows`` or the geometry's rows.
+    confidence : float
+        Their :func:`row_confidence`.
+    """
     if len(rows) >= 2 and confidence is None:
         confidence = row_confidence(weights, rows)
     if (len(rows) >= 2 and confidence >= detector.min_confidence
