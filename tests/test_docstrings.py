@@ -119,6 +119,7 @@ MODULES: list[str] = [
     "agbot_lite.rows.evaluate",
     "agbot_lite.rows.frontend",
     "agbot_lite.rows.hypotheses",
+    "agbot_lite.rows.joint",
     "agbot_lite.rows.plant_score",
     "agbot_lite.rows.synthetic",
     "agbot_lite.rows.tracking",

@@ -43,7 +43,7 @@ from agbot_lite.rows.plant_score import window_centroids
 class JointRows:
     """Result of :func:`fit_rows`.
 
-    Attributes
+    Parameters
     ----------
     centre : numpy.ndarray
         Coefficients of ``c(y)`` (highest first), image pixels.
@@ -51,7 +51,7 @@ class JointRows:
         Coefficients of ``d(y)`` (highest first), pixels.
     image_shape : tuple of int
         (height, width), pixels.
-    n_observations : int
+    n_observations : int, default=0
         Window centroids used in the last pass.
     """
 
@@ -115,7 +115,7 @@ def fit_rows(
     ----------
     s0, s1 : numpy.ndarray
         (H, W + 1) running sums of the plant weights and of weight * column along each
-        image row (:func:`agbot_lite.rows.carolif.running_sums`).
+        image row (:func:`agbot_lite.rows.plant_score.running_sums`).
     centre, spacing : numpy.ndarray
         Start model: coefficients of ``c(y)`` and ``d(y)`` (highest first, pixels).
     degrees : tuple of int, default=(1, 1)
@@ -130,11 +130,12 @@ def fit_rows(
     tukey : float, default=0.15
         Tukey biweight cut-off in row spacings: observations farther from the model than
         this get weight 0 in the next reweighting.
-    rows_y : numpy.ndarray, optional
+    rows_y : numpy.ndarray or None, default=None
         Image rows (pixels) that the rows of ``s0``, ``s1`` belong to, when those hold only
         some image rows; then ``row_step`` is not used and ``image_shape`` is required.
-    image_shape : tuple of int, optional
-        (height, width) of the image; default ``s0``'s.
+    image_shape : tuple of int or None, default=None
+        (height, width) of the image, pixels: required with ``rows_y``; without
+        ``rows_y`` it is not used (the shape is ``s0``'s: H, W).
     whole_windows : bool, default=False
         Observe a row only where its whole window lies inside the image.  A window cut by
         the image border holds only the inner part of its row, so its centroid is pulled
@@ -146,6 +147,11 @@ def fit_rows(
     -------
     JointRows or None
         None when fewer than 10 windows hold plants or the spacing collapses.
+
+    Raises
+    ------
+    ValueError
+        If ``rows_y`` is given without ``image_shape``.
     """
     if rows_y is None:
         h, w = s0.shape[0], s0.shape[1] - 1
@@ -293,7 +299,7 @@ def relax_rows(
     row_step : int, default=2
         With ``rows_y=None``: ``s0`` holds every image row and every ``row_step``-th one
         from the bottom up is observed.
-    rows_y : numpy.ndarray, optional
+    rows_y : numpy.ndarray or None, default=None
         Image rows (pixels) of the rows of ``s0``, ``s1`` when those hold only some.
     y_top : float, default=0.0
         The refitted lines must keep their order (more than 1 pixel apart) from this image
@@ -305,6 +311,12 @@ def relax_rows(
         One straight line per ``k`` over the whole image height.  A row observed in fewer
         than 10 windows in a pass is not updated from that pass on (it keeps the change of
         the passes before; with fewer than 10 in the first pass, its joint line).
+
+    Raises
+    ------
+    ValueError
+        If ``joint`` is not straight, or ``shrink``, ``ks``, ``fractions``, ``tukey``,
+        ``row_step`` or ``rows_y`` is out of range (the message names it).
     """
     if joint.centre.size > 2 or joint.spacing.size > 2:
         raise ValueError("relax_rows: joint must be a straight model (degrees (1, 1)), got "
@@ -368,6 +380,18 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
     The rows must not cross or swap order (``d(y) > 1`` pixel everywhere there), and the
     spacing must change monotonically along the image (its total variation may exceed
     its net change by at most 5 % of the mean spacing).
+
+    Parameters
+    ----------
+    rows : JointRows
+        The joint model.
+    y_top : float, default=0.0
+        Top image row (pixels) of the checked range; the range ends at the bottom row.
+
+    Returns
+    -------
+    str or None
+        What is broken (e.g. the rows cross), or None when the model holds.
     """
     h = rows.image_shape[0]
     y = np.linspace(max(0.0, y_top), h - 1.0, 64)
@@ -394,6 +418,24 @@ def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
     :func:`relax_rows` with that ``shrink``, as the refinement does with
     ``Carolif(row_relax=...)``.  Returns [] when the plants show no row pattern (periodicity
     strength below ``min_strength``) or the fit breaks the constraints of :func:`check_rows`.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) float plant weights (:func:`~agbot_lite.rows.plant_score.plant_weights`).
+    curved : bool, default=False
+        Fit the curved joint model (degrees (3, 2)) instead of straight lines.
+    min_strength : float, default=0.2
+        Least periodicity strength of the geometry estimate, in [0, 1]; 0 = no gate.
+    fit_options : dict or None, default=None
+        Extra keyword arguments of :func:`fit_rows`, or None.
+    relax : float or None, default=None
+        :func:`relax_rows`' ``shrink`` for straight rows, or None: the joint lines.
+
+    Returns
+    -------
+    list of RowCurve
+        Rows -1, 0, 1 in image pixels, or [].
     """
     from agbot_lite.rows.geometry import estimate_geometry
     from agbot_lite.rows.plant_score import running_sums
