@@ -121,6 +121,7 @@ MODULES: list[str] = [
     "agbot_lite.rows.hypotheses",
     "agbot_lite.rows.joint",
     "agbot_lite.rows.plant_score",
+    "agbot_lite.rows.refine",
     "agbot_lite.rows.synthetic",
     "agbot_lite.rows.tracking",
     "agbot_lite.rows.video",

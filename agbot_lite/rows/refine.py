@@ -64,6 +64,30 @@ def periodic_rows(
 
     ``weights``: (n, W) plant weights of the image rows ``y_rows`` (pixels, increasing, the
     last one the bottom row); every ``column_step``-th column is used (speed).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (n, W) plant weights of the image rows ``y_rows``.
+    y_rows : numpy.ndarray
+        (n,) image rows (pixels, increasing, the last one the bottom row).
+    coef : numpy.ndarray
+        (4,) start model (c1, c0, d1, d0), pixels.
+    y0 : float
+        Top image row (pixels) of the histogram.
+    lags : tuple of float, default=(0.4, 2.5)
+        Range of the autocorrelation's period search, in units of ``d1``.
+    peak : float, default=0.8
+        Fraction of the highest autocorrelation the first peak must reach.
+    bins_per_row : int, default=10
+        Histogram bins per start spacing ``d1``.
+    column_step : int, default=2
+        Every ``column_step``-th column is used.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        (4,) the new (c1, c0, d1, d0), or None.
     """
     w = weights.shape[1]
     y_rows = np.asarray(y_rows, dtype=float)
@@ -107,6 +131,21 @@ def refine_sums(
     the bottom one included (``presampled``: ``weights`` already holds only those rows).
 
     They depend on the image only, so a detector with several seeds computes them once.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights of the image, or (with ``presampled``) of the observed rows only.
+    row_step : int, default=2
+        Every ``row_step``-th image row is observed, counted from the bottom.
+    presampled : bool, default=False
+        ``weights`` already holds only the observed rows.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(weights, s0, s1)``: the (n, W) observed rows' weights and their (n, W + 1)
+        running sums of weight and of weight * column.
     """
     if not presampled:
         h = weights.shape[0]
@@ -168,20 +207,53 @@ def refine_rows(
 
     Parameters
     ----------
-    rgb: the input image, uint8 (H, W, 3) RGB.
-    rows: detected rows in image coordinates (at least two).
-    weights: :func:`plant_weights` of the whole image (H, W), if already computed (the
-        detector shares them between its seeds); None = computed here.
-    joint_degrees: (degree of c, degree of d) of a last joint fit of rows -2..2
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3) RGB.
+    rows : list of RowCurve
+        Detected rows in image coordinates (at least two).
+    degree : int, default=1
+        Degree of ``c(y)`` and ``d(y)`` in the passes (1 = straight, 2 = bending rows).
+    offset : float, default=0.02
+        ExG offset of the soft weights ``max(0, ExG - offset)``, ExG units (only when
+        neither ``weights`` nor ``sums`` is given).
+    fractions : tuple of float, default=(0.4, 0.3, 0.2, 0.2)
+        Window half-width of each growing pass, row spacings.
+    final_iterations : int, default=2
+        Passes over the whole image after the growing ones (at ``fractions[-1]``).
+    threshold : float, default=0.1
+        RANSAC's inlier residual in the ``robust_iterations`` passes, row spacings.
+    robust_iterations : int, default=0
+        Last passes fitted by RANSAC instead of least squares.
+    periodic : bool, default=True
+        Re-estimate spacing and position from the plants' periodicity
+        (:func:`periodic_rows`).
+    row_step : int, default=2
+        Every ``row_step``-th image row is observed (the bottom one always).
+    max_trials : int, default=50
+        RANSAC's ``max_trials`` in the robust passes.
+    random_state : int, default=0
+        RANSAC's seed in the robust passes.
+    check_periodic : float, default=1.0
+        Keep the periodic estimate only if its rows hold at least this many times the
+        start rows' plant weight per pixel; 0 keeps it always.
+    weights : numpy.ndarray or None, default=None
+        :func:`plant_weights` of the whole image (H, W), if already computed (the
+        detector shares them between its seeds); None = computed here.  Not used when
+        ``sums`` is given.
+    joint_degrees : tuple of int or None, default=None
+        (degree of c, degree of d) of a last joint fit of rows -2..2
         (:func:`agbot_lite.rows.joint.fit_rows`, IRLS) started from the passes' result;
         kept only if it passes :func:`agbot_lite.rows.joint.check_rows`.  CAROLIF uses
         (1, 1) for straight rows and (3, 2) with ``curved=True``; None = no joint fit.
-    sums: :func:`refine_sums` of ``weights`` for this ``row_step``, if already computed
+    sums : tuple of numpy.ndarray or None, default=None
+        :func:`refine_sums` of ``weights`` for this ``row_step``, if already computed
         (the detector computes them once for all its seeds); None = computed here.
-    joint_options: extra keyword arguments of the joint fit
+    joint_options : dict or None, default=None
+        Extra keyword arguments of the joint fit
         (:func:`agbot_lite.rows.joint.fit_rows`, e.g. ``fractions``, ``whole_windows``);
         None = its defaults.
-    relax: with a straight joint fit (``joint_degrees=(1, 1)``), each of its rows -1, 0, 1
+    relax : float or None, default=None
+        With a straight joint fit (``joint_degrees=(1, 1)``), each of its rows -1, 0, 1
         refitted alone as a straight line pulled towards the joint line with this prior
         weight (:func:`agbot_lite.rows.joint.relax_rows`'s ``shrink``), kept only if they
         keep their order from the support's top to the bottom.  None = the joint lines.
