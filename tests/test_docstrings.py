@@ -120,6 +120,7 @@ MODULES: list[str] = [
     "agbot_lite.rows.frontend",
     "agbot_lite.rows.hypotheses",
     "agbot_lite.rows.joint",
+    "agbot_lite.rows.perspective",
     "agbot_lite.rows.plant_score",
     "agbot_lite.rows.refine",
     "agbot_lite.rows.synthetic",

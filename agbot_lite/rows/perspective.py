@@ -53,6 +53,18 @@ def perspective_basis(u: np.ndarray, n_terms: int) -> np.ndarray:
 
     ``u``: (n,) distance below the horizon, in image heights (positive).  Returns (n,
     n_terms).
+
+    Parameters
+    ----------
+    u : numpy.ndarray
+        (n,) distance below the horizon, image heights (> 0).
+    n_terms : int
+        Number of basis columns.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, n_terms) float.
     """
     if not 2 <= n_terms <= 6:
         raise ValueError(f"n_terms must be in [2, 6], got {n_terms}")
@@ -96,7 +108,7 @@ def comb_response(
         Rows whose windows make up the comb.
     row_step : int, default=2
         Every ``row_step``-th image row (the bottom one always) is observed.
-    sums : tuple of numpy.ndarray, optional
+    sums : tuple of numpy.ndarray or None, default=None
         :func:`agbot_lite.rows.plant_score.running_sums` of the observed image rows of
         ``weights`` (as :func:`agbot_lite.rows.refine.refine_sums` gives them), if already
         computed; None = computed here.
@@ -158,6 +170,24 @@ def search_bend(
     of ``a`` and ``sb``-th of ``b`` (both ends included), then every grid point within
     ``sa``, ``sb`` steps of the coarse best.  (1, 1), the default, is the full grid; a
     coarse grid can miss a narrow peak that falls between its points.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights (:func:`agbot_lite.rows.plant_score.plant_weights`).
+    columns : numpy.ndarray
+        (H, 3) start rows -1, 0, 1 (the ``.tmg`` form), finite.
+    max_shift : float, default=3.5
+        Largest ``|a|``, ``|b|`` searched, row spacings.
+    n_grid : tuple of int, default=(57, 29)
+        Grid values of ``a`` and of ``b``.
+    min_u : float, default=0.04
+        Smallest distance below the horizon in the bend terms, image heights.
+    stride : tuple of int, default=(1, 1)
+        (sa, sb) of the coarse-to-fine search.
+    **comb : dict
+        Keyword arguments of :func:`comb_response` (``n_bins``, ``half``, ``ks``,
+        ``row_step``, ``sums``).
 
     Returns
     -------
@@ -244,6 +274,21 @@ def track_shift(
     image rows (``scipy.ndimage.uniform_filter1d``).  On crbd-dev it followed fewer bends
     than :func:`search_bend` (docs/rows.md).  ``comb``: options of :func:`comb_response`.
 
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights.
+    columns : numpy.ndarray
+        (H, 3) start rows -1, 0, 1 (the ``.tmg`` form), finite.
+    change_cost : float, default=1.0
+        Cost per bin of change between neighbouring observed rows.
+    anchor_cost : float, default=1.0
+        Cost per bin of shift in the bottom row.
+    smooth : int, default=5
+        Half-size of the response's running mean, image rows (0 = none).
+    **comb : dict
+        Keyword arguments of :func:`comb_response`.
+
     Returns
     -------
     numpy.ndarray
@@ -314,7 +359,7 @@ def fit_perspective(
     min_u : float, default=0.04
         Smallest distance below the horizon used in the basis, image heights (keeps
         ``1/u`` bounded when the horizon is just above the image).
-    sums : tuple of numpy.ndarray, optional
+    sums : tuple of numpy.ndarray or None, default=None
         :func:`agbot_lite.rows.plant_score.running_sums` of the observed image rows of
         ``weights`` (every ``row_step``-th from the bottom up, as
         :func:`agbot_lite.rows.refine.refine_sums` gives them), if already computed;
@@ -386,6 +431,21 @@ def columns_to_rows(columns: np.ndarray, degree: int = 8, support: int = 0) -> l
     Fitted in ``t = y / (H - 1)`` (``numpy.polynomial.polynomial.polyfit``, all three at
     once; the scaling conditions the fit) and converted to powers of ``y``, the form a
     RowCurve holds.
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (H, 3) columns (pixels) of rows -1, 0, 1, one per image row, finite.
+    degree : int, default=8
+        Polynomial degree of each row.
+    support : int, default=0
+        ``support`` given to every row.
+
+    Returns
+    -------
+    list of RowCurve
+        Three rows over the image height (``y_min = 0``, ``y_max = H - 1``), in the
+        columns' order.
     """
     from numpy.polynomial import polynomial
 
@@ -410,6 +470,31 @@ def perspective_rows(weights: np.ndarray, rows: list[RowCurve], *, shift: str | 
     detector's seeds), None = computed here.  ``shift_options`` go to the shift's function
     (e.g. ``{"stride": (4, 2)}`` for :func:`search_bend`), ``kwargs`` to
     :func:`fit_perspective`.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights of the image.
+    rows : list of RowCurve
+        Start rows in image pixels.
+    shift : {'bend', 'path'} or None, default='bend'
+        The shift step, as above.
+    sums : tuple of numpy.ndarray or None, default=None
+        Running sums of the observed image rows, or None.
+    shift_options : dict or None, default=None
+        Keyword arguments of the shift's function, or None.
+    **kwargs : dict
+        Keyword arguments of :func:`fit_perspective`.
+
+    Returns
+    -------
+    list of RowCurve or None
+        Rows -1, 0, 1 over the whole image, or None.
+
+    Raises
+    ------
+    ValueError
+        If ``shift`` is not ``'bend'``, ``'path'`` or None.
     """
     if len(rows) < 2:
         return None
