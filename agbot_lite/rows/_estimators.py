@@ -25,11 +25,18 @@ def seeded_random_state(seed: int) -> np.random.RandomState:
     thread is re-seeded in place by its documented legacy ``RandomState.seed(seed)``
     (about 2 us), and passed as ``random_state`` (which sklearn accepts as it is).
 
+    The returned object is shared: it is only valid until the next call in the same
+    thread, so pass it to one fit and do not keep it.
+
+    Parameters
+    ----------
     seed : int
         Seed in [0, 2**32 - 1], as sklearn's integer ``random_state``.
 
-    The returned object is shared: it is only valid until the next call in the same
-    thread, so pass it to one fit and do not keep it.
+    Returns
+    -------
+    numpy.random.RandomState
+        This thread's shared generator, re-seeded with ``seed``.
     """
     state = getattr(_LOCAL, "state", None)
     if state is None:
@@ -45,6 +52,11 @@ class PolyFit(RegressorMixin, BaseEstimator):
     ``LinearRegression`` the per-call input checking costs ~1 ms, ten times the arithmetic.
     This estimator does the same least squares (``numpy.linalg.lstsq`` on a Vandermonde
     matrix) without the checks; ``RANSACRegressor`` still does all the consensus work.
+
+    Parameters
+    ----------
+    degree : int, default=1
+        Polynomial degree; ``fit`` sets ``coef_`` (degree + 1,), highest power first.
     """
 
     def __init__(self, degree: int = 1):
@@ -103,6 +115,11 @@ class VanderFit(PolyFit):
     :class:`PolyFit`'s system without building it again per trial, and ``predict`` is
     :class:`PolyFit`'s Horner scheme on the ``t`` column: the same coefficients, residuals
     and inliers.
+
+    Parameters
+    ----------
+    degree : int, default=1
+        Polynomial degree (``X`` has ``degree + 1`` columns).
     """
 
     def fit(self, X, y):
@@ -115,7 +132,13 @@ class VanderFit(PolyFit):
 
 
 class LinearFit(PolyFit):
-    """Least squares ``y = X @ coef_`` (no intercept) for RANSAC on a given design matrix."""
+    """Least squares ``y = X @ coef_`` (no intercept) for RANSAC on a given design matrix.
+
+    Parameters
+    ----------
+    degree : int, default=1
+        Inherited from :class:`PolyFit` and not used (the design matrix sets the terms).
+    """
 
     def fit(self, X, y):
         self.coef_ = lstsq(X, y)

@@ -27,13 +27,25 @@ _LAPACK: tuple | None = None  # (dgelsd, dgelsd_lwork), imported on first use
 def lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The least-squares solution of ``a x = b``: ``numpy.linalg.lstsq(a, b, rcond=None)[0]``.
 
+    Other shapes or dtypes, and a failed LAPACK call, go through ``numpy.linalg.lstsq``
+    itself (so its errors are raised unchanged).
+
+    Parameters
+    ----------
     a : numpy.ndarray
         (m, n) float64 design; the fast path needs m >= n.
     b : numpy.ndarray
         (m,) float64 right-hand side.
 
-    Returns the (n,) solution.  Other shapes or dtypes, and a failed LAPACK call, go
-    through ``numpy.linalg.lstsq`` itself (so its errors are raised unchanged).
+    Returns
+    -------
+    numpy.ndarray
+        The (n,) solution.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        As ``numpy.linalg.lstsq`` raises it (e.g. when the SVD does not converge).
     """
     if (a.ndim != 2 or b.ndim != 1 or a.dtype != np.float64 or b.dtype != np.float64
             or a.shape[0] < a.shape[1] or a.shape[0] != b.shape[0] or a.shape[1] == 0):

@@ -34,6 +34,19 @@ class ClusteringRun:
     ``labels`` (n,) with -1 for noise; ``ms`` wall time in milliseconds; ``ari`` the
     adjusted Rand index against the true row labels when they were given (noise points of
     the truth excluded), else NaN.
+
+    Parameters
+    ----------
+    name : str
+        The clusterer (one of :data:`CLUSTERERS`).
+    labels : numpy.ndarray
+        (n,) int cluster label per point, -1 for noise.
+    ms : float
+        Wall time of the fit, milliseconds (one thread).
+    n_clusters : int
+        Clusters found (``labels.max() + 1``).
+    ari : float
+        Adjusted Rand index against the truth, or NaN.
     """
 
     name: str
@@ -61,6 +74,36 @@ def run_clusterer(
     ``min_cluster_size`` and ``min_samples`` to HDBSCAN (in points); MeanShift uses sklearn's
     estimated bandwidth.  Everything runs on one thread, so the times compare algorithms.
     ``truth`` (n,) are true row labels (-1 = weed/noise) for the adjusted Rand index.
+
+    Parameters
+    ----------
+    name : {'kmeans', 'meanshift', 'agglomerative', 'hdbscan'}
+        The clusterer.
+    points : numpy.ndarray
+        (n, 2) (x, y) pixels, n >= 2.
+    n_clusters : int, default=4
+        Clusters for KMeans and Agglomerative.
+    min_cluster_size : int, default=25
+        HDBSCAN's smallest cluster, points.
+    min_samples : int or None, default=None
+        HDBSCAN's density smoothing, points; None = ``min_cluster_size``.
+    linkage : str, default='ward'
+        Agglomerative's linkage (``'ward'``, ``'complete'``, ``'average'``, ``'single'``).
+    truth : numpy.ndarray or None, default=None
+        (n,) true row labels (-1 = weed/noise), or None: no score.
+    random_state : int, default=0
+        KMeans' seed (the other clusterers are deterministic).
+
+    Returns
+    -------
+    ClusteringRun
+        Labels, time and score.
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not (n >= 2, 2), ``truth``'s shape differs from the labels', or
+        ``name`` is unknown.
     """
     from sklearn.metrics import adjusted_rand_score
 
@@ -108,7 +151,22 @@ def _fit(name, points, n_clusters, min_cluster_size, min_samples, linkage, rando
 
 
 def compare_clusterers(points: np.ndarray, names=CLUSTERERS, **kwargs) -> list[ClusteringRun]:
-    """:func:`run_clusterer` for each name on the same points (same keyword arguments)."""
+    """:func:`run_clusterer` for each name on the same points (same keyword arguments).
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (n, 2) (x, y) pixels.
+    names : iterable of str, default=CLUSTERERS
+        Clusterers to run, in this order.
+    **kwargs : dict
+        Keyword arguments of :func:`run_clusterer`.
+
+    Returns
+    -------
+    list of ClusteringRun
+        One per name.
+    """
     return [run_clusterer(n, points, **kwargs) for n in names]
 
 
@@ -126,6 +184,32 @@ def synthetic_row_points(
 
     Returns ``(points, labels)``: points (n, 2) as (x, y) pixels, labels the row index or
     -1 for weed pixels.  The default is about the thesis's 120x80 ROI with four rows.
+
+    Parameters
+    ----------
+    n_rows : int, default=4
+        Vertical rows.
+    spacing : float, default=30.0
+        Distance between neighbouring rows, pixels.
+    height : float, default=80.0
+        ROI height, pixels.
+    points_per_row : int, default=250
+        Plant pixels per row.
+    row_width : float, default=3.0
+        Standard deviation of a row's pixels about its centre line (x), pixels.
+    n_weeds : int, default=6
+        Round weed patches.
+    weed_points : int, default=25
+        Pixels per weed patch.
+    seed : int, default=0
+        Seed of the random points.
+
+    Returns
+    -------
+    points : numpy.ndarray
+        (n, 2) float (x, y) pixels.
+    labels : numpy.ndarray
+        (n,) int row index, -1 for weed pixels.
     """
     rng = np.random.default_rng(seed)
     pts, labels = [], []

@@ -151,7 +151,27 @@ def plausible_best(scores: list[float], candidates: list[list[RowCurve]],
                    shape: tuple[int, int]) -> int:
     """Index of the highest of ``scores`` among the ``candidates`` (one list of rows each)
     that are :func:`plausible` (rows that neither cross nor grow apart towards the top); the
-    highest of all when none passes.  Ties go to the first, as ``numpy.argmax``."""
+    highest of all when none passes.  Ties go to the first, as ``numpy.argmax``.
+
+    Parameters
+    ----------
+    scores : list of float
+        One score per candidate (higher is better).
+    candidates : list of list of RowCurve
+        Each candidate's rows, image pixels.
+    shape : tuple of int
+        The image's (height, width) in pixels.
+
+    Returns
+    -------
+    int
+        Index into ``candidates``.
+
+    Raises
+    ------
+    ValueError
+        If ``scores`` and ``candidates`` are empty or differ in length, or ``shape`` is bad.
+    """
     if len(scores) != len(candidates) or not scores:
         raise ValueError(f"scores and candidates must be non-empty and of one length, got "
                          f"{len(scores)} and {len(candidates)}")
