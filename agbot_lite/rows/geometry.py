@@ -59,7 +59,7 @@ MIN_STRENGTH = 0.2
 class RowGeometry:
     """Row pattern of one image: ``x = c(y) + k d(y)`` with ``d(y) = d1 (y - y_v)``.
 
-    Attributes
+    Parameters
     ----------
     centre : numpy.ndarray
         Coefficients (highest first, ``numpy.polyval`` order) of ``c(y)``, the column
@@ -138,6 +138,20 @@ def row_spectra(weights: np.ndarray, pad: int = 8) -> tuple[np.ndarray, np.ndarr
     ``numpy.fft.rfft`` (``pad`` times the width) so that any frequency can be read off by
     linear interpolation (:func:`spectrum_at`).  The row mean is removed first so that a
     uniform row has no periodic part at all.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) float plant weights.
+    pad : int, default=8
+        Zero padding: the FFT length is ``pad * W``.
+
+    Returns
+    -------
+    freqs : numpy.ndarray
+        (n_f,) frequencies, cycles per pixel (``n_f = pad * W // 2 + 1``).
+    spectra : numpy.ndarray
+        (H, n_f) complex coefficients.
     """
     h, w = weights.shape
     centred = weights - weights.mean(axis=1, keepdims=True)
@@ -200,7 +214,13 @@ def estimate_geometries(
     Returns
     -------
     list of RowGeometry
-        Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight.
+        Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight
+        (the return annotation ``RowGeometry | None`` is out of date: a list is returned).
+
+    Raises
+    ------
+    ValueError
+        If ``spacing_bands`` is not an integer >= 1 or ``interior`` not a bool.
     """
     if not (isinstance(spacing_bands, int | np.integer) and spacing_bands >= 1):
         raise ValueError(f"spacing_bands must be an int >= 1, got {spacing_bands!r}")
@@ -313,7 +333,25 @@ def estimate_geometries(
 
 
 def estimate_geometry(weights: np.ndarray, **kwargs) -> RowGeometry | None:
-    """The strongest pattern of :func:`estimate_geometries` (None without plants)."""
+    """The strongest pattern of :func:`estimate_geometries` (None without plants).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) float plant weights, 0 for soil.
+    **kwargs : dict
+        Keyword arguments of :func:`estimate_geometries` except ``n_results``.
+
+    Returns
+    -------
+    RowGeometry or None
+        The strongest pattern, or None when none was found.
+
+    Raises
+    ------
+    ValueError
+        As :func:`estimate_geometries` (``spacing_bands``, ``interior``).
+    """
     found = estimate_geometries(weights, n_results=1, **kwargs)
     return found[0] if found else None
 

@@ -65,7 +65,7 @@ def row_densities(
     min_fraction : float, default=0.25
         Fewest observed image rows (fraction, at least 4) in which all five windows must
         lie inside the image; fewer give None (too little of the pattern is visible).
-    sums : tuple of numpy.ndarray, optional
+    sums : tuple of numpy.ndarray or None, default=None
         :func:`agbot_lite.rows.plant_score.running_sums` of the observed image rows of
         ``weights`` (as :func:`agbot_lite.rows.refine.refine_sums` gives them); None =
         computed here.
@@ -106,6 +106,16 @@ def alias_parity(weights: np.ndarray, columns: np.ndarray, **kwargs) -> int | No
     spacing is an alias when the weaker parity's density is below the mean of the stronger
     one's and the gaps' (module docstring).  ``kwargs`` go to :func:`row_densities`.
 
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights.
+    columns : numpy.ndarray
+        (H, 3) rows -1, 0, 1 (``.tmg`` form).
+    **kwargs : dict
+        Keyword arguments of :func:`row_densities` (``half``, ``row_step``,
+        ``min_fraction``, ``sums``).
+
     Returns
     -------
     int or None
@@ -129,6 +139,25 @@ def doubled_columns(columns: np.ndarray, parity: int, width: int) -> np.ndarray:
 
     ``parity`` from :func:`alias_parity`: 0 keeps the central row; 1 moves it one spacing
     to the side whose row is nearer the image centre (``width / 2``) in the bottom row.
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (H, 3) rows -1, 0, 1 (``.tmg`` form), pixels.
+    parity : int
+        0 or 1, as above.
+    width : int
+        Image width, pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, 3) float columns of the doubled rows.
+
+    Raises
+    ------
+    ValueError
+        If ``parity`` is not 0 or 1.
     """
     columns = np.asarray(columns, dtype=float)
     c = columns[:, 1]
@@ -222,8 +251,21 @@ def retry_dense(detector, result, rgb: np.ndarray):
     of the true rows is caught by the alias check, not by the confidence).  Either way the
     returned result's timings are the first run's plus ``"retry"``, the second run's total.
 
-    ``detector``: the :class:`~agbot_lite.rows.carolif.Carolif` that found ``result``
-    (a ``CarolifResult``) in the uint8 (H, W, 3) RGB image ``rgb``.
+    Parameters
+    ----------
+    detector : agbot_lite.rows.carolif.Carolif
+        The detector that found ``result`` (its ``retry_below`` and ``retry_scale``, which
+        must be one number here: the detector runs a tuple's scales one by one).
+    result : agbot_lite.rows.carolif.CarolifResult
+        The first run's result.
+    rgb : numpy.ndarray
+        The input image, uint8 (H, W, 3) RGB.
+
+    Returns
+    -------
+    agbot_lite.rows.carolif.CarolifResult
+        The second run's result if it is kept, else ``result``; either with the timings
+        above.
     """
     from dataclasses import replace
 
