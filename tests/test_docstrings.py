@@ -131,6 +131,7 @@ MODULES: list[str] = [
     "agbot_lite.rows.spacing",
     "agbot_lite.rows.synthetic",
     "agbot_lite.rows.tracking",
+    "agbot_lite.rows.variants",
     "agbot_lite.rows.video",
 ]
 

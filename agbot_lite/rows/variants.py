@@ -61,17 +61,17 @@ EXTRAPOLATE_ROWS = 40
 class Variant:
     """One camera variant: an affine map of the pixel grid and a photometric change.
 
-    Attributes
+    Parameters
     ----------
     name : str
         Label (used by ``crbd-eval --variant`` and the stress-test tables).
-    matrix : numpy.ndarray
+    matrix : numpy.ndarray, default=numpy.eye(2, 3)
         (2, 3) affine map from original to new pixel coordinates, ``(x', y') = M (x, y, 1)``,
         pixel centres at integer coordinates (OpenCV's convention).  Identity for photometric
         variants.
-    gains : tuple of float, default=(1, 1, 1)
+    gains : tuple of float, default=(1.0, 1.0, 1.0)
         Factor per RGB channel (exposure, contrast, white balance).
-    offset : float, default=0
+    offset : float, default=0.0
         Added to every channel after the gains (0-255 scale); the result is clipped to 0-255.
     """
 
@@ -145,8 +145,8 @@ def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None 
         Zoom factor (> 0, finite).
     height, width : int, default=240, 320
         Frame size in pixels (at least 2 each).
-    name : str, optional
-        Label of the variant; default built from the parameters.
+    name : str or None, default=None
+        Label of the variant; None: built from the parameters.
 
     Returns
     -------
@@ -168,8 +168,8 @@ def shift_down(pixels: float, *, name: str | None = None) -> Variant:
     ----------
     pixels : float
         Shift in pixels, >= 0 (so that the ground truth still reaches the bottom row).
-    name : str, optional
-        Label of the variant; default built from the parameters.
+    name : str or None, default=None
+        Label of the variant; None: built from the parameters.
 
     Returns
     -------
@@ -193,8 +193,8 @@ def rotate(degrees: float, *, height: int = 240, width: int = 320,
         outside the truth).
     height, width : int, default=240, 320
         Frame size in pixels (at least 2 each).
-    name : str, optional
-        Label of the variant; default built from the parameters.
+    name : str or None, default=None
+        Label of the variant; None: built from the parameters.
 
     Returns
     -------
@@ -220,8 +220,8 @@ def shear(slope: float, *, height: int = 240, name: str | None = None) -> Varian
         Sideways pixels per image row above the bottom, in [-1, 1].
     height : int, default=240
         Frame height in pixels (at least 2).
-    name : str, optional
-        Label of the variant; default built from the parameters.
+    name : str or None, default=None
+        Label of the variant; None: built from the parameters.
 
     Returns
     -------
@@ -269,8 +269,8 @@ def photometric(gain: float = 1.0, offset: float = 0.0,
         Added after the gains, on the 0-255 scale.
     channel_gains : tuple of 3 float, default=(1.0, 1.0, 1.0)
         Extra factor per R, G, B channel (> 0 each).
-    name : str, optional
-        Label of the variant; default built from the parameters.
+    name : str or None, default=None
+        Label of the variant; None: built from the parameters.
 
     Returns
     -------
@@ -292,7 +292,18 @@ def stress_variants(height: int = 240, width: int = 320) -> tuple[Variant, ...]:
     No roll: the ``.crp`` form has one ``(c, d)`` per image row, and along a rolled image row
     the rows are not equally spaced (+-5 degrees: the fitted truth is 2-15 % of a spacing off
     the mapped rows on crbd-dev, and CRDA's tolerance is 10 %), so :func:`rotate`'s truth is
-    only approximate (:func:`truth_fit_error`)."""
+    only approximate (:func:`truth_fit_error`).
+
+    Parameters
+    ----------
+    height, width : int, default=240, 320
+        Frame size in pixels.
+
+    Returns
+    -------
+    tuple of Variant
+        Nine variants, named as :data:`STRESS_VARIANT_NAMES`.
+    """
     return (
         zoom(1.2, height=height, width=width, name="zoom-in-1.2"),
         zoom(0.8, height=height, width=width, name="zoom-out-0.8"),
@@ -311,7 +322,24 @@ STRESS_VARIANT_NAMES = tuple(v.name for v in stress_variants())
 
 
 def variant_by_name(name: str, height: int = 240, width: int = 320) -> Variant:
-    """The stress-test variant called ``name`` (one of :data:`STRESS_VARIANT_NAMES`)."""
+    """The stress-test variant called ``name`` (one of :data:`STRESS_VARIANT_NAMES`).
+
+    Parameters
+    ----------
+    name : str
+        The variant's name, e.g. ``"zoom-out-0.8"``.
+    height, width : int, default=240, 320
+        Frame size in pixels the variant is built for.
+
+    Returns
+    -------
+    Variant
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a stress-test variant.
+    """
     for v in stress_variants(height, width):
         if v.name == name:
             return v
@@ -330,7 +358,23 @@ def _check_image(image: np.ndarray) -> np.ndarray:
 def soil_colour(image: np.ndarray) -> tuple[float, float, float]:
     """Per-channel median RGB of the least green quarter of ``image`` (H, W, 3) uint8 (excess
     green ``2G - R - B`` up to its 25th percentile): the fill of pixels from outside the
-    frame.  The median of the whole image would be green on fields mostly covered by plants."""
+    frame.  The median of the whole image would be green on fields mostly covered by plants.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W, 3) uint8 RGB, at least 2x2.
+
+    Returns
+    -------
+    tuple of float
+        (R, G, B) on the 0-255 scale.
+
+    Raises
+    ------
+    ValueError
+        If ``image`` is not an (H, W, 3) uint8 array of at least 2x2 pixels.
+    """
     pixels = _check_image(image).reshape(-1, 3).astype(float)
     exg = 2 * pixels[:, 1] - pixels[:, 0] - pixels[:, 2]
     soil = pixels[exg <= np.percentile(exg, 25)]
@@ -573,7 +617,30 @@ def transform_columns(columns: np.ndarray, variant: Variant) -> np.ndarray:
 def apply_variant(image: np.ndarray, truth: CropRowTruth,
                   variant: Variant) -> tuple[np.ndarray, CropRowTruth]:
     """``(transform_image(image, variant), transform_truth(truth, variant))``; the truth
-    must belong to the image (same size)."""
+    must belong to the image (same size).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W, 3) uint8 RGB.
+    truth : CropRowTruth
+        The image's ground truth (``.crp`` form, H x W).
+    variant : Variant
+        The camera variant (built for this frame size).
+
+    Returns
+    -------
+    image : numpy.ndarray
+        (H, W, 3) uint8 RGB as the variant's camera sees it.
+    truth : CropRowTruth
+        The truth in the variant's frame.
+
+    Raises
+    ------
+    ValueError
+        If ``image`` is not (H, W, 3) uint8, the truth's size differs from the image's, or
+        (from :func:`transform_truth`) too little truth stays in the frame.
+    """
     image = _check_image(image)
     if image.shape[:2] != (truth.height, truth.width):
         raise ValueError(f"truth is for a {truth.height}x{truth.width} image, the image is "
