@@ -116,6 +116,7 @@ MODULES: list[str] = [
     "agbot_lite.rows._estimators",
     "agbot_lite.rows._lstsq",
     "agbot_lite.rows.baselines",
+    "agbot_lite.rows.benchmark",
     "agbot_lite.rows.carolif",
     "agbot_lite.rows.cluster_rows",
     "agbot_lite.rows.clustering",

@@ -77,6 +77,23 @@ def make_detector(method: str, **overrides):
 
     ``overrides`` replace entries of :data:`CRBD_SETTINGS` / :data:`METHOD_SETTINGS` (e.g. the
     output of :func:`settings_for_camera`); keys a detector does not take are dropped.
+
+    Parameters
+    ----------
+    method : {'carolif', 'carolif-curved', 'hough', 'sliding', 'cluster-lsq'}
+        The method.
+    **overrides : dict
+        Constructor parameters replacing the CRBD settings.
+
+    Returns
+    -------
+    Carolif, HoughRows, SlidingWindowRows or ClusterLSQRows
+        The configured detector.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is unknown (or, from the detector, a setting is out of range).
     """
     from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
     from agbot_lite.rows.carolif import Carolif
@@ -98,7 +115,23 @@ def make_detector(method: str, **overrides):
 
 @dataclass(frozen=True)
 class ImageScore:
-    """Scores of one method on one image."""
+    """Scores of one method on one image.
+
+    Parameters
+    ----------
+    name : str
+        The image's name (file stem).
+    method : str
+        The method (:data:`METHODS`).
+    crda : float
+        Crop-row detection accuracy of the three rows, in [0, 1].
+    iou : float
+        Row-area intersection over union (:func:`agbot_lite.rows.evaluate.row_iou`), [0, 1].
+    ms : float
+        Wall time of ``detect``, milliseconds (NaN for 'tmgem').
+    n_rows : int
+        Rows the detector found (3 for 'tmgem').
+    """
 
     name: str
     method: str
@@ -110,7 +143,21 @@ class ImageScore:
 
 @dataclass(frozen=True)
 class MethodSummary:
-    """Mean/median over the images a method was scored on."""
+    """Mean/median over the images a method was scored on.
+
+    Parameters
+    ----------
+    method : str
+        The method.
+    n_images : int
+        Images scored.
+    mean_crda, median_crda : float
+        Mean / median CRDA over the images.
+    mean_iou : float
+        Mean row IoU.
+    median_ms : float
+        Median ``detect`` time, milliseconds.
+    """
 
     method: str
     n_images: int
@@ -121,7 +168,17 @@ class MethodSummary:
 
 
 def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
-    """One :class:`MethodSummary` per method, in order of first appearance."""
+    """One :class:`MethodSummary` per method, in order of first appearance.
+
+    Parameters
+    ----------
+    scores : iterable of ImageScore
+        Per-image scores (:func:`evaluate_folder`).
+
+    Returns
+    -------
+    list of MethodSummary
+    """
     by_method: dict[str, list[ImageScore]] = {}
     for s in scores:
         by_method.setdefault(s.method, []).append(s)
@@ -209,6 +266,48 @@ def evaluate_folder(
     ``save_tmg`` then holds rows in the variant's frame.  'tmgem' has no run on a variant:
     its published rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
     transform_columns`), what a detector that sees every camera alike would score.
+
+    Parameters
+    ----------
+    images : str or Path
+        The image folder, or the dataset folder holding ``images/``.
+    gt : str or Path or None, default=None
+        The ``.crp`` folder; None as in :func:`agbot_lite.datasets.crbd.iter_crbd`.
+    methods : iterable of str, default=("carolif",)
+        Methods of :data:`METHODS`.
+    tmgem : str or Path or None, default=None
+        Folder of TMGEM's published ``.tmg`` results (for method 'tmgem').
+    save_tmg : str or Path or None, default=None
+        Output folder of the ``.tmg`` rows, or None.
+    overwrite : bool, default=False
+        Replace ``.tmg`` files already in ``save_tmg``.
+    progress : callable or None, default=None
+        Wraps the list of images, e.g. ``tqdm.tqdm``.
+    on_missing : callable or None, default=None
+        Called with each image without ground truth (or without its ``.tmg``).
+    settings : dict or None, default=None
+        Constructor parameters overriding every detector's CRBD settings.
+    n_jobs : int, default=1
+        Images scored at once (joblib).
+    variant : Variant or str or None, default=None
+        A camera variant or a stress-test variant's name; None = the images as they are.
+
+    Returns
+    -------
+    list of ImageScore
+        One per (image with ground truth, method), images in folder order.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or variant name, or an image the variant leaves without
+        ground truth.
+    TypeError
+        If ``variant`` is neither a Variant, a name nor None.
+    FileExistsError
+        If ``save_tmg`` holds ``.tmg`` files and not ``overwrite``.
+    FileNotFoundError
+        For method 'tmgem' without any ``.tmg`` result.
     """
     from joblib import Parallel, delayed
 
@@ -259,7 +358,20 @@ def evaluate_folder(
 
 
 def scores_to_json(scores: list[ImageScore], settings: dict) -> dict:
-    """JSON-ready dict: settings, per-method summary and per-image scores."""
+    """JSON-ready dict: settings, per-method summary and per-image scores.
+
+    Parameters
+    ----------
+    scores : list of ImageScore
+        Per-image scores.
+    settings : dict
+        The settings used, stored as given (must be JSON-serialisable for ``json.dump``).
+
+    Returns
+    -------
+    dict
+        ``{"settings": ..., "summary": [...], "images": [...]}``, the dataclasses as dicts.
+    """
     return {
         "settings": settings,
         "summary": [asdict(s) for s in summarize(scores)],
@@ -274,6 +386,20 @@ def check_tmg_folder(folder: str | Path, *, overwrite: bool = False,
     Looks in ``folder`` and its method folders (``<folder>/<method>/*.tmg``): results of an
     earlier run are never replaced silently.  The FileExistsError names ``option`` and the
     first files found.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder (need not exist).
+    overwrite : bool, default=False
+        Allow replacing; then nothing is checked.
+    option : str, default='save_tmg'
+        The option's name in the message (``"--save-tmg"`` for the command line).
+
+    Raises
+    ------
+    FileExistsError
+        If ``folder`` or a subfolder holds ``.tmg`` files and not ``overwrite``.
     """
     out = Path(folder)
     if overwrite or not out.is_dir():
@@ -303,6 +429,25 @@ def settings_for_camera(
     and at the bottom row.  In the top view the rows are then parallel, vertical and
     ``(width - 1) / (2 rows_each_side)`` pixels apart.  Points may fall outside the image
     (the warp fills those parts with black, which segments as soil).
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        Ground truth of one frame of the camera (``.crp`` form).
+    top_view_size : tuple of int, default=(160, 120)
+        (width, height) of the top view, pixels.
+    rows_each_side : float, default=1.6
+        Distance of the quad's sides from the central row, row spacings.
+    top_fraction : float, default=0.0
+        Where the quad's top edge lies, as a fraction of the way down the ground-truth rows
+        (0 = their top image row).
+
+    Returns
+    -------
+    dict
+        ``boundary_points`` (4 (x, y) lists, pixels), ``top_view_size`` and
+        ``row_distance`` (working pixels): keyword arguments of
+        :class:`~agbot_lite.rows.carolif.Carolif`.
     """
     rows = truth.rows
     top = int(rows[int(top_fraction * (len(rows) - 1))])
@@ -323,7 +468,27 @@ def calibrate_folder(images: str | Path, gt: str | Path | None = None,
                      min_cluster_size: int = 150) -> dict:
     """Settings for a folder from one fixed camera: :func:`settings_for_camera` of the first
     image that has ground truth (like choosing boundary points once for a robot's camera),
-    plus ``min_cluster_size``.  Used by ``crbd-eval --calibrate`` for synthetic folders."""
+    plus ``min_cluster_size``.  Used by ``crbd-eval --calibrate`` for synthetic folders.
+
+    Parameters
+    ----------
+    images : str or Path
+        The image folder (as :func:`evaluate_folder`).
+    gt : str or Path or None, default=None
+        The ``.crp`` folder (as :func:`evaluate_folder`).
+    min_cluster_size : int, default=150
+        Added to the settings (working pixels).
+
+    Returns
+    -------
+    dict
+        :func:`settings_for_camera` plus ``min_cluster_size``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If no image of the folder has ground truth.
+    """
     for item in iter_crbd(images, gt):
         if item.gt_path is not None:
             out = settings_for_camera(item.load_truth())
@@ -336,7 +501,7 @@ def calibrate_folder(images: str | Path, gt: str | Path | None = None,
 class CrossValidation:
     """Result of :func:`cross_validate`.
 
-    Attributes
+    Parameters
     ----------
     cv_mean : float
         Mean over all images of the held-out scores: each image scored with the setting
@@ -383,7 +548,7 @@ def cross_validate(
         Seed of the fold assignment.
     threshold : float, default=0.5
         Score below which an image counts in :attr:`CrossValidation.below`.
-    groups : array-like of shape (n_images,), optional
+    groups : array-like of shape (n_images,) or None, default=None
         A label per score column; columns of one label always fall in the same fold
         (``sklearn.model_selection.GroupKFold``, shuffled with ``random_state``), e.g. the
         image a camera variant was made from, so that no fold is chosen on another camera's
@@ -398,6 +563,12 @@ def cross_validate(
     CrossValidation
         Held-out and in-sample means; the gap between them is the optimism of tuning on
         the images one reports on.
+
+    Raises
+    ------
+    ValueError
+        Without scores, for non-finite or unequal-length scores, ``groups`` of the wrong
+        shape, or ``n_folds`` outside [2, number of images or groups].
     """
     from sklearn.model_selection import GroupKFold, KFold
 
@@ -442,7 +613,7 @@ def cross_validate(
 class VariantScore:
     """One method on one camera variant of a folder (:func:`stress_test`).
 
-    Attributes
+    Parameters
     ----------
     variant : str
         The variant's name ("original" for the images as they are).
@@ -484,17 +655,21 @@ def stress_test(
 
     Parameters
     ----------
-    images, gt, tmgem : str or Path
-        As in :func:`evaluate_folder` ('tmgem' is scored with its published rows carried
-        into each variant's frame).
+    images : str or Path
+        As in :func:`evaluate_folder`.
+    gt : str or Path or None, default=None
+        As in :func:`evaluate_folder`.
     methods : iterable of str, default=("carolif", "carolif-curved")
         Methods of :data:`METHODS`.
-    variants : list of Variant or str, optional
+    variants : list of Variant or str, or None, default=None
         The variants (objects or names of :func:`~agbot_lite.rows.variants.stress_variants`);
-        default all of :func:`~agbot_lite.rows.variants.stress_variants`.
+        None: all of :func:`~agbot_lite.rows.variants.stress_variants`.
     seeds : iterable of int, default=(0, 10, 20)
         ``random_state`` of the methods in :data:`SEEDED_METHODS` (integers >= 0); the
         other methods are scored once.
+    tmgem : str or Path or None, default=None
+        As in :func:`evaluate_folder` ('tmgem' is scored with its published rows carried
+        into each variant's frame).
     n_jobs : int, default=1
         As in :func:`evaluate_folder`.
 
@@ -502,6 +677,13 @@ def stress_test(
     -------
     list of VariantScore
         One per (variant, method), the original images first.
+
+    Raises
+    ------
+    ValueError
+        For bad ``seeds``, an unknown variant name or method (as :func:`evaluate_folder`).
+    TypeError
+        If ``variants`` is a single Variant or name, or holds anything else.
     """
     seeds = list(seeds)
     if not seeds or not all(isinstance(s, int | np.integer) and not isinstance(s, bool)
