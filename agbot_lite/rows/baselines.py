@@ -452,7 +452,17 @@ class TmgemResults:
             raise FileNotFoundError(f"TMGEM result folder {self.folder} does not exist")
 
     def path(self, name: str) -> Path:
-        """``<folder>/<name>.tmg`` (not checked to exist)."""
+        """``<folder>/<name>.tmg`` (not checked to exist).
+
+        Parameters
+        ----------
+        name : str
+            The image's name (file stem).
+
+        Returns
+        -------
+        Path
+        """
         return self.folder / f"{name}.tmg"
 
     def columns(self, name: str, height: int = 240) -> np.ndarray:

@@ -192,7 +192,7 @@ class Carolif:
     roi : tuple of int or None, default=None
         (x0, y0, x1, y1) pixels of the input image to work in; None = the whole image.
         Ignored when ``boundary_points`` are given.
-    boundary_points : numpy.ndarray or None, default=None
+    boundary_points : array-like of shape (4, 2) or None, default=None
         Four (x, y) input-image points, top-left, top-right, bottom-right, bottom-left, of a
         ground quadrilateral whose sides follow the crop rows; it is warped to a
         ``top_view_size`` rectangle so the rows become parallel (fig. 3.2).
@@ -243,7 +243,7 @@ class Carolif:
     keep_quantile : float, default=0.85
         Outlier iteration: each re-clustering keeps the points whose outlier score is at
         most this quantile of the scores (thesis: 0.85).
-    min_exg : float, default=MIN_EXG
+    min_exg : float, default=MIN_EXG (0.05)
         Floor on the segmentation threshold in ExG units
         (:func:`agbot_lite.rows.frontend.segment_mask`).
     hdbscan_algorithm : str, default='prims_kdtree'
@@ -288,7 +288,7 @@ class Carolif:
         docs/rows.md).  Costs ``hypotheses`` times those steps (fewer with ``stop_moved``,
         ``stop_confidence`` and ``same_rows``, which the curved CRBD setting uses: there most
         frames run one seed); scores in ``result.hypothesis_scores``, one per seed run.
-    min_confidence : float, default=MIN_CONFIDENCE
+    min_confidence : float, default=MIN_CONFIDENCE (0.05)
         Below this :func:`agbot_lite.rows.plant_score.row_confidence` of the rows found
         (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
         with ``result.reason`` saying why (default
@@ -702,6 +702,24 @@ class Carolif:
         """Detect crop rows in one uint8 colour image (H, W, 3); ``order`` 'rgb' or 'bgr'.
 
         Returns a :class:`CarolifResult`; an image without plants gives no rows.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            (H, W, 3) uint8 colour image.
+        order : {'rgb', 'bgr'}, default='rgb'
+            Channel order of ``image``.
+
+        Returns
+        -------
+        CarolifResult
+            The rows (input-image pixels) and every intermediate.
+
+        Raises
+        ------
+        TypeError, ValueError
+            If ``image`` is not an (H, W, 3) uint8 colour image or ``order`` is unknown
+            (:func:`agbot_lite.vision.checks.to_rgb`).
         """
         timings: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -851,7 +869,28 @@ class Carolif:
         :func:`agbot_lite.rows.hypotheses.refine_seed` (parameters and return value there).
         The step :func:`agbot_lite.rows.spacing.undo_aliases` calls on the detector it is
         given (the seed loop imports ``rows.spacing``, so ``rows.spacing`` cannot import
-        the loop)."""
+        the loop).
+
+        Parameters
+        ----------
+        rows : list of RowCurve
+            The seed's rows in image pixels.
+        rgb : numpy.ndarray
+            The input image, uint8 (H, W, 3).
+        weights : numpy.ndarray or None
+            (H, W) plant weights of ``rgb``, or None.
+        sums : tuple of numpy.ndarray or None
+            :func:`~agbot_lite.rows.refine.refine_sums` of ``weights``, or None.
+        seed : int
+            The seed's random state.
+        stages : dict of str to float or None, default=None
+            Seconds spent, added to in place; None: not recorded.
+
+        Returns
+        -------
+        tuple
+            ``(rows, refined, confidence)`` as :func:`agbot_lite.rows.hypotheses.refine_seed`.
+        """
         return seed_loop.refine_seed(self, rows, rgb, weights, sums, seed, stages)
 
     def _extends(self) -> bool:

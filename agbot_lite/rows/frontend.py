@@ -237,7 +237,7 @@ def segment_mask(image_rgb: np.ndarray, min_exg: float = MIN_EXG, *,
     ----------
     image_rgb : numpy.ndarray
         (H, W, 3) uint8 RGB image.
-    min_exg : float, default=MIN_EXG
+    min_exg : float, default=MIN_EXG (0.05)
         Floor on Otsu's threshold, ExG units.
     return_exg : bool, default=False
         Also return the ExG image.

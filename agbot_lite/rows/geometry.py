@@ -92,11 +92,33 @@ class RowGeometry:
         return float(self.vanishing_point[1])
 
     def spacing_at(self, y: np.ndarray | float) -> np.ndarray:
-        """Row spacing ``d(y)`` in pixels at image row(s) ``y``."""
+        """Row spacing ``d(y)`` in pixels at image row(s) ``y``.
+
+        Parameters
+        ----------
+        y : float or numpy.ndarray
+            Image row(s), pixels.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``d(y)`` in pixels, ``y``'s shape.
+        """
         return np.polyval(self.spacing, np.asarray(y, dtype=float))
 
     def rows(self, ks: tuple[int, ...] = (-1, 0, 1)) -> list[RowCurve]:
-        """Rows ``k`` of the pattern as curves over the whole image height."""
+        """Rows ``k`` of the pattern as curves over the whole image height.
+
+        Parameters
+        ----------
+        ks : tuple of int, default=(-1, 0, 1)
+            Row numbers (0 = the row nearest the image centre at the bottom).
+
+        Returns
+        -------
+        list of RowCurve
+            One row per ``k``, ``y_min = 0``, ``y_max = H - 1``.
+        """
         h = self.image_shape[0]
         n = max(self.centre.size, self.spacing.size)
         c = np.concatenate([np.zeros(n - self.centre.size), self.centre])
@@ -112,6 +134,18 @@ class RowGeometry:
         a third of the way from the horizon, or the image top, to the bottom), the bottom
         edge at the bottom row.  Warped to a rectangle, the rows become vertical and
         equally spaced (see :meth:`top_view_row_distance`).
+
+        Parameters
+        ----------
+        top : float or None, default=None
+            Image row (pixels) of the quad's top edge; None as above.
+        rows_each_side : float, default=1.6
+            Distance of the quad's sides from row 0, row spacings.
+
+        Returns
+        -------
+        numpy.ndarray
+            (4, 2) float (x, y) input pixels, TL, TR, BR, BL.
         """
         h = self.image_shape[0]
         bottom = float(h - 1)
@@ -126,7 +160,20 @@ class RowGeometry:
         return np.array(pts)
 
     def top_view_row_distance(self, width: int, rows_each_side: float = 1.6) -> float:
-        """Row distance (pixels) in a top view ``width`` wide of :meth:`boundary_points`."""
+        """Row distance (pixels) in a top view ``width`` wide of :meth:`boundary_points`.
+
+        Parameters
+        ----------
+        width : int
+            Top-view width, pixels.
+        rows_each_side : float, default=1.6
+            As in :meth:`boundary_points`.
+
+        Returns
+        -------
+        float
+            ``(width - 1) / (2 rows_each_side)``, top-view pixels.
+        """
         return float((width - 1) / (2.0 * rows_each_side))
 
 

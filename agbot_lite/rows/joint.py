@@ -61,7 +61,18 @@ class JointRows:
     n_observations: int = 0
 
     def rows(self, ks: tuple[int, ...] = (-1, 0, 1)) -> list[RowCurve]:
-        """Rows ``k`` as curves over the whole image height."""
+        """Rows ``k`` as curves over the whole image height.
+
+        Parameters
+        ----------
+        ks : tuple of int, default=(-1, 0, 1)
+            Row numbers (0 = the central row).
+
+        Returns
+        -------
+        list of RowCurve
+            One row per ``k``, ``y_min = 0``, ``y_max = H - 1``, ``support = n_observations``.
+        """
         h = self.image_shape[0]
         n = max(self.centre.size, self.spacing.size)
         c = np.concatenate([np.zeros(n - self.centre.size), self.centre])
