@@ -76,7 +76,9 @@ def make_detector(method: str, **overrides):
     """The detector of ``method`` (one of :data:`METHODS` except 'tmgem') with CRBD settings.
 
     ``overrides`` replace entries of :data:`CRBD_SETTINGS` / :data:`METHOD_SETTINGS` (e.g. the
-    output of :func:`settings_for_camera`); keys a detector does not take are dropped.
+    output of :func:`settings_for_camera`).  Only ``min_cluster_size`` is dropped for the
+    detectors without clusters (Hough, sliding windows); any other key the detector does
+    not take raises its ``TypeError``.
 
     Parameters
     ----------
@@ -94,6 +96,8 @@ def make_detector(method: str, **overrides):
     ------
     ValueError
         If ``method`` is unknown (or, from the detector, a setting is out of range).
+    TypeError
+        If an override is not a parameter of the detector.
     """
     from agbot_lite.rows.baselines import ClusterLSQRows, HoughRows, SlidingWindowRows
     from agbot_lite.rows.carolif import Carolif
