@@ -59,7 +59,7 @@ MIN_STRENGTH = 0.2
 class RowGeometry:
     """Row pattern of one image: ``x = c(y) + k d(y)`` with ``d(y) = d1 (y - y_v)``.
 
-    Attributes
+    Parameters
     ----------
     centre : numpy.ndarray
         Coefficients (highest first, ``numpy.polyval`` order) of ``c(y)``, the column
@@ -92,11 +92,33 @@ class RowGeometry:
         return float(self.vanishing_point[1])
 
     def spacing_at(self, y: np.ndarray | float) -> np.ndarray:
-        """Row spacing ``d(y)`` in pixels at image row(s) ``y``."""
+        """Row spacing ``d(y)`` in pixels at image row(s) ``y``.
+
+        Parameters
+        ----------
+        y : float or numpy.ndarray
+            Image row(s), pixels.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``d(y)`` in pixels, ``y``'s shape.
+        """
         return np.polyval(self.spacing, np.asarray(y, dtype=float))
 
     def rows(self, ks: tuple[int, ...] = (-1, 0, 1)) -> list[RowCurve]:
-        """Rows ``k`` of the pattern as curves over the whole image height."""
+        """Rows ``k`` of the pattern as curves over the whole image height.
+
+        Parameters
+        ----------
+        ks : tuple of int, default=(-1, 0, 1)
+            Row numbers (0 = the row nearest the image centre at the bottom).
+
+        Returns
+        -------
+        list of RowCurve
+            One row per ``k``, ``y_min = 0``, ``y_max = H - 1``.
+        """
         h = self.image_shape[0]
         n = max(self.centre.size, self.spacing.size)
         c = np.concatenate([np.zeros(n - self.centre.size), self.centre])
@@ -112,6 +134,18 @@ class RowGeometry:
         a third of the way from the horizon, or the image top, to the bottom), the bottom
         edge at the bottom row.  Warped to a rectangle, the rows become vertical and
         equally spaced (see :meth:`top_view_row_distance`).
+
+        Parameters
+        ----------
+        top : float or None, default=None
+            Image row (pixels) of the quad's top edge; None as above.
+        rows_each_side : float, default=1.6
+            Distance of the quad's sides from row 0, row spacings.
+
+        Returns
+        -------
+        numpy.ndarray
+            (4, 2) float (x, y) input pixels, TL, TR, BR, BL.
         """
         h = self.image_shape[0]
         bottom = float(h - 1)
@@ -126,7 +160,20 @@ class RowGeometry:
         return np.array(pts)
 
     def top_view_row_distance(self, width: int, rows_each_side: float = 1.6) -> float:
-        """Row distance (pixels) in a top view ``width`` wide of :meth:`boundary_points`."""
+        """Row distance (pixels) in a top view ``width`` wide of :meth:`boundary_points`.
+
+        Parameters
+        ----------
+        width : int
+            Top-view width, pixels.
+        rows_each_side : float, default=1.6
+            As in :meth:`boundary_points`.
+
+        Returns
+        -------
+        float
+            ``(width - 1) / (2 rows_each_side)``, top-view pixels.
+        """
         return float((width - 1) / (2.0 * rows_each_side))
 
 
@@ -138,6 +185,20 @@ def row_spectra(weights: np.ndarray, pad: int = 8) -> tuple[np.ndarray, np.ndarr
     ``numpy.fft.rfft`` (``pad`` times the width) so that any frequency can be read off by
     linear interpolation (:func:`spectrum_at`).  The row mean is removed first so that a
     uniform row has no periodic part at all.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) float plant weights.
+    pad : int, default=8
+        Zero padding: the FFT length is ``pad * W``.
+
+    Returns
+    -------
+    freqs : numpy.ndarray
+        (n_f,) frequencies, cycles per pixel (``n_f = pad * W // 2 + 1``).
+    spectra : numpy.ndarray
+        (H, n_f) complex coefficients.
     """
     h, w = weights.shape
     centred = weights - weights.mean(axis=1, keepdims=True)
@@ -200,7 +261,13 @@ def estimate_geometries(
     Returns
     -------
     list of RowGeometry
-        Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight.
+        Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight
+        (the return annotation ``RowGeometry | None`` is out of date: a list is returned).
+
+    Raises
+    ------
+    ValueError
+        If ``spacing_bands`` is not an integer >= 1 or ``interior`` not a bool.
     """
     if not (isinstance(spacing_bands, int | np.integer) and spacing_bands >= 1):
         raise ValueError(f"spacing_bands must be an int >= 1, got {spacing_bands!r}")
@@ -313,7 +380,25 @@ def estimate_geometries(
 
 
 def estimate_geometry(weights: np.ndarray, **kwargs) -> RowGeometry | None:
-    """The strongest pattern of :func:`estimate_geometries` (None without plants)."""
+    """The strongest pattern of :func:`estimate_geometries` (None without plants).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) float plant weights, 0 for soil.
+    **kwargs : dict
+        Keyword arguments of :func:`estimate_geometries` except ``n_results``.
+
+    Returns
+    -------
+    RowGeometry or None
+        The strongest pattern, or None when none was found.
+
+    Raises
+    ------
+    ValueError
+        As :func:`estimate_geometries` (``spacing_bands``, ``interior``).
+    """
     found = estimate_geometries(weights, n_results=1, **kwargs)
     return found[0] if found else None
 
