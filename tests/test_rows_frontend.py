@@ -199,3 +199,30 @@ def test_following_a_curved_row_reaches_the_top():
     for row, x0 in zip(rows, (100, 220), strict=True):
         assert row.degree == 2 and row.y_min < 8
         np.testing.assert_allclose(row.x_at(y[10:]), curve(y[10:], x0), atol=1.5)
+
+
+def test_working_view_and_mask_points_refuse_what_they_would_silently_mangle():
+    from agbot_lite.rows.frontend import mask_points, working_view
+
+    rgb = np.zeros((40, 60, 3), np.uint8)
+    view, _ = working_view(rgb, roi=(10, 0, 30, 30))
+    assert view.shape == (30, 20, 3)
+    with pytest.raises(ValueError, match="x0 and y0 must be >= 0"):
+        working_view(rgb, roi=(-10, 0, 30, 30))  # would slice columns 50..29: an empty crop
+    mask = np.zeros((40, 60), np.uint8)
+    mask[10:20, 10:20] = 255
+    assert len(mask_points(mask, 2)) == 25
+    for bad in (1.5, 0, True):
+        with pytest.raises(ValueError, match="downscale must be an integer >= 1"):
+            mask_points(mask, bad)
+
+
+@pytest.mark.parametrize("top_fraction", [-0.2, 1.0, 1.5])
+def test_settings_for_camera_refuses_a_top_fraction_outside_the_truth(top_fraction):
+    from agbot_lite.rows.benchmark import settings_for_camera
+    from agbot_lite.synth.field import render_field
+
+    truth = render_field("easy", 0).truth
+    assert settings_for_camera(truth, top_fraction=0.5)["row_distance"] > 0
+    with pytest.raises(ValueError, match="top_fraction must be in"):
+        settings_for_camera(truth, top_fraction=top_fraction)

@@ -444,7 +444,7 @@ def settings_for_camera(
         Distance of the quad's sides from the central row, row spacings.
     top_fraction : float, default=0.0
         Where the quad's top edge lies, as a fraction of the way down the ground-truth rows
-        (0 = their top image row).
+        (0 = their top image row), in [0, 1).
 
     Returns
     -------
@@ -452,7 +452,15 @@ def settings_for_camera(
         ``boundary_points`` (4 (x, y) lists, pixels), ``top_view_size`` and
         ``row_distance`` (working pixels): keyword arguments of
         :class:`~agbot_lite.rows.carolif.Carolif`.
+
+    Raises
+    ------
+    ValueError
+        ``top_fraction`` outside [0, 1) (the quad needs a top edge above its bottom one).
     """
+    if not 0 <= top_fraction < 1:
+        raise ValueError(f"top_fraction must be in [0, 1) (a fraction of the way down the "
+                         f"ground-truth rows), got {top_fraction!r}")
     rows = truth.rows
     top = int(rows[int(top_fraction * (len(rows) - 1))])
     bottom = truth.height - 1

@@ -278,10 +278,11 @@ def mask_points(mask: np.ndarray, downscale: int = 1) -> np.ndarray:
     Raises
     ------
     ValueError
-        If ``downscale`` < 1.
+        If ``downscale`` is not an integer >= 1.
     """
-    if downscale < 1:
-        raise ValueError(f"downscale must be >= 1, got {downscale}")
+    if isinstance(downscale, bool) or not isinstance(downscale, int | np.integer) or downscale < 1:
+        raise ValueError(f"downscale must be an integer >= 1 (pixels per cell side), got "
+                         f"{downscale!r}")
     if downscale == 1:
         return _nonzero_xy(mask).astype(float)
     h, w = mask.shape
@@ -369,8 +370,9 @@ def working_view(
     Raises
     ------
     ValueError
-        If the clipped ROI leaves less than 4x4 pixels, or (from ``TopViewWarp``) if the
-        boundary points are repeated, collinear or misordered.
+        If the ROI starts at a negative column or row, the clipped ROI leaves less than 4x4
+        pixels, or (from ``TopViewWarp``) the boundary points are repeated, collinear or
+        misordered.
     """
     h, w = rgb.shape[:2]
     if boundary_points is not None:
@@ -378,6 +380,8 @@ def working_view(
         warp = _top_view(points, tuple(int(v) for v in top_view_size))
         return warp.warp(rgb), warp.H.copy()
     x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
+    if min(x0, y0) < 0:  # a negative start would slice from the far edge: an empty crop
+        raise ValueError(f"roi {roi}: x0 and y0 must be >= 0 (pixels of a {w}x{h} image)")
     x1, y1 = min(x1, w), min(y1, h)
     if x1 - x0 < 4 or y1 - y0 < 4:
         raise ValueError(f"roi {roi} leaves less than 4x4 pixels of a {w}x{h} image")
