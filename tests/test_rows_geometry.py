@@ -130,3 +130,13 @@ def test_geometry_options_are_checked():
     a = estimate_geometries(weights)
     b = estimate_geometries(weights, spacing_bands=1)
     assert [g.strength for g in a] == [g.strength for g in b]
+
+
+def test_non_finite_or_malformed_weights_are_refused_not_read_as_no_plants():
+    weights = np.zeros((24, 32), np.float32)
+    assert estimate_geometries(weights) == []  # no plants: no pattern, no error
+    weights[3, 4] = np.nan
+    with pytest.raises(ValueError, match="weights must be finite"):
+        estimate_geometries(weights)
+    with pytest.raises(ValueError, match="2-D"):
+        estimate_geometry(np.zeros((24, 32, 3), np.float32))

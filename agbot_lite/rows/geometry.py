@@ -220,7 +220,7 @@ def estimate_geometries(
     candidates: int = 6,
     spacing_bands: int = 1,
     interior: bool = False,
-) -> RowGeometry | None:
+) -> list[RowGeometry]:
     """Row patterns of one image from its plant weights, strongest first (module docstring).
 
     Parameters
@@ -261,21 +261,26 @@ def estimate_geometries(
     Returns
     -------
     list of RowGeometry
-        Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight
-        (the return annotation ``RowGeometry | None`` is out of date: a list is returned).
+        Sorted by :attr:`RowGeometry.strength`; empty when the image has no plant weight.
 
     Raises
     ------
     ValueError
-        If ``spacing_bands`` is not an integer >= 1 or ``interior`` not a bool.
+        If ``weights`` is not a 2-D array of finite values, ``spacing_bands`` not an
+        integer >= 1 or ``interior`` not a bool.
     """
     if not (isinstance(spacing_bands, int | np.integer) and spacing_bands >= 1):
         raise ValueError(f"spacing_bands must be an int >= 1, got {spacing_bands!r}")
     if not isinstance(interior, bool | np.bool_):
         raise ValueError(f"interior must be a bool, got {interior!r}")
+    if getattr(weights, "ndim", None) != 2:
+        raise ValueError(f"weights must be a 2-D (H, W) array of plant weights, got "
+                         f"{getattr(weights, 'shape', type(weights).__name__)}")
     h, w = weights.shape
     total = float(weights.sum())
-    if not np.isfinite(total) or total <= 1e-9:
+    if not np.isfinite(total):  # NaN or inf weights are bad input, not an image without plants
+        raise ValueError("weights must be finite (plant weights >= 0, e.g. max(0, ExG - 0.02))")
+    if total <= 1e-9:
         return []
     plant_fraction = float((weights > 0).mean())
     small = (cv2.resize(weights.astype(np.float32), (max(1, w // scale), max(1, h // scale)),
