@@ -111,3 +111,75 @@ def test_geometry_retry_finds_rows_with_bare_soil_beside_them(monkeypatch):
     plain = detector.detect(image)
     assert _score(plain, frame.truth) < 0.2
     assert plain.confidence < found.confidence
+
+
+class _FixedSecondLook(Carolif):
+    """A detector whose second look (the retry builds ``type(detector)(**params)``) returns
+    a fixed result, so each of the retry's keep conditions can be tested on its own."""
+
+    second = None
+
+    def detect(self, image, order="rgb"):
+        return type(self).second
+
+
+def _heading_case():
+    frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
+    first = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
+    good = make_detector("carolif-curved").detect(frame.image)  # the retry's better look
+    assert good.confidence > first.confidence and len(good.rows) >= 2
+    fixed = _FixedSecondLook(**make_detector("carolif-curved").get_params())
+    return frame, fixed, first, good
+
+
+def test_a_more_confident_second_look_is_refused_when_implausible_or_a_single_row():
+    from dataclasses import replace
+
+    from agbot_lite.rows.plausible import plausible
+
+    frame, detector, first, good = _heading_case()
+    # control: the stand-in returning the good rows is kept
+    _FixedSecondLook.second = good
+    assert retry_geometry(detector, first, frame.image).rows == good.rows
+    # the same confidence, but the left row crosses the central one half-way up while the
+    # right gap stays open (no vanishing point explains it): refused
+    assert len(good.rows) == 3
+    left, centre, right = good.rows
+    top = 2 * centre.x_at(0.0) - left.x_at(0.0)  # mirrored across the central row at the top
+    crossed = replace(left, coef=np.polyfit([0.0, 239.0], [top, left.x_at(239.0)], 1))
+    crossing = (crossed, centre, right)
+    assert not plausible(list(crossing), frame.image.shape[:2])
+    _FixedSecondLook.second = replace(good, rows=crossing)
+    assert retry_geometry(detector, first, frame.image).rows == first.rows
+    # one row only, however confident: refused
+    _FixedSecondLook.second = replace(good, rows=good.rows[:1])
+    assert retry_geometry(detector, first, frame.image).rows == first.rows
+    # as confident as the first look, not more: refused
+    _FixedSecondLook.second = replace(good, confidence=first.confidence)
+    assert retry_geometry(detector, first, frame.image).rows == first.rows
+
+
+def test_a_quad_the_front_end_refuses_keeps_the_first_look(monkeypatch):
+    import agbot_lite.rows.camera as camera
+
+    frame, detector, first, _ = _heading_case()
+    degenerate = np.array([[100.0, 100.0], [100.0, 100.0], [200.0, 239.0], [50.0, 239.0]])
+    monkeypatch.setattr(camera, "geometry_quad", lambda geometry, sides: degenerate)
+    with pytest.raises(ValueError):
+        Carolif(boundary_points=degenerate)
+    kept = retry_geometry(detector, first, frame.image)
+    assert kept.rows == first.rows and "geometry_retry" in kept.timings
+
+
+def test_retry_view_is_the_quad_and_row_distance_the_retry_uses():
+    from agbot_lite.rows.camera import GEOMETRY_OPTIONS, retry_view
+
+    frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
+    detector = make_detector("carolif-curved")
+    weights = plant_weights(frame.image)
+    geometry, quad, row_distance = retry_view(detector, weights)
+    same = estimate_geometry(weights, **GEOMETRY_OPTIONS)
+    np.testing.assert_array_equal(quad, geometry_quad(same, detector.geometry_retry_sides))
+    assert row_distance == pytest.approx((detector.top_view_size[0] - 1)
+                                         / (2 * detector.geometry_retry_sides))
+    assert retry_view(detector, np.zeros_like(weights)) == (None, None, None)

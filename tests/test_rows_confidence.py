@@ -135,15 +135,17 @@ def test_grouped_cross_validation_keeps_an_images_variants_in_one_fold():
     def source(result):  # which setting each held-out column came from
         return np.where(result.per_image == scores["a"], 0, 1)
 
-    split_somewhere = False
+    split_somewhere = mixed_somewhere = False
     for seed in range(5):
         grouped = cross_validate(scores, n_folds=4, random_state=seed, groups=image)
         assert len(grouped.chosen) == 4
         src = source(grouped).reshape(n_images, n_variants)
         assert (src == src[:, :1]).all()
+        mixed_somewhere |= len(set(grouped.chosen)) > 1  # else the check above is trivial
         plain = source(cross_validate(scores, n_folds=4, random_state=seed))
         split_somewhere |= bool((plain.reshape(n_images, n_variants).std(axis=1) > 0).any())
     assert split_somewhere  # (the check above could fail: plain folds mix the settings)
+    assert mixed_somewhere  # some grouped run chose both settings, so "same source" means something
     # leave one variant out: n_folds = number of variants, each fold one variant; "b" is
     # better on variant 2 only, so it is chosen only where variant 2 is in the training
     # folds, and the held-out variant 2 itself gets "a"
@@ -158,3 +160,16 @@ def test_grouped_cross_validation_keeps_an_images_variants_in_one_fold():
         cross_validate(scores, n_folds=5, groups=variant)
     with pytest.raises(ValueError, match="groups must hold one label per image"):
         cross_validate(scores, n_folds=2, groups=variant[:-1])
+
+
+def test_plant_weights_refuses_an_exg_that_is_not_this_image_s():
+    from agbot_lite.rows.plant_score import plant_weights
+    from agbot_lite.vision.vegetation import excess_green
+
+    rgb = np.zeros((24, 32, 3), np.uint8)
+    rgb[:, 10:14] = (40, 160, 40)
+    np.testing.assert_array_equal(plant_weights(rgb, exg=excess_green(rgb)), plant_weights(rgb))
+    for bad in (np.ones((10, 10), np.float32), excess_green(rgb).astype(np.float64),
+                np.zeros((24, 32), np.int16)):
+        with pytest.raises(ValueError, match="exg must be the float32"):
+            plant_weights(rgb, exg=bad)

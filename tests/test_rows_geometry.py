@@ -140,3 +140,12 @@ def test_non_finite_or_malformed_weights_are_refused_not_read_as_no_plants():
         estimate_geometries(weights)
     with pytest.raises(ValueError, match="2-D"):
         estimate_geometry(np.zeros((24, 32, 3), np.float32))
+
+
+def test_negative_weights_and_a_bool_band_count_are_refused():
+    weights = np.zeros((24, 32), np.float32)
+    weights[5:9, 10:12] = -0.5
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        estimate_geometries(weights)
+    with pytest.raises(ValueError, match="spacing_bands"):
+        estimate_geometries(np.zeros((24, 32)), spacing_bands=True)

@@ -976,3 +976,15 @@ def test_band_sums_of_equal_bands_equal_reduceat():
         mask = fg.astype(np.uint8) * 255
         for got, want in zip(band_sums(mask, band), plain(fg, starts), strict=True):
             assert np.array_equal(got, want)
+
+
+def test_lstsq_workspace_cache_stays_bounded_and_answers_alike_beyond_it(monkeypatch):
+    from agbot_lite.rows import _lstsq
+
+    monkeypatch.setattr(_lstsq, "_WORKSPACE", {})
+    monkeypatch.setattr(_lstsq, "_WORKSPACE_SIZES", 3)
+    rng = np.random.default_rng(0)
+    for m in range(3, 12):  # nine shapes, three cached
+        a, b = rng.normal(size=(m, 2)), rng.normal(size=m)
+        np.testing.assert_array_equal(_lstsq.lstsq(a, b), np.linalg.lstsq(a, b, rcond=None)[0])
+    assert len(_lstsq._WORKSPACE) == 3

@@ -89,6 +89,9 @@ def test_tracked_centres_beat_raw_detections_on_a_shaky_drive():
     (dict(r=0.0), "measurement noise r"),
     (dict(q=float("nan")), "finite"),
     (dict(gate=float("nan")), "gate"),
+    (dict(gate=float("inf")), "gate"),
+    (dict(max_misses=1.5), "max_misses must be an integer"),
+    (dict(min_hits=0), "min_hits must be an integer >= 1"),
 ])
 def test_tracker_checks_its_noise_when_built_not_at_the_first_track(bad, match):
     with pytest.raises(ValueError, match=match):
@@ -100,9 +103,11 @@ def test_tracker_step_refuses_detections_that_are_not_n_by_2():
     assert len(tracker.step([[10.0, 100.0], [70.0, 100.0]])) == 2
     assert len(tracker.step(np.array([12.0, 100.0]))) == 2  # one (2,) centre is one point
     assert len(tracker.step([])) == 2  # none: both coast
-    for bad in (np.zeros((2, 3)), np.zeros((3, 2, 2)), [[np.nan, 1.0]]):
+    for bad in (np.zeros((2, 3)), np.zeros((3, 2, 2))):
         with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
             tracker.step(bad)
+    with pytest.raises(ValueError, match="1 of the 2 centres hold NaN"):
+        tracker.step([[np.nan, 1.0], [3.0, 4.0]])
 
 
 def test_kalman_and_synthetic_centres_refuse_values_outside_their_range():

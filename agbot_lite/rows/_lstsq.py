@@ -18,8 +18,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# (m, n) -> (lwork, liwork) from LAPACK's workspace query, as numpy's lstsq makes it
+# (m, n) -> (lwork, liwork) from LAPACK's workspace query, as numpy's lstsq makes it; at most
+# _WORKSPACE_SIZES shapes are kept (m follows the inlier counts, so a long video would keep
+# adding shapes), later ones are queried each time
 _WORKSPACE: dict[tuple[int, int], tuple[int, int]] = {}
+_WORKSPACE_SIZES = 4096
 _EPS = float(np.finfo(np.float64).eps)
 _LAPACK: tuple | None = None  # (dgelsd, dgelsd_lwork), imported on first use
 
@@ -57,7 +60,9 @@ def lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         work, iwork, info = dgelsd_lwork(m, n, 1)
         if info != 0:
             return np.linalg.lstsq(a, b, rcond=None)[0]
-        sizes = _WORKSPACE[m, n] = (int(work), int(iwork))
+        sizes = (int(work), int(iwork))
+        if len(_WORKSPACE) < _WORKSPACE_SIZES:
+            _WORKSPACE[m, n] = sizes
     x, _, _, info = dgelsd(a, b, sizes[0], sizes[1], cond=_EPS * m)
     if info != 0:  # (SVD did not converge, or bad input: numpy's own error)
         return np.linalg.lstsq(a, b, rcond=None)[0]

@@ -72,6 +72,39 @@ def geometry_quad(geometry: RowGeometry, sides: float = 1.6,
     return geometry.boundary_points(top=top, rows_each_side=sides)
 
 
+def retry_view(detector, weights: np.ndarray) -> tuple[RowGeometry | None, np.ndarray | None,
+                                                      float | None]:
+    """The image's own top view as the geometry retry builds it: one place, so the retry,
+    the widgets and the notebooks show the same quad.
+
+    Parameters
+    ----------
+    detector : Carolif
+        The detector whose ``geometry_retry_sides`` and ``top_view_size`` are used.
+    weights : numpy.ndarray
+        (H, W) plant weights of the image (:func:`~agbot_lite.rows.plant_score.plant_weights`).
+
+    Returns
+    -------
+    geometry : RowGeometry or None
+        :func:`~agbot_lite.rows.geometry.estimate_geometry` with :data:`GEOMETRY_OPTIONS`;
+        None without plants.
+    quad : numpy.ndarray or None
+        (4, 2) :func:`geometry_quad` of it, ``geometry_retry_sides`` rows each side, input
+        pixels; None without a geometry.
+    row_distance : float or None
+        The rows' distance in that top view,
+        :meth:`~agbot_lite.rows.geometry.RowGeometry.top_view_row_distance` (working
+        pixels); None without a geometry.
+    """
+    sides = float(detector.geometry_retry_sides)
+    geometry = estimate_geometry(weights, **GEOMETRY_OPTIONS)
+    if geometry is None:
+        return None, None, None
+    return (geometry, geometry_quad(geometry, sides),
+            geometry.top_view_row_distance(int(detector.top_view_size[0]), sides))
+
+
 def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None = None):
     """``Carolif(geometry_retry_below=...)``'s step: ``result`` or, if better, the rows of a
     second run through the image's own top view (module docstring).
@@ -103,15 +136,12 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
     CarolifResult
     """
     t0 = time.perf_counter()
-    sides = float(detector.geometry_retry_sides)
-    geometry = estimate_geometry(plant_weights(rgb) if weights is None else weights,
-                                 **GEOMETRY_OPTIONS)
+    _, quad, row_distance = retry_view(detector, plant_weights(rgb) if weights is None else weights)
     second = None
-    if geometry is not None:
-        quad = geometry_quad(geometry, sides)
+    if quad is not None:
         params = detector.get_params()
         params.update(boundary_points=quad.tolist(), retry_below=0.0, geometry_retry_below=0.0,
-                      row_distance=float((detector.top_view_size[0] - 1) / (2.0 * sides)))
+                      row_distance=row_distance)
         try:
             other = type(detector)(**params)
         except ValueError:  # corners the front end refuses (collinear, far outside): no retry

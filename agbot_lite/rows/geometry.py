@@ -256,7 +256,8 @@ def estimate_geometries(
         what a low-frequency trend does (plants over part of the width: the box's edges
         look like two parallel rows, spacing and horizon distance at their largest), and a
         pattern of rows does not.  The strongest patterns are refined until ``n_results``
-        interior ones are found (at most ``candidates``).
+        interior ones are found (at most the ``ceil(candidates / spacing_bands) *
+        spacing_bands`` starts of the search).
 
     Returns
     -------
@@ -266,10 +267,11 @@ def estimate_geometries(
     Raises
     ------
     ValueError
-        If ``weights`` is not a 2-D array of finite values, ``spacing_bands`` not an
+        If ``weights`` is not a 2-D array of finite values >= 0, ``spacing_bands`` not an
         integer >= 1 or ``interior`` not a bool.
     """
-    if not (isinstance(spacing_bands, int | np.integer) and spacing_bands >= 1):
+    if (isinstance(spacing_bands, bool) or not isinstance(spacing_bands, int | np.integer)
+            or spacing_bands < 1):
         raise ValueError(f"spacing_bands must be an int >= 1, got {spacing_bands!r}")
     if not isinstance(interior, bool | np.bool_):
         raise ValueError(f"interior must be a bool, got {interior!r}")
@@ -278,8 +280,9 @@ def estimate_geometries(
                          f"{getattr(weights, 'shape', type(weights).__name__)}")
     h, w = weights.shape
     total = float(weights.sum())
-    if not np.isfinite(total):  # NaN or inf weights are bad input, not an image without plants
-        raise ValueError("weights must be finite (plant weights >= 0, e.g. max(0, ExG - 0.02))")
+    if not np.isfinite(total) or float(weights.min()) < 0:  # bad input, not "no plants"
+        raise ValueError("weights must be finite and >= 0 (plant weights, e.g. "
+                         "max(0, ExG - 0.02))")
     if total <= 1e-9:
         return []
     plant_fraction = float((weights > 0).mean())

@@ -34,11 +34,21 @@ def plant_weights(rgb: np.ndarray, offset: float = 0.02,
         turned into the weights in place, so pass an array nothing else uses.  None:
         computed here.
 
+    Raises
+    ------
+    ValueError
+        ``exg`` given but not a float32 array of ``rgb``'s (H, W).
+
     Returns
     -------
     numpy.ndarray
         (H, W) float32 weights >= 0 (``exg`` itself when given).
     """
+    if exg is not None and (not isinstance(exg, np.ndarray) or exg.dtype != np.float32
+                            or exg.shape != np.shape(rgb)[:2]):
+        raise ValueError(f"exg must be the float32 (H, W) excess_green of rgb, shape "
+                         f"{np.shape(rgb)[:2]}, got {getattr(exg, 'dtype', type(exg).__name__)} "
+                         f"{np.shape(exg)}")
     # a new array: subtract and floor it in place (speed)
     weights = excess_green(rgb) if exg is None else exg
     weights -= offset

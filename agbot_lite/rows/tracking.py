@@ -281,8 +281,8 @@ class RowCenterTracker:
     Raises
     ------
     ValueError
-        ``q`` or ``r`` out of range (as :class:`KalmanCV`), ``gate <= 0``,
-        ``max_misses < 0`` or ``min_hits < 1``.
+        ``q`` or ``r`` out of range (as :class:`KalmanCV`), ``gate`` not a finite number
+        > 0, ``max_misses`` not an integer >= 0 or ``min_hits`` not an integer >= 1.
     """
 
     def __init__(self, q: float = 1.0, r: float = 3.0, gate: float = 20.0,
@@ -290,10 +290,11 @@ class RowCenterTracker:
         process_noise(q), measurement_noise(r)  # their checks, before any track is born
         if not (np.isfinite(q) and np.isfinite(r)):
             raise ValueError(f"q and r must be finite, got q={q!r}, r={r!r}")
-        if not gate > 0:
-            raise ValueError(f"gate must be a positive distance in pixels, got {gate}")
-        if max_misses < 0 or min_hits < 1:
-            raise ValueError("max_misses must be >= 0 and min_hits >= 1")
+        if not (np.isfinite(gate) and gate > 0):
+            raise ValueError(f"gate must be a finite positive distance in pixels, got {gate!r}")
+        for name, value, low in (("max_misses", max_misses, 0), ("min_hits", min_hits, 1)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low} (frames), got {value!r}")
         self.q, self.r, self.gate = q, r, gate
         self.max_misses, self.min_hits = max_misses, min_hits
         self.tracks: list[Track] = []
@@ -320,7 +321,7 @@ class RowCenterTracker:
         Raises
         ------
         ValueError
-            ``detections`` not of shape (n, 2) or not finite.
+            ``detections`` not of shape (n, 2), or holding NaN or inf.
         """
         from scipy.optimize import linear_sum_assignment
 
@@ -329,9 +330,12 @@ class RowCenterTracker:
             z = z.reshape(0, 2)
         elif z.shape == (2,):
             z = z[None, :]
-        if z.ndim != 2 or z.shape[1] != 2 or not np.isfinite(z).all():
-            raise ValueError(f"detections must be finite (x, y) centres of shape (n, 2), got "
-                             f"shape {z.shape}")
+        if z.ndim != 2 or z.shape[1] != 2:
+            raise ValueError(f"detections must be (x, y) centres of shape (n, 2), got shape "
+                             f"{z.shape}")
+        if not np.isfinite(z).all():
+            raise ValueError(f"detections must be finite: {int((~np.isfinite(z)).any(axis=1).sum())} "
+                             f"of the {len(z)} centres hold NaN or inf")
         predicted = np.array([t.kf.predict() for t in self.tracks]).reshape(-1, 2)
         matched_tracks, matched_dets = set(), set()
         if len(self.tracks) and len(z):

@@ -476,9 +476,8 @@ def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
         quad estimated from the image (none is drawn when it finds no geometry).
     """
     from agbot_lite.rows.benchmark import CRBD_BOUNDARY, make_detector
-    from agbot_lite.rows.camera import geometry_quad
+    from agbot_lite.rows.camera import retry_view
     from agbot_lite.rows.evaluate import crda
-    from agbot_lite.rows.geometry import estimate_geometry
     from agbot_lite.rows.plant_score import plant_weights
     from agbot_lite.synth.field import render_field
 
@@ -487,8 +486,7 @@ def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
     detector = make_detector("carolif-curved")
     one = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
     two = detector.detect(frame.image)
-    geometry = estimate_geometry(plant_weights(frame.image))
-    own = None if geometry is None else geometry_quad(geometry, detector.geometry_retry_sides)
+    _, own, _ = retry_view(detector, plant_weights(frame.image))  # the quad the retry uses
     if "geometry_retry" not in two.timings:
         second = "not retried (confident enough)"
     else:
