@@ -334,8 +334,9 @@ class RowCenterTracker:
             raise ValueError(f"detections must be (x, y) centres of shape (n, 2), got shape "
                              f"{z.shape}")
         if not np.isfinite(z).all():
-            raise ValueError(f"detections must be finite: {int((~np.isfinite(z)).any(axis=1).sum())} "
-                             f"of the {len(z)} centres hold NaN or inf")
+            bad = int((~np.isfinite(z)).any(axis=1).sum())
+            raise ValueError(f"detections must be finite: {bad} of the {len(z)} centres hold "
+                             "NaN or inf")
         predicted = np.array([t.kf.predict() for t in self.tracks]).reshape(-1, 2)
         matched_tracks, matched_dets = set(), set()
         if len(self.tracks) and len(z):
