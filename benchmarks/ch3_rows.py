@@ -53,7 +53,8 @@ def load_frames(n: int):
         from agbot_lite.datasets.crbd import iter_crbd
 
         items = [i for i in iter_crbd(folder) if i.gt_path is not None][:n]
-        return "CRBD " + str(folder.name), [(i.load_image(), i.load_truth()) for i in items]
+        return "CRBD " + str(folder.name), [(im, i.load_truth(im.shape))
+                                            for i, im in ((i, i.load_image()) for i in items)]
     from agbot_lite.rows.synthetic import row_field
 
     frames = [row_field(spacing=70, tilt=0.05 * (k % 5 - 2), weeds=20, gaps=k % 2 == 1, seed=k)
@@ -83,17 +84,19 @@ def load() -> str:
     return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
-def detect_only(mode: str, n: int) -> None:
-    """Run one detector over the first ``n`` frames; for ``--callgrind``.
+def detect_only(mode: str, n: int, load: int) -> None:
+    """Run one detector over the first ``n`` of ``load`` loaded frames; for ``--callgrind``.
 
     ``mode``: "fast" or "reference", with "-curved" for the curved option's settings
-    (else the straight crbd settings)."""
+    (else the straight crbd settings).  Both runs of a count load the same ``load`` frames,
+    so that decoding the JPEG files (about 12 M instructions per frame) cancels out of the
+    difference instead of counting as detection."""
     kind, _, curved = mode.partition("-")
     crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved" if curved else "carolif"]}
     detector = Carolif(**crbd) if kind == "fast" else Carolif.reference(**crbd)
-    _, frames = load_frames(n)
+    _, frames = load_frames(max(n, load))
     detector.detect(frames[0][0])
-    for image, _ in frames:
+    for image, _ in frames[:n]:
         detector.detect(image)
 
 
@@ -121,7 +124,7 @@ def callgrind(first: int, last: int, curved: bool = False) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             out = subprocess.run(
                 ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out",
-                 sys.executable, __file__, "--detect-only", mode + suffix, str(n)],
+                 sys.executable, __file__, "--detect-only", mode + suffix, str(n), str(last)],
                 capture_output=True, text=True, check=True)
         return int(re.search(r"Collected : (\d+)", out.stderr).group(1))
 
@@ -148,7 +151,8 @@ def main() -> None:
     parser.add_argument("--curved", action="store_true",
                         help="with --callgrind: the curved option's settings (crbd-eval's "
                              "carolif-curved) instead of the straight ones")
-    parser.add_argument("--detect-only", nargs=2, metavar=("MODE", "N"), help=argparse.SUPPRESS)
+    parser.add_argument("--detect-only", nargs=3, metavar=("MODE", "N", "LOAD"),
+                        help=argparse.SUPPRESS)
     args = parser.parse_args()
     import cv2
     from threadpoolctl import threadpool_limits
@@ -156,7 +160,7 @@ def main() -> None:
     cv2.setNumThreads(1)  # OpenCV's own pool is not one threadpoolctl knows
     with threadpool_limits(1):
         if args.detect_only:
-            detect_only(args.detect_only[0], int(args.detect_only[1]))
+            detect_only(args.detect_only[0], int(args.detect_only[1]), int(args.detect_only[2]))
         elif args.callgrind:
             callgrind(*args.callgrind, curved=args.curved)
         else:
