@@ -976,3 +976,32 @@ def test_band_sums_of_equal_bands_equal_reduceat():
         mask = fg.astype(np.uint8) * 255
         for got, want in zip(band_sums(mask, band), plain(fg, starts), strict=True):
             assert np.array_equal(got, want)
+
+
+def test_geometry_spectrum_gather_through_flat_indices_equals_fancy_indexing():
+    from agbot_lite.rows.geometry import _interpolate
+
+    rng = np.random.default_rng(3)
+    spectra = rng.normal(size=(60, 97)) + 1j * rng.normal(size=(60, 97))
+    pos = rng.uniform(0, 95, size=(40, 60))
+    pos[0] = 0.0  # ends of the interpolation range
+    pos[1] = 95.0
+    i = pos.astype(int)
+    t = pos - i
+    rows = np.arange(60)[None, :]
+    plain = spectra[rows, i] * (1 - t) + spectra[rows, i + 1] * t
+    fast = _interpolate(spectra, i, t)
+    assert fast.shape == plain.shape and fast.tobytes() == plain.tobytes()
+
+
+def test_geometry_phase_sum_of_one_shared_lookup_equals_equal_rows():
+    from agbot_lite.rows.geometry import _phase_sum
+
+    rng = np.random.default_rng(4)
+    s = rng.normal(size=(1, 120)) + 1j * rng.normal(size=(1, 120))
+    s[0, :10] = 0.0  # rows near the vanishing point count 0
+    d = rng.uniform(1e-6, 80.0, size=(1, 120))
+    xv = np.arange(-200.0, 520.0, 1.7)[:600]
+    plain = _phase_sum(np.repeat(s, len(xv), axis=0), np.repeat(d, len(xv), axis=0), xv, 0.5)
+    shared = _phase_sum(s, d, xv, 0.5)
+    assert shared.tobytes() == plain.tobytes()

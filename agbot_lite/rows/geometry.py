@@ -236,14 +236,12 @@ def estimate_geometries(
         pos = np.clip(f / freqs[1], 0, len(freqs) - 2)
         i = pos.astype(int)
         t = pos - i
-        rows = np.arange(sh)[None, :]
-        s = spectra[rows, i] * (1 - t) + spectra[rows, i + 1] * t
+        s = _interpolate(spectra, i, t)
         return np.where(d_small >= 2.5, s, 0.0), np.maximum(d, 1e-6)
 
     def resultant(log_db, log_r, xv) -> np.ndarray:
         s, d = lookup(np.asarray(log_db, float), np.asarray(log_r, float))
-        phase = np.exp(-2j * np.pi * (np.asarray(xv, float)[:, None] - x_shift) / d)
-        return (s * phase).sum(axis=1)
+        return _phase_sum(s, d, xv, x_shift)
 
     # 1. spacing and horizon: the rows' periodic power at the predicted spacing does not
     # depend on the vanishing point's column (an incoherent sum over image rows)
@@ -270,8 +268,9 @@ def estimate_geometries(
         # a step that turns the top row's phase by at most one radian
         step = max(1.0, 1.0 / (2 * np.pi * abs(1.0 / d_top - 1.0 / db)))
         xvs = np.arange(w / 2.0 - 1.5 * dist, w / 2.0 + 1.5 * dist, step)[:600]
-        n = len(xvs)
-        r = np.abs(resultant(np.full(n, g_db[j]), np.full(n, g_r[j]), xvs)) / mass
+        # one (spacing, horizon) for every column: its lookup is one row, broadcast (the
+        # same numbers as n equal rows, each element being computed alone)
+        r = np.abs(_phase_sum(*lookup(g_db[j:j + 1], g_r[j:j + 1]), xvs, x_shift)) / mass
         k = int(np.argmax(r))
         starts.append((float(r[k]), np.array([g_db[j], g_r[j], xvs[k]])))
     starts.sort(key=lambda t: -t[0])
@@ -310,6 +309,22 @@ def estimate_geometries(
                                (h, w)))
     out.sort(key=lambda g: -g.strength)
     return out
+
+
+def _interpolate(spectra: np.ndarray, i: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``spectra[y, i] (1 - t) + spectra[y, i + 1] t`` for every row y, with ``i`` and
+    ``t`` (n, sh): the same gather through flat indices (numpy's fast one-index take
+    instead of two broadcast index arrays)."""
+    flat = spectra.reshape(-1)
+    at = i + np.arange(spectra.shape[0]) * spectra.shape[1]
+    return flat[at] * (1 - t) + flat[at + 1] * t
+
+
+def _phase_sum(s: np.ndarray, d: np.ndarray, xv: np.ndarray, x_shift: float) -> np.ndarray:
+    """``sum_y s(y) exp(-2 pi i (x_v - x_shift) / d(y))`` per candidate (n,): ``s`` and
+    ``d`` (n, sh), or (1, sh) shared by all ``len(xv)`` candidates."""
+    phase = np.exp(-2j * np.pi * (np.asarray(xv, float)[:, None] - x_shift) / d)
+    return (s * phase).sum(axis=1)
 
 
 def estimate_geometry(weights: np.ndarray, **kwargs) -> RowGeometry | None:
