@@ -1028,3 +1028,16 @@ def test_excess_green_by_channel_weightings_equals_channel_arithmetic_on_every_c
         assert excess_green(image[..., ::-1], "bgr").tobytes() == expected.tobytes()
     window = image[5:40:3, 7:90:2]  # a strided view, not contiguous
     assert excess_green(window).tobytes() == plain(np.ascontiguousarray(window)).tobytes()
+
+
+def test_geometry_refinement_grid_is_25_spacing_horizon_pairs_of_5_columns():
+    from agbot_lite.rows.geometry import _refinement_offsets
+
+    offs = _refinement_offsets()
+    plain = np.array(np.meshgrid(*[np.linspace(-1, 1, 5)] * 3)).reshape(3, -1).T
+    assert offs.tobytes() == plain.tobytes()
+    pairs = offs[:, :2].reshape(25, 5, 2)
+    # the shared lookup of each group of 5 rows is the lookup of every row of the group
+    assert (pairs == pairs[:, :1]).all()
+    assert len({tuple(p) for p in pairs[:, 0]}) == 25
+    assert (offs[:, 2].reshape(25, 5) == np.linspace(-1, 1, 5)).all()

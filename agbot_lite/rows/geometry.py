@@ -275,7 +275,7 @@ def estimate_geometries(
         starts.append((float(r[k]), np.array([g_db[j], g_r[j], xvs[k]])))
     starts.sort(key=lambda t: -t[0])
     # 3. local refinement of all three together (shrinking 5 x 5 x 5 grids), per start
-    offs = np.array(np.meshgrid(*[np.linspace(-1, 1, 5)] * 3)).reshape(3, -1).T
+    offs = _refinement_offsets()
     out: list[RowGeometry] = []
     edge = np.array([(hi_db - lo_db) / 23, (hi_r - lo_r) / 11]) / 20.0
     for _, p in starts if interior else starts[:n_results]:
@@ -287,7 +287,11 @@ def estimate_geometries(
             cand = p[None, :] + offs * steps[None, :]
             cand[:, 0] = np.clip(cand[:, 0], lo_db, hi_db)
             cand[:, 1] = np.clip(cand[:, 1], lo_r, hi_r)
-            r = np.abs(resultant(cand[:, 0], cand[:, 1], cand[:, 2])) / mass
+            # the 125 candidates are 25 (spacing, horizon) pairs, each with 5 columns in a
+            # row: their lookup once per pair, repeated (the same numbers, row by row)
+            s, d = lookup(cand[::5, 0], cand[::5, 1])
+            r = np.abs(_phase_sum(np.repeat(s, 5, axis=0), np.repeat(d, 5, axis=0),
+                                  cand[:, 2], x_shift)) / mass
             p = cand[int(np.argmax(r))]
             steps /= 2.0
         if interior and (np.any(p[:2] <= np.array([lo_db, lo_r]) + edge)
@@ -309,6 +313,13 @@ def estimate_geometries(
                                (h, w)))
     out.sort(key=lambda g: -g.strength)
     return out
+
+
+def _refinement_offsets() -> np.ndarray:
+    """The local refinement's 5 x 5 x 5 grid of (spacing, horizon, column) steps (125, 3):
+    rows ``5 m .. 5 m + 4`` share their spacing and horizon steps and differ in the column
+    (``meshgrid``'s last axis varies fastest)."""
+    return np.array(np.meshgrid(*[np.linspace(-1, 1, 5)] * 3)).reshape(3, -1).T
 
 
 def _interpolate(spectra: np.ndarray, i: np.ndarray, t: np.ndarray) -> np.ndarray:
