@@ -1007,29 +1007,6 @@ def test_geometry_phase_sum_of_one_shared_lookup_equals_equal_rows():
     assert shared.tobytes() == plain.tobytes()
 
 
-def test_excess_green_by_channel_weightings_equals_channel_arithmetic_on_every_colour():
-    import cv2
-
-    from agbot_lite.vision.vegetation import excess_green
-
-    def plain(image):
-        r, g, b = cv2.split(image)
-        total = cv2.add(cv2.add(r, g, dtype=cv2.CV_32F), b, dtype=cv2.CV_32F)
-        numerator = cv2.subtract(cv2.multiply(g, 2.0, dtype=cv2.CV_32F),
-                                 cv2.add(r, b, dtype=cv2.CV_32F))
-        return cv2.divide(numerator, cv2.max(total, 1.0))
-
-    for b0 in range(0, 256, 16):  # all 2**24 colours, 16 values of blue at a time
-        r, g, b = np.meshgrid(np.arange(256), np.arange(256), np.arange(b0, b0 + 16),
-                              indexing="ij")
-        image = np.stack([r, g, b], -1).reshape(256 * 16, 256, 3).astype(np.uint8)
-        expected = plain(image)
-        assert excess_green(image).tobytes() == expected.tobytes()
-        assert excess_green(image[..., ::-1], "bgr").tobytes() == expected.tobytes()
-    window = image[5:40:3, 7:90:2]  # a strided view, not contiguous
-    assert excess_green(window).tobytes() == plain(np.ascontiguousarray(window)).tobytes()
-
-
 def test_geometry_refinement_grid_is_25_spacing_horizon_pairs_of_5_columns():
     from agbot_lite.rows.geometry import _refinement_offsets
 

@@ -76,19 +76,12 @@ def excess_green(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     numpy.ndarray
         ``(H, W)`` float32.
     """
-    channels = to_rgb(image, order).astype(np.float32)
-    # numerator and sum as channel weightings of the float image (one pass each instead of
-    # a split and five arithmetic passes): integers below 2**24, hence exact in float32
-    # whatever the order of the additions, and the same numbers as channel by channel
-    numerator = cv2.transform(channels, _EXG_NUMERATOR)
-    total = cv2.transform(channels, _EXG_TOTAL)
+    r, g, b = cv2.split(to_rgb(image, order))
+    total = cv2.add(cv2.add(r, g, dtype=cv2.CV_32F), b, dtype=cv2.CV_32F)
+    numerator = cv2.subtract(cv2.multiply(g, 2.0, dtype=cv2.CV_32F),
+                             cv2.add(r, b, dtype=cv2.CV_32F))
     # total is an integer sum, so max(total, 1) changes only black pixels (numerator 0 there)
     return cv2.divide(numerator, cv2.max(total, 1.0))
-
-
-# weights of (R, G, B) for cv2.transform in excess_green
-_EXG_NUMERATOR = np.array([[-1.0, 2.0, -1.0]], dtype=np.float32)
-_EXG_TOTAL = np.array([[1.0, 1.0, 1.0]], dtype=np.float32)
 
 
 def to_uint8(index: np.ndarray) -> np.ndarray:
