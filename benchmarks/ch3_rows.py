@@ -89,7 +89,7 @@ def detect_only(mode: str, n: int, load: int) -> None:
 
     ``mode``: "fast" or "reference", with "-curved" for the curved option's settings
     (else the straight crbd settings).  Both runs of a count load the same ``load`` frames,
-    so that decoding the JPEG files (about 12 M instructions per frame) cancels out of the
+    so that decoding the JPEG files (about 10 M instructions per image) cancels out of the
     difference instead of counting as detection."""
     kind, _, curved = mode.partition("-")
     crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved" if curved else "carolif"]}
