@@ -1,14 +1,17 @@
-"""CAROLIF's confidence gate ("no rows" with a reason), the tracker coasting through such
-frames, and the cross-validated tuning helper of ``rows.benchmark``."""
+"""CAROLIF's confidence gate ("no rows" with a reason), its plant-structure gate on noise
+images of many families, the tracker coasting through such frames, and the cross-validated
+tuning helper of ``rows.benchmark``."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
 from agbot_lite.rows.benchmark import cross_validate, make_detector
 from agbot_lite.rows.carolif import Carolif
 from agbot_lite.rows.evaluate import crda
+from agbot_lite.rows.structure import MIN_STRUCTURE
 from agbot_lite.rows.tracking import RowCenterTracker
 from agbot_lite.synth.field import render_field
 
@@ -36,6 +39,84 @@ def test_patternless_images_give_no_rows_with_a_reason(method):
         assert result.confidence < detector.min_confidence, name
 
 
+def _tuning_noise(kind: str, seed: int) -> np.ndarray:
+    # the three families MIN_STRUCTURE was chosen on (docs/rows.md, "norows7"); before the
+    # structure gate 3 (straight) and 11 (curved) of these 90 images gave three rows
+    rng = np.random.default_rng(seed)
+    if kind == "uniform":
+        return rng.integers(0, 256, (240, 320, 3)).astype(np.uint8)
+    if kind == "green":
+        return np.clip(np.array([60.0, 140, 50]) + rng.normal(0, 30, (240, 320, 3)),
+                       0, 255).astype(np.uint8)
+    return np.clip(128 + rng.normal(0, 60, (240, 320, 3)), 0, 255).astype(np.uint8)
+
+
+def _held_out_noise(kind: str, seed: int) -> np.ndarray:
+    # families the threshold was not chosen on: independent pixels of other kinds, stripes
+    # (independent along one axis), other sizes, JPEG-compressed green noise
+    rng = np.random.default_rng([seed, 7])
+    soil = np.clip(np.array([120.0, 95, 75]) + rng.normal(0, 8, (240, 320, 3)), 0, 255)
+    green = np.clip(np.array([60.0, 140, 50]) + rng.normal(0, 30, (240, 320, 3)), 0, 255)
+    if kind == "green salt":  # plant-green pixels scattered over soil
+        soil[rng.random((240, 320)) < rng.uniform(0.05, 0.5)] = (40, 160, 40)
+        return soil.astype(np.uint8)
+    if kind == "salt and pepper":  # 0 / 255 channel values on green noise
+        hit = rng.random(green.shape) < rng.uniform(0.05, 0.3)
+        green[hit] = rng.choice([0.0, 255.0], int(hit.sum()))
+        return green.astype(np.uint8)
+    if kind in ("columns", "rows"):  # one random colour per column (or image row)
+        shape = (1, 320, 3) if kind == "columns" else (240, 1, 3)
+        return np.clip(rng.integers(0, 256, shape) + rng.normal(0, 20, (240, 320, 3)),
+                       0, 255).astype(np.uint8)
+    if kind in ("small", "large"):
+        shape = (120, 160, 3) if kind == "small" else (480, 640, 3)
+        return rng.integers(0, 256, shape).astype(np.uint8)
+    if kind == "hue":
+        hsv = np.stack([rng.integers(0, 180, (240, 320)), rng.integers(100, 256, (240, 320)),
+                        rng.integers(80, 256, (240, 320))], axis=-1).astype(np.uint8)
+        return cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+    if kind == "green channel":
+        image = np.empty((240, 320, 3), np.uint8)
+        image[..., 0], image[..., 2] = 90, 70
+        image[..., 1] = rng.integers(0, 256, (240, 320))
+        return image
+    assert kind == "jpeg green"
+    ok, buf = cv2.imencode(".jpg", green.astype(np.uint8), [cv2.IMWRITE_JPEG_QUALITY, 75])
+    return cv2.imdecode(buf, cv2.IMREAD_COLOR)
+
+
+HELD_OUT = ("green salt", "salt and pepper", "columns", "rows", "small", "large", "hue",
+            "green channel", "jpeg green")
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_noise_of_every_family_gives_no_rows_with_the_structure_reason(method):
+    detector = make_detector(method)
+    images = [(kind, seed, _tuning_noise(kind, seed))
+              for kind in ("uniform", "green", "gauss") for seed in range(30)]
+    images += [(kind, seed, _held_out_noise(kind, seed)) for kind in HELD_OUT
+               for seed in range(5)]
+    for kind, seed, image in images:
+        result = detector.detect(image)
+        assert result.rows == (), (kind, seed)
+        assert "below min_structure" in result.reason, (kind, seed, result.reason)
+        assert result.structure < MIN_STRUCTURE, (kind, seed)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_the_structure_gate_is_what_removes_the_noise_rows(method):
+    # uniform noise seed 4 is one of the images that gave three rows at a confidence above
+    # min_confidence before the gate; with min_structure=0 it still does
+    image = _tuning_noise("uniform", 4)
+    off = make_detector(method, min_structure=0.0).detect(image)
+    assert len(off.rows) >= 2 and off.reason == "" and np.isnan(off.structure)
+    assert off.confidence >= make_detector(method).min_confidence
+    on = make_detector(method).detect(image)
+    assert on.rows == () and abs(on.structure) < 0.05
+    with pytest.raises(ValueError, match="min_structure"):
+        Carolif(min_structure=-0.1)
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_every_synthetic_easy_frame_gives_rows(method):
     # the CRBD settings of crbd-eval, not a calibrated camera: where the clusters miss the
@@ -46,6 +127,7 @@ def test_every_synthetic_easy_frame_gives_rows(method):
         result = detector.detect(frame.image)
         assert len(result.rows) == 3 and result.reason == "", seed
         assert result.confidence > 0.5, seed
+        assert result.structure > 2 * MIN_STRUCTURE, seed  # far from the structure gate
         assert crda(result.columns(), frame.truth) > 0.8, seed
 
 

@@ -73,6 +73,7 @@ from agbot_lite.rows.frontend import (
 )
 from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
 from agbot_lite.rows.refine import refine_sums
+from agbot_lite.rows.structure import MIN_STRUCTURE, plant_coherence
 from agbot_lite.vision.checks import to_rgb
 from agbot_lite.vision.vegetation import MIN_EXG
 
@@ -128,6 +129,9 @@ class CarolifResult(Detection):
     seeds_skipped : int, default=0
         Of the ``hypotheses`` seeds, how many the seed loop's stops left unrefined or unrun
         (``same_rows``, ``stop_moved``, ``stop_confidence``); 0 without them.
+    structure : float, default=nan
+        :func:`agbot_lite.rows.structure.plant_coherence` of the input image's plant
+        weights (the ``min_structure`` gate's statistic); nan with the gate off.
     """
 
     work_image: np.ndarray | None = None
@@ -144,6 +148,7 @@ class CarolifResult(Detection):
     confidence: float = 0.0
     reason: str = ""
     seeds_skipped: int = 0
+    structure: float = float("nan")
 
 
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
@@ -293,6 +298,14 @@ class Carolif:
         (the periodicity of the plants about them, in [0, 1]) ``detect`` returns no rows,
         with ``result.reason`` saying why (default
         :data:`agbot_lite.rows.plant_score.MIN_CONFIDENCE`); 0 turns the gate off.
+    min_structure : float, default=MIN_STRUCTURE (0.3)
+        Below this :func:`agbot_lite.rows.structure.plant_coherence` of the image's plant
+        weights (their neighbour-to-neighbour correlation: about 0 for independent pixel
+        noise, 0.65 or more on every real frame we have) ``detect`` returns no rows before
+        any row is fitted, with ``result.reason`` saying why (default
+        :data:`agbot_lite.rows.structure.MIN_STRUCTURE`); 0 turns the gate off.  Random
+        noise passes the ``min_confidence`` gate on a few images in a hundred; this one it
+        does not (docs/rows.md, section "norows7").
     geometry_fallback : bool, default=False
         When the clusters give fewer than two rows, start the joint model from the image's
         own geometry instead (:func:`agbot_lite.rows.joint.rows_from_geometry`; the rows
@@ -439,6 +452,7 @@ class Carolif:
         ransac_stop_probability: float = 0.99,
         hypotheses: int = 1,
         min_confidence: float = MIN_CONFIDENCE,
+        min_structure: float = MIN_STRUCTURE,
         geometry_fallback: bool = False,
         geometry_rescue: bool = False,
         joint_options: dict | None = None,
@@ -486,6 +500,7 @@ class Carolif:
         self.ransac_stop_probability = ransac_stop_probability
         self.hypotheses = hypotheses
         self.min_confidence = min_confidence
+        self.min_structure = min_structure
         self.geometry_fallback = geometry_fallback
         self.geometry_rescue = geometry_rescue
         self.joint_options = joint_options
@@ -534,6 +549,7 @@ class Carolif:
         "ransac_stop_probability": number(0, 1, lo_open=True),
         "hypotheses": number(1, integer=True),
         "min_confidence": number(0, 1),
+        "min_structure": number(0, 1),
         "geometry_fallback": flag(),
         "geometry_rescue": flag(),
         "joint_options": lambda v: _joint_options(v),
@@ -766,6 +782,23 @@ class Carolif:
             if self.refine:  # and the refinement's running sums of them
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
+        structure, weights_for_gate = float("nan"), None
+        if self.min_structure > 0:  # independent pixel noise? (rows.structure)
+            t_structure = time.perf_counter()
+            # (without refine or seeds the weights are computed here and kept for the
+            # confidence below)
+            weights_for_gate = plant_weights(rgb, exg=exg) if weights is None else weights
+            structure = plant_coherence(weights_for_gate)
+            timings["structure"] = (time.perf_counter() - t_structure) * 1e3
+            if structure < self.min_structure:
+                return CarolifResult(
+                    rows=(), image_shape=rgb.shape[:2], timings=timings, mask=mask,
+                    work_image=work, homography=homography, clusters=tuple(clusters),
+                    deleted=tuple(deleted), noise=noise, iterations=iterations,
+                    n_points=n_points, structure=structure,
+                    reason=(f"plant coherence {structure:.3f} below min_structure "
+                            f"{self.min_structure}: nothing plant-sized in the image "
+                            "(independent pixel noise, or no plants at all)"))
         candidates, no_alias_vote, seeds_skipped = seed_loop.run_hypotheses(
             self, self._fit, clusters, rgb, homography, follow, weights, timings, sums)
         # (after a stop at a seed that is no alias, most seeds cannot be aliases: no vote)
@@ -810,8 +843,9 @@ class Carolif:
             image_rows = rows_from_geometry(weights, curved=self.curved)
             confidence = None
         if confidence is None:
-            confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
-                                        image_rows)
+            if weights is None:
+                weights = plant_weights(rgb) if weights_for_gate is None else weights_for_gate
+            confidence = row_confidence(weights, image_rows)
         reason = ""
         if len(image_rows) < 2:
             reason = "fewer than two rows found" if image_rows else "no rows found"
@@ -839,6 +873,7 @@ class Carolif:
             confidence=confidence,
             reason=reason,
             seeds_skipped=seeds_skipped,
+            structure=structure,
         )
         if confidence < self.retry_below:  # dense, narrow rows? (rows.spacing.retry_dense)
             from agbot_lite.rows.spacing import retry_dense
