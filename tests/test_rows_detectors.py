@@ -53,7 +53,9 @@ def test_carolif_finds_easy_rows(tilt):
     value, result = score(Carolif(**ROI_SETTINGS), image, truth)
     assert value >= 0.9
     assert 4 <= len(result.rows) <= 6
-    assert set(result.timings) == {"warp", "segment", "cluster", "filter", "fit", "map"}
+    # Algorithm 1's steps and the plant-structure gate (rows.structure) before the fit
+    assert set(result.timings) == {"warp", "segment", "cluster", "filter", "structure", "fit",
+                                   "map"}
     assert len(result.noise) > 0  # weeds fall out as noise
 
 

@@ -123,7 +123,8 @@ def test_noise_still_gives_no_rows_with_the_rescue():
     # no row pattern at all: the rescue's geometry finds nothing that passes the gate
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 256, (H, W, 3), dtype=np.uint8)
-    det = make_detector("carolif")
+    # (without the plant-structure gate, which stops pixel noise before any fit or rescue)
+    det = make_detector("carolif", min_structure=0.0)
     result = det.detect(rgb)
     assert "rescue" in result.timings  # the rescue ran, and found nothing either
     assert result.rows == () and result.reason

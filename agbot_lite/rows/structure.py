@@ -33,7 +33,8 @@ import numpy as np
 #: Default :class:`~agbot_lite.rows.carolif.Carolif` ``min_structure``: below this
 #: :func:`plant_coherence` the detector returns no rows.  Chosen between the largest value
 #: on uniform RGB, green and grey Gaussian noise (0.006 over 300 images) and the smallest on
-#: real and synthetic field frames (0.65, 747 frames); held-out independent-pixel noise
+#: real and synthetic field frames (0.65, 708 frames: crbd-dev, its 513 camera variants,
+#: CWFID, 99 synthetic); held-out independent-pixel noise
 #: (salt and pepper, stripes, other sizes, hue and green-channel noise, JPEG-compressed
 #: green noise) stays below 0.18 (docs/rows.md, section "norows7").
 MIN_STRUCTURE = 0.3
