@@ -115,6 +115,9 @@ def test_the_structure_gate_is_what_removes_the_noise_rows(method):
     assert on.rows == () and abs(on.structure) < 0.05
     with pytest.raises(ValueError, match="min_structure"):
         Carolif(min_structure=-0.1)
+    # a one-pixel-thin image has no neighbours along one axis: no statistic, no new error
+    thin = make_detector("carolif").detect(image[:1])
+    assert thin.rows == () and np.isnan(thin.structure)
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -783,7 +783,9 @@ class Carolif:
                 sums = refine_sums(weights)
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
         structure, weights_for_gate = float("nan"), None
-        if self.min_structure > 0:  # independent pixel noise? (rows.structure)
+        # independent pixel noise? (rows.structure; a one-pixel-thin image has no neighbours
+        # along one axis: it goes on as before)
+        if self.min_structure > 0 and min(rgb.shape[:2]) >= 2:
             t_structure = time.perf_counter()
             # (without refine or seeds the weights are computed here and kept for the
             # confidence below)
