@@ -80,6 +80,28 @@ def test_index_formulas_on_one_pixel():
     np.testing.assert_allclose(vegetation_index(pixel, "cive")[0, 0], -civ, rtol=1e-7)
 
 
+@pytest.mark.parametrize("shape", [(1, 1), (1, 3), (3, 1), (2, 2)])
+def test_tiny_images_keep_their_shape(shape):
+    """OpenCV reads a 1x1 array as a scalar: ExG of one pixel came back as shape (4, 1),
+    and segmenting a 1x1 image failed with a broadcasting error.  Every index is (H, W)."""
+    image = np.random.default_rng(5).integers(0, 256, shape + (3,), dtype=np.uint8)
+    n = normalized_rgb(image)
+    exg = excess_green(image)
+    assert exg.shape == shape and exg.dtype == np.float32
+    np.testing.assert_allclose(exg, 2 * n[..., 1] - n[..., 0] - n[..., 2], atol=1e-6)
+    assert excess_green(np.zeros(shape + (3,), np.uint8)).shape == shape  # black: 0, no NaN
+    for name in INDEX_NAMES:
+        assert vegetation_index(image, name).shape == shape
+    assert segment_vegetation(image, "rgb", morphology=None).mask.shape == shape
+
+
+def test_to_uint8_refuses_nan_and_inf():
+    """A NaN in a float index used to be cast to an arbitrary grey level (0) silently."""
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match="NaN or infinite"):
+            to_uint8(np.array([[0.0, bad, 1.0]]))
+
+
 def test_black_pixels_do_not_divide_by_zero():
     image = np.zeros((3, 3, 3), np.uint8)
     for name in INDEX_NAMES:

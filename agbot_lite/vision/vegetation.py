@@ -76,7 +76,13 @@ def excess_green(image: np.ndarray, order: str = "rgb") -> np.ndarray:
     numpy.ndarray
         ``(H, W)`` float32.
     """
-    r, g, b = cv2.split(to_rgb(image, order))
+    rgb = to_rgb(image, order)
+    if rgb.shape[0] * rgb.shape[1] == 1:
+        # OpenCV's arithmetic reads a 1x1 array as a scalar and returns a (4, 1) "Scalar";
+        # the single pixel is computed with NumPy instead (same formula)
+        r, g, b = rgb[0, 0].astype(np.float32)
+        return np.full((1, 1), (2.0 * g - r - b) / max(r + g + b, 1.0), np.float32)
+    r, g, b = cv2.split(rgb)
     total = cv2.add(cv2.add(r, g, dtype=cv2.CV_32F), b, dtype=cv2.CV_32F)
     numerator = cv2.subtract(cv2.multiply(g, 2.0, dtype=cv2.CV_32F),
                              cv2.add(r, b, dtype=cv2.CV_32F))
@@ -102,12 +108,14 @@ def to_uint8(index: np.ndarray) -> np.ndarray:
     Raises
     ------
     ValueError
-        An empty image.
+        An empty image, or one with NaN or infinite values.
     """
     index = np.asarray(index, dtype=np.float32)
     if index.size == 0:
         raise ValueError("index image is empty")
     lo, hi = float(index.min()), float(index.max())
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise ValueError("index image has NaN or infinite values; cannot map it to 0-255")
     if hi - lo < 1e-12:
         return np.zeros(index.shape, np.uint8)
     return np.round((index - lo) * (255.0 / (hi - lo))).astype(np.uint8)
