@@ -12,8 +12,10 @@ from agbot_lite.vision.boxes import (
     box_center,
     clip_box,
     fixed_size_box,
+    grow_box,
     iou,
     overlap_before_after,
+    shift_box,
     warp_box,
 )
 
@@ -39,6 +41,27 @@ def test_bad_box_shapes_and_values():
         iou((0, 0, 10), (0, 0, 1, 1))
     with pytest.raises(ValueError, match="non-finite"):
         iou((0, 0, np.nan, 1), (0, 0, 1, 1))
+
+
+def test_nan_and_inf_arguments_are_refused_not_spread():
+    """grow_box, shift_box and fixed_size_box used to return NaN boxes for a NaN margin,
+    shift, centre or size; warp_box blamed a NaN homography on the horizon line."""
+    box = (0, 0, 10, 10)
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match="margin"):
+            grow_box(box, bad)
+        with pytest.raises(ValueError, match="shift"):
+            shift_box(box, bad, 0.0)
+        with pytest.raises(ValueError, match="center"):
+            fixed_size_box((bad, 5.0), (4, 4), (20, 20))
+        with pytest.raises(ValueError, match="size"):
+            fixed_size_box((5.0, 5.0), (bad, 4), (20, 20))
+        H = np.eye(3)
+        H[0, 2] = bad
+        with pytest.raises(ValueError, match="NaN or infinite"):
+            warp_box(box, H)
+    np.testing.assert_array_equal(grow_box(box, 0.5), [-5, -5, 15, 15])
+    np.testing.assert_array_equal(shift_box(box, 2, -1), [2, -1, 12, 9])
 
 
 def test_warp_box_is_the_bounding_box_of_the_warped_corners():

@@ -95,6 +95,28 @@ def test_clahe_is_opencv_per_channel():
         apply_clahe(frame.image[..., 0], "rgb")
 
 
+def test_clahe_refuses_nan_clip_limit_and_fractional_grid():
+    """clip_limit=NaN passed the '<= 0' check and OpenCV then equalised without any limit
+    (a different image, silently); a grid of (1.5, 8) was truncated to one tile."""
+    frame = render_field("dark", seed=0)
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match="clip_limit"):
+            apply_clahe(frame.image, "rgb", clip_limit=bad)
+    for grid in ((1.5, 8), (True, 8), (0, 8), (8,)):
+        with pytest.raises(ValueError, match="grid"):
+            apply_clahe(frame.image, "rgb", grid=grid)
+    np.testing.assert_array_equal(apply_clahe(frame.image, grid=(8.0, 8)),
+                                  apply_clahe(frame.image, grid=(8, 8)))
+
+
+def test_moments_refuse_nan_histograms():
+    """A NaN count gave NaN moments, which then compare False to every threshold."""
+    hist = np.ones(256)
+    hist[3] = np.nan
+    with pytest.raises(ValueError, match="NaN or inf"):
+        histogram_moments(hist)
+
+
 def test_policy_leaves_good_images_alone():
     # two equal clusters of grey levels: kurtosis about 1.1, skewness about 0 -> good
     # (a flat histogram, kurtosis 1.8, would already fail R's 1.73: eq. 5.10 wants bimodal)

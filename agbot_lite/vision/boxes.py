@@ -193,8 +193,8 @@ def grow_box(box, margin: float) -> np.ndarray:
         A malformed box or ``margin < 0``.
     """
     b = as_box(box)
-    if margin < 0:
-        raise ValueError(f"margin must be >= 0, got {margin}")
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a finite number >= 0, got {margin}")
     w, h = b[2] - b[0], b[3] - b[1]
     return b + margin * np.array([-w, -h, w, h])
 
@@ -221,6 +221,8 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
     H = np.asarray(H, dtype=np.float64)
     if H.shape != (3, 3):
         raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
+    if not np.all(np.isfinite(H)):
+        raise ValueError("the homography H has NaN or infinite entries")
     corners = np.array([[b[0], b[1], 1], [b[2], b[1], 1], [b[2], b[3], 1], [b[0], b[3], 1]])
     mapped = corners @ H.T
     w = mapped[:, 2]
@@ -280,15 +282,18 @@ def fixed_size_box(center, size: tuple[float, float], image_size: tuple[int, int
     Raises
     ------
     ValueError
-        Non-positive ``size`` or a box larger than the image.
+        Non-finite values, non-positive ``size`` or a box larger than the image.
     """
     bw, bh = (float(v) for v in size)
     iw, ih = (float(v) for v in image_size)
+    cx, cy = (float(v) for v in center)
+    for name, values in (("size", (bw, bh)), ("image_size", (iw, ih)), ("center", (cx, cy))):
+        if not all(np.isfinite(values)):
+            raise ValueError(f"{name} must be finite, got {values}")
     if bw <= 0 or bh <= 0:
         raise ValueError(f"box size must be positive, got {size}")
     if bw > iw or bh > ih:
         raise ValueError(f"a {bw:g}x{bh:g} box does not fit in a {iw:g}x{ih:g} image")
-    cx, cy = (float(v) for v in center)
     x0 = min(max(cx - bw / 2, 0.0), iw - bw)
     y0 = min(max(cy - bh / 2, 0.0), ih - bh)
     return np.array([x0, y0, x0 + bw, y0 + bh])
@@ -310,6 +315,8 @@ def shift_box(box, dx: float = 0.0, dy: float = 0.0) -> np.ndarray:
         ``(4,)`` float64.
     """
     b = as_box(box)
+    if not (np.isfinite(dx) and np.isfinite(dy)):
+        raise ValueError(f"shift (dx, dy) must be finite, got ({dx}, {dy})")
     return b + np.array([dx, dy, dx, dy], float)
 
 

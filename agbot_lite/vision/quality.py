@@ -102,7 +102,10 @@ def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
         ``(mean, variance, skewness, kurtosis)``, each ``(C,)``.
     """
     hist = np.atleast_2d(np.asarray(hist, dtype=float))
-    if hist.ndim != 2 or np.any(hist < 0) or np.any(hist.sum(axis=1) <= 0):
+    if hist.ndim != 2 or not np.all(np.isfinite(hist)):
+        raise ValueError(f"histograms must be finite (256,) or (C, 256) counts, got shape "
+                         f"{hist.shape}" + ("" if hist.ndim != 2 else " with NaN or inf"))
+    if np.any(hist < 0) or np.any(hist.sum(axis=1) <= 0):
         raise ValueError("histograms must be non-negative counts with at least one pixel")
     a = np.arange(hist.shape[1], dtype=float)
     p = hist / hist.sum(axis=1, keepdims=True)           # p(a) = h(a) / (M N)
@@ -270,10 +273,12 @@ def apply_clahe(
         Bad ``clip_limit``, ``grid`` or ``mode``.
     """
     check_color_image(image, order)
-    if clip_limit <= 0:
-        raise ValueError(f"clip_limit must be > 0, got {clip_limit}")
-    if len(grid) != 2 or min(grid) < 1:
-        raise ValueError(f"grid must be two positive tile counts, got {grid}")
+    # NaN passed the "<= 0" test and OpenCV then equalised with no limit at all
+    if not np.isfinite(clip_limit) or clip_limit <= 0:
+        raise ValueError(f"clip_limit must be a finite number > 0, got {clip_limit}")
+    if (len(grid) != 2 or any(isinstance(g, bool) or int(g) != g for g in grid)
+            or min(grid) < 1):
+        raise ValueError(f"grid must be two positive integer tile counts, got {grid}")
     clahe = cv2.createCLAHE(clipLimit=float(clip_limit), tileGridSize=tuple(int(g) for g in grid))
     if mode == "channels":
         return np.dstack([clahe.apply(np.ascontiguousarray(image[..., c])) for c in range(3)])
