@@ -155,6 +155,12 @@ BAD_ARGUMENTS = [
     (["crbd-eval", "--images", "data/samples/field", "--seeds", "0"],
      "argument --seeds: must be at least 1, got 0"),
     (["execute-notebooks", "--timeout", "0"], "argument --timeout: must be at least 1"),
+    (["weeds-train", "--data", "x", "--out", "m.pt", "--threads", "0"],
+     "argument --threads: must be at least 1, got 0"),
+    (["weeds-train", "--data", "x", "--out", "m.pt", "--seed", "-1"],
+     "argument --seed: must be at least 0, got -1"),
+    (["weeds-train", "--data", "x", "--out", "m.pt", "--epochs", "0"],
+     "argument --epochs: must be at least 1, got 0"),
 ]
 
 
@@ -200,6 +206,21 @@ def test_execute_notebooks_failure_is_one_line_and_keeps_the_notebook(tmp_path):
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith(f"error: {path}: cell 1 failed with ValueError: broken lesson")
     assert path.read_bytes() == before
+
+
+def test_execute_notebooks_checks_every_notebook_before_running_any(tmp_path):
+    """A non-JSON notebook was reported without its name ("Notebook does not appear to be
+    JSON"), after the notebooks before it had already been rewritten in place."""
+    nbformat = pytest.importorskip("nbformat")
+    good = tmp_path / "a.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(), good)
+    before = good.read_bytes()
+    broken = tmp_path / "b.ipynb"
+    broken.write_text("not json")
+    code, err = run_main(["execute-notebooks", str(good), str(broken)])
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"notebook {broken} is not a readable .ipynb file" in err
+    assert good.read_bytes() == before and broken.read_text() == "not json"
 
 
 def test_unexpected_errors_print_one_line_and_debug_shows_the_traceback(monkeypatch):

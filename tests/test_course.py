@@ -125,6 +125,40 @@ def test_student_copy_of_a_missing_notebook_is_one_error(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
+def test_student_copy_names_a_missing_or_empty_source(tmp_path, capsys):
+    """The error used to blame ./notebooks whatever --source said."""
+    out = tmp_path / "s"
+    assert main(["student-copy", "--out", str(out), "--source", str(tmp_path / "nope")]) == 2
+    assert f"--source {tmp_path / 'nope'} does not exist" in capsys.readouterr().err
+    assert main(["student-copy", "--out", str(out), "--source", str(tmp_path)]) == 2
+    assert f"--source {tmp_path} holds no .ipynb notebooks" in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text", ["not json", "{}", "[1, 2]", '{"cells": 5}'])
+def test_student_copy_of_a_broken_notebook_names_it_and_writes_nothing(tmp_path, capsys, text):
+    """A broken second notebook used to fail after --out was created (and unnamed)."""
+    _toy_notebook(tmp_path / "a.ipynb")
+    (tmp_path / "b.ipynb").write_text(text)
+    out = tmp_path / "s"
+    assert main(["student-copy", "--out", str(out), "--source", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"notebook {tmp_path / 'b.ipynb'} is not a readable" in err
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_student_copy_refuses_two_notebooks_with_one_name(tmp_path, capsys):
+    for sub in ("x", "y"):
+        (tmp_path / sub).mkdir()
+        _toy_notebook(tmp_path / sub / "toy.ipynb")
+    out = tmp_path / "s"
+    argv = ["student-copy", "--out", str(out), str(tmp_path / "x" / "toy.ipynb"),
+            str(tmp_path / "y" / "toy.ipynb")]
+    assert main(argv) == 2
+    assert "share the file name(s) ['toy.ipynb']" in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_toy_student_copy_executes_and_stops_only_in_tagged_cells(tmp_path):
     from nbclient import NotebookClient
 

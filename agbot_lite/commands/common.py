@@ -276,6 +276,44 @@ def check_in_dir(path: str | Path | None, option: str) -> Path | None:
     return folder
 
 
+def read_notebook(path: str | Path):
+    """The notebook at ``path`` (nbformat 4); an error naming the file when it is not one.
+
+    nbformat's own messages ("Notebook does not appear to be JSON: ...") do not say which
+    of several files is broken.
+
+    Parameters
+    ----------
+    path : str or Path
+        An ``.ipynb`` file.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The notebook.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` is not a file.
+    ValueError
+        ``path`` is not a readable notebook.
+    """
+    import nbformat
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"notebook {path} does not exist or is not a file")
+    try:
+        return nbformat.read(path, as_version=4)
+    except (ValueError, KeyError, AttributeError, TypeError, nbformat.ValidationError) as error:
+        # nbformat raises NotJSONError (a ValueError) for non-JSON (UnicodeDecodeError is a
+        # ValueError too), KeyError/AttributeError/TypeError/ValidationError for JSON that
+        # is not a notebook
+        text = " ".join(str(error).split())[:120]
+        raise ValueError(f"notebook {path} is not a readable .ipynb file ({text})") from None
+
+
 def add_overwrite(parser: argparse.ArgumentParser, what: str) -> None:
     """The ``--overwrite`` flag, with the same wording in every command.
 

@@ -18,7 +18,7 @@ import os
 import time
 from pathlib import Path
 
-from agbot_lite.commands.common import CommandError, integer
+from agbot_lite.commands.common import CommandError, integer, read_notebook
 
 MODES = ("full", "fast")
 NO_DATA = "/nonexistent/agbot-stored-copies-use-no-reference-data"
@@ -78,7 +78,7 @@ def execute_notebook(
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
-    notebook = nbformat.read(path, as_version=4)
+    notebook = read_notebook(path)
     mode = stored_mode(notebook) if mode is None else mode
     saved = {k: os.environ.get(k) for k in ("AGBOT_STATIC_WIDGETS", "AGBOT_FAST", "AGBOT_SHARED",
                                              "AGBOT_CRBD")}
@@ -134,9 +134,10 @@ def run(args: argparse.Namespace) -> int:
     paths = args.notebooks or sorted(Path("notebooks").glob("*.ipynb"))
     if not paths:
         raise FileNotFoundError("no notebooks given and none found in ./notebooks")
-    for path in paths:
-        if not Path(path).is_file():
-            raise FileNotFoundError(f"notebook {path} does not exist")
+    for path in paths:  # every notebook readable before the first is rewritten in place
+        notebook = read_notebook(path)
+        if mode is None:
+            stored_mode(notebook)
     for path in paths:
         seconds, ran = execute_notebook(Path(path), args.timeout, mode, args.with_shared)
         print(f"{path}: executed in {ran} mode in {seconds:.1f} s")

@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from agbot_lite.commands.common import check_in_dir
+
 SOLUTION_TAG = "solution"
 
 STUDENT_README = """\
@@ -108,19 +110,25 @@ def write_student_copy(out: Path, notebooks: list[Path]) -> list[Path]:
         As :func:`require_empty_folder`.
     FileNotFoundError
         No notebook given, or one that does not exist.
+    ValueError
+        A file that is not a notebook, or two notebooks with the same file name.
     """
     import nbformat
 
+    from agbot_lite.commands.common import read_notebook
+
     out = require_empty_folder(out)
     if not notebooks:
-        raise FileNotFoundError("no notebooks to copy (none found in ./notebooks)")
-    for path in notebooks:
-        if not Path(path).is_file():
-            raise FileNotFoundError(f"notebook {path} does not exist")
+        raise FileNotFoundError("no notebooks to copy")
+    names = [Path(p).name for p in notebooks]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:  # one would overwrite the other in --out
+        raise ValueError(f"two notebooks to copy share the file name(s) {repeated}")
+    # every notebook read (and checked) before --out is created: a bad one leaves nothing
+    stripped = [strip_notebook(read_notebook(path)) for path in notebooks]
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for path in notebooks:
-        notebook = strip_notebook(nbformat.read(path, as_version=4))
+    for path, notebook in zip(notebooks, stripped, strict=True):
         target = out / Path(path).name
         nbformat.write(notebook, target)
         written.append(target)
@@ -143,7 +151,14 @@ def run(args: argparse.Namespace) -> int:
     int
         Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
     """
-    notebooks = args.notebooks or sorted(Path(args.source).glob("*.ipynb"))
+    require_empty_folder(args.out)  # the output first, as for the other commands
+    if args.notebooks:
+        notebooks = args.notebooks
+    else:
+        check_in_dir(args.source, "--source")
+        notebooks = sorted(Path(args.source).glob("*.ipynb"))
+        if not notebooks:
+            raise FileNotFoundError(f"--source {args.source} holds no .ipynb notebooks")
     written = write_student_copy(args.out, [Path(p) for p in notebooks])
     print(f"wrote {len(written) - 1} student notebooks and README.md to {args.out}")
     return 0

@@ -19,7 +19,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from agbot_lite.commands.common import check_out_file, print_warnings
+from agbot_lite.commands.common import check_out_file, integer, print_warnings
 
 
 def is_model_file(path: Path) -> bool:
@@ -150,8 +150,6 @@ def run(args: argparse.Namespace) -> int:
         unwritable ``--out``, bad data, ...).
     """
     try:
-        if args.epochs < 1:
-            raise ValueError(f"--epochs must be at least 1, got {args.epochs}")
         if args.threads is not None:
             import torch
 
@@ -196,12 +194,14 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--epochs",
-        type=int,
+        type=integer(minimum=1),
         default=40,
         help="training epochs of --kind cnn (default 40; transfer is one pass)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--seed", type=integer(minimum=0), default=0,
+                        help="random seed, an integer >= 0 (default 0)")
     parser.add_argument(
-        "--threads", type=int, default=None, help="torch threads (default: torch's choice)"
+        "--threads", type=integer(minimum=1), default=None,
+        help="torch threads, at least 1 (default: torch's choice)",
     )
     parser.set_defaults(func=run)
