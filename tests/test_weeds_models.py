@@ -298,6 +298,22 @@ def test_pyramid_and_window_grid():
     assert len(grid) == 3 * 5 and grid.max(0).tolist() == [64, 32]
 
 
+def test_nms_pyramid_and_grid_refuse_nonsense():
+    """A NaN score was ranked last silently (its box suppressed or kept by accident);
+    window_grid(window=0) listed every pixel and step=0 divided by zero; a NaN pyramid
+    scale got past the '<= 1' check."""
+    boxes = np.array([[0, 0, 10, 10], [1, 1, 11, 11.0]])
+    with pytest.raises(ValueError, match="finite"):
+        detect.nms(boxes, np.array([np.nan, 1.0]))
+    assert detect.nms(boxes, np.array([0.5, 1.0])).tolist() == [1]
+    for window, step in ((0, 1), (5, 0), (5, -2), (2.5, 1)):
+        with pytest.raises(ValueError, match="window|step"):
+            detect.window_grid(10, 10, window, step)
+    assert detect.window_grid(10, 10, 20, 1).shape == (0, 2)
+    with pytest.raises(ValueError, match="scale"):
+        detect.pyramid(np.zeros((100, 100, 3), np.uint8), np.nan)
+
+
 class _FakeClassifier:
     """Says 'ragweed' for green windows and 'background' otherwise (deterministic)."""
 
@@ -339,6 +355,27 @@ def test_degradations():
         robustness.salt_and_pepper(image, 1.5)
     with pytest.raises(ValueError, match="fraction"):
         robustness.motion_blur(image, 2.0)
+
+
+def test_degradations_refuse_nan_levels_and_kernel_response_is_scipys():
+    """gaussian_noise(sigma=NaN) and unsharp_mask(amount=NaN) returned images (NaN cast to
+    a grey level, or all white); kernel_response(0) returned a gain curve for a kernel that
+    motion_kernel refuses.  The gain equals scipy.signal.freqz of the L-tap box filter."""
+    from scipy.signal import freqz
+
+    image = make_weed_dataset(1, 64, seed=1).images[0]
+    with pytest.raises(ValueError, match="sigma"):
+        robustness.gaussian_noise(image, np.nan)
+    with pytest.raises(ValueError, match="amount"):
+        robustness.unsharp_mask(image, 2.0, np.nan)
+    with pytest.raises(ValueError, match="length"):
+        robustness.kernel_response(0)
+    with pytest.raises(ValueError, match="n "):
+        robustness.kernel_response(3, n=0)
+    for length in (1, 4, 9):
+        f, gain = robustness.kernel_response(length, 65)
+        _, response = freqz(np.ones(length) / length, worN=2 * np.pi * f)
+        np.testing.assert_allclose(gain, np.abs(response), atol=1e-12)
 
 
 def test_unsharp_mask_cannot_undo_strong_blur():

@@ -35,6 +35,9 @@ def _check_boxes(boxes: np.ndarray, scores: np.ndarray | None = None) -> np.ndar
     n = len(np.atleast_2d(boxes))
     if scores is not None and np.ndim(boxes) == 2 and np.shape(scores) != (n,):
         raise ValueError(f"need one score per box: {n} boxes, scores shape {np.shape(scores)}")
+    if scores is not None and not np.all(np.isfinite(np.asarray(scores, float))):
+        # a NaN score sorts last: its box would be ranked below every other one, silently
+        raise ValueError("scores must be finite numbers (a NaN or inf score has no rank)")
     return as_boxes(boxes) if n else np.zeros((0, 4))
 
 
@@ -205,8 +208,8 @@ def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_level
     ValueError
         ``scale <= 1``.
     """
-    if scale <= 1:
-        raise ValueError(f"pyramid scale must be > 1, got {scale}")
+    if not np.isfinite(scale) or scale <= 1:
+        raise ValueError(f"pyramid scale must be a finite number > 1, got {scale}")
     levels, factor = [], 1.0
     current = image
     while min(current.shape[:2]) >= min_size and len(levels) < max_levels:
@@ -237,7 +240,16 @@ def window_grid(height: int, width: int, window: int, step: int) -> np.ndarray:
     -------
     numpy.ndarray
         ``(K, 2)`` int ``(x, y)``; empty when the window does not fit.
+
+    Raises
+    ------
+    ValueError
+        ``window`` or ``step`` below 1, or a negative image size.
     """
+    for name, value, low in (("height", height, 0), ("width", width, 0), ("window", window, 1),
+                             ("step", step, 1)):
+        if isinstance(value, bool) or int(value) != value or value < low:
+            raise ValueError(f"{name} must be an integer >= {low} px, got {value}")
     if window > min(height, width):
         return np.zeros((0, 2), int)
     ys = np.arange(0, height - window + 1, step)

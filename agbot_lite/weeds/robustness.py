@@ -45,8 +45,8 @@ def gaussian_noise(
         ``sigma < 0``.
     """
     check_color_image(image, "rgb")
-    if sigma < 0:
-        raise ValueError(f"sigma must be >= 0, got {sigma}")
+    if not np.isfinite(sigma) or sigma < 0:
+        raise ValueError(f"sigma must be a finite number >= 0, got {sigma}")
     rng = np.random.default_rng(rng)
     noisy = image.astype(np.float32) + rng.normal(0, sigma, image.shape).astype(np.float32)
     return np.clip(np.round(noisy), 0, 255).astype(np.uint8)
@@ -175,7 +175,7 @@ def unsharp_mask(image: np.ndarray, sigma: float = 2.0, amount: float = 1.5) -> 
         ``sigma <= 0`` or ``amount < 0``.
     """
     check_color_image(image, "rgb")
-    if sigma <= 0 or amount < 0:
+    if not (np.isfinite(sigma) and np.isfinite(amount)) or sigma <= 0 or amount < 0:
         raise ValueError(f"need sigma > 0 and amount >= 0, got sigma={sigma}, amount={amount}")
     blurred = cv2.GaussianBlur(image, (0, 0), sigma)
     return cv2.addWeighted(image, 1 + amount, blurred, -amount, 0)
@@ -199,8 +199,17 @@ def kernel_response(length: int, n: int = 257) -> tuple[np.ndarray, np.ndarray]:
         ``(n,)`` cycles/px.
     gain : numpy.ndarray
         ``(n,)`` in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        ``length < 1`` or ``n < 2``.
     """
-    f = np.linspace(0, 0.5, n)
+    if isinstance(length, bool) or int(length) != length or length < 1:
+        raise ValueError(f"blur length must be an integer >= 1 pixel, got {length}")
+    if isinstance(n, bool) or int(n) != n or n < 2:
+        raise ValueError(f"n (frequencies sampled) must be an integer >= 2, got {n}")
+    f = np.linspace(0, 0.5, int(n))
     with np.errstate(invalid="ignore", divide="ignore"):
         g = np.abs(np.sin(np.pi * f * length) / (length * np.sin(np.pi * f)))
     g[0] = 1.0
