@@ -173,6 +173,15 @@ def test_bad_argument_is_one_error_line(argv, message):
     assert message in err
 
 
+@pytest.mark.parametrize("command", ["classify", "two-camera-homography"])
+def test_a_folder_given_as_an_image_is_named_a_folder(tmp_path, command):
+    """A folder was reported as "does not exist", which sends the user looking for a typo."""
+    argv = [command, str(tmp_path)] + ([str(tmp_path)] if command != "classify" else [])
+    code, err = run_main(argv)
+    assert code == 2 and err.count("\n") == 1
+    assert f"image {tmp_path} is a folder, not an image file" in err
+
+
 def test_reproduce_names_a_malformed_thesis_values_file(tmp_path):
     shared = _thesis_values(tmp_path, '{"entropy": {\n  "example_6_5": [1, 2,\n}')
     code, err = run_main(["reproduce", "--shared", shared, "--quiet"])

@@ -135,6 +135,22 @@ def test_square_box_and_mirrored_crop():
     assert (patch == 200).all()  # columns -5..-1 mirror columns 5..1
 
 
+def test_square_box_and_crop_square_refuse_empty_boxes_and_sizes():
+    """Corners passed as (x, y, w, h) -- (10, 10, 0, 0) -- gave a 1-pixel square, and a
+    side or size of 0 reached cv2.resize as an OpenCV assertion."""
+    for bad in ((10, 10, 0, 0), (0, 0, -5, 4), (0, 0, np.nan, 4)):
+        with pytest.raises(ValueError, match="w > 0 and h > 0"):
+            square_box(bad)
+    with pytest.raises(ValueError, match="margin"):
+        square_box((0, 0, 4, 4), np.nan)
+    image = np.zeros((20, 30, 3), np.uint8)
+    for side, size in ((0, 10), (10, 0), (-3, 10), (10, 2.5)):
+        with pytest.raises(ValueError, match="side|size"):
+            crop_square(image, 0, 0, side, size)
+    with pytest.raises(ValueError, match="non-empty"):
+        crop_square(np.zeros((0, 5, 3), np.uint8), 0, 0, 4, 4)
+
+
 def test_plant_patches_labels_groups_and_size(folder):
     records = load_cwfid(folder, min_area=0)
     patches = plant_patches(records, margin=0.2, size=64)

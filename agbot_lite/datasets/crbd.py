@@ -57,10 +57,14 @@ def read_image_file(path: str | Path) -> np.ndarray:
     ------
     FileNotFoundError
         No such file.
+    IsADirectoryError
+        ``path`` is a folder.
     ValueError
         An empty, truncated or undecodable file.
     """
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"image {path} is a folder, not an image file")
     if not path.is_file():
         raise FileNotFoundError(f"image {path} does not exist")
     data = np.fromfile(str(path), np.uint8)

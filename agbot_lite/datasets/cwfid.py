@@ -401,11 +401,14 @@ def square_box(box: tuple[int, int, int, int], margin: float = 0.1) -> tuple[int
     Raises
     ------
     ValueError
-        ``margin < 0``.
+        ``margin < 0``, or a box without a positive finite width and height.
     """
-    if margin < 0:
-        raise ValueError(f"margin must be >= 0, got {margin}")
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a finite number >= 0, got {margin}")
     x, y, w, h = box
+    if not np.all(np.isfinite([x, y, w, h])) or w <= 0 or h <= 0:
+        # (x, y, w, h), not corners: (10, 10, 0, 0) would give a 1-pixel "square"
+        raise ValueError(f"box must be (x, y, w, h) with finite w > 0 and h > 0, got {box}")
     side = max(1, round(max(w, h) * (1 + 2 * margin)))
     cx, cy = x + w / 2, y + h / 2
     return round(cx - side / 2), round(cy - side / 2), side
@@ -432,7 +435,18 @@ def crop_square(image: np.ndarray, x0: int, y0: int, side: int, size: int) -> np
     -------
     numpy.ndarray
         ``(size, size[, C])``, ``image``'s dtype.
+
+    Raises
+    ------
+    ValueError
+        An empty image, or ``side`` or ``size`` below 1.
     """
+    if np.ndim(image) < 2 or np.size(image) == 0:
+        raise ValueError(f"image must be a non-empty (H, W[, C]) array, got shape "
+                         f"{np.shape(image)}")
+    for name, value in (("side", side), ("size", size)):
+        if isinstance(value, bool) or int(value) != value or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1 pixel, got {value}")
     h, w = image.shape[:2]
     pad = max(0, -x0, -y0, x0 + side - w, y0 + side - h)
     if pad:

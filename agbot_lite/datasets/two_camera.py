@@ -55,10 +55,14 @@ def read_image(path: Path) -> np.ndarray:
     ------
     FileNotFoundError
         No such file.
+    IsADirectoryError
+        ``path`` is a folder.
     ValueError
         OpenCV cannot decode it.
     """
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"image {path} is a folder, not an image file")
     if not path.is_file():
         raise FileNotFoundError(f"image {path} does not exist")
     image = cv2.imread(str(path), cv2.IMREAD_COLOR)
