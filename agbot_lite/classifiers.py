@@ -127,10 +127,25 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
     Returns
     -------
     numpy.ndarray
-        A contiguous copy of the cut.
+        A contiguous copy of the cut (never empty).
+
+    Raises
+    ------
+    ValueError
+        A box with non-finite or inverted corners, a negative or non-finite ``margin``,
+        ``min_side < 1``, or a box with no pixel inside the image.
     """
     H, W = image.shape[:2]
     x0, y0, x1, y1 = (float(v) for v in box)
+    # a NaN corner became column 0 through max(0, nan), and a box beside the image gave an
+    # empty crop that failed later in cv2.resize
+    if not np.all(np.isfinite([x0, y0, x1, y1])) or x1 < x0 or y1 < y0:
+        raise ValueError(f"box must be finite (x0, y0, x1, y1) with x1 >= x0, y1 >= y0, "
+                         f"got {tuple(box)}")
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a finite number >= 0, got {margin}")
+    if isinstance(min_side, bool) or int(min_side) != min_side or min_side < 1:
+        raise ValueError(f"min_side must be an integer >= 1 px, got {min_side}")
     mx = max(2.0, margin * (x1 - x0))
     my = max(2.0, margin * (y1 - y0))
     a, b = int(max(0, x0 - mx)), int(max(0, y0 - my))
@@ -139,6 +154,8 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
         cx, cy = (a + c) / 2, (b + d) / 2
         a, c = int(max(0, cx - min_side)), int(min(W, cx + min_side))
         b, d = int(max(0, cy - min_side)), int(min(H, cy + min_side))
+    if c <= a or d <= b:
+        raise ValueError(f"box {tuple(box)} has no pixel inside the {W}x{H} image")
     return np.ascontiguousarray(image[b:d, a:c])
 
 

@@ -23,3 +23,17 @@ def test_above_the_horizon_is_nan():
     pose = CameraPose(pitch_deg=10.0)
     assert np.isnan(ground_coordinates(pose, 160, 0)).all()
     assert np.isnan(project_ground(pose, 0.0, -5.0)).all()  # behind the camera
+
+
+def test_camera_rotation_refuses_nan_angles():
+    """A NaN angle gave an all-NaN rotation, and every projection through it was NaN."""
+    import pytest
+
+    from agbot_lite.vision.camera import camera_rotation
+
+    for angles in ((np.nan,), (30.0, np.inf), (30.0, 0.0, np.nan)):
+        with pytest.raises(ValueError, match="finite degrees"):
+            camera_rotation(*angles)
+    R = camera_rotation(30.0, 10.0, -5.0)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)

@@ -167,3 +167,15 @@ def test_lines_to_top_and_back_agree_with_mapped_points():
     back = warp.lines_to_image(warp.lines_to_top(line))[0]
     np.testing.assert_allclose(back / np.linalg.norm(back), line[0] / np.linalg.norm(line[0]),
                                atol=1e-9)
+
+
+@pytest.mark.parametrize("threshold", [np.nan, np.inf, 0.0, -1.0])
+def test_ransac_threshold_must_be_a_positive_distance(threshold):
+    """A NaN threshold reached cv2.findHomography, and the error then blamed the points
+    ("degenerate points?")."""
+    rng = np.random.default_rng(0)
+    src = rng.random((12, 2)) * 100
+    with pytest.raises(ValueError, match="ransac_threshold"):
+        estimate_homography(src, src * 2 + 5, "ransac", ransac_threshold=threshold)
+    np.testing.assert_allclose(estimate_homography(src, src * 2 + 5, "ransac").H,
+                               [[2, 0, 5], [0, 2, 5], [0, 0, 1]], atol=1e-6)

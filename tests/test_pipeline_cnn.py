@@ -8,6 +8,7 @@ own logic with a stand-in model.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from agbot_lite.classifiers import SceneCNNClassifier, crop, training_crops
 from agbot_lite.synth.scenario import SPECIES, simulate
@@ -20,6 +21,20 @@ def test_crop_grows_and_clips():
     assert np.array_equal(c, image[10:50, 0:40])
     edge = crop(image, (110, 90, 120, 100), margin=0.3)
     assert edge.shape[0] <= 100 and edge.shape[1] <= 120 and min(edge.shape[:2]) >= 8
+
+
+@pytest.mark.parametrize("box, kw, message", [
+    ((np.nan, 20, 30, 40), {}, "finite"),       # was cut from column 0 (max(0, nan) == 0)
+    ((30, 20, 10, 40), {}, "x1 >= x0"),
+    ((500, 500, 520, 520), {}, "no pixel inside the 120x100 image"),  # was an empty crop
+    ((10, 20, 30, 40), {"margin": np.nan}, "margin"),
+    ((10, 20, 30, 40), {"margin": -0.5}, "margin"),
+    ((10, 20, 30, 40), {"min_side": 0}, "min_side"),
+])
+def test_crop_refuses_boxes_it_cannot_cut(box, kw, message):
+    image = np.zeros((100, 120, 3), np.uint8)
+    with pytest.raises(ValueError, match=message):
+        crop(image, box, **kw)
 
 
 def test_training_crops_are_labelled_by_species():

@@ -91,6 +91,11 @@ def test_bad_context_inputs_are_refused():
         fit_row(np.zeros((3, 2)), np.array([1.0, -1.0, 1.0]))
     with pytest.raises(ValueError, match="no point"):
         fit_row(np.zeros((3, 2)), np.zeros(3))
+    # a NaN height passed the "all at one height" test and a NaN x became the row's offset
+    with pytest.raises(ValueError, match="points must be finite"):
+        fit_row(np.array([[1.0, np.nan], [3.0, 4.0]]), np.ones(2))
+    with pytest.raises(ValueError, match="points must be finite"):
+        fit_row(np.array([[np.nan, 1.0], [3.0, 4.0], [5.0, 9.0]]), np.ones(3))
     cents = centroids([disc(shape, 20, 20, 5), disc(shape, 40, 30, 5)])
     with pytest.raises(ValueError, match="crop_proba"):
         row_distances(cents, 60, np.array([0.5, 1.5]))

@@ -185,3 +185,22 @@ def test_shared_pair_beats_the_thesis(shared, thesis_values):
     ours = apply_homography(calibration.H, calibration.left_corners)
     theirs = apply_homography(thesis_H, calibration.left_corners)
     assert np.abs(ours - theirs).max() < 6.0
+
+
+def test_warp_to_right_refuses_a_nan_homography_and_board_image_an_empty_pattern():
+    """cv2.warpPerspective turns a NaN homography into an all-black image, silently;
+    board_image((0, 0)) and board_image(square=0) drew boards without a single corner."""
+    from agbot_lite.synth.checkerboard import board_image
+    from agbot_lite.vision.two_camera import warp_to_right
+
+    left = np.full((20, 30, 3), 200, np.uint8)
+    H = np.eye(3)
+    H[0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        warp_to_right(left, H, (30, 20))
+    assert (warp_to_right(left, np.eye(3), (30, 20)) == 200).all()
+    for kw in ({"pattern": (0, 0)}, {"pattern": (1, 7)}, {"square": 0}, {"margin": -1}):
+        with pytest.raises(ValueError, match="inner corners|square"):
+            board_image(**kw)
+    found = cv2.findChessboardCorners(board_image((4, 3), square=20), (4, 3))[0]
+    assert found

@@ -71,8 +71,19 @@ def board_image(
     -------
     numpy.ndarray
         ``((rows + 1) * square + 2 * margin, (cols + 1) * square + 2 * margin)`` uint8.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2x2 inner corners (no corner OpenCV could find), ``square < 1`` or
+        ``margin < 0``.
     """
     cols, rows = pattern
+    if cols < 2 or rows < 2:  # (0, 0) drew a single dark square; square=0 a blank image
+        raise ValueError(f"pattern needs at least 2x2 inner corners, got {tuple(pattern)}")
+    if square < 1 or margin < 0:
+        raise ValueError(f"need square >= 1 and margin >= 0 px, got square={square}, "
+                         f"margin={margin}")
     h = (rows + 1) * square + 2 * margin
     w = (cols + 1) * square + 2 * margin
     board = np.full((h, w), 245, np.uint8)

@@ -86,8 +86,16 @@ def camera_rotation(pitch_deg: float, yaw_deg: float = 0.0, roll_deg: float = 0.
     -------
     numpy.ndarray
         ``(3, 3)`` rotation matrix.
+
+    Raises
+    ------
+    ValueError
+        A non-finite angle (it gave an all-NaN matrix).
     """
-    p, y, r = np.radians([pitch_deg, yaw_deg, roll_deg])
+    angles = np.asarray([pitch_deg, yaw_deg, roll_deg], dtype=np.float64)
+    if not np.all(np.isfinite(angles)):
+        raise ValueError(f"pitch, yaw and roll must be finite degrees, got {angles.tolist()}")
+    p, y, r = np.radians(angles)
     base = np.array(
         [[1.0, 0.0, 0.0], [0.0, -np.sin(p), np.cos(p)], [0.0, -np.cos(p), -np.sin(p)]]
     )

@@ -278,12 +278,17 @@ def estimate_homography(
     Raises
     ------
     ValueError
-        An unknown method or mismatched shapes.
+        An unknown method, mismatched shapes or a ``ransac_threshold`` that is not a finite
+        number > 0.
     DegeneratePointsError
         Fewer than 4 points, degenerate points, or OpenCV finds no homography.
     """
     if method not in ESTIMATORS:
         raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
+    # NaN reached OpenCV, which then found "no homography" and the error blamed the points
+    if not np.isfinite(ransac_threshold) or ransac_threshold <= 0:
+        raise ValueError(f"ransac_threshold must be a finite distance > 0 px, got "
+                         f"{ransac_threshold}")
     src = check_points(src, "src")
     dst = check_points(dst, "dst")
     if src.shape != dst.shape:

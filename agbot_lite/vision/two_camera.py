@@ -337,6 +337,8 @@ def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.
     H = np.asarray(H, dtype=np.float64)
     if H.shape != (3, 3):
         raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
+    if not np.all(np.isfinite(H)):  # OpenCV warps through NaN to an all-black image
+        raise ValueError("the homography H has NaN or infinite entries")
     if len(size) != 2 or min(int(v) for v in size) < 1:
         raise ValueError(f"size must be (width, height) in pixels, got {size}")
     width, height = (int(v) for v in size)

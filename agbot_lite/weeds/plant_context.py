@@ -183,6 +183,8 @@ def fit_row(points: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
     weights = np.asarray(weights, np.float64).reshape(-1)
     if len(weights) != len(points) or not np.all(np.isfinite(weights)) or (weights < 0).any():
         raise ValueError("weights must be finite, >= 0 and one per point")
+    if not np.all(np.isfinite(points)):  # a NaN y slipped past the "all at one height" test
+        raise ValueError("points must be finite (x, y) pixels")
     use = weights > 0
     if not use.any():
         raise ValueError("no point with positive weight to fit the row to")
