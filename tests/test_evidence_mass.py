@@ -148,3 +148,38 @@ def test_belief_function_properties(raw):
     assert sum(betp.values()) == pytest.approx(1.0)
     for name in "ABC":  # BetP of a singleton lies in its [Bel, Pl] interval
         assert m.bel(name) - 1e-12 <= betp[name] <= m.pl(name) + 1e-12
+
+
+@pytest.mark.parametrize("tol", [np.nan, -1.0, np.inf, "1e-6"])
+def test_tolerance_must_be_a_finite_non_negative_number(tol):
+    """tol=NaN made the sum test always pass: {'A': 0.5} was accepted as a mass function."""
+    with pytest.raises(EvidenceError, match="tol must be a finite number"):
+        MassFunction("ABC", {"A": 0.5}, tol=tol)
+    with pytest.raises(EvidenceError, match="tol must be a finite number"):
+        MassBatch("ABC", np.full((2, 8), 0.01), tol=tol)
+    assert MassFunction("ABC", {"A": 0.5, "B": 0.5}, tol=0).to_dict() == {"A": 0.5, "B": 0.5}
+
+
+@pytest.mark.parametrize("names", [5, None, 2.5])
+def test_frame_of_a_non_iterable_names_the_argument(names):
+    with pytest.raises(EvidenceError, match="a frame needs hypothesis names"):
+        Frame(names)
+
+
+def test_discount_by_hand_and_on_an_open_world_mass_function():
+    """Shafer's discounting m'(A) = alpha m(A), m'(Θ) = alpha m(Θ) + 1 - alpha, by hand;
+    an open-world m (mass on ∅) used to be refused with advice the caller could not follow;
+    a NaN or a string alpha is refused by name."""
+    from agbot_lite.evidence import discount
+
+    m = MassFunction("ABC", {"A": 0.5, "B": 0.3, "Θ": 0.2})
+    got = discount(m, 0.6)
+    assert got.allclose({"A": 0.3, "B": 0.18, "Θ": 0.12 + 0.4})
+    assert discount(m, 1.0).allclose(m) and discount(m, 0.0).allclose({"Θ": 1.0})
+    open_world = MassFunction("ABC", {"": 0.2, "A": 0.8}, allow_empty=True)
+    assert discount(open_world, 0.5).allclose({"": 0.1, "A": 0.4, "Θ": 0.5})
+    for alpha in (np.nan, 1.5, -0.1, "0.5", True):
+        with pytest.raises(ValueError, match="alpha"):
+            discount(m, alpha)
+    with pytest.raises(TypeError, match="MassFunction"):
+        discount({"A": 1.0}, 0.5)

@@ -9,6 +9,8 @@ confidence (chapter 7's score used as a reliability).
 
 from __future__ import annotations
 
+import numbers
+
 from agbot_lite.evidence.mass import MassFunction
 
 
@@ -30,10 +32,15 @@ def discount(m: MassFunction, alpha: float) -> MassFunction:
     Raises
     ------
     ValueError
-        ``alpha`` outside [0, 1].
+        ``alpha`` not a number in [0, 1].
+    TypeError
+        ``m`` not a :class:`MassFunction`.
     """
-    if not 0.0 <= alpha <= 1.0:
-        raise ValueError(f"discount factor must be in [0, 1], got {alpha}")
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"discount needs a MassFunction, got {type(m).__name__}")
+    if isinstance(alpha, bool) or not isinstance(alpha, numbers.Real) or not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"discount factor alpha must be a number in [0, 1], got {alpha!r}")
     v = m.values * alpha
     v[m.frame.theta] += 1.0 - alpha
-    return MassFunction(m.frame, v)
+    # an open-world m keeps alpha m(∅) on the empty set (it used to be refused as closed-world)
+    return MassFunction(m.frame, v, allow_empty=bool(v[0] > 0))

@@ -61,7 +61,13 @@ class Frame:
             names = names.names
         if isinstance(names, str):
             names = tuple(names)
-        names = tuple(names)
+        try:
+            names = tuple(names)
+        except TypeError:  # Frame(5): "'int' object is not iterable" named nothing
+            raise EvidenceError(
+                f"a frame needs hypothesis names (e.g. 'ABC' or ('crop', 'weed')), got "
+                f"{names!r}"
+            ) from None
         if not names:
             raise EvidenceError("a frame of discernment needs at least one hypothesis")
         for name in names:

@@ -53,7 +53,15 @@ def _vector_from_masses(frame: Frame, masses) -> np.ndarray:
     return arr.copy()
 
 
+def _check_tol(tol: float, what: str) -> None:
+    # a NaN tolerance made the sum test "abs(total - 1) > nan" always False: any masses passed
+    if not isinstance(tol, (int, float, np.floating, np.integer)) or not np.isfinite(tol) \
+            or tol < 0:
+        raise EvidenceError(f"{what}: tol must be a finite number >= 0, got {tol!r}")
+
+
 def _validate(vec: np.ndarray, frame: Frame, allow_empty: bool, tol: float, what: str) -> None:
+    _check_tol(tol, what)
     if not np.all(np.isfinite(vec)):
         raise EvidenceError(f"{what}: masses must be finite numbers, got {vec}")
     if np.any(vec < -1e-12):
@@ -378,6 +386,7 @@ class MassBatch:
         tol: float = SUM_TOL,
     ):
         self.frame = as_frame(frame)
+        _check_tol(tol, "MassBatch")
         arr = np.array(values, dtype=np.float64)
         if arr.ndim != 2 or arr.shape[1] != self.frame.n_subsets:
             raise EvidenceError(
