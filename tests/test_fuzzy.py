@@ -134,6 +134,24 @@ def test_compute_many_keeps_shape_and_broadcasts(system):
             assert abs(mixed[i, j] - one) < 0.5 or (np.isnan(one) and np.isnan(mixed[i, j]))
 
 
+@pytest.mark.parametrize("points", [10.5, float("nan"), "1001", True])
+def test_points_must_be_an_integer(points):
+    """points=10.5 was truncated to 10 silently (and the error then said "got 10");
+    points=NaN failed with "cannot convert float NaN to integer", naming nothing."""
+    with pytest.raises(ValueError, match="points must be an integer"):
+        bb_fusion_system(points=points)
+    assert bb_fusion_system(points=1001.0).points == 1001
+
+
+@pytest.mark.parametrize("chunk", [0, -3, 2.5])
+def test_compute_many_chunk_must_be_positive(system, chunk):
+    """chunk=0 failed inside range() ("arg 3 must not be zero")."""
+    inputs = {"RightCam_y": 550.0, "IoU_overlap": 2.0, "LeftCam_y": 550.0}
+    with pytest.raises(ValueError, match="chunk must be an integer >= 1"):
+        system.compute_many(inputs, chunk=chunk)
+    assert system.compute_many(inputs, chunk=1) == system.compute_many(inputs)
+
+
 def test_explain_strengths_equal_skfuzzys(system):
     for inputs in (
         {"RightCam_y": 545, "IoU_overlap": 2.5, "LeftCam_y": 540},

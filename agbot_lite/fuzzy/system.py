@@ -343,6 +343,11 @@ class FuzzySystem:
         self.rules = tuple(rules)
         self.and_method = and_method
         self.or_method = or_method
+        if points is not None and (isinstance(points, bool) or not isinstance(
+                points, (int, np.integer, float, np.floating)) or not np.isfinite(points)
+                or int(points) != points):
+            # int(10.5) truncated silently and int(nan) failed without naming the argument
+            raise ValueError(f"points must be an integer number of samples, got {points!r}")
         self.points = None if points is None else int(points)
         self.out_of_range = out_of_range
         self._ctrl = None
@@ -578,6 +583,8 @@ class FuzzySystem:
         (scikit-fuzzy adds the points where the clip lines cross the sets; the difference
         is a few hundredths of a point with 1001 samples).
         """
+        if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+            raise ValueError(f"chunk must be an integer >= 1 (inputs per block), got {chunk!r}")
         checked, _ = self.check_inputs(arrays)
         shape = next(iter(checked.values())).shape
         flat = {k: np.ascontiguousarray(v).ravel() for k, v in checked.items()}
