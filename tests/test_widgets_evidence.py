@@ -30,6 +30,25 @@ def test_sliders_are_rescaled_and_zero_is_refused():
         wev.masses_from_sliders(0, 0, 0)
 
 
+@pytest.mark.parametrize("weights", [(-0.5, 0.1, 0.1), (-0.1, 0.5, 0.5), (np.nan, 1, 1)])
+def test_negative_or_nan_slider_is_named_as_such(weights):
+    """(-0.5, 0.1, 0.1) was told "at least one slider must be above zero"."""
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        wev.masses_from_sliders(*weights)
+
+
+def test_replace_sensor_checks_the_index_and_the_masses():
+    """index -1 replaced the last sensor (errors then spoke of "sensor 0"); 5 an IndexError."""
+    sensors = [{"A": 0.6, "B": 0.4}, {"B": 1.0}, {"A": 0.8, "C": 0.2}]
+    for index in (-1, 3, 1.0):
+        with pytest.raises(ValueError, match="index must be a sensor number in 0..2"):
+            wev.replace_sensor(sensors, wev.ABC, index, 0.1, 0.1)
+    with pytest.raises(ValueError, match="sensor 2"):
+        wev.replace_sensor(sensors, wev.ABC, 1, np.nan, 0.1)
+    out = wev.replace_sensor(sensors, wev.ABC, 1, 0.2, 0.3)
+    assert out[1].allclose({"A": 0.2, "B": 0.3, "C": 0.5}) and out[0].allclose(sensors[0])
+
+
 def test_convergence_curves_match_fuse():
     s = [MassFunction("ABC", d) for d in ({"A": 0.6, "B": 0.4}, {"B": 1.0}, {"A": 0.8, "C": 0.2})]
     curves = wev.convergence_curves(s)

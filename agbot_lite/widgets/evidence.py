@@ -88,6 +88,9 @@ def masses_from_sliders(a: float, b: float, c: float, frame: Frame = ABC) -> Mas
         All weights zero (or a negative one).
     """
     v = np.array([a, b, c], dtype=float)
+    if not np.all(np.isfinite(v)) or np.any(v < 0):
+        # (-0.5, 0.1, 0.1) used to be told "at least one slider must be above zero"
+        raise EvidenceError(f"slider weights must be finite and >= 0, got {v.tolist()}")
     if v.sum() <= 0:
         raise EvidenceError("at least one slider must be above zero")
     return MassFunction.bayesian(frame, v / v.sum())
@@ -301,9 +304,14 @@ def replace_sensor(sensors: Sequence, frame: Frame, index: int, m_a: float,
     Raises
     ------
     ValueError
-        When ``m_a + m_b > 1`` (m(C) would be negative) or a mass is negative.
+        When ``m_a + m_b > 1`` (m(C) would be negative), a mass is negative or not finite,
+        or ``index`` is not one of the sensors.
     """
-    if m_a < 0 or m_b < 0 or m_a + m_b > 1 + 1e-9:
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not (
+            0 <= index < len(sensors)):
+        # -1 replaced the last sensor while the errors spoke of "sensor 0"; 5 an IndexError
+        raise ValueError(f"index must be a sensor number in 0..{len(sensors) - 1}, got {index!r}")
+    if not (np.isfinite(m_a) and np.isfinite(m_b)) or m_a < 0 or m_b < 0 or m_a + m_b > 1 + 1e-9:
         raise ValueError(f"sensor {index + 1}: need m(A), m(B) >= 0 and m(A) + m(B) <= 1, "
                          f"got m(A) = {m_a:g}, m(B) = {m_b:g}")
     out = [s if isinstance(s, MassFunction) else MassFunction(frame, s) for s in sensors]
