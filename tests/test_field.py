@@ -151,6 +151,10 @@ def test_bad_parameters_raise():
         render_field("easy", params=FieldParams())
     with pytest.raises(ValueError, match="seed"):
         render_field("easy", seed=-1)
+    # height=10**6 used to allocate gigabytes (the machine's OOM killer stopped it)
+    for size in ({"height": 10**6}, {"width": 320.5}, {"height": True}):
+        with pytest.raises(ValueError, match="at most 4096 px|>= 16x16"):
+            FieldParams(**size)
 
 
 def test_drive_moves_forward_and_loses_frames():

@@ -133,3 +133,23 @@ def test_steer_truth_ignores_the_shake_but_follows_the_drift():
     ok = np.isfinite(d0) & np.isfinite(d1)
     assert abs(far.drift) > 1e-3
     assert np.all(np.sign(d1[ok] - d0[ok]) == -np.sign(far.drift))
+
+
+@pytest.mark.parametrize("field, value", [
+    ("speed", float("nan")),          # passed "speed <= 0" and drove NaN metres per frame
+    ("fps", float("inf")),
+    ("zone", (float("nan"), 1.7)),
+    ("seed", -1),
+    ("weed_gap", (0.0, 1.0)),
+    ("weed_radius", (0.12, 0.08)),
+    ("lost_prob", 1.5),
+    ("blur_share", -0.1),
+    ("blur_length", 0),
+    ("blur_bursts", 2.5),
+    ("vibration_deg", -1.0),
+    ("image_size", (320.0, 240)),
+    ("image_size", (100000, 240)),     # would allocate gigabytes before failing
+])
+def test_every_scenario_knob_is_checked(field, value):
+    with pytest.raises(ValueError, match=field):
+        ScenarioConfig(**{field: value})

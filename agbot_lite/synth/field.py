@@ -189,6 +189,11 @@ class FieldParams(CameraPose):
 
         need(self.width >= 16 and self.height >= 16, f"image must be >= 16x16, got "
              f"{self.width}x{self.height}")
+        # no cap let height=10**6 allocate gigabytes of float images before anything failed
+        need(all(isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+                 for v in (self.width, self.height)) and max(self.width, self.height) <= 4096,
+             f"width and height must be integers of at most 4096 px, got "
+             f"{self.width!r}x{self.height!r}")
         need(self.focal_px > 0, f"focal_px must be > 0, got {self.focal_px}")
         need(self.cam_height > 0, f"cam_height must be > 0 m, got {self.cam_height}")
         need(0 < self.pitch_deg < 90, f"pitch_deg must be in (0, 90), got {self.pitch_deg}")

@@ -189,6 +189,39 @@ class ScenarioConfig:
         if isinstance(self.n_frames, bool) or not isinstance(self.n_frames, (int, np.integer)) \
                 or self.n_frames < 1:
             raise ValueError(f"n_frames must be an integer >= 1, got {self.n_frames!r}")
+        # NaN passes every "<= 0" test below (speed=NaN simulated a drive of NaN positions)
+        for name in ("fps", "speed", "weed_gap", "weed_radius", "sections", "zone", "blur_share",
+                     "vibration_deg", "drift_m", "lost_prob", "shake_deg", "sway_m",
+                     "bump_prob", "bump_deg"):
+            value = getattr(self, name)
+            try:
+                finite = bool(np.all(np.isfinite(np.asarray(value, dtype=np.float64))))
+            except (TypeError, ValueError):
+                finite = False
+            if not finite:
+                raise ValueError(f"ScenarioConfig: {name} must be finite numbers, got {value!r}")
+        for name, low in (("seed", 0), ("blur_bursts", 0), ("blur_length", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"ScenarioConfig: {name} must be an integer >= {low}, "
+                                 f"got {value!r}")
+        for name in ("weed_gap", "weed_radius"):
+            lo, hi = getattr(self, name)
+            if not 0 < lo <= hi:
+                raise ValueError(f"ScenarioConfig: {name} must be (min, max) metres with "
+                                 f"0 < min <= max, got {getattr(self, name)}")
+        for name in ("blur_share", "lost_prob"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"ScenarioConfig: {name} must be a probability in [0, 1], "
+                                 f"got {getattr(self, name)}")
+        if self.vibration_deg < 0 or self.drift_m < 0:
+            raise ValueError(f"ScenarioConfig: vibration_deg and drift_m must be >= 0, got "
+                             f"{self.vibration_deg}, {self.drift_m}")
+        if len(self.image_size) != 2 or any(
+                isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 16 <= v <= 4096
+                for v in self.image_size):
+            raise ValueError(f"ScenarioConfig: image_size must be (width, height), integers "
+                             f"from 16 to 4096 px, got {self.image_size}")
         if self.fault not in FAULTS:
             raise ValueError(f"unknown fault {self.fault!r}; choose one of {list(FAULTS)}")
         if self.fps <= 0 or self.speed <= 0:
