@@ -120,6 +120,11 @@ def compare(section: str, item: str, computed, printed, tol: float = DEFAULT_TOL
         ``matched``, ``matched verified``, ``documented slip`` (a ``slip`` without a
         ``verified`` value) or ``MISMATCH``.
     """
+    if not isinstance(tol, (int, float, np.integer, np.floating)) or not np.isfinite(tol) \
+            or tol < 0:
+        # a NaN or negative tolerance (e.g. from thesis_values.json) reported MISMATCH
+        raise ValueError(f"{section} / {item}: tolerance must be a finite number >= 0, "
+                         f"got {tol!r}")
     if printed is not None and _close(computed, printed, tol):
         return Row(section, item, _fmt(printed), _fmt(computed), "matched", f"tol {tol:g}")
     if verified is not None and _close(computed, verified, tol):

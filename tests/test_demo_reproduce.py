@@ -55,6 +55,10 @@ def test_compare_statuses():
     assert compare("s", "x", 2.0, 1.0, 1e-3, verified=2.0, slip="why").status == "matched verified"
     assert compare("s", "x", 2.0, 1.0, 1e-3, slip="why").status == "documented slip"
     assert compare("s", "x", 3.0, 1.0, 1e-3, verified=2.0).status == "MISMATCH"
+    # a NaN or negative tolerance made every row a MISMATCH with reason "tol nan"
+    for tol in (float("nan"), -1.0, "1e-3"):
+        with pytest.raises(ValueError, match="s / x: tolerance must be a finite number"):
+            compare("s", "x", 1.0, 1.0, tol)
     assert compare("s", "x", {"A": 0.5}, {"A": 0.5, "B": 0.0}, 1e-6).status == "matched"
 
 

@@ -120,6 +120,9 @@ def test_image_folds_never_share_an_image():
     assert (seen == 1).all()  # every plant is held out exactly once
     with pytest.raises(ValueError, match="at least two images"):
         list(image_folds(np.zeros(5), 3))
+    for n_folds in (1, 0, 2.5):  # sklearn's message spoke of "n_splits", not the argument
+        with pytest.raises(ValueError, match="n_folds must be an integer >= 2"):
+            list(image_folds(groups, n_folds))
 
 
 def colour_embedding(self, images, desc="features", batch=32):

@@ -208,6 +208,11 @@ def test_bad_training_inputs(small_data):
         clf.predict(train.images)
     with pytest.raises(ValueError, match="kind"):
         WeedClassifier("svm")
+    for lr in (float("nan"), 0.0, -1e-3):  # lr=NaN was accepted and trained NaN weights
+        with pytest.raises(ValueError, match="lr must be"):
+            WeedClassifier("transfer", SPECIES, lr=lr)
+    with pytest.raises(ValueError, match="weight_decay"):
+        WeedClassifier("transfer", SPECIES, weight_decay=float("nan"))
 
 
 def test_augment_keeps_shape_and_changes_pixels():

@@ -148,3 +148,12 @@ def test_pixel_model_on_real_cwfid_beats_nothing_but_chance(shared):
     learned = mask_iou(model.predict(b.image), b.mask)
     plain = mask_iou(segment_vegetation(b.image, "rgb", index="exg").mask, b.mask)
     assert learned > plain - 0.02 and learned > 0.75
+
+
+@pytest.mark.parametrize("scales", [(0,), (-1.0,), (float("nan"),), (1, True)])
+def test_pixel_features_refuse_bad_scales(scales):
+    """A sigma of 0, a negative or NaN one reached cv2.GaussianBlur as an OpenCV assertion."""
+    image = np.zeros((8, 8, 3), np.uint8)
+    with pytest.raises(ValueError, match="scales must be Gaussian sigmas"):
+        pixel_features(image, scales=scales)
+    assert pixel_features(image, scales=(1.5,)).shape == (8, 8, 7)

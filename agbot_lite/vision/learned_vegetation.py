@@ -55,8 +55,18 @@ def pixel_features(
     -------
     numpy.ndarray
         ``(H, W, F)`` float32.
+
+    Raises
+    ------
+    ValueError
+        A scale that is not a finite sigma > 0.
     """
     check_color_image(image, order)
+    scales = tuple(scales)
+    if not all(isinstance(s, (int, float, np.integer, np.floating)) and not isinstance(s, bool)
+               and np.isfinite(s) and s > 0 for s in scales):
+        # 0, a negative or NaN sigma reached cv2.GaussianBlur as an OpenCV assertion
+        raise ValueError(f"scales must be Gaussian sigmas > 0 px, got {scales}")
     rgb = image if order == "rgb" else image[..., ::-1]
     u8 = to_uint8(excess_green(rgb, "rgb"))
     t, _ = otsu_threshold(u8)

@@ -106,10 +106,12 @@ def image_folds(groups: np.ndarray, n_folds: int):
     Raises
     ------
     ValueError
-        Plants from fewer than two images.
+        Plants from fewer than two images, or ``n_folds < 2``.
     """
     from sklearn.model_selection import GroupKFold
 
+    if isinstance(n_folds, bool) or not isinstance(n_folds, (int, np.integer)) or n_folds < 2:
+        raise ValueError(f"n_folds must be an integer >= 2, got {n_folds!r}")
     groups = np.asarray(groups)
     n_groups = len(np.unique(groups))
     if n_groups < 2:

@@ -224,6 +224,10 @@ class WeedClassifier:
             raise ValueError(f"need at least two distinct class names, got {class_names}")
         if epochs < 1 or batch_size < 1 or patience < 1 or n_augment < 0:
             raise ValueError("epochs, batch_size and patience must be >= 1 and n_augment >= 0")
+        if lr is not None and not (np.isfinite(lr) and lr > 0):
+            raise ValueError(f"lr must be a finite learning rate > 0 (or None), got {lr}")
+        if not (np.isfinite(weight_decay) and weight_decay >= 0):
+            raise ValueError(f"weight_decay must be a finite number >= 0, got {weight_decay}")
         if not 0 <= fine_tune_blocks <= 16:
             raise ValueError(f"fine_tune_blocks must be in 0..16, got {fine_tune_blocks}")
         self.kind = kind
