@@ -120,8 +120,16 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     -------
     numpy.ndarray
         ``(3, 3)``, ``src`` image pixels -> ``dst`` image pixels.
-    """
 
+    Raises
+    ------
+    ValueError
+        ``zone`` not two finite distances with ``0 < near < far``.
+    """
+    near, far = (float(v) for v in zone)
+    if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
+        # (2, 1) gave a homography of a flipped zone without complaint
+        raise ValueError(f"zone must be (near, far) metres with 0 < near < far, got {zone}")
     X = np.array([-0.6, 0.6, 0.6, -0.6])
     Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
     return homography_from_4_points(project_ground(src_pose, X, Y),

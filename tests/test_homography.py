@@ -136,6 +136,11 @@ def test_crop_roi():
         crop_roi(image, (250, 120, 370, 200))
     with pytest.raises(ValueError, match=r"not \(x, y, width, height\)"):
         crop_roi(image, (100, 120, 60, 80))  # width/height passed as corners
+    # (100.5, ...) was truncated to 100 silently, NaN failed in int() without naming roi
+    for bad in ((100.5, 120, 220, 200), (np.nan, 120, 220, 200), (100, 120, 220)):
+        with pytest.raises(ValueError, match="roi must be four whole pixel numbers"):
+            crop_roi(image, bad)
+    assert crop_roi(image, (100.0, 120, 220, 200)).shape == (80, 120, 3)
 
 
 def test_top_view_figure_reports_degenerate_points_instead_of_crashing():

@@ -43,6 +43,9 @@ def test_ground_homography_maps_ground_points_between_cameras():
     X, Y = np.array([0.3, -0.2, 0.1]), 3.0 + np.array([1.0, 1.3, 1.6])
     mapped = apply_homography(H, project_ground(left, X, Y))
     assert np.abs(mapped - project_ground(centre, X, Y)).max() < 0.5
+    for zone in ((1.7, 0.9), (0.0, 1.7), (np.nan, 1.7)):  # (far, near) was accepted
+        with pytest.raises(ValueError, match="0 < near < far"):
+            ground_homography(left, centre, zone)
 
 
 def _nominal_centre(y0: float = 0.0):

@@ -428,6 +428,11 @@ def crop_roi(image: np.ndarray, roi: tuple[int, int, int, int]) -> np.ndarray:
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
         raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
+    if len(roi) != 4 or not all(
+            isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+            and np.isfinite(v) and int(v) == v for v in roi):
+        # int() truncated (1.5, ...) silently and failed on NaN without naming roi
+        raise ValueError(f"roi must be four whole pixel numbers (x0, y0, x1, y1), got {roi!r}")
     x0, y0, x1, y1 = (int(v) for v in roi)
     H, W = image.shape[:2]
     if x1 <= x0 or y1 <= y0:
