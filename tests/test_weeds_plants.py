@@ -107,6 +107,14 @@ def test_plant_map_match_and_spray(synthetic):
     assert scores["false_alarm_blobs"] == n_weeds and scores["precision"] == 0.0
     with pytest.raises(ValueError, match="buffer"):
         spray_area(pmap, -1)
+    for buffer in (2.5, float("nan")):  # reached the slicing as a TypeError
+        with pytest.raises(ValueError, match="buffer must be an integer"):
+            spray_area(pmap, buffer)
+    # a misspelt class gave an empty spray map ("no weed here") and an unnamed tuple error
+    with pytest.raises(ValueError, match="weed class 'Weed' is not one of the map's classes"):
+        spray_area(pmap, 0, weed="Weed")
+    with pytest.raises(ValueError, match="weed class 'Weed' is not one of the map's classes"):
+        match_plants(pmap, rec.plants, weed="Weed")
 
 
 def test_plant_map_without_vegetation(synthetic):

@@ -646,6 +646,15 @@ def plant_map(
     return PlantMap(labels, boxes, areas, proba, classifier.class_names)
 
 
+def _weed_index(pmap: PlantMap, weed: str) -> int:
+    """Index of the class ``weed`` in ``pmap``; a clear error naming the classes otherwise."""
+    if weed not in pmap.class_names:
+        # spray_area(weed="Weed") used to return an empty spray map, i.e. "no weed here"
+        raise ValueError(f"weed class {weed!r} is not one of the map's classes "
+                         f"{list(pmap.class_names)}")
+    return pmap.class_names.index(weed)
+
+
 def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
     """Per-plant weed detection scores of a :class:`PlantMap` against annotated plants.
 
@@ -672,7 +681,7 @@ def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
     """
     import cv2
 
-    k_weed = pmap.class_names.index(weed)
+    k_weed = _weed_index(pmap, weed)
     called = pmap.predicted == k_weed
     used = np.zeros(len(pmap.areas), bool)
     tp = fp = fn = missed = 0
@@ -727,13 +736,14 @@ def spray_area(pmap: PlantMap, buffer: int = 10, weed: str = "weed") -> np.ndarr
     Raises
     ------
     ValueError
-        ``buffer < 0``.
+        ``buffer`` not an integer >= 0, or ``weed`` not a class of the map.
     """
-    if buffer < 0:
-        raise ValueError(f"buffer must be >= 0 pixels, got {buffer}")
+    if isinstance(buffer, bool) or not isinstance(buffer, (int, np.integer)) or buffer < 0:
+        raise ValueError(f"buffer must be an integer >= 0 pixels, got {buffer!r}")
+    k_weed = _weed_index(pmap, weed)
     h, w = pmap.labels.shape
     out = np.zeros((h, w), bool)
     for (x, y, bw, bh), k in zip(pmap.boxes, pmap.predicted, strict=True):
-        if pmap.class_names[k] == weed:
+        if k == k_weed:
             out[max(0, y - buffer) : y + bh + buffer, max(0, x - buffer) : x + bw + buffer] = True
     return out
