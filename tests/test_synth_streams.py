@@ -47,3 +47,14 @@ def test_bad_arguments():
         three_camera_stream("fog")
     with pytest.raises(ValueError, match="n_frames"):
         three_camera_stream("clean", 5)
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"n_frames": 12.5}, "n_frames must be an integer"),  # was a numpy TypeError
+    ({"n_frames": float("nan")}, "n_frames must be an integer"),
+    ({"flicker": float("nan")}, "flicker must be a probability"),  # never flickered, silently
+    ({"flicker": 1.5}, "flicker must be a probability"),
+])
+def test_stream_arguments_are_checked(kw, message):
+    with pytest.raises(ValueError, match=message):
+        three_camera_stream("faulty", **({"n_frames": 20} | kw))

@@ -202,3 +202,25 @@ def test_scene_windows_balanced_and_background_avoids_plants():
     green = (d.images[..., 1].astype(int) - d.images[..., 0] > 30).mean((1, 2))
     bg = d.labels == 3
     assert green[~bg].mean() > 3 * green[bg].mean()  # species windows are centred on leaves
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "not a sequence-probabilities CSV"),              # was an IndexError
+    ("hello\nworld\n", "not a sequence-probabilities CSV"),
+    ("frame,scenario,p_a,p_b,visible_a,visible_b\n0,x,0.1\n", ":2: 3 fields, expected 6"),
+    ("frame,scenario,p_a,p_b,visible_a,visible_b\n0,x,nan,0.9,1,0\n", ":2: values must be finite"),
+    ("frame,scenario,p_a,p_b,visible_a,visible_b\nzero,x,0.1,0.9,1,0\n", ":2: invalid literal"),
+])
+def test_sequence_probabilities_csv_is_checked(tmp_path, text, message):
+    """A short row came back as a (T, 1) probability array for two classes, silently."""
+    from agbot_lite.weeds.video import read_sequence_probabilities
+
+    path = tmp_path / "probs.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as error:
+        read_sequence_probabilities(path)
+    assert str(path) in str(error.value)
+    path.write_text("frame,scenario,p_a,p_b,visible_a,visible_b\n0,x,0.1,0.9,1,0\n"
+                    "1,x,0.3,0.7,0,1\n")
+    good = read_sequence_probabilities(path)
+    assert good["probs"].tolist() == [[0.1, 0.9], [0.3, 0.7]] and good["class_names"] == ("a", "b")

@@ -116,13 +116,15 @@ def three_camera_stream(
     Raises
     ------
     ValueError
-        Unknown ``case``, too few frames, ``change_at`` outside (0, 1), or a negative
-        ``confidence`` or ``noise``.
+        Unknown ``case``, too few frames, ``change_at`` outside (0, 1), a negative
+        ``confidence`` or ``noise``, or ``flicker`` outside [0, 1].
     """
     if case not in STREAM_CASES:
         raise ValueError(f"unknown stream case {case!r}; choose one of {list(STREAM_CASES)}")
-    if n_frames < 10:
-        raise ValueError(f"n_frames must be at least 10, got {n_frames}")
+    if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 10:
+        raise ValueError(f"n_frames must be an integer >= 10, got {n_frames!r}")
+    if not (np.isfinite(flicker) and 0.0 <= flicker <= 1.0):  # NaN flickered never, silently
+        raise ValueError(f"flicker must be a probability in [0, 1], got {flicker}")
     if not 0.0 < change_at < 1.0:
         raise ValueError(f"change_at must lie in (0, 1), got {change_at}")
     rng = np.random.default_rng(seed)

@@ -132,16 +132,40 @@ def read_sequence_probabilities(path: Path) -> dict:
     dict
         ``frame`` ``(T,)`` int, ``scenario`` ``(T,)`` str, ``probs`` and ``visible``
         ``(T, n_classes)`` float, ``class_names`` tuple of str.
+
+    Raises
+    ------
+    ValueError
+        A file that is not such a CSV, naming the file (and the line).
     """
-    lines = Path(path).read_text().strip().splitlines()
-    header = lines[0].split(",")
-    rows = [line.split(",") for line in lines[1:]]
+    path = Path(path)
+    lines = path.read_text().strip().splitlines()
+    header = lines[0].split(",") if lines else []
     names = [h[2:] for h in header if h.startswith("p_")]
     n = len(names)
+    expected = ["frame", "scenario"] + [f"p_{c}" for c in names] + [f"visible_{c}" for c in names]
+    if not n or header != expected:
+        raise ValueError(f"{path}: not a sequence-probabilities CSV (header must be "
+                         f"frame,scenario,p_<class>...,visible_<class>...), got {header}")
+    frames, scenario, probs, visible = [], [], [], []
+    for number, line in enumerate(lines[1:], start=2):
+        row = line.split(",")
+        try:  # a short row used to come back as a (T, 1) array for two classes
+            if len(row) != len(expected):
+                raise ValueError(f"{len(row)} fields, expected {len(expected)}")
+            values = [float(v) for v in row[2:]]
+            if not np.all(np.isfinite(values)):
+                raise ValueError("values must be finite")
+            frames.append(int(row[0]))
+        except ValueError as error:
+            raise ValueError(f"{path}:{number}: {error}") from None
+        scenario.append(row[1])
+        probs.append(values[:n])
+        visible.append(values[n:])
     return {
-        "frame": np.array([int(r[0]) for r in rows]),
-        "scenario": np.array([r[1] for r in rows]),
-        "probs": np.array([[float(v) for v in r[2 : 2 + n]] for r in rows]),
-        "visible": np.array([[float(v) for v in r[2 + n : 2 + 2 * n]] for r in rows]),
+        "frame": np.array(frames, dtype=np.int64),
+        "scenario": np.array(scenario),
+        "probs": np.array(probs, dtype=np.float64).reshape(-1, n),
+        "visible": np.array(visible, dtype=np.float64).reshape(-1, n),
         "class_names": tuple(names),
     }
