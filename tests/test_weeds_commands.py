@@ -101,6 +101,23 @@ def test_train_cnn_on_class_folders_with_a_corrupt_image(tmp_path, capsys):
     result = json.loads(out.read_text())
     assert result["classes"] == ["broadleaf", "grass"] and result["n"] == 12
     assert "vegetation_iou" not in result  # not a CWFID folder
+    # classify --model promises weeds-train models too; it refused them ("not a
+    # WeedClassifier file (format 1)")
+    code, printed, err = run(capsys, "classify", str(data / "grass" / "0.png"), "--model",
+                             str(model))
+    assert code == 0, err
+    lines = printed.splitlines()
+    assert len(lines) == 2 and {line.split()[-1] for line in lines} == {"broadleaf", "grass"}
+    total = sum(float(line.split()[0].rstrip("%")) for line in lines)
+    assert total == pytest.approx(100.0, abs=0.02)
+
+
+def test_classify_refuses_a_context_model_with_one_clear_error(cwfid_model, capsys):
+    data, model = cwfid_model
+    image = next((data / "images").iterdir())
+    code, _, err = run(capsys, "classify", str(image), "--model", str(model))
+    assert code == 2 and len(error_lines(err)) == 1 and "Traceback" not in err
+    assert f"model {model} has a plant-context stage" in err and "weeds-eval" in err
 
 
 def test_empty_folder(tmp_path, capsys):
