@@ -68,3 +68,13 @@ def test_scenarios_on_the_rig_images(shared):
     system = calibrate_iou_terms(bb_fusion_system(), measured)
     results = evaluate_cases(case_boxes(*boxes["tooclose"], wrong=boxes["med"]), H, system)
     _check_order(results)
+
+
+def test_rig_boxes_refuses_an_unknown_placement():
+    """rig_boxes("middle") returned {} (no distance found), as if the rig had no images."""
+    from agbot_lite.datasets.two_camera import available_distances
+    from agbot_lite.fuzzy.rig import rig_boxes
+
+    for call in (lambda: rig_boxes("middle"), lambda: available_distances("Center")):
+        with pytest.raises(ValueError, match="placement must be 'center' or 'corner'"):
+            call()

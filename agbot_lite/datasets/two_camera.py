@@ -119,7 +119,14 @@ def available_distances(placement: str) -> list[str]:
     -------
     list of str
         Names from :data:`DISTANCES`.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``placement`` (it gave an empty list, and ``rig_boxes`` an empty dict).
     """
+    if placement not in ("center", "corner"):
+        raise ValueError(f"placement must be 'center' or 'corner', got {placement!r}")
     root = two_camera_dir() / placement
     return [
         d
