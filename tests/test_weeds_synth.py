@@ -180,6 +180,23 @@ def test_loader_skips_corrupt_and_rejects_empty(tmp_path):
         load_image_folder(tmp_path / "nope")
 
 
+def test_loader_checks_size_and_class_names_and_skips_image_named_folders(tmp_path):
+    """size=0 reached cv2.resize as an OpenCV assertion; a folder named "x.png" inside a
+    class folder was opened as an image (IsADirectoryError); ("a", "a") loaded one folder
+    under two labels."""
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        cv2.imwrite(str(tmp_path / name / "ok.png"), np.full((20, 30, 3), 100, np.uint8))
+    (tmp_path / "a" / "x.png").mkdir()
+    for size in (0, -1, 2.5):
+        with pytest.raises(ValueError, match="size must be an integer >= 1"):
+            load_image_folder(tmp_path, size=size)
+    with pytest.raises(ValueError, match=r"class_names repeat \['a'\]"):
+        load_image_folder(tmp_path, class_names=("a", "a"))
+    data = load_image_folder(tmp_path, size=8)
+    assert data.images.shape == (2, 8, 8, 3) and not data.skipped
+
+
 def test_synth_module_does_not_import_torch():
     # light modules must stay light (torch only inside agbot_lite.weeds modules)
     import subprocess

@@ -92,21 +92,31 @@ def load_image_folder(
     FileNotFoundError
         ``root`` does not exist.
     ValueError
-        No class folder, a missing class folder, or a class folder without a readable image.
+        ``size`` not an integer >= 1 (or None), no class folder, a missing or repeated class
+        folder, or a class folder without a readable image.
     """
     root = Path(root)
+    if size is not None and (isinstance(size, bool) or not isinstance(size, (int, np.integer))
+                             or size < 1):
+        # 0 or -1 reached cv2.resize as an OpenCV assertion
+        raise ValueError(f"size must be an integer >= 1 px or None, got {size!r}")
     if not root.is_dir():
         raise FileNotFoundError(f"image folder {root} does not exist")
     found = sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
     names = tuple(class_names) if class_names is not None else tuple(found)
     if not names:
         raise ValueError(f"{root} has no class sub-folders (expected {root}/<class>/<image>)")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:  # the same folder under two labels
+        raise ValueError(f"class_names repeat {repeated}")
     missing = [n for n in names if n not in found]
     if missing:
         raise ValueError(f"{root} lacks the class folder(s) {missing}; found {found}")
     images, labels, paths, skipped = [], [], [], []
     for k, name in enumerate(names):
-        files = sorted(p for p in (root / name).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        # a sub-folder named like an image ("x.png/") is not an image: skip it, not crash
+        files = sorted(p for p in (root / name).iterdir()
+                       if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
         n_ok = 0
         for path in files:
             image = read_rgb(path)
