@@ -237,3 +237,16 @@ def test_crop_mask_is_the_crop_part_of_the_plant_mask():
     assert crop.shape == plants.shape == frame.image.shape[:2] and crop.dtype == bool
     assert crop.any() and (plants & ~crop).any()  # crop and weeds both present
     assert not (crop & ~plants).any()              # every crop pixel is a plant pixel
+
+
+def test_iter_crbd_skips_a_folder_named_like_an_image(tmp_path):
+    """A folder "x.png/" in images/ was yielded as an image (and failed when read)."""
+    from agbot_lite.datasets.crbd import iter_crbd
+
+    frame = render_field("easy", seed=0)
+    (tmp_path / "images" / "x.png").mkdir(parents=True)
+    (tmp_path / "gt").mkdir()
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "images" / "a.png"), frame.image[..., ::-1])
+    assert [item.name for item in iter_crbd(tmp_path)] == ["a"]

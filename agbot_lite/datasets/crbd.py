@@ -334,7 +334,9 @@ def iter_crbd(
             tmgem = root / "tmgem"
     if not images.is_dir():
         raise FileNotFoundError(f"image folder {images} does not exist")
-    paths = sorted(p for p in images.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    # a folder named like an image ("x.jpg/") is not an image
+    paths = sorted(p for p in images.iterdir()
+                   if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
     if not paths:
         raise FileNotFoundError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in {images}")
     for path in paths:
