@@ -75,7 +75,8 @@ def show_images(
     Raises
     ------
     ValueError
-        No image, or a title count that differs from the image count.
+        No image, a title count that differs from the image count, ``ncols < 1`` or
+        ``size <= 0``.
     """
     import matplotlib.pyplot as plt
 
@@ -83,6 +84,11 @@ def show_images(
         raise ValueError("show_images needs at least one image")
     if titles is not None and len(titles) != len(images):
         raise ValueError(f"got {len(images)} images but {len(titles)} titles")
+    if ncols is not None and (isinstance(ncols, bool) or not isinstance(ncols, (int, np.integer))
+                              or ncols < 1):
+        raise ValueError(f"ncols must be an integer >= 1 or None, got {ncols!r}")
+    if not (np.isfinite(size) and size > 0):
+        raise ValueError(f"size must be a panel height > 0 inches, got {size}")
     ncols = ncols or len(images)
     nrows = int(np.ceil(len(images) / ncols))
     aspect = images[0].shape[1] / images[0].shape[0]

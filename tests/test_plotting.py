@@ -1,0 +1,28 @@
+"""agbot_lite.plotting: the shared image grid."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from agbot_lite.plotting import show_images  # noqa: E402
+
+
+def test_show_images_lays_out_rows_and_refuses_bad_layouts():
+    """ncols=0 was read as "one row" and a negative ncols or size failed inside matplotlib
+    with a figure-size message naming neither argument."""
+    import matplotlib.pyplot as plt
+
+    fig = show_images([np.zeros((4, 6))] * 5, ncols=2)
+    assert len(fig.axes) == 6 and fig.get_size_inches() == pytest.approx((2 * 2.4 * 1.5, 3 * 2.4))
+    plt.close(fig)
+    for kw, message in (({"ncols": 0}, "ncols"), ({"ncols": -1}, "ncols"),
+                        ({"size": -2.0}, "size"), ({"size": float("nan")}, "size")):
+        with pytest.raises(ValueError, match=message):
+            show_images([np.zeros((4, 4))] * 3, **kw)
+    with pytest.raises(ValueError, match="2 titles"):
+        show_images([np.zeros((4, 4))] * 3, titles=["a", "b"])
