@@ -57,7 +57,17 @@ def diagnose(answer: Any, expected: Any, *, rtol: float = 1e-2, atol: float = 1e
     -------
     message : str or None
         ``None`` when the answer is right, otherwise one sentence.
+
+    Raises
+    ------
+    ValueError
+        ``rtol`` or ``atol`` not a finite number >= 0 (an authoring error: NaN accepted
+        every answer, a negative one refused the right answer as "too large").
     """
+    for label, tol in (("rtol", rtol), ("atol", atol)):
+        if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(tol) or tol < 0:
+            raise ValueError(f"{label} must be a finite tolerance >= 0, got {tol!r}")
     if answer is None or answer is Ellipsis:
         return "not answered yet: replace the placeholder (None) with your answer."
     if (

@@ -55,6 +55,16 @@ def test_check_accepts_right_answers_within_tolerance(capsys):
     assert "ex 1: correct." in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("tolerance", [{"rtol": np.nan}, {"atol": np.nan}, {"rtol": -1.0}])
+def test_check_refuses_a_nan_or_negative_tolerance(tolerance):
+    """rtol=NaN accepted 5.0 for 1.0 ("correct."); rtol=-1 refused 1.05 for 1.0 with a
+    "tolerance -100%" message."""
+    with pytest.raises(ValueError, match="must be a finite tolerance >= 0"):
+        check(5.0, 1.0, **tolerance)
+    with pytest.raises(ValueError, match="must be a finite tolerance >= 0"):
+        diagnose(5.0, 1.0, **tolerance)
+
+
 def test_check_hint_only_after_a_wrong_answer(capsys):
     assert not check(0.5, 0.25, name="ex", hint="divide by the sum")
     assert "Hint: divide by the sum" in capsys.readouterr().out

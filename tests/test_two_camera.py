@@ -204,3 +204,14 @@ def test_warp_to_right_refuses_a_nan_homography_and_board_image_an_empty_pattern
             board_image(**kw)
     found = cv2.findChessboardCorners(board_image((4, 3), square=20), (4, 3))[0]
     assert found
+
+
+def test_synthetic_pair_and_toy_plants_refuse_nan_noise():
+    """noise=NaN was cast to grey levels (an arbitrary image) in both generators."""
+    from agbot_lite.synth.toy import render_toy_plants
+
+    for bad in (float("nan"), -1.0):
+        with pytest.raises(ValueError, match="noise"):
+            synthetic_two_camera_pair(seed=0, noise=bad)
+        with pytest.raises(ValueError, match="soil_noise"):
+            render_toy_plants(soil_noise=bad)

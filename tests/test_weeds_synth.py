@@ -241,3 +241,12 @@ def test_sequence_probabilities_csv_is_checked(tmp_path, text, message):
                     "1,x,0.3,0.7,0,1\n")
     good = read_sequence_probabilities(path)
     assert good["probs"].tolist() == [[0.1, 0.9], [0.3, 0.7]] and good["class_names"] == ("a", "b")
+
+
+def test_scene_refuses_a_nan_plant_size():
+    """plant_size=NaN drew a scene without any plant, silently."""
+    from agbot_lite.synth.weeds import render_scene
+
+    for bad in (float("nan"), 0.0, -5.0):
+        with pytest.raises(ValueError, match="plant_size"):
+            render_scene(plant_size=bad)

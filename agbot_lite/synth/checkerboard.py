@@ -204,6 +204,8 @@ def synthetic_two_camera_pair(
     """
     if len(size) != 2 or size[0] < 160 or size[1] < 120:
         raise ValueError(f"size must be (width, height) of at least 160x120 pixels, got {size}")
+    if not (np.isfinite(noise) and noise >= 0):  # NaN noise was cast to grey levels
+        raise ValueError(f"noise must be a finite grey-level std >= 0, got {noise}")
     rng = np.random.default_rng(seed)
     board = board_image(pattern)
     width, height = size

@@ -53,12 +53,14 @@ def render_toy_plants(
     Raises
     ------
     ValueError
-        An image smaller than 8x8 or ``n_plants < 0``.
+        An image smaller than 8x8, ``n_plants < 0`` or ``soil_noise`` not finite and >= 0.
     """
     if height < 8 or width < 8:
         raise ValueError(f"image must be at least 8x8 pixels, got {height}x{width}")
     if n_plants < 0:
         raise ValueError(f"n_plants must be >= 0, got {n_plants}")
+    if not (np.isfinite(soil_noise) and soil_noise >= 0):  # NaN noise was cast to grey levels
+        raise ValueError(f"soil_noise must be a finite grey-level std >= 0, got {soil_noise}")
     rng = np.random.default_rng(seed)
     # Soil: brown with independent per-channel grain and a slow brightness change (shade).
     grain = rng.normal(0.0, soil_noise, (height, width, 3)).astype(np.float32)

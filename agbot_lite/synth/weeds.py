@@ -829,7 +829,14 @@ def render_scene(
     -------
     Scene
         Image, boxes and labels (a plant with no visible pixel gets no box).
+
+    Raises
+    ------
+    ValueError
+        ``plant_size`` not a finite length > 0 px (NaN drew no plant, silently).
     """
+    if not (np.isfinite(plant_size) and plant_size > 0):
+        raise ValueError(f"plant_size must be a finite leaf length > 0 px, got {plant_size}")
     rng = np.random.default_rng(seed)
     canvas = render_soil(height, width, rng)
     if positions is None:
