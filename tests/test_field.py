@@ -250,3 +250,12 @@ def test_iter_crbd_skips_a_folder_named_like_an_image(tmp_path):
 
     cv2.imwrite(str(tmp_path / "images" / "a.png"), frame.image[..., ::-1])
     assert [item.name for item in iter_crbd(tmp_path)] == ["a"]
+
+
+@pytest.mark.parametrize("kw", [{"seed": 2.5}, {"seed": -1}, {"n_frames": 2.5},
+                                {"fps": float("inf")}, {"drift_m": float("inf")},
+                                {"speed": float("nan")}])
+def test_drive_checks_seed_frames_and_finite_motion(kw):
+    """seed=2.5 was truncated to 2, fps=inf drove nowhere, drift_m=inf overflowed."""
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        render_drive("easy", **({"n_frames": 2} | kw))

@@ -215,3 +215,18 @@ def test_synthetic_pair_and_toy_plants_refuse_nan_noise():
             synthetic_two_camera_pair(seed=0, noise=bad)
         with pytest.raises(ValueError, match="soil_noise"):
             render_toy_plants(soil_noise=bad)
+
+
+def test_board_and_pair_generators_check_their_integers():
+    """inner_corners(square=0) returned corners of a board board_image refuses; a float
+    square failed in range(); supersample=0 was an IndexError deep in the renderer."""
+    from agbot_lite.synth.checkerboard import board_image, inner_corners
+
+    for kw in ({"square": 0}, {"square": 2.5}, {"margin": -1}, {"pattern": (7.5, 7)}):
+        for make in (board_image, inner_corners):
+            with pytest.raises(ValueError, match="integer"):
+                make(**kw)
+    assert inner_corners((3, 2), square=10, margin=5).tolist()[:2] == [[14.5, 14.5], [24.5, 14.5]]
+    for supersample in (0, 2.5):
+        with pytest.raises(ValueError, match="supersample"):
+            synthetic_two_camera_pair(seed=0, supersample=supersample)

@@ -250,3 +250,20 @@ def test_scene_refuses_a_nan_plant_size():
     for bad in (float("nan"), 0.0, -5.0):
         with pytest.raises(ValueError, match="plant_size"):
             render_scene(plant_size=bad)
+
+
+@pytest.mark.parametrize("kw", [{"height": 0}, {"width": 2.5}, {"occluders": -1}])
+def test_scene_checks_its_size_and_occluders(kw):
+    """A 0 or 2.5 px scene failed inside cv2.resize; occluders=-1 drew none, silently."""
+    from agbot_lite.synth.weeds import render_scene
+
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        render_scene(**kw)
+
+
+@pytest.mark.parametrize("kw", [{"size": 0}, {"size": 2.5}, {"frames_per_scenario": 0}])
+def test_sequence_checks_its_size(kw):
+    from agbot_lite.synth.weeds import render_sequence
+
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        render_sequence(**kw)

@@ -53,6 +53,21 @@ class SyntheticPair:
     right_corners: np.ndarray
 
 
+def _check_board(pattern, square, margin) -> tuple[int, int]:
+    """``pattern`` as (cols, rows) after checking the board's integers."""
+    def whole(value) -> bool:
+        return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+    cols, rows = pattern
+    if not (whole(cols) and whole(rows)) or cols < 2 or rows < 2:
+        # (0, 0) drew a single dark square, square=0 a blank image
+        raise ValueError(f"pattern needs at least 2x2 integer inner corners, got {tuple(pattern)}")
+    if not (whole(square) and whole(margin)) or square < 1 or margin < 0:
+        raise ValueError(f"need integers square >= 1 and margin >= 0 px, got square={square!r}, "
+                         f"margin={margin!r}")
+    return int(cols), int(rows)
+
+
 def board_image(
     pattern: tuple[int, int] = (7, 7), square: int = 40, margin: int = 40
 ) -> np.ndarray:
@@ -78,12 +93,7 @@ def board_image(
         Fewer than 2x2 inner corners (no corner OpenCV could find), ``square < 1`` or
         ``margin < 0``.
     """
-    cols, rows = pattern
-    if cols < 2 or rows < 2:  # (0, 0) drew a single dark square; square=0 a blank image
-        raise ValueError(f"pattern needs at least 2x2 inner corners, got {tuple(pattern)}")
-    if square < 1 or margin < 0:
-        raise ValueError(f"need square >= 1 and margin >= 0 px, got square={square}, "
-                         f"margin={margin}")
+    cols, rows = _check_board(pattern, square, margin)
     h = (rows + 1) * square + 2 * margin
     w = (cols + 1) * square + 2 * margin
     board = np.full((h, w), 245, np.uint8)
@@ -116,8 +126,13 @@ def inner_corners(
     -------
     numpy.ndarray
         ``(cols * rows, 2)`` float64 ``(x, y)``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`board_image`.
     """
-    cols, rows = pattern
+    cols, rows = _check_board(pattern, square, margin)
     xs = margin + square * np.arange(1, cols + 1) - 0.5
     ys = margin + square * np.arange(1, rows + 1) - 0.5
     gx, gy = np.meshgrid(xs, ys)
@@ -204,6 +219,9 @@ def synthetic_two_camera_pair(
     """
     if len(size) != 2 or size[0] < 160 or size[1] < 120:
         raise ValueError(f"size must be (width, height) of at least 160x120 pixels, got {size}")
+    if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) \
+            or supersample < 1:  # 0 failed with an IndexError deep in the renderer
+        raise ValueError(f"supersample must be an integer >= 1, got {supersample!r}")
     if not (np.isfinite(noise) and noise >= 0):  # NaN noise was cast to grey levels
         raise ValueError(f"noise must be a finite grey-level std >= 0, got {noise}")
     rng = np.random.default_rng(seed)

@@ -836,8 +836,15 @@ def render_drive(
     ValueError
         A count, rate or amplitude out of range (or as :func:`render_field`).
     """
-    if n_frames < 1:
-        raise ValueError(f"n_frames must be >= 1, got {n_frames}")
+    if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
+        raise ValueError(f"n_frames must be an integer >= 1, got {n_frames!r}")
+    seed = _check_seed(seed)  # 2.5 was truncated to 2 silently, -1 failed inside NumPy
+    motion = dict(fps=fps, speed=speed, vibration_deg=vibration_deg, bounce_m=bounce_m,
+                  wander_deg=wander_deg, drift_m=drift_m, lost_prob=lost_prob)
+    bad = [name for name, value in motion.items() if not np.isfinite(value)]
+    if bad:  # fps=inf drove zero metres per frame; drift_m=inf overflowed
+        raise ValueError(f"{', '.join(bad)} must be finite, got "
+                         f"{', '.join(f'{n}={motion[n]}' for n in bad)}")
     if fps <= 0 or speed < 0:
         raise ValueError(f"fps must be > 0 and speed >= 0, got fps={fps}, speed={speed}")
     if not 0 <= lost_prob < 1:

@@ -793,6 +793,12 @@ class Scene:
     labels: tuple[str, ...]  #: species of each box
 
 
+def _check_whole(name: str, value, low: int) -> None:
+    """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer >= ``low``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+
+
 def render_scene(
     species: tuple[str, ...] | list[str] = ("ragweed", "pigweed", "cocklebur"),
     height: int = 240,
@@ -833,10 +839,14 @@ def render_scene(
     Raises
     ------
     ValueError
-        ``plant_size`` not a finite length > 0 px (NaN drew no plant, silently).
+        ``plant_size`` not a finite length > 0 px (NaN drew no plant, silently), an image
+        smaller than 32x32 or a negative number of occluders.
     """
     if not (np.isfinite(plant_size) and plant_size > 0):
         raise ValueError(f"plant_size must be a finite leaf length > 0 px, got {plant_size}")
+    _check_whole("height", height, 32)  # 0 or 2.5 reached cv2.resize as OpenCV errors
+    _check_whole("width", width, 32)
+    _check_whole("occluders", occluders, 0)  # -1 drew none, silently
     rng = np.random.default_rng(seed)
     canvas = render_soil(height, width, rng)
     if positions is None:
@@ -923,7 +933,14 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
     -------
     Sequence
         ``4 * frames_per_scenario`` frames.
+
+    Raises
+    ------
+    ValueError
+        ``frames_per_scenario < 1`` or ``size < 32`` (a size of 0 was an OpenCV assertion).
     """
+    _check_whole("frames_per_scenario", frames_per_scenario, 1)
+    _check_whole("size", size, 32)
     rng = np.random.default_rng(seed)
     T = frames_per_scenario
     frames, visible, scen = [], [], []

@@ -206,10 +206,14 @@ def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_level
     Raises
     ------
     ValueError
-        ``scale <= 1``.
+        ``scale <= 1`` (or not finite), ``min_size`` or ``max_levels`` below 1.
     """
     if not np.isfinite(scale) or scale <= 1:
         raise ValueError(f"pyramid scale must be a finite number > 1, got {scale}")
+    for name, value in (("min_size", min_size), ("max_levels", max_levels)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            # max_levels=0 returned no level at all, silently
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
     levels, factor = [], 1.0
     current = image
     while min(current.shape[:2]) >= min_size and len(levels) < max_levels:
