@@ -37,3 +37,16 @@ def test_camera_rotation_refuses_nan_angles():
     R = camera_rotation(30.0, 10.0, -5.0)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     assert np.linalg.det(R) == pytest.approx(1.0)
+
+
+def test_camera_pose_checks_its_fields():
+    """CameraPose(focal_px=NaN) or cam_height=-1 was accepted and every projection through
+    it was garbage."""
+    import pytest
+
+    for kw in ({"focal_px": np.nan}, {"focal_px": -1.0}, {"cam_height": 0.0},
+               {"pitch_deg": 95.0}, {"pitch_deg": np.nan}, {"x0": np.inf}, {"width": 2.5},
+               {"height": 0}):
+        with pytest.raises(ValueError, match=next(iter(kw))):
+            CameraPose(**kw)
+    assert CameraPose.of(FieldParams()).focal_px == FieldParams().focal_px

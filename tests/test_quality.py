@@ -160,3 +160,11 @@ def test_skew_and_kurtosis_ignore_exposure_but_the_mean_range_does_not():
     assert assess_quality(frame.image, with_mean).good
     decision = assess_quality(darker, with_mean)
     assert not decision.good and set(decision.failed) == {"R mean", "G mean", "B mean"}
+
+
+@pytest.mark.parametrize("kw", [{"kurtosis": (np.nan, 2.07, 1.98)}, {"skewness": (0.37, 0.62)},
+                                {"mean_range": (200, 50)}, {"mean_range": (np.nan, 200)}])
+def test_thresholds_are_checked(kw):
+    """A NaN limit failed every "value <= limit" test, so every image was judged bad."""
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        QualityThresholds(**kw)

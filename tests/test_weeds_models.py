@@ -208,6 +208,11 @@ def test_bad_training_inputs(small_data):
         clf.predict(train.images)
     with pytest.raises(ValueError, match="kind"):
         WeedClassifier("svm")
+    from agbot_lite.weeds.train import Augment
+
+    for kw in ({"rotation": float("nan")}, {"shift": -0.1}, {"zoom": 1.0}):  # NaN warp matrices
+        with pytest.raises(ValueError, match=next(iter(kw))):
+            Augment(**kw)
     for lr in (float("nan"), 0.0, -1e-3):  # lr=NaN was accepted and trained NaN weights
         with pytest.raises(ValueError, match="lr must be"):
             WeedClassifier("transfer", SPECIES, lr=lr)

@@ -267,3 +267,14 @@ def test_sequence_checks_its_size(kw):
 
     with pytest.raises(ValueError, match=next(iter(kw))):
         render_sequence(**kw)
+
+
+@pytest.mark.parametrize("kw", [{"stage": (float("nan"), 1.0)}, {"scale": (1.2, 0.8)},
+                                {"scale": (-1.0, 1.0)}, {"noise": float("nan")},
+                                {"shadow": 1.5}, {"offset": -0.1}])
+def test_render_params_are_checked(kw):
+    """NaN ranges were sampled as NaN shapes/colours; a probability of 1.5 meant 'always'."""
+    from agbot_lite.synth.weeds import RenderParams
+
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        RenderParams(**kw)

@@ -94,6 +94,25 @@ class RenderParams:
     partial: float = 0.5  #: background only: P(a plant mostly off-view)
     noise: float = 4.0  #: sensor noise sigma (grey levels)
 
+    def __post_init__(self) -> None:
+        # NaN ranges and probabilities were sampled as NaN (shapes, colours or never/always)
+        for name in ("stage", "scale", "leaf_green", "gain"):
+            lo, hi = getattr(self, name)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+                raise ValueError(f"RenderParams: {name} must be a finite (low, high) range, got "
+                                 f"{getattr(self, name)}")
+        if self.scale[0] <= 0 or self.gain[0] <= 0:
+            raise ValueError(f"RenderParams: scale and gain must be > 0, got {self.scale}, "
+                             f"{self.gain}")
+        for name in ("offset", "gradient", "noise"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"RenderParams: {name} must be a finite number >= 0, got "
+                                 f"{getattr(self, name)}")
+        for name in ("shadow", "occlusion", "corn", "partial"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"RenderParams: {name} must be a probability in [0, 1], got "
+                                 f"{getattr(self, name)}")
+
 
 DEFAULT_PARAMS = RenderParams()
 

@@ -51,6 +51,12 @@ class CameraPose:
         Heading (+ right) and roll, degrees.
     x0, y0 : float, default=0.0
         The camera's position on the ground (across, along the rows), m.
+
+    Raises
+    ------
+    ValueError
+        A non-finite field, an image size that is not a positive integer, ``focal_px`` or
+        ``cam_height`` not > 0, or ``pitch_deg`` outside (0, 90).
     """
 
     width: int = 320
@@ -62,6 +68,21 @@ class CameraPose:
     roll_deg: float = 0.0
     x0: float = 0.0
     y0: float = 0.0
+
+    def __post_init__(self) -> None:
+        # a NaN or negative focal length, height or pitch projected every pixel to garbage
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"CameraPose: {name} must be an integer >= 1 px, got {value!r}")
+        for name in ("focal_px", "cam_height", "pitch_deg", "yaw_deg", "roll_deg", "x0", "y0"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"CameraPose: {name} must be finite, got {getattr(self, name)}")
+        if self.focal_px <= 0 or self.cam_height <= 0:
+            raise ValueError(f"CameraPose: focal_px and cam_height must be > 0, got "
+                             f"{self.focal_px}, {self.cam_height}")
+        if not 0 < self.pitch_deg < 90:
+            raise ValueError(f"CameraPose: pitch_deg must be in (0, 90), got {self.pitch_deg}")
 
     @classmethod
     def of(cls, pose: Pose) -> CameraPose:

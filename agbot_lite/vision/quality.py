@@ -160,6 +160,19 @@ class QualityThresholds:
     skewness: tuple[float, float, float] = (0.37, 0.62, 0.34)
     mean_range: tuple[float, float] | None = None
 
+    def __post_init__(self) -> None:
+        # a NaN limit fails every "value <= limit" test: every image was judged bad
+        for name in ("kurtosis", "skewness"):
+            limits = np.asarray(getattr(self, name), dtype=np.float64)
+            if limits.shape != (3,) or not np.all(np.isfinite(limits)):
+                raise ValueError(f"QualityThresholds: {name} must be three finite limits (R, G, "
+                                 f"B), got {getattr(self, name)}")
+        if self.mean_range is not None:
+            lo, hi = (float(v) for v in self.mean_range)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ValueError(f"QualityThresholds: mean_range must be finite (low, high) with "
+                                 f"low < high, got {self.mean_range}")
+
 
 @dataclass(frozen=True)
 class QualityDecision:

@@ -69,6 +69,15 @@ class Augment:
     zoom: float = 0.15  #: zoom range: scale in [1 - zoom, 1 + zoom]
     flip: bool = True  #: random horizontal flip (and vertical: a top view has no up)
 
+    def __post_init__(self) -> None:
+        # NaN ranges reached cv2.getRotationMatrix2D/warpAffine as NaN matrices
+        for name in ("rotation", "shift", "zoom"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"Augment: {name} must be a finite number >= 0, got {value}")
+        if self.zoom >= 1:
+            raise ValueError(f"Augment: zoom must be below 1 (scale 1 - zoom > 0), got {self.zoom}")
+
     def __call__(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """One augmented copy of an (H, W, 3) uint8 image (same shape)."""
         h, w = image.shape[:2]
