@@ -234,6 +234,11 @@ class SceneCNNClassifier:
                  epochs: int = 40,
                  fault_rate: float = 0.9, cache: str | Path | None = "default",
                  progress: bool = False):
+        # -1 drives or frames trained on nothing (found out minutes later); 2.5 failed late
+        validate_params("SceneCNNClassifier", locals(), {
+            "train_frames": Interval(int, 1), "train_seed": Interval(int, 0),
+            "n_drives": Interval(int, 1), "epochs": Interval(int, 1),
+            "fault_rate": Interval(float, 0, 1)})
         self.train_frames, self.train_seed, self.epochs = train_frames, train_seed, epochs
         self.n_drives = n_drives
         self.fault_rate = fault_rate

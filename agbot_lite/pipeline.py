@@ -434,6 +434,7 @@ class Pipeline:
         "reset_after": Interval(int, 1),
         "box_margin": Interval(float, 0),
         "row_spacing": Interval(float, 0, closed="neither"),
+        "seed": Interval(int, 0),  # -1 failed later inside NumPy, 2.5 there too
     }
 
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,

@@ -151,6 +151,9 @@ def test_bad_pipeline_arguments():
         Pipeline(ts=0)
     with pytest.raises(ValueError, match="main configuration"):
         Pipeline(main="magic")
+    for seed in (-1, 2.5):  # failed later inside NumPy's generator
+        with pytest.raises(ValueError, match="Pipeline: seed must be an integer"):
+            Pipeline(seed=seed)
 
 
 @pytest.fixture(scope="module")

@@ -68,3 +68,10 @@ def test_faulty_camera_output_is_swapped_to_the_look_alike():
     swapped = clf.predict_proba(faulty, box, rng)[0]
     assert SPECIES[int(np.argmax(swapped))] == "ragweed"  # pigweed's look-alike
     assert swapped.sum() == np.float64(1.0)
+
+
+@pytest.mark.parametrize("kw", [{"train_frames": -1}, {"n_drives": 2.5}, {"epochs": 0},
+                                {"train_seed": -1}, {"fault_rate": float("nan")}])
+def test_cnn_adapter_checks_its_settings(kw):
+    with pytest.raises(ValueError, match=f"SceneCNNClassifier: {next(iter(kw))} must be"):
+        SceneCNNClassifier(**kw, cache=None)

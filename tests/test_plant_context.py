@@ -248,6 +248,10 @@ def test_bad_layer_settings_are_refused():
         PlantClassifier(layers=("head", "block14"))
     with pytest.raises(ValueError, match="need kind='transfer', got kind='cnn'"):
         PlantClassifier("cnn", layers=("block14",))
+    # inner_folds=2.5 was truncated to 2, epochs=2.5 failed late, seed=-1 inside torch
+    for kw in ({"inner_folds": 2.5}, {"epochs": 2.5}, {"seed": -1}):
+        with pytest.raises(ValueError, match=f"{next(iter(kw))} must be an integer"):
+            PlantClassifier(**kw)
 
 
 def test_pooled_features_tap_blocks_in_one_pass():

@@ -218,6 +218,9 @@ def test_bad_training_inputs(small_data):
             WeedClassifier("transfer", SPECIES, lr=lr)
     with pytest.raises(ValueError, match="weight_decay"):
         WeedClassifier("transfer", SPECIES, weight_decay=float("nan"))
+    for kw in ({"epochs": 2.5}, {"batch_size": 0}, {"seed": -1}, {"n_augment": 1.5}):
+        with pytest.raises(ValueError, match=f"WeedClassifier: {next(iter(kw))} must be"):
+            WeedClassifier("transfer", SPECIES, **kw)
 
 
 def test_augment_keeps_shape_and_changes_pixels():

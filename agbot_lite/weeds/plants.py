@@ -189,8 +189,10 @@ class PlantClassifier:
             raise ValueError(f"C must be > 0, got {C}")
         if class_weight not in ("balanced", None):
             raise ValueError(f"class_weight must be 'balanced' or None, got {class_weight!r}")
-        if epochs < 1:
-            raise ValueError(f"epochs must be >= 1, got {epochs}")
+        if isinstance(epochs, bool) or not isinstance(epochs, (int, np.integer)) or epochs < 1:
+            raise ValueError(f"epochs must be an integer >= 1, got {epochs!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
         from agbot_lite.weeds.plant_context import CONTEXT_NAMES
 
         unknown = [c for c in context if c not in CONTEXT_NAMES]
@@ -202,8 +204,9 @@ class PlantClassifier:
             raise ValueError("context features need kind='transfer'")
         if not context_C > 0:
             raise ValueError(f"context_C must be > 0, got {context_C}")
-        if inner_folds < 2:
-            raise ValueError(f"inner_folds must be >= 2, got {inner_folds}")
+        if isinstance(inner_folds, bool) or not isinstance(inner_folds, (int, np.integer)) \
+                or inner_folds < 2:  # 2.5 was truncated to 2
+            raise ValueError(f"inner_folds must be an integer >= 2, got {inner_folds!r}")
         if (
             isinstance(layers, str)
             or not isinstance(layers, tuple | list)

@@ -35,7 +35,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from agbot_lite.vision.checks import check_color_image
+from agbot_lite.vision.checks import Interval, check_color_image, validate_params
 from agbot_lite.weeds.models import (
     EfficientNetLite0,
     EndToEndCNN,
@@ -231,8 +231,11 @@ class WeedClassifier:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         if len(class_names) < 2 or len(set(class_names)) != len(class_names):
             raise ValueError(f"need at least two distinct class names, got {class_names}")
-        if epochs < 1 or batch_size < 1 or patience < 1 or n_augment < 0:
-            raise ValueError("epochs, batch_size and patience must be >= 1 and n_augment >= 0")
+        # epochs=2.5 used to fail in range() after training started; seed=-1 inside torch
+        validate_params("WeedClassifier", locals(), {
+            "epochs": Interval(int, 1), "batch_size": Interval(int, 1),
+            "patience": Interval(int, 1), "n_augment": Interval(int, 0),
+            "fine_tune_blocks": Interval(int, 0, 16), "seed": Interval(int, 0)})
         if lr is not None and not (np.isfinite(lr) and lr > 0):
             raise ValueError(f"lr must be a finite learning rate > 0 (or None), got {lr}")
         if not (np.isfinite(weight_decay) and weight_decay >= 0):
