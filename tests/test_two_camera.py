@@ -230,3 +230,10 @@ def test_board_and_pair_generators_check_their_integers():
     for supersample in (0, 2.5):
         with pytest.raises(ValueError, match="supersample"):
             synthetic_two_camera_pair(seed=0, supersample=supersample)
+
+
+@pytest.mark.parametrize("window", [0, -3, 2.5])
+def test_subpix_window_must_be_a_positive_integer(pair, window):
+    """0 and -3 reached cv2.cornerSubPix as OpenCV assertions; 2.5 was truncated to 2."""
+    with pytest.raises(ValueError, match="subpix_window must be an integer >= 1"):
+        find_checkerboard_corners(pair.left, (7, 7), order="bgr", subpix_window=window)

@@ -110,7 +110,17 @@ def find_checkerboard_corners(
     -------
     numpy.ndarray
         ``(cols * rows, 2)`` float64 ``(x, y)`` px.
+
+    Raises
+    ------
+    ValueError
+        ``subpix_window`` not an integer >= 1 (0 was an OpenCV assertion, 2.5 truncated).
+    CheckerboardNotFound
+        No board of ``pattern`` in the image.
     """
+    if isinstance(subpix_window, bool) or not isinstance(subpix_window, (int, np.integer)) \
+            or subpix_window < 1:
+        raise ValueError(f"subpix_window must be an integer >= 1 px, got {subpix_window!r}")
     cols, rows = parse_pattern(pattern)
     gray = _gray(image, order)
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH + cv2.CALIB_CB_NORMALIZE_IMAGE
