@@ -135,6 +135,9 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
         A box with non-finite or inverted corners, a negative or non-finite ``margin``,
         ``min_side < 1``, or a box with no pixel inside the image.
     """
+    if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
+        raise ValueError(f"image must be a non-empty (H, W[, C]) array, got "
+                         f"{type(image).__name__} of shape {np.shape(image)}")
     H, W = image.shape[:2]
     x0, y0, x1, y1 = (float(v) for v in box)
     # a NaN corner became column 0 through max(0, nan), and a box beside the image gave an

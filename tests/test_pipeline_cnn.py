@@ -32,6 +32,8 @@ def test_crop_grows_and_clips():
     ((10, 20, 30, 40), {"min_side": 0}, "min_side"),
 ])
 def test_crop_refuses_boxes_it_cannot_cut(box, kw, message):
+    with pytest.raises(ValueError, match="non-empty"):  # a list was an AttributeError
+        crop([[1, 2], [3, 4]], box, **kw)
     image = np.zeros((100, 120, 3), np.uint8)
     with pytest.raises(ValueError, match=message):
         crop(image, box, **kw)

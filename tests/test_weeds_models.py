@@ -325,6 +325,9 @@ def test_nms_pyramid_and_grid_refuse_nonsense():
     assert detect.window_grid(10, 10, 20, 1).shape == (0, 2)
     with pytest.raises(ValueError, match="scale"):
         detect.pyramid(np.zeros((100, 100, 3), np.uint8), np.nan)
+    for image in (np.zeros((0, 0, 3), np.uint8), [[1, 2], [3, 4]]):  # [] levels / AttributeError
+        with pytest.raises(ValueError, match="non-empty"):
+            detect.pyramid(image)
     for kw in ({"max_levels": 0}, {"min_size": -1}, {"max_levels": 2.5}):  # 0: no level, silently
         with pytest.raises(ValueError, match=next(iter(kw))):
             detect.pyramid(np.zeros((100, 100, 3), np.uint8), **kw)

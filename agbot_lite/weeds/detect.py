@@ -208,6 +208,10 @@ def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_level
     ValueError
         ``scale <= 1`` (or not finite), ``min_size`` or ``max_levels`` below 1.
     """
+    if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
+        # an empty image gave no level at all, a list an AttributeError
+        raise ValueError(f"image must be a non-empty (H, W[, C]) array, got "
+                         f"{type(image).__name__} of shape {np.shape(image)}")
     if not np.isfinite(scale) or scale <= 1:
         raise ValueError(f"pyramid scale must be a finite number > 1, got {scale}")
     for name, value in (("min_size", min_size), ("max_levels", max_levels)):
