@@ -202,3 +202,16 @@ def test_real_plant_counts(real, tmp_path):
         shutil.copy(real / sub / name, copy / sub / name)
     rec = load_cwfid(copy)[0]
     assert rec.plants == () and np.array_equal(rec.mask, records[0].mask)
+
+
+def test_synthetic_cwfid_never_overwrites_existing_images(tmp_path):
+    """Pointed at a real CWFID folder it replaced the first photos with synthetic ones."""
+    root = tmp_path / "real"
+    (root / "images").mkdir(parents=True)
+    photo = root / "images" / "002_image.png"
+    photo.write_bytes(b"a real photo")
+    with pytest.raises(FileExistsError, match="002_image.png"):
+        write_synthetic_cwfid(root, n_images=3)
+    assert photo.read_bytes() == b"a real photo" and not (root / "masks").exists()
+    write_synthetic_cwfid(root, n_images=3, overwrite=True)
+    assert photo.read_bytes() != b"a real photo"

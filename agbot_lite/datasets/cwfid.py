@@ -544,6 +544,7 @@ def write_synthetic_cwfid(
     shape: tuple[int, int] = (192, 256),
     seed: int = 0,
     annotations: bool = True,
+    overwrite: bool = False,
 ) -> Path:
     """Write a tiny CWFID-format folder of synthetic images (for tests and offline demos).
 
@@ -554,7 +555,9 @@ def write_synthetic_cwfid(
     Parameters
     ----------
     root : Path or str
-        Folder to write into (created; files overwritten).
+        Folder to write into (created).  Existing files at the names it writes are refused
+        unless ``overwrite``: pointed at a real CWFID folder it would have replaced the
+        first ``n_images`` photos and masks with synthetic ones.
     n_images : int, default=4
         Images to write.
     shape : tuple of int, default=(192, 256)
@@ -563,13 +566,29 @@ def write_synthetic_cwfid(
         Seed of the soil noise and the plant placement.
     annotations : bool, default=True
         Also write ``annotations/``.
+    overwrite : bool, default=False
+        Replace files that already exist at the names written.
 
     Returns
     -------
     Path
         ``root``.
+
+    Raises
+    ------
+    FileExistsError
+        A file to write exists and ``overwrite`` is False (nothing is written then).
     """
     root = Path(root)
+    targets = [root / sub / f"{i + 1:03d}_{kind}.png" for i in range(n_images)
+               for sub, kind in (("images", "image"), ("masks", "mask"))
+               + ((("annotations", "annotation"),) if annotations else ())]
+    existing = [p for p in targets if p.exists()]
+    if existing and not overwrite:
+        raise FileExistsError(
+            f"write_synthetic_cwfid would overwrite {existing[0]}"
+            f"{f' and {len(existing) - 1} more' if len(existing) > 1 else ''}; nothing was "
+            "written (choose a new folder, or pass overwrite=True)")
     rng = np.random.default_rng(seed)
     for sub in ("images", "masks") + (("annotations",) if annotations else ()):
         (root / sub).mkdir(parents=True, exist_ok=True)
