@@ -146,6 +146,11 @@ def eight_step_arrays(
         ent = np.broadcast_to(np.asarray(entropies, dtype=np.float64), x.shape[:-1]).copy()
         if np.any(ent < 0) or not np.all(np.isfinite(ent)):
             raise EvidenceError("given entropies must be finite and non-negative")
+    if not (isinstance(eps, (int, float, np.integer, np.floating)) and np.isfinite(eps)
+            and eps > 0):
+        # NaN floored every entropy to NaN and surfaced as a "total conflict"; 0 or a
+        # negative floor let a certain sensor's weight 1/entropy become infinite
+        raise EvidenceError(f"eps (entropy floor) must be a finite number > 0, got {eps!r}")
     ent = np.maximum(ent, eps)
     if valid is None:
         count = None
