@@ -446,9 +446,22 @@ def evaluate_streams(
     -------
     StreamEvaluation
         Accuracies and decisions.
+
+    Raises
+    ------
+    ValueError
+        No ``ts_values`` or ``methods`` (an empty table came back), or ``masses`` of
+        another shape than the streams'.
     """
+    if not len(ts_values) or not len(methods):
+        raise ValueError(f"need at least one ts value and one method, got ts_values="
+                         f"{tuple(ts_values)}, methods={tuple(methods)}")
     frame = Frame(streams.classes)
-    x = stream_masses(streams) if masses is None else masses
+    x = stream_masses(streams) if masses is None else np.asarray(masses, dtype=np.float64)
+    expected = streams.probabilities.shape[:2] + (frame.n_subsets,)
+    if x.shape != expected:
+        raise ValueError(f"masses must have shape (cameras, frames, 2**M) = {expected}, got "
+                         f"{x.shape}")
     raw = {
         cam: float(np.mean(np.argmax(streams.probabilities[i], axis=-1) == streams.truth))
         for i, cam in enumerate(streams.cameras)

@@ -58,3 +58,14 @@ def test_bad_arguments():
 def test_stream_arguments_are_checked(kw, message):
     with pytest.raises(ValueError, match=message):
         three_camera_stream("faulty", **({"n_frames": 20} | kw))
+
+
+def test_evaluate_streams_checks_its_table_and_masses():
+    """ts_values=() returned an empty table silently; masses of another shape failed deep in
+    the fusion code."""
+    s = three_camera_stream("faulty", 20, seed=0)
+    for kw in ({"ts_values": ()}, {"methods": ()}):
+        with pytest.raises(ValueError, match="at least one ts value and one method"):
+            evaluate(s, **kw)
+    with pytest.raises(ValueError, match=r"masses must have shape \(cameras, frames, 2\*\*M\)"):
+        evaluate(s, masses=np.zeros((3, 19, 16)))
