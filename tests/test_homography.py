@@ -98,6 +98,9 @@ def test_top_view_makes_converging_rows_parallel():
     frame = render_field("easy", seed=0, weed_pressure=0.0)
     with pytest.raises(ValueError, match="outside"):
         boundary_points_from_truth(frame.truth, top_row=120)  # rows +-1 leave the bottom
+    for k_left, k_right in ((0, 0), (1, -1), (-1.5, 1)):  # (0, 0): four points on one line
+        with pytest.raises(ValueError, match="k_left < k_right"):
+            boundary_points_from_truth(frame.truth, 100, 200, k_left, k_right)
     src = boundary_points_from_truth(frame.truth, top_row=100, bottom_row=200)
     warp = TopViewWarp(src, out_size=(120, 80), image_size=(320, 240))
     np.testing.assert_allclose(warp.to_top(src), warp.dst_points, atol=1e-6)

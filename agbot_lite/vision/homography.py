@@ -573,7 +573,8 @@ def boundary_points_from_truth(truth, top_row: int | None = None, bottom_row: in
     Raises
     ------
     ValueError
-        Rows out of order or outside the truth, or a point outside the image.
+        Rows out of order or outside the truth, ``k_left >= k_right``, or a point outside
+        the image.
     """
     rows = truth.rows
     top = rows[len(rows) // 2] if top_row is None else int(top_row)
@@ -583,6 +584,11 @@ def boundary_points_from_truth(truth, top_row: int | None = None, bottom_row: in
             f"need first_row ({truth.first_row}) <= top_row ({top}) < bottom_row ({bottom}) "
             f"<= {truth.height - 1}"
         )
+    if not all(isinstance(k, (int, np.integer)) and not isinstance(k, bool)
+               for k in (k_left, k_right)) or k_left >= k_right:
+        # k_left == k_right gave four points on one line (a degenerate quadrilateral)
+        raise ValueError(f"need integer crop rows k_left < k_right, got k_left={k_left!r}, "
+                         f"k_right={k_right!r}")
     cols = truth.columns(np.array([k_left, k_right]))
     t, b = top - truth.first_row, bottom - truth.first_row
     pts = np.array([[cols[t, 0], top], [cols[t, 1], top], [cols[b, 1], bottom],
