@@ -127,10 +127,28 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
     Returns
     -------
     numpy.ndarray
-        A contiguous copy of the cut.
+        A contiguous copy of the cut (never empty).
+
+    Raises
+    ------
+    ValueError
+        A box with non-finite or inverted corners, a negative or non-finite ``margin``,
+        ``min_side < 1``, or a box with no pixel inside the image.
     """
+    if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
+        raise ValueError(f"image must be a non-empty (H, W[, C]) array, got "
+                         f"{type(image).__name__} of shape {np.shape(image)}")
     H, W = image.shape[:2]
     x0, y0, x1, y1 = (float(v) for v in box)
+    # a NaN corner became column 0 through max(0, nan), and a box beside the image gave an
+    # empty crop that failed later in cv2.resize
+    if not np.all(np.isfinite([x0, y0, x1, y1])) or x1 < x0 or y1 < y0:
+        raise ValueError(f"box must be finite (x0, y0, x1, y1) with x1 >= x0, y1 >= y0, "
+                         f"got {tuple(box)}")
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a finite number >= 0, got {margin}")
+    if isinstance(min_side, bool) or int(min_side) != min_side or min_side < 1:
+        raise ValueError(f"min_side must be an integer >= 1 px, got {min_side}")
     mx = max(2.0, margin * (x1 - x0))
     my = max(2.0, margin * (y1 - y0))
     a, b = int(max(0, x0 - mx)), int(max(0, y0 - my))
@@ -139,6 +157,8 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
         cx, cy = (a + c) / 2, (b + d) / 2
         a, c = int(max(0, cx - min_side)), int(min(W, cx + min_side))
         b, d = int(max(0, cy - min_side)), int(min(H, cy + min_side))
+    if c <= a or d <= b:
+        raise ValueError(f"box {tuple(box)} has no pixel inside the {W}x{H} image")
     return np.ascontiguousarray(image[b:d, a:c])
 
 
@@ -217,6 +237,11 @@ class SceneCNNClassifier:
                  epochs: int = 40,
                  fault_rate: float = 0.9, cache: str | Path | None = "default",
                  progress: bool = False):
+        # -1 drives or frames trained on nothing (found out minutes later); 2.5 failed late
+        validate_params("SceneCNNClassifier", locals(), {
+            "train_frames": Interval(int, 1), "train_seed": Interval(int, 0),
+            "n_drives": Interval(int, 1), "epochs": Interval(int, 1),
+            "fault_rate": Interval(float, 0, 1)})
         self.train_frames, self.train_seed, self.epochs = train_frames, train_seed, epochs
         self.n_drives = n_drives
         self.fault_rate = fault_rate

@@ -120,8 +120,16 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     -------
     numpy.ndarray
         ``(3, 3)``, ``src`` image pixels -> ``dst`` image pixels.
-    """
 
+    Raises
+    ------
+    ValueError
+        ``zone`` not two finite distances with ``0 < near < far``.
+    """
+    near, far = (float(v) for v in zone)
+    if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
+        # (2, 1) gave a homography of a flipped zone without complaint
+        raise ValueError(f"zone must be (near, far) metres with 0 < near < far, got {zone}")
     X = np.array([-0.6, 0.6, 0.6, -0.6])
     Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
     return homography_from_4_points(project_ground(src_pose, X, Y),
@@ -426,6 +434,7 @@ class Pipeline:
         "reset_after": Interval(int, 1),
         "box_margin": Interval(float, 0),
         "row_spacing": Interval(float, 0, closed="neither"),
+        "seed": Interval(int, 0),  # -1 failed later inside NumPy, 2.5 there too
     }
 
     def __init__(self, ts: int = 4, classifier=None, precision=None, recall=None,

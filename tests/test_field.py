@@ -151,6 +151,10 @@ def test_bad_parameters_raise():
         render_field("easy", params=FieldParams())
     with pytest.raises(ValueError, match="seed"):
         render_field("easy", seed=-1)
+    # height=10**6 used to allocate gigabytes (the machine's OOM killer stopped it)
+    for size in ({"height": 10**6}, {"width": 320.5}, {"height": True}):
+        with pytest.raises(ValueError, match="at most 4096 px|>= 16x16"):
+            FieldParams(**size)
 
 
 def test_drive_moves_forward_and_loses_frames():
@@ -233,3 +237,25 @@ def test_crop_mask_is_the_crop_part_of_the_plant_mask():
     assert crop.shape == plants.shape == frame.image.shape[:2] and crop.dtype == bool
     assert crop.any() and (plants & ~crop).any()  # crop and weeds both present
     assert not (crop & ~plants).any()              # every crop pixel is a plant pixel
+
+
+def test_iter_crbd_skips_a_folder_named_like_an_image(tmp_path):
+    """A folder "x.png/" in images/ was yielded as an image (and failed when read)."""
+    from agbot_lite.datasets.crbd import iter_crbd
+
+    frame = render_field("easy", seed=0)
+    (tmp_path / "images" / "x.png").mkdir(parents=True)
+    (tmp_path / "gt").mkdir()
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "images" / "a.png"), frame.image[..., ::-1])
+    assert [item.name for item in iter_crbd(tmp_path)] == ["a"]
+
+
+@pytest.mark.parametrize("kw", [{"seed": 2.5}, {"seed": -1}, {"n_frames": 2.5},
+                                {"fps": float("inf")}, {"drift_m": float("inf")},
+                                {"speed": float("nan")}])
+def test_drive_checks_seed_frames_and_finite_motion(kw):
+    """seed=2.5 was truncated to 2, fps=inf drove nowhere, drift_m=inf overflowed."""
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        render_drive("easy", **({"n_frames": 2} | kw))

@@ -98,6 +98,9 @@ def test_top_view_makes_converging_rows_parallel():
     frame = render_field("easy", seed=0, weed_pressure=0.0)
     with pytest.raises(ValueError, match="outside"):
         boundary_points_from_truth(frame.truth, top_row=120)  # rows +-1 leave the bottom
+    for k_left, k_right in ((0, 0), (1, -1), (-1.5, 1)):  # (0, 0): four points on one line
+        with pytest.raises(ValueError, match="k_left < k_right"):
+            boundary_points_from_truth(frame.truth, 100, 200, k_left, k_right)
     src = boundary_points_from_truth(frame.truth, top_row=100, bottom_row=200)
     warp = TopViewWarp(src, out_size=(120, 80), image_size=(320, 240))
     np.testing.assert_allclose(warp.to_top(src), warp.dst_points, atol=1e-6)
@@ -136,6 +139,11 @@ def test_crop_roi():
         crop_roi(image, (250, 120, 370, 200))
     with pytest.raises(ValueError, match=r"not \(x, y, width, height\)"):
         crop_roi(image, (100, 120, 60, 80))  # width/height passed as corners
+    # (100.5, ...) was truncated to 100 silently, NaN failed in int() without naming roi
+    for bad in ((100.5, 120, 220, 200), (np.nan, 120, 220, 200), (100, 120, 220)):
+        with pytest.raises(ValueError, match="roi must be four whole pixel numbers"):
+            crop_roi(image, bad)
+    assert crop_roi(image, (100.0, 120, 220, 200)).shape == (80, 120, 3)
 
 
 def test_top_view_figure_reports_degenerate_points_instead_of_crashing():
@@ -167,3 +175,15 @@ def test_lines_to_top_and_back_agree_with_mapped_points():
     back = warp.lines_to_image(warp.lines_to_top(line))[0]
     np.testing.assert_allclose(back / np.linalg.norm(back), line[0] / np.linalg.norm(line[0]),
                                atol=1e-9)
+
+
+@pytest.mark.parametrize("threshold", [np.nan, np.inf, 0.0, -1.0])
+def test_ransac_threshold_must_be_a_positive_distance(threshold):
+    """A NaN threshold reached cv2.findHomography, and the error then blamed the points
+    ("degenerate points?")."""
+    rng = np.random.default_rng(0)
+    src = rng.random((12, 2)) * 100
+    with pytest.raises(ValueError, match="ransac_threshold"):
+        estimate_homography(src, src * 2 + 5, "ransac", ransac_threshold=threshold)
+    np.testing.assert_allclose(estimate_homography(src, src * 2 + 5, "ransac").H,
+                               [[2, 0, 5], [0, 2, 5], [0, 0, 1]], atol=1e-6)

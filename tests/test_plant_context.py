@@ -91,6 +91,11 @@ def test_bad_context_inputs_are_refused():
         fit_row(np.zeros((3, 2)), np.array([1.0, -1.0, 1.0]))
     with pytest.raises(ValueError, match="no point"):
         fit_row(np.zeros((3, 2)), np.zeros(3))
+    # a NaN height passed the "all at one height" test and a NaN x became the row's offset
+    with pytest.raises(ValueError, match="points must be finite"):
+        fit_row(np.array([[1.0, np.nan], [3.0, 4.0]]), np.ones(2))
+    with pytest.raises(ValueError, match="points must be finite"):
+        fit_row(np.array([[np.nan, 1.0], [3.0, 4.0], [5.0, 9.0]]), np.ones(3))
     cents = centroids([disc(shape, 20, 20, 5), disc(shape, 40, 30, 5)])
     with pytest.raises(ValueError, match="crop_proba"):
         row_distances(cents, 60, np.array([0.5, 1.5]))
@@ -115,6 +120,9 @@ def test_image_folds_never_share_an_image():
     assert (seen == 1).all()  # every plant is held out exactly once
     with pytest.raises(ValueError, match="at least two images"):
         list(image_folds(np.zeros(5), 3))
+    for n_folds in (1, 0, 2.5):  # sklearn's message spoke of "n_splits", not the argument
+        with pytest.raises(ValueError, match="n_folds must be an integer >= 2"):
+            list(image_folds(groups, n_folds))
 
 
 def colour_embedding(self, images, desc="features", batch=32):
@@ -240,6 +248,10 @@ def test_bad_layer_settings_are_refused():
         PlantClassifier(layers=("head", "block14"))
     with pytest.raises(ValueError, match="need kind='transfer', got kind='cnn'"):
         PlantClassifier("cnn", layers=("block14",))
+    # inner_folds=2.5 was truncated to 2, epochs=2.5 failed late, seed=-1 inside torch
+    for kw in ({"inner_folds": 2.5}, {"epochs": 2.5}, {"seed": -1}):
+        with pytest.raises(ValueError, match=f"{next(iter(kw))} must be an integer"):
+            PlantClassifier(**kw)
 
 
 def test_pooled_features_tap_blocks_in_one_pass():

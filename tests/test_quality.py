@@ -95,6 +95,28 @@ def test_clahe_is_opencv_per_channel():
         apply_clahe(frame.image[..., 0], "rgb")
 
 
+def test_clahe_refuses_nan_clip_limit_and_fractional_grid():
+    """clip_limit=NaN passed the '<= 0' check and OpenCV then equalised without any limit
+    (a different image, silently); a grid of (1.5, 8) was truncated to one tile."""
+    frame = render_field("dark", seed=0)
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match="clip_limit"):
+            apply_clahe(frame.image, "rgb", clip_limit=bad)
+    for grid in ((1.5, 8), (True, 8), (0, 8), (8,)):
+        with pytest.raises(ValueError, match="grid"):
+            apply_clahe(frame.image, "rgb", grid=grid)
+    np.testing.assert_array_equal(apply_clahe(frame.image, grid=(8.0, 8)),
+                                  apply_clahe(frame.image, grid=(8, 8)))
+
+
+def test_moments_refuse_nan_histograms():
+    """A NaN count gave NaN moments, which then compare False to every threshold."""
+    hist = np.ones(256)
+    hist[3] = np.nan
+    with pytest.raises(ValueError, match="NaN or inf"):
+        histogram_moments(hist)
+
+
 def test_policy_leaves_good_images_alone():
     # two equal clusters of grey levels: kurtosis about 1.1, skewness about 0 -> good
     # (a flat histogram, kurtosis 1.8, would already fail R's 1.73: eq. 5.10 wants bimodal)
@@ -138,3 +160,11 @@ def test_skew_and_kurtosis_ignore_exposure_but_the_mean_range_does_not():
     assert assess_quality(frame.image, with_mean).good
     decision = assess_quality(darker, with_mean)
     assert not decision.good and set(decision.failed) == {"R mean", "G mean", "B mean"}
+
+
+@pytest.mark.parametrize("kw", [{"kurtosis": (np.nan, 2.07, 1.98)}, {"skewness": (0.37, 0.62)},
+                                {"mean_range": (200, 50)}, {"mean_range": (np.nan, 200)}])
+def test_thresholds_are_checked(kw):
+    """A NaN limit failed every "value <= limit" test, so every image was judged bad."""
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        QualityThresholds(**kw)

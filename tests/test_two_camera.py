@@ -185,3 +185,55 @@ def test_shared_pair_beats_the_thesis(shared, thesis_values):
     ours = apply_homography(calibration.H, calibration.left_corners)
     theirs = apply_homography(thesis_H, calibration.left_corners)
     assert np.abs(ours - theirs).max() < 6.0
+
+
+def test_warp_to_right_refuses_a_nan_homography_and_board_image_an_empty_pattern():
+    """cv2.warpPerspective turns a NaN homography into an all-black image, silently;
+    board_image((0, 0)) and board_image(square=0) drew boards without a single corner."""
+    from agbot_lite.synth.checkerboard import board_image
+    from agbot_lite.vision.two_camera import warp_to_right
+
+    left = np.full((20, 30, 3), 200, np.uint8)
+    H = np.eye(3)
+    H[0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        warp_to_right(left, H, (30, 20))
+    assert (warp_to_right(left, np.eye(3), (30, 20)) == 200).all()
+    for kw in ({"pattern": (0, 0)}, {"pattern": (1, 7)}, {"square": 0}, {"margin": -1}):
+        with pytest.raises(ValueError, match="inner corners|square"):
+            board_image(**kw)
+    found = cv2.findChessboardCorners(board_image((4, 3), square=20), (4, 3))[0]
+    assert found
+
+
+def test_synthetic_pair_and_toy_plants_refuse_nan_noise():
+    """noise=NaN was cast to grey levels (an arbitrary image) in both generators."""
+    from agbot_lite.synth.toy import render_toy_plants
+
+    for bad in (float("nan"), -1.0):
+        with pytest.raises(ValueError, match="noise"):
+            synthetic_two_camera_pair(seed=0, noise=bad)
+        with pytest.raises(ValueError, match="soil_noise"):
+            render_toy_plants(soil_noise=bad)
+
+
+def test_board_and_pair_generators_check_their_integers():
+    """inner_corners(square=0) returned corners of a board board_image refuses; a float
+    square failed in range(); supersample=0 was an IndexError deep in the renderer."""
+    from agbot_lite.synth.checkerboard import board_image, inner_corners
+
+    for kw in ({"square": 0}, {"square": 2.5}, {"margin": -1}, {"pattern": (7.5, 7)}):
+        for make in (board_image, inner_corners):
+            with pytest.raises(ValueError, match="integer"):
+                make(**kw)
+    assert inner_corners((3, 2), square=10, margin=5).tolist()[:2] == [[14.5, 14.5], [24.5, 14.5]]
+    for supersample in (0, 2.5):
+        with pytest.raises(ValueError, match="supersample"):
+            synthetic_two_camera_pair(seed=0, supersample=supersample)
+
+
+@pytest.mark.parametrize("window", [0, -3, 2.5])
+def test_subpix_window_must_be_a_positive_integer(pair, window):
+    """0 and -3 reached cv2.cornerSubPix as OpenCV assertions; 2.5 was truncated to 2."""
+    with pytest.raises(ValueError, match="subpix_window must be an integer >= 1"):
+        find_checkerboard_corners(pair.left, (7, 7), order="bgr", subpix_window=window)

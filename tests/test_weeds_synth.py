@@ -180,6 +180,23 @@ def test_loader_skips_corrupt_and_rejects_empty(tmp_path):
         load_image_folder(tmp_path / "nope")
 
 
+def test_loader_checks_size_and_class_names_and_skips_image_named_folders(tmp_path):
+    """size=0 reached cv2.resize as an OpenCV assertion; a folder named "x.png" inside a
+    class folder was opened as an image (IsADirectoryError); ("a", "a") loaded one folder
+    under two labels."""
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        cv2.imwrite(str(tmp_path / name / "ok.png"), np.full((20, 30, 3), 100, np.uint8))
+    (tmp_path / "a" / "x.png").mkdir()
+    for size in (0, -1, 2.5):
+        with pytest.raises(ValueError, match="size must be an integer >= 1"):
+            load_image_folder(tmp_path, size=size)
+    with pytest.raises(ValueError, match=r"class_names repeat \['a'\]"):
+        load_image_folder(tmp_path, class_names=("a", "a"))
+    data = load_image_folder(tmp_path, size=8)
+    assert data.images.shape == (2, 8, 8, 3) and not data.skipped
+
+
 def test_synth_module_does_not_import_torch():
     # light modules must stay light (torch only inside agbot_lite.weeds modules)
     import subprocess
@@ -202,3 +219,62 @@ def test_scene_windows_balanced_and_background_avoids_plants():
     green = (d.images[..., 1].astype(int) - d.images[..., 0] > 30).mean((1, 2))
     bg = d.labels == 3
     assert green[~bg].mean() > 3 * green[bg].mean()  # species windows are centred on leaves
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "not a sequence-probabilities CSV"),              # was an IndexError
+    ("hello\nworld\n", "not a sequence-probabilities CSV"),
+    ("frame,scenario,p_a,p_b,visible_a,visible_b\n0,x,0.1\n", ":2: 3 fields, expected 6"),
+    ("frame,scenario,p_a,p_b,visible_a,visible_b\n0,x,nan,0.9,1,0\n", ":2: values must be finite"),
+    ("frame,scenario,p_a,p_b,visible_a,visible_b\nzero,x,0.1,0.9,1,0\n", ":2: invalid literal"),
+])
+def test_sequence_probabilities_csv_is_checked(tmp_path, text, message):
+    """A short row came back as a (T, 1) probability array for two classes, silently."""
+    from agbot_lite.weeds.video import read_sequence_probabilities
+
+    path = tmp_path / "probs.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as error:
+        read_sequence_probabilities(path)
+    assert str(path) in str(error.value)
+    path.write_text("frame,scenario,p_a,p_b,visible_a,visible_b\n0,x,0.1,0.9,1,0\n"
+                    "1,x,0.3,0.7,0,1\n")
+    good = read_sequence_probabilities(path)
+    assert good["probs"].tolist() == [[0.1, 0.9], [0.3, 0.7]] and good["class_names"] == ("a", "b")
+
+
+def test_scene_refuses_a_nan_plant_size():
+    """plant_size=NaN drew a scene without any plant, silently."""
+    from agbot_lite.synth.weeds import render_scene
+
+    for bad in (float("nan"), 0.0, -5.0):
+        with pytest.raises(ValueError, match="plant_size"):
+            render_scene(plant_size=bad)
+
+
+@pytest.mark.parametrize("kw", [{"height": 0}, {"width": 2.5}, {"occluders": -1}])
+def test_scene_checks_its_size_and_occluders(kw):
+    """A 0 or 2.5 px scene failed inside cv2.resize; occluders=-1 drew none, silently."""
+    from agbot_lite.synth.weeds import render_scene
+
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        render_scene(**kw)
+
+
+@pytest.mark.parametrize("kw", [{"size": 0}, {"size": 2.5}, {"frames_per_scenario": 0}])
+def test_sequence_checks_its_size(kw):
+    from agbot_lite.synth.weeds import render_sequence
+
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        render_sequence(**kw)
+
+
+@pytest.mark.parametrize("kw", [{"stage": (float("nan"), 1.0)}, {"scale": (1.2, 0.8)},
+                                {"scale": (-1.0, 1.0)}, {"noise": float("nan")},
+                                {"shadow": 1.5}, {"offset": -0.1}])
+def test_render_params_are_checked(kw):
+    """NaN ranges were sampled as NaN shapes/colours; a probability of 1.5 meant 'always'."""
+    from agbot_lite.synth.weeds import RenderParams
+
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        RenderParams(**kw)

@@ -57,10 +57,14 @@ def read_image_file(path: str | Path) -> np.ndarray:
     ------
     FileNotFoundError
         No such file.
+    IsADirectoryError
+        ``path`` is a folder.
     ValueError
         An empty, truncated or undecodable file.
     """
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"image {path} is a folder, not an image file")
     if not path.is_file():
         raise FileNotFoundError(f"image {path} does not exist")
     data = np.fromfile(str(path), np.uint8)
@@ -330,7 +334,9 @@ def iter_crbd(
             tmgem = root / "tmgem"
     if not images.is_dir():
         raise FileNotFoundError(f"image folder {images} does not exist")
-    paths = sorted(p for p in images.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    # a folder named like an image ("x.jpg/") is not an image
+    paths = sorted(p for p in images.iterdir()
+                   if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
     if not paths:
         raise FileNotFoundError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in {images}")
     for path in paths:

@@ -55,10 +55,14 @@ def read_image(path: Path) -> np.ndarray:
     ------
     FileNotFoundError
         No such file.
+    IsADirectoryError
+        ``path`` is a folder.
     ValueError
         OpenCV cannot decode it.
     """
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"image {path} is a folder, not an image file")
     if not path.is_file():
         raise FileNotFoundError(f"image {path} does not exist")
     image = cv2.imread(str(path), cv2.IMREAD_COLOR)
@@ -115,7 +119,14 @@ def available_distances(placement: str) -> list[str]:
     -------
     list of str
         Names from :data:`DISTANCES`.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``placement`` (it gave an empty list, and ``rig_boxes`` an empty dict).
     """
+    if placement not in ("center", "corner"):
+        raise ValueError(f"placement must be 'center' or 'corner', got {placement!r}")
     root = two_camera_dir() / placement
     return [
         d

@@ -189,6 +189,11 @@ class FieldParams(CameraPose):
 
         need(self.width >= 16 and self.height >= 16, f"image must be >= 16x16, got "
              f"{self.width}x{self.height}")
+        # no cap let height=10**6 allocate gigabytes of float images before anything failed
+        need(all(isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+                 for v in (self.width, self.height)) and max(self.width, self.height) <= 4096,
+             f"width and height must be integers of at most 4096 px, got "
+             f"{self.width!r}x{self.height!r}")
         need(self.focal_px > 0, f"focal_px must be > 0, got {self.focal_px}")
         need(self.cam_height > 0, f"cam_height must be > 0 m, got {self.cam_height}")
         need(0 < self.pitch_deg < 90, f"pitch_deg must be in (0, 90), got {self.pitch_deg}")
@@ -831,8 +836,15 @@ def render_drive(
     ValueError
         A count, rate or amplitude out of range (or as :func:`render_field`).
     """
-    if n_frames < 1:
-        raise ValueError(f"n_frames must be >= 1, got {n_frames}")
+    if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
+        raise ValueError(f"n_frames must be an integer >= 1, got {n_frames!r}")
+    seed = _check_seed(seed)  # 2.5 was truncated to 2 silently, -1 failed inside NumPy
+    motion = dict(fps=fps, speed=speed, vibration_deg=vibration_deg, bounce_m=bounce_m,
+                  wander_deg=wander_deg, drift_m=drift_m, lost_prob=lost_prob)
+    bad = [name for name, value in motion.items() if not np.isfinite(value)]
+    if bad:  # fps=inf drove zero metres per frame; drift_m=inf overflowed
+        raise ValueError(f"{', '.join(bad)} must be finite, got "
+                         f"{', '.join(f'{n}={motion[n]}' for n in bad)}")
     if fps <= 0 or speed < 0:
         raise ValueError(f"fps must be > 0 and speed >= 0, got fps={fps}, speed={speed}")
     if not 0 <= lost_prob < 1:

@@ -94,6 +94,25 @@ class RenderParams:
     partial: float = 0.5  #: background only: P(a plant mostly off-view)
     noise: float = 4.0  #: sensor noise sigma (grey levels)
 
+    def __post_init__(self) -> None:
+        # NaN ranges and probabilities were sampled as NaN (shapes, colours or never/always)
+        for name in ("stage", "scale", "leaf_green", "gain"):
+            lo, hi = getattr(self, name)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+                raise ValueError(f"RenderParams: {name} must be a finite (low, high) range, got "
+                                 f"{getattr(self, name)}")
+        if self.scale[0] <= 0 or self.gain[0] <= 0:
+            raise ValueError(f"RenderParams: scale and gain must be > 0, got {self.scale}, "
+                             f"{self.gain}")
+        for name in ("offset", "gradient", "noise"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"RenderParams: {name} must be a finite number >= 0, got "
+                                 f"{getattr(self, name)}")
+        for name in ("shadow", "occlusion", "corn", "partial"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"RenderParams: {name} must be a probability in [0, 1], got "
+                                 f"{getattr(self, name)}")
+
 
 DEFAULT_PARAMS = RenderParams()
 
@@ -793,6 +812,12 @@ class Scene:
     labels: tuple[str, ...]  #: species of each box
 
 
+def _check_whole(name: str, value, low: int) -> None:
+    """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer >= ``low``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+
+
 def render_scene(
     species: tuple[str, ...] | list[str] = ("ragweed", "pigweed", "cocklebur"),
     height: int = 240,
@@ -829,7 +854,18 @@ def render_scene(
     -------
     Scene
         Image, boxes and labels (a plant with no visible pixel gets no box).
+
+    Raises
+    ------
+    ValueError
+        ``plant_size`` not a finite length > 0 px (NaN drew no plant, silently), an image
+        smaller than 32x32 or a negative number of occluders.
     """
+    if not (np.isfinite(plant_size) and plant_size > 0):
+        raise ValueError(f"plant_size must be a finite leaf length > 0 px, got {plant_size}")
+    _check_whole("height", height, 32)  # 0 or 2.5 reached cv2.resize as OpenCV errors
+    _check_whole("width", width, 32)
+    _check_whole("occluders", occluders, 0)  # -1 drew none, silently
     rng = np.random.default_rng(seed)
     canvas = render_soil(height, width, rng)
     if positions is None:
@@ -916,7 +952,14 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
     -------
     Sequence
         ``4 * frames_per_scenario`` frames.
+
+    Raises
+    ------
+    ValueError
+        ``frames_per_scenario < 1`` or ``size < 32`` (a size of 0 was an OpenCV assertion).
     """
+    _check_whole("frames_per_scenario", frames_per_scenario, 1)
+    _check_whole("size", size, 32)
     rng = np.random.default_rng(seed)
     T = frames_per_scenario
     frames, visible, scen = [], [], []

@@ -278,12 +278,17 @@ def estimate_homography(
     Raises
     ------
     ValueError
-        An unknown method or mismatched shapes.
+        An unknown method, mismatched shapes or a ``ransac_threshold`` that is not a finite
+        number > 0.
     DegeneratePointsError
         Fewer than 4 points, degenerate points, or OpenCV finds no homography.
     """
     if method not in ESTIMATORS:
         raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
+    # NaN reached OpenCV, which then found "no homography" and the error blamed the points
+    if not np.isfinite(ransac_threshold) or ransac_threshold <= 0:
+        raise ValueError(f"ransac_threshold must be a finite distance > 0 px, got "
+                         f"{ransac_threshold}")
     src = check_points(src, "src")
     dst = check_points(dst, "dst")
     if src.shape != dst.shape:
@@ -423,6 +428,11 @@ def crop_roi(image: np.ndarray, roi: tuple[int, int, int, int]) -> np.ndarray:
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
         raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
+    if len(roi) != 4 or not all(
+            isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+            and np.isfinite(v) and int(v) == v for v in roi):
+        # int() truncated (1.5, ...) silently and failed on NaN without naming roi
+        raise ValueError(f"roi must be four whole pixel numbers (x0, y0, x1, y1), got {roi!r}")
     x0, y0, x1, y1 = (int(v) for v in roi)
     H, W = image.shape[:2]
     if x1 <= x0 or y1 <= y0:
@@ -563,7 +573,8 @@ def boundary_points_from_truth(truth, top_row: int | None = None, bottom_row: in
     Raises
     ------
     ValueError
-        Rows out of order or outside the truth, or a point outside the image.
+        Rows out of order or outside the truth, ``k_left >= k_right``, or a point outside
+        the image.
     """
     rows = truth.rows
     top = rows[len(rows) // 2] if top_row is None else int(top_row)
@@ -573,6 +584,11 @@ def boundary_points_from_truth(truth, top_row: int | None = None, bottom_row: in
             f"need first_row ({truth.first_row}) <= top_row ({top}) < bottom_row ({bottom}) "
             f"<= {truth.height - 1}"
         )
+    if not all(isinstance(k, (int, np.integer)) and not isinstance(k, bool)
+               for k in (k_left, k_right)) or k_left >= k_right:
+        # k_left == k_right gave four points on one line (a degenerate quadrilateral)
+        raise ValueError(f"need integer crop rows k_left < k_right, got k_left={k_left!r}, "
+                         f"k_right={k_right!r}")
     cols = truth.columns(np.array([k_left, k_right]))
     t, b = top - truth.first_row, bottom - truth.first_row
     pts = np.array([[cols[t, 0], top], [cols[t, 1], top], [cols[b, 1], bottom],

@@ -110,7 +110,17 @@ def find_checkerboard_corners(
     -------
     numpy.ndarray
         ``(cols * rows, 2)`` float64 ``(x, y)`` px.
+
+    Raises
+    ------
+    ValueError
+        ``subpix_window`` not an integer >= 1 (0 was an OpenCV assertion, 2.5 truncated).
+    CheckerboardNotFound
+        No board of ``pattern`` in the image.
     """
+    if isinstance(subpix_window, bool) or not isinstance(subpix_window, (int, np.integer)) \
+            or subpix_window < 1:
+        raise ValueError(f"subpix_window must be an integer >= 1 px, got {subpix_window!r}")
     cols, rows = parse_pattern(pattern)
     gray = _gray(image, order)
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH + cv2.CALIB_CB_NORMALIZE_IMAGE
@@ -337,6 +347,8 @@ def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.
     H = np.asarray(H, dtype=np.float64)
     if H.shape != (3, 3):
         raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
+    if not np.all(np.isfinite(H)):  # OpenCV warps through NaN to an all-black image
+        raise ValueError("the homography H has NaN or infinite entries")
     if len(size) != 2 or min(int(v) for v in size) < 1:
         raise ValueError(f"size must be (width, height) in pixels, got {size}")
     width, height = (int(v) for v in size)

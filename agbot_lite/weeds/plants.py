@@ -106,10 +106,12 @@ def image_folds(groups: np.ndarray, n_folds: int):
     Raises
     ------
     ValueError
-        Plants from fewer than two images.
+        Plants from fewer than two images, or ``n_folds < 2``.
     """
     from sklearn.model_selection import GroupKFold
 
+    if isinstance(n_folds, bool) or not isinstance(n_folds, (int, np.integer)) or n_folds < 2:
+        raise ValueError(f"n_folds must be an integer >= 2, got {n_folds!r}")
     groups = np.asarray(groups)
     n_groups = len(np.unique(groups))
     if n_groups < 2:
@@ -187,8 +189,10 @@ class PlantClassifier:
             raise ValueError(f"C must be > 0, got {C}")
         if class_weight not in ("balanced", None):
             raise ValueError(f"class_weight must be 'balanced' or None, got {class_weight!r}")
-        if epochs < 1:
-            raise ValueError(f"epochs must be >= 1, got {epochs}")
+        if isinstance(epochs, bool) or not isinstance(epochs, (int, np.integer)) or epochs < 1:
+            raise ValueError(f"epochs must be an integer >= 1, got {epochs!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
         from agbot_lite.weeds.plant_context import CONTEXT_NAMES
 
         unknown = [c for c in context if c not in CONTEXT_NAMES]
@@ -200,8 +204,9 @@ class PlantClassifier:
             raise ValueError("context features need kind='transfer'")
         if not context_C > 0:
             raise ValueError(f"context_C must be > 0, got {context_C}")
-        if inner_folds < 2:
-            raise ValueError(f"inner_folds must be >= 2, got {inner_folds}")
+        if isinstance(inner_folds, bool) or not isinstance(inner_folds, (int, np.integer)) \
+                or inner_folds < 2:  # 2.5 was truncated to 2
+            raise ValueError(f"inner_folds must be an integer >= 2, got {inner_folds!r}")
         if (
             isinstance(layers, str)
             or not isinstance(layers, tuple | list)
@@ -644,6 +649,15 @@ def plant_map(
     return PlantMap(labels, boxes, areas, proba, classifier.class_names)
 
 
+def _weed_index(pmap: PlantMap, weed: str) -> int:
+    """Index of the class ``weed`` in ``pmap``; a clear error naming the classes otherwise."""
+    if weed not in pmap.class_names:
+        # spray_area(weed="Weed") used to return an empty spray map, i.e. "no weed here"
+        raise ValueError(f"weed class {weed!r} is not one of the map's classes "
+                         f"{list(pmap.class_names)}")
+    return pmap.class_names.index(weed)
+
+
 def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
     """Per-plant weed detection scores of a :class:`PlantMap` against annotated plants.
 
@@ -670,7 +684,7 @@ def match_plants(pmap: PlantMap, plants, weed: str = "weed") -> dict:
     """
     import cv2
 
-    k_weed = pmap.class_names.index(weed)
+    k_weed = _weed_index(pmap, weed)
     called = pmap.predicted == k_weed
     used = np.zeros(len(pmap.areas), bool)
     tp = fp = fn = missed = 0
@@ -725,13 +739,14 @@ def spray_area(pmap: PlantMap, buffer: int = 10, weed: str = "weed") -> np.ndarr
     Raises
     ------
     ValueError
-        ``buffer < 0``.
+        ``buffer`` not an integer >= 0, or ``weed`` not a class of the map.
     """
-    if buffer < 0:
-        raise ValueError(f"buffer must be >= 0 pixels, got {buffer}")
+    if isinstance(buffer, bool) or not isinstance(buffer, (int, np.integer)) or buffer < 0:
+        raise ValueError(f"buffer must be an integer >= 0 pixels, got {buffer!r}")
+    k_weed = _weed_index(pmap, weed)
     h, w = pmap.labels.shape
     out = np.zeros((h, w), bool)
     for (x, y, bw, bh), k in zip(pmap.boxes, pmap.predicted, strict=True):
-        if pmap.class_names[k] == weed:
+        if k == k_weed:
             out[max(0, y - buffer) : y + bh + buffer, max(0, x - buffer) : x + bw + buffer] = True
     return out

@@ -35,7 +35,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from agbot_lite.vision.checks import check_color_image
+from agbot_lite.vision.checks import Interval, check_color_image, validate_params
 from agbot_lite.weeds.models import (
     EfficientNetLite0,
     EndToEndCNN,
@@ -68,6 +68,15 @@ class Augment:
     shift: float = 0.15  #: max width/height shift, fraction of the side
     zoom: float = 0.15  #: zoom range: scale in [1 - zoom, 1 + zoom]
     flip: bool = True  #: random horizontal flip (and vertical: a top view has no up)
+
+    def __post_init__(self) -> None:
+        # NaN ranges reached cv2.getRotationMatrix2D/warpAffine as NaN matrices
+        for name in ("rotation", "shift", "zoom"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"Augment: {name} must be a finite number >= 0, got {value}")
+        if self.zoom >= 1:
+            raise ValueError(f"Augment: zoom must be below 1 (scale 1 - zoom > 0), got {self.zoom}")
 
     def __call__(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """One augmented copy of an (H, W, 3) uint8 image (same shape)."""
@@ -222,8 +231,15 @@ class WeedClassifier:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         if len(class_names) < 2 or len(set(class_names)) != len(class_names):
             raise ValueError(f"need at least two distinct class names, got {class_names}")
-        if epochs < 1 or batch_size < 1 or patience < 1 or n_augment < 0:
-            raise ValueError("epochs, batch_size and patience must be >= 1 and n_augment >= 0")
+        # epochs=2.5 used to fail in range() after training started; seed=-1 inside torch
+        validate_params("WeedClassifier", locals(), {
+            "epochs": Interval(int, 1), "batch_size": Interval(int, 1),
+            "patience": Interval(int, 1), "n_augment": Interval(int, 0),
+            "fine_tune_blocks": Interval(int, 0, 16), "seed": Interval(int, 0)})
+        if lr is not None and not (np.isfinite(lr) and lr > 0):
+            raise ValueError(f"lr must be a finite learning rate > 0 (or None), got {lr}")
+        if not (np.isfinite(weight_decay) and weight_decay >= 0):
+            raise ValueError(f"weight_decay must be a finite number >= 0, got {weight_decay}")
         if not 0 <= fine_tune_blocks <= 16:
             raise ValueError(f"fine_tune_blocks must be in 0..16, got {fine_tune_blocks}")
         self.kind = kind
