@@ -168,3 +168,27 @@ def test_thresholds_are_checked(kw):
     """A NaN limit failed every "value <= limit" test, so every image was judged bad."""
     with pytest.raises(ValueError, match=next(iter(kw))):
         QualityThresholds(**kw)
+
+
+def test_a_frame_of_one_grey_level_is_judged_bad_not_an_error():
+    # a covered lens: every channel one grey level; skewness and kurtosis are undefined
+    covered = np.full((40, 60, 3), 17, np.uint8)
+    decision = assess_quality(covered)
+    assert not decision.good
+    assert decision.failed == ["R variance", "G variance", "B variance"]
+    assert np.isnan(decision.stats.kurtosis).all() and decision.stats.mean.tolist() == [17, 17, 17]
+    # one flat channel: that channel fails on its variance, the others keep eq. 5.10's checks
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 256, (40, 60, 3)).astype(np.uint8)
+    image[..., 2] = 200
+    decision = assess_quality(image)
+    assert "B variance" in decision.failed and "B kurtosis" not in decision.checks
+    reference = image_statistics(image[..., [0, 1, 0]])  # R and G as image_statistics has them
+    np.testing.assert_allclose(decision.stats.kurtosis[:2], reference.kurtosis[:2])
+    np.testing.assert_allclose(decision.stats.skewness[:2], reference.skewness[:2])
+    # the chapter-5 policy then equalises it and segments, instead of failing
+    result = quality_policy(covered)
+    assert result.clahe_applied and result.mask.shape == (40, 60) and not result.mask.any()
+    # image_statistics itself still refuses (its moments are undefined), naming the channels
+    with pytest.raises(ValueError, match="single grey level"):
+        image_statistics(covered)

@@ -30,6 +30,9 @@ from agbot_lite.vision.vegetation import VegetationSegmentation, segment_vegetat
 
 CHANNELS = ("R", "G", "B")
 
+#: A channel's variance at or below this (grey levels squared) is one grey level.
+_FLAT_VARIANCE = 1e-12
+
 
 @dataclass(frozen=True)
 class ChannelStats:
@@ -112,11 +115,28 @@ def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
     m = (a * p).sum(axis=1)                                # eq. 5.8
     centred = a[None, :] - m[:, None]
     mu2, mu3, mu4 = ((centred**n * p).sum(axis=1) for n in (2, 3, 4))  # eq. 5.7
-    if np.any(mu2 <= 1e-12):
-        flat = [CHANNELS[i] if hist.shape[0] == 3 else str(i) for i in np.flatnonzero(mu2 <= 1e-12)]
+    if np.any(mu2 <= _FLAT_VARIANCE):
+        flat = [CHANNELS[i] if hist.shape[0] == 3 else str(i)
+                for i in np.flatnonzero(mu2 <= _FLAT_VARIANCE)]
         raise ValueError(f"channel(s) {flat} have a single grey level: skewness and kurtosis "
                          "are undefined")
     return m, mu2, mu3 / mu2**1.5, mu4 / mu2**2           # eq. 5.9
+
+
+def _image_statistics_allowing_flat(image: np.ndarray, order: str) -> ChannelStats:
+    """:func:`image_statistics`, with NaN skewness and kurtosis for one-grey-level channels
+    (for :func:`assess_quality`, which judges such a channel bad instead of raising)."""
+    hist = channel_histograms(image, order).astype(float)
+    a = np.arange(hist.shape[1], dtype=float)
+    p = hist / hist.sum(axis=1, keepdims=True)
+    mean = (a * p).sum(axis=1)                                    # eq. 5.8
+    variance = (((a[None, :] - mean[:, None]) ** 2) * p).sum(axis=1)  # eq. 5.7, n = 2
+    skewness = np.full(3, np.nan)
+    kurtosis = np.full(3, np.nan)
+    varied = variance > _FLAT_VARIANCE
+    if varied.any():
+        _, _, skewness[varied], kurtosis[varied] = histogram_moments(hist[varied])
+    return ChannelStats(mean, variance, skewness, kurtosis)
 
 
 def image_statistics(image: np.ndarray, order: str = "rgb") -> ChannelStats:
@@ -230,18 +250,28 @@ def assess_quality(
     ------
     TypeError
         ``stats`` is neither.
+
+    Notes
+    -----
+    An image with a channel of one grey level (a covered lens, a frame of one colour) has
+    no skewness or kurtosis there; such a channel is judged bad by a ``"<c> variance"``
+    check ``(0.0, 0.0, False)`` (the variance must exceed 0) instead of raising, and its
+    skewness and kurtosis are NaN in the returned statistics.
     """
     if isinstance(stats, np.ndarray):
-        stats = image_statistics(stats, order)
+        stats = _image_statistics_allowing_flat(stats, order)
     if not isinstance(stats, ChannelStats):
         raise TypeError(f"stats must be ChannelStats or an image, got {type(stats).__name__}")
     th = thresholds or QualityThresholds()
     checks = {}
     for i, c in enumerate(CHANNELS):
-        for name, values, limits in (("kurtosis", stats.kurtosis, th.kurtosis),
-                                     ("skewness", stats.skewness, th.skewness)):
-            value, limit = float(values[i]), float(limits[i])
-            checks[f"{c} {name}"] = (value, limit, value <= limit)
+        if np.isnan(stats.kurtosis[i]) and stats.variance[i] <= _FLAT_VARIANCE:
+            checks[f"{c} variance"] = (float(stats.variance[i]), 0.0, False)
+        else:
+            for name, values, limits in (("kurtosis", stats.kurtosis, th.kurtosis),
+                                         ("skewness", stats.skewness, th.skewness)):
+                value, limit = float(values[i]), float(limits[i])
+                checks[f"{c} {name}"] = (value, limit, value <= limit)
         if th.mean_range is not None:
             lo, hi = th.mean_range
             value = float(stats.mean[i])
@@ -380,7 +410,7 @@ def quality_policy(
     QualityPolicyResult
         Decision, the image segmented and its segmentation.
     """
-    decision = assess_quality(image_statistics(image, order), thresholds)
+    decision = assess_quality(image, thresholds, order)
     use_clahe = (not decision.good) if force is None else bool(force)
     work = apply_clahe(image, order, clip_limit, grid, clahe_mode) if use_clahe else image
     seg = segment_vegetation(work, order, index=index, morphology=morphology,
