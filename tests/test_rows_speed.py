@@ -1029,3 +1029,27 @@ def test_geometry_refinement_grid_is_25_spacing_horizon_pairs_of_5_columns():
     assert (pairs == pairs[:, :1]).all()
     assert len({tuple(p) for p in pairs[:, 0]}) == 25
     assert (offs[:, 2].reshape(25, 5) == np.linspace(-1, 1, 5)).all()
+
+
+def test_rows_to_columns_with_cached_row_columns_equals_the_plain_version_every_time():
+    from agbot_lite.rows.base import RowCurve, rows_to_columns
+
+    rng = np.random.default_rng(12)
+    for trial in range(40):
+        n = int(rng.integers(1, 6))
+        rows = [RowCurve(np.array([rng.normal(0, 0.003), rng.normal(0, 0.5),
+                                   rng.uniform(0, 320)])[trial % 2:],
+                         float(rng.uniform(0, 100)), float(rng.uniform(150, 239)))
+                for _ in range(n)]
+        # the same curves again and again (as within a frame), other heights in between
+        for height in (240, 240, 120, 240, 241):
+            for extrapolate in (True, False):
+                got = rows_to_columns(rows, height, 320, extrapolate=extrapolate)
+                want = _plain_rows_to_columns(rows, height, 320, extrapolate=extrapolate)
+                np.testing.assert_array_equal(got, want)
+                got += 1000.0  # the caller's own array: writing it leaves the curves' cache
+        # a subset of the rows, and rows shared by two lists
+        got = rows_to_columns(rows[::-1][:3], 240, 320)
+        np.testing.assert_array_equal(got, _plain_rows_to_columns(rows[::-1][:3], 240, 320))
+        assert not rows[0]._columns(240).flags.writeable
+

@@ -140,6 +140,20 @@ class RowCurve:
             object.__setattr__(self, name, cached)
         return cached
 
+    def _columns(self, height: int) -> np.ndarray:
+        """``x_at(numpy.arange(height, dtype=float))``, kept on the curve (read-only) for the
+        last ``height`` asked: :func:`rows_to_columns` evaluates the same rows over the image
+        again and again within a frame (the seed loop's stop tests, the refinement's start,
+        the confidence, the plausibility and alias tests: 9 calls per curved frame, about 4
+        distinct row sets), and a curve's columns do not change (speed; the same values)."""
+        cached = self.__dict__.get("_columns_cache")
+        if cached is None or cached[0] != height:
+            columns = self.x_at(np.arange(height, dtype=float))
+            columns.flags.writeable = False
+            cached = (height, columns)
+            object.__setattr__(self, "_columns_cache", cached)
+        return cached[1]
+
     def _derivative(self) -> np.ndarray:
         """``numpy.polyder(coef)``, computed once per curve (rows are evaluated many times:
         following, merging, sorting, scoring)."""
@@ -317,7 +331,6 @@ def rows_to_columns(
     if height < 1 or width < 1:
         raise ValueError(f"image size must be positive, got {height}x{width}")
     y_ref = float(height - 1) if y_ref is None else float(y_ref)
-    y = np.arange(height, dtype=float)
     out = np.full((height, 3), np.nan)
     if len(rows) == 0:
         return out
@@ -331,12 +344,13 @@ def rows_to_columns(
     if len(order) >= 3:
         middles = np.arange(1, len(order) - 1)
         m = int(middles[np.argmin(np.abs(x_ref[middles] - centre))])
-        # only the three rows returned are evaluated over the image (speed)
-        return np.column_stack([r.x_at(y) for r in order[m - 1 : m + 2]])
+        # only the three rows returned are evaluated over the image, each once per curve
+        # (RowCurve._columns; speed)
+        return np.column_stack([r._columns(height) for r in order[m - 1 : m + 2]])
     if len(order) == 1:
-        out[:, 1] = order[0].x_at(y)
+        out[:, 1] = order[0]._columns(height)
         return out
-    left, right = (r.x_at(y) for r in order)
+    left, right = (r._columns(height) for r in order)
     if not extrapolate:
         side = 1 if abs(x_ref[0] - centre) <= abs(x_ref[1] - centre) else 0
         out[:, side] = left
