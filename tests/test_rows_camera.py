@@ -122,6 +122,9 @@ class _FixedSecondLook(Carolif):
     def detect(self, image, order="rgb"):
         return type(self).second
 
+    def _detect(self, image, order, frame):  # (the retry's entry, sharing the first run's frame)
+        return type(self).second
+
 
 def _heading_case():
     frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)

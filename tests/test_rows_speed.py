@@ -1053,3 +1053,64 @@ def test_rows_to_columns_with_cached_row_columns_equals_the_plain_version_every_
         np.testing.assert_array_equal(got, _plain_rows_to_columns(rows[::-1][:3], 240, 320))
         assert not rows[0]._columns(240).flags.writeable
 
+
+def _frame_arrays(frame: dict) -> list[np.ndarray]:
+    out = []
+    for value in frame.values():
+        stack = [value]
+        while stack:
+            item = stack.pop()
+            if isinstance(item, np.ndarray):
+                out.append(item)
+            elif isinstance(item, tuple):
+                stack.extend(item)
+    return out
+
+
+@pytest.mark.parametrize("method", ["carolif", "carolif-curved"])
+def test_retries_sharing_the_first_runs_frame_equal_retries_computing_their_own(method):
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.rows.camera import retry_geometry
+    from agbot_lite.rows.spacing import retry_dense
+    from agbot_lite.rows.synthetic import row_field
+
+    # dense, narrow rows (test_rows_spacing): the first run's rows do not follow the plants
+    image, _ = row_field(spacing=20.0, row_width=5.0, offset=3.0, weeds=20, seed=2)
+    frame: dict = {}
+    first = make_detector(method, retry_below=0.0, geometry_retry_below=0.0)._detect(
+        image, "rgb", frame)
+    assert "weights" in frame and "sums" in frame
+    assert ((("follow", 0.03) in frame) == (method == "carolif-curved"))
+    arrays = _frame_arrays(frame)
+    kept = [a.copy() for a in arrays]
+    assert arrays and not any(a.flags.writeable for a in arrays)  # no run can change them
+    detector = make_detector(method)
+    runs = []
+    for scale in (0.5, 1 / 3):
+        other = type(detector)(**{**detector.get_params(), "retry_scale": scale})
+        runs.append((retry_dense(other, first, image, frame), retry_dense(other, first, image)))
+    runs.append((retry_geometry(detector, first, image, frame["weights"], frame),
+                 retry_geometry(detector, first, image)))
+    for shared, own in runs:
+        assert same_rows(shared.rows, own.rows)
+        assert (shared.confidence, shared.reason) == (own.confidence, own.reason)
+    assert all(np.array_equal(a, b) for a, b in zip(_frame_arrays(frame)[:len(kept)], kept,
+                                                   strict=True))
+
+
+def test_geometry_rescue_kept_in_the_frame_equals_a_new_rescue():
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.rows.hypotheses import geometry_rescue
+
+    image, _ = perspective_field(weeds=30, seed=2)
+    weights = plant_weights(image)
+    for method in ("carolif", "carolif-curved"):
+        detector = make_detector(method)
+        frame: dict = {}
+        plain = geometry_rescue(detector, [], None, weights, {})
+        first = geometry_rescue(detector, [], None, weights, {}, frame)
+        again = geometry_rescue(detector, [], None, weights, {}, frame)  # from the frame
+        assert len(frame) == 1 and len(plain[0]) == 3
+        for got in (first, again):
+            assert same_rows(got[0], plain[0]) and got[1] == plain[1]
+        assert again[0] is not first[0]  # a new list each time

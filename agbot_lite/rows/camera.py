@@ -105,7 +105,8 @@ def retry_view(detector, weights: np.ndarray) -> tuple[RowGeometry | None, np.nd
             geometry.top_view_row_distance(int(detector.top_view_size[0]), sides))
 
 
-def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None = None):
+def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None = None,
+                   frame: dict | None = None):
     """``Carolif(geometry_retry_below=...)``'s step: ``result`` or, if better, the rows of a
     second run through the image's own top view (module docstring).
 
@@ -130,6 +131,9 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
         The uint8 (H, W, 3) RGB image.
     weights : numpy.ndarray, optional
         ``plant_weights(rgb)`` (H, W) if already computed.
+    frame : dict or None, default=None
+        The first run's per-frame work (``Carolif._detect``), shared with the second run
+        (it looks at the same image through another quad); None: it computes its own.
 
     Returns
     -------
@@ -147,7 +151,7 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
         except ValueError:  # corners the front end refuses (collinear, far outside): no retry
             other = None
         if other is not None:
-            second = other.detect(rgb)
+            second = other._detect(rgb, "rgb", {} if frame is None else frame)
     timings = {**result.timings, "geometry_retry": (time.perf_counter() - t0) * 1e3}
     if (second is not None and len(second.rows) >= 2 and second.confidence > result.confidence
             and plausible(list(second.rows), rgb.shape[:2])):

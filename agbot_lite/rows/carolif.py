@@ -721,6 +721,28 @@ class Carolif:
             If ``image`` is not an (H, W, 3) uint8 colour image or ``order`` is unknown
             (:func:`agbot_lite.vision.checks.to_rgb`).
         """
+        return self._detect(image, order, {})
+
+    def _frame_weights(self, rgb: np.ndarray, frame: dict,
+                       exg: np.ndarray | None = None) -> np.ndarray:
+        """``plant_weights(rgb)`` (from ``exg`` if given), computed once per frame and kept in
+        ``frame`` read-only: every run on the frame (the retries' second runs) reads them."""
+        weights = frame.get("weights")
+        if weights is None:
+            weights = plant_weights(rgb, exg=exg)
+            weights.flags.writeable = False
+            frame["weights"] = weights
+        return weights
+
+    def _detect(self, image: np.ndarray, order: str, frame: dict) -> CarolifResult:
+        """:meth:`detect` with ``frame``: the work that depends on the input image alone,
+        shared by every run on it (speed; the same numbers).  The retries
+        (``retry_below``, ``geometry_retry_below``) run a second detector with other
+        settings on the same image; its whole-image mask and band sums (keyed by
+        ``min_exg``), its plant weights and their running sums, and the rows started from
+        the image's geometry (keyed by the settings they depend on) are the first run's,
+        so they are computed once per frame.  ``frame`` starts empty; the arrays in it are
+        read-only."""
         timings: dict[str, float] = {}
         t0 = time.perf_counter()
         rgb = to_rgb(image, order)
@@ -755,16 +777,25 @@ class Carolif:
         follow = exg = None
         if self._extends():  # the whole image's mask and band sums for following (shared)
             t_mask = time.perf_counter()
-            # (with its ExG, which the plant weights below reuse: one ExG of the image less)
-            full_mask, exg = segment_mask(rgb, self.min_exg, return_exg=True)
-            follow = (full_mask, band_sums(full_mask))
+            follow = frame.get(("follow", self.min_exg))
+            if follow is None:
+                # (with its ExG, which the plant weights below reuse: one ExG of the image less)
+                full_mask, exg = segment_mask(rgb, self.min_exg, return_exg=True)
+                follow = (full_mask, band_sums(full_mask))
+                for array in (full_mask, *follow[1]):
+                    array.flags.writeable = False
+                frame["follow", self.min_exg] = follow
             timings["extend"] = (time.perf_counter() - t_mask) * 1e3
         weights = sums = None
         if self.refine or self.hypotheses > 1:  # soft plant weights, shared by all seeds
             t_weights = time.perf_counter()
-            weights = plant_weights(rgb, exg=exg)
+            weights = self._frame_weights(rgb, frame, exg)
             if self.refine:  # and the refinement's running sums of them
-                sums = refine_sums(weights)
+                sums = frame.get("sums")
+                if sums is None:
+                    sums = frame["sums"] = refine_sums(weights)
+                    for array in sums:
+                        array.flags.writeable = False
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
         candidates, no_alias_vote, seeds_skipped = seed_loop.run_hypotheses(
             self, self._fit, clusters, rgb, homography, follow, weights, timings, sums)
@@ -798,20 +829,23 @@ class Carolif:
             timings["perspective"] = (time.perf_counter() - t_bend) * 1e3
         if self.geometry_rescue and self.refine and (len(image_rows) >= 2
                                                      or self.geometry_fallback):
-            weights = plant_weights(rgb) if weights is None else weights
+            weights = self._frame_weights(rgb, frame) if weights is None else weights
             image_rows, confidence = seed_loop.geometry_rescue(self, image_rows, confidence,
-                                                               weights, timings)
+                                                               weights, timings, frame)
         elif self.geometry_fallback and len(image_rows) < 2:
             # the clusters missed the rows: start the joint model from the image's own
             # geometry (vanishing point and spacing from the plants' periodicity)
             from agbot_lite.rows.joint import rows_from_geometry
 
-            weights = plant_weights(rgb) if weights is None else weights
-            image_rows = rows_from_geometry(weights, curved=self.curved)
+            weights = self._frame_weights(rgb, frame) if weights is None else weights
+            key = ("fallback", self.curved)  # once per frame (the retries' runs ask again)
+            if key not in frame:
+                frame[key] = tuple(rows_from_geometry(weights, curved=self.curved))
+            image_rows = list(frame[key])
             confidence = None
         if confidence is None:
-            confidence = row_confidence(plant_weights(rgb) if weights is None else weights,
-                                        image_rows)
+            confidence = row_confidence(self._frame_weights(rgb, frame) if weights is None
+                                        else weights, image_rows)
         reason = ""
         if len(image_rows) < 2:
             reason = "fewer than two rows found" if image_rows else "no rows found"
@@ -844,13 +878,13 @@ class Carolif:
             from agbot_lite.rows.spacing import retry_dense
 
             if not isinstance(self.retry_scale, tuple | list):
-                result = retry_dense(self, result, rgb)
+                result = retry_dense(self, result, rgb, frame)
             else:
                 # several scales: each tried on the first run's result, the most confident kept
                 best, spent = result, 0.0
                 for scale in self.retry_scale:
                     other = type(self)(**{**self.get_params(), "retry_scale": float(scale)})
-                    second = retry_dense(other, result, rgb)
+                    second = retry_dense(other, result, rgb, frame)
                     spent += second.timings["retry"]
                     if second.confidence > best.confidence:  # (retry_dense kept the second run)
                         best = second
@@ -858,7 +892,7 @@ class Carolif:
         if result.confidence < self.geometry_retry_below:  # another camera? (rows.camera)
             from agbot_lite.rows.camera import retry_geometry
 
-            result = retry_geometry(self, result, rgb, weights)
+            result = retry_geometry(self, result, rgb, weights, frame)
         return result
 
     def refine_seed(

@@ -505,7 +505,7 @@ def aliased(detector: SeedSettings, rows: list[RowCurve], weights: np.ndarray | 
 
 def geometry_rescue(
     detector: SeedSettings, rows: list[RowCurve], confidence: float | None, weights: np.ndarray,
-    timings: dict[str, float],
+    timings: dict[str, float], frame: dict | None = None,
 ) -> tuple[list[RowCurve], float]:
     """The rows, or the rows started from the image's own geometry
     (:func:`agbot_lite.rows.joint.rows_from_geometry`) when the clusters gave fewer than
@@ -530,6 +530,11 @@ def geometry_rescue(
         (H, W) plant weights of the input image.
     timings : dict of str to float
         Milliseconds per step; "rescue" is set when the geometry was searched.
+    frame : dict or None, default=None
+        Per-frame work shared by the runs on one image (``Carolif._detect``): the rescued
+        rows and their score are kept there under the settings they depend on, so a
+        retry's second run on the same ``weights`` does not search the geometry again;
+        None: not kept.
 
     Returns
     -------
@@ -546,10 +551,19 @@ def geometry_rescue(
     from agbot_lite.rows.joint import rows_from_geometry
 
     t0 = time.perf_counter()
-    # no strength gate of the geometry's own: its rows pass min_confidence like any rows
-    rescued = rows_from_geometry(weights, curved=detector.curved, min_strength=0.0,
-                                 fit_options=detector.joint_options, relax=detector.row_relax)
-    score = row_confidence(weights, rescued)
+    # (what the rescue depends on besides the weights, which are the frame's)
+    key = ("rescue", detector.curved, repr(detector.joint_options), detector.row_relax)
+    if frame is None or key not in frame:
+        # no strength gate of the geometry's own: its rows pass min_confidence like any rows
+        rescued = rows_from_geometry(weights, curved=detector.curved, min_strength=0.0,
+                                     fit_options=detector.joint_options,
+                                     relax=detector.row_relax)
+        found = (tuple(rescued), row_confidence(weights, rescued))
+        if frame is not None:
+            frame[key] = found
+    else:
+        found = frame[key]
+    rescued, score = list(found[0]), found[1]
     timings["rescue"] = (time.perf_counter() - t0) * 1e3
     if len(rows) < 2 or score > confidence:
         return rescued, score

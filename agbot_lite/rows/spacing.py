@@ -238,7 +238,7 @@ def undo_aliases(detector, candidates: list[tuple], rgb: np.ndarray, weights: np
     return out
 
 
-def retry_dense(detector, result, rgb: np.ndarray):
+def retry_dense(detector, result, rgb: np.ndarray, frame: dict | None = None):
     """``Carolif(retry_below=...)``'s step: ``result`` or, if the plants follow them better,
     the rows of a second run that expects rows ``retry_scale`` times as far apart and as
     wide (``row_distance`` and ``min_cluster_size`` scaled; every other setting the same,
@@ -260,6 +260,9 @@ def retry_dense(detector, result, rgb: np.ndarray):
         The first run's result.
     rgb : numpy.ndarray
         The input image, uint8 (H, W, 3) RGB.
+    frame : dict or None, default=None
+        The first run's per-frame work (``Carolif._detect``), shared with the second run;
+        None: the second run computes its own.
 
     Returns
     -------
@@ -276,7 +279,7 @@ def retry_dense(detector, result, rgb: np.ndarray):
         retry_below=0.0,
         geometry_retry_below=0.0,  # the geometry retry looks at the final result, once
     )
-    second = type(detector)(**params).detect(rgb)
+    second = type(detector)(**params)._detect(rgb, "rgb", {} if frame is None else frame)
     # the first run's steps, and the whole second run as one entry
     timings = {**result.timings, "retry": sum(second.timings.values())}
     # kept only when it reaches the confidence the first run missed: rows the plants follow
