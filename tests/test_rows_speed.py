@@ -1114,3 +1114,14 @@ def test_geometry_rescue_kept_in_the_frame_equals_a_new_rescue():
         for got in (first, again):
             assert same_rows(got[0], plain[0]) and got[1] == plain[1]
         assert again[0] is not first[0]  # a new list each time
+
+
+def test_joint_fit_median_equals_numpy_median_exactly():
+    from agbot_lite.rows.joint import _median
+
+    rng = np.random.default_rng(4)
+    for n in list(range(1, 12)) + [119, 120, 121, 240]:
+        for values in (rng.normal(1.0, 0.5, n), rng.integers(0, 3, n).astype(float),
+                       np.full(n, 1.0), rng.normal(0, 1e300, n)):  # ties, overflow of a + b
+            got, want = _median(values.copy()), float(np.median(values))
+            assert got == want or (np.isinf(got) and np.isinf(want) and got == want), (n, got)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agbot_lite.rows.base import RowCurve
+from agbot_lite.rows.base import RowCurve, _polyval
 from agbot_lite.rows.plant_score import window_centroids
 
 
@@ -78,6 +78,18 @@ class JointRows:
         c = np.concatenate([np.zeros(n - self.centre.size), self.centre])
         d = np.concatenate([np.zeros(n - self.spacing.size), self.spacing])
         return [RowCurve(c + k * d, 0.0, float(h - 1), self.n_observations) for k in ks]
+
+
+def _median(values: np.ndarray) -> float:
+    """``numpy.median`` of a finite 1-D float array: the middle one or the mean of the middle
+    two of the same partition, ``(a + b) / 2`` as ``numpy.mean`` of two (a sum, then a
+    division by 2)."""
+    n = values.size
+    half = n // 2
+    if n % 2:
+        return float(np.partition(values, half)[half])
+    part = np.partition(values, (half - 1, half))
+    return (float(part[half - 1]) + float(part[half])) / 2.0
 
 
 def _pad(coef: np.ndarray, n: int) -> np.ndarray:
@@ -190,9 +202,11 @@ def fit_rows(
         left = n_pass - 1 - step  # passes still to come
         pc = min(dc, 1 if left >= 3 else 2 if left >= 1 and dc > 2 else dc)
         pd = min(dd, 1 if left >= 3 else dd)
-        c = np.polyval(c_coef, y)
-        d = np.polyval(d_coef, y)
-        if not np.isfinite(d).all() or np.median(d) <= 1.0:
+        # (numpy.polyval's Horner scheme with one array, and the median by the partition
+        # numpy.median makes: the same numbers without their Python layers, 6 per fit)
+        c = _polyval(c_coef, y)
+        d = _polyval(d_coef, y)
+        if not np.isfinite(d).all() or _median(d) <= 1.0:
             return None
         dpos = np.maximum(np.abs(d), 2.0)
         x = c[:, None] + k[None, :] * d[:, None]
