@@ -109,6 +109,11 @@ def callgrind(first: int, last: int, curved: bool = False) -> None:
     runs Python about 50 times slower (about 5 minutes on two cores).
     ``curved``: the curved option's settings (about four times the instructions;
     the reference with them is slow under valgrind, use few frames).
+    The window decides what is counted: a frame that retries (``retry_below``,
+    ``geometry_retry_below``) runs the detector two or three times, e.g. crbd-dev's frame
+    13 (crop_row_061) about 400-500 M instructions with the straight settings against about
+    72 M for a frame that does not (docs/rows.md, section "speed7"), so compare counts of
+    one window only.
     """
     import re
     import shutil
