@@ -1029,3 +1029,99 @@ def test_geometry_refinement_grid_is_25_spacing_horizon_pairs_of_5_columns():
     assert (pairs == pairs[:, :1]).all()
     assert len({tuple(p) for p in pairs[:, 0]}) == 25
     assert (offs[:, 2].reshape(25, 5) == np.linspace(-1, 1, 5)).all()
+
+
+def test_rows_to_columns_with_cached_row_columns_equals_the_plain_version_every_time():
+    from agbot_lite.rows.base import RowCurve, rows_to_columns
+
+    rng = np.random.default_rng(12)
+    for trial in range(40):
+        n = int(rng.integers(1, 6))
+        rows = [RowCurve(np.array([rng.normal(0, 0.003), rng.normal(0, 0.5),
+                                   rng.uniform(0, 320)])[trial % 2:],
+                         float(rng.uniform(0, 100)), float(rng.uniform(150, 239)))
+                for _ in range(n)]
+        # the same curves again and again (as within a frame), other heights in between
+        for height in (240, 240, 120, 240, 241):
+            for extrapolate in (True, False):
+                got = rows_to_columns(rows, height, 320, extrapolate=extrapolate)
+                want = _plain_rows_to_columns(rows, height, 320, extrapolate=extrapolate)
+                np.testing.assert_array_equal(got, want)
+                got += 1000.0  # the caller's own array: writing it leaves the curves' cache
+        # a subset of the rows, and rows shared by two lists
+        got = rows_to_columns(rows[::-1][:3], 240, 320)
+        np.testing.assert_array_equal(got, _plain_rows_to_columns(rows[::-1][:3], 240, 320))
+        assert not rows[0]._columns(240).flags.writeable
+
+
+def _frame_arrays(frame: dict) -> list[np.ndarray]:
+    out = []
+    for value in frame.values():
+        stack = [value]
+        while stack:
+            item = stack.pop()
+            if isinstance(item, np.ndarray):
+                out.append(item)
+            elif isinstance(item, tuple):
+                stack.extend(item)
+    return out
+
+
+@pytest.mark.parametrize("method", ["carolif", "carolif-curved"])
+def test_retries_sharing_the_first_runs_frame_equal_retries_computing_their_own(method):
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.rows.camera import retry_geometry
+    from agbot_lite.rows.spacing import retry_dense
+    from agbot_lite.rows.synthetic import row_field
+
+    # dense, narrow rows (test_rows_spacing): the first run's rows do not follow the plants
+    image, _ = row_field(spacing=20.0, row_width=5.0, offset=3.0, weeds=20, seed=2)
+    frame: dict = {}
+    first = make_detector(method, retry_below=0.0, geometry_retry_below=0.0)._detect(
+        image, "rgb", frame)
+    assert "weights" in frame and "sums" in frame
+    assert ((("follow", 0.03) in frame) == (method == "carolif-curved"))
+    arrays = _frame_arrays(frame)
+    kept = [a.copy() for a in arrays]
+    assert arrays and not any(a.flags.writeable for a in arrays)  # no run can change them
+    detector = make_detector(method)
+    runs = []
+    for scale in (0.5, 1 / 3):
+        other = type(detector)(**{**detector.get_params(), "retry_scale": scale})
+        runs.append((retry_dense(other, first, image, frame), retry_dense(other, first, image)))
+    runs.append((retry_geometry(detector, first, image, frame["weights"], frame),
+                 retry_geometry(detector, first, image)))
+    for shared, own in runs:
+        assert same_rows(shared.rows, own.rows)
+        assert (shared.confidence, shared.reason) == (own.confidence, own.reason)
+    assert all(np.array_equal(a, b) for a, b in zip(_frame_arrays(frame)[:len(kept)], kept,
+                                                   strict=True))
+
+
+def test_geometry_rescue_kept_in_the_frame_equals_a_new_rescue():
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.rows.hypotheses import geometry_rescue
+
+    image, _ = perspective_field(weeds=30, seed=2)
+    weights = plant_weights(image)
+    for method in ("carolif", "carolif-curved"):
+        detector = make_detector(method)
+        frame: dict = {}
+        plain = geometry_rescue(detector, [], None, weights, {})
+        first = geometry_rescue(detector, [], None, weights, {}, frame)
+        again = geometry_rescue(detector, [], None, weights, {}, frame)  # from the frame
+        assert len(frame) == 1 and len(plain[0]) == 3
+        for got in (first, again):
+            assert same_rows(got[0], plain[0]) and got[1] == plain[1]
+        assert again[0] is not first[0]  # a new list each time
+
+
+def test_joint_fit_median_equals_numpy_median_exactly():
+    from agbot_lite.rows.joint import _median
+
+    rng = np.random.default_rng(4)
+    for n in list(range(1, 12)) + [119, 120, 121, 240]:
+        for values in (rng.normal(1.0, 0.5, n), rng.integers(0, 3, n).astype(float),
+                       np.full(n, 1.0), rng.normal(0, 1e300, n)):  # ties, overflow of a + b
+            got, want = _median(values.copy()), float(np.median(values))
+            assert got == want or (np.isinf(got) and np.isinf(want) and got == want), (n, got)
