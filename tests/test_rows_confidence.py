@@ -4,6 +4,8 @@ tuning helper of ``rows.benchmark``."""
 
 from __future__ import annotations
 
+import warnings
+
 import cv2
 import numpy as np
 import pytest
@@ -115,9 +117,24 @@ def test_the_structure_gate_is_what_removes_the_noise_rows(method):
     assert on.rows == () and abs(on.structure) < 0.05
     with pytest.raises(ValueError, match="min_structure"):
         Carolif(min_structure=-0.1)
-    # a one-pixel-thin image has no neighbours along one axis: no statistic, no new error
-    thin = make_detector("carolif").detect(image[:1])
-    assert thin.rows == () and np.isnan(thin.structure)
+
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_strips_of_an_image_give_no_rows_or_rows_without_warnings(method):
+    # a one-pixel-thin strip has no row to follow: no rows and a reason naming its size
+    # (the curved option used to fail inside its plausibility test); a two-pixel strip of
+    # a field goes through every step without a division by zero
+    detector = make_detector(method)
+    field = render_field("easy", seed=1).image
+    for strip in (field[:1], field[:, :1]):
+        result = detector.detect(np.ascontiguousarray(strip))
+        assert result.rows == () and "pixels: rows need at least 2 x 2" in result.reason
+        assert f"{strip.shape[0]} x {strip.shape[1]}" in result.reason
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        two = detector.detect(np.ascontiguousarray(field[:2]))
+    assert all(np.isfinite(row.x_at(np.arange(2.0))).all() for row in two.rows)
 
 
 @pytest.mark.parametrize("method", METHODS)

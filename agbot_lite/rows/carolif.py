@@ -762,6 +762,11 @@ class Carolif:
         timings: dict[str, float] = {}
         t0 = time.perf_counter()
         rgb = to_rgb(image, order)
+        if min(rgb.shape[:2]) < 2:  # a strip one pixel thin: no row to follow along it
+            return CarolifResult(
+                rows=(), image_shape=rgb.shape[:2], timings=timings,
+                reason=(f"the image is {rgb.shape[0]} x {rgb.shape[1]} pixels: rows need at "
+                        "least 2 x 2"))
         work, homography = self._warp(rgb)
         t1 = time.perf_counter()
         timings["warp"] = (t1 - t0) * 1e3
@@ -814,9 +819,8 @@ class Carolif:
                         array.flags.writeable = False
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3
         structure = float("nan")
-        # independent pixel noise? (rows.structure; a one-pixel-thin image has no neighbours
-        # along one axis: it goes on as before)
-        if self.min_structure > 0 and min(rgb.shape[:2]) >= 2:
+        # independent pixel noise? (rows.structure)
+        if self.min_structure > 0:
             t_structure = time.perf_counter()
             # (once per frame, like the weights it reads: the retries' runs ask again)
             structure = frame.get("structure")

@@ -340,8 +340,10 @@ def estimate_geometries(
         dist = np.exp(g_r[j]) * h
         db = np.exp(g_db[j]) * w
         d_top = max(db * (dist - bottom) / dist, 2.5 * fx)
-        # a step that turns the top row's phase by at most one radian
-        step = max(1.0, 1.0 / (2 * np.pi * abs(1.0 / d_top - 1.0 / db)))
+        # a step that turns the top row's phase by at most one radian (an image one pixel
+        # high: the top row is the bottom row, no column turns it, a step of the width)
+        turn = abs(1.0 / d_top - 1.0 / db)
+        step = max(1.0, 1.0 / (2 * np.pi * turn)) if turn > 0 else float(w)
         xvs = np.arange(w / 2.0 - 1.5 * dist, w / 2.0 + 1.5 * dist, step)[:600]
         # one (spacing, horizon) for every column: its lookup is one row, broadcast (the
         # same numbers as n equal rows, each element being computed alone)

@@ -202,6 +202,8 @@ def search_bend(
     u = np.maximum(y_obs - horizon, min_u * h)
     g1 = 1 / u - 1 / u[-1]
     g2 = 1 / u**2 - 1 / u[-1] ** 2
+    if g1[0] == 0 or g2[0] == 0:  # one band of observations (a strip of an image): no bend
+        return np.zeros(h)
     g1, g2 = g1 / g1[0], g2 / g2[0]
     n_bins = len(frac)
     a = np.linspace(-max_shift, max_shift, n_grid[0])
