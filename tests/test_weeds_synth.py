@@ -278,3 +278,30 @@ def test_render_params_are_checked(kw):
 
     with pytest.raises(ValueError, match=next(iter(kw))):
         RenderParams(**kw)
+
+
+def test_write_weed_dataset_never_overwrites_a_folder_it_did_not_write(tmp_path):
+    """Somebody's photos in the folder (0000.png is a name this function writes) are left
+    alone: one clear error naming the folder; a file instead of a folder too; a size that
+    is not an integer is refused before anything is written."""
+    theirs = tmp_path / "photos" / "train" / SPECIES[0]
+    theirs.mkdir(parents=True)
+    (theirs / "0000.png").write_bytes(b"their photo")
+    with pytest.raises(ValueError, match=r"photos holds files write_weed_dataset did not write"):
+        write_weed_dataset(tmp_path / "photos", sizes={"train": 1, "val": 1, "test": 1}, size=32)
+    assert (theirs / "0000.png").read_bytes() == b"their photo"
+    (tmp_path / "a-file").write_text("x")
+    with pytest.raises(ValueError, match="is a file, not a folder"):
+        write_weed_dataset(tmp_path / "a-file", sizes={"train": 1, "val": 1, "test": 1}, size=32)
+    for size in (2.5, True, 16):
+        with pytest.raises(ValueError, match="size must be an integer of at least 32"):
+            write_weed_dataset(tmp_path / "new", sizes={"train": 1, "val": 1, "test": 1}, size=size)
+        with pytest.raises(ValueError, match="size must be an integer of at least 32"):
+            make_weed_dataset(1, size, 0)
+    assert not (tmp_path / "new").exists()
+    # its own half-written folder (the marker is there) is filled in, and the marker goes
+    root = write_weed_dataset(tmp_path / "ours", sizes={"train": 1, "val": 1, "test": 1}, size=32)
+    (root / ".complete").unlink()
+    (root / ".writing").write_text("an interrupted run")
+    write_weed_dataset(root, sizes={"train": 1, "val": 1, "test": 1}, size=32)
+    assert (root / ".complete").exists() and not (root / ".writing").exists()

@@ -497,6 +497,12 @@ def _occluder(canvas: np.ndarray, rng: np.random.Generator) -> None:
         _fill(canvas, [pts], tone * 0.8)
 
 
+def _check_size(size: int) -> None:
+    """An image side: an integer of at least 32 pixels (smaller plants lose their shape)."""
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 32:
+        raise ValueError(f"size must be an integer of at least 32 pixels, got {size!r}")
+
+
 def render_weed(
     species: str,
     size: int = 160,
@@ -535,8 +541,7 @@ def render_weed(
     """
     if species not in SPECIES and species != BACKGROUND:
         raise ValueError(f"unknown species {species!r}; expected one of {SPECIES} or 'background'")
-    if size < 32:
-        raise ValueError(f"size must be at least 32 pixels, got {size}")
+    _check_size(size)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     stage = float(rng.uniform(*params.stage)) if stage is None else float(stage)
     canvas = render_soil(size, size, rng)
@@ -610,6 +615,7 @@ def render_batch(
         ``(N, size, size, 3)`` uint8 RGB.
     """
     seeds = np.random.SeedSequence(seed).spawn(len(labels))
+    _check_size(size)
     out = np.empty((len(labels), size, size, 3), np.uint8)
     for k, (label, s) in enumerate(zip(labels, seeds, strict=True)):
         out[k] = render_weed(label, size, np.random.default_rng(s), params).image
@@ -755,16 +761,34 @@ def write_weed_dataset(
     -------
     Path
         ``root``.
+
+    Raises
+    ------
+    ValueError
+        ``size`` not an integer of at least 32 pixels; ``root`` a file, or a folder holding
+        files this function did not write (they would be overwritten).
     """
+    _check_size(size)
     sizes = sizes or split_sizes(n_train_per_class)
     key = json.dumps(
         [sizes, size, seed, list(classes), params.__dict__], sort_keys=True, default=str
     )
     digest = hashlib.sha1(key.encode()).hexdigest()[:10]
-    root = Path(root) if root is not None else cache_dir() / f"weeds-{digest}"
-    done = root / ".complete"
+    given = root is not None
+    root = Path(root) if given else cache_dir() / f"weeds-{digest}"
+    done, writing = root / ".complete", root / ".writing"
     if done.exists() and done.read_text() == key:
         return root
+    if root.exists() and not root.is_dir():
+        raise ValueError(f"{root} is a file, not a folder")
+    # a given folder that holds files but none of this function's markers is somebody
+    # else's: its images would be overwritten (0000.png, ...); the cache's folders are ours
+    if (given and root.is_dir() and not done.exists() and not writing.exists()
+            and any(root.iterdir())):
+        raise ValueError(f"{root} holds files write_weed_dataset did not write; give an empty "
+                         "or new folder")
+    root.mkdir(parents=True, exist_ok=True)
+    writing.write_text(key)  # (first: a second writer of the same folder sees the marker)
     bar = tqdm(
         total=sum(sizes.values()) * len(classes),
         desc="rendering weeds",
@@ -789,6 +813,7 @@ def write_weed_dataset(
             os.replace(partial, path)
     bar.close()
     done.write_text(key)
+    writing.unlink(missing_ok=True)
     return root
 
 
