@@ -273,3 +273,20 @@ def test_two_camera_json_is_checked_before_work(tmp_path):
     code, err = run_main(["two-camera-homography", SAMPLE, SAMPLE, "--json",
                           str(blocker / "sub" / "h.json")])
     assert code == 2 and f"{blocker} is a file, not a folder" in err
+
+
+def test_info_says_when_a_data_variable_names_a_file(tmp_path, monkeypatch, capsys):
+    # AGBOT_SHARED pointing at a file used to read as "not set"
+    from agbot_lite.commands.info import _not_found
+
+    a_file = tmp_path / "shared.txt"
+    a_file.write_text("x")
+    monkeypatch.setenv("AGBOT_SHARED", str(a_file))
+    expected = f"not found: AGBOT_SHARED={a_file} names a file, not a folder"
+    assert _not_found("AGBOT_SHARED") == expected
+    monkeypatch.setenv("AGBOT_CRBD", str(tmp_path / "missing"))
+    assert "names nothing, not a folder" in _not_found("AGBOT_CRBD")
+    monkeypatch.delenv("AGBOT_CRBD")
+    assert _not_found("AGBOT_CRBD") == "not found (optional; set AGBOT_CRBD)"
+    assert main(["info"]) == 0
+    assert f"AGBOT_SHARED={a_file} names a file" in capsys.readouterr().out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib.metadata as metadata
 import json
+import os
 import platform
 import sys
 from pathlib import Path
@@ -125,10 +126,8 @@ def format_info(info: dict) -> str:
         )
     lines.append("")
     lines.append(f"samples: {info['samples']['path']} ({info['samples']['files']} files)")
-    lines.append(
-        f"shared reference data: {info['shared'] or 'not found (optional; set AGBOT_SHARED)'}"
-    )
-    lines.append(f"CRBD dataset: {info['crbd'] or 'not found (optional; set AGBOT_CRBD)'}")
+    lines.append(f"shared reference data: {info['shared'] or _not_found('AGBOT_SHARED')}")
+    lines.append(f"CRBD dataset: {info['crbd'] or _not_found('AGBOT_CRBD')}")
     lines.append(f"fast mode (AGBOT_FAST): {'on' if info['fast_mode'] else 'off'}")
     return "\n".join(lines)
 
@@ -162,3 +161,12 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("info", help="library versions, torch, weights, data locations")
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
     parser.set_defaults(func=run)
+
+
+def _not_found(variable: str) -> str:
+    """Why an optional data folder is missing: unset, or set to something that is no folder."""
+    value = os.environ.get(variable)
+    if not value:
+        return f"not found (optional; set {variable})"
+    kind = "a file" if Path(value).expanduser().is_file() else "nothing"
+    return f"not found: {variable}={value} names {kind}, not a folder"
