@@ -65,7 +65,8 @@ def test_transfer_head_save_load_round_trip(tmp_path):
         back.head_.predict_proba(features), clf.head_.predict_proba(features), atol=1e-12
     )
     (tmp_path / "bad.pt").write_bytes(b"junk")
-    with pytest.raises(ValueError, match="bad.pt"):
+    with pytest.raises(ValueError, match=r"bad.pt is not a plant classifier file .*torch cannot "
+                                         r"read it \(\w+\)$"):
         PlantClassifier.load(tmp_path / "bad.pt")
 
 

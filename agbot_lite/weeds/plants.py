@@ -491,7 +491,9 @@ class PlantClassifier:
         try:
             payload = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as error:  # noqa: BLE001 - any unpickling failure means "not ours"
-            raise ValueError(f"{path} is not a plant classifier file: {error}") from error
+            # (torch's message for a text file is a bare number: name the kind of failure)
+            raise ValueError(f"{path} is not a plant classifier file (written by weeds-train): "
+                             f"torch cannot read it ({type(error).__name__})") from error
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise ValueError(f"{path} is not a plant classifier file (written by weeds-train)")
         version = payload.get("format_version")
