@@ -156,12 +156,48 @@ def test_the_curved_shortcuts_still_find_synthetic_rows():
         assert crda(rows_to_columns(result.rows, *image.shape[:2]), truth) > 0.85
 
 
+def test_bend_grid_reaches_the_bend_search_and_the_default_call_is_unchanged(monkeypatch):
+    from agbot_lite.rows import perspective
+
+    seen: list[dict] = []
+    plain = perspective.search_bend
+
+    def recorded(weights, columns, **options):
+        seen.append(options)
+        return plain(weights, columns, **options)
+
+    monkeypatch.setattr(perspective, "search_bend", recorded)
+    image, truth = perspective_field(weeds=30, seed=0)
+    fast = dict(CURVED, perspective=True, bend_stride=(4, 2))
+    Carolif(**fast).detect(image)
+    assert seen and all("n_grid" not in o and o["stride"] == (4, 2) for o in seen)
+    seen.clear()
+    result = Carolif(**fast, bend_grid=(29, 15)).detect(image)
+    assert seen and all(o["n_grid"] == (29, 15) for o in seen)
+    # a coarser grid still finds the rows of a bent synthetic field
+    assert crda(rows_to_columns(result.rows, *image.shape[:2]), truth) > 0.85
+
+
+def test_a_coarse_bend_grid_lands_within_its_step_of_the_fine_one():
+    weights, truth = _bent_field()
+    start = _straight_start(truth)
+    fine = search_bend(weights, start)
+    coarse = search_bend(weights, start, n_grid=(29, 15))
+    spacing = np.abs(start[:, 2] - start[:, 0]) / 2.0
+    # the coarse grid's step is 0.25 / 0.5 spacings of a and b (each term 1 at the top):
+    # its shift is within one step of both terms of the fine one's
+    assert np.max(np.abs(coarse - fine) / spacing) <= 0.75
+
+
 @pytest.mark.parametrize("bad, match", [
     (dict(stop_confidence=1.5), "stop_confidence"),
     (dict(stop_confidence=float("nan")), "stop_confidence"),
     (dict(same_rows=-0.1), "same_rows"),
     (dict(bend_stride=(0, 2)), "bend_stride"),
     (dict(bend_stride=(2,)), "bend_stride"),
+    (dict(bend_grid=(1, 15)), "bend_grid"),
+    (dict(bend_grid=(29, 15.5)), "bend_grid"),
+    (dict(bend_grid=29), "bend_grid"),
     (dict(stop_confidence=0.4, refine=False, perspective=False), "stop_confidence"),
     (dict(same_rows=0.05, refine=False, perspective=False), "same_rows"),
     (dict(stop_on_same=True), "same_rows"),

@@ -398,6 +398,11 @@ class Carolif:
         (sa, sb): the perspective refit's bend search
         (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
         ``sb``-th grid value first (speed); (1, 1) (default) searches the whole grid.
+    bend_grid : tuple of int, default=(57, 29)
+        (na, nb): values of the bend search's two coefficients ``a``, ``b`` (its
+        ``n_grid``: na and nb values in [-3.5, 3.5] row spacings).  A coarser grid
+        evaluates fewer bends (speed); the curved CRBD setting uses (29, 15), a step of
+        0.25 / 0.5 spacings (docs/rows.md, "fast8c").
     plausible_selection : bool, default=False
         With ``hypotheses > 1``, choose only among the seeds whose rows' spacing does not
         grow towards the image top (rows on flat ground converge towards the horizon; see
@@ -466,6 +471,7 @@ class Carolif:
         stop_moved: float | None = None,
         stop_on_same: bool = False,
         bend_stride: tuple[int, int] = (1, 1),
+        bend_grid: tuple[int, int] = (57, 29),
         plausible_selection: bool = False,
         geometry_retry_below: float = 0.0,
         geometry_retry_sides: float = 1.6,
@@ -514,6 +520,7 @@ class Carolif:
         self.stop_moved = stop_moved
         self.stop_on_same = stop_on_same
         self.bend_stride = bend_stride
+        self.bend_grid = bend_grid
         self.plausible_selection = plausible_selection
         self.geometry_retry_below = geometry_retry_below
         self.geometry_retry_sides = geometry_retry_sides
@@ -565,6 +572,8 @@ class Carolif:
         "stop_on_same": flag(),
         "bend_stride": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
             number(1, integer=True)(x) is None for x in v)) else "two integers >= 1",
+        "bend_grid": lambda v: None if (isinstance(v, tuple | list) and len(v) == 2 and all(
+            number(2, integer=True)(x) is None for x in v)) else "two integers >= 2",
         "plausible_selection": flag(),
         "geometry_retry_below": number(0, 1),
         "geometry_retry_sides": number(0, lo_open=True, unit="row spacings"),

@@ -66,6 +66,7 @@ class SeedSettings(Protocol):
     joint_options: dict | None
     perspective: bool | str
     bend_stride: tuple[int, int]
+    bend_grid: tuple[int, int]
     min_confidence: float
 
 
@@ -439,7 +440,8 @@ def perspective_refit(
     Parameters
     ----------
     detector : SeedSettings
-        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``bend_stride``.
+        The detector (:class:`agbot_lite.rows.carolif.Carolif`); its ``bend_stride`` and
+        ``bend_grid``.
     rows : list of RowCurve
         Rows in input-image pixels (the joint model's).
     rgb : numpy.ndarray
@@ -460,8 +462,12 @@ def perspective_refit(
 
     w = weights if weights is not None else plant_weights(rgb)
     stride = tuple(int(v) for v in detector.bend_stride)
+    grid = tuple(int(v) for v in detector.bend_grid)
+    options: dict = {"stride": stride} if stride != (1, 1) else {}
+    if grid != (57, 29):  # (search_bend's default grid: today's calls unchanged)
+        options["n_grid"] = grid
     bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
-                            shift_options={"stride": stride} if stride != (1, 1) else None)
+                            shift_options=options or None)
     if bent is None:
         return list(rows), None
     score = row_confidence(w, bent)
