@@ -166,3 +166,38 @@ def test_rescue_belongs_to_the_refinement():
         make_detector("carolif", refine=False)
     assert not make_detector("carolif", refine=False, geometry_rescue=False,
                              row_relax=None).refine
+
+
+@pytest.mark.parametrize("value", [0, -6, 2.5, True, "6", None])
+def test_refine_row_step_is_checked(value):
+    with pytest.raises(ValueError, match=r"Carolif: refine_row_step must be an integer >= 1 "
+                                         r"\(image rows\), got"):
+        Carolif(refine=True, refine_row_step=value)
+
+
+@pytest.mark.parametrize("step", [2, 6])
+def test_refine_row_step_is_the_refinements_row_step(field, step):
+    # the detector's rows are the joint refinement of its seed rows on every step-th image
+    # row (bottom included); the sums it keeps for the retries hold exactly those rows
+    from agbot_lite.rows.refine import refine_rows, refine_sums
+
+    rgb, _ = field
+    det = make_detector("carolif", refine_row_step=step, geometry_rescue=False)
+    frame: dict = {}
+    result = det._detect(rgb, "rgb", frame)
+    weights = plant_weights(rgb)
+    sums = frame["sums" if step == 2 else ("sums", step)]
+    np.testing.assert_array_equal(sums[0], weights[(H - 1) % step::step])
+    assert sums[0].shape[0] == len(range(H - 1, -1, -step))
+    expected = refine_rows(rgb, list(result.seed_rows), weights=weights,
+                           sums=refine_sums(weights, step), row_step=step,
+                           joint_degrees=(1, 1), relax=det.row_relax,
+                           joint_options=det.joint_options)
+    got = rows_to_columns(result.rows, H, W)
+    np.testing.assert_array_equal(got, rows_to_columns(expected, H, W))
+    other = refine_rows(rgb, list(result.seed_rows), weights=weights,
+                        sums=refine_sums(weights, 8 - step), row_step=8 - step,
+                        joint_degrees=(1, 1), relax=det.row_relax,
+                        joint_options=det.joint_options)
+    assert not np.array_equal(got, rows_to_columns(other, H, W))  # the step matters
+

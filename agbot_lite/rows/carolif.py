@@ -417,6 +417,13 @@ class Carolif:
     geometry_retry_sides : float, default=1.6
         Half-width of the ``geometry_retry_below`` retry's quad, in row spacings of the
         image's estimated geometry (rows ``-sides`` to ``+sides``); see ``geometry_retry_below``.
+    refine_row_step : int, default=2
+        The refinement (``refine=True``: the joint model, its periodicity start, the free
+        per-row lines) observes every ``refine_row_step``-th image row, the bottom one
+        included (:func:`agbot_lite.rows.refine.refine_rows`'s ``row_step``).  Larger
+        steps are faster (fewer windows per pass; the plant weights' running sums cover
+        fewer rows) and see fewer plants per row; the straight CRBD setting uses 6
+        (speed, with no loss of CRDA on crbd-dev, docs/rows.md, "fast8s").
     """
 
     def __init__(
@@ -469,6 +476,7 @@ class Carolif:
         plausible_selection: bool = False,
         geometry_retry_below: float = 0.0,
         geometry_retry_sides: float = 1.6,
+        refine_row_step: int = 2,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -517,6 +525,7 @@ class Carolif:
         self.plausible_selection = plausible_selection
         self.geometry_retry_below = geometry_retry_below
         self.geometry_retry_sides = geometry_retry_sides
+        self.refine_row_step = refine_row_step
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -568,6 +577,7 @@ class Carolif:
         "plausible_selection": flag(),
         "geometry_retry_below": number(0, 1),
         "geometry_retry_sides": number(0, lo_open=True, unit="row spacings"),
+        "refine_row_step": number(1, integer=True, unit="image rows"),
     }
 
     def _check_params(self) -> None:
@@ -812,9 +822,11 @@ class Carolif:
             t_weights = time.perf_counter()
             weights = self._frame_weights(rgb, frame, exg)
             if self.refine:  # and the refinement's running sums of them
-                sums = frame.get("sums")
+                step = self.refine_row_step
+                key = "sums" if step == 2 else ("sums", step)  # (every run's step is its own)
+                sums = frame.get(key)
                 if sums is None:
-                    sums = frame["sums"] = refine_sums(weights)
+                    sums = frame[key] = refine_sums(weights, step)
                     for array in sums:
                         array.flags.writeable = False
             timings["weights"] = (time.perf_counter() - t_weights) * 1e3

@@ -63,6 +63,7 @@ class SeedSettings(Protocol):
     extend_window: float
     refine: bool
     row_relax: float | None
+    refine_row_step: int
     joint_options: dict | None
     perspective: bool | str
     bend_stride: tuple[int, int]
@@ -415,7 +416,8 @@ def refine_seed(
     if detector.row_relax is not None and not detector.curved:  # free per-row straight lines
         extra["relax"] = detector.row_relax
     refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
-                          joint_options=detector.joint_options, **extra)
+                          joint_options=detector.joint_options,
+                          row_step=detector.refine_row_step, **extra)
     out = list(rows) if refined is None else refined
     stages["refine"] = stages.get("refine", 0.0) + time.perf_counter() - t0
     confidence = None
