@@ -1079,7 +1079,8 @@ def test_retries_sharing_the_first_runs_frame_equal_retries_computing_their_own(
     frame: dict = {}
     first = make_detector(method, retry_below=0.0, geometry_retry_below=0.0)._detect(
         image, "rgb", frame)
-    assert "weights" in frame and "sums" in frame
+    # (the straight setting's refinement observes every 6th row: its sums say so)
+    assert "weights" in frame and ("sums" if method == "carolif-curved" else ("sums", 6)) in frame
     assert ((("follow", 0.03) in frame) == (method == "carolif-curved"))
     arrays = _frame_arrays(frame)
     kept = [a.copy() for a in arrays]

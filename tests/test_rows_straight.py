@@ -201,3 +201,12 @@ def test_refine_row_step_is_the_refinements_row_step(field, step):
                         joint_options=det.joint_options)
     assert not np.array_equal(got, rows_to_columns(other, H, W))  # the step matters
 
+
+def test_only_the_straight_crbd_setting_observes_fewer_rows(field):
+    # the curved option keeps every second row (its outputs stay as they were)
+    assert make_detector("carolif").refine_row_step == 6
+    assert make_detector("carolif-curved").refine_row_step == 2
+    rgb, _ = field
+    result = make_detector("carolif").detect(rgb)
+    np.testing.assert_allclose(rows_to_columns(result.rows, H, W)[-1], [50.0, 160.0, 270.0],
+                               atol=3.0)

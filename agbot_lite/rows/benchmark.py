@@ -45,10 +45,17 @@ METHOD_SETTINGS: dict[str, dict] = {
                 "subsample": "grid", "geometry_fallback": True, "geometry_rescue": True,
                 # chosen by cross-validation on crbd-dev (docs/rows.md, "rows-straight")
                 "joint_options": {"whole_windows": True,
-                                  "fractions": (0.35, 0.3, 0.25, 0.2, 0.15, 0.1)},
+                                  "fractions": (0.35, 0.3, 0.25, 0.2, 0.15, 0.1),
+                                  # (the geometry rescue observes the rows of the
+                                  # refinement below: refine_row_step)
+                                  "row_step": 6},
                 # free per-row lines pulled towards the joint ones, and retries for dense
                 # rows at half and a third of the row distance (docs/rows.md, "straight-free")
-                "row_relax": 3.0, "retry_below": 0.15, "retry_scale": (0.5, 1 / 3)},
+                "row_relax": 3.0, "retry_below": 0.15, "retry_scale": (0.5, 1 / 3),
+                # speed: at most 400 points to cluster, the refinement on every 6th image
+                # row (docs/rows.md, "fast8s": no loss of CRDA on crbd-dev, cross-validated
+                # or on the stress test)
+                "max_points": 400, "refine_row_step": 6},
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
                        "subsample": "grid", "hypotheses": 3, "geometry_fallback": True,
                        "perspective": True, "alias_check": True,
