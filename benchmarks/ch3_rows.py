@@ -84,6 +84,13 @@ def load() -> str:
     return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
+def reference(settings: dict) -> Carolif:
+    """The appendix-style reference with ``settings``, clustering every foreground pixel:
+    a fast setting's point budget (``max_points``, the straight crbd setting's 400) is not
+    passed on, so the reference stays the one of the earlier rounds' ratios."""
+    return Carolif.reference(**{k: v for k, v in settings.items() if k != "max_points"})
+
+
 def detect_only(mode: str, n: int, load: int) -> None:
     """Run one detector over the first ``n`` of ``load`` loaded frames; for ``--callgrind``.
 
@@ -93,7 +100,7 @@ def detect_only(mode: str, n: int, load: int) -> None:
     difference instead of counting as detection."""
     kind, _, curved = mode.partition("-")
     crbd = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved" if curved else "carolif"]}
-    detector = Carolif(**crbd) if kind == "fast" else Carolif.reference(**crbd)
+    detector = Carolif(**crbd) if kind == "fast" else reference(crbd)
     _, frames = load_frames(max(n, load))
     detector.detect(frames[0][0])
     for image, _ in frames[:n]:
@@ -196,7 +203,7 @@ def run(args) -> None:
           f"{'fast CRDA*':>12}{'ref CRDA*':>11}")
     for name, settings in configs.items():
         fast = Carolif(**settings)
-        ref = Carolif.reference(**settings)
+        ref = reference(settings)
         fast_t, fast_w, fast_s = time_detector(fast, frames, repeat=3)
         fast_sub = fast_s[: len(ref_frames)]
         ref_t, ref_w, ref_s = time_detector(ref, ref_frames)

@@ -1126,3 +1126,25 @@ def test_joint_fit_median_equals_numpy_median_exactly():
                        np.full(n, 1.0), rng.normal(0, 1e300, n)):  # ties, overflow of a + b
             got, want = _median(values.copy()), float(np.median(values))
             assert got == want or (np.isinf(got) and np.isinf(want) and got == want), (n, got)
+
+
+def test_the_speed_benchmarks_reference_clusters_every_pixel():
+    # the straight crbd setting's point budget (max_points=400) is the fast detector's
+    # own: the benchmark's reference keeps HDBSCAN on every foreground pixel
+    import importlib.util
+    from pathlib import Path
+
+    from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "ch3_rows.py"
+    spec = importlib.util.spec_from_file_location("ch3_rows_for_test", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    for method in ("carolif", "carolif-curved"):
+        settings = {**CRBD_SETTINGS, **METHOD_SETTINGS[method]}
+        ref = bench.reference(settings)
+        assert ref.max_points is None and ref.downscale == 1 and ref.plain_ransac
+        # everything else as the fast detector's settings
+        assert ref.refine_row_step == settings.get("refine_row_step", 2)
+        assert ref.min_cluster_size == settings["min_cluster_size"]
+    assert METHOD_SETTINGS["carolif"]["max_points"] == 400  # (what the reference drops)
