@@ -1079,7 +1079,8 @@ def test_retries_sharing_the_first_runs_frame_equal_retries_computing_their_own(
     frame: dict = {}
     first = make_detector(method, retry_below=0.0, geometry_retry_below=0.0)._detect(
         image, "rgb", frame)
-    assert "weights" in frame and "sums" in frame
+    # (the straight setting's refinement observes every 6th row: its sums say so)
+    assert "weights" in frame and ("sums" if method == "carolif-curved" else ("sums", 6)) in frame
     assert ((("follow", 0.03) in frame) == (method == "carolif-curved"))
     arrays = _frame_arrays(frame)
     kept = [a.copy() for a in arrays]
@@ -1125,3 +1126,25 @@ def test_joint_fit_median_equals_numpy_median_exactly():
                        np.full(n, 1.0), rng.normal(0, 1e300, n)):  # ties, overflow of a + b
             got, want = _median(values.copy()), float(np.median(values))
             assert got == want or (np.isinf(got) and np.isinf(want) and got == want), (n, got)
+
+
+def test_the_speed_benchmarks_reference_clusters_every_pixel():
+    # the straight crbd setting's point budget (max_points=400) is the fast detector's
+    # own: the benchmark's reference keeps HDBSCAN on every foreground pixel
+    import importlib.util
+    from pathlib import Path
+
+    from agbot_lite.rows.benchmark import CRBD_SETTINGS, METHOD_SETTINGS
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "ch3_rows.py"
+    spec = importlib.util.spec_from_file_location("ch3_rows_for_test", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    for method in ("carolif", "carolif-curved"):
+        settings = {**CRBD_SETTINGS, **METHOD_SETTINGS[method]}
+        ref = bench.reference(settings)
+        assert ref.max_points is None and ref.downscale == 1 and ref.plain_ransac
+        # everything else as the fast detector's settings
+        assert ref.refine_row_step == settings.get("refine_row_step", 2)
+        assert ref.min_cluster_size == settings["min_cluster_size"]
+    assert METHOD_SETTINGS["carolif"]["max_points"] == 400  # (what the reference drops)
