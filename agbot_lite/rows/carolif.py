@@ -71,6 +71,7 @@ from agbot_lite.rows.frontend import (
     segment_mask,
     working_view,
 )
+from agbot_lite.rows.perspective import BEND_GRID
 from agbot_lite.rows.plant_score import MIN_CONFIDENCE, plant_weights, row_confidence
 from agbot_lite.rows.refine import refine_sums
 from agbot_lite.rows.structure import MIN_STRUCTURE, plant_coherence
@@ -398,7 +399,7 @@ class Carolif:
         (sa, sb): the perspective refit's bend search
         (:func:`agbot_lite.rows.perspective.search_bend`) coarse to fine, every ``sa``-th /
         ``sb``-th grid value first (speed); (1, 1) (default) searches the whole grid.
-    bend_grid : tuple of int, default=(57, 29)
+    bend_grid : tuple of int, default=BEND_GRID (57, 29)
         (na, nb): values of the bend search's two coefficients ``a``, ``b`` (its
         ``n_grid``: na and nb values in [-3.5, 3.5] row spacings).  A coarser grid
         evaluates fewer bends (speed); the curved CRBD setting uses (29, 15), a step of
@@ -478,7 +479,7 @@ class Carolif:
         stop_moved: float | None = None,
         stop_on_same: bool = False,
         bend_stride: tuple[int, int] = (1, 1),
-        bend_grid: tuple[int, int] = (57, 29),
+        bend_grid: tuple[int, int] = BEND_GRID,
         plausible_selection: bool = False,
         geometry_retry_below: float = 0.0,
         geometry_retry_sides: float = 1.6,

@@ -40,6 +40,7 @@ import numpy as np
 from agbot_lite.rows.base import RowCurve, rows_distance, rows_to_columns, sort_rows
 from agbot_lite.rows.cluster_rows import extend_rows, merge_duplicate_rows
 from agbot_lite.rows.frontend import rows_to_image
+from agbot_lite.rows.perspective import BEND_GRID
 from agbot_lite.rows.plant_score import plant_weights, row_confidence
 from agbot_lite.rows.plausible import ground_spacing_grows, plausible
 from agbot_lite.rows.refine import refine_rows
@@ -466,7 +467,7 @@ def perspective_refit(
     stride = tuple(int(v) for v in detector.bend_stride)
     grid = tuple(int(v) for v in detector.bend_grid)
     options: dict = {"stride": stride} if stride != (1, 1) else {}
-    if grid != (57, 29):  # (search_bend's default grid: today's calls unchanged)
+    if grid != BEND_GRID:  # (search_bend's default: its calls as before)
         options["n_grid"] = grid
     bent = perspective_rows(w, list(rows), sums=sums[1:] if sums is not None else None,
                             shift_options=options or None)

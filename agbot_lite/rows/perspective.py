@@ -145,12 +145,16 @@ def comb_response(
     return y_obs, d, frac, response
 
 
+#: :func:`search_bend`'s default grid (steps of the two bend coefficients).
+BEND_GRID: tuple[int, int] = (57, 29)
+
+
 def search_bend(
     weights: np.ndarray,
     columns: np.ndarray,
     *,
     max_shift: float = 3.5,
-    n_grid: tuple[int, int] = (57, 29),
+    n_grid: tuple[int, int] = BEND_GRID,
     min_u: float = 0.04,
     stride: tuple[int, int] = (1, 1),
     **comb,
