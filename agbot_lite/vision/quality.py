@@ -110,33 +110,32 @@ def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
                          f"{hist.shape}" + ("" if hist.ndim != 2 else " with NaN or inf"))
     if np.any(hist < 0) or np.any(hist.sum(axis=1) <= 0):
         raise ValueError("histograms must be non-negative counts with at least one pixel")
+    return _moments(hist, flat="raise")
+
+
+def _moments(hist: np.ndarray, flat: str) -> tuple[np.ndarray, ...]:
+    """Eq. 5.7-5.9 of checked (C, 256) counts; a one-grey-level channel raises
+    (``flat="raise"``) or gets NaN skewness and kurtosis (``flat="nan"``)."""
     a = np.arange(hist.shape[1], dtype=float)
     p = hist / hist.sum(axis=1, keepdims=True)           # p(a) = h(a) / (M N)
     m = (a * p).sum(axis=1)                                # eq. 5.8
     centred = a[None, :] - m[:, None]
     mu2, mu3, mu4 = ((centred**n * p).sum(axis=1) for n in (2, 3, 4))  # eq. 5.7
-    if np.any(mu2 <= _FLAT_VARIANCE):
-        flat = [CHANNELS[i] if hist.shape[0] == 3 else str(i)
-                for i in np.flatnonzero(mu2 <= _FLAT_VARIANCE)]
-        raise ValueError(f"channel(s) {flat} have a single grey level: skewness and kurtosis "
+    is_flat = mu2 <= _FLAT_VARIANCE
+    if flat == "raise" and is_flat.any():
+        names = [CHANNELS[i] if hist.shape[0] == 3 else str(i) for i in np.flatnonzero(is_flat)]
+        raise ValueError(f"channel(s) {names} have a single grey level: skewness and kurtosis "
                          "are undefined")
-    return m, mu2, mu3 / mu2**1.5, mu4 / mu2**2           # eq. 5.9
+    with np.errstate(divide="ignore", invalid="ignore"):
+        skew, kurt = mu3 / mu2**1.5, mu4 / mu2**2        # eq. 5.9
+    skew[is_flat] = kurt[is_flat] = np.nan
+    return m, mu2, skew, kurt
 
 
 def _image_statistics_allowing_flat(image: np.ndarray, order: str) -> ChannelStats:
     """:func:`image_statistics`, with NaN skewness and kurtosis for one-grey-level channels
     (for :func:`assess_quality`, which judges such a channel bad instead of raising)."""
-    hist = channel_histograms(image, order).astype(float)
-    a = np.arange(hist.shape[1], dtype=float)
-    p = hist / hist.sum(axis=1, keepdims=True)
-    mean = (a * p).sum(axis=1)                                    # eq. 5.8
-    variance = (((a[None, :] - mean[:, None]) ** 2) * p).sum(axis=1)  # eq. 5.7, n = 2
-    skewness = np.full(3, np.nan)
-    kurtosis = np.full(3, np.nan)
-    varied = variance > _FLAT_VARIANCE
-    if varied.any():
-        _, _, skewness[varied], kurtosis[varied] = histogram_moments(hist[varied])
-    return ChannelStats(mean, variance, skewness, kurtosis)
+    return ChannelStats(*_moments(channel_histograms(image, order).astype(float), flat="nan"))
 
 
 def image_statistics(image: np.ndarray, order: str = "rgb") -> ChannelStats:
