@@ -6,7 +6,8 @@ every thread pool limited to one thread (OpenCV's, and numpy's BLAS/OpenMP throu
 ``OMP_NUM_THREADS=1`` and threadpoolctl), i.e. milliseconds of one core, which waiting for
 a shared CPU does not inflate; the wall time of the same runs is printed next to it (on a
 busy machine it is the larger one), with the load average before and after.  The fast
-detectors take the best of 3 runs per frame (by CPU time).
+and the reference detector each take the least CPU of ``--passes`` (3) runs per frame,
+the runs a whole pass over the frames apart (``time_pair``).
 
 The reference follows the thesis appendix: HDBSCAN with its default settings on every
 foreground pixel, sklearn's default RANSAC (``LinearRegression``, MAD threshold);
@@ -62,21 +63,45 @@ def load_frames(n: int):
     return "synthetic row_field", frames
 
 
-def time_detector(detector, frames, repeat: int = 1):
-    """Per-frame CPU and wall milliseconds (the run with the least CPU of ``repeat``, one
-    thread) and CRDA: three (n_frames,) arrays."""
-    detector.detect(frames[0][0])  # warm-up (imports, caches)
-    cpu, wall, scores = [], [], []
-    for image, truth in frames:
-        best = (np.inf, np.inf)
-        for _ in range(repeat):
-            t0, w0 = time.process_time(), time.perf_counter()
-            result = detector.detect(image)
-            best = min(best, (time.process_time() - t0, time.perf_counter() - w0))
-        cpu.append(best[0] * 1e3)
-        wall.append(best[1] * 1e3)
-        scores.append(crda(result.columns(), truth))
-    return np.array(cpu), np.array(wall), np.array(scores)
+def _timed(detector, image) -> tuple[float, float, object]:
+    """CPU and wall milliseconds of one ``detector.detect(image)``, and its result."""
+    t0, w0 = time.process_time(), time.perf_counter()
+    result = detector.detect(image)
+    return (time.process_time() - t0) * 1e3, (time.perf_counter() - w0) * 1e3, result
+
+
+def time_pair(fast, ref, frames, n_ref: int, passes: int = 3):
+    """Per-frame CPU and wall milliseconds and CRDA of ``fast`` (every frame) and ``ref``
+    (the first ``n_ref`` frames), each the run with the least CPU of ``passes``.
+
+    A pass runs ``fast`` over all frames in turn, as on a video, then ``ref`` over its
+    frames; the repeats of a frame are thus a pass apart.  Repeats taken back to back would
+    find the frame's arrays still in the CPU caches and come out several per cent faster
+    than a frame seen once, and the least of them would understate the time a frame takes;
+    taking the least of each side's passes alike keeps the ratio fair.
+
+    Returns
+    -------
+    tuple
+        ``(fast_cpu, fast_wall, fast_crda, ref_cpu, ref_wall, ref_crda)``, numpy arrays of
+        shape (len(frames),) for ``fast`` and (n_ref,) for ``ref``.
+    """
+    sides = (("fast", fast, len(frames)), ("ref", ref, n_ref))
+    for _, detector, _ in sides:
+        detector.detect(frames[0][0])  # warm-up (imports, caches)
+    best = {(side, i): (np.inf, np.inf, None) for side, _, n in sides for i in range(n)}
+    for _ in range(passes):
+        for side, detector, n in sides:
+            for i, (image, _) in enumerate(frames[:n]):
+                cpu, wall, result = _timed(detector, image)
+                if cpu < best[side, i][0]:
+                    best[side, i] = (cpu, wall, result)
+    out = []
+    for side, _, n in sides:
+        runs = [best[side, i] for i in range(n)]
+        out += [np.array([r[0] for r in runs]), np.array([r[1] for r in runs]),
+                np.array([crda(r[2].columns(), frames[i][1]) for i, r in enumerate(runs)])]
+    return tuple(out)
 
 
 def load() -> str:
@@ -157,6 +182,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=57, help="frames for the fast detector")
     parser.add_argument("--ref-frames", type=int, default=57, help="frames for the reference")
+    parser.add_argument("--passes", type=int, default=3,
+                        help="timed passes over the frames; each frame's least CPU counts")
     parser.add_argument("--callgrind", nargs=2, type=int, metavar=("FIRST", "LAST"),
                         help="instead of timing, count instructions per frame with valgrind "
                              "over frames FIRST+1..LAST (e.g. 10 30)")
@@ -204,9 +231,9 @@ def run(args) -> None:
     for name, settings in configs.items():
         fast = Carolif(**settings)
         ref = reference(settings)
-        fast_t, fast_w, fast_s = time_detector(fast, frames, repeat=3)
+        fast_t, fast_w, fast_s, ref_t, ref_w, ref_s = time_pair(
+            fast, ref, frames, len(ref_frames), args.passes)
         fast_sub = fast_s[: len(ref_frames)]
-        ref_t, ref_w, ref_s = time_detector(ref, ref_frames)
         ratio = np.median(ref_t) / np.median(fast_t[: len(ref_frames)])
         fast_ms = f"{np.median(fast_t):.1f} ({np.median(fast_w):.1f})"
         ref_ms = f"{np.median(ref_t):.1f} ({np.median(ref_w):.1f})"

@@ -1148,3 +1148,52 @@ def test_the_speed_benchmarks_reference_clusters_every_pixel():
         assert ref.refine_row_step == settings.get("refine_row_step", 2)
         assert ref.min_cluster_size == settings["min_cluster_size"]
     assert METHOD_SETTINGS["carolif"]["max_points"] == 400  # (what the reference drops)
+
+
+def test_the_speed_benchmark_keeps_each_frames_least_cpu_of_passes_a_pass_apart(monkeypatch):
+    # time_pair: each pass runs the fast detector over all frames in turn, then the
+    # reference over its frames; each frame's least CPU of the passes (a fake clock)
+    import importlib.util
+    from pathlib import Path
+
+    from agbot_lite.datasets.crbd import CropRowTruth
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "ch3_rows.py"
+    spec = importlib.util.spec_from_file_location("ch3_rows_for_pairs", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    clock = {"t": 0.0}
+    calls = []
+    # CPU seconds per (detector, frame, pass): pass 1 is slow for frame 0 only
+    cost = {("fast", 0): [0.030, 0.010, 0.020], ("fast", 1): [0.005, 0.007, 0.006],
+            ("fast", 2): [0.009, 0.008, 0.004], ("ref", 0): [0.100, 0.300, 0.200],
+            ("ref", 1): [0.090, 0.080, 0.070]}
+    seen = {key: 0 for key in cost}
+
+    class Result:
+        def columns(self):
+            return np.full((240, 3), np.nan)
+
+    class Fake:
+        def __init__(self, side):
+            self.side = side
+
+        def detect(self, image):
+            frame = int(image[0, 0, 0])
+            calls.append((self.side, frame))
+            if len(calls) > 2:  # (the two warm-up calls cost nothing)
+                key = (self.side, frame)
+                clock["t"] += cost[key][seen[key]]
+                seen[key] += 1
+            return Result()
+
+    monkeypatch.setattr(bench.time, "process_time", lambda: clock["t"])
+    truth = CropRowTruth(np.zeros(240), np.full(240, 40.0), 0)
+    frames = [(np.full((240, 320, 3), k, np.uint8), truth) for k in range(3)]
+    fast_cpu, _, fast_crda, ref_cpu, _, ref_crda = bench.time_pair(
+        Fake("fast"), Fake("ref"), frames, n_ref=2, passes=3)
+    np.testing.assert_allclose(fast_cpu, [10.0, 5.0, 4.0])
+    np.testing.assert_allclose(ref_cpu, [100.0, 70.0])
+    assert fast_crda.shape == (3,) and ref_crda.shape == (2,)
+    one_pass = [("fast", 0), ("fast", 1), ("fast", 2), ("ref", 0), ("ref", 1)]
+    assert calls == [("fast", 0), ("ref", 0)] + 3 * one_pass
