@@ -10,9 +10,21 @@ one worker per core, each test file or notebook whole in one worker, in order.
 """
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("AGBOT_FAST", "1")
 os.environ.setdefault("AGBOT_STATIC_WIDGETS", "1")
+
+# This checkout first on the path of every process the suite starts: nbval's kernels start
+# in notebooks/ and the command tests' subprocesses elsewhere, where ``import agbot_lite``
+# finds what the venv installed.  A venv shared between checkouts (a worktree or a clone
+# using another checkout's .venv) holds an editable install of that other checkout, so its
+# notebooks ran the other checkout's code and saw its ``../shared`` and ``out/cache``: a
+# clone "without the reference data" still read it.
+_REPO = str(Path(__file__).resolve().parent)
+_PATH = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+if _REPO not in _PATH:
+    os.environ["PYTHONPATH"] = os.pathsep.join([_REPO, *_PATH])
 
 if os.environ.get("PYTEST_XDIST_WORKER"):
     # One thread per worker (and per notebook kernel it starts): the workers already fill

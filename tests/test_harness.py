@@ -70,6 +70,16 @@ def test_nbval_harness(tmp_path, cells, should_pass):
     assert (result.returncode == 0) == should_pass, result.stdout[-2000:]
 
 
+def test_processes_started_elsewhere_import_this_checkout(tmp_path):
+    # nbval's kernels start in notebooks/ and subprocesses anywhere: with a venv shared
+    # between checkouts they imported the other checkout's package (and read its ../shared)
+    # until conftest.py put this checkout on PYTHONPATH
+    code = "import agbot_lite.config as c; print(c.repo_root())"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=120, cwd=tmp_path, check=True)
+    assert Path(result.stdout.strip()) == REPO
+
+
 def test_every_notebook_is_collected():
     notebooks = sorted((REPO / "notebooks").glob("*.ipynb"))
     assert notebooks, "no notebooks found"
