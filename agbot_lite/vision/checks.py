@@ -148,6 +148,8 @@ class Interval:
 
     def __str__(self) -> str:
         what = "an integer" if self.kind is int else "a number"
+        if self.low is None and self.high is None:  # "(-inf, inf)" read as if inf were allowed
+            return what if self.kind is int else "a finite number"
         left = "[" if self.closed in ("both", "left") and self.low is not None else "("
         right = "]" if self.closed in ("both", "right") and self.high is not None else ")"
         low = "-inf" if self.low is None else f"{self.low:g}"

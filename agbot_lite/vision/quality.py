@@ -20,6 +20,7 @@ the G and B thresholds.  A bad image goes through CLAHE (clip limit 3.0, 8x8 til
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import cv2
@@ -318,7 +319,9 @@ def apply_clahe(
     # NaN passed the "<= 0" test and OpenCV then equalised with no limit at all
     if not np.isfinite(clip_limit) or clip_limit <= 0:
         raise ValueError(f"clip_limit must be a finite number > 0, got {clip_limit}")
-    if (len(grid) != 2 or any(isinstance(g, bool) or int(g) != g for g in grid)
+    # a NaN or infinite count failed inside int() with a message that named nothing
+    if (len(grid) != 2 or any(isinstance(g, bool) or not isinstance(g, numbers.Real)
+                              or not np.isfinite(g) or int(g) != g for g in grid)
             or min(grid) < 1):
         raise ValueError(f"grid must be two positive integer tile counts, got {grid}")
     clahe = cv2.createCLAHE(clipLimit=float(clip_limit), tileGridSize=tuple(int(g) for g in grid))

@@ -321,7 +321,9 @@ def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
     mask = np.asarray(mask)
     if mask.ndim != 2 or mask.size == 0:
         raise ValueError(f"mask must be a non-empty (H, W) array, got shape {mask.shape}")
-    if kernel_size < 1 or kernel_size % 2 == 0:
+    # NaN (and 3.0) passed these tests and OpenCV then failed with a TypeError about "ksize"
+    if (isinstance(kernel_size, bool) or not isinstance(kernel_size, (int, np.integer))
+            or kernel_size < 1 or kernel_size % 2 == 0):
         raise ValueError(f"kernel_size must be a positive odd integer, got {kernel_size}")
     if kernel_shape not in KERNEL_SHAPES:
         raise ValueError(f"unknown kernel_shape {kernel_shape!r}; choose one of "

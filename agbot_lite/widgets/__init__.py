@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from agbot_lite.config import static_widgets
+from agbot_lite.vision.checks import Check, Interval, validate_params
 
 
 def slider(
@@ -55,10 +56,17 @@ def slider(
     Raises
     ------
     ValueError
-        ``value`` outside ``[min, max]``.
+        ``value``, ``min`` or ``max`` not a finite number, ``step`` not a finite number > 0,
+        or ``value`` outside ``[min, max]``.
     """
     import ipywidgets as w
 
+    # NaN failed the range test below with a message blaming ``value`` (or passed it, for a
+    # NaN step or an infinite max, and ipywidgets drew a broken slider): name the argument
+    validate_params(f"slider {description!r}", locals(), {
+        "value": Interval(float), "min": Interval(float), "max": Interval(float),
+        "step": Check(lambda v: v is None or Interval(float, 0, closed="neither")(v),
+                      "a finite number > 0 or None")})
     if not (min <= value <= max):
         raise ValueError(f"slider {description!r}: value {value} outside [{min}, {max}]")
     integer = isinstance(value, int) if integer is None else integer

@@ -24,6 +24,7 @@ from agbot_lite.evidence import (
     fuse,
 )
 from agbot_lite.evidence.fusion import space_time_arrays, time_fusion
+from agbot_lite.vision.checks import Interval, Options, validate_params
 from agbot_lite.widgets import interact, slider
 
 ABC = Frame("ABC")
@@ -152,10 +153,20 @@ def draw_paradox(
     -------
     matplotlib.figure.Figure
         The bar chart.
+
+    Raises
+    ------
+    ValueError
+        A weight not a finite number >= 0 (named), or ``n_sensors`` not 2 or 3 (NaN drew two
+        sensors, 5 three, silently).
     """
     import matplotlib.pyplot as plt
     from IPython.display import display
 
+    weight = Interval(float, 0)
+    validate_params("draw_paradox", locals(), {
+        **dict.fromkeys(("a1", "b1", "c1", "a2", "b2", "c2", "a3", "b3", "c3"), weight),
+        "n_sensors": Options((2, 3))})
     sensors = [masses_from_sliders(a1, b1, c1), masses_from_sliders(a2, b2, c2)]
     if n_sensors >= 3:
         sensors.append(masses_from_sliders(a3, b3, c3))
@@ -192,9 +203,18 @@ def draw_entropies(
     -------
     matplotlib.figure.Figure
         The bar chart (the table is displayed).
+
+    Raises
+    ------
+    ValueError
+        A weight not a finite number >= 0 (named; the mass function's own error could not
+        say which slider).
     """
     import matplotlib.pyplot as plt
     from IPython.display import display
+
+    validate_params("draw_entropies", locals(),
+                    dict.fromkeys(("a", "b", "c", "ab", "ac", "bc", "abc"), Interval(float, 0)))
 
     f = Frame("abc")
     m = MassFunction(

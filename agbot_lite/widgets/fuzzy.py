@@ -12,7 +12,14 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from agbot_lite.vision.checks import to_rgb
+from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
+
+_FINITE = Interval(float)
+
+
+def _finite_values(mapping) -> bool:
+    """True when every value of ``mapping`` is a finite number (a point or fixed inputs)."""
+    return all(_FINITE(v) for v in dict(mapping).values())
 
 BOX_COLORS = {"left": "tab:orange", "right": "tab:cyan", "mapped": "tab:red"}
 
@@ -283,7 +290,14 @@ def plot_variable(system, name: str, ax=None, value: float | None = None, highli
     -------
     matplotlib.axes.Axes
         The axis.
+
+    Raises
+    ------
+    ValueError
+        ``value`` neither None nor a finite number (NaN drew no line and "(nan)" degrees).
     """
+    validate_params("plot_variable", locals(), {
+        "value": Check(_FINITE, "a finite number", allow_none=True)})
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 2))
@@ -383,7 +397,16 @@ def plot_surface(
     -------
     matplotlib.axes.Axes
         The axis.
+
+    Raises
+    ------
+    ValueError
+        ``n`` not an integer >= 2, or a value of ``fixed`` or ``point`` not a finite number.
     """
+    validate_params("plot_surface", locals(), {
+        "n": Interval(int, 2),
+        "fixed": Check(_finite_values, "a mapping of finite numbers"),
+        "point": Check(_finite_values, "a mapping of finite numbers", allow_none=True)})
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 3))
@@ -432,7 +455,21 @@ def membership_design(
         Peak of the right camera's ``too_close`` triangle, px.
     right_too_close_half_width : float, default=100.0
         Its half-width, px.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ValueError
+        One of the four slider values not a finite number (the membership function's own
+        error could not say which slider).
     """
+    validate_params("membership_design", locals(), dict.fromkeys(
+        ("iou_too_close_centre", "iou_too_close_sigma", "right_too_close_peak",
+         "right_too_close_half_width"), _FINITE))
     plt = _plt()
     s = system.with_term("IoU_overlap", "too_close", iou_too_close_sigma, iou_too_close_centre)
     lo = right_too_close_peak - right_too_close_half_width

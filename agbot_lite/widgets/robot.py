@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from agbot_lite.synth.scenario import CAMERAS, SPECIES
+from agbot_lite.vision.checks import Interval, validate_params
 
 COLOURS = {"cocklebur": "tab:orange", "pigweed": "tab:purple", "ragweed": "tab:red"}
 #: One colour per camera in the evidence bars (none of the species' box colours).
@@ -104,7 +105,13 @@ def draw_frame(run, index: int = 0, config: str = "space+time"):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``index`` not a finite number (NaN failed in ``int()`` with a message naming nothing).
     """
+    validate_params("draw_frame", locals(), {"index": Interval(float)})
     index = int(np.clip(index, 0, len(run.frames) - 1))
     fr = run.frames[index]
     sc_frame = run.scenario.frames[index]
@@ -200,7 +207,13 @@ def plot_timeline(run, section: int = 0,
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``section`` not an integer >= 0 (NaN was an IndexError, -1 the last section).
     """
+    validate_params("plot_timeline", locals(), {"section": Interval(int, 0)})
     truth = run.truth()[:, section]
     fig, ax = plt.subplots(figsize=(8, 0.5 + 0.45 * (len(configs) + 1)))
     rows = [("truth", truth)] + [(k, run.decisions(k)[:, section]) for k in configs]

@@ -13,6 +13,7 @@ import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
+from agbot_lite.vision.checks import Interval, validate_params
 from agbot_lite.widgets import show_gray
 
 METHOD_COLORS = {
@@ -370,9 +371,19 @@ def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``min_cluster_size`` not a finite number, or ``row_distance_scale`` not a finite
+        number > 0 (NaN failed in ``int()``, or was reported as a bad ``row_distance``).
     """
     from agbot_lite.rows.carolif import Carolif
     from agbot_lite.rows.evaluate import crda
+
+    validate_params("draw_carolif_params", locals(), {
+        "min_cluster_size": Interval(float),
+        "row_distance_scale": Interval(float, 0, closed="neither")})
 
     params = dict(settings)
     params["row_distance"] = settings["row_distance"] * row_distance_scale
@@ -404,8 +415,17 @@ def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: i
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``n_weed_points`` not an integer >= 0, or ``threshold`` not a finite number > 0 (NaN
+        found no line and failed with an AttributeError; inf took every point as an inlier).
     """
     from agbot_lite.rows.cluster_rows import ransac_row
+
+    validate_params("draw_ransac_vs_lsq", locals(), {
+        "n_weed_points": Interval(int, 0), "threshold": Interval(float, 0, closed="neither")})
 
     rng = np.random.default_rng(seed)
     y = rng.uniform(0, 100, 300)

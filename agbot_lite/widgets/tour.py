@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agbot_lite.vision.checks import Interval, validate_params
 from agbot_lite.vision.vegetation import excess_green, mask_iou
 from agbot_lite.widgets import show_gray
 
@@ -24,7 +25,13 @@ def exg_mask(image: np.ndarray, threshold: float) -> np.ndarray:
     -------
     numpy.ndarray
         ``(H, W)`` bool.
+
+    Raises
+    ------
+    ValueError
+        ``threshold`` not a finite number (NaN gave an empty mask, inf too, silently).
     """
+    validate_params("exg_mask", locals(), {"threshold": Interval(float)})
     return excess_green(image, order="rgb") > threshold
 
 
@@ -44,9 +51,15 @@ def draw_exg_threshold(image: np.ndarray, truth: np.ndarray, threshold: float = 
     -------
     matplotlib.figure.Figure
         Three panels.
+
+    Raises
+    ------
+    ValueError
+        ``threshold`` not a finite number.
     """
     import matplotlib.pyplot as plt
 
+    validate_params("draw_exg_threshold", locals(), {"threshold": Interval(float)})
     index = excess_green(image, order="rgb")
     mask = index > threshold
     fig, axes = plt.subplots(1, 3, figsize=(7.5, 2.2))

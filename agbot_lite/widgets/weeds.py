@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from agbot_lite.synth.weeds import SPECIES, render_weed
+from agbot_lite.vision.checks import Interval, validate_params
 
 SPECIES_COLOURS = {
     "cocklebur": "tab:orange",
@@ -38,7 +39,14 @@ def draw_species(stage: float = 0.6, seed: int = 0, size: int = 160, corn: bool 
     -------
     matplotlib.figure.Figure
         One panel per species.
+
+    Raises
+    ------
+    ValueError
+        ``stage`` not a number in [0, 1] (NaN failed deep inside with "cannot convert float
+        NaN to integer").
     """
+    validate_params("draw_species", locals(), {"stage": Interval(float, 0, 1)})
     fig, axes = plt.subplots(1, len(SPECIES), figsize=(2.6 * len(SPECIES), 2.8))
     for ax, name in zip(axes, SPECIES, strict=True):
         w = render_weed(name, size, seed=seed, stage=stage, corn=corn)
@@ -396,8 +404,17 @@ def threshold_view(detections, min_score: float, iou_threshold: float):
     -------
     Detections
         Kept boxes, and as candidates only those above ``min_score``.
+
+    Raises
+    ------
+    ValueError
+        ``min_score`` or ``iou_threshold`` not a number in [0, 1] (a NaN ``min_score`` kept
+        no candidate, silently; a NaN ``iou_threshold`` passed when none was kept).
     """
     from agbot_lite.weeds import detect
+
+    validate_params("threshold_view", locals(), {
+        "min_score": Interval(float, 0, 1), "iou_threshold": Interval(float, 0, 1)})
 
     keep = np.asarray(detections.candidate_scores) >= min_score
     boxes, scores = detections.candidates[keep], detections.candidate_scores[keep]
@@ -433,6 +450,11 @@ def draw_thresholds(image: np.ndarray, detections, min_score: float = 0.7,
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        As :func:`threshold_view`.
     """
     view = threshold_view(detections, min_score, iou_threshold)
     return draw_detections(

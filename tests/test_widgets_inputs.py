@@ -1,0 +1,133 @@
+"""Slider values and thresholds of the widget layer: NaN or infinity is one ValueError that
+names the argument (NaN used to pass silently, draw an empty mask, or fail deep inside
+OpenCV, numpy or ipywidgets with a message naming nothing)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from agbot_lite import widgets  # noqa: E402
+from agbot_lite.evidence import Frame  # noqa: E402
+from agbot_lite.vision.quality import apply_clahe  # noqa: E402
+from agbot_lite.vision.vegetation import clean_mask  # noqa: E402
+from agbot_lite.weeds import detect  # noqa: E402
+from agbot_lite.widgets import evidence as wev  # noqa: E402
+from agbot_lite.widgets import fuzzy as wf  # noqa: E402
+from agbot_lite.widgets import robot as wrob  # noqa: E402
+from agbot_lite.widgets import rows as wr  # noqa: E402
+from agbot_lite.widgets import tour  # noqa: E402
+from agbot_lite.widgets import vision as wv  # noqa: E402
+from agbot_lite.widgets import weeds as ww  # noqa: E402
+
+pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
+
+IMAGE = np.zeros((40, 60, 3), np.uint8)
+IMAGE[..., 1] = 150
+TRUTH = np.zeros((40, 60), bool)
+_BOXES = np.array([[0, 0, 10, 10], [1, 1, 11, 11]], float)
+_SCORES = np.array([0.9, 0.8])
+DETECTIONS = detect.Detections(_BOXES[:0], _SCORES[:0], (), _BOXES, _SCORES,
+                               ("ragweed", "ragweed"), 10, 8)
+SENSORS = [{"A": 0.41, "B": 0.29, "C": 0.30}, {"A": 0.0, "B": 0.9, "C": 0.1}]
+INPUTS = {"RightCam_y": 540.0, "IoU_overlap": 5.0, "LeftCam_y": 545.0}
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+# (argument named in the error, call with the bad value).  The checks come before any work,
+# so arguments the check does not need (the pipeline run, the fuzzy system) can be None.
+CASES = {
+    "slider value": ("value", lambda v: widgets.slider(v, 0.0, 1.0, 0.1, "s")),
+    "slider min": ("min", lambda v: widgets.slider(0.5, v, 1.0, 0.1, "s")),
+    "slider max": ("max", lambda v: widgets.slider(0.5, 0.0, v, 0.1, "s")),
+    "slider step": ("step", lambda v: widgets.slider(0.5, 0.0, 1.0, v, "s")),
+    "exg_mask": ("threshold", lambda v: tour.exg_mask(IMAGE, v)),
+    "draw_exg_threshold": ("threshold", lambda v: tour.draw_exg_threshold(IMAGE, TRUTH, v)),
+    "draw_segmentation threshold": ("threshold", lambda v: wv.draw_segmentation(IMAGE,
+                                                                                threshold=v)),
+    "draw_segmentation kernel": ("kernel_size", lambda v: wv.draw_segmentation(IMAGE,
+                                                                               kernel_size=v)),
+    "clean_mask": ("kernel_size", lambda v: clean_mask(TRUTH, "open", v)),
+    "draw_clahe clip": ("clip_limit", lambda v: wv.draw_clahe(IMAGE, clip_limit=v)),
+    "draw_clahe grid": ("grid", lambda v: wv.draw_clahe(IMAGE, grid=v)),
+    "apply_clahe grid": ("grid", lambda v: apply_clahe(IMAGE, "rgb", 3.0, (8, v))),
+    "draw_species": ("stage", lambda v: ww.draw_species(stage=v)),
+    "threshold_view min_score": ("min_score", lambda v: ww.threshold_view(DETECTIONS, v, 0.2)),
+    # no candidate reaches 0.99, so NMS (which checks its own threshold) never ran
+    "threshold_view iou": ("iou_threshold", lambda v: ww.threshold_view(DETECTIONS, 0.99, v)),
+    "draw_thresholds": ("min_score", lambda v: ww.draw_thresholds(IMAGE, DETECTIONS, v)),
+    "draw_paradox weight": ("b2", lambda v: wev.draw_paradox(b2=v)),
+    "draw_paradox n_sensors": ("n_sensors", lambda v: wev.draw_paradox(n_sensors=v)),
+    "draw_entropies": ("ab", lambda v: wev.draw_entropies(ab=v)),
+    "faulty_sensor_widget a_max": ("max", lambda v: wev.faulty_sensor_widget(
+        SENSORS, Frame("ABC"), a_max=v)),
+    "faulty_sensor_widget step": ("step", lambda v: wev.faulty_sensor_widget(
+        SENSORS, Frame("ABC"), step=v)),
+    "draw_carolif_params size": ("min_cluster_size", lambda v: wr.draw_carolif_params(
+        IMAGE, {"row_distance": 40.0}, min_cluster_size=v)),
+    "draw_carolif_params scale": ("row_distance_scale", lambda v: wr.draw_carolif_params(
+        IMAGE, {"row_distance": 40.0}, row_distance_scale=v)),
+    "draw_ransac_vs_lsq threshold": ("threshold", lambda v: wr.draw_ransac_vs_lsq(threshold=v)),
+    "draw_ransac_vs_lsq points": ("n_weed_points", lambda v: wr.draw_ransac_vs_lsq(
+        n_weed_points=v)),
+    "draw_frame": ("index", lambda v: wrob.draw_frame(None, v)),
+    "plot_timeline": ("section", lambda v: wrob.plot_timeline(None, v)),
+    "plot_variable": ("value", lambda v: wf.plot_variable(None, "IoU_overlap", value=v)),
+    "plot_surface n": ("n", lambda v: wf.plot_surface(None, "RightCam_y", "IoU_overlap",
+                                                      {"LeftCam_y": 545.0}, n=v)),
+    "plot_surface fixed": ("fixed", lambda v: wf.plot_surface(None, "RightCam_y", "IoU_overlap",
+                                                              {"LeftCam_y": v})),
+    "plot_surface point": ("point", lambda v: wf.plot_surface(
+        None, "RightCam_y", "IoU_overlap", {"LeftCam_y": 545.0}, point={"IoU_overlap": v})),
+    "membership_design centre": ("iou_too_close_centre", lambda v: wf.membership_design(
+        None, INPUTS, iou_too_close_centre=v)),
+    "membership_design sigma": ("iou_too_close_sigma", lambda v: wf.membership_design(
+        None, INPUTS, iou_too_close_sigma=v)),
+    "membership_design peak": ("right_too_close_peak", lambda v: wf.membership_design(
+        None, INPUTS, right_too_close_peak=v)),
+    "membership_design width": ("right_too_close_half_width", lambda v: wf.membership_design(
+        None, INPUTS, right_too_close_half_width=v)),
+}
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf], ids=["nan", "inf", "-inf"])
+@pytest.mark.parametrize("case", list(CASES))
+def test_a_non_finite_value_is_one_error_naming_the_argument(case, bad):
+    name, call = CASES[case]
+    with pytest.raises(ValueError, match=rf"(^|[\s:']){name} (must|outside)"):
+        call(bad)
+
+
+def test_slider_messages_name_the_bound_not_the_value():
+    # a NaN max used to read "value 0.5 outside [0, nan]", blaming the value
+    with pytest.raises(ValueError, match=r"^slider 'level': max must be a finite number, got nan"):
+        widgets.slider(0.5, 0.0, np.nan, 0.1, "level")
+    with pytest.raises(ValueError, match=r"step must be a finite number > 0 or None, got 0"):
+        widgets.slider(0.5, 0.0, 1.0, 0, "level")
+    assert widgets.slider(3, 0, 10, 1, "level").value == 3  # the valid ones still work
+    assert widgets.slider(np.float64(0.5), 0.0, 1.0).max == 1.0
+
+
+def test_kernel_size_must_be_an_integer():
+    # 3.0 (like NaN) passed the odd/positive test and OpenCV failed on "ksize"
+    with pytest.raises(ValueError, match="kernel_size must be a positive odd integer, got 3.0"):
+        clean_mask(TRUTH, "open", 3.0)
+    assert clean_mask(TRUTH, "open", np.int64(3)).shape == TRUTH.shape
+
+
+def test_thresholds_outside_zero_one_are_refused_too():
+    with pytest.raises(ValueError, match=r"min_score must be a number in \[0, 1\], got 1.5"):
+        ww.threshold_view(DETECTIONS, 1.5, 0.2)
+    assert len(ww.threshold_view(DETECTIONS, 1.0, 0.2).candidates) == 0  # the edge still works
+    with pytest.raises(ValueError, match=r"n_sensors must be one of \[2, 3\], got 5"):
+        wev.draw_paradox(n_sensors=5)
