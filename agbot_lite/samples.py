@@ -138,7 +138,8 @@ def _own_manifest(root: Path) -> dict[str, str]:
 
 
 def make_samples(
-    root: Path | None = None, groups: list[str] | None = None, *, clean: bool = True
+    root: Path | None = None, groups: list[str] | None = None, *, clean: bool = True,
+    overwrite: bool = False,
 ) -> dict[str, str]:
     """Regenerate sample groups under ``root`` (default ``data/samples``) and the manifest.
 
@@ -149,8 +150,11 @@ def make_samples(
 
     Never deletes or overwrites a file it did not write: ``root`` must be new, empty or a
     samples folder written before (marker file :data:`MARKER_NAME`), otherwise
-    ``FileExistsError``; other files in it are left alone and kept out of the manifest, and
-    a generated file whose name is taken by such a file is refused before anything changes.
+    ``FileExistsError``; other files in it are left alone and kept out of the manifest.
+    A file is replaced or removed only when the manifest lists it and its content is still
+    what make-samples wrote (the manifest's SHA-256): a generated file whose name is taken by
+    another file, or a listed file someone has edited since, is refused before anything
+    changes, unless ``overwrite``.
 
     Parameters
     ----------
@@ -160,6 +164,8 @@ def make_samples(
         Group names to regenerate; None regenerates all.
     clean : bool, default=True
         Remove the files a previous run generated for those groups.
+    overwrite : bool, default=False
+        Also replace (or remove) files make-samples did not write or that were edited since.
 
     Returns
     -------
@@ -171,7 +177,8 @@ def make_samples(
     ValueError
         An unknown group name.
     FileExistsError
-        ``root`` is not a samples folder, or a generated file's name is taken.
+        ``root`` is not a samples folder; without ``overwrite``, a generated file's name is
+        taken, or a file the run would replace or remove was edited since make-samples wrote it.
     """
     root = Path(root) if root is not None else samples_dir()
     available = {g.name: g for g in sample_groups()}
@@ -186,17 +193,20 @@ def make_samples(
         for name in chosen:
             available[name].make(staging)
         new = sorted(_listed_files(staging))
+        stale = [rel for rel in old if clean and rel.split("/")[0] in chosen
+                 and rel not in new and (root / rel).is_file()]
         taken = [rel for rel in new if (root / rel).exists() and rel not in old]
-        if taken:
-            raise FileExistsError(
-                f"make-samples would overwrite {root / taken[0]}"
-                f"{f' and {len(taken) - 1} more' if len(taken) > 1 else ''}, which it did not "
-                "write; nothing was changed: move those files away or choose another folder")
-        if clean:
-            for rel in old:
-                if rel.split("/")[0] in chosen and rel not in new and (root / rel).is_file():
-                    (root / rel).unlink()
-                    _remove_empty_parents(root / rel, root)
+        # listed but changed since: the manifest records what make-samples wrote, so a
+        # different hash is a user's edit (only the files this run would replace or remove)
+        edited = [rel for rel in sorted({*new, *stale} & set(old))
+                  if (root / rel).is_file() and sha256(root / rel) != old[rel]]
+        if not overwrite:
+            _refuse(root, taken, "which it did not write")
+            _refuse(root, edited, f"which was changed since make-samples wrote it (its "
+                                  f"SHA-256 is not the one in {MANIFEST_NAME})")
+        for rel in stale:
+            (root / rel).unlink()
+            _remove_empty_parents(root / rel, root)
         for rel in new:
             target = root / rel
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -209,6 +219,16 @@ def make_samples(
         "files listed in MANIFEST.json (and only those).\n")
     (root / MANIFEST_NAME).write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
     return manifest
+
+
+def _refuse(root: Path, names: list[str], why: str) -> None:
+    """``FileExistsError`` naming the first of ``names`` (relative to ``root``) and ``why``
+    it may not be replaced; nothing when ``names`` is empty."""
+    if names:
+        more = f" (and {len(names) - 1} more)" if len(names) > 1 else ""
+        raise FileExistsError(
+            f"make-samples would overwrite {root / names[0]}{more}, {why}; nothing was "
+            "changed: move it away, or pass --overwrite to replace it")
 
 
 def _remove_empty_parents(path: Path, root: Path) -> None:

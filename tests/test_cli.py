@@ -1,5 +1,6 @@
 """The command line: info reports the environment; errors exit non-zero."""
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -82,7 +83,8 @@ def test_make_samples_regenerates_only_its_own_files(tmp_path, capsys):
     (target / "mystuff" / "a.txt").write_text("keep me too")
     stale = target / "toy" / "old_generated.png"  # a file an earlier version generated
     stale.write_bytes(b"stale")
-    manifest = {**generated, "toy/old_generated.png": "0" * 64}
+    # (its real hash: with a made-up one it is a file edited since, which is not removed)
+    manifest = {**generated, "toy/old_generated.png": hashlib.sha256(b"stale").hexdigest()}
     (target / "MANIFEST.json").write_text(json.dumps(manifest))
     assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
     assert (target / "toy" / "my_notes.txt").read_text() == "keep me"
@@ -105,6 +107,61 @@ def test_make_samples_never_overwrites_a_file_at_a_generated_name(tmp_path, caps
     err = capsys.readouterr().err
     assert "would overwrite" in err and name in err
     assert (target / name).read_bytes() == b"user image"
+
+
+def _edit_one_generated_file(tmp_path, capsys, stale=False):
+    """A toy samples folder with one listed file edited by hand: (folder, name, manifest)."""
+    target = tmp_path / "target"
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    capsys.readouterr()
+    manifest = json.loads((target / "MANIFEST.json").read_text())
+    name = sorted(manifest)[0]
+    if stale:  # listed by the last run, no longer generated: this run would remove it
+        name = "toy/old_generated.txt"
+        (target / name).write_text("generated once")
+        manifest[name] = hashlib.sha256(b"generated once").hexdigest()
+        (target / "MANIFEST.json").write_text(json.dumps(manifest))
+    (target / name).write_bytes(b"the user's edit")
+    return target, name, manifest
+
+
+@pytest.mark.parametrize("stale", [False, True], ids=["regenerated", "stale"])
+def test_make_samples_keeps_a_generated_file_the_user_edited(tmp_path, capsys, stale):
+    target, name, manifest = _edit_one_generated_file(tmp_path, capsys, stale)
+    before = _tree(target)
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1
+    assert str(target / name) in err and "changed since make-samples wrote it" in err
+    assert "--overwrite" in err
+    assert _tree(target) == before  # the edit survives and nothing else moved either
+    assert main(["make-samples", "--out", str(target), "--group", "toy", "--overwrite"]) == 0
+    if stale:
+        assert not (target / name).exists()
+    else:
+        assert (target / name).read_bytes() != b"the user's edit"
+    assert json.loads((target / "MANIFEST.json").read_text()) == {
+        k: v for k, v in manifest.items() if k != "toy/old_generated.txt"}
+
+
+def test_make_samples_overwrite_replaces_a_file_it_did_not_write(tmp_path, capsys):
+    target = tmp_path / "target"
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    generated = json.loads((target / "MANIFEST.json").read_text())
+    name = sorted(generated)[0]
+    (target / "MANIFEST.json").write_text("{}")  # the file at that name is now the user's
+    (target / name).write_bytes(b"user file")
+    assert main(["make-samples", "--out", str(target), "--group", "toy", "--overwrite"]) == 0
+    assert json.loads((target / "MANIFEST.json").read_text()) == generated
+    assert hashlib.sha256((target / name).read_bytes()).hexdigest() == generated[name]
+
+
+def test_make_samples_twice_on_an_untouched_folder_needs_no_flag(tmp_path, capsys):
+    target = tmp_path / "target"
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    first = _tree(target)
+    assert main(["make-samples", "--out", str(target), "--group", "toy"]) == 0
+    assert _tree(target) == first  # what the README's command does on a fresh checkout
 
 
 # ---------------------------------------------------------------- one error line per bad input

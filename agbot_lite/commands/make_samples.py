@@ -1,7 +1,9 @@
 """``python -m agbot_lite make-samples``: regenerate ``data/samples`` and its manifest.
 
 ``--out`` must be a new or empty folder or one written by make-samples before (it holds the
-marker file ``.agbot-samples``); only files listed in its manifest are replaced or removed.
+marker file ``.agbot-samples``); only files listed in its manifest, and still as make-samples
+wrote them (their SHA-256 in the manifest), are replaced or removed.  ``--overwrite`` also
+replaces edited files and files at a generated name that make-samples did not write.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     from agbot_lite.config import samples_dir
 
     root = args.out if args.out is not None else samples_dir()
-    manifest = make_samples(root, args.group or None)
+    manifest = make_samples(root, args.group or None, overwrite=args.overwrite)
     print(f"wrote {len(manifest)} files under {root} (manifest: {root / 'MANIFEST.json'})")
     return 0
 
@@ -53,4 +55,9 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--group", action="append", help="only this sample group (repeatable)")
     parser.add_argument("--list", action="store_true", help="list the sample groups and exit")
+    parser.add_argument(
+        "--overwrite", action="store_true",
+        help="also replace generated files edited since, and files at a generated name that "
+        "make-samples did not write",
+    )
     parser.set_defaults(func=run)
