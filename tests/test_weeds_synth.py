@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 import shutil
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -150,6 +152,51 @@ def test_concurrent_writers_of_one_folder_leave_whole_images(tmp_path):
         np.testing.assert_array_equal(
             train.images[train.labels == c], rendered.images[rendered.labels == c]
         )
+
+
+def _other_writer_between_queries(monkeypatch, root, steps, before):
+    """Run ``steps[k]`` (another writer's actions) just before this process's
+    ``before[k]``-th file-system query of a path under ``root``: a chosen interleaving."""
+    pending = sorted(zip(before, range(len(steps)), strict=True))
+    count = [0]
+
+    def wrap(real):
+        def query(self, *args, **kwargs):
+            if self == root or root in self.parents:
+                while pending and pending[0][0] <= count[0]:
+                    steps[pending.pop(0)[1]]()
+                count[0] += 1
+            return real(self, *args, **kwargs)
+        return query
+
+    for name in ("exists", "is_dir", "is_file", "iterdir", "read_text"):
+        monkeypatch.setattr(Path, name, wrap(getattr(Path, name)))
+
+
+@pytest.mark.parametrize("phase", ["starts", "finishes"])
+def test_a_writer_starting_or_finishing_meanwhile_never_makes_the_folder_foreign(
+        tmp_path, monkeypatch, phase):
+    """The "somebody else's folder" test of a given root must hold at every instant of a
+    concurrent writer's start (mkdir, then ``.writing``) and finish (``.complete``, then
+    ``.writing`` removed).  It tested ``.complete``, ``.writing`` and "any file" one after
+    the other, so a writer acting in between made it raise (a race the two-writer test above
+    could lose).  Here the other writer's two steps come before every pair of our queries."""
+    sizes = {"train": 1, "val": 1, "test": 1}
+    for i, j in itertools.combinations_with_replacement(range(9), 2):
+        root = tmp_path / f"ds-{phase}-{i}-{j}"
+        if phase == "starts":
+            steps = [lambda r=root: r.mkdir(exist_ok=True),
+                     lambda r=root: (r / ".writing").write_text("the other writer")]
+        else:  # an unfinished folder of the other writer, which then completes it
+            (root / "train" / SPECIES[0]).mkdir(parents=True)
+            (root / ".writing").write_text("the other writer")
+            (root / "train" / SPECIES[0] / "0000.png").write_bytes(b"png")
+            steps = [lambda r=root: (r / ".complete").write_text("the other writer"),
+                     lambda r=root: (r / ".writing").unlink()]
+        with monkeypatch.context() as patch:
+            _other_writer_between_queries(patch, root, steps, (i, j))
+            assert write_weed_dataset(root, sizes=sizes, size=32) == root, (i, j)
+        assert len(load_splits(root, size=32)["train"]) == len(SPECIES)
 
 
 def test_progress_bar_counts_rendered_images_and_stays_quiet_on_a_cache_hit(tmp_path, capsys):

@@ -717,6 +717,22 @@ def cache_dir() -> Path:
     return Path(override).expanduser() if override else repo_root() / "out" / "cache"
 
 
+def _ours(root: Path) -> bool:
+    """True when ``root`` is missing, empty or holds a marker of :func:`write_weed_dataset`.
+
+    Decided from one listing of the folder: a writer creates ``.writing`` before anything
+    else and writes ``.complete`` before it removes ``.writing``, so every listing of a
+    folder being written shows a marker.  Three separate tests (``.complete``, ``.writing``,
+    then "any file") could miss both while a concurrent writer started or finished between
+    them, and call the folder somebody else's.
+    """
+    try:
+        names = {p.name for p in root.iterdir()}
+    except FileNotFoundError:
+        return True
+    return not names or bool(names & {".complete", ".writing"})
+
+
 def write_weed_dataset(
     root: Path | str | None = None,
     n_train_per_class: int = 200,
@@ -783,8 +799,7 @@ def write_weed_dataset(
         raise ValueError(f"{root} is a file, not a folder")
     # a given folder that holds files but none of this function's markers is somebody
     # else's: its images would be overwritten (0000.png, ...); the cache's folders are ours
-    if (given and root.is_dir() and not done.exists() and not writing.exists()
-            and any(root.iterdir())):
+    if given and not _ours(root):
         raise ValueError(f"{root} holds files write_weed_dataset did not write; give an empty "
                          "or new folder")
     root.mkdir(parents=True, exist_ok=True)
