@@ -22,7 +22,15 @@ def set_style(dpi: int = 80) -> None:
     ----------
     dpi : int, default=80
         Figure and savefig resolution, dots per inch.
+
+    Raises
+    ------
+    ValueError
+        ``dpi`` not a finite number > 0 (NaN was stored, and every later figure failed).
     """
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.number)) \
+            or not np.isfinite(dpi) or dpi <= 0:
+        raise ValueError(f"dpi must be a finite number > 0, got {dpi!r}")
     mpl.rcParams.update(
         {
             "figure.figsize": FIGSIZE,

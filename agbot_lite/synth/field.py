@@ -187,6 +187,14 @@ class FieldParams(CameraPose):
             if not ok:
                 raise ValueError(f"FieldParams: {message}")
 
+        # first, and for every field: the range tests below let NaN through (x0, curvature,
+        # soil_texture, ... rendered garbage) and infinity where only a lower bound is
+        # checked; this override also skips CameraPose's own finiteness test
+        for name in (f.name for f in dataclasses.fields(self)):
+            value = getattr(self, name)
+            parts = value if isinstance(value, tuple) else (value,)
+            need(all(isinstance(v, bool) or not isinstance(v, (int, float, np.number))
+                     or np.isfinite(v) for v in parts), f"{name} must be finite, got {value}")
         need(self.width >= 16 and self.height >= 16, f"image must be >= 16x16, got "
              f"{self.width}x{self.height}")
         # no cap let height=10**6 allocate gigabytes of float images before anything failed

@@ -53,12 +53,14 @@ def render_toy_plants(
     Raises
     ------
     ValueError
-        An image smaller than 8x8, ``n_plants < 0`` or ``soil_noise`` not finite and >= 0.
+        ``height`` or ``width`` not an integer >= 8, ``n_plants`` not an integer >= 0, or
+        ``soil_noise`` not finite and >= 0.
     """
-    if height < 8 or width < 8:
-        raise ValueError(f"image must be at least 8x8 pixels, got {height}x{width}")
-    if n_plants < 0:
-        raise ValueError(f"n_plants must be >= 0, got {n_plants}")
+    # a float (NaN, inf, 120.0) passed the range tests and failed in numpy with a TypeError
+    for name, value, low in (("height", height, 8), ("width", width, 8),
+                             ("n_plants", n_plants, 0)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     if not (np.isfinite(soil_noise) and soil_noise >= 0):  # NaN noise was cast to grey levels
         raise ValueError(f"soil_noise must be a finite grey-level std >= 0, got {soil_noise}")
     rng = np.random.default_rng(seed)

@@ -77,16 +77,21 @@ def synthetic_rig(
     Raises
     ------
     ValueError
-        A non-positive box size, a target IoU outside (0, 100) % or one the vertical offset
-        makes unreachable.
+        A box size not finite and positive, a shift or box centre not finite, a target IoU
+        outside (0, 100) % or one the vertical offset makes unreachable.
     """
     design = THESIS_DESIGN if design is None else design
     w, h = (float(v) for v in box_size)
-    if w <= 0 or h <= 0:
-        raise ValueError(f"box size must be positive, got {box_size}")
+    # NaN passed "<= 0" and every box came out NaN; a NaN shift made H NaN
+    if not (np.isfinite(w) and np.isfinite(h)) or w <= 0 or h <= 0:
+        raise ValueError(f"box_size must be two finite numbers > 0 px, got {box_size}")
+    if not np.isfinite(shift):
+        raise ValueError(f"shift must be a finite number of px, got {shift}")
     H = np.array([[1.0, 0.0, -shift], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
     boxes = {}
     for name, (target, y_right, y_left) in design.items():
+        if not np.all(np.isfinite([y_right, y_left])):
+            raise ValueError(f"{name}: the box y centres must be finite, got {y_right}, {y_left}")
         if not 0 < target < 100:
             raise ValueError(f"{name}: target IoU must be in (0, 100) %, got {target}")
         q = target / 100.0

@@ -703,10 +703,13 @@ def split_sizes(n_train_per_class: int) -> dict[str, int]:
     Raises
     ------
     ValueError
-        ``n_train_per_class < 1``.
+        ``n_train_per_class`` not an integer >= 1.
     """
-    if n_train_per_class < 1:
-        raise ValueError(f"need at least one training image per class, got {n_train_per_class}")
+    # NaN passed "< 1" and failed in int(round()) with a message naming nothing
+    if (isinstance(n_train_per_class, bool)
+            or not isinstance(n_train_per_class, (int, np.integer)) or n_train_per_class < 1):
+        raise ValueError(f"n_train_per_class must be an integer >= 1 (at least one training "
+                         f"image per class), got {n_train_per_class!r}")
     other = max(1, int(round(n_train_per_class / 8)))
     return {"train": n_train_per_class, "val": other, "test": other}
 

@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import check_color_image
+from agbot_lite.vision.checks import Check, Interval, check_color_image, validate_params
 from agbot_lite.vision.vegetation import clean_mask, excess_green, otsu_threshold, to_uint8
 
 
@@ -109,12 +109,18 @@ class PixelVegetationModel:
         kernel_size: int = 3,
         random_state: int = 0,
     ):
-        if not scales or min(scales) <= 0:
-            raise ValueError(f"scales must be positive pixel sizes, got {scales}")
-        if n_pixels < 10 or not C > 0 or not 0 < threshold < 1:
-            raise ValueError("need n_pixels >= 10, C > 0 and 0 < threshold < 1")
-        if kernel_size < 1 or kernel_size % 2 == 0:
-            raise ValueError(f"kernel_size must be a positive odd integer, got {kernel_size}")
+        # one message per parameter: NaN passed "n_pixels < 10" (then failed in int()),
+        # infinite C reached the solver, a NaN random_state the sampler, and one message
+        # covered n_pixels, C and threshold alike
+        positive = Interval(float, 0, closed="neither")
+        validate_params("PixelVegetationModel", locals(), {
+            "scales": Check(lambda v: len(v) > 0 and all(positive(x) for x in v),
+                            "finite pixel sizes > 0"),
+            "n_pixels": Interval(float, 10), "C": positive,
+            "threshold": Interval(float, 0, 1, closed="neither"),
+            "kernel_size": Check(lambda v: Interval(float, 1)(v) and v == int(v)
+                                 and int(v) % 2 == 1, "a positive odd integer"),
+            "random_state": Check(Interval(int, 0), "an integer >= 0", allow_none=True)})
         self.scales = tuple(float(s) for s in scales)
         self.n_pixels = int(n_pixels)
         self.C = float(C)

@@ -26,7 +26,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from agbot_lite.vision.checks import check_color_image
+from agbot_lite.vision.checks import Interval, check_color_image, validate_params
 
 #: Normalisation the EfficientNet-Lite checkpoints were trained with on ImageNet:
 #: ``(pixel - 127) / 128`` per channel, i.e. mean 127/255 and std 128/255 on [0, 1] inputs.
@@ -58,6 +58,10 @@ class EndToEndCNN(nn.Module):
     input_size = 150
 
     def __init__(self, n_classes: int = 3, dropout: float = 0.0):
+        # torch's Dropout takes p = NaN (its range test is false for NaN) and a float count
+        # failed inside torch.empty with a message naming neither
+        validate_params("EndToEndCNN", locals(), {
+            "n_classes": Interval(int, 1), "dropout": Interval(float, 0, 1)})
         super().__init__()
         chans = [3, 32, 64, 128, 128]
         layers: list[nn.Module] = []
@@ -225,6 +229,8 @@ class EfficientNetLite0(nn.Module):
     feature_dim = 1280
 
     def __init__(self, num_classes: int = 1000, dropout: float = 0.2):
+        validate_params("EfficientNetLite0", locals(), {  # (as EndToEndCNN)
+            "num_classes": Interval(int, 1), "dropout": Interval(float, 0, 1)})
         super().__init__()
         self._conv_stem = SameConv2d(3, 32, 3, 2)
         self._bn0 = _bn(32)
@@ -351,6 +357,8 @@ class VGG16(nn.Module):
     cfg = (64, 64, "M", 128, 128, "M", 256, 256, 256, "M", 512, 512, 512, "M", 512, 512, 512, "M")
 
     def __init__(self, n_classes: int = 3, input_size: int = 150):
+        validate_params("VGG16", locals(), {  # (as EndToEndCNN); below 32 px no feature map
+            "n_classes": Interval(int, 1), "input_size": Interval(int, 32)})
         super().__init__()
         layers: list[nn.Module] = []
         cin = 3
@@ -399,6 +407,8 @@ class TransferModel(nn.Module):
         dropout: float = 0.2,
         backbone: EfficientNetLite0 | None = None,
     ):
+        validate_params("TransferModel", locals(), {  # (as EndToEndCNN)
+            "n_classes": Interval(int, 1), "dropout": Interval(float, 0, 1)})
         super().__init__()
         self.backbone = backbone if backbone is not None else efficientnet_lite0(pretrained=True)
         self.fine_tune_blocks = int(fine_tune_blocks)

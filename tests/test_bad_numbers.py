@@ -1,0 +1,83 @@
+"""Public constructors and generators outside the widgets: a NaN, an infinity or a float
+where a count belongs is one ValueError naming the argument (each of these was accepted
+silently, or failed later inside numpy, torch or OpenCV with a message naming nothing)."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+
+from agbot_lite.plotting import set_style
+from agbot_lite.synth.field import FieldParams
+from agbot_lite.synth.toy import render_toy_plants
+from agbot_lite.synth.two_camera_boxes import synthetic_rig
+from agbot_lite.synth.weeds import split_sizes, write_weed_dataset
+from agbot_lite.vision.learned_vegetation import PixelVegetationModel
+
+NAN, INF = float("nan"), float("inf")
+
+
+def _models():
+    from agbot_lite.weeds import models
+
+    return models
+
+
+# (argument named in the error, call); every call gets NaN and infinity
+CASES = {
+    # FieldParams's own checks skipped CameraPose's (x0, y0 NaN) and tested ranges only
+    **{f"FieldParams {name}": (name, lambda v, name=name: FieldParams(**{name: v}))
+       for name in ("width", "focal_px", "cam_height", "x0", "y0", "n_rows", "row_spacing",
+                    "lateral_offset", "curvature", "plant_spacing", "weed_cell",
+                    "soil_texture", "glare_radius", "exposure", "gamma", "noise_sigma")},
+    "FieldParams soil_rgb": ("soil_rgb", lambda v: FieldParams(soil_rgb=(120.0, v, 80.0))),
+    "synthetic_rig box_size": ("box_size", lambda v: synthetic_rig(box_size=(v, 350.0))),
+    "synthetic_rig shift": ("shift", lambda v: synthetic_rig(shift=v)),
+    "synthetic_rig design": ("y centres", lambda v: synthetic_rig(design={"near": (40, v, 5)})),
+    "split_sizes": ("n_train_per_class", lambda v: split_sizes(v)),
+    "write_weed_dataset": ("n_train_per_class", lambda v: write_weed_dataset(
+        n_train_per_class=v)),
+    "render_toy_plants height": ("height", lambda v: render_toy_plants(height=v)),
+    "render_toy_plants n_plants": ("n_plants", lambda v: render_toy_plants(n_plants=v)),
+    "PixelVegetationModel n_pixels": ("n_pixels", lambda v: PixelVegetationModel(n_pixels=v)),
+    "PixelVegetationModel C": ("C", lambda v: PixelVegetationModel(C=v)),
+    "PixelVegetationModel threshold": ("threshold", lambda v: PixelVegetationModel(
+        threshold=v)),
+    "PixelVegetationModel kernel_size": ("kernel_size", lambda v: PixelVegetationModel(
+        kernel_size=v)),
+    "PixelVegetationModel scales": ("scales", lambda v: PixelVegetationModel(scales=(1, v))),
+    "PixelVegetationModel random_state": ("random_state", lambda v: PixelVegetationModel(
+        random_state=v)),
+    "EndToEndCNN dropout": ("dropout", lambda v: _models().EndToEndCNN(dropout=v)),
+    "EndToEndCNN n_classes": ("n_classes", lambda v: _models().EndToEndCNN(n_classes=v)),
+    "EfficientNetLite0 dropout": ("dropout", lambda v: _models().EfficientNetLite0(dropout=v)),
+    "VGG16 input_size": ("input_size", lambda v: _models().VGG16(input_size=v)),
+    "TransferModel dropout": ("dropout", lambda v: _models().TransferModel(
+        3, dropout=v, backbone=_models().EfficientNetLite0())),
+    "set_style dpi": ("dpi", lambda v: set_style(dpi=v)),
+}
+
+
+@pytest.mark.parametrize("bad", [NAN, INF], ids=["nan", "inf"])
+@pytest.mark.parametrize("case", list(CASES))
+def test_a_non_finite_number_is_one_error_naming_the_argument(case, bad):
+    name, call = CASES[case]
+    with matplotlib.rc_context():  # (set_style writes the global style when it accepts)
+        with pytest.raises(ValueError, match=rf"(^|[\s:]){name} must"):
+            call(bad)
+
+
+def test_counts_must_be_integers_and_valid_values_still_work():
+    with pytest.raises(ValueError, match=r"n_train_per_class must be an integer >= 1 .*got 2.5"):
+        split_sizes(2.5)
+    assert split_sizes(np.int64(16)) == {"train": 16, "val": 2, "test": 2}
+    with pytest.raises(ValueError, match="width must be an integer >= 8, got 160.0"):
+        render_toy_plants(width=160.0)
+    assert render_toy_plants(height=np.int64(16), width=16, n_plants=0)[0].shape == (16, 16, 3)
+    with pytest.raises(ValueError, match="dropout must be a number in \\[0, 1\\], got 1.5"):
+        _models().EndToEndCNN(dropout=1.5)
+    # the defaults, and the notebook's own values, construct as before
+    assert FieldParams(x0=0.3, y0=5.0).x0 == 0.3
+    assert PixelVegetationModel(n_pixels=2000.0, random_state=None).n_pixels == 2000
+    assert len(synthetic_rig(box_size=(400, 300)).boxes) > 0
