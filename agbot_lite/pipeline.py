@@ -169,6 +169,9 @@ def boundary_points_from_mounting(pose: Pose, row_spacing: float, max_spacing: f
     """
     if not np.isfinite(row_spacing) or row_spacing <= 0:
         raise ValueError(f"row_spacing must be a finite distance > 0 m, got {row_spacing!r}")
+    # NaN was reported as rows that "do not fit"; inf (or > 1) let rows wider than the image in
+    validate_params("boundary_points_from_mounting", locals(),
+                    {"max_spacing": Interval(float, 0, 1, closed="right")})
     pose = CameraPose.of(pose)
     W, H = pose.width, pose.height
     # every row as a dense ground line from 5 cm to 10 km ahead, read at each image row

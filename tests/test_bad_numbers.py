@@ -24,6 +24,18 @@ def _models():
     return models
 
 
+def _detect():
+    from agbot_lite.weeds import detect
+
+    return detect
+
+
+def _pipeline():
+    from agbot_lite import pipeline
+
+    return pipeline
+
+
 # (argument named in the error, call); every call gets NaN and infinity
 CASES = {
     # FieldParams's own checks skipped CameraPose's (x0, y0 NaN) and tested ranges only
@@ -56,6 +68,11 @@ CASES = {
     "TransferModel dropout": ("dropout", lambda v: _models().TransferModel(
         3, dropout=v, backbone=_models().EfficientNetLite0())),
     "set_style dpi": ("dpi", lambda v: set_style(dpi=v)),
+    "window_grid window": ("window", lambda v: _detect().window_grid(100, 120, v, 10)),
+    "window_grid step": ("step", lambda v: _detect().window_grid(100, 120, 32, v)),
+    # NaN read "rows 0.75 m apart do not fit in the 320-pixel-wide image"; inf was taken
+    "boundary_points max_spacing": ("max_spacing", lambda v: _pipeline()
+                                    .boundary_points_from_mounting(FieldParams(), 0.75, v)),
 }
 
 
@@ -81,3 +98,6 @@ def test_counts_must_be_integers_and_valid_values_still_work():
     assert FieldParams(x0=0.3, y0=5.0).x0 == 0.3
     assert PixelVegetationModel(n_pixels=2000.0, random_state=None).n_pixels == 2000
     assert len(synthetic_rig(box_size=(400, 300)).boxes) > 0
+    assert _detect().window_grid(64, 64, 32.0, 16).shape == (9, 2)  # 32.0 is an integer value
+    points, bottom = _pipeline().boundary_points_from_mounting(FieldParams(), 0.75)
+    assert points.shape == (4, 2) and bottom > 0

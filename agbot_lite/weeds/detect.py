@@ -252,11 +252,13 @@ def window_grid(height: int, width: int, window: int, step: int) -> np.ndarray:
     Raises
     ------
     ValueError
-        ``window`` or ``step`` below 1, or a negative image size.
+        ``window`` or ``step`` not an integer >= 1, or an image size not an integer >= 0.
     """
     for name, value, low in (("height", height, 0), ("width", width, 0), ("window", window, 1),
                              ("step", step, 1)):
-        if isinstance(value, bool) or int(value) != value or value < low:
+        # (finite first: int() of NaN or inf raised before this message could name it)
+        if (isinstance(value, bool) or not np.isfinite(value) or int(value) != value
+                or value < low):
             raise ValueError(f"{name} must be an integer >= {low} px, got {value}")
     if window > min(height, width):
         return np.zeros((0, 2), int)
