@@ -703,10 +703,13 @@ def split_sizes(n_train_per_class: int) -> dict[str, int]:
     Raises
     ------
     ValueError
-        ``n_train_per_class < 1``.
+        ``n_train_per_class`` not an integer >= 1.
     """
-    if n_train_per_class < 1:
-        raise ValueError(f"need at least one training image per class, got {n_train_per_class}")
+    # NaN passed "< 1" and failed in int(round()) with a message naming nothing
+    if (isinstance(n_train_per_class, bool)
+            or not isinstance(n_train_per_class, (int, np.integer)) or n_train_per_class < 1):
+        raise ValueError(f"n_train_per_class must be an integer >= 1 (at least one training "
+                         f"image per class), got {n_train_per_class!r}")
     other = max(1, int(round(n_train_per_class / 8)))
     return {"train": n_train_per_class, "val": other, "test": other}
 
@@ -715,6 +718,22 @@ def cache_dir() -> Path:
     """Where generated datasets go: ``AGBOT_CACHE`` or ``out/cache`` (gitignored)."""
     override = os.environ.get("AGBOT_CACHE")
     return Path(override).expanduser() if override else repo_root() / "out" / "cache"
+
+
+def _ours(root: Path) -> bool:
+    """True when ``root`` is missing, empty or holds a marker of :func:`write_weed_dataset`.
+
+    Decided from one listing of the folder: a writer creates ``.writing`` before anything
+    else and writes ``.complete`` before it removes ``.writing``, so every listing of a
+    folder being written shows a marker.  Three separate tests (``.complete``, ``.writing``,
+    then "any file") could miss both while a concurrent writer started or finished between
+    them, and call the folder somebody else's.
+    """
+    try:
+        names = {p.name for p in root.iterdir()}
+    except FileNotFoundError:
+        return True
+    return not names or bool(names & {".complete", ".writing"})
 
 
 def write_weed_dataset(
@@ -783,8 +802,7 @@ def write_weed_dataset(
         raise ValueError(f"{root} is a file, not a folder")
     # a given folder that holds files but none of this function's markers is somebody
     # else's: its images would be overwritten (0000.png, ...); the cache's folders are ours
-    if (given and root.is_dir() and not done.exists() and not writing.exists()
-            and any(root.iterdir())):
+    if given and not _ours(root):
         raise ValueError(f"{root} holds files write_weed_dataset did not write; give an empty "
                          "or new folder")
     root.mkdir(parents=True, exist_ok=True)
