@@ -28,6 +28,7 @@ def set_style(dpi: int = 80) -> None:
     ValueError
         ``dpi`` not a finite number > 0 (NaN was stored, and every later figure failed).
     """
+    # (a hand-written test: vision.checks.validate_params is a layer above this module)
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.number)) \
             or not np.isfinite(dpi) or dpi <= 0:
         raise ValueError(f"dpi must be a finite number > 0, got {dpi!r}")

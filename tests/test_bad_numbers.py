@@ -86,10 +86,11 @@ def test_a_non_finite_number_is_one_error_naming_the_argument(case, bad):
 
 
 def test_counts_must_be_integers_and_valid_values_still_work():
-    with pytest.raises(ValueError, match=r"n_train_per_class must be an integer >= 1 .*got 2.5"):
+    with pytest.raises(ValueError,
+                       match=r"n_train_per_class must be an integer in \[1, inf\), got 2.5"):
         split_sizes(2.5)
     assert split_sizes(np.int64(16)) == {"train": 16, "val": 2, "test": 2}
-    with pytest.raises(ValueError, match="width must be an integer >= 8, got 160.0"):
+    with pytest.raises(ValueError, match=r"width must be an integer in \[8, inf\), got 160.0"):
         render_toy_plants(width=160.0)
     assert render_toy_plants(height=np.int64(16), width=16, n_plants=0)[0].shape == (16, 16, 3)
     with pytest.raises(ValueError, match="dropout must be a number in \\[0, 1\\], got 1.5"):

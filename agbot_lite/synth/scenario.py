@@ -53,6 +53,7 @@ from agbot_lite.synth.confusion import LOOK_ALIKE  # noqa: F401  (re-exported)
 from agbot_lite.synth.field import FieldParams, project_ground, render_image, row_truth
 from agbot_lite.synth.weeds import render_weed
 from agbot_lite.thesis import CAMERAS, SPECIES
+from agbot_lite.vision.checks import Interval, validate_params
 
 FAULTS = ("none", "faulty", "occluded", "blur")
 #: Camera states recorded per frame.
@@ -200,11 +201,9 @@ class ScenarioConfig:
                 finite = False
             if not finite:
                 raise ValueError(f"ScenarioConfig: {name} must be finite numbers, got {value!r}")
-        for name, low in (("seed", 0), ("blur_bursts", 0), ("blur_length", 1)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-                raise ValueError(f"ScenarioConfig: {name} must be an integer >= {low}, "
-                                 f"got {value!r}")
+        validate_params("ScenarioConfig", vars(self), {
+            "seed": Interval(int, 0), "blur_bursts": Interval(int, 0),
+            "blur_length": Interval(int, 1)})
         for name in ("weed_gap", "weed_radius"):
             lo, hi = getattr(self, name)
             if not 0 < lo <= hi:

@@ -11,6 +11,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from agbot_lite.vision.checks import Interval, validate_params
+
 SAMPLE_GROUP = "toy"
 
 SOIL_RGB = np.array([120, 92, 66], np.float32)
@@ -57,10 +59,8 @@ def render_toy_plants(
         ``soil_noise`` not finite and >= 0.
     """
     # a float (NaN, inf, 120.0) passed the range tests and failed in numpy with a TypeError
-    for name, value, low in (("height", height, 8), ("width", width, 8),
-                             ("n_plants", n_plants, 0)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    validate_params("render_toy_plants", locals(), {
+        "height": Interval(int, 8), "width": Interval(int, 8), "n_plants": Interval(int, 0)})
     if not (np.isfinite(soil_noise) and soil_noise >= 0):  # NaN noise was cast to grey levels
         raise ValueError(f"soil_noise must be a finite grey-level std >= 0, got {soil_noise}")
     rng = np.random.default_rng(seed)

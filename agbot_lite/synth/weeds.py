@@ -39,6 +39,7 @@ from tqdm import tqdm
 
 from agbot_lite.config import repo_root
 from agbot_lite.thesis import SPECIES  # the class names, alphabetical (table 4.6: C, P, R)
+from agbot_lite.vision.checks import Interval, validate_params
 
 SAMPLE_GROUP = "weeds"
 
@@ -706,10 +707,7 @@ def split_sizes(n_train_per_class: int) -> dict[str, int]:
         ``n_train_per_class`` not an integer >= 1.
     """
     # NaN passed "< 1" and failed in int(round()) with a message naming nothing
-    if (isinstance(n_train_per_class, bool)
-            or not isinstance(n_train_per_class, (int, np.integer)) or n_train_per_class < 1):
-        raise ValueError(f"n_train_per_class must be an integer >= 1 (at least one training "
-                         f"image per class), got {n_train_per_class!r}")
+    validate_params("split_sizes", locals(), {"n_train_per_class": Interval(int, 1)})
     other = max(1, int(round(n_train_per_class / 8)))
     return {"train": n_train_per_class, "val": other, "test": other}
 
@@ -855,12 +853,6 @@ class Scene:
     labels: tuple[str, ...]  #: species of each box
 
 
-def _check_whole(name: str, value, low: int) -> None:
-    """Raise ``ValueError`` naming ``name`` unless ``value`` is an integer >= ``low``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-
-
 def render_scene(
     species: tuple[str, ...] | list[str] = ("ragweed", "pigweed", "cocklebur"),
     height: int = 240,
@@ -906,9 +898,9 @@ def render_scene(
     """
     if not (np.isfinite(plant_size) and plant_size > 0):
         raise ValueError(f"plant_size must be a finite leaf length > 0 px, got {plant_size}")
-    _check_whole("height", height, 32)  # 0 or 2.5 reached cv2.resize as OpenCV errors
-    _check_whole("width", width, 32)
-    _check_whole("occluders", occluders, 0)  # -1 drew none, silently
+    # 0 or 2.5 reached cv2.resize as OpenCV errors; -1 occluders drew none, silently
+    validate_params("render_scene", locals(), {
+        "height": Interval(int, 32), "width": Interval(int, 32), "occluders": Interval(int, 0)})
     rng = np.random.default_rng(seed)
     canvas = render_soil(height, width, rng)
     if positions is None:
@@ -1001,8 +993,8 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
     ValueError
         ``frames_per_scenario < 1`` or ``size < 32`` (a size of 0 was an OpenCV assertion).
     """
-    _check_whole("frames_per_scenario", frames_per_scenario, 1)
-    _check_whole("size", size, 32)
+    validate_params("render_sequence", locals(), {
+        "frames_per_scenario": Interval(int, 1), "size": Interval(int, 32)})
     rng = np.random.default_rng(seed)
     T = frames_per_scenario
     frames, visible, scen = [], [], []

@@ -18,6 +18,8 @@ from typing import Protocol
 
 import numpy as np
 
+from agbot_lite.vision.checks import Interval, validate_params
+
 
 class Pose(Protocol):
     """What the camera functions read from a pose (see the module docstring)."""
@@ -71,10 +73,8 @@ class CameraPose:
 
     def __post_init__(self) -> None:
         # a NaN or negative focal length, height or pitch projected every pixel to garbage
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"CameraPose: {name} must be an integer >= 1 px, got {value!r}")
+        validate_params("CameraPose", vars(self), dict.fromkeys(("width", "height"),
+                                                                Interval(int, 1)))
         for name in ("focal_px", "cam_height", "pitch_deg", "yaw_deg", "roll_deg", "x0", "y0"):
             if not np.isfinite(getattr(self, name)):
                 raise ValueError(f"CameraPose: {name} must be finite, got {getattr(self, name)}")

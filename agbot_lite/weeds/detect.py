@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.vision.boxes import as_boxes, iou  # iou: one box against many (K, 4)
-from agbot_lite.vision.checks import check_color_image
+from agbot_lite.vision.checks import Interval, check_color_image, validate_params
 from agbot_lite.vision.vegetation import excess_green
 
 
@@ -214,10 +214,9 @@ def pyramid(image: np.ndarray, scale: float = 1.5, min_size: int = 64, max_level
                          f"{type(image).__name__} of shape {np.shape(image)}")
     if not np.isfinite(scale) or scale <= 1:
         raise ValueError(f"pyramid scale must be a finite number > 1, got {scale}")
-    for name, value in (("min_size", min_size), ("max_levels", max_levels)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            # max_levels=0 returned no level at all, silently
-            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    # (max_levels=0 returned no level at all, silently)
+    validate_params("pyramid", locals(), dict.fromkeys(("min_size", "max_levels"),
+                                                       Interval(int, 1)))
     levels, factor = [], 1.0
     current = image
     while min(current.shape[:2]) >= min_size and len(levels) < max_levels:
