@@ -46,7 +46,8 @@ def test_geometry_retry_recovers_rows_the_fixed_top_view_misses():
     # of the slope window and the rows found hardly follow the plants (a low confidence)
     frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
     assert METHOD_SETTINGS["carolif-curved"]["geometry_retry_below"] > 0
-    without = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
+    without = make_detector("carolif-curved", geometry_retry_below=0.0,
+                            geometry_takeover=None).detect(frame.image)
     assert without.confidence < METHOD_SETTINGS["carolif-curved"]["geometry_retry_below"]
     assert "geometry_retry" not in without.timings
     assert _score(without, frame.truth) < 0.5
@@ -103,7 +104,8 @@ def test_geometry_retry_finds_rows_with_bare_soil_beside_them(monkeypatch):
     image[:, :64] = (128, 100, 76)
     image[:, 256:] = (128, 100, 76)
     assert camera.GEOMETRY_OPTIONS == {"spacing_bands": 3, "interior": True}
-    detector = make_detector("carolif-curved")
+    # (the takeover, which would also find these rows, is off: this is the retry's test)
+    detector = make_detector("carolif-curved", geometry_takeover=None)
     found = detector.detect(image)
     assert "geometry_retry" in found.timings
     assert _score(found, frame.truth) > 0.5
@@ -128,7 +130,8 @@ class _FixedSecondLook(Carolif):
 
 def _heading_case():
     frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
-    first = make_detector("carolif-curved", geometry_retry_below=0.0).detect(frame.image)
+    first = make_detector("carolif-curved", geometry_retry_below=0.0,
+                          geometry_takeover=None).detect(frame.image)
     good = make_detector("carolif-curved").detect(frame.image)  # the retry's better look
     assert good.confidence > first.confidence and len(good.rows) >= 2
     fixed = _FixedSecondLook(**make_detector("carolif-curved").get_params())

@@ -157,7 +157,8 @@ def test_geometry_fallback_finds_rows_the_clusters_missed():
 
     frame = render_field("easy", seed=5)
     # (no retry at smaller row distances either: it finds these rows too)
-    without = make_detector("carolif", geometry_fallback=False, retry_below=0.0).detect(frame.image)
+    without = make_detector("carolif", geometry_fallback=False, retry_below=0.0,
+                            geometry_takeover=None).detect(frame.image)
     assert without.rows == () and without.reason == "no rows found"
     with_fallback = make_detector("carolif", geometry_fallback=True).detect(frame.image)
     assert crda(with_fallback.columns(), frame.truth) > 0.9

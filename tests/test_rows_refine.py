@@ -141,6 +141,7 @@ def test_crbd_settings_keep_faint_plants():
     crbd = make_detector("carolif-curved")
     assert crbd.min_exg < 0.039
     # (the clusters see nothing; the geometry fallback works on the soft weights instead)
-    strict = {**crbd.get_params(), "min_exg": 0.05, "geometry_fallback": False}
+    strict = {**crbd.get_params(), "min_exg": 0.05, "geometry_fallback": False,
+              "geometry_takeover": None}
     assert Carolif(**strict).detect(image).rows == ()
     assert crda(crbd.detect(image).columns(), truth) > 0.9

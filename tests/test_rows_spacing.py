@@ -112,9 +112,9 @@ def test_dense_narrow_rows_are_found_by_the_retry(spacing):
                              seed=2)
     detector = make_detector("carolif-curved")
     assert detector.retry_below > 0
-    # (without the geometry retry too, which also finds them: rows.camera)
-    without = make_detector("carolif-curved", retry_below=0.0,
-                            geometry_retry_below=0.0).detect(image)
+    # (without the geometry retry and the takeover too, which also find them: rows.camera)
+    without = make_detector("carolif-curved", retry_below=0.0, geometry_retry_below=0.0,
+                            geometry_takeover=None).detect(image)
     assert without.confidence < detector.retry_below and "retry" not in without.timings
     result = detector.detect(image)
     assert "retry" in result.timings

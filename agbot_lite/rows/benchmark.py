@@ -55,7 +55,11 @@ METHOD_SETTINGS: dict[str, dict] = {
                 # speed: at most 400 points to cluster, the refinement on every 6th image
                 # row (docs/rows.md, "fast8s": no loss of CRDA on crbd-dev, cross-validated
                 # or on the stress test)
-                "max_points": 400, "refine_row_step": 6},
+                "max_points": 400, "refine_row_step": 6,
+                # frames whose clusters lock onto another row family (dense rows): the
+                # image's own geometry rows when the plants follow them 1.5 times better
+                # (rows.camera.take_over_geometry; docs/rows.md, "takeover10")
+                "geometry_takeover": 1.5},
     "carolif-curved": {"min_cluster_size": 50, "curved": True, "refine": True, "min_exg": 0.03,
                        "subsample": "grid", "hypotheses": 3, "geometry_fallback": True,
                        "perspective": True, "alias_check": True,
@@ -71,7 +75,9 @@ METHOD_SETTINGS: dict[str, dict] = {
                        # cameras we did not tune on (docs/rows.md, "camera"): frames whose
                        # rows the plants hardly follow are looked at again through the
                        # image's own top view (rows.camera.retry_geometry)
-                       "geometry_retry_below": 0.15, "geometry_retry_sides": 1.3},
+                       "geometry_retry_below": 0.15, "geometry_retry_sides": 1.3,
+                       # and, last, the image's own geometry rows (docs/rows.md, "takeover10")
+                       "geometry_takeover": 1.5},
     "cluster-lsq": {"min_cluster_size": 50},
     "hough": {},
     "sliding": {"window": 20},

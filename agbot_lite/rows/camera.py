@@ -25,8 +25,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from agbot_lite.rows.geometry import RowGeometry, estimate_geometry
-from agbot_lite.rows.plant_score import plant_weights
+from agbot_lite.rows.base import sort_rows
+from agbot_lite.rows.geometry import RowGeometry, estimate_geometries, estimate_geometry
+from agbot_lite.rows.plant_score import plant_weights, row_confidence
 from agbot_lite.rows.plausible import plausible
 
 #: Where the quad's top edge lies between the horizon (or the image top, if the horizon is
@@ -39,6 +40,15 @@ TOP_FRACTION = 0.5
 #: search ranges (a maximum on a range's edge is a trend of plants over part of the width,
 #: not rows).  Measured in docs/rows.md, section "camera2".
 GEOMETRY_OPTIONS: dict = {"spacing_bands": 3, "interior": True}
+
+#: :func:`~agbot_lite.rows.geometry.estimate_geometries` options of the geometry takeover
+#: (:func:`take_over_geometry`): as :data:`GEOMETRY_OPTIONS`, the bottom spacing searched down
+#: to 4 % of the width (13 px at 320: dense rows, e.g. crop_row_271's 23 px, lie too near the
+#: default 6 % edge to be refined there) and the strongest of three refined patterns, not the
+#: first one refined (the coarse search ranks them only roughly).  Measured in docs/rows.md,
+#: section "takeover10".
+TAKEOVER_OPTIONS: dict = {"spacing_bands": 3, "interior": True, "bottom_spacing": (0.04, 0.5),
+                          "n_results": 3}
 
 
 def geometry_quad(geometry: RowGeometry, sides: float = 1.6,
@@ -145,7 +155,7 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
     if quad is not None:
         params = detector.get_params()
         params.update(boundary_points=quad.tolist(), retry_below=0.0, geometry_retry_below=0.0,
-                      row_distance=row_distance)
+                      geometry_takeover=None, row_distance=row_distance)
         try:
             other = type(detector)(**params)
         except ValueError:  # corners the front end refuses (collinear, far outside): no retry
@@ -156,4 +166,88 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
     if (second is not None and len(second.rows) >= 2 and second.confidence > result.confidence
             and plausible(list(second.rows), rgb.shape[:2])):
         return replace(second, timings=timings)
+    return replace(result, timings=timings)
+
+
+def takeover_rows(weights: np.ndarray) -> tuple[list, float]:
+    """The rows -1, 0, 1 of the image's own geometry and how well the plants follow them.
+
+    The strongest pattern of :func:`~agbot_lite.rows.geometry.estimate_geometries` with
+    :data:`TAKEOVER_OPTIONS`, as straight lines through its vanishing point over the whole
+    image height (:meth:`~agbot_lite.rows.geometry.RowGeometry.rows`).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (H, W) plant weights of the image (:func:`~agbot_lite.rows.plant_score.plant_weights`).
+
+    Returns
+    -------
+    rows : list of RowCurve
+        Three rows in image pixels, or [] when the plants show no pattern or its rows are
+        not :func:`~agbot_lite.rows.plausible.plausible`.
+    confidence : float
+        Their :func:`~agbot_lite.rows.plant_score.row_confidence` (0 without rows).
+    """
+    found = estimate_geometries(weights, **TAKEOVER_OPTIONS)
+    if not found:
+        return [], 0.0
+    rows = found[0].rows()
+    if not plausible(rows, weights.shape):
+        return [], 0.0
+    return rows, float(row_confidence(weights, rows))
+
+
+def take_over_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None = None,
+                       frame: dict | None = None):
+    """``Carolif(geometry_takeover=...)``'s step: ``result``, or the image's own geometry rows
+    (:func:`takeover_rows`) when the plants follow those clearly better.
+
+    Why: where the clusters lock onto another row family (dense rows, a camera the fixed
+    top view does not suit) every retry through a top view fails too, while the plants'
+    periodicity alone still finds the rows.  The geometry's rows replace ``result``'s only
+    when their :func:`~agbot_lite.rows.plant_score.row_confidence` is at least
+    ``detector.geometry_takeover`` times ``result``'s and at least ``detector.min_confidence``;
+    a frame the plant-structure gate refused (noise), or whose top view held fewer plant
+    points than ``detector.min_cluster_size`` (bare soil), is never taken over.  Only frames
+    whose confidence is below ``detector.geometry_takeover_below`` are looked at (the
+    geometry search costs about 25 ms).  The returned result's timings get "takeover" (ms)
+    when the geometry was searched; when its rows are the geometry's, every other field
+    (clusters, working-image rows, ...) is still the detector's own run.
+
+    Parameters
+    ----------
+    detector : Carolif
+        The detector that found ``result``.
+    result : CarolifResult
+        Its result on ``rgb`` (after its retries).
+    rgb : numpy.ndarray
+        The uint8 (H, W, 3) RGB image.
+    weights : numpy.ndarray, optional
+        ``plant_weights(rgb)`` (H, W) if already computed.
+    frame : dict or None, default=None
+        The per-frame work of ``Carolif._detect`` (its plant weights are used when
+        ``weights`` is None); None: computed here.
+
+    Returns
+    -------
+    CarolifResult
+    """
+    ratio = detector.geometry_takeover
+    if (ratio is None or not result.confidence < detector.geometry_takeover_below
+            or result.structure < detector.min_structure  # (nan: the gate is off)
+            # a frame with too few plant points for one cluster has no row family to miss
+            # (bare soil's few specks make a strong pattern of nothing)
+            or result.n_points < detector.min_cluster_size):
+        return result
+    t0 = time.perf_counter()
+    if weights is None:
+        weights = (frame or {}).get("weights")
+        weights = plant_weights(rgb) if weights is None else weights
+    rows, confidence = takeover_rows(weights)
+    timings = {**result.timings, "takeover": (time.perf_counter() - t0) * 1e3}
+    if (len(rows) >= 2 and confidence >= detector.min_confidence
+            and confidence >= ratio * result.confidence):
+        return replace(result, rows=sort_rows(rows, float(rgb.shape[0] - 1)),
+                       confidence=confidence, reason="", timings=timings)
     return replace(result, timings=timings)

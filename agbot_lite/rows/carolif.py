@@ -430,6 +430,18 @@ class Carolif:
         steps are faster (fewer windows per pass; the plant weights' running sums cover
         fewer rows) and see fewer plants per row; the straight CRBD setting uses 6
         (speed, with no loss of CRDA on crbd-dev, docs/rows.md, "fast8s").
+    geometry_takeover : float or None, default=None
+        Last step, after every retry: when the rows' confidence is below
+        ``geometry_takeover_below``, the straight rows -1, 0, 1 of the image's own geometry
+        (:func:`agbot_lite.rows.camera.takeover_rows`) replace them if the plants follow
+        those at least ``geometry_takeover`` times as well (ratio of
+        :func:`~agbot_lite.rows.plant_score.row_confidence`, >= 1) and they pass
+        ``min_confidence`` (:func:`agbot_lite.rows.camera.take_over_geometry`): for frames
+        where the clusters locked onto another row family.  None (default) never; both CRBD
+        settings use 1.5 (docs/rows.md, "takeover10").
+    geometry_takeover_below : float, default=0.15
+        Confidence below which ``geometry_takeover`` looks at the image's geometry (the
+        search costs about 25 ms a frame, so only weak frames pay it).
     """
 
     def __init__(
@@ -484,6 +496,8 @@ class Carolif:
         geometry_retry_below: float = 0.0,
         geometry_retry_sides: float = 1.6,
         refine_row_step: int = 2,
+        geometry_takeover: float | None = None,
+        geometry_takeover_below: float = 0.15,
     ):
         self.roi = roi
         self.boundary_points = boundary_points
@@ -534,6 +548,8 @@ class Carolif:
         self.geometry_retry_below = geometry_retry_below
         self.geometry_retry_sides = geometry_retry_sides
         self.refine_row_step = refine_row_step
+        self.geometry_takeover = geometry_takeover
+        self.geometry_takeover_below = geometry_takeover_below
         self._check_params()
 
     # ------------------------------------------------------------------ parameters
@@ -588,6 +604,8 @@ class Carolif:
         "geometry_retry_below": number(0, 1),
         "geometry_retry_sides": number(0, lo_open=True, unit="row spacings"),
         "refine_row_step": number(1, integer=True, unit="image rows"),
+        "geometry_takeover": number(1, optional=True, unit="a ratio of confidences"),
+        "geometry_takeover_below": number(0, 1),
     }
 
     def _check_params(self) -> None:
@@ -956,6 +974,10 @@ class Carolif:
             from agbot_lite.rows.camera import retry_geometry
 
             result = retry_geometry(self, result, rgb, weights, frame)
+        if self.geometry_takeover is not None:  # the clusters on another row family? (rows.camera)
+            from agbot_lite.rows.camera import take_over_geometry
+
+            result = take_over_geometry(self, result, rgb, weights, frame)
         return result
 
     def refine_seed(

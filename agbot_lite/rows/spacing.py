@@ -278,6 +278,7 @@ def retry_dense(detector, result, rgb: np.ndarray, frame: dict | None = None):
         min_cluster_size=max(2, int(round(detector.min_cluster_size * detector.retry_scale))),
         retry_below=0.0,
         geometry_retry_below=0.0,  # the geometry retry looks at the final result, once
+        geometry_takeover=None,  # and so does the takeover
     )
     second = type(detector)(**params)._detect(rgb, "rgb", {} if frame is None else frame)
     # the first run's steps, and the whole second run as one entry
