@@ -1,4 +1,5 @@
-"""A second look through the image's own camera: the geometry retry (our step).
+"""A second look through the image's own camera: the geometry retry and the geometry
+takeover (our steps).
 
 Why.  CAROLIF's top view is one fixed quad and one row distance, chosen for crbd-dev's
 cameras (:data:`agbot_lite.rows.benchmark.CRBD_BOUNDARY`, 30 px).  On a field seen by
@@ -16,6 +17,13 @@ a retry: only a frame whose rows have a low :func:`~agbot_lite.rows.plant_score.
 is detected again through the estimated quad, and the second rows are kept only when the
 plants follow them better and they are rows a camera above flat ground can see
 (:func:`agbot_lite.rows.plausible.plausible`).  Measured in docs/rows.md, section "camera".
+
+Where the rows are dense (about 20 px apart at the bottom) the clusters of every top view
+lock onto another row family: plants of neighbouring rows line up along diagonals too.
+The plants' periodicity alone still finds the right pattern there, so the last step
+(:func:`take_over_geometry`) returns the straight rows of the image's own geometry instead
+of the detector's when the plants follow them clearly better (1.5 times the confidence in
+the CRBD settings).  Measured in docs/rows.md, section "takeover10".
 """
 
 from __future__ import annotations
