@@ -36,6 +36,30 @@ def _pipeline():
     return pipeline
 
 
+def _synth_weeds():
+    from agbot_lite.synth import weeds
+
+    return weeds
+
+
+def _checkerboard():
+    from agbot_lite.synth import checkerboard
+
+    return checkerboard
+
+
+def _streams():
+    from agbot_lite.synth import streams
+
+    return streams
+
+
+def _plants():
+    from agbot_lite.weeds import plants
+
+    return plants
+
+
 # (argument named in the error, call); every call gets NaN and infinity
 CASES = {
     # FieldParams's own checks skipped CameraPose's (x0, y0 NaN) and tested ranges only
@@ -70,6 +94,18 @@ CASES = {
     "set_style dpi": ("dpi", lambda v: set_style(dpi=v)),
     "window_grid window": ("window", lambda v: _detect().window_grid(100, 120, v, 10)),
     "window_grid step": ("step", lambda v: _detect().window_grid(100, 120, 32, v)),
+    # seeds: NaN and inf reached numpy's SeedSequence as a TypeError naming nothing
+    "render_toy_plants seed": ("seed", lambda v: render_toy_plants(seed=v)),
+    "render_scene seed": ("seed", lambda v: _synth_weeds().render_scene(seed=v)),
+    "render_sequence seed": ("seed", lambda v: _synth_weeds().render_sequence(seed=v)),
+    "write_weed_dataset seed": ("seed", lambda v: write_weed_dataset(seed=v)),
+    "synthetic_two_camera_pair seed": ("seed", lambda v: _checkerboard()
+                                       .synthetic_two_camera_pair(seed=v)),
+    "three_camera_stream seed": ("seed", lambda v: _streams().three_camera_stream(seed=v)),
+    # inf was taken: no regularisation at all for scikit-learn's logistic regression
+    "PlantClassifier C": ("C", lambda v: _plants().PlantClassifier(C=v)),
+    "PlantClassifier context_C": ("context_C", lambda v: _plants().PlantClassifier(
+        context_C=v)),
     # NaN read "rows 0.75 m apart do not fit in the 320-pixel-wide image"; inf was taken
     "boundary_points max_spacing": ("max_spacing", lambda v: _pipeline()
                                     .boundary_points_from_mounting(FieldParams(), 0.75, v)),
@@ -93,6 +129,15 @@ def test_counts_must_be_integers_and_valid_values_still_work():
     with pytest.raises(ValueError, match=r"width must be an integer in \[8, inf\), got 160.0"):
         render_toy_plants(width=160.0)
     assert render_toy_plants(height=np.int64(16), width=16, n_plants=0)[0].shape == (16, 16, 3)
+    with pytest.raises(ValueError, match=r"seed must be an integer in \[0, inf\), got 1.5"):
+        _streams().three_camera_stream(seed=1.5)
+    with pytest.raises(ValueError, match=r"seed must be an integer in \[0, inf\), got -1"):
+        _synth_weeds().render_scene(seed=-1)
+    assert _plants().PlantClassifier(C=np.float64(0.5), context_C=2).C == 0.5
+    with pytest.raises(ValueError, match=r"C must be a number in \(0, inf\), got 0"):
+        _plants().PlantClassifier(C=0)
+    # (numpy integer seeds, as the notebooks pass, still work)
+    assert len(_streams().three_camera_stream(seed=np.int64(3)).truth) > 0
     with pytest.raises(ValueError, match="dropout must be a number in \\[0, 1\\], got 1.5"):
         _models().EndToEndCNN(dropout=1.5)
     # the defaults, and the notebook's own values, construct as before

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from agbot_lite.vision.checks import Interval, validate_params
+
 MAT_BGR = (150, 80, 30)
 
 
@@ -224,6 +226,8 @@ def synthetic_two_camera_pair(
         raise ValueError(f"supersample must be an integer >= 1, got {supersample!r}")
     if not (np.isfinite(noise) and noise >= 0):  # NaN noise was cast to grey levels
         raise ValueError(f"noise must be a finite grey-level std >= 0, got {noise}")
+    # (NaN or 1.5 reached numpy's SeedSequence as a TypeError)
+    validate_params("synthetic_two_camera_pair", locals(), {"seed": Interval(int, 0)})
     rng = np.random.default_rng(seed)
     board = board_image(pattern)
     width, height = size

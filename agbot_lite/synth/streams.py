@@ -34,6 +34,7 @@ from scipy.special import softmax
 from agbot_lite.synth.confusion import LOOK_ALIKE, ConfusionModel
 from agbot_lite.thesis import CAMERAS
 from agbot_lite.thesis import SPECIES as CLASSES  # the classifier's classes (Θ of eq. 6.30)
+from agbot_lite.vision.checks import Interval, validate_params
 
 #: The stream cases, in figure order.
 STREAM_CASES = ("clean", "faulty", "occlusion", "noise")
@@ -127,6 +128,8 @@ def three_camera_stream(
         raise ValueError(f"flicker must be a probability in [0, 1], got {flicker}")
     if not 0.0 < change_at < 1.0:
         raise ValueError(f"change_at must lie in (0, 1), got {change_at}")
+    # (NaN or 1.5 reached numpy's SeedSequence as a TypeError)
+    validate_params("three_camera_stream", locals(), {"seed": Interval(int, 0)})
     rng = np.random.default_rng(seed)
     n_cam, n_cls = len(CAMERAS), len(CLASSES)
     rag, pig = CLASSES.index("ragweed"), CLASSES.index("pigweed")

@@ -60,7 +60,8 @@ def render_toy_plants(
     """
     # a float (NaN, inf, 120.0) passed the range tests and failed in numpy with a TypeError
     validate_params("render_toy_plants", locals(), {
-        "height": Interval(int, 8), "width": Interval(int, 8), "n_plants": Interval(int, 0)})
+        "height": Interval(int, 8), "width": Interval(int, 8), "n_plants": Interval(int, 0),
+        "seed": Interval(int, 0)})
     if not (np.isfinite(soil_noise) and soil_noise >= 0):  # NaN noise was cast to grey levels
         raise ValueError(f"soil_noise must be a finite grey-level std >= 0, got {soil_noise}")
     rng = np.random.default_rng(seed)

@@ -782,10 +782,12 @@ def write_weed_dataset(
     Raises
     ------
     ValueError
-        ``size`` not an integer of at least 32 pixels; ``root`` a file, or a folder holding
-        files this function did not write (they would be overwritten).
+        ``size`` not an integer of at least 32 pixels, ``seed`` not an integer >= 0; ``root``
+        a file, or a folder holding files this function did not write (they would be
+        overwritten).
     """
     _check_size(size)
+    validate_params("write_weed_dataset", locals(), {"seed": Interval(int, 0)})
     sizes = sizes or split_sizes(n_train_per_class)
     key = json.dumps(
         [sizes, size, seed, list(classes), params.__dict__], sort_keys=True, default=str
@@ -900,7 +902,8 @@ def render_scene(
         raise ValueError(f"plant_size must be a finite leaf length > 0 px, got {plant_size}")
     # 0 or 2.5 reached cv2.resize as OpenCV errors; -1 occluders drew none, silently
     validate_params("render_scene", locals(), {
-        "height": Interval(int, 32), "width": Interval(int, 32), "occluders": Interval(int, 0)})
+        "height": Interval(int, 32), "width": Interval(int, 32), "occluders": Interval(int, 0),
+        "seed": Interval(int, 0)})  # (NaN reached numpy's SeedSequence as a TypeError)
     rng = np.random.default_rng(seed)
     canvas = render_soil(height, width, rng)
     if positions is None:
@@ -994,7 +997,8 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
         ``frames_per_scenario < 1`` or ``size < 32`` (a size of 0 was an OpenCV assertion).
     """
     validate_params("render_sequence", locals(), {
-        "frames_per_scenario": Interval(int, 1), "size": Interval(int, 32)})
+        "frames_per_scenario": Interval(int, 1), "size": Interval(int, 32),
+        "seed": Interval(int, 0)})
     rng = np.random.default_rng(seed)
     T = frames_per_scenario
     frames, visible, scen = [], [], []

@@ -40,6 +40,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from agbot_lite.vision.checks import Interval, validate_params
+
 FORMAT = "agbot_lite.plant_classifier"
 FORMAT_VERSION = 3
 #: Older file versions :meth:`PlantClassifier.load` still reads (version 1: no context;
@@ -185,8 +187,8 @@ class PlantClassifier:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         if len(class_names) < 2 or len(set(class_names)) != len(class_names):
             raise ValueError(f"need at least two distinct class names, got {list(class_names)}")
-        if not C > 0:
-            raise ValueError(f"C must be > 0, got {C}")
+        # (inf passed and meant no regularisation at all to scikit-learn, silently)
+        validate_params("PlantClassifier", {"C": C}, {"C": Interval(float, 0, closed="right")})
         if class_weight not in ("balanced", None):
             raise ValueError(f"class_weight must be 'balanced' or None, got {class_weight!r}")
         if isinstance(epochs, bool) or not isinstance(epochs, (int, np.integer)) or epochs < 1:
@@ -202,8 +204,8 @@ class PlantClassifier:
             )
         if context and kind != "transfer":
             raise ValueError("context features need kind='transfer'")
-        if not context_C > 0:
-            raise ValueError(f"context_C must be > 0, got {context_C}")
+        validate_params("PlantClassifier", {"context_C": context_C},
+                        {"context_C": Interval(float, 0, closed="right")})
         if isinstance(inner_folds, bool) or not isinstance(inner_folds, (int, np.integer)) \
                 or inner_folds < 2:  # 2.5 was truncated to 2
             raise ValueError(f"inner_folds must be an integer >= 2, got {inner_folds!r}")
