@@ -33,7 +33,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from agbot_lite.rows.base import sort_rows
+from agbot_lite.rows.base import RowCurve, sort_rows
 from agbot_lite.rows.geometry import RowGeometry, estimate_geometries, estimate_geometry
 from agbot_lite.rows.plant_score import plant_weights, row_confidence
 from agbot_lite.rows.plausible import plausible
@@ -177,7 +177,7 @@ def retry_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None
     return replace(result, timings=timings)
 
 
-def takeover_rows(weights: np.ndarray) -> tuple[list, float]:
+def takeover_rows(weights: np.ndarray) -> tuple[list[RowCurve], float]:
     """The rows -1, 0, 1 of the image's own geometry and how well the plants follow them.
 
     The strongest pattern of :func:`~agbot_lite.rows.geometry.estimate_geometries` with
@@ -206,6 +206,9 @@ def takeover_rows(weights: np.ndarray) -> tuple[list, float]:
     return rows, float(row_confidence(weights, rows))
 
 
+# (detector and result are a Carolif and its CarolifResult, not annotated, as in
+# retry_geometry: rows.carolif imports this module, and the layer contract forbids the cycle
+# that importing them for the annotations would make)
 def take_over_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | None = None,
                        frame: dict | None = None):
     """``Carolif(geometry_takeover=...)``'s step: ``result``, or the image's own geometry rows
@@ -213,15 +216,20 @@ def take_over_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | 
 
     Why: where the clusters lock onto another row family (dense rows, a camera the fixed
     top view does not suit) every retry through a top view fails too, while the plants'
-    periodicity alone still finds the rows.  The geometry's rows replace ``result``'s only
-    when their :func:`~agbot_lite.rows.plant_score.row_confidence` is at least
-    ``detector.geometry_takeover`` times ``result``'s and at least ``detector.min_confidence``;
-    a frame the plant-structure gate refused (noise), or whose top view held fewer plant
-    points than ``detector.min_cluster_size`` (bare soil), is never taken over.  Only frames
-    whose confidence is below ``detector.geometry_takeover_below`` are looked at (the
-    geometry search costs about 25 ms).  The returned result's timings get "takeover" (ms)
-    when the geometry was searched; when its rows are the geometry's, every other field
-    (clusters, working-image rows, ...) is still the detector's own run.
+    periodicity alone still finds the rows.  Only a frame whose rows have a confidence in
+    [``detector.min_confidence``, ``detector.geometry_takeover_below``) is looked at: a
+    frame without rows has no wrong row family to replace (and a field edge or green blobs
+    give the geometry a pattern of nothing), and a confident frame does not pay the
+    geometry search (about 25 ms).  The geometry's rows replace ``result``'s when their
+    :func:`~agbot_lite.rows.plant_score.row_confidence` is at least
+    ``detector.geometry_takeover`` times ``result``'s (so at least
+    ``detector.min_confidence`` too) and they are
+    :func:`~agbot_lite.rows.plausible.plausible`; a frame the plant-structure gate refused
+    (noise), or whose top view held fewer plant points than ``detector.min_cluster_size``
+    (bare soil), is never taken over.  The returned result's timings get "takeover" (ms)
+    whenever the geometry was searched, and ``taken_over`` is True when its rows are the
+    geometry's; every other field (clusters, working-image rows, ...) is still the
+    detector's own run.
 
     Parameters
     ----------
@@ -231,7 +239,7 @@ def take_over_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | 
         Its result on ``rgb`` (after its retries).
     rgb : numpy.ndarray
         The uint8 (H, W, 3) RGB image.
-    weights : numpy.ndarray, optional
+    weights : numpy.ndarray or None, default=None
         ``plant_weights(rgb)`` (H, W) if already computed.
     frame : dict or None, default=None
         The per-frame work of ``Carolif._detect`` (its plant weights are used when
@@ -242,7 +250,8 @@ def take_over_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | 
     CarolifResult
     """
     ratio = detector.geometry_takeover
-    if (ratio is None or not result.confidence < detector.geometry_takeover_below
+    if (ratio is None
+            or not detector.min_confidence <= result.confidence < detector.geometry_takeover_below
             or result.structure < detector.min_structure  # (nan: the gate is off)
             # a frame with too few plant points for one cluster has no row family to miss
             # (bare soil's few specks make a strong pattern of nothing)
@@ -254,8 +263,8 @@ def take_over_geometry(detector, result, rgb: np.ndarray, weights: np.ndarray | 
         weights = plant_weights(rgb) if weights is None else weights
     rows, confidence = takeover_rows(weights)
     timings = {**result.timings, "takeover": (time.perf_counter() - t0) * 1e3}
-    if (len(rows) >= 2 and confidence >= detector.min_confidence
-            and confidence >= ratio * result.confidence):
+    # (ratio >= 1 and result.confidence >= min_confidence: the rows pass min_confidence too)
+    if len(rows) >= 2 and confidence >= ratio * result.confidence:
         return replace(result, rows=sort_rows(rows, float(rgb.shape[0] - 1)),
-                       confidence=confidence, reason="", timings=timings)
+                       confidence=confidence, reason="", timings=timings, taken_over=True)
     return replace(result, timings=timings)

@@ -133,6 +133,10 @@ class CarolifResult(Detection):
     structure : float, default=nan
         :func:`agbot_lite.rows.structure.plant_coherence` of the input image's plant
         weights (the ``min_structure`` gate's statistic); nan with the gate off.
+    taken_over : bool, default=False
+        True when ``rows`` are the image's own geometry rows of the ``geometry_takeover``
+        step (:func:`agbot_lite.rows.camera.take_over_geometry`), not the detector's; every
+        other field is then still the detector's own run.
     """
 
     work_image: np.ndarray | None = None
@@ -150,6 +154,7 @@ class CarolifResult(Detection):
     reason: str = ""
     seeds_skipped: int = 0
     structure: float = float("nan")
+    taken_over: bool = False
 
 
 #: The keyword arguments of :func:`agbot_lite.rows.joint.fit_rows` that
@@ -431,13 +436,15 @@ class Carolif:
         fewer rows) and see fewer plants per row; the straight CRBD setting uses 6
         (speed, with no loss of CRDA on crbd-dev, docs/rows.md, "fast8s").
     geometry_takeover : float or None, default=None
-        Last step, after every retry: when the rows' confidence is below
-        ``geometry_takeover_below``, the straight rows -1, 0, 1 of the image's own geometry
+        Last step, after every retry: when the rows found have a confidence of at least
+        ``min_confidence`` and below ``geometry_takeover_below``, the straight rows -1, 0, 1
+        of the image's own geometry
         (:func:`agbot_lite.rows.camera.takeover_rows`) replace them if the plants follow
         those at least ``geometry_takeover`` times as well (ratio of
-        :func:`~agbot_lite.rows.plant_score.row_confidence`, >= 1) and they pass
-        ``min_confidence`` (:func:`agbot_lite.rows.camera.take_over_geometry`): for frames
-        where the clusters locked onto another row family.  None (default) never; both CRBD
+        :func:`~agbot_lite.rows.plant_score.row_confidence`, >= 1) and they are plausible
+        (:func:`agbot_lite.rows.camera.take_over_geometry`; the result's ``taken_over`` is
+        then True): for frames where the clusters locked onto another row
+        family.  A frame without rows is left alone.  None (default) never; both CRBD
         settings use 1.5 (docs/rows.md, "takeover10").
     geometry_takeover_below : float, default=0.15
         Confidence below which ``geometry_takeover`` looks at the image's geometry (the

@@ -416,7 +416,14 @@ def _phase_sum(s: np.ndarray, d: np.ndarray, xv: np.ndarray, x_shift: float) -> 
 
 
 def estimate_geometry(weights: np.ndarray, **kwargs) -> RowGeometry | None:
-    """The strongest pattern of :func:`estimate_geometries` (None without plants).
+    """One pattern: :func:`estimate_geometries` with ``n_results=1`` (None without plants).
+
+    That is the refinement of the strongest start of the coarse search (with ``interior``:
+    the first start whose refinement ends inside the search ranges), not necessarily the
+    strongest refined pattern: the coarse search ranks starts only roughly, and a weaker
+    start can refine to a stronger pattern (crop_row_271, docs/rows.md, "takeover10").  Ask
+    :func:`estimate_geometries` for several and take the first (they are sorted by
+    strength) to compare refined patterns.
 
     Parameters
     ----------
@@ -428,7 +435,7 @@ def estimate_geometry(weights: np.ndarray, **kwargs) -> RowGeometry | None:
     Returns
     -------
     RowGeometry or None
-        The strongest pattern, or None when none was found.
+        The pattern, or None when none was found.
 
     Raises
     ------
