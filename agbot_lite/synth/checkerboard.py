@@ -217,7 +217,8 @@ def synthetic_two_camera_pair(
     Raises
     ------
     ValueError
-        ``size`` not two numbers of at least 160x120.
+        ``size`` not two numbers of at least 160x120, ``supersample`` not an integer >= 1,
+        ``noise`` not finite and >= 0, or ``seed`` not an integer >= 0.
     """
     if len(size) != 2 or size[0] < 160 or size[1] < 120:
         raise ValueError(f"size must be (width, height) of at least 160x120 pixels, got {size}")

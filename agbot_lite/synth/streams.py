@@ -118,7 +118,8 @@ def three_camera_stream(
     ------
     ValueError
         Unknown ``case``, too few frames, ``change_at`` outside (0, 1), a negative
-        ``confidence`` or ``noise``, or ``flicker`` outside [0, 1].
+        ``confidence`` or ``noise``, ``flicker`` outside [0, 1], or ``seed`` not an integer
+        >= 0.
     """
     if case not in STREAM_CASES:
         raise ValueError(f"unknown stream case {case!r}; choose one of {list(STREAM_CASES)}")

@@ -55,8 +55,8 @@ def render_toy_plants(
     Raises
     ------
     ValueError
-        ``height`` or ``width`` not an integer >= 8, ``n_plants`` not an integer >= 0, or
-        ``soil_noise`` not finite and >= 0.
+        ``height`` or ``width`` not an integer >= 8, ``n_plants`` or ``seed`` not an integer
+        >= 0, or ``soil_noise`` not finite and >= 0.
     """
     # a float (NaN, inf, 120.0) passed the range tests and failed in numpy with a TypeError
     validate_params("render_toy_plants", locals(), {

@@ -896,7 +896,7 @@ def render_scene(
     ------
     ValueError
         ``plant_size`` not a finite length > 0 px (NaN drew no plant, silently), an image
-        smaller than 32x32 or a negative number of occluders.
+        smaller than 32x32, a negative number of occluders or ``seed`` not an integer >= 0.
     """
     if not (np.isfinite(plant_size) and plant_size > 0):
         raise ValueError(f"plant_size must be a finite leaf length > 0 px, got {plant_size}")
@@ -994,7 +994,8 @@ def render_sequence(frames_per_scenario: int = 15, size: int = 160, seed: int = 
     Raises
     ------
     ValueError
-        ``frames_per_scenario < 1`` or ``size < 32`` (a size of 0 was an OpenCV assertion).
+        ``frames_per_scenario < 1``, ``size < 32`` (a size of 0 was an OpenCV assertion) or
+        ``seed`` not an integer >= 0.
     """
     validate_params("render_sequence", locals(), {
         "frames_per_scenario": Interval(int, 1), "size": Interval(int, 32),

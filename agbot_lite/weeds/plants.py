@@ -132,7 +132,8 @@ class PlantClassifier:
         Class names, index order of the labels (at least two, distinct).
     C : float, default=0.01
         Inverse L2 strength of the logistic-regression head on standardised features
-        ("transfer"); chosen by grouped cross-validation on CWFID (see docs/weeds.md).
+        ("transfer"), finite and > 0; chosen by grouped cross-validation on CWFID (see
+        docs/weeds.md).
     class_weight : {"balanced", None}, default=None
         Class weights of the head; "balanced" counters CWFID's 1 : 2 crop : weed ratio
         (in grouped CV on CWFID it did not raise the accuracy, so it is off by default).
@@ -150,7 +151,7 @@ class PlantClassifier:
         plants' :class:`~agbot_lite.weeds.plant_context.PlantSites`; the first-stage
         probabilities the second stage trains on are out-of-fold (grouped by image).
     context_C : float, default=1.0
-        Inverse L2 strength of the second-stage logistic regression.
+        Inverse L2 strength of the second-stage logistic regression, finite and > 0.
     layers : sequence of str, default=("head",)
         Backbone layers of the first stage ("transfer"; names from :data:`LAYER_BLOCKS`),
         each pooled over the patch and given its own logistic head (strength ``C``).
