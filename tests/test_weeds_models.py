@@ -155,7 +155,40 @@ def test_transfer_training_history_and_early_stopping(trained_transfer):
     assert 1 <= h.epochs <= 15 and 0 <= h.best_epoch < h.epochs
     assert len(h.val_acc) == h.epochs == len(h.train_loss)
     assert h.val_loss[h.best_epoch] == min(h.val_loss)  # early stopping kept the best epoch
+    assert h.diverged_epoch == -1
 
+
+def test_diverging_training_keeps_the_last_finite_epoch_or_says_why(small_data):
+    train, _ = small_data
+    images, labels = train.images[:4], train.labels[:4]
+    # a step size far too large, four steps in the first epoch: NaN before it ends
+    first = WeedClassifier("cnn", SPECIES, epochs=2, lr=1e12, batch_size=1, augment=None,
+                           progress=False)
+    with pytest.raises(FloatingPointError, match="diverged in epoch 0.*lr=1e\\+12.*smaller lr"):
+        first.fit(images, labels)
+    assert first.model_ is None and first.history_ is None  # not left half-trained
+
+    class NaNAfterFirstStep(torch.nn.Module):  # finite in epoch 0, NaN from epoch 1 on
+        def __init__(self, inner):
+            super().__init__()
+            self.inner, self.steps = inner, 0
+
+        def forward(self, x):
+            out = self.inner(x)
+            if self.training:
+                self.steps += 1
+                out = out * (float("nan") if self.steps > 1 else 1.0)
+            return out
+
+    clf = WeedClassifier("cnn", SPECIES, epochs=5, batch_size=4, augment=None, patience=5,
+                         progress=False)
+    clf._build_trainable = lambda: NaNAfterFirstStep(models.EndToEndCNN(len(SPECIES)))
+    with pytest.warns(RuntimeWarning, match="diverged in epoch 1.*stopped and kept epoch 0"):
+        clf.fit(images, labels)
+    h = clf.history_
+    assert h.diverged_epoch == 1 and h.best_epoch == 0 and h.epochs == 2  # stopped at once
+    assert np.isfinite(h.train_loss[0]) and not np.isfinite(h.train_loss[1])
+    assert np.isfinite(clf.predict_proba(images)).all()  # epoch 0's weights, not NaN ones
 
 def test_save_load_round_trip(tmp_path, trained_transfer, small_data):
     _, val = small_data

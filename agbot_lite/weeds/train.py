@@ -26,6 +26,7 @@ random rotation, width and height shifts, zoom and horizontal flip, borders refl
 from __future__ import annotations
 
 import copy
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -112,6 +113,10 @@ class History:
         Epoch (0-based) whose weights were kept.
     stopped_early : bool, default=False
         Whether early stopping ended training.
+    diverged_epoch : int, default=-1
+        First epoch (0-based) after which the loss or the weights were not finite (NaN or
+        infinite: the step size ``lr`` too large); training stopped there and kept the best
+        earlier epoch.  -1: every epoch stayed finite.
     seconds : float, default=0.0
         Wall time of training, s.
     """
@@ -122,6 +127,7 @@ class History:
     val_acc: list = field(default_factory=list)
     best_epoch: int = -1
     stopped_early: bool = False
+    diverged_epoch: int = -1
     seconds: float = 0.0
 
     @property
@@ -305,7 +311,14 @@ class WeedClassifier:
         """Train on (N, H, W, 3) uint8 images with integer labels; validate for early stopping.
 
         Without a validation set, early stopping watches the training loss.  Returns self;
-        the learning curves are in ``history_``.
+        the learning curves are in ``history_``.  A loss or weights that turn NaN or infinite
+        (a step size ``lr`` too large) end training: the best earlier epoch is kept with a
+        ``RuntimeWarning`` and ``history_.diverged_epoch`` set.
+
+        Raises
+        ------
+        FloatingPointError
+            Training diverged already in the first epoch: there is no epoch to keep.
         """
         import time
 
@@ -390,6 +403,18 @@ class WeedClassifier:
                     history.val_acc.append(float((logits.argmax(1) == y_val).float().mean()))
             monitor = history.val_loss[-1] if has_val else history.train_loss[-1]
             bar.set_postfix(loss=f"{history.train_loss[-1]:.3f}", val=f"{monitor:.3f}")
+            finite = np.isfinite(history.train_loss[-1]) and np.isfinite(monitor) and all(
+                bool(torch.isfinite(p).all()) for p in model.parameters())
+            if not finite:  # NaN weights stay NaN: no later epoch can recover
+                history.diverged_epoch = epoch
+                what = (f"training diverged in epoch {epoch}: its loss or weights are not "
+                        f"finite (loss {history.train_loss[-1]:.3g}, lr={self.lr:g})")
+                if best_state is None:
+                    raise FloatingPointError(
+                        f"WeedClassifier: {what}, and no earlier epoch to keep; use a smaller lr")
+                warnings.warn(f"WeedClassifier: {what}; stopped and kept epoch "
+                              f"{history.best_epoch}", RuntimeWarning, stacklevel=3)
+                break
             if monitor < best - 1e-4:
                 best, waited, history.best_epoch = monitor, 0, epoch
                 best_state = copy.deepcopy(model.state_dict())
