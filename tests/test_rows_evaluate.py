@@ -13,6 +13,7 @@ from agbot_lite.rows.evaluate import (
     DetectionCounts,
     count_detections,
     crda,
+    crda_ceiling,
     crda_details,
     row_iou,
     rows_to_columns,
@@ -135,6 +136,50 @@ def test_curve_continues_along_its_tangent_outside_its_support():
     assert row.x_at(50.0) == pytest.approx(200.0 - 2.0 * 50.0)  # slope 2 at y = 100
     assert row.angle_deg() > 90  # x grows downwards: the row leans to the left at the top
     assert vertical(5).angle_deg() == pytest.approx(90.0)
+
+
+# ------------------------------------------------------------------ CRDA ceiling
+def test_crda_ceiling_is_one_for_straight_rows_and_below_for_curved_ones():
+    straight = make_truth()
+    score, columns = crda_ceiling(straight)
+    assert score == pytest.approx(1.0, abs=1e-6) and columns.shape == (H, 3)
+    curved = make_truth(curve=40.0)
+    line_score, line_columns = crda_ceiling(curved)
+    assert line_score == crda(line_columns, curved)  # the columns it returns score it
+    lsq = rows_to_columns(truth_curves(curved, (-1, 0, 1), degree=1), H, W)
+    assert crda(lsq, curved) < line_score < 0.99  # better than the fits, short of one
+    assert crda_ceiling(curved, 2)[0] == pytest.approx(1.0, abs=1e-6)  # a parabola fits
+
+
+def test_crda_ceiling_no_line_of_a_grid_beats_it():
+    truth = make_truth(curve=40.0)
+    score, _ = crda_ceiling(truth, sigma=0.1)
+    ys = truth.rows.astype(float)
+    tolerance = 0.1 * truth.spacing
+    grid_best = {}
+    for k in range(-4, 5):  # each row alone: within a window CRDA is the rows' mean
+        target = truth.columns(k)
+        slope, intercept = np.polyfit(ys, target, 1)
+        grid_best[k] = max(
+            np.maximum(0, 1 - ((target - ((slope + ds) * ys + intercept + di - ds * ys.mean()))
+                               / tolerance) ** 2).mean()
+            for ds in np.linspace(-0.3, 0.3, 61) for di in np.linspace(-15, 15, 61))
+    windows = [np.mean([grid_best[k] for k in (s - 1, s, s + 1)]) for s in range(-3, 4)]
+    assert score >= max(windows) - 1e-3
+
+def test_crda_ceiling_refuses_bad_input():
+    truth = make_truth()
+    with pytest.raises(TypeError, match="truth must be a CropRowTruth"):
+        crda_ceiling(perfect_columns(truth))
+    for degree in (-1, 6, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="degree"):
+            crda_ceiling(truth, degree)
+    with pytest.raises(ValueError, match="sigma"):
+        crda_ceiling(truth, sigma=0.0)
+    short = CropRowTruth(np.zeros(2), np.full(2, 40.0), H - 2, H, W)
+    with pytest.raises(ValueError, match="2 ground-truth image rows cannot fix a polynomial "
+                                         "of degree 3"):
+        crda_ceiling(short, 3)
 
 
 # ------------------------------------------------------------------ IoU

@@ -223,6 +223,87 @@ def crda(columns: np.ndarray, truth: CropRowTruth, *, sigma: float = CRDA_SIGMA)
     return crda_details(columns, truth, sigma=sigma).score
 
 
+def crda_ceiling(
+    truth: CropRowTruth, degree: int = 1, *, sigma: float = CRDA_SIGMA
+) -> tuple[float, np.ndarray]:
+    """The highest CRDA that rows of polynomials ``x(y)`` of ``degree`` reach on ``truth``.
+
+    A bound for a detector whose rows are such polynomials: with ``degree=1`` no
+    straight-line detector can score more on this image, however well it finds the plants.
+    On curved rows the best lines are not the least-squares fits to the truth: CRDA scores
+    an image row 0 once a row is off by a tenth of the spacing, so the best line follows
+    the truth exactly over as many image rows as it can and gives the rest up.
+
+    Every ground-truth row that CRDA's sliding window can reach (``-4 .. 4``) is optimised
+    alone (within a window CRDA is the mean of its three rows' own scores): SciPy's
+    Nelder-Mead (``scipy.optimize.minimize``) on the polynomial's coefficients, from
+    least-squares fits to six stretches of the truth (all of it, the lower two thirds and
+    third, the upper two thirds and third, the middle third), keeping the best; then the best
+    window of three adjacent rows, as CRDA slides it.  A numerical optimum, so a lower bound
+    of the exact ceiling (it may miss a better one by a little).
+
+    Parameters
+    ----------
+    truth : CropRowTruth
+        The image's ``.crp`` ground truth.
+    degree : int, default=1
+        Polynomial degree of the rows (1 = straight lines), 0 to 5.
+    sigma : float, default=CRDA_SIGMA
+        CRDA's tolerance, a fraction of the row spacing (0.1).
+
+    Returns
+    -------
+    tuple
+        ``(score, columns)``: ``crda(columns, truth, sigma=sigma)`` in [0, 1], and the
+        (truth.height, 3) ``.tmg``-form columns (pixels) of the best window's three rows.
+
+    Raises
+    ------
+    TypeError
+        ``truth`` not a :class:`~agbot_lite.datasets.crbd.CropRowTruth`.
+    ValueError
+        ``degree`` not an integer in 0..5, fewer ground-truth image rows than
+        ``degree + 1``, or ``sigma`` not a finite number > 0.
+    """
+    from scipy.optimize import minimize
+
+    from agbot_lite.vision.checks import Interval, validate_params
+
+    if not isinstance(truth, CropRowTruth):
+        raise TypeError(f"crda_ceiling: truth must be a CropRowTruth, got {type(truth).__name__}")
+    validate_params("crda_ceiling", {"degree": degree}, {"degree": Interval(int, 0, 5)})
+    _check_sigma(sigma)
+    ys = truth.rows.astype(float)
+    if len(ys) < degree + 1:
+        raise ValueError(f"crda_ceiling: {len(ys)} ground-truth image rows cannot fix a "
+                         f"polynomial of degree {degree}")
+    centre, scale = float(ys.mean()), max(float(np.ptp(ys)), 1.0)
+    t = (ys - centre) / scale  # conditioning: coefficients of similar size
+    tolerance = sigma * truth.spacing
+    every = (np.arange(truth.height, dtype=float) - centre) / scale
+    n = len(t)
+    stretches = [slice(a, b) for a, b in ((0, n), (n // 3, n), (2 * n // 3, n), (0, 2 * n // 3),
+                                          (0, n // 3), (n // 3, 2 * n // 3))
+                 if b - a >= degree + 1] or [slice(0, n)]
+    reach = max(abs(s) for s in CRDA_SHIFTS) + 1  # rows -4 .. 4
+    best_score, best_coef = {}, {}
+    for k in range(-reach, reach + 1):
+        target = truth.columns(k)
+
+        def loss(coef, target=target):  # minus the row's CRDA over the truth's image rows
+            return -np.maximum(0.0, 1.0 - ((target - np.polyval(coef, t)) / tolerance) ** 2).mean()
+
+        fits = [minimize(loss, np.polyfit(t[part], target[part], degree), method="Nelder-Mead",
+                         options={"xatol": 1e-4, "fatol": 1e-7, "maxiter": 2000 * (degree + 1)})
+                for part in stretches]
+        fit = min(fits, key=lambda f: f.fun)
+        best_score[k], best_coef[k] = -fit.fun, fit.x
+    shift = max(CRDA_SHIFTS, key=lambda s: sum(best_score[k] for k in (s - 1, s, s + 1)))
+    columns = np.column_stack([np.polyval(best_coef[k], every) for k in (shift - 1, shift,
+                                                                          shift + 1)])
+    return crda(columns, truth, sigma=sigma), columns
+
+
 # --------------------------------------------------------------------------- IoU
 @dataclass(frozen=True)
 class IoUResult:
