@@ -50,9 +50,20 @@ def pytest_configure(config):
         config.option.tx = []
 
 
+#: Seconds nbval waits for a notebook cell's next output message once the kernel has
+#: replied (nbval fixes 5 s in ``IPyNbCell.__init__``, with no option): on a loaded 2-core
+#: machine a cell's figures can take longer to arrive, and the cell would fail with "Timeout
+#: of 5 seconds exceeded waiting for output" although it had run.  The wait ends as soon as
+#: the kernel reports idle, so a longer limit costs nothing on a cell that works.
+NBVAL_OUTPUT_TIMEOUT = 120
+
+
 def pytest_collection_modifyitems(config, items):
     # Notebooks first, then the test files (each group in its own order; the sort is
     # stable): the notebooks are the long units (a kernel each, up to a minute in fast
     # mode), so the many short test files come last and even out when the parallel
     # workers finish.  pyproject.toml's --no-loadscope-reorder keeps this order.
     items.sort(key=lambda item: item.path.suffix != ".ipynb")
+    for item in items:
+        if hasattr(item, "output_timeout"):  # an nbval notebook cell
+            item.output_timeout = max(item.output_timeout, NBVAL_OUTPUT_TIMEOUT)

@@ -1,5 +1,7 @@
 """The test harness itself: a broken notebook cell, or a changed checked output, fails."""
 
+import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -68,6 +70,28 @@ def test_nbval_harness(tmp_path, cells, should_pass):
     _notebook(path, cells)
     result = _pytest(path)
     assert (result.returncode == 0) == should_pass, result.stdout[-2000:]
+
+
+def test_nbval_waits_long_enough_for_a_cells_output(tmp_path):
+    # nbval waits a fixed 5 s for a cell's output messages after the kernel's reply; the root
+    # conftest raises it on every collected cell (a loaded CI machine can be slower); a
+    # notebook of the repository, where that conftest applies (collected, not run)
+    (tmp_path / "report_timeouts.py").write_text(
+        "def pytest_collection_finish(session):\n"
+        "    print('output_timeout', sorted({getattr(i, 'output_timeout', None)"
+        " for i in session.items}))\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p",
+         "report_timeouts", "-c", str(REPO / "pyproject.toml"), "--rootdir", str(REPO),
+         str(REPO / "notebooks" / "00_start_here.ipynb")],
+        capture_output=True, text=True, timeout=300, cwd=REPO,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(REPO)])})
+    spec = importlib.util.spec_from_file_location("root_conftest", REPO / "conftest.py")
+    root = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(root)
+    NBVAL_OUTPUT_TIMEOUT = root.NBVAL_OUTPUT_TIMEOUT
+    assert f"output_timeout [{NBVAL_OUTPUT_TIMEOUT}]" in result.stdout, result.stdout[-2000:]
+    assert NBVAL_OUTPUT_TIMEOUT >= 60
 
 
 def test_processes_started_elsewhere_import_this_checkout(tmp_path):
