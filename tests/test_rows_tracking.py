@@ -119,3 +119,32 @@ def test_kalman_and_synthetic_centres_refuse_values_outside_their_range():
         with pytest.raises(ValueError, match=name):
             synthetic_centres(**{name: 1.5})
     assert all(len(d) == 0 for d in synthetic_centres(10, dropout=1.0, false_rate=0.0).detections)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: process_noise(float("nan")), "process noise q"),
+    (lambda: process_noise(float("inf")), "process noise q"),
+    (lambda: measurement_noise(float("nan")), "measurement noise r"),
+    (lambda: measurement_noise(float("inf")), "measurement noise r"),
+    (lambda: KalmanCV([1.0, 2.0], q=float("nan")), "process noise q"),
+    (lambda: KalmanCV([1.0, 2.0], q=float("inf")), "process noise q"),
+    (lambda: KalmanCV([1.0, 2.0], r=float("nan")), "measurement noise r"),
+    (lambda: KalmanCV([1.0, 2.0], r=float("inf")), "measurement noise r"),
+    (lambda: RowCenterTracker(q="1"), "process noise q"),
+])
+def test_kalman_noise_must_be_finite_not_a_nan_that_poisons_every_later_estimate(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+@pytest.mark.parametrize("z", [[np.nan, np.nan], [np.inf, 1.0], 5.0, [1.0, 2.0, 3.0], None])
+def test_kalman_update_refuses_a_measurement_that_is_not_a_finite_pair(z):
+    kf = KalmanCV([100.0, 50.0])
+    kf.predict()
+    before = kf.x.copy(), kf.P.copy()
+    with pytest.raises(ValueError, match=r"z must be a finite .* shape \(2,\).*predict\(\) only"):
+        kf.update(z)
+    np.testing.assert_array_equal(kf.x, before[0])  # the filter is not poisoned
+    np.testing.assert_array_equal(kf.P, before[1])
+    kf.predict()
+    assert np.isfinite(kf.update([101.0, 50.0])).all()

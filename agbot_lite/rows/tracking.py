@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agbot_lite.vision.checks import Interval
+
 #: State transition of the constant-velocity model, dt = 1 frame (eq. 3.14).
 A = np.array([[1.0, 0, 1, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]])
 #: Measurement matrix: only the position is measured (eq. 3.16).
@@ -58,10 +60,10 @@ def process_noise(q: float) -> np.ndarray:
     Raises
     ------
     ValueError
-        ``q < 0``.
+        ``q`` not a finite number >= 0 (NaN or inf made every later estimate NaN).
     """
-    if q < 0:
-        raise ValueError(f"process noise q must be >= 0 px/frame^2, got {q}")
+    if not Interval(float, 0)(q):
+        raise ValueError(f"process noise q must be a finite number >= 0 px/frame^2, got {q!r}")
     block = q**2 * np.array([[0.25, 0.5], [0.5, 1.0]])
     Q = np.zeros((4, 4))
     Q[np.ix_([0, 2], [0, 2])] = block
@@ -85,10 +87,10 @@ def measurement_noise(r: float) -> np.ndarray:
     Raises
     ------
     ValueError
-        ``r <= 0``.
+        ``r`` not a finite number > 0 (NaN or inf made every later estimate NaN).
     """
-    if r <= 0:
-        raise ValueError(f"measurement noise r must be > 0 px, got {r}")
+    if not Interval(float, 0, closed="neither")(r):
+        raise ValueError(f"measurement noise r must be a finite number > 0 px, got {r!r}")
     return r**2 * np.eye(2)
 
 
@@ -111,21 +113,21 @@ class KalmanCV:
     Raises
     ------
     ValueError
-        ``z0`` not of shape (2,) or not finite, ``q < 0``, ``r <= 0`` or ``p0_velocity``
-        not a finite number > 0.
+        ``z0`` not of shape (2,) or not finite, ``q`` not a finite number >= 0, ``r`` not
+        a finite number > 0 or ``p0_velocity`` not a finite number > 0.
     """
 
     def __init__(self, z0, q: float = 1.0, r: float = 3.0, p0_velocity: float = 10.0):
         z0 = np.asarray(z0, dtype=float)
         if z0.shape != (2,) or not np.isfinite(z0).all():
-            raise ValueError(f"a row centre is a finite (x, y), got {z0!r}")
-        if not (np.isfinite(p0_velocity) and p0_velocity > 0):
+            raise ValueError(f"z0: a row centre is a finite (x, y) of shape (2,), got {z0!r}")
+        if not Interval(float, 0, closed="neither")(p0_velocity):
             raise ValueError(f"p0_velocity must be a finite number > 0 px/frame, got "
                              f"{p0_velocity!r}")
+        self.Q = process_noise(q)  # checks q and r before they reach P
+        self.R = measurement_noise(r)
         self.x = np.array([z0[0], z0[1], 0.0, 0.0])
         self.P = np.diag([r**2, r**2, p0_velocity**2, p0_velocity**2])
-        self.Q = process_noise(q)
-        self.R = measurement_noise(r)
 
     def predict(self) -> np.ndarray:
         """Eq. 3.17-3.18: a-priori state and covariance; returns the predicted (x, y)."""
@@ -136,17 +138,30 @@ class KalmanCV:
     def update(self, z) -> np.ndarray:
         """Eq. 3.19-3.21 with measurement ``z`` = (x, y); returns the corrected (x, y).
 
+        A frame without a detection has no update: call :meth:`predict` only (as
+        :class:`RowCenterTracker` does for a missed row).
+
         Parameters
         ----------
         z : array_like of float
-            Measured centre (x, y), pixels, shape (2,) (not checked).
+            Measured centre (x, y), pixels, shape (2,), finite.
 
         Returns
         -------
         numpy.ndarray
             Corrected position (x, y), pixels, shape (2,).
+
+        Raises
+        ------
+        ValueError
+            ``z`` not of shape (2,) or holding NaN or inf (a NaN made every later estimate
+            NaN; a scalar was spread to both x and y).  The filter is left unchanged.
         """
         z = np.asarray(z, dtype=float)
+        if z.shape != (2,) or not np.isfinite(z).all():
+            raise ValueError(f"z must be a finite measured centre (x, y) of shape (2,), got "
+                             f"{z!r}; for a missed detection call predict() only and skip "
+                             "update()")
         S = H @ self.P @ H.T + self.R
         K = self.P @ H.T @ np.linalg.inv(S)  # eq. 3.19
         self.x = self.x + K @ (z - H @ self.x)  # eq. 3.20
@@ -288,8 +303,6 @@ class RowCenterTracker:
     def __init__(self, q: float = 1.0, r: float = 3.0, gate: float = 20.0,
                  max_misses: int = 5, min_hits: int = 2):
         process_noise(q), measurement_noise(r)  # their checks, before any track is born
-        if not (np.isfinite(q) and np.isfinite(r)):
-            raise ValueError(f"q and r must be finite, got q={q!r}, r={r!r}")
         if not (np.isfinite(gate) and gate > 0):
             raise ValueError(f"gate must be a finite positive distance in pixels, got {gate!r}")
         for name, value, low in (("max_misses", max_misses, 0), ("min_hits", min_hits, 1)):
