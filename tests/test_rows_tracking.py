@@ -148,3 +148,18 @@ def test_kalman_update_refuses_a_measurement_that_is_not_a_finite_pair(z):
     np.testing.assert_array_equal(kf.P, before[1])
     kf.predict()
     assert np.isfinite(kf.update([101.0, 50.0])).all()
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(spacing=float("nan")), "spacing"), (dict(spacing=-1.0), "spacing"),
+    (dict(turn=float("inf")), "turn"), (dict(vibration=float("nan")), "vibration"),
+    (dict(vibration=-1.0), "vibration"), (dict(n_frames=2.5), "n_frames"),
+    (dict(n_frames=float("nan")), "n_frames"), (dict(n_frames=1), "n_frames"),
+    (dict(n_rows=1.5), "n_rows"), (dict(n_rows=0), "n_rows"), (dict(seed=-1), "seed"),
+    (dict(seed=1.5), "seed"), (dict(width=float("nan")), "width"), (dict(y=float("nan")), "y"),
+    (dict(dropout=float("nan")), "dropout"),
+])
+def test_synthetic_centres_names_the_argument_instead_of_nan_truth_or_a_numpy_error(bad, match):
+    with pytest.raises(ValueError, match=rf"^synthetic_centres: {match} must be"):
+        synthetic_centres(**bad)
+

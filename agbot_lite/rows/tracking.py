@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agbot_lite.vision.checks import Interval
+from agbot_lite.vision.checks import Interval, validate_params
 
 #: State transition of the constant-velocity model, dt = 1 frame (eq. 3.14).
 A = np.array([[1.0, 0, 1, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]])
@@ -447,13 +447,18 @@ def synthetic_centres(
     Raises
     ------
     ValueError
-        ``n_frames < 2``, ``n_rows < 1``, or ``dropout`` / ``false_rate`` outside [0, 1].
+        ``n_frames`` not an integer >= 2, ``n_rows`` not an integer >= 1, ``spacing`` or
+        ``vibration`` not a finite number >= 0, ``dropout`` / ``false_rate`` outside
+        [0, 1], ``turn`` or ``y`` not finite, ``width`` not an integer >= 1 or ``seed`` not
+        an integer >= 0 (NaN gave NaN truth or detections silently, the rest raw numpy
+        errors).
     """
-    if n_frames < 2 or n_rows < 1:
-        raise ValueError("need at least 2 frames and 1 row")
-    for name, value in (("dropout", dropout), ("false_rate", false_rate)):
-        if not 0 <= value <= 1:
-            raise ValueError(f"{name} is a probability in [0, 1], got {value!r}")
+    validate_params("synthetic_centres", locals(), {
+        "n_frames": Interval(int, 2), "n_rows": Interval(int, 1),
+        "spacing": Interval(float, 0), "vibration": Interval(float, 0),
+        "dropout": Interval(float, 0, 1), "false_rate": Interval(float, 0, 1),
+        "turn": Interval(float), "width": Interval(int, 1), "y": Interval(float),
+        "seed": Interval(int, 0)})
     rng = np.random.default_rng(seed)
     t = np.arange(n_frames)
     drift = turn * 0.5 * (1 - np.cos(np.pi * t / (n_frames - 1)))
