@@ -163,3 +163,15 @@ def test_synthetic_centres_names_the_argument_instead_of_nan_truth_or_a_numpy_er
     with pytest.raises(ValueError, match=rf"^synthetic_centres: {match} must be"):
         synthetic_centres(**bad)
 
+
+@pytest.mark.parametrize("radius", [float("nan"), float("inf"), -1.0, 0.0])
+def test_tracking_errors_refuses_a_match_radius_that_matches_nothing(radius):
+    with pytest.raises(ValueError, match="tracking_errors: match_radius must be"):
+        tracking_errors(synthetic_centres(10), RowCenterTracker(), match_radius=radius)
+
+
+def test_tracking_errors_refuses_coincident_true_rows_that_make_the_default_radius_0():
+    seq = synthetic_centres(10, n_rows=2, spacing=0.0)
+    with pytest.raises(ValueError, match="same place.*match_radius"):
+        tracking_errors(seq, RowCenterTracker())
+    assert np.isfinite(tracking_errors(seq, RowCenterTracker(), match_radius=10.0).raw_rmse)

@@ -526,18 +526,33 @@ def tracking_errors(seq: CentreSequence, tracker: RowCenterTracker,
     tracker : RowCenterTracker
         Stepped once per frame, so it keeps its state: pass a fresh one.
     match_radius : float or None, default=None
-        Pixels; None = half the smallest distance between the true rows of the first
-        frame (50 px with a single row).
+        Pixels, finite and > 0; None = half the smallest distance between the true rows of
+        the first frame (50 px with a single row).
 
     Returns
     -------
     TrackingErrors
         Raw and tracked errors, (n_frames, n_rows) each.
+
+    Raises
+    ------
+    ValueError
+        ``match_radius`` not a finite number > 0, or None while two true rows of the
+        first frame are at the same place (the default radius would be 0).  Either matched
+        nothing, and the RMSEs came out NaN with only a "Mean of empty slice" warning.
     """
     n_frames, n_rows, _ = seq.truth.shape
     if match_radius is None:
         gaps = np.diff(np.sort(seq.truth[0, :, 0]))
         match_radius = 0.5 * float(gaps.min()) if gaps.size else 50.0
+        if match_radius == 0:
+            raise ValueError("tracking_errors: two true rows of the first frame are at the "
+                             "same place, so the default match_radius (half the smallest "
+                             "gap between rows) is 0; separate the rows or pass "
+                             "match_radius > 0")
+    else:
+        validate_params("tracking_errors", locals(),
+                        {"match_radius": Interval(float, 0, closed="neither")})
     raw = np.full((n_frames, n_rows), np.nan)
     tracked = np.full((n_frames, n_rows), np.nan)
     last = np.full((n_rows, 2), np.nan)
