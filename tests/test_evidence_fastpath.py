@@ -137,9 +137,13 @@ def test_belief_functions_fast_path_equal_dense_kernels(data):
             assert m.pl(a) == pytest.approx(p[a], abs=1e-12)
             assert m.commonality(a) == pytest.approx(q[a], abs=1e-12)
             assert m[a] == v[a]
-        np.testing.assert_allclose(
-            list(m.pignistic().values()), pignistic_array(v[None], frame)[0], atol=1e-12
-        )
+        if v[1:].sum() <= Kn.TOTAL_CONFLICT_TOL:  # all on ∅: no probability, no decision
+            with pytest.raises(TotalConflictError, match="total conflict"):
+                m.pignistic()
+        else:
+            np.testing.assert_allclose(
+                list(m.pignistic().values()), pignistic_array(v[None], frame)[0], atol=1e-12
+            )
         for kind in ("shannon", "deng", "proposed"):
             assert entropy(m, kind) == pytest.approx(float(Kn.entropy(v, frame, kind)), abs=1e-12)
 

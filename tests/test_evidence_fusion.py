@@ -189,3 +189,11 @@ def test_sliding_fusion_arrays_short_sequence():
     out = sliding_fusion_arrays(x, ABC, ts=5)
     np.testing.assert_allclose(out[0], x[0])
     np.testing.assert_allclose(out[1], eight_step_arrays(x, ABC)["fused"])
+
+
+@pytest.mark.parametrize("method", ["dempster", "murphy", "deng", "proposed"])
+def test_fuse_of_one_mass_function_instead_of_a_list_asks_for_a_sequence(method):
+    m = MassFunction("ABC", {"A": 0.6, "AB": 0.3, "Θ": 0.1})
+    with pytest.raises(TypeError, match="fuse needs a sequence of MassFunction"):
+        fuse(m, method)  # was 'bitmask 8 is outside the power set'
+    assert fuse([m], method) is m

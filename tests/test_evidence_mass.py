@@ -13,6 +13,7 @@ from agbot_lite.evidence import (
     FrameMismatchError,
     MassBatch,
     MassFunction,
+    TotalConflictError,
     combine,
 )
 
@@ -183,3 +184,22 @@ def test_discount_by_hand_and_on_an_open_world_mass_function():
             discount(m, alpha)
     with pytest.raises(TypeError, match="MassFunction"):
         discount({"A": 1.0}, 0.5)
+
+
+@pytest.mark.parametrize("a, b", [("A", "B"), ("C", "B")])
+def test_total_conflict_has_no_pignistic_probability_and_no_decision(a, b):
+    m = combine(MassFunction("ABC", {a: 1.0}), MassFunction("ABC", {b: 1.0}), "conjunctive")
+    assert m.to_dict() == {"∅": 1.0}
+    for ask in (m.pignistic, m.decision, MassBatch.stack([m]).pignistic,
+                MassBatch.stack([MassFunction.vacuous("ABC"), m]).decisions):
+        with pytest.raises(TotalConflictError, match="total conflict.*no decision"):
+            ask()  # were all-zero probabilities and the decision 'A'
+    partial = combine(MassFunction("ABC", {"A": 0.5, "B": 0.5}), MassFunction("ABC", {"B": 1.0}),
+                      "conjunctive")  # half the mass on ∅: still a decision
+    assert partial.decision() == "B" and partial.pignistic()["B"] == pytest.approx(1.0)
+
+
+def test_a_mass_function_is_not_iterable():
+    m = MassFunction("ABC", {"A": 0.6, "AB": 0.3, "Θ": 0.1})
+    with pytest.raises(TypeError, match="MassFunction is not iterable.*list \\[m\\]"):
+        list(m)  # was a 'bitmask 8 is outside the power set' EvidenceError

@@ -66,7 +66,11 @@ def check_distance_frame(frame: Frame, what: str = "the Jousselme distance (eq. 
 
 
 class TotalConflictError(EvidenceError):
-    """Dempster's rule met K = 1: the *completely conflicting paradox* (thesis §6.2.1)."""
+    """Dempster's rule met K = 1: the *completely conflicting paradox* (thesis §6.2.1).
+
+    Also raised when a pignistic probability or a decision is asked of a mass function
+    with all its mass on ∅ (what the conjunctive rule leaves of total conflict).
+    """
 
 
 def _to_soa(m: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:

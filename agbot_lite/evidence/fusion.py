@@ -987,7 +987,12 @@ def fuse(masses: Iterable[MassFunction], method: str = "dempster") -> MassFuncti
         No mass function, different frames, mass on ∅ or an unknown ``method``.
     TotalConflictError
         ``"dempster"`` meeting total conflict (the message names the source).
+    TypeError
+        ``masses`` is one :class:`MassFunction`, not a sequence of them.
     """
+    if isinstance(masses, MassFunction):
+        raise TypeError("fuse needs a sequence of MassFunction (e.g. fuse([m1, m2])), got a "
+                        "single MassFunction; fuse([m]) returns it unchanged")
     masses = list(masses)
     if not masses:
         raise EvidenceError("fuse needs at least one mass function")

@@ -241,15 +241,68 @@ class MassFunction:
         """``q`` of every subset, shape ``(2**M,)`` by bitmask."""
         return K.superset_sum(self.values, self.frame.size)
 
+    def _closed_pignistic(self, what: str) -> list[float]:
+        """:func:`_sparse.pignistic`, refusing a mass function with all its mass on ∅."""
+        f = self._focal()
+        if sum(x for a, x in f.items() if a) <= K.TOTAL_CONFLICT_TOL:
+            raise K.TotalConflictError(
+                f"{what}: total conflict, all the mass is on ∅ (m(∅) = {self.conflict:.6g}, "
+                "e.g. the conjunctive rule on sources that share no hypothesis), so there "
+                "is no pignistic probability and no decision; combine with a rule that "
+                "reassigns the conflict ('yager', 'dubois_prade') or check the sources"
+            )
+        return S.pignistic(f, self.frame.size)
+
     def pignistic(self) -> dict[str, float]:
-        """Smets' pignistic probability ``BetP(θ) = Σ_{A∋θ} m(A) / (|A| (1 - m(∅)))``."""
-        probs = S.pignistic(self._focal(), self.frame.size)
+        """Smets' pignistic probability ``BetP(θ) = Σ_{A∋θ} m(A) / (|A| (1 - m(∅)))``.
+
+        Returns
+        -------
+        dict of str to float
+            ``{hypothesis: probability}`` in frame order, summing to 1.
+
+        Raises
+        ------
+        TotalConflictError
+            All the mass is on ∅ (total conflict, ``1 - m(∅) = 0``): the probabilities
+            were all 0.
+        """
+        probs = self._closed_pignistic("pignistic")
         return dict(zip(self.frame.names, probs, strict=True))
 
     def decision(self) -> str:
-        """The hypothesis with the largest pignistic probability (first one on ties)."""
-        probs = S.pignistic(self._focal(), self.frame.size)
+        """The hypothesis with the largest pignistic probability (first one on ties).
+
+        Returns
+        -------
+        str
+            The hypothesis' name.
+
+        Raises
+        ------
+        TotalConflictError
+            All the mass is on ∅ (total conflict): no hypothesis is supported, and the
+            first one was returned.
+        """
+        probs = self._closed_pignistic("decision")
         return self.frame.names[probs.index(max(probs))]
+
+    def __iter__(self):
+        """Refused: a mass function is one body of evidence, not a sequence.
+
+        ``m[focal]`` reads a mass, so without this Python would iterate over ``m[0]``,
+        ``m[1]``, ... and fail with a bitmask error far from the mistake.
+
+        Raises
+        ------
+        TypeError
+            Always.
+        """
+        raise TypeError(
+            "a MassFunction is not iterable (it is one body of evidence): use "
+            ".focal_elements() or .to_dict() for its focal sets, and pass a list [m] "
+            "where a sequence of mass functions is expected"
+        )
 
     # -- comparison and display --------------------------------------------------------
     def allclose(self, other: MassFunction | Mapping, atol: float = 1e-9) -> bool:
@@ -462,11 +515,41 @@ class MassBatch:
         return self.values[:, self.frame.mask(focal)].copy()
 
     def pignistic(self) -> np.ndarray:
-        """Pignistic probabilities of every row, shape ``(n, M)`` in frame order."""
+        """Pignistic probabilities of every row, shape ``(n, M)`` in frame order.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n, M)`` float64, every row summing to 1.
+
+        Raises
+        ------
+        TotalConflictError
+            A row has all its mass on ∅ (total conflict): it has no pignistic
+            probability (its row was all 0).
+        """
+        lost = np.flatnonzero(self.values[:, 1:].sum(axis=1) <= K.TOTAL_CONFLICT_TOL)
+        if lost.size:
+            raise K.TotalConflictError(
+                f"MassBatch: total conflict in rows {lost[:5].tolist()}, all their mass is on "
+                "∅, so they have no pignistic probability and no decision"
+            )
         return pignistic_array(self.values, self.frame)
 
     def decisions(self) -> np.ndarray:
-        """Index (in frame order) of the most probable hypothesis of every row, ``(n,)``."""
+        """Index (in frame order) of the most probable hypothesis of every row, ``(n,)``.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n,)`` int (first hypothesis on ties).
+
+        Raises
+        ------
+        TotalConflictError
+            As :meth:`pignistic` (a row with all its mass on ∅ decided the first
+            hypothesis).
+        """
         return np.argmax(self.pignistic(), axis=1)
 
     def __repr__(self) -> str:
