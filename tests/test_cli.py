@@ -214,6 +214,8 @@ BAD_ARGUMENTS = [
     (["execute-notebooks", "--timeout", "0"], "argument --timeout: must be at least 1"),
     (["weeds-train", "--data", "x", "--out", "m.pt", "--threads", "0"],
      "argument --threads: must be at least 1, got 0"),
+    (["weeds-train", "--data", "x", "--out", "m.pt", "--threads", "100000"],  # was a segfault
+     "argument --threads: must be at most"),
     (["weeds-train", "--data", "x", "--out", "m.pt", "--seed", "-1"],
      "argument --seed: must be at least 0, got -1"),
     (["weeds-train", "--data", "x", "--out", "m.pt", "--epochs", "0"],

@@ -15,11 +15,17 @@ Unreadable images are skipped with a ``warning:`` line naming them.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from pathlib import Path
 
 from agbot_lite.commands.common import check_out_file, integer, print_warnings
+
+#: Most ``--threads`` accepted: 4 per CPU.  More threads than cores only add switching,
+#: and torch has no bound of its own (``--threads 100000`` crashed the interpreter with a
+#: segmentation fault, no error line).
+MAX_THREADS = 4 * (os.cpu_count() or 1)
 
 
 def is_model_file(path: Path) -> bool:
@@ -201,7 +207,7 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=integer(minimum=0), default=0,
                         help="random seed, an integer >= 0 (default 0)")
     parser.add_argument(
-        "--threads", type=integer(minimum=1), default=None,
-        help="torch threads, at least 1 (default: torch's choice)",
+        "--threads", type=integer(1, MAX_THREADS), default=None,
+        help=f"torch threads, 1 to {MAX_THREADS} (4 per CPU; default: torch's choice)",
     )
     parser.set_defaults(func=run)
