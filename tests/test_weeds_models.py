@@ -514,3 +514,28 @@ def test_classify_command(tmp_path, trained_transfer, capsys):
     assert probs == sorted(probs, reverse=True)
     (tmp_path / "bad.png").write_bytes(b"nope")
     assert main(["classify", str(tmp_path / "bad.png")]) == 2
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, 0.5])
+def test_classification_report_refuses_counts_that_are_not_finite_whole_numbers(bad):
+    cm = np.array([[bad, 1.0], [1.0, 2.0]])
+    with pytest.raises(ValueError, match="confusion must hold finite whole counts"):
+        metrics.classification_report(cm)  # NaN gave a NaN accuracy, silently
+    with pytest.raises(ValueError, match="confusion must hold counts"):
+        metrics.classification_report(np.array([["1", "0"], ["0", "1"]]))
+    whole = metrics.classification_report(np.array([[3.0, 1], [1, 2]]))  # float counts: fine
+    assert whole.accuracy == pytest.approx(5 / 7)
+
+
+@pytest.mark.parametrize("n_classes", [2.7, 0, True])
+def test_confusion_matrix_refuses_an_n_classes_that_is_not_an_integer_above_0(n_classes):
+    with pytest.raises(ValueError, match="confusion_matrix: n_classes must be an integer"):
+        metrics.confusion_matrix([0, 1], [1, 0], n_classes=n_classes)  # 2.7 was cut to 2
+
+
+@pytest.mark.parametrize("names", [None, "ab", 3])
+def test_report_from_predictions_needs_a_sequence_of_class_names(names):
+    with pytest.raises(TypeError, match="report_from_predictions: class_names must be a sequence"):
+        metrics.report_from_predictions([0, 1], [0, 1], names)
+    rep = metrics.report_from_predictions([0, 1], [0, 1], iter(["a", "b"]))
+    assert rep.class_names == ("a", "b")

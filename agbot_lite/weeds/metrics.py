@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agbot_lite.vision.checks import Interval, validate_params
+
 
 def confusion_matrix(y_true, y_pred, n_classes: int | None = None) -> np.ndarray:
     """(n, n) int64 counts: row = true class, column = predicted class (table 4.5).
@@ -29,7 +31,7 @@ def confusion_matrix(y_true, y_pred, n_classes: int | None = None) -> np.ndarray
     y_true, y_pred : array-like
         ``(N,)`` non-negative integer class indices, ``N >= 1``.
     n_classes : int or None, default=None
-        Number of classes; None is the largest label + 1.
+        Number of classes, an integer >= 1; None is the largest label + 1.
 
     Returns
     -------
@@ -40,8 +42,10 @@ def confusion_matrix(y_true, y_pred, n_classes: int | None = None) -> np.ndarray
     ------
     ValueError
         Shapes differ, no sample, labels not non-negative integers or not below
-        ``n_classes``.
+        ``n_classes``, or ``n_classes`` not an integer >= 1 (2.7 was cut to 2).
     """
+    if n_classes is not None:
+        validate_params("confusion_matrix", locals(), {"n_classes": Interval(int, 1)})
     y_true = np.asarray(y_true)
     y_pred = np.asarray(y_pred)
     if y_true.shape != y_pred.shape or y_true.ndim != 1:
@@ -117,7 +121,8 @@ def classification_report(confusion: np.ndarray, class_names=None) -> Classifica
     Parameters
     ----------
     confusion : numpy.ndarray
-        ``(n, n)`` non-negative counts, not all zero.
+        ``(n, n)`` counts: finite, non-negative whole numbers (an integer, float or bool
+        array), not all zero.
     class_names : sequence of str or None, default=None
         ``n`` names; None names the classes ``"0"``, ``"1"`` ...
 
@@ -129,12 +134,21 @@ def classification_report(confusion: np.ndarray, class_names=None) -> Classifica
     Raises
     ------
     ValueError
-        A non-square or empty matrix, negative or all-zero counts, or the wrong number of
-        names.
+        A non-square or empty matrix, counts that are not numbers, NaN, inf, fractional
+        (NaN gave a NaN accuracy), negative or all zero, or the wrong number of names.
     """
     cm = np.asarray(confusion)
     if cm.ndim != 2 or cm.shape[0] != cm.shape[1] or cm.shape[0] == 0:
         raise ValueError(f"confusion matrix must be square (n, n), got shape {cm.shape}")
+    if cm.dtype.kind not in "biuf":  # strings or objects failed in numpy's comparison
+        raise ValueError("classification_report: confusion must hold counts (integers), got "
+                         f"dtype {cm.dtype}")
+    bad = ~np.isfinite(cm) | (cm != np.round(cm)) if cm.dtype.kind == "f" else None
+    if bad is not None and bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise ValueError("classification_report: confusion must hold finite whole counts, got "
+                         f"{float(cm[i, j])} at row {i}, column {j} ({int(bad.sum())} such "
+                         "entries)")
     if (cm < 0).any() or cm.sum() == 0:
         raise ValueError("confusion matrix must hold non-negative counts, not all zero")
     n = cm.shape[0]
@@ -163,8 +177,25 @@ def report_from_predictions(y_true, y_pred, class_names) -> ClassificationReport
     -------
     ClassificationReport
         As :func:`classification_report`.
+
+    Raises
+    ------
+    TypeError
+        ``class_names`` None, a string or not iterable.
+    ValueError
+        As :func:`confusion_matrix` and :func:`classification_report`.
     """
-    return classification_report(confusion_matrix(y_true, y_pred, len(class_names)), class_names)
+    if class_names is None or isinstance(class_names, str):
+        raise TypeError("report_from_predictions: class_names must be a sequence of names, one "
+                        f"per class (their count fixes the matrix size), got {class_names!r}; "
+                        "for classes named 0, 1, ... use "
+                        "classification_report(confusion_matrix(y_true, y_pred))")
+    try:
+        names = tuple(class_names)
+    except TypeError:
+        raise TypeError("report_from_predictions: class_names must be a sequence of names, "
+                        f"got {type(class_names).__name__}") from None
+    return classification_report(confusion_matrix(y_true, y_pred, len(names)), names)
 
 
 @dataclass(frozen=True)
