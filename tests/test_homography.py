@@ -187,3 +187,30 @@ def test_ransac_threshold_must_be_a_positive_distance(threshold):
         estimate_homography(src, src * 2 + 5, "ransac", ransac_threshold=threshold)
     np.testing.assert_allclose(estimate_homography(src, src * 2 + 5, "ransac").H,
                                [[2, 0, 5], [0, 2, 5], [0, 0, 1]], atol=1e-6)
+
+
+def test_warp_takes_bool_masks_and_integer_label_images():
+    """A bool mask (what segment_vegetation returns) failed inside cv2.remap ("nnfunc != 0"),
+    and so did an int64 label image; docs/vision.md says label masks can be warped."""
+    from agbot_lite.vision.vegetation import segment_vegetation
+
+    frame = render_field("easy", seed=0, weed_pressure=0.0)
+    warp = TopViewWarp(QUAD)
+    mask = segment_vegetation(frame.image).mask
+    assert mask.dtype == bool
+    top = warp.warp(mask)  # nearest neighbour whatever the interpolation asked for
+    expected = warp.warp(mask.astype(np.uint8), cv2.INTER_NEAREST)
+    assert top.dtype == bool and top.shape == (80, 120) and top.any()
+    np.testing.assert_array_equal(top, expected.astype(bool))
+    labels = frame.labels.astype(np.int64) * 1000  # label values uint8 could not hold
+    top_labels = warp.warp(labels, cv2.INTER_NEAREST)
+    assert top_labels.dtype == np.int64
+    np.testing.assert_array_equal(
+        top_labels, warp.warp(frame.labels, cv2.INTER_NEAREST).astype(np.int64) * 1000)
+    with pytest.raises(TypeError, match=r"dtype int64 .*INTER_NEAREST"):
+        warp.warp(labels)  # blending labels 0 and 2000 would invent a label 1000
+    with pytest.raises(TypeError, match=r"int32 range"):
+        warp.warp(labels * 2**32, cv2.INTER_NEAREST)
+    for dtype in (np.float16, np.complex64):
+        with pytest.raises(TypeError, match=rf"dtype {np.dtype(dtype)} .*supported: uint8"):
+            warp.warp(np.zeros((240, 320), dtype))

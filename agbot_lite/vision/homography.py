@@ -458,6 +458,11 @@ def _check_convex_order(pts: np.ndarray) -> None:
         )
 
 
+#: Dtypes ``cv2.warpPerspective`` remaps with every interpolation; other integer dtypes
+#: (label images) only with ``cv2.INTER_NEAREST``, and bool masks go through uint8.
+_WARP_ANY_DTYPES = ("uint8", "uint16", "int16", "float32", "float64")
+
+
 class TopViewWarp:
     """Warp a camera image to a top view where the chosen crop rows are parallel.
 
@@ -516,7 +521,31 @@ class TopViewWarp:
     def warp(self, image: np.ndarray, interpolation: int = cv2.INTER_LINEAR) -> np.ndarray:
         """The top view of ``image`` (grey or colour), shape ``(out_h, out_w[, C])``.
 
-        Use ``interpolation=cv2.INTER_NEAREST`` for label masks.
+        Use ``interpolation=cv2.INTER_NEAREST`` for label masks.  A bool mask (as
+        :func:`~agbot_lite.vision.vegetation.segment_vegetation` returns) is always warped
+        with nearest-neighbour interpolation and comes back bool.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            ``(H, W)`` or ``(H, W, C)``; dtype uint8, uint16, int16, float32 or float64
+            with any interpolation, another integer dtype (a label image, values within
+            the int32 range) with ``cv2.INTER_NEAREST`` only, or bool.
+        interpolation : int, default=cv2.INTER_LINEAR
+            ``cv2.warpPerspective`` flags (ignored for bool masks).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(out_h, out_w[, C])``, the dtype of ``image``.
+
+        Raises
+        ------
+        ValueError
+            Not a non-empty 2-D or 3-D array, or not the ``image_size`` the warp was built for.
+        TypeError
+            A dtype OpenCV cannot warp (with this interpolation), or integer labels
+            outside the int32 range.
         """
         if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
             raise ValueError("image must be a non-empty (H, W) or (H, W, C) array")
@@ -525,7 +554,35 @@ class TopViewWarp:
                 f"image is {image.shape[1]}x{image.shape[0]} but the warp was built for "
                 f"{self.image_size[0]}x{self.image_size[1]}"
             )
-        return cv2.warpPerspective(image, self.H, self.out_size, flags=interpolation)
+        if image.dtype == bool:
+            # OpenCV cannot remap bool ("nnfunc != 0"); a mask must not be blended anyway
+            top = cv2.warpPerspective(image.astype(np.uint8), self.H, self.out_size,
+                                      flags=cv2.INTER_NEAREST)
+            return top.astype(bool)
+        if image.dtype.name in _WARP_ANY_DTYPES:
+            return cv2.warpPerspective(image, self.H, self.out_size, flags=interpolation)
+        supported = (f"{', '.join(_WARP_ANY_DTYPES)}, bool, or an integer label image with "
+                     "interpolation=cv2.INTER_NEAREST")
+        if image.dtype.kind not in "iu":
+            raise TypeError(f"image dtype {image.dtype} cannot be warped; supported: {supported}")
+        if (int(interpolation) & cv2.INTER_MAX) != cv2.INTER_NEAREST:
+            raise TypeError(
+                f"image dtype {image.dtype} (a label image) can only be warped with "
+                f"interpolation=cv2.INTER_NEAREST, got interpolation={interpolation}; "
+                f"supported: {supported}"
+            )
+        if image.dtype.name == "int8":
+            return cv2.warpPerspective(image, self.H, self.out_size, flags=interpolation)
+        # OpenCV remaps no 64-bit or unsigned 32-bit integers: labels go through int32
+        info = np.iinfo(np.int32)
+        if image.min() < info.min or image.max() > info.max:
+            raise TypeError(
+                f"image dtype {image.dtype} holds labels outside the int32 range OpenCV can "
+                f"warp ({image.min()} to {image.max()}); supported: {supported}"
+            )
+        top = cv2.warpPerspective(image.astype(np.int32), self.H, self.out_size,
+                                  flags=interpolation)
+        return top.astype(image.dtype)
 
     def to_top(self, points) -> np.ndarray:
         """Map (N, 2) camera-image points into the top view."""
