@@ -109,6 +109,23 @@ def test_clahe_refuses_nan_clip_limit_and_fractional_grid():
                                   apply_clahe(frame.image, grid=(8, 8)))
 
 
+def test_clahe_argument_types_and_a_grid_larger_than_the_image():
+    """grid=8 failed in len() and clip_limit=None or '3' in np.isfinite, naming neither
+    argument; a grid larger than the image was accepted, and (10**6, 10**6) made OpenCV
+    try to allocate a terabyte."""
+    image = np.random.default_rng(0).integers(0, 256, (40, 60, 3), dtype=np.uint8)
+    with pytest.raises(TypeError, match=r"grid must be a pair .*\(8, 8\), got 8"):
+        apply_clahe(image, grid=8)
+    for bad in (None, "3"):
+        with pytest.raises(TypeError, match="clip_limit must be a finite number"):
+            apply_clahe(image, clip_limit=bad)
+    for grid in ((61, 4), (4, 41), (10**6, 10**6)):
+        with pytest.raises(ValueError, match=r"grid .* larger than the 60x40 image"):
+            apply_clahe(image, grid=grid)
+    assert apply_clahe(image, grid=(60, 40)).shape == image.shape  # one tile per pixel
+    assert apply_clahe(image, grid=[4, 4]).shape == image.shape
+
+
 def test_moments_refuse_nan_histograms():
     """A NaN count gave NaN moments, which then compare False to every threshold."""
     hist = np.ones(256)

@@ -21,6 +21,7 @@ the G and B thresholds.  A bad image goes through CLAHE (clip limit 3.0, 8x8 til
 from __future__ import annotations
 
 import numbers
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -301,7 +302,8 @@ def apply_clahe(
     clip_limit : float, default=3.0
         CLAHE clip limit (> 0).
     grid : tuple of int, default=(8, 8)
-        Tile grid (two positive counts).
+        Tile grid ``(across, down)``: two positive counts, at most the image's width and
+        height.
     mode : {"channels", "lab"}, default="channels"
         Per channel, or CIELAB lightness only.
 
@@ -312,18 +314,33 @@ def apply_clahe(
 
     Raises
     ------
+    TypeError
+        ``clip_limit`` not a number or ``grid`` not a pair (as :func:`check_color_image`
+        for the image).
     ValueError
-        Bad ``clip_limit``, ``grid`` or ``mode``.
+        Bad ``clip_limit``, ``grid`` (or one larger than the image) or ``mode``.
     """
     check_color_image(image, order)
+    # None or '3' failed inside np.isfinite ("ufunc 'isfinite' not supported")
+    if isinstance(clip_limit, bool) or not isinstance(clip_limit, numbers.Real):
+        raise TypeError(f"clip_limit must be a finite number > 0, got {clip_limit!r}")
     # NaN passed the "<= 0" test and OpenCV then equalised with no limit at all
     if not np.isfinite(clip_limit) or clip_limit <= 0:
         raise ValueError(f"clip_limit must be a finite number > 0, got {clip_limit}")
+    # grid=8 failed in len() ("object of type 'int' has no len()")
+    if isinstance(grid, (str, bytes)) or not isinstance(grid, (Sequence, np.ndarray)):
+        raise TypeError(f"grid must be a pair of tile counts (across, down) such as (8, 8), "
+                        f"got {grid!r}")
     # a NaN or infinite count failed inside int() with a message that named nothing
     if (len(grid) != 2 or any(isinstance(g, bool) or not isinstance(g, numbers.Real)
                               or not np.isfinite(g) or int(g) != g for g in grid)
             or min(grid) < 1):
         raise ValueError(f"grid must be two positive integer tile counts, got {grid}")
+    # OpenCV pads the image to whole tiles: grid=(1e6, 1e6) asked for a terabyte
+    height, width = image.shape[:2]
+    if grid[0] > width or grid[1] > height:
+        raise ValueError(f"grid {tuple(int(g) for g in grid)} (tiles across, down) is larger "
+                         f"than the {width}x{height} image; use at most one tile per pixel")
     clahe = cv2.createCLAHE(clipLimit=float(clip_limit), tileGridSize=tuple(int(g) for g in grid))
     if mode == "channels":
         return np.dstack([clahe.apply(np.ascontiguousarray(image[..., c])) for c in range(3)])
