@@ -214,3 +214,16 @@ def test_warp_takes_bool_masks_and_integer_label_images():
     for dtype in (np.float16, np.complex64):
         with pytest.raises(TypeError, match=rf"dtype {np.dtype(dtype)} .*supported: uint8"):
             warp.warp(np.zeros((240, 320), dtype))
+
+
+def test_apply_homography_refuses_points_that_map_to_infinity():
+    """A point on the horizon line (w = h31 x + h32 y + h33 = 0) came back as (0, 0), which
+    cv2.perspectiveTransform returns there; warp_box already refused such a box."""
+    from agbot_lite.vision.boxes import warp_box
+
+    H = np.array([[1, 0, 0], [0, 1, 0], [-0.01, 0, 1.0]])  # w = 0 at x = 100
+    with pytest.raises(ValueError, match=r"points \[\[100.0, 5.0\]\] lie on .*horizon"):
+        apply_homography(H, [[100, 5], [99, 5]])
+    with pytest.raises(ValueError, match=r"box corner\(s\) \[\[100.0, 0.0\], .*horizon"):
+        warp_box((100, 0, 150, 10), H)  # the same check (one helper) in both
+    np.testing.assert_allclose(apply_homography(H, [[99, 5]]), [[9900, 500]])

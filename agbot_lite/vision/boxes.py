@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
+from agbot_lite.vision.homography import check_homogeneous_w
 from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
 
 
@@ -216,6 +217,12 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
     -------
     numpy.ndarray
         ``(4,)`` float64 box in target pixels.
+
+    Raises
+    ------
+    ValueError
+        A malformed box or ``H``, or a box on or across the horizon line
+        (:func:`~agbot_lite.vision.homography.check_homogeneous_w`).
     """
     b = as_box(box)
     H = np.asarray(H, dtype=np.float64)
@@ -226,7 +233,8 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
     corners = np.array([[b[0], b[1], 1], [b[2], b[1], 1], [b[2], b[3], 1], [b[0], b[3], 1]])
     mapped = corners @ H.T
     w = mapped[:, 2]
-    if np.any(np.abs(w) < 1e-12) or not (np.all(w > 0) or np.all(w < 0)):
+    check_homogeneous_w(w, corners[:, :2], "box corner(s)")
+    if not (np.all(w > 0) or np.all(w < 0)):
         raise ValueError("the box crosses the homography's horizon line; its image is unbounded")
     xy = mapped[:, :2] / w[:, None]
     return np.array([xy[:, 0].min(), xy[:, 1].min(), xy[:, 0].max(), xy[:, 1].max()])

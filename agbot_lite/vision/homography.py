@@ -315,17 +315,49 @@ def _check_h(H) -> np.ndarray:
     return H
 
 
+def check_homogeneous_w(w, points, name: str = "points") -> None:
+    """Raise ``ValueError`` where a mapped point's homogeneous ``w`` is 0: it maps to infinity.
+
+    ``w = h31 x + h32 y + h33`` is the third coordinate of ``H (x, y, 1)``; it is 0 on the
+    line ``H`` sends to infinity (the homography's horizon), where eq. 3.2-3.3 divide by
+    zero.  Shared by :func:`apply_homography` and
+    :func:`agbot_lite.vision.boxes.warp_box`.
+
+    Parameters
+    ----------
+    w : array-like
+        ``(N,)`` homogeneous ``w`` of each mapped point.
+    points : array-like
+        ``(N, 2)`` the points before mapping, for the message.
+    name : str, default="points"
+        What the points are, for the message.
+
+    Raises
+    ------
+    ValueError
+        Some ``|w| < 1e-12``.
+    """
+    at_infinity = np.abs(np.asarray(w, dtype=float)) < 1e-12
+    if at_infinity.any():
+        bad = np.asarray(points, dtype=float)[at_infinity]
+        raise ValueError(
+            f"{name} {bad.tolist()} lie on the homography's horizon line (w = 0): they map "
+            "to infinity, so the mapping is undefined there"
+        )
+
+
 def apply_homography(H, points) -> np.ndarray:
     """Map (N, 2) pixel points through H (``cv2.perspectiveTransform``); returns (N, 2).
 
-    Points that map to infinity (on the line sent to the horizon) come back as inf/NaN.
+    Points that map to infinity (on the line sent to the horizon) are refused
+    (``cv2.perspectiveTransform`` alone returned them as ``(0, 0)``).
 
     Parameters
     ----------
     H : numpy.ndarray
         ``(3, 3)`` finite, non-singular.
     points : array-like
-        ``(N, 2)`` pixel points.
+        ``(N, 2)`` pixel points, none on the homography's horizon line.
 
     Returns
     -------
@@ -335,12 +367,14 @@ def apply_homography(H, points) -> np.ndarray:
     Raises
     ------
     ValueError
-        A bad ``H`` or points of the wrong shape.
+        A bad ``H``, points of the wrong shape, or a point that maps to infinity
+        (:func:`check_homogeneous_w`).
     """
     H = _check_h(H)
     pts = _as_points(points, "points")
     if len(pts) == 0:
         return pts.copy()
+    check_homogeneous_w(pts @ H[2, :2] + H[2, 2], pts)
     return cv2.perspectiveTransform(pts[:, None, :], H)[:, 0, :]
 
 
