@@ -9,7 +9,7 @@ torch = pytest.importorskip("torch")
 
 from agbot_lite.cli import main  # noqa: E402
 from agbot_lite.synth.weeds import SPECIES, make_weed_dataset  # noqa: E402
-from agbot_lite.weeds.detect import SlidingWindowDetector  # noqa: E402
+from agbot_lite.weeds.detect import SlidingWindowDetector, nms, nms_per_class  # noqa: E402
 from agbot_lite.weeds.train import WeedClassifier  # noqa: E402
 
 
@@ -115,3 +115,18 @@ def test_valid_detector_parameters_are_kept():
                                 iou_threshold=1.0, batch=np.int64(3))
     assert (det.window, det.step, det.scale, det.batch) == (32, 4, 1.25, 3)
     assert det.min_size == 32 and det.iou_threshold == 1.0
+
+
+def test_nms_per_class_takes_lists_and_needs_one_label_per_box():
+    """Plain lists (which nms takes) failed with "only integer scalar arrays ..."; labels
+    shorter than the boxes dropped the unlabelled boxes silently, longer ones gave a raw
+    IndexError."""
+    boxes = [[0, 0, 10, 10], [1, 1, 11, 11], [50, 50, 60, 60]]
+    scores = [0.9, 0.8, 0.7]
+    assert nms_per_class(boxes, scores, ["a", "a", "b"]).tolist() == nms(boxes, scores).tolist()
+    assert nms_per_class(boxes, scores, ["a", "b", "b"]).tolist() == [0, 1, 2]
+    for labels in (["a", "a"], ["a", "a", "b", "c"]):
+        with pytest.raises(ValueError, match=rf"one label per box: 3 boxes, labels shape "
+                                             rf"\({len(labels)},\)"):
+            nms_per_class(np.array(boxes, float), np.array(scores), labels)
+

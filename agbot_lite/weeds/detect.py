@@ -122,9 +122,9 @@ def nms_per_class(boxes, scores, labels, iou_threshold: float = 0.3) -> np.ndarr
 
     Parameters
     ----------
-    boxes : numpy.ndarray
+    boxes : array-like
         ``(K, 4)`` boxes ``(x0, y0, x1, y1)`` px.
-    scores : numpy.ndarray
+    scores : array-like
         ``(K,)`` scores.
     labels : array-like
         ``(K,)`` class of every box.
@@ -135,8 +135,20 @@ def nms_per_class(boxes, scores, labels, iou_threshold: float = 0.3) -> np.ndarr
     -------
     numpy.ndarray
         int64 indices into ``boxes``, highest score first.
+
+    Raises
+    ------
+    ValueError
+        As :func:`nms`, or not one label per box.
     """
+    # lists failed in boxes[idx] ("only integer scalar arrays ..."); labels shorter than
+    # the boxes dropped the unlabelled boxes silently, longer ones raised an IndexError
+    boxes = _check_boxes(boxes, scores)
+    scores = np.asarray(scores, float)
     labels = np.asarray(labels)
+    if labels.shape != (len(boxes),):
+        raise ValueError(f"need one label per box: {len(boxes)} boxes, labels shape "
+                         f"{labels.shape}")
     keep = []
     for c in np.unique(labels):
         idx = np.nonzero(labels == c)[0]
