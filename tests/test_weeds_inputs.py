@@ -130,3 +130,42 @@ def test_nms_per_class_takes_lists_and_needs_one_label_per_box():
                                              rf"\({len(labels)},\)"):
             nms_per_class(np.array(boxes, float), np.array(scores), labels)
 
+
+class _Proba:
+    """A classifier whose predict_proba gives ``value`` everywhere, or an array of ``shape``."""
+
+    class_names = ("background", "pigweed", "ragweed")
+
+    def __init__(self, value=None, shape=None):
+        self.value, self.shape = value, shape
+
+    def predict_proba(self, crops):
+        if self.shape is not None:
+            return np.zeros(self.shape)
+        p = np.zeros((len(crops), 3))
+        p[:, 1] = 1.0
+        return p if self.value is None else np.full((len(crops), 3), self.value)
+
+
+def test_detect_refuses_an_image_smaller_than_the_window():
+    """An 80x80 image with the default 96 px window gave 0 detections and n_windows=0."""
+    green = np.zeros((200, 200, 3), np.uint8)
+    green[..., 1] = 200
+    with pytest.raises(ValueError, match=r"image is 80x80 px, smaller than the detector's "
+                                         r"window of 96 px"):
+        SlidingWindowDetector(_Proba()).detect(green[:80, :80])
+    with pytest.raises(ValueError, match=r"image is 200x100 px, .* min_size of 120 px"):
+        SlidingWindowDetector(_Proba(), window=32, min_size=120).detect(green[:100])
+    assert SlidingWindowDetector(_Proba()).detect(green[:96, :96]).n_windows == 1
+
+
+@pytest.mark.parametrize("clf, message", [
+    (_Proba(np.nan), "NaN or infinite"),  # was: no detections, silently
+    (_Proba(5.0), r"outside \[0, 1\] \(from 5 to 5\)"),  # was: "score 5.0"
+    (_Proba(shape=(1, 3)), r"shape \(1, 3\) for 25 windows; need \(25, 3\)"),
+], ids=["nan", "five", "shape"])
+def test_detect_checks_what_predict_proba_returns(clf, message):
+    green = np.zeros((200, 200, 3), np.uint8)
+    green[..., 1] = 200
+    with pytest.raises(ValueError, match=rf"classifier.predict_proba returned .*{message}"):
+        SlidingWindowDetector(clf).detect(green)

@@ -377,9 +377,61 @@ class SlidingWindowDetector:
         )
         self.class_agnostic = bool(class_agnostic)
 
+    @staticmethod
+    def _check_proba(proba, n: int, names: tuple[str, ...]) -> np.ndarray:
+        """``predict_proba``'s output as (n, len(names)) float; a clear error otherwise."""
+        # NaN scores were never >= min_score (no detections, silently); 5.0 was "score 5.0"
+        try:
+            out = np.asarray(proba, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"classifier.predict_proba must return numbers, got "
+                             f"{type(proba).__name__}") from None
+        if out.shape != (n, len(names)):
+            raise ValueError(
+                f"classifier.predict_proba returned shape {out.shape} for {n} windows; need "
+                f"({n}, {len(names)}): one probability per class_names entry {names}"
+            )
+        if not np.isfinite(out).all():
+            raise ValueError("classifier.predict_proba returned NaN or infinite probabilities")
+        if out.min() < -1e-6 or out.max() > 1 + 1e-6:
+            raise ValueError(f"classifier.predict_proba returned values outside [0, 1] "
+                             f"(from {out.min():g} to {out.max():g}); it must give "
+                             "probabilities")
+        return out
+
     def detect(self, image: np.ndarray, order: str = "rgb") -> Detections:
-        """Boxes with class and score for one (H, W, 3) uint8 image."""
+        """Boxes with class and score for one (H, W, 3) uint8 image.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            ``(H, W, 3)`` uint8, at least ``window`` (and ``min_size``) px on each side.
+        order : {"rgb", "bgr"}, default="rgb"
+            Channel order of ``image``.
+
+        Returns
+        -------
+        Detections
+            Boxes after NMS, the candidates before it and the window counts.
+
+        Raises
+        ------
+        TypeError, ValueError
+            A bad image (as :func:`~agbot_lite.vision.checks.check_color_image`).
+        ValueError
+            An image smaller than the window or ``min_size`` (no window would fit), or a
+            classifier whose ``predict_proba`` does not return one row of ``class_names``
+            finite probabilities in [0, 1] per window.
+        """
         check_color_image(image, order)
+        height, width = image.shape[:2]
+        # no window fitted, and detect returned 0 detections and n_windows=0 without a word
+        for name, side in (("window", self.window), ("min_size", self.min_size)):
+            if min(height, width) < side:
+                raise ValueError(
+                    f"image is {width}x{height} px, smaller than the detector's {name} of "
+                    f"{side} px: no window fits (use a larger image or a smaller {name})"
+                )
         rgb = image if order == "rgb" else image[..., ::-1]
         names = tuple(self.classifier.class_names)
         weed = np.array([n != self.background_class for n in names])
@@ -401,7 +453,8 @@ class SlidingWindowDetector:
             for i in range(0, len(corners), self.batch):
                 chunk = corners[i : i + self.batch]
                 crops = np.stack([level[cy : cy + s, cx : cx + s] for cx, cy in chunk])
-                proba = self.classifier.predict_proba(crops)
+                proba = self._check_proba(self.classifier.predict_proba(crops), len(chunk),
+                                          names)
                 proba = np.where(weed[None, :], proba, -1.0)
                 best = proba.argmax(1)
                 score = proba[np.arange(len(best)), best]
