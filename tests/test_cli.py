@@ -202,7 +202,10 @@ BAD_ARGUMENTS = [
     (["two-camera-homography", SAMPLE, SAMPLE, "--pattern", "7x"],
      "argument --pattern: must be inner corners like 7x7, got '7x'"),
     (["two-camera-homography", SAMPLE, SAMPLE, "--pattern", "1000000x1000000"],
-     "argument --pattern: needs 2 to 100 inner corners each way"),
+     "argument --pattern: needs 3 to 100 inner corners each way"),
+    # 2x2 passed and failed inside cv2.findChessboardCorners (OpenCV needs 3x3 or more)
+    (["two-camera-homography", SAMPLE, SAMPLE, "--pattern", "2x2"],
+     "argument --pattern: needs 3 to 100 inner corners each way, got '2x2'"),
     (["crbd-eval", "--images", "data/samples/field", "--tmgem", "/nonexistent"],
      "--tmgem /nonexistent does not exist"),
     (["crbd-eval", "--images", "data/samples/field", "--gt", "/nonexistent"],
@@ -332,6 +335,27 @@ def test_two_camera_json_is_checked_before_work(tmp_path):
     code, err = run_main(["two-camera-homography", SAMPLE, SAMPLE, "--json",
                           str(blocker / "sub" / "h.json")])
     assert code == 2 and f"{blocker} is a file, not a folder" in err
+
+
+def test_two_camera_tiny_image_and_degenerate_threshold_are_one_clear_line(tmp_path):
+    """A 1x1 image printed "error: error: OpenCV ... adaptiveThreshold"; --ransac-threshold
+    1e6 gave "H is singular", naming neither the estimator nor the option."""
+    import cv2
+    import numpy as np
+
+    pair = ["data/samples/two-camera/left.png", "data/samples/two-camera/right.png"]
+    for side in (1, 3):
+        tiny = tmp_path / f"tiny{side}.png"
+        cv2.imwrite(str(tiny), np.zeros((side, side, 3), np.uint8))
+        code, err = run_main(["two-camera-homography", str(tiny), pair[1]])
+        assert code == 2 and err.count("\n") == 1, err
+        assert err.startswith(f"error: left image is too small for checkerboard detection: "
+                              f"{side}x{side} px"), err
+    code, err = run_main(["two-camera-homography", *pair, "--ransac-threshold", "1e6"])
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith("error: PROSAC (prosac) returned a singular homography with "
+                          "--ransac-threshold 1e+06"), err
+    assert "use a smaller --ransac-threshold" in err
 
 
 def test_info_says_when_a_data_variable_names_a_file(tmp_path, monkeypatch, capsys):

@@ -237,3 +237,32 @@ def test_subpix_window_must_be_a_positive_integer(pair, window):
     """0 and -3 reached cv2.cornerSubPix as OpenCV assertions; 2.5 was truncated to 2."""
     with pytest.raises(ValueError, match="subpix_window must be an integer >= 1"):
         find_checkerboard_corners(pair.left, (7, 7), order="bgr", subpix_window=window)
+
+
+def test_tiny_images_and_a_2x2_pattern_are_refused_before_opencv():
+    """A 1x1 or 3x3 image failed inside cv2.adaptiveThreshold ("blockSize > 1") and a 2x2
+    pattern, which parse_pattern accepted, inside cv2.findChessboardCorners."""
+    for side in (1, 3, 14):
+        with pytest.raises(ValueError, match=rf"left image is too small for checkerboard "
+                                             rf"detection: {side}x{side} px"):
+            find_checkerboard_corners(np.zeros((side, side, 3), np.uint8), name="left image")
+    with pytest.raises(CheckerboardNotFound):  # 15 px is searched (and nothing found)
+        find_checkerboard_corners(np.zeros((15, 15), np.uint8))
+    for pattern in ("2x2", (2, 7), (7, 2)):
+        with pytest.raises(ValueError, match="at least 3x3 inner corners"):
+            parse_pattern(pattern)
+    assert parse_pattern("3x3") == (3, 3)
+
+
+def test_a_ransac_threshold_that_degenerates_the_fit_names_estimator_and_threshold():
+    """PROSAC with ransac_threshold=1e6 on the sample pair returns det(H) ~ -3e-11; the error
+    came from reprojection_errors ("H is singular") naming neither."""
+    from agbot_lite.vision.homography import SingularFitError
+
+    left = find_checkerboard_corners(cv2.imread("data/samples/two-camera/left.png"), order="bgr")
+    right = match_corner_order(left, find_checkerboard_corners(
+        cv2.imread("data/samples/two-camera/right.png"), order="bgr"), (7, 7))
+    with pytest.raises(SingularFitError, match=r"PROSAC \(prosac\) returned a singular "
+                                               r"homography with ransac_threshold=1e\+06"):
+        estimate_homography(left, right, "prosac", ransac_threshold=1e6)
+    assert estimate_homography(left, right, "prosac", ransac_threshold=3.0).n_inliers > 40

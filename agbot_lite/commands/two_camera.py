@@ -15,11 +15,11 @@ import argparse
 import json
 from pathlib import Path
 
-from agbot_lite.commands.common import add_overwrite, check_out_file, real
+from agbot_lite.commands.common import CommandError, add_overwrite, check_out_file, real
 
 
 def pattern(text: str) -> str:
-    """``--pattern``: inner corners as COLSxROWS, each from 2 to 100 (the text is passed on).
+    """``--pattern``: inner corners as COLSxROWS, each from 3 to 100 (the text is passed on).
 
     Parameters
     ----------
@@ -34,13 +34,16 @@ def pattern(text: str) -> str:
     Raises
     ------
     argparse.ArgumentTypeError
-        Not ``COLSxROWS`` with 2 to 100 each.
+        Not ``COLSxROWS`` with 3 (OpenCV's minimum) to 100 each.
     """
+    from agbot_lite.vision.two_camera import MIN_PATTERN
+
     parts = text.lower().split("x")
     if len(parts) != 2 or not all(p.isdigit() for p in parts):
         raise argparse.ArgumentTypeError(f"must be inner corners like 7x7, got {text!r}")
-    if not all(2 <= int(p) <= 100 for p in parts):
-        raise argparse.ArgumentTypeError(f"needs 2 to 100 inner corners each way, got {text!r}")
+    if not all(MIN_PATTERN <= int(p) <= 100 for p in parts):  # 2x2 failed inside OpenCV
+        raise argparse.ArgumentTypeError(
+            f"needs {MIN_PATTERN} to 100 inner corners each way, got {text!r}")
     return text
 
 
@@ -66,14 +69,26 @@ def calibrate(left: Path, right: Path, pattern: str = "7x7", ransac_threshold: f
     ------
     CheckerboardNotFound
         The pattern is not found in an image.
+    ValueError
+        An image too small for checkerboard detection.
+    CommandError
+        An estimator's fit degenerates at this ``--ransac-threshold``.
     """
     from agbot_lite.datasets.two_camera import read_image
+    from agbot_lite.vision.homography import SingularFitError
     from agbot_lite.vision.two_camera import ESTIMATOR_LABELS, TwoCameraHomography
 
     images = [read_image(left), read_image(right)]
-    calibration = TwoCameraHomography(pattern, ransac_threshold=ransac_threshold).fit(
-        images[0], images[1], order="bgr"
-    )
+    try:
+        calibration = TwoCameraHomography(pattern, ransac_threshold=ransac_threshold).fit(
+            images[0], images[1], order="bgr"
+        )
+    except SingularFitError as error:  # name the option, not the library argument
+        raise CommandError(
+            f"{ESTIMATOR_LABELS[error.method]} ({error.method}) returned a singular "
+            f"homography with --ransac-threshold {error.ransac_threshold:g}: every corner "
+            "is an inlier and the fit degenerates; use a smaller --ransac-threshold"
+        ) from error
     return {
         "left": str(left),
         "right": str(right),
@@ -163,7 +178,8 @@ def register(subparsers) -> None:
     parser.add_argument("left", type=Path, help="left camera image of the checkerboard")
     parser.add_argument("right", type=Path, help="right camera image of the checkerboard")
     parser.add_argument("--pattern", type=pattern, default="7x7",
-                        help="inner corners, e.g. 7x7 (default)")
+                        help="inner corners COLSxROWS, 3 to 100 each (OpenCV needs at "
+                             "least 3x3), default 7x7")
     parser.add_argument(
         "--ransac-threshold",
         type=real(0.0, exclusive_minimum=True),

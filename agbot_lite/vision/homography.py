@@ -46,6 +46,26 @@ class DegeneratePointsError(ValueError):
     """The points cannot define a homography (repeated, collinear or outside the image)."""
 
 
+class SingularFitError(DegeneratePointsError):
+    """A robust estimator returned a singular homography (its ``ransac_threshold`` is so
+    large that every pair is an inlier and the fit degenerates).
+
+    Parameters
+    ----------
+    message : str
+        The error message.
+    method : str
+        The estimator, a key of :data:`ESTIMATORS`.
+    ransac_threshold : float
+        The inlier distance it was given, px.
+    """
+
+    def __init__(self, message: str, method: str, ransac_threshold: float):
+        super().__init__(message)
+        self.method = method
+        self.ransac_threshold = ransac_threshold
+
+
 def _as_points(points, name: str, n: int | None = None) -> np.ndarray:
     """Validate an (N, 2) array of finite pixel coordinates; return it as float64."""
     array = np.asarray(points, dtype=float)
@@ -281,7 +301,10 @@ def estimate_homography(
         An unknown method, mismatched shapes or a ``ransac_threshold`` that is not a finite
         number > 0.
     DegeneratePointsError
-        Fewer than 4 points, degenerate points, or OpenCV finds no homography.
+        Fewer than 4 points, degenerate points, or OpenCV finds no homography or a
+        singular one.
+    SingularFitError
+        RANSAC or PROSAC returned a singular homography (``ransac_threshold`` too large).
     """
     if method not in ESTIMATORS:
         raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
@@ -299,6 +322,17 @@ def estimate_homography(
             f"{method}: cv2.findHomography found no homography (degenerate points?)"
         )
     H = H / H[2, 2]
+    if not np.isfinite(H).all() or _is_singular(H):
+        # PROSAC with ransac_threshold=1e6 returned det(H) ~ -3e-11, and the error then came
+        # from reprojection_errors ("H is singular"), naming neither estimator nor threshold
+        label = ESTIMATOR_LABELS[method]
+        if method in ("ransac", "prosac"):
+            raise SingularFitError(
+                f"{label} ({method}) returned a singular homography with ransac_threshold="
+                f"{ransac_threshold:g} px: every pair is an inlier and the fit degenerates; "
+                "use a smaller ransac_threshold", method, float(ransac_threshold))
+        raise DegeneratePointsError(f"{label} ({method}) returned a singular homography "
+                                    "(degenerate points?)")
     if method == "least_squares" or mask is None:  # least squares uses every pair
         inliers = np.ones(len(src), bool)
     else:
@@ -306,11 +340,16 @@ def estimate_homography(
     return HomographyFit(method, H, inliers, reprojection_errors(H, src, dst))
 
 
+def _is_singular(H: np.ndarray) -> bool:
+    """True when the finite 3x3 ``H`` is (numerically) singular."""
+    return bool(abs(np.linalg.det(H)) < 1e-12 * max(np.abs(H).max(), 1.0) ** 3)
+
+
 def _check_h(H) -> np.ndarray:
     H = np.asarray(H, dtype=float)
     if H.shape != (3, 3) or not np.isfinite(H).all():
         raise ValueError(f"H must be a finite 3x3 matrix, got shape {H.shape}")
-    if abs(np.linalg.det(H)) < 1e-12 * max(np.abs(H).max(), 1.0) ** 3:
+    if _is_singular(H):
         raise ValueError("H is singular: it is not a projective transformation")
     return H
 

@@ -44,8 +44,18 @@ class CheckerboardNotFound(ValueError):
     """``cv2.findChessboardCorners`` did not find the whole pattern in an image."""
 
 
+#: ``cv2.findChessboardCorners`` refuses patterns with 2 or fewer inner corners either way
+#: ("Both width and height of the pattern should have bigger than 2").
+MIN_PATTERN = 3
+
+#: Smallest image side, px, ``cv2.findChessboardCorners`` can search: its adaptive
+#: threshold block is ``round(0.1 * min side) | 1`` px, which is 1 (an OpenCV assertion,
+#: ``blockSize > 1``) below 15 px.
+MIN_IMAGE_SIDE = 15
+
+
 def parse_pattern(pattern: str | tuple[int, int]) -> tuple[int, int]:
-    """``"7x7"`` or ``(7, 7)`` -> ``(columns, rows)`` of inner corners (each >= 2).
+    """``"7x7"`` or ``(7, 7)`` -> ``(columns, rows)`` of inner corners (each >= 3).
 
     Parameters
     ----------
@@ -60,7 +70,8 @@ def parse_pattern(pattern: str | tuple[int, int]) -> tuple[int, int]:
     Raises
     ------
     ValueError
-        Unreadable text or fewer than 2 corners either way.
+        Unreadable text or fewer than :data:`MIN_PATTERN` (3) corners either way, which
+        ``cv2.findChessboardCorners`` refuses.
     """
     if isinstance(pattern, str):
         parts = pattern.lower().replace("×", "x").split("x")
@@ -68,8 +79,10 @@ def parse_pattern(pattern: str | tuple[int, int]) -> tuple[int, int]:
             raise ValueError(f"pattern must look like '7x7' (inner corners), got {pattern!r}")
         pattern = (int(parts[0]), int(parts[1]))
     cols, rows = (int(v) for v in pattern)
-    if cols < 2 or rows < 2:
-        raise ValueError(f"a checkerboard pattern needs at least 2x2 inner corners, got {pattern}")
+    if cols < MIN_PATTERN or rows < MIN_PATTERN:
+        # 2x2 passed here and failed inside cv2.findChessboardCorners
+        raise ValueError(f"a checkerboard pattern needs at least {MIN_PATTERN}x{MIN_PATTERN} "
+                         f"inner corners (OpenCV's minimum), got {pattern}")
     return cols, rows
 
 
@@ -114,7 +127,8 @@ def find_checkerboard_corners(
     Raises
     ------
     ValueError
-        ``subpix_window`` not an integer >= 1 (0 was an OpenCV assertion, 2.5 truncated).
+        ``subpix_window`` not an integer >= 1 (0 was an OpenCV assertion, 2.5 truncated),
+        a bad pattern, or an image smaller than :data:`MIN_IMAGE_SIDE` px either way.
     CheckerboardNotFound
         No board of ``pattern`` in the image.
     """
@@ -123,6 +137,12 @@ def find_checkerboard_corners(
         raise ValueError(f"subpix_window must be an integer >= 1 px, got {subpix_window!r}")
     cols, rows = parse_pattern(pattern)
     gray = _gray(image, order)
+    if min(gray.shape) < MIN_IMAGE_SIDE:
+        # a 1x1 or 3x3 image failed inside cv2.adaptiveThreshold ("blockSize > 1")
+        raise ValueError(
+            f"{name} is too small for checkerboard detection: {gray.shape[1]}x{gray.shape[0]} "
+            f"px, needs at least {MIN_IMAGE_SIDE} px on each side"
+        )
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH + cv2.CALIB_CB_NORMALIZE_IMAGE
     found, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=flags)
     if not found or corners is None or len(corners) != cols * rows:
