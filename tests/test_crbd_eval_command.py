@@ -250,3 +250,35 @@ def test_crbd_eval_records_the_variant_and_refuses_it_with_calibrate(tmp_path, c
                  "--variant", "mirror", "--calibrate"])
     err = capsys.readouterr().err
     assert code != 0 and err.count("error:") == 1 and "--calibrate and --variant" in err
+
+
+@pytest.mark.parametrize("line, message", [
+    ("nan\tnan\tnan", "values must be finite"),
+    ("100.0\tinf\t200.0", "values must be finite"),
+    ("100.0\t150.0", r"expected 3 numbers .*got '100.0\\t150.0'"),
+])
+def test_tmg_rejects_non_finite_values_naming_file_and_line(tmp_path, line, message):
+    """A .tmg full of NaN was scored silently (CRDA 0) and np.loadtxt's message named no line;
+    read_tmg now checks every line as read_crp does."""
+    lines = ["100.000000\t150.000000\t200.000000\t"] * 240
+    lines[41] = line
+    path = tmp_path / "x.tmg"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=message) as info:
+        read_tmg(path)
+    assert str(info.value).startswith(f"{path}:42: ")
+    lines[41] = lines[0]
+    path.write_text("\n".join(lines) + "\n")
+    assert read_tmg(path).tolist() == [[100.0, 150.0, 200.0]] * 240
+
+
+def test_empty_tmg_is_an_error_without_a_numpy_warning(tmp_path):
+    import warnings
+
+    path = tmp_path / "empty.tmg"
+    path.write_text("")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # np.loadtxt warned "Empty input file" first
+        with pytest.raises(ValueError, match=r"expected 240 lines x 3 columns, got 0 lines"):
+            read_tmg(path)
+

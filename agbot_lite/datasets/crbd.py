@@ -135,6 +135,26 @@ class CropRowTruth:
         return centre[:, None] + k[None, :] * self.spacing[:, None]
 
 
+def _read_number_lines(path: Path, n: int, layout: str) -> list[tuple[int, tuple[float, ...]]]:
+    """``(line number, values)`` of every non-blank line of ``path``, each ``n`` finite
+    numbers (tabs or spaces, LF or CRLF); a ``ValueError`` names the file and line."""
+    lines = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        parts = line.split()
+        if len(parts) != n:
+            raise ValueError(f"{path}:{number}: expected {n} numbers ({layout}), got {line!r}")
+        try:
+            values = tuple(float(p) for p in parts)
+        except ValueError:
+            raise ValueError(f"{path}:{number}: not numbers: {line!r}") from None
+        if not np.isfinite(values).all():
+            raise ValueError(f"{path}:{number}: values must be finite numbers, got {line!r}")
+        lines.append((number, values))
+    return lines
+
+
 def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTruth:
     """Read a ``.crp`` file (LF or CRLF, tabs or spaces); errors name the file and line.
 
@@ -166,18 +186,7 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
     if not path.is_file():
         raise FileNotFoundError(f"ground-truth file {path} does not exist")
     values = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
-        if not line.strip():
-            continue
-        parts = line.split()
-        if len(parts) != 2:
-            raise ValueError(f"{path}:{number}: expected 2 numbers (c d), got {line!r}")
-        try:
-            c, d = float(parts[0]), float(parts[1])
-        except ValueError:
-            raise ValueError(f"{path}:{number}: not numbers: {line!r}") from None
-        if not (np.isfinite(c) and np.isfinite(d)):
-            raise ValueError(f"{path}:{number}: values must be finite numbers, got {line!r}")
+    for number, (c, d) in _read_number_lines(path, 2, "c d"):
         if d <= 0:
             raise ValueError(f"{path}:{number}: the row spacing d must be > 0 pixels, got {d:g}")
         values.append((c, d))
@@ -206,6 +215,9 @@ def write_crp(truth: CropRowTruth, path: str | Path) -> None:
 def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     """Read a ``.tmg`` file: array (height, 3) of absolute columns of three adjacent rows.
 
+    Errors name the file and line, as :func:`read_crp`'s do; every value must be finite (a
+    NaN line was scored as a row missed, silently).
+
     Parameters
     ----------
     path : str or Path
@@ -223,18 +235,16 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     FileNotFoundError
         No such file.
     ValueError
-        Not numbers, or not ``height`` lines of 3 columns.
+        A line that is not 3 finite numbers, or not ``height`` lines.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"result file {path} does not exist")
-    try:
-        array = np.loadtxt(path, ndmin=2)
-    except ValueError as error:
-        raise ValueError(f"{path}: not a table of numbers ({error})") from None
-    if array.shape != (height, 3):
-        raise ValueError(f"{path}: expected {height} lines x 3 columns, got {array.shape}")
-    return array
+    # (np.loadtxt took NaN and inf, and printed a raw "Empty input file" warning)
+    lines = _read_number_lines(path, 3, "the columns of three rows")
+    if len(lines) != height:
+        raise ValueError(f"{path}: expected {height} lines x 3 columns, got {len(lines)} lines")
+    return np.array([values for _, values in lines], dtype=float).reshape(height, 3)
 
 
 def write_tmg(columns: np.ndarray, path: str | Path) -> None:
