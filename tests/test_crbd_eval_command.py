@@ -282,3 +282,59 @@ def test_empty_tmg_is_an_error_without_a_numpy_warning(tmp_path):
         with pytest.raises(ValueError, match=r"expected 240 lines x 3 columns, got 0 lines"):
             read_tmg(path)
 
+
+def _tmgem_folder(root, n=2):
+    """make_folder plus each image's true rows as a TMGEM .tmg result in root/tmgem."""
+    from agbot_lite.datasets.crbd import write_tmg
+
+    truths = make_folder(root, n=n, missing_gt=False)
+    (root / "tmgem").mkdir()
+    for name, truth in truths.items():
+        cols = np.full((truth.height, 3), -1.0)
+        cols[truth.first_row:] = truth.columns(np.array([-1, 0, 1]))
+        write_tmg(cols, root / "tmgem" / f"{name}.tmg")
+    return truths
+
+
+def test_tmgem_with_an_empty_tmgem_folder_names_the_folder(tmp_path, capsys):
+    """Every image was skipped for want of a .tmg, then the error blamed the ground truth
+    ("no image ... has ground truth")."""
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    empty = tmp_path / "results"
+    empty.mkdir()
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "tmgem",
+                 "--tmgem", str(empty)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.splitlines()[-1] == (f"error: no .tmg results in {empty} for the images in "
+                                    f"{tmp_path / 'data'}")
+    assert "ground truth" not in err
+
+
+def test_tmgem_json_is_valid_json_with_null_milliseconds(tmp_path, capsys):
+    """tmgem's ms and median_ms are NaN, and json.dumps wrote them as bare NaN."""
+    _tmgem_folder(tmp_path / "data")
+    out = tmp_path / "r.json"
+    assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "tmgem",
+                 "--method", "carolif", "--json", str(out)]) == 0
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    payload = json.loads(out.read_text(), parse_constant=refuse)
+    summary = {s["method"]: s for s in payload["summary"]}
+    assert summary["tmgem"]["median_ms"] is None and summary["tmgem"]["mean_crda"] > 0.9
+    assert summary["carolif"]["median_ms"] > 0
+    assert {i["ms"] is None for i in payload["images"] if i["method"] == "tmgem"} == {True}
+
+
+def test_the_same_method_twice_is_refused(tmp_path, capsys):
+    """--method carolif twice scored it twice and reported 'images 2' for a 1-image folder."""
+    make_folder(tmp_path / "data", n=1, missing_gt=False)
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "carolif",
+                 "--method", "hough", "--method", "carolif"])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.err.count("\n") == 1
+    assert captured.err == ("error: --method carolif given more than once; give each method "
+                            "once\n")
+    assert "settings" not in captured.out  # refused before any scoring

@@ -111,6 +111,9 @@ def run(args: argparse.Namespace) -> int:
     )
 
     methods = args.method or ["carolif"]
+    repeated = sorted({m for m in methods if methods.count(m) > 1})
+    if repeated:  # it was scored twice and reported as twice the images
+        raise ValueError(f"--method {repeated[0]} given more than once; give each method once")
     if args.seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
     if args.calibrate and getattr(args, "variant", None) is not None:
@@ -182,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None:
         payload = scores_to_json(scores, {k: str(v) for k, v in settings.items()})
         payload["skipped"] = sorted(set(missing))
-        args.json.write_text(json.dumps(payload, indent=1))
+        args.json.write_text(json.dumps(payload, indent=1, allow_nan=False))
         print(f"per-image results written to {args.json}")
     if args.save_tmg is not None:
         print(f".tmg files written to {args.save_tmg}/<method>/")
@@ -243,7 +246,8 @@ def register(subparsers) -> None:
     parser.add_argument("--gt", type=Path, default=None,
                         help="folder of .crp ground truth (default: <images>/gt for a CRBD folder)")
     parser.add_argument("--method", action="append", choices=METHODS,
-                        help="method to score (repeatable; default carolif)")
+                        help="method to score (repeatable, each method once: a repeated "
+                             "method is refused; default carolif)")
     parser.add_argument("--tmgem", type=Path, default=None, help="folder of TMGEM .tmg results")
     parser.add_argument("--json", type=Path, default=None, help="write per-image results here")
     parser.add_argument("--save-tmg", type=Path, default=None,

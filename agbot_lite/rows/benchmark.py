@@ -324,7 +324,7 @@ def evaluate_folder(
     FileExistsError
         If ``save_tmg`` holds ``.tmg`` files and not ``overwrite``.
     FileNotFoundError
-        For method 'tmgem' without any ``.tmg`` result.
+        For method 'tmgem' without any ``.tmg`` result (none in ``tmgem``).
     """
     from joblib import Parallel, delayed
 
@@ -349,8 +349,12 @@ def evaluate_folder(
                 except ValueError as err:
                     raise ValueError(f"{item.image_path.name}: {err}") from None
     detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
-    if "tmgem" in methods and tmgem is None and all(i.tmg_path is None for i in items):
-        raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
+    with_truth = [i for i in items if i.gt_path is not None]  # none: "no ground truth" below
+    if "tmgem" in methods and with_truth and all(i.tmg_path is None for i in with_truth):
+        if tmgem is None:
+            raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
+        # (an empty folder skipped every image, then blamed the ground truth)
+        raise FileNotFoundError(f"no .tmg results in {tmgem} for the images in {images}")
     scored = []
     for item in items:
         if item.gt_path is None:
@@ -387,12 +391,17 @@ def scores_to_json(scores: list[ImageScore], settings: dict) -> dict:
     Returns
     -------
     dict
-        ``{"settings": ..., "summary": [...], "images": [...]}``, the dataclasses as dicts.
+        ``{"settings": ..., "summary": [...], "images": [...]}``, the dataclasses as dicts;
+        a NaN (tmgem's ``ms`` and ``median_ms``) is None, JSON's null.
     """
+    def record(item) -> dict:  # json.dumps wrote bare NaN, which is not JSON
+        return {k: None if isinstance(v, float) and not np.isfinite(v) else v
+                for k, v in asdict(item).items()}
+
     return {
         "settings": settings,
-        "summary": [asdict(s) for s in summarize(scores)],
-        "images": [asdict(s) for s in scores],
+        "summary": [record(s) for s in summarize(scores)],
+        "images": [record(s) for s in scores],
     }
 
 
