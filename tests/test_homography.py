@@ -130,6 +130,22 @@ def test_top_view_makes_converging_rows_parallel():
         warp.warp(frame.image[:100])
 
 
+@pytest.mark.parametrize("size, match", [
+    ((120.7, 80), "out_size width must be a whole number of pixels >= 2 .*got 120.7"),
+    ((120, 1), "out_size height must be a whole number"),
+    ((120, float("nan")), "out_size height"),
+    ((True, 80), "out_size width"),
+    (120, r"out_size must be \(width, height\) in pixels, got 120"),
+    ((120, 80, 3), r"out_size must be \(width, height\)"),
+])
+def test_top_view_size_is_a_whole_number_of_pixels(size, match):
+    # int(120.7) cut the size silently; out_size=120 failed unpacking with a TypeError
+    src = np.array([[110, 95], [210, 95], [300, 235], [20, 235]], float)
+    with pytest.raises(ValueError, match=match):
+        TopViewWarp(src, out_size=size)
+    assert TopViewWarp(src, out_size=(120.0, np.int64(80))).out_size == (120, 80)
+
+
 def test_crop_roi():
     image = np.arange(240 * 320 * 3, dtype=np.uint32).reshape(240, 320, 3)
     roi = crop_roi(image, (100, 120, 220, 200))  # (x0, y0, x1, y1)

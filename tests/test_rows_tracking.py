@@ -90,6 +90,8 @@ def test_tracked_centres_beat_raw_detections_on_a_shaky_drive():
     (dict(q=float("nan")), "finite"),
     (dict(gate=float("nan")), "gate"),
     (dict(gate=float("inf")), "gate"),
+    (dict(gate=None), "gate must be a finite positive distance"),
+    (dict(gate="20"), "gate must be a finite positive distance"),
     (dict(max_misses=1.5), "max_misses must be an integer"),
     (dict(min_hits=0), "min_hits must be an integer >= 1"),
 ])

@@ -303,7 +303,7 @@ class RowCenterTracker:
     def __init__(self, q: float = 1.0, r: float = 3.0, gate: float = 20.0,
                  max_misses: int = 5, min_hits: int = 2):
         process_noise(q), measurement_noise(r)  # their checks, before any track is born
-        if not (np.isfinite(gate) and gate > 0):
+        if not Interval(float, 0, closed="neither")(gate):  # (None or "20" too, not a TypeError)
             raise ValueError(f"gate must be a finite positive distance in pixels, got {gate!r}")
         for name, value, low in (("max_misses", max_misses, 0), ("min_hits", min_hits, 1)):
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:

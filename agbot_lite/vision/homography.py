@@ -19,6 +19,7 @@ camera image, become parallel vertical lines in the warped "top view".
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -536,6 +537,26 @@ def _check_convex_order(pts: np.ndarray) -> None:
 _WARP_ANY_DTYPES = ("uint8", "uint16", "int16", "float32", "float64")
 
 
+def _top_view_size(out_size) -> tuple[int, int]:
+    """``(width, height)`` of a top view as ints, each a whole number of pixels >= 2.
+
+    (``int(120.7)`` used to cut a size silently and ``out_size=120`` failed in unpacking.)
+    """
+    try:
+        pair = tuple(out_size)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2:
+        raise ValueError(f"TopViewWarp: out_size must be (width, height) in pixels, got "
+                         f"{out_size!r}")
+    for name, v in zip(("width", "height"), pair, strict=True):
+        if (isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v)
+                or float(v) != int(v) or v < 2):
+            raise ValueError(f"TopViewWarp: out_size {name} must be a whole number of pixels "
+                             f">= 2 (the top view is at least 2x2), got {v!r}")
+    return int(pair[0]), int(pair[1])
+
+
 class TopViewWarp:
     """Warp a camera image to a top view where the chosen crop rows are parallel.
 
@@ -573,9 +594,7 @@ class TopViewWarp:
 
     def __init__(self, src_points, out_size: tuple[int, int] = (120, 80),
                  image_size: tuple[int, int] | None = None, margin: float = 0.0):
-        w, h = (int(v) for v in out_size)
-        if w < 2 or h < 2:
-            raise ValueError(f"out_size must be at least 2x2 pixels, got {out_size}")
+        w, h = _top_view_size(out_size)
         if not 0 <= margin < (w - 1) / 2:
             raise ValueError(f"margin must be in [0, {(w - 1) / 2}), got {margin}")
         src = check_points(_as_points(src_points, "src_points", 4), "src_points",
