@@ -272,6 +272,26 @@ def test_tmg_rejects_non_finite_values_naming_file_and_line(tmp_path, line, mess
     assert read_tmg(path).tolist() == [[100.0, 150.0, 200.0]] * 240
 
 
+def test_write_tmg_round_trips_missing_rows_through_read_tmg(tmp_path):
+    # a missing row (NaN) was written as "nan", which read_tmg refuses: it is written as -1,
+    # a column outside the image that CRDA scores 0 exactly as it scores NaN
+    from agbot_lite.datasets.crbd import MISSING_TMG_COLUMN, CropRowTruth, write_tmg
+    from agbot_lite.rows.evaluate import crda
+
+    cols = np.tile([100.0, 150.0, 200.0], (240, 1))
+    cols[:, 2] = np.nan
+    write_tmg(cols, tmp_path / "x.tmg")
+    back = read_tmg(tmp_path / "x.tmg")
+    assert MISSING_TMG_COLUMN == -1.0 and (back[:, 2] == -1.0).all()
+    np.testing.assert_array_equal(back[:, :2], cols[:, :2])
+    truth = CropRowTruth(np.full(200, -10.0), np.full(200, 50.0), 40)
+    assert crda(back, truth) == crda(cols, truth)
+    cols[5, 0] = np.inf
+    with pytest.raises(ValueError, match="write_tmg: columns must be finite"):
+        write_tmg(cols, tmp_path / "y.tmg")
+    assert not (tmp_path / "y.tmg").exists()
+
+
 def test_empty_tmg_is_an_error_without_a_numpy_warning(tmp_path):
     import warnings
 

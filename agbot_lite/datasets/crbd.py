@@ -247,24 +247,35 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     return np.array([values for _, values in lines], dtype=float).reshape(height, 3)
 
 
+#: Column written for a missing row (NaN) in a ``.tmg`` file: outside the image, so CRDA
+#: scores it 0 as it does NaN, and :func:`read_tmg` (which refuses non-finite values) reads
+#: it back.
+MISSING_TMG_COLUMN = -1.0
+
+
 def write_tmg(columns: np.ndarray, path: str | Path) -> None:
     """Write a (height, 3) array of absolute columns in ``.tmg`` form.
 
     Parameters
     ----------
     columns : numpy.ndarray
-        ``(height, 3)`` absolute columns, pixels.
+        ``(height, 3)`` absolute columns, pixels; NaN where a row is missing, written as
+        :data:`MISSING_TMG_COLUMN` (-1: the benchmark's files hold numbers only).
     path : str or Path
         The file (overwritten; tab-terminated values, 6 decimals, LF).
 
     Raises
     ------
     ValueError
-        ``columns`` not of shape ``(height, 3)``.
+        ``columns`` not of shape ``(height, 3)``, or holding an infinite value.
     """
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(f"expected an array of shape (height, 3), got {columns.shape}")
+    if np.isinf(columns).any():
+        raise ValueError(f"write_tmg: columns must be finite pixels or NaN (a missing row), got "
+                         f"{np.count_nonzero(np.isinf(columns))} infinite value(s)")
+    columns = np.where(np.isnan(columns), MISSING_TMG_COLUMN, columns)
     lines = ["".join(f"{v:.6f}\t" for v in row) for row in columns]
     Path(path).write_text("\n".join(lines) + "\n")
 

@@ -373,7 +373,7 @@ def evaluate_folder(
             for m, cols in columns.items():
                 folder = Path(save_tmg) / m
                 folder.mkdir(parents=True, exist_ok=True)
-                write_tmg(np.nan_to_num(cols, nan=-1.0), folder / f"{item.name}.tmg")
+                write_tmg(cols, folder / f"{item.name}.tmg")  # (NaN: -1)
         scores += item_scores
     return scores
 
