@@ -209,6 +209,10 @@ def test_working_view_and_mask_points_refuse_what_they_would_silently_mangle():
     assert view.shape == (30, 20, 3)
     with pytest.raises(ValueError, match="x0 and y0 must be >= 0"):
         working_view(rgb, roi=(-10, 0, 30, 30))  # would slice columns 50..29: an empty crop
+    quad = [[10, 5], [50, 5], [59, 39], [0, 39]]
+    with pytest.raises(ValueError, match="out_size width must be a whole number"):
+        working_view(rgb, None, quad, (16.7, 12))  # was cut to 16 x 12 silently
+    assert working_view(rgb, None, quad, (16.0, 12))[0].shape == (12, 16, 3)
     mask = np.zeros((40, 60), np.uint8)
     mask[10:20, 10:20] = 255
     assert len(mask_points(mask, 2)) == 25

@@ -377,7 +377,8 @@ def working_view(
     h, w = rgb.shape[:2]
     if boundary_points is not None:
         points = tuple(map(tuple, np.asarray(boundary_points, dtype=float).tolist()))
-        warp = _top_view(points, tuple(int(v) for v in top_view_size))
+        # (TopViewWarp checks the size: int() cut 160.7 to 160 silently)
+        warp = _top_view(points, tuple(top_view_size))
         return warp.warp(rgb), warp.H.copy()
     x0, y0, x1, y1 = roi if roi is not None else (0, 0, w, h)
     if min(x0, y0) < 0:  # a negative start would slice from the far edge: an empty crop

@@ -19,12 +19,13 @@ camera image, become parallel vertical lines in the warped "top view".
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 from itertools import combinations
 
 import cv2
 import numpy as np
+
+from agbot_lite.vision.checks import Interval
 
 #: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
 ESTIMATORS: dict[str, int] = {
@@ -550,8 +551,7 @@ def _top_view_size(out_size) -> tuple[int, int]:
         raise ValueError(f"TopViewWarp: out_size must be (width, height) in pixels, got "
                          f"{out_size!r}")
     for name, v in zip(("width", "height"), pair, strict=True):
-        if (isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v)
-                or float(v) != int(v) or v < 2):
+        if not (Interval(float, 2)(v) and float(v).is_integer()):
             raise ValueError(f"TopViewWarp: out_size {name} must be a whole number of pixels "
                              f">= 2 (the top view is at least 2x2), got {v!r}")
     return int(pair[0]), int(pair[1])
