@@ -167,6 +167,28 @@ def test_crda_ceiling_no_line_of_a_grid_beats_it():
     windows = [np.mean([grid_best[k] for k in (s - 1, s, s + 1)]) for s in range(-3, 4)]
     assert score >= max(windows) - 1e-3
 
+def test_crda_ceiling_slides_the_window_as_crda_does():
+    # offset and spacing bend alike: row k curves like (1 + k), so true row -1 is straight
+    # and the straightest window is rows -2, -1, 0 (shift -1), not the annotated -1, 0, 1
+    n = H - 40
+    bend = 40.0 * (1 - np.linspace(0.0, 1.0, n)) ** 2
+    truth = CropRowTruth(5.0 + bend, np.linspace(30.0, 60.0, n) + bend, 40, H, W)
+    score, columns = crda_ceiling(truth)
+    assert crda_details(columns, truth).shift == -1
+    ys = truth.rows.astype(float)
+    tolerance = 0.1 * truth.spacing
+
+    def best_line(k):  # a grid of lines around the least-squares one, for true row k
+        target = truth.columns(k)
+        slope, intercept = np.polyfit(ys, target, 1)
+        return max(np.maximum(0, 1 - ((target - ((slope + ds) * ys + intercept + di
+                                                  - ds * ys.mean())) / tolerance) ** 2).mean()
+                   for ds in np.linspace(-0.3, 0.3, 31) for di in np.linspace(-15, 15, 31))
+
+    annotated_window = np.mean([best_line(k) for k in (-1, 0, 1)])
+    assert score > annotated_window + 0.05  # the slid window is clearly better
+
+
 def test_crda_ceiling_refuses_bad_input():
     truth = make_truth()
     with pytest.raises(TypeError, match="truth must be a CropRowTruth"):

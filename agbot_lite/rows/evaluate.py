@@ -228,8 +228,9 @@ def crda_ceiling(
 ) -> tuple[float, np.ndarray]:
     """The highest CRDA that rows of polynomials ``x(y)`` of ``degree`` reach on ``truth``.
 
-    A bound for a detector whose rows are such polynomials: with ``degree=1`` no
-    straight-line detector can score more on this image, however well it finds the plants.
+    What the best rows of that shape score, the ceiling of a detector whose rows are such
+    polynomials: with ``degree=1``, the most any straight-line detector can reach on this
+    image, however well it finds the plants (up to the optimiser's accuracy, below).
     On curved rows the best lines are not the least-squares fits to the truth: CRDA scores
     an image row 0 once a row is off by a tenth of the spacing, so the best line follows
     the truth exactly over as many image rows as it can and gives the rest up.
@@ -240,7 +241,8 @@ def crda_ceiling(
     least-squares fits to six stretches of the truth (all of it, the lower two thirds and
     third, the upper two thirds and third, the middle third), keeping the best; then the best
     window of three adjacent rows, as CRDA slides it.  A numerical optimum, so a lower bound
-    of the exact ceiling (it may miss a better one by a little).
+    of the exact ceiling: a detection may beat it by a little where the optimiser stopped
+    short (on crbd-dev no straight CAROLIF detection does, for any seed).
 
     Parameters
     ----------
