@@ -167,6 +167,14 @@ def test_diverging_training_keeps_the_last_finite_epoch_or_says_why(small_data):
     with pytest.raises(FloatingPointError, match="diverged in epoch 0.*lr=1e\\+12.*smaller lr"):
         first.fit(images, labels)
     assert first.model_ is None and first.history_ is None  # not left half-trained
+    # a refit that diverges does not leave the earlier fit in place either
+    first.lr = 1e-4
+    first.fit(images, labels)
+    assert first.model_ is not None
+    first.lr = 1e12
+    with pytest.raises(FloatingPointError):
+        first.fit(images, labels)
+    assert first.model_ is None and first.history_ is None
 
     class NaNAfterFirstStep(torch.nn.Module):  # finite in epoch 0, NaN from epoch 1 on
         def __init__(self, inner):

@@ -310,15 +310,34 @@ class WeedClassifier:
     def fit(self, images, labels, val_images=None, val_labels=None) -> WeedClassifier:
         """Train on (N, H, W, 3) uint8 images with integer labels; validate for early stopping.
 
-        Without a validation set, early stopping watches the training loss.  Returns self;
-        the learning curves are in ``history_``.  A loss or weights that turn NaN or infinite
-        (a step size ``lr`` too large) end training: the best earlier epoch is kept with a
-        ``RuntimeWarning`` and ``history_.diverged_epoch`` set.
+        Without a validation set, early stopping watches the training loss.  A loss or
+        weights that turn NaN or infinite (a step size ``lr`` too large) end training: the
+        best earlier epoch is kept with a ``RuntimeWarning`` and ``history_.diverged_epoch``
+        set.
+
+        Parameters
+        ----------
+        images : numpy.ndarray or list of numpy.ndarray
+            ``(N, H, W, 3)`` uint8 RGB training images (:func:`check_images`).
+        labels : array-like of int
+            ``(N,)`` class indices into ``class_names``.
+        val_images : numpy.ndarray, list of numpy.ndarray or None, default=None
+            Validation images for early stopping; None watches the training loss.
+        val_labels : array-like of int or None, default=None
+            Their ``(M,)`` class indices.
+
+        Returns
+        -------
+        WeedClassifier
+            ``self``, with ``model_`` and ``history_`` (the learning curves) set.
 
         Raises
         ------
+        TypeError, ValueError
+            Bad images or labels (:func:`check_images`, the label checks).
         FloatingPointError
-            Training diverged already in the first epoch: there is no epoch to keep.
+            Training diverged already in the first epoch: there is no epoch to keep (and
+            ``model_`` and ``history_`` are None, not an earlier fit's).
         """
         import time
 
@@ -328,6 +347,7 @@ class WeedClassifier:
         if has_val:
             val_images = check_images(val_images, "val_images")
             val_labels = self._check_labels(val_labels, len(val_images), "val_labels")
+        self.model_ = self.history_ = None  # (a fit that fails leaves no earlier fit behind)
         start = time.perf_counter()
         torch.manual_seed(self.seed)
         rng = np.random.default_rng(self.seed)
@@ -403,12 +423,16 @@ class WeedClassifier:
                     history.val_acc.append(float((logits.argmax(1) == y_val).float().mean()))
             monitor = history.val_loss[-1] if has_val else history.train_loss[-1]
             bar.set_postfix(loss=f"{history.train_loss[-1]:.3f}", val=f"{monitor:.3f}")
+            # (weights and buffers, e.g. BatchNorm's running statistics)
             finite = np.isfinite(history.train_loss[-1]) and np.isfinite(monitor) and all(
-                bool(torch.isfinite(p).all()) for p in model.parameters())
+                bool(torch.isfinite(t).all()) for t in model.state_dict().values()
+                if t.is_floating_point())
             if not finite:  # NaN weights stay NaN: no later epoch can recover
                 history.diverged_epoch = epoch
+                losses = f"loss {history.train_loss[-1]:.3g}" + (
+                    f", validation loss {monitor:.3g}" if has_val else "")
                 what = (f"training diverged in epoch {epoch}: its loss or weights are not "
-                        f"finite (loss {history.train_loss[-1]:.3g}, lr={self.lr:g})")
+                        f"finite ({losses}, lr={self.lr:g})")
                 if best_state is None:
                     raise FloatingPointError(
                         f"WeedClassifier: {what}, and no earlier epoch to keep; use a smaller lr")
