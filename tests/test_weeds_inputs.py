@@ -129,6 +129,10 @@ def test_nms_per_class_takes_lists_and_needs_one_label_per_box():
         with pytest.raises(ValueError, match=rf"one label per box: 3 boxes, labels shape "
                                              rf"\({len(labels)},\)"):
             nms_per_class(np.array(boxes, float), np.array(scores), labels)
+    # no detections: an empty list is no boxes for both (it was refused as shape (0,))
+    assert nms([], []).tolist() == [] and nms_per_class([], [], []).tolist() == []
+    with pytest.raises(ValueError, match="one score per box: 0 boxes"):
+        nms([], [0.5])
 
 
 class _Proba:
