@@ -34,7 +34,7 @@ from agbot_lite.vision.vegetation import excess_green
 def _check_boxes(boxes: np.ndarray, scores: np.ndarray | None = None) -> np.ndarray:
     if np.size(boxes) == 0:  # no detections, [] as well as a (0, 4) array
         boxes = np.zeros((0, 4))
-    n = len(np.atleast_2d(boxes)) if len(boxes) else 0
+    n = len(np.atleast_2d(boxes))
     if scores is not None and np.ndim(boxes) == 2 and np.shape(scores) != (n,):
         raise ValueError(f"need one score per box: {n} boxes, scores shape {np.shape(scores)}")
     if scores is not None and not np.all(np.isfinite(np.asarray(scores, float))):
