@@ -254,6 +254,17 @@ def test_solution_cells_are_collapsed(path):
             )
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_every_written_solution_is_tagged(path):
+    # a "**Solution.**" cell without the tag survives the student copy (two in 03e did)
+    nb = nbformat.read(path, as_version=4)
+    for index, cell in enumerate(nb.cells):
+        if cell.source.lstrip().startswith("**Solution"):
+            assert "solution" in cell.metadata.get("tags", []), (
+                f"{path.name} cell {index} reads as a solution but is not tagged 'solution'"
+            )
+
+
 # --- the course site ---------------------------------------------------------------------
 
 
