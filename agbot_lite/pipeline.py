@@ -42,7 +42,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import cv2
@@ -395,6 +395,16 @@ class RowStageConfig:
     make_tracker: Callable = default_row_tracker
 
 
+def _per_species(values, ok, *, extra: bool = False) -> bool:
+    """True when ``values`` is a mapping giving every species a value passing ``ok`` (and,
+    unless ``extra``, naming nothing else)."""
+    if not isinstance(values, Mapping) or not set(SPECIES) <= set(values):
+        return False
+    if not extra and set(values) != set(SPECIES):
+        return False
+    return all(ok(values[s]) for s in SPECIES)
+
+
 class Pipeline:
     """Rows, weeds, evidence, fusion and spray decisions for a simulated pass.
 
@@ -406,17 +416,18 @@ class Pipeline:
         Object with ``predict_proba(view, boxes, rng) -> (n, 3)``; None = the labelled
         stand-in :class:`~agbot_lite.classifiers.ThesisConfusionClassifier`.
     precision, recall : dict of str to float, default=None
-        Per class, for eq. 6.29 (None = table 6.8).
+        Per class, for eq. 6.29: every species, nothing else, each in [0, 1] (None =
+        table 6.8).
     main : str, default="space+time"
         The configuration of :data:`CONFIGS` that drives the sprayer.
     crop_band : float, default=0.17
         Blobs whose ground position is within this distance (m) of a crop row are crop.
     min_area, max_area : int, default=25, 4000
-        Blob size range (px) of weed candidates.
+        Blob size range (px) of weed candidates, ``1 <= min_area <= max_area``.
     reset_after : int, default=2
         Forget a section's time windows after this many frames with no detection there.
     herbicides : dict of str to str, default=None
-        Species -> herbicide (None = :data:`HERBICIDES`).
+        Species -> herbicide, naming every species (None = :data:`HERBICIDES`).
     box_margin : float, default=0.5
         Boxes are grown by this fraction of their size per side before the fuzzy IoU.
     seed : int, default=0
@@ -426,10 +437,28 @@ class Pipeline:
     row_spacing : float, default=0.75
         The planted row spacing, m: a setting of the robot (like a seeder's), used with each
         camera's nominal mounting to calibrate the top view and to tell crop from weeds.
+
+    Raises
+    ------
+    ValueError
+        A parameter out of range (the message names it): among others ``precision``,
+        ``recall`` or ``herbicides`` missing a species or (precision, recall) outside
+        [0, 1], ``min_area > max_area``.
     """
 
     _parameter_constraints = {
         "ts": Interval(int, 1),
+        # checked here, not at the first weed seen mid-run (a bare KeyError / late
+        # EvidenceError); the same rule as bpa_from_classifier's: every species, in [0, 1]
+        "precision": Check(lambda v: _per_species(v, Interval(float, 0, 1)),
+                           f"a dict giving every species of {list(SPECIES)} a number in [0, 1]",
+                           allow_none=True),
+        "recall": Check(lambda v: _per_species(v, Interval(float, 0, 1)),
+                        f"a dict giving every species of {list(SPECIES)} a number in [0, 1]",
+                        allow_none=True),
+        "herbicides": Check(lambda v: _per_species(v, lambda h: isinstance(h, str), extra=True),
+                            f"a dict naming a herbicide (str) for every species of "
+                            f"{list(SPECIES)}", allow_none=True),
         "main": Check(lambda v: v in CONFIGS, f"a main configuration, one of {list(CONFIGS)}"),
         "crop_band": Interval(float, 0),
         "min_area": Interval(int, 1),
@@ -446,6 +475,9 @@ class Pipeline:
                  box_margin: float = 0.5, seed: int = 0,
                  row_stage: RowStageConfig | None = None, row_spacing: float = 0.75):
         validate_params("Pipeline", locals(), self._parameter_constraints)
+        # min_area > max_area left no blob a weed candidate: the sprayer never opened
+        validate_params("Pipeline", locals(), {"max_area": Check(
+            lambda v: v >= min_area, f"an integer >= min_area ({min_area})")})
         self.ts = int(ts)
         self.classifier = classifier or ThesisConfusionClassifier()
         self.precision = dict(TABLE_6_8_PRECISION if precision is None else precision)

@@ -200,3 +200,29 @@ def test_space_time_fusion_beats_raw_camera_and_dempster_with_a_faulty_camera(fa
     assert acc["space+time"] >= single + 0.15
     assert acc["space+time"] >= acc["raw centre"] + 0.08  # the best single camera
     assert acc["space+time"] >= acc["dempster"] + 0.04
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    # a herbicide missing for a species was a bare KeyError at the first pigweed mid-run
+    ({"herbicides": {"cocklebur": "tank A"}}, "herbicides"),
+    ({"herbicides": {**HERBICIDES, "pigweed": 3}}, "herbicides"),
+    # precision 5.0 was accepted and failed (as EvidenceError) only once a weed was seen
+    ({"precision": {"cocklebur": 5.0, "pigweed": 1.0, "ragweed": 1.0}}, "precision"),
+    ({"recall": {"cocklebur": 0.9, "pigweed": float("nan"), "ragweed": 0.9}}, "recall"),
+    ({"recall": {"cocklebur": 0.9, "pigweed": 0.9}}, "recall"),
+    ({"precision": {"cocklebur": 0.9, "pigweed": 0.9, "ragweed": 0.9, "oats": 0.9}},
+     "precision"),
+    # min_area > max_area dropped every blob: the sprayer never opened, without a word
+    ({"min_area": 5000, "max_area": 10}, "max_area"),
+])
+def test_pipeline_per_species_and_area_arguments_are_checked_at_construction(kwargs, name):
+    with pytest.raises(ValueError, match=f"Pipeline: {name} must be"):
+        Pipeline(**kwargs)
+
+
+def test_pipeline_accepts_complete_per_species_arguments():
+    p = Pipeline(herbicides={**HERBICIDES, "thistle": "tank D"},
+                 precision={"cocklebur": 1.0, "pigweed": 0.0, "ragweed": 0.5},
+                 min_area=30, max_area=30)
+    assert p.herbicides["thistle"] == "tank D" and p.precision["pigweed"] == 0.0
+
