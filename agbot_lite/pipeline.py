@@ -405,6 +405,49 @@ def _per_species(values, ok, *, extra: bool = False) -> bool:
     return all(ok(values[s]) for s in SPECIES)
 
 
+def _check_probabilities(probs, n_boxes: int, classifier) -> np.ndarray:
+    """Check a classifier's ``predict_proba`` output: ``(n_boxes, n_species)`` in [0, 1].
+
+    A ``(1, 3)`` array used to be broadcast to every box without a word, and an
+    ``(n, 2)`` one failed with a NumPy broadcast error naming neither the classifier nor
+    the shape it needed.
+
+    Parameters
+    ----------
+    probs : array-like
+        What ``classifier.predict_proba(view, boxes, rng)`` returned.
+    n_boxes : int
+        How many boxes it was asked about.
+    classifier : object
+        The classifier (named in the message).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``probs`` as a float64 array of shape ``(n_boxes, len(SPECIES))``.
+
+    Raises
+    ------
+    ValueError
+        Another shape, or values not finite or outside [0, 1].
+    """
+    name = f"{type(classifier).__name__}.predict_proba"
+    want = (n_boxes, len(SPECIES))
+    try:
+        arr = np.asarray(probs, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must return a {want} array of probabilities (one row per "
+                         f"box, columns {list(SPECIES)}), got {type(probs).__name__}") from None
+    if arr.shape != want:
+        raise ValueError(f"{name} must return shape (n_boxes, n_species) = {want} (one row "
+                         f"per box, columns {list(SPECIES)}), got shape {arr.shape}")
+    bad = arr[~(np.isfinite(arr) & (arr >= 0) & (arr <= 1))]
+    if bad.size:
+        raise ValueError(f"{name} must return finite probabilities in [0, 1], got "
+                         f"{bad.size} value(s) outside, e.g. {float(bad[0])!r}")
+    return arr
+
+
 class Pipeline:
     """Rows, weeds, evidence, fusion and spray decisions for a simulated pass.
 
@@ -413,8 +456,9 @@ class Pipeline:
     ts : int, default=4
         Time-fusion window (frames), the thesis's ``t_s``.
     classifier : object, default=None
-        Object with ``predict_proba(view, boxes, rng) -> (n, 3)``; None = the labelled
-        stand-in :class:`~agbot_lite.classifiers.ThesisConfusionClassifier`.
+        Object with ``predict_proba(view, boxes, rng) -> (n_boxes, 3)``, probabilities
+        in [0, 1] with columns in :data:`SPECIES` order (checked on every call); None =
+        the labelled stand-in :class:`~agbot_lite.classifiers.ThesisConfusionClassifier`.
     precision, recall : dict of str to float, default=None
         Per class, for eq. 6.29: every species, nothing else, each in [0, 1] (None =
         table 6.8).
@@ -443,7 +487,9 @@ class Pipeline:
     ValueError
         A parameter out of range (the message names it): among others ``precision``,
         ``recall`` or ``herbicides`` missing a species or (precision, recall) outside
-        [0, 1], ``min_area > max_area``.
+        [0, 1], ``min_area > max_area``.  :meth:`run` raises it too when the classifier's
+        ``predict_proba`` returns another shape than ``(n_boxes, 3)`` or values that are
+        not finite or outside [0, 1].
     """
 
     _parameter_constraints = {
@@ -587,7 +633,9 @@ class Pipeline:
         ask = ([i for i, s in enumerate(secs) if s >= 0]
                if getattr(self.classifier, "zone_only", False) else list(range(len(boxes))))
         if ask:
-            probs[ask] = self.classifier.predict_proba(view, [boxes[i] for i in ask], self._rng)
+            probs[ask] = _check_probabilities(
+                self.classifier.predict_proba(view, [boxes[i] for i in ask], self._rng),
+                len(ask), self.classifier)
         return [WeedDetection(view.name, b, g, s, p)
                 for b, g, s, p in zip(boxes, grounds, secs, probs, strict=True)]
 

@@ -226,3 +226,29 @@ def test_pipeline_accepts_complete_per_species_arguments():
                  min_area=30, max_area=30)
     assert p.herbicides["thistle"] == "tank D" and p.precision["pigweed"] == 0.0
 
+
+class _FixedOutput:
+    """A user classifier returning ``make(n_boxes)``."""
+
+    def __init__(self, make):
+        self.make = make
+
+    def predict_proba(self, view, boxes, rng):
+        return self.make(len(boxes))
+
+
+@pytest.mark.parametrize("make, what", [
+    (lambda n: np.array([[0.9, 0.05, 0.05]]), r"shape \(n_boxes, n_species\).*got shape \(1, 3\)"),
+    (lambda n: np.full((n, 2), 0.5), r"shape \(n_boxes, n_species\).*got shape \(\d+, 2\)"),
+    (lambda n: np.full((n, 3), np.nan), "finite probabilities in \\[0, 1\\]"),
+    (lambda n: np.full((n, 3), 2.0), "finite probabilities in \\[0, 1\\]"),
+])
+def test_classifier_output_shape_and_range_are_checked(make, what):
+    """(1, 3) was broadcast to every box silently; (n, 2) a NumPy broadcast error."""
+    sc = simulate(n_frames=1, fault="none", seed=1, lost_prob=0.0)
+    p = Pipeline(classifier=_FixedOutput(make))
+    p._setup(sc)
+    view = max(sc.frames[0].views, key=lambda v: len(v.truth_boxes))
+    assert len(view.truth_boxes) >= 2
+    with pytest.raises(ValueError, match="_FixedOutput.predict_proba must return " + what):
+        p.detect_weeds(view, 0.0, sc.config.zone, sc.config.sections)
