@@ -7,6 +7,7 @@ import pytest
 
 from agbot_lite.synth.field import project_ground
 from agbot_lite.synth.scenario import (
+    DEFAULT_RIG,
     SPECIES,
     ScenarioConfig,
     boom_shake,
@@ -153,3 +154,23 @@ def test_steer_truth_ignores_the_shake_but_follows_the_drift():
 def test_every_scenario_knob_is_checked(field, value):
     with pytest.raises(ValueError, match=field):
         ScenarioConfig(**{field: value})
+
+
+@pytest.mark.parametrize("field, value", [
+    # a reordered rig ran, and the pipeline took views[1] (here "left") as its centre camera
+    ("rig", (DEFAULT_RIG[1], DEFAULT_RIG[0], DEFAULT_RIG[2])),
+    ("rig", (1, 2, 3)),                    # was an AttributeError inside simulate
+    ("rig", DEFAULT_RIG[:2]),
+    ("zone", (0.9, 1.7, 2.0)),             # was "too many values to unpack" in simulate
+    ("zone", 1.7),
+    ("sections", ((0, 1, 2),)),            # was "too many values to unpack" in simulate
+    ("sections", ((0, 1), (0.5,))),
+    ("sections", ()),
+    ("weed_gap", (1.1,)),
+    ("weed_radius", "ab"),
+    ("shake_deg", (0.2, 0.6)),
+])
+def test_scenario_shapes_and_rig_are_checked(field, value):
+    with pytest.raises(ValueError, match=f"ScenarioConfig: {field} must be"):
+        ScenarioConfig(**{field: value})
+

@@ -53,7 +53,7 @@ from agbot_lite.synth.confusion import LOOK_ALIKE  # noqa: F401  (re-exported)
 from agbot_lite.synth.field import FieldParams, project_ground, render_image, row_truth
 from agbot_lite.synth.weeds import render_weed
 from agbot_lite.thesis import CAMERAS, SPECIES
-from agbot_lite.vision.checks import Interval, validate_params
+from agbot_lite.vision.checks import Check, Interval, validate_params
 
 FAULTS = ("none", "faulty", "occluded", "blur")
 #: Camera states recorded per frame.
@@ -102,6 +102,19 @@ DEFAULT_RIG = (
 )
 
 
+def _numbers(value, shape: tuple) -> bool:
+    """True when ``value`` is finite numbers of ``shape`` (None = any length there)."""
+    if isinstance(value, (str, bytes)):
+        return False
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):  # ragged, or not numbers
+        return False
+    return (a.ndim == len(shape) and all(n is None or a.shape[k] == n
+                                         for k, n in enumerate(shape))
+            and bool(np.all(np.isfinite(a))))
+
+
 @dataclass(frozen=True)
 class ScenarioConfig:
     """Every knob of the simulated pass.
@@ -123,7 +136,8 @@ class ScenarioConfig:
     weed_radius : tuple of float, default=(0.08, 0.12)
         ``(min, max)`` weed radius, m.
     sections : tuple of tuple of float, default=((-0.75, 0.0), (0.0, 0.75))
-        Nozzle sections: lateral ``(lo, hi)`` bands, m, vehicle coordinates.
+        Nozzle sections: lateral ``(lo, hi)`` bands, m, vehicle coordinates (at least one,
+        each ``lo < hi``).
     zone : tuple of float, default=(0.9, 1.7)
         ``(near, far)`` metres ahead of the vehicle where decisions are made.
     blur_bursts : int, default=3
@@ -156,12 +170,14 @@ class ScenarioConfig:
     image_size : tuple of int, default=(320, 240)
         ``(width, height)`` of every camera's image, px.
     rig : tuple of CameraSpec, default=DEFAULT_RIG
-        Exactly three cameras (left, centre, right).
+        Exactly three cameras named ``"left"``, ``"centre"``, ``"right"``, in that order
+        (:data:`~agbot_lite.thesis.CAMERAS`): the fault stretches, the pipeline and
+        :attr:`ScenarioFrame.row_truth` find each camera by its position.
 
     Raises
     ------
     ValueError
-        A field out of range (the message names it).
+        A field out of range or of the wrong shape or type (the message names it).
     """
 
     n_frames: int = 60
@@ -191,9 +207,8 @@ class ScenarioConfig:
                 or self.n_frames < 1:
             raise ValueError(f"n_frames must be an integer >= 1, got {self.n_frames!r}")
         # NaN passes every "<= 0" test below (speed=NaN simulated a drive of NaN positions)
-        for name in ("fps", "speed", "weed_gap", "weed_radius", "sections", "zone", "blur_share",
-                     "vibration_deg", "drift_m", "lost_prob", "shake_deg", "sway_m",
-                     "bump_prob", "bump_deg"):
+        for name in ("fps", "speed", "blur_share", "vibration_deg", "drift_m", "lost_prob",
+                     "sway_m", "bump_prob", "bump_deg"):
             value = getattr(self, name)
             try:
                 finite = bool(np.all(np.isfinite(np.asarray(value, dtype=np.float64))))
@@ -201,14 +216,27 @@ class ScenarioConfig:
                 finite = False
             if not finite:
                 raise ValueError(f"ScenarioConfig: {name} must be finite numbers, got {value!r}")
+        # the tuple fields: a wrong length was an unnamed "too many values to unpack" later,
+        # a rig of non-cameras an AttributeError inside simulate
         validate_params("ScenarioConfig", vars(self), {
             "seed": Interval(int, 0), "blur_bursts": Interval(int, 0),
-            "blur_length": Interval(int, 1)})
-        for name in ("weed_gap", "weed_radius"):
-            lo, hi = getattr(self, name)
-            if not 0 < lo <= hi:
-                raise ValueError(f"ScenarioConfig: {name} must be (min, max) metres with "
-                                 f"0 < min <= max, got {getattr(self, name)}")
+            "blur_length": Interval(int, 1),
+            "weed_gap": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] <= v[1],
+                              "(min, max) metres with 0 < min <= max"),
+            "weed_radius": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] <= v[1],
+                                 "(min, max) metres with 0 < min <= max"),
+            "zone": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] < v[1],
+                          "(near, far) metres with 0 < near < far"),
+            "sections": Check(lambda v: _numbers(v, (None, 2)) and len(v) > 0
+                              and all(lo < hi for lo, hi in v),
+                              "a non-empty tuple of (lo, hi) lateral bands, metres, lo < hi"),
+            "shake_deg": Check(lambda v: _numbers(v, (3,)) and min(v) >= 0,
+                               "three (pitch, roll, yaw) degrees >= 0"),
+            "rig": Check(lambda v: isinstance(v, (tuple, list)) and len(v) == 3
+                         and all(isinstance(c, CameraSpec) for c in v)
+                         and tuple(c.name for c in v) == CAMERAS,
+                         f"three CameraSpec named {list(CAMERAS)}, in that order"),
+        })
         for name in ("blur_share", "lost_prob"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"ScenarioConfig: {name} must be a probability in [0, 1], "
@@ -225,21 +253,10 @@ class ScenarioConfig:
             raise ValueError(f"unknown fault {self.fault!r}; choose one of {list(FAULTS)}")
         if self.fps <= 0 or self.speed <= 0:
             raise ValueError(f"fps and speed must be > 0, got {self.fps}, {self.speed}")
-        near, far = self.zone
-        if not 0 < near < far:
-            raise ValueError(
-                f"zone must be (near, far) metres with 0 < near < far, got {self.zone}")
-        if not self.sections or any(lo >= hi for lo, hi in self.sections):
-            raise ValueError(f"sections must be non-empty (lo, hi) bands, got {self.sections}")
-        if len(self.shake_deg) != 3 or min(self.shake_deg) < 0:
-            raise ValueError(
-                f"shake_deg must be three (pitch, roll, yaw) degrees >= 0, got {self.shake_deg}")
         if self.sway_m < 0 or self.bump_deg < 0 or not 0 <= self.bump_prob <= 1:
             raise ValueError(
                 f"sway_m and bump_deg must be >= 0 and bump_prob in [0, 1], got {self.sway_m}, "
                 f"{self.bump_deg}, {self.bump_prob}")
-        if len(self.rig) != 3:
-            raise ValueError("the rig needs exactly three cameras (left, centre, right)")
 
     def replace(self, **changes) -> ScenarioConfig:
         return dataclasses.replace(self, **changes)
