@@ -8,6 +8,8 @@ import pytest
 from agbot_lite.synth.field import project_ground
 from agbot_lite.synth.scenario import (
     DEFAULT_RIG,
+    MIN_WEED_GAP,
+    PAINTED,
     SPECIES,
     ScenarioConfig,
     boom_shake,
@@ -174,3 +176,22 @@ def test_scenario_shapes_and_rig_are_checked(field, value):
     with pytest.raises(ValueError, match=f"ScenarioConfig: {field} must be"):
         ScenarioConfig(**{field: value})
 
+
+@pytest.mark.parametrize("field, value", [
+    ("zone", (0.9, 1e5)),           # simulate(n_frames=1) had not returned after 30 s
+    ("zone", (0.9, 6.5)),           # beyond the painted strip: never a weed in the zone
+    ("weed_gap", (1e-3, 1e-3)),     # 8511 weeds, about 30 s for one 64x48 frame
+    ("weed_gap", (0.04, 1.0)),
+    ("speed", 1e5),                 # a pass of 10 km for one frame, all filled with weeds
+    ("speed", 61.0),                # more than 6 m per frame at 10 fps
+])
+def test_scenario_sizes_that_hang_simulate_are_refused(field, value):
+    with pytest.raises(ValueError, match=f"ScenarioConfig: {field} must be"):
+        ScenarioConfig(**{field: value})
+
+
+def test_scenario_bounds_keep_the_documented_edges():
+    cfg = ScenarioConfig(zone=(0.1, PAINTED[1]), weed_gap=(MIN_WEED_GAP, MIN_WEED_GAP),
+                         speed=PAINTED[1] * 10.0, fps=10.0, sections=[(-1.0, 1.0)],
+                         rig=list(DEFAULT_RIG))
+    assert cfg.zone == (0.1, 6.0) and cfg.weed_gap == (0.05, 0.05)

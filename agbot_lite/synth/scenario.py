@@ -56,6 +56,10 @@ from agbot_lite.thesis import CAMERAS, SPECIES
 from agbot_lite.vision.checks import Check, Interval, validate_params
 
 FAULTS = ("none", "faulty", "occluded", "blur")
+#: Ground strip (m ahead of a camera) in which weeds are painted into its image.
+PAINTED = (0.3, 6.0)
+#: Smallest ``weed_gap`` (m) between consecutive weeds of a section.
+MIN_WEED_GAP = 0.05
 #: Camera states recorded per frame.
 STATES = ("ok", "blur", "occluded", "faulty", "lost")
 
@@ -130,16 +134,26 @@ class ScenarioConfig:
     fps : float, default=10.0
         Frames per second (> 0).
     speed : float, default=0.8
-        Vehicle speed, m/s (> 0).
+        Vehicle speed, m/s (> 0), at most ``6 * fps``: a step of more than 6 m between two
+        frames (the strip weeds are painted in, :data:`PAINTED`) would carry weeds past
+        the cameras unseen, and the pass (hence the weeds placed) grows with it
+        (``speed=1e5`` placed millions).
     weed_gap : tuple of float, default=(1.1, 2.4)
-        ``(min, max)`` m along a section between consecutive weeds (uniform jitter).
+        ``(min, max)`` m along a section between consecutive weeds (uniform jitter),
+        ``0.05 <= min <= max`` (:data:`MIN_WEED_GAP`): closer than 5 cm, below the
+        default weed radius (8-12 cm), the weeds of a section pile on each other, and their
+        number grows as ``1 / gap`` (1 mm gave 8511 weeds and 30 s for one 64x48 frame).
     weed_radius : tuple of float, default=(0.08, 0.12)
         ``(min, max)`` weed radius, m.
     sections : tuple of tuple of float, default=((-0.75, 0.0), (0.0, 0.75))
         Nozzle sections: lateral ``(lo, hi)`` bands, m, vehicle coordinates (at least one,
         each ``lo < hi``).
     zone : tuple of float, default=(0.9, 1.7)
-        ``(near, far)`` metres ahead of the vehicle where decisions are made.
+        ``(near, far)`` metres ahead of the vehicle where decisions are made,
+        ``0 < near < far <= 6``: weeds are painted only up to 6 m ahead of a camera
+        (:data:`PAINTED`; the default rig sees the ground from about 0.4 to 2.5 m), so a
+        zone beyond never shows a weed, while the pass is extended by ``far`` metres and
+        filled with weeds (``far=1e5`` ran for minutes).
     blur_bursts : int, default=3
         Vibration stretches per 60 frames (none when ``fault="none"``).
     blur_share : float, default=0.5
@@ -216,17 +230,19 @@ class ScenarioConfig:
                 finite = False
             if not finite:
                 raise ValueError(f"ScenarioConfig: {name} must be finite numbers, got {value!r}")
+        far = PAINTED[1]
         # the tuple fields: a wrong length was an unnamed "too many values to unpack" later,
-        # a rig of non-cameras an AttributeError inside simulate
+        # a rig of non-cameras an AttributeError inside simulate; the bounds keep simulate
+        # finite (zone=(0.9, 1e5) or weed_gap=(1e-3, 1e-3) ran for minutes, see the docstring)
         validate_params("ScenarioConfig", vars(self), {
             "seed": Interval(int, 0), "blur_bursts": Interval(int, 0),
             "blur_length": Interval(int, 1),
-            "weed_gap": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] <= v[1],
-                              "(min, max) metres with 0 < min <= max"),
+            "weed_gap": Check(lambda v: _numbers(v, (2,)) and MIN_WEED_GAP <= v[0] <= v[1],
+                              f"(min, max) metres with {MIN_WEED_GAP:g} <= min <= max"),
             "weed_radius": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] <= v[1],
                                  "(min, max) metres with 0 < min <= max"),
-            "zone": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] < v[1],
-                          "(near, far) metres with 0 < near < far"),
+            "zone": Check(lambda v: _numbers(v, (2,)) and 0 < v[0] < v[1] <= far,
+                          f"(near, far) metres with 0 < near < far <= {far:g}"),
             "sections": Check(lambda v: _numbers(v, (None, 2)) and len(v) > 0
                               and all(lo < hi for lo, hi in v),
                               "a non-empty tuple of (lo, hi) lateral bands, metres, lo < hi"),
@@ -253,6 +269,9 @@ class ScenarioConfig:
             raise ValueError(f"unknown fault {self.fault!r}; choose one of {list(FAULTS)}")
         if self.fps <= 0 or self.speed <= 0:
             raise ValueError(f"fps and speed must be > 0, got {self.fps}, {self.speed}")
+        validate_params("ScenarioConfig", vars(self), {"speed": Check(
+            lambda v: v / self.fps <= far,
+            f"at most {far:g} m per frame, i.e. <= {far:g} * fps = {far * self.fps:g} m/s")})
         if self.sway_m < 0 or self.bump_deg < 0 or not 0 <= self.bump_prob <= 1:
             raise ValueError(
                 f"sway_m and bump_deg must be >= 0 and bump_prob in [0, 1], got {self.sway_m}, "
@@ -551,7 +570,7 @@ def _paint(image: np.ndarray, weed_ids: np.ndarray, labels: np.ndarray, pose: Fi
     gain = spec.exposure * np.asarray(spec.white_balance)
     for w in weeds:
         dy = w.y - pose.y0
-        if not 0.3 < dy < 6.0:
+        if not PAINTED[0] < dy < PAINTED[1]:
             continue
         rgb, mask = sprites[w.id]
         size = rgb.shape[0]
@@ -700,6 +719,8 @@ __all__ = [
     "DEFAULT_RIG",
     "FAULTS",
     "LOOK_ALIKE",
+    "MIN_WEED_GAP",
+    "PAINTED",
     "SPECIES",
     "STATES",
     "CameraSpec",
