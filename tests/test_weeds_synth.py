@@ -352,3 +352,25 @@ def test_write_weed_dataset_never_overwrites_a_folder_it_did_not_write(tmp_path)
     (root / ".writing").write_text("an interrupted run")
     write_weed_dataset(root, sizes={"train": 1, "val": 1, "test": 1}, size=32)
     assert (root / ".complete").exists() and not (root / ".writing").exists()
+
+
+def test_write_weed_dataset_rewriting_a_folder_removes_the_earlier_runs_images(tmp_path):
+    """Writing the same folder again with fewer images and classes left the earlier run's
+    images beside the new ones (train/ held 4 cocklebur images of a 2-class dataset): a
+    loader read both mixed.  The images the earlier run wrote go, a file it did not write
+    stays; an interrupted earlier run (only ``.writing``) is cleaned up the same way."""
+    root = write_weed_dataset(tmp_path / "ds", sizes={"train": 4, "val": 1, "test": 1}, size=32)
+    (root / "train" / SPECIES[0] / "notes.txt").write_text("mine")
+    two = ("ragweed", "pigweed")
+    write_weed_dataset(root, sizes={"train": 1, "val": 1, "test": 1}, size=32, classes=two)
+    assert sorted(p.name for p in (root / "train" / "ragweed").iterdir()) == ["0000.png"]
+    assert sorted(p.name for p in (root / "train" / SPECIES[0]).iterdir()) == ["notes.txt"]
+    assert not (root / "val" / SPECIES[0]).exists() and not (root / ".writing").exists()
+    assert len(list(root.rglob("*.png"))) == 3 * len(two)
+    # an interrupted run with other settings: its marker names what it had written
+    first = (root / ".complete").read_text()
+    write_weed_dataset(root, sizes={"train": 3, "val": 1, "test": 1}, size=32)
+    (root / ".complete").rename(root / ".writing")
+    write_weed_dataset(root, sizes={"train": 1, "val": 1, "test": 1}, size=32, classes=two)
+    assert (root / ".complete").read_text() == first and not (root / ".writing").exists()
+    assert len(list(root.rglob("*.png"))) == 3 * len(two)

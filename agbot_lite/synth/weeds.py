@@ -734,6 +734,58 @@ def _ours(root: Path) -> bool:
     return not names or bool(names & {".complete", ".writing"})
 
 
+def _files_of_key(text: str) -> list[Path] | None:
+    """The image paths (relative to the root) a run of :func:`write_weed_dataset` with the
+    marker text ``text`` writes, or None when ``text`` is not a key of this function.
+
+    A key is ``[sizes, size, seed, classes, params]`` (JSON); the run writes
+    ``split/class/NNNN.png`` for ``NNNN < sizes[split]``, nothing else.  Names that are not
+    plain folder names (``..``, ``a/b``) make it no key: nothing outside the root is named.
+    """
+    try:
+        sizes, _size, _seed, classes, _params = json.loads(text)
+    except (ValueError, TypeError):
+        return None
+    if not isinstance(sizes, dict) or not isinstance(classes, list):
+        return None
+    names = [*sizes, *classes]
+    if not all(isinstance(n, str) and n not in ("", ".", "..") and Path(n).name == n
+               for n in names):
+        return None
+    if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0
+               for n in sizes.values()):
+        return None
+    return [Path(split, c, f"{i:04d}.png")
+            for split, n in sizes.items() for c in classes for i in range(n)]
+
+
+def _read_marker(path: Path) -> str | None:
+    """The text of a marker, or None when it is missing (a concurrent writer may remove
+    ``.writing`` at any instant, so "exists, then read" could fail in between)."""
+    try:
+        return path.read_text()
+    except (FileNotFoundError, IsADirectoryError):
+        return None
+
+
+def _remove_earlier_run(root: Path, texts: list[str]) -> None:
+    """Delete the images the earlier runs with marker texts ``texts`` wrote in ``root``.
+
+    Only the paths their keys name (:func:`_files_of_key`); a marker that is no key names
+    nothing.  Class and split folders left empty go too; anything else stays.
+    """
+    folders: set[Path] = set()
+    for text in texts:
+        for rel in _files_of_key(text) or ():
+            (root / rel).unlink(missing_ok=True)
+            folders.update((root / rel.parent, root / rel.parent.parent))
+    for folder in sorted(folders, key=lambda f: len(f.parts), reverse=True):
+        try:
+            folder.rmdir()  # only when empty
+        except OSError:
+            pass
+
+
 def write_weed_dataset(
     root: Path | str | None = None,
     n_train_per_class: int = 200,
@@ -753,7 +805,11 @@ def write_weed_dataset(
     repeated calls with the same arguments render only once.  Splits use different seeds
     (disjoint images).  Each PNG appears at once, complete (written beside it, then renamed),
     so two writers filling the same cache folder at the same time (notebooks run in
-    parallel by the test suite) never read a half-written image.  Returns ``root``.
+    parallel by the test suite) never read a half-written image.  A folder this function
+    wrote earlier with other settings (other ``sizes`` or ``classes``, ...) is rewritten:
+    the images that earlier run wrote (its ``.complete`` or ``.writing`` marker names them)
+    are removed first, so no stale image is mixed in; files it did not write stay.
+    Returns ``root``.
 
     Parameters
     ----------
@@ -805,8 +861,18 @@ def write_weed_dataset(
     if given and not _ours(root):
         raise ValueError(f"{root} holds files write_weed_dataset did not write; give an empty "
                          "or new folder")
+    # an earlier run with other settings (other sizes or classes) left its images here: a
+    # loader would read both datasets mixed.  Its markers name what it wrote, so those go
+    # (and nothing else).  A writer with these settings already running here (".writing"
+    # holds this key) removed them before it wrote its marker.
+    earlier = [t for t in map(_read_marker, (done, writing)) if t is not None]
+    if key in earlier:
+        earlier = []
     root.mkdir(parents=True, exist_ok=True)
     writing.write_text(key)  # (first: a second writer of the same folder sees the marker)
+    if earlier:
+        done.unlink(missing_ok=True)  # (an interruption must not leave it claiming the old key)
+        _remove_earlier_run(root, earlier)
     bar = tqdm(
         total=sum(sizes.values()) * len(classes),
         desc="rendering weeds",
