@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -320,8 +322,9 @@ def test_a_variant_name_is_built_for_each_image_size(tmp_path):
                     transform_truth(truth, mirror(width=640)))
     assert score == pytest.approx(expected)
     np.testing.assert_array_equal(transform_image(image, mirror(width=640)), flipped)
-    # the 320x240 mirror fills the right half with soil: not the flipped frame
-    assert not np.array_equal(transform_image(image, mirror(width=320)), flipped)
+    # the 320x240 mirror (it would fill the right half with soil) is refused on this frame
+    with pytest.raises(ValueError, match="'mirror' is built for width 320 frames"):
+        transform_image(image, mirror(width=320))
 
 
 def test_an_image_the_variant_leaves_without_truth_stops_before_any_output(tmp_path):
@@ -371,3 +374,24 @@ def test_stress_test_refuses_bad_variants_and_seeds_before_any_run(tmp_path, mon
 def test_bad_arguments_give_one_clear_error_naming_them(make, error, message):
     with pytest.raises(error, match=message):
         make()
+
+
+def test_a_variant_refuses_a_frame_of_another_size_than_it_is_built_for():
+    """A 320x240 variant on a 160x120 frame moved the truth to nonsense without a word
+    (mirror: bottom-row offset 159 px instead of -1 px): image, truth and detection are
+    checked against the frame size the variant records; size-free variants take any."""
+    image, truth = row_field(120, 160, spacing=40.0, offset=5.0, seed=2)
+    for variant in (mirror(), variant_by_name("zoom-in-1.2"), shear(0.15), rotate(3)):
+        with pytest.raises(ValueError, match=rf"'{re.escape(variant.name)}' is built for .*120"):
+            apply_variant(image, truth, variant)
+        with pytest.raises(ValueError, match="the truth is 160x120"):
+            transform_truth(truth, variant)
+    with pytest.raises(ValueError, match="the detection is"):
+        transform_columns(np.full((120, 3), 80.0), shear(0.15))
+    assert mirror().inverse().width == 320
+    small = mirror(width=160)
+    assert transform_truth(truth, small).offset[-1] == pytest.approx(-truth.offset[-1] - 1)
+    for variant in (shift_down(10), photometric(0.6), Variant("own", np.eye(2, 3) * 1.0)):
+        assert apply_variant(image, truth, variant)[0].shape == image.shape
+    with pytest.raises(ValueError, match="height must be an integer >= 2"):
+        Variant("x", height=1.5)

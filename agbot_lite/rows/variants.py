@@ -14,7 +14,8 @@ truth with it, so a detector can be scored on "the same field seen by another ca
 * photometric variants (:func:`photometric`) scale each RGB channel and add an offset
   (exposure, contrast, white balance); the truth does not move.
 
-Every variant keeps the 320x240 frame (the CRBD settings assume it).  Pixels that come from
+Every variant keeps the 320x240 frame (the CRBD settings assume it); a variant records the
+frame size it is built for and refuses images and truths of another size.  Pixels that come from
 outside the original image are filled with the image's soil colour (:func:`soil_colour`), not
 black, so the border does not look like a strong edge, nor green on fields mostly covered
 by plants.
@@ -73,12 +74,25 @@ class Variant:
         Factor per RGB channel (exposure, contrast, white balance).
     offset : float, default=0.0
         Added to every channel after the gains (0-255 scale); the result is clipped to 0-255.
+    height, width : int or None, default=None
+        Frame size in pixels the matrix is built for (:func:`zoom`'s centre, :func:`mirror`'s
+        axis ...); images and truths of another size are refused.  None: any size (a shift,
+        a photometric variant, or a matrix of one's own).
+
+    Raises
+    ------
+    ValueError
+        A matrix that is not a finite invertible (2, 3) map, gains that are not three
+        finite numbers > 0, an offset that is not finite, or ``height`` / ``width`` neither
+        None nor an integer >= 2.
     """
 
     name: str
     matrix: np.ndarray = field(default_factory=lambda: np.eye(2, 3))
     gains: tuple[float, float, float] = (1.0, 1.0, 1.0)
     offset: float = 0.0
+    height: int | None = None
+    width: int | None = None
 
     def __post_init__(self):
         matrix = np.asarray(self.matrix, dtype=float)
@@ -91,6 +105,8 @@ class Variant:
             raise ValueError(f"gains must be three finite numbers > 0, got {self.gains!r}")
         if not math.isfinite(_number(self.offset, "offset")):
             raise ValueError(f"offset must be finite, got {self.offset!r}")
+        _frame(**{k: v for k, v in (("height", self.height), ("width", self.width))
+                  if v is not None})
         object.__setattr__(self, "matrix", matrix)
         object.__setattr__(self, "gains", gains)
 
@@ -102,7 +118,35 @@ class Variant:
     def inverse(self) -> Variant:
         """The geometric inverse (photometric part dropped): maps the new frame back."""
         full = np.vstack([self.matrix, [0.0, 0.0, 1.0]])
-        return Variant(f"inverse of {self.name}", np.linalg.inv(full)[:2])
+        return Variant(f"inverse of {self.name}", np.linalg.inv(full)[:2],
+                       height=self.height, width=self.width)
+
+    def check_frame(self, height: int, width: int | None, what: str) -> None:
+        """Refuse a frame of another size than the variant is built for.
+
+        Parameters
+        ----------
+        height : int
+            Height of the frame, pixels.
+        width : int or None
+            Width of the frame, pixels; None: not known (only the height is compared).
+        what : str
+            What the frame is (``"image"``, ``"truth"``), for the error message.
+
+        Raises
+        ------
+        ValueError
+            ``height`` or ``width`` differs from the variant's (where it records one).
+        """
+        if (self.height is not None and height != self.height) or (
+                self.width is not None and width is not None and width != self.width):
+            built = (f"{self.width}x{self.height}" if self.height and self.width
+                     else f"height {self.height}" if self.height else f"width {self.width}")
+            raise ValueError(
+                f"variant {self.name!r} is built for {built} frames, the {what} is "
+                f"{width if width is not None else '?'}x{height}; build it for that size "
+                f"(e.g. variant_by_name(name, height={height}"
+                f"{'' if width is None else f', width={width}'}))")
 
 
 def _number(value, name: str) -> float:
@@ -156,7 +200,7 @@ def zoom(scale: float, *, height: int = 240, width: int = 320, name: str | None 
     _frame(height=height, width=width)
     cx, by = (width - 1) / 2, height - 1.0
     matrix = np.array([[s, 0.0, cx * (1 - s)], [0.0, s, by * (1 - s)]])
-    return Variant(name or f"zoom-{s:g}", matrix)
+    return Variant(name or f"zoom-{s:g}", matrix, height=height, width=width)
 
 
 def shift_down(pixels: float, *, name: str | None = None) -> Variant:
@@ -205,7 +249,8 @@ def rotate(degrees: float, *, height: int = 240, width: int = 320,
     if not (math.isfinite(a) and abs(a) <= 20):
         raise ValueError(f"degrees must be a finite number in [-20, 20], got {degrees!r}")
     centre = ((width - 1) / 2, height - 1.0)
-    return Variant(name or f"rotate{a:+g}", cv2.getRotationMatrix2D(centre, a, 1.0))
+    return Variant(name or f"rotate{a:+g}", cv2.getRotationMatrix2D(centre, a, 1.0),
+                   height=height, width=width)
 
 
 def shear(slope: float, *, height: int = 240, name: str | None = None) -> Variant:
@@ -232,7 +277,8 @@ def shear(slope: float, *, height: int = 240, name: str | None = None) -> Varian
     if not (math.isfinite(a) and abs(a) <= 1):
         raise ValueError(f"slope must be a finite number in [-1, 1], got {slope!r}")
     by = height - 1.0
-    return Variant(name or f"shear{a:+g}", np.array([[1.0, -a, a * by], [0.0, 1.0, 0.0]]))
+    return Variant(name or f"shear{a:+g}", np.array([[1.0, -a, a * by], [0.0, 1.0, 0.0]]),
+                   height=height)
 
 
 def mirror(*, width: int = 320, name: str = "mirror") -> Variant:
@@ -250,7 +296,7 @@ def mirror(*, width: int = 320, name: str = "mirror") -> Variant:
     Variant
     """
     _frame(width=width)
-    return Variant(name, np.array([[-1.0, 0.0, width - 1.0], [0.0, 1.0, 0.0]]))
+    return Variant(name, np.array([[-1.0, 0.0, width - 1.0], [0.0, 1.0, 0.0]]), width=width)
 
 
 def photometric(gain: float = 1.0, offset: float = 0.0,
@@ -398,9 +444,16 @@ def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
     -------
     numpy.ndarray
         (H, W, 3) uint8 RGB.
+
+    Raises
+    ------
+    ValueError
+        ``image`` not an (H, W, 3) uint8 array, or of another size than ``variant`` is
+        built for.
     """
     image = _check_image(image)
     _check_variant(variant)
+    variant.check_frame(image.shape[0], image.shape[1], "image")
     out = image
     if variant.geometric:
         fill = soil_colour(image)
@@ -483,10 +536,18 @@ def mapped_truth_rows(truth: CropRowTruth, variant: Variant,
     numpy.ndarray
         (H, len(ks)) columns in pixels of the variant's frame, NaN where a row does not
         reach.
+
+    Raises
+    ------
+    TypeError
+        ``truth`` not a CropRowTruth or ``variant`` not a Variant.
+    ValueError
+        The truth's image size differs from the one ``variant`` is built for.
     """
     if not isinstance(truth, CropRowTruth):
         raise TypeError(f"truth must be a CropRowTruth, got {type(truth).__name__}")
     _check_variant(variant)
+    variant.check_frame(truth.height, truth.width, "truth")
     k = np.asarray(ks, dtype=float)
     extend = EXTRAPOLATE_ROWS if variant.geometric else 0
     ys, cols = _truth_columns(truth, k, extend)
@@ -523,7 +584,8 @@ def transform_truth(truth: CropRowTruth, variant: Variant, *, min_rows: int = 10
     ------
     ValueError
         When fewer than ``min_rows`` image rows keep a truth (e.g. a shift that moves it
-        out of the frame).
+        out of the frame), or the truth's image size differs from the one ``variant`` is
+        built for.
     """
     if isinstance(min_rows, bool) or not isinstance(min_rows, int | np.integer) or min_rows < 1:
         raise ValueError(f"min_rows must be an integer >= 1, got {min_rows!r}")
@@ -600,12 +662,18 @@ def transform_columns(columns: np.ndarray, variant: Variant) -> np.ndarray:
     -------
     numpy.ndarray
         (H, 3) columns in the variant's frame, left to right.
+
+    Raises
+    ------
+    ValueError
+        ``columns`` not of shape (H, 3), or ``H`` not the height ``variant`` is built for.
     """
     _check_variant(variant)
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(f"columns must have shape (height, 3) (the .tmg form), got "
                          f"{columns.shape}")
+    variant.check_frame(columns.shape[0], None, "detection")
     if not variant.geometric:
         return columns.copy()
     ys = np.arange(columns.shape[0], dtype=float)
@@ -638,11 +706,14 @@ def apply_variant(image: np.ndarray, truth: CropRowTruth,
     Raises
     ------
     ValueError
-        If ``image`` is not (H, W, 3) uint8, the truth's size differs from the image's, or
-        (from :func:`transform_truth`) too little truth stays in the frame.
+        If ``image`` is not (H, W, 3) uint8, the truth's size differs from the image's,
+        ``variant`` is built for another frame size, or (from :func:`transform_truth`) too
+        little truth stays in the frame.
     """
     image = _check_image(image)
     if image.shape[:2] != (truth.height, truth.width):
         raise ValueError(f"truth is for a {truth.height}x{truth.width} image, the image is "
                          f"{image.shape[0]}x{image.shape[1]}")
+    _check_variant(variant)
+    variant.check_frame(image.shape[0], image.shape[1], "image")
     return transform_image(image, variant), transform_truth(truth, variant)
