@@ -30,6 +30,12 @@ def _detect():
     return detect
 
 
+def _robustness():
+    from agbot_lite.weeds import robustness
+
+    return robustness
+
+
 def _pipeline():
     from agbot_lite import pipeline
 
@@ -106,6 +112,12 @@ CASES = {
     "PlantClassifier C": ("C", lambda v: _plants().PlantClassifier(C=v)),
     "PlantClassifier context_C": ("context_C", lambda v: _plants().PlantClassifier(
         context_C=v)),
+    # NaN gave an all-NaN kernel and a white image
+    "motion_kernel angle_deg": ("angle_deg", lambda v: _robustness().motion_kernel(9, v)),
+    "motion_blur angle_deg": ("angle_deg", lambda v: _robustness().motion_blur(
+        np.zeros((32, 32, 3), np.uint8), 0.25, v)),
+    # NaN failed as "cannot convert float NaN to integer"
+    "render_weed stage": ("stage", lambda v: _synth_weeds().render_weed("ragweed", 32, stage=v)),
     # NaN read "rows 0.75 m apart do not fit in the 320-pixel-wide image"; inf was taken
     "boundary_points max_spacing": ("max_spacing", lambda v: _pipeline()
                                     .boundary_points_from_mounting(FieldParams(), 0.75, v)),

@@ -15,6 +15,7 @@ import pytest
 from agbot_lite.datasets.image_folder import load_image_folder, load_splits
 from agbot_lite.synth.weeds import (
     SPECIES,
+    RenderParams,
     make_weed_dataset,
     render_scene,
     render_sequence,
@@ -374,3 +375,17 @@ def test_write_weed_dataset_rewriting_a_folder_removes_the_earlier_runs_images(t
     write_weed_dataset(root, sizes={"train": 1, "val": 1, "test": 1}, size=32, classes=two)
     assert (root / ".complete").read_text() == first and not (root / ".writing").exists()
     assert len(list(root.rglob("*.png"))) == 3 * len(two)
+
+
+def test_render_weed_stage_must_lie_in_0_1_as_documented():
+    """stage=-5 drew a "ragweed" image with no plant, 50 filled it with 242 leaves, and
+    RenderParams(stage=(5, 9)) was taken: one error naming stage; the ends still draw."""
+    for stage in (-5.0, 50.0, 1.01):
+        with pytest.raises(ValueError, match=r"render_weed: stage must be a number in \[0, 1\]"):
+            render_weed("ragweed", 32, 0, stage=stage)
+    for stage in ((5, 9), (-0.1, 0.5), (0.5, 1.5)):
+        with pytest.raises(ValueError, match=r"RenderParams: stage must be a range within"):
+            RenderParams(stage=stage)
+    assert render_weed("ragweed", 32, 0, stage=0).box is not None
+    assert render_weed("ragweed", 32, 0, RenderParams(stage=(1, 1))).meta["n_leaves"] > 2
+

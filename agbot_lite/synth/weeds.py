@@ -39,7 +39,7 @@ from tqdm import tqdm
 
 from agbot_lite.config import repo_root
 from agbot_lite.thesis import SPECIES  # the class names, alphabetical (table 4.6: C, P, R)
-from agbot_lite.vision.checks import Interval, validate_params
+from agbot_lite.vision.checks import Check, Interval, validate_params
 
 SAMPLE_GROUP = "weeds"
 
@@ -81,6 +81,13 @@ class RenderParams:
         Background only: probability of a plant mostly off-view.
     noise : float, default=4.0
         Sensor noise sigma, grey levels.
+
+    Raises
+    ------
+    ValueError
+        A range that is not finite ``(low, high)`` with ``low <= high``, ``stage`` not
+        within [0, 1], ``scale`` or ``gain`` not > 0, a negative or non-finite
+        ``offset``, ``gradient`` or ``noise``, or a probability outside [0, 1].
     """
 
     stage: tuple[float, float] = (0.0, 1.0)  #: growth stage 0 (two leaves) .. 1 (older)
@@ -102,6 +109,9 @@ class RenderParams:
             if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
                 raise ValueError(f"RenderParams: {name} must be a finite (low, high) range, got "
                                  f"{getattr(self, name)}")
+        # the stage is documented 0..1: (5, 9) drew hundreds of leaves filling the image
+        validate_params("RenderParams", {"stage": self.stage}, {"stage": Check(
+            lambda r: 0 <= r[0] and r[1] <= 1, "a range within [0, 1]")})
         if self.scale[0] <= 0 or self.gain[0] <= 0:
             raise ValueError(f"RenderParams: scale and gain must be > 0, got {self.scale}, "
                              f"{self.gain}")
@@ -538,11 +548,14 @@ def render_weed(
     Raises
     ------
     ValueError
-        An unknown species or ``size < 32``.
+        An unknown species, ``size < 32``, or ``stage`` neither None nor a number in [0, 1].
     """
     if species not in SPECIES and species != BACKGROUND:
         raise ValueError(f"unknown species {species!r}; expected one of {SPECIES} or 'background'")
     _check_size(size)
+    # -5 drew no plant at all, 50 hundreds of leaves, NaN failed naming nothing
+    validate_params("render_weed", locals(), {"stage": Check(
+        Interval(float, 0, 1), str(Interval(float, 0, 1)), allow_none=True)})
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     stage = float(rng.uniform(*params.stage)) if stage is None else float(stage)
     canvas = render_soil(size, size, rng)

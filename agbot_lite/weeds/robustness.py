@@ -17,7 +17,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import check_color_image
+from agbot_lite.vision.checks import Interval, check_color_image, validate_params
 
 
 def gaussian_noise(
@@ -105,8 +105,9 @@ def motion_kernel(length: int, angle_deg: float = 0.0) -> np.ndarray:
     Raises
     ------
     ValueError
-        ``length < 1``.
+        ``length < 1``, or ``angle_deg`` not a finite number (NaN gave an all-NaN kernel).
     """
+    validate_params("motion_kernel", {"angle_deg": angle_deg}, {"angle_deg": Interval(float)})
     length = int(length)
     if length < 1:
         raise ValueError(f"blur length must be >= 1 pixel, got {length}")
@@ -139,9 +140,11 @@ def motion_blur(image: np.ndarray, fraction: float, angle_deg: float = 0.0) -> n
     Raises
     ------
     ValueError
-        ``fraction`` outside [0, 1].
+        ``fraction`` outside [0, 1], or ``angle_deg`` not a finite number (NaN gave a white
+        image).
     """
     check_color_image(image, "rgb")
+    validate_params("motion_blur", {"angle_deg": angle_deg}, {"angle_deg": Interval(float)})
     if not 0 <= fraction <= 1:
         raise ValueError(f"blur fraction must be in [0, 1], got {fraction}")
     length = int(round(fraction * image.shape[1]))
