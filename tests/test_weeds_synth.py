@@ -389,3 +389,16 @@ def test_render_weed_stage_must_lie_in_0_1_as_documented():
     assert render_weed("ragweed", 32, 0, stage=0).box is not None
     assert render_weed("ragweed", 32, 0, RenderParams(stage=(1, 1))).meta["n_leaves"] > 2
 
+
+def test_make_weed_dataset_counts_accept_numpy_integers_and_refuse_the_rest_by_name():
+    """np.int64(2) failed as "'numpy.int64' object is not iterable", 2.0 the same, classes=()
+    as "min() arg is an empty sequence", and all-zero counts gave an empty dataset."""
+    assert len(make_weed_dataset(np.int64(2), 32).labels) == 2 * len(SPECIES)
+    assert len(make_weed_dataset((0, np.int32(1), 2), 32).labels) == 3
+    for bad in (2.0, 0, (0, 0, 0), (1, 2), (1, 2.0, 1), -1, True):
+        with pytest.raises(ValueError, match=r"make_weed_dataset: n_per_class must be .*"
+                           r"one non-negative count"):
+            make_weed_dataset(bad, 32)
+    for classes in ((), "ragweed"):
+        with pytest.raises(ValueError, match="make_weed_dataset: classes must be a non-empty"):
+            make_weed_dataset(1, 32, 0, classes)

@@ -671,13 +671,14 @@ def make_weed_dataset(
     Parameters
     ----------
     n_per_class : int or tuple of int
-        Images per class (one count, or one per class; each >= 0).
+        Images per class: one count (>= 1), or one per class (each >= 0, not all 0).
+        NumPy integers are accepted.
     size : int, default=160
         Image side, pixels.
     seed : int, default=0
         Seed of the order and the images.
     classes : tuple of str, default=SPECIES
-        Class names (species or ``"background"``).
+        Class names (species or ``"background"``), at least one.
     params : RenderParams, default=DEFAULT_PARAMS
         Sampling ranges.
 
@@ -689,11 +690,21 @@ def make_weed_dataset(
     Raises
     ------
     ValueError
-        Counts that do not match the classes, or negative.
+        ``classes`` empty or not a tuple (or list) of names; ``n_per_class`` neither an
+        integer >= 1 nor one integer >= 0 per class with at least one > 0 (a float such as
+        2.0, or all-zero counts, an empty dataset, included).
     """
-    counts = (n_per_class,) * len(classes) if isinstance(n_per_class, int) else tuple(n_per_class)
-    if len(counts) != len(classes) or min(counts) < 0:
-        raise ValueError(f"need one non-negative count per class {classes}, got {counts}")
+    validate_params("make_weed_dataset", locals(), {"classes": Check(
+        lambda c: isinstance(c, tuple | list) and len(c) > 0
+        and all(isinstance(n, str) for n in c), "a non-empty tuple of class names")})
+    validate_params("make_weed_dataset", locals(), {"n_per_class": Check(
+        lambda n: Interval(int, 1)(n) or (
+            isinstance(n, tuple | list) and len(n) == len(classes)
+            and all(Interval(int, 0)(c) for c in n) and sum(n) > 0),
+        f"an integer >= 1 or one non-negative count (integer) per class of {tuple(classes)}, "
+        "not all 0")})
+    counts = (int(n_per_class),) * len(classes) if Interval(int)(n_per_class) else tuple(
+        int(c) for c in n_per_class)
     labels = np.concatenate([np.full(c, k) for k, c in enumerate(counts)]).astype(np.int64)
     order = np.random.default_rng(seed).permutation(len(labels))
     labels = labels[order]
