@@ -155,6 +155,11 @@ def test_bad_parameters_raise():
     for size in ({"height": 10**6}, {"width": 320.5}, {"height": True}):
         with pytest.raises(ValueError, match="at most 4096 px|>= 16x16"):
             FieldParams(**size)
+    # 2.5 rows failed inside rendering with an IndexError naming nothing
+    for n_rows in (2.5, 0, True):
+        with pytest.raises(ValueError, match=r"FieldParams: n_rows must be an integer in \[1"):
+            FieldParams(n_rows=n_rows)
+    assert FieldParams(n_rows=np.int64(3)).n_rows == 3
 
 
 def test_drive_moves_forward_and_loses_frames():

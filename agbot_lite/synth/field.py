@@ -56,6 +56,7 @@ from agbot_lite.vision.camera import (  # noqa: F401  (camera_rotation: re-expor
     ground_coordinates,
     project_ground,
 )
+from agbot_lite.vision.checks import Interval, validate_params
 
 #: Label values of :attr:`FieldFrame.labels`.
 SOIL, CROP, WEED = 0, 1, 2
@@ -88,7 +89,7 @@ class FieldParams(CameraPose):
     x0, y0 : float, default=0.0
         Vehicle: the camera's position on the ground (across and along the rows), m.
     n_rows : int, default=7
-        Rows: number of crop rows (>= 1).
+        Rows: number of crop rows (an integer >= 1).
     row_spacing : float, default=0.75
         Distance between rows, m.
     lateral_offset : float, default=0.0
@@ -207,7 +208,8 @@ class FieldParams(CameraPose):
         need(0 < self.pitch_deg < 90, f"pitch_deg must be in (0, 90), got {self.pitch_deg}")
         need(abs(self.yaw_deg) < 60, f"yaw_deg must be in (-60, 60), got {self.yaw_deg}")
         need(abs(self.roll_deg) < 45, f"roll_deg must be in (-45, 45), got {self.roll_deg}")
-        need(self.n_rows >= 1, f"n_rows must be >= 1, got {self.n_rows}")
+        # 2.5 passed ">= 1" and failed later as an IndexError naming nothing
+        validate_params("FieldParams", {"n_rows": self.n_rows}, {"n_rows": Interval(int, 1)})
         need(self.row_spacing > 0, f"row_spacing must be > 0 m, got {self.row_spacing}")
         need(self.plant_spacing > 0, f"plant_spacing must be > 0 m, got {self.plant_spacing}")
         need(0 <= self.plant_size < self.row_spacing / 2,
