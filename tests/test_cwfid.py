@@ -215,3 +215,17 @@ def test_synthetic_cwfid_never_overwrites_existing_images(tmp_path):
     assert photo.read_bytes() == b"a real photo" and not (root / "masks").exists()
     write_synthetic_cwfid(root, n_images=3, overwrite=True)
     assert photo.read_bytes() != b"a real photo"
+
+
+def test_write_synthetic_cwfid_refuses_bad_counts_and_sizes_before_writing(tmp_path):
+    """n_images=-2 wrote nothing without a word, shape=(0, 0) failed inside OpenCV after the
+    folders were made, (20, 20) wrote plants the reader dropped: one error naming the
+    argument, and no folder."""
+    for kwargs, name in (({"n_images": -2}, "n_images"), ({"n_images": 1.5}, "n_images"),
+                         ({"shape": (0, 0)}, "shape"), ({"shape": (20, 20)}, "shape"),
+                         ({"shape": (192,)}, "shape")):
+        with pytest.raises(ValueError, match=rf"write_synthetic_cwfid: {name} must be"):
+            write_synthetic_cwfid(tmp_path / "c", **kwargs)
+        assert not (tmp_path / "c").exists()
+    root = write_synthetic_cwfid(tmp_path / "c", n_images=1, shape=(152, 152))
+    assert [len(r.plants) for r in load_cwfid(root)] == [4]

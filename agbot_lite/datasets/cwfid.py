@@ -28,6 +28,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from agbot_lite.vision.checks import Check, Interval, validate_params
+
 #: Plant types, index order of the labels that :func:`plant_patches` returns.
 PLANT_TYPES = ("crop", "weed")
 #: Annotation PNG colours (BGR, as OpenCV reads them) of each plant type.
@@ -559,9 +561,11 @@ def write_synthetic_cwfid(
         unless ``overwrite``: pointed at a real CWFID folder it would have replaced the
         first ``n_images`` photos and masks with synthetic ones.
     n_images : int, default=4
-        Images to write.
+        Images to write (an integer >= 1).
     shape : tuple of int, default=(192, 256)
-        ``(H, W)`` of every image, pixels.
+        ``(H, W)`` of every image, pixels: integers of at least 152 each (each of the four
+        plants, up to 38 px from its quadrant centre, stays in its quadrant: smaller
+        images merged or cut plants, which the reader then dropped).
     seed : int, default=0
         Seed of the soil noise and the plant placement.
     annotations : bool, default=True
@@ -578,7 +582,16 @@ def write_synthetic_cwfid(
     ------
     FileExistsError
         A file to write exists and ``overwrite`` is False (nothing is written then).
+    ValueError
+        ``n_images`` not an integer >= 1 or ``shape`` not two integers >= 152 (checked
+        before anything is written).
     """
+    # -2 wrote nothing without a word; (0, 0) failed in OpenCV after creating the folders
+    validate_params("write_synthetic_cwfid", locals(), {
+        "n_images": Interval(int, 1),
+        "shape": Check(lambda s: isinstance(s, tuple | list) and len(s) == 2
+                       and all(Interval(int, 152)(v) for v in s), "two integers >= 152 (H, W)"),
+    })
     root = Path(root)
     targets = [root / sub / f"{i + 1:03d}_{kind}.png" for i in range(n_images)
                for sub, kind in (("images", "image"), ("masks", "mask"))
