@@ -182,6 +182,16 @@ def test_truncated_jpeg_is_an_error_naming_the_file(tmp_path, capsys):
                    "re-copy or re-export it")
 
 
+def _refused_at_line_42(reader, path, good: str, n: int, line: str, message: str) -> None:
+    """``reader`` refuses a file of ``n`` good lines whose 42nd is ``line``, naming file:42."""
+    lines = [good] * n
+    lines[41] = line
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=message) as info:
+        reader(path)
+    assert str(info.value).startswith(f"{path}:42: ")
+
+
 @pytest.mark.parametrize("line, message", [
     ("nan\t70.0", "values must be finite"),
     ("5.0\tinf", "values must be finite"),
@@ -191,13 +201,7 @@ def test_truncated_jpeg_is_an_error_naming_the_file(tmp_path, capsys):
 def test_crp_rejects_non_finite_values_and_non_positive_spacing(tmp_path, line, message):
     from agbot_lite.datasets.crbd import read_crp
 
-    lines = ["5.0\t70.0"] * 100
-    lines[41] = line
-    path = tmp_path / "x.crp"
-    path.write_text("\n".join(lines) + "\n")
-    with pytest.raises(ValueError, match=message) as info:
-        read_crp(path)
-    assert str(info.value).startswith(f"{path}:42: ")
+    _refused_at_line_42(read_crp, tmp_path / "x.crp", "5.0\t70.0", 100, line, message)
 
 
 def test_jobs_gives_the_same_scores_as_one_process(tmp_path):
@@ -260,15 +264,10 @@ def test_crbd_eval_records_the_variant_and_refuses_it_with_calibrate(tmp_path, c
 def test_tmg_rejects_non_finite_values_naming_file_and_line(tmp_path, line, message):
     """A .tmg full of NaN was scored silently (CRDA 0) and np.loadtxt's message named no line;
     read_tmg now checks every line as read_crp does."""
-    lines = ["100.000000\t150.000000\t200.000000\t"] * 240
-    lines[41] = line
     path = tmp_path / "x.tmg"
-    path.write_text("\n".join(lines) + "\n")
-    with pytest.raises(ValueError, match=message) as info:
-        read_tmg(path)
-    assert str(info.value).startswith(f"{path}:42: ")
-    lines[41] = lines[0]
-    path.write_text("\n".join(lines) + "\n")
+    good = "100.000000\t150.000000\t200.000000\t"
+    _refused_at_line_42(read_tmg, path, good, 240, line, message)
+    path.write_text("\n".join([good] * 240) + "\n")
     assert read_tmg(path).tolist() == [[100.0, 150.0, 200.0]] * 240
 
 
