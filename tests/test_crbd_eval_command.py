@@ -76,6 +76,25 @@ def test_calibrate_uses_the_first_ground_truth_for_a_synthetic_camera(tmp_path, 
     assert "boundary_points" in capsys.readouterr().out
 
 
+def test_crbd_eval_warns_about_images_the_fixed_settings_do_not_suit(tmp_path, capsys):
+    # a 640x480 image scored CRDA 0.1 and a grey one 0, both without a word
+    make_folder(tmp_path / "data", n=3, missing_gt=False)
+    images = tmp_path / "data" / "images"
+    big = cv2.resize(cv2.imread(str(images / "crop_row_000.png")), (640, 480))
+    cv2.imwrite(str(images / "crop_row_000.png"), big)
+    grey = cv2.cvtColor(cv2.imread(str(images / "crop_row_001.png")), cv2.COLOR_BGR2GRAY)
+    cv2.imwrite(str(images / "crop_row_001.png"), cv2.merge([grey] * 3))
+    assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines()
+                if line.startswith("warning:")]
+    assert warnings == [
+        "warning: crop_row_000.png is 640x480 pixels, but the settings are for 320x240 CRBD "
+        "frames; pass --calibrate for another camera",
+        "warning: crop_row_001.png has no colour (R = G = B): excess green is 0 everywhere, so "
+        "no method can see a plant",
+    ]  # and none for the third image, which suits them
+
+
 def test_crbd_eval_without_any_ground_truth_is_an_error(tmp_path, capsys):
     make_folder(tmp_path / "data", n=1)  # its only image lacks a .crp
     code = main(["crbd-eval", "--images", str(tmp_path / "data")])

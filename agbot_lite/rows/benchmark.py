@@ -32,6 +32,8 @@ SEEDED_METHODS = ("carolif", "carolif-curved")
 
 #: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
 CRBD_BOUNDARY = [[80, 80], [240, 80], [320, 239], [0, 239]]
+#: (height, width) of the frames the fixed CRBD settings are made for, pixels.
+CRBD_FRAME = (240, 320)
 
 #: Shared settings of every method on 320x240 CRBD-format images.
 CRBD_SETTINGS: dict = {
