@@ -129,9 +129,10 @@ def run(args: argparse.Namespace) -> int:
         missing.append(item.name)
         tqdm.write(f"warning: {item.image_path.name}: no {what}; skipped", file=sys.stderr)
 
+    def report_unsuited(item, reason):  # (not with --calibrate: its own camera's settings)
+        tqdm.write(f"warning: {item.image_path.name} {reason}", file=sys.stderr)
+
     overrides = calibrate_folder(args.images, args.gt) if args.calibrate else None
-    if overrides is None:
-        warn_unsuited_images(args.images, args.gt)
     shared = {**CRBD_SETTINGS, **(overrides or {})}
     own = {m: {k: v for k, v in METHOD_SETTINGS[m].items() if k not in (overrides or {})}
            for m in methods}
@@ -157,6 +158,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=progress,
             on_missing=report_missing,
+            on_unsuited=report_unsuited if overrides is None else None,
             settings=overrides,
             n_jobs=args.jobs,
             variant=args.variant,
@@ -192,45 +194,6 @@ def run(args: argparse.Namespace) -> int:
     if args.save_tmg is not None:
         print(f".tmg files written to {args.save_tmg}/<method>/")
     return 0
-
-
-def warn_unsuited_images(images: Path, gt: Path | None) -> list[str]:
-    """Print one ``warning:`` line per image the fixed CRBD settings do not suit, and return
-    the lines: a frame of another size than 320x240 (the settings' top view and row distance
-    are pixels of a 320x240 frame: a 640x480 image scored CRDA 0.1 without a word; use
-    ``--calibrate``), or an image without colour (R = G = B: excess green is 0 everywhere, so
-    no method can see a plant).
-
-    Parameters
-    ----------
-    images : Path
-        The images folder (or the dataset folder), as ``--images``.
-    gt : Path or None
-        The ground-truth folder, as ``--gt``.
-
-    Returns
-    -------
-    list of str
-        The warning lines printed (empty when every image suits the settings).
-    """
-    from agbot_lite.datasets.crbd import iter_crbd
-    from agbot_lite.rows.benchmark import CRBD_FRAME
-
-    lines = []
-    for item in iter_crbd(images, gt):
-        if item.gt_path is None:  # skipped with its own warning
-            continue
-        image = item.load_image()
-        if image.shape[:2] != CRBD_FRAME:
-            lines.append(f"warning: {item.image_path.name} is {image.shape[1]}x{image.shape[0]} "
-                         f"pixels, but the settings are for {CRBD_FRAME[1]}x{CRBD_FRAME[0]} CRBD "
-                         "frames; pass --calibrate for another camera")
-        elif (image[..., 0] == image[..., 1]).all() and (image[..., 1] == image[..., 2]).all():
-            lines.append(f"warning: {item.image_path.name} has no colour (R = G = B): excess "
-                         "green is 0 everywhere, so no method can see a plant")
-    for line in lines:
-        print(line, file=sys.stderr)
-    return lines
 
 
 def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | None,

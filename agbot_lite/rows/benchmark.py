@@ -213,13 +213,43 @@ def summarize(scores: Iterable[ImageScore]) -> list[MethodSummary]:
     return out
 
 
-def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=None):
+def unsuited_to_crbd(image: np.ndarray) -> str:
+    """Why the fixed CRBD settings do not suit ``image``, or "" when they do.
+
+    The settings' top view and row distance are pixels of a 320x240 frame
+    (:data:`CRBD_FRAME`: a 640x480 image scored CRDA 0.1), and every method sees plants by
+    their excess green, which is 0 everywhere in an image without colour.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W, 3) uint8 RGB image.
+
+    Returns
+    -------
+    str
+        The reason, naming the size or the missing colour; "" for a 320x240 colour frame.
+    """
+    if image.shape[:2] != CRBD_FRAME:
+        return (f"is {image.shape[1]}x{image.shape[0]} pixels, but the settings are for "
+                f"{CRBD_FRAME[1]}x{CRBD_FRAME[0]} CRBD frames; pass --calibrate for another "
+                "camera")
+    if (image[..., 0] == image[..., 1]).all() and (image[..., 1] == image[..., 2]).all():
+        return ("has no colour (R = G = B): excess green is 0 everywhere, so no method can see "
+                "a plant")
+    return ""
+
+
+def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=None,
+                check_frame: bool = False):
     """Scores of every method on one image (seen through ``variant``'s camera, if given),
-    its columns per method, and whether a .tmg result was missing (one unit of work for
-    joblib: no shared state, no file written)."""
+    its columns per method, whether a .tmg result was missing, and (``check_frame``)
+    :func:`unsuited_to_crbd` of the image as read, else "" (one unit of work for joblib: no
+    shared state, no file written)."""
     from agbot_lite.datasets.crbd import read_tmg
 
     image = item.load_image()
+    unsuited = unsuited_to_crbd(image) if check_frame else ""
     truth = item.load_truth(image.shape)
     if variant is not None:
         variant = _variant_for(variant, image.shape)
@@ -242,7 +272,7 @@ def _score_item(item: CRBDItem, methods: list[str], detectors: dict, variant=Non
         columns[m] = cols
         scores.append(ImageScore(item.name, m, crda(cols, truth), row_iou(cols, truth).score,
                                  ms, n))
-    return scores, columns, missing
+    return scores, columns, missing, unsuited
 
 
 def _variant_for(variant, shape: tuple[int, ...]):
@@ -262,6 +292,7 @@ def evaluate_folder(
     overwrite: bool = False,
     progress: Callable | None = None,
     on_missing: Callable[[CRBDItem], None] | None = None,
+    on_unsuited: Callable[[CRBDItem, str], None] | None = None,
     settings: dict | None = None,
     n_jobs: int = 1,
     variant: Variant | str | None = None,
@@ -304,6 +335,10 @@ def evaluate_folder(
         Wraps the list of images, e.g. ``tqdm.tqdm``.
     on_missing : callable or None, default=None
         Called with each image without ground truth (or without its ``.tmg``).
+    on_unsuited : callable or None, default=None
+        Called with each scored image the fixed CRBD settings do not suit and the reason
+        (:func:`unsuited_to_crbd`, checked on the image already read for scoring); None:
+        not checked (e.g. with ``settings`` from :func:`calibrate_folder`).
     settings : dict or None, default=None
         Constructor parameters overriding every detector's CRBD settings.
     n_jobs : int, default=1
@@ -364,13 +399,16 @@ def evaluate_folder(
                 on_missing(item)
         else:
             scored.append(item)
-    tasks = (delayed(_score_item)(item, methods, detectors, variant)
+    check = on_unsuited is not None
+    tasks = (delayed(_score_item)(item, methods, detectors, variant, check)
              for item in (progress(scored) if progress else scored))
     scores: list[ImageScore] = []
     results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
-    for item, (item_scores, columns, missing) in zip(scored, results, strict=True):
+    for item, (item_scores, columns, missing, unsuited) in zip(scored, results, strict=True):
         if missing and on_missing is not None:
             on_missing(item)
+        if unsuited:
+            on_unsuited(item, unsuited)
         if save_tmg is not None:
             for m, cols in columns.items():
                 folder = Path(save_tmg) / m
