@@ -17,6 +17,13 @@ Environment variables (all optional):
     ``<shared>/data/crbd-dev`` when present.
 ``AGBOT_SAMPLES``
     Where the embedded samples live.  Default: ``data/samples`` in the repository.
+
+The folder variables (these three and ``AGBOT_CACHE``, see :func:`agbot_lite.synth.weeds.cache_dir`)
+expand ``~``, and a relative path is taken from the current working directory when the
+variable is read (under Jupyter that is the notebook's folder, not where ``jupyter lab`` was
+started: use absolute paths there).  An empty value counts as unset.  A value naming a file,
+or a value with leading or trailing whitespace that names nothing (a stray space in a shell
+or ``.env`` line), is a ``ValueError`` naming the variable and showing the value's repr.
 """
 
 from __future__ import annotations
@@ -124,20 +131,60 @@ def repo_root() -> Path:
     return package_dir().parent
 
 
+def _env_path(name: str) -> Path | None:
+    """The path the environment variable ``name`` holds, ``~`` expanded and resolved against
+    the current working directory; None when it is unset or empty.
+
+    ``ValueError`` when the value has leading or trailing whitespace and names nothing: a
+    stray space read as "no data here", silently.
+    """
+    value = os.environ.get(name)
+    if not value:
+        return None
+    path = Path(value).expanduser()
+    if value != value.strip() and not path.exists():
+        stripped = value.strip()
+        hint = (f" ({stripped!r} exists)" if stripped and Path(stripped).expanduser().exists()
+                else "")
+        raise ValueError(f"environment variable {name}={value!r} has leading or trailing "
+                         f"whitespace and names nothing{hint}: remove the spaces (or unset it)")
+    return path.resolve()
+
+
+def _env_folder(name: str, what: str) -> Path | None:
+    """:func:`_env_path` of ``name``, which may not name a file (``ValueError``: a typo that
+    read as "no data", silently); ``what`` is the folder it should name, for the message."""
+    path = _env_path(name)
+    if path is not None and path.exists() and not path.is_dir():
+        raise ValueError(f"environment variable {name}={os.environ[name]!r} names a file, not "
+                         f"a folder: point it at {what} (or unset it)")
+    return path
+
+
 def samples_dir() -> Path:
-    """Folder of the embedded samples (``data/samples``), or ``AGBOT_SAMPLES``."""
-    override = os.environ.get("AGBOT_SAMPLES")
-    return Path(override).expanduser().resolve() if override else repo_root() / "data" / "samples"
+    """Folder of the embedded samples (``data/samples``), or ``AGBOT_SAMPLES``.
+
+    Returns
+    -------
+    Path
+        The folder (``AGBOT_SAMPLES`` resolved; it need not exist yet, make-samples creates
+        it).
+
+    Raises
+    ------
+    ValueError
+        ``AGBOT_SAMPLES`` names a file, or has leading or trailing whitespace and names
+        nothing.
+    """
+    override = _env_folder("AGBOT_SAMPLES", "the samples folder")
+    return override if override is not None else repo_root() / "data" / "samples"
 
 
 def _folder_override(name: str) -> Path | None:
     """The folder an environment variable names; None when it names nothing that exists,
-    ``ValueError`` when it names a file (a typo that read as "no data", silently)."""
-    path = Path(os.environ[name]).expanduser()
-    if path.exists() and not path.is_dir():
-        raise ValueError(f"environment variable {name}={os.environ[name]!r} names a file, not "
-                         f"a folder: point it at the data folder (or unset it)")
-    return path.resolve() if path.is_dir() else None
+    ``ValueError`` when it names a file or is whitespace-padded and names nothing."""
+    path = _env_folder(name, "the data folder")
+    return path if path is not None and path.is_dir() else None
 
 
 def shared_dir() -> Path | None:
@@ -154,7 +201,8 @@ def shared_dir() -> Path | None:
     Raises
     ------
     ValueError
-        ``AGBOT_SHARED`` names a file.
+        ``AGBOT_SHARED`` names a file, or has leading or trailing whitespace and names
+        nothing.
     """
     if os.environ.get("AGBOT_SHARED"):  # an explicit choice wins, even when it does not
         return _folder_override("AGBOT_SHARED")  # exist (then: no data)
@@ -177,7 +225,8 @@ def crbd_dir() -> Path | None:
     Raises
     ------
     ValueError
-        ``AGBOT_CRBD`` (or, when it is unset, ``AGBOT_SHARED``) names a file.
+        ``AGBOT_CRBD`` (or, when it is unset, ``AGBOT_SHARED``) names a file, or has leading
+        or trailing whitespace and names nothing.
     """
     if os.environ.get("AGBOT_CRBD"):
         return _folder_override("AGBOT_CRBD")

@@ -398,3 +398,26 @@ def test_info_says_when_a_data_variable_names_a_file(tmp_path, monkeypatch, caps
     assert _not_found("AGBOT_CRBD") == "not found (optional; set AGBOT_CRBD)"
     assert main(["info"]) == 0
     assert f"AGBOT_SHARED={a_file} names a file" in capsys.readouterr().out
+
+
+def test_info_reports_padded_variables_and_a_samples_file_instead_of_failing(
+        tmp_path, monkeypatch, capsys):
+    """' /data/shared' read as "not set"; AGBOT_SAMPLES naming a file reported 0 samples."""
+    from agbot_lite.commands.info import _not_found
+
+    monkeypatch.setenv("AGBOT_CRBD", f"{tmp_path} ")
+    assert _not_found("AGBOT_CRBD") == (f"not found: AGBOT_CRBD={str(tmp_path) + ' '!r} has "
+                                        f"leading or trailing whitespace and names nothing")
+    (tmp_path / "samples.txt").write_text("x")
+    monkeypatch.setenv("AGBOT_SAMPLES", str(tmp_path / "samples.txt"))
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    assert "has leading or trailing whitespace" in out
+    assert "samples: NOT USABLE: environment variable AGBOT_SAMPLES=" in out
+    assert main(["info", "--json"]) == 0
+    samples = json.loads(capsys.readouterr().out)["samples"]
+    assert samples["path"] is None and "names a file, not a folder" in samples["error"]
+    # a command that needs the samples ends in one error line naming the variable
+    code, err = run_main(["make-samples", "--group", "toy"])
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith("error: environment variable AGBOT_SAMPLES="), err

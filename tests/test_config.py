@@ -1,6 +1,7 @@
 """Notebook conventions: seeding, fast mode, static widgets, paths."""
 
 import random
+import re
 
 import numpy as np
 import pytest
@@ -87,6 +88,63 @@ def test_a_folder_variable_naming_a_file_is_an_error(variable, read, monkeypatch
     assert read() is None
     monkeypatch.setenv(variable, str(tmp_path))
     assert read() == tmp_path.resolve()
+
+
+def _cache_dir():
+    from agbot_lite.synth.weeds import cache_dir
+
+    return cache_dir()
+
+
+FOLDER_VARIABLES = [("AGBOT_SHARED", config.shared_dir), ("AGBOT_CRBD", config.crbd_dir),
+                    ("AGBOT_SAMPLES", config.samples_dir), ("AGBOT_CACHE", _cache_dir)]
+
+
+@pytest.mark.parametrize("variable, read", FOLDER_VARIABLES)
+def test_a_whitespace_padded_folder_variable_is_an_error(variable, read, monkeypatch, tmp_path):
+    """' /data/shared' (a stray space in a shell or .env line) read as "no data here", and
+    AGBOT_CACHE created a folder named with the space, silently."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(variable, f" {tmp_path} ")
+    with pytest.raises(ValueError, match=rf"environment variable {variable}=' .*' has leading "
+                                         rf"or trailing whitespace and names nothing \('.*' "
+                                         rf"exists\): remove the spaces"):
+        read()
+    for blank in ("  ", "\t"):
+        monkeypatch.setenv(variable, blank)
+        message = re.escape(f"{variable}={blank!r} has leading or trailing")
+        with pytest.raises(ValueError, match=message):
+            read()
+    (tmp_path / "odd ").mkdir()  # a padded name that exists is a real (if odd) folder
+    monkeypatch.setenv(variable, str(tmp_path / "odd "))
+    assert read() == tmp_path.resolve() / "odd "
+    monkeypatch.setenv(variable, str(tmp_path))
+    assert read() == tmp_path.resolve()
+
+
+@pytest.mark.parametrize("variable, read", FOLDER_VARIABLES)
+def test_a_relative_folder_variable_is_taken_from_the_working_directory(variable, read,
+                                                                        monkeypatch, tmp_path):
+    """As documented in agbot_lite.config: resolved against the current directory."""
+    (tmp_path / "here" / "data").mkdir(parents=True)
+    monkeypatch.chdir(tmp_path / "here")
+    monkeypatch.setenv(variable, "data")
+    assert read() == (tmp_path / "here" / "data").resolve()
+    monkeypatch.setenv(variable, "../here/./data")
+    assert read() == (tmp_path / "here" / "data").resolve()
+
+
+@pytest.mark.parametrize("variable, read", [("AGBOT_SAMPLES", config.samples_dir),
+                                             ("AGBOT_CACHE", _cache_dir)])
+def test_samples_and_cache_variables_naming_a_file_are_an_error(variable, read, monkeypatch,
+                                                                tmp_path):
+    """AGBOT_SAMPLES naming a file failed later as "sample ... not found in notes.txt"."""
+    (tmp_path / "notes.txt").write_text("x")
+    monkeypatch.setenv(variable, str(tmp_path / "notes.txt"))
+    with pytest.raises(ValueError, match=f"{variable}=.*notes.txt' names a file, not a folder"):
+        read()
+    monkeypatch.setenv(variable, str(tmp_path / "new"))  # not there yet: it is created later
+    assert read() == tmp_path.resolve() / "new"
 
 
 def test_require_shared_names_what_is_missing(monkeypatch, tmp_path):

@@ -37,7 +37,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from agbot_lite.config import repo_root
+from agbot_lite.config import _env_folder, repo_root
 from agbot_lite.thesis import SPECIES  # the class names, alphabetical (table 4.6: C, P, R)
 from agbot_lite.vision.checks import Check, Interval, validate_params
 
@@ -737,9 +737,22 @@ def split_sizes(n_train_per_class: int) -> dict[str, int]:
 
 
 def cache_dir() -> Path:
-    """Where generated datasets go: ``AGBOT_CACHE`` or ``out/cache`` (gitignored)."""
-    override = os.environ.get("AGBOT_CACHE")
-    return Path(override).expanduser() if override else repo_root() / "out" / "cache"
+    """Where generated datasets go: ``AGBOT_CACHE`` or ``out/cache`` (gitignored).
+
+    Returns
+    -------
+    Path
+        The folder (``AGBOT_CACHE`` resolved as the other folder variables, see
+        :mod:`agbot_lite.config`; it need not exist yet).
+
+    Raises
+    ------
+    ValueError
+        ``AGBOT_CACHE`` names a file, or has leading or trailing whitespace and names nothing
+        (a folder named with the stray space was created, silently).
+    """
+    override = _env_folder("AGBOT_CACHE", "a cache folder")
+    return override if override is not None else repo_root() / "out" / "cache"
 
 
 def _ours(root: Path) -> bool:
