@@ -27,6 +27,7 @@ network as pixels.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +58,7 @@ class ThesisConfusionClassifier:
         Misclassification probability during motion blur.
     fault_rate : float, default=0.9
         Probability that a faulty camera reports the look-alike species.
-    recall : dict of str to float or None, default=None
+    recall : mapping of str to float or None, default=None
         Recall in [0, 1] of every species of :data:`~agbot_lite.synth.scenario.SPECIES`
         (None: table 6.8).
 
@@ -77,14 +78,14 @@ class ThesisConfusionClassifier:
     }
 
     def __init__(self, confidence: float = 3.0, noise: float = 0.7, blur_error: float = 0.5,
-                 fault_rate: float = 0.9, recall: dict | None = None):
+                 fault_rate: float = 0.9, recall: Mapping[str, float] | None = None):
         validate_params("ThesisConfusionClassifier", locals(), self._parameter_constraints)
         # a species missing from recall was a KeyError mid-pipeline, a NaN recall never
         # misclassified and 1.5 was taken as 1, silently
         validate_params("ThesisConfusionClassifier", {"recall": recall}, {"recall": Check(
-            lambda r: isinstance(r, dict) and set(r) == set(SPECIES)
+            lambda r: isinstance(r, Mapping) and set(r) == set(SPECIES)
             and all(Interval(float, 0, 1)(v) for v in r.values()),
-            f"a dict giving each of {list(SPECIES)} a recall in [0, 1]", allow_none=True)})
+            f"a mapping giving each of {list(SPECIES)} a recall in [0, 1]", allow_none=True)})
         self.confidence, self.noise = confidence, noise
         self.blur_error, self.fault_rate = blur_error, fault_rate
         self.recall = dict(TABLE_6_8_RECALL if recall is None else recall)

@@ -26,6 +26,7 @@ copy agrees with it.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -67,7 +68,7 @@ class Row:
 def _fmt(x) -> str:
     if x is None:
         return "-"
-    if isinstance(x, dict):
+    if isinstance(x, Mapping):  # PRINTED's tables are read-only mappings
         return "{" + ", ".join(f"{k}: {_fmt(v)}" for k, v in x.items()) + "}"
     if isinstance(x, (list, tuple, np.ndarray)):
         return "[" + ", ".join(_fmt(v) for v in x) + "]"
@@ -79,13 +80,13 @@ def _fmt(x) -> str:
 
 
 def _flat(x) -> np.ndarray:
-    if isinstance(x, dict):
+    if isinstance(x, Mapping):
         return np.array([float(v) for v in x.values()])
     return np.asarray(x, float).ravel()
 
 
 def _close(a, b, tol: float) -> bool:
-    if isinstance(a, dict) and isinstance(b, dict):
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
         keys = set(a) | set(b)
         return all(abs(float(a.get(k, 0.0)) - float(b.get(k, 0.0))) <= tol + 1e-12 for k in keys)
     a, b = _flat(a), _flat(b)

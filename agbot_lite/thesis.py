@@ -4,10 +4,28 @@ Everything the package, its tests and its notebooks compare against the thesis i
 here once, cited by table, example or equation: the weed classes and cameras of chapter 6,
 the classifier's precision and recall of table 6.8, and :data:`PRINTED`, the values
 ``agbot_lite.reproduce`` checks (used when ``../shared/reference/thesis_values.json`` is
-not available).  Pure data: this module imports nothing.
+not available).  Pure data: this module imports only the standard library.
+
+Every table is read-only (a ``types.MappingProxyType``, lists as tuples, at every level):
+an assignment such as ``PRINTED["table3_2"]["hough"] = 0.9`` in one notebook cell used to
+change what every later comparison read as "the thesis", silently.  ``dict(...)`` gives a
+copy to edit.
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+
+def _frozen(value):
+    """``value`` read-only at every level: dicts as mapping proxies, lists as tuples."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({key: _frozen(item) for key, item in value.items()})
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen(item) for item in value)
+    return value
+
 
 #: The three weed species the thesis classifies (alphabetical; Θ of eq. 6.30).
 SPECIES: tuple[str, ...] = ("cocklebur", "pigweed", "ragweed")
@@ -16,12 +34,14 @@ SPECIES: tuple[str, ...] = ("cocklebur", "pigweed", "ragweed")
 CAMERAS: tuple[str, ...] = ("left", "centre", "right")
 
 #: Precision per class of the thesis's CNN (table 6.8, model 2).
-TABLE_6_8_PRECISION: dict[str, float] = {"cocklebur": 0.94, "pigweed": 0.94, "ragweed": 0.96}
+TABLE_6_8_PRECISION: Mapping[str, float] = _frozen(
+    {"cocklebur": 0.94, "pigweed": 0.94, "ragweed": 0.96})
 #: Recall per class of the thesis's CNN (table 6.8, model 2).
-TABLE_6_8_RECALL: dict[str, float] = {"cocklebur": 1.0, "pigweed": 0.89, "ragweed": 0.94}
+TABLE_6_8_RECALL: Mapping[str, float] = _frozen(
+    {"cocklebur": 1.0, "pigweed": 0.89, "ragweed": 0.94})
 
 #: Printed values, cited by example / table / equation (``reproduce`` checks each).
-PRINTED = {
+PRINTED: Mapping[str, Mapping] = _frozen({
     "ex6_5": {"masses": {"a": 1 / 3, "b": 1 / 3, "c": 1 / 3},
               "printed": {"shannon": 1.585, "deng": 1.585, "proposed": 1.585}},
     "ex6_6": {"printed": {"shannon": 2.8074, "deng": 3.887, "proposed": 6.79}},
@@ -54,4 +74,4 @@ PRINTED = {
     "table4_6": {"end_to_end": 0.064, "vgg16_transfer": 0.266},
     "table7_1": {"least_squares": 1.621, "ransac": 1.715, "lmeds": 1.621, "prosac": 1.961},
     "fuzzy7": {"high": 88.6, "ok": 50.0, "low": 10.8},
-}
+})
