@@ -14,6 +14,10 @@ import numpy as np
 #: Default figure size in inches: small enough that a committed notebook stays readable.
 FIGSIZE = (7.0, 3.2)
 
+#: The figure resolutions :func:`set_style` accepts, dots per inch (inclusive): below 30 the
+#: text is unreadable, above 600 one figure is tens of megabytes in a notebook.
+DPI_RANGE = (30, 600)
+
 
 def set_style(dpi: int = 80) -> None:
     """Apply the toolkit's figure style (modest size, readable fonts, no top/right spines).
@@ -21,17 +25,24 @@ def set_style(dpi: int = 80) -> None:
     Parameters
     ----------
     dpi : int, default=80
-        Figure and savefig resolution, dots per inch.
+        Figure and savefig resolution, dots per inch, in [:data:`DPI_RANGE`] (30 to 600).
 
     Raises
     ------
+    TypeError
+        ``dpi`` not a number (or a bool).
     ValueError
-        ``dpi`` not a finite number > 0 (NaN was stored, and every later figure failed).
+        ``dpi`` not a finite number in [30, 600] (NaN was stored, and every later figure
+        failed; 1e9 was stored, and the next figure asked for petabytes).
     """
     # (a hand-written test: vision.checks.validate_params is a layer above this module)
-    if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.number)) \
-            or not np.isfinite(dpi) or dpi <= 0:
-        raise ValueError(f"dpi must be a finite number > 0, got {dpi!r}")
+    low, high = DPI_RANGE
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.number)):
+        raise TypeError(f"dpi must be a number of dots per inch in [{low}, {high}], got "
+                        f"{dpi!r} ({type(dpi).__name__})")
+    if not np.isfinite(dpi) or not low <= dpi <= high:
+        raise ValueError(f"dpi must be a finite number in [{low}, {high}] dots per inch, got "
+                         f"{dpi!r}")
     mpl.rcParams.update(
         {
             "figure.figsize": FIGSIZE,

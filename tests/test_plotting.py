@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from agbot_lite.plotting import show_images  # noqa: E402
+from agbot_lite.plotting import set_style, show_images  # noqa: E402
 
 
 def test_show_images_lays_out_rows_and_refuses_bad_layouts():
@@ -52,3 +52,27 @@ def test_show_images_takes_nested_lists_and_names_a_single_array():
     fig = show_images(np.zeros((2, 4, 6)))  # a stack of two grey images
     assert len(fig.axes) == 2
     plt.close(fig)
+
+
+@pytest.mark.parametrize("dpi", [1e9, 601, 29, 0, -80])
+def test_set_style_refuses_an_absurd_dpi(dpi):
+    """1e9 was stored, and the next figure asked for a canvas of petabytes."""
+    with matplotlib.rc_context():
+        with pytest.raises(ValueError, match=r"dpi must be a finite number in \[30, 600\] "
+                                             r"dots per inch, got"):
+            set_style(dpi=dpi)
+        assert matplotlib.rcParams["figure.dpi"] != dpi
+
+
+@pytest.mark.parametrize("dpi", ["80", True, None, [80]])
+def test_set_style_dpi_of_another_type_is_a_type_error(dpi):
+    with matplotlib.rc_context(), pytest.raises(TypeError, match=r"dpi must be a number of "
+                                                                 r"dots per inch in \[30, 600\]"):
+        set_style(dpi=dpi)
+
+
+@pytest.mark.parametrize("dpi", [30, 72.5, np.int64(150), 600])
+def test_set_style_takes_every_dpi_in_range(dpi):
+    with matplotlib.rc_context():
+        set_style(dpi=dpi)
+        assert matplotlib.rcParams["figure.dpi"] == dpi == matplotlib.rcParams["savefig.dpi"]
