@@ -6,7 +6,8 @@ what every chapter uses: one consistent, modest figure style and an image grid.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable
+from pathlib import Path
 
 import matplotlib as mpl
 import numpy as np
@@ -61,8 +62,8 @@ def set_style(dpi: int = 80) -> None:
 
 
 def show_images(
-    images: Sequence[np.ndarray],
-    titles: Sequence[str] | None = None,
+    images: Iterable[np.ndarray],
+    titles: Iterable[str] | None = None,
     *,
     cmap: str = "gray",
     ncols: int | None = None,
@@ -75,12 +76,13 @@ def show_images(
 
     Parameters
     ----------
-    images : sequence of array-like
-        At least one image (an array or a nested list), ``(H, W)`` or ``(H, W, 3)`` RGB
-        (``(H, W, 4)`` RGBA too), each at least 1x1 pixel (the first one's aspect sets the
-        panel shape).
-    titles : sequence of str or None, default=None
-        One title per image.
+    images : iterable of array-like
+        At least one image (an array or a nested list of numbers), ``(H, W)`` or
+        ``(H, W, 3)`` RGB (``(H, W, 4)`` RGBA too), each at least 1x1 pixel (the first one's
+        aspect sets the panel shape).  Any iterable: a list, a tuple, a generator, an
+        ``(N, H, W)`` stack.
+    titles : iterable of str or None, default=None
+        One title per image (a list, a tuple or a generator; not one string).
     cmap : str, default="gray"
         Colour map of the single-channel images.
     ncols : int or None, default=None
@@ -95,6 +97,9 @@ def show_images(
 
     Raises
     ------
+    TypeError
+        ``images`` (or one of them) a string, such as a file name, or not iterable; an
+        image that does not hold numbers; ``titles`` one string or not iterable.
     ValueError
         No image (or one bare ``(H, W)`` or ``(H, W, 3)`` image array instead of a sequence;
         an ``(N, H, W)`` stack is drawn as ``N`` images), an image of another
@@ -109,17 +114,29 @@ def show_images(
             images.ndim == 2 or (images.ndim == 3 and images.shape[2] in (3, 4))):
         raise ValueError(f"images must be a sequence of images, got one {images.shape} array "
                          "(an image, not a stack of them): wrap it in a list")
+    # a file name was drawn as its letters ("images[0] ... got shape ()"), a generator was
+    # a TypeError from len() naming nothing
+    images = _materialise(images, "images", "a list of image arrays")
     if len(images) == 0:
         raise ValueError("show_images needs at least one image")
-    # a nested list (drawable) failed at images[0].shape with an AttributeError
-    images = [np.asarray(image) for image in images]
     for k, image in enumerate(images):
+        if isinstance(image, (str, bytes, Path)):
+            raise TypeError(f"images[{k}] is a {type(image).__name__} ({str(image)[:60]!r}), "
+                            "not an image: read the file first (e.g. plt.imread(path))")
+    # a nested list (drawable) failed at images[0].shape with an AttributeError
+    images = [_as_image(image, k) for k, image in enumerate(images)]
+    for k, image in enumerate(images):
+        if image.dtype.kind not in "biuf":
+            raise TypeError(f"images[{k}] must hold numbers, got an array of dtype {image.dtype}")
         # (0, 5) was a ZeroDivisionError in the aspect, a 1-D image an IndexError
         shape = np.shape(image)
         if not (len(shape) == 2 or (len(shape) == 3 and shape[2] in (3, 4))) \
                 or 0 in shape[:2]:
             raise ValueError(f"images[{k}] must be a non-empty (H, W) or (H, W, 3) RGB image, "
                              f"got shape {shape}")
+    if titles is not None:
+        # "ab" titled two images "a" and "b", silently
+        titles = _materialise(titles, "titles", "a list of str, one per image")
     if titles is not None and len(titles) != len(images):
         raise ValueError(f"got {len(images)} images but {len(titles)} titles")
     if ncols is not None and (isinstance(ncols, bool) or not isinstance(ncols, (int, np.integer))
@@ -144,3 +161,24 @@ def show_images(
             ax.set_title(titles[k])
     fig.tight_layout()
     return fig
+
+
+def _materialise(values, name: str, expected: str) -> list:
+    """``values`` as a list (any iterable); ``TypeError`` for one string or a non-iterable."""
+    if isinstance(values, (str, bytes, Path)):
+        raise TypeError(f"{name} must be {expected}, got one {type(values).__name__} "
+                        f"({str(values)[:60]!r})")
+    try:
+        return list(values)
+    except TypeError:
+        raise TypeError(f"{name} must be {expected}, got {type(values).__name__}") from None
+
+
+def _as_image(image, k: int) -> np.ndarray:
+    """``images[k]`` as an array; ``ValueError`` naming it for a ragged nested list (numpy's
+    own message names no argument)."""
+    try:
+        return np.asarray(image)
+    except ValueError:
+        raise ValueError(f"images[{k}] is a ragged nested list (rows of different lengths), "
+                         "not an image") from None

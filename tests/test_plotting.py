@@ -76,3 +76,38 @@ def test_set_style_takes_every_dpi_in_range(dpi):
     with matplotlib.rc_context():
         set_style(dpi=dpi)
         assert matplotlib.rcParams["figure.dpi"] == dpi == matplotlib.rcParams["savefig.dpi"]
+
+
+@pytest.mark.parametrize("images, message", [
+    ("field.png", r"images must be a list of image arrays, got one str \('field.png'\)"),
+    (b"field.png", r"images must be a list of image arrays, got one bytes"),
+    (3, r"images must be a list of image arrays, got int"),
+    ([np.zeros((4, 4)), "field.png"], r"images\[1\] is a str \('field.png'\), not an image: "
+                                      r"read the file first"),
+    ([[["a", "b"]]], r"images\[0\] must hold numbers, got an array of dtype <U1"),
+    ([None], r"images\[0\] must hold numbers, got an array of dtype object"),
+])
+def test_show_images_names_a_string_or_a_non_image(images, message):
+    """A file name was drawn as its letters and refused as "images[0] ... got shape ()"."""
+    with pytest.raises(TypeError, match=message):
+        show_images(images)
+
+
+def test_show_images_takes_any_iterable_of_images_and_titles():
+    """A generator (or map) of images was a TypeError from len() naming nothing; titles="ab"
+    titled two images "a" and "b", silently."""
+    import matplotlib.pyplot as plt
+
+    fig = show_images((np.zeros((4, 6)) for _ in range(3)), titles=(f"t{k}" for k in range(3)))
+    assert [ax.get_title() for ax in fig.axes] == ["t0", "t1", "t2"]
+    plt.close(fig)
+    fig = show_images(map(np.zeros, [(4, 4), (4, 4)]), ncols=1)
+    assert len(fig.axes) == 2
+    plt.close(fig)
+    with pytest.raises(TypeError, match=r"titles must be a list of str, one per image, got "
+                                        r"one str \('ab'\)"):
+        show_images([np.zeros((4, 4))] * 2, titles="ab")
+    with pytest.raises(ValueError, match="show_images needs at least one image"):
+        show_images(iter([]))
+    with pytest.raises(ValueError, match=r"images\[0\] is a ragged nested list"):
+        show_images([[[0, 1], [1]]])
