@@ -106,10 +106,16 @@ def seed_everything(seed: int = DEFAULT_SEED, *, torch: bool | None = None) -> n
     ------
     ValueError
         ``seed`` not a non-negative integer, or a bool.
+    TypeError
+        ``torch`` not True, False or None.
     """
     # (True was taken as the seed 1)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    # torch="no" is truthy: it imported and seeded torch, the opposite of what it said
+    if torch is not None and not isinstance(torch, (bool, np.bool_)):
+        raise TypeError(f"torch must be True, False or None (seed torch only when it is "
+                        f"already imported), got {torch!r} ({type(torch).__name__})")
     seed = int(seed)
     random.seed(seed)
     # legacy global state too: older code and some libraries still draw from it

@@ -41,6 +41,17 @@ def test_seed_everything_rejects_bad_seeds(bad):
         config.seed_everything(bad)
 
 
+@pytest.mark.parametrize("bad", ["no", "False", 0, 1, 0.0, []])
+def test_seed_everything_torch_must_be_a_bool_or_none(bad):
+    """torch="no" is truthy: it imported and seeded torch, the opposite of what it said."""
+    with pytest.raises(TypeError, match=r"torch must be True, False or None .* got "
+                                        + re.escape(repr(bad))):
+        config.seed_everything(1, torch=bad)
+    for good in (False, None, np.bool_(False)):
+        assert config.seed_everything(1, torch=good).integers(10) == \
+            np.random.default_rng(1).integers(10)
+
+
 def test_fast_mode_and_pick(monkeypatch):
     monkeypatch.setenv("AGBOT_FAST", "1")
     assert config.fast_mode() and config.pick(full=100, fast=5) == 5
