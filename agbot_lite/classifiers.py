@@ -289,7 +289,8 @@ class SceneCNNClassifier:
     ------
     ValueError
         A count or seed not a (positive) integer, ``fault_rate`` outside [0, 1], or
-        ``cache`` neither None, ``"default"`` nor a folder path (an existing file).
+        ``cache`` neither None, ``"default"`` nor a folder path (an existing file, or an
+        empty or blank string).
     """
 
     name = "EfficientNet-Lite0 transfer head on scenario crops"
@@ -304,10 +305,13 @@ class SceneCNNClassifier:
             "train_frames": Interval(int, 1), "train_seed": Interval(int, 0),
             "n_drives": Interval(int, 1), "epochs": Interval(int, 1),
             "fault_rate": Interval(float, 0, 1),
-            # a file given as the cache trained for minutes, then failed to save the head
+            # a file given as the cache trained for minutes, then failed to save the head;
+            # "" is Path("."): the head was written into whatever the working directory was
             "cache": Check(lambda c: isinstance(c, (str, Path)) and not (
+                isinstance(c, str) and not c.strip()) and not (
                 Path(c).exists() and not Path(c).is_dir()),
-                "a folder path (not an existing file), \"default\"", allow_none=True)})
+                "a folder path (not empty, not an existing file), \"default\"",
+                allow_none=True)})
         self.train_frames, self.train_seed, self.epochs = train_frames, train_seed, epochs
         self.n_drives = n_drives
         self.fault_rate = fault_rate

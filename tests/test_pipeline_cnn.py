@@ -7,6 +7,9 @@ own logic with a stand-in model.
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -93,6 +96,17 @@ def test_cnn_adapter_refuses_a_file_as_its_cache(tmp_path):
         with pytest.raises(ValueError, match="SceneCNNClassifier: cache must be a folder path"):
             SceneCNNClassifier(cache=cache)
     assert SceneCNNClassifier(cache=tmp_path / "new").cache == tmp_path / "new"
+
+
+@pytest.mark.parametrize("cache", ["", "  ", "\t"])
+def test_cnn_adapter_refuses_an_empty_cache_path(cache):
+    """"" is Path("."): the trained head was written into the working directory, silently."""
+    with pytest.raises(ValueError, match=r"SceneCNNClassifier: cache must be a folder path "
+                                         r"\(not empty, not an existing file\).* got " +
+                                         re.escape(repr(cache))):
+        SceneCNNClassifier(cache=cache)
+    assert SceneCNNClassifier(cache=None).cache is None
+    assert SceneCNNClassifier(cache="out/x").cache == Path("out/x")
 
 
 @pytest.mark.parametrize("kw", [{"stride": 0}, {"stride": 1.5}, {"stride": -1},
