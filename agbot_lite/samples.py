@@ -176,7 +176,8 @@ def make_samples(
     Raises
     ------
     ValueError
-        An unknown group name, ``groups`` empty or one string.
+        An unknown or repeated group name, ``groups`` empty, one string or holding
+        something other than strings.
     FileExistsError
         ``root`` is not a samples folder; without ``overwrite``, a generated file's name is
         taken, or a file the run would replace or remove was edited since make-samples wrote it.
@@ -184,8 +185,14 @@ def make_samples(
     # "weeds" was read as the groups 'w', 'e', ... ("unknown sample group(s) ['d', 'e', ...]")
     # and [] wrote an empty manifest into a new folder
     validate_params("make_samples", {"groups": groups}, {"groups": Check(
-        lambda g: isinstance(g, (list, tuple)) and len(g) > 0,
+        lambda g: isinstance(g, (list, tuple)) and len(g) > 0
+        and all(isinstance(name, str) for name in g),
         "a non-empty list of group names such as ['weeds'] (not one string)", allow_none=True)})
+    # ["toy", "toy"] generated the group twice (--group toy --group toy), silently
+    twice = sorted({name for name in groups or () if list(groups).count(name) > 1})
+    if twice:
+        raise ValueError(f"make_samples: groups names {', '.join(map(repr, twice))} more than "
+                         f"once, got {list(groups)!r}: give each group once")
     root = Path(root) if root is not None else samples_dir()
     available = {g.name: g for g in sample_groups()}
     chosen = list(available) if groups is None else groups

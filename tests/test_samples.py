@@ -57,6 +57,32 @@ def test_make_samples_names_groups_that_are_not_a_list_of_names(groups, tmp_path
     assert not (tmp_path / "new").exists()
 
 
+@pytest.mark.parametrize("groups, twice", [(["toy", "toy"], "'toy'"),
+                                           (("weeds", "toy", "weeds", "toy"), "'toy', 'weeds'")])
+def test_make_samples_names_a_group_given_twice(groups, twice, tmp_path):
+    """["toy", "toy"] (--group toy --group toy) generated the group twice, silently."""
+    with pytest.raises(ValueError, match=rf"make_samples: groups names {twice} more than once"):
+        make_samples(tmp_path / "new", groups)
+    assert not (tmp_path / "new").exists()
+
+
+def test_make_samples_names_a_group_that_is_not_a_string(tmp_path):
+    """[3, "x"] was a TypeError from sorting the unknown names, naming nothing."""
+    with pytest.raises(ValueError, match=r"make_samples: groups must be a non-empty list of "
+                                         r"group names .* got \[3, 'x'\]"):
+        make_samples(tmp_path / "new", [3, "x"])
+
+
+def test_make_samples_names_a_group_given_twice_on_the_command_line(tmp_path, capsys):
+    from agbot_lite.cli import main
+
+    assert main(["make-samples", "--out", str(tmp_path / "new"), "--group", "toy",
+                 "--group", "toy"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: make_samples: groups names 'toy' "
+                                                    "more than once"), err
+
+
 def test_manifest_is_valid_json_sorted():
     text = (samples_dir() / MANIFEST_NAME).read_text()
     assert list(json.loads(text)) == sorted(json.loads(text))
