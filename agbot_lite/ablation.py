@@ -411,7 +411,20 @@ def stream_masses(
     -------
     numpy.ndarray
         ``(cameras, frames, 2**M)`` float64.
+
+    Raises
+    ------
+    TypeError
+        ``streams`` not a :class:`~agbot_lite.synth.streams.ClassifierStreams`, or
+        ``precision`` / ``recall`` one string or holding a value that is not a number (see
+        :func:`~agbot_lite.evidence.bpa.bpa_arrays`).
+    ValueError
+        ``precision`` / ``recall`` outside [0, 1] or not one value per class.
     """
+    # a string was an AttributeError ('str' object has no attribute 'probabilities')
+    if not isinstance(streams, ClassifierStreams):
+        raise TypeError(f"stream_masses: streams must be ClassifierStreams (from "
+                        f"synth.streams.three_camera_stream), got {type(streams).__name__}")
     precision = TABLE_6_8_PRECISION if precision is None else precision
     recall = TABLE_6_8_RECALL if recall is None else recall
     return bpa_arrays(streams.probabilities, Frame(streams.classes), precision, recall)

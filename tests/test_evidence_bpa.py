@@ -43,3 +43,21 @@ def test_batch_and_perfect_classifier():
 def test_bad_inputs(probs, prec, match):
     with pytest.raises(EvidenceError, match=match):
         bpa_from_classifier(probs, FRAME, prec, REC)
+
+
+@pytest.mark.parametrize("prec, message", [
+    ("0.9", r"precision must be a mapping \{class: number\} naming every class of "
+            r"\['cocklebur', 'pigweed', 'ragweed'\], or 3 numbers in frame order, got the "
+            r"string '0.9'"),
+    (["0.94", 0.94, 0.96], r"precision\[0\] must be a number, got '0.94' \(str\)"),
+    ({"cocklebur": 0.94, "pigweed": None, "ragweed": 0.96},
+     r"precision\['pigweed'\] must be a number, got None"),
+    (np.array(["0.9"] * 3), r"precision must be .* got an array of dtype <U3"),
+    (None, r"precision must be .* got NoneType"),
+])
+def test_a_precision_of_a_wrong_type_is_a_type_error_naming_it(prec, message):
+    """Numeric strings were parsed as numbers, silently; one string was refused as a shape."""
+    with pytest.raises(TypeError, match=message):
+        bpa_from_classifier([0.2, 0.3, 0.5], FRAME, prec, REC)
+    m = bpa_from_classifier([0.2, 0.3, 0.5], FRAME, np.array([0.94, 0.94, 0.96]), REC)
+    assert m["ragweed"] == pytest.approx(0.5 * 0.96 * 0.94)

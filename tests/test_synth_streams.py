@@ -95,3 +95,31 @@ def test_evaluate_streams_takes_arrays_and_its_own_masses():
     a = evaluate(s, ts_values=np.array([1, 3]), methods=["murphy"])
     b = evaluate(s, ts_values=(1, 3), methods=("murphy",), masses=to_masses(s))
     assert a.fused == b.fused and list(a.fused) == [("murphy", 1), ("murphy", 3)]
+
+
+@pytest.mark.parametrize("kw, message", [
+    # "needs 3 values (one per class), got ()", an EvidenceError worded as a shape
+    ({"precision": "3"}, r"precision must be a mapping \{class: number\} .* got the string '3'"),
+    ({"recall": "0.9"}, r"recall must be a mapping .* got the string '0.9'"),
+    # parsed as numbers, silently
+    ({"precision": ["0.9", "0.9", "0.9"]}, r"precision\[0\] must be a number, got '0.9' \(str\)"),
+    ({"recall": {"cocklebur": "1", "pigweed": 0.9, "ragweed": 0.9}},
+     r"recall\['cocklebur'\] must be a number, got '1' \(str\)"),
+    ({"recall": [True, True, False]}, r"recall\[0\] must be a number, got True \(bool\)"),
+    ({"precision": {0.9, 0.8, 0.7}}, r"precision must be a mapping .* got set"),  # float(set)
+])
+def test_stream_masses_names_a_precision_or_recall_of_a_wrong_type(kw, message):
+    s = three_camera_stream("faulty", 20, seed=0)
+    with pytest.raises(TypeError, match=message):
+        to_masses(s, **kw)
+
+
+def test_stream_masses_names_streams_of_a_wrong_type_and_takes_good_tables():
+    with pytest.raises(TypeError, match="stream_masses: streams must be ClassifierStreams"):
+        to_masses("faulty")  # was an AttributeError ('str' has no attribute 'probabilities')
+    s = three_camera_stream("faulty", 20, seed=0)
+    default = to_masses(s)
+    as_lists = to_masses(s, precision=[0.94, 0.94, 0.96], recall=np.array([1.0, 0.89, 0.94]))
+    np.testing.assert_array_equal(default, as_lists)
+    perfect = to_masses(s, precision=[1, 1, 1], recall=(np.float32(1),) * 3)
+    np.testing.assert_allclose(perfect.sum(axis=-1), 1.0)

@@ -13,6 +13,7 @@ conflict between two such outputs (both always keep some mass on Θ unless ``P·
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -21,7 +22,18 @@ from agbot_lite.evidence.frame import EvidenceError, Frame, as_frame
 from agbot_lite.evidence.mass import MassBatch, MassFunction
 
 
+def _is_number(value) -> bool:
+    """A real number, not a bool and not a numeric string."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def _per_class(values, frame: Frame, what: str) -> np.ndarray:
+    # precision="3" was refused as "needs 3 values, got ()", and ["0.9", ...] or
+    # {"pigweed": "0.9", ...} were parsed as numbers, silently
+    expected = (f"a mapping {{class: number}} naming every class of {list(frame.names)}, or "
+                f"{frame.size} numbers in frame order")
+    if isinstance(values, (str, bytes)):
+        raise TypeError(f"{what} must be {expected}, got the string {values!r}")
     if isinstance(values, Mapping):
         missing = [n for n in frame.names if n not in values]
         extra = [k for k in values if k not in frame.names]
@@ -30,8 +42,23 @@ def _per_class(values, frame: Frame, what: str) -> np.ndarray:
                 f"{what} must name every class of {list(frame.names)}; "
                 f"missing {missing}, unknown {extra}"
             )
+        for n in frame.names:
+            if not _is_number(values[n]):
+                raise TypeError(f"{what}[{n!r}] must be a number, got {values[n]!r} "
+                                f"({type(values[n]).__name__})")
         arr = np.array([float(values[n]) for n in frame.names])
     else:
+        if isinstance(values, np.ndarray):
+            if values.dtype.kind not in "iuf":
+                raise TypeError(f"{what} must be {expected}, got an array of dtype "
+                                f"{values.dtype}")
+        elif isinstance(values, Sequence):
+            for k, value in enumerate(values):
+                if not _is_number(value):
+                    raise TypeError(f"{what}[{k}] must be a number, got {value!r} "
+                                    f"({type(value).__name__})")
+        elif not _is_number(values):  # (one number: the shape check below names it)
+            raise TypeError(f"{what} must be {expected}, got {type(values).__name__}")
         arr = np.asarray(values, dtype=np.float64)
         if arr.shape != (frame.size,):
             raise EvidenceError(
@@ -69,6 +96,9 @@ def bpa_arrays(
     EvidenceError
         Wrong last axis, negative or non-finite probabilities, rows summing to more than 1,
         precision/recall outside [0, 1] or not naming the classes.
+    TypeError
+        precision/recall one string, not a mapping or sequence, or holding a value that is
+        not a number (a string such as ``"0.9"``, a bool).
     """
     p = np.asarray(probabilities, dtype=np.float64)
     if p.shape[-1:] != (frame.size,):
@@ -118,6 +148,8 @@ def bpa_from_classifier(
     ------
     EvidenceError
         Unknown classes, bad shapes or values (see :func:`bpa_arrays`).
+    TypeError
+        precision/recall of a wrong type (see :func:`bpa_arrays`).
     """
     f = as_frame(frame)
     if isinstance(probabilities, Mapping):
