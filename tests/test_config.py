@@ -164,3 +164,26 @@ def test_require_shared_names_what_is_missing(monkeypatch, tmp_path):
     monkeypatch.setenv("AGBOT_SHARED", str(tmp_path))
     with pytest.raises(SharedDataMissing, match="nothing.txt"):
         require_shared("nothing.txt")
+
+
+@pytest.mark.parametrize("parts, error, message", [
+    ((), ValueError, r"require_shared needs at least one path component inside the shared "
+                     r"folder, such as require_shared\('reference', 'thesis_values.json'\)"),
+    (("",), ValueError, r"require_shared: parts\[0\] must name something inside the shared "
+                        r"folder \(not empty, absolute or with '\.\.'\), got ''"),
+    (("/etc/passwd",), ValueError, r"parts\[0\] must name something .* got '/etc/passwd'"),
+    (("reference", ".."), ValueError, r"parts\[1\] must name something .* got '\.\.'"),
+    (("reference", None), TypeError, r"require_shared: parts\[1\] must be a str, got None"),
+])
+def test_require_shared_names_a_component_outside_the_shared_folder(parts, error, message,
+                                                                    monkeypatch, tmp_path):
+    """() and "" returned the shared folder itself, "/etc/passwd" a file outside it."""
+    from agbot_lite.datasets.shared import require_shared
+
+    (tmp_path / "reference").mkdir()
+    (tmp_path / "reference" / "values.json").write_text("{}")
+    monkeypatch.setenv("AGBOT_SHARED", str(tmp_path))
+    with pytest.raises(error, match=message):
+        require_shared(*parts)
+    assert require_shared("reference", "values.json") == tmp_path.resolve() / "reference" / \
+        "values.json"

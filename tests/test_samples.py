@@ -86,3 +86,35 @@ def test_make_samples_names_a_group_given_twice_on_the_command_line(tmp_path, ca
 def test_manifest_is_valid_json_sorted():
     text = (samples_dir() / MANIFEST_NAME).read_text()
     assert list(json.loads(text)) == sorted(json.loads(text))
+
+
+@pytest.mark.parametrize("parts, error, message", [
+    ((), ValueError, r"sample_path needs at least one path component inside the samples "
+                     r"folder, such as sample_path\('toy', 'toy_plants.png'\)"),
+    # the samples folder itself came back as "a sample"
+    (("",), ValueError, r"sample_path: parts\[0\] must name something inside the samples "
+                        r"folder \(not empty, absolute or with '\.\.'\), got ''"),
+    (("toy", " "), ValueError, r"parts\[1\] must name something inside .* got ' '"),
+    # a file outside the samples folder came back as "a sample", silently
+    (("/etc/passwd",), ValueError, r"parts\[0\] must name something .* got '/etc/passwd'"),
+    (("..", "samples", "MANIFEST.json"), ValueError, r"parts\[0\] must name .* got '\.\.'"),
+    (("toy", "../../README.md"), ValueError, r"parts\[1\] must name .* got '../../README.md'"),
+    (("weeds", 3), TypeError, r"sample_path: parts\[1\] must be a str, got 3 \(int\)"),
+])
+def test_sample_path_names_a_component_that_is_not_a_sample(parts, error, message):
+    from agbot_lite.datasets.samples import sample_path
+
+    with pytest.raises(error, match=message):
+        sample_path(*parts)
+
+
+def test_sample_path_takes_files_folders_and_paths():
+    from pathlib import Path
+
+    from agbot_lite.datasets.samples import sample_path
+
+    assert sample_path("toy", "toy_plants.png") == samples_dir() / "toy" / "toy_plants.png"
+    assert sample_path(Path("toy/toy_plants.png")) == samples_dir() / "toy" / "toy_plants.png"
+    assert sample_path("field", "gt").is_dir()
+    with pytest.raises(FileNotFoundError, match="sample toy/nothing.png not found"):
+        sample_path("toy", "nothing.png")

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-from pathlib import Path
+import os
+from pathlib import Path, PurePath
 
 from agbot_lite.config import samples_dir
 
@@ -66,13 +67,57 @@ def read_manifest(root: Path | None = None) -> dict[str, str]:
     return json.loads(path.read_text())
 
 
+def check_parts(owner: str, parts: tuple, folder: str, example: str) -> tuple[str, ...]:
+    """``parts`` as strings, checked to name something inside ``folder`` (for messages).
+
+    Parameters
+    ----------
+    owner : str
+        The function named in the message.
+    parts : tuple
+        Path components: at least one, each a str or path-like, none empty, absolute or
+        ``..``.
+    folder : str
+        The folder they are relative to, for the message.
+    example : str
+        Good components, for the message (e.g. ``"'toy', 'toy_plants.png'"``).
+
+    Returns
+    -------
+    tuple of str
+        The components.
+
+    Raises
+    ------
+    TypeError
+        A component is not a str (or path-like).
+    ValueError
+        No component, or one that is empty, absolute or climbs out with ``..``.
+    """
+    if not parts:
+        raise ValueError(f"{owner} needs at least one path component inside {folder}, such as "
+                         f"{owner}({example})")
+    for k, part in enumerate(parts):
+        if not isinstance(part, (str, os.PathLike)) or isinstance(os.fspath(part), bytes):
+            raise TypeError(f"{owner}: parts[{k}] must be a str, got {part!r} "
+                            f"({type(part).__name__})")
+    texts = tuple(os.fspath(part) for part in parts)
+    for k, text in enumerate(texts):
+        pure = PurePath(text)
+        if not text.strip() or pure.is_absolute() or ".." in pure.parts:
+            raise ValueError(f"{owner}: parts[{k}] must name something inside {folder} (not "
+                             f"empty, absolute or with '..'), got {text!r}")
+    return texts
+
+
 def sample_path(*parts: str) -> Path:
     """Path of one embedded sample file; a clear error when it has not been generated.
 
     Parameters
     ----------
     *parts : str
-        Path components inside ``data/samples``.
+        Path components inside ``data/samples`` (at least one; not empty, absolute or
+        ``..``).
 
     Returns
     -------
@@ -83,7 +128,13 @@ def sample_path(*parts: str) -> Path:
     ------
     FileNotFoundError
         The sample has not been generated.
+    TypeError
+        A component is not a str.
+    ValueError
+        No component, or one that is empty, absolute or climbs out with ``..``: the
+        samples folder itself, or a file outside it, came back as "a sample", silently.
     """
+    parts = check_parts("sample_path", parts, "the samples folder", "'toy', 'toy_plants.png'")
     path = samples_dir().joinpath(*parts)
     if not path.exists():
         raise FileNotFoundError(

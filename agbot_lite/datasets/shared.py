@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from agbot_lite.config import shared_dir
+from agbot_lite.datasets.samples import check_parts
 
 
 class SharedDataMissing(FileNotFoundError):
@@ -35,7 +36,14 @@ def require_shared(*parts: str) -> Path:
     ------
     SharedDataMissing
         No shared folder, or the path does not exist in it.
+    TypeError
+        A component is not a str.
+    ValueError
+        No component, or one that is empty, absolute or climbs out with ``..`` (the shared
+        folder itself, or a file outside it, came back, silently).
     """
+    parts = check_parts("require_shared", parts, "the shared folder",
+                        "'reference', 'thesis_values.json'")
     root = shared_dir()
     if root is None:
         raise SharedDataMissing(
