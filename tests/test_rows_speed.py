@@ -205,6 +205,17 @@ def test_label_spreading_by_blocks_equals_the_tree_search_for_every_pixel():
         assert all(np.array_equal(a, b) for a, b in zip(slow[0], plain[0], strict=True))
 
 
+def _assert_same_mapped_row(out, fitted, mapped):
+    """A mapped row equals numpy.polyfit's fit of its mapped points: bit for bit for a curve;
+    a straight row is the line through its two mapped points, solved directly, which is
+    polyfit's least squares to rounding (docs/rows.md, "speed13")."""
+    if len(mapped) != 2:
+        assert np.array_equal(out.coef, fitted.coef)
+        return
+    np.testing.assert_allclose(out.coef, fitted.coef, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(out.x_at(mapped[:, 1]), mapped[:, 0], rtol=0, atol=1e-9)
+
+
 def test_rows_to_image_with_the_cached_inverse_equals_the_plain_mapping():
     import cv2
 
@@ -229,7 +240,7 @@ def test_rows_to_image_with_the_cached_inverse_equals_the_plain_mapping():
             pts = row.segment(n).reshape(-1, 1, 2).astype(np.float64)
             mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
             fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
-            assert np.array_equal(out.coef, fitted.coef)
+            _assert_same_mapped_row(out, fitted, mapped)
             assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
                                                             row.support)
 
@@ -767,9 +778,32 @@ def test_rows_to_image_in_one_transform_equals_mapping_each_row_alone():
             pts = row.segment(2 if row.degree <= 1 else 16).reshape(-1, 1, 2).astype(np.float64)
             mapped = cv2.perspectiveTransform(pts, inverse).reshape(-1, 2)
             fitted = RowCurve.from_points(mapped[:, 0], mapped[:, 1], 1 if row.degree <= 1 else 3)
-            assert np.array_equal(out.coef, fitted.coef)
+            _assert_same_mapped_row(out, fitted, mapped)
             assert (out.y_min, out.y_max, out.support) == (fitted.y_min, fitted.y_max,
                                                             row.support)
+
+
+def test_rows_to_image_of_a_row_without_height_is_polyfits():
+    # a straight row of one image row maps to two points on one image row: no line x(y)
+    # through them, and the mapping keeps numpy.polyfit's answer (with its warning) as before
+    import warnings
+
+    import cv2
+
+    from agbot_lite.rows.base import RowCurve
+    from agbot_lite.rows.frontend import rows_to_image, working_view
+
+    image = np.zeros((240, 320, 3), np.uint8)
+    _, homography = working_view(image, None, CRBD_SETTINGS["boundary_points"], (160, 120))
+    row = RowCurve(np.array([0.3, 50.0]), 40.0, 40.0, 3)
+    mapped = cv2.perspectiveTransform(row.segment(2).reshape(-1, 1, 2),
+                                      np.linalg.inv(homography)).reshape(-1, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        want = np.polyfit(mapped[:, 1], mapped[:, 0], 1)
+        got = rows_to_image([row], homography)[0]
+    assert mapped[0, 1] == mapped[1, 1]
+    np.testing.assert_array_equal(got.coef, want)
 
 
 def test_plant_weights_in_place_equal_the_clipped_difference():
@@ -1129,7 +1163,7 @@ def test_joint_fit_median_equals_numpy_median_exactly():
 
 
 def test_the_speed_benchmarks_reference_clusters_every_pixel():
-    # the straight crbd setting's point budget (max_points=400) is the fast detector's
+    # the straight crbd setting's point budget (max_points=350) is the fast detector's
     # own: the benchmark's reference keeps HDBSCAN on every foreground pixel
     import importlib.util
     from pathlib import Path
@@ -1147,7 +1181,7 @@ def test_the_speed_benchmarks_reference_clusters_every_pixel():
         # everything else as the fast detector's settings
         assert ref.refine_row_step == settings.get("refine_row_step", 2)
         assert ref.min_cluster_size == settings["min_cluster_size"]
-    assert METHOD_SETTINGS["carolif"]["max_points"] == 400  # (what the reference drops)
+    assert METHOD_SETTINGS["carolif"]["max_points"] == 350  # (what the reference drops)
 
 
 def test_the_speed_benchmark_keeps_each_frames_least_cpu_of_passes_a_pass_apart(monkeypatch):

@@ -451,6 +451,12 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
     for row, segment in zip(rows, segments, strict=True):
         x, y = mapped[start : start + len(segment), 0], mapped[start : start + len(segment), 1]
         start += len(segment)
-        coef = np.polyfit(y, x, 1 if row.degree <= 1 else 3)
+        if len(segment) == 2 and y[1] != y[0]:
+            # the line through the two mapped points: numpy.polyfit's least squares of two
+            # points, solved directly (its SVD costs ~40 us a row; equal to ~1e-12 px)
+            slope = (x[1] - x[0]) / (y[1] - y[0])
+            coef = np.array([slope, x[0] - slope * y[0]])
+        else:
+            coef = np.polyfit(y, x, 1 if row.degree <= 1 else 3)
         out.append(RowCurve(coef, float(y.min()), float(y.max()), row.support))
     return out
