@@ -243,12 +243,14 @@ def test_refine_row_step_is_the_refinements_row_step(field, step):
     expected = refine_rows(rgb, list(result.seed_rows), weights=weights,
                            sums=refine_sums(weights, step), row_step=step,
                            joint_degrees=(1, 1), relax=det.row_relax,
+                           relax_fractions=det.relax_fractions,
                            joint_options=det.joint_options)
     got = rows_to_columns(result.rows, H, W)
     np.testing.assert_array_equal(got, rows_to_columns(expected, H, W))
     other = refine_rows(rgb, list(result.seed_rows), weights=weights,
                         sums=refine_sums(weights, 8 - step), row_step=8 - step,
                         joint_degrees=(1, 1), relax=det.row_relax,
+                        relax_fractions=det.relax_fractions,
                         joint_options=det.joint_options)
     assert not np.array_equal(got, rows_to_columns(other, H, W))  # the step matters
 

@@ -126,6 +126,60 @@ def test_detector_relaxes_only_straight_rows():
     assert all(r.degree == 1 for r in free.rows)
 
 
+@pytest.mark.parametrize("value", [(), (0.0,), (0.2, 1.5), 0.1, "0.1", (float("nan"),)])
+def test_relax_fractions_are_checked(value):
+    with pytest.raises(ValueError, match=r"Carolif: relax_fractions must be a non-empty tuple "
+                                         r"of numbers in \(0, 1\]"):
+        Carolif(refine=True, row_relax=3.0, relax_fractions=value)
+
+
+def test_relax_fractions_are_the_free_lines_passes():
+    # the detector's rows are the refinement of its seed rows with these passes of the
+    # free lines; other passes give other rows on a field whose row +1 lies beside the
+    # pattern (where the free lines matter)
+    from agbot_lite.rows.plant_score import plant_weights
+    from agbot_lite.rows.refine import refine_rows, refine_sums
+
+    rgb = np.where(offset_field(shift=0.08)[..., None] > 0, [60, 135, 45],
+                   [125, 95, 70]).astype(np.uint8)
+    weights = plant_weights(rgb)
+
+    def refined(det, seed_rows, fractions):
+        return refine_rows(rgb, list(seed_rows), weights=weights,
+                           sums=refine_sums(weights, det.refine_row_step),
+                           row_step=det.refine_row_step, joint_degrees=(1, 1),
+                           relax=det.row_relax, relax_fractions=fractions,
+                           joint_options=det.joint_options)
+
+    for fractions in ((0.1,), (0.3, 0.2)):
+        det = make_detector("carolif", relax_fractions=fractions, geometry_rescue=False)
+        result = det.detect(rgb)
+        got = [r.coef for r in result.rows]
+        want = [r.coef for r in refined(det, result.seed_rows, fractions)]
+        np.testing.assert_array_equal(got, want)
+        other = [r.coef for r in refined(det, result.seed_rows, (0.25, 0.05))]
+        assert not np.allclose(got, other, atol=1e-6)
+
+
+def test_the_geometry_rescue_relaxes_with_the_detectors_passes(monkeypatch):
+    import agbot_lite.rows.joint as joint_module
+
+    seen = []
+    real = joint_module.relax_rows
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs["fractions"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(joint_module, "relax_rows", spy)
+    weights = offset_field()
+    det = make_detector("carolif", relax_fractions=(0.15, 0.05))
+    rows, _ = geometry_rescue(det, [], None, weights, {})
+    assert len(rows) == 3 and seen == [(0.15, 0.05)]
+    # the straight CRBD setting: one pass (docs/rows.md, "speed13")
+    assert make_detector("carolif").relax_fractions == (0.1,)
+
+
 def test_retry_at_several_row_distances_keeps_the_most_confident():
     # rows 9 px apart: half the row distance still merges them, a third finds them
     image, truth = row_field(spacing=9.0, row_width=9.0 / 4, offset=3.0, weeds=20, seed=2)

@@ -57,10 +57,11 @@ METHOD_SETTINGS: dict[str, dict] = {
                 # free per-row lines pulled towards the joint ones, and retries for dense
                 # rows at half and a third of the row distance (docs/rows.md, "straight-free")
                 "row_relax": 3.0, "retry_below": 0.15, "retry_scale": (0.5, 1 / 3),
-                # speed: at most 400 points to cluster, the refinement on every 6th image
-                # row (docs/rows.md, "fast8s": no loss of CRDA on crbd-dev, cross-validated
-                # or on the stress test)
-                "max_points": 400, "refine_row_step": 6,
+                # speed: at most 350 points to cluster, the refinement on every 6th image
+                # row (docs/rows.md, "fast8s"), one pass of the free lines (docs/rows.md,
+                # "speed13": -0.0008 CRDA on crbd-dev, within the noise of settings that
+                # should not matter; the stress test's failures unchanged)
+                "max_points": 350, "refine_row_step": 6, "relax_fractions": (0.1,),
                 # frames whose clusters lock onto another row family (dense rows): the
                 # image's own geometry rows when the plants follow them 1.5 times better
                 # (rows.camera.take_over_geometry; docs/rows.md, "takeover10")

@@ -196,6 +196,15 @@ def _retry_scale(value) -> str | None:
     return "a finite number in (0, 1) or a non-empty tuple of them"
 
 
+def _relax_fractions(value) -> str | None:
+    """Rule for ``relax_fractions``: a non-empty tuple of numbers in (0, 1]."""
+    rule = number(0, 1, lo_open=True)
+    if isinstance(value, tuple | list) and len(value) > 0 and all(rule(v) is None
+                                                                  for v in value):
+        return None
+    return "a non-empty tuple of numbers in (0, 1] (row spacings)"
+
+
 class Carolif:
     """CAROLIF crop-row detector (thesis Algorithm 1), scikit-learn style.
 
@@ -377,6 +386,11 @@ class Carolif:
         (default) keeps the joint lines; the straight CRBD setting uses 3 (+0.003 CRDA on
         crbd-dev, about 1.2 ms more per frame at the median; free lines lose 0.015 there,
         docs/rows.md, "straight-free").
+    relax_fractions : tuple of float, default=(0.2, 0.15, 0.1)
+        With ``row_relax``: the window half-width of each of the free lines' passes, row
+        spacings (:func:`agbot_lite.rows.joint.relax_rows`' ``fractions``), also in the
+        geometry rescue.  Each pass costs about 0.13 ms; the straight CRBD setting uses one
+        pass, ``(0.1,)`` (docs/rows.md, "speed13").
     stop_confidence : float or None, default=None
         Speed of the ``hypotheses`` loop: stop after the first seed whose rows reach this
         :func:`~agbot_lite.rows.plant_score.row_confidence` (in [0, 1]) and are not a
@@ -494,6 +508,7 @@ class Carolif:
         retry_below: float = 0.0,
         retry_scale: float | tuple[float, ...] = 0.5,
         row_relax: float | None = None,
+        relax_fractions: tuple[float, ...] = (0.2, 0.15, 0.1),
         stop_confidence: float | None = None,
         same_rows: float | None = None,
         stop_moved: float | None = None,
@@ -546,6 +561,7 @@ class Carolif:
         self.retry_below = retry_below
         self.retry_scale = retry_scale
         self.row_relax = row_relax
+        self.relax_fractions = relax_fractions
         self.stop_confidence = stop_confidence
         self.same_rows = same_rows
         self.stop_moved = stop_moved
@@ -600,6 +616,7 @@ class Carolif:
         "retry_below": number(0, 1),
         "retry_scale": lambda v: _retry_scale(v),
         "row_relax": number(0, optional=True),
+        "relax_fractions": lambda v: _relax_fractions(v),
         "stop_confidence": number(0, 1, optional=True),
         "same_rows": number(0, optional=True, unit="row spacings"),
         "stop_moved": number(0, optional=True, unit="row spacings"),

@@ -64,6 +64,7 @@ class SeedSettings(Protocol):
     extend_window: float
     refine: bool
     row_relax: float | None
+    relax_fractions: tuple[float, ...]
     refine_row_step: int
     joint_options: dict | None
     perspective: bool | str
@@ -417,6 +418,7 @@ def refine_seed(
              else dict(joint_degrees=(1, 1)))
     if detector.row_relax is not None and not detector.curved:  # free per-row straight lines
         extra["relax"] = detector.row_relax
+        extra["relax_fractions"] = tuple(detector.relax_fractions)
     refined = refine_rows(rgb, rows, random_state=seed, weights=weights, sums=sums,
                           joint_options=detector.joint_options,
                           row_step=detector.refine_row_step, **extra)
@@ -561,12 +563,14 @@ def geometry_rescue(
 
     t0 = time.perf_counter()
     # (what the rescue depends on besides the weights, which are the frame's)
-    key = ("rescue", detector.curved, repr(detector.joint_options), detector.row_relax)
+    key = ("rescue", detector.curved, repr(detector.joint_options), detector.row_relax,
+           tuple(detector.relax_fractions))
     if frame is None or key not in frame:
         # no strength gate of the geometry's own: its rows pass min_confidence like any rows
         rescued = rows_from_geometry(weights, curved=detector.curved, min_strength=0.0,
                                      fit_options=detector.joint_options,
-                                     relax=detector.row_relax)
+                                     relax=detector.row_relax,
+                                     relax_fractions=tuple(detector.relax_fractions))
         found = (tuple(rescued), row_confidence(weights, rescued))
         if frame is not None:
             frame[key] = found

@@ -452,7 +452,8 @@ def check_rows(rows: JointRows, y_top: float = 0.0) -> str | None:
 def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
                        min_strength: float = 0.2,
                        fit_options: dict | None = None,
-                       relax: float | None = None) -> list[RowCurve]:
+                       relax: float | None = None,
+                       relax_fractions: tuple[float, ...] = (0.2, 0.15, 0.1)) -> list[RowCurve]:
     """Rows -1, 0, 1 from the image alone: :func:`~agbot_lite.rows.geometry.estimate_geometry`
     as the start of :func:`fit_rows` (straight lines, or degrees (3, 2) with ``curved``).
 
@@ -475,6 +476,8 @@ def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
         Extra keyword arguments of :func:`fit_rows`, or None.
     relax : float or None, default=None
         :func:`relax_rows`' ``shrink`` for straight rows, or None: the joint lines.
+    relax_fractions : tuple of float, default=(0.2, 0.15, 0.1)
+        :func:`relax_rows`' ``fractions`` (window half-width per pass, row spacings).
 
     Returns
     -------
@@ -494,5 +497,6 @@ def rows_from_geometry(weights: np.ndarray, *, curved: bool = False,
         return []
     if relax is not None and not curved:
         step = (fit_options or {}).get("row_step", 2)
-        return relax_rows(s0, s1, joint, shrink=relax, row_step=step)
+        return relax_rows(s0, s1, joint, shrink=relax, fractions=relax_fractions,
+                          row_step=step)
     return joint.rows()

@@ -173,6 +173,7 @@ def refine_rows(
     sums: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     joint_options: dict | None = None,
     relax: float | None = None,
+    relax_fractions: tuple[float, ...] = (0.2, 0.15, 0.1),
 ) -> list[RowCurve] | None:
     """Three adjacent rows fitted jointly over the whole image (our refinement step).
 
@@ -257,6 +258,9 @@ def refine_rows(
         refitted alone as a straight line pulled towards the joint line with this prior
         weight (:func:`agbot_lite.rows.joint.relax_rows`'s ``shrink``), kept only if they
         keep their order from the support's top to the bottom.  None = the joint lines.
+    relax_fractions : tuple of float, default=(0.2, 0.15, 0.1)
+        With ``relax``: :func:`~agbot_lite.rows.joint.relax_rows`' window half-width per
+        pass, row spacings.
 
     Returns
     -------
@@ -340,6 +344,7 @@ def refine_rows(
             if relax is not None and joint_degrees == (1, 1):
                 from agbot_lite.rows.joint import relax_rows
 
-                out = relax_rows(s0, s1, joint, shrink=relax, rows_y=y, y_top=y_lo)
+                out = relax_rows(s0, s1, joint, shrink=relax, fractions=relax_fractions,
+                                 rows_y=y, y_top=y_lo)
             return [RowCurve(r.coef, r.y_min, r.y_max, support) for r in out]
     return [RowCurve(coef[:n] + k * coef[n:], 0.0, float(h - 1), support) for k in (-1, 0, 1)]
