@@ -380,3 +380,15 @@ def test_the_same_method_twice_is_refused(tmp_path, capsys):
     assert captured.err == ("error: --method carolif given more than once; give each method "
                             "once\n")
     assert "settings" not in captured.out  # refused before any scoring
+
+
+def test_an_image_folder_without_images_is_one_error_before_any_output(tmp_path, capsys):
+    """The settings block was printed on stdout before the folder's error."""
+    (tmp_path / "images").mkdir()
+    (tmp_path / "images" / "notes.txt").write_text("no image here")
+    (tmp_path / "gt").mkdir()
+    code = main(["crbd-eval", "--images", str(tmp_path / "images"), "--gt", str(tmp_path / "gt")])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ""
+    assert err.strip().splitlines() == [
+        f"error: no images (.jpg, .jpeg, .png, .bmp) in {tmp_path / 'images'}"]

@@ -57,6 +57,10 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
     check_in_dir(args.images, "--images")
     check_in_dir(args.gt, "--gt")
     check_in_dir(args.tmgem, "--tmgem")
+    from agbot_lite.datasets.crbd import iter_crbd
+
+    # a folder without images: its one error now, before the settings are printed
+    next(iter_crbd(args.images, args.gt), None)
     if args.json is not None:
         check_out_file(args.json, "--json", overwrite=args.overwrite)
     if args.save_tmg is not None:
