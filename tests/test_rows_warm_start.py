@@ -34,3 +34,31 @@ def test_warm_start_keeps_the_rows_of_a_drive_and_restarts_when_they_are_lost():
     assert warm.full_frames == full + 2
     with pytest.raises(ValueError, match="min_confidence"):
         WarmStartRows(detector, min_confidence=2.0)
+
+
+def test_warm_fits_weigh_the_far_rows_as_the_detector_does(monkeypatch):
+    # the straight CRBD setting's joint model floors the spacing at 32 px (eq. 3d.4); its
+    # warm-started frames use the same floor, the curved option's (no floor) the plain fit
+    import agbot_lite.rows.joint as joint_module
+
+    straight, curved = make_detector("carolif"), make_detector("carolif-curved")
+    assert WarmStartRows(straight).spacing_floor == straight.joint_options["spacing_floor"] == 32.0
+    assert WarmStartRows(curved, curved=True).spacing_floor == 2.0
+    assert WarmStartRows(straight, spacing_floor=8).spacing_floor == 8.0
+    floors = []
+    real = joint_module.fit_rows
+
+    def spy(*args, **kwargs):
+        if kwargs.get("fractions") == (0.3, 0.25, 0.2):  # the warm fit's own passes
+            floors.append(kwargs.get("spacing_floor"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(joint_module, "fit_rows", spy)
+    drive = render_drive("easy", n_frames=3, seed=2, lost_prob=0.0)
+    warm = WarmStartRows(straight)
+    for frame in drive.frames:
+        warm.detect(frame.image)
+    assert warm.warm_frames >= 1 and floors == [32.0] * warm.warm_frames
+    for bad in (0.0, -1.0, float("nan"), True, "32"):
+        with pytest.raises(ValueError, match="spacing_floor must be a finite number > 0"):
+            WarmStartRows(straight, spacing_floor=bad)

@@ -228,14 +228,30 @@ class WarmStartRows:
     min_confidence : float, default=0.3
         Confidence below which a warm fit is not trusted and the full detector runs; above
         the detector's own "no rows" gate, since a warm fit can only drift, not search.
+    spacing_floor : float or None, default=None
+        Least spacing, pixels, that the warm fit's residuals are divided by
+        (:func:`~agbot_lite.rows.joint.fit_rows`' ``spacing_floor``, eq. 3d.4).  None: the
+        detector's own (``detector.joint_options["spacing_floor"]`` when it has one, so a
+        warm frame weighs its observations as the detector's joint model does; else 2, the
+        plain fit).
     """
 
-    def __init__(self, detector, *, curved: bool = False, min_confidence: float = 0.3):
+    def __init__(self, detector, *, curved: bool = False, min_confidence: float = 0.3,
+                 spacing_floor: float | None = None):
         if not 0 <= min_confidence <= 1:
             raise ValueError(f"min_confidence must be in [0, 1], got {min_confidence}")
+        if spacing_floor is None:
+            spacing_floor = (getattr(detector, "joint_options", None) or {}).get(
+                "spacing_floor", 2.0)
+        if (isinstance(spacing_floor, bool)
+                or not isinstance(spacing_floor, int | float | np.integer | np.floating)
+                or not np.isfinite(spacing_floor) or spacing_floor <= 0):
+            raise ValueError(f"spacing_floor must be a finite number > 0 (pixels) or None, got "
+                             f"{spacing_floor!r}")
         self.detector = detector
         self.curved = curved
         self.min_confidence = min_confidence
+        self.spacing_floor = float(spacing_floor)
         self.reset()
 
     def reset(self) -> None:
@@ -271,7 +287,8 @@ class WarmStartRows:
             centre, spacing = self._model
             degrees = (3, 2) if self.curved else (1, 1)
             joint = fit_rows(s0, s1, centre, spacing, degrees=degrees,
-                             fractions=(0.3, 0.25, 0.2), image_shape=image.shape[:2])
+                             fractions=(0.3, 0.25, 0.2), image_shape=image.shape[:2],
+                             spacing_floor=self.spacing_floor)
             if joint is not None and check_rows(joint) is None:
                 rows = joint.rows()
                 if row_confidence(weights, rows) >= self.min_confidence:
