@@ -421,3 +421,26 @@ def test_info_reports_padded_variables_and_a_samples_file_instead_of_failing(
     code, err = run_main(["make-samples", "--group", "toy"])
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith("error: environment variable AGBOT_SAMPLES="), err
+
+
+def test_classify_says_so_when_top_asks_for_more_classes_than_the_model_has(monkeypatch, capsys):
+    # a two-class weed model and --top 9 printed two lines without a word
+    import agbot_lite.commands.classify as command
+
+    asked = []
+
+    def two_classes(image, model, top):
+        asked.append(top)
+        return [("grass", 0.7), ("broadleaf", 0.3)][:top]
+
+    monkeypatch.setattr(command, "classify", two_classes)
+    assert main(["classify", "leaf.png", "--top", "9"]) == 0
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == 2 and asked == [9]
+    assert err.strip() == "note: --top 9: the model has only 2 classes; all are listed"
+    assert main(["classify", "leaf.png"]) == 0  # the default 5: no note
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == 2 and err == "" and asked == [9, 5]
+    assert main(["classify", "leaf.png", "--top", "1"]) == 0
+    out, err = capsys.readouterr()
+    assert out.split()[-1] == "grass" and err == ""
