@@ -8,8 +8,9 @@ not available).  Pure data: this module imports only the standard library.
 
 Every table is read-only (a ``types.MappingProxyType``, lists as tuples, at every level):
 an assignment such as ``PRINTED["table3_2"]["hough"] = 0.9`` in one notebook cell used to
-change what every later comparison read as "the thesis", silently.  ``dict(...)`` gives a
-copy to edit.
+change what every later comparison read as "the thesis", silently.  ``dict(...)`` copies
+one level (the nested tables stay read-only: copy each one you edit the same way);
+``copy.deepcopy`` and ``json.dumps`` need such a conversion first.
 """
 
 from __future__ import annotations

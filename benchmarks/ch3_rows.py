@@ -111,7 +111,7 @@ def load() -> str:
 
 def reference(settings: dict) -> Carolif:
     """The appendix-style reference with ``settings``, clustering every foreground pixel:
-    a fast setting's point budget (``max_points``, the straight crbd setting's 400) is not
+    a fast setting's point budget (``max_points``, the straight crbd setting's 350) is not
     passed on, so the reference stays the one of the earlier rounds' ratios."""
     return Carolif.reference(**{k: v for k, v in settings.items() if k != "max_points"})
 

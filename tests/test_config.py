@@ -170,7 +170,8 @@ def test_require_shared_names_what_is_missing(monkeypatch, tmp_path):
     ((), ValueError, r"require_shared needs at least one path component inside the shared "
                      r"folder, such as require_shared\('reference', 'thesis_values.json'\)"),
     (("",), ValueError, r"require_shared: parts\[0\] must name something inside the shared "
-                        r"folder \(not empty, absolute or with '\.\.'\), got ''"),
+                        r"folder \(not empty, '\.', absolute or with '\.\.'\), got ''"),
+    (("reference", "."), ValueError, r"parts\[1\] must name something .* got '\.'"),
     (("/etc/passwd",), ValueError, r"parts\[0\] must name something .* got '/etc/passwd'"),
     (("reference", ".."), ValueError, r"parts\[1\] must name something .* got '\.\.'"),
     (("reference", None), TypeError, r"require_shared: parts\[1\] must be a str, got None"),

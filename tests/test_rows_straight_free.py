@@ -241,3 +241,18 @@ def test_relaxed_lines_that_would_cross_give_the_joint_lines():
     assert bottom_only[0].x_at(0.0) > bottom_only[1].x_at(0.0)  # row -1 crosses row 0
     for a, b in zip(relax_rows(s0, s1, joint, **options), joint.rows(), strict=True):
         np.testing.assert_array_equal(a.coef, b.coef)
+
+
+def test_the_rescue_cache_keeps_the_rows_of_each_setting_of_the_free_lines():
+    # two detectors that differ only in relax_fractions share one frame store (as a retry's
+    # second run does): each must get its own rescued rows, not the other's
+    weights = offset_field(shift=0.08)
+    frame: dict = {}
+    one = make_detector("carolif", relax_fractions=(0.1,))
+    three = make_detector("carolif", relax_fractions=(0.2, 0.15, 0.1))
+    first, _ = geometry_rescue(one, [], None, weights, {}, frame)
+    second, _ = geometry_rescue(three, [], None, weights, {}, frame)
+    assert len(frame) == 2
+    fresh, _ = geometry_rescue(three, [], None, weights, {})
+    assert [r.coef.tolist() for r in second] == [r.coef.tolist() for r in fresh]
+    assert not np.allclose([r.coef for r in first], [r.coef for r in second], atol=1e-9)

@@ -93,7 +93,10 @@ def test_manifest_is_valid_json_sorted():
                      r"folder, such as sample_path\('toy', 'toy_plants.png'\)"),
     # the samples folder itself came back as "a sample"
     (("",), ValueError, r"sample_path: parts\[0\] must name something inside the samples "
-                        r"folder \(not empty, absolute or with '\.\.'\), got ''"),
+                        r"folder \(not empty, '\.', absolute or with '\.\.'\), got ''"),
+    # "." is the samples folder itself, or the folder of the part before it
+    ((".",), ValueError, r"parts\[0\] must name something inside .* got '\.'"),
+    (("toy", "."), ValueError, r"parts\[1\] must name something inside .* got '\.'"),
     (("toy", " "), ValueError, r"parts\[1\] must name something inside .* got ' '"),
     # a file outside the samples folder came back as "a sample", silently
     (("/etc/passwd",), ValueError, r"parts\[0\] must name something .* got '/etc/passwd'"),

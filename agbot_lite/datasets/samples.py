@@ -75,8 +75,8 @@ def check_parts(owner: str, parts: tuple, folder: str, example: str) -> tuple[st
     owner : str
         The function named in the message.
     parts : tuple
-        Path components: at least one, each a str or path-like, none empty, absolute or
-        ``..``.
+        Path components: at least one, each a str or path-like, none empty, ``.``,
+        absolute or ``..``.
     folder : str
         The folder they are relative to, for the message.
     example : str
@@ -92,7 +92,7 @@ def check_parts(owner: str, parts: tuple, folder: str, example: str) -> tuple[st
     TypeError
         A component is not a str (or path-like).
     ValueError
-        No component, or one that is empty, absolute or climbs out with ``..``.
+        No component, or one that is empty, ``.``, absolute or climbs out with ``..``.
     """
     if not parts:
         raise ValueError(f"{owner} needs at least one path component inside {folder}, such as "
@@ -104,9 +104,10 @@ def check_parts(owner: str, parts: tuple, folder: str, example: str) -> tuple[st
     texts = tuple(os.fspath(part) for part in parts)
     for k, text in enumerate(texts):
         pure = PurePath(text)
-        if not text.strip() or pure.is_absolute() or ".." in pure.parts:
+        # ("." has no parts: it names the folder itself, or the folder of the part before)
+        if not text.strip() or not pure.parts or pure.is_absolute() or ".." in pure.parts:
             raise ValueError(f"{owner}: parts[{k}] must name something inside {folder} (not "
-                             f"empty, absolute or with '..'), got {text!r}")
+                             f"empty, '.', absolute or with '..'), got {text!r}")
     return texts
 
 

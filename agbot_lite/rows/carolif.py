@@ -388,9 +388,11 @@ class Carolif:
         docs/rows.md, "straight-free").
     relax_fractions : tuple of float, default=(0.2, 0.15, 0.1)
         With ``row_relax``: the window half-width of each of the free lines' passes, row
-        spacings (:func:`agbot_lite.rows.joint.relax_rows`' ``fractions``), also in the
-        geometry rescue.  Each pass costs about 0.13 ms; the straight CRBD setting uses one
-        pass, ``(0.1,)`` (docs/rows.md, "speed13").
+        spacings, each in (0, 1] (:func:`agbot_lite.rows.joint.relax_rows`' ``fractions``),
+        also in the geometry rescue; without ``row_relax`` there are no free lines and it
+        is not used (so ``make_detector("carolif", row_relax=None)`` still works).  Each
+        pass costs about 0.13 ms; the straight CRBD setting uses one pass, ``(0.1,)``
+        (docs/rows.md, "speed13").
     stop_confidence : float or None, default=None
         Speed of the ``hypotheses`` loop: stop after the first seed whose rows reach this
         :func:`~agbot_lite.rows.plant_score.row_confidence` (in [0, 1]) and are not a

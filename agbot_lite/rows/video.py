@@ -231,22 +231,24 @@ class WarmStartRows:
     spacing_floor : float or None, default=None
         Least spacing, pixels, that the warm fit's residuals are divided by
         (:func:`~agbot_lite.rows.joint.fit_rows`' ``spacing_floor``, eq. 3d.4).  None: the
-        detector's own (``detector.joint_options["spacing_floor"]`` when it has one, so a
-        warm frame weighs its observations as the detector's joint model does; else 2, the
-        plain fit).
+        detector's own (``detector.joint_options["spacing_floor"]`` when it has one, read
+        here once, so a warm frame weighs its observations as the detector's joint model
+        does; else 2, the plain fit).
     """
 
     def __init__(self, detector, *, curved: bool = False, min_confidence: float = 0.3,
                  spacing_floor: float | None = None):
         if not 0 <= min_confidence <= 1:
             raise ValueError(f"min_confidence must be in [0, 1], got {min_confidence}")
-        if spacing_floor is None:
+        source = "spacing_floor"
+        if spacing_floor is None:  # read once: the detector's settings of now
+            source = "detector.joint_options['spacing_floor']"
             spacing_floor = (getattr(detector, "joint_options", None) or {}).get(
                 "spacing_floor", 2.0)
         if (isinstance(spacing_floor, bool)
                 or not isinstance(spacing_floor, int | float | np.integer | np.floating)
                 or not np.isfinite(spacing_floor) or spacing_floor <= 0):
-            raise ValueError(f"spacing_floor must be a finite number > 0 (pixels) or None, got "
+            raise ValueError(f"{source} must be a finite number > 0 (pixels) or None, got "
                              f"{spacing_floor!r}")
         self.detector = detector
         self.curved = curved
