@@ -453,7 +453,7 @@ def rows_to_image(rows: list[RowCurve], homography: np.ndarray) -> list[RowCurve
         start += len(segment)
         if len(segment) == 2 and y[1] != y[0]:
             # the line through the two mapped points: numpy.polyfit's least squares of two
-            # points, solved directly (its SVD costs ~40 us a row; equal to ~1e-12 px)
+            # points, solved directly (its SVD costs ~17 us a row, this ~1 us; equal to ~1e-12 px)
             slope = (x[1] - x[0]) / (y[1] - y[0])
             coef = np.array([slope, x[0] - slope * y[0]])
         else:
