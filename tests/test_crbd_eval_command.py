@@ -392,3 +392,58 @@ def test_an_image_folder_without_images_is_one_error_before_any_output(tmp_path,
     assert code == 2 and out == ""
     assert err.strip().splitlines() == [
         f"error: no images (.jpg, .jpeg, .png, .bmp) in {tmp_path / 'images'}"]
+
+
+def _break_second_crp(root):
+    """make_folder(n=3) whose second .crp has a negative spacing on its line 5."""
+    make_folder(root, n=3, missing_gt=False)
+    crp = root / "gt" / "crop_row_001.crp"
+    lines = crp.read_text().splitlines()
+    lines[4] = "5.0\t-3"
+    crp.write_text("\n".join(lines) + "\n")
+    return crp
+
+
+def test_a_bad_crp_stops_the_run_before_any_detection_or_output(tmp_path, capsys):
+    """The first image was scored and its .tmg written before the second image's .crp
+    stopped the run: a long folder failed late and left part of its results behind."""
+    crp = _break_second_crp(tmp_path / "data")
+    out = tmp_path / "tmg"
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "carolif",
+                 "--save-tmg", str(out)])
+    stdout, err = capsys.readouterr()
+    assert code == 2 and stdout == ""  # not even the settings
+    assert err.strip().splitlines() == [
+        f"error: {crp}:5: the row spacing d must be > 0 pixels, got -3"]
+    assert not out.exists()  # no folder and no .tmg created
+
+
+def test_evaluate_folder_reads_every_input_before_the_first_detection(tmp_path, monkeypatch):
+    """The API too: a bad last image stops evaluate_folder before any detector has run."""
+    from agbot_lite.rows import benchmark
+    from agbot_lite.rows.benchmark import check_inputs, evaluate_folder
+
+    make_folder(tmp_path / "data", n=3, missing_gt=False)
+    bad = tmp_path / "data" / "images" / "crop_row_002.png"
+    bad.write_bytes(b"not an image")
+    ran = []
+    monkeypatch.setattr(benchmark, "_score_item", lambda *a, **k: ran.append(a) or ([], {},
+                                                                                   False, ""))
+    with pytest.raises(ValueError, match=f"{bad} is not an image OpenCV can decode"):
+        check_inputs(tmp_path / "data")
+    with pytest.raises(ValueError, match="not an image OpenCV can decode"):
+        evaluate_folder(tmp_path / "data", save_tmg=tmp_path / "tmg")
+    assert ran == [] and not (tmp_path / "tmg").exists()
+
+
+def test_a_bad_tmgem_result_stops_the_run_before_any_detection(tmp_path, capsys):
+    _tmgem_folder(tmp_path / "data", n=2)
+    tmg = tmp_path / "data" / "tmgem" / "crop_row_001.tmg"
+    tmg.write_text("1 2 3\n")  # 1 line instead of the image's height
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "carolif",
+                 "--method", "tmgem"])
+    stdout, err = capsys.readouterr()
+    assert code == 2 and stdout == ""
+    assert err.strip().splitlines()[-1].startswith(f"error: {tmg}: expected ")
+    # without tmgem among the methods its results are not read, so they cannot stop the run
+    assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding"]) == 0

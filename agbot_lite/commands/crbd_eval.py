@@ -53,14 +53,19 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
     ------
     FileNotFoundError, NotADirectoryError, FileExistsError, PermissionError
         A missing input folder or an output that cannot (or may not) be written.
+    ValueError
+        An image, ``.crp`` or TMGEM ``.tmg`` that cannot be read
+        (:func:`agbot_lite.rows.benchmark.check_inputs`).
     """
     check_in_dir(args.images, "--images")
     check_in_dir(args.gt, "--gt")
     check_in_dir(args.tmgem, "--tmgem")
-    from agbot_lite.datasets.crbd import iter_crbd
+    # a folder without images, or an image, .crp or .tmg that cannot be read: its one
+    # error now, before the settings are printed and before any detector runs
+    from agbot_lite.rows.benchmark import check_inputs
 
-    # a folder without images: its one error now, before the settings are printed
-    next(iter_crbd(args.images, args.gt), None)
+    check_inputs(args.images, args.gt, methods, tmgem=args.tmgem,
+                 variant=getattr(args, "variant", None))
     if args.json is not None:
         check_out_file(args.json, "--json", overwrite=args.overwrite)
     if args.save_tmg is not None:

@@ -286,6 +286,52 @@ def _variant_for(variant, shape: tuple[int, ...]):
     return variant_by_name(variant, shape[0], shape[1]) if isinstance(variant, str) else variant
 
 
+def check_inputs(
+    images: str | Path,
+    gt: str | Path | None = None,
+    methods: Iterable[str] = ("carolif",),
+    *,
+    tmgem: str | Path | None = None,
+    variant: Variant | str | None = None,
+) -> None:
+    """Read every input :func:`evaluate_folder` will score, once, before anything is scored.
+
+    Each image with ground truth is decoded, its ``.crp`` read (and moved by ``variant``, if
+    given) and, for 'tmgem', its ``.tmg`` read.  A bad file then stops a run with its one
+    error before any detector has run and before any ``.tmg`` is written, instead of after
+    part of a long folder (``crbd-eval`` calls this before it prints its settings).
+
+    Parameters
+    ----------
+    images, gt, methods, tmgem, variant
+        As in :func:`evaluate_folder`.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        The first unreadable image, ``.crp`` or ``.tmg`` (the error names the file; a
+        ``.crp`` error also its line), or an image the variant leaves without ground truth.
+    """
+    _check_items(list(iter_crbd(images, gt, tmgem)), list(methods), variant)
+
+
+def _check_items(items: list[CRBDItem], methods: list[str], variant=None) -> None:
+    from agbot_lite.datasets.crbd import read_tmg
+
+    for item in items:
+        if item.gt_path is None:
+            continue
+        shape = item.load_image().shape  # (its error names the image file)
+        truth = item.load_truth(shape)  # (its errors name the .crp file and line)
+        if variant is not None:
+            try:
+                transform_truth(truth, _variant_for(variant, shape))
+            except ValueError as err:
+                raise ValueError(f"{item.image_path.name}: {err}") from None
+        if "tmgem" in methods and item.tmg_path is not None:
+            read_tmg(item.tmg_path, truth.height)
+
+
 def evaluate_folder(
     images: str | Path,
     gt: str | Path | None = None,
@@ -316,7 +362,8 @@ def evaluate_folder(
     camera, its ground truth moved with it (the camera-variant stress test); a name is built
     for each image's own size, a ``Variant`` is applied as given.  Every image's truth is
     moved before the first image is scored, so an image the variant leaves without ground
-    truth stops the run with a ValueError naming it, before any ``.tmg`` is written;
+    truth stops the run with a ValueError naming it, before any ``.tmg`` is written (so does
+    any unreadable image, ``.crp`` or TMGEM ``.tmg``: all are read once before scoring);
     ``save_tmg`` then holds rows in the variant's frame.  'tmgem' has no run on a variant:
     its published rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
     transform_columns`), what a detector that sees every camera alike would score.
@@ -381,14 +428,7 @@ def evaluate_folder(
     if save_tmg is not None:  # before any scoring: nothing is replaced unasked
         check_tmg_folder(save_tmg, overwrite=overwrite)
     items = list(iter_crbd(images, gt, tmgem))
-    if variant is not None:  # every truth moved first: a failure names its image, no output yet
-        for item in items:
-            if item.gt_path is not None:
-                shape = item.load_image().shape
-                try:
-                    transform_truth(item.load_truth(shape), _variant_for(variant, shape))
-                except ValueError as err:
-                    raise ValueError(f"{item.image_path.name}: {err}") from None
+    _check_items(items, methods, variant)  # (check_inputs)
     detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
     with_truth = [i for i in items if i.gt_path is not None]  # none: "no ground truth" below
     if "tmgem" in methods and with_truth and all(i.tmg_path is None for i in with_truth):
