@@ -96,6 +96,21 @@ def test_confidence_separates_rows_from_patternless_green():
     assert row_confidence(weights, geometry.rows()[:1]) == 0.0
 
 
+def test_a_pattern_with_one_row_in_view_has_no_confidence():
+    """Rows 300 px apart with only the right one in a 320 px frame: all plant weight lay on
+    that row, so the phases said 'on the rows' (0.6 and more) for a pattern nobody sees
+    repeat.  Fewer than two rows inside the image over most of its lower half give 0."""
+    from agbot_lite.rows.base import RowCurve
+
+    weights = np.zeros((240, 320))
+    weights[:, 268:277] = 0.5  # one plant row, 9 px wide
+    lines = lambda xs: [RowCurve(np.array([0.0, float(x)]), 0.0, 239.0) for x in xs]  # noqa: E731
+    assert row_confidence(weights, lines([-334, -30, 272])) == 0.0
+    # two of the three in view (the third just outside): the pattern is scored as before
+    assert row_confidence(weights, lines([152, 212, 272])) > 0.9
+    assert row_confidence(weights, lines([212, 272, 332])) > 0.9
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_interior_patterns_in_bands_find_rows_with_bare_soil_beside_them(seed):
     # plants over the middle 60 % of the width only (a field edge each side, or the soil

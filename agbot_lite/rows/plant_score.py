@@ -233,7 +233,10 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
     the plants sit *on* the rows.  Rows on their plants give up to about
     ``sinc(row width / d)`` (0.9 for thin synthetic rows), plants without a row pattern
     (uniform green, noise) about 0, rows half a spacing off (between the plants) 0.
-    Fewer than two rows, or no plant weight near them, give 0.
+    Fewer than two rows, no plant weight near them, or fewer than two of the three rows
+    inside the image on most image rows of its lower half give 0: a pattern with one row in
+    view does not repeat, and with all plants on that row its phases would say "on the
+    rows" for any spacing (rows 300 px apart in a 320 px frame scored 0.6 and more).
 
     ``weights``: (H, W) plant weights (:func:`plant_weights`); every ``row_step``-th image
     row is used.
@@ -262,6 +265,11 @@ def row_confidence(weights: np.ndarray, rows: list[RowCurve], reach: float = 3.5
     ok = np.isfinite(cols).all(axis=1)
     if not ok.any():
         return 0.0
+    lower = cols[(h // row_step) // 2 :]  # the lower half of the image rows used
+    lower = lower[np.isfinite(lower).all(axis=1)]
+    in_view = ((lower >= 0) & (lower <= w - 1)).sum(axis=1)
+    if len(lower) and np.count_nonzero(in_view >= 2) * 2 < len(lower):
+        return 0.0  # a pattern with one row in view: no periodicity to speak of
     c = cols[ok, 1]
     d = np.maximum(np.abs(cols[ok, 2] - cols[ok, 0]) / 2.0, 1.0)
     x = np.arange(w, dtype=float)[None, :]
