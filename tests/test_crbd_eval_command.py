@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import shutil
 
 import cv2
@@ -429,7 +430,7 @@ def test_evaluate_folder_reads_every_input_before_the_first_detection(tmp_path, 
     ran = []
     monkeypatch.setattr(benchmark, "_score_item", lambda *a, **k: ran.append(a) or ([], {},
                                                                                    False, ""))
-    with pytest.raises(ValueError, match=f"{bad} is not an image OpenCV can decode"):
+    with pytest.raises(ValueError, match=re.escape(f"{bad} is not an image OpenCV can decode")):
         check_inputs(tmp_path / "data")
     with pytest.raises(ValueError, match="not an image OpenCV can decode"):
         evaluate_folder(tmp_path / "data", save_tmg=tmp_path / "tmg")
@@ -447,3 +448,59 @@ def test_a_bad_tmgem_result_stops_the_run_before_any_detection(tmp_path, capsys)
     assert err.strip().splitlines()[-1].startswith(f"error: {tmg}: expected ")
     # without tmgem among the methods its results are not read, so they cannot stop the run
     assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding"]) == 0
+
+
+def test_a_binary_crp_or_tmg_is_an_error_naming_the_file(tmp_path, capsys):
+    """A non-UTF-8 file stopped the run with the codec's message alone, no file name."""
+    from agbot_lite.datasets.crbd import read_tmg
+
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    crp = tmp_path / "data" / "gt" / "crop_row_001.crp"
+    crp.write_bytes(b"\xff\xfe\x00 binary")
+    assert main(["crbd-eval", "--images", str(tmp_path / "data")]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"error: {crp}: not a text file (invalid start byte at byte 0); expected 2 numbers "
+        "per line (c d)"]
+    tmg = tmp_path / "x.tmg"
+    tmg.write_bytes(b"\x80\x81")
+    with pytest.raises(ValueError, match=f"^{re.escape(str(tmg))}: not a text file"):
+        read_tmg(tmg)
+
+
+def test_check_inputs_checks_its_arguments_before_reading_any_file(tmp_path):
+    """An unknown variant was reported as the first image's error; a misspelt method was
+    accepted (and its files never read)."""
+    from agbot_lite.rows.benchmark import check_inputs
+
+    make_folder(tmp_path / "data", n=1, missing_gt=False)
+    with pytest.raises(ValueError, match="^unknown variant 'nosuch'"):
+        check_inputs(tmp_path / "data", variant="nosuch")
+    with pytest.raises(ValueError, match="^unknown method 'tmgm'"):
+        check_inputs(tmp_path / "data", methods=["carolif", "tmgm"])
+    with pytest.raises(TypeError, match="variant must be a Variant"):
+        check_inputs(tmp_path / "data", variant=3)
+
+
+def test_tmgem_without_results_fails_before_the_settings_and_any_folder(tmp_path, capsys):
+    make_folder(tmp_path / "data", n=1, missing_gt=False)
+    out = tmp_path / "out"
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "tmgem",
+                 "--save-tmg", str(out)])
+    stdout, err = capsys.readouterr()
+    assert code == 2 and stdout == "" and not out.exists()
+    assert err.strip().splitlines() == [
+        "error: method 'tmgem' needs its .tmg results: pass --tmgem DIR"]
+
+
+def test_crbd_eval_reads_each_image_once_per_run_plus_once_before(tmp_path, monkeypatch):
+    """check_paths, evaluate_folder and every further seed's run each read every input
+    again: five reads an image for --seeds 2.  Now one check, then one read per run."""
+    from agbot_lite.datasets.crbd import CRBDItem
+
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    reads = []
+    load = CRBDItem.load_image
+    monkeypatch.setattr(CRBDItem, "load_image", lambda self: reads.append(self.name) or load(self))
+    assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding",
+                 "--method", "carolif", "--seeds", "2"]) == 0
+    assert sorted(reads) == sorted(["crop_row_000", "crop_row_001"] * 3)

@@ -44,8 +44,8 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
     Parameters
     ----------
     args : argparse.Namespace
-        The parsed options (``images``, ``gt``, ``tmgem``, ``json``, ``save_tmg``,
-        ``overwrite``).
+        The parsed options (``images``, ``gt``, ``tmgem``, ``variant``, ``json``,
+        ``save_tmg``, ``overwrite``).
     methods : list of str
         The methods to be scored (one ``--save-tmg`` sub-folder each).
 
@@ -54,7 +54,8 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
     FileNotFoundError, NotADirectoryError, FileExistsError, PermissionError
         A missing input folder or an output that cannot (or may not) be written.
     ValueError
-        An image, ``.crp`` or TMGEM ``.tmg`` that cannot be read
+        An unknown method or variant, an image, ``.crp`` or TMGEM ``.tmg`` that cannot be
+        read, or an image the variant leaves without ground truth
         (:func:`agbot_lite.rows.benchmark.check_inputs`).
     """
     check_in_dir(args.images, "--images")
@@ -178,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
             settings=overrides,
             n_jobs=args.jobs,
             variant=args.variant,
+            validate=False,  # check_paths has read every input
         )
     finally:  # an error then prints after a finished bar line, not inside it
         for bar in bars:
@@ -241,7 +243,8 @@ def seed_spread(args: argparse.Namespace, methods: list[str], overrides: dict | 
     for seed in range(1, args.seeds):
         settings = {**(overrides or {}), "random_state": 10 * seed}
         scores = evaluate_folder(args.images, args.gt, methods, settings=settings,
-                                 n_jobs=args.jobs, variant=getattr(args, "variant", None))
+                                 n_jobs=args.jobs, variant=getattr(args, "variant", None),
+                                 validate=False)  # (read before the first seed's run)
         for summary in summarize(scores):
             spread[summary.method].append(summary.mean_crda)
     return spread

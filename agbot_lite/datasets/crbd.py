@@ -138,8 +138,13 @@ class CropRowTruth:
 def _read_number_lines(path: Path, n: int, layout: str) -> list[tuple[int, tuple[float, ...]]]:
     """``(line number, values)`` of every non-blank line of ``path``, each ``n`` finite
     numbers (tabs or spaces, LF or CRLF); a ``ValueError`` names the file and line."""
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError as err:  # (a binary file: the codec's message named no file)
+        raise ValueError(f"{path}: not a text file ({err.reason} at byte {err.start}); "
+                         f"expected {n} numbers per line ({layout})") from None
     lines = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
         parts = line.split()
@@ -180,7 +185,7 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
     FileNotFoundError
         No such file.
     ValueError
-        A malformed line, no line, or more lines than ``height``.
+        A malformed line, no line, more lines than ``height``, or a file that is not text.
     """
     path = Path(path)
     if not path.is_file():
@@ -235,7 +240,8 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     FileNotFoundError
         No such file.
     ValueError
-        A line that is not 3 finite numbers, or not ``height`` lines.
+        A line that is not 3 finite numbers, not ``height`` lines, or a file that is not
+        text.
     """
     path = Path(path)
     if not path.is_file():

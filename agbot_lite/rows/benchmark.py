@@ -294,28 +294,73 @@ def check_inputs(
     tmgem: str | Path | None = None,
     variant: Variant | str | None = None,
 ) -> None:
-    """Read every input :func:`evaluate_folder` will score, once, before anything is scored.
+    """Check the arguments and read every input :func:`evaluate_folder` will score, before
+    anything is scored.
 
-    Each image with ground truth is decoded, its ``.crp`` read (and moved by ``variant``, if
+    The methods and the variant are checked first, then that 'tmgem' has results; then
+    each image with ground truth is decoded, its ``.crp`` read (and moved by ``variant``, if
     given) and, for 'tmgem', its ``.tmg`` read.  A bad file then stops a run with its one
     error before any detector has run and before any ``.tmg`` is written, instead of after
-    part of a long folder (``crbd-eval`` calls this before it prints its settings).
+    part of a long folder.  :func:`evaluate_folder` calls this first (unless told the caller
+    did), and ``crbd-eval`` calls it before it prints its settings or creates a folder.
 
     Parameters
     ----------
-    images, gt, methods, tmgem, variant
-        As in :func:`evaluate_folder`.
+    images : str or Path
+        The image folder, or the dataset folder holding ``images/``.
+    gt : str or Path or None, default=None
+        The ``.crp`` folder; None as in :func:`agbot_lite.datasets.crbd.iter_crbd`.
+    methods : iterable of str, default=("carolif",)
+        Names from :data:`METHODS`.
+    tmgem : str or Path or None, default=None
+        Folder of TMGEM's published ``.tmg`` results (read only for method 'tmgem').
+    variant : Variant or str or None, default=None
+        A camera variant or a stress-test variant's name; None = the images as they are.
 
     Raises
     ------
-    FileNotFoundError, ValueError
-        The first unreadable image, ``.crp`` or ``.tmg`` (the error names the file; a
-        ``.crp`` error also its line), or an image the variant leaves without ground truth.
+    ValueError
+        An unknown method or variant name; an image, ``.crp`` or ``.tmg`` that cannot be
+        read (the error names the file, a bad ``.crp`` or ``.tmg`` line also its line); an
+        image the variant leaves without ground truth.
+    TypeError
+        If ``variant`` is neither a Variant, a name nor None.
+    FileNotFoundError
+        A missing file or a folder without images; method 'tmgem' without any ``.tmg``
+        result.
     """
-    _check_items(list(iter_crbd(images, gt, tmgem)), list(methods), variant)
+    methods = list(methods)
+    _check_arguments(methods, variant)
+    items = list(iter_crbd(images, gt, tmgem))
+    _check_tmgem_results(items, methods, images, tmgem)
+    _read_items(items, methods, variant)
 
 
-def _check_items(items: list[CRBDItem], methods: list[str], variant=None) -> None:
+def _check_arguments(methods: list[str], variant) -> None:
+    """The method names and the variant, before any file is read."""
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    if isinstance(variant, str):
+        variant_by_name(variant)  # an unknown name fails here, before anything is read
+    elif variant is not None and not isinstance(variant, Variant):
+        raise TypeError(f"variant must be a Variant, a variant name or None, got "
+                        f"{type(variant).__name__}")
+
+
+def _check_tmgem_results(items: list[CRBDItem], methods: list[str], images, tmgem) -> None:
+    """Method 'tmgem' needs at least one ``.tmg`` result among the images with truth."""
+    with_truth = [i for i in items if i.gt_path is not None]  # none: "no ground truth" later
+    if "tmgem" in methods and with_truth and all(i.tmg_path is None for i in with_truth):
+        if tmgem is None:
+            raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
+        # (an empty folder skipped every image, then blamed the ground truth)
+        raise FileNotFoundError(f"no .tmg results in {tmgem} for the images in {images}")
+
+
+def _read_items(items: list[CRBDItem], methods: list[str], variant=None) -> None:
+    """Decode each image with ground truth, read its ``.crp`` (moved by ``variant``) and,
+    for 'tmgem', its ``.tmg``; the first failure raises, naming its file."""
     from agbot_lite.datasets.crbd import read_tmg
 
     for item in items:
@@ -346,6 +391,7 @@ def evaluate_folder(
     settings: dict | None = None,
     n_jobs: int = 1,
     variant: Variant | str | None = None,
+    validate: bool = True,
 ) -> list[ImageScore]:
     """Score ``methods`` on every image of a CRBD-format folder.
 
@@ -363,7 +409,8 @@ def evaluate_folder(
     for each image's own size, a ``Variant`` is applied as given.  Every image's truth is
     moved before the first image is scored, so an image the variant leaves without ground
     truth stops the run with a ValueError naming it, before any ``.tmg`` is written (so does
-    any unreadable image, ``.crp`` or TMGEM ``.tmg``: all are read once before scoring);
+    any unreadable image, ``.crp`` or TMGEM ``.tmg``: all are read before the first image is
+    scored, :func:`check_inputs`);
     ``save_tmg`` then holds rows in the variant's frame.  'tmgem' has no run on a variant:
     its published rows are carried into the variant's frame (:func:`~agbot_lite.rows.variants.
     transform_columns`), what a detector that sees every camera alike would score.
@@ -396,6 +443,9 @@ def evaluate_folder(
         Images scored at once (joblib).
     variant : Variant or str or None, default=None
         A camera variant or a stress-test variant's name; None = the images as they are.
+    validate : bool, default=True
+        Read every input before the first image is scored (:func:`check_inputs`); False
+        when the caller has just done so (``crbd-eval``, and its runs of further seeds).
 
     Returns
     -------
@@ -405,37 +455,28 @@ def evaluate_folder(
     Raises
     ------
     ValueError
-        For an unknown method or variant name, or an image the variant leaves without
-        ground truth.
+        For an unknown method or variant name, an image, ``.crp`` or ``.tmg`` that cannot
+        be read, or an image the variant leaves without ground truth.
     TypeError
         If ``variant`` is neither a Variant, a name nor None.
     FileExistsError
         If ``save_tmg`` holds ``.tmg`` files and not ``overwrite``.
     FileNotFoundError
-        For method 'tmgem' without any ``.tmg`` result (none in ``tmgem``).
+        For method 'tmgem' without any ``.tmg`` result (none in ``tmgem``), or a missing
+        image or ``.crp`` file.
     """
     from joblib import Parallel, delayed
 
     methods = list(methods)
-    for m in methods:
-        if m not in METHODS:
-            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
-    if isinstance(variant, str):
-        variant_by_name(variant)  # an unknown name fails here, before anything is read
-    elif variant is not None and not isinstance(variant, Variant):
-        raise TypeError(f"variant must be a Variant, a variant name or None, got "
-                        f"{type(variant).__name__}")
+    _check_arguments(methods, variant)
     if save_tmg is not None:  # before any scoring: nothing is replaced unasked
         check_tmg_folder(save_tmg, overwrite=overwrite)
-    items = list(iter_crbd(images, gt, tmgem))
-    _check_items(items, methods, variant)  # (check_inputs)
+    # the detectors first: a bad setting fails before any file is read
     detectors = {m: make_detector(m, **(settings or {})) for m in methods if m != "tmgem"}
-    with_truth = [i for i in items if i.gt_path is not None]  # none: "no ground truth" below
-    if "tmgem" in methods and with_truth and all(i.tmg_path is None for i in with_truth):
-        if tmgem is None:
-            raise FileNotFoundError("method 'tmgem' needs its .tmg results: pass --tmgem DIR")
-        # (an empty folder skipped every image, then blamed the ground truth)
-        raise FileNotFoundError(f"no .tmg results in {tmgem} for the images in {images}")
+    items = list(iter_crbd(images, gt, tmgem))
+    _check_tmgem_results(items, methods, images, tmgem)
+    if validate:  # (check_inputs)
+        _read_items(items, methods, variant)
     scored = []
     for item in items:
         if item.gt_path is None:
