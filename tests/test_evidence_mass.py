@@ -208,3 +208,15 @@ def test_a_mass_function_is_not_iterable():
     m = MassFunction("ABC", {"A": 0.6, "AB": 0.3, "Θ": 0.1})
     with pytest.raises(TypeError, match="MassFunction is not iterable.*list \\[m\\]"):
         list(m)  # was a 'bitmask 8 is outside the power set' EvidenceError
+
+
+def test_normalize_a_mass_function_given_as_the_masses():
+    """Renormalising a conjunctive result by hand, MassFunction(frame, m, normalize=True),
+    was 'assignment destination is read-only' (m's own read-only vector was written to)."""
+    a = MassFunction("AB", {"A": 0.7, "B": 0.3})
+    open_world = combine(a, MassFunction("AB", {"B": 1.0}), "conjunctive")  # ∅: .7, B: .3
+    assert MassFunction("AB", open_world, normalize=True).to_dict() == {"B": 1.0}
+    again = MassFunction("AB", open_world, normalize=True, allow_empty=True)
+    assert again.allclose({"∅": 0.7, "B": 0.3})
+    assert MassFunction("AB", a, normalize=True) == a
+    assert open_world.to_dict() == pytest.approx({"∅": 0.7, "B": 0.3})  # not modified

@@ -28,7 +28,7 @@ def _vector_from_masses(frame: Frame, masses) -> np.ndarray:
     if isinstance(masses, MassFunction):
         if masses.frame != frame:
             raise FrameMismatchError(f"mass function is over {masses.frame!r}, not {frame!r}")
-        return masses.values
+        return masses.values.copy()  # (read-only: normalize=True writes to the vector)
     if isinstance(masses, Mapping):
         vec = np.zeros(frame.n_subsets)
         seen: dict[int, object] = {}
