@@ -235,3 +235,22 @@ def test_fuse_of_one_mass_function_instead_of_a_list_asks_for_a_sequence(method)
     with pytest.raises(TypeError, match="fuse needs a sequence of MassFunction"):
         fuse(m, method)  # was 'bitmask 8 is outside the power set'
     assert fuse([m], method) is m
+
+
+@pytest.mark.parametrize("method", ["proposed", "murphy"])
+def test_streaming_update_array_keeps_its_own_copy_of_each_frame(method):
+    """A pipeline that refills one buffer every frame rewrote the windows' earlier frames:
+    update_array kept a reference to the caller's array, not its values."""
+    seq = rand_masses(np.random.default_rng(11), 4)
+    sensors = rand_masses(np.random.default_rng(12), 3, (4,))  # (frames, sensors, K)
+    tf, fresh = TimeFusion(3, method=method), TimeFusion(3, method=method)
+    stf, stf_fresh = SpaceTimeFusion(3, method=method), SpaceTimeFusion(3, method=method)
+    buf, buf2 = np.empty(8), np.empty((3, 8))
+    for t in range(4):
+        buf[:] = seq[t]
+        buf2[:] = sensors[t]
+        np.testing.assert_allclose(tf.update_array(buf, ABC),
+                                   fresh.update_array(seq[t].copy(), ABC), atol=1e-12)
+        np.testing.assert_allclose(stf.update_array(buf2, ABC),
+                                   stf_fresh.update_array(sensors[t].copy(), ABC), atol=1e-12)
+    np.testing.assert_array_equal(np.stack([m.values for m in tf.window]), seq[1:])

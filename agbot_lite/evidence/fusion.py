@@ -678,7 +678,8 @@ class TimeFusion:
     def update_array(self, values: np.ndarray, frame: Frame) -> np.ndarray:
         """Array version of :meth:`update`: a mass vector in, the fused vector out."""
         self.frame = frame
-        self._window.append(np.asarray(values, dtype=np.float64))
+        # a copy: a caller refilling one buffer every frame rewrote the window's earlier frames
+        self._window.append(np.array(values, dtype=np.float64))
         return _fuse_window(np.stack(self._window), frame, self.method, self.kw)
 
 
@@ -909,7 +910,7 @@ class SpaceTimeFusion:
 
     def update_array(self, x: np.ndarray, frame: Frame) -> np.ndarray:
         """Array version of :meth:`update`: ``(sensors, 2**M)`` in, fused ``(2**M,)`` out."""
-        timed = self._time_step(np.asarray(x, dtype=np.float64), frame)
+        timed = self._time_step(np.array(x, dtype=np.float64), frame)  # a copy, as TimeFusion
         return _fuse_window(timed, frame, self.method, {})
 
 
