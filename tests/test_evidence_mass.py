@@ -220,3 +220,13 @@ def test_normalize_a_mass_function_given_as_the_masses():
     assert again.allclose({"∅": 0.7, "B": 0.3})
     assert MassFunction("AB", a, normalize=True) == a
     assert open_world.to_dict() == pytest.approx({"∅": 0.7, "B": 0.3})  # not modified
+
+
+def test_bayesian_refuses_focal_sets_that_are_not_singletons():
+    """MassFunction.bayesian({'AB': 1.0}) gave m(Θ) = 1, a mass function that is not
+    Bayesian (is_bayesian False), from the constructor of Bayesian ones."""
+    assert MassFunction.bayesian("ABC", {"A": 0.2, "C": 0.8}).is_bayesian
+    for probabilities in ({"AB": 1.0}, {"A": 0.5, "Θ": 0.5}, {"∅": 0.0, "A": 1.0}):
+        with pytest.raises(EvidenceError, match="bayesian.*singleton"):
+            MassFunction.bayesian("ABC", probabilities)
+

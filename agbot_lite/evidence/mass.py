@@ -183,6 +183,13 @@ class MassFunction:
         """Masses on singletons only, from a sequence in frame order or a ``{name: p}`` dict."""
         f = as_frame(frame)
         if isinstance(probabilities, Mapping):
+            for focal in probabilities:  # {'AB': 1.0} gave m(Θ) = 1, not a Bayesian mass
+                if f.mask(focal).bit_count() != 1:
+                    raise EvidenceError(
+                        f"MassFunction.bayesian takes one probability per hypothesis; "
+                        f"{focal!r} is not a singleton of {list(f.names)} (use MassFunction "
+                        "for masses on other focal sets)"
+                    )
             return cls(f, dict(probabilities))
         p = np.asarray(probabilities, dtype=np.float64)
         if p.shape != (f.size,):
