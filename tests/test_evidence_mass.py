@@ -230,3 +230,11 @@ def test_bayesian_refuses_focal_sets_that_are_not_singletons():
         with pytest.raises(EvidenceError, match="bayesian.*singleton"):
             MassFunction.bayesian("ABC", probabilities)
 
+
+def test_from_columns_refuses_a_focal_set_named_twice():
+    """{'AC': ..., 'CA': ...} were summed into one column silently (MassFunction refuses the
+    same dict with 'given twice')."""
+    with pytest.raises(EvidenceError, match="twice"):
+        MassBatch.from_columns("ABC", {"AC": [0.5], "CA": [0.5]})
+    with pytest.raises(EvidenceError, match="twice"):
+        MassBatch.from_columns("ABC", {"Θ": [0.5], 7: [0.5]})

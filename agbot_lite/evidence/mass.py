@@ -507,8 +507,15 @@ class MassBatch:
             raise EvidenceError(f"columns must have equal lengths, got {sorted(lengths)}")
         n = lengths.pop()
         arr = np.zeros((n, f.n_subsets))
+        seen: dict[int, object] = {}
         for focal, col in columns.items():
-            arr[:, f.mask(focal)] += np.asarray(col, dtype=np.float64)
+            mask = f.mask(focal)
+            if mask in seen:  # ('AC' and 'CA' were summed silently)
+                raise EvidenceError(
+                    f"focal set {focal!r} is given twice (also as {seen[mask]!r})"
+                )
+            seen[mask] = focal
+            arr[:, mask] = np.asarray(col, dtype=np.float64)
         return cls(f, arr)
 
     def __len__(self) -> int:
