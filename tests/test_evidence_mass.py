@@ -238,3 +238,31 @@ def test_from_columns_refuses_a_focal_set_named_twice():
         MassBatch.from_columns("ABC", {"AC": [0.5], "CA": [0.5]})
     with pytest.raises(EvidenceError, match="twice"):
         MassBatch.from_columns("ABC", {"Θ": [0.5], 7: [0.5]})
+
+
+@pytest.mark.parametrize("make", [
+    lambda: MassFunction("AB", {"A": True}),  # was m(A) = 1
+    lambda: MassFunction("AB", {"A": "0.6", "B": "0.4"}),  # parsed silently
+    lambda: MassFunction("AB", [False, True, False, False]),
+    lambda: MassFunction("AB", ["0", "1", "0", "0"]),
+    lambda: MassFunction("AB", np.array([0, 1, 0, 0], dtype=complex)),  # imaginary part dropped
+    lambda: MassFunction("AB", [0, "1", 0.0, 0]),
+    lambda: MassFunction.bayesian("AB", [True, False]),
+    lambda: MassFunction.from_vector("AB", [False, True, False, False]),
+    lambda: MassBatch("AB", [[False, True, False, False]]),
+    lambda: MassBatch("AB", [["0", "1", "0", "0"]]),
+    lambda: MassBatch.from_columns("AB", {"A": ["1"]}),
+])
+def test_masses_that_are_bools_or_strings_are_refused(make):
+    with pytest.raises(EvidenceError, match="not a number|must be numbers"):
+        make()
+
+
+def test_masses_of_other_number_types_are_still_read():
+    from fractions import Fraction
+
+    half = Fraction(1, 2)
+    assert MassFunction("AB", {"A": half, "B": np.float32(0.5)}).to_dict() == {"A": 0.5, "B": 0.5}
+    assert MassFunction("AB", [0, half, half, 0]).to_dict() == {"A": 0.5, "B": 0.5}
+    assert MassFunction("AB", np.array([0, 1, 0, 0], dtype=np.int8)).to_dict() == {"A": 1.0}
+    assert MassBatch("AB", [[0, 1, 0, 0]]).values.dtype == np.float64

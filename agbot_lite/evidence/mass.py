@@ -12,6 +12,7 @@ over the same frame (one row per camera, per time step or per video frame), stor
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
@@ -22,6 +23,31 @@ from agbot_lite.evidence.frame import EvidenceError, Frame, FrameMismatchError, 
 
 #: Default tolerance on ``Σ m = 1``.
 SUM_TOL = 1e-6
+
+
+def _is_mass_number(value) -> bool:
+    """A real number (int, float, Fraction, Decimal, numpy), not a bool, string or complex."""
+    return isinstance(value, numbers.Number) and not isinstance(
+        value, (bool, np.bool_, complex, np.complexfloating))
+
+
+def _float_array(values, what: str) -> np.ndarray:
+    """``values`` as a new float64 array; bools, strings and complex numbers are refused
+    (numpy read ``True`` as 1, ``"0.5"`` as 0.5 and dropped an imaginary part, silently)."""
+    try:
+        arr = np.asarray(values)
+    except ValueError:  # ragged nesting
+        raise EvidenceError(f"{what} must be a rectangular array of numbers") from None
+    kind = arr.dtype.kind
+    if kind == "O":
+        for v in arr.ravel():
+            if not _is_mass_number(v):
+                raise EvidenceError(f"{what} must be numbers; {v!r} is not a number "
+                                    f"({type(v).__name__})")
+    elif kind not in "iuf":
+        raise EvidenceError(f"{what} must be numbers, got an array of dtype {arr.dtype} "
+                            "(bools, strings and complex numbers are not masses)")
+    return np.array(arr, dtype=np.float64)
 
 
 def _vector_from_masses(frame: Frame, masses) -> np.ndarray:
@@ -40,17 +66,19 @@ def _vector_from_masses(frame: Frame, masses) -> np.ndarray:
                 )
             seen[mask] = focal
             try:
+                if not _is_mass_number(value):  # True was 1, "0.6" was 0.6, silently
+                    raise TypeError
                 vec[mask] = float(value)
             except (TypeError, ValueError):
                 raise EvidenceError(f"mass of {focal!r} is not a number: {value!r}") from None
         return vec
-    arr = np.asarray(masses, dtype=np.float64)
+    arr = _float_array(masses, "MassFunction: masses")
     if arr.shape != (frame.n_subsets,):
         raise EvidenceError(
             f"a mass vector over {frame!r} must have shape ({frame.n_subsets},) indexed by "
             f"bitmask, got shape {arr.shape}; or pass a dict like {{'A': 0.6, 'AB': 0.4}}"
         )
-    return arr.copy()
+    return arr  # (a new array)
 
 
 def _check_tol(tol: float, what: str) -> None:
@@ -105,7 +133,8 @@ class MassFunction:
     Raises
     ------
     EvidenceError
-        Unknown hypotheses, negative masses, masses not summing to 1, mass on ∅.
+        Unknown hypotheses, masses that are not numbers (bools, strings), negative masses,
+        masses not summing to 1, mass on ∅.
     """
 
     # One of the two storages may be None until asked for: ``_f`` is the sparse
@@ -170,7 +199,7 @@ class MassFunction:
     @classmethod
     def from_vector(cls, frame: Frame | Sequence[str] | str, vector, **kw) -> MassFunction:
         """From a dense bitmask-indexed vector of length ``2**M``."""
-        return cls(frame, np.asarray(vector, dtype=np.float64), **kw)
+        return cls(frame, _float_array(vector, "MassFunction.from_vector: vector"), **kw)
 
     @classmethod
     def vacuous(cls, frame: Frame | Sequence[str] | str) -> MassFunction:
@@ -191,7 +220,7 @@ class MassFunction:
                         "for masses on other focal sets)"
                     )
             return cls(f, dict(probabilities))
-        p = np.asarray(probabilities, dtype=np.float64)
+        p = _float_array(probabilities, "MassFunction.bayesian: probabilities")
         if p.shape != (f.size,):
             raise EvidenceError(f"need {f.size} probabilities (one per hypothesis), got {p.shape}")
         return cls(f, {1 << i: float(v) for i, v in enumerate(p)})
@@ -439,7 +468,8 @@ class MassBatch:
     Raises
     ------
     EvidenceError
-        Wrong shape, non-finite or negative masses, rows not summing to 1, mass on ∅.
+        Wrong shape, masses that are not numbers (bools, strings), non-finite or negative
+        masses, rows not summing to 1, mass on ∅.
     """
 
     __slots__ = ("frame", "values")
@@ -454,7 +484,7 @@ class MassBatch:
     ):
         self.frame = as_frame(frame)
         _check_tol(tol, "MassBatch")
-        arr = np.array(values, dtype=np.float64)
+        arr = _float_array(values, "MassBatch: values")
         if arr.ndim != 2 or arr.shape[1] != self.frame.n_subsets:
             raise EvidenceError(
                 f"MassBatch values must have shape (n, {self.frame.n_subsets}), got {arr.shape}"
@@ -515,7 +545,7 @@ class MassBatch:
                     f"focal set {focal!r} is given twice (also as {seen[mask]!r})"
                 )
             seen[mask] = focal
-            arr[:, mask] = np.asarray(col, dtype=np.float64)
+            arr[:, mask] = _float_array(col, f"MassBatch.from_columns: column {focal!r}")
         return cls(f, arr)
 
     def __len__(self) -> int:
