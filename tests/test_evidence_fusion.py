@@ -113,7 +113,7 @@ def test_bad_inputs():
     with pytest.raises(EvidenceError, match="unknown fusion method"):
         time_fusion([m, m], 2, method="bayes")
     # eps=NaN surfaced as a "total conflict"; 0 or -1 let a certain sensor's weight go infinite
-    for eps in (float("nan"), 0.0, -1.0):
+    for eps in (float("nan"), 0.0, -1.0, True):  # True was a floor of 1
         with pytest.raises(EvidenceError, match="eps"):
             space_fusion([m, m, MassFunction(ABC, {"B": 1.0})], eps=eps)
         with pytest.raises(EvidenceError, match="eps"):

@@ -156,7 +156,7 @@ def test_belief_function_properties(raw):
         assert m.bel(name) - 1e-12 <= betp[name] <= m.pl(name) + 1e-12
 
 
-@pytest.mark.parametrize("tol", [np.nan, -1.0, np.inf, "1e-6"])
+@pytest.mark.parametrize("tol", [np.nan, -1.0, np.inf, "1e-6", True])
 def test_tolerance_must_be_a_finite_non_negative_number(tol):
     """tol=NaN made the sum test always pass: {'A': 0.5} was accepted as a mass function."""
     with pytest.raises(EvidenceError, match="tol must be a finite number"):

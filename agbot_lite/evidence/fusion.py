@@ -369,8 +369,8 @@ def space_fusion(
 # -- time domain ------------------------------------------------------------------------
 def _check_eps(eps: float) -> None:
     """``eps`` (the entropy floor of step 5): a finite number > 0."""
-    if not (isinstance(eps, (int, float, np.integer, np.floating)) and np.isfinite(eps)
-            and eps > 0):
+    if not (isinstance(eps, (int, float, np.integer, np.floating))
+            and not isinstance(eps, bool) and np.isfinite(eps) and eps > 0):
         # NaN floored every entropy to NaN and surfaced as a "total conflict"; 0 or a
         # negative floor let a certain sensor's weight 1/entropy become infinite
         raise EvidenceError(f"eps (entropy floor) must be a finite number > 0, got {eps!r}")

@@ -83,8 +83,8 @@ def _vector_from_masses(frame: Frame, masses) -> np.ndarray:
 
 def _check_tol(tol: float, what: str) -> None:
     # a NaN tolerance made the sum test "abs(total - 1) > nan" always False: any masses passed
-    if not isinstance(tol, (int, float, np.floating, np.integer)) or not np.isfinite(tol) \
-            or tol < 0:
+    if not isinstance(tol, (int, float, np.floating, np.integer)) or isinstance(tol, bool) \
+            or not np.isfinite(tol) or tol < 0:  # (True was a tolerance of 1)
         raise EvidenceError(f"{what}: tol must be a finite number >= 0, got {tol!r}")
 
 
