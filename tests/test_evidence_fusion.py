@@ -254,3 +254,17 @@ def test_streaming_update_array_keeps_its_own_copy_of_each_frame(method):
         np.testing.assert_allclose(stf.update_array(buf2, ABC),
                                    stf_fresh.update_array(sensors[t].copy(), ABC), atol=1e-12)
     np.testing.assert_array_equal(np.stack([m.values for m in tf.window]), seq[1:])
+
+
+@pytest.mark.parametrize("bad, match", [
+    (np.nan, r"finite.*sensor 1, frame 2"),  # was 'given entropies must be finite'
+    (-0.5, r"negative.*sensor 1, frame 2"),  # fused into a decision silently
+    (0.5, r"sum to 1.*sensor 1, frame 2"),  # masses summing to 1.5, fused silently
+])
+def test_space_time_fusion_checks_an_array_of_streams(bad, match):
+    x = np.tile(ref_vec({frozenset("A"): 0.6, frozenset("ABC"): 0.4}), (2, 3, 1))
+    assert space_time_fusion((x, ABC), ts=2, method="murphy").fused.decision() == "A"
+    x[1, 2, 2] = bad
+    for method in ("proposed", "murphy", "dempster"):
+        with pytest.raises(EvidenceError, match=match):
+            space_time_fusion((x, ABC), ts=2, method=method)

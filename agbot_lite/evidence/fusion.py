@@ -44,7 +44,7 @@ import numpy as np
 from agbot_lite.evidence import _kernels as Kn
 from agbot_lite.evidence import _sparse as Sp
 from agbot_lite.evidence.frame import EvidenceError, Frame
-from agbot_lite.evidence.mass import MassBatch, MassFunction, check_same_frame
+from agbot_lite.evidence.mass import SUM_TOL, MassBatch, MassFunction, check_same_frame
 from agbot_lite.evidence.measures import ENTROPY_KINDS
 from agbot_lite.evidence.rules import deng_weights, deng_weights_from_distances
 
@@ -687,7 +687,10 @@ class TimeFusion:
 def _streams_array(streams) -> tuple[np.ndarray, Frame]:
     if isinstance(streams, tuple) and len(streams) == 2 and isinstance(streams[1], Frame):
         arr, frame = streams
-        return np.asarray(arr, dtype=np.float64), frame
+        arr = np.asarray(arr, dtype=np.float64)
+        if arr.ndim == 3 and arr.shape[-1] == frame.n_subsets:  # (else space_time_arrays names it)
+            _check_stream_array(arr)
+        return arr, frame
     streams = list(streams)
     if not streams:
         raise EvidenceError("need at least one sensor stream")
@@ -700,6 +703,22 @@ def _streams_array(streams) -> tuple[np.ndarray, Frame]:
     if len(lengths) != 1:
         raise EvidenceError(f"sensor streams must have equal lengths, got {sorted(lengths)}")
     return np.stack([b.values for b in batches]), frame
+
+
+def _check_stream_array(x: np.ndarray) -> None:
+    """An ``(S, T, 2**M)`` array of streams holds mass vectors (as a :class:`MassBatch`'s
+    rows): NaN surfaced as 'given entropies must be finite', negative masses or masses not
+    summing to 1 were fused silently."""
+    checks = (
+        (~np.isfinite(x).all(axis=-1), "masses must be finite"),
+        ((x < -1e-12).any(axis=-1), "masses must be non-negative"),
+        (np.abs(x.sum(axis=-1) - 1.0) > SUM_TOL, f"masses must sum to 1 (within {SUM_TOL:g})"),
+    )
+    for bad, what in checks:
+        if bad.any():
+            s, t = (int(i) for i in np.argwhere(bad)[0])
+            raise EvidenceError(f"space_time_fusion: {what}; the array of streams breaks it at "
+                                f"sensor {s}, frame {t}: {x[s, t]}")
 
 
 @dataclass(frozen=True)
@@ -810,7 +829,8 @@ def space_time_fusion(
     Raises
     ------
     EvidenceError
-        No stream, streams of different frames or lengths, bad ``ts``/``method``, mass on ∅.
+        No stream, streams of different frames or lengths, bad ``ts``/``method``, mass on ∅,
+        or an array whose rows are not mass vectors (non-finite, negative, not summing to 1).
     """
     ts = _check_ts(ts)
     _check_method(method)
