@@ -268,3 +268,14 @@ def test_space_time_fusion_checks_an_array_of_streams(bad, match):
     for method in ("proposed", "murphy", "dempster"):
         with pytest.raises(EvidenceError, match=match):
             space_time_fusion((x, ABC), ts=2, method=method)
+
+
+@pytest.mark.parametrize("entropies", [["0.5", "0.2"], [True, False], np.array([1, 0], dtype=bool)])
+def test_given_entropies_must_be_numbers(entropies):
+    """Numeric strings were parsed, and True/False read as entropies 1 and 0, silently."""
+    a, b = MassFunction(ABC, {"A": 0.7, "B": 0.3}), MassFunction(ABC, {"A": 0.2, "AB": 0.8})
+    with pytest.raises(EvidenceError, match="entropies must be numbers"):
+        space_fusion([a, b], entropies=entropies)
+    with pytest.raises(EvidenceError, match="entropies must be numbers"):
+        time_fusion([a, b], 2, entropies=entropies)
+    assert space_fusion([a, b], entropies=[0.5, 0.2]).entropies.tolist() == [0.5, 0.2]

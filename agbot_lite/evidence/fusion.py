@@ -331,7 +331,7 @@ def space_fusion(
     Raises
     ------
     EvidenceError
-        No mass function, mass on ∅, or ``entropies`` not of shape ``(n,)``.
+        No mass function, mass on ∅, or ``entropies`` not numbers of shape ``(n,)``.
     """
     batch = _as_batch(masses)
     Kn.check_distance_frame(batch.frame, "space_fusion (its Jousselme distance, eq. 6.13)")
@@ -339,7 +339,7 @@ def space_fusion(
         raise EvidenceError("space_fusion needs closed-world mass functions (m(∅) = 0)")
     n = len(batch)
     if entropies is not None:
-        entropies = np.asarray(entropies, dtype=np.float64)
+        entropies = _given_entropies(entropies, "space_fusion")
         if entropies.shape != (n,):
             raise EvidenceError(f"need {n} entropies (one per sensor), got shape {entropies.shape}")
     r = eight_step_arrays(
@@ -364,6 +364,16 @@ def space_fusion(
         conflicts=r["conflicts"],
         fused=batch[0] if n == 1 else MassFunction._trusted(f, values=r["fused"]),
     )
+
+
+def _given_entropies(entropies, what: str) -> np.ndarray:
+    """Step 5's entropies given by the caller, as float64: numbers only (numeric strings were
+    parsed and True/False read as 1 and 0, silently)."""
+    arr = np.asarray(entropies)
+    if arr.dtype.kind not in "iuf":
+        raise EvidenceError(f"{what}: entropies must be numbers, got {entropies!r} "
+                            f"(dtype {arr.dtype})")
+    return arr.astype(np.float64)
 
 
 # -- time domain ------------------------------------------------------------------------
@@ -577,7 +587,7 @@ def time_fusion(
     ------
     EvidenceError
         Empty sequence, bad ``ts``, ``method``, ``eps``, ``entropy_kind`` or
-        ``entropies`` (not ``(T,)``), or mass on ∅.
+        ``entropies`` (not ``(T,)`` numbers), or mass on ∅.
     TypeError
         A keyword other than those above.
     """
@@ -590,7 +600,7 @@ def time_fusion(
     entropies = kw.get("entropies")
     if entropies is not None:
         # (T,) was passed whole to the last window's space_fusion: "need 2 entropies"
-        entropies = np.asarray(entropies, dtype=np.float64)
+        entropies = _given_entropies(entropies, "time_fusion")
         if entropies.shape != (len(batch),):
             raise EvidenceError(f"time_fusion: entropies must have shape ({len(batch)},), one "
                                 f"per frame of the sequence, got shape {entropies.shape}")
