@@ -81,11 +81,24 @@ def test_pimf_is_one_on_its_shoulders_and_zero_at_feet():
         ("gaussmf", (0, 1), "sigma"),
         ("trimf", (1, 2), "3 parameters"),
         ("blobmf", (1, 2), "unknown type"),
+        # a == b was 0/0 = NaN at x = a: NaN rule strengths, reported as 'no rule fired'
+        ("smf", (5, 5), r"smf needs a < b"),
+        ("pimf", (1, 1, 5, 5), r"pimf needs a < b <= c <= d"),
+        # accepted, then scikit-fuzzy's bare AssertionError at the first evaluation
+        ("gauss2mf", (1, 6, 1, 3), r"c1 <= c2"),
     ],
 )
 def test_membership_bad_parameters_are_named(kind, params, match):
     with pytest.raises(ValueError, match=match):
         MembershipFunction("t", kind, params)
+
+
+def test_degenerate_but_valid_shapes_have_no_nan():
+    x = np.linspace(0, 10, 101)
+    for kind, params in [("zmf", (5, 5)), ("pimf", (1, 4, 5, 5)), ("trimf", (2, 2, 2)),
+                         ("trapmf", (1, 1, 5, 5)), ("gauss2mf", (1, 4, 1, 4))]:
+        y = MembershipFunction("t", kind, params)(x)
+        assert np.all((y >= 0) & (y <= 1)), kind
 
 
 # ---------------------------------------------------------------- inference

@@ -19,7 +19,9 @@ zmf        [a b]               spline Z-curve from 1 at a to 0 at b
 =========  ==================  ==========================================================
 
 (scikit-fuzzy calls ``gaussmf(x, mean, sigma)`` and ``sigmf(x, b=centre, c=slope)``, the
-reverse of MATLAB's order.)
+reverse of MATLAB's order.)  Two shapes MATLAB accepts are refused at construction because
+scikit-fuzzy cannot evaluate them: ``smf`` and ``pimf`` with ``a == b`` (its S-curve is
+0/0 at ``x = a``) and ``gauss2mf`` with ``c1 > c2``.
 """
 
 from __future__ import annotations
@@ -81,11 +83,14 @@ MF_TYPES: dict[str, tuple[int, Callable, Callable[[Sequence[float]], bool], str]
     "trimf": (3, _trimf, _ordered, "needs a <= b <= c"),
     "trapmf": (4, _trapmf, _ordered, "needs a <= b <= c <= d"),
     "gaussmf": (2, _gaussmf, lambda p: p[0] > 0, "needs sigma > 0"),
-    "gauss2mf": (4, _gauss2mf, lambda p: p[0] > 0 and p[2] > 0, "needs both sigmas > 0"),
+    # c1 > c2 failed at the first evaluation with scikit-fuzzy's bare AssertionError
+    "gauss2mf": (4, _gauss2mf, lambda p: p[0] > 0 and p[2] > 0 and p[1] <= p[3],
+                 "needs both sigmas > 0 and c1 <= c2 ([s1 c1 s2 c2])"),
     "gbellmf": (3, _gbellmf, lambda p: p[0] != 0, "needs a != 0"),
-    "pimf": (4, _pimf, _ordered, "needs a <= b <= c <= d"),
+    # a == b is 0/0 = NaN at x = a in scikit-fuzzy's S-curve (smf too): NaN rule strengths
+    "pimf": (4, _pimf, lambda p: p[0] < p[1] and _ordered(p), "needs a < b <= c <= d"),
     "sigmf": (2, _sigmf, lambda p: True, ""),
-    "smf": (2, _smf, lambda p: p[0] <= p[1], "needs a <= b"),
+    "smf": (2, _smf, lambda p: p[0] < p[1], "needs a < b"),
     "zmf": (2, _zmf, lambda p: p[0] <= p[1], "needs a <= b"),
 }
 
