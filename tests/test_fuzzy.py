@@ -93,6 +93,15 @@ def test_membership_bad_parameters_are_named(kind, params, match):
         MembershipFunction("t", kind, params)
 
 
+@pytest.mark.parametrize("params", ["123", (False, True, True), ("0", "5", "10"), 5.0])
+def test_membership_parameters_must_be_numbers(params):
+    """'123' was read as the parameters (1, 2, 3), bools as 0 and 1, numeric strings parsed;
+    a single number was "'float' object is not iterable"."""
+    with pytest.raises(TypeError, match="membership function 't': params must be"):
+        MembershipFunction("t", "trimf", params)
+    assert MembershipFunction("t", "trimf", np.array([0, 5, 10])).params == (0.0, 5.0, 10.0)
+
+
 def test_degenerate_but_valid_shapes_have_no_nan():
     x = np.linspace(0, 10, 101)
     for kind, params in [("zmf", (5, 5)), ("pimf", (1, 4, 5, 5)), ("trimf", (2, 2, 2)),

@@ -26,7 +26,8 @@ scikit-fuzzy cannot evaluate them: ``smf`` and ``pimf`` with ``a == b`` (its S-c
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import numbers
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,6 +118,8 @@ class MembershipFunction:
     ValueError
         Empty name, unknown type, wrong number of parameters, non-finite or badly ordered
         parameters.
+    TypeError
+        ``params`` not a sequence of numbers (a string, bools).
     """
 
     name: str
@@ -131,7 +134,15 @@ class MembershipFunction:
                 f"membership function {self.name!r}: unknown type {self.kind!r}; "
                 f"supported: {sorted(MF_TYPES)}"
             )
-        params = tuple(float(v) for v in self.params)
+        # float() read '123' as (1, 2, 3), True as 1 and parsed numeric strings, silently
+        raw = self.params
+        if not isinstance(raw, (str, bytes)) and isinstance(raw, Iterable):
+            raw = tuple(raw)
+        if not isinstance(raw, tuple) or any(
+                isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) for v in raw):
+            raise TypeError(f"membership function {self.name!r}: params must be a sequence of "
+                            f"numbers (MATLAB order), got {self.params!r}")
+        params = tuple(float(v) for v in raw)
         object.__setattr__(self, "params", params)
         count, _, check, message = MF_TYPES[self.kind]
         if len(params) != count:
