@@ -102,6 +102,22 @@ def test_membership_parameters_must_be_numbers(params):
     assert MembershipFunction("t", "trimf", np.array([0, 5, 10])).params == (0.0, 5.0, 10.0)
 
 
+@pytest.mark.parametrize("make, match", [
+    (lambda: Rule((1.7, 2), (1,)), "antecedents"),  # was the term 1, silently
+    (lambda: Rule(("1", 2), (1,)), "antecedents"),
+    (lambda: Rule("12", (1,)), "antecedents"),  # was (1, 2)
+    (lambda: Rule((True, 2), (1,)), "antecedents"),
+    (lambda: Rule(1, (1,)), "antecedents"),  # "'int' object is not iterable"
+    (lambda: Rule((1, 2), (2.5,)), "consequents"),
+    (lambda: Rule((1, 2), (1,), "0.5"), "weight"),  # parsed silently
+    (lambda: Rule((1, 2), (1,), True), "weight"),
+])
+def test_rule_entries_must_be_integers_and_the_weight_a_number(make, match):
+    with pytest.raises(TypeError, match=f"rule {match} must be"):
+        make()
+    assert Rule((np.int64(1), 2.0), (1,), np.float32(0.5)).antecedents == (1, 2)
+
+
 def test_degenerate_but_valid_shapes_have_no_nan():
     x = np.linspace(0, 10, 101)
     for kind, params in [("zmf", (5, 5)), ("pimf", (1, 4, 5, 5)), ("trimf", (2, 2, 2)),

@@ -51,8 +51,9 @@ the system was built with ``out_of_range="clip"``, which clips to the range on p
 from __future__ import annotations
 
 import math
+import numbers
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import reduce
 
@@ -205,6 +206,19 @@ class Variable:
         return Variable(self.name, self.range, mfs)
 
 
+def _rule_entries(values, what: str) -> tuple[int, ...]:
+    """A rule's antecedents or consequents as ints: integers (or integral floats) only."""
+    # int() truncated 1.7 to the term 1 and read "12" as (1, 2), silently
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise TypeError(f"rule {what} must be a sequence of integer term indices, got {values!r}")
+    values = tuple(values)
+    for v in values:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) \
+                or not float(v).is_integer():
+            raise TypeError(f"rule {what} must be integer term indices, got {v!r} in {values}")
+    return tuple(int(v) for v in values)
+
+
 @dataclass(frozen=True)
 class Rule:
     """One rule in MATLAB's numeric form.
@@ -229,6 +243,8 @@ class Rule:
     ------
     ValueError
         Bad connective or weight, no antecedent, no consequent, a negated consequent.
+    TypeError
+        Antecedents or consequents that are not integers, a weight that is not a number.
     """
 
     antecedents: tuple[int, ...]
@@ -237,8 +253,10 @@ class Rule:
     connective: str = "and"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "antecedents", tuple(int(a) for a in self.antecedents))
-        object.__setattr__(self, "consequents", tuple(int(c) for c in self.consequents))
+        object.__setattr__(self, "antecedents", _rule_entries(self.antecedents, "antecedents"))
+        object.__setattr__(self, "consequents", _rule_entries(self.consequents, "consequents"))
+        if isinstance(self.weight, (bool, np.bool_)) or not isinstance(self.weight, numbers.Real):
+            raise TypeError(f"rule weight must be a number in [0, 1], got {self.weight!r}")
         object.__setattr__(self, "weight", float(self.weight))
         if self.connective not in ("and", "or"):
             raise ValueError(f"rule connective must be 'and' or 'or', got {self.connective!r}")
