@@ -430,6 +430,15 @@ def test_out_of_range_inputs_raise_or_clip_when_asked(system):
     assert clipping.compute(far_off) == pytest.approx(edge)
 
 
+def test_rule_text_index_is_one_based_and_checked(system):
+    """rule_text(0) was the last rule and rule_text(-1) the one before (Python indexing of a
+    1-based number); 100 an IndexError."""
+    assert system.rule_text(1).startswith("IF (RightCam_y is")
+    for index in (0, -1, len(system.rules) + 1, 1.0, True):
+        with pytest.raises(ValueError, match=r"rule index must be an integer from 1 to 20"):
+            system.rule_text(index)
+
+
 def test_missing_or_unknown_inputs_are_named(system):
     with pytest.raises(KeyError, match="missing \\['LeftCam_y'\\]"):
         system.compute({"RightCam_y": 500, "IoU_overlap": 2})

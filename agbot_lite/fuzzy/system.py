@@ -573,6 +573,11 @@ class FuzzySystem:
 
     def rule_text(self, index: int) -> str:
         """Rule ``index`` (1-based) in words: ``IF (A is x) and (B is not y) THEN (C is z)``."""
+        n = len(self.rules)
+        if isinstance(index, (bool, np.bool_)) or not isinstance(index, (int, np.integer)) \
+                or not 1 <= index <= n:  # 0 was the last rule (Python's index -1), silently
+            raise ValueError(f"rule index must be an integer from 1 to {n} (1-based), "
+                             f"got {index!r}")
         rule = self.rules[index - 1]
         parts = []
         for var, a in zip(self.inputs, rule.antecedents, strict=False):
