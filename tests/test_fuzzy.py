@@ -439,6 +439,15 @@ def test_rule_text_index_is_one_based_and_checked(system):
             system.rule_text(index)
 
 
+@pytest.mark.parametrize("call", ["compute", "compute_many", "explain"])
+def test_an_input_name_as_output_is_named(system, call):
+    """output='RightCam_y' was "ValueError: 'RightCam_y' is not in list"."""
+    inputs = {"RightCam_y": 545.0, "IoU_overlap": 2.0, "LeftCam_y": 545.0}
+    with pytest.raises(KeyError, match=r"'RightCam_y' is an input, not an output; "
+                                       r"outputs \['Confidence'\]"):
+        getattr(system, call)(inputs, output="RightCam_y")
+
+
 def test_missing_or_unknown_inputs_are_named(system):
     with pytest.raises(KeyError, match="missing \\['LeftCam_y'\\]"):
         system.compute({"RightCam_y": 500, "IoU_overlap": 2})

@@ -645,6 +645,8 @@ class FuzzySystem:
             if len(self.outputs) != 1:
                 raise ValueError(f"system has outputs {self.output_names}; say which one")
             return 0
+        if output in self.input_names:  # was "'RightCam_y' is not in list"
+            raise KeyError(f"{output!r} is an input, not an output; outputs {self.output_names}")
         return self.output_names.index(self.variable(output).name)
 
     def _strengths(self, arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, dict]:
@@ -774,7 +776,7 @@ class FuzzySystem:
             Bad ``chunk`` or ``no_rule``, inputs out of range or not finite (see
             :meth:`check_inputs`); :class:`NoRuleFiredError` with ``no_rule="raise"``.
         KeyError
-            Missing or unknown input names.
+            Missing or unknown input names, an unknown ``output``.
         """
         if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
             raise ValueError(f"chunk must be an integer >= 1 (inputs per block), got {chunk!r}")
@@ -822,7 +824,7 @@ class FuzzySystem:
         ValueError
             Arrays instead of single values, inputs out of range or not finite.
         KeyError
-            Missing or unknown input names.
+            Missing or unknown input names, an unknown ``output``.
         """
         checked, clipped = self.check_inputs(inputs)
         if any(v.ndim != 0 for v in checked.values()):
@@ -950,7 +952,7 @@ class FuzzySystem:
             Arrays instead of single values, bad ``no_rule``, inputs out of range or not
             finite; :class:`NoRuleFiredError` with ``no_rule="raise"``.
         KeyError
-            Missing or unknown input names.
+            Missing or unknown input names, an unknown ``output``.
         """
         policy = check_no_rule(no_rule)
         checked, _ = self.check_inputs(inputs)
