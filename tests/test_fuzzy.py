@@ -448,6 +448,17 @@ def test_an_input_name_as_output_is_named(system, call):
         getattr(system, call)(inputs, output="RightCam_y")
 
 
+@pytest.mark.parametrize("value", ["545", True, ["545"], np.array([True])])
+def test_inputs_that_are_strings_or_bools_are_refused(system, value):
+    """'545' was parsed and True read as 1 (an IoU of 1 %), silently."""
+    inputs = {"RightCam_y": 545.0, "IoU_overlap": value, "LeftCam_y": 545.0}
+    with pytest.raises(TypeError, match="input 'IoU_overlap' must be numbers"):
+        system.compute_many(inputs)
+    if np.ndim(value) == 0:
+        with pytest.raises(TypeError, match="input 'IoU_overlap' must be numbers"):
+            system.compute(inputs)
+
+
 def test_missing_or_unknown_inputs_are_named(system):
     with pytest.raises(KeyError, match="missing \\['LeftCam_y'\\]"):
         system.compute({"RightCam_y": 500, "IoU_overlap": 2})

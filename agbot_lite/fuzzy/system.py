@@ -598,8 +598,9 @@ class FuzzySystem:
     ) -> tuple[dict[str, np.ndarray], dict[str, int]]:
         """Validate input values by name; return ``(arrays, n_clipped)``.
 
-        Raises ``KeyError`` for missing or unknown names, ``ValueError`` for non-finite
-        values or values outside a variable's range (unless ``out_of_range="clip"``).
+        Raises ``KeyError`` for missing or unknown names, ``TypeError`` for strings or bools,
+        ``ValueError`` for non-finite values or values outside a variable's range (unless
+        ``out_of_range="clip"``).
         """
         if not isinstance(inputs, Mapping):
             raise TypeError(
@@ -615,7 +616,10 @@ class FuzzySystem:
         clipped = {}
         shapes = []
         for var in self.inputs:
-            value = np.asarray(inputs[var.name], dtype=np.float64)
+            value = np.asarray(inputs[var.name])
+            if value.dtype.kind in "bUSc":  # '545' was parsed and True read as 1, silently
+                raise TypeError(f"input {var.name!r} must be numbers, got {inputs[var.name]!r}")
+            value = np.asarray(value, dtype=np.float64)
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"input {var.name!r} has non-finite values")
             lo, hi = var.range
@@ -777,6 +781,8 @@ class FuzzySystem:
             :meth:`check_inputs`); :class:`NoRuleFiredError` with ``no_rule="raise"``.
         KeyError
             Missing or unknown input names, an unknown ``output``.
+        TypeError
+            Inputs that are strings or bools.
         """
         if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
             raise ValueError(f"chunk must be an integer >= 1 (inputs per block), got {chunk!r}")
@@ -825,6 +831,8 @@ class FuzzySystem:
             Arrays instead of single values, inputs out of range or not finite.
         KeyError
             Missing or unknown input names, an unknown ``output``.
+        TypeError
+            Inputs that are strings or bools.
         """
         checked, clipped = self.check_inputs(inputs)
         if any(v.ndim != 0 for v in checked.values()):
@@ -953,6 +961,8 @@ class FuzzySystem:
             finite; :class:`NoRuleFiredError` with ``no_rule="raise"``.
         KeyError
             Missing or unknown input names, an unknown ``output``.
+        TypeError
+            Inputs that are strings or bools.
         """
         policy = check_no_rule(no_rule)
         checked, _ = self.check_inputs(inputs)
