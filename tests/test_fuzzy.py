@@ -527,6 +527,23 @@ def test_fis_round_trip_is_equal(system, tmp_path):
     assert read_fis(tmp_path / "bb2.fis") == system
 
 
+def _toy_system(var_name="x", term_name="lo", name="toy", weight=1.0, sigma=1.5):
+    x = Variable(var_name, (0, 10), (MembershipFunction(term_name, "gaussmf", (sigma, 2)),
+                                     MembershipFunction("hi", "trimf", (0, 10, 10))))
+    z = Variable("z", (0, 1), (MembershipFunction("a", "trimf", (0, 0, 1)),
+                               MembershipFunction("b", "trimf", (0, 1, 1))))
+    return FuzzySystem(name, [x], [z], [Rule((1,), (1,)), Rule((2,), (2,), weight)])
+
+
+@pytest.mark.parametrize("names", [dict(var_name="a\nb"), dict(term_name="lo\r"),
+                                   dict(name="two\nlines")])
+def test_write_fis_refuses_a_name_with_a_line_break(tmp_path, names):
+    """The file was written, and read_fis then failed on it ('expected Key=value')."""
+    with pytest.raises(ValueError, match="contains a line break, which .fis cannot store"):
+        write_fis(_toy_system(**names), tmp_path / "t.fis")
+    assert not (tmp_path / "t.fis").exists()
+
+
 def test_fis_written_from_code_computes_the_same(system, tmp_path):
     loaded = read_fis(write_fis(system, tmp_path / "bb.fis"))
     grid = _grid(system)

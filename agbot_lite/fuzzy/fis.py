@@ -398,7 +398,8 @@ def fis_text(system: FuzzySystem) -> str:
 def write_fis(system: FuzzySystem, path: str | Path) -> Path:
     """Write ``system`` as a MATLAB ``.fis`` file; return the path.
 
-    Names containing a quote cannot be written (MATLAB has no escape for them).
+    Names containing a quote or a line break cannot be written (MATLAB has no escape for
+    them).
 
     Parameters
     ----------
@@ -415,12 +416,16 @@ def write_fis(system: FuzzySystem, path: str | Path) -> Path:
     Raises
     ------
     ValueError
-        A variable or term name contains a quote.
+        A variable or term name contains a quote, or any name a line break.
     """
-    for var in system.inputs + system.outputs:
-        for label in [var.name] + var.term_names:
-            if "'" in label:
-                raise ValueError(f"name {label!r} contains a quote, which .fis cannot store")
+    # a line break was written as is, and read_fis then failed on the file
+    labels = [system.name] + [label for var in system.inputs + system.outputs
+                              for label in [var.name] + var.term_names]
+    for k, label in enumerate(labels):
+        if "\n" in label or "\r" in label:
+            raise ValueError(f"name {label!r} contains a line break, which .fis cannot store")
+        if k and "'" in label:
+            raise ValueError(f"name {label!r} contains a quote, which .fis cannot store")
     path = Path(path)
     path.write_text(fis_text(system), encoding="utf-8")
     return path
