@@ -544,6 +544,15 @@ def test_write_fis_refuses_a_name_with_a_line_break(tmp_path, names):
     assert not (tmp_path / "t.fis").exists()
 
 
+def test_fis_round_trip_is_exact_for_any_number(tmp_path):
+    """Numbers were written with 15 digits: a weight of 1/3 or a sigma of 0.1 + 0.2 came
+    back as another system (read_fis(write_fis(s)) != s)."""
+    toy = _toy_system(weight=1 / 3, sigma=0.1 + 0.2)
+    again = read_fis(write_fis(toy, tmp_path / "t.fis"))
+    assert again == toy
+    assert "(1) : 1" in fis_text(toy) and "[1.5 2]" in fis_text(_toy_system())  # short stays
+
+
 def test_fis_written_from_code_computes_the_same(system, tmp_path):
     loaded = read_fis(write_fis(system, tmp_path / "bb.fis"))
     grid = _grid(system)

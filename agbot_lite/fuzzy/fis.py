@@ -343,7 +343,10 @@ def read_fis(
 
 
 def _fmt(value: float) -> str:
-    return f"{value:.15g}"
+    # 15 digits, unless they do not read back as the same number (1/3 came back as another
+    # system): then Python's shortest exact form
+    short = f"{value:.15g}"
+    return short if float(short) == value else repr(float(value))
 
 
 def fis_text(system: FuzzySystem) -> str:
