@@ -243,3 +243,20 @@ def test_apply_homography_refuses_points_that_map_to_infinity():
     with pytest.raises(ValueError, match=r"box corner\(s\) \[\[100.0, 0.0\], .*horizon"):
         warp_box((100, 0, 150, 10), H)  # the same check (one helper) in both
     np.testing.assert_allclose(apply_homography(H, [[99, 5]]), [[9900, 500]])
+
+
+def test_all_points_but_one_on_a_line_are_degenerate():
+    """Four points on a line and one off it hold no four points with no three collinear:
+    cv2.findHomography fitted them with zero error and an H that sent (1, 1) to (-9.7, 23.7)
+    instead of (7, 7) (dst = 2 src + 5), and check_points let it through."""
+    src = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 2.0]])
+    for method in ("least_squares", "ransac", "lmeds"):
+        with pytest.raises(DegeneratePointsError, match=r"src: 4 of the 5 points .*one line"):
+            estimate_homography(src, src * 2 + 5, method)
+    with pytest.raises(DegeneratePointsError, match=r"dst: 5 of the 6 points"):
+        estimate_homography([[0, 0], [9, 1], [8, 7], [1, 9], [5, 5], [3, 6]],
+                            [[0, 0], [1, 0], [2, 0], [3, 0], [4, 0], [2, 3]])
+    # two points off the line leave a quadruple in general position: a unique homography
+    src = np.vstack([src, [[3, 3]]])
+    fit = estimate_homography(src, src * 2 + 5)
+    np.testing.assert_allclose(apply_homography(fit.H, [[1, 1]]), [[7, 7]], atol=1e-6)

@@ -93,7 +93,8 @@ def check_points(
 
     Checks: at least four points; no two equal (closer than ``tol`` times the points'
     extent); no three collinear when exactly four are given (with more, at least one
-    non-collinear quadruple is needed, checked as "not all on one line"); and, when
+    quadruple with no three collinear is needed: all points, or all but one, on one line
+    are refused); and, when
     ``image_size = (width, height)`` is given, every point inside ``[0, width] x [0, height]``.
     Returns the points as an (N, 2) float64 array.
 
@@ -153,6 +154,16 @@ def check_points(
         centred = pts - pts.mean(axis=0)
         if np.linalg.svd(centred, compute_uv=False)[-1] < 1e-6 * scale:
             raise DegeneratePointsError(f"{name}: all {len(pts)} points lie on one line")
+        # all but one on a line leaves no four points with no three collinear (the fit is
+        # then not unique); two of the first three points lie on such a line, if any
+        for a, b in ((0, 1), (0, 2), (1, 2)):
+            ab = pts[b] - pts[a]
+            dist = np.abs(area2(pts[a], pts[b], pts.T)) / np.hypot(*ab)
+            on_line = int(np.sum(dist < 1e-6 * scale))
+            if on_line >= len(pts) - 1:
+                raise DegeneratePointsError(
+                    f"{name}: {on_line} of the {len(pts)} points lie on one line; a homography "
+                    "needs four points with no three on one line (eq. 3.6 becomes singular)")
     return pts
 
 
