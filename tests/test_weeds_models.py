@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -559,3 +561,14 @@ def test_report_from_predictions_needs_a_sequence_of_class_names(names):
         metrics.report_from_predictions([0, 1], [0, 1], names)
     rep = metrics.report_from_predictions([0, 1], [0, 1], iter(["a", "b"]))
     assert rep.class_names == ("a", "b")
+
+
+@pytest.mark.parametrize("sigma", [65.0, 1e9])
+def test_unsharp_mask_sigma_at_most_the_image_side(sigma):
+    """sigma=1e9 asked cv2.GaussianBlur for a kernel of six billion taps: the process was
+    killed for memory, with no error line; a blur wider than the image means nothing."""
+    image = make_weed_dataset(1, 64, seed=1).images[0]
+    match = r"sigma must be at most .* 64 px, got " + re.escape(f"{sigma:g}")
+    with pytest.raises(ValueError, match=match):
+        robustness.unsharp_mask(image, sigma)
+    assert robustness.unsharp_mask(image, 64.0).shape == image.shape

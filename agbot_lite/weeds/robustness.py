@@ -163,7 +163,7 @@ def unsharp_mask(image: np.ndarray, sigma: float = 2.0, amount: float = 1.5) -> 
     image : numpy.ndarray
         ``(H, W, 3)`` uint8 RGB.
     sigma : float, default=2.0
-        Gaussian blur standard deviation, px (> 0).
+        Gaussian blur standard deviation, px (> 0, at most the image's larger side).
     amount : float, default=1.5
         Sharpening gain (>= 0).
 
@@ -175,11 +175,16 @@ def unsharp_mask(image: np.ndarray, sigma: float = 2.0, amount: float = 1.5) -> 
     Raises
     ------
     ValueError
-        ``sigma <= 0`` or ``amount < 0``.
+        ``sigma <= 0``, ``sigma`` above the image's larger side, or ``amount < 0``.
     """
     check_color_image(image, "rgb")
     if not (np.isfinite(sigma) and np.isfinite(amount)) or sigma <= 0 or amount < 0:
         raise ValueError(f"need sigma > 0 and amount >= 0, got sigma={sigma}, amount={amount}")
+    side = max(image.shape[:2])
+    if sigma > side:
+        # OpenCV's kernel has about 6 sigma taps: sigma=1e9 was killed for memory
+        raise ValueError(f"sigma must be at most the image's larger side, {side} px, got "
+                         f"{sigma:g}")
     blurred = cv2.GaussianBlur(image, (0, 0), sigma)
     return cv2.addWeighted(image, 1 + amount, blurred, -amount, 0)
 
