@@ -266,3 +266,20 @@ def test_a_ransac_threshold_that_degenerates_the_fit_names_estimator_and_thresho
                                                r"homography with ransac_threshold=1e\+06"):
         estimate_homography(left, right, "prosac", ransac_threshold=1e6)
     assert estimate_homography(left, right, "prosac", ransac_threshold=3.0).n_inliers > 40
+
+
+def test_warp_to_right_refuses_a_singular_homography_and_fractional_sizes():
+    """A singular H (all zeros, or one that flattens the image onto a line) warped to an
+    all-black image without a word, and size (30.7, 20) was cut to 30 px."""
+    from agbot_lite.vision.two_camera import warp_to_right
+
+    left = np.full((20, 30, 3), 200, np.uint8)
+    for H in (np.zeros((3, 3)), np.array([[1.0, 0, 0], [0, 0, 0], [0, 0, 1]])):
+        with pytest.raises(ValueError, match="H is singular"):
+            warp_to_right(left, H, (30, 20))
+        with pytest.raises(ValueError, match="H is singular"):
+            overlay(left, left, H)
+    for size in ((30.7, 20), (30, np.nan), (0, 20), (30,)):
+        with pytest.raises(ValueError, match=r"size must be \(width, height\)"):
+            warp_to_right(left, np.eye(3), size)
+    assert warp_to_right(left, np.eye(3), (30.0, 20)).shape == (20, 30, 3)
