@@ -140,3 +140,15 @@ def test_shared_rig_iou_grows_with_distance(shared):
         after.append(overlap_before_after(boxes[0], boxes[1], H)[1])
     assert after == sorted(after)  # tooclose < close < med < far
     assert after[0] < 0.15 and after[-1] > 0.2
+
+
+def test_warp_box_refuses_a_singular_homography():
+    """A singular H (rank 2: every point onto one line) returned the zero-area box
+    [1, 0, 10, 0], which no other function of the module accepts as a box; the error came
+    later, from iou, naming neither the homography nor warp_box."""
+    flatten = np.array([[1, 0, 0], [0, 0, 0], [0, 0, 1.0]])
+    for H in (flatten, np.zeros((3, 3))):
+        with pytest.raises(ValueError, match="H is singular"):
+            warp_box((1, 1, 10, 10), H)
+        with pytest.raises(ValueError, match="H is singular"):
+            overlap_before_after((1, 1, 10, 10), (1, 1, 10, 10), H)

@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
-from agbot_lite.vision.homography import check_homogeneous_w
+from agbot_lite.vision.homography import _is_singular, check_homogeneous_w
 from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
 
 
@@ -211,7 +211,7 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
     box : array-like
         ``(x0, y0, x1, y1)`` px in the source image.
     H : numpy.ndarray
-        ``(3, 3)`` homography, source -> target pixels.
+        ``(3, 3)`` homography, source -> target pixels (finite, non-singular).
 
     Returns
     -------
@@ -221,7 +221,8 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
     Raises
     ------
     ValueError
-        A malformed box or ``H``, or a box on or across the horizon line
+        A malformed box, an ``H`` that is not a finite non-singular 3x3 matrix, or a box
+        on or across the horizon line
         (:func:`~agbot_lite.vision.homography.check_homogeneous_w`).
     """
     b = as_box(box)
@@ -230,6 +231,8 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
         raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
     if not np.all(np.isfinite(H)):
         raise ValueError("the homography H has NaN or infinite entries")
+    if _is_singular(H):  # it mapped the box onto a line: a zero-area "box"
+        raise ValueError("the homography H is singular: it is not a projective transformation")
     corners = np.array([[b[0], b[1], 1], [b[2], b[1], 1], [b[2], b[3], 1], [b[0], b[3], 1]])
     mapped = corners @ H.T
     w = mapped[:, 2]
