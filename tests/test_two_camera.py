@@ -283,3 +283,16 @@ def test_warp_to_right_refuses_a_singular_homography_and_fractional_sizes():
         with pytest.raises(ValueError, match=r"size must be \(width, height\)"):
             warp_to_right(left, np.eye(3), size)
     assert warp_to_right(left, np.eye(3), (30.0, 20)).shape == (20, 30, 3)
+
+
+def test_overlay_keeps_the_value_range_of_its_dtype():
+    """overlay promises right's dtype but rounded and clipped every image to 0-255: a
+    float image in [0, 1] came back as 0s and 1s, a uint16 one clipped at 255."""
+    H = np.array([[1.0, 0, 2], [0, 1, 0], [0, 0, 1]])
+    for dtype, a, b, blend in ((np.float32, 0.2, 0.6, 0.4), (np.float64, 0.2, 0.6, 0.4),
+                               (np.uint16, 1000, 3000, 2000), (np.uint8, 10, 30, 20)):
+        left, right = np.full((8, 10, 3), a, dtype), np.full((8, 10, 3), b, dtype)
+        out = overlay(left, right, H, alpha=0.5)
+        assert out.dtype == np.dtype(dtype)
+        np.testing.assert_allclose(out[:, 3:], blend, rtol=1e-6)  # warped left covers x >= 2
+        np.testing.assert_allclose(out[:, :2], b, rtol=1e-6)  # the right image alone

@@ -402,7 +402,7 @@ def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0
     Returns
     -------
     numpy.ndarray
-        The size and dtype of ``right``.
+        The size and dtype of ``right`` (integer images rounded, float images as blended).
 
     Raises
     ------
@@ -416,6 +416,9 @@ def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0
     size = (right.shape[1], right.shape[0])  # (width, height)
     warped = warp_to_right(left, H, size)
     covered = warp_to_right(np.full(left.shape[:2], 255, np.uint8), H, size) > 0
-    out = right.astype(np.float32).copy()
-    out[covered] = (1 - alpha) * out[covered] + alpha * warped[covered].astype(np.float32)
-    return np.clip(np.round(out), 0, 255).astype(right.dtype)
+    out = right.astype(np.float64)
+    out[covered] = (1 - alpha) * out[covered] + alpha * warped[covered].astype(np.float64)
+    if right.dtype.kind not in "iu":  # a float image keeps its values (clipping to 0-255
+        return out.astype(right.dtype)  # and rounding made [0, 1] images 0s and 1s)
+    info = np.iinfo(right.dtype)
+    return np.clip(np.round(out), info.min, info.max).astype(right.dtype)
