@@ -296,3 +296,16 @@ def test_overlay_keeps_the_value_range_of_its_dtype():
         assert out.dtype == np.dtype(dtype)
         np.testing.assert_allclose(out[:, 3:], blend, rtol=1e-6)  # warped left covers x >= 2
         np.testing.assert_allclose(out[:, :2], b, rtol=1e-6)  # the right image alone
+
+
+@pytest.mark.parametrize("estimators, match", [
+    ((), r"estimators must name at least one"),  # fit gave no fit; .H a StopIteration
+    ("ransac", r"estimators must be a sequence of names .* got 'ransac'"),  # 'r', 'a', ...
+    (["ransac", "ransac"], r"estimators name 'ransac' twice"),
+])
+def test_two_camera_estimators_are_a_non_empty_list_of_names(pair, estimators, match):
+    with pytest.raises(ValueError, match=match):
+        TwoCameraHomography(estimators=estimators)
+    calibration = TwoCameraHomography(estimators=["lmeds"]).fit_corners(pair.left_corners,
+                                                                        pair.right_corners)
+    assert list(calibration.fits) == ["lmeds"] and calibration.H.shape == (3, 3)

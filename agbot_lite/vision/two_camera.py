@@ -284,7 +284,8 @@ class TwoCameraHomography:
     pattern : str or tuple of int, default=(7, 7)
         Inner corners, ``"7x7"`` or ``(cols, rows)``.
     estimators : tuple of str, default=tuple(ESTIMATORS)
-        Names from :data:`ESTIMATORS` (all four of table 7.1 by default).
+        Names from :data:`ESTIMATORS`, at least one, each once (all four of table 7.1 by
+        default).
     ransac_threshold : float, default=3.0
         Inlier distance in px for RANSAC and PROSAC (> 0).
     subpix_window : int, default=11
@@ -298,7 +299,8 @@ class TwoCameraHomography:
     Raises
     ------
     ValueError
-        A bad pattern, an unknown estimator or a parameter out of range.
+        A bad pattern, an unknown, repeated or missing estimator (or one string instead of
+        a sequence) or a parameter out of range.
     """
 
     _parameter_constraints = {
@@ -314,6 +316,18 @@ class TwoCameraHomography:
         subpix_window: int = 11,
     ) -> None:
         self.pattern = parse_pattern(pattern)
+        # "ransac" ran the estimators 'r', 'a', ...; () fitted nothing and .H then raised
+        # StopIteration; a repeated name was fitted twice and kept once
+        if isinstance(estimators, str):
+            raise ValueError(f"TwoCameraHomography: estimators must be a sequence of names from "
+                             f"{list(ESTIMATORS)} such as ('ransac',), got {estimators!r}")
+        estimators = tuple(estimators)
+        if not estimators:
+            raise ValueError(f"TwoCameraHomography: estimators must name at least one of "
+                             f"{list(ESTIMATORS)}, got ()")
+        repeated = sorted({e for e in estimators if estimators.count(e) > 1})
+        if repeated:
+            raise ValueError(f"TwoCameraHomography: estimators name {repeated[0]!r} twice")
         unknown = [e for e in estimators if e not in ESTIMATORS]
         if unknown:
             raise ValueError(f"unknown estimator(s) {unknown}; choose from {list(ESTIMATORS)}")
