@@ -309,3 +309,12 @@ def test_two_camera_estimators_are_a_non_empty_list_of_names(pair, estimators, m
     calibration = TwoCameraHomography(estimators=["lmeds"]).fit_corners(pair.left_corners,
                                                                         pair.right_corners)
     assert list(calibration.fits) == ["lmeds"] and calibration.H.shape == (3, 3)
+
+
+@pytest.mark.parametrize("pattern", [(7.5, 7), (7, np.nan), (7, 7, 7), (True, 7), 7])
+def test_parse_pattern_refuses_what_is_not_two_whole_counts(pattern):
+    """(7.5, 7) was cut to (7, 7) silently; NaN, three counts or one number failed in int()
+    or in unpacking with messages that did not name the pattern."""
+    with pytest.raises(ValueError, match=r"pattern must be two whole numbers of inner corners"):
+        parse_pattern(pattern)
+    assert parse_pattern((7.0, np.int64(6))) == (7, 6)

@@ -71,15 +71,23 @@ def parse_pattern(pattern: str | tuple[int, int]) -> tuple[int, int]:
     Raises
     ------
     ValueError
-        Unreadable text or fewer than :data:`MIN_PATTERN` (3) corners either way, which
-        ``cv2.findChessboardCorners`` refuses.
+        Unreadable text, not two whole numbers, or fewer than :data:`MIN_PATTERN` (3)
+        corners either way, which ``cv2.findChessboardCorners`` refuses.
     """
     if isinstance(pattern, str):
         parts = pattern.lower().replace("×", "x").split("x")
         if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
             raise ValueError(f"pattern must look like '7x7' (inner corners), got {pattern!r}")
         pattern = (int(parts[0]), int(parts[1]))
-    cols, rows = (int(v) for v in pattern)
+    # (7.5, 7) was cut to (7, 7); NaN or three counts failed in int() or in unpacking
+    try:
+        pair = tuple(pattern)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2 or not all(Interval(float)(v) and float(v).is_integer() for v in pair):
+        raise ValueError(f"pattern must be two whole numbers of inner corners (cols, rows) "
+                         f"or text like '7x7', got {pattern!r}")
+    cols, rows = (int(v) for v in pair)
     if cols < MIN_PATTERN or rows < MIN_PATTERN:
         # 2x2 passed here and failed inside cv2.findChessboardCorners
         raise ValueError(f"a checkerboard pattern needs at least {MIN_PATTERN}x{MIN_PATTERN} "
