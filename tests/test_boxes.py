@@ -152,3 +152,14 @@ def test_warp_box_refuses_a_singular_homography():
             warp_box((1, 1, 10, 10), H)
         with pytest.raises(ValueError, match="H is singular"):
             overlap_before_after((1, 1, 10, 10), (1, 1, 10, 10), H)
+
+
+@pytest.mark.parametrize("width, height", [(np.nan, 720), (100, np.inf), (-3, 720),
+                                           (0, 720), ("100", 720), (100.5, 720)])
+def test_clip_box_checks_the_image_size(width, height):
+    """A NaN width left x1 unclipped (min(150, nan) is 150), a negative one blamed the box,
+    a string was numpy's UFuncTypeError; 100.5 px is no image size."""
+    with pytest.raises(ValueError, match=r"clip_box: (width|height) must be"):
+        clip_box((-5, 10, 150, 900), width, height)
+    np.testing.assert_allclose(clip_box((-5, 10, 150, 900), 100.0, np.int64(720)),
+                               (0, 10, 100, 720))

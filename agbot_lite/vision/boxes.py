@@ -251,7 +251,7 @@ def clip_box(box, width: int, height: int) -> np.ndarray:
     box : array-like
         ``(x0, y0, x1, y1)`` px.
     width, height : int
-        Image size in px.
+        Image size in px, whole numbers >= 1.
 
     Returns
     -------
@@ -261,9 +261,14 @@ def clip_box(box, width: int, height: int) -> np.ndarray:
     Raises
     ------
     ValueError
-        A malformed box, or no part of it inside the image.
+        A malformed box or image size, or no part of the box inside the image.
     """
     b = as_box(box)
+    for name, value in (("width", width), ("height", height)):
+        # a NaN width left x1 unclipped (min(x1, nan) is x1), a string was a UFuncTypeError
+        if not (Interval(float, 1)(value) and float(value).is_integer()):
+            raise ValueError(f"clip_box: {name} must be a whole number of pixels >= 1, got "
+                             f"{value!r}")
     clipped = np.array([max(b[0], 0), max(b[1], 0), min(b[2], width), min(b[3], height)], float)
     return as_box(clipped, name=f"box {b.tolist()} clipped to the {width}x{height} image")
 
