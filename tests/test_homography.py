@@ -260,3 +260,15 @@ def test_all_points_but_one_on_a_line_are_degenerate():
     src = np.vstack([src, [[3, 3]]])
     fit = estimate_homography(src, src * 2 + 5)
     np.testing.assert_allclose(apply_homography(fit.H, [[1, 1]]), [[7, 7]], atol=1e-6)
+
+
+def test_lines_refuse_nan_points_and_coefficients():
+    """line_through((nan, 0), (1, 1)) and transform_lines on a NaN line returned NaN lines,
+    which every later test against them (l . x = 0) silently fails."""
+    for p, q in (((np.nan, 0), (1, 1)), ((0, 0), (1, np.inf)), ((0, 0, 1), (1, 1)),
+                 ((0,), (1, 1))):
+        with pytest.raises(ValueError, match=r"line_through: p and q must be two finite points"):
+            line_through(p, q)
+    with pytest.raises(ValueError, match=r"lines must be finite"):
+        transform_lines(np.eye(3), [[np.nan, 1, 0]])
+    np.testing.assert_allclose(line_through((0, 0), (0, 2)), (-1, 0, 0))

@@ -451,12 +451,15 @@ def transform_lines(H, lines) -> np.ndarray:
     Raises
     ------
     ValueError
-        A bad ``H`` or shape, or a line mapped to the line at infinity.
+        A bad ``H`` or shape, NaN or infinite coefficients, or a line mapped to the line at
+        infinity.
     """
     H = _check_h(H)
     lines = np.asarray(lines, dtype=float)
     if lines.ndim != 2 or lines.shape[1] != 3:
         raise ValueError(f"lines must have shape (N, 3) (a, b, c), got {lines.shape}")
+    if not np.isfinite(lines).all():  # they came back as NaN lines
+        raise ValueError("lines must be finite (a, b, c); got NaN or infinite coefficients")
     out = lines @ np.linalg.inv(H)
     norm = np.hypot(out[:, 0], out[:, 1])
     if np.any(norm < 1e-15):
@@ -480,8 +483,12 @@ def line_through(p, q) -> np.ndarray:
     Raises
     ------
     ValueError
-        The points coincide.
+        Not two finite ``(x, y)`` points, or the points coincide.
     """
+    pq = np.asarray([p, q], dtype=float) if np.shape(p) == np.shape(q) == (2,) else None
+    if pq is None or not np.isfinite(pq).all():  # NaN gave a NaN line
+        raise ValueError(f"line_through: p and q must be two finite points (x, y), got {p!r} "
+                         f"and {q!r}")
     l = np.cross([p[0], p[1], 1.0], [q[0], q[1], 1.0])
     n = np.hypot(l[0], l[1])
     if n < 1e-12:
