@@ -219,3 +219,24 @@ def test_a_frame_of_one_grey_level_is_judged_bad_not_an_error():
     # image_statistics itself still refuses (its moments are undefined), naming the channels
     with pytest.raises(ValueError, match="single grey level"):
         image_statistics(covered)
+
+
+@pytest.mark.parametrize("kw, error, match", [
+    ({"clip_limit": -1.0}, ValueError, "clip_limit must be a finite number > 0"),
+    ({"grid": (0, 0)}, ValueError, "grid must be two positive integer tile counts"),
+    ({"clahe_mode": "xyz"}, ValueError, "clahe_mode must be 'channels' or 'lab'"),
+    ({"force": "no"}, TypeError, "force must be True, False or None"),
+    ({"force": 0.5}, TypeError, "force must be True, False or None"),
+    ({"thresholds": {"kurtosis": (1, 1, 1)}}, TypeError, "thresholds must be a "
+                                                         "QualityThresholds or None"),
+])
+def test_policy_checks_its_clahe_settings_also_for_good_images(kw, error, match):
+    """The CLAHE settings were only looked at when an image was bad: a batch of good images
+    ran with clip_limit=-1 or clahe_mode='xyz' and the first bad one failed; force='no'
+    forced CLAHE (any truthy value did); a dict of thresholds was an AttributeError."""
+    rng = np.random.default_rng(1)
+    levels = np.where(rng.uniform(size=(64, 64, 3)) < 0.5, 60, 190)
+    image = np.clip(levels + rng.normal(0, 10, levels.shape), 0, 255).astype(np.uint8)
+    assert not quality_policy(image, "rgb").clahe_applied  # a good image
+    with pytest.raises(error, match=match):
+        quality_policy(image, "rgb", **kw)

@@ -262,7 +262,7 @@ def assess_quality(
     Raises
     ------
     TypeError
-        ``stats`` is neither.
+        ``stats`` is neither, or ``thresholds`` is not a :class:`QualityThresholds`.
 
     Notes
     -----
@@ -275,6 +275,10 @@ def assess_quality(
         stats = _image_statistics_allowing_flat(stats, order)
     if not isinstance(stats, ChannelStats):
         raise TypeError(f"stats must be ChannelStats or an image, got {type(stats).__name__}")
+    if thresholds is not None and not isinstance(thresholds, QualityThresholds):
+        # a dict was an AttributeError on .kurtosis
+        raise TypeError(f"thresholds must be a QualityThresholds or None, got "
+                        f"{type(thresholds).__name__}")
     th = thresholds or QualityThresholds()
     checks = {}
     for i, c in enumerate(CHANNELS):
@@ -333,6 +337,19 @@ def apply_clahe(
         Bad ``clip_limit``, ``grid`` (or one larger than the image) or ``mode``.
     """
     check_color_image(image, order)
+    _check_clahe(image, clip_limit, grid, mode)
+    clahe = cv2.createCLAHE(clipLimit=float(clip_limit), tileGridSize=tuple(int(g) for g in grid))
+    if mode == "channels":
+        return np.dstack([clahe.apply(np.ascontiguousarray(image[..., c])) for c in range(3)])
+    code, back = ((cv2.COLOR_RGB2LAB, cv2.COLOR_LAB2RGB) if order == "rgb"
+                  else (cv2.COLOR_BGR2LAB, cv2.COLOR_LAB2BGR))
+    lab = cv2.cvtColor(image, code)
+    lab[..., 0] = clahe.apply(np.ascontiguousarray(lab[..., 0]))
+    return cv2.cvtColor(lab, back)
+
+
+def _check_clahe(image: np.ndarray, clip_limit, grid, mode, mode_name: str = "mode") -> None:
+    """:func:`apply_clahe`'s checks of its settings, for the checked ``image``."""
     # None or '3' failed inside np.isfinite ("ufunc 'isfinite' not supported")
     if isinstance(clip_limit, bool) or not isinstance(clip_limit, numbers.Real):
         raise TypeError(f"clip_limit must be a finite number > 0, got {clip_limit!r}")
@@ -353,16 +370,8 @@ def apply_clahe(
     if grid[0] > width or grid[1] > height:
         raise ValueError(f"grid {tuple(int(g) for g in grid)} (tiles across, down) is larger "
                          f"than the {width}x{height} image; use at most one tile per pixel")
-    clahe = cv2.createCLAHE(clipLimit=float(clip_limit), tileGridSize=tuple(int(g) for g in grid))
-    if mode == "channels":
-        return np.dstack([clahe.apply(np.ascontiguousarray(image[..., c])) for c in range(3)])
-    if mode == "lab":
-        code, back = ((cv2.COLOR_RGB2LAB, cv2.COLOR_LAB2RGB) if order == "rgb"
-                      else (cv2.COLOR_BGR2LAB, cv2.COLOR_LAB2BGR))
-        lab = cv2.cvtColor(image, code)
-        lab[..., 0] = clahe.apply(np.ascontiguousarray(lab[..., 0]))
-        return cv2.cvtColor(lab, back)
-    raise ValueError(f"mode must be 'channels' or 'lab', got {mode!r}")
+    if mode not in ("channels", "lab"):
+        raise ValueError(f"{mode_name} must be 'channels' or 'lab', got {mode!r}")
 
 
 @dataclass(frozen=True)
@@ -440,8 +449,20 @@ def quality_policy(
     -------
     QualityPolicyResult
         Decision, the image segmented and its segmentation.
+
+    Raises
+    ------
+    TypeError
+        ``force`` not True, False or None, or as :func:`assess_quality` and
+        :func:`apply_clahe`.
+    ValueError
+        As :func:`apply_clahe` (its settings are checked whether or not CLAHE runs).
     """
+    if force is not None and not isinstance(force, (bool, np.bool_)):  # "no" forced CLAHE
+        raise TypeError(f"force must be True, False or None, got {force!r}")
     decision = assess_quality(image, thresholds, order)
+    # checked for good images too: a bad setting used to surface at the first bad image
+    _check_clahe(image, clip_limit, grid, clahe_mode, "clahe_mode")
     use_clahe = (not decision.good) if force is None else bool(force)
     work = apply_clahe(image, order, clip_limit, grid, clahe_mode) if use_clahe else image
     seg = segment_vegetation(work, order, index=index, morphology=morphology,
