@@ -572,3 +572,12 @@ def test_unsharp_mask_sigma_at_most_the_image_side(sigma):
     with pytest.raises(ValueError, match=match):
         robustness.unsharp_mask(image, sigma)
     assert robustness.unsharp_mask(image, 64.0).shape == image.shape
+
+
+@pytest.mark.parametrize("length", [2.7, np.nan, 0, True, "5"])
+def test_motion_kernel_length_is_a_whole_number_of_pixels(length):
+    """motion_kernel(2.7) was cut to a 2-pixel kernel silently, NaN was "cannot convert
+    float NaN to integer"; kernel_response already refused what is not a whole length."""
+    with pytest.raises(ValueError, match=r"blur length must be an integer >= 1 pixel"):
+        robustness.motion_kernel(length)
+    assert robustness.motion_kernel(3.0).shape == (3, 3)

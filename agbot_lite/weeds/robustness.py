@@ -93,7 +93,7 @@ def motion_kernel(length: int, angle_deg: float = 0.0) -> np.ndarray:
     Parameters
     ----------
     length : int
-        Blur length in pixels (>= 1).
+        Blur length in pixels, a whole number >= 1.
     angle_deg : float, default=0.0
         Direction, degrees (0 = horizontal).
 
@@ -105,12 +105,14 @@ def motion_kernel(length: int, angle_deg: float = 0.0) -> np.ndarray:
     Raises
     ------
     ValueError
-        ``length < 1``, or ``angle_deg`` not a finite number (NaN gave an all-NaN kernel).
+        ``length`` not a whole number >= 1, or ``angle_deg`` not a finite number (NaN gave
+        an all-NaN kernel).
     """
     validate_params("motion_kernel", {"angle_deg": angle_deg}, {"angle_deg": Interval(float)})
+    # 2.7 was cut to a 2-pixel kernel, NaN failed inside int()
+    if not (Interval(float, 1)(length) and float(length).is_integer()):
+        raise ValueError(f"blur length must be an integer >= 1 pixel, got {length!r}")
     length = int(length)
-    if length < 1:
-        raise ValueError(f"blur length must be >= 1 pixel, got {length}")
     k = np.zeros((length, length), np.float32)
     k[length // 2, :] = 1.0
     if angle_deg:
