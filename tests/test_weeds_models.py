@@ -581,3 +581,20 @@ def test_motion_kernel_length_is_a_whole_number_of_pixels(length):
     with pytest.raises(ValueError, match=r"blur length must be an integer >= 1 pixel"):
         robustness.motion_kernel(length)
     assert robustness.motion_kernel(3.0).shape == (3, 3)
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"repeats": 2.5}, "repeats"),  # 'float' object cannot be interpreted as an integer
+    ({"repeats": True}, "repeats"),
+    ({"warmup": -1}, "warmup"),  # silently no warm-up
+    ({"threads": 0}, "threads"),  # torch's RuntimeError "expects a positive integer"
+    ({"input_size": 150.5}, "input_size"),  # a TypeError from torch.rand
+])
+def test_inference_time_checks_its_counts(kw, name):
+    import torch
+
+    before = torch.get_num_threads()
+    args = {"input_size": 150, "repeats": 1, "warmup": 0, "threads": 1, **kw}
+    with pytest.raises(ValueError, match=rf"inference_time: {name} must be an integer"):
+        metrics.inference_time(models.EndToEndCNN(3), **args)
+    assert torch.get_num_threads() == before

@@ -238,13 +238,13 @@ def inference_time(
     model : torch.nn.Module
         Put in eval mode.
     input_size : int
-        Side of the square input, px.
+        Side of the square input, px (>= 1).
     repeats : int, default=20
         Timed passes (>= 1).
     warmup : int, default=3
-        Untimed passes first.
+        Untimed passes first (>= 0).
     threads : int or None, default=2
-        Torch threads during the measurement; None keeps the current setting.
+        Torch threads during the measurement (>= 1); None keeps the current setting.
 
     Returns
     -------
@@ -254,12 +254,16 @@ def inference_time(
     Raises
     ------
     ValueError
-        ``repeats < 1``.
+        A count that is not an integer in its range (``repeats`` 2.5 was a TypeError,
+        ``threads=0`` torch's RuntimeError, ``warmup=-1`` no warm-up without a word).
     """
     import torch
 
-    if repeats < 1:
-        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    constraints = {"input_size": Interval(int, 1), "repeats": Interval(int, 1),
+                   "warmup": Interval(int, 0)}
+    if threads is not None:
+        constraints["threads"] = Interval(int, 1)
+    validate_params("inference_time", locals(), constraints)
     old = torch.get_num_threads()
     if threads is not None:
         torch.set_num_threads(threads)
