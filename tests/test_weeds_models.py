@@ -598,3 +598,14 @@ def test_inference_time_checks_its_counts(kw, name):
     with pytest.raises(ValueError, match=rf"inference_time: {name} must be an integer"):
         metrics.inference_time(models.EndToEndCNN(3), **args)
     assert torch.get_num_threads() == before
+
+
+@pytest.mark.parametrize("names", ["ab", [0, 1], ["crop", None]])
+def test_classification_report_class_names_are_strings(names):
+    """"ab" was read as the classes 'a' and 'b' (report_from_predictions refused it), and
+    [0, 1] made a report whose as_table() and print() then failed with "object of type
+    'int' has no len()"."""
+    with pytest.raises(TypeError, match=r"class_names must be a sequence of strings"):
+        metrics.classification_report(np.eye(2, dtype=int), names)
+    assert metrics.classification_report(np.eye(2, dtype=int), ["a", "b"]).class_names == (
+        "a", "b")

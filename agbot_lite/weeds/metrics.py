@@ -136,6 +136,8 @@ def classification_report(confusion: np.ndarray, class_names=None) -> Classifica
     ValueError
         A non-square or empty matrix, counts that are not numbers, NaN, inf, fractional
         (NaN gave a NaN accuracy), negative or all zero, or the wrong number of names.
+    TypeError
+        ``class_names`` one string, or names that are not strings.
     """
     cm = np.asarray(confusion)
     if cm.ndim != 2 or cm.shape[0] != cm.shape[1] or cm.shape[0] == 0:
@@ -152,7 +154,11 @@ def classification_report(confusion: np.ndarray, class_names=None) -> Classifica
     if (cm < 0).any() or cm.sum() == 0:
         raise ValueError("confusion matrix must hold non-negative counts, not all zero")
     n = cm.shape[0]
+    # "ab" was read as the classes 'a' and 'b'; [0, 1] failed later in as_table()
     names = tuple(class_names) if class_names is not None else tuple(str(i) for i in range(n))
+    if isinstance(class_names, str) or not all(isinstance(c, str) for c in names):
+        raise TypeError(f"classification_report: class_names must be a sequence of strings, "
+                        f"one per class, or None, got {class_names!r}")
     if len(names) != n:
         raise ValueError(f"{len(names)} class names for a {n}x{n} confusion matrix")
     diag = np.diag(cm).astype(float)
