@@ -209,3 +209,19 @@ def test_mask_iou():
     assert mask_iou(a, b) == pytest.approx(1 / 3)
     with pytest.raises(ValueError, match="shapes"):
         mask_iou(a, b[:2])
+
+
+def test_kernel_size_at_most_twice_the_mask_diagonal_plus_one():
+    """kernel_size=10001 on a 50x50 mask ran for over a minute (OpenCV pads the mask by the
+    kernel); a kernel of radius at least the mask's diagonal covers the whole mask from
+    every pixel, whatever its shape, so any larger one changes nothing."""
+    mask = np.zeros((50, 40), bool)  # diagonal 64.03 px: at most 2 * 65 + 1 = 131
+    mask[10:20, 10:20] = True
+    for size in (133, 10001):
+        with pytest.raises(ValueError, match=rf"kernel_size must be at most 131 px .*got "
+                                             rf"{size}"):
+            clean_mask(mask, "close", size)
+    for shape in ("ellipse", "rect", "cross"):
+        np.testing.assert_array_equal(clean_mask(mask, "close", 131, shape),
+                                      clean_mask(mask, "close", 129, shape))
+    np.testing.assert_array_equal(clean_mask(np.ones((1, 1), bool), "open-close", 5), [[True]])

@@ -10,6 +10,7 @@ morphological opening and closing.  :func:`segment_vegetation` runs all of it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -303,7 +304,8 @@ def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
     morphology : str or None, default="open-close"
         A key of :data:`MORPHOLOGY`.
     kernel_size : int, default=3
-        Odd side of the structuring element, pixels.
+        Odd side of the structuring element, pixels, at most
+        ``2 * ceil(hypot(H, W)) + 1`` (the mask's diagonal).
     kernel_shape : str, default="ellipse"
         A key of :data:`KERNEL_SHAPES`.
 
@@ -315,8 +317,8 @@ def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
     Raises
     ------
     ValueError
-        Unknown morphology or kernel shape, an even or non-positive kernel size, a mask that
-        is not a non-empty 2-D array.
+        Unknown morphology or kernel shape, an even, non-positive or too large kernel size,
+        a mask that is not a non-empty 2-D array.
     """
     if morphology not in MORPHOLOGY:
         raise ValueError(f"unknown morphology {morphology!r}; choose one of "
@@ -328,6 +330,12 @@ def clean_mask(mask: np.ndarray, morphology: str | None = "open-close",
     if (isinstance(kernel_size, bool) or not isinstance(kernel_size, (int, np.integer))
             or kernel_size < 1 or kernel_size % 2 == 0):
         raise ValueError(f"kernel_size must be a positive odd integer, got {kernel_size}")
+    # from every pixel such a kernel (any shape) covers the whole mask: a larger one changes
+    # nothing, and 10001 on a 50x50 mask ran for over a minute
+    largest = 2 * math.ceil(math.hypot(*mask.shape)) + 1
+    if kernel_size > largest:
+        raise ValueError(f"kernel_size must be at most {largest} px (2 * the mask's diagonal "
+                         f"+ 1, beyond which nothing changes), got {kernel_size}")
     if kernel_shape not in KERNEL_SHAPES:
         raise ValueError(f"unknown kernel_shape {kernel_shape!r}; choose one of "
                          f"{sorted(KERNEL_SHAPES)}")
