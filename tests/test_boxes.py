@@ -163,3 +163,18 @@ def test_clip_box_checks_the_image_size(width, height):
         clip_box((-5, 10, 150, 900), width, height)
     np.testing.assert_allclose(clip_box((-5, 10, 150, 900), 100.0, np.int64(720)),
                                (0, 10, 100, 720))
+
+
+def test_detector_group_px_at_most_twice_the_working_diagonal_plus_one():
+    """group_px=3001 took 14 s on a 320x240 image (10001: minutes) to give the box that
+    any group_px of at least 2 * the working image's diagonal + 1 gives: one group."""
+    image, _ = render_toy_plants(height=240, width=320, n_plants=0, seed=0)
+    image = image.copy()
+    image[60:120, 40:90] = (60, 140, 50)
+    image[150:200, 200:260] = (60, 140, 50)
+    # working image 320x240: diagonal 400 px, at most 2 * 400 + 1 = 801
+    with pytest.raises(ValueError, match=r"PlantBoxDetector: group_px must be at most 801 px "
+                                         r".*320x240 .*got 3001"):
+        PlantBoxDetector(group_px=3001).detect(image)
+    np.testing.assert_allclose(PlantBoxDetector(group_px=801).detect(image).box,
+                               (40, 60, 260, 200), atol=1.5)

@@ -21,6 +21,7 @@ nothing more; a CNN detector can replace it wherever a box is needed.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -376,7 +377,9 @@ class PlantBoxDetector:
         0 is neutral, negative green, positive red.  Leaves under the rig's warm light sit
         near a* = -2, the tan floor near +7; the default 4 separates them.
     group_px : int, default=21
-        Leaves closer than this (px, at the working resolution, >= 1) count as one plant.
+        Leaves closer than this (px, at the working resolution, >= 1) count as one plant;
+        :meth:`detect` refuses more than ``2 * ceil(hypot(h, w)) + 1`` for a working image
+        of ``w`` x ``h`` px (that already makes one group).
     min_pixels : int, default=20
         Plants with fewer vegetation pixels (at the working resolution, >= 1) are ignored.
     region : array-like or None, default=None
@@ -437,8 +440,17 @@ class PlantBoxDetector:
         return mask, threshold, scale
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> PlantDetection:
-        """Box the plant with the most vegetation pixels; :class:`NoPlantFound` if none."""
+        """Box the plant with the most vegetation pixels; :class:`NoPlantFound` if none
+        (a ``ValueError`` for a ``group_px`` larger than the working image allows)."""
         mask, threshold, scale = self.vegetation_mask(image, order)
+        # a kernel of radius at least the diagonal joins everything already; group_px=3001
+        # took 14 s on a 320x240 image to say so
+        largest = 2 * math.ceil(math.hypot(*mask.shape)) + 1
+        if self.group_px > largest:
+            raise ValueError(
+                f"PlantBoxDetector: group_px must be at most {largest} px (2 * the diagonal + 1 "
+                f"of the {mask.shape[1]}x{mask.shape[0]} working image, which already makes "
+                f"one group), got {self.group_px}")
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.group_px, self.group_px))
         groups = cv2.dilate(mask, kernel)
         n, labels = cv2.connectedComponents(groups)
