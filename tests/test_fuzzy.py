@@ -118,12 +118,17 @@ def test_rule_entries_must_be_integers_and_the_weight_a_number(make, match):
     assert Rule((np.int64(1), 2.0), (1,), np.float32(0.5)).antecedents == (1, 2)
 
 
-def test_degenerate_but_valid_shapes_have_no_nan():
+def test_degenerate_but_valid_shapes_have_no_nan_and_no_warning():
+    """zmf with a == b and pimf with c == d gave the right values with two RuntimeWarnings
+    from scikit-fuzzy's 0/0, which it overwrites."""
     x = np.linspace(0, 10, 101)
-    for kind, params in [("zmf", (5, 5)), ("pimf", (1, 4, 5, 5)), ("trimf", (2, 2, 2)),
-                         ("trapmf", (1, 1, 5, 5)), ("gauss2mf", (1, 4, 1, 4))]:
-        y = MembershipFunction("t", kind, params)(x)
-        assert np.all((y >= 0) & (y <= 1)), kind
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for kind, params in [("zmf", (5, 5)), ("pimf", (1, 4, 5, 5)), ("trimf", (2, 2, 2)),
+                             ("trapmf", (1, 1, 5, 5)), ("gauss2mf", (1, 4, 1, 4))]:
+            y = MembershipFunction("t", kind, params)(x)
+            assert np.all((y >= 0) & (y <= 1)), kind
+    assert MembershipFunction("t", "zmf", (5, 5))(np.array([4.9, 5.0, 5.1])).tolist() == [1, 0, 0]
 
 
 # ---------------------------------------------------------------- inference

@@ -60,7 +60,10 @@ def _gbellmf(x, p):
 
 
 def _pimf(x, p):
-    return _skfuzzy().pimf(x, p[0], p[1], p[2], p[3])
+    # with c == d scikit-fuzzy's Z-half computes 0/0 at x = d, then overwrites it with 0:
+    # the values are right, the RuntimeWarning is noise (zmf with a == b alike)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _skfuzzy().pimf(x, p[0], p[1], p[2], p[3])
 
 
 def _sigmf(x, p):
@@ -72,7 +75,8 @@ def _smf(x, p):
 
 
 def _zmf(x, p):
-    return _skfuzzy().zmf(x, p[0], p[1])
+    with np.errstate(divide="ignore", invalid="ignore"):  # a == b: as in _pimf
+        return _skfuzzy().zmf(x, p[0], p[1])
 
 
 def _ordered(p: Sequence[float]) -> bool:
