@@ -177,3 +177,32 @@ def test_tracking_errors_refuses_coincident_true_rows_that_make_the_default_radi
     with pytest.raises(ValueError, match="same place.*match_radius"):
         tracking_errors(seq, RowCenterTracker())
     assert np.isfinite(tracking_errors(seq, RowCenterTracker(), match_radius=10.0).raw_rmse)
+
+
+def test_tracker_pairs_within_the_gate_even_where_the_cheapest_full_pairing_does_not():
+    # tracks at x = 0 and 40; detections at 19 (within the gate of the first track) and
+    # -60 (within none).  Pairing every track costs least as 0 <-> -60 and 40 <-> 19 (60 +
+    # 21 < 19 + 100), both beyond the gate: the Hungarian algorithm must run on the gated
+    # costs, or the first track misses the detection it should take and 19 starts a track
+    tracker = RowCenterTracker(q=0.5, r=2.0, gate=20, min_hits=1)
+    ids = [e.id for e in tracker.step([[0.0, 100.0], [40.0, 100.0]])]
+    out = {e.id: e for e in tracker.step([[19.0, 100.0], [-60.0, 100.0]])}
+    assert out[ids[0]].measured and not out[ids[1]].measured
+    assert len(out) == 3  # the two tracks and one birth (at -60)
+    assert {e.id for e in out.values() if e.id not in ids} == {2}
+    assert 0.0 < out[ids[0]].position[0] < 19.0
+    # pairings found on the gated costs are as many as the most possible, each within gate
+    from scipy.optimize import linear_sum_assignment
+
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        tracker = RowCenterTracker(q=0.5, r=2.0, gate=20, min_hits=1)
+        tracks = rng.uniform(0, 200, (5, 2))
+        old = {e.id for e in tracker.step(tracks)}
+        predicted = np.array([t.kf.x[:2] + t.kf.x[2:] for t in tracker.tracks])
+        dets = rng.uniform(0, 200, (5, 2))
+        cost = np.linalg.norm(predicted[:, None] - dets[None], axis=2)
+        r, c = linear_sum_assignment(np.where(cost <= 20, 0.0, 1.0))
+        most = int(np.sum(cost[r, c] <= 20))
+        out = tracker.step(dets)
+        assert sum(e.measured for e in out if e.id in old) == most

@@ -316,8 +316,9 @@ class RowCenterTracker:
     def step(self, detections) -> list[TrackEstimate]:
         """Advance one frame with detected centres (n, 2) px (n may be 0); return estimates.
 
-        Every track predicts; the Hungarian algorithm pairs predictions and detections by
-        distance, pairs within ``gate`` update their track; unpaired tracks count a miss;
+        Every track predicts; the Hungarian algorithm pairs predictions and detections
+        within ``gate`` of each other, as many pairs as possible and, among those, of the
+        least total distance; each pair updates its track; unpaired tracks count a miss;
         every unpaired detection starts a new track.
 
         Parameters
@@ -354,7 +355,10 @@ class RowCenterTracker:
         matched_tracks, matched_dets = set(), set()
         if len(self.tracks) and len(z):
             cost = np.linalg.norm(predicted[:, None, :] - z[None, :, :], axis=2)
-            rows, cols = linear_sum_assignment(cost)
+            # gated before the assignment: on the raw distances the cheapest full pairing
+            # can put every pair beyond the gate while a pair within it existed
+            beyond = cost.max() * cost.size + 1.0  # dearer than any set of pairs within
+            rows, cols = linear_sum_assignment(np.where(cost <= self.gate, cost, beyond))
             for i, j in zip(rows, cols, strict=True):
                 if cost[i, j] <= self.gate:
                     self.tracks[i].kf.update(z[j])
