@@ -138,6 +138,20 @@ def test_curve_continues_along_its_tangent_outside_its_support():
     assert vertical(5).angle_deg() == pytest.approx(90.0)
 
 
+
+@pytest.mark.parametrize("coef", [[0.0, 100.0], [0.001, 0.2, 100.0]])
+def test_row_curve_keeps_its_own_coefficients_not_the_callers_array(coef):
+    # the curve caches its columns and Python-float coefficients: a caller's array shared
+    # with it and changed later gave one answer for a scalar y and another for an array
+    given = np.array(coef)
+    row = RowCurve(given, 0.0, 239.0)
+    before = (row.x_at(5.0), row.x_at(np.array([5.0]))[0], row._columns(240)[5])
+    given[-1] = 200.0
+    assert row.coef[-1] == 100.0
+    assert (row.x_at(5.0), row.x_at(np.array([5.0]))[0], row._columns(240)[5]) == before
+    with pytest.raises(ValueError, match="read-only"):  # nor changed through row.coef
+        row.coef[-1] = 200.0
+
 # ------------------------------------------------------------------ CRDA ceiling
 def test_crda_ceiling_is_one_for_straight_rows_and_below_for_curved_ones():
     straight = make_truth()

@@ -61,7 +61,8 @@ class RowCurve:
     coef : array_like of float
         Polynomial coefficients, shape ``(degree + 1,)``, highest degree first
         (``numpy.polyval`` order); degree 1 is a straight line ``x = a*y + b`` (x and y in
-        pixels).  Stored as a float ``numpy.ndarray`` (a scalar becomes shape (1,)).
+        pixels).  Stored as a read-only float ``numpy.ndarray`` copy (a scalar becomes
+        shape (1,)).
     y_min, y_max : float
         Image rows (pixels) over which the curve was fitted; also the segment drawn.
     support : int, default=0
@@ -80,7 +81,10 @@ class RowCurve:
     support: int = 0
 
     def __post_init__(self):
-        coef = np.atleast_1d(np.asarray(self.coef, dtype=float))
+        # a read-only copy: the caches below (columns, Python floats, derivative) must not
+        # go stale when the caller's array changes, nor through row.coef
+        coef = np.array(self.coef, dtype=float, ndmin=1)
+        coef.flags.writeable = False
         # (the array method and math.isfinite: the same tests without numpy's dispatch on
         # every curve built, about 25 per frame)
         if coef.ndim != 1 or coef.size < 1 or not np.isfinite(coef).all():
