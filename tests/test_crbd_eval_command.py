@@ -504,3 +504,46 @@ def test_crbd_eval_reads_each_image_once_per_run_plus_once_before(tmp_path, monk
     assert main(["crbd-eval", "--images", str(tmp_path / "data"), "--method", "sliding",
                  "--method", "carolif", "--seeds", "2"]) == 0
     assert sorted(reads) == sorted(["crop_row_000", "crop_row_001"] * 3)
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    (dict(offset=[0.0] * 10), None, None),  # lists are read as arrays
+    (dict(offset=np.full(10, np.nan)), ValueError, "offset must be finite"),
+    (dict(spacing=np.full(10, np.inf)), ValueError, "spacing must be finite"),
+    (dict(spacing=np.full(10, -40.0)), ValueError, "spacing d must be > 0 pixels"),
+    (dict(spacing=np.zeros(10)), ValueError, "spacing d must be > 0 pixels"),
+    (dict(width=0), ValueError, "width must be an integer >= 1"),
+    (dict(width=320.0), ValueError, "width must be an integer >= 1"),
+    (dict(height=True, first_row=-9), ValueError, "height must be an integer >= 1"),
+    (dict(height=240.5, first_row=230.5), ValueError, "height must be an integer >= 1"),
+    (dict(first_row=-5, height=5), ValueError, "first_row must be an integer >= 0"),
+    (dict(offset=np.zeros(0), spacing=np.zeros(0), first_row=240), ValueError,
+     "at least one ground-truth line"),
+    (dict(offset="abcdefghij"), TypeError, "offset must be numbers"),
+])
+def test_crop_row_truth_refuses_what_read_crp_would_refuse(kwargs, error, message):
+    # built directly (by tests, synthetic fields, variants) it took NaN offsets, zero or
+    # negative spacings and sizes CRDA and the IoU then used silently; lists were an
+    # AttributeError on .shape and a float height gave float image rows, an IndexError later
+    from agbot_lite.datasets.crbd import CropRowTruth
+
+    args = dict(offset=np.zeros(10), spacing=np.full(10, 40.0), first_row=230) | kwargs
+    if error is None:
+        truth = CropRowTruth(**args)
+        assert truth.offset.dtype == float and truth.offset.shape == (10,)
+        assert crda(np.tile([120.0, 160.0, 200.0], (240, 1)), truth) == 1.0
+        return
+    with pytest.raises(error, match=message):
+        CropRowTruth(**args)
+
+
+@pytest.mark.parametrize("size", [dict(width=-3), dict(width=0), dict(height=240.5),
+                                  dict(height=True), dict(width="320")])
+def test_read_crp_refuses_a_bad_image_size_naming_it(tmp_path, size):
+    from agbot_lite.datasets.crbd import read_crp
+
+    path = tmp_path / "x.crp"
+    path.write_text("5.0\t70.0\n" * 100)
+    name = next(iter(size))
+    with pytest.raises(ValueError, match=rf"{name} must be an integer >= 1"):
+        read_crp(path, **size)

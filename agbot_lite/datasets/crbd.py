@@ -98,8 +98,12 @@ class CropRowTruth:
 
     Raises
     ------
+    TypeError
+        ``offset`` or ``spacing`` not numbers.
     ValueError
-        ``offset`` and ``spacing`` not 1-D of one length, or lines not ending at the bottom
+        ``offset`` and ``spacing`` not 1-D of one length with at least one line, not
+        finite, a spacing not > 0 (as :func:`read_crp`), ``height`` or ``width`` not an
+        integer >= 1, ``first_row`` not an integer >= 0, or lines not ending at the bottom
         row.
     """
 
@@ -110,8 +114,28 @@ class CropRowTruth:
     width: int = 320
 
     def __post_init__(self):
+        for name in ("offset", "spacing"):  # (lists too; stored as float arrays)
+            value = getattr(self, name)
+            array = np.asarray(value)
+            if array.dtype.kind not in "iuf":
+                raise TypeError(f"CropRowTruth: {name} must be numbers (pixels), got "
+                                f"{value!r:.80}")
+            object.__setattr__(self, name, array.astype(float, copy=False))
+        _check_size(height=self.height, width=self.width)
+        if (isinstance(self.first_row, bool) or not isinstance(self.first_row, int | np.integer)
+                or self.first_row < 0):
+            raise ValueError(f"CropRowTruth: first_row must be an integer >= 0 (an image row), "
+                             f"got {self.first_row!r}")
         if self.offset.shape != self.spacing.shape or self.offset.ndim != 1:
             raise ValueError("offset and spacing must be 1-D arrays of the same length")
+        if not self.offset.size:
+            raise ValueError("CropRowTruth needs at least one ground-truth line")
+        for name in ("offset", "spacing"):
+            if not np.isfinite(getattr(self, name)).all():
+                raise ValueError(f"CropRowTruth: {name} must be finite pixels, got NaN or inf")
+        if not (self.spacing > 0).all():
+            raise ValueError(f"CropRowTruth: the row spacing d must be > 0 pixels in every line, "
+                             f"got {self.spacing.min():g}")
         if self.first_row + len(self.offset) != self.height:
             raise ValueError(
                 f"{len(self.offset)} ground-truth lines starting at row {self.first_row} "
@@ -133,6 +157,13 @@ class CropRowTruth:
         if k.ndim == 0:
             return centre + k * self.spacing
         return centre[:, None] + k[None, :] * self.spacing[:, None]
+
+
+def _check_size(**sizes) -> None:
+    """Image sizes (``height=``, ``width=``) as integers >= 1, a ValueError naming one."""
+    for name, value in sizes.items():
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1 (pixels), got {value!r}")
 
 
 def _read_number_lines(path: Path, n: int, layout: str) -> list[tuple[int, tuple[float, ...]]]:
@@ -185,8 +216,10 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
     FileNotFoundError
         No such file.
     ValueError
-        A malformed line, no line, more lines than ``height``, or a file that is not text.
+        A malformed line, no line, more lines than ``height``, a file that is not text, or
+        ``height`` or ``width`` not an integer >= 1.
     """
+    _check_size(height=height, width=width)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"ground-truth file {path} does not exist")
