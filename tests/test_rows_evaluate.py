@@ -320,3 +320,50 @@ def test_count_detections_refuses_an_empty_or_reversed_x_range(x_range):
     assert count_detections(rows, truth).tp == 3
     with pytest.raises(ValueError, match="x_range"):
         count_detections(rows, truth, x_range=x_range)
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(tol_fraction=float("nan")), "tol_fraction must be a finite number > 0"),
+    (dict(tol_fraction=float("inf")), "tol_fraction must be a finite number > 0"),
+    (dict(tol_fraction=True), "tol_fraction must be a finite number > 0"),
+    (dict(tol_fraction="0.25"), "tol_fraction must be a finite number > 0"),
+    (dict(x_range=(0.0,)), "x_range must be two"),
+    (dict(x_range="ab"), "x_range must be two"),
+    (dict(x_range=(0, 100, 200)), "x_range must be two"),
+    (dict(x_range=(False, 320)), "x_range must be two"),
+    (dict(y_range=(100.0,)), "y_range must be two"),
+    (dict(y_range=(100, "200")), "y_range must be two"),
+    (dict(y_range=(100.0, float("nan"))), "y_range must be two"),
+])
+def test_count_detections_names_a_bad_tolerance_or_range(bad, match):
+    # a NaN tolerance counted every row a miss and a false positive silently; a range of one
+    # number was an IndexError, a string numpy's or float()'s own error
+    truth = make_truth()
+    rows = truth_curves(truth, (-1, 0, 1))
+    with pytest.raises(ValueError, match=match):
+        count_detections(rows, truth, **bad)
+
+
+@pytest.mark.parametrize("call", [
+    lambda cols, truth: crda(cols, truth, sigma=True),
+    lambda cols, truth: crda(cols, truth, sigma="0.1"),
+    lambda cols, truth: row_iou(cols, truth, pad_fraction=True),
+    lambda cols, truth: row_iou(cols, truth, pad_fraction="0.25"),
+])
+def test_crda_and_row_iou_refuse_a_bool_or_string_tolerance(call):
+    # True was read as a tolerance of a whole spacing (sigma) or a box padding of one
+    # spacing (pad_fraction); a string was numpy's "ufunc 'isfinite' not supported"
+    truth = make_truth()
+    with pytest.raises(ValueError, match=r"(sigma|pad_fraction) must be a finite number > 0"):
+        call(perfect_columns(truth), truth)
+
+
+@pytest.mark.parametrize("call", [
+    lambda cols, truth: crda(cols, truth),
+    lambda cols, truth: row_iou(cols, truth),
+    lambda cols, truth: count_detections([vertical(100)], truth),
+])
+def test_scores_name_a_truth_that_is_not_a_crop_row_truth(call):
+    truth = make_truth()  # an AttributeError ('str' object has no attribute 'height')
+    with pytest.raises(TypeError, match="truth must be a CropRowTruth, got str"):
+        call(perfect_columns(truth), "crop_row_001.crp")

@@ -54,6 +54,7 @@ import numpy as np
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.base import rows_to_columns as rows_to_columns  # scored here, lives in base
+from agbot_lite.vision.checks import Interval
 
 #: CRDA's tolerance as a fraction of the row spacing (the benchmark's sigma).
 CRDA_SIGMA = 0.1
@@ -84,7 +85,27 @@ class CRDAResult:
     by_shift: np.ndarray
 
 
+def _check_truth(truth: CropRowTruth) -> None:
+    if not isinstance(truth, CropRowTruth):
+        raise TypeError(f"truth must be a CropRowTruth, got {type(truth).__name__}")
+
+
+def _check_positive(value: float, name: str, what: str) -> None:
+    """A finite real number > 0 (not a bool or a string), or a ValueError naming it."""
+    if not Interval(float, 0, closed="neither")(value):
+        raise ValueError(f"{name} must be a finite number > 0 ({what}), got {value!r}")
+
+
+def _check_range(value, name: str) -> tuple[float, float]:
+    """``(lo, hi)``: two finite real numbers (not bools or strings), or a ValueError."""
+    if (isinstance(value, str) or not isinstance(value, Sequence | np.ndarray)
+            or len(value) != 2 or not all(Interval(float)(v) for v in value)):
+        raise ValueError(f"{name} must be two finite numbers (lo, hi), pixels, got {value!r}")
+    return float(value[0]), float(value[1])
+
+
 def _check_columns(columns: np.ndarray, truth: CropRowTruth) -> np.ndarray:
+    _check_truth(truth)
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(
@@ -134,9 +155,7 @@ def crda_scores(
 
 
 def _check_sigma(sigma: float) -> None:
-    if not (np.isfinite(sigma) and sigma > 0):
-        raise ValueError(f"sigma must be a finite number > 0 (a fraction of the row spacing), "
-                         f"got {sigma!r}")
+    _check_positive(sigma, "sigma", "a fraction of the row spacing")
 
 
 def _check_shifts(shifts: Sequence[int]) -> tuple[int, ...]:
@@ -179,6 +198,8 @@ def crda_details(
 
     Raises
     ------
+    TypeError
+        ``truth`` not a :class:`~agbot_lite.datasets.crbd.CropRowTruth`.
     ValueError
         ``columns`` not of shape (truth.height, 3), ``sigma`` not a finite number > 0, or
         ``shifts`` empty or not integers.
@@ -217,7 +238,7 @@ def crda(columns: np.ndarray, truth: CropRowTruth, *, sigma: float = CRDA_SIGMA)
 
     Raises
     ------
-    ValueError
+    TypeError, ValueError
         As :func:`crda_details`.
     """
     return crda_details(columns, truth, sigma=sigma).score
@@ -372,13 +393,14 @@ def row_iou(
 
     Raises
     ------
+    TypeError
+        ``truth`` not a :class:`~agbot_lite.datasets.crbd.CropRowTruth`.
     ValueError
-        ``columns`` not of shape (truth.height, 3), ``pad_fraction <= 0``, or ``shifts``
-        empty or not integers.
+        ``columns`` not of shape (truth.height, 3), ``pad_fraction`` not a finite number
+        > 0, or ``shifts`` empty or not integers.
     """
     columns = _check_columns(columns, truth)
-    if not (np.isfinite(pad_fraction) and pad_fraction > 0):
-        raise ValueError(f"pad_fraction must be a finite number > 0, got {pad_fraction!r}")
+    _check_positive(pad_fraction, "pad_fraction", "mean row spacings")
     shifts = _check_shifts(shifts)
     u = columns[truth.rows]
     pad = pad_fraction * float(np.mean(truth.spacing))
@@ -481,21 +503,25 @@ def count_detections(
 
     Raises
     ------
+    TypeError
+        ``truth`` not a :class:`~agbot_lite.datasets.crbd.CropRowTruth`.
     ValueError
-        ``tol_fraction <= 0``, ``x_range`` not two finite columns with ``lo < hi``, or
-        ``y_range`` holding no ground-truth image row.
+        ``tol_fraction`` not a finite number > 0, ``x_range`` not two finite columns with
+        ``lo < hi``, or ``y_range`` not two finite numbers or holding no ground-truth
+        image row.
     """
     from scipy.optimize import linear_sum_assignment
 
-    if tol_fraction <= 0:
-        raise ValueError(f"tol_fraction must be positive, got {tol_fraction}")
-    lo, hi = (0.0, float(truth.width)) if x_range is None else map(float, x_range)
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+    _check_truth(truth)
+    _check_positive(tol_fraction, "tol_fraction", "mean row spacings")
+    lo, hi = (0.0, float(truth.width)) if x_range is None else _check_range(x_range, "x_range")
+    if not lo < hi:
         raise ValueError(f"x_range must be two finite columns (lo, hi) with lo < hi, got "
                          f"{x_range!r}")
     ys = truth.rows.astype(float)
     if y_range is not None:
-        ys = ys[(ys >= y_range[0]) & (ys <= y_range[1])]
+        y_lo, y_hi = _check_range(y_range, "y_range")
+        ys = ys[(ys >= y_lo) & (ys <= y_hi)]
         if ys.size == 0:
             raise ValueError(f"y_range {y_range} holds no ground-truth image rows")
     sel = np.isin(truth.rows, ys.astype(int))
