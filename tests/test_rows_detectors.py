@@ -169,3 +169,16 @@ def test_reference_configuration_is_the_appendix_one():
     value, _ = score(Carolif.reference(roi=(0, 120, 320, 240), row_distance=60.0,
                                        min_cluster_size=100), image, truth)
     assert value >= 0.9
+
+
+def test_sliding_window_takes_integral_floats_as_its_rules_promise():
+    # number(integer=True) lets 20.0 through ("3.0 passes"); window=20.0 then failed in
+    # detect with numpy's "expected a sequence of integers", max_rows=6.0 with "slice
+    # indices must be integers"
+    image, truth = field()
+    kwargs = dict(roi=(0, 60, 320, 240), row_distance=40.0)
+    plain, _ = score(SlidingWindowRows(**kwargs), image, truth)
+    det = SlidingWindowRows(**kwargs, window=20.0, min_pixels=10.0, max_rows=6.0)
+    assert (det.window, det.min_pixels, det.max_rows) == (20, 10, 6)
+    assert all(type(v) is int for v in (det.window, det.min_pixels, det.max_rows))
+    assert score(det, image, truth)[0] == plain

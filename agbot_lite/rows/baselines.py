@@ -277,7 +277,8 @@ class SlidingWindowRows(_Front):
         (:func:`agbot_lite.rows.frontend.segment_mask`).
     window : int, default=20
         Side of the square window, working pixels (thesis: 20), at least 3; also the
-        width of the box filter smoothing the start histogram.
+        width of the box filter smoothing the start histogram.  An integral float (20.0)
+        is stored as an int, as are ``min_pixels`` and ``max_rows``.
     min_pixels : int, default=10
         A window re-centres (and contributes a centre) only with this many plant pixels.
     start_band : float, default=0.3
@@ -312,6 +313,9 @@ class SlidingWindowRows(_Front):
         self.start_band = start_band
         self.max_rows = max_rows
         check_params(self, self.RULES)
+        # the rules pass integral floats (20.0); numpy's box filter and slices need ints
+        self.window, self.min_pixels = int(window), int(min_pixels)
+        self.max_rows = int(max_rows)
 
     def start_columns(self, mask: np.ndarray) -> np.ndarray:
         """Start columns: peaks of the bottom band's column histogram, >= row_distance apart.
