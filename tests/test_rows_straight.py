@@ -286,3 +286,19 @@ def test_perspective_weights_rows_meet_at_the_horizon_and_the_band_is_blurred():
     band = weights[:50]
     assert ((band > 0) & (band < 1)).mean() > 0.9  # a soft band, no rows in it
     assert np.argmax(band[10]) == 160
+
+
+@pytest.mark.parametrize("bad, name", [
+    (dict(tilt=float("nan")), "tilt"), (dict(offset=float("inf")), "offset"),
+    (dict(bend=float("nan")), "bend"), (dict(spacing=float("nan")), "spacing"),
+    (dict(spacing="60"), "spacing"), (dict(row_width=0.0), "row_width"),
+    (dict(row_width=-5.0), "row_width"), (dict(weeds=1.5), "weeds"), (dict(weeds=-1), "weeds"),
+    (dict(height=100.0), "height"), (dict(height=True), "height"), (dict(width=8), "width"),
+    (dict(gaps="no"), "gaps"), (dict(seed=-1), "seed"),
+])
+def test_row_field_names_a_bad_argument(bad, name):
+    # a NaN tilt, offset or bend painted no row and failed in CropRowTruth; row_width <= 0
+    # gave a field of bare soil silently; NaN spacing was "cannot convert float NaN to
+    # integer", weeds=1.5 and height=100.0 a range() TypeError, gaps='no' removed the gaps
+    with pytest.raises(ValueError, match=rf"row_field: {name} must be"):
+        row_field(**bad)

@@ -72,10 +72,18 @@ def row_field(
     Raises
     ------
     ValueError
-        ``height`` or ``width`` below 16, or ``spacing <= row_width``.
+        ``height`` or ``width`` not an integer >= 16, ``spacing`` or ``row_width`` not a
+        finite number > 0, ``offset``, ``tilt`` or ``bend`` not finite, ``weeds`` or
+        ``seed`` not an integer >= 0, ``gaps`` not a bool, or ``spacing <= row_width``
+        (the message names the argument).
     """
-    if height < 16 or width < 16:
-        raise ValueError(f"field must be at least 16x16 pixels, got {height}x{width}")
+    validate_params("row_field", locals(), {
+        "height": Interval(int, 16), "width": Interval(int, 16),
+        "spacing": Interval(float, 0, closed="neither"), "offset": Interval(float),
+        "tilt": Interval(float), "bend": Interval(float),
+        "row_width": Interval(float, 0, closed="neither"), "weeds": Interval(int, 0),
+        "gaps": Check(lambda v: isinstance(v, bool | np.bool_), "True or False"),
+        "seed": Interval(int, 0)})
     if spacing <= row_width:
         raise ValueError(f"spacing {spacing} must exceed the row width {row_width}")
     rng = np.random.default_rng(seed)
