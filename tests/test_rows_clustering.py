@@ -41,3 +41,23 @@ def test_every_clusterer_runs_and_bad_input_raises():
         run_clusterer("dbscan", points)
     with pytest.raises(ValueError, match=r"\(n >= 2, 2\)"):
         run_clusterer("kmeans", np.zeros((5, 3)))
+
+
+@pytest.mark.parametrize("name", CLUSTERERS)
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_points_must_be_finite_for_every_clusterer(name, bad):
+    # HDBSCAN labelled a NaN or infinite point noise and went on; the others failed inside
+    # scikit-learn with "Input X contains NaN" (naming X, not points)
+    points, _ = synthetic_row_points(points_per_row=30, n_weeds=0)
+    points[3, 0] = bad
+    with pytest.raises(ValueError, match="points must be finite: 1 of the 120 points"):
+        run_clusterer(name, points)
+
+
+@pytest.mark.parametrize("names", ["kmeans", ("kmeans", 3)])
+def test_compare_clusterers_wants_a_sequence_of_names(names):
+    # "kmeans" ran the clusterers 'k', 'm', ... and failed at the first with "unknown
+    # clusterer 'k'"
+    points, _ = synthetic_row_points(points_per_row=30, n_weeds=0)
+    with pytest.raises(ValueError, match="names must be a sequence of clusterer names"):
+        compare_clusterers(points, names=names)

@@ -102,14 +102,18 @@ def run_clusterer(
     Raises
     ------
     ValueError
-        If ``points`` is not (n >= 2, 2), ``truth``'s shape differs from the labels', or
-        ``name`` is unknown.
+        If ``points`` is not (n >= 2, 2) or not finite, ``truth``'s shape differs from the
+        labels', or ``name`` is unknown.
     """
     from sklearn.metrics import adjusted_rand_score
 
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
         raise ValueError(f"points must be an (n >= 2, 2) array, got shape {points.shape}")
+    if not np.isfinite(points).all():
+        bad = int((~np.isfinite(points)).any(axis=1).sum())
+        raise ValueError(f"points must be finite: {bad} of the {len(points)} points hold NaN "
+                         "or inf")
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
@@ -166,7 +170,18 @@ def compare_clusterers(points: np.ndarray, names=CLUSTERERS, **kwargs) -> list[C
     -------
     list of ClusteringRun
         One per name.
+
+    Raises
+    ------
+    ValueError
+        ``names`` a string or holding something other than strings, or as
+        :func:`run_clusterer`.
     """
+    given = names
+    names = () if isinstance(names, str) else tuple(names)  # (an iterable read once)
+    if isinstance(given, str) or not all(isinstance(n, str) for n in names):
+        raise ValueError(f"names must be a sequence of clusterer names (e.g. ('kmeans',)), "
+                         f"got {given!r}")
     return [run_clusterer(n, points, **kwargs) for n in names]
 
 
