@@ -400,3 +400,20 @@ def test_a_variant_refuses_a_frame_of_another_size_than_it_is_built_for():
         assert apply_variant(image, truth, variant)[0].shape == image.shape
     with pytest.raises(ValueError, match="height must be an integer >= 2"):
         Variant("x", height=1.5)
+
+
+def test_a_variant_keeps_its_own_matrix_and_returns_a_new_image():
+    # the variant shared the caller's matrix: made singular afterwards, it passed its own
+    # invertibility check and warped to garbage; an identity variant handed back the
+    # caller's image itself, so drawing on the "variant" drew on the original
+    given = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 10.0]])
+    v = Variant("down-10", given)
+    given[1, 1] = 0.0
+    assert v.matrix[1, 1] == 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        v.matrix[1, 1] = 0.0
+    image, _ = row_field()
+    for same in (photometric(), Variant("identity")):
+        out = transform_image(image, same)
+        assert out is not image and not np.shares_memory(out, image)
+        np.testing.assert_array_equal(out, image)

@@ -69,7 +69,7 @@ class Variant:
     matrix : numpy.ndarray, default=numpy.eye(2, 3)
         (2, 3) affine map from original to new pixel coordinates, ``(x', y') = M (x, y, 1)``,
         pixel centres at integer coordinates (OpenCV's convention).  Identity for photometric
-        variants.
+        variants.  Stored as a read-only float copy.
     gains : tuple of float, default=(1.0, 1.0, 1.0)
         Factor per RGB channel (exposure, contrast, white balance).
     offset : float, default=0.0
@@ -95,7 +95,7 @@ class Variant:
     width: int | None = None
 
     def __post_init__(self):
-        matrix = np.asarray(self.matrix, dtype=float)
+        matrix = np.array(self.matrix, dtype=float)  # a copy, read-only below
         if matrix.shape != (2, 3) or not np.all(np.isfinite(matrix)):
             raise ValueError(f"matrix must be a finite (2, 3) affine map, got {self.matrix!r}")
         if abs(np.linalg.det(matrix[:, :2])) < 1e-6:
@@ -107,6 +107,7 @@ class Variant:
             raise ValueError(f"offset must be finite, got {self.offset!r}")
         _frame(**{k: v for k, v in (("height", self.height), ("width", self.width))
                   if v is not None})
+        matrix.flags.writeable = False  # checked once: not to be made singular later
         object.__setattr__(self, "matrix", matrix)
         object.__setattr__(self, "gains", gains)
 
@@ -443,7 +444,7 @@ def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        (H, W, 3) uint8 RGB.
+        (H, W, 3) uint8 RGB, a new array (also for a variant that changes nothing).
 
     Raises
     ------
@@ -463,7 +464,7 @@ def transform_image(image: np.ndarray, variant: Variant) -> np.ndarray:
     if variant.gains != (1.0, 1.0, 1.0) or variant.offset != 0.0:
         scaled = out.astype(np.float32) * np.array(variant.gains, np.float32) + variant.offset
         out = np.clip(np.rint(scaled), 0, 255).astype(np.uint8)
-    return out
+    return image.copy() if out is image else out  # a new image, also when nothing changed
 
 
 def _map_curves(ys: np.ndarray, xs: np.ndarray, matrix: np.ndarray, height: int) -> np.ndarray:
