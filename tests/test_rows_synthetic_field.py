@@ -69,3 +69,22 @@ def test_video_helpers_refuse_bad_arguments_with_their_names():
         roi_without_warp({"row_distance": 30.0}, truth)
     with pytest.raises(ValueError, match="four finite"):
         roi_without_warp({"boundary_points": [[0, 0], [1, 1]]}, truth)
+
+
+@pytest.mark.parametrize("y_ref", [float("nan"), float("inf"), "180", True])
+def test_centres_from_drive_names_a_y_ref_that_is_not_a_finite_number(y_ref):
+    # NaN was "cannot convert float NaN to integer" from round(), inf an OverflowError,
+    # "180" was parsed by float() and True read as image row 1
+    drive = field.render_drive("easy", n_frames=2, seed=1)
+    detector = Carolif(**settings_for_camera(drive.frames[0].truth))
+    with pytest.raises(ValueError, match="y_ref must be a finite number"):
+        centres_from_drive(drive, detector, y_ref=y_ref)
+
+
+@pytest.mark.parametrize("value", [True, "1.5"])
+def test_drive_counts_refuses_a_bool_or_string_band(value):
+    # True was read as a band of one row spacing each side; "1.5" was numpy's isfinite error
+    drive = field.render_drive("easy", n_frames=2, seed=1)
+    detector = Carolif(**settings_for_camera(drive.frames[0].truth))
+    with pytest.raises(ValueError, match="rows_each_side must be a finite number > 0"):
+        drive_counts(drive.frames, detector, rows_each_side=value)

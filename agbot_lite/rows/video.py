@@ -18,6 +18,7 @@ import numpy as np
 
 from agbot_lite.rows.evaluate import DetectionCounts, count_detections
 from agbot_lite.rows.tracking import CentreSequence
+from agbot_lite.vision.checks import Interval
 
 
 def roi_without_warp(settings: dict, truth) -> dict:
@@ -117,7 +118,7 @@ def drive_counts(frames: Sequence, detector, *, rows_each_side: float = 1.5,
     ValueError
         ``rows_each_side`` not a finite number > 0, or ``tol_fraction <= 0``.
     """
-    if not (np.isfinite(rows_each_side) and rows_each_side > 0):
+    if not Interval(float, 0, closed="neither")(rows_each_side):
         raise ValueError(f"rows_each_side must be a finite number > 0 (row spacings), got "
                          f"{rows_each_side!r}")
     if not tol_fraction > 0:
@@ -177,9 +178,12 @@ def centres_from_drive(drive, detector, *, y_ref: float | None = None,
     Raises
     ------
     ValueError
-        ``steady=True`` and a frame without ``steady_truth``, or ``y_ref`` outside a
-        frame's ground-truth rows.
+        ``steady=True`` and a frame without ``steady_truth``, or ``y_ref`` not a finite
+        number or outside a frame's ground-truth rows.
     """
+    if y_ref is not None and not Interval(float)(y_ref):
+        raise ValueError(f"y_ref must be a finite number (an image row, pixels) or None, got "
+                         f"{y_ref!r}")
     frames = drive.frames
     truth0 = frames[0].truth
     y_ref = 0.75 * (truth0.height - 1) if y_ref is None else float(y_ref)
