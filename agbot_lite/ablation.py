@@ -327,9 +327,10 @@ def run_scenario(fault: str, n_frames: int, seed: int = 0, ts: int = 4, progress
     measures : Measures
         Their scores.
     """
-    scenario = simulate(ScenarioConfig(n_frames=n_frames, fault=fault, seed=seed, **config),
-                        progress=progress)
-    run = Pipeline(ts=ts, seed=seed, classifier=classifier).run(scenario)
+    config = ScenarioConfig(n_frames=n_frames, fault=fault, seed=seed, **config)
+    # built first: classifier="cnn" or ts=0 failed only after the whole simulation
+    pipeline = Pipeline(ts=ts, seed=seed, classifier=classifier)
+    run = pipeline.run(simulate(config, progress=progress))
     return run, measure(run)
 
 

@@ -184,6 +184,24 @@ def test_ablation_checks_its_faults_before_running(faults, monkeypatch):
         ablation(faults, n_frames=3)
 
 
+@pytest.mark.parametrize("settings, match", [
+    ({"classifier": "cnn"}, "Pipeline: classifier must be None or an object"),
+    ({"ts": 0}, "Pipeline: ts must be an integer"),
+    ({"seed": 2.5}, "ScenarioConfig: seed must be an integer"),
+])
+def test_ablation_checks_the_pipeline_before_simulating(settings, match, monkeypatch):
+    # the Pipeline was built after simulate: classifier="cnn" or ts=0 failed only once the
+    # whole first scenario had been rendered (minutes with the default 60 frames)
+    import agbot_lite.ablation as module
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("the scenario was simulated before the pipeline was checked")
+
+    monkeypatch.setattr(module, "simulate", no_simulation)
+    with pytest.raises((TypeError, ValueError), match=match):
+        ablation(("none",), n_frames=3, **settings)
+
+
 def test_measure_names_a_scenario_passed_for_its_run():
     """A Scenario (not yet run) was an AttributeError: 'Scenario' object has no 'truth'."""
     with pytest.raises(TypeError, match=r"measure: run must be a PipelineRun .*got Scenario"):
