@@ -167,6 +167,24 @@ def test_every_scenario_knob_is_checked(field, value):
 
 
 @pytest.mark.parametrize("field, value", [
+    ("fps", True),                    # were read as 1: one frame a second, silently
+    ("speed", True),
+    ("blur_share", True),             # every frame of a stretch blurred
+    ("lost_prob", True),              # every camera lost on every frame but the first
+    ("bump_prob", True),
+    ("fps", "10"),                    # were "'<=' not supported between 'str' and 'int'"
+    ("blur_share", "0.5"),
+    ("sway_m", "0.01"),
+    ("drift_m", [0.1]),
+    ("vibration_deg", np.array([0.1, 0.2])),  # "truth value of an array ... is ambiguous"
+])
+def test_scenario_scalar_knobs_must_be_numbers(field, value):
+    with pytest.raises(ValueError, match=f"ScenarioConfig: {field} must be a finite number"):
+        ScenarioConfig(**{field: value})
+    assert ScenarioConfig(**{field: np.float64(0.5)}).replace() is not None
+
+
+@pytest.mark.parametrize("field, value", [
     # a reordered rig ran, and the pipeline took views[1] (here "left") as its centre camera
     ("rig", (DEFAULT_RIG[1], DEFAULT_RIG[0], DEFAULT_RIG[2])),
     ("rig", (1, 2, 3)),                    # was an AttributeError inside simulate

@@ -225,16 +225,13 @@ class ScenarioConfig:
         if isinstance(self.n_frames, bool) or not isinstance(self.n_frames, (int, np.integer)) \
                 or self.n_frames < 1:
             raise ValueError(f"n_frames must be an integer >= 1, got {self.n_frames!r}")
-        # NaN passes every "<= 0" test below (speed=NaN simulated a drive of NaN positions)
+        # NaN passes every "<= 0" test below (speed=NaN simulated a drive of NaN positions);
+        # True was read as 1 and "10" failed in a comparison below
         for name in ("fps", "speed", "blur_share", "vibration_deg", "drift_m", "lost_prob",
                      "sway_m", "bump_prob", "bump_deg"):
             value = getattr(self, name)
-            try:
-                finite = bool(np.all(np.isfinite(np.asarray(value, dtype=np.float64))))
-            except (TypeError, ValueError):
-                finite = False
-            if not finite:
-                raise ValueError(f"ScenarioConfig: {name} must be finite numbers, got {value!r}")
+            if not Interval(float)(value):
+                raise ValueError(f"ScenarioConfig: {name} must be a finite number, got {value!r}")
         far = PAINTED[1]
         # the tuple fields: a wrong length was an unnamed "too many values to unpack" later,
         # a rig of non-cameras an AttributeError inside simulate; the bounds keep simulate
