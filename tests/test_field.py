@@ -219,6 +219,21 @@ def test_bad_parameters_raise():
     assert FieldParams(n_rows=np.int64(3)).n_rows == 3
 
 
+@pytest.mark.parametrize("field, value", [
+    ("glare_pos", [float("nan"), 0.0]),  # a list skipped the finiteness test: a black image
+    ("glare_pos", (0.5,)),               # accepted, then an IndexError inside the renderer
+    ("glare_pos", (0.5, 0.5, 0.5)),
+    ("glare_pos", 0.5),
+    ("soil_rgb", [128, 100, float("inf")]),
+    ("gap_prob", True),                  # bools were read as 0 and 1
+    ("exposure", True),
+    ("plant_size", "0.1"),               # was "'<=' not supported between 'int' and 'str'"
+])
+def test_field_numbers_are_checked_whatever_their_container(field, value):
+    with pytest.raises(ValueError, match=f"FieldParams: {field}"):
+        FieldParams(**{field: value})
+
+
 def test_drive_moves_forward_and_loses_frames():
     drive = render_drive("easy", n_frames=12, seed=0, lost_prob=0.3, speed=2.0, fps=10)
     assert len(drive.frames) == 12

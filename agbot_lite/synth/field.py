@@ -43,6 +43,7 @@ the best the ``.crp`` form can say.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -196,14 +197,22 @@ class FieldParams(CameraPose):
             if not ok:
                 raise ValueError(f"FieldParams: {message}")
 
+        def sized(value, n: int) -> bool:
+            return isinstance(value, (tuple, list, np.ndarray)) and len(value) == n
+
         # first, and for every field: the range tests below let NaN through (x0, curvature,
         # soil_texture, ... rendered garbage) and infinity where only a lower bound is
-        # checked; this override also skips CameraPose's own finiteness test
+        # checked; this override also skips CameraPose's own finiteness test.  Every number,
+        # alone or in a tuple or list: a list skipped it (glare_pos=[nan, 0] rendered a black
+        # image), True was read as 1 and "0.1" failed in a comparison below
+        # the integer fields have their own type tests (and messages) below
+        integers = ("width", "height", "n_rows", "jpeg_quality")
         for name in (f.name for f in dataclasses.fields(self)):
             value = getattr(self, name)
-            parts = value if isinstance(value, tuple) else (value,)
-            need(all(isinstance(v, bool) or not isinstance(v, (int, float, np.number))
-                     or np.isfinite(v) for v in parts), f"{name} must be finite, got {value}")
+            parts = value if isinstance(value, (tuple, list, np.ndarray)) else (value,)
+            need(all(Interval(float)(v) or (name in integers and (
+                     isinstance(v, bool) or not isinstance(v, numbers.Real))) for v in parts),
+                 f"{name} must be finite numbers (not bools or text), got {value!r}")
         need(self.width >= 16 and self.height >= 16, f"image must be >= 16x16, got "
              f"{self.width}x{self.height}")
         # no cap let height=10**6 allocate gigabytes of float images before anything failed
@@ -232,9 +241,9 @@ class FieldParams(CameraPose):
         need(self.weed_cell > 0, f"weed_cell must be > 0 m, got {self.weed_cell}")
         need(0 <= self.weed_size <= self.weed_cell,
              f"weed_size must be in [0, weed_cell], got {self.weed_size}")
-        need(len(self.soil_rgb) == 3 and all(0 <= c <= 255 for c in self.soil_rgb),
+        need(sized(self.soil_rgb, 3) and all(0 <= c <= 255 for c in self.soil_rgb),
              f"soil_rgb must be three values in 0-255, got {self.soil_rgb}")
-        need(len(self.white_balance) == 3 and all(g > 0 for g in self.white_balance),
+        need(sized(self.white_balance, 3) and all(g > 0 for g in self.white_balance),
              f"white_balance must be three gains > 0, got {self.white_balance}")
         need(self.exposure > 0 and self.contrast > 0 and self.gamma > 0,
              "exposure, contrast and gamma must be > 0")
@@ -244,6 +253,9 @@ class FieldParams(CameraPose):
         need(0 <= self.soil_moisture <= 1 and 0 <= self.residue <= 1,
              "soil_moisture and residue must be in [0, 1]")
         need(self.glare_radius > 0, "glare_radius must be > 0")
+        # (0.5,) was an IndexError inside the renderer
+        need(sized(self.glare_pos, 2), f"glare_pos must be (x, y) fractions of the image, got "
+                                        f"{self.glare_pos!r}")
 
     def replace(self, **changes: Any) -> FieldParams:
         """A copy with some fields changed; unknown names raise ``TypeError`` naming them."""
