@@ -232,6 +232,24 @@ def test_board_and_pair_generators_check_their_integers():
             synthetic_two_camera_pair(seed=0, supersample=supersample)
 
 
+@pytest.mark.parametrize("kw, match", [
+    # fractional or NaN sizes passed ">= 160" and failed in cv2.warpPerspective ("Can't
+    # parse 'dsize'")
+    ({"size": (640.5, 360)}, r"size must be \(width, height\), integers"),
+    ({"size": (np.nan, 360)}, r"size must be \(width, height\), integers"),
+    ({"size": (True, 360)}, r"size must be \(width, height\), integers"),
+    ({"size": (4097, 120)}, r"size must be \(width, height\), integers"),
+    ({"noise": True}, "noise must be"),            # taken as a grey-level std of 1
+    ({"noise": "2"}, "noise must be"),             # was numpy's isfinite TypeError
+    ({"pattern": (3, 3, 3)}, "inner corners"),     # was "too many values to unpack"
+    ({"pattern": 7}, "inner corners"),
+])
+def test_synthetic_pair_names_a_bad_size_noise_or_pattern(kw, match):
+    with pytest.raises(ValueError, match=match):
+        synthetic_two_camera_pair(seed=0, **kw)
+    assert synthetic_two_camera_pair(seed=0, size=(np.int64(160), 120)).left.shape == (120, 160, 3)
+
+
 @pytest.mark.parametrize("window", [0, -3, 2.5])
 def test_subpix_window_must_be_a_positive_integer(pair, window):
     """0 and -3 reached cv2.cornerSubPix as OpenCV assertions; 2.5 was truncated to 2."""

@@ -11,6 +11,7 @@ edges, like a real lens), on a blue mat like the thesis rig, with a little senso
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -19,6 +20,8 @@ import numpy as np
 from agbot_lite.vision.checks import Interval, validate_params
 
 MAT_BGR = (150, 80, 30)
+#: Largest width or height of a synthetic pair's images, pixels (as the field's images).
+MAX_SIZE = 4096
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,10 @@ def _check_board(pattern, square, margin) -> tuple[int, int]:
     def whole(value) -> bool:
         return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
 
+    if isinstance(pattern, str) or not isinstance(pattern, Sequence) or len(pattern) != 2:
+        # (3, 3, 3) was "too many values to unpack", 7 "cannot unpack non-iterable int"
+        raise ValueError(f"pattern needs at least 2x2 integer inner corners (cols, rows), got "
+                         f"{pattern!r}")
     cols, rows = pattern
     if not (whole(cols) and whole(rows)) or cols < 2 or rows < 2:
         # (0, 0) drew a single dark square, square=0 a blank image
@@ -201,7 +208,8 @@ def synthetic_two_camera_pair(
     seed : int, default=0
         Random seed of the viewpoints and the noise.
     size : tuple of int, default=(640, 360)
-        ``(width, height)`` of each image, pixels (at least 160x120).
+        ``(width, height)`` of each image, integer pixels (at least 160x120, at most
+        :data:`MAX_SIZE` = 4096 each).
     pattern : tuple of int, default=(7, 7)
         ``(cols, rows)`` inner corners.
     supersample : int, default=4
@@ -217,16 +225,20 @@ def synthetic_two_camera_pair(
     Raises
     ------
     ValueError
-        ``size`` not two numbers of at least 160x120, ``supersample`` not an integer >= 1,
-        ``noise`` not finite and >= 0, or ``seed`` not an integer >= 0.
+        ``size`` not two integers from 160x120 to 4096x4096, ``pattern`` not two integers
+        >= 2, ``supersample`` not an integer >= 1, ``noise`` not a finite number >= 0, or
+        ``seed`` not an integer >= 0.
     """
-    if len(size) != 2 or size[0] < 160 or size[1] < 120:
-        raise ValueError(f"size must be (width, height) of at least 160x120 pixels, got {size}")
+    # 640.5 or NaN passed ">= 160" and failed in cv2.warpPerspective ("Can't parse 'dsize'")
+    if isinstance(size, str) or not isinstance(size, Sequence) or len(size) != 2 or not (
+            Interval(int, 160, MAX_SIZE)(size[0]) and Interval(int, 120, MAX_SIZE)(size[1])):
+        raise ValueError(f"size must be (width, height), integers of at least 160x120 and at "
+                         f"most {MAX_SIZE} pixels, got {size!r}")
     if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) \
             or supersample < 1:  # 0 failed with an IndexError deep in the renderer
         raise ValueError(f"supersample must be an integer >= 1, got {supersample!r}")
-    if not (np.isfinite(noise) and noise >= 0):  # NaN noise was cast to grey levels
-        raise ValueError(f"noise must be a finite grey-level std >= 0, got {noise}")
+    if not Interval(float, 0)(noise):  # NaN noise was cast to grey levels, True read as 1
+        raise ValueError(f"noise must be a finite grey-level std >= 0, got {noise!r}")
     # (NaN or 1.5 reached numpy's SeedSequence as a TypeError)
     validate_params("synthetic_two_camera_pair", locals(), {"seed": Interval(int, 0)})
     rng = np.random.default_rng(seed)
