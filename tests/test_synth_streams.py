@@ -54,6 +54,13 @@ def test_bad_arguments():
     ({"n_frames": float("nan")}, "n_frames must be an integer"),
     ({"flicker": float("nan")}, "flicker must be a probability"),  # never flickered, silently
     ({"flicker": 1.5}, "flicker must be a probability"),
+    ({"flicker": True}, "flicker must be a probability"),  # read as 1: every frame flickered
+    ({"flicker": "0.1"}, "flicker must be a probability"),  # was numpy's isfinite TypeError
+    ({"change_at": "0.5"}, "change_at must lie in"),        # was a '<' TypeError
+    ({"change_at": True}, "change_at must lie in"),
+    # rounded to frame 0 or 20 of 20: one weed only, no change to follow
+    ({"change_at": 0.01}, r"change_at must leave both weeds a frame: 0.01 \* 20 frames"),
+    ({"change_at": 0.99}, r"change_at must leave both weeds a frame: 0.99 \* 20 frames"),
 ])
 def test_stream_arguments_are_checked(kw, message):
     with pytest.raises(ValueError, match=message):

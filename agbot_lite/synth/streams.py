@@ -101,7 +101,8 @@ def three_camera_stream(
     seed : int, default=0
         The random seed (same seed, same stream).
     change_at : float, default=0.6
-        Fraction of the stream, in (0, 1), after which the weed is a pigweed, not a ragweed.
+        Fraction of the stream, in (0, 1), after which the weed is a pigweed, not a ragweed;
+        ``change_at * n_frames`` must round to a frame from 1 to ``n_frames - 1``.
     confidence : float, default=3.0
         Logit margin of the class a camera believes in (>= 0).
     noise : float, default=0.7
@@ -117,18 +118,23 @@ def three_camera_stream(
     Raises
     ------
     ValueError
-        Unknown ``case``, too few frames, ``change_at`` outside (0, 1), a negative
-        ``confidence`` or ``noise``, ``flicker`` outside [0, 1], or ``seed`` not an integer
-        >= 0.
+        Unknown ``case``, too few frames, ``change_at`` outside (0, 1) or leaving no frame
+        of one of the weeds, a negative ``confidence`` or ``noise``, ``flicker`` outside
+        [0, 1], or ``seed`` not an integer >= 0.
     """
     if case not in STREAM_CASES:
         raise ValueError(f"unknown stream case {case!r}; choose one of {list(STREAM_CASES)}")
     if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 10:
         raise ValueError(f"n_frames must be an integer >= 10, got {n_frames!r}")
-    if not (np.isfinite(flicker) and 0.0 <= flicker <= 1.0):  # NaN flickered never, silently
-        raise ValueError(f"flicker must be a probability in [0, 1], got {flicker}")
-    if not 0.0 < change_at < 1.0:
-        raise ValueError(f"change_at must lie in (0, 1), got {change_at}")
+    # NaN flickered never, silently, True always; "0.1" was numpy's isfinite TypeError
+    if not Interval(float, 0, 1)(flicker):
+        raise ValueError(f"flicker must be a probability in [0, 1], got {flicker!r}")
+    if not Interval(float, 0, 1, closed="neither")(change_at):
+        raise ValueError(f"change_at must lie in (0, 1), got {change_at!r}")
+    if not 1 <= round(change_at * n_frames) <= n_frames - 1:  # one weed only, no change
+        raise ValueError(f"change_at must leave both weeds a frame: {change_at:g} * {n_frames} "
+                         f"frames rounds to frame {round(change_at * n_frames)}, not 1 to "
+                         f"{n_frames - 1}")
     # (NaN or 1.5 reached numpy's SeedSequence as a TypeError)
     validate_params("three_camera_stream", locals(), {"seed": Interval(int, 0)})
     rng = np.random.default_rng(seed)
