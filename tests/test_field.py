@@ -234,6 +234,26 @@ def test_field_numbers_are_checked_whatever_their_container(field, value):
         FieldParams(**{field: value})
 
 
+@pytest.mark.parametrize("step", [0, -8.0, float("nan"), float("inf"), True, "8"])
+def test_row_truth_names_a_bad_sampling_step(step):
+    # 0 was a ZeroDivisionError, -8 "does not see the ground", NaN numpy's "arange: cannot
+    # compute length", True a step of one pixel, "8" a '+' TypeError
+    with pytest.raises(ValueError, match=r"row_truth: step must be a number in \(0, "):
+        row_truth(FieldParams(), step)
+    assert np.allclose(row_truth(FieldParams(), np.float64(4.0)).offset,
+                       row_truth(FieldParams()).offset, atol=1e-6)
+
+
+@pytest.mark.parametrize("render", [
+    lambda seed: render_field("easy", seed=seed),
+    lambda seed: render_drive("easy", n_frames=1, seed=seed),
+    lambda seed: render_image(FieldParams(width=32, height=24), seed=seed),
+])
+def test_a_bool_seed_is_refused(render):
+    with pytest.raises(ValueError, match="seed must be a non-negative integer, got True"):
+        render(True)  # was the scene of seed 1, silently
+
+
 def test_drive_moves_forward_and_loses_frames():
     drive = render_drive("easy", n_frames=12, seed=0, lost_prob=0.3, speed=2.0, fps=10)
     assert len(drive.frames) == 12

@@ -658,7 +658,7 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
     params : FieldParams
         The pose and field.
     step : float, default=8.0
-        Sampling step along each image row, pixels.
+        Sampling step along each image row, pixels (> 0).
 
     Returns
     -------
@@ -668,10 +668,13 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
     Raises
     ------
     ValueError
-        The pose sees no ground at the bottom, no three rows, or rows leaving the bottom;
+        ``step`` not a finite number > 0; the pose sees no ground at the bottom, no three
+        rows, or rows leaving the bottom;
         or the central row is an edge row or outside the field (``n_rows < 3``, or a
         ``lateral_offset`` / ``x0`` that puts the camera over the field's edge or beyond).
     """
+    # 0 was a ZeroDivisionError, NaN numpy's "arange: cannot compute length", -8 blamed the pose
+    validate_params("row_truth", {"step": step}, {"step": Interval(float, 0, closed="neither")})
     p = params
     H, W = p.height, p.width
     us = np.arange(-4.0 * W, 5.0 * W + step, step)
@@ -725,7 +728,8 @@ def row_truth(params: FieldParams, step: float = 8.0) -> CropRowTruth:
 
 def _check_seed(seed) -> int:
     """A scene seed as a plain int; raise for anything but a non-negative integer."""
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
+    # (True was the scene of seed 1)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
 
