@@ -33,8 +33,11 @@ from pathlib import Path
 import numpy as np
 
 from agbot_lite.thesis import PRINTED, TABLE_6_8_PRECISION, TABLE_6_8_RECALL
+from agbot_lite.vision.checks import Check, validate_params
 
 DEFAULT_TOL = 1e-3
+#: The chapters :func:`reproduce` covers (its ``only=``).
+CHAPTERS = ("ch3", "ch4", "ch5", "ch6", "ch7")
 
 
 @dataclass(frozen=True)
@@ -578,7 +581,8 @@ def reproduce(shared: Path | None = None, work: Path | None = None,
     work : Path or None, default=None
         Scratch folder for synthetic frames; None uses a temporary one.
     only : tuple of str or None, default=None
-        Chapters to run, some of ``("ch3", "ch4", "ch5", "ch6", "ch7")``; None runs all.
+        Chapters to run, each once, some of :data:`CHAPTERS` ``("ch3", "ch4", "ch5",
+        "ch6", "ch7")``; None runs all.
     progress : callable or None, default=None
         ``progress(key)`` after each chapter.
 
@@ -588,9 +592,20 @@ def reproduce(shared: Path | None = None, work: Path | None = None,
         Every row.
     info : dict
         ``values`` (the source of the printed values), ``shared``, ``seconds`` per chapter.
+
+    Raises
+    ------
+    ValueError
+        ``only`` empty, one string, with a repeated or an unknown chapter.
     """
     import tempfile
 
+    # ("ch8",) gave no rows, () ran every chapter, "ch5" was searched by substring
+    validate_params("reproduce", {"only": only}, {"only": Check(
+        lambda v: isinstance(v, (tuple, list)) and 0 < len(v) == len(set(v))
+        and all(key in CHAPTERS for key in v),
+        f"None or a non-empty tuple of distinct chapters from {list(CHAPTERS)}",
+        allow_none=True)})
     json_values = None
     if shared is not None:
         path = Path(shared) / "reference" / "thesis_values.json"

@@ -75,6 +75,26 @@ def test_reproduce_without_shared_data():
     assert by_item["example 6.7 entropies (eq. 6.11)"].status == "documented slip"
 
 
+@pytest.mark.parametrize("only", [
+    ("ch8",),        # returned no rows, silently (format_rows then failed on max())
+    (),              # ran every chapter, as None does
+    "ch5",           # a string: its chapters were found by substring ("ch5" in "ch5")
+    ("ch5", "ch5"),  # the progress callback's total counted ch5 twice
+    (5,),
+])
+def test_reproduce_names_a_bad_only(only, monkeypatch):
+    import agbot_lite.reproduce as module
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("a chapter ran before only was checked")
+
+    for name in ("rows_quality", "rows_evidence", "rows_crop_rows", "rows_weeds", "rows_fuzzy"):
+        monkeypatch.setattr(module, name, no_run)
+    with pytest.raises(ValueError, match=r"reproduce: only must be None or a non-empty tuple of "
+                                         r"distinct chapters from \['ch3', "):
+        reproduce(None, only=only)
+
+
 def test_reproduce_with_shared_data(shared):
     rows, info = reproduce(shared, only=("ch5", "ch6", "ch7"))
     counts = status_counts(rows)
