@@ -17,6 +17,7 @@ from agbot_lite.synth.weeds import (
     SPECIES,
     RenderParams,
     make_weed_dataset,
+    render_batch,
     render_scene,
     render_sequence,
     render_weed,
@@ -412,3 +413,30 @@ def test_make_weed_dataset_counts_accept_numpy_integers_and_refuse_the_rest_by_n
     for classes in ((), "ragweed"):
         with pytest.raises(ValueError, match="make_weed_dataset: classes must be a non-empty"):
             make_weed_dataset(1, 32, 0, classes)
+
+
+@pytest.mark.parametrize("seed", [True, 2.5, -1, float("nan")])
+@pytest.mark.parametrize("render", [
+    lambda seed: render_weed("ragweed", 32, seed=seed),
+    lambda seed: render_batch(["ragweed"], 32, seed=seed),
+    lambda seed: make_weed_dataset(1, 32, seed=seed),
+])
+def test_weed_renderers_name_a_bad_seed(render, seed):
+    """True rendered seed 1 silently; 2.5 and NaN were numpy's "SeedSequence expects int or
+    sequence of ints", -1 its "expected non-negative integer", none naming the seed."""
+    with pytest.raises(ValueError, match=r"seed must be an integer in \[0, inf\)"):
+        render(seed)
+
+
+def test_render_weed_corn_and_render_batch_labels_are_checked():
+    """corn="no" (truthy) drew the corn it refused; render_batch("ragweed") rendered the
+    labels 'r', 'a', ... ("unknown species 'r'")."""
+    for corn in ("no", 1, 0.5):
+        with pytest.raises(ValueError, match=r"render_weed: corn must be True, False or None"):
+            render_weed("ragweed", 32, 0, corn=corn)
+    assert not render_weed("ragweed", 32, 0, corn=np.bool_(False)).meta["corn"]
+    with pytest.raises(ValueError, match=r"render_batch: labels must be a list or tuple of "):
+        render_batch("ragweed", 32)
+    rng = np.random.default_rng(5)
+    assert render_weed("pigweed", 32, rng).image.shape == (32, 32, 3)  # a Generator still works
+    assert render_batch((), 32).shape == (0, 32, 32, 3)

@@ -548,14 +548,21 @@ def render_weed(
     Raises
     ------
     ValueError
-        An unknown species, ``size < 32``, or ``stage`` neither None nor a number in [0, 1].
+        An unknown species, ``size < 32``, ``stage`` neither None nor a number in [0, 1],
+        ``seed`` neither an integer >= 0 nor a Generator, or ``corn`` not True, False or
+        None.
     """
     if species not in SPECIES and species != BACKGROUND:
         raise ValueError(f"unknown species {species!r}; expected one of {SPECIES} or 'background'")
     _check_size(size)
-    # -5 drew no plant at all, 50 hundreds of leaves, NaN failed naming nothing
-    validate_params("render_weed", locals(), {"stage": Check(
-        Interval(float, 0, 1), str(Interval(float, 0, 1)), allow_none=True)})
+    # -5 drew no plant at all, 50 hundreds of leaves, NaN failed naming nothing; seed=True
+    # rendered seed 1, 2.5 was numpy's SeedSequence TypeError; corn="no" forced the corn on
+    validate_params("render_weed", locals(), {
+        "stage": Check(Interval(float, 0, 1), str(Interval(float, 0, 1)), allow_none=True),
+        "seed": Check(lambda v: isinstance(v, np.random.Generator) or Interval(int, 0)(v),
+                      f"{Interval(int, 0)} or a numpy Generator"),
+        "corn": Check(lambda v: isinstance(v, (bool, np.bool_)), "True, False or None",
+                      allow_none=True)})
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     stage = float(rng.uniform(*params.stage)) if stage is None else float(stage)
     canvas = render_soil(size, size, rng)
@@ -627,7 +634,19 @@ def render_batch(
     -------
     numpy.ndarray
         ``(N, size, size, 3)`` uint8 RGB.
+
+    Raises
+    ------
+    ValueError
+        ``labels`` one string or not a list or tuple of strings, ``seed`` not an integer
+        >= 0, or as :func:`render_weed`.
     """
+    # "ragweed" rendered the labels 'r', 'a', ...; True was seed 1, 2.5 numpy's TypeError
+    validate_params("render_batch", locals(), {
+        "labels": Check(lambda v: isinstance(v, (list, tuple))
+                        and all(isinstance(label, str) for label in v),
+                        "a list or tuple of species names (not one string)"),
+        "seed": Interval(int, 0)})
     seeds = np.random.SeedSequence(seed).spawn(len(labels))
     _check_size(size)
     out = np.empty((len(labels), size, size, 3), np.uint8)
@@ -692,11 +711,12 @@ def make_weed_dataset(
     ValueError
         ``classes`` empty or not a tuple (or list) of names; ``n_per_class`` neither an
         integer >= 1 nor one integer >= 0 per class with at least one > 0 (a float such as
-        2.0, or all-zero counts, an empty dataset, included).
+        2.0, or all-zero counts, an empty dataset, included); ``seed`` not an integer >= 0.
     """
     validate_params("make_weed_dataset", locals(), {"classes": Check(
         lambda c: isinstance(c, tuple | list) and len(c) > 0
-        and all(isinstance(n, str) for n in c), "a non-empty tuple of class names")})
+        and all(isinstance(n, str) for n in c), "a non-empty tuple of class names"),
+        "seed": Interval(int, 0)})  # (True was seed 1, 2.5 numpy's SeedSequence TypeError)
     validate_params("make_weed_dataset", locals(), {"n_per_class": Check(
         lambda n: Interval(int, 1)(n) or (
             isinstance(n, tuple | list) and len(n) == len(classes)
