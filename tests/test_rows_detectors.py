@@ -182,3 +182,25 @@ def test_sliding_window_takes_integral_floats_as_its_rules_promise():
     assert (det.window, det.min_pixels, det.max_rows) == (20, 10, 6)
     assert all(type(v) is int for v in (det.window, det.min_pixels, det.max_rows))
     assert score(det, image, truth)[0] == plain
+
+
+@pytest.mark.parametrize("method, name", [
+    ("carolif-curved", "hypotheses"), ("carolif", "leaf_size"), ("carolif", "refine_row_step"),
+    ("carolif", "random_state"), ("carolif-curved", "random_state"),
+    ("carolif", "max_points"), ("carolif-curved", "min_cluster_size"),
+])
+def test_carolif_takes_integral_floats_as_its_rules_promise(method, name):
+    """The rules accept 3.0 for an integer parameter; hypotheses=3.0, leaf_size=40.0,
+    refine_row_step=2.0 and random_state=0.0 then failed inside detect (range, hdbscan, a
+    slice, NumPy's SeedSequence).  check_params now stores them as ints: the same rows."""
+    from agbot_lite.rows.benchmark import make_detector
+    from agbot_lite.rows.synthetic import row_field
+
+    image, _ = row_field(spacing=60.0, weeds=10, seed=2)
+    as_int = make_detector(method)
+    value = getattr(as_int, name)
+    as_float = make_detector(method, **{name: float(value)})
+    assert type(getattr(as_float, name)) is int and getattr(as_float, name) == value
+    got, want = as_float.detect(image), as_int.detect(image)
+    assert len(got.rows) == len(want.rows) > 0
+    assert all(np.array_equal(a.coef, b.coef) for a, b in zip(got.rows, want.rows, strict=True))

@@ -312,10 +312,7 @@ class SlidingWindowRows(_Front):
         self.min_pixels = min_pixels
         self.start_band = start_band
         self.max_rows = max_rows
-        check_params(self, self.RULES)
-        # the rules pass integral floats (20.0); numpy's box filter and slices need ints
-        self.window, self.min_pixels = int(window), int(min_pixels)
-        self.max_rows = int(max_rows)
+        check_params(self, self.RULES)  # (it stores integral floats such as 20.0 as ints)
 
     def start_columns(self, mask: np.ndarray) -> np.ndarray:
         """Start columns: peaks of the bottom band's column histogram, >= row_distance apart.

@@ -58,7 +58,8 @@ def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = 
     lo_open, hi_open : bool, default=False
         Exclude the bound itself (``> lo`` / ``< hi`` instead of ``>=`` / ``<=``).
     integer : bool, default=False
-        Accept only integral values (``3.0`` passes, ``True`` / ``False`` never do).
+        Accept only integral values (``3.0`` passes, and :func:`check_params` then stores it
+        as the int 3; ``True`` / ``False`` never do).
     optional : bool, default=False
         Also accept None.
     unit : str, default=''
@@ -89,6 +90,7 @@ def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = 
             ok = value < hi if hi_open else value <= hi
         return None if ok else need
 
+    rule.integer = integer  # (check_params stores an accepted integral float as an int)
     return rule
 
 
@@ -192,7 +194,9 @@ def check_params(owner: object, rules: dict[str, Rule]) -> None:
     """Check ``owner``'s attributes against ``rules``; one ``ValueError`` naming the first bad one.
 
     The message reads ``"<Class>: <parameter> must be <requirement>, got <value>"``
-    (boundary points also say which points are repeated or collinear).
+    (boundary points also say which points are repeated or collinear).  A value an integer
+    rule (:func:`number` with ``integer=True``) accepts is stored back as a Python int: the
+    rules take ``3.0``, and slices, ``range`` and NumPy's seeds need ``3``.
 
     Parameters
     ----------
@@ -211,6 +215,11 @@ def check_params(owner: object, rules: dict[str, Rule]) -> None:
         value = getattr(owner, name)
         problem = rule(value)
         if problem is None:
+            # (hypotheses=3.0, leaf_size=40.0, refine_row_step=2.0 or random_state=0.0 were
+            # accepted here and then failed inside detect with a TypeError from range, a
+            # slice, hdbscan or NumPy's SeedSequence)
+            if getattr(rule, "integer", False) and value is not None and type(value) is not int:
+                setattr(owner, name, int(value))
             continue
         if not problem.startswith(("must", "are")):
             problem = f"must be {problem}"
