@@ -129,6 +129,20 @@ def test_empty_folder(tmp_path, capsys):
     assert not (tmp_path / "m.pt").exists()
 
 
+def test_cwfid_folder_without_masks_is_not_read_as_class_folders(tmp_path, capsys):
+    """Without masks/ the folder was taken as a class-per-folder set: a model trained to
+    tell the class 'images' (the photos) from 'annotations' (their colour maps)."""
+    import shutil
+
+    data = write_synthetic_cwfid(tmp_path / "data", n_images=2)
+    shutil.rmtree(data / "masks")
+    model = tmp_path / "m.pt"
+    code, _, err = run(capsys, "weeds-train", "--data", str(data), "--out", str(model))
+    assert code != 0 and len(error_lines(err)) == 1, err
+    assert "has CWFID images" in err and f"no masks folder {data / 'masks'}" in err
+    assert not model.exists()
+
+
 def test_single_class(tmp_path, capsys):
     data = write_class_folders(tmp_path / "one", classes=("grass",))
     code, _, err = run(capsys, "weeds-train", "--data", str(data), "--out", str(tmp_path / "m.pt"))

@@ -136,7 +136,8 @@ def load_plant_data(
     Raises
     ------
     FileNotFoundError
-        ``root`` does not exist.
+        ``root`` does not exist, or it has CWFID images (``images/NNN_image.png``) but no
+        ``masks/`` folder.
     ValueError
         Classes that differ from ``class_names``, nothing usable, or fewer than two classes
         when ``need_labels``.
@@ -175,7 +176,24 @@ def load_plant_data(
             tuple(records),
             tuple(skipped),
         )
+    if _has_cwfid_images(root):
+        # without masks/ it was read as a class-per-folder set: a model trained to tell
+        # the class "images" (photos) from the class "annotations" (their colour maps)
+        raise FileNotFoundError(
+            f"{root} has CWFID images ({root / 'images'}/NNN_image.png) but no masks folder "
+            f"{root / 'masks'}; a CWFID-format folder needs both")
     return _load_folders(root, size, class_names, need_labels)
+
+
+def _has_cwfid_images(root: Path) -> bool:
+    """Whether ``root/images`` holds an ``NNN_image.png`` (with or without ``masks/``)."""
+    if not (root / "images").is_dir():
+        return False
+    try:
+        image_numbers(root)
+    except ValueError:  # no NNN_image.png in it
+        return False
+    return True
 
 
 def _load_folders(root: Path, size: int, class_names, need_labels: bool) -> PlantData:
