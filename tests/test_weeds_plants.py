@@ -51,6 +51,17 @@ def test_single_class_training_is_refused():
         PlantClassifier().fit(np.zeros((3, 8, 8, 3), np.uint8), np.zeros(3, int))
 
 
+def test_training_needs_every_class():
+    """Classes (a, b, c) and labels 0 and 2 only: the logistic head had two columns, so
+    the 'c' plants came back as 'b'."""
+    images = np.zeros((4, 8, 8, 3), np.uint8)
+    for kind in ("transfer", "cnn"):
+        clf = PlantClassifier(kind, ("a", "b", "c"), progress=False)
+        with pytest.raises(ValueError, match=r"no example of the class\(es\) \['b'\]"):
+            clf.fit(images, np.array([0, 0, 2, 2]))
+        assert clf.head_ is None
+
+
 def test_transfer_head_save_load_round_trip(tmp_path):
     rng = np.random.default_rng(0)
     features = rng.normal(size=(40, 1280))

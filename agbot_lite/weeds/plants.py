@@ -315,12 +315,19 @@ class PlantClassifier:
                 f"need plants of at least two classes to train, got only "
                 f"{self.class_names[int(labels[0])]!r}"
             )
+        absent = [n for k, n in enumerate(self.class_names) if not (labels == k).any()]
+        if absent:
+            # the logistic head only has columns for the labels it saw: with classes (a, b, c)
+            # and labels 0 and 2, its second column (c) was read as b
+            raise ValueError(f"labels have no example of the class(es) {absent}: every class "
+                             f"of class_names {list(self.class_names)} needs training patches")
         return images, labels.astype(np.int64)
 
     # -- training -------------------------------------------------------------------------
     def fit(self, images: np.ndarray, labels: np.ndarray, sites=None) -> PlantClassifier:
         """Train on (N, S, S, 3) uint8 RGB square patches with integer ``labels`` (N,).
 
+        ``labels`` index ``class_names`` and must hold every class at least once.
         ``sites``: the plants' :class:`~agbot_lite.weeds.plant_context.PlantSites`
         (needed when ``context`` is set, ignored otherwise).
         """
