@@ -110,6 +110,16 @@ def test_train_cnn_on_class_folders_with_a_corrupt_image(tmp_path, capsys):
     assert len(lines) == 2 and {line.split()[-1] for line in lines} == {"broadleaf", "grass"}
     total = sum(float(line.split()[0].rstrip("%")) for line in lines)
     assert total == pytest.approx(100.0, abs=0.02)
+    # a photo that is not square was "need square images (N, S, S, C)": it is resized to
+    # the model's square patch, as weeds-eval reads class-folder images
+    wide = cv2.resize(cv2.imread(str(data / "grass" / "0.png")), (96, 40))
+    cv2.imwrite(str(tmp_path / "wide.png"), wide)
+    cv2.imwrite(str(tmp_path / "square.png"), cv2.resize(wide, (150, 150)))
+    code, printed, err = run(capsys, "classify", str(tmp_path / "wide.png"), "--model",
+                             str(model))
+    assert code == 0 and not error_lines(err), err
+    assert printed == run(capsys, "classify", str(tmp_path / "square.png"), "--model",
+                          str(model))[1]
 
 
 def test_classify_refuses_a_context_model_with_one_clear_error(cwfid_model, capsys):

@@ -92,8 +92,9 @@ def classify(
     image_path : Path
         The image file.
     model_path : Path or None, default=None
-        A model saved by :meth:`~agbot_lite.weeds.train.WeedClassifier.save`; None uses the
-        ImageNet EfficientNet-Lite0.
+        A model saved by :meth:`~agbot_lite.weeds.train.WeedClassifier.save` or by
+        ``weeds-train`` (the image is then resized to its square patch side, as
+        ``weeds-eval`` reads class-folder images); None uses the ImageNet EfficientNet-Lite0.
     top : int, default=5
         Entries returned (>= 1).
 
@@ -122,7 +123,15 @@ def classify(
             probs = torch.softmax(model(imagenet_preprocess(image)[None]), 1)[0].numpy()
         names = imagenet_names(len(probs))
     else:
+        from agbot_lite.weeds.plants import PlantClassifier
+
         clf = load_model(model_path)
+        if isinstance(clf, PlantClassifier):
+            # its patches are squares (a non-square image was "need square images"): the
+            # image becomes one patch as weeds-train/weeds-eval make class-folder images
+            from agbot_lite.datasets.image_folder import resize_square
+
+            image = resize_square(image, clf.input_size)
         probs = clf.predict_proba(image[None])[0]
         names = list(clf.class_names)
     order = probs.argsort()[::-1][:top]

@@ -64,6 +64,28 @@ def read_rgb(path: Path | str) -> np.ndarray | None:
     return None if image is None else cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 
+def resize_square(image: np.ndarray, size: int) -> np.ndarray:
+    """``image`` resized to ``size`` x ``size`` (area interpolation when shrinking).
+
+    How :func:`load_image_folder` makes every image one square patch (the aspect ratio is
+    not kept).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W[, C])``.
+    size : int
+        Side of the output, px.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(size, size[, C])``, ``image``'s dtype.
+    """
+    interp = cv2.INTER_AREA if min(image.shape[:2]) > size else cv2.INTER_LINEAR
+    return cv2.resize(image, (size, size), interpolation=interp)
+
+
 def load_image_folder(
     root: Path | str, size: int | None = 160, class_names: tuple[str, ...] | None = None
 ) -> ImageFolder:
@@ -125,8 +147,7 @@ def load_image_folder(
                 skipped.append(path)
                 continue
             if size is not None:
-                interp = cv2.INTER_AREA if min(image.shape[:2]) > size else cv2.INTER_LINEAR
-                image = cv2.resize(image, (size, size), interpolation=interp)
+                image = resize_square(image, size)
             images.append(image)
             labels.append(k)
             paths.append(path)
