@@ -264,6 +264,8 @@ def test_bad_training_inputs(small_data):
     for kw in ({"epochs": 2.5}, {"batch_size": 0}, {"seed": -1}, {"n_augment": 1.5}):
         with pytest.raises(ValueError, match=f"WeedClassifier: {next(iter(kw))} must be"):
             WeedClassifier("transfer", SPECIES, **kw)
+    with pytest.raises(ValueError, match="sequence of class names, not 'abc'"):
+        WeedClassifier("cnn", "abc")  # was the classes 'a', 'b' and 'c'
 
 
 def test_augment_keeps_shape_and_changes_pixels():

@@ -46,6 +46,21 @@ def test_classifier_parameters_are_validated():
         PlantClassifier().predict_proba(np.zeros((1, 8, 8, 3), np.uint8))
 
 
+@pytest.mark.parametrize("kw, match", [
+    # "ab" was the classes 'a' and 'b'; numbers and '' were taken as names
+    ({"class_names": "ab"}, "class_names must be a sequence of class names, not 'ab'"),
+    ({"class_names": [0, 1]}, "class names must be non-empty strings"),
+    ({"class_names": ("crop", "")}, "class names must be non-empty strings"),
+    # 'no' switched the augmentation / test-time augmentation on
+    ({"augment": "no"}, "augment must be True or False, got 'no'"),
+    ({"tta": "no"}, "tta must be True or False, got 'no'"),
+    ({"progress": 0}, "progress must be True or False"),
+])
+def test_class_names_and_switches_are_checked(kw, match):
+    with pytest.raises(ValueError, match=match):
+        PlantClassifier(**kw)
+
+
 def test_single_class_training_is_refused():
     with pytest.raises(ValueError, match="two classes.*crop"):
         PlantClassifier().fit(np.zeros((3, 8, 8, 3), np.uint8), np.zeros(3, int))

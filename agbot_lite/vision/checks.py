@@ -81,6 +81,30 @@ def check_gray_image(image: np.ndarray, *, name: str = "image") -> np.ndarray:
     return image
 
 
+def check_class_names(class_names) -> None:
+    """Raise a ``ValueError`` unless ``class_names`` is a sequence of at least two distinct,
+    non-empty strings (a plain string was read as its letters: "ab" meant classes 'a', 'b').
+
+    Parameters
+    ----------
+    class_names : object
+        The class names to check.
+
+    Raises
+    ------
+    ValueError
+        A string, not a sequence, fewer than two names, a name that is not a non-empty
+        string, or a repeated name.
+    """
+    if isinstance(class_names, str | bytes) or not hasattr(class_names, "__len__"):
+        raise ValueError(f"class_names must be a sequence of class names, not {class_names!r}")
+    bad = [n for n in class_names if not isinstance(n, str) or not n]
+    if bad:
+        raise ValueError(f"class names must be non-empty strings, got {list(class_names)}")
+    if len(class_names) < 2 or len(set(class_names)) != len(class_names):
+        raise ValueError(f"need at least two distinct class names, got {list(class_names)}")
+
+
 def to_rgb(image: np.ndarray, order: str) -> np.ndarray:
     """Validate and return an RGB view of ``image`` given its channel ``order``.
 

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from agbot_lite.vision.checks import Interval, validate_params
+from agbot_lite.vision.checks import Interval, check_class_names, validate_params
 
 FORMAT = "agbot_lite.plant_classifier"
 FORMAT_VERSION = 3
@@ -129,7 +129,7 @@ class PlantClassifier:
     kind : {"transfer", "cnn"}, default="transfer"
         Frozen EfficientNet-Lite0 + logistic regression, or model-1 from scratch.
     class_names : sequence of str, default=("crop", "weed")
-        Class names, index order of the labels (at least two, distinct).
+        Class names, index order of the labels (at least two distinct non-empty strings).
     C : float, default=0.01
         Inverse L2 strength of the logistic-regression head on standardised features
         ("transfer"), finite and > 0; chosen by grouped cross-validation on CWFID (see
@@ -186,8 +186,10 @@ class PlantClassifier:
     ):
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-        if len(class_names) < 2 or len(set(class_names)) != len(class_names):
-            raise ValueError(f"need at least two distinct class names, got {list(class_names)}")
+        check_class_names(class_names)  # ("ab" was the classes 'a' and 'b')
+        for name, flag in (("augment", augment), ("tta", tta), ("progress", progress)):
+            if not isinstance(flag, bool | np.bool_):  # ('no' was True)
+                raise ValueError(f"{name} must be True or False, got {flag!r}")
         # (inf passed and meant no regularisation at all to scikit-learn, silently)
         validate_params("PlantClassifier", {"C": C}, {"C": Interval(float, 0, closed="right")})
         if class_weight not in ("balanced", None):

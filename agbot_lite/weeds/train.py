@@ -36,7 +36,12 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from agbot_lite.vision.checks import Interval, check_color_image, validate_params
+from agbot_lite.vision.checks import (
+    Interval,
+    check_class_names,
+    check_color_image,
+    validate_params,
+)
 from agbot_lite.weeds.models import (
     EfficientNetLite0,
     EndToEndCNN,
@@ -214,7 +219,8 @@ class WeedClassifier:
     Raises
     ------
     ValueError
-        Unknown ``kind``, fewer than two distinct classes, or a count out of range.
+        Unknown ``kind``, class names that are not at least two distinct non-empty
+        strings, or a count out of range.
     """
 
     def __init__(
@@ -235,8 +241,7 @@ class WeedClassifier:
     ):
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-        if len(class_names) < 2 or len(set(class_names)) != len(class_names):
-            raise ValueError(f"need at least two distinct class names, got {class_names}")
+        check_class_names(class_names)
         # epochs=2.5 used to fail in range() after training started; seed=-1 inside torch
         validate_params("WeedClassifier", locals(), {
             "epochs": Interval(int, 1), "batch_size": Interval(int, 1),
