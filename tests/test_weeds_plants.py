@@ -96,6 +96,60 @@ def test_transfer_head_save_load_round_trip(tmp_path):
         PlantClassifier.load(tmp_path / "bad.pt")
 
 
+def _tampered(payload, **changes):
+    """``payload`` with entries replaced (a value None removes the entry); heads copied."""
+    out = {**payload, "weights": {k: v.clone() for k, v in payload["weights"].items()}}
+    for key, value in changes.items():
+        if value is None:
+            del out[key]
+        else:
+            out[key] = value
+    return out
+
+
+def test_load_checks_the_stored_heads_and_names_the_file(tmp_path):
+    """A head for other classes loaded and predicted two columns for three class names (or
+    NaN), a missing entry was a bare KeyError ('params'), a cnn file for other classes
+    torch's many-line size-mismatch report naming no file."""
+    import torch
+
+    from agbot_lite.weeds.models import EndToEndCNN
+    from agbot_lite.weeds.train import WeedClassifier
+
+    rng = np.random.default_rng(0)
+    features = rng.normal(size=(40, 1280))
+    clf = PlantClassifier(progress=False)
+    clf.head_ = clf._fit_head(features, (features[:, 0] > 0).astype(int))
+    good = torch.load(clf.save(tmp_path / "good.pt"), weights_only=True)
+    nan = _tampered(good)
+    nan["weights"]["coef"][0, 0] = float("nan")
+    short = _tampered(good)
+    short["weights"]["mean"] = short["weights"]["mean"][:100]
+    cases = [
+        (_tampered(good, class_names=["a", "b", "c"]),
+         "the head weights are for the classes [0, 1], the file lists 3 class names"),
+        (nan, "the head weight 'coef' holds NaN or infinite values"),
+        (short, "the head weight 'scale' has shape (1280,), expected (100,)"),
+        (_tampered(good, params=None), "has no 'params' entry"),
+        (_tampered(good, class_names=[0, 1]), "class names must be non-empty strings"),
+        (_tampered(good, format_version=True), "format version True unsupported"),
+    ]
+    cnn = PlantClassifier("cnn", progress=False)
+    cnn.head_ = WeedClassifier("cnn", cnn.class_names, progress=False)
+    cnn.head_.model_ = EndToEndCNN(2)
+    good_cnn = torch.load(cnn.save(tmp_path / "cnn.pt"), weights_only=True)
+    cases.append((_tampered(good_cnn, class_names=["a", "b", "c"]),
+                  "the file lists 3 class names but these weights have 2 outputs"))
+    for k, (payload, message) in enumerate(cases):
+        path = tmp_path / f"bad{k}.pt"
+        torch.save(payload, path)
+        with pytest.raises(ValueError) as info:
+            PlantClassifier.load(path)
+        assert message in str(info.value) and str(path) in str(info.value)
+    assert PlantClassifier.load(tmp_path / "good.pt").class_names == ("crop", "weed")
+    assert PlantClassifier.load(tmp_path / "cnn.pt").kind == "cnn"
+
+
 class ColourClassifier:
     """Stand-in for a PlantClassifier (duck-typed): weed when the patch centre is paler."""
 

@@ -494,7 +494,12 @@ class PlantClassifier:
 
     @classmethod
     def load(cls, path: str | Path) -> PlantClassifier:
-        """Read a file written by :meth:`save`; a clear error when it is not one."""
+        """Read a file written by :meth:`save`; a clear error when it is not one.
+
+        Every stored head is checked against the file's class names and the features it
+        reads (shapes, finite values), so a file for other classes or a damaged one is a
+        ``ValueError`` naming it, not a model that predicts the wrong columns.
+        """
         import torch
 
         path = Path(path)
@@ -509,11 +514,23 @@ class PlantClassifier:
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise ValueError(f"{path} is not a plant classifier file (written by weeds-train)")
         version = payload.get("format_version")
-        if version not in READABLE_VERSIONS:
+        if isinstance(version, bool) or version not in READABLE_VERSIONS:
             raise ValueError(
                 f"{path}: format version {version} unsupported (this agbot_lite reads "
                 f"{list(READABLE_VERSIONS)}; retrain it with weeds-train)"
             )
+        try:
+            return cls._from_payload(path, payload)
+        except KeyError as error:  # (a bare KeyError printed as 'params')
+            raise ValueError(f"model file {path} has no {error} entry") from None
+        except (AttributeError, IndexError, RuntimeError, TypeError, ValueError) as error:
+            # the constructor's checks and torch's load_state_dict name no file
+            message = str(error) if str(path) in str(error) else f"model file {path}: {error}"
+            raise ValueError(message) from None
+
+    @classmethod
+    def _from_payload(cls, path: Path, payload: dict) -> PlantClassifier:
+        """The classifier of a payload whose format and version are checked."""
         p = payload["params"]
         clf = cls(
             payload["kind"],
@@ -532,26 +549,31 @@ class PlantClassifier:
         if clf.kind == "transfer":
             from agbot_lite.vision.learned_vegetation import logistic_from_arrays
 
-            clf.head_ = logistic_from_arrays({k: v.numpy() for k, v in w.items()})
+            n = len(clf.class_names)
+            clf.head_ = logistic_from_arrays(_head_arrays(path, w, "head", n))
             stored = payload.get("layer_weights") or {}
             if sorted(stored) != sorted(clf.layers[1:]):
                 raise ValueError(f"{path}: layer weights {sorted(stored)} do not match its layers")
             clf.layer_heads_ = {
-                name: logistic_from_arrays({k: v.numpy() for k, v in stored[name].items()})
+                name: logistic_from_arrays(_head_arrays(path, stored[name], name, n))
                 for name in clf.layers[1:]
             }
-            if clf.context:
-                arrays = {k: v.numpy() for k, v in payload["context_weights"].items()}
-                if arrays["coef"].shape[1] != len(clf.context) + len(clf.layers):
-                    raise ValueError(f"{path}: context weights do not match its context features")
-                clf.context_head_ = logistic_from_arrays(arrays)
+            if clf.context:  # one column per context feature and per layer's logit
+                clf.context_head_ = logistic_from_arrays(
+                    _head_arrays(path, payload["context_weights"], "context", n,
+                                 len(clf.context) + len(clf.layers)))
         else:
             from agbot_lite.weeds.models import EndToEndCNN
-            from agbot_lite.weeds.train import WeedClassifier
+            from agbot_lite.weeds.train import WeedClassifier, _check_weights
 
             head = WeedClassifier("cnn", clf.class_names, progress=False)
             net = EndToEndCNN(len(clf.class_names))
-            net.load_state_dict(w)
+            # (torch's size-mismatch report runs over many lines and names no file)
+            _check_weights(path, w, net.state_dict(), len(clf.class_names))
+            missing, unexpected = net.load_state_dict(w, strict=False)
+            if missing or unexpected:
+                raise ValueError(f"{path}: the cnn weights do not fit model-1: missing "
+                                 f"{missing}, unexpected {unexpected}")
             head.model_ = net.eval()
             clf.head_ = head
         if payload.get("vegetation") is not None:
@@ -559,6 +581,31 @@ class PlantClassifier:
 
             clf.vegetation_ = PixelVegetationModel.from_dict(payload["vegetation"])
         return clf
+
+
+def _head_arrays(
+    path: Path, stored: dict, what: str, n_classes: int, n_features: int | None = None
+) -> dict:
+    """The arrays of a stored logistic head, checked against the file's classes and the
+    features it reads, ``n_features`` (None: as many as its ``mean`` has); a head for
+    other classes predicted the wrong number of columns."""
+    arrays = {k: np.asarray(stored[k].numpy()) for k in ("mean", "scale", "coef", "intercept",
+                                                         "classes")}
+    n_out = 1 if n_classes == 2 else n_classes
+    if n_features is None:
+        n_features = arrays["mean"].shape[0] if arrays["mean"].ndim == 1 else -1
+    if arrays["classes"].tolist() != list(range(n_classes)):
+        raise ValueError(f"{path}: the {what} weights are for the classes "
+                         f"{arrays['classes'].tolist()}, the file lists {n_classes} class names")
+    shapes = {"mean": (n_features,), "scale": (n_features,), "coef": (n_out, n_features),
+              "intercept": (n_out,)}
+    for key, shape in shapes.items():
+        if arrays[key].shape != shape:
+            raise ValueError(f"{path}: the {what} weight {key!r} has shape "
+                             f"{arrays[key].shape}, expected {shape}")
+        if not np.all(np.isfinite(arrays[key])):
+            raise ValueError(f"{path}: the {what} weight {key!r} holds NaN or infinite values")
+    return arrays
 
 
 # ----------------------------------------------------------------------------- plant map
