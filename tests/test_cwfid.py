@@ -87,6 +87,8 @@ def test_yaml_annotations_when_png_is_absent(folder):
     ("type: weed\n  points: {x: [1e30, 20, 20], y: [1, 1, 30]}",
      r"entry 1 \(weed\) has a point more than one image size outside the 256x192 image"),
     ("type: weed\n  points: {x: [1, 20, 20], y: [1, 1, -193]}", "entry 1 .* outside"),
+    # an OpenCV assertion in fillPoly, naming no file
+    ("type: crop\n  points: {x: [], y: []}", r"entry 1 \(crop\) has no points"),
 ])
 def test_bad_yaml_names_the_file(folder, points, match):
     (folder / "annotations" / "002_annotation.png").unlink()
@@ -171,6 +173,26 @@ def test_square_box_and_crop_square_refuse_empty_boxes_and_sizes():
             crop_square(image, 0, 0, side, size)
     with pytest.raises(ValueError, match="non-empty"):
         crop_square(np.zeros((0, 5, 3), np.uint8), 0, 0, 4, 4)
+
+
+def test_patch_size_margin_and_min_area_are_checked(folder):
+    """size=64.0 was an OpenCV 'dsize' error and NaN int()'s; margin=True was a margin of 1
+    (three times the plant) and '0.1' numpy's isfinite TypeError; min_area=NaN kept every
+    speck silently and '400' was a '<' TypeError."""
+    records = load_cwfid(folder, min_area=0)
+    for size in (64.0, float("nan"), "64", True):
+        with pytest.raises(ValueError, match="size must be an integer >= 8 pixels"):
+            plant_patches(records, size=size)
+    for margin in (True, "0.1", float("nan")):
+        with pytest.raises(ValueError, match="margin must be a finite number >= 0"):
+            plant_patches(records, margin=margin)
+    ann = cv2.imread(str(folder / "annotations" / "001_annotation.png"))
+    for min_area in (float("nan"), "400", -1):
+        with pytest.raises(ValueError, match="read_cwfid_image: min_area must be"):
+            read_cwfid_image(folder, "001", min_area=min_area)
+        with pytest.raises(ValueError, match="plants_from_annotation: min_area must be"):
+            plants_from_annotation(ann, min_area)
+    assert len(plant_patches(records, margin=0, size=np.int64(16))) == len(records) * 4
 
 
 def test_plant_patches_labels_groups_and_size(folder):

@@ -192,6 +192,11 @@ def read_mask(path: Path | str) -> np.ndarray:
     return mask == 0
 
 
+def _check_min_area(owner: str, min_area) -> None:
+    """``min_area`` must be a finite number >= 0 of pixels (NaN kept every speck silently)."""
+    validate_params(owner, {"min_area": min_area}, {"min_area": Interval(float, 0)})
+
+
 def plants_from_annotation(annotation_bgr: np.ndarray, min_area: int = 0) -> tuple[Plant, ...]:
     """Plants of an annotation image (BGR): one per connected component of each colour.
 
@@ -209,7 +214,13 @@ def plants_from_annotation(annotation_bgr: np.ndarray, min_area: int = 0) -> tup
     -------
     tuple of Plant
         Sorted top to bottom, then left to right (by box corner).
+
+    Raises
+    ------
+    ValueError
+        ``min_area`` not a finite number >= 0.
     """
+    _check_min_area("plants_from_annotation", min_area)
     plants = []
     for kind in PLANT_TYPES:
         layer = np.all(annotation_bgr == ANNOTATION_BGR[kind], axis=2).astype(np.uint8)
@@ -258,11 +269,13 @@ def plants_from_yaml(
     ImportError
         PyYAML is not installed.
     ValueError
-        Not a CWFID annotation file, an unknown plant type, or a point that is not finite
-        (NaN, inf) or lies more than one image size outside the image (the message names
-        the file and the entry, counted from 0 in the file's ``annotation`` list).
+        Not a CWFID annotation file, an unknown plant type, an entry without points, or a
+        point that is not finite (NaN, inf) or lies more than one image size outside the
+        image (the message names the file and the entry, counted from 0 in the file's
+        ``annotation`` list); ``min_area`` not a finite number >= 0.
     """
     path = Path(path)
+    _check_min_area("plants_from_yaml", min_area)
     try:
         import yaml
     except ImportError as error:
@@ -287,6 +300,8 @@ def plants_from_yaml(
         if kind not in PLANT_TYPES:
             raise ValueError(f"{path}: unknown plant type {kind!r} (expected crop or weed)")
         # NaN and 1e30 became -2147483648 in the int32 outline, with only a RuntimeWarning
+        if not len(points):  # (an OpenCV assertion in fillPoly, naming no file)
+            raise ValueError(f"{path}: annotation entry {i} ({kind}) has no points")
         if not np.all(np.isfinite(points)):
             raise ValueError(f"{path}: annotation entry {i} ({kind}) has a point that is not "
                              f"a finite number: {points.tolist()}")
@@ -335,9 +350,10 @@ def read_cwfid_image(root: Path | str, number: str, min_area: int = MIN_PLANT_AR
     FileNotFoundError
         A missing image, mask or (with ``annotations/``) annotation.
     ValueError
-        An unreadable file or sizes that differ.
+        An unreadable file or sizes that differ; ``min_area`` not a finite number >= 0.
     """
     root = Path(root)
+    _check_min_area("read_cwfid_image", min_area)
     path = root / "images" / f"{number}_image.png"
     image = cv2.cvtColor(_read(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
     mask_path = root / "masks" / f"{number}_mask.png"
@@ -423,10 +439,11 @@ def square_box(box: tuple[int, int, int, int], margin: float = 0.1) -> tuple[int
     Raises
     ------
     ValueError
-        ``margin < 0``, or a box without a positive finite width and height.
+        ``margin`` not a finite number >= 0, or a box without a positive finite width and
+        height.
     """
-    if not np.isfinite(margin) or margin < 0:
-        raise ValueError(f"margin must be a finite number >= 0, got {margin}")
+    if not Interval(float, 0)(margin):  # (True was a margin of 1, '0.1' numpy's TypeError)
+        raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
     x, y, w, h = box
     if not np.all(np.isfinite([x, y, w, h])) or w <= 0 or h <= 0:
         # (x, y, w, h), not corners: (10, 10, 0, 0) would give a 1-pixel "square"
@@ -542,10 +559,11 @@ def plant_patches(
     Raises
     ------
     ValueError
-        ``size < 8`` or no annotated plant.
+        ``size`` not an integer >= 8, ``margin`` not a finite number >= 0, or no annotated
+        plant.
     """
-    if size < 8:
-        raise ValueError(f"size must be >= 8 pixels, got {size}")
+    if not Interval(int, 8)(size):  # (64.0 was an OpenCV 'dsize' error, NaN int()'s)
+        raise ValueError(f"size must be an integer >= 8 pixels, got {size!r}")
     images, labels, groups, plants = [], [], [], []
     for rec in records:
         for plant in rec.plants:
