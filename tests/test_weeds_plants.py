@@ -198,6 +198,14 @@ def test_plant_map_match_and_spray(synthetic):
         match_plants(pmap, rec.plants, weed="Weed")
 
 
+def test_plant_map_checks_min_area(synthetic):
+    """min_area=NaN kept no blob (a map saying 'no plant here'), '400' was a numpy error."""
+    rec = synthetic[0]
+    for min_area in (float("nan"), "400", -5):
+        with pytest.raises(ValueError, match="plant_map: min_area must be a number"):
+            plant_map(rec.image, rec.mask, ColourClassifier(), min_area=min_area)
+
+
 def test_plant_map_without_vegetation(synthetic):
     rec = synthetic[0]
     pmap = plant_map(rec.image, np.zeros(rec.mask.shape, bool), ColourClassifier())

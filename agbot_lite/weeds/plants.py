@@ -678,12 +678,14 @@ def plant_map(
     Raises
     ------
     ValueError
-        A mask of another size than the image.
+        A mask of another size than the image, or ``min_area`` not a finite number >= 0.
     """
     import cv2
 
     from agbot_lite.datasets.cwfid import crop_square, square_box
 
+    # (NaN kept no blob: "no plant here", silently; '400' was a numpy ufunc error)
+    validate_params("plant_map", {"min_area": min_area}, {"min_area": Interval(float, 0)})
     mask = np.asarray(vegetation, bool)
     if mask.shape != image.shape[:2]:
         raise ValueError(f"vegetation mask {mask.shape} does not match the image {image.shape}")
