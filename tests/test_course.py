@@ -167,6 +167,24 @@ def test_student_copy_removes_solutions_and_outputs(tmp_path):
     assert all(not c.outputs and c.execution_count is None for c in copy.cells)
 
 
+def test_student_copy_drops_the_saved_widget_state(tmp_path):
+    """The notebook-level widget state (slider values, a finished progress bar's
+    "240/240 [02:15<00:00, 1.81frame/s]" in 08) is an output of the run; it was copied."""
+    _toy_notebook(tmp_path / "toy.ipynb")
+    nb = nbformat.read(tmp_path / "toy.ipynb", as_version=4)
+    state = {"m1": {"model_name": "HTMLModel", "model_module": "@jupyter-widgets/controls",
+                    "model_module_version": "2.0.0", "state": {"value": "240/240 [02:15]"}}}
+    nb.metadata["widgets"] = {
+        "application/vnd.jupyter.widget-state+json": {
+            "state": state, "version_major": 2, "version_minor": 0,
+        }
+    }
+    copy = strip_notebook(nb)
+    assert "widgets" not in copy.metadata and "02:15" not in nbformat.writes(copy)
+    assert "widgets" in nb.metadata  # the notebook given is not changed
+    assert copy.metadata["kernelspec"]["name"] == "python3"
+
+
 def test_student_copy_refuses_a_non_empty_folder(tmp_path, capsys):
     _toy_notebook(tmp_path / "toy.ipynb")
     out = tmp_path / "students"

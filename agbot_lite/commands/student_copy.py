@@ -1,9 +1,10 @@
 """``python -m agbot_lite student-copy --out DIR``: the notebooks without solutions or outputs.
 
 Every notebook of ``notebooks/`` is written to ``DIR`` with the cells tagged ``solution``
-removed (nbconvert's ``TagRemovePreprocessor``) and every output cleared
-(``ClearOutputPreprocessor``), plus a ``README.md`` for students.  ``DIR`` must not exist
-or be empty: the command never overwrites files it did not create.
+removed (nbconvert's ``TagRemovePreprocessor``), every output cleared
+(``ClearOutputPreprocessor``) and the saved widget state dropped, plus a ``README.md`` for
+students.  ``DIR`` must not exist or be empty: the command never overwrites files it did
+not create.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def require_empty_folder(out: Path) -> Path:
 
 
 def strip_notebook(notebook):
-    """A copy of ``notebook`` without ``solution`` cells and without outputs.
+    """A copy of ``notebook`` without ``solution`` cells, outputs or saved widget state.
 
     Parameters
     ----------
@@ -86,6 +87,8 @@ def strip_notebook(notebook):
     notebook, resources = ClearOutputPreprocessor(enabled=True).preprocess(notebook, resources)
     for cell in notebook.cells:
         cell.metadata.pop("execution", None)
+    # the saved widget state is an output too (slider values, progress bars' final text)
+    notebook.metadata.pop("widgets", None)
     return notebook
 
 
