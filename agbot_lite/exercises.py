@@ -98,6 +98,10 @@ def _as_numbers(value: Any) -> np.ndarray | str:
     if missing:
         entries = "1 entry" if missing == 1 else f"{missing} entries"
         return f"got {_describe(value)} with {entries} still None"
+    if raw.dtype.kind == "c":  # float() would drop the imaginary part: 1+1j read as 1.0
+        if np.any(raw.imag != 0):
+            return f"got {_describe(value)} with an imaginary part (a root of a negative number?)"
+        raw = raw.real
     try:
         return np.asarray(raw, dtype=float)
     except OverflowError:

@@ -62,6 +62,9 @@ NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
         (np.array([0.0, 0.7, 0.9]), np.array([True, False, False]), "True/False mask"),
         ([0.0, 1.0], [np.nan, 1.0], "should be NaN"),
         ([1.0, 9.0, 3.0], [1.0, 2.0, 3.0], "(tolerance 1% relative; the first at index [1])"),
+        # were "correct." (numpy dropped the imaginary part, with a ComplexWarning)
+        (1 + 1j, 1.0, "got a complex with an imaginary part"),
+        (np.array([1.0, 2.0 + 0.5j]), [1.0, 2.0], "with an imaginary part"),
     ],
 )
 def test_diagnose_names_the_mistake_without_the_answer(answer, expected, words):
@@ -81,6 +84,7 @@ def test_check_accepts_right_answers_within_tolerance(capsys):
     assert diagnose([np.nan, 1.0], [np.nan, 1.0]) is None  # was "contains NaN or infinity"
     assert diagnose(91.0, 91) is None and diagnose(np.True_, True) is None
     assert diagnose(1.005, 1.0) is None and diagnose(1.5, 1, rtol=0.5) is None
+    assert diagnose(np.array([1.0 + 0j, 2.0 + 0j]), [1.0, 2.0]) is None  # eigvals' 0j parts
 
 
 def test_check_reads_a_torch_tensor_also_one_that_requires_grad():
