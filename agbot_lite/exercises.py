@@ -182,6 +182,8 @@ def _diagnose(answer: Any, expected: Any, rtol: float | None, atol: float) -> st
         if answer.strip().lower() == expected.strip().lower():
             return None
         return "not the expected answer; re-read the question (spelling counts)."
+    if isinstance(expected, np.ndarray) and expected.shape == () and expected.dtype == bool:
+        expected = expected.item()  # np.asarray(x > 0) for one x: a bool, not a number
     if isinstance(expected, (bool, np.bool_)):
         if isinstance(answer, np.ndarray) and answer.shape == () and answer.dtype == bool:
             answer = answer.item()

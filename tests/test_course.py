@@ -85,6 +85,9 @@ def test_check_accepts_right_answers_within_tolerance(capsys):
     assert diagnose(91.0, 91) is None and diagnose(np.True_, True) is None
     assert diagnose(1.005, 1.0) is None and diagnose(1.5, 1, rtol=0.5) is None
     assert diagnose(np.array([1.0 + 0j, 2.0 + 0j]), [1.0, 2.0]) is None  # eigvals' 0j parts
+    # a 0-d bool array expected: True was "expected a single number, got True (a bool)"
+    assert diagnose(True, np.array(True)) is None and diagnose(np.True_, np.array(True)) is None
+    assert "not the expected answer" in diagnose(False, np.array(True))
 
 
 def test_check_reads_a_torch_tensor_also_one_that_requires_grad():
