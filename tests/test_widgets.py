@@ -111,6 +111,33 @@ def test_segmentation_figure_draws_an_all_plant_mask_white():
     assert _white_fraction(fig, fig.axes[2]) > 0.98
 
 
+@pytest.mark.parametrize("top_y, bottom_y, tl, tr, bl, br", [
+    (155, 83, 72, 138, 280, 310),  # a truth point on the horizon line: "lie on the horizon"
+    (238, 239, 100, 200, 0, 320),  # a 1-px band: apply_homography called its H "singular"
+])  # fmt: skip
+def test_top_view_widget_positions_draw_the_truth_instead_of_failing(
+    top_y, bottom_y, tl, tr, bl, br
+):
+    """Slider positions top_view_widget allows, whose quad TopViewWarp accepts, made
+    draw_top_view fail while mapping the truth rows into the top view."""
+    from agbot_lite.synth.field import render_field
+    from agbot_lite.widgets.vision import draw_top_view
+
+    frame = render_field("easy", seed=0)
+    src = [[tl, top_y], [tr, top_y], [br, bottom_y], [bl, bottom_y]]
+    fig = draw_top_view(frame.image, src, (120, 80), frame.truth, margin=20)
+    top = fig.axes[1]
+    assert len(top.images) == 1 and len(top.lines) == 3
+    # the truth points drawn are those on the quad's side of the horizon line, none folded
+    from agbot_lite.vision.homography import TopViewWarp
+
+    H = TopViewWarp(np.array(src, float), (120, 80), margin=20).H
+    side = np.sign((H @ [*np.mean(src, axis=0), 1.0])[2])
+    for k, line in zip((-1, 0, 1), top.lines, strict=True):
+        w = np.c_[frame.truth.columns(k), frame.truth.rows, np.ones(frame.truth.height)] @ H[2]
+        assert np.array_equal(np.isfinite(line.get_xydata()).all(axis=1), w * side > 1e-12)
+
+
 def _detections(scores, boxes):
     boxes = np.asarray(boxes, float)
     scores = np.asarray(scores, float)

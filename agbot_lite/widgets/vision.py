@@ -36,7 +36,8 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
     """Camera image with the four boundary points, and its top view (fig. 3.2(c)-(e)).
 
     ``truth`` (optional ``CropRowTruth``) draws the ground-truth rows in both views, mapped
-    into the top view with the homography, so you can see whether they became parallel.
+    into the top view with the homography (the part in front of the camera: not on or past
+    the homography's horizon line), so you can see whether they became parallel.
 
     Parameters
     ----------
@@ -80,9 +81,15 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
         return fig
     b.imshow(warp.warp(image))
     if truth is not None:
+        # only the truth in front of the camera: a point on the horizon line (w = 0) failed
+        # warp.to_top, and one past it was folded back into the view
+        side = np.sign((warp.H @ [*pts.mean(axis=0), 1.0])[2])  # the quad's side of it
         for k in (-1, 0, 1):
-            p = warp.to_top(np.c_[truth.columns(k), truth.rows])
-            b.plot(p[:, 0], p[:, 1], "r-", lw=0.8)
+            p = np.c_[truth.columns(k), truth.rows, np.ones(len(truth.rows))] @ warp.H.T
+            ahead = p[:, 2] * side > 1e-12
+            top = np.full((len(p), 2), np.nan)
+            top[ahead] = p[ahead, :2] / p[ahead, 2:]
+            b.plot(top[:, 0], top[:, 1], "r-", lw=0.8)
     b.set_xlim(0, out_size[0])
     b.set_ylim(out_size[1], 0)
     b.set_title("top view (rows should be parallel)")
