@@ -67,3 +67,27 @@ def test_draw_functions_return_figures():
     fig = wev.draw_time_window(probs, ["a", "b", "c"], ts=2)
     assert len(fig.axes) == 2
     plt.close("all")
+
+
+def test_three_camera_figure_with_dempster_total_conflict_draws_nan_there():
+    """06e's widget, case "faulty", method "dempster", ts=15 (all on its controls) failed
+    with TotalConflictError: the cameras' time-fused masses totally conflict at frame 138."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.ablation import stream_masses
+    from agbot_lite.evidence.fusion import fuse_arrays, sliding_fusion_arrays
+    from agbot_lite.synth.streams import three_camera_stream
+
+    streams = three_camera_stream("faulty", 150, seed=0)
+    masses = stream_masses(streams)
+    fig = wev.draw_three_camera(streams, masses, ts=15, method="dempster")
+    fused = fig.axes[3].lines[0].get_ydata()
+    assert np.flatnonzero(np.isnan(fused)).tolist() == [138]
+    assert "undefined (K = 1) at 1 frame" in fig.axes[3].get_title()
+    # the other frames: Dempster's rule on that frame's time-fused cameras, as usual
+    frame = wev.Frame(streams.classes)
+    timed = sliding_fusion_arrays(masses, frame, 15, "dempster")
+    col = frame.mask("ragweed")
+    for t in (0, 137, 139, 149):
+        assert fused[t] == pytest.approx(fuse_arrays(timed[:, t], frame, "dempster")[col])
+    plt.close("all")

@@ -23,7 +23,12 @@ from agbot_lite.evidence import (
     entropy,
     fuse,
 )
-from agbot_lite.evidence.fusion import space_time_arrays, time_fusion
+from agbot_lite.evidence.fusion import (
+    fuse_arrays,
+    sliding_fusion_arrays,
+    space_time_arrays,
+    time_fusion,
+)
 from agbot_lite.vision.checks import Interval, Options, validate_params
 from agbot_lite.widgets import interact, slider
 
@@ -469,12 +474,25 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
     Returns
     -------
     matplotlib.figure.Figure
-        The figure.
+        The figure.  Frames where Dempster's rule meets total conflict (K = 1) between the
+        time-fused cameras are NaN (a gap) in the space-fused panel, counted in its title.
     """
     import matplotlib.pyplot as plt
 
     frame = Frame(streams.classes)
-    timed, fused = space_time_arrays(masses, frame, ts, method)
+    undefined: list[int] = []
+    try:
+        timed, fused = space_time_arrays(masses, frame, ts, method)
+    except TotalConflictError:
+        # Dempster's rule where the time-fused cameras totally conflict (K = 1; 06e's faulty
+        # stream at ts = 15): NaN at those frames, as in convergence_curves
+        timed = sliding_fusion_arrays(np.asarray(masses, float), frame, ts, method)
+        fused = np.full(timed.shape[1:], np.nan)
+        for i in range(timed.shape[1]):
+            try:
+                fused[i] = fuse_arrays(timed[:, i], frame, method)
+            except TotalConflictError:
+                undefined.append(i)
     col = frame.mask(weed)
     k = frame.names.index(weed)
     t = np.arange(streams.n_frames)
@@ -487,7 +505,8 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
     axes[3].plot(t, fused[:, col], color="tab:green", lw=1.6)
     axes[1].set_title(f"(a) BPA of each camera, m({weed}) (eq. 6.29)")
     axes[2].set_title(f"(b) after time fusion, ts = {ts}")
-    axes[3].set_title(f"(c) after space fusion ({method})")
+    note = f"; undefined (K = 1) at {len(undefined)} frame(s)" if undefined else ""
+    axes[3].set_title(f"(c) after space fusion ({method}){note}")
     axes[1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     for ax in axes:
         ax.set_ylim(-0.05, 1.05)
