@@ -37,6 +37,20 @@ def test_negative_or_nan_slider_is_named_as_such(weights):
         wev.masses_from_sliders(*weights)
 
 
+def test_all_zero_sliders_name_the_sensor_or_the_sliders():
+    """All three of sensor 2's sliders at 0 (each slider starts at 0) was "at least one
+    slider must be above zero", for any of the sensors; draw_entropies' seven at 0 was
+    "cannot normalise: all masses are zero"."""
+    with pytest.raises(ValueError, match=r"^draw_paradox: sensor 2's sliders a2, b2, c2 are "
+                                         r"all 0; move one above zero$"):
+        wev.draw_paradox(a2=0.0, b2=0.0, c2=0.0)
+    assert wev.draw_paradox(a3=0.0, b3=0.0, c3=0.0, n_sensors=2) is not None  # unused sensor
+    zeros = dict.fromkeys(("a", "b", "c", "ab", "ac", "bc", "abc"), 0.0)
+    with pytest.raises(ValueError, match=r"^draw_entropies: the sliders a, b, c, ab, ac, bc, "
+                                         r"abc are all 0"):
+        wev.draw_entropies(**zeros)
+
+
 def test_replace_sensor_checks_the_index_and_the_masses():
     """index -1 replaced the last sensor (errors then spoke of "sensor 0"); 5 an IndexError."""
     sensors = [{"A": 0.6, "B": 0.4}, {"B": 1.0}, {"A": 0.8, "C": 0.2}]

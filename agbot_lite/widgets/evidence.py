@@ -162,8 +162,9 @@ def draw_paradox(
     Raises
     ------
     ValueError
-        A weight not a finite number >= 0 (named), or ``n_sensors`` not 2 or 3 (NaN drew two
-        sensors, 5 three, silently).
+        A weight not a finite number >= 0 (named), a sensor's three weights all 0 (the
+        sensor named), or ``n_sensors`` not 2 or 3 (NaN drew two sensors, 5 three,
+        silently).
     """
     import matplotlib.pyplot as plt
     from IPython.display import display
@@ -172,9 +173,12 @@ def draw_paradox(
     validate_params("draw_paradox", locals(), {
         **dict.fromkeys(("a1", "b1", "c1", "a2", "b2", "c2", "a3", "b3", "c3"), weight),
         "n_sensors": Options((2, 3))})
-    sensors = [masses_from_sliders(a1, b1, c1), masses_from_sliders(a2, b2, c2)]
-    if n_sensors >= 3:
-        sensors.append(masses_from_sliders(a3, b3, c3))
+    weights = [(a1, b1, c1), (a2, b2, c2), (a3, b3, c3)][:int(n_sensors)]
+    for i, ws in enumerate(weights, 1):  # was "at least one slider ...", for any sensor
+        if not any(ws):
+            raise EvidenceError(f"draw_paradox: sensor {i}'s sliders a{i}, b{i}, c{i} are all "
+                                "0; move one above zero")
+    sensors = [masses_from_sliders(*ws) for ws in weights]
     k12 = conflict(sensors[0], sensors[1])
     rows = rules_rows(sensors)
     display(html_table(rows, ["rule", "m(A)", "m(B)", "m(C)", "m(other sets)", "m(∅)"], 3))
@@ -213,7 +217,7 @@ def draw_entropies(
     ------
     ValueError
         A weight not a finite number >= 0 (named; the mass function's own error could not
-        say which slider).
+        say which slider), or all seven weights 0.
     """
     import matplotlib.pyplot as plt
     from IPython.display import display
@@ -221,6 +225,9 @@ def draw_entropies(
     validate_params("draw_entropies", locals(),
                     dict.fromkeys(("a", "b", "c", "ab", "ac", "bc", "abc"), Interval(float, 0)))
 
+    if not any((a, b, c, ab, ac, bc, abc)):  # was "cannot normalise: all masses are zero"
+        raise EvidenceError("draw_entropies: the sliders a, b, c, ab, ac, bc, abc are all 0; "
+                            "move one above zero")
     f = Frame("abc")
     m = MassFunction(
         f, {"a": a, "b": b, "c": c, "ab": ab, "ac": ac, "bc": bc, "abc": abc}, normalize=True
