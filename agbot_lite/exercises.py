@@ -138,6 +138,10 @@ def diagnose(
     ValueError
         ``rtol`` or ``atol`` not a finite number >= 0 (an authoring error: NaN accepted
         every answer, a negative one refused the right answer as "too large").
+    TypeError
+        ``expected`` none of the kinds above (None, a dict, a set, a function, a list mixing
+        words and numbers: an authoring error, no answer could match it, and the student
+        was told what was wrong with theirs).
     """
     for label, tol in (("rtol", rtol), ("atol", atol)):
         if label == "rtol" and tol is None:
@@ -145,6 +149,7 @@ def diagnose(
         if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)) \
                 or not np.isfinite(tol) or tol < 0:
             raise ValueError(f"{label} must be a finite tolerance >= 0, got {tol!r}")
+    _check_expected(expected)
     if answer is None or answer is Ellipsis:
         return "not answered yet: replace the placeholder (None) with your answer."
     try:
@@ -154,6 +159,19 @@ def diagnose(
             f"your answer ({_describe(answer)}) could not be compared with the expected one "
             f"({type(error).__name__}: {error})."
         )
+
+
+def _check_expected(expected: Any) -> None:
+    """``TypeError`` when ``expected`` is not numbers, a bool, a word or a list of words."""
+    if isinstance(expected, (str, bool, np.bool_)) or (
+        isinstance(expected, (list, tuple))
+        and expected
+        and all(isinstance(v, str) for v in expected)
+    ):
+        return
+    if expected is None or isinstance(_as_numbers(expected), str):
+        raise TypeError("expected must be numbers, True/False, a word or a list of words, "
+                        f"got {'None' if expected is None else _describe(expected)}")
 
 
 def _diagnose(answer: Any, expected: Any, rtol: float | None, atol: float) -> str | None:

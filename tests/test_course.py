@@ -121,6 +121,20 @@ def test_check_refuses_a_nan_or_negative_tolerance(tolerance):
         diagnose(5.0, 1.0, **tolerance)
 
 
+@pytest.mark.parametrize(
+    "expected, what",
+    [(None, "None"), ({"A": 0.5}, "a dict of 1"), ({1, 2}, "a set of 2"),
+     (["far", 1], "a list of 2"), (len, "the builtin_function_or_method len itself")],
+)
+def test_check_refuses_an_expected_value_no_answer_can_match(expected, what):
+    """The right answer was refused, the student told "some values should be NaN or
+    infinity" (None), "expected a single number, got a dict" or "remove the quotes"."""
+    message = rf"^expected must be numbers, True/False, a word or a list of words, got {what}$"
+    for answer in (expected, None, 0.5):
+        with pytest.raises(TypeError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            check(answer, expected)
+
+
 def test_check_hint_only_after_a_wrong_answer(capsys):
     assert not check(0.5, 0.25, name="ex", hint="divide by the sum")
     assert "Hint: divide by the sum" in capsys.readouterr().out
