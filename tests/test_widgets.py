@@ -68,6 +68,33 @@ def test_interact_live_box_is_displayed_by_interact_only(live):
     assert calls == [(3, "red"), (7, "red")]
 
 
+def test_interact_live_redraw_after_an_error_shows_only_the_new_figure(live, monkeypatch):
+    """A draw failing after plt.subplots left its half-drawn figure open; the inline
+    backend's plt.show() shows every open figure, so the next redraw showed it again."""
+    shown = []
+
+    def inline_show(*args, **kwargs):  # as matplotlib-inline: show all open figures, close
+        shown.append([plt.figure(n).axes[0].get_title() for n in plt.get_fignums()])
+        plt.close("all")
+
+    monkeypatch.setattr(plt, "show", inline_show)
+
+    def draw(level):
+        fig, ax = plt.subplots()
+        ax.set_title(f"level {level}")
+        if level == 7:
+            raise ValueError("no figure at level 7")
+        return fig
+
+    level = widgets.slider(3, 0, 10, 1, "level")
+    widgets.interact(draw, level=level)
+    with pytest.raises(ValueError, match="no figure at level 7"):
+        level.value = 7
+    assert plt.get_fignums() == []
+    level.value = 5
+    assert shown == [["level 3"], ["level 5"]]  # was [..., ["level 7", "level 5"]]
+
+
 def _white_fraction(fig, ax) -> float:
     """Share of white pixels inside ``ax`` once the figure is rendered."""
     fig.canvas.draw()

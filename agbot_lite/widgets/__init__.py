@@ -203,7 +203,9 @@ def interact(draw: Callable[..., Any], **controls: Any) -> Interaction:
 
     ``draw`` must be a pure drawing function: it receives the controls' values as keyword
     arguments and draws (and may return) a matplotlib figure.  ``controls`` are ipywidgets
-    controls (see :func:`slider`) or plain values that stay fixed.
+    controls (see :func:`slider`) or plain values that stay fixed.  When ``draw`` raises,
+    the figures it opened are closed (the error is shown instead, and the next redraw does
+    not show them again).
 
     Returns an :class:`Interaction` that is not displayable itself: ``interact`` has
     already displayed the controls and the figure, once.
@@ -222,9 +224,20 @@ def interact(draw: Callable[..., Any], **controls: Any) -> Interaction:
     """
     import matplotlib.pyplot as plt
 
+    def _draw(**kw):
+        # a draw failing half-way leaves its figure open, and the inline backend's next
+        # plt.show() (the next redraw's) shows every open figure: close what it opened
+        before = set(plt.get_fignums())
+        try:
+            return draw(**kw)
+        except BaseException:
+            for number in set(plt.get_fignums()) - before:
+                plt.close(number)
+            raise
+
     values = {name: control_value(c) for name, c in controls.items()}
     if static_widgets():
-        result = draw(**values)
+        result = _draw(**values)
         plt.show()
         return Interaction(controls=values, result=result)
 
@@ -235,7 +248,7 @@ def interact(draw: Callable[..., Any], **controls: Any) -> Interaction:
     fixed = {name: c for name, c in controls.items() if name not in live}
 
     def _redraw(**kw):
-        draw(**kw, **fixed)
+        _draw(**kw, **fixed)
         plt.show()
 
     out = w.interactive_output(_redraw, live)
