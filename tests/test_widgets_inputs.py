@@ -69,7 +69,7 @@ CASES = {
     "draw_paradox weight": ("b2", lambda v: wev.draw_paradox(b2=v)),
     "draw_paradox n_sensors": ("n_sensors", lambda v: wev.draw_paradox(n_sensors=v)),
     "draw_entropies": ("ab", lambda v: wev.draw_entropies(ab=v)),
-    "faulty_sensor_widget a_max": ("max", lambda v: wev.faulty_sensor_widget(
+    "faulty_sensor_widget a_max": ("a_max", lambda v: wev.faulty_sensor_widget(
         SENSORS, Frame("ABC"), a_max=v)),
     "faulty_sensor_widget step": ("step", lambda v: wev.faulty_sensor_widget(
         SENSORS, Frame("ABC"), step=v)),
@@ -149,6 +149,18 @@ def test_faulty_sensor_widget_with_integer_masses_is_a_float_slider(monkeypatch)
     controls = wev.faulty_sensor_widget(SENSORS, Frame("ABC"), m_a=0, m_b=1)
     assert all(isinstance(controls[k], w.FloatSlider) and controls[k].step == 0.05
                for k in ("m_a", "m_b"))
+
+
+def test_faulty_sensor_widget_a_max_is_a_mass(monkeypatch):
+    """a_max=1.5 built the sliders; moving m(A) to 1.2 then set the m(B) slider's maximum
+    to -0.2 and failed with traitlets' "setting max < min"."""
+    monkeypatch.setattr(wev, "interact", lambda draw, **controls: controls)
+    for bad in (1.5, 0.0, -0.5):
+        with pytest.raises(ValueError, match=rf"a_max must be a number in \(0, 1\], got {bad}"):
+            wev.faulty_sensor_widget(SENSORS, Frame("ABC"), a_max=bad)
+    controls = wev.faulty_sensor_widget(SENSORS, Frame("ABC"), a_max=1.0)
+    controls["m_a"].value = 1.0
+    assert controls["m_b"].max == 0.0 and controls["m_b"].value == 0.0
 
 
 def test_kernel_size_must_be_an_integer():

@@ -396,7 +396,7 @@ def faulty_sensor_widget(sensors: Sequence, frame: Frame, index: int = 1, m_a: f
     m_a, m_b : float, default=0.0, 0.9
         Initial slider values.
     a_max : float, default=0.5
-        Maximum of the m(A) slider.
+        Maximum of the m(A) slider, in (0, 1].
     step : float, default=0.05
         Slider step.
 
@@ -404,7 +404,16 @@ def faulty_sensor_widget(sensors: Sequence, frame: Frame, index: int = 1, m_a: f
     -------
     Interaction
         The controls and the figure.
+
+    Raises
+    ------
+    ValueError
+        ``a_max`` not a number in (0, 1] (above 1, moving m(A) past 1 failed in the m(B)
+        slider with traitlets' "setting max < min"), or a value or step that
+        :func:`~agbot_lite.widgets.slider` refuses.
     """
+    validate_params("faulty_sensor_widget", locals(),
+                    {"a_max": Interval(float, 0, 1, closed="right")})
     # masses are fractions: m_a=0 (an int) must not make an integer slider
     a = slider(m_a, 0.0, a_max, step, f"sensor {index + 1}: m(A)", integer=False)
     b = slider(m_b, 0.0, round(1.0 - m_a, 10), step,
