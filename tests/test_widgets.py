@@ -109,6 +109,11 @@ def _white_fraction(fig, ax) -> float:
     (np.ones((20, 30), bool), 1.0),
     (np.zeros((20, 30), bool), 0.0),
     (np.full((20, 30), 255, np.uint8), 1.0),
+    # int64 (a mask .astype(int)) was drawn on int64's range: 0 and 1 the same mid grey
+    (np.ones((20, 30), np.int64), 1.0),
+    (np.zeros((20, 30), np.int64), 0.0),
+    (np.repeat([[0, 1]], 20, axis=0).repeat(15, axis=1).astype(np.int32), 0.5),
+    (np.full((20, 30), 3, np.int64), 1.0),
 ])  # fmt: skip
 def test_show_gray_keeps_an_all_true_mask_white(image, white):
     fig, ax = plt.subplots()

@@ -116,8 +116,10 @@ def gray_limits(image) -> tuple[float | None, float | None]:
     """``(vmin, vmax)`` that draw a one-channel image on its dtype's full range.
 
     Without them ``imshow`` stretches the colour map to the data, so an all-plant (all
-    True) mask is drawn black like an empty one.  bool -> (0, 1), integers -> the dtype's
-    range (uint8: 0-255); floats keep matplotlib's autoscaling (None, None).
+    True) mask is drawn black like an empty one.  bool -> (0, 1), uint8 and uint16 -> the
+    dtype's range (uint8: 0-255), other integers (labels, counts, a mask ``.astype(int)``)
+    -> from ``min(0, image.min())`` to ``max(1, image.max())``; floats keep matplotlib's
+    autoscaling (None, None).
 
     Parameters
     ----------
@@ -131,12 +133,18 @@ def gray_limits(image) -> tuple[float | None, float | None]:
     """
     import numpy as np
 
-    dtype = np.asarray(image).dtype
+    image = np.asarray(image)
+    dtype = image.dtype
     if np.issubdtype(dtype, np.bool_):
         return 0, 1
-    if np.issubdtype(dtype, np.integer):
+    if dtype in (np.uint8, np.uint16):
         info = np.iinfo(dtype)
         return info.min, info.max
+    if np.issubdtype(dtype, np.integer):
+        # the range of int64 (a mask .astype(int)) drew 0 and 1 as one mid grey
+        if image.size == 0:
+            return 0, 1
+        return min(0, int(image.min())), max(1, int(image.max()))
     return None, None
 
 
