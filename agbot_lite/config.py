@@ -157,9 +157,30 @@ def _env_path(name: str) -> Path | None:
     return path.resolve()
 
 
-def _env_folder(name: str, what: str) -> Path | None:
-    """:func:`_env_path` of ``name``, which may not name a file (``ValueError``: a typo that
-    read as "no data", silently); ``what`` is the folder it should name, for the message."""
+def env_folder(name: str, what: str) -> Path | None:
+    """The folder an ``AGBOT_*`` environment variable names, or None when it is unset.
+
+    Relative paths are resolved against the current directory; a value that names a file is
+    refused (a typo there read as "no data", silently).  Shared by the folder settings here
+    and by the synthetic weeds' cache (``AGBOT_CACHE``).
+
+    Parameters
+    ----------
+    name : str
+        The variable, e.g. ``"AGBOT_CACHE"``.
+    what : str
+        The folder it should name, for the message (e.g. ``"a cache folder"``).
+
+    Returns
+    -------
+    Path or None
+        The folder (it need not exist), or None.
+
+    Raises
+    ------
+    ValueError
+        The value names a file, or has stray whitespace and names nothing.
+    """
     path = _env_path(name)
     if path is not None and path.exists() and not path.is_dir():
         raise ValueError(f"environment variable {name}={os.environ[name]!r} names a file, not "
@@ -182,14 +203,14 @@ def samples_dir() -> Path:
         ``AGBOT_SAMPLES`` names a file, or has leading or trailing whitespace and names
         nothing.
     """
-    override = _env_folder("AGBOT_SAMPLES", "the samples folder")
+    override = env_folder("AGBOT_SAMPLES", "the samples folder")
     return override if override is not None else repo_root() / "data" / "samples"
 
 
 def _folder_override(name: str) -> Path | None:
     """The folder an environment variable names; None when it names nothing that exists,
     ``ValueError`` when it names a file or is whitespace-padded and names nothing."""
-    path = _env_folder(name, "the data folder")
+    path = env_folder(name, "the data folder")
     return path if path is not None and path.is_dir() else None
 
 

@@ -37,7 +37,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from agbot_lite.config import _env_folder, repo_root
+from agbot_lite.config import env_folder, repo_root
 from agbot_lite.thesis import SPECIES  # the class names, alphabetical (table 4.6: C, P, R)
 from agbot_lite.vision.checks import Check, Interval, validate_params
 
@@ -771,7 +771,7 @@ def cache_dir() -> Path:
         ``AGBOT_CACHE`` names a file, or has leading or trailing whitespace and names nothing
         (a folder named with the stray space was created, silently).
     """
-    override = _env_folder("AGBOT_CACHE", "a cache folder")
+    override = env_folder("AGBOT_CACHE", "a cache folder")
     return override if override is not None else repo_root() / "out" / "cache"
 
 

@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
-from agbot_lite.vision.homography import _is_singular, check_homogeneous_w
+from agbot_lite.vision.homography import check_homogeneous_w, check_homography
 from agbot_lite.vision.vegetation import excess_green, otsu_threshold, to_uint8
 
 
@@ -227,13 +227,7 @@ def warp_box(box, H: np.ndarray) -> np.ndarray:
         (:func:`~agbot_lite.vision.homography.check_homogeneous_w`).
     """
     b = as_box(box)
-    H = np.asarray(H, dtype=np.float64)
-    if H.shape != (3, 3):
-        raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
-    if not np.all(np.isfinite(H)):
-        raise ValueError("the homography H has NaN or infinite entries")
-    if _is_singular(H):  # it mapped the box onto a line: a zero-area "box"
-        raise ValueError("the homography H is singular: it is not a projective transformation")
+    H = check_homography(H)  # (a singular one maps onto a line, to black)
     corners = np.array([[b[0], b[1], 1], [b[2], b[1], 1], [b[2], b[3], 1], [b[0], b[3], 1]])
     mapped = corners @ H.T
     w = mapped[:, 2]

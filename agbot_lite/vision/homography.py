@@ -358,10 +358,32 @@ def _is_singular(H: np.ndarray) -> bool:
     return bool(abs(np.linalg.det(H)) < 1e-12 * max(np.abs(H).max(), 1.0) ** 3)
 
 
-def _check_h(H) -> np.ndarray:
-    H = np.asarray(H, dtype=float)
-    if H.shape != (3, 3) or not np.isfinite(H).all():
-        raise ValueError(f"H must be a finite 3x3 matrix, got shape {H.shape}")
+def check_homography(H) -> np.ndarray:
+    """``H`` as a float64 (3, 3) array, or one ``ValueError`` saying what it is not.
+
+    The one check of a homography before it maps anything: OpenCV warps through a NaN or
+    singular matrix to an all-black image, and a singular one maps a box onto a line.
+
+    Parameters
+    ----------
+    H : array_like
+        The homography, (3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``H`` as float64, (3, 3).
+
+    Raises
+    ------
+    ValueError
+        Not 3x3, NaN or infinite entries, or (numerically) singular.
+    """
+    H = np.asarray(H, dtype=np.float64)
+    if H.shape != (3, 3):
+        raise ValueError(f"a homography H is a 3x3 matrix, got shape {H.shape}")
+    if not np.isfinite(H).all():
+        raise ValueError("the homography H has NaN or infinite entries")
     if _is_singular(H):
         raise ValueError("H is singular: it is not a projective transformation")
     return H
@@ -422,7 +444,7 @@ def apply_homography(H, points) -> np.ndarray:
         A bad ``H``, points of the wrong shape, or a point that maps to infinity
         (:func:`check_homogeneous_w`).
     """
-    H = _check_h(H)
+    H = check_homography(H)
     pts = _as_points(points, "points")
     if len(pts) == 0:
         return pts.copy()
@@ -454,7 +476,7 @@ def transform_lines(H, lines) -> np.ndarray:
         A bad ``H`` or shape, NaN or infinite coefficients, or a line mapped to the line at
         infinity.
     """
-    H = _check_h(H)
+    H = check_homography(H)
     lines = np.asarray(lines, dtype=float)
     if lines.ndim != 2 or lines.shape[1] != 3:
         raise ValueError(f"lines must have shape (N, 3) (a, b, c), got {lines.shape}")

@@ -34,8 +34,8 @@ from agbot_lite.vision.homography import (  # noqa: F401  (re-exported for lesso
     ESTIMATOR_LABELS,
     ESTIMATORS,
     HomographyFit,
-    _is_singular,
     apply_homography,
+    check_homography,
     estimate_homography,
     reprojection_errors,
 )
@@ -392,13 +392,7 @@ def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.
     ValueError
         ``H`` not a finite, non-singular 3x3 matrix, or a bad ``size``.
     """
-    H = np.asarray(H, dtype=np.float64)
-    if H.shape != (3, 3):
-        raise ValueError(f"a homography is a 3x3 matrix, got shape {H.shape}")
-    if not np.all(np.isfinite(H)):  # OpenCV warps through NaN to an all-black image
-        raise ValueError("the homography H has NaN or infinite entries")
-    if _is_singular(H):  # OpenCV warped it to an all-black image as well
-        raise ValueError("the homography H is singular: it is not a projective transformation")
+    H = check_homography(H)  # (a singular one maps onto a line, to black)
     if (len(size) != 2 or not all(Interval(float, 1)(v) and float(v).is_integer()
                                   for v in size)):  # 30.7 was cut to 30 px
         raise ValueError(f"size must be (width, height), two whole numbers of pixels >= 1, "
