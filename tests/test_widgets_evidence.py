@@ -83,6 +83,20 @@ def test_draw_functions_return_figures():
     plt.close("all")
 
 
+def test_paradox_and_three_camera_figures_label_their_mass_axes():
+    """The paradox bars and the three-camera panels (06a, 06e) had no y-axis label."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.ablation import stream_masses
+    from agbot_lite.synth.streams import three_camera_stream
+
+    assert wev.draw_paradox().axes[0].get_ylabel() == "fused mass (0-1)"
+    streams = three_camera_stream("clean", 20, seed=0)
+    fig = wev.draw_three_camera(streams, stream_masses(streams), ts=3, weed="pigweed")
+    assert [ax.get_ylabel() for ax in fig.axes] == ["truth (0/1)"] + ["m(pigweed)"] * 3
+    plt.close("all")
+
+
 def test_three_camera_figure_with_dempster_total_conflict_draws_nan_there():
     """06e's widget, case "faulty", method "dempster", ts=15 (all on its controls) failed
     with TotalConflictError: the cameras' time-fused masses totally conflict at frame 138."""

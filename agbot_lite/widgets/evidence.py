@@ -191,6 +191,7 @@ def draw_paradox(
                color=color)
     ax.set_xticks(np.arange(len(rows)), names, rotation=30, ha="right")
     ax.set_ylim(0, 1)
+    ax.set_ylabel("fused mass (0-1)")
     ax.set_title(f"{len(sensors)} sensors; conflict of sensors 1-2: K = {k12:.3f}")
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
@@ -524,8 +525,11 @@ def draw_three_camera(streams, masses: np.ndarray, ts: int = 5, method: str = "p
     note = f"; undefined (K = 1) at {len(undefined)} frame(s)" if undefined else ""
     axes[3].set_title(f"(c) after space fusion ({method}){note}")
     axes[1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    axes[0].set_ylabel("truth (0/1)")
     for ax in axes:
         ax.set_ylim(-0.05, 1.05)
+    for ax in axes[1:]:
+        ax.set_ylabel(f"m({weed})")
     axes[3].set_xlabel("frame")
     fig.tight_layout()
     return fig
