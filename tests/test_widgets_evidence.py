@@ -119,3 +119,19 @@ def test_three_camera_figure_with_dempster_total_conflict_draws_nan_there():
     for t in (0, 137, 139, 149):
         assert fused[t] == pytest.approx(fuse_arrays(timed[:, t], frame, "dempster")[col])
     plt.close("all")
+
+
+def test_entropy_widget_table_names_the_sets_as_the_sliders_do(monkeypatch):
+    """06b's sliders and text say m(A), m(AB), ...; the widget's table said a, ab, ..."""
+    import IPython.display
+    import matplotlib.pyplot as plt
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", shown.append)
+    wev.draw_entropies(a=2.0, ab=0.0)
+    plt.close("all")
+    html = shown[0].data
+    cells = [c.split("</td>")[0] for c in html.split("<td>")[1:]]
+    labels = cells[::4]
+    assert labels == ["A", "B", "C", "AB", "AC", "BC", "Θ"]  # Θ: the whole frame, ABC
+    assert float(cells[1]) == pytest.approx(2.0 / 7.0, abs=1e-3)  # m(A), rescaled to sum 1

@@ -202,7 +202,7 @@ def draw_entropies(
     a: float = 1.0, b: float = 1.0, c: float = 1.0,
     ab: float = 1.0, ac: float = 1.0, bc: float = 1.0, abc: float = 1.0,
 ):
-    """Edit a mass function on {a, b, c} (weights rescaled to sum 1); bar chart of 3 entropies.
+    """Edit a mass function on {A, B, C} (weights rescaled to sum 1); bar chart of 3 entropies.
 
     Parameters
     ----------
@@ -229,13 +229,14 @@ def draw_entropies(
     if not any((a, b, c, ab, ac, bc, abc)):  # was "cannot normalise: all masses are zero"
         raise EvidenceError("draw_entropies: the sliders a, b, c, ab, ac, bc, abc are all 0; "
                             "move one above zero")
-    f = Frame("abc")
+    # the frame's classes in upper case, as the sliders' labels and the notebook's text
+    f = Frame("ABC")
     m = MassFunction(
-        f, {"a": a, "b": b, "c": c, "ab": ab, "ac": ac, "bc": bc, "abc": abc}, normalize=True
+        f, {"A": a, "B": b, "C": c, "AB": ab, "AC": ac, "BC": bc, "ABC": abc}, normalize=True
     )
     values = {kind: entropy(m, kind) for kind in ("shannon", "deng", "proposed")}
     display(html_table([[lbl, mm, bb, pp] for lbl, mm, bb, pp in m.table()],
-                       ["A", "m(A)", "Bel(A)", "Pl(A)"], 3))
+                       ["set A", "m(A)", "Bel(A)", "Pl(A)"], 3))
     fig, ax = plt.subplots(figsize=(4.5, 2.6))
     ax.bar(list(values), list(values.values()), color=["tab:gray", "tab:orange", "tab:green"])
     for i, v in enumerate(values.values()):
