@@ -604,7 +604,7 @@ def reproduce(shared: Path | None = None, work: Path | None = None,
     validate_params("reproduce", {"only": only}, {"only": Check(
         lambda v: isinstance(v, (tuple, list)) and 0 < len(v) == len(set(v))
         and all(key in CHAPTERS for key in v),
-        f"None or a non-empty tuple of distinct chapters from {list(CHAPTERS)}",
+        f"a non-empty tuple of distinct chapters from {list(CHAPTERS)}",
         allow_none=True)})
     json_values = None
     if shared is not None:

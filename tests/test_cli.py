@@ -349,6 +349,18 @@ def test_reproduce_refuses_to_overwrite_its_json(tmp_path):
     assert (tmp_path / "reproduce.json").read_text() == "mine"
 
 
+def test_reproduce_refuses_a_repeated_chapter_naming_the_option(tmp_path):
+    """``--only ch5 ch5`` printed the library's "reproduce: only must be None or ... or
+    None" (the option not named) after creating --out; now one line names --only and the
+    chapter, before anything is written."""
+    out = tmp_path / "new"
+    code, err = run_main(["reproduce", "--only", "ch5", "ch6", "ch5", "--out", str(out),
+                          "--quiet"])
+    assert code == 2
+    assert err == "error: --only ch5 given more than once; give each chapter once\n"
+    assert not out.exists()
+
+
 def test_two_camera_json_is_checked_before_work(tmp_path):
     mine = tmp_path / "h.json"
     mine.write_text("mine")

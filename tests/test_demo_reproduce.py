@@ -90,8 +90,8 @@ def test_reproduce_names_a_bad_only(only, monkeypatch):
 
     for name in ("rows_quality", "rows_evidence", "rows_crop_rows", "rows_weeds", "rows_fuzzy"):
         monkeypatch.setattr(module, name, no_run)
-    with pytest.raises(ValueError, match=r"reproduce: only must be None or a non-empty tuple of "
-                                         r"distinct chapters from \['ch3', "):
+    with pytest.raises(ValueError, match=r"reproduce: only must be a non-empty tuple of "
+                                         r"distinct chapters from \['ch3', .*\] or None, got"):
         reproduce(None, only=only)
 
 

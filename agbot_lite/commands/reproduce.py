@@ -78,6 +78,9 @@ def run(args: argparse.Namespace) -> int:
     from agbot_lite.config import shared_dir
     from agbot_lite.reproduce import format_rows, reproduce, rows_to_json, status_counts
 
+    repeated = sorted({c for c in args.only or () if args.only.count(c) > 1})
+    if repeated:  # checked before --out is created or any chapter runs
+        raise ValueError(f"--only {repeated[0]} given more than once; give each chapter once")
     if args.shared is not None:
         shared = Path(args.shared).expanduser()
         if not shared.is_dir():
