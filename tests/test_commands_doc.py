@@ -51,3 +51,34 @@ def test_execute_notebooks_and_classify_rows_say_what_the_help_says():
     help_text = " ".join(subs["classify"].format_help().split())
     assert "ImageNet class names" in help_text and "ImageNet class names" in rows["classify"]
     assert "ImageNet indices" not in rows["classify"]
+
+
+def _described(row: str, opt: str) -> str:
+    """The row's text about ``opt``: from each mention after the synopsis to the next option."""
+    synopsis_end = row.index("|", 2)  # the first cell is the synopsis
+    text = row[synopsis_end:]
+    parts = []
+    for m in re.finditer(re.escape(f"`{opt}") + r"[` ]", text):
+        rest = text[m.end():]
+        nxt = re.search(r"`--[a-z]", rest)
+        parts.append(rest[: nxt.start()] if nxt else rest)
+    return " ".join(parts)
+
+
+def test_every_numeric_default_and_range_of_the_help_is_in_the_row():
+    """An option's ``default N`` and ``N to M`` range in --help are in its command's row, where
+    the row describes that option (the row of two-camera-homography left out --ransac-threshold's
+    default 3, weeds-train's --epochs default 40 and --threads 1 to 8)."""
+    rows = _rows()
+    missing = []
+    for name, sub in _subparsers().items():
+        for action in sub._actions:
+            opt = next((o for o in action.option_strings if o.startswith("--")), None)
+            if opt in (None, "--help", "--debug") or not action.help:
+                continue
+            help_text = " ".join(action.help.split())
+            facts = [f"default {n}" for n in re.findall(r"default:? (\d+(?:\.\d+)?)\b", help_text)]
+            facts += [f"{a} to {b}" for a, b in re.findall(r"\b(\d+) to (\d+)\b", help_text)]
+            said = _described(rows.get(name, ""), opt)
+            missing += [f"{name} {opt}: {fact}" for fact in facts if fact not in said]
+    assert not missing, missing
