@@ -82,3 +82,12 @@ def test_every_numeric_default_and_range_of_the_help_is_in_the_row():
             said = _described(rows.get(name, ""), opt)
             missing += [f"{name} {opt}: {fact}" for fact in facts if fact not in said]
     assert not missing, missing
+
+
+def test_overwrite_help_reads_for_one_file_as_for_several():
+    """``add_overwrite`` said "replace the --json file if they already exist" for one file."""
+    for name, sub in _subparsers().items():
+        for action in sub._actions:
+            if "--overwrite" in action.option_strings:
+                help_text = " ".join(action.help.split())
+                assert "if they already exist" not in help_text, (name, help_text)

@@ -325,5 +325,5 @@ def add_overwrite(parser: argparse.ArgumentParser, what: str) -> None:
         What would be replaced, for the help text.
     """
     parser.add_argument(
-        "--overwrite", action="store_true", help=f"replace {what} if they already exist"
+        "--overwrite", action="store_true", help=f"replace {what} if already there"
     )
