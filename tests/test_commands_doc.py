@@ -91,3 +91,12 @@ def test_overwrite_help_reads_for_one_file_as_for_several():
             if "--overwrite" in action.option_strings:
                 help_text = " ".join(action.help.split())
                 assert "if they already exist" not in help_text, (name, help_text)
+
+
+def test_every_benchmark_script_is_in_the_benchmarks_table():
+    """benchmarks/README.md's table left out ``ch4_cwfid_train.py``."""
+    folder = DOC.parents[1] / "benchmarks"
+    table = (folder / "README.md").read_text()
+    listed = set(re.findall(r"^\| `([a-z0-9_]+\.py)` \|", table, flags=re.M))
+    scripts = {p.name for p in folder.glob("*.py")}
+    assert scripts == listed, (sorted(scripts - listed), sorted(listed - scripts))
