@@ -283,6 +283,20 @@ def test_execute_notebooks_failure_is_one_line_and_keeps_the_notebook(tmp_path):
     assert path.read_bytes() == before
 
 
+def test_execute_notebooks_prints_nothing_of_the_kernels_log(tmp_path):
+    """ipykernel 7 logs "Kernel is running over TCP without encryption ..." on stderr at
+    every start: each run printed it, and a failure was that line plus the error line."""
+    nbformat = pytest.importorskip("nbformat")
+    good, bad = tmp_path / "good.ipynb", tmp_path / "bad.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 1")]), good)
+    nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("1 / 0")]), bad)
+    result = run_cli("execute-notebooks", str(good), "--timeout", "120")
+    assert result.returncode == 0 and result.stderr == "", result.stderr
+    result = run_cli("execute-notebooks", str(bad), "--timeout", "120")
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert result.stderr.startswith(f"error: {bad}: cell 0 failed with ZeroDivisionError")
+
+
 def test_execute_notebooks_kernel_imports_this_checkouts_package(tmp_path, monkeypatch):
     # the kernel starts in the notebook's folder: with an environment shared by several
     # checkouts (or a PYTHONPATH pointing elsewhere) it imported another copy of the package

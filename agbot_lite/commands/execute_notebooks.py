@@ -101,6 +101,9 @@ def execute_notebook(
             timeout=timeout,
             kernel_name="python3",
             resources={"metadata": {"path": str(path.parent)}},
+            # the kernel's own log (ipykernel 7 warns on every start that its local TCP
+            # sockets are not encrypted) would print lines around this command's output
+            extra_arguments=["--IPKernelApp.log_level=ERROR"],
         )
         client.execute()
     except CellExecutionError as error:
