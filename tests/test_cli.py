@@ -37,6 +37,19 @@ def test_info_text_mentions_every_library():
         assert name in result.stdout
 
 
+def test_info_says_when_the_samples_folder_does_not_exist(tmp_path):
+    """With AGBOT_SAMPLES naming nothing, info printed "samples: <path> (0 files)" as if the
+    folder were there."""
+    missing = tmp_path / "no-samples"
+    env = {**os.environ, "AGBOT_SAMPLES": str(missing)}
+    result = subprocess.run([sys.executable, "-m", "agbot_lite", "info"], capture_output=True,
+                            text=True, timeout=300, env=env)
+    assert result.returncode == 0, result.stderr
+    assert f"samples: {missing} does not exist" in result.stdout
+    assert "make-samples" in result.stdout
+    assert not missing.exists()
+
+
 def test_every_command_module_registers():
     parser = build_parser()
     commands = parser._subparsers._group_actions[0].choices  # noqa: SLF001

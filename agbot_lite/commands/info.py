@@ -83,6 +83,7 @@ def collect_info() -> dict:
         },
         "samples": {
             "path": str(samples) if samples is not None else None,
+            "exists": samples is not None and samples.is_dir(),
             "files": len(json.loads(manifest.read_text()))
             if manifest is not None and manifest.exists() else 0,
             **({"error": samples_error} if samples_error else {}),
@@ -133,6 +134,9 @@ def format_info(info: dict) -> str:
     samples = info["samples"]
     if samples.get("error"):
         lines.append(f"samples: NOT USABLE: {samples['error']}")
+    elif not samples["exists"]:
+        lines.append(f"samples: {samples['path']} does not exist "
+                     "(python -m agbot_lite make-samples writes it)")
     else:
         lines.append(f"samples: {samples['path']} ({samples['files']} files)")
     lines.append(f"shared reference data: {info['shared'] or _not_found('AGBOT_SHARED')}")
