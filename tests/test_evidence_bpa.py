@@ -61,3 +61,21 @@ def test_a_precision_of_a_wrong_type_is_a_type_error_naming_it(prec, message):
         bpa_from_classifier([0.2, 0.3, 0.5], FRAME, prec, REC)
     m = bpa_from_classifier([0.2, 0.3, 0.5], FRAME, np.array([0.94, 0.94, 0.96]), REC)
     assert m["ragweed"] == pytest.approx(0.5 * 0.96 * 0.94)
+
+
+@pytest.mark.parametrize("probs", [
+    ["0.2", "0.3", "0.5"],  # parsed as numbers
+    [0.2, "0.3", 0.5],
+    [True, False, False],  # read as p = 1, 0, 0
+    [0.0, True, 0.0],
+    {"pigweed": True},
+    {"pigweed": "0.7"},
+    np.array([True, False, False]),
+    [[0.2, 0.3, 0.5], [True, 0.0, 0.0]],
+])
+def test_probabilities_that_are_not_numbers_are_refused(probs):
+    """Class probabilities that are bools or strings were read as numbers, silently."""
+    with pytest.raises(EvidenceError, match="class probabilities must be numbers"):
+        bpa_from_classifier(probs, FRAME, PREC, REC)
+    m = bpa_from_classifier({"pigweed": np.float32(0.7)}, FRAME, PREC, REC)
+    assert m["pigweed"] == pytest.approx(0.7 * 0.94 * 0.89)

@@ -252,6 +252,10 @@ def test_from_columns_refuses_a_focal_set_named_twice():
     lambda: MassBatch("AB", [[False, True, False, False]]),
     lambda: MassBatch("AB", [["0", "1", "0", "0"]]),
     lambda: MassBatch.from_columns("AB", {"A": ["1"]}),
+    # a bool among numbers: numpy upcast the list to floats, and True was read as 1
+    lambda: MassFunction("AB", [0, True, 0.0, 0]),
+    lambda: MassFunction.bayesian("AB", [True, 0.0]),
+    lambda: MassBatch("AB", [[0, 1.0, 0, 0], [0, False, True, 0]]),
 ])
 def test_masses_that_are_bools_or_strings_are_refused(make):
     with pytest.raises(EvidenceError, match="not a number|must be numbers"):

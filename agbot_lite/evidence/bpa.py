@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from agbot_lite.evidence.frame import EvidenceError, Frame, as_frame
-from agbot_lite.evidence.mass import MassBatch, MassFunction
+from agbot_lite.evidence.mass import MassBatch, MassFunction, _float_array
 
 
 def _is_number(value) -> bool:
@@ -94,13 +94,15 @@ def bpa_arrays(
     Raises
     ------
     EvidenceError
-        Wrong last axis, negative or non-finite probabilities, rows summing to more than 1,
-        precision/recall outside [0, 1] or not naming the classes.
+        Probabilities that are not numbers (bools, strings), a wrong last axis, negative or
+        non-finite probabilities, rows summing to more than 1, precision/recall outside
+        [0, 1] or not naming the classes.
     TypeError
         precision/recall one string, not a mapping or sequence, or holding a value that is
         not a number (a string such as ``"0.9"``, a bool).
     """
-    p = np.asarray(probabilities, dtype=np.float64)
+    # ["0.5", "0.3", "0.2"] was parsed and [True, False, False] read as p = 1, 0, 0, silently
+    p = _float_array(probabilities, "class probabilities")
     if p.shape[-1:] != (frame.size,):
         raise EvidenceError(
             f"class probabilities must have last axis {frame.size} (classes {list(frame.names)}), "
@@ -156,8 +158,8 @@ def bpa_from_classifier(
         extra = [k for k in probabilities if k not in f.names]
         if extra:
             raise EvidenceError(f"unknown classes {extra}; frame is {list(f.names)}")
-        probabilities = [float(probabilities.get(n, 0.0)) for n in f.names]
-    p = np.asarray(probabilities, dtype=np.float64)
+        probabilities = [probabilities.get(n, 0.0) for n in f.names]  # (checked below)
+    p = _float_array(probabilities, "class probabilities")
     out = bpa_arrays(p, f, precision, recall)
     if out.ndim == 1:
         return MassFunction(f, out)

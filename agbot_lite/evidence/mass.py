@@ -39,6 +39,10 @@ def _float_array(values, what: str) -> np.ndarray:
     except ValueError:  # ragged nesting
         raise EvidenceError(f"{what} must be a rectangular array of numbers") from None
     kind = arr.dtype.kind
+    if not isinstance(values, np.ndarray) and kind in "iuf":
+        # a list mixing a bool or a number-like object with numbers is upcast by numpy
+        # ([0, True, 0, 0] became the float array [0, 1, 0, 0]): look at its items
+        arr, kind = np.asarray(values, dtype=object), "O"
     if kind == "O":
         for v in arr.ravel():
             if not _is_mass_number(v):
