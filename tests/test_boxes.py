@@ -64,6 +64,21 @@ def test_nan_and_inf_arguments_are_refused_not_spread():
     np.testing.assert_array_equal(shift_box(box, 2, -1), [2, -1, 12, 9])
 
 
+@pytest.mark.parametrize("bad", [True, "1", None, [1.0]])
+def test_a_margin_or_shift_that_is_not_a_number_is_refused(bad):
+    """grow_box read True as a margin of 1 (the box tripled); a string was numpy's 'ufunc
+    isfinite not supported' TypeError, for grow_box and shift_box alike."""
+    box = (0, 0, 10, 10)
+    with pytest.raises(ValueError, match="margin must be a finite number >= 0"):
+        grow_box(box, bad)
+    with pytest.raises(ValueError, match=r"shift \(dx, dy\) must be finite numbers"):
+        shift_box(box, bad, 0.0)
+    with pytest.raises(ValueError, match=r"shift \(dx, dy\) must be finite numbers"):
+        shift_box(box, 0.0, bad)
+    np.testing.assert_array_equal(grow_box(box, np.float32(0.5)), [-5, -5, 15, 15])
+    np.testing.assert_array_equal(shift_box(box, np.int64(2), 0), [2, 0, 12, 10])
+
+
 def test_warp_box_is_the_bounding_box_of_the_warped_corners():
     shift = np.array([[1, 0, 5], [0, 1, -3], [0, 0, 1.0]])
     np.testing.assert_allclose(warp_box((0, 0, 10, 20), shift), (5, -3, 15, 17))

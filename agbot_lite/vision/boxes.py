@@ -192,11 +192,11 @@ def grow_box(box, margin: float) -> np.ndarray:
     Raises
     ------
     ValueError
-        A malformed box or ``margin < 0``.
+        A malformed box, or ``margin`` not a finite number >= 0 (a bool or a string).
     """
     b = as_box(box)
-    if not np.isfinite(margin) or margin < 0:
-        raise ValueError(f"margin must be a finite number >= 0, got {margin}")
+    if not Interval(float, 0)(margin):  # (True was a margin of 1, "1" a numpy ufunc error)
+        raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
     w, h = b[2] - b[0], b[3] - b[1]
     return b + margin * np.array([-w, -h, w, h])
 
@@ -324,10 +324,15 @@ def shift_box(box, dx: float = 0.0, dy: float = 0.0) -> np.ndarray:
     -------
     numpy.ndarray
         ``(4,)`` float64.
+
+    Raises
+    ------
+    ValueError
+        A malformed box, or ``dx`` / ``dy`` not finite numbers (a bool or a string).
     """
     b = as_box(box)
-    if not (np.isfinite(dx) and np.isfinite(dy)):
-        raise ValueError(f"shift (dx, dy) must be finite, got ({dx}, {dy})")
+    if not (Interval(float)(dx) and Interval(float)(dy)):  # ("1" was a numpy ufunc error)
+        raise ValueError(f"shift (dx, dy) must be finite numbers, got ({dx!r}, {dy!r})")
     return b + np.array([dx, dy, dx, dy], float)
 
 
