@@ -211,6 +211,25 @@ def test_mask_iou():
         mask_iou(a, b[:2])
 
 
+@pytest.mark.parametrize("bad, message", [
+    (np.full((4, 4), np.nan), "predicted mask has NaN or infinite values"),
+    (np.full((4, 4), 0.3), "values other than 0 and 1"),  # a probability map: all True
+    (np.zeros((0, 0)), r"non-empty \(H, W\) array, got shape \(0, 0\)"),
+    (np.zeros((4, 4, 3), bool), r"non-empty \(H, W\) array, got shape \(4, 4, 3\)"),
+])
+def test_mask_iou_refuses_what_is_not_a_mask(bad, message):
+    """A NaN mask cast to all True and a probability map in (0, 1) scored as if every pixel
+    were foreground (IoU 1.0 against a full mask, silently); an empty mask gave 1.0."""
+    with pytest.raises(ValueError, match=message):
+        mask_iou(bad, np.ones((4, 4), bool))
+    with pytest.raises(ValueError, match=message.replace("predicted", "truth")):
+        mask_iou(np.ones((4, 4), bool), bad)
+    with pytest.raises(TypeError, match="bool or numbers"):
+        mask_iou(np.full((2, 2), "1"), np.ones((2, 2), bool))
+    # 0/255 masks and 0.0/1.0 float masks are masks
+    assert mask_iou(np.full((4, 4), 255, np.uint8), np.ones((4, 4))) == 1.0
+
+
 def test_kernel_size_at_most_twice_the_mask_diagonal_plus_one():
     """kernel_size=10001 on a 50x50 mask ran for over a minute (OpenCV pads the mask by the
     kernel); a kernel of radius at least the mask's diagonal covers the whole mask from

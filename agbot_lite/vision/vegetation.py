@@ -461,13 +461,31 @@ def segment_vegetation(
                                   morphology, None if min_exg is None else float(min_exg))
 
 
+def _as_mask(mask: np.ndarray, name: str) -> np.ndarray:
+    """``mask`` as a bool (H, W) array (non-zero is foreground); refuse what is not a mask."""
+    m = np.asarray(mask)
+    if m.ndim != 2 or m.size == 0:
+        raise ValueError(f"{name} mask must be a non-empty (H, W) array, got shape {m.shape}")
+    if m.dtype.kind not in "biuf":
+        raise TypeError(f"{name} mask must be bool or numbers, got dtype {m.dtype}")
+    if m.dtype.kind == "f":
+        # NaN cast to True, and a probability or index map (0.2, 0.7, ...) was all True
+        if not np.all(np.isfinite(m)):
+            raise ValueError(f"{name} mask has NaN or infinite values")
+        if not np.all((m == 0) | (m == 1)):
+            raise ValueError(f"{name} mask is a float array with values other than 0 and 1 "
+                             "(a probability or index map?); threshold it into a mask first")
+    return m != 0
+
+
 def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
-    """Intersection over union of two boolean (H, W) masks; 1.0 when both are empty.
+    """Intersection over union of two binary (H, W) masks; 1.0 when both are empty.
 
     Parameters
     ----------
     predicted, truth : numpy.ndarray
-        ``(H, W)`` masks (cast to bool), same shape.
+        ``(H, W)`` masks, same shape: bool, integers (non-zero is foreground, e.g. 0/255)
+        or floats that are all 0 or 1.
 
     Returns
     -------
@@ -477,9 +495,12 @@ def mask_iou(predicted: np.ndarray, truth: np.ndarray) -> float:
     Raises
     ------
     ValueError
-        The shapes differ.
+        The shapes differ, a mask is empty or not 2-D, or a float mask holds NaN,
+        infinity or values other than 0 and 1 (a probability map, not a mask).
+    TypeError
+        A mask that is not bool or numbers.
     """
-    a, b = np.asarray(predicted, bool), np.asarray(truth, bool)
+    a, b = _as_mask(predicted, "predicted"), _as_mask(truth, "truth")
     if a.shape != b.shape:
         raise ValueError(f"mask shapes differ: {a.shape} vs {b.shape}")
     union = np.logical_or(a, b).sum()
