@@ -273,3 +273,20 @@ def test_write_synthetic_cwfid_refuses_bad_counts_and_sizes_before_writing(tmp_p
         assert not (tmp_path / "c").exists()
     root = write_synthetic_cwfid(tmp_path / "c", n_images=1, shape=(152, 152))
     assert [len(r.plants) for r in load_cwfid(root)] == [4]
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"seed": True}, "seed"),  # wrote the images of seed 1
+    ({"seed": -1}, "seed"),  # numpy's 'expected non-negative integer'
+    ({"seed": 2.5}, "seed"),  # numpy's SeedSequence TypeError
+    ({"seed": "a"}, "seed"),
+    ({"annotations": "no"}, "annotations"),  # wrote the annotations
+    ({"overwrite": "no"}, "overwrite"),
+])
+def test_write_synthetic_cwfid_checks_its_seed_and_switches(tmp_path, kwargs, name):
+    with pytest.raises(ValueError, match=rf"write_synthetic_cwfid: {name} must be"):
+        write_synthetic_cwfid(tmp_path / "c", n_images=1, **kwargs)
+    assert not (tmp_path / "c").exists()
+    root = write_synthetic_cwfid(tmp_path / "ok", n_images=1, seed=np.int64(3),
+                                 annotations=np.bool_(False))
+    assert not (root / "annotations").exists()

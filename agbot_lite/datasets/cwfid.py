@@ -621,14 +621,20 @@ def write_synthetic_cwfid(
     FileExistsError
         A file to write exists and ``overwrite`` is False (nothing is written then).
     ValueError
-        ``n_images`` not an integer >= 1 or ``shape`` not two integers >= 152 (checked
-        before anything is written).
+        ``n_images`` not an integer >= 1, ``shape`` not two integers >= 152, ``seed`` not an
+        integer >= 0, or ``annotations`` / ``overwrite`` not True or False (checked before
+        anything is written).
     """
     # -2 wrote nothing without a word; (0, 0) failed in OpenCV after creating the folders
     validate_params("write_synthetic_cwfid", locals(), {
         "n_images": Interval(int, 1),
         "shape": Check(lambda s: isinstance(s, tuple | list) and len(s) == 2
                        and all(Interval(int, 152)(v) for v in s), "two integers >= 152 (H, W)"),
+        # seed=True wrote the images of seed 1, -1 was numpy's "expected non-negative
+        # integer" and "a" its SeedSequence TypeError; annotations="no" wrote annotations
+        "seed": Interval(int, 0),
+        "annotations": Check(lambda v: isinstance(v, bool | np.bool_), "True or False"),
+        "overwrite": Check(lambda v: isinstance(v, bool | np.bool_), "True or False"),
     })
     root = Path(root)
     targets = [root / sub / f"{i + 1:03d}_{kind}.png" for i in range(n_images)
