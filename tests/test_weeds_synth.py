@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import pytest
 
-from agbot_lite.datasets.image_folder import load_image_folder, load_splits
+from agbot_lite.datasets.image_folder import load_image_folder, load_splits, resize_square
 from agbot_lite.synth.weeds import (
     SPECIES,
     RenderParams,
@@ -244,6 +244,17 @@ def test_loader_checks_size_and_class_names_and_skips_image_named_folders(tmp_pa
         load_image_folder(tmp_path, class_names=("a", "a"))
     data = load_image_folder(tmp_path, size=8)
     assert data.images.shape == (2, 8, 8, 3) and not data.skipped
+
+
+@pytest.mark.parametrize("size", [0, -1, 8.0, True, "8", None])
+def test_resize_square_names_a_bad_size(size):
+    """resize_square (also used by classify --model) gave OpenCV's 'inv_scale_x > 0'
+    assertion for 0 and "Can't parse 'dsize'" for 8.0; True made a 1x1 patch."""
+    with pytest.raises(ValueError, match=r"size must be an integer >= 1 px, got"):
+        resize_square(np.zeros((5, 7, 3), np.uint8), size)
+    with pytest.raises(ValueError, match=r"image must be a non-empty"):
+        resize_square(np.zeros((0, 7, 3), np.uint8), 8)
+    assert resize_square(np.zeros((5, 7, 3), np.uint8), np.int64(8)).shape == (8, 8, 3)
 
 
 def test_synth_module_does_not_import_torch():

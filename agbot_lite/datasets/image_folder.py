@@ -64,6 +64,16 @@ def read_rgb(path: Path | str) -> np.ndarray | None:
     return None if image is None else cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 
+def _check_side(size, allow_none: bool = False) -> None:
+    """Raise ``ValueError`` unless ``size`` is an integer >= 1 (pixels), or None if allowed."""
+    if allow_none and size is None:
+        return
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
+        # 0 or -1 reached cv2.resize as an OpenCV assertion, 8.0 as "Can't parse 'dsize'"
+        raise ValueError(f"size must be an integer >= 1 px{' or None' if allow_none else ''}, "
+                         f"got {size!r}")
+
+
 def resize_square(image: np.ndarray, size: int) -> np.ndarray:
     """``image`` resized to ``size`` x ``size`` (area interpolation when shrinking).
 
@@ -81,7 +91,17 @@ def resize_square(image: np.ndarray, size: int) -> np.ndarray:
     -------
     numpy.ndarray
         ``(size, size[, C])``, ``image``'s dtype.
+
+    Raises
+    ------
+    ValueError
+        ``size`` not an integer >= 1, or ``image`` not a non-empty (H, W) or (H, W, C)
+        array.
     """
+    _check_side(size)
+    if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
+        raise ValueError(f"image must be a non-empty (H, W) or (H, W, C) array, got "
+                         f"{getattr(image, 'shape', type(image).__name__)}")
     interp = cv2.INTER_AREA if min(image.shape[:2]) > size else cv2.INTER_LINEAR
     return cv2.resize(image, (size, size), interpolation=interp)
 
@@ -118,10 +138,7 @@ def load_image_folder(
         folder, or a class folder without a readable image.
     """
     root = Path(root)
-    if size is not None and (isinstance(size, bool) or not isinstance(size, (int, np.integer))
-                             or size < 1):
-        # 0 or -1 reached cv2.resize as an OpenCV assertion
-        raise ValueError(f"size must be an integer >= 1 px or None, got {size!r}")
+    _check_side(size, allow_none=True)
     if not root.is_dir():
         raise FileNotFoundError(f"image folder {root} does not exist")
     found = sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
