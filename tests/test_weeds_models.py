@@ -454,6 +454,30 @@ def test_apply_batch_refuses_empty_and_wrong_batches(images, error, match):
         robustness.apply_batch(robustness.gaussian_noise, images, 5.0)
 
 
+@pytest.mark.parametrize("call, match", [
+    (lambda im: robustness.gaussian_noise(im, "10"), "sigma must be a finite number >= 0"),
+    (lambda im: robustness.gaussian_noise(im, True), "sigma must be a finite number >= 0"),
+    (lambda im: robustness.salt_and_pepper(im, True), r"amount must be a number in \[0, 1\]"),
+    (lambda im: robustness.salt_and_pepper(im, "0.1"), r"amount must be a number in \[0, 1\]"),
+    (lambda im: robustness.gaussian_noise(im, 5.0, rng=True), "gaussian_noise: rng must be"),
+    (lambda im: robustness.gaussian_noise(im, 5.0, rng=-1), "gaussian_noise: rng must be"),
+    (lambda im: robustness.salt_and_pepper(im, 0.1, rng=2.5), "salt_and_pepper: rng must be"),
+    (lambda im: robustness.apply_batch(robustness.gaussian_noise, im[None], 5.0, seed=True),
+     "apply_batch: seed must be an integer >= 0"),
+    (lambda im: robustness.apply_batch(robustness.gaussian_noise, im[None], 5.0, seed=-1),
+     "apply_batch: seed must be an integer >= 0"),
+])
+def test_noise_levels_and_seeds_that_are_not_numbers_are_refused(call, match):
+    """salt_and_pepper(amount=True) set every pixel to black or white and rng=True was seed
+    1; "10" was numpy's 'ufunc isfinite' TypeError, rng=-1 or seed=-1 numpy's 'expected
+    non-negative integer', naming nothing."""
+    image = np.full((8, 8, 3), 100, np.uint8)
+    with pytest.raises(ValueError, match=match):
+        call(image)
+    same = robustness.gaussian_noise(image, 5.0, rng=np.random.default_rng(3))
+    assert np.array_equal(same, robustness.gaussian_noise(image, 5.0, rng=np.int64(3)))
+
+
 def test_unsharp_mask_cannot_undo_strong_blur():
     from agbot_lite.synth.weeds import RenderParams, render_weed
 

@@ -20,6 +20,16 @@ import numpy as np
 from agbot_lite.vision.checks import Interval, check_color_image, validate_params
 
 
+def _noise_rng(rng, owner: str) -> np.random.Generator:
+    """``rng`` as a Generator: a Generator itself, or an integer seed >= 0 (not a bool)."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if not Interval(int, 0)(rng):  # True was seed 1, -1 and 2.5 numpy's own errors
+        raise ValueError(f"{owner}: rng must be a numpy Generator or an integer seed >= 0, "
+                         f"got {rng!r}")
+    return np.random.default_rng(rng)
+
+
 def gaussian_noise(
     image: np.ndarray, sigma: float, rng: np.random.Generator | int = 0
 ) -> np.ndarray:
@@ -42,12 +52,13 @@ def gaussian_noise(
     Raises
     ------
     ValueError
-        ``sigma < 0``.
+        ``sigma`` not a finite number >= 0, or ``rng`` neither a Generator nor an integer
+        seed >= 0.
     """
     check_color_image(image, "rgb")
-    if not np.isfinite(sigma) or sigma < 0:
-        raise ValueError(f"sigma must be a finite number >= 0, got {sigma}")
-    rng = np.random.default_rng(rng)
+    if not Interval(float, 0)(sigma):  # ("10" was numpy's 'ufunc isfinite' TypeError)
+        raise ValueError(f"sigma must be a finite number >= 0, got {sigma!r}")
+    rng = _noise_rng(rng, "gaussian_noise")
     noisy = image.astype(np.float32) + rng.normal(0, sigma, image.shape).astype(np.float32)
     return np.clip(np.round(noisy), 0, 255).astype(np.uint8)
 
@@ -74,12 +85,13 @@ def salt_and_pepper(
     Raises
     ------
     ValueError
-        ``amount`` outside [0, 1].
+        ``amount`` not a number in [0, 1], or ``rng`` neither a Generator nor an integer
+        seed >= 0.
     """
     check_color_image(image, "rgb")
-    if not 0 <= amount <= 1:
-        raise ValueError(f"amount must be in [0, 1], got {amount}")
-    rng = np.random.default_rng(rng)
+    if not Interval(float, 0, 1)(amount):  # (True was every pixel, "0.1" a '<=' TypeError)
+        raise ValueError(f"amount must be a number in [0, 1], got {amount!r}")
+    rng = _noise_rng(rng, "salt_and_pepper")
     out = image.copy()
     u = rng.random(image.shape[:2])
     out[u < amount / 2] = 0
@@ -252,15 +264,17 @@ def apply_batch(fn, images: np.ndarray, *args, seed: int = 0, **kwargs) -> np.nd
     TypeError
         ``images`` is not a numpy array.
     ValueError
-        ``images`` is not 4-D, or an empty batch (``N = 0``): refused rather than returned
-        empty, since nothing would check ``fn``'s arguments and a score over no images
-        (:func:`accuracy_curve`) means nothing.
+        ``seed`` not an integer >= 0, ``images`` not 4-D, or an empty batch (``N = 0``):
+        refused rather than returned empty, since nothing would check ``fn``'s arguments
+        and a score over no images (:func:`accuracy_curve`) means nothing.
     """
     if not isinstance(images, np.ndarray):
         raise TypeError(f"images must be a numpy array (N, H, W, 3), got "
                         f"{type(images).__name__}")
     if images.ndim != 4:
         raise ValueError(f"expected an (N, H, W, 3) batch, got shape {images.shape}")
+    if not Interval(int, 0)(seed):  # (True was seed 1, -1 numpy's "expected non-negative")
+        raise ValueError(f"apply_batch: seed must be an integer >= 0, got {seed!r}")
     if len(images) == 0:  # was numpy's "need at least one array to stack"
         raise ValueError(f"images is an empty batch (shape {images.shape}); apply_batch needs "
                          "at least one image")
