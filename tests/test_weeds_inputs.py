@@ -135,6 +135,22 @@ def test_nms_per_class_takes_lists_and_needs_one_label_per_box():
         nms([], [0.5])
 
 
+@pytest.mark.parametrize("threshold, message", [
+    (True, "iou_threshold must be a number, got True"),  # a threshold of 1: every box kept
+    ("0.3", "iou_threshold must be a number, got '0.3'"),  # a '<=' TypeError
+    (None, "iou_threshold must be a number, got None"),
+    (1.5, r"iou_threshold must be in \[0, 1\], got 1.5"),
+])
+def test_nms_threshold_must_be_a_number_in_0_1(threshold, message):
+    boxes, scores = [[0, 0, 10, 10], [1, 1, 11, 11]], [0.9, 0.8]
+    with pytest.raises(ValueError, match=message):
+        nms(boxes, scores, threshold)
+    for b, s in ((boxes, scores), ([], [])):  # nms_per_class too, with or without boxes
+        with pytest.raises(ValueError, match=message):
+            nms_per_class(b, s, ["a"] * len(s), threshold)
+    assert nms(boxes, scores, np.float32(0.3)).tolist() == [0]
+
+
 class _Proba:
     """A classifier whose predict_proba gives ``value`` everywhere, or an array of ``shape``."""
 

@@ -63,11 +63,12 @@ def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float = 0.3) -> np
     Raises
     ------
     ValueError
-        Malformed boxes, one score per box missing, or a threshold outside [0, 1].
+        Malformed boxes, one score per box missing, or a threshold that is not a number in
+        [0, 1].
     """
     boxes = _check_boxes(boxes, scores)
-    if not 0 <= iou_threshold <= 1:
-        raise ValueError(f"iou_threshold must be in [0, 1], got {iou_threshold}")
+    # (True was a threshold of 1, keeping every box; "0.3" was a '<=' TypeError)
+    _check_parameters(iou_threshold=iou_threshold)
     order = np.argsort(-np.asarray(scores, float), kind="stable")
     keep = []
     while order.size:
@@ -146,6 +147,7 @@ def nms_per_class(boxes, scores, labels, iou_threshold: float = 0.3) -> np.ndarr
     # lists failed in boxes[idx] ("only integer scalar arrays ..."); labels shorter than
     # the boxes dropped the unlabelled boxes silently, longer ones raised an IndexError
     boxes = _check_boxes(boxes, scores)
+    _check_parameters(iou_threshold=iou_threshold)  # (also when there is no box to run nms on)
     scores = np.asarray(scores, float)
     labels = np.asarray(labels)
     if labels.shape != (len(boxes),):
