@@ -270,3 +270,15 @@ def test_pooled_features_tap_blocks_in_one_pass():
     assert block10.shape == (2, 112) and block14.shape == (2, 192)
     with pytest.raises(ValueError, match="blocks must be in 0..15"):
         net.pooled_features(x, (16,))
+
+
+def test_centroids_refuses_an_empty_region():
+    """An empty region was the centroid (NaN, NaN) with numpy's 'Mean of empty slice'."""
+    full = np.zeros((5, 5), bool)
+    full[1:3, 2:4] = True
+    with pytest.raises(ValueError, match="region 1 is empty"):
+        centroids([full, np.zeros((5, 5), bool)])
+    with pytest.raises(ValueError, match=r"region 1 has shape \(4, 4\)"):
+        centroids([full, np.ones((4, 4), bool)])
+    np.testing.assert_allclose(centroids([full]), [[2.5, 1.5, 4.0]])
+    assert centroids([]).shape == (0, 3)

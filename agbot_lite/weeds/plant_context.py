@@ -144,7 +144,14 @@ def centroids(regions: Sequence[np.ndarray]) -> np.ndarray:
     -------
     numpy.ndarray
         ``(R, 3)`` float64 ``(x, y, area)``.
+
+    Raises
+    ------
+    ValueError
+        An empty region, or regions of different shapes (see :func:`check_regions`).
     """
+    # an empty region was the centroid (NaN, NaN) with two "Mean of empty slice" warnings
+    regions = check_regions(regions, np.shape(regions[0])) if len(regions) else []
     out = []
     for region in regions:
         ys, xs = np.nonzero(region)
