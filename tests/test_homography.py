@@ -193,10 +193,11 @@ def test_lines_to_top_and_back_agree_with_mapped_points():
                                atol=1e-9)
 
 
-@pytest.mark.parametrize("threshold", [np.nan, np.inf, 0.0, -1.0])
+@pytest.mark.parametrize("threshold", [np.nan, np.inf, 0.0, -1.0, True, "3", None])
 def test_ransac_threshold_must_be_a_positive_distance(threshold):
     """A NaN threshold reached cv2.findHomography, and the error then blamed the points
-    ("degenerate points?")."""
+    ("degenerate points?"); True was a threshold of 1 px, "3" numpy's 'ufunc isfinite'
+    TypeError."""
     rng = np.random.default_rng(0)
     src = rng.random((12, 2)) * 100
     with pytest.raises(ValueError, match="ransac_threshold"):
@@ -272,3 +273,22 @@ def test_lines_refuse_nan_points_and_coefficients():
     with pytest.raises(ValueError, match=r"lines must be finite"):
         transform_lines(np.eye(3), [[np.nan, 1, 0]])
     np.testing.assert_allclose(line_through((0, 0), (0, 2)), (-1, 0, 0))
+
+
+@pytest.mark.parametrize("bad", [
+    [["0", "0"], ["10", "0"], ["10", "10"], ["0", "10"]],  # parsed as numbers
+    np.array([[0, 0], [1, 0], [1, 1], [0, 1]], bool),  # read as the pixels 0 and 1
+    np.array([[0, 0], [10, 0], [10, 10], [0, 10]], complex),
+])
+def test_points_that_are_not_numbers_are_refused(bad):
+    """Point arrays of strings were parsed and bool arrays read as 0/1 pixels, silently:
+    homography_from_4_points fitted a homography to them."""
+    good = np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]])
+    with pytest.raises(ValueError, match=r"src must be numbers \(x, y pixel coordinates\)"):
+        homography_from_4_points(bad, good)
+    with pytest.raises(ValueError, match=r"dst must be numbers"):
+        estimate_homography(good, bad)
+    with pytest.raises(ValueError, match=r"points must be numbers"):
+        apply_homography(np.eye(3), bad)
+    np.testing.assert_allclose(homography_from_4_points(good.astype(int), good * 2),
+                               np.diag([2.0, 2.0, 1.0]), atol=1e-12)

@@ -70,6 +70,10 @@ class SingularFitError(DegeneratePointsError):
 
 def _as_points(points, name: str, n: int | None = None) -> np.ndarray:
     """Validate an (N, 2) array of finite pixel coordinates; return it as float64."""
+    kind = np.asarray(points).dtype.kind
+    if kind in "bUSc":  # strings were parsed, bools read as the pixels 0 and 1, silently
+        raise ValueError(f"{name} must be numbers (x, y pixel coordinates), got an array of "
+                         f"dtype {np.asarray(points).dtype}")
     array = np.asarray(points, dtype=float)
     if array.ndim == 3 and array.shape[1] == 1:  # OpenCV's (N, 1, 2) layout
         array = array[:, 0, :]
@@ -322,9 +326,10 @@ def estimate_homography(
     if method not in ESTIMATORS:
         raise ValueError(f"unknown estimator {method!r}; choose from {list(ESTIMATORS)}")
     # NaN reached OpenCV, which then found "no homography" and the error blamed the points
-    if not np.isfinite(ransac_threshold) or ransac_threshold <= 0:
+    # (True was a threshold of 1 px, "3" numpy's 'ufunc isfinite' TypeError)
+    if not Interval(float, 0, closed="right")(ransac_threshold):
         raise ValueError(f"ransac_threshold must be a finite distance > 0 px, got "
-                         f"{ransac_threshold}")
+                         f"{ransac_threshold!r}")
     src = check_points(src, "src")
     dst = check_points(dst, "dst")
     if src.shape != dst.shape:
