@@ -39,6 +39,20 @@ def test_camera_rotation_refuses_nan_angles():
     assert np.linalg.det(R) == pytest.approx(1.0)
 
 
+def test_camera_rotation_refuses_angles_that_are_strings_or_bools():
+    """"30" was parsed as 30 degrees and True read as 1 degree, silently."""
+    import pytest
+
+    from agbot_lite.vision.camera import camera_rotation
+
+    for angles, name in ((("30",), "pitch_deg"), ((30.0, True), "yaw_deg"),
+                         ((30.0, 0.0, b"1"), "roll_deg")):
+        with pytest.raises(ValueError, match=rf"camera_rotation: {name} must be a number"):
+            camera_rotation(*angles)
+    np.testing.assert_allclose(camera_rotation(np.float32(30), np.int64(0)),
+                               camera_rotation(30.0))
+
+
 def test_camera_pose_checks_its_fields():
     """CameraPose(focal_px=NaN) or cam_height=-1 was accepted and every projection through
     it was garbage."""

@@ -111,8 +111,9 @@ def test_overlay_aligns_the_board(pair):
     x1, y1 = pair.right_corners.max(axis=0).astype(int)
     diff = np.abs(gray_warped[y0:y1, x0:x1].astype(int) - gray_right[y0:y1, x0:x1])
     assert np.median(diff) < 10
-    with pytest.raises(ValueError, match="alpha"):
-        overlay(pair.left, pair.right, pair.H, alpha=2)
+    for alpha in (2, "0.5", True, None):  # "0.5" was a '<=' TypeError, True all left image
+        with pytest.raises(ValueError, match=r"alpha must be a number in \[0, 1\]"):
+            overlay(pair.left, pair.right, pair.H, alpha=alpha)
 
 
 def test_command_on_the_synthetic_pair(pair, tmp_path, capsys):

@@ -111,8 +111,12 @@ def camera_rotation(pitch_deg: float, yaw_deg: float = 0.0, roll_deg: float = 0.
     Raises
     ------
     ValueError
-        A non-finite angle (it gave an all-NaN matrix).
+        A non-finite angle (it gave an all-NaN matrix), or one that is a string or a bool.
     """
+    for name, value in (("pitch_deg", pitch_deg), ("yaw_deg", yaw_deg), ("roll_deg", roll_deg)):
+        if isinstance(value, str | bytes | bool | np.bool_):  # ("30" was parsed, True was 1°)
+            raise ValueError(f"camera_rotation: {name} must be a number of degrees, got "
+                             f"{value!r}")
     angles = np.asarray([pitch_deg, yaw_deg, roll_deg], dtype=np.float64)
     if not np.all(np.isfinite(angles)):
         raise ValueError(f"pitch, yaw and roll must be finite degrees, got {angles.tolist()}")

@@ -423,12 +423,12 @@ def overlay(left: np.ndarray, right: np.ndarray, H: np.ndarray, alpha: float = 0
     Raises
     ------
     ValueError
-        Mismatched channels or dtype, or ``alpha`` outside [0, 1].
+        Mismatched channels or dtype, or ``alpha`` not a number in [0, 1].
     """
     if left.shape[2:] != right.shape[2:] or left.dtype != right.dtype:
         raise ValueError("left and right images must have the same channels and dtype")
-    if not 0.0 <= alpha <= 1.0:
-        raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+    if not Interval(float, 0, 1)(alpha):  # ("0.5" was a '<=' TypeError, True all left)
+        raise ValueError(f"alpha must be a number in [0, 1], got {alpha!r}")
     size = (right.shape[1], right.shape[0])  # (width, height)
     warped = warp_to_right(left, H, size)
     covered = warp_to_right(np.full(left.shape[:2], 255, np.uint8), H, size) > 0
