@@ -232,6 +232,25 @@ def test_pixel_vegetation_model_learns_and_round_trips(synthetic):
         PixelVegetationModel().predict(test.image)
 
 
+@pytest.mark.parametrize("key, value, match", [
+    ("coef", np.full((1, 10), np.nan), "coef must be finite numbers"),  # predicted NaN
+    ("intercept", [np.inf], "intercept must be finite numbers"),  # every pixel a plant
+    ("scale", np.zeros(10), "scale must be > 0"),
+    ("mean", np.zeros(9), r"mean has shape \(9,\), expected \(10,\)"),  # sklearn, later
+    ("classes", [0, 1, 2], r"classes has shape \(3,\)"),  # numpy's AxisError, later
+    ("classes", ["a", "b"], r"classes must be \[False, True\]"),
+])
+def test_pixel_vegetation_model_from_dict_checks_its_weights(synthetic, key, value, match):
+    """A stored vegetation model with NaN weights predicted no vegetation anywhere and an
+    infinite intercept vegetation everywhere, silently; other shapes failed at the first
+    prediction inside scikit-learn or numpy."""
+    model = PixelVegetationModel(n_pixels=500).fit([synthetic[0].image], [synthetic[0].mask])
+    data = model.to_dict()
+    with pytest.raises(ValueError, match=match):
+        PixelVegetationModel.from_dict({**data, key: np.asarray(value).tolist()})
+    assert PixelVegetationModel.from_dict(data).predict(synthetic[0].image).any()
+
+
 def test_pixel_model_on_real_cwfid_beats_nothing_but_chance(shared):
     """On two real images: trained on one, the model must segment the other about as well
     as the plain threshold (the full grouped comparison is in notebook 04e)."""

@@ -191,11 +191,28 @@ class PixelVegetationModel:
 
     @classmethod
     def from_dict(cls, data: dict) -> PixelVegetationModel:
-        """The fitted model back from :meth:`to_dict` (rebuilds the sklearn objects)."""
+        """The fitted model back from :meth:`to_dict` (rebuilds the sklearn objects).
+
+        The weights are checked: NaN weights predicted NaN (no pixel was vegetation), an
+        infinite intercept every pixel, and arrays of other shapes failed only at the first
+        prediction, in scikit-learn.
+        """
         model = cls(**data["params"])
         arrays = {k: np.asarray(data[k]) for k in ("mean", "scale", "coef", "intercept", "classes")}
-        if arrays["coef"].shape[1] != len(model.scales) + 6:
-            raise ValueError("vegetation model weights do not match its scales")
+        n = len(model.scales) + 6
+        shapes = {"mean": (n,), "scale": (n,), "coef": (1, n), "intercept": (1,), "classes": (2,)}
+        for key, shape in shapes.items():
+            if arrays[key].shape != shape:
+                raise ValueError(f"vegetation model weights do not match its scales: {key} has "
+                                 f"shape {arrays[key].shape}, expected {shape}")
+        if arrays["classes"].tolist() != [False, True]:
+            raise ValueError(f"vegetation model classes must be [False, True] (soil, plant), "
+                             f"got {arrays['classes'].tolist()}")
+        for key in ("mean", "scale", "coef", "intercept"):
+            if arrays[key].dtype.kind not in "iuf" or not np.all(np.isfinite(arrays[key])):
+                raise ValueError(f"vegetation model weights: {key} must be finite numbers")
+        if np.any(arrays["scale"] <= 0):
+            raise ValueError("vegetation model weights: scale must be > 0")
         model.model_ = logistic_from_arrays(arrays)
         return model
 
