@@ -160,6 +160,20 @@ def test_json_path_under_a_file_fails_before_any_scoring(tmp_path, capsys):
     assert "settings" not in captured.out and "crbd-eval" not in captured.err  # nothing scored
 
 
+@pytest.mark.parametrize("target", ["images/crop_row_000.png", "gt/crop_row_001.crp"])
+def test_json_that_is_an_input_is_refused_even_with_overwrite(tmp_path, capsys, target):
+    """--json images/x.png --overwrite replaced that image (or a .crp) with the results."""
+    make_folder(tmp_path / "data", n=2, missing_gt=False)
+    victim = tmp_path / "data" / target
+    before = victim.read_bytes()
+    code = main(["crbd-eval", "--images", str(tmp_path / "data"), "--json", str(victim),
+                 "--overwrite"])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.err.count("\n") == 1
+    assert f"--json {victim} is an input of this command" in captured.err
+    assert victim.read_bytes() == before and "settings" not in captured.out
+
+
 def test_existing_results_are_kept_without_overwrite(tmp_path, capsys):
     make_folder(tmp_path / "data", n=2, missing_gt=False)
     images = str(tmp_path / "data")

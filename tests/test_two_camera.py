@@ -131,6 +131,26 @@ def test_command_on_the_synthetic_pair(pair, tmp_path, capsys):
         np.testing.assert_allclose(np.array(fit["H"]), pair.H, atol=0.02 * np.abs(pair.H).max())
 
 
+def test_command_never_writes_its_json_over_an_input_image(pair, tmp_path, capsys):
+    """--json LEFT --overwrite replaced the left image with the JSON report."""
+    left, right = tmp_path / "l.png", tmp_path / "r.png"
+    cv2.imwrite(str(left), pair.left)
+    cv2.imwrite(str(right), pair.right)
+    for victim in (left, right):
+        before = victim.read_bytes()
+        code = main(["two-camera-homography", str(left), str(right), "--json", str(victim),
+                     "--overwrite"])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1
+        assert f"--json {victim} is an input of this command" in err
+        assert victim.read_bytes() == before
+    out = tmp_path / "h.json"
+    out.write_text("old report")
+    assert main(["two-camera-homography", str(left), str(right), "--json", str(out),
+                 "--overwrite"]) == 0
+    assert json.loads(out.read_text())["corners"] == 49
+
+
 def test_command_reports_the_three_error_figures(pair, tmp_path, capsys):
     left, right = tmp_path / "l.png", tmp_path / "r.png"
     cv2.imwrite(str(left), pair.left)

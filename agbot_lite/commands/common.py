@@ -171,6 +171,7 @@ def check_out_file(
     *,
     overwrite: bool = False,
     replaceable: Callable[[Path], bool] | None = None,
+    inputs: Iterable[str | Path | None] = (),
 ) -> Path:
     """Check that the result file ``path`` can be written, before any work.
 
@@ -178,6 +179,8 @@ def check_out_file(
     file, and an existing file unless ``overwrite``.  Commands without ``--overwrite`` pass
     ``replaceable``: an existing file is then replaced only when ``replaceable(path)`` says
     the command itself wrote it (e.g. it loads as that command's model), otherwise refused.
+    A path that is one of the files the command reads, ``inputs``, is refused even with
+    ``overwrite`` (``--json left.png --overwrite`` replaced the input image with the report).
 
     Parameters
     ----------
@@ -190,6 +193,8 @@ def check_out_file(
     replaceable : callable or None, default=None
         ``Path -> bool``: whether an existing file was written by this command (for commands
         without ``--overwrite``).
+    inputs : iterable of str or Path or None, default=()
+        The files the command reads (None entries are skipped).
 
     Returns
     -------
@@ -203,7 +208,7 @@ def check_out_file(
     NotADirectoryError
         A parent is a file.
     FileExistsError
-        The file exists and may not be replaced.
+        The file exists and may not be replaced, or it is one of ``inputs``.
     PermissionError
         The file is read-only or its folder cannot be written.
     """
@@ -215,6 +220,12 @@ def check_out_file(
         raise NotADirectoryError(
             f"{option} {out}: cannot create it, {blocker} is a file, not a folder"
         )
+    if out.is_file():
+        for given in inputs:
+            if given is not None and Path(given).is_file() and out.samefile(given):
+                raise FileExistsError(
+                    f"{option} {out} is an input of this command ({given}); not overwriting "
+                    "it, even with --overwrite (choose another path)")
     if out.exists() and not overwrite:
         if replaceable is None:
             raise FileExistsError(

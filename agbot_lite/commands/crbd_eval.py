@@ -68,7 +68,12 @@ def check_paths(args: argparse.Namespace, methods: list[str]) -> None:
     check_inputs(args.images, args.gt, methods, tmgem=args.tmgem,
                  variant=getattr(args, "variant", None))
     if args.json is not None:
-        check_out_file(args.json, "--json", overwrite=args.overwrite)
+        from agbot_lite.datasets.crbd import iter_crbd
+
+        # (--json images/x.jpg --overwrite replaced that image with the results)
+        read = [path for item in iter_crbd(args.images, args.gt, args.tmgem)
+                for path in (item.image_path, item.gt_path, item.tmg_path)]
+        check_out_file(args.json, "--json", overwrite=args.overwrite, inputs=read)
     if args.save_tmg is not None:
         from agbot_lite.rows.benchmark import check_tmg_folder
 

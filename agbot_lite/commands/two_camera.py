@@ -154,7 +154,8 @@ def run(args: argparse.Namespace) -> int:
         Exit status: 0 (errors raise, the CLI prints them as one ``error:`` line).
     """
     if args.json is not None:
-        check_out_file(args.json, "--json", overwrite=args.overwrite)
+        check_out_file(args.json, "--json", overwrite=args.overwrite,
+                       inputs=(args.left, args.right))
     report = calibrate(args.left, args.right, args.pattern, args.ransac_threshold)
     print(format_report(report))
     if args.json is not None:
