@@ -200,6 +200,19 @@ def test_diverging_training_keeps_the_last_finite_epoch_or_says_why(small_data):
     assert np.isfinite(h.train_loss[0]) and not np.isfinite(h.train_loss[1])
     assert np.isfinite(clf.predict_proba(images)).all()  # epoch 0's weights, not NaN ones
 
+def test_save_to_a_folder_or_under_a_file_is_a_clear_error(tmp_path, trained_transfer):
+    """torch.save's own errors named no argument: '[enforce fail at inline_container.cc:747]
+    . open file failed with strerror: Is a directory' for a folder."""
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(IsADirectoryError, match=rf"cannot save the model to {tmp_path}: it is "
+                                                r"a folder; give a file name"):
+        trained_transfer.save(tmp_path)
+    with pytest.raises(NotADirectoryError, match=r"afile is a file, not a folder"):
+        trained_transfer.save(tmp_path / "afile" / "m.pt")
+    assert (tmp_path / "afile").read_text() == "x"
+    assert WeedClassifier.load(trained_transfer.save(tmp_path / "new" / "m.pt")).kind == "transfer"
+
+
 def test_save_load_round_trip(tmp_path, trained_transfer, small_data):
     _, val = small_data
     path = trained_transfer.save(tmp_path / "m.pt")

@@ -77,6 +77,24 @@ def test_training_needs_every_class():
         assert clf.head_ is None
 
 
+def test_save_names_a_folder_or_a_missing_folder(tmp_path):
+    """torch.save's 'Parent directory ... does not exist' for a new folder (WeedClassifier.save
+    created it) and '[enforce fail at inline_container.cc:747] ... Is a directory' for a
+    folder named no argument."""
+    rng = np.random.default_rng(0)
+    features = rng.normal(size=(20, 1280))
+    clf = PlantClassifier(progress=False)
+    clf.head_ = clf._fit_head(features, (features[:, 0] > 0).astype(int))
+    clf.vegetation_ = None
+    with pytest.raises(IsADirectoryError, match="it is a folder; give a file name"):
+        clf.save(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(NotADirectoryError, match="afile is a file, not a folder"):
+        clf.save(tmp_path / "afile" / "m.pt")
+    path = clf.save(tmp_path / "new" / "sub" / "m.pt")  # the folders are created
+    assert PlantClassifier.load(path).class_names == ("crop", "weed")
+
+
 def test_transfer_head_save_load_round_trip(tmp_path):
     rng = np.random.default_rng(0)
     features = rng.normal(size=(40, 1280))

@@ -454,7 +454,9 @@ class PlantClassifier:
 
     # -- persistence ----------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write the trained classifier (and its vegetation model, if any) to ``path``."""
+        """Write the trained classifier (and its vegetation model, if any) to ``path`` (its
+        missing parent folders are created; a folder, or a parent that is a file, is refused
+        by :func:`~agbot_lite.weeds.train.write_model_file`)."""
         import torch
 
         if self.head_ is None:
@@ -488,9 +490,9 @@ class PlantClassifier:
             "context_weights": None if not self.context else tensors(self.context_head_),
             "vegetation": None if self.vegetation_ is None else self.vegetation_.to_dict(),
         }
-        path = Path(path)
-        torch.save(payload, path)
-        return path
+        from agbot_lite.weeds.train import write_model_file
+
+        return write_model_file(payload, path)  # (a folder or a missing parent: torch's errors)
 
     @classmethod
     def load(cls, path: str | Path) -> PlantClassifier:

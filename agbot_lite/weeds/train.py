@@ -523,10 +523,7 @@ class WeedClassifier:
             "fine_tune_blocks": self.fine_tune_blocks,
             "state_dict": state,
         }
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save(payload, path)
-        return path
+        return write_model_file(payload, path)
 
     @classmethod
     def load(
@@ -559,6 +556,46 @@ class WeedClassifier:
             )
         clf.model_ = model.eval()
         return clf
+
+
+def write_model_file(payload: dict, path: str | Path) -> Path:
+    """``torch.save`` ``payload`` to ``path``, creating its folder; a clear error otherwise.
+
+    Shared by :meth:`WeedClassifier.save` and
+    :meth:`agbot_lite.weeds.plants.PlantClassifier.save`: torch's own errors for a folder
+    ("[enforce fail at inline_container.cc:747] ... Is a directory") or a missing parent
+    ("Parent directory ... does not exist") named no argument.
+
+    Parameters
+    ----------
+    payload : dict
+        What to save.
+    path : str or Path
+        The model file (its missing parent folders are created).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    IsADirectoryError
+        ``path`` is a folder.
+    NotADirectoryError
+        A parent of ``path`` is a file.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"cannot save the model to {path}: it is a folder; give a "
+                                "file name")
+    for parent in reversed(path.parents):
+        if parent.exists() and not parent.is_dir():
+            raise NotADirectoryError(f"cannot save the model to {path}: {parent} is a file, "
+                                     "not a folder")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(payload, path)
+    return path
 
 
 #: What a file written by :meth:`WeedClassifier.save` holds, and the type of each entry.
