@@ -124,14 +124,18 @@ def ground_homography(src_pose, dst_pose, zone: tuple[float, float]) -> np.ndarr
     Raises
     ------
     ValueError
-        ``zone`` not two finite distances with ``0 < near < far``.
+        ``zone`` not two finite numbers (metres) with ``0 < near < far``.
     """
+    # ("1", "2") passed float() and then failed in numpy's 'add' (UFuncTypeError)
+    if (not isinstance(zone, tuple | list | np.ndarray) or len(zone) != 2
+            or not all(Interval(float)(v) for v in zone)):
+        raise ValueError(f"zone must be (near, far) metres with 0 < near < far, got {zone!r}")
     near, far = (float(v) for v in zone)
-    if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
+    if not 0 < near < far:
         # (2, 1) gave a homography of a flipped zone without complaint
-        raise ValueError(f"zone must be (near, far) metres with 0 < near < far, got {zone}")
+        raise ValueError(f"zone must be (near, far) metres with 0 < near < far, got {zone!r}")
     X = np.array([-0.6, 0.6, 0.6, -0.6])
-    Y = dst_pose.y0 + np.array([zone[1], zone[1], zone[0], zone[0]])
+    Y = dst_pose.y0 + np.array([far, far, near, near])
     return homography_from_4_points(project_ground(src_pose, X, Y),
                                     project_ground(dst_pose, X, Y))
 
@@ -167,7 +171,7 @@ def boundary_points_from_mounting(pose: Pose, row_spacing: float, max_spacing: f
     bottom : int
         The bottom image row (the pipeline's reference row for the steering offset).
     """
-    if not np.isfinite(row_spacing) or row_spacing <= 0:
+    if not Interval(float, 0, closed="right")(row_spacing):  # ("0.75": 'ufunc isfinite')
         raise ValueError(f"row_spacing must be a finite distance > 0 m, got {row_spacing!r}")
     # NaN was reported as rows that "do not fit"; inf (or > 1) let rows wider than the image in
     validate_params("boundary_points_from_mounting", locals(),

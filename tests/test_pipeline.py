@@ -47,6 +47,20 @@ def test_ground_homography_maps_ground_points_between_cameras():
     for zone in ((1.7, 0.9), (0.0, 1.7), (np.nan, 1.7)):  # (far, near) was accepted
         with pytest.raises(ValueError, match="0 < near < far"):
             ground_homography(left, centre, zone)
+    # strings passed float() and failed in numpy's 'add'; True was a near edge of 1 m
+    for zone in (("0.9", "1.7"), (True, 1.7), (0.9,), 1.7):
+        with pytest.raises(ValueError, match="zone must be \\(near, far\\) metres"):
+            ground_homography(left, centre, zone)
+    np.testing.assert_allclose(ground_homography(left, centre, np.array(sc.zone)), H)
+
+
+@pytest.mark.parametrize("spacing", ["0.75", True, None])
+def test_mounting_calibration_names_a_row_spacing_that_is_not_a_number(spacing):
+    """"0.75" and None were numpy's 'ufunc isfinite not supported'; True was 1 m."""
+    from agbot_lite.pipeline import boundary_points_from_mounting
+
+    with pytest.raises(ValueError, match="row_spacing must be a finite distance > 0 m"):
+        boundary_points_from_mounting(_nominal_centre(), spacing)
 
 
 def _nominal_centre(y0: float = 0.0):
