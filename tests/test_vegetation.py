@@ -150,6 +150,16 @@ def test_bad_arguments_raise():
         segment_vegetation(image, "rgb", kernel_size=4)
     with pytest.raises(ValueError, match="threshold"):
         segment_vegetation(image, "rgb", threshold=300)
+    # "100" was parsed and True read as a threshold of 1 / an ExG floor of 1, silently;
+    # min_exg="0.1" was numpy's 'ufunc isfinite not supported'
+    for bad in ("100", True, float("nan")):
+        with pytest.raises(ValueError, match=r"threshold must be a number in \[0, 255\] or "
+                                             r"None, got"):
+            segment_vegetation(image, "rgb", threshold=bad)
+    for bad in ("0.1", True, float("inf")):
+        with pytest.raises(ValueError, match="min_exg must be a finite ExG value or None"):
+            segment_vegetation(image, "rgb", min_exg=bad)
+    assert segment_vegetation(image, "rgb", threshold=np.uint8(100)).threshold == 100.0
     with pytest.raises(ValueError, match="keys"):
         green_index(image, weights={"ExG": 1.0})
     # a NaN weight gave an all-NaN index

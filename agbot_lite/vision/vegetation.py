@@ -434,8 +434,8 @@ def segment_vegetation(
     Raises
     ------
     ValueError
-        Bad ``index``, ``threshold`` outside [0, 255], non-finite ``min_exg`` or bad
-        morphology settings.
+        Bad ``index``, ``threshold`` not a number in [0, 255], ``min_exg`` not a finite
+        number, or bad morphology settings.
     TypeError
         ``image`` not a uint8 array.
     """
@@ -444,16 +444,17 @@ def segment_vegetation(
     if threshold is None:
         t, _ = otsu_threshold(u8)
     else:
-        if not 0 <= float(threshold) <= 255:
-            raise ValueError(f"threshold must be in [0, 255], got {threshold}")
+        if not Interval(float, 0, 255)(threshold):  # ("100" was parsed, True a threshold of 1)
+            raise ValueError(f"threshold must be a number in [0, 255] or None, got "
+                             f"{threshold!r}")
         t = float(threshold)
     # compare the unrounded index with the threshold mapped back to index units, so the
     # rounding of index_u8 does not move the boundary (a constant index has no plant)
     lo, hi = float(values.min()), float(values.max())
     raw = values > lo + t / 255.0 * (hi - lo) if hi - lo >= 1e-12 else np.zeros(u8.shape, bool)
     if min_exg is not None:
-        if not np.isfinite(min_exg):
-            raise ValueError(f"min_exg must be a finite ExG value or None, got {min_exg}")
+        if not Interval(float)(min_exg):  # (True was a floor of 1, "0.1" a ufunc TypeError)
+            raise ValueError(f"min_exg must be a finite ExG value or None, got {min_exg!r}")
         exg = values if str(index).lower() == "exg" else excess_green(image, order)
         raw &= exg > min_exg
     mask = clean_mask(raw, morphology, kernel_size, kernel_shape)
