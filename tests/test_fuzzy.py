@@ -93,6 +93,22 @@ def test_membership_bad_parameters_are_named(kind, params, match):
         MembershipFunction("t", kind, params)
 
 
+@pytest.mark.parametrize("rng, match", [
+    ("05", "range must be two numbers"),  # was the range (0, 5)
+    (("0", "10"), "range must be two numbers"),  # parsed
+    ((False, True), "range must be two numbers"),  # read as (0, 1)
+    ((0, 5, 10), "range must be two numbers"),  # 'too many values to unpack'
+    (10, "range must be two numbers"),
+])
+def test_variable_range_must_be_two_numbers(rng, match):
+    mf = MembershipFunction("lo", "trimf", (0, 0, 1))
+    with pytest.raises(TypeError, match=f"variable 'x': {match}"):
+        Variable("x", rng, (mf,))
+    with pytest.raises(TypeError, match="variable 'x': mfs must be MembershipFunction"):
+        Variable("x", (0, 1), ("lo",))
+    assert Variable("x", np.array([0, 5]), (mf,)).range == (0.0, 5.0)
+
+
 @pytest.mark.parametrize("params", ["123", (False, True, True), ("0", "5", "10"), 5.0])
 def test_membership_parameters_must_be_numbers(params):
     """'123' was read as the parameters (1, 2, 3), bools as 0 and 1, numeric strings parsed;

@@ -148,7 +148,11 @@ class Variable:
     Raises
     ------
     ValueError
-        Empty name, bad range, no terms or repeated term names.
+        Empty name, a range that is not finite with lo < hi, no terms or repeated term
+        names.
+    TypeError
+        A range that is not two numbers (a string, bools), or a term that is not a
+        MembershipFunction.
     """
 
     name: str
@@ -158,6 +162,13 @@ class Variable:
     def __post_init__(self) -> None:
         if not self.name or not isinstance(self.name, str):
             raise ValueError(f"variable needs a non-empty name, got {self.name!r}")
+        # "05" was read as the range (0, 5) and ("0", "10") parsed, silently
+        if (isinstance(self.range, (str, bytes)) or not isinstance(self.range, Iterable)
+                or len(tuple(self.range)) != 2 or any(
+                    isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real)
+                    for v in self.range)):
+            raise TypeError(f"variable {self.name!r}: range must be two numbers (lo, hi), got "
+                            f"{self.range!r}")
         lo, hi = (float(v) for v in self.range)
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
             raise ValueError(
@@ -167,6 +178,10 @@ class Variable:
         object.__setattr__(self, "mfs", tuple(self.mfs))
         if not self.mfs:
             raise ValueError(f"variable {self.name!r} has no membership functions")
+        for mf in self.mfs:  # (a string was an AttributeError on .name)
+            if not isinstance(mf, MembershipFunction):
+                raise TypeError(f"variable {self.name!r}: mfs must be MembershipFunction "
+                                f"objects, got {mf!r}")
         names = [mf.name for mf in self.mfs]
         if len(set(names)) != len(names):
             raise ValueError(f"variable {self.name!r}: term names repeat: {names}")
