@@ -561,3 +561,14 @@ def test_read_crp_refuses_a_bad_image_size_naming_it(tmp_path, size):
     name = next(iter(size))
     with pytest.raises(ValueError, match=rf"{name} must be an integer >= 1"):
         read_crp(path, **size)
+
+
+@pytest.mark.parametrize("height", ["240", 240.0, True, 0])
+def test_read_tmg_refuses_a_bad_height_naming_it(tmp_path, height):
+    """height='240' was 'expected 240 lines x 3 columns, got 240 lines', 240.0 a reshape
+    TypeError, True 'expected True lines'."""
+    path = tmp_path / "x.tmg"
+    path.write_text("100.0\t150.0\t200.0\n" * 240)
+    with pytest.raises(ValueError, match=r"height must be an integer >= 1 \(pixels\)"):
+        read_tmg(path, height=height)
+    assert read_tmg(path, height=np.int64(240)).shape == (240, 3)

@@ -273,9 +273,12 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     FileNotFoundError
         No such file.
     ValueError
-        A line that is not 3 finite numbers, not ``height`` lines, or a file that is not
-        text.
+        A line that is not 3 finite numbers, not ``height`` lines, a file that is not
+        text, or ``height`` not an integer >= 1.
     """
+    # height="240" was "expected 240 lines x 3 columns, got 240 lines", 240.0 a reshape
+    # TypeError: checked as read_crp checks it
+    _check_size(height=height)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"result file {path} does not exist")
