@@ -572,3 +572,15 @@ def test_read_tmg_refuses_a_bad_height_naming_it(tmp_path, height):
     with pytest.raises(ValueError, match=r"height must be an integer >= 1 \(pixels\)"):
         read_tmg(path, height=height)
     assert read_tmg(path, height=np.int64(240)).shape == (240, 3)
+
+
+@pytest.mark.parametrize("k", ["1", True, np.nan, np.array([0, np.inf]), None])
+def test_crop_row_truth_columns_refuses_a_row_index_that_is_not_a_number(k):
+    """k='1' was parsed, True read as row 1 and NaN gave a column of NaN, silently."""
+    from agbot_lite.datasets.crbd import CropRowTruth
+
+    truth = CropRowTruth(np.zeros(10), np.full(10, 40.0), 230)
+    with pytest.raises(ValueError, match="columns: k must be finite row indices"):
+        truth.columns(k)
+    np.testing.assert_allclose(truth.columns(np.int64(1)), np.full(10, 200.0))
+    assert truth.columns(np.array([-1, 0, 1])).shape == (10, 3)

@@ -150,9 +150,13 @@ class CropRowTruth:
     def columns(self, k: int | np.ndarray) -> np.ndarray:
         """Column of crop row(s) ``k`` in every ground-truth image row.
 
-        ``k`` an int gives shape (n,); an array of m ints gives shape (n, m).
+        ``k`` an int gives shape (n,); an array of m ints gives shape (n, m).  ``k`` must be
+        finite numbers: "1" was parsed, True read as row 1 and NaN gave NaN columns.
         """
-        k = np.asarray(k, dtype=float)
+        raw = np.asarray(k)
+        if raw.dtype.kind not in "iuf" or not np.all(np.isfinite(raw)):
+            raise ValueError(f"columns: k must be finite row indices (numbers), got {k!r}")
+        k = raw.astype(float)
         centre = self.width / 2 + self.offset
         if k.ndim == 0:
             return centre + k * self.spacing
