@@ -9,6 +9,7 @@ from agbot_lite.synth.toy import render_toy_plants
 from agbot_lite.vision.boxes import (
     NoPlantFound,
     PlantBoxDetector,
+    as_boxes,
     box_center,
     clip_box,
     fixed_size_box,
@@ -193,3 +194,15 @@ def test_detector_group_px_at_most_twice_the_working_diagonal_plus_one():
         PlantBoxDetector(group_px=3001).detect(image)
     np.testing.assert_allclose(PlantBoxDetector(group_px=801).detect(image).box,
                                (40, 60, 260, 200), atol=1.5)
+
+
+@pytest.mark.parametrize("bad", [["0", "0", "10", "10"], "abcd", [True, False, True, True],
+                                 None])
+def test_a_box_that_is_not_numbers_is_refused_naming_it(bad):
+    """Strings were parsed ('10' as 10) and bools read as 0/1 pixels, silently; 'abcd' was
+    numpy's 'could not convert string to float', naming no box."""
+    with pytest.raises(ValueError, match=r"first box must be numbers \(pixel coordinates\)"):
+        iou(bad, (0, 0, 10, 10))
+    with pytest.raises(ValueError, match=r"boxes must be numbers"):
+        as_boxes([bad, bad] if not isinstance(bad, str) else bad)
+    assert iou(np.array([0, 0, 10, 10], np.int32), (0, 0, 10, 10)) == 1.0

@@ -41,6 +41,16 @@ class NoPlantFound(ValueError):
     """The detector found no vegetation blob in the image (or inside its region)."""
 
 
+def _coordinates(values, name: str) -> np.ndarray:
+    """``values`` as float64, refusing strings and bools (parsed or read as 0/1 silently)."""
+    raw = np.asarray(values)
+    if raw.dtype.kind not in "iuf" and raw.size:
+        shown = f"{raw.tolist()!r} " if raw.size <= 8 else ""
+        raise ValueError(f"{name} must be numbers (pixel coordinates), got {shown}(dtype "
+                         f"{raw.dtype})")
+    return raw.astype(np.float64)
+
+
 def as_box(box, *, name: str = "box") -> np.ndarray:
     """Validate a box ``(x0, y0, x1, y1)``; return it as a float array of shape (4,).
 
@@ -58,7 +68,7 @@ def as_box(box, *, name: str = "box") -> np.ndarray:
     numpy.ndarray
         ``(4,)`` float64.
     """
-    b = np.asarray(box, dtype=np.float64)
+    b = _coordinates(box, name)
     if b.shape != (4,):
         raise ValueError(f"{name} must be (x0, y0, x1, y1), got shape {b.shape}")
     if not np.all(np.isfinite(b)):
@@ -104,7 +114,7 @@ def as_boxes(boxes, *, name: str = "boxes") -> np.ndarray:
     numpy.ndarray
         ``(K, 4)`` float64.
     """
-    b = np.asarray(boxes, dtype=np.float64)
+    b = _coordinates(boxes, name)
     if b.ndim != 2 or b.shape[1] != 4:
         raise ValueError(f"{name} must have shape (K, 4) as x0, y0, x1, y1, got {b.shape}")
     if not np.all(np.isfinite(b)):
