@@ -648,3 +648,13 @@ def test_classification_report_class_names_are_strings(names):
         metrics.classification_report(np.eye(2, dtype=int), names)
     assert metrics.classification_report(np.eye(2, dtype=int), ["a", "b"]).class_names == (
         "a", "b")
+
+
+@pytest.mark.parametrize("digits", [-1, 2.5, "2", True, 16])
+def test_classification_report_table_digits_are_checked(digits):
+    """-1, 2.5 and True were Python's 'Format specifier missing precision' or 'Invalid
+    format specifier', '2' a str + int TypeError, naming nothing."""
+    report = metrics.classification_report(np.array([[2, 0], [1, 1]]), ["a", "b"])
+    with pytest.raises(ValueError, match=r"as_table: digits must be an integer in \[0, 15\]"):
+        report.as_table(digits)
+    assert "0.667" in report.as_table(np.int64(3)) and str(report) == report.as_table()

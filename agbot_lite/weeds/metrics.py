@@ -98,7 +98,26 @@ class ClassificationReport:
     accuracy: float
 
     def as_table(self, digits: int = 2) -> str:
-        """A text table in the layout of table 4.6 (classes as columns)."""
+        """A text table in the layout of table 4.6 (classes as columns).
+
+        Parameters
+        ----------
+        digits : int, default=2
+            Decimals of precision, recall and F1 (accuracy gets one more), 0 to 15.
+
+        Returns
+        -------
+        str
+            The table.
+
+        Raises
+        ------
+        ValueError
+            ``digits`` not an integer in [0, 15] (-1, 2.5 and True were Python's format
+            errors, "Format specifier missing precision", naming nothing).
+        """
+        validate_params("ClassificationReport.as_table", {"digits": digits},
+                        {"digits": Interval(int, 0, 15)})
         w = max(9, max(len(c) for c in self.class_names) + 1)
         lines = ["".ljust(10) + "".join(c.rjust(w) for c in self.class_names)]
         for label, values in (
