@@ -135,6 +135,17 @@ def test_nms_per_class_takes_lists_and_needs_one_label_per_box():
         nms([], [0.5])
 
 
+@pytest.mark.parametrize("scores", [["0.9", "0.8"], [True, False], [None, 0.5]])
+def test_nms_scores_must_be_numbers(scores):
+    """["0.9", "0.8"] was parsed and [True, False] ranked as 1 and 0, silently."""
+    boxes = [[0, 0, 10, 10], [1, 1, 11, 11]]
+    with pytest.raises(ValueError, match="scores must be numbers"):
+        nms(boxes, scores)
+    with pytest.raises(ValueError, match="scores must be numbers"):
+        nms_per_class(boxes, scores, ["a", "a"])
+    assert nms(boxes, np.array([0.8, 0.9], np.float32)).tolist() == [1]
+
+
 @pytest.mark.parametrize("threshold, message", [
     (True, "iou_threshold must be a number, got True"),  # a threshold of 1: every box kept
     ("0.3", "iou_threshold must be a number, got '0.3'"),  # a '<=' TypeError

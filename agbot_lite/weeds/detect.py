@@ -37,6 +37,10 @@ def _check_boxes(boxes: np.ndarray, scores: np.ndarray | None = None) -> np.ndar
     n = len(np.atleast_2d(boxes))
     if scores is not None and np.ndim(boxes) == 2 and np.shape(scores) != (n,):
         raise ValueError(f"need one score per box: {n} boxes, scores shape {np.shape(scores)}")
+    if scores is not None and np.size(scores) and np.asarray(scores).dtype.kind not in "iuf":
+        # ["0.9", "0.8"] was parsed and [True, False] ranked as 1 and 0, silently
+        raise ValueError(f"scores must be numbers, got an array of dtype "
+                         f"{np.asarray(scores).dtype}")
     if scores is not None and not np.all(np.isfinite(np.asarray(scores, float))):
         # a NaN score sorts last: its box would be ranked below every other one, silently
         raise ValueError("scores must be finite numbers (a NaN or inf score has no rank)")
