@@ -256,6 +256,31 @@ def test_streaming_update_array_keeps_its_own_copy_of_each_frame(method):
     np.testing.assert_array_equal(np.stack([m.values for m in tf.window]), seq[1:])
 
 
+@pytest.mark.parametrize("change, match", [
+    (lambda v: np.full(8, np.nan), "masses must be finite"),  # fused into all zeros
+    (lambda v: v * 0.5, "masses must sum to 1"),  # fused as given
+    (lambda v: np.r_[0.5, 0.5 * v[1:] / v[1:].sum()], r"closed-world \(m\(∅\) = 0\)"),
+    (lambda v: np.r_[-0.2, 1.2, np.zeros(6)], "non-negative"),
+    (lambda v: v.astype(str), "must be numbers"),  # parsed
+    (lambda v: v[:7], r"expected mass vectors of shape .* 2\*\*M = 8"),  # numpy's stack error
+])
+def test_streaming_update_array_checks_its_mass_vectors(change, match):
+    """update_array took any array: NaN came out as an all-zero vector, masses summing to 0.5
+    or on the empty set were fused as given, strings parsed, silently."""
+    good = rand_masses(np.random.default_rng(3), 2)
+    tf, stf = TimeFusion(2), SpaceTimeFusion(2)
+    with pytest.raises(EvidenceError, match=f"TimeFusion.update_array: .*{match}"):
+        tf.update_array(change(good[0]), ABC)
+    with pytest.raises(EvidenceError, match=f"SpaceTimeFusion.update_array: .*{match}"):
+        stf.update_array(np.stack([change(good[1]), change(good[0])]), ABC)
+    assert len(tf.window) == 0  # nothing was added
+    tf.update_array(good[0], ABC)
+    with pytest.raises(EvidenceError, match="frame changed"):
+        tf.update_array(np.r_[0.0, 1.0, 0.0, 0.0], Frame("AB"))
+    with pytest.raises(EvidenceError, match="frame must be a Frame"):
+        TimeFusion(2).update_array(good[0], "ABC")
+
+
 @pytest.mark.parametrize("bad, match", [
     (np.nan, r"finite.*sensor 1, frame 2"),  # was 'given entropies must be finite'
     (-0.5, r"negative.*sensor 1, frame 2"),  # fused into a decision silently

@@ -44,7 +44,13 @@ import numpy as np
 from agbot_lite.evidence import _kernels as Kn
 from agbot_lite.evidence import _sparse as Sp
 from agbot_lite.evidence.frame import EvidenceError, Frame
-from agbot_lite.evidence.mass import SUM_TOL, MassBatch, MassFunction, check_same_frame
+from agbot_lite.evidence.mass import (
+    SUM_TOL,
+    MassBatch,
+    MassFunction,
+    _float_array,
+    check_same_frame,
+)
 from agbot_lite.evidence.measures import ENTROPY_KINDS
 from agbot_lite.evidence.rules import deng_weights, deng_weights_from_distances
 
@@ -625,14 +631,42 @@ def _fuse_window(x: np.ndarray, frame: Frame, method: str, kw: dict) -> np.ndarr
     return fuse_arrays(x, frame, method)
 
 
+def _check_vectors(values, frame, ndim: int, current: Frame | None, owner: str) -> np.ndarray:
+    """``values`` as a new float64 array of ``ndim`` dimensions of closed-world mass vectors
+    over ``frame`` (the frame of the window, if it has one); an EvidenceError naming
+    ``owner`` otherwise (NaN was fused into an all-zero vector, masses summing to 0.5 or on
+    ∅ were fused as they were, strings parsed, silently)."""
+    if not isinstance(frame, Frame):
+        raise EvidenceError(f"{owner}: frame must be a Frame, got {type(frame).__name__}")
+    if current is not None and frame != current:
+        raise EvidenceError(f"{owner}: frame changed: the window is over {current!r}, this "
+                            f"array is over {frame!r}")
+    x = _float_array(values, f"{owner}: masses")
+    if x.ndim != ndim or x.shape[-1] != frame.n_subsets:
+        shape = "(2**M,)" if ndim == 1 else "(sensors, 2**M)"
+        raise EvidenceError(f"{owner}: expected mass vectors of shape {shape} with 2**M = "
+                            f"{frame.n_subsets} over {frame!r}, got shape {x.shape}")
+    checks = (
+        (~np.isfinite(x).all(axis=-1), "masses must be finite"),
+        ((x < -1e-12).any(axis=-1), "masses must be non-negative"),
+        (np.abs(x.sum(axis=-1) - 1.0) > SUM_TOL, f"masses must sum to 1 (within {SUM_TOL:g})"),
+        (x[..., 0] > 0, "masses must be closed-world (m(∅) = 0)"),
+    )
+    for bad, what in checks:
+        if np.any(bad):
+            raise EvidenceError(f"{owner}: {what}, got {x if ndim == 1 else x[np.argmax(bad)]}")
+    return x
+
+
 class TimeFusion:
     """Streaming time fusion: feed one mass function per frame with :meth:`update`.
 
     >>> tf = TimeFusion(ts=3)          # doctest: +SKIP
     >>> fused = tf.update(m_t)         # fused window ending at this frame
 
-    :meth:`update_array` is the same on a bare mass vector ``(2**M,)`` (no validation),
-    for pipelines that already hold arrays.
+    :meth:`update_array` is the same on a bare mass vector ``(2**M,)`` (checked as a
+    closed-world mass vector over the window's frame), for pipelines that already hold
+    arrays.
 
     Parameters
     ----------
@@ -682,14 +716,19 @@ class TimeFusion:
             )
         if m.conflict:
             raise EvidenceError("TimeFusion needs closed-world mass functions (m(∅) = 0)")
-        self.frame = m.frame
-        return MassFunction._trusted(m.frame, values=self.update_array(m.values, m.frame))
+        return MassFunction._trusted(m.frame, values=self._push(m.values.copy(), m.frame))
 
     def update_array(self, values: np.ndarray, frame: Frame) -> np.ndarray:
         """Array version of :meth:`update`: a mass vector in, the fused vector out."""
+        # a new array: a caller refilling one buffer every frame rewrote the window's
+        # earlier frames
+        return self._push(_check_vectors(values, frame, 1, self.frame,
+                                         "TimeFusion.update_array"), frame)
+
+    def _push(self, values: np.ndarray, frame: Frame) -> np.ndarray:
+        """Append a checked vector the window owns; the fused vector of the window."""
         self.frame = frame
-        # a copy: a caller refilling one buffer every frame rewrote the window's earlier frames
-        self._window.append(np.array(values, dtype=np.float64))
+        self._window.append(values)
         return _fuse_window(np.stack(self._window), frame, self.method, self.kw)
 
 
@@ -940,7 +979,8 @@ class SpaceTimeFusion:
 
     def update_array(self, x: np.ndarray, frame: Frame) -> np.ndarray:
         """Array version of :meth:`update`: ``(sensors, 2**M)`` in, fused ``(2**M,)`` out."""
-        timed = self._time_step(np.array(x, dtype=np.float64), frame)  # a copy, as TimeFusion
+        x = _check_vectors(x, frame, 2, self.frame, "SpaceTimeFusion.update_array")  # a copy
+        timed = self._time_step(x, frame)
         return _fuse_window(timed, frame, self.method, {})
 
 
