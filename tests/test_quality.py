@@ -56,6 +56,14 @@ def test_kurtosis_of_known_distributions():
         histogram_moments(np.eye(256)[[10]])
 
 
+@pytest.mark.parametrize("hist", [np.array(["1"] * 256), np.ones(256, bool), [None] * 256])
+def test_histogram_moments_refuses_counts_that_are_not_numbers(hist):
+    """Strings were parsed and a bool histogram read as counts of 0 and 1, silently."""
+    with pytest.raises(ValueError, match="histograms must be counts"):
+        histogram_moments(hist)
+    assert histogram_moments(np.ones(256, np.int64))[3][0] == pytest.approx(1.8, abs=1e-3)
+
+
 def test_fig_5_4_is_good_only_with_inclusive_thresholds():
     decision = assess_quality(FIG_5_4)
     assert decision.good and decision.failed == []

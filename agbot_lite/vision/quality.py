@@ -110,11 +110,15 @@ def histogram_moments(hist: np.ndarray) -> tuple[np.ndarray, ...]:
     Raises
     ------
     ValueError
-        Another shape (a (3, 100) histogram was read as grey levels 0-99, a (0, 256) one
-        gave empty results), NaN or inf, negative counts, or a channel of no pixels or of a
-        single grey level.
+        Counts that are not numbers (strings, bools), another shape (a (3, 100) histogram
+        was read as grey levels 0-99, a (0, 256) one gave empty results), NaN or inf,
+        negative counts, or a channel of no pixels or of a single grey level.
     """
     shape = np.shape(hist)
+    kind = np.asarray(hist).dtype.kind
+    if kind not in "iuf":  # strings were parsed and bools read as counts of 0 and 1
+        raise ValueError(f"histograms must be counts (numbers), got an array of dtype "
+                         f"{np.asarray(hist).dtype}")
     hist = np.atleast_2d(np.asarray(hist, dtype=float))
     if hist.ndim != 2 or hist.shape[0] < 1 or hist.shape[1] != 256:
         raise ValueError(f"histograms must be (256,) or (C, 256) counts (C >= 1 channels, "
