@@ -159,6 +159,16 @@ def test_square_box_and_mirrored_crop():
     assert (patch == 200).all()  # columns -5..-1 mirror columns 5..1
 
 
+@pytest.mark.parametrize("box", [(0, 0, 10), "0000", ("0", "0", "10", "10"), (0, 0, True, 5),
+                                 None])
+def test_square_box_refuses_a_box_that_is_not_four_numbers(box):
+    """(0, 0, 10) was 'not enough values to unpack', ("0", "0", "10", "10") numpy's
+    'ufunc isfinite' TypeError; True was a width of 1 px."""
+    with pytest.raises(ValueError, match=r"box must be \(x, y, w, h\) with finite w > 0"):
+        square_box(box)
+    assert square_box(np.array([10, 20, 40, 20]), margin=0.0) == (10, 10, 40)
+
+
 def test_square_box_and_crop_square_refuse_empty_boxes_and_sizes():
     """Corners passed as (x, y, w, h) -- (10, 10, 0, 0) -- gave a 1-pixel square, and a
     side or size of 0 reached cv2.resize as an OpenCV assertion."""

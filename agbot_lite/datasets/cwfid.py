@@ -444,8 +444,12 @@ def square_box(box: tuple[int, int, int, int], margin: float = 0.1) -> tuple[int
     """
     if not Interval(float, 0)(margin):  # (True was a margin of 1, '0.1' numpy's TypeError)
         raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
+    # (x, y, w) was 'not enough values to unpack', "0000" the box (0, 0, 0, 0) of its letters
+    if (isinstance(box, str | bytes) or not hasattr(box, "__len__") or len(box) != 4
+            or not all(Interval(float)(v) for v in box)):
+        raise ValueError(f"box must be (x, y, w, h) with finite w > 0 and h > 0, got {box!r}")
     x, y, w, h = box
-    if not np.all(np.isfinite([x, y, w, h])) or w <= 0 or h <= 0:
+    if w <= 0 or h <= 0:
         # (x, y, w, h), not corners: (10, 10, 0, 0) would give a 1-pixel "square"
         raise ValueError(f"box must be (x, y, w, h) with finite w > 0 and h > 0, got {box}")
     side = max(1, round(max(w, h) * (1 + 2 * margin)))
