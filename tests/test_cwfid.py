@@ -185,6 +185,18 @@ def test_square_box_and_crop_square_refuse_empty_boxes_and_sizes():
         crop_square(np.zeros((0, 5, 3), np.uint8), 0, 0, 4, 4)
 
 
+@pytest.mark.parametrize("args, name", [((0.5, 0, 10, 8), "x0"), ((0, "1", 10, 8), "y0"),
+                                        ((True, 0, 10, 8), "x0"), ((0, 0, 10, "8"), "size"),
+                                        ((0, 0, np.nan, 8), "side")])
+def test_crop_square_corner_and_sizes_are_whole_pixels(args, name):
+    """x0=0.5 and side=10.0 passed the checks and failed in the slicing with 'slice indices
+    must be integers'; NaN was int()'s ValueError, naming nothing."""
+    image = np.zeros((20, 30, 3), np.uint8)
+    with pytest.raises(ValueError, match=rf"{name} must be an integer"):
+        crop_square(image, *args)
+    assert crop_square(image, 2.0, np.int64(3), 10.0, 8).shape == (8, 8, 3)
+
+
 def test_patch_size_margin_and_min_area_are_checked(folder):
     """size=64.0 was an OpenCV 'dsize' error and NaN int()'s; margin=True was a margin of 1
     (three times the plant) and '0.1' numpy's isfinite TypeError; min_area=NaN kept every

@@ -482,14 +482,20 @@ def crop_square(image: np.ndarray, x0: int, y0: int, side: int, size: int) -> np
     Raises
     ------
     ValueError
-        An empty image, or ``side`` or ``size`` below 1.
+        An empty image, ``x0`` or ``y0`` not a whole number, or ``side`` or ``size`` not a
+        whole number >= 1.
     """
     if np.ndim(image) < 2 or np.size(image) == 0:
         raise ValueError(f"image must be a non-empty (H, W[, C]) array, got shape "
                          f"{np.shape(image)}")
-    for name, value in (("side", side), ("size", size)):
-        if isinstance(value, bool) or int(value) != value or value < 1:
-            raise ValueError(f"{name} must be an integer >= 1 pixel, got {value}")
+    # (x0=0.5 or side=10.0 passed and failed in the slicing with "slice indices must be
+    # integers"; an integral float is taken as the integer)
+    for name, value, low in (("x0", x0, None), ("y0", y0, None), ("side", side, 1),
+                             ("size", size, 1)):
+        if not (Interval(float, low)(value) and float(value).is_integer()):
+            what = "an integer" if low is None else "an integer >= 1"
+            raise ValueError(f"{name} must be {what} pixel, got {value!r}")
+    x0, y0, side, size = int(x0), int(y0), int(side), int(size)
     h, w = image.shape[:2]
     pad = max(0, -x0, -y0, x0 + side - w, y0 + side - h)
     if pad:
