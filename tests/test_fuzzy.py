@@ -469,9 +469,10 @@ def test_an_input_name_as_output_is_named(system, call):
         getattr(system, call)(inputs, output="RightCam_y")
 
 
-@pytest.mark.parametrize("value", ["545", True, ["545"], np.array([True])])
+@pytest.mark.parametrize("value", ["545", True, ["545"], np.array([True]), None, [2.0, None]])
 def test_inputs_that_are_strings_or_bools_are_refused(system, value):
-    """'545' was parsed and True read as 1 (an IoU of 1 %), silently."""
+    """'545' was parsed and True read as 1 (an IoU of 1 %), silently; None was reported as
+    'has non-finite values'."""
     inputs = {"RightCam_y": 545.0, "IoU_overlap": value, "LeftCam_y": 545.0}
     with pytest.raises(TypeError, match="input 'IoU_overlap' must be numbers"):
         system.compute_many(inputs)

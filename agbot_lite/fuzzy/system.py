@@ -632,7 +632,8 @@ class FuzzySystem:
         shapes = []
         for var in self.inputs:
             value = np.asarray(inputs[var.name])
-            if value.dtype.kind in "bUSc":  # '545' was parsed and True read as 1, silently
+            # '545' was parsed and True read as 1, silently; None was 'has non-finite values'
+            if value.dtype.kind in "bUScO":
                 raise TypeError(f"input {var.name!r} must be numbers, got {inputs[var.name]!r}")
             value = np.asarray(value, dtype=np.float64)
             if not np.all(np.isfinite(value)):
