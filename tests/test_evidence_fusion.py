@@ -304,3 +304,26 @@ def test_given_entropies_must_be_numbers(entropies):
     with pytest.raises(EvidenceError, match="entropies must be numbers"):
         time_fusion([a, b], 2, entropies=entropies)
     assert space_fusion([a, b], entropies=[0.5, 0.2]).entropies.tolist() == [0.5, 0.2]
+
+
+def test_reset_forgets_the_frame_too():
+    """After reset() a stream over another frame starts afresh: the old frame was kept, so
+    the first mass over the new frame was refused as "frame changed"."""
+    ab = Frame("AB")
+    m_abc = MassFunction(ABC, {"A": 0.6, "ABC": 0.4})
+    m_ab = MassFunction(ab, {"A": 0.7, "AB": 0.3})
+    tf = TimeFusion(2)
+    tf.update(m_abc)
+    with pytest.raises(EvidenceError, match="frame changed"):  # without a reset: refused
+        tf.update(m_ab)
+    tf.reset()
+    assert tf.frame is None and tf.window == ()
+    assert tf.update(m_ab).allclose(m_ab)
+    assert tf.frame == ab
+    stf = SpaceTimeFusion(2)
+    stf.update([m_abc, m_abc])
+    with pytest.raises(EvidenceError, match="frame changed"):
+        stf.update([m_ab, m_ab])
+    stf.reset()
+    assert stf.frame is None
+    assert stf.update([m_ab, m_ab]).fused.frame == ab

@@ -696,8 +696,9 @@ class TimeFusion:
         self._window: deque[np.ndarray] = deque(maxlen=self.ts)
 
     def reset(self) -> None:
-        """Forget the window."""
+        """Forget the window and its frame (the next update may be over another frame)."""
         self._window.clear()
+        self.frame = None
 
     @property
     def window(self) -> tuple[MassFunction, ...]:
@@ -944,9 +945,10 @@ class SpaceTimeFusion:
         self.n_sensors: int | None = None
 
     def reset(self) -> None:
-        """Forget every sensor's window."""
+        """Forget every sensor's window, the number of sensors and the frame."""
         self._buffer.clear()
         self.n_sensors = None
+        self.frame = None
 
     def _time_step(self, x: np.ndarray, frame: Frame) -> np.ndarray:
         if self.n_sensors is None:
