@@ -584,3 +584,18 @@ def test_crop_row_truth_columns_refuses_a_row_index_that_is_not_a_number(k):
         truth.columns(k)
     np.testing.assert_allclose(truth.columns(np.int64(1)), np.full(10, 200.0))
     assert truth.columns(np.array([-1, 0, 1])).shape == (10, 3)
+
+
+def test_read_crp_and_read_tmg_call_a_folder_a_folder(tmp_path):
+    """A folder given as a .crp or .tmg was reported as a file that does not exist."""
+    from agbot_lite.datasets.crbd import read_crp
+
+    folder = tmp_path / "crop_row_001.crp"
+    folder.mkdir()
+    with pytest.raises(IsADirectoryError, match=r"ground-truth file .*crop_row_001\.crp is a "
+                                                r"folder, not a file"):
+        read_crp(folder)
+    with pytest.raises(IsADirectoryError, match=r"result file .*crop_row_001\.crp is a folder"):
+        read_tmg(folder)
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        read_tmg(tmp_path / "missing.tmg")

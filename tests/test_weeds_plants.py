@@ -224,6 +224,16 @@ def test_plant_map_checks_min_area(synthetic):
             plant_map(rec.image, rec.mask, ColourClassifier(), min_area=min_area)
 
 
+def test_plant_map_refuses_what_is_not_a_plant_classifier(synthetic):
+    """classifier=None was an AttributeError on 'class_names' after the blobs were cut."""
+    rec = synthetic[0]
+    for classifier in (None, "colour"):
+        with pytest.raises(TypeError, match=r"plant_map: classifier must be a fitted "
+                                            r"PlantClassifier \(input_size, class_names, "
+                                            r"predict_proba\), got"):
+            plant_map(rec.image, rec.mask, classifier)
+
+
 def test_plant_map_without_vegetation(synthetic):
     rec = synthetic[0]
     pmap = plant_map(rec.image, np.zeros(rec.mask.shape, bool), ColourClassifier())

@@ -219,12 +219,16 @@ def read_crp(path: str | Path, height: int = 240, width: int = 320) -> CropRowTr
     ------
     FileNotFoundError
         No such file.
+    IsADirectoryError
+        ``path`` is a folder.
     ValueError
         A malformed line, no line, more lines than ``height``, a file that is not text, or
         ``height`` or ``width`` not an integer >= 1.
     """
     _check_size(height=height, width=width)
     path = Path(path)
+    if path.is_dir():  # it said "does not exist"
+        raise IsADirectoryError(f"ground-truth file {path} is a folder, not a file")
     if not path.is_file():
         raise FileNotFoundError(f"ground-truth file {path} does not exist")
     values = []
@@ -276,6 +280,8 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     ------
     FileNotFoundError
         No such file.
+    IsADirectoryError
+        ``path`` is a folder.
     ValueError
         A line that is not 3 finite numbers, not ``height`` lines, a file that is not
         text, or ``height`` not an integer >= 1.
@@ -284,6 +290,8 @@ def read_tmg(path: str | Path, height: int = 240) -> np.ndarray:
     # TypeError: checked as read_crp checks it
     _check_size(height=height)
     path = Path(path)
+    if path.is_dir():  # it said "does not exist"
+        raise IsADirectoryError(f"result file {path} is a folder, not a file")
     if not path.is_file():
         raise FileNotFoundError(f"result file {path} does not exist")
     # (np.loadtxt took NaN and inf, and printed a raw "Empty input file" warning)

@@ -681,6 +681,9 @@ def plant_map(
     ------
     ValueError
         A mask of another size than the image, or ``min_area`` not a finite number >= 0.
+    TypeError
+        ``classifier`` without a :class:`PlantClassifier`'s ``input_size``, ``class_names``
+        and ``predict_proba``.
     """
     import cv2
 
@@ -688,6 +691,11 @@ def plant_map(
 
     # (NaN kept no blob: "no plant here", silently; '400' was a numpy ufunc error)
     validate_params("plant_map", {"min_area": min_area}, {"min_area": Interval(float, 0)})
+    # None was an AttributeError on class_names after the blobs were cut; anything with the
+    # classifier's three members works (the tests' colour rule, a user's own model)
+    if not all(hasattr(classifier, a) for a in ("input_size", "class_names", "predict_proba")):
+        raise TypeError(f"plant_map: classifier must be a fitted PlantClassifier (input_size, "
+                        f"class_names, predict_proba), got {type(classifier).__name__}")
     mask = np.asarray(vegetation, bool)
     if mask.shape != image.shape[:2]:
         raise ValueError(f"vegetation mask {mask.shape} does not match the image {image.shape}")
