@@ -61,3 +61,23 @@ def test_compare_clusterers_wants_a_sequence_of_names(names):
     points, _ = synthetic_row_points(points_per_row=30, n_weeds=0)
     with pytest.raises(ValueError, match="names must be a sequence of clusterer names"):
         compare_clusterers(points, names=names)
+
+
+def test_run_clusterer_times_the_fit_not_the_import(monkeypatch):
+    # The first clusterer of a fresh process used to pay for importing its module inside
+    # the timed region (KMeans looked slower than MeanShift in lesson 3c): a slow import
+    # must not show up in ``ms``.
+    import builtins
+    import time
+
+    real_import = builtins.__import__
+
+    def slow_import(name, *args, **kwargs):
+        if name == "sklearn.cluster":
+            time.sleep(1.0)
+        return real_import(name, *args, **kwargs)
+
+    points, truth = synthetic_row_points(seed=0)
+    monkeypatch.setattr(builtins, "__import__", slow_import)
+    run = run_clusterer("kmeans", points, n_clusters=4, truth=truth)
+    assert run.ms < 1000.0, run.ms

@@ -116,10 +116,12 @@ def run_clusterer(
                          "or inf")
     from threadpoolctl import threadpool_limits
 
+    # the estimator is built (its module imported) before the clock starts: the time is the
+    # fit alone, whichever clusterer happens to run first in a fresh process
+    estimator = _estimator(name, n_clusters, min_cluster_size, min_samples, linkage, random_state)
     with threadpool_limits(1):
         start = time.perf_counter()
-        labels = _fit(name, points, n_clusters, min_cluster_size, min_samples, linkage,
-                      random_state)
+        labels = estimator.fit_predict(points)
         ms = (time.perf_counter() - start) * 1e3
     ari = float("nan")
     if truth is not None:
@@ -131,27 +133,25 @@ def run_clusterer(
     return ClusteringRun(name, np.asarray(labels), ms, int(labels.max() + 1), ari)
 
 
-def _fit(name, points, n_clusters, min_cluster_size, min_samples, linkage, random_state):
+def _estimator(name, n_clusters, min_cluster_size, min_samples, linkage, random_state):
     if name == "kmeans":
         from sklearn.cluster import KMeans
 
-        labels = KMeans(n_clusters, n_init=4, random_state=random_state).fit_predict(points)
-    elif name == "meanshift":
+        return KMeans(n_clusters, n_init=4, random_state=random_state)
+    if name == "meanshift":
         from sklearn.cluster import MeanShift
 
-        labels = MeanShift(bin_seeding=True).fit_predict(points)
-    elif name == "agglomerative":
+        return MeanShift(bin_seeding=True)
+    if name == "agglomerative":
         from sklearn.cluster import AgglomerativeClustering
 
-        labels = AgglomerativeClustering(n_clusters, linkage=linkage).fit_predict(points)
-    elif name == "hdbscan":
+        return AgglomerativeClustering(n_clusters, linkage=linkage)
+    if name == "hdbscan":
         import hdbscan
 
-        labels = hdbscan.HDBSCAN(min_cluster_size=min_cluster_size, min_samples=min_samples,
-                                 core_dist_n_jobs=1).fit_predict(points)
-    else:
-        raise ValueError(f"unknown clusterer {name!r}; choose from {', '.join(CLUSTERERS)}")
-    return labels
+        return hdbscan.HDBSCAN(min_cluster_size=min_cluster_size, min_samples=min_samples,
+                               core_dist_n_jobs=1)
+    raise ValueError(f"unknown clusterer {name!r}; choose from {', '.join(CLUSTERERS)}")
 
 
 def compare_clusterers(points: np.ndarray, names=CLUSTERERS, **kwargs) -> list[ClusteringRun]:
