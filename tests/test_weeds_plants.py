@@ -279,6 +279,20 @@ def test_pixel_vegetation_model_from_dict_checks_its_weights(synthetic, key, val
     assert PixelVegetationModel.from_dict(data).predict(synthetic[0].image).any()
 
 
+def test_pixel_model_has_the_weight_count_its_module_doc_states(synthetic):
+    import re
+
+    from agbot_lite.vision import learned_vegetation
+
+    stated = re.search(r"deliberately small: (\d+) weights", learned_vegetation.__doc__)
+    model = PixelVegetationModel(n_pixels=2000).fit(
+        [r.image for r in synthetic[:2]], [r.mask for r in synthetic[:2]]
+    )
+    head = model.model_[-1]
+    assert stated is not None
+    assert int(stated.group(1)) == head.coef_.size + head.intercept_.size
+
+
 def test_pixel_model_on_real_cwfid_beats_nothing_but_chance(shared):
     """On two real images: trained on one, the model must segment the other about as well
     as the plain threshold (the full grouped comparison is in notebook 04e)."""

@@ -18,9 +18,9 @@ learns from pixels sampled in the training masks which combination predicts "pla
 the probability is thresholded at ``threshold`` and cleaned with opening and closing
 (:func:`~agbot_lite.vision.vegetation.clean_mask`, 3 px).
 
-A linear model on these features is deliberately small: 12 weights, storable as plain
-numbers (:meth:`PixelVegetationModel.to_dict`), a second per image to apply, and little
-room to overfit 39 images.
+A linear model on these features is deliberately small: 11 weights (10 features and an
+intercept), storable as plain numbers (:meth:`PixelVegetationModel.to_dict`), a second per
+image to apply, and little room to overfit 39 images.
 """
 
 from __future__ import annotations
