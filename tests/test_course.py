@@ -566,3 +566,31 @@ def test_build_site_refuses_a_non_empty_folder(tmp_path, capsys):
     assert main(["build-site", "--out", str(out)]) == 2
     assert "not empty" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["keep.html"]
+
+
+def test_tidy_streams_keeps_what_a_reader_sees():
+    """A training cell stored one stderr output per progress-bar redraw (143 in 04b)."""
+    from agbot_lite.commands.execute_notebooks import tidy_streams
+
+    def stream(name, text):
+        return nbformat.v4.new_output("stream", name=name, text=text)
+
+    figure = nbformat.v4.new_output("display_data", data={"text/plain": "<Figure>"})
+    cell = nbformat.v4.new_code_cell("train()")
+    cell.outputs = [
+        stream("stderr", "\rfit:   0%|   | 0/2"), stream("stdout", "epoch 1 loss 0.5\n"),
+        stream("stderr", "\rfit:  50%|#  | 1/2"), stream("stdout", "epoch 2 loss 0.3\n"),
+        stream("stderr", "\rfit: 100%|## | 2/2\r           \r"),  # leave=False clears it
+        figure, stream("stdout", "after the figure\n"),
+        stream("stderr", "\rkept: 100%|##| 3/3\n"),  # leave=True: the last state stays
+    ]
+    nb = nbformat.v4.new_notebook(cells=[cell, nbformat.v4.new_markdown_cell("text")])
+    assert tidy_streams(nb) == 4  # two redraws and one print merged, the cleared bar dropped
+    kinds = [(o.output_type, o.get("name"), o.get("text")) for o in nb.cells[0].outputs]
+    assert kinds == [
+        ("stream", "stdout", "epoch 1 loss 0.5\nepoch 2 loss 0.3\n"),
+        ("display_data", None, None),
+        ("stream", "stdout", "after the figure\n"),
+        ("stream", "stderr", "kept: 100%|##| 3/3\n"),
+    ]
+    assert tidy_streams(nb) == 0  # a tidy notebook stays as it is

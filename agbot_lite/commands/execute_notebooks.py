@@ -2,7 +2,8 @@
 
 Notebooks are committed executed so they read well without running.  This runs each one
 top to bottom in the current environment with static widgets (so the stored copy shows a
-figure where a live widget would be), and drops volatile metadata (execution timestamps).
+figure where a live widget would be), drops volatile metadata (execution timestamps) and
+keeps of progress bars only what a reader would see (:func:`tidy_streams`).
 
 Which lesson size runs: ``--fast`` or ``--full`` decide for every notebook; without either,
 each notebook's ``metadata.agbot.stored_mode`` (``"full"`` or ``"fast"``) decides, and a
@@ -25,6 +26,59 @@ NO_DATA = "/nonexistent/agbot-stored-copies-use-no-reference-data"
 #: The folder holding the ``agbot_lite`` package this command runs from (put first on the
 #: kernel's ``PYTHONPATH``).
 PACKAGE_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _as_terminal_shows(text: str) -> str:
+    """``text`` as a terminal (and JupyterLab) shows it: on each line only what follows its
+    last carriage return (a progress bar redraws itself with ``\\r``)."""
+    return "\n".join(line.rsplit("\r", 1)[-1] for line in text.split("\n"))
+
+
+def tidy_streams(notebook) -> int:
+    """Merge each cell's outputs of one stream and keep of them what a reader would see.
+
+    A tqdm progress bar writes one stream output per redraw (hundreds in a training cell),
+    each starting with a carriage return, between the cell's printed lines; the stored
+    file and a static page (``build-site``) kept every redraw.  Here the ``stdout`` (and
+    the ``stderr``) outputs of a cell become one at the place of the first, up to the next
+    figure or value (text printed after a figure stays after it), each line keeps the text
+    after its last ``\\r``, and a stream left empty (bars with ``leave=False``) is dropped.
+
+    Parameters
+    ----------
+    notebook : nbformat.NotebookNode
+        Changed in place.
+
+    Returns
+    -------
+    int
+        How many stream outputs were removed.
+    """
+    removed = 0
+    for cell in notebook.cells:
+        if cell.get("cell_type") != "code" or not cell.get("outputs"):
+            continue
+        merged, first = [], {}
+        for out in cell.outputs:
+            if out.get("output_type") != "stream":
+                first = {}  # a figure or a value between: later text stays after it
+            elif out.get("name") in first:
+                first[out["name"]]["text"] += out["text"]
+                removed += 1
+                continue
+            else:
+                first[out.get("name")] = out
+            merged.append(out)
+        kept = []
+        for out in merged:
+            if out.get("output_type") == "stream":
+                out["text"] = _as_terminal_shows(out["text"])
+                if not out["text"].strip():
+                    removed += 1
+                    continue
+            kept.append(out)
+        cell.outputs = kept
+    return removed
 
 
 def stored_mode(notebook) -> str:
@@ -123,6 +177,7 @@ def execute_notebook(
                 os.environ[key] = value
     for cell in notebook.cells:
         cell.metadata.pop("execution", None)
+    tidy_streams(notebook)
     nbformat.write(notebook, path)
     return time.perf_counter() - start, mode
 
