@@ -61,6 +61,29 @@ def set_style(dpi: int = 80) -> None:
     )
 
 
+def legend_on_image(ax, **kwargs):
+    """A legend that stays readable on top of an image: a white frame behind its text.
+
+    :func:`set_style` draws legends without a frame (on a plain plot the frame is only
+    clutter); over a photograph or a dark mask the text then vanishes.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes holding the image and the labelled lines.
+    **kwargs : dict
+        Passed on to :meth:`matplotlib.axes.Axes.legend` (``loc``, ``fontsize``, ...);
+        ``fontsize`` defaults to 8 (points).
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+    """
+    kwargs.setdefault("fontsize", 8)
+    kwargs.update(frameon=True, facecolor="white", edgecolor="0.6", framealpha=0.9)
+    return ax.legend(**kwargs)
+
+
 def show_images(
     images: Iterable[np.ndarray],
     titles: Iterable[str] | None = None,

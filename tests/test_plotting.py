@@ -111,3 +111,41 @@ def test_show_images_takes_any_iterable_of_images_and_titles():
         show_images(iter([]))
     with pytest.raises(ValueError, match=r"images\[0\] is a ragged nested list"):
         show_images([[[0, 1], [1]]])
+
+
+def test_legends_drawn_on_images_have_a_frame():
+    """The house style draws legends without a frame; over the spacing-floor widget's dark
+    mask (lesson 3d) the legend text could not be read."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.plotting import legend_on_image, set_style
+    from agbot_lite.widgets import rows as wr
+
+    set_style()
+    fig, ax = plt.subplots()
+    ax.imshow(np.zeros((10, 10)), cmap="gray")
+    ax.plot([0, 9], [0, 9], label="row")
+    legend = legend_on_image(ax, loc="lower left")
+    assert legend.get_frame_on() and legend.get_frame().get_facecolor()[:3] == (1.0, 1.0, 1.0)
+    assert legend.get_texts()[0].get_fontsize() >= 8
+    fig = wr.draw_spacing_floor()
+    on_image = fig.axes[0].get_legend()
+    assert on_image.get_frame_on() and on_image.get_frame().get_alpha() >= 0.9
+    plt.close("all")
+
+
+def test_tracking_figure_keeps_its_legend_off_the_curves():
+    """Lesson 3f: the legend, inside the axes, covered the raw curve's peak."""
+    import matplotlib.pyplot as plt
+
+    from agbot_lite.rows.tracking import RowCenterTracker, synthetic_centres, tracking_errors
+    from agbot_lite.widgets.rows import tracking_figure
+
+    seq = synthetic_centres(n_frames=30, vibration=4.0, dropout=0.2, seed=3)
+    fig = tracking_figure(seq, tracking_errors(seq, RowCenterTracker(q=0.2, r=4.0)), "t")
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legend_box = ax.get_legend().get_window_extent()
+    assert legend_box.x0 >= ax.get_window_extent().x1  # beside the plot, not over it
+    assert legend_box.x1 <= fig.bbox.x1 + 1  # and still inside the figure
+    plt.close("all")

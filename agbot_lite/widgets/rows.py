@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.plotting import legend_on_image
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.vision.checks import Interval, validate_params
 from agbot_lite.widgets import show_gray
@@ -330,7 +331,7 @@ def tracking_figure(seq, errors, title: str = ""):
     import warnings
 
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 2.8))
+    fig, ax = plt.subplots(figsize=(7.5, 2.8))
     t = np.arange(len(errors.raw))
     with warnings.catch_warnings():  # frames before the first track: all NaN, drawn as gaps
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -344,7 +345,8 @@ def tracking_figure(seq, errors, title: str = ""):
     ax.set_xlabel("frame")
     ax.set_ylabel("error (px)")
     ax.set_title(title)
-    ax.legend(fontsize=8)
+    # beside the plot: inside, it covered the curves' peaks
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig
 
@@ -522,7 +524,7 @@ def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
         if quad is not None:
             ring = np.vstack([quad, quad[:1]])
             ax.plot(ring[:, 0], ring[:, 1], color="cyan", lw=1.2, label=quad_label)
-            ax.legend(fontsize=8, loc="lower left")
+            legend_on_image(ax, loc="lower left")
         ax.title.set_fontsize(9)
     fig.tight_layout()
     return fig
@@ -589,7 +591,7 @@ def draw_spacing_floor(spacing_floor: float = 32.0, band_rows: int = 60):
     ax.set_xlabel("column (px)")
     ax.set_ylabel("image row (px)")
     ax.set_title("the far field and the fitted rows", fontsize=9)
-    ax.legend(fontsize=8, loc="lower left", framealpha=0.95)
+    legend_on_image(ax, loc="lower left")
     ax_err.set_xlabel("image row (px)")
     ax_err.set_ylabel("column error, rows -1..1 (px)")
     ax_err.set_title("where each fit is off", fontsize=9)
