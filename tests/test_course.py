@@ -594,3 +594,14 @@ def test_tidy_streams_keeps_what_a_reader_sees():
         ("stream", "stderr", "kept: 100%|##| 3/3\n"),
     ]
     assert tidy_streams(nb) == 0  # a tidy notebook stays as it is
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_stored_copy_holds_no_progress_bar_redraws(path):
+    """Every stored copy went through execute-notebooks' tidy_streams: nothing left to merge."""
+    from agbot_lite.commands.execute_notebooks import tidy_streams
+
+    notebook = nbformat.read(path, as_version=4)
+    assert tidy_streams(notebook) == 0
+    assert not any("\r" in o.get("text", "") for c in notebook.cells
+                   for o in c.get("outputs", []) if o.get("output_type") == "stream")
