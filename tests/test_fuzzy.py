@@ -204,6 +204,17 @@ def test_points_must_be_an_integer(points):
     assert bb_fusion_system(points=1001.0).points == 1001
 
 
+def test_points_has_an_upper_bound():
+    """points=10**9 was accepted: sampling the universes would have needed gigabytes."""
+    from agbot_lite.fuzzy.system import MAX_POINTS
+
+    with pytest.raises(ValueError, match="points must be at most MAX_POINTS"):
+        bb_fusion_system(points=10**9)
+    with pytest.raises(ValueError, match="points must be at most"):
+        bb_fusion_system(points=MAX_POINTS + 1)
+    assert bb_fusion_system(points=MAX_POINTS).points == MAX_POINTS
+
+
 @pytest.mark.parametrize("chunk", [0, -3, 2.5])
 def test_compute_many_chunk_must_be_positive(system, chunk):
     """chunk=0 failed inside range() ("arg 3 must not be zero")."""

@@ -63,6 +63,10 @@ from agbot_lite.fuzzy.membership import MembershipFunction
 
 AND_METHODS = ("min", "prod")
 OR_METHODS = ("max", "probor")
+#: Most samples of a variable's universe a :class:`FuzzySystem` takes (100 times the
+#: default 1001; every term and rule output is an array of that many floats, and
+#: ``points=10**9`` was accepted, to need gigabytes once sampled).
+MAX_POINTS = 100_001
 
 #: The named choices of ``no_rule=`` (a finite number is the fourth kind).
 NO_RULE_CHOICES = ("warn", "nan", "raise")
@@ -434,7 +438,8 @@ class FuzzySystem:
         The OR of the antecedents.  Implication is min, aggregation max, defuzzification
         centroid (what scikit-fuzzy's control module does).
     points : int or None, default=None
-        Samples of every variable's universe (>= 11; the output set is integrated on it;
+        Samples of every variable's universe (in ``[11, MAX_POINTS]``, :data:`MAX_POINTS`
+        is 100001; the output set is integrated on it;
         input terms are sampled on it, as scikit-fuzzy does).  None chooses at least 1001
         per variable so that integer breakpoints fall on samples (see
         :meth:`Variable.universe`).
@@ -446,7 +451,7 @@ class FuzzySystem:
     ------
     ValueError
         An inconsistent system (no variable or rule, repeated names, rules that do not
-        match the variables, unknown methods, ``points < 11``).
+        match the variables, unknown methods, ``points`` outside ``[11, MAX_POINTS]``).
     """
 
     def __init__(
@@ -496,6 +501,9 @@ class FuzzySystem:
             raise ValueError(f"out_of_range must be 'error' or 'clip', got {self.out_of_range!r}")
         if self.points is not None and self.points < 11:
             raise ValueError(f"points must be >= 11, got {self.points}")
+        if self.points is not None and self.points > MAX_POINTS:
+            raise ValueError(f"points must be at most MAX_POINTS = {MAX_POINTS} samples, got "
+                             f"{self.points}")
         for k, rule in enumerate(self.rules, start=1):
             if len(rule.antecedents) != len(self.inputs):
                 raise ValueError(
