@@ -137,6 +137,9 @@ def test_top_view_makes_converging_rows_parallel():
     ((True, 80), "out_size width"),
     (120, r"out_size must be \(width, height\) in pixels, got 120"),
     ((120, 80, 3), r"out_size must be \(width, height\)"),
+    # accepted: the warp would then have needed terabytes
+    ((10**6, 10**6), "TopViewWarp: out_size width must be at most MAX_IMAGE_SIDE"),
+    ((16384, 16384), "TopViewWarp: out_size 16384x16384 is .* more than MAX_IMAGE_PIXELS"),
 ])
 def test_top_view_size_is_a_whole_number_of_pixels(size, match):
     # int(120.7) cut the size silently; out_size=120 failed unpacking with a TypeError

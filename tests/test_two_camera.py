@@ -319,7 +319,7 @@ def test_warp_to_right_refuses_a_singular_homography_and_fractional_sizes():
         with pytest.raises(ValueError, match="H is singular"):
             overlay(left, left, H)
     for size in ((30.7, 20), (30, np.nan), (0, 20), (30,)):
-        with pytest.raises(ValueError, match=r"size must be \(width, height\)"):
+        with pytest.raises(ValueError, match=r"size (must be \(width, height\)|width|height)"):
             warp_to_right(left, np.eye(3), size)
     assert warp_to_right(left, np.eye(3), (30.0, 20)).shape == (20, 30, 3)
 
@@ -357,3 +357,16 @@ def test_parse_pattern_refuses_what_is_not_two_whole_counts(pattern):
     with pytest.raises(ValueError, match=r"pattern must be two whole numbers of inner corners"):
         parse_pattern(pattern)
     assert parse_pattern((7.0, np.int64(6))) == (7, 6)
+
+
+def test_warp_to_right_size_has_an_upper_bound():
+    """(10**6, 10**6) passed the checks and ended in OpenCV's "Insufficient memory"."""
+    from agbot_lite.vision.checks import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
+    from agbot_lite.vision.two_camera import warp_to_right
+
+    left = np.full((20, 30, 3), 200, np.uint8)
+    with pytest.raises(ValueError, match="size width must be at most MAX_IMAGE_SIDE"):
+        warp_to_right(left, np.eye(3), (10**6, 10**6))
+    with pytest.raises(ValueError, match="more than MAX_IMAGE_PIXELS"):
+        warp_to_right(left, np.eye(3), (MAX_IMAGE_SIDE, MAX_IMAGE_PIXELS // MAX_IMAGE_SIDE + 1))
+    assert warp_to_right(left, np.eye(3), (MAX_IMAGE_SIDE, 2)).shape == (2, MAX_IMAGE_SIDE, 3)

@@ -129,6 +129,61 @@ def to_rgb(image: np.ndarray, order: str) -> np.ndarray:
     return image if order == "rgb" else image[..., ::-1]
 
 
+#: Largest side, px, of an image the package is asked to make (a warp's output size): a
+#: camera image is well below it, and OpenCV's remap refuses sides of 32767 and more.
+MAX_IMAGE_SIDE = 16384
+#: Most pixels of an image the package is asked to make (64 Mpx: 192 MB as RGB uint8);
+#: ``(10**6, 10**6)`` used to end in OpenCV's "Insufficient memory".
+MAX_IMAGE_PIXELS = 2**26
+
+
+def check_image_size(size, name: str = "size", *, minimum: int = 1) -> tuple[int, int]:
+    """``size`` as ``(width, height)`` ints, each a whole number of pixels in
+    ``[minimum, MAX_IMAGE_SIDE]`` and ``width * height <= MAX_IMAGE_PIXELS``.
+
+    Integral floats (``120.0``) are taken as integers; fractions, NaN, bools and strings
+    are refused (``int(120.7)`` cut a size silently).
+
+    Parameters
+    ----------
+    size : tuple of int
+        ``(width, height)`` px.
+    name : str, default="size"
+        What the size is, for the error message (e.g. ``"TopViewWarp: out_size"``).
+    minimum : int, default=1
+        Smallest width and height, px.
+
+    Returns
+    -------
+    tuple of int
+        ``(width, height)``.
+
+    Raises
+    ------
+    ValueError
+        Not a pair, a side that is not a whole number in ``[minimum, MAX_IMAGE_SIDE]``, or
+        more than :data:`MAX_IMAGE_PIXELS` pixels.
+    """
+    try:
+        pair = tuple(size)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2:
+        raise ValueError(f"{name} must be (width, height) in pixels, got {size!r}")
+    for side, v in zip(("width", "height"), pair, strict=True):
+        if not (Interval(float, minimum)(v) and float(v).is_integer()):
+            raise ValueError(f"{name} {side} must be a whole number of pixels >= {minimum} px, "
+                             f"got {v!r}")
+        if v > MAX_IMAGE_SIDE:
+            raise ValueError(f"{name} {side} must be at most MAX_IMAGE_SIDE = "
+                             f"{MAX_IMAGE_SIDE} px, got {v!r}")
+    width, height = int(pair[0]), int(pair[1])
+    if width * height > MAX_IMAGE_PIXELS:
+        raise ValueError(f"{name} {width}x{height} is {width * height} pixels, more than "
+                         f"MAX_IMAGE_PIXELS = {MAX_IMAGE_PIXELS}")
+    return width, height
+
+
 # ----------------------------------------------------------------------------- parameters
 # One declarative pattern for constructor parameters (after scikit-learn's
 # ``_parameter_constraints``): a class lists ``{name: constraint}`` once, and

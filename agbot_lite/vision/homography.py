@@ -25,7 +25,7 @@ from itertools import combinations
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import Interval
+from agbot_lite.vision.checks import Interval, check_image_size
 
 #: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
 ESTIMATORS: dict[str, int] = {
@@ -584,22 +584,12 @@ _WARP_ANY_DTYPES = ("uint8", "uint16", "int16", "float32", "float64")
 
 
 def _top_view_size(out_size) -> tuple[int, int]:
-    """``(width, height)`` of a top view as ints, each a whole number of pixels >= 2.
+    """``(width, height)`` of a top view as ints (:func:`check_image_size`, sides >= 2).
 
-    (``int(120.7)`` used to cut a size silently and ``out_size=120`` failed in unpacking.)
+    (``int(120.7)`` used to cut a size silently, ``out_size=120`` failed in unpacking and
+    ``(10**6, 10**6)`` was accepted.)
     """
-    try:
-        pair = tuple(out_size)
-    except TypeError:
-        pair = ()
-    if len(pair) != 2:
-        raise ValueError(f"TopViewWarp: out_size must be (width, height) in pixels, got "
-                         f"{out_size!r}")
-    for name, v in zip(("width", "height"), pair, strict=True):
-        if not (Interval(float, 2)(v) and float(v).is_integer()):
-            raise ValueError(f"TopViewWarp: out_size {name} must be a whole number of pixels "
-                             f">= 2 (the top view is at least 2x2), got {v!r}")
-    return int(pair[0]), int(pair[1])
+    return check_image_size(out_size, "TopViewWarp: out_size", minimum=2)
 
 
 class TopViewWarp:
@@ -612,7 +602,9 @@ class TopViewWarp:
         bottom-right, bottom-left (e.g. two points on a left crop row and two on a right one),
         forming a convex quadrilateral.
     out_size : tuple of int, default=(120, 80)
-        ``(width, height)`` of the top view in pixels (at least 2x2); the points map to its
+        ``(width, height)`` of the top view in pixels (at least 2x2, at most
+        :data:`~agbot_lite.vision.checks.MAX_IMAGE_SIDE` a side and
+        :data:`~agbot_lite.vision.checks.MAX_IMAGE_PIXELS` in all); the points map to its
         corners.
     image_size : tuple of int or None, default=None
         ``(width, height)`` of the camera image; when given, points outside it raise and

@@ -29,7 +29,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import Interval, check_gray_image, to_rgb, validate_params
+from agbot_lite.vision.checks import (
+    Interval,
+    check_gray_image,
+    check_image_size,
+    to_rgb,
+    validate_params,
+)
 from agbot_lite.vision.homography import (  # noqa: F401  (re-exported for lesson 7)
     ESTIMATOR_LABELS,
     ESTIMATORS,
@@ -380,7 +386,9 @@ def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.
     H : numpy.ndarray
         ``(3, 3)`` homography, left -> right pixels (finite, non-singular).
     size : tuple of int
-        ``(width, height)`` px of the output, whole numbers >= 1.
+        ``(width, height)`` px of the output, whole numbers >= 1, at most
+        :data:`~agbot_lite.vision.checks.MAX_IMAGE_SIDE` a side and
+        :data:`~agbot_lite.vision.checks.MAX_IMAGE_PIXELS` in all.
 
     Returns
     -------
@@ -393,11 +401,8 @@ def warp_to_right(left: np.ndarray, H: np.ndarray, size: tuple[int, int]) -> np.
         ``H`` not a finite, non-singular 3x3 matrix, or a bad ``size``.
     """
     H = check_homography(H)  # (a singular one maps onto a line, to black)
-    if (len(size) != 2 or not all(Interval(float, 1)(v) and float(v).is_integer()
-                                  for v in size)):  # 30.7 was cut to 30 px
-        raise ValueError(f"size must be (width, height), two whole numbers of pixels >= 1, "
-                         f"got {size}")
-    width, height = (int(v) for v in size)
+    # 30.7 was cut to 30 px, and (10**6, 10**6) ended in OpenCV's "Insufficient memory"
+    width, height = check_image_size(size, "size")
     return cv2.warpPerspective(left, H, (width, height))
 
 
