@@ -36,6 +36,7 @@ from scipy.special import softmax
 from agbot_lite.synth.confusion import LOOK_ALIKE, ConfusionModel
 from agbot_lite.synth.scenario import SPECIES, CameraView, Scenario, simulate
 from agbot_lite.thesis import TABLE_6_8_RECALL
+from agbot_lite.vision.boxes import as_box
 from agbot_lite.vision.checks import Check, Interval, validate_params
 
 
@@ -111,11 +112,11 @@ class ThesisConfusionClassifier:
         Raises
         ------
         ValueError
-            A box not finite ``(x0, y0, x1, y1)`` with ``x1 >= x0``, ``y1 >= y0`` (a NaN
-            corner was "cannot convert float NaN to integer", an inverted box read as
-            bare soil).
+            A box that is not four finite numbers ``(x0, y0, x1, y1)`` with ``x1 > x0``
+            and ``y1 > y0`` (:func:`~agbot_lite.vision.boxes.as_box`; a NaN corner was
+            "cannot convert float NaN to integer", an inverted box read as bare soil).
         """
-        checked = [_check_box(b, f"boxes[{i}]") for i, b in enumerate(boxes)]
+        checked = [as_box(b, name=f"boxes[{i}]") for i, b in enumerate(boxes)]
         out = np.zeros((len(boxes), len(SPECIES)))
         for i, (x0, y0, x1, y1) in enumerate(checked):
             ids = view.weed_ids[int(y0):int(y1), int(x0):int(x1)]
@@ -146,19 +147,6 @@ class ThesisConfusionClassifier:
         return out
 
 
-def _check_box(box, name: str) -> tuple[float, float, float, float]:
-    """``box`` as four floats; ``ValueError`` naming ``name`` unless it is a finite
-    ``(x0, y0, x1, y1)`` with ``x1 >= x0`` and ``y1 >= y0``."""
-    try:
-        x0, y0, x1, y1 = (float(v) for v in box)
-    except (TypeError, ValueError):  # 3 corners, a string, None
-        x0 = y0 = x1 = y1 = float("nan")
-    if not np.all(np.isfinite([x0, y0, x1, y1])) or x1 < x0 or y1 < y0:
-        raise ValueError(f"{name} must be finite (x0, y0, x1, y1) with x1 >= x0, y1 >= y0, "
-                         f"got {box!r}")
-    return x0, y0, x1, y1
-
-
 def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.ndarray:
     """The box (x0, y0, x1, y1) grown by ``margin`` of its size, clipped to the image.
 
@@ -182,7 +170,8 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
     Raises
     ------
     ValueError
-        A box with non-finite or inverted corners, a negative or non-finite ``margin``,
+        A box that is not four finite numbers with positive area
+        (:func:`~agbot_lite.vision.boxes.as_box`), a negative or non-finite ``margin``,
         ``min_side < 1``, or a box with no pixel inside the image.
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
@@ -191,7 +180,7 @@ def crop(image: np.ndarray, box, margin: float = 0.3, min_side: int = 8) -> np.n
     H, W = image.shape[:2]
     # a NaN corner became column 0 through max(0, nan), and a box beside the image gave an
     # empty crop that failed later in cv2.resize
-    x0, y0, x1, y1 = _check_box(box, "box")
+    x0, y0, x1, y1 = as_box(box, name="box")
     if not np.isfinite(margin) or margin < 0:
         raise ValueError(f"margin must be a finite number >= 0, got {margin}")
     if isinstance(min_side, bool) or int(min_side) != min_side or min_side < 1:

@@ -32,14 +32,16 @@ def test_crop_grows_and_clips():
 
 
 @pytest.mark.parametrize("box, kw, message", [
-    ((np.nan, 20, 30, 40), {}, "finite"),       # was cut from column 0 (max(0, nan) == 0)
-    ((30, 20, 10, 40), {}, "x1 >= x0"),
+    ((np.nan, 20, 30, 40), {}, "box has non-finite"),  # was cut from column 0 (max(0, nan))
+    ((30, 20, 10, 40), {}, "zero or negative area"),
+    ((10, 20, 10, 40), {}, "zero or negative area"),  # a zero-area box was accepted
+    (("10", "20", "30", "40"), {}, "box must be numbers"),  # was parsed through float()
     ((500, 500, 520, 520), {}, "no pixel inside the 120x100 image"),  # was an empty crop
     ((10, 20, 30, 40), {"margin": np.nan}, "margin"),
     ((10, 20, 30, 40), {"margin": -0.5}, "margin"),
     ((10, 20, 30, 40), {"min_side": 0}, "min_side"),
-    ((10, 20, 30), {}, "finite"),  # was "not enough values to unpack"
-    ("abcd", {}, "finite"),        # was "could not convert string to float"
+    ((10, 20, 30), {}, r"box must be \(x0, y0, x1, y1\)"),  # "not enough values to unpack"
+    ("abcd", {}, "box must be numbers"),        # was "could not convert string to float"
 ])
 def test_crop_refuses_boxes_it_cannot_cut(box, kw, message):
     with pytest.raises(ValueError, match="non-empty"):  # a list was an AttributeError
@@ -118,13 +120,15 @@ def test_training_crops_checks_its_settings(kw):
         training_crops(sc, **kw)
 
 
-@pytest.mark.parametrize("box", [(np.nan, 0, 10, 10), (30, 30, 10, 10), (0, 0, 10)])
+@pytest.mark.parametrize("box", [(np.nan, 0, 10, 10), (30, 30, 10, 10), (0, 0, 10),
+                                 (10, 10, 10, 40), ("0", "0", "10", "10")])
 def test_stand_in_classifier_refuses_boxes_it_cannot_read(box):
     """A NaN corner was "cannot convert float NaN to integer", an inverted box was read as
-    bare soil (a uniform-ish softmax), three corners an unpacking error."""
+    bare soil (a uniform-ish softmax), three corners an unpacking error; a zero-area box
+    was read as bare soil too, and string corners were parsed through float()."""
     view = simulate(n_frames=1, fault="none", seed=0).frames[0].views[1]
     rng = np.random.default_rng(0)
     clf = ThesisConfusionClassifier()
     assert clf.predict_proba(view, [(10, 10, 40, 40)], rng).shape == (1, 3)
-    with pytest.raises(ValueError, match=r"boxes\[1\] must be finite \(x0, y0, x1, y1\)"):
+    with pytest.raises(ValueError, match=r"boxes\[1\] (must be|has|\[)"):
         clf.predict_proba(view, [(10, 10, 40, 40), box], rng)
