@@ -599,3 +599,11 @@ def test_read_crp_and_read_tmg_call_a_folder_a_folder(tmp_path):
         read_tmg(folder)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         read_tmg(tmp_path / "missing.tmg")
+
+
+def test_write_tmg_names_a_folder_given_as_the_file(tmp_path):
+    """A folder as the path was a raw "[Errno 21] Is a directory"."""
+    from agbot_lite.datasets.crbd import write_tmg
+
+    with pytest.raises(IsADirectoryError, match=r"result file .* is a folder, not a file"):
+        write_tmg(np.zeros((4, 3)), tmp_path)

@@ -746,3 +746,10 @@ def test_latin1_fis_is_refused_with_its_line(tmp_path):
         read_fis(path)
     path.write_bytes(text.encode("utf-8"))  # the same name in UTF-8 reads fine
     assert read_fis(path).inputs[1].name == "maïs"
+
+
+def test_write_fis_names_a_folder_given_as_the_file(tmp_path):
+    """A folder as the path was a raw "[Errno 21] Is a directory"."""
+    with pytest.raises(IsADirectoryError, match=r"\.fis file .* is a folder, not a file"):
+        write_fis(_toy_system(), tmp_path)
+    assert tmp_path.is_dir()

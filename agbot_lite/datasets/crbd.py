@@ -322,6 +322,8 @@ def write_tmg(columns: np.ndarray, path: str | Path) -> None:
     ------
     ValueError
         ``columns`` not of shape ``(height, 3)``, or holding an infinite value.
+    IsADirectoryError
+        ``path`` is a folder.
     """
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
@@ -329,9 +331,12 @@ def write_tmg(columns: np.ndarray, path: str | Path) -> None:
     if np.isinf(columns).any():
         raise ValueError(f"write_tmg: columns must be finite pixels or NaN (a missing row), got "
                          f"{np.count_nonzero(np.isinf(columns))} infinite value(s)")
+    path = Path(path)
+    if path.is_dir():  # it was "[Errno 21] Is a directory"
+        raise IsADirectoryError(f"result file {path} is a folder, not a file")
     columns = np.where(np.isnan(columns), MISSING_TMG_COLUMN, columns)
     lines = ["".join(f"{v:.6f}\t" for v in row) for row in columns]
-    Path(path).write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n")
 
 
 @dataclass(frozen=True)

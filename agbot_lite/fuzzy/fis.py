@@ -420,6 +420,8 @@ def write_fis(system: FuzzySystem, path: str | Path) -> Path:
     ------
     ValueError
         A variable or term name contains a quote, or any name a line break.
+    IsADirectoryError
+        ``path`` is a folder.
     """
     # a line break was written as is, and read_fis then failed on the file
     labels = [system.name] + [label for var in system.inputs + system.outputs
@@ -430,5 +432,7 @@ def write_fis(system: FuzzySystem, path: str | Path) -> Path:
         if k and "'" in label:
             raise ValueError(f"name {label!r} contains a quote, which .fis cannot store")
     path = Path(path)
+    if path.is_dir():  # it was "[Errno 21] Is a directory"
+        raise IsADirectoryError(f".fis file {path} is a folder, not a file")
     path.write_text(fis_text(system), encoding="utf-8")
     return path
