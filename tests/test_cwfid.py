@@ -122,6 +122,20 @@ def test_missing_and_unreadable_files_are_named(folder):
         read_cwfid_image(folder, "001")
 
 
+def test_image_numbers_are_zero_padded_and_files(folder):
+    """read_cwfid_image(root, 2) said "missing CWFID file .../2_image.png" without a word
+    about the padding, and a folder named 007_image.png was listed by image_numbers and
+    then reported as a missing file."""
+    with pytest.raises(FileNotFoundError, match=r"2_image\.png is missing \(image numbers "
+                                                r"are zero-padded strings such as '002'"):
+        read_cwfid_image(folder, 2)
+    (folder / "images" / "007_image.png").mkdir()
+    assert image_numbers(folder) == ["001", "002", "003"]
+    with pytest.raises(FileNotFoundError, match=r"007_image\.png is a folder"):
+        read_cwfid_image(folder, "007")
+    assert len(load_cwfid(folder, min_area=0)) == 3
+
+
 def test_mask_must_be_binary(tmp_path):
     path = tmp_path / "m.png"
     cv2.imwrite(str(path), np.full((4, 4), 128, np.uint8))

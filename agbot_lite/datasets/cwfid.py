@@ -118,7 +118,7 @@ def is_cwfid_folder(root: Path | str) -> bool:
     return (
         images.is_dir()
         and (root / "masks").is_dir()
-        and any(_IMAGE_NAME.match(p.name) for p in images.iterdir())
+        and any(_IMAGE_NAME.match(p.name) and p.is_file() for p in images.iterdir())
     )
 
 
@@ -133,7 +133,7 @@ def image_numbers(root: Path | str) -> list[str]:
     Returns
     -------
     list of str
-        The ``NNN`` of every ``images/NNN_image.png``, sorted.
+        The ``NNN`` of every ``images/NNN_image.png`` file (not folder), sorted.
 
     Raises
     ------
@@ -146,7 +146,8 @@ def image_numbers(root: Path | str) -> list[str]:
     if not (root / "images").is_dir():
         raise FileNotFoundError(f"{root} is not a CWFID folder: {root / 'images'} does not exist")
     numbers = sorted(
-        m.group(1) for p in (root / "images").iterdir() if (m := _IMAGE_NAME.match(p.name))
+        m.group(1) for p in (root / "images").iterdir()
+        if (m := _IMAGE_NAME.match(p.name)) and p.is_file()  # not a folder named so
     )
     if not numbers:
         raise ValueError(f"{root / 'images'} holds no NNN_image.png file")
@@ -348,13 +349,20 @@ def read_cwfid_image(root: Path | str, number: str, min_area: int = MIN_PLANT_AR
     Raises
     ------
     FileNotFoundError
-        A missing image, mask or (with ``annotations/``) annotation.
+        A missing image (or a folder in its place), mask or (with ``annotations/``)
+        annotation.
     ValueError
         An unreadable file or sizes that differ; ``min_area`` not a finite number >= 0.
     """
     root = Path(root)
     _check_min_area("read_cwfid_image", min_area)
     path = root / "images" / f"{number}_image.png"
+    if not path.is_file():  # 2 for "002" was "missing CWFID file .../2_image.png" alone
+        kind = "is a folder, not an image file" if path.is_dir() else "is missing"
+        raise FileNotFoundError(
+            f"CWFID image {path} {kind} (image numbers are zero-padded strings such as "
+            f"'002', as image_numbers lists them; got {number!r})"
+        )
     image = cv2.cvtColor(_read(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
     mask_path = root / "masks" / f"{number}_mask.png"
     mask = read_mask(mask_path)
