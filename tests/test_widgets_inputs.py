@@ -176,3 +176,48 @@ def test_thresholds_outside_zero_one_are_refused_too():
     assert len(ww.threshold_view(DETECTIONS, 1.0, 0.2).candidates) == 0  # the edge still works
     with pytest.raises(ValueError, match=r"n_sensors must be one of \[2, 3\], got 5"):
         wev.draw_paradox(n_sensors=5)
+
+
+_GRID = np.zeros((4, 16, 16, 3), np.uint8)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"labels": [0, 1]}, r"labels must hold one class index per image \(4\), got 2"),
+    ({"labels": [0, 1, 5, 1]}, r"labels must be class indices in \[0, 1\].*got 5"),
+    ({"labels": [0, 1, 0.5, 1]}, r"labels must be class indices.*got 0.5"),
+    ({"ncols": 0}, "draw_grid: ncols must be an integer"),     # was a ZeroDivisionError
+    ({"ncols": 2.5}, "draw_grid: ncols must be an integer"),   # was matplotlib's error
+    ({"size": np.nan}, "draw_grid: size must be a number"),    # was matplotlib's error
+    ({"images": _GRID[:0], "labels": []}, "draw_grid: images is empty"),
+    ({"class_names": "ab"}, "class_names must be a sequence"),
+])
+def test_draw_grid_checks_its_labels_and_layout(kwargs, match):
+    """A short or out-of-range label list was "list index out of range", ncols=0 a
+    ZeroDivisionError, a fractional ncols, a NaN size or no image matplotlib's errors."""
+    args = {"images": _GRID, "labels": [0, 1, 0, 1], "class_names": ["a", "b"]} | kwargs
+    with pytest.raises(ValueError, match=match):
+        ww.draw_grid(**args)
+    plt.close("all")
+
+
+@pytest.mark.parametrize("cm, names, match", [
+    (np.zeros((2, 3)), ["a", "b"], r"cm must be a square \(n, n\) matrix"),
+    (np.eye(2), ["a", "b", "c"], "class_names must give one name per row"),
+    (np.full((2, 2), np.nan), ["a", "b"], "cm must hold finite counts"),
+    (np.array([["1", "2"], ["3", "4"]]), ["a", "b"], "cm must be a square .* of counts"),
+])
+def test_draw_confusion_refuses_a_matrix_that_does_not_fit_its_names(cm, names, match):
+    """A non-square matrix, a name count that differs or NaN counts were drawn silently;
+    strings were matplotlib's "Image data of dtype <U1 cannot be converted to float"."""
+    with pytest.raises(ValueError, match=f"draw_confusion: {match}"):
+        ww.draw_confusion(cm, names)
+    plt.close("all")
+
+
+@pytest.mark.parametrize("classifiers", [{}, {"a": 3}, [1]])
+def test_draw_prediction_needs_classifiers(classifiers):
+    """An empty dict was "'Axes' object is not subscriptable", a non-classifier an
+    AttributeError."""
+    with pytest.raises(ValueError, match="draw_prediction: classifiers must be a non-empty"):
+        ww.draw_prediction(IMAGE, classifiers)
+    plt.close("all")

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from agbot_lite.synth.weeds import SPECIES, render_weed
-from agbot_lite.vision.checks import Interval, validate_params
+from agbot_lite.vision.checks import Check, Interval, check_class_names, validate_params
 
 SPECIES_COLOURS = {
     "cocklebur": "tab:orange",
@@ -78,8 +78,30 @@ def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: flo
     -------
     matplotlib.figure.Figure
         The grid.
+
+    Raises
+    ------
+    ValueError
+        No image, not one label per image, a label that is not an index into
+        ``class_names``, bad ``class_names``, ``ncols`` not an integer >= 1 or ``size`` not
+        a number > 0 (they failed in matplotlib or as an IndexError or ZeroDivisionError,
+        naming nothing).
     """
+    validate_params("draw_grid", locals(), {"ncols": Interval(int, 1),
+                                            "size": Interval(float, 0, closed="neither")})
+    check_class_names(class_names)
     n = len(images)
+    if n == 0:
+        raise ValueError("draw_grid: images is empty, nothing to draw")
+    labels = list(labels)
+    if len(labels) != n:
+        raise ValueError(f"draw_grid: labels must hold one class index per image ({n}), got "
+                         f"{len(labels)}")
+    index = Interval(int, 0, len(class_names) - 1)
+    bad = [lab for lab in labels if not index(lab)]
+    if bad:
+        raise ValueError(f"draw_grid: labels must be class indices in [0, "
+                         f"{len(class_names) - 1}] (into class_names), got {bad[0]!r}")
     nrows = int(np.ceil(n / ncols))
     fig, axes = plt.subplots(
         nrows, ncols, figsize=(size * ncols, size * nrows + 0.3), squeeze=False
@@ -145,7 +167,23 @@ def draw_confusion(cm: np.ndarray, class_names, title: str = "", ax=None):
     -------
     matplotlib.figure.Figure
         The figure of ``ax``.
+
+    Raises
+    ------
+    ValueError
+        ``cm`` not a square matrix of finite counts >= 0 with one row per class name (a
+        non-square one, a wrong name count or NaN counts were drawn without a word).
     """
+    raw = np.asarray(cm)
+    if raw.dtype.kind not in "iuf" or raw.ndim != 2 or raw.shape[0] != raw.shape[1]:
+        raise ValueError(f"draw_confusion: cm must be a square (n, n) matrix of counts, got "
+                         f"shape {raw.shape} and dtype {raw.dtype}")
+    if not np.isfinite(raw).all() or (raw < 0).any():
+        raise ValueError("draw_confusion: cm must hold finite counts >= 0")
+    if isinstance(class_names, str) or len(class_names) != raw.shape[0]:
+        raise ValueError(f"draw_confusion: class_names must give one name per row of the "
+                         f"{raw.shape[0]}x{raw.shape[0]} cm, got {class_names!r}")
+    cm = raw
     if ax is None:
         fig, ax = plt.subplots(figsize=(3.0, 2.8))
     else:
@@ -372,7 +410,18 @@ def draw_prediction(image: np.ndarray, classifiers: dict, title: str = ""):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``classifiers`` not a non-empty mapping of objects with ``predict_proba`` and
+        ``class_names`` (an empty one was "'Axes' object is not subscriptable").
     """
+    validate_params("draw_prediction", {"classifiers": classifiers}, {"classifiers": Check(
+        lambda c: isinstance(c, dict) and len(c) > 0 and all(
+            callable(getattr(v, "predict_proba", None)) and hasattr(v, "class_names")
+            for v in c.values()),
+        "a non-empty dict of classifiers with predict_proba and class_names")})
     fig, axes = plt.subplots(1, 1 + len(classifiers), figsize=(2.6 * (1 + len(classifiers)), 2.4))
     axes[0].imshow(image)
     axes[0].set_title(title)
