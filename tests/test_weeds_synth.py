@@ -451,3 +451,17 @@ def test_render_weed_corn_and_render_batch_labels_are_checked():
     rng = np.random.default_rng(5)
     assert render_weed("pigweed", 32, rng).image.shape == (32, 32, 3)  # a Generator still works
     assert render_batch((), 32).shape == (0, 32, 32, 3)
+
+
+def test_weed_image_size_has_an_upper_bound(tmp_path):
+    """size=10**6 was accepted and failed allocating a 29 GiB array (draw_species too)."""
+    from agbot_lite.synth.weeds import MAX_WEED_SIZE
+
+    with pytest.raises(ValueError, match="size must be at most MAX_WEED_SIZE = 2048"):
+        render_weed(SPECIES[0], 10**6)
+    with pytest.raises(ValueError, match="size must be at most MAX_WEED_SIZE"):
+        make_weed_dataset(1, MAX_WEED_SIZE + 1, 0)
+    with pytest.raises(ValueError, match="size must be at most MAX_WEED_SIZE"):
+        write_weed_dataset(tmp_path / "new", sizes={"train": 1, "val": 1, "test": 1},
+                           size=10**6)
+    assert not (tmp_path / "new").exists()

@@ -508,10 +508,19 @@ def _occluder(canvas: np.ndarray, rng: np.random.Generator) -> None:
         _fill(canvas, [pts], tone * 0.8)
 
 
+#: Largest side, px, of a rendered weed image (the chapter's images are 64-224 px; 10**6
+#: was accepted and failed allocating a 29 GiB array).
+MAX_WEED_SIZE = 2048
+
+
 def _check_size(size: int) -> None:
-    """An image side: an integer of at least 32 pixels (smaller plants lose their shape)."""
+    """An image side: an integer of at least 32 pixels (smaller plants lose their shape)
+    and at most :data:`MAX_WEED_SIZE`."""
     if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 32:
         raise ValueError(f"size must be an integer of at least 32 pixels, got {size!r}")
+    if size > MAX_WEED_SIZE:
+        raise ValueError(f"size must be at most MAX_WEED_SIZE = {MAX_WEED_SIZE} pixels, got "
+                         f"{size!r}")
 
 
 def render_weed(
@@ -530,7 +539,7 @@ def render_weed(
     species : str
         One of :data:`SPECIES`, or ``"background"`` for soil (possibly with corn) only.
     size : int, default=160
-        Image side in pixels (at least 32).
+        Image side in pixels (at least 32, at most :data:`MAX_WEED_SIZE`, 2048).
     seed : int or numpy.random.Generator, default=0
         An integer seed or a NumPy Generator; the same seed gives the same pixels.
     params : RenderParams, default=DEFAULT_PARAMS
@@ -624,7 +633,7 @@ def render_batch(
     labels : list of str or tuple of str
         Species (or ``"background"``) of every image.
     size : int, default=160
-        Image side, pixels.
+        Image side, pixels (in [32, :data:`MAX_WEED_SIZE`]).
     seed : int, default=0
         Seed (each image gets its own spawned stream).
     params : RenderParams, default=DEFAULT_PARAMS
@@ -693,7 +702,7 @@ def make_weed_dataset(
         Images per class: one count (>= 1), or one per class (each >= 0, not all 0).
         NumPy integers are accepted.
     size : int, default=160
-        Image side, pixels.
+        Image side, pixels (in [32, :data:`MAX_WEED_SIZE`]).
     seed : int, default=0
         Seed of the order and the images.
     classes : tuple of str, default=SPECIES
@@ -892,7 +901,7 @@ def write_weed_dataset(
     n_train_per_class : int, default=200
         Training images per class (:func:`split_sizes` gives the others).
     size : int, default=160
-        Image side, pixels.
+        Image side, pixels (in [32, :data:`MAX_WEED_SIZE`]).
     seed : int, default=0
         Base seed (each split derives its own).
     classes : tuple of str, default=SPECIES
