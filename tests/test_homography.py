@@ -295,3 +295,12 @@ def test_points_that_are_not_numbers_are_refused(bad):
         apply_homography(np.eye(3), bad)
     np.testing.assert_allclose(homography_from_4_points(good.astype(int), good * 2),
                                np.diag([2.0, 2.0, 1.0]), atol=1e-12)
+
+
+@pytest.mark.parametrize("margin", ["2", True, np.nan, -1.0, 59.5])
+def test_top_view_margin_is_a_number_in_its_range(margin):
+    """margin='2' was a '<=' TypeError naming nothing, and True a margin of 1 px."""
+    src = np.array([[110, 95], [210, 95], [300, 235], [20, 235]], float)
+    with pytest.raises(ValueError, match=r"TopViewWarp: margin must be a number in \[0, 59.5\)"):
+        TopViewWarp(src, out_size=(120, 80), margin=margin)
+    assert TopViewWarp(src, out_size=(120, 80), margin=np.float32(2)).margin == 2.0

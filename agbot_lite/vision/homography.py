@@ -25,7 +25,7 @@ from itertools import combinations
 import cv2
 import numpy as np
 
-from agbot_lite.vision.checks import Interval, check_image_size
+from agbot_lite.vision.checks import Interval, check_image_size, validate_params
 
 #: Table 7.1's estimators and the ``cv2.findHomography`` method flag of each.
 ESTIMATORS: dict[str, int] = {
@@ -612,7 +612,8 @@ class TopViewWarp:
     margin : float, default=0.0
         Pixels between the top view's left/right edges and the mapped points, so plants on
         the boundary rows stay whole: the points go to columns ``margin`` and
-        ``width - 1 - margin`` (top and bottom stay at the edges); in ``[0, (width - 1) / 2)``.
+        ``width - 1 - margin`` (top and bottom stay at the edges); a number (not a bool or
+        a string) in ``[0, (width - 1) / 2)``.
 
     Attributes
     ----------
@@ -632,8 +633,9 @@ class TopViewWarp:
     def __init__(self, src_points, out_size: tuple[int, int] = (120, 80),
                  image_size: tuple[int, int] | None = None, margin: float = 0.0):
         w, h = _top_view_size(out_size)
-        if not 0 <= margin < (w - 1) / 2:
-            raise ValueError(f"margin must be in [0, {(w - 1) / 2}), got {margin}")
+        # margin='2' was a '<=' TypeError, True a margin of 1 px
+        validate_params("TopViewWarp", {"margin": margin},
+                        {"margin": Interval(float, 0, (w - 1) / 2, closed="left")})
         src = check_points(_as_points(src_points, "src_points", 4), "src_points",
                            image_size=image_size)
         _check_convex_order(src)
