@@ -221,3 +221,37 @@ def test_draw_prediction_needs_classifiers(classifiers):
     with pytest.raises(ValueError, match="draw_prediction: classifiers must be a non-empty"):
         ww.draw_prediction(IMAGE, classifiers)
     plt.close("all")
+
+
+@pytest.mark.parametrize("labels, match", [
+    (np.full((4, 4), 1.5), "integer labels"),       # was drawn as crop
+    (np.full((4, 4), np.nan), "integer labels"),    # was numpy's IndexError
+    (np.full((4, 4), -5), r"0 \(soil\), 1 \(crop\) or 2 \(weed\), got values in \[-5, -5\]"),
+    (np.full((4, 4), 3), r"got values in \[3, 3\]"),
+    (np.zeros((4, 4, 3), int), r"\(H, W\) array"),  # was an (H, W, 3, 3) picture
+    ("abc", "integer labels"),                       # was int()'s ValueError
+])
+def test_label_image_refuses_what_is_not_a_label_mask(labels, match):
+    with pytest.raises(ValueError, match=match):
+        wv.label_image(labels)
+    assert wv.label_image(np.array([[0, 1], [2, 0]], np.uint8)).shape == (2, 2, 3)
+
+
+_QUAD = [[10, 5], [50, 5], [58, 38], [2, 38]]
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"margin": "2"}, ValueError, "TopViewWarp: margin must be a number in"),  # '<=' TypeError
+    ({"margin": True}, ValueError, "TopViewWarp: margin must be a number in"),  # was 1 px
+    ({"truth": "abc"}, TypeError, "truth must be a CropRowTruth or None, got str"),
+    ({"image": IMAGE.astype(float)}, TypeError, "image must have dtype uint8"),
+    ({"src_points": "abcd"}, ValueError, "src_points"),
+])
+def test_draw_top_view_checks_its_inputs_before_drawing(kwargs, error, match):
+    """A string margin was a '<=' TypeError and True a margin of 1 px; a string truth an
+    AttributeError, a float image or a bad quad failed after the first panel was drawn."""
+    args = {"image": IMAGE, "src_points": _QUAD, "out_size": (120, 80)} | kwargs
+    plt.close("all")
+    with pytest.raises(error, match=match):
+        wv.draw_top_view(**args)
+    assert not plt.get_fignums()  # no half-drawn figure left behind

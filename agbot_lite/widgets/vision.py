@@ -27,8 +27,22 @@ def label_image(labels: np.ndarray) -> np.ndarray:
     -------
     numpy.ndarray
         ``(H, W, 3)`` uint8 RGB.
+
+    Raises
+    ------
+    ValueError
+        ``labels`` not an ``(H, W)`` array of integer labels 0, 1 or 2 (1.5 was drawn as
+        crop, NaN and -5 were numpy's IndexError, a string int()'s ValueError, an
+        ``(H, W, 3)`` array drawn as an (H, W, 3, 3) picture).
     """
-    return LABEL_COLOURS[np.asarray(labels, np.intp)]
+    raw = np.asarray(labels)
+    if raw.ndim != 2 or raw.dtype.kind not in "iub":
+        raise ValueError(f"labels must be an (H, W) array of integer labels (0 soil, 1 crop, "
+                         f"2 weed), got shape {raw.shape} and dtype {raw.dtype}")
+    if raw.size and (raw.min() < 0 or raw.max() >= len(LABEL_COLOURS)):
+        raise ValueError(f"labels must be 0 (soil), 1 (crop) or 2 (weed), got values in "
+                         f"[{raw.min()}, {raw.max()}]")
+    return LABEL_COLOURS[raw.astype(np.intp)]
 
 
 def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
@@ -56,11 +70,28 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
     -------
     matplotlib.figure.Figure
         The figure (a note instead of the top view for degenerate points).
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``image`` not ``(H, W, 3)`` uint8, ``truth`` not a ``CropRowTruth``, or
+        ``src_points``, ``out_size`` or ``margin`` refused by ``TopViewWarp``.
     """
     import matplotlib.pyplot as plt
 
+    from agbot_lite.datasets.crbd import CropRowTruth
+    from agbot_lite.vision.checks import check_color_image
     from agbot_lite.vision.homography import DegeneratePointsError, TopViewWarp
 
+    # a float image, a str truth or a bad out_size / margin failed after the first panel
+    # was drawn, in matplotlib or as an AttributeError naming nothing
+    check_color_image(image, "rgb")
+    if truth is not None and not isinstance(truth, CropRowTruth):
+        raise TypeError(f"truth must be a CropRowTruth or None, got {type(truth).__name__}")
+    try:
+        warp = TopViewWarp(src_points, out_size, margin=margin)
+    except DegeneratePointsError as error:
+        warp, degenerate = None, error
     fig, (a, b) = plt.subplots(1, 2, figsize=(7.5, 2.8), gridspec_kw={"width_ratios": [4, 3]})
     a.imshow(image)
     pts = np.asarray(src_points, float)
@@ -72,11 +103,9 @@ def draw_top_view(image: np.ndarray, src_points, out_size=(120, 80), truth=None,
     a.set_ylim(image.shape[0], 0)
     a.set_title("camera image and boundary points")
     a.axis("off")
-    try:
-        warp = TopViewWarp(pts, out_size, margin=margin)
-    except DegeneratePointsError as error:
-        b.text(0.5, 0.5, f"no homography:\n{error}", ha="center", va="center", wrap=True,
-               fontsize=8, transform=b.transAxes)
+    if warp is None:
+        b.text(0.5, 0.5, f"no homography:\n{degenerate}", ha="center", va="center",
+               wrap=True, fontsize=8, transform=b.transAxes)
         b.axis("off")
         return fig
     b.imshow(warp.warp(image))
