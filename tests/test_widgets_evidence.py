@@ -135,3 +135,39 @@ def test_entropy_widget_table_names_the_sets_as_the_sliders_do(monkeypatch):
     labels = cells[::4]
     assert labels == ["A", "B", "C", "AB", "AC", "BC", "Θ"]  # Θ: the whole frame, ABC
     assert float(cells[1]) == pytest.approx(2.0 / 7.0, abs=1e-3)  # m(A), rescaled to sum 1
+
+
+@pytest.mark.parametrize("digits", [-1, 2.5, "2", True, 16])
+def test_html_table_digits_is_an_integer_in_0_15(digits):
+    """-1 was Python's "Format specifier missing precision", '2' was taken."""
+    with pytest.raises(ValueError, match=r"html_table: digits must be an integer in \[0, 15\]"):
+        wev.html_table([[1.0, 2.0]], ["a", "b"], digits=digits)
+    assert "1.00" in wev.html_table([[1.0, 2.0]], ["a", "b"], digits=2).data
+
+
+def test_html_table_refuses_a_row_that_does_not_fit_the_headers():
+    """A row of three cells under two headers was drawn as a ragged table."""
+    with pytest.raises(ValueError, match=r"html_table: rows\[1\] has 3 cells for 2 headers"):
+        wev.html_table([[1.0, 2.0], [1.0, 2.0, 3.0]], ["a", "b"])
+
+
+@pytest.mark.parametrize("weights", [("0.3", 0.3, 0.4), (True, 0.0, 0.0), (None, 1, 1)])
+def test_slider_weights_must_be_numbers(weights):
+    """'0.3' was parsed and True read as a weight of 1, silently."""
+    with pytest.raises(ValueError, match="slider weights must be numbers, finite and >= 0"):
+        wev.masses_from_sliders(*weights)
+
+
+def test_convergence_needs_two_sensors_and_extra_lines_of_their_length():
+    """One sensor gave empty curves and an empty figure; an extra line of the wrong length
+    was matplotlib's "x and y must have same first dimension"."""
+    s = [wev.masses_from_sliders(0.7, 0.2, 0.1), wev.masses_from_sliders(0.0, 0.9, 0.1)]
+    with pytest.raises(ValueError, match="need at least two sensors to fuse, got 1"):
+        wev.convergence_curves(s[:1])
+    with pytest.raises(ValueError, match="need at least two sensors"):
+        wev.draw_convergence(s[:1])
+    with pytest.raises(ValueError, match=r"extra\['x'\] must hold 1 values"):
+        wev.draw_convergence(s, extra={"x": [0.1, 0.2, 0.3]})
+    import matplotlib.pyplot as plt
+
+    plt.close("all")

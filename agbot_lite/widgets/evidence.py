@@ -60,8 +60,23 @@ def html_table(rows: Sequence[Sequence[object]], headers: Sequence[str], digits:
     -------
     IPython.display.HTML
         The table.
+
+    Raises
+    ------
+    ValueError
+        ``digits`` not an integer in [0, 15] (-1 was Python's "Format specifier missing
+        precision", '2' was taken), or a row whose length is not the number of headers (it
+        was drawn ragged).
     """
     from IPython.display import HTML
+
+    validate_params("html_table", {"digits": digits}, {"digits": Interval(int, 0, 15)})
+    headers = list(headers)
+    rows = [list(r) for r in rows]
+    for i, r in enumerate(rows):
+        if len(r) != len(headers):
+            raise ValueError(f"html_table: rows[{i}] has {len(r)} cells for {len(headers)} "
+                             "headers")
 
     def fmt(v):
         if isinstance(v, (float, np.floating)):
@@ -91,8 +106,11 @@ def masses_from_sliders(a: float, b: float, c: float, frame: Frame = ABC) -> Mas
     Raises
     ------
     EvidenceError
-        All weights zero (or a negative one).
+        All weights zero, a negative one, or one that is not a number (a string was parsed,
+        a bool read as 0 or 1).
     """
+    if not all(Interval(float)(w) for w in (a, b, c)):
+        raise EvidenceError(f"slider weights must be numbers, finite and >= 0, got {[a, b, c]!r}")
     v = np.array([a, b, c], dtype=float)
     if not np.all(np.isfinite(v)) or np.any(v < 0):
         # (-0.5, 0.1, 0.1) used to be told "at least one slider must be above zero"
@@ -270,7 +288,17 @@ def convergence_curves(
     -------
     dict of str to list of float
         ``n - 1`` values per method.
+
+    Raises
+    ------
+    ValueError
+        Fewer than two sensors (an unknown method or focal set is ``fuse``'s error).
     """
+
+    if isinstance(sensors, str) or len(sensors) < 2:
+        # one sensor gave empty curves (an empty figure) without checking methods or focal
+        raise ValueError(f"convergence_curves: need at least two sensors to fuse, got "
+                         f"{len(sensors)}")
 
     def one(method: str, k: int) -> float:
         try:
@@ -301,6 +329,11 @@ def draw_convergence(
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        Fewer than two sensors, or an ``extra`` line without ``n - 1`` values.
     """
     import matplotlib.pyplot as plt
 
@@ -310,6 +343,9 @@ def draw_convergence(
     for method, vals in curves.items():
         ax.plot(ks, vals, "o-", label=method, color=METHOD_COLORS.get(method))
     for label, vals in (extra or {}).items():
+        if isinstance(vals, str) or len(vals) != len(ks):  # was matplotlib's shape error
+            raise ValueError(f"draw_convergence: extra[{label!r}] must hold {len(ks)} values "
+                             f"(one per number of sensors fused), got {vals!r}")
         ax.plot(ks, vals, "x--", label=label, color="k", alpha=0.6)
     ax.set_xticks(ks)
     ax.set_xlabel("number of sensors fused")
