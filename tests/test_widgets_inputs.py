@@ -255,3 +255,25 @@ def test_draw_top_view_checks_its_inputs_before_drawing(kwargs, error, match):
     with pytest.raises(error, match=match):
         wv.draw_top_view(**args)
     assert not plt.get_fignums()  # no half-drawn figure left behind
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"n_weed_points": 10**8}, r"n_weed_points must be an integer in \[0, 10000\]"),
+    ({"seed": 1.5}, "seed must be an integer"),  # was numpy's SeedSequence TypeError
+    ({"seed": "a"}, "seed must be an integer"),
+])
+def test_draw_ransac_vs_lsq_bounds_its_points_and_checks_its_seed(kwargs, match):
+    """10**8 weed points were taken (gigabytes of points); seed=1.5 was numpy's
+    "SeedSequence expects int or sequence of ints"."""
+    with pytest.raises(ValueError, match=f"draw_ransac_vs_lsq: {match}"):
+        wr.draw_ransac_vs_lsq(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"seed": 1.5}, "seed"), ({"seed": "1"}, "seed"),           # int() took them silently
+    ({"yaw_deg": "20"}, "yaw_deg"), ({"row_spacing": "0.22"}, "row_spacing"),  # float()
+    ({"pitch_deg": True}, "pitch_deg"),  # was read as 1 degree, a render error about rows
+])
+def test_draw_geometry_retry_refuses_strings_bools_and_fractional_seeds(kwargs, name):
+    with pytest.raises(ValueError, match=f"draw_geometry_retry: {name} must be"):
+        wr.draw_geometry_retry(**kwargs)

@@ -401,13 +401,17 @@ def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
     return fig
 
 
+#: Most weed points :func:`draw_ransac_vs_lsq` draws (the row has 300).
+MAX_WEED_POINTS = 10_000
+
+
 def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: int = 0):
     """Widget: one row cluster with a weed patch; RANSAC versus least squares.
 
     Parameters
     ----------
     n_weed_points : int, default=120
-        Points of the weed patch.
+        Points of the weed patch, at most :data:`MAX_WEED_POINTS` (10000).
     threshold : float, default=3.0
         RANSAC's inlier distance, px.
     seed : int, default=0
@@ -421,13 +425,16 @@ def draw_ransac_vs_lsq(n_weed_points: int = 120, threshold: float = 3.0, seed: i
     Raises
     ------
     ValueError
-        ``n_weed_points`` not an integer >= 0, or ``threshold`` not a finite number > 0 (NaN
-        found no line and failed with an AttributeError; inf took every point as an inlier).
+        ``n_weed_points`` not an integer in [0, :data:`MAX_WEED_POINTS`] (10**8 was taken,
+        to need gigabytes), ``threshold`` not a finite number > 0 (NaN found no line and
+        failed with an AttributeError; inf took every point as an inlier), or ``seed`` not
+        an integer >= 0 (1.5 was numpy's SeedSequence TypeError).
     """
     from agbot_lite.rows.cluster_rows import ransac_row
 
     validate_params("draw_ransac_vs_lsq", locals(), {
-        "n_weed_points": Interval(int, 0), "threshold": Interval(float, 0, closed="neither")})
+        "n_weed_points": Interval(int, 0, MAX_WEED_POINTS),
+        "threshold": Interval(float, 0, closed="neither"), "seed": Interval(int, 0)})
 
     rng = np.random.default_rng(seed)
     y = rng.uniform(0, 100, 300)
@@ -496,6 +503,13 @@ def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
     matplotlib.figure.Figure
         Left: one look through the fixed quad; right: the rows kept with the retry, and the
         quad estimated from the image (none is drawn when it finds no geometry).
+
+    Raises
+    ------
+    ValueError
+        An angle that is not a finite number (or a bool or a string), ``row_spacing`` not
+        a number > 0, ``seed`` not an integer >= 0, or a camera
+        :func:`~agbot_lite.synth.field.render_field` cannot render.
     """
     from agbot_lite.rows.benchmark import CRBD_BOUNDARY, make_detector
     from agbot_lite.rows.camera import retry_view
@@ -503,6 +517,10 @@ def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
     from agbot_lite.rows.plant_score import plant_weights
     from agbot_lite.synth.field import render_field
 
+    # int(1.5) and float('20') took a fractional seed and string angles silently
+    validate_params("draw_geometry_retry", locals(), {
+        "yaw_deg": Interval(float), "pitch_deg": Interval(float),
+        "row_spacing": Interval(float, 0, closed="neither"), "seed": Interval(int, 0)})
     frame = render_field("easy", int(seed), yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg),
                          row_spacing=float(row_spacing))
     detector = make_detector("carolif-curved")
