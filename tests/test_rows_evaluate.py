@@ -367,3 +367,54 @@ def test_scores_name_a_truth_that_is_not_a_crop_row_truth(call):
     truth = make_truth()  # an AttributeError ('str' object has no attribute 'height')
     with pytest.raises(TypeError, match="truth must be a CropRowTruth, got str"):
         call(perfect_columns(truth), "crop_row_001.crp")
+
+
+def _straight_truth():
+    from agbot_lite.rows.synthetic import row_field
+
+    return row_field()[1]
+
+
+@pytest.mark.parametrize("columns, match", [
+    (lambda c: c.astype(str), "columns must be numbers"),   # was parsed
+    (lambda c: c > 0, "columns must be numbers"),           # was read as columns 0 and 1
+    (lambda c: np.where(c > 100, np.inf, c), r"columns must be finite pixels or NaN \(a "
+                                             r"missing row\), got \d+ infinite"),
+])
+def test_crda_and_row_iou_refuse_columns_that_are_not_finite_numbers(columns, match):
+    """String columns were parsed, bool ones read as columns 0 and 1, and inf scored 0 as
+    a missing row, silently."""
+    truth = _straight_truth()
+    good = np.stack([truth.columns(k) for k in (-1, 0, 1)], axis=1)
+    with pytest.raises(ValueError, match=match):
+        crda(columns(good), truth)
+    with pytest.raises(ValueError, match=match):
+        row_iou(columns(good), truth)
+    assert crda(good, truth) == pytest.approx(1.0)
+
+
+def test_crda_scores_checks_its_shapes_and_dtypes():
+    """Five reference rows against 240 detected ones were numpy's broadcast error, a string
+    spacing a UFuncTypeError."""
+    from agbot_lite.rows.evaluate import crda_scores
+
+    cols = np.full((240, 3), 100.0)
+    with pytest.raises(ValueError, match=r"crda_scores: detected and reference must be "
+                                         r"\(n, 3\) and spacing \(n,\)"):
+        crda_scores(cols, cols[:5], np.ones(240))
+    with pytest.raises(ValueError, match="crda_scores: spacing must be numbers"):
+        crda_scores(cols, cols, np.full(240, "1"))
+    assert (crda_scores(cols, cols, np.ones(240)) == 1.0).all()
+
+
+@pytest.mark.parametrize("ks, degree, match", [
+    ([0.5], 1, "ks must be a sequence of integer row indices"),  # int(0.5) drew row 0
+    (["a"], 1, "ks must be a sequence of integer"),              # int()'s ValueError
+    ("0", 1, "ks must be a sequence of integer"),                # iterated as '0'
+    (0, 1, "ks must be a sequence of integer"),
+    ([0], 2.5, "truth_curves: degree must be an integer"),       # cut to 2
+    ([0], True, "truth_curves: degree must be an integer"),
+])
+def test_truth_curves_take_integer_rows_and_degrees(ks, degree, match):
+    with pytest.raises(ValueError, match=match):
+        truth_curves(_straight_truth(), ks, degree)

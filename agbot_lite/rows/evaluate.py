@@ -54,7 +54,7 @@ import numpy as np
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.base import RowCurve
 from agbot_lite.rows.base import rows_to_columns as rows_to_columns  # scored here, lives in base
-from agbot_lite.vision.checks import Interval
+from agbot_lite.vision.checks import Interval, validate_params
 
 #: CRDA's tolerance as a fraction of the row spacing (the benchmark's sigma).
 CRDA_SIGMA = 0.1
@@ -106,7 +106,14 @@ def _check_range(value, name: str) -> tuple[float, float]:
 
 def _check_columns(columns: np.ndarray, truth: CropRowTruth) -> np.ndarray:
     _check_truth(truth)
-    columns = np.asarray(columns, dtype=float)
+    raw = np.asarray(columns)
+    if raw.dtype.kind not in "iuf":  # strings were parsed and bools read as columns 0 / 1
+        raise ValueError(f"columns must be numbers (pixels, NaN for a missing row), got dtype "
+                         f"{raw.dtype}")
+    columns = raw.astype(float)
+    if np.isinf(columns).any():  # scored 0 as if missing, silently
+        raise ValueError(f"columns must be finite pixels or NaN (a missing row), got "
+                         f"{np.count_nonzero(np.isinf(columns))} infinite value(s)")
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(
             f"columns must have shape (height, 3) (the .tmg form), got {columns.shape}"
@@ -146,9 +153,21 @@ def crda_scores(
     Raises
     ------
     ValueError
-        ``sigma`` not a finite number > 0.
+        ``sigma`` not a finite number > 0, arrays that are not numbers, or shapes other
+        than ``(n, 3)``, ``(n, 3)``, ``(n,)``.
     """
     _check_sigma(sigma)
+    # a row count that differed was numpy's broadcast error, a string spacing a UFuncTypeError
+    arrays = {"detected": detected, "reference": reference, "spacing": spacing}
+    for name, value in arrays.items():
+        if np.asarray(value).dtype.kind not in "iuf":
+            raise ValueError(f"crda_scores: {name} must be numbers, got dtype "
+                             f"{np.asarray(value).dtype}")
+    shapes = {name: np.shape(value) for name, value in arrays.items()}
+    n = shapes["spacing"][0] if len(shapes["spacing"]) == 1 else -1
+    if shapes["detected"] != (n, 3) or shapes["reference"] != (n, 3):
+        raise ValueError(f"crda_scores: detected and reference must be (n, 3) and spacing "
+                         f"(n,), got shapes {shapes}")
     with np.errstate(invalid="ignore"):
         per_row = np.maximum(0.0, 1.0 - ((reference - detected) / (sigma * spacing[:, None])) ** 2)
     return np.nan_to_num(per_row, nan=0.0)
@@ -565,6 +584,11 @@ def truth_rows(truth: CropRowTruth, ks: Sequence[int]) -> list[RowCurve]:
     -------
     list of RowCurve
         One degree-1 curve per ``k``, supported over the ground-truth image rows.
+
+    Raises
+    ------
+    ValueError
+        A ``k`` that is not an integer.
     """
     return truth_curves(truth, ks, degree=1)
 
@@ -589,7 +613,13 @@ def truth_curves(truth: CropRowTruth, ks: Sequence[int], degree: int = 3) -> lis
     Raises
     ------
     ValueError
-        Fewer than ``degree + 1`` ground-truth image rows.
+        A ``k`` that is not an integer, ``degree`` not an integer >= 0, or fewer than
+        ``degree + 1`` ground-truth image rows.
     """
+    # int(0.5) drew row 0, a string was int()'s error or iterated, degree 2.5 was cut to 2
+    if isinstance(ks, str) or not hasattr(ks, "__iter__") or not all(
+            Interval(int)(k) for k in ks):
+        raise ValueError(f"ks must be a sequence of integer row indices, got {ks!r}")
+    validate_params("truth_curves", {"degree": degree}, {"degree": Interval(int, 0)})
     ys = truth.rows.astype(float)
     return [RowCurve.from_points(truth.columns(int(k)), ys, degree=degree) for k in ks]
