@@ -164,3 +164,21 @@ def test_negative_weights_and_a_bool_band_count_are_refused():
         estimate_geometries(weights)
     with pytest.raises(ValueError, match="spacing_bands"):
         estimate_geometries(np.zeros((24, 32)), spacing_bands=True)
+
+
+@pytest.mark.parametrize("weights, pad, match", [
+    (np.ones((20, 30)), -1, r"row_spectra: pad must be an integer in \[1, 64\]"),  # FFT error
+    (np.ones((20, 30)), 2.5, "row_spectra: pad must be an integer"),  # cut to 75 silently
+    (np.ones((20, 30)), "8", "row_spectra: pad must be an integer"),
+    (np.ones((20, 30)), 10**9, "row_spectra: pad must be an integer"),  # gigabytes
+    (np.ones(30), 8, r"weights must be a non-empty \(H, W\) array"),  # unpacking error
+    (np.ones((0, 30)), 8, r"weights must be a non-empty \(H, W\) array"),
+    (np.full((2, 3), "1"), 8, r"weights must be a non-empty \(H, W\) array of numbers"),
+])
+def test_row_spectra_checks_its_weights_and_padding(weights, pad, match):
+    from agbot_lite.rows.geometry import row_spectra
+
+    with pytest.raises(ValueError, match=match):
+        row_spectra(weights, pad)
+    freqs, spectra = row_spectra(np.ones((20, 30)))
+    assert freqs.shape == (121,) and spectra.shape == (20, 121)

@@ -48,6 +48,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.rows.base import RowCurve
+from agbot_lite.vision.checks import Interval, validate_params
 
 #: Default confidence threshold on :attr:`RowGeometry.strength` below which there are no
 #: rows (uniform green, noise and bare soil stay below it; every synthetic easy frame and
@@ -177,6 +178,10 @@ class RowGeometry:
         return float((width - 1) / (2.0 * rows_each_side))
 
 
+#: Largest zero padding of :func:`row_spectra` (the FFT length is ``pad * W``).
+MAX_SPECTRUM_PAD = 64
+
+
 def row_spectra(weights: np.ndarray, pad: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Fourier coefficients of every image row of ``weights`` (H, W), mean removed.
 
@@ -191,7 +196,7 @@ def row_spectra(weights: np.ndarray, pad: int = 8) -> tuple[np.ndarray, np.ndarr
     weights : numpy.ndarray
         (H, W) float plant weights.
     pad : int, default=8
-        Zero padding: the FFT length is ``pad * W``.
+        Zero padding: the FFT length is ``pad * W``; in [1, :data:`MAX_SPECTRUM_PAD`] (64).
 
     Returns
     -------
@@ -199,9 +204,21 @@ def row_spectra(weights: np.ndarray, pad: int = 8) -> tuple[np.ndarray, np.ndarr
         (n_f,) frequencies, cycles per pixel (``n_f = pad * W // 2 + 1``).
     spectra : numpy.ndarray
         (H, n_f) complex coefficients.
+
+    Raises
+    ------
+    ValueError
+        ``weights`` not a non-empty (H, W) array of numbers (1-D was an unpacking error),
+        or ``pad`` not an integer in [1, :data:`MAX_SPECTRUM_PAD`] (-1 and '8' were numpy's
+        FFT errors, 2.5 was taken as an FFT length of 2.5 W cut down).
     """
-    h, w = weights.shape
-    centred = weights - weights.mean(axis=1, keepdims=True)
+    validate_params("row_spectra", {"pad": pad}, {"pad": Interval(int, 1, MAX_SPECTRUM_PAD)})
+    raw = np.asarray(weights)
+    if raw.ndim != 2 or raw.size == 0 or raw.dtype.kind not in "iufb":
+        raise ValueError(f"row_spectra: weights must be a non-empty (H, W) array of numbers, "
+                         f"got shape {raw.shape} and dtype {raw.dtype}")
+    h, w = raw.shape
+    centred = raw - raw.mean(axis=1, keepdims=True)
     n = int(pad * w)
     # rfft uses exp(-2 pi i f x); conjugate to get exp(+2 pi i f x)
     spectra = np.conj(np.fft.rfft(centred, n=n, axis=1))
