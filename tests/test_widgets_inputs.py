@@ -277,3 +277,32 @@ def test_draw_ransac_vs_lsq_bounds_its_points_and_checks_its_seed(kwargs, match)
 def test_draw_geometry_retry_refuses_strings_bools_and_fractional_seeds(kwargs, name):
     with pytest.raises(ValueError, match=f"draw_geometry_retry: {name} must be"):
         wr.draw_geometry_retry(**kwargs)
+
+
+@pytest.mark.parametrize("box, match", [
+    ((0, 0, 10), r"draw_box: box must be \(x0, y0, x1, y1\)"),  # was an unpacking error
+    (("0", "0", "1", "1"), "draw_box: box must be numbers"),    # was parsed by float()
+    ((np.nan, 0, 1, 1), "draw_box: box has non-finite"),        # was drawn as nothing
+    ((5, 0, 1, 1), "zero or negative area"),                    # was drawn inverted
+])
+def test_draw_box_checks_its_box(box, match):
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match=match):
+        wf.draw_box(ax, box, "r")
+    plt.close("all")
+
+
+def test_plot_surface_bounds_its_grid_and_checks_its_axes():
+    """n=10**5 asked for 75 GiB; x == y was "inputs must be exactly [...]; missing [...]";
+    a point without the axes' inputs a bare KeyError."""
+    from agbot_lite.fuzzy.bb_fusion import bb_fusion_system
+
+    system = bb_fusion_system()
+    fixed = {"LeftCam_y": 545.0}
+    with pytest.raises(ValueError, match=r"plot_surface: n must be an integer in \[2, 500\]"):
+        wf.plot_surface(system, "RightCam_y", "IoU_overlap", fixed, n=10**5)
+    with pytest.raises(ValueError, match="x and y must be two different inputs"):
+        wf.plot_surface(system, "RightCam_y", "RightCam_y", fixed)
+    with pytest.raises(ValueError, match="point must give 'RightCam_y' and 'IoU_overlap'"):
+        wf.plot_surface(system, "RightCam_y", "IoU_overlap", fixed, point={"x": 1.0})
+    plt.close("all")

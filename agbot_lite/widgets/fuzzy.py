@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from agbot_lite.vision.boxes import as_box
 from agbot_lite.vision.checks import Check, Interval, to_rgb, validate_params
 
 _FINITE = Interval(float)
@@ -56,10 +57,18 @@ def draw_box(ax, box, color: str, label: str | None = None, lw: float = 2.0, ls:
         Line width, points.
     ls : str, default="-"
         Line style.
+
+    Raises
+    ------
+    ValueError
+        ``box`` not four finite numbers with ``x1 > x0`` and ``y1 > y0``
+        (:func:`~agbot_lite.vision.boxes.as_box`).
     """
     from matplotlib.patches import Rectangle
 
-    x0, y0, x1, y1 = (float(v) for v in box)
+    # float() parsed string corners and drew a NaN box as nothing; 3 corners was an
+    # unpacking error
+    x0, y0, x1, y1 = as_box(box, name="draw_box: box")
     ax.add_patch(
         Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, color=color, lw=lw, ls=ls, label=label)
     )
@@ -367,6 +376,10 @@ def plot_explanation(system, explanation, title: str | None = None):
     return fig
 
 
+#: Most grid samples per axis of :func:`plot_surface` (n * n evaluations of the system).
+MAX_SURFACE_SAMPLES = 500
+
+
 def plot_surface(
     system,
     x: str,
@@ -390,7 +403,7 @@ def plot_surface(
     fixed : mapping of str to float
         Values of the other inputs.
     n : int, default=60
-        Grid samples per axis.
+        Grid samples per axis, at most :data:`MAX_SURFACE_SAMPLES` (500).
     ax : matplotlib.axes.Axes or None, default=None
         Where to draw; None makes a figure.
     point : mapping of str to float or None, default=None
@@ -404,12 +417,17 @@ def plot_surface(
     Raises
     ------
     ValueError
-        ``n`` not an integer >= 2, or a value of ``fixed`` or ``point`` not a finite number.
+        ``n`` not an integer in [2, :data:`MAX_SURFACE_SAMPLES`], a value of ``fixed`` or
+        ``point`` not a finite number, ``x == y``, or ``point`` without ``x`` and ``y``.
     """
     validate_params("plot_surface", locals(), {
-        "n": Interval(int, 2),
+        "n": Interval(int, 2, MAX_SURFACE_SAMPLES),  # 10**5 asked for 75 GiB
         "fixed": Check(_finite_values, "a mapping of finite numbers"),
         "point": Check(_finite_values, "a mapping of finite numbers", allow_none=True)})
+    if x == y:  # was "inputs must be exactly [...]; missing [...]"
+        raise ValueError(f"plot_surface: x and y must be two different inputs, got {x!r} twice")
+    if point is not None and not {x, y} <= set(point):  # was a bare KeyError
+        raise ValueError(f"plot_surface: point must give {x!r} and {y!r}, got {sorted(point)}")
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 3))
