@@ -417,3 +417,18 @@ def test_a_variant_keeps_its_own_matrix_and_returns_a_new_image():
         out = transform_image(image, same)
         assert out is not image and not np.shares_memory(out, image)
         np.testing.assert_array_equal(out, image)
+
+
+def test_variant_frames_have_an_upper_bound_and_columns_must_be_numbers():
+    """height=10**6 was taken (MAX_IMAGE_SIDE bounds every image the package makes), and
+    string columns were parsed by transform_columns."""
+    from agbot_lite.rows.variants import transform_columns, zoom
+
+    with pytest.raises(ValueError, match="height must be at most MAX_IMAGE_SIDE = 16384"):
+        zoom(1.2, height=10**6)
+    with pytest.raises(ValueError, match="width must be at most MAX_IMAGE_SIDE"):
+        zoom(1.2, width=10**6)
+    with pytest.raises(ValueError, match="columns must be numbers"):
+        transform_columns(np.full((240, 3), "100"), zoom(1.2))
+    cols = np.full((240, 3), 100.0)
+    assert transform_columns(cols, zoom(1.0)).shape == (240, 3)

@@ -49,6 +49,7 @@ import cv2
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
+from agbot_lite.vision.checks import MAX_IMAGE_SIDE
 
 #: Crop rows mapped by :func:`transform_truth` (CRDA compares rows -4..4 at most).
 TRUTH_ROWS = tuple(range(-5, 6))
@@ -165,10 +166,14 @@ def _positive(value: float, name: str) -> float:
 
 
 def _frame(**sizes: int) -> None:
-    """Frame sizes (``height=``, ``width=``) of at least 2 pixels, as integers."""
+    """Frame sizes (``height=``, ``width=``) of at least 2 and at most
+    :data:`~agbot_lite.vision.checks.MAX_IMAGE_SIDE` pixels, as integers (10**6 was taken)."""
     for name, value in sizes.items():
         if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 2:
             raise ValueError(f"{name} must be an integer >= 2 (pixels), got {value!r}")
+        if value > MAX_IMAGE_SIDE:
+            raise ValueError(f"{name} must be at most MAX_IMAGE_SIDE = {MAX_IMAGE_SIDE} pixels, "
+                             f"got {value!r}")
 
 
 def _check_variant(variant) -> None:
@@ -676,9 +681,13 @@ def transform_columns(columns: np.ndarray, variant: Variant) -> np.ndarray:
     Raises
     ------
     ValueError
-        ``columns`` not of shape (H, 3), or ``H`` not the height ``variant`` is built for.
+        ``columns`` not numbers of shape (H, 3), or ``H`` not the height ``variant`` is
+        built for.
     """
     _check_variant(variant)
+    if np.asarray(columns).dtype.kind not in "iuf":  # strings were parsed, bools read as 0/1
+        raise ValueError(f"columns must be numbers (pixels, NaN where absent), got dtype "
+                         f"{np.asarray(columns).dtype}")
     columns = np.asarray(columns, dtype=float)
     if columns.ndim != 2 or columns.shape[1] != 3:
         raise ValueError(f"columns must have shape (height, 3) (the .tmg form), got "
