@@ -302,3 +302,22 @@ def test_row_field_names_a_bad_argument(bad, name):
     # integer", weeds=1.5 and height=100.0 a range() TypeError, gaps='no' removed the gaps
     with pytest.raises(ValueError, match=rf"row_field: {name} must be"):
         row_field(**bad)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"height": 10**6}, r"row_field: \(width, height\) height must be at most MAX_IMAGE_SIDE"),
+    ({"width": 16384, "height": 16384}, r"row_field: \(width, height\) 16384x16384 .* more "
+                                         "than MAX_IMAGE_PIXELS"),
+    ({"weeds": 10**9}, r"row_field: weeds must be an integer in \[0, 10000\]"),
+])
+def test_row_field_sizes_and_weeds_have_an_upper_bound(kwargs, match):
+    """height=10**6 or 16384x16384 were taken (terabytes, gigabytes), weeds=10**9 drew for
+    hours."""
+    with pytest.raises(ValueError, match=match):
+        row_field(**kwargs)
+
+
+def test_perspective_weights_size_has_an_upper_bound():
+    with pytest.raises(ValueError, match=r"perspective_weights: \(width, height\) width must "
+                                         r"be at most MAX_IMAGE_SIDE"):
+        perspective_weights(width=10**6)

@@ -11,7 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from agbot_lite.datasets.crbd import CropRowTruth
-from agbot_lite.vision.checks import Check, Interval, validate_params
+from agbot_lite.vision.checks import Check, Interval, check_image_size, validate_params
+
+#: Most weeds :func:`row_field` draws.
+MAX_WEEDS = 10_000
 
 SOIL_RGB = np.array([125, 95, 70], np.float32)
 LEAF_RGB = np.array([60, 135, 45], np.float32)
@@ -72,10 +75,12 @@ def row_field(
     Raises
     ------
     ValueError
-        ``height`` or ``width`` not an integer >= 16, ``spacing`` or ``row_width`` not a
-        finite number > 0, ``offset``, ``tilt`` or ``bend`` not finite, ``weeds`` or
-        ``seed`` not an integer >= 0, ``gaps`` not a bool, or ``spacing <= row_width``
-        (the message names the argument).
+        ``height`` or ``width`` not an integer >= 16 (or more than
+        :func:`~agbot_lite.vision.checks.check_image_size` allows), ``spacing`` or
+        ``row_width`` not a finite number > 0, ``offset``, ``tilt`` or ``bend`` not
+        finite, ``weeds`` not an integer in [0, :data:`MAX_WEEDS`], ``seed`` not an
+        integer >= 0, ``gaps`` not a bool, or ``spacing <= row_width`` (the message names
+        the argument).
     """
     validate_params("row_field", locals(), {
         "height": Interval(int, 16), "width": Interval(int, 16),
@@ -84,6 +89,9 @@ def row_field(
         "row_width": Interval(float, 0, closed="neither"), "weeds": Interval(int, 0),
         "gaps": Check(lambda v: isinstance(v, bool | np.bool_), "True or False"),
         "seed": Interval(int, 0)})
+    # (10**6, 10**6) was taken, to need terabytes, and weeds=10**9 drew for hours
+    check_image_size((width, height), "row_field: (width, height)", minimum=16)
+    validate_params("row_field", {"weeds": weeds}, {"weeds": Interval(int, 0, MAX_WEEDS)})
     if spacing <= row_width:
         raise ValueError(f"spacing {spacing} must exceed the row width {row_width}")
     rng = np.random.default_rng(seed)
@@ -163,6 +171,7 @@ def perspective_weights(
         "row_width": Interval(float, 0, 1, closed="neither"),
         "band_rows": Check(lambda v: Interval(int, 0)(v) and v < height,
                            f"an integer in [0, {height}) (below height)")})
+    check_image_size((width, height), "perspective_weights: (width, height)", minimum=16)
     yy, xx = np.mgrid[0:height, 0:width].astype(float)
     spacing = np.array([d_bottom, -d_bottom * horizon]) / (height - 1 - horizon)
     d = np.polyval(spacing, yy)
