@@ -20,6 +20,11 @@ FIGSIZE = (7.0, 3.2)
 DPI_RANGE = (30, 600)
 
 
+#: Largest side, inches, of a :func:`show_images` figure (Agg draws at most 2**16 px a
+#: side: 100 inches at the largest :data:`DPI_RANGE` resolution, 600 dpi, is 60000 px).
+MAX_FIGURE_INCHES = 100
+
+
 def set_style(dpi: int = 80) -> None:
     """Apply the toolkit's figure style (modest size, readable fonts, no top/right spines).
 
@@ -127,7 +132,8 @@ def show_images(
         No image (or one bare ``(H, W)`` or ``(H, W, 3)`` image array instead of a sequence;
         an ``(N, H, W)`` stack is drawn as ``N`` images), an image of another
         shape or with no pixel, a title count that differs from the image count,
-        ``ncols < 1`` or ``size`` not a number > 0.
+        ``ncols < 1``, ``size`` not a number > 0, or a figure larger than
+        :data:`MAX_FIGURE_INCHES` on a side.
     """
     import matplotlib.pyplot as plt
 
@@ -172,6 +178,11 @@ def show_images(
     ncols = ncols or len(images)
     nrows = int(np.ceil(len(images) / ncols))
     aspect = images[0].shape[1] / images[0].shape[0]
+    width, height = size * aspect * ncols, size * nrows
+    if max(width, height) > MAX_FIGURE_INCHES:  # size=1e9 failed in Agg, ncols=10**9 hung
+        raise ValueError(f"the figure would be {width:.3g} x {height:.3g} inches, more than "
+                         f"MAX_FIGURE_INCHES = {MAX_FIGURE_INCHES}: lower size ({size}) or "
+                         f"ncols ({ncols}), or draw fewer images ({len(images)})")
     fig, axes = plt.subplots(
         nrows, ncols, figsize=(size * aspect * ncols, size * nrows), squeeze=False
     )

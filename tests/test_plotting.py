@@ -149,3 +149,12 @@ def test_tracking_figure_keeps_its_legend_off_the_curves():
     assert legend_box.x0 >= ax.get_window_extent().x1  # beside the plot, not over it
     assert legend_box.x1 <= fig.bbox.x1 + 1  # and still inside the figure
     plt.close("all")
+
+
+@pytest.mark.parametrize("kwargs", [{"size": 1e9}, {"ncols": 10**9}, {"size": 60.0}])
+def test_show_images_figure_has_an_upper_bound(kwargs):
+    """size=1e9 failed inside Agg ("incompatible constructor arguments") and ncols=10**9
+    hung making a billion empty panels."""
+    with pytest.raises(ValueError, match="more than MAX_FIGURE_INCHES = 100"):
+        show_images([np.zeros((4, 6))] * 2, **kwargs)
+    assert show_images([np.zeros((4, 6))] * 2, size=30.0).get_size_inches()[0] == 90.0
