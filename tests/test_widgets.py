@@ -272,3 +272,28 @@ def test_no_text_below_8_pt_in_the_figure_code():
     with matplotlib.rc_context():
         set_style()
         assert matplotlib.rcParams["legend.fontsize"] >= 8
+
+
+@pytest.mark.parametrize("image, error, match", [
+    (np.array([["a", "b"], ["c", "d"]]), TypeError, "image must hold numbers"),
+    (np.zeros((3, 3, 2)), ValueError, r"image must be a non-empty \(H, W\) or \(H, W, 3\)"),
+    (np.zeros((0, 3)), ValueError, "image must be a non-empty"),
+])
+def test_show_gray_refuses_what_is_not_an_image(image, error, match):
+    """A string image was matplotlib's "Image data of dtype <U1 cannot be converted to
+    float" (gray_limits had returned (None, None) for it), (H, W, 2) matplotlib's shape
+    error."""
+    _, ax = plt.subplots()
+    with pytest.raises(error, match=match):
+        widgets.show_gray(ax, image)
+    with pytest.raises(TypeError, match="image must hold numbers"):
+        widgets.gray_limits(np.array(["a"]))
+
+
+@pytest.mark.parametrize("static", [True, False])
+def test_interact_needs_a_drawing_function(monkeypatch, static):
+    """interact(3, ...) was "'int' object is not callable" (live: only at the first
+    redraw, inside the output widget)."""
+    monkeypatch.setenv("AGBOT_STATIC_WIDGETS", "1" if static else "0")
+    with pytest.raises(TypeError, match="interact: draw must be a drawing function, got int"):
+        widgets.interact(3, a=1)

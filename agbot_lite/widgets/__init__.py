@@ -130,11 +130,19 @@ def gray_limits(image) -> tuple[float | None, float | None]:
     -------
     tuple of (float or None)
         ``(vmin, vmax)``.
+
+    Raises
+    ------
+    TypeError
+        ``image`` does not hold numbers (a string was given float limits of None, and
+        ``imshow`` failed later naming nothing).
     """
     import numpy as np
 
     image = np.asarray(image)
     dtype = image.dtype
+    if dtype.kind not in "biuf":
+        raise TypeError(f"image must hold numbers (bool, integer or float), got dtype {dtype}")
     if np.issubdtype(dtype, np.bool_):
         return 0, 1
     if dtype in (np.uint8, np.uint16):
@@ -167,10 +175,24 @@ def show_gray(ax, image, **kwargs):
     -------
     matplotlib.image.AxesImage
         The image artist.
+
+    Raises
+    ------
+    TypeError
+        ``image`` does not hold numbers.
+    ValueError
+        ``image`` not a non-empty ``(H, W)``, ``(H, W, 3)`` or ``(H, W, 4)`` array.
     """
     import numpy as np
 
     image = np.asarray(image)
+    if image.dtype.kind not in "biuf":  # was matplotlib's "Image data of dtype <U3 ..."
+        raise TypeError(f"image must hold numbers (bool, integer or float), got dtype "
+                        f"{image.dtype}")
+    if not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] in (3, 4))) \
+            or 0 in image.shape[:2]:
+        raise ValueError(f"image must be a non-empty (H, W) or (H, W, 3) image, got shape "
+                         f"{image.shape}")
     if image.ndim == 2:
         vmin, vmax = gray_limits(image)
         kwargs = {"cmap": "gray", "vmin": vmin, "vmax": vmax, **kwargs}
@@ -229,8 +251,17 @@ def interact(draw: Callable[..., Any], **controls: Any) -> Interaction:
     -------
     Interaction
         The controls, container and output (live) or the result (static).
+
+    Raises
+    ------
+    TypeError
+        ``draw`` not callable.
     """
     import matplotlib.pyplot as plt
+
+    if not callable(draw):  # was "'int' object is not callable" (live: at the first redraw)
+        raise TypeError(f"interact: draw must be a drawing function, got "
+                        f"{type(draw).__name__}")
 
     def _draw(**kw):
         # a draw failing half-way leaves its figure open, and the inline backend's next
