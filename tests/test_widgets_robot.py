@@ -80,3 +80,19 @@ def test_fault_labels_follow_the_pass(occluded):
     labels = [label for label, _ in ABLATION_ROWS]
     assert not any("faulty" in label for label in labels)  # cameras are named by position
     assert {"raw left", "raw centre", "raw right"} <= {key for _, key in ABLATION_ROWS}
+
+
+def test_plot_timeline_checks_its_section_and_configurations(occluded):
+    """A section past the last was numpy's IndexError, configs="dempster" a KeyError 'd'
+    (iterated by letter) and an unknown configuration a bare KeyError."""
+    from agbot_lite.widgets.robot import plot_timeline
+
+    run, _ = occluded
+    n = run.truth().shape[1]
+    with pytest.raises(ValueError, match=rf"section must be in \[0, {n - 1}\].*got {n}"):
+        plot_timeline(run, n)
+    with pytest.raises(ValueError, match="configs must be a sequence of configuration names"):
+        plot_timeline(run, 0, "dempster")
+    with pytest.raises(ValueError, match=r"unknown configuration\(s\) \['nope'\]"):
+        plot_timeline(run, 0, ("nope",))
+    plt.close("all")

@@ -211,10 +211,25 @@ def plot_timeline(run, section: int = 0,
     Raises
     ------
     ValueError
-        ``section`` not an integer >= 0 (NaN was an IndexError, -1 the last section).
+        ``section`` not an integer in [0, sections) (NaN and a section past the last were
+        IndexErrors, -1 the last section), or ``configs`` one string or naming a
+        configuration the run does not have.
     """
     validate_params("plot_timeline", locals(), {"section": Interval(int, 0)})
-    truth = run.truth()[:, section]
+    truth_all = run.truth()
+    if section >= truth_all.shape[1]:  # was numpy's IndexError
+        raise ValueError(f"plot_timeline: section must be in [0, {truth_all.shape[1] - 1}] "
+                         f"(the run has {truth_all.shape[1]} nozzle sections), got {section}")
+    # one string was iterated by letter (KeyError: 'd'), an unknown name a bare KeyError
+    if isinstance(configs, str):
+        raise ValueError(f"plot_timeline: configs must be a sequence of configuration names, "
+                         f"got the string {configs!r}")
+    known = list(run.frames[0].decisions) if run.frames else []
+    unknown = [c for c in configs if c not in known]
+    if unknown:
+        raise ValueError(f"plot_timeline: unknown configuration(s) {unknown}; the run has "
+                         f"{known}")
+    truth = truth_all[:, section]
     fig, ax = plt.subplots(figsize=(8, 0.5 + 0.45 * (len(configs) + 1)))
     rows = [("truth", truth)] + [(k, run.decisions(k)[:, section]) for k in configs]
     for i, (name, d) in enumerate(rows):
