@@ -88,3 +88,27 @@ def test_drive_counts_refuses_a_bool_or_string_band(value):
     detector = Carolif(**settings_for_camera(drive.frames[0].truth))
     with pytest.raises(ValueError, match="rows_each_side must be a finite number > 0"):
         drive_counts(drive.frames, detector, rows_each_side=value)
+
+
+def test_roi_without_warp_and_drive_counts_check_their_inputs():
+    """A list of settings or a str truth were AttributeErrors, string points numpy's
+    "could not convert string to float", points beside the image an empty (inverted) ROI
+    and drive_counts(tol_fraction=True) was a tolerance of 1, silently."""
+    from agbot_lite.rows.synthetic import row_field
+
+    truth = row_field()[1]
+    good = {"boundary_points": [[80, 80], [240, 80], [320, 239], [0, 239]]}
+    assert roi_without_warp(good, truth)["roi"] == (0, 80, 320, 240)
+    with pytest.raises(TypeError, match="settings must be a dict"):
+        roi_without_warp([good], truth)
+    with pytest.raises(TypeError, match="truth must be a CropRowTruth, got str"):
+        roi_without_warp(good, "abc")
+    with pytest.raises(ValueError, match="boundary_points must be numbers"):
+        roi_without_warp({"boundary_points": "abcd"}, truth)
+    with pytest.raises(ValueError, match="boundary_points must be numbers"):
+        roi_without_warp({"boundary_points": np.ones((4, 2), bool)}, truth)
+    beside = {"boundary_points": [[-900, -900], [-800, -900], [-800, -800], [-900, -800]]}
+    with pytest.raises(ValueError, match="lie outside the 320x240 image"):
+        roi_without_warp(beside, truth)
+    with pytest.raises(ValueError, match="tol_fraction must be positive"):
+        drive_counts([], None, tol_fraction=True)

@@ -11,11 +11,12 @@ on the equivalent rectangular ROI without it.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.rows.evaluate import DetectionCounts, count_detections
 from agbot_lite.rows.tracking import CentreSequence
 from agbot_lite.vision.checks import Interval
@@ -45,13 +46,28 @@ def roi_without_warp(settings: dict, truth) -> dict:
 
     Raises
     ------
+    TypeError
+        ``settings`` not a mapping or ``truth`` not a ``CropRowTruth``.
     ValueError
-        ``settings`` without ``boundary_points``, or not four finite (x, y) points.
+        ``settings`` without ``boundary_points``, not four finite (x, y) points (numbers),
+        or points whose bounding box misses the image.
     """
+    # a list of settings or a str truth were AttributeErrors, string points numpy's
+    # conversion error, bools read as 0 / 1 and points beside the image gave an empty ROI
+    if not isinstance(settings, Mapping):
+        raise TypeError(f"roi_without_warp: settings must be a dict of Carolif settings, got "
+                        f"{type(settings).__name__}")
+    if not isinstance(truth, CropRowTruth):
+        raise TypeError(f"roi_without_warp: truth must be a CropRowTruth, got "
+                        f"{type(truth).__name__}")
     if settings.get("boundary_points") is None:
         raise ValueError("roi_without_warp: settings has no boundary_points (the top view "
                          "whose region the ROI copies)")
-    pts = np.asarray(settings["boundary_points"], dtype=float)
+    raw = np.asarray(settings["boundary_points"])
+    if raw.dtype.kind not in "iuf":
+        raise ValueError(f"roi_without_warp: boundary_points must be numbers (pixels), got "
+                         f"dtype {raw.dtype}")
+    pts = raw.astype(float)
     if pts.shape != (4, 2) or not np.isfinite(pts).all():
         raise ValueError(f"roi_without_warp: boundary_points must be four finite (x, y) "
                          f"points, got shape {pts.shape}")
@@ -59,6 +75,9 @@ def roi_without_warp(settings: dict, truth) -> dict:
     x1, y1 = np.ceil(pts.max(axis=0)).astype(int) + 1
     x0, y0 = max(0, x0), max(0, y0)
     x1, y1 = min(truth.width, x1), min(truth.height, y1)
+    if x1 <= x0 or y1 <= y0:
+        raise ValueError(f"roi_without_warp: boundary_points {pts.tolist()} lie outside the "
+                         f"{truth.width}x{truth.height} image (the ROI would be empty)")
     y_mid = int(np.clip((y0 + y1) // 2, truth.first_row, truth.height - 1))
     out = {k: v for k, v in settings.items() if k not in ("boundary_points", "top_view_size")}
     out["roi"] = (int(x0), int(y0), int(x1), int(y1))
@@ -121,7 +140,7 @@ def drive_counts(frames: Sequence, detector, *, rows_each_side: float = 1.5,
     if not Interval(float, 0, closed="neither")(rows_each_side):
         raise ValueError(f"rows_each_side must be a finite number > 0 (row spacings), got "
                          f"{rows_each_side!r}")
-    if not tol_fraction > 0:
+    if not Interval(float, 0, closed="neither")(tol_fraction):  # True was taken as 1
         raise ValueError(f"tol_fraction must be positive, got {tol_fraction!r}")
     total = DetectionCounts()
     used = lost = 0
