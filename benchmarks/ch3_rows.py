@@ -225,7 +225,9 @@ def run(args) -> None:
     }
     curved = {**CRBD_SETTINGS, **METHOD_SETTINGS["carolif-curved"]}
     configs["crbd curved option"] = curved
-    print("median ms per frame, CPU of one core (wall in brackets); ratio of the CPU medians")
+    print("median ms per frame, CPU of one core (wall in brackets); ratio of the CPU medians "
+          "on the same frames (the reference's, the first --ref-frames: the fast column's "
+          "median is over all frames, so the two columns' quotient can differ from it)")
     print(f"{'working image':<26}{'fast ms':>15}{'ref ms':>17}{'ratio':>8}"
           f"{'fast CRDA*':>12}{'ref CRDA*':>11}")
     for name, settings in configs.items():
