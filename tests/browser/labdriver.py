@@ -480,12 +480,16 @@ def _slider_key(page, cid: str, key: str) -> None:
 
 
 def _slider_set_readout(page, cid: str, text: str) -> None:
-    """Type a value into the slider's editable readout (ipywidgets parses it on Enter)."""
+    """Type a value into the slider's editable readout (ipywidgets parses it on Enter).
+
+    The readout shows a negative value with the typographic minus (U+2212), which its own
+    parser does not read back: the ASCII hyphen is typed instead.
+    """
     readout = page.locator(f'[data-agbot-control="{cid}"] .widget-readout').first
     readout.scroll_into_view_if_needed()
     readout.click()
     page.keyboard.press("Control+A")
-    page.keyboard.type(text)
+    page.keyboard.type(text.replace("\u2212", "-"))
     page.keyboard.press("Enter")
 
 
