@@ -297,3 +297,18 @@ def test_interact_needs_a_drawing_function(monkeypatch, static):
     monkeypatch.setenv("AGBOT_STATIC_WIDGETS", "1" if static else "0")
     with pytest.raises(TypeError, match="interact: draw must be a drawing function, got int"):
         widgets.interact(3, a=1)
+
+
+def test_draw_histograms_names_no_image_and_a_title_count_that_does_not_match():
+    """[] was matplotlib's 'Number of columns must be a positive integer, not 0'; two images
+    with one title a zip(strict=True) error."""
+    from agbot_lite.widgets.vision import draw_histograms
+
+    image = np.random.default_rng(0).integers(0, 256, (8, 8, 3), dtype=np.uint8)
+    with pytest.raises(ValueError, match="draw_histograms: images is empty"):
+        draw_histograms([], [])
+    with pytest.raises(ValueError, match="one title per image, got 1 titles for 2 images"):
+        draw_histograms([image, image], ["a"])
+    fig = draw_histograms((image for _ in range(2)), ("a", "b"))  # any iterables
+    assert [ax.get_title() for ax in fig.axes] == ["a", "b"]
+    plt.close("all")

@@ -268,11 +268,23 @@ def draw_histograms(images, titles):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        No image, or not one title per image (they were matplotlib's "Number of columns
+        must be a positive integer" and a ``zip(strict=True)`` error).
     """
     import matplotlib.pyplot as plt
 
     from agbot_lite.vision.quality import ChannelStats, channel_histograms, histogram_moments
 
+    images, titles = list(images), list(titles)
+    if not images:
+        raise ValueError("draw_histograms: images is empty; give at least one (H, W, 3) image")
+    if len(titles) != len(images):
+        raise ValueError(f"draw_histograms: one title per image, got {len(titles)} titles for "
+                         f"{len(images)} images")
     fig, axes = plt.subplots(1, len(images), figsize=(3.0 * len(images), 2.3), squeeze=False)
     for ax, image, title in zip(axes[0], images, titles, strict=True):
         hist = channel_histograms(image)
