@@ -141,7 +141,7 @@ def _horizon_of(joint) -> float:
 
 @pytest.mark.parametrize("blurred", [False, True])
 def test_a_spacing_floor_keeps_the_far_rows_from_setting_the_vanishing_point(blurred):
-    # eq. 3d.4: residuals in row spacings, but of at least spacing_floor pixels.  Near the
+    # eq. 3d.6: residuals in row spacings, but of at least spacing_floor pixels.  Near the
     # horizon the rows blur into one band (here: the top 60 image rows are one blob centred
     # on the middle row), whose windows pull the outer rows inwards; weighted by 1 / d, a
     # few pixels there outweigh the whole near field and pull the vanishing point down

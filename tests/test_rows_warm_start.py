@@ -37,7 +37,7 @@ def test_warm_start_keeps_the_rows_of_a_drive_and_restarts_when_they_are_lost():
 
 
 def test_warm_fits_weigh_the_far_rows_as_the_detector_does(monkeypatch):
-    # the straight CRBD setting's joint model floors the spacing at 32 px (eq. 3d.4); its
+    # the straight CRBD setting's joint model floors the spacing at 32 px (eq. 3d.6); its
     # warm-started frames use the same floor, the curved option's (no floor) the plain fit
     import agbot_lite.rows.joint as joint_module
 

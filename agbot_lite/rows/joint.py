@@ -21,7 +21,7 @@ horizon a spacing is a few pixels, and a window's centroid there is the least li
 straight row (the rows blur into one band, and real rows bend most there); in spacings its
 squared residual counts ``(d_near / d_far)**2`` times a near one's (a median of 43 on
 crbd-dev), so the far rows would dominate a straight fit.  Residuals are therefore
-divided by the spacing but by no fewer than ``spacing_floor`` pixels (eq. 3d.4 of
+divided by the spacing but by no fewer than ``spacing_floor`` pixels (eq. 3d.6 of
 notebook 03d).
 
 Constraints (:func:`check_rows`).  Inside the image the rows must keep their order and not
@@ -174,7 +174,7 @@ def fit_rows(
         spacing where the outer rows leave the image.  False: windows whose centre is
         within half a spacing of the image count, clipped (the curved option's setting).
     spacing_floor : float, default=2.0
-        Least spacing, pixels, that a residual is divided by (eq. 3d.4; module
+        Least spacing, pixels, that a residual is divided by (eq. 3d.6; module
         docstring): an observation where the rows are closer than this counts as much as
         one at this spacing, and its Tukey cut-off is ``tukey`` times this many pixels.
         2 = residuals in row spacings wherever the rows are apart; the straight crbd-eval
@@ -241,7 +241,7 @@ def fit_rows(
             return None
         iy = flat // n_k
         ko = k[flat - iy * n_k]
-        scale = 1.0 / np.maximum(dpos[iy], spacing_floor)  # eq. 3d.4
+        scale = 1.0 / np.maximum(dpos[iy], spacing_floor)  # eq. 3d.6
         b = found.ravel().take(flat) * scale
         rows = powers[iy]
         a = np.hstack([rows[:, n_pow - pc - 1 :], rows[:, n_pow - pd - 1 :] * ko[:, None]])

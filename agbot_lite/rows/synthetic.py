@@ -126,7 +126,7 @@ def perspective_weights(
     band_rows: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Plant weights of straight rows through one vanishing point, with an optional blurred
-    far field: the frame of notebook 03d's eq. 3d.4 (the joint fit's spacing floor).
+    far field: the frame of notebook 03d's eq. 3d.6 (the joint fit's spacing floor).
 
     Row ``k`` lies at ``x = width / 2 + k d(y)`` with ``d(y) = d_bottom (y - horizon) /
     (height - 1 - horizon)``, so every row passes through ``(width / 2, horizon)``; each is

@@ -253,7 +253,7 @@ class WarmStartRows:
         the detector's own "no rows" gate, since a warm fit can only drift, not search.
     spacing_floor : float or None, default=None
         Least spacing, pixels, that the warm fit's residuals are divided by
-        (:func:`~agbot_lite.rows.joint.fit_rows`' ``spacing_floor``, eq. 3d.4).  None: the
+        (:func:`~agbot_lite.rows.joint.fit_rows`' ``spacing_floor``, eq. 3d.6).  None: the
         detector's own (``detector.joint_options["spacing_floor"]`` when it has one, read
         here once, so a warm frame weighs its observations as the detector's joint model
         does; else 2, the plain fit).

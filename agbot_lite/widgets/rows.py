@@ -549,7 +549,7 @@ def draw_geometry_retry(yaw_deg: float = 20.0, pitch_deg: float = 50.0,
 
 
 def draw_spacing_floor(spacing_floor: float = 32.0, band_rows: int = 60):
-    """Widget: the joint fit with and without a spacing floor (eq. 3d.4) on straight rows
+    """Widget: the joint fit with and without a spacing floor (eq. 3d.6) on straight rows
     whose top ``band_rows`` image rows blur into one band (notebook 03d).
 
     Parameters
