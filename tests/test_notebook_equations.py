@@ -14,6 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 #: Lesson prefix -> notebook whose display equations are numbered ``prefix.1``, ``prefix.2``, ...
 NUMBERED = {
     "3d": "03d_carolif_pipeline.ipynb",
+    "3e": "03e_crbd_benchmark.ipynb",
 }
 DISPLAY = re.compile(r"\$\$(.+?)\$\$", re.S)
 TAG = re.compile(r"\\tag\{([^}]*)\}")
@@ -84,6 +85,7 @@ def test_every_citation_names_an_equation_that_exists():
 
 @pytest.mark.parametrize("prefix, number, words", [
     ("3d", 6, r"\max\big(d(y_i),\ d_{\min}\big)"),  # the spacing floor of rows.joint.fit_rows
+    ("3e", 4, r"\max_{q \in \mathcal{P}_p}"),  # the CRDA ceiling (docs/rows.md)
 ])
 def test_a_cited_number_is_the_equation_the_code_means(prefix, number, words):
     """The package's comments cite these numbers for one formula each."""
