@@ -86,9 +86,13 @@ def test_every_citation_names_an_equation_that_exists():
 @pytest.mark.parametrize("prefix, number, words", [
     ("3d", 6, r"\max\big(d(y_i),\ d_{\min}\big)"),  # the spacing floor of rows.joint.fit_rows
     ("3e", 4, r"\max_{q \in \mathcal{P}_p}"),  # the CRDA ceiling (docs/rows.md)
+    # CRDA compares detected row i with true row s + i of the best window (crda_details)
+    ("3e", 1, r"\max_{s \in \{-3, \dots, 3\}}"),
+    ("3e", 1, r"u^*_{v,s+i} - u_{v,i}"),
 ])
 def test_a_cited_number_is_the_equation_the_code_means(prefix, number, words):
-    """The package's comments cite these numbers for one formula each."""
+    """An equation cited by number (in the package, docs/ or the lessons) says what the code
+    it stands for computes."""
     eq = next((eq for source in _markdown(NUMBERED[prefix]) for eq in DISPLAY.findall(source)
               if f"\\tag{{{prefix}.{number}}}" in eq), None)
     assert eq is not None, f"no equation {prefix}.{number} in {NUMBERED[prefix]}"
