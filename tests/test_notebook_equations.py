@@ -15,6 +15,7 @@ REPO = Path(__file__).resolve().parents[1]
 NUMBERED = {
     "3d": "03d_carolif_pipeline.ipynb",
     "3e": "03e_crbd_benchmark.ipynb",
+    "3f": "03f_row_tracking.ipynb",
 }
 DISPLAY = re.compile(r"\$\$(.+?)\$\$", re.S)
 TAG = re.compile(r"\\tag\{([^}]*)\}")
@@ -89,6 +90,9 @@ def test_every_citation_names_an_equation_that_exists():
     # CRDA compares detected row i with true row s + i of the best window (crda_details)
     ("3e", 1, r"\max_{s \in \{-3, \dots, 3\}}"),
     ("3e", 1, r"u^*_{v,s+i} - u_{v,i}"),
+    ("3f", 3, r"P^-_t = A P_{t-1} A^T + Q"),  # KalmanCV.predict
+    # rows.tracking.process_noise
+    ("3f", 5, r"q^2 \begin{bmatrix}1/4 & 1/2\\ 1/2 & 1\end{bmatrix}"),
 ])
 def test_a_cited_number_is_the_equation_the_code_means(prefix, number, words):
     """An equation cited by number (in the package, docs/ or the lessons) says what the code
