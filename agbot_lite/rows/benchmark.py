@@ -30,6 +30,44 @@ METHODS = ("carolif", "carolif-curved", "hough", "sliding", "cluster-lsq", "tmge
 #: Methods whose result depends on ``random_state`` (RANSAC's samples).
 SEEDED_METHODS = ("carolif", "carolif-curved")
 
+#: How far a mean CRDA of CAROLIF over the 57 crbd-dev images can move from one CPU to
+#: another with the same code, libraries and seed (docs/rows.md, "cpu16").  HDBSCAN sorts
+#: its spanning tree's edges by weight with numpy's default sort, which is not stable, and
+#: numpy's vectorised sorts order equal weights differently on different CPUs (AVX-512,
+#: AVX2, ...); points on a pixel grid have many equal distances, so some clusters differ by
+#: a few points and some rows follow.  Three tie orders moved one seed's mean by up to
+#: 0.0095 and the seed-averaged mean by up to 0.0027 (mean IoU and the cluster +
+#: least-squares baseline, which is nothing but its clusters, move more; last-bit
+#: differences of vectorised sums moved the sliding-window baseline by 0.0095 too).  Checks
+#: of quoted crbd-dev figures use :func:`cpu_tolerance`.
+CPU_SPREAD = 0.012
+
+
+def cpu_tolerance(n_images: int = 57) -> float:
+    """The tolerance for a quoted mean CRDA over ``n_images`` crbd-dev images on another CPU.
+
+    :data:`CPU_SPREAD` for all 57 images, growing as ``sqrt(57 / n_images)`` for subsets
+    (the mean of fewer images moves more when single images change).
+
+    Parameters
+    ----------
+    n_images : int, default=57
+        Images the mean is taken over, >= 1.
+
+    Returns
+    -------
+    float
+        The tolerance, CRDA units.
+
+    Raises
+    ------
+    ValueError
+        ``n_images`` not an integer >= 1.
+    """
+    if isinstance(n_images, bool) or not isinstance(n_images, (int, np.integer)) or n_images < 1:
+        raise ValueError(f"n_images must be an integer >= 1, got {n_images!r}")
+    return CPU_SPREAD * float(np.sqrt(57 / int(n_images)))
+
 #: Top-view trapezoid for 320x240 CRBD images (TL, TR, BR, BL), input pixels.
 CRBD_BOUNDARY = [[80, 80], [240, 80], [320, 239], [0, 239]]
 #: (height, width) of the frames the fixed CRBD settings are made for, pixels.

@@ -1,0 +1,64 @@
+"""The CPU tolerance of quoted crbd-dev figures (rows.benchmark.CPU_SPREAD) and its reason:
+HDBSCAN's partition depends on how equal spanning-tree weights are ordered."""
+
+import types
+
+import numpy as np
+import pytest
+from sklearn.metrics import adjusted_rand_score
+
+from agbot_lite.rows.benchmark import CPU_SPREAD, cpu_tolerance
+
+
+def test_cpu_tolerance_is_the_spread_for_all_images_and_grows_for_subsets():
+    assert cpu_tolerance() == CPU_SPREAD
+    assert cpu_tolerance(57) == CPU_SPREAD
+    assert cpu_tolerance(12) == pytest.approx(CPU_SPREAD * np.sqrt(57 / 12))
+    assert cpu_tolerance(12) > cpu_tolerance(45) > CPU_SPREAD
+    assert cpu_tolerance(np.int64(45)) == cpu_tolerance(45)
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.5, True, "57", None])
+def test_cpu_tolerance_refuses_a_count_that_is_not_a_positive_integer(bad):
+    with pytest.raises(ValueError, match="n_images must be an integer >= 1"):
+        cpu_tolerance(bad)
+
+
+def _labels_with_tie_order(monkeypatch, points, reverse_ties):
+    """HDBSCAN's labels when its edge sort breaks ties in index order or in reverse."""
+    import hdbscan
+    import hdbscan.hdbscan_ as module
+
+    def argsort(a, axis=-1, kind=None, order=None):
+        a = np.asarray(a)
+        if not reverse_ties:
+            return np.argsort(a, kind="stable")
+        return len(a) - 1 - np.argsort(a[::-1], kind="stable")
+
+    class NumpyWithSort(types.ModuleType):
+        def __getattr__(self, name):
+            return getattr(np, name)
+
+    shim = NumpyWithSort("numpy_with_sort")
+    shim.argsort = argsort
+    monkeypatch.setattr(module, "np", shim)
+    try:
+        return hdbscan.HDBSCAN(min_cluster_size=8, min_samples=8,
+                               core_dist_n_jobs=1).fit(points).labels_
+    finally:
+        monkeypatch.undo()
+
+
+def test_hdbscan_partition_depends_on_the_order_of_equal_edge_weights(monkeypatch):
+    # why CPU_SPREAD exists: points on a pixel grid (three rows and scattered weeds) have
+    # equal distances, and two valid orders of the equal spanning-tree weights (numpy's
+    # default sort gives one or the other, depending on the CPU) give two partitions; if a
+    # future hdbscan sorts stably, this fails and the tolerance can be revisited
+    rng = np.random.default_rng(1)
+    points = np.vstack([np.column_stack([rng.integers(c - 2, c + 3, 60), rng.integers(0, 40, 60)])
+                        for c in (10, 25, 40)] + [rng.integers(0, 50, (15, 2))]).astype(float)
+    points = np.unique(points, axis=0)
+    forward = _labels_with_tie_order(monkeypatch, points, reverse_ties=False)
+    backward = _labels_with_tie_order(monkeypatch, points, reverse_ties=True)
+    assert forward.max() == backward.max() == 2  # the same three clusters ...
+    assert adjusted_rand_score(forward, backward) < 1.0  # ... but not the same points in them
