@@ -39,9 +39,12 @@ def test_top_view_warp_finds_more_rows_on_video():
 
 
 def test_tracking_beats_raw_detections_on_challenging_drives():
-    # over two drives together: on a single drive the gain varies (see notebook 03f)
+    # over four drives together: on a single drive the gain varies (see notebook 03f), and
+    # so do a drive's detections from one CPU to another (HDBSCAN orders equal distances as
+    # the CPU's sort does, rows.benchmark.CPU_SPREAD): two drives passed on one machine and
+    # gave 1.06x the raw error on another; four give 0.85x and 0.86x under two tie orders
     raw, tracked, coverage = [], [], []
-    for seed in (0, 1):
+    for seed in (0, 1, 2, 3):
         drive = field.render_drive("challenging", n_frames=20, seed=seed, vibration_deg=1.0,
                                    lost_prob=0.1)
         settings = settings_for_camera(drive.frames[0].truth)
