@@ -115,6 +115,33 @@ def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: flo
     return fig
 
 
+_HISTORY_FIELDS = ("train_loss", "train_acc", "val_loss", "val_acc", "best_epoch", "epochs")
+
+
+def _check_histories(histories) -> None:
+    """Raise a ``ValueError`` unless ``histories`` maps run names to drawable Histories."""
+    if not isinstance(histories, dict):
+        raise ValueError(f"draw_curves: histories must be a dict of run name to History, got "
+                         f"{type(histories).__name__}")
+    if not histories:
+        raise ValueError("draw_curves: histories is empty; give at least one training History")
+    for name, h in histories.items():
+        if not all(hasattr(h, a) for a in _HISTORY_FIELDS):
+            raise ValueError(f"draw_curves: histories[{name!r}] must be a training History "
+                             f"(a classifier's history_), got {type(h).__name__}")
+        epochs = h.epochs
+        if not epochs:
+            raise ValueError(f"draw_curves: histories[{name!r}] has no epoch to draw")
+        for a in ("train_loss", "train_acc", "val_loss", "val_acc"):
+            n = len(getattr(h, a))
+            if n != epochs and (n or a.startswith("train")):
+                raise ValueError(f"draw_curves: histories[{name!r}]: {a} has {n} values for "
+                                 f"{epochs} epochs")
+        if not Interval(int, 0, epochs - 1)(h.best_epoch):
+            raise ValueError(f"draw_curves: histories[{name!r}]: best_epoch must be one of its "
+                             f"epochs (0 to {epochs - 1}), got {h.best_epoch!r}")
+
+
 def draw_curves(histories: dict, title: str = "learning curves"):
     """Training/validation accuracy and loss per epoch (fig. 4.5-4.7 style) for several runs.
 
@@ -129,7 +156,16 @@ def draw_curves(histories: dict, title: str = "learning curves"):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``histories`` not a non-empty dict, or a value that is not a training History with
+        at least one epoch, one training value per epoch (validation lists empty or one
+        value per epoch) and ``best_epoch`` one of its epochs (a number was an
+        AttributeError, a list too short matplotlib's shape error, ``{}`` an empty figure).
     """
+    _check_histories(histories)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 2.8))
     for name, h in histories.items():
         ep = np.arange(1, h.epochs + 1)

@@ -1,0 +1,61 @@
+"""Bad input to the plotting helpers of ``agbot_lite.widgets``: one ValueError or TypeError
+that names the argument and what was wrong, instead of an AttributeError, IndexError or
+matplotlib shape error from deep inside, or a figure drawn silently from garbage."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import pytest  # noqa: E402
+
+from agbot_lite.widgets import weeds as ww  # noqa: E402
+
+pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+@dataclass
+class _History:
+    """What ``draw_curves`` reads of a training History (the real one needs torch)."""
+
+    train_loss: list = field(default_factory=lambda: [1.0, 0.6, 0.4])
+    train_acc: list = field(default_factory=lambda: [0.5, 0.7, 0.8])
+    val_loss: list = field(default_factory=list)
+    val_acc: list = field(default_factory=list)
+    best_epoch: int = 2
+
+    @property
+    def epochs(self) -> int:
+        return len(self.train_loss)
+
+
+@pytest.mark.parametrize("histories, match", [
+    ({"a": 3}, r"histories\['a'\] must be a training History .*got int"),  # AttributeError
+    ({}, "histories is empty"),                                     # an empty figure
+    ([_History()], "histories must be a dict of run name to History, got list"),
+    ({"a": _History(train_acc=[0.5])}, r"histories\['a'\]: train_acc has 1 values for 3 "
+                                       "epochs"),                   # matplotlib's shape error
+    ({"a": _History(val_loss=[1.0])}, r"histories\['a'\]: val_loss has 1 values for 3 epochs"),
+    ({"a": _History(train_loss=[], train_acc=[])}, r"histories\['a'\] has no epoch"),
+])
+def test_draw_curves_names_the_run_that_is_not_a_history(histories, match):
+    with pytest.raises(ValueError, match=f"draw_curves: {match}"):
+        ww.draw_curves(histories)
+
+
+def test_draw_curves_still_draws_train_and_validation_curves():
+    fig = ww.draw_curves({"a": _History(val_loss=[1.1, 0.7, 0.5], val_acc=[0.4, 0.6, 0.7])})
+    a1, a2 = fig.axes
+    assert [tuple(line.get_ydata()) for line in a1.lines[:2]] == [(0.5, 0.7, 0.8),
+                                                                   (0.4, 0.6, 0.7)]
+    assert len(a2.lines) == 2
