@@ -11,8 +11,10 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from agbot_lite.widgets import fuzzy as wf  # noqa: E402
 from agbot_lite.widgets import weeds as ww  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
@@ -59,3 +61,35 @@ def test_draw_curves_still_draws_train_and_validation_curves():
     assert [tuple(line.get_ydata()) for line in a1.lines[:2]] == [(0.5, 0.7, 0.8),
                                                                    (0.4, 0.6, 0.7)]
     assert len(a2.lines) == 2
+
+
+_ERRORS = {"least_squares": 0.4, "ransac": 0.5}
+
+
+@pytest.mark.parametrize("errors, thesis, match", [
+    ({"ransac": np.nan}, None, r"errors\['ransac'\] must be a finite number >= 0 \(px/point\), "
+                               "got nan"),          # drawn as no bar, as if the error were 0
+    ({"ransac": np.inf}, None, r"errors\['ransac'\] must be a finite number"),
+    ({"ransac": -1.0}, None, r"errors\['ransac'\] must be a finite number >= 0"),  # below 0
+    ({"ransac": "1.2"}, None, r"errors\['ransac'\] must be a finite number"),  # a category
+    ({}, None, "errors must be a non-empty mapping"),               # an empty figure
+    ([0.4], None, "errors must be a non-empty mapping"),            # a TypeError
+    (_ERRORS, {"prosac": 1.9}, r"thesis names estimator\(s\) \['prosac'\] that errors lacks"),
+    (_ERRORS, {"ransac": "x"}, r"thesis\['ransac'\] must be a finite number >= 0 or NaN"),
+    (_ERRORS, {"ransac": -2.0}, r"thesis\['ransac'\] must be a finite number >= 0 or NaN"),
+    (_ERRORS, [1.6], "thesis must be a mapping"),
+])
+def test_plot_error_bars_refuses_errors_it_cannot_draw(errors, thesis, match):
+    with pytest.raises(ValueError, match=f"plot_error_bars: {match}"):
+        wf.plot_error_bars(errors, thesis)
+
+
+def test_plot_error_bars_marks_a_missing_thesis_value():
+    """NaN in ``thesis`` (or no entry) is documented as missing: no bar, and "n/a" on it."""
+    fig = wf.plot_error_bars(_ERRORS, {"least_squares": 1.62, "ransac": np.nan})
+    ax = fig.axes[0]
+    ours, theirs = ax.containers
+    assert [b.get_height() for b in ours] == [0.4, 0.5]
+    assert theirs[0].get_height() == 1.62 and np.isnan(theirs[1].get_height())
+    assert [t.get_text() for t in ax.texts] == ["n/a"]
+    assert [t.get_text() for t in wf.plot_error_bars(_ERRORS).axes[0].texts] == []

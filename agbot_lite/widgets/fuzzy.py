@@ -8,6 +8,7 @@ directly or through :func:`agbot_lite.widgets.interact`; all the computing is do
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping
 
 import numpy as np
@@ -175,15 +176,44 @@ def plot_error_bars(errors: Mapping[str, float], thesis: Mapping[str, float] | N
     Parameters
     ----------
     errors : mapping of str to float
-        Mean reprojection error per estimator, px/point.
+        Mean reprojection error per estimator, px/point: finite and >= 0.
     thesis : mapping of str to float or None, default=None
-        The thesis's values (missing estimators drawn as NaN).
+        The thesis's values for some of the estimators of ``errors``; an estimator it
+        lacks, or gives as NaN, is missing: no bar, marked "n/a".
 
     Returns
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``errors`` not a non-empty mapping of finite numbers >= 0 (NaN and infinity were
+        drawn as no bar, as if the error were 0, a negative error below the axis and a
+        string as a category), ``thesis`` neither None nor a mapping of numbers >= 0 or
+        NaN, or ``thesis`` naming an estimator ``errors`` lacks (it was left out silently).
     """
+    if not isinstance(errors, Mapping) or not errors:
+        raise ValueError(f"plot_error_bars: errors must be a non-empty mapping of estimator "
+                         f"name to mean error (px/point), got {errors!r}")
+    for name, value in errors.items():
+        if not Interval(float, 0)(value):
+            raise ValueError(f"plot_error_bars: errors[{name!r}] must be a finite number >= 0 "
+                             f"(px/point), got {value!r}")
+    if thesis is not None:
+        if not isinstance(thesis, Mapping):
+            raise ValueError(f"plot_error_bars: thesis must be a mapping of estimator name to "
+                             f"error or None, got {type(thesis).__name__}")
+        extra = [name for name in thesis if name not in errors]
+        if extra:
+            raise ValueError(f"plot_error_bars: thesis names estimator(s) {extra} that errors "
+                             f"lacks (errors has {list(errors)})")
+        for name, value in thesis.items():
+            missing = isinstance(value, numbers.Real) and np.isnan(value)
+            if not (missing or Interval(float, 0)(value)):
+                raise ValueError(f"plot_error_bars: thesis[{name!r}] must be a finite number "
+                                 f">= 0 or NaN (missing), got {value!r}")
     plt = _plt()
     names = list(errors)
     x = np.arange(len(names))
@@ -191,9 +221,11 @@ def plot_error_bars(errors: Mapping[str, float], thesis: Mapping[str, float] | N
     width = 0.38 if thesis else 0.6
     ax.bar(x - (width / 2 if thesis else 0), [errors[n] for n in names], width, label="this run")
     if thesis:
-        ax.bar(
-            x + width / 2, [thesis.get(n, np.nan) for n in names], width, label="thesis (table 7.1)"
-        )
+        values = [float(thesis.get(n, np.nan)) for n in names]
+        ax.bar(x + width / 2, values, width, label="thesis (table 7.1)")
+        for k, v in enumerate(values):
+            if np.isnan(v):  # no bar would read as an error of 0
+                ax.text(x[k] + width / 2, 0, "n/a", ha="center", va="bottom", fontsize=8)
     ax.set_xticks(x, names)
     ax.set_ylabel("px / point")
     ax.legend()
