@@ -753,3 +753,29 @@ def test_write_fis_names_a_folder_given_as_the_file(tmp_path):
     with pytest.raises(IsADirectoryError, match=r"\.fis file .* is a folder, not a file"):
         write_fis(_toy_system(), tmp_path)
     assert tmp_path.is_dir()
+
+
+@pytest.mark.parametrize("points, match", [
+    (0, "points must be >= 2"),            # was an empty universe
+    (1, "points must be >= 2"),            # was only lo: the range not covered
+    (-3, "points must be >= 2"),           # was numpy's "Number of samples, -3, ..."
+    (True, "points must be an integer number of samples, got True"),  # was 1 sample
+    (2.5, "points must be an integer number of samples, got 2.5"),    # was cut to 2
+    (np.nan, "points must be an integer number of samples"),  # int()'s "cannot convert"
+    ("5", "points must be an integer number of samples"),     # was parsed by int()
+    (10**9, "points must be at most MAX_POINTS = 100001 samples, got 1000000000"),  # 8 GB
+])
+def test_variable_universe_checks_points_like_the_system(points, match):
+    var = bb_fusion_system().variable("IoU_overlap")
+    with pytest.raises(ValueError, match=f"^variable 'IoU_overlap': {match}"):
+        var.universe(points)
+
+
+def test_variable_universe_keeps_whole_counts_and_the_automatic_one():
+    from agbot_lite.fuzzy.system import MAX_POINTS
+
+    var = bb_fusion_system().variable("IoU_overlap")
+    assert np.array_equal(var.universe(2), var.range)
+    assert np.array_equal(var.universe(11.0), var.universe(np.int64(11)))
+    assert len(var.universe(MAX_POINTS)) == MAX_POINTS
+    assert len(var.universe()) == len(var.universe(None)) >= 1001

@@ -208,8 +208,38 @@ class Variable:
         width W, ``k W + 1`` samples with the smallest k giving at least 1001, so integer
         (and half-integer) breakpoints such as a triangle's peak fall exactly on a sample;
         otherwise 1001.
+
+        Parameters
+        ----------
+        points : int or None, default=None
+            Samples, a whole number in ``[2, MAX_POINTS]`` (the range's two ends at least;
+            :data:`MAX_POINTS` is 100001, as for :class:`FuzzySystem`), or None.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(points,)`` from ``lo`` to ``hi``.
+
+        Raises
+        ------
+        ValueError
+            ``points`` not a whole number (a bool, a string, 2.5, NaN) or outside
+            ``[2, MAX_POINTS]`` (0 gave an empty universe, 1 only ``lo``, 2.5 was cut to 2,
+            ``10**9`` asked for 8 GB, a negative count was numpy's "must be non-negative").
         """
         lo, hi = self.range
+        if points is not None:
+            if isinstance(points, (bool, np.bool_)) or not isinstance(
+                    points, (int, np.integer, float, np.floating)) or not np.isfinite(points) \
+                    or int(points) != points:
+                raise ValueError(f"variable {self.name!r}: points must be an integer number of "
+                                 f"samples, got {points!r}")
+            if points < 2:
+                raise ValueError(f"variable {self.name!r}: points must be >= 2 (the range's "
+                                 f"two ends), got {points!r}")
+            if points > MAX_POINTS:
+                raise ValueError(f"variable {self.name!r}: points must be at most MAX_POINTS = "
+                                 f"{MAX_POINTS} samples, got {points!r}")
         if points is None:
             width = hi - lo
             if float(width).is_integer() and float(lo).is_integer():
