@@ -14,10 +14,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from agbot_lite.weeds import detect  # noqa: E402
 from agbot_lite.widgets import fuzzy as wf  # noqa: E402
 from agbot_lite.widgets import weeds as ww  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
+
+
+IMAGE = np.zeros((40, 60, 3), np.uint8)
+IMAGE[..., 1] = 150
+_BOXES = np.array([[2, 2, 20, 20], [30, 5, 50, 30]], float)
+DETECTIONS = detect.Detections(_BOXES, np.array([0.9, 0.8]), ("ragweed", "pigweed"), _BOXES,
+                               np.array([0.9, 0.8]), ("ragweed", "pigweed"), 10, 8)
 
 
 @pytest.fixture(autouse=True)
@@ -93,3 +101,26 @@ def test_plot_error_bars_marks_a_missing_thesis_value():
     assert theirs[0].get_height() == 1.62 and np.isnan(theirs[1].get_height())
     assert [t.get_text() for t in ax.texts] == ["n/a"]
     assert [t.get_text() for t in wf.plot_error_bars(_ERRORS).axes[0].texts] == []
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"image": IMAGE.astype(float)}, TypeError, "image must have dtype uint8"),  # clipped
+    ({"image": IMAGE[..., 0]}, ValueError, r"image must be a 3-channel colour image"),
+    ({"detections": None}, ValueError, "detections must be a detector's Detections, got "
+                                       "NoneType"),                 # an AttributeError
+    ({"truth_boxes": [[0, 0, 5]]}, ValueError, r"truth_boxes must be a \(K, 4\) array"),
+    ({"truth_boxes": [[0, 0, 5, np.nan]]}, ValueError, r"truth_boxes must be a \(K, 4\)"),
+    ({"truth_boxes": _BOXES, "truth_labels": ["ragweed"]}, ValueError,
+     r"truth_labels must give one label per true box \(2\)"),    # an IndexError
+])
+def test_draw_detections_checks_image_detections_and_truth(kwargs, error, match):
+    args = {"image": IMAGE, "detections": DETECTIONS} | kwargs
+    with pytest.raises(error, match=f"draw_detections: {match}"):
+        ww.draw_detections(**args)
+
+
+def test_draw_detections_draws_boxes_and_truth():
+    fig = ww.draw_detections(IMAGE, DETECTIONS, _BOXES + 1, ["a", "b"])
+    ax = fig.axes[0]
+    assert len(ax.patches) == 4  # two true, two detected
+    assert [t.get_text() for t in ax.texts] == ["a", "b", "ragweed 0.90", "pigweed 0.80"]

@@ -11,7 +11,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from agbot_lite.synth.weeds import SPECIES, render_weed
-from agbot_lite.vision.checks import Check, Interval, check_class_names, validate_params
+from agbot_lite.vision.checks import (
+    Check,
+    Interval,
+    check_class_names,
+    check_color_image,
+    validate_params,
+)
 
 SPECIES_COLOURS = {
     "cocklebur": "tab:orange",
@@ -362,7 +368,32 @@ def draw_detections(
     -------
     matplotlib.figure.Figure
         The figure of ``ax``.
+
+    Raises
+    ------
+    TypeError
+        ``image`` not a uint8 array (a float image was clipped to white, silently).
+    ValueError
+        ``image`` not ``(H, W, 3)`` (a grey one was drawn in false colour), ``detections``
+        not a detector's output (an AttributeError), ``truth_boxes`` not ``(K, 4)`` finite
+        numbers, or ``truth_labels`` not one label per true box (both IndexErrors).
     """
+    check_color_image(image, "rgb", name="draw_detections: image")
+    needed = ("boxes", "scores", "labels") + (("candidates",) if show_candidates else ())
+    if not all(hasattr(detections, a) for a in needed):
+        raise ValueError(f"draw_detections: detections must be a detector's Detections, got "
+                         f"{type(detections).__name__}")
+    if truth_boxes is not None:
+        raw = np.asarray(truth_boxes)
+        if raw.dtype.kind not in "iuf" or raw.ndim != 2 or raw.shape[1] != 4 \
+                or not np.isfinite(raw).all():
+            raise ValueError(f"draw_detections: truth_boxes must be a (K, 4) array of finite "
+                             f"(x0, y0, x1, y1) px, got shape {raw.shape} and dtype "
+                             f"{raw.dtype}")
+        if truth_labels is not None and (isinstance(truth_labels, str)
+                                         or len(truth_labels) != len(raw)):
+            raise ValueError(f"draw_detections: truth_labels must give one label per true box "
+                             f"({len(raw)}), got {truth_labels!r}")
     if ax is None:
         fig, ax = plt.subplots(figsize=(6, 6 * image.shape[0] / image.shape[1] + 0.4))
     else:
