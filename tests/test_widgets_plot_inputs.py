@@ -124,3 +124,35 @@ def test_draw_detections_draws_boxes_and_truth():
     ax = fig.axes[0]
     assert len(ax.patches) == 4  # two true, two detected
     assert [t.get_text() for t in ax.texts] == ["a", "b", "ragweed 0.90", "pigweed 0.80"]
+
+
+_NAMES = ["cocklebur", "pigweed", "ragweed"]
+_PROBS = np.full((5, 3), 1 / 3)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"visible": np.ones((4, 3))}, r"visible must be .* of the shape of probs \(5, 3\)"),
+    ({"visible": np.full((5, 3), np.nan)}, "visible must be finite leaf areas >= 0"),
+    ({"scenario": ["a"] * 3}, r"scenario must give one situation name per frame \(5\)"),
+    ({"class_names": _NAMES[:2]}, r"class_names must give one name per column of probs \(3\)"),
+    ({"class_names": _NAMES + ["x"]}, r"class_names must give one name per column"),
+    ({"probs": np.zeros((0, 3)), "visible": np.zeros((0, 3)), "scenario": []},
+     r"probs must be a non-empty \(T, n_classes\) array"),
+    ({"probs": np.full((5, 3), np.nan)}, "probs must be .* finite probabilities"),
+])
+def test_draw_sequence_refuses_shapes_that_do_not_match(kwargs, match):
+    """Two class names for three columns drew two classes silently; the others were
+    IndexErrors, matplotlib's size error or numpy's zero-size reduction error."""
+    args = {"probs": _PROBS, "visible": np.ones((5, 3)), "scenario": ["a"] * 5,
+            "class_names": _NAMES} | kwargs
+    with pytest.raises(ValueError, match=f"draw_sequence: {match}"):
+        ww.draw_sequence(**args)
+
+
+def test_draw_sequence_takes_lists_and_draws_each_class():
+    """Lists were "'list' object has no attribute 'max'"."""
+    fig = ww.draw_sequence(_PROBS.tolist(), np.ones((5, 3)).tolist(), ["a"] * 3 + ["b"] * 2,
+                           _NAMES)
+    ax = fig.axes[0]
+    assert [line.get_label() for line in ax.lines[:3]] == [f"P({n})" for n in _NAMES]
+    assert [t.get_text() for t in ax.texts] == ["a", "b"]

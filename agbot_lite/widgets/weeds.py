@@ -442,7 +442,33 @@ def draw_sequence(probs: np.ndarray, visible: np.ndarray, scenario, class_names)
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``probs`` not a non-empty ``(T, n_classes)`` array of finite numbers, ``visible``
+        not finite numbers >= 0 of the same shape, ``scenario`` not ``T`` names, or
+        ``class_names`` not one name per column (fewer names drew fewer classes silently;
+        the rest were numpy's IndexErrors, matplotlib's size errors or, for lists, an
+        AttributeError).
     """
+    probs, visible = np.asarray(probs), np.asarray(visible)
+    if probs.dtype.kind not in "iuf" or probs.ndim != 2 or 0 in probs.shape \
+            or not np.isfinite(probs).all():
+        raise ValueError(f"draw_sequence: probs must be a non-empty (T, n_classes) array of "
+                         f"finite probabilities, got shape {probs.shape} and dtype {probs.dtype}")
+    if visible.dtype.kind not in "iuf" or visible.shape != probs.shape \
+            or not np.isfinite(visible).all() or (visible < 0).any():
+        raise ValueError(f"draw_sequence: visible must be finite leaf areas >= 0 of the shape "
+                         f"of probs {probs.shape}, got shape {visible.shape} and dtype "
+                         f"{visible.dtype}")
+    if isinstance(scenario, str) or len(scenario) != len(probs):
+        raise ValueError(f"draw_sequence: scenario must give one situation name per frame "
+                         f"({len(probs)}), got {scenario!r}")
+    check_class_names(class_names)
+    if len(class_names) != probs.shape[1]:
+        raise ValueError(f"draw_sequence: class_names must give one name per column of probs "
+                         f"({probs.shape[1]}), got {list(class_names)}")
     scenario = np.asarray(scenario)
     fig, ax = plt.subplots(figsize=(8, 2.8))
     t = np.arange(len(probs))
