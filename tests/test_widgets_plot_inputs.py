@@ -156,3 +156,27 @@ def test_draw_sequence_takes_lists_and_draws_each_class():
     ax = fig.axes[0]
     assert [line.get_label() for line in ax.lines[:3]] == [f"P({n})" for n in _NAMES]
     assert [t.get_text() for t in ax.texts] == ["a", "b"]
+
+
+_CURVE = ([0, 10, 20], [0.9, 0.8, 0.6])
+
+
+@pytest.mark.parametrize("curves, thesis, match", [
+    ({"a": ([0, 10, 20], [0.9, 0.8])}, None, r"curves\['a'\] must hold as many levels as "
+                                            "accuracies"),       # matplotlib's shape error
+    ({"a": [0.9, 0.8, 0.6]}, None, r"curves\['a'\] must be a pair"),  # an unpacking error
+    ({"a": ([0, 10, 20], [90, 80, 60])}, None, r"curves\['a'\] accuracies must be fractions"),
+    ({"a": ([0, 10, np.nan], [0.9, 0.8, 0.6])}, None, r"curves\['a'\] levels must be finite"),
+    ({}, None, "curves must be a non-empty dict"),                     # an empty figure
+    ({"a": _CURVE}, np.nan, r"thesis must be a number in \[0, 1\] or None, got nan"),  # no line
+    ({"a": _CURVE}, "0.9", r"thesis must be a number in \[0, 1\] or None"),
+])
+def test_draw_accuracy_curves_refuses_curves_it_cannot_draw(curves, thesis, match):
+    with pytest.raises(ValueError, match=f"draw_accuracy_curves: {match}"):
+        ww.draw_accuracy_curves(curves, "level", "t", thesis)
+
+
+def test_draw_accuracy_curves_still_draws_curves_and_the_thesis_line():
+    ax = ww.draw_accuracy_curves({"a": _CURVE}, "level", "t", thesis=0.95).axes[0]
+    assert list(ax.lines[0].get_ydata()) == [0.9, 0.8, 0.6]
+    assert list(ax.lines[1].get_ydata()) == [0.95, 0.95]

@@ -324,7 +324,36 @@ def draw_accuracy_curves(curves: dict, xlabel: str, title: str, thesis: float | 
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``curves`` not a non-empty dict of ``(levels, accuracies)`` pairs of the same
+        length, finite levels and accuracies in [0, 1] (a length that differs was
+        matplotlib's shape error, a non-pair an unpacking error, an accuracy of 95 (%) or
+        NaN was drawn off the axis), or ``thesis`` neither None nor a number in [0, 1] (NaN
+        and strings drew no line, silently).
     """
+    validate_params("draw_accuracy_curves", locals(), {
+        "thesis": Check(Interval(float, 0, 1), "a number in [0, 1]", allow_none=True)})
+    if not isinstance(curves, dict) or not curves:
+        raise ValueError(f"draw_accuracy_curves: curves must be a non-empty dict of name to "
+                         f"(levels, accuracies), got {curves!r}")
+    for name, pair in curves.items():
+        if isinstance(pair, str) or len(pair) != 2:
+            raise ValueError(f"draw_accuracy_curves: curves[{name!r}] must be a pair (levels, "
+                             f"accuracies), got {pair!r}")
+        levels, acc = (np.asarray(v) for v in pair)
+        if levels.ndim != 1 or levels.shape != acc.shape or not len(levels):
+            raise ValueError(f"draw_accuracy_curves: curves[{name!r}] must hold as many levels "
+                             f"as accuracies (at least one), got shapes {levels.shape} and "
+                             f"{acc.shape}")
+        if levels.dtype.kind not in "iuf" or not np.isfinite(levels).all():
+            raise ValueError(f"draw_accuracy_curves: curves[{name!r}] levels must be finite "
+                             f"numbers, got {pair[0]!r}")
+        if acc.dtype.kind not in "iuf" or not (np.isfinite(acc) & (acc >= 0) & (acc <= 1)).all():
+            raise ValueError(f"draw_accuracy_curves: curves[{name!r}] accuracies must be "
+                             f"fractions in [0, 1], got {pair[1]!r}")
     fig, ax = plt.subplots(figsize=(4.2, 2.8))
     for name, (levels, acc) in curves.items():
         ax.plot(levels, acc, "o-", label=name)
