@@ -180,3 +180,29 @@ def test_draw_accuracy_curves_still_draws_curves_and_the_thesis_line():
     ax = ww.draw_accuracy_curves({"a": _CURVE}, "level", "t", thesis=0.95).axes[0]
     assert list(ax.lines[0].get_ydata()) == [0.9, 0.8, 0.6]
     assert list(ax.lines[1].get_ydata()) == [0.95, 0.95]
+
+
+_CORNERS = np.array([[5.0, 5.0], [20.0, 8.0], [40.0, 30.0]])
+
+
+@pytest.mark.parametrize("corners, match", [
+    (np.zeros((0, 2)), r"shape \(0, 2\)"),                 # was an IndexError
+    (np.zeros((3, 3)), r"shape \(3, 3\)"),                 # was an unpacking error
+    (np.full((3, 2), np.nan), r"shape \(3, 2\) and dtype float64"),  # drawn as no corner
+    ([["a", "b"]], r"shape \(1, 2\) and dtype <U1"),
+])
+def test_plot_corners_and_overlay_check_their_corners(corners, match):
+    with pytest.raises(ValueError, match=r"plot_corners: left_corners must be a non-empty "
+                                         rf"\(N, 2\) array of finite \(x, y\) px, got {match}"):
+        wf.plot_corners(IMAGE, IMAGE, corners, _CORNERS)
+    with pytest.raises(ValueError, match=rf"plot_overlay: mapped_corners must be .*{match}"):
+        wf.plot_overlay(IMAGE, _CORNERS, corners)
+
+
+def test_plot_corners_and_overlay_take_lists_of_corners():
+    """A list of corners was "list indices must be integers or slices, not tuple"."""
+    fig = wf.plot_corners(IMAGE, IMAGE, _CORNERS.tolist(), _CORNERS)
+    assert [ax.get_title() for ax in fig.axes[:2]] == ["left camera: 3 corners",
+                                                       "right camera: 3 corners"]
+    ax = wf.plot_overlay(IMAGE, _CORNERS.tolist(), _CORNERS.tolist()).axes[0]
+    assert [len(c.get_offsets()) for c in ax.collections] == [3, 3]

@@ -75,6 +75,16 @@ def draw_box(ax, box, color: str, label: str | None = None, lw: float = 2.0, ls:
     )
 
 
+def _corners(corners, name: str) -> np.ndarray:
+    """``corners`` as an ``(N >= 1, 2)`` float array of finite px, or a ``ValueError``."""
+    raw = np.asarray(corners)
+    if raw.dtype.kind not in "iuf" or raw.ndim != 2 or raw.shape[1] != 2 or not len(raw) \
+            or not np.isfinite(raw).all():
+        raise ValueError(f"{name} must be a non-empty (N, 2) array of finite (x, y) px, got "
+                         f"shape {raw.shape} and dtype {raw.dtype}")
+    return raw.astype(float)
+
+
 def plot_corners(left, right, left_corners, right_corners, order: str = "rgb"):
     """Figs. 7.2-7.3: the detected corners on both images, numbered from corner 0.
 
@@ -94,14 +104,22 @@ def plot_corners(left, right, left_corners, right_corners, order: str = "rgb"):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    TypeError, ValueError
+        An image that :func:`~agbot_lite.vision.checks.to_rgb` refuses, or corners that are
+        not a non-empty ``(N, 2)`` array of finite px (a list was "list indices must be
+        integers", no corner an IndexError, NaN corners were drawn as none).
     """
+    images = [to_rgb(left, order), to_rgb(right, order)]
+    corner_sets = [_corners(left_corners, "plot_corners: left_corners"),
+                   _corners(right_corners, "plot_corners: right_corners")]
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(8, 2.6))
-    for ax, image, corners, title in (
-        (axes[0], left, left_corners, "left camera"),
-        (axes[1], right, right_corners, "right camera"),
-    ):
-        ax.imshow(to_rgb(image, order))
+    for ax, image, corners, title in zip(axes, images, corner_sets,
+                                         ("left camera", "right camera"), strict=True):
+        ax.imshow(image)
         ax.plot(corners[:, 0], corners[:, 1], "-", color="yellow", lw=0.6)
         ax.scatter(corners[:, 0], corners[:, 1], s=6, c=np.arange(len(corners)), cmap="plasma")
         ax.annotate(
@@ -141,10 +159,22 @@ def plot_overlay(
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    TypeError, ValueError
+        An image that :func:`~agbot_lite.vision.checks.to_rgb` refuses, or corners neither
+        None nor a non-empty ``(N, 2)`` array of finite px (a list was "list indices must
+        be integers", an ``(N, 3)`` array was drawn from its first two columns).
     """
+    image = to_rgb(overlay_image, order)
+    if right_corners is not None:
+        right_corners = _corners(right_corners, "plot_overlay: right_corners")
+    if mapped_corners is not None:
+        mapped_corners = _corners(mapped_corners, "plot_overlay: mapped_corners")
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3))
-    ax.imshow(to_rgb(overlay_image, order))
+    ax.imshow(image)
     if right_corners is not None:
         ax.scatter(
             right_corners[:, 0],
