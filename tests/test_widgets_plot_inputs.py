@@ -206,3 +206,23 @@ def test_plot_corners_and_overlay_take_lists_of_corners():
                                                        "right camera: 3 corners"]
     ax = wf.plot_overlay(IMAGE, _CORNERS.tolist(), _CORNERS.tolist()).axes[0]
     assert [len(c.get_offsets()) for c in ax.collections] == [3, 3]
+
+
+@pytest.mark.parametrize("tables, match", [
+    ({"a": {"near": (np.nan, 0.5)}}, r"tables\['a'\]\['near'\] must be \(IoU before, IoU "
+                                     r"after\), each in \[0, 1\], got \(nan, 0.5\)"),
+    ({"a": {"near": (50.0, 60.0)}}, r"tables\['a'\]\['near'\] must be"),  # % drawn as 5000 %
+    ({"a": {"near": ("x", 0.5)}}, r"tables\['a'\]\['near'\] must be"),  # a category axis
+    ({"a": {"near": 0.5}}, r"tables\['a'\]\['near'\] must be"),  # 'float' not subscriptable
+    ({"a": {}}, r"tables\['a'\] must be a non-empty mapping"),
+    ({}, "tables must be a non-empty mapping"),                         # an empty figure
+    ([1], "tables must be a non-empty mapping"),                        # an AttributeError
+])
+def test_plot_iou_vs_distance_refuses_what_is_not_a_pair_of_ious(tables, match):
+    with pytest.raises(ValueError, match=f"plot_iou_vs_distance: {match}"):
+        wf.plot_iou_vs_distance(tables)
+
+
+def test_plot_iou_vs_distance_draws_percentages():
+    ax = wf.plot_iou_vs_distance({"a": {"near": (0.1, 0.8), "far": (0.3, 0.9)}}).axes[0]
+    assert [list(line.get_ydata()) for line in ax.lines] == [[10.0, 30.0], [80.0, 90.0]]

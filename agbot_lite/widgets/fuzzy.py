@@ -324,7 +324,27 @@ def plot_iou_vs_distance(tables: Mapping[str, Mapping[str, tuple[float, float]]]
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``tables`` not a non-empty mapping of non-empty mappings, or an entry that is not a
+        pair of IoUs in [0, 1] (NaN, strings and IoUs in % were drawn without a word, a
+        single number was "'float' object is not subscriptable").
     """
+    if not isinstance(tables, Mapping) or not tables:
+        raise ValueError(f"plot_iou_vs_distance: tables must be a non-empty mapping of label "
+                         f"to {{distance: (IoU before, IoU after)}}, got {tables!r}")
+    fraction = Interval(float, 0, 1)
+    for label, table in tables.items():
+        if not isinstance(table, Mapping) or not table:
+            raise ValueError(f"plot_iou_vs_distance: tables[{label!r}] must be a non-empty "
+                             f"mapping of distance to (IoU before, IoU after), got {table!r}")
+        for name, pair in table.items():
+            if isinstance(pair, str) or not hasattr(pair, "__len__") or len(pair) != 2 \
+                    or not all(fraction(v) for v in pair):
+                raise ValueError(f"plot_iou_vs_distance: tables[{label!r}][{name!r}] must be "
+                                 f"(IoU before, IoU after), each in [0, 1], got {pair!r}")
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 2.8))
     for k, (label, table) in enumerate(tables.items()):
