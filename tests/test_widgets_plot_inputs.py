@@ -16,6 +16,7 @@ import pytest  # noqa: E402
 
 from agbot_lite.weeds import detect  # noqa: E402
 from agbot_lite.widgets import fuzzy as wf  # noqa: E402
+from agbot_lite.widgets import rows as wr  # noqa: E402
 from agbot_lite.widgets import weeds as ww  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
@@ -226,3 +227,38 @@ def test_plot_iou_vs_distance_refuses_what_is_not_a_pair_of_ious(tables, match):
 def test_plot_iou_vs_distance_draws_percentages():
     ax = wf.plot_iou_vs_distance({"a": {"near": (0.1, 0.8), "far": (0.3, 0.9)}}).axes[0]
     assert [list(line.get_ydata()) for line in ax.lines] == [[10.0, 30.0], [80.0, 90.0]]
+
+
+@dataclass
+class _Run:
+    """What ``clustering_figure`` reads of a clusterer run."""
+
+    labels: np.ndarray
+    name: str = "kmeans"
+    ms: float = 1.0
+    n_clusters: int = 2
+    ari: float = float("nan")
+
+
+_POINTS = np.array([[0.0, 0.0], [1.0, 1.0], [10.0, 0.0], [11.0, 1.0], [5.0, 5.0]])
+
+
+@pytest.mark.parametrize("points, runs, match", [
+    (_POINTS, [_Run(np.zeros(4, int))], r"runs\[0\].labels must hold one integer label per "
+                                        r"point \(5\), got shape \(4,\)"),  # boolean-index
+    (_POINTS, [_Run(np.full(5, 0.5))], r"runs\[0\].labels must hold one integer label"),
+    (_POINTS, [], "runs is empty"),               # "Number of columns must be a positive ..."
+    (np.zeros((5, 3)), [_Run(np.zeros(5, int))], r"points must be a non-empty \(N, 2\) array"),
+    (np.full((5, 2), np.nan), [_Run(np.zeros(5, int))], r"points must be .* finite"),
+])
+def test_clustering_figure_refuses_labels_that_do_not_fit_the_points(points, runs, match):
+    with pytest.raises(ValueError, match=f"clustering_figure: {match}"):
+        wr.clustering_figure(points, runs)
+
+
+def test_clustering_figure_draws_noise_black_and_one_panel_per_run():
+    labels = np.array([0, 0, 1, 1, -1])
+    fig = wr.clustering_figure(_POINTS.tolist(), [_Run(labels), _Run(labels, "hdbscan")])
+    assert [ax.get_title().split("\n")[0] for ax in fig.axes] == ["kmeans", "hdbscan"]
+    noise, clustered = fig.axes[0].collections
+    assert len(noise.get_offsets()) == 1 and len(clustered.get_offsets()) == 4

@@ -265,7 +265,29 @@ def clustering_figure(points: np.ndarray, runs, size: float = 2.4):
     -------
     matplotlib.figure.Figure
         One panel per run.
+
+    Raises
+    ------
+    ValueError
+        ``points`` not a non-empty ``(N, 2)`` array of finite numbers, no run, or a run
+        whose ``labels`` are not ``N`` integer labels (a length that differed was numpy's
+        boolean-index error, an ``(N, 3)`` array "got multiple values for argument 's'",
+        no run matplotlib's "Number of columns must be a positive integer").
     """
+    points = np.asarray(points)
+    if points.dtype.kind not in "iuf" or points.ndim != 2 or points.shape[1] != 2 \
+            or not len(points) or not np.isfinite(points).all():
+        raise ValueError(f"clustering_figure: points must be a non-empty (N, 2) array of "
+                         f"finite (x, y), got shape {points.shape} and dtype {points.dtype}")
+    runs = list(runs)
+    if not runs:
+        raise ValueError("clustering_figure: runs is empty; give at least one clusterer run")
+    for k, run in enumerate(runs):
+        labels = np.asarray(getattr(run, "labels", None))
+        if labels.dtype.kind not in "iu" or labels.shape != (len(points),):
+            raise ValueError(f"clustering_figure: runs[{k}].labels must hold one integer "
+                             f"label per point ({len(points)}), got shape {labels.shape} and "
+                             f"dtype {labels.dtype}")
     plt = _plt()
     fig, axes = plt.subplots(1, len(runs), figsize=(size * len(runs), size * 0.9),
                              squeeze=False)
