@@ -262,3 +262,24 @@ def test_clustering_figure_draws_noise_black_and_one_panel_per_run():
     assert [ax.get_title().split("\n")[0] for ax in fig.axes] == ["kmeans", "hdbscan"]
     noise, clustered = fig.axes[0].collections
     assert len(noise.get_offsets()) == 1 and len(clustered.get_offsets()) == 4
+
+
+@pytest.mark.parametrize("scores, match", [
+    ({"carolif": [np.nan, 0.5]}, r"scores\['carolif'\] must be a non-empty sequence of CRDAs "
+                                 r"in \[0, 1\], got \[nan, 0.5\]"),   # mean "nan", lower curve
+    ({"carolif": []}, r"scores\['carolif'\] must be a non-empty"),  # an empty curve, a warning
+    ({"carolif": "0.5"}, r"scores\['carolif'\] must be"),           # numpy's ufunc error
+    ({"carolif": [[0.5, 0.7]]}, r"scores\['carolif'\] must be"),
+    ({"carolif": [72.9]}, r"scores\['carolif'\] must be"),          # a CRDA in %
+    ({}, "scores must be a non-empty mapping"),                     # an empty figure
+])
+def test_cumulative_crda_figure_refuses_scores_that_are_not_crdas(scores, match):
+    with pytest.raises(ValueError, match=f"cumulative_crda_figure: {match}"):
+        wr.cumulative_crda_figure(scores)
+
+
+def test_cumulative_crda_figure_draws_the_fraction_at_least_s():
+    line = wr.cumulative_crda_figure({"carolif": [0.2, 0.6, 1.0, 0.0]}).axes[0].lines[0]
+    assert line.get_label() == "carolif (mean 0.450)"
+    y = line.get_ydata()
+    assert (y[0], y[20], y[21], y[60], y[61], y[100]) == (1.0, 0.75, 0.5, 0.5, 0.25, 0.25)

@@ -312,18 +312,35 @@ def cumulative_crda_figure(scores: Mapping[str, Sequence[float]]):
     Parameters
     ----------
     scores : mapping of str to sequence of float
-        Per-image CRDA per method.
+        Per-image CRDA per method, each in [0, 1].
 
     Returns
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``scores`` not a non-empty mapping, or a method's scores not a non-empty sequence of
+        CRDAs in [0, 1] (NaN lowered the curve and made the mean "nan" without a word, no
+        score drew an empty curve with a RuntimeWarning, a string was numpy's ufunc error).
     """
+    if not isinstance(scores, Mapping) or not scores:
+        raise ValueError(f"cumulative_crda_figure: scores must be a non-empty mapping of "
+                         f"method to per-image CRDA, got {scores!r}")
+    checked = {}
+    for name, values in scores.items():
+        v = np.asarray(values)
+        if isinstance(values, str) or v.dtype.kind not in "iuf" or v.ndim != 1 or not len(v) \
+                or not (np.isfinite(v) & (v >= 0) & (v <= 1)).all():
+            raise ValueError(f"cumulative_crda_figure: scores[{name!r}] must be a non-empty "
+                             f"sequence of CRDAs in [0, 1], got {values!r}")
+        checked[name] = v
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3.2))
     s = np.linspace(0, 1, 101)
-    for name, values in scores.items():
-        v = np.asarray(values)
+    for name, v in checked.items():
         ax.plot(s, [(v >= t).mean() for t in s], label=f"{name} (mean {v.mean():.3f})",
                 color=METHOD_COLORS.get(name))
     ax.set_xlabel("CRDA threshold s")
