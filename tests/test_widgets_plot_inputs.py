@@ -283,3 +283,23 @@ def test_cumulative_crda_figure_draws_the_fraction_at_least_s():
     assert line.get_label() == "carolif (mean 0.450)"
     y = line.get_ydata()
     assert (y[0], y[20], y[21], y[60], y[61], y[100]) == (1.0, 0.75, 0.5, 0.5, 0.25, 0.25)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"results": {}}, "results must be a non-empty mapping"),  # "Number of columns must be ..."
+    ({"scores": {"hough": 0.5}}, r"scores has no CRDA for \['tmgem'\]"),  # a bare KeyError
+    ({"results": {"tmgem": np.zeros((40, 2))}}, r"draw_columns: columns must be the \(H, 3\) "
+                                                r".tmg form .*got shape \(40, 2\)"),  # IndexError
+])
+def test_methods_panel_checks_results_scores_and_columns(kwargs, match):
+    args = {"image": IMAGE, "results": {"tmgem": np.full((40, 3), 30.0)}} | kwargs
+    if "scores" in kwargs:
+        args["results"] = {"hough": np.full((40, 3), 20.0), "tmgem": np.full((40, 3), 30.0)}
+    with pytest.raises(ValueError, match=match):
+        wr.methods_panel(**args)
+
+
+def test_methods_panel_titles_each_method_with_its_score():
+    fig = wr.methods_panel(IMAGE, {"tmgem": np.full((40, 3), 30.0)}, scores={"tmgem": 0.25})
+    ax = fig.axes[0]
+    assert ax.get_title() == "tmgem 0.25" and len(ax.lines) == 3

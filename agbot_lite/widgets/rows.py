@@ -87,7 +87,18 @@ def draw_columns(ax, columns: np.ndarray, **kw) -> None:
         ``(H, 3)`` columns, px.
     **kw
         Matplotlib line style overrides.
+
+    Raises
+    ------
+    ValueError
+        ``columns`` not an ``(H, 3)`` array of numbers (an ``(H, 2)`` one was numpy's
+        IndexError after two rows were drawn; NaN, a row not found, is drawn as a gap).
     """
+    columns = np.asarray(columns)
+    if columns.dtype.kind not in "iuf" or columns.ndim != 2 or columns.shape[1] != 3:
+        raise ValueError(f"draw_columns: columns must be the (H, 3) .tmg form (one column per "
+                         f"image row for rows -1, 0, 1), got shape {columns.shape} and dtype "
+                         f"{columns.dtype}")
     style = dict(color="yellow", lw=1.2)
     style.update(kw)
     y = np.arange(columns.shape[0])
@@ -224,7 +235,22 @@ def methods_panel(image, results: Mapping[str, object], truth: CropRowTruth | No
     -------
     matplotlib.figure.Figure
         One panel per method.
+
+    Raises
+    ------
+    ValueError
+        ``results`` not a non-empty mapping (``{}`` was matplotlib's "Number of columns must
+        be a positive integer"), ``scores`` without a method of ``results`` (a bare
+        KeyError), or ``.tmg`` columns that :func:`draw_columns` refuses.
     """
+    if not isinstance(results, Mapping) or not results:
+        raise ValueError(f"methods_panel: results must be a non-empty mapping of method to "
+                         f"detection, got {results!r}")
+    if scores is not None:
+        missing = [name for name in results if name not in scores]
+        if missing:
+            raise ValueError(f"methods_panel: scores has no CRDA for {missing} (it has "
+                             f"{list(scores)})")
     plt = _plt()
     n = len(results)
     fig, axes = plt.subplots(1, n, figsize=(size * 1.33 * n, size), squeeze=False)
