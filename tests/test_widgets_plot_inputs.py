@@ -303,3 +303,27 @@ def test_methods_panel_titles_each_method_with_its_score():
     fig = wr.methods_panel(IMAGE, {"tmgem": np.full((40, 3), 30.0)}, scores={"tmgem": 0.25})
     ax = fig.axes[0]
     assert ax.get_title() == "tmgem 0.25" and len(ax.lines) == 3
+
+
+_GRID = np.zeros((2, 8, 8, 3), np.uint8)
+
+
+@pytest.mark.parametrize("images, error, match", [
+    (_GRID.astype(float), TypeError, r"images\[0\] must have dtype uint8"),  # clipped to white
+    (_GRID[0], ValueError, r"images must be an \(N, H, W, 3\) array, got shape \(8, 8, 3\)"),
+    (_GRID[..., 0], ValueError, r"images must be an \(N, H, W, 3\) array"),
+    ([_GRID[0], _GRID[0, ..., 0]], ValueError, r"images\[1\] must be a 3-channel colour"),
+    ("ab", TypeError, "images must be an .* got str"),  # matplotlib's "dtype <U1" error
+])
+def test_draw_grid_checks_each_image(images, error, match):
+    """One (H, W, 3) image with H labels was drawn as H grey strips; float images were
+    clipped to white."""
+    with pytest.raises(error, match=f"draw_grid: {match}"):
+        ww.draw_grid(images, [0, 1] * (len(images) // 2) + [0] * (len(images) % 2), ["a", "b"])
+
+
+def test_draw_grid_takes_an_array_or_a_list_of_images():
+    for images in (_GRID, list(_GRID)):
+        fig = ww.draw_grid(images, [0, 1], ["a", "b"], ncols=2)
+        assert [ax.get_title() for ax in fig.axes] == ["a", "b"]
+        plt.close(fig)

@@ -91,14 +91,25 @@ def draw_grid(images: np.ndarray, labels, class_names, ncols: int = 8, size: flo
         No image, not one label per image, a label that is not an index into
         ``class_names``, bad ``class_names``, ``ncols`` not an integer >= 1 or ``size`` not
         a number > 0 (they failed in matplotlib or as an IndexError or ZeroDivisionError,
-        naming nothing).
+        naming nothing), or an image that is not ``(H, W, 3)`` (one ``(H, W, 3)`` image was
+        drawn as H grey strips).
+    TypeError
+        An image that is not uint8 (float images were clipped to white, silently).
     """
     validate_params("draw_grid", locals(), {"ncols": Interval(int, 1),
                                             "size": Interval(float, 0, closed="neither")})
     check_class_names(class_names)
+    if isinstance(images, str | bytes) or not hasattr(images, "__len__"):
+        raise TypeError(f"draw_grid: images must be an (N, H, W, 3) uint8 array or a list of "
+                        f"(H, W, 3) images, got {type(images).__name__}")
     n = len(images)
     if n == 0:
         raise ValueError("draw_grid: images is empty, nothing to draw")
+    if isinstance(images, np.ndarray) and images.ndim != 4:
+        raise ValueError(f"draw_grid: images must be an (N, H, W, 3) array, got shape "
+                         f"{images.shape} (one image? pass images[None])")
+    for k in range(n):
+        check_color_image(images[k], "rgb", name=f"draw_grid: images[{k}]")
     labels = list(labels)
     if len(labels) != n:
         raise ValueError(f"draw_grid: labels must hold one class index per image ({n}), got "
