@@ -327,3 +327,34 @@ def test_draw_grid_takes_an_array_or_a_list_of_images():
         fig = ww.draw_grid(images, [0, 1], ["a", "b"], ncols=2)
         assert [ax.get_title() for ax in fig.axes] == ["a", "b"]
         plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def fusion():
+    from agbot_lite.fuzzy.bb_fusion import bb_fusion_system
+
+    return bb_fusion_system()
+
+
+def test_plot_variable_refuses_an_unknown_term_and_a_value_off_the_range(fusion):
+    """highlight="zzz" highlighted nothing, and value=1e6 drew its line off the terms with
+    the degrees of the range's end, both silently."""
+    with pytest.raises(ValueError, match=r"plot_variable: highlight must be a term of "
+                                         r"'IoU_overlap' \(\[.*'too_close'.*\]\) or None, got "
+                                         "'zzz'"):
+        wf.plot_variable(fusion, "IoU_overlap", highlight="zzz")
+    with pytest.raises(ValueError, match=r"plot_variable: value 1000000.0 is outside the range "
+                                         r"\[0, 50\] of 'IoU_overlap'"):
+        wf.plot_variable(fusion, "IoU_overlap", value=1e6)
+    assert not plt.get_fignums()  # checked before a figure was made
+
+
+def test_plot_variable_clips_a_value_for_a_clipping_system(fusion):
+    from agbot_lite.fuzzy import FuzzySystem
+
+    clipping = FuzzySystem(fusion.name, fusion.inputs, fusion.outputs, fusion.rules,
+                           out_of_range="clip")
+    ax = wf.plot_variable(clipping, "IoU_overlap", value=1e6, highlight="too_close")
+    assert list(ax.lines[-1].get_xdata()) == [50.0, 50.0]
+    widths = {line.get_label().split(" ")[0]: line.get_linewidth() for line in ax.lines[:-1]}
+    assert widths.pop("too_close") == 2.2 and set(widths.values()) == {1.2}

@@ -373,9 +373,10 @@ def plot_variable(system, name: str, ax=None, value: float | None = None, highli
     ax : matplotlib.axes.Axes or None, default=None
         Where to draw; None makes a figure.
     value : float or None, default=None
-        An input value to mark.
+        An input value to mark, in the variable's range (clipped to it when the system was
+        built with ``out_of_range="clip"``, as its ``compute`` does).
     highlight : str or None, default=None
-        A term drawn thicker.
+        A term of the variable drawn thicker.
 
     Returns
     -------
@@ -385,14 +386,27 @@ def plot_variable(system, name: str, ax=None, value: float | None = None, highli
     Raises
     ------
     ValueError
-        ``value`` neither None nor a finite number (NaN drew no line and "(nan)" degrees).
+        ``value`` neither None nor a finite number (NaN drew no line and "(nan)" degrees),
+        ``value`` outside the variable's range for a system that does not clip (the line
+        was drawn off the terms, with the degrees of the nearest end), or ``highlight``
+        not one of the variable's terms (nothing was highlighted, silently).
     """
     validate_params("plot_variable", locals(), {
         "value": Check(_FINITE, "a finite number", allow_none=True)})
+    var = system.variable(name)
+    if highlight is not None and highlight not in var.term_names:
+        raise ValueError(f"plot_variable: highlight must be a term of {name!r} "
+                         f"({var.term_names}) or None, got {highlight!r}")
+    if value is not None:
+        lo, hi = var.range
+        if getattr(system, "out_of_range", "error") == "clip":
+            value = min(max(float(value), lo), hi)
+        elif not lo <= value <= hi:
+            raise ValueError(f"plot_variable: value {value!r} is outside the range [{lo:g}, "
+                             f"{hi:g}] of {name!r}")
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 2))
-    var = system.variable(name)
     u = var.universe(system.points)
     for k, mf in enumerate(var.mfs):
         y = mf(u)
