@@ -16,6 +16,7 @@ import pytest  # noqa: E402
 
 from agbot_lite.weeds import detect  # noqa: E402
 from agbot_lite.widgets import fuzzy as wf  # noqa: E402
+from agbot_lite.widgets import robot as wrob  # noqa: E402
 from agbot_lite.widgets import rows as wr  # noqa: E402
 from agbot_lite.widgets import weeds as ww  # noqa: E402
 
@@ -358,3 +359,29 @@ def test_plot_variable_clips_a_value_for_a_clipping_system(fusion):
     assert list(ax.lines[-1].get_xdata()) == [50.0, 50.0]
     widths = {line.get_label().split(" ")[0]: line.get_linewidth() for line in ax.lines[:-1]}
     assert widths.pop("too_close") == 2.2 and set(widths.values()) == {1.2}
+
+
+class _Ablation:
+    """What ``plot_ablation`` reads of an Ablation: its scenarios and table rows."""
+
+    def __init__(self, faults=("none", "occluded")):
+        self.measures = dict.fromkeys(faults)
+
+    def rows(self):
+        return [{"stage": s, **{f"{f}: {k}": v for f in self.measures
+                                for k, v in (("species", 0.5), ("decided", 0.6),
+                                             ("spray", 0.7), ("herbicide", 0.4))}}
+                for s in ("raw", "fused")]
+
+
+def test_plot_ablation_names_an_unknown_metric_and_an_empty_ablation():
+    """metric="accuracy" was the bare KeyError 'none: accuracy'; no scenario a
+    ZeroDivisionError."""
+    with pytest.raises(ValueError, match=r"plot_ablation: metric must be one of \['species', "
+                                         r"'decided', 'spray', 'herbicide'\], got 'accuracy'"):
+        wrob.plot_ablation(_Ablation(), "accuracy")
+    with pytest.raises(ValueError, match="plot_ablation: the ablation has no scenario"):
+        wrob.plot_ablation(_Ablation(()), "species")
+    ax = wrob.plot_ablation(_Ablation(), "herbicide").axes[0]
+    assert [b.get_height() for b in ax.patches] == [0.4] * 4
+    assert ax.get_ylabel() == "herbicide use"

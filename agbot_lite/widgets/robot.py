@@ -9,11 +9,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from agbot_lite.synth.scenario import CAMERAS, SPECIES
-from agbot_lite.vision.checks import Interval, validate_params
+from agbot_lite.vision.checks import Interval, Options, validate_params
 
 COLOURS = {"cocklebur": "tab:orange", "pigweed": "tab:purple", "ragweed": "tab:red"}
 #: One colour per camera in the evidence bars (none of the species' box colours).
 CAMERA_COLOURS = {"left": "tab:blue", "centre": "tab:brown", "right": "tab:green"}
+#: The measures :func:`plot_ablation` can plot (the columns of ``Ablation.rows``).
+ABLATION_METRICS = ("species", "decided", "spray", "herbicide")
 
 
 def _species_colour(idx: int) -> str:
@@ -263,9 +265,18 @@ def plot_ablation(ablation, metric: str = "species"):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``metric`` not one of the four measures (was a bare KeyError such as
+        ``'none: accuracy'``), or an ablation without a scenario (a ZeroDivisionError).
     """
+    validate_params("plot_ablation", {"metric": metric}, {"metric": Options(ABLATION_METRICS)})
     rows = ablation.rows()
     faults = list(ablation.measures)
+    if not faults:
+        raise ValueError("plot_ablation: the ablation has no scenario (no measures) to plot")
     fig, ax = plt.subplots(figsize=(8, 3.2))
     width = 0.8 / len(faults)
     for j, f in enumerate(faults):
