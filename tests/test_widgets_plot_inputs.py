@@ -385,3 +385,18 @@ def test_plot_ablation_names_an_unknown_metric_and_an_empty_ablation():
     ax = wrob.plot_ablation(_Ablation(), "herbicide").axes[0]
     assert [b.get_height() for b in ax.patches] == [0.4] * 4
     assert ax.get_ylabel() == "herbicide use"
+
+
+@pytest.mark.parametrize("masses, label", [
+    (("0.1", 0.2), "m_a"),    # was numpy's "ufunc 'isfinite' not supported for the input types"
+    ((0.1, True), "m_b"),     # was read as a mass of 1
+    ((0.1, None), "m_b"),
+])
+def test_replace_sensor_names_a_mass_that_is_not_a_number(masses, label):
+    from agbot_lite.widgets import evidence as wev
+
+    sensors = [{"A": 0.6, "B": 0.4}, {"B": 1.0}, {"A": 0.8, "C": 0.2}]
+    with pytest.raises(ValueError, match=f"sensor 2: {label} must be a finite number"):
+        wev.replace_sensor(sensors, wev.ABC, 1, *masses)
+    with pytest.raises(ValueError, match=f"sensor 2: {label} must be a finite number"):
+        wev.draw_faulty_sensor(sensors, wev.ABC, 1, *masses)

@@ -374,14 +374,19 @@ def replace_sensor(sensors: Sequence, frame: Frame, index: int, m_a: float,
     Raises
     ------
     ValueError
-        When ``m_a + m_b > 1`` (m(C) would be negative), a mass is negative or not finite,
-        or ``index`` is not one of the sensors.
+        When ``m_a + m_b > 1`` (m(C) would be negative), a mass is negative, not finite or
+        not a number (a string was numpy's "ufunc 'isfinite' not supported", a bool read as
+        0 or 1), or ``index`` is not one of the sensors.
     """
     if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not (
             0 <= index < len(sensors)):
         # -1 replaced the last sensor while the errors spoke of "sensor 0"; 5 an IndexError
         raise ValueError(f"index must be a sensor number in 0..{len(sensors) - 1}, got {index!r}")
-    if not (np.isfinite(m_a) and np.isfinite(m_b)) or m_a < 0 or m_b < 0 or m_a + m_b > 1 + 1e-9:
+    for label, mass in (("m_a", m_a), ("m_b", m_b)):  # '0.1' was numpy's isfinite TypeError
+        if not Interval(float)(mass):
+            raise ValueError(f"sensor {index + 1}: {label} must be a finite number (a mass), "
+                             f"got {mass!r}")
+    if m_a < 0 or m_b < 0 or m_a + m_b > 1 + 1e-9:
         raise ValueError(f"sensor {index + 1}: need m(A), m(B) >= 0 and m(A) + m(B) <= 1, "
                          f"got m(A) = {m_a:g}, m(B) = {m_b:g}")
     out = [s if isinstance(s, MassFunction) else MassFunction(frame, s) for s in sensors]
