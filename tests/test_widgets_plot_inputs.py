@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from agbot_lite.weeds import detect  # noqa: E402
+from agbot_lite.widgets import evidence as wev  # noqa: E402
 from agbot_lite.widgets import fuzzy as wf  # noqa: E402
 from agbot_lite.widgets import robot as wrob  # noqa: E402
 from agbot_lite.widgets import rows as wr  # noqa: E402
@@ -400,3 +401,34 @@ def test_replace_sensor_names_a_mass_that_is_not_a_number(masses, label):
         wev.replace_sensor(sensors, wev.ABC, 1, *masses)
     with pytest.raises(ValueError, match=f"sensor 2: {label} must be a finite number"):
         wev.draw_faulty_sensor(sensors, wev.ABC, 1, *masses)
+
+
+_WINDOW = [[0.6, 0.4], [0.5, 0.5], [0.2, 0.8], [0.3, 0.7]]
+
+
+def test_draw_time_window_takes_a_list_of_probabilities_as_an_array():
+    """A list was "list indices must be integers or slices, not tuple"."""
+    listed = wev.draw_time_window(_WINDOW, ["A", "B"], 2)
+    array = wev.draw_time_window(np.array(_WINDOW), ["A", "B"], 2)
+    for a, b in zip(listed.axes, array.axes, strict=True):
+        assert [list(line.get_ydata()) for line in a.lines] == \
+            [list(line.get_ydata()) for line in b.lines]
+    assert list(listed.axes[0].lines[1].get_ydata()) == [0.4, 0.5, 0.8, 0.7]
+
+
+@pytest.mark.parametrize("probabilities, match", [
+    ([[0.2, 0.3, 0.5]] * 3, r"shape \(3, 3\)"),     # "need 2 probabilities ..., got (3,)"
+    ([0.6, 0.4], r"shape \(2,\)"),                  # "need 2 probabilities ..., got ()"
+    (np.zeros((0, 2)), r"shape \(0, 2\)"),          # "need at least one mass function"
+    ([["0.6", "0.4"]], r"shape \(1, 2\) and dtype <U3"),
+    ([[np.nan, 0.4]], r"shape \(1, 2\) and dtype float64"),
+])
+def test_draw_time_window_refuses_probabilities_that_are_not_one_row_a_frame(probabilities,
+                                                                            match):
+    """The errors came from MassFunction or time_fusion, naming neither the function nor
+    ``probabilities``."""
+    with pytest.raises(ValueError, match=r"draw_time_window: probabilities must be a non-empty "
+                                         r"\(frames, 2\) array of finite probabilities, one "
+                                         rf"column per class, got {match}"):
+        wev.draw_time_window(probabilities, ["A", "B"], 2)
+    assert not plt.get_fignums()

@@ -470,15 +470,16 @@ def faulty_sensor_widget(sensors: Sequence, frame: Frame, index: int = 1, m_a: f
                     m_a=a, m_b=b)
 
 
-def draw_time_window(probabilities: np.ndarray, classes: Sequence[str], ts: int = 5):
+def draw_time_window(probabilities: np.ndarray | Sequence[Sequence[float]],
+                     classes: Sequence[str], ts: int = 5):
     """One camera's per-frame class probabilities and its time-fused masses for window ``ts``.
 
     ``probabilities`` ``(frames, classes)`` are used as Bayesian mass functions.
 
     Parameters
     ----------
-    probabilities : numpy.ndarray
-        ``(frames, classes)`` rows summing to 1.
+    probabilities : numpy.ndarray or sequence of sequence of float
+        ``(frames, classes)`` rows summing to 1 (an array or a list of rows).
     classes : sequence of str
         Class names.
     ts : int, default=5
@@ -488,15 +489,29 @@ def draw_time_window(probabilities: np.ndarray, classes: Sequence[str], ts: int 
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Raises
+    ------
+    ValueError
+        ``probabilities`` not a non-empty ``(frames, len(classes))`` array of finite numbers
+        (the errors came from ``MassFunction`` or ``time_fusion`` without naming it; a list
+        was a TypeError), rows that are not probabilities, or a bad ``ts``.
     """
     import matplotlib.pyplot as plt
 
     f = Frame(classes)
+    raw = np.asarray(probabilities)
+    if raw.dtype.kind not in "iuf" or raw.ndim != 2 or raw.shape[0] == 0 \
+            or raw.shape[1] != f.size or not np.isfinite(raw).all():
+        raise ValueError(f"draw_time_window: probabilities must be a non-empty (frames, "
+                         f"{f.size}) array of finite probabilities, one column per class, got "
+                         f"shape {raw.shape} and dtype {raw.dtype}")
+    probabilities = raw.astype(float)
     seq = [MassFunction.bayesian(f, p) for p in probabilities]
     res = time_fusion(seq, ts)
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 3.8), sharex=True)
     t = np.arange(len(seq))
-    for i, name in enumerate(classes):
+    for i, name in enumerate(f.names):
         axes[0].plot(t, probabilities[:, i], lw=1, label=name)
         axes[1].plot(t, res.per_frame.column(name), lw=1.5, label=name)
     axes[0].set_title("classifier output per frame")
