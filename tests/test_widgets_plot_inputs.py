@@ -19,6 +19,7 @@ from agbot_lite.widgets import evidence as wev  # noqa: E402
 from agbot_lite.widgets import fuzzy as wf  # noqa: E402
 from agbot_lite.widgets import robot as wrob  # noqa: E402
 from agbot_lite.widgets import rows as wr  # noqa: E402
+from agbot_lite.widgets import vision as wv  # noqa: E402
 from agbot_lite.widgets import weeds as ww  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*non-interactive.*:UserWarning")
@@ -432,3 +433,26 @@ def test_draw_time_window_refuses_probabilities_that_are_not_one_row_a_frame(pro
                                          rf"column per class, got {match}"):
         wev.draw_time_window(probabilities, ["A", "B"], 2)
     assert not plt.get_fignums()
+
+
+_QUAD = [[20, 10], [40, 10], [55, 35], [5, 35]]
+
+
+@pytest.mark.parametrize("src_points, error, match", [
+    (_QUAD[:3], ValueError, "src_points must hold exactly 4 points, got 3"),  # an IndexError
+    ([[0, 0, 1]] * 4, ValueError, r"src_points must have shape \(N, 2\) \(x, y pixel "
+                                  r"pairs\), got \(4, 3\)"),  # "slider 'bottom row': value 0"
+    ([["a", "b"]] * 4, ValueError, "src_points must be numbers"),  # float()'s ValueError
+    (_QUAD, TypeError, "image must be a numpy array, got NoneType"),  # an AttributeError
+])
+def test_top_view_widget_refuses_points_that_are_not_four(src_points, error, match):
+    image = None if error is TypeError else IMAGE
+    with pytest.raises(error, match=f"top_view_widget: {match}"):
+        wv.top_view_widget(image, src_points, (30, 20))
+
+
+def test_top_view_widget_starts_its_sliders_at_the_points():
+    controls = wv.top_view_widget(IMAGE, _QUAD, (30, 20)).controls
+    values = {k: getattr(v, "value", v) for k, v in controls.items()}
+    assert values == {"top_y": 10, "bottom_y": 35, "top_left": 20, "top_right": 40,
+                      "bottom_left": 5, "bottom_right": 55}

@@ -148,8 +148,21 @@ def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=Non
     -------
     Interaction
         The controls and the figure.
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``image`` not ``(H, W, 3)`` uint8, or ``src_points`` not four finite ``(x, y)``
+        points (three were numpy's IndexError, ``(4, 3)`` a slider's range error).
     """
-    pts = np.rint(np.asarray(src_points, float)).astype(int)
+    from agbot_lite.vision.checks import check_color_image
+    from agbot_lite.vision.homography import _as_points
+
+    check_color_image(image, "rgb", name="top_view_widget: image")  # was an AttributeError
+    try:
+        pts = np.rint(_as_points(src_points, "src_points", 4)).astype(int)
+    except ValueError as error:
+        raise ValueError(f"top_view_widget: {error}") from None
     w, h = image.shape[1], image.shape[0]
 
     def draw(top_y, bottom_y, top_left, top_right, bottom_left, bottom_right):
