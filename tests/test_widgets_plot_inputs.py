@@ -456,3 +456,38 @@ def test_top_view_widget_starts_its_sliders_at_the_points():
     values = {k: getattr(v, "value", v) for k, v in controls.items()}
     assert values == {"top_y": 10, "bottom_y": 35, "top_left": 20, "top_right": 40,
                       "bottom_left": 5, "bottom_right": 55}
+
+
+@pytest.fixture(scope="module")
+def field_frame():
+    from agbot_lite.rows.benchmark import settings_for_camera
+    from agbot_lite.synth.field import render_field
+
+    frame = render_field("easy", seed=0)
+    return frame, settings_for_camera(frame.truth)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"min_cluster_size": 2.5}, r"min_cluster_size must be an integer .*got 2.5"),  # cut to 2
+    ({"settings": {}}, r"settings must give row_distance \(px\), a finite number > 0; "
+                       r"got keys \[\]"),                            # a bare KeyError
+    ({"settings": {"row_distance": "20"}}, r"settings\['row_distance'\] must be a finite "
+                                           r"number > 0 \(px\), got '20'"),
+    ({"settings": {"row_distance": 20.0, "min_cluster_size": 50}},
+     "settings must not give min_cluster_size"),   # "got multiple values for keyword argument"
+    ({"settings": [("row_distance", 20.0)]}, "settings must be a mapping"),
+])
+def test_draw_carolif_params_refuses_a_fractional_size_and_settings_without_a_distance(
+        kwargs, match):
+    args = {"image": IMAGE, "settings": {"row_distance": 20.0}, "min_cluster_size": 150} | kwargs
+    with pytest.raises(ValueError, match=f"draw_carolif_params: {match}"):
+        wr.draw_carolif_params(**args)
+    assert not plt.get_fignums()
+
+
+def test_draw_carolif_params_takes_an_integral_float_size(field_frame):
+    frame, settings = field_frame
+    titles = [[ax.get_title() for ax in wr.draw_carolif_params(frame.image, settings, size,
+                                                               truth=frame.truth).axes]
+              for size in (150, 150.0)]
+    assert titles[0] == titles[1] and "CRDA" in titles[0][1]

@@ -14,7 +14,7 @@ import numpy as np
 from agbot_lite.datasets.crbd import CropRowTruth
 from agbot_lite.plotting import legend_on_image
 from agbot_lite.rows.base import RowCurve
-from agbot_lite.vision.checks import Interval, validate_params
+from agbot_lite.vision.checks import Check, Interval, validate_params
 from agbot_lite.widgets import show_gray
 
 METHOD_COLORS = {
@@ -426,9 +426,9 @@ def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
     image : numpy.ndarray
         ``(H, W, 3)`` uint8 RGB.
     settings : dict
-        CAROLIF settings including ``row_distance`` (px).
+        CAROLIF settings including ``row_distance`` (px), without ``min_cluster_size``.
     min_cluster_size : int, default=150
-        HDBSCAN's smallest cluster, points.
+        HDBSCAN's smallest cluster, points (an integral float such as 150.0 is taken).
     row_distance_scale : float, default=1.0
         Factor on ``settings["row_distance"]``.
     truth : CropRowTruth or None, default=None
@@ -442,15 +442,31 @@ def draw_carolif_params(image, settings: dict, min_cluster_size: int = 150,
     Raises
     ------
     ValueError
-        ``min_cluster_size`` not a finite number, or ``row_distance_scale`` not a finite
-        number > 0 (NaN failed in ``int()``, or was reported as a bad ``row_distance``).
+        ``min_cluster_size`` not an integer (2.5 was cut to 2 silently), ``row_distance_scale``
+        not a finite number > 0 (NaN failed in ``int()``, or was reported as a bad
+        ``row_distance``), or ``settings`` not a mapping with a finite ``row_distance`` > 0
+        and no ``min_cluster_size`` (a bare KeyError, or Python's "got multiple values for
+        keyword argument").
     """
     from agbot_lite.rows.carolif import Carolif
     from agbot_lite.rows.evaluate import crda
 
     validate_params("draw_carolif_params", locals(), {
-        "min_cluster_size": Interval(float),
+        "min_cluster_size": Check(lambda v: Interval(float)(v) and float(v).is_integer(),
+                                  "an integer (HDBSCAN's smallest cluster, points)"),
         "row_distance_scale": Interval(float, 0, closed="neither")})
+    if not isinstance(settings, Mapping):
+        raise ValueError(f"draw_carolif_params: settings must be a mapping of Carolif "
+                         f"settings, got {type(settings).__name__}")
+    if "row_distance" not in settings:
+        raise ValueError(f"draw_carolif_params: settings must give row_distance (px), a "
+                         f"finite number > 0; got keys {sorted(settings)}")
+    if not Interval(float, 0, closed="neither")(settings["row_distance"]):
+        raise ValueError(f"draw_carolif_params: settings['row_distance'] must be a finite "
+                         f"number > 0 (px), got {settings['row_distance']!r}")
+    if "min_cluster_size" in settings:
+        raise ValueError("draw_carolif_params: settings must not give min_cluster_size (the "
+                         "min_cluster_size argument sets it)")
 
     params = dict(settings)
     params["row_distance"] = settings["row_distance"] * row_distance_scale
