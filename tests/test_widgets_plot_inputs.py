@@ -491,3 +491,30 @@ def test_draw_carolif_params_takes_an_integral_float_size(field_frame):
                                                                truth=frame.truth).axes]
               for size in (150, 150.0)]
     assert titles[0] == titles[1] and "CRDA" in titles[0][1]
+
+
+@pytest.mark.parametrize("x, fixed, match", [
+    ("RightCam_y", {}, r"fixed must give exactly the inputs other than x and y "
+                       r"\(\['LeftCam_y'\]\); missing \['LeftCam_y'\], extra \[\]"),
+    ("RightCam_y", {"LeftCam_y": 545.0, "zz": 1.0}, r"fixed must give .*extra \['zz'\]"),
+    ("RightCam_y", {"LeftCam_y": 545.0, "IoU_overlap": 1.0},  # drew a surface flat in y
+     r"fixed must give .*missing \[\], extra \['IoU_overlap'\]"),
+    ("zz", {"LeftCam_y": 545.0}, r"x must be an input of the system \(\['RightCam_y', "
+                                 r"'IoU_overlap', 'LeftCam_y'\]\), got 'zz'"),
+])
+def test_plot_surface_names_fixed_inputs_that_do_not_complete_x_and_y(fusion, x, fixed, match):
+    """compute_many's KeyError "inputs must be exactly [...]" named neither fixed nor
+    plot_surface."""
+    with pytest.raises(ValueError, match=f"plot_surface: {match}"):
+        wf.plot_surface(fusion, x, "IoU_overlap", fixed, n=5)
+    assert not plt.get_fignums()
+
+
+def test_plot_surface_draws_the_output_over_x_and_y(fusion):
+    ax = wf.plot_surface(fusion, "RightCam_y", "IoU_overlap", {"LeftCam_y": 545.0}, n=5)
+    z = np.ma.filled(ax.collections[0].get_array(), np.nan).reshape(5, 5)
+    assert ax.get_title() == "surface at LeftCam_y=545"
+    expected = [fusion.compute({"RightCam_y": r, "IoU_overlap": 50.0, "LeftCam_y": 545.0},
+                               no_rule="nan")
+                for r in np.linspace(*fusion.variable("RightCam_y").range, 5)]
+    assert np.isfinite(expected).any() and np.allclose(z[-1], expected, equal_nan=True)

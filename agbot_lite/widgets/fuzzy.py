@@ -514,14 +514,28 @@ def plot_surface(
     ------
     ValueError
         ``n`` not an integer in [2, :data:`MAX_SURFACE_SAMPLES`], a value of ``fixed`` or
-        ``point`` not a finite number, ``x == y``, or ``point`` without ``x`` and ``y``.
+        ``point`` not a finite number, ``x`` or ``y`` not an input of the system, ``x == y``,
+        ``fixed`` not exactly the other inputs (``compute_many``'s KeyError named neither
+        ``fixed`` nor this function; a ``fixed`` value for ``x`` or ``y`` drew a surface flat
+        along it), or ``point`` without ``x`` and ``y``.
     """
     validate_params("plot_surface", locals(), {
         "n": Interval(int, 2, MAX_SURFACE_SAMPLES),  # 10**5 asked for 75 GiB
         "fixed": Check(_finite_values, "a mapping of finite numbers"),
         "point": Check(_finite_values, "a mapping of finite numbers", allow_none=True)})
+    inputs = list(system.input_names)
+    for name, value in (("x", x), ("y", y)):
+        if value not in inputs:  # was the KeyError "no variable ..."
+            raise ValueError(f"plot_surface: {name} must be an input of the system "
+                             f"({inputs}), got {value!r}")
     if x == y:  # was "inputs must be exactly [...]; missing [...]"
         raise ValueError(f"plot_surface: x and y must be two different inputs, got {x!r} twice")
+    others = [v for v in inputs if v not in (x, y)]
+    if set(fixed) != set(others):
+        raise ValueError(
+            f"plot_surface: fixed must give exactly the inputs other than x and y ({others}); "
+            f"missing {[v for v in others if v not in fixed]}, extra "
+            f"{[k for k in fixed if k not in others]}")
     if point is not None and not {x, y} <= set(point):  # was a bare KeyError
         raise ValueError(f"plot_surface: point must give {x!r} and {y!r}, got {sorted(point)}")
     plt = _plt()
