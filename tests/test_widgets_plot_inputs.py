@@ -518,3 +518,17 @@ def test_plot_surface_draws_the_output_over_x_and_y(fusion):
                                no_rule="nan")
                 for r in np.linspace(*fusion.variable("RightCam_y").range, 5)]
     assert np.isfinite(expected).any() and np.allclose(z[-1], expected, equal_nan=True)
+
+
+@pytest.mark.parametrize("ax", [3, "ax", plt.figure])  # each an AttributeError
+def test_draw_confusion_refuses_an_ax_that_is_not_an_axes(ax):
+    with pytest.raises(TypeError, match=r"draw_confusion: ax must be a matplotlib Axes or "
+                                        rf"None, got {type(ax).__name__}"):
+        ww.draw_confusion(np.eye(2, dtype=int), ["a", "b"], ax=ax)
+
+
+def test_draw_confusion_draws_on_the_given_axes():
+    fig, (left, right) = plt.subplots(1, 2)
+    assert ww.draw_confusion(np.array([[3, 1], [0, 4]]), ["a", "b"], "t", ax=right) is fig
+    assert [t.get_text() for t in right.texts] == ["3", "1", "0", "4"] and not left.texts
+    assert right.get_title() == "t"

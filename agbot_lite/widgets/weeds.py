@@ -226,7 +226,14 @@ def draw_confusion(cm: np.ndarray, class_names, title: str = "", ax=None):
     ValueError
         ``cm`` not a square matrix of finite counts >= 0 with one row per class name (a
         non-square one, a wrong name count or NaN counts were drawn without a word).
+    TypeError
+        ``ax`` neither a matplotlib ``Axes`` nor None (it was an AttributeError).
     """
+    from matplotlib.axes import Axes
+
+    if ax is not None and not isinstance(ax, Axes):
+        raise TypeError(f"draw_confusion: ax must be a matplotlib Axes or None, got "
+                        f"{type(ax).__name__}")
     raw = np.asarray(cm)
     if raw.dtype.kind not in "iuf" or raw.ndim != 2 or raw.shape[0] != raw.shape[1]:
         raise ValueError(f"draw_confusion: cm must be a square (n, n) matrix of counts, got "
