@@ -532,3 +532,24 @@ def test_draw_confusion_draws_on_the_given_axes():
     assert ww.draw_confusion(np.array([[3, 1], [0, 4]]), ["a", "b"], "t", ax=right) is fig
     assert [t.get_text() for t in right.texts] == ["3", "1", "0", "4"] and not left.texts
     assert right.get_title() == "t"
+
+
+@pytest.mark.parametrize("rows, headers, match", [
+    ("ab", ["x"], "rows must be a sequence of rows, got str"),    # one letter a row
+    ([[1, 2]], "ab", "headers must be a sequence of column titles, got str"),  # a, b titles
+    (["ab", "cd"], ["x", "y"], r"rows\[0\] must be a sequence of cells, got str"),
+    (5, ["x"], "rows must be a sequence of rows, got int"),      # "'int' object is not ..."
+    ([[1]], None, "headers must be a sequence of column titles, got NoneType"),
+])
+def test_html_table_refuses_a_string_for_rows_or_headers(rows, headers, match):
+    """A string was split into its letters: one cell, row or title each."""
+    with pytest.raises(TypeError, match=f"html_table: {match}"):
+        wev.html_table(rows, headers)
+
+
+def test_html_table_takes_any_sequence_of_rows():
+    rows = ((name, value) for name, value in (("a", 0.5), ("b", 1.25)))
+    html = wev.html_table(rows, ("name", "m"), 2).data
+    assert html == ("<table><tr><th>name</th><th>m</th></tr><tr><td>a</td><td>0.50</td></tr>"
+                    "<tr><td>b</td><td>1.25</td></tr></table>")
+    assert "<td>1.50</td>" in wev.html_table(np.array([[1.5]]), ["m"], 2).data

@@ -8,7 +8,7 @@ without pandas.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -50,9 +50,9 @@ def html_table(rows: Sequence[Sequence[object]], headers: Sequence[str], digits:
     Parameters
     ----------
     rows : sequence of sequence of object
-        Table rows.
+        Table rows (any iterable of rows, each an iterable of cells but not a string).
     headers : sequence of str
-        Column titles.
+        Column titles (an iterable, not a string).
     digits : int, default=4
         Decimals of float cells.
 
@@ -67,12 +67,22 @@ def html_table(rows: Sequence[Sequence[object]], headers: Sequence[str], digits:
         ``digits`` not an integer in [0, 15] (-1 was Python's "Format specifier missing
         precision", '2' was taken), or a row whose length is not the number of headers (it
         was drawn ragged).
+    TypeError
+        ``rows``, ``headers`` or a row a string (it was split into its letters, one row,
+        title or cell each) or not iterable at all (Python's "object is not iterable").
     """
     from IPython.display import HTML
 
     validate_params("html_table", {"digits": digits}, {"digits": Interval(int, 0, 15)})
-    headers = list(headers)
-    rows = [list(r) for r in rows]
+
+    def listed(value, what: str) -> list:
+        if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+            raise TypeError(f"html_table: {what}, got {type(value).__name__}")
+        return list(value)
+
+    headers = listed(headers, "headers must be a sequence of column titles")
+    rows = [listed(r, f"rows[{i}] must be a sequence of cells")
+            for i, r in enumerate(listed(rows, "rows must be a sequence of rows"))]
     for i, r in enumerate(rows):
         if len(r) != len(headers):
             raise ValueError(f"html_table: rows[{i}] has {len(r)} cells for {len(headers)} "
