@@ -156,11 +156,14 @@ def top_view_widget(image: np.ndarray, src_points, out_size=(120, 80), truth=Non
         points (three were numpy's IndexError, ``(4, 3)`` a slider's range error).
     """
     from agbot_lite.vision.checks import check_color_image
-    from agbot_lite.vision.homography import _as_points
+    from agbot_lite.vision.homography import check_points
 
     check_color_image(image, "rgb", name="top_view_widget: image")  # was an AttributeError
     try:
-        pts = np.rint(_as_points(src_points, "src_points", 4)).astype(int)
+        pts = check_points(src_points, "src_points")  # (N, 2) finite, usable for a homography
+        if len(pts) != 4:
+            raise ValueError(f"src_points must hold exactly 4 points, got {len(pts)}")
+        pts = np.rint(pts).astype(int)
     except ValueError as error:
         raise ValueError(f"top_view_widget: {error}") from None
     w, h = image.shape[1], image.shape[0]
