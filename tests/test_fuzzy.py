@@ -779,3 +779,19 @@ def test_variable_universe_keeps_whole_counts_and_the_automatic_one():
     assert np.array_equal(var.universe(11.0), var.universe(np.int64(11)))
     assert len(var.universe(MAX_POINTS)) == MAX_POINTS
     assert len(var.universe()) == len(var.universe(None)) >= 1001
+
+
+def test_compute_passes_on_no_deprecation_warning_of_scikit_fuzzy():
+    # scikit-fuzzy 0.5 defuzzifies with np.maximum(a, b, out): numpy 2.4 warns about the
+    # positional out on every such call; the value is the same, the warning is not ours
+    import warnings
+
+    from agbot_lite.fuzzy.bb_fusion import bb_fusion_system
+
+    system = bb_fusion_system()
+    inputs = {"RightCam_y": 545.0, "IoU_overlap": 50.0, "LeftCam_y": 545.0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        value = system.compute(inputs, no_rule="nan")
+        strengths = system.skfuzzy_rule_strengths(inputs)
+    assert np.isfinite(value) and strengths.max() > 0

@@ -434,6 +434,18 @@ class FuzzyExplanation:
         return "\n".join(lines)
 
 
+def _compute_quietly(simulation) -> None:
+    """``simulation.compute()`` without scikit-fuzzy 0.5's numpy >= 2.4 DeprecationWarning.
+
+    Its defuzzification calls ``np.maximum(a, b, out)`` with ``out`` positional, which numpy
+    2.4 deprecates but still computes the same way; the warning is not the caller's to fix.
+    """
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Passing more than 2 positional arguments",
+                                category=DeprecationWarning)
+        simulation.compute()
+
+
 def _centroid_rows(universe: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Exact centroid of the piecewise-linear sets ``y`` (N, U) on ``universe`` (U,).
 
@@ -1026,7 +1038,7 @@ class FuzzySystem:
         sim = simulation if simulation is not None else self.simulation()
         values = {k: float(v) for k, v in checked.items()}
         sim.inputs(values)
-        sim.compute()
+        _compute_quietly(sim)
         # scikit-fuzzy (lenient mode) leaves an output out when no rule gave it any mass.
         if name in sim.output:
             return float(sim.output[name])
@@ -1041,7 +1053,7 @@ class FuzzySystem:
         checked, _ = self.check_inputs(inputs)
         sim = ctrl.ControlSystemSimulation(self.to_skfuzzy(), clip_to_bounds=False, cache=True)
         sim.inputs({k: float(v) for k, v in checked.items()})
-        sim.compute()
+        _compute_quietly(sim)
         by_label = {
             rule.label: float(rule.aggregate_firing[sim]) * float(rule.consequent[0].weight)
             for rule in self.to_skfuzzy().rules
