@@ -439,7 +439,9 @@ _QUAD = [[20, 10], [40, 10], [55, 35], [5, 35]]
 
 
 @pytest.mark.parametrize("src_points, error, match", [
-    (_QUAD[:3], ValueError, "src_points: a homography needs at least 4 points, got 3"),  # an IndexError
+    # three points were an IndexError, five drew a quad of four
+    (_QUAD[:3], ValueError, "src_points: a homography needs at least 4 points, got 3"),
+    ([*_QUAD, [30, 20]], ValueError, "src_points must hold exactly 4 points, got 5"),
     ([[0, 0, 1]] * 4, ValueError, r"src_points must have shape \(N, 2\) \(x, y pixel "
                                   r"pairs\), got \(4, 3\)"),  # "slider 'bottom row': value 0"
     ([["a", "b"]] * 4, ValueError, "src_points must be numbers"),  # float()'s ValueError
