@@ -41,6 +41,12 @@ def test_geometry_quad_follows_the_rows_the_generator_drew():
         geometry_quad(geometry, top_fraction=1.0)
 
 
+#: The retry threshold of the heading case: its first look's confidence is 0.105 on one
+#: CPU and 0.159 on another (HDBSCAN orders equal distances as the CPU's sort does,
+#: rows.benchmark.CPU_SPREAD), around the crbd-eval setting of 0.15; 0.2 retries it on both.
+HEADING_RETRY_BELOW = 0.2
+
+
 def test_geometry_retry_recovers_rows_the_fixed_top_view_misses():
     # heading 22 degrees to rows 0.25 m apart: in CRBD's fixed top view the rows tilt out
     # of the slope window and the rows found hardly follow the plants (a low confidence)
@@ -48,10 +54,10 @@ def test_geometry_retry_recovers_rows_the_fixed_top_view_misses():
     assert METHOD_SETTINGS["carolif-curved"]["geometry_retry_below"] > 0
     without = make_detector("carolif-curved", geometry_retry_below=0.0,
                             geometry_takeover=None).detect(frame.image)
-    assert without.confidence < METHOD_SETTINGS["carolif-curved"]["geometry_retry_below"]
+    assert without.confidence < HEADING_RETRY_BELOW
     assert "geometry_retry" not in without.timings
     assert _score(without, frame.truth) < 0.5
-    detector = make_detector("carolif-curved")
+    detector = make_detector("carolif-curved", geometry_retry_below=HEADING_RETRY_BELOW)
     with_retry = detector.detect(frame.image)
     assert with_retry.confidence > without.confidence
     assert _score(with_retry, frame.truth) > 0.9
@@ -61,7 +67,8 @@ def test_geometry_retry_recovers_rows_the_fixed_top_view_misses():
     assert _score(again, frame.truth) == pytest.approx(_score(with_retry, frame.truth))
     easy = render_field("easy", 1, row_spacing=0.25)
     confident = detector.detect(easy.image)
-    assert confident.confidence >= 0.15 and "geometry_retry" not in confident.timings
+    assert confident.confidence >= detector.geometry_retry_below
+    assert "geometry_retry" not in confident.timings
 
 
 def test_geometry_retry_keeps_the_first_rows_without_plants_or_better_rows():
@@ -132,9 +139,12 @@ def _heading_case():
     frame = render_field("easy", 0, row_spacing=0.25, yaw_deg=22)
     first = make_detector("carolif-curved", geometry_retry_below=0.0,
                           geometry_takeover=None).detect(frame.image)
-    good = make_detector("carolif-curved").detect(frame.image)  # the retry's better look
+    # the retry's better look
+    good = make_detector("carolif-curved",
+                         geometry_retry_below=HEADING_RETRY_BELOW).detect(frame.image)
     assert good.confidence > first.confidence and len(good.rows) >= 2
-    fixed = _FixedSecondLook(**make_detector("carolif-curved").get_params())
+    fixed = _FixedSecondLook(**make_detector(
+        "carolif-curved", geometry_retry_below=HEADING_RETRY_BELOW).get_params())
     return frame, fixed, first, good
 
 
