@@ -159,7 +159,8 @@ def test_geometry_fallback_finds_rows_the_clusters_missed():
     # (no retry at smaller row distances either: it finds these rows too)
     without = make_detector("carolif", geometry_fallback=False, retry_below=0.0,
                             geometry_takeover=None).detect(frame.image)
-    assert without.rows == () and without.reason == "no rows found"
+    # (no rows at all, or one: which of the two depends on the CPU's tie order in HDBSCAN)
+    assert without.rows == () and without.reason in ("no rows found", "fewer than two rows found")
     with_fallback = make_detector("carolif", geometry_fallback=True).detect(frame.image)
     assert crda(with_fallback.columns(), frame.truth) > 0.9
     assert rows_from_geometry(plant_weights(_patternless()["uniform green"])) == []
