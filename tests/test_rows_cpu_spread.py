@@ -1,7 +1,8 @@
 """The CPU tolerance of quoted crbd-dev figures (rows.benchmark.CPU_SPREAD) and its reason:
 HDBSCAN's partition depends on how equal spanning-tree weights are ordered."""
 
-import types
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,23 +26,17 @@ def test_cpu_tolerance_refuses_a_count_that_is_not_a_positive_integer(bad):
 
 
 def _labels_with_tie_order(monkeypatch, points, reverse_ties):
-    """HDBSCAN's labels when its edge sort breaks ties in index order or in reverse."""
+    """HDBSCAN's labels when its edge sort breaks ties in index order or in reverse
+    (the shim of the tie-order harness, tests/tie_order/_patch.py)."""
     import hdbscan
     import hdbscan.hdbscan_ as module
 
-    def argsort(a, axis=-1, kind=None, order=None):
-        a = np.asarray(a)
-        if not reverse_ties:
-            return np.argsort(a, kind="stable")
-        return len(a) - 1 - np.argsort(a[::-1], kind="stable")
-
-    class NumpyWithSort(types.ModuleType):
-        def __getattr__(self, name):
-            return getattr(np, name)
-
-    shim = NumpyWithSort("numpy_with_sort")
-    shim.argsort = argsort
-    monkeypatch.setattr(module, "np", shim)
+    spec = importlib.util.spec_from_file_location(
+        "_tie_order_patch", Path(__file__).resolve().parent / "tie_order" / "_patch.py")
+    patch = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(patch)
+    monkeypatch.setattr(module, "np", patch.numpy_with_tie_order(
+        "reverse" if reverse_ties else "stable"))
     try:
         return hdbscan.HDBSCAN(min_cluster_size=8, min_samples=8,
                                core_dist_n_jobs=1).fit(points).labels_

@@ -22,19 +22,17 @@ import types
 import numpy as np
 
 
-def install(order: str) -> None:
-    """Make ``hdbscan.hdbscan_``'s ``np.argsort`` break ties in ``order`` ('stable' or
-    'reverse'); nothing happens when hdbscan is not installed."""
-    try:
-        import hdbscan.hdbscan_ as module
-    except ImportError:
-        return
+def numpy_with_tie_order(order: str) -> types.ModuleType:
+    """numpy, except that ``argsort`` breaks ties in ``order``: 'stable' (index order) or
+    'reverse' (reverse index order; 1-D input, as hdbscan's edge weights)."""
+    if order not in ("stable", "reverse"):
+        raise ValueError(f"order must be 'stable' or 'reverse', got {order!r}")
 
     def argsort(a, axis=-1, kind=None, order_=None):
         a = np.asarray(a)
         if order == "stable":
             return np.argsort(a, axis=axis, kind="stable")
-        return len(a) - 1 - np.argsort(a[::-1], kind="stable")  # 1-D edge weights only
+        return len(a) - 1 - np.argsort(a[::-1], kind="stable")
 
     class NumpyWithArgsort(types.ModuleType):
         def __getattr__(self, name):
@@ -43,4 +41,14 @@ def install(order: str) -> None:
     shim = NumpyWithArgsort(f"numpy_argsort_{order}")
     shim.argsort = argsort
     shim.TIE_ORDER = order
-    module.np = shim
+    return shim
+
+
+def install(order: str) -> None:
+    """Make ``hdbscan.hdbscan_``'s ``np.argsort`` break ties in ``order`` ('stable' or
+    'reverse'); nothing happens when hdbscan is not installed."""
+    try:
+        import hdbscan.hdbscan_ as module
+    except ImportError:
+        return
+    module.np = numpy_with_tie_order(order)
