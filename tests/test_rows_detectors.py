@@ -204,3 +204,44 @@ def test_carolif_takes_integral_floats_as_its_rules_promise(method, name):
     got, want = as_float.detect(image), as_int.detect(image)
     assert len(got.rows) == len(want.rows) > 0
     assert all(np.array_equal(a.coef, b.coef) for a, b in zip(got.rows, want.rows, strict=True))
+
+
+def _band_mask(columns: dict[int, int], width: int = 160, height: int = 120) -> np.ndarray:
+    """A working-view mask whose bottom band holds ``count`` plant pixels in each column."""
+    mask = np.zeros((height, width), np.uint8)
+    for x, count in columns.items():
+        mask[height - count:, x] = 255
+    return mask
+
+
+def test_sliding_window_start_is_the_middle_of_a_flat_top():
+    # one row 10 columns wide, uneven counts: the 20-column box sum is flat over 11 columns
+    # (every window holding the whole row), so the start is their middle, column 80.  The old
+    # smoothing (ones / window) rounded each product and made a "peak" of a last bit at 76
+    # and 84 (docs/rows.md, "cpu17")
+    counts = [27, 22, 14, 15, 6, 7, 5, 11, 33, 27]
+    mask = _band_mask({75 + k: c for k, c in enumerate(counts)})
+    assert SlidingWindowRows(row_distance=25, start_band=0.3).start_columns(mask).tolist() == [80]
+
+
+def test_sliding_window_keeps_the_left_of_two_equal_peaks():
+    # two equal rows closer than row_distance: the left one, on every processor
+    mask = _band_mask({60: 30, 61: 30, 80: 30, 81: 30})
+    det = SlidingWindowRows(row_distance=25, window=3, start_band=0.3)
+    assert det.start_columns(mask).tolist() == [60]
+    assert det.start_columns(mask[:, ::-1]).tolist() == [159 - 81]
+
+
+def test_tallest_apart_is_find_peaks_distance_without_ties():
+    from scipy.signal import find_peaks
+
+    from agbot_lite.rows.baselines import _tallest_apart
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        signal = rng.random(120)  # continuous heights: no two equal
+        distance = int(rng.integers(1, 30))
+        every, _ = find_peaks(signal)
+        scipy_kept, _ = find_peaks(signal, distance=distance)
+        ours = _tallest_apart(every, signal[every], distance, len(every))
+        assert sorted(ours.tolist()) == scipy_kept.tolist()

@@ -332,12 +332,17 @@ class SlidingWindowRows(_Front):
 
         h = mask.shape[0]
         band = mask[int(h * (1 - self.start_band)) :] > 0
-        hist = band.sum(axis=0).astype(float)
-        smooth = np.convolve(hist, np.ones(self.window) / self.window, mode="same")
-        peaks, props = find_peaks(smooth, distance=max(1, int(self.row_distance)),
-                                  height=self.min_pixels / self.window)
-        order = np.argsort(props["peak_heights"])[::-1][: self.max_rows]
-        return np.sort(peaks[order])
+        hist = band.sum(axis=0)
+        # the box filter sums whole pixel counts and divides once: the smoothed values are
+        # then exact, so a flat top stays flat and find_peaks takes its middle.  Smoothing
+        # with ones / window instead rounds each product, and the last bits depend on the
+        # processor's BLAS kernel (np.convolve uses it), which moved the chosen peaks
+        # (docs/rows.md, "cpu17"); the peaks' distance rule is _tallest_apart, for the same reason
+        box = np.ones(self.window, dtype=hist.dtype)
+        smooth = np.convolve(hist, box, mode="same") / self.window
+        peaks, props = find_peaks(smooth, height=self.min_pixels / self.window)
+        distance = max(1, int(self.row_distance))  # (as find_peaks' distance= took it)
+        return np.sort(_tallest_apart(peaks, props["peak_heights"], distance, self.max_rows))
 
     def detect(self, image: np.ndarray, order: str = "rgb") -> BaselineResult:
         """Rows of one uint8 colour image (H, W, 3); see the class docstring.
@@ -485,3 +490,21 @@ class TmgemResults:
 
     def __repr__(self) -> str:
         return f"TmgemResults({str(self.folder)!r})"
+
+
+def _tallest_apart(peaks: np.ndarray, heights: np.ndarray, distance: float,
+                   limit: int) -> np.ndarray:
+    """The tallest ``limit`` of ``peaks`` (positions, pixels) that lie at least ``distance``
+    apart: tallest first, each kept unless a kept one lies closer than ``distance``.
+
+    This is what ``scipy.signal.find_peaks(..., distance=)`` does (tests check the two
+    agree where no two heights are equal), except for equal heights: scipy orders them with
+    numpy's default sort, whose order of ties differs between processors, and here the left
+    one goes first (a stable sort), so every machine keeps the same peaks.
+    """
+    kept: list[int] = []
+    for i in np.argsort(-np.asarray(heights, dtype=float), kind="stable"):
+        if all(abs(peaks[i] - peaks[j]) >= distance for j in kept):
+            kept.append(i)
+    return np.asarray(peaks)[kept[:limit]]
+

@@ -37,9 +37,9 @@ SEEDED_METHODS = ("carolif", "carolif-curved")
 #: AVX2, ...); points on a pixel grid have many equal distances, so some clusters differ by
 #: a few points and some rows follow.  Three tie orders moved one seed's mean by up to
 #: 0.0095 and the seed-averaged mean by up to 0.0027 (mean IoU and the cluster +
-#: least-squares baseline, which is nothing but its clusters, move more; last-bit
-#: differences of vectorised sums moved the sliding-window baseline by 0.0095 too).  Checks
-#: of quoted crbd-dev figures use :func:`cpu_tolerance`.
+#: least-squares baseline, which is nothing but its clusters, move more; the sliding-window
+#: baseline moved by 0.0095 too, until its smoothing became exact: "cpu17").  Checks of
+#: quoted crbd-dev figures use :func:`cpu_tolerance`.
 CPU_SPREAD = 0.012
 
 
