@@ -184,7 +184,7 @@ def boundary_points_from_mounting(pose: Pose, row_spacing: float, max_spacing: f
     cols = np.empty((H, 3))
     for i, k in enumerate((-1, 0, 1)):
         uv = project_ground(pose, np.full_like(Y, pose.x0 + k * row_spacing), Y)
-        order = np.argsort(uv[:, 1])
+        order = np.argsort(uv[:, 1], kind="stable")
         cols[:, i] = np.interp(v, uv[order, 1], uv[order, 0], left=np.nan, right=np.nan)
     spacing = (cols[:, 2] - cols[:, 0]) / 2
     seen = np.flatnonzero(np.isfinite(spacing))

@@ -57,3 +57,22 @@ def test_hdbscan_partition_depends_on_the_order_of_equal_edge_weights(monkeypatc
     backward = _labels_with_tie_order(monkeypatch, points, reverse_ties=True)
     assert forward.max() == backward.max() == 2  # the same three clusters ...
     assert adjusted_rand_score(forward, backward) < 1.0  # ... but not the same points in them
+
+
+def test_every_argsort_of_the_package_is_stable():
+    """numpy's default sort orders equal values differently on different processors
+    (docs/rows.md, "cpu16" and "cpu17"), so the package asks for ``kind="stable"`` wherever it
+    sorts indices: ties then keep their index order on every machine."""
+    import ast
+
+    package = Path(__file__).resolve().parents[1] / "agbot_lite"
+    unstable = []
+    for path in sorted(package.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr == "argsort"):
+                kinds = [k.value for k in node.keywords if k.arg == "kind"]
+                stable = kinds and isinstance(kinds[0], ast.Constant) and kinds[0].value == "stable"
+                if not stable:
+                    unstable.append(f"{path.relative_to(package.parent)}:{node.lineno}")
+    assert not unstable, f"argsort without kind='stable': {unstable}"

@@ -134,7 +134,7 @@ def classify(
             image = resize_square(image, clf.input_size)
         probs = clf.predict_proba(image[None])[0]
         names = list(clf.class_names)
-    order = probs.argsort()[::-1][:top]
+    order = (-probs).argsort(kind="stable")[:top]  # (equal probabilities: class order)
     return [(names[i], float(probs[i])) for i in order]
 
 

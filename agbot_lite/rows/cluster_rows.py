@@ -99,7 +99,7 @@ def _band_sums(fg: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
     the same integers ``np.nonzero`` on the window would sum).
     """
     h, w = fg.shape
-    order = np.argsort(starts)
+    order = np.argsort(starts, kind="stable")
     first = starts[order]
     pixels = fg.view(np.uint8) if fg.dtype == bool else (fg > 0).view(np.uint8)
     step = h // max(len(first), 1)
@@ -235,7 +235,7 @@ def extend_rows(
     tops = np.arange(h, 0, -band)
     centres_y = tops - band / 2.0
     xs_all = np.array([r.x_at(centres_y) for r in rows])  # (n_rows, n_bands) initial guess
-    order = np.argsort(xs_all[:, 0])
+    order = np.argsort(xs_all[:, 0], kind="stable")  # (equal x: given order)
     xs_all = xs_all[order]
     rows = [rows[i] for i in order]
     gaps = np.abs(np.diff(xs_all, axis=0))

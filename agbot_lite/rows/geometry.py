@@ -348,7 +348,7 @@ def estimate_geometries(
                       spacing_bands - 1)
     taken = np.zeros(spacing_bands, dtype=int)
     starts: list[tuple[float, np.ndarray]] = []
-    for j in np.argsort(-power):
+    for j in np.argsort(-power, kind="stable"):  # (equal power: in grid order)
         if len(starts) == quota * spacing_bands:
             break
         if taken[band[j]] == quota or any(abs(g_db[j] - q[0]) < np.log(1.15) for _, q in starts):
@@ -488,7 +488,7 @@ def _bend(small: np.ndarray, y: np.ndarray, fx: float, centre: np.ndarray,
         return centre
     yb_arr, shift_arr, wt_arr = np.array(yb), np.array(shift), np.array(wt)
     # unwrap from the bottom up: neighbouring bands shift by less than half a spacing
-    order = np.argsort(-yb_arr)
+    order = np.argsort(-yb_arr, kind="stable")
     shift_arr[order] = np.unwrap(shift_arr[order] * 2 * np.pi) / (2 * np.pi)
     d_b = np.polyval(spacing, yb_arr)
     dx = shift_arr * d_b
