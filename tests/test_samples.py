@@ -1,6 +1,7 @@
 """The committed samples are exactly what the package's generators make."""
 
 import json
+import math
 
 import cv2
 import numpy as np
@@ -25,12 +26,36 @@ def test_committed_files_match_the_manifest():
 
 
 def _same_content(a, b):
-    """PNG bytes may differ between zlib builds; compare decoded pixels for images."""
+    """PNG bytes may differ between zlib builds; compare decoded pixels for images.  JSON
+    floats computed through BLAS (a homography) may differ in their last digit between
+    processors' kernels (docs/rows.md, "cpu17"): numbers agree to 1e-9, all else exactly."""
     if a.suffix.lower() == ".png":
         return np.array_equal(
             cv2.imread(str(a), cv2.IMREAD_UNCHANGED), cv2.imread(str(b), cv2.IMREAD_UNCHANGED)
         )
+    if a.suffix.lower() == ".json":
+        return _same_json(json.loads(a.read_text()), json.loads(b.read_text()))
     return a.read_bytes() == b.read_bytes()
+
+
+def _same_json(x, y) -> bool:
+    if isinstance(x, float) or isinstance(y, float):
+        return (isinstance(x, int | float) and isinstance(y, int | float)
+                and not isinstance(x, bool) and not isinstance(y, bool)
+                and math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12))
+    if isinstance(x, dict) and isinstance(y, dict):
+        return x.keys() == y.keys() and all(_same_json(x[k], y[k]) for k in x)
+    if isinstance(x, list) and isinstance(y, list):
+        return len(x) == len(y) and all(_same_json(u, v) for u, v in zip(x, y, strict=True))
+    return type(x) is type(y) and x == y
+
+
+def test_same_json_allows_a_last_digit_and_nothing_more():
+    assert _same_json({"h": [-279.070056525467, 1]}, {"h": [-279.070056525466, 1]})
+    assert not _same_json({"h": [-279.0700565]}, {"h": [-279.0700575]})  # (3.6e-9 apart)
+    assert not _same_json({"h": [1.0]}, {"h": [1.0, 2.0]})
+    assert not _same_json({"n": 1}, {"n": True})
+    assert not _same_json({"a": "x"}, {"b": "x"})
 
 
 @pytest.mark.parametrize("group", [g.name for g in sample_groups()])
