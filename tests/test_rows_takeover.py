@@ -20,26 +20,26 @@ def _score(result, truth) -> float:
     return crda(rows_to_columns(result.rows, *result.image_shape), truth)
 
 
-def _dense(seed: int = 3):
+def _dense(seed: int = 3, spacing: float = 0.08):
     # rows 8 cm apart (18 px at the bottom; crop_row_271's are 23 px): in CRBD's fixed top
     # view the clusters find rows on another family, which the plants hardly follow
-    return render_field("easy", seed, row_spacing=0.08, plant_size=0.028)
+    return render_field("easy", seed, row_spacing=spacing, plant_size=round(0.35 * spacing, 6))
 
 
 @cache
 def _rescued_case(method: str = "carolif-curved") -> tuple:
-    """The first dense frame (seeds 0-29) whose first look, without the takeover, finds weak
-    wrong rows (confidence in [0.05, 0.15), CRDA below 0.1) and which the takeover turns into
-    rows at CRDA > 0.9: ``(frame, first look, result)``.
+    """The first dense frame (rows 8, then 9, then 10 cm apart; seeds 0-29 each) whose first
+    look, without the takeover, finds weak wrong rows (confidence in [0.05, 0.15), CRDA below
+    0.1) and which the takeover turns into rows at CRDA > 0.9: ``(frame, first look, result)``.
 
-    Which seeds do depends on the CPU (HDBSCAN orders equal distances as the CPU's sort
-    does, rows.benchmark.CPU_SPREAD): for the curved option seed 0 on one machine, 3 with
-    another tie order; the straight method has seed 3 on one machine and no weak first look
-    at all on others (it finds no rows there), which skips its test.
+    Which frames do depends on the CPU (HDBSCAN orders equal distances as the CPU's sort
+    does, rows.benchmark.CPU_SPREAD): for the curved option seed 0 or 3 of the 8 cm rows; the
+    straight method has seed 3 of them on one machine and none with another tie order, but
+    9 cm seeds 20 and 25 and 10 cm seed 16 under all three orders of tests/tie_order.
     """
     weak = 0
-    for seed in range(30):
-        frame = _dense(seed)
+    for spacing, seed in ((s, k) for s in (0.08, 0.09, 0.1) for k in range(30)):
+        frame = _dense(seed, spacing)
         without = make_detector(method, geometry_takeover=None).detect(frame.image)
         if not (0.05 <= without.confidence < 0.15 and _score(without, frame.truth) < 0.1):
             continue
@@ -49,9 +49,9 @@ def _rescued_case(method: str = "carolif-curved") -> tuple:
             return frame, without, found
     if weak == 0 and method == "carolif":
         pytest.skip("on this CPU the straight method finds no weak rows on any dense frame "
-                    "(seeds 0-29): nothing to take over (rows.benchmark.CPU_SPREAD)")
+                    "(8-10 cm, seeds 0-29): nothing to take over (rows.benchmark.CPU_SPREAD)")
     raise AssertionError(f"{method}: the takeover rescues none of the {weak} dense frames "
-                         "(seeds 0-29) with weak, wrong first rows")
+                         "(8-10 cm, seeds 0-29) with weak, wrong first rows")
 
 
 def test_both_crbd_settings_take_over_at_one_and_a_half():
