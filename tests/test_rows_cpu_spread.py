@@ -59,20 +59,31 @@ def test_hdbscan_partition_depends_on_the_order_of_equal_edge_weights(monkeypatc
     assert adjusted_rand_score(forward, backward) < 1.0  # ... but not the same points in them
 
 
-def test_every_argsort_of_the_package_is_stable():
+def test_every_argsort_of_the_package_and_the_notebooks_is_stable():
     """numpy's default sort orders equal values differently on different processors
-    (docs/rows.md, "cpu16" and "cpu17"), so the package asks for ``kind="stable"`` wherever it
-    sorts indices: ties then keep their index order on every machine."""
+    (docs/rows.md, "cpu16" and "cpu17"), so the package and the notebooks ask for
+    ``kind="stable"`` wherever they sort indices: ties then keep their index order on every
+    machine."""
     import ast
 
-    package = Path(__file__).resolve().parents[1] / "agbot_lite"
+    import nbformat
+
+    repo = Path(__file__).resolve().parents[1]
+    sources = [(p.relative_to(repo), p.read_text())
+               for p in sorted(repo.glob("agbot_lite/**/*.py"))]
+    for path in sorted(repo.glob("notebooks/*.ipynb")):  # the lessons sort the same way
+        for k, cell in enumerate(nbformat.read(path, as_version=4).cells):
+            code = "\n".join(line for line in cell.source.splitlines()
+                             if not line.lstrip().startswith(("%", "!")))  # (magics)
+            if cell.cell_type == "code":
+                sources.append((f"{path.relative_to(repo)} cell {k}", code))
     unstable = []
-    for path in sorted(package.rglob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+    for where, text in sources:
+        for node in ast.walk(ast.parse(text)):
             if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
                     and node.func.attr == "argsort"):
                 kinds = [k.value for k in node.keywords if k.arg == "kind"]
                 stable = kinds and isinstance(kinds[0], ast.Constant) and kinds[0].value == "stable"
                 if not stable:
-                    unstable.append(f"{path.relative_to(package.parent)}:{node.lineno}")
+                    unstable.append(f"{where}:{node.lineno}")
     assert not unstable, f"argsort without kind='stable': {unstable}"

@@ -245,3 +245,7 @@ def test_tallest_apart_is_find_peaks_distance_without_ties():
         scipy_kept, _ = find_peaks(signal, distance=distance)
         ours = _tallest_apart(every, signal[every], distance, len(every))
         assert sorted(ours.tolist()) == scipy_kept.tolist()
+        # a limit keeps the tallest of those, tallest first
+        tallest = scipy_kept[np.argsort(-signal[scipy_kept], kind="stable")][:2]
+        assert _tallest_apart(every, signal[every], distance, 2).tolist() == tallest.tolist()
+    assert _tallest_apart(np.array([], int), np.array([]), 5, 3).size == 0

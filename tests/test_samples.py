@@ -1,4 +1,5 @@
-"""The committed samples are exactly what the package's generators make."""
+"""The committed samples are what the package's generators make: images pixel for pixel,
+JSON numbers to 1e-9, every other file byte for byte."""
 
 import json
 import math
@@ -52,7 +53,7 @@ def _same_json(x, y) -> bool:
 
 def test_same_json_allows_a_last_digit_and_nothing_more():
     assert _same_json({"h": [-279.070056525467, 1]}, {"h": [-279.070056525466, 1]})
-    assert not _same_json({"h": [-279.0700565]}, {"h": [-279.0700575]})  # (3.6e-9 apart)
+    assert not _same_json({"h": [-279.0700565]}, {"h": [-279.0700575]})  # (3.6e-9 relative)
     assert not _same_json({"h": [1.0]}, {"h": [1.0, 2.0]})
     assert not _same_json({"n": 1}, {"n": True})
     assert not _same_json({"a": "x"}, {"b": "x"})

@@ -333,10 +333,11 @@ class SlidingWindowRows(_Front):
         h = mask.shape[0]
         band = mask[int(h * (1 - self.start_band)) :] > 0
         hist = band.sum(axis=0)
-        # the box filter sums whole pixel counts and divides once: the smoothed values are
-        # then exact, so a flat top stays flat and find_peaks takes its middle.  Smoothing
-        # with ones / window instead rounds each product, and the last bits depend on the
-        # processor's BLAS kernel (np.convolve uses it), which moved the chosen peaks
+        # the box filter sums whole pixel counts (exact) and divides once: equal sums give
+        # identical values, so a flat top stays flat and find_peaks takes its middle.
+        # Smoothing with ones / window instead rounds each product, and the last bits of the
+        # sum depend on the processor's BLAS kernel (np.convolve uses it), which moved the
+        # chosen peaks
         # (docs/rows.md, "cpu17"); the peaks' distance rule is _tallest_apart, for the same reason
         box = np.ones(self.window, dtype=hist.dtype)
         smooth = np.convolve(hist, box, mode="same") / self.window
@@ -507,4 +508,3 @@ def _tallest_apart(peaks: np.ndarray, heights: np.ndarray, distance: float,
         if all(abs(peaks[i] - peaks[j]) >= distance for j in kept):
             kept.append(i)
     return np.asarray(peaks)[kept[:limit]]
-
