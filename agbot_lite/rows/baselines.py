@@ -337,8 +337,8 @@ class SlidingWindowRows(_Front):
         # identical values, so a flat top stays flat and find_peaks takes its middle.
         # Smoothing with ones / window instead rounds each product, and the last bits of the
         # sum depend on the processor's BLAS kernel (np.convolve uses it), which moved the
-        # chosen peaks
-        # (docs/rows.md, "cpu17"); the peaks' distance rule is _tallest_apart, for the same reason
+        # chosen peaks (docs/rows.md, "cpu17").  The peaks' distance rule is _tallest_apart,
+        # for the same reason: equal heights in one order on every processor.
         box = np.ones(self.window, dtype=hist.dtype)
         smooth = np.convolve(hist, box, mode="same") / self.window
         peaks, props = find_peaks(smooth, height=self.min_pixels / self.window)
